@@ -1,0 +1,53 @@
+# ThreePlanes Workbench. The README's two commands: `make demo` and `make test`.
+PY      := /usr/bin/python3
+BUILD   := build
+# FreeCAD runs with a private HOME in which the checkout is the installed addon.
+FC_HOME := $(abspath $(BUILD))/freecad-home
+FC_MOD  := $(FC_HOME)/.local/share/FreeCAD/Mod
+USER_MOD := $(HOME)/.local/share/FreeCAD/Mod
+
+.PHONY: all deps demo test test-engine test-document test-gui bench install uninstall clean
+
+all: test
+
+deps:
+	@scripts/ensure-debian-packages.sh
+
+demo: deps
+	$(PY) -m ThreePlanesWorkbench demo
+
+test: deps
+	@rc=0; \
+	$(MAKE) --no-print-directory test-engine   || rc=1; \
+	$(MAKE) --no-print-directory test-document || rc=1; \
+	$(MAKE) --no-print-directory test-gui      || rc=1; \
+	if [ $$rc -ne 0 ]; then echo "make test: FAILED"; else echo "make test: all levels passed"; fi; \
+	exit $$rc
+
+test-engine:
+	$(PY) -m pytest -q --import-mode=importlib -p no:cacheprovider tests/engine
+
+$(FC_MOD)/ThreePlanes:
+	mkdir -p $(FC_MOD)
+	ln -sfn $(CURDIR) $(FC_MOD)/ThreePlanes
+
+test-document: $(FC_MOD)/ThreePlanes
+	HOME=$(FC_HOME) TP_TEST_DIR=tests/document TP_TEST_PATTERN='tp_doc_*.py' \
+	  freecadcmd tests/freecad_test_runner.py
+
+test-gui: $(FC_MOD)/ThreePlanes
+	HOME=$(FC_HOME) BUILD=$(BUILD) tests/run_gui_tests.sh
+
+bench: deps
+	@for b in benchmarks/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
+
+install:
+	mkdir -p $(USER_MOD)
+	ln -sfn $(CURDIR) $(USER_MOD)/ThreePlanes
+	@echo "Linked $(CURDIR) as $(USER_MOD)/ThreePlanes; restart FreeCAD and pick ThreePlanes."
+
+uninstall:
+	rm -f $(USER_MOD)/ThreePlanes
+
+clean:
+	rm -rf $(BUILD) demo-output

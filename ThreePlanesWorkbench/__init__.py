@@ -1,0 +1,31 @@
+"""ThreePlanes Workbench: CMM-based kinematic calibration of a six-track parallel robot.
+
+Layers (each importable alone):
+
+- ``engine``   planes, frames, rotations, robot model, identification, digital twin
+               (numpy/scipy only)
+- ``formats``  readers and writers of the SPEC's files and of CMM formats (numpy only)
+- ``motion``   controller drivers, simulator, measurement sessions (pyserial, numpy)
+- ``report``   plots and HTML reports (matplotlib)
+- ``document`` FreeCAD document objects (FreeCAD, no GUI)
+- ``gui``      FreeCAD GUI: commands, task panels, overlays (FreeCADGui, Qt, Coin)
+- ``cli``      ``python3 -m ThreePlanesWorkbench COMMAND``
+
+Units: millimetres and degrees in every file; radians inside the engine unless a
+function says otherwise.
+"""
+
+import os
+
+__version__ = "0.1.0"
+
+#: Folder of the package; resources sit beside it in the checkout.
+PACKAGE_DIR = os.path.dirname(os.path.abspath(__file__))
+#: Root of the checkout (holds ``resources/``).
+ROOT_DIR = os.path.dirname(PACKAGE_DIR)
+RESOURCES_DIR = os.path.join(ROOT_DIR, "resources")
+
+
+def resource_path(*parts):
+    """Absolute path of a file under ``resources/`` (icons, .ui files)."""
+    return os.path.join(RESOURCES_DIR, *parts)

@@ -1,0 +1,1 @@
+"""The document layer: FreeCAD document objects (FreeCAD, no GUI)."""

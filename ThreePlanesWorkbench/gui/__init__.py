@@ -1,0 +1,1 @@
+"""The GUI layer: the only one that touches FreeCADGui, Qt and Coin."""

@@ -1,0 +1,1 @@
+"""Motion: controller drivers, a controller simulator, measurement sessions (pyserial, no FreeCAD)."""

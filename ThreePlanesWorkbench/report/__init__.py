@@ -1,0 +1,1 @@
+"""Reports: plots and HTML of a calibration (matplotlib, no FreeCAD)."""

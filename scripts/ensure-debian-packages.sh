@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# Install the Debian packages the project needs, only when one is missing.
+# Quick (dpkg-query only) when everything is there; apt-get update first otherwise;
+# sudo when not root.
+set -euo pipefail
+packages=(freecad python3-numpy python3-scipy python3-serial python3-matplotlib
+          python3-pytest python3-hypothesis xvfb xauth)
+missing=()
+for p in "${packages[@]}"; do
+  status=$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null || true)
+  [ "$status" = "install ok installed" ] || missing+=("$p")
+done
+[ ${#missing[@]} -eq 0 ] && exit 0
+echo "Installing Debian packages: ${missing[*]}"
+sudo=""
+[ "$(id -u)" -eq 0 ] || sudo="sudo"
+export DEBIAN_FRONTEND=noninteractive
+$sudo apt-get update -q
+$sudo apt-get install -y -q --no-install-recommends "${missing[@]}"

@@ -1,0 +1,34 @@
+"""The command line's dispatcher: help lists SPEC.md section 3, errors exit as the SPEC says."""
+import os
+import subprocess
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+SPEC_COMMANDS = ["planes", "frames", "calibrate", "ik", "fk", "plan", "robot", "simulate", "demo"]
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "ThreePlanesWorkbench", *args], cwd=ROOT,
+                          capture_output=True, text=True, timeout=120)
+
+
+def test_help_lists_every_spec_command():
+    out = run_cli("--help")
+    assert out.returncode == 0
+    listed = [line.split()[0] for line in out.stdout.splitlines() if line.startswith("  ")]
+    assert listed == SPEC_COMMANDS
+
+
+def test_unknown_command_is_refused():
+    out = run_cli("frobnicate")
+    assert out.returncode == 2
+    assert "unknown command 'frobnicate'" in out.stderr
+
+
+def test_engine_layers_import_without_freecad():
+    code = ("import sys; import ThreePlanesWorkbench.engine.rotations, "
+            "ThreePlanesWorkbench.engine.params, ThreePlanesWorkbench.formats.load; "
+            "bad = [m for m in sys.modules if m.split('.')[0] in ('FreeCAD', 'FreeCADGui', "
+            "'PySide', 'PySide2', 'pivy')]; print(bad); sys.exit(1 if bad else 0)")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
+    assert out.returncode == 0, out.stdout + out.stderr

@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# GUI tests: FreeCAD under Xvfb with the workbench installed in a private HOME.
+# FreeCAD prints and swallows exceptions raised in commands, so the run also
+# fails when its output holds a Python traceback.
+set -uo pipefail
+build=${BUILD:-build}
+log="$build/gui-tests.log"
+mkdir -p "$build/screenshots"
+export QTWEBENGINE_CHROMIUM_FLAGS=--no-sandbox
+export TP_TEST_DIR=tests/gui TP_TEST_PATTERN='tp_gui_*.py'
+export TP_SCREENSHOTS="$PWD/$build/screenshots"
+timeout 1200 xvfb-run -a -s "-screen 0 1280x1024x24" freecad tests/freecad_test_runner.py \
+  > "$log" 2>&1
+rc=$?
+cat "$log"
+if grep -q "Traceback" "$log"; then
+  echo "gui tests: a Python traceback in FreeCAD's output (see $log)"
+  rc=1
+fi
+exit $rc
