@@ -1,0 +1,64 @@
+"""``simulate``: measure the digital twin and write the SPEC's files (engine/twin.py).
+
+    simulate --out DIR [--poses K] [--seed S] [--noise-um U] [--points-per-plane N]
+             [--translation MM] [--rotation DEG] [--outliers N] [--outlier-um U]
+
+Writes DIR/points.csv, motors.csv, nominal.json, truth.json and
+true_poses.csv: home (pose 0) and K poses the nominal robot is driven to,
+drawn uniformly within +-MM and +-DEG. ``calibrate --points DIR/points.csv
+--motors DIR/motors.csv --nominal DIR/nominal.json`` then has a truth to be
+compared with.
+"""
+
+import os
+
+from ThreePlanesWorkbench.errors import InputError
+
+
+def add_arguments(parser):
+    parser.add_argument("--out", required=True, help="folder to write the files into")
+    parser.add_argument("--poses", type=int, default=20,
+                        help="measurement poses besides home (default 20)")
+    parser.add_argument("--seed", type=int, default=0, help="random seed of the twin (default 0)")
+    parser.add_argument("--noise-um", type=float, default=1.0,
+                        help="CMM noise per coordinate, um (default 1)")
+    parser.add_argument("--points-per-plane", type=int, default=4,
+                        help="points touched per plane and pose (default 4)")
+    parser.add_argument("--translation", type=float, default=8.0,
+                        help="poses within +-MM in x, y, z (default 8)")
+    parser.add_argument("--rotation", type=float, default=4.0,
+                        help="poses within +-DEG in phi, theta, psi (default 4)")
+    parser.add_argument("--outliers", type=int, default=0,
+                        help="mis-touched points to inject (default 0)")
+    parser.add_argument("--outlier-um", type=float, default=30.0,
+                        help="how far a mis-touch is off the surface, um (default 30)")
+
+
+def run(args):
+    if args.poses < 1:
+        raise InputError(f"--poses {args.poses}: need at least one pose besides home")
+    if args.points_per_plane < 3:
+        raise InputError(f"--points-per-plane {args.points_per_plane}: a plane needs at least 3")
+    if not args.noise_um >= 0:
+        raise InputError(f"--noise-um {args.noise_um:g}: must be zero or positive")
+    if not (args.translation >= 0 and args.rotation >= 0):
+        raise InputError("--translation and --rotation must be zero or positive")
+    total = (args.poses + 1) * 3 * args.points_per_plane
+    if not 0 <= args.outliers <= total:
+        raise InputError(f"--outliers {args.outliers}: must be between 0 and {total} "
+                         f"(the number of points)")
+    if os.path.exists(args.out) and not os.path.isdir(args.out):
+        raise InputError("exists and is not a folder", file=args.out)
+
+    from ThreePlanesWorkbench.engine.twin import make_twin
+    twin = make_twin(seed=args.seed, noise_um=args.noise_um,
+                     points_per_plane=args.points_per_plane)
+    try:
+        h = twin.calibration_motors(args.poses, args.translation, args.rotation)
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
+    twin.write(args.out, h, outliers=args.outliers, outlier_um=args.outlier_um)
+    print(f"simulate: wrote {args.poses + 1} poses ({total} points, noise {args.noise_um:g} um, "
+          f"{args.outliers} mis-touched) to {args.out}: points.csv motors.csv nominal.json "
+          f"truth.json true_poses.csv")
+    return 0

@@ -1,0 +1,349 @@
+"""A digital twin of the robot on the CMM: a truth that the estimators never see.
+
+The twin is a six-track robot whose TRUE geometry differs from the nominal by
+the paper's magnitudes, standing somewhere on the CMM's table, with three
+non-perpendicular planes machined on its platform, and a CMM that touches a
+few points on each plane with about 1 um of noise. Tests, benchmarks and the
+demo measure it like a real robot and compare what the estimators find with
+the truth.
+
+Independence: the twin's true pose for motor displacements ``h`` comes from
+its own solver (:func:`solve_pose`: scipy's ``least_squares`` on the link
+length equations, pose as translation + rotation vector, numerical
+Jacobian), and its inverse kinematics (:meth:`DigitalTwin.motors_for`) is its
+own closed form. Neither uses ``engine/kinematics.py``, so an error in the
+estimators' kinematics cannot hide in both.
+
+Frames and units (SPEC.md section 1): mm, {m} the CMM's frame, {b} the base
+frame = the platform frame at home (h = 0), {p} the platform frame defined
+by the planes: alpha is z = 0 with outward normal +z, beta contains the x
+axis, gamma passes through the origin. The three planes are the faces of a
+convex corner at the origin of {p} (material on the side where n . x < 0 for
+all three), so every outward normal points away from the other two faces.
+"""
+
+import os
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import least_squares
+from scipy.spatial.transform import Rotation
+
+from ThreePlanesWorkbench.engine.nominal import default_nominal
+from ThreePlanesWorkbench.engine.params import RobotParameters
+from ThreePlanesWorkbench.engine.rotations import (make_transform, matrix_to_pose,
+                                                  pose_to_matrix)
+from ThreePlanesWorkbench.formats.points import PLANE_NAMES, Measurements, PlanePoints
+
+#: Perturbations of the truth from the nominal (1 sigma), after the paper's
+#: Table I: joint positions ~1-2 mm, track directions a few mrad, lengths 0.5 mm.
+JOINT_SIGMA_MM = 1.0
+TRACK_TILT_SIGMA_RAD = 3e-3
+LENGTH_SIGMA_MM = 0.5
+#: Probe points are taken this far (mm) from the corner along each face's edges.
+PATCH_RANGE_MM = (4.0, 25.0)
+#: The planes' design in {p}: beta tilted this much from the xz plane toward +z
+#: (a bevel, not perpendicular to alpha), gamma's normal mostly along +x.
+BETA_TILT_DEG = 15.0
+GAMMA_NORMAL = (0.94, 0.22, 0.26)
+PLANE_DESIGN_SIGMA_DEG = 1.0
+#: Residual (mm) above which the twin's own pose solver is said to have failed.
+SOLVE_TOLERANCE_MM = 1e-10
+
+
+def beta_normal(tilt_rad):
+    """Outward normal of beta in {p} (contains the x axis): ``(0, cos t, sin t)``.
+
+    Its y component is positive so that X = n_beta x n_alpha is +x.
+    """
+    return np.array([0.0, np.cos(tilt_rad), np.sin(tilt_rad)])
+
+
+def corner_edges(normals):
+    """Edge directions of the convex corner, per face: array (3, 2, 3).
+
+    ``edges[k]`` are the two unit directions, from the corner along face k,
+    of its edges with the two other faces; each edge direction ``e`` of faces
+    k and j has ``n . e < 0`` for the third face (it runs along the material).
+    """
+    normals = np.asarray(normals, dtype=float)
+    edges = np.zeros((3, 2, 3))
+    for k in range(3):
+        others = [j for j in range(3) if j != k]
+        for slot, j in enumerate(others):
+            third = 3 - k - j
+            e = np.cross(normals[k], normals[j])
+            e /= np.linalg.norm(e)
+            edges[k, slot] = e if normals[third] @ e < 0 else -e
+    return edges
+
+
+def solve_pose(truth, h, T0=None):
+    """The pose bTp (4, 4) at which the links of ``truth`` close for displacements ``h`` (6,).
+
+    Solves ``|R P_i + t - h_i u_i - B_i| - l_i = 0`` with scipy's
+    ``least_squares`` (translation + rotation vector, 2-point numerical
+    Jacobian) from ``T0`` (default home). Raises ``RuntimeError`` if the
+    links do not close within :data:`SOLVE_TOLERANCE_MM`.
+    """
+    h = np.asarray(h, dtype=float)
+    carriage = truth.B + h[:, None] * truth.u
+
+    def residual(x):
+        R = Rotation.from_rotvec(x[3:]).as_matrix()
+        return np.linalg.norm(truth.P @ R.T + x[:3] - carriage, axis=1) - truth.l
+
+    if T0 is None:
+        x0 = np.zeros(6)
+    else:
+        x0 = np.concatenate([T0[:3, 3], Rotation.from_matrix(T0[:3, :3]).as_rotvec()])
+    sol = least_squares(residual, x0, xtol=1e-15, ftol=1e-15, gtol=1e-15, method="lm")
+    worst = np.max(np.abs(residual(sol.x)))
+    if not worst < SOLVE_TOLERANCE_MM:
+        raise RuntimeError(f"twin: the links do not close for h = {h.tolist()} "
+                           f"(largest residual {worst:.3g} mm)")
+    return make_transform(Rotation.from_rotvec(sol.x[3:]).as_matrix(), sol.x[:3])
+
+
+@dataclass
+class DigitalTwin:
+    """A robot with a known truth on a simulated CMM.
+
+    Attributes
+    ----------
+    nominal : RobotParameters
+        What the user believes (the embedded default unless given).
+    truth : RobotParameters
+        The real geometry; closes at home (|P_i - B_i| = l_i), so h = 0 gives bTp = I.
+    mTb : ndarray (4, 4)
+        The base frame in the CMM frame (mm).
+    plane_normals : ndarray (3, 3)
+        True outward unit normals of alpha, beta, gamma in {p}; all three
+        planes pass through the origin of {p}.
+    noise_um : float
+        Standard deviation (um) of the CMM's error on each coordinate of a point.
+    points_per_plane : int
+        Points the CMM touches on each plane at each pose.
+    rng : numpy.random.Generator
+        Source of the measurement noise and of the random poses.
+    injected_outliers : list
+        ``(pose, plane, index)`` of the mis-touched points of the last :meth:`measure`.
+    """
+
+    nominal: RobotParameters
+    truth: RobotParameters
+    mTb: np.ndarray
+    plane_normals: np.ndarray
+    noise_um: float = 1.0
+    points_per_plane: int = 4
+    rng: np.random.Generator = field(default_factory=np.random.default_rng)
+    seed: int = None
+    injected_outliers: list = field(default_factory=list)
+
+    @property
+    def edges(self):
+        """Edge directions of the corner in {p}, see :func:`corner_edges`."""
+        return corner_edges(self.plane_normals)
+
+    # -- kinematics of the truth (own code, see module docstring) -------------
+    def true_pose(self, h, T0=None):
+        """True bTp for motor displacements ``h`` (6,) -> (4, 4), or (K, 6) -> (K, 4, 4)."""
+        h = np.asarray(h, dtype=float)
+        if h.ndim == 1:
+            return solve_pose(self.truth, h, T0)
+        return np.array([solve_pose(self.truth, row, T0) for row in h])
+
+    def motors_for(self, poses, params=None):
+        """Motor displacements (K, 6) that put ``params`` (default: the nominal) at ``poses``.
+
+        ``poses`` are pose vectors (K, 6) (mm, degrees) or transforms
+        (K, 4, 4). This is what the robot's controller does with the model it
+        has: with the nominal, the robot misses the desired poses by the
+        nominal's errors. The root kept is the one on the home side of each
+        platform joint (SPEC's branch rule). Raises ``ValueError`` if a
+        pose cannot be reached.
+        """
+        h = self._closed_form_ik(poses, self.nominal if params is None else params)
+        if np.any(np.isnan(h)):
+            k, i = np.argwhere(np.isnan(h))[0]
+            raise ValueError(f"twin: pose {k} is out of reach of link {i + 1}")
+        return h
+
+    @staticmethod
+    def _closed_form_ik(poses, params):
+        """Eqn 9 solved for h per link, (K, 6); NaN where a link cannot reach."""
+        T = np.asarray(poses, dtype=float)
+        if T.shape[-1] == 6:
+            T = pose_to_matrix(T)
+        T = T.reshape(-1, 4, 4)
+        joints = np.einsum("kab,ib->kia", T[:, :3, :3], params.P) + T[:, None, :3, 3]
+        d = joints - params.B                                   # (K, 6, 3)
+        along = np.einsum("kia,ia->ki", d, params.u)            # u . d, |u| = 1
+        disc = along ** 2 - np.einsum("kia,kia->ki", d, d) + params.l ** 2
+        disc = np.where(disc < 0, np.nan, disc)
+        side = np.sign(np.einsum("ia,ia->i", params.P - params.B, params.u))
+        return along - side * np.sqrt(disc)
+
+    def random_poses(self, k, translation=8.0, rotation=4.0, rng=None):
+        """``k`` desired poses (k, 6) (mm, degrees), uniform in +-translation / +-rotation.
+
+        Poses the nominal or the true robot could not reach within the strokes
+        are drawn again.
+        """
+        rng = self.rng if rng is None else rng
+        limit = np.array([translation] * 3 + [rotation] * 3, dtype=float)
+        out = np.zeros((0, 6))
+        for _ in range(100):
+            if len(out) >= k:
+                break
+            trial = rng.uniform(-1.0, 1.0, (2 * k, 6)) * limit
+            ok = np.ones(len(trial), dtype=bool)
+            for params in (self.nominal, self.truth):
+                h = self._closed_form_ik(trial, params)
+                if params.stroke is not None:
+                    ok &= np.all((h >= params.stroke[:, 0]) & (h <= params.stroke[:, 1]), axis=1)
+                ok &= np.all(np.isfinite(h), axis=1)
+            out = np.vstack([out, trial[ok]])
+        if len(out) < k:
+            raise ValueError(f"twin: could not draw {k} reachable poses within "
+                             f"+-{translation} mm / +-{rotation} deg")
+        return out[:k]
+
+    def calibration_motors(self, k, translation=8.0, rotation=4.0, rng=None):
+        """Displacements (k + 1, 6) of a calibration campaign: home (zeros) first,
+        then the nominal's displacements for ``k`` random desired poses."""
+        desired = self.random_poses(k, translation, rotation, rng)
+        return np.vstack([np.zeros((1, 6)), self.motors_for(desired)])
+
+    # -- the CMM ----------------------------------------------------------------
+    def measure(self, h_list, outliers=0, outlier_um=30.0, rng=None):
+        """Probe points of the three planes at each displacement row of ``h_list`` (K, 6).
+
+        Pose numbers are 0..K-1 in the order of ``h_list`` (a row of zeros is a
+        home measurement). On each plane ``points_per_plane`` points are drawn
+        uniformly on the face's patch (:data:`PATCH_RANGE_MM` from the corner
+        along both edges), moved to {m} through the true pose and ``mTb``, and
+        given Gaussian noise of ``noise_um`` per coordinate. ``ijk`` is the
+        true outward normal in {m} (the probe's approach is along -ijk).
+
+        ``outliers`` points, chosen at random, are mis-touched: displaced by
+        ``outlier_um`` (random sign) along the normal; they are listed in
+        :attr:`injected_outliers`.
+        """
+        rng = self.rng if rng is None else rng
+        h_list = np.atleast_2d(np.asarray(h_list, dtype=float))
+        edges = self.edges
+        lo, hi = PATCH_RANGE_MM
+        n = self.points_per_plane
+        out = Measurements()
+        mTp_all = self.mTb @ self.true_pose(h_list)
+        for pose, mTp in enumerate(mTp_all):
+            R, t = mTp[:3, :3], mTp[:3, 3]
+            for k, name in enumerate(PLANE_NAMES):
+                s = rng.uniform(lo, hi, (n, 2))
+                local = s[:, :1] * edges[k, 0] + s[:, 1:] * edges[k, 1]   # on the face, {p}
+                xyz = local @ R.T + t + rng.normal(0.0, self.noise_um * 1e-3, (n, 3))
+                ijk = np.tile(R @ self.plane_normals[k], (n, 1))
+                out.add(PlanePoints(pose=pose, label=name, xyz=xyz, ijk=ijk,
+                                    source="twin"))
+        self.injected_outliers = []
+        if outliers:
+            picks = rng.choice(len(h_list) * 3 * n, size=outliers, replace=False)
+            for flat in sorted(picks):
+                plane = out.planes[flat // n]
+                index = int(flat % n)
+                sign = rng.choice([-1.0, 1.0])
+                plane.xyz[index] += sign * outlier_um * 1e-3 * plane.ijk[index]
+                self.injected_outliers.append((plane.pose, plane.label, index))
+        return out
+
+    # -- files --------------------------------------------------------------------
+    def write(self, folder, h_list, outliers=0, outlier_um=30.0):
+        """Write a measurement campaign in the SPEC's files into ``folder``.
+
+        ``points.csv`` (probe points with i,j,k), ``motors.csv``,
+        ``nominal.json``, ``truth.json`` (the true parameters plus keys
+        ``mTb`` (4x4 rows), ``plane_normals`` (in {p}), ``noise_um``, ``seed``)
+        and ``true_poses.csv`` (the true bTp of every pose). Returns the
+        :class:`Measurements` written.
+        """
+        from ThreePlanesWorkbench.formats.csv_points import write_points_csv
+        from ThreePlanesWorkbench.formats.tables import write_motors, write_poses
+
+        h_list = np.atleast_2d(np.asarray(h_list, dtype=float))
+        measurements = self.measure(h_list, outliers=outliers, outlier_um=outlier_um)
+        poses = np.arange(len(h_list))
+        true_poses = matrix_to_pose(self.true_pose(h_list))
+        truth = self.truth.copy()
+        truth.extra.update({"mTb": self.mTb.tolist(),
+                            "plane_normals": self.plane_normals.tolist(),
+                            "noise_um": self.noise_um, "seed": self.seed,
+                            "injected_outliers": [list(o) for o in self.injected_outliers]})
+        os.makedirs(folder, exist_ok=True)
+        write_points_csv(os.path.join(folder, "points.csv"), measurements)
+        write_motors(os.path.join(folder, "motors.csv"), poses, h_list)
+        write_poses(os.path.join(folder, "true_poses.csv"), poses, true_poses)
+        self.nominal.write(os.path.join(folder, "nominal.json"))
+        truth.write(os.path.join(folder, "truth.json"))
+        return measurements
+
+
+def perturbed_truth(nominal, rng, joint_sigma=JOINT_SIGMA_MM, tilt_sigma=TRACK_TILT_SIGMA_RAD,
+                    length_sigma=LENGTH_SIGMA_MM):
+    """A true geometry near ``nominal`` that still closes at home.
+
+    P_i and B_i move by ``joint_sigma`` (mm, per coordinate), u_i tilts by
+    ``tilt_sigma`` (rad, about two axes across it), l_i changes by
+    ``length_sigma`` (mm); then B_i slides along its true track to where the
+    link closes at home, |P_i - B_i| = l_i, on the same side as the nominal.
+    """
+    P = nominal.P + rng.normal(0.0, joint_sigma, (6, 3))
+    B = nominal.B + rng.normal(0.0, joint_sigma, (6, 3))
+    tilt = np.zeros((6, 3))
+    for i in range(6):
+        # A rotation vector perpendicular to u_i tilts it without spinning.
+        w = rng.normal(0.0, tilt_sigma, 3)
+        tilt[i] = w - (w @ nominal.u[i]) * nominal.u[i]
+    u = Rotation.from_rotvec(tilt).apply(nominal.u)
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    l = nominal.l + rng.normal(0.0, length_sigma, 6)
+    d = P - B
+    along = np.einsum("ij,ij->i", d, u)
+    side = np.sign(np.einsum("ij,ij->i", nominal.P - nominal.B, nominal.u))
+    disc = along ** 2 - np.einsum("ij,ij->i", d, d) + l ** 2
+    # Slide B_i by s along u_i: |d - s u|^2 = l^2, root on the nominal's side.
+    s = along - side * np.sqrt(disc)
+    B = B + s[:, None] * u
+    stroke = None if nominal.stroke is None else nominal.stroke.copy()
+    return RobotParameters(P, B, u, l, stroke=stroke)
+
+
+def make_twin(seed=0, noise_um=1.0, points_per_plane=4, nominal=None,
+              joint_sigma=JOINT_SIGMA_MM, tilt_sigma=TRACK_TILT_SIGMA_RAD,
+              length_sigma=LENGTH_SIGMA_MM):
+    """A reproducible :class:`DigitalTwin` from ``seed``.
+
+    ``nominal`` defaults to :func:`~ThreePlanesWorkbench.engine.nominal.default_nominal`;
+    the truth is :func:`perturbed_truth` of it. The CMM frame is anywhere on the
+    table: the base's origin 200-600 mm x 100-500 mm x 50-200 mm in {m},
+    turned by any angle about the CMM's z and tilted by up to ~0.5 deg. The
+    planes' design (:data:`BETA_TILT_DEG`, :data:`GAMMA_NORMAL`) is machined
+    with ~1 deg errors, which the estimators must find.
+    """
+    rng = np.random.default_rng(seed)
+    nominal = default_nominal() if nominal is None else nominal
+    truth = perturbed_truth(nominal, rng, joint_sigma, tilt_sigma, length_sigma)
+    yaw = rng.uniform(-np.pi, np.pi)
+    tilt = rng.normal(0.0, np.radians(0.3), 2)
+    R = Rotation.from_euler("ZYX", [yaw, tilt[0], tilt[1]]).as_matrix()
+    t = rng.uniform([200.0, 100.0, 50.0], [600.0, 500.0, 200.0])
+    beta = np.radians(BETA_TILT_DEG + rng.normal(0.0, PLANE_DESIGN_SIGMA_DEG))
+    gamma = np.asarray(GAMMA_NORMAL) + rng.normal(0.0, np.radians(PLANE_DESIGN_SIGMA_DEG), 3)
+    normals = np.array([[0.0, 0.0, 1.0], beta_normal(beta), gamma / np.linalg.norm(gamma)])
+    return DigitalTwin(nominal=nominal, truth=truth, mTb=make_transform(R, t),
+                       plane_normals=normals, noise_um=float(noise_um),
+                       points_per_plane=int(points_per_plane), rng=rng, seed=seed)
+
+
+__all__ = ["DigitalTwin", "make_twin", "perturbed_truth", "solve_pose", "corner_edges",
+           "beta_normal"]

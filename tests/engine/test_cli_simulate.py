@@ -1,0 +1,48 @@
+"""``simulate`` on the command line: the SPEC's files, and exit 2 with nothing written on bad input."""
+import os
+import subprocess
+import sys
+
+import numpy as np
+
+from ThreePlanesWorkbench.formats.load import read_points
+from ThreePlanesWorkbench.formats.tables import read_motors
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def _run(*args):
+    return subprocess.run([sys.executable, "-m", "ThreePlanesWorkbench", "simulate", *args],
+                          cwd=ROOT, capture_output=True, text=True, timeout=120)
+
+
+def test_simulate_writes_a_campaign(tmp_path):
+    out = tmp_path / "campaign"
+    proc = _run("--out", str(out), "--poses", "3", "--seed", "2", "--outliers", "1")
+    assert proc.returncode == 0, proc.stderr
+    assert "wrote 4 poses" in proc.stdout
+    m = read_points([str(out / "points.csv")]).mapped().require_planes()
+    assert sorted(m.by_pose()) == [0, 1, 2, 3]
+    assert all(len(p.xyz) == 4 and p.ijk is not None for p in m.planes)
+    poses, h = read_motors(str(out / "motors.csv"))
+    assert np.all(h[0] == 0.0) and np.all(np.abs(h[1:]) > 0)
+    # Same seed, same files: the campaign is reproducible.
+    again = tmp_path / "again"
+    assert _run("--out", str(again), "--poses", "3", "--seed", "2", "--outliers", "1").returncode == 0
+    assert (out / "points.csv").read_text() == (again / "points.csv").read_text()
+
+
+def test_simulate_bad_input_exits_2_and_writes_nothing(tmp_path):
+    out = tmp_path / "nothing"
+    for args in (["--poses", "0"], ["--points-per-plane", "2"], ["--noise-um", "-1"],
+                 ["--outliers", "100000"]):
+        proc = _run("--out", str(out), *args)
+        assert proc.returncode == 2, (args, proc.stderr)
+        lines = proc.stderr.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("error: ")
+        assert not out.exists()
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    proc = _run("--out", str(blocker))
+    assert proc.returncode == 2 and str(blocker) in proc.stderr
+    assert blocker.read_text() == "x"
