@@ -1,0 +1,47 @@
+"""``fk --params R.json --motors motors.csv --out poses.csv``: poses of motor displacements.
+
+Newton forward kinematics (analytic Jacobian, batched, from home) of every
+row of the motors CSV (``pose,h1..h6``, mm) into the poses CSV
+(``pose,x,y,z,phi,theta,psi``, mm and degrees, bTp). Displacements that no
+pose closes are bad input: exit 2 naming the motors file's line.
+"""
+
+import numpy as np
+
+from ThreePlanesWorkbench.cli.ik import line_of_pose
+from ThreePlanesWorkbench.engine.kinematics import forward_kinematics
+from ThreePlanesWorkbench.engine.params import RobotParameters
+from ThreePlanesWorkbench.engine.rotations import matrix_to_pose
+from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.formats.tables import read_motors, write_poses
+
+#: Link residual (mm) at which a pose counts as solved.
+TOLERANCE_MM = 1e-9
+MAX_ITERATIONS = 50
+
+
+def add_arguments(parser):
+    parser.add_argument("--params", required=True, metavar="R.json",
+                        help="robot parameters (SPEC JSON)")
+    parser.add_argument("--motors", required=True, metavar="MOTORS.csv",
+                        help="pose,h1,...,h6 (mm from home)")
+    parser.add_argument("--out", required=True, metavar="POSES.csv",
+                        help="output: pose,x,y,z,phi,theta,psi (mm, deg)")
+
+
+def run(args):
+    params = RobotParameters.read(args.params)
+    poses, h = read_motors(args.motors)
+    T, info = forward_kinematics(params, h, tol=TOLERANCE_MM, max_iter=MAX_ITERATIONS,
+                                 full_output=True)
+    failed = np.flatnonzero(~info["converged"])
+    if failed.size:
+        k = int(failed[0])
+        pose = int(poses[k])
+        more = f" ({failed.size} such rows)" if failed.size > 1 else ""
+        raise InputError(f"pose {pose}: no platform pose closes all six links at these "
+                         f"displacements (Newton from home stopped at a link residual of "
+                         f"{info['residual'][k]:.3g} mm){more}", file=args.motors,
+                         line=line_of_pose(args.motors, pose))
+    write_poses(args.out, poses, matrix_to_pose(T))
+    return 0

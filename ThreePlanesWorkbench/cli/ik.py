@@ -1,0 +1,73 @@
+"""``ik --params R.json --poses poses.csv --out motors.csv``: motor displacements of poses.
+
+Closed-form inverse kinematics (paper eqn 9, SPEC.md branch rule) of every
+pose of the poses CSV (``pose,x,y,z,phi,theta,psi``, mm and degrees) into the
+motors CSV (``pose,h1..h6``, mm). An unreachable pose is bad input: exit 2
+naming the poses file's line and the link. Displacements outside a stroke
+given in the parameters are written but warned about.
+"""
+
+import csv
+
+import numpy as np
+
+from ThreePlanesWorkbench.engine.kinematics import (UnreachablePoseError, inverse_kinematics,
+                                                    within_stroke)
+from ThreePlanesWorkbench.engine.params import RobotParameters
+from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
+from ThreePlanesWorkbench.errors import InputError, warn
+from ThreePlanesWorkbench.formats.tables import read_poses, write_motors
+
+
+def add_arguments(parser):
+    parser.add_argument("--params", required=True, metavar="R.json",
+                        help="robot parameters (SPEC JSON)")
+    parser.add_argument("--poses", required=True, metavar="POSES.csv",
+                        help="pose,x,y,z,phi,theta,psi (mm, deg): bTp of each pose")
+    parser.add_argument("--out", required=True, metavar="MOTORS.csv",
+                        help="output: pose,h1,...,h6 (mm from home)")
+
+
+def line_of_pose(path, pose):
+    """1-based line of the data row of ``pose`` in a table CSV, or None.
+
+    The table readers reject duplicate pose numbers, so the row is unique.
+    """
+    try:
+        with open(path, encoding="utf-8-sig", newline="") as f:
+            rows = [(n, row) for n, row in enumerate(csv.reader(f), start=1)
+                    if row and any(c.strip() for c in row)
+                    and not row[0].lstrip().startswith("#")]
+    except OSError:
+        return None
+    if not rows:
+        return None
+    names = [h.strip().lower() for h in rows[0][1]]
+    column = names.index("pose") if "pose" in names else 0
+    for n, row in rows[1:]:
+        try:
+            if len(row) > column and int(row[column].strip()) == pose:
+                return n
+        except ValueError:
+            continue
+    return None
+
+
+def run(args):
+    params = RobotParameters.read(args.params)
+    poses, vectors = read_poses(args.poses)
+    try:
+        h = inverse_kinematics(params, pose_to_matrix(vectors))
+    except UnreachablePoseError as exc:
+        pose = int(poses[exc.pose_index])
+        raise InputError(f"pose {pose} is unreachable: link {exc.link} cannot reach it "
+                         f"(its platform joint is {exc.shortfall:.4g} mm beyond the link "
+                         f"length from its track)", file=args.poses,
+                         line=line_of_pose(args.poses, pose)) from None
+    inside = within_stroke(params, h)
+    for k, j in np.argwhere(~inside):
+        warn(f"pose {int(poses[k])}: link {j + 1} needs h = {h[k, j]:.4f} mm, outside its "
+             f"stroke [{params.stroke[j, 0]:g}, {params.stroke[j, 1]:g}] mm",
+             file=args.poses, line=line_of_pose(args.poses, int(poses[k])))
+    write_motors(args.out, poses, h)
+    return 0

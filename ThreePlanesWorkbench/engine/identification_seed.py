@@ -1,0 +1,162 @@
+"""The paper's identification (section IV.A), implemented faithfully: ``--method seed``.
+
+For each link i separately, eqn (9) is written for every measured pose k,
+
+    f_k = (bTp(k).P_i - h_ki u_i - B_i)^2 - l_i^2   (mm^2),
+
+and the nine free parameters ``Px Py Pz Bx By Bz a b l`` of the link are
+estimated by nonlinear least squares on sum_k f_k^2, starting from the
+nominal values; the third track component comes from eqn (7),
+``c = s sqrt(1 - a^2 - b^2)`` with ``s`` the sign of the nominal's c. The
+measured poses bTp(k) are taken as exact (the home pose included), and each
+link is fitted on its own: the two simplifications that the project's full
+method (``identification_full``) removes.
+
+The parametrisation needs |c| away from 0, i.e. tracks not perpendicular to
+Z_b (true of the paper's robot and the embedded default, whose tracks are
+parallel to Z_b).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from ThreePlanesWorkbench.engine.params import LINKS, RobotParameters
+from ThreePlanesWorkbench.errors import InputError
+
+#: Free parameters of one link, in the order of the per-link vector.
+SEED_PARAMETER_NAMES = ("Px", "Py", "Pz", "Bx", "By", "Bz", "a", "b", "l")
+FREE_PER_LINK = len(SEED_PARAMETER_NAMES)
+#: |c| of a nominal track below this cannot be parametrised by (a, b).
+MIN_TRACK_C = 0.2
+
+
+@dataclass
+class SeedLinkFit:
+    """Outcome of one link's least squares.
+
+    ``ssr`` is the sum of squared eqn-9 residuals (mm^4); ``rms`` their RMS
+    (mm^2); ``rank`` and ``condition`` describe the column-scaled 9-column
+    Jacobian at the solution; ``nfev`` counts residual evaluations.
+    """
+
+    link: int
+    ssr: float
+    rms: float
+    rank: int
+    condition: float
+    nfev: int
+    success: bool
+    message: str
+
+
+@dataclass
+class SeedResult:
+    """The identified parameters and what the seed method knows of their quality.
+
+    ``std`` (60,) follows the vector order of ``RobotParameters.to_vector``;
+    it is sigma^2 (J^T J)^-1 of each link's own fit, sigma^2 = SSR/(m - 9),
+    propagated to u through eqn (7): the uncertainty under the seed
+    method's model (poses exact, eqn-9 residuals of equal variance).
+    ``residuals`` (K, 6) are the eqn-9 residuals at the solution (mm^2).
+    """
+
+    params: RobotParameters
+    std: np.ndarray
+    links: list
+    residuals: np.ndarray
+
+
+def _unpack(x, sign):
+    P, B, (a, b), l = x[0:3], x[3:6], x[6:8], x[8]
+    c = sign * np.sqrt(max(1.0 - a * a - b * b, 0.0))
+    return P, B, np.array([a, b, c]), l
+
+
+def _residuals(x, sign, R, t, h):
+    P, B, u, l = _unpack(x, sign)
+    v = R @ P + t - h[:, None] * u - B
+    return np.einsum("kj,kj->k", v, v) - l * l
+
+
+def _jacobian(x, sign, R, t, h):
+    P, B, u, l = _unpack(x, sign)
+    v = R @ P + t - h[:, None] * u - B
+    c = u[2] if abs(u[2]) > 1e-12 else sign * 1e-12
+    du = np.array([[1.0, 0.0, -x[6] / c], [0.0, 1.0, -x[7] / c]])  # d(u)/d(a, b)
+    J = np.empty((len(h), FREE_PER_LINK))
+    J[:, 0:3] = 2.0 * np.einsum("kj,kjm->km", v, R)
+    J[:, 3:6] = -2.0 * v
+    J[:, 6:8] = -2.0 * h[:, None] * (v @ du.T)
+    J[:, 8] = -2.0 * l
+    return J
+
+
+def identify_seed(nominal, poses, h, progress=None):
+    """Fit every link by the paper's method.
+
+    Parameters
+    ----------
+    nominal : RobotParameters
+        Start values (and the sign of each track's c).
+    poses : ndarray (K, 4, 4)
+        Measured bTp(k), the home pose(s) included (bTp = I, h = 0).
+    h : ndarray (K, 6)
+        Motor displacements of the same poses, mm.
+    progress : callable(fraction, message), optional
+        Called before each link; it may raise to cancel.
+
+    Raises :class:`InputError` when there are fewer poses than free parameters
+    per link or a nominal track is too far from Z_b for eqn (7).
+    """
+    poses = np.asarray(poses, dtype=float)
+    h = np.asarray(h, dtype=float)
+    K = len(h)
+    if K <= FREE_PER_LINK:
+        raise InputError(f"the paper's method needs more than {FREE_PER_LINK} measured poses "
+                         f"(home included) to fit the {FREE_PER_LINK} parameters of a link; "
+                         f"got {K}")
+    R, t = poses[:, :3, :3], poses[:, :3, 3]
+    u_nominal = nominal.u / np.linalg.norm(nominal.u, axis=1)[:, None]
+    P, B, u, l = nominal.P.copy(), nominal.B.copy(), u_nominal.copy(), nominal.l.copy()
+    std = np.full((LINKS, 10), np.nan)
+    residuals = np.empty((K, LINKS))
+    fits = []
+    for i in range(LINKS):
+        if progress is not None:
+            progress(i / LINKS, f"paper's method: link {i + 1} of {LINKS}")
+        sign = np.sign(u_nominal[i, 2])
+        if abs(u_nominal[i, 2]) < MIN_TRACK_C:
+            raise InputError(f"link {i + 1}: the nominal track direction is too far from Z_b "
+                             f"(|c| = {abs(u_nominal[i, 2]):.3f}) for the paper's (a, b) "
+                             f"parametrisation with c from eqn (7)")
+        x0 = np.concatenate([nominal.P[i], nominal.B[i], u_nominal[i, :2], [nominal.l[i]]])
+        args = (sign, R, t, h[:, i])
+        sol = least_squares(_residuals, x0, jac=_jacobian, args=args, method="lm",
+                            x_scale="jac", xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=2000)
+        Pi, Bi, ui, li = _unpack(sol.x, sign)
+        P[i], B[i], u[i], l[i] = Pi, Bi, ui, li
+        r = sol.fun
+        residuals[:, i] = r
+        J = _jacobian(sol.x, sign, *args[1:])
+        ssr = float(r @ r)
+        scale = np.linalg.norm(J, axis=0)
+        scale[scale == 0] = 1.0
+        s = np.linalg.svd(J / scale, compute_uv=False)
+        rank = int(np.sum(s > s[0] * 1e-10))
+        cov = ssr / (K - FREE_PER_LINK) * np.linalg.pinv(J.T @ J)
+        du = np.array([[1.0, 0.0], [0.0, 1.0], [-ui[0] / ui[2], -ui[1] / ui[2]]])
+        cov_u = du @ cov[6:8, 6:8] @ du.T
+        std[i] = np.sqrt(np.concatenate([np.diag(cov)[0:6], np.diag(cov_u), [cov[8, 8]]]))
+        fits.append(SeedLinkFit(link=i + 1, ssr=ssr, rms=float(np.sqrt(ssr / K)), rank=rank,
+                                condition=float(s[0] / s[-1]) if s[-1] > 0 else np.inf,
+                                nfev=int(sol.nfev), success=bool(sol.success),
+                                message=str(sol.message)))
+    if progress is not None:
+        progress(1.0, "paper's method: done")
+    params = RobotParameters(P, B, u, l, stroke=nominal.stroke, extra={})
+    return SeedResult(params=params, std=std.ravel(), links=fits, residuals=residuals)
+
+
+__all__ = ["identify_seed", "SeedResult", "SeedLinkFit", "SEED_PARAMETER_NAMES"]

@@ -1,0 +1,131 @@
+"""Verification of a calibration (paper section IV.B, Table II).
+
+For a list of desired poses, the motor displacements come from the inverse
+kinematics of the parameters under test (nominal before calibration,
+identified after); the robot is driven there and the poses it reaches are
+measured (CMM and eqn 6, or a digital twin's truth). The pose errors are
+``reached - desired`` per pose-vector component: x, y, z in micrometres and
+phi, theta, psi in arc-minutes (SPEC.md RPY convention), summarised by RMS,
+maximum absolute value and 3-sigma.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ThreePlanesWorkbench.engine.kinematics import inverse_kinematics
+from ThreePlanesWorkbench.engine.rotations import matrix_to_pose, pose_to_matrix
+
+COMPONENTS = ("x", "y", "z", "phi", "theta", "psi")
+UNITS = ("um", "um", "um", "'", "'", "'")
+#: Factors from (mm, deg) pose-vector differences to (um, arc-minutes).
+REPORT_SCALE = np.array([1000.0, 1000.0, 1000.0, 60.0, 60.0, 60.0])
+
+
+def _as_pose_vectors(poses):
+    poses = np.asarray(poses, dtype=float)
+    if poses.shape[-2:] == (4, 4):
+        return matrix_to_pose(poses)
+    if poses.shape[-1] != 6:
+        raise ValueError(f"poses must be (..., 6) vectors or (..., 4, 4) transforms, "
+                         f"not {poses.shape}")
+    return poses
+
+
+def pose_errors(desired, reached):
+    """``reached - desired`` (..., 6): x, y, z in um and phi, theta, psi in arc-minutes.
+
+    Both arguments are pose vectors (mm, deg) or bTp transforms. Angle
+    differences are wrapped into (-180, 180] deg before scaling.
+    """
+    diff = _as_pose_vectors(reached) - _as_pose_vectors(desired)
+    diff[..., 3:] = (diff[..., 3:] + 180.0) % 360.0 - 180.0
+    return diff * REPORT_SCALE
+
+
+def error_statistics(errors):
+    """Per-component summary of pose errors (K, 6) in (um, arc-minutes).
+
+    Returns a dict of (6,) arrays: ``rms``, ``max`` (largest absolute
+    value), ``mean`` and ``three_sigma`` (3 x sample standard deviation about
+    the mean, ddof = 1; NaN for one pose), plus ``count``.
+    """
+    errors = np.asarray(errors, dtype=float).reshape(-1, 6)
+    k = len(errors)
+    return {"count": k,
+            "rms": np.sqrt(np.mean(errors ** 2, axis=0)),
+            "max": np.max(np.abs(errors), axis=0),
+            "mean": np.mean(errors, axis=0),
+            "three_sigma": 3.0 * np.std(errors, axis=0, ddof=1) if k > 1 else np.full(6, np.nan)}
+
+
+@dataclass
+class Verification:
+    """One verification run: the displacements sent and the errors found.
+
+    ``desired``, ``reached`` (K, 6) pose vectors (mm, deg); ``h`` (K, 6) mm;
+    ``errors`` (K, 6) in (um, arc-minutes); ``statistics`` from
+    :func:`error_statistics`.
+    """
+
+    desired: np.ndarray
+    h: np.ndarray
+    reached: np.ndarray
+    errors: np.ndarray
+    statistics: dict
+
+
+def displacements_for(params, desired):
+    """Motor displacements (K, 6) that ``params`` predicts for the desired poses.
+
+    Raises :class:`~ThreePlanesWorkbench.engine.kinematics.UnreachablePoseError`.
+    """
+    return inverse_kinematics(params, pose_to_matrix(_as_pose_vectors(desired)))
+
+
+def verify(params, desired, measure):
+    """Run the paper's verification: IK of ``params``, move, measure, compare.
+
+    ``measure`` is a callable taking displacements (K, 6) and returning the
+    reached poses (K, 6 pose vectors or K, 4, 4 bTp): a real robot and CMM
+    session, or a digital twin.
+    """
+    desired = _as_pose_vectors(desired)
+    h = displacements_for(params, desired)
+    reached = _as_pose_vectors(measure(h))
+    errors = pose_errors(desired, reached)
+    return Verification(desired=desired, h=h, reached=reached, errors=errors,
+                        statistics=error_statistics(errors))
+
+
+def comparison_table(before, after, statistic="rms"):
+    """Text table in the style of the paper's Table II.
+
+    ``before`` and ``after`` are statistics dicts (:func:`error_statistics`)
+    or :class:`Verification` results; ``statistic`` is ``rms``, ``max`` or
+    ``three_sigma``.
+    """
+    rows = []
+    for label, stats in (("before", before), ("after", after)):
+        stats = stats.statistics if isinstance(stats, Verification) else stats
+        rows.append(np.asarray(stats[statistic]))
+    title = {"rms": "root-mean-square", "max": "maximum", "three_sigma": "3-sigma"}[statistic]
+    lines = [f"Pose errors, {title} (um, arc-minutes)",
+             f"{'pose variable':<14}{'pre-calibration':>18}{'post-calibration':>18}{'ratio':>9}"]
+    for j, (name, unit) in enumerate(zip(COMPONENTS, UNITS)):
+        ratio = rows[0][j] / rows[1][j] if rows[1][j] > 0 else np.inf
+        lines.append(f"{name + ' (' + unit + ')':<14}{rows[0][j]:>18.4f}{rows[1][j]:>18.4f}"
+                     f"{ratio:>9.1f}")
+    return "\n".join(lines) + "\n"
+
+
+def summary_dict(stats):
+    """JSON-ready form of :func:`error_statistics` (component names as keys)."""
+    out = {"count": int(stats["count"]), "units": dict(zip(COMPONENTS, UNITS))}
+    for key in ("rms", "max", "mean", "three_sigma"):
+        out[key] = {c: float(v) for c, v in zip(COMPONENTS, stats[key])}
+    return out
+
+
+__all__ = ["pose_errors", "error_statistics", "Verification", "displacements_for", "verify",
+           "comparison_table", "summary_dict", "COMPONENTS", "UNITS"]

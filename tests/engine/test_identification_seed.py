@@ -1,0 +1,69 @@
+"""The paper's per-link identification (eqn 9, nine parameters, c from eqn 7)."""
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from ThreePlanesWorkbench.engine.identification_seed import identify_seed
+from ThreePlanesWorkbench.engine.kinematics import inverse_kinematics
+from ThreePlanesWorkbench.engine.nominal import default_nominal
+from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
+from ThreePlanesWorkbench.errors import InputError
+from tests.engine.test_kinematics import random_poses, skewed_robot
+
+
+def campaign(truth, count=20, seed=11):
+    poses = np.vstack([np.zeros(6), random_poses(count, seed=seed)])
+    T = pose_to_matrix(poses)
+    return T, inverse_kinematics(truth, T)
+
+
+def test_exact_poses_recover_the_truth():
+    truth = skewed_robot()
+    T, h = campaign(truth)
+    result = identify_seed(default_nominal(), T, h)
+    # Exact data, 21 equations for 9 unknowns per link: the truth to rounding.
+    assert np.allclose(result.params.to_vector(), truth.to_vector(), atol=1e-9)
+    assert np.allclose(np.linalg.norm(result.params.u, axis=1), 1.0)  # eqn 7
+    assert all(fit.rank == 9 and fit.success for fit in result.links)
+    assert np.max(np.abs(result.residuals)) < 1e-9
+
+
+def test_noisy_poses_error_matches_reported_std():
+    """Pose noise of 1 um / 20 urad: the errors stay within a few reported sigmas."""
+    truth = skewed_robot()
+    T, h = campaign(truth, count=40, seed=12)
+    rng = np.random.default_rng(5)
+    noisy = T.copy()
+    noisy[1:, :3, 3] += rng.normal(0, 1e-3, (40, 3))
+    noisy[1:, :3, :3] = Rotation.from_rotvec(rng.normal(0, 2e-5, (40, 3))).as_matrix() \
+        @ noisy[1:, :3, :3]
+    result = identify_seed(default_nominal(), noisy, h)
+    z = (result.params.to_vector() - truth.to_vector()) / result.std
+    # uz is determined by ux, uy (eqn 7); it is in z too. 60 normalised errors
+    # of unit variance: all below 5 sigma, their RMS between 0.3 and 3.
+    assert np.all(np.isfinite(z))
+    assert np.max(np.abs(z)) < 5.0
+    assert 0.3 < np.sqrt(np.mean(z ** 2)) < 3.0
+
+
+def test_progress_is_reported_and_may_cancel():
+    truth = skewed_robot()
+    T, h = campaign(truth)
+    seen = []
+    identify_seed(default_nominal(), T, h, progress=lambda f, m: seen.append(f))
+    assert seen[0] == 0.0 and seen[-1] == 1.0 and len(seen) == 7
+
+    class Cancel(Exception):
+        pass
+
+    def cancel(fraction, message):
+        if fraction > 0.4:
+            raise Cancel(message)
+    with pytest.raises(Cancel, match="link 4 of 6"):
+        identify_seed(default_nominal(), T, h, progress=cancel)
+
+
+def test_too_few_poses_is_refused():
+    T, h = campaign(skewed_robot(), count=8)
+    with pytest.raises(InputError, match="more than 9 measured poses"):
+        identify_seed(default_nominal(), T, h)
