@@ -1,0 +1,104 @@
+"""Per-pose error plots in the layout of the paper's Figures 4-10 (matplotlib, Agg).
+
+Errors are ``(K, 6)`` arrays, measured minus desired pose, ``x, y, z`` in mm
+and ``phi, theta, psi`` in degrees; the plots show micrometres and
+arc-minutes against the verification pose number.
+
+- Fig. 4 / 5: position errors along x, y, z before / after calibration
+- Fig. 6 / 7: angle errors phi, theta, psi before / after
+- Fig. 8 / 9 / 10: x, y and phi, before and after on one plot
+"""
+
+import os
+import tempfile
+
+import matplotlib
+
+matplotlib.use("Agg")  # no display: reports are written headless
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ThreePlanesWorkbench.report.tables import (POSE_VARIABLES, REPORT_UNITS,  # noqa: E402
+                                                to_report_units)
+
+#: (file name, title, variable indices, which error sets)
+FIGURES = (
+    ("fig04_position_before.png", "Fig. 4  Position errors before calibration", (0, 1, 2),
+     ("before",)),
+    ("fig05_position_after.png", "Fig. 5  Position errors after calibration", (0, 1, 2),
+     ("after",)),
+    ("fig06_angles_before.png", "Fig. 6  Angle errors before calibration", (3, 4, 5),
+     ("before",)),
+    ("fig07_angles_after.png", "Fig. 7  Angle errors after calibration", (3, 4, 5),
+     ("after",)),
+    ("fig08_x_before_after.png", "Fig. 8  Errors along X before and after calibration", (0,),
+     ("before", "after")),
+    ("fig09_y_before_after.png", "Fig. 9  Errors along Y before and after calibration", (1,),
+     ("before", "after")),
+    ("fig10_phi_before_after.png", "Fig. 10  Errors of phi before and after calibration", (3,),
+     ("before", "after")),
+)
+
+_MARKERS = {"x": "o", "y": "s", "z": "^", "phi": "o", "theta": "s", "psi": "^"}
+_STYLE = {"before": dict(color="tab:red", linestyle="--"),
+          "after": dict(color="tab:blue", linestyle="-")}
+
+
+def plot_pose_errors(errors_before, errors_after, folder, pose_numbers=None, dpi=100):
+    """Write the seven figures as PNG files into ``folder``; return ``{file name: path}``.
+
+    ``pose_numbers`` label the x axis (1..K by default). Each file is written
+    atomically (a temporary file renamed), so a failed run leaves no broken PNG.
+    """
+    written = {}
+    for spec in FIGURES:
+        fig = make_figure(spec, errors_before, errors_after, pose_numbers, dpi)
+        path = os.path.join(folder, spec[0])
+        try:
+            _save_atomic(fig, path)
+        finally:
+            plt.close(fig)
+        written[spec[0]] = path
+    return written
+
+
+def make_figure(spec, errors_before, errors_after, pose_numbers=None, dpi=100):
+    """The matplotlib Figure of one entry of :data:`FIGURES` (the caller closes it)."""
+    name, title, columns, which = spec
+    before = to_report_units(errors_before).reshape(-1, 6)
+    after = to_report_units(errors_after).reshape(-1, 6)
+    if before.shape != after.shape:
+        raise ValueError(f"before {before.shape} and after {after.shape} errors differ in shape")
+    poses = np.arange(1, before.shape[0] + 1) if pose_numbers is None else np.asarray(
+        pose_numbers)
+    sets = {"before": before, "after": after}
+    fig, ax = plt.subplots(figsize=(6.4, 3.6), dpi=dpi)
+    for label in which:
+        for c in columns:
+            variable = POSE_VARIABLES[c]
+            style = dict(_STYLE[label]) if len(which) > 1 else {"linestyle": "-"}
+            text = f"{variable} {label}" if len(which) > 1 else variable
+            ax.plot(poses, sets[label][:, c], marker=_MARKERS[variable], markersize=4,
+                    linewidth=1, label=text, **style)
+    unit = REPORT_UNITS[columns[0]]
+    ax.axhline(0.0, color="0.6", linewidth=0.8)
+    ax.set_xlabel("verification pose")
+    ax.set_ylabel("error (um)" if unit == "um" else "error (arc-minutes)")
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, loc="best")
+    fig.tight_layout()
+    return fig
+
+
+def _save_atomic(fig, path):
+    folder = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".png", dir=folder)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, format="png")
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise

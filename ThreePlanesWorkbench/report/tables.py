@@ -1,0 +1,125 @@
+"""The paper's two tables (Ji, Sun, Yu, section V) from a calibration, as rows and as text.
+
+- Table I: per link, the ten parameters ``Px Py Pz Bx By Bz ux uy uz l``,
+  nominal against identified (mm; u unitless), with the standard deviation
+  and, when the truth is known (a digital twin), the true value.
+- Table II: the RMS of the pose errors before and after calibration, per
+  pose variable: x, y, z in micrometres and phi, theta, psi in arc-minutes.
+
+Pose errors come in as ``(K, 6)`` arrays ``x, y, z`` (mm) and
+``phi, theta, psi`` (degrees), measured minus desired; this module only
+converts units and summarises, it computes no kinematics.
+"""
+
+import numpy as np
+
+from ThreePlanesWorkbench.engine.params import LINK_PARAMETER_NAMES, LINKS
+
+POSE_VARIABLES = ("x", "y", "z", "phi", "theta", "psi")
+#: Factors from (mm, deg) to the report units (um, arc-minutes).
+REPORT_SCALE = np.array([1000.0, 1000.0, 1000.0, 60.0, 60.0, 60.0])
+REPORT_UNITS = ("um", "um", "um", "'", "'", "'")
+
+
+def to_report_units(errors):
+    """Pose errors ``(..., 6)`` in mm/deg -> micrometres / arc-minutes."""
+    return np.asarray(errors, dtype=float) * REPORT_SCALE
+
+
+def rms(errors):
+    """Root mean square over poses of ``(K, 6)`` errors, per variable (same units)."""
+    errors = np.asarray(errors, dtype=float).reshape(-1, 6)
+    if errors.shape[0] == 0:
+        raise ValueError("no pose errors to summarise")
+    return np.sqrt(np.mean(errors ** 2, axis=0))
+
+
+def table_one_rows(nominal, identified, std=None, truth=None, links=None):
+    """Rows ``(link, name, nominal, identified, std|None, truth|None)`` of Table I.
+
+    ``nominal``, ``identified``, ``truth``: RobotParameters; ``std``: the 60
+    standard deviations in :meth:`RobotParameters.to_vector` order. ``links``
+    are 1-based link numbers (all six by default).
+    """
+    nominal_v = nominal.to_vector().reshape(LINKS, 10)
+    identified_v = identified.to_vector().reshape(LINKS, 10)
+    std_v = None if std is None else np.asarray(std, dtype=float).reshape(LINKS, 10)
+    truth_v = None if truth is None else truth.to_vector().reshape(LINKS, 10)
+    rows = []
+    for link in links or range(1, LINKS + 1):
+        i = link - 1
+        for k, name in enumerate(LINK_PARAMETER_NAMES):
+            rows.append((link, name, float(nominal_v[i, k]), float(identified_v[i, k]),
+                         None if std_v is None else float(std_v[i, k]),
+                         None if truth_v is None else float(truth_v[i, k])))
+    return rows
+
+
+def table_one_header(with_std, with_truth):
+    header = ["link", "parameter", "nominal", "identified"]
+    if with_std:
+        header.append("std")
+    if with_truth:
+        header += ["truth", "identified - truth"]
+    return header
+
+
+def table_one_cells(rows):
+    """Table I as strings (header first): mm to 4 decimals, std and truth errors to 1e-5 mm."""
+    with_std = any(r[4] is not None for r in rows)
+    with_truth = any(r[5] is not None for r in rows)
+    out = [table_one_header(with_std, with_truth)]
+    for link, name, nom, ident, sd, true in rows:
+        cells = [str(link), _symbol(name, link), f"{nom:.4f}", f"{ident:.4f}"]
+        if with_std:
+            cells.append("" if sd is None else f"{sd:.5f}")
+        if with_truth:
+            cells += ["" if true is None else f"{true:.4f}",
+                      "" if true is None else f"{ident - true:+.5f}"]
+        out.append(cells)
+    return out
+
+
+def table_two_rows(errors_before, errors_after):
+    """Rows ``(variable, unit, rms_before, rms_after)`` of Table II (um, arc-minutes)."""
+    before = rms(to_report_units(errors_before))
+    after = rms(to_report_units(errors_after))
+    return [(name, unit, float(b), float(a))
+            for name, unit, b, a in zip(POSE_VARIABLES, REPORT_UNITS, before, after)]
+
+
+def table_two_cells(rows):
+    out = [["pose variable", "unit", "pre-calibration", "post-calibration"]]
+    out += [[name, unit, f"{b:.4f}", f"{a:.4f}"] for name, unit, b, a in rows]
+    return out
+
+
+def format_text_table(cells, title=None):
+    """A plain-text table with aligned columns (numbers right-aligned)."""
+    widths = [max(len(row[c]) for row in cells) for c in range(len(cells[0]))]
+
+    def line(row):
+        parts = []
+        for c, text in enumerate(row):
+            numeric = _is_number(text)
+            parts.append(text.rjust(widths[c]) if numeric else text.ljust(widths[c]))
+        return "  ".join(parts).rstrip()
+
+    lines = [title] if title else []
+    lines.append(line(cells[0]))
+    lines.append("  ".join("-" * w for w in widths))
+    lines += [line(row) for row in cells[1:]]
+    return "\n".join(lines)
+
+
+def _symbol(name, link):
+    """``Px`` -> ``P4x``, ``ux`` -> ``u4x``, ``l`` -> ``l4`` (the paper's notation)."""
+    return f"{name[0]}{link}{name[1:]}"
+
+
+def _is_number(text):
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
