@@ -1,0 +1,277 @@
+"""The platform frame from three planes, and relative poses (paper eqns 5 and 6).
+
+SPEC.md section 1: origin = the common point of the planes alpha, beta, gamma;
+X = direction of n_beta x n_alpha; Z = n_alpha; Y = Z x X. The normals are
+outward unit normals in the CMM frame {m}; the planes need not be
+perpendicular nor physically touch. ``mTp`` maps {p} coordinates to {m}.
+
+Relative poses: bTp(k) = inverse(mTp(home)) . mTp(k), with the home frame the
+rotation mean (scipy's ``Rotation.mean``, the chordal L2 mean of the
+quaternions) and the arithmetic mean origin of every home measurement.
+"""
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from ThreePlanesWorkbench.engine.planes import PlaneFit, PointSetError, fit_planes
+from ThreePlanesWorkbench.engine.rotations import invert_transform, make_transform
+from ThreePlanesWorkbench.errors import InputError, warn
+from ThreePlanesWorkbench.formats.points import PLANE_NAMES
+
+#: Two planes at less than this angle (deg) are too close to parallel to intersect reliably.
+MIN_PLANE_ANGLE_DEG = 1.0
+#: gamma's normal less than this (deg) out of the plane of n_alpha, n_beta: the
+#: three normals are (nearly) coplanar and the planes meet in no single point.
+MIN_OUT_OF_PLANE_DEG = 1.0
+#: Warn when the normals matrix's condition number exceeds this: the origin's
+#: error is then up to that many times the planes' position errors (1 for an
+#: orthogonal corner).
+CONDITION_WARNING = 10.0
+
+
+class DegenerateFrameError(InputError):
+    """Three planes that define no frame; ``index`` is the flat index of the first bad triple."""
+
+    def __init__(self, message, index=0):
+        super().__init__(message)
+        self.index = index
+
+
+def frame_geometry(n_a, n_b, n_g):
+    """Angles and conditioning of plane triples (vectorised over leading axes).
+
+    Returns a dict of arrays: ``angle_ab``, ``angle_ag``, ``angle_bg`` (the
+    angles between the planes, deg, in [0, 90]), ``out_of_plane`` (angle of
+    n_gamma out of the plane spanned by n_alpha and n_beta, deg, in [0, 90])
+    and ``condition`` (2-norm condition number of the matrix of the normals).
+    """
+    n_a, n_b, n_g = (np.asarray(v, dtype=float) for v in (n_a, n_b, n_g))
+
+    def plane_angle(u, v):
+        c = np.abs(np.einsum("...i,...i->...", u, v))
+        s = np.linalg.norm(np.cross(u, v), axis=-1)
+        return np.degrees(np.arctan2(s, c))
+
+    ab = np.cross(n_a, n_b)
+    ab_norm = np.linalg.norm(ab, axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        sin_out = np.abs(np.einsum("...i,...i->...", ab, n_g)) / ab_norm
+    out_of_plane = np.degrees(np.arcsin(np.clip(np.nan_to_num(sin_out), 0.0, 1.0)))
+    N = np.stack([n_a, n_b, n_g], axis=-2)
+    s = np.linalg.svd(N, compute_uv=False)
+    with np.errstate(divide="ignore"):
+        condition = s[..., 0] / s[..., 2]
+    return {"angle_ab": plane_angle(n_a, n_b), "angle_ag": plane_angle(n_a, n_g),
+            "angle_bg": plane_angle(n_b, n_g), "out_of_plane": out_of_plane,
+            "condition": condition}
+
+
+def check_frame_geometry(n_a, n_b, n_g, warn_condition=True, where=None):
+    """Raise :class:`DegenerateFrameError` for degenerate triples; warn when ill-conditioned.
+
+    ``where`` (callable index -> str) names a triple in messages (e.g. its pose).
+    Returns the :func:`frame_geometry` dict.
+    """
+    geo = frame_geometry(n_a, n_b, n_g)
+    name = where or (lambda k: f"plane triple {k}" if np.ndim(geo["condition"]) else "the planes")
+    pairs = (("alpha", "beta", "angle_ab"), ("alpha", "gamma", "angle_ag"),
+             ("beta", "gamma", "angle_bg"))
+    for p, q, key in pairs:
+        bad = np.atleast_1d(geo[key] < MIN_PLANE_ANGLE_DEG)
+        if bad.any():
+            k = int(np.argmax(bad))
+            raise DegenerateFrameError(
+                f"{name(k)}: planes {p} and {q} are nearly parallel ({_angles_text(geo, k)}; "
+                f"at least {MIN_PLANE_ANGLE_DEG:g} deg needed)", k)
+    bad = np.atleast_1d(geo["out_of_plane"] < MIN_OUT_OF_PLANE_DEG)
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise DegenerateFrameError(
+            f"{name(k)}: the three normals are nearly coplanar, so the planes have no single "
+            f"common point ({_angles_text(geo, k)}; at least {MIN_OUT_OF_PLANE_DEG:g} deg "
+            "needed)", k)
+    if warn_condition:
+        poor = np.atleast_1d(geo["condition"] > CONDITION_WARNING)
+        if poor.any():
+            k = int(np.argmax(poor))
+            more = f" and {int(poor.sum()) - 1} more" if poor.sum() > 1 else ""
+            warn(f"{name(k)}{more}: the plane geometry amplifies probe noise "
+                 f"(condition number {float(np.atleast_1d(geo['condition'])[k]):.1f} > "
+                 f"{CONDITION_WARNING:g}; {_angles_text(geo, k)})")
+    return geo
+
+
+def _angles_text(geo, k):
+    pick = {key: float(np.atleast_1d(v)[k]) for key, v in geo.items()}
+    return (f"alpha-beta {pick['angle_ab']:.3f} deg, alpha-gamma {pick['angle_ag']:.3f} deg, "
+            f"beta-gamma {pick['angle_bg']:.3f} deg, gamma out of the alpha-beta normal plane "
+            f"{pick['out_of_plane']:.3f} deg")
+
+
+def platform_frame(point_a, n_a, point_b, n_b, point_g, n_g, check=True):
+    """The platform frame mTp from the planes alpha, beta, gamma (paper eqn 5, SPEC section 1).
+
+    Parameters
+    ----------
+    point_a, n_a, point_b, n_b, point_g, n_g : arrays (..., 3)
+        A point (mm, {m}) and the outward unit normal of each plane.
+    check : bool
+        Refuse degenerate triples and warn on poor conditioning
+        (:func:`check_frame_geometry`).
+
+    Returns
+    -------
+    ndarray (..., 4, 4)
+        mTp: columns X, Y, Z of {p} and its origin, in {m}.
+    """
+    p_a, n_a, p_b, n_b, p_g, n_g = (np.asarray(v, dtype=float)
+                                    for v in (point_a, n_a, point_b, n_b, point_g, n_g))
+    n_a, n_b, n_g = (v / np.linalg.norm(v, axis=-1, keepdims=True) for v in (n_a, n_b, n_g))
+    if check:
+        check_frame_geometry(n_a, n_b, n_g)
+    N = np.stack(np.broadcast_arrays(n_a, n_b, n_g), axis=-2)
+    d = np.stack([np.einsum("...i,...i->...", n, p)
+                  for n, p in ((n_a, p_a), (n_b, p_b), (n_g, p_g))], axis=-1)
+    origin = np.linalg.solve(N, d[..., None])[..., 0]
+    x = np.cross(n_b, n_a)
+    x /= np.linalg.norm(x, axis=-1, keepdims=True)
+    z = np.broadcast_to(n_a, x.shape)
+    y = np.cross(z, x)
+    R = np.stack([x, y, z], axis=-1)
+    return make_transform(R, origin)
+
+
+def mean_transform(T):
+    """Mean of rigid transforms (K, 4, 4): rotation mean (as rotations) and mean translation."""
+    T = np.asarray(T, dtype=float)
+    R = Rotation.from_matrix(T[:, :3, :3]).mean().as_matrix()
+    return make_transform(R, T[:, :3, 3].mean(axis=0))
+
+
+def relative_poses(mTp, is_home):
+    """Relative poses bTp(k) = inverse(mTp(home)) . mTp(k) (paper eqn 6, bTp(home) = I).
+
+    Parameters
+    ----------
+    mTp : array (K, 4, 4)
+        Measured platform frames in {m}.
+    is_home : array (K,) of bool
+        The home measurements (zero motor displacements); several are
+        averaged as rotations (``Rotation.mean``) and translations.
+
+    Returns
+    -------
+    ndarray (K, 4, 4)
+        bTp(k), with the base frame {b} = the mean home platform frame.
+    """
+    mTp = np.asarray(mTp, dtype=float)
+    is_home = np.asarray(is_home, dtype=bool)
+    if is_home.shape != mTp.shape[:1]:
+        raise ValueError(f"is_home has shape {is_home.shape}, expected ({len(mTp)},)")
+    if not is_home.any():
+        raise InputError("no home measurement (a pose at zero motor displacements, e.g. pose 0)")
+    home = mean_transform(mTp[is_home])
+    return invert_transform(home) @ mTp
+
+
+def measured_planes(measurements, sigma=None):
+    """Fit every plane of every pose: ``{pose: {label: PlaneFit}}``.
+
+    Planes given only as a fitted feature (``PlanePoints.fitted``, no points)
+    become :meth:`PlaneFit.from_feature`. When a plane has no probe vectors, its
+    normal sign comes from the other planes of its pose (their points lie in
+    the material behind it, true for faces of a convex corner); a pose with a
+    single plane and no probe vectors keeps the deterministic fallback sign.
+    Errors are :class:`InputError` naming the file and line of the points.
+    """
+    fits = {}
+    for pose, planes in measurements.by_pose().items():
+        fits[pose] = {}
+        for label, pp in planes.items():
+            source, line = pp.where(0)
+            if len(pp.xyz) == 0:
+                if pp.fitted is None:
+                    raise InputError(f"pose {pose}, plane {label}: no points", file=source,
+                                     line=line)
+                try:
+                    fits[pose][label] = PlaneFit.from_feature(*pp.fitted)
+                except InputError as exc:
+                    raise exc.located(file=source, line=line) from None
+                continue
+            others = [q for name, q in planes.items() if name != label]
+            inside = None
+            if pp.ijk is None and others:
+                inside = np.concatenate([q.xyz if len(q.xyz) else np.asarray(q.fitted[0],
+                                         dtype=float).reshape(1, 3) for q in others])
+            try:
+                fits[pose][label] = fit_planes(
+                    pp.xyz[None], None if pp.ijk is None else pp.ijk[None],
+                    probe_radius=pp.probe_radius, compensated=pp.compensated,
+                    inside=None if inside is None else inside[None], sigma=sigma)
+            except PointSetError as exc:
+                point = exc.point if exc.point is not None else 0
+                src, ln = pp.where(point)
+                raise InputError(f"pose {pose}, plane {label}: {exc.message}", file=src,
+                                 line=ln) from None
+            except InputError as exc:
+                raise InputError(f"pose {pose}, plane {label}: {exc.message}",
+                                 file=source, line=line) from None
+            fits[pose][label] = _unstack(fits[pose][label])
+    return fits
+
+
+def _unstack(fit):
+    """A stack of one plane as an unstacked :class:`PlaneFit`."""
+    return PlaneFit(point=fit.point[0], normal=fit.normal[0], residuals=fit.residuals[0],
+                    flatness=fit.flatness[0], rms=fit.rms[0], n_points=fit.n_points,
+                    sigma=fit.sigma[0], normal_cov=fit.normal_cov[0],
+                    offset_std=fit.offset_std[0], oriented=fit.oriented, xyz=fit.xyz[0],
+                    probe_radius=fit.probe_radius)
+
+
+def frames_from_fits(fits, measurements=None):
+    """``{pose: mTp}`` from ``{pose: {alpha|beta|gamma: PlaneFit}}``, checking each triple."""
+    frames = {}
+    for pose, planes in fits.items():
+        missing = [name for name in PLANE_NAMES if name not in planes]
+        if missing:
+            raise InputError(f"pose {pose}: plane {missing[0]} is missing (found "
+                             f"{', '.join(sorted(planes))})", file=_sources(measurements, pose))
+        a, b, g = (planes[name] for name in PLANE_NAMES)
+        try:
+            check_frame_geometry(a.normal, b.normal, g.normal, where=lambda k: f"pose {pose}")
+        except DegenerateFrameError as exc:
+            raise InputError(exc.message, file=_sources(measurements, pose)) from None
+        frames[pose] = platform_frame(a.point, a.normal, b.point, b.normal, g.point, g.normal,
+                                      check=False)
+    return frames
+
+
+def _sources(measurements, pose):
+    if measurements is None:
+        return None
+    files = sorted({p.source for p in measurements.planes if p.pose == pose and p.source})
+    return ", ".join(files) or None
+
+
+def measured_frames(measurements, sigma=None):
+    """``{pose: mTp (4, 4)}``: the platform frame of every pose, from its three fitted planes.
+
+    ``measurements`` must have its labels mapped to alpha/beta/gamma
+    (``Measurements.mapped``). Raises :class:`InputError` (file and line) for
+    bad points, a missing plane or a degenerate triple; warns when a triple is
+    ill-conditioned.
+    """
+    return frames_from_fits(measured_planes(measurements, sigma=sigma), measurements)
+
+
+def home_poses(poses, motors=None, zero_tolerance=0.0):
+    """Which of ``poses`` are home measurements: pose 0, and every pose whose motor
+    displacements are all zero (``motors`` = ``{pose: h (6,)}``, mm) when given."""
+    poses = list(poses)
+    is_home = np.array([p == 0 for p in poses])
+    if motors is not None:
+        for k, p in enumerate(poses):
+            if p in motors and np.all(np.abs(np.asarray(motors[p])) <= zero_tolerance):
+                is_home[k] = True
+    return is_home
