@@ -1,0 +1,501 @@
+"""Pose planning: choose the K measurement poses that make the calibration most accurate.
+
+Which poses are measured decides how well the full method (probe points of
+the three planes, all fitted at once; :mod:`identification_full`) can
+separate the 60 geometric parameters. This module picks them.
+
+Workspace limits (:class:`WorkspaceLimits`)
+    Every coordinate of the pose vector within +-translation (x, y, z, mm)
+    and +-rotation (phi, theta, psi, degrees); reachable (inverse kinematics
+    of the nominal has a real root for every link); every motor displacement
+    within its stroke; and a minimum distance from singular configurations:
+    the condition number of the scaled inverse Jacobian dh/d(dt, w L)
+    (:func:`kinematics.jacobian_condition`) at most ``max_condition``. That
+    one number covers both kinds of singularity of this robot: a link
+    perpendicular to its track (a row of dh/dx blows up) and a platform that
+    gains a free motion (dh/dx loses rank).
+
+Criterion: D-optimality (D_s when nuisance unknowns are given)
+    Maximise log det of the information matrix M = sum_k J_k^T J_k of the
+    full method's whitened identification Jacobian over the chosen poses
+    (J_k: the rows of pose k's probe points). Why D and not the observability
+    index or E/A-optimality:
+
+    - det M is invariant to the units and the scaling of the unknowns (mm for
+      joint positions, unit-free track directions, rad for the CMM frame):
+      rescaling a parameter multiplies det M by a constant, so the chosen
+      design does not depend on an arbitrary column scaling. The minimum
+      singular value (observability index O3), the condition number (O2)
+      and trace criteria (A) all do.
+    - It is the volume of the parameters' confidence ellipsoid, so it
+      targets the whole covariance that is later propagated to the pose
+      error, not one direction of it.
+    - Adding or removing one pose changes log det by log det(I + A W A^T)
+      (matrix determinant lemma, A the pose's block, W = M^-1): an exchange
+      step scores every candidate with one batched product, which is what
+      makes the exchange algorithm cheap. The observability index O1
+      (geometric mean of the singular values over sqrt(rows)) is the same
+      quantity up to the number of rows, so D-optimality at fixed K is also
+      O1-optimality.
+
+    The CMM frame mTb and the planes' geometry in {p} are unknowns of the
+    full method too but not of the robot: with ``interest`` given the
+    criterion is D_s, log det M - log det M_nn (the information on the
+    robot's parameters once the nuisance ones are estimated), whose gains
+    use the lemma twice.
+
+Algorithm (:func:`d_optimal_exchange`)
+    Candidates: random poses within the limits, half uniform in the box and
+    half pushed out along their ray from home to the edge of the feasible
+    workspace (D-optimal designs live on the boundary; uniform samples in a
+    6-D box rarely reach it). Home is always the first pose and stays in the
+    design. A greedy start adds the best candidate one at a time; then a
+    Fedorov-like exchange replaces, pose by pose, the design point by the
+    candidate that increases the criterion most, until a pass improves
+    nothing. Each candidate is used at most once (no repeated poses).
+
+Prediction (:func:`predicted_pose_error`)
+    The parameters' covariance sigma^2 M^-1 (the full method's estimator at
+    the nominal, sigma^2 = 1 in whitened units) propagated to held-out poses
+    by the pose sensitivity at fixed motor displacements: a pose commanded
+    with the identified parameters misses by G (p_hat - p) to first order.
+    The RMS over held-out poses of the position (mm) and of the orientation
+    (rad) error is what the plan is predicted to achieve; the same for
+    random plans in the same limits is the comparison.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ThreePlanesWorkbench.engine import kinematics
+from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
+from ThreePlanesWorkbench.errors import InputError
+
+#: Default limits: the workspace the calibration benchmark of issue 4 uses.
+DEFAULT_TRANSLATION = 8.0   # mm
+DEFAULT_ROTATION = 4.0      # degrees
+#: Default singularity margin: at most this condition number of the scaled
+#: inverse Jacobian (the default robot has 1.57 at home, about 2 at the
+#: corners of +-8 mm/+-4 deg, and it rises steeply near singularities).
+DEFAULT_MAX_CONDITION = 10.0
+DEFAULT_CANDIDATES = 2000
+#: Bisection steps when pushing a candidate to the workspace edge (2^-12 of the ray).
+_EDGE_STEPS = 12
+
+
+@dataclass
+class WorkspaceLimits:
+    """Where the planner may put poses.
+
+    ``translation`` mm and ``rotation`` degrees bound each coordinate of the
+    pose vector (x, y, z and phi, theta, psi); ``stroke`` (6, 2) [h_min,
+    h_max] mm per motor; ``max_condition`` bounds
+    :func:`kinematics.jacobian_condition`.
+    """
+
+    translation: float = DEFAULT_TRANSLATION
+    rotation: float = DEFAULT_ROTATION
+    stroke: np.ndarray = None
+    max_condition: float = DEFAULT_MAX_CONDITION
+
+    def __post_init__(self):
+        if not (np.isfinite(self.translation) and self.translation >= 0):
+            raise InputError(f"translation limit {self.translation:g} mm must be >= 0")
+        if not (np.isfinite(self.rotation) and 0 <= self.rotation < 90):
+            raise InputError(f"rotation limit {self.rotation:g} deg must be in [0, 90)")
+        if not self.max_condition >= 1:
+            raise InputError(f"maximum condition number {self.max_condition:g} must be >= 1")
+        if self.stroke is None:
+            raise InputError("no stroke limits: the nominal has no 'stroke' and none was given")
+        self.stroke = np.broadcast_to(np.asarray(self.stroke, dtype=float), (6, 2)).copy()
+        for i, (lo, hi) in enumerate(self.stroke):
+            if not (np.isfinite(lo) and np.isfinite(hi) and lo <= 0.0 <= hi):
+                raise InputError(f"link {i + 1}: stroke [{lo:g}, {hi:g}] mm must be finite "
+                                 f"and contain the home displacement 0")
+        if self.translation == 0 and self.rotation == 0:
+            raise InputError("translation and rotation limits are both 0: home is the only pose")
+
+    @property
+    def box(self):
+        """Half-widths (6,) of the pose-vector box (mm, mm, mm, deg, deg, deg)."""
+        return np.array([self.translation] * 3 + [self.rotation] * 3)
+
+
+@dataclass
+class PoseCheck:
+    """Outcome of :func:`check_poses` for n poses (arrays of length n)."""
+
+    h: np.ndarray            # (n, 6) motor displacements (NaN where unreachable), mm
+    reachable: np.ndarray    # (n,) bool
+    in_stroke: np.ndarray    # (n,) bool
+    in_box: np.ndarray       # (n,) bool
+    condition: np.ndarray    # (n,) scaled Jacobian condition (inf where unreachable)
+    ok: np.ndarray           # (n,) bool: all of the above within the limits
+
+
+def check_poses(params, poses, limits):
+    """Check pose vectors ``(n, 6)`` (mm, deg) against ``limits`` for the robot ``params``."""
+    poses = np.atleast_2d(np.asarray(poses, dtype=float))
+    n = len(poses)
+    T = pose_to_matrix(poses)
+    h = np.full((n, 6), np.nan)
+    reachable = np.ones(n, dtype=bool)
+    try:
+        h[:] = kinematics.inverse_kinematics(params, T)
+    except kinematics.UnreachablePoseError as exc:
+        reachable = ~np.any(exc.unreachable.reshape(n, 6), axis=1)
+        if np.any(reachable):
+            h[reachable] = kinematics.inverse_kinematics(params, T[reachable])
+    in_stroke = np.zeros(n, dtype=bool)
+    in_stroke[reachable] = np.all((h[reachable] >= limits.stroke[:, 0])
+                                  & (h[reachable] <= limits.stroke[:, 1]), axis=1)
+    condition = np.full(n, np.inf)
+    if np.any(reachable):
+        condition[reachable] = kinematics.jacobian_condition(params, T[reachable], h[reachable])
+    # A tiny tolerance so that poses exactly on the box edge (pushed there) count as inside.
+    in_box = np.all(np.abs(poses) <= limits.box * (1 + 1e-12) + 1e-12, axis=1)
+    ok = reachable & in_stroke & in_box & (condition <= limits.max_condition)
+    return PoseCheck(h, reachable, in_stroke, in_box, condition, ok)
+
+
+def sample_poses(rng, count, limits):
+    """``count`` pose vectors uniform in the box of ``limits`` (not checked otherwise)."""
+    return rng.uniform(-1.0, 1.0, (count, 6)) * limits.box
+
+
+def random_feasible_poses(params, limits, count, rng, max_rounds=50):
+    """``(poses (count, 6), h (count, 6))``: uniform in the box, kept where feasible.
+
+    This is the "random plan within the same limits". Raises
+    :class:`InputError` when the limits leave (almost) no feasible pose.
+    """
+    poses, hs, drawn = [], [], 0
+    have = 0
+    for _ in range(max_rounds):
+        batch = sample_poses(rng, max(2 * (count - have), 64), limits)
+        drawn += len(batch)
+        check = check_poses(params, batch, limits)
+        poses.append(batch[check.ok])
+        hs.append(check.h[check.ok])
+        have += int(np.count_nonzero(check.ok))
+        if have >= count:
+            return np.concatenate(poses)[:count], np.concatenate(hs)[:count]
+    raise InputError(f"only {have} of {drawn} random poses within +-{limits.translation:g} mm, "
+                     f"+-{limits.rotation:g} deg are reachable within the strokes and the "
+                     f"singularity margin (condition <= {limits.max_condition:g}); "
+                     f"widen the strokes or narrow the limits")
+
+
+def push_to_edge(params, poses, limits):
+    """Scale each pose vector along its ray from home to the edge of the feasible workspace.
+
+    Poses feasible as given are first stretched to the box surface (the
+    largest coordinate at its limit); where that is not feasible, the
+    largest feasible scale is found by bisection between home (scale 0,
+    always feasible within sane limits) and the stretched pose. Returns the
+    feasible poses found (home itself is dropped).
+    """
+    poses = np.asarray(poses, dtype=float)
+    reach = np.max(np.abs(poses) / np.where(limits.box > 0, limits.box, np.inf), axis=1)
+    poses = poses[reach > 0] / reach[reach > 0, None]   # on the box surface
+    lo = np.zeros(len(poses))
+    hi = np.ones(len(poses))
+    ok_full = check_poses(params, poses, limits).ok
+    lo[ok_full] = 1.0
+    todo = ~ok_full
+    for _ in range(_EDGE_STEPS):
+        if not np.any(todo):
+            break
+        mid = 0.5 * (lo[todo] + hi[todo])
+        ok = check_poses(params, poses[todo] * mid[:, None], limits).ok
+        idx = np.flatnonzero(todo)
+        lo[idx[ok]] = mid[ok]
+        hi[idx[~ok]] = mid[~ok]
+    scaled = poses * lo[:, None]
+    keep = lo > 0
+    return scaled[keep]
+
+
+def candidate_poses(params, limits, count=DEFAULT_CANDIDATES, rng=None):
+    """``(poses (N, 6), h (N, 6))``: feasible candidate poses, about ``count`` of them.
+
+    Half uniform within the limits, half pushed to the edge of the feasible
+    workspace (:func:`push_to_edge`); all checked by :func:`check_poses`.
+    """
+    rng = np.random.default_rng() if rng is None else rng
+    interior, _ = random_feasible_poses(params, limits, count - count // 2, rng)
+    edge = push_to_edge(params, sample_poses(rng, count // 2, limits), limits)
+    poses = np.concatenate([interior, edge])
+    check = check_poses(params, poses, limits)
+    return poses[check.ok], check.h[check.ok]
+
+
+# -- the exchange algorithm ----------------------------------------------------------
+
+
+def _block_gains(blocks, W):
+    """log det(I + A W A^T) for every block A (N, m, n); W (n, n) symmetric."""
+    N, m, n = blocks.shape
+    AW = (blocks.reshape(N * m, n) @ W).reshape(N, m, n)
+    S = np.einsum("kin,kjn->kij", AW, blocks)
+    S[:, np.arange(m), np.arange(m)] += 1.0
+    sign, logdet = np.linalg.slogdet(S)
+    return np.where(sign > 0, logdet, -np.inf)
+
+
+@dataclass
+class Design:
+    """A design chosen among candidates: ``indices`` into the candidate blocks."""
+
+    indices: np.ndarray     # (K,) int, the chosen candidates in the order chosen
+    criterion: float        # log det M (or D_s) with the ridge, see d_optimal_exchange
+    passes: int             # exchange passes run
+    exchanges: int          # design points replaced in all
+
+
+class _Criterion:
+    """log det of the (ridged) information matrix, or D_s = log det M - log det M_nn."""
+
+    def __init__(self, blocks, fixed, interest, ridge):
+        self.blocks = blocks
+        n = blocks.shape[2]
+        self.M0 = ridge * np.eye(n)
+        if fixed is not None and len(fixed):
+            self.M0 = self.M0 + np.einsum("kin,kim->nm", fixed, fixed)
+        self.nuisance = None
+        if interest is not None:
+            mask = np.zeros(n, dtype=bool)
+            mask[np.asarray(interest)] = True
+            if not np.all(mask):
+                self.nuisance = np.flatnonzero(~mask)
+
+    def information(self, indices):
+        A = self.blocks[np.asarray(indices, dtype=int)]
+        return self.M0 + np.einsum("kin,kim->nm", A, A)
+
+    def value(self, M):
+        v = np.linalg.slogdet(M)[1]
+        if self.nuisance is not None:
+            v -= np.linalg.slogdet(M[np.ix_(self.nuisance, self.nuisance)])[1]
+        return v
+
+    def gains(self, M, candidates):
+        """Criterion increase of adding each candidate (index array) to the design of M."""
+        A = self.blocks[candidates]
+        gain = _block_gains(A, np.linalg.inv(M))
+        if self.nuisance is not None:
+            nn = self.nuisance
+            gain = gain - _block_gains(A[:, :, nn], np.linalg.inv(M[np.ix_(nn, nn)]))
+        return gain
+
+
+def d_optimal_exchange(blocks, count, fixed=None, interest=None, max_passes=20,
+                       ridge=1e-9, tol=1e-9):
+    """Choose ``count`` of the candidate blocks (N, m, n) maximising log det M.
+
+    ``blocks[c]`` is candidate c's whitened Jacobian (m rows, n unknowns);
+    ``fixed`` (F, m, n) are blocks always in the design (home); ``interest``
+    (indices of unknowns) switches to D_s optimality for those unknowns.
+
+    The columns are scaled to unit RMS over the candidates first (D is
+    invariant to that, the ridge is not), then ``ridge`` (relative to that
+    unit scale) keeps M invertible while the design is still too small to
+    determine every unknown, and leaves directions that no candidate
+    determines (gauge freedoms) as a constant. Greedy start, then exchange
+    passes until one improves the criterion by less than ``tol`` or
+    ``max_passes`` is reached. Returns a :class:`Design`.
+    """
+    blocks = np.asarray(blocks, dtype=float)
+    N, m, n = blocks.shape
+    if not 0 < count <= N:
+        raise ValueError(f"cannot choose {count} of {N} candidates")
+    scale = np.sqrt(np.mean(np.sum(blocks ** 2, axis=1), axis=0))
+    scale[scale == 0] = 1.0
+    blocks = blocks / scale
+    fixed = None if fixed is None else np.asarray(fixed, dtype=float).reshape(-1, m, n) / scale
+    crit = _Criterion(blocks, fixed, interest, ridge)
+
+    chosen = []
+    free = np.ones(N, dtype=bool)
+    M = crit.M0.copy()
+    for _ in range(count):
+        cand = np.flatnonzero(free)
+        best = cand[int(np.argmax(crit.gains(M, cand)))]
+        chosen.append(best)
+        free[best] = False
+        M += blocks[best].T @ blocks[best]
+
+    value = crit.value(M)
+    passes = exchanges = 0
+    for passes in range(1, max_passes + 1):
+        start = value
+        for slot in range(count):
+            out = chosen[slot]
+            M_out = M - blocks[out].T @ blocks[out]
+            cand = np.append(np.flatnonzero(free), out)
+            gains = crit.gains(M_out, cand)
+            best = int(np.argmax(gains))
+            if cand[best] != out and gains[best] > gains[-1] + tol:
+                chosen[slot] = cand[best]
+                free[out], free[cand[best]] = True, False
+                # Recomputed rather than updated, so rounding cannot drift.
+                M = crit.information(chosen)
+                value = crit.value(M)
+                exchanges += 1
+        if value - start <= tol:
+            break
+    return Design(np.array(chosen, dtype=int), float(crit.value(crit.information(chosen))),
+                  passes, exchanges)
+
+
+# -- prediction --------------------------------------------------------------------
+
+
+def pseudo_inverse_covariance(M, rtol=1e-10):
+    """Covariance M^+ restricted to the directions M determines (column-scaled eigen cut).
+
+    Directions whose (scaled) eigenvalue is below ``rtol`` times the largest
+    carry no information; they are gauge freedoms when the pose sensitivity
+    is blind to them too, and are left out rather than blown up.
+    Returns ``(C (n, n), rank)``.
+    """
+    M = np.asarray(M, dtype=float)
+    d = np.sqrt(np.diag(M))
+    d[d == 0] = 1.0
+    S = M / np.outer(d, d)
+    w, V = np.linalg.eigh(S)
+    keep = w > rtol * w[-1]
+    C = (V[:, keep] / w[keep]) @ V[:, keep].T
+    return C / np.outer(d, d), int(np.count_nonzero(keep))
+
+
+@dataclass
+class PoseErrorPrediction:
+    """Predicted RMS pose error over held-out poses (first-order, from the covariance)."""
+
+    position_rms: float      # mm, sqrt(mean over poses of E|dt|^2 / 3), per axis
+    orientation_rms: float   # rad, sqrt(mean over poses of E|w|^2 / 3), per axis
+    per_axis: np.ndarray     # (6,) RMS of dt_x, dt_y, dt_z (mm) and w_x, w_y, w_z (rad)
+
+
+def predicted_pose_error(covariance, sensitivities):
+    """Propagate a parameter covariance (n, n) through pose sensitivities (J, 6, n).
+
+    ``sensitivities[j]`` is d(twist)/d(parameters) of held-out pose j at
+    fixed motor displacements: rows dt (mm) then w (rad), the twist
+    convention of :mod:`kinematics`.
+    """
+    G = np.asarray(sensitivities, dtype=float)
+    var = np.einsum("jan,nm,jam->ja", G, covariance, G)   # diag(G C G^T) per pose
+    per_axis = np.sqrt(np.mean(np.maximum(var, 0.0), axis=0))
+    return PoseErrorPrediction(float(np.sqrt(np.mean(per_axis[:3] ** 2))),
+                               float(np.sqrt(np.mean(per_axis[3:] ** 2))), per_axis)
+
+
+def pose_sensitivity(params, T, h):
+    """d(twist)/d(60 parameters) (..., 6, 60) of the pose reached at fixed displacements h.
+
+    Implicit differentiation of the link closure r(p, T, h) = 0 at fixed h:
+    Jx d(twist) + (dr/dp) dp = 0, with Jx = -diag(jh) (dh/dx) and jh = dr/dh
+    = -e.u (e the unit link direction), so d(twist)/dp = (dx/dh) diag(1/jh)
+    (dr/dp). Rows dt (mm) then w (rad) (the twist of :mod:`kinematics`);
+    columns the parameter vector of :meth:`RobotParameters.to_vector`.
+    """
+    T = np.asarray(T, dtype=float)
+    h = np.asarray(h, dtype=float)
+    v = kinematics.link_vectors(params, T, h)
+    e = v / np.linalg.norm(v, axis=-1)[..., None]
+    jh = -np.einsum("...ij,ij->...i", e, params.u)
+    dr_dp = kinematics.link_parameter_derivatives(params, T, h)        # (..., 6, 10)
+    blocks = kinematics.kinematic_jacobian(params, T, h) / jh[..., None, :]  # (..., 6, 6)
+    # Link i's residual depends on link i's ten parameters only: column block i.
+    G = blocks[..., :, :, None] * dr_dp[..., None, :, :]               # (..., 6, 6, 10)
+    return G.reshape(T.shape[:-2] + (6, 60))
+
+
+# -- the planner -------------------------------------------------------------------
+
+
+@dataclass
+class DesignJacobian:
+    """The full method's identification Jacobian for given motor displacements.
+
+    ``blocks`` (K, m, n): whitened residual rows (unit noise) of each pose's
+    probe points against the n unknowns of the full method;
+    ``to_parameters`` (60, n): d(60-vector of the robot)/d(unknowns), zero
+    columns for the nuisance unknowns (CMM frame, planes); ``interest``:
+    indices of the robot's unknowns (for D_s).
+    """
+
+    blocks: np.ndarray
+    to_parameters: np.ndarray
+    interest: np.ndarray
+
+
+@dataclass
+class Plan:
+    """A planned set of poses and what it is predicted to achieve."""
+
+    poses: np.ndarray              # (K, 6) pose vectors, home (zeros) first; mm, degrees
+    h: np.ndarray                  # (K, 6) nominal motor displacements, mm
+    design: Design                 # the exchange's outcome (indices into the candidates)
+    rank: int                      # combinations of unknowns the plan determines
+    identifiable: int              # ... and all candidates together
+    predicted: PoseErrorPrediction         # this plan, on the held-out poses
+    random_predicted: list         # PoseErrorPrediction of each random plan
+    candidates: int                # feasible candidates the plan was chosen from
+    held_out: int                  # held-out poses of the prediction
+    limits: WorkspaceLimits
+
+
+def plan_poses(params, count, limits, jacobian, rng=None, candidates=DEFAULT_CANDIDATES,
+               random_plans=10, held_out=200, progress=None):
+    """Plan ``count`` poses (home first) for the robot ``params`` within ``limits``.
+
+    ``jacobian(params, h (K, 6)) -> DesignJacobian`` is the full method's
+    identification Jacobian at the nominal (:func:`full_method_jacobian`).
+    The prediction assumes the whitened noise of that Jacobian (sigma = 1 in
+    its units); ``random_plans`` random designs of the same size within the
+    same limits are predicted for comparison on the same ``held_out`` poses.
+    ``progress(fraction, message)`` is called between stages.
+    """
+    if count < 2:
+        raise InputError(f"count {count} must be at least 2 (home and one more pose)")
+    rng = np.random.default_rng() if rng is None else rng
+    report = progress or (lambda fraction, message: None)
+    report(0.0, "candidate poses")
+    poses, h = candidate_poses(params, limits, candidates, rng)
+    home = np.zeros((1, 6))
+    report(0.2, "identification Jacobian of the candidates")
+    design_jac = jacobian(params, np.vstack([home, h]))
+    home_block, blocks = design_jac.blocks[:1], design_jac.blocks[1:]
+    report(0.4, "exchange")
+    design = d_optimal_exchange(blocks, count - 1, fixed=home_block,
+                                interest=design_jac.interest)
+    M_all = np.einsum("kin,kim->nm", design_jac.blocks, design_jac.blocks)
+    identifiable = pseudo_inverse_covariance(M_all)[1]
+
+    report(0.7, "prediction on held-out poses")
+    test_poses, test_h = random_feasible_poses(params, limits, held_out, rng)
+    G = pose_sensitivity(params, pose_to_matrix(test_poses), test_h)
+    G = G @ design_jac.to_parameters                     # (J, 6, n) per unknown
+
+    def predict(chosen):
+        C, rank = pseudo_inverse_covariance(np.einsum("kin,kim->nm", chosen, chosen))
+        if rank < identifiable:
+            # Some combination the candidates determine is left free: no bound.
+            return PoseErrorPrediction(np.inf, np.inf, np.full(6, np.inf)), rank
+        return predicted_pose_error(C, G), rank
+
+    predicted, rank = predict(np.concatenate([home_block, blocks[design.indices]]))
+    random_predicted = []
+    for _ in range(random_plans):
+        # Random plans within the same limits: uniform feasible poses, not the edge ones.
+        _, r_h = random_feasible_poses(params, limits, count - 1, rng)
+        random_predicted.append(predict(np.concatenate([home_block,
+                                                        jacobian(params, r_h).blocks]))[0])
+    report(1.0, "done")
+    return Plan(np.vstack([home, poses[design.indices]]), np.vstack([home, h[design.indices]]),
+                design, rank, identifiable, predicted, random_predicted, len(poses),
+                held_out, limits)
