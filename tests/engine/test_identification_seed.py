@@ -67,3 +67,45 @@ def test_too_few_poses_is_refused():
     T, h = campaign(skewed_robot(), count=8)
     with pytest.raises(InputError, match="more than 9 measured poses"):
         identify_seed(default_nominal(), T, h)
+
+
+# -- through calibrate(): the twin's probe points, frames (eqns 5-6), held-out verification --
+
+def test_calibrate_seed_on_the_twin_reduces_held_out_errors():
+    from ThreePlanesWorkbench.engine.identification import calibrate
+    from ThreePlanesWorkbench.engine.twin import make_twin
+    from ThreePlanesWorkbench.engine.verification import verify
+    twin = make_twin(seed=1)
+    h = twin.calibration_motors(20)
+    result = calibrate(twin.nominal, twin.measure(h), {k: row for k, row in enumerate(h)},
+                       method="seed")
+    assert result.method == "seed" and result.poses == list(range(21))
+    # Measured bTp(home) is I by construction of the base frame (eqn 6).
+    assert np.allclose(result.measured_poses[0], np.eye(4), atol=1e-12)
+    desired = twin.random_poses(50, rng=np.random.default_rng(99))
+    before = verify(twin.nominal, desired, twin.true_pose).statistics["rms"]
+    after = verify(result.params, desired, twin.true_pose).statistics["rms"]
+    # The twin's truth is off by the paper's magnitudes: ~100 um before. The
+    # paper reports 8-20x (Table II); on this twin the seed gives 7-24x.
+    assert np.all(before[:3] > 50.0)
+    assert np.all(after < before / 5.0)
+
+
+def test_pairing_of_measurements_and_motors():
+    from ThreePlanesWorkbench.engine.identification import pair_poses
+    from ThreePlanesWorkbench.engine.twin import make_twin
+    from ThreePlanesWorkbench.errors import ThreePlanesWarning
+    twin = make_twin(seed=2)
+    h = twin.calibration_motors(3)
+    h[2] = 0.0  # a second home measurement
+    m = twin.measure(h)
+    motors = {k: row for k, row in enumerate(h)}
+    poses, hh, is_home = pair_poses(m, {k: v for k, v in motors.items() if k != 0})
+    assert poses == [0, 1, 2, 3] and list(is_home) == [True, False, True, False]
+    assert np.array_equal(hh[0], np.zeros(6))
+    with pytest.warns(ThreePlanesWarning, match=r"pose\(s\) 9 have no probe points"):
+        pair_poses(m, {**motors, 9: np.ones(6)}, motors_source="m.csv")
+    with pytest.raises(InputError, match=r"m.csv: no motor displacements for measured pose\(s\) 3"):
+        pair_poses(m, {k: v for k, v in motors.items() if k != 3}, motors_source="m.csv")
+    with pytest.raises(InputError, match="pose 0 is the home measurement"):
+        pair_poses(m, {**motors, 0: np.ones(6)})

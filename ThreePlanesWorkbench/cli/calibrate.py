@@ -1,0 +1,58 @@
+"""``calibrate --points F --motors M --nominal N.json --out R.json [--method seed|full]``.
+
+Identifies the 60 geometric parameters from the probe points of every pose
+and the motor displacements (SPEC.md sections 2-3) and writes them in the
+SPEC's JSON, with the added keys ``method``, ``std`` (one standard deviation
+per parameter, same layout as ``links``), ``statistics``,
+``identifiability`` and ``outliers``. ``--method full`` (default) is the
+project's statistically efficient estimator; ``--method seed`` the paper's
+per-link least squares. Nothing is written unless the whole calibration
+succeeds.
+"""
+
+import sys
+
+from ThreePlanesWorkbench.engine.identification import (METHODS, MethodUnavailableError,
+                                                        calibrate)
+from ThreePlanesWorkbench.engine.params import RobotParameters
+from ThreePlanesWorkbench.formats.load import read_points
+from ThreePlanesWorkbench.formats.points import parse_plane_map
+from ThreePlanesWorkbench.formats.tables import read_motors
+
+#: Exit status when the chosen method is not in this build (as the dispatcher's "not built").
+NOT_AVAILABLE = 3
+
+
+def add_arguments(parser):
+    parser.add_argument("--points", required=True, nargs="+", metavar="F",
+                        help="probe points: a CSV, DMIS/QIF files, or a folder of them")
+    parser.add_argument("--planes", metavar="MAP",
+                        help="alpha=LABEL,beta=LABEL,gamma=LABEL (CMM feature labels)")
+    parser.add_argument("--motors", required=True, metavar="M.csv",
+                        help="pose,h1,...,h6 (mm from home)")
+    parser.add_argument("--nominal", required=True, metavar="N.json",
+                        help="nominal robot parameters (SPEC JSON), the start values")
+    parser.add_argument("--out", required=True, metavar="R.json",
+                        help="output: identified parameters (SPEC JSON plus statistics)")
+    parser.add_argument("--method", choices=METHODS, default="full",
+                        help="full (default): the project's estimator on the probe points; "
+                             "seed: the paper's per-link method")
+
+
+def run(args):
+    plane_map = parse_plane_map(args.planes)
+    nominal = RobotParameters.read(args.nominal)
+    numbers, h = read_motors(args.motors)
+    measurements = read_points(args.points, plane_map)
+    try:
+        result = calibrate(nominal, measurements, (numbers, h), method=args.method,
+                           motors_source=args.motors)
+    except MethodUnavailableError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return NOT_AVAILABLE
+    result.write(args.out)
+    fit = result.statistics.get("pose_fit", {}).get("rms", {})
+    figures = ", ".join(f"{k} {v:.3g}" for k, v in fit.items() if v is not None)
+    print(f"calibrate ({result.method}): {len(result.poses)} poses; measured vs model pose "
+          f"RMS (um, '): {figures}; wrote {args.out}")
+    return 0

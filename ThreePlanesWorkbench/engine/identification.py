@@ -1,0 +1,249 @@
+"""Calibration entry point: measurements + motor displacements -> identified parameters.
+
+:func:`calibrate` pairs the measured poses with the motor displacements,
+then hands them to one of two methods:
+
+- ``"full"`` (default): the project's statistically efficient estimator,
+  :func:`ThreePlanesWorkbench.engine.identification_full.identify_full`
+  (probe points fitted directly, poses predicted by the forward kinematics).
+- ``"seed"``: the paper's per-link method (:mod:`identification_seed`) on
+  the measured relative poses bTp(k) (eqn 6).
+
+Both return a :class:`CalibrationResult`. Lengths in mm, angles in degrees
+(pose vectors) or radians (internal rotation vectors).
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ThreePlanesWorkbench.engine.params import LINK_PARAMETER_NAMES, LINKS, RobotParameters
+from ThreePlanesWorkbench.errors import InputError, warn
+
+METHODS = ("full", "seed")
+
+
+class MethodUnavailableError(RuntimeError):
+    """The requested identification method is not part of this build."""
+
+
+@dataclass
+class CalibrationResult:
+    """Outcome of a calibration.
+
+    Attributes
+    ----------
+    params : RobotParameters
+        Identified geometry.
+    std : ndarray (60,)
+        Standard deviation of every parameter (vector order of
+        ``RobotParameters.to_vector``), mm and unitless for u; NaN where the
+        method cannot tell.
+    method : str
+        ``"full"`` or ``"seed"``.
+    poses : list of int
+        Pose numbers used, in the order of ``h`` and ``measured_poses``.
+    h : ndarray (K, 6)
+        Their motor displacements, mm.
+    measured_poses : ndarray (K, 4, 4)
+        bTp(k) measured by the three-planes method (eqn 6).
+    statistics : dict
+        JSON-ready figures of the fit (residuals, counts, per-link details).
+    identifiability : dict
+        JSON-ready rank / condition figures of the identification Jacobian.
+    outliers : list of dict
+        Probe points the method detected as mis-touched (pose, plane, index,
+        file, line, residual_um), empty when the method does not look.
+    details : object
+        The method's own result object, for callers who need more.
+    """
+
+    params: RobotParameters
+    std: np.ndarray
+    method: str
+    poses: list
+    h: np.ndarray
+    measured_poses: np.ndarray
+    statistics: dict = field(default_factory=dict)
+    identifiability: dict = field(default_factory=dict)
+    outliers: list = field(default_factory=list)
+    details: object = None
+
+    def std_dict(self):
+        """The deviations in the JSON layout of the parameters: ``{"links": [{P, B, u, l}]}``."""
+        s = np.asarray(self.std, dtype=float).reshape(LINKS, len(LINK_PARAMETER_NAMES))
+        return {"links": [{"P": _floats(s[i, 0:3]), "B": _floats(s[i, 3:6]),
+                           "u": _floats(s[i, 6:9]), "l": _float(s[i, 9])}
+                          for i in range(LINKS)]}
+
+    def to_dict(self):
+        """The SPEC's parameters JSON plus ``method``, ``std``, ``statistics``,
+        ``identifiability`` and ``outliers``."""
+        data = self.params.to_dict()
+        data.update({"method": self.method, "std": self.std_dict(),
+                     "statistics": _jsonable(self.statistics),
+                     "identifiability": _jsonable(self.identifiability),
+                     "outliers": _jsonable(self.outliers)})
+        return data
+
+    def write(self, path):
+        """Write :meth:`to_dict` as JSON, atomically."""
+        import json
+        from ThreePlanesWorkbench.formats.atomic import write_text_atomic
+        write_text_atomic(path, json.dumps(self.to_dict(), indent=2) + "\n")
+
+
+def _float(v):
+    v = float(v)
+    return v if np.isfinite(v) else None
+
+
+def _floats(values):
+    return [_float(v) for v in values]
+
+
+def _jsonable(value):
+    """numpy scalars/arrays to Python numbers/lists (NaN and inf become null)."""
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _jsonable(value.tolist())
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return _float(value)
+    return value
+
+
+def motors_table(motors):
+    """``{pose: h (6,)}`` from a dict or from ``(pose_numbers, h)`` as ``read_motors`` returns."""
+    if isinstance(motors, dict):
+        return {int(p): np.asarray(h, dtype=float).reshape(LINKS) for p, h in motors.items()}
+    numbers, h = motors
+    return {int(p): np.asarray(row, dtype=float).reshape(LINKS) for p, row in zip(numbers, h)}
+
+
+def pair_poses(measurements, motors, motors_source=None):
+    """Pose numbers measured and their displacements: ``(poses, h (K, 6), is_home (K,))``.
+
+    SPEC.md section 2: pose 0 is home (its displacements, if given, must be
+    zero) and so is every pose whose six displacements are zero. A measured
+    pose without displacements is an :class:`InputError`; displacements
+    without measurements are warned about and left out.
+    """
+    table = motors_table(motors)
+    measured = measurements.poses()
+    if 0 in table and np.any(table[0] != 0.0):
+        raise InputError("pose 0 is the home measurement, but its motor displacements are "
+                         f"not all zero ({', '.join(f'{v:g}' for v in table[0])})",
+                         file=motors_source)
+    missing = [p for p in measured if p != 0 and p not in table]
+    if missing:
+        shown = ", ".join(str(p) for p in missing[:5]) + (", ..." if len(missing) > 5 else "")
+        raise InputError(f"no motor displacements for measured pose(s) {shown}",
+                         file=motors_source)
+    unmeasured = sorted(set(table) - set(measured))
+    if unmeasured:
+        shown = ", ".join(str(p) for p in unmeasured[:5]) + (", ..." if len(unmeasured) > 5
+                                                             else "")
+        warn(f"motor displacements of pose(s) {shown} have no probe points and are not used",
+             file=motors_source)
+    h = np.array([table.get(p, np.zeros(LINKS)) for p in measured]).reshape(-1, LINKS)
+    is_home = np.array([p == 0 or not np.any(h[k]) for k, p in enumerate(measured)], dtype=bool)
+    if not is_home.any():
+        raise InputError("no home measurement: pose 0, or a pose whose motor displacements "
+                         "are all zero, must be measured", file=motors_source)
+    return measured, h, is_home
+
+
+def measured_relative_poses(measurements, poses, is_home):
+    """bTp(k) (K, 4, 4) of ``poses`` by the three-planes method (eqns 5 and 6)."""
+    from ThreePlanesWorkbench.engine.frames import measured_frames, relative_poses
+    frames = measured_frames(measurements)
+    return relative_poses(np.array([frames[p] for p in poses]), is_home)
+
+
+def pose_fit_statistics(params, measured_poses, h):
+    """How well ``params`` explain the measured poses: FK(params, h) vs bTp(k).
+
+    Returns the JSON-ready :func:`verification.summary_dict` of
+    ``measured - predicted`` (um, arc-minutes), a method-independent figure.
+    """
+    from ThreePlanesWorkbench.engine.kinematics import forward_kinematics
+    from ThreePlanesWorkbench.engine.verification import (error_statistics, pose_errors,
+                                                          summary_dict)
+    predicted, info = forward_kinematics(params, h, full_output=True)
+    ok = info["converged"]
+    stats = summary_dict(error_statistics(pose_errors(predicted[ok], measured_poses[ok])))
+    stats["not_converged"] = int(np.count_nonzero(~ok))
+    return stats
+
+
+def _calibrate_seed(nominal, poses, h, measured, progress):
+    from ThreePlanesWorkbench.engine.identification_seed import identify_seed
+    seed = identify_seed(nominal, measured, h, progress=progress)
+    links = [{"link": f.link, "ssr_mm4": f.ssr, "rms_mm2": f.rms, "evaluations": f.nfev,
+              "converged": f.success} for f in seed.links]
+    statistics = {"poses": len(poses), "home_measurements": int(np.count_nonzero(
+        [not np.any(row) for row in h])), "links": links}
+    identifiability = {"per_link": [{"link": f.link, "rank": f.rank, "free_parameters": 9,
+                                     "condition": f.condition} for f in seed.links],
+                       "note": "rank and condition of each link's column-scaled 9-column "
+                               "eqn-9 Jacobian (the paper's method fits links separately)"}
+    return CalibrationResult(params=seed.params, std=seed.std, method="seed", poses=poses, h=h,
+                             measured_poses=measured, statistics=statistics,
+                             identifiability=identifiability, details=seed)
+
+
+def _calibrate_full(nominal, measurements, poses, h, measured, progress):
+    import importlib
+    try:
+        identification_full = importlib.import_module(
+            "ThreePlanesWorkbench.engine.identification_full")
+    except ModuleNotFoundError as exc:
+        if exc.name != "ThreePlanesWorkbench.engine.identification_full":
+            raise
+        raise MethodUnavailableError("the full identification method is not available in "
+                                     "this build; use --method seed") from None
+    return identification_full.identify_full(nominal, measurements, poses, h, measured,
+                                             progress=progress)
+
+
+def calibrate(nominal, measurements, motors, method="full", progress=None, motors_source=None):
+    """Identify the 60 geometric parameters.
+
+    Parameters
+    ----------
+    nominal : RobotParameters
+        Start values.
+    measurements : Measurements
+        Probe points with labels mapped to alpha/beta/gamma, in {m}, mm.
+    motors : dict {pose: h (6,)} or (pose_numbers, h (n, 6))
+        Motor displacements from home, mm.
+    method : "full" or "seed"
+    progress : callable(fraction, message), optional
+        Progress report; it may raise to cancel.
+    motors_source : str, optional
+        File of the displacements, for messages.
+
+    Raises :class:`InputError` for inconsistent input and
+    :class:`MethodUnavailableError` for a method this build lacks.
+    """
+    if method not in METHODS:
+        raise InputError(f"unknown method {method!r} (use {' or '.join(METHODS)})")
+    poses, h, is_home = pair_poses(measurements, motors, motors_source)
+    measured = measured_relative_poses(measurements, poses, is_home)
+    if method == "seed":
+        result = _calibrate_seed(nominal, poses, h, measured, progress)
+    else:
+        result = _calibrate_full(nominal, measurements, poses, h, measured, progress)
+    result.statistics.setdefault("pose_fit", pose_fit_statistics(result.params, measured, h))
+    return result
+
+
+__all__ = ["calibrate", "CalibrationResult", "MethodUnavailableError", "METHODS",
+           "pair_poses", "measured_relative_poses", "pose_fit_statistics", "motors_table"]

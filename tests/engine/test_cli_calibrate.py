@@ -1,0 +1,105 @@
+"""``calibrate`` on the command line, on files written by the digital twin."""
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from ThreePlanesWorkbench.engine.identification import calibrate
+from ThreePlanesWorkbench.engine.params import RobotParameters, link_parameter_labels
+from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.formats.load import read_points
+from ThreePlanesWorkbench.formats.tables import read_motors
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "ThreePlanesWorkbench", *map(str, args)],
+                          cwd=ROOT, capture_output=True, text=True, timeout=120)
+
+
+@pytest.fixture(scope="module")
+def campaign(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("twin")
+    twin = make_twin(seed=4)
+    twin.write(str(folder), twin.calibration_motors(20))
+    return folder, twin
+
+
+def files(folder):
+    return ["--points", folder / "points.csv", "--motors", folder / "motors.csv",
+            "--nominal", folder / "nominal.json"]
+
+
+def test_seed_method_writes_spec_json_with_statistics(campaign, tmp_path):
+    folder, twin = campaign
+    out = tmp_path / "result.json"
+    run = run_cli("calibrate", *files(folder), "--out", out, "--method", "seed")
+    assert run.returncode == 0, run.stderr
+    data = json.loads(out.read_text())
+    assert data["schema"] == "threeplanes/robot-parameters@1" and data["method"] == "seed"
+    params = RobotParameters.from_dict(data, validate=False)  # seed: home need not close
+    # Same as the library on the same files (the CLI adds nothing of its own).
+    numbers, h = read_motors(str(folder / "motors.csv"))
+    library = calibrate(RobotParameters.read(str(folder / "nominal.json")),
+                        read_points([str(folder / "points.csv")]), (numbers, h), method="seed")
+    assert np.allclose(params.to_vector(), library.params.to_vector(), atol=1e-9)
+    std = data["std"]["links"]
+    assert len(std) == 6 and all(len(link["P"]) == 3 for link in std)
+    assert all(isinstance(link["l"], float) and link["l"] > 0 for link in std)
+    assert data["statistics"]["poses"] == 21
+    assert set(data["statistics"]["pose_fit"]["rms"]) == {"x", "y", "z", "phi", "theta", "psi"}
+    assert len(data["identifiability"]["per_link"]) == 6
+    # The paper's method moves the parameters toward the truth on the twin: the
+    # identified joint positions are closer to the truth than the nominal's.
+    truth, nominal = twin.truth.to_vector(), twin.nominal.to_vector()
+    joints = [k for k, label in enumerate(link_parameter_labels())
+              if label.split()[-1] in ("Px", "Py", "Pz", "l")]
+    before = np.linalg.norm((nominal - truth)[joints])
+    after = np.linalg.norm((params.to_vector() - truth)[joints])
+    assert after < before
+
+
+def test_missing_motor_row_is_bad_input_and_writes_nothing(campaign, tmp_path):
+    folder, _ = campaign
+    motors = tmp_path / "motors.csv"
+    lines = (folder / "motors.csv").read_text().splitlines()
+    motors.write_text("\n".join(lines[:5] + lines[6:]) + "\n")  # drop pose 4
+    out = tmp_path / "result.json"
+    run = run_cli("calibrate", "--points", folder / "points.csv", "--motors", motors,
+                  "--nominal", folder / "nominal.json", "--out", out, "--method", "seed")
+    assert run.returncode == 2
+    assert run.stderr.strip() == (f"error: {motors}: no motor displacements for measured "
+                                  f"pose(s) 4")
+    assert not out.exists()
+
+
+def test_bad_nominal_and_bad_method(campaign, tmp_path):
+    folder, _ = campaign
+    nominal = tmp_path / "nominal.json"
+    nominal.write_text("{\n  \"links\": [1, 2\n}\n")
+    out = tmp_path / "result.json"
+    run = run_cli("calibrate", "--points", folder / "points.csv", "--motors",
+                  folder / "motors.csv", "--nominal", nominal, "--out", out)
+    assert run.returncode == 2 and f"{nominal}:3: not valid JSON" in run.stderr
+    run = run_cli("calibrate", *files(folder), "--out", out, "--method", "magic")
+    assert run.returncode == 2 and "invalid choice: 'magic'" in run.stderr
+    assert not out.exists()
+
+
+def test_full_method_fails_clearly_or_calibrates(campaign, tmp_path):
+    folder, _ = campaign
+    out = tmp_path / "result.json"
+    run = run_cli("calibrate", *files(folder), "--out", out)
+    try:
+        import ThreePlanesWorkbench.engine.identification_full  # noqa: F401
+    except ModuleNotFoundError:
+        assert run.returncode == 3
+        assert "full identification method is not available" in run.stderr
+        assert not out.exists()
+    else:
+        assert run.returncode == 0, run.stderr
+        assert json.loads(out.read_text())["method"] == "full"
