@@ -1,4 +1,9 @@
-"""GUI commands of the workbench (FreeCAD command pattern: GetResources/Activated/IsActive)."""
+"""GUI commands of the workbench (FreeCAD command pattern: GetResources/Activated/IsActive).
+
+Each command is enabled only when it makes sense: a document is open, no other
+task panel is shown, and what it works on exists (a solid to pick faces on,
+measurements to calibrate, overlays to toggle).
+"""
 
 import FreeCAD
 import FreeCADGui
@@ -7,13 +12,154 @@ import ThreePlanesWorkbench
 from ThreePlanesWorkbench import resource_path
 
 
-class AboutCommand:
-    """Shows the version and where the product contract lives."""
+def icon(name):
+    return resource_path("icons", f"{name}.svg")
+
+
+def threeplanes_objects(doc, kind=None):
+    """Objects of ``doc`` whose proxy ``Type`` is ``ThreePlanes::<kind>`` (any kind if None)."""
+    if doc is None:
+        return []
+    found = []
+    for obj in doc.Objects:
+        type_name = getattr(getattr(obj, "Proxy", None), "Type", "")
+        if not isinstance(type_name, str) or not type_name.startswith("ThreePlanes::"):
+            continue
+        if kind is None or type_name == f"ThreePlanes::{kind}":
+            found.append(obj)
+    return found
+
+
+def _free_to_start():
+    """A document is open and no task panel is showing."""
+    return FreeCAD.ActiveDocument is not None and not FreeCADGui.Control.activeDialog()
+
+
+def _has_solid(doc):
+    for obj in doc.Objects:
+        shape = getattr(obj, "Shape", None)
+        if shape is not None and not shape.isNull() and shape.Faces and obj.Visibility:
+            return True
+    return False
+
+
+class _Command:
+    name = ""
+    icon_name = ""
+    menu_text = ""
+    tool_tip = ""
+    status_tip = ""
+    accel = ""
 
     def GetResources(self):
-        return {"Pixmap": resource_path("icons", "ThreePlanesWorkbench.svg"),
-                "MenuText": "About ThreePlanes",
-                "ToolTip": "Version of the ThreePlanes Workbench and where its files live"}
+        resources = {"Pixmap": icon(self.icon_name), "MenuText": self.menu_text,
+                     "ToolTip": self.tool_tip, "StatusTip": self.status_tip or self.tool_tip}
+        if self.accel:
+            resources["Accel"] = self.accel
+        return resources
+
+
+class PickPlanesCommand(_Command):
+    icon_name = "ThreePlanes_PickPlanes"
+    menu_text = "Pick the three planes"
+    tool_tip = ("Pick the alpha, beta and gamma faces of the end-effector on the model; "
+                "the nominal platform frame is drawn as you pick")
+    status_tip = "Click three planar faces of the end-effector: alpha, then beta, then gamma"
+
+    def Activated(self):
+        from ThreePlanesWorkbench.gui.panel_planes import PickPlanesPanel
+        FreeCADGui.Control.showDialog(PickPlanesPanel(FreeCAD.ActiveDocument))
+
+    def IsActive(self):
+        return _free_to_start() and _has_solid(FreeCAD.ActiveDocument)
+
+
+class ImportPointsCommand(_Command):
+    icon_name = "ThreePlanes_ImportPoints"
+    menu_text = "Import probe points..."
+    tool_tip = ("Import CMM probe points (CSV, DMIS, QIF: one file or a session folder), "
+                "map the CMM's labels to alpha, beta and gamma, and preview the planes")
+    status_tip = "Import the probe points of the measured poses into the document"
+
+    def Activated(self):
+        from ThreePlanesWorkbench.gui.panel_import import ImportPointsPanel
+        FreeCADGui.Control.showDialog(ImportPointsPanel(FreeCAD.ActiveDocument))
+
+    def IsActive(self):
+        return _free_to_start()
+
+
+class DriveRobotCommand(_Command):
+    icon_name = "ThreePlanes_DriveRobot"
+    menu_text = "Drive the robot..."
+    tool_tip = ("Connect to the robot's controller (or the simulator), jog, home, stop, "
+                "and run the measurement session pose by pose")
+    status_tip = "Drive the robot and run the measurement session"
+
+    def Activated(self):
+        from ThreePlanesWorkbench.gui.panel_robot import DriveRobotPanel
+        FreeCADGui.Control.showDialog(DriveRobotPanel(FreeCAD.ActiveDocument))
+
+    def IsActive(self):
+        return _free_to_start()
+
+
+class CalibrateCommand(_Command):
+    icon_name = "ThreePlanes_Calibrate"
+    menu_text = "Calibrate..."
+    tool_tip = ("Identify the robot's 60 geometric parameters from the measured poses "
+                "(our method or the paper's) and show Table I, Table II and the error plots")
+    status_tip = "Calibrate the robot from the session's measurements"
+
+    def Activated(self):
+        from ThreePlanesWorkbench.gui.panel_calibrate import CalibratePanel
+        FreeCADGui.Control.showDialog(CalibratePanel(FreeCAD.ActiveDocument))
+
+    def IsActive(self):
+        if not _free_to_start():
+            return False
+        from ThreePlanesWorkbench.gui import session_data
+        return session_data.can_calibrate(FreeCAD.ActiveDocument)
+
+
+class ToggleOverlaysCommand(_Command):
+    icon_name = "ThreePlanes_ToggleOverlays"
+    menu_text = "Show/hide frame overlays"
+    tool_tip = ("Show or hide every ThreePlanes overlay (frame triads and probe points); "
+                "each can also be toggled from the tree with Space")
+    status_tip = "Toggle the nominal and measured frame triads in the 3D view"
+
+    def Activated(self):
+        objects = [o for o in threeplanes_objects(FreeCAD.ActiveDocument)
+                   if o.ViewObject is not None]
+        show = not any(o.ViewObject.Visibility for o in objects)
+        for obj in objects:
+            obj.ViewObject.Visibility = show
+
+    def IsActive(self):
+        doc = FreeCAD.ActiveDocument
+        return doc is not None and any(o.ViewObject is not None
+                                       for o in threeplanes_objects(doc))
+
+
+class PreferencesCommand(_Command):
+    icon_name = "ThreePlanes_Preferences"
+    menu_text = "Preferences..."
+    tool_tip = "Units shown, triad size, exaggeration, serial and CMM import defaults"
+    status_tip = "Open the ThreePlanes preferences page"
+
+    def Activated(self):
+        from ThreePlanesWorkbench.gui import preferences
+        FreeCADGui.showPreferences(preferences.PAGE_GROUP, 0)
+
+    def IsActive(self):
+        return True
+
+
+class AboutCommand(_Command):
+    icon_name = "ThreePlanesWorkbench"
+    menu_text = "About ThreePlanes"
+    tool_tip = "Version of the ThreePlanes Workbench and where its files live"
 
     def Activated(self):
         FreeCAD.Console.PrintMessage(
@@ -25,9 +171,18 @@ class AboutCommand:
 
 
 #: command name -> command object, in menu order
-COMMANDS = {"ThreePlanes_About": AboutCommand()}
-TOOLBAR = []
-MENU = ["ThreePlanes_About"]
+COMMANDS = {
+    "ThreePlanes_PickPlanes": PickPlanesCommand(),
+    "ThreePlanes_ImportPoints": ImportPointsCommand(),
+    "ThreePlanes_DriveRobot": DriveRobotCommand(),
+    "ThreePlanes_Calibrate": CalibrateCommand(),
+    "ThreePlanes_ToggleOverlays": ToggleOverlaysCommand(),
+    "ThreePlanes_Preferences": PreferencesCommand(),
+    "ThreePlanes_About": AboutCommand(),
+}
+TOOLBAR = ["ThreePlanes_PickPlanes", "ThreePlanes_ImportPoints", "ThreePlanes_DriveRobot",
+           "ThreePlanes_Calibrate", "ThreePlanes_ToggleOverlays"]
+MENU = TOOLBAR + ["Separator", "ThreePlanes_Preferences", "ThreePlanes_About"]
 
 
 def register_all():

@@ -1,19 +1,17 @@
-"""What the workbench shows: its toolbar and menu, built from the registered commands."""
+"""What the workbench shows: its toolbar, menu and preferences page, built from the commands."""
 
 import FreeCAD
 
-from ThreePlanesWorkbench.gui import commands
+from ThreePlanesWorkbench.gui import commands, preferences
 
 
 def initialize(workbench):
-    """Register the commands and lay out the toolbar and menu (called once)."""
+    """Register the commands, lay out the toolbar and menu, add the preferences page (once)."""
     commands.register_all()
     workbench.appendToolbar("ThreePlanes", commands.TOOLBAR)
     workbench.appendMenu("&ThreePlanes", commands.MENU)
+    preferences.register_page()
 
 
 def activated(workbench):
     FreeCAD.Console.PrintLog("ThreePlanes workbench activated\n")
-
-
-

@@ -1,0 +1,221 @@
+"""Task panel: pick the alpha, beta and gamma faces on the model.
+
+A selection gate admits planar faces only; each click fills the active slot
+and moves on to the next empty one. As soon as the three are known the panel
+shows the angles between the planes and the frame's conditioning (from the
+engine), and draws the nominal platform frame on the model. OK creates the
+document's three-planes object in one undoable transaction.
+"""
+
+import warnings
+
+import FreeCAD
+import FreeCADGui
+from PySide import QtCore, QtGui
+
+from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.formats.points import PLANE_NAMES
+from ThreePlanesWorkbench.gui import overlays, preferences, selection
+from ThreePlanesWorkbench.gui.commands import icon
+
+OK_STYLE = "color: #106010;"
+WARN_STYLE = "color: #a05000; font-weight: bold;"
+ERROR_STYLE = "color: #b00000; font-weight: bold;"
+#: colour of each picked face's normal arrow (the slot's colour in the panel too)
+SLOT_COLOURS = {"alpha": (0.95, 0.75, 0.0), "beta": (0.85, 0.2, 0.85), "gamma": (0.0, 0.75, 0.8)}
+
+
+class PickPlanesPanel:
+    """The panel; ``form`` is its widget. ``slots[name]`` is ``(obj, sub)`` or None."""
+
+    def __init__(self, doc):
+        self.doc = doc
+        self.slots = {name: None for name in PLANE_NAMES}
+        self.frame = None          # (4, 4) nominal mTp in the document frame, when valid
+        self.created = None        # the document object made on accept
+        self.gate = selection.PlanarFaceGate()
+        self._build_form()
+        view = FreeCADGui.getDocument(doc.Name).activeView() if FreeCADGui.getDocument(doc.Name) else None
+        self.overlay = overlays.ViewOverlay(view) if view is not None and hasattr(view, "getSceneGraph") else None
+        self.triad = overlays.Triad(size=preferences.get("TriadSize"), label="nominal {p}")
+        FreeCADGui.Selection.clearSelection()
+        FreeCADGui.Selection.addSelectionGate(self.gate)
+        FreeCADGui.Selection.addObserver(self)
+        self._set_active(PLANE_NAMES[0])
+        self._validate()
+
+    # -- widgets -------------------------------------------------------------
+    def _build_form(self):
+        self.form = QtGui.QWidget()
+        self.form.setWindowTitle("Three planes")
+        self.form.setWindowIcon(QtGui.QIcon(icon("ThreePlanes_PickPlanes")))
+        layout = QtGui.QVBoxLayout(self.form)
+        hint = QtGui.QLabel("Click the planar faces of the end-effector in the 3D view: alpha "
+                            "(holds X and Y, its normal is Z), beta (its line with alpha is X), "
+                            "then gamma (fixes the origin). Other elements are refused.")
+        hint.setWordWrap(True)
+        layout.addWidget(hint)
+        grid = QtGui.QGridLayout()
+        self.radio = {}
+        self.fields = {}
+        self.clear_buttons = {}
+        group = QtGui.QButtonGroup(self.form)
+        for row, name in enumerate(PLANE_NAMES):
+            radio = QtGui.QRadioButton(name)
+            r, g, b = (int(255 * c) for c in SLOT_COLOURS[name])
+            radio.setStyleSheet(f"QRadioButton {{ color: rgb({r},{g},{b}); font-weight: bold; }}")
+            radio.setToolTip(f"The next face clicked becomes plane {name}")
+            radio.toggled.connect(lambda on, n=name: on and self._set_active(n))
+            group.addButton(radio)
+            field = QtGui.QLineEdit()
+            field.setReadOnly(True)
+            field.setPlaceholderText("click a planar face")
+            field.setObjectName(f"slot_{name}")
+            clear = QtGui.QToolButton()
+            clear.setText("Clear")
+            clear.clicked.connect(lambda checked=False, n=name: self.clear_slot(n))
+            grid.addWidget(radio, row, 0)
+            grid.addWidget(field, row, 1)
+            grid.addWidget(clear, row, 2)
+            self.radio[name], self.fields[name], self.clear_buttons[name] = radio, field, clear
+        layout.addLayout(grid)
+        box = QtGui.QGroupBox("Validation")
+        box_layout = QtGui.QVBoxLayout(box)
+        self.angles_label = QtGui.QLabel()
+        self.angles_label.setObjectName("angles")
+        self.angles_label.setWordWrap(True)
+        self.status_label = QtGui.QLabel()
+        self.status_label.setObjectName("status")
+        self.status_label.setWordWrap(True)
+        # Room reserved for the longest texts: the task box does not grow after it is shown.
+        lines = self.form.fontMetrics().lineSpacing()
+        self.angles_label.setMinimumHeight(5 * lines)
+        self.status_label.setMinimumHeight(7 * lines)
+        box_layout.addWidget(self.angles_label)
+        box_layout.addWidget(self.status_label)
+        layout.addWidget(box)
+        layout.addStretch(1)
+
+    # -- selection -----------------------------------------------------------
+    def _set_active(self, name):
+        self.active = name
+        if not self.radio[name].isChecked():
+            self.radio[name].setChecked(True)
+
+    def addSelection(self, doc_name, obj_name, sub, pnt=None):  # noqa: N802 - FreeCAD observer API
+        if doc_name != self.doc.Name or not sub:
+            return
+        obj = self.doc.getObject(obj_name)
+        if obj is None or selection.planar_face(obj, sub) is None:
+            return
+        self.set_slot(self.active, obj, sub)
+
+    def set_slot(self, name, obj, sub):
+        """Fill slot ``name`` with face ``sub`` of ``obj`` and activate the next empty slot."""
+        self.slots[name] = (obj, sub)
+        self.fields[name].setText(f"{sub} of {obj.Label}")
+        self.fields[name].setCursorPosition(0)
+        empty = [n for n in PLANE_NAMES if self.slots[n] is None]
+        if empty:
+            self._set_active(empty[0])
+        self._validate()
+
+    def clear_slot(self, name):
+        self.slots[name] = None
+        self.fields[name].clear()
+        self._set_active(name)
+        self._validate()
+
+    # -- validation and the frame drawn --------------------------------------
+    def _planes(self):
+        """{name: (point, outward normal)} of the filled slots, document frame."""
+        found = {}
+        for name, slot in self.slots.items():
+            if slot is not None:
+                found[name] = selection.face_plane(selection.planar_face(*slot))
+        return found
+
+    def _validate(self):
+        """Update the angles, the status line and the triad; True when the triple is usable."""
+        from ThreePlanesWorkbench.engine import frames
+        self.frame = None
+        planes = self._planes()
+        self._draw(planes, None)
+        self.angles_label.setText("")
+        missing = [n for n in PLANE_NAMES if n not in planes]
+        if missing:
+            self._status(f"Pick {', '.join(missing)}.", "")
+            if self.gate.last_refusal:
+                self._status(f"Pick {', '.join(missing)}. Refused: {self.gate.last_refusal}.",
+                             WARN_STYLE)
+            return False
+        args = [v for n in PLANE_NAMES for v in planes[n]]
+        geometry = frames.frame_geometry(*(planes[n][1] for n in PLANE_NAMES))
+        self.angles_label.setText(
+            "Angles between the planes:\n"
+            "  alpha-beta {angle_ab:.2f}\u00b0, beta-gamma {angle_bg:.2f}\u00b0, "
+            "alpha-gamma {angle_ag:.2f}\u00b0\n"
+            "  gamma out of the alpha-beta normals' plane {out_of_plane:.2f}\u00b0\n"
+            "Condition number {condition:.2f} (1 = orthogonal corner)".format(
+                **{k: float(v) for k, v in geometry.items()}))
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                self.frame = frames.platform_frame(*args)
+            except InputError as error:
+                self._status(f"Not usable: {error.message}", ERROR_STYLE)
+                return False
+        if caught:
+            self._status("Warning: " + "; ".join(str(w.message) for w in caught), WARN_STYLE)
+        else:
+            self._status("The three planes define the platform frame (drawn on the model).",
+                         OK_STYLE)
+        self._draw(planes, self.frame)
+        return True
+
+    def _status(self, text, style):
+        self.status_label.setText(text)
+        self.status_label.setStyleSheet(style)
+
+    def _draw(self, planes, frame):
+        """The picked faces' outward normals, and the nominal frame once it is known."""
+        if self.overlay is None:
+            return
+        self.overlay.clear()
+        size = preferences.get("TriadSize")
+        for name, (point, normal) in planes.items():
+            self.overlay.add(overlays.Arrow(point, normal, 0.6 * size, SLOT_COLOURS[name]))
+        if frame is not None:
+            self.triad.set_transform(frame)
+            self.triad.set_size(size)
+            self.overlay.add(self.triad)
+
+    # -- task dialog API -----------------------------------------------------
+    def getStandardButtons(self):  # noqa: N802 - FreeCAD API
+        return int(QtGui.QDialogButtonBox.Ok | QtGui.QDialogButtonBox.Cancel)
+
+    def accept(self):
+        if not self._validate():
+            QtGui.QApplication.beep()
+            return False
+        from ThreePlanesWorkbench.document import make
+        faces = [self.slots[n] for n in PLANE_NAMES]
+        try:
+            self.created = make.make_three_planes(self.doc, *faces)
+        except InputError as error:
+            self._status(f"Not created: {error}", ERROR_STYLE)
+            return False
+        self._close()
+        return True
+
+    def reject(self):
+        self._close()
+        return True
+
+    def _close(self):
+        FreeCADGui.Selection.removeObserver(self)
+        FreeCADGui.Selection.removeSelectionGate()
+        if self.overlay is not None:
+            self.overlay.remove()
+            self.overlay = None
+        FreeCADGui.Control.closeDialog()

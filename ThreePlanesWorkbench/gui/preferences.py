@@ -1,0 +1,86 @@
+"""The workbench's preferences: where they are stored, their defaults, and typed access.
+
+The page ``resources/ui/preferences.ui`` edits them (FreeCAD's ``Gui::Pref*``
+widgets store each value under ``prefPath``/``prefEntry`` by themselves); the
+panels read them through :func:`get`. Combo boxes store their index.
+"""
+
+import FreeCAD
+
+from ThreePlanesWorkbench import resource_path
+
+PARAM_PATH = "User parameter:BaseApp/Preferences/Mod/ThreePlanes"
+PAGE_UI = resource_path("ui", "preferences.ui")
+PAGE_GROUP = "ThreePlanes"
+
+#: key -> default; the type of the default is the type stored (same defaults as the .ui).
+DEFAULTS = {
+    "LengthUnit": 0,        # 0 micrometres, 1 millimetres
+    "AngleUnit": 0,         # 0 arc-minutes, 1 degrees
+    "TriadSize": 20.0,      # mm
+    "Exaggeration": 100.0,  # measured frames drawn at nominal + factor x deviation
+    "MarkerSize": 7,        # px (Coin markers exist in 5, 7 and 9)
+    "SerialPort": "",       # empty: the simulator
+    "BaudRate": 115200,
+    "Dialect": 0,           # 0 grbl, 1 gcs
+    "AxisLetters": "XYZABC",
+    "Feed": 500.0,          # mm/min
+    "PlaneMap": "",         # alpha=LABEL,beta=LABEL,gamma=LABEL
+    "ImportFolder": "",
+}
+DIALECTS = ("grbl", "gcs")
+LENGTH_UNITS = (("um", 1000.0), ("mm", 1.0))        # name, factor from mm
+ANGLE_UNITS = (("'", 60.0), ("deg", 1.0))           # name, factor from degrees
+
+
+def _group():
+    return FreeCAD.ParamGet(PARAM_PATH)
+
+
+def get(key):
+    """The stored value of ``key``, or its default."""
+    default = DEFAULTS[key]
+    group = _group()
+    if isinstance(default, bool):
+        return group.GetBool(key, default)
+    if isinstance(default, int):
+        return group.GetInt(key, default)
+    if isinstance(default, float):
+        return group.GetFloat(key, default)
+    return group.GetString(key, default)
+
+
+def put(key, value):
+    """Store ``value`` under ``key`` with the type of its default."""
+    default = DEFAULTS[key]
+    group = _group()
+    if isinstance(default, bool):
+        group.SetBool(key, bool(value))
+    elif isinstance(default, int):
+        group.SetInt(key, int(value))
+    elif isinstance(default, float):
+        group.SetFloat(key, float(value))
+    else:
+        group.SetString(key, str(value))
+
+
+def length_unit():
+    """(name, factor) of the length unit shown: value_shown = value_mm * factor."""
+    return LENGTH_UNITS[min(max(get("LengthUnit"), 0), len(LENGTH_UNITS) - 1)]
+
+
+def angle_unit():
+    """(name, factor) of the angle unit shown: value_shown = value_deg * factor."""
+    return ANGLE_UNITS[min(max(get("AngleUnit"), 0), len(ANGLE_UNITS) - 1)]
+
+
+def dialect():
+    return DIALECTS[min(max(get("Dialect"), 0), len(DIALECTS) - 1)]
+
+
+def register_page():
+    """Add the page to Edit > Preferences (called once from the workbench)."""
+    import FreeCADGui
+    # The dialog shows the group's icon, looked up by name as preferences-<group>.svg.
+    FreeCADGui.addIconPath(resource_path("icons"))
+    FreeCADGui.addPreferencePage(PAGE_UI, PAGE_GROUP)

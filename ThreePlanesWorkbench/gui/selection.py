@@ -1,0 +1,54 @@
+"""Selection helpers: a gate that admits planar faces only, and face look-up."""
+
+import Part
+
+
+def planar_face(obj, sub):
+    """The face ``sub`` (e.g. ``"Face3"``) of ``obj`` when it is planar, else None.
+
+    ``sub`` may be a sub-object path (``"Body.Pad.Face3"``) as 0.20 passes them;
+    the face comes back placed in the document's global frame.
+    """
+    if not sub or not sub.split(".")[-1].startswith("Face"):
+        return None
+    try:
+        face = obj.getSubObject(sub)
+    except Exception:  # noqa: BLE001 - FreeCAD raises assorted errors for bad paths
+        return None
+    if not isinstance(face, Part.Face):
+        return None
+    return face if isinstance(face.Surface, Part.Plane) else None
+
+
+class PlanarFaceGate:
+    """``Gui.Selection.addSelectionGate`` filter: planar faces only.
+
+    ``rejected`` counts refusals and ``last_refusal`` says why (shown in the panel).
+    """
+
+    def __init__(self):
+        self.rejected = 0
+        self.last_refusal = ""
+
+    def allow(self, doc, obj, sub):
+        if not sub:
+            # Whole objects may be pre-selected by hovering the tree; they never fill a slot.
+            return False
+        if planar_face(obj, sub) is not None:
+            return True
+        self.rejected += 1
+        self.last_refusal = f"{obj.Label}.{sub} is not a planar face"
+        return False
+
+
+def face_plane(face):
+    """(point, outward unit normal) of a planar face, document frame, mm.
+
+    The point is the face's centre of mass; ``normalAt`` honours the face's
+    orientation in its solid, so on a solid's face the normal points out of
+    the material (SPEC.md section 1).
+    """
+    u0, u1, v0, v1 = face.ParameterRange
+    normal = face.normalAt(0.5 * (u0 + u1), 0.5 * (v0 + v1))
+    point = face.CenterOfMass
+    return (point.x, point.y, point.z), (normal.x, normal.y, normal.z)
