@@ -216,17 +216,8 @@ def measured_planes(measurements, sigma=None):
             except InputError as exc:
                 raise InputError(f"pose {pose}, plane {label}: {exc.message}",
                                  file=source, line=line) from None
-            fits[pose][label] = _unstack(fits[pose][label])
+            fits[pose][label] = fits[pose][label].take(0)
     return fits
-
-
-def _unstack(fit):
-    """A stack of one plane as an unstacked :class:`PlaneFit`."""
-    return PlaneFit(point=fit.point[0], normal=fit.normal[0], residuals=fit.residuals[0],
-                    flatness=fit.flatness[0], rms=fit.rms[0], n_points=fit.n_points,
-                    sigma=fit.sigma[0], normal_cov=fit.normal_cov[0],
-                    offset_std=fit.offset_std[0], oriented=fit.oriented, xyz=fit.xyz[0],
-                    probe_radius=fit.probe_radius)
 
 
 def frames_from_fits(fits, measurements=None):

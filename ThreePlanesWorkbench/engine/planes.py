@@ -66,6 +66,9 @@ class PlaneFit:
         or estimated as sqrt(sum r^2 / (n - 3)); NaN when n = 3 and not given).
     normal_cov : ndarray (S..., 3, 3)
         Covariance of the unit normal (rad^2; rank 2, orthogonal to the normal).
+    unit_normal_cov : ndarray (S..., 3, 3)
+        ``normal_cov`` for a noise of 1 mm (the geometry's part, mm^-2), to
+        rescale with another noise estimate (e.g. one pooled over all planes).
     offset_std : ndarray (S...)
         Standard uncertainty of the plane's position along its normal at
         ``point``, mm (uncorrelated with the normal at the centroid).
@@ -85,10 +88,22 @@ class PlaneFit:
     n_points: int
     sigma: np.ndarray
     normal_cov: np.ndarray
+    unit_normal_cov: np.ndarray
     offset_std: np.ndarray
     oriented: bool
     xyz: np.ndarray
     probe_radius: float = 0.0
+
+    #: Fields holding one entry per plane of a stack (the others are shared).
+    STACKED = ("point", "normal", "residuals", "flatness", "rms", "sigma", "normal_cov",
+               "unit_normal_cov", "offset_std", "xyz")
+
+    def take(self, index):
+        """Plane ``index`` of a stack (an int or a tuple for several leading axes)."""
+        values = {name: getattr(self, name) for name in self.__dataclass_fields__}
+        for name in self.STACKED:
+            values[name] = np.asarray(values[name])[index]
+        return PlaneFit(**values)
 
     @property
     def normal_std(self):
@@ -127,8 +142,9 @@ class PlaneFit:
         if length < 1e-12:
             raise InputError("the fitted plane's normal is a zero vector")
         nan = np.float64(np.nan)
+        unknown = np.full((3, 3), np.nan)
         return cls(point=point, normal=normal / length, residuals=np.zeros(0), flatness=nan,
-                   rms=nan, n_points=0, sigma=nan, normal_cov=np.full((3, 3), np.nan),
+                   rms=nan, n_points=0, sigma=nan, normal_cov=unknown, unit_normal_cov=unknown,
                    offset_std=nan, oriented=True, xyz=np.zeros((0, 3)))
 
 
@@ -170,11 +186,7 @@ def fit_plane(xyz, ijk=None, probe_radius=0.0, compensated=True, inside=None, si
                      probe_radius=probe_radius, compensated=compensated,
                      inside=None if inside is None else np.asarray(inside, dtype=float)[None],
                      sigma=sigma)
-    return PlaneFit(point=fit.point[0], normal=fit.normal[0], residuals=fit.residuals[0],
-                    flatness=fit.flatness[0], rms=fit.rms[0], n_points=fit.n_points,
-                    sigma=fit.sigma[0], normal_cov=fit.normal_cov[0],
-                    offset_std=fit.offset_std[0], oriented=fit.oriented, xyz=xyz,
-                    probe_radius=fit.probe_radius)
+    return fit.take(0)
 
 
 class PointSetError(InputError):
@@ -287,13 +299,15 @@ def fit_planes(xyz, ijk=None, probe_radius=0.0, compensated=True, inside=None, s
     with np.errstate(divide="ignore"):
         weight = lam[:, :2] / (lam[:, :2] - lam[:, 2:3]) ** 2
     e = vt[:, :2, :]
-    normal_cov = noise[:, None, None] ** 2 * np.einsum("kc,kci,kcj->kij", weight, e, e)
+    unit_cov = np.einsum("kc,kci,kcj->kij", weight, e, e)
+    normal_cov = noise[:, None, None] ** 2 * unit_cov
     offset_std = noise / np.sqrt(n)
 
     return PlaneFit(point=point.reshape(lead + (3,)), normal=normal.reshape(lead + (3,)),
                     residuals=residuals.reshape(lead + (n,)), flatness=flatness.reshape(lead),
                     rms=rms.reshape(lead), n_points=n, sigma=noise.reshape(lead),
                     normal_cov=normal_cov.reshape(lead + (3, 3)),
+                    unit_normal_cov=unit_cov.reshape(lead + (3, 3)),
                     offset_std=offset_std.reshape(lead), oriented=oriented, xyz=xyz,
                     probe_radius=radius)
 
