@@ -1,73 +1,281 @@
-"""Probe points in the SPEC's CSV: ``pose,plane,x,y,z[,i,j,k]`` (mm, {m})."""
+"""Probe points in CSV and plain ASCII exports (mm or inch, in {m}).
+
+Styles read (any mix of them):
+
+- the SPEC's CSV: a header ``pose,plane,x,y,z[,i,j,k]``, columns in any order,
+  further columns ignored; header names are matched loosely (``X [mm]``,
+  ``meas_x``, ``Feature``, ``NX``... see :data:`COLUMN_NAMES`);
+- plain point exports without a header: 3 columns (x y z) or 6 (x y z i j k),
+  optionally after a first line such as ``XYZIJK METRIC`` or ``XYZ INCH``;
+  such a file is one pose (the last integer of its name, or the pose given)
+  and, unless it has feature label lines (a line holding one word, e.g.
+  ``PLN_A``, before that plane's points), one plane named after the file
+  (``alpha_3.txt`` -> plane ``alpha`` of pose 3);
+- separators: comma, semicolon, tab or spaces (a decimal comma is read in
+  semicolon, tab and space separated files); comment lines starting with
+  ``#``, ``//``, ``!``, ``%`` or ``$$``; a byte-order mark; any line ending;
+- units: mm unless declared by a line ``units: inch`` / ``UNITS=MM`` (also in a
+  comment), by the ``XYZ... INCH`` first line, by the x/y/z header
+  (``x [in]``), or by the user's ``units`` option.
+"""
 
 import csv
 import io
-import math
+import re
 
 import numpy as np
 
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.errors import InputError, warn
 from ThreePlanesWorkbench.formats.atomic import write_text_atomic
+from ThreePlanesWorkbench.formats.plane_checks import check_plane
 from ThreePlanesWorkbench.formats.points import Measurements, PlanePoints
+from ThreePlanesWorkbench.formats.text import (
+    is_number, label_from_name, parse_number, pose_from_name, read_text, resolve_units,
+    split_lines, unit_scale)
+
+COMMENT_PREFIXES = ("#", "//", "!", "%", "$$")
 
 
-def read_points_csv(path):
-    """Read a SPEC points CSV into :class:`Measurements` (labels as written)."""
-    try:
-        with open(path, encoding="utf-8-sig", newline="") as f:
-            text = f.read()
-    except OSError as exc:
-        raise InputError(f"cannot read: {exc.strerror}", file=path) from None
-    rows = [(n, row) for n, row in enumerate(csv.reader(io.StringIO(text)), start=1)
-            if row and any(c.strip() for c in row) and not row[0].lstrip().startswith("#")]
-    if not rows:
-        raise InputError("the file is empty", file=path)
-    header_line, header = rows[0]
-    names = [h.strip().lower() for h in header]
-    for col in ("pose", "plane", "x", "y", "z"):
-        if col not in names:
-            raise InputError(f"header has no column {col!r} (expected pose,plane,x,y,z[,i,j,k])",
-                             file=path, line=header_line)
-    has_ijk = all(c in names for c in ("i", "j", "k"))
-    cols = ["x", "y", "z"] + (["i", "j", "k"] if has_ijk else [])
-    groups = {}
-    for line, row in rows[1:]:
-        if len(row) < len(names):
-            raise InputError(f"{len(row)} fields, expected {len(names)}", file=path, line=line)
-        pose_text = row[names.index("pose")].strip()
-        try:
-            pose = int(pose_text)
-        except ValueError:
-            raise InputError(f"pose {pose_text!r} is not an integer", file=path,
-                             line=line) from None
-        label = row[names.index("plane")].strip()
-        if not label:
-            raise InputError("empty plane label", file=path, line=line)
-        values = []
-        for col in cols:
-            text_value = row[names.index(col)].strip()
-            try:
-                v = float(text_value)
-            except ValueError:
-                raise InputError(f"{col} = {text_value!r} is not a number", file=path,
-                                 line=line) from None
-            if not math.isfinite(v):
-                raise InputError(f"{col} = {text_value!r} is not finite", file=path, line=line)
-            values.append(v)
-        groups.setdefault((pose, label.lower()), (label, []))[1].append((line, values))
+def _names(*bases):
+    return {f"{p}{b}{s}" for b in bases for p, s in
+            (("", ""), ("meas", ""), ("", "meas"), ("measured", ""), ("", "measured"),
+             ("act", ""), ("", "act"), ("actual", ""), ("", "actual"))}
+
+
+#: Canonical column -> the (normalised: lower case, no spaces, ``_``, ``-``, ``.``)
+#: header names that mean it.
+COLUMN_NAMES = {
+    "pose": {"pose", "poseno", "posenr", "posenum", "posenumber", "pose#", "poseid",
+             "posenumber#"},
+    "plane": {"plane", "feature", "label", "name", "feat", "featurename", "featurelabel",
+              "featname", "planename", "planelabel", "element"},
+    "x": _names("x"), "y": _names("y"), "z": _names("z"),
+    "i": {"i", "nx", "normalx", "ni", "vectori", "veci", "probei"},
+    "j": {"j", "ny", "normaly", "nj", "vectorj", "vecj", "probej"},
+    "k": {"k", "nz", "normalz", "nk", "vectork", "veck", "probek"},
+}
+_ALIASES = {alias: col for col, names in COLUMN_NAMES.items() for alias in names}
+
+_UNITS_LINE = re.compile(r"units?\s*[:=/,;\t ]\s*([A-Za-z]+)[\s,;]*", re.I)
+_UNITS_COMMENT = re.compile(r"\bunits?\s*[:=]\s*([A-Za-z]+)", re.I)
+_FORMAT_LINE = re.compile(r"XYZ(IJK)?(?:\s*[,;\t ]\s*([A-Za-z]+))?[\s,;]*", re.I)
+_DECIMAL_COMMA = re.compile(r"[+-]?\d*,\d+(?:[eE][+-]?\d+)?|[+-]?\d+")
+_HEADER_UNIT = re.compile(r"^(.*?)[\s_]*(?:[\[(]\s*([A-Za-z]+)\s*[\])]|_(mm|in|inch))$", re.I)
+
+
+def read_points_csv(path, units=None, pose=None):
+    """Read a points CSV or plain ASCII export into :class:`Measurements`.
+
+    Parameters
+    ----------
+    path : str
+    units : {'mm', 'inch'} or None
+        Units of a file that does not declare them (a file that declares
+        other units is an error).
+    pose : int or None
+        Pose of a file without a pose column (default: the last integer of
+        its name); an error for a file with one.
+
+    Returns
+    -------
+    Measurements
+        Labels as written (mapping to alpha/beta/gamma is ``Measurements.mapped``).
+    """
+    text = read_text(path)
+    declared, declared_line, layout = None, None, None
+    content = []
+    for number, raw in enumerate(split_lines(text), start=1):
+        line = raw.strip()
+        if not line:
+            continue
+        if line.startswith(COMMENT_PREFIXES):
+            m = _UNITS_COMMENT.search(line)
+            unit = m.group(1) if m else None
+        elif (m := _FORMAT_LINE.fullmatch(line)) and not content:
+            layout = 6 if m.group(1) else 3
+            unit = m.group(2)
+        elif m := _UNITS_LINE.fullmatch(line):
+            unit = m.group(1)
+        else:
+            content.append((number, line))
+            continue
+        if unit:
+            scale = unit_scale(unit, file=path, line=number)
+            if declared is not None and scale != declared:
+                raise InputError(f"units {unit} contradict those of line {declared_line}",
+                                 file=path, line=number)
+            declared, declared_line = scale, number
+    if not content:
+        raise InputError("no points in the file", file=path)
+    delimiter = _delimiter(content)
+    rows = [(n, _split(line, delimiter)) for n, line in content]
+    decimal_comma = delimiter != ","
+    header_at = next((k for k, (_, f) in enumerate(rows) if len(f) > 1), None)
+    if header_at is None:
+        raise InputError("no line with coordinates (x y z)", file=path, line=rows[0][0])
+    header_line, header = rows[header_at]
+    if all(is_number(f, decimal_comma) for f in header):
+        if layout is None and len(header) not in (3, 6):
+            raise InputError(f"{len(header)} fields: a file without a header has 3 (x y z) "
+                             "or 6 (x y z i j k) per line", file=path, line=header_line)
+        expected = layout or len(header)
+        columns = dict(zip("xyzijk", range(expected)))
+        first_data, header_line = header_line, None
+    else:
+        if layout is not None:
+            raise InputError("a header line after the XYZ... format line", file=path,
+                             line=header_line)
+        columns, header_scale = _columns(header, path, header_line)
+        if header_scale is not None:
+            declared = header_scale if declared is None else declared
+            if header_scale != declared:
+                raise InputError(f"the header's units contradict those of line "
+                                 f"{declared_line}", file=path, line=header_line)
+        expected = None
+        rows = rows[:header_at] + rows[header_at + 1:]
+    scale = resolve_units(declared, units, file=path, line=declared_line)
+    if "pose" in columns and pose is not None:
+        raise InputError("the file has a pose column: a pose cannot also be given for it",
+                         file=path, line=header_line)
+    file_pose = None if "pose" in columns else pose_from_name(path, pose)
+    has_ijk = "i" in columns
+    width = max(columns.values()) + 1
+    groups, section = {}, None
+    for number, fields in rows:
+        if "plane" not in columns and len(fields) == 1 and not is_number(fields[0],
+                                                                          decimal_comma):
+            section = fields[0].strip().strip("[]:").strip() or fields[0]
+            continue
+        if expected is not None and len(fields) != expected:
+            like = "the XYZ format line" if layout else f"line {first_data}"
+            raise InputError(f"{len(fields)} fields: a file without a header has 3 (x y z) "
+                             f"or 6 (x y z i j k) on every line, {expected} like {like}",
+                             file=path, line=number)
+        if len(fields) < width:
+            raise InputError(f"{len(fields)} fields, the header needs {width}", file=path,
+                             line=number)
+        values = [parse_number(fields[columns[c]], c, path, number, decimal_comma=decimal_comma)
+                  for c in ("x", "y", "z", "i", "j", "k") if c in columns]
+        row_pose = _pose(fields[columns["pose"]], path, number) if "pose" in columns \
+            else file_pose
+        if "plane" in columns:
+            label = fields[columns["plane"]].strip()
+            if not label:
+                raise InputError("empty plane label", file=path, line=number)
+        elif section is not None:
+            label = section
+        else:
+            label = None
+        groups.setdefault((row_pose, (label or "").lower()), (label, []))[1].append(
+            (number, values))
     if not groups:
-        raise InputError("no points after the header", file=path, line=header_line)
+        raise InputError("no points in the file", file=path, line=header_line)
+    if any(label is None for label, _ in groups.values()):
+        if any(label is not None for label, _ in groups.values()):
+            first = min(n for label, entries in groups.values() if label is None
+                        for n, _ in entries)
+            raise InputError("points before the first feature label line", file=path,
+                             line=first)
     out = Measurements()
-    for (pose, _), (label, entries) in groups.items():
-        data = np.array([v for _, v in entries])
-        out.add(PlanePoints(pose=pose, label=label, xyz=data[:, :3],
-                            ijk=data[:, 3:6] if has_ijk else None,
-                            lines=[n for n, _ in entries], source=path))
+    for (row_pose, _), (label, entries) in groups.items():
+        data = np.array([v for _, v in entries], dtype=float)
+        ijk = data[:, 3:6] if has_ijk else None
+        if ijk is not None and not np.any(ijk):
+            warn(f"the probe vectors of {label or 'the points'} are all zero: ignored",
+                 file=path, line=entries[0][0])
+            ijk = None
+        if label is None:
+            label = label_from_name(path, pose_in_name=pose is None)
+        plane = PlanePoints(pose=row_pose, label=label, xyz=data[:, :3] * scale, ijk=ijk,
+                            lines=[n for n, _ in entries], source=path)
+        out.add(check_plane(plane))
     return out
 
 
+def _delimiter(content):
+    """Separator of the first line that has one: tab, semicolon, comma or spaces.
+
+    Commas in a space-separated line of decimal-comma numbers (``1,5 2,5 3,5``)
+    are decimal marks, not separators.
+    """
+    for _, line in content:
+        for candidate in ("\t", ";"):
+            if candidate in line:
+                return candidate
+        words = line.split()
+        if "," in line:
+            if len(words) > 1 and all(_DECIMAL_COMMA.fullmatch(w) for w in words):
+                return None
+            return ","
+        if len(words) > 1:
+            return None
+    return None
+
+
+def _split(line, delimiter):
+    if delimiter is None:
+        fields = line.split()
+    else:
+        fields = next(csv.reader([line], delimiter=delimiter, skipinitialspace=True))
+    fields = [f.strip() for f in fields]
+    while len(fields) > 1 and not fields[-1]:
+        fields.pop()  # exports often end every line with a separator
+    return fields
+
+
+def _columns(header, path, line):
+    """``({column: index}, header_scale_or_None)`` from a header row."""
+    columns, scale = {}, None
+    for index, title in enumerate(header):
+        base, unit = title.strip(), None
+        m = _HEADER_UNIT.match(base)
+        if m and m.group(1):
+            base, unit = m.group(1), m.group(2) or m.group(3)
+        key = re.sub(r"[\s_\-.]", "", base.lower())
+        column = _ALIASES.get(key)
+        if column is None:
+            continue
+        if column in columns:
+            raise InputError(f"two columns for {column}: {header[columns[column]]!r} and "
+                             f"{title!r}", file=path, line=line)
+        columns[column] = index
+        if unit and column in ("x", "y", "z"):
+            s = unit_scale(unit, file=path, line=line)
+            if scale is not None and s != scale:
+                raise InputError(f"the x, y, z columns have different units", file=path,
+                                 line=line)
+            scale = s
+    for column in ("x", "y", "z"):
+        if column not in columns:
+            raise InputError(f"the header has no column {column!r} (expected "
+                             "pose,plane,x,y,z[,i,j,k])", file=path, line=line)
+    vector = [c for c in ("i", "j", "k") if c in columns]
+    if vector and len(vector) < 3:
+        raise InputError(f"the header has {', '.join(vector)} but not all of i, j, k",
+                         file=path, line=line)
+    return columns, scale
+
+
+def _pose(text, path, line):
+    value = text.strip()
+    if not re.fullmatch(r"\+?\d+(\.0*)?", value):
+        raise InputError(f"pose {value!r} is not a whole number >= 0", file=path, line=line)
+    return int(float(value))
+
+
 def write_points_csv(path, measurements):
-    """Write :class:`Measurements` as a SPEC points CSV (with i,j,k when all have them)."""
+    """Write :class:`Measurements` as a SPEC points CSV (with i,j,k when all have them).
+
+    Raises :class:`InputError` for what the format cannot hold: a plane given
+    only as a fitted feature, or uncompensated points (ball centres).
+    """
+    for p in measurements.planes:
+        if len(p.xyz) == 0:
+            raise InputError(f"pose {p.pose}, plane {p.label} has no points (only a fitted "
+                             "plane): a points CSV cannot hold it", file=path)
+        if not p.compensated:
+            raise InputError(f"pose {p.pose}, plane {p.label}: uncompensated points (ball "
+                             "centres) cannot be written as a points CSV", file=path)
     with_ijk = all(p.ijk is not None for p in measurements.planes)
     out = io.StringIO()
     w = csv.writer(out, lineterminator="\n")

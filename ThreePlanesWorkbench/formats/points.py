@@ -6,7 +6,7 @@ CMM frame {m}, mm; a :class:`Measurements` holds all of them. Plane labels are
 feature labels.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -38,6 +38,21 @@ class PlanePoints:
     fitted : tuple (point, normal) or None
         A plane the CMM already fitted (DMIS ``FA(..)=FEAT/PLANE``, QIF
         Location/Normal), used when there are no raw points.
+    compensated : bool
+        False when ``xyz`` are probe-ball centres (QIF ``Compensated`` false);
+        the plane fit then moves the plane by ``-probe_radius`` along its
+        outward normal (``engine/planes.fit_plane``).
+    probe_radius : float
+        Probe ball radius, mm (0 when unknown or irrelevant).
+    feature : str or None
+        The CMM's own feature label, kept when ``label`` is mapped to a plane name.
+    nominal : tuple (point, normal) or None
+        The nominal plane of the CMM program (DMIS ``F(..)=FEAT/PLANE``), for
+        display and comparison; never used as a measurement.
+
+    Readers guarantee (``formats.plane_checks.check_plane``): ``xyz`` holds
+    three or more points not on a line, or is empty and ``fitted`` is set;
+    ``ijk`` and the fitted normal are unit vectors.
     """
 
     pose: int
@@ -49,6 +64,8 @@ class PlanePoints:
     fitted: tuple = None
     compensated: bool = True
     probe_radius: float = 0.0
+    feature: str = None
+    nominal: tuple = None
 
     def __post_init__(self):
         self.xyz = np.asarray(self.xyz, dtype=float).reshape(-1, 3)
@@ -62,10 +79,26 @@ class PlanePoints:
 
 
 @dataclass
+class OtherFeature:
+    """A feature a reader met that is not a plane (a circle, a point...), kept for messages."""
+
+    pose: int
+    label: str
+    kind: str
+    source: str = None
+    line: int = None
+
+
+@dataclass
 class Measurements:
-    """All probe points of a measurement campaign, grouped by (pose, label)."""
+    """All probe points of a measurement campaign, grouped by (pose, label).
+
+    ``others`` lists the features of the files that are not planes, so that a
+    plane map naming one of them can say what it is.
+    """
 
     planes: list = field(default_factory=list)
+    others: list = field(default_factory=list)
 
     def add(self, plane_points):
         self.planes.append(plane_points)
@@ -86,28 +119,40 @@ class Measurements:
 
         ``plane_map`` is ``{cmm_label: plane_name}`` (see :func:`parse_plane_map`);
         labels are compared case-insensitively. Without a map, labels that
-        already are plane names are normalised to lower case. Raises
-        :class:`InputError` for a label of the map that matches no points of a
-        pose, and for a pose that lacks one of the three planes.
+        already are plane names are normalised to lower case. With a map,
+        features it does not name are left out unless their label already is
+        a plane name. The CMM label stays in ``PlanePoints.feature``. Raises
+        :class:`InputError` for a label of the map that matches no plane, and
+        for two features of one pose that map to the same plane.
         """
         lookup = {k.lower(): v for k, v in (plane_map or {}).items()}
-        out = Measurements()
+        out = Measurements(others=list(self.others))
+        taken = {}
         for p in self.planes:
             key = p.label.lower()
             name = lookup.get(key, key if key in PLANE_NAMES else None)
             if name is None:
-                if plane_map:
-                    continue  # a feature the user did not map (e.g. a datum) is ignored
-                out.add(p)
+                if not plane_map:
+                    out.add(p)
+                # else: a feature the user did not map (e.g. a datum) is not a plane of the frame
                 continue
-            out.add(PlanePoints(p.pose, name, p.xyz, p.ijk, p.lines, p.source, p.fitted,
-                                p.compensated, p.probe_radius))
-        if plane_map:
-            for label, name in plane_map.items():
-                if not any(q.label.lower() == label.lower() for q in self.planes):
-                    sources = sorted({q.source for q in self.planes if q.source})
-                    raise InputError(f"plane label {label!r} (mapped to {name}) matches no "
-                                     f"feature", file=", ".join(sources) or None)
+            first = taken.setdefault((p.pose, name), p)
+            if first is not p:
+                raise InputError(f"pose {p.pose}: both {first.label!r} ({first.source}) and "
+                                 f"{p.label!r} are plane {name}", file=p.source,
+                                 line=p.where(0)[1])
+            out.add(replace(p, label=name, feature=p.feature or p.label))
+        for label, name in (plane_map or {}).items():
+            if any(q.label.lower() == label.lower() for q in self.planes):
+                continue
+            sources = ", ".join(sorted({q.source for q in self.planes if q.source})) or None
+            kinds = sorted({o.kind for o in self.others if o.label.lower() == label.lower()})
+            if kinds:
+                raise InputError(f"plane label {label!r} (mapped to {name}) is a "
+                                 f"{'/'.join(kinds)}, not a plane", file=sources)
+            known = sorted({q.label for q in self.planes}, key=str.lower)
+            raise InputError(f"plane label {label!r} (mapped to {name}) matches no plane "
+                             f"(planes read: {', '.join(known) or 'none'})", file=sources)
         return out
 
     def require_planes(self):
@@ -136,7 +181,9 @@ def parse_plane_map(text):
             raise InputError(f"--planes: {name!r} is not alpha, beta or gamma")
         if not label:
             raise InputError(f"--planes: no label given for {name}")
-        if label in mapping:
+        if label.lower() in (k.lower() for k in mapping):
             raise InputError(f"--planes: label {label!r} is mapped twice")
+        if name.lower() in mapping.values():
+            raise InputError(f"--planes: {name.lower()} is given twice")
         mapping[label] = name.lower()
     return mapping

@@ -1,0 +1,114 @@
+"""Checks every reader applies to a plane it read: enough points, a real plane, sane vectors.
+
+Errors (:class:`InputError`): no points and no fitted plane, fewer than three
+points, points on a line, zero vectors. Warnings (``errors.warn``): probe
+vectors or a fitted normal that are not unit vectors (they are normalised),
+and probe vectors or a fitted normal that disagree with the normal of the
+points by more than :data:`NORMAL_TOLERANCE_DEG`.
+
+The points' normal here is a plain SVD (total least squares) normal: the
+check needs only a direction, not the full fit of ``engine/planes.py``, and the
+formats layer stays free of the engine.
+"""
+
+import numpy as np
+
+from ThreePlanesWorkbench.errors import InputError, warn
+
+#: A vector whose length differs from 1 by more than this is "not a unit vector".
+#: CMM files print 4 to 6 decimals; rounding then changes the length by < 1e-4.
+UNIT_TOLERANCE = 1e-3
+#: Probe vectors and normals this far (degrees) from the points' normal are reported.
+#: Hand-guided probing tilts the approach by a degree or two; more means a wrong
+#: vector, a wrong feature or a sign convention mix-up.
+NORMAL_TOLERANCE_DEG = 5.0
+#: Points whose RMS distance from their best-fit line is below this (mm) plus this
+#: fraction of their extent lie on a line and define no plane.
+COLLINEAR_ABSOLUTE = 1e-7
+COLLINEAR_RELATIVE = 1e-9
+
+
+def normalise_vectors(ijk, what, source=None, lines=None, element=None):
+    """Unit vectors from ``ijk (n, 3)``; warn once about those that were not unit length.
+
+    Raises :class:`InputError` for a zero vector (no direction at all).
+    """
+    ijk = np.asarray(ijk, dtype=float).reshape(-1, 3)
+    length = np.linalg.norm(ijk, axis=1)
+    zero = np.flatnonzero(length < 1e-12)
+    if zero.size:
+        k = int(zero[0])
+        raise InputError(f"{what} is a zero vector", file=source, line=_line(lines, k),
+                         element=element)
+    off = np.flatnonzero(np.abs(length - 1.0) > UNIT_TOLERANCE)
+    if off.size:
+        k = int(off[np.argmax(np.abs(length[off] - 1.0))])
+        count = f"{off.size} of {len(ijk)} " if len(ijk) > 1 else ""
+        warn(f"{count}{what} not unit vectors (length {length[k]:.6g}); normalised",
+             file=source, line=_line(lines, k), element=element)
+    return ijk / length[:, None]
+
+
+def check_plane(plane, element=None, fitted_line=None):
+    """Validate a :class:`PlanePoints` just read; normalise its vectors; warn on oddities.
+
+    ``plane.xyz`` must then hold three or more points not on a line, or be
+    empty with ``plane.fitted`` set. One or two points next to a fitted plane
+    are dropped with a warning (no plane can be fitted to them; the CMM's one is
+    used). ``fitted_line`` is the line of the fitted plane, for messages.
+    Returns ``plane``.
+    """
+    name, source = plane.label, plane.source
+    where = dict(file=source, element=element)
+    if plane.fitted is not None:
+        point, normal = plane.fitted
+        normal = normalise_vectors(normal, f"the normal of the fitted plane {name}",
+                                   source, [fitted_line], element)[0]
+        plane.fitted = (np.asarray(point, dtype=float).reshape(3), normal)
+    n = len(plane.xyz)
+    if n == 0:
+        if plane.fitted is None:
+            raise InputError(f"plane {name} has no points and no fitted plane", **where)
+        return plane
+    if n < 3:
+        if plane.fitted is None:
+            raise InputError(f"plane {name} has {n} point{'s' if n > 1 else ''}: fewer than "
+                             "three", line=_line(plane.lines, 0), **where)
+        warn(f"plane {name} has only {n} point{'s' if n > 1 else ''}: the CMM's fitted plane "
+             "is used", line=_line(plane.lines, 0), **where)
+        plane.xyz, plane.ijk, plane.lines = np.zeros((0, 3)), None, []
+        return plane
+    centred = plane.xyz - plane.xyz.mean(axis=0)
+    _, s, vt = np.linalg.svd(centred, full_matrices=False)
+    off_line = np.hypot(s[1], s[2]) / np.sqrt(n)
+    extent = np.ptp(plane.xyz, axis=0).max()
+    if off_line <= COLLINEAR_ABSOLUTE + COLLINEAR_RELATIVE * extent:
+        raise InputError(f"the {n} points of plane {name} lie on a line (or coincide): they "
+                         "define no plane", line=_line(plane.lines, 0), **where)
+    normal = vt[2]
+    if plane.ijk is not None:
+        plane.ijk = normalise_vectors(plane.ijk, f"probe vectors of plane {name} are",
+                                      source, plane.lines, element)
+        if plane.ijk.sum(axis=0) @ normal < 0:
+            normal = -normal
+        angles = np.degrees(np.arccos(np.clip(plane.ijk @ normal, -1.0, 1.0)))
+        bad = np.flatnonzero(angles > NORMAL_TOLERANCE_DEG)
+        if bad.size:
+            k = int(bad[np.argmax(angles[bad])])
+            warn(f"{bad.size} of {n} probe vectors of plane {name} differ from the normal of "
+                 f"its points by more than {NORMAL_TOLERANCE_DEG:g} deg (worst "
+                 f"{angles[k]:.1f} deg)", line=_line(plane.lines, k), **where)
+    if plane.fitted is not None:
+        fitted_normal = plane.fitted[1]
+        cosine = fitted_normal @ normal
+        if plane.ijk is None:
+            cosine = abs(cosine)  # the points alone do not tell the outward side
+        angle = np.degrees(np.arccos(np.clip(cosine, -1.0, 1.0)))
+        if angle > NORMAL_TOLERANCE_DEG:
+            warn(f"the fitted normal of plane {name} differs from the normal of its points "
+                 f"by {angle:.1f} deg", line=fitted_line, **where)
+    return plane
+
+
+def _line(lines, k):
+    return lines[k] if lines and k < len(lines) else None

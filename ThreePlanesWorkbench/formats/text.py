@@ -1,0 +1,146 @@
+"""What every CMM reader needs from a text file: decoding, lines, numbers, units, pose.
+
+Real CMM software writes UTF-8, UTF-16 (with a byte-order mark) or a Windows
+code page, with any line ending; numbers may carry a ``+`` sign, a Fortran ``D``
+exponent or, in semicolon/tab separated exports, a decimal comma.
+"""
+
+import math
+import os
+import re
+
+from ThreePlanesWorkbench.errors import InputError
+
+#: Length units a file may declare, as the factor that turns them into mm.
+LENGTH_UNITS = {
+    "mm": 1.0, "millimeter": 1.0, "millimeters": 1.0, "millimetre": 1.0,
+    "millimetres": 1.0, "metric": 1.0,
+    "inch": 25.4, "inches": 25.4, "in": 25.4, "english": 25.4, "imperial": 25.4,
+}
+
+_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eEdD][+-]?\d+)?")
+_INTEGER = re.compile(r"\d+")
+
+
+def read_text(path):
+    """Decoded text of ``path`` (BOM honoured; UTF-8, else UTF-16 by BOM, else Latin-1).
+
+    Raises :class:`InputError` for an unreadable or binary file.
+    """
+    try:
+        with open(path, "rb") as f:
+            data = f.read()
+    except OSError as exc:
+        raise InputError(f"cannot read: {exc.strerror or exc}", file=path) from None
+    if data.startswith((b"\xff\xfe", b"\xfe\xff")):
+        try:
+            return data.decode("utf-16")
+        except UnicodeDecodeError as exc:
+            raise InputError(f"not valid UTF-16 text ({exc.reason} at byte {exc.start})",
+                             file=path) from None
+    if b"\x00" in data:
+        line = data[:data.index(b"\x00")].count(b"\n") + 1
+        raise InputError("binary data (a NUL byte): not a text file", file=path, line=line)
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        # Windows CMM software writes its code page (e.g. a degree sign in a comment).
+        return data.decode("latin-1")
+
+
+def split_lines(text):
+    """Physical lines for CR LF, LF or CR endings (line k of an editor is item k-1).
+
+    ``str.splitlines`` is not used: it also splits at form feeds and other
+    separators, which would shift line numbers away from what an editor shows.
+    """
+    return re.split(r"\r\n|\r|\n", text)
+
+
+def parse_number(token, what, file=None, line=None, element=None, decimal_comma=False):
+    """``float`` of ``token``, finite, or :class:`InputError` naming ``what``.
+
+    Accepts a sign, a decimal point, an exponent (``e``, ``E``, ``d``, ``D``) and,
+    when ``decimal_comma`` is set, a comma as the decimal mark.
+    """
+    text = token.strip()
+    if decimal_comma and "," in text and "." not in text:
+        text = text.replace(",", ".", 1)
+    if not _NUMBER.fullmatch(text):
+        raise InputError(f"{what} = {token.strip()!r} is not a number", file=file, line=line,
+                         element=element)
+    value = float(text.replace("d", "e").replace("D", "e"))
+    if not math.isfinite(value):
+        raise InputError(f"{what} = {token.strip()!r} is out of range", file=file, line=line,
+                         element=element)
+    return value
+
+
+def is_number(token, decimal_comma=False):
+    """True when :func:`parse_number` would accept ``token``."""
+    text = token.strip()
+    if decimal_comma and "," in text and "." not in text:
+        text = text.replace(",", ".", 1)
+    return bool(_NUMBER.fullmatch(text))
+
+
+def unit_scale(name, file=None, line=None, element=None, known=LENGTH_UNITS):
+    """The factor turning a length in unit ``name`` into mm (:class:`InputError` if unknown)."""
+    key = name.strip().lower()
+    if key not in known:
+        raise InputError(f"unknown unit {name.strip()!r} (known: mm, inch)", file=file,
+                         line=line, element=element)
+    return known[key]
+
+
+def resolve_units(declared, user, file=None, line=None, element=None):
+    """Scale to mm from the file's declaration and the user's ``units`` option.
+
+    ``declared`` is the file's factor (or None), ``user`` the option's unit
+    name (or None). When both are given they must agree: a file that says one
+    unit and a user who says another is a mistake to stop, not to guess at.
+    """
+    user_scale = unit_scale(user, element="units option") if user else None
+    if declared is None:
+        return 1.0 if user_scale is None else user_scale
+    if user_scale is not None and not math.isclose(declared, user_scale):
+        raise InputError(f"the file declares {_unit_name(declared)} but the units option "
+                         f"says {user}", file=file, line=line, element=element)
+    return declared
+
+
+def _unit_name(scale):
+    return "mm" if scale == 1.0 else "inch" if scale == 25.4 else f"{scale:g} mm per unit"
+
+
+def pose_from_name(path, pose=None):
+    """Pose number of a one-pose file: ``pose`` if given, else the last integer of its name.
+
+    The name is the base name without its extension (``pose_12.dmo`` -> 12).
+    """
+    if pose is not None:
+        if isinstance(pose, bool) or not isinstance(pose, int) or pose < 0:
+            raise InputError(f"pose {pose!r} is not a whole number >= 0", file=path)
+        return pose
+    stem = os.path.splitext(os.path.basename(path))[0]
+    numbers = _INTEGER.findall(stem)
+    if not numbers:
+        raise InputError("no pose number in the file name (name it like pose_3"
+                         f"{os.path.splitext(path)[1]}, or give the pose)", file=path)
+    return int(numbers[-1])
+
+
+def label_from_name(path, pose_in_name=True):
+    """Plane label of a one-plane file: its name without extension and pose number.
+
+    ``alpha_3.txt`` -> ``alpha``; ``PLN_A-07.xyz`` -> ``PLN_A``. With
+    ``pose_in_name`` False (the user gave the pose) the whole name is the label.
+    """
+    stem = os.path.splitext(os.path.basename(path))[0]
+    if pose_in_name:
+        matches = list(_INTEGER.finditer(stem))
+        if matches:
+            m = matches[-1]
+            left, right = stem[:m.start()].rstrip("_-. "), stem[m.end():].lstrip("_-. ")
+            stem = "_".join(s for s in (left, right) if s)
+    return stem or os.path.basename(path)
