@@ -1,0 +1,153 @@
+"""Where a session's probe points come from: one ``acquire(planned, h_read)`` interface.
+
+Every source returns :class:`~ThreePlanesWorkbench.formats.points.Measurements`
+holding the three planes (labels mapped to alpha/beta/gamma) of the pose just
+driven to; the session renumbers them to the planned pose and checks them.
+Bad or missing points raise :class:`InputError`, which pauses the session
+(the robot is standing still then).
+
+- :class:`WatchedFolder`: the CMM writes one file per pose (CSV, DMIS, QIF,
+  anything :func:`formats.load.read_points` reads) into a folder; the next
+  new file whose size has settled is taken.
+- :class:`ImportedPoints`: a points file measured beforehand (all poses),
+  the rows of each pose selected by number.
+- :class:`PromptSource`: asks the operator (stdin) for the file of each pose.
+- :class:`TwinSource`: the digital twin measures its true pose at the read-back
+  displacements (tests, rehearsals, the demo).
+"""
+
+import os
+import sys
+import time
+
+import numpy as np
+
+from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.formats.load import READERS, read_points
+from ThreePlanesWorkbench.formats.points import Measurements, PlanePoints
+
+
+def _renumber(measurements, pose):
+    return Measurements([PlanePoints(pose, p.label, p.xyz, p.ijk, p.lines, p.source, p.fitted,
+                                     p.compensated, p.probe_radius)
+                         for p in measurements.planes])
+
+
+class WatchedFolder:
+    """Take each pose's points from the next new file the CMM writes into ``folder``.
+
+    Files present when the source is made are ignored, so a resumed session
+    does not take old files again. A file is taken once its size has not
+    changed for ``settle`` s (the CMM finished writing it). Waits at most
+    ``timeout`` s per pose (None: forever).
+    """
+
+    def __init__(self, folder, plane_map=None, timeout=None, poll=0.2, settle=0.3):
+        if not os.path.isdir(folder):
+            raise InputError("the watched folder does not exist", file=folder)
+        self.folder = folder
+        self.plane_map = plane_map
+        self.timeout = timeout
+        self.poll = poll
+        self.settle = settle
+        self.seen = set(self._candidates())
+
+    def _candidates(self):
+        return sorted(os.path.join(self.folder, n) for n in os.listdir(self.folder)
+                      if os.path.splitext(n)[1].lower() in READERS and not n.startswith("."))
+
+    def describe(self):
+        return f"new files in {self.folder}"
+
+    def acquire(self, planned, h_read):
+        deadline = None if self.timeout is None else time.monotonic() + self.timeout
+        sizes = {}
+        while True:
+            for path in self._candidates():
+                if path in self.seen:
+                    continue
+                try:
+                    size = os.path.getsize(path)
+                except OSError:
+                    continue
+                first = sizes.get(path)
+                if first is not None and first[0] == size and \
+                        time.monotonic() - first[1] >= self.settle:
+                    self.seen.add(path)
+                    measurements = read_points(path, self.plane_map)
+                    poses = measurements.poses()
+                    if len(poses) != 1:
+                        raise InputError(f"expected the points of one pose, found poses "
+                                         f"{poses}", file=path)
+                    return _renumber(measurements, planned.number)
+                if first is None or first[0] != size:
+                    sizes[path] = (size, time.monotonic())
+            if deadline is not None and time.monotonic() > deadline:
+                raise InputError(f"pose {planned.number}: no new points file within "
+                                 f"{self.timeout:g} s", file=self.folder)
+            time.sleep(self.poll)
+
+
+class ImportedPoints:
+    """Points measured beforehand or typed into a file: pose ``k`` takes that pose's rows."""
+
+    def __init__(self, paths, plane_map=None):
+        self.measurements = read_points(paths, plane_map)
+        self.paths = paths
+
+    def describe(self):
+        return f"imported points {self.paths}"
+
+    def acquire(self, planned, h_read):
+        planes = [p for p in self.measurements.planes if p.pose == planned.number]
+        if not planes:
+            raise InputError(f"pose {planned.number}: the imported points have no rows for it",
+                             file=str(self.paths))
+        return Measurements(planes)
+
+
+class PromptSource:
+    """Ask the operator for the points file of each pose (``skip`` is not offered: a pose
+    without points would not be a measurement; ``pause`` pauses the session)."""
+
+    def __init__(self, plane_map=None, ask=input, out=None):
+        self.plane_map = plane_map
+        self.ask = ask
+        self.out = out or sys.stderr
+
+    def describe(self):
+        return "files typed at the prompt"
+
+    def acquire(self, planned, h_read):
+        print(f"pose {planned.number} reached (h = {np.round(h_read, 4).tolist()} mm): "
+              f"measure the three planes", file=self.out)
+        while True:
+            try:
+                answer = self.ask(f"points file of pose {planned.number} (or 'pause'): ").strip()
+            except EOFError:
+                answer = "pause"
+            if answer.lower() == "pause":
+                raise InputError(f"pose {planned.number}: paused by the operator")
+            if not answer:
+                continue
+            measurements = read_points(answer, self.plane_map)
+            if planned.number in measurements.poses():
+                measurements = Measurements([p for p in measurements.planes
+                                             if p.pose == planned.number])
+            elif len(measurements.poses()) != 1:
+                raise InputError(f"pose {planned.number} is not in the file (poses "
+                                 f"{measurements.poses()})", file=answer)
+            return _renumber(measurements, planned.number)
+
+
+class TwinSource:
+    """The digital twin's CMM: points of the planes at the twin's TRUE pose for ``h_read``."""
+
+    def __init__(self, twin):
+        self.twin = twin
+
+    def describe(self):
+        return f"digital twin (seed {self.twin.seed})"
+
+    def acquire(self, planned, h_read):
+        return _renumber(self.twin.measure(np.atleast_2d(h_read)), planned.number)

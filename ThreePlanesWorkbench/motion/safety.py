@@ -1,0 +1,140 @@
+"""Checks made before anything is sent to the controller.
+
+- Every motor displacement is inside its track's stroke: ``RobotParameters.stroke``
+  (6, 2) when the parameters carry it, else the stroke given as an option.
+- Every pose is reachable: inverse kinematics has a real root on the SPEC's
+  branch for each link.
+- The straight joint-space path from where the robot is to where it goes
+  (grbl and the GCS driver move all axes together along it) stays in the
+  workspace on the same assembly branch: forward kinematics, continued along
+  the path, converges at every sample and inverse kinematics of each pose
+  found gives back the sampled displacements.
+- The feed is capped at ``max_feed`` (mm/min).
+
+A refused move raises :class:`MoveRefused`, an :class:`InputError` (exit status
+2 on the command line) that names the pose and link.
+"""
+
+import numpy as np
+
+from ThreePlanesWorkbench.engine.kinematics import (UnreachablePoseError, forward_kinematics,
+                                                    inverse_kinematics)
+from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
+from ThreePlanesWorkbench.errors import InputError
+
+LINKS = 6
+#: Default feed cap (mm/min) when none is configured.
+DEFAULT_MAX_FEED = 600.0
+#: Samples of the joint-space path checked by forward kinematics (ends excluded).
+PATH_SAMPLES = 8
+#: IK of the FK solution must give back the sampled displacement within this (mm).
+BRANCH_TOLERANCE = 1e-6
+
+
+class MoveRefused(InputError):
+    """A move that the safety checks refuse; nothing was sent."""
+
+
+def parse_stroke(text):
+    """``"LO:HI"`` (mm, every link) -> (6, 2) array; InputError when malformed."""
+    try:
+        lo, hi = (float(v) for v in str(text).split(":"))
+    except ValueError:
+        raise InputError(f"--stroke {text!r} is not LO:HI in mm (e.g. -40:40)") from None
+    if not (np.isfinite(lo) and np.isfinite(hi) and lo <= 0.0 <= hi):
+        raise InputError(f"--stroke {text!r}: LO <= 0 <= HI required (home is h = 0)")
+    return np.tile([lo, hi], (LINKS, 1))
+
+
+class MotionLimits:
+    """Stroke limits (6, 2) mm and the feed cap (mm/min)."""
+
+    def __init__(self, stroke, max_feed=DEFAULT_MAX_FEED):
+        self.stroke = np.asarray(stroke, dtype=float).reshape(LINKS, 2)
+        if not max_feed > 0:
+            raise InputError(f"maximum feed {max_feed!r} mm/min must be positive")
+        self.max_feed = float(max_feed)
+
+    @classmethod
+    def for_params(cls, params, stroke_option=None, max_feed=DEFAULT_MAX_FEED, source=None):
+        """The parameters' strokes when present, else ``stroke_option`` ("LO:HI" or (6,2))."""
+        if params.stroke is not None:
+            stroke = params.stroke
+        elif stroke_option is not None:
+            stroke = parse_stroke(stroke_option) if isinstance(stroke_option, str) \
+                else stroke_option
+        else:
+            raise InputError("the robot parameters give no stroke limits: give them with "
+                             "--stroke LO:HI (mm)", file=source)
+        return cls(stroke, max_feed)
+
+    def feed(self, requested=None):
+        """The feed to command: ``requested`` (mm/min) capped at the maximum."""
+        if requested is None:
+            return self.max_feed
+        if not requested > 0:
+            raise InputError(f"feed {requested!r} mm/min must be positive")
+        return min(float(requested), self.max_feed)
+
+    def check(self, h, what="the move"):
+        """Raise :class:`MoveRefused` when a displacement is outside its stroke."""
+        h = np.asarray(h, dtype=float).reshape(LINKS)
+        if not np.all(np.isfinite(h)):
+            raise MoveRefused(f"{what}: a motor displacement is not finite: {h.tolist()}")
+        lo, hi = self.stroke[:, 0], self.stroke[:, 1]
+        bad = np.flatnonzero((h < lo) | (h > hi))
+        if bad.size:
+            details = "; ".join(f"link {i + 1}: h = {h[i]:.4f} mm outside "
+                                f"[{lo[i]:g}, {hi[i]:g}]" for i in bad)
+            raise MoveRefused(f"{what} refused, outside the stroke: {details}")
+
+
+def displacements_for_poses(params, pose_vectors, limits, labels=None):
+    """Motor displacements (n, 6) of pose vectors (n, 6) (mm, deg), all checked.
+
+    ``labels`` name the poses in messages (default ``pose 0``, ``pose 1``...).
+    Raises :class:`MoveRefused` for an unreachable pose or a stroke violation.
+    """
+    vectors = np.atleast_2d(np.asarray(pose_vectors, dtype=float))
+    labels = labels or [f"pose {k}" for k in range(len(vectors))]
+    T = pose_to_matrix(vectors)
+    try:
+        h = inverse_kinematics(params, T)
+    except UnreachablePoseError as exc:
+        k = exc.pose_index
+        raise MoveRefused(f"{labels[k]} ({_pose_text(vectors[k])}) is unreachable: link "
+                          f"{exc.link} is {exc.shortfall:.4g} mm too short") from None
+    for k in range(len(vectors)):
+        limits.check(h[k], f"{labels[k]} ({_pose_text(vectors[k])})")
+    return h
+
+
+def check_path(params, h_from, h_to, samples=PATH_SAMPLES, what="the move"):
+    """Refuse a straight joint-space move that leaves the workspace or changes branch."""
+    h_from = np.asarray(h_from, dtype=float).reshape(LINKS)
+    h_to = np.asarray(h_to, dtype=float).reshape(LINKS)
+    if np.allclose(h_from, h_to):
+        return
+    T = np.eye(4)
+    try:
+        T = forward_kinematics(params, h_from)
+    except ValueError:
+        raise MoveRefused(f"{what}: the present displacements {h_from.round(4).tolist()} "
+                          f"have no pose (forward kinematics fails)") from None
+    for s in np.linspace(0.0, 1.0, samples + 2)[1:]:
+        h = h_from + s * (h_to - h_from)
+        T, info = forward_kinematics(params, h, T0=T, full_output=True)
+        if not info["converged"]:
+            raise MoveRefused(f"{what}: the motor path passes near a singular or unreachable "
+                              f"configuration at {s:.0%} of the way")
+        try:
+            back = inverse_kinematics(params, T)
+        except UnreachablePoseError:
+            back = np.full(LINKS, np.nan)
+        if not np.all(np.abs(back - h) < BRANCH_TOLERANCE):
+            raise MoveRefused(f"{what}: the motor path leaves the assembly branch of home at "
+                              f"{s:.0%} of the way")
+
+
+def _pose_text(vector):
+    return ",".join(f"{v:g}" for v in vector)

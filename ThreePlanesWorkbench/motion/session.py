@@ -1,0 +1,421 @@
+"""Measurement session: drive the robot through the planned poses and record each one.
+
+For each planned pose (paper II.B, IV.B): the motor displacements come from
+inverse kinematics (of the nominal or a calibrated model) and are checked
+(:mod:`.safety`) for every pose before the first move; the robot is driven,
+the controller polled until idle, the position read back, the probe points
+taken from a points source (:mod:`.cmm`: live CMM, watched folder, typed or
+imported, or the digital twin) and the pose recorded.
+
+Journal
+-------
+A JSON-lines file. Line 1 is the header (``"record": "session"``: schema,
+robot parameters, the plan with every pose's target and displacements,
+options). Then one line per event, each appended, flushed and fsync'ed
+before the next move:
+
+- ``{"record": "pose", "pose": k, "target": [6], "h_commanded": [6],
+  "h_read": [6], "planes": [{"plane", "xyz", "ijk", "source"}], "time"}``
+- ``{"record": "fault", "pose": k, "kind", "message", "stop_sent", "time"}``
+- ``{"record": "resume", "time"}``
+
+A crash or power cut loses at most the pose in flight; a torn last line (a
+crash during the append) is cut off with a warning on the next open. A
+session resumes from its journal (the plan is in it, so resume needs no other
+file) and records every pose exactly once. :meth:`Journal.export` writes the
+SPEC's points and motors CSVs (and the planned poses).
+
+Driving a session (the GUI's step API)
+--------------------------------------
+::
+
+    journal = Journal.create(path, plan_session(params, numbers, poses, limits))
+    session = MeasurementSession(journal, controller, source, limits)
+    while (planned := session.next_pose()) is not None:
+        h_read = session.drive(planned)              # raises SessionPaused on a fault
+        points = session.measure(planned, h_read)    # or points typed in the GUI
+        session.record(planned, h_read, points)
+
+or ``session.run(progress=callback)`` for the whole loop. ``progress(fraction,
+message)`` is called between steps and may raise to cancel;
+:meth:`MeasurementSession.request_pause` (thread-safe) makes :meth:`run`
+return after the current pose. On a fault the robot is stopped (feed hold /
+halt when the link is alive), the fault journaled, :attr:`state` becomes
+``"paused"`` and :class:`SessionPaused` is raised. To go on: fix the cause,
+``session.reconnect(new_controller)`` (or the same one), then ``run()`` again;
+the pose in flight is driven again from the start.
+"""
+
+import datetime
+import json
+import os
+import threading
+from dataclasses import dataclass
+
+import numpy as np
+
+from ThreePlanesWorkbench.errors import InputError, warn
+from ThreePlanesWorkbench.formats.csv_points import write_points_csv
+from ThreePlanesWorkbench.formats.points import PLANE_NAMES, Measurements, PlanePoints
+from ThreePlanesWorkbench.formats.tables import write_motors, write_poses
+from ThreePlanesWorkbench.motion.driver import MotionFault, move_timeout
+from ThreePlanesWorkbench.motion.safety import (MotionLimits, MoveRefused, check_path,
+                                                displacements_for_poses)
+
+SCHEMA = "threeplanes/session-journal@1"
+
+
+def _now():
+    return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="milliseconds")
+
+
+@dataclass
+class PlannedPose:
+    """One pose of the plan: its number, pose vector (mm, deg, bTp) and displacements (mm)."""
+
+    index: int
+    number: int
+    target: np.ndarray
+    h: np.ndarray
+
+
+class SessionPaused(Exception):
+    """The session stopped on a fault; the robot was stopped and the fault journaled."""
+
+    def __init__(self, pose, fault):
+        self.pose = pose
+        self.fault = fault
+        super().__init__(f"session paused at pose {pose}: {fault}")
+
+
+def plan_session(params, pose_numbers, pose_vectors, limits, **options):
+    """The journal header of a session: every pose IK'd and checked (raises MoveRefused).
+
+    ``options`` (port, dialect, feed, ...) are stored for information and resume.
+    """
+    numbers = [int(n) for n in pose_numbers]
+    if len(set(numbers)) != len(numbers):
+        raise InputError("the plan gives a pose number twice")
+    vectors = np.atleast_2d(np.asarray(pose_vectors, dtype=float))
+    h = displacements_for_poses(params, vectors, limits, labels=[f"pose {n}" for n in numbers])
+    plan = [{"pose": n, "target": v.tolist(), "h": hk.tolist()}
+            for n, v, hk in zip(numbers, vectors, h)]
+    return {"record": "session", "schema": SCHEMA, "created": _now(),
+            "params": params.to_dict(), "stroke": limits.stroke.tolist(),
+            "max_feed": limits.max_feed, "plan": plan, "options": options}
+
+
+class Journal:
+    """The append-only, fsync'ed session journal (see the module docstring)."""
+
+    def __init__(self, path, header, records):
+        self.path = path
+        self.header = header
+        self.records = records
+
+    # -- files ---------------------------------------------------------------------------
+    @classmethod
+    def create(cls, path, header):
+        """Start a new journal; refuse to overwrite one."""
+        if os.path.exists(path):
+            raise InputError("the journal exists already: resume it or choose another file",
+                             file=path)
+        folder = os.path.dirname(os.path.abspath(path))
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_APPEND, 0o644)
+        try:
+            os.write(fd, (json.dumps(header) + "\n").encode("utf-8"))
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+        _fsync_dir(folder)
+        return cls(path, header, [])
+
+    @classmethod
+    def open(cls, path, repair=True):
+        """Read a journal. A torn last line is cut off (with a warning) when ``repair``."""
+        try:
+            with open(path, "rb") as f:
+                data = f.read()
+        except OSError as exc:
+            raise InputError(f"cannot read the journal: {exc.strerror}", file=path) from None
+        # Every record ends with its newline, written in one append: bytes after the
+        # last newline are a record torn by a crash, anything else must parse.
+        complete, _, torn = data.rpartition(b"\n")
+        if torn.strip():
+            line = complete.count(b"\n") + 2 if complete else 1
+            warn("the last journal line is incomplete (a crash while writing it); it is "
+                 "dropped", file=path, line=line)
+            if repair:
+                with open(path, "r+b") as f:
+                    f.truncate(len(complete) + 1 if complete else 0)
+                    f.flush()
+                    os.fsync(f.fileno())
+        parsed = []
+        for n, raw in enumerate(complete.split(b"\n") if complete else [], start=1):
+            if not raw.strip():
+                continue
+            try:
+                record = json.loads(raw.decode("utf-8"))
+                if not isinstance(record, dict) or "record" not in record:
+                    raise ValueError("not a journal record")
+            except (ValueError, UnicodeDecodeError) as exc:
+                raise InputError(f"the journal is corrupt: {exc}", file=path, line=n) from None
+            parsed.append((n, record))
+        if not parsed or parsed[0][1].get("record") != "session":
+            raise InputError("not a session journal (no header line)", file=path, line=1)
+        header = parsed[0][1]
+        if header.get("schema") != SCHEMA:
+            raise InputError(f"unknown journal schema {header.get('schema')!r}", file=path, line=1)
+        journal = cls(path, header, [])
+        seen = {}
+        for n, record in parsed[1:]:
+            if record["record"] == "pose":
+                if record["pose"] in seen:
+                    raise InputError(f"pose {record['pose']} is recorded twice (first on line "
+                                     f"{seen[record['pose']]})", file=path, line=n)
+                seen[record["pose"]] = n
+            journal.records.append(record)
+        return journal
+
+    def append(self, record):
+        """Append one record and make it durable (flush + fsync) before returning."""
+        line = (json.dumps(record) + "\n").encode("utf-8")
+        fd = os.open(self.path, os.O_WRONLY | os.O_APPEND)
+        try:
+            os.write(fd, line)
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+        self.records.append(record)
+
+    # -- content --------------------------------------------------------------------------
+    def plan(self):
+        return [PlannedPose(k, int(p["pose"]), np.array(p["target"], float),
+                            np.array(p["h"], float))
+                for k, p in enumerate(self.header["plan"])]
+
+    def recorded(self):
+        """``{pose number: pose record}`` of the poses recorded so far."""
+        return {r["pose"]: r for r in self.records if r["record"] == "pose"}
+
+    def faults(self):
+        return [r for r in self.records if r["record"] == "fault"]
+
+    def params(self):
+        from ThreePlanesWorkbench.engine.params import RobotParameters
+        return RobotParameters.from_dict(self.header["params"], source=self.path)
+
+    def limits(self):
+        return MotionLimits(self.header["stroke"], self.header["max_feed"])
+
+    def measurements(self):
+        """All recorded probe points as :class:`Measurements` (pose numbers of the plan)."""
+        out = Measurements()
+        for record in self.recorded().values():
+            for plane in record["planes"]:
+                fitted = plane.get("fitted")
+                out.add(PlanePoints(record["pose"], plane["plane"], np.array(plane["xyz"],
+                                                                             float).reshape(-1, 3),
+                                    None if plane.get("ijk") is None else np.array(plane["ijk"]),
+                                    source=plane.get("source") or self.path,
+                                    fitted=None if fitted is None else
+                                    (np.array(fitted[0]), np.array(fitted[1]))))
+        return out
+
+    def export(self, points_path, motors_path, poses_path=None):
+        """Write the SPEC's points CSV and motors CSV (read-back h); optionally planned poses."""
+        recorded = self.recorded()
+        if not recorded:
+            raise InputError("the journal has no recorded pose to export", file=self.path)
+        order = [p.number for p in self.plan() if p.number in recorded]
+        measurements = self.measurements()
+        fitted_only = [(p.pose, p.label) for p in measurements.planes if len(p.xyz) == 0]
+        if fitted_only:
+            warn(f"{len(fitted_only)} plane(s) were recorded as fitted planes without points "
+                 f"and cannot go into the points CSV", file=self.path)
+            measurements = Measurements([p for p in measurements.planes if len(p.xyz)])
+        measurements.planes.sort(key=lambda p: (order.index(p.pose), p.label))
+        h = [recorded[n]["h_read"] for n in order]
+        write_points_csv(points_path, measurements)
+        write_motors(motors_path, order, h)
+        if poses_path:
+            write_poses(poses_path, order, [recorded[n]["target"] for n in order])
+
+
+def _fsync_dir(folder):
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def planes_record(measurements, pose):
+    """The journal form of the three planes of ``pose`` in ``measurements`` (checked)."""
+    by_pose = measurements.by_pose()
+    if len(by_pose) != 1:
+        raise InputError(f"pose {pose}: the points hold {len(by_pose)} poses, expected one")
+    planes = next(iter(by_pose.values()))
+    missing = [name for name in PLANE_NAMES if name not in planes]
+    if missing:
+        sources = sorted({p.source for p in planes.values() if p.source})
+        raise InputError(f"pose {pose}: plane(s) {', '.join(missing)} missing from the points "
+                         f"(found {', '.join(sorted(planes)) or 'none'})",
+                         file=", ".join(sources) or None)
+    out = []
+    for name in PLANE_NAMES:
+        p = planes[name]
+        if len(p.xyz) < 3 and p.fitted is None:
+            raise InputError(f"pose {pose}: plane {name} has {len(p.xyz)} points, at least 3 "
+                             f"are needed", file=p.source)
+        entry = {"plane": name, "xyz": p.xyz.tolist(),
+                 "ijk": None if p.ijk is None else p.ijk.tolist(), "source": p.source}
+        if p.fitted is not None:
+            entry["fitted"] = [np.asarray(p.fitted[0]).tolist(), np.asarray(p.fitted[1]).tolist()]
+        out.append(entry)
+    return out
+
+
+class MeasurementSession:
+    """Runs a journaled session pose by pose (see the module docstring).
+
+    Parameters
+    ----------
+    journal : Journal
+    controller : driver.Controller
+        Connected; a :class:`~.driver.DryRunController` for dry runs.
+    source : cmm points source or None
+        ``source.acquire(planned, h_read) -> Measurements``; None when the caller
+        passes the points to :meth:`record` itself (GUI).
+    feed : float, optional
+        mm/min, capped by the journal's maximum feed.
+    timeout : float, optional
+        Seconds per move; default from the move length and feed (:func:`~.driver.move_timeout`).
+    """
+
+    def __init__(self, journal, controller, source=None, feed=None, timeout=None):
+        self.journal = journal
+        self.controller = controller
+        self.source = source
+        self.params = journal.params()
+        self.limits = journal.limits()
+        self.feed = self.limits.feed(feed)
+        self.timeout = timeout
+        self.state = "ready"
+        self.last_fault = None
+        self._pause = threading.Event()
+        self._position = None
+
+    # -- step API --------------------------------------------------------------------------
+    def pending(self):
+        """Planned poses not recorded yet, in plan order."""
+        done = self.journal.recorded()
+        return [p for p in self.journal.plan() if p.number not in done]
+
+    def progress_fraction(self):
+        plan = self.journal.plan()
+        return (len(plan) - len(self.pending())) / len(plan) if plan else 1.0
+
+    def next_pose(self):
+        pending = self.pending()
+        if not pending:
+            self.state = "done"
+            return None
+        return pending[0]
+
+    def _fault(self, planned, fault):
+        self.state = "paused"
+        self.last_fault = fault
+        self.journal.append({"record": "fault", "pose": planned.number,
+                             "kind": getattr(fault, "kind", "refused"), "message": str(fault),
+                             "stop_sent": bool(getattr(fault, "stop_sent", False)),
+                             "time": _now()})
+        raise SessionPaused(planned.number, fault) from fault
+
+    def drive(self, planned):
+        """Check, move to the pose, wait for idle; return the read-back displacements (6,)."""
+        self.state = "moving"
+        try:
+            start = self.controller.position() if self._position is None else self._position
+            self.limits.check(planned.h, f"pose {planned.number}")
+            check_path(self.params, start, planned.h, what=f"the move to pose {planned.number}")
+            timeout = self.timeout or move_timeout(start, planned.h, self.feed)
+            h_read = self.controller.move_and_wait(planned.h, self.feed, timeout)
+        except (MotionFault, MoveRefused) as fault:
+            self._position = None
+            self._fault(planned, fault)
+        self._position = np.asarray(h_read, dtype=float)
+        self.state = "measuring"
+        return self._position.copy()
+
+    def measure(self, planned, h_read):
+        """The probe points of ``planned`` from the session's source (InputError pauses)."""
+        try:
+            return self.source.acquire(planned, h_read)
+        except InputError as exc:
+            self._fault(planned, exc)
+
+    def record(self, planned, h_read, measurements):
+        """Journal the pose (durable before returning). ``measurements`` may be for any pose
+        number: they are renumbered to ``planned.number``."""
+        try:
+            renumbered = Measurements([PlanePoints(planned.number, p.label, p.xyz, p.ijk,
+                                                   p.lines, p.source, p.fitted, p.compensated,
+                                                   p.probe_radius)
+                                       for p in measurements.planes])
+            planes = planes_record(renumbered, planned.number)
+        except InputError as exc:
+            self._fault(planned, exc)
+        if planned.number in self.journal.recorded():
+            raise InputError(f"pose {planned.number} is recorded already", file=self.journal.path)
+        self.journal.append({"record": "pose", "pose": planned.number,
+                             "target": planned.target.tolist(), "h_commanded": planned.h.tolist(),
+                             "h_read": np.asarray(h_read, float).tolist(), "planes": planes,
+                             "time": _now()})
+        self.state = "ready"
+
+    def request_pause(self):
+        """Ask :meth:`run` to return after the pose in progress (thread-safe)."""
+        self._pause.set()
+
+    def reconnect(self, controller):
+        """Go on with a (re)connected controller after a fault."""
+        self.controller = controller
+        self._position = None
+        self.journal.append({"record": "resume", "time": _now()})
+        self.state = "ready"
+
+    # -- whole loop ------------------------------------------------------------------------
+    def run(self, progress=None):
+        """Drive, measure and record every pending pose; return how many were recorded.
+
+        Raises :class:`SessionPaused` on a fault; returns early (state ``paused``)
+        after :meth:`request_pause`.
+        """
+        self._pause.clear()
+        count = 0
+        total = len(self.journal.plan())
+        while True:
+            planned = self.next_pose()
+            if planned is None:
+                break
+            if progress:
+                progress(self.progress_fraction(), f"pose {planned.number} "
+                         f"({total - len(self.pending()) + 1} of {total}): moving")
+            h_read = self.drive(planned)
+            if progress:
+                progress(self.progress_fraction(), f"pose {planned.number}: measuring")
+            points = self.measure(planned, h_read)
+            self.record(planned, h_read, points)
+            count += 1
+            if self._pause.is_set():
+                self.state = "paused"
+                return count
+        if progress:
+            progress(1.0, "all poses recorded")
+        return count

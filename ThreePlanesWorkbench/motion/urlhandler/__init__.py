@@ -1,0 +1,4 @@
+"""pyserial URL handlers of the project (``serial.protocol_handler_packages`` entry).
+
+``tpsim://`` is the controller simulator (:mod:`.protocol_tpsim`).
+"""
