@@ -1,0 +1,86 @@
+"""``frames --points F [--planes MAP] [--absolute] --out poses.csv``: measured platform frames.
+
+One row per pose, ``pose,x,y,z,phi,theta,psi`` (mm, deg; SPEC.md sections 1-3):
+the relative pose bTp(k) = inverse(mTp(home)) . mTp(k), or with ``--absolute``
+the platform frame in the CMM frame, mTp(k).
+
+Home measurements: pose 0, and with ``--motors M`` also every pose whose motor
+displacements are all zero; several are averaged as rotations. Options beyond
+the SPEC's: ``--motors`` (as said), ``--uncertainty U.csv`` writes the
+propagated standard uncertainties ``pose,u_x,u_y,u_z,u_phi,u_theta,u_psi``
+(mm, deg), and ``--sigma MM`` sets the probe noise used for them (default: the
+noise pooled from all planes' residuals).
+"""
+
+import numpy as np
+
+from ThreePlanesWorkbench.engine.frames import (frames_from_fits, home_poses, measured_planes,
+                                                relative_poses)
+from ThreePlanesWorkbench.engine.pose_uncertainty import (pose_covariances,
+                                                          pose_standard_uncertainties)
+from ThreePlanesWorkbench.engine.rotations import matrix_to_pose
+from ThreePlanesWorkbench.errors import InputError, warn
+from ThreePlanesWorkbench.formats.atomic import write_text_atomic
+from ThreePlanesWorkbench.formats.load import read_points
+from ThreePlanesWorkbench.formats.points import parse_plane_map
+from ThreePlanesWorkbench.formats.tables import POSE_COLUMNS, format_table, read_motors
+
+UNCERTAINTY_COLUMNS = ("pose", "u_x", "u_y", "u_z", "u_phi", "u_theta", "u_psi")
+
+
+def add_arguments(parser):
+    parser.add_argument("--points", required=True, nargs="+", metavar="F",
+                        help="probe points: a CSV, DMIS/QIF files, or a folder of them")
+    parser.add_argument("--planes", metavar="MAP",
+                        help="alpha=LABEL,beta=LABEL,gamma=LABEL (CMM feature labels)")
+    parser.add_argument("--absolute", action="store_true",
+                        help="write mTp(k), the platform frame in the CMM frame")
+    parser.add_argument("--motors", metavar="M.csv",
+                        help="motor displacements pose,h1..h6: every all-zero pose is home too")
+    parser.add_argument("--uncertainty", metavar="U.csv",
+                        help="also write the standard uncertainties pose,u_x..u_psi (mm, deg)")
+    parser.add_argument("--sigma", type=float, metavar="MM",
+                        help="probe noise (standard deviation along the normal, mm) for "
+                             "--uncertainty; default: pooled from the planes' residuals")
+    parser.add_argument("--out", required=True, metavar="POSES.csv",
+                        help="output: pose,x,y,z,phi,theta,psi (mm, deg)")
+
+
+def run(args):
+    if args.sigma is not None and not (np.isfinite(args.sigma) and args.sigma > 0):
+        raise InputError(f"--sigma {args.sigma:g}: the probe noise must be a positive number")
+    measurements = read_points(args.points, parse_plane_map(args.planes)).require_planes()
+    fits = measured_planes(measurements)
+    frames = frames_from_fits(fits, measurements)
+    poses = list(frames)
+    motors = None
+    if args.motors:
+        motor_poses, h = read_motors(args.motors)
+        motors = dict(zip(motor_poses.tolist(), h))
+    is_home = home_poses(poses, motors)
+    mTp = np.stack([frames[p] for p in poses])
+    if args.absolute:
+        T = mTp
+    elif not is_home.any():
+        raise InputError("no home measurement: pose 0 is missing" +
+                         ("" if args.motors else " (give --motors to mark poses at zero "
+                          "displacements as home)"),
+                         file=", ".join(sorted({p.source for p in measurements.planes
+                                                if p.source})) or None)
+    else:
+        T = relative_poses(mTp, is_home)
+    vectors = matrix_to_pose(T)
+    uncertainty_text = None
+    if args.uncertainty:
+        cov = pose_covariances(fits, frames, is_home, sigma=args.sigma, absolute=args.absolute)
+        u = pose_standard_uncertainties(cov)
+        if not np.all(np.isfinite(u)):
+            warn("the probe noise is unknown (planes of 3 points or fitted features only; "
+                 "give --sigma): uncertainties written as nan")
+        uncertainty_text = format_table(UNCERTAINTY_COLUMNS,
+                                        [[int(p), *map(float, row)] for p, row in zip(poses, u)])
+    text = format_table(POSE_COLUMNS, [[int(p), *map(float, row)] for p, row in zip(poses, vectors)])
+    write_text_atomic(args.out, text)
+    if uncertainty_text is not None:
+        write_text_atomic(args.uncertainty, uncertainty_text)
+    return 0
