@@ -23,9 +23,11 @@ one :class:`~ThreePlanesWorkbench.engine.params.RobotParameters`.
 """
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 LINKS = 6
+#: Largest Newton step of forward kinematics, translation (mm) and rotation (rad).
+MAX_STEP_MM = 10.0
+MAX_STEP_RAD = 0.1
 
 
 class UnreachablePoseError(ValueError):
@@ -70,6 +72,28 @@ class ForwardKinematicsError(ValueError):
         super().__init__(f"forward kinematics did not converge for pose(s) {shown} after "
                          f"{iterations} iterations (largest link residual {residual:.3g} mm); "
                          f"the displacements may be out of reach or near a singularity")
+
+
+def _cross(a, b):
+    """Cross product over the last axis (np.cross is several times slower for stacks)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+def _rotation_from_vector(w):
+    """Rodrigues: rotation matrices (n, 3, 3) of rotation vectors w (n, 3), rad."""
+    theta2 = np.einsum("ni,ni->n", w, w)
+    theta = np.sqrt(theta2)
+    small = theta2 < 1e-12
+    safe = np.where(small, 1.0, theta)
+    # sin(t)/t and (1 - cos t)/t^2, with their Taylor series near t = 0.
+    a = np.where(small, 1.0 - theta2 / 6.0, np.sin(safe) / safe)
+    b = np.where(small, 0.5 - theta2 / 24.0, (1.0 - np.cos(safe)) / (safe * safe))
+    K = np.zeros((len(w), 3, 3))
+    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -w[:, 2], w[:, 1], -w[:, 0]
+    K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = w[:, 2], -w[:, 1], w[:, 0]
+    return np.eye(3) + a[:, None, None] * K + b[:, None, None] * (K @ K)
 
 
 def _split(T):
@@ -144,7 +168,7 @@ def _constraint_jacobians(params, T, h):
     v = rho + t[..., None, :] - params.B - h[..., :, None] * params.u
     length = np.linalg.norm(v, axis=-1)
     e = v / length[..., None]
-    Jx = np.concatenate([e, np.cross(rho, e)], axis=-1)
+    Jx = np.concatenate([e, _cross(rho, e)], axis=-1)
     jh = -np.einsum("...ij,ij->...i", e, params.u)
     return length - params.l, Jx, jh, e, rho
 
@@ -209,32 +233,18 @@ def link_parameter_derivatives(params, T, h):
     return np.concatenate([dP, -e, -h[..., :, None] * e, dl], axis=-1)
 
 
-def forward_kinematics(params, h, T0=None, tol=1e-9, max_iter=30, full_output=False):
-    """Poses ``bTp (..., 4, 4)`` reached at motor displacements ``h (..., 6)`` (mm).
+def _newton(params, h, T, tol, max_iter):
+    """Newton iterations in place on ``T (n, 4, 4)`` for ``h (n, 6)``.
 
-    Newton's method on the six link residuals with the analytic Jacobian,
-    all poses at once; each pose stops when its largest link residual is
-    below ``tol`` (mm). ``T0`` is the start (default home, the identity);
-    a nearby pose (e.g. the previous solution) saves iterations.
-
-    Without ``full_output`` a pose that does not converge raises
-    :class:`ForwardKinematicsError`. With ``full_output=True`` returns
-    ``(T, info)`` instead, where ``info`` has ``iterations`` (..., ) int,
-    ``residual`` (..., ) max |r| in mm and ``converged`` (..., ) bool.
+    Returns ``(iterations (n,), residual (n,))``; a pose stops as soon as its
+    largest |link residual| is below ``tol`` (mm).
     """
-    h = np.asarray(h, dtype=float)
-    shape = h.shape[:-1]
-    hf = h.reshape(-1, LINKS)
-    n = hf.shape[0]
-    if T0 is None:
-        T = np.tile(np.eye(4), (n, 1, 1))
-    else:
-        T = np.broadcast_to(np.asarray(T0, dtype=float), shape + (4, 4)).reshape(n, 4, 4).copy()
+    n = len(h)
     iterations = np.zeros(n, dtype=int)
     residual = np.full(n, np.inf)
     active = np.arange(n)
     for it in range(max_iter + 1):
-        r, Jx, jh, _, _ = _constraint_jacobians(params, T[active], hf[active])
+        r, Jx, _, _, _ = _constraint_jacobians(params, T[active], h[active])
         worst = np.max(np.abs(r), axis=-1)
         residual[active] = worst
         keep = ~(worst < tol)  # NaN stays active, and fails below
@@ -246,10 +256,67 @@ def forward_kinematics(params, h, T0=None, tol=1e-9, max_iter=30, full_output=Fa
         except np.linalg.LinAlgError:
             # A singular pose in the batch: least-squares steps for all of them.
             step = np.einsum("nij,nj->ni", np.linalg.pinv(Jx), -r)
+        # Far from the solution a full Newton step can jump to another
+        # assembly mode; shorten steps longer than MAX_STEP_MM / MAX_STEP_RAD.
+        size = np.maximum(np.linalg.norm(step[:, :3], axis=1) / MAX_STEP_MM,
+                          np.linalg.norm(step[:, 3:], axis=1) / MAX_STEP_RAD)
+        step /= np.maximum(size, 1.0)[:, None]
         T[active, :3, 3] += step[:, :3]
-        T[active, :3, :3] = Rotation.from_rotvec(step[:, 3:]).as_matrix() @ T[active, :3, :3]
+        T[active, :3, :3] = _rotation_from_vector(step[:, 3:]) @ T[active, :3, :3]
         iterations[active] += 1
-    converged = residual < tol
+    return iterations, residual
+
+
+def on_home_branch(params, T, h):
+    """Boolean (...,): every link on the SPEC's IK branch (:func:`home_branch`) at (T, h)."""
+    side = np.sign(np.einsum("...ij,ij->...i", link_vectors(params, T, h), params.u))
+    return np.all(side == home_branch(params), axis=-1)
+
+
+#: Sub-steps of the continuation from home used when plain Newton fails.
+CONTINUATION_STEPS = 8
+
+
+def forward_kinematics(params, h, T0=None, tol=1e-9, max_iter=30, full_output=False):
+    """Poses ``bTp (..., 4, 4)`` reached at motor displacements ``h (..., 6)`` (mm).
+
+    Newton's method on the six link residuals with the analytic Jacobian,
+    all poses at once; each pose stops when its largest link residual is
+    below ``tol`` (mm). ``T0`` is the start (default home, the identity);
+    a nearby pose (e.g. the previous solution) saves iterations.
+
+    The solution must be the configuration the SPEC's IK branch describes
+    (:func:`on_home_branch`): the robot's own, continuously connected to
+    home. A pose that does not converge, or lands on another branch (seen
+    only far from home, beyond ~+-30 mm / 20 deg on the default robot), is
+    solved again by continuation from home: h is applied in
+    :data:`CONTINUATION_STEPS` steps, each warm-started from the last.
+
+    Without ``full_output`` a pose that still fails raises
+    :class:`ForwardKinematicsError`. With ``full_output=True`` returns
+    ``(T, info)`` instead, where ``info`` has ``iterations`` (..., ) int
+    (Newton steps in all), ``residual`` (..., ) max |r| in mm and
+    ``converged`` (..., ) bool (residual below ``tol`` and on the home branch).
+    """
+    h = np.asarray(h, dtype=float)
+    shape = h.shape[:-1]
+    hf = h.reshape(-1, LINKS)
+    n = hf.shape[0]
+    if T0 is None:
+        T = np.tile(np.eye(4), (n, 1, 1))
+    else:
+        T = np.broadcast_to(np.asarray(T0, dtype=float), shape + (4, 4)).reshape(n, 4, 4).copy()
+    iterations, residual = _newton(params, hf, T, tol, max_iter)
+    converged = (residual < tol) & on_home_branch(params, T, hf)
+    retry = np.flatnonzero(~converged & np.all(np.isfinite(hf), axis=1))
+    if retry.size:
+        Tr = np.tile(np.eye(4), (retry.size, 1, 1))
+        for fraction in np.arange(1, CONTINUATION_STEPS + 1) / CONTINUATION_STEPS:
+            steps, res = _newton(params, hf[retry] * fraction, Tr, tol, max_iter)
+            iterations[retry] += steps
+        residual[retry] = res
+        T[retry] = Tr
+        converged[retry] = (res < tol) & on_home_branch(params, Tr, hf[retry])
     if not full_output:
         if not np.all(converged):
             failed = np.flatnonzero(~converged)
@@ -272,4 +339,5 @@ def within_stroke(params, h):
 __all__ = ["UnreachablePoseError", "ForwardKinematicsError", "inverse_kinematics",
            "forward_kinematics", "kinematic_jacobian", "inverse_jacobian",
            "jacobian_condition", "characteristic_length", "link_residuals", "link_vectors",
-           "link_parameter_derivatives", "platform_joints", "home_branch", "within_stroke"]
+           "link_parameter_derivatives", "platform_joints", "home_branch", "on_home_branch",
+           "within_stroke"]

@@ -240,3 +240,18 @@ def test_within_stroke():
 
 def within_stroke_rows(params, h):
     return [bool(x) for x in np.all(kin.within_stroke(params, h), axis=-1)]
+
+
+def test_fk_far_from_home_stays_on_the_robots_branch():
+    """A pose far out (40 mm up, ~20 deg tilts): plain Newton from home lands on
+    another branch with the same displacements; FK must return the robot's own pose."""
+    params = default_nominal()
+    pose = np.array([17.37927514, -1.23882935, 39.96010818, 16.56189915, 19.83788648,
+                     -14.42706563])
+    h = kin.inverse_kinematics(params, pose_to_matrix(pose))
+    T_plain = np.eye(4)[None].copy()
+    kin._newton(params, h[None], T_plain, 1e-9, 30)
+    assert not kin.on_home_branch(params, T_plain, h[None])[0]
+    T, info = kin.forward_kinematics(params, h, full_output=True)
+    assert info["converged"] and kin.on_home_branch(params, T, h)
+    assert np.allclose(matrix_to_pose(T), pose, atol=1e-8)
