@@ -1,0 +1,545 @@
+"""The statistically efficient identification (``--method full``): all probe points at once.
+
+Model. A probe point ``x`` (mm, in {m}) touched on plane k at pose j lies on
+the plane:
+
+    r = n_k . pTb(j) . bTm . x  - offset = 0,
+
+with
+
+- ``n_k`` the plane's outward unit normal in {p}; all three planes pass
+  through the origin of {p}, and the frame's definition by the planes
+  (SPEC.md section 1) leaves three numbers free: alpha is z = 0
+  (``n = (0, 0, 1)``), beta contains the x axis (``n = (0, cos b, sin b)``,
+  one angle: its *tilt*), gamma passes through the origin (two angles,
+  azimuth and elevation of its normal);
+- ``bTp(j)`` the forward kinematics of the robot's parameters at the
+  pose's motor displacements ``h_j`` (``engine/kinematics.py``, batched
+  Newton, warm-started from the previous iteration);
+- ``mTb`` the unknown CMM-to-base transform;
+- ``offset`` the probe radius for uncompensated ball centres, else 0.
+
+Unknowns (57): per link P_i (3), B_i (3) and the two smaller components of
+u_i (the third from |u_i| = 1, eqn 7, with the sign of the nominal), the link
+length being eliminated by the home closure l_i = |P_i - B_i| (SPEC: the base
+frame is the platform frame at home, so FK(h = 0) = I exactly); the CMM frame
+(six: a small motion ``(dt, w)`` of the base frame in {b},
+``mTb' = mTb . [exp(w), dt]``); the three plane angles. The noise of every
+point, home included, is treated as noise: no measured pose is taken as
+truth.
+
+Jacobian. Analytic, by implicit differentiation through the forward
+kinematics: with the link closures g(T, p) = 0 and the twist convention of
+``kinematics.py`` (``(dt, w)`` in {b}, left-multiplied), the pose moves by
+``d(twist)/dp = -(dg/d twist)^-1 dg/dp``; ``dg/dp`` is block diagonal (a
+link's closure depends on its own eight unknowns only), which the assembly
+uses. The solver is Levenberg-Marquardt on column-scaled normal equations
+(57 unknowns; the Jacobian is m x 57 with m the number of points).
+
+Robustness. After a fit, each residual is standardised by a robust scale
+(1.4826 x the median absolute standardised residual) and its leverage
+(``r_i / (s sqrt(1 - h_ii))``); points beyond ``reject_sigma`` (default 4:
+a good point is dropped with probability 6e-5, a mis-touch of 10 um with
+1 um noise is caught) are dropped and the fit is repeated from where it
+stopped, re-admitting points that fit again, until the set stops changing.
+The rejected points are reported with their file and line.
+
+Uncertainty. ``sigma^2 = SSR / (m - n)`` over the points kept (n the rank);
+covariance ``sigma^2 (J^T J)^-1``; propagated to the 60-vector (u's third
+component and l through their constraints).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from ThreePlanesWorkbench.engine import kinematics
+from ThreePlanesWorkbench.engine.params import LINK_PARAMETER_NAMES, LINKS, RobotParameters
+from ThreePlanesWorkbench.errors import InputError, warn
+from ThreePlanesWorkbench.formats.points import PLANE_NAMES, Measurements
+
+ROBOT_UNKNOWNS = 8 * LINKS          # Px Py Pz Bx By Bz and u's two free components, per link
+FRAME_UNKNOWNS = 6                  # the CMM frame: dt (mm), w (rad) of the base frame in {b}
+PLANE_UNKNOWNS = 3                  # beta tilt, gamma azimuth, gamma elevation (rad)
+UNKNOWNS = ROBOT_UNKNOWNS + FRAME_UNKNOWNS + PLANE_UNKNOWNS
+AXES = "xyz"
+#: Default rejection threshold, in robust standard deviations.
+REJECT_SIGMA = 4.0
+#: Refuse the data when more than this fraction of the points would be rejected:
+#: then the data, not a few mis-touches, is wrong (plane map, motors file).
+MAX_REJECTED_FRACTION = 0.1
+#: Relative decrease of the sum of squares below which the fit has converged.
+CONVERGED_DECREASE = 1e-10
+#: Singular values of the column-scaled Jacobian below this fraction of the
+#: largest one count as zero (rank deficiency).
+RANK_RTOL = 1e-9
+
+
+def unknown_labels(free_axes):
+    """Names of the 57 unknowns in words, e.g. ``"link 3 B_z"``, ``"CMM frame x"``.
+
+    ``free_axes`` (6, 2): indices of u's free components per link.
+    """
+    labels = []
+    for i in range(LINKS):
+        labels += [f"link {i + 1} {n[0]}_{n[1]}" for n in ("Px", "Py", "Pz", "Bx", "By", "Bz")]
+        labels += [f"link {i + 1} u_{AXES[a]}" for a in free_axes[i]]
+    labels += [f"CMM frame {a}" for a in ("x", "y", "z")]
+    labels += [f"CMM frame rotation about {a}" for a in ("x", "y", "z")]
+    labels += ["beta tilt", "gamma azimuth", "gamma elevation"]
+    return labels
+
+
+# -- parametrisation -------------------------------------------------------------------
+
+def track_axes(u):
+    """Per link: the index of u's largest component (dependent) and the two free ones."""
+    dominant = np.argmax(np.abs(u), axis=1)
+    free = np.array([[a for a in range(3) if a != m] for m in dominant])
+    return dominant, free
+
+
+def robot_from_unknowns(x, dominant, free, signs, stroke=None):
+    """RobotParameters from the 48 robot unknowns (l from the home closure)."""
+    v = np.asarray(x[:ROBOT_UNKNOWNS], dtype=float).reshape(LINKS, 8)
+    P, B = v[:, 0:3], v[:, 3:6]
+    u = np.zeros((LINKS, 3))
+    rows = np.arange(LINKS)
+    u[rows[:, None], free] = v[:, 6:8]
+    u[rows, dominant] = signs * np.sqrt(np.maximum(1.0 - np.sum(v[:, 6:8] ** 2, axis=1), 0.0))
+    return RobotParameters(P, B, u, np.linalg.norm(P - B, axis=1), stroke=stroke)
+
+
+def unknowns_from_robot(params, free):
+    """The 48 robot unknowns of ``params`` (u normalised, l ignored)."""
+    u = params.u / np.linalg.norm(params.u, axis=1, keepdims=True)
+    rows = np.arange(LINKS)[:, None]
+    return np.hstack([params.P, params.B, u[rows, free]]).ravel()
+
+
+def plane_normals(angles):
+    """Normals (3, 3) of alpha, beta, gamma in {p} and their derivatives (3, 3):
+    d n_beta / d tilt, d n_gamma / d azimuth, d n_gamma / d elevation."""
+    tilt, az, el = angles
+    n = np.array([[0.0, 0.0, 1.0],
+                  [0.0, np.cos(tilt), np.sin(tilt)],
+                  [np.cos(az) * np.cos(el), np.sin(az) * np.cos(el), np.sin(el)]])
+    d = np.array([[0.0, -np.sin(tilt), np.cos(tilt)],
+                  [-np.sin(az) * np.cos(el), np.cos(az) * np.cos(el), 0.0],
+                  [-np.cos(az) * np.sin(el), -np.sin(az) * np.sin(el), np.cos(el)]])
+    return n, d
+
+
+def plane_angles(normals):
+    """The three plane angles of normals in {p} (alpha's and beta's x ignored)."""
+    nb, ng = normals[1], normals[2] / np.linalg.norm(normals[2])
+    return np.array([np.arctan2(nb[2], nb[1]), np.arctan2(ng[1], ng[0]),
+                     np.arcsin(np.clip(ng[2], -1.0, 1.0))])
+
+
+# -- the model -------------------------------------------------------------------------
+
+@dataclass
+class PointData:
+    """All probe points, flattened: ``x`` (m, 3) in {m}; ``pose`` (m,) index into the
+    pose list; ``plane`` (m,) 0/1/2; ``offset`` (m,) mm; bookkeeping for messages."""
+
+    x: np.ndarray
+    pose: np.ndarray
+    plane: np.ndarray
+    offset: np.ndarray
+    pose_number: np.ndarray
+    index: np.ndarray
+    source: list
+    line: list
+
+
+def _gather_points(measurements, poses):
+    row_of = {p: k for k, p in enumerate(poses)}
+    xs, pose, plane, offset, number, index, source, line = [], [], [], [], [], [], [], []
+    for pp in measurements.planes:
+        if pp.pose not in row_of:
+            continue
+        label = pp.label.lower()
+        if label not in PLANE_NAMES:
+            raise InputError(f"pose {pp.pose}: plane label {pp.label!r} is not alpha, beta or "
+                             f"gamma (map the CMM's labels with --planes)", *pp.where(0))
+        n = len(pp.xyz)
+        if n == 0:
+            raise InputError(f"pose {pp.pose}, plane {label}: the full method needs the probe "
+                             f"points, not only a fitted plane (use --method seed)",
+                             *pp.where(0))
+        xs.append(pp.xyz)
+        pose += [row_of[pp.pose]] * n
+        plane += [PLANE_NAMES.index(label)] * n
+        offset += [0.0 if pp.compensated else float(pp.probe_radius)] * n
+        number += [pp.pose] * n
+        index += list(range(n))
+        source += [pp.source] * n
+        line += [pp.where(q)[1] for q in range(n)]
+    return PointData(np.concatenate(xs), np.array(pose), np.array(plane), np.array(offset),
+                     np.array(number), np.array(index), source, line)
+
+
+class FullModel:
+    """Residuals and analytic Jacobian of the full method for fixed data.
+
+    ``h`` (K, 6) motor displacements; ``data`` a :class:`PointData`;
+    ``dominant``, ``free``, ``signs`` the track parametrisation;
+    ``stroke`` carried into the parameters.
+    """
+
+    def __init__(self, h, data, dominant, free, signs, stroke=None):
+        self.h = np.asarray(h, dtype=float)
+        self.data = data
+        self.dominant, self.free, self.signs = dominant, free, signs
+        self.stroke = stroke
+
+    def params(self, x):
+        return robot_from_unknowns(x, self.dominant, self.free, self.signs, self.stroke)
+
+    def poses(self, x, T0=None):
+        """bTp (K, 4, 4) of every pose by the forward kinematics (warm start ``T0``)."""
+        return kinematics.forward_kinematics(self.params(x), self.h, T0=T0, tol=1e-11)
+
+    def evaluate(self, x, mTb, T, jacobian=True):
+        """Residuals (m,) mm and, with ``jacobian``, the Jacobian (m, 57) at poses ``T``.
+
+        ``T`` must be the forward kinematics of ``x`` (see :meth:`poses`).
+        Columns: the robot unknowns, the CMM frame ``(dt, w)``, the plane angles.
+        """
+        d = self.data
+        n, dn = plane_normals(x[ROBOT_UNKNOWNS + FRAME_UNKNOWNS:])
+        bTm = np.linalg.inv(mTb)
+        y = d.x @ bTm[:3, :3].T + bTm[:3, 3]                     # points in {b}
+        R, t = T[d.pose, :3, :3], T[d.pose, :3, 3]
+        Rn = np.einsum("mab,mb->ma", R, n[d.plane])              # plane normal in {b}
+        q = y - t
+        r = np.einsum("ma,ma->m", Rn, q) - d.offset
+        if not jacobian:
+            return r
+        J = np.zeros((len(r), UNKNOWNS))
+        # d r / d(pose twist): dt -> -Rn, w -> Rn x (y - t).
+        A = np.concatenate([-Rn, np.cross(Rn, q)], axis=1)        # (m, 6)
+        J[:, :ROBOT_UNKNOWNS] = np.einsum("ma,mac->mc", A,
+                                          self.pose_derivatives(x, T)[d.pose])
+        # CMM frame moved by (dt, w) in {b}: y -> y - dt - w x y.
+        c = ROBOT_UNKNOWNS
+        J[:, c:c + 3] = -Rn
+        J[:, c + 3:c + 6] = -np.cross(y, Rn)
+        # Plane angles: only the points of that plane depend on them.
+        c += FRAME_UNKNOWNS
+        for column, (plane, derivative) in enumerate(((1, dn[0]), (2, dn[1]), (2, dn[2]))):
+            on = d.plane == plane
+            J[on, c + column] = np.einsum("ma,ma->m", R[on] @ derivative, q[on])
+        return r, J
+
+    def pose_derivatives(self, x, T):
+        """d(twist)/d(robot unknowns) (K, 6, 48) of every pose at fixed h, by implicit
+        differentiation of the link closures."""
+        params = self.params(x)
+        R, t = T[:, :3, :3], T[:, :3, 3]
+        rho = np.einsum("kab,ib->kia", R, params.P)               # R P_i, (K, 6, 3)
+        v = rho + t[:, None, :] - params.B - self.h[:, :, None] * params.u
+        e = v / np.linalg.norm(v, axis=-1, keepdims=True)
+        Jx = np.concatenate([e, np.cross(rho, e)], axis=-1)       # dg/d twist (K, 6, 6)
+        # dg_i / d(link i unknowns) with l_i = |P_i - B_i| eliminated.
+        c = (params.P - params.B) / params.l[:, None]
+        G = np.empty(e.shape[:2] + (8,))
+        G[..., 0:3] = np.einsum("kia,kab->kib", e, R) - c
+        G[..., 3:6] = c - e
+        # u = (free components a, b; dominant m = s sqrt(1 - a^2 - b^2)).
+        rows = np.arange(LINKS)
+        um = params.u[rows, self.dominant]
+        for slot in range(2):
+            a = self.free[:, slot]
+            du_e = e[:, rows, a] - (params.u[rows, a] / um) * e[:, rows, self.dominant]
+            G[..., 6 + slot] = -self.h * du_e
+        M = np.linalg.inv(Jx)                                      # (K, 6 twist, 6 links)
+        D = -M[:, :, :, None] * G[:, None, :, :]                   # (K, 6, 6, 8)
+        return D.reshape(len(T), 6, ROBOT_UNKNOWNS)
+
+
+def to_parameter_vector_map(params, dominant, free):
+    """d(60-vector)/d(48 robot unknowns) (60, 48) at ``params``."""
+    L = np.zeros((LINKS, 10, LINKS, 8))
+    c = (params.P - params.B) / params.l[:, None]
+    for i in range(LINKS):
+        L[i, 0:3, i, 0:3] = np.eye(3)
+        L[i, 3:6, i, 3:6] = np.eye(3)
+        um = params.u[i, dominant[i]]
+        for slot, a in enumerate(free[i]):
+            L[i, 6 + a, i, 6 + slot] = 1.0
+            L[i, 6 + dominant[i], i, 6 + slot] = -params.u[i, a] / um
+        L[i, 9, i, 0:3] = c[i]
+        L[i, 9, i, 3:6] = -c[i]
+    return L.reshape(60, ROBOT_UNKNOWNS)
+
+
+# -- the fit ------------------------------------------------------------------------------
+
+@dataclass
+class FullFit:
+    """What the full method found (see the module docstring for frames and units).
+
+    ``params`` the identified robot; ``std`` (60,) and ``covariance`` (60, 60)
+    in the 60-vector order; ``unknown_covariance`` (57, 57) and
+    ``labels`` of the unknowns; ``mTb`` (4, 4) and ``mTb_std`` (6,) (dt in mm,
+    w in rad, in {b}); ``plane_normals`` (3, 3) in {p} and ``plane_std`` (3,)
+    rad; ``poses`` (K, 4, 4) FK at every measured pose; ``residuals`` (m,) mm of
+    every point (rejected ones included) and ``kept`` (m,) bool; ``sigma`` mm,
+    ``rms`` mm of the kept points, ``dof`` = m - rank; ``outliers`` dicts;
+    ``jacobian`` (m_kept, 57) at the solution; ``iterations``; ``rounds`` of
+    rejection.
+    """
+
+    params: RobotParameters
+    std: np.ndarray
+    covariance: np.ndarray
+    unknown_covariance: np.ndarray
+    labels: list
+    mTb: np.ndarray
+    mTb_std: np.ndarray
+    plane_normals: np.ndarray
+    plane_std: np.ndarray
+    poses: np.ndarray
+    residuals: np.ndarray
+    kept: np.ndarray
+    sigma: float
+    rms: float
+    dof: int
+    rank: int
+    outliers: list
+    jacobian: np.ndarray
+    iterations: int
+    rounds: int
+    unknowns: np.ndarray
+
+
+def _start_values(measurements, poses, h, nominal):
+    """mTb and the plane angles from the frame of the pose nearest home (issue 3's fits)."""
+    from ThreePlanesWorkbench.engine.frames import frames_from_fits, measured_planes
+    nearest = int(np.argmin(np.abs(h).sum(axis=1)))
+    pose = poses[nearest]
+    sub = Measurements([p for p in measurements.planes if p.pose == pose])
+    fits = measured_planes(sub)
+    mTp = frames_from_fits(fits, sub)[pose]
+    normals_p = np.array([mTp[:3, :3].T @ fits[pose][name].normal for name in PLANE_NAMES])
+    T = kinematics.forward_kinematics(nominal, h[nearest])
+    return mTp @ np.linalg.inv(T), plane_angles(normals_p)
+
+
+def _solve(model, x, mTb, T, kept, progress, max_iterations, fraction0, fraction1):
+    """Levenberg-Marquardt on the kept points from (x, mTb, T). Returns the new state,
+    the residuals (all points) and the Jacobian (all points) at the solution, iterations."""
+    r, J = model.evaluate(x, mTb, T)
+    cost = float(r[kept] @ r[kept])
+    lam = 1e-6
+    iterations = 0
+    for it in range(max_iterations):
+        if progress is not None:
+            progress(fraction0 + (fraction1 - fraction0) * it / max_iterations,
+                     f"full method: iteration {it + 1}, RMS {np.sqrt(cost / kept.sum()) * 1e3:.3f} um")
+        Jk, rk = J[kept], r[kept]
+        scale = np.linalg.norm(Jk, axis=0)
+        scale[scale == 0] = 1.0
+        Js = Jk / scale
+        H = Js.T @ Js
+        g = Js.T @ rk
+        accepted = False
+        while lam < 1e10:
+            step = -np.linalg.solve(H + lam * np.diag(np.diag(H) + 1e-12), g) / scale
+            x_new = x.copy()
+            x_new[:ROBOT_UNKNOWNS] += step[:ROBOT_UNKNOWNS]
+            x_new[ROBOT_UNKNOWNS + FRAME_UNKNOWNS:] += step[ROBOT_UNKNOWNS + FRAME_UNKNOWNS:]
+            c = ROBOT_UNKNOWNS
+            motion = np.eye(4)
+            motion[:3, :3] = Rotation.from_rotvec(step[c + 3:c + 6]).as_matrix()
+            motion[:3, 3] = step[c:c + 3]
+            mTb_new = mTb @ motion
+            try:
+                T_new = model.poses(x_new, T0=T)
+            except kinematics.ForwardKinematicsError:
+                lam *= 10.0
+                continue
+            r_new = model.evaluate(x_new, mTb_new, T_new, jacobian=False)
+            cost_new = float(r_new[kept] @ r_new[kept])
+            if cost_new <= cost:
+                accepted = True
+                break
+            lam *= 10.0
+        iterations += 1
+        if not accepted:
+            break
+        decrease = (cost - cost_new) / max(cost, 1e-300)
+        x, mTb, T, cost = x_new, mTb_new, T_new, cost_new
+        lam = max(lam / 10.0, 1e-12)
+        r, J = model.evaluate(x, mTb, T)
+        if decrease < CONVERGED_DECREASE:
+            break
+    return x, mTb, T, r, J, iterations
+
+
+def _standardised(r, J, kept):
+    """Residuals over their standard deviation in units of sigma, and the rank.
+
+    A kept point's residual has variance sigma^2 (1 - h_ii) (h_ii its leverage
+    in the fit); a left-out point's, sigma^2 (1 + h) with h = J_i (J^T J)^-1 J_i^T
+    (it did not pull the fit toward itself).
+    """
+    Jk = J[kept]
+    scale = np.linalg.norm(Jk, axis=0)
+    scale[scale == 0] = 1.0
+    U, s, Vt = np.linalg.svd(Jk / scale, full_matrices=False)
+    rank = int(np.count_nonzero(s > RANK_RTOL * s[0]))
+    variance = np.empty(len(r))
+    variance[kept] = 1.0 - np.sum(U[:, :rank] ** 2, axis=1)
+    if not kept.all():
+        # (J_i V_r / s_r)^2 summed: J_i (J^T J)^+ J_i^T of each left-out point.
+        projected = (J[~kept] / scale) @ Vt[:rank].T / s[:rank]
+        variance[~kept] = 1.0 + np.sum(projected ** 2, axis=1)
+    return r / np.sqrt(np.maximum(variance, 1e-12)), rank
+
+
+def _covariance_scaled(Js):
+    """``((Js^T Js)^+, rank)`` by SVD with the rank cut of :data:`RANK_RTOL`."""
+    _, s, Vt = np.linalg.svd(Js, full_matrices=False)
+    good = s > RANK_RTOL * s[0]
+    return (Vt[good].T / s[good] ** 2) @ Vt[good], int(np.count_nonzero(good))
+
+
+def identify_full(nominal, measurements, poses, h, measured_poses=None, progress=None,
+                  reject_sigma=REJECT_SIGMA, max_iterations=50, max_rounds=6):
+    """Identify the robot from the probe points directly (module docstring).
+
+    Parameters
+    ----------
+    nominal : RobotParameters
+        Start values; the sign of each track's dominant component is kept.
+    measurements : Measurements
+        Probe points in {m}, labels alpha/beta/gamma.
+    poses : list of int
+        Pose numbers to use, in the order of ``h``.
+    h : ndarray (K, 6)
+        Motor displacements, mm.
+    measured_poses : ndarray (K, 4, 4), optional
+        bTp(k) by the three-planes method: only a warm start of the forward
+        kinematics (the fit predicts every pose from the parameters).
+    progress : callable(fraction, message), optional
+        Called every iteration; it may raise to cancel.
+    reject_sigma : float
+        Rejection threshold in robust standard deviations (``inf``: keep all).
+
+    Returns a :class:`~ThreePlanesWorkbench.engine.identification.CalibrationResult`
+    with ``details`` the :class:`FullFit`.
+    """
+    from ThreePlanesWorkbench.engine.identification import CalibrationResult
+    fit = fit_full(nominal, measurements, poses, h, measured_poses, progress, reject_sigma,
+                   max_iterations, max_rounds)
+    from ThreePlanesWorkbench.engine.identifiability import analyse
+    report = analyse(fit.jacobian, fit.labels)
+    statistics = {"points": int(len(fit.kept)), "points_used": int(fit.kept.sum()),
+                  "unknowns": UNKNOWNS, "rank": fit.rank, "dof": fit.dof,
+                  "sigma_um": fit.sigma * 1e3, "residual_rms_um": fit.rms * 1e3,
+                  "residual_max_um": float(np.max(np.abs(fit.residuals[fit.kept]))) * 1e3,
+                  "iterations": fit.iterations, "rejection_rounds": fit.rounds,
+                  "mTb": fit.mTb, "mTb_std": {"dt_mm": fit.mTb_std[:3], "w_rad": fit.mTb_std[3:]},
+                  "plane_normals": fit.plane_normals,
+                  "plane_angles_std_rad": {"beta_tilt": fit.plane_std[0],
+                                           "gamma_azimuth": fit.plane_std[1],
+                                           "gamma_elevation": fit.plane_std[2]}}
+    measured = np.asarray(measured_poses) if measured_poses is not None else fit.poses
+    return CalibrationResult(params=fit.params, std=fit.std, method="full", poses=list(poses),
+                             h=np.asarray(h, dtype=float), measured_poses=measured,
+                             statistics=statistics, identifiability=report.to_dict(),
+                             outliers=fit.outliers, details=fit)
+
+
+def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None,
+             reject_sigma=REJECT_SIGMA, max_iterations=50, max_rounds=6):
+    """The fit behind :func:`identify_full`; returns a :class:`FullFit`."""
+    h = np.asarray(h, dtype=float).reshape(-1, LINKS)
+    poses = list(poses)
+    data = _gather_points(measurements, poses)
+    m = len(data.x)
+    if m <= UNKNOWNS:
+        raise InputError(f"the full method needs more than {UNKNOWNS} probe points "
+                         f"(it estimates {UNKNOWNS} unknowns); got {m}")
+    u0 = nominal.u / np.linalg.norm(nominal.u, axis=1, keepdims=True)
+    dominant, free = track_axes(u0)
+    signs = np.sign(u0[np.arange(LINKS), dominant])
+    model = FullModel(h, data, dominant, free, signs, nominal.stroke)
+    mTb, angles = _start_values(measurements, poses, h, nominal)
+    x = np.concatenate([unknowns_from_robot(nominal, free), np.zeros(FRAME_UNKNOWNS), angles])
+    try:
+        T = model.poses(x, T0=measured_poses)
+    except kinematics.ForwardKinematicsError as exc:
+        raise InputError(f"the nominal robot cannot reach the motor displacements of some "
+                         f"poses: {exc}") from None
+    kept = np.ones(m, dtype=bool)
+    iterations, rounds = 0, 0
+    for rounds in range(1, max_rounds + 1):
+        x, mTb, T, r, J, its = _solve(model, x, mTb, T, kept, progress, max_iterations,
+                                      (rounds - 1) / max_rounds, rounds / max_rounds)
+        iterations += its
+        if not np.isfinite(reject_sigma):
+            break
+        z, _ = _standardised(r, J, kept)
+        robust = 1.4826 * np.median(np.abs(z[kept]))
+        new_kept = np.abs(z) <= reject_sigma * robust
+        if np.count_nonzero(~new_kept) > MAX_REJECTED_FRACTION * m:
+            raise InputError(f"{np.count_nonzero(~new_kept)} of {m} probe points do not fit the "
+                             f"model (more than {MAX_REJECTED_FRACTION:.0%}): check the plane "
+                             f"labels and the motor displacements")
+        if np.array_equal(new_kept, kept):
+            break
+        kept = new_kept
+    else:
+        warn(f"full method: the set of rejected points still changed after {max_rounds} "
+             f"rounds")
+    if iterations >= max_iterations * rounds:
+        warn("full method: the fit stopped at the iteration limit before converging")
+
+    Jk, rk = J[kept], r[kept]
+    scale = np.linalg.norm(Jk, axis=0)
+    scale[scale == 0] = 1.0
+    Vs, rank = _covariance_scaled(Jk / scale)
+    if rank < UNKNOWNS:
+        warn(f"full method: only {rank} of {UNKNOWNS} combinations of the unknowns are "
+             f"determined by these poses (see the identifiability report)")
+    dof = int(kept.sum()) - rank
+    ssr = float(rk @ rk)
+    sigma2 = ssr / dof
+    C = sigma2 * Vs / np.outer(scale, scale)
+    params = model.params(x)
+    L = to_parameter_vector_map(params, dominant, free)
+    C60 = L @ C[:ROBOT_UNKNOWNS, :ROBOT_UNKNOWNS] @ L.T
+    std_unknowns = np.sqrt(np.maximum(np.diag(C), 0.0))
+    normals, _ = plane_normals(x[ROBOT_UNKNOWNS + FRAME_UNKNOWNS:])
+    outliers = []
+    for q in np.flatnonzero(~kept):
+        outliers.append({"pose": int(data.pose_number[q]), "plane": PLANE_NAMES[data.plane[q]],
+                         "index": int(data.index[q]), "file": data.source[q],
+                         "line": data.line[q], "residual_um": float(r[q] * 1e3)})
+    if outliers:
+        warn(f"full method: {len(outliers)} probe point(s) do not fit the others (beyond "
+             f"{reject_sigma:g} sigma) and were left out: "
+             + "; ".join(f"pose {o['pose']} {o['plane']} point {o['index'] + 1} "
+                         f"({o['residual_um']:+.1f} um)" for o in outliers[:5])
+             + ("; ..." if len(outliers) > 5 else ""))
+    params.extra["method"] = "full"
+    return FullFit(params=params, std=np.sqrt(np.maximum(np.diag(C60), 0.0)), covariance=C60,
+                   unknown_covariance=C, labels=unknown_labels(free), mTb=mTb,
+                   mTb_std=std_unknowns[ROBOT_UNKNOWNS:ROBOT_UNKNOWNS + FRAME_UNKNOWNS],
+                   plane_normals=normals, plane_std=std_unknowns[-PLANE_UNKNOWNS:], poses=T,
+                   residuals=r, kept=kept, sigma=float(np.sqrt(sigma2)),
+                   rms=float(np.sqrt(ssr / kept.sum())), dof=dof, rank=rank,
+                   outliers=outliers, jacobian=Jk, iterations=iterations, rounds=rounds,
+                   unknowns=x)
+
+
+__all__ = ["identify_full", "fit_full", "FullFit", "FullModel", "unknown_labels",
+           "track_axes", "robot_from_unknowns", "unknowns_from_robot", "plane_normals",
+           "plane_angles", "to_parameter_vector_map", "UNKNOWNS", "ROBOT_UNKNOWNS",
+           "FRAME_UNKNOWNS", "PLANE_UNKNOWNS", "REJECT_SIGMA"]

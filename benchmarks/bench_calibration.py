@@ -1,0 +1,201 @@
+"""Calibration benchmark of issue 4 on the digital twin: accuracy, statistical efficiency, speed.
+
+Run: /usr/bin/python3 benchmarks/bench_calibration.py [--twins N] [--quick]
+
+1. Accuracy. Per twin (seed s): 20 random poses within +-8 mm / +-4 deg plus
+   home, 4 points per plane, 1 um noise; calibrate with the full method and
+   with the paper's (seed) method on the same data; then drive to 50 held-out
+   desired poses with the inverse kinematics of each parameter set (nominal,
+   seed, full) and compare the TRUE pose reached (the twin's own solver) with
+   the desired one. RMS over all held-out poses of all twins, per component
+   (um, arc-minutes) and pooled (position over x, y, z; angle over phi,
+   theta, psi).
+2. Statistical efficiency. The full method's covariance sigma^2 (J^T J)^-1
+   propagated to each held-out pose by the pose sensitivity at fixed motor
+   displacements (planning.pose_sensitivity) predicts the RMS error; the
+   ratio actual / predicted over the repeated twins should be 1 (goal: within
+   25%). Compared as twists (dt in um, rotation vector in arc-minutes).
+3. Speed on one core: the full method on 21 and on 1001 poses; the analytic
+   Jacobian against scipy's finite differences of the same residuals.
+"""
+
+import argparse
+import os
+import sys
+import time
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")   # "on one core" (issue 4)
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+import warnings                                        # noqa: E402
+
+import numpy as np                                     # noqa: E402
+from scipy.optimize._numdiff import approx_derivative  # noqa: E402
+from scipy.spatial.transform import Rotation           # noqa: E402
+
+from ThreePlanesWorkbench.engine import identification_full as full    # noqa: E402
+from ThreePlanesWorkbench.engine.identification import calibrate       # noqa: E402
+from ThreePlanesWorkbench.engine.kinematics import inverse_kinematics  # noqa: E402
+from ThreePlanesWorkbench.engine.planning import pose_sensitivity, predicted_pose_error  # noqa
+from ThreePlanesWorkbench.engine.rotations import pose_to_matrix       # noqa: E402
+from ThreePlanesWorkbench.engine.twin import make_twin                 # noqa: E402
+from ThreePlanesWorkbench.engine.verification import pose_errors       # noqa: E402
+
+ARCMIN = np.degrees(1.0) * 60.0   # arc-minutes per radian
+
+
+def twist_errors(desired_T, reached_T):
+    """(K, 6): dt in um, rotation vector of R_reached R_desired^T in arc-minutes."""
+    dt = (reached_T[:, :3, 3] - desired_T[:, :3, 3]) * 1e3
+    R = np.einsum("kab,kcb->kac", reached_T[:, :3, :3], desired_T[:, :3, :3])
+    return np.hstack([dt, Rotation.from_matrix(R).as_rotvec() * ARCMIN])
+
+
+def pooled(errors):
+    """RMS per component (6,), and pooled position / angle RMS."""
+    rms = np.sqrt(np.mean(errors ** 2, axis=0))
+    return rms, float(np.sqrt(np.mean(rms[:3] ** 2))), float(np.sqrt(np.mean(rms[3:] ** 2)))
+
+
+def one_twin(seed, poses=20, held_out=50):
+    twin = make_twin(seed=seed, noise_um=1.0, points_per_plane=4)
+    h = twin.calibration_motors(poses)
+    measurements = twin.measure(h)
+    motors = (np.arange(len(h)), h)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result_full = calibrate(twin.nominal, measurements, motors, method="full")
+        result_seed = calibrate(twin.nominal, measurements, motors, method="seed")
+    desired = twin.random_poses(held_out, rng=np.random.default_rng(10_000 + seed))
+    desired_T = pose_to_matrix(desired)
+    out = {"outliers": len(result_full.outliers)}
+    for name, params in (("nominal", twin.nominal), ("seed", result_seed.params),
+                         ("full", result_full.params)):
+        h_cmd = inverse_kinematics(params, desired_T)
+        reached = twin.true_pose(h_cmd)
+        out[name] = pose_errors(desired, reached)
+        if name == "full":
+            out["twist"] = twist_errors(desired_T, reached)
+            G = pose_sensitivity(params, desired_T, h_cmd)
+            prediction = predicted_pose_error(result_full.details.covariance, G)
+            out["predicted_var"] = prediction.per_axis ** 2   # (6,) mm^2, rad^2
+    return out
+
+
+def accuracy(twins):
+    print(f"== 1-2. Accuracy on {twins} twins: 20 poses + home, 4 points/plane, 1 um, "
+          f"+-8 mm / +-4 deg; 50 held-out poses each")
+    runs = [one_twin(seed) for seed in range(twins)]
+    header = f"{'':<22}" + "".join(f"{c:>9}" for c in ("x um", "y um", "z um", "phi '",
+                                                        "theta '", "psi '"))
+    print(header + "pos um".rjust(9) + "ang '".rjust(9))
+    figures = {}
+    for name, label in (("nominal", "pre-calibration"), ("seed", "paper's method (seed)"),
+                        ("full", "full method")):
+        rms, pos, ang = pooled(np.concatenate([r[name] for r in runs]))
+        figures[name] = (pos, ang)
+        print(f"{label:<22}" + "".join(f"{v:>9.3f}" for v in rms) + f"{pos:>9.3f}{ang:>9.4f}")
+    pos, ang = figures["full"]
+    print(f"goal post-calibration < 3 um and < 0.5': position {pos:.3f} um "
+          f"{'MET' if pos < 3 else 'MISSED'}, angle {ang:.4f}' {'MET' if ang < 0.5 else 'MISSED'}")
+    ratio_pos = figures["seed"][0] / pos
+    ratio_ang = figures["seed"][1] / ang
+    print(f"goal >= 5x better than the seed method: position {ratio_pos:.1f}x, angle "
+          f"{ratio_ang:.1f}x {'MET' if min(ratio_pos, ratio_ang) >= 5 else 'MISSED'}")
+    print(f"pre-calibration: position {figures['nominal'][0]:.1f} um, angle "
+          f"{figures['nominal'][1]:.2f}' (paper's Table II: hundreds of um, 4-8')")
+    print(f"probe points rejected as outliers by the full method (clean data): "
+          f"{sum(r['outliers'] for r in runs)} in {twins} fits")
+
+    twist = np.concatenate([r["twist"] for r in runs])
+    actual = np.sqrt(np.mean(twist ** 2, axis=0))
+    predicted = np.sqrt(np.mean([r["predicted_var"] for r in runs], axis=0))
+    predicted = predicted * np.array([1e3] * 3 + [ARCMIN] * 3)
+    actual_pos, pred_pos = np.sqrt(np.mean(actual[:3] ** 2)), np.sqrt(np.mean(predicted[:3] ** 2))
+    actual_ang, pred_ang = np.sqrt(np.mean(actual[3:] ** 2)), np.sqrt(np.mean(predicted[3:] ** 2))
+    print("covariance-predicted vs actual RMS (twist: dt um, rotation vector '):")
+    print(f"{'':<22}" + "".join(f"{c:>9}" for c in ("dx", "dy", "dz", "wx", "wy", "wz")))
+    print(f"{'predicted':<22}" + "".join(f"{v:>9.3f}" for v in predicted))
+    print(f"{'actual':<22}" + "".join(f"{v:>9.3f}" for v in actual))
+    print(f"actual / predicted: position {actual_pos / pred_pos:.3f}, angle "
+          f"{actual_ang / pred_ang:.3f} (goal: within 25%: "
+          f"{'MET' if max(abs(actual_pos / pred_pos - 1), abs(actual_ang / pred_ang - 1)) <= 0.25 else 'MISSED'})")
+
+
+def best_time(fn, repeat):
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times), float(np.median(times))
+
+
+def speed(quick):
+    print("== 3. Speed (one BLAS thread; best and median of repeated runs)")
+    for poses, repeat in ((20, 7), (1000, 1 if quick else 3)):
+        twin = make_twin(seed=123)
+        h = twin.calibration_motors(poses)
+        measurements = twin.measure(h)
+        numbers = list(range(len(h)))
+        best, median = best_time(lambda: full.fit_full(twin.nominal, measurements, numbers, h),
+                                 repeat)
+        goal = 0.1 if poses == 20 else 2.0
+        fit = full.fit_full(twin.nominal, measurements, numbers, h)
+        print(f"full method, {poses + 1} poses ({len(fit.kept)} points): best {best * 1e3:.1f} ms, "
+              f"median {median * 1e3:.1f} ms ({fit.iterations} iterations) goal < {goal * 1e3:.0f} ms: "
+              f"{'MET' if best < goal else 'MISSED'}")
+
+    twin = make_twin(seed=124)
+    h = twin.calibration_motors(20)
+    measurements = twin.measure(h)
+    fit = full.fit_full(twin.nominal, measurements, list(range(len(h))), h)
+    u0 = twin.nominal.u
+    dominant, free = full.track_axes(u0)
+    signs = np.sign(u0[np.arange(6), dominant])
+    data = full._gather_points(measurements, list(range(len(h))))
+    model = full.FullModel(h, data, dominant, free, signs)
+    x0, mTb0, T0 = fit.unknowns, fit.mTb, fit.poses
+
+    def residuals(z):
+        # The same local coordinates as the analytic Jacobian: additive robot and
+        # plane unknowns, the CMM frame moved by (dt, w) in {b}.
+        x = x0.copy()
+        c = full.ROBOT_UNKNOWNS
+        x[:c] += z[:c]
+        x[c + 6:] += z[c + 6:]
+        motion = np.eye(4)
+        motion[:3, :3] = Rotation.from_rotvec(z[c + 3:c + 6]).as_matrix()
+        motion[:3, 3] = z[c:c + 3]
+        T = model.poses(x, T0=T0)
+        return model.evaluate(x, mTb0 @ motion, T, jacobian=False)
+
+    def analytic():
+        return model.evaluate(x0, mTb0, model.poses(x0, T0=T0))[1]
+
+    z0 = np.zeros(full.UNKNOWNS)
+    t_an, _ = best_time(analytic, 20)
+    t_fd, _ = best_time(lambda: approx_derivative(residuals, z0, method="2-point"), 5)
+    J_an = analytic()
+    J_fd = approx_derivative(residuals, z0, method="3-point")
+    agreement = np.max(np.abs(J_an - J_fd)) / np.max(np.abs(J_an))
+    print(f"Jacobian (21 poses, {J_an.shape[0]} x {J_an.shape[1]}): analytic {t_an * 1e3:.2f} ms, "
+          f"scipy 2-point finite differences {t_fd * 1e3:.1f} ms: {t_fd / t_an:.0f}x "
+          f"(goal >= 20x: {'MET' if t_fd / t_an >= 20 else 'MISSED'}); largest difference to "
+          f"3-point differences {agreement:.1e} of the largest entry")
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--twins", type=int, default=20, help="repeated twins (default 20)")
+    parser.add_argument("--quick", action="store_true", help="fewer timing repeats")
+    args = parser.parse_args()
+    t0 = time.perf_counter()
+    accuracy(args.twins)
+    speed(args.quick)
+    print(f"(benchmark took {time.perf_counter() - t0:.0f} s)")
+
+
+if __name__ == "__main__":
+    main()
