@@ -449,12 +449,14 @@ class Plan:
     limits: WorkspaceLimits
 
 
-def plan_poses(params, count, limits, jacobian, rng=None, candidates=DEFAULT_CANDIDATES,
+def plan_poses(params, count, limits, jacobian=None, rng=None, candidates=DEFAULT_CANDIDATES,
                random_plans=10, held_out=200, progress=None):
     """Plan ``count`` poses (home first) for the robot ``params`` within ``limits``.
 
     ``jacobian(params, h (K, 6)) -> DesignJacobian`` is the full method's
-    identification Jacobian at the nominal (:func:`full_method_jacobian`).
+    identification Jacobian at the nominal; the default is
+    :func:`identifiability.full_method_jacobian` (1 um CMM noise, 4 points
+    per plane laid out as the twin's CMM touches them).
     The prediction assumes the whitened noise of that Jacobian (sigma = 1 in
     its units); ``random_plans`` random designs of the same size within the
     same limits are predicted for comparison on the same ``held_out`` poses.
@@ -462,6 +464,9 @@ def plan_poses(params, count, limits, jacobian, rng=None, candidates=DEFAULT_CAN
     """
     if count < 2:
         raise InputError(f"count {count} must be at least 2 (home and one more pose)")
+    if jacobian is None:
+        from ThreePlanesWorkbench.engine.identifiability import full_method_jacobian
+        jacobian = full_method_jacobian
     rng = np.random.default_rng() if rng is None else rng
     report = progress or (lambda fraction, message: None)
     report(0.0, "candidate poses")

@@ -1,0 +1,144 @@
+"""``plan``: choose K measurement poses that make the calibration most accurate.
+
+    plan --nominal N.json --count K --out poses.csv [--translation MM] [--rotation DEG]
+         [--stroke LO,HI] [--max-condition C] [--seed S] [--candidates N]
+         [--random-plans R] [--motors-out motors.csv]
+
+Writes the SPEC's poses file (``pose,x,y,z,phi,theta,psi``, mm and degrees)
+with K rows, home (all zeros) first, and prints the plan's predicted
+post-calibration pose error next to that of random plans of K poses within
+the same limits (see :mod:`ThreePlanesWorkbench.engine.planning`).
+"""
+
+import functools
+import sys
+
+import numpy as np
+
+from ThreePlanesWorkbench.engine import planning
+from ThreePlanesWorkbench.engine.identifiability import full_method_jacobian
+from ThreePlanesWorkbench.engine.params import RobotParameters
+from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.formats.tables import write_motors, write_poses
+
+ARCMIN_PER_RAD = 60.0 * 180.0 / np.pi
+
+
+def add_arguments(parser):
+    parser.add_argument("--nominal", required=True, metavar="N.json",
+                        help="nominal robot parameters (SPEC JSON); its per-link 'stroke' "
+                             "gives the motor limits unless --stroke is given")
+    parser.add_argument("--count", required=True, type=int, metavar="K",
+                        help="number of poses in the plan, home included (>= 2)")
+    parser.add_argument("--out", required=True, metavar="poses.csv",
+                        help="the poses file to write (home first)")
+    parser.add_argument("--translation", type=float, default=planning.DEFAULT_TRANSLATION,
+                        metavar="MM", help="each of x, y, z within +-MM "
+                                           f"(default {planning.DEFAULT_TRANSLATION:g})")
+    parser.add_argument("--rotation", type=float, default=planning.DEFAULT_ROTATION,
+                        metavar="DEG", help="each of phi, theta, psi within +-DEG "
+                                            f"(default {planning.DEFAULT_ROTATION:g})")
+    parser.add_argument("--stroke", metavar="LO,HI",
+                        help="motor limits in mm for every link, e.g. --stroke=-40,40 "
+                             "(overrides the nominal's 'stroke')")
+    parser.add_argument("--max-condition", type=float, default=planning.DEFAULT_MAX_CONDITION,
+                        metavar="C", help="singularity margin: largest condition number of the "
+                                          "scaled inverse Jacobian allowed at a pose "
+                                          f"(default {planning.DEFAULT_MAX_CONDITION:g}; "
+                                          "the default robot has 1.6 at home)")
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of the random candidates (default 0: reproducible plans)")
+    parser.add_argument("--candidates", type=int, default=planning.DEFAULT_CANDIDATES,
+                        metavar="N", help="random candidate poses to choose from "
+                                          f"(default {planning.DEFAULT_CANDIDATES})")
+    parser.add_argument("--random-plans", type=int, default=10, metavar="R",
+                        help="random plans to compare with (default 10; 0 skips)")
+    parser.add_argument("--noise-um", type=float, default=1.0, metavar="UM",
+                        help="CMM noise per probe point for the prediction (default 1 um)")
+    parser.add_argument("--points-per-plane", type=int, default=4, metavar="N",
+                        help="probe points per plane and pose (default 4)")
+    parser.add_argument("--motors-out", metavar="motors.csv",
+                        help="also write the nominal's motor displacements of the plan")
+
+
+def _stroke(text):
+    parts = text.split(",")
+    try:
+        lo, hi = (float(p) for p in parts)
+    except ValueError:
+        raise InputError(f"--stroke {text!r}: expected two numbers LO,HI in mm") from None
+    if not (np.isfinite(lo) and np.isfinite(hi) and lo <= 0.0 <= hi and lo < hi):
+        raise InputError(f"--stroke {text!r}: need LO <= 0 <= HI (mm), LO < HI")
+    return np.tile([lo, hi], (6, 1))
+
+
+def _error_text(prediction):
+    if not np.isfinite(prediction.position_rms):
+        return "unbounded (the poses leave some parameters undetermined)"
+    return (f"{prediction.position_rms * 1000:.2f} um, "
+            f"{prediction.orientation_rms * ARCMIN_PER_RAD:.3f}'")
+
+
+def run(args):
+    if args.count < 2:
+        raise InputError(f"--count {args.count}: a plan needs at least 2 poses (home and one more)")
+    if args.candidates < 10:
+        raise InputError(f"--candidates {args.candidates}: need at least 10")
+    if not (np.isfinite(args.noise_um) and args.noise_um > 0):
+        raise InputError(f"--noise-um {args.noise_um:g}: must be a positive number")
+    if args.points_per_plane < 3:
+        raise InputError(f"--points-per-plane {args.points_per_plane}: a plane needs at least 3")
+    if args.random_plans < 0:
+        raise InputError(f"--random-plans {args.random_plans}: must be >= 0")
+    nominal = RobotParameters.read(args.nominal)
+    if args.stroke is not None:
+        stroke = _stroke(args.stroke)
+    elif nominal.stroke is not None:
+        stroke = nominal.stroke
+    else:
+        raise InputError("the nominal has no 'stroke' per link: give --stroke LO,HI (mm)",
+                         file=args.nominal)
+    limits = planning.WorkspaceLimits(translation=args.translation, rotation=args.rotation,
+                                      stroke=stroke, max_condition=args.max_condition)
+    if args.count - 1 > args.candidates:
+        raise InputError(f"--count {args.count} needs more than --candidates {args.candidates}")
+    rng = np.random.default_rng(args.seed)
+    jacobian = functools.partial(full_method_jacobian, noise_um=args.noise_um,
+                                 points_per_plane=args.points_per_plane)
+    plan = planning.plan_poses(nominal, args.count, limits, jacobian, rng=rng,
+                               candidates=args.candidates, random_plans=args.random_plans)
+    # Everything computed: now write (atomically), poses first.
+    pose_numbers = np.arange(args.count)
+    write_poses(args.out, pose_numbers, plan.poses)
+    if args.motors_out:
+        write_motors(args.motors_out, pose_numbers, plan.h)
+
+    print(f"plan: {args.count} poses (home + {args.count - 1}) chosen from {plan.candidates} "
+          f"candidates within +-{limits.translation:g} mm, +-{limits.rotation:g} deg, "
+          f"strokes [{limits.stroke[:, 0].min():g}, {limits.stroke[:, 1].max():g}] mm, "
+          f"condition <= {limits.max_condition:g}")
+    print(f"criterion: D-optimal (D_s on the robot's parameters); "
+          f"{plan.design.exchanges} exchanges in {plan.design.passes} passes; the plan "
+          f"determines {plan.rank} of {plan.identifiable} identifiable combinations")
+    print(f"predicted post-calibration pose error (RMS per axis over {plan.held_out} held-out "
+          f"poses, CMM noise {args.noise_um:g} um, "
+          f"{args.points_per_plane} points per plane):")
+    print(f"  planned: {_error_text(plan.predicted)}")
+    if plan.random_predicted:
+        finite = [p for p in plan.random_predicted if np.isfinite(p.position_rms)]
+        if finite:
+            pos = np.median([p.position_rms for p in finite])
+            ang = np.median([p.orientation_rms for p in finite])
+            ratio_p = pos / plan.predicted.position_rms
+            ratio_a = ang / plan.predicted.orientation_rms
+            print(f"  random:  {pos * 1000:.2f} um, {ang * ARCMIN_PER_RAD:.3f}' (median of "
+                  f"{len(finite)} random plans of {args.count} poses, same limits; "
+                  f"planned is {ratio_p:.2f}x / {ratio_a:.2f}x lower)")
+        if len(finite) < len(plan.random_predicted):
+            print(f"  ({len(plan.random_predicted) - len(finite)} random plans left parameters "
+                  f"undetermined)")
+    if not np.isfinite(plan.predicted.position_rms):
+        print(f"warning: {args.count} poses cannot determine every parameter; plan more poses",
+              file=sys.stderr)
+    print(f"wrote {args.out}" + (f" and {args.motors_out}" if args.motors_out else ""))
+    return 0
