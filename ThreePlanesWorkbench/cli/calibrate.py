@@ -10,18 +10,11 @@ per-link least squares. Nothing is written unless the whole calibration
 succeeds.
 """
 
-import sys
-
-from ThreePlanesWorkbench.engine.identification import (METHODS, MethodUnavailableError,
-                                                        calibrate)
+from ThreePlanesWorkbench.engine.identification import METHODS, calibrate
 from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.points import parse_plane_map
 from ThreePlanesWorkbench.formats.tables import read_motors
-
-#: Exit status when the chosen method is not in this build (as the dispatcher's "not built").
-NOT_AVAILABLE = 3
-
 
 def add_arguments(parser):
     parser.add_argument("--points", required=True, nargs="+", metavar="F",
@@ -44,12 +37,8 @@ def run(args):
     nominal = RobotParameters.read(args.nominal)
     numbers, h = read_motors(args.motors)
     measurements = read_points(args.points, plane_map)
-    try:
-        result = calibrate(nominal, measurements, (numbers, h), method=args.method,
-                           motors_source=args.motors)
-    except MethodUnavailableError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return NOT_AVAILABLE
+    result = calibrate(nominal, measurements, (numbers, h), method=args.method,
+                       motors_source=args.motors)
     result.write(args.out)
     fit = result.statistics.get("pose_fit", {}).get("rms", {})
     figures = ", ".join(f"{k} {v:.3g}" for k, v in fit.items() if v is not None)

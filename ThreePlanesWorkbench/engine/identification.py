@@ -23,10 +23,6 @@ from ThreePlanesWorkbench.errors import InputError, warn
 METHODS = ("full", "seed")
 
 
-class MethodUnavailableError(RuntimeError):
-    """The requested identification method is not part of this build."""
-
-
 @dataclass
 class CalibrationResult:
     """Outcome of a calibration.
@@ -199,20 +195,6 @@ def _calibrate_seed(nominal, poses, h, measured, progress):
                              identifiability=identifiability, details=seed)
 
 
-def _calibrate_full(nominal, measurements, poses, h, measured, progress):
-    import importlib
-    try:
-        identification_full = importlib.import_module(
-            "ThreePlanesWorkbench.engine.identification_full")
-    except ModuleNotFoundError as exc:
-        if exc.name != "ThreePlanesWorkbench.engine.identification_full":
-            raise
-        raise MethodUnavailableError("the full identification method is not available in "
-                                     "this build; use --method seed") from None
-    return identification_full.identify_full(nominal, measurements, poses, h, measured,
-                                             progress=progress)
-
-
 def calibrate(nominal, measurements, motors, method="full", progress=None, motors_source=None):
     """Identify the 60 geometric parameters.
 
@@ -230,8 +212,7 @@ def calibrate(nominal, measurements, motors, method="full", progress=None, motor
     motors_source : str, optional
         File of the displacements, for messages.
 
-    Raises :class:`InputError` for inconsistent input and
-    :class:`MethodUnavailableError` for a method this build lacks.
+    Raises :class:`InputError` for inconsistent input.
     """
     if method not in METHODS:
         raise InputError(f"unknown method {method!r} (use {' or '.join(METHODS)})")
@@ -240,10 +221,11 @@ def calibrate(nominal, measurements, motors, method="full", progress=None, motor
     if method == "seed":
         result = _calibrate_seed(nominal, poses, h, measured, progress)
     else:
-        result = _calibrate_full(nominal, measurements, poses, h, measured, progress)
+        from ThreePlanesWorkbench.engine.identification_full import identify_full
+        result = identify_full(nominal, measurements, poses, h, measured, progress=progress)
     result.statistics.setdefault("pose_fit", pose_fit_statistics(result.params, measured, h))
     return result
 
 
-__all__ = ["calibrate", "CalibrationResult", "MethodUnavailableError", "METHODS",
+__all__ = ["calibrate", "CalibrationResult", "METHODS",
            "pair_poses", "measured_relative_poses", "pose_fit_statistics", "motors_table"]

@@ -50,6 +50,7 @@ def test_seed_method_writes_spec_json_with_statistics(campaign, tmp_path):
     std = data["std"]["links"]
     assert len(std) == 6 and all(len(link["P"]) == 3 for link in std)
     assert all(isinstance(link["l"], float) and link["l"] > 0 for link in std)
+    assert all(v > 0 for link in std for v in link["P"] + link["B"])
     assert data["statistics"]["poses"] == 21
     assert set(data["statistics"]["pose_fit"]["rms"]) == {"x", "y", "z", "phi", "theta", "psi"}
     assert len(data["identifiability"]["per_link"]) == 6
@@ -90,16 +91,23 @@ def test_bad_nominal_and_bad_method(campaign, tmp_path):
     assert not out.exists()
 
 
-def test_full_method_fails_clearly_or_calibrates(campaign, tmp_path):
-    folder, _ = campaign
-    out = tmp_path / "result.json"
-    run = run_cli("calibrate", *files(folder), "--out", out)
-    try:
-        import ThreePlanesWorkbench.engine.identification_full  # noqa: F401
-    except ModuleNotFoundError:
-        assert run.returncode == 3
-        assert "full identification method is not available" in run.stderr
-        assert not out.exists()
-    else:
+def test_default_full_method_beats_the_seed_on_held_out_poses(campaign, tmp_path):
+    """Default method on the twin's files, then both results verified on 50 new poses."""
+    from ThreePlanesWorkbench.engine.verification import verify
+    folder, twin = campaign
+    results = {}
+    for method in ("full", "seed"):
+        out = tmp_path / f"{method}.json"
+        extra = [] if method == "full" else ["--method", "seed"]
+        run = run_cli("calibrate", *files(folder), "--out", out, *extra)
         assert run.returncode == 0, run.stderr
-        assert json.loads(out.read_text())["method"] == "full"
+        data = json.loads(out.read_text())
+        assert data["method"] == method
+        assert len(data["std"]["links"]) == 6
+        results[method] = RobotParameters.from_dict(data, validate=False)
+    # The full method keeps the base frame at home: its home closes exactly.
+    assert np.max(np.abs(results["full"].home_closure())) < 1e-6
+    desired = twin.random_poses(50, rng=np.random.default_rng(7))
+    rms = {m: verify(p, desired, twin.true_pose).statistics["rms"] for m, p in results.items()}
+    # Issue 4's goal is >= 5x on the benchmark; here on one twin ask for 2x per component.
+    assert np.all(rms["full"] * 2.0 < rms["seed"]), rms
