@@ -29,7 +29,8 @@ from ThreePlanesWorkbench.errors import InputError, warn
 from ThreePlanesWorkbench.formats.plane_checks import check_plane
 from ThreePlanesWorkbench.formats.points import Measurements, OtherFeature, PlanePoints
 from ThreePlanesWorkbench.formats.text import (
-    parse_number, pose_from_name, read_text, resolve_units, split_lines, unit_scale)
+    feature_kind, parse_number, pose_from_name, read_text, resolve_units, split_lines,
+    unit_scale)
 
 #: DMIS length units -> mm.
 DMIS_UNITS = {"mm": 1.0, "cm": 10.0, "meter": 1000.0, "m": 1000.0, "inch": 25.4,
@@ -54,7 +55,8 @@ class DmisFile:
     """What a DMIS file says, before it becomes planes (all lengths in mm).
 
     ``nominal``/``actual``: ``{label: (kind, line, values)}`` from FEAT
-    statements of F and FA labels; ``measured``: ``{label: (kind, line,
+    statements of F and FA labels (values: the numbers x,y,z[,i,j,k] of a
+    PLANE or POINT, the argument strings of other features); ``measured``: ``{label: (kind, line,
     [(line, xyz, ijk or None), ...])}`` from MEAS blocks; ``constructed``:
     ``{label: (line, [(label_type, label), ...])}`` from ``CONST/PLANE ... BF``.
     """
@@ -88,7 +90,7 @@ def read_dmis(path, units=None, pose=None):
             raise InputError(f"feature {label} is both a PLANE and a "
                              f"{'/'.join(sorted(kinds - {'PLANE'}))}", file=path, line=line)
         if "PLANE" not in kinds and label not in dmis.constructed:
-            out.others.append(OtherFeature(None, label, f"a {kind} feature", path, line))
+            out.others.append(OtherFeature(None, label, feature_kind(kind), path, line))
             continue
         plane = _plane(dmis, label)
         if plane is None:
@@ -319,7 +321,7 @@ def _feature(st, scale, path):
         coords = _coordinates(st.args[1:], what, path, st.line)
         values = _numbers(coords, 6 if len(coords) >= 6 else 3, what, path, st.line)
     else:
-        return kind, None
+        return kind, tuple(st.args[1:])  # not a plane: kept as written, for reference
     values[:3] = [v * scale for v in values[:3]]
     return kind, values
 

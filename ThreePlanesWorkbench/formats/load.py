@@ -1,52 +1,129 @@
-"""One entry point for probe points from any supported file or folder."""
+"""One entry point for probe points from any supported file or folder.
+
+``--points`` of ``planes``, ``frames`` and ``calibrate`` goes through
+:func:`read_points`. A CSV may hold many poses; a DMIS or QIF file, or a plain
+point export without a pose column, holds one pose, numbered by the last
+integer of its file name unless the user says otherwise (``pose=``).
+"""
 
 import os
+import re
 
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.errors import InputError, warn
 from ThreePlanesWorkbench.formats.csv_points import read_points_csv
+from ThreePlanesWorkbench.formats.dmis import read_dmis
 from ThreePlanesWorkbench.formats.points import Measurements
+from ThreePlanesWorkbench.formats.qif import read_qif
 
-#: Reader by file extension (lower case). CMM formats register here as they are built.
-READERS = {".csv": read_points_csv, ".txt": read_points_csv}
+#: Reader by file extension (lower case); each is ``reader(path, units=, pose=)``.
+READERS = {
+    ".csv": read_points_csv, ".txt": read_points_csv, ".tsv": read_points_csv,
+    ".xyz": read_points_csv, ".asc": read_points_csv,
+    ".dmi": read_dmis, ".dmo": read_dmis, ".dms": read_dmis,
+    ".qif": read_qif,
+}
 
 
-def read_points(paths, plane_map=None):
+def read_points(paths, plane_map=None, units=None, pose=None):
     """Read probe points from one or more files or folders.
 
     Parameters
     ----------
     paths : str or list of str
-        CSV files, CMM files (one pose each) or folders of them.
+        CSV/ASCII files, CMM files (one pose each) or folders of them (the
+        folder's files of a known type, in natural order; others are skipped
+        with a warning).
     plane_map : dict, optional
         ``{cmm_label: 'alpha'|'beta'|'gamma'}`` (see ``points.parse_plane_map``).
+    units : {'mm', 'inch'}, optional
+        Units of files that do not declare theirs (a file that declares other
+        units is an error).
+    pose : int or dict, optional
+        The pose of the one file read, or ``{file path or name: pose}``, instead
+        of the number in the file name.
 
     Returns
     -------
     Measurements
         Labels mapped to plane names where possible.
+
+    Raises :class:`InputError` for a file or folder that does not exist, an
+    unknown file type, bad content (see the readers), the same plane of the
+    same pose given by two files, and map labels that match no plane.
     """
     if isinstance(paths, str):
         paths = [paths]
-    files = []
-    for path in paths:
-        if os.path.isdir(path):
-            entries = sorted(os.path.join(path, n) for n in os.listdir(path))
-            found = [e for e in entries if os.path.splitext(e)[1].lower() in READERS]
-            if not found:
-                raise InputError("the folder holds no file of a known format "
-                                 f"({', '.join(sorted(READERS))})", file=path)
-            files += found
-        elif not os.path.exists(path):
-            raise InputError("no such file or folder", file=path)
-        else:
-            files.append(path)
+    files = _files(paths)
+    poses = _poses(files, pose)
     merged = Measurements()
+    origin = {}
     for path in files:
         ext = os.path.splitext(path)[1].lower()
         reader = READERS.get(ext)
         if reader is None:
             raise InputError(f"unknown file type {ext or '(none)'!r} "
                              f"(known: {', '.join(sorted(READERS))})", file=path)
-        for plane in reader(path).planes:
+        read = reader(path, units=units, pose=poses.get(path))
+        for plane in read.planes:
+            key = (plane.pose, plane.label.lower())
+            if key in origin and origin[key] != path:
+                raise InputError(f"pose {plane.pose}, plane {plane.label} is also given by "
+                                 f"{origin[key]} (a duplicated pose?)", file=path,
+                                 line=plane.where(0)[1])
+            origin[key] = path
             merged.add(plane)
+        merged.others += read.others
     return merged.mapped(plane_map)
+
+
+def _files(paths):
+    files = []
+    for path in paths:
+        if os.path.isdir(path):
+            names = sorted((n for n in os.listdir(path) if not n.startswith(".")),
+                           key=_natural)
+            found = [os.path.join(path, n) for n in names
+                     if os.path.splitext(n)[1].lower() in READERS
+                     and os.path.isfile(os.path.join(path, n))]
+            skipped = [n for n in names if os.path.join(path, n) not in found]
+            if not found:
+                raise InputError("the folder holds no file of a known type "
+                                 f"({', '.join(sorted(READERS))})", file=path)
+            if skipped:
+                warn(f"skipped {len(skipped)} entr{'y' if len(skipped) == 1 else 'ies'} of "
+                     f"no known type: {', '.join(skipped[:5])}"
+                     f"{', ...' if len(skipped) > 5 else ''}", file=path)
+            files += found
+        elif not os.path.exists(path):
+            raise InputError("no such file or folder", file=path)
+        else:
+            files.append(path)
+    if len(set(map(os.path.abspath, files))) < len(files):
+        raise InputError("a file is given twice", file=", ".join(files))
+    return files
+
+
+def _poses(files, pose):
+    """``{path: pose or None}`` from the ``pose`` option."""
+    if pose is None:
+        return {}
+    if isinstance(pose, dict):
+        out = {}
+        for key, value in pose.items():
+            matches = [f for f in files if key in (f, os.path.basename(f))
+                       or os.path.abspath(key) == os.path.abspath(f)]
+            if not matches:
+                raise InputError(f"a pose is given for {key!r}, which is not among the files "
+                                 "read")
+            for f in matches:
+                out[f] = value
+        return out
+    if len(files) != 1:
+        raise InputError(f"one pose number given for {len(files)} files: give it per file "
+                         "or name the files by pose", file=", ".join(files[:3]))
+    return {files[0]: pose}
+
+
+def _natural(name):
+    """Sort key putting ``pose_2`` before ``pose_10``."""
+    return [int(t) if t.isdigit() else t.lower() for t in re.split(r"(\d+)", name)]

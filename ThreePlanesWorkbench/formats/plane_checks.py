@@ -26,6 +26,8 @@ NORMAL_TOLERANCE_DEG = 5.0
 #: fraction of their extent lie on a line and define no plane.
 COLLINEAR_ABSOLUTE = 1e-7
 COLLINEAR_RELATIVE = 1e-9
+#: Coordinates beyond this (mm, a kilometre) are not a CMM's: a unit or format mix-up.
+COORDINATE_LIMIT = 1e6
 
 
 def normalise_vectors(ijk, what, source=None, lines=None, element=None):
@@ -60,6 +62,14 @@ def check_plane(plane, element=None, fitted_line=None):
     """
     name, source = plane.label, plane.source
     where = dict(file=source, element=element)
+    coordinates = [plane.xyz] + ([np.asarray(plane.fitted[0], dtype=float)] if plane.fitted
+                                 is not None else [])
+    for values in coordinates:
+        beyond = np.flatnonzero(~(np.abs(values.reshape(-1, 3)) <= COORDINATE_LIMIT).all(axis=1))
+        if beyond.size:
+            line = fitted_line if values is not plane.xyz else _line(plane.lines, beyond[0])
+            raise InputError(f"plane {name}: a coordinate beyond {COORDINATE_LIMIT:g} mm",
+                             line=line, **where)
     if plane.fitted is not None:
         point, normal = plane.fitted
         normal = normalise_vectors(normal, f"the normal of the fitted plane {name}",

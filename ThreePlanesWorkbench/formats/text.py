@@ -144,3 +144,8 @@ def label_from_name(path, pose_in_name=True):
             left, right = stem[:m.start()].rstrip("_-. "), stem[m.end():].lstrip("_-. ")
             stem = "_".join(s for s in (left, right) if s)
     return stem or os.path.basename(path)
+
+
+def feature_kind(kind):
+    """``'a CIRCLE feature'`` / ``'an EdgePoint feature'``: a feature type for messages."""
+    return f"{'an' if kind[:1].lower() in 'aeiou' else 'a'} {kind} feature"
