@@ -399,11 +399,10 @@ def minimum_zone(xyz):
     edge_list = np.array([key for key, fs in edges.items() if len(fs) == 2])
     adjacent = np.array([edges[tuple(e)] for e in edge_list])
     if len(edge_list) >= 2:
-        p = stretched[edge_list[:, 0]]
-        d = stretched[edge_list[:, 1]] - p
+        d = stretched[edge_list[:, 1]] - stretched[edge_list[:, 0]]
         f1 = hull.equations[adjacent[:, 0], :3]
         f2 = hull.equations[adjacent[:, 1], :3]
-        candidates.append(_antipodal_edge_directions(p, d, f1, f2) * stretch)
+        candidates.append(_antipodal_edge_directions(d, f1, f2) * stretch)
 
     directions = np.concatenate(candidates)
     directions /= np.linalg.norm(directions, axis=1, keepdims=True)
@@ -412,32 +411,38 @@ def minimum_zone(xyz):
     return float(widths[best]), directions[best] @ vt
 
 
-def _antipodal_edge_directions(p, d, f1, f2, chunk=4096):
+def _antipodal_edge_directions(d, f1, f2):
     """Directions (in stretched coordinates) of slabs touching two hull edges.
 
-    Edge ``a`` (point ``p[a]``, direction ``d[a]``, adjacent facet normals
-    ``f1[a]``, ``f2[a]``) supports the plane with outward normal ``m``
-    (perpendicular to ``d[a]``) iff ``m`` lies between ``f1[a]`` and ``f2[a]``.
-    For a pair (a, b), m = +-(d[a] x d[b]); it is kept when ``m`` supports a and
-    ``-m`` supports b. A slightly loose tolerance only adds candidates, whose
-    widths are measured exactly afterwards.
+    Edge ``a`` (direction ``d[a]``, adjacent facet normals ``f1[a]``, ``f2[a]``)
+    supports the plane with outward normal ``m`` (perpendicular to ``d[a]``)
+    iff ``m`` lies between ``f1[a]`` and ``f2[a]``. For a pair (a, b),
+    m = +-(d[a] x d[b]); it is kept when ``m`` supports a and ``-m`` supports b.
+    Every slab normal can be taken with a non-negative component along the
+    LS normal (the stretched z axis), so ``a`` need only range over edges with
+    an adjacent facet facing up and ``b`` over edges with one facing down. A
+    slightly loose tolerance only adds candidates, whose widths are measured
+    exactly afterwards. Parallel edges give no single direction; their slabs'
+    extreme directions are facet normals, already candidates.
     """
-    n = len(p)
-    out = []
     tol = 1e-9
-    for start in range(0, n, chunk):
-        da = d[start:start + chunk]
-        m = np.cross(da[:, None, :], d[None, :, :])          # (A, B, 3)
+    up = np.flatnonzero(np.maximum(f1[:, 2], f2[:, 2]) >= -tol)
+    down = np.flatnonzero(np.minimum(f1[:, 2], f2[:, 2]) <= tol)
+    db, f1b, f2b = d[down], f1[down], f2[down]
+    chunk = max(1, 1_000_000 // max(len(down), 1))   # pairs per block: bounds the memory
+    out = []
+    for start in range(0, len(up), chunk):
+        rows = up[start:start + chunk]
+        da, f1a, f2a = d[rows], f1[rows], f2[rows]
+        m = np.cross(da[:, None, :], db[None, :, :])          # (A, B, 3)
         norm = np.linalg.norm(m, axis=-1)
-        ok = norm > 1e-12 * np.linalg.norm(da, axis=1)[:, None] * np.linalg.norm(d, axis=1)
+        ok = norm > 1e-12 * np.linalg.norm(da, axis=1)[:, None] * np.linalg.norm(db, axis=1)
         m = m / np.where(ok, norm, 1.0)[..., None]
         # Orient m outward at edge a: m must have a non-negative part along f1 + f2.
-        s = np.sign(np.einsum("abk,ak->ab", m, f1[start:start + chunk] + f2[start:start + chunk]))
+        s = np.sign(np.einsum("abk,ak->ab", m, f1a + f2a))
         m = m * np.where(s == 0, 1.0, s)[..., None]
-        in_a = _between(m, f1[start:start + chunk, None, :], f2[start:start + chunk, None, :], tol)
-        in_b = _between(-m, f1[None, :, :], f2[None, :, :], tol)
-        keep = ok & in_a & in_b
-        keep[np.arange(len(da)), np.arange(start, start + len(da))] = False
+        keep = (ok & _between(m, f1a[:, None, :], f2a[:, None, :], tol)
+                & _between(-m, f1b[None, :, :], f2b[None, :, :], tol))
         out.append(m[keep])
     return np.concatenate(out) if out else np.zeros((0, 3))
 
