@@ -98,6 +98,38 @@ def verify(params, desired, measure):
                         statistics=error_statistics(errors))
 
 
+def verify_measured(params, desired, measurements, home_poses=(0,)):
+    """The paper's verification with CMM measurements of the poses reached.
+
+    ``desired`` is ``{pose number: pose vector (6,)}`` (mm, deg) of the poses
+    the robot was driven to with the displacements of
+    :func:`displacements_for` (``params``); ``measurements`` holds the probe
+    points of those poses and of at least one home measurement (pose numbers
+    in ``home_poses``, taken at h = 0). The reached poses are bTp(k) by the
+    three-planes method (eqns 5-6), relative to the measured home.
+    Raises :class:`~ThreePlanesWorkbench.errors.InputError` for a desired pose
+    without points or no home measurement.
+    """
+    from ThreePlanesWorkbench.engine.identification import measured_relative_poses
+    from ThreePlanesWorkbench.errors import InputError
+    measured = measurements.poses()
+    homes = [p for p in measured if p in set(home_poses)]
+    if not homes:
+        raise InputError(f"verification needs a home measurement (pose "
+                         f"{' or '.join(str(p) for p in home_poses)} at h = 0)")
+    targets = sorted(p for p in desired if p not in homes)
+    missing = [p for p in targets if p not in measured]
+    if missing:
+        raise InputError(f"desired pose {missing[0]} has no probe points")
+    order = homes + targets
+    bTp = measured_relative_poses(measurements, order, np.array([p in homes for p in order]))
+    wanted = np.array([desired[p] for p in targets], dtype=float).reshape(-1, 6)
+    reached = matrix_to_pose(bTp[len(homes):])
+    errors = pose_errors(wanted, reached)
+    return Verification(desired=wanted, h=displacements_for(params, wanted), reached=reached,
+                        errors=errors, statistics=error_statistics(errors))
+
+
 def comparison_table(before, after, statistic="rms"):
     """Text table in the style of the paper's Table II.
 
@@ -128,4 +160,5 @@ def summary_dict(stats):
 
 
 __all__ = ["pose_errors", "error_statistics", "Verification", "displacements_for", "verify",
+           "verify_measured",
            "comparison_table", "summary_dict", "COMPONENTS", "UNITS"]

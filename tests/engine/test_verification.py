@@ -53,3 +53,26 @@ def test_verify_before_and_after_on_a_known_robot():
     summary = ver.summary_dict(before.statistics)
     assert summary["rms"]["x"] == pytest.approx(before.statistics["rms"][0])
     assert summary["units"]["phi"] == "'"
+
+
+def test_verify_measured_with_the_twins_cmm():
+    """Poses measured by the three-planes method agree with the twin's truth to CMM noise."""
+    from ThreePlanesWorkbench.engine.twin import make_twin
+    from ThreePlanesWorkbench.errors import InputError
+    twin = make_twin(seed=3, points_per_plane=12)
+    desired = twin.random_poses(10, rng=np.random.default_rng(1))
+    h = ver.displacements_for(twin.nominal, desired)
+    measurements = twin.measure(np.vstack([np.zeros(6), h]))  # pose 0 home, then 1..10
+    targets = {k + 1: row for k, row in enumerate(desired)}
+    measured = ver.verify_measured(twin.nominal, targets, measurements)
+    truth = ver.verify(twin.nominal, desired, twin.true_pose)
+    assert np.array_equal(measured.h, truth.h)
+    # 12 points per plane at 1 um: each measured pose (and the home it is
+    # relative to) is good to a few um / 0.5'; the nominal's errors are 40-120 um.
+    gap = measured.errors - truth.errors
+    assert np.all(np.abs(gap[:, :3]) < 15.0) and np.all(np.abs(gap[:, 3:]) < 1.5)
+    assert np.all(truth.statistics["rms"][:3] > 30.0)
+    with pytest.raises(InputError, match="desired pose 11 has no probe points"):
+        ver.verify_measured(twin.nominal, {**targets, 11: desired[0]}, measurements)
+    with pytest.raises(InputError, match="needs a home measurement"):
+        ver.verify_measured(twin.nominal, targets, measurements, home_poses=(99,))
