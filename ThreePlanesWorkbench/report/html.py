@@ -29,8 +29,9 @@ class ReportData:
     nominal, identified : RobotParameters
         Parameters before and after calibration.
     errors_before, errors_after : array (K, 6)
-        Verification pose errors (measured - desired), mm and degrees, with the
-        nominal and with the identified parameters driving the robot.
+        Verification pose errors (reached - desired) in micrometres and
+        arc-minutes, with the nominal and with the identified parameters
+        driving the robot to the same desired poses.
     std : array (60,), optional
         Standard deviations of the identified parameters.
     truth : RobotParameters, optional
@@ -122,8 +123,8 @@ figcaption {{ font-size: 0.9em; text-align: center; }}
 </head>
 <body>
 <h1>{html.escape(data.title)}</h1>
-<p>Written {stamp}. Lengths in mm (tables of errors in micrometres), angles in
-arc-minutes. Pose errors are measured minus desired, the pose x, y, z, phi, theta, psi
+<p>Written {stamp}. Parameters in mm; pose errors in micrometres and
+arc-minutes. Pose errors are reached minus desired, the pose x, y, z, phi, theta, psi
 of the platform frame in the base frame (R = Rz(phi) Ry(theta) Rx(psi)).</p>
 <table>
 <caption>Summary</caption>

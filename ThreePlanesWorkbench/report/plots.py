@@ -1,8 +1,9 @@
 """Per-pose error plots in the layout of the paper's Figures 4-10 (matplotlib, Agg).
 
-Errors are ``(K, 6)`` arrays, measured minus desired pose, ``x, y, z`` in mm
-and ``phi, theta, psi`` in degrees; the plots show micrometres and
-arc-minutes against the verification pose number.
+Errors are ``(K, 6)`` arrays, reached minus desired pose, ``x, y, z`` in
+micrometres and ``phi, theta, psi`` in arc-minutes (as
+``engine.verification.pose_errors`` gives them), plotted against the
+verification pose number.
 
 - Fig. 4 / 5: position errors along x, y, z before / after calibration
 - Fig. 6 / 7: angle errors phi, theta, psi before / after
@@ -18,8 +19,7 @@ matplotlib.use("Agg")  # no display: reports are written headless
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ThreePlanesWorkbench.report.tables import (POSE_VARIABLES, REPORT_UNITS,  # noqa: E402
-                                                to_report_units)
+from ThreePlanesWorkbench.report.tables import POSE_VARIABLES, REPORT_UNITS  # noqa: E402
 
 #: (file name, title, variable indices, which error sets)
 FIGURES = (
@@ -65,8 +65,8 @@ def plot_pose_errors(errors_before, errors_after, folder, pose_numbers=None, dpi
 def make_figure(spec, errors_before, errors_after, pose_numbers=None, dpi=100):
     """The matplotlib Figure of one entry of :data:`FIGURES` (the caller closes it)."""
     name, title, columns, which = spec
-    before = to_report_units(errors_before).reshape(-1, 6)
-    after = to_report_units(errors_after).reshape(-1, 6)
+    before = np.asarray(errors_before, dtype=float).reshape(-1, 6)
+    after = np.asarray(errors_after, dtype=float).reshape(-1, 6)
     if before.shape != after.shape:
         raise ValueError(f"before {before.shape} and after {after.shape} errors differ in shape")
     poses = np.arange(1, before.shape[0] + 1) if pose_numbers is None else np.asarray(

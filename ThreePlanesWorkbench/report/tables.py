@@ -6,24 +6,17 @@
 - Table II: the RMS of the pose errors before and after calibration, per
   pose variable: x, y, z in micrometres and phi, theta, psi in arc-minutes.
 
-Pose errors come in as ``(K, 6)`` arrays ``x, y, z`` (mm) and
-``phi, theta, psi`` (degrees), measured minus desired; this module only
-converts units and summarises, it computes no kinematics.
+Pose errors come in as ``(K, 6)`` arrays, reached minus desired, in the
+units of :func:`ThreePlanesWorkbench.engine.verification.pose_errors`:
+``x, y, z`` in micrometres and ``phi, theta, psi`` in arc-minutes. This
+module only summarises; it computes no kinematics.
 """
 
 import numpy as np
 
 from ThreePlanesWorkbench.engine.params import LINK_PARAMETER_NAMES, LINKS
-
-POSE_VARIABLES = ("x", "y", "z", "phi", "theta", "psi")
-#: Factors from (mm, deg) to the report units (um, arc-minutes).
-REPORT_SCALE = np.array([1000.0, 1000.0, 1000.0, 60.0, 60.0, 60.0])
-REPORT_UNITS = ("um", "um", "um", "'", "'", "'")
-
-
-def to_report_units(errors):
-    """Pose errors ``(..., 6)`` in mm/deg -> micrometres / arc-minutes."""
-    return np.asarray(errors, dtype=float) * REPORT_SCALE
+from ThreePlanesWorkbench.engine.verification import COMPONENTS as POSE_VARIABLES
+from ThreePlanesWorkbench.engine.verification import UNITS as REPORT_UNITS
 
 
 def rms(errors):
@@ -82,8 +75,8 @@ def table_one_cells(rows):
 
 def table_two_rows(errors_before, errors_after):
     """Rows ``(variable, unit, rms_before, rms_after)`` of Table II (um, arc-minutes)."""
-    before = rms(to_report_units(errors_before))
-    after = rms(to_report_units(errors_after))
+    before = rms(errors_before)
+    after = rms(errors_after)
     return [(name, unit, float(b), float(a))
             for name, unit, b, a in zip(POSE_VARIABLES, REPORT_UNITS, before, after)]
 

@@ -18,8 +18,8 @@ def _errors(k, scale, seed):
 def test_table_two_rms_in_micrometres_and_arcminutes():
     # x errors +3 um and -4 um: RMS = sqrt((9 + 16) / 2) um; phi +-1 arc-minute: RMS 1'.
     before = np.zeros((2, 6))
-    before[:, 0] = [0.003, -0.004]
-    before[:, 3] = [1 / 60, -1 / 60]
+    before[:, 0] = [3.0, -4.0]
+    before[:, 3] = [1.0, -1.0]
     after = before / 10
     rows = tables.table_two_rows(before, after)
     assert [r[0] for r in rows] == ["x", "y", "z", "phi", "theta", "psi"]
@@ -62,20 +62,20 @@ def test_table_one_lists_every_parameter_of_the_chosen_links():
 
 
 def test_figures_plot_the_errors_in_report_units():
-    before, after = _errors(7, 0.05, 1), _errors(7, 0.005, 2)
+    before, after = _errors(7, 50.0, 1), _errors(7, 5.0, 2)
     by_name = {spec[0]: spec for spec in plots.FIGURES}
     fig = plots.make_figure(by_name["fig04_position_before.png"], before, after)
     lines = [ln for ln in fig.axes[0].get_lines() if ln.get_label() in ("x", "y", "z")]
     assert [ln.get_label() for ln in lines] == ["x", "y", "z"]
     for c, line in enumerate(lines):
-        np.testing.assert_allclose(line.get_ydata(), before[:, c] * 1000.0)
+        np.testing.assert_allclose(line.get_ydata(), before[:, c])
         np.testing.assert_array_equal(line.get_xdata(), np.arange(1, 8))
     plots.plt.close(fig)
     fig = plots.make_figure(by_name["fig10_phi_before_after.png"], before, after,
                             pose_numbers=np.arange(21, 28))
     labelled = {ln.get_label(): ln for ln in fig.axes[0].get_lines()}
-    np.testing.assert_allclose(labelled["phi before"].get_ydata(), before[:, 3] * 60.0)
-    np.testing.assert_allclose(labelled["phi after"].get_ydata(), after[:, 3] * 60.0)
+    np.testing.assert_allclose(labelled["phi before"].get_ydata(), before[:, 3])
+    np.testing.assert_allclose(labelled["phi after"].get_ydata(), after[:, 3])
     np.testing.assert_array_equal(labelled["phi after"].get_xdata(), np.arange(21, 28))
     assert fig.axes[0].get_ylabel() == "error (arc-minutes)"
     plots.plt.close(fig)
@@ -85,7 +85,7 @@ def test_write_report_writes_the_page_and_seven_pngs(tmp_path):
     nominal = default_nominal()
     identified = nominal.copy()
     identified.P[0, 0] += 0.01
-    before, after = _errors(5, 0.1, 3), _errors(5, 0.01, 4)
+    before, after = _errors(5, 100.0, 3), _errors(5, 10.0, 4)
     data = report_html.ReportData(nominal, identified, before, after, std=np.full(60, 1e-3),
                                   method="seed", summary={"residual RMS": "1.0 um"})
     page = report_html.write_report(str(tmp_path), data)
@@ -96,7 +96,7 @@ def test_write_report_writes_the_page_and_seven_pngs(tmp_path):
         assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert matplotlib.image.imread(str(path)).shape[:2] == (360, 640)
         assert f'src="{name}"' in text and title in text
-    rms_x = tables.rms(tables.to_report_units(before))[0]
+    rms_x = tables.rms(before)[0]
     assert f"{rms_x:.4f}" in text
     assert "residual RMS" in text and "seed" in text
     assert "<caption>Table I." in text and "<caption>Table II." in text
