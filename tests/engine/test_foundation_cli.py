@@ -26,9 +26,20 @@ def test_unknown_command_is_refused():
 
 
 def test_engine_layers_import_without_freecad():
-    code = ("import sys; import ThreePlanesWorkbench.engine.rotations, "
-            "ThreePlanesWorkbench.engine.params, ThreePlanesWorkbench.formats.load; "
-            "bad = [m for m in sys.modules if m.split('.')[0] in ('FreeCAD', 'FreeCADGui', "
-            "'PySide', 'PySide2', 'pivy')]; print(bad); sys.exit(1 if bad else 0)")
-    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
+    """The layer rule: engine, formats, motion, report and cli import no FreeCAD, Qt or Coin."""
+    code = """
+import pkgutil, importlib, sys
+import ThreePlanesWorkbench
+for layer in ("engine", "formats", "motion", "report", "cli"):
+    package = importlib.import_module("ThreePlanesWorkbench." + layer)
+    for info in pkgutil.walk_packages(package.__path__, package.__name__ + "."):
+        importlib.import_module(info.name)
+bad = sorted(m for m in sys.modules
+             if m.split(".")[0] in ("FreeCAD", "FreeCADGui", "Part", "PySide", "PySide2", "pivy")
+             or m.startswith(("ThreePlanesWorkbench.document", "ThreePlanesWorkbench.gui")))
+print(bad)
+sys.exit(1 if bad else 0)
+"""
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                         timeout=120)
     assert out.returncode == 0, out.stdout + out.stderr
