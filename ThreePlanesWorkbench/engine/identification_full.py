@@ -69,8 +69,11 @@ REJECT_SIGMA = 4.0
 #: Refuse the data when more than this fraction of the points would be rejected:
 #: then the data, not a few mis-touches, is wrong (plane map, motors file).
 MAX_REJECTED_FRACTION = 0.1
-#: Relative decrease of the sum of squares below which the fit has converged.
-CONVERGED_DECREASE = 1e-10
+#: Predicted relative decrease of the sum of squares below which the fit has converged.
+CONVERGED_DECREASE = 1e-16
+#: ... or below this when rounding stops every step: the unknowns are then
+#: within ~1e-4 of their standard deviations of the optimum.
+FLOOR_DECREASE = 1e-10
 #: Singular values of the column-scaled Jacobian below this fraction of the
 #: largest one count as zero (rank deficiency).
 RANK_RTOL = 1e-9
@@ -201,7 +204,7 @@ class FullModel:
 
     def poses(self, x, T0=None):
         """bTp (K, 4, 4) of every pose by the forward kinematics (warm start ``T0``)."""
-        return kinematics.forward_kinematics(self.params(x), self.h, T0=T0, tol=1e-11)
+        return kinematics.forward_kinematics(self.params(x), self.h, T0=T0, tol=1e-12)
 
     def evaluate(self, x, mTb, T, jacobian=True):
         """Residuals (m,) mm and, with ``jacobian``, the Jacobian (m, 57) at poses ``T``.
@@ -330,55 +333,66 @@ def _start_values(measurements, poses, h, nominal):
     return mTp @ np.linalg.inv(T), plane_angles(normals_p)
 
 
+def _apply_step(x, mTb, step):
+    """The state moved by a step in the local coordinates of the unknowns."""
+    c = ROBOT_UNKNOWNS
+    x_new = x.copy()
+    x_new[:c] += step[:c]
+    x_new[c + FRAME_UNKNOWNS:] += step[c + FRAME_UNKNOWNS:]
+    motion = np.eye(4)
+    motion[:3, :3] = Rotation.from_rotvec(step[c + 3:c + 6]).as_matrix()
+    motion[:3, 3] = step[c:c + 3]
+    return x_new, mTb @ motion
+
+
 def _solve(model, x, mTb, T, kept, progress, max_iterations, fraction0, fraction1):
-    """Levenberg-Marquardt on the kept points from (x, mTb, T). Returns the new state,
-    the residuals (all points) and the Jacobian (all points) at the solution, iterations."""
+    """Levenberg-Marquardt on the kept points from (x, mTb, T).
+
+    Returns ``(x, mTb, T, r, J, iterations, converged)`` with the residuals and
+    the Jacobian of all points at the solution. Converged when the
+    Gauss-Newton step would lower the sum of squares by less than
+    :data:`CONVERGED_DECREASE` of it (the unknowns then move by less than
+    ~1e-6 of their standard deviations).
+    """
     r, J = model.evaluate(x, mTb, T)
     cost = float(r[kept] @ r[kept])
-    lam = 1e-6
-    iterations = 0
+    lam = 0.0
     for it in range(max_iterations):
         if progress is not None:
             progress(fraction0 + (fraction1 - fraction0) * it / max_iterations,
-                     f"full method: iteration {it + 1}, RMS {np.sqrt(cost / kept.sum()) * 1e3:.3f} um")
+                     f"full method: iteration {it + 1}, RMS "
+                     f"{np.sqrt(cost / kept.sum()) * 1e3:.3f} um")
         Jk, rk = J[kept], r[kept]
         scale = np.linalg.norm(Jk, axis=0)
         scale[scale == 0] = 1.0
         Js = Jk / scale
         H = Js.T @ Js
         g = Js.T @ rk
-        accepted = False
-        while lam < 1e10:
-            step = -np.linalg.solve(H + lam * np.diag(np.diag(H) + 1e-12), g) / scale
-            x_new = x.copy()
-            x_new[:ROBOT_UNKNOWNS] += step[:ROBOT_UNKNOWNS]
-            x_new[ROBOT_UNKNOWNS + FRAME_UNKNOWNS:] += step[ROBOT_UNKNOWNS + FRAME_UNKNOWNS:]
-            c = ROBOT_UNKNOWNS
-            motion = np.eye(4)
-            motion[:3, :3] = Rotation.from_rotvec(step[c + 3:c + 6]).as_matrix()
-            motion[:3, 3] = step[c:c + 3]
-            mTb_new = mTb @ motion
+        # The Gauss-Newton decrease, to judge a stop where no step lowers the sum
+        # (the forward kinematics' 1e-12 mm precision is then the floor).
+        gauss_newton = g @ np.linalg.solve(H, g)
+        while True:
+            scaled_step = -np.linalg.solve(H + lam * np.diag(np.diag(H) + 1e-12), g)
+            # Decrease the linearised model predicts for this step.
+            predicted = -(g @ scaled_step)
+            if predicted <= CONVERGED_DECREASE * cost:
+                return x, mTb, T, r, J, it, True
+            x_new, mTb_new = _apply_step(x, mTb, scaled_step / scale)
             try:
                 T_new = model.poses(x_new, T0=T)
+                r_new = model.evaluate(x_new, mTb_new, T_new, jacobian=False)
+                cost_new = float(r_new[kept] @ r_new[kept])
             except kinematics.ForwardKinematicsError:
-                lam *= 10.0
-                continue
-            r_new = model.evaluate(x_new, mTb_new, T_new, jacobian=False)
-            cost_new = float(r_new[kept] @ r_new[kept])
+                cost_new = np.inf
             if cost_new <= cost:
-                accepted = True
                 break
-            lam *= 10.0
-        iterations += 1
-        if not accepted:
-            break
-        decrease = (cost - cost_new) / max(cost, 1e-300)
+            lam = max(10.0 * lam, 1e-6)
+            if lam > 1e10:
+                return x, mTb, T, r, J, it, gauss_newton <= FLOOR_DECREASE * cost
         x, mTb, T, cost = x_new, mTb_new, T_new, cost_new
-        lam = max(lam / 10.0, 1e-12)
+        lam = lam / 10.0 if lam > 1e-9 else 0.0
         r, J = model.evaluate(x, mTb, T)
-        if decrease < CONVERGED_DECREASE:
-            break
-    return x, mTb, T, r, J, iterations
+    return x, mTb, T, r, J, max_iterations, False
 
 
 def _standardised(r, J, kept):
@@ -480,8 +494,9 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
     kept = np.ones(m, dtype=bool)
     iterations, rounds = 0, 0
     for rounds in range(1, max_rounds + 1):
-        x, mTb, T, r, J, its = _solve(model, x, mTb, T, kept, progress, max_iterations,
-                                      (rounds - 1) / max_rounds, rounds / max_rounds)
+        x, mTb, T, r, J, its, converged = _solve(model, x, mTb, T, kept, progress,
+                                                 max_iterations, (rounds - 1) / max_rounds,
+                                                 rounds / max_rounds)
         iterations += its
         if not np.isfinite(reject_sigma):
             break
@@ -498,8 +513,9 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
     else:
         warn(f"full method: the set of rejected points still changed after {max_rounds} "
              f"rounds")
-    if iterations >= max_iterations * rounds:
-        warn("full method: the fit stopped at the iteration limit before converging")
+    if not converged:
+        warn(f"full method: the fit stopped after {iterations} iterations without converging "
+             f"(the results may be inaccurate)")
 
     Jk, rk = J[kept], r[kept]
     scale = np.linalg.norm(Jk, axis=0)

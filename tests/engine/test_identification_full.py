@@ -1,0 +1,205 @@
+"""The full identification on the digital twin, whose truth is known."""
+import warnings
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from ThreePlanesWorkbench.engine import identification_full as full
+from ThreePlanesWorkbench.engine.identification import calibrate
+from ThreePlanesWorkbench.engine.kinematics import forward_kinematics
+from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.errors import InputError, ThreePlanesWarning
+from ThreePlanesWorkbench.formats.points import Measurements, PlanePoints
+
+
+#: u_z of each (vertical) track is fixed by |u| = 1 to second order: its error and
+#: std are tiny and not Gaussian, so comparisons use the 54 other parameters.
+FIRST_ORDER = np.array([k % 10 != 8 for k in range(60)])
+
+
+def campaign(seed, poses=20, **kwargs):
+    twin = make_twin(seed=seed, **kwargs)
+    h = twin.calibration_motors(poses)
+    return twin, h
+
+
+def fit(twin, measurements, h, **kwargs):
+    return full.fit_full(twin.nominal, measurements, list(range(len(h))), h, **kwargs)
+
+
+@pytest.fixture(scope="module")
+def solved():
+    twin, h = campaign(11)
+    m = twin.measure(h)
+    return twin, h, m, fit(twin, m, h)
+
+
+def test_recovers_the_truth_within_its_reported_uncertainty(solved):
+    twin, h, m, result = solved
+    err = result.params.to_vector() - twin.truth.to_vector()
+    z = err / result.std
+    first_order = FIRST_ORDER
+    # Normalised errors of 54 parameters: RMS near 1 and none beyond 4.5 sigma.
+    assert 0.6 < np.sqrt(np.mean(z[first_order] ** 2)) < 1.5
+    assert np.max(np.abs(z[first_order])) < 4.5
+    # The truth is 1-2 mm from the nominal; the estimate within ~0.1 mm of it.
+    assert np.max(np.abs(err)) < 0.5
+    # CMM frame and planes: the truth within 4.5 reported sigma.
+    dt = np.linalg.inv(result.mTb) @ twin.mTb            # base-frame motion to the truth
+    assert np.all(np.abs(dt[:3, 3]) < 4.5 * result.mTb_std[:3])
+    w = Rotation.from_matrix(dt[:3, :3]).as_rotvec()
+    assert np.all(np.abs(w) < 4.5 * result.mTb_std[3:])
+    angles = full.plane_angles(twin.plane_normals)
+    assert np.all(np.abs(full.plane_angles(result.plane_normals) - angles)
+                  < 4.5 * result.plane_std)
+    # Residuals are the 1 um CMM noise along the normals.
+    assert 0.8e-3 < result.rms < 1.2e-3
+    assert result.rank == full.UNKNOWNS and not result.outliers
+
+
+def test_sigma_is_ssr_over_m_minus_n_and_home_closes(solved):
+    twin, h, m, result = solved
+    r = result.residuals[result.kept]
+    assert result.dof == len(r) - full.UNKNOWNS
+    assert result.sigma == pytest.approx(np.sqrt(r @ r / result.dof), rel=1e-12)
+    # SPEC: the base frame is the platform at home, FK(h = 0) = I exactly.
+    np.testing.assert_allclose(result.params.home_closure(), 0.0, atol=1e-12)
+    np.testing.assert_allclose(forward_kinematics(result.params, np.zeros(6)), np.eye(4),
+                               atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(result.params.u, axis=1), 1.0, atol=1e-12)
+
+
+def test_analytic_jacobian_matches_central_differences(solved):
+    twin, h, m, result = solved
+    dominant, free = full.track_axes(twin.nominal.u)
+    signs = np.sign(twin.nominal.u[np.arange(6), dominant])
+    data = full._gather_points(m, list(range(len(h))))
+    model = full.FullModel(h, data, dominant, free, signs)
+    x0, mTb0 = result.unknowns, result.mTb
+
+    def residuals(z):
+        x = x0.copy()
+        x[:48] += z[:48]
+        x[54:] += z[54:]
+        motion = np.eye(4)
+        motion[:3, :3] = Rotation.from_rotvec(z[51:54]).as_matrix()
+        motion[:3, 3] = z[48:51]
+        return model.evaluate(x, mTb0 @ motion, model.poses(x, T0=result.poses), jacobian=False)
+
+    _, J = model.evaluate(x0, mTb0, result.poses)
+    step = 1e-5
+    for k in range(full.UNKNOWNS):
+        e = np.zeros(full.UNKNOWNS)
+        e[k] = step
+        column = (residuals(e) - residuals(-e)) / (2 * step)
+        # Central differences are exact to O(step^2) ~ 1e-10 relative here.
+        np.testing.assert_allclose(J[:, k], column, rtol=0, atol=1e-7 * np.abs(J).max(),
+                                   err_msg=full.unknown_labels(free)[k])
+
+
+def test_mis_touches_are_found_reported_and_dropped():
+    twin, h = campaign(12)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        m = twin.measure(h, outliers=3, outlier_um=30.0, rng=np.random.default_rng(5))
+        result = fit(twin, m, h)
+    injected = sorted(twin.injected_outliers)
+    found = sorted((o["pose"], o["plane"], o["index"]) for o in result.outliers)
+    assert found == injected
+    assert all(25 < abs(o["residual_um"]) < 35 for o in result.outliers)
+    assert any(issubclass(w.category, ThreePlanesWarning) and "left out" in str(w.message)
+               for w in caught)
+    # The final fit is the clean refit: the same as fitting without those points.
+    clean = Measurements()
+    for p in m.planes:
+        drop = [i for (pose, label, i) in injected if pose == p.pose and label == p.label]
+        keep = np.setdiff1d(np.arange(len(p.xyz)), drop)
+        clean.add(PlanePoints(p.pose, p.label, p.xyz[keep], p.ijk[keep], source="twin"))
+    reference = fit(twin, clean, h, reject_sigma=np.inf)
+    # Both fits stop where the forward kinematics' 1e-12 mm precision stops every
+    # step: within ~1e-4 of a standard deviation of the same optimum.
+    diff = np.abs(result.params.to_vector() - reference.params.to_vector())
+    assert np.all(diff[FIRST_ORDER] < 1e-4 * reference.std[FIRST_ORDER])
+    np.testing.assert_allclose(result.std, reference.std, rtol=1e-4)
+
+
+def test_reported_std_matches_the_monte_carlo_spread():
+    # One twin, 40 noise draws of the same campaign: the sample spread of each
+    # parameter against the std the method reports. A sigma^2 from scipy's
+    # cost (half the SSR) would give a ratio of 0.71, a missing sqrt far off.
+    twin, h = campaign(13, poses=14)
+    twin.true_pose = _cached(twin.true_pose)
+    estimates, reported = [], []
+    for draw in range(40):
+        result = fit(twin, twin.measure(h, rng=np.random.default_rng(100 + draw)), h,
+                     reject_sigma=np.inf)
+        estimates.append(result.params.to_vector())
+        reported.append(result.std)
+    estimates, reported = np.array(estimates), np.array(reported)
+    first_order = FIRST_ORDER
+    ratio = estimates[:, first_order].std(axis=0, ddof=1) / reported[:, first_order].mean(axis=0)
+    # Pooled over 54 parameters the ratio is known to a few percent; each one to ~11%.
+    pooled = np.sqrt(np.mean(ratio ** 2))
+    assert 0.85 < pooled < 1.15, pooled
+    assert np.all((ratio > 0.6) & (ratio < 1.5)), ratio
+    # And the estimator is unbiased: the mean error is small against the spread.
+    bias = (estimates.mean(axis=0) - twin.truth.to_vector())[first_order]
+    assert np.sqrt(np.mean((bias / reported[0, first_order]) ** 2)) < 1.5
+
+
+def _cached(true_pose):
+    memo = {}
+
+    def wrapper(h, T0=None):
+        key = np.asarray(h).tobytes()
+        if key not in memo:
+            memo[key] = true_pose(h, T0)
+        return memo[key]
+    return wrapper
+
+
+def test_progress_is_reported_and_can_cancel(solved):
+    twin, h, m, _ = solved
+    calls = []
+    fit(twin, m, h, progress=lambda fraction, message: calls.append((fraction, message)))
+    fractions = [f for f, _ in calls]
+    assert calls and fractions == sorted(fractions) and all(0 <= f <= 1 for f in fractions)
+    assert "iteration" in calls[0][1]
+
+    class Cancelled(Exception):
+        pass
+
+    def cancel(fraction, message):
+        raise Cancelled()
+    with pytest.raises(Cancelled):
+        fit(twin, m, h, progress=cancel)
+
+
+def test_bad_input_is_an_input_error():
+    twin, h = campaign(14, poses=3)
+    m = twin.measure(h)
+    with pytest.raises(InputError, match="more than 57 probe points"):
+        fit(twin, Measurements([p for p in m.planes if p.pose < 2]), h[:2])
+    unmapped = Measurements([PlanePoints(p.pose, "PLN" + p.label, p.xyz, p.ijk, source="f.csv",
+                                         lines=list(range(1, 5))) for p in m.planes])
+    with pytest.raises(InputError, match="not alpha, beta or gamma") as info:
+        fit(twin, unmapped, h)
+    assert info.value.file == "f.csv"
+    only_fitted = Measurements(list(m.planes))
+    first = only_fitted.planes[0]
+    only_fitted.planes[0] = PlanePoints(first.pose, first.label, np.zeros((0, 3)),
+                                        fitted=(first.xyz[0], first.ijk[0]))
+    with pytest.raises(InputError, match="needs the probe points"):
+        fit(twin, only_fitted, h)
+
+
+def test_calibrate_dispatches_to_the_full_method(solved):
+    twin, h, m, result = solved
+    out = calibrate(twin.nominal, m, (np.arange(len(h)), h), method="full")
+    assert out.method == "full" and out.details.rank == full.UNKNOWNS
+    np.testing.assert_allclose(out.params.to_vector(), result.params.to_vector(), atol=1e-9)
+    assert out.identifiability["rank"] == full.UNKNOWNS
+    assert out.statistics["residual_rms_um"] == pytest.approx(result.rms * 1e3)
+    data = out.to_dict()
+    assert data["method"] == "full" and len(data["std"]["links"]) == 6
