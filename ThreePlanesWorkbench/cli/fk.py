@@ -3,16 +3,17 @@
 Newton forward kinematics (analytic Jacobian, batched, from home) of every
 row of the motors CSV (``pose,h1..h6``, mm) into the poses CSV
 (``pose,x,y,z,phi,theta,psi``, mm and degrees, bTp). Displacements that no
-pose closes are bad input: exit 2 naming the motors file's line.
+pose closes are bad input: exit 2 naming the motors file's line;
+displacements outside a stroke given in the parameters are warned about.
 """
 
 import numpy as np
 
 from ThreePlanesWorkbench.cli.ik import line_of_pose
-from ThreePlanesWorkbench.engine.kinematics import forward_kinematics
+from ThreePlanesWorkbench.engine.kinematics import forward_kinematics, within_stroke
 from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.engine.rotations import matrix_to_pose
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.errors import InputError, warn
 from ThreePlanesWorkbench.formats.tables import read_motors, write_poses
 
 #: Link residual (mm) at which a pose counts as solved.
@@ -32,6 +33,10 @@ def add_arguments(parser):
 def run(args):
     params = RobotParameters.read(args.params)
     poses, h = read_motors(args.motors)
+    for k, j in np.argwhere(~within_stroke(params, h)):
+        warn(f"pose {int(poses[k])}: h{j + 1} = {h[k, j]:g} mm is outside its stroke "
+             f"[{params.stroke[j, 0]:g}, {params.stroke[j, 1]:g}] mm", file=args.motors,
+             line=line_of_pose(args.motors, int(poses[k])))
     T, info = forward_kinematics(params, h, tol=TOLERANCE_MM, max_iter=MAX_ITERATIONS,
                                  full_output=True)
     failed = np.flatnonzero(~info["converged"])

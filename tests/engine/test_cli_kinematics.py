@@ -102,3 +102,18 @@ def test_bad_inputs_exit_2_with_location(tmp_path):
     assert out.returncode == 2
     assert f"{motors}:2: h6 = 'zero' is not a number" in out.stderr
     assert not (tmp_path / "p.csv").exists()
+
+
+def test_fk_warns_outside_stroke(tmp_path):
+    params_file = tmp_path / "robot.json"
+    default_nominal().write(str(params_file))
+    motors = tmp_path / "motors.csv"
+    motors.write_text("pose,h1,h2,h3,h4,h5,h6\n2,45,45,45,45,45,45\n")
+    out = run_cli("fk", "--params", params_file, "--motors", motors,
+                  "--out", tmp_path / "poses.csv")
+    assert out.returncode == 0, out.stderr
+    assert out.stderr.count("warning:") == 6
+    assert f"{motors}:2: pose 2: h1 = 45 mm is outside its stroke [-40, 40] mm" in out.stderr
+    # Vertical tracks: equal displacements lift the platform straight up by 45 mm.
+    _, back = read_poses(str(tmp_path / "poses.csv"))
+    assert np.allclose(back, [[0, 0, 45.0, 0, 0, 0]], atol=1e-8)
