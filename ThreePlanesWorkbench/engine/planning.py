@@ -45,10 +45,12 @@ Criterion: D-optimality (D_s when nuisance unknowns are given)
     use the lemma twice.
 
 Algorithm (:func:`d_optimal_exchange`)
-    Candidates: random poses within the limits, half uniform in the box and
-    half pushed out along their ray from home to the edge of the feasible
-    workspace (D-optimal designs live on the boundary; uniform samples in a
-    6-D box rarely reach it). Home is always the first pose and stays in the
+    Candidates: random poses within the limits, a quarter uniform in the box
+    and three quarters on its faces, edges and corners (each coordinate at
+    its limit with probability 0.7), pulled back along their ray from home
+    to the edge of the feasible workspace where the strokes or the
+    singularity margin forbid them. D-optimal designs live on the boundary,
+    and uniform samples in a 6-D box rarely reach it. Home is always the first pose and stays in the
     design. A greedy start adds the best candidate one at a time; then a
     Fedorov-like exchange replaces, pose by pose, the design point by the
     candidate that increases the criterion most, until a pass improves
@@ -80,6 +82,10 @@ DEFAULT_ROTATION = 4.0      # degrees
 #: corners of +-8 mm/+-4 deg, and it rises steeply near singularities).
 DEFAULT_MAX_CONDITION = 10.0
 DEFAULT_CANDIDATES = 2000
+#: Candidates on the box's faces: each coordinate at its limit with this probability.
+#: On the default robot a plan from such candidates predicts ~20 % lower pose errors
+#: than one from uniform and ray-pushed candidates (0.5-0.95 give the same).
+CORNER_PROBABILITY = 0.7
 #: Bisection steps when pushing a candidate to the workspace edge (2^-12 of the ray).
 _EDGE_STEPS = 12
 
@@ -217,15 +223,27 @@ def push_to_edge(params, poses, limits):
     return scaled[keep]
 
 
+def corner_biased_poses(rng, count, limits, at_limit=CORNER_PROBABILITY):
+    """``count`` pose vectors whose coordinates are each at +-limit with probability
+    ``at_limit`` and uniform within the limits otherwise (corners, edges, faces of the box)."""
+    poses = sample_poses(rng, count, limits)
+    on_face = rng.random(poses.shape) < at_limit
+    poses[on_face] = np.sign(poses[on_face]) * np.broadcast_to(limits.box, poses.shape)[on_face]
+    return poses
+
+
 def candidate_poses(params, limits, count=DEFAULT_CANDIDATES, rng=None):
     """``(poses (N, 6), h (N, 6))``: feasible candidate poses, about ``count`` of them.
 
-    Half uniform within the limits, half pushed to the edge of the feasible
-    workspace (:func:`push_to_edge`); all checked by :func:`check_poses`.
+    A quarter uniform within the limits; three quarters
+    :func:`corner_biased_poses` pushed back to the edge of the feasible
+    workspace where they are not feasible (:func:`push_to_edge`). All are
+    checked by :func:`check_poses`.
     """
     rng = np.random.default_rng() if rng is None else rng
-    interior, _ = random_feasible_poses(params, limits, count - count // 2, rng)
-    edge = push_to_edge(params, sample_poses(rng, count // 2, limits), limits)
+    uniform = count // 4
+    interior, _ = random_feasible_poses(params, limits, uniform, rng)
+    edge = push_to_edge(params, corner_biased_poses(rng, count - uniform, limits), limits)
     poses = np.concatenate([interior, edge])
     check = check_poses(params, poses, limits)
     return poses[check.ok], check.h[check.ok]

@@ -145,11 +145,12 @@ def test_candidates_respect_the_limits_and_reach_the_edge():
     np.testing.assert_allclose(h, kinematics.inverse_kinematics(robot, T), atol=1e-12)
     assert np.all((h >= -40) & (h <= 40))
     assert np.all(kinematics.jacobian_condition(robot, T, h) <= 4.0)
-    # The pushed half lies on the edge: a little farther out along the ray is infeasible
-    # or outside the box.
-    edge = poses[-(300 // 2):]
+    # The pushed three quarters lie on the edge: a little farther out along the ray is
+    # infeasible or outside the box; and the strokes or the condition bind on some of them.
+    edge = poses[300 // 4:]
     out = planning.check_poses(robot, edge * 1.02, limits)
-    assert np.mean(~out.ok) > 0.95
+    assert np.all(~out.ok)
+    assert np.mean(out.in_box) > 0.2
 
 
 def test_impossible_limits_are_an_input_error():
