@@ -23,6 +23,7 @@ touches them: no measured data needed.
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.linalg import qr
 
 from ThreePlanesWorkbench.engine import identification_full as full
 from ThreePlanesWorkbench.engine import kinematics
@@ -41,10 +42,11 @@ NAME_COUNT = 6
 class IdentifiabilityReport:
     """Figures of a column-scaled identification Jacobian (module docstring).
 
-    ``singular_values`` (n,) of the scaled Jacobian; ``unresolved`` the
-    combinations in the null space and ``weak`` the weakest determined ones
-    (dicts with ``singular_value``, ``phrase`` and ``components``
-    {label: weight}).
+    ``singular_values`` (n,) of the scaled Jacobian; ``unresolved`` a basis
+    of the combinations in the null space (:func:`sparse_null_basis`; dicts
+    with ``phrase`` and ``components`` {label: weight}), and ``weak`` the
+    weakest determined combinations (the singular vectors, with their
+    ``singular_value``).
     """
 
     rows: int
@@ -92,11 +94,28 @@ def describe_combination(vector, labels):
     if len(prefixes) == 1 and all(n.startswith("link ") for n in names):
         head = prefixes.pop()
         body = [n.rsplit(" ", 1)[1] for n in names]
-        text = f"{head}: " + (" and ".join(body) + " together" if len(body) > 1 else body[0])
+        text = f"{head}: " + (" and ".join(body) + " together" if len(body) > 1
+                              else f"{body[0]} on its own")
     else:
-        text = " and ".join(names) + (" together" if len(names) > 1 else "")
+        text = " and ".join(names) + (" together" if len(names) > 1 else " on its own")
     weights = ", ".join(f"{w:+.2f} {n}" for n, w in components.items())
     return f"{text} ({weights})", components
+
+
+def sparse_null_basis(N):
+    """A basis of the span of ``N`` (n, d) that names few unknowns per vector.
+
+    SVD null vectors mix every free combination; pivoted QR picks d unknowns
+    (pivots) whose rows of N are best conditioned, and the basis N N_p^-1 has
+    each vector move one pivot by 1 and the other pivots not at all, so each
+    says "this unknown, and what must move with it".
+    """
+    if N.shape[1] == 0:
+        return N
+    _, _, pivots = qr(N.T, pivoting=True, mode="economic")
+    B = N @ np.linalg.inv(N[pivots[:N.shape[1]]])
+    B[np.abs(B) < 1e-9 * np.abs(B).max()] = 0.0
+    return B
 
 
 def analyse(jacobian, labels, weakest=3):
@@ -123,10 +142,9 @@ def analyse(jacobian, labels, weakest=3):
                      "O3": float(s[-1]), "max_singular_value": float(s[0]),
                      "min_nonzero_singular_value": float(positive[-1]) if len(positive) else 0.0}
     unresolved, weak = [], []
-    for k in range(rank, n):
-        phrase, components = describe_combination(Vt[k], labels)
-        unresolved.append({"singular_value": float(s[k]), "phrase": phrase,
-                           "components": components})
+    for vector in sparse_null_basis(Vt[rank:].T).T:
+        phrase, components = describe_combination(vector, labels)
+        unresolved.append({"phrase": phrase, "components": components})
     for k in range(rank - 1, max(rank - 1 - weakest, -1), -1):
         phrase, components = describe_combination(Vt[k], labels)
         weak.append({"singular_value": float(s[k]), "phrase": phrase, "components": components,
