@@ -40,8 +40,14 @@ def run(args):
     result = calibrate(nominal, measurements, (numbers, h), method=args.method,
                        motors_source=args.motors)
     result.write(args.out)
-    fit = result.statistics.get("pose_fit", {}).get("rms", {})
-    figures = ", ".join(f"{k} {v:.3g}" for k, v in fit.items() if v is not None)
-    print(f"calibrate ({result.method}): {len(result.poses)} poses; measured vs model pose "
-          f"RMS (um, '): {figures}; wrote {args.out}")
+    stats = result.statistics
+    if "residual_rms_um" in stats:
+        # The full method fits the probe points: its residual is the figure to read.
+        quality = (f"probe-point residual RMS {stats['residual_rms_um']:.3g} um, "
+                   f"{len(result.outliers)} point(s) left out")
+    else:
+        fit = stats["pose_fit"]["rms"]
+        quality = "measured vs model pose RMS (um, '): " + ", ".join(
+            f"{k} {v:.3g}" for k, v in fit.items() if v is not None)
+    print(f"calibrate ({result.method}): {len(result.poses)} poses; {quality}; wrote {args.out}")
     return 0
