@@ -192,6 +192,9 @@ def parse_dmis(path, units=None):
             if block is None:
                 raise InputError("ENDMES without MEAS", file=path, line=st.line)
             kind, label, line, points, declared = block
+            if kind == "PLANE" and not points:
+                raise InputError(f"the MEAS block of plane {label} has no PTMEAS points",
+                                 file=path, line=line)
             if declared is not None and declared != len(points):
                 warn(f"MEAS/{kind} of F({label}) announces {declared} points, its block has "
                      f"{len(points)}", file=path, line=line)
@@ -209,10 +212,6 @@ def parse_dmis(path, units=None):
     if block is not None:
         raise InputError(f"the MEAS block of F({block[1]}) has no ENDMES", file=path,
                          line=block[2])
-    for label, (kind, line, points) in dmis.measured.items():
-        if kind == "PLANE" and not points:
-            raise InputError(f"the MEAS block of plane {label} has no PTMEAS points",
-                             file=path, line=line)
     return dmis
 
 

@@ -148,8 +148,8 @@ class Measurements:
             sources = ", ".join(sorted({q.source for q in self.planes if q.source})) or None
             kinds = sorted({o.kind for o in self.others if o.label.lower() == label.lower()})
             if kinds:
-                raise InputError(f"plane label {label!r} (mapped to {name}) is a "
-                                 f"{'/'.join(kinds)}, not a plane", file=sources)
+                raise InputError(f"plane label {label!r} (mapped to {name}) names "
+                                 f"{' and '.join(kinds)}, not a measured plane", file=sources)
             known = sorted({q.label for q in self.planes}, key=str.lower)
             raise InputError(f"plane label {label!r} (mapped to {name}) matches no plane "
                              f"(planes read: {', '.join(known) or 'none'})", file=sources)
