@@ -54,7 +54,8 @@ class GcsController(Controller):
         return ["*IDN?", "ERR?"]
 
     def _pairs(self, values, fmt):
-        return " ".join(f"{axis} {fmt.format(v)}" for axis, v in zip(self.link_axes, values))
+        return " ".join(f"{axis} {fmt.format(round(float(v), 4) + 0.0)}"
+                        for axis, v in zip(self.link_axes, values))
 
     def command_lines(self, h, feed, h_from=None):
         h = np.asarray(h, dtype=float).reshape(LINKS)

@@ -82,7 +82,8 @@ class GrblController(Controller):
 
     def command_lines(self, h, feed):
         h = np.asarray(h, dtype=float).reshape(LINKS)
-        words = " ".join(f"{axis}{value:.4f}" for axis, value in zip(self.link_axes, h))
+        words = " ".join(f"{axis}{round(float(value), 4) + 0.0:.4f}"
+                         for axis, value in zip(self.link_axes, h))
         return [f"G90 G1 {words} F{feed:.1f}"]
 
     def home_lines(self):

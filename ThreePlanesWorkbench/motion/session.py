@@ -380,7 +380,8 @@ class MeasurementSession:
         self.state = "ready"
 
     def request_pause(self):
-        """Ask :meth:`run` to return after the pose in progress (thread-safe)."""
+        """Ask :meth:`run` to return after the pose in progress (thread-safe); a request
+        made between runs makes the next run stop after one pose."""
         self._pause.set()
 
     def reconnect(self, controller):
@@ -397,7 +398,6 @@ class MeasurementSession:
         Raises :class:`SessionPaused` on a fault; returns early (state ``paused``)
         after :meth:`request_pause`.
         """
-        self._pause.clear()
         count = 0
         total = len(self.journal.plan())
         while True:
@@ -414,6 +414,7 @@ class MeasurementSession:
             self.record(planned, h_read, points)
             count += 1
             if self._pause.is_set():
+                self._pause.clear()  # the request is honoured: the next run() goes on
                 self.state = "paused"
                 return count
         if progress:

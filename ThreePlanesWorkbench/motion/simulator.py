@@ -13,7 +13,8 @@ faults. Two transports make it reachable like real hardware:
   :mod:`ThreePlanesWorkbench.motion.urlhandler.protocol_tpsim`): an
   in-process port. With a NAME, every open of that URL reaches the same
   simulator (:func:`named`), so a test can inspect it, and a program can
-  re-open it after a simulated dropped connection.
+  re-open it after a simulated dropped connection or silence (the re-open
+  restarts the controller: :meth:`ControllerSimulator.reconnect`).
 
 URL / constructor options: ``dialect=grbl|gcs``, ``faults=SPEC``,
 ``time_factor=F`` (simulated seconds per real second is 1/F), ``limits=LO:HI``
@@ -225,12 +226,16 @@ class ControllerSimulator:
             return out
 
     def reconnect(self):
-        """A new connection after a drop: the controller restarted, position kept."""
+        """A new connection after a drop or a silent controller: the host restarted the
+        controller (power cycle / reset), so motion and holds are cleared, position kept."""
         with self._lock:
-            if self.dropped:
+            if self.dropped or self.silent:
                 self.dropped = False
                 self.silent = False
+                self._pending = None
+                self._freeze(self._now_position(self.clock()))
                 self._state = "Idle"
+                self._hold_target = None
                 self._out.clear()
                 self._line.clear()
                 if self.dialect == "grbl":

@@ -1,0 +1,439 @@
+"""``robot``: drive the robot's controller (SPEC.md section 3).
+
+    robot ports
+    robot move    --port URL --params R.json --pose x,y,z,phi,theta,psi [--dialect grbl|gcs]
+    robot home    --port URL [--cycle]
+    robot session run    --port URL --params R.json --poses poses.csv --journal J --cmm SOURCE
+    robot session resume --port URL --journal J --cmm SOURCE [--clear-alarm]
+    robot session export --journal J --out DIR
+    robot simulator [--dialect grbl|gcs] [--faults SPEC] [--time-factor F]
+
+``--port`` takes a device path or any pyserial URL (``socket://``,
+``rfc2217://``, ``loop://``, and ``tpsim://`` for the project's controller
+simulator). Link i is driven by the i-th axis letter (``--axes``, default
+XYZABC for grbl, 1..6 for GCS) unless ``--link-axes`` maps them otherwise.
+Every command sent and every reply is logged with a UTC timestamp
+(``--log``; sessions log beside their journal).
+
+Exit status: 0 done; 2 refused before anything was sent (bad input: a pose
+out of reach or outside the strokes, a bad file); 1 the controller or the
+link failed (the robot was stopped, feed hold sent when the link was alive)
+or the session paused.
+"""
+
+import os
+import signal
+import sys
+import threading
+
+import numpy as np
+
+from ThreePlanesWorkbench.errors import InputError
+
+SESSION_FILES = ("points.csv", "motors.csv", "poses.csv")
+
+
+def _motion_options(p, params=True):
+    p.add_argument("--port", help="device path or pyserial URL (e.g. /dev/ttyUSB0, "
+                                  "socket://host:port, tpsim://name?dialect=grbl)")
+    p.add_argument("--dialect", choices=("grbl", "gcs"), default="grbl",
+                   help="controller language (default grbl)")
+    p.add_argument("--baudrate", type=int, default=115200)
+    p.add_argument("--axes", help="the controller's axis names in the order it reports "
+                                  "positions: XYZABC (grbl default), XYZUVW, or 1,2,3,4,5,6 "
+                                  "(GCS default)")
+    p.add_argument("--link-axes", help="axis of link 1..6, e.g. ZYXCBA (default: the axes "
+                                       "in order)")
+    p.add_argument("--feed", type=float, help="feed, mm/min (default: the maximum feed)")
+    p.add_argument("--max-feed", type=float, default=600.0,
+                   help="feed cap, mm/min (default 600)")
+    if params:
+        p.add_argument("--stroke", help="stroke of every track LO:HI, mm, when the parameters "
+                                        "give none")
+    p.add_argument("--timeout", type=float, help="seconds a move may take (default: twice its "
+                                                 "time at the feed + 5 s)")
+    p.add_argument("--reply-timeout", type=float, default=2.0,
+                   help="seconds to wait for any reply (default 2)")
+    p.add_argument("--poll", type=float, default=0.05, help="status poll interval, s")
+    p.add_argument("--clear-alarm", action="store_true",
+                   help="unlock a controller in alarm first ($X / ERR?) - check the robot!")
+    p.add_argument("--log", help="traffic log file, appended ('-' for stderr)")
+    p.add_argument("--dry-run", action="store_true",
+                   help="send nothing; print what would be sent")
+
+
+def add_arguments(parser):
+    sub = parser.add_subparsers(dest="action", metavar="ACTION")
+    sub.required = True
+    sub.add_parser("ports", help="list the serial ports")
+
+    p = sub.add_parser("move", help="move the platform to a pose (inverse kinematics, limits "
+                                    "checked, wait until idle)")
+    _motion_options(p)
+    p.add_argument("--params", required=True, help="robot parameters JSON (nominal or "
+                                                   "calibrated)")
+    p.add_argument("--pose", required=True, help="x,y,z,phi,theta,psi (mm, degrees) of bTp")
+
+    p = sub.add_parser("home", help="move every motor to h = 0 (the home pose)")
+    _motion_options(p)
+    p.add_argument("--params", help="robot parameters JSON (for the path check)")
+    p.add_argument("--cycle", action="store_true",
+                   help="run the controller's own homing/referencing cycle ($H / FRF) instead")
+
+    p = sub.add_parser("session", help="journaled measurement session")
+    ssub = p.add_subparsers(dest="session_action", metavar="STEP")
+    ssub.required = True
+    for name, text in (("run", "start a session from a plan of poses"),
+                       ("resume", "go on with a session from its journal")):
+        q = ssub.add_parser(name, help=text)
+        _motion_options(q, params=(name == "run"))
+        q.add_argument("--journal", required=True, help="session journal (JSON lines)")
+        if name == "run":
+            q.add_argument("--params", required=True, help="robot parameters JSON whose "
+                                                           "inverse kinematics drives the poses")
+            q.add_argument("--poses", required=True, help="planned poses CSV "
+                                                          "(pose,x,y,z,phi,theta,psi)")
+        q.add_argument("--cmm", help="probe points: watch:DIR (new file per pose), "
+                                     "file:POINTS (imported, all poses), prompt (ask), "
+                                     "twin:SEED (the digital twin)")
+        q.add_argument("--planes", help="alpha=LABEL,beta=LABEL,gamma=LABEL (CMM labels)")
+        q.add_argument("--cmm-timeout", type=float, help="seconds to wait for a pose's points")
+        q.add_argument("--export", metavar="DIR", help="when done, write points.csv, "
+                                                       "motors.csv, poses.csv into DIR")
+    q = ssub.add_parser("export", help="write the journal's SPEC CSVs")
+    q.add_argument("--journal", required=True)
+    q.add_argument("--out", required=True, metavar="DIR",
+                   help="folder for points.csv, motors.csv, poses.csv")
+
+    p = sub.add_parser("simulator", help="serve the controller simulator on a pseudo-terminal "
+                                         "(prints its device path)")
+    p.add_argument("--dialect", choices=("grbl", "gcs"), default="grbl")
+    p.add_argument("--faults", default="", help="KIND@N,... (error, alarm, drop, silence, "
+                                                "garble; N = move number)")
+    p.add_argument("--time-factor", type=float, default=1.0,
+                   help="simulated motion time scale (0.01 = 100x faster)")
+    p.add_argument("--limits", default="-40:40", help="soft limits LO:HI, mm")
+    p.add_argument("--axes", help="axis letters (grbl, default XYZABC)")
+
+
+# -- helpers ---------------------------------------------------------------------------------
+def _names(text):
+    if text is None:
+        return None
+    return [a.strip() for a in text.split(",")] if "," in text else list(text.strip())
+
+
+def _controller_kwargs(args):
+    return {"axis_names": _names(args.axes), "link_axes": _names(args.link_axes),
+            "reply_timeout": args.reply_timeout, "poll_interval": args.poll}
+
+
+def _log(args, default):
+    from ThreePlanesWorkbench.motion.driver import TrafficLog
+    if args.dry_run:
+        return TrafficLog(None)  # nothing is sent, nothing to log
+    target = args.log or default
+    return TrafficLog(sys.stderr if target == "-" else target)
+
+
+def _connect(args, log):
+    """A connected controller, or a dry-run one; InputError for bad options."""
+    from ThreePlanesWorkbench.motion import driver
+    try:
+        cls = driver.dialect_class(args.dialect)
+        if args.dry_run:
+            return driver.DryRunController(cls, **_controller_kwargs(args))
+        if not args.port:
+            raise InputError("--port is required (a device path or a pyserial URL)")
+        link = driver.SerialLink(driver.open_serial(args.port, args.baudrate), log=log,
+                                 name=args.port)
+        controller = cls(link, **_controller_kwargs(args))
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
+    try:
+        if args.clear_alarm:
+            controller.clear_alarm()
+        controller.connect()
+    except BaseException:
+        controller.close()
+        raise
+    return controller
+
+
+def _fault_exit(args, fault):
+    message = str(fault)
+    if args.port and not message.startswith(args.port):
+        message = f"{args.port}: {message}"
+    print(f"error: {message}", file=sys.stderr)
+    return 1
+
+
+def _parse_pose(text):
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) != 6 or not np.all(np.isfinite(values)):
+        raise InputError(f"--pose {text!r} is not six numbers x,y,z,phi,theta,psi "
+                         f"(mm, degrees)")
+    return np.array(values)
+
+
+def _fmt(h):
+    return ",".join(f"{round(float(v), 4) + 0.0:.4f}" for v in h)  # + 0.0: no "-0.0000"
+
+
+# -- actions ---------------------------------------------------------------------------------
+def _ports(args):
+    from ThreePlanesWorkbench.motion.driver import list_ports
+    ports = list_ports()
+    for device, description, hwid in ports:
+        print(f"{device}\t{description}\t{hwid}")
+    if not ports:
+        print("no serial ports found (pyserial URLs such as socket://host:port or "
+              "tpsim:// work too)", file=sys.stderr)
+    return 0
+
+
+def _move(args):
+    from ThreePlanesWorkbench.engine.params import RobotParameters
+    from ThreePlanesWorkbench.motion.driver import MotionFault, move_timeout
+    from ThreePlanesWorkbench.motion.safety import (MotionLimits, check_path,
+                                                    displacements_for_poses)
+    params = RobotParameters.read(args.params)
+    limits = MotionLimits.for_params(params, args.stroke, args.max_feed, source=args.params)
+    feed = limits.feed(args.feed)
+    pose = _parse_pose(args.pose)
+    h = displacements_for_poses(params, pose[None], limits, labels=["the pose"])[0]
+    log = _log(args, "threeplanes-robot.log")
+    controller = None
+    try:
+        controller = _connect(args, log)
+        start = controller.position()
+        if args.dry_run:
+            print("(dry run: the path is checked from home, h = 0)", file=sys.stderr)
+        check_path(params, start, h, what="the move")
+        log.note(f"move to pose {_fmt(pose)}: h = {_fmt(h)} mm")
+        timeout = args.timeout or move_timeout(start, h, feed)
+        h_read = controller.move_and_wait(h, feed, timeout)
+    except MotionFault as fault:
+        return _fault_exit(args, fault)
+    finally:
+        if controller is not None:
+            controller.close()
+        log.close()
+    print(f"h = {_fmt(h_read)} mm")
+    return 0
+
+
+def _home(args):
+    from ThreePlanesWorkbench.engine.params import RobotParameters
+    from ThreePlanesWorkbench.motion.driver import MotionFault, move_timeout
+    from ThreePlanesWorkbench.motion.safety import MotionLimits, check_path
+    params = RobotParameters.read(args.params) if args.params else None
+    limits = MotionLimits(np.tile([-np.inf, np.inf], (6, 1)), args.max_feed)
+    feed = limits.feed(args.feed)
+    log = _log(args, "threeplanes-robot.log")
+    controller = None
+    try:
+        controller = _connect(args, log)
+        if args.cycle:
+            controller.home_cycle(args.timeout or 120.0)
+            h_read = controller.position()
+        else:
+            start = controller.position()
+            if params is not None:
+                check_path(params, start, np.zeros(6), what="the move home")
+            h_read = controller.move_and_wait(np.zeros(6), feed,
+                                              args.timeout or move_timeout(start, np.zeros(6),
+                                                                           feed))
+    except MotionFault as fault:
+        return _fault_exit(args, fault)
+    finally:
+        if controller is not None:
+            controller.close()
+        log.close()
+    print(f"h = {_fmt(h_read)} mm")
+    return 0
+
+
+def _source(args):
+    from ThreePlanesWorkbench.formats.points import parse_plane_map
+    from ThreePlanesWorkbench.motion import cmm
+    plane_map = parse_plane_map(args.planes)
+    spec = args.cmm
+    if spec is None:
+        raise InputError("--cmm is required: watch:DIR, file:POINTS, prompt or twin:SEED")
+    kind, _, value = spec.partition(":")
+    if kind == "watch" and value:
+        return cmm.WatchedFolder(value, plane_map, timeout=args.cmm_timeout)
+    if kind == "file" and value:
+        return cmm.ImportedPoints(value.split(","), plane_map)
+    if kind == "prompt":
+        return cmm.PromptSource(plane_map)
+    if kind == "twin":
+        from ThreePlanesWorkbench.engine.twin import make_twin
+        try:
+            seed = int(value or 0)
+        except ValueError:
+            raise InputError(f"--cmm twin:{value}: the seed must be an integer") from None
+        return cmm.TwinSource(make_twin(seed=seed))
+    raise InputError(f"--cmm {spec!r}: expected watch:DIR, file:POINTS, prompt or twin:SEED")
+
+
+def _progress(fraction, message):
+    print(f"[{fraction:4.0%}] {message}", file=sys.stderr, flush=True)
+
+
+def _export(journal, folder):
+    os.makedirs(folder, exist_ok=True)
+    points, motors, poses = (os.path.join(folder, n) for n in SESSION_FILES)
+    journal.export(points, motors, poses)
+    return points, motors, poses
+
+
+def _session(args):
+    from ThreePlanesWorkbench.motion.session import Journal
+    if args.session_action == "export":
+        journal = Journal.open(args.journal, repair=False)
+        for path in _export(journal, args.out):
+            print(path)
+        return 0
+    if args.session_action == "run":
+        return _session_run(args)
+    return _session_resume(args)
+
+
+def _session_run(args):
+    from ThreePlanesWorkbench.engine.params import RobotParameters
+    from ThreePlanesWorkbench.formats.tables import read_poses
+    from ThreePlanesWorkbench.motion.safety import MotionLimits
+    from ThreePlanesWorkbench.motion.session import Journal, plan_session
+    params = RobotParameters.read(args.params)
+    limits = MotionLimits.for_params(params, args.stroke, args.max_feed, source=args.params)
+    limits.feed(args.feed)
+    numbers, vectors = read_poses(args.poses)
+    header = plan_session(params, numbers, vectors, limits, port=args.port,
+                          dialect=args.dialect, poses_file=os.path.abspath(args.poses))
+    if args.dry_run:
+        return _session_dry_run(args, header)
+    if os.path.exists(args.journal):
+        raise InputError("the journal exists already: resume it (robot session resume) or "
+                         "choose another file", file=args.journal)
+    source = _source(args)
+    return _drive_session(args, lambda: Journal.create(args.journal, header), source,
+                          args.journal)
+
+
+def _session_dry_run(args, header):
+    """Check the whole plan (strokes, reachability, paths) and print every line."""
+    from ThreePlanesWorkbench.engine.params import RobotParameters
+    from ThreePlanesWorkbench.motion import driver
+    from ThreePlanesWorkbench.motion.safety import check_path
+    params = RobotParameters.from_dict(header["params"])
+    feed = min(args.feed or header["max_feed"], header["max_feed"])
+    try:
+        controller = driver.DryRunController(driver.dialect_class(args.dialect),
+                                             **_controller_kwargs(args))
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
+    controller.connect()
+    h_prev = np.zeros(6)
+    for entry in header["plan"]:
+        h = np.array(entry["h"])
+        check_path(params, h_prev, h, what=f"the move to pose {entry['pose']}")
+        print(f"# pose {entry['pose']}: {_fmt(entry['target'])} -> h = {_fmt(h)} mm")
+        controller.send_move(h, feed)
+        controller.wait_idle(h, args.timeout or driver.move_timeout(h_prev, h, feed))
+        print(f"# (take the probe points of pose {entry['pose']})")
+        h_prev = h
+    print(f"dry run: {len(header['plan'])} poses checked; nothing sent, no journal written",
+          file=sys.stderr)
+    return 0
+
+
+def _session_resume(args):
+    from ThreePlanesWorkbench.motion.session import Journal
+    journal = Journal.open(args.journal)
+    if args.dry_run:
+        done = journal.recorded()
+        left = [p for p in journal.header["plan"] if p["pose"] not in done]
+        header = dict(journal.header, plan=left)
+        print(f"# {len(done)} poses recorded, {len(left)} to go", file=sys.stderr)
+        return _session_dry_run(args, header)
+    source = _source(args)
+
+    def resumed():
+        journal.append({"record": "resume", "time": _now()})
+        return journal
+    return _drive_session(args, resumed, source, args.journal)
+
+
+def _now():
+    import datetime
+    return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="milliseconds")
+
+
+def _drive_session(args, make_journal, source, journal_path):
+    """Connect, then create/reopen the journal (so a failed connection leaves none) and run."""
+    from ThreePlanesWorkbench.motion.driver import MotionFault
+    from ThreePlanesWorkbench.motion.session import MeasurementSession, SessionPaused
+    log = _log(args, journal_path + ".log")
+    controller = None
+    try:
+        try:
+            controller = _connect(args, log)
+        except MotionFault as fault:
+            return _fault_exit(args, fault)
+        journal = make_journal()
+        session = MeasurementSession(journal, controller, source, feed=args.feed,
+                                     timeout=args.timeout)
+        try:
+            count = session.run(progress=_progress)
+        except SessionPaused as paused:
+            done = len(journal.recorded())
+            print(f"error: {journal.path}: {paused}; {done} of {len(journal.plan())} poses "
+                  f"recorded; fix the cause, then: robot session resume --journal "
+                  f"{journal.path} ...", file=sys.stderr)
+            return 1
+    finally:
+        if controller is not None:
+            controller.close()
+        log.close()
+    print(f"recorded {count} poses ({len(journal.recorded())} of {len(journal.plan())}); "
+          f"journal {journal.path}")
+    if args.export:
+        for path in _export(journal, args.export):
+            print(path)
+    return 0
+
+
+def _simulator(args):
+    from ThreePlanesWorkbench.motion.safety import parse_stroke
+    from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
+    try:
+        sim = ControllerSimulator(args.dialect, faults=args.faults, time_factor=args.time_factor,
+                                  limits=parse_stroke(args.limits), axes=args.axes)
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
+    done = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: done.set())
+    with PtyServer(sim) as server:
+        print(server.path, flush=True)
+        print(f"simulated {args.dialect} controller on {server.path}; Ctrl-C to stop",
+              file=sys.stderr, flush=True)
+        while not done.wait(0.2):
+            if sim.dropped:
+                print("the simulated connection dropped", file=sys.stderr)
+                break
+    return 0
+
+
+def run(args):
+    actions = {"ports": _ports, "move": _move, "home": _home, "session": _session,
+               "simulator": _simulator}
+    return actions[args.action](args)
+
+
+__all__ = ["add_arguments", "run"]

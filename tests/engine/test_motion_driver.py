@@ -1,0 +1,247 @@
+"""Controller drivers against the simulator, on a real pseudo-terminal and through tpsim://.
+
+Every fault the simulator can inject must surface as the right MotionFault with
+a clear message and leave the simulated robot stopped; the stop (feed hold /
+HLT) must have been sent whenever the link was still alive.
+"""
+import itertools
+import re
+import time
+
+import numpy as np
+import pytest
+import serial
+
+from ThreePlanesWorkbench.motion import simulator as sim_module
+from ThreePlanesWorkbench.motion.driver import (ConnectionLost, ControllerAlarm,
+                                                ControllerErrorReply, ControllerTimeout,
+                                                DryRunController, GarbledReply, SerialLink,
+                                                TrafficLog, open_controller, open_serial)
+from ThreePlanesWorkbench.motion.gcs import GcsController
+from ThreePlanesWorkbench.motion.grbl import GrblController, parse_status
+from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
+
+# Motion is simulated 100x faster than real time; a 20 mm move at 600 mm/min takes 20 ms.
+TIME_FACTOR = 0.01
+FAST = {"reply_timeout": 0.3, "poll_interval": 0.005}
+TARGET = np.array([1.5, -2.25, 3.0, -4.125, 5.5, -6.0])
+_names = itertools.count()
+
+
+def fresh_name():
+    return f"drv{next(_names)}"
+
+
+class Rig:
+    """A simulator and a connected controller on one transport ('url' or 'pty')."""
+
+    def __init__(self, transport, dialect, faults="", log=None, time_factor=TIME_FACTOR,
+                 **kwargs):
+        self.log = log or TrafficLog()
+        self.server = None
+        if transport == "url":
+            name = fresh_name()
+            url = f"tpsim://{name}?dialect={dialect}&time_factor={time_factor}&faults={faults}"
+            self.port = url
+            self.controller = open_controller(url, dialect, log=self.log, **FAST, **kwargs)
+            self.sim = sim_module.named(name)
+        else:
+            self.sim = ControllerSimulator(dialect, faults=faults, time_factor=time_factor)
+            self.server = PtyServer(self.sim).start()
+            self.port = self.server.path
+            self.controller = open_controller(self.port, dialect, log=self.log, **FAST, **kwargs)
+
+    def close(self):
+        self.controller.close()
+        if self.server:
+            self.server.stop()
+
+
+def wait_for(condition, timeout=1.0):
+    """The pty server thread hands bytes over asynchronously: wait (briefly) for an effect."""
+    deadline = time.monotonic() + timeout
+    while not condition() and time.monotonic() < deadline:
+        time.sleep(0.002)
+    return condition()
+
+
+@pytest.fixture
+def rig_factory():
+    rigs = []
+
+    def make(*args, **kwargs):
+        rig = Rig(*args, **kwargs)
+        rigs.append(rig)
+        return rig
+    yield make
+    for rig in rigs:
+        rig.close()
+
+
+@pytest.mark.parametrize("transport", ["url", "pty"])
+@pytest.mark.parametrize("dialect", ["grbl", "gcs"])
+def test_move_reads_back_the_target_and_logs_every_line(rig_factory, transport, dialect):
+    rig = rig_factory(transport, dialect)
+    if transport == "pty":
+        assert re.fullmatch(r"/dev/pts/\d+", rig.port)
+    h = rig.controller.move_and_wait(TARGET, 600.0, timeout=5.0)
+    # grbl reports three decimals, GCS four: read-back within that rounding.
+    assert np.allclose(h, TARGET, atol=6e-4)
+    assert np.allclose(rig.sim.position(), TARGET)
+    assert not rig.sim.is_moving()
+    stamp = r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{6}\+00:00"
+    assert all(re.match(stamp + r" [<>#] ", line) for line in rig.log.lines)
+    sent = [line.split(" ", 2)[2] for line in rig.log.lines if " > " in line]
+    if dialect == "grbl":
+        assert "G90 G1 X1.5000 Y-2.2500 Z3.0000 A-4.1250 B5.5000 C-6.0000 F600.0" in sent
+        assert any(" < ok" in line for line in rig.log.lines)
+        assert any(" < <Idle|MPos:1.500,-2.250" in line for line in rig.log.lines)
+    else:
+        assert "MOV 1 1.5000 2 -2.2500 3 3.0000 4 -4.1250 5 5.5000 6 -6.0000" in sent
+        # a set command is always followed by ERR?
+        for k, line in enumerate(sent):
+            if line.split()[0] in ("MOV", "VEL"):
+                assert sent[k + 1] == "ERR?"
+
+
+def test_gcs_velocities_make_all_axes_arrive_together():
+    gcs = GcsController(None)
+    lines = gcs.command_lines(TARGET, 600.0, h_from=np.zeros(6))
+    velocity = np.array(lines[0].split()[2::2], dtype=float)
+    # each axis time = |dh_i| / v_i must be the same, = |dh| / (600 mm/min)
+    times = np.abs(TARGET) / velocity
+    assert np.allclose(times, np.linalg.norm(TARGET) / 10.0, rtol=1e-3)
+
+
+def test_axis_letters_and_link_mapping():
+    # XYZUVW firmware, link 1 on W, link 6 on X: the controller reports X..W in order.
+    log = TrafficLog()
+    name = fresh_name()
+    controller = open_controller(f"tpsim://{name}?axes=XYZUVW&time_factor={TIME_FACTOR}",
+                                 log=log, axis_names="XYZUVW", link_axes="WVUZYX", **FAST)
+    try:
+        h = controller.move_and_wait(TARGET, 600.0, 5.0)
+    finally:
+        controller.close()
+    assert np.allclose(h, TARGET, atol=6e-4)
+    assert np.allclose(sim_module.named(name).position(), TARGET[::-1])
+    assert any("G90 G1 W1.5000 V-2.2500 U3.0000 Z-4.1250 Y5.5000 X-6.0000" in line
+               for line in log.lines)
+    with pytest.raises(ValueError, match="distinct"):
+        GrblController(None, link_axes="XXYZAB")
+
+
+# (fault, expected exception, message fragment, stop sent, did it move at all)
+FAULTS = [
+    ("error@1", ControllerErrorReply, "error", True, False),
+    ("alarm@1", ControllerAlarm, "alarm", True, True),
+    ("drop@1", ConnectionLost, "connection lost", False, True),
+    ("silence@1", ControllerTimeout, "within", True, True),
+    ("garble@1", GarbledReply, "garbled", True, True),
+]
+
+
+@pytest.mark.parametrize("transport", ["url", "pty"])
+@pytest.mark.parametrize("dialect", ["grbl", "gcs"])
+@pytest.mark.parametrize("fault,error,text,stop_sent,moved", FAULTS,
+                         ids=[f[0] for f in FAULTS])
+def test_each_fault_stops_the_robot_with_a_clear_message(rig_factory, transport, dialect,
+                                                         fault, error, text, stop_sent, moved):
+    # A silent controller is only noticed after the reply timeout (0.3 s): let that move
+    # last 1 s (real time) so that the stop catches it part-way.
+    rig = rig_factory(transport, dialect, faults=fault,
+                      time_factor=1.0 if fault.startswith("silence") else TIME_FACTOR)
+    with pytest.raises(error) as info:
+        rig.controller.move_and_wait(TARGET, 600.0, timeout=5.0)
+    assert text in str(info.value).lower()
+    assert info.value.stop_sent is stop_sent
+    if stop_sent:
+        assert "robot stopped" in str(info.value)
+        stop = "!" if dialect == "grbl" else "HLT"
+        assert wait_for(lambda: stop in rig.sim.received), rig.sim.received
+    assert not rig.sim.is_moving()
+    position = rig.sim.position()
+    if moved:
+        # stopped part-way: neither at home nor at the target
+        assert 0 < np.linalg.norm(position) < np.linalg.norm(TARGET)
+    else:
+        assert np.allclose(position, 0.0)
+
+
+def test_simulator_soft_limits_raise_an_alarm_when_safety_is_bypassed(rig_factory):
+    rig = rig_factory("url", "grbl")
+    with pytest.raises(ControllerAlarm, match="soft limit"):
+        rig.controller.move_and_wait(np.array([50.0, 0, 0, 0, 0, 0]), 600.0, timeout=2.0)
+    assert rig.sim.state == "Alarm"
+    # locked until unlocked
+    with pytest.raises(ControllerErrorReply, match="error 9"):
+        rig.controller.move_and_wait(TARGET, 600.0, timeout=2.0)
+    rig.controller.clear_alarm()
+    assert np.allclose(rig.controller.move_and_wait(TARGET, 600.0, 5.0), TARGET, atol=6e-4)
+
+
+def test_connect_refuses_a_controller_in_alarm():
+    name = fresh_name()
+    sim = sim_module.named(name, time_factor=TIME_FACTOR)
+    sim.receive(b"G1 X99 F100\n")  # beyond the soft limit: ALARM:2
+    assert sim.state == "Alarm"
+    with pytest.raises(Exception, match="in alarm"):
+        open_controller(f"tpsim://{name}", **FAST)
+
+
+def test_reconnect_after_a_dropped_connection():
+    name = fresh_name()
+    url = f"tpsim://{name}?time_factor={TIME_FACTOR}&faults=drop@1"
+    controller = open_controller(url, **FAST)
+    with pytest.raises(ConnectionLost):
+        controller.move_and_wait(TARGET, 600.0, 5.0)
+    controller.close()
+    again = open_controller(url, **FAST)  # the banner of the restarted controller is skipped
+    try:
+        assert np.allclose(again.move_and_wait(TARGET, 600.0, 5.0), TARGET, atol=6e-4)
+    finally:
+        again.close()
+
+
+def test_feed_hold_and_resume_in_the_simulator():
+    t = [0.0]
+    sim = ControllerSimulator("grbl", clock=lambda: t[0])
+    sim.receive(b"G90 G1 X10 F600\n")       # 10 mm at 10 mm/s: 1 s
+    assert sim.poll() == b"ok\r\n"
+    t[0] = 0.4
+    sim.receive(b"!")
+    t[0] = 5.0
+    assert sim.state == "Hold" and np.isclose(sim.position()[0], 4.0)
+    sim.receive(b"~")
+    t[0] = 5.6
+    assert sim.state == "Idle" and np.isclose(sim.position()[0], 10.0)
+    sim.receive(b"?")
+    state, positions, fields = parse_status(sim.poll().decode().strip())
+    assert state == "Idle" and positions[0] == 10.0 and fields["FS"] == "0,0"
+
+
+def test_serial_link_reports_garbage_and_timeouts():
+    port = serial.serial_for_url("loop://", timeout=0.01)
+    link = SerialLink(port, name="loop://")
+    port.write(b"\xff\xfe garbage\r\n")
+    with pytest.raises(GarbledReply, match="garbled"):
+        link.readline(0.2)
+    with pytest.raises(ControllerTimeout, match="no reply within 0.05 s"):
+        link.readline(0.05)
+    link.close()
+
+
+def test_open_serial_names_the_port_it_cannot_open():
+    with pytest.raises(ConnectionLost, match="cannot open /nonexistent/ttyX"):
+        open_serial("/nonexistent/ttyX")
+    with pytest.raises(ConnectionLost, match="unknown tpsim option"):
+        open_serial("tpsim://?colour=red")
+
+
+def test_dry_run_sends_nothing_and_prints_the_lines(capsys):
+    dry = DryRunController(GrblController)
+    dry.connect()
+    dry.move_and_wait(TARGET, 300.0, 5.0)
+    out = capsys.readouterr().out
+    assert "would send: G90 G1 X1.5000 Y-2.2500 Z3.0000 A-4.1250 B5.5000 C-6.0000 F300.0" in out
+    assert np.allclose(dry.position(), TARGET)

@@ -1,0 +1,278 @@
+"""Measurement sessions: 21 poses through the simulator (pty and URL), faults, journal, resume.
+
+The probe points come from the digital twin measuring its TRUE pose at the
+read-back displacements, so the exported files can be checked against the
+twin's truth, which the session never sees.
+"""
+import json
+import os
+import threading
+import time
+import warnings
+
+import numpy as np
+import pytest
+
+from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.errors import InputError, ThreePlanesWarning
+from ThreePlanesWorkbench.formats.csv_points import write_points_csv
+from ThreePlanesWorkbench.formats.load import read_points
+from ThreePlanesWorkbench.formats.tables import read_motors, read_poses
+from ThreePlanesWorkbench.motion import simulator as sim_module
+from ThreePlanesWorkbench.motion.cmm import (ImportedPoints, PromptSource, TwinSource,
+                                             WatchedFolder)
+from ThreePlanesWorkbench.motion.driver import (ConnectionLost, ControllerAlarm, TrafficLog,
+                                                open_controller)
+from ThreePlanesWorkbench.motion.safety import MotionLimits, MoveRefused
+from ThreePlanesWorkbench.motion.session import (Journal, MeasurementSession, PlannedPose,
+                                                 SessionPaused, plan_session)
+from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
+
+TIME_FACTOR = 0.01
+FAST = {"reply_timeout": 0.3, "poll_interval": 0.005}
+POSES = 21
+
+
+@pytest.fixture(scope="module")
+def twin():
+    return make_twin(seed=11)
+
+
+@pytest.fixture(scope="module")
+def plan(twin):
+    """Pose 0 = home, then 20 poses within +-8 mm / +-4 deg (reachable within the strokes)."""
+    return np.arange(POSES), np.vstack([np.zeros(6), twin.random_poses(POSES - 1)])
+
+
+def new_journal(tmp_path, twin, plan, name="session.jsonl"):
+    limits = MotionLimits.for_params(twin.nominal, max_feed=3000.0)
+    return Journal.create(str(tmp_path / name), plan_session(twin.nominal, *plan, limits,
+                                                             port="test"))
+
+
+def check_complete(journal_path, twin, plan, tmp_path):
+    """Every planned pose exactly once; exported CSVs consistent with the twin's truth."""
+    journal = Journal.open(journal_path)
+    numbers = [r["pose"] for r in journal.records if r["record"] == "pose"]
+    assert sorted(numbers) == list(plan[0])        # each pose once, none missing
+    # IK of the twin's own (independent) closed form gives the same commands
+    commanded = np.array([journal.recorded()[n]["h_commanded"] for n in plan[0]])
+    assert np.allclose(commanded, twin.motors_for(plan[1]), atol=1e-9)
+    points, motors, poses = (str(tmp_path / n) for n in ("p.csv", "m.csv", "poses.csv"))
+    journal.export(points, motors, poses)
+    numbers_m, h = read_motors(motors)
+    assert list(numbers_m) == list(plan[0])
+    assert np.allclose(h, commanded, atol=6e-4)    # read back with grbl's 3 decimals
+    assert np.allclose(read_poses(poses)[1], plan[1])
+    # The points of each pose lie on the twin's TRUE planes at the TRUE pose for the
+    # read-back h (which the session never sees): the distance of each point to its
+    # plane is the CMM noise, N(0, 1 um) along the normal; 6 um is 6 sigma over ~250 points.
+    mTp = twin.mTb @ twin.true_pose(h)
+    by_pose = read_points(points).by_pose()
+    for k, n in enumerate(plan[0]):
+        for j, name in enumerate(("alpha", "beta", "gamma")):
+            normal = mTp[k, :3, :3] @ twin.plane_normals[j]
+            distance = (by_pose[n][name].xyz - mTp[k, :3, 3]) @ normal
+            assert np.max(np.abs(distance)) < 6e-3, (n, name)
+    return journal
+
+
+@pytest.mark.parametrize("transport", ["url", "pty"])
+def test_full_session_of_21_poses(tmp_path, twin, plan, transport):
+    server = None
+    if transport == "pty":
+        sim = ControllerSimulator("grbl", time_factor=TIME_FACTOR)
+        server = PtyServer(sim).start()
+        port = server.path
+    else:
+        port = f"tpsim://full-session?time_factor={TIME_FACTOR}"
+    log = TrafficLog(str(tmp_path / "traffic.log"))
+    controller = open_controller(port, log=log, **FAST)
+    journal = new_journal(tmp_path, twin, plan)
+    session = MeasurementSession(journal, controller, TwinSource(twin))
+    progress = []
+    try:
+        assert session.run(progress=lambda f, m: progress.append((f, m))) == POSES
+    finally:
+        controller.close()
+        log.close()
+        if server:
+            server.stop()
+    assert session.state == "done"
+    assert progress[-1] == (1.0, "all poses recorded")
+    assert [f for f, _ in progress] == sorted(f for f, _ in progress)
+    check_complete(journal.path, twin, plan, tmp_path)
+    moves = [line for line in open(tmp_path / "traffic.log") if " > G90 G1 " in line]
+    assert len(moves) == POSES
+
+
+FAULTS = [("error@4", "error 33"), ("alarm@4", "alarm 1"), ("drop@4", "connection lost"),
+          ("silence@4", "no 'ok'"), ("garble@4", "garbled")]
+
+
+@pytest.mark.parametrize("fault,text", FAULTS, ids=[f for f, _ in FAULTS])
+def test_fault_pauses_with_journal_intact_then_resumes(tmp_path, twin, plan, fault, text):
+    name = f"fault-{fault}"
+    url = f"tpsim://{name}?time_factor={TIME_FACTOR}&faults={fault}"
+    controller = open_controller(url, **FAST)
+    journal = new_journal(tmp_path, twin, plan)
+    session = MeasurementSession(journal, controller, TwinSource(twin))
+    with pytest.raises(SessionPaused) as info:
+        session.run()
+    sim = sim_module.named(name)
+    assert session.state == "paused"
+    assert f"paused at pose 3: " in str(info.value) and text in str(info.value)
+    assert not sim.is_moving()
+    if not fault.startswith("drop"):
+        assert "!" in sim.received            # feed hold sent on the live link
+        assert "robot stopped" in str(info.value)
+    # The journal on disk: the three poses before the fault and the fault itself.
+    reopened = Journal.open(journal.path)
+    assert sorted(reopened.recorded()) == [0, 1, 2]
+    assert reopened.faults()[-1]["pose"] == 3
+    assert reopened.faults()[-1]["stop_sent"] is (not fault.startswith("drop"))
+    # Resume: reconnect (after an alarm the operator checks the robot and unlocks it).
+    controller.close()
+    again = open_controller(url, **FAST) if not fault.startswith("alarm") else None
+    if again is None:
+        with pytest.raises(Exception, match="in alarm"):
+            open_controller(url, **FAST)
+        sim.receive(b"$X\n")
+        again = open_controller(url, **FAST)
+    session.reconnect(again)
+    try:
+        assert session.run() == POSES - 3
+    finally:
+        again.close()
+    check_complete(journal.path, twin, plan, tmp_path)
+
+
+def test_refused_pose_stops_the_session_before_anything_is_sent(tmp_path, twin):
+    limits = MotionLimits.for_params(twin.nominal)
+    poses = np.array([[0, 0, 0, 0, 0, 0], [0, 0, 60.0, 0, 0, 0]])
+    with pytest.raises(MoveRefused, match="pose 1 .* outside the stroke: link 1"):
+        plan_session(twin.nominal, [0, 1], poses, limits)
+    with pytest.raises(MoveRefused, match="pose 7 .* is unreachable: link 1"):
+        plan_session(twin.nominal, [0, 7], [[0] * 6, [300.0, 0, 0, 0, 0, 0]], limits)
+
+
+def test_journal_torn_tail_is_dropped_and_duplicates_refused(tmp_path, twin, plan):
+    journal = new_journal(tmp_path, twin, plan)
+    controller = open_controller(f"tpsim://torn?time_factor={TIME_FACTOR}", **FAST)
+    session = MeasurementSession(journal, controller, TwinSource(twin))
+    for _ in range(2):
+        planned = session.next_pose()
+        h = session.drive(planned)
+        session.record(planned, h, session.measure(planned, h))
+    controller.close()
+    size = os.path.getsize(journal.path)
+    with open(journal.path, "ab") as f:
+        f.write(b'{"record": "pose", "pose": 2, "tar')     # a crash in mid-append
+    with pytest.warns(ThreePlanesWarning, match="incomplete"):
+        reopened = Journal.open(journal.path)
+    assert sorted(reopened.recorded()) == [0, 1]
+    assert os.path.getsize(journal.path) == size          # cut back to the last full record
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        Journal.open(journal.path)                        # clean now
+    lines = open(journal.path).read().splitlines()
+    with open(journal.path, "a") as f:
+        f.write(lines[1] + "\n")
+    with pytest.raises(InputError, match="pose 0 is recorded twice"):
+        Journal.open(journal.path)
+    with pytest.raises(InputError, match="exists already"):
+        Journal.create(journal.path, json.loads(lines[0]))
+
+
+def test_step_api_with_points_given_by_the_caller(tmp_path, twin, plan):
+    """The GUI's way: next_pose / drive / record with points it got itself."""
+    journal = new_journal(tmp_path, twin, plan)
+    controller = open_controller(f"tpsim://steps?dialect=gcs&time_factor={TIME_FACTOR}",
+                                 dialect="gcs", **FAST)
+    session = MeasurementSession(journal, controller)
+    planned = session.next_pose()
+    h = session.drive(planned)
+    assert session.state == "measuring"
+    incomplete = twin.measure(h[None])
+    incomplete.planes = incomplete.planes[:2]
+    with pytest.raises(SessionPaused, match="gamma missing"):
+        session.record(planned, h, incomplete)
+    session.record(planned, h, twin.measure(h[None]))
+    assert session.next_pose().number == 1
+    session.request_pause()
+    session.source = TwinSource(twin)
+    assert session.run() == 1 and session.state == "paused"
+    controller.close()
+    assert sorted(Journal.open(journal.path).recorded()) == [0, 1]
+
+
+def test_watched_folder_takes_the_next_new_file(tmp_path, twin):
+    folder = tmp_path / "cmm"
+    folder.mkdir()
+    write_points_csv(str(folder / "old.csv"), twin.measure(np.zeros((1, 6))))
+    source = WatchedFolder(str(folder), timeout=5.0, poll=0.01, settle=0.05)
+    h = twin.motors_for(np.array([[1.0, 2, 3, 0.5, -0.5, 1]]))
+
+    def cmm_writes():
+        time.sleep(0.1)
+        write_points_csv(str(folder / "pose7.csv"), twin.measure(h))
+    writer = threading.Thread(target=cmm_writes)
+    writer.start()
+    got = source.acquire(PlannedPose(0, 7, np.zeros(6), h[0]), h[0])
+    writer.join()
+    assert got.poses() == [7]
+    assert {p.source for p in got.planes} == {str(folder / "pose7.csv")}
+    quick = WatchedFolder(str(folder), timeout=0.05, poll=0.01)
+    with pytest.raises(InputError, match="no new points file within 0.05 s"):
+        quick.acquire(PlannedPose(0, 8, np.zeros(6), h[0]), h[0])
+
+
+def test_imported_and_prompted_points(tmp_path, twin):
+    path = str(tmp_path / "all.csv")
+    write_points_csv(path, twin.measure(np.zeros((2, 6))))
+    imported = ImportedPoints(path)
+    assert imported.acquire(PlannedPose(1, 1, np.zeros(6), np.zeros(6)), None).poses() == [1]
+    with pytest.raises(InputError, match="pose 5: the imported points have no rows"):
+        imported.acquire(PlannedPose(5, 5, np.zeros(6), np.zeros(6)), None)
+    answers = iter(["", path])
+    prompt = PromptSource(ask=lambda _: next(answers), out=open(os.devnull, "w"))
+    got = prompt.acquire(PlannedPose(1, 1, np.zeros(6), np.zeros(6)), np.zeros(6))
+    assert got.poses() == [1] and len(got.planes) == 3
+    paused = PromptSource(ask=lambda _: "pause", out=open(os.devnull, "w"))
+    with pytest.raises(InputError, match="paused by the operator"):
+        paused.acquire(PlannedPose(1, 1, np.zeros(6), np.zeros(6)), np.zeros(6))
+
+
+def test_path_through_an_unreachable_region_is_refused(twin):
+    from ThreePlanesWorkbench.motion.safety import check_path
+    # Strokes of +-200 mm let the motors ask for what the links cannot do.
+    with pytest.raises(MoveRefused, match="singular or unreachable"):
+        check_path(twin.nominal, np.zeros(6), np.array([150.0, -150, 150, -150, 150, -150]))
+    h = twin.motors_for(np.array([[3.0, -2, 1, 2, -1, 3]]))[0]
+    check_path(twin.nominal, np.zeros(6), h)   # an ordinary move passes
+
+
+def test_drop_reported_as_connection_lost_through_a_pty(tmp_path, twin, plan):
+    sim = ControllerSimulator("grbl", faults="drop@2", time_factor=TIME_FACTOR)
+    with PtyServer(sim) as server:
+        controller = open_controller(server.path, **FAST)
+        session = MeasurementSession(new_journal(tmp_path, twin, plan), controller,
+                                     TwinSource(twin))
+        with pytest.raises(SessionPaused) as info:
+            session.run()
+        controller.close()
+    assert isinstance(info.value.fault, ConnectionLost)
+    assert not sim.is_moving() and "!" not in sim.received
+    assert sorted(Journal.open(session.journal.path).recorded()) == [0]
+
+
+def test_alarm_fault_is_journaled_with_its_kind(tmp_path, twin, plan):
+    controller = open_controller(f"tpsim://alarm-kind?time_factor={TIME_FACTOR}&faults=alarm@1",
+                                 **FAST)
+    session = MeasurementSession(new_journal(tmp_path, twin, plan), controller, TwinSource(twin))
+    with pytest.raises(SessionPaused) as info:
+        session.run()
+    controller.close()
+    assert isinstance(info.value.fault, ControllerAlarm)
+    fault = Journal.open(session.journal.path).faults()[0]
+    assert fault["kind"] == "alarm" and "hard limit" in fault["message"]
