@@ -45,6 +45,8 @@ class ReportData:
         Further figures to list, ``{label: text}`` (identifiability, residuals...).
     table_one_links : list of int, optional
         Links shown in Table I (all six by default; the paper shows link 4).
+    pose_label : str
+        What the poses of the errors are (the plots' x axis).
     """
 
     nominal: object
@@ -58,6 +60,7 @@ class ReportData:
     method: str = ""
     summary: dict = field(default_factory=dict)
     table_one_links: list = None
+    pose_label: str = "verification pose"
 
     def table_one(self):
         return table_one_cells(table_one_rows(self.nominal, self.identified, self.std,
@@ -79,7 +82,8 @@ def text_tables(data):
 def write_report(folder, data, name="report.html"):
     """Write the plots and the HTML page into ``folder``; return the page's path."""
     os.makedirs(folder, exist_ok=True)
-    plots = plot_pose_errors(data.errors_before, data.errors_after, folder, data.pose_numbers)
+    plots = plot_pose_errors(data.errors_before, data.errors_after, folder, data.pose_numbers,
+                             pose_label=data.pose_label)
     page = _page(data, [(os.path.basename(plots[f]), title) for f, title, _, _ in FIGURES])
     path = os.path.join(folder, name)
     write_text_atomic(path, page)
@@ -99,8 +103,8 @@ def _page(data, images):
     summary = dict(data.summary)
     if data.method:
         summary = {"identification method": data.method, **summary}
-    summary.setdefault("verification poses", str(np.asarray(data.errors_after).reshape(-1, 6)
-                                                 .shape[0]))
+    summary.setdefault(f"{data.pose_label}s", str(np.asarray(data.errors_after).reshape(-1, 6)
+                                                  .shape[0]))
     items = "\n".join(f"<tr><th>{html.escape(str(k))}</th><td>{html.escape(str(v))}</td></tr>"
                       for k, v in summary.items())
     figures = "\n".join(

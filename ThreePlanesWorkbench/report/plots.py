@@ -17,6 +17,7 @@ import matplotlib
 
 matplotlib.use("Agg")  # no display: reports are written headless
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ThreePlanesWorkbench.report.tables import POSE_VARIABLES, REPORT_UNITS  # noqa: E402
@@ -44,15 +45,17 @@ _STYLE = {"before": dict(color="tab:red", linestyle="--"),
           "after": dict(color="tab:blue", linestyle="-")}
 
 
-def plot_pose_errors(errors_before, errors_after, folder, pose_numbers=None, dpi=100):
+def plot_pose_errors(errors_before, errors_after, folder, pose_numbers=None, dpi=100,
+                     pose_label="verification pose"):
     """Write the seven figures as PNG files into ``folder``; return ``{file name: path}``.
 
-    ``pose_numbers`` label the x axis (1..K by default). Each file is written
-    atomically (a temporary file renamed), so a failed run leaves no broken PNG.
+    ``pose_numbers`` label the x axis (1..K by default), ``pose_label`` names
+    it. Each file is written atomically (a temporary file renamed), so a
+    failed run leaves no broken PNG.
     """
     written = {}
     for spec in FIGURES:
-        fig = make_figure(spec, errors_before, errors_after, pose_numbers, dpi)
+        fig = make_figure(spec, errors_before, errors_after, pose_numbers, dpi, pose_label)
         path = os.path.join(folder, spec[0])
         try:
             _save_atomic(fig, path)
@@ -62,7 +65,8 @@ def plot_pose_errors(errors_before, errors_after, folder, pose_numbers=None, dpi
     return written
 
 
-def make_figure(spec, errors_before, errors_after, pose_numbers=None, dpi=100):
+def make_figure(spec, errors_before, errors_after, pose_numbers=None, dpi=100,
+                pose_label="verification pose"):
     """The matplotlib Figure of one entry of :data:`FIGURES` (the caller closes it)."""
     name, title, columns, which = spec
     before = np.asarray(errors_before, dtype=float).reshape(-1, 6)
@@ -82,7 +86,8 @@ def make_figure(spec, errors_before, errors_after, pose_numbers=None, dpi=100):
                     linewidth=1, label=text, **style)
     unit = REPORT_UNITS[columns[0]]
     ax.axhline(0.0, color="0.6", linewidth=0.8)
-    ax.set_xlabel("verification pose")
+    ax.set_xlabel(pose_label)
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_ylabel("error (um)" if unit == "um" else "error (arc-minutes)")
     ax.set_title(title, fontsize=10)
     ax.grid(True, alpha=0.3)

@@ -1,0 +1,221 @@
+"""``demo``: the main job on the embedded default, headless (``make demo``).
+
+    demo [--out DIR] [--seed S] [--poses K] [--verify V] [--method full|seed] [--noise-um U]
+
+1. finds FreeCAD's console library by itself (Debian: /usr/lib/freecad-python3/lib;
+   ``FREECAD_LIB`` names another folder) and starts a document;
+2. draws the embedded default robot (``engine.nominal``) and its end-effector
+   with the three planes, placed on the CMM's table where the digital twin
+   stands (``document.demo_model``); picks the planes on the model;
+3. reads the nominal parameters back from the CAD model (naming convention of
+   ``document.cad_nominal``) and starts a session with them;
+4. measures the digital twin (``engine.twin``: a truth the estimators never
+   see) at home and at K poses, imports the points into the document;
+5. calibrates (``engine.identification.calibrate``);
+6. verifies as the paper does: V fresh desired poses, driven with the nominal
+   and with the identified parameters, measured by the CMM (eqns 5-6);
+7. writes DIR/calibration.FCStd, DIR/report.html with the plots of Figures 4-10,
+   the campaign's files (points.csv, motors.csv, nominal.json from the CAD,
+   calibrated.json, truth.json) and prints Table I and Table II.
+
+Nothing is faked: a missing piece (FreeCAD, an engine module) is named and
+the command fails (exit status 3).
+"""
+
+import importlib
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+FREECAD_LIBS = ("/usr/lib/freecad-python3/lib", "/usr/lib/freecad/lib",
+                "/usr/local/lib/freecad/lib")
+MISSING = 3  # same status as a command not built yet
+
+
+class MissingPiece(Exception):
+    """A part of the product the demo needs is not there."""
+
+
+def add_arguments(parser):
+    parser.add_argument("--out", default="demo-output",
+                        help="folder for the document, the report and the files "
+                             "(default demo-output)")
+    parser.add_argument("--seed", type=int, default=1, help="seed of the digital twin (default 1)")
+    parser.add_argument("--poses", type=int, default=20,
+                        help="calibration poses besides home (default 20, as the paper)")
+    parser.add_argument("--verify", type=int, default=20,
+                        help="verification poses (default 20)")
+    parser.add_argument("--method", choices=("full", "seed"), default="full",
+                        help="identification method (default full, the most accurate)")
+    parser.add_argument("--noise-um", type=float, default=1.0,
+                        help="CMM noise per coordinate, um (default 1)")
+
+
+def import_freecad():
+    """Import FreeCAD's console modules from their install folder; the module ``FreeCAD``."""
+    if "FreeCAD" in sys.modules:
+        return sys.modules["FreeCAD"]
+    folders = [os.environ["FREECAD_LIB"]] if os.environ.get("FREECAD_LIB") else []
+    folders += [f for f in FREECAD_LIBS if f not in folders]
+    for folder in folders:
+        if os.path.exists(os.path.join(folder, "FreeCAD.so")) and folder not in sys.path:
+            sys.path.append(folder)
+    try:
+        import FreeCAD
+    except ImportError as exc:
+        raise MissingPiece(f"FreeCAD's console library was not found (looked in "
+                           f"{', '.join(folders)}; set FREECAD_LIB): {exc}") from None
+    return FreeCAD
+
+
+def _require(module):
+    try:
+        return importlib.import_module(f"ThreePlanesWorkbench.{module}")
+    except ModuleNotFoundError as exc:
+        if exc.name and exc.name.startswith("ThreePlanesWorkbench"):
+            raise MissingPiece(f"the demo needs {exc.name}, which is not built yet") from None
+        raise
+
+
+def _say(text):
+    print(text, flush=True)
+
+
+def run(args):
+    try:
+        return _run(args)
+    except MissingPiece as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return MISSING
+
+
+def _run(args):
+    started = time.time()
+    FreeCAD = import_freecad()
+    twin_module = _require("engine.twin")
+    identification = _require("engine.identification")
+    verification = _require("engine.verification")
+    demo_model = _require("document.demo_model")
+    cad_nominal = _require("document.cad_nominal")
+    make = _require("document.make")
+    report_html = _require("report.html")
+    from ThreePlanesWorkbench.formats.csv_points import write_points_csv
+    from ThreePlanesWorkbench.formats.tables import write_motors
+
+    out = os.path.abspath(args.out)
+    os.makedirs(out, exist_ok=True)
+    _say(f"FreeCAD {'.'.join(FreeCAD.Version()[:3])}: building the default robot and its "
+         f"end-effector")
+    twin = twin_module.make_twin(seed=args.seed, noise_um=args.noise_um)
+    doc = FreeCAD.newDocument("calibration")
+    built = demo_model.build_robot(doc, twin.nominal, dTb=twin.mTb)
+    ee, faces = built["end_effector"], built["faces"]
+    planes = make.make_planes(doc, (ee, faces["alpha"]), (ee, faces["beta"]),
+                              (ee, faces["gamma"]))
+    nominal = cad_nominal.read_nominal_from_cad(planes, container=built["robot"])
+    drift = np.max(np.abs(nominal.to_vector() - twin.nominal.to_vector()))
+    _say(f"nominal parameters read from the CAD model (largest difference from the embedded "
+         f"default: {drift:.1e} mm); planes at {planes.AngleAlphaBeta.Value:.1f}, "
+         f"{planes.AngleAlphaGamma.Value:.1f}, {planes.AngleBetaGamma.Value:.1f} deg, "
+         f"condition {planes.Condition:.2f}")
+    session = make.make_session(doc, nominal, planes=planes, method=args.method,
+                                nominal_source="CAD model: Robot (document.cad_nominal)")
+
+    h = twin.calibration_motors(args.poses)
+    pose_numbers = np.arange(len(h))
+    measurements = twin.measure(h)
+    make.import_measurements(session, measurements, (pose_numbers, h))
+    _say(f"digital twin measured at home and {args.poses} poses "
+         f"({twin.points_per_plane} points per plane, noise {args.noise_um:g} um)")
+
+    shown = {"step": -1}
+
+    def progress(fraction, message):
+        step = int(fraction * 10)
+        if step > shown["step"]:
+            shown["step"] = step
+            _say(f"  calibrating {fraction:4.0%} {message}")
+
+    t0 = time.time()
+    try:
+        calibration = identification.calibrate(nominal, make.session_measurements(session),
+                                                make.session_motors(session),
+                                                method=args.method, progress=progress)
+    except identification.MethodUnavailableError as exc:
+        raise MissingPiece(str(exc)) from None
+    calibrate_seconds = time.time() - t0
+    _say(f"calibrated ({calibration.method}) in {calibrate_seconds:.1f} s")
+
+    desired = twin.random_poses(args.verify)
+    runs = {}
+    for name, params in (("before", nominal), ("after", calibration.params)):
+        h_run = verification.displacements_for(params, desired)
+        measured = twin.measure(np.vstack([np.zeros((1, 6)), h_run]))
+        targets = {k + 1: desired[k] for k in range(len(desired))}
+        runs[name] = verification.verify_measured(params, targets, measured)
+    errors = {"kind": "verification", "pose_numbers": list(range(1, len(desired) + 1)),
+              "desired": desired, "before": runs["before"].errors,
+              "after": runs["after"].errors}
+    result = make.make_result(session, calibration, nominal, pose_errors=errors)
+
+    data = report_html.ReportData(
+        nominal=nominal, identified=calibration.params, errors_before=errors["before"],
+        errors_after=errors["after"], std=calibration.std, truth=twin.truth,
+        pose_numbers=np.array(errors["pose_numbers"]), method=calibration.method,
+        title="ThreePlanes demo: the embedded default robot on a digital twin",
+        summary=_summary(args, twin, nominal, calibration, calibrate_seconds))
+    page = report_html.write_report(out, data)
+    write_points_csv(os.path.join(out, "points.csv"), measurements)
+    write_motors(os.path.join(out, "motors.csv"), pose_numbers, h)
+    nominal.write(os.path.join(out, "nominal.json"))
+    calibration.write(os.path.join(out, "calibrated.json"))
+    twin.truth.write(os.path.join(out, "truth.json"))
+    fcstd = os.path.join(out, "calibration.FCStd")
+    result_label = result.Label
+    doc.saveAs(fcstd)
+    FreeCAD.closeDocument(doc.Name)
+
+    _say("")
+    _say(report_html.text_tables(data))
+    _say(f"document: {fcstd}")
+    _say(f"report:   {page}")
+    _say(f"({result_label}: ParametersJson holds the identified parameters; "
+         f"done in {time.time() - started:.1f} s)")
+    return 0
+
+
+def _parameter_errors(params, truth):
+    """Largest |params - truth| per kind: joints (mm), track directions (mrad), lengths (mm)."""
+    d = np.abs(params.to_vector() - truth.to_vector()).reshape(6, 10)
+    return d[:, 0:6].max(), 1000 * d[:, 6:9].max(), d[:, 9].max()
+
+
+def _summary(args, twin, nominal, calibration, seconds):
+    nj, nu, nl = _parameter_errors(nominal, twin.truth)
+    ij, iu, il = _parameter_errors(calibration.params, twin.truth)
+    summary = {
+        "nominal parameters": "read from the CAD model in the document",
+        "calibration poses": f"home + {args.poses}",
+        "verification poses": f"{args.verify} fresh poses, driven with each model, measured by "
+                              "the CMM (eqns 5-6)",
+        "CMM noise": f"{args.noise_um:g} um per coordinate, "
+                     f"{twin.points_per_plane} points per plane",
+        "twin seed": str(args.seed),
+        "nominal - truth (max)": f"joints {nj:.3f} mm, tracks {nu:.2f} mrad, lengths {nl:.3f} mm",
+        "identified - truth (max)": f"joints {ij:.4f} mm, tracks {iu:.3f} mrad, "
+                                    f"lengths {il:.4f} mm",
+        "identification time": f"{seconds:.1f} s",
+    }
+    ident = calibration.identifiability
+    for key in ("rank", "condition", "scaled_condition", "numerical_rank"):
+        if key in ident and not isinstance(ident[key], (dict, list)):
+            summary[f"identifiability: {key}"] = str(ident[key])
+    if calibration.outliers:
+        summary["outliers rejected"] = str(len(calibration.outliers))
+    fit = calibration.statistics.get("pose_fit", {}).get("rms")
+    if fit:
+        summary["calibration-pose fit RMS"] = ", ".join(f"{k} {v:.3f}" for k, v in fit.items())
+    return {k: (json.dumps(v) if isinstance(v, (dict, list)) else v) for k, v in summary.items()}

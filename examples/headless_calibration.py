@@ -1,0 +1,134 @@
+"""Calibrate a robot from your own CMM files, headless, into a FreeCAD document and a report.
+
+Run with FreeCAD's console (FreeCAD 0.20 refuses ``--pass``, so the inputs
+come from environment variables)::
+
+    TP_POINTS=points.csv TP_MOTORS=motors.csv TP_NOMINAL=nominal.json \\
+    TP_OUT=calibration-output freecadcmd examples/headless_calibration.py
+
+Variables
+    TP_POINTS   probe points: a SPEC CSV, DMIS/QIF files or folders
+                (several separated by ``:``)                           required
+    TP_MOTORS   motor displacements CSV (pose,h1..h6)                  required
+    TP_NOMINAL  nominal parameters JSON (SPEC schema), or
+    TP_CAD      a FreeCAD document with the robot drawn by the naming
+                convention (P1..P6, B1..B6, T1..T6, L1..L6) and a
+                ThreePlanes Planes object on the end-effector: the nominal
+                is read from the model and the session is added to a copy
+                of that document                                       one of the two
+    TP_PLANES   CMM labels of the planes: alpha=A,beta=B,gamma=C       optional
+    TP_METHOD   full (default) or seed                                 optional
+    TP_PROBE_RADIUS  probe radius, mm, for uncompensated points        optional
+    TP_OUT      output folder (default calibration-output)             optional
+
+Writes TP_OUT/calibration.FCStd (session, measurements, result with Table I and
+Table II spreadsheets), calibrated.json and report.html with the plots. The
+before/after pose errors are those of the calibration poses (each model's
+forward kinematics against the measured poses), not an independent
+verification. Exit status 0 on success, 2 on bad input (one line on stderr).
+"""
+
+import os
+import sys
+
+
+def _find_workbench():
+    """Import the workbench: installed as an addon, or from this checkout."""
+    try:
+        import ThreePlanesWorkbench  # noqa: F401
+    except ImportError:
+        sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def main():
+    _find_workbench()
+    import FreeCAD
+    from ThreePlanesWorkbench.document import cad_nominal, make
+    from ThreePlanesWorkbench.document.objects import kind_of
+    from ThreePlanesWorkbench.engine.identification import calibrate
+    from ThreePlanesWorkbench.engine.params import RobotParameters
+    from ThreePlanesWorkbench.errors import InputError
+    from ThreePlanesWorkbench.formats.load import read_points
+    from ThreePlanesWorkbench.formats.points import parse_plane_map
+    from ThreePlanesWorkbench.formats.tables import read_motors
+    from ThreePlanesWorkbench.report.html import ReportData, text_tables, write_report
+
+    import warnings
+    from ThreePlanesWorkbench.errors import ThreePlanesWarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, ThreePlanesWarning):
+            print(f"warning: {message}", file=sys.stderr)
+        else:
+            sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
+
+    warnings.showwarning = show
+    env = os.environ
+    try:
+        for name in ("TP_POINTS", "TP_MOTORS"):
+            if not env.get(name):
+                raise InputError(f"set {name} (see the header of {os.path.basename(__file__)})")
+        if bool(env.get("TP_NOMINAL")) == bool(env.get("TP_CAD")):
+            raise InputError("set exactly one of TP_NOMINAL (a JSON file) and TP_CAD "
+                             "(a FreeCAD document with the robot model)")
+        method = env.get("TP_METHOD", "full")
+        out = os.path.abspath(env.get("TP_OUT", "calibration-output"))
+        plane_text = env.get("TP_PLANES", "")
+        try:
+            probe_radius = float(env.get("TP_PROBE_RADIUS", "0"))
+        except ValueError:
+            raise InputError(f"TP_PROBE_RADIUS={env['TP_PROBE_RADIUS']!r} is not a number") \
+                from None
+        measurements = read_points(env["TP_POINTS"].split(":"), parse_plane_map(plane_text))
+        motors = read_motors(env["TP_MOTORS"])
+
+        if env.get("TP_CAD"):
+            if not os.path.isfile(env["TP_CAD"]):
+                raise InputError("no such file", file=env["TP_CAD"])
+            doc = FreeCAD.openDocument(os.path.abspath(env["TP_CAD"]))
+            planes = [o for o in doc.Objects if kind_of(o) == "ThreePlanes::Planes"]
+            if len(planes) != 1:
+                raise InputError(f"the document must hold one ThreePlanes Planes object, it "
+                                 f"holds {len(planes)}", file=env["TP_CAD"])
+            planes = planes[0]
+            nominal = cad_nominal.read_nominal_from_cad(planes)
+            source = f"CAD model {os.path.basename(env['TP_CAD'])}"
+        else:
+            doc = FreeCAD.newDocument("calibration")
+            planes = None
+            nominal = RobotParameters.read(env["TP_NOMINAL"])
+            source = env["TP_NOMINAL"]
+
+        session = make.make_session(doc, nominal, planes=planes, nominal_source=source,
+                                    plane_map=plane_text, probe_radius=probe_radius,
+                                    method=method)
+        make.import_measurements(session, measurements, motors, motors_source=env["TP_MOTORS"])
+        calibration = calibrate(nominal, make.session_measurements(session),
+                                make.session_motors(session), method=method,
+                                motors_source=env["TP_MOTORS"])
+        errors = make.calibration_pose_errors(nominal, calibration)
+        result = make.make_result(session, calibration, nominal, pose_errors=errors)
+        data = ReportData(nominal=nominal, identified=calibration.params,
+                          errors_before=errors["before"], errors_after=errors["after"],
+                          std=calibration.std, pose_numbers=errors["pose_numbers"],
+                          method=calibration.method, pose_label="calibration pose",
+                          title="ThreePlanes calibration (errors on the calibration poses)",
+                          summary={"nominal parameters": source,
+                                   "poses": str(len(calibration.poses)),
+                                   "pose errors": "each model's forward kinematics against "
+                                                  "the measured poses (fit, not verification)"})
+        os.makedirs(out, exist_ok=True)
+        page = write_report(out, data)
+        calibration.write(os.path.join(out, "calibrated.json"))
+        fcstd = os.path.join(out, "calibration.FCStd")
+        doc.saveAs(fcstd)
+    except InputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(text_tables(data))
+    print(f"document: {fcstd} ({result.Label})")
+    print(f"report:   {page}")
+    return 0
+
+
+sys.exit(main())
