@@ -203,3 +203,17 @@ def test_calibrate_dispatches_to_the_full_method(solved):
     assert out.statistics["residual_rms_um"] == pytest.approx(result.rms * 1e3)
     data = out.to_dict()
     assert data["method"] == "full" and len(data["std"]["links"]) == 6
+
+
+def test_ball_centres_without_probe_vectors_give_the_same_fit(solved):
+    # Uncompensated points are ball centres one radius off the surface, outward;
+    # without i,j,k the start values take the normals' signs from the corner.
+    twin, h, m, result = solved
+    radius = 1.5
+    centres = Measurements([PlanePoints(p.pose, p.label, p.xyz + radius * p.ijk, None,
+                                        source="twin", compensated=False, probe_radius=radius)
+                            for p in m.planes])
+    other = fit(twin, centres, h)
+    diff = np.abs(other.params.to_vector() - result.params.to_vector())
+    assert np.all(diff[FIRST_ORDER] < 1e-4 * result.std[FIRST_ORDER])
+    np.testing.assert_allclose(other.residuals, result.residuals, atol=1e-7)  # 1e-4 of the noise
