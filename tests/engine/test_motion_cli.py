@@ -1,0 +1,179 @@
+"""The ``robot`` command as a user runs it: real subprocesses, a real pseudo-terminal, a
+session killed with SIGKILL mid-way and resumed."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.formats.tables import read_motors, write_poses
+from ThreePlanesWorkbench.motion.driver import open_controller
+from ThreePlanesWorkbench.motion.session import Journal
+from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+ENV = dict(os.environ, PYTHONPATH=ROOT)
+FAST = ["--reply-timeout", "1", "--poll", "0.01"]
+POSE = "1,2,3,1,-1,2"
+
+
+def robot(*args, cwd, timeout=60):
+    return subprocess.run([sys.executable, "-m", "ThreePlanesWorkbench", "robot", *args],
+                          cwd=cwd, env=ENV, capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def twin():
+    return make_twin(seed=5)
+
+
+@pytest.fixture
+def files(tmp_path, twin):
+    twin.nominal.write(str(tmp_path / "nominal.json"))
+    poses = np.vstack([np.zeros(6), twin.random_poses(20)])
+    write_poses(str(tmp_path / "plan.csv"), range(21), poses)
+    return tmp_path, poses
+
+
+def test_move_sends_link_i_on_the_ith_axis_and_logs_with_timestamps(files, twin):
+    tmp, _ = files
+    out = robot("move", "--port", "tpsim://?time_factor=0.01", "--params", "nominal.json",
+                "--pose", POSE, *FAST, cwd=tmp)
+    assert out.returncode == 0, out.stderr
+    # the twin's own closed-form IK (independent of engine/kinematics.py)
+    h = twin.motors_for(np.array([[1.0, 2, 3, 1, -1, 2]]))[0]
+    words = " ".join(f"{a}{v:.4f}" for a, v in zip("XYZABC", h))
+    log = (tmp / "threeplanes-robot.log").read_text().splitlines()
+    assert any(line.endswith(f"> G90 G1 {words} F600.0") for line in log)
+    assert any(line.endswith("< ok") for line in log)
+    assert all(line[:4] == "2026" or line[:2] == "20" for line in log)
+    printed = np.array(out.stdout.split("=")[1].split()[0].split(","), dtype=float)
+    assert np.allclose(printed, h, atol=6e-4)
+
+
+def test_refused_move_exits_2_and_sends_nothing(files):
+    tmp, _ = files
+    out = robot("move", "--port", "tpsim://?time_factor=0.01", "--params", "nominal.json",
+                "--pose", "0,0,60,0,0,0", cwd=tmp)
+    assert out.returncode == 2
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and "outside the stroke: link 1: h = " in lines[0]
+    assert not (tmp / "threeplanes-robot.log").exists()   # the port was never opened
+    out = robot("move", "--port", "tpsim://", "--params", "nominal.json", "--pose", "1,2", cwd=tmp)
+    assert out.returncode == 2 and "is not six numbers" in out.stderr
+
+
+def test_failed_move_on_a_pty_exits_1_with_the_robot_stopped(files):
+    tmp, _ = files
+    sim = ControllerSimulator("grbl", faults="alarm@1", time_factor=0.01)
+    with PtyServer(sim) as server:
+        out = robot("move", "--port", server.path, "--params", "nominal.json", "--pose", POSE,
+                    *FAST, cwd=tmp)
+    assert out.returncode == 1
+    line, = out.stderr.strip().splitlines()
+    assert line.startswith(f"error: {server.path}: controller alarm 1: hard limit")
+    assert line.endswith("robot stopped (stop sent to the controller)")
+    assert "!" in sim.received and not sim.is_moving()
+
+
+def test_home_and_gcs_dialect(files):
+    tmp, _ = files
+    out = robot("home", "--port", "tpsim://?dialect=gcs&time_factor=0.01", "--dialect", "gcs",
+                *FAST, cwd=tmp)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "h = " + ",".join(["0.0000"] * 6) + " mm"
+    assert robot("ports", cwd=tmp).returncode == 0
+
+
+def test_session_dry_run_prints_and_writes_nothing(files):
+    tmp, _ = files
+    out = robot("session", "run", "--dry-run", "--params", "nominal.json", "--poses",
+                "plan.csv", "--journal", "j.jsonl", cwd=tmp)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.count("would send: G90 G1 X") == 21
+    assert not (tmp / "j.jsonl").exists() and not (tmp / "j.jsonl.log").exists()
+
+
+def wait_for_poses(path, count, timeout=30.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if os.path.exists(path):
+            with open(path, "rb") as f:
+                if f.read().count(b'"record": "pose"') >= count:
+                    return
+        time.sleep(0.005)
+    raise AssertionError(f"the session did not record {count} poses in {timeout} s")
+
+
+def test_session_killed_mid_way_resumes_and_records_every_pose_once(files, twin):
+    tmp, poses = files
+    # Motion at 1/20 of real time: a typical 15 mm move at 600 mm/min takes ~75 ms, so the
+    # kill lands while the robot is moving or being measured.
+    sim = ControllerSimulator("grbl", time_factor=0.05)
+    journal = str(tmp / "session.jsonl")
+    with PtyServer(sim) as server:
+        common = ["--port", server.path, "--journal", journal, "--cmm", "twin:5", *FAST]
+        first = subprocess.Popen([sys.executable, "-m", "ThreePlanesWorkbench", "robot",
+                                  "session", "run", "--params", "nominal.json", "--poses",
+                                  "plan.csv", *common], cwd=tmp, env=ENV,
+                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        try:
+            wait_for_poses(journal, 7)
+            time.sleep(0.03)
+        finally:
+            first.send_signal(signal.SIGKILL)   # the process this test started
+            first.communicate()
+        assert first.returncode == -signal.SIGKILL
+        recorded_before = len(Journal.open(journal, repair=False).recorded())
+        assert 7 <= recorded_before < 21
+        second = robot("session", "resume", *common, "--export", "out", cwd=tmp)
+        third = robot("session", "resume", *common, cwd=tmp)   # nothing left to do
+    assert second.returncode == 0, second.stderr
+    assert f"recorded {21 - recorded_before} poses (21 of 21)" in second.stdout
+    final = Journal.open(journal)
+    numbers = [r["pose"] for r in final.records if r["record"] == "pose"]
+    assert sorted(numbers) == list(range(21))          # every pose exactly once
+    assert [r["record"] for r in final.records].count("resume") == 2
+    pose_numbers, h = read_motors(str(tmp / "out" / "motors.csv"))
+    assert list(pose_numbers) == list(range(21))
+    assert np.allclose(h, twin.motors_for(poses), atol=6e-4)
+    header = json.loads(open(journal).readline())
+    assert header["options"]["port"] == server.path
+    assert third.returncode == 0 and "recorded 0 poses (21 of 21)" in third.stdout
+
+
+def test_session_fault_exits_1_and_names_the_resume(files):
+    tmp, _ = files
+    port = "tpsim://?time_factor=0.01&faults=garble@3"
+    out = robot("session", "run", "--port", port, "--params", "nominal.json", "--poses",
+                "plan.csv", "--journal", "j.jsonl", "--cmm", "twin:5", *FAST, cwd=tmp)
+    assert out.returncode == 1
+    last = out.stderr.strip().splitlines()[-1]
+    assert "session paused at pose 2" in last and "garbled" in last
+    assert "2 of 21 poses recorded" in last and "robot session resume --journal j.jsonl" in last
+    assert sorted(Journal.open(str(tmp / "j.jsonl")).recorded()) == [0, 1]
+    again = robot("session", "run", "--port", port, "--params", "nominal.json", "--poses",
+                  "plan.csv", "--journal", "j.jsonl", "--cmm", "twin:5", cwd=tmp)
+    assert again.returncode == 2 and "exists already" in again.stderr
+
+
+def test_simulator_command_serves_a_pty_any_program_can_open(tmp_path):
+    proc = subprocess.Popen([sys.executable, "-m", "ThreePlanesWorkbench", "robot",
+                             "simulator", "--time-factor", "0.01"], cwd=tmp_path, env=ENV,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        path = proc.stdout.readline().strip()
+        assert path.startswith("/dev/pts/")
+        controller = open_controller(path, reply_timeout=1.0, poll_interval=0.01)
+        target = np.array([1.0, 2, 3, 4, 5, 6])
+        assert np.allclose(controller.move_and_wait(target, 600.0, 5.0), target)
+        controller.close()
+    finally:
+        proc.send_signal(signal.SIGTERM)       # the process this test started
+        proc.communicate(timeout=10)
+    assert proc.returncode == 0
