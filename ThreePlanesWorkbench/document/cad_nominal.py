@@ -60,16 +60,16 @@ def labelled_objects(doc, container=None):
 
 def joint_centre(obj):
     """The point a datum point / LCS object stands for, in {d} (mm)."""
+    if "CoordinateSystem" in obj.TypeId or obj.isDerivedFrom("App::Placement"):
+        # A local coordinate system or placement object: its origin.
+        p = obj.getGlobalPlacement().Base
+        return np.array([p.x, p.y, p.z])
     shape = getattr(obj, "Shape", None)
     if shape is not None and not shape.isNull() and shape.Vertexes and not shape.Edges:
         if len(shape.Vertexes) != 1:
             raise InputError(f"{obj.Label} has {len(shape.Vertexes)} vertices; a joint centre "
                              f"is one point", element=obj.Label)
         p = geometry.global_shape(obj).Vertexes[0].Point
-        return np.array([p.x, p.y, p.z])
-    if hasattr(obj, "Placement") and (shape is None or shape.isNull() or not shape.Faces):
-        # A local coordinate system or placement: its origin.
-        p = obj.getGlobalPlacement().Base
         return np.array([p.x, p.y, p.z])
     raise InputError(f"{obj.Label} is neither a datum point nor a coordinate system",
                      element=obj.Label)

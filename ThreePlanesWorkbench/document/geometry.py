@@ -106,7 +106,7 @@ def planes_of(planes_obj):
         faces.append((name,) + solid_face(target, subs[0]))
     for k in range(3):
         for j in range(k):
-            if faces[k][1].isSame(faces[j][1]):
+            if faces[k][3] == faces[j][3]:  # the same element of the same object
                 raise InputError(f"{faces[j][0]} and {faces[k][0]} are the same face",
                                  element=faces[k][3])
     out = []

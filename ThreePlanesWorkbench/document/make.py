@@ -115,8 +115,19 @@ def set_planes(planes_obj, alpha=None, beta=None, gamma=None):
 
 
 def _check_planes(obj):
-    """Run the Planes checks directly, so their message reaches the caller as it is."""
+    """Run the Planes checks directly (so their message reaches the caller as it is) and
+    make the object depend on the containers that place its faces."""
     geometry.nominal_frame(geometry.planes_of(obj))
+    containers = []
+    for name in PLANE_NAMES:
+        target, subs = getattr(obj, name.capitalize())
+        owner, _ = geometry.resolve_element(target, subs[0])
+        parent = owner.getParentGeoFeatureGroup()
+        while parent is not None:
+            if parent not in containers:
+                containers.append(parent)
+            parent = parent.getParentGeoFeatureGroup()
+    obj.Containers = containers
 
 
 # -- session ------------------------------------------------------------------------
@@ -161,6 +172,24 @@ def set_nominal(session, nominal, source=""):
         session.NominalJson = text
         session.NominalSource = source
     return session
+
+
+def nominal_from_cad(session, container=None):
+    """Set the session's nominal parameters from the robot drawn in the document.
+
+    Uses the session's Planes object for the base frame and the naming
+    convention of :mod:`ThreePlanesWorkbench.document.cad_nominal`; one
+    transaction. Returns the parameters.
+    """
+    from ThreePlanesWorkbench.document.cad_nominal import read_nominal_from_cad
+    require_kind(session, SessionProxy.Type)
+    if session.Planes is None:
+        raise InputError(f"{session.Label} has no Planes object to place the base frame",
+                         element=session.Label)
+    params = read_nominal_from_cad(session.Planes, container)
+    where = container.Label if container is not None else session.Document.Name
+    set_nominal(session, params, f"CAD model: {where}")
+    return params
 
 
 def session_nominal(session):

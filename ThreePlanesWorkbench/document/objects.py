@@ -139,6 +139,10 @@ class PlanesProxy(_Proxy):
         for name in PLANE_PROPERTY_PREFIX.values():
             _add(obj, "App::PropertyLinkSubGlobal", name, "Faces",
                  f"Planar face of the end-effector's solid that is the plane {name.lower()}")
+        _add(obj, "App::PropertyLinkListGlobal", "Containers", "Faces",
+             "Containers (App::Part) placing the faces' solids: moving them recomputes the "
+             "frame")
+        obj.setEditorMode("Containers", 2)
         for name in PLANE_PROPERTY_PREFIX.values():
             _add(obj, "App::PropertyVector", f"{name}Point", "Nominal planes",
                  f"A point of {name.lower()} in the document frame (mm)", read_only=True)
