@@ -101,7 +101,8 @@ def run(args):
     limits = planning.WorkspaceLimits(translation=args.translation, rotation=args.rotation,
                                       stroke=stroke, max_condition=args.max_condition)
     if args.count - 1 > args.candidates:
-        raise InputError(f"--count {args.count} needs more than --candidates {args.candidates}")
+        raise InputError(f"--count {args.count} needs at least {args.count - 1} candidates, "
+                         f"not --candidates {args.candidates}")
     rng = np.random.default_rng(args.seed)
     jacobian = functools.partial(full_method_jacobian, noise_um=args.noise_um,
                                  points_per_plane=args.points_per_plane)

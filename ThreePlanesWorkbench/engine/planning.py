@@ -489,6 +489,9 @@ def plan_poses(params, count, limits, jacobian=None, rng=None, candidates=DEFAUL
     report = progress or (lambda fraction, message: None)
     report(0.0, "candidate poses")
     poses, h = candidate_poses(params, limits, candidates, rng)
+    if len(poses) < count - 1:
+        raise InputError(f"only {len(poses)} feasible candidate poses for a plan of {count}: "
+                         f"ask for more candidates")
     home = np.zeros((1, 6))
     report(0.2, "identification Jacobian of the candidates")
     design_jac = jacobian(params, np.vstack([home, h]))
