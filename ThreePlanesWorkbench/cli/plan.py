@@ -81,7 +81,8 @@ def _error_text(prediction):
 
 def run(args):
     if args.count < 2:
-        raise InputError(f"--count {args.count}: a plan needs at least 2 poses (home and one more)")
+        raise InputError(f"--count {args.count}: a plan needs at least 2 poses "
+                         f"(home and one more)")
     if args.candidates < 10:
         raise InputError(f"--candidates {args.candidates}: need at least 10")
     if not (np.isfinite(args.noise_um) and args.noise_um > 0):

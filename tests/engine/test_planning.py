@@ -99,8 +99,8 @@ def test_limits_are_validated():
 
 def test_check_poses_flags_each_limit():
     robot = default_nominal()
-    limits = planning.WorkspaceLimits(translation=60, rotation=30, stroke=np.tile([-10, 10], (6, 1)),
-                                      max_condition=5.0)
+    limits = planning.WorkspaceLimits(translation=60, rotation=30,
+                                      stroke=np.tile([-10, 10], (6, 1)), max_condition=5.0)
     poses = np.array([[0, 0, 0, 0, 0, 0],        # home: fine
                       [0, 0, 5, 0, 0, 0],        # all six carriages up by 5 mm: fine
                       [0, 0, 15, 0, 0, 0],       # 15 mm up: beyond the 10 mm strokes
