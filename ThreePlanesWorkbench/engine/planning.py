@@ -34,9 +34,9 @@ Criterion: D-optimality (D_s when nuisance unknowns are given)
       (matrix determinant lemma, A the pose's block, W = M^-1): an exchange
       step scores every candidate with one batched product, which is what
       makes the exchange algorithm cheap. The observability index O1
-      (geometric mean of the singular values over sqrt(rows)) is the same
-      quantity up to the number of rows, so D-optimality at fixed K is also
-      O1-optimality.
+      (geometric mean of the singular values over sqrt(rows)) is
+      det(M)^(1/2n) / sqrt(rows) for a fixed column scaling, so at fixed K
+      D-optimality is also O1-optimality.
 
     The CMM frame mTb and the planes' geometry in {p} are unknowns of the
     full method too but not of the robot: with ``interest`` given the
@@ -62,8 +62,10 @@ Prediction (:func:`predicted_pose_error`)
     by the pose sensitivity at fixed motor displacements: a pose commanded
     with the identified parameters misses by G (p_hat - p) to first order.
     The RMS over held-out poses of the position (mm) and of the orientation
-    (rad) error is what the plan is predicted to achieve; the same for
-    random plans in the same limits is the comparison.
+    (rad, the small rotation vector; for these small errors it matches the
+    RPY differences of :mod:`verification`) error is what the plan is
+    predicted to achieve; the same for random plans in the same limits is
+    the comparison.
 """
 
 from dataclasses import dataclass
