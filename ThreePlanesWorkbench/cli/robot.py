@@ -95,9 +95,13 @@ def add_arguments(parser):
                                                           "(pose,x,y,z,phi,theta,psi)")
         q.add_argument("--cmm", help="probe points: watch:DIR (new file per pose), "
                                      "file:POINTS (imported, all poses), prompt (ask), "
-                                     "twin:SEED (the digital twin)")
+                                     "ipp://HOST[:PORT] (live CMM, I++ DME; needs "
+                                     "--touch-points), twin:SEED (the digital twin)")
+        q.add_argument("--touch-points", help="ipp: a home measurement (points with i,j,k) "
+                                              "giving where to touch each plane")
         q.add_argument("--planes", help="alpha=LABEL,beta=LABEL,gamma=LABEL (CMM labels)")
-        q.add_argument("--cmm-timeout", type=float, help="seconds to wait for a pose's points")
+        q.add_argument("--cmm-timeout", type=float, default=3600.0,
+                       help="seconds to wait for a pose's points file (watch:, default 3600)")
         q.add_argument("--export", metavar="DIR", help="when done, write points.csv, "
                                                        "motors.csv, poses.csv into DIR")
     q = ssub.add_parser("export", help="write the journal's SPEC CSVs")
@@ -128,12 +132,12 @@ def _controller_kwargs(args):
             "reply_timeout": args.reply_timeout, "poll_interval": args.poll}
 
 
-def _log(args, default):
+def _log(args, default, label=""):
     from ThreePlanesWorkbench.motion.driver import TrafficLog
     if args.dry_run:
         return TrafficLog(None)  # nothing is sent, nothing to log
     target = args.log or default
-    return TrafficLog(sys.stderr if target == "-" else target)
+    return TrafficLog(sys.stderr if target == "-" else target, label=label)
 
 
 def _connect(args, log):
@@ -258,12 +262,14 @@ def _home(args):
 
 
 def _source(args):
+    from ThreePlanesWorkbench.formats.load import read_points
     from ThreePlanesWorkbench.formats.points import parse_plane_map
     from ThreePlanesWorkbench.motion import cmm
     plane_map = parse_plane_map(args.planes)
     spec = args.cmm
     if spec is None:
-        raise InputError("--cmm is required: watch:DIR, file:POINTS, prompt or twin:SEED")
+        raise InputError("--cmm is required: watch:DIR, file:POINTS, prompt, ipp://HOST or "
+                         "twin:SEED")
     kind, _, value = spec.partition(":")
     if kind == "watch" and value:
         return cmm.WatchedFolder(value, plane_map, timeout=args.cmm_timeout)
@@ -271,6 +277,16 @@ def _source(args):
         return cmm.ImportedPoints(value.split(","), plane_map)
     if kind == "prompt":
         return cmm.PromptSource(plane_map)
+    if kind == "ipp":
+        from ThreePlanesWorkbench.motion.ipp import DEFAULT_PORT, IppClient
+        host, _, port = value.lstrip("/").rstrip("/").partition(":")
+        if not host or (port and not port.isdigit()):
+            raise InputError(f"--cmm {spec!r}: expected ipp://HOST[:PORT]")
+        if not args.touch_points:
+            raise InputError("--cmm ipp:// needs --touch-points (a home measurement with i,j,k)")
+        targets = read_points(args.touch_points, plane_map)
+        return cmm.IppSource(IppClient(host, int(port or DEFAULT_PORT),
+                                       log=_log(args, args.journal + ".log", "cmm ")), targets)
     if kind == "twin":
         from ThreePlanesWorkbench.engine.twin import make_twin
         try:
@@ -278,7 +294,8 @@ def _source(args):
         except ValueError:
             raise InputError(f"--cmm twin:{value}: the seed must be an integer") from None
         return cmm.TwinSource(make_twin(seed=seed))
-    raise InputError(f"--cmm {spec!r}: expected watch:DIR, file:POINTS, prompt or twin:SEED")
+    raise InputError(f"--cmm {spec!r}: expected watch:DIR, file:POINTS, prompt, ipp://HOST or "
+                     f"twin:SEED")
 
 
 def _progress(fraction, message):
@@ -399,6 +416,8 @@ def _drive_session(args, make_journal, source, journal_path):
     finally:
         if controller is not None:
             controller.close()
+        if hasattr(source, "close"):
+            source.close()
         log.close()
     print(f"recorded {count} poses ({len(journal.recorded())} of {len(journal.plan())}); "
           f"journal {journal.path}")

@@ -14,6 +14,10 @@ Bad or missing points raise :class:`InputError`, which pauses the session
 - :class:`PromptSource`: asks the operator (stdin) for the file of each pose.
 - :class:`TwinSource`: the digital twin measures its true pose at the read-back
   displacements (tests, rehearsals, the demo).
+- :class:`IppSource`: a live CMM driven over I++ DME (:mod:`.ipp`). The points
+  to touch are those of a home measurement (with their probe vectors); at
+  pose k they are carried by ``mTp(home) . bTp(k) . inverse(mTp(home))``,
+  the planned pose seen from the CMM, and touched with ``PtMeas``.
 """
 
 import os
@@ -138,6 +142,49 @@ class PromptSource:
                 raise InputError(f"pose {planned.number} is not in the file (poses "
                                  f"{measurements.poses()})", file=answer)
             return _renumber(measurements, planned.number)
+
+
+class IppSource:
+    """Touch the planes with a live CMM (:class:`~.ipp.IppClient`) at every pose.
+
+    ``home_points``: Measurements of one home pose (labels alpha/beta/gamma,
+    probe vectors ``ijk`` required) giving where to touch; the platform frame
+    they define is ``mTp(home)``. CMM errors raise :class:`~.ipp.CmmError`
+    (an InputError), which pauses the session.
+    """
+
+    def __init__(self, client, home_points):
+        from ThreePlanesWorkbench.engine.frames import measured_frames
+        home_points.require_planes()
+        if len(home_points.poses()) != 1:
+            raise InputError(f"the touch points must be one home measurement, found poses "
+                             f"{home_points.poses()}")
+        missing = [p.label for p in home_points.planes if p.ijk is None]
+        if missing:
+            raise InputError(f"the touch points need probe vectors i,j,k (missing for "
+                             f"{', '.join(missing)})", file=home_points.planes[0].source)
+        self.client = client
+        self.home_points = home_points
+        self.mTp_home = next(iter(measured_frames(home_points).values()))
+
+    def describe(self):
+        return f"live CMM {self.client.name}"
+
+    def close(self):
+        self.client.close()
+        self.client.log.close()
+
+    def acquire(self, planned, h_read):
+        from ThreePlanesWorkbench.engine.rotations import invert_transform, pose_to_matrix
+        D = self.mTp_home @ pose_to_matrix(planned.target) @ invert_transform(self.mTp_home)
+        out = Measurements()
+        for plane in self.home_points.planes:
+            targets = plane.xyz @ D[:3, :3].T + D[:3, 3]
+            approach = plane.ijk @ D[:3, :3].T
+            touched = [self.client.measure_point(x, n) for x, n in zip(targets, approach)]
+            out.add(PlanePoints(planned.number, plane.label, [t[0] for t in touched],
+                                [t[1] for t in touched], source=self.client.name))
+        return out
 
 
 class TwinSource:

@@ -337,14 +337,13 @@ class Controller:
 
     def safe_stop(self, reason):
         """Try to stop; never raise. Return True when a stop went out on a live link."""
-        if self.link is None or not self.link.alive:
-            try:
-                self.link and self.link.log.note(f"cannot stop, link is down ({reason})")
-            except Exception:  # noqa: BLE001 - logging must not hide the fault
-                pass
+        if self.link is None:
             return False
+        if not self.link.alive:
+            self.link.log.note(f"cannot stop, the link is down ({reason})")
+            return False
+        self.link.log.note(f"stopping after: {reason}")
         try:
-            self.link.log.note(f"stopping after: {reason}")
             return bool(self.stop())
         except MotionFault:
             return False

@@ -19,8 +19,8 @@ import time
 import numpy as np
 
 from ThreePlanesWorkbench.motion.driver import (LINKS, Controller, ControllerAlarm,
-                                                ControllerErrorReply, ControllerTimeout,
-                                                GarbledReply)
+                                                ControllerErrorReply, ControllerStateError,
+                                                ControllerTimeout, GarbledReply)
 
 #: PI GCS error codes a move can meet.
 ERROR_TEXT = {
@@ -160,9 +160,10 @@ class GcsController(Controller):
             on_target = self.axis_values("ONT?", lambda v: int(v) == 1)
             if all(on_target[a] for a in self.link_axes):
                 h = self.position()
-                if np.max(np.abs(h - target)) > POSITION_TOLERANCE:
-                    raise ControllerErrorReply("ONT", f"on target but {np.max(np.abs(h - target)):.4f} "
-                                               f"mm from the commanded position")
+                gap = float(np.max(np.abs(h - target)))
+                if gap > POSITION_TOLERANCE:
+                    raise ControllerStateError(f"{self.link.name}: all axes report on target "
+                                               f"but one is {gap:.4f} mm from the command")
                 return h
             if time.monotonic() > deadline:
                 raise ControllerTimeout(f"{self.link.name}: the move did not end within "

@@ -398,6 +398,9 @@ class MeasurementSession:
         Raises :class:`SessionPaused` on a fault; returns early (state ``paused``)
         after :meth:`request_pause`.
         """
+        if self.source is None:
+            raise ValueError("run() needs a points source; without one, drive pose by pose "
+                             "and pass the points to record()")
         count = 0
         total = len(self.journal.plan())
         while True:
