@@ -66,14 +66,24 @@ UNKNOWNS = ROBOT_UNKNOWNS + FRAME_UNKNOWNS + PLANE_UNKNOWNS
 AXES = "xyz"
 #: Default rejection threshold, in robust standard deviations.
 REJECT_SIGMA = 4.0
+#: Before the first fit, points this many robust deviations off the nominal's
+#: prediction are set aside (a swapped plane label, a gross mis-touch) so that
+#: they cannot drag the first fit away; they come back if they fit at the end.
+PRESCREEN_SIGMA = 10.0
+#: No geometric calibration explains the points this badly (RMS, mm): the
+#: data do not belong together (pose numbers, motors file, plane labels).
+MAX_RESIDUAL_RMS_MM = 1.0
+#: Warn when the model's residual exceeds this multiple of the planes' own
+#: flatness noise: errors the geometric model does not have (deformation...).
+MODEL_NOISE_RATIO_WARNING = 3.0
 #: Refuse the data when more than this fraction of the points would be rejected:
 #: then the data, not a few mis-touches, is wrong (plane map, motors file).
 MAX_REJECTED_FRACTION = 0.1
 #: Predicted relative decrease of the sum of squares below which the fit has converged.
 CONVERGED_DECREASE = 1e-16
 #: ... or below this when rounding stops every step: the unknowns are then
-#: within ~1e-4 of their standard deviations of the optimum.
-FLOOR_DECREASE = 1e-10
+#: within ~1e-3 of their standard deviations of the optimum.
+FLOOR_DECREASE = 1e-8
 #: Singular values of the column-scaled Jacobian below this fraction of the
 #: largest one count as zero (rank deficiency).
 RANK_RTOL = 1e-9
@@ -110,7 +120,10 @@ def robot_from_unknowns(x, dominant, free, signs, stroke=None):
     u = np.zeros((LINKS, 3))
     rows = np.arange(LINKS)
     u[rows[:, None], free] = v[:, 6:8]
-    u[rows, dominant] = signs * np.sqrt(np.maximum(1.0 - np.sum(v[:, 6:8] ** 2, axis=1), 0.0))
+    # Free components beyond the unit circle make no unit vector: NaN, which the
+    # solver treats as a failed step.
+    with np.errstate(invalid="ignore"):
+        u[rows, dominant] = signs * np.sqrt(1.0 - np.sum(v[:, 6:8] ** 2, axis=1))
     return RobotParameters(P, B, u, np.linalg.norm(P - B, axis=1), stroke=stroke)
 
 
@@ -294,7 +307,9 @@ class FullFit:
     every point (rejected ones included) and ``kept`` (m,) bool; ``sigma`` mm,
     ``rms`` mm of the kept points, ``dof`` = m - rank; ``outliers`` dicts;
     ``jacobian`` (m_kept, 57) at the solution; ``iterations``; ``rounds`` of
-    rejection.
+    rejection; ``unknowns`` the 57-vector's robot and plane entries (the CMM
+    frame entries are zero: it is kept as ``mTb``); ``flatness_sigma`` mm
+    (:func:`plane_noise`, None when the planes have too few points).
     """
 
     params: RobotParameters
@@ -318,6 +333,25 @@ class FullFit:
     iterations: int
     rounds: int
     unknowns: np.ndarray
+    flatness_sigma: float = None
+
+
+def plane_noise(data, min_dof=10):
+    """Pooled noise (mm) of the points about each plane's own best fit, or None.
+
+    Independent of the robot model: sum over (pose, plane) of the TLS fit's
+    SSR (smallest singular value squared of the centred points), over the sum
+    of n - 3, when that is at least ``min_dof`` (outliers included, so it is
+    an upper bound when there are mis-touches).
+    """
+    ssr, dof = 0.0, 0
+    key = data.pose * 3 + data.plane
+    for k in np.unique(key):
+        pts = data.x[key == k]
+        if len(pts) > 3:
+            ssr += float(np.linalg.svd(pts - pts.mean(axis=0), compute_uv=False)[-1] ** 2)
+            dof += len(pts) - 3
+    return float(np.sqrt(ssr / dof)) if dof >= min_dof else None
 
 
 def _start_values(measurements, poses, h, nominal):
@@ -382,9 +416,9 @@ def _solve(model, x, mTb, T, kept, progress, max_iterations, fraction0, fraction
                 T_new = model.poses(x_new, T0=T)
                 r_new = model.evaluate(x_new, mTb_new, T_new, jacobian=False)
                 cost_new = float(r_new[kept] @ r_new[kept])
-            except kinematics.ForwardKinematicsError:
+            except (kinematics.ForwardKinematicsError, ValueError):
                 cost_new = np.inf
-            if cost_new <= cost:
+            if cost_new <= cost:  # False for NaN: an impossible geometry
                 break
             lam = max(10.0 * lam, 1e-6)
             if lam > 1e10:
@@ -458,6 +492,8 @@ def identify_full(nominal, measurements, poses, h, measured_poses=None, progress
                   "sigma_um": fit.sigma * 1e3, "residual_rms_um": fit.rms * 1e3,
                   "residual_max_um": float(np.max(np.abs(fit.residuals[fit.kept]))) * 1e3,
                   "iterations": fit.iterations, "rejection_rounds": fit.rounds,
+                  "flatness_sigma_um": (None if fit.flatness_sigma is None
+                                        else fit.flatness_sigma * 1e3),
                   "mTb": fit.mTb, "mTb_std": {"dt_mm": fit.mTb_std[:3], "w_rad": fit.mTb_std[3:]},
                   "plane_normals": fit.plane_normals,
                   "plane_angles_std_rad": {"beta_tilt": fit.plane_std[0],
@@ -491,7 +527,8 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
     except kinematics.ForwardKinematicsError as exc:
         raise InputError(f"the nominal robot cannot reach the motor displacements of some "
                          f"poses: {exc}") from None
-    kept = np.ones(m, dtype=bool)
+    r0 = model.evaluate(x, mTb, T, jacobian=False)
+    kept = np.abs(r0) <= PRESCREEN_SIGMA * 1.4826 * np.median(np.abs(r0))
     iterations, rounds = 0, 0
     for rounds in range(1, max_rounds + 1):
         x, mTb, T, r, J, its, converged = _solve(model, x, mTb, T, kept, progress,
@@ -513,6 +550,12 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
     else:
         warn(f"full method: the set of rejected points still changed after {max_rounds} "
              f"rounds")
+    residual_rms = float(np.sqrt(np.mean(r[kept] ** 2)))
+    if residual_rms > MAX_RESIDUAL_RMS_MM:
+        raise InputError(f"the probe points do not fit the robot model at all (residual RMS "
+                         f"{residual_rms:.3g} mm after the fit): check that the pose numbers "
+                         f"of the motor displacements match those of the points, and the "
+                         f"plane labels")
     if not converged:
         warn(f"full method: the fit stopped after {iterations} iterations without converging "
              f"(the results may be inaccurate)")
@@ -527,6 +570,12 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
     dof = int(kept.sum()) - rank
     ssr = float(rk @ rk)
     sigma2 = ssr / dof
+    flatness_sigma = plane_noise(data)
+    if flatness_sigma is not None and np.sqrt(sigma2) > MODEL_NOISE_RATIO_WARNING * flatness_sigma:
+        warn(f"full method: the robot model explains the points to {np.sqrt(sigma2) * 1e3:.2f} um "
+             f"(sigma), the planes alone to {flatness_sigma * 1e3:.2f} um: the robot has errors "
+             f"the geometric model lacks (deformation, backlash, thermal drift) or some motor "
+             f"displacements are wrong")
     C = sigma2 * Vs / np.outer(scale, scale)
     params = model.params(x)
     L = to_parameter_vector_map(params, dominant, free)
@@ -552,7 +601,7 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
                    residuals=r, kept=kept, sigma=float(np.sqrt(sigma2)),
                    rms=float(np.sqrt(ssr / kept.sum())), dof=dof, rank=rank,
                    outliers=outliers, jacobian=Jk, iterations=iterations, rounds=rounds,
-                   unknowns=x)
+                   unknowns=x, flatness_sigma=flatness_sigma)
 
 
 __all__ = ["identify_full", "fit_full", "FullFit", "FullModel", "unknown_labels",

@@ -217,3 +217,34 @@ def test_ball_centres_without_probe_vectors_give_the_same_fit(solved):
     diff = np.abs(other.params.to_vector() - result.params.to_vector())
     assert np.all(diff[FIRST_ORDER] < 1e-4 * result.std[FIRST_ORDER])
     np.testing.assert_allclose(other.residuals, result.residuals, atol=1e-7)  # 1e-4 of the noise
+
+
+def test_gross_errors_are_set_aside_before_the_first_fit():
+    twin, h = campaign(21)
+    # Mis-touches of 5 mm, and the beta and gamma labels swapped at pose 5:
+    # without the pre-screen the first fit would be dragged far off.
+    m = twin.measure(h, outliers=3, outlier_um=5000.0, rng=np.random.default_rng(2))
+    swap = {"beta": "gamma", "gamma": "beta"}
+    mixed = Measurements([PlanePoints(p.pose, swap.get(p.label, p.label) if p.pose == 5 else p.label,
+                                      p.xyz, p.ijk, source="twin") for p in m.planes])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result = fit(twin, mixed, h)
+    found = {(o["pose"], o["plane"], o["index"]) for o in result.outliers}
+    expected = set(twin.injected_outliers) | {(5, name, i) for name in ("beta", "gamma")
+                                               for i in range(4)}
+    assert found == expected
+    assert result.rms < 1.2e-3
+
+
+def test_data_that_do_not_belong_together_are_refused_or_warned():
+    twin, h = campaign(22)
+    m = twin.measure(h)
+    shuffled = h[np.r_[0, np.arange(len(h) - 1, 0, -1)]]     # motors of other poses
+    with pytest.raises(InputError, match="do not fit the robot model"):
+        fit(twin, m, shuffled)
+    # A 2% gain error of every motor is outside the geometric model (|u| = 1): the fit
+    # still runs, and says that the points fit their planes much better than the model.
+    with pytest.warns(ThreePlanesWarning, match="errors the geometric model lacks"):
+        result = fit(twin, m, 1.02 * h, reject_sigma=np.inf)
+    assert result.sigma > 3 * result.flatness_sigma
