@@ -63,6 +63,14 @@ def test_exchange_keeps_fixed_blocks_and_beats_random_designs():
         return np.linalg.slogdet(np.einsum("kin,kim->nm", A, A))[1]
 
     best = logdet(design.indices)
+    # The exchange starts from the greedy design (no passes) and only improves on it.
+    greedy = planning.d_optimal_exchange(blocks, 6, fixed=fixed, max_passes=0)
+    assert greedy.passes == 0 and design.exchanges > 0
+    assert design.criterion > greedy.criterion
+    # The criterion is log det of the column-scaled M: differences between designs are
+    # those of the unscaled log det (D is scale invariant; the 1e-9 ridge is negligible).
+    assert design.criterion - greedy.criterion == pytest.approx(
+        best - logdet(greedy.indices), abs=1e-6)
     randoms = [logdet(rng.choice(300, 6, replace=False)) for _ in range(200)]
     assert best > max(randoms)
     # A local optimum of the exchange: no single swap improves it.
