@@ -393,7 +393,8 @@ def _solve(model, x, mTb, T, kept, progress, max_iterations, fraction0, fraction
     lam = 0.0
     for it in range(max_iterations):
         if progress is not None:
-            progress(fraction0 + (fraction1 - fraction0) * it / max_iterations,
+            # A fit converges in a handful of iterations: each takes half of the rest.
+            progress(fraction0 + (fraction1 - fraction0) * (1.0 - 0.5 ** it),
                      f"full method: iteration {it + 1}, RMS "
                      f"{np.sqrt(cost / kept.sum()) * 1e3:.3f} um")
         Jk, rk = J[kept], r[kept]
@@ -531,9 +532,10 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
     kept = np.abs(r0) <= PRESCREEN_SIGMA * 1.4826 * np.median(np.abs(r0))
     iterations, rounds = 0, 0
     for rounds in range(1, max_rounds + 1):
+        # Most fits need one or two rounds: each takes half of what is left.
         x, mTb, T, r, J, its, converged = _solve(model, x, mTb, T, kept, progress,
-                                                 max_iterations, (rounds - 1) / max_rounds,
-                                                 rounds / max_rounds)
+                                                 max_iterations, 1.0 - 0.5 ** (rounds - 1),
+                                                 1.0 - 0.5 ** rounds)
         iterations += its
         if not np.isfinite(reject_sigma):
             break
@@ -594,6 +596,8 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
                          f"({o['residual_um']:+.1f} um)" for o in outliers[:5])
              + ("; ..." if len(outliers) > 5 else ""))
     params.extra["method"] = "full"
+    if progress is not None:
+        progress(1.0, "full method: done")
     return FullFit(params=params, std=np.sqrt(np.maximum(np.diag(C60), 0.0)), covariance=C60,
                    unknown_covariance=C, labels=unknown_labels(free), mTb=mTb,
                    mTb_std=std_unknowns[ROBOT_UNKNOWNS:ROBOT_UNKNOWNS + FRAME_UNKNOWNS],

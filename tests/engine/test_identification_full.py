@@ -165,7 +165,7 @@ def test_progress_is_reported_and_can_cancel(solved):
     fit(twin, m, h, progress=lambda fraction, message: calls.append((fraction, message)))
     fractions = [f for f, _ in calls]
     assert calls and fractions == sorted(fractions) and all(0 <= f <= 1 for f in fractions)
-    assert "iteration" in calls[0][1]
+    assert "iteration" in calls[0][1] and calls[-1][0] == 1.0
 
     class Cancelled(Exception):
         pass
