@@ -9,8 +9,9 @@ from ThreePlanesWorkbench.engine.twin import make_twin
 def new_document(test, name):
     """A fresh document closed when ``test`` ends."""
     doc = FreeCAD.newDocument(name)
-    test.addCleanup(lambda: FreeCAD.closeDocument(doc.Name)
-                    if doc.Name in FreeCAD.listDocuments() else None)
+    internal = doc.Name
+    test.addCleanup(lambda: FreeCAD.closeDocument(internal)
+                    if internal in FreeCAD.listDocuments() else None)
     return doc
 
 

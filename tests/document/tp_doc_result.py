@@ -1,0 +1,132 @@
+"""The Result object: identified parameters, Table I / II spreadsheets, pose errors, transactions."""
+import json
+import unittest
+
+import FreeCAD
+import numpy as np
+
+from ThreePlanesWorkbench.document import make
+from ThreePlanesWorkbench.engine.params import SCHEMA, RobotParameters
+from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.errors import InputError
+from tp_docfixtures import new_document, snapshot
+
+
+def _calibrated(doc, poses=20):
+    twin = make_twin(seed=7)
+    h = twin.calibration_motors(poses)
+    session = make.make_session(doc, twin.nominal, method="seed")
+    make.import_measurements(session, twin.measure(h), (np.arange(len(h)), h))
+    return twin, doc, session
+
+
+class TestResult(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.twin, cls.doc, cls.session = _calibrated(FreeCAD.newDocument("ResultSeed"))
+        cls.result = make.calibrate_session(cls.session)
+
+    @classmethod
+    def tearDownClass(cls):
+        FreeCAD.closeDocument(cls.doc.Name)
+
+    def test_parameters_json_is_the_spec_schema_and_nearer_the_truth(self):
+        data = json.loads(self.result.ParametersJson)
+        self.assertEqual(data["schema"], SCHEMA)
+        self.assertEqual(data["method"], "seed")
+        identified = RobotParameters.from_dict(data, validate=False)  # seed: no home closure
+        truth, nominal = self.twin.truth.to_vector(), self.twin.nominal.to_vector()
+        before = np.sqrt(np.mean((nominal - truth) ** 2))
+        after = np.sqrt(np.mean((identified.to_vector() - truth) ** 2))
+        self.assertLess(after, 0.5 * before)
+        self.assertEqual(self.result.Proxy.Type, "ThreePlanes::Result")
+        self.assertIn(self.result, self.session.Group)
+        self.assertEqual(len(self.result.StandardDeviations), 60)
+        self.assertEqual(self.result.ParameterLabels[39], "link 4 l")
+        self.assertEqual(list(self.result.PosesUsed), list(range(21)))
+        self.assertEqual(RobotParameters.from_dict(json.loads(self.result.NominalJson))
+                         .to_vector().tolist(), nominal.tolist())
+
+    def test_table_one_sheet_holds_nominal_and_identified(self):
+        sheet = self.result.TableI
+        self.assertEqual(sheet.TypeId, "Spreadsheet::Sheet")
+        self.assertIn(sheet, self.result.Group)
+        identified = RobotParameters.from_dict(json.loads(self.result.ParametersJson),
+                                             validate=False)
+        values = identified.to_vector()
+        nominal = self.twin.nominal.to_vector()
+        self.assertEqual(sheet.get("B1"), "parameter")
+        for k in range(60):
+            row = k + 2
+            self.assertEqual(sheet.get(f"C{row}"), nominal[k])
+            self.assertEqual(sheet.get(f"D{row}"), values[k])
+            self.assertAlmostEqual(sheet.get(f"E{row}"), values[k] - nominal[k], places=12)
+        self.assertEqual(sheet.get("B36"), "B4y")
+
+    def test_table_two_sheet_and_rms_come_from_the_pose_errors(self):
+        errors = json.loads(self.result.PoseErrorsJson)
+        self.assertEqual(errors["kind"], "calibration poses")
+        self.assertEqual(self.result.PoseErrorsKind, "calibration poses")
+        before, after = np.array(errors["before"]), np.array(errors["after"])
+        self.assertEqual(before.shape, (21, 6))
+        rms_before = np.sqrt((before ** 2).mean(axis=0))
+        rms_after = np.sqrt((after ** 2).mean(axis=0))
+        np.testing.assert_allclose(self.result.RmsBefore, rms_before, rtol=1e-12)
+        np.testing.assert_allclose(self.result.RmsAfter, rms_after, rtol=1e-12)
+        self.assertTrue(np.all(rms_after < rms_before / 5))
+        sheet = self.result.TableII
+        self.assertEqual(sheet.get("A2"), "x")
+        self.assertEqual(sheet.get("B5"), "arcmin")
+        for k in range(6):
+            self.assertEqual(sheet.get(f"C{k + 2}"), self.result.RmsBefore[k])
+            self.assertEqual(sheet.get(f"D{k + 2}"), self.result.RmsAfter[k])
+
+
+class TestResultTransactions(unittest.TestCase):
+    def setUp(self):
+        from ThreePlanesWorkbench.engine.identification import calibrate
+        self.twin, self.doc, self.session = _calibrated(new_document(self, "ResultTx"),
+                                                        poses=12)
+        self.calibration = calibrate(self.twin.nominal, make.session_measurements(self.session),
+                                     make.session_motors(self.session), method="seed")
+        self.before = (snapshot(self.doc), self.doc.UndoCount, list(self.session.Group))
+
+    def _unchanged(self):
+        self.assertEqual(snapshot(self.doc), self.before[0])
+        self.assertEqual(self.doc.UndoCount, self.before[1])
+        self.assertEqual(list(self.session.Group), self.before[2])
+        self.assertFalse(self.doc.HasPendingTransaction)
+
+    def test_bad_pose_errors_are_refused(self):
+        with self.assertRaises(InputError):
+            make.make_result(self.session, self.calibration, pose_errors={
+                "kind": "verification", "before": np.zeros((5, 6)), "after": np.zeros((4, 6))})
+        self._unchanged()
+
+    def test_failure_half_way_aborts_the_whole_result(self):
+        # A kind that is no string fails when the property is set, after the Result
+        # object exists and before its sheets do: the abort must remove everything.
+        with self.assertRaises(TypeError):
+            make.make_result(self.session, self.calibration, pose_errors={
+                "kind": 5, "before": np.ones((3, 6)), "after": np.ones((3, 6))})
+        self._unchanged()
+
+    def test_undo_removes_result_and_sheets(self):
+        make.make_result(self.session, self.calibration)
+        self.assertEqual(len(self.doc.Objects), len(self.before[0]) + 3)
+        self.doc.undo()
+        self._unchanged_after_undo()
+
+    def _unchanged_after_undo(self):
+        self.assertEqual(snapshot(self.doc), self.before[0])
+        self.assertEqual(list(self.session.Group), self.before[2])
+
+    def test_calibrating_an_empty_session_is_refused(self):
+        empty = make.make_session(self.doc, self.twin.nominal, label="Empty")
+        with self.assertRaises(InputError) as ctx:
+            make.calibrate_session(empty)
+        self.assertIn("no measurements", str(ctx.exception))
+
+
+if __name__ == "__main__":
+    unittest.main()

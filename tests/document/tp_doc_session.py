@@ -1,0 +1,173 @@
+"""Sessions and measurements: import of a campaign, fitted planes and frames, refusals."""
+import unittest
+
+import FreeCAD
+import numpy as np
+
+from ThreePlanesWorkbench.document import make
+from ThreePlanesWorkbench.engine.rotations import invert_transform
+from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.formats.points import Measurements
+from tp_docfixtures import new_document, placement_matrix, snapshot
+
+
+def _campaign(noise_um, poses=6, seed=5):
+    twin = make_twin(seed=seed, noise_um=noise_um)
+    h = twin.calibration_motors(poses)
+    return twin, h, twin.measure(h)
+
+
+def _session(test, name, twin):
+    doc = new_document(test, name)
+    return doc, make.make_session(doc, twin.nominal, nominal_source="twin nominal")
+
+
+class TestImport(unittest.TestCase):
+    def test_noise_free_campaign_gives_the_twins_true_frames(self):
+        # Without CMM noise the three fitted planes are the true ones, so each measured
+        # frame is mTb . bTp_true (the twin's own pose solver) to rounding.
+        twin, h, measured = _campaign(noise_um=0.0)
+        doc, session = _session(self, "SessionExact", twin)
+        objects = make.import_measurements(session, measured, (np.arange(len(h)), h))
+        self.assertEqual([o.Pose for o in objects], list(range(len(h))))
+        self.assertEqual(doc.UndoNames[0], "Import measurements")
+        true = twin.true_pose(h)
+        for obj, bTp in zip(objects, true):
+            self.assertEqual(obj.Proxy.Type, "ThreePlanes::Measurement")
+            self.assertEqual(obj.IsHome, obj.Pose == 0)
+            np.testing.assert_allclose(obj.MotorDisplacements, h[obj.Pose], rtol=0, atol=0)
+            np.testing.assert_allclose(placement_matrix(obj.MeasuredFrame), twin.mTb @ bTp,
+                                       atol=1e-9)
+            np.testing.assert_allclose(placement_matrix(obj.RelativePose), bTp, atol=1e-9)
+            self.assertLess(obj.AlphaFlatness, 1e-9)
+            n_beta = twin.mTb[:3, :3] @ bTp[:3, :3] @ twin.plane_normals[1]
+            np.testing.assert_allclose(tuple(obj.BetaFitNormal), n_beta, atol=1e-12)
+        self.assertEqual(len(objects[0].AlphaPoints), twin.points_per_plane)
+        self.assertEqual(len(objects[0].GammaVectors), twin.points_per_plane)
+
+    def test_noisy_campaign_frames_within_the_noise(self):
+        # 1 um noise, 4 random points per plane on patches 4-25 mm from the corner: a
+        # plane tilts by up to ~3e-4 rad and an origin moves a few um (condition 1.5); a
+        # relative pose adds the home frame's errors. Over 6 poses x 9 entries, 1.5e-3 rad
+        # and 50 um bound the noise; a wrong sign or frame convention errs by O(1).
+        twin, h, measured = _campaign(noise_um=1.0)
+        doc, session = _session(self, "SessionNoisy", twin)
+        objects = make.import_measurements(session, measured, (np.arange(len(h)), h))
+        for obj, bTp in zip(objects, twin.true_pose(h)):
+            T = placement_matrix(obj.RelativePose)
+            self.assertLess(np.max(np.abs(T[:3, 3] - bTp[:3, 3])), 0.05)
+            self.assertLess(np.max(np.abs(T[:3, :3] - bTp[:3, :3])), 1.5e-3)
+            self.assertGreater(obj.GammaFlatness, 0.0)
+            self.assertLess(obj.GammaFlatness, 0.01)
+
+    def test_edited_points_are_refitted_on_recompute(self):
+        twin, h, measured = _campaign(noise_um=0.0)
+        doc, session = _session(self, "SessionEdit", twin)
+        obj = make.import_measurements(session, measured, (np.arange(len(h)), h))[2]
+        before = placement_matrix(obj.MeasuredFrame)
+        n = obj.AlphaFitNormal
+        obj.AlphaPoints = [p + n * 0.01 for p in obj.AlphaPoints]  # alpha 10 um outward
+        doc.recompute()
+        # Closed form: the origin solves N x = d; alpha's offset grows by 0.01.
+        N = np.array([tuple(getattr(obj, f"{p}FitNormal")) for p in ("Alpha", "Beta", "Gamma")])
+        expected = before[:3, 3] + np.linalg.solve(N, [0.01, 0.0, 0.0])
+        np.testing.assert_allclose(placement_matrix(obj.MeasuredFrame)[:3, 3], expected,
+                                   atol=1e-9)
+        np.testing.assert_allclose(placement_matrix(obj.MeasuredFrame)[:3, :3], before[:3, :3],
+                                   atol=1e-12)
+
+    def test_adding_poses_updates_the_home_frame_of_all(self):
+        twin, h, measured = _campaign(noise_um=1.0, poses=4)
+        doc, session = _session(self, "SessionAdd", twin)
+        first = Measurements([p for p in measured.planes if p.pose <= 2])
+        make.import_measurements(session, first, (np.arange(3), h[:3]))
+        extra_h = np.vstack([h[3:], np.zeros((1, 6))])  # pose 5: a second home measurement
+        extra = twin.measure(np.vstack([np.zeros((3, 6)), extra_h]))
+        extra = Measurements([p for p in extra.planes if p.pose >= 3])
+        objects = make.import_measurements(session, extra,
+                                           {3: extra_h[0], 4: extra_h[1], 5: extra_h[2]},
+                                           replace=False)
+        self.assertEqual([o.Pose for o in objects], [0, 1, 2, 3, 4, 5])
+        homes = [placement_matrix(o.MeasuredFrame) for o in objects if o.IsHome]
+        self.assertEqual(len(homes), 2)
+        mean_origin = np.mean([T[:3, 3] for T in homes], axis=0)
+        for obj in objects:
+            np.testing.assert_allclose(placement_matrix(obj.HomeFrame)[:3, 3], mean_origin,
+                                       atol=1e-12)
+            rel = invert_transform(placement_matrix(obj.HomeFrame)) @ placement_matrix(
+                obj.MeasuredFrame)
+            np.testing.assert_allclose(placement_matrix(obj.RelativePose), rel, atol=1e-12)
+        with self.assertRaises(InputError) as ctx:
+            make.import_measurements(session, extra, {3: h[3], 4: h[4], 5: h[0]},
+                                     replace=False)
+        self.assertIn("already has pose(s) 3, 4, 5", str(ctx.exception))
+
+    def test_undo_removes_the_import(self):
+        twin, h, measured = _campaign(noise_um=1.0, poses=3)
+        doc, session = _session(self, "SessionUndo", twin)
+        before = snapshot(doc)
+        make.import_measurements(session, measured, (np.arange(len(h)), h))
+        doc.undo()
+        self.assertEqual(snapshot(doc), before)
+        self.assertEqual(list(session.Group), [])
+
+
+class TestImportRefused(unittest.TestCase):
+    """A bad pose refuses the whole import; previous measurements stay as they were."""
+
+    def setUp(self):
+        self.twin, self.h, self.measured = _campaign(noise_um=1.0, poses=5)
+        self.doc, self.session = _session(self, "SessionRefused", self.twin)
+        self.good = make.import_measurements(self.session, self.measured,
+                                             (np.arange(len(self.h)), self.h))
+        self.before = (snapshot(self.doc), self.doc.UndoCount,
+                       [placement_matrix(o.MeasuredFrame) for o in self.good])
+
+    def _refused(self, measurements, motors, words):
+        with self.assertRaises(InputError) as ctx:
+            make.import_measurements(self.session, measurements, motors)
+        self.assertIn(words, str(ctx.exception))
+        self.assertEqual(snapshot(self.doc), self.before[0])
+        self.assertEqual(self.doc.UndoCount, self.before[1])
+        self.assertFalse(self.doc.HasPendingTransaction)
+        self.assertEqual([o.Name for o in self.session.Group], [o.Name for o in self.good])
+        for obj, T in zip(self.good, self.before[2]):
+            np.testing.assert_array_equal(placement_matrix(obj.MeasuredFrame), T)
+
+    def test_pose_without_gamma(self):
+        broken = Measurements([p for p in self.measured.planes
+                               if not (p.pose == 4 and p.label == "gamma")])
+        self._refused(broken, (np.arange(len(self.h)), self.h), "pose 4: plane gamma")
+
+    def test_pose_without_motor_displacements(self):
+        self._refused(self.measured, (np.arange(5), self.h[:5]), "no motor displacements")
+
+    def test_collinear_points(self):
+        broken = Measurements(list(self.measured.planes))
+        plane = next(p for p in broken.planes if p.pose == 3 and p.label == "beta")
+        plane.xyz = plane.xyz[0] + np.outer(np.arange(len(plane.xyz)), [1.0, 2.0, 0.5])
+        self._refused(broken, (np.arange(len(self.h)), self.h), "pose 3, plane beta")
+
+    def test_degenerate_planes(self):
+        broken = Measurements(list(self.measured.planes))
+        alpha = next(p for p in broken.planes if p.pose == 2 and p.label == "alpha")
+        gamma = next(p for p in broken.planes if p.pose == 2 and p.label == "gamma")
+        gamma.xyz, gamma.ijk = alpha.xyz + 5.0 * alpha.ijk, alpha.ijk  # gamma parallel to alpha
+        self._refused(broken, (np.arange(len(self.h)), self.h), "parallel")
+
+    def test_home_not_at_zero(self):
+        h = self.h.copy()
+        h[0, 2] = 0.5
+        self._refused(self.measured, (np.arange(len(h)), h), "pose 0 is the home")
+
+    def test_bad_settings(self):
+        with self.assertRaises(InputError):
+            make.make_session(self.doc, self.twin.nominal, method="fastest")
+        with self.assertRaises(InputError):
+            make.make_session(self.doc, self.twin.nominal, plane_map="alpha=A,delta=B")
+        self.assertEqual(snapshot(self.doc), self.before[0])
+
+
+if __name__ == "__main__":
+    unittest.main()
