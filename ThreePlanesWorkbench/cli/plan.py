@@ -11,14 +11,13 @@ the same limits (see :mod:`ThreePlanesWorkbench.engine.planning`).
 """
 
 import functools
-import sys
 
 import numpy as np
 
 from ThreePlanesWorkbench.engine import planning
 from ThreePlanesWorkbench.engine.identifiability import full_method_jacobian
 from ThreePlanesWorkbench.engine.params import RobotParameters
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.errors import InputError, warn
 from ThreePlanesWorkbench.formats.tables import write_motors, write_poses
 
 ARCMIN_PER_RAD = 60.0 * 180.0 / np.pi
@@ -139,8 +138,12 @@ def run(args):
         if len(finite) < len(plan.random_predicted):
             print(f"  ({len(plan.random_predicted) - len(finite)} random plans left parameters "
                   f"undetermined)")
+    if plan.identifiable < plan.unknowns:
+        warn(f"poses within these limits determine only {plan.identifiable} independent "
+             f"combinations of the {plan.unknowns} unknowns: the calibration will not correct "
+             f"poses outside the limits (widen --translation/--rotation)")
     if not np.isfinite(plan.predicted.position_rms):
-        print(f"warning: {args.count} poses cannot determine every parameter; plan more poses",
-              file=sys.stderr)
+        warn(f"{args.count} poses cannot determine every combination the limits allow; "
+             f"plan more poses")
     print(f"wrote {args.out}" + (f" and {args.motors_out}" if args.motors_out else ""))
     return 0

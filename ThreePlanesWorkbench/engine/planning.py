@@ -462,6 +462,7 @@ class Plan:
     design: Design                 # the exchange's outcome (indices into the candidates)
     rank: int                      # combinations of unknowns the plan determines
     identifiable: int              # ... and all candidates together
+    unknowns: int                  # unknowns of the full method
     predicted: PoseErrorPrediction         # this plan, on the held-out poses
     random_predicted: list         # PoseErrorPrediction of each random plan
     candidates: int                # feasible candidates the plan was chosen from
@@ -525,5 +526,5 @@ def plan_poses(params, count, limits, jacobian=None, rng=None, candidates=DEFAUL
                                                         jacobian(params, r_h).blocks]))[0])
     report(1.0, "done")
     return Plan(np.vstack([home, poses[design.indices]]), np.vstack([home, h[design.indices]]),
-                design, rank, identifiable, predicted, random_predicted, len(poses),
-                held_out, limits)
+                design, rank, identifiable, blocks.shape[2], predicted, random_predicted,
+                len(poses), held_out, limits)

@@ -102,3 +102,19 @@ def test_bad_input_exits_2_and_writes_nothing(tmp_path):
             (args, r.stderr)
         assert out.read_text() == "previous content\n"
     assert sorted(os.listdir(tmp_path)) == ["broken.json", "nominal.json", "poses.csv"]
+
+
+def test_too_few_poses_or_too_narrow_limits_are_warned_about(tmp_path):
+    nominal = write_nominal(tmp_path / "nominal.json")
+    out = tmp_path / "poses.csv"
+    # 5 poses x 12 probe points cannot determine 57 unknowns.
+    r = run_plan("--nominal", nominal, "--count", "5", "--out", str(out), *FAST)
+    assert r.returncode == 0, r.stderr
+    assert "planned: unbounded" in r.stdout
+    assert "warning: 5 poses cannot determine every combination" in r.stderr
+    # Translations only: the orientation-related combinations stay undetermined.
+    r = run_plan("--nominal", nominal, "--count", "15", "--out", str(out), "--rotation", "0",
+                 *FAST)
+    assert r.returncode == 0, r.stderr
+    assert "determine only" in r.stderr and "of the 57 unknowns" in r.stderr
+    assert np.all(read_poses(str(out))[1][:, 3:] == 0.0)
