@@ -113,6 +113,9 @@ def parse_xml(path):
     except expat.ExpatError as exc:
         raise InputError(f"not well-formed XML: {expat.ErrorString(exc.code)} (column "
                          f"{exc.offset + 1})", file=path, line=exc.lineno) from None
+    except (LookupError, UnicodeError) as exc:  # an encoding Python does not know or cannot apply
+        raise InputError(f"cannot decode the XML: {exc}", file=path,
+                         line=parser.CurrentLineNumber) from None
     except RecursionError:
         raise InputError("XML nested too deeply", file=path) from None
     return _Tree(root[0], namespaces[root[0]], lines, parents)
