@@ -1,0 +1,68 @@
+"""``python3 -m ThreePlanesWorkbench demo``: the main job end to end, in a subprocess."""
+import os
+import re
+import shutil
+import subprocess
+import tempfile
+import unittest
+
+import FreeCAD
+import numpy as np
+
+import ThreePlanesWorkbench
+from ThreePlanesWorkbench.document import make
+from ThreePlanesWorkbench.engine.nominal import default_nominal
+from ThreePlanesWorkbench.report.plots import FIGURES
+
+
+class TestDemo(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.folder = tempfile.mkdtemp(prefix="tp-demo-")
+        cls.out = os.path.join(cls.folder, "demo-output")
+        cls.demo = subprocess.run(
+            ["/usr/bin/python3", "-m", "ThreePlanesWorkbench", "demo", "--out", cls.out,
+             "--poses", "12", "--verify", "8"],
+            cwd=ThreePlanesWorkbench.ROOT_DIR, capture_output=True, text=True, timeout=300)
+
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(cls.folder)
+
+    def test_runs_and_writes_the_document_and_the_report(self):
+        self.assertEqual(self.demo.returncode, 0, self.demo.stdout + self.demo.stderr)
+        self.assertNotIn("Traceback", self.demo.stderr)
+        names = set(os.listdir(self.out))
+        expected = {"calibration.FCStd", "report.html", "points.csv", "motors.csv",
+                    "nominal.json", "calibrated.json", "truth.json"}
+        self.assertLessEqual(expected | {f[0] for f in FIGURES}, names)
+        self.assertIn("Table I.", self.demo.stdout)
+        self.assertIn("Table II.", self.demo.stdout)
+
+    def test_document_holds_the_calibration_the_terminal_and_report_show(self):
+        doc = FreeCAD.openDocument(os.path.join(self.out, "calibration.FCStd"))
+        self.addCleanup(FreeCAD.closeDocument, doc.Name)
+        session, = make.find(doc, "ThreePlanes::Session")
+        result, = make.find(doc, "ThreePlanes::Result")
+        self.assertIn("CAD model", session.NominalSource)
+        np.testing.assert_allclose(make.session_nominal(session).to_vector(),
+                                   default_nominal().to_vector(), atol=1e-9)
+        self.assertEqual(len(make.children(session, "ThreePlanes::Measurement")), 13)
+        self.assertEqual(result.PoseErrorsKind, "verification")
+        self.assertEqual(result.Method, "full")
+        before, after = np.array(result.RmsBefore), np.array(result.RmsAfter)
+        # With 12 poses the identified model still cuts every RMS error at least threefold
+        # (the paper's Table II: 4-19 times); a calibration that did nothing would not.
+        self.assertTrue(np.all(after < before / 3), (before, after))
+        # Table II on the terminal and in the report: the Result's numbers.
+        page = open(os.path.join(self.out, "report.html"), encoding="utf-8").read()
+        for name, b, a in zip(("x", "y", "z", "phi", "theta", "psi"), before, after):
+            row = re.search(rf"^{name}\s+\S+\s+(\S+)\s+(\S+)$", self.demo.stdout, re.M)
+            self.assertEqual((row.group(1), row.group(2)), (f"{b:.4f}", f"{a:.4f}"))
+            self.assertIn(f"<td>{b:.4f}</td><td>{a:.4f}</td>", page)
+        self.assertEqual(len(make.find(doc, "ThreePlanes::Planes")), 1)
+        self.assertTrue(doc.getObjectsByLabel("EndEffector"))
+
+
+if __name__ == "__main__":
+    unittest.main()
