@@ -5,7 +5,8 @@ Protocol used (shared/docs/cmm-and-motion-notes.md):
 - every line is answered ``ok`` or ``error:N``; the controller may push
   ``ALARM:N``, ``[MSG:...]`` and, after a reset, its ``Grbl ...`` banner;
 - ``?`` (no newline) returns ``<State|MPos:x,y,z,a,b,c|FS:feed,speed>``;
-- ``!`` feed hold, ``~`` resume, Ctrl-X (0x18) soft reset;
+- ``!`` feed hold, ``~`` resume, Ctrl-X (0x18) soft reset; the stop after a
+  fault is ``!`` and, once the hold is complete, Ctrl-X (see :meth:`GrblController.stop`);
 - a move is one line ``G90 G1 X.. Y.. Z.. A.. B.. C.. F..`` (absolute, mm,
   feed in mm/min), then ``?`` is polled until ``Idle`` at the target.
 
@@ -19,7 +20,7 @@ import numpy as np
 
 from ThreePlanesWorkbench.motion.driver import (LINKS, Controller, ControllerAlarm,
                                                 ControllerErrorReply, ControllerStateError,
-                                                ControllerTimeout, GarbledReply)
+                                                ControllerTimeout, GarbledReply, MotionFault)
 
 #: grbl 1.1 error codes a six-axis move can meet.
 ERROR_TEXT = {
@@ -194,8 +195,46 @@ class GrblController(Controller):
         return self.status()[1]
 
     def stop(self):
+        """Feed hold (``!``); once the hold is complete, soft reset (Ctrl-X) to flush the
+        rest of the move from the planner, so that no ``~`` can ever resume it.
+
+        A reset while the axes still move would lose the position (ALARM:3), so
+        Ctrl-X goes out only after a status report says ``Hold:0`` (stopped); if
+        the controller does not answer, only the hold is sent.
+        """
         self.link.write(b"!", note="! (feed hold)")
+        if self._hold_complete():
+            self.link.write(b"\x18", note="^X (soft reset: flush the held move)")
+            self._skip_until_banner()
         return True
+
+    def _hold_complete(self):
+        deadline = time.monotonic() + self.reply_timeout
+        while time.monotonic() < deadline:
+            self.link.write(b"?", note="?")
+            try:
+                line = self.link.readline(max(0.0, deadline - time.monotonic()))
+                while not (line.startswith("<") and line.endswith(">")):
+                    line = self.link.readline(max(0.0, deadline - time.monotonic()))
+            except (ControllerTimeout, GarbledReply):
+                continue
+            except MotionFault:
+                return False
+            state = line[1:].split("|")[0]
+            if state == "Hold:0":
+                return True
+            if state in ("Idle", "Alarm"):
+                return False  # nothing queued to flush (Alarm already flushed it)
+            time.sleep(self.poll_interval)
+        return False
+
+    def _skip_until_banner(self):
+        deadline = time.monotonic() + self.reply_timeout
+        try:
+            while not self.link.readline(max(0.0, deadline - time.monotonic())).startswith("Grbl "):
+                pass
+        except MotionFault:
+            pass
 
     def reset(self):
         """Soft reset (Ctrl-X): aborts everything; the controller may then need homing."""

@@ -245,3 +245,19 @@ def test_dry_run_sends_nothing_and_prints_the_lines(capsys):
     out = capsys.readouterr().out
     assert "would send: G90 G1 X1.5000 Y-2.2500 Z3.0000 A-4.1250 B5.5000 C-6.0000 F300.0" in out
     assert np.allclose(dry.position(), TARGET)
+
+
+def test_grbl_stop_flushes_the_held_move_so_nothing_can_resume_it(rig_factory):
+    rig = rig_factory("url", "grbl", faults="garble@1", time_factor=0.2)
+    with pytest.raises(GarbledReply):
+        rig.controller.move_and_wait(TARGET, 600.0, timeout=5.0)
+    # feed hold, then (hold complete) soft reset: the rest of the move is gone
+    assert "\x18" in rig.sim.received
+    assert rig.sim.received.index("!") < rig.sim.received.index("\x18")
+    held = rig.sim.position()
+    rig.sim.receive(b"~")                    # a cycle start must not resume anything
+    time.sleep(0.05)
+    assert rig.sim.state == "Idle" and np.allclose(rig.sim.position(), held)
+    assert not np.allclose(held, TARGET)
+    # position kept (no ALARM:3), the link is usable at once
+    assert np.allclose(rig.controller.move_and_wait(TARGET, 6000.0, 5.0), TARGET, atol=6e-4)
