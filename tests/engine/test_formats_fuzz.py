@@ -11,6 +11,7 @@ import tempfile
 import warnings
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -127,47 +128,32 @@ def qif_trees(draw, depth=0):
     return f"<{tag}{attrs}>{inner}</{tag}>"
 
 
+READERS = {".csv": read_points_csv, ".dmo": read_dmis, ".qif": read_qif}
+GENERATED = {".csv": text_lines(CSV_WORDS, [",", ";", "\t", " ", "  "]),
+             ".dmo": text_lines(DMIS_WORDS, [",", ", ", "\n", " "]),
+             ".qif": qif_trees().map(lambda text: text.encode("utf-8"))}
+VALID = {".csv": "corner_spec.csv", ".dmo": "corner_pose_4.dmo", ".qif": "corner_pose_6.qif"}
+
+
 @FUZZ
 @given(st.binary(max_size=300))
 def test_random_bytes(data):
-    for reader, suffix in ((read_points_csv, ".csv"), (read_dmis, ".dmo"), (read_qif, ".qif")):
+    for suffix, reader in READERS.items():
         read_or_refuse(reader, data, suffix)
 
 
+@pytest.mark.parametrize("suffix", sorted(READERS))
 @FUZZ
-@given(text_lines(CSV_WORDS, [",", ";", "\t", " ", "  "]))
-def test_csv_word_streams(data):
-    read_or_refuse(read_points_csv, data, ".csv")
+@given(data=st.data())
+def test_streams_of_the_formats_own_words(suffix, data):
+    read_or_refuse(READERS[suffix], data.draw(GENERATED[suffix]), suffix)
 
 
+@pytest.mark.parametrize("suffix", sorted(READERS))
 @FUZZ
-@given(edited(fixture_bytes("corner_spec.csv")))
-def test_csv_edits_of_a_valid_file(data):
-    read_or_refuse(read_points_csv, data, ".csv")
-
-
-@FUZZ
-@given(text_lines(DMIS_WORDS, [",", ", ", "\n", " "]))
-def test_dmis_word_streams(data):
-    read_or_refuse(read_dmis, data, ".dmo")
-
-
-@FUZZ
-@given(edited(fixture_bytes("corner_pose_4.dmo")))
-def test_dmis_edits_of_a_valid_file(data):
-    read_or_refuse(read_dmis, data, ".dmo")
-
-
-@FUZZ
-@given(qif_trees())
-def test_qif_random_trees(text):
-    read_or_refuse(read_qif, text.encode("utf-8"), ".qif")
-
-
-@FUZZ
-@given(edited(fixture_bytes("corner_pose_6.qif")))
-def test_qif_edits_of_a_valid_file(data):
-    read_or_refuse(read_qif, data, ".qif")
+@given(data=st.data())
+def test_random_edits_of_a_valid_file(suffix, data):
+    read_or_refuse(READERS[suffix], data.draw(edited(fixture_bytes(VALID[suffix]))), suffix)
 
 
 @FUZZ

@@ -166,3 +166,21 @@ def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path):
     assert lines[0] == (f"error: {folder / 'corner_pose_4.dmo'}:12: PTMEAS y = '1.3S' is not "
                         "a number")
     assert not out.exists()
+
+
+def test_a_missing_plane_exits_2_naming_the_file(tmp_path):
+    folder = tmp_path / "two_planes"
+    folder.mkdir()
+    text = open(os.path.join(DATA, "corner_pose_4.dmo")).read()
+    cut = text.index("FA(F1)")
+    (folder / "corner_pose_4.dmo").write_text(text[:cut] + "ENDFIL\n")
+    path = folder / "corner_pose_4.dmo"
+    with pytest.raises(InputError, match=r"pose 4: plane gamma is missing \(found alpha, "
+                                         r"beta\)") as caught:
+        read_points(str(path), {"PLN_TOP": "alpha", "PLN_SIDE": "beta"}).require_planes()
+    assert caught.value.file == str(path)
+    out = tmp_path / "poses.csv"
+    result = run_cli("frames", "--points", str(path), "--planes",
+                     "alpha=PLN_TOP,beta=PLN_SIDE", "--out", str(out))
+    assert result.returncode == 2 and str(path) in result.stderr
+    assert "plane gamma is missing" in result.stderr and not out.exists()
