@@ -23,7 +23,6 @@ the command fails (exit status 3).
 """
 
 import importlib
-import json
 import os
 import sys
 import time
@@ -147,7 +146,7 @@ def _run(args):
     except identification.MethodUnavailableError as exc:
         raise MissingPiece(str(exc)) from None
     calibrate_seconds = time.time() - t0
-    _say(f"calibrated ({calibration.method}) in {calibrate_seconds:.1f} s")
+    _say(f"calibrated ({calibration.method}) in {calibrate_seconds:.2f} s")
 
     desired = twin.random_poses(args.verify)
     runs = {}
@@ -207,15 +206,18 @@ def _summary(args, twin, nominal, calibration, seconds):
         "nominal - truth (max)": f"joints {nj:.3f} mm, tracks {nu:.2f} mrad, lengths {nl:.3f} mm",
         "identified - truth (max)": f"joints {ij:.4f} mm, tracks {iu:.3f} mrad, "
                                     f"lengths {il:.4f} mm",
-        "identification time": f"{seconds:.1f} s",
+        "identification time": f"{seconds:.2f} s",
     }
     ident = calibration.identifiability
     for key in ("rank", "condition", "scaled_condition", "numerical_rank"):
-        if key in ident and not isinstance(ident[key], (dict, list)):
-            summary[f"identifiability: {key}"] = str(ident[key])
+        value = ident.get(key)
+        if isinstance(value, float):
+            summary[f"identifiability: {key}"] = f"{value:.4g}"
+        elif isinstance(value, (int, str)):
+            summary[f"identifiability: {key}"] = str(value)
     if calibration.outliers:
         summary["outliers rejected"] = str(len(calibration.outliers))
     fit = calibration.statistics.get("pose_fit", {}).get("rms")
     if fit:
         summary["calibration-pose fit RMS"] = ", ".join(f"{k} {v:.3f}" for k, v in fit.items())
-    return {k: (json.dumps(v) if isinstance(v, (dict, list)) else v) for k, v in summary.items()}
+    return summary

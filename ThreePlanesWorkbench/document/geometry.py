@@ -7,7 +7,6 @@ of the solid (SPEC.md section 1), checked against the solid itself.
 """
 
 import numpy as np
-import Part
 
 import FreeCAD
 from ThreePlanesWorkbench.engine import frames

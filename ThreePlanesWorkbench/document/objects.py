@@ -235,10 +235,11 @@ class MeasurementProxy(_Proxy):
             _add(obj, "App::PropertyVector", f"{name}FitNormal", "Fitted planes",
                  f"Outward unit normal of the fitted plane {name.lower()}", read_only=True)
             _add(obj, "App::PropertyFloat", f"{name}Flatness", "Fitted planes",
-                 f"Least-squares flatness of {name.lower()} (max - min residual, mm)",
+                 f"Least-squares flatness of {name.lower()} (max - min residual, mm; -1 "
+                 f"when unknown: a plane given as a fitted feature)",
                  read_only=True)
             _add(obj, "App::PropertyFloat", f"{name}Rms", "Fitted planes",
-                 f"RMS residual of {name.lower()} (mm)", read_only=True)
+                 f"RMS residual of {name.lower()} (mm; -1 when unknown)", read_only=True)
         _add(obj, "App::PropertyPlacement", "MeasuredFrame", "Frame",
              "Platform frame in the CMM frame, mTp (paper eqn 5)", read_only=True)
         _add(obj, "App::PropertyPlacement", "HomeFrame", "Frame",

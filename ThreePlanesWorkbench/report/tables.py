@@ -63,12 +63,12 @@ def table_one_cells(rows):
     with_truth = any(r[5] is not None for r in rows)
     out = [table_one_header(with_std, with_truth)]
     for link, name, nom, ident, sd, true in rows:
-        cells = [str(link), _symbol(name, link), f"{nom:.4f}", f"{ident:.4f}"]
+        cells = [str(link), _symbol(name, link), _fixed(nom, 4), _fixed(ident, 4)]
         if with_std:
-            cells.append("" if sd is None else f"{sd:.5f}")
+            cells.append("" if sd is None else _fixed(sd, 5))
         if with_truth:
-            cells += ["" if true is None else f"{true:.4f}",
-                      "" if true is None else f"{ident - true:+.5f}"]
+            cells += ["" if true is None else _fixed(true, 4),
+                      "" if true is None else _fixed(ident - true, 5, sign=True)]
         out.append(cells)
     return out
 
@@ -103,6 +103,14 @@ def format_text_table(cells, title=None):
     lines.append("  ".join("-" * w for w in widths))
     lines += [line(row) for row in cells[1:]]
     return "\n".join(lines)
+
+
+def _fixed(value, decimals, sign=False):
+    """Fixed-point text without a minus sign on a value that rounds to zero."""
+    text = f"{value:+.{decimals}f}" if sign else f"{value:.{decimals}f}"
+    if float(text) == 0.0:
+        text = f"{0.0:+.{decimals}f}" if sign else f"{0.0:.{decimals}f}"
+    return text
 
 
 def _symbol(name, link):

@@ -1,4 +1,4 @@
-"""The Result object: identified parameters, Table I / II spreadsheets, pose errors, transactions."""
+"""The Result object: identified parameters, Table I / II spreadsheets, pose errors, aborts."""
 import json
 import unittest
 

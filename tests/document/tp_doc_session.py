@@ -1,14 +1,13 @@
 """Sessions and measurements: import of a campaign, fitted planes and frames, refusals."""
 import unittest
 
-import FreeCAD
 import numpy as np
 
 from ThreePlanesWorkbench.document import make
 from ThreePlanesWorkbench.engine.rotations import invert_transform
 from ThreePlanesWorkbench.engine.twin import make_twin
 from ThreePlanesWorkbench.errors import InputError
-from ThreePlanesWorkbench.formats.points import Measurements
+from ThreePlanesWorkbench.formats.points import Measurements, PlanePoints
 from tp_docfixtures import new_document, placement_matrix, snapshot
 
 
@@ -45,6 +44,20 @@ class TestImport(unittest.TestCase):
             np.testing.assert_allclose(tuple(obj.BetaFitNormal), n_beta, atol=1e-12)
         self.assertEqual(len(objects[0].AlphaPoints), twin.points_per_plane)
         self.assertEqual(len(objects[0].GammaVectors), twin.points_per_plane)
+
+    def test_planes_given_as_cmm_fitted_features(self):
+        # DMIS/QIF output often holds only the fitted planes (point + normal), no points.
+        twin, h, measured = _campaign(noise_um=0.0, poses=3)
+        features = Measurements([PlanePoints(p.pose, p.label, np.zeros((0, 3)), source="dmis",
+                                             fitted=(p.xyz.mean(axis=0), p.ijk[0]))
+                                 for p in measured.planes])
+        doc, session = _session(self, "SessionFeatures", twin)
+        objects = make.import_measurements(session, features, (np.arange(len(h)), h))
+        for obj, bTp in zip(objects, twin.true_pose(h)):
+            self.assertEqual(list(obj.AlphaPoints), [])
+            self.assertEqual(len(obj.AlphaFeature), 6)
+            self.assertEqual(obj.AlphaFlatness, -1.0)  # unknown without points
+            np.testing.assert_allclose(placement_matrix(obj.RelativePose), bTp, atol=1e-9)
 
     def test_noisy_campaign_frames_within_the_noise(self):
         # 1 um noise, 4 random points per plane on patches 4-25 mm from the corner: a
