@@ -81,7 +81,63 @@ def read_points_csv(path, units=None, pose=None):
     Measurements
         Labels as written (mapping to alpha/beta/gamma is ``Measurements.mapped``).
     """
-    text = read_text(path)
+    content, declared, declared_line, layout = _directives(read_text(path), path)
+    delimiter = _delimiter(content)
+    decimal_comma = delimiter != ","
+    rows = [(n, _split(line, delimiter)) for n, line in content]
+    header_at = next((k for k, (_, f) in enumerate(rows) if len(f) > 1), None)
+    if header_at is None:
+        raise InputError("no line with coordinates (x y z)", file=path, line=rows[0][0])
+    header_line, header = rows[header_at]
+    if all(is_number(f, decimal_comma) for f in header):
+        if layout is None and len(header) not in (3, 6):
+            raise InputError(f"{len(header)} fields: a file without a header has 3 (x y z) "
+                             "or 6 (x y z i j k) per line", file=path, line=header_line)
+        expected = layout or len(header)
+        columns = dict(zip("xyzijk", range(expected)))
+        like = "the XYZ format line" if layout else f"line {header_line}"
+        header_line = None
+    else:
+        if layout is not None:
+            raise InputError("a header line after the XYZ... format line", file=path,
+                             line=header_line)
+        columns, header_scale = _columns(header, path, header_line)
+        if header_scale is not None:
+            if declared is not None and header_scale != declared:
+                raise InputError(f"the header's units contradict those of line "
+                                 f"{declared_line}", file=path, line=header_line)
+            declared = header_scale
+        expected, like = None, None
+        rows = rows[:header_at] + rows[header_at + 1:]
+    scale = resolve_units(declared, units, file=path, line=declared_line)
+    if "pose" in columns and pose is not None:
+        raise InputError("the file has a pose column: a pose cannot also be given for it",
+                         file=path, line=header_line)
+    file_pose = None if "pose" in columns else pose_from_name(path, pose)
+    groups = _groups(rows, columns, expected, like, file_pose, decimal_comma, path)
+    out = Measurements()
+    for (row_pose, _), (label, entries) in groups.items():
+        data = np.array([v for _, v in entries], dtype=float)
+        ijk = data[:, 3:6] if "i" in columns else None
+        if ijk is not None and not np.any(ijk):
+            warn(f"the probe vectors of {label or 'the points'} are all zero: ignored",
+                 file=path, line=entries[0][0])
+            ijk = None
+        if label is None:
+            label = label_from_name(path, pose_in_name=pose is None)
+        plane = PlanePoints(pose=row_pose, label=label, xyz=data[:, :3] * scale, ijk=ijk,
+                            lines=[n for n, _ in entries], source=path)
+        out.add(check_plane(plane))
+    return out
+
+
+def _directives(text, path):
+    """``(content lines, declared scale, its line, layout)``: units and format lines read.
+
+    ``content`` is ``[(line number, text)]`` of the lines that are neither blank,
+    comments, units declarations nor the ``XYZ[IJK] [unit]`` first line;
+    ``layout`` is 3 or 6 when that line gives the columns, else None.
+    """
     declared, declared_line, layout = None, None, None
     content = []
     for number, raw in enumerate(split_lines(text), start=1):
@@ -107,47 +163,23 @@ def read_points_csv(path, units=None, pose=None):
             declared, declared_line = scale, number
     if not content:
         raise InputError("no points in the file", file=path)
-    delimiter = _delimiter(content)
-    rows = [(n, _split(line, delimiter)) for n, line in content]
-    decimal_comma = delimiter != ","
-    header_at = next((k for k, (_, f) in enumerate(rows) if len(f) > 1), None)
-    if header_at is None:
-        raise InputError("no line with coordinates (x y z)", file=path, line=rows[0][0])
-    header_line, header = rows[header_at]
-    if all(is_number(f, decimal_comma) for f in header):
-        if layout is None and len(header) not in (3, 6):
-            raise InputError(f"{len(header)} fields: a file without a header has 3 (x y z) "
-                             "or 6 (x y z i j k) per line", file=path, line=header_line)
-        expected = layout or len(header)
-        columns = dict(zip("xyzijk", range(expected)))
-        first_data, header_line = header_line, None
-    else:
-        if layout is not None:
-            raise InputError("a header line after the XYZ... format line", file=path,
-                             line=header_line)
-        columns, header_scale = _columns(header, path, header_line)
-        if header_scale is not None:
-            declared = header_scale if declared is None else declared
-            if header_scale != declared:
-                raise InputError(f"the header's units contradict those of line "
-                                 f"{declared_line}", file=path, line=header_line)
-        expected = None
-        rows = rows[:header_at] + rows[header_at + 1:]
-    scale = resolve_units(declared, units, file=path, line=declared_line)
-    if "pose" in columns and pose is not None:
-        raise InputError("the file has a pose column: a pose cannot also be given for it",
-                         file=path, line=header_line)
-    file_pose = None if "pose" in columns else pose_from_name(path, pose)
-    has_ijk = "i" in columns
+    return content, declared, declared_line, layout
+
+
+def _groups(rows, columns, expected, like, file_pose, decimal_comma, path):
+    """``{(pose, label lower): (label, [(line, values)])}`` of the data rows.
+
+    Without a plane column, a row of one word starts the points of that feature
+    label; the label is None for files without such rows (the file is one plane).
+    """
     width = max(columns.values()) + 1
     groups, section = {}, None
     for number, fields in rows:
         if "plane" not in columns and len(fields) == 1 and not is_number(fields[0],
                                                                           decimal_comma):
-            section = fields[0].strip().strip("[]:").strip() or fields[0]
+            section = fields[0].strip("[]: ") or fields[0]
             continue
         if expected is not None and len(fields) != expected:
-            like = "the XYZ format line" if layout else f"line {first_data}"
             raise InputError(f"{len(fields)} fields: a file without a header has 3 (x y z) "
                              f"or 6 (x y z i j k) on every line, {expected} like {like}",
                              file=path, line=number)
@@ -155,41 +187,23 @@ def read_points_csv(path, units=None, pose=None):
             raise InputError(f"{len(fields)} fields, the header needs {width}", file=path,
                              line=number)
         values = [parse_number(fields[columns[c]], c, path, number, decimal_comma=decimal_comma)
-                  for c in ("x", "y", "z", "i", "j", "k") if c in columns]
+                  for c in "xyzijk" if c in columns]
         row_pose = _pose(fields[columns["pose"]], path, number) if "pose" in columns \
             else file_pose
+        label = section
         if "plane" in columns:
             label = fields[columns["plane"]].strip()
             if not label:
                 raise InputError("empty plane label", file=path, line=number)
-        elif section is not None:
-            label = section
-        else:
-            label = None
         groups.setdefault((row_pose, (label or "").lower()), (label, []))[1].append(
             (number, values))
     if not groups:
-        raise InputError("no points in the file", file=path, line=header_line)
-    if any(label is None for label, _ in groups.values()):
-        if any(label is not None for label, _ in groups.values()):
-            first = min(n for label, entries in groups.values() if label is None
-                        for n, _ in entries)
-            raise InputError("points before the first feature label line", file=path,
-                             line=first)
-    out = Measurements()
-    for (row_pose, _), (label, entries) in groups.items():
-        data = np.array([v for _, v in entries], dtype=float)
-        ijk = data[:, 3:6] if has_ijk else None
-        if ijk is not None and not np.any(ijk):
-            warn(f"the probe vectors of {label or 'the points'} are all zero: ignored",
-                 file=path, line=entries[0][0])
-            ijk = None
-        if label is None:
-            label = label_from_name(path, pose_in_name=pose is None)
-        plane = PlanePoints(pose=row_pose, label=label, xyz=data[:, :3] * scale, ijk=ijk,
-                            lines=[n for n, _ in entries], source=path)
-        out.add(check_plane(plane))
-    return out
+        raise InputError("no points in the file", file=path)
+    if section is not None and any(label is None for label, _ in groups.values()):
+        first = min(n for label, entries in groups.values() if label is None
+                    for n, _ in entries)
+        raise InputError("points before the first feature label line", file=path, line=first)
+    return groups
 
 
 def _delimiter(content):
