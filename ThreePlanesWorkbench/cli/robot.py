@@ -18,7 +18,7 @@ Every command sent and every reply is logged with a UTC timestamp
 Exit status: 0 done; 2 refused before anything was sent (bad input: a pose
 out of reach or outside the strokes, a bad file); 1 the controller or the
 link failed (the robot was stopped, feed hold sent when the link was alive)
-or the session paused.
+or the session paused; 130 interrupted by Ctrl-C (a stop is sent first).
 """
 
 import os
@@ -452,7 +452,12 @@ def _simulator(args):
 def run(args):
     actions = {"ports": _ports, "move": _move, "home": _home, "session": _session,
                "simulator": _simulator}
-    return actions[args.action](args)
+    try:
+        return actions[args.action](args)
+    except KeyboardInterrupt:
+        print("error: interrupted; a stop was sent to the controller if it was moving",
+              file=sys.stderr)
+        return 130
 
 
 __all__ = ["add_arguments", "run"]

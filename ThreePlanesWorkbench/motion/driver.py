@@ -334,6 +334,10 @@ class Controller:
         except MotionFault as fault:
             fault.stop_sent = self.safe_stop(str(fault.message))
             raise
+        except KeyboardInterrupt:
+            # Ctrl-C (or a GUI thread interrupt) while the axes may move: stop them first.
+            self.safe_stop("interrupted by the user")
+            raise
 
     def safe_stop(self, reason):
         """Try to stop; never raise. Return True when a stop went out on a live link."""

@@ -349,6 +349,14 @@ class MeasurementSession:
         except (MotionFault, MoveRefused) as fault:
             self._position = None
             self._fault(planned, fault)
+        except KeyboardInterrupt:
+            # the controller has been stopped by move_and_wait; keep the journal's story
+            self._position = None
+            self.state = "paused"
+            self.journal.append({"record": "fault", "pose": planned.number,
+                                 "kind": "interrupted", "message": "interrupted by the user",
+                                 "stop_sent": True, "time": _now()})
+            raise
         self._position = np.asarray(h_read, dtype=float)
         self.state = "measuring"
         return self._position.copy()

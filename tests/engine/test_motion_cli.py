@@ -177,3 +177,23 @@ def test_simulator_command_serves_a_pty_any_program_can_open(tmp_path):
         proc.send_signal(signal.SIGTERM)       # the process this test started
         proc.communicate(timeout=10)
     assert proc.returncode == 0
+
+
+def test_ctrl_c_during_a_move_stops_the_robot(files):
+    tmp, _ = files
+    sim = ControllerSimulator("grbl", time_factor=1.0)     # real time: the move takes ~4 s
+    with PtyServer(sim) as server:
+        proc = subprocess.Popen([sys.executable, "-m", "ThreePlanesWorkbench", "robot", "move",
+                                 "--port", server.path, "--params", "nominal.json", "--pose",
+                                 "0,0,20,0,0,0", "--feed", "300", *FAST], cwd=tmp, env=ENV,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        deadline = time.monotonic() + 30
+        while not sim.is_moving() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert sim.is_moving()
+        proc.send_signal(signal.SIGINT)       # the process this test started
+        _, err = proc.communicate(timeout=30)
+        assert proc.returncode == 130, err
+        assert "interrupted" in err
+        assert "!" in sim.received and not sim.is_moving()
+        assert 0 < sim.position()[0] < 20
