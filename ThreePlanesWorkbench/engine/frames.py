@@ -57,13 +57,31 @@ def frame_geometry(n_a, n_b, n_g):
     with np.errstate(invalid="ignore", divide="ignore"):
         sin_out = np.abs(np.einsum("...i,...i->...", ab, n_g)) / ab_norm
     out_of_plane = np.degrees(np.arcsin(np.clip(np.nan_to_num(sin_out), 0.0, 1.0)))
-    N = np.stack([n_a, n_b, n_g], axis=-2)
-    s = np.linalg.svd(N, compute_uv=False)
-    with np.errstate(divide="ignore"):
-        condition = s[..., 0] / s[..., 2]
+    condition = _condition_of_unit_rows(n_a, n_b, n_g)
     return {"angle_ab": plane_angle(n_a, n_b), "angle_ag": plane_angle(n_a, n_g),
             "angle_bg": plane_angle(n_b, n_g), "out_of_plane": out_of_plane,
             "condition": condition}
+
+
+def _condition_of_unit_rows(n_a, n_b, n_g):
+    """2-norm condition number of the matrix with unit rows n_a, n_b, n_g, in closed form.
+
+    Its Gram matrix G = N N^T has a unit diagonal; the largest eigenvalue comes
+    from the trigonometric formula (Smith 1961), the smallest from
+    det G = det(N)^2 and the trace without cancellation.
+    """
+    ab = np.einsum("...i,...i->...", n_a, n_b)
+    ag = np.einsum("...i,...i->...", n_a, n_g)
+    bg = np.einsum("...i,...i->...", n_b, n_g)
+    det_n = np.einsum("...i,...i->...", n_a, np.cross(n_b, n_g))
+    p = np.sqrt((ab ** 2 + ag ** 2 + bg ** 2) / 3.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        r = np.clip(np.where(p > 0, ab * ag * bg / np.where(p > 0, p, 1.0) ** 3, 0.0), -1, 1)
+        largest = 1.0 + 2.0 * p * np.cos(np.arccos(r) / 3.0)
+        rest = 3.0 - largest                              # sum of the two others
+        product = det_n ** 2 / largest                    # product of the two others
+        smallest = 2.0 * product / (rest + np.sqrt(np.maximum(rest ** 2 - 4.0 * product, 0)))
+        return np.sqrt(largest / smallest)
 
 
 def check_frame_geometry(n_a, n_b, n_g, warn_condition=True, where=None):

@@ -233,8 +233,9 @@ def fit_planes(xyz, ijk=None, probe_radius=0.0, compensated=True, inside=None, s
 
     centroid = flat.mean(axis=1)
     centred = flat - centroid[:, None, :]
-    # SVD of the centred points (not eigh of the scatter matrix): no squaring of
-    # the condition, so the normal stays accurate for very flat, long point sets.
+    # SVD of the points themselves (not an eigen-decomposition of their scatter
+    # matrix, which squares the condition): the normal stays exact to round-off
+    # for long, thin patches.
     _, s, vt = np.linalg.svd(centred, full_matrices=False)
     extent = s[:, 0] / np.sqrt(n)
     line_rms = s[:, 1] / np.sqrt(n)
@@ -280,7 +281,7 @@ def fit_planes(xyz, ijk=None, probe_radius=0.0, compensated=True, inside=None, s
     if radius and not oriented:
         raise InputError("uncompensated probe points need probe vectors i,j,k (or the other "
                          "planes) to know on which side the probe ball was")
-    residuals = np.einsum("knj,kj->kn", centred, normal)
+    residuals = np.einsum("kni,ki->kn", centred, normal)
     point = centroid - radius * normal
     flatness = residuals.max(axis=1) - residuals.min(axis=1)
     rms = np.sqrt(np.mean(residuals ** 2, axis=1))
@@ -298,8 +299,9 @@ def fit_planes(xyz, ijk=None, probe_radius=0.0, compensated=True, inside=None, s
     lam = s ** 2
     with np.errstate(divide="ignore"):
         weight = lam[:, :2] / (lam[:, :2] - lam[:, 2:3]) ** 2
-    e = vt[:, :2, :]
-    unit_cov = np.einsum("kc,kci,kcj->kij", weight, e, e)
+    e1, e2 = vt[:, 0], vt[:, 1]
+    unit_cov = (weight[:, 0, None, None] * e1[:, :, None] * e1[:, None, :]
+                + weight[:, 1, None, None] * e2[:, :, None] * e2[:, None, :])
     normal_cov = noise[:, None, None] ** 2 * unit_cov
     offset_std = noise / np.sqrt(n)
 
@@ -322,14 +324,16 @@ def _check_points(flat):
         k, p = np.argwhere(~finite)[0]
         raise PointSetError("point coordinates are not finite (NaN or inf)", int(k), int(p))
     if n <= 64:
-        # Pairwise distances, in chunks of planes to bound the memory.
-        step = max(1, 2_000_000 // (n * n))
+        # Squared distances of every pair, in chunks of planes to bound the memory.
+        first, second = np.triu_indices(n, 1)
+        step = max(1, 2_000_000 // len(first))
         for start in range(0, len(flat), step):
             block = flat[start:start + step]
-            d = np.linalg.norm(block[:, :, None, :] - block[:, None, :, :], axis=-1)
-            same = np.triu(d < DUPLICATE_TOLERANCE, k=1)
+            diff = block[:, first] - block[:, second]
+            same = np.einsum("kpi,kpi->kp", diff, diff) < DUPLICATE_TOLERANCE ** 2
             if same.any():
-                k, a, b = np.argwhere(same)[0]
+                k, pair = np.argwhere(same)[0]
+                a, b = first[pair], second[pair]
                 raise PointSetError(f"point {b + 1} repeats point {a + 1} (given twice)",
                                     start + int(k), int(b))
     else:
