@@ -47,7 +47,7 @@ class PlanePoints:
     feature : str or None
         The CMM's own feature label, kept when ``label`` is mapped to a plane name.
     nominal : tuple (point, normal) or None
-        The nominal plane of the CMM program (DMIS ``F(..)=FEAT/PLANE``), for
+        The nominal plane (DMIS ``F(..)=FEAT/PLANE``, QIF FeatureNominal), for
         display and comparison; never used as a measurement.
 
     Readers guarantee (``formats.plane_checks.check_plane``): ``xyz`` holds

@@ -10,7 +10,8 @@ One file is one pose (SPEC.md section 2). What is read:
   (``Points`` x y z triples, optional ``Normals``, ``Compensated``,
   ``ProbeRadius``);
 - the feature's name: ``FeatureItemId`` -> ``FeatureItem/FeatureName``, else its
-  ``FeatureNominal``'s ``Name``, else ``id<measurement id>``;
+  ``FeatureNominal``'s ``Name``, else ``id<measurement id>``; the nominal's
+  Location/Normal become ``PlanePoints.nominal``;
 - ``FileUnits/PrimaryUnits/LinearUnit`` (``UnitConversion/Factor`` to metres,
   or the unit name; mm when absent).
 
@@ -224,17 +225,33 @@ def _file_units(tree, path, units):
     return scale
 
 
-def _feature_name(meas, by_id):
+def _item_and_nominal(meas, by_id):
+    """The FeatureItem and FeatureNominal elements of a measurement (or None)."""
     item = by_id.get((meas.findtext("FeatureItemId") or "").strip())
+    if item is None:
+        return None, None
+    return item, by_id.get((item.findtext("FeatureNominalId") or "").strip())
+
+
+def _feature_name(meas, by_id):
+    item, nominal = _item_and_nominal(meas, by_id)
     if item is not None:
         name = (item.findtext("FeatureName") or "").strip()
         if name:
             return name
-        nominal = by_id.get((item.findtext("FeatureNominalId") or "").strip())
         for source in (nominal, item):
             if source is not None and (source.findtext("Name") or "").strip():
                 return source.findtext("Name").strip()
     return f"id{meas.attrib.get('id', '?').strip()}"
+
+
+def _nominal_plane(tree, meas, by_id, scale, path):
+    """``(point, normal)`` of the plane's FeatureNominal, or None."""
+    _, nominal = _item_and_nominal(meas, by_id)
+    if nominal is None or nominal.find("Location") is None or nominal.find("Normal") is None:
+        return None
+    return (_vector(tree, nominal.find("Location"), "Location", path, scale),
+            _vector(tree, nominal.find("Normal"), "Normal", path))
 
 
 def _vector(tree, element, what, path, scale=1.0):
@@ -278,6 +295,7 @@ def _plane(tree, meas, name, by_id, scale, path):
                         xyz=np.concatenate(xyz) if xyz else np.zeros((0, 3)),
                         ijk=np.concatenate(ijk) if with_ijk else None,
                         lines=lines, source=path, fitted=fitted,
+                        nominal=_nominal_plane(tree, meas, by_id, scale, path),
                         compensated=compensated, probe_radius=radius)
     return plane, meas, fitted_line
 

@@ -64,6 +64,8 @@ def test_corner_file_names_ranges_sets_and_uncompensated_centres():
     np.testing.assert_array_equal(front.ijk, [[0, 1, 0]] * 4)
     np.testing.assert_array_equal(top.fitted[0], [89.8, 40.7, 30.0])
     np.testing.assert_array_equal(top.fitted[1], [0, 0, 1])
+    np.testing.assert_array_equal(top.nominal[0], [90, 40, 30])  # PlaneFeatureNominal 10
+    np.testing.assert_array_equal(side.nominal[1], [1, 0, 0])
     assert top.lines == [39] * 5 and front.lines == [47] * 4  # the Points element's line
     assert [(o.label, o.kind) for o in m.others] == [("HOLE1", "a Circle feature")]
 
