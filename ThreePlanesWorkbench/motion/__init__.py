@@ -1,5 +1,15 @@
 """Motion: controller drivers, a controller simulator, measurement sessions (pyserial, no FreeCAD).
 
+- :mod:`.driver`: the dialect-neutral :class:`~.driver.Controller`, its faults,
+  the serial link with deadlines, the timestamped traffic log, dry runs;
+- :mod:`.grbl`, :mod:`.gcs`: grbl-1.1-style G-code and PI GCS;
+- :mod:`.simulator`: a controller simulator on a pseudo-terminal or at
+  ``tpsim://`` URLs, with injected faults;
+- :mod:`.safety`: stroke, reachability and path checks before anything is sent;
+- :mod:`.session`: the journaled measurement session (step API for the GUI);
+- :mod:`.cmm`, :mod:`.ipp`: where probe points come from (watched folder,
+  imported or typed points, the digital twin, a live CMM over I++ DME).
+
 Importing this package registers the ``tpsim://`` pyserial URL scheme (the
 controller simulator) through ``serial.protocol_handler_packages``.
 """

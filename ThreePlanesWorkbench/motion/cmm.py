@@ -11,7 +11,8 @@ Bad or missing points raise :class:`InputError`, which pauses the session
   new file whose size has settled is taken.
 - :class:`ImportedPoints`: a points file measured beforehand (all poses),
   the rows of each pose selected by number.
-- :class:`PromptSource`: asks the operator (stdin) for the file of each pose.
+- :class:`PromptSource`: asks the operator (stdin) for the file of each pose,
+  or for the points typed in.
 - :class:`TwinSource`: the digital twin measures its true pose at the read-back
   displacements (tests, rehearsals, the demo).
 - :class:`IppSource`: a live CMM driven over I++ DME (:mod:`.ipp`). The points
@@ -111,8 +112,10 @@ class ImportedPoints:
 
 
 class PromptSource:
-    """Ask the operator for the points file of each pose (``skip`` is not offered: a pose
-    without points would not be a measurement; ``pause`` pauses the session)."""
+    """Ask the operator for each pose's points: the path of a file the CMM wrote, or
+    ``type`` to type the points, one ``plane x y z [i j k]`` a line (mm, {m}; commas
+    or blanks), ending with an empty line. ``pause`` pauses the session. A bad
+    answer is reported and asked again."""
 
     def __init__(self, plane_map=None, ask=input, out=None):
         self.plane_map = plane_map
@@ -120,28 +123,70 @@ class PromptSource:
         self.out = out or sys.stderr
 
     def describe(self):
-        return "files typed at the prompt"
+        return "points typed or named at the prompt"
+
+    def _answer(self, text):
+        try:
+            return self.ask(text).strip()
+        except EOFError:
+            return "pause"
 
     def acquire(self, planned, h_read):
         print(f"pose {planned.number} reached (h = {np.round(h_read, 4).tolist()} mm): "
               f"measure the three planes", file=self.out)
         while True:
-            try:
-                answer = self.ask(f"points file of pose {planned.number} (or 'pause'): ").strip()
-            except EOFError:
-                answer = "pause"
+            answer = self._answer(f"points file of pose {planned.number}, 'type' or 'pause': ")
             if answer.lower() == "pause":
                 raise InputError(f"pose {planned.number}: paused by the operator")
             if not answer:
                 continue
-            measurements = read_points(answer, self.plane_map)
-            if planned.number in measurements.poses():
-                measurements = Measurements([p for p in measurements.planes
-                                             if p.pose == planned.number])
-            elif len(measurements.poses()) != 1:
-                raise InputError(f"pose {planned.number} is not in the file (poses "
-                                 f"{measurements.poses()})", file=answer)
-            return _renumber(measurements, planned.number)
+            try:
+                if answer.lower() == "type":
+                    measurements = self._typed(planned.number)
+                else:
+                    measurements = self._from_file(answer, planned.number)
+                measurements.mapped(self.plane_map).require_planes()
+                return _renumber(measurements.mapped(self.plane_map), planned.number)
+            except InputError as exc:
+                print(f"error: {exc}", file=self.out)
+
+    def _from_file(self, path, pose):
+        measurements = read_points(path)
+        if pose in measurements.poses():
+            return Measurements([p for p in measurements.planes if p.pose == pose])
+        if len(measurements.poses()) != 1:
+            raise InputError(f"pose {pose} is not in the file (poses {measurements.poses()})",
+                             file=path)
+        return measurements
+
+    def _typed(self, pose):
+        rows = {}
+        line_number = 0
+        while True:
+            text = self._answer("  plane x y z [i j k] (empty line: done): ")
+            line_number += 1
+            if not text or text.lower() == "pause":
+                break
+            fields = text.replace(",", " ").split()
+            try:
+                values = [float(v) for v in fields[1:]]
+            except ValueError:
+                values = []
+            if len(values) not in (3, 6) or not np.all(np.isfinite(values)):
+                print(f"error: {text!r} is not 'plane x y z' or 'plane x y z i j k'",
+                      file=self.out)
+                continue
+            rows.setdefault(fields[0], []).append((line_number, values))
+        out = Measurements()
+        for label, entries in rows.items():
+            data = [v for _, v in entries]
+            with_ijk = all(len(v) == 6 for v in data)
+            out.add(PlanePoints(pose, label, [v[:3] for v in data],
+                                [v[3:] for v in data] if with_ijk else None,
+                                lines=[n for n, _ in entries], source="typed"))
+        if not out.planes:
+            raise InputError(f"pose {pose}: no points typed")
+        return out
 
 
 class IppSource:

@@ -234,11 +234,28 @@ def test_imported_and_prompted_points(tmp_path, twin):
     assert imported.acquire(PlannedPose(1, 1, np.zeros(6), np.zeros(6)), None).poses() == [1]
     with pytest.raises(InputError, match="pose 5: the imported points have no rows"):
         imported.acquire(PlannedPose(5, 5, np.zeros(6), np.zeros(6)), None)
-    answers = iter(["", path])
-    prompt = PromptSource(ask=lambda _: next(answers), out=open(os.devnull, "w"))
+    # a typo is reported and asked again, then the file is taken
+    answers = iter(["", "/no/such/file.csv", path])
+    messages = []
+
+    class Out:
+        def write(self, text):
+            messages.append(text)
+    prompt = PromptSource(ask=lambda _: next(answers), out=Out())
     got = prompt.acquire(PlannedPose(1, 1, np.zeros(6), np.zeros(6)), np.zeros(6))
     assert got.poses() == [1] and len(got.planes) == 3
-    paused = PromptSource(ask=lambda _: "pause", out=open(os.devnull, "w"))
+    assert any("no such file or folder" in m for m in messages)
+    # points typed in: one plane a line, then an empty line
+    m = twin.measure(np.zeros((1, 6)))
+    typed = ["type"] + [f"{p.label} " + " ".join(map(str, x)) for p in m.planes for x in p.xyz]
+    typed.insert(3, "alpha 1 2")                 # a bad line is refused, not fatal
+    answers = iter(typed + [""])
+    got = PromptSource(ask=lambda _: next(answers), out=Out()).acquire(
+        PlannedPose(4, 4, np.zeros(6), np.zeros(6)), np.zeros(6))
+    assert got.poses() == [4]
+    assert np.allclose(got.by_pose()[4]["gamma"].xyz, m.by_pose()[0]["gamma"].xyz)
+    assert any("is not 'plane x y z'" in m for m in messages)
+    paused = PromptSource(ask=lambda _: "pause", out=Out())
     with pytest.raises(InputError, match="paused by the operator"):
         paused.acquire(PlannedPose(1, 1, np.zeros(6), np.zeros(6)), np.zeros(6))
 
