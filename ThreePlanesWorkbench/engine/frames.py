@@ -162,6 +162,8 @@ def platform_frame(point_a, n_a, point_b, n_b, point_g, n_g, check=True):
 def mean_transform(T):
     """Mean of rigid transforms (K, 4, 4): rotation mean (as rotations) and mean translation."""
     T = np.asarray(T, dtype=float)
+    if len(T) == 1:
+        return T[0].copy()          # no quaternion round trip for a single frame
     R = Rotation.from_matrix(T[:, :3, :3]).mean().as_matrix()
     return make_transform(R, T[:, :3, 3].mean(axis=0))
 
@@ -189,7 +191,10 @@ def relative_poses(mTp, is_home):
     if not is_home.any():
         raise InputError("no home measurement (a pose at zero motor displacements, e.g. pose 0)")
     home = mean_transform(mTp[is_home])
-    return invert_transform(home) @ mTp
+    out = invert_transform(home) @ mTp
+    if is_home.sum() == 1:
+        out[is_home] = np.eye(4)    # exactly, not R^T R to round-off
+    return out
 
 
 def measured_planes(measurements, sigma=None):

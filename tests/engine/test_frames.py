@@ -223,3 +223,20 @@ def test_mean_transform_is_invariant_and_orthonormal():
     MG = frames.mean_transform(G @ T)                  # a common motion moves the mean with it
     np.testing.assert_allclose(MG, G @ M, atol=1e-12)
     np.testing.assert_allclose(invert_transform(M) @ M, np.eye(4), atol=1e-14)
+
+
+def test_condition_number_closed_form_matches_numpy():
+    rng = np.random.default_rng(18)
+    n = rng.normal(size=(2000, 3, 3))
+    n /= np.linalg.norm(n, axis=2, keepdims=True)
+    geo = frames.frame_geometry(n[:, 0], n[:, 1], n[:, 2])
+    # Closed form vs LAPACK's SVD: agree to ~1e-12 relative for the conditions of
+    # random triples (up to ~1e4 here).
+    np.testing.assert_allclose(geo["condition"], np.linalg.cond(n), rtol=1e-9)
+    assert frames.frame_geometry(*np.eye(3))["condition"] == pytest.approx(1.0, abs=1e-15)
+
+
+def test_single_home_is_exactly_the_identity():
+    T = pose_to_matrix(np.array([[10, 20, 30, 40, 50, 60], [1, 2, 3, 4, 5, 6.0]]))
+    out = frames.relative_poses(T, [True, False])
+    assert np.array_equal(out[0], np.eye(4))
