@@ -244,8 +244,12 @@ def measured_planes(measurements, sigma=None):
 
 
 def frames_from_fits(fits, measurements=None):
-    """``{pose: mTp}`` from ``{pose: {alpha|beta|gamma: PlaneFit}}``, checking each triple."""
-    frames = {}
+    """``{pose: mTp}`` from ``{pose: {alpha|beta|gamma: PlaneFit}}``, checking each triple.
+
+    Degenerate triples raise :class:`InputError`; ill-conditioned ones give
+    one warning for the whole campaign (the worst pose and how many).
+    """
+    frames, poor = {}, []
     for pose, planes in fits.items():
         missing = [name for name in PLANE_NAMES if name not in planes]
         if missing:
@@ -253,11 +257,20 @@ def frames_from_fits(fits, measurements=None):
                              f"{', '.join(sorted(planes))})", file=_sources(measurements, pose))
         a, b, g = (planes[name] for name in PLANE_NAMES)
         try:
-            check_frame_geometry(a.normal, b.normal, g.normal, where=lambda k: f"pose {pose}")
+            geo = check_frame_geometry(a.normal, b.normal, g.normal, warn_condition=False,
+                                       where=lambda k: f"pose {pose}")
         except DegenerateFrameError as exc:
             raise InputError(exc.message, file=_sources(measurements, pose)) from None
+        if geo["condition"] > CONDITION_WARNING:
+            poor.append((float(geo["condition"]), pose, geo))
         frames[pose] = platform_frame(a.point, a.normal, b.point, b.normal, g.point, g.normal,
                                       check=False)
+    if poor:
+        condition, pose, geo = max(poor, key=lambda item: item[0])
+        more = f" (and {len(poor) - 1} more poses)" if len(poor) > 1 else ""
+        warn(f"pose {pose}{more}: the plane geometry amplifies probe noise (condition number "
+             f"{condition:.1f} > {CONDITION_WARNING:g}; {_angles_text(geo, 0)})",
+             file=_sources(measurements, pose))
     return frames
 
 

@@ -240,3 +240,21 @@ def test_single_home_is_exactly_the_identity():
     T = pose_to_matrix(np.array([[10, 20, 30, 40, 50, 60], [1, 2, 3, 4, 5, 6.0]]))
     out = frames.relative_poses(T, [True, False])
     assert np.array_equal(out[0], np.eye(4))
+
+
+def test_ill_conditioned_campaign_warns_once_with_the_worst_pose():
+    # gamma only 4 deg out of the alpha-beta normal plane: condition number > 10.
+    e = np.radians(4.0)
+    ng = np.array([np.sin(e), np.cos(e) * np.cos(0.9), np.cos(e) * np.sin(0.9)])
+    rng = np.random.default_rng(19)
+    m = Measurements()
+    for pose in range(3):
+        for name, nrm in (("alpha", N_ALPHA), ("beta", N_BETA), ("gamma", ng)):
+            u, v = np.linalg.svd(nrm[None])[2][1:]
+            xyz = rng.uniform(-10, 10, (4, 1)) * u + rng.uniform(-10, 10, (4, 1)) * v
+            m.add(PlanePoints(pose, name, xyz, np.tile(nrm, (4, 1)), [1, 2, 3, 4], "c.csv"))
+    with pytest.warns(ThreePlanesWarning) as record:
+        frames.measured_frames(m)
+    assert len(record) == 1
+    assert "(and 2 more poses)" in str(record[0].message)
+    assert "condition number" in str(record[0].message)
