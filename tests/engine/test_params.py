@@ -66,3 +66,13 @@ def test_home_closure_warns_then_refuses(tmp_path):
     data["links"][4]["l"] += 30
     with pytest.raises(InputError, match="link 5: home does not close"):
         RobotParameters.read(write(tmp_path, data))
+
+
+def test_written_files_get_ordinary_permissions(tmp_path):
+    import os
+    import stat
+    path = tmp_path / "p.json"
+    closed_params().write(str(path))
+    umask = os.umask(0)
+    os.umask(umask)
+    assert stat.S_IMODE(os.stat(path).st_mode) == 0o666 & ~umask
