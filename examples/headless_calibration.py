@@ -45,6 +45,7 @@ def main():
     import FreeCAD
     from ThreePlanesWorkbench.document import cad_nominal, make
     from ThreePlanesWorkbench.document.objects import kind_of
+    from ThreePlanesWorkbench.document.save import save_document
     from ThreePlanesWorkbench.engine.identification import calibrate
     from ThreePlanesWorkbench.engine.params import RobotParameters
     from ThreePlanesWorkbench.errors import InputError
@@ -121,7 +122,7 @@ def main():
         page = write_report(out, data)
         calibration.write(os.path.join(out, "calibrated.json"))
         fcstd = os.path.join(out, "calibration.FCStd")
-        doc.saveAs(fcstd)
+        save_document(doc, fcstd)  # with the view data FreeCAD's GUI needs to show it
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -100,6 +100,7 @@ def _run(args):
     demo_model = _require("document.demo_model")
     cad_nominal = _require("document.cad_nominal")
     make = _require("document.make")
+    save = _require("document.save")
     report_html = _require("report.html")
     from ThreePlanesWorkbench.formats.csv_points import write_points_csv
     from ThreePlanesWorkbench.formats.tables import write_motors
@@ -174,7 +175,7 @@ def _run(args):
     twin.truth.write(os.path.join(out, "truth.json"))
     fcstd = os.path.join(out, "calibration.FCStd")
     result_label = result.Label
-    doc.saveAs(fcstd)
+    save.save_document(doc, fcstd)
     FreeCAD.closeDocument(doc.Name)
 
     _say("")
