@@ -49,9 +49,7 @@ def main():
     from ThreePlanesWorkbench.engine.identification import calibrate
     from ThreePlanesWorkbench.engine.params import RobotParameters
     from ThreePlanesWorkbench.errors import InputError
-    from ThreePlanesWorkbench.formats.load import read_points
     from ThreePlanesWorkbench.formats.points import parse_plane_map
-    from ThreePlanesWorkbench.formats.tables import read_motors
     from ThreePlanesWorkbench.report.html import ReportData, text_tables, write_report
 
     import warnings
@@ -80,8 +78,7 @@ def main():
         except ValueError:
             raise InputError(f"TP_PROBE_RADIUS={env['TP_PROBE_RADIUS']!r} is not a number") \
                 from None
-        measurements = read_points(env["TP_POINTS"].split(":"), parse_plane_map(plane_text))
-        motors = read_motors(env["TP_MOTORS"])
+        parse_plane_map(plane_text)  # a bad map is refused before anything is read
 
         if env.get("TP_CAD"):
             if not os.path.isfile(env["TP_CAD"]):
@@ -103,7 +100,7 @@ def main():
         session = make.make_session(doc, nominal, planes=planes, nominal_source=source,
                                     plane_map=plane_text, probe_radius=probe_radius,
                                     method=method)
-        make.import_measurements(session, measurements, motors, motors_source=env["TP_MOTORS"])
+        make.import_files(session, env["TP_POINTS"].split(":"), env["TP_MOTORS"])
         calibration = calibrate(nominal, make.session_measurements(session),
                                 make.session_motors(session), method=method,
                                 motors_source=env["TP_MOTORS"])

@@ -265,6 +265,20 @@ def import_measurements(session, measurements, motors, replace=True, motors_sour
     return sorted(old_objects + created, key=lambda o: o.Pose)
 
 
+def import_files(session, points, motors, replace=True):
+    """Read the CMM files and the motor displacements and import them (one transaction).
+
+    ``points`` is a path or a list of paths (CSV, DMIS, QIF files or folders),
+    read with the session's ``PlaneMap``; ``motors`` the motor displacements CSV.
+    """
+    from ThreePlanesWorkbench.formats.load import read_points
+    from ThreePlanesWorkbench.formats.tables import read_motors
+    require_kind(session, SessionProxy.Type)
+    measurements = read_points(points, parse_plane_map(session.PlaneMap))
+    return import_measurements(session, measurements, read_motors(motors), replace=replace,
+                               motors_source=motors)
+
+
 def _motor_dict(motors):
     from ThreePlanesWorkbench.engine.identification import motors_table
     return motors_table(motors)
@@ -432,6 +446,30 @@ def _sheet(doc, name, label, cells):
                 sheet.set(address, repr(float(value)) if isinstance(value, float)
                           else str(value))
     return sheet
+
+
+def result_report_data(result, title=None):
+    """A :class:`~ThreePlanesWorkbench.report.html.ReportData` of a Result object.
+
+    Everything comes from the Result's properties, so a saved document's
+    report can be written again (``report.html.write_report``).
+    """
+    from ThreePlanesWorkbench.report.html import ReportData
+    require_kind(result, ResultProxy.Type)
+    errors = json.loads(result.PoseErrorsJson)
+    identified = RobotParameters.from_dict(json.loads(result.ParametersJson), validate=False)
+    nominal = RobotParameters.from_dict(json.loads(result.NominalJson), validate=False)
+    kind = errors["kind"]
+    return ReportData(nominal=nominal, identified=identified,
+                      errors_before=np.array(errors["before"], dtype=float).reshape(-1, 6),
+                      errors_after=np.array(errors["after"], dtype=float).reshape(-1, 6),
+                      std=np.array(result.StandardDeviations, dtype=float),
+                      pose_numbers=np.array(errors["pose_numbers"]),
+                      title=title or f"ThreePlanes calibration: {result.Label}",
+                      method=result.Method,
+                      pose_label="verification pose" if kind == "verification"
+                      else "calibration pose",
+                      summary={"document": result.Document.Name, "pose errors": kind})
 
 
 # -- objects of a document -----------------------------------------------------------------------

@@ -117,6 +117,15 @@ class TestSaveReopen(unittest.TestCase):
                     self.assertAlmostEqual(again[name][prop], value, places=9, msg=prop)
                 elif prop in ("MeasuredFrame", "RelativePose", "NominalFrame"):
                     np.testing.assert_allclose(again[name][prop], value, atol=1e-9)
+        # The report can be written again from the reopened Result alone.
+        from ThreePlanesWorkbench.report.html import text_tables, write_report
+        result = make.find(doc, "ThreePlanes::Result")[0]
+        data = make.result_report_data(result)
+        page = write_report(os.path.join(self.folder, "again"), data)
+        text = open(page, encoding="utf-8").read()
+        for b, a in zip(result.RmsBefore, result.RmsAfter):
+            self.assertIn(f"<td>{b:.4f}</td><td>{a:.4f}</td>", text)
+        self.assertIn(f"{result.RmsAfter[0]:.4f}", text_tables(data))
         # The reopened objects take new commands.
         session = make.find(doc, "ThreePlanes::Session")[0]
         result = make.calibrate_session(session, label="Second")
@@ -162,7 +171,8 @@ class TestSaveReopen(unittest.TestCase):
         self.assertEqual(out["count"], 1)
         self.assertEqual(out["parameters"], expected)
         self.assertEqual(out["rms_after"], rms_after)
-        self.assertEqual(out["sheet"], rms_after[0])
+        # Sheet cells are saved as text with 15-16 significant digits.
+        self.assertAlmostEqual(out["sheet"], rms_after[0], delta=1e-14 * abs(rms_after[0]))
 
 
 if __name__ == "__main__":

@@ -116,6 +116,35 @@ class TestImport(unittest.TestCase):
                                      replace=False)
         self.assertIn("already has pose(s) 3, 4, 5", str(ctx.exception))
 
+    def test_files_are_read_with_the_sessions_plane_map(self):
+        import os
+        import shutil
+        import tempfile
+        twin, h, measured = _campaign(noise_um=1.0, poses=3)
+        folder = tempfile.mkdtemp(prefix="tp-import-")
+        self.addCleanup(shutil.rmtree, folder)
+        twin.write(folder, h)
+        points = os.path.join(folder, "points.csv")
+        with open(points) as f:  # CMM feature labels instead of the plane names
+            text = f.read().replace(",alpha,", ",PLN_A,").replace(",beta,", ",PLN_B,")
+        with open(points, "w") as f:
+            f.write(text.replace(",gamma,", ",PLN_C,"))
+        doc = new_document(self, "SessionFiles")
+        session = make.make_session(doc, twin.nominal,
+                                    plane_map="alpha=PLN_A,beta=PLN_B,gamma=PLN_C")
+        objects = make.import_files(session, points, os.path.join(folder, "motors.csv"))
+        self.assertEqual([o.Pose for o in objects], [0, 1, 2, 3])
+        self.assertEqual(objects[1].Source, points)
+        self.assertEqual(doc.UndoNames[0], "Import measurements")
+        for obj, bTp in zip(objects, twin.true_pose(h)):
+            self.assertLess(np.max(np.abs(placement_matrix(obj.RelativePose)[:3, 3]
+                                          - bTp[:3, 3])), 0.05)
+        session.PlaneMap = "alpha=PLN_A,beta=PLN_X,gamma=PLN_C"
+        with self.assertRaises(InputError) as ctx:
+            make.import_files(session, points, os.path.join(folder, "motors.csv"))
+        self.assertIn("PLN_X", str(ctx.exception))
+        self.assertEqual(len(session.Group), 4)
+
     def test_undo_removes_the_import(self):
         twin, h, measured = _campaign(noise_um=1.0, poses=3)
         doc, session = _session(self, "SessionUndo", twin)
