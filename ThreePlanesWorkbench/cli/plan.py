@@ -38,8 +38,8 @@ def add_arguments(parser):
                         metavar="DEG", help="each of phi, theta, psi within +-DEG "
                                             f"(default {planning.DEFAULT_ROTATION:g})")
     parser.add_argument("--stroke", metavar="LO,HI",
-                        help="motor limits in mm for every link, e.g. --stroke=-40,40 "
-                             "(overrides the nominal's 'stroke')")
+                        help="motor limits in mm for every link, e.g. --stroke=-40,40 or "
+                             "--stroke=-40:40 (overrides the nominal's 'stroke')")
     parser.add_argument("--max-condition", type=float, default=planning.DEFAULT_MAX_CONDITION,
                         metavar="C", help="singularity margin: largest condition number of the "
                                           "scaled inverse Jacobian allowed at a pose "
@@ -61,11 +61,13 @@ def add_arguments(parser):
 
 
 def _stroke(text):
-    parts = text.split(",")
+    # LO,HI as in the SPEC's lists; LO:HI as `robot session run --stroke` takes it.
+    parts = text.replace(":", ",").split(",")
     try:
         lo, hi = (float(p) for p in parts)
     except ValueError:
-        raise InputError(f"--stroke {text!r}: expected two numbers LO,HI in mm") from None
+        raise InputError(f"--stroke {text!r}: expected two numbers LO,HI (or LO:HI) in mm") \
+            from None
     if not (np.isfinite(lo) and np.isfinite(hi) and lo <= 0.0 <= hi and lo < hi):
         raise InputError(f"--stroke {text!r}: need LO <= 0 <= HI (mm), LO < HI")
     return np.tile([lo, hi], (6, 1))

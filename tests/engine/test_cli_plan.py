@@ -34,7 +34,7 @@ def test_plan_writes_home_first_within_every_limit(tmp_path):
     nominal = write_nominal(tmp_path / "nominal.json")
     out, motors = tmp_path / "poses.csv", tmp_path / "motors.csv"
     r = run_plan("--nominal", nominal, "--count", "12", "--out", str(out), "--translation", "6",
-                 "--rotation", "3", "--stroke=-7,7", "--motors-out", str(motors), *FAST)
+                 "--rotation", "3", "--stroke=-7:7", "--motors-out", str(motors), *FAST)
     assert r.returncode == 0, r.stderr
     numbers, poses = read_poses(str(out))
     assert numbers.tolist() == list(range(12))
