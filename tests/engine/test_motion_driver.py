@@ -23,7 +23,8 @@ from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
 
 # Motion is simulated 100x faster than real time; a 20 mm move at 600 mm/min takes 20 ms.
 TIME_FACTOR = 0.01
-FAST = {"reply_timeout": 0.3, "poll_interval": 0.005}
+# A reply takes microseconds; 1 s leaves room for a loaded machine.
+FAST = {"reply_timeout": 1.0, "poll_interval": 0.005}
 TARGET = np.array([1.5, -2.25, 3.0, -4.125, 5.5, -6.0])
 _names = itertools.count()
 
@@ -147,10 +148,11 @@ FAULTS = [
                          ids=[f[0] for f in FAULTS])
 def test_each_fault_stops_the_robot_with_a_clear_message(rig_factory, transport, dialect,
                                                          fault, error, text, stop_sent, moved):
-    # A silent controller is only noticed after the reply timeout (0.3 s): let that move
-    # last 1 s (real time) so that the stop catches it part-way.
-    rig = rig_factory(transport, dialect, faults=fault,
-                      time_factor=1.0 if fault.startswith("silence") else TIME_FACTOR)
+    # A silent controller is only noticed after the reply timeout (1 s): let that move
+    # last 3 s (real time) so that the stop catches it part-way; the garbled reply is
+    # noticed at once, 0.2 s leave a loaded machine the time to stop it part-way.
+    factor = {"silence": 3.0, "garble": 0.2}.get(fault.split("@")[0], TIME_FACTOR)
+    rig = rig_factory(transport, dialect, faults=fault, time_factor=factor)
     with pytest.raises(error) as info:
         rig.controller.move_and_wait(TARGET, 600.0, timeout=5.0)
     assert text in str(info.value).lower()

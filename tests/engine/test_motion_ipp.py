@@ -25,7 +25,8 @@ from ThreePlanesWorkbench.motion.session import (Journal, MeasurementSession, Se
 from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-FAST = {"reply_timeout": 0.5, "poll_interval": 0.005}
+# A reply takes microseconds; 1 s leaves room for a loaded machine.
+FAST = {"reply_timeout": 1.0, "poll_interval": 0.005}
 POSES = 6
 
 

@@ -29,7 +29,8 @@ from ThreePlanesWorkbench.motion.session import (Journal, MeasurementSession, Pl
 from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
 
 TIME_FACTOR = 0.01
-FAST = {"reply_timeout": 0.3, "poll_interval": 0.005}
+# A reply takes microseconds; 1 s leaves room for a loaded machine.
+FAST = {"reply_timeout": 1.0, "poll_interval": 0.005}
 POSES = 21
 
 
