@@ -35,9 +35,10 @@ SESSION_FILES = ("points.csv", "motors.csv", "poses.csv")
 
 def _motion_options(p, params=True):
     p.add_argument("--port", help="device path or pyserial URL (e.g. /dev/ttyUSB0, "
-                                  "socket://host:port, tpsim://name?dialect=grbl)")
-    p.add_argument("--dialect", choices=("grbl", "gcs"), default="grbl",
-                   help="controller language (default grbl)")
+                                  "socket://host:port, tpsim://name?dialect=grbl); "
+                                  "resume: the journal's by default")
+    p.add_argument("--dialect", choices=("grbl", "gcs"),
+                   help="controller language (default grbl; resume: the journal's)")
     p.add_argument("--baudrate", type=int, default=115200)
     p.add_argument("--axes", help="the controller's axis names in the order it reports "
                                   "positions: XYZABC (grbl default), XYZUVW, or 1,2,3,4,5,6 "
@@ -143,6 +144,7 @@ def _log(args, default, label=""):
 def _connect(args, log):
     """A connected controller, or a dry-run one; InputError for bad options."""
     from ThreePlanesWorkbench.motion import driver
+    args.dialect = args.dialect or "grbl"
     try:
         cls = driver.dialect_class(args.dialect)
         if args.dry_run:
@@ -330,6 +332,7 @@ def _session_run(args):
     limits = MotionLimits.for_params(params, args.stroke, args.max_feed, source=args.params)
     limits.feed(args.feed)
     numbers, vectors = read_poses(args.poses)
+    args.dialect = args.dialect or "grbl"
     header = plan_session(params, numbers, vectors, limits, port=args.port,
                           dialect=args.dialect, poses_file=os.path.abspath(args.poses))
     if args.dry_run:
@@ -372,6 +375,10 @@ def _session_dry_run(args, header):
 def _session_resume(args):
     from ThreePlanesWorkbench.motion.session import Journal
     journal = Journal.open(args.journal)
+    # the controller the session started with, unless told otherwise
+    options = journal.header.get("options", {})
+    args.port = args.port or options.get("port")
+    args.dialect = args.dialect or options.get("dialect") or "grbl"
     if args.dry_run:
         done = journal.recorded()
         left = [p for p in journal.header["plan"] if p["pose"] not in done]

@@ -132,7 +132,9 @@ def test_session_killed_mid_way_resumes_and_records_every_pose_once(files, twin)
         recorded_before = len(Journal.open(journal, repair=False).recorded())
         assert 7 <= recorded_before < 21
         second = robot("session", "resume", *common, "--export", "out", cwd=tmp)
-        third = robot("session", "resume", *common, cwd=tmp)   # nothing left to do
+        # nothing left to do; the port comes from the journal
+        third = robot("session", "resume", "--journal", journal, "--cmm", "twin:5", *FAST,
+                      cwd=tmp)
     assert second.returncode == 0, second.stderr
     assert f"recorded {21 - recorded_before} poses (21 of 21)" in second.stdout
     final = Journal.open(journal)
