@@ -388,6 +388,7 @@ def _session_resume(args):
     source = _source(args)
 
     def resumed():
+        journal.lock()  # before the first append: one running session per journal
         journal.append({"record": "resume", "time": _now()})
         return journal
     return _drive_session(args, resumed, source, args.journal)
@@ -420,6 +421,8 @@ def _drive_session(args, make_journal, source, journal_path):
                   f"recorded; fix the cause, then: robot session resume --journal "
                   f"{journal.path} ...", file=sys.stderr)
             return 1
+        finally:
+            session.close()
     finally:
         if controller is not None:
             controller.close()

@@ -30,7 +30,7 @@ Driving a session (the GUI's step API)
 ::
 
     journal = Journal.create(path, plan_session(params, numbers, poses, limits))
-    session = MeasurementSession(journal, controller, source, limits)
+    session = MeasurementSession(journal, controller, source)   # locks the journal
     while (planned := session.next_pose()) is not None:
         h_read = session.drive(planned)              # raises SessionPaused on a fault
         points = session.measure(planned, h_read)    # or points typed in the GUI
@@ -43,10 +43,12 @@ return after the current pose. On a fault the robot is stopped (feed hold /
 halt when the link is alive), the fault journaled, :attr:`state` becomes
 ``"paused"`` and :class:`SessionPaused` is raised. To go on: fix the cause,
 ``session.reconnect(new_controller)`` (or the same one), then ``run()`` again;
-the pose in flight is driven again from the start.
+the pose in flight is driven again from the start. ``session.close()``
+releases the journal's lock (one running session per journal).
 """
 
 import datetime
+import fcntl
 import json
 import os
 import threading
@@ -112,6 +114,26 @@ class Journal:
         self.path = path
         self.header = header
         self.records = records
+        self._lock_fd = None
+
+    def lock(self):
+        """Take the journal for one running session (an advisory ``flock``, released by
+        :meth:`unlock` or by the kernel when the process dies, even by SIGKILL)."""
+        if self._lock_fd is not None:
+            return
+        fd = os.open(self.path, os.O_RDONLY)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            raise InputError("the journal is in use by another running session",
+                             file=self.path) from None
+        self._lock_fd = fd
+
+    def unlock(self):
+        if self._lock_fd is not None:
+            os.close(self._lock_fd)
+            self._lock_fd = None
 
     # -- files ---------------------------------------------------------------------------
     @classmethod
@@ -147,6 +169,11 @@ class Journal:
                  "dropped", file=path, line=line)
             if repair:
                 with open(path, "r+b") as f:
+                    try:  # never cut a line a running session is writing
+                        fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+                    except BlockingIOError:
+                        raise InputError("the journal is in use by another running session",
+                                         file=path) from None
                     f.truncate(len(complete) + 1 if complete else 0)
                     f.flush()
                     os.fsync(f.fileno())
@@ -299,6 +326,7 @@ class MeasurementSession:
     """
 
     def __init__(self, journal, controller, source=None, feed=None, timeout=None):
+        journal.lock()
         self.journal = journal
         self.controller = controller
         self.source = source
@@ -386,6 +414,10 @@ class MeasurementSession:
                              "h_read": np.asarray(h_read, float).tolist(), "planes": planes,
                              "time": _now()})
         self.state = "ready"
+
+    def close(self):
+        """Release the journal for another session (the controller stays the caller's)."""
+        self.journal.unlock()
 
     def request_pause(self):
         """Ask :meth:`run` to return after the pose in progress (thread-safe); a request

@@ -169,6 +169,11 @@ def test_journal_torn_tail_is_dropped_and_duplicates_refused(tmp_path, twin, pla
     size = os.path.getsize(journal.path)
     with open(journal.path, "ab") as f:
         f.write(b'{"record": "pose", "pose": 2, "tar')     # a crash in mid-append
+    # while a session holds the journal, nobody cuts its last line
+    with pytest.warns(ThreePlanesWarning, match="incomplete"), \
+            pytest.raises(InputError, match="in use by another running session"):
+        Journal.open(journal.path)
+    session.close()
     with pytest.warns(ThreePlanesWarning, match="incomplete"):
         reopened = Journal.open(journal.path)
     assert sorted(reopened.recorded()) == [0, 1]
@@ -200,6 +205,8 @@ def test_step_api_with_points_given_by_the_caller(tmp_path, twin, plan):
         session.record(planned, h, incomplete)
     session.record(planned, h, twin.measure(h[None]))
     assert session.next_pose().number == 1
+    with pytest.raises(InputError, match="in use by another running session"):
+        MeasurementSession(Journal.open(journal.path), controller)
     session.request_pause()
     session.source = TwinSource(twin)
     assert session.run() == 1 and session.state == "paused"
