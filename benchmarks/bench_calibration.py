@@ -123,6 +123,34 @@ def accuracy(twins):
           f"{'MET' if max(abs(actual_pos / pred_pos - 1), abs(actual_ang / pred_ang - 1)) <= 0.25 else 'MISSED'})")
 
 
+def robustness(twins):
+    print(f"== Robustness: the same campaigns with 3 mis-touches of 30 um each ({twins} twins)")
+    found = missed = false = 0
+    drift = []
+    for seed in range(twins):
+        twin = make_twin(seed=seed, noise_um=1.0, points_per_plane=4)
+        h = twin.calibration_motors(20)
+        numbers = list(range(len(h)))
+        clean = full.fit_full(twin.nominal, twin.measure(h, rng=np.random.default_rng(seed)),
+                              numbers, h)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            dirty = full.fit_full(twin.nominal, twin.measure(h, outliers=3, outlier_um=30.0,
+                                                             rng=np.random.default_rng(seed)),
+                                  numbers, h)
+        injected = set(twin.injected_outliers)
+        flagged = {(o["pose"], o["plane"], o["index"]) for o in dirty.outliers}
+        found += len(injected & flagged)
+        missed += len(injected - flagged)
+        false += len(flagged - injected)
+        keep = np.arange(60) % 10 != 8
+        drift.append(np.max(np.abs(dirty.params.to_vector() - clean.params.to_vector())[keep]
+                            / clean.std[keep]))
+    print(f"mis-touches found {found} of {found + missed}, good points rejected {false}; "
+          f"largest parameter change against the clean data {max(drift):.2f} sigma "
+          f"(3 of 252 points gone: noise-level changes)")
+
+
 def best_time(fn, repeat):
     times = []
     for _ in range(repeat):
@@ -193,6 +221,7 @@ def main():
     args = parser.parse_args()
     t0 = time.perf_counter()
     accuracy(args.twins)
+    robustness(min(args.twins, 10))
     speed(args.quick)
     print(f"(benchmark took {time.perf_counter() - t0:.0f} s)")
 
