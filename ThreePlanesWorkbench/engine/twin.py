@@ -126,6 +126,8 @@ class DigitalTwin:
         Points the CMM touches on each plane at each pose.
     rng : numpy.random.Generator
         Source of the measurement noise and of the random poses.
+    seed : int or None
+        The seed :func:`make_twin` built the twin from (written to truth.json).
     injected_outliers : list
         ``(pose, plane, index)`` of the mis-touched points of the last :meth:`measure`.
     """
@@ -147,7 +149,11 @@ class DigitalTwin:
 
     # -- kinematics of the truth (own code, see module docstring) -------------
     def true_pose(self, h, T0=None):
-        """True bTp for motor displacements ``h`` (6,) -> (4, 4), or (K, 6) -> (K, 4, 4)."""
+        """True bTp for motor displacements ``h`` (6,) -> (4, 4), or (K, 6) -> (K, 4, 4).
+
+        :func:`solve_pose` of the truth for each row, each started from ``T0``
+        (default home, which reaches every pose of the +-8 mm / +-4 deg workspace).
+        """
         h = np.asarray(h, dtype=float)
         if h.ndim == 1:
             return solve_pose(self.truth, h, T0)
