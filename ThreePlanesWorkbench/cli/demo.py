@@ -140,12 +140,9 @@ def _run(args):
             _say(f"  calibrating {fraction:4.0%} {message}")
 
     t0 = time.time()
-    try:
-        calibration = identification.calibrate(nominal, make.session_measurements(session),
-                                                make.session_motors(session),
-                                                method=args.method, progress=progress)
-    except identification.MethodUnavailableError as exc:
-        raise MissingPiece(str(exc)) from None
+    calibration = identification.calibrate(nominal, make.session_measurements(session),
+                                            make.session_motors(session),
+                                            method=args.method, progress=progress)
     calibrate_seconds = time.time() - t0
     _say(f"calibrated ({calibration.method}) in {calibrate_seconds:.2f} s")
 
