@@ -184,8 +184,10 @@ def _calibrate_seed(nominal, poses, h, measured, progress):
     seed = identify_seed(nominal, measured, h, progress=progress)
     links = [{"link": f.link, "ssr_mm4": f.ssr, "rms_mm2": f.rms, "evaluations": f.nfev,
               "converged": f.success} for f in seed.links]
+    # The paper's fit does not force bTp(home) = I: say how far home is from closing.
     statistics = {"poses": len(poses), "home_measurements": int(np.count_nonzero(
-        [not np.any(row) for row in h])), "links": links}
+        [not np.any(row) for row in h])), "links": links,
+        "home_closure_um": seed.params.home_closure() * 1e3}
     identifiability = {"per_link": [{"link": f.link, "rank": f.rank, "free_parameters": 9,
                                      "condition": f.condition} for f in seed.links],
                        "note": "rank and condition of each link's column-scaled 9-column "

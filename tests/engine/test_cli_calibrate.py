@@ -52,6 +52,8 @@ def test_seed_method_writes_spec_json_with_statistics(campaign, tmp_path):
     assert all(isinstance(link["l"], float) and link["l"] > 0 for link in std)
     assert all(v > 0 for link in std for v in link["P"] + link["B"])
     assert data["statistics"]["poses"] == 21
+    closure = np.array(data["statistics"]["home_closure_um"])
+    assert np.allclose(closure, params.home_closure() * 1e3)
     assert set(data["statistics"]["pose_fit"]["rms"]) == {"x", "y", "z", "phi", "theta", "psi"}
     assert len(data["identifiability"]["per_link"]) == 6
     # The paper's method moves the parameters toward the truth on the twin: the
