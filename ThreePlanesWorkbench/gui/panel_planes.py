@@ -129,17 +129,26 @@ class PickPlanesPanel:
     # -- validation and the frame drawn --------------------------------------
     def _planes(self):
         """{name: (point, outward normal)} of the filled slots, document frame."""
+        from ThreePlanesWorkbench.document import geometry
         found = {}
         for name, slot in self.slots.items():
             if slot is not None:
-                found[name] = selection.face_plane(selection.planar_face(*slot))
+                try:
+                    found[name] = geometry.outward_plane(*geometry.solid_face(*slot))
+                except InputError as error:
+                    raise InputError(f"plane {name}: {error}") from None
         return found
 
     def _validate(self):
         """Update the angles, the status line and the triad; True when the triple is usable."""
         from ThreePlanesWorkbench.engine import frames
         self.frame = None
-        planes = self._planes()
+        try:
+            planes = self._planes()
+        except InputError as error:
+            self._draw({}, None)
+            self._status(f"Not usable: {error}", ERROR_STYLE)
+            return False
         self._draw(planes, None)
         self.angles_label.setText("")
         missing = [n for n in PLANE_NAMES if n not in planes]
@@ -201,7 +210,7 @@ class PickPlanesPanel:
         from ThreePlanesWorkbench.document import make
         faces = [self.slots[n] for n in PLANE_NAMES]
         try:
-            self.created = make.make_three_planes(self.doc, *faces)
+            self.created = make.make_planes(self.doc, *faces)
         except InputError as error:
             self._status(f"Not created: {error}", ERROR_STYLE)
             return False

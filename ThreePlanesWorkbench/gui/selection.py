@@ -40,15 +40,3 @@ class PlanarFaceGate:
         self.last_refusal = f"{obj.Label}.{sub} is not a planar face"
         return False
 
-
-def face_plane(face):
-    """(point, outward unit normal) of a planar face, document frame, mm.
-
-    The point is the face's centre of mass; ``normalAt`` honours the face's
-    orientation in its solid, so on a solid's face the normal points out of
-    the material (SPEC.md section 1).
-    """
-    u0, u1, v0, v1 = face.ParameterRange
-    normal = face.normalAt(0.5 * (u0 + u1), 0.5 * (v0 + v1))
-    point = face.CenterOfMass
-    return (point.x, point.y, point.z), (normal.x, normal.y, normal.z)

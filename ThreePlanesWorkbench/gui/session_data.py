@@ -1,10 +1,14 @@
 """What the GUI reads from the document: the calibration session and its measurements.
 
-The document layer (``ThreePlanesWorkbench.document``) owns the objects; this
-module only finds them for the commands and panels.
+The document layer (``ThreePlanesWorkbench.document``) owns the objects and
+their properties; this module only finds them and hands their content to the
+engine in the engine's types.
 """
 
+from ThreePlanesWorkbench.errors import InputError
 from ThreePlanesWorkbench.gui.commands import threeplanes_objects
+
+MEASUREMENT = "ThreePlanes::Measurement"
 
 
 def sessions(doc):
@@ -12,6 +16,30 @@ def sessions(doc):
     return threeplanes_objects(doc, "Session")
 
 
+def measurements_of(session):
+    """The session's Measurement objects, sorted by pose number."""
+    found = [o for o in session.Group
+             if getattr(getattr(o, "Proxy", None), "Type", None) == MEASUREMENT]
+    return sorted(found, key=lambda m: m.Pose)
+
+
 def can_calibrate(doc):
-    """A session holds measured poses (the calibrate command is enabled only then)."""
-    return any(threeplanes_objects(doc, "Measurement"))
+    """Some session holds measured poses, one of them home, and its nominal parameters."""
+    for session in sessions(doc):
+        measured = measurements_of(session)
+        if session.NominalJson and len(measured) >= 2 and any(m.IsHome for m in measured):
+            return True
+    return False
+
+
+def calibration_inputs(session):
+    """``(nominal RobotParameters, Measurements, {pose: h (6,)})`` of a session.
+
+    Raises :class:`InputError` when the session lacks what a calibration needs.
+    """
+    from ThreePlanesWorkbench.document import make
+    nominal = make.session_nominal(session)
+    measurements = make.session_measurements(session)
+    if not measurements.planes:
+        raise InputError(f"{session.Label} holds no measurements", element=session.Label)
+    return nominal, measurements, make.session_motors(session)

@@ -91,12 +91,13 @@ class TestPickPlanesPanel(unittest.TestCase):
         wedge.X2min, wedge.X2max, wedge.Z2min, wedge.Z2max = 4, 6, 4, 6
         wedge.Placement.Base = FreeCAD.Vector(0, 60, 0)
         self.doc.recompute()
-        from ThreePlanesWorkbench.gui.selection import face_plane
+        from ThreePlanesWorkbench.document.geometry import outward_plane, solid_face
         wanted = {"alpha": (0, 1, 0), "beta": (1, 4, 0), "gamma": (0, 4, 1)}
         for name, direction in wanted.items():
             direction = np.array(direction) / np.linalg.norm(direction)
-            sub = next(f"Face{i + 1}" for i, f in enumerate(wedge.Shape.Faces)
-                       if np.allclose(face_plane(f)[1], direction, atol=1e-9))
+            sub = next(f"Face{i + 1}" for i in range(len(wedge.Shape.Faces))
+                       if np.allclose(outward_plane(*solid_face(wedge, f"Face{i + 1}"))[1],
+                                      direction, atol=1e-9))
             self.pick(wedge, sub)
         self.assertIsNotNone(self.panel.frame)
         self.assertIn("Condition number 12.04", self.panel.angles_label.text())
