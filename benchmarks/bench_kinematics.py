@@ -4,13 +4,16 @@ Poses uniform within +-8 mm / +-4 deg on the embedded default robot; FK
 starts from home (cold) and, for the warm figure, from the desired pose
 perturbed by 10 um / 0.01 deg (a previous solution nearby). Accuracy is the
 FK pose against the pose whose IK gave the displacements.
-Run: /usr/bin/python3 benchmarks/bench_kinematics.py
+Single-threaded BLAS. Run: /usr/bin/python3 benchmarks/bench_kinematics.py
 """
 import os
 import sys
 import time
 
-import numpy as np
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # one core: stable figures on a shared machine
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
