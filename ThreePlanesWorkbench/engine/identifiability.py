@@ -62,6 +62,7 @@ class IdentifiabilityReport:
         return {"rows": self.rows, "unknowns": self.unknowns, "rank": self.rank,
                 "condition": self.condition, "observability": self.observability,
                 "unresolved": self.unresolved, "weak": self.weak,
+                "singular_values": [float(v) for v in self.singular_values],
                 "note": "column-scaled identification Jacobian of the full method"}
 
     def summary(self):
