@@ -174,9 +174,6 @@ class TestWorkflow(unittest.TestCase):
         self.assertTrue(Gui.Selection.getSelection() is not None)
         from ThreePlanesWorkbench.gui.commands import COMMANDS
         self.assertTrue(COMMANDS["ThreePlanes_Calibrate"].IsActive())
-        for m in session.Group:  # redo brought the poses back as created (visible)
-            m.ViewObject.Visibility = m is home
-        self.assertEqual(sum(m.ViewObject.isVisible() for m in session.Group), 1)
         session.ViewObject.Exaggeration = 50.0
         events()
         from pivy import coin
@@ -186,6 +183,10 @@ class TestWorkflow(unittest.TestCase):
         session.ViewObject.Visibility = True
         self.assertEqual(vp.switch.whichChild.getValue(), coin.SO_SWITCH_ALL)
         self.assertEqual(len(vp.triads), poses)  # redrawn with the new factor
+        # Showing a group shows its children too (FreeCAD); keep only home's points shown.
+        for m in session.Group:
+            m.ViewObject.Visibility = m is home
+        self.assertEqual(sum(m.ViewObject.isVisible() for m in session.Group), 1)
         save_view("workflow-3d-view-session-frames.png")
 
         from ThreePlanesWorkbench.gui.panel_calibrate import CalibratePanel
