@@ -4,7 +4,8 @@
 # fails when its output holds a Python traceback.
 set -uo pipefail
 build=${BUILD:-build}
-log="$build/gui-tests.log"
+# Each run logs to a file of its own (several runs may share the build folder).
+log="$build/gui-tests.$$.log"
 mkdir -p "$build/screenshots"
 export QTWEBENGINE_CHROMIUM_FLAGS=--no-sandbox
 export TP_TEST_DIR=tests/gui TP_TEST_PATTERN='tp_gui_*.py'
@@ -14,7 +15,8 @@ timeout 1200 xvfb-run -a -s "-screen 0 1280x1024x24" freecad tests/freecad_test_
 rc=$?
 cat "$log"
 if grep -q "Traceback" "$log"; then
-  echo "gui tests: a Python traceback in FreeCAD's output (see $log)"
+  echo "gui tests: a Python traceback in FreeCAD's output (see $build/gui-tests.log)"
   rc=1
 fi
+cp "$log" "$build/gui-tests.log" && rm -f "$log"
 exit $rc
