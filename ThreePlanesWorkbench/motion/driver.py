@@ -153,7 +153,7 @@ def open_serial(port, baudrate=115200, timeout=0.05):
         return serial.serial_for_url(port, baudrate=baudrate, timeout=timeout,
                                      write_timeout=2.0)
     except (serial.SerialException, OSError, ValueError) as exc:
-        raise ConnectionLost(f"cannot open {port}: {exc}") from None
+        raise ConnectionLost(f"{port}: cannot open the port: {exc}") from None
 
 
 class SerialLink:

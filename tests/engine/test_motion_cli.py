@@ -88,6 +88,10 @@ def test_home_and_gcs_dialect(files):
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "h = " + ",".join(["0.0000"] * 6) + " mm"
     assert robot("ports", cwd=tmp).returncode == 0
+    out = robot("home", "--port", "/nonexistent/ttyUSB9", cwd=tmp)
+    assert out.returncode == 1
+    line, = out.stderr.strip().splitlines()
+    assert line.startswith("error: /nonexistent/ttyUSB9: cannot open the port")
 
 
 def test_session_dry_run_prints_and_writes_nothing(files):

@@ -234,7 +234,7 @@ def test_serial_link_reports_garbage_and_timeouts():
 
 
 def test_open_serial_names_the_port_it_cannot_open():
-    with pytest.raises(ConnectionLost, match="cannot open /nonexistent/ttyX"):
+    with pytest.raises(ConnectionLost, match="/nonexistent/ttyX: cannot open the port"):
         open_serial("/nonexistent/ttyX")
     with pytest.raises(ConnectionLost, match="unknown tpsim option"):
         open_serial("tpsim://?colour=red")
