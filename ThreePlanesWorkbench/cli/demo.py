@@ -96,6 +96,8 @@ def _run(args):
     FreeCAD = import_freecad()
     twin_module = _require("engine.twin")
     identification = _require("engine.identification")
+    if args.method == "full":
+        _require("engine.identification_full")
     verification = _require("engine.verification")
     demo_model = _require("document.demo_model")
     cad_nominal = _require("document.cad_nominal")
