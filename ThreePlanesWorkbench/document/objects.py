@@ -202,9 +202,6 @@ class SessionProxy(_Proxy):
                             "Identification method: full (most accurate) or seed (the paper's)")
             obj.Method = list(METHODS)
 
-    def execute(self, obj):
-        pass
-
 
 class MeasurementProxy(_Proxy):
     """One measured pose: motor displacements, probe points, fitted planes and frame."""
@@ -315,9 +312,6 @@ class ResultProxy(_Proxy):
              "Spreadsheet: nominal and identified parameters per link (paper's Table I)")
         _add(obj, "App::PropertyLink", "TableII", "Tables",
              "Spreadsheet: RMS pose errors before and after (paper's Table II)")
-
-    def execute(self, obj):
-        pass
 
 
 #: Proxy class by kind, for the make-functions.
