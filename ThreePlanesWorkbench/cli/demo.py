@@ -174,6 +174,10 @@ def _run(args):
     twin.truth.write(os.path.join(out, "truth.json"))
     fcstd = os.path.join(out, "calibration.FCStd")
     result_label = result.Label
+    if os.path.exists(fcstd):
+        # The previous demo's document: replaced like every other output, so that FreeCAD
+        # does not keep it as a backup (calibration.FCStd1) beside the new one.
+        os.unlink(fcstd)
     save.save_document(doc, fcstd)
     FreeCAD.closeDocument(doc.Name)
 
