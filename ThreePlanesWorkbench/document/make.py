@@ -12,8 +12,8 @@ Typical use (``freecadcmd``)::
     from ThreePlanesWorkbench.document import make
     planes = make.make_planes(doc, (solid, "Face6"), (solid, "Face3"), (solid, "Face9"))
     session = make.make_session(doc, nominal, planes=planes, nominal_source="nominal.json")
-    make.import_measurements(session, read_points("points.csv"), read_motors("motors.csv"))
-    result = make.calibrate_session(session)
+    make.import_files(session, "points.csv", "motors.csv")
+    result = make.calibrate_session(session)     # Result with Table I and Table II sheets
 """
 
 import contextlib
