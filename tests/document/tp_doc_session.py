@@ -211,5 +211,30 @@ class TestImportRefused(unittest.TestCase):
         self.assertEqual(snapshot(self.doc), self.before[0])
 
 
+class TestCallerTransaction(unittest.TestCase):
+    """Inside a transaction the caller opened, make-functions join it: one undo step."""
+
+    def test_steps_join_and_the_caller_commits_or_aborts(self):
+        twin, h, measured = _campaign(noise_um=1.0, poses=3)
+        doc = new_document(self, "SessionJoin")
+        doc.UndoMode = 1
+        doc.openTransaction("Script step")
+        session = make.make_session(doc, twin.nominal)
+        make.import_measurements(session, measured, (np.arange(len(h)), h))
+        doc.commitTransaction()
+        self.assertEqual(doc.UndoNames, ["Script step"])
+        self.assertEqual(len(session.Group), 4)
+        before = snapshot(doc)
+        doc.openTransaction("Failing step")
+        make.make_session(doc, twin.nominal, label="Second")
+        with self.assertRaises(InputError):
+            make.import_measurements(session, measured, (np.arange(2), h[:2]))
+        doc.abortTransaction()  # the caller's decision, as a GUI command does
+        self.assertEqual(snapshot(doc), before)
+        self.assertEqual(doc.UndoNames, ["Script step"])
+        doc.undo()
+        self.assertEqual(snapshot(doc), [])
+
+
 if __name__ == "__main__":
     unittest.main()
