@@ -57,6 +57,17 @@ class TestPlanesFrame(unittest.TestCase):
             self.assertFalse(solid.isInside(p + n * 0.01, 0.0, True))
             self.assertTrue(solid.isInside(p - n * 0.01, 0.0, True))
 
+    def test_faces_given_by_a_path_from_the_assembly(self):
+        # The GUI's selection names a face from the top object: "Platform.EndEffector.Face8".
+        doc = new_document(self, "PlanesPath")
+        dTb = pose_to_matrix([50.0, 60.0, -70.0, -20.0, 1.0, 3.0])
+        built, planes = robot_with_planes(doc, dTb=dTb)
+        robot, faces = built["robot"], built["faces"]
+        by_path = make.make_planes(doc, *[(robot, f"Platform.EndEffector.{faces[n]}")
+                                          for n in ("alpha", "beta", "gamma")], label="ByPath")
+        np.testing.assert_allclose(placement_matrix(by_path.NominalFrame), dTb, atol=1e-9)
+        self.assertIn(robot, by_path.Containers)
+
     def test_frame_follows_the_model_on_recompute(self):
         doc = new_document(self, "PlanesMove")
         built, planes = robot_with_planes(doc, dTb=np.eye(4))
