@@ -15,8 +15,8 @@ robot's ``App::Part``, or in the whole document):
   B_i along u_i). B_i must lie on its track.
 - link lengths: a spreadsheet cell with the alias ``l1`` .. ``l6`` (a drawn
   dimension, which wins), else the link ``L1`` .. ``L6``: a line (its
-  length) or a solid with exactly two planar end faces (a cylinder or prism:
-  the distance between the centres of its end faces).
+  length) or a solid with two planar end faces square to the line from B_i
+  to P_i (a cylinder's caps, a bar's ends: their distance along that line).
 
 The CAD model is drawn at home. The base frame is the platform frame at home
 (SPEC.md section 1), so both P_i and B_i, u_i are expressed in the platform
@@ -35,8 +35,8 @@ from ThreePlanesWorkbench.errors import InputError
 
 #: B_i farther than this (mm) from the line of its track is refused.
 ON_TRACK_TOLERANCE_MM = 1e-6
-#: Parallel end faces of a link: their normals within this angle (rad).
-END_FACE_ANGLE_TOLERANCE = 1e-9
+#: End faces of a solid link: normal along the joint-to-joint line within this angle (rad).
+END_FACE_ANGLE_TOLERANCE = 1e-6
 
 
 def _descendants(container):
@@ -89,23 +89,29 @@ def track_line(obj):
     return start, end
 
 
-def link_length(obj):
-    """Length (mm) of a link drawn as a line or as a solid with two planar end faces."""
+def link_length(obj, axis):
+    """Length (mm) of a link drawn as a line, or as a solid with two planar end faces.
+
+    ``axis`` is the unit direction from the link's carriage joint to its
+    platform joint in {d}; the end faces are the planar faces square to it
+    (a cylinder's caps, a bar's ends) and the length is their distance along it.
+    """
     shape = geometry.global_shape(obj)
     if not shape.Faces:
         if len(shape.Edges) == 1 and isinstance(shape.Edges[0].Curve, Part.Line):
             return float(shape.Edges[0].Length)
         raise InputError(f"{obj.Label}: a link is one straight line or a solid",
                          element=obj.Label)
-    ends = [f for f in shape.Faces if f.findPlane(geometry.PLANARITY_TOLERANCE_MM) is not None]
+    ends = []
+    for face in shape.Faces:
+        plane = face.findPlane(geometry.PLANARITY_TOLERANCE_MM)
+        if plane is not None and np.linalg.norm(np.cross(tuple(plane.Axis), axis)) < \
+                END_FACE_ANGLE_TOLERANCE:
+            ends.append(np.array(tuple(face.CenterOfMass)))
     if len(ends) != 2:
-        raise InputError(f"{obj.Label}: a solid link needs exactly two planar end faces, it "
-                         f"has {len(ends)}", element=obj.Label)
-    normals = [np.array(tuple(f.findPlane(geometry.PLANARITY_TOLERANCE_MM).Axis)) for f in ends]
-    if np.linalg.norm(np.cross(normals[0], normals[1])) > END_FACE_ANGLE_TOLERANCE:
-        raise InputError(f"{obj.Label}: its end faces are not parallel", element=obj.Label)
-    c0, c1 = (np.array(tuple(f.CenterOfMass)) for f in ends)
-    return float(np.linalg.norm(c1 - c0))
+        raise InputError(f"{obj.Label}: a solid link needs two planar end faces square to the "
+                         f"line between its joints, it has {len(ends)}", element=obj.Label)
+    return float(abs((ends[1] - ends[0]) @ axis))
 
 
 def sheet_lengths(objects):
@@ -169,7 +175,8 @@ def read_nominal_from_cad(planes, container=None, validate=True):
         if i + 1 in lengths_from_sheet:
             l[i] = lengths_from_sheet[i + 1]
         elif f"L{i + 1}" in objects:
-            l[i] = link_length(objects[f"L{i + 1}"])
+            axis = (P[i] - B[i]) @ bTd[:3, :3]  # joint-to-joint direction back in {d}
+            l[i] = link_length(objects[f"L{i + 1}"], axis / np.linalg.norm(axis))
         else:
             raise InputError(f"no length for link {i + 1}: draw L{i + 1} or give a "
                              f"spreadsheet cell the alias l{i + 1}", element=doc.Name)

@@ -79,6 +79,35 @@ class TestNominalFromCad(unittest.TestCase):
         with self.assertWarns(ThreePlanesWarning):
             self.assertEqual(cad_nominal.read_nominal_from_cad(planes).l[2], 95.01)
 
+    def test_links_drawn_as_a_bar_or_a_line(self):
+        params = default_nominal()
+        doc = new_document(self, "CadLinks")
+        built, planes = robot_with_planes(doc, params, dTb=pose_to_matrix([5, 6, 7, 8, 9, 10]))
+        links = doc.getObject("Links")
+        axis = params.P[1] - params.B[1]
+        axis /= np.linalg.norm(axis)
+        doc.removeObject(doc.getObjectsByLabel("L2")[0].Name)
+        bar = doc.addObject("Part::Box", "Bar")
+        bar.Length, bar.Width, bar.Height = 4.0, 6.0, 95.0
+        rotation = FreeCAD.Rotation(FreeCAD.Vector(0, 0, 1), FreeCAD.Vector(*axis))
+        bar.Placement = FreeCAD.Placement(FreeCAD.Vector(*params.B[1]), rotation).multiply(
+            FreeCAD.Placement(FreeCAD.Vector(-2.0, -3.0, 0.0), FreeCAD.Rotation()))
+        bar.Label = "L2"
+        links.addObject(bar)
+        doc.removeObject(doc.getObjectsByLabel("L5")[0].Name)
+        line = doc.addObject("Part::Line", "Rod")
+        (line.X1, line.Y1, line.Z1), (line.X2, line.Y2, line.Z2) = params.B[4], params.P[4]
+        line.Label = "L5"
+        links.addObject(line)
+        doc.recompute()
+        read = cad_nominal.read_nominal_from_cad(planes, container=built["robot"])
+        np.testing.assert_allclose(read.l, params.l, atol=TOLERANCE_MM)
+        bar.Placement = FreeCAD.Placement(FreeCAD.Vector(*params.B[1]), FreeCAD.Rotation())
+        doc.recompute()  # the bar now stands vertical, across the line between its joints
+        with self.assertRaises(InputError) as ctx:
+            cad_nominal.read_nominal_from_cad(planes, container=built["robot"])
+        self.assertIn("L2: a solid link needs two planar end faces", str(ctx.exception))
+
     def test_session_takes_its_nominal_from_the_model_in_one_step(self):
         doc = new_document(self, "CadSession")
         built, planes = robot_with_planes(doc, default_nominal())
