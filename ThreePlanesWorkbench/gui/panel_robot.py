@@ -151,6 +151,9 @@ class DriveRobotPanel:
         self.port_combo = QtGui.QComboBox()
         self.port_combo.setEditable(True)
         self.port_combo.setToolTip("Serial device or pyserial URL, or the simulator")
+        # long URLs must not widen the panel beyond the task view
+        self.port_combo.setSizeAdjustPolicy(QtGui.QComboBox.AdjustToMinimumContentsLengthWithIcon)
+        self.port_combo.setMinimumContentsLength(12)
         refresh = QtGui.QToolButton()
         refresh.setText("\u21bb")
         refresh.setToolTip("List the serial ports again")
@@ -171,6 +174,8 @@ class DriveRobotPanel:
         grid.addWidget(self.disconnect_button, 1, 3)
         self.state_label = QtGui.QLabel("disconnected")
         self.state_label.setObjectName("state")
+        self.state_label.setWordWrap(True)
+        self.state_label.setSizePolicy(QtGui.QSizePolicy.Ignored, QtGui.QSizePolicy.Preferred)
         grid.addWidget(QtGui.QLabel("State"), 2, 0)
         grid.addWidget(self.state_label, 2, 1, 1, 3)
         layout.addWidget(box)
@@ -181,14 +186,16 @@ class DriveRobotPanel:
         for i in range(LINKS):
             label = QtGui.QLabel("-")
             label.setAlignment(QtCore.Qt.AlignRight | QtCore.Qt.AlignVCenter)
-            label.setMinimumWidth(60)
+            label.setMinimumWidth(50)
             pos_grid.addWidget(QtGui.QLabel(f"h{i + 1}"), i // 3, 2 * (i % 3))
             pos_grid.addWidget(label, i // 3, 2 * (i % 3) + 1)
             self.position_labels.append(label)
         layout.addWidget(position)
 
         jog = QtGui.QGroupBox("Jog one axis")
-        jog_row = QtGui.QHBoxLayout(jog)
+        jog_layout = QtGui.QVBoxLayout(jog)
+        jog_row = QtGui.QHBoxLayout()
+        jog_layout.addLayout(jog_row)
         self.axis_combo = QtGui.QComboBox()
         self.axis_combo.addItems([f"link {i + 1}" for i in range(LINKS)])
         self.step_spin = QtGui.QDoubleSpinBox()
@@ -203,9 +210,9 @@ class DriveRobotPanel:
         self.home_button = QtGui.QPushButton("Home")
         self.home_button.setToolTip("Run the controller's homing cycle (h = 0)")
         self.home_button.clicked.connect(self.home)
-        for w in (self.axis_combo, self.step_spin, self.jog_minus, self.jog_plus,
-                  self.home_button):
+        for w in (self.axis_combo, self.step_spin, self.jog_minus, self.jog_plus):
             jog_row.addWidget(w)
+        jog_layout.addWidget(self.home_button)
         layout.addWidget(jog)
 
         run = QtGui.QGroupBox("Measurement session")
@@ -247,7 +254,8 @@ class DriveRobotPanel:
 
         self.status_label = QtGui.QLabel()
         self.status_label.setWordWrap(True)
-        self.status_label.setMinimumHeight(4 * self.form.fontMetrics().lineSpacing())
+        self.status_label.setSizePolicy(QtGui.QSizePolicy.Ignored, QtGui.QSizePolicy.Preferred)
+        self.status_label.setMinimumHeight(5 * self.form.fontMetrics().lineSpacing())
         layout.addWidget(self.status_label)
 
     def _status(self, text, style=""):
