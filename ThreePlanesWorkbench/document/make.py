@@ -399,6 +399,10 @@ def make_result(session, calibration, nominal=None, pose_errors=None, label="Res
         obj.ParameterLabels = link_parameter_labels()
         obj.PosesUsed = [int(p) for p in calibration.poses]
         obj.IdentifiabilityJson = json.dumps(data["identifiability"], indent=2)
+        ident = data["identifiability"]
+        obj.Rank = _number(ident.get("rank"), int)
+        obj.Unknowns = _number(ident.get("unknowns"), int)
+        obj.Condition = _number(ident.get("condition"), float)
         obj.StatisticsJson = json.dumps(data["statistics"], indent=2)
         obj.OutliersJson = json.dumps(data["outliers"], indent=2)
         obj.PoseErrorsJson = json.dumps(errors_json)
@@ -413,6 +417,13 @@ def make_result(session, calibration, nominal=None, pose_errors=None, label="Res
         session.addObject(obj)
         _recompute(doc, [obj, obj.TableI, obj.TableII])
     return obj
+
+
+def _number(value, kind):
+    """``kind(value)`` for a JSON number, -1 ("not given") otherwise."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return kind(-1)
+    return kind(value)
 
 
 def _table_one_cells(rows):

@@ -43,7 +43,8 @@ as in the SPEC; the document's own coordinates are written {d}):
     ``ParametersJson``: the identified parameters in the SPEC schema (plus
     ``method``, ``std``, ``statistics``, ``identifiability``, ``outliers``);
     ``NominalJson``; ``Method``; ``StandardDeviations`` (60) with
-    ``ParameterLabels``; ``IdentifiabilityJson``, ``StatisticsJson``,
+    ``ParameterLabels``; ``Rank``, ``Unknowns``, ``Condition`` and
+    ``IdentifiabilityJson``; ``StatisticsJson``,
     ``OutliersJson``; ``PosesUsed``; ``PoseErrorsJson`` (per-pose errors
     before and after, um and arc-minutes), ``PoseErrorsKind``
     (``verification`` or ``calibration poses``), ``RmsBefore``,
@@ -292,6 +293,14 @@ class ResultProxy(_Proxy):
              "Pose numbers used by the identification", read_only=True)
         _add(obj, "App::PropertyString", "IdentifiabilityJson", "Identifiability",
              "Rank and condition figures of the identification (JSON)", read_only=True)
+        _add(obj, "App::PropertyInteger", "Rank", "Identifiability",
+             "Numerical rank of the identification Jacobian (-1: the method gives none)",
+             read_only=True)
+        _add(obj, "App::PropertyInteger", "Unknowns", "Identifiability",
+             "Unknowns the method identifies (-1: the method gives none)", read_only=True)
+        _add(obj, "App::PropertyFloat", "Condition", "Identifiability",
+             "Condition number of the column-scaled identification Jacobian (-1: none)",
+             read_only=True)
         _add(obj, "App::PropertyString", "StatisticsJson", "Identifiability",
              "Residual statistics of the fit (JSON)", read_only=True)
         _add(obj, "App::PropertyString", "OutliersJson", "Identifiability",

@@ -1,4 +1,5 @@
 """``python3 -m ThreePlanesWorkbench demo``: the main job end to end, in a subprocess."""
+import json
 import os
 import re
 import shutil
@@ -50,6 +51,10 @@ class TestDemo(unittest.TestCase):
         self.assertEqual(len(make.children(session, "ThreePlanes::Measurement")), 13)
         self.assertEqual(result.PoseErrorsKind, "verification")
         self.assertEqual(result.Method, "full")
+        ident = json.loads(result.IdentifiabilityJson)
+        self.assertEqual((result.Rank, result.Unknowns), (ident["rank"], ident["unknowns"]))
+        self.assertAlmostEqual(result.Condition, ident["condition"], places=9)
+        self.assertGreater(result.Rank, 0)
         before, after = np.array(result.RmsBefore), np.array(result.RmsAfter)
         # With 12 poses the identified model still cuts every RMS error at least threefold
         # (the paper's Table II: 4-19 times); a calibration that did nothing would not.

@@ -44,6 +44,9 @@ class TestResult(unittest.TestCase):
         self.assertEqual(len(self.result.StandardDeviations), 60)
         self.assertEqual(self.result.ParameterLabels[39], "link 4 l")
         self.assertEqual(list(self.result.PosesUsed), list(range(21)))
+        # The seed method fits links one by one: no global rank or condition to show.
+        self.assertEqual((self.result.Rank, self.result.Unknowns, self.result.Condition),
+                         (-1, -1, -1.0))
         self.assertEqual(RobotParameters.from_dict(json.loads(self.result.NominalJson))
                          .to_vector().tolist(), nominal.tolist())
 
