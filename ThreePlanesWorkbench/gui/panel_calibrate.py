@@ -147,6 +147,10 @@ class CalibratePanel:
             self.method_combo.addItem(text, key)
         if self.session is not None and getattr(self.session, "Method", "full") == "seed":
             self.method_combo.setCurrentIndex(1)
+        for combo in (self.session_combo, self.method_combo):
+            # long texts must not widen the panel beyond the task view
+            combo.setSizeAdjustPolicy(QtGui.QComboBox.AdjustToMinimumContentsLengthWithIcon)
+            combo.setMinimumContentsLength(12)
         setup.addRow("Session", self.session_combo)
         setup.addRow("Method", self.method_combo)
         layout.addLayout(setup)
@@ -166,6 +170,7 @@ class CalibratePanel:
         layout.addWidget(self.progress)
         self.status_label = QtGui.QLabel()
         self.status_label.setWordWrap(True)
+        self.status_label.setSizePolicy(QtGui.QSizePolicy.Ignored, QtGui.QSizePolicy.Preferred)
         self.status_label.setMinimumHeight(3 * self.form.fontMetrics().lineSpacing())
         layout.addWidget(self.status_label)
 

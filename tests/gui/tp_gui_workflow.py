@@ -238,6 +238,14 @@ class TestWorkflow(unittest.TestCase):
         after = verify(identified, desired, self.twin.true_pose).statistics["rms"]
         self.assertLess(np.max(after[:3]), np.min(before[:3]) / 5, (before, after))
         save_view("workflow-3d-view-after-calibration.png")
+        # The toolbar's toggle hides every overlay at once, and shows them again.
+        Gui.runCommand("ThreePlanes_ToggleOverlays")
+        events()
+        overlays = [o for o in self.doc.Objects if hasattr(getattr(o, "Proxy", None), "Type")]
+        self.assertFalse(any(o.ViewObject.Visibility for o in overlays))
+        Gui.runCommand("ThreePlanes_ToggleOverlays")
+        events()
+        self.assertTrue(all(o.ViewObject.Visibility for o in overlays))
 
     def test_import_errors_are_shown_in_the_panel_and_nothing_is_created(self):
         bad = os.path.join(self.folder, "bad-points.csv")
