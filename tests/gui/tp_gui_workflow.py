@@ -116,6 +116,10 @@ class TestWorkflow(unittest.TestCase):
         self.assertEqual(planes.Proxy.Type, "ThreePlanes::Planes")
         self.assertAlmostEqual(planes.Condition, float(np.linalg.cond(self.twin.plane_normals)),
                                places=9)
+        # Its view provider draws the nominal frame the document computed.
+        np.testing.assert_allclose(planes.ViewObject.Proxy.triad.transform,
+                                   np.array(planes.NominalFrame.toMatrix().A).reshape(4, 4),
+                                   atol=1e-12)
         undo_before = self.doc.UndoCount
 
         panel = self.import_points()
@@ -171,7 +175,6 @@ class TestWorkflow(unittest.TestCase):
             shown = home.ViewObject.Proxy.markers[prefix].points
             self.assertLess(np.max(np.abs(shown @ normal)), 0.05)
             self.assertGreater(np.min(np.linalg.norm(shown, axis=1)), 1.0)
-        self.assertTrue(Gui.Selection.getSelection() is not None)
         from ThreePlanesWorkbench.gui.commands import COMMANDS
         self.assertTrue(COMMANDS["ThreePlanes_Calibrate"].IsActive())
         session.ViewObject.Exaggeration = 50.0
@@ -238,6 +241,16 @@ class TestWorkflow(unittest.TestCase):
         after = verify(identified, desired, self.twin.true_pose).statistics["rms"]
         self.assertLess(np.max(after[:3]), np.min(before[:3]) / 5, (before, after))
         save_view("workflow-3d-view-after-calibration.png")
+        # Saved and reopened, the overlays come back from the document's data alone.
+        path = os.path.join(self.folder, "workflow.FCStd")
+        self.doc.saveAs(path)
+        session_name, home_name = session.Name, home.Name
+        FreeCAD.closeDocument(self.doc.Name)
+        self.doc = FreeCAD.openDocument(path)
+        events()
+        session = self.doc.getObject(session_name)
+        self.assertEqual(len(session.ViewObject.Proxy.triads), poses)
+        self.assertEqual(len(self.doc.getObject(home_name).ViewObject.Proxy.markers), 3)
         # The toolbar's toggle hides every overlay at once, and shows them again.
         Gui.runCommand("ThreePlanes_ToggleOverlays")
         events()
