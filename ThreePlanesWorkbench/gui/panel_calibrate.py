@@ -103,11 +103,11 @@ class _Relay(QtCore.QObject):
         self.panel._on_failure(message)
 
 
-def figure_png(spec, before, after, pose_numbers, dpi=80):
+def figure_png(spec, before, after, pose_numbers, pose_label, dpi=80):
     """PNG bytes of one of the report's Figures 4-10."""
     import matplotlib.pyplot as plt
     from ThreePlanesWorkbench.report.plots import make_figure
-    fig = make_figure(spec, before, after, pose_numbers, dpi=dpi)
+    fig = make_figure(spec, before, after, pose_numbers, dpi=dpi, pose_label=pose_label)
     try:
         buffer = io.BytesIO()
         fig.savefig(buffer, format="png")
@@ -125,6 +125,7 @@ class CalibratePanel:
         self.session = session or (found[0] if found else None)
         self.worker = None
         self.outcome = None
+        self.shown = None
         self.created = None
         self.relay = _Relay(self)
         self._build_form(found)
@@ -135,7 +136,9 @@ class CalibratePanel:
         self.form.setWindowTitle("Calibrate")
         self.form.setWindowIcon(QtGui.QIcon(icon("ThreePlanes_Calibrate")))
         layout = QtGui.QVBoxLayout(self.form)
-        setup = QtGui.QFormLayout()
+        self.setup_widget = QtGui.QWidget()
+        setup = QtGui.QFormLayout(self.setup_widget)
+        setup.setContentsMargins(0, 0, 0, 0)
         self.session_combo = QtGui.QComboBox()
         for s in found:
             self.session_combo.addItem(s.Label, s.Name)
@@ -153,7 +156,7 @@ class CalibratePanel:
             combo.setMinimumContentsLength(12)
         setup.addRow("Session", self.session_combo)
         setup.addRow("Method", self.method_combo)
-        layout.addLayout(setup)
+        layout.addWidget(self.setup_widget)
         row = QtGui.QHBoxLayout()
         self.run_button = QtGui.QPushButton(QtGui.QIcon(icon("ThreePlanes_Calibrate")), "Run")
         self.run_button.clicked.connect(self.run)
@@ -289,10 +292,10 @@ class CalibratePanel:
         self.outcome = outcome
         self.progress.setValue(1000)
         result = outcome["result"]
-        self._fill_table_one()
-        self._fill_table_two()
-        self._fill_plots()
-        self.tabs.setEnabled(True)
+        self.show_results(nominal=self.worker.inputs[0], identified=result.params,
+                          std=result.std, before=outcome["before"], after=outcome["after"],
+                          pose_numbers=outcome["errors"]["pose_numbers"],
+                          pose_label="calibration pose")
         text = (f"Done ({result.method}): {len(result.poses)} poses. "
                 "OK keeps the result in the document.")
         if outcome["warnings"]:
@@ -301,6 +304,16 @@ class CalibratePanel:
             self._status(text, OK_STYLE)
 
     # -- results -----------------------------------------------------------------
+    def show_results(self, nominal, identified, std, before, after, pose_numbers, pose_label):
+        """Fill Table I, Table II and the figures (errors in um and arc-minutes)."""
+        self.shown = {"nominal": nominal, "identified": identified, "std": std,
+                      "before": before, "after": after, "pose_numbers": list(pose_numbers),
+                      "pose_label": pose_label}
+        self._fill_table_one()
+        self._fill_table_two()
+        self._fill_plots()
+        self.tabs.setEnabled(True)
+
     def _fill(self, table, cells, numeric_from=2):
         table.clear()
         table.setColumnCount(len(cells[0]))
@@ -314,23 +327,22 @@ class CalibratePanel:
                 table.setItem(r, c, item)
 
     def _fill_table_one(self):
-        if not self.outcome:
+        if not self.shown:
             return
         from ThreePlanesWorkbench.report.tables import table_one_cells, table_one_rows
-        result = self.outcome["result"]
         choice = self.link_combo.currentText()
         links = None if choice == "all" else [int(choice)]
-        nominal = self.worker.inputs[0]
+        shown = self.shown
         self._fill(self.table_one, table_one_cells(
-            table_one_rows(nominal, result.params, result.std, links=links)))
+            table_one_rows(shown["nominal"], shown["identified"], shown["std"], links=links)))
 
     def _fill_table_two(self):
         from ThreePlanesWorkbench.report.tables import table_two_rows
         length_name, length_factor = preferences.length_unit()
         angle_name, angle_factor = preferences.angle_unit()
         cells = [["pose variable", "unit", "pre-calibration", "post-calibration"]]
-        for name, unit, before, after in table_two_rows(self.outcome["before"],
-                                                        self.outcome["after"]):
+        for name, unit, before, after in table_two_rows(self.shown["before"],
+                                                        self.shown["after"]):
             # report units are um and arc-minutes; shown in the preferred units
             scale = length_factor / 1000.0 if unit == "um" else angle_factor / 60.0
             shown = length_name if unit == "um" else angle_name
@@ -338,6 +350,9 @@ class CalibratePanel:
         self._fill(self.table_two, cells)
         self.errors_note.setText(
             "RMS over the calibration poses of measured minus predicted pose, with the "
+            "nominal (pre) and the identified (post) parameters."
+            if self.shown["pose_label"] == "calibration pose" else
+            "RMS over the verification poses of reached minus desired pose, driven with the "
             "nominal (pre) and the identified (post) parameters.")
 
     def _fill_plots(self):
@@ -347,11 +362,11 @@ class CalibratePanel:
             if item.widget() is not None:
                 item.widget().deleteLater()
         self.figure_labels = []
-        poses = self.outcome["errors"]["pose_numbers"]
+        shown = self.shown
         for spec in FIGURES:
             pixmap = QtGui.QPixmap()
-            pixmap.loadFromData(figure_png(spec, self.outcome["before"], self.outcome["after"],
-                                           poses))
+            pixmap.loadFromData(figure_png(spec, shown["before"], shown["after"],
+                                           shown["pose_numbers"], shown["pose_label"]))
             label = QtGui.QLabel()
             label.setPixmap(pixmap.scaledToWidth(340, QtCore.Qt.SmoothTransformation))
             label.setToolTip(spec[1])
@@ -384,5 +399,36 @@ class CalibratePanel:
         if self.is_running():
             self.worker.cancel_requested = True
             self.worker.wait(10000)
+        FreeCADGui.Control.closeDialog()
+        return True
+
+
+class ResultPanel(CalibratePanel):
+    """A kept Result, shown again (double-click it in the tree): its tables and figures."""
+
+    def __init__(self, result):
+        from ThreePlanesWorkbench.document import make
+        self.doc = result.Document
+        self.session = None
+        self.worker = None
+        self.outcome = None
+        self.shown = None
+        self.created = None
+        self.result = result
+        self._build_form([])
+        self.form.setWindowTitle(f"Calibration result: {result.Label}")
+        for widget in (self.setup_widget, self.run_button, self.cancel_button, self.progress):
+            widget.hide()
+        data = make.result_report_data(result)
+        self.show_results(nominal=data.nominal, identified=data.identified, std=data.std,
+                          before=data.errors_before, after=data.errors_after,
+                          pose_numbers=data.pose_numbers, pose_label=data.pose_label)
+        self._status(f"{result.Label}: method {result.Method}, {len(result.PosesUsed)} poses "
+                     f"({result.PoseErrorsKind} errors).", OK_STYLE)
+
+    def getStandardButtons(self):  # noqa: N802 - FreeCAD API
+        return int(QtGui.QDialogButtonBox.Close)
+
+    def reject(self):
         FreeCADGui.Control.closeDialog()
         return True

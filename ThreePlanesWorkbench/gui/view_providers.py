@@ -76,7 +76,8 @@ def attach(obj):
     """Give a ThreePlanes object its view provider (called by the document layer)."""
     providers = {"ThreePlanes::Planes": PlanesViewProvider,
                  "ThreePlanes::Session": SessionViewProvider,
-                 "ThreePlanes::Measurement": MeasurementViewProvider}
+                 "ThreePlanes::Measurement": MeasurementViewProvider,
+                 "ThreePlanes::Result": ResultViewProvider}
     cls = providers.get(_kind(obj), ViewProvider)
     if obj.ViewObject is not None:
         cls(obj.ViewObject)
@@ -286,3 +287,15 @@ class SessionViewProvider(ViewProvider):
         for pose, nominal, drawn in frames:
             self._add(overlays.Triad(nominal, size, "", line_width=1.5, dashed=True))
             self.triads.append(self._add(overlays.Triad(drawn, size, f"{pose}", line_width=3.0)))
+
+
+class ResultViewProvider(ViewProvider):
+    """A calibration result: double-click shows its Table I, Table II and figures again."""
+
+    def doubleClicked(self, vobj):  # noqa: N802 - FreeCAD API
+        import FreeCADGui
+        if FreeCADGui.Control.activeDialog():
+            return False
+        from ThreePlanesWorkbench.gui.panel_calibrate import ResultPanel
+        FreeCADGui.Control.showDialog(ResultPanel(vobj.Object))
+        return True

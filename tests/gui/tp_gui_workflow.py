@@ -15,7 +15,8 @@ import FreeCADGui as Gui
 import numpy as np
 import Part
 
-from tpgui_helpers import events, save_panel, save_view, wait_until, widen_combo_view
+from tpgui_helpers import (events, save_combo_view, save_panel, save_view, wait_until,
+                           widen_combo_view)
 
 
 def corner_solid(normals, size=40.0):
@@ -244,13 +245,26 @@ class TestWorkflow(unittest.TestCase):
         # Saved and reopened, the overlays come back from the document's data alone.
         path = os.path.join(self.folder, "workflow.FCStd")
         self.doc.saveAs(path)
-        session_name, home_name = session.Name, home.Name
+        session_name, home_name, result_name = session.Name, home.Name, result.Name
         FreeCAD.closeDocument(self.doc.Name)
         self.doc = FreeCAD.openDocument(path)
         events()
         session = self.doc.getObject(session_name)
         self.assertEqual(len(session.ViewObject.Proxy.triads), poses)
         self.assertEqual(len(self.doc.getObject(home_name).ViewObject.Proxy.markers), 3)
+        # Double-clicking the kept Result shows its tables and figures again, from the file.
+        result = self.doc.getObject(result_name)
+        self.assertTrue(result.ViewObject.Proxy.doubleClicked(result.ViewObject))
+        events()
+        self.assertTrue(Gui.Control.activeDialog())
+        save_combo_view("result-panel-reopened.png")
+        from ThreePlanesWorkbench.gui.panel_calibrate import ResultPanel
+        panel = ResultPanel(result)  # the same widgets, checked here without the dialog
+        self.assertEqual([panel.table_two.item(r, 3).text() for r in range(6)],
+                         [f"{v:.4f}" for v in post])
+        self.assertEqual(len(panel.figure_labels), 7)
+        Gui.Control.closeDialog()
+        events()
         # The toolbar's toggle hides every overlay at once, and shows them again.
         Gui.runCommand("ThreePlanes_ToggleOverlays")
         events()

@@ -51,3 +51,13 @@ def save_view(name, width=900, height=700):
     path = os.path.join(SHOTS, name)
     view.saveImage(path, width, height, "White")
     return path
+
+
+def save_combo_view(name):
+    """Screenshot of the Combo View dock (the task panel shown, whoever opened it)."""
+    os.makedirs(SHOTS, exist_ok=True)
+    docks = [d for d in Gui.getMainWindow().findChildren(QtGui.QDockWidget)
+             if d.objectName() == "Combo View"]
+    path = os.path.join(SHOTS, name)
+    docks[0].grab().save(path)
+    return path
