@@ -68,7 +68,9 @@ class PickPlanesCommand(_Command):
 
     def Activated(self):
         from ThreePlanesWorkbench.gui.panel_planes import PickPlanesPanel
-        FreeCADGui.Control.showDialog(PickPlanesPanel(FreeCAD.ActiveDocument))
+        doc = FreeCAD.ActiveDocument
+        existing = threeplanes_objects(doc, "Planes")  # re-pick rather than add a second one
+        FreeCADGui.Control.showDialog(PickPlanesPanel(doc, existing[0] if existing else None))
 
     def IsActive(self):
         return _free_to_start() and _has_solid(FreeCAD.ActiveDocument)

@@ -26,10 +26,15 @@ SLOT_COLOURS = {"alpha": (0.95, 0.75, 0.0), "beta": (0.85, 0.2, 0.85), "gamma": 
 
 
 class PickPlanesPanel:
-    """The panel; ``form`` is its widget. ``slots[name]`` is ``(obj, sub)`` or None."""
+    """The panel; ``form`` is its widget. ``slots[name]`` is ``(obj, sub)`` or None.
 
-    def __init__(self, doc):
+    With ``planes`` (a ThreePlanes::Planes object) the panel starts from its faces and
+    OK re-picks them on that object instead of creating a new one.
+    """
+
+    def __init__(self, doc, planes=None):
         self.doc = doc
+        self.planes = planes
         self.slots = {name: None for name in PLANE_NAMES}
         self.frame = None          # (4, 4) nominal mTp in the document frame, when valid
         self.created = None        # the document object made on accept
@@ -41,7 +46,13 @@ class PickPlanesPanel:
         FreeCADGui.Selection.clearSelection()
         FreeCADGui.Selection.addSelectionGate(self.gate)
         FreeCADGui.Selection.addObserver(self)
-        self._set_active(PLANE_NAMES[0])
+        if planes is not None:
+            for name in PLANE_NAMES:
+                target, subs = getattr(planes, name.capitalize()) or (None, [])
+                if target is not None and len(subs) == 1:
+                    self.slots[name] = (target, subs[0])
+                    self.fields[name].setText(f"{subs[0]} of {target.Label}")
+        self._set_active(next((n for n in PLANE_NAMES if self.slots[n] is None), PLANE_NAMES[0]))
         self._validate()
 
     # -- widgets -------------------------------------------------------------
@@ -210,7 +221,10 @@ class PickPlanesPanel:
         from ThreePlanesWorkbench.document import make
         faces = [self.slots[n] for n in PLANE_NAMES]
         try:
-            self.created = make.make_planes(self.doc, *faces)
+            if self.planes is not None:
+                self.created = make.set_planes(self.planes, *faces)
+            else:
+                self.created = make.make_planes(self.doc, *faces)
         except InputError as error:
             self._status(f"Not created: {error}", ERROR_STYLE)
             return False

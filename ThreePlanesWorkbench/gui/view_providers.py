@@ -186,6 +186,15 @@ class PlanesViewProvider(OverlayViewProvider):
                                          PLANE_COLOURS[prefix]))
 
 
+    def doubleClicked(self, vobj):  # noqa: N802 - FreeCAD API
+        import FreeCADGui
+        if FreeCADGui.Control.activeDialog():
+            return False
+        from ThreePlanesWorkbench.gui.panel_planes import PickPlanesPanel
+        FreeCADGui.Control.showDialog(PickPlanesPanel(vobj.Object.Document, vobj.Object))
+        return True
+
+
 class MeasurementViewProvider(OverlayViewProvider):
     """One measured pose: its probe points as markers and its measured frame, on the model."""
 

@@ -121,6 +121,22 @@ class TestWorkflow(unittest.TestCase):
         np.testing.assert_allclose(planes.ViewObject.Proxy.triad.transform,
                                    np.array(planes.NominalFrame.toMatrix().A).reshape(4, 4),
                                    atol=1e-12)
+        # Double-click re-opens the panel on the same object, its faces in the slots.
+        self.assertTrue(planes.ViewObject.Proxy.doubleClicked(planes.ViewObject))
+        events()
+        self.assertTrue(Gui.Control.activeDialog())
+        Gui.Control.closeDialog()
+        events()
+        from ThreePlanesWorkbench.gui.panel_planes import PickPlanesPanel
+        again = PickPlanesPanel(self.doc, planes)
+        Gui.Control.showDialog(again)
+        events()
+        self.assertEqual(again.slots["alpha"], (self.part, planes.Alpha[1][0]))
+        self.assertIsNotNone(again.frame)
+        again.clear_slot("gamma")
+        self.assertIsNone(again.frame)
+        again.reject()
+        events()
         undo_before = self.doc.UndoCount
 
         panel = self.import_points()
