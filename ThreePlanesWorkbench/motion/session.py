@@ -91,7 +91,8 @@ class SessionPaused(Exception):
 
 
 def plan_session(params, pose_numbers, pose_vectors, limits, **options):
-    """The journal header of a session: every pose IK'd and checked (raises MoveRefused).
+    """The journal header of a session: every pose IK'd and checked, and every move of the
+    sequence (from home) path-checked (raises MoveRefused).
 
     ``options`` (port, dialect, feed, ...) are stored for information and resume.
     """
@@ -100,6 +101,9 @@ def plan_session(params, pose_numbers, pose_vectors, limits, **options):
         raise InputError("the plan gives a pose number twice")
     vectors = np.atleast_2d(np.asarray(pose_vectors, dtype=float))
     h = displacements_for_poses(params, vectors, limits, labels=[f"pose {n}" for n in numbers])
+    # the whole sequence of moves, from home, before the session starts
+    for n, h_from, h_to in zip(numbers, np.vstack([np.zeros(6), h[:-1]]), h):
+        check_path(params, h_from, h_to, what=f"the move to pose {n}")
     plan = [{"pose": n, "target": v.tolist(), "h": hk.tolist()}
             for n, v, hk in zip(numbers, vectors, h)]
     return {"record": "session", "schema": SCHEMA, "created": _now(),
