@@ -20,7 +20,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from ThreePlanesWorkbench.engine.twin import make_twin  # noqa: E402
 from ThreePlanesWorkbench.motion.cmm import TwinSource  # noqa: E402
 from ThreePlanesWorkbench.motion.driver import open_controller  # noqa: E402
-from ThreePlanesWorkbench.motion.safety import MotionLimits, check_path  # noqa: E402
+from ThreePlanesWorkbench.motion.safety import MotionLimits  # noqa: E402
 from ThreePlanesWorkbench.motion.session import (Journal, MeasurementSession,  # noqa: E402
                                                  plan_session)
 from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer  # noqa: E402
@@ -35,10 +35,7 @@ def main():
     limits = MotionLimits.for_params(twin.nominal, max_feed=6000.0)
 
     t = time.perf_counter()
-    header = plan_session(twin.nominal, numbers, poses, limits)
-    h = np.array([p["h"] for p in header["plan"]])
-    for a, b in zip(np.vstack([np.zeros(6), h[:-1]]), h):
-        check_path(twin.nominal, a, b)
+    header = plan_session(twin.nominal, numbers, poses, limits)   # IK, strokes, path checks
     print(f"pre-flight check of {POSES} poses (IK, strokes, 8-sample FK path checks): "
           f"{(time.perf_counter() - t) * 1e3:.1f} ms")
 
