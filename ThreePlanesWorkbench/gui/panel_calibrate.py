@@ -17,9 +17,7 @@ verification.
 import io
 import warnings
 
-import FreeCAD
 import FreeCADGui
-import numpy as np
 from PySide import QtCore, QtGui
 
 from ThreePlanesWorkbench.errors import InputError

@@ -11,7 +11,6 @@ motor displacements file when one is given.
 import os
 import warnings
 
-import FreeCAD
 import FreeCADGui
 from PySide import QtCore, QtGui
 

@@ -9,9 +9,8 @@ document's three-planes object in one undoable transaction.
 
 import warnings
 
-import FreeCAD
 import FreeCADGui
-from PySide import QtCore, QtGui
+from PySide import QtGui
 
 from ThreePlanesWorkbench.errors import InputError
 from ThreePlanesWorkbench.formats.points import PLANE_NAMES

@@ -20,7 +20,6 @@ import os
 import queue
 import tempfile
 
-import FreeCAD
 import FreeCADGui
 import numpy as np
 from PySide import QtCore, QtGui

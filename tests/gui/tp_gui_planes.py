@@ -1,12 +1,11 @@
 """Pick-planes panel: the gate, the slots, live validation and the frame drawn as you pick."""
-import os
 import unittest
 
 import FreeCAD
 import FreeCADGui as Gui
 import numpy as np
 
-from tpgui_helpers import SHOTS, events, save_panel, save_view, widen_combo_view
+from tpgui_helpers import events, save_panel, save_view, widen_combo_view
 
 
 class TestPickPlanesPanel(unittest.TestCase):
