@@ -21,18 +21,14 @@ from ThreePlanesWorkbench.engine.pose_uncertainty import (pose_covariances,
 from ThreePlanesWorkbench.engine.rotations import matrix_to_pose
 from ThreePlanesWorkbench.errors import InputError, warn
 from ThreePlanesWorkbench.formats.atomic import write_text_atomic
-from ThreePlanesWorkbench.formats.load import read_points
-from ThreePlanesWorkbench.formats.points import parse_plane_map
+from ThreePlanesWorkbench.cli.points_options import add_points_arguments, read_points_from_args
 from ThreePlanesWorkbench.formats.tables import POSE_COLUMNS, format_table, read_motors
 
 UNCERTAINTY_COLUMNS = ("pose", "u_x", "u_y", "u_z", "u_phi", "u_theta", "u_psi")
 
 
 def add_arguments(parser):
-    parser.add_argument("--points", required=True, nargs="+", metavar="F",
-                        help="probe points: a CSV, DMIS/QIF files, or a folder of them")
-    parser.add_argument("--planes", metavar="MAP",
-                        help="alpha=LABEL,beta=LABEL,gamma=LABEL (CMM feature labels)")
+    add_points_arguments(parser)
     parser.add_argument("--absolute", action="store_true",
                         help="write mTp(k), the platform frame in the CMM frame")
     parser.add_argument("--motors", metavar="M.csv",
@@ -49,7 +45,7 @@ def add_arguments(parser):
 def run(args):
     if args.sigma is not None and not (np.isfinite(args.sigma) and args.sigma > 0):
         raise InputError(f"--sigma {args.sigma:g}: the probe noise must be a positive number")
-    measurements = read_points(args.points, parse_plane_map(args.planes)).require_planes()
+    measurements = read_points_from_args(args).require_planes()
     fits = measured_planes(measurements)
     frames = frames_from_fits(fits, measurements)
     poses = list(frames)

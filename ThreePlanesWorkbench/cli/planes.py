@@ -15,18 +15,14 @@ import numpy as np
 from ThreePlanesWorkbench.engine.frames import measured_planes
 from ThreePlanesWorkbench.errors import warn
 from ThreePlanesWorkbench.formats.atomic import write_text_atomic
-from ThreePlanesWorkbench.formats.load import read_points
-from ThreePlanesWorkbench.formats.points import parse_plane_map
+from ThreePlanesWorkbench.cli.points_options import add_points_arguments, read_points_from_args
 from ThreePlanesWorkbench.formats.tables import PLANE_COLUMNS, format_table
 
 EXTRA_COLUMNS = ("minimum_zone", "u_normal", "u_offset")
 
 
 def add_arguments(parser):
-    parser.add_argument("--points", required=True, nargs="+", metavar="F",
-                        help="probe points: a CSV, DMIS/QIF files, or a folder of them")
-    parser.add_argument("--planes", metavar="MAP",
-                        help="alpha=LABEL,beta=LABEL,gamma=LABEL (CMM feature labels)")
+    add_points_arguments(parser)
     parser.add_argument("--out", required=True, metavar="PLANES.csv",
                         help="output: " + ",".join(PLANE_COLUMNS + EXTRA_COLUMNS))
 
@@ -44,7 +40,7 @@ def plane_rows(fits):
 
 
 def run(args):
-    measurements = read_points(args.points, parse_plane_map(args.planes))
+    measurements = read_points_from_args(args)
     fits = measured_planes(measurements)
     given = measurements.by_pose()
     for pose, planes in fits.items():
