@@ -98,6 +98,11 @@ class _Proxy:
 
     def onDocumentRestored(self, obj):
         self.add_properties(obj)
+        # A document saved without a GUI (freecadcmd, make demo) has no view-provider
+        # proxies to restore: give the objects theirs when a GUI opens it.
+        view = getattr(obj, "ViewObject", None)
+        if FreeCAD.GuiUp and view is not None and not hasattr(view.Proxy, "__dict__"):
+            attach_view_provider(obj)
 
     # FreeCAD 0.20 persists proxies through __getstate__/__setstate__; later
     # versions call dumps/loads. The state is the type only: data is in properties.

@@ -1,4 +1,4 @@
-"""Documents saved headless open in FreeCAD's GUI with their objects shown."""
+"""Documents saved headless open in FreeCAD's GUI with their objects and view providers."""
 import os
 import shutil
 import subprocess
@@ -49,6 +49,8 @@ class TestSaveForTheGui(unittest.TestCase):
                 doc = FreeCAD.openDocument({self.path!r})
                 for name in ("EndEffector", "L1", "Origin", "Carriage3"):
                     print("VISIBLE", name, doc.getObject(name).ViewObject.Visibility)
+                proxy = doc.getObject("Planes").ViewObject.Proxy
+                print("PROXY", type(proxy).__module__)
                 os._exit(0)
                 """))
         env = dict(os.environ, QTWEBENGINE_CHROMIUM_FLAGS="--no-sandbox")
@@ -59,6 +61,10 @@ class TestSaveForTheGui(unittest.TestCase):
                     if line.startswith("VISIBLE"))
         self.assertEqual(seen, {"EndEffector": "True", "L1": "True", "Origin": "False",
                                 "Carriage3": "False"}, run.stdout[-2000:] + run.stderr[-2000:])
+        # The file has no view-provider proxies (no GUI saved it): the objects get the
+        # workbench's view providers when the GUI opens it.
+        proxy = [line.split()[1] for line in run.stdout.splitlines() if line.startswith("PROXY")]
+        self.assertEqual(proxy, ["ThreePlanesWorkbench.gui.view_providers"])
 
 
 if __name__ == "__main__":
