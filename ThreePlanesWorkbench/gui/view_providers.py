@@ -32,6 +32,7 @@ ICONS = {"ThreePlanes::Planes": "ThreePlanes_Planes",
 PLANE_COLOURS = {"Alpha": (0.95, 0.75, 0.0), "Beta": (0.85, 0.2, 0.85), "Gamma": (0.0, 0.75, 0.8)}
 PLANE_PREFIXES = ("Alpha", "Beta", "Gamma")
 DISPLAY_MODE = "Overlay"
+COMPARE_WITH = ["Nominal", "Latest result"]
 
 
 def matrix(placement):
@@ -225,7 +226,12 @@ class MeasurementViewProvider(OverlayViewProvider):
 
 
 class SessionViewProvider(ViewProvider):
-    """Nominal against measured frames of every pose, deviations exaggerated."""
+    """Predicted against measured frames of every pose, deviations exaggerated.
+
+    The prediction is the forward kinematics of the nominal parameters, or of the
+    latest Result's identified ones (view property ``CompareWith``): after a
+    calibration the exaggerated deviations shrink.
+    """
 
     watched = ("Group", "NominalJson", "Planes")
 
@@ -257,19 +263,43 @@ class SessionViewProvider(ViewProvider):
         _add_float(vobj, "TriadSize", "Overlay", "Axis length of the triads (mm)",
                    preferences.get("TriadSize"))
         _add_float(vobj, "Exaggeration", "Overlay",
-                   "Measured frames are drawn at nominal + factor x deviation",
+                   "Measured frames are drawn at predicted + factor x deviation",
                    preferences.get("Exaggeration"))
+        if "CompareWith" not in vobj.PropertiesList:
+            vobj.addProperty("App::PropertyEnumeration", "CompareWith", "Overlay",
+                             "Model whose predicted poses the measured frames are drawn "
+                             "against: the nominal parameters or the latest calibration")
+            vobj.CompareWith = COMPARE_WITH
+            vobj.CompareWith = COMPARE_WITH[0]
+
+    def onChanged(self, vobj, prop):  # noqa: N802
+        if prop == "Visibility" and hasattr(self, "switch"):
+            self._follow_visibility(vobj)
+        elif prop == "CompareWith":
+            self.redraw()
+        else:
+            super().onChanged(vobj, prop)
+
+    def reference_parameters(self):
+        """The RobotParameters the frames are compared with (see ``CompareWith``)."""
+        from ThreePlanesWorkbench.engine.params import RobotParameters
+        obj = self.Object
+        if getattr(obj.ViewObject, "CompareWith", COMPARE_WITH[0]) == COMPARE_WITH[1]:
+            results = _find_kind(obj.Group, "ThreePlanes::Result")
+            if results and results[-1].ParametersJson:
+                return RobotParameters.from_dict(json.loads(results[-1].ParametersJson),
+                                                 validate=False)
+        return RobotParameters.from_dict(json.loads(obj.NominalJson))
 
     def frames(self):
-        """``[(pose, nominal dT, drawn dT)]`` for the session's measured poses (4, 4 each)."""
+        """``[(pose, predicted dT, drawn dT)]`` for the session's measured poses (4, 4 each)."""
         from ThreePlanesWorkbench.engine.kinematics import forward_kinematics
-        from ThreePlanesWorkbench.engine.params import RobotParameters
         obj = self.Object
         measurements = sorted(_find_kind(obj.Group, "ThreePlanes::Measurement"),
                               key=lambda m: m.Pose)
         if not measurements or not obj.NominalJson:
             return []
-        nominal = RobotParameters.from_dict(json.loads(obj.NominalJson))
+        nominal = self.reference_parameters()
         h = np.array([list(m.MotorDisplacements) or [0.0] * 6 for m in measurements])
         predicted, info = forward_kinematics(nominal, h, full_output=True)
         dTb = base_in_document(obj)

@@ -257,6 +257,17 @@ class TestWorkflow(unittest.TestCase):
         before = verify(self.twin.nominal, desired, self.twin.true_pose).statistics["rms"]
         after = verify(identified, desired, self.twin.true_pose).statistics["rms"]
         self.assertLess(np.max(after[:3]), np.min(before[:3]) / 5, (before, after))
+        # Drawn against the identified model, the exaggerated deviations shrink.
+        vp = session.ViewObject.Proxy
+
+        def mean_gap():
+            return np.mean([np.linalg.norm(drawn[:3, 3] - predicted[:3, 3])
+                            for _, predicted, drawn in vp.frames()])
+        against_nominal = mean_gap()
+        session.ViewObject.CompareWith = "Latest result"
+        events()
+        against_result = mean_gap()
+        self.assertLess(against_result, against_nominal / 3, (against_nominal, against_result))
         save_view("workflow-3d-view-after-calibration.png")
         # Saved and reopened, the overlays come back from the document's data alone.
         path = os.path.join(self.folder, "workflow.FCStd")
