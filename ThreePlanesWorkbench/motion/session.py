@@ -34,7 +34,7 @@ Driving a session (the GUI's step API)
     while (planned := session.next_pose()) is not None:
         h_read = session.drive(planned)              # raises SessionPaused on a fault
         points = session.measure(planned, h_read)    # or points typed in the GUI
-        session.record(planned, h_read, points)
+        session.record(planned, h_read, points)      # or session.record_points(points)
 
 or ``session.run(progress=callback)`` for the whole loop. ``progress(fraction,
 message)`` is called between steps and may raise to cancel;
@@ -342,6 +342,7 @@ class MeasurementSession:
         self.last_fault = None
         self._pause = threading.Event()
         self._position = None
+        self._driven = None
 
     # -- step API --------------------------------------------------------------------------
     def pending(self):
@@ -380,6 +381,7 @@ class MeasurementSession:
             h_read = self.controller.move_and_wait(planned.h, self.feed, timeout)
         except (MotionFault, MoveRefused) as fault:
             self._position = None
+            self._driven = None
             self._fault(planned, fault)
         except KeyboardInterrupt:
             # the controller has been stopped by move_and_wait; keep the journal's story
@@ -390,6 +392,7 @@ class MeasurementSession:
                                  "stop_sent": True, "time": _now()})
             raise
         self._position = np.asarray(h_read, dtype=float)
+        self._driven = planned
         self.state = "measuring"
         return self._position.copy()
 
@@ -417,11 +420,19 @@ class MeasurementSession:
                              "target": planned.target.tolist(), "h_commanded": planned.h.tolist(),
                              "h_read": np.asarray(h_read, float).tolist(), "planes": planes,
                              "time": _now()})
+        self._driven = None
         self.state = "ready"
 
     def close(self):
         """Release the journal for another session (the controller stays the caller's)."""
         self.journal.unlock()
+
+    def record_points(self, measurements):
+        """Record the pose last driven to with ``measurements`` (the GUI's points); after
+        points that were refused (session paused), corrected points may follow."""
+        if self._driven is None:
+            raise InputError("no pose is waiting for its points: drive() to one first")
+        self.record(self._driven, self._position, measurements)
 
     def request_pause(self):
         """Ask :meth:`run` to return after the pose in progress (thread-safe); a request

@@ -203,7 +203,9 @@ def test_step_api_with_points_given_by_the_caller(tmp_path, twin, plan):
     incomplete.planes = incomplete.planes[:2]
     with pytest.raises(SessionPaused, match="gamma missing"):
         session.record(planned, h, incomplete)
-    session.record(planned, h, twin.measure(h[None]))
+    session.record_points(twin.measure(h[None]))
+    with pytest.raises(InputError, match="no pose is waiting for its points"):
+        session.record_points(twin.measure(h[None]))
     assert session.next_pose().number == 1
     with pytest.raises(InputError, match="in use by another running session"):
         MeasurementSession(Journal.open(journal.path), controller)
