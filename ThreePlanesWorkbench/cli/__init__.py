@@ -7,6 +7,11 @@ lazily, so ``--help`` is fast and a command not built yet says so.
 Exit status: 0 on success; 2 on bad input, with one line on stderr naming the
 file, the line and what is wrong (an :class:`InputError`); 3 for a command not
 built yet; anything else is a bug.
+
+Warnings (``warning: ...`` lines) are held back until the command ends: on bad
+input the one error line is all stderr gets, as the SPEC requires, and a
+warning about input that is then refused would only mislead. ``robot`` prints
+them at once, since it drives hardware and interleaves them with its progress.
 """
 
 import argparse
@@ -53,11 +58,18 @@ def _load(name):
         raise
 
 
-def _show_warning(message, category, filename, lineno, file=None, line=None):
+#: Commands whose warnings are printed as they come (see the module docstring).
+LIVE_WARNINGS = {"robot"}
+
+
+def _warning_text(message, category, filename, lineno, line=None):
     if issubclass(category, ThreePlanesWarning):
-        print(f"warning: {message}", file=sys.stderr)
-    else:
-        sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
+        return f"warning: {message}\n"
+    return warnings.formatwarning(message, category, filename, lineno, line)
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    sys.stderr.write(_warning_text(message, category, filename, lineno, line))
 
 
 def main(argv=None):
@@ -80,9 +92,22 @@ def main(argv=None):
                                      description=COMMANDS[name][1])
     module.add_arguments(parser)
     args = parser.parse_args(argv[1:])
-    warnings.showwarning = _show_warning
+    held = []
+
+    def hold_warning(message, category, filename, lineno, file=None, line=None):
+        held.append(_warning_text(message, category, filename, lineno, line))
+
+    previous = warnings.showwarning
+    warnings.showwarning = _show_warning if name in LIVE_WARNINGS else hold_warning
     try:
-        return module.run(args) or 0
+        status = module.run(args) or 0
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except BaseException:
+        sys.stderr.writelines(held)
+        raise
+    finally:
+        warnings.showwarning = previous
+    sys.stderr.writelines(held)
+    return status

@@ -12,15 +12,12 @@ succeeds.
 
 from ThreePlanesWorkbench.engine.identification import METHODS, calibrate
 from ThreePlanesWorkbench.engine.params import RobotParameters
-from ThreePlanesWorkbench.formats.load import read_points
-from ThreePlanesWorkbench.formats.points import parse_plane_map
+from ThreePlanesWorkbench.cli.points_options import add_points_arguments, read_points_from_args
 from ThreePlanesWorkbench.formats.tables import read_motors
 
+
 def add_arguments(parser):
-    parser.add_argument("--points", required=True, nargs="+", metavar="F",
-                        help="probe points: a CSV, DMIS/QIF files, or a folder of them")
-    parser.add_argument("--planes", metavar="MAP",
-                        help="alpha=LABEL,beta=LABEL,gamma=LABEL (CMM feature labels)")
+    add_points_arguments(parser)
     parser.add_argument("--motors", required=True, metavar="M.csv",
                         help="pose,h1,...,h6 (mm from home)")
     parser.add_argument("--nominal", required=True, metavar="N.json",
@@ -33,12 +30,11 @@ def add_arguments(parser):
 
 
 def run(args):
-    plane_map = parse_plane_map(args.planes)
     nominal = RobotParameters.read(args.nominal)
     numbers, h = read_motors(args.motors)
-    measurements = read_points(args.points, plane_map)
+    measurements = read_points_from_args(args)
     result = calibrate(nominal, measurements, (numbers, h), method=args.method,
-                       motors_source=args.motors)
+                       motors_source=args.motors, nominal_source=args.nominal)
     result.write(args.out)
     stats = result.statistics
     if "residual_rms_um" in stats:

@@ -9,12 +9,11 @@ displacements outside a stroke given in the parameters are warned about.
 
 import numpy as np
 
-from ThreePlanesWorkbench.cli.ik import line_of_pose
 from ThreePlanesWorkbench.engine.kinematics import forward_kinematics, within_stroke
 from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.engine.rotations import matrix_to_pose
 from ThreePlanesWorkbench.errors import InputError, warn
-from ThreePlanesWorkbench.formats.tables import read_motors, write_poses
+from ThreePlanesWorkbench.formats.tables import line_of_pose, read_motors, write_poses
 
 #: Link residual (mm) at which a pose counts as solved.
 TOLERANCE_MM = 1e-9

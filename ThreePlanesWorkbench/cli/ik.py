@@ -7,8 +7,6 @@ naming the poses file's line and the link. Displacements outside a stroke
 given in the parameters are written but warned about.
 """
 
-import csv
-
 import numpy as np
 
 from ThreePlanesWorkbench.engine.kinematics import (UnreachablePoseError, inverse_kinematics,
@@ -16,7 +14,7 @@ from ThreePlanesWorkbench.engine.kinematics import (UnreachablePoseError, invers
 from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
 from ThreePlanesWorkbench.errors import InputError, warn
-from ThreePlanesWorkbench.formats.tables import read_poses, write_motors
+from ThreePlanesWorkbench.formats.tables import line_of_pose, read_poses, write_motors
 
 
 def add_arguments(parser):
@@ -26,31 +24,6 @@ def add_arguments(parser):
                         help="pose,x,y,z,phi,theta,psi (mm, deg): bTp of each pose")
     parser.add_argument("--out", required=True, metavar="MOTORS.csv",
                         help="output: pose,h1,...,h6 (mm from home)")
-
-
-def line_of_pose(path, pose):
-    """1-based line of the data row of ``pose`` in a table CSV, or None.
-
-    The table readers reject duplicate pose numbers, so the row is unique.
-    """
-    try:
-        with open(path, encoding="utf-8-sig", newline="") as f:
-            rows = [(n, row) for n, row in enumerate(csv.reader(f), start=1)
-                    if row and any(c.strip() for c in row)
-                    and not row[0].lstrip().startswith("#")]
-    except OSError:
-        return None
-    if not rows:
-        return None
-    names = [h.strip().lower() for h in rows[0][1]]
-    column = names.index("pose") if "pose" in names else 0
-    for n, row in rows[1:]:
-        try:
-            if len(row) > column and int(row[column].strip()) == pose:
-                return n
-        except ValueError:
-            continue
-    return None
 
 
 def run(args):

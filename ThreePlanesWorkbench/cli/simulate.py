@@ -10,6 +10,7 @@ drawn uniformly within +-MM and +-DEG. ``calibrate --points DIR/points.csv
 compared with.
 """
 
+import math
 import os
 
 from ThreePlanesWorkbench.errors import InputError
@@ -39,10 +40,10 @@ def run(args):
         raise InputError(f"--poses {args.poses}: need at least one pose besides home")
     if args.points_per_plane < 3:
         raise InputError(f"--points-per-plane {args.points_per_plane}: a plane needs at least 3")
-    if not args.noise_um >= 0:
-        raise InputError(f"--noise-um {args.noise_um:g}: must be zero or positive")
-    if not (args.translation >= 0 and args.rotation >= 0):
-        raise InputError("--translation and --rotation must be zero or positive")
+    for option, value in (("--noise-um", args.noise_um), ("--translation", args.translation),
+                          ("--rotation", args.rotation), ("--outlier-um", args.outlier_um)):
+        if not (math.isfinite(value) and value >= 0):
+            raise InputError(f"{option} {value:g}: must be a finite number, zero or positive")
     total = (args.poses + 1) * 3 * args.points_per_plane
     if not 0 <= args.outliers <= total:
         raise InputError(f"--outliers {args.outliers}: must be between 0 and {total} "
@@ -57,7 +58,13 @@ def run(args):
         h = twin.calibration_motors(args.poses, args.translation, args.rotation)
     except ValueError as exc:
         raise InputError(str(exc)) from None
-    twin.write(args.out, h, outliers=args.outliers, outlier_um=args.outlier_um)
+    try:
+        twin.write(args.out, h, outliers=args.outliers, outlier_um=args.outlier_um)
+    except OSError as exc:
+        # The folder cannot be made (a file is in the way, no permission); the
+        # files themselves are written by write_text_atomic, which says so itself.
+        raise InputError(f"cannot make the folder: {exc.strerror or exc}",
+                         file=exc.filename or args.out) from None
     print(f"simulate: wrote {args.poses + 1} poses ({total} points, noise {args.noise_um:g} um, "
           f"{args.outliers} mis-touched) to {args.out}: points.csv motors.csv nominal.json "
           f"truth.json true_poses.csv")

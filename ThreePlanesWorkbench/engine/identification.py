@@ -19,6 +19,7 @@ import numpy as np
 
 from ThreePlanesWorkbench.engine.params import LINK_PARAMETER_NAMES, LINKS, RobotParameters
 from ThreePlanesWorkbench.errors import InputError, warn
+from ThreePlanesWorkbench.formats.tables import line_of_pose
 
 METHODS = ("full", "seed")
 
@@ -123,20 +124,22 @@ def motors_table(motors):
     return {int(p): np.asarray(row, dtype=float).reshape(LINKS) for p, row in zip(numbers, h)}
 
 
-def pair_poses(measurements, motors, motors_source=None):
+def pair_poses(measurements, motors, motors_source=None, stroke=None):
     """Pose numbers measured and their displacements: ``(poses, h (K, 6), is_home (K,))``.
 
     SPEC.md section 2: pose 0 is home (its displacements, if given, must be
     zero) and so is every pose whose six displacements are zero. A measured
     pose without displacements is an :class:`InputError`; displacements
-    without measurements are warned about and left out.
+    without measurements are warned about and left out, and so are
+    displacements outside ``stroke`` ((6, 2) mm, the nominal's), which the
+    robot cannot have made unless the stroke or the file is wrong.
     """
     table = motors_table(motors)
     measured = measurements.poses()
     if 0 in table and np.any(table[0] != 0.0):
         raise InputError("pose 0 is the home measurement, but its motor displacements are "
                          f"not all zero ({', '.join(f'{v:g}' for v in table[0])})",
-                         file=motors_source)
+                         file=motors_source, line=line_of_pose(motors_source, 0))
     missing = [p for p in measured if p != 0 and p not in table]
     if missing:
         shown = ", ".join(str(p) for p in missing[:5]) + (", ..." if len(missing) > 5 else "")
@@ -149,11 +152,27 @@ def pair_poses(measurements, motors, motors_source=None):
         warn(f"motor displacements of pose(s) {shown} have no probe points and are not used",
              file=motors_source)
     h = np.array([table.get(p, np.zeros(LINKS)) for p in measured]).reshape(-1, LINKS)
+    if stroke is not None:
+        outside = np.argwhere((h < stroke[:, 0]) | (h > stroke[:, 1]))
+        if len(outside):
+            k, j = outside[0]
+            more = f" ({len(outside)} displacements in all)" if len(outside) > 1 else ""
+            warn(f"pose {measured[k]}: h{j + 1} = {h[k, j]:g} mm is outside the nominal's "
+                 f"stroke [{stroke[j, 0]:g}, {stroke[j, 1]:g}] mm{more}", file=motors_source,
+                 line=line_of_pose(motors_source, measured[k]))
     is_home = np.array([p == 0 or not np.any(h[k]) for k, p in enumerate(measured)], dtype=bool)
     if not is_home.any():
         raise InputError("no home measurement: pose 0, or a pose whose motor displacements "
                          "are all zero, must be measured", file=motors_source)
     return measured, h, is_home
+
+
+def _points_files(measurements):
+    """The probe points' files, for messages: ``a.csv`` or ``p_0.dmi, p_1.dmi, ... (13 files)``."""
+    files = sorted({pp.source for pp in measurements.planes if pp.source})
+    if len(files) > 3:
+        return f"{', '.join(files[:2])}, ... ({len(files)} files)"
+    return ", ".join(files) or None
 
 
 def measured_relative_poses(measurements, poses, is_home):
@@ -169,19 +188,28 @@ def pose_fit_statistics(params, measured_poses, h):
     Returns the JSON-ready :func:`verification.summary_dict` of
     ``measured - predicted`` (um, arc-minutes), a method-independent figure.
     """
+    return _pose_fit(params, measured_poses, h)[0]
+
+
+def _pose_fit(params, measured_poses, h):
+    """:func:`pose_fit_statistics` and the (K,) bool of the poses whose FK converged."""
     from ThreePlanesWorkbench.engine.kinematics import forward_kinematics
     from ThreePlanesWorkbench.engine.verification import (error_statistics, pose_errors,
                                                           summary_dict)
     predicted, info = forward_kinematics(params, h, full_output=True)
     ok = info["converged"]
-    stats = summary_dict(error_statistics(pose_errors(predicted[ok], measured_poses[ok])))
+    if ok.any():
+        stats = summary_dict(error_statistics(pose_errors(predicted[ok], measured_poses[ok])))
+    else:
+        stats = {"count": 0}
     stats["not_converged"] = int(np.count_nonzero(~ok))
-    return stats
+    return stats, ok
 
 
-def _calibrate_seed(nominal, poses, h, measured, progress):
+def _calibrate_seed(nominal, poses, h, measured, progress, motors_source, nominal_source):
     from ThreePlanesWorkbench.engine.identification_seed import identify_seed
-    seed = identify_seed(nominal, measured, h, progress=progress)
+    seed = identify_seed(nominal, measured, h, progress=progress, pose_numbers=poses,
+                         motors_source=motors_source, nominal_source=nominal_source)
     links = [{"link": f.link, "ssr_mm4": f.ssr, "rms_mm2": f.rms, "evaluations": f.nfev,
               "converged": f.success} for f in seed.links]
     # The paper's fit does not force bTp(home) = I: say how far home is from closing.
@@ -197,7 +225,8 @@ def _calibrate_seed(nominal, poses, h, measured, progress):
                              identifiability=identifiability, details=seed)
 
 
-def calibrate(nominal, measurements, motors, method="full", progress=None, motors_source=None):
+def calibrate(nominal, measurements, motors, method="full", progress=None, motors_source=None,
+              nominal_source=None):
     """Identify the 60 geometric parameters.
 
     Parameters
@@ -211,21 +240,37 @@ def calibrate(nominal, measurements, motors, method="full", progress=None, motor
     method : "full" or "seed"
     progress : callable(fraction, message), optional
         Progress report; it may raise to cancel.
-    motors_source : str, optional
-        File of the displacements, for messages.
+    motors_source, nominal_source : str, optional
+        Files of the displacements and of the nominal, for messages.
 
-    Raises :class:`InputError` for inconsistent input.
+    Raises :class:`InputError` for inconsistent input, naming the file (and
+    the line of the pose) it most likely comes from.
     """
     if method not in METHODS:
         raise InputError(f"unknown method {method!r} (use {' or '.join(METHODS)})")
-    poses, h, is_home = pair_poses(measurements, motors, motors_source)
+    poses, h, is_home = pair_poses(measurements, motors, motors_source, stroke=nominal.stroke)
     measured = measured_relative_poses(measurements, poses, is_home)
-    if method == "seed":
-        result = _calibrate_seed(nominal, poses, h, measured, progress)
-    else:
-        from ThreePlanesWorkbench.engine.identification_full import identify_full
-        result = identify_full(nominal, measurements, poses, h, measured, progress=progress)
-    result.statistics.setdefault("pose_fit", pose_fit_statistics(result.params, measured, h))
+    try:
+        if method == "seed":
+            result = _calibrate_seed(nominal, poses, h, measured, progress, motors_source,
+                                     nominal_source)
+        else:
+            from ThreePlanesWorkbench.engine.identification_full import identify_full
+            result = identify_full(nominal, measurements, poses, h, measured,
+                                   progress=progress, motors_source=motors_source)
+    except InputError as exc:
+        # What the methods do not place is the campaign's size: the probe points' files.
+        raise exc.located(file=_points_files(measurements)) from None
+    fit, converged = _pose_fit(result.params, measured, h)
+    if not converged.all():
+        # The identified robot cannot make displacements it is said to have made:
+        # no calibration to write (the full method's fit reaches every pose by design).
+        first = poses[int(np.flatnonzero(~converged)[0])]
+        raise InputError(f"pose {first}: the identified robot cannot reach these motor "
+                         f"displacements ({fit['not_converged']} of {len(poses)} poses): the "
+                         f"displacements do not match the measured poses", file=motors_source,
+                         line=line_of_pose(motors_source, first))
+    result.statistics.setdefault("pose_fit", fit)
     return result
 
 

@@ -57,6 +57,7 @@ from scipy.spatial.transform import Rotation
 from ThreePlanesWorkbench.engine import kinematics
 from ThreePlanesWorkbench.engine.params import LINK_PARAMETER_NAMES, LINKS, RobotParameters
 from ThreePlanesWorkbench.errors import InputError, warn
+from ThreePlanesWorkbench.formats.tables import line_of_pose
 from ThreePlanesWorkbench.formats.points import PLANE_NAMES, Measurements
 
 ROBOT_UNKNOWNS = 8 * LINKS          # Px Py Pz Bx By Bz and u's two free components, per link
@@ -459,7 +460,8 @@ def _covariance_scaled(Js):
 
 
 def identify_full(nominal, measurements, poses, h, measured_poses=None, progress=None,
-                  reject_sigma=REJECT_SIGMA, max_iterations=50, max_rounds=6):
+                  reject_sigma=REJECT_SIGMA, max_iterations=50, max_rounds=6,
+                  motors_source=None):
     """Identify the robot from the probe points directly (module docstring).
 
     Parameters
@@ -479,13 +481,16 @@ def identify_full(nominal, measurements, poses, h, measured_poses=None, progress
         Called every iteration; it may raise to cancel.
     reject_sigma : float
         Rejection threshold in robust standard deviations (``inf``: keep all).
+    motors_source : str, optional
+        File of ``h``: displacements the points do not fit are reported there,
+        at the line of the pose that fits worst.
 
     Returns a :class:`~ThreePlanesWorkbench.engine.identification.CalibrationResult`
     with ``details`` the :class:`FullFit`.
     """
     from ThreePlanesWorkbench.engine.identification import CalibrationResult
     fit = fit_full(nominal, measurements, poses, h, measured_poses, progress, reject_sigma,
-                   max_iterations, max_rounds)
+                   max_iterations, max_rounds, motors_source=motors_source)
     from ThreePlanesWorkbench.engine.identifiability import analyse
     report = analyse(fit.jacobian, fit.labels)
     statistics = {"points": int(len(fit.kept)), "points_used": int(fit.kept.sum()),
@@ -508,8 +513,14 @@ def identify_full(nominal, measurements, poses, h, measured_poses=None, progress
 
 
 def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None,
-             reject_sigma=REJECT_SIGMA, max_iterations=50, max_rounds=6):
+             reject_sigma=REJECT_SIGMA, max_iterations=50, max_rounds=6, motors_source=None):
     """The fit behind :func:`identify_full`; returns a :class:`FullFit`."""
+
+    def refuse(message, pose):
+        """Displacements the points do not fit: name the motors file's line of ``pose``."""
+        return InputError(f"pose {pose}: {message}", file=motors_source,
+                          line=line_of_pose(motors_source, pose))
+
     h = np.asarray(h, dtype=float).reshape(-1, LINKS)
     poses = list(poses)
     data = _gather_points(measurements, poses)
@@ -526,8 +537,11 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
     try:
         T = model.poses(x, T0=measured_poses)
     except kinematics.ForwardKinematicsError as exc:
-        raise InputError(f"the nominal robot cannot reach the motor displacements of some "
-                         f"poses: {exc}") from None
+        failed = [poses[i] for i in exc.pose_indices]
+        more = f" ({len(failed)} poses in all)" if len(failed) > 1 else ""
+        raise refuse(f"the nominal robot cannot reach these motor displacements (forward "
+                     f"kinematics from home does not converge){more}: check the "
+                     f"displacements and the nominal", failed[0]) from None
     r0 = model.evaluate(x, mTb, T, jacobian=False)
     kept = np.abs(r0) <= PRESCREEN_SIGMA * 1.4826 * np.median(np.abs(r0))
     iterations, rounds = 0, 0
@@ -543,9 +557,12 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
         robust = 1.4826 * np.median(np.abs(z[kept]))
         new_kept = np.abs(z) <= reject_sigma * robust
         if np.count_nonzero(~new_kept) > MAX_REJECTED_FRACTION * m:
-            raise InputError(f"{np.count_nonzero(~new_kept)} of {m} probe points do not fit the "
-                             f"model (more than {MAX_REJECTED_FRACTION:.0%}): check the plane "
-                             f"labels and the motor displacements")
+            rejected = np.bincount(data.pose[~new_kept], minlength=len(poses))
+            worst = int(np.argmax(rejected))
+            raise refuse(f"{np.count_nonzero(~new_kept)} of {m} probe points do not fit the "
+                         f"model (more than {MAX_REJECTED_FRACTION:.0%}), {rejected[worst]} of "
+                         f"them at this pose: check the motor displacements and the plane "
+                         f"labels", poses[worst])
         if np.array_equal(new_kept, kept):
             break
         kept = new_kept
@@ -554,10 +571,12 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
              f"rounds")
     residual_rms = float(np.sqrt(np.mean(r[kept] ** 2)))
     if residual_rms > MAX_RESIDUAL_RMS_MM:
-        raise InputError(f"the probe points do not fit the robot model at all (residual RMS "
-                         f"{residual_rms:.3g} mm after the fit): check that the pose numbers "
-                         f"of the motor displacements match those of the points, and the "
-                         f"plane labels")
+        per_pose = (np.bincount(data.pose[kept], weights=r[kept] ** 2, minlength=len(poses))
+                    / np.maximum(np.bincount(data.pose[kept], minlength=len(poses)), 1))
+        raise refuse(f"the probe points do not fit the robot model at all (residual RMS "
+                     f"{residual_rms:.3g} mm after the fit, worst at this pose): check that "
+                     f"the pose numbers of the motor displacements match those of the "
+                     f"points, and the plane labels", poses[int(np.argmax(per_pose))])
     if not converged:
         warn(f"full method: the fit stopped after {iterations} iterations without converging "
              f"(the results may be inaccurate)")

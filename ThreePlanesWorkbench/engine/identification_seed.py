@@ -24,12 +24,18 @@ from scipy.optimize import least_squares
 
 from ThreePlanesWorkbench.engine.params import LINKS, RobotParameters
 from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.formats.tables import line_of_pose
 
 #: Free parameters of one link, in the order of the per-link vector.
 SEED_PARAMETER_NAMES = ("Px", "Py", "Pz", "Bx", "By", "Bz", "a", "b", "l")
 FREE_PER_LINK = len(SEED_PARAMETER_NAMES)
 #: |c| of a nominal track below this cannot be parametrised by (a, b).
 MIN_TRACK_C = 0.2
+#: A link whose eqn-9 residuals, as distances (f / 2l), have an RMS above this (mm)
+#: does not fit the poses at all: the motor displacements do not belong to the
+#: measured poses (rows swapped, wrong file). The twin's 1 um noise gives ~5 um;
+#: the full method refuses points at the same 1 mm level.
+MAX_LINK_RESIDUAL_RMS_MM = 1.0
 
 
 @dataclass
@@ -93,7 +99,8 @@ def _jacobian(x, sign, R, t, h):
     return J
 
 
-def identify_seed(nominal, poses, h, progress=None):
+def identify_seed(nominal, poses, h, progress=None, pose_numbers=None, motors_source=None,
+                  nominal_source=None):
     """Fit every link by the paper's method.
 
     Parameters
@@ -106,13 +113,21 @@ def identify_seed(nominal, poses, h, progress=None):
         Motor displacements of the same poses, mm.
     progress : callable(fraction, message), optional
         Called before each link; it may raise to cancel.
+    pose_numbers : list of int, optional
+        The pose numbers of the rows, for messages (default 0, 1, ...).
+    motors_source, nominal_source : str, optional
+        Files of the displacements and of the nominal, for messages.
 
     Raises :class:`InputError` when there are fewer poses than free parameters
-    per link or a nominal track is too far from Z_b for eqn (7).
+    per link, a nominal track is too far from Z_b for eqn (7), or a link's
+    fit does not explain the poses (its track leaves the unit sphere, or its
+    residuals exceed :data:`MAX_LINK_RESIDUAL_RMS_MM`): displacements that do
+    not belong to the measured poses.
     """
     poses = np.asarray(poses, dtype=float)
     h = np.asarray(h, dtype=float)
     K = len(h)
+    numbers = list(range(K)) if pose_numbers is None else [int(p) for p in pose_numbers]
     if K <= FREE_PER_LINK:
         raise InputError(f"the paper's method needs more than {FREE_PER_LINK} measured poses "
                          f"(home included) to fit the {FREE_PER_LINK} parameters of a link; "
@@ -130,14 +145,30 @@ def identify_seed(nominal, poses, h, progress=None):
         if abs(u_nominal[i, 2]) < MIN_TRACK_C:
             raise InputError(f"link {i + 1}: the nominal track direction is too far from Z_b "
                              f"(|c| = {abs(u_nominal[i, 2]):.3f}) for the paper's (a, b) "
-                             f"parametrisation with c from eqn (7)")
+                             f"parametrisation with c from eqn (7)", file=nominal_source)
         x0 = np.concatenate([nominal.P[i], nominal.B[i], u_nominal[i, :2], [nominal.l[i]]])
         args = (sign, R, t, h[:, i])
         sol = least_squares(_residuals, x0, jac=_jacobian, args=args, method="lm",
                             x_scale="jac", xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=2000)
         Pi, Bi, ui, li = _unpack(sol.x, sign)
-        P[i], B[i], u[i], l[i] = Pi, Bi, ui, li
         r = sol.fun
+        # The residuals as distances (mm): f = |v|^2 - l^2 ~ 2 l (|v| - l).
+        distance = r / (2.0 * abs(li))
+        rms_mm = float(np.sqrt(np.mean(distance ** 2)))
+        ab2 = float(sol.x[6] ** 2 + sol.x[7] ** 2)
+        if ab2 >= 1.0:
+            raise InputError(f"the paper's method cannot fit link {i + 1} to the measured "
+                             f"poses (its fitted track has a^2 + b^2 = {ab2:.3g}, no unit "
+                             f"direction): the motor displacements do not match the poses' "
+                             f"probe points", file=motors_source)
+        if not rms_mm <= MAX_LINK_RESIDUAL_RMS_MM:
+            worst = numbers[int(np.argmax(np.nan_to_num(np.abs(distance), nan=np.inf)))]
+            raise InputError(f"pose {worst}: the paper's method cannot fit link {i + 1} to the "
+                             f"measured poses (eqn-9 residuals of {rms_mm:.3g} mm RMS, the "
+                             f"worst at this pose): the motor displacements do not match the "
+                             f"poses' probe points", file=motors_source,
+                             line=line_of_pose(motors_source, worst))
+        P[i], B[i], u[i], l[i] = Pi, Bi, ui, li
         residuals[:, i] = r
         J = _jacobian(sol.x, sign, *args[1:])
         ssr = float(r @ r)

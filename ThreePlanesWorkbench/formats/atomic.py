@@ -3,15 +3,29 @@
 import os
 import tempfile
 
+from ThreePlanesWorkbench.errors import InputError
+
 
 def write_text_atomic(path, text, encoding="utf-8"):
     """Write ``text`` to ``path`` through a temporary file in the same folder.
 
     The data is flushed and fsync'ed before the rename, so a crash leaves
     either the previous file or the new one, never a truncated file.
+
+    An output that cannot be written (its folder does not exist or is not a
+    folder, it is a folder itself, no permission, disk full) is bad input, the
+    user's ``--out``: :class:`InputError` naming ``path``, with nothing left
+    behind and an existing file unchanged.
     """
+    if os.path.isdir(path):
+        raise InputError("cannot write: it is a folder", file=path)
     folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=os.path.basename(path), dir=folder)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=os.path.basename(path), dir=folder)
+    except OSError as exc:
+        reason = ("the folder does not exist"
+                  if isinstance(exc, FileNotFoundError) else exc.strerror or str(exc))
+        raise InputError(f"cannot write: {reason}", file=path) from None
     try:
         with os.fdopen(fd, "w", encoding=encoding, newline="") as f:
             f.write(text)
@@ -22,7 +36,9 @@ def write_text_atomic(path, text, encoding="utf-8"):
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         if os.path.exists(tmp):
             os.unlink(tmp)
+        if isinstance(exc, OSError):
+            raise InputError(f"cannot write: {exc.strerror or exc}", file=path) from None
         raise

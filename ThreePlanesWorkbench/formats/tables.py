@@ -74,6 +74,35 @@ def read_numeric_table(path, columns):
     return np.array(poses, dtype=int), np.array(values, dtype=float)
 
 
+def line_of_pose(path, pose):
+    """1-based line of the data row of ``pose`` in a table CSV, or None.
+
+    For messages about a row found bad after reading (an unreachable pose,
+    displacements no pose closes). The table readers reject duplicate pose
+    numbers, so the row is unique. None when ``path`` is None or unreadable.
+    """
+    if path is None:
+        return None
+    try:
+        with open(path, encoding="utf-8-sig", newline="") as f:
+            rows = [(n, row) for n, row in enumerate(csv.reader(f), start=1)
+                    if row and any(c.strip() for c in row)
+                    and not row[0].lstrip().startswith("#")]
+    except (OSError, UnicodeDecodeError, csv.Error):
+        return None
+    if not rows:
+        return None
+    names = [h.strip().lower() for h in rows[0][1]]
+    column = names.index("pose") if "pose" in names else 0
+    for n, row in rows[1:]:
+        try:
+            if len(row) > column and int(row[column].strip()) == int(pose):
+                return n
+        except ValueError:
+            continue
+    return None
+
+
 def format_table(columns, rows):
     """CSV text with a header; floats written with enough digits to round-trip."""
     out = io.StringIO()
