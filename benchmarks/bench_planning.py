@@ -16,7 +16,10 @@ import os
 import sys
 import time
 
-import numpy as np
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # one core: stable CPU times on a shared machine
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
@@ -40,7 +43,7 @@ def post_calibration_error(twin, h, desired):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--twins", type=int, default=4)
+    parser.add_argument("--twins", type=int, default=5)
     parser.add_argument("--held-out", type=int, default=50)
     parser.add_argument("--candidates", type=int, default=planning.DEFAULT_CANDIDATES)
     args = parser.parse_args()
