@@ -149,12 +149,15 @@ def _run(args):
     _say(f"calibrated ({calibration.method}) in {calibrate_seconds:.2f} s")
 
     desired = twin.random_poses(args.verify)
-    runs = {}
+    runs, true_runs = {}, {}
     for name, params in (("before", nominal), ("after", calibration.params)):
         h_run = verification.displacements_for(params, desired)
         measured = twin.measure(np.vstack([np.zeros((1, 6)), h_run]))
         targets = {k + 1: desired[k] for k in range(len(desired))}
         runs[name] = verification.verify_measured(params, targets, measured)
+        # What the CMM cannot show: the pose truly reached (the twin knows it). The
+        # measured errors above also hold each pose's own measurement noise.
+        true_runs[name] = verification.verify(params, desired, twin.true_pose)
     errors = {"kind": "verification", "pose_numbers": list(range(1, len(desired) + 1)),
               "desired": desired, "before": runs["before"].errors,
               "after": runs["after"].errors}
@@ -165,7 +168,7 @@ def _run(args):
         errors_after=errors["after"], std=calibration.std, truth=twin.truth,
         pose_numbers=np.array(errors["pose_numbers"]), method=calibration.method,
         title="ThreePlanes demo: the embedded default robot on a digital twin",
-        summary=_summary(args, twin, nominal, calibration, calibrate_seconds))
+        summary=_summary(args, twin, nominal, calibration, calibrate_seconds, true_runs))
     page = report_html.write_report(out, data)
     write_points_csv(os.path.join(out, "points.csv"), measurements)
     write_motors(os.path.join(out, "motors.csv"), pose_numbers, h)
@@ -183,6 +186,11 @@ def _run(args):
 
     _say("")
     _say(report_html.text_tables(data))
+    _say("Table II is measured by the CMM, as in the paper: each pose's own measurement noise")
+    _say("is in it. The pose truly reached, which only the twin knows (RMS):")
+    for name in ("before", "after"):
+        _say(f"  {name:<6} {_true_error_text(true_runs[name].statistics)}")
+    _say("")
     _say(f"document: {fcstd}")
     _say(f"report:   {page}")
     _say(f"({result_label}: ParametersJson holds the identified parameters; "
@@ -196,7 +204,15 @@ def _parameter_errors(params, truth):
     return d[:, 0:6].max(), 1000 * d[:, 6:9].max(), d[:, 9].max()
 
 
-def _summary(args, twin, nominal, calibration, seconds):
+def _true_error_text(statistics):
+    """``x 1.2, y 1.1, z 0.9 um; phi 0.11, theta 0.13, psi 0.12 '`` (RMS) of a verification."""
+    rms = statistics["rms"]
+    position = ", ".join(f"{k} {v:.2f}" for k, v in zip(("x", "y", "z"), rms[:3]))
+    angles = ", ".join(f"{k} {v:.3f}" for k, v in zip(("phi", "theta", "psi"), rms[3:]))
+    return f"{position} um; {angles} '"
+
+
+def _summary(args, twin, nominal, calibration, seconds, true_runs):
     nj, nu, nl = _parameter_errors(nominal, twin.truth)
     ij, iu, il = _parameter_errors(calibration.params, twin.truth)
     summary = {
@@ -211,6 +227,12 @@ def _summary(args, twin, nominal, calibration, seconds):
         "identified - truth (max)": f"joints {ij:.4f} mm, tracks {iu:.3f} mrad, "
                                     f"lengths {il:.4f} mm",
         "identification time": f"{seconds:.2f} s",
+        "true pose error before (RMS, twin's truth)": _true_error_text(
+            true_runs["before"].statistics),
+        "true pose error after (RMS, twin's truth)": _true_error_text(
+            true_runs["after"].statistics),
+        "why measured errors are larger": "each verification pose is measured by the CMM "
+                                          "with the noise of its own plane fits",
     }
     ident = calibration.identifiability
     for key in ("rank", "condition", "scaled_condition", "numerical_rank"):

@@ -68,6 +68,20 @@ class TestDemo(unittest.TestCase):
         self.assertEqual(len(make.find(doc, "ThreePlanes::Planes")), 1)
         self.assertTrue(doc.getObjectsByLabel("EndEffector"))
 
+    def test_terminal_shows_the_true_error_the_cmm_cannot_see(self):
+        rows = {}
+        for name in ("before", "after"):
+            m = re.search(rf"^  {name}\s+x (\S+), y (\S+), z (\S+) um; "
+                          rf"phi (\S+), theta (\S+), psi (\S+) '$", self.demo.stdout, re.M)
+            self.assertIsNotNone(m, self.demo.stdout)
+            rows[name] = np.array([float(v) for v in m.groups()])
+        # The twin's truth after a full calibration with 1 um noise: a few um and well
+        # under an arc-minute (benchmarks/bench_calibration.py: about 1.1 um, 0.13');
+        # before it, the nominal misses by tens to hundreds of um.
+        self.assertTrue(np.all(rows["after"][:3] < 5.0), rows)
+        self.assertTrue(np.all(rows["after"][3:] < 0.5), rows)
+        self.assertTrue(np.all(rows["after"] < rows["before"] / 10), rows)
+
 
 if __name__ == "__main__":
     unittest.main()
