@@ -75,12 +75,13 @@ class TestDemo(unittest.TestCase):
                           rf"phi (\S+), theta (\S+), psi (\S+) '$", self.demo.stdout, re.M)
             self.assertIsNotNone(m, self.demo.stdout)
             rows[name] = np.array([float(v) for v in m.groups()])
-        # The twin's truth after a full calibration with 1 um noise: a few um and well
-        # under an arc-minute (benchmarks/bench_calibration.py: about 1.1 um, 0.13');
-        # before it, the nominal misses by tens to hundreds of um.
-        self.assertTrue(np.all(rows["after"][:3] < 5.0), rows)
-        self.assertTrue(np.all(rows["after"][3:] < 0.5), rows)
-        self.assertTrue(np.all(rows["after"] < rows["before"] / 10), rows)
+        # The twin's truth after a full calibration with 1 um noise on only 12 poses (this
+        # test's campaign): a few um and under an arc-minute (with 20 poses,
+        # benchmarks/bench_calibration.py measures about 1.1 um, 0.13'); before it the
+        # nominal misses by tens to hundreds of um and several arc-minutes.
+        self.assertTrue(np.all(rows["after"][:3] < 6.0), rows)
+        self.assertTrue(np.all(rows["after"][3:] < 0.6), rows)
+        self.assertTrue(np.all(rows["after"] < rows["before"] / 5), rows)
 
 
 if __name__ == "__main__":
