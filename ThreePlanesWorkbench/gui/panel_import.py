@@ -11,6 +11,7 @@ motor displacements file when one is given.
 import os
 import warnings
 
+import FreeCAD
 import FreeCADGui
 from PySide import QtCore, QtGui
 
@@ -226,6 +227,7 @@ class ImportPointsPanel:
     def update_preview(self):
         """Map, check and fit; show one row per pose and plane. True when importable."""
         from ThreePlanesWorkbench.engine import frames
+        from ThreePlanesWorkbench.engine.identification import pair_poses
         self.measurements = None
         if self.raw is None:
             self._show_table([])
@@ -251,6 +253,8 @@ class ImportPointsPanel:
                 mapped = self.raw.mapped(mapping).require_planes()
                 fits = frames.measured_planes(mapped)
                 frames.frames_from_fits(fits, mapped)
+                if self.motors is not None:  # the pairing the import will do, checked now
+                    pair_poses(mapped, self.motors, self.motors_edit.text().strip() or None)
             except InputError as error:
                 self._show_table([])
                 self._status(f"Cannot import: {error}", ERROR_STYLE)
@@ -267,11 +271,6 @@ class ImportPointsPanel:
                              _number(fit.flatness * factor), _number(fit.rms * factor)])
         self._show_table(rows)
         notes = getattr(self, "read_warnings", []) + [str(w.message) for w in caught]
-        if self.motors is not None:
-            unmatched = sorted(set(by_pose) - {int(p) for p in self.motors[0]} - {0})
-            if unmatched:
-                notes.append("no motor displacements for pose(s) "
-                             + ", ".join(str(p) for p in unmatched))
         self.measurements = mapped
         self.summary_label.setText(
             f"{len(by_pose)} poses, {sum(len(p.xyz) for p in mapped.planes)} points"
@@ -338,13 +337,17 @@ class ImportPointsPanel:
                     nominal_source=nominal_path or "embedded default robot",
                     plane_map=mapping)
                 replace = True
-            created = make.import_measurements(
-                session, self.measurements, motors, replace=replace,
-                motors_source=self.motors_edit.text().strip() or None)
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                created = make.import_measurements(
+                    session, self.measurements, motors, replace=replace,
+                    motors_source=self.motors_edit.text().strip() or None)
         except BaseException:
             self.doc.abortTransaction()
             raise
         self.doc.commitTransaction()
+        for warning in caught:  # the panel closes: the report view keeps them
+            FreeCAD.Console.PrintWarning(f"ThreePlanes import: {warning.message}\n")
         # A session has tens of poses and draws all their frames itself: the poses' own
         # overlays (points and frame) start hidden; Space in the tree shows one.
         for measurement in created:

@@ -323,6 +323,36 @@ class TestWorkflow(unittest.TestCase):
         self.assertIn("its own CMM label", panel.status_label.text())
         panel.reject()
 
+    def test_a_session_folder_of_dmis_files_imports(self):
+        # One DMIS file per pose, the pose number the last integer of the file name (SPEC 2).
+        folder = os.path.join(self.folder, "dmis-session")
+        os.makedirs(folder, exist_ok=True)
+        measured = self.twin.measure(self.h[:4], rng=np.random.default_rng(8))
+        names = {"alpha": "PLN_TOP", "beta": "PLN_SIDE", "gamma": "PLN_FRONT"}
+        for pose, planes in measured.by_pose().items():
+            lines = ["DMISMN/'three planes',05.0", "UNITS/MM,ANGDEC"]
+            for name, pp in planes.items():
+                lines.append(f"MEAS/PLANE,F({names[name]}),{len(pp.xyz)}")
+                lines += ["PTMEAS/CART," + ",".join(f"{v:.6f}" for v in (*p, *n))
+                          for p, n in zip(pp.xyz, pp.ijk)]
+                lines.append("ENDMES")
+            lines.append("ENDFIL")
+            with open(os.path.join(folder, f"corner_pose_{pose}.dmi"), "w") as f:
+                f.write("\n".join(lines) + "\n")
+        panel = self.import_points(folder)
+        panel.set_mapping(alpha="PLN_TOP", beta="PLN_SIDE", gamma="PLN_FRONT")
+        # motors.csv has 13 poses, the folder 4: said before importing, not an error
+        self.assertIn("have no probe points and are not used", panel.status_label.text())
+        self.assertEqual(panel.table.rowCount(), 12)
+        self.assertEqual(sorted({panel.table.item(r, 0).text() for r in range(12)}),
+                         ["0", "1", "2", "3"])
+        save_panel(panel.form, "import-panel-dmis-folder.png")
+        self.assertTrue(panel.accept())
+        events()
+        session = panel.session
+        self.assertEqual([m.Pose for m in session.Group], [0, 1, 2, 3])
+        self.assertTrue(all(m.Source.endswith(".dmi") for m in session.Group))
+
     def test_calibration_can_be_cancelled(self):
         panel = self.import_points()
         panel.set_mapping(alpha="PLN_TOP", beta="PLN_SIDE", gamma="PLN_FRONT")
