@@ -175,8 +175,13 @@ class DriveRobotPanel:
         self.state_label.setObjectName("state")
         self.state_label.setWordWrap(True)
         self.state_label.setSizePolicy(QtGui.QSizePolicy.Ignored, QtGui.QSizePolicy.Preferred)
+        self.state_button = QtGui.QToolButton()
+        self.state_button.setText("?")
+        self.state_button.setToolTip("Ask the controller for its state and position")
+        self.state_button.clicked.connect(self.read_state)
         grid.addWidget(QtGui.QLabel("State"), 2, 0)
-        grid.addWidget(self.state_label, 2, 1, 1, 3)
+        grid.addWidget(self.state_label, 2, 1, 1, 2)
+        grid.addWidget(self.state_button, 2, 3)
         layout.addWidget(box)
 
         position = QtGui.QGroupBox("Motor displacements h (mm)")
@@ -268,6 +273,7 @@ class DriveRobotPanel:
         self.disconnect_button.setEnabled(connected and not busy)
         for w in (self.jog_minus, self.jog_plus, self.home_button):
             w.setEnabled(connected and not busy and self.waiting_pose is None)
+        self.state_button.setEnabled(connected and not busy)
         paused = self.session is not None and self.session.state == "paused"
         self.run_button.setEnabled(connected and not busy and self.session is None)
         self.pause_button.setEnabled(busy and self.session is not None)
@@ -305,6 +311,19 @@ class DriveRobotPanel:
         return open_controller(port, dialect=dialect, baudrate=preferences.get("BaudRate"),
                                **kwargs)
 
+    def _report_state(self, worker, note=""):
+        """Ask the controller for its state (grbl ``?``) and position; report both."""
+        from ThreePlanesWorkbench.motion.grbl import GrblController
+        if isinstance(self.controller, GrblController):
+            state, h = self.controller.status()
+        else:  # PI GCS has no one-word state: its position answers for it
+            state, h = "on line", self.controller.position()
+        worker.reported.emit("state", f"{state}{note}")
+        worker.reported.emit("position", None if h is None else np.asarray(h).tolist())
+
+    def read_state(self):
+        self.worker.submit("read state", lambda worker: self._report_state(worker))
+
     def connect(self):
         port, dialect = self.port_url(), self.dialect_combo.currentText()
 
@@ -314,8 +333,7 @@ class DriveRobotPanel:
             if port.startswith("tpsim://"):
                 from ThreePlanesWorkbench.engine.twin import make_twin
                 self.twin = make_twin(seed=0, nominal=self.nominal())
-            worker.reported.emit("state", f"connected to {port} ({dialect})")
-            worker.reported.emit("position", controller.position().tolist())
+            self._report_state(worker, f" (connected to {port}, {dialect})")
         self.worker.submit("connect", job)
 
     def disconnect(self):
@@ -340,17 +358,15 @@ class DriveRobotPanel:
             limits.check(target, f"jog of link {link + 1}")
             feed = limits.feed(preferences.get("Feed"))
             worker.reported.emit("state", f"moving link {link + 1} by {step:+.3f} mm")
-            h = self.controller.move_and_wait(target, feed, move_timeout(start, target, feed))
-            worker.reported.emit("position", h.tolist())
-            worker.reported.emit("state", "idle")
+            self.controller.move_and_wait(target, feed, move_timeout(start, target, feed))
+            self._report_state(worker)
         self.worker.submit("jog", job)
 
     def home(self):
         def job(worker):
             worker.reported.emit("state", "homing")
             self.controller.home_cycle(HOME_TIMEOUT_S)
-            worker.reported.emit("position", self.controller.position().tolist())
-            worker.reported.emit("state", "idle (home)")
+            self._report_state(worker, " (homed)")
         self.worker.submit("home", job)
 
     def stop(self):

@@ -49,7 +49,10 @@ class TestDriveRobotPanel(unittest.TestCase):
         self.assertTrue(self.panel.stop_button.isEnabled())
         self.assertFalse(self.panel.jog_plus.isEnabled())  # not connected
         self.connect("tpsim://gui-jog?time_factor=0.02")
-        self.assertIn("connected to tpsim://gui-jog", self.panel.state_label.text())
+        # the controller's own state (grbl status report), then where it connected
+        self.assertTrue(self.panel.state_label.text().startswith("Idle (connected to "
+                                                                 "tpsim://gui-jog"),
+                        self.panel.state_label.text())
         self.assertEqual(self.shown_position(), [0.0] * 6)
         self.panel.axis_combo.setCurrentIndex(1)
         self.panel.step_spin.setValue(1.5)
@@ -70,7 +73,21 @@ class TestDriveRobotPanel(unittest.TestCase):
         self.panel.home_button.click()
         self.settle()
         self.assertEqual(self.shown_position(), [0.0] * 6)
+        self.assertEqual(self.panel.state_label.text(), "Idle (homed)")
         simulator.forget("gui-jog")
+
+    def test_the_pi_gcs_dialect_behind_the_same_panel(self):
+        from ThreePlanesWorkbench.motion import simulator
+        self.panel.dialect_combo.setCurrentText("gcs")
+        self.connect("tpsim://gui-gcs?dialect=gcs&time_factor=0.02")
+        self.panel.axis_combo.setCurrentIndex(5)
+        self.panel.step_spin.setValue(2.25)
+        self.panel.jog_minus.click()
+        self.settle()
+        self.assertEqual(self.shown_position(), [0, 0, 0, 0, 0, -2.25])
+        self.assertTrue(any(line.startswith("MOV") for line in
+                            simulator.named("gui-gcs").received if isinstance(line, str)))
+        simulator.forget("gui-gcs")
 
     def test_stop_halts_a_move_in_progress(self):
         from ThreePlanesWorkbench.gui import preferences
@@ -91,6 +108,10 @@ class TestDriveRobotPanel(unittest.TestCase):
         stopped_at = sim.position()[0]
         self.assertLess(stopped_at, 19.0)  # it stopped well before the target
         self.assertIn("Hold", self.panel.status_label.text())
+        self.panel.state_button.click()  # what the controller says now
+        self.settle()
+        self.assertIn(self.panel.state_label.text(), ("Idle", "Hold:0", "Hold"))
+        self.assertAlmostEqual(self.shown_position()[0], stopped_at, places=2)
         simulator.forget("gui-stop")
 
     def test_session_pauses_on_a_dropped_link_resumes_and_lands_in_the_document(self):
