@@ -172,7 +172,11 @@ class GcsController(Controller):
 
     def position(self):
         values = self.axis_values("POS?")
-        return np.array([values[a] for a in self.link_axes])
+        h = np.array([values[a] for a in self.link_axes])
+        if not np.all(np.isfinite(h)):
+            raise GarbledReply(f"{self.link.name}: 'POS?' reported a non-finite position: "
+                               f"{h.tolist()}")
+        return h
 
     def stop(self):
         self.link.send_line("HLT")

@@ -147,9 +147,10 @@ class GrblController(Controller):
                                         f"{self.reply_timeout:g} s") from None
             if line.startswith("<") and line.endswith(">"):
                 state, positions, _ = parse_status(line)
-                if positions is None or len(positions) < len(self.axis_names):
+                if positions is None or len(positions) < len(self.axis_names) or \
+                        not np.all(np.isfinite(positions)):
                     raise GarbledReply(f"{self.link.name}: status report without "
-                                       f"{len(self.axis_names)} positions: {line!r}")
+                                       f"{len(self.axis_names)} finite positions: {line!r}")
                 return state, self.axes_to_links(positions[:len(self.axis_names)])
             self._other_line(line, " (while polling the status)")
 
