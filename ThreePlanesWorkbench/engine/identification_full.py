@@ -72,8 +72,10 @@ REJECT_SIGMA = 4.0
 #: they cannot drag the first fit away; they come back if they fit at the end.
 PRESCREEN_SIGMA = 10.0
 #: No geometric calibration explains the points this badly (RMS, mm): the
-#: data do not belong together (pose numbers, motors file, plane labels).
-MAX_RESIDUAL_RMS_MM = 1.0
+#: data do not belong together (pose numbers, motors file, plane labels). A
+#: robot's unmodelled errors (deformation, backlash) leave micrometres (a 2 %
+#: motor gain error: ~6 um); two swapped rows of the motors file ~0.5 mm.
+MAX_RESIDUAL_RMS_MM = 0.1
 #: Warn when the model's residual exceeds this multiple of the planes' own
 #: flatness noise: errors the geometric model does not have (deformation...).
 MODEL_NOISE_RATIO_WARNING = 3.0
@@ -553,6 +555,8 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
         iterations += its
         if not np.isfinite(reject_sigma):
             break
+        if rounds > 1 and np.sqrt(np.mean(r[kept] ** 2)) > MAX_RESIDUAL_RMS_MM:
+            break  # rejecting points has had its chance: the data are refused below
         z, _ = _standardised(r, J, kept)
         robust = 1.4826 * np.median(np.abs(z[kept]))
         new_kept = np.abs(z) <= reject_sigma * robust
