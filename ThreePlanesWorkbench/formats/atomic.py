@@ -7,7 +7,12 @@ from ThreePlanesWorkbench.errors import InputError
 
 
 def write_text_atomic(path, text, encoding="utf-8"):
-    """Write ``text`` to ``path`` through a temporary file in the same folder.
+    """Write ``text`` to ``path`` atomically (see :func:`write_bytes_atomic`)."""
+    write_bytes_atomic(path, text.encode(encoding))
+
+
+def write_bytes_atomic(path, data):
+    """Write ``data`` to ``path`` through a temporary file in the same folder.
 
     The data is flushed and fsync'ed before the rename, so a crash leaves
     either the previous file or the new one, never a truncated file.
@@ -27,8 +32,8 @@ def write_text_atomic(path, text, encoding="utf-8"):
                   if isinstance(exc, FileNotFoundError) else exc.strerror or str(exc))
         raise InputError(f"cannot write: {reason}", file=path) from None
     try:
-        with os.fdopen(fd, "w", encoding=encoding, newline="") as f:
-            f.write(text)
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
             f.flush()
             os.fsync(f.fileno())
         # mkstemp creates the file 0600; give it the mode an ordinary open() would.

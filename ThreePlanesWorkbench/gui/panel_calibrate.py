@@ -103,14 +103,10 @@ class _Relay(QtCore.QObject):
 
 def figure_png(spec, before, after, pose_numbers, pose_label, dpi=80):
     """PNG bytes of one of the report's Figures 4-10."""
-    import matplotlib.pyplot as plt
     from ThreePlanesWorkbench.report.plots import make_figure
     fig = make_figure(spec, before, after, pose_numbers, dpi=dpi, pose_label=pose_label)
-    try:
-        buffer = io.BytesIO()
-        fig.savefig(buffer, format="png")
-    finally:
-        plt.close(fig)
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png")
     return buffer.getvalue()
 
 

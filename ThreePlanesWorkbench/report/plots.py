@@ -1,4 +1,4 @@
-"""Per-pose error plots in the layout of the paper's Figures 4-10 (matplotlib, Agg).
+"""Per-pose error plots in the layout of the paper's Figures 4-10 (matplotlib, Agg canvas).
 
 Errors are ``(K, 6)`` arrays, reached minus desired pose, ``x, y, z`` in
 micrometres and ``phi, theta, psi`` in arc-minutes (as
@@ -10,17 +10,18 @@ verification pose number.
 - Fig. 8 / 9 / 10: x, y and phi, before and after on one plot
 """
 
+import io
 import os
-import tempfile
 
-import matplotlib
+# Figures are made on their own Agg canvas, not through pyplot: no display is needed, and
+# the process-wide backend (FreeCAD's GUI, the user's own plots) is left alone.
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
+import numpy as np
 
-matplotlib.use("Agg")  # no display: reports are written headless
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.ticker import MaxNLocator  # noqa: E402
-import numpy as np  # noqa: E402
-
-from ThreePlanesWorkbench.report.tables import POSE_VARIABLES, REPORT_UNITS  # noqa: E402
+from ThreePlanesWorkbench.formats.atomic import write_bytes_atomic
+from ThreePlanesWorkbench.report.tables import POSE_VARIABLES, REPORT_UNITS
 
 #: (file name, title, variable indices, which error sets)
 FIGURES = (
@@ -57,17 +58,14 @@ def plot_pose_errors(errors_before, errors_after, folder, pose_numbers=None, dpi
     for spec in FIGURES:
         fig = make_figure(spec, errors_before, errors_after, pose_numbers, dpi, pose_label)
         path = os.path.join(folder, spec[0])
-        try:
-            _save_atomic(fig, path)
-        finally:
-            plt.close(fig)
+        _save_atomic(fig, path)
         written[spec[0]] = path
     return written
 
 
 def make_figure(spec, errors_before, errors_after, pose_numbers=None, dpi=100,
                 pose_label="verification pose"):
-    """The matplotlib Figure of one entry of :data:`FIGURES` (the caller closes it)."""
+    """The matplotlib Figure of one entry of :data:`FIGURES` (on an Agg canvas; no pyplot)."""
     name, title, columns, which = spec
     before = np.asarray(errors_before, dtype=float).reshape(-1, 6)
     after = np.asarray(errors_after, dtype=float).reshape(-1, 6)
@@ -76,7 +74,9 @@ def make_figure(spec, errors_before, errors_after, pose_numbers=None, dpi=100,
     poses = np.arange(1, before.shape[0] + 1) if pose_numbers is None else np.asarray(
         pose_numbers)
     sets = {"before": before, "after": after}
-    fig, ax = plt.subplots(figsize=(6.4, 3.6), dpi=dpi)
+    fig = Figure(figsize=(6.4, 3.6), dpi=dpi)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
     for label in which:
         for c in columns:
             variable = POSE_VARIABLES[c]
@@ -97,13 +97,6 @@ def make_figure(spec, errors_before, errors_after, pose_numbers=None, dpi=100,
 
 
 def _save_atomic(fig, path):
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".png", dir=folder)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, format="png")
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png")
+    write_bytes_atomic(path, buffer.getvalue())

@@ -70,7 +70,6 @@ def test_figures_plot_the_errors_in_report_units():
     for c, line in enumerate(lines):
         np.testing.assert_allclose(line.get_ydata(), before[:, c])
         np.testing.assert_array_equal(line.get_xdata(), np.arange(1, 8))
-    plots.plt.close(fig)
     fig = plots.make_figure(by_name["fig10_phi_before_after.png"], before, after,
                             pose_numbers=np.arange(21, 28))
     labelled = {ln.get_label(): ln for ln in fig.axes[0].get_lines()}
@@ -78,7 +77,6 @@ def test_figures_plot_the_errors_in_report_units():
     np.testing.assert_allclose(labelled["phi after"].get_ydata(), after[:, 3])
     np.testing.assert_array_equal(labelled["phi after"].get_xdata(), np.arange(21, 28))
     assert fig.axes[0].get_ylabel() == "error (arc-minutes)"
-    plots.plt.close(fig)
 
 
 def test_write_report_writes_the_page_and_seven_pngs(tmp_path):
@@ -112,3 +110,19 @@ def test_mismatched_error_sets_write_nothing(tmp_path):
     with pytest.raises(ValueError):
         report_html.write_report(str(tmp_path), data)
     assert os.listdir(tmp_path) == []
+
+
+def test_plotting_leaves_the_process_backend_alone(tmp_path):
+    """FreeCAD's GUI and the user's own plots keep their matplotlib backend."""
+    import subprocess
+    import sys
+    code = ("import matplotlib; matplotlib.use('svg'); import numpy as np; "
+            "from ThreePlanesWorkbench.report import plots; "
+            "plots.plot_pose_errors(np.ones((3, 6)), np.zeros((3, 6)), %r); "
+            "print(matplotlib.get_backend())" % str(tmp_path))
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         cwd=root, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "svg"
+    assert len(list(tmp_path.glob("fig*.png"))) == len(plots.FIGURES)
