@@ -33,10 +33,10 @@ def run(args):
         h = inverse_kinematics(params, pose_to_matrix(vectors))
     except UnreachablePoseError as exc:
         pose = int(poses[exc.pose_index])
-        raise InputError(f"pose {pose} is unreachable: link {exc.link} cannot reach it "
-                         f"(its platform joint is {exc.shortfall:.4g} mm beyond the link "
-                         f"length from its track)", file=args.poses,
-                         line=line_of_pose(args.poses, pose)) from None
+        why = (f"its platform joint is {exc.shortfall:.4g} mm beyond the link length from "
+               f"its track" if np.isfinite(exc.shortfall) else "too far for floating point")
+        raise InputError(f"pose {pose} is unreachable: link {exc.link} cannot reach it ({why})",
+                         file=args.poses, line=line_of_pose(args.poses, pose)) from None
     inside = within_stroke(params, h)
     for k, j in np.argwhere(~inside):
         warn(f"pose {int(poses[k])}: link {j + 1} needs h = {h[k, j]:.4f} mm, outside its "

@@ -125,13 +125,15 @@ def inverse_kinematics(params, T):
     Of its two roots, the one kept has ``u.(d - h u)`` of the same sign as at
     home (:func:`home_branch`), i.e. ``h = (u.d - s sqrt(disc)) / |u|^2``.
 
-    Raises :class:`UnreachablePoseError` when a discriminant is negative.
+    Raises :class:`UnreachablePoseError` when a discriminant is negative (or
+    not a number: a pose too far away for floating point).
     """
     d = platform_joints(params, T) - params.B
     uu = np.einsum("ij,ij->i", params.u, params.u)
     ud = np.einsum("...ij,ij->...i", d, params.u)
     disc = ud ** 2 - uu * (np.einsum("...ij,...ij->...i", d, d) - params.l ** 2)
-    bad = disc < 0
+    # NaN too: a pose so far off (1e308 mm) that the arithmetic overflows reaches nothing.
+    bad = ~(disc >= 0)
     if np.any(bad):
         flat = bad.reshape(-1, LINKS)
         pose = int(np.argmax(np.any(flat, axis=1)))

@@ -5,6 +5,7 @@
 - planes: ``pose,plane,x,y,z,i,j,k,points,flatness,rms`` (written by ``planes``)
 """
 
+import codecs
 import csv
 import io
 import math
@@ -16,6 +17,8 @@ from ThreePlanesWorkbench.formats.atomic import write_text_atomic
 
 MOTOR_COLUMNS = ("pose", "h1", "h2", "h3", "h4", "h5", "h6")
 POSE_COLUMNS = ("pose", "x", "y", "z", "phi", "theta", "psi")
+#: Pose numbers are 0 (home) and up; the bound keeps them in a C int.
+MAX_POSE = 2 ** 31 - 1
 PLANE_COLUMNS = ("pose", "plane", "x", "y", "z", "i", "j", "k", "points", "flatness", "rms")
 
 
@@ -26,11 +29,22 @@ def read_numeric_table(path, columns):
     (n, len(columns) - 1). Raises :class:`InputError` naming file and line.
     """
     try:
-        with open(path, encoding="utf-8-sig", newline="") as f:
-            text = f.read()
+        with open(path, "rb") as f:
+            data = f.read()
     except OSError as exc:
         raise InputError(f"cannot read: {exc.strerror}", file=path) from None
-    rows = [(n, row) for n, row in enumerate(csv.reader(io.StringIO(text)), start=1)
+    if data.startswith(codecs.BOM_UTF8):
+        data = data[len(codecs.BOM_UTF8):]
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"not UTF-8 text (byte 0x{data[exc.start]:02x})", file=path,
+                         line=data[:exc.start].count(b"\n") + 1) from None
+    try:
+        rows = list(enumerate(csv.reader(io.StringIO(text)), start=1))
+    except csv.Error as exc:
+        raise InputError(f"not a CSV table: {exc}", file=path) from None
+    rows = [(n, row) for n, row in rows
             if row and not row[0].lstrip().startswith("#") and any(c.strip() for c in row)]
     if not rows:
         raise InputError("the file is empty", file=path)
@@ -50,8 +64,10 @@ def read_numeric_table(path, columns):
         try:
             pose = int(pose_text)
         except ValueError:
-            raise InputError(f"pose {pose_text!r} is not an integer", file=path,
-                             line=line) from None
+            pose = -1
+        if not 0 <= pose <= MAX_POSE:
+            raise InputError(f"pose {pose_text!r} is not a whole number from 0 to {MAX_POSE}",
+                             file=path, line=line)
         if pose in seen:
             raise InputError(f"pose {pose} is given twice (first on line {seen[pose]})",
                              file=path, line=line)

@@ -115,6 +115,14 @@ def files(tmp_path_factory):
                             pos[:3] + [_replace_field(pos[3], 2, "nan")] + pos[4:])
     bad["pos_dup"] = _write(bad_dir, "pos_dup.csv", pos + [pos[3]])
     bad["pos_unreachable"] = _write(bad_dir, "pos_unreachable.csv", pos + ["50,300,0,0,0,0,0"])
+    # Beyond floating point: the inverse kinematics' arithmetic overflows to NaN.
+    bad["pos_overflow"] = _write(bad_dir, "pos_overflow.csv", pos + ["50,1e308,0,0,0,0,0"])
+    bad["pos_negative"] = _write(bad_dir, "pos_negative.csv", pos + ["-1,0,0,0,0,0,0"])
+    bad["pos_huge_number"] = _write(bad_dir, "pos_huge_number.csv",
+                                    pos + ["99999999999999999999999,0,0,0,0,0,0"])
+    latin1 = bad_dir / "pos_latin1.csv"
+    latin1.write_bytes(("\n".join(pos[:3]) + "\n3,0,0,0,0,0,0 \xe9t\xe9\n").encode("latin-1"))
+    bad["pos_latin1"] = str(latin1)
     # Robot parameters.
     five = dict(nominal, links=nominal["links"][:5])
     bad["json_5_links"] = _write(bad_dir, "five_links.json", [json.dumps(five)])
@@ -140,7 +148,8 @@ POINTS_CASES = ["missing", "empty", "pts_header", "pts_text", "pts_nan", "dmis_d
 MOTORS_CASES = ["missing", "empty", "mot_header", "mot_text", "mot_nan", "mot_dup"]
 CALIBRATE_MOTORS_CASES = ["mot_no_pose5", "mot_home_moved", "mot_swapped", "mot_far"]
 POSES_CASES = ["missing", "empty", "pos_header", "pos_text", "pos_nan", "pos_dup",
-               "pos_unreachable"]
+               "pos_unreachable", "pos_overflow", "pos_negative", "pos_huge_number",
+               "pos_latin1"]
 JSON_CASES = ["missing", "json_5_links", "json_broken"]
 
 #: (command, slot, bad input name, --planes MAP or None)
@@ -168,7 +177,8 @@ LOCATIONS = {
     # The full method names the pose that fits worst: either of the two swapped.
     "mot_swapped": (":7: pose 5", ":8: pose 6", ": "),
     "pos_text": (":4: ",), "pos_nan": (":4: ",), "pos_dup": (":14: ",),
-    "pos_unreachable": (":14: pose 50",),
+    "pos_unreachable": (":14: pose 50",), "pos_overflow": (":14: pose 50",),
+    "pos_negative": (":14: ",), "pos_huge_number": (":14: ",), "pos_latin1": (":4: ",),
 }
 
 
