@@ -343,8 +343,11 @@ def calibration_pose_errors(nominal, calibration):
     For every calibration pose the model predicts the pose from the motor
     displacements (forward kinematics); the error is measured - predicted, in
     um and arc-minutes (``engine.verification.pose_errors``), before (nominal)
-    and after (identified). These are fit residuals, not an independent
-    verification; poses where either prediction does not converge are left out.
+    and after (identified). The measured poses are those in the base frame the
+    calibration estimated when it did (the full method: free of the home
+    measurement's own noise, which eqn 6 adds to every pose), else eqn 6's.
+    These are fit residuals, not an independent verification; poses where
+    either prediction does not converge are left out.
     """
     from ThreePlanesWorkbench.engine.kinematics import forward_kinematics
     from ThreePlanesWorkbench.engine.verification import pose_errors
@@ -352,7 +355,8 @@ def calibration_pose_errors(nominal, calibration):
     before, info_b = forward_kinematics(nominal, h, full_output=True)
     after, info_a = forward_kinematics(calibration.params, h, full_output=True)
     ok = info_b["converged"] & info_a["converged"]
-    measured = calibration.measured_poses[ok]
+    measured = (calibration.measured_poses if calibration.measured_in_base is None
+                else calibration.measured_in_base)[ok]
     return {"kind": "calibration poses",
             "pose_numbers": [int(p) for p, good in zip(calibration.poses, ok) if good],
             "before": pose_errors(before[ok], measured),

@@ -17,7 +17,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ThreePlanesWorkbench.engine.frames import measured_frames, relative_poses
 from ThreePlanesWorkbench.engine.params import LINK_PARAMETER_NAMES, LINKS, RobotParameters
+from ThreePlanesWorkbench.engine.rotations import invert_transform
 from ThreePlanesWorkbench.errors import InputError, warn
 from ThreePlanesWorkbench.formats.tables import line_of_pose
 
@@ -44,6 +46,12 @@ class CalibrationResult:
         Their motor displacements, mm.
     measured_poses : ndarray (K, 4, 4)
         bTp(k) measured by the three-planes method (eqn 6).
+    measured_in_base : ndarray (K, 4, 4) or None
+        The same measured platform frames in the base frame the method
+        estimated: inverse(mTb) . mTp(k) for the full method, which estimates
+        the CMM-to-base transform mTb from all poses, so that these poses do
+        not carry the home measurement's own noise (eqn 6 puts it into every
+        bTp(k)). None for the seed method, whose base frame is the measured home.
     statistics : dict
         JSON-ready figures of the fit (residuals, counts, per-link details).
     identifiability : dict
@@ -65,6 +73,7 @@ class CalibrationResult:
     identifiability: dict = field(default_factory=dict)
     outliers: list = field(default_factory=list)
     details: object = None
+    measured_in_base: np.ndarray = None
 
     def std_dict(self):
         """The deviations in the JSON layout of the parameters: ``{"links": [{P, B, u, l}]}``."""
@@ -177,9 +186,13 @@ def _points_files(measurements):
 
 def measured_relative_poses(measurements, poses, is_home):
     """bTp(k) (K, 4, 4) of ``poses`` by the three-planes method (eqns 5 and 6)."""
-    from ThreePlanesWorkbench.engine.frames import measured_frames, relative_poses
+    return relative_poses(_measured_frames(measurements, poses), is_home)
+
+
+def _measured_frames(measurements, poses):
+    """mTp(k) (K, 4, 4) of ``poses``, the platform frames in the CMM frame (eqn 5)."""
     frames = measured_frames(measurements)
-    return relative_poses(np.array([frames[p] for p in poses]), is_home)
+    return np.array([frames[p] for p in poses])
 
 
 def pose_fit_statistics(params, measured_poses, h):
@@ -249,7 +262,8 @@ def calibrate(nominal, measurements, motors, method="full", progress=None, motor
     if method not in METHODS:
         raise InputError(f"unknown method {method!r} (use {' or '.join(METHODS)})")
     poses, h, is_home = pair_poses(measurements, motors, motors_source, stroke=nominal.stroke)
-    measured = measured_relative_poses(measurements, poses, is_home)
+    mTp = _measured_frames(measurements, poses)
+    measured = relative_poses(mTp, is_home)
     try:
         if method == "seed":
             result = _calibrate_seed(nominal, poses, h, measured, progress, motors_source,
@@ -271,6 +285,9 @@ def calibrate(nominal, measurements, motors, method="full", progress=None, motor
                          f"displacements do not match the measured poses", file=motors_source,
                          line=line_of_pose(motors_source, first))
     result.statistics.setdefault("pose_fit", fit)
+    mTb = getattr(result.details, "mTb", None)
+    if mTb is not None:
+        result.measured_in_base = invert_transform(mTb) @ mTp
     return result
 
 
