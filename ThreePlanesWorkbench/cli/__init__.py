@@ -10,8 +10,9 @@ built yet; anything else is a bug.
 
 Warnings (``warning: ...`` lines) are held back until the command ends: on bad
 input the one error line is all stderr gets, as the SPEC requires, and a
-warning about input that is then refused would only mislead. ``robot`` prints
-them at once, since it drives hardware and interleaves them with its progress.
+warning about input that is then refused would only mislead. ``robot session``
+prints them at once: a session runs for hours, drives hardware and interleaves
+them with its progress.
 """
 
 import argparse
@@ -58,8 +59,8 @@ def _load(name):
         raise
 
 
-#: Commands whose warnings are printed as they come (see the module docstring).
-LIVE_WARNINGS = {"robot"}
+#: (command, action) whose warnings are printed as they come (see the module docstring).
+LIVE_WARNINGS = {("robot", "session")}
 
 
 def _warning_text(message, category, filename, lineno, line=None):
@@ -98,7 +99,8 @@ def main(argv=None):
         held.append(_warning_text(message, category, filename, lineno, line))
 
     previous = warnings.showwarning
-    warnings.showwarning = _show_warning if name in LIVE_WARNINGS else hold_warning
+    live = (name, getattr(args, "action", None)) in LIVE_WARNINGS
+    warnings.showwarning = _show_warning if live else hold_warning
     try:
         status = module.run(args) or 0
     except InputError as exc:

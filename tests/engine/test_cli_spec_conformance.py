@@ -315,3 +315,25 @@ def test_warnings_are_printed_on_success_and_dropped_on_refusal(files, tmp_path)
     assert refused.stderr.strip().splitlines() == [refused.stderr.strip()]
     assert refused.stderr.startswith(f"error: {motors}:4: pose 2"), refused.stderr
     assert not (tmp_path / "refused.csv").exists()
+
+
+def test_robot_move_refusal_is_one_line_even_after_warnings(files, tmp_path):
+    """Parameters that warn (home closes to 5 um only), then a pose outside the strokes.
+
+    In subprocesses: in one process Python would show each warning only once.
+    """
+    good, _, _ = files
+    data = json.loads(open(good["nominal"]).read())
+    for link in data["links"]:
+        link["l"] += 0.005
+    params = tmp_path / "loose.json"
+    params.write_text(json.dumps(data))
+    refused = _subprocess("robot", "move", "--dry-run", "--params", params,
+                          "--pose", "0,0,100,0,0,0")
+    assert refused.returncode == 2, refused.stderr
+    assert len(refused.stderr.strip().splitlines()) == 1, refused.stderr
+    assert refused.stderr.startswith("error: "), refused.stderr
+    moved = _subprocess("robot", "move", "--dry-run", "--params", params,
+                        "--pose", "0,0,1,0,0,0")
+    assert moved.returncode == 0, moved.stderr
+    assert moved.stderr.count(f"warning: {params}") == 6, moved.stderr
