@@ -76,6 +76,10 @@ PRESCREEN_SIGMA = 10.0
 #: robot's unmodelled errors (deformation, backlash) leave micrometres (a 2 %
 #: motor gain error: ~6 um); two swapped rows of the motors file ~0.5 mm.
 MAX_RESIDUAL_RMS_MM = 0.1
+#: Residuals below this (mm, 1 nm: under any CMM's resolution, above the forward
+#: kinematics' 1e-12 mm) are numerical noise: noise-free data (a twin at 0 um)
+#: converge there, and no point is rejected or warned about for deviating by less.
+RESIDUAL_FLOOR_MM = 1e-6
 #: Warn when the model's residual exceeds this multiple of the planes' own
 #: flatness noise: errors the geometric model does not have (deformation...).
 MODEL_NOISE_RATIO_WARNING = 3.0
@@ -395,6 +399,8 @@ def _solve(model, x, mTb, T, kept, progress, max_iterations, fraction0, fraction
     cost = float(r[kept] @ r[kept])
     lam = 0.0
     for it in range(max_iterations):
+        if cost <= kept.sum() * RESIDUAL_FLOOR_MM ** 2:
+            return x, mTb, T, r, J, it, True
         if progress is not None:
             # A fit converges in a handful of iterations: each takes half of the rest.
             progress(fraction0 + (fraction1 - fraction0) * (1.0 - 0.5 ** it),
@@ -558,7 +564,7 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
         if rounds > 1 and np.sqrt(np.mean(r[kept] ** 2)) > MAX_RESIDUAL_RMS_MM:
             break  # rejecting points has had its chance: the data are refused below
         z, _ = _standardised(r, J, kept)
-        robust = 1.4826 * np.median(np.abs(z[kept]))
+        robust = max(1.4826 * np.median(np.abs(z[kept])), RESIDUAL_FLOOR_MM)
         new_kept = np.abs(z) <= reject_sigma * robust
         if np.count_nonzero(~new_kept) > MAX_REJECTED_FRACTION * m:
             rejected = np.bincount(data.pose[~new_kept], minlength=len(poses))
@@ -596,7 +602,8 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
     ssr = float(rk @ rk)
     sigma2 = ssr / dof
     flatness_sigma = plane_noise(data)
-    if flatness_sigma is not None and np.sqrt(sigma2) > MODEL_NOISE_RATIO_WARNING * flatness_sigma:
+    if (flatness_sigma is not None and np.sqrt(sigma2) > RESIDUAL_FLOOR_MM
+            and np.sqrt(sigma2) > MODEL_NOISE_RATIO_WARNING * flatness_sigma):
         warn(f"full method: the robot model explains the points to {np.sqrt(sigma2) * 1e3:.2f} um "
              f"(sigma), the planes alone to {flatness_sigma * 1e3:.2f} um: the robot has errors "
              f"the geometric model lacks (deformation, backlash, thermal drift) or some motor "

@@ -174,8 +174,9 @@ LOCATIONS = {
     "pts_text": (":6: ",), "pts_nan": (":6: ",), "pts_header": (":1: ",),
     "mot_text": (":4: ",), "mot_nan": (":4: ",), "mot_dup": (":14: ",), "mot_header": (":1: ",),
     "mot_home_moved": (":2: ",), "mot_far": (":7: pose 5",),
-    # The full method names the pose that fits worst: either of the two swapped.
-    "mot_swapped": (":7: pose 5", ":8: pose 6", ": "),
+    # The full method names the pose that fits worst: either of the two swapped (the
+    # seed method's per-link fits spread the damage: its worst pose may be another).
+    "mot_swapped": (":7: pose 5", ":8: pose 6"),
     "pos_text": (":4: ",), "pos_nan": (":4: ",), "pos_dup": (":14: ",),
     "pos_unreachable": (":14: pose 50",), "pos_overflow": (":14: pose 50",),
     "pos_negative": (":14: ",), "pos_huge_number": (":14: ",), "pos_latin1": (":4: ",),
@@ -219,11 +220,8 @@ def test_bad_input_is_refused_in_one_line_naming_the_file(files, tmp_path, capsy
     # A folder input is named by the file inside it that is wrong.
     named = bad[bad_name] if bad_name != "dmis_dup" else "pose_3.dmi"
     _assert_refused(status, err, named, out)
-    if bad_name in LOCATIONS:
-        where = LOCATIONS[bad_name]
-        if bad_name == "mot_swapped" and command == "calibrate_full":
-            where = where[:2]  # the seed method's refusal names no pose
-        assert err[0].startswith(tuple(f"error: {named}{w}" for w in where)), err
+    if bad_name in LOCATIONS and (command, bad_name) != ("calibrate_seed", "mot_swapped"):
+        assert err[0].startswith(tuple(f"error: {named}{w}" for w in LOCATIONS[bad_name])), err
 
 
 @pytest.mark.parametrize("command", list(COMMANDS))

@@ -248,3 +248,18 @@ def test_data_that_do_not_belong_together_are_refused_or_warned():
     with pytest.warns(ThreePlanesWarning, match="errors the geometric model lacks"):
         result = fit(twin, m, 1.02 * h, reject_sigma=np.inf)
     assert result.sigma > 3 * result.flatness_sigma
+
+
+def test_noise_free_points_converge_without_warnings():
+    """A twin at 0 um: the fit stops at the numerical floor instead of chasing 1e-13 mm
+    residuals (it used to reject points, run 300 iterations and warn three times)."""
+    twin, h = campaign(12, poses=12, noise_um=0.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ThreePlanesWarning)
+        result = fit(twin, twin.measure(h), h)
+    assert result.outliers == [] and result.rounds == 1
+    assert result.rms < full.RESIDUAL_FLOOR_MM
+    # Noise-free points determine the truth to far below a micrometre; the bound is
+    # loose against the floor's 1 nm, u_z aside (fixed by |u| = 1, see FIRST_ORDER).
+    error = result.params.to_vector() - twin.truth.to_vector()
+    assert np.abs(error[FIRST_ORDER]).max() < 1e-5
