@@ -171,8 +171,11 @@ def pair_poses(measurements, motors, motors_source=None, stroke=None):
                  line=line_of_pose(motors_source, measured[k]))
     is_home = np.array([p == 0 or not np.any(h[k]) for k, p in enumerate(measured)], dtype=bool)
     if not is_home.any():
+        # The probe points lack it: they are the file to fix (or the motors file, if a
+        # measured pose's displacements were meant to be zero).
         raise InputError("no home measurement: pose 0, or a pose whose motor displacements "
-                         "are all zero, must be measured", file=motors_source)
+                         "are all zero, must be measured",
+                         file=_points_files(measurements) or motors_source)
     return measured, h, is_home
 
 

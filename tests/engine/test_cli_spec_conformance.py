@@ -84,6 +84,8 @@ def files(tmp_path_factory):
                             pts[:5] + [_replace_field(pts[5], 3, "nan")] + pts[6:])
     bad["pts_no_gamma"] = _write(bad_dir, "pts_no_gamma.csv",
                                  [r for r in pts if not r.startswith("3,gamma,")])
+    bad["pts_no_home"] = _write(bad_dir, "pts_no_home.csv",
+                                [r for r in pts if not r.startswith("0,")])
     dmis = bad_dir / "dmis_dup"
     dmis.mkdir()
     for pose, text in _dmis(pts).items():
@@ -156,8 +158,10 @@ JSON_CASES = ["missing", "json_5_links", "json_broken"]
 CASES = (
     [(c, "points", b, DMIS_MAP if b == "dmis_dup" else None)
      for c in COMMANDS if "points" in COMMANDS[c][1] for b in POINTS_CASES]
-    + [(c, "points", "pts_no_gamma", None) for c in ("frames", "frames_absolute",
-                                                     "calibrate_full", "calibrate_seed")]
+    + [(c, "points", b, None) for c in ("frames", "frames_absolute", "calibrate_full",
+                                        "calibrate_seed") for b in ("pts_no_gamma",
+                                                                    "pts_no_home")
+       if (c, b) != ("frames_absolute", "pts_no_home")]  # mTp(k) needs no home
     + [(c, "motors", b, None) for c in ("calibrate_full", "calibrate_seed", "fk")
        for b in MOTORS_CASES]
     + [(c, "motors", b, None) for c in ("calibrate_full", "calibrate_seed")
