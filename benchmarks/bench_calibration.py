@@ -2,7 +2,10 @@
 
 Run: /usr/bin/python3 benchmarks/bench_calibration.py [--twins N] [--quick]
 
-1. Accuracy. Per twin (seed s): 20 random poses within +-8 mm / +-4 deg plus
+1. Accuracy, for each probe layout of the twin: "spread" (a CMM program's
+   fixed pattern near each face's corners, jittered per pose; the twin's
+   default) and "random" (uniform on each face, sometimes nearly collinear).
+   Per twin (seed s): 20 random poses within +-8 mm / +-4 deg plus
    home, 4 points per plane, 1 um noise; calibrate with the full method and
    with the paper's (seed) method on the same data; then drive to 50 held-out
    desired poses with the inverse kinematics of each parameter set (nominal,
@@ -58,8 +61,8 @@ def pooled(errors):
     return rms, float(np.sqrt(np.mean(rms[:3] ** 2))), float(np.sqrt(np.mean(rms[3:] ** 2)))
 
 
-def one_twin(seed, poses=20, held_out=50):
-    twin = make_twin(seed=seed, noise_um=1.0, points_per_plane=4)
+def one_twin(seed, layout, poses=20, held_out=50):
+    twin = make_twin(seed=seed, noise_um=1.0, points_per_plane=4, layout=layout)
     h = twin.calibration_motors(poses)
     measurements = twin.measure(h)
     motors = (np.arange(len(h)), h)
@@ -83,10 +86,17 @@ def one_twin(seed, poses=20, held_out=50):
     return out
 
 
-def accuracy(twins):
-    print(f"== 1-2. Accuracy on {twins} twins: 20 poses + home, 4 points/plane, 1 um, "
+LAYOUT_NOTES = {
+    "spread": "a CMM program's spread pattern near each face's corners (the twin's default)",
+    "random": "points uniformly at random on each face (sometimes nearly collinear)",
+}
+
+
+def accuracy(twins, layout):
+    print(f"== 1-2. Accuracy, {layout} probe layout: {LAYOUT_NOTES[layout]}")
+    print(f"   {twins} twins: 20 poses + home, 4 points/plane, 1 um, "
           f"+-8 mm / +-4 deg; 50 held-out poses each")
-    runs = [one_twin(seed) for seed in range(twins)]
+    runs = [one_twin(seed, layout) for seed in range(twins)]
     header = f"{'':<22}" + "".join(f"{c:>9}" for c in ("x um", "y um", "z um", "phi '",
                                                         "theta '", "psi '"))
     print(header + "pos um".rjust(9) + "ang '".rjust(9))
@@ -98,11 +108,16 @@ def accuracy(twins):
         print(f"{label:<22}" + "".join(f"{v:>9.3f}" for v in rms) + f"{pos:>9.3f}{ang:>9.4f}")
     pos, ang = figures["full"]
     print(f"goal post-calibration < 3 um and < 0.5': position {pos:.3f} um "
-          f"{'MET' if pos < 3 else 'MISSED'}, angle {ang:.4f}' {'MET' if ang < 0.5 else 'MISSED'}")
+          f"{'MET' if pos < 3 else 'NOT MET'}, angle {ang:.4f}' {'MET' if ang < 0.5 else 'NOT MET'}")
     ratio_pos = figures["seed"][0] / pos
     ratio_ang = figures["seed"][1] / ang
     print(f"goal >= 5x better than the seed method: position {ratio_pos:.1f}x, angle "
-          f"{ratio_ang:.1f}x {'MET' if min(ratio_pos, ratio_ang) >= 5 else 'MISSED'}")
+          f"{ratio_ang:.1f}x {'MET' if min(ratio_pos, ratio_ang) >= 5 else 'NOT MET'}")
+    if min(ratio_pos, ratio_ang) < 5:
+        print("  why: the seed method fits the poses measured by each pose's three plane "
+              "fits; with\n  well-spread points those fits are well conditioned, so it "
+              "loses less to the full method\n  (which fits the points themselves) than "
+              "with random, sometimes nearly collinear points")
     print(f"pre-calibration: position {figures['nominal'][0]:.1f} um, angle "
           f"{figures['nominal'][1]:.2f}' (paper's Table II: hundreds of um, 4-8')")
     print(f"probe points rejected as outliers by the full method (clean data): "
@@ -120,11 +135,12 @@ def accuracy(twins):
     print(f"{'actual':<22}" + "".join(f"{v:>9.3f}" for v in actual))
     print(f"actual / predicted: position {actual_pos / pred_pos:.3f}, angle "
           f"{actual_ang / pred_ang:.3f} (goal: within 25%: "
-          f"{'MET' if max(abs(actual_pos / pred_pos - 1), abs(actual_ang / pred_ang - 1)) <= 0.25 else 'MISSED'})")
+          f"{'MET' if max(abs(actual_pos / pred_pos - 1), abs(actual_ang / pred_ang - 1)) <= 0.25 else 'NOT MET'})")
 
 
 def robustness(twins):
-    print(f"== Robustness: the same campaigns with 3 mis-touches of 30 um each ({twins} twins)")
+    print(f"== Robustness: the spread-layout campaigns with 3 mis-touches of 30 um each "
+          f"({twins} twins)")
     found = missed = false = 0
     drift = []
     for seed in range(twins):
@@ -161,7 +177,7 @@ def best_time(fn, repeat):
 
 
 def speed(quick):
-    print("== 3. Speed (one BLAS thread; best and median of repeated runs)")
+    print("== 3. Speed (spread layout; one BLAS thread; best and median of repeated runs)")
     for poses, repeat in ((20, 7), (1000, 1 if quick else 3)):
         twin = make_twin(seed=123)
         h = twin.calibration_motors(poses)
@@ -173,7 +189,7 @@ def speed(quick):
         fit = full.fit_full(twin.nominal, measurements, numbers, h)
         print(f"full method, {poses + 1} poses ({len(fit.kept)} points): best {best * 1e3:.1f} ms, "
               f"median {median * 1e3:.1f} ms ({fit.iterations} iterations) goal < {goal * 1e3:.0f} ms: "
-              f"{'MET' if best < goal else 'MISSED'}")
+              f"{'MET' if best < goal else 'NOT MET'}")
 
     twin = make_twin(seed=124)
     h = twin.calibration_motors(20)
@@ -210,17 +226,19 @@ def speed(quick):
     agreement = np.max(np.abs(J_an - J_fd)) / np.max(np.abs(J_an))
     print(f"Jacobian (21 poses, {J_an.shape[0]} x {J_an.shape[1]}): analytic {t_an * 1e3:.2f} ms, "
           f"scipy 2-point finite differences {t_fd * 1e3:.1f} ms: {t_fd / t_an:.0f}x "
-          f"(goal >= 20x: {'MET' if t_fd / t_an >= 20 else 'MISSED'}); largest difference to "
+          f"(goal >= 20x: {'MET' if t_fd / t_an >= 20 else 'NOT MET'}); largest difference to "
           f"3-point differences {agreement:.1e} of the largest entry")
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--twins", type=int, default=20, help="repeated twins (default 20)")
+    parser.add_argument("--twins", type=int, default=20,
+                        help="repeated twins per probe layout (default 20)")
     parser.add_argument("--quick", action="store_true", help="fewer timing repeats")
     args = parser.parse_args()
     t0 = time.perf_counter()
-    accuracy(args.twins)
+    for layout in ("spread", "random"):
+        accuracy(args.twins, layout)
     robustness(min(args.twins, 10))
     speed(args.quick)
     print(f"(benchmark took {time.perf_counter() - t0:.0f} s)")

@@ -2,10 +2,15 @@
 
     simulate --out DIR [--poses K] [--seed S] [--noise-um U] [--points-per-plane N]
              [--translation MM] [--rotation DEG] [--outliers N] [--outlier-um U]
+             [--layout spread|random]
 
 Writes DIR/points.csv, motors.csv, nominal.json, truth.json and
 true_poses.csv: home (pose 0) and K poses the nominal robot is driven to,
-drawn uniformly within +-MM and +-DEG. ``calibrate --points DIR/points.csv
+drawn uniformly within +-MM and +-DEG. The CMM touches each plane in a
+well-spread pattern as a CMM program does (``--layout spread``, the default)
+or at uniformly random places on the face (``--layout random``, which
+sometimes gives nearly collinear points and badly conditioned plane fits).
+``calibrate --points DIR/points.csv
 --motors DIR/motors.csv --nominal DIR/nominal.json`` then has a truth to be
 compared with.
 """
@@ -33,6 +38,9 @@ def add_arguments(parser):
                         help="mis-touched points to inject (default 0)")
     parser.add_argument("--outlier-um", type=float, default=30.0,
                         help="how far a mis-touch is off the surface, um (default 30)")
+    parser.add_argument("--layout", choices=("spread", "random"), default="spread",
+                        help="where the probe touches each plane: a CMM program's spread "
+                             "pattern, jittered per pose (default), or uniformly at random")
 
 
 def run(args):
@@ -53,7 +61,7 @@ def run(args):
 
     from ThreePlanesWorkbench.engine.twin import make_twin
     twin = make_twin(seed=args.seed, noise_um=args.noise_um,
-                     points_per_plane=args.points_per_plane)
+                     points_per_plane=args.points_per_plane, layout=args.layout)
     try:
         h = twin.calibration_motors(args.poses, args.translation, args.rotation)
     except ValueError as exc:
@@ -65,7 +73,8 @@ def run(args):
         # files themselves are written by write_text_atomic, which says so itself.
         raise InputError(f"cannot make the folder: {exc.strerror or exc}",
                          file=exc.filename or args.out) from None
-    print(f"simulate: wrote {args.poses + 1} poses ({total} points, noise {args.noise_um:g} um, "
+    print(f"simulate: wrote {args.poses + 1} poses ({total} points, {args.layout} layout, "
+          f"noise {args.noise_um:g} um, "
           f"{args.outliers} mis-touched) to {args.out}: points.csv motors.csv nominal.json "
           f"truth.json true_poses.csv")
     return 0

@@ -42,6 +42,15 @@ TRACK_TILT_SIGMA_RAD = 3e-3
 LENGTH_SIGMA_MM = 0.5
 #: Probe points are taken this far (mm) from the corner along each face's edges.
 PATCH_RANGE_MM = (4.0, 25.0)
+#: Where the CMM touches each face: "spread" = a CMM program's fixed, well-spread
+#: pattern (:func:`probe_pattern`) jittered per pose; "random" = uniform on the patch.
+LAYOUTS = ("spread", "random")
+#: The spread pattern's outermost points sit at these fractions of the patch
+#: (clear of its edges, as a CMM program keeps the stylus off the edges) ...
+PATTERN_RANGE = (0.15, 0.85)
+#: ... and each point moves by up to this fraction of the patch per pose
+#: (uniform, per coordinate): the fixture and the touch are never exactly repeated.
+PATTERN_JITTER = 0.1
 #: The planes' design in {p}: beta tilted this much from the xz plane toward +z
 #: (a bevel, not perpendicular to alpha), gamma's normal mostly along +x.
 BETA_TILT_DEG = 15.0
@@ -76,6 +85,30 @@ def corner_edges(normals):
             e /= np.linalg.norm(e)
             edges[k, slot] = e if normals[third] @ e < 0 else -e
     return edges
+
+
+def probe_pattern(n):
+    """A CMM program's well-spread pattern of ``n`` >= 3 points, (n, 2) fractions of the patch.
+
+    Rows of a grid between :data:`PATTERN_RANGE`: ``rows = max(2, round(sqrt(n)))``,
+    filled row by row with ``ceil(n / rows)`` points, the last row holding
+    the remainder, each row's points evenly spread across (a row of one is
+    centred). 4 points are the patch's corners, 3 a triangle, 5 two rows of
+    3 and 2, 9 a 3 x 3 grid. Never collinear: there are always two rows.
+    """
+    if n < 3:
+        raise ValueError(f"twin: a plane needs at least 3 probe points, not {n}")
+    lo, hi = PATTERN_RANGE
+    rows = max(2, int(round(np.sqrt(n))))
+    cols = int(np.ceil(n / rows))
+    counts = [cols] * (n // cols) + ([n % cols] if n % cols else [])
+    rows = len(counts)
+    out = []
+    for r, count in enumerate(counts):
+        v = lo + (hi - lo) * r / (rows - 1)
+        us = [0.5 * (lo + hi)] if count == 1 else np.linspace(lo, hi, count)
+        out.extend((u, v) for u in us)
+    return np.array(out)
 
 
 def solve_pose(truth, h, T0=None):
@@ -124,6 +157,10 @@ class DigitalTwin:
         Standard deviation (um) of the CMM's error on each coordinate of a point.
     points_per_plane : int
         Points the CMM touches on each plane at each pose.
+    layout : str
+        Where on each face's patch they are: ``"spread"`` (a CMM program's
+        :func:`probe_pattern`, jittered by :data:`PATTERN_JITTER` per pose) or
+        ``"random"`` (uniform on the patch, sometimes nearly collinear).
     rng : numpy.random.Generator
         Source of the measurement noise and of the random poses.
     seed : int or None
@@ -138,6 +175,7 @@ class DigitalTwin:
     plane_normals: np.ndarray
     noise_um: float = 1.0
     points_per_plane: int = 4
+    layout: str = "spread"
     rng: np.random.Generator = field(default_factory=np.random.default_rng)
     seed: int = None
     injected_outliers: list = field(default_factory=list)
@@ -226,10 +264,11 @@ class DigitalTwin:
         """Probe points of the three planes at each displacement row of ``h_list`` (K, 6).
 
         Pose numbers are 0..K-1 in the order of ``h_list`` (a row of zeros is a
-        home measurement). On each plane ``points_per_plane`` points are drawn
-        uniformly on the face's patch (:data:`PATCH_RANGE_MM` from the corner
-        along both edges), moved to {m} through the true pose and ``mTb``, and
-        given Gaussian noise of ``noise_um`` per coordinate. ``ijk`` is the
+        home measurement). On each plane ``points_per_plane`` points are placed
+        on the face's patch (:data:`PATCH_RANGE_MM` from the corner along both
+        edges) by :attr:`layout`: the jittered :func:`probe_pattern` or
+        uniformly at random; then moved to {m} through the true pose and
+        ``mTb``, and given Gaussian noise of ``noise_um`` per coordinate. ``ijk`` is the
         true outward normal in {m} (the probe's approach is along -ijk).
 
         ``outliers`` points, chosen at random, are mis-touched: displaced by
@@ -241,12 +280,22 @@ class DigitalTwin:
         edges = self.edges
         lo, hi = PATCH_RANGE_MM
         n = self.points_per_plane
+        if self.layout not in LAYOUTS:
+            raise ValueError(f"twin: unknown probe layout {self.layout!r} "
+                             f"(one of {', '.join(LAYOUTS)})")
+        pattern = probe_pattern(n) if self.layout == "spread" else None
         out = Measurements()
         mTp_all = self.mTb @ self.true_pose(h_list)
         for pose, mTp in enumerate(mTp_all):
             R, t = mTp[:3, :3], mTp[:3, 3]
             for k, name in enumerate(PLANE_NAMES):
-                s = rng.uniform(lo, hi, (n, 2))
+                # Both layouts draw the same (n, 2) uniforms, so the noise and
+                # the mis-touches that follow are the same for both.
+                if pattern is None:
+                    s = rng.uniform(lo, hi, (n, 2))
+                else:
+                    fraction = pattern + rng.uniform(-PATTERN_JITTER, PATTERN_JITTER, (n, 2))
+                    s = lo + fraction * (hi - lo)
                 local = s[:, :1] * edges[k, 0] + s[:, 1:] * edges[k, 1]   # on the face, {p}
                 xyz = local @ R.T + t + rng.normal(0.0, self.noise_um * 1e-3, (n, 3))
                 ijk = np.tile(R @ self.plane_normals[k], (n, 1))
@@ -269,7 +318,8 @@ class DigitalTwin:
 
         ``points.csv`` (probe points with i,j,k), ``motors.csv``,
         ``nominal.json``, ``truth.json`` (the true parameters plus keys
-        ``mTb`` (4x4 rows), ``plane_normals`` (in {p}), ``noise_um``, ``seed``)
+        ``mTb`` (4x4 rows), ``plane_normals`` (in {p}), ``noise_um``, ``seed``,
+        ``layout``)
         and ``true_poses.csv`` (the true bTp of every pose). Returns the
         :class:`Measurements` written.
         """
@@ -284,6 +334,7 @@ class DigitalTwin:
         truth.extra.update({"mTb": self.mTb.tolist(),
                             "plane_normals": self.plane_normals.tolist(),
                             "noise_um": self.noise_um, "seed": self.seed,
+                            "layout": self.layout,
                             "injected_outliers": [list(o) for o in self.injected_outliers]})
         os.makedirs(folder, exist_ok=True)
         write_points_csv(os.path.join(folder, "points.csv"), measurements)
@@ -326,7 +377,7 @@ def perturbed_truth(nominal, rng, joint_sigma=JOINT_SIGMA_MM, tilt_sigma=TRACK_T
 
 def make_twin(seed=0, noise_um=1.0, points_per_plane=4, nominal=None,
               joint_sigma=JOINT_SIGMA_MM, tilt_sigma=TRACK_TILT_SIGMA_RAD,
-              length_sigma=LENGTH_SIGMA_MM):
+              length_sigma=LENGTH_SIGMA_MM, layout="spread"):
     """A reproducible :class:`DigitalTwin` from ``seed``.
 
     ``nominal`` defaults to :func:`~ThreePlanesWorkbench.engine.nominal.default_nominal`;
@@ -334,8 +385,15 @@ def make_twin(seed=0, noise_um=1.0, points_per_plane=4, nominal=None,
     table: the base's origin 200-600 mm x 100-500 mm x 50-200 mm in {m},
     turned by any angle about the CMM's z and tilted by up to ~0.5 deg. The
     planes' design (:data:`BETA_TILT_DEG`, :data:`GAMMA_NORMAL`) is machined
-    with ~1 deg errors, which the estimators must find.
+    with ~1 deg errors, which the estimators must find. ``layout`` places the
+    probe points (see :attr:`DigitalTwin.layout`); the default ``"spread"`` is
+    what a real CMM program does. Raises ``ValueError`` for an unknown layout
+    or fewer than 3 points per plane.
     """
+    if layout not in LAYOUTS:
+        raise ValueError(f"twin: unknown probe layout {layout!r} (one of {', '.join(LAYOUTS)})")
+    if int(points_per_plane) < 3:
+        raise ValueError(f"twin: a plane needs at least 3 probe points, not {points_per_plane}")
     rng = np.random.default_rng(seed)
     nominal = default_nominal() if nominal is None else nominal
     truth = perturbed_truth(nominal, rng, joint_sigma, tilt_sigma, length_sigma)
@@ -348,8 +406,9 @@ def make_twin(seed=0, noise_um=1.0, points_per_plane=4, nominal=None,
     normals = np.array([[0.0, 0.0, 1.0], beta_normal(beta), gamma / np.linalg.norm(gamma)])
     return DigitalTwin(nominal=nominal, truth=truth, mTb=make_transform(R, t),
                        plane_normals=normals, noise_um=float(noise_um),
-                       points_per_plane=int(points_per_plane), rng=rng, seed=seed)
+                       points_per_plane=int(points_per_plane), layout=layout, rng=rng,
+                       seed=seed)
 
 
 __all__ = ["DigitalTwin", "make_twin", "perturbed_truth", "solve_pose", "corner_edges",
-           "beta_normal"]
+           "beta_normal", "probe_pattern", "LAYOUTS"]

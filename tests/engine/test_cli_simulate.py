@@ -32,6 +32,38 @@ def test_simulate_writes_a_campaign(tmp_path):
     assert (out / "points.csv").read_text() == (again / "points.csv").read_text()
 
 
+def test_simulate_layout_option_places_the_points(tmp_path):
+    import json
+
+    from ThreePlanesWorkbench.engine.twin import PATCH_RANGE_MM, make_twin
+    spread_dir, random_dir = tmp_path / "spread", tmp_path / "random"
+    proc = _run("--out", str(spread_dir), "--poses", "5", "--seed", "3")
+    assert proc.returncode == 0 and "spread layout" in proc.stdout, proc.stderr
+    proc = _run("--out", str(random_dir), "--poses", "5", "--seed", "3", "--layout", "random")
+    assert proc.returncode == 0 and "random layout" in proc.stdout, proc.stderr
+    twin = make_twin(seed=3)      # the same truth and CMM frame as the CLI's
+    size = PATCH_RANGE_MM[1] - PATCH_RANGE_MM[0]
+    smallest = {}
+    for folder in (spread_dir, random_dir):
+        assert json.loads((folder / "truth.json").read_text())["layout"] == folder.name
+        _, h = read_motors(str(folder / "motors.csv"))
+        poses = twin.mTb @ twin.true_pose(h)
+        values = []
+        for plane in read_points([str(folder / "points.csv")]).mapped().planes:
+            local = (plane.xyz - poses[plane.pose][:3, 3]) @ poses[plane.pose][:3, :3]
+            k = ("alpha", "beta", "gamma").index(plane.label)
+            s = np.linalg.lstsq(twin.edges[k].T, local.T, rcond=None)[0].T
+            values.append(np.linalg.svd(s - s.mean(axis=0), compute_uv=False)[-1])
+        smallest[folder.name] = min(values) / size
+    # Spread: never below 0.467 patch (test_twin), less the 1 um noise; random: 18
+    # planes of uniform points, whose worst is far thinner on this seed.
+    assert smallest["spread"] > 0.45, smallest
+    assert smallest["random"] < 0.3, smallest
+    proc = _run("--out", str(tmp_path / "bad"), "--layout", "grid")
+    assert proc.returncode == 2 and "--layout" in proc.stderr
+    assert not (tmp_path / "bad").exists()
+
+
 def test_simulate_bad_input_exits_2_and_writes_nothing(tmp_path):
     out = tmp_path / "nothing"
     for args in (["--poses", "0"], ["--points-per-plane", "2"], ["--noise-um", "-1"],

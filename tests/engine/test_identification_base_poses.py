@@ -13,7 +13,10 @@ from ThreePlanesWorkbench.engine.rotations import invert_transform
 
 
 def campaign(seed):
-    twin = twin_module.make_twin(seed=seed, noise_um=2.0)
+    # The random probe layout: its unlucky draws (nearly collinear points) give the
+    # large home error these tests need to see; with a spread CMM program's pattern
+    # twin 4's eqn-6 bias is only ~9 um, too close to the poses' own noise for them.
+    twin = twin_module.make_twin(seed=seed, noise_um=2.0, layout="random")
     h = twin.calibration_motors(20)
     measurements = twin.measure(h)
     result = identification.calibrate(twin.nominal, measurements, (np.arange(len(h)), h))
@@ -34,8 +37,8 @@ def test_base_poses_are_the_frames_in_the_estimated_base_frame():
 
 
 def test_home_noise_bias_is_removed():
-    # Twin 4's home measurement is off by about 90 um in x (an unlucky draw of 4 points
-    # per plane at 2 um); every eqn-6 pose carries that bias, the base-frame poses not.
+    # Twin 4's home measurement is off by about 90 um in x (an unlucky draw of 4 random
+    # points per plane at 2 um); every eqn-6 pose carries that bias, the base-frame poses not.
     twin, h, _, result = campaign(4)
     true = twin.true_pose(h)
     bias_eqn6 = verification.pose_errors(true, result.measured_poses).mean(axis=0)

@@ -116,5 +116,101 @@ def test_write_produces_the_spec_files(tmp_path):
     truth = RobotParameters.read(str(tmp_path / "truth.json"))
     np.testing.assert_allclose(truth.to_vector(), twin.truth.to_vector(), atol=1e-12)
     np.testing.assert_allclose(np.array(truth.extra["mTb"]), twin.mTb, atol=1e-12)
+    assert truth.extra["layout"] == "spread"
     _, true_poses = read_poses(str(tmp_path / "true_poses.csv"))
     np.testing.assert_allclose(pose_to_matrix(true_poses), twin.true_pose(h), atol=1e-9)
+
+
+def _patch_coordinates(twin, measurements, poses):
+    """Each plane's points as (s0, s1) along its two corner edges, mm ({p}, noise-free twin)."""
+    out = {}
+    for plane in measurements.planes:
+        mTp = twin.mTb @ poses[plane.pose]
+        local = (plane.xyz - mTp[:3, 3]) @ mTp[:3, :3]
+        k = ("alpha", "beta", "gamma").index(plane.label)
+        E = twin.edges[k].T                                     # (3, 2), not orthogonal
+        s, *_ = np.linalg.lstsq(E, local.T, rcond=None)
+        np.testing.assert_allclose(E @ s, local.T, atol=1e-9)   # on the face
+        out[(plane.pose, plane.label)] = s.T
+    return out
+
+
+def test_spread_layout_is_the_jittered_pattern_and_well_conditioned():
+    from ThreePlanesWorkbench.engine.twin import (PATCH_RANGE_MM, PATTERN_JITTER, make_twin,
+                                                  probe_pattern)
+    lo, hi = PATCH_RANGE_MM
+    size = hi - lo
+    # Worst case of the 4-point pattern: corners at 0.15 / 0.85 of the patch, each
+    # moved by up to 0.1 per coordinate. Without jitter the centred square of side
+    # 0.7 has singular values 0.7; the smallest over the whole jitter box is 0.467
+    # patch (at the box's corners; found by minimising over the 8 jitters from 300
+    # starts). Ask for 0.4 patch (8.4 mm).
+    bound = 0.4 * size
+    twin = make_twin(seed=11, noise_um=0.0)
+    assert twin.layout == "spread"
+    h = np.zeros((30, 6))
+    m = twin.measure(h)
+    coords = _patch_coordinates(twin, m, twin.true_pose(h))
+    pattern = lo + probe_pattern(4) * size
+    smallest = []
+    for (pose, label), s in coords.items():
+        assert np.all((s >= lo) & (s <= hi))                  # inside the patch
+        # The pattern's point j, moved by at most the jitter.
+        assert np.all(np.abs(s - pattern) <= PATTERN_JITTER * size + 1e-9)
+        smallest.append(np.linalg.svd(s - s.mean(axis=0), compute_uv=False)[-1])
+    assert min(smallest) > bound, min(smallest)
+    # In {p} the face's edges are not orthogonal: the bound shrinks by their
+    # smallest singular value; the 3-D centred points' second singular value obeys it.
+    for plane in m.planes:
+        k = ("alpha", "beta", "gamma").index(plane.label)
+        floor = bound * np.linalg.svd(twin.edges[k].T, compute_uv=False)[-1]
+        sv = np.linalg.svd(plane.xyz - plane.xyz.mean(axis=0), compute_uv=False)
+        assert sv[1] > floor and sv[2] < 1e-9
+    # Jitter: the same plane is touched at different places at every pose.
+    alpha = np.array([coords[(p, "alpha")] for p in range(30)])
+    assert np.min(np.abs(alpha[1:] - alpha[:-1])) > 0.0
+    assert np.all(np.std(alpha, axis=0) > 0.05 * PATTERN_JITTER * size)
+    # The random layout draws anywhere on the patch, and sometimes nearly collinear
+    # points: over the same 90 planes some fall below the spread layout's bound.
+    loose = make_twin(seed=11, noise_um=0.0, layout="random")
+    coords = _patch_coordinates(loose, loose.measure(h), loose.true_pose(h))
+    smallest = [np.linalg.svd(s - s.mean(axis=0), compute_uv=False)[-1] for s in coords.values()]
+    assert min(smallest) < bound
+
+
+def test_probe_pattern_for_other_counts_is_spread_and_not_collinear():
+    from ThreePlanesWorkbench.engine.twin import PATTERN_RANGE, probe_pattern
+    for n in range(3, 17):
+        p = probe_pattern(n)
+        assert p.shape == (n, 2) and len(np.unique(p, axis=0)) == n
+        assert np.all((p >= PATTERN_RANGE[0]) & (p <= PATTERN_RANGE[1]))
+        # Spans the pattern's range in both directions, two rows at least.
+        np.testing.assert_allclose(np.ptp(p, axis=0), np.ptp(PATTERN_RANGE), atol=1e-12)
+        assert np.linalg.svd(p - p.mean(axis=0), compute_uv=False)[-1] > 0.2
+    np.testing.assert_allclose(probe_pattern(4), [[0.15, 0.15], [0.85, 0.15],
+                                                  [0.15, 0.85], [0.85, 0.85]])
+    with pytest.raises(ValueError):
+        probe_pattern(2)
+    with pytest.raises(ValueError, match="layout"):
+        make_twin(seed=0, layout="grid")
+
+
+def test_both_layouts_share_the_noise_and_the_truth():
+    # The layouts differ only in where the points are: the truth and the noise
+    # draws (same generator, same sequence of draws) are the same.
+    def noise(layout):
+        noisy = make_twin(seed=6, noise_um=1.0, points_per_plane=5, layout=layout)
+        clean = make_twin(seed=6, noise_um=0.0, points_per_plane=5, layout=layout)
+        a = noisy.measure(h, rng=np.random.default_rng(3))
+        b = clean.measure(h, rng=np.random.default_rng(3))
+        return np.concatenate([p.xyz - q.xyz for p, q in zip(a.planes, b.planes)]), a
+
+    spread = make_twin(seed=6, points_per_plane=5)
+    loose = make_twin(seed=6, points_per_plane=5, layout="random")
+    np.testing.assert_array_equal(spread.truth.to_vector(), loose.truth.to_vector())
+    h = spread.calibration_motors(2)
+    noise_spread, a = noise("spread")
+    noise_random, b = noise("random")
+    np.testing.assert_allclose(noise_spread, noise_random, atol=1e-12)
+    assert np.std(noise_spread) > 5e-4                        # 1 um noise really there
+    assert not np.allclose(a.planes[0].xyz, b.planes[0].xyz, atol=1e-3)
