@@ -112,10 +112,9 @@ def test_default_full_method_beats_the_seed_on_held_out_poses(campaign, tmp_path
     desired = twin.random_poses(50, rng=np.random.default_rng(7))
     rms = {m: verify(p, desired, twin.true_pose).statistics["rms"] for m, p in results.items()}
     # The twin probes in a spread CMM pattern (its default): there the benchmark
-    # measures the full method ~3x better than the seed (3.1x / 3.0x pooled
-    # over 20 twins)
-    # (>= 5x needs the random layout's badly conditioned plane fits). On this one
-    # twin ask for 2x in pooled position and angle, and better in every component.
+    # measures the full method ~3x better than the seed (3.1x / 3.0x pooled over
+    # 20 twins; >= 5x needs the random layout's badly conditioned plane fits). On this
+    # one twin ask for 2x in pooled position and angle, and better in every component.
     def pooled(r):
         return np.sqrt(np.mean(r[:3] ** 2)), np.sqrt(np.mean(r[3:] ** 2))
     assert np.all(rms["full"] < rms["seed"]), rms
