@@ -17,6 +17,8 @@ def write_bytes_atomic(path, data):
     The data is flushed and fsync'ed before the rename, so a crash leaves
     either the previous file or the new one, never a truncated file.
 
+    A device or pipe (``/dev/stdout``, a FIFO) is written into directly.
+
     An output that cannot be written (its folder does not exist or is not a
     folder, it is a folder itself, no permission, disk full) is bad input, the
     user's ``--out``: :class:`InputError` naming ``path``, with nothing left
@@ -24,6 +26,15 @@ def write_bytes_atomic(path, data):
     """
     if os.path.isdir(path):
         raise InputError("cannot write: it is a folder", file=path)
+    if os.path.exists(path) and not os.path.isfile(path):
+        # A device or a pipe (/dev/null, /dev/stdout, a FIFO): write into it. Renaming
+        # a temporary file over it would replace the device itself (as root, /dev/null).
+        try:
+            with open(path, "wb") as f:
+                f.write(data)
+        except OSError as exc:
+            raise InputError(f"cannot write: {exc.strerror or exc}", file=path) from None
+        return
     folder = os.path.dirname(os.path.abspath(path))
     try:
         fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=os.path.basename(path), dir=folder)

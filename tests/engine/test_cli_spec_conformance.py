@@ -339,3 +339,22 @@ def test_robot_move_refusal_is_one_line_even_after_warnings(files, tmp_path):
                         "--pose", "0,0,1,0,0,0")
     assert moved.returncode == 0, moved.stderr
     assert moved.stderr.count(f"warning: {params}") == 6, moved.stderr
+
+
+def test_out_to_a_pipe_is_written_into_not_replaced(files, tmp_path, capsys):
+    """``--out /dev/stdout`` or a FIFO: renaming a temporary file over it would replace
+    the device (as root, /dev/null itself); the table goes into the pipe instead."""
+    import stat
+    import threading
+    good, _, _ = files
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    received = []
+    reader = threading.Thread(target=lambda: received.append(open(fifo).read()), daemon=True)
+    reader.start()
+    status, err = _run_in_process(_argv("ik", good, fifo), capsys)
+    reader.join(timeout=30)
+    assert status == 0, err
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode)
+    assert received and received[0].splitlines()[0] == "pose,h1,h2,h3,h4,h5,h6"
+    assert len(received[0].splitlines()) == POSES + 2
