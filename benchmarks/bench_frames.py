@@ -78,6 +78,15 @@ def main():
             wall = min(wall, time.perf_counter() - start)
             cpu = min(cpu, time.process_time() - start_cpu)
         print(f"{count:>8} {wall:>10.4f} {cpu:>10.4f} {1e6 * cpu / count:>18.2f}")
+    # The batched fit (closed-form scatter eigenvector for large stacks) against an
+    # SVD of each plane's centred points, on the 100,000 poses just timed.
+    worst = 0.0
+    for name in NORMALS:
+        normal = fit_planes(pts[name], ijk[name]).normal
+        _, _, vt = np.linalg.svd(pts[name] - pts[name].mean(axis=1, keepdims=True),
+                                 full_matrices=False)
+        worst = max(worst, float(np.max(np.linalg.norm(np.cross(normal, vt[:, 2]), axis=1))))
+    print(f"batched normals vs per-plane SVD over {3 * count} planes: max angle {worst:.2e} rad")
 
     print()
     trials = 20000

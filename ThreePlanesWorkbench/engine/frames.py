@@ -206,9 +206,56 @@ def measured_planes(measurements, sigma=None):
     the material behind it, true for faces of a convex corner); a pose with a
     single plane and no probe vectors keeps the deterministic fallback sign.
     Errors are :class:`InputError` naming the file and line of the points.
+
+    Planes alike (same number of points, of inside points, probe vectors or
+    not, compensation) are fitted in one vectorised :func:`fit_planes` call;
+    when any input is bad, the planes are fitted one by one instead, so that the
+    error is the first bad plane's in pose order, exactly as a plane-by-plane fit.
     """
+    by_pose = measurements.by_pose()
+    try:
+        return _measured_planes_batched(by_pose, sigma)
+    except InputError:
+        return _measured_planes_one_by_one(by_pose, sigma)
+
+
+def _inside_points(planes, label):
+    """Points of the other planes of a pose (behind ``label``'s plane for a convex corner)."""
+    others = [q for name, q in planes.items() if name != label]
+    if not others:
+        return None
+    return np.concatenate([q.xyz if len(q.xyz) else np.asarray(q.fitted[0], dtype=float)
+                           .reshape(1, 3) for q in others])
+
+
+def _measured_planes_batched(by_pose, sigma):
+    fits, groups = {}, {}
+    for pose, planes in by_pose.items():
+        fits[pose] = dict.fromkeys(planes)        # keeps the labels' order
+        for label, pp in planes.items():
+            if len(pp.xyz) == 0:
+                if pp.fitted is None:
+                    raise InputError("no points")
+                fits[pose][label] = PlaneFit.from_feature(*pp.fitted)
+                continue
+            inside = _inside_points(planes, label) if pp.ijk is None else None
+            key = (np.shape(pp.xyz), pp.ijk is None, None if inside is None else inside.shape,
+                   bool(pp.compensated), float(pp.probe_radius))
+            groups.setdefault(key, []).append((pose, label, pp, inside))
+    for (_, no_ijk, inside_shape, compensated, radius), members in groups.items():
+        batch = fit_planes(np.stack([pp.xyz for _, _, pp, _ in members]),
+                           None if no_ijk else np.stack([pp.ijk for _, _, pp, _ in members]),
+                           probe_radius=radius, compensated=compensated, sigma=sigma,
+                           inside=None if inside_shape is None else
+                           np.stack([inside for _, _, _, inside in members]))
+        for k, (pose, label, _, _) in enumerate(members):
+            fits[pose][label] = batch.take(k)
+    return fits
+
+
+def _measured_planes_one_by_one(by_pose, sigma):
     fits = {}
-    for pose, planes in measurements.by_pose().items():
+    for pose, planes in by_pose.items():
         fits[pose] = {}
         for label, pp in planes.items():
             source, line = pp.where(0)
@@ -221,11 +268,7 @@ def measured_planes(measurements, sigma=None):
                 except InputError as exc:
                     raise exc.located(file=source, line=line) from None
                 continue
-            others = [q for name, q in planes.items() if name != label]
-            inside = None
-            if pp.ijk is None and others:
-                inside = np.concatenate([q.xyz if len(q.xyz) else np.asarray(q.fitted[0],
-                                         dtype=float).reshape(1, 3) for q in others])
+            inside = _inside_points(planes, label) if pp.ijk is None else None
             try:
                 fits[pose][label] = fit_planes(
                     pp.xyz[None], None if pp.ijk is None else pp.ijk[None],
@@ -247,8 +290,33 @@ def frames_from_fits(fits, measurements=None):
     """``{pose: mTp}`` from ``{pose: {alpha|beta|gamma: PlaneFit}}``, checking each triple.
 
     Degenerate triples raise :class:`InputError`; ill-conditioned ones give
-    one warning for the whole campaign (the worst pose and how many).
+    one warning for the whole campaign (the worst pose and how many). All
+    poses are checked and built at once (vectorised); when a plane is missing
+    or a triple degenerate, pose by pose, to report the first such pose.
     """
+    poses = list(fits)
+    if not poses or any(name not in fits[pose] for pose in poses for name in PLANE_NAMES):
+        return _frames_pose_by_pose(fits, measurements)
+    planes = [[fits[pose][name] for pose in poses] for name in PLANE_NAMES]
+    points = [np.stack([fit.point for fit in plane]) for plane in planes]
+    normals = [np.stack([fit.normal for fit in plane]) for plane in planes]
+    try:
+        geo = check_frame_geometry(*normals, warn_condition=False)
+    except DegenerateFrameError:
+        return _frames_pose_by_pose(fits, measurements)
+    mTp = platform_frame(points[0], normals[0], points[1], normals[1], points[2], normals[2],
+                         check=False)
+    poor = geo["condition"] > CONDITION_WARNING
+    if poor.any():
+        k = int(np.argmax(np.where(poor, geo["condition"], -np.inf)))
+        more = f" (and {int(poor.sum()) - 1} more poses)" if poor.sum() > 1 else ""
+        warn(f"pose {poses[k]}{more}: the plane geometry amplifies probe noise (condition "
+             f"number {float(geo['condition'][k]):.1f} > {CONDITION_WARNING:g}; "
+             f"{_angles_text(geo, k)})", file=_sources(measurements, poses[k]))
+    return dict(zip(poses, mTp))
+
+
+def _frames_pose_by_pose(fits, measurements):
     frames, poor = {}, []
     for pose, planes in fits.items():
         missing = [name for name in PLANE_NAMES if name not in planes]
