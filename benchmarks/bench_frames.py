@@ -1,5 +1,6 @@
 """Benchmark: plane fits + platform frames + relative poses for 1, 100 and 100,000 poses,
-and the pose noise measured by Monte-Carlo against the propagated uncertainty.
+the batched normals against per-plane SVDs, measured_frames on 20 and 1000-pose
+campaigns, and the pose noise measured by Monte-Carlo against the propagated uncertainty.
 
 Run: /usr/bin/python3 benchmarks/bench_frames.py  (prints its figures; no pass/fail).
 Each pose: three planes of 4 probe points (a non-orthogonal convex corner), 1 um noise.
@@ -87,6 +88,25 @@ def main():
                                  full_matrices=False)
         worst = max(worst, float(np.max(np.linalg.norm(np.cross(normal, vt[:, 2]), axis=1))))
     print(f"batched normals vs per-plane SVD over {3 * count} planes: max angle {worst:.2e} rad")
+
+    # The path the CLI, calibration and document take: Measurements -> {pose: mTp}.
+    # (Its own random stream, so that the Monte-Carlo figures below stay comparable.)
+    campaign_rng = np.random.default_rng(7)
+    print(f"{'poses':>8} {'measured_frames CPU (s)':>24}")
+    for count in (20, 1000):
+        mTp = mTb @ pose_to_matrix(np.column_stack([campaign_rng.uniform(-5, 5, (count, 3)),
+                                                    campaign_rng.uniform(-8, 8, (count, 3))]))
+        pts, ijk = simulate(locations, mTp, campaign_rng)
+        m = Measurements()
+        for k in range(count):
+            for name in NORMALS:
+                m.add(PlanePoints(k, name, pts[name][k], ijk[name][k]))
+        cpu = np.inf
+        for _ in range(3):
+            start_cpu = time.process_time()
+            frames.measured_frames(m)
+            cpu = min(cpu, time.process_time() - start_cpu)
+        print(f"{count:>8} {cpu:>24.4f}")
 
     print()
     trials = 20000
