@@ -239,12 +239,14 @@ def _measured_planes_batched(by_pose, sigma):
                 fits[pose][label] = PlaneFit.from_feature(*pp.fitted)
                 continue
             inside = _inside_points(planes, label) if pp.ijk is None else None
-            key = (np.shape(pp.xyz), pp.ijk is None, None if inside is None else inside.shape,
-                   bool(pp.compensated), float(pp.probe_radius))
+            key = (np.shape(pp.xyz), None if pp.ijk is None else np.shape(pp.ijk),
+                   None if inside is None else inside.shape, bool(pp.compensated),
+                   float(pp.probe_radius))
             groups.setdefault(key, []).append((pose, label, pp, inside))
-    for (_, no_ijk, inside_shape, compensated, radius), members in groups.items():
+    for (_, ijk_shape, inside_shape, compensated, radius), members in groups.items():
         batch = fit_planes(np.stack([pp.xyz for _, _, pp, _ in members]),
-                           None if no_ijk else np.stack([pp.ijk for _, _, pp, _ in members]),
+                           None if ijk_shape is None else
+                           np.stack([pp.ijk for _, _, pp, _ in members]),
                            probe_radius=radius, compensated=compensated, sigma=sigma,
                            inside=None if inside_shape is None else
                            np.stack([inside for _, _, _, inside in members]))

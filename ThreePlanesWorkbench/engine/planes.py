@@ -260,9 +260,10 @@ def fit_planes(xyz, ijk=None, probe_radius=0.0, compensated=True, inside=None, s
     else:
         lam, normal, slow = np.empty((3, count)), np.empty((3, count)), np.arange(count)
     if len(slow):
-        # Too small an eigen gap for the scatter matrix (nearly collinear points,
-        # very long thin patches): SVD of the centred points, whose normal error
-        # is eps * s_max / (s_2 - s_3) instead of eps * lambda_max / (lambda_2 - lambda_3).
+        # Small stacks, or too small an eigen gap for the scatter matrix (nearly
+        # collinear points, very long thin patches): SVD of the centred points,
+        # whose normal's round-off is eps * s_1 / (s_2 - s_3) (singular values
+        # descending) rather than the scatter matrix's eps * s_1^2 / (s_2^2 - s_3^2).
         _, s, vt = np.linalg.svd(centred[:, :, slow].transpose(2, 1, 0), full_matrices=False)
         lam[:, slow] = (s ** 2)[:, ::-1].T
         normal[:, slow] = vt[:, 2].T
@@ -396,10 +397,10 @@ def _polish_normal(centred, normal):
     are regressed on their in-plane coordinates: w = alpha t.c + beta u.c; the
     tilted normal - alpha t - beta u is the fit's normal again (the exact one
     is a fixed point: t^T S n = lambda_1 t^T n = 0), with the error of the
-    estimate reduced by the factor lambda_1 / lambda_2, and with the round-off
-    of a computation on the points themselves, eps * sqrt(lambda_max / lambda_2),
-    as small as the SVD's rather than the scatter matrix's eps * lambda_max /
-    (lambda_2 - lambda_1).
+    estimate reduced by the factor lambda_1 / lambda_2 (eigenvalues of S
+    ascending), and with the round-off of a computation on the points
+    themselves, about eps * sqrt(lambda_3 / lambda_2), as small as the SVD's,
+    rather than the scatter matrix's eps * lambda_3 / (lambda_2 - lambda_1).
     """
     t, u = _in_plane_basis(normal)
     x, y, z = centred
@@ -471,17 +472,18 @@ def _unit_normal_covariance(scatter, lam, normal):
     g11 = t[0] * st[0] + t[1] * st[1] + t[2] * st[2] - lam1
     g12 = t[0] * su[0] + t[1] * su[1] + t[2] * su[2]
     g22 = u[0] * su[0] + u[1] * su[1] + u[2] * su[2] - lam1
-    with np.errstate(divide="ignore", invalid="ignore"):
+    out = np.empty((len(a), 3, 3))
+    # (Planes the caller fits by SVD may be degenerate here; their rows are replaced.)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         det = g11 * g22 - g12 * g12
         i11, i12, i22 = g22 / det, -g12 / det, g11 / det
-    f11 = i11 + lam1 * (i11 * i11 + i12 * i12)
-    f12 = i12 + lam1 * i12 * (i11 + i22)
-    f22 = i22 + lam1 * (i12 * i12 + i22 * i22)
-    out = np.empty((len(a), 3, 3))
-    for i in range(3):
-        for j in range(i, 3):
-            out[:, i, j] = out[:, j, i] = (f11 * t[i] * t[j] + f12 * (t[i] * u[j] + u[i] * t[j])
-                                           + f22 * u[i] * u[j])
+        f11 = i11 + lam1 * (i11 * i11 + i12 * i12)
+        f12 = i12 + lam1 * i12 * (i11 + i22)
+        f22 = i22 + lam1 * (i12 * i12 + i22 * i22)
+        for i in range(3):
+            for j in range(i, 3):
+                out[:, i, j] = out[:, j, i] = (f11 * t[i] * t[j] + f22 * u[i] * u[j]
+                                               + f12 * (t[i] * u[j] + u[i] * t[j]))
     return out
 
 
