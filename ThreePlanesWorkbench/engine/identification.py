@@ -24,6 +24,8 @@ from ThreePlanesWorkbench.errors import InputError, warn
 from ThreePlanesWorkbench.formats.tables import line_of_pose
 
 METHODS = ("full", "seed")
+#: Displacements all below this (mm, 1 nm) are home: nothing moved, nothing to identify.
+MIN_MOTION_MM = 1e-6
 
 
 @dataclass
@@ -169,6 +171,11 @@ def pair_poses(measurements, motors, motors_source=None, stroke=None):
             warn(f"pose {measured[k]}: h{j + 1} = {h[k, j]:g} mm is outside the nominal's "
                  f"stroke [{stroke[j, 0]:g}, {stroke[j, 1]:g}] mm{more}", file=motors_source,
                  line=line_of_pose(motors_source, measured[k]))
+    largest = float(np.abs(h).max()) if h.size else 0.0
+    if largest <= MIN_MOTION_MM:
+        raise InputError(f"no measured pose moves the motors (largest displacement "
+                         f"{largest:.3g} mm): a calibration needs poses away from home",
+                         file=motors_source)
     is_home = np.array([p == 0 or not np.any(h[k]) for k, p in enumerate(measured)], dtype=bool)
     if not is_home.any():
         # The probe points lack it: they are the file to fix (or the motors file, if a

@@ -386,6 +386,15 @@ def _apply_step(x, mTb, step):
     return x_new, mTb @ motion
 
 
+def _solve_normal(H, g):
+    """``H^-1 g``, or the least-norm solution when ``H`` is singular: poses that leave
+    whole columns of the Jacobian at zero (the rank warning then says so)."""
+    try:
+        return np.linalg.solve(H, g)
+    except np.linalg.LinAlgError:
+        return np.linalg.lstsq(H, g, rcond=None)[0]
+
+
 def _solve(model, x, mTb, T, kept, progress, max_iterations, fraction0, fraction1):
     """Levenberg-Marquardt on the kept points from (x, mTb, T).
 
@@ -414,9 +423,9 @@ def _solve(model, x, mTb, T, kept, progress, max_iterations, fraction0, fraction
         g = Js.T @ rk
         # The Gauss-Newton decrease, to judge a stop where no step lowers the sum
         # (the forward kinematics' 1e-12 mm precision is then the floor).
-        gauss_newton = g @ np.linalg.solve(H, g)
+        gauss_newton = g @ _solve_normal(H, g)
         while True:
-            scaled_step = -np.linalg.solve(H + lam * np.diag(np.diag(H) + 1e-12), g)
+            scaled_step = -_solve_normal(H + lam * np.diag(np.diag(H) + 1e-12), g)
             # Decrease the linearised model predicts for this step.
             predicted = -(g @ scaled_step)
             if predicted <= CONVERGED_DECREASE * cost:

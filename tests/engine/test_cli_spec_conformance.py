@@ -358,3 +358,20 @@ def test_out_to_a_pipe_is_written_into_not_replaced(files, tmp_path, capsys):
     assert stat.S_ISFIFO(os.stat(fifo).st_mode)
     assert received and received[0].splitlines()[0] == "pose,h1,h2,h3,h4,h5,h6"
     assert len(received[0].splitlines()) == POSES + 2
+
+
+@pytest.mark.parametrize("method", ["full", "seed"])
+def test_calibrate_refuses_motors_that_never_move(files, tmp_path, capsys, method):
+    """Every pose at home (displacements of 1e-14 mm): the full method crashed on a
+    singular matrix, the seed method blamed a track direction."""
+    good, _, _ = files
+    motors = tmp_path / "still.csv"
+    rows = ["pose,h1,h2,h3,h4,h5,h6", "0,0,0,0,0,0,0"]
+    rows += [f"{k},1e-14,0,0,0,0,0" for k in range(1, POSES + 1)]
+    motors.write_text("\n".join(rows) + "\n")
+    out = tmp_path / "r.json"
+    status, err = _run_in_process(["calibrate", "--method", method, "--points", good["points"],
+                                   "--motors", str(motors), "--nominal", good["nominal"],
+                                   "--out", str(out)], capsys)
+    _assert_refused(status, err, str(motors), out)
+    assert "no measured pose moves the motors" in err[0]

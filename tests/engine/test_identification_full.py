@@ -263,3 +263,16 @@ def test_noise_free_points_converge_without_warnings():
     # loose against the floor's 1 nm, u_z aside (fixed by |u| = 1, see FIRST_ORDER).
     error = result.params.to_vector() - twin.truth.to_vector()
     assert np.abs(error[FIRST_ORDER]).max() < 1e-5
+
+
+def test_poses_that_move_one_motor_only_fit_with_a_rank_warning():
+    """Only link 1 moves: the other tracks' directions leave zero Jacobian columns. The
+    normal equations are singular (this raised LinAlgError); the fit now ends with the
+    rank warning, and the points still fit to the noise."""
+    twin = make_twin(seed=3)
+    h = np.zeros((13, 6))
+    h[1:, 0] = np.random.default_rng(0).uniform(-20.0, 20.0, 12)
+    with pytest.warns(ThreePlanesWarning, match="only 44 of 57 combinations"):
+        result = fit(twin, twin.measure(h), h)
+    assert result.rank == 44
+    assert result.rms < 1.5e-3  # the twin's 1 um noise
