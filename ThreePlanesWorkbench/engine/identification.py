@@ -171,11 +171,6 @@ def pair_poses(measurements, motors, motors_source=None, stroke=None):
             warn(f"pose {measured[k]}: h{j + 1} = {h[k, j]:g} mm is outside the nominal's "
                  f"stroke [{stroke[j, 0]:g}, {stroke[j, 1]:g}] mm{more}", file=motors_source,
                  line=line_of_pose(motors_source, measured[k]))
-    largest = float(np.abs(h).max()) if h.size else 0.0
-    if largest <= MIN_MOTION_MM:
-        raise InputError(f"no measured pose moves the motors (largest displacement "
-                         f"{largest:.3g} mm): a calibration needs poses away from home",
-                         file=motors_source)
     is_home = np.array([p == 0 or not np.any(h[k]) for k, p in enumerate(measured)], dtype=bool)
     if not is_home.any():
         # The probe points lack it: they are the file to fix (or the motors file, if a
@@ -272,6 +267,12 @@ def calibrate(nominal, measurements, motors, method="full", progress=None, motor
     if method not in METHODS:
         raise InputError(f"unknown method {method!r} (use {' or '.join(METHODS)})")
     poses, h, is_home = pair_poses(measurements, motors, motors_source, stroke=nominal.stroke)
+    # Here, not in pair_poses: a session may hold the home measurement alone.
+    largest = float(np.abs(h).max())
+    if largest <= MIN_MOTION_MM:
+        raise InputError(f"no measured pose moves the motors (largest displacement "
+                         f"{largest:.3g} mm): a calibration needs poses away from home",
+                         file=motors_source)
     mTp = _measured_frames(measurements, poses)
     measured = relative_poses(mTp, is_home)
     try:
