@@ -131,7 +131,7 @@ def _run(args):
     measurements = twin.measure(h)
     make.import_measurements(session, measurements, (pose_numbers, h))
     _say(f"digital twin measured at home and {args.poses} poses "
-         f"({twin.points_per_plane} points per plane, noise {args.noise_um:g} um)")
+         f"({twin.points_per_plane} points per plane in the {twin.layout} layout, noise {args.noise_um:g} um)")
 
     shown = {"step": -1}
 
@@ -221,7 +221,7 @@ def _summary(args, twin, nominal, calibration, seconds, true_runs):
         "verification poses": f"{args.verify} fresh poses, driven with each model, measured by "
                               "the CMM (eqns 5-6)",
         "CMM noise": f"{args.noise_um:g} um per coordinate, "
-                     f"{twin.points_per_plane} points per plane",
+                     f"{twin.points_per_plane} points per plane ({twin.layout} layout)",
         "twin seed": str(args.seed),
         "nominal - truth (max)": f"joints {nj:.3f} mm, tracks {nu:.2f} mrad, lengths {nl:.3f} mm",
         "identified - truth (max)": f"joints {ij:.4f} mm, tracks {iu:.3f} mrad, "
