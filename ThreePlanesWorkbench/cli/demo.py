@@ -131,7 +131,8 @@ def _run(args):
     measurements = twin.measure(h)
     make.import_measurements(session, measurements, (pose_numbers, h))
     _say(f"digital twin measured at home and {args.poses} poses "
-         f"({twin.points_per_plane} points per plane in the {twin.layout} layout, noise {args.noise_um:g} um)")
+         f"({twin.points_per_plane} points per plane in the {twin.layout} layout, "
+         f"noise {args.noise_um:g} um)")
 
     shown = {"step": -1}
 
