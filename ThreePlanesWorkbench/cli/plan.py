@@ -2,7 +2,7 @@
 
     plan --nominal N.json --count K --out poses.csv [--translation MM] [--rotation DEG]
          [--stroke LO,HI] [--max-condition C] [--seed S] [--candidates N]
-         [--random-plans R] [--motors-out motors.csv]
+         [--random-plans R] [--criterion I|D] [--motors-out motors.csv]
 
 Writes the SPEC's poses file (``pose,x,y,z,phi,theta,psi``, mm and degrees)
 with K rows, home (all zeros) first, and prints the plan's predicted
@@ -52,6 +52,11 @@ def add_arguments(parser):
                                           f"(default {planning.DEFAULT_CANDIDATES})")
     parser.add_argument("--random-plans", type=int, default=10, metavar="R",
                         help="random plans to compare with (default 10; 0 skips)")
+    parser.add_argument("--criterion", choices=planning.CRITERIA,
+                        default=planning.DEFAULT_CRITERION,
+                        help="I: least average predicted pose error over random poses within "
+                             "the limits, exchanged from the D_s design; D: D_s-optimal on the "
+                             f"robot's parameters (default {planning.DEFAULT_CRITERION})")
     parser.add_argument("--noise-um", type=float, default=1.0, metavar="UM",
                         help="CMM noise per probe point for the prediction (default 1 um)")
     parser.add_argument("--points-per-plane", type=int, default=4, metavar="N",
@@ -109,7 +114,8 @@ def run(args):
     jacobian = functools.partial(full_method_jacobian, noise_um=args.noise_um,
                                  points_per_plane=args.points_per_plane)
     plan = planning.plan_poses(nominal, args.count, limits, jacobian, rng=rng,
-                               candidates=args.candidates, random_plans=args.random_plans)
+                               candidates=args.candidates, random_plans=args.random_plans,
+                               criterion=args.criterion)
     # Everything computed: now write (atomically), poses first.
     pose_numbers = np.arange(args.count)
     write_poses(args.out, pose_numbers, plan.poses)
@@ -120,9 +126,16 @@ def run(args):
           f"candidates within +-{limits.translation:g} mm, +-{limits.rotation:g} deg, "
           f"strokes [{limits.stroke[:, 0].min():g}, {limits.stroke[:, 1].max():g}] mm, "
           f"condition <= {limits.max_condition:g}")
-    print(f"criterion: D-optimal (D_s on the robot's parameters); "
-          f"{plan.design.exchanges} exchanges in {plan.design.passes} passes; the plan "
-          f"determines {plan.rank} of {plan.identifiable} identifiable combinations")
+    if plan.criterion == "I":
+        criterion = (f"I-optimal (least average predicted pose error over "
+                     f"{planning.WEIGHT_POSES} random poses), from the D_s-optimal design")
+    else:
+        criterion = "D-optimal (D_s on the robot's parameters)"
+        if args.criterion == "I":
+            criterion += " (not I: some unknowns stay undetermined)"
+    print(f"criterion: {criterion}; {plan.design.exchanges} exchanges in "
+          f"{plan.design.passes} passes; the plan determines {plan.rank} of "
+          f"{plan.identifiable} identifiable combinations")
     print(f"predicted post-calibration pose error (RMS per axis over {plan.held_out} held-out "
           f"poses, CMM noise {args.noise_um:g} um, "
           f"{args.points_per_plane} points per plane):")

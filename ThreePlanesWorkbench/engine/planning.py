@@ -15,7 +15,7 @@ Workspace limits (:class:`WorkspaceLimits`)
     perpendicular to its track (a row of dh/dx blows up) and a platform that
     gains a free motion (dh/dx loses rank).
 
-Criterion: D-optimality (D_s when nuisance unknowns are given)
+Criterion of the start: D-optimality (D_s when nuisance unknowns are given)
     Maximise log det of the information matrix M = sum_k J_k^T J_k of the
     full method's whitened identification Jacobian over the chosen poses
     (J_k: the rows of pose k's probe points). Why D and not the observability
@@ -44,6 +44,34 @@ Criterion: D-optimality (D_s when nuisance unknowns are given)
     robot's parameters once the nuisance ones are estimated), whose gains
     use the lemma twice.
 
+Criterion of the plan: I-optimality, started from the D_s design (default)
+    What the calibration is for, and what the benchmark measures, is the
+    pose error after calibration at poses the robot will be sent to. The
+    I-optimal design minimises exactly its first-order prediction: tr(A
+    M^-1) with A = sum_j G_j^T G_j over :data:`WEIGHT_POSES` random poses
+    within the limits (``G_j`` the pose sensitivity of :func:`pose_sensitivity`
+    per unknown; position and orientation weighed equally at the D_s
+    design, :func:`pose_error_weight`). D_s spends information on every
+    parameter combination alike, including ones the poses of use hardly see.
+    The exchange (:func:`i_optimal_exchange`) starts from the D_s-optimal
+    design: I needs a design with finite variances, and the D_s design is a
+    good one. A single added pose changes tr(A M^-1) by a Woodbury term, so
+    the exchange is as cheap as D's (about twice the planning time in all).
+    Like D, I does not depend on the units or scaling of the unknowns (A
+    transforms with them); unlike D it needs a choice of poses of use, the
+    uniform ones within the limits that the benchmark holds out too.
+
+    Chosen by ``benchmarks/bench_planning.py`` (5 twins, 50 held-out poses
+    x 4 measurements of each plan, the twin's default spread probe pattern,
+    both criteria from the same candidates): mean post-calibration RMS
+    error, position um / orientation arc-min, I against D_s (random):
+    K=10 1.03/0.102 against 1.26/0.106 (8.46/0.572); K=20 0.37/0.044
+    against 0.37/0.043 (1.14/0.119); K=40 0.26/0.029 against 0.25/0.030
+    (0.56/0.062). I is 18 % better in position at K=10, where it makes 10
+    planned poses as good as 20 random ones (D_s: 10 % worse), and the same
+    at K=20 and 40 (within the benchmark's noise); it costs 2.5-8 s of CPU
+    for K=10-40 against 1-4 s.
+
 Algorithm (:func:`d_optimal_exchange`)
     Candidates: random poses within the limits, a quarter uniform in the box
     and three quarters on its faces, edges and corners (each coordinate at
@@ -54,7 +82,8 @@ Algorithm (:func:`d_optimal_exchange`)
     design. A greedy start adds the best candidate one at a time; then a
     Fedorov-like exchange replaces, pose by pose, the design point by the
     candidate that increases the criterion most, until a pass improves
-    nothing. Each candidate is used at most once (no repeated poses).
+    nothing. Each candidate is used at most once (no repeated poses). The
+    I-optimal exchange makes the same passes from the D_s design.
 
 Prediction (:func:`predicted_pose_error`)
     The parameters' covariance sigma^2 M^-1 (the full method's estimator at
@@ -66,6 +95,17 @@ Prediction (:func:`predicted_pose_error`)
     RPY differences of :mod:`verification`) error is what the plan is
     predicted to achieve; the same for random plans in the same limits is
     the comparison.
+
+    The probe points are laid out as :func:`identifiability.design_points`
+    does (a circle at 0.4 of the patch): how well the prediction matches a
+    measurement depends on how spread the real points are. On the twin's
+    spread pattern (points near the patch's corners) K=10 measures 1.03 um
+    where 1.32 um are predicted; with uniformly random points (the twin's
+    former layout) it measured 1.5x the prediction, because with 4 points per
+    plane the information M varies from layout to layout and E[M^-1] >
+    E[M]^-1 (a Monte Carlo over random layouts predicted 2.15 um, measured
+    2.05-2.15 um). Neither is nonlinearity: the prediction at the twin's
+    truth equals that at the nominal, and the errors have no bias.
 """
 
 from dataclasses import dataclass
@@ -264,12 +304,27 @@ def _block_gains(blocks, W):
     return np.where(sign > 0, logdet, -np.inf)
 
 
+def _block_trace_gains(blocks, W, A):
+    """tr(A W) - tr(A W') for every block B (N, m, n), W' = (M + B^T B)^-1, W = M^-1.
+
+    By the Woodbury identity W' = W - W B^T S^-1 B W with S = I + B W B^T, so
+    the decrease is tr(S^-1 (B W) A (B W)^T): one batched (m, m) solve per block.
+    """
+    N, m, n = blocks.shape
+    BW = (blocks.reshape(N * m, n) @ W).reshape(N, m, n)
+    S = np.einsum("kin,kjn->kij", BW, blocks)
+    S[:, np.arange(m), np.arange(m)] += 1.0
+    Q = np.einsum("kin,kjn->kij", (BW.reshape(N * m, n) @ A).reshape(N, m, n), BW)
+    return np.einsum("kii->k", np.linalg.solve(S, Q))
+
+
 @dataclass
 class Design:
     """A design chosen among candidates: ``indices`` into the candidate blocks."""
 
     indices: np.ndarray     # (K,) int, the chosen candidates in the order chosen
-    criterion: float        # log det M (or D_s) with the ridge, see d_optimal_exchange
+    criterion: float        # log det M (or D_s) with the ridge, see d_optimal_exchange;
+                            # -tr(A M^-1) for i_optimal_exchange
     passes: int             # exchange passes run
     exchanges: int          # design points replaced in all
 
@@ -310,6 +365,58 @@ class _Criterion:
         return gain
 
 
+class _ICriterion:
+    """-tr(A M^-1): minus the weighted average variance A of the predicted pose errors."""
+
+    def __init__(self, blocks, fixed, weight, ridge):
+        self.blocks = blocks
+        self.M0 = ridge * np.eye(blocks.shape[2])
+        if fixed is not None and len(fixed):
+            self.M0 = self.M0 + np.einsum("kin,kim->nm", fixed, fixed)
+        self.A = weight
+
+    def information(self, indices):
+        A = self.blocks[np.asarray(indices, dtype=int)]
+        return self.M0 + np.einsum("kin,kim->nm", A, A)
+
+    def value(self, M):
+        return -float(np.trace(self.A @ np.linalg.inv(M)))
+
+    def gains(self, M, candidates):
+        return _block_trace_gains(self.blocks[candidates], np.linalg.inv(M), self.A)
+
+
+def _exchange(crit, blocks, chosen, free, max_passes, tol):
+    """Fedorov-like passes over the design points ``chosen`` (list, changed in place)."""
+    M = crit.information(chosen)
+    value = crit.value(M)
+    passes = exchanges = 0
+    for passes in range(1, max_passes + 1):
+        start = value
+        for slot in range(len(chosen)):
+            out = chosen[slot]
+            M_out = M - blocks[out].T @ blocks[out]
+            cand = np.append(np.flatnonzero(free), out)
+            gains = crit.gains(M_out, cand)
+            best = int(np.argmax(gains))
+            if cand[best] != out and gains[best] > gains[-1] + tol(value):
+                chosen[slot] = cand[best]
+                free[out], free[cand[best]] = True, False
+                # Recomputed rather than updated, so rounding cannot drift.
+                M = crit.information(chosen)
+                value = crit.value(M)
+                exchanges += 1
+        if value - start <= tol(value):
+            break
+    return passes, exchanges
+
+
+def _column_scale(blocks):
+    scale = np.sqrt(np.mean(np.sum(blocks ** 2, axis=1), axis=0))
+    scale[scale == 0] = 1.0
+    return scale
+
+
 def d_optimal_exchange(blocks, count, fixed=None, interest=None, max_passes=20,
                        ridge=1e-9, tol=1e-9):
     """Choose ``count`` of the candidate blocks (N, m, n) maximising log det M.
@@ -330,8 +437,7 @@ def d_optimal_exchange(blocks, count, fixed=None, interest=None, max_passes=20,
     N, m, n = blocks.shape
     if not 0 < count <= N:
         raise ValueError(f"cannot choose {count} of {N} candidates")
-    scale = np.sqrt(np.mean(np.sum(blocks ** 2, axis=1), axis=0))
-    scale[scale == 0] = 1.0
+    scale = _column_scale(blocks)
     blocks = blocks / scale
     fixed = None if fixed is None else np.asarray(fixed, dtype=float).reshape(-1, m, n) / scale
     crit = _Criterion(blocks, fixed, interest, ridge)
@@ -346,26 +452,38 @@ def d_optimal_exchange(blocks, count, fixed=None, interest=None, max_passes=20,
         free[best] = False
         M += blocks[best].T @ blocks[best]
 
-    value = crit.value(M)
-    passes = exchanges = 0
-    for passes in range(1, max_passes + 1):
-        start = value
-        for slot in range(count):
-            out = chosen[slot]
-            M_out = M - blocks[out].T @ blocks[out]
-            cand = np.append(np.flatnonzero(free), out)
-            gains = crit.gains(M_out, cand)
-            best = int(np.argmax(gains))
-            if cand[best] != out and gains[best] > gains[-1] + tol:
-                chosen[slot] = cand[best]
-                free[out], free[cand[best]] = True, False
-                # Recomputed rather than updated, so rounding cannot drift.
-                M = crit.information(chosen)
-                value = crit.value(M)
-                exchanges += 1
-        if value - start <= tol:
-            break
+    passes, exchanges = _exchange(crit, blocks, chosen, free, max_passes, lambda v: tol)
     return Design(np.array(chosen, dtype=int), float(crit.value(crit.information(chosen))),
+                  passes, exchanges)
+
+
+def i_optimal_exchange(blocks, start, weight, fixed=None, max_passes=20, ridge=1e-9,
+                       rtol=1e-9):
+    """Exchange the design ``start`` (indices into blocks (N, m, n)) to minimise tr(A M^-1).
+
+    ``weight`` A (n, n) is symmetric positive semi-definite: with A = sum_j
+    G_j^T G_j over representative poses, tr(A M^-1) is the summed predicted
+    variance of their pose errors (I-optimality). A design that determines
+    every unknown A sees is needed to start from (the D_s design); its size
+    is kept. Passes stop when one improves the criterion by less than
+    ``rtol`` relative. Columns are scaled as in :func:`d_optimal_exchange`
+    (I is invariant to that, the ridge is not). Returns a :class:`Design`.
+    """
+    blocks = np.asarray(blocks, dtype=float)
+    N, m, n = blocks.shape
+    chosen = [int(i) for i in start]
+    if not 0 < len(chosen) <= N or len(set(chosen)) != len(chosen):
+        raise ValueError(f"a start of {len(chosen)} distinct indices of {N} candidates is needed")
+    scale = _column_scale(blocks)
+    blocks = blocks / scale
+    fixed = None if fixed is None else np.asarray(fixed, dtype=float).reshape(-1, m, n) / scale
+    crit = _ICriterion(blocks, fixed, np.asarray(weight, dtype=float) / np.outer(scale, scale),
+                       ridge)
+    free = np.ones(N, dtype=bool)
+    free[chosen] = False
+    passes, exchanges = _exchange(crit, blocks, chosen, free, max_passes,
+                                  lambda v: rtol * abs(v))
+    return Design(np.array(chosen, dtype=int), crit.value(crit.information(chosen)),
                   passes, exchanges)
 
 
@@ -460,6 +578,7 @@ class Plan:
     poses: np.ndarray              # (K, 6) pose vectors, home (zeros) first; mm, degrees
     h: np.ndarray                  # (K, 6) nominal motor displacements, mm
     design: Design                 # the exchange's outcome (indices into the candidates)
+    criterion: str                 # "I" or "D" (see plan_poses)
     rank: int                      # combinations of unknowns the plan determines
     identifiable: int              # ... and all candidates together
     unknowns: int                  # unknowns of the full method
@@ -470,8 +589,29 @@ class Plan:
     limits: WorkspaceLimits
 
 
+def pose_error_weight(G, covariance):
+    """The I-optimality weight A (n, n) from pose sensitivities G (J, 6, n) per unknown.
+
+    A = sum_j Gt_j^T Gt_j + L^2 Gw_j^T Gw_j: tr(A C) is the summed variance
+    of the position errors (mm^2) plus L^2 times that of the orientation
+    errors (rad^2) over the J poses. L (mm) is chosen so that both parts are
+    equal for ``covariance`` (the D_s design's): neither unit (mm against
+    rad) nor the robot's size decides which of the two errors counts.
+    """
+    Gt, Gw = G[:, :3], G[:, 3:]
+    At = np.einsum("jan,jam->nm", Gt, Gt)
+    Aw = np.einsum("jan,jam->nm", Gw, Gw)
+    return At + np.trace(At @ covariance) / np.trace(Aw @ covariance) * Aw
+
+
+CRITERIA = ("I", "D")
+DEFAULT_CRITERION = "I"
+#: Representative poses of the I-optimality weight (separate from the prediction's).
+WEIGHT_POSES = 500
+
+
 def plan_poses(params, count, limits, jacobian=None, rng=None, candidates=DEFAULT_CANDIDATES,
-               random_plans=10, held_out=200, progress=None):
+               random_plans=10, held_out=200, progress=None, criterion=DEFAULT_CRITERION):
     """Plan ``count`` poses (home first) for the robot ``params`` within ``limits``.
 
     ``jacobian(params, h (K, 6)) -> DesignJacobian`` is the full method's
@@ -481,8 +621,15 @@ def plan_poses(params, count, limits, jacobian=None, rng=None, candidates=DEFAUL
     The prediction assumes the whitened noise of that Jacobian (sigma = 1 in
     its units); ``random_plans`` random designs of the same size within the
     same limits are predicted for comparison on the same ``held_out`` poses.
-    ``progress(fraction, message)`` is called between stages.
+    ``progress(fraction, message)`` is called between stages. ``criterion``
+    "D" is the D_s-optimal design; "I" (the default) exchanges it further to
+    the I-optimal one for :data:`WEIGHT_POSES` random poses within the limits
+    (module docstring), unless the D_s design leaves some unknown
+    undetermined (too few poses, or limits such as no rotation that no pose
+    can resolve): then the plan stays D_s and ``Plan.criterion`` says "D".
     """
+    if criterion not in CRITERIA:
+        raise InputError(f"criterion {criterion!r}: one of {', '.join(CRITERIA)}")
     if count < 2:
         raise InputError(f"count {count} must be at least 2 (home and one more pose)")
     if jacobian is None:
@@ -504,6 +651,18 @@ def plan_poses(params, count, limits, jacobian=None, rng=None, candidates=DEFAUL
                                 interest=design_jac.interest)
     M_all = np.einsum("kin,kim->nm", design_jac.blocks, design_jac.blocks)
     identifiable = pseudo_inverse_covariance(M_all)[1]
+    chosen = np.concatenate([home_block, blocks[design.indices]])
+    C, d_rank = pseudo_inverse_covariance(np.einsum("kin,kim->nm", chosen, chosen))
+    if criterion == "I" and not d_rank == identifiable == blocks.shape[2]:
+        # Variances are infinite (too few poses) or the limits leave gauge-like
+        # combinations that the ridge would dominate: the D_s design stays.
+        criterion = "D"
+    if criterion == "I":
+        report(0.5, "I-optimal exchange")
+        weight_poses, weight_h = random_feasible_poses(params, limits, WEIGHT_POSES, rng)
+        G = pose_sensitivity(params, pose_to_matrix(weight_poses), weight_h)
+        weight = pose_error_weight(G @ design_jac.to_parameters, C)
+        design = i_optimal_exchange(blocks, design.indices, weight, fixed=home_block)
 
     report(0.7, "prediction on held-out poses")
     test_poses, test_h = random_feasible_poses(params, limits, held_out, rng)
@@ -526,5 +685,5 @@ def plan_poses(params, count, limits, jacobian=None, rng=None, candidates=DEFAUL
                                                         jacobian(params, r_h).blocks]))[0])
     report(1.0, "done")
     return Plan(np.vstack([home, poses[design.indices]]), np.vstack([home, h[design.indices]]),
-                design, rank, identifiable, blocks.shape[2], predicted, random_predicted,
-                len(poses), held_out, limits)
+                design, criterion, rank, identifiable, blocks.shape[2], predicted,
+                random_predicted, len(poses), held_out, limits)

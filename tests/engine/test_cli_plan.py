@@ -51,7 +51,7 @@ def test_plan_writes_home_first_within_every_limit(tmp_path):
     np.testing.assert_allclose(m_h, h, atol=1e-9)
     assert "predicted post-calibration pose error" in r.stdout
     assert "planned:" in r.stdout and "random:" in r.stdout
-    assert "D-optimal" in r.stdout
+    assert "criterion: I-optimal" in r.stdout
 
 
 def test_plan_is_reproducible_with_a_seed(tmp_path):
@@ -111,6 +111,8 @@ def test_too_few_poses_or_too_narrow_limits_are_warned_about(tmp_path):
     r = run_plan("--nominal", nominal, "--count", "5", "--out", str(out), *FAST)
     assert r.returncode == 0, r.stderr
     assert "planned: unbounded" in r.stdout
+    # I-optimality needs finite variances: the plan stays D_s and says so.
+    assert "D-optimal (D_s on the robot's parameters) (not I" in r.stdout
     assert "warning: 5 poses cannot determine every combination" in r.stderr
     # Translations only: the orientation-related combinations stay undetermined.
     r = run_plan("--nominal", nominal, "--count", "15", "--out", str(out), "--rotation", "0",
@@ -118,3 +120,9 @@ def test_too_few_poses_or_too_narrow_limits_are_warned_about(tmp_path):
     assert r.returncode == 0, r.stderr
     assert "determine only" in r.stderr and "of the 57 unknowns" in r.stderr
     assert np.all(read_poses(str(out))[1][:, 3:] == 0.0)
+    assert "(not I" in r.stdout
+    # Asked for, D_s is what runs.
+    r = run_plan("--nominal", nominal, "--count", "12", "--out", str(out), "--criterion", "D",
+                 *FAST)
+    assert r.returncode == 0, r.stderr
+    assert "criterion: D-optimal (D_s on the robot's parameters);" in r.stdout

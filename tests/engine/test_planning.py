@@ -1,4 +1,6 @@
-"""Pose planning (issue 9): workspace limits, candidates, the D-optimal exchange, prediction."""
+"""Pose planning (issue 9): limits, candidates, the D- and I-optimal exchanges, prediction."""
+import itertools
+
 import numpy as np
 import pytest
 
@@ -81,6 +83,56 @@ def test_exchange_keeps_fixed_blocks_and_beats_random_designs():
             trial = design.indices.copy()
             trial[slot] = c
             assert logdet(trial) <= best + 1e-9
+
+
+def test_trace_gains_are_the_decrease_of_the_weighted_variance():
+    # Woodbury against the plain inverses: tr(A M^-1) - tr(A (M + B^T B)^-1).
+    rng = np.random.default_rng(4)
+    L = rng.normal(size=(7, 7))
+    M = L @ L.T + np.eye(7)
+    G = rng.normal(size=(5, 7))
+    A = G.T @ G
+    blocks = rng.normal(size=(9, 3, 7))
+    direct = [np.trace(A @ np.linalg.inv(M)) - np.trace(A @ np.linalg.inv(M + b.T @ b))
+              for b in blocks]
+    np.testing.assert_allclose(planning._block_trace_gains(blocks, np.linalg.inv(M), A),
+                               direct, rtol=1e-10)
+
+
+def test_i_exchange_moves_the_quadratic_design_to_the_i_optimal_weights():
+    # I-optimal for the quadratic averaged uniformly over [-1, 1]: weights 1/4, 1/2, 1/4 on
+    # -1, 0, 1 (Atkinson & Donev), where D puts 1/3 each: with 8 grid points, 4 near 0.
+    x = np.linspace(-1, 1, 41)
+    blocks = polynomial_blocks(x, 2)
+    average = np.einsum("ki,kj->ij", blocks[:, 0], blocks[:, 0]) / len(x)
+    d = planning.d_optimal_exchange(blocks, 8)
+    i = planning.i_optimal_exchange(blocks, d.indices, average)
+    near_centre = lambda idx: int(np.sum(np.abs(x[idx]) < 0.5))
+    assert near_centre(d.indices) == 3 and near_centre(i.indices) == 4
+    assert np.sum(x[i.indices] < -0.5) == np.sum(x[i.indices] > 0.5) == 2
+    variance = lambda idx: np.trace(average @ np.linalg.inv(
+        np.einsum("kin,kim->nm", blocks[idx], blocks[idx])))
+    assert i.criterion == pytest.approx(-variance(i.indices), rel=1e-6)
+    assert variance(i.indices) < variance(d.indices)
+
+
+def test_i_exchange_reaches_the_best_subset_of_a_small_grid():
+    # Brute force over all C(11, 6) = 462 designs of the quadratic on 11 grid points.
+    x = np.linspace(-1, 1, 11)
+    blocks = polynomial_blocks(x, 2)
+    average = np.einsum("ki,kj->ij", blocks[:, 0], blocks[:, 0]) / len(x)
+
+    def variance(idx):
+        return np.trace(average @ np.linalg.inv(np.einsum("kin,kim->nm", blocks[list(idx)],
+                                                          blocks[list(idx)])))
+
+    best = min(variance(c) for c in itertools.combinations(range(11), 6))
+    start = planning.d_optimal_exchange(blocks, 6).indices
+    design = planning.i_optimal_exchange(blocks, start, average)
+    assert variance(design.indices) == pytest.approx(best, rel=1e-9)
+    assert variance(design.indices) < variance(start)
+    with pytest.raises(ValueError):
+        planning.i_optimal_exchange(blocks, [1, 1], average)
 
 
 def test_exchange_refuses_more_points_than_candidates():
@@ -246,6 +298,7 @@ def test_a_plan_calibrates_the_twin_better_than_random_poses_as_predicted():
     assert len(plan.poses) == 20 and np.all(planning.check_poses(twin.nominal, plan.poses,
                                                                  limits).ok)
     assert plan.rank == plan.identifiable == 57      # 48 robot + 6 CMM frame + 3 planes
+    assert plan.criterion == "I"
     predicted_random = np.median([p.position_rms for p in plan.random_predicted])
     assert plan.predicted.position_rms < predicted_random / 1.5
 
