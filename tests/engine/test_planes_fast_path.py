@@ -79,7 +79,7 @@ def test_fast_path_normal_agrees_with_the_svd_to_its_round_off(name):
 
 
 def test_fast_path_is_at_least_as_accurate_as_the_svd_against_50_digits():
-    mpmath = pytest.importorskip("mpmath")
+    import mpmath  # python3-mpmath, installed by scripts/ensure-debian-packages.sh
     mpmath.mp.dps = 50
 
     def reference(pts):
