@@ -14,6 +14,7 @@ difference between criteria show. Also prints the planner's prediction and
 the time it takes.
 
 Run: /usr/bin/python3 benchmarks/bench_planning.py [--twins N] [--held-out J] [--repeats R]
+     [--layout spread|random]
 """
 
 import argparse
@@ -30,7 +31,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from ThreePlanesWorkbench.engine import planning  # noqa: E402
 from ThreePlanesWorkbench.engine.identification import calibrate  # noqa: E402
-from ThreePlanesWorkbench.engine.twin import make_twin  # noqa: E402
+from ThreePlanesWorkbench.engine.twin import LAYOUTS, make_twin  # noqa: E402
 from ThreePlanesWorkbench.engine.verification import verify  # noqa: E402
 
 COUNTS = (10, 20, 40)
@@ -55,13 +56,15 @@ def main():
     parser.add_argument("--held-out", type=int, default=50)
     parser.add_argument("--candidates", type=int, default=planning.DEFAULT_CANDIDATES)
     parser.add_argument("--repeats", type=int, default=4)
+    parser.add_argument("--layout", choices=LAYOUTS, default="spread",
+                        help="the twin's probe-point layout (default spread)")
     args = parser.parse_args()
 
     results = {k: {"planned": [], "D_s": [], "random": [], "predicted": [],
                    "predicted_D_s": [], "predicted_random": []} for k in COUNTS}
     plan_times = {k: [] for k in COUNTS}
     for seed in range(1, args.twins + 1):
-        twin = make_twin(seed=seed)
+        twin = make_twin(seed=seed, layout=args.layout)
         limits = planning.WorkspaceLimits(stroke=twin.nominal.stroke)
         rng = np.random.default_rng(1000 + seed)
         desired = twin.random_poses(args.held_out, limits.translation, limits.rotation, rng)
@@ -97,7 +100,8 @@ def main():
 
     print()
     print(f"Post-calibration RMS pose error on {args.held_out} held-out poses x {args.repeats} "
-          f"measurements per twin, {args.twins} twins, full method; mean over twins "
+          f"measurements per twin, {args.twins} twins, {args.layout} probe points, full "
+          f"method; mean over twins "
           f"(position um, orientation '); planned = {planning.DEFAULT_CRITERION}-optimal")
     print(f"{'K':>3}  {'planned':>16}  {'D_s-optimal':>16}  {'random':>16}  {'ratio':>11}  "
           f"{'predicted plan':>16}  {'predicted D_s':>16}  {'predicted random':>16}  "

@@ -70,7 +70,11 @@ Criterion of the plan: I-optimality, started from the D_s design (default)
     (0.56/0.062). I is 18 % better in position at K=10, where it makes 10
     planned poses as good as 20 random ones (D_s: 10 % worse), and the same
     at K=20 and 40 (within the benchmark's noise); it costs 2.5-8 s of CPU
-    for K=10-40 against 1-4 s.
+    for K=10-40 against 1-4 s. With uniformly random probe points
+    (``--layout random``) the same holds: K=10 1.85/0.160 against
+    2.42/0.182, K=20 0.48/0.060 against 0.46/0.056, K=40 0.29/0.035
+    against 0.31/0.035; but there 10 planned poses do not reach 20 random
+    ones (1.37/0.147).
 
 Algorithm (:func:`d_optimal_exchange`)
     Candidates: random poses within the limits, a quarter uniform in the box
@@ -101,11 +105,12 @@ Prediction (:func:`predicted_pose_error`)
     measurement depends on how spread the real points are. On the twin's
     spread pattern (points near the patch's corners) K=10 measures 1.03 um
     where 1.32 um are predicted; with uniformly random points (the twin's
-    former layout) it measured 1.5x the prediction, because with 4 points per
-    plane the information M varies from layout to layout and E[M^-1] >
-    E[M]^-1 (a Monte Carlo over random layouts predicted 2.15 um, measured
-    2.05-2.15 um). Neither is nonlinearity: the prediction at the twin's
-    truth equals that at the nominal, and the errors have no bias.
+    ``layout="random"``) it measures 1.4-1.5x the prediction, because with
+    4 points per plane the information M varies from layout to layout and
+    E[M^-1] > E[M]^-1 (for the D_s design at K=10, a Monte Carlo over
+    random layouts predicted 2.15 um, measured 2.05-2.15 um). Neither is
+    nonlinearity: the prediction at the twin's truth equals that at the
+    nominal, and the errors have no bias.
 """
 
 from dataclasses import dataclass
