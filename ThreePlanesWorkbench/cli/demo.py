@@ -23,15 +23,22 @@ the command fails (exit status 3).
 """
 
 import importlib
+import math
 import os
 import sys
 import time
 
 import numpy as np
 
+from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.formats.atomic import check_folder, check_writable, make_folder
+
 FREECAD_LIBS = ("/usr/lib/freecad-python3/lib", "/usr/lib/freecad/lib",
                 "/usr/local/lib/freecad/lib")
 MISSING = 3  # same status as a command not built yet
+#: The files the demo writes into its folder besides the report's plots.
+OUTPUT_FILES = ("report.html", "points.csv", "motors.csv", "nominal.json", "calibrated.json",
+                "truth.json", "calibration.FCStd")
 
 
 class MissingPiece(Exception):
@@ -91,10 +98,45 @@ def run(args):
         return MISSING
 
 
+def _check_options(args):
+    """Refuse bad options before anything is made (InputError: exit status 2, one line)."""
+    if args.seed < 0:
+        raise InputError(f"--seed {args.seed}: the seed must be zero or positive")
+    if args.poses < 1:
+        raise InputError(f"--poses {args.poses}: need at least one pose besides home")
+    if args.verify < 1:
+        raise InputError(f"--verify {args.verify}: need at least one verification pose")
+    if not (math.isfinite(args.noise_um) and args.noise_um >= 0):
+        raise InputError(f"--noise-um {args.noise_um:g}: must be a finite number, zero or "
+                         f"positive")
+
+
+def _minimum_poses(method, points_per_plane):
+    """The fewest calibration poses besides home the identification method accepts."""
+    if method == "seed":
+        # more than FREE_PER_LINK poses, home included
+        return _require("engine.identification_seed").FREE_PER_LINK
+    # more probe points than unknowns: (K + 1) poses x 3 planes x n points > UNKNOWNS
+    return _require("engine.identification_full").UNKNOWNS // (3 * points_per_plane)
+
+
 def _run(args):
     started = time.time()
-    FreeCAD = import_freecad()
+    _check_options(args)
     twin_module = _require("engine.twin")
+    report_plots = _require("report.plots")
+    twin = twin_module.make_twin(seed=args.seed, noise_um=args.noise_um)
+    least = _minimum_poses(args.method, twin.points_per_plane)
+    if args.poses < least:
+        raise InputError(f"--poses {args.poses}: the {args.method} method needs at least "
+                         f"{least} poses besides home")
+    out = os.path.abspath(args.out)
+    # The folder and every file the demo writes into it, checked before anything is made.
+    check_folder(out)
+    if os.path.isdir(out):
+        for name in OUTPUT_FILES + tuple(f for f, *_ in report_plots.FIGURES):
+            check_writable(os.path.join(out, name))
+    FreeCAD = import_freecad()
     identification = _require("engine.identification")
     if args.method == "full":
         _require("engine.identification_full")
@@ -107,11 +149,8 @@ def _run(args):
     from ThreePlanesWorkbench.formats.csv_points import write_points_csv
     from ThreePlanesWorkbench.formats.tables import write_motors
 
-    out = os.path.abspath(args.out)
-    os.makedirs(out, exist_ok=True)
     _say(f"FreeCAD {'.'.join(FreeCAD.Version()[:3])}: building the default robot and its "
          f"end-effector")
-    twin = twin_module.make_twin(seed=args.seed, noise_um=args.noise_um)
     doc = FreeCAD.newDocument("calibration")
     built = demo_model.build_robot(doc, twin.nominal, dTb=twin.mTb)
     ee, faces = built["end_effector"], built["faces"]
@@ -170,6 +209,7 @@ def _run(args):
         pose_numbers=np.array(errors["pose_numbers"]), method=calibration.method,
         title="ThreePlanes demo: the embedded default robot on a digital twin",
         summary=_summary(args, twin, nominal, calibration, calibrate_seconds, true_runs))
+    make_folder(out)
     page = report_html.write_report(out, data)
     write_points_csv(os.path.join(out, "points.csv"), measurements)
     write_motors(os.path.join(out, "motors.csv"), pose_numbers, h)

@@ -20,7 +20,7 @@ from ThreePlanesWorkbench.engine.pose_uncertainty import (pose_covariances,
                                                           pose_standard_uncertainties)
 from ThreePlanesWorkbench.engine.rotations import matrix_to_pose
 from ThreePlanesWorkbench.errors import InputError, warn
-from ThreePlanesWorkbench.formats.atomic import write_text_atomic
+from ThreePlanesWorkbench.formats.atomic import check_writable, write_text_atomic
 from ThreePlanesWorkbench.cli.points_options import add_points_arguments, read_points_from_args
 from ThreePlanesWorkbench.formats.tables import POSE_COLUMNS, format_table, read_motors
 
@@ -45,6 +45,9 @@ def add_arguments(parser):
 def run(args):
     if args.sigma is not None and not (np.isfinite(args.sigma) and args.sigma > 0):
         raise InputError(f"--sigma {args.sigma:g}: the probe noise must be a positive number")
+    for path in (args.out, args.uncertainty):
+        if path:
+            check_writable(path)  # a refused second output must leave no first one
     measurements = read_points_from_args(args).require_planes()
     fits = measured_planes(measurements)
     frames = frames_from_fits(fits, measurements)

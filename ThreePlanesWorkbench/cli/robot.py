@@ -29,6 +29,7 @@ import threading
 import numpy as np
 
 from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.formats.atomic import check_folder, check_writable, make_folder
 
 SESSION_FILES = ("points.csv", "motors.csv", "poses.csv")
 
@@ -138,6 +139,8 @@ def _log(args, default, label=""):
     if args.dry_run:
         return TrafficLog(None)  # nothing is sent, nothing to log
     target = args.log or default
+    if target != "-":
+        check_writable(target)
     return TrafficLog(sys.stderr if target == "-" else target, label=label)
 
 
@@ -304,8 +307,18 @@ def _progress(fraction, message):
     print(f"[{fraction:4.0%}] {message}", file=sys.stderr, flush=True)
 
 
+def _check_export(folder):
+    """Refuse an export folder that cannot be made or whose files cannot be written."""
+    check_folder(folder)
+    if os.path.isdir(folder):
+        for name in SESSION_FILES:
+            check_writable(os.path.join(folder, name))
+
+
 def _export(journal, folder):
-    os.makedirs(folder, exist_ok=True)
+    _check_export(folder)
+    journal.exportable()  # before the folder is made
+    make_folder(folder)
     points, motors, poses = (os.path.join(folder, n) for n in SESSION_FILES)
     journal.export(points, motors, poses)
     return points, motors, poses
@@ -333,13 +346,18 @@ def _session_run(args):
     limits.feed(args.feed)
     numbers, vectors = read_poses(args.poses)
     args.dialect = args.dialect or "grbl"
-    header = plan_session(params, numbers, vectors, limits, port=args.port,
+    header = plan_session(params, numbers, vectors, limits, source=args.poses, port=args.port,
                           dialect=args.dialect, poses_file=os.path.abspath(args.poses))
     if args.dry_run:
         return _session_dry_run(args, header)
     if os.path.exists(args.journal):
         raise InputError("the journal exists already: resume it (robot session resume) or "
                          "choose another file", file=args.journal)
+    # Every output before the session starts: an --export refused after hours of
+    # measuring would be found too late.
+    check_writable(args.journal)
+    if args.export:
+        _check_export(args.export)
     source = _source(args)
     return _drive_session(args, lambda: Journal.create(args.journal, header), source,
                           args.journal)
@@ -385,6 +403,8 @@ def _session_resume(args):
         header = dict(journal.header, plan=left)
         print(f"# {len(done)} poses recorded, {len(left)} to go", file=sys.stderr)
         return _session_dry_run(args, header)
+    if args.export:
+        _check_export(args.export)
     source = _source(args)
 
     def resumed():

@@ -15,6 +15,8 @@ from xml.sax.saxutils import quoteattr
 
 import FreeCAD
 
+from ThreePlanesWorkbench.formats.atomic import ordinary_mode
+
 #: Objects the GUI keeps hidden: the origin of every App::Part and its axes and planes.
 HIDDEN_TYPES = ("App::Origin", "App::Line", "App::Plane")
 
@@ -56,6 +58,7 @@ def add_view_data(path, visibility):
                 if item.filename != "GuiDocument.xml":
                     out.writestr(item, source.read(item.filename))
             out.writestr("GuiDocument.xml", gui_document_xml(visibility))
+        os.chmod(tmp, ordinary_mode())  # mkstemp made it 0600, unlike every other output
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

@@ -171,9 +171,12 @@ def _groups(rows, columns, expected, like, file_pose, decimal_comma, path):
 
     Without a plane column, a row of one word starts the points of that feature
     label; the label is None for files without such rows (the file is one plane).
+    The points of one plane of one pose must be contiguous: a (pose, plane)
+    block that starts again after other rows is refused, not merged (a copy
+    pasted twice, or two measurements given the same pose number).
     """
     width = max(columns.values()) + 1
-    groups, section = {}, None
+    groups, section, previous = {}, None, None
     for number, fields in rows:
         if "plane" not in columns and len(fields) == 1 and not is_number(fields[0],
                                                                           decimal_comma):
@@ -195,8 +198,16 @@ def _groups(rows, columns, expected, like, file_pose, decimal_comma, path):
             label = fields[columns["plane"]].strip()
             if not label:
                 raise InputError("empty plane label", file=path, line=number)
-        groups.setdefault((row_pose, (label or "").lower()), (label, []))[1].append(
-            (number, values))
+        key = (row_pose, (label or "").lower())
+        if key != previous and key in groups:
+            first = groups[key][1]
+            what = (f"pose {row_pose}, " if row_pose is not None else "") + \
+                (f"plane {label}" if label is not None else "the plane")
+            raise InputError(f"{what} starts again here after other rows (its points began "
+                             f"on line {first[0][0]}): the points of one plane of one pose "
+                             f"must be contiguous", file=path, line=number)
+        previous = key
+        groups.setdefault(key, (label, []))[1].append((number, values))
     if not groups:
         raise InputError("no points in the file", file=path)
     if section is not None and any(label is None for label, _ in groups.values()):

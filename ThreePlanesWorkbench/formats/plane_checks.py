@@ -33,20 +33,24 @@ COORDINATE_LIMIT = 1e6
 def normalise_vectors(ijk, what, source=None, lines=None, element=None):
     """Unit vectors from ``ijk (n, 3)``; warn once about those that were not unit length.
 
+    ``what`` names them in messages: a plural ("probe vectors of plane A") for
+    several, a singular ("the normal of the fitted plane A") for one.
     Raises :class:`InputError` for a zero vector (no direction at all).
     """
     ijk = np.asarray(ijk, dtype=float).reshape(-1, 3)
+    several = len(ijk) > 1
     length = np.linalg.norm(ijk, axis=1)
     zero = np.flatnonzero(length < 1e-12)
     if zero.size:
         k = int(zero[0])
-        raise InputError(f"{what} is a zero vector", file=source, line=_line(lines, k),
-                         element=element)
+        raise InputError(f"{'one of the ' if several else ''}{what} is a zero vector",
+                         file=source, line=_line(lines, k), element=element)
     off = np.flatnonzero(np.abs(length - 1.0) > UNIT_TOLERANCE)
     if off.size:
         k = int(off[np.argmax(np.abs(length[off] - 1.0))])
-        count = f"{off.size} of {len(ijk)} " if len(ijk) > 1 else ""
-        warn(f"{count}{what} not unit vectors (length {length[k]:.6g}); normalised",
+        verb = (f"{off.size} of {len(ijk)} {what} are not unit vectors" if several
+                else f"{what} is not a unit vector")
+        warn(f"{verb} (length {length[k]:.6g}); normalised",
              file=source, line=_line(lines, k), element=element)
     return ijk / length[:, None]
 
@@ -97,7 +101,7 @@ def check_plane(plane, element=None, fitted_line=None):
                          "define no plane", line=_line(plane.lines, 0), **where)
     normal = vt[2]
     if plane.ijk is not None:
-        plane.ijk = normalise_vectors(plane.ijk, f"probe vectors of plane {name} are",
+        plane.ijk = normalise_vectors(plane.ijk, f"probe vectors of plane {name}",
                                       source, plane.lines, element)
         if plane.ijk.sum(axis=0) @ normal < 0:
             normal = -normal

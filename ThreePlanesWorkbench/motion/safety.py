@@ -93,7 +93,9 @@ def displacements_for_poses(params, pose_vectors, limits, labels=None):
     """Motor displacements (n, 6) of pose vectors (n, 6) (mm, deg), all checked.
 
     ``labels`` name the poses in messages (default ``pose 0``, ``pose 1``...).
-    Raises :class:`MoveRefused` for an unreachable pose or a stroke violation.
+    Raises :class:`MoveRefused` for an unreachable pose or a stroke violation;
+    its ``pose_index`` is the row of ``pose_vectors`` refused (for a caller to
+    name the line of its file).
     """
     vectors = np.atleast_2d(np.asarray(pose_vectors, dtype=float))
     labels = labels or [f"pose {k}" for k in range(len(vectors))]
@@ -102,10 +104,16 @@ def displacements_for_poses(params, pose_vectors, limits, labels=None):
         h = inverse_kinematics(params, T)
     except UnreachablePoseError as exc:
         k = exc.pose_index
-        raise MoveRefused(f"{labels[k]} ({_pose_text(vectors[k])}) is unreachable: link "
-                          f"{exc.link} is {exc.shortfall:.4g} mm too short") from None
+        refused = MoveRefused(f"{labels[k]} ({_pose_text(vectors[k])}) is unreachable: link "
+                              f"{exc.link} is {exc.shortfall:.4g} mm too short")
+        refused.pose_index = k
+        raise refused from None
     for k in range(len(vectors)):
-        limits.check(h[k], f"{labels[k]} ({_pose_text(vectors[k])})")
+        try:
+            limits.check(h[k], f"{labels[k]} ({_pose_text(vectors[k])})")
+        except MoveRefused as refused:
+            refused.pose_index = k
+            raise
     return h
 
 

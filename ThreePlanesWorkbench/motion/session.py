@@ -59,7 +59,7 @@ import numpy as np
 from ThreePlanesWorkbench.errors import InputError, warn
 from ThreePlanesWorkbench.formats.csv_points import write_points_csv
 from ThreePlanesWorkbench.formats.points import PLANE_NAMES, Measurements, PlanePoints
-from ThreePlanesWorkbench.formats.tables import write_motors, write_poses
+from ThreePlanesWorkbench.formats.tables import line_of_pose, write_motors, write_poses
 from ThreePlanesWorkbench.motion.driver import MotionFault, move_timeout
 from ThreePlanesWorkbench.motion.safety import (MotionLimits, MoveRefused, check_path,
                                                 displacements_for_poses)
@@ -90,20 +90,38 @@ class SessionPaused(Exception):
         super().__init__(f"session paused at pose {pose}: {fault}")
 
 
-def plan_session(params, pose_numbers, pose_vectors, limits, **options):
+def plan_session(params, pose_numbers, pose_vectors, limits, source=None, **options):
     """The journal header of a session: every pose IK'd and checked, and every move of the
     sequence (from home) path-checked (raises MoveRefused).
 
-    ``options`` (port, dialect, feed, ...) are stored for information and resume.
+    ``source`` is the poses CSV the plan was read from: a refusal names it and the
+    line of the pose. ``options`` (port, dialect, feed, ...) are stored for
+    information and resume.
     """
     numbers = [int(n) for n in pose_numbers]
     if len(set(numbers)) != len(numbers):
-        raise InputError("the plan gives a pose number twice")
+        raise InputError("the plan gives a pose number twice", file=source)
+
+    def located(refused, pose):
+        if source is None:
+            return refused
+        return MoveRefused(refused.message, file=source, line=line_of_pose(source, pose))
+
     vectors = np.atleast_2d(np.asarray(pose_vectors, dtype=float))
-    h = displacements_for_poses(params, vectors, limits, labels=[f"pose {n}" for n in numbers])
+    try:
+        h = displacements_for_poses(params, vectors, limits,
+                                    labels=[f"pose {n}" for n in numbers])
+    except MoveRefused as refused:
+        index = getattr(refused, "pose_index", None)
+        if index is None:
+            raise
+        raise located(refused, numbers[index]) from None
     # the whole sequence of moves, from home, before the session starts
     for n, h_from, h_to in zip(numbers, np.vstack([np.zeros(6), h[:-1]]), h):
-        check_path(params, h_from, h_to, what=f"the move to pose {n}")
+        try:
+            check_path(params, h_from, h_to, what=f"the move to pose {n}")
+        except MoveRefused as refused:
+            raise located(refused, n) from None
     plan = [{"pose": n, "target": v.tolist(), "h": hk.tolist()}
             for n, v, hk in zip(numbers, vectors, h)]
     return {"record": "session", "schema": SCHEMA, "created": _now(),
@@ -253,11 +271,16 @@ class Journal:
                                     (np.array(fitted[0]), np.array(fitted[1]))))
         return out
 
-    def export(self, points_path, motors_path, poses_path=None):
-        """Write the SPEC's points CSV and motors CSV (read-back h); optionally planned poses."""
+    def exportable(self):
+        """The recorded poses ``{number: record}``; InputError when there is none to export."""
         recorded = self.recorded()
         if not recorded:
             raise InputError("the journal has no recorded pose to export", file=self.path)
+        return recorded
+
+    def export(self, points_path, motors_path, poses_path=None):
+        """Write the SPEC's points CSV and motors CSV (read-back h); optionally planned poses."""
+        recorded = self.exportable()
         order = [p.number for p in self.plan() if p.number in recorded]
         measurements = self.measurements()
         fitted_only = [(p.pose, p.label) for p in measurements.planes if len(p.xyz) == 0]

@@ -1,6 +1,7 @@
 """Documents saved headless open in FreeCAD's GUI with their objects and view providers."""
 import os
 import shutil
+import stat
 import subprocess
 import tempfile
 import textwrap
@@ -39,6 +40,16 @@ class TestSaveForTheGui(unittest.TestCase):
         doc = FreeCAD.openDocument(self.path)  # still a valid document for the console
         self.addCleanup(FreeCAD.closeDocument, doc.Name)
         self.assertEqual(sorted(o.Name for o in doc.Objects), sorted(self.names))
+
+    def test_file_has_ordinary_permissions(self):
+        """0666 less the umask, like every other output (it was mkstemp's 0600)."""
+        umask = os.umask(0o022)
+        self.addCleanup(os.umask, umask)
+        doc = new_document(self, "SaveMode")
+        robot_with_planes(doc)
+        path = os.path.join(self.folder, "mode.FCStd")
+        save_document(doc, path)
+        self.assertEqual(stat.S_IMODE(os.stat(path).st_mode), 0o644)
 
     def test_the_gui_shows_the_robot(self):
         script = os.path.join(self.folder, "visible.py")

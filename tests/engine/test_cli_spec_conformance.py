@@ -24,6 +24,9 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 DMIS_MAP = "alpha=PLN_A,beta=PLN_B,gamma=PLN_G"
 DMIS_LABELS = {"alpha": "PLN_A", "beta": "PLN_B", "gamma": "PLN_G"}
 POSES = 11  # besides home: more than the seed method's 9 parameters per link
+#: Lines of the twin's points CSV: the header, then (home + POSES) x 3 planes x 4 points.
+POINTS_LINES = 1 + (POSES + 1) * 3 * 4
+SIMULATOR = "tpsim://q?time_factor=0"
 
 
 def _lines(path):
@@ -86,6 +89,12 @@ def files(tmp_path_factory):
                                  [r for r in pts if not r.startswith("3,gamma,")])
     bad["pts_no_home"] = _write(bad_dir, "pts_no_home.csv",
                                 [r for r in pts if not r.startswith("0,")])
+    # Pose 4's points pasted again as pose 3 after the last pose: merged into pose 3,
+    # they gave a wrong frame. The message names the line where pose 3 starts again.
+    assert len(pts) == POINTS_LINES
+    bad["pts_dup_block"] = _write(bad_dir, "pts_dup_block.csv",
+                                  pts + ["3," + r.split(",", 1)[1] for r in pts
+                                         if r.startswith("4,")])
     dmis = bad_dir / "dmis_dup"
     dmis.mkdir()
     for pose, text in _dmis(pts).items():
@@ -146,7 +155,8 @@ COMMANDS = {
              ("nominal",), ".csv"),
 }
 
-POINTS_CASES = ["missing", "empty", "pts_header", "pts_text", "pts_nan", "dmis_dup"]
+POINTS_CASES = ["missing", "empty", "pts_header", "pts_text", "pts_nan", "dmis_dup",
+                "pts_dup_block"]
 MOTORS_CASES = ["missing", "empty", "mot_header", "mot_text", "mot_nan", "mot_dup"]
 CALIBRATE_MOTORS_CASES = ["mot_no_pose5", "mot_home_moved", "mot_swapped", "mot_far"]
 POSES_CASES = ["missing", "empty", "pos_header", "pos_text", "pos_nan", "pos_dup",
@@ -176,6 +186,7 @@ CASES = (
 #: Motors and poses: line 1 the header, line k + 2 pose k; line 14 a row appended.
 LOCATIONS = {
     "pts_text": (":6: ",), "pts_nan": (":6: ",), "pts_header": (":1: ",),
+    "pts_dup_block": (f":{POINTS_LINES + 1}: pose 3, plane alpha starts again",),
     "mot_text": (":4: ",), "mot_nan": (":4: ",), "mot_dup": (":14: ",), "mot_header": (":1: ",),
     "mot_home_moved": (":2: ",), "mot_far": (":7: pose 5",),
     # The full method names the pose that fits worst: either of the two swapped (the
@@ -375,3 +386,110 @@ def test_calibrate_refuses_motors_that_never_move(files, tmp_path, capsys, metho
                                    "--out", str(out)], capsys)
     _assert_refused(status, err, str(motors), out)
     assert "no measured pose moves the motors" in err[0]
+
+
+# -- commands that make a folder or several outputs: check them all before writing any --
+
+@pytest.mark.parametrize("options", [["--poses", "0"], ["--verify", "0"], ["--noise-um", "-1"],
+                                     ["--noise-um", "nan"], ["--seed", "-1"],
+                                     ["--method", "seed", "--poses", "8"]],
+                         ids=lambda o: "".join(o))
+def test_demo_refuses_bad_options_before_making_anything(tmp_path, capsys, options):
+    """They gave ValueError tracebacks after the folder was made."""
+    out = tmp_path / "demo"
+    status, err = _run_in_process(["demo", "--out", str(out), *options], capsys)
+    option = options[-2]
+    assert status == 2 and len(err) == 1 and err[0].startswith(f"error: {option} "), err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("where", ["a_file", "under_a_file", "a_folder_in_the_way"])
+def test_demo_refuses_an_out_it_cannot_use_before_making_anything(files, tmp_path, capsys,
+                                                                  where):
+    """FileExistsError / NotADirectoryError tracebacks; a folder where report.html goes
+    would have failed after the plots were written."""
+    _, _, folder = files
+    if where == "a_folder_in_the_way":
+        out = tmp_path / "demo"
+        (out / "report.html").mkdir(parents=True)
+        named = out / "report.html"
+    else:
+        out = folder / "points.csv" / ("d" if where == "under_a_file" else "")
+        named = str(out).rstrip("/")
+    before = open(folder / "points.csv").read()
+    listing = sorted(os.listdir(tmp_path))
+    status, err = _run_in_process(["demo", "--out", str(out), "--poses", "4"], capsys)
+    assert status == 2 and len(err) == 1 and err[0].startswith(f"error: {named}: "), err
+    assert open(folder / "points.csv").read() == before
+    assert sorted(os.listdir(tmp_path)) == listing
+    if where == "a_folder_in_the_way":
+        assert os.listdir(out) == ["report.html"]
+
+
+@pytest.mark.parametrize("refused", ["--uncertainty", "--out"])
+def test_frames_refused_output_leaves_no_other_one(files, tmp_path, capsys, refused):
+    """--uncertainty into a missing folder exited 2 but left --out written."""
+    good, _, _ = files
+    paths = {"--out": tmp_path / "f.csv", "--uncertainty": tmp_path / "u.csv"}
+    paths[refused] = tmp_path / "no" / paths[refused].name
+    status, err = _run_in_process(["frames", "--points", good["points"],
+                                   *[str(a) for kv in paths.items() for a in kv]], capsys)
+    assert status == 2 and len(err) == 1, err
+    assert err[0] == f"error: {paths[refused]}: cannot write: the folder does not exist", err
+    assert os.listdir(tmp_path) == []
+
+
+def _session_run(good, journal, *extra, poses=None):
+    return ["robot", "session", "run", "--port", SIMULATOR, "--params", good["nominal"],
+            "--poses", poses or good["poses"], "--cmm", "twin:1", "--journal", str(journal),
+            *map(str, extra)]
+
+
+@pytest.mark.parametrize("where", ["journal", "export", "log"])
+def test_session_run_refuses_an_unwritable_output_before_it_starts(files, tmp_path, capsys,
+                                                                   where):
+    """A journal in a missing folder gave a traceback; an --export under a file one after
+    the whole session had run."""
+    good, _, folder = files
+    journal, extra = tmp_path / "j.jsonl", []
+    if where == "journal":
+        journal = named = tmp_path / "no" / "j.jsonl"
+    elif where == "export":
+        named = folder / "points.csv" / "e"
+        extra = ["--export", named]
+    else:
+        named = tmp_path / "no" / "traffic.log"
+        extra = ["--log", named]
+    status, err = _run_in_process(_session_run(good, journal, *extra), capsys)
+    assert status == 2 and len(err) == 1 and err[0].startswith(f"error: {named}: "), err
+    assert os.listdir(tmp_path) == []  # no journal, no traffic log
+
+
+def test_session_run_names_the_poses_file_and_line_of_an_unreachable_pose(files, tmp_path,
+                                                                          capsys):
+    good, bad, _ = files
+    status, err = _run_in_process(_session_run(good, tmp_path / "j.jsonl",
+                                               poses=bad["pos_unreachable"]), capsys)
+    assert status == 2 and len(err) == 1, err
+    assert err[0].startswith(f"error: {bad['pos_unreachable']}:14: pose 50 "), err
+    assert "unreachable" in err[0] and os.listdir(tmp_path) == []
+
+
+@pytest.mark.parametrize("where", ["under_a_file", "nothing_recorded"])
+def test_session_export_refusal_makes_no_folder(files, tmp_path, capsys, where):
+    """--out under a file gave a traceback; a journal with nothing to export left the
+    folder made."""
+    from ThreePlanesWorkbench.engine.params import RobotParameters
+    from ThreePlanesWorkbench.motion.safety import MotionLimits
+    from ThreePlanesWorkbench.motion.session import Journal, plan_session
+    good, _, folder = files
+    nominal = RobotParameters.read(good["nominal"])
+    journal = tmp_path / "j.jsonl"
+    Journal.create(str(journal), plan_session(nominal, [0], [[0.0] * 6],
+                                              MotionLimits.for_params(nominal)))
+    out = folder / "points.csv" / "e" if where == "under_a_file" else tmp_path / "e" / "f"
+    status, err = _run_in_process(["robot", "session", "export", "--journal", str(journal),
+                                   "--out", str(out)], capsys)
+    named = out if where == "under_a_file" else journal
+    assert status == 2 and len(err) == 1 and err[0].startswith(f"error: {named}: "), err
+    assert os.listdir(tmp_path) == ["j.jsonl"]

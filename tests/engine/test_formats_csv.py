@@ -229,3 +229,36 @@ def test_one_zero_probe_vector_is_an_error(tmp_path):
         read_points_csv(write(tmp_path, "a_0.txt", "0 0 5 0 0 1\n10 0 5 0 0 0\n"
                                                    "0 10 5 0 0 1\n"))
     assert caught.value.line == 2
+
+
+@pytest.mark.parametrize("name, text, line, words", [
+    # a (pose, plane) block pasted again after other rows: merged, it gave a wrong frame
+    ("p.csv", "pose,plane,x,y,z\n0,a,0,0,5\n0,a,10,0,5\n0,a,0,10,5\n0,b,0,0,6\n0,b,1,0,6\n"
+              "0,b,0,1,6\n0,a,10,10,5\n", 8, "pose 0, plane a starts again here"),
+    # the same label in two sections of a plain export
+    ("a_0.txt", "PLN_A\n0 0 5\n10 0 5\n0 10 5\nPLN_B\n0 0 6\n1 0 6\n0 1 6\nPLN_A\n1 1 5\n", 10,
+     "plane PLN_A starts again here"),
+])
+def test_a_repeated_plane_block_is_refused_not_merged(tmp_path, name, text, line, words):
+    path = write(tmp_path, name, text)
+    with pytest.raises(InputError) as caught:
+        read_points_csv(path)
+    assert words in caught.value.message and "must be contiguous" in caught.value.message
+    assert "line 2" in caught.value.message  # where its first points are
+    assert (caught.value.file, caught.value.line) == (path, line)
+
+
+def test_planes_may_come_in_any_order_when_each_is_contiguous(tmp_path):
+    """Plane by plane over all poses (pose 1's alpha after pose 0's gamma) is fine."""
+    rows = [f"{pose},{label},{x},{y},{z}" for label, z in (("a", 5), ("b", 6))
+            for pose in (1, 0) for x, y in ((0, 0), (10, 0), (0, 10))]
+    m = read_quietly(write(tmp_path, "p.csv", "pose,plane,x,y,z\n" + "\n".join(rows) + "\n"))
+    assert [(p.pose, p.label) for p in m.planes] == [(1, "a"), (0, "a"), (1, "b"), (0, "b")]
+    assert all(len(p.xyz) == 3 for p in m.planes)
+
+
+def test_zero_probe_vector_message_reads_as_english(tmp_path):
+    with pytest.raises(InputError) as caught:
+        read_points_csv(write(tmp_path, "alpha_0.txt", "0 0 5 0 0 1\n10 0 5 0 0 0\n"
+                                                       "0 10 5 0 0 1\n"))
+    assert caught.value.message == "one of the probe vectors of plane alpha is a zero vector"

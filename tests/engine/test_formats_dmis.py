@@ -177,7 +177,7 @@ def test_warnings_count_mismatch_non_unit_and_disagreeing_fitted_normal(tmp_path
                for m in messages), messages
     assert any(":3: 1 of 3 probe vectors of plane A are not unit vectors (length 2)" in m
                for m in messages), messages
-    assert any(":6: the normal of the fitted plane A not unit vectors" in m
+    assert any(":6: the normal of the fitted plane A is not a unit vector" in m
                for m in messages), messages
     assert any(":6: the fitted normal of plane A differs from the normal of its points by "
                "11.3 deg" in m for m in messages), messages

@@ -231,7 +231,7 @@ def test_warnings_for_a_non_unit_or_disagreeing_normal(tmp_path):
     with pytest.warns(ThreePlanesWarning) as record:
         read_qif(write(tmp_path, "p_1.qif", text))
     messages = [str(w.message) for w in record]
-    assert any("the normal of the fitted plane id2 not unit vectors" in m for m in messages)
+    assert any("the normal of the fitted plane id2 is not a unit vector" in m for m in messages)
     assert any("the fitted normal of plane id2 differs from the normal of its points by "
                "16.7 deg" in m and "PlaneFeatureMeasurement id=2" in m for m in messages), \
         messages

@@ -157,6 +157,21 @@ def test_refused_pose_stops_the_session_before_anything_is_sent(tmp_path, twin):
         plan_session(twin.nominal, [0, 7], [[0] * 6, [300.0, 0, 0, 0, 0, 0]], limits)
 
 
+def test_refused_pose_names_the_poses_file_and_its_line(tmp_path, twin):
+    limits = MotionLimits.for_params(twin.nominal)
+    source = str(tmp_path / "poses.csv")
+    with open(source, "w") as f:
+        f.write("pose,x,y,z,phi,theta,psi\n0,0,0,0,0,0,0\n# a comment\n7,300,0,0,0,0,0\n")
+    with pytest.raises(MoveRefused, match="pose 7 .* is unreachable") as caught:
+        plan_session(twin.nominal, [0, 7], [[0] * 6, [300.0, 0, 0, 0, 0, 0]], limits,
+                     source=source)
+    assert (caught.value.file, caught.value.line) == (source, 4)
+    with pytest.raises(MoveRefused, match="outside the stroke") as caught:
+        plan_session(twin.nominal, [0, 7], [[0] * 6, [0, 0, 60.0, 0, 0, 0]], limits,
+                     source=source)
+    assert (caught.value.file, caught.value.line) == (source, 4)
+
+
 def test_journal_torn_tail_is_dropped_and_duplicates_refused(tmp_path, twin, plan):
     journal = new_journal(tmp_path, twin, plan)
     controller = open_controller(f"tpsim://torn?time_factor={TIME_FACTOR}", **FAST)
