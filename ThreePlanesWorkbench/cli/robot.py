@@ -350,12 +350,12 @@ def _session_run(args):
                           dialect=args.dialect, poses_file=os.path.abspath(args.poses))
     if args.dry_run:
         return _session_dry_run(args, header)
-    if os.path.exists(args.journal):
-        raise InputError("the journal exists already: resume it (robot session resume) or "
-                         "choose another file", file=args.journal)
     # Every output before the session starts: an --export refused after hours of
     # measuring would be found too late.
     check_writable(args.journal)
+    if os.path.exists(args.journal):
+        raise InputError("the journal exists already: resume it (robot session resume) or "
+                         "choose another file", file=args.journal)
     if args.export:
         _check_export(args.export)
     source = _source(args)

@@ -19,6 +19,7 @@ import math
 import os
 
 from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.formats.atomic import check_folder, check_writable
 
 
 def add_arguments(parser):
@@ -43,7 +44,13 @@ def add_arguments(parser):
                              "pattern, jittered per pose (default), or uniformly at random")
 
 
+#: The files written into the folder (engine.twin.DigitalTwin.write).
+OUTPUT_FILES = ("points.csv", "motors.csv", "true_poses.csv", "nominal.json", "truth.json")
+
+
 def run(args):
+    if args.seed < 0:
+        raise InputError(f"--seed {args.seed}: the seed must be zero or positive")
     if args.poses < 1:
         raise InputError(f"--poses {args.poses}: need at least one pose besides home")
     if args.points_per_plane < 3:
@@ -56,8 +63,12 @@ def run(args):
     if not 0 <= args.outliers <= total:
         raise InputError(f"--outliers {args.outliers}: must be between 0 and {total} "
                          f"(the number of points)")
-    if os.path.exists(args.out) and not os.path.isdir(args.out):
-        raise InputError("exists and is not a folder", file=args.out)
+    # The folder and its files before any is written: a refused last file must not
+    # leave the first ones.
+    check_folder(args.out)
+    if os.path.isdir(args.out):
+        for name in OUTPUT_FILES:
+            check_writable(os.path.join(args.out, name))
 
     from ThreePlanesWorkbench.engine.twin import make_twin
     twin = make_twin(seed=args.seed, noise_um=args.noise_um,

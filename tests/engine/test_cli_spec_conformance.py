@@ -280,7 +280,7 @@ def test_plane_map_that_maps_to_nothing(files, tmp_path, capsys, command, plane_
 
 
 @pytest.mark.parametrize("options", [["--noise-um", "nan"], ["--outlier-um", "inf"],
-                                     ["--translation", "-1"]])
+                                     ["--translation", "-1"], ["--seed", "-1"]])
 def test_simulate_refuses_bad_options(tmp_path, capsys, options):
     out = tmp_path / "sim"
     status, err = _run_in_process(["simulate", "--out", str(out), "--poses", "2", *options],
@@ -294,6 +294,15 @@ def test_simulate_out_under_a_file(files, capsys):
     out = folder / "points.csv" / "sim"
     status, err = _run_in_process(["simulate", "--out", str(out), "--poses", "2"], capsys)
     assert status == 2 and len(err) == 1 and str(out) in err[0], err
+
+
+def test_simulate_checks_every_file_before_writing_any(tmp_path, capsys):
+    """A folder where truth.json goes: points.csv, motors.csv... were written first."""
+    (tmp_path / "truth.json").mkdir()
+    status, err = _run_in_process(["simulate", "--out", str(tmp_path), "--poses", "2"], capsys)
+    assert status == 2 and len(err) == 1, err
+    assert err[0] == f"error: {tmp_path / 'truth.json'}: cannot write: it is a folder", err
+    assert os.listdir(tmp_path) == ["truth.json"]
 
 
 def _subprocess(*args):
