@@ -18,6 +18,7 @@ from ThreePlanesWorkbench.engine import planning
 from ThreePlanesWorkbench.engine.identifiability import full_method_jacobian
 from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.errors import InputError, warn
+from ThreePlanesWorkbench.formats.atomic import check_writable
 from ThreePlanesWorkbench.formats.tables import write_motors, write_poses
 
 ARCMIN_PER_RAD = 60.0 * 180.0 / np.pi
@@ -86,6 +87,10 @@ def _error_text(prediction):
 
 
 def run(args):
+    # Both outputs checked before the planning: a refused --motors-out leaves no --out.
+    for path in (args.out, args.motors_out):
+        if path:
+            check_writable(path)
     if args.count < 2:
         raise InputError(f"--count {args.count}: a plan needs at least 2 poses "
                          f"(home and one more)")

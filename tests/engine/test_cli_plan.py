@@ -126,3 +126,21 @@ def test_too_few_poses_or_too_narrow_limits_are_warned_about(tmp_path):
                  *FAST)
     assert r.returncode == 0, r.stderr
     assert "criterion: D-optimal (D_s on the robot's parameters);" in r.stdout
+
+
+def test_refused_second_output_leaves_no_first_one(tmp_path):
+    """SPEC 3: nothing written on bad input, also when the bad output is the second one."""
+    import json
+    import subprocess
+    import sys
+    from ThreePlanesWorkbench.engine.nominal import default_nominal
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    nominal = tmp_path / "nominal.json"
+    nominal.write_text(json.dumps(default_nominal().to_dict()))
+    out = subprocess.run([sys.executable, "-m", "ThreePlanesWorkbench", "plan", "--nominal",
+                          str(nominal), "--count", "4", "--out", str(tmp_path / "p.csv"),
+                          "--motors-out", str(tmp_path / "no" / "m.csv")],
+                         cwd=root, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2
+    assert out.stderr.count("\n") == 1 and "m.csv" in out.stderr
+    assert not (tmp_path / "p.csv").exists()
