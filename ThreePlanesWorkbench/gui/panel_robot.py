@@ -414,9 +414,10 @@ class DriveRobotPanel:
             if os.path.exists(path):
                 journal = Journal.open(path)
             else:
-                numbers, vectors = read_poses(self.poses_edit.text().strip())
+                poses_path = self.poses_edit.text().strip()
+                numbers, vectors = read_poses(poses_path)
                 header = plan_session(self.nominal(), numbers, vectors, self.limits(),
-                                      port=self.port)
+                                      source=poses_path, port=self.port)
                 journal = Journal.create(path, header)
         except InputError as error:
             self._status(f"Cannot start: {error}", ERROR_STYLE)
