@@ -1,5 +1,8 @@
 # ThreePlanes Workbench. The README's two commands: `make demo` and `make test`.
 PY      := /usr/bin/python3
+# FreeCAD leaves Python's buffered output unwritten when a script ends with sys.exit or
+# os._exit into a pipe or file; unbuffered output reaches the tests' logs on any machine.
+export PYTHONUNBUFFERED := 1
 BUILD   := build
 # FreeCAD runs with a private HOME in which the checkout is the installed addon.
 FC_HOME := $(abspath $(BUILD))/freecad-home

@@ -129,4 +129,8 @@ def main():
     return 0
 
 
-sys.exit(main())
+status = main()
+# freecadcmd does not flush Python's output at exit when it goes to a pipe or file.
+sys.stdout.flush()
+sys.stderr.flush()
+sys.exit(status)

@@ -29,10 +29,15 @@ if os.environ.get("TP_TEST_SELECT"):
             yield from (_flatten(t) if isinstance(t, unittest.TestSuite) else [t])
 
     suite = unittest.TestSuite(t for t in _flatten(suite) if wanted in t.id())
-result = unittest.TextTestRunner(stream=sys.stdout, verbosity=2).run(suite)
+# sys.__stdout__: in FreeCAD's GUI sys.stdout is FreeCAD's own console object, whose
+# text does not get out before os._exit.
+out = sys.__stdout__
+result = unittest.TextTestRunner(stream=out, verbosity=2).run(suite)
 failed = len(result.failures) + len(result.errors) + len(result.unexpectedSuccesses)
 passed = result.testsRun - failed - len(result.skipped)
-print(f"freecad: {passed} passed, {failed} failed, {len(result.skipped)} skipped")
+print(f"freecad: {passed} passed, {failed} failed, {len(result.skipped)} skipped", file=out)
+out.flush()
 sys.stdout.flush()
 sys.stderr.flush()
+sys.__stderr__.flush()
 os._exit(0 if result.testsRun and not failed else 1)

@@ -158,7 +158,7 @@ class TestSaveReopen(unittest.TestCase):
                        "parameters": json.loads(results[0].ParametersJson),
                        "rms_after": list(results[0].RmsAfter),
                        "sheet": doc.getObjectsByLabel("Result Table II")[0].get("D2")}
-                print("RESULT:" + json.dumps(out))
+                print("RESULT:" + json.dumps(out), flush=True)
                 """))
         env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH",)}
         env.update(HOME=home, TP_FILE=self.path)

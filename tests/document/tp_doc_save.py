@@ -58,10 +58,13 @@ class TestSaveForTheGui(unittest.TestCase):
                 import os
                 import FreeCAD
                 doc = FreeCAD.openDocument({self.path!r})
+                import sys
+                out = sys.__stdout__  # FreeCAD's sys.stdout loses text at os._exit
                 for name in ("EndEffector", "L1", "Origin", "Carriage3"):
-                    print("VISIBLE", name, doc.getObject(name).ViewObject.Visibility)
+                    print("VISIBLE", name, doc.getObject(name).ViewObject.Visibility, file=out)
                 proxy = doc.getObject("Planes").ViewObject.Proxy
-                print("PROXY", type(proxy).__module__)
+                print("PROXY", type(proxy).__module__, file=out)
+                out.flush()
                 os._exit(0)
                 """))
         env = dict(os.environ, QTWEBENGINE_CHROMIUM_FLAGS="--no-sandbox")

@@ -192,7 +192,10 @@ def test_ctrl_c_during_a_move_stops_the_robot(files):
         proc = subprocess.Popen([sys.executable, "-m", "ThreePlanesWorkbench", "robot", "move",
                                  "--port", server.path, "--params", "nominal.json", "--pose",
                                  "0,0,20,0,0,0", "--feed", "300", *FAST], cwd=tmp, env=ENV,
-                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                # A run started in the background (CI, nohup) inherits an
+                                # ignored SIGINT: give the child the default, as a terminal has.
+                                preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
         deadline = time.monotonic() + 30
         while not sim.is_moving() and time.monotonic() < deadline:
             time.sleep(0.01)
