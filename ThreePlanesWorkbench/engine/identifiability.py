@@ -159,9 +159,10 @@ def design_points(points_per_plane=4, plane_normals=None):
     """Probe points (3, n, 3) in {p} laid out on the planes' patches, and the normals.
 
     ``plane_normals`` (3, 3) in {p} default to the twin's design
-    (``twin.BETA_TILT_DEG``, ``twin.GAMMA_NORMAL``). The n points of a face sit
-    on a circle in the middle of its patch (the twin's ``PATCH_RANGE_MM``
-    along both edges from the corner).
+    (``twin.BETA_TILT_DEG``, ``twin.GAMMA_NORMAL``). The n points of a face are
+    a CMM program's spread pattern (``twin.probe_pattern``, without the jitter)
+    on its patch (the twin's ``PATCH_RANGE_MM`` along both edges from the
+    corner), so that predictions assume the layout a metrologist probes.
     """
     from ThreePlanesWorkbench.engine import twin
     if plane_normals is None:
@@ -171,10 +172,7 @@ def design_points(points_per_plane=4, plane_normals=None):
     plane_normals = np.asarray(plane_normals, dtype=float)
     edges = twin.corner_edges(plane_normals)
     lo, hi = twin.PATCH_RANGE_MM
-    centre, radius = (lo + hi) / 2.0, 0.4 * (hi - lo)
-    angle = 2.0 * np.pi * (np.arange(points_per_plane) + 0.5) / points_per_plane
-    s = centre + radius * np.cos(angle)
-    t = centre + radius * np.sin(angle)
+    s, t = (lo + (hi - lo) * twin.probe_pattern(points_per_plane)).T
     points = s[None, :, None] * edges[:, None, 0] + t[None, :, None] * edges[:, None, 1]
     return points, plane_normals
 

@@ -101,10 +101,11 @@ Prediction (:func:`predicted_pose_error`)
     the comparison.
 
     The probe points are laid out as :func:`identifiability.design_points`
-    does (a circle at 0.4 of the patch): how well the prediction matches a
-    measurement depends on how spread the real points are. On the twin's
-    spread pattern (points near the patch's corners) K=10 measures 1.03 um
-    where 1.32 um are predicted; with uniformly random points (the twin's
+    does (a CMM program's spread pattern near the patch's corners): how well
+    the prediction matches a measurement depends on how spread the real
+    points are. On the twin's spread pattern the plans measure what is
+    predicted (K=10: 1.05 um measured, 1.10 predicted; K=20 0.36 and 0.37;
+    K=40 0.23 and 0.25); with uniformly random points (the twin's
     ``layout="random"``) it measures 1.4-1.5x the prediction, because with
     4 points per plane the information M varies from layout to layout and
     E[M^-1] > E[M]^-1 (for the D_s design at K=10, a Monte Carlo over
