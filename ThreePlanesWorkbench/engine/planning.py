@@ -65,9 +65,9 @@ Criterion of the plan: I-optimality, started from the D_s design (default)
     x 4 measurements of each plan, the twin's default spread probe pattern,
     both criteria from the same candidates): mean post-calibration RMS
     error, position um / orientation arc-min, I against D_s (random):
-    K=10 1.03/0.102 against 1.26/0.106 (8.46/0.572); K=20 0.37/0.044
-    against 0.37/0.043 (1.14/0.119); K=40 0.26/0.029 against 0.25/0.030
-    (0.56/0.062). I is 18 % better in position at K=10, where it makes 10
+    K=10 1.05/0.102 against 1.26/0.106 (8.46/0.572); K=20 0.36/0.044
+    against 0.37/0.043 (1.14/0.119); K=40 0.23/0.026 against 0.25/0.029
+    (0.56/0.062). I is 17 % better in position at K=10, where it makes 10
     planned poses as good as 20 random ones (D_s: 10 % worse), and the same
     at K=20 and 40 (within the benchmark's noise); it costs 2.5-8 s of CPU
     for K=10-40 against 1-4 s. With uniformly random probe points
