@@ -71,7 +71,8 @@ Criterion of the plan: I-optimality, started from the D_s design (default)
     planned poses as good as 20 random ones (D_s: 10 % worse), and the same
     at K=20 and 40 (within the benchmark's noise); it costs 2.5-8 s of CPU
     for K=10-40 against 1-4 s. With uniformly random probe points
-    (``--layout random``) the same holds: K=10 1.85/0.160 against
+    (``--layout random``; measured when the design still assumed points on a
+    circle) the same holds: K=10 1.85/0.160 against
     2.42/0.182, K=20 0.48/0.060 against 0.46/0.056, K=40 0.29/0.035
     against 0.31/0.035; but there 10 planned poses do not reach 20 random
     ones (1.37/0.147).
