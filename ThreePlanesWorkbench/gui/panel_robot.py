@@ -14,6 +14,11 @@ robot and pauses the session; Resume reconnects and goes on where it stopped.
 
 Probe points of each pose come from the digital twin when the simulator is
 used, else the panel pauses and asks for the CMM's file of that pose.
+
+"Plan poses" asks the engine's planner (``engine.planning.plan_poses``, within
+its default workspace limits and the nominal's strokes) for K poses, on the same
+worker thread (the planner takes seconds), and writes them as the SPEC poses CSV
+next to the journal.
 """
 
 import os
@@ -24,6 +29,7 @@ import FreeCADGui
 import numpy as np
 from PySide import QtCore, QtGui
 
+from ThreePlanesWorkbench.engine import planning
 from ThreePlanesWorkbench.errors import InputError
 from ThreePlanesWorkbench.gui import preferences, session_data
 from ThreePlanesWorkbench.gui.commands import icon
@@ -33,6 +39,10 @@ SIMULATOR_URL = "tpsim://threeplanes-gui?time_factor=0.05"
 SIMULATOR_LABEL = "Simulator (digital twin)"
 LINKS = 6
 HOME_TIMEOUT_S = 120.0
+DEFAULT_PLAN_COUNT = 21
+#: Seed of the planner's random candidates: the same panel inputs give the same plan.
+PLAN_SEED = 0
+ARCMIN_PER_RAD = 60.0 * 180.0 / np.pi
 
 
 class _Relay(QtCore.QObject):
@@ -52,7 +62,8 @@ class RobotWorker(QtCore.QThread):
 
     Kinds: ``busy`` (job name), ``idle``, ``position`` (h list or None), ``state`` (text),
     ``error`` (message), ``progress`` ((fraction, message)), ``paused`` (message),
-    ``need_points`` (pose number), ``done`` (message).
+    ``need_points`` (pose number), ``planned`` ((poses CSV path, message, whether the
+    predicted error is bounded)), ``done`` (message).
     """
 
     reported = QtCore.Signal(str, object)
@@ -225,6 +236,17 @@ class DriveRobotPanel:
         self.poses_edit.setPlaceholderText("planned poses CSV (pose,x,y,z,phi,theta,psi)")
         poses_button = QtGui.QPushButton("File...")
         poses_button.clicked.connect(self._choose_poses)
+        self.plan_count_spin = QtGui.QSpinBox()
+        self.plan_count_spin.setRange(2, 200)
+        self.plan_count_spin.setValue(DEFAULT_PLAN_COUNT)
+        self.plan_count_spin.setSuffix(" poses")
+        self.plan_count_spin.setToolTip("Poses of the plan, home included")
+        self.plan_button = QtGui.QPushButton("Plan poses")
+        self.plan_button.setToolTip(
+            "Choose the poses that make the calibration most accurate (engine planner, "
+            f"within +-{planning.DEFAULT_TRANSLATION:g} mm, +-{planning.DEFAULT_ROTATION:g} deg "
+            "and the strokes); writes the poses CSV next to the journal")
+        self.plan_button.clicked.connect(lambda: self.plan_poses())
         self.journal_edit = QtGui.QLineEdit(os.path.join(
             tempfile.gettempdir(), f"threeplanes-{self.doc.Name}-session.jsonl"))
         self.journal_edit.setToolTip("Session journal: every pose is on disk before the next "
@@ -245,15 +267,20 @@ class DriveRobotPanel:
         run_grid.addWidget(QtGui.QLabel("Poses"), 0, 0)
         run_grid.addWidget(self.poses_edit, 0, 1)
         run_grid.addWidget(poses_button, 0, 2)
-        run_grid.addWidget(QtGui.QLabel("Journal"), 1, 0)
-        run_grid.addWidget(self.journal_edit, 1, 1, 1, 2)
+        plan_row = QtGui.QHBoxLayout()
+        plan_row.addWidget(self.plan_count_spin)
+        plan_row.addWidget(self.plan_button, 1)
+        run_grid.addWidget(QtGui.QLabel("Plan"), 1, 0)
+        run_grid.addLayout(plan_row, 1, 1, 1, 2)
+        run_grid.addWidget(QtGui.QLabel("Journal"), 2, 0)
+        run_grid.addWidget(self.journal_edit, 2, 1, 1, 2)
         buttons = QtGui.QHBoxLayout()
         for w in (self.run_button, self.pause_button, self.resume_button):
             buttons.addWidget(w)
-        run_grid.addLayout(buttons, 2, 0, 1, 3)
-        run_grid.addWidget(self.progress, 3, 0, 1, 3)
-        run_grid.addWidget(self.points_button, 4, 0, 1, 3)
-        run_grid.addWidget(self.import_button, 5, 0, 1, 3)
+        run_grid.addLayout(buttons, 3, 0, 1, 3)
+        run_grid.addWidget(self.progress, 4, 0, 1, 3)
+        run_grid.addWidget(self.points_button, 5, 0, 1, 3)
+        run_grid.addWidget(self.import_button, 6, 0, 1, 3)
         layout.addWidget(run)
 
         self.status_label = QtGui.QLabel()
@@ -274,6 +301,7 @@ class DriveRobotPanel:
         for w in (self.jog_minus, self.jog_plus, self.home_button):
             w.setEnabled(connected and not busy and self.waiting_pose is None)
         self.state_button.setEnabled(connected and not busy)
+        self.plan_button.setEnabled(not busy and self.session is None)
         paused = self.session is not None and self.session.state == "paused"
         self.run_button.setEnabled(connected and not busy and self.session is None)
         self.pause_button.setEnabled(busy and self.session is not None)
@@ -397,6 +425,53 @@ class DriveRobotPanel:
                                                     "CSV (*.csv);;All files (*)")
         if path:
             self.poses_edit.setText(path)
+
+    def plan_path(self):
+        """Where the plan goes: next to the journal, named after it."""
+        journal = self.journal_edit.text().strip()
+        if not journal:
+            raise InputError("no journal path: the plan is written next to the journal")
+        return os.path.splitext(journal)[0] + "-poses.csv"
+
+    def plan_poses(self, path=None):
+        """Plan ``plan_count_spin`` poses on the worker; write them to ``path`` (CSV)."""
+        from ThreePlanesWorkbench.formats.atomic import check_writable
+        from ThreePlanesWorkbench.formats.tables import write_poses
+        count = self.plan_count_spin.value()
+        try:
+            path = path or self.plan_path()
+            # Document objects are read here, in the GUI thread, not by the worker.
+            nominal = self.nominal()
+            limits = planning.WorkspaceLimits(planning.DEFAULT_TRANSLATION,
+                                              planning.DEFAULT_ROTATION, self.limits().stroke,
+                                              planning.DEFAULT_MAX_CONDITION)
+            check_writable(path)
+        except InputError as error:
+            self._status(f"Not planned: {error}", ERROR_STYLE)
+            return
+
+        def job(worker):
+            def progress(fraction, message):
+                worker.reported.emit("progress", (fraction, f"Planning {count} poses: {message}"))
+            plan = planning.plan_poses(nominal, count, limits,
+                                       rng=np.random.default_rng(PLAN_SEED),
+                                       random_plans=0, progress=progress)
+            write_poses(path, np.arange(count), plan.poses)  # home first, as planned
+            predicted = plan.predicted
+            bounded = bool(np.isfinite(predicted.position_rms))
+            if bounded:
+                error = (f"predicted post-calibration pose error "
+                         f"{predicted.position_rms * 1000:.2f} um, "
+                         f"{predicted.orientation_rms * ARCMIN_PER_RAD:.3f}' (RMS per axis "
+                         f"over {plan.held_out} poses, CMM noise 1 um)")
+            else:
+                error = (f"predicted post-calibration pose error unbounded: {count} poses leave "
+                         f"some parameters undetermined; plan more poses")
+            worker.reported.emit("planned", (path, f"{count} poses planned "
+                                                   f"({plan.criterion}-optimal) into {path}; "
+                                                   f"{error}.", bounded))
+        self.worker.submit("plan poses", job)
+        self.plan_button.setEnabled(False)  # until the worker's "idle" report
 
     def _choose_points(self):
         path, _ = QtGui.QFileDialog.getOpenFileName(self.form, f"Probe points of pose "
@@ -539,6 +614,11 @@ class DriveRobotPanel:
                          "probe points file.", WARN_STYLE)
         elif kind == "done":
             self._status(payload, OK_STYLE)
+        elif kind == "planned":
+            path, message, bounded = payload
+            self.poses_edit.setText(path)
+            self.progress.setValue(1000)
+            self._status(message, OK_STYLE if bounded else WARN_STYLE)
         self._update_buttons()
 
     def is_busy(self):

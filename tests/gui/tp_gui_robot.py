@@ -114,6 +114,43 @@ class TestDriveRobotPanel(unittest.TestCase):
         self.assertAlmostEqual(self.shown_position()[0], stopped_at, places=2)
         simulator.forget("gui-stop")
 
+    def test_plan_poses_fills_the_poses_field(self):
+        from ThreePlanesWorkbench.engine.kinematics import inverse_kinematics
+        from ThreePlanesWorkbench.engine.nominal import default_nominal
+        from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
+        from ThreePlanesWorkbench.formats.tables import read_poses
+        self.assertEqual(self.panel.plan_count_spin.value(), 21)
+        self.panel.journal_edit.setText(os.path.join(self.folder, "journal.jsonl"))
+        self.panel.plan_count_spin.setValue(10)
+        self.panel.plan_button.click()
+        self.assertFalse(self.panel.plan_button.isEnabled())  # planning on the worker
+        self.settle(timeout=120)
+        path = os.path.join(self.folder, "journal-poses.csv")
+        self.assertEqual(self.panel.poses_edit.text(), path, self.panel.status_label.text())
+        self.assertTrue(os.path.isfile(path))
+        numbers, poses = read_poses(path)
+        self.assertEqual(list(numbers), list(range(10)))
+        np.testing.assert_array_equal(poses[0], np.zeros(6))  # home first
+        # within the planner's default limits: +-8 mm, +-4 deg, strokes +-40 mm
+        # (1e-9: the CSV's decimal rounding of values placed exactly on a limit)
+        self.assertLessEqual(np.abs(poses[:, :3]).max(), 8.0 + 1e-9)
+        self.assertLessEqual(np.abs(poses[:, 3:]).max(), 4.0 + 1e-9)
+        h = inverse_kinematics(default_nominal(), pose_to_matrix(poses))
+        self.assertLessEqual(np.abs(h).max(), 40.0)
+        self.assertEqual(len(np.unique(poses, axis=0)), 10)
+        text = self.panel.status_label.text()
+        self.assertIn("10 poses planned (I-optimal)", text)
+        # 10 poses determine every parameter: a finite prediction (about 1 um, planning docs)
+        self.assertRegex(text, r"predicted post-calibration pose error \d+\.\d\d um, "
+                               r"\d+\.\d{3}'")
+        self.assertTrue(self.panel.plan_button.isEnabled())
+        save_panel(self.panel.form, "robot-panel-planned.png")
+        # bad input goes to the status line, not into a traceback
+        self.panel.journal_edit.setText("")
+        self.panel.plan_button.click()
+        events()
+        self.assertIn("Not planned: no journal path", self.panel.status_label.text())
+
     def test_session_pauses_on_a_dropped_link_resumes_and_lands_in_the_document(self):
         from ThreePlanesWorkbench.engine.twin import make_twin
         from ThreePlanesWorkbench.formats.tables import write_poses
