@@ -206,7 +206,7 @@ def _ports(args):
 
 def _move(args):
     from ThreePlanesWorkbench.engine.params import RobotParameters
-    from ThreePlanesWorkbench.motion.driver import MotionFault, move_timeout
+    from ThreePlanesWorkbench.motion.driver import move_timeout
     from ThreePlanesWorkbench.motion.safety import (MotionLimits, check_path,
                                                     displacements_for_poses)
     params = RobotParameters.read(args.params)
@@ -214,48 +214,51 @@ def _move(args):
     feed = limits.feed(args.feed)
     pose = _parse_pose(args.pose)
     h = displacements_for_poses(params, pose[None], limits, labels=["the pose"])[0]
-    log = _log(args, "threeplanes-robot.log")
-    controller = None
-    try:
-        controller = _connect(args, log)
+
+    def move(controller, log):
         start = controller.position()
         if args.dry_run:
             print("(dry run: the path is checked from home, h = 0)", file=sys.stderr)
         check_path(params, start, h, what="the move")
         log.note(f"move to pose {_fmt(pose)}: h = {_fmt(h)} mm")
-        timeout = args.timeout or move_timeout(start, h, feed)
-        h_read = controller.move_and_wait(h, feed, timeout)
-    except MotionFault as fault:
-        return _fault_exit(args, fault)
-    finally:
-        if controller is not None:
-            controller.close()
-        log.close()
-    print(f"h = {_fmt(h_read)} mm")
-    return 0
+        return controller.move_and_wait(h, feed, args.timeout or move_timeout(start, h, feed))
+
+    return _drive(args, move)
 
 
 def _home(args):
     from ThreePlanesWorkbench.engine.params import RobotParameters
-    from ThreePlanesWorkbench.motion.driver import MotionFault, move_timeout
+    from ThreePlanesWorkbench.motion.driver import move_timeout
     from ThreePlanesWorkbench.motion.safety import MotionLimits, check_path
     params = RobotParameters.read(args.params) if args.params else None
     limits = MotionLimits(np.tile([-np.inf, np.inf], (6, 1)), args.max_feed)
     feed = limits.feed(args.feed)
+
+    def home(controller, log):
+        if args.cycle:
+            controller.home_cycle(args.timeout or 120.0)
+            return controller.position()
+        start, target = controller.position(), np.zeros(6)
+        if params is not None:
+            check_path(params, start, target, what="the move home")
+        return controller.move_and_wait(target, feed,
+                                        args.timeout or move_timeout(start, target, feed))
+
+    return _drive(args, home)
+
+
+def _drive(args, action):
+    """Connect, run ``action(controller, log)`` -> displacements read back, print them.
+
+    A controller or link fault stops the robot and exits as :func:`_fault_exit`
+    says; the port and the traffic log are closed whatever happens.
+    """
+    from ThreePlanesWorkbench.motion.driver import MotionFault
     log = _log(args, "threeplanes-robot.log")
     controller = None
     try:
         controller = _connect(args, log)
-        if args.cycle:
-            controller.home_cycle(args.timeout or 120.0)
-            h_read = controller.position()
-        else:
-            start = controller.position()
-            if params is not None:
-                check_path(params, start, np.zeros(6), what="the move home")
-            h_read = controller.move_and_wait(np.zeros(6), feed,
-                                              args.timeout or move_timeout(start, np.zeros(6),
-                                                                           feed))
+        h_read = action(controller, log)
     except MotionFault as fault:
         return _fault_exit(args, fault)
     finally:
