@@ -17,6 +17,7 @@ from ThreePlanesWorkbench.engine import frames, pose_uncertainty  # noqa: E402
 from ThreePlanesWorkbench.engine.planes import fit_planes  # noqa: E402
 from ThreePlanesWorkbench.engine.rotations import (invert_transform, matrix_to_pose,  # noqa: E402
                                                    pose_to_matrix)
+from ThreePlanesWorkbench.engine.twin import corner_edges  # noqa: E402
 from ThreePlanesWorkbench.formats.points import Measurements, PlanePoints  # noqa: E402
 
 NORMALS = {"alpha": np.array([0.0, 0.0, 1.0]),
@@ -27,16 +28,12 @@ POINTS = 4
 
 
 def face_locations(rng):
+    """POINTS probe locations per face of the corner, 5-35 mm along its edges ({p}, mm)."""
+    edges = corner_edges(list(NORMALS.values()))
     out = {}
-    for name, nrm in NORMALS.items():
-        others = [v for k, v in NORMALS.items() if k != name]
-        edges = []
-        for k, other in enumerate(others):
-            e = np.cross(nrm, other)
-            e /= np.linalg.norm(e)
-            edges.append(-e if e @ others[1 - k] > 0 else e)
+    for name, (e0, e1) in zip(NORMALS, edges):
         st = rng.uniform(5, 35, (POINTS, 2))
-        out[name] = st[:, :1] * edges[0] + st[:, 1:] * edges[1]
+        out[name] = st[:, :1] * e0 + st[:, 1:] * e1
     return out
 
 
