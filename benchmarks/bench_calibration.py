@@ -4,15 +4,20 @@ Run: /usr/bin/python3 benchmarks/bench_calibration.py [--twins N] [--quick]
 
 1. Accuracy, for each probe layout of the twin: "spread" (a CMM program's
    fixed pattern near each face's corners, jittered per pose; the twin's
-   default) and "random" (uniform on each face, sometimes nearly collinear).
-   Per twin (seed s): 20 random poses within +-8 mm / +-4 deg plus
-   home, 4 points per plane, 1 um noise; calibrate with the full method and
-   with the paper's (seed) method on the same data; then drive to 50 held-out
-   desired poses with the inverse kinematics of each parameter set (nominal,
-   seed, full) and compare the TRUE pose reached (the twin's own solver) with
-   the desired one. RMS over all held-out poses of all twins, per component
-   (um, arc-minutes) and pooled (position over x, y, z; angle over phi,
-   theta, psi).
+   default) and "random" (uniform on each face, sometimes nearly collinear),
+   and for two designs of the campaign: 20 random poses within +-8 mm /
+   +-4 deg plus home (the issue's figures), and 20 poses plus home planned
+   by engine.planning within the same limits (what the product recommends).
+   Per twin (seed s): 4 points per plane, 1 um noise; calibrate with the full
+   method and with the paper's (seed) method on the same data; then drive
+   to 50 random held-out desired poses with the inverse kinematics of each
+   parameter set (nominal, seed, full) and compare the TRUE pose reached
+   (the twin's own solver) with the desired one. RMS over all held-out poses
+   of all twins, per component (um, arc-minutes) and pooled (position over
+   x, y, z; angle over phi, theta, psi). The seed/full ratio comes with a
+   90% bootstrap interval over the twins, and is said to meet the 5x goal
+   only when the whole interval does. A third row runs the paper's method
+   with a noise-free home measurement: not a method, a split of its loss.
 2. Statistical efficiency. The full method's covariance sigma^2 (J^T J)^-1
    propagated to each held-out pose by the pose sensitivity at fixed motor
    displacements (planning.pose_sensitivity) predicts the RMS error; the
@@ -40,7 +45,9 @@ from scipy.spatial.transform import Rotation           # noqa: E402
 from ThreePlanesWorkbench.engine import identification_full as full    # noqa: E402
 from ThreePlanesWorkbench.engine.identification import calibrate       # noqa: E402
 from ThreePlanesWorkbench.engine.kinematics import inverse_kinematics  # noqa: E402
-from ThreePlanesWorkbench.engine.planning import pose_sensitivity, predicted_pose_error  # noqa
+from ThreePlanesWorkbench.engine.nominal import default_nominal       # noqa: E402
+from ThreePlanesWorkbench.engine.planning import (WorkspaceLimits, plan_poses,  # noqa: E402
+                                                  pose_sensitivity, predicted_pose_error)
 from ThreePlanesWorkbench.engine.rotations import pose_to_matrix       # noqa: E402
 from ThreePlanesWorkbench.engine.twin import make_twin                 # noqa: E402
 from ThreePlanesWorkbench.engine.verification import pose_errors       # noqa: E402
@@ -61,20 +68,43 @@ def pooled(errors):
     return rms, float(np.sqrt(np.mean(rms[:3] ** 2))), float(np.sqrt(np.mean(rms[3:] ** 2)))
 
 
-def one_twin(seed, layout, poses=20, held_out=50):
+def exact_home(twin, h, measurements):
+    """``measurements`` with the home pose's points replaced by noise-free ones.
+
+    Only to split the paper's method's loss: how much of it is the home pose
+    taken as exact (its noise then biases every pose) and how much the rest.
+    """
+    noise, twin.noise_um = twin.noise_um, 0.0
+    clean_home = twin.measure(h[:1])
+    twin.noise_um = noise
+    out = type(measurements)()
+    for plane in measurements.planes:
+        if plane.pose != 0:
+            out.add(plane)
+    for plane in clean_home.planes:
+        out.add(plane)
+    return out
+
+
+def one_twin(seed, layout, design_h=None, poses=20, held_out=50):
+    """One twin's campaign and held-out errors. ``design_h`` (K, 6) are the
+    nominal motor displacements (home first) of a planned design; default:
+    home and ``poses`` random poses."""
     twin = make_twin(seed=seed, noise_um=1.0, points_per_plane=4, layout=layout)
-    h = twin.calibration_motors(poses)
+    h = twin.calibration_motors(poses) if design_h is None else design_h
     measurements = twin.measure(h)
     motors = (np.arange(len(h)), h)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         result_full = calibrate(twin.nominal, measurements, motors, method="full")
         result_seed = calibrate(twin.nominal, measurements, motors, method="seed")
+        result_seed_home = calibrate(twin.nominal, exact_home(twin, h, measurements), motors,
+                                     method="seed")
     desired = twin.random_poses(held_out, rng=np.random.default_rng(10_000 + seed))
     desired_T = pose_to_matrix(desired)
     out = {"outliers": len(result_full.outliers)}
     for name, params in (("nominal", twin.nominal), ("seed", result_seed.params),
-                         ("full", result_full.params)):
+                         ("seed_home", result_seed_home.params), ("full", result_full.params)):
         h_cmd = inverse_kinematics(params, desired_T)
         reached = twin.true_pose(h_cmd)
         out[name] = pose_errors(desired, reached)
@@ -90,34 +120,60 @@ LAYOUT_NOTES = {
     "spread": "a CMM program's spread pattern near each face's corners (the twin's default)",
     "random": "points uniformly at random on each face (sometimes nearly collinear)",
 }
+DESIGN_NOTES = {
+    "random": "20 random poses + home",
+    "planned": "20 poses + home planned by engine.planning (I-optimal, the `plan` command)",
+}
+#: Bootstrap resamples of the twins for the ratios' confidence intervals.
+BOOTSTRAP = 4000
 
 
-def accuracy(twins, layout):
-    print(f"== 1-2. Accuracy, {layout} probe layout: {LAYOUT_NOTES[layout]}")
-    print(f"   {twins} twins: 20 poses + home, 4 points/plane, 1 um, "
-          f"+-8 mm / +-4 deg; 50 held-out poses each")
-    runs = [one_twin(seed, layout) for seed in range(twins)]
-    header = f"{'':<22}" + "".join(f"{c:>9}" for c in ("x um", "y um", "z um", "phi '",
+def position_angle(mean_squares):
+    """Pooled position (um) and angle (') RMS from per-component mean squares (..., 6)."""
+    return (np.sqrt(np.mean(mean_squares[..., :3], axis=-1)),
+            np.sqrt(np.mean(mean_squares[..., 3:], axis=-1)))
+
+
+def ratio_interval(runs, numerator, denominator, rng):
+    """The pooled RMS ratio numerator/denominator (position, angle) and its 90%
+    bootstrap interval over the twins (each twin's held-out poses resampled together)."""
+    a = np.array([np.mean(r[numerator] ** 2, axis=0) for r in runs])     # (twins, 6)
+    b = np.array([np.mean(r[denominator] ** 2, axis=0) for r in runs])
+    picks = rng.integers(0, len(runs), (BOOTSTRAP, len(runs)))
+    ratios = np.stack(position_angle(a[picks].mean(axis=1)), -1) / \
+        np.stack(position_angle(b[picks].mean(axis=1)), -1)               # (BOOTSTRAP, 2)
+    point = np.array(position_angle(a.mean(axis=0))) / np.array(position_angle(b.mean(axis=0)))
+    return point, np.percentile(ratios, [5, 95], axis=0)
+
+
+def accuracy(twins, layout, design="random", design_h=None):
+    print(f"== 1-2. Accuracy, {layout} probe layout: {LAYOUT_NOTES[layout]};")
+    print(f"   {DESIGN_NOTES[design]}")
+    print(f"   {twins} twins: 4 points/plane, 1 um, poses within +-8 mm / +-4 deg; "
+          f"50 random held-out poses each")
+    runs = [one_twin(seed, layout, design_h) for seed in range(twins)]
+    header = f"{'':<24}" + "".join(f"{c:>9}" for c in ("x um", "y um", "z um", "phi '",
                                                         "theta '", "psi '"))
     print(header + "pos um".rjust(9) + "ang '".rjust(9))
     figures = {}
     for name, label in (("nominal", "pre-calibration"), ("seed", "paper's method (seed)"),
-                        ("full", "full method")):
+                        ("seed_home", "  same, home exact (*)"), ("full", "full method")):
         rms, pos, ang = pooled(np.concatenate([r[name] for r in runs]))
         figures[name] = (pos, ang)
-        print(f"{label:<22}" + "".join(f"{v:>9.3f}" for v in rms) + f"{pos:>9.3f}{ang:>9.4f}")
+        print(f"{label:<24}" + "".join(f"{v:>9.3f}" for v in rms) + f"{pos:>9.3f}{ang:>9.4f}")
+    print("  (*) not a method: the paper's, given a noise-free home measurement, to show how "
+          "much of\n      its loss comes from taking the measured home pose as exact")
     pos, ang = figures["full"]
     print(f"goal post-calibration < 3 um and < 0.5': position {pos:.3f} um "
           f"{'MET' if pos < 3 else 'NOT MET'}, angle {ang:.4f}' {'MET' if ang < 0.5 else 'NOT MET'}")
-    ratio_pos = figures["seed"][0] / pos
-    ratio_ang = figures["seed"][1] / ang
-    print(f"goal >= 5x better than the seed method: position {ratio_pos:.1f}x, angle "
-          f"{ratio_ang:.1f}x {'MET' if min(ratio_pos, ratio_ang) >= 5 else 'NOT MET'}")
-    if min(ratio_pos, ratio_ang) < 5:
-        print("  why: the seed method fits the poses measured by each pose's three plane "
-              "fits; with\n  well-spread points those fits are well conditioned, so it "
-              "loses less to the full method\n  (which fits the points themselves) than "
-              "with random, sometimes nearly collinear points")
+    (ratio_pos, ratio_ang), ((lo_pos, lo_ang), (hi_pos, hi_ang)) = ratio_interval(
+        runs, "seed", "full", np.random.default_rng(7))
+    # A ratio is only said to meet or miss the goal when its whole interval does.
+    verdict = ("MET" if min(lo_pos, lo_ang) >= 5 else
+               "NOT MET" if min(hi_pos, hi_ang) < 5 else "NOT SHOWN (an interval contains 5x)")
+    print(f"goal >= 5x better than the seed method: position {ratio_pos:.1f}x "
+          f"(90% interval over twins {lo_pos:.1f}-{hi_pos:.1f}), angle {ratio_ang:.1f}x "
+          f"({lo_ang:.1f}-{hi_ang:.1f}): {verdict}")
     print(f"pre-calibration: position {figures['nominal'][0]:.1f} um, angle "
           f"{figures['nominal'][1]:.2f}' (paper's Table II: hundreds of um, 4-8')")
     print(f"probe points rejected as outliers by the full method (clean data): "
@@ -130,14 +186,23 @@ def accuracy(twins, layout):
     actual_pos, pred_pos = np.sqrt(np.mean(actual[:3] ** 2)), np.sqrt(np.mean(predicted[:3] ** 2))
     actual_ang, pred_ang = np.sqrt(np.mean(actual[3:] ** 2)), np.sqrt(np.mean(predicted[3:] ** 2))
     print("covariance-predicted vs actual RMS (twist: dt um, rotation vector '):")
-    print(f"{'':<22}" + "".join(f"{c:>9}" for c in ("dx", "dy", "dz", "wx", "wy", "wz")))
-    print(f"{'predicted':<22}" + "".join(f"{v:>9.3f}" for v in predicted))
-    print(f"{'actual':<22}" + "".join(f"{v:>9.3f}" for v in actual))
+    print(f"{'':<24}" + "".join(f"{c:>9}" for c in ("dx", "dy", "dz", "wx", "wy", "wz")))
+    print(f"{'predicted':<24}" + "".join(f"{v:>9.3f}" for v in predicted))
+    print(f"{'actual':<24}" + "".join(f"{v:>9.3f}" for v in actual))
     print(f"actual / predicted: position {actual_pos / pred_pos:.3f}, angle "
           f"{actual_ang / pred_ang:.3f} (goal: within 25%: "
           f"{'MET' if max(abs(actual_pos / pred_pos - 1), abs(actual_ang / pred_ang - 1)) <= 0.25 else 'NOT MET'})")
-
-
+    if min(ratio_pos, ratio_ang) < 5:
+        # The full method fits all probe points by maximum likelihood; its covariance is
+        # the Cramer-Rao bound of the data (checked by the actual/predicted ratio above),
+        # so an unbiased estimator cannot get below it on this data.
+        need_pos, need_ang = figures["seed"][0] / 5, figures["seed"][1] / 5
+        print(f"5x would need {need_pos:.2f} um / {need_ang:.3f}' after calibration; the "
+              f"statistical limit of this data\n  (the full method's covariance, "
+              f"Cramer-Rao bound) is {pred_pos:.2f} um / {pred_ang:.3f}': out of reach of "
+              f"any unbiased\n  estimator here; what varies is how much the paper's "
+              f"method loses on the data")
+    print()
 def robustness(twins):
     print(f"== Robustness: the spread-layout campaigns with 3 mis-touches of 30 um each "
           f"({twins} twins)")
@@ -239,6 +304,11 @@ def main():
     t0 = time.perf_counter()
     for layout in ("spread", "random"):
         accuracy(args.twins, layout)
+    nominal = default_nominal()
+    plan = plan_poses(nominal, 21, WorkspaceLimits(stroke=nominal.stroke),
+                      rng=np.random.default_rng(1))
+    for layout in ("spread", "random"):
+        accuracy(args.twins, layout, "planned", plan.h)
     robustness(min(args.twins, 10))
     speed(args.quick)
     print(f"(benchmark took {time.perf_counter() - t0:.0f} s)")
