@@ -86,6 +86,13 @@ MODEL_NOISE_RATIO_WARNING = 3.0
 #: Refuse the data when more than this fraction of the points would be rejected:
 #: then the data, not a few mis-touches, is wrong (plane map, motors file).
 MAX_REJECTED_FRACTION = 0.1
+#: Warn when a motor's scale error (:func:`motor_scale_test`) is this many standard
+#: deviations from zero: clean data of six motors give such a value with
+#: probability 6 x 6e-7 (Gaussian), a 1 % scale error on the twin ~10-40 sigma.
+MOTOR_SCALE_SIGMA = 5.0
+#: A motor's scale column with less than this fraction of its norm outside the
+#: span of the geometric unknowns' columns is absorbed by the geometry: undetermined.
+MOTOR_SCALE_SEPARABLE = 1e-6
 #: Predicted relative decrease of the sum of squares below which the fit has converged.
 CONVERGED_DECREASE = 1e-16
 #: ... or below this when rounding stops every step: the unknowns are then
@@ -243,8 +250,7 @@ class FullModel:
         if not jacobian:
             return r
         J = np.zeros((len(r), UNKNOWNS))
-        # d r / d(pose twist): dt -> -Rn, w -> Rn x (y - t).
-        A = np.concatenate([-Rn, np.cross(Rn, q)], axis=1)        # (m, 6)
+        A = self._twist_rows(Rn, q)
         J[:, :ROBOT_UNKNOWNS] = np.einsum("ma,mac->mc", A,
                                           self.pose_derivatives(x, T)[d.pose])
         # CMM frame moved by (dt, w) in {b}: y -> y - dt - w x y.
@@ -258,15 +264,48 @@ class FullModel:
             J[on, c + column] = np.einsum("ma,ma->m", R[on] @ derivative, q[on])
         return r, J
 
-    def pose_derivatives(self, x, T):
-        """d(twist)/d(robot unknowns) (K, 6, 48) of every pose at fixed h, by implicit
-        differentiation of the link closures."""
-        params = self.params(x)
+    @staticmethod
+    def _twist_rows(Rn, q):
+        """d r / d(pose twist) (m, 6) of each point: dt -> -Rn, w -> Rn x (y - t)."""
+        return np.concatenate([-Rn, np.cross(Rn, q)], axis=1)
+
+    def _closures(self, params, T):
+        """Link directions e (K, 6, 3) (unit, from the track joint to the platform
+        joint) and M = (dg/d twist)^-1 (K, 6 twist, 6 links) at poses T."""
         R, t = T[:, :3, :3], T[:, :3, 3]
         rho = np.einsum("kab,ib->kia", R, params.P)               # R P_i, (K, 6, 3)
         v = rho + t[:, None, :] - params.B - self.h[:, :, None] * params.u
         e = v / np.linalg.norm(v, axis=-1, keepdims=True)
         Jx = np.concatenate([e, np.cross(rho, e)], axis=-1)       # dg/d twist (K, 6, 6)
+        return e, np.linalg.inv(Jx)
+
+    def motor_scale_jacobian(self, x, mTb, T):
+        """d r / d s (m, 6): residuals against a scale error s_i of each motor's
+        displacements (the motor really moves (1 + s_i) h_i), at s = 0.
+
+        Not an unknown of the geometric model (SPEC's 60 parameters); used to
+        test whether the data show one (:func:`motor_scale_test`). Link i's
+        closure g_i = |v_i| - l_i has dg_i/dh_i = -e_i . u_i, so the pose moves
+        by d twist/d s_i = M[:, :, i] (e_i . u_i) h_i.
+        """
+        d = self.data
+        params = self.params(x)
+        e, M = self._closures(params, T)
+        along = np.einsum("kia,ia->ki", e, params.u) * self.h            # (K, 6)
+        D = M * along[:, None, :]                                        # (K, 6 twist, 6)
+        n, _ = plane_normals(x[ROBOT_UNKNOWNS + FRAME_UNKNOWNS:])
+        bTm = np.linalg.inv(mTb)
+        y = d.x @ bTm[:3, :3].T + bTm[:3, 3]
+        Rn = np.einsum("mab,mb->ma", T[d.pose, :3, :3], n[d.plane])
+        A = self._twist_rows(Rn, y - T[d.pose, :3, 3])
+        return np.einsum("ma,mac->mc", A, D[d.pose])
+
+    def pose_derivatives(self, x, T):
+        """d(twist)/d(robot unknowns) (K, 6, 48) of every pose at fixed h, by implicit
+        differentiation of the link closures."""
+        params = self.params(x)
+        R = T[:, :3, :3]
+        e, M = self._closures(params, T)
         # dg_i / d(link i unknowns) with l_i = |P_i - B_i| eliminated.
         c = (params.P - params.B) / params.l[:, None]
         G = np.empty(e.shape[:2] + (8,))
@@ -279,7 +318,6 @@ class FullModel:
             a = self.free[:, slot]
             du_e = e[:, rows, a] - (params.u[rows, a] / um) * e[:, rows, self.dominant]
             G[..., 6 + slot] = -self.h * du_e
-        M = np.linalg.inv(Jx)                                      # (K, 6 twist, 6 links)
         D = -M[:, :, :, None] * G[:, None, :, :]                   # (K, 6, 6, 8)
         return D.reshape(len(T), 6, ROBOT_UNKNOWNS)
 
@@ -316,7 +354,8 @@ class FullFit:
     ``jacobian`` (m_kept, 57) at the solution; ``iterations``; ``rounds`` of
     rejection; ``unknowns`` the 57-vector's robot and plane entries (the CMM
     frame entries are zero: it is kept as ``mTb``); ``flatness_sigma`` mm
-    (:func:`plane_noise`, None when the planes have too few points).
+    (:func:`plane_noise`, None when the planes have too few points);
+    ``motor_scale`` the :class:`MotorScaleTest` of the fit.
     """
 
     params: RobotParameters
@@ -341,6 +380,7 @@ class FullFit:
     rounds: int
     unknowns: np.ndarray
     flatness_sigma: float = None
+    motor_scale: "MotorScaleTest" = None
 
 
 def plane_noise(data, min_dof=10):
@@ -476,6 +516,51 @@ def _covariance_scaled(Js):
     return (Vt[good].T / s[good] ** 2) @ Vt[good], int(np.count_nonzero(good))
 
 
+@dataclass
+class MotorScaleTest:
+    """Scale errors of the motors the data show beyond the geometric model.
+
+    ``estimate`` (6,) and ``std`` (6,): s_i with the motor moving (1 + s_i) h_i
+    (a fraction: 0.01 is 1 %), NaN for a motor whose scale the data cannot
+    tell from the geometry (it never moved, or the geometry absorbs it);
+    ``sigma`` (6,) = |estimate| / std.
+    """
+
+    estimate: np.ndarray
+    std: np.ndarray
+    sigma: np.ndarray
+
+
+def motor_scale_test(Z, J, r, sigma2):
+    """Score test of the motors' scale errors at the geometric fit (Gauss-Newton step).
+
+    ``Z`` (m, 6) = d r / d s (:meth:`FullModel.motor_scale_jacobian`), ``J``
+    (m, n) the fit's Jacobian and ``r`` (m,) its residuals (mm) on the kept
+    points, ``sigma2`` the fit's noise variance (mm^2). The scale columns are
+    projected out of the span of the geometric unknowns' (the geometry
+    absorbs that part, so only the rest is evidence); the one-step estimate
+    of the joint fit is ``s = -(Zp^T Zp)^-1 Zp^T r`` with covariance
+    ``sigma2 (Zp^T Zp)^-1``. ``sigma2`` of the fit without scales is inflated
+    by a real scale error, which only makes the test conservative.
+    """
+    scale = np.linalg.norm(J, axis=0)
+    scale[scale == 0] = 1.0
+    U, s, _ = np.linalg.svd(J / scale, full_matrices=False)
+    U = U[:, s > RANK_RTOL * s[0]]
+    Zp = Z - U @ (U.T @ Z)
+    separable = np.linalg.norm(Zp, axis=0) > MOTOR_SCALE_SEPARABLE * np.linalg.norm(Z, axis=0)
+    estimate = np.full(Z.shape[1], np.nan)
+    std = np.full(Z.shape[1], np.nan)
+    if separable.any():
+        Zs = Zp[:, separable]
+        C = np.linalg.pinv(Zs.T @ Zs)
+        estimate[separable] = -C @ (Zs.T @ r)
+        std[separable] = np.sqrt(sigma2 * np.maximum(np.diag(C), 0.0))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        sigma = np.abs(estimate) / std
+    return MotorScaleTest(estimate=estimate, std=std, sigma=sigma)
+
+
 def identify_full(nominal, measurements, poses, h, measured_poses=None, progress=None,
                   reject_sigma=REJECT_SIGMA, max_iterations=50, max_rounds=6,
                   motors_source=None):
@@ -519,6 +604,8 @@ def identify_full(nominal, measurements, poses, h, measured_poses=None, progress
                                         else fit.flatness_sigma * 1e3),
                   "mTb": fit.mTb, "mTb_std": {"dt_mm": fit.mTb_std[:3], "w_rad": fit.mTb_std[3:]},
                   "plane_normals": fit.plane_normals,
+                  "motor_scale": {"estimate": fit.motor_scale.estimate,
+                                  "std": fit.motor_scale.std},
                   "plane_angles_std_rad": {"beta_tilt": fit.plane_std[0],
                                            "gamma_azimuth": fit.plane_std[1],
                                            "gamma_elevation": fit.plane_std[2]}}
@@ -617,6 +704,14 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
              f"(sigma), the planes alone to {flatness_sigma * 1e3:.2f} um: the robot has errors "
              f"the geometric model lacks (deformation, backlash, thermal drift) or some motor "
              f"displacements are wrong")
+    motor_scale = motor_scale_test(model.motor_scale_jacobian(x, mTb, T)[kept], Jk, rk, sigma2)
+    for i in np.flatnonzero(motor_scale.sigma > MOTOR_SCALE_SIGMA):
+        warn(f"full method: motor {i + 1}'s displacements look scaled by "
+             f"{motor_scale.estimate[i] * 100:+.3f} % +- {motor_scale.std[i] * 100:.3f} % "
+             f"({motor_scale.sigma[i]:.0f} sigma): an error of the controller's axis scaling "
+             f"(steps per mm, lead-screw pitch) that the 60 geometric parameters cannot "
+             f"represent, partly absorbed into them; check axis {i + 1}'s scaling and measure "
+             f"again")
     C = sigma2 * Vs / np.outer(scale, scale)
     params = model.params(x)
     L = to_parameter_vector_map(params, dominant, free)
@@ -644,10 +739,11 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
                    residuals=r, kept=kept, sigma=float(np.sqrt(sigma2)),
                    rms=float(np.sqrt(ssr / kept.sum())), dof=dof, rank=rank,
                    outliers=outliers, jacobian=Jk, iterations=iterations, rounds=rounds,
-                   unknowns=x, flatness_sigma=flatness_sigma)
+                   unknowns=x, flatness_sigma=flatness_sigma, motor_scale=motor_scale)
 
 
 __all__ = ["identify_full", "fit_full", "FullFit", "FullModel", "unknown_labels",
            "track_axes", "robot_from_unknowns", "unknowns_from_robot", "plane_normals",
            "plane_angles", "to_parameter_vector_map", "UNKNOWNS", "ROBOT_UNKNOWNS",
-           "FRAME_UNKNOWNS", "PLANE_UNKNOWNS", "REJECT_SIGMA"]
+           "FRAME_UNKNOWNS", "PLANE_UNKNOWNS", "REJECT_SIGMA", "MotorScaleTest",
+           "motor_scale_test"]
