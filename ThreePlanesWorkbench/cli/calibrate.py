@@ -12,7 +12,9 @@ succeeds.
 
 from ThreePlanesWorkbench.engine.identification import METHODS, calibrate
 from ThreePlanesWorkbench.engine.params import RobotParameters
-from ThreePlanesWorkbench.cli.points_options import add_points_arguments, read_points_from_args
+from ThreePlanesWorkbench.cli.points_options import (add_points_arguments,
+                                                     check_outputs_spare_inputs,
+                                                     read_points_from_args)
 from ThreePlanesWorkbench.formats.tables import read_motors
 
 
@@ -30,6 +32,7 @@ def add_arguments(parser):
 
 
 def run(args):
+    check_outputs_spare_inputs([args.out], args.points + [args.motors, args.nominal])
     nominal = RobotParameters.read(args.nominal)
     numbers, h = read_motors(args.motors)
     measurements = read_points_from_args(args)

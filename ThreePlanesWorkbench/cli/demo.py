@@ -31,7 +31,8 @@ import time
 import numpy as np
 
 from ThreePlanesWorkbench.errors import InputError
-from ThreePlanesWorkbench.formats.atomic import check_folder, check_writable, make_folder
+from ThreePlanesWorkbench.formats.atomic import (all_or_none, check_folder, check_writable,
+                                                 make_folder)
 
 FREECAD_LIBS = ("/usr/lib/freecad-python3/lib", "/usr/lib/freecad/lib",
                 "/usr/local/lib/freecad/lib")
@@ -210,19 +211,19 @@ def _run(args):
         title="ThreePlanes demo: the embedded default robot on a digital twin",
         summary=_summary(args, twin, nominal, calibration, calibrate_seconds, true_runs))
     make_folder(out)
-    page = report_html.write_report(out, data)
-    write_points_csv(os.path.join(out, "points.csv"), measurements)
-    write_motors(os.path.join(out, "motors.csv"), pose_numbers, h)
-    nominal.write(os.path.join(out, "nominal.json"))
-    calibration.write(os.path.join(out, "calibrated.json"))
-    twin.truth.write(os.path.join(out, "truth.json"))
     fcstd = os.path.join(out, "calibration.FCStd")
     result_label = result.Label
-    if os.path.exists(fcstd):
-        # The previous demo's document: replaced like every other output, so that FreeCAD
-        # does not keep it as a backup (calibration.FCStd1) beside the new one.
-        os.unlink(fcstd)
-    save.save_document(doc, fcstd)
+    # Every file of the folder new, or (a write failed) every one as it was. The
+    # document is saved under a fresh name, so that FreeCAD keeps no backup of the
+    # previous demo's (calibration.FCStd1), and renamed with the rest.
+    with all_or_none() as outputs:
+        page = report_html.write_report(out, data)
+        write_points_csv(os.path.join(out, "points.csv"), measurements)
+        write_motors(os.path.join(out, "motors.csv"), pose_numbers, h)
+        nominal.write(os.path.join(out, "nominal.json"))
+        calibration.write(os.path.join(out, "calibrated.json"))
+        twin.truth.write(os.path.join(out, "truth.json"))
+        outputs.stage(fcstd, lambda path: save.save_document(doc, path))
     FreeCAD.closeDocument(doc.Name)
 
     _say("")

@@ -13,6 +13,7 @@ from ThreePlanesWorkbench.engine.kinematics import forward_kinematics, within_st
 from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.engine.rotations import matrix_to_pose
 from ThreePlanesWorkbench.errors import InputError, warn
+from ThreePlanesWorkbench.formats.atomic import check_not_input
 from ThreePlanesWorkbench.formats.tables import line_of_pose, read_motors, write_poses
 
 #: Link residual (mm) at which a pose counts as solved.
@@ -30,6 +31,7 @@ def add_arguments(parser):
 
 
 def run(args):
+    check_not_input([args.out], [args.params, args.motors])
     params = RobotParameters.read(args.params)
     poses, h = read_motors(args.motors)
     for k, j in np.argwhere(~within_stroke(params, h)):

@@ -20,8 +20,10 @@ from ThreePlanesWorkbench.engine.pose_uncertainty import (pose_covariances,
                                                           pose_standard_uncertainties)
 from ThreePlanesWorkbench.engine.rotations import matrix_to_pose
 from ThreePlanesWorkbench.errors import InputError, warn
-from ThreePlanesWorkbench.formats.atomic import check_writable, write_text_atomic
-from ThreePlanesWorkbench.cli.points_options import add_points_arguments, read_points_from_args
+from ThreePlanesWorkbench.formats.atomic import check_writable, write_files_atomic
+from ThreePlanesWorkbench.cli.points_options import (add_points_arguments,
+                                                     check_outputs_spare_inputs,
+                                                     read_points_from_args)
 from ThreePlanesWorkbench.formats.tables import POSE_COLUMNS, format_table, read_motors
 
 UNCERTAINTY_COLUMNS = ("pose", "u_x", "u_y", "u_z", "u_phi", "u_theta", "u_psi")
@@ -45,6 +47,7 @@ def add_arguments(parser):
 def run(args):
     if args.sigma is not None and not (np.isfinite(args.sigma) and args.sigma > 0):
         raise InputError(f"--sigma {args.sigma:g}: the probe noise must be a positive number")
+    check_outputs_spare_inputs([args.out, args.uncertainty], args.points + [args.motors])
     for path in (args.out, args.uncertainty):
         if path:
             check_writable(path)  # a refused second output must leave no first one
@@ -79,7 +82,8 @@ def run(args):
         uncertainty_text = format_table(UNCERTAINTY_COLUMNS,
                                         [[int(p), *map(float, row)] for p, row in zip(poses, u)])
     text = format_table(POSE_COLUMNS, [[int(p), *map(float, row)] for p, row in zip(poses, vectors)])
-    write_text_atomic(args.out, text)
+    outputs = {args.out: text}
     if uncertainty_text is not None:
-        write_text_atomic(args.uncertainty, uncertainty_text)
+        outputs[args.uncertainty] = uncertainty_text
+    write_files_atomic({path: t.encode("utf-8") for path, t in outputs.items()})
     return 0

@@ -14,6 +14,7 @@ from ThreePlanesWorkbench.engine.kinematics import (UnreachablePoseError, invers
 from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
 from ThreePlanesWorkbench.errors import InputError, warn
+from ThreePlanesWorkbench.formats.atomic import check_not_input
 from ThreePlanesWorkbench.formats.tables import line_of_pose, read_poses, write_motors
 
 
@@ -27,6 +28,7 @@ def add_arguments(parser):
 
 
 def run(args):
+    check_not_input([args.out], [args.params, args.poses])
     params = RobotParameters.read(args.params)
     poses, vectors = read_poses(args.poses)
     try:

@@ -18,7 +18,7 @@ from ThreePlanesWorkbench.engine import planning
 from ThreePlanesWorkbench.engine.identifiability import full_method_jacobian
 from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.errors import InputError, warn
-from ThreePlanesWorkbench.formats.atomic import check_writable
+from ThreePlanesWorkbench.formats.atomic import all_or_none, check_not_input, check_writable
 from ThreePlanesWorkbench.formats.tables import write_motors, write_poses
 
 ARCMIN_PER_RAD = 60.0 * 180.0 / np.pi
@@ -87,6 +87,7 @@ def _error_text(prediction):
 
 
 def run(args):
+    check_not_input([args.out, args.motors_out], [args.nominal])
     # Both outputs checked before the planning: a refused --motors-out leaves no --out.
     for path in (args.out, args.motors_out):
         if path:
@@ -121,11 +122,12 @@ def run(args):
     plan = planning.plan_poses(nominal, args.count, limits, jacobian, rng=rng,
                                candidates=args.candidates, random_plans=args.random_plans,
                                criterion=args.criterion)
-    # Everything computed: now write (atomically), poses first.
+    # Everything computed: now write both files, or neither.
     pose_numbers = np.arange(args.count)
-    write_poses(args.out, pose_numbers, plan.poses)
-    if args.motors_out:
-        write_motors(args.motors_out, pose_numbers, plan.h)
+    with all_or_none():
+        write_poses(args.out, pose_numbers, plan.poses)
+        if args.motors_out:
+            write_motors(args.motors_out, pose_numbers, plan.h)
 
     print(f"plan: {args.count} poses (home + {args.count - 1}) chosen from {plan.candidates} "
           f"candidates within +-{limits.translation:g} mm, +-{limits.rotation:g} deg, "

@@ -15,7 +15,9 @@ import numpy as np
 from ThreePlanesWorkbench.engine.frames import measured_planes
 from ThreePlanesWorkbench.errors import warn
 from ThreePlanesWorkbench.formats.atomic import write_text_atomic
-from ThreePlanesWorkbench.cli.points_options import add_points_arguments, read_points_from_args
+from ThreePlanesWorkbench.cli.points_options import (add_points_arguments,
+                                                     check_outputs_spare_inputs,
+                                                     read_points_from_args)
 from ThreePlanesWorkbench.formats.tables import PLANE_COLUMNS, format_table
 
 EXTRA_COLUMNS = ("minimum_zone", "u_normal", "u_offset")
@@ -40,6 +42,7 @@ def plane_rows(fits):
 
 
 def run(args):
+    check_outputs_spare_inputs([args.out], args.points)
     measurements = read_points_from_args(args)
     fits = measured_planes(measurements)
     given = measurements.by_pose()

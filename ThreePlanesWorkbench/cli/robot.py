@@ -28,10 +28,14 @@ import threading
 
 import numpy as np
 
+from ThreePlanesWorkbench.cli.points_options import check_outputs_spare_inputs
 from ThreePlanesWorkbench.errors import InputError
-from ThreePlanesWorkbench.formats.atomic import check_folder, check_writable, make_folder
+from ThreePlanesWorkbench.formats.atomic import (all_or_none, check_folder, check_writable,
+                                                 make_folder)
 
 SESSION_FILES = ("points.csv", "motors.csv", "poses.csv")
+#: The traffic log of move and home (sessions log beside their journal).
+DRIVE_LOG = "threeplanes-robot.log"
 
 
 def _motion_options(p, params=True):
@@ -134,14 +138,22 @@ def _controller_kwargs(args):
             "reply_timeout": args.reply_timeout, "poll_interval": args.poll}
 
 
+def _log_file(args, default):
+    """The traffic log file the command appends to, or None (dry run, or stderr)."""
+    if args.dry_run:
+        return None  # nothing is sent, nothing to log
+    target = args.log or default
+    return None if target == "-" else target
+
+
 def _log(args, default, label=""):
     from ThreePlanesWorkbench.motion.driver import TrafficLog
     if args.dry_run:
-        return TrafficLog(None)  # nothing is sent, nothing to log
-    target = args.log or default
-    if target != "-":
+        return TrafficLog(None)
+    target = _log_file(args, default)
+    if target is not None:
         check_writable(target)
-    return TrafficLog(sys.stderr if target == "-" else target, label=label)
+    return TrafficLog(sys.stderr if target is None else target, label=label)
 
 
 def _connect(args, log):
@@ -254,7 +266,9 @@ def _drive(args, action):
     says; the port and the traffic log are closed whatever happens.
     """
     from ThreePlanesWorkbench.motion.driver import MotionFault
-    log = _log(args, "threeplanes-robot.log")
+    # The log is appended to: appended to the parameters, it would spoil them.
+    check_outputs_spare_inputs([_log_file(args, DRIVE_LOG)], [args.params])
+    log = _log(args, DRIVE_LOG)
     controller = None
     try:
         controller = _connect(args, log)
@@ -310,6 +324,21 @@ def _progress(fraction, message):
     print(f"[{fraction:4.0%}] {message}", file=sys.stderr, flush=True)
 
 
+def _cmm_inputs(spec):
+    """The files or folder ``--cmm`` reads: file:A,B or watch:DIR (else none)."""
+    kind, _, value = (spec or "").partition(":")
+    if kind == "file" and value:
+        return value.split(",")
+    if kind == "watch" and value:
+        return [value]
+    return []
+
+
+def _export_files(folder):
+    """The files an export writes into ``folder`` (none when not exporting)."""
+    return [os.path.join(folder, n) for n in SESSION_FILES] if folder else []
+
+
 def _check_export(folder):
     """Refuse an export folder that cannot be made or whose files cannot be written."""
     check_folder(folder)
@@ -322,14 +351,16 @@ def _export(journal, folder):
     _check_export(folder)
     journal.exportable()  # before the folder is made
     make_folder(folder)
-    points, motors, poses = (os.path.join(folder, n) for n in SESSION_FILES)
-    journal.export(points, motors, poses)
+    points, motors, poses = _export_files(folder)
+    with all_or_none():  # three new files, or (a write failed) three old ones
+        journal.export(points, motors, poses)
     return points, motors, poses
 
 
 def _session(args):
     from ThreePlanesWorkbench.motion.session import Journal
     if args.session_action == "export":
+        check_outputs_spare_inputs(_export_files(args.out), [args.journal])
         journal = Journal.open(args.journal, repair=False)
         for path in _export(journal, args.out):
             print(path)
@@ -344,6 +375,10 @@ def _session_run(args):
     from ThreePlanesWorkbench.formats.tables import read_poses
     from ThreePlanesWorkbench.motion.safety import MotionLimits
     from ThreePlanesWorkbench.motion.session import Journal, plan_session
+    if not args.dry_run:  # a dry run writes nothing
+        check_outputs_spare_inputs(
+            [args.journal, _log_file(args, args.journal + ".log")] + _export_files(args.export),
+            [args.params, args.poses, args.touch_points] + _cmm_inputs(args.cmm))
     params = RobotParameters.read(args.params)
     limits = MotionLimits.for_params(params, args.stroke, args.max_feed, source=args.params)
     limits.feed(args.feed)
@@ -395,6 +430,11 @@ def _session_dry_run(args, header):
 
 def _session_resume(args):
     from ThreePlanesWorkbench.motion.session import Journal
+    if not args.dry_run:
+        # The journal is read and appended to by design; nothing else may touch it.
+        check_outputs_spare_inputs(
+            [_log_file(args, args.journal + ".log")] + _export_files(args.export),
+            [args.journal, args.touch_points] + _cmm_inputs(args.cmm))
     journal = Journal.open(args.journal)
     # the controller the session started with, unless told otherwise
     options = journal.header.get("options", {})

@@ -19,7 +19,7 @@ import math
 import os
 
 from ThreePlanesWorkbench.errors import InputError
-from ThreePlanesWorkbench.formats.atomic import check_folder, check_writable
+from ThreePlanesWorkbench.formats.atomic import all_or_none, check_folder, check_writable
 
 
 def add_arguments(parser):
@@ -78,7 +78,8 @@ def run(args):
     except ValueError as exc:
         raise InputError(str(exc)) from None
     try:
-        twin.write(args.out, h, outliers=args.outliers, outlier_um=args.outlier_um)
+        with all_or_none():  # a failed file (disk full) leaves the folder's old files
+            twin.write(args.out, h, outliers=args.outliers, outlier_um=args.outlier_um)
     except OSError as exc:
         # The folder cannot be made (a file is in the way, no permission); the
         # files themselves are written by write_text_atomic, which says so itself.
