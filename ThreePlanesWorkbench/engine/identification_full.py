@@ -510,10 +510,11 @@ def _standardised(r, J, kept):
 
 
 def _covariance_scaled(Js):
-    """``((Js^T Js)^+, rank)`` by SVD with the rank cut of :data:`RANK_RTOL`."""
-    _, s, Vt = np.linalg.svd(Js, full_matrices=False)
+    """``((Js^T Js)^+, rank, U)`` by SVD with the rank cut of :data:`RANK_RTOL`;
+    ``U`` (m, rank) is an orthonormal basis of the columns' span."""
+    U, s, Vt = np.linalg.svd(Js, full_matrices=False)
     good = s > RANK_RTOL * s[0]
-    return (Vt[good].T / s[good] ** 2) @ Vt[good], int(np.count_nonzero(good))
+    return (Vt[good].T / s[good] ** 2) @ Vt[good], int(np.count_nonzero(good)), U[:, good]
 
 
 @dataclass
@@ -531,22 +532,19 @@ class MotorScaleTest:
     sigma: np.ndarray
 
 
-def motor_scale_test(Z, J, r, sigma2):
+def motor_scale_test(Z, U, r, sigma2):
     """Score test of the motors' scale errors at the geometric fit (Gauss-Newton step).
 
-    ``Z`` (m, 6) = d r / d s (:meth:`FullModel.motor_scale_jacobian`), ``J``
-    (m, n) the fit's Jacobian and ``r`` (m,) its residuals (mm) on the kept
-    points, ``sigma2`` the fit's noise variance (mm^2). The scale columns are
+    ``Z`` (m, 6) = d r / d s (:meth:`FullModel.motor_scale_jacobian`), ``U``
+    (m, rank) an orthonormal basis of the span of the fit's Jacobian and ``r``
+    (m,) its residuals (mm) on the kept points, ``sigma2`` the fit's noise
+    variance (mm^2). The scale columns are
     projected out of the span of the geometric unknowns' (the geometry
     absorbs that part, so only the rest is evidence); the one-step estimate
     of the joint fit is ``s = -(Zp^T Zp)^-1 Zp^T r`` with covariance
     ``sigma2 (Zp^T Zp)^-1``. ``sigma2`` of the fit without scales is inflated
     by a real scale error, which only makes the test conservative.
     """
-    scale = np.linalg.norm(J, axis=0)
-    scale[scale == 0] = 1.0
-    U, s, _ = np.linalg.svd(J / scale, full_matrices=False)
-    U = U[:, s > RANK_RTOL * s[0]]
     Zp = Z - U @ (U.T @ Z)
     separable = np.linalg.norm(Zp, axis=0) > MOTOR_SCALE_SEPARABLE * np.linalg.norm(Z, axis=0)
     estimate = np.full(Z.shape[1], np.nan)
@@ -690,7 +688,7 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
     Jk, rk = J[kept], r[kept]
     scale = np.linalg.norm(Jk, axis=0)
     scale[scale == 0] = 1.0
-    Vs, rank = _covariance_scaled(Jk / scale)
+    Vs, rank, span = _covariance_scaled(Jk / scale)
     if rank < UNKNOWNS:
         warn(f"full method: only {rank} of {UNKNOWNS} combinations of the unknowns are "
              f"determined by these poses (see the identifiability report)")
@@ -704,7 +702,7 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
              f"(sigma), the planes alone to {flatness_sigma * 1e3:.2f} um: the robot has errors "
              f"the geometric model lacks (deformation, backlash, thermal drift) or some motor "
              f"displacements are wrong")
-    motor_scale = motor_scale_test(model.motor_scale_jacobian(x, mTb, T)[kept], Jk, rk, sigma2)
+    motor_scale = motor_scale_test(model.motor_scale_jacobian(x, mTb, T)[kept], span, rk, sigma2)
     for i in np.flatnonzero(motor_scale.sigma > MOTOR_SCALE_SIGMA):
         warn(f"full method: motor {i + 1}'s displacements look scaled by "
              f"{motor_scale.estimate[i] * 100:+.3f} % +- {motor_scale.std[i] * 100:.3f} % "
