@@ -15,10 +15,13 @@ robot and pauses the session; Resume reconnects and goes on where it stopped.
 Probe points of each pose come from the digital twin when the simulator is
 used, else the panel pauses and asks for the CMM's file of that pose.
 
-"Plan poses" asks the engine's planner (``engine.planning.plan_poses``, within
-its default workspace limits and the nominal's strokes) for K poses, on the same
-worker thread (the planner takes seconds), and writes them as the SPEC poses CSV
-next to the journal.
+"Plan poses" asks the engine's planner (``engine.planning.plan_poses``) for K
+poses within the workspace limits of its fields (translation mm, rotation deg,
+maximum condition number, as ``plan --translation/--rotation/--max-condition``)
+and the nominal's strokes, by its criterion (I or D, ``plan --criterion``), on
+the same worker thread (the planner takes seconds), and writes them as the SPEC
+poses CSV next to the journal. The fields start from the workbench preferences
+and store what was planned with.
 """
 
 import os
@@ -43,6 +46,8 @@ DEFAULT_PLAN_COUNT = 21
 #: Seed of the planner's random candidates: the same panel inputs give the same plan.
 PLAN_SEED = 0
 ARCMIN_PER_RAD = 60.0 * 180.0 / np.pi
+#: Texts of the criterion choices, in the order of planning.CRITERIA ("I", "D").
+CRITERION_LABELS = ("I (mean pose error)", "D (D_s)")
 
 
 class _Relay(QtCore.QObject):
@@ -63,7 +68,7 @@ class RobotWorker(QtCore.QThread):
     Kinds: ``busy`` (job name), ``idle``, ``position`` (h list or None), ``state`` (text),
     ``error`` (message), ``progress`` ((fraction, message)), ``paused`` (message),
     ``need_points`` (pose number), ``planned`` ((poses CSV path, message, whether the
-    predicted error is bounded)), ``done`` (message).
+    predicted error is bounded, {preference key: value planned with})), ``done`` (message).
     """
 
     reported = QtCore.Signal(str, object)
@@ -230,23 +235,14 @@ class DriveRobotPanel:
         jog_layout.addWidget(self.home_button)
         layout.addWidget(jog)
 
+        layout.addWidget(self._build_plan_box())
+
         run = QtGui.QGroupBox("Measurement session")
         run_grid = QtGui.QGridLayout(run)
         self.poses_edit = QtGui.QLineEdit()
         self.poses_edit.setPlaceholderText("planned poses CSV (pose,x,y,z,phi,theta,psi)")
         poses_button = QtGui.QPushButton("File...")
         poses_button.clicked.connect(self._choose_poses)
-        self.plan_count_spin = QtGui.QSpinBox()
-        self.plan_count_spin.setRange(2, 200)
-        self.plan_count_spin.setValue(DEFAULT_PLAN_COUNT)
-        self.plan_count_spin.setSuffix(" poses")
-        self.plan_count_spin.setToolTip("Poses of the plan, home included")
-        self.plan_button = QtGui.QPushButton("Plan poses")
-        self.plan_button.setToolTip(
-            "Choose the poses that make the calibration most accurate (engine planner, "
-            f"within +-{planning.DEFAULT_TRANSLATION:g} mm, +-{planning.DEFAULT_ROTATION:g} deg "
-            "and the strokes); writes the poses CSV next to the journal")
-        self.plan_button.clicked.connect(lambda: self.plan_poses())
         self.journal_edit = QtGui.QLineEdit(os.path.join(
             tempfile.gettempdir(), f"threeplanes-{self.doc.Name}-session.jsonl"))
         self.journal_edit.setToolTip("Session journal: every pose is on disk before the next "
@@ -267,20 +263,15 @@ class DriveRobotPanel:
         run_grid.addWidget(QtGui.QLabel("Poses"), 0, 0)
         run_grid.addWidget(self.poses_edit, 0, 1)
         run_grid.addWidget(poses_button, 0, 2)
-        plan_row = QtGui.QHBoxLayout()
-        plan_row.addWidget(self.plan_count_spin)
-        plan_row.addWidget(self.plan_button, 1)
-        run_grid.addWidget(QtGui.QLabel("Plan"), 1, 0)
-        run_grid.addLayout(plan_row, 1, 1, 1, 2)
-        run_grid.addWidget(QtGui.QLabel("Journal"), 2, 0)
-        run_grid.addWidget(self.journal_edit, 2, 1, 1, 2)
+        run_grid.addWidget(QtGui.QLabel("Journal"), 1, 0)
+        run_grid.addWidget(self.journal_edit, 1, 1, 1, 2)
         buttons = QtGui.QHBoxLayout()
         for w in (self.run_button, self.pause_button, self.resume_button):
             buttons.addWidget(w)
-        run_grid.addLayout(buttons, 3, 0, 1, 3)
-        run_grid.addWidget(self.progress, 4, 0, 1, 3)
-        run_grid.addWidget(self.points_button, 5, 0, 1, 3)
-        run_grid.addWidget(self.import_button, 6, 0, 1, 3)
+        run_grid.addLayout(buttons, 2, 0, 1, 3)
+        run_grid.addWidget(self.progress, 3, 0, 1, 3)
+        run_grid.addWidget(self.points_button, 4, 0, 1, 3)
+        run_grid.addWidget(self.import_button, 5, 0, 1, 3)
         layout.addWidget(run)
 
         self.status_label = QtGui.QLabel()
@@ -288,6 +279,71 @@ class DriveRobotPanel:
         self.status_label.setSizePolicy(QtGui.QSizePolicy.Ignored, QtGui.QSizePolicy.Preferred)
         self.status_label.setMinimumHeight(5 * self.form.fontMetrics().lineSpacing())
         layout.addWidget(self.status_label)
+
+    def _build_plan_box(self):
+        """The planner's inputs: workspace limits, criterion, count; the Plan button."""
+        box = QtGui.QGroupBox("Plan poses")
+        grid = QtGui.QGridLayout(box)
+
+        def spin(key, low, high, decimals, suffix, tip):
+            widget = QtGui.QDoubleSpinBox()
+            widget.setRange(low, high)
+            widget.setDecimals(decimals)
+            widget.setSuffix(suffix)
+            widget.setValue(preferences.get(key))
+            widget.setToolTip(tip)
+            return widget
+        # The ranges are those planning.WorkspaceLimits accepts (rotation below 90 deg,
+        # condition >= 1); both limits 0 is refused by it, in the status line.
+        # (Spin boxes are as wide as their largest value: no wider ranges than useful.)
+        self.translation_spin = spin("PlanTranslation", 0.0, 500.0, 2, " mm",
+                                     "Each of x, y, z of a planned pose within +- this")
+        self.rotation_spin = spin("PlanRotation", 0.0, 89.99, 2, " deg",
+                                  "Each of phi, theta, psi of a planned pose within +- this")
+        self.condition_spin = spin("PlanMaxCondition", 1.0, 1000.0, 2, "",
+                                   "Singularity margin: largest condition number of the scaled "
+                                   "inverse Jacobian at a planned pose (the default robot has "
+                                   "1.6 at home, about 2 at +-8 mm/+-4 deg)")
+        self.criterion_combo = QtGui.QComboBox()
+        for criterion, text in zip(planning.CRITERIA, CRITERION_LABELS):
+            self.criterion_combo.addItem(text, criterion)
+        self.criterion_combo.setCurrentIndex(
+            self.criterion_combo.findData(preferences.plan_criterion()))
+        # long texts must not widen the panel beyond the task view
+        self.criterion_combo.setSizeAdjustPolicy(
+            QtGui.QComboBox.AdjustToMinimumContentsLengthWithIcon)
+        self.criterion_combo.setMinimumContentsLength(6)
+        self.criterion_combo.setToolTip(
+            "I: least average predicted pose error over random poses within the limits, "
+            "exchanged from the D_s design; D: D_s-optimal on the robot's parameters")
+        self.plan_count_spin = QtGui.QSpinBox()
+        self.plan_count_spin.setRange(2, 200)
+        self.plan_count_spin.setValue(DEFAULT_PLAN_COUNT)
+        self.plan_count_spin.setSuffix(" poses")
+        self.plan_count_spin.setToolTip("Poses of the plan, home included")
+        self.plan_button = QtGui.QPushButton("Plan poses")
+        self.plan_button.setToolTip(
+            "Choose the poses that make the calibration most accurate (engine planner, "
+            "within these limits and the strokes); writes the poses CSV next to the journal")
+        self.plan_button.clicked.connect(lambda: self.plan_poses())
+        grid.addWidget(QtGui.QLabel("Translation \u00b1"), 0, 0)
+        grid.addWidget(self.translation_spin, 0, 1)
+        grid.addWidget(QtGui.QLabel("Rotation \u00b1"), 0, 2)
+        grid.addWidget(self.rotation_spin, 0, 3)
+        grid.addWidget(QtGui.QLabel("Condition \u2264"), 1, 0)
+        grid.addWidget(self.condition_spin, 1, 1)
+        grid.addWidget(QtGui.QLabel("Criterion"), 1, 2)
+        grid.addWidget(self.criterion_combo, 1, 3)
+        grid.addWidget(self.plan_count_spin, 2, 0, 1, 2)
+        grid.addWidget(self.plan_button, 2, 2, 1, 2)
+        return box
+
+    def workspace_limits(self):
+        """``planning.WorkspaceLimits`` of the fields and the nominal's strokes (InputError)."""
+        return planning.WorkspaceLimits(translation=self.translation_spin.value(),
+                                        rotation=self.rotation_spin.value(),
+                                        stroke=self.limits().stroke,
+                                        max_condition=self.condition_spin.value())
 
     def _status(self, text, style=""):
         self.status_label.setText(text)
@@ -438,24 +494,29 @@ class DriveRobotPanel:
         from ThreePlanesWorkbench.formats.atomic import check_writable
         from ThreePlanesWorkbench.formats.tables import write_poses
         count = self.plan_count_spin.value()
+        criterion = self.criterion_combo.currentData()
         try:
             path = path or self.plan_path()
             # Document objects are read here, in the GUI thread, not by the worker.
             nominal = self.nominal()
-            limits = planning.WorkspaceLimits(planning.DEFAULT_TRANSLATION,
-                                              planning.DEFAULT_ROTATION, self.limits().stroke,
-                                              planning.DEFAULT_MAX_CONDITION)
+            limits = self.workspace_limits()
             check_writable(path)
         except InputError as error:
             self._status(f"Not planned: {error}", ERROR_STYLE)
             return
+        # What a plan succeeds with becomes the next panel's default (Edit > Preferences too).
+        settings = {"PlanTranslation": limits.translation, "PlanRotation": limits.rotation,
+                    "PlanMaxCondition": limits.max_condition,
+                    "PlanCriterion": planning.CRITERIA.index(criterion)}
+        within = (f"within \u00b1{limits.translation:g} mm, \u00b1{limits.rotation:g} deg, "
+                  f"condition \u2264 {limits.max_condition:g}")
 
         def job(worker):
             def progress(fraction, message):
                 worker.reported.emit("progress", (fraction, f"Planning {count} poses: {message}"))
             plan = planning.plan_poses(nominal, count, limits,
                                        rng=np.random.default_rng(PLAN_SEED),
-                                       random_plans=0, progress=progress)
+                                       random_plans=0, progress=progress, criterion=criterion)
             write_poses(path, np.arange(count), plan.poses)  # home first, as planned
             predicted = plan.predicted
             bounded = bool(np.isfinite(predicted.position_rms))
@@ -468,8 +529,9 @@ class DriveRobotPanel:
                 error = (f"predicted post-calibration pose error unbounded: {count} poses leave "
                          f"some parameters undetermined; plan more poses")
             worker.reported.emit("planned", (path, f"{count} poses planned "
-                                                   f"({plan.criterion}-optimal) into {path}; "
-                                                   f"{error}.", bounded))
+                                                   f"({plan.criterion}-optimal) {within} "
+                                                   f"into {path}; {error}.", bounded,
+                                                   settings))
         self.worker.submit("plan poses", job)
         self.plan_button.setEnabled(False)  # until the worker's "idle" report
 
@@ -615,7 +677,9 @@ class DriveRobotPanel:
         elif kind == "done":
             self._status(payload, OK_STYLE)
         elif kind == "planned":
-            path, message, bounded = payload
+            path, message, bounded, settings = payload
+            for key, value in settings.items():
+                preferences.put(key, value)
             self.poses_edit.setText(path)
             self.progress.setValue(1000)
             self._status(message, OK_STYLE if bounded else WARN_STYLE)

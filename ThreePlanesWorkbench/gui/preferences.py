@@ -8,6 +8,7 @@ panels read them through :func:`get`. Combo boxes store their index.
 import FreeCAD
 
 from ThreePlanesWorkbench import resource_path
+from ThreePlanesWorkbench.engine import planning
 
 PARAM_PATH = "User parameter:BaseApp/Preferences/Mod/ThreePlanes"
 PAGE_UI = resource_path("ui", "preferences.ui")
@@ -27,6 +28,11 @@ DEFAULTS = {
     "Feed": 500.0,          # mm/min
     "PlaneMap": "",         # alpha=LABEL,beta=LABEL,gamma=LABEL
     "ImportFolder": "",
+    # The robot panel's pose planner (the panel stores what it last planned with):
+    "PlanTranslation": float(planning.DEFAULT_TRANSLATION),    # mm, x, y, z each within +-
+    "PlanRotation": float(planning.DEFAULT_ROTATION),          # deg, phi, theta, psi each
+    "PlanMaxCondition": float(planning.DEFAULT_MAX_CONDITION),  # singularity margin
+    "PlanCriterion": planning.CRITERIA.index(planning.DEFAULT_CRITERION),  # index in CRITERIA
 }
 DIALECTS = ("grbl", "gcs")
 LENGTH_UNITS = (("um", 1000.0), ("mm", 1.0))        # name, factor from mm
@@ -76,6 +82,11 @@ def angle_unit():
 
 def dialect():
     return DIALECTS[min(max(get("Dialect"), 0), len(DIALECTS) - 1)]
+
+
+def plan_criterion():
+    """The planner's criterion stored: one of :data:`planning.CRITERIA` ("I", "D")."""
+    return planning.CRITERIA[min(max(get("PlanCriterion"), 0), len(planning.CRITERIA) - 1)]
 
 
 def register_page():

@@ -9,11 +9,34 @@ import FreeCAD
 import FreeCADGui as Gui
 import numpy as np
 
+from PySide import QtCore, QtGui
+
 from tpgui_helpers import events, save_panel, wait_until, widen_combo_view
+
+PLAN_KEYS = ("PlanTranslation", "PlanRotation", "PlanMaxCondition", "PlanCriterion")
+
+
+def type_into(spin, text):
+    """Replace a spin box's text by typing ``text`` on the keyboard, then Enter."""
+    spin.setFocus()
+    spin.selectAll()
+    keys = [(QtCore.Qt.Key_Period if c == "." else getattr(QtCore.Qt, f"Key_{c}"), c)
+            for c in text] + [(QtCore.Qt.Key_Return, "\r")]
+    for key, char in keys:
+        for kind in (QtCore.QEvent.KeyPress, QtCore.QEvent.KeyRelease):
+            QtGui.QApplication.sendEvent(spin, QtGui.QKeyEvent(kind, key, QtCore.Qt.NoModifier,
+                                                               char))
+    events()
 
 
 class TestDriveRobotPanel(unittest.TestCase):
     def setUp(self):
+        # The planner's fields start from stored preferences: start every test from the
+        # defaults, and leave them so (another run shares the settings).
+        from ThreePlanesWorkbench.gui import preferences
+        for key in PLAN_KEYS:
+            preferences.put(key, preferences.DEFAULTS[key])
+        self.addCleanup(lambda: [preferences.put(k, preferences.DEFAULTS[k]) for k in PLAN_KEYS])
         Gui.activateWorkbench("ThreePlanesWorkbench")
         widen_combo_view()
         self.folder = tempfile.mkdtemp(prefix="tp-gui-robot-")
@@ -114,42 +137,110 @@ class TestDriveRobotPanel(unittest.TestCase):
         self.assertAlmostEqual(self.shown_position()[0], stopped_at, places=2)
         simulator.forget("gui-stop")
 
-    def test_plan_poses_fills_the_poses_field(self):
-        from ThreePlanesWorkbench.engine.kinematics import inverse_kinematics
+    def test_plan_poses_within_the_limits_of_the_fields(self):
+        from ThreePlanesWorkbench.engine import planning
+        from ThreePlanesWorkbench.engine.kinematics import (inverse_kinematics,
+                                                            jacobian_condition)
         from ThreePlanesWorkbench.engine.nominal import default_nominal
         from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
         from ThreePlanesWorkbench.formats.tables import read_poses
-        self.assertEqual(self.panel.plan_count_spin.value(), 21)
-        self.panel.journal_edit.setText(os.path.join(self.folder, "journal.jsonl"))
-        self.panel.plan_count_spin.setValue(10)
-        self.panel.plan_button.click()
-        self.assertFalse(self.panel.plan_button.isEnabled())  # planning on the worker
+        from ThreePlanesWorkbench.gui import preferences
+        panel = self.panel
+        # The fields start from the planner's defaults (preferences untouched).
+        self.assertEqual(panel.plan_count_spin.value(), 21)
+        self.assertEqual(panel.translation_spin.value(), planning.DEFAULT_TRANSLATION)
+        self.assertEqual(panel.rotation_spin.value(), planning.DEFAULT_ROTATION)
+        self.assertEqual(panel.condition_spin.value(), planning.DEFAULT_MAX_CONDITION)
+        self.assertEqual(panel.criterion_combo.currentData(), planning.DEFAULT_CRITERION)
+        self.assertEqual(panel.translation_spin.suffix(), " mm")
+        self.assertEqual(panel.rotation_spin.suffix(), " deg")
+        panel.journal_edit.setText(os.path.join(self.folder, "journal.jsonl"))
+        panel.plan_count_spin.setValue(10)
+        # Limits other than the defaults, typed into the fields. Condition 1.9 binds: on
+        # the default robot home has 1.57 and the +-10 mm/+-5 deg box reaches 2.5 (its
+        # 90th percentile is 1.95), so a planner ignoring it would put poses above 1.9.
+        for spin, text in ((panel.translation_spin, "10"), (panel.rotation_spin, "2.5"),
+                           (panel.condition_spin, "1.9")):
+            type_into(spin, text)
+        self.assertEqual((panel.translation_spin.value(), panel.rotation_spin.value(),
+                          panel.condition_spin.value()), (10.0, 2.5, 1.9))
+        panel.criterion_combo.setCurrentIndex(panel.criterion_combo.findData("D"))
+        panel.plan_button.click()
+        self.assertFalse(panel.plan_button.isEnabled())  # planning on the worker
         self.settle(timeout=120)
         path = os.path.join(self.folder, "journal-poses.csv")
-        self.assertEqual(self.panel.poses_edit.text(), path, self.panel.status_label.text())
-        self.assertTrue(os.path.isfile(path))
+        self.assertEqual(panel.poses_edit.text(), path, panel.status_label.text())
         numbers, poses = read_poses(path)
         self.assertEqual(list(numbers), list(range(10)))
         np.testing.assert_array_equal(poses[0], np.zeros(6))  # home first
-        # within the planner's default limits: +-8 mm, +-4 deg, strokes +-40 mm
-        # (1e-9: the CSV's decimal rounding of values placed exactly on a limit)
-        self.assertLessEqual(np.abs(poses[:, :3]).max(), 8.0 + 1e-9)
-        self.assertLessEqual(np.abs(poses[:, 3:]).max(), 4.0 + 1e-9)
-        h = inverse_kinematics(default_nominal(), pose_to_matrix(poses))
+        # 1e-9: the CSV's decimal rounding of values placed exactly on a limit
+        self.assertLessEqual(np.abs(poses[:, :3]).max(), 10.0 + 1e-9)
+        self.assertLessEqual(np.abs(poses[:, 3:]).max(), 2.5 + 1e-9)
+        # D-optimal designs sit on the boundary: the limits are used, not just obeyed
+        self.assertGreater(np.abs(poses[:, :3]).max(), 8.0)
+        T = pose_to_matrix(poses)
+        h = inverse_kinematics(default_nominal(), T)
         self.assertLessEqual(np.abs(h).max(), 40.0)
+        self.assertLessEqual(jacobian_condition(default_nominal(), T, h).max(), 1.9 + 1e-6)
         self.assertEqual(len(np.unique(poses, axis=0)), 10)
-        text = self.panel.status_label.text()
-        self.assertIn("10 poses planned (I-optimal)", text)
-        # 10 poses determine every parameter: a finite prediction (about 1 um, planning docs)
+        text = panel.status_label.text()
+        self.assertIn("10 poses planned (D-optimal) within \u00b110 mm, \u00b12.5 deg, "
+                      "condition \u2264 1.9", text)
         self.assertRegex(text, r"predicted post-calibration pose error \d+\.\d\d um, "
                                r"\d+\.\d{3}'")
-        self.assertTrue(self.panel.plan_button.isEnabled())
-        save_panel(self.panel.form, "robot-panel-planned.png")
-        # bad input goes to the status line, not into a traceback
-        self.panel.journal_edit.setText("")
-        self.panel.plan_button.click()
+        self.assertTrue(panel.plan_button.isEnabled())
+        save_panel(panel.form, "robot-panel-planned.png")
+        # What was planned with is remembered: the next panel starts from it.
+        self.assertEqual([preferences.get(k) for k in PLAN_KEYS], [10.0, 2.5, 1.9, 1])
+        self.panel.reject()
         events()
-        self.assertIn("Not planned: no journal path", self.panel.status_label.text())
+        from ThreePlanesWorkbench.gui.panel_robot import DriveRobotPanel
+        self.panel = panel = DriveRobotPanel(self.doc)
+        Gui.Control.showDialog(panel)
+        events()
+        self.assertEqual((panel.translation_spin.value(), panel.rotation_spin.value(),
+                          panel.condition_spin.value(), panel.criterion_combo.currentData()),
+                         (10.0, 2.5, 1.9, "D"))
+
+    def test_plan_poses_refusals_go_to_the_status_line(self):
+        from ThreePlanesWorkbench.gui import preferences
+        from ThreePlanesWorkbench.gui.panel_planes import ERROR_STYLE
+        panel = self.panel
+        panel.journal_edit.setText(os.path.join(self.folder, "journal.jsonl"))
+        panel.plan_count_spin.setValue(5)
+        path = os.path.join(self.folder, "journal-poses.csv")
+        # Both limits 0: WorkspaceLimits refuses it before the worker starts.
+        panel.translation_spin.setValue(0.0)
+        panel.rotation_spin.setValue(0.0)
+        panel.plan_button.click()
+        events()
+        self.assertIn("Not planned: translation and rotation limits are both 0",
+                      panel.status_label.text())
+        self.assertTrue(panel.plan_button.isEnabled())
+        # Condition 1 (isotropic) is below home's 1.57: no pose qualifies; the planner's
+        # refusal comes back from the worker to the status line.
+        panel.translation_spin.setValue(5.0)
+        panel.rotation_spin.setValue(2.0)
+        panel.condition_spin.setValue(1.0)
+        panel.plan_button.click()
+        self.settle(timeout=120)
+        text = panel.status_label.text()
+        self.assertIn("plan poses: only 0 of ", text)
+        self.assertIn("within +-5 mm, +-2 deg are reachable within the strokes and the "
+                      "singularity margin (condition <= 1)", text)
+        self.assertEqual(panel.status_label.styleSheet(), ERROR_STYLE)
+        save_panel(panel.form, "robot-panel-plan-refused.png")
+        self.assertFalse(os.path.exists(path))
+        self.assertEqual(panel.poses_edit.text(), "")
+        # A refused plan is not remembered.
+        self.assertEqual([preferences.get(k) for k in PLAN_KEYS],
+                         [preferences.DEFAULTS[k] for k in PLAN_KEYS])
+        # no journal path: nothing to write next to
+        panel.condition_spin.setValue(10.0)
+        panel.journal_edit.setText("")
+        panel.plan_button.click()
+        events()
+        self.assertIn("Not planned: no journal path", panel.status_label.text())
 
     def test_session_pauses_on_a_dropped_link_resumes_and_lands_in_the_document(self):
         from ThreePlanesWorkbench.engine.twin import make_twin
