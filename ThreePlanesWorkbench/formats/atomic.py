@@ -120,10 +120,11 @@ def check_not_input(outputs, inputs, folder_reads=None):
     options not given), ``inputs`` the files and folders it reads. An output
     clashes with an input file that is the same file (:func:`os.path.samefile`
     when both exist, so hard links and symbolic links count; else the same
-    normalised real path), and with an input folder when it would be written
-    directly into it under a name ``folder_reads(name)`` accepts (the reader's
-    rule for the files it takes from a folder; default: every name): whether
-    or not it exists yet, it would become one of the inputs of the next run.
+    normalised real path). An input folder counts as each file in it the
+    reader takes, ``folder_reads(name)`` (the reader's rule; default: every
+    name), links to files elsewhere included; and an output written directly
+    into it under such a name clashes whether or not it exists yet: it would
+    become one of the inputs of the next run.
     Two outputs that are the same file clash too (the second would replace
     the first). A device or pipe output (``/dev/stdout``) never clashes: it is
     written into, nothing is replaced.
@@ -132,20 +133,34 @@ def check_not_input(outputs, inputs, folder_reads=None):
     Call it before any computation, with every output and every input.
     """
     outputs = [o for o in outputs if o]
-    inputs = [i for i in inputs if i]
+    reads = folder_reads or (lambda name: True)
+    files, folders = [], []
+    for inp in (i for i in inputs if i):
+        if os.path.isdir(inp):
+            folders.append(inp)
+            # the folder's files the reader takes (links to files elsewhere included)
+            try:
+                names = sorted(os.listdir(inp))
+            except OSError:  # unreadable: the reader says so, with its own message
+                names = []
+            files += [(os.path.join(inp, n), inp) for n in names
+                      if reads(n) and os.path.isfile(os.path.join(inp, n))]
+        else:
+            files.append((inp, None))
     for n, out in enumerate(outputs):
         if os.path.isdir(out) or _is_device(out):
             continue  # a folder is refused by check_writable; a device replaces nothing
-        for inp in inputs:
-            if os.path.isdir(inp):
-                if (_same_file(os.path.dirname(os.path.abspath(out)), inp)
-                        and (folder_reads is None or folder_reads(os.path.basename(out)))):
-                    raise InputError(f"this output would go into the input folder {inp} "
-                                     f"and be read as one of its input files: choose "
-                                     f"another output", file=out)
-            elif _same_file(out, inp):
-                raise InputError(f"this output is the input {inp}: writing it would destroy "
-                                 f"the input; choose another output", file=out)
+        for inp, folder in files:
+            if _same_file(out, inp):
+                read = f" (read from the folder {folder})" if folder else ""
+                raise InputError(f"this output is the input {inp}{read}: writing it would "
+                                 f"destroy the input; choose another output", file=out)
+        for folder in folders:
+            if (_same_file(os.path.dirname(os.path.abspath(out)), folder)
+                    and reads(os.path.basename(out))):
+                raise InputError(f"this output would go into the input folder {folder} "
+                                 f"and be read as one of its input files: choose "
+                                 f"another output", file=out)
         for other in outputs[:n]:
             if _same_file(out, other):
                 raise InputError(f"this output is also the output {other}: give two "
