@@ -16,6 +16,9 @@ from scipy.spatial.transform import Rotation
 
 AXIS_COLOURS = ((0.9, 0.1, 0.1), (0.1, 0.7, 0.1), (0.15, 0.25, 0.95))  # X red, Y green, Z blue
 MARKERS = {5: "CIRCLE_FILLED_5_5", 7: "CIRCLE_FILLED_7_7", 9: "CIRCLE_FILLED_9_9"}
+#: Frames beyond which a TriadSet writes no labels: a 21-pose plan keeps its pose numbers,
+#: a few hundred overlap into a blot.
+MAX_LABELS = 30
 
 
 def exaggerated(nominal, measured, factor):
@@ -99,6 +102,98 @@ class Triad:
     def axis_end_points(self):
         """Ends of the X, Y, Z lines in the scene's frame (mm), shape (3, 3)."""
         return self.transform[:3, 3] + self.size * self.transform[:3, :3].T
+
+
+class TriadSet:
+    """Many frame triads in a fixed number of Coin nodes: ``node`` is an ``SoAnnotation``.
+
+    One ``SoCoordinate3`` holds every frame's origin and axis ends, and one
+    ``SoIndexedLineSet`` per axis colour draws that axis of all frames: eleven
+    nodes whatever the number of frames (a :class:`Triad` per frame costs
+    twenty, and a thousand of them make the view slow). Labels
+    (``SoText2`` at each origin, two nodes per label) are drawn only for at
+    most ``max_labels`` frames: beyond that they overlap into an unreadable
+    blot anyway.
+
+    ``transforms`` (N, 4, 4) frames in the scene's frame (mm); ``size`` axis
+    length (mm); ``labels`` N strings or None.
+    """
+
+    def __init__(self, transforms=np.zeros((0, 4, 4)), size=20.0, labels=None,
+                 max_labels=MAX_LABELS, line_width=3.0, dashed=False):
+        self.node = coin.SoAnnotation()
+        self.node.setName("ThreePlanesTriads")
+        light = coin.SoLightModel()
+        light.model = coin.SoLightModel.BASE_COLOR
+        style = coin.SoDrawStyle()
+        style.lineWidth = line_width
+        if dashed:
+            style.linePattern = 0xF0F0
+        self._coords = coin.SoCoordinate3()
+        for child in (light, style, self._coords):
+            self.node.addChild(child)
+        self._lines = []
+        for colour in AXIS_COLOURS:
+            base = coin.SoBaseColor()
+            base.rgb = colour
+            lines = coin.SoIndexedLineSet()
+            self.node.addChild(base)
+            self.node.addChild(lines)
+            self._lines.append(lines)
+        self._text = coin.SoSeparator()
+        self.node.addChild(self._text)
+        self.max_labels = int(max_labels)
+        self.set_frames(transforms, size, labels)
+
+    def __len__(self):
+        return len(self.transforms)
+
+    def set_frames(self, transforms, size=None, labels=None):
+        """Draw ``transforms`` (N, 4, 4) instead, with axes of ``size`` mm and ``labels``."""
+        self.transforms = np.array(transforms, float).reshape(-1, 4, 4)
+        if size is not None:
+            self.size = float(size)
+        n = len(self.transforms)
+        self.labels = None if labels is None else [str(v) for v in labels]
+        # Per frame four points: the origin, then the ends of X, Y and Z.
+        points = np.concatenate([self.transforms[:, None, :3, 3],
+                                 self.axis_end_points()], axis=1).reshape(-1, 3)
+        self._coords.point.deleteValues(0)
+        if n:
+            self._coords.point.setValues(0, len(points), points.tolist())
+        first = 4 * np.arange(n)
+        for axis, lines in enumerate(self._lines):
+            # segments origin -> axis end, each closed by -1
+            index = np.stack([first, first + 1 + axis, np.full(n, -1)], axis=1).ravel()
+            lines.coordIndex.deleteValues(0)
+            if n:
+                lines.coordIndex.setValues(0, len(index), index.tolist())
+        self._draw_labels()
+
+    def _draw_labels(self):
+        self._text.removeAllChildren()
+        if not self.labels or len(self) > self.max_labels:
+            self.labelled = False
+            return
+        colour = coin.SoBaseColor()
+        colour.rgb = (0.1, 0.1, 0.1)
+        self._text.addChild(colour)
+        # SoTranslation accumulates inside the separator: each moves from the previous origin.
+        previous = np.zeros(3)
+        for origin, label in zip(self.transforms[:, :3, 3], self.labels):
+            move = coin.SoTranslation()
+            move.translation.setValue(*(origin - previous).tolist())
+            text = coin.SoText2()
+            text.string.setValue(label)
+            self._text.addChild(move)
+            self._text.addChild(text)
+            previous = origin
+        self.labelled = True
+
+    def axis_end_points(self):
+        """Ends of the X, Y, Z lines in the scene's frame (mm), shape (N, 3, 3)."""
+        return (self.transforms[:, None, :3, 3]
+                + self.size * np.swapaxes(self.transforms[:, :3, :3], 1, 2))
 
 
 class Arrow:

@@ -14,13 +14,29 @@ dTm = dTb . inverse(mTp(home)).
 A session draws, for every measured pose, the nominal frame (the pose the
 nominal parameters predict for the pose's motor displacements, by the
 engine's forward kinematics) and the measured one with its deviation
-multiplied by the ``Exaggeration`` factor.
+multiplied by the ``Exaggeration`` factor. All of them go into two
+:class:`overlays.TriadSet` (eleven Coin nodes each, whatever the number of
+poses); the pose numbers are written only when at most ``MaxLabels`` frames
+are drawn. The view properties ``FirstPose``, ``LastPose``, ``EveryNth`` and
+``OnlySelected`` choose which poses are drawn (a campaign of 1000 poses is a
+hedgehog otherwise).
+
+Redraws are deferred and coalesced: a change of a watched property marks the
+overlay out of date and one redraw runs from the event loop. Importing N poses
+changes the session's ``Group`` N times and each pose's properties several
+times; redrawing at each change made the import quadratic (200 poses: 30 s,
+``benchmarks/bench_overlays.py``). The drawings' readers (``triads``,
+``markers``, ``triad``) bring them up to date first. A pose's own overlay
+(points and frame) is built only while it is shown or read: the import
+panels hide them, the session draws their frames.
 """
 
 import json
+import weakref
 
 import FreeCAD
 import numpy as np
+from PySide import QtCore
 
 from ThreePlanesWorkbench.gui import overlays, preferences
 from ThreePlanesWorkbench.gui.commands import icon
@@ -33,6 +49,8 @@ PLANE_COLOURS = {"Alpha": (0.95, 0.75, 0.0), "Beta": (0.85, 0.2, 0.85), "Gamma":
 PLANE_PREFIXES = ("Alpha", "Beta", "Gamma")
 DISPLAY_MODE = "Overlay"
 COMPARE_WITH = ["Nominal", "Latest result"]
+#: Delay of a deferred redraw while the document recomputes (ms).
+RETRY_MS = 50
 
 
 def matrix(placement):
@@ -85,7 +103,7 @@ def attach(obj):
 
 
 class ViewProvider:
-    """Icon, redraw on change and persistence (nothing is kept across saves); no overlay."""
+    """Icon, deferred redraw on change and persistence (nothing kept across saves); no overlay."""
 
     def __init__(self, vobj):
         vobj.Proxy = self
@@ -103,17 +121,54 @@ class ViewProvider:
 
     def updateData(self, obj, prop):  # noqa: N802
         if prop in self.watched:
-            self.redraw()
+            self.request_redraw()
 
     def onChanged(self, vobj, prop):  # noqa: N802
         if prop in ("TriadSize", "Exaggeration"):
-            self.redraw()
+            self.request_redraw()
 
     #: data properties whose change redraws the overlay
     watched = ()
 
     def redraw(self):
-        """Rebuild the overlay from the object's properties."""
+        """Rebuild the overlay from the object's properties, now."""
+
+    # -- deferred redraws (module docstring) ------------------------------------------
+    def request_redraw(self):
+        """Mark the overlay out of date; one redraw follows from the event loop."""
+        self._pending = True
+        if not getattr(self, "_scheduled", False):
+            self._scheduled = True
+            QtCore.QTimer.singleShot(0, self._deferred)
+
+    def _deferred(self):
+        self._scheduled = False
+        if not self._alive():
+            return
+        if self.Object.Document.Recomputing:
+            # The recompute's progress bar runs the event loop mid-import, before the
+            # importer has hidden the new poses: draw once the document has settled.
+            self._scheduled = True
+            QtCore.QTimer.singleShot(RETRY_MS, self._deferred)
+        elif self.draw_when_idle():
+            self.refresh()
+
+    def draw_when_idle(self):
+        """Whether a requested redraw runs from the event loop (else when read or shown)."""
+        return True
+
+    def refresh(self):
+        """Redraw now if a redraw is pending (and the object still exists)."""
+        if getattr(self, "_pending", False) and getattr(self, "root", None) is not None \
+                and self._alive():
+            self._pending = False
+            self.redraw()
+
+    def _alive(self):
+        try:
+            return self.Object.ViewObject is not None
+        except (ReferenceError, AttributeError):  # deleted, or the document closed
+            return False
 
     def _clear(self):
         root = getattr(self, "root", None)
@@ -147,7 +202,7 @@ class OverlayViewProvider(ViewProvider):
         self.root = coin.SoSeparator()
         self.root.setName("ThreePlanesOverlay")
         vobj.addDisplayMode(self.root, DISPLAY_MODE)
-        self.redraw()
+        self.request_redraw()
 
     def getDisplayModes(self, vobj):  # noqa: N802 - FreeCAD API
         return [DISPLAY_MODE]
@@ -159,10 +214,63 @@ class OverlayViewProvider(ViewProvider):
         return mode
 
 
-def _add_float(vobj, name, group, doc, default):
+def _add_property(vobj, kind, name, group, doc, default):
     if name not in vobj.PropertiesList:
-        vobj.addProperty("App::PropertyFloat", name, group, doc)
+        vobj.addProperty(kind, name, group, doc)
         setattr(vobj, name, default)
+
+
+def _add_float(vobj, name, group, doc, default):
+    _add_property(vobj, "App::PropertyFloat", name, group, doc, default)
+
+
+def pose_filter(poses, first=0, last=-1, every=1, selected=None):
+    """Mask (N,) bool of the poses drawn, for pose numbers ``poses`` (N,) in ascending order.
+
+    Poses numbered ``first`` to ``last`` (``last`` < 0: no upper bound), of those every
+    ``every``-th in order starting with the first, and, when ``selected`` is a set of pose
+    numbers, only those in it.
+    """
+    poses = np.asarray(poses, dtype=int)
+    in_range = poses >= first
+    if last >= 0:
+        in_range &= poses <= last
+    keep = np.zeros(len(poses), dtype=bool)
+    keep[np.flatnonzero(in_range)[::max(int(every), 1)]] = True
+    if selected is not None:
+        keep &= np.isin(poses, sorted(selected))
+    return keep
+
+
+class _SelectionFollower:
+    """Redraws the sessions that draw only the selected poses when the selection changes.
+
+    Registered once with ``FreeCADGui.Selection``; holds the view providers weakly.
+    """
+
+    def __init__(self):
+        self.providers = weakref.WeakSet()
+        self.registered = False
+
+    def follow(self, provider, on):
+        if on:
+            if not self.registered:
+                import FreeCADGui
+                FreeCADGui.Selection.addObserver(self)
+                self.registered = True
+            self.providers.add(provider)
+        else:
+            self.providers.discard(provider)
+
+    def _changed(self, *args):
+        for provider in list(self.providers):
+            provider.request_redraw(frames_changed=False)
+
+    # FreeCAD's observer interface (addSelection(doc, obj, sub, pnt), clearSelection(doc), ...)
+    addSelection = removeSelection = setSelection = clearSelection = _changed  # noqa: N815
+
+
+SELECTION = _SelectionFollower()
 
 
 class PlanesViewProvider(OverlayViewProvider):
@@ -179,13 +287,18 @@ class PlanesViewProvider(OverlayViewProvider):
         if root is None:
             return
         obj, size = self.Object, self.Object.ViewObject.TriadSize
-        self.triad = self._add(overlays.Triad(matrix(obj.NominalFrame), size, "nominal {p}"))
+        self._triad = self._add(overlays.Triad(matrix(obj.NominalFrame), size, "nominal {p}"))
         for prefix in PLANE_PREFIXES:
             point, normal = getattr(obj, f"{prefix}Point"), getattr(obj, f"{prefix}Normal")
             if normal.Length > 0:
                 self._add(overlays.Arrow(tuple(point), tuple(normal), 0.6 * size,
                                          PLANE_COLOURS[prefix]))
 
+    @property
+    def triad(self):
+        """The nominal platform frame's :class:`overlays.Triad` (drawn up to date)."""
+        self.refresh()
+        return self._triad
 
     def doubleClicked(self, vobj):  # noqa: N802 - FreeCAD API
         import FreeCADGui
@@ -206,6 +319,16 @@ class MeasurementViewProvider(OverlayViewProvider):
         _add_float(vobj, "TriadSize", "Overlay", "Axis length of the triad (mm)",
                    0.5 * preferences.get("TriadSize"))
 
+    def draw_when_idle(self):
+        # Hidden (as imported poses start): built when shown or read, not for nothing.
+        return bool(self.Object.ViewObject.Visibility)
+
+    def onChanged(self, vobj, prop):  # noqa: N802
+        if prop == "Visibility" and vobj.Visibility:
+            self.refresh()
+        else:
+            super().onChanged(vobj, prop)
+
     def redraw(self):
         root = self._clear()
         if root is None:
@@ -213,33 +336,51 @@ class MeasurementViewProvider(OverlayViewProvider):
         obj = self.Object
         dTb = base_in_document(obj)
         dTm = dTb @ np.linalg.inv(matrix(obj.HomeFrame))
-        self.markers = {}
+        self._markers = {}
         for prefix in PLANE_PREFIXES:
             points = np.array([tuple(v) for v in getattr(obj, f"{prefix}Points")]).reshape(-1, 3)
             if len(points):
                 shown = points @ dTm[:3, :3].T + dTm[:3, 3]
-                self.markers[prefix] = self._add(overlays.Markers(
+                self._markers[prefix] = self._add(overlays.Markers(
                     shown, PLANE_COLOURS[prefix], preferences.get("MarkerSize")))
-        self.triad = self._add(overlays.Triad(dTb @ matrix(obj.RelativePose),
-                                              obj.ViewObject.TriadSize, f"pose {obj.Pose}",
-                                              line_width=2.0))
+        self._triad = self._add(overlays.Triad(dTb @ matrix(obj.RelativePose),
+                                               obj.ViewObject.TriadSize, f"pose {obj.Pose}",
+                                               line_width=2.0))
+
+    @property
+    def markers(self):
+        """``{"Alpha": overlays.Markers, ...}`` of the planes with points (drawn up to date)."""
+        self.refresh()
+        return self._markers
+
+    @property
+    def triad(self):
+        """The measured frame's :class:`overlays.Triad` (drawn up to date)."""
+        self.refresh()
+        return self._triad
 
 
 class SessionViewProvider(ViewProvider):
-    """Predicted against measured frames of every pose, deviations exaggerated.
+    """Predicted against measured frames of the poses, deviations exaggerated.
 
     The prediction is the forward kinematics of the nominal parameters, or of the
     latest Result's identified ones (view property ``CompareWith``): after a
-    calibration the exaggerated deviations shrink.
+    calibration the exaggerated deviations shrink. ``FirstPose``/``LastPose``,
+    ``EveryNth`` and ``OnlySelected`` choose the poses drawn; ``MaxLabels`` how
+    many may carry their pose number.
     """
 
     watched = ("Group", "NominalJson", "Planes")
+    #: view properties that change which frames are drawn, not the frames themselves
+    shown_properties = ("FirstPose", "LastPose", "EveryNth", "OnlySelected", "MaxLabels",
+                        "TriadSize")
 
     def attach(self, vobj):
         # A group must not get a display mode of its own: FreeCAD then keeps its children
         # visible whatever their Visibility. The overlay hangs in the root node under a
         # switch that follows the session's Visibility (the tree's toggle) instead.
         from pivy import coin
+        self._frames = None
         super().attach(vobj)
         self.root = coin.SoSeparator()
         self.root.setName("ThreePlanesOverlay")
@@ -247,17 +388,12 @@ class SessionViewProvider(ViewProvider):
         self.switch.addChild(self.root)
         vobj.RootNode.addChild(self.switch)
         self._follow_visibility(vobj)
-        self.redraw()
+        SELECTION.follow(self, vobj.OnlySelected)
+        self.request_redraw()
 
     def _follow_visibility(self, vobj):
         from pivy import coin
         self.switch.whichChild = coin.SO_SWITCH_ALL if vobj.Visibility else coin.SO_SWITCH_NONE
-
-    def onChanged(self, vobj, prop):  # noqa: N802
-        if prop == "Visibility" and hasattr(self, "switch"):
-            self._follow_visibility(vobj)
-        else:
-            super().onChanged(vobj, prop)
 
     def add_view_properties(self, vobj):
         _add_float(vobj, "TriadSize", "Overlay", "Axis length of the triads (mm)",
@@ -271,14 +407,35 @@ class SessionViewProvider(ViewProvider):
                              "against: the nominal parameters or the latest calibration")
             vobj.CompareWith = COMPARE_WITH
             vobj.CompareWith = COMPARE_WITH[0]
+        _add_property(vobj, "App::PropertyInteger", "FirstPose", "Poses shown",
+                      "Lowest pose number whose frames are drawn", 0)
+        _add_property(vobj, "App::PropertyInteger", "LastPose", "Poses shown",
+                      "Highest pose number whose frames are drawn; -1: up to the last", -1)
+        _add_property(vobj, "App::PropertyIntegerConstraint", "EveryNth", "Poses shown",
+                      "Draw every Nth pose of the range (1: all), from the first",
+                      (1, 1, 1000000, 1))
+        _add_property(vobj, "App::PropertyBool", "OnlySelected", "Poses shown",
+                      "Draw only the poses selected in the tree or the 3D view "
+                      "(none while none is selected)", False)
+        _add_property(vobj, "App::PropertyInteger", "MaxLabels", "Poses shown",
+                      "Write the pose numbers only when at most this many frames are drawn",
+                      overlays.MAX_LABELS)
 
     def onChanged(self, vobj, prop):  # noqa: N802
         if prop == "Visibility" and hasattr(self, "switch"):
             self._follow_visibility(vobj)
-        elif prop == "CompareWith":
-            self.redraw()
-        else:
-            super().onChanged(vobj, prop)
+        elif prop in ("CompareWith", "Exaggeration"):
+            self.request_redraw()
+        elif prop in self.shown_properties:
+            if prop == "OnlySelected" and hasattr(self, "switch"):
+                SELECTION.follow(self, vobj.OnlySelected)
+            self.request_redraw(frames_changed=False)
+
+    def request_redraw(self, frames_changed=True):
+        """Redraw from the event loop; ``frames_changed`` False keeps the computed frames."""
+        if frames_changed:
+            self._frames = None
+        super().request_redraw()
 
     def reference_parameters(self):
         """The RobotParameters the frames are compared with (see ``CompareWith``)."""
@@ -292,7 +449,7 @@ class SessionViewProvider(ViewProvider):
         return RobotParameters.from_dict(json.loads(obj.NominalJson))
 
     def frames(self):
-        """``[(pose, predicted dT, drawn dT)]`` for the session's measured poses (4, 4 each)."""
+        """``[(pose, predicted dT, drawn dT)]`` for all the session's measured poses (4, 4 each)."""
         from ThreePlanesWorkbench.engine.kinematics import forward_kinematics
         obj = self.Object
         measurements = sorted(_find_kind(obj.Group, "ThreePlanes::Measurement"),
@@ -312,20 +469,63 @@ class SessionViewProvider(ViewProvider):
             out.append((m.Pose, dTb @ bTp_nominal, dTb @ drawn))
         return out
 
+    def selected_poses(self):
+        """Pose numbers of this session's Measurements selected in the GUI."""
+        import FreeCADGui
+        obj = self.Object
+        mine = {m.Name for m in obj.Group}
+        return {o.Pose for o in FreeCADGui.Selection.getSelection(obj.Document.Name)
+                if o.Name in mine and _kind(o) == "ThreePlanes::Measurement"}
+
+    def shown_frames(self):
+        """The computed frames that the ``Poses shown`` view properties keep."""
+        vobj = self.Object.ViewObject
+        frames = self._frames or []
+        selected = self.selected_poses() if vobj.OnlySelected else None
+        keep = pose_filter([pose for pose, _, _ in frames], vobj.FirstPose, vobj.LastPose,
+                           vobj.EveryNth, selected)
+        return [f for f, k in zip(frames, keep) if k]
+
     def redraw(self):
+        """Compute every pose's frames again, then draw those shown."""
+        try:
+            self._frames = self.frames()
+        except (ValueError, KeyError) as error:  # a nominal that does not parse, FK failing
+            FreeCAD.Console.PrintWarning(f"{self.Object.Label}: frames not drawn: {error}\n")
+            self._frames = []
+        self._draw_shown()
+
+    def refresh(self):
+        if getattr(self, "_pending", False) and self._frames is not None and self._alive():
+            self._pending = False
+            self._draw_shown()  # only the choice of poses or the drawing changed
+        else:
+            super().refresh()
+
+    def _draw_shown(self):
         root = self._clear()
         if root is None:
             return
-        size = self.Object.ViewObject.TriadSize
-        self.triads = []
-        try:
-            frames = self.frames()
-        except (ValueError, KeyError) as error:  # a nominal that does not parse, FK failing
-            FreeCAD.Console.PrintWarning(f"{self.Object.Label}: frames not drawn: {error}\n")
-            return
-        for pose, nominal, drawn in frames:
-            self._add(overlays.Triad(nominal, size, "", line_width=1.5, dashed=True))
-            self.triads.append(self._add(overlays.Triad(drawn, size, f"{pose}", line_width=3.0)))
+        vobj = self.Object.ViewObject
+        shown = self.shown_frames()
+        transforms = np.array([f[1:] for f in shown]).reshape(-1, 2, 4, 4)
+        self._nominal_triads = self._add(overlays.TriadSet(
+            transforms[:, 0], vobj.TriadSize, line_width=1.5, dashed=True))
+        self._triads = self._add(overlays.TriadSet(
+            transforms[:, 1], vobj.TriadSize, [str(pose) for pose, _, _ in shown],
+            max_labels=vobj.MaxLabels, line_width=3.0))
+
+    @property
+    def triads(self):
+        """:class:`overlays.TriadSet` of the measured (exaggerated) frames drawn, up to date."""
+        self.refresh()
+        return self._triads
+
+    @property
+    def nominal_triads(self):
+        """:class:`overlays.TriadSet` of the predicted frames drawn (dashed), up to date."""
+        self.refresh()
+        return self._nominal_triads
 
 
 class ResultViewProvider(ViewProvider):
