@@ -34,9 +34,12 @@ $(FC_MOD)/ThreePlanes:
 	mkdir -p $(FC_MOD)
 	ln -sfn $(CURDIR) $(FC_MOD)/ThreePlanes
 
+# FreeCAD's temporary files (the GUI's Start page leaves a thumbnail folder per
+# launch) go to a folder of the run's own under build/, removed after the run.
 test-document: $(FC_MOD)/ThreePlanes
-	HOME=$(FC_HOME) TP_TEST_DIR=tests/document TP_TEST_PATTERN='tp_doc_*.py' \
-	  freecadcmd tests/freecad_test_runner.py
+	@mkdir -p $(BUILD); tmp=$$(mktemp -d $(abspath $(BUILD))/tmp.XXXXXX); \
+	HOME=$(FC_HOME) TMPDIR=$$tmp TP_TEST_DIR=tests/document TP_TEST_PATTERN='tp_doc_*.py' \
+	  freecadcmd tests/freecad_test_runner.py; rc=$$?; rm -rf "$$tmp"; exit $$rc
 
 test-gui: $(FC_MOD)/ThreePlanes
 	HOME=$(FC_HOME) BUILD=$(BUILD) tests/run_gui_tests.sh

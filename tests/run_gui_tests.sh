@@ -7,6 +7,11 @@ build=${BUILD:-build}
 # Each run logs to a file of its own (several runs may share the build folder).
 log="$build/gui-tests.$$.log"
 mkdir -p "$build/screenshots"
+# FreeCAD's Start page leaves a thumbnail folder in TMPDIR at every launch: a
+# folder of this run's own, removed at the end, keeps them out of /tmp.
+TMPDIR=$(mktemp -d "$PWD/$build/tmp.XXXXXX")
+export TMPDIR
+trap 'rm -rf "$TMPDIR"' EXIT
 export QTWEBENGINE_CHROMIUM_FLAGS=--no-sandbox
 export TP_TEST_DIR=tests/gui TP_TEST_PATTERN='tp_gui_*.py'
 export TP_SCREENSHOTS="$PWD/$build/screenshots"
