@@ -490,7 +490,8 @@ class DriveRobotPanel:
         return os.path.splitext(journal)[0] + "-poses.csv"
 
     def plan_poses(self, path=None):
-        """Plan ``plan_count_spin`` poses on the worker; write them to ``path`` (CSV)."""
+        """Plan ``plan_count_spin`` poses on the worker, within :meth:`workspace_limits`, by
+        the criterion chosen; write them to ``path`` (CSV, default :meth:`plan_path`)."""
         from ThreePlanesWorkbench.formats.atomic import check_writable
         from ThreePlanesWorkbench.formats.tables import write_poses
         count = self.plan_count_spin.value()
