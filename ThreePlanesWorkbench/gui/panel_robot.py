@@ -47,7 +47,7 @@ DEFAULT_PLAN_COUNT = 21
 PLAN_SEED = 0
 ARCMIN_PER_RAD = 60.0 * 180.0 / np.pi
 #: Texts of the criterion choices, in the order of planning.CRITERIA ("I", "D").
-CRITERION_LABELS = ("I (mean pose error)", "D (D_s)")
+CRITERION_LABELS = ("I-optimal", "D-optimal")
 
 
 class _Relay(QtCore.QObject):
@@ -235,8 +235,6 @@ class DriveRobotPanel:
         jog_layout.addWidget(self.home_button)
         layout.addWidget(jog)
 
-        layout.addWidget(self._build_plan_box())
-
         run = QtGui.QGroupBox("Measurement session")
         run_grid = QtGui.QGridLayout(run)
         self.poses_edit = QtGui.QLineEdit()
@@ -263,15 +261,20 @@ class DriveRobotPanel:
         run_grid.addWidget(QtGui.QLabel("Poses"), 0, 0)
         run_grid.addWidget(self.poses_edit, 0, 1)
         run_grid.addWidget(poses_button, 0, 2)
-        run_grid.addWidget(QtGui.QLabel("Journal"), 1, 0)
-        run_grid.addWidget(self.journal_edit, 1, 1, 1, 2)
+        plan_row, limits_row = self._build_plan_rows()
+        run_grid.addWidget(QtGui.QLabel("Plan"), 1, 0)
+        run_grid.addLayout(plan_row, 1, 1, 1, 2)
+        run_grid.addWidget(QtGui.QLabel("Limits"), 2, 0)
+        run_grid.addLayout(limits_row, 2, 1, 1, 2)
+        run_grid.addWidget(QtGui.QLabel("Journal"), 3, 0)
+        run_grid.addWidget(self.journal_edit, 3, 1, 1, 2)
         buttons = QtGui.QHBoxLayout()
         for w in (self.run_button, self.pause_button, self.resume_button):
             buttons.addWidget(w)
-        run_grid.addLayout(buttons, 2, 0, 1, 3)
-        run_grid.addWidget(self.progress, 3, 0, 1, 3)
-        run_grid.addWidget(self.points_button, 4, 0, 1, 3)
-        run_grid.addWidget(self.import_button, 5, 0, 1, 3)
+        run_grid.addLayout(buttons, 4, 0, 1, 3)
+        run_grid.addWidget(self.progress, 5, 0, 1, 3)
+        run_grid.addWidget(self.points_button, 6, 0, 1, 3)
+        run_grid.addWidget(self.import_button, 7, 0, 1, 3)
         layout.addWidget(run)
 
         self.status_label = QtGui.QLabel()
@@ -280,30 +283,33 @@ class DriveRobotPanel:
         self.status_label.setMinimumHeight(5 * self.form.fontMetrics().lineSpacing())
         layout.addWidget(self.status_label)
 
-    def _build_plan_box(self):
-        """The planner's inputs: workspace limits, criterion, count; the Plan button."""
-        box = QtGui.QGroupBox("Plan poses")
-        grid = QtGui.QGridLayout(box)
+    def _build_plan_rows(self):
+        """The planner's inputs, two rows: count, criterion and the Plan button; the limits.
 
-        def spin(key, low, high, decimals, suffix, tip):
+        Two rows of the session box rather than a box of their own: the panel must stay
+        short enough for its status line to show without scrolling.
+        """
+        def spin(key, low, high, decimals, prefix, suffix, tip):
             widget = QtGui.QDoubleSpinBox()
             widget.setRange(low, high)
             widget.setDecimals(decimals)
+            widget.setPrefix(prefix)
             widget.setSuffix(suffix)
             widget.setValue(preferences.get(key))
             widget.setToolTip(tip)
             return widget
         # The ranges are those planning.WorkspaceLimits accepts (rotation below 90 deg,
         # condition >= 1); both limits 0 is refused by it, in the status line.
-        # (Spin boxes are as wide as their largest value: no wider ranges than useful.)
-        self.translation_spin = spin("PlanTranslation", 0.0, 500.0, 2, " mm",
-                                     "Each of x, y, z of a planned pose within +- this")
-        self.rotation_spin = spin("PlanRotation", 0.0, 89.99, 2, " deg",
-                                  "Each of phi, theta, psi of a planned pose within +- this")
-        self.condition_spin = spin("PlanMaxCondition", 1.0, 1000.0, 2, "",
-                                   "Singularity margin: largest condition number of the scaled "
-                                   "inverse Jacobian at a planned pose (the default robot has "
-                                   "1.6 at home, about 2 at +-8 mm/+-4 deg)")
+        self.translation_spin = spin("PlanTranslation", 0.0, 500.0, 2, "\u00b1", " mm",
+                                     "Translation limit: each of x, y, z of a planned pose "
+                                     "within +- this")
+        self.rotation_spin = spin("PlanRotation", 0.0, 89.99, 2, "\u00b1", " deg",
+                                  "Rotation limit: each of phi, theta, psi of a planned pose "
+                                  "within +- this")
+        self.condition_spin = spin("PlanMaxCondition", 1.0, 1000.0, 2, "\u03ba \u2264 ", "",
+                                   "Singularity margin: largest condition number (kappa) of the "
+                                   "scaled inverse Jacobian at a planned pose (the default robot "
+                                   "has 1.6 at home, about 2 at +-8 mm/+-4 deg)")
         self.criterion_combo = QtGui.QComboBox()
         for criterion, text in zip(planning.CRITERIA, CRITERION_LABELS):
             self.criterion_combo.addItem(text, criterion)
@@ -326,17 +332,16 @@ class DriveRobotPanel:
             "Choose the poses that make the calibration most accurate (engine planner, "
             "within these limits and the strokes); writes the poses CSV next to the journal")
         self.plan_button.clicked.connect(lambda: self.plan_poses())
-        grid.addWidget(QtGui.QLabel("Translation \u00b1"), 0, 0)
-        grid.addWidget(self.translation_spin, 0, 1)
-        grid.addWidget(QtGui.QLabel("Rotation \u00b1"), 0, 2)
-        grid.addWidget(self.rotation_spin, 0, 3)
-        grid.addWidget(QtGui.QLabel("Condition \u2264"), 1, 0)
-        grid.addWidget(self.condition_spin, 1, 1)
-        grid.addWidget(QtGui.QLabel("Criterion"), 1, 2)
-        grid.addWidget(self.criterion_combo, 1, 3)
-        grid.addWidget(self.plan_count_spin, 2, 0, 1, 2)
-        grid.addWidget(self.plan_button, 2, 2, 1, 2)
-        return box
+        plan_row, limits_row = QtGui.QHBoxLayout(), QtGui.QHBoxLayout()
+        plan_row.addWidget(self.plan_count_spin)
+        plan_row.addWidget(self.criterion_combo)
+        plan_row.addWidget(self.plan_button, 1)
+        for w in (self.translation_spin, self.rotation_spin, self.condition_spin):
+            # share the row's width; their size hints (the largest value) would widen the panel
+            w.setSizePolicy(QtGui.QSizePolicy.Ignored, QtGui.QSizePolicy.Fixed)
+            w.setMinimumWidth(self.form.fontMetrics().horizontalAdvance("\u00b110.00 deg") + 24)
+            limits_row.addWidget(w)
+        return plan_row, limits_row
 
     def workspace_limits(self):
         """``planning.WorkspaceLimits`` of the fields and the nominal's strokes (InputError)."""
