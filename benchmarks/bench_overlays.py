@@ -24,13 +24,13 @@ SIZES = tuple(int(v) for v in os.environ.get("TP_BENCH_SIZES", "21,200,1000").sp
 
 def relaunch():
     """Run this file inside FreeCAD's GUI on a virtual screen; return its exit code."""
-    env = dict(os.environ, QTWEBENGINE_CHROMIUM_FLAGS="--no-sandbox", TP_BENCH_IN_FREECAD="1",
-               PYTHONUNBUFFERED="1")
-    # A private HOME: FreeCAD's user settings and addons of the machine stay out of it.
-    env["HOME"] = tempfile.mkdtemp(prefix="tp-bench-overlays-home-")
     command = ["xvfb-run", "-a", "-s", "-screen 0 1280x1024x24", "freecad",
                os.path.abspath(__file__)]
-    return subprocess.run(command, env=env, timeout=1200).returncode
+    # A private HOME: FreeCAD's user settings and addons of the machine stay out of it.
+    with tempfile.TemporaryDirectory(prefix="tp-bench-overlays-home-") as home:
+        env = dict(os.environ, QTWEBENGINE_CHROMIUM_FLAGS="--no-sandbox",
+                   TP_BENCH_IN_FREECAD="1", PYTHONUNBUFFERED="1", HOME=home)
+        return subprocess.run(command, env=env, timeout=1200).returncode
 
 
 def count_nodes(node):
