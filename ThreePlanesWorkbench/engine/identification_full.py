@@ -87,8 +87,11 @@ MODEL_NOISE_RATIO_WARNING = 3.0
 #: then the data, not a few mis-touches, is wrong (plane map, motors file).
 MAX_REJECTED_FRACTION = 0.1
 #: Warn when a motor's scale error (:func:`motor_scale_test`) is this many standard
-#: deviations from zero: clean data of six motors give such a value with
-#: probability 6 x 6e-7 (Gaussian), a 1 % scale error on the twin ~10-40 sigma.
+#: deviations from zero: clean data give such a value with probability about 1e-6
+#: per motor (t distribution of ~200 degrees of freedom). On the twin (20 poses +
+#: home, 4 points per plane, 1 um) a 1 % error on one motor gave 3.6-11.8 standard
+#: deviations (median 8.6) over 25 twins x 6 motors: 2 of the 150 stayed below 5,
+#: designs in which the geometry absorbs all but 2-3 % of that motor's scale.
 MOTOR_SCALE_SIGMA = 5.0
 #: A motor's scale column with less than this fraction of its norm outside the
 #: span of the geometric unknowns' columns is absorbed by the geometry: undetermined.
@@ -524,12 +527,17 @@ class MotorScaleTest:
     ``estimate`` (6,) and ``std`` (6,): s_i with the motor moving (1 + s_i) h_i
     (a fraction: 0.01 is 1 %), NaN for a motor whose scale the data cannot
     tell from the geometry (it never moved, or the geometry absorbs it);
-    ``sigma`` (6,) = |estimate| / std.
+    ``z`` (6,) = |estimate| / std; ``visible`` (6,): the fraction (0-1) of the
+    scale error's effect on the residuals that the geometric parameters cannot
+    absorb (|Zp_i| / |Z_i|, see :func:`motor_scale_test`): the smaller, the
+    less of a scale error the data show, and the less of it the calibration
+    leaves in the pose errors.
     """
 
     estimate: np.ndarray
     std: np.ndarray
-    sigma: np.ndarray
+    z: np.ndarray
+    visible: np.ndarray
 
 
 def motor_scale_test(Z, U, r, sigma2):
@@ -546,7 +554,9 @@ def motor_scale_test(Z, U, r, sigma2):
     by a real scale error, which only makes the test conservative.
     """
     Zp = Z - U @ (U.T @ Z)
-    separable = np.linalg.norm(Zp, axis=0) > MOTOR_SCALE_SEPARABLE * np.linalg.norm(Z, axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        visible = np.linalg.norm(Zp, axis=0) / np.linalg.norm(Z, axis=0)
+    separable = visible > MOTOR_SCALE_SEPARABLE     # False for NaN: a motor that never moved
     estimate = np.full(Z.shape[1], np.nan)
     std = np.full(Z.shape[1], np.nan)
     if separable.any():
@@ -555,8 +565,8 @@ def motor_scale_test(Z, U, r, sigma2):
         estimate[separable] = -C @ (Zs.T @ r)
         std[separable] = np.sqrt(sigma2 * np.maximum(np.diag(C), 0.0))
     with np.errstate(invalid="ignore", divide="ignore"):
-        sigma = np.abs(estimate) / std
-    return MotorScaleTest(estimate=estimate, std=std, sigma=sigma)
+        z = np.abs(estimate) / std
+    return MotorScaleTest(estimate=estimate, std=std, z=z, visible=visible)
 
 
 def identify_full(nominal, measurements, poses, h, measured_poses=None, progress=None,
@@ -603,7 +613,8 @@ def identify_full(nominal, measurements, poses, h, measured_poses=None, progress
                   "mTb": fit.mTb, "mTb_std": {"dt_mm": fit.mTb_std[:3], "w_rad": fit.mTb_std[3:]},
                   "plane_normals": fit.plane_normals,
                   "motor_scale": {"estimate": fit.motor_scale.estimate,
-                                  "std": fit.motor_scale.std},
+                                  "std": fit.motor_scale.std,
+                                  "visible": fit.motor_scale.visible},
                   "plane_angles_std_rad": {"beta_tilt": fit.plane_std[0],
                                            "gamma_azimuth": fit.plane_std[1],
                                            "gamma_elevation": fit.plane_std[2]}}
@@ -703,10 +714,11 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
              f"the geometric model lacks (deformation, backlash, thermal drift) or some motor "
              f"displacements are wrong")
     motor_scale = motor_scale_test(model.motor_scale_jacobian(x, mTb, T)[kept], span, rk, sigma2)
-    for i in np.flatnonzero(motor_scale.sigma > MOTOR_SCALE_SIGMA):
-        warn(f"full method: motor {i + 1}'s displacements look scaled by "
-             f"{motor_scale.estimate[i] * 100:+.3f} % +- {motor_scale.std[i] * 100:.3f} % "
-             f"({motor_scale.sigma[i]:.0f} sigma): an error of the controller's axis scaling "
+    for i in np.flatnonzero(motor_scale.z > MOTOR_SCALE_SIGMA):
+        warn(f"full method: motor {i + 1} moved {abs(motor_scale.estimate[i]) * 100:.3f} % "
+             f"+- {motor_scale.std[i] * 100:.3f} % "
+             f"{'more' if motor_scale.estimate[i] > 0 else 'less'} than its displacements "
+             f"say ({motor_scale.z[i]:.0f} sigma): an error of the controller's axis scaling "
              f"(steps per mm, lead-screw pitch) that the 60 geometric parameters cannot "
              f"represent, partly absorbed into them; check axis {i + 1}'s scaling and measure "
              f"again")

@@ -57,7 +57,7 @@ def test_clean_motors_raise_no_warning_and_the_statistic_is_standard():
     for seed in range(30):
         twin, h, m = scaled_campaign(seed, np.zeros(6))
         result, messages = fit_recording(twin, m, h)
-        assert not [t for t in messages if "scaled" in t]
+        assert not [t for t in messages if "than its displacements say" in t]
         z.append(result.motor_scale.estimate / result.motor_scale.std)
     z = np.concatenate(z)
     assert np.all(np.isfinite(z))
@@ -72,13 +72,14 @@ def test_a_one_percent_scale_error_of_motor_3_is_named_and_measured(seed):
     scale[2] = 0.01
     twin, h, m = scaled_campaign(seed, scale)
     result, messages = fit_recording(twin, m, h)
-    named = [t for t in messages if "scaled" in t]
-    assert len(named) == 1 and "motor 3's" in named[0] and "axis 3" in named[0]
+    named = [t for t in messages if "than its displacements say" in t]
+    assert len(named) == 1 and "motor 3 moved" in named[0] and "more than" in named[0]
+    assert "axis 3" in named[0]
     test = result.motor_scale
     # The estimate is unbiased to first order: within 4 of its std of the true 1 %.
     assert abs(test.estimate[2] - 0.01) < 4 * test.std[2]
     others = np.delete(np.arange(6), 2)
-    assert np.all(test.sigma[others] < full.MOTOR_SCALE_SIGMA)
+    assert np.all(test.z[others] < full.MOTOR_SCALE_SIGMA)
 
 
 def test_a_motor_that_never_moves_has_no_scale_and_no_warning():
@@ -88,7 +89,9 @@ def test_a_motor_that_never_moves_has_no_scale_and_no_warning():
     m = twin.measure(h)
     result, messages = fit_recording(twin, m, h)
     assert np.isnan(result.motor_scale.estimate[5]) and np.isnan(result.motor_scale.std[5])
-    assert not [t for t in messages if "scaled" in t]
+    # The moving motors' scales show, each partly absorbed by the geometry.
+    assert np.all((result.motor_scale.visible[:5] > 0) & (result.motor_scale.visible[:5] < 1))
+    assert not [t for t in messages if "than its displacements say" in t]
 
 
 def test_the_result_json_carries_the_estimates():
@@ -99,5 +102,5 @@ def test_the_result_json_carries_the_estimates():
         warnings.simplefilter("ignore")
         result = calibrate(twin.nominal, m, (np.arange(len(h)), h), method="full")
     stats = result.to_dict()["statistics"]["motor_scale"]
-    assert len(stats["estimate"]) == 6 and len(stats["std"]) == 6
+    assert len(stats["estimate"]) == 6 and len(stats["std"]) == 6 and len(stats["visible"]) == 6
     assert abs(stats["estimate"][0] + 0.01) < 4 * stats["std"][0]
