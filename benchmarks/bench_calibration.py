@@ -75,8 +75,10 @@ def exact_home(twin, h, measurements):
     taken as exact (its noise then biases every pose) and how much the rest.
     """
     noise, twin.noise_um = twin.noise_um, 0.0
-    clean_home = twin.measure(h[:1])
-    twin.noise_um = noise
+    try:
+        clean_home = twin.measure(h[:1])
+    finally:
+        twin.noise_um = noise
     out = type(measurements)()
     for plane in measurements.planes:
         if plane.pose != 0:
@@ -108,8 +110,9 @@ def one_twin(seed, layout, design_h=None, poses=20, held_out=50):
         h_cmd = inverse_kinematics(params, desired_T)
         reached = twin.true_pose(h_cmd)
         out[name] = pose_errors(desired, reached)
+        if name in ("seed", "full"):
+            out[name + "_twist"] = twist_errors(desired_T, reached)
         if name == "full":
-            out["twist"] = twist_errors(desired_T, reached)
             G = pose_sensitivity(params, desired_T, h_cmd)
             prediction = predicted_pose_error(result_full.details.covariance, G)
             out["predicted_var"] = prediction.per_axis ** 2   # (6,) mm^2, rad^2
@@ -179,7 +182,7 @@ def accuracy(twins, layout, design="random", design_h=None):
     print(f"probe points rejected as outliers by the full method (clean data): "
           f"{sum(r['outliers'] for r in runs)} in {twins} fits")
 
-    twist = np.concatenate([r["twist"] for r in runs])
+    twist = np.concatenate([r["full_twist"] for r in runs])
     actual = np.sqrt(np.mean(twist ** 2, axis=0))
     predicted = np.sqrt(np.mean([r["predicted_var"] for r in runs], axis=0))
     predicted = predicted * np.array([1e3] * 3 + [ARCMIN] * 3)
@@ -192,17 +195,23 @@ def accuracy(twins, layout, design="random", design_h=None):
     print(f"actual / predicted: position {actual_pos / pred_pos:.3f}, angle "
           f"{actual_ang / pred_ang:.3f} (goal: within 25%: "
           f"{'MET' if max(abs(actual_pos / pred_pos - 1), abs(actual_ang / pred_ang - 1)) <= 0.25 else 'NOT MET'})")
-    if min(ratio_pos, ratio_ang) < 5:
-        # The full method fits all probe points by maximum likelihood; its covariance is
-        # the Cramer-Rao bound of the data (checked by the actual/predicted ratio above),
-        # so an unbiased estimator cannot get below it on this data.
-        need_pos, need_ang = figures["seed"][0] / 5, figures["seed"][1] / 5
-        print(f"5x would need {need_pos:.2f} um / {need_ang:.3f}' after calibration; the "
-              f"statistical limit of this data\n  (the full method's covariance, "
-              f"Cramer-Rao bound) is {pred_pos:.2f} um / {pred_ang:.3f}': out of reach of "
-              f"any unbiased\n  estimator here; what varies is how much the paper's "
-              f"method loses on the data")
+    # The full method fits all probe points by maximum likelihood; its covariance is
+    # the Cramer-Rao bound of the data (checked by the actual/predicted ratio above),
+    # so no unbiased estimator gets below it on this data. Compared in the same
+    # measure (twists), per component: 5x the paper's method's error against it.
+    seed_twist = np.concatenate([r["seed_twist"] for r in runs])
+    seed_pos = np.sqrt(np.mean(seed_twist[:, :3] ** 2))
+    seed_ang = np.sqrt(np.mean(seed_twist[:, 3:] ** 2))
+    for label, need, limit, unit in (("position", seed_pos / 5, pred_pos, "um"),
+                                     ("angle", seed_ang / 5, pred_ang, "'")):
+        if limit > need:
+            print(f"{label}: 5x would need {need:.3f} {unit} (twist RMS) after calibration; "
+                  f"the statistical limit of\n  this data (the full method's covariance, "
+                  f"Cramer-Rao bound) is {limit:.3f} {unit}: out of reach of any unbiased "
+                  f"estimator")
     print()
+
+
 def robustness(twins):
     print(f"== Robustness: the spread-layout campaigns with 3 mis-touches of 30 um each "
           f"({twins} twins)")
