@@ -171,12 +171,12 @@ def _groups(rows, columns, expected, like, file_pose, decimal_comma, path):
 
     Without a plane column, a row of one word starts the points of that feature
     label; the label is None for files without such rows (the file is one plane).
-    The points of one plane of one pose must be contiguous: a (pose, plane)
-    block that starts again after other rows is refused, not merged (a copy
-    pasted twice, or two measurements given the same pose number).
+    Rows are grouped by (pose, plane) wherever they are: the SPEC sets no row
+    order (a file sorted by plane, or shuffled, is the same measurement), and
+    each point keeps its own line for messages.
     """
     width = max(columns.values()) + 1
-    groups, section, previous = {}, None, None
+    groups, section = {}, None
     for number, fields in rows:
         if "plane" not in columns and len(fields) == 1 and not is_number(fields[0],
                                                                           decimal_comma):
@@ -199,14 +199,6 @@ def _groups(rows, columns, expected, like, file_pose, decimal_comma, path):
             if not label:
                 raise InputError("empty plane label", file=path, line=number)
         key = (row_pose, (label or "").lower())
-        if key != previous and key in groups:
-            first = groups[key][1]
-            what = (f"pose {row_pose}, " if row_pose is not None else "") + \
-                (f"plane {label}" if label is not None else "the plane")
-            raise InputError(f"{what} starts again here after other rows (its points began "
-                             f"on line {first[0][0]}): the points of one plane of one pose "
-                             f"must be contiguous", file=path, line=number)
-        previous = key
         groups.setdefault(key, (label, []))[1].append((number, values))
     if not groups:
         raise InputError("no points in the file", file=path)

@@ -89,12 +89,12 @@ def files(tmp_path_factory):
                                  [r for r in pts if not r.startswith("3,gamma,")])
     bad["pts_no_home"] = _write(bad_dir, "pts_no_home.csv",
                                 [r for r in pts if not r.startswith("0,")])
-    # Pose 4's points pasted again as pose 3 after the last pose: merged into pose 3,
-    # they gave a wrong frame. The message names the line where pose 3 starts again.
+    # Pose 3's points pasted again after the last pose. Rows may come in any order
+    # (SPEC 2 sets none), so the copy joins pose 3's planes: its points repeat those
+    # already given, which is refused at the first repeated point.
     assert len(pts) == POINTS_LINES
     bad["pts_dup_block"] = _write(bad_dir, "pts_dup_block.csv",
-                                  pts + ["3," + r.split(",", 1)[1] for r in pts
-                                         if r.startswith("4,")])
+                                  pts + [r for r in pts if r.startswith("3,")])
     dmis = bad_dir / "dmis_dup"
     dmis.mkdir()
     for pose, text in _dmis(pts).items():
@@ -186,7 +186,7 @@ CASES = (
 #: Motors and poses: line 1 the header, line k + 2 pose k; line 14 a row appended.
 LOCATIONS = {
     "pts_text": (":6: ",), "pts_nan": (":6: ",), "pts_header": (":1: ",),
-    "pts_dup_block": (f":{POINTS_LINES + 1}: pose 3, plane alpha starts again",),
+    "pts_dup_block": (f":{POINTS_LINES + 1}: pose 3, plane alpha: point 5 repeats point 1",),
     "mot_text": (":4: ",), "mot_nan": (":4: ",), "mot_dup": (":14: ",), "mot_header": (":1: ",),
     "mot_home_moved": (":2: ",), "mot_far": (":7: pose 5",),
     # The full method names the pose that fits worst: either of the two swapped (the

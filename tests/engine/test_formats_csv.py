@@ -231,21 +231,37 @@ def test_one_zero_probe_vector_is_an_error(tmp_path):
     assert caught.value.line == 2
 
 
-@pytest.mark.parametrize("name, text, line, words", [
-    # a (pose, plane) block pasted again after other rows: merged, it gave a wrong frame
+@pytest.mark.parametrize("name, text, lines", [
+    # SPEC 2 sets no row order: plane a's fourth point after plane b's rows
     ("p.csv", "pose,plane,x,y,z\n0,a,0,0,5\n0,a,10,0,5\n0,a,0,10,5\n0,b,0,0,6\n0,b,1,0,6\n"
-              "0,b,0,1,6\n0,a,10,10,5\n", 8, "pose 0, plane a starts again here"),
+              "0,b,0,1,6\n0,a,10,10,5\n", {"a": [2, 3, 4, 8], "b": [5, 6, 7]}),
     # the same label in two sections of a plain export
-    ("a_0.txt", "PLN_A\n0 0 5\n10 0 5\n0 10 5\nPLN_B\n0 0 6\n1 0 6\n0 1 6\nPLN_A\n1 1 5\n", 10,
-     "plane PLN_A starts again here"),
+    ("a_0.txt", "PLN_A\n0 0 5\n10 0 5\n0 10 5\nPLN_B\n0 0 6\n1 0 6\n0 1 6\nPLN_A\n1 1 5\n",
+     {"PLN_A": [2, 3, 4, 10], "PLN_B": [6, 7, 8]}),
 ])
-def test_a_repeated_plane_block_is_refused_not_merged(tmp_path, name, text, line, words):
-    path = write(tmp_path, name, text)
-    with pytest.raises(InputError) as caught:
-        read_points_csv(path)
-    assert words in caught.value.message and "must be contiguous" in caught.value.message
-    assert "line 2" in caught.value.message  # where its first points are
-    assert (caught.value.file, caught.value.line) == (path, line)
+def test_a_plane_given_in_several_blocks_is_one_plane(tmp_path, name, text, lines):
+    m = read_quietly(write(tmp_path, name, text))
+    assert {p.label: p.lines for p in m.planes} == lines
+    a = next(p for p in m.planes if p.label.lower().endswith("a"))
+    np.testing.assert_array_equal(a.xyz[-1], [10, 10, 5] if name == "p.csv" else [1, 1, 5])
+
+
+def test_shuffled_rows_read_as_the_sorted_file(tmp_path):
+    rows = [f"{pose},{label},{x},{y},{z + pose}" for pose in (0, 1) for label, z in
+            (("alpha", 5), ("beta", 6), ("gamma", 7)) for x, y in ((0, 0), (10, 0), (0, 10),
+                                                                   (7, 3))]
+    order = np.random.default_rng(3).permutation(len(rows))
+    sorted_m = read_quietly(write(tmp_path, "s.csv", "pose,plane,x,y,z\n" + "\n".join(rows)))
+    shuffled = read_quietly(write(tmp_path, "r.csv", "pose,plane,x,y,z\n"
+                                  + "\n".join(rows[k] for k in order)))
+    by_key = {(p.pose, p.label): p for p in shuffled.planes}
+    assert sorted(by_key) == sorted((p.pose, p.label) for p in sorted_m.planes)
+    for p in sorted_m.planes:
+        q = by_key[(p.pose, p.label)]
+        # each point keeps its own line: line n of r.csv holds row order[n - 2] of s.csv
+        rows_of_q = [int(order[n - 2]) for n in q.lines]
+        assert sorted(rows_of_q) == [n - 2 for n in p.lines]
+        np.testing.assert_array_equal(q.xyz, [p.xyz[p.lines.index(r + 2)] for r in rows_of_q])
 
 
 def test_planes_may_come_in_any_order_when_each_is_contiguous(tmp_path):

@@ -1,0 +1,65 @@
+"""Fixes of the user review of 2026-12-12, on the real command line (``python3 -m``).
+
+Items: 13 rows in any order, 14 motors/poses tables in every separator style,
+15 a planes or frames table given as points, 8 negative option values and
+``--stroke``, 16 Ctrl-C and a closed output pipe, 17 ``--out -``, 7 a folder
+written by the project given as points.
+"""
+import csv
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def run_cli(*args, cwd=None, **options):
+    return subprocess.run([sys.executable, "-m", "ThreePlanesWorkbench", *map(str, args)],
+                          cwd=cwd or ROOT, capture_output=True, text=True, timeout=120,
+                          env=_env(), **options)
+
+
+def _env():
+    env = dict(os.environ)
+    env["PYTHONPATH"] = ROOT + os.pathsep + env.get("PYTHONPATH", "")
+    return env
+
+
+def table(path):
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    return rows[0], np.array(rows[1:], dtype=float)
+
+
+@pytest.fixture(scope="module")
+def campaign(tmp_path_factory):
+    """``simulate``'s folder: points.csv, motors.csv, true_poses.csv, nominal and truth JSON."""
+    folder = tmp_path_factory.mktemp("campaign") / "campaign"
+    run = run_cli("simulate", "--out", folder, "--poses", 6, "--seed", 7)
+    assert run.returncode == 0, run.stderr
+    return folder
+
+
+# -- 13: SPEC section 2 sets no row order ---------------------------------------------
+
+def test_shuffled_points_give_the_frames_of_the_sorted_file(campaign, tmp_path):
+    with open(campaign / "points.csv") as f:
+        header, *rows = f.read().splitlines()
+    order = np.random.default_rng(13).permutation(len(rows))
+    (tmp_path / "shuffled.csv").write_text("\n".join([header] + [rows[k] for k in order]) + "\n")
+    sorted_run = run_cli("frames", "--points", campaign / "points.csv", "--out",
+                         tmp_path / "sorted_frames.csv")
+    shuffled_run = run_cli("frames", "--points", tmp_path / "shuffled.csv", "--out",
+                           tmp_path / "shuffled_frames.csv")
+    assert sorted_run.returncode == 0 and shuffled_run.returncode == 0, shuffled_run.stderr
+    columns, expected = table(tmp_path / "sorted_frames.csv")
+    columns_shuffled, got = table(tmp_path / "shuffled_frames.csv")
+    assert columns_shuffled == columns and len(got) == 7
+    np.testing.assert_array_equal(got[:, 0], expected[:, 0])  # the same poses, same order
+    # The same points summed in another order: equal to rounding (1e-9 mm / deg).
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9)
