@@ -299,8 +299,90 @@ def calibrate(nominal, measurements, motors, method="full", progress=None, motor
     mTb = getattr(result.details, "mTb", None)
     if mTb is not None:
         result.measured_in_base = invert_transform(mTb) @ mTp
+    if method == "full":
+        prediction = predicted_accuracy(result)
+        result.statistics["predicted_pose_error"] = prediction
+        nominal_fit, _ = _pose_fit(nominal, measured, h)
+        if prediction["position_um"] is not None and "rms" in nominal_fit:
+            # The nominal's error at the calibration poses is what not calibrating
+            # gives; a calibration predicted to do worse at new poses is not one.
+            nominal_um = float(np.sqrt(np.mean([nominal_fit["rms"][c] ** 2 for c in "xyz"])))
+            if prediction["position_um"] > nominal_um:
+                warn(f"full method: the calibrated robot is predicted to miss new poses by "
+                     f"{prediction['position_um']:.3g} um RMS, more than the nominal misses "
+                     f"the calibration poses ({nominal_um:.3g} um): the poses do not "
+                     f"determine the robot well enough; measure more poses (the `plan` "
+                     f"command chooses them)")
     return result
 
 
-__all__ = ["calibrate", "CalibrationResult", "METHODS",
+#: Poses drawn in the calibrated range to predict the error at new poses.
+PREDICTION_POSES = 200
+
+
+def predicted_accuracy(result, count=PREDICTION_POSES, seed=0):
+    """The full method's first-order prediction of its error at NEW poses.
+
+    The fit at the calibration poses (Table II of a calibration without
+    verification poses) is in-sample: with few poses it looks excellent while
+    the robot is not calibrated. This predicts what a verification would
+    show: ``count`` poses drawn uniformly in the box of the calibration poses'
+    pose vectors (the calibrated range; reproducible, ``seed``), commanded
+    with the identified model's inverse kinematics, and the parameters'
+    covariance propagated to the pose reached (``planning.pose_sensitivity``;
+    the benchmark checks the prediction against the twin's truth: within 7 %).
+
+    Returns a dict: ``position_um`` and ``angle_arcmin`` (RMS per axis, the
+    rotation as a rotation vector), ``per_axis`` (6,) (dx, dy, dz um; wx, wy, wz
+    arc-minutes), ``poses`` used, and ``note``; or, when the data leave some
+    combination of the unknowns undetermined (the covariance then says
+    nothing of it), ``None`` figures and a note saying so.
+    """
+    from ThreePlanesWorkbench.engine import identification_full as full
+    from ThreePlanesWorkbench.engine.kinematics import UnreachablePoseError, inverse_kinematics
+    from ThreePlanesWorkbench.engine.planning import pose_sensitivity, predicted_pose_error
+    from ThreePlanesWorkbench.engine.rotations import matrix_to_pose, pose_to_matrix
+    fit = result.details
+    if fit.rank < full.UNKNOWNS:
+        return {"position_um": None, "angle_arcmin": None, "per_axis": None, "poses": 0,
+                "note": f"not predictable: only {fit.rank} of {full.UNKNOWNS} combinations of "
+                        f"the unknowns are determined by these poses, so the error at new "
+                        f"poses can be any size; measure more poses (see the "
+                        f"identifiability report)"}
+    vectors = matrix_to_pose(fit.poses)
+    low, high = vectors.min(axis=0), vectors.max(axis=0)
+    rng = np.random.default_rng(seed)
+    desired = pose_to_matrix(low + (high - low) * rng.uniform(size=(count, 6)))
+    params = result.params
+    try:
+        h = inverse_kinematics(params, desired)
+    except UnreachablePoseError:
+        # The box's corners may leave the workspace: keep the poses the robot reaches.
+        h = np.array([_reachable_or_nan(params, T) for T in desired])
+    ok = np.all(np.isfinite(h), axis=1)
+    if params.stroke is not None:
+        ok &= np.all((h >= params.stroke[:, 0]) & (h <= params.stroke[:, 1]), axis=1)
+    if not ok.any():
+        return {"position_um": None, "angle_arcmin": None, "per_axis": None, "poses": 0,
+                "note": "not predictable: no pose of the calibrated range is reachable"}
+    G = pose_sensitivity(params, desired[ok], h[ok])
+    prediction = predicted_pose_error(fit.covariance, G)
+    arcmin = np.degrees(1.0) * 60.0
+    scale = np.array([1e3] * 3 + [arcmin] * 3)
+    return {"position_um": prediction.position_rms * 1e3,
+            "angle_arcmin": prediction.orientation_rms * arcmin,
+            "per_axis": prediction.per_axis * scale, "poses": int(ok.sum()),
+            "note": "predicted RMS error at new poses within the range of the calibration "
+                    "poses, from the parameters' covariance"}
+
+
+def _reachable_or_nan(params, T):
+    from ThreePlanesWorkbench.engine.kinematics import UnreachablePoseError, inverse_kinematics
+    try:
+        return inverse_kinematics(params, T)
+    except UnreachablePoseError:
+        return np.full(LINKS, np.nan)
+
+
+__all__ = ["calibrate", "CalibrationResult", "METHODS", "predicted_accuracy",
            "pair_poses", "measured_relative_poses", "pose_fit_statistics", "motors_table"]
