@@ -82,9 +82,8 @@ def read_points_csv(path, units=None, pose=None):
         Labels as written (mapping to alpha/beta/gamma is ``Measurements.mapped``).
     """
     content, declared, declared_line, layout = _directives(read_text(path), path)
-    delimiter = _delimiter(content)
-    decimal_comma = delimiter != ","
-    rows = [(n, _split(line, delimiter)) for n, line in content]
+    delimiter, decimal_comma = sniff_separator(line for _, line in content)
+    rows = [(n, split_fields(line, delimiter)) for n, line in content]
     header_at = next((k for k, (_, f) in enumerate(rows) if len(f) > 1), None)
     if header_at is None:
         raise InputError("no line with coordinates (x y z)", file=path, line=rows[0][0])
@@ -209,34 +208,43 @@ def _groups(rows, columns, expected, like, file_pose, decimal_comma, path):
     return groups
 
 
-def _delimiter(content):
-    """Separator of the first line that has one: tab, semicolon, comma or spaces.
+def sniff_separator(lines):
+    """``(delimiter, decimal_comma)`` of a table's text lines (no blank or comment lines).
 
-    Commas in a space-separated line of decimal-comma numbers (``1,5 2,5 3,5``)
-    are decimal marks, not separators.
+    The delimiter is that of the first line that has one: tab, semicolon,
+    comma, or None for spaces. Commas in a space-separated line of
+    decimal-comma numbers (``1,5 2,5 3,5``) are decimal marks, not separators.
+    A decimal comma is read in every style but the comma-separated one. The
+    points CSV and the motors/poses tables (``formats.tables``) share this rule.
     """
-    for _, line in content:
-        for candidate in ("\t", ";"):
-            if candidate in line:
-                return candidate
+    delimiter = None
+    for line in lines:
+        if "\t" in line or ";" in line:
+            delimiter = "\t" if "\t" in line else ";"
+            break
         words = line.split()
         if "," in line:
-            if len(words) > 1 and all(_DECIMAL_COMMA.fullmatch(w) for w in words):
-                return None
-            return ","
+            if not (len(words) > 1 and all(_DECIMAL_COMMA.fullmatch(w) for w in words)):
+                delimiter = ","
+            break
         if len(words) > 1:
-            return None
-    return None
+            break
+    return delimiter, delimiter != ","
 
 
-def _split(line, delimiter):
+def split_fields(line, delimiter):
+    """Fields of ``line`` (stripped) for a delimiter of :func:`sniff_separator`.
+
+    Quotes are honoured as in CSV; empty fields at the end of the line are
+    dropped (exports often end every line with a separator).
+    """
     if delimiter is None:
         fields = line.split()
     else:
         fields = next(csv.reader([line], delimiter=delimiter, skipinitialspace=True))
     fields = [f.strip() for f in fields]
     while len(fields) > 1 and not fields[-1]:
-        fields.pop()  # exports often end every line with a separator
+        fields.pop()
     return fields
 
 

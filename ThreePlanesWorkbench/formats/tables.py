@@ -3,6 +3,10 @@
 - motors: ``pose,h1,h2,h3,h4,h5,h6`` (mm from home)
 - poses:  ``pose,x,y,z,phi,theta,psi`` (mm, degrees; the platform frame in {b})
 - planes: ``pose,plane,x,y,z,i,j,k,points,flatness,rms`` (written by ``planes``)
+
+They are read with the points CSV's separators: comma, semicolon, tab or
+spaces, and a decimal comma in all but the comma-separated style. They are
+written comma-separated with decimal points.
 """
 
 import codecs
@@ -14,6 +18,8 @@ import numpy as np
 
 from ThreePlanesWorkbench.errors import InputError
 from ThreePlanesWorkbench.formats.atomic import write_text_atomic
+from ThreePlanesWorkbench.formats.csv_points import sniff_separator, split_fields
+from ThreePlanesWorkbench.formats.text import split_lines
 
 MOTOR_COLUMNS = ("pose", "h1", "h2", "h3", "h4", "h5", "h6")
 POSE_COLUMNS = ("pose", "x", "y", "z", "phi", "theta", "psi")
@@ -40,12 +46,7 @@ def read_numeric_table(path, columns):
     except UnicodeDecodeError as exc:
         raise InputError(f"not UTF-8 text (byte 0x{data[exc.start]:02x})", file=path,
                          line=data[:exc.start].count(b"\n") + 1) from None
-    try:
-        rows = list(enumerate(csv.reader(io.StringIO(text)), start=1))
-    except csv.Error as exc:
-        raise InputError(f"not a CSV table: {exc}", file=path) from None
-    rows = [(n, row) for n, row in rows
-            if row and not row[0].lstrip().startswith("#") and any(c.strip() for c in row)]
+    rows, decimal_comma = _rows(text, path)
     if not rows:
         raise InputError("the file is empty", file=path)
     header_line, header = rows[0]
@@ -76,7 +77,7 @@ def read_numeric_table(path, columns):
         for col, k in zip(columns[1:], index[1:]):
             text_value = row[k].strip()
             try:
-                v = float(text_value)
+                v = float(_decimal_point(text_value) if decimal_comma else text_value)
             except ValueError:
                 raise InputError(f"{col} = {text_value!r} is not a number", file=path,
                                  line=line) from None
@@ -90,6 +91,29 @@ def read_numeric_table(path, columns):
     return np.array(poses, dtype=int), np.array(values, dtype=float)
 
 
+def _rows(text, path=None):
+    """``([(line, fields)], decimal_comma)`` of a table's non-blank, non-comment lines.
+
+    Separators as the points CSV takes them (:func:`csv_points.sniff_separator`):
+    comma, semicolon, tab or spaces, a decimal comma in all but the comma style.
+    """
+    lines = [(n, line.strip()) for n, line in enumerate(split_lines(text), start=1)
+             if line.strip() and not line.lstrip().startswith("#")]
+    delimiter, decimal_comma = sniff_separator(line for _, line in lines)
+    rows = []
+    for n, line in lines:
+        try:
+            rows.append((n, split_fields(line, delimiter)))
+        except csv.Error as exc:
+            raise InputError(f"not a CSV table: {exc}", file=path, line=n) from None
+    return rows, decimal_comma
+
+
+def _decimal_point(text):
+    # "1,5" -> "1.5"; a field with both marks ("1.000,5") is left for float() to refuse.
+    return text.replace(",", ".", 1) if "." not in text else text
+
+
 def line_of_pose(path, pose):
     """1-based line of the data row of ``pose`` in a table CSV, or None.
 
@@ -101,10 +125,8 @@ def line_of_pose(path, pose):
         return None
     try:
         with open(path, encoding="utf-8-sig", newline="") as f:
-            rows = [(n, row) for n, row in enumerate(csv.reader(f), start=1)
-                    if row and any(c.strip() for c in row)
-                    and not row[0].lstrip().startswith("#")]
-    except (OSError, UnicodeDecodeError, csv.Error):
+            rows, _ = _rows(f.read())
+    except (OSError, UnicodeDecodeError, InputError):
         return None
     if not rows:
         return None

@@ -63,3 +63,28 @@ def test_shuffled_points_give_the_frames_of_the_sorted_file(campaign, tmp_path):
     np.testing.assert_array_equal(got[:, 0], expected[:, 0])  # the same poses, same order
     # The same points summed in another order: equal to rounding (1e-9 mm / deg).
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9)
+
+
+# -- 14: motors and poses tables in the points CSV's separator styles ------------------
+
+def _restyle(source, target, separator):
+    """``source`` CSV rewritten with ``separator`` and decimal commas."""
+    text = open(source).read()
+    target.write_text(text.replace(",", separator).replace(".", ","))
+
+
+def test_semicolon_and_decimal_comma_motors_and_poses_on_the_command_line(campaign, tmp_path):
+    _restyle(campaign / "motors.csv", tmp_path / "motors_semicolon.csv", ";")
+    _restyle(campaign / "true_poses.csv", tmp_path / "poses_tab.csv", "\t")
+    for name, motors in (("comma", campaign / "motors.csv"),
+                         ("semicolon", tmp_path / "motors_semicolon.csv")):
+        run = run_cli("fk", "--params", campaign / "truth.json", "--motors", motors,
+                      "--out", tmp_path / f"fk_{name}.csv")
+        assert run.returncode == 0, run.stderr
+    assert (tmp_path / "fk_comma.csv").read_text() == (tmp_path / "fk_semicolon.csv").read_text()
+    for name, poses in (("comma", campaign / "true_poses.csv"),
+                        ("tab", tmp_path / "poses_tab.csv")):
+        run = run_cli("ik", "--params", campaign / "truth.json", "--poses", poses,
+                      "--out", tmp_path / f"ik_{name}.csv")
+        assert run.returncode == 0, run.stderr
+    assert (tmp_path / "ik_comma.csv").read_text() == (tmp_path / "ik_tab.csv").read_text()

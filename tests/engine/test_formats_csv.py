@@ -278,3 +278,40 @@ def test_zero_probe_vector_message_reads_as_english(tmp_path):
         read_points_csv(write(tmp_path, "alpha_0.txt", "0 0 5 0 0 1\n10 0 5 0 0 0\n"
                                                        "0 10 5 0 0 1\n"))
     assert caught.value.message == "one of the probe vectors of plane alpha is a zero vector"
+
+
+# -- motors and poses tables: the points CSV's separators and decimal comma ------------
+
+MOTORS_TEXT = "pose,h1,h2,h3,h4,h5,h6\n0,0,0,0,0,0,0\n1,1.5,-2.25,3,4,5,6.125\n"
+
+
+@pytest.mark.parametrize("style", ["semicolon", "tab", "spaces", "spaces_decimal_comma"])
+def test_motors_table_reads_in_every_separator_style(tmp_path, style):
+    from ThreePlanesWorkbench.formats.tables import line_of_pose, read_motors
+    text = {"semicolon": MOTORS_TEXT.replace(",", ";").replace(".", ","),
+            "tab": MOTORS_TEXT.replace(",", "\t"),
+            "spaces": MOTORS_TEXT.replace(",", "  "),
+            "spaces_decimal_comma": MOTORS_TEXT.replace(",", " ").replace(".", ",")}[style]
+    expected = read_motors(write(tmp_path, "comma.csv", MOTORS_TEXT))
+    path = write(tmp_path, "m.csv", "# exported by a spreadsheet\n" + text)
+    poses, h = read_motors(path)
+    np.testing.assert_array_equal(poses, expected[0])
+    np.testing.assert_array_equal(h, expected[1])
+    assert line_of_pose(path, 1) == 4
+
+
+def test_poses_table_with_semicolons_names_a_bad_value_by_line(tmp_path):
+    from ThreePlanesWorkbench.formats.tables import read_poses
+    path = write(tmp_path, "p.csv", "pose;x;y;z;phi;theta;psi\n0;0;0;0;0;0;0\n"
+                                    "1;1,5;2;3;0,5;abc;0\n")
+    with pytest.raises(InputError, match="theta = 'abc' is not a number") as caught:
+        read_poses(path)
+    assert caught.value.line == 3
+
+
+def test_a_comma_separated_table_has_no_decimal_comma(tmp_path):
+    """In the comma style a comma separates: '1,5' is two fields, not 1.5."""
+    from ThreePlanesWorkbench.formats.tables import read_motors
+    poses, h = read_motors(write(tmp_path, "m.csv", "pose,h1,h2,h3,h4,h5,h6\n"
+                                                    "1,1,5,2,3,4,5\n"))
+    np.testing.assert_array_equal(h, [[1, 5, 2, 3, 4, 5]])
