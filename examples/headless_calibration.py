@@ -124,6 +124,14 @@ def main():
         print(f"error: {exc}", file=sys.stderr)
         return 2
     print(text_tables(data))
+    predicted = calibration.statistics.get("predicted_pose_error")
+    if predicted is not None:
+        # Table II above is in-sample; this is what a verification would show.
+        if predicted["position_um"] is None:
+            print(f"at new poses: {predicted['note']}")
+        else:
+            print(f"at new poses within the calibrated range (predicted from the covariance): "
+                  f"{predicted['position_um']:.3g} um, {predicted['angle_arcmin']:.3g}' RMS")
     print(f"document: {fcstd} ({result.Label})")
     print(f"report:   {page}")
     return 0

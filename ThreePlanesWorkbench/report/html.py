@@ -70,12 +70,20 @@ class ReportData:
         return table_two_cells(table_two_rows(self.errors_before, self.errors_after))
 
 
+def table_two_caption(data):
+    """Table II's caption; it says when the errors are the fit at the calibration
+    poses (in-sample: they look good even when too few poses were measured)."""
+    if data.pose_label == "calibration pose":
+        return ("Table II. RMS of the pose errors at the calibration poses (um, arc-minutes; "
+                "the fit, in-sample, not a verification)")
+    return "Table II. RMS of the pose errors (um, arc-minutes)"
+
+
 def text_tables(data):
     """Table I and Table II as plain text, as printed on the terminal."""
     one = format_text_table(data.table_one(), "Table I. Nominal and identified parameters "
                                               "(mm; u unitless)")
-    two = format_text_table(data.table_two(), "Table II. RMS of the pose errors "
-                                              "(um, arc-minutes)")
+    two = format_text_table(data.table_two(), table_two_caption(data))
     return f"{one}\n\n{two}\n"
 
 
@@ -134,7 +142,7 @@ of the platform frame in the base frame (R = Rz(phi) Ry(theta) Rx(psi)).</p>
 <caption>Summary</caption>
 {items}
 </table>
-{_html_table(data.table_two(), "Table II. RMS of the pose errors (um, arc-minutes)")}
+{_html_table(data.table_two(), table_two_caption(data))}
 {_html_table(data.table_one(), "Table I. Nominal and identified parameters (mm; u unitless)")}
 <h2>Pose errors (Figures 4-10)</h2>
 {figures}

@@ -41,7 +41,9 @@ class TestHeadlessExample(unittest.TestCase):
         out = os.path.join(self.folder, "out-json")
         run = self._run(out, TP_NOMINAL=os.path.join(self.data, "nominal.json"))
         self.assertEqual(run.returncode, 0, run.stdout + run.stderr)
-        self.assertIn("Table II.", run.stdout)
+        # The errors of the calibration poses are in-sample, and say so.
+        self.assertIn("Table II. RMS of the pose errors at the calibration poses", run.stdout)
+        self.assertIn("not a verification", run.stdout)
         for name in ("calibration.FCStd", "report.html", "calibrated.json",
                      "fig04_position_before.png"):
             self.assertTrue(os.path.isfile(os.path.join(out, name)), name)
@@ -52,6 +54,16 @@ class TestHeadlessExample(unittest.TestCase):
         with open(os.path.join(out, "calibrated.json")) as f:
             self.assertEqual(json.loads(result.ParametersJson)["links"], json.load(f)["links"])
         self.assertTrue(np.all(np.array(result.RmsAfter) < np.array(result.RmsBefore)))
+
+    def test_full_method_predicts_the_error_at_new_poses(self):
+        out = os.path.join(self.folder, "out-full")
+        run = self._run(out, TP_NOMINAL=os.path.join(self.data, "nominal.json"),
+                        TP_METHOD="full")
+        self.assertEqual(run.returncode, 0, run.stdout + run.stderr)
+        line, = [t for t in run.stdout.splitlines() if t.startswith("at new poses")]
+        with open(os.path.join(out, "calibrated.json")) as f:
+            predicted = json.load(f)["statistics"]["predicted_pose_error"]
+        self.assertIn(f"{predicted['position_um']:.3g} um", line)
 
     def test_nominal_from_a_cad_document(self):
         doc = FreeCAD.newDocument("HeadlessRobot")
