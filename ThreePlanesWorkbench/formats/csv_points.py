@@ -100,6 +100,11 @@ def read_points_csv(path, units=None, pose=None):
         if layout is not None:
             raise InputError("a header line after the XYZ... format line", file=path,
                              line=header_line)
+        kind = project_table_kind(header)
+        if kind is not None:
+            raise InputError(f"this is {PROJECT_TABLES[kind][1]}, not probe points: give "
+                             f"the probe points (pose,plane,x,y,z[,i,j,k]){PROJECT_TABLES[kind][2]}",
+                             file=path, line=header_line)
         columns, header_scale = _columns(header, path, header_line)
         if header_scale is not None:
             if declared is not None and header_scale != declared:
@@ -128,6 +133,46 @@ def read_points_csv(path, units=None, pose=None):
                             lines=[n for n, _ in entries], source=path)
         out.add(check_plane(plane))
     return out
+
+
+#: Tables the project writes that are not probe points: kind -> (the header names that
+#: tell it, what it is, what to give instead). A header holding all those names is not
+#: a CMM export's (no CMM names a column h4 or flatness next to x, y, z by chance).
+PROJECT_TABLES = {
+    "planes": ({"pose", "plane", "points", "flatness", "rms"},
+               "a planes table (one fitted plane per row, as `planes` writes it)",
+               " the planes were fitted to"),
+    "poses": ({"pose", "x", "y", "z", "phi", "theta", "psi"},
+              "a poses table (pose,x,y,z,phi,theta,psi, as `frames`, `fk` and `plan` "
+              "write it)", ""),
+    "motors": ({"pose", "h1", "h2", "h3", "h4", "h5", "h6"},
+               "a motor displacements table (pose,h1,...,h6: the motors input)", ""),
+}
+
+
+def project_table_kind(header):
+    """``'planes'``, ``'poses'``, ``'motors'`` or None: which table of the project a header is.
+
+    ``header`` is the list of a first row's fields (see :data:`PROJECT_TABLES`).
+    """
+    names = {h.strip().lower() for h in header}
+    return next((kind for kind, (needed, _, _) in PROJECT_TABLES.items() if needed <= names),
+                None)
+
+
+def file_table_kind(path):
+    """:func:`project_table_kind` of a file's first data line; None when it is not one.
+
+    For choosing the files of a folder: a file that cannot be read, or whose
+    first line is not such a header, gives None (its reader then says what is wrong).
+    """
+    try:
+        content, _, _, _ = _directives(read_text(path), path)
+    except InputError:
+        return None
+    first = content[0][1]
+    delimiter, _ = sniff_separator([first])
+    return project_table_kind(split_fields(first, delimiter))
 
 
 def _directives(text, path):

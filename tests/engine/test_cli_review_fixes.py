@@ -88,3 +88,20 @@ def test_semicolon_and_decimal_comma_motors_and_poses_on_the_command_line(campai
                       "--out", tmp_path / f"ik_{name}.csv")
         assert run.returncode == 0, run.stderr
     assert (tmp_path / "ik_comma.csv").read_text() == (tmp_path / "ik_tab.csv").read_text()
+
+
+# -- 15: a planes or frames table given as points --------------------------------------
+
+@pytest.mark.parametrize("writer, words", [("planes", "this is a planes table"),
+                                           ("frames", "this is a poses table")])
+def test_a_planes_or_frames_output_given_as_points_is_named(campaign, tmp_path, writer, words):
+    table_path = tmp_path / f"{writer}.csv"
+    assert run_cli(writer, "--points", campaign / "points.csv", "--out",
+                   table_path).returncode == 0
+    for command in ("planes", "frames"):
+        out = tmp_path / f"{command}_of_{writer}.csv"
+        run = run_cli(command, "--points", table_path, "--out", out)
+        assert run.returncode == 2 and not out.exists()
+        assert run.stderr.splitlines() == [run.stderr.strip()]  # one line
+        assert run.stderr.startswith(f"error: {table_path}:1: {words}"), run.stderr
+        assert "not probe points" in run.stderr and "pose,plane,x,y,z" in run.stderr

@@ -315,3 +315,31 @@ def test_a_comma_separated_table_has_no_decimal_comma(tmp_path):
     poses, h = read_motors(write(tmp_path, "m.csv", "pose,h1,h2,h3,h4,h5,h6\n"
                                                     "1,1,5,2,3,4,5\n"))
     np.testing.assert_array_equal(h, [[1, 5, 2, 3, 4, 5]])
+
+
+# -- the project's own tables are not probe points -------------------------------------
+
+@pytest.mark.parametrize("text, kind, words", [
+    ("pose,plane,x,y,z,i,j,k,points,flatness,rms\n0,alpha,0,0,5,0,0,1,4,0.001,0.0004\n",
+     "planes", "this is a planes table"),
+    ("pose;x;y;z;phi;theta;psi\n0;0;0;0;0;0;0\n1;1;2;3;0,5;0;0\n", "poses",
+     "this is a poses table"),
+    ("# motors\npose,h1,h2,h3,h4,h5,h6\n0,0,0,0,0,0,0\n", "motors",
+     "this is a motor displacements table"),
+])
+def test_a_project_table_given_as_points_says_what_it_is(tmp_path, text, kind, words):
+    from ThreePlanesWorkbench.formats.csv_points import file_table_kind
+    path = write(tmp_path, "t.csv", text)
+    with pytest.raises(InputError) as caught:
+        read_points_csv(path)
+    assert caught.value.message.startswith(words)
+    assert "not probe points" in caught.value.message
+    assert caught.value.line == text.count("\n", 0, text.index("pose")) + 1  # the header
+    assert file_table_kind(path) == kind
+
+
+def test_a_points_csv_with_more_columns_is_no_project_table(tmp_path):
+    from ThreePlanesWorkbench.formats.csv_points import file_table_kind
+    path = write(tmp_path, "p.csv", "pose,plane,x,y,z,i,j,k,deviation\n0,a,0,0,5,0,0,1,0\n")
+    assert file_table_kind(path) is None
+    assert file_table_kind(str(tmp_path / "missing.csv")) is None
