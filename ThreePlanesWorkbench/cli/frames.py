@@ -20,7 +20,7 @@ from ThreePlanesWorkbench.engine.pose_uncertainty import (pose_covariances,
                                                           pose_standard_uncertainties)
 from ThreePlanesWorkbench.engine.rotations import matrix_to_pose
 from ThreePlanesWorkbench.errors import InputError, warn
-from ThreePlanesWorkbench.formats.atomic import check_writable, write_files_atomic
+from ThreePlanesWorkbench.formats.atomic import all_or_none, check_writable, write_text_atomic
 from ThreePlanesWorkbench.cli.points_options import (add_points_arguments,
                                                      check_outputs_spare_inputs,
                                                      read_points_from_args)
@@ -82,8 +82,8 @@ def run(args):
         uncertainty_text = format_table(UNCERTAINTY_COLUMNS,
                                         [[int(p), *map(float, row)] for p, row in zip(poses, u)])
     text = format_table(POSE_COLUMNS, [[int(p), *map(float, row)] for p, row in zip(poses, vectors)])
-    outputs = {args.out: text}
-    if uncertainty_text is not None:
-        outputs[args.uncertainty] = uncertainty_text
-    write_files_atomic({path: t.encode("utf-8") for path, t in outputs.items()})
+    with all_or_none():  # both files or neither; both tables, in order, to one device
+        write_text_atomic(args.out, text)
+        if uncertainty_text is not None:
+            write_text_atomic(args.uncertainty, uncertainty_text)
     return 0

@@ -1,9 +1,7 @@
 """The probe-point options shared by ``planes``, ``frames`` and ``calibrate``."""
 
-import os
-
 from ThreePlanesWorkbench.formats.atomic import check_not_input
-from ThreePlanesWorkbench.formats.load import READERS, read_points
+from ThreePlanesWorkbench.formats.load import read_from_folder, read_points
 from ThreePlanesWorkbench.formats.points import parse_plane_map
 
 
@@ -24,12 +22,6 @@ def read_points_from_args(args):
     """The :class:`Measurements` the options name, labels mapped to alpha/beta/gamma."""
     return read_points(args.points, parse_plane_map(args.planes), units=args.units,
                        pose=args.pose)
-
-
-def read_from_folder(name):
-    """Whether a folder of probe points has its file ``name`` read: ``read_points``
-    and a watched folder take the files of a known type that are not hidden."""
-    return not name.startswith(".") and os.path.splitext(name)[1].lower() in READERS
 
 
 def check_outputs_spare_inputs(outputs, inputs):

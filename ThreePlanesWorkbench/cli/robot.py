@@ -283,7 +283,15 @@ def _drive(args, action):
     return 0
 
 
-def _source(args):
+def _cmm_spec(spec):
+    """``--cmm`` parsed (once): ``(kind, value, reads)``, ``reads`` the files
+    (file:A,B) or the folder (watch:DIR) the source reads, else empty."""
+    kind, _, value = (spec or "").partition(":")
+    reads = {"file": value.split(","), "watch": [value]}.get(kind, []) if value else []
+    return kind, value, reads
+
+
+def _source(args, cmm_spec):
     from ThreePlanesWorkbench.formats.load import read_points
     from ThreePlanesWorkbench.formats.points import parse_plane_map
     from ThreePlanesWorkbench.motion import cmm
@@ -292,11 +300,11 @@ def _source(args):
     if spec is None:
         raise InputError("--cmm is required: watch:DIR, file:POINTS, prompt, ipp://HOST or "
                          "twin:SEED")
-    kind, _, value = spec.partition(":")
-    if kind == "watch" and value:
+    kind, value, reads = cmm_spec
+    if kind == "watch" and reads:
         return cmm.WatchedFolder(value, plane_map, timeout=args.cmm_timeout)
-    if kind == "file" and value:
-        return cmm.ImportedPoints(value.split(","), plane_map)
+    if kind == "file" and reads:
+        return cmm.ImportedPoints(reads, plane_map)
     if kind == "prompt":
         return cmm.PromptSource(plane_map)
     if kind == "ipp":
@@ -322,16 +330,6 @@ def _source(args):
 
 def _progress(fraction, message):
     print(f"[{fraction:4.0%}] {message}", file=sys.stderr, flush=True)
-
-
-def _cmm_inputs(spec):
-    """The files or folder ``--cmm`` reads: file:A,B or watch:DIR (else none)."""
-    kind, _, value = (spec or "").partition(":")
-    if kind == "file" and value:
-        return value.split(",")
-    if kind == "watch" and value:
-        return [value]
-    return []
 
 
 def _export_files(folder):
@@ -375,10 +373,11 @@ def _session_run(args):
     from ThreePlanesWorkbench.formats.tables import read_poses
     from ThreePlanesWorkbench.motion.safety import MotionLimits
     from ThreePlanesWorkbench.motion.session import Journal, plan_session
+    cmm_spec = _cmm_spec(args.cmm)
     if not args.dry_run:  # a dry run writes nothing
         check_outputs_spare_inputs(
             [args.journal, _log_file(args, args.journal + ".log")] + _export_files(args.export),
-            [args.params, args.poses, args.touch_points] + _cmm_inputs(args.cmm))
+            [args.params, args.poses, args.touch_points] + cmm_spec[2])
     params = RobotParameters.read(args.params)
     limits = MotionLimits.for_params(params, args.stroke, args.max_feed, source=args.params)
     limits.feed(args.feed)
@@ -396,7 +395,7 @@ def _session_run(args):
                          "choose another file", file=args.journal)
     if args.export:
         _check_export(args.export)
-    source = _source(args)
+    source = _source(args, cmm_spec)
     return _drive_session(args, lambda: Journal.create(args.journal, header), source,
                           args.journal)
 
@@ -430,11 +429,12 @@ def _session_dry_run(args, header):
 
 def _session_resume(args):
     from ThreePlanesWorkbench.motion.session import Journal
+    cmm_spec = _cmm_spec(args.cmm)
     if not args.dry_run:
         # The journal is read and appended to by design; nothing else may touch it.
         check_outputs_spare_inputs(
             [_log_file(args, args.journal + ".log")] + _export_files(args.export),
-            [args.journal, args.touch_points] + _cmm_inputs(args.cmm))
+            [args.journal, args.touch_points] + cmm_spec[2])
     journal = Journal.open(args.journal)
     # the controller the session started with, unless told otherwise
     options = journal.header.get("options", {})
@@ -448,7 +448,7 @@ def _session_resume(args):
         return _session_dry_run(args, header)
     if args.export:
         _check_export(args.export)
-    source = _source(args)
+    source = _source(args, cmm_spec)
 
     def resumed():
         journal.lock()  # before the first append: one running session per journal

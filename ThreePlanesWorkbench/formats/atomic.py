@@ -7,10 +7,12 @@ all-or-none writing of a command's several outputs (:func:`all_or_none`).
 
 import contextlib
 import errno
+import fcntl
 import os
 import re
 import shutil
 import stat
+import sys
 import tempfile
 import threading
 
@@ -39,9 +41,10 @@ def check_writable(path):
     """
     if os.path.isdir(path):
         raise InputError("cannot write: it is a folder", file=path)
-    if os.path.exists(path) and not os.path.isfile(path):
-        if not os.access(path, os.W_OK):  # a device or pipe, written into
-            raise InputError(f"cannot write: {os.strerror(errno.EACCES)}", file=path)
+    if _is_device(path):  # written into, not replaced: its own permission counts
+        refusal = _device_refusal(path)
+        if refusal:
+            raise InputError(f"cannot write: {refusal}", file=path)
         return
     folder = os.path.dirname(os.path.abspath(path))
     try:
@@ -83,8 +86,33 @@ def make_folder(path):
         raise InputError(f"cannot make the folder: {exc.strerror or exc}", file=path) from None
 
 
-#: Links to an open file descriptor: ``/dev/stdout`` -> ``/proc/self/fd/1`` -> the file.
-_DESCRIPTOR_LINK = re.compile(r"/(proc/(self|\d+)|dev)/fd/\d+")
+#: Links to an open file descriptor: ``/dev/stdout`` -> ``/proc/self/fd/1`` -> the file;
+#: group 1 the process (``self``, ``thread-self``, a number, or none for ``/dev/fd``),
+#: group 2 the descriptor.
+_DESCRIPTOR_LINK = re.compile(r"/(?:proc/(self|thread-self|\d+)|dev)/fd/(\d+)")
+
+
+def _descriptor_link(path):
+    """The match of :data:`_DESCRIPTOR_LINK` for the descriptor link ``path`` leads
+    to through its chain of symbolic links (``/dev/stdout``, a link to
+    ``/proc/self/fd/1``), or None."""
+    hop = os.path.abspath(path)
+    for _ in range(40):  # the kernel's own limit on links followed
+        found = _DESCRIPTOR_LINK.fullmatch(hop)
+        if found or not os.path.islink(hop):
+            return found
+        hop = os.path.normpath(os.path.join(os.path.dirname(hop), os.readlink(hop)))
+    return None
+
+
+def _own_descriptor(path):
+    """The descriptor N of this process that ``path`` names (``/dev/stdout``,
+    ``/dev/stderr``, ``/dev/fd/N``, ``/proc/self/fd/N``, a link to one), or None."""
+    found = _descriptor_link(path)
+    if found is None or found.group(1) not in (None, "self", "thread-self",
+                                               str(os.getpid())):
+        return None
+    return int(found.group(2))
 
 
 def _is_device(path):
@@ -93,16 +121,23 @@ def _is_device(path):
     output is a regular file: replacing it would replace the link ``/dev/stdout``)."""
     if os.path.isdir(path) or not os.path.exists(path):
         return False
-    if not os.path.isfile(path):
-        return True
-    hop = os.path.abspath(path)
-    for _ in range(40):  # the kernel's own limit on links followed
-        if _DESCRIPTOR_LINK.fullmatch(hop):
-            return True
-        if not os.path.islink(hop):
-            return False
-        hop = os.path.normpath(os.path.join(os.path.dirname(hop), os.readlink(hop)))
-    return False
+    return not os.path.isfile(path) or _descriptor_link(path) is not None
+
+
+def _device_refusal(path):
+    """Why the device or pipe ``path`` cannot be written, or None: this process's
+    descriptor must be open for writing (the permission of a file behind it does
+    not count), any other device needs its own write permission."""
+    fd = _own_descriptor(path)
+    if fd is None:
+        return None if os.access(path, os.W_OK) else os.strerror(errno.EACCES)
+    try:
+        mode = fcntl.fcntl(fd, fcntl.F_GETFL) & os.O_ACCMODE
+    except OSError as exc:  # not open (any more)
+        return exc.strerror
+    if mode not in (os.O_WRONLY, os.O_RDWR):
+        return f"descriptor {fd} is not open for writing"
+    return None
 
 
 def _same_file(a, b):
@@ -126,10 +161,16 @@ def check_not_input(outputs, inputs, folder_reads=None):
     into it under such a name clashes whether or not it exists yet: it would
     become one of the inputs of the next run.
     Two outputs that are the same file clash too (the second would replace
-    the first). A device or pipe output (``/dev/stdout``) never clashes: it is
-    written into, nothing is replaced.
+    the first), unless both are devices or pipes: written into, one after
+    the other (two tables to ``/dev/stdout``). A device or pipe output
+    replaces nothing and never clashes with an input, except a link to a
+    descriptor whose file is an input (``--out /dev/stdout >> points.csv``
+    would append the output to the input).
 
-    The message names the output and the input; nothing is read or written.
+    The message names the output and the input, and says "would destroy the
+    input" where the rename would replace the input's own file, "(through a
+    link)" where the output is the input's file through a symbolic or hard
+    link; nothing is read or written.
     Call it before any computation, with every output and every input.
     """
     outputs = [o for o in outputs if o]
@@ -147,24 +188,47 @@ def check_not_input(outputs, inputs, folder_reads=None):
                       if reads(n) and os.path.isfile(os.path.join(inp, n))]
         else:
             files.append((inp, None))
-    for n, out in enumerate(outputs):
-        if os.path.isdir(out) or _is_device(out):
-            continue  # a folder is refused by check_writable; a device replaces nothing
-        for inp, folder in files:
-            if _same_file(out, inp):
-                read = f" (read from the folder {folder})" if folder else ""
-                raise InputError(f"this output is the input {inp}{read}: writing it would "
-                                 f"destroy the input; choose another output", file=out)
+    for out in outputs:
+        if os.path.isdir(out):
+            continue  # refused by check_writable
+        device = _is_device(out)
+        if not device or os.path.isfile(out):  # a device behind which a file may be
+            for inp, folder in files:
+                if _same_file(out, inp):
+                    raise InputError(_clash(out, inp, folder, device), file=out)
+        if device:
+            continue
         for folder in folders:
             if (_same_file(os.path.dirname(os.path.abspath(out)), folder)
                     and reads(os.path.basename(out))):
                 raise InputError(f"this output would go into the input folder {folder} "
                                  f"and be read as one of its input files: choose "
                                  f"another output", file=out)
+    for n, out in enumerate(outputs):
         for other in outputs[:n]:
+            if os.path.isdir(out) or os.path.isdir(other) or (_is_device(out)
+                                                              and _is_device(other)):
+                continue
             if _same_file(out, other):
                 raise InputError(f"this output is also the output {other}: give two "
                                  f"different files", file=out)
+
+
+def _clash(out, inp, folder, device):
+    """The refusal of the output ``out``, the same file as the input ``inp``."""
+    what = f"the input {inp}" + (f" (read from the folder {folder})" if folder else "")
+    if device:
+        return f"this output writes into {what}: it would change the input; choose another output"
+    # os.replace replaces the directory entry the output names (a symbolic link
+    # itself, not its target): the input's own file only if that is the entry.
+    entry = os.path.join(os.path.realpath(os.path.dirname(os.path.abspath(out))),
+                         os.path.basename(out))
+    plain = os.path.normpath(os.path.abspath(out)) == os.path.normpath(os.path.abspath(inp))
+    destroys = os.path.realpath(inp) == entry
+    if plain or (destroys and not os.path.islink(inp)):
+        return f"this output is {what}: writing it would destroy the input; choose another output"
+    effect = ": writing it would destroy the input" if destroys else ""
+    return f"this output is the same file as {what} (through a link){effect}; choose another output"
 
 
 def _folder_of(path):
@@ -201,13 +265,29 @@ def _write_temporary(path, data):
 
 
 def _write_device(path, data):
-    # A device or a pipe (/dev/null, /dev/stdout, a FIFO): written into. Renaming a
-    # temporary file over it would replace the device itself (as root, /dev/null).
-    # Appending: through /dev/stdout to a regular file, "wb" would truncate what the
-    # command printed before.
+    """Write ``data`` into the device or pipe ``path`` (InputError naming it if not).
+
+    Renaming a temporary file over it would replace the device itself (as
+    root, /dev/null). This process's own descriptor (``/dev/stdout`` and the
+    like) is written through that descriptor, after what Python holds for the
+    standard streams: opening it again would make a second file description
+    with an offset of its own, so what the command prints next would
+    overwrite the data of a standard output redirected to a file. Any other
+    device or pipe is opened and appended to ("wb" would truncate a regular
+    file behind another process's descriptor).
+    """
+    fd = _own_descriptor(path)
     try:
-        with open(path, "ab") as f:
-            f.write(data)
+        if fd is None:
+            with open(path, "ab") as f:
+                f.write(data)
+            return
+        for stream in (sys.stdout, sys.stderr):
+            if stream is not None:
+                stream.flush()
+        view = memoryview(data)
+        while view:
+            view = view[os.write(fd, view):]
     except OSError as exc:
         raise InputError(f"cannot write: {exc.strerror or exc}", file=path) from None
 
@@ -260,12 +340,12 @@ class _Group:
 
     def __init__(self):
         self.files = {}    # absolute path -> (path as given, temporary file)
-        self.devices = {}  # path -> data, written when the block ends
+        self.devices = []  # (path, data) in the order written, written when the block ends
         self.folders = []  # staging folders of stage(), removed at the end
 
     def write(self, path, data):
-        if _is_device(path):
-            self.devices[path] = data
+        if _is_device(path):  # every piece, in order: two tables to /dev/stdout
+            self.devices.append((path, data))
             return
         self._add(path, _write_temporary(path, data))
 
@@ -318,7 +398,7 @@ class _Group:
     def commit(self):
         # Devices first: their write can still fail (a full disk behind /dev/full, a
         # closed pipe) while no file has been replaced yet.
-        for path, data in self.devices.items():
+        for path, data in self.devices:
             try:
                 _write_device(path, data)
             except InputError:
@@ -339,10 +419,10 @@ class _Group:
             done.append(path)
         self._remove_folders()
         for folder in sorted({_folder_of(path) for path, _ in items}):
-            _fsync_folder(folder)
+            fsync_folder(folder)
 
 
-def _fsync_folder(folder):
+def fsync_folder(folder):
     """Make the renames in ``folder`` durable (best effort: not every file system can)."""
     try:
         fd = os.open(folder, os.O_RDONLY)

@@ -76,6 +76,14 @@ def read_points(paths, plane_map=None, units=None, pose=None):
     return merged.mapped(plane_map)
 
 
+def read_from_folder(name):
+    """Whether the file ``name`` of a folder of probe points is read: a file of a
+    known type (:data:`READERS`) that is not hidden. The one rule of
+    :func:`read_points` on a folder, a watched folder (``motion.cmm``), and the
+    commands' check that no output lands among a folder's inputs."""
+    return not name.startswith(".") and os.path.splitext(name)[1].lower() in READERS
+
+
 def _files(paths):
     files = []
     for path in paths:
@@ -83,8 +91,7 @@ def _files(paths):
             names = sorted((n for n in os.listdir(path) if not n.startswith(".")),
                            key=_natural)
             found = [os.path.join(path, n) for n in names
-                     if os.path.splitext(n)[1].lower() in READERS
-                     and os.path.isfile(os.path.join(path, n))]
+                     if read_from_folder(n) and os.path.isfile(os.path.join(path, n))]
             skipped = [n for n in names if os.path.join(path, n) not in found]
             if not found:
                 raise InputError("the folder holds no file of a known type "

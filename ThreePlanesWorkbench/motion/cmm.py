@@ -28,7 +28,7 @@ import time
 import numpy as np
 
 from ThreePlanesWorkbench.errors import InputError
-from ThreePlanesWorkbench.formats.load import READERS, read_points
+from ThreePlanesWorkbench.formats.load import read_from_folder, read_points
 from ThreePlanesWorkbench.formats.points import Measurements, PlanePoints
 
 
@@ -59,7 +59,7 @@ class WatchedFolder:
 
     def _candidates(self):
         return sorted(os.path.join(self.folder, n) for n in os.listdir(self.folder)
-                      if os.path.splitext(n)[1].lower() in READERS and not n.startswith("."))
+                      if read_from_folder(n))
 
     def describe(self):
         return f"new files in {self.folder}"

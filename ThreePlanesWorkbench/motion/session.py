@@ -35,6 +35,8 @@ Driving a session (the GUI's step API)
         h_read = session.drive(planned)              # raises SessionPaused on a fault
         points = session.measure(planned, h_read)    # or points typed in the GUI
         session.record(planned, h_read, points)      # or session.record_points(points)
+        if session.take_pause_request():             # Pause pressed meanwhile
+            break
 
 or ``session.run(progress=callback)`` for the whole loop. ``progress(fraction,
 message)`` is called between steps and may raise to cancel;
@@ -57,6 +59,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ThreePlanesWorkbench.errors import InputError, warn
+from ThreePlanesWorkbench.formats.atomic import fsync_folder
 from ThreePlanesWorkbench.formats.csv_points import write_points_csv
 from ThreePlanesWorkbench.formats.points import PLANE_NAMES, Measurements, PlanePoints
 from ThreePlanesWorkbench.formats.tables import line_of_pose, write_motors, write_poses
@@ -171,7 +174,7 @@ class Journal:
             os.fsync(fd)
         finally:
             os.close(fd)
-        _fsync_dir(folder)
+        fsync_folder(folder)
         return cls(path, header, [])
 
     @classmethod
@@ -296,19 +299,6 @@ class Journal:
             write_poses(poses_path, order, [recorded[n]["target"] for n in order])
 
 
-def _fsync_dir(folder):
-    try:
-        fd = os.open(folder, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-
-
 def planes_record(measurements, pose):
     """The journal form of the three planes of ``pose`` in ``measurements`` (checked)."""
     by_pose = measurements.by_pose()
@@ -387,6 +377,10 @@ class MeasurementSession:
     def _fault(self, planned, fault):
         self.state = "paused"
         self.last_fault = fault
+        # A fault pauses the session: a pause asked for before it (the GUI's STOP asks for
+        # one and sends the feed hold that makes this fault) is fulfilled by it. Left set,
+        # it would stop the next run() after a single pose.
+        self._pause.clear()
         self.journal.append({"record": "fault", "pose": planned.number,
                              "kind": getattr(fault, "kind", "refused"), "message": str(fault),
                              "stop_sent": bool(getattr(fault, "stop_sent", False)),
@@ -410,6 +404,7 @@ class MeasurementSession:
             # the controller has been stopped by move_and_wait; keep the journal's story
             self._position = None
             self.state = "paused"
+            self._pause.clear()  # fulfilled by this stop, as in _fault
             self.journal.append({"record": "fault", "pose": planned.number,
                                  "kind": "interrupted", "message": "interrupted by the user",
                                  "stop_sent": True, "time": _now()})
@@ -459,8 +454,17 @@ class MeasurementSession:
 
     def request_pause(self):
         """Ask :meth:`run` to return after the pose in progress (thread-safe); a request
-        made between runs makes the next run stop after one pose."""
+        made between runs makes the next run stop after one pose. A fault pausing the
+        session fulfils the request (it does not outlive the fault)."""
         self._pause.set()
+
+    def take_pause_request(self):
+        """True once for a pending :meth:`request_pause` (and clears it): the step API's
+        caller asks this after each :meth:`record` and stops there when True."""
+        if not self._pause.is_set():
+            return False
+        self._pause.clear()
+        return True
 
     def reconnect(self, controller):
         """Go on with a (re)connected controller after a fault."""
@@ -494,8 +498,7 @@ class MeasurementSession:
             points = self.measure(planned, h_read)
             self.record(planned, h_read, points)
             count += 1
-            if self._pause.is_set():
-                self._pause.clear()  # the request is honoured: the next run() goes on
+            if self.take_pause_request():  # honoured: the next run() goes on
                 self.state = "paused"
                 return count
         if progress:

@@ -10,12 +10,20 @@ journal recorded by ``robot session run`` on the controller simulator.
 
 The all-or-none writing is tested with real write failures: ``/dev/full``
 (every write fails with ENOSPC) as one output among several, reached through
-a symbolic link for the files of an output folder, and a file-size limit
+a symbolic link for the files of an output folder, a file-size limit
 (RLIMIT_FSIZE: the kernel fails the write with EFBIG, for root too) for the
-temporary files themselves. Only the failure of a rename, which no
-unprivileged setup can provoke after its temporary file was written, is
-simulated by patching ``os.replace``.
+temporary files themselves, and a target made a folder after its temporary
+file was written (the rename fails with EISDIR: the documented gap between
+two renames). These facilities are Linux's (``/dev/full``, ``/proc/self/fd``,
+RLIMIT_FSIZE, ``preexec_fn``): a test needing one that is missing is skipped
+and says which.
+
+Outputs to ``/dev/stdout`` are written through the standard output's own
+descriptor (a redirection to a file keeps what the command prints after them),
+every piece in order, and are checked for writing by the descriptor, not the
+``/dev`` folder: tested as an unprivileged user (``setpriv`` when run as root).
 """
+import json
 import os
 import re
 import shutil
@@ -26,12 +34,25 @@ import pytest
 
 from ThreePlanesWorkbench.errors import InputError
 from ThreePlanesWorkbench.formats import atomic
-from ThreePlanesWorkbench.formats.atomic import all_or_none, check_not_input, write_files_atomic
+from ThreePlanesWorkbench.formats.atomic import all_or_none, check_not_input
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 PYTHON = "/usr/bin/python3"
 SIMULATOR = "tpsim://q?time_factor=0"
 CAMPAIGN = ("points.csv", "motors.csv", "nominal.json", "truth.json", "true_poses.csv")
+
+needs_dev_full = pytest.mark.skipif(not os.path.exists("/dev/full"),
+                                    reason="no /dev/full (a Linux device) to fail writes")
+needs_proc_fd = pytest.mark.skipif(not os.path.isdir("/proc/self/fd"),
+                                   reason="no /proc/self/fd (Linux) behind /dev/stdout")
+try:
+    import resource
+    HAS_FSIZE = hasattr(resource, "RLIMIT_FSIZE")
+except ImportError:  # not a POSIX system
+    HAS_FSIZE = False
+needs_fsize_limit = pytest.mark.skipif(
+    not HAS_FSIZE or os.name != "posix",
+    reason="no RLIMIT_FSIZE or no preexec_fn (POSIX only) to limit a child's file size")
 
 
 def tp(*argv, cwd, stdout=subprocess.PIPE, preexec_fn=None):
@@ -208,6 +229,39 @@ def test_an_output_that_is_an_input_is_refused_and_nothing_changes(work, case):
     assert snapshot(work) == before  # the input byte for byte, nothing new
 
 
+#: id -> (setup, --points, --out, what the refusal says after "error: OUT: this output ").
+#: Only an output whose rename would replace the input's own file "would destroy" it; an
+#: output that is a link to the input, or a hard link of it, would replace the link.
+MESSAGES = {
+    "same-path": (None, "points.csv", "points.csv",
+                  "is the input points.csv: writing it would destroy the input"),
+    "same-path-written-otherwise": (lambda w: os.mkdir(w / "sub"), "points.csv",
+                                    "sub/../points.csv",
+                                    "is the input points.csv: writing it would destroy the "
+                                    "input"),
+    "out-is-a-symlink-to-the-input": (
+        lambda w: _link(w, "link.csv", "points.csv"), "points.csv", "link.csv",
+        "is the same file as the input points.csv (through a link)"),
+    "out-is-a-hard-link-of-the-input": (
+        lambda w: _link(w, "hard.csv", w / "points.csv", hard=True), "points.csv", "hard.csv",
+        "is the same file as the input points.csv (through a link)"),
+    "the-input-is-a-symlink-to-out": (
+        lambda w: _link(w, "link.csv", "points.csv"), "link.csv", "points.csv",
+        "is the same file as the input link.csv (through a link): writing it would destroy "
+        "the input"),
+}
+
+
+@pytest.mark.parametrize("case", list(MESSAGES), ids=list(MESSAGES))
+def test_the_refusal_says_what_the_write_would_do(work, case):
+    setup, points, output, says = MESSAGES[case]
+    if setup:
+        setup(work)
+    out = tp("planes", "--points", points, "--out", output, cwd=work)
+    assert out.returncode == 2
+    assert out.stderr == f"error: {output}: this output {says}; choose another output\n"
+
+
 def test_each_refusal_comes_before_any_computation(work):
     """A missing points file: the clash is found first (nothing is read before it)."""
     out = tp("calibrate", "--points", "missing.csv", "--motors", "motors.csv", "--nominal",
@@ -234,6 +288,7 @@ def test_the_same_names_apart_from_the_inputs_are_written(work):
         assert os.path.getsize(work / name) > 0, name
 
 
+@needs_proc_fd
 def test_a_device_output_never_clashes(work):
     """``--out /dev/stdout`` with the standard output a pipe, and through a link to the
     standard output's descriptor when it is a regular file: written into, the link kept."""
@@ -250,11 +305,174 @@ def test_a_device_output_never_clashes(work):
     assert text.startswith("pose,plane,") and len(text.splitlines()) == 1 + 4 * 3
 
 
+# -- outputs to this process's descriptors ----------------------------------------------
+@needs_proc_fd
+def test_calibrate_to_stdout_redirected_to_a_file_keeps_the_json_then_the_summary(tmp_path):
+    """The JSON goes through the standard output's descriptor, so the summary printed
+    after it follows it in the file instead of overwriting its first bytes."""
+    assert tp("simulate", "--out", "sim", "--poses", "5", "--seed", "5",
+              cwd=tmp_path).returncode == 0  # 72 probe points: enough for the 57 unknowns
+    sim = tmp_path / "sim"
+    argv = ["calibrate", "--points", "points.csv", "--motors", "motors.csv", "--nominal",
+            "nominal.json", "--out"]
+    assert tp(*argv, "r.json", cwd=sim).returncode == 0  # the same result, to a file
+    with open(sim / "c.txt", "w") as captured:
+        out = tp(*argv, "/dev/stdout", cwd=sim, stdout=captured)
+    assert out.returncode == 0, out.stderr
+    text = (sim / "c.txt").read_text()
+    result, end = json.JSONDecoder().raw_decode(text)
+    assert result == json.loads((sim / "r.json").read_text())
+    assert text[end:].lstrip("\n").startswith("calibrate (full): 6 poses;")
+    assert text[end:].rstrip("\n").endswith("wrote /dev/stdout")
+
+
+@needs_proc_fd
+def test_plan_to_stdout_redirected_to_a_file_keeps_the_csv_then_the_summary(work):
+    argv = ["plan", "--nominal", "nominal.json", "--count", "3", "--candidates", "10",
+            "--random-plans", "0", "--seed", "1", "--out"]
+    assert tp(*argv, "p.csv", cwd=work).returncode == 0
+    with open(work / "f.txt", "w") as captured:
+        out = tp(*argv, "/dev/stdout", cwd=work, stdout=captured)
+    assert out.returncode == 0, out.stderr
+    text = (work / "f.txt").read_text()
+    table = (work / "p.csv").read_text()
+    assert text.startswith(table) and table.count("\n") == 4  # header and 3 poses
+    assert text[len(table):].startswith("plan: 3 poses (home + 2)")
+    assert text.rstrip("\n").endswith("wrote /dev/stdout")
+
+
+@needs_proc_fd
+@pytest.mark.parametrize("to_file", [False, True], ids=["pipe", "file"])
+def test_two_outputs_to_stdout_are_both_written_in_order(work, to_file):
+    """frames --out /dev/stdout --uncertainty /dev/stdout: the poses, then the uncertainties."""
+    argv = ["frames", "--points", "points.csv"]
+    assert tp(*argv, "--out", "f.csv", "--uncertainty", "u.csv", cwd=work).returncode == 0
+    expected = (work / "f.csv").read_text() + (work / "u.csv").read_text()
+    argv += ["--out", "/dev/stdout", "--uncertainty", "/dev/stdout"]
+    if to_file:
+        with open(work / "both.txt", "w") as captured:
+            out = tp(*argv, cwd=work, stdout=captured)
+        written = (work / "both.txt").read_text()
+    else:
+        out = tp(*argv, cwd=work)
+        written = out.stdout
+    assert out.returncode == 0, out.stderr
+    assert written == expected and written.startswith("pose,x,y,z,phi,theta,psi\n")
+
+
+@needs_proc_fd
+@pytest.mark.parametrize("order", ["device-first", "file-first"])
+def test_a_file_output_that_is_behind_stdout_clashes_with_it(work, order):
+    """--out f.csv with the standard output redirected to f.csv as well: the rename would
+    take the file away from the descriptor; refused whichever output comes first."""
+    pair = [("--out", "/dev/stdout"), ("--uncertainty", "f.csv")]
+    if order == "file-first":
+        pair = [("--out", "f.csv"), ("--uncertainty", "/dev/stdout")]
+    with open(work / "f.csv", "w") as captured:
+        out = tp("frames", "--points", "points.csv", *pair[0], *pair[1], cwd=work,
+                 stdout=captured)
+    assert out.returncode == 2, out.stderr
+    later, earlier = pair[1][1], pair[0][1]
+    assert out.stderr == (f"error: {later}: this output is also the output {earlier}: give "
+                          f"two different files\n")
+    assert (work / "f.csv").read_text() == ""
+
+
+@needs_proc_fd
+def test_stdout_appended_to_an_input_is_refused(work):
+    """``planes --points points.csv --out /dev/stdout >> points.csv`` would append the
+    planes table to the probe points."""
+    before = (work / "points.csv").read_bytes()
+    with open(work / "points.csv", "a") as appended:
+        out = tp("planes", "--points", "points.csv", "--out", "/dev/stdout", cwd=work,
+                 stdout=appended)
+    assert out.returncode == 2
+    assert out.stderr == ("error: /dev/stdout: this output writes into the input points.csv: "
+                          "it would change the input; choose another output\n")
+    assert (work / "points.csv").read_bytes() == before
+
+
+@needs_proc_fd
+def test_a_descriptor_open_for_reading_only_is_refused(work):
+    """``--out /dev/stdin`` (a file opened for reading): refused before anything is
+    computed, whatever the file's permissions (root may write any file)."""
+    (work / "in.txt").write_text("kept\n")
+    with open(work / "in.txt", "rb") as stdin:
+        out = subprocess.run([PYTHON, "-m", "ThreePlanesWorkbench", "frames", "--points",
+                              "points.csv", "--out", "/dev/stdin"], cwd=work, stdin=stdin,
+                             capture_output=True, text=True, timeout=120,
+                             env=dict(os.environ, PYTHONPATH=ROOT))
+    assert out.returncode == 2
+    assert out.stderr == ("error: /dev/stdin: cannot write: descriptor 0 is not open for "
+                          "writing\n")
+    assert (work / "in.txt").read_text() == "kept\n"
+
+
+NOBODY = 65534
+
+
+def _as_unprivileged():
+    """The command prefix that runs a command as an ordinary user: none when we are one,
+    ``setpriv`` to the user ``nobody`` when we are root (None: no way to)."""
+    if os.geteuid() != 0:
+        return []
+    setpriv = shutil.which("setpriv")
+    if setpriv is None:
+        return None
+    return [setpriv, f"--reuid={NOBODY}", f"--regid={NOBODY}", "--clear-groups", "--"]
+
+
+@pytest.fixture
+def shared_folder(campaign):
+    """A folder every user may enter and read (pytest's own are root's only), holding
+    the campaign's points and nominal; removed after the test."""
+    import tempfile
+    folder = tempfile.mkdtemp(prefix="tp-output-safety-")
+    try:
+        os.chmod(folder, 0o755)
+        for name in ("points.csv", "nominal.json"):
+            shutil.copy(campaign / name, folder)
+            os.chmod(os.path.join(folder, name), 0o644)
+        yield folder
+    finally:
+        shutil.rmtree(folder)
+
+
+@needs_proc_fd
+@pytest.mark.skipif(_as_unprivileged() is None,
+                    reason="running as root without setpriv: no way to run as another user")
+@pytest.mark.parametrize("command", ["frames", "plan"])
+def test_an_unprivileged_user_writes_to_stdout_redirected_to_a_file(shared_folder, command):
+    """/dev may not be written by an ordinary user: /dev/stdout to a file is checked by
+    its descriptor, not as a file to be made in /dev. The file is opened by the caller,
+    as a shell does (root's file, 0644, when run through setpriv: only the descriptor
+    permits the write, the file's permission would not)."""
+    argv = {"frames": ["frames", "--points", "points.csv"],
+            "plan": ["plan", "--nominal", "nominal.json", "--count", "3", "--candidates",
+                     "10", "--random-plans", "0"]}[command]
+    path = os.path.join(shared_folder, "out.txt")
+    with open(path, "w") as captured:
+        out = subprocess.run([*_as_unprivileged(), PYTHON, "-m", "ThreePlanesWorkbench",
+                              *argv, "--out", "/dev/stdout"], cwd=shared_folder,
+                             stdout=captured, stderr=subprocess.PIPE, text=True, timeout=120,
+                             env=dict(os.environ, PYTHONPATH=ROOT,
+                                      PYTHONDONTWRITEBYTECODE="1"))
+    assert out.returncode == 0, out.stderr
+    lines = open(path).read().splitlines()
+    assert lines[0] == "pose,x,y,z,phi,theta,psi"
+    if command == "frames":  # the campaign's home and 3 poses, nothing else
+        assert [line.split(",")[0] for line in lines[1:]] == ["0", "1", "2", "3"]
+    else:  # 3 planned poses, then the summary
+        assert [line.split(",")[0] for line in lines[1:4]] == ["0", "1", "2"]
+        assert lines[4].startswith("plan: 3 poses")
+
+
 # -- all or none -------------------------------------------------------------------------
 def _no_temporaries(folder):
     return [n for n in os.listdir(folder) if n.startswith(".tmp-")] == []
 
 
+@needs_dev_full
 @pytest.mark.parametrize("argv,full", [
     (["frames", "--points", "points.csv", "--out", "old.csv", "--uncertainty", "/dev/full"],
      "/dev/full"),
@@ -272,6 +490,7 @@ def test_a_failed_second_output_leaves_the_first_old(work, argv, full):
     assert snapshot(work) == before and _no_temporaries(work)
 
 
+@needs_dev_full
 def test_simulate_failing_on_its_third_file_leaves_every_file_old(work):
     """simulate writes points, motors, true_poses, nominal, truth: true_poses fails
     (a link to /dev/full), and the new points and motors (another seed) do not land."""
@@ -293,6 +512,7 @@ def test_simulate_failing_on_its_third_file_leaves_every_file_old(work):
     assert (sim / "points.csv").read_bytes() != before["points.csv"]
 
 
+@needs_dev_full
 def test_session_export_failing_on_its_third_file_leaves_the_others_old(work):
     export = work / "export"
     os.mkdir(export)
@@ -314,6 +534,7 @@ def _limit_file_size(size):
     return limit
 
 
+@needs_fsize_limit
 def test_a_temporary_file_that_cannot_be_written_removes_every_temporary(tmp_path):
     """The kernel refuses the second temporary file's write (EFBIG beyond the file-size
     limit): the first target keeps its old bytes, no temporary file stays."""
@@ -342,26 +563,23 @@ def test_a_temporary_file_that_cannot_be_written_removes_every_temporary(tmp_pat
     assert (tmp_path / "b.txt").read_text() == "x" * 100
 
 
-def test_a_failed_rename_says_which_files_were_already_replaced(tmp_path, monkeypatch):
-    """The documented gap: renames are one call each. Simulated: the second fails."""
+def test_a_failed_rename_says_which_files_were_already_replaced(tmp_path):
+    """The documented gap: renames are one call each. The second target is made a
+    folder after its temporary file was written: its rename fails for real (EISDIR),
+    the first is already done, the third is not."""
     for name in "abc":
         (tmp_path / name).write_text(f"old {name}")
-    real_replace, calls = os.replace, []
-
-    def replace(src, dst):
-        calls.append(dst)
-        if len(calls) == 2:
-            raise OSError(5, "Input/output error")
-        real_replace(src, dst)
-
-    monkeypatch.setattr(os, "replace", replace)
-    paths = {str(tmp_path / n): f"new {n}".encode() for n in "abc"}
     with pytest.raises(InputError) as caught:
-        write_files_atomic(paths)
-    assert str(caught.value) == (f"{tmp_path / 'b'}: cannot write: Input/output error; "
+        with all_or_none():
+            for name in "abc":
+                atomic.write_text_atomic(str(tmp_path / name), f"new {name}")
+            os.unlink(tmp_path / "b")
+            os.mkdir(tmp_path / "b")
+    assert str(caught.value) == (f"{tmp_path / 'b'}: cannot write: Is a directory; "
                                  f"already replaced: {tmp_path / 'a'}")
-    assert [(tmp_path / n).read_text() for n in "abc"] == ["new a", "old b", "old c"]
-    assert sorted(os.listdir(tmp_path)) == ["a", "b", "c"]
+    assert [(tmp_path / n).read_text() for n in "ac"] == ["new a", "old c"]
+    assert os.listdir(tmp_path / "b") == []
+    assert sorted(os.listdir(tmp_path)) == ["a", "b", "c"]  # no temporary file left
 
 
 def test_an_exception_in_the_block_writes_nothing(tmp_path):
