@@ -361,6 +361,24 @@ def test_two_outputs_to_stdout_are_both_written_in_order(work, to_file):
 
 
 @needs_proc_fd
+def test_stdout_a_socket_is_written_through_the_descriptor(work):
+    """A socket cannot be opened by its /proc/self/fd link (ENXIO): the descriptor is
+    written directly, as a shell's or a service's socket for a standard output."""
+    import socket
+    ours, theirs = socket.socketpair()
+    with ours, theirs:
+        child = subprocess.Popen([PYTHON, "-m", "ThreePlanesWorkbench", "planes", "--points",
+                                  "points.csv", "--out", "/dev/stdout"], cwd=work,
+                                 stdout=theirs, stderr=subprocess.PIPE,
+                                 env=dict(os.environ, PYTHONPATH=ROOT))
+        theirs.close()
+        received = b"".join(iter(lambda: ours.recv(65536), b""))
+        assert child.wait(timeout=120) == 0, child.stderr.read()
+        child.stderr.close()
+    assert received.startswith(b"pose,plane,x,y,z,") and received.count(b"\n") == 1 + 4 * 3
+
+
+@needs_proc_fd
 @pytest.mark.parametrize("order", ["device-first", "file-first"])
 def test_a_file_output_that_is_behind_stdout_clashes_with_it(work, order):
     """--out f.csv with the standard output redirected to f.csv as well: the rename would
