@@ -214,9 +214,53 @@ def measured_planes(measurements, sigma=None):
     """
     by_pose = measurements.by_pose()
     try:
-        return _measured_planes_batched(by_pose, sigma)
+        fits = _measured_planes_batched(by_pose, sigma)
     except InputError:
-        return _measured_planes_one_by_one(by_pose, sigma)
+        fits = _measured_planes_one_by_one(by_pose, sigma)
+    _check_probe_vectors(by_pose, fits)
+    return fits
+
+
+#: Poses whose probe vectors :func:`_check_probe_vectors` compares with the corner.
+PROBE_VECTOR_CHECK_POSES = 10
+
+
+def _check_probe_vectors(by_pose, fits):
+    """Warn when the probe vectors i,j,k point into the material.
+
+    SPEC section 1 orients each plane's normal by its points' i,j,k (outward).
+    A CMM export with approach vectors instead (pointing into the part) gives
+    mirrored frames without any other sign. The three planes are faces of
+    the end-effector's corner, so the other faces' points lie behind each
+    face's outward normal; when, on the first :data:`PROBE_VECTOR_CHECK_POSES`
+    poses with probe vectors, EVERY such point of every checked plane lies in
+    front of it, the vectors are reversed (a concave arrangement of faces
+    would give mixed signs, and no warning).
+    """
+    checked = 0
+    for pose, planes in by_pose.items():
+        if checked >= PROBE_VECTOR_CHECK_POSES:
+            break
+        with_vectors = [label for label, pp in planes.items()
+                        if pp.ijk is not None and len(pp.xyz) and label in fits[pose]]
+        if len(planes) < 2 or not with_vectors:
+            continue
+        for label in with_vectors:
+            fit = fits[pose][label]
+            inside = _inside_points(planes, label)
+            if inside is None or not len(inside):
+                continue
+            if np.any((inside - fit.point) @ fit.normal <= 0.0):
+                return              # some point behind a face: the vectors are outward
+        checked += 1
+    if checked:
+        first = next(iter(by_pose.values()))
+        source = next(iter(first.values())).where(0)[0]
+        warn(f"the probe vectors i,j,k point into the material on every plane of the first "
+             f"{checked} pose(s) (the other faces' points lie in front of each face): they "
+             f"look like approach vectors; SPEC's i,j,k are outward normals, and the frames "
+             f"come out mirrored. Negate i,j,k (or leave them out: the corner orients the "
+             f"planes)", file=source)
 
 
 def _inside_points(planes, label):

@@ -258,3 +258,41 @@ def test_ill_conditioned_campaign_warns_once_with_the_worst_pose():
     assert len(record) == 1
     assert "(and 2 more poses)" in str(record[0].message)
     assert "condition number" in str(record[0].message)
+
+
+def _twin_measurements(negate=False, drop=False):
+    from ThreePlanesWorkbench.engine.twin import make_twin
+    twin = make_twin(seed=4)
+    m = twin.measure(twin.calibration_motors(3))
+    for pp in m.planes:
+        if drop:
+            pp.ijk = None
+        elif negate:
+            pp.ijk = -pp.ijk
+    return m
+
+
+def test_approach_vectors_pointing_into_the_material_are_warned():
+    import warnings
+    from ThreePlanesWorkbench.engine.frames import measured_frames
+    from ThreePlanesWorkbench.errors import ThreePlanesWarning
+
+    def messages(m):
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            frames = measured_frames(m)
+        return frames, [str(w.message) for w in caught
+                        if issubclass(w.category, ThreePlanesWarning)]
+
+    outward, quiet = messages(_twin_measurements())
+    assert not [t for t in quiet if "approach vectors" in t]
+    unoriented, quiet = messages(_twin_measurements(drop=True))
+    assert not [t for t in quiet if "approach vectors" in t]
+    inward, loud = messages(_twin_measurements(negate=True))
+    warned = [t for t in loud if "approach vectors" in t]
+    assert len(warned) == 1 and "4 pose(s)" in warned[0] and "Negate i,j,k" in warned[0]
+    # The warning is right: the corner rule (no vectors) agrees with the outward
+    # vectors, and the inward ones give other (mirrored) frames.
+    for pose in outward:
+        assert np.allclose(unoriented[pose], outward[pose], atol=1e-9)
+        assert not np.allclose(inward[pose][:3, :3], outward[pose][:3, :3], atol=1e-3)
