@@ -181,6 +181,63 @@ def pair_poses(measurements, motors, motors_source=None, stroke=None):
     return measured, h, is_home
 
 
+#: Millimetres per inch: points read in the wrong one of the two units.
+INCH_MM = 25.4
+#: The nominal's prediction must explain the measured poses this many times better
+#: (RMS) after the correction than before for the check to name the cause: a
+#: nominal's own errors (~0.1 mm) stay far below a unit or mirror error (mm).
+CORRECTION_GAIN = 10.0
+#: ... and the poses must move at least this much (mm, largest translation).
+MIN_CHECK_MOTION_MM = 1.0
+#: The mirror of a frame built from reversed plane normals: X kept, Y and Z reversed.
+MIRROR = np.diag([1.0, -1.0, -1.0, 1.0])
+
+
+def check_units_and_mirroring(nominal, measured_poses, h, points_files=None):
+    """Refuse points whose poses are those of the nominal scaled by 25.4 or mirrored.
+
+    Two mistakes give poses that no calibration can fit, and the fit would then
+    blame the data in general: points in inches read as millimetres (or the
+    reverse), whose measured translations are 1/25.4 (25.4) times what the
+    motors made while the rotations agree; and probe vectors reversed on all
+    planes, which mirror every frame (bTp -> C bTp C, C = diag(1, -1, -1)). The
+    nominal's forward kinematics at the displacements ``h`` predicts the
+    poses to about a tenth of a millimetre; when a correction explains the
+    measured poses :data:`CORRECTION_GAIN` times better, the error names it.
+    Raises :class:`InputError` naming the points' files; returns None otherwise.
+    """
+    from ThreePlanesWorkbench.engine.kinematics import forward_kinematics
+    predicted, info = forward_kinematics(nominal, h, full_output=True)
+    ok = info["converged"]
+    if not ok.any():
+        return
+    T, M = predicted[ok], np.asarray(measured_poses)[ok]
+    if np.max(np.abs(T[:, :3, 3])) < MIN_CHECK_MOTION_MM:
+        return
+
+    def misfit(poses):
+        """RMS (mm) of the joint positions of ``poses`` against the prediction's."""
+        d = (np.einsum("kab,ib->kia", poses[:, :3, :3] - T[:, :3, :3], nominal.P)
+             + (poses[:, :3, 3] - T[:, :3, 3])[:, None, :])
+        return float(np.sqrt(np.mean(d ** 2)))
+
+    plain = misfit(M)
+    for factor, label, units in ((INCH_MM, "inches read as millimetres", "inch"),
+                                 (1.0 / INCH_MM, "millimetres read as inches", "mm")):
+        scaled = M.copy()
+        scaled[:, :3, 3] *= factor
+        if misfit(scaled) * CORRECTION_GAIN < plain:
+            raise InputError(f"the probe points look like {label}: the measured poses move "
+                             f"{1 / factor:.4g} times as far as the motors make them while "
+                             f"their rotations agree; give the points' units (--units "
+                             f"{units}, or the units line of the file)", file=points_files)
+    if misfit(MIRROR @ M @ MIRROR) * CORRECTION_GAIN < plain:
+        raise InputError("the measured poses are the mirror images of those the motors make "
+                         "(Y and Z reversed): the planes' normals point into the material; "
+                         "the probe vectors i,j,k must be outward normals (negate them, or "
+                         "leave them out)", file=points_files)
+
+
 def _points_files(measurements):
     """The probe points' files, for messages: ``a.csv`` or ``p_0.dmi, p_1.dmi, ... (13 files)``."""
     files = sorted({pp.source for pp in measurements.planes if pp.source})
@@ -275,6 +332,7 @@ def calibrate(nominal, measurements, motors, method="full", progress=None, motor
                          file=motors_source)
     mTp = _measured_frames(measurements, poses)
     measured = relative_poses(mTp, is_home)
+    check_units_and_mirroring(nominal, measured, h, _points_files(measurements))
     try:
         if method == "seed":
             result = _calibrate_seed(nominal, poses, h, measured, progress, motors_source,
@@ -385,4 +443,5 @@ def _reachable_or_nan(params, T):
 
 
 __all__ = ["calibrate", "CalibrationResult", "METHODS", "predicted_accuracy",
+           "check_units_and_mirroring",
            "pair_poses", "measured_relative_poses", "pose_fit_statistics", "motors_table"]
