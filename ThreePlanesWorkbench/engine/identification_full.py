@@ -520,6 +520,12 @@ def _covariance_scaled(Js):
     return (Vt[good].T / s[good] ** 2) @ Vt[good], int(np.count_nonzero(good)), U[:, good]
 
 
+def _outlier_place(outlier):
+    """``file:line: `` of a rejected point, or '' when its file is not known."""
+    where = str(InputError("", file=outlier["file"], line=outlier["line"]))
+    return where if outlier["file"] else ""
+
+
 @dataclass
 class MotorScaleTest:
     """Scale errors of the motors the data show beyond the geometric model.
@@ -736,8 +742,8 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
     if outliers:
         warn(f"full method: {len(outliers)} probe point(s) do not fit the others (beyond "
              f"{reject_sigma:g} sigma) and were left out: "
-             + "; ".join(f"pose {o['pose']} {o['plane']} point {o['index'] + 1} "
-                         f"({o['residual_um']:+.1f} um)" for o in outliers[:5])
+             + "; ".join(_outlier_place(o) + f"pose {o['pose']} {o['plane']} point "
+                         f"{o['index'] + 1} ({o['residual_um']:+.1f} um)" for o in outliers[:5])
              + ("; ..." if len(outliers) > 5 else ""))
     params.extra["method"] = "full"
     if progress is not None:
