@@ -426,12 +426,44 @@ def dialect_class(name):
     raise ValueError(f"unknown dialect {name!r} (grbl or gcs)")
 
 
-def open_controller(port, dialect="grbl", log=None, baudrate=115200, **kwargs):
-    """Open ``port`` (device path or pyserial URL) and return a connected controller."""
+DIALECTS = ("grbl", "gcs")
+
+
+def choose_dialect(port, dialect=None):
+    """The dialect to speak on ``port``: ``dialect`` if given, else the one a
+    ``tpsim://...?dialect=`` URL names, else grbl.
+
+    Raises ``ValueError`` when ``dialect`` contradicts the URL's: the simulated
+    controller would answer every line in the other dialect.
+    """
+    from urllib.parse import parse_qs, urlsplit
+    named = None
+    if isinstance(port, str) and port.startswith("tpsim://"):
+        named = parse_qs(urlsplit(port).query).get("dialect", [None])[-1]
+    if dialect and named and dialect != named:
+        raise ValueError(f"the dialect is {dialect} but the simulated controller of {port} "
+                         f"speaks {named}: give one of the two")
+    return dialect or named or "grbl"
+
+
+def open_controller(port, dialect=None, log=None, baudrate=115200, **kwargs):
+    """Open ``port`` (device path or pyserial URL) and return a connected controller.
+
+    ``dialect`` as :func:`choose_dialect` decides. A controller that does not
+    answer the first exchange of that dialect is reported with the other
+    dialect named (a PI controller addressed in grbl times out on ``?``).
+    """
+    dialect = choose_dialect(port, dialect)
     link = SerialLink(open_serial(port, baudrate=baudrate), log=log, name=port)
     controller = dialect_class(dialect)(link, **kwargs)
     try:
         controller.connect()
+    except (ControllerTimeout, GarbledReply) as exc:
+        link.close()
+        other = [d for d in DIALECTS if d != dialect][0]
+        exc.message = (f"{exc.message} (is it a {other} controller? the dialect spoken was "
+                       f"{dialect})")
+        raise
     except BaseException:
         link.close()
         raise

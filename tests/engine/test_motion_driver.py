@@ -263,3 +263,33 @@ def test_grbl_stop_flushes_the_held_move_so_nothing_can_resume_it(rig_factory):
     assert not np.allclose(held, TARGET)
     # position kept (no ALARM:3), the link is usable at once
     assert np.allclose(rig.controller.move_and_wait(TARGET, 6000.0, 5.0), TARGET, atol=6e-4)
+
+
+@pytest.mark.parametrize("dialect", ["grbl", "gcs"])
+def test_a_simulator_url_sets_the_dialect_when_none_is_given(dialect):
+    url = f"tpsim://{fresh_name()}?dialect={dialect}&time_factor={TIME_FACTOR}"
+    controller = open_controller(url, **FAST)
+    try:
+        assert controller.dialect == dialect
+        controller.move_and_wait(TARGET, feed=600.0, timeout=10.0)
+        assert np.allclose(controller.position(), TARGET, atol=1e-3)
+    finally:
+        controller.close()
+
+
+def test_a_dialect_contradicting_the_simulator_url_is_refused():
+    url = f"tpsim://{fresh_name()}?dialect=gcs"
+    with pytest.raises(ValueError, match="speaks gcs"):
+        open_controller(url, "grbl", **FAST)
+
+
+@pytest.mark.parametrize("spoken, served", [("grbl", "gcs"), ("gcs", "grbl")])
+def test_a_controller_of_the_other_dialect_is_named_on_a_real_pty(spoken, served):
+    simulator = ControllerSimulator(served, time_factor=TIME_FACTOR)
+    server = PtyServer(simulator).start()
+    try:
+        with pytest.raises((ControllerTimeout, GarbledReply)) as caught:
+            open_controller(server.path, spoken, reply_timeout=0.3, poll_interval=0.005)
+        assert f"is it a {served} controller?" in str(caught.value)
+    finally:
+        server.stop()
