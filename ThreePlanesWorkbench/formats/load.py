@@ -10,7 +10,7 @@ import os
 import re
 
 from ThreePlanesWorkbench.errors import InputError, warn
-from ThreePlanesWorkbench.formats.csv_points import read_points_csv
+from ThreePlanesWorkbench.formats.csv_points import file_table_kind, read_points_csv
 from ThreePlanesWorkbench.formats.dmis import read_dmis
 from ThreePlanesWorkbench.formats.points import Measurements
 from ThreePlanesWorkbench.formats.qif import read_qif
@@ -23,6 +23,9 @@ READERS = {
     ".qif": read_qif,
 }
 
+#: What a table of the project (``csv_points.PROJECT_TABLES``) holds, for the folder note.
+TABLE_NAMES = {"planes": "fitted planes", "poses": "poses", "motors": "motor displacements"}
+
 
 def read_points(paths, plane_map=None, units=None, pose=None):
     """Read probe points from one or more files or folders.
@@ -31,8 +34,9 @@ def read_points(paths, plane_map=None, units=None, pose=None):
     ----------
     paths : str or list of str
         CSV/ASCII files, CMM files (one pose each) or folders of them (the
-        folder's files of a known type, in natural order; others are skipped
-        with a warning).
+        folder's files of a known type, in natural order, but for the
+        project's motors, poses and planes tables, which are skipped, as are
+        files of no known type, with one warning).
     plane_map : dict, optional
         ``{cmm_label: 'alpha'|'beta'|'gamma'}`` (see ``points.parse_plane_map``).
     units : {'mm', 'inch'}, optional
@@ -92,14 +96,30 @@ def _files(paths):
                            key=_natural)
             found = [os.path.join(path, n) for n in names
                      if read_from_folder(n) and os.path.isfile(os.path.join(path, n))]
+            # A folder the project wrote (simulate's, demo's, a session export) also
+            # holds its motors and poses tables: they are not probe points.
+            tables = {f: kind for f in found if READERS[os.path.splitext(f)[1].lower()]
+                      is read_points_csv and (kind := file_table_kind(f)) is not None}
             skipped = [n for n in names if os.path.join(path, n) not in found]
+            found = [f for f in found if f not in tables]
+            table_note = ", ".join(f"{os.path.basename(f)} ({TABLE_NAMES[kind]})"
+                                   for f, kind in tables.items())
+            if not found and tables:
+                raise InputError(f"the folder holds no probe points, only the project's "
+                                 f"tables: {table_note}", file=path)
             if not found:
                 raise InputError("the folder holds no file of a known type "
                                  f"({', '.join(sorted(READERS))})", file=path)
+            notes = []
             if skipped:
-                warn(f"skipped {len(skipped)} entr{'y' if len(skipped) == 1 else 'ies'} of "
-                     f"no known type: {', '.join(skipped[:5])}"
-                     f"{', ...' if len(skipped) > 5 else ''}", file=path)
+                notes.append(f"{len(skipped)} entr{'y' if len(skipped) == 1 else 'ies'} of no "
+                             f"known type: {', '.join(skipped[:5])}"
+                             f"{', ...' if len(skipped) > 5 else ''}")
+            if tables:
+                notes.append(f"{'tables that are' if len(tables) > 1 else 'a table that is'} "
+                             f"not probe points: {table_note}")
+            if notes:
+                warn("skipped " + "; and ".join(notes), file=path)
             files += found
         elif not os.path.exists(path):
             raise InputError("no such file or folder", file=path)

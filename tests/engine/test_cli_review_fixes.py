@@ -105,3 +105,45 @@ def test_a_planes_or_frames_output_given_as_points_is_named(campaign, tmp_path, 
         assert run.stderr.splitlines() == [run.stderr.strip()]  # one line
         assert run.stderr.startswith(f"error: {table_path}:1: {words}"), run.stderr
         assert "not probe points" in run.stderr and "pose,plane,x,y,z" in run.stderr
+
+
+# -- 7: a folder written by the project given as points --------------------------------
+
+def test_simulate_folder_as_points_reads_its_points_and_skips_its_tables(campaign, tmp_path):
+    from_file = run_cli("frames", "--points", campaign / "points.csv", "--out",
+                        tmp_path / "from_file.csv")
+    from_folder = run_cli("frames", "--points", campaign, "--out", tmp_path / "from_folder.csv")
+    assert from_file.returncode == 0 and from_folder.returncode == 0, from_folder.stderr
+    assert (tmp_path / "from_folder.csv").read_text() == (tmp_path / "from_file.csv").read_text()
+    notes = [line for line in from_folder.stderr.splitlines() if line.startswith("warning:")]
+    assert len(notes) == 1, from_folder.stderr  # one note names what was skipped
+    for skipped in ("nominal.json", "truth.json", "motors.csv (motor displacements)",
+                    "true_poses.csv (poses)"):
+        assert skipped in notes[0]
+
+
+def test_a_folder_with_a_planes_table_and_an_export_poses_table(campaign, tmp_path):
+    """A session export folder (points.csv, motors.csv, poses.csv) with a planes table."""
+    import shutil
+    folder = tmp_path / "export"
+    folder.mkdir()
+    shutil.copy(campaign / "points.csv", folder / "points.csv")
+    shutil.copy(campaign / "motors.csv", folder / "motors.csv")
+    shutil.copy(campaign / "true_poses.csv", folder / "poses.csv")
+    assert run_cli("planes", "--points", folder / "points.csv", "--out",
+                   folder / "planes.csv").returncode == 0
+    run = run_cli("planes", "--points", folder, "--out", tmp_path / "planes_again.csv")
+    assert run.returncode == 0, run.stderr
+    assert (tmp_path / "planes_again.csv").read_text() == (folder / "planes.csv").read_text()
+    assert "planes.csv (fitted planes)" in run.stderr and "poses.csv (poses)" in run.stderr
+
+
+def test_a_folder_of_tables_only_says_so(campaign, tmp_path):
+    import shutil
+    folder = tmp_path / "tables"
+    folder.mkdir()
+    shutil.copy(campaign / "motors.csv", folder / "motors.csv")
+    run = run_cli("frames", "--points", folder, "--out", tmp_path / "f.csv")
+    assert run.returncode == 2 and not (tmp_path / "f.csv").exists()
+    assert run.stderr == (f"error: {folder}: the folder holds no probe points, only the "
+                          "project's tables: motors.csv (motor displacements)\n")
