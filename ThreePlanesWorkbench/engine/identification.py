@@ -193,26 +193,22 @@ MIN_CHECK_MOTION_MM = 1.0
 MIRROR = np.diag([1.0, -1.0, -1.0, 1.0])
 
 
-def check_units_and_mirroring(nominal, measured_poses, h, points_files=None):
+def check_units_and_mirroring(nominal, measured_poses, predicted_poses, points_files=None):
     """Refuse points whose poses are those of the nominal scaled by 25.4 or mirrored.
 
     Two mistakes give poses that no calibration can fit, and the fit would then
     blame the data in general: points in inches read as millimetres (or the
     reverse), whose measured translations are 1/25.4 (25.4) times what the
     motors made while the rotations agree; and probe vectors reversed on all
-    planes, which mirror every frame (bTp -> C bTp C, C = diag(1, -1, -1)). The
-    nominal's forward kinematics at the displacements ``h`` predicts the
-    poses to about a tenth of a millimetre; when a correction explains the
-    measured poses :data:`CORRECTION_GAIN` times better, the error names it.
-    Raises :class:`InputError` naming the points' files; returns None otherwise.
+    planes, which mirror every frame (bTp -> C bTp C, C = diag(1, -1, -1)).
+    ``predicted_poses`` (K, 4, 4) are the nominal's forward kinematics at the
+    poses' displacements, which predicts ``measured_poses`` (K, 4, 4) to about a
+    tenth of a millimetre; when a correction explains the measured poses
+    :data:`CORRECTION_GAIN` times better, the error names it. Raises
+    :class:`InputError` naming the points' files; returns None otherwise.
     """
-    from ThreePlanesWorkbench.engine.kinematics import forward_kinematics
-    predicted, info = forward_kinematics(nominal, h, full_output=True)
-    ok = info["converged"]
-    if not ok.any():
-        return
-    T, M = predicted[ok], np.asarray(measured_poses)[ok]
-    if np.max(np.abs(T[:, :3, 3])) < MIN_CHECK_MOTION_MM:
+    T, M = np.asarray(predicted_poses), np.asarray(measured_poses)
+    if not len(T) or np.max(np.abs(T[:, :3, 3])) < MIN_CHECK_MOTION_MM:
         return
 
     def misfit(poses):
@@ -332,7 +328,11 @@ def calibrate(nominal, measurements, motors, method="full", progress=None, motor
                          file=motors_source)
     mTp = _measured_frames(measurements, poses)
     measured = relative_poses(mTp, is_home)
-    check_units_and_mirroring(nominal, measured, h, _points_files(measurements))
+    from ThreePlanesWorkbench.engine.kinematics import forward_kinematics
+    nominal_poses, info = forward_kinematics(nominal, h, full_output=True)
+    reached = info["converged"]
+    check_units_and_mirroring(nominal, measured[reached], nominal_poses[reached],
+                              _points_files(measurements))
     try:
         if method == "seed":
             result = _calibrate_seed(nominal, poses, h, measured, progress, motors_source,
@@ -360,11 +360,11 @@ def calibrate(nominal, measurements, motors, method="full", progress=None, motor
     if method == "full":
         prediction = predicted_accuracy(result)
         result.statistics["predicted_pose_error"] = prediction
-        nominal_fit, _ = _pose_fit(nominal, measured, h)
-        if prediction["position_um"] is not None and "rms" in nominal_fit:
+        if prediction["position_um"] is not None and reached.any():
             # The nominal's error at the calibration poses is what not calibrating
             # gives; a calibration predicted to do worse at new poses is not one.
-            nominal_um = float(np.sqrt(np.mean([nominal_fit["rms"][c] ** 2 for c in "xyz"])))
+            nominal_um = 1e3 * float(np.sqrt(np.mean(
+                (nominal_poses[reached, :3, 3] - measured[reached, :3, 3]) ** 2)))
             if prediction["position_um"] > nominal_um:
                 warn(f"full method: the calibrated robot is predicted to miss new poses by "
                      f"{prediction['position_um']:.3g} um RMS, more than the nominal misses "
