@@ -159,8 +159,8 @@ def _log(args, default, label=""):
 def _connect(args, log):
     """A connected controller, or a dry-run one; InputError for bad options."""
     from ThreePlanesWorkbench.motion import driver
-    args.dialect = args.dialect or "grbl"
     try:
+        args.dialect = driver.choose_dialect(args.port, args.dialect)
         cls = driver.dialect_class(args.dialect)
         if args.dry_run:
             return driver.DryRunController(cls, **_controller_kwargs(args))
@@ -174,11 +174,20 @@ def _connect(args, log):
     try:
         if args.clear_alarm:
             controller.clear_alarm()
-        controller.connect()
+        driver.connect(controller)
     except BaseException:
         controller.close()
         raise
     return controller
+
+
+def _dialect(port, given):
+    """``given``, else a ``tpsim://`` URL's own, else grbl (``driver.choose_dialect``)."""
+    from ThreePlanesWorkbench.motion import driver
+    try:
+        return driver.choose_dialect(port, given)
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
 
 
 def _fault_exit(args, fault):
@@ -382,7 +391,7 @@ def _session_run(args):
     limits = MotionLimits.for_params(params, args.stroke, args.max_feed, source=args.params)
     limits.feed(args.feed)
     numbers, vectors = read_poses(args.poses)
-    args.dialect = args.dialect or "grbl"
+    args.dialect = _dialect(args.port, args.dialect)
     header = plan_session(params, numbers, vectors, limits, source=args.poses, port=args.port,
                           dialect=args.dialect, poses_file=os.path.abspath(args.poses))
     if args.dry_run:
@@ -439,7 +448,7 @@ def _session_resume(args):
     # the controller the session started with, unless told otherwise
     options = journal.header.get("options", {})
     args.port = args.port or options.get("port")
-    args.dialect = args.dialect or options.get("dialect") or "grbl"
+    args.dialect = _dialect(args.port, args.dialect or options.get("dialect"))
     if args.dry_run:
         done = journal.recorded()
         left = [p for p in journal.header["plan"] if p["pose"] not in done]

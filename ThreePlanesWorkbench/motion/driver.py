@@ -453,21 +453,26 @@ def open_controller(port, dialect=None, log=None, baudrate=115200, **kwargs):
     answer the first exchange of that dialect is reported with the other
     dialect named (a PI controller addressed in grbl times out on ``?``).
     """
-    dialect = choose_dialect(port, dialect)
     link = SerialLink(open_serial(port, baudrate=baudrate), log=log, name=port)
-    controller = dialect_class(dialect)(link, **kwargs)
+    controller = dialect_class(choose_dialect(port, dialect))(link, **kwargs)
     try:
-        controller.connect()
-    except (ControllerTimeout, GarbledReply) as exc:
-        link.close()
-        other = [d for d in DIALECTS if d != dialect][0]
-        exc.message = (f"{exc.message} (is it a {other} controller? the dialect spoken was "
-                       f"{dialect})")
-        raise
+        connect(controller)
     except BaseException:
         link.close()
         raise
     return controller
+
+
+def connect(controller):
+    """``controller.connect()``; a timeout or garbled answer of that first exchange
+    names the other dialect (a PI controller addressed in grbl times out on ``?``)."""
+    try:
+        controller.connect()
+    except (ControllerTimeout, GarbledReply) as exc:
+        other = [d for d in DIALECTS if d != controller.dialect][0]
+        exc.message = (f"{exc.message} (is it a {other} controller? the dialect spoken was "
+                       f"{controller.dialect})")
+        raise
 
 
 def list_ports():

@@ -206,3 +206,29 @@ def test_ctrl_c_during_a_move_stops_the_robot(files):
         assert "interrupted" in err
         assert "!" in sim.received and not sim.is_moving()
         assert 0 < sim.position()[0] < 20
+
+
+def test_a_simulator_url_names_the_dialect_and_a_contradiction_is_refused(files):
+    folder, _ = files
+    url = "tpsim://dialect-cli?dialect=gcs&time_factor=0.01"
+    run = robot("move", "--port", url, "--params", "nominal.json", "--pose", POSE, *FAST,
+                cwd=folder)
+    assert run.returncode == 0, run.stderr
+    run = robot("move", "--port", url, "--dialect", "grbl", "--params", "nominal.json",
+                "--pose", POSE, *FAST, cwd=folder)
+    assert run.returncode == 2
+    assert run.stderr.strip().splitlines() == [
+        f"error: the dialect is grbl but the simulated controller of {url} speaks gcs: "
+        f"give one of the two"]
+
+
+def test_a_controller_of_the_other_dialect_is_named(files):
+    folder, _ = files
+    server = PtyServer(ControllerSimulator("gcs", time_factor=0.01)).start()
+    try:
+        run = robot("move", "--port", server.path, "--params", "nominal.json", "--pose", POSE,
+                    "--reply-timeout", "0.3", "--poll", "0.01", cwd=folder)
+    finally:
+        server.stop()
+    assert run.returncode == 1
+    assert "is it a gcs controller? the dialect spoken was grbl" in run.stderr
