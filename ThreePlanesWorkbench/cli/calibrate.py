@@ -44,6 +44,11 @@ def run(args):
         # The full method fits the probe points: its residual is the figure to read.
         quality = (f"probe-point residual RMS {stats['residual_rms_um']:.3g} um, "
                    f"{len(result.outliers)} point(s) left out")
+        predicted = stats["predicted_pose_error"]
+        # What a verification would show, not the in-sample fit.
+        quality += ("; at new poses: " + predicted["note"] if predicted["position_um"] is None
+                    else f"; predicted at new poses in the calibrated range "
+                         f"{predicted['position_um']:.3g} um, {predicted['angle_arcmin']:.3g}'")
     else:
         fit = stats["pose_fit"]["rms"]
         quality = "measured vs model pose RMS (um, '): " + ", ".join(

@@ -119,3 +119,13 @@ def test_default_full_method_beats_the_seed_on_held_out_poses(campaign, tmp_path
         return np.sqrt(np.mean(r[:3] ** 2)), np.sqrt(np.mean(r[3:] ** 2))
     assert np.all(rms["full"] < rms["seed"]), rms
     assert all(f * 2.0 < s for f, s in zip(pooled(rms["full"]), pooled(rms["seed"]))), rms
+
+
+def test_full_method_summary_gives_the_predicted_error_at_new_poses(campaign, tmp_path):
+    folder, _ = campaign
+    out = tmp_path / "result.json"
+    run = run_cli("calibrate", *files(folder), "--out", out)
+    assert run.returncode == 0, run.stderr
+    predicted = json.loads(out.read_text())["statistics"]["predicted_pose_error"]
+    assert (f"predicted at new poses in the calibrated range {predicted['position_um']:.3g} um, "
+            f"{predicted['angle_arcmin']:.3g}'") in run.stdout
