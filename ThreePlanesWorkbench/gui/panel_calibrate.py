@@ -10,23 +10,46 @@ the document (one undoable transaction, through the document layer).
 Before/after errors here are those of the calibration poses (the document
 layer's ``calibration_pose_errors``): for every measured pose, measured bTp(k)
 minus the pose that the nominal (before) or the identified (after) parameters
-predict for its motor displacements; fit residuals, not an independent
-verification.
+predict for its motor displacements; an in-sample fit, not an independent
+verification, and the panel says so. The ThreePlanesWarnings of the calibration
+(and only those: :mod:`warning_capture`) are listed under the status line, and
+the identifiability report (rank, condition, what the poses cannot separate) has
+a view of its own.
+
+The panel fits FreeCAD's default Combo View (264 px): the views are chosen with
+a combo box instead of a tab bar that would be cut, figures scale to the width.
 """
 
 import io
-import warnings
+import json
+import math
 
 import FreeCADGui
 from PySide import QtCore, QtGui
 
 from ThreePlanesWorkbench.errors import InputError
-from ThreePlanesWorkbench.gui import preferences, session_data
+from ThreePlanesWorkbench.gui import preferences, session_data, warning_capture
 from ThreePlanesWorkbench.gui.commands import icon
 from ThreePlanesWorkbench.gui.panel_planes import ERROR_STYLE, OK_STYLE, WARN_STYLE
 
-METHODS = (("full", "Ours: all probe points at once (most accurate)"),
-           ("seed", "The paper's: per link, eqn 9 on the measured poses"))
+#: (key, text shown, tooltip): short texts, the panel is narrow
+METHODS = (("full", "full (all points)", "Ours: all probe points at once (most accurate)"),
+           ("seed", "seed (paper, eqn 9)", "The paper's: per link, eqn 9 on the measured poses"))
+#: The views of the results (combo text, tooltip), in the order of the stacked pages.
+VIEWS = (("Table I: parameters", "Nominal and identified parameters of a link (the paper's Table I)"),
+         ("Table II: pose errors", "RMS pose errors before and after (the paper's Table II)"),
+         ("Figures 4-10", "Per-pose errors before and after (the paper's Figures 4-10)"),
+         ("Identifiability", "What the poses determine: rank, condition, combinations "
+                             "of parameters they cannot separate"))
+IN_SAMPLE_NOTE = ("Fit at the calibration poses (in-sample), not a verification: RMS of "
+                  "measured minus predicted pose at the very poses the parameters were fitted "
+                  "to, with the nominal (pre) and the identified (post) parameters. It looks "
+                  "good even when the calibration is poor; only poses not used in the fit "
+                  "(verify) show the accuracy reached.")
+IN_SAMPLE_STYLE = "color: #a05000;"  # the warning colour, not bold: a note to read, not an alarm
+VERIFICATION_NOTE = ("RMS over the verification poses (not used in the fit) of reached minus "
+                     "desired pose, driven with the nominal (pre) and the identified (post) "
+                     "parameters.")
 
 
 class Cancelled(Exception):
@@ -56,14 +79,16 @@ class CalibrationWorker(QtCore.QThread):
         try:
             from ThreePlanesWorkbench.document.make import calibration_pose_errors
             from ThreePlanesWorkbench.engine.identification import calibrate
-            with warnings.catch_warnings(record=True) as caught:
-                warnings.simplefilter("always")
+            # Only this thread's ThreePlanesWarnings, without touching the process's
+            # warning filters (other threads warn too: FreeCAD's imports, the GUI).
+            with warning_capture.recording() as caught:
                 result = calibrate(nominal, measurements, motors, method=method,
                                    progress=self._progress)
                 errors = calibration_pose_errors(nominal, result)
+            notes = list(caught) + [str(w) for w in errors.get("warnings", ())]
             self.outcome = {"result": result, "errors": errors,
                             "before": errors["before"], "after": errors["after"],
-                            "warnings": [str(w.message) for w in caught]}
+                            "warnings": list(dict.fromkeys(notes))}
         except Cancelled:
             self.outcome = "cancelled"
             self.failed.emit("Cancelled: nothing was changed.")
@@ -99,6 +124,87 @@ class _Relay(QtCore.QObject):
     @QtCore.Slot(str)
     def failed(self, message):
         self.panel._on_failure(message)
+
+
+class FigureLabel(QtGui.QLabel):
+    """A figure that scales to the width it is given (never wider than the panel)."""
+
+    def __init__(self, pixmap, max_width=340):
+        super().__init__()
+        self.original = pixmap
+        self.max_width = max_width
+        self.setSizePolicy(QtGui.QSizePolicy.Ignored, QtGui.QSizePolicy.Preferred)
+        self.setMinimumWidth(80)
+        self._scale(max_width)
+
+    def _scale(self, width):
+        width = max(1, min(int(width), self.max_width))
+        if self.pixmap() is None or self.pixmap().width() != width:
+            self.setPixmap(self.original.scaledToWidth(width, QtCore.Qt.SmoothTransformation))
+
+    def hasHeightForWidth(self):  # noqa: N802 - Qt API
+        return True
+
+    def heightForWidth(self, width):  # noqa: N802 - Qt API
+        w = min(width, self.max_width)
+        return int(math.ceil(w * self.original.height() / max(self.original.width(), 1)))
+
+    def sizeHint(self):  # noqa: N802 - Qt API
+        return QtCore.QSize(self.max_width, self.heightForWidth(self.max_width))
+
+    def resizeEvent(self, event):  # noqa: N802 - Qt API
+        self._scale(event.size().width())
+        super().resizeEvent(event)
+
+
+def identifiability_text(data, method):
+    """The identifiability report in words (plain text), from ``CalibrationResult.identifiability``.
+
+    ``data`` is the dict of the full method (rank, unknowns, rows, condition,
+    observability, unresolved, weak) or of the seed method (per_link), as
+    calibrated or as read back from a Result's JSON (inf/NaN there are null).
+    """
+    def number(value):
+        return "infinite" if value is None or not math.isfinite(float(value)) else f"{float(value):.3g}"
+
+    if not data:
+        return "This result holds no identifiability figures."
+    lines = []
+    if "per_link" in data:
+        lines.append("The paper's method fits each link's 9 parameters on its own "
+                     "(eqn 9); per link:")
+        for link in data["per_link"]:
+            short = link["free_parameters"] - link["rank"]
+            lines.append(f"• link {link['link']}: rank {link['rank']} of "
+                         f"{link['free_parameters']}, condition {number(link['condition'])}"
+                         + (f" ({short} combination{'s' if short > 1 else ''} not determined)"
+                            if short > 0 else ""))
+    else:
+        rank, unknowns = data["rank"], data["unknowns"]
+        if rank < unknowns:
+            lines.append(f"Only {rank} of the {unknowns} combinations of unknowns are determined "
+                         f"by these poses ({data['rows']} residuals): the measurements cannot "
+                         f"tell apart the parameters of each combination below, so the "
+                         f"identified values along it are not measured. More poses, moving "
+                         f"the links differently, are needed.")
+        else:
+            lines.append(f"All {unknowns} unknowns are determined by these poses "
+                         f"({data['rows']} residuals).")
+        obs = data.get("observability") or {}
+        lines.append(f"Condition number {number(data.get('condition'))} (column-scaled "
+                     f"Jacobian; large = some combinations hardly determined)"
+                     + (f", O1 {number(obs.get('O1'))}, O3 {number(obs.get('O3'))}."
+                        if obs else "."))
+        if data.get("unresolved"):
+            lines.append("Not separated by the data:")
+            lines += [f"• {item['phrase']}" for item in data["unresolved"]]
+        if data.get("weak"):
+            lines.append("Most weakly determined (scaled singular value):")
+            lines += [f"• {item['phrase']} ({number(item.get('singular_value'))})"
+                      for item in data["weak"]]
+    if data.get("note"):
+        lines.append(f"({data['note']})")
+    return "\n".join(lines)
 
 
 def figure_png(spec, before, after, pose_numbers, pose_label, dpi=80):
@@ -140,8 +246,10 @@ class CalibratePanel:
             self.session_combo.setCurrentIndex(max(0, self.session_combo.findData(self.session.Name)))
         self.session_combo.currentIndexChanged.connect(self._session_changed)
         self.method_combo = QtGui.QComboBox()
-        for key, text in METHODS:
+        for i, (key, text, tip) in enumerate(METHODS):
             self.method_combo.addItem(text, key)
+            self.method_combo.setItemData(i, tip, QtCore.Qt.ToolTipRole)
+        self.method_combo.setToolTip("\n".join(f"{t}: {tip}" for _k, t, tip in METHODS))
         if self.session is not None and getattr(self.session, "Method", "full") == "seed":
             self.method_combo.setCurrentIndex(1)
         for combo in (self.session_combo, self.method_combo):
@@ -170,11 +278,40 @@ class CalibratePanel:
         self.status_label.setSizePolicy(QtGui.QSizePolicy.Ignored, QtGui.QSizePolicy.Preferred)
         self.status_label.setMinimumHeight(3 * self.form.fontMetrics().lineSpacing())
         layout.addWidget(self.status_label)
+        # The calibration's warnings, one per line (they are long: wrapped, selectable).
+        self.warnings_label = QtGui.QLabel()
+        self.warnings_label.setObjectName("warnings")
+        self.warnings_label.setWordWrap(True)
+        self.warnings_label.setSizePolicy(QtGui.QSizePolicy.Ignored,
+                                          QtGui.QSizePolicy.Preferred)
+        self.warnings_label.setStyleSheet(WARN_STYLE)
+        self.warnings_label.setTextInteractionFlags(QtCore.Qt.TextSelectableByMouse)
+        self.warnings_label.hide()
+        layout.addWidget(self.warnings_label)
 
-        self.tabs = QtGui.QTabWidget()
+        # A combo box chooses the view: a tab bar of four would be cut at 264 px.
+        view_row = QtGui.QHBoxLayout()
+        view_row.addWidget(QtGui.QLabel("Show"))
+        self.view_combo = QtGui.QComboBox()
+        for i, (text, tip) in enumerate(VIEWS):
+            self.view_combo.addItem(text)
+            self.view_combo.setItemData(i, tip, QtCore.Qt.ToolTipRole)
+        self.view_combo.setSizeAdjustPolicy(
+            QtGui.QComboBox.AdjustToMinimumContentsLengthWithIcon)
+        self.view_combo.setMinimumContentsLength(8)
+        view_row.addWidget(self.view_combo, 1)
+        self.view_widget = QtGui.QWidget()
+        self.view_widget.setLayout(view_row)
+        view_row.setContentsMargins(0, 0, 0, 0)
+        self.view_widget.setEnabled(False)
+        layout.addWidget(self.view_widget)
+        self.tabs = QtGui.QStackedWidget()
         self.tabs.setEnabled(False)
+        self.view_combo.currentIndexChanged.connect(self.tabs.setCurrentIndex)
+        self.tabs.currentChanged.connect(self._view_changed)
         table_one = QtGui.QWidget()
         t1 = QtGui.QVBoxLayout(table_one)
+        t1.setContentsMargins(0, 0, 0, 0)
         link_row = QtGui.QHBoxLayout()
         link_row.addWidget(QtGui.QLabel("Link"))
         self.link_combo = QtGui.QComboBox()
@@ -188,22 +325,42 @@ class CalibratePanel:
         t1.addWidget(self.table_one)
         self.table_two = self._table()
         self.errors_note = QtGui.QLabel()
+        self.errors_note.setObjectName("errors_note")
         self.errors_note.setWordWrap(True)
+        self.errors_note.setSizePolicy(QtGui.QSizePolicy.Ignored, QtGui.QSizePolicy.Preferred)
         table_two = QtGui.QWidget()
         t2 = QtGui.QVBoxLayout(table_two)
-        t2.addWidget(self.table_two)
+        t2.setContentsMargins(0, 0, 0, 0)
+        # The note first: what these numbers are is the thing not to miss.
         t2.addWidget(self.errors_note)
+        t2.addWidget(self.table_two)
         self.plots = QtGui.QWidget()
         self.plots_layout = QtGui.QVBoxLayout(self.plots)
+        self.plots_layout.setContentsMargins(0, 0, 0, 0)
         scroll = QtGui.QScrollArea()
         scroll.setWidgetResizable(True)
+        scroll.setHorizontalScrollBarPolicy(QtCore.Qt.ScrollBarAlwaysOff)
         scroll.setWidget(self.plots)
-        self.tabs.addTab(table_one, "Table I")
-        self.tabs.addTab(table_two, "Table II")
-        self.tabs.addTab(scroll, "Figures 4-10")
+        self.identifiability_label = QtGui.QLabel()
+        self.identifiability_label.setObjectName("identifiability")
+        self.identifiability_label.setWordWrap(True)
+        self.identifiability_label.setAlignment(QtCore.Qt.AlignTop | QtCore.Qt.AlignLeft)
+        self.identifiability_label.setTextInteractionFlags(QtCore.Qt.TextSelectableByMouse)
+        self.identifiability_label.setSizePolicy(QtGui.QSizePolicy.Ignored,
+                                                 QtGui.QSizePolicy.Preferred)
+        ident_scroll = QtGui.QScrollArea()
+        ident_scroll.setWidgetResizable(True)
+        ident_scroll.setHorizontalScrollBarPolicy(QtCore.Qt.ScrollBarAlwaysOff)
+        ident_scroll.setWidget(self.identifiability_label)
+        for page in (table_one, table_two, scroll, ident_scroll):
+            self.tabs.addWidget(page)
         self.tabs.setMinimumHeight(420)
         layout.addWidget(self.tabs)
         self._session_changed()
+
+    def _view_changed(self, index):
+        if self.view_combo.currentIndex() != index:
+            self.view_combo.setCurrentIndex(index)
 
     @staticmethod
     def _table():
@@ -245,6 +402,8 @@ class CalibratePanel:
             return
         self.outcome = None
         self.tabs.setEnabled(False)
+        self.view_widget.setEnabled(False)
+        self._show_warnings([])
         self.progress.setValue(0)
         self._handled = False
         self.worker = CalibrationWorker(nominal, measurements, motors, self.method())
@@ -255,6 +414,7 @@ class CalibratePanel:
         self.cancel_button.setEnabled(True)
         self.method_combo.setEnabled(False)
         self._status("Calibrating...", "")
+        warning_capture.install()  # here, on the GUI thread: the worker only registers a list
         self.worker.start()
 
     def cancel(self):
@@ -289,24 +449,35 @@ class CalibratePanel:
         self.show_results(nominal=self.worker.inputs[0], identified=result.params,
                           std=result.std, before=outcome["before"], after=outcome["after"],
                           pose_numbers=outcome["errors"]["pose_numbers"],
-                          pose_label="calibration pose")
+                          pose_label="calibration pose",
+                          identifiability=result.identifiability, method=result.method)
         text = (f"Done ({result.method}): {len(result.poses)} poses. "
                 "OK keeps the result in the document.")
+        self._show_warnings(outcome["warnings"])
         if outcome["warnings"]:
-            self._status(text + " Warning: " + "; ".join(outcome["warnings"]), WARN_STYLE)
+            count = len(outcome["warnings"])
+            self._status(f"{text} {count} warning{'s' if count > 1 else ''}:", WARN_STYLE)
         else:
             self._status(text, OK_STYLE)
 
+    def _show_warnings(self, texts):
+        self.warnings_label.setText("\n".join(f"• {t}" for t in texts))
+        self.warnings_label.setVisible(bool(texts))
+
     # -- results -----------------------------------------------------------------
-    def show_results(self, nominal, identified, std, before, after, pose_numbers, pose_label):
-        """Fill Table I, Table II and the figures (errors in um and arc-minutes)."""
+    def show_results(self, nominal, identified, std, before, after, pose_numbers, pose_label,
+                     identifiability=None, method=None):
+        """Fill Table I, Table II, the figures (errors in um and arc-minutes) and the
+        identifiability view (``CalibrationResult.identifiability``)."""
         self.shown = {"nominal": nominal, "identified": identified, "std": std,
                       "before": before, "after": after, "pose_numbers": list(pose_numbers),
                       "pose_label": pose_label}
         self._fill_table_one()
         self._fill_table_two()
         self._fill_plots()
+        self.identifiability_label.setText(identifiability_text(identifiability or {}, method))
         self.tabs.setEnabled(True)
+        self.view_widget.setEnabled(True)
 
     def _fill(self, table, cells, numeric_from=2):
         table.clear()
@@ -319,6 +490,10 @@ class CalibratePanel:
                 if c >= numeric_from:
                     item.setTextAlignment(QtCore.Qt.AlignRight | QtCore.Qt.AlignVCenter)
                 table.setItem(r, c, item)
+        header = table.horizontalHeader()
+        header.setSectionResizeMode(QtGui.QHeaderView.ResizeToContents)
+        # the last column takes the width left: no sideways scrolling when the columns fit
+        header.setSectionResizeMode(len(cells[0]) - 1, QtGui.QHeaderView.Stretch)
 
     def _fill_table_one(self):
         if not self.shown:
@@ -327,27 +502,38 @@ class CalibratePanel:
         choice = self.link_combo.currentText()
         links = None if choice == "all" else [int(choice)]
         shown = self.shown
-        self._fill(self.table_one, table_one_cells(
-            table_one_rows(shown["nominal"], shown["identified"], shown["std"], links=links)))
+        cells = table_one_cells(
+            table_one_rows(shown["nominal"], shown["identified"], shown["std"], links=links))
+        # short headers (the panel is narrow), the full words in their tooltips
+        full = list(cells[0])
+        cells[0] = [{"parameter": "", "identified": "ident."}.get(h, h) for h in full]
+        self._fill(self.table_one, cells)
+        for c, text in enumerate(full):
+            self.table_one.horizontalHeaderItem(c).setToolTip(
+                f"{text} (mm; u unit-free)" if c >= 2 else text)
+        # one link chosen: its number is in every symbol (P4x ...), the column is redundant
+        self.table_one.setColumnHidden(0, links is not None)
 
     def _fill_table_two(self):
         from ThreePlanesWorkbench.report.tables import table_two_rows
         length_name, length_factor = preferences.length_unit()
         angle_name, angle_factor = preferences.angle_unit()
-        cells = [["pose variable", "unit", "pre-calibration", "post-calibration"]]
+        in_sample = self.shown["pose_label"] == "calibration pose"
+        cells = [["RMS", "pre", "post (fit)" if in_sample else "post"]]
         for name, unit, before, after in table_two_rows(self.shown["before"],
                                                         self.shown["after"]):
             # report units are um and arc-minutes; shown in the preferred units
             scale = length_factor / 1000.0 if unit == "um" else angle_factor / 60.0
             shown = length_name if unit == "um" else angle_name
-            cells.append([name, shown, f"{before * scale:.4f}", f"{after * scale:.4f}"])
-        self._fill(self.table_two, cells)
-        self.errors_note.setText(
-            "RMS over the calibration poses of measured minus predicted pose, with the "
-            "nominal (pre) and the identified (post) parameters."
-            if self.shown["pose_label"] == "calibration pose" else
-            "RMS over the verification poses of reached minus desired pose, driven with the "
-            "nominal (pre) and the identified (post) parameters.")
+            cells.append([f"{name} ({shown})", f"{before * scale:.4f}", f"{after * scale:.4f}"])
+        self._fill(self.table_two, cells, numeric_from=1)
+        tips = ("pose variable (unit)", "pre-calibration: with the nominal parameters",
+                "post-calibration: with the identified parameters"
+                + (", at the poses they were fitted to (in-sample)" if in_sample else ""))
+        for c, tip in enumerate(tips):
+            self.table_two.horizontalHeaderItem(c).setToolTip(tip)
+        self.errors_note.setText(IN_SAMPLE_NOTE if in_sample else VERIFICATION_NOTE)
+        self.errors_note.setStyleSheet(IN_SAMPLE_STYLE if in_sample else "")
 
     def _fill_plots(self):
         from ThreePlanesWorkbench.report.plots import FIGURES
@@ -361,8 +547,7 @@ class CalibratePanel:
             pixmap = QtGui.QPixmap()
             pixmap.loadFromData(figure_png(spec, shown["before"], shown["after"],
                                            shown["pose_numbers"], shown["pose_label"]))
-            label = QtGui.QLabel()
-            label.setPixmap(pixmap.scaledToWidth(340, QtCore.Qt.SmoothTransformation))
+            label = FigureLabel(pixmap)
             label.setToolTip(spec[1])
             self.plots_layout.addWidget(label)
             self.figure_labels.append(label)
@@ -414,11 +599,16 @@ class ResultPanel(CalibratePanel):
         for widget in (self.setup_widget, self.run_button, self.cancel_button, self.progress):
             widget.hide()
         data = make.result_report_data(result)
+        kept = json.loads(result.ParametersJson)
         self.show_results(nominal=data.nominal, identified=data.identified, std=data.std,
                           before=data.errors_before, after=data.errors_after,
-                          pose_numbers=data.pose_numbers, pose_label=data.pose_label)
-        self._status(f"{result.Label}: method {result.Method}, {len(result.PosesUsed)} poses "
-                     f"({result.PoseErrorsKind} errors).", OK_STYLE)
+                          pose_numbers=data.pose_numbers, pose_label=data.pose_label,
+                          identifiability=kept.get("identifiability"), method=result.Method)
+        errors_of = ("the calibration poses (in-sample fit)"
+                     if data.pose_label == "calibration pose" else "verification poses")
+        self._status(f"{result.Label}: method {result.Method}, calibrated on "
+                     f"{len(result.PosesUsed)} poses; Table II: errors of {errors_of}.",
+                     OK_STYLE)
 
     def getStandardButtons(self):  # noqa: N802 - FreeCAD API
         return int(QtGui.QDialogButtonBox.Close)

@@ -6,10 +6,14 @@ pose and plane the number of points and the flatness (fitted by the engine).
 Errors are shown in the panel, never as a traceback. OK adds the poses to the
 document in one undoable transaction (through the document layer), with the
 motor displacements file when one is given.
+
+Files that do not declare their units are read in the units chosen (mm or
+inch; the default from the preferences), a file that declares other units is
+refused. The panel fits FreeCAD's default Combo View (264 px): buttons under
+their fields, short labels with tooltips, path fields scrolled to the file name.
 """
 
 import os
-import warnings
 
 import FreeCAD
 import FreeCADGui
@@ -17,12 +21,21 @@ from PySide import QtCore, QtGui
 
 from ThreePlanesWorkbench.errors import InputError
 from ThreePlanesWorkbench.formats.points import PLANE_NAMES, parse_plane_map
-from ThreePlanesWorkbench.gui import preferences
+from ThreePlanesWorkbench.gui import preferences, warning_capture
 from ThreePlanesWorkbench.gui.commands import icon
-from ThreePlanesWorkbench.gui.panel_planes import ERROR_STYLE, OK_STYLE, WARN_STYLE
+from ThreePlanesWorkbench.gui.panel_planes import (ERROR_STYLE, OK_STYLE, WARN_STYLE, breakable,
+                                                   show_path_end)
 
 NOT_MAPPED = "(none)"
-PREVIEW_COLUMNS = ("pose", "plane", "CMM label", "points", "flatness", "rms")
+#: the plane column shows the paper's letters (narrow); the tooltip gives the name
+PLANE_LETTERS = {"alpha": "\u03b1", "beta": "\u03b2", "gamma": "\u03b3"}
+#: preview columns: (header, tooltip). Pose and plane share the first column ("3 \u03b2") and
+#: the CMM label is its tooltip (the mapping combos show it too): the table fits 264 px.
+PREVIEW_COLUMNS = (("pose", "Pose number and plane: \u03b1 alpha, \u03b2 beta, \u03b3 gamma "
+                            "(the CMM label in the cell's tooltip)"),
+                   ("pts", "Probe points of the plane ('-': a CMM-fitted plane, no points)"),
+                   ("flat", "Least-squares flatness of the points"),
+                   ("rms", "RMS distance of the points to their fitted plane"))
 FILE_FILTER = "CMM files (*.csv *.txt *.dmi *.dmo *.dms *.qif *.xml);;All files (*)"
 
 
@@ -49,86 +62,149 @@ class ImportPointsPanel:
         files = QtGui.QGroupBox("Files")
         grid = QtGui.QGridLayout(files)
         self.points_edit = QtGui.QLineEdit()
-        self.points_edit.setPlaceholderText("points CSV, DMIS or QIF files (;-separated) or a folder")
+        self.points_edit.setPlaceholderText("files or a folder")
+        self.points_edit.setToolTip("Probe points: points CSV, DMIS or QIF files "
+                                    "(;-separated) or a session folder")
         self.points_edit.editingFinished.connect(self.reload)
-        file_button = QtGui.QPushButton("File...")
-        file_button.clicked.connect(self._choose_files)
-        folder_button = QtGui.QPushButton("Folder...")
-        folder_button.clicked.connect(self._choose_folder)
+        self.file_button = QtGui.QPushButton("Files...")
+        self.file_button.setToolTip("Choose one or more points files")
+        self.file_button.clicked.connect(self._choose_files)
+        self.folder_button = QtGui.QPushButton("Folder...")
+        self.folder_button.setToolTip("Choose a session folder (every points file in it)")
+        self.folder_button.clicked.connect(self._choose_folder)
         self.motors_edit = QtGui.QLineEdit()
-        self.motors_edit.setPlaceholderText("motor displacements CSV (pose,h1..h6), optional")
+        self.motors_edit.setPlaceholderText("optional")
+        self.motors_edit.setToolTip("Motor displacements CSV (pose,h1..h6), optional")
         self.motors_edit.editingFinished.connect(self.reload)
-        motors_button = QtGui.QPushButton("File...")
-        motors_button.clicked.connect(self._choose_motors)
+        self.motors_button = QtGui.QPushButton("File...")
+        self.motors_button.setToolTip("Choose the motor displacements CSV")
+        self.motors_button.clicked.connect(self._choose_motors)
+        self.units_combo = QtGui.QComboBox()
+        for i, (key, text, tip) in enumerate(preferences.IMPORT_UNITS):
+            self.units_combo.addItem(text, key)
+            self.units_combo.setItemData(i, tip, QtCore.Qt.ToolTipRole)
+        self.units_combo.setToolTip("Units of the files that do not declare theirs (a file "
+                                    "that declares other units is refused)")
+        self.units_combo.setSizeAdjustPolicy(QtGui.QComboBox.AdjustToMinimumContentsLengthWithIcon)
+        self.units_combo.setMinimumContentsLength(6)
+        self.units_combo.setCurrentIndex(preferences.import_units_index())
+        self.units_combo.currentIndexChanged.connect(lambda _i: self.reload())
+        # Each field gets the whole width, its buttons on the row below it.
         grid.addWidget(QtGui.QLabel("Points"), 0, 0)
         grid.addWidget(self.points_edit, 0, 1)
         buttons = QtGui.QHBoxLayout()
-        buttons.addWidget(file_button)
-        buttons.addWidget(folder_button)
-        grid.addLayout(buttons, 0, 2)
-        grid.addWidget(QtGui.QLabel("Motors"), 1, 0)
-        grid.addWidget(self.motors_edit, 1, 1)
-        grid.addWidget(motors_button, 1, 2)
+        buttons.addStretch(1)
+        buttons.addWidget(self.file_button)
+        buttons.addWidget(self.folder_button)
+        grid.addLayout(buttons, 1, 0, 1, 2)
+        grid.addWidget(QtGui.QLabel("Motors"), 2, 0)
+        grid.addWidget(self.motors_edit, 2, 1)
+        motors_row = QtGui.QHBoxLayout()
+        motors_row.addStretch(1)
+        motors_row.addWidget(self.motors_button)
+        grid.addLayout(motors_row, 3, 0, 1, 2)
+        grid.addWidget(QtGui.QLabel("Units"), 4, 0)
+        grid.addWidget(self.units_combo, 4, 1)
+        grid.setColumnStretch(1, 1)
         layout.addWidget(files)
 
         target = QtGui.QGroupBox("Into")
         target_form = QtGui.QFormLayout(target)
+        target_form.setRowWrapPolicy(QtGui.QFormLayout.WrapLongRows)
+        target_form.setFieldGrowthPolicy(QtGui.QFormLayout.AllNonFixedFieldsGrow)
         self.session_combo = QtGui.QComboBox()
         from ThreePlanesWorkbench.gui import session_data
         for session in session_data.sessions(self.doc):
             self.session_combo.addItem(session.Label, session.Name)
         self.session_combo.addItem("New session", "")
         self.session_combo.currentIndexChanged.connect(self._session_changed)
+        self.session_combo.setSizeAdjustPolicy(
+            QtGui.QComboBox.AdjustToMinimumContentsLengthWithIcon)
+        self.session_combo.setMinimumContentsLength(8)
         self.nominal_edit = QtGui.QLineEdit()
-        self.nominal_edit.setPlaceholderText("empty: the embedded default robot")
-        self.nominal_edit.setToolTip("Nominal robot parameters of the new session (SPEC JSON)")
-        self.replace_check = QtGui.QCheckBox("Replace the session's measurements")
+        self.nominal_edit.setPlaceholderText("default robot")
+        self.nominal_edit.setToolTip("Nominal robot parameters of the new session (SPEC JSON); "
+                                     "empty: the embedded default robot")
+        self.nominal_button = QtGui.QToolButton()
+        self.nominal_button.setText("...")
+        self.nominal_button.setToolTip("Choose the nominal parameters JSON")
+        self.nominal_button.clicked.connect(self._choose_nominal)
+        nominal_row = QtGui.QHBoxLayout()
+        nominal_row.addWidget(self.nominal_edit, 1)
+        nominal_row.addWidget(self.nominal_button)
+        self.replace_check = QtGui.QCheckBox("Replace its poses")
+        self.replace_check.setToolTip("Replace the session's measurements (unchecked: add the "
+                                      "poses to them)")
         self.replace_check.setChecked(True)
         target_form.addRow("Session", self.session_combo)
-        target_form.addRow("Nominal JSON", self.nominal_edit)
+        nominal_label = QtGui.QLabel("Nominal")
+        nominal_label.setToolTip(self.nominal_edit.toolTip())
+        target_form.addRow(nominal_label, nominal_row)
         target_form.addRow(self.replace_check)
         layout.addWidget(target)
         self._session_changed()
 
-        mapping = QtGui.QGroupBox("CMM labels of the three planes")
+        mapping = QtGui.QGroupBox("CMM labels")
+        mapping.setToolTip("The CMM feature label of each of the three planes")
         form = QtGui.QFormLayout(mapping)
+        form.setFieldGrowthPolicy(QtGui.QFormLayout.AllNonFixedFieldsGrow)
         self.map_combos = {}
         for name in PLANE_NAMES:
             combo = QtGui.QComboBox()
             combo.setObjectName(f"map_{name}")
+            # long CMM labels must not widen the panel beyond the task view
+            combo.setSizeAdjustPolicy(QtGui.QComboBox.AdjustToMinimumContentsLengthWithIcon)
+            combo.setMinimumContentsLength(8)
             combo.setToolTip(f"The CMM feature whose points lie on plane {name}")
             combo.currentIndexChanged.connect(lambda _i: self.update_preview())
             form.addRow(name, combo)
             self.map_combos[name] = combo
         layout.addWidget(mapping)
 
-        preview = QtGui.QGroupBox("Preview")
-        preview_layout = QtGui.QVBoxLayout(preview)
-        self.summary_label = QtGui.QLabel()
-        self.table = QtGui.QTableWidget(0, len(PREVIEW_COLUMNS))
-        self.table.setHorizontalHeaderLabels(self._headers())
-        self.table.verticalHeader().setVisible(False)
-        self.table.setEditTriggers(QtGui.QAbstractItemView.NoEditTriggers)
-        self.table.horizontalHeader().setSectionResizeMode(QtGui.QHeaderView.ResizeToContents)
-        self.table.setMinimumHeight(220)
-        preview_layout.addWidget(self.summary_label)
-        preview_layout.addWidget(self.table)
-        layout.addWidget(preview)
         self.status_label = QtGui.QLabel()
         self.status_label.setObjectName("status")
         self.status_label.setWordWrap(True)
+        self.status_label.setSizePolicy(QtGui.QSizePolicy.Ignored, QtGui.QSizePolicy.Preferred)
         self.status_label.setMinimumHeight(4 * self.form.fontMetrics().lineSpacing())
         self.status_label.setTextInteractionFlags(QtCore.Qt.TextSelectableByMouse)
+        # above the preview: an error shows without scrolling the narrow, tall panel
         layout.addWidget(self.status_label)
+        # No group box around the preview: its frame would take the width the columns need.
+        preview_title = QtGui.QLabel("<b>Preview</b>")
+        self.summary_label = QtGui.QLabel()
+        self.summary_label.setWordWrap(True)
+        self.summary_label.setSizePolicy(QtGui.QSizePolicy.Ignored, QtGui.QSizePolicy.Preferred)
+        self.table = QtGui.QTableWidget(0, len(PREVIEW_COLUMNS))
+        self._set_headers()
+        self.table.verticalHeader().setVisible(False)
+        self.table.setEditTriggers(QtGui.QAbstractItemView.NoEditTriggers)
+        header = self.table.horizontalHeader()
+        header.setSectionResizeMode(QtGui.QHeaderView.ResizeToContents)
+        # the last column takes what is left (StretchLastSection keeps a width computed
+        # before the vertical scroll bar appeared, and the table then scrolls sideways)
+        header.setSectionResizeMode(len(PREVIEW_COLUMNS) - 1, QtGui.QHeaderView.Stretch)
+        self.table.setHorizontalScrollBarPolicy(QtCore.Qt.ScrollBarAsNeeded)
+        self.table.setMinimumHeight(220)
+        layout.addWidget(preview_title)
+        layout.addWidget(self.summary_label)
+        layout.addWidget(self.table)
 
     def _session_changed(self, _index=None):
         new = not self.session_combo.currentData()
         self.nominal_edit.setEnabled(new)
         self.replace_check.setEnabled(not new)
 
-    def _headers(self):
+    def _set_headers(self):
         unit, _ = preferences.length_unit()
-        return [c if c not in ("flatness", "rms") else f"{c} ({unit})" for c in PREVIEW_COLUMNS]
+        # the unit is in the summary line and the tooltips: the columns fit 264 px
+        self.table.setHorizontalHeaderLabels([c for c, _tip in PREVIEW_COLUMNS])
+        for c, (_name, tip) in enumerate(PREVIEW_COLUMNS):
+            self.table.horizontalHeaderItem(c).setToolTip(
+                tip + (f" ({unit})" if c >= 2 else ""))
+
+    def units(self):
+        """The units option given to the readers: None (as the files say, else mm), mm, inch."""
+        return self.units_combo.currentData() or None
 
     def _choose_files(self):
         paths, _ = QtGui.QFileDialog.getOpenFileNames(self.form, "Probe points", self.last_folder,
@@ -142,6 +218,13 @@ class ImportPointsPanel:
         if path:
             self.last_folder = path
             self.set_points([path])
+
+    def _choose_nominal(self):
+        path, _ = QtGui.QFileDialog.getOpenFileName(self.form, "Nominal robot parameters",
+                                                    self.last_folder, "JSON (*.json);;All files (*)")
+        if path:
+            self.nominal_edit.setText(path)
+            show_path_end(self.nominal_edit)
 
     def _choose_motors(self):
         path, _ = QtGui.QFileDialog.getOpenFileName(self.form, "Motor displacements",
@@ -158,6 +241,10 @@ class ImportPointsPanel:
         self.motors_edit.setText(path)
         self.reload()
 
+    def set_units(self, key):
+        """Choose the units option by key: "" (as the files say), "mm" or "inch"."""
+        self.units_combo.setCurrentIndex(self.units_combo.findData(key))
+
     def paths(self):
         return [p.strip() for p in self.points_edit.text().split(";") if p.strip()]
 
@@ -168,17 +255,18 @@ class ImportPointsPanel:
         self.raw = None
         self.motors = None
         self.measurements = None
+        for edit in (self.points_edit, self.motors_edit):
+            show_path_end(edit)
         if not self.paths():
             self._fill_combos([])
             self.update_preview()
             return
         try:
-            with warnings.catch_warnings(record=True) as caught:
-                warnings.simplefilter("always")
-                self.raw = read_points(self.paths())
+            with warning_capture.recording() as caught:
+                self.raw = read_points(self.paths(), units=self.units())
                 if self.motors_edit.text().strip():
                     self.motors = read_motors(self.motors_edit.text().strip())
-            self.read_warnings = [str(w.message) for w in caught]
+            self.read_warnings = list(caught)
         except InputError as error:
             self.raw = None
             self._fill_combos([])
@@ -197,12 +285,14 @@ class ImportPointsPanel:
         except InputError:
             pass  # a bad default in the preferences maps nothing
         for name, combo in self.map_combos.items():
+            # a label chosen before stays chosen (e.g. the units changed and the files re-read)
+            chosen = combo.currentText() if combo.currentIndex() > 0 else None
             combo.blockSignals(True)
             combo.clear()
             combo.addItem(NOT_MAPPED)
             combo.addItems(labels)
             lower = [label.lower() for label in labels]
-            wanted = default.get(name, name).lower()
+            wanted = (chosen or default.get(name, name)).lower()
             if wanted in lower:
                 combo.setCurrentIndex(1 + lower.index(wanted))
             combo.blockSignals(False)
@@ -247,8 +337,7 @@ class ImportPointsPanel:
             self._show_table([])
             self._status(f"Choose the CMM label of {', '.join(missing)}.", WARN_STYLE)
             return False
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
+        with warning_capture.recording() as caught:
             try:
                 mapped = self.raw.mapped(mapping).require_planes()
                 fits = frames.measured_planes(mapped)
@@ -267,35 +356,47 @@ class ImportPointsPanel:
             for name in PLANE_NAMES:
                 fit = fits[pose][name]
                 count = len(by_pose[pose][name].xyz)
-                rows.append([str(pose), name, reverse[name], str(count) if count else "feature",
+                rows.append([f"{pose} {PLANE_LETTERS[name]}", str(count) if count else "-",
                              _number(fit.flatness * factor), _number(fit.rms * factor)])
-        self._show_table(rows)
-        notes = getattr(self, "read_warnings", []) + [str(w.message) for w in caught]
+        self._show_table(rows, [f"pose {pose}, plane {name}: CMM label {reverse[name]}"
+                                for pose in fits for name in PLANE_NAMES])
+        notes = getattr(self, "read_warnings", []) + list(caught)
         self.measurements = mapped
+        unit, _ = preferences.length_unit()
         self.summary_label.setText(
             f"{len(by_pose)} poses, {sum(len(p.xyz) for p in mapped.planes)} points"
-            + ("" if self.motors is None else f", motor displacements of {len(self.motors[0])} poses"))
+            + ("" if self.motors is None else f", motor displacements of {len(self.motors[0])} poses")
+            + f"; flatness and rms in {unit}")
         if notes:
             self._status("Warning: " + "; ".join(notes), WARN_STYLE)
         else:
             self._status("Ready to import.", OK_STYLE)
         return True
 
-    def _show_table(self, rows):
-        self.table.setHorizontalHeaderLabels(self._headers())
+    def _show_table(self, rows, labels=()):
+        """One row per pose and plane; ``labels`` the plane cells' tooltips (CMM labels)."""
+        self._set_headers()
         self.table.setRowCount(len(rows))
         for r, row in enumerate(rows):
             for c, text in enumerate(row):
                 item = QtGui.QTableWidgetItem(text)
-                if c >= 3:
+                if c >= 1:
                     item.setTextAlignment(QtCore.Qt.AlignRight | QtCore.Qt.AlignVCenter)
+                if c == 0 and labels:
+                    item.setToolTip(labels[r])
                 self.table.setItem(r, c, item)
         if not rows:
             self.summary_label.setText("")
 
     def _status(self, text, style):
-        self.status_label.setText(text)
+        # paths in messages may break after a separator: a narrow panel wraps them
+        self.status_label.setText(breakable(text))
+        self.status_label.setToolTip(text)
         self.status_label.setStyleSheet(style)
+
+    def status_text(self):
+        """The status line as written (without the line-break hints)."""
+        return self.status_label.toolTip()
 
     # -- task dialog API -----------------------------------------------------
     def getStandardButtons(self):  # noqa: N802 - FreeCAD API
@@ -337,8 +438,7 @@ class ImportPointsPanel:
                     nominal_source=nominal_path or "embedded default robot",
                     plane_map=mapping)
                 replace = True
-            with warnings.catch_warnings(record=True) as caught:
-                warnings.simplefilter("always")
+            with warning_capture.recording() as caught:
                 created = make.import_measurements(
                     session, self.measurements, motors, replace=replace,
                     motors_source=self.motors_edit.text().strip() or None)
@@ -347,7 +447,7 @@ class ImportPointsPanel:
             raise
         self.doc.commitTransaction()
         for warning in caught:  # the panel closes: the report view keeps them
-            FreeCAD.Console.PrintWarning(f"ThreePlanes import: {warning.message}\n")
+            FreeCAD.Console.PrintWarning(f"ThreePlanes import: {warning}\n")
         # A session has tens of poses and draws all their frames itself: the poses' own
         # overlays (points and frame) start hidden; Space in the tree shows one.
         for measurement in created:

@@ -5,16 +5,19 @@ and moves on to the next empty one. As soon as the three are known the panel
 shows the angles between the planes and the frame's conditioning (from the
 engine), and draws the nominal platform frame on the model. OK creates the
 document's three-planes object in one undoable transaction.
-"""
 
-import warnings
+The panel fits FreeCAD's default Combo View (264 px): each plane's field has
+a row of its own, under its button and Clear, and shows the face first.
+This module also holds what the workbench's panels share: the status styles
+and the helpers that keep long paths readable in a narrow panel.
+"""
 
 import FreeCADGui
 from PySide import QtGui
 
 from ThreePlanesWorkbench.errors import InputError
 from ThreePlanesWorkbench.formats.points import PLANE_NAMES
-from ThreePlanesWorkbench.gui import overlays, preferences, selection
+from ThreePlanesWorkbench.gui import overlays, preferences, selection, warning_capture
 from ThreePlanesWorkbench.gui.commands import icon
 
 OK_STYLE = "color: #106010;"
@@ -22,6 +25,25 @@ WARN_STYLE = "color: #a05000; font-weight: bold;"
 ERROR_STYLE = "color: #b00000; font-weight: bold;"
 #: colour of each picked face's normal arrow (the slot's colour in the panel too)
 SLOT_COLOURS = {"alpha": (0.95, 0.75, 0.0), "beta": (0.85, 0.2, 0.85), "gamma": (0.0, 0.75, 0.8)}
+#: the slot's colour darkened for its text in the panel (yellow on grey is hard to read)
+TEXT_SHADE = 0.7
+#: zero-width space: a line-break opportunity that shows nothing
+_BREAK = "\u200b"
+
+
+def breakable(text):
+    """``text`` with invisible break opportunities after path separators, so that a word-
+    wrapped label can break a long path instead of being cut (a label breaks at spaces only)."""
+    return text.replace("/", "/" + _BREAK).replace("\\", "\\" + _BREAK)
+
+
+def show_path_end(edit):
+    """Scroll a line edit to the end of its text (the file name), the whole text as tooltip.
+
+    A path longer than the field shows its end, the part that tells files apart."""
+    edit.setCursorPosition(len(edit.text()))
+    if edit.text():
+        edit.setToolTip(edit.text())
 
 
 class PickPlanesPanel:
@@ -50,7 +72,7 @@ class PickPlanesPanel:
                 target, subs = getattr(planes, name.capitalize()) or (None, [])
                 if target is not None and len(subs) == 1:
                     self.slots[name] = (target, subs[0])
-                    self.fields[name].setText(f"{subs[0]} of {target.Label}")
+                    self._show_slot(name)
         self._set_active(next((n for n in PLANE_NAMES if self.slots[n] is None), PLANE_NAMES[0]))
         self._validate()
 
@@ -66,13 +88,15 @@ class PickPlanesPanel:
         hint.setWordWrap(True)
         layout.addWidget(hint)
         grid = QtGui.QGridLayout()
+        grid.setColumnStretch(1, 1)
         self.radio = {}
         self.fields = {}
         self.clear_buttons = {}
         group = QtGui.QButtonGroup(self.form)
-        for row, name in enumerate(PLANE_NAMES):
+        for index, name in enumerate(PLANE_NAMES):
+            row = 2 * index
             radio = QtGui.QRadioButton(name)
-            r, g, b = (int(255 * c) for c in SLOT_COLOURS[name])
+            r, g, b = (int(255 * TEXT_SHADE * c) for c in SLOT_COLOURS[name])
             radio.setStyleSheet(f"QRadioButton {{ color: rgb({r},{g},{b}); font-weight: bold; }}")
             radio.setToolTip(f"The next face clicked becomes plane {name}")
             radio.toggled.connect(lambda on, n=name: on and self._set_active(n))
@@ -83,10 +107,12 @@ class PickPlanesPanel:
             field.setObjectName(f"slot_{name}")
             clear = QtGui.QToolButton()
             clear.setText("Clear")
+            clear.setToolTip(f"Forget plane {name}'s face and pick it again")
             clear.clicked.connect(lambda checked=False, n=name: self.clear_slot(n))
+            # the field on a row of its own: "Face6 of EndEffector" fits a 264 px task view
             grid.addWidget(radio, row, 0)
-            grid.addWidget(field, row, 1)
             grid.addWidget(clear, row, 2)
+            grid.addWidget(field, row + 1, 0, 1, 3)
             self.radio[name], self.fields[name], self.clear_buttons[name] = radio, field, clear
         layout.addLayout(grid)
         box = QtGui.QGroupBox("Validation")
@@ -99,7 +125,7 @@ class PickPlanesPanel:
         self.status_label.setWordWrap(True)
         # Room reserved for the longest texts: the task box does not grow after it is shown.
         lines = self.form.fontMetrics().lineSpacing()
-        self.angles_label.setMinimumHeight(5 * lines)
+        self.angles_label.setMinimumHeight(7 * lines)
         self.status_label.setMinimumHeight(7 * lines)
         box_layout.addWidget(self.angles_label)
         box_layout.addWidget(self.status_label)
@@ -123,12 +149,19 @@ class PickPlanesPanel:
     def set_slot(self, name, obj, sub):
         """Fill slot ``name`` with face ``sub`` of ``obj`` and activate the next empty slot."""
         self.slots[name] = (obj, sub)
-        self.fields[name].setText(f"{sub} of {obj.Label}")
-        self.fields[name].setCursorPosition(0)
+        self._show_slot(name)
         empty = [n for n in PLANE_NAMES if self.slots[n] is None]
         if empty:
             self._set_active(empty[0])
         self._validate()
+
+    def _show_slot(self, name):
+        """The face first (a long object label is the part cut off), the whole as tooltip."""
+        obj, sub = self.slots[name]
+        field = self.fields[name]
+        field.setText(f"{sub} of {obj.Label}")
+        field.setCursorPosition(0)
+        field.setToolTip(f"Plane {name}: {sub} of {obj.Label} ({obj.Name})")
 
     def clear_slot(self, name):
         self.slots[name] = None
@@ -172,20 +205,20 @@ class PickPlanesPanel:
         geometry = frames.frame_geometry(*(planes[n][1] for n in PLANE_NAMES))
         self.angles_label.setText(
             "Angles between the planes:\n"
-            "  alpha-beta {angle_ab:.2f}\u00b0, beta-gamma {angle_bg:.2f}\u00b0, "
-            "alpha-gamma {angle_ag:.2f}\u00b0\n"
+            "  alpha-beta {angle_ab:.2f}\u00b0\n"
+            "  beta-gamma {angle_bg:.2f}\u00b0\n"
+            "  alpha-gamma {angle_ag:.2f}\u00b0\n"
             "  gamma out of the alpha-beta normals' plane {out_of_plane:.2f}\u00b0\n"
             "Condition number {condition:.2f} (1 = orthogonal corner)".format(
                 **{k: float(v) for k, v in geometry.items()}))
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
+        with warning_capture.recording() as caught:
             try:
                 self.frame = frames.platform_frame(*args)
             except InputError as error:
                 self._status(f"Not usable: {error.message}", ERROR_STYLE)
                 return False
         if caught:
-            self._status("Warning: " + "; ".join(str(w.message) for w in caught), WARN_STYLE)
+            self._status("Warning: " + "; ".join(caught), WARN_STYLE)
         else:
             self._status("The three planes define the platform frame (drawn on the model).",
                          OK_STYLE)

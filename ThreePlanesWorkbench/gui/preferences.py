@@ -28,6 +28,7 @@ DEFAULTS = {
     "Feed": 500.0,          # mm/min
     "PlaneMap": "",         # alpha=LABEL,beta=LABEL,gamma=LABEL
     "ImportFolder": "",
+    "ImportUnits": 0,       # index in IMPORT_UNITS: files that do not declare their units
     # The robot panel's pose planner (the panel stores what it last planned with):
     "PlanTranslation": float(planning.DEFAULT_TRANSLATION),    # mm, x, y, z each within +-
     "PlanRotation": float(planning.DEFAULT_ROTATION),          # deg, phi, theta, psi each
@@ -37,6 +38,14 @@ DEFAULTS = {
 DIALECTS = ("grbl", "gcs")
 LENGTH_UNITS = (("um", 1000.0), ("mm", 1.0))        # name, factor from mm
 ANGLE_UNITS = (("'", 60.0), ("deg", 1.0))           # name, factor from degrees
+#: The import's units option (key given to formats.load.read_points, text, tooltip), in the
+#: order of the preference's index; "" is units=None: mm unless the file declares its units.
+IMPORT_UNITS = (("", "file, else mm",
+                 "A file that declares its units is read in them, one that does not in mm"),
+                ("mm", "mm", "Files that do not declare their units are in mm; a file "
+                             "declaring other units is refused"),
+                ("inch", "inch", "Files that do not declare their units are in inches; a file "
+                                 "declaring other units is refused"))
 
 
 def _group():
@@ -78,6 +87,11 @@ def length_unit():
 def angle_unit():
     """(name, factor) of the angle unit shown: value_shown = value_deg * factor."""
     return ANGLE_UNITS[min(max(get("AngleUnit"), 0), len(ANGLE_UNITS) - 1)]
+
+
+def import_units_index():
+    """Index in :data:`IMPORT_UNITS` of the import's default units option."""
+    return min(max(get("ImportUnits"), 0), len(IMPORT_UNITS) - 1)
 
 
 def dialect():

@@ -5,13 +5,17 @@ import FreeCAD
 import FreeCADGui as Gui
 import numpy as np
 
-from tpgui_helpers import events, save_panel, save_view, widen_combo_view
+from tpgui_helpers import (DEFAULT_COMBO_WIDTH, cut_widgets, events, save_panel, save_view,
+                           widen_combo_view)
 
 
 class TestPickPlanesPanel(unittest.TestCase):
+    maxDiff = None  # the lists of cut widgets are read in full
+
     def setUp(self):
         Gui.activateWorkbench("ThreePlanesWorkbench")
-        widen_combo_view()
+        # FreeCAD's default Combo View width: the panel must fit it
+        self.assertLessEqual(widen_combo_view(), DEFAULT_COMBO_WIDTH + 2)
         self.doc = FreeCAD.newDocument("TpPlanes")
         self.box = self.doc.addObject("Part::Box", "EndEffector")
         self.box.Length, self.box.Width, self.box.Height = 40, 30, 20
@@ -65,6 +69,9 @@ class TestPickPlanesPanel(unittest.TestCase):
         view.viewIsometric()
         view.fitAll()
         save_view("planes-3d-view-frame.png")
+        # Every field shows its whole "FaceN of EndEffector", every button its text.
+        self.assertEqual(cut_widgets(self.panel.form), [])
+        self.assertEqual(self.panel.fields["beta"].text(), "Face2 of EndEffector")
         save_panel(self.panel.form, "planes-panel.png")
         self.panel.reject()
         events()
@@ -102,4 +109,5 @@ class TestPickPlanesPanel(unittest.TestCase):
         self.assertIn("Condition number 12.04", self.panel.angles_label.text())
         self.assertIn("Warning", self.panel.status_label.text())
         self.assertIn("amplifies probe noise", self.panel.status_label.text())
+        self.assertEqual(cut_widgets(self.panel.form), [])
         save_panel(self.panel.form, "planes-panel-warning.png")

@@ -15,8 +15,8 @@ import FreeCADGui as Gui
 import numpy as np
 import Part
 
-from tpgui_helpers import (events, save_combo_view, save_panel, save_view, wait_until,
-                           widen_combo_view)
+from tpgui_helpers import (cut_widgets, events, fits_columns, save_combo_view, save_panel,
+                           save_view, wait_until, widen_combo_view)
 
 
 def corner_solid(normals, size=40.0):
@@ -45,6 +45,8 @@ def relabel(path, labels):
 
 
 class TestWorkflow(unittest.TestCase):
+    maxDiff = None  # the lists of cut widgets are read in full
+
     @classmethod
     def setUpClass(cls):
         from ThreePlanesWorkbench.engine.twin import make_twin
@@ -149,11 +151,15 @@ class TestWorkflow(unittest.TestCase):
         self.assertIn("Ready to import", panel.status_label.text())
         poses = len(self.h)
         self.assertEqual(panel.table.rowCount(), 3 * poses)
-        self.assertEqual(panel.table.item(0, 2).text(), "PLN_TOP")
-        self.assertEqual(panel.table.item(0, 3).text(), "4")
+        self.assertEqual(panel.table.item(0, 0).text(), "0 \u03b1")  # pose 0, alpha
+        self.assertEqual(panel.table.item(0, 0).toolTip(), "pose 0, plane alpha: CMM label PLN_TOP")
+        self.assertEqual(panel.table.item(0, 1).text(), "4")
         # 4 points with 1 um noise per coordinate: least-squares flatness of a few um.
-        flatness_um = [float(panel.table.item(r, 4).text()) for r in range(3 * poses)]
+        flatness_um = [float(panel.table.item(r, 2).text()) for r in range(3 * poses)]
         self.assertTrue(all(0.0 < f < 10.0 for f in flatness_um), flatness_um)
+        # at the default Combo View width (264 px) nothing is cut or off-screen
+        self.assertEqual(cut_widgets(panel.form), [])
+        self.assertTrue(fits_columns(panel.table))
         save_panel(panel.form, "import-panel.png")
         self.assertTrue(panel.accept())
         events()
@@ -223,20 +229,24 @@ class TestWorkflow(unittest.TestCase):
         self.assertEqual(panel.table_one.rowCount(), 10)  # link 4, as in the paper
         self.assertEqual(panel.table_one.item(0, 1).text()[:2], "P4")
         self.assertEqual(panel.table_two.rowCount(), 6)
-        pre = [float(panel.table_two.item(r, 2).text()) for r in range(6)]
-        post = [float(panel.table_two.item(r, 3).text()) for r in range(6)]
+        pre = [float(panel.table_two.item(r, 1).text()) for r in range(6)]
+        post = [float(panel.table_two.item(r, 2).text()) for r in range(6)]
         # Errors of the calibration poses (measured - predicted): the nominal model misses by
         # ~100 um; the identified one only by what the measured home frame's own noise
         # (4 points per plane) leaves. Every component must improve.
         self.assertTrue(all(b > a for b, a in zip(pre, post)), (pre, post))
         self.assertGreater(pre[1], 5 * post[1])
         self.assertEqual(len(panel.figure_labels), 7)
-        panel.tabs.setCurrentIndex(1)
-        save_panel(panel.form, "calibrate-panel-table2.png")
-        panel.tabs.setCurrentIndex(0)
-        save_panel(panel.form, "calibrate-panel-table1.png")
-        panel.tabs.setCurrentIndex(2)
-        save_panel(panel.form, "calibrate-panel-figures.png")
+        # 12 poses determine every unknown: no warning, the report says so.
+        self.assertEqual(panel.outcome["warnings"], [])
+        self.assertIn("All 57 unknowns are determined", panel.identifiability_label.text())
+        for index, name in enumerate(("table1", "table2", "figures", "identifiability")):
+            panel.view_combo.setCurrentIndex(index)
+            self.assertEqual(cut_widgets(panel.form), [], name)
+            save_panel(panel.form, f"calibrate-panel-{name}.png")
+        # the figures are scaled to the panel's width, not wider
+        self.assertLessEqual(panel.figure_labels[0].pixmap().width(),
+                             panel.figure_labels[0].width())
         self.assertTrue(panel.accept())
         events()
         result = panel.created
@@ -287,7 +297,7 @@ class TestWorkflow(unittest.TestCase):
         save_combo_view("result-panel-reopened.png")
         from ThreePlanesWorkbench.gui.panel_calibrate import ResultPanel
         panel = ResultPanel(result)  # the same widgets, checked here without the dialog
-        self.assertEqual([panel.table_two.item(r, 3).text() for r in range(6)],
+        self.assertEqual([panel.table_two.item(r, 2).text() for r in range(6)],
                          [f"{v:.4f}" for v in post])
         self.assertEqual(len(panel.figure_labels), 7)
         Gui.Control.closeDialog()
@@ -344,7 +354,7 @@ class TestWorkflow(unittest.TestCase):
         # motors.csv has 13 poses, the folder 4: said before importing, not an error
         self.assertIn("have no probe points and are not used", panel.status_label.text())
         self.assertEqual(panel.table.rowCount(), 12)
-        self.assertEqual(sorted({panel.table.item(r, 0).text() for r in range(12)}),
+        self.assertEqual(sorted({panel.table.item(r, 0).text().split()[0] for r in range(12)}),
                          ["0", "1", "2", "3"])
         save_panel(panel.form, "import-panel-dmis-folder.png")
         self.assertTrue(panel.accept())

@@ -24,13 +24,108 @@ def wait_until(predicate, timeout=30.0, step=0.02):
     return predicate()
 
 
-def widen_combo_view(width=420):
-    """Give the Combo View (model tree and task panels) a usable width under Xvfb."""
+#: Width of FreeCAD 0.20's Combo View on a fresh profile (px): panels must fit it.
+DEFAULT_COMBO_WIDTH = 264
+
+
+def widen_combo_view(width=DEFAULT_COMBO_WIDTH):
+    """Set the Combo View (model tree and task panels) width under Xvfb; by default the
+    width a fresh FreeCAD profile has, so that the tests see the panels as users first do."""
     window = Gui.getMainWindow()
     docks = [d for d in window.findChildren(QtGui.QDockWidget) if d.objectName() == "Combo View"]
     if docks:
         window.resizeDocks(docks, [width], QtCore.Qt.Horizontal)
     events()
+    return docks[0].width() if docks else None
+
+
+def task_view(form):
+    """The scroll area of the task view that shows ``form`` (its first QScrollArea ancestor)."""
+    widget = form.parentWidget()
+    while widget is not None and not isinstance(widget, QtGui.QScrollArea):
+        widget = widget.parentWidget()
+    return widget
+
+
+def _inside_item_view(widget, form):
+    parent = widget.parentWidget()
+    while parent is not None and parent is not form:
+        if isinstance(parent, QtGui.QAbstractItemView):
+            return True
+        parent = parent.parentWidget()
+    return False
+
+
+#: room a line edit needs besides its text (frame and text margins), px
+EDIT_CHROME = 8
+
+
+def cut_widgets(form):
+    """What of ``form`` a user cannot see in its task view, as readable strings (empty: fits).
+
+    Every shown control must lie within the task view's visible width (no horizontal
+    scrolling of the panel), and its text must not be cut: buttons, check boxes and
+    radio buttons get their size hint's width, labels without word wrap too, word-wrapped
+    labels their longest word, combo boxes their current text, read-only line edits their
+    whole text. Widgets inside tables and lists (their cells and headers) are left out:
+    the table widget itself is checked.
+    """
+    events()
+    area = task_view(form)
+    viewport = area.viewport() if area is not None else form
+    visible = viewport.width()
+    found = []
+    if area is not None and area.horizontalScrollBar().maximum() > 0:
+        found.append(f"the task view scrolls sideways by {area.horizontalScrollBar().maximum()} px")
+    kinds = (QtGui.QAbstractButton, QtGui.QLineEdit, QtGui.QComboBox, QtGui.QLabel,
+             QtGui.QProgressBar, QtGui.QAbstractSpinBox, QtGui.QAbstractItemView,
+             QtGui.QTabBar, QtGui.QGroupBox)
+    for widget in form.findChildren(QtGui.QWidget):
+        if not isinstance(widget, kinds) or not widget.isVisibleTo(form):
+            continue
+        if _inside_item_view(widget, form):
+            continue
+        name = (f"{type(widget).__name__} {widget.objectName() or ''} "
+                f"{getattr(widget, 'text', lambda: '')()!r}"[:90])
+        left = widget.mapTo(viewport, QtCore.QPoint(0, 0)).x() if area else widget.x()
+        if left < 0 or left + widget.width() > visible:
+            found.append(f"{name}: x {left}..{left + widget.width()} outside 0..{visible}")
+            continue
+        fm = widget.fontMetrics()
+        if isinstance(widget, QtGui.QAbstractButton):
+            if widget.sizeHint().width() > widget.width():
+                found.append(f"{name}: text cut ({widget.width()} of {widget.sizeHint().width()} px)")
+        elif isinstance(widget, QtGui.QLabel) and widget.text() and widget.pixmap() is None:
+            if widget.wordWrap():
+                words = widget.text().replace("\u200b", " ").split()
+                longest = max((fm.horizontalAdvance(w) for w in words), default=0)
+                if longest > widget.contentsRect().width():
+                    found.append(f"{name}: a word of {longest} px in {widget.contentsRect().width()}")
+            elif widget.sizeHint().width() > widget.width():
+                found.append(f"{name}: text cut ({widget.width()} of {widget.sizeHint().width()} px)")
+        elif isinstance(widget, QtGui.QComboBox) and widget.currentText():
+            # the style's own text field of the combo (frame, arrow and margins excluded)
+            option = QtGui.QStyleOptionComboBox()
+            option.initFrom(widget)
+            option.rect = widget.rect()
+            option.editable = widget.isEditable()
+            field = widget.style().subControlRect(QtGui.QStyle.CC_ComboBox, option,
+                                                  QtGui.QStyle.SC_ComboBoxEditField, widget)
+            need = fm.horizontalAdvance(widget.currentText())
+            if need > field.width():
+                found.append(f"{name} {widget.currentText()!r}: text cut "
+                             f"({field.width()} of {need} px)")
+        elif isinstance(widget, QtGui.QLineEdit) and widget.isReadOnly() and widget.text():
+            need = fm.horizontalAdvance(widget.text()) + EDIT_CHROME
+            if need > widget.width():
+                found.append(f"{name}: text cut ({widget.width()} of {need} px)")
+    return found
+
+
+def fits_columns(table):
+    """True when all the columns of ``table`` show without scrolling it sideways."""
+    events()
+    return table.horizontalScrollBar().maximum() == 0
 
 
 def save_panel(form, name):

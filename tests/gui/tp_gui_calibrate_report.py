@@ -1,0 +1,170 @@
+"""Calibrate panel at the default Combo View width: its own warnings only, the in-sample
+label of Table II, the identifiability report in words, and nothing cut at 264 px.
+
+Campaigns come from the digital twin: 5 poses (home included) leave the full method
+under-determined (rank 39 of 57 for this twin and seed), 12 poses determine it.
+"""
+import os
+import shutil
+import tempfile
+import unittest
+import warnings
+
+import FreeCAD
+import FreeCADGui as Gui
+import numpy as np
+
+from tpgui_helpers import (DEFAULT_COMBO_WIDTH, cut_widgets, events, fits_columns,
+                           save_combo_view, wait_until, widen_combo_view)
+
+UNRELATED = "FemMigrateApp.find_spec() not found; falling back to find_module()"
+
+
+class TestCalibrateReport(unittest.TestCase):
+    maxDiff = None  # the lists of cut widgets are read in full
+
+    @classmethod
+    def setUpClass(cls):
+        from ThreePlanesWorkbench.engine.twin import make_twin
+        cls.folder = tempfile.mkdtemp(prefix="tp-gui-cal-")
+        cls.twin = make_twin(seed=3)
+        cls.campaigns = {}
+        for poses in (5, 12):
+            folder = os.path.join(cls.folder, f"c{poses}")
+            cls.twin.write(folder, cls.twin.calibration_motors(poses, rng=np.random.default_rng(5)))
+            cls.campaigns[poses] = folder
+
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(cls.folder, ignore_errors=True)
+
+    def setUp(self):
+        Gui.activateWorkbench("ThreePlanesWorkbench")
+        self.assertLessEqual(widen_combo_view(), DEFAULT_COMBO_WIDTH + 2)
+        self.doc = FreeCAD.newDocument("TpCalReport")
+
+    def tearDown(self):
+        if Gui.Control.activeDialog():
+            Gui.Control.closeDialog()
+        events()
+        FreeCAD.closeDocument(self.doc.Name)
+
+    def import_campaign(self, poses):
+        from ThreePlanesWorkbench.gui.panel_import import ImportPointsPanel
+        panel = ImportPointsPanel(self.doc)
+        Gui.Control.showDialog(panel)
+        events()
+        panel.set_points([os.path.join(self.campaigns[poses], "points.csv")])
+        panel.set_motors(os.path.join(self.campaigns[poses], "motors.csv"))
+        accepted = panel.accept()  # refused, the panel stays open and its status says why
+        self.assertTrue(accepted, "" if accepted else panel.status_text())
+        events()
+
+    def calibrate(self, method, worker_class=None):
+        from ThreePlanesWorkbench.gui import panel_calibrate
+        panel = panel_calibrate.CalibratePanel(self.doc)
+        Gui.Control.showDialog(panel)
+        events()
+        panel.method_combo.setCurrentIndex(panel.method_combo.findData(method))
+        original = panel_calibrate.CalibrationWorker
+        if worker_class is not None:
+            panel_calibrate.CalibrationWorker = worker_class
+        try:
+            panel.run_button.click()
+        finally:
+            panel_calibrate.CalibrationWorker = original
+        self.assertTrue(wait_until(lambda: not panel.is_running(), timeout=60))
+        events()
+        self.assertIsNotNone(panel.outcome, panel.status_label.text())
+        return panel
+
+    def assert_fits(self, panel, shot):
+        for index in range(panel.view_combo.count()):
+            panel.view_combo.setCurrentIndex(index)
+            self.assertIs(panel.tabs.currentIndex(), index)
+            self.assertEqual(cut_widgets(panel.form), [], panel.view_combo.currentText())
+            save_combo_view(f"{shot}-{index + 1}.png")
+
+    def test_only_the_calibrations_own_warnings_reach_the_panel(self):
+        self.import_campaign(5)
+        from ThreePlanesWorkbench.gui import panel_calibrate, warning_capture
+
+        class NoisyWorker(panel_calibrate.CalibrationWorker):
+            """Other code warns on the worker thread while the engine runs (as FreeCAD's
+            import hooks do when a module is first imported there)."""
+
+            def _progress(self, fraction, message):
+                warnings.warn(UNRELATED, ImportWarning)
+                warnings.warn("some library's deprecation", DeprecationWarning)
+                super()._progress(fraction, message)
+
+        filters = list(warnings.filters)
+        panel = self.calibrate("full", NoisyWorker)
+        texts = panel.outcome["warnings"]
+        # The engine's own: 5 poses do not determine the 57 unknowns.
+        self.assertTrue(any("only 39 of 57 combinations" in t for t in texts), texts)
+        self.assertFalse(any(UNRELATED in t or "deprecation" in t for t in texts), texts)
+        self.assertIn("only 39 of 57", panel.warnings_label.text())
+        self.assertNotIn("FemMigrate", panel.warnings_label.text() + panel.status_label.text())
+        self.assertTrue(panel.warnings_label.isVisible())
+        # The worker left the process's warning machinery as it found it.
+        self.assertEqual(list(warnings.filters), filters)
+        self.assertIs(warnings.showwarning, warning_capture._dispatch)
+        # The same data again: the same warning again (not once per process).
+        panel.run_button.click()
+        self.assertTrue(wait_until(lambda: not panel.is_running(), timeout=60))
+        events()
+        self.assertEqual(panel.outcome["warnings"], texts)
+
+        # Item 5: Table II of the calibration poses says it is an in-sample fit.
+        panel.view_combo.setCurrentIndex(1)
+        self.assertIn("in-sample", panel.errors_note.text())
+        self.assertIn("not a verification", panel.errors_note.text())
+        self.assertEqual(panel.table_two.horizontalHeaderItem(2).text(), "post (fit)")
+        self.assertTrue(fits_columns(panel.table_two))
+        panel.view_combo.setCurrentIndex(0)  # one link's Table I fits too
+        self.assertTrue(fits_columns(panel.table_one))
+        # Item 20: the identifiability report, in words, from the result's own figures.
+        report = panel.outcome["result"].identifiability
+        panel.view_combo.setCurrentIndex(3)
+        text = panel.identifiability_label.text()
+        self.assertIn("Only 39 of the 57 combinations", text)
+        self.assertIn("Not separated by the data:", text)
+        self.assertEqual(len(report["unresolved"]), 57 - 39)
+        for item in report["unresolved"]:
+            self.assertIn(item["phrase"], text)
+        self.assertIn("Condition number infinite", text)
+        self.assert_fits(panel, "calibrate-264-rank-deficient")
+
+        # Kept, and shown again from the document: the same report and label.
+        self.assertTrue(panel.accept())
+        events()
+        result = panel.created
+        from ThreePlanesWorkbench.gui.panel_calibrate import ResultPanel
+        again = ResultPanel(result)
+        Gui.Control.showDialog(again)
+        events()
+        self.assertEqual(again.identifiability_label.text(), text)
+        self.assertIn("in-sample", again.errors_note.text())
+        self.assertIn("in-sample", again.status_label.text())
+        self.assertEqual(cut_widgets(again.form), [])
+        again.view_combo.setCurrentIndex(3)
+        save_combo_view("result-264-identifiability.png")
+
+    def test_seed_method_report_per_link_and_a_determined_full_fit(self):
+        self.import_campaign(12)
+        panel = self.calibrate("seed")
+        self.assertEqual(panel.outcome["warnings"], [])
+        text = panel.identifiability_label.text()
+        per_link = panel.outcome["result"].identifiability["per_link"]
+        self.assertEqual(len(per_link), 6)
+        for link in per_link:
+            self.assertIn(f"link {link['link']}: rank {link['rank']} of 9", text)
+        self.assert_fits(panel, "calibrate-264-seed")
+        panel.method_combo.setCurrentIndex(panel.method_combo.findData("full"))
+        panel.run_button.click()
+        self.assertTrue(wait_until(lambda: not panel.is_running(), timeout=60))
+        events()
+        self.assertIn("All 57 unknowns are determined", panel.identifiability_label.text())
+        self.assertNotIn("Not separated", panel.identifiability_label.text())
+        self.assertFalse(panel.warnings_label.isVisible())

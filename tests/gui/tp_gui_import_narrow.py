@@ -1,0 +1,148 @@
+"""Import panel at FreeCAD's default Combo View width (264 px), and its units choice.
+
+The files are the digital twin's campaign (mm, no units line); an inch copy is
+the same points divided by 25.4 with no declaration, as a CMM set to inches writes.
+"""
+import os
+import shutil
+import tempfile
+import unittest
+
+import FreeCAD
+import FreeCADGui as Gui
+import numpy as np
+
+from tpgui_helpers import (DEFAULT_COMBO_WIDTH, cut_widgets, events, fits_columns,
+                           save_combo_view, widen_combo_view)
+
+
+def write_scaled(source, target, factor, header_line=None):
+    """Copy a SPEC points CSV with x, y, z multiplied by ``factor`` (i, j, k kept)."""
+    with open(source) as f:
+        lines = f.read().splitlines()
+    out = ([header_line] if header_line else []) + [lines[0]]
+    for line in lines[1:]:
+        cells = line.split(",")
+        cells[2:5] = [repr(float(c) * factor) for c in cells[2:5]]
+        out.append(",".join(cells))
+    with open(target, "w") as f:
+        f.write("\n".join(out) + "\n")
+
+
+class TestImportNarrow(unittest.TestCase):
+    maxDiff = None  # the lists of cut widgets are read in full
+
+    @classmethod
+    def setUpClass(cls):
+        from ThreePlanesWorkbench.engine.twin import make_twin
+        cls.folder = tempfile.mkdtemp(prefix="tp-gui-import-")
+        # a deep folder with long names: the path is much longer than the field
+        cls.deep = os.path.join(cls.folder, "a rather long folder name of the CMM exports",
+                                "campaign of the robot's calibration")
+        twin = make_twin(seed=3)
+        twin.write(cls.deep, twin.calibration_motors(4, rng=np.random.default_rng(5)))
+        cls.points = os.path.join(cls.deep, "points.csv")
+        cls.motors = os.path.join(cls.deep, "motors.csv")
+        cls.inch = os.path.join(cls.folder, "points-inch.csv")
+        write_scaled(cls.points, cls.inch, 1 / 25.4)
+        cls.declared_mm = os.path.join(cls.folder, "points-declared-mm.csv")
+        write_scaled(cls.points, cls.declared_mm, 1.0, header_line="# units: mm")
+
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(cls.folder, ignore_errors=True)
+
+    def setUp(self):
+        from ThreePlanesWorkbench.gui import preferences
+        Gui.activateWorkbench("ThreePlanesWorkbench")
+        self.assertLessEqual(widen_combo_view(), DEFAULT_COMBO_WIDTH + 2)
+        self.doc = FreeCAD.newDocument("TpImportNarrow")
+        self.saved_units = preferences.get("ImportUnits")
+
+    def tearDown(self):
+        from ThreePlanesWorkbench.gui import preferences
+        preferences.put("ImportUnits", self.saved_units)
+        if Gui.Control.activeDialog():
+            Gui.Control.closeDialog()
+        events()
+        FreeCAD.closeDocument(self.doc.Name)
+
+    def open_panel(self):
+        from ThreePlanesWorkbench.gui.panel_import import ImportPointsPanel
+        panel = ImportPointsPanel(self.doc)
+        Gui.Control.showDialog(panel)
+        events()
+        return panel
+
+    def flatness(self, panel):
+        return np.array([float(panel.table.item(r, 2).text())
+                         for r in range(panel.table.rowCount())])
+
+    def test_every_control_fits_and_the_file_name_shows(self):
+        panel = self.open_panel()
+        save_combo_view("import-264-empty.png")
+        self.assertEqual(cut_widgets(panel.form), [])
+        panel.set_points([self.points])
+        panel.set_motors(self.motors)
+        events()
+        self.assertIn("Ready to import", panel.status_text())
+        self.assertEqual(panel.table.rowCount(), 3 * 5)  # home and 4 poses
+        save_combo_view("import-264-ready.png")
+        self.assertEqual(cut_widgets(panel.form), [])
+        self.assertTrue(fits_columns(panel.table), "the preview scrolls sideways")
+        # The paths are longer than their fields: each field shows its end, the file name.
+        for edit, path in ((panel.points_edit, self.points), (panel.motors_edit, self.motors)):
+            fm = edit.fontMetrics()
+            self.assertGreater(fm.horizontalAdvance(path), edit.width())
+            self.assertEqual(edit.cursorPosition(), len(path))
+            cursor = edit.cursorRect()
+            name = os.path.basename(path)
+            self.assertGreaterEqual(cursor.center().x() - fm.horizontalAdvance(name), 0)
+            self.assertLessEqual(cursor.center().x(), edit.width())
+            self.assertEqual(edit.toolTip(), path)
+        # Pose and plane share the first column, the CMM label is its tooltip.
+        self.assertEqual(panel.table.item(1, 0).text(), "0 \u03b2")
+        self.assertEqual(panel.table.item(1, 0).toolTip(), "pose 0, plane beta: CMM label beta")
+        # A long error message with a path wraps instead of being cut.
+        panel.set_points([os.path.join(self.deep, "no such file.csv")])
+        self.assertTrue(panel.status_text().startswith("Cannot read"), panel.status_text())
+        save_combo_view("import-264-error.png")
+        self.assertEqual(cut_widgets(panel.form), [])
+
+    def test_inch_files_read_with_the_units_chosen(self):
+        from ThreePlanesWorkbench.gui import preferences
+        panel = self.open_panel()
+        self.assertEqual(panel.units(), None)  # the default: as the file says, else mm
+        panel.set_motors(self.motors)
+        panel.set_points([self.points])
+        mm_flatness = self.flatness(panel)
+        # The inch file read as mm (the reviewer's case): 25.4 times too flat.
+        panel.set_points([self.inch])
+        self.assertTrue(np.all(self.flatness(panel) < mm_flatness / 10 + 1e-3))
+        panel.set_units("inch")
+        self.assertEqual(panel.units(), "inch")
+        # Same points, read back in mm: the same flatness to the 3 decimals shown (um).
+        np.testing.assert_allclose(self.flatness(panel), mm_flatness, atol=2e-3)
+        self.assertIn("Ready to import", panel.status_text())
+        save_combo_view("import-264-inch.png")
+        self.assertEqual(cut_widgets(panel.form), [])
+        # A file that declares mm while the user says inch is refused, not guessed at.
+        panel.set_points([self.declared_mm])
+        self.assertIn("declares mm but the units option says inch", panel.status_text())
+        panel.set_points([self.inch])
+        panel.set_mapping(alpha="alpha", beta="beta", gamma="gamma")
+        accepted = panel.accept()  # refused, the panel stays open and its status says why
+        self.assertTrue(accepted, "" if accepted else panel.status_text())
+        events()
+        # The document keeps mm: home's alpha points are the mm file's, to rounding.
+        from ThreePlanesWorkbench.document import make
+        kept = make.session_measurements(panel.session).by_pose()[0]["alpha"].xyz
+        raw = np.loadtxt(self.points, delimiter=",", skiprows=1, usecols=(2, 3, 4),
+                         max_rows=len(kept))
+        np.testing.assert_allclose(kept, raw, atol=1e-9)
+        # The preference gives the next panel its start value.
+        preferences.put("ImportUnits", 2)
+        again = self.open_panel()
+        self.assertEqual(again.units(), "inch")
+        self.assertEqual(again.units_combo.currentText(), "inch")
+        again.reject()
