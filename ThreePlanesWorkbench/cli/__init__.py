@@ -6,7 +6,22 @@ lazily, so ``--help`` is fast and a command not built yet says so.
 
 Exit status: 0 on success; 2 on bad input, with one line on stderr naming the
 file, the line and what is wrong (an :class:`InputError`); 3 for a command not
-built yet; anything else is a bug.
+built yet; 130 when interrupted (Ctrl-C: one line ``error: interrupted``); 141
+when the reader of the standard output closed it before the command was done
+(``... | head -1``: quietly, as ``cat`` or ``yes`` end by SIGPIPE, so that a
+script with ``set -o pipefail`` knows the output was cut short); anything else
+is a bug.
+
+Dispatcher rules common to every command:
+
+- an option value that starts with ``-`` and is a number or a list of them
+  (``--pose -1,2,-1,0.5,-0.3,1``, ``--stroke -40:40``, ``--seed -1``) is that
+  option's value, as if given ``--pose=-1,...``: argparse alone takes it for an
+  option and says "expected one argument";
+- ``-`` for an output file (``--out``, ``--uncertainty``, ``--motors-out``)
+  means the standard output, as ``--log -`` means stderr: the file goes to
+  ``/dev/stdout`` and what the command prints goes to stderr, so the standard
+  output holds the file alone. Output folders cannot be the standard output.
 
 Warnings (``warning: ...`` lines) are held back until the command ends: on bad
 input the one error line is all stderr gets, as the SPEC requires, and a
@@ -17,6 +32,9 @@ them with its progress.
 
 import argparse
 import importlib
+import os
+import re
+import select
 import sys
 import warnings
 
@@ -37,6 +55,19 @@ COMMANDS = {
 }
 
 NOT_BUILT = 3
+#: 128 + SIGINT and 128 + SIGPIPE, the statuses of a process ended by those signals.
+INTERRUPTED = 130
+BROKEN_PIPE = 141
+
+#: Option destinations that name an output file: ``-`` there is the standard output.
+OUTPUT_FILES = ("out", "uncertainty", "motors_out")
+#: Output folders (command -> destinations): ``-`` there is refused.
+OUTPUT_FOLDERS = {"simulate": ("out",), "demo": ("out",), "robot": ("out", "export")}
+STDOUT = "/dev/stdout"
+
+#: A number or a list of numbers separated by ``,``, ``:`` or ``;``, starting with ``-``.
+_NUMBER = r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?"
+_NEGATIVE_NUMBERS = re.compile(rf"-(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?(?:\s*[,:;]\s*{_NUMBER})*")
 
 
 def _usage():
@@ -73,7 +104,102 @@ def _show_warning(message, category, filename, lineno, file=None, line=None):
     sys.stderr.write(_warning_text(message, category, filename, lineno, line))
 
 
+def _subcommands(parser):
+    return next((a.choices for a in parser._actions
+                 if isinstance(a, argparse._SubParsersAction)), None)
+
+
+def _value_option(parser, token):
+    """The action of ``parser`` the long option ``token`` (or a unique abbreviation of
+    it) names when it takes one value, else None."""
+    if not token.startswith("--") or "=" in token:
+        return None
+    actions = parser._option_string_actions
+    action = actions.get(token)
+    if action is None and parser.allow_abbrev:
+        matches = {actions[o] for o in actions if o.startswith(token) and o.startswith("--")}
+        action = matches.pop() if len(matches) == 1 else None
+    if action is None or action.nargs not in (None, "?"):
+        return None
+    return action
+
+
+def _join_negative_values(parser, argv):
+    """``argv`` with ``--opt -1,2`` written ``--opt=-1,2`` (see the module docstring).
+
+    Follows the subcommands (``robot session run``) to know which options take
+    a value; a value that is not a negative number (list) is left to argparse.
+    """
+    out, k = [], 0
+    while k < len(argv):
+        token = argv[k]
+        if token == "--":
+            return out + argv[k:]
+        choices = _subcommands(parser)
+        if choices and token in choices:
+            parser = choices[token]
+        elif _value_option(parser, token) is not None and k + 1 < len(argv):
+            value = argv[k + 1]
+            out += [f"{token}={value}"] if _NEGATIVE_NUMBERS.fullmatch(value) else [token, value]
+            k += 2
+            continue
+        out.append(token)
+        k += 1
+    return out
+
+
+def _standard_output_options(name, args):
+    """Map ``-`` of the output file options to ``/dev/stdout``; True when one was.
+
+    Several outputs on ``-`` follow each other there, in the order the command
+    writes them. :class:`InputError` for ``-`` as an output folder.
+    """
+    mapped = False
+    for dest in OUTPUT_FOLDERS.get(name, ()):
+        if getattr(args, dest, None) == "-":
+            raise InputError(f"--{dest.replace('_', '-')} -: the standard output cannot take "
+                             "a folder (give a folder name)")
+    for dest in OUTPUT_FILES:
+        if dest not in OUTPUT_FOLDERS.get(name, ()) and getattr(args, dest, None) == "-":
+            setattr(args, dest, STDOUT)
+            mapped = True
+    return mapped
+
+
+def _stdout_closed():
+    """Whether the standard output is a pipe whose reader has gone (poll says POLLERR)."""
+    try:
+        poller = select.poll()
+        poller.register(sys.__stdout__.fileno(), select.POLLOUT)
+        return any(event & select.POLLERR for _, event in poller.poll(0))
+    except (OSError, ValueError, AttributeError):
+        return False
+
+
+def _silence_stdout():
+    """Point the standard output at /dev/null: Python's flush at exit would otherwise
+    fail again on the closed pipe and print "Exception ignored ... BrokenPipeError"."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.__stdout__.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
 def main(argv=None):
+    """Run one command; returns the exit status (see the module docstring)."""
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        print("error: interrupted", file=sys.stderr)
+        return INTERRUPTED
+    except BrokenPipeError:
+        _silence_stdout()
+        return BROKEN_PIPE
+
+
+def _main(argv):
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] in ("-h", "--help", "help"):
         print(_usage())
@@ -92,24 +218,36 @@ def main(argv=None):
     parser = argparse.ArgumentParser(prog=f"python3 -m ThreePlanesWorkbench {name}",
                                      description=COMMANDS[name][1])
     module.add_arguments(parser)
-    args = parser.parse_args(argv[1:])
+    args = parser.parse_args(_join_negative_values(parser, argv[1:]))
     held = []
 
     def hold_warning(message, category, filename, lineno, file=None, line=None):
         held.append(_warning_text(message, category, filename, lineno, line))
 
-    previous = warnings.showwarning
-    live = (name, getattr(args, "action", None)) in LIVE_WARNINGS
-    warnings.showwarning = _show_warning if live else hold_warning
     try:
-        status = module.run(args) or 0
+        to_stdout = _standard_output_options(name, args)
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    previous = warnings.showwarning, sys.stdout
+    live = (name, getattr(args, "action", None)) in LIVE_WARNINGS
+    warnings.showwarning = _show_warning if live else hold_warning
+    if to_stdout:
+        sys.stdout = sys.stderr  # the file alone on the standard output
+    try:
+        status = module.run(args) or 0
+        previous[1].flush()  # a closed pipe shows here, not at exit
+    except InputError as exc:
+        if to_stdout and _stdout_closed():  # the file could not go to a closed pipe
+            raise BrokenPipeError from None
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, BrokenPipeError):
+        raise
     except BaseException:
         sys.stderr.writelines(held)
         raise
     finally:
-        warnings.showwarning = previous
+        warnings.showwarning, sys.stdout = previous
     sys.stderr.writelines(held)
     return status

@@ -1,7 +1,7 @@
 """``plan``: choose K measurement poses that make the calibration most accurate.
 
     plan --nominal N.json --count K --out poses.csv [--translation MM] [--rotation DEG]
-         [--stroke LO,HI] [--max-condition C] [--seed S] [--candidates N]
+         [--stroke LO:HI] [--max-condition C] [--seed S] [--candidates N]
          [--random-plans R] [--criterion I|D] [--motors-out motors.csv]
 
 Writes the SPEC's poses file (``pose,x,y,z,phi,theta,psi``, mm and degrees)
@@ -20,6 +20,7 @@ from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.errors import InputError, warn
 from ThreePlanesWorkbench.formats.atomic import all_or_none, check_not_input, check_writable
 from ThreePlanesWorkbench.formats.tables import write_motors, write_poses
+from ThreePlanesWorkbench.motion.safety import parse_stroke
 
 ARCMIN_PER_RAD = 60.0 * 180.0 / np.pi
 
@@ -38,9 +39,9 @@ def add_arguments(parser):
     parser.add_argument("--rotation", type=float, default=planning.DEFAULT_ROTATION,
                         metavar="DEG", help="each of phi, theta, psi within +-DEG "
                                             f"(default {planning.DEFAULT_ROTATION:g})")
-    parser.add_argument("--stroke", metavar="LO,HI",
-                        help="motor limits in mm for every link, e.g. --stroke=-40,40 or "
-                             "--stroke=-40:40 (overrides the nominal's 'stroke')")
+    parser.add_argument("--stroke", metavar="LO:HI",
+                        help="motor limits in mm for every link, e.g. --stroke -40:40 or "
+                             "-40,40 (overrides the nominal's 'stroke')")
     parser.add_argument("--max-condition", type=float, default=planning.DEFAULT_MAX_CONDITION,
                         metavar="C", help="singularity margin: largest condition number of the "
                                           "scaled inverse Jacobian allowed at a pose "
@@ -64,19 +65,6 @@ def add_arguments(parser):
                         help="probe points per plane and pose (default 4)")
     parser.add_argument("--motors-out", metavar="motors.csv",
                         help="also write the nominal's motor displacements of the plan")
-
-
-def _stroke(text):
-    # LO,HI as in the SPEC's lists; LO:HI as `robot session run --stroke` takes it.
-    parts = text.replace(":", ",").split(",")
-    try:
-        lo, hi = (float(p) for p in parts)
-    except ValueError:
-        raise InputError(f"--stroke {text!r}: expected two numbers LO,HI (or LO:HI) in mm") \
-            from None
-    if not (np.isfinite(lo) and np.isfinite(hi) and lo <= 0.0 <= hi and lo < hi):
-        raise InputError(f"--stroke {text!r}: need LO <= 0 <= HI (mm), LO < HI")
-    return np.tile([lo, hi], (6, 1))
 
 
 def _error_text(prediction):
@@ -105,11 +93,11 @@ def run(args):
         raise InputError(f"--random-plans {args.random_plans}: must be >= 0")
     nominal = RobotParameters.read(args.nominal)
     if args.stroke is not None:
-        stroke = _stroke(args.stroke)
+        stroke = parse_stroke(args.stroke)
     elif nominal.stroke is not None:
         stroke = nominal.stroke
     else:
-        raise InputError("the nominal has no 'stroke' per link: give --stroke LO,HI (mm)",
+        raise InputError("the nominal has no 'stroke' per link: give --stroke LO:HI (mm)",
                          file=args.nominal)
     limits = planning.WorkspaceLimits(translation=args.translation, rotation=args.rotation,
                                       stroke=stroke, max_condition=args.max_condition)

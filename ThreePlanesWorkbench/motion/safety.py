@@ -36,13 +36,19 @@ class MoveRefused(InputError):
 
 
 def parse_stroke(text):
-    """``"LO:HI"`` (mm, every link) -> (6, 2) array; InputError when malformed."""
+    """``"LO:HI"`` or ``"LO,HI"`` (mm, every link) -> (6, 2) array; InputError when malformed.
+
+    The one reading of ``--stroke`` (``plan``, the ``robot`` commands) and of the
+    simulator's ``--limits``.
+    """
     try:
-        lo, hi = (float(v) for v in str(text).split(":"))
+        lo, hi = (float(v) for v in str(text).replace(",", ":").split(":"))
     except ValueError:
-        raise InputError(f"--stroke {text!r} is not LO:HI in mm (e.g. -40:40)") from None
-    if not (np.isfinite(lo) and np.isfinite(hi) and lo <= 0.0 <= hi):
-        raise InputError(f"--stroke {text!r}: LO <= 0 <= HI required (home is h = 0)")
+        raise InputError(f"--stroke {text!r} is not LO:HI (or LO,HI) in mm, "
+                         "e.g. -40:40") from None
+    if not (np.isfinite(lo) and np.isfinite(hi) and lo <= 0.0 <= hi and lo < hi):
+        raise InputError(f"--stroke {text!r}: LO <= 0 <= HI and LO < HI required (mm; home "
+                         "is h = 0)")
     return np.tile([lo, hi], (LINKS, 1))
 
 
