@@ -195,6 +195,8 @@ def main(argv=None):
         print("error: interrupted", file=sys.stderr)
         return INTERRUPTED
     except BrokenPipeError:
+        if not _stdout_closed():
+            raise  # another pipe or socket (a controller's link): not the reader's doing
         _silence_stdout()
         return BROKEN_PIPE
 

@@ -3,8 +3,9 @@
 Styles read (any mix of them):
 
 - the SPEC's CSV: a header ``pose,plane,x,y,z[,i,j,k]``, columns in any order,
-  further columns ignored; header names are matched loosely (``X [mm]``,
-  ``meas_x``, ``Feature``, ``NX``... see :data:`COLUMN_NAMES`);
+  further columns ignored, rows in any order (grouped by pose and plane);
+  header names are matched loosely (``X [mm]``, ``meas_x``, ``Feature``,
+  ``NX``... see :data:`COLUMN_NAMES`);
 - plain point exports without a header: 3 columns (x y z) or 6 (x y z i j k),
   optionally after a first line such as ``XYZIJK METRIC`` or ``XYZ INCH``;
   such a file is one pose (the last integer of its name, or the pose given)
@@ -102,9 +103,9 @@ def read_points_csv(path, units=None, pose=None):
                              line=header_line)
         kind = project_table_kind(header)
         if kind is not None:
-            raise InputError(f"this is {PROJECT_TABLES[kind][1]}, not probe points: give "
-                             f"the probe points (pose,plane,x,y,z[,i,j,k]){PROJECT_TABLES[kind][2]}",
-                             file=path, line=header_line)
+            _, what, source = PROJECT_TABLES[kind]
+            raise InputError(f"this is {what}, not probe points: give the probe points "
+                             f"(pose,plane,x,y,z[,i,j,k]){source}", file=path, line=header_line)
         columns, header_scale = _columns(header, path, header_line)
         if header_scale is not None:
             if declared is not None and header_scale != declared:

@@ -319,3 +319,28 @@ def test_out_dash_for_an_output_folder_is_refused(tmp_path, command):
     assert run.stderr == ("error: --out -: the standard output cannot take a folder (give a "
                           "folder name)\n")
     assert os.listdir(tmp_path) == []
+
+
+class _Raising:
+    """A stand-in command module whose run raises ``error``."""
+
+    def __init__(self, error):
+        self.error = error
+
+    def add_arguments(self, parser):
+        parser.add_argument("--out")
+
+    def run(self, args):
+        raise self.error
+
+
+def test_a_broken_pipe_that_is_not_stdout_is_not_hidden(monkeypatch, capsys):
+    """A socket to a controller that breaks is a failure to report, not a reader gone."""
+    from ThreePlanesWorkbench import cli
+    monkeypatch.setattr(cli, "_load", lambda name: _Raising(BrokenPipeError(32, "socket")))
+    with pytest.raises(BrokenPipeError):
+        cli.main(["fk", "--out", "x.csv"])
+    monkeypatch.setattr(cli, "_load", lambda name: _Raising(KeyboardInterrupt()))
+    assert cli.main(["fk", "--out", "-"]) == 130
+    assert capsys.readouterr().err == "error: interrupted\n"
+    assert sys.stdout is not sys.stderr  # the '-' redirection is undone
