@@ -66,8 +66,8 @@ OUTPUT_FOLDERS = {"simulate": ("out",), "demo": ("out",), "robot": ("out", "expo
 STDOUT = "/dev/stdout"
 
 #: A number or a list of numbers separated by ``,``, ``:`` or ``;``, starting with ``-``.
-_NUMBER = r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?"
-_NEGATIVE_NUMBERS = re.compile(rf"-(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?(?:\s*[,:;]\s*{_NUMBER})*")
+_UNSIGNED = r"(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?"
+_NEGATIVE_NUMBERS = re.compile(rf"-{_UNSIGNED}(?:\s*[,:;]\s*[+-]?{_UNSIGNED})*")
 
 
 def _usage():
