@@ -511,8 +511,8 @@ class CalibratePanel:
         for c, text in enumerate(full):
             self.table_one.horizontalHeaderItem(c).setToolTip(
                 f"{text} (mm; u unit-free)" if c >= 2 else text)
-        # one link chosen: its number is in every symbol (P4x ...), the column is redundant
-        self.table_one.setColumnHidden(0, links is not None)
+        # the link's number is in every symbol (P4x ...): its column only takes width
+        self.table_one.setColumnHidden(0, True)
 
     def _fill_table_two(self):
         from ThreePlanesWorkbench.report.tables import table_two_rows

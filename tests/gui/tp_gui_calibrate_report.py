@@ -122,8 +122,12 @@ class TestCalibrateReport(unittest.TestCase):
         self.assertIn("not a verification", panel.errors_note.text())
         self.assertEqual(panel.table_two.horizontalHeaderItem(2).text(), "post (fit)")
         self.assertTrue(fits_columns(panel.table_two))
-        panel.view_combo.setCurrentIndex(0)  # one link's Table I fits too
+        panel.view_combo.setCurrentIndex(0)  # Table I fits too, of one link and of all
         self.assertTrue(fits_columns(panel.table_one))
+        panel.link_combo.setCurrentIndex(panel.link_combo.findText("all"))
+        self.assertEqual(panel.table_one.rowCount(), 60)
+        self.assertTrue(fits_columns(panel.table_one))
+        self.assertEqual(panel.table_one.item(59, 1).text(), "l6")
         # Item 20: the identifiability report, in words, from the result's own figures.
         report = panel.outcome["result"].identifiability
         panel.view_combo.setCurrentIndex(3)

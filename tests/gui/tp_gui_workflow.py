@@ -357,6 +357,7 @@ class TestWorkflow(unittest.TestCase):
         self.assertEqual(sorted({panel.table.item(r, 0).text().split()[0] for r in range(12)}),
                          ["0", "1", "2", "3"])
         save_panel(panel.form, "import-panel-dmis-folder.png")
+        self.assertEqual(cut_widgets(panel.form), [])  # the long warning shows whole
         self.assertTrue(panel.accept())
         events()
         session = panel.session

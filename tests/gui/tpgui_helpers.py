@@ -66,8 +66,8 @@ def cut_widgets(form):
     Every shown control must lie within the task view's visible width (no horizontal
     scrolling of the panel), and its text must not be cut: buttons, check boxes and
     radio buttons get their size hint's width, labels without word wrap too, word-wrapped
-    labels their longest word, combo boxes their current text, read-only line edits their
-    whole text. Widgets inside tables and lists (their cells and headers) are left out:
+    labels their longest word and the height their text needs, combo boxes their current
+    text, read-only line edits their whole text. Widgets inside tables and lists (their cells and headers) are left out:
     the table widget itself is checked.
     """
     events()
@@ -101,6 +101,10 @@ def cut_widgets(form):
                 longest = max((fm.horizontalAdvance(w) for w in words), default=0)
                 if longest > widget.contentsRect().width():
                     found.append(f"{name}: a word of {longest} px in {widget.contentsRect().width()}")
+                # a task box does not grow once shown: a wrapped text may be clipped below
+                needed = widget.heightForWidth(widget.width())
+                if needed > widget.height():
+                    found.append(f"{name}: text cut below ({widget.height()} of {needed} px)")
             elif widget.sizeHint().width() > widget.width():
                 found.append(f"{name}: text cut ({widget.width()} of {widget.sizeHint().width()} px)")
         elif isinstance(widget, QtGui.QComboBox) and widget.currentText():
@@ -130,6 +134,7 @@ def fits_columns(table):
 
 def save_panel(form, name):
     """Screenshot of the task panel holding ``form`` (the whole task view, as a user sees it)."""
+    events()  # pending layout first: a grab right after a change shows the old geometry
     os.makedirs(SHOTS, exist_ok=True)
     docks = [d for d in Gui.getMainWindow().findChildren(QtGui.QDockWidget)
              if d.isVisible() and d.isAncestorOf(form)]
@@ -150,6 +155,7 @@ def save_view(name, width=900, height=700):
 
 def save_combo_view(name):
     """Screenshot of the Combo View dock (the task panel shown, whoever opened it)."""
+    events()
     os.makedirs(SHOTS, exist_ok=True)
     docks = [d for d in Gui.getMainWindow().findChildren(QtGui.QDockWidget)
              if d.objectName() == "Combo View"]
