@@ -42,10 +42,9 @@ VIEWS = (("Table I: parameters", "Nominal and identified parameters of a link (t
          ("Identifiability", "What the poses determine: rank, condition, combinations "
                              "of parameters they cannot separate"))
 IN_SAMPLE_NOTE = ("Fit at the calibration poses (in-sample), not a verification: RMS of "
-                  "measured minus predicted pose at the very poses the parameters were fitted "
-                  "to, with the nominal (pre) and the identified (post) parameters. It looks "
-                  "good even when the calibration is poor; only poses not used in the fit "
-                  "(verify) show the accuracy reached.")
+                  "measured minus predicted pose at the poses the parameters were fitted to "
+                  "(pre: nominal, post: identified). It looks good even when the calibration "
+                  "is poor; only poses left out of the fit (verify) show the accuracy reached.")
 IN_SAMPLE_STYLE = "color: #a05000;"  # the warning colour, not bold: a note to read, not an alarm
 VERIFICATION_NOTE = ("RMS over the verification poses (not used in the fit) of reached minus "
                      "desired pose, driven with the nominal (pre) and the identified (post) "
@@ -207,6 +206,21 @@ def identifiability_text(data, method):
     return "\n".join(lines)
 
 
+def predicted_text(prediction):
+    """The full method's predicted error at new poses in words ('' without a prediction)."""
+    if not prediction:
+        return ""
+    if prediction.get("position_um") is None:
+        return f"At new poses: {prediction.get('note', 'not predictable')}."
+    length_name, length_factor = preferences.length_unit()
+    angle_name, angle_factor = preferences.angle_unit()
+    return (f"Predicted at new poses in the calibrated range (from the parameters' covariance): "
+            f"{prediction['position_um'] * length_factor / 1000.0:.4g} {length_name} RMS position, "
+            f"{prediction['angle_arcmin'] * angle_factor / 60.0:.4g}"
+            f"{'' if angle_name == chr(39) else ' '}{angle_name} RMS angle, "
+            f"over {prediction.get('poses', 0)} poses.")
+
+
 def figure_png(spec, before, after, pose_numbers, pose_label, dpi=80):
     """PNG bytes of one of the report's Figures 4-10."""
     from ThreePlanesWorkbench.report.plots import make_figure
@@ -324,6 +338,9 @@ class CalibratePanel:
         self.table_one = self._table()
         t1.addWidget(self.table_one)
         self.table_two = self._table()
+        # six rows: shown whole, never a scroll bar of their own
+        self.table_two.setSizeAdjustPolicy(QtGui.QAbstractScrollArea.AdjustToContents)
+        self.table_two.setVerticalScrollBarPolicy(QtCore.Qt.ScrollBarAlwaysOff)
         self.errors_note = QtGui.QLabel()
         self.errors_note.setObjectName("errors_note")
         self.errors_note.setWordWrap(True)
@@ -334,6 +351,13 @@ class CalibratePanel:
         # The note first: what these numbers are is the thing not to miss.
         t2.addWidget(self.errors_note)
         t2.addWidget(self.table_two)
+        # What a verification would show, as the full method predicts it (or why it cannot).
+        self.predicted_label = QtGui.QLabel()
+        self.predicted_label.setObjectName("predicted")
+        self.predicted_label.setWordWrap(True)
+        self.predicted_label.setSizePolicy(QtGui.QSizePolicy.Ignored,
+                                           QtGui.QSizePolicy.Preferred)
+        t2.addWidget(self.predicted_label)
         self.plots = QtGui.QWidget()
         self.plots_layout = QtGui.QVBoxLayout(self.plots)
         self.plots_layout.setContentsMargins(0, 0, 0, 0)
@@ -450,7 +474,8 @@ class CalibratePanel:
                           std=result.std, before=outcome["before"], after=outcome["after"],
                           pose_numbers=outcome["errors"]["pose_numbers"],
                           pose_label="calibration pose",
-                          identifiability=result.identifiability, method=result.method)
+                          identifiability=result.identifiability, method=result.method,
+                          statistics=result.statistics)
         text = (f"Done ({result.method}): {len(result.poses)} poses. "
                 "OK keeps the result in the document.")
         self._show_warnings(outcome["warnings"])
@@ -466,9 +491,10 @@ class CalibratePanel:
 
     # -- results -----------------------------------------------------------------
     def show_results(self, nominal, identified, std, before, after, pose_numbers, pose_label,
-                     identifiability=None, method=None):
+                     identifiability=None, method=None, statistics=None):
         """Fill Table I, Table II, the figures (errors in um and arc-minutes) and the
-        identifiability view (``CalibrationResult.identifiability``)."""
+        identifiability view (``CalibrationResult.identifiability``); ``statistics``
+        (``CalibrationResult.statistics``) gives the predicted error at new poses."""
         self.shown = {"nominal": nominal, "identified": identified, "std": std,
                       "before": before, "after": after, "pose_numbers": list(pose_numbers),
                       "pose_label": pose_label}
@@ -476,6 +502,8 @@ class CalibratePanel:
         self._fill_table_two()
         self._fill_plots()
         self.identifiability_label.setText(identifiability_text(identifiability or {}, method))
+        self.predicted_label.setText(predicted_text((statistics or {}).get("predicted_pose_error")))
+        self.predicted_label.setVisible(bool(self.predicted_label.text()))
         self.tabs.setEnabled(True)
         self.view_widget.setEnabled(True)
 
@@ -603,7 +631,8 @@ class ResultPanel(CalibratePanel):
         self.show_results(nominal=data.nominal, identified=data.identified, std=data.std,
                           before=data.errors_before, after=data.errors_after,
                           pose_numbers=data.pose_numbers, pose_label=data.pose_label,
-                          identifiability=kept.get("identifiability"), method=result.Method)
+                          identifiability=kept.get("identifiability"), method=result.Method,
+                          statistics=kept.get("statistics"))
         errors_of = ("the calibration poses (in-sample fit)"
                      if data.pose_label == "calibration pose" else "verification poses")
         self._status(f"{result.Label}: method {result.Method}, calibrated on "

@@ -121,6 +121,8 @@ class TestCalibrateReport(unittest.TestCase):
         self.assertIn("in-sample", panel.errors_note.text())
         self.assertIn("not a verification", panel.errors_note.text())
         self.assertEqual(panel.table_two.horizontalHeaderItem(2).text(), "post (fit)")
+        # ... and what new poses would show cannot be predicted from 5 poses.
+        self.assertIn("At new poses: not predictable: only 39 of 57", panel.predicted_label.text())
         self.assertTrue(fits_columns(panel.table_two))
         panel.view_combo.setCurrentIndex(0)  # Table I fits too, of one link and of all
         self.assertTrue(fits_columns(panel.table_one))
@@ -170,5 +172,9 @@ class TestCalibrateReport(unittest.TestCase):
         self.assertTrue(wait_until(lambda: not panel.is_running(), timeout=60))
         events()
         self.assertIn("All 57 unknowns are determined", panel.identifiability_label.text())
+        # Determined: the panel gives the engine's predicted error at new poses (um default).
+        predicted = panel.outcome["result"].statistics["predicted_pose_error"]
+        self.assertIn(f"{predicted['position_um']:.4g} um RMS position",
+                      panel.predicted_label.text())
         self.assertNotIn("Not separated", panel.identifiability_label.text())
         self.assertFalse(panel.warnings_label.isVisible())
