@@ -178,3 +178,42 @@ class TestCalibrateReport(unittest.TestCase):
                       panel.predicted_label.text())
         self.assertNotIn("Not separated", panel.identifiability_label.text())
         self.assertFalse(panel.warnings_label.isVisible())
+
+
+class TestWarningCapture(unittest.TestCase):
+    """The recorder behind the panels, with real threads: each records its own only."""
+
+    def test_a_thread_records_its_own_threeplanes_warnings_only(self):
+        import threading
+        from ThreePlanesWorkbench.errors import warn
+        from ThreePlanesWorkbench.gui import warning_capture
+        started, main_warned, worker_lists = threading.Event(), threading.Event(), []
+
+        def worker():
+            with warning_capture.recording() as caught:
+                started.set()
+                main_warned.wait(10)  # the GUI thread warns while this one records
+                warn("the worker's own")
+                warnings.warn(UNRELATED, ImportWarning)
+                with warning_capture.recording() as inner:
+                    warn("nested")
+                worker_lists.append((list(caught), list(inner)))
+
+        thread = threading.Thread(target=worker)
+        thread.start()
+        self.assertTrue(started.wait(10))
+        with warning_capture.recording() as mine:
+            warn("the GUI thread's")
+        main_warned.set()
+        thread.join(10)
+        self.assertEqual(worker_lists, [(["the worker's own"], ["nested"])])
+        self.assertEqual(mine, ["the GUI thread's"])
+        # Outside any recording, a ThreePlanesWarning goes where warnings went before.
+        shown = []
+        previous = warning_capture._installed["previous"]
+        warning_capture._installed["previous"] = lambda *args, **kw: shown.append(str(args[0]))
+        try:
+            warn("nobody records this")
+        finally:
+            warning_capture._installed["previous"] = previous
+        self.assertEqual(shown, ["nobody records this"])
