@@ -514,7 +514,7 @@ def _simulator(args):
     from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
     try:
         sim = ControllerSimulator(args.dialect, faults=args.faults, time_factor=args.time_factor,
-                                  limits=parse_stroke(args.limits), axes=args.axes)
+                                  limits=parse_stroke(args.limits, "--limits"), axes=args.axes)
     except ValueError as exc:
         raise InputError(str(exc)) from None
     done = threading.Event()

@@ -35,19 +35,19 @@ class MoveRefused(InputError):
     """A move that the safety checks refuse; nothing was sent."""
 
 
-def parse_stroke(text):
+def parse_stroke(text, option="--stroke"):
     """``"LO:HI"`` or ``"LO,HI"`` (mm, every link) -> (6, 2) array; InputError when malformed.
 
     The one reading of ``--stroke`` (``plan``, the ``robot`` commands) and of the
-    simulator's ``--limits``.
+    simulator's ``--limits`` (``option`` names it in the messages).
     """
     try:
         lo, hi = (float(v) for v in str(text).replace(",", ":").split(":"))
     except ValueError:
-        raise InputError(f"--stroke {text!r} is not LO:HI (or LO,HI) in mm, "
+        raise InputError(f"{option} {text!r} is not LO:HI (or LO,HI) in mm, "
                          "e.g. -40:40") from None
     if not (np.isfinite(lo) and np.isfinite(hi) and lo <= 0.0 <= hi and lo < hi):
-        raise InputError(f"--stroke {text!r}: LO <= 0 <= HI and LO < HI required (mm; home "
+        raise InputError(f"{option} {text!r}: LO <= 0 <= HI and LO < HI required (mm; home "
                          "is h = 0)")
     return np.tile([lo, hi], (LINKS, 1))
 

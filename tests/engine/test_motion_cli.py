@@ -232,3 +232,10 @@ def test_a_controller_of_the_other_dialect_is_named(files):
         server.stop()
     assert run.returncode == 1
     assert "is it a gcs controller? the dialect spoken was grbl" in run.stderr
+
+
+def test_bad_simulator_limits_name_their_option(tmp_path):
+    run = robot("simulator", "--limits", "5:4", cwd=tmp_path)
+    assert run.returncode == 2
+    assert run.stderr.strip().splitlines() == [
+        "error: --limits '5:4': LO <= 0 <= HI and LO < HI required (mm; home is h = 0)"]
