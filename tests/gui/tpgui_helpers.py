@@ -67,7 +67,8 @@ def cut_widgets(form):
     scrolling of the panel), and its text must not be cut: buttons, check boxes and
     radio buttons get their size hint's width, labels without word wrap too, word-wrapped
     labels their longest word and the height their text needs, combo boxes their current
-    text, read-only line edits their whole text. Widgets inside tables and lists (their cells and headers) are left out:
+    text, read-only line edits their whole text (fields the user types in, line edits and
+    editable combo boxes, scroll their text and are only checked for their place). Widgets inside tables and lists (their cells and headers) are left out:
     the table widget itself is checked.
     """
     events()
@@ -107,12 +108,12 @@ def cut_widgets(form):
                     found.append(f"{name}: text cut below ({widget.height()} of {needed} px)")
             elif widget.sizeHint().width() > widget.width():
                 found.append(f"{name}: text cut ({widget.width()} of {widget.sizeHint().width()} px)")
-        elif isinstance(widget, QtGui.QComboBox) and widget.currentText():
+        elif (isinstance(widget, QtGui.QComboBox) and widget.currentText()
+              and not widget.isEditable()):  # an editable one scrolls like a line edit
             # the style's own text field of the combo (frame, arrow and margins excluded)
             option = QtGui.QStyleOptionComboBox()
             option.initFrom(widget)
             option.rect = widget.rect()
-            option.editable = widget.isEditable()
             field = widget.style().subControlRect(QtGui.QStyle.CC_ComboBox, option,
                                                   QtGui.QStyle.SC_ComboBoxEditField, widget)
             need = fm.horizontalAdvance(widget.currentText())
