@@ -84,10 +84,9 @@ class CalibrationWorker(QtCore.QThread):
                 result = calibrate(nominal, measurements, motors, method=method,
                                    progress=self._progress)
                 errors = calibration_pose_errors(nominal, result)
-            notes = list(caught) + [str(w) for w in errors.get("warnings", ())]
             self.outcome = {"result": result, "errors": errors,
                             "before": errors["before"], "after": errors["after"],
-                            "warnings": list(dict.fromkeys(notes))}
+                            "warnings": list(caught)}
         except Cancelled:
             self.outcome = "cancelled"
             self.failed.emit("Cancelled: nothing was changed.")
@@ -156,7 +155,7 @@ class FigureLabel(QtGui.QLabel):
         super().resizeEvent(event)
 
 
-def identifiability_text(data, method):
+def identifiability_text(data):
     """The identifiability report in words (plain text), from ``CalibrationResult.identifiability``.
 
     ``data`` is the dict of the full method (rank, unknowns, rows, condition,
@@ -474,7 +473,7 @@ class CalibratePanel:
                           std=result.std, before=outcome["before"], after=outcome["after"],
                           pose_numbers=outcome["errors"]["pose_numbers"],
                           pose_label="calibration pose",
-                          identifiability=result.identifiability, method=result.method,
+                          identifiability=result.identifiability,
                           statistics=result.statistics)
         text = (f"Done ({result.method}): {len(result.poses)} poses. "
                 "OK keeps the result in the document.")
@@ -491,7 +490,7 @@ class CalibratePanel:
 
     # -- results -----------------------------------------------------------------
     def show_results(self, nominal, identified, std, before, after, pose_numbers, pose_label,
-                     identifiability=None, method=None, statistics=None):
+                     identifiability=None, statistics=None):
         """Fill Table I, Table II, the figures (errors in um and arc-minutes) and the
         identifiability view (``CalibrationResult.identifiability``); ``statistics``
         (``CalibrationResult.statistics``) gives the predicted error at new poses."""
@@ -501,7 +500,7 @@ class CalibratePanel:
         self._fill_table_one()
         self._fill_table_two()
         self._fill_plots()
-        self.identifiability_label.setText(identifiability_text(identifiability or {}, method))
+        self.identifiability_label.setText(identifiability_text(identifiability or {}))
         self.predicted_label.setText(predicted_text((statistics or {}).get("predicted_pose_error")))
         self.predicted_label.setVisible(bool(self.predicted_label.text()))
         self.tabs.setEnabled(True)
@@ -631,7 +630,7 @@ class ResultPanel(CalibratePanel):
         self.show_results(nominal=data.nominal, identified=data.identified, std=data.std,
                           before=data.errors_before, after=data.errors_after,
                           pose_numbers=data.pose_numbers, pose_label=data.pose_label,
-                          identifiability=kept.get("identifiability"), method=result.Method,
+                          identifiability=kept.get("identifiability"),
                           statistics=kept.get("statistics"))
         errors_of = ("the calibration poses (in-sample fit)"
                      if data.pose_label == "calibration pose" else "verification poses")
