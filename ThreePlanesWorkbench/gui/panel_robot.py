@@ -13,7 +13,16 @@ finishes the stop); other dialects get their stop command. A fault stops the
 robot and pauses the session; Resume reconnects and goes on where it stopped.
 
 Probe points of each pose come from the digital twin when the simulator is
-used, else the panel pauses and asks for the CMM's file of that pose.
+used, else the panel pauses and asks for the CMM's file of that pose. The
+motor displacements and the controller's state shown are those read back
+after each pose and after any stop or fault.
+
+The journal is per document (:func:`default_journal_path`). Run with a
+journal that exists asks: resume it (its own plan) or start a new journal;
+a plan never goes into the poses file of a journal that exists.
+
+The panel fits FreeCAD's default Combo View width (264 px): rows are short
+(labels with tooltips), the status line is under STOP.
 
 "Plan poses" asks the engine's planner (``engine.planning.plan_poses``) for K
 poses within the workspace limits of its fields (translation mm, rotation deg,
@@ -26,7 +35,8 @@ and store what was planned with.
 
 import os
 import queue
-import tempfile
+import re
+import time
 
 import FreeCADGui
 import numpy as np
@@ -48,6 +58,61 @@ PLAN_SEED = 0
 ARCMIN_PER_RAD = 60.0 * 180.0 / np.pi
 #: Texts of the criterion choices, in the order of planning.CRITERIA ("I", "D").
 CRITERION_LABELS = ("I-optimal", "D-optimal")
+#: Folder (in FreeCAD's user data folder) of the journals of documents never saved.
+SESSIONS_FOLDER = os.path.join("ThreePlanes", "sessions")
+#: The journal used with each open document in this FreeCAD run (by document Uid): the
+#: next panel on the same document starts from it, so that it can be resumed.
+_journal_of_document = {}
+
+
+def plan_path_of(journal):
+    """The poses CSV planned for ``journal``: next to it, named after it."""
+    return os.path.splitext(journal)[0] + "-poses.csv"
+
+
+def free_journal_path(path):
+    """A journal path next to ``path`` that is free, as is its plan file: ``<stem>-2.jsonl``,
+    ``-3``, ... (a stem ending in ``-N`` counts on from N)."""
+    stem, ext = os.path.splitext(path)
+    match = re.fullmatch(r"(.*)-(\d+)", stem)
+    base, number = (match.group(1), int(match.group(2)) + 1) if match else (stem, 2)
+    while True:
+        candidate = f"{base}-{number}{ext or '.jsonl'}"
+        if not os.path.exists(candidate) and not os.path.exists(plan_path_of(candidate)):
+            return candidate
+        number += 1
+
+
+def default_journal_path(doc):
+    """The session journal the panel proposes for ``doc``.
+
+    The journal used with the document before in this FreeCAD run; else, for a saved
+    document, ``<document>-session.jsonl`` next to its file (reopening the document
+    finds its journal to resume); else a new name of its own in FreeCAD's user data
+    folder, ``ThreePlanes/sessions/<document>-<UTC time>-session.jsonl``. Never a name
+    shared by documents of the same name, and never the temporary folder, which a
+    reboot clears (the journal must survive a power cut).
+    """
+    import FreeCAD
+    remembered = _journal_of_document.get(doc.Uid)
+    if remembered:
+        return remembered
+    if doc.FileName:
+        return os.path.splitext(doc.FileName)[0] + "-session.jsonl"
+    folder = os.path.join(FreeCAD.getUserAppDataDir(), SESSIONS_FOLDER)
+    stamp = time.strftime("%Y%m%d-%H%M%S", time.gmtime())
+    path = os.path.join(folder, f"{doc.Name}-{stamp}-session.jsonl")
+    return free_journal_path(path) if os.path.exists(path) else path
+
+
+def row_button(text):
+    """A button for a row of several: a tool button as wide as its text needs, sharing the
+    row (push buttons are at least 80 px in Qt's styles: three would not fit 264 px)."""
+    button = QtGui.QToolButton()
+    button.setText(text)
+    button.setToolButtonStyle(QtCore.Qt.ToolButtonTextOnly)
+    button.setSizePolicy(QtGui.QSizePolicy.Expanding, QtGui.QSizePolicy.Fixed)
+    return button
 
 
 class _Relay(QtCore.QObject):
@@ -73,10 +138,13 @@ class RobotWorker(QtCore.QThread):
 
     reported = QtCore.Signal(str, object)
 
-    def __init__(self):
+    def __init__(self, after_fault=None):
         super().__init__()
         self.jobs = queue.Queue()
         self.busy = False
+        #: ``after_fault(worker)``, run on this thread after a job ended on a fault (a STOP
+        #: included): reports where the robot really is.
+        self.after_fault = after_fault
 
     def submit(self, name, job):
         self.jobs.put((name, job))
@@ -97,8 +165,13 @@ class RobotWorker(QtCore.QThread):
             try:
                 job(self)
             except SessionPaused as paused:
-                self.reported.emit("paused", f"Paused at pose {paused.pose}: {paused.fault}")
-            except (MotionFault, InputError, ValueError, OSError) as error:
+                self.reported.emit("paused", f"Paused at pose {paused.pose}: {paused.fault}. "
+                                             f"Fix the cause, then Resume.")
+                self._after_fault()
+            except MotionFault as error:
+                self.reported.emit("error", f"{name}: {error}")
+                self._after_fault()
+            except (InputError, ValueError, OSError) as error:
                 self.reported.emit("error", f"{name}: {error}")
             except Exception as error:  # noqa: BLE001 - a dead worker would freeze the panel
                 self.reported.emit("error", f"{name}: internal error {type(error).__name__}: "
@@ -106,6 +179,14 @@ class RobotWorker(QtCore.QThread):
             finally:
                 self.busy = False
                 self.reported.emit("idle", name)
+
+    def _after_fault(self):
+        if self.after_fault is None:
+            return
+        try:
+            self.after_fault(self)
+        except Exception as error:  # noqa: BLE001 - reporting must not kill the worker
+            self.reported.emit("state", f"unknown ({type(error).__name__}: {error})")
 
 
 class DriveRobotPanel:
@@ -127,7 +208,7 @@ class DriveRobotPanel:
         found = session_data.sessions(doc)
         self.doc_session = found[0] if found else None
         self.relay = _Relay(self)
-        self.worker = RobotWorker()
+        self.worker = RobotWorker(after_fault=self._report_after_fault)
         self.worker.reported.connect(self.relay.report, QtCore.Qt.QueuedConnection)
         self.worker.start()
         self._build_form()
@@ -149,10 +230,15 @@ class DriveRobotPanel:
 
     # -- widgets --------------------------------------------------------------------
     def _build_form(self):
+        """The widgets, in rows short enough for FreeCAD's default Combo View (264 px wide:
+        about 190 px inside a group box): no row needs more, long texts wrap, labels are
+        short and their tooltips say the rest."""
         self.form = QtGui.QWidget()
         self.form.setWindowTitle("Drive the robot")
         self.form.setWindowIcon(QtGui.QIcon(icon("ThreePlanes_DriveRobot")))
         layout = QtGui.QVBoxLayout(self.form)
+        layout.setContentsMargins(0, 0, 0, 0)  # the task box has margins of its own
+        fm = self.form.fontMetrics()
 
         self.stop_button = QtGui.QPushButton("STOP")
         self.stop_button.setToolTip("Stop the robot now (feed hold); always available")
@@ -160,15 +246,26 @@ class DriveRobotPanel:
                                        "font-weight: bold; font-size: 15px; padding: 6px; }")
         self.stop_button.clicked.connect(self.stop)
         layout.addWidget(self.stop_button)
+        # Under STOP: what happened is seen without scrolling down a narrow, tall panel.
+        self.status_label = QtGui.QLabel()
+        self.status_label.setObjectName("status")
+        self.status_label.setWordWrap(True)
+        self.status_label.setSizePolicy(QtGui.QSizePolicy.Ignored, QtGui.QSizePolicy.Preferred)
+        self.status_label.setMinimumHeight(3 * fm.lineSpacing())
+        self.status_label.setTextInteractionFlags(QtCore.Qt.TextSelectableByMouse)
+        layout.addWidget(self.status_label)
 
         box = QtGui.QGroupBox("Controller")
         grid = QtGui.QGridLayout(box)
         self.port_combo = QtGui.QComboBox()
         self.port_combo.setEditable(True)
-        self.port_combo.setToolTip("Serial device or pyserial URL, or the simulator")
+        self.port_combo.setToolTip("Port: serial device or pyserial URL, or the simulator")
         # long URLs must not widen the panel beyond the task view
         self.port_combo.setSizeAdjustPolicy(QtGui.QComboBox.AdjustToMinimumContentsLengthWithIcon)
-        self.port_combo.setMinimumContentsLength(12)
+        self.port_combo.setMinimumContentsLength(10)
+        # a chosen entry shows from its start (the field would scroll to its end)
+        self.port_combo.currentIndexChanged.connect(
+            lambda _index: self.port_combo.lineEdit().setCursorPosition(0))
         refresh = QtGui.QToolButton()
         refresh.setText("\u21bb")
         refresh.setToolTip("List the serial ports again")
@@ -176,17 +273,11 @@ class DriveRobotPanel:
         self.dialect_combo = QtGui.QComboBox()
         self.dialect_combo.addItems(list(preferences.DIALECTS))
         self.dialect_combo.setCurrentText(preferences.dialect())
+        self.dialect_combo.setToolTip("The controller's command language: grbl or PI GCS")
         self.connect_button = QtGui.QPushButton("Connect")
         self.connect_button.clicked.connect(self.connect)
         self.disconnect_button = QtGui.QPushButton("Disconnect")
         self.disconnect_button.clicked.connect(self.disconnect)
-        grid.addWidget(QtGui.QLabel("Port"), 0, 0)
-        grid.addWidget(self.port_combo, 0, 1, 1, 2)
-        grid.addWidget(refresh, 0, 3)
-        grid.addWidget(QtGui.QLabel("Dialect"), 1, 0)
-        grid.addWidget(self.dialect_combo, 1, 1)
-        grid.addWidget(self.connect_button, 1, 2)
-        grid.addWidget(self.disconnect_button, 1, 3)
         self.state_label = QtGui.QLabel("disconnected")
         self.state_label.setObjectName("state")
         self.state_label.setWordWrap(True)
@@ -195,118 +286,145 @@ class DriveRobotPanel:
         self.state_button.setText("?")
         self.state_button.setToolTip("Ask the controller for its state and position")
         self.state_button.clicked.connect(self.read_state)
-        grid.addWidget(QtGui.QLabel("State"), 2, 0)
-        grid.addWidget(self.state_label, 2, 1, 1, 2)
-        grid.addWidget(self.state_button, 2, 3)
+        # the port on a row of its own: the field gets the whole width for its name
+        grid.addWidget(self.port_combo, 0, 0, 1, 2)
+        grid.addWidget(refresh, 0, 2)
+        grid.addWidget(QtGui.QLabel("Dialect"), 1, 0)
+        grid.addWidget(self.dialect_combo, 1, 1, 1, 2)
+        connection = QtGui.QHBoxLayout()
+        for w in (self.connect_button, self.disconnect_button):
+            connection.addWidget(w)
+        grid.addLayout(connection, 2, 0, 1, 3)
+        grid.addWidget(QtGui.QLabel("State"), 3, 0)
+        grid.addWidget(self.state_label, 3, 1)
+        grid.addWidget(self.state_button, 3, 2)
+        grid.setColumnStretch(1, 1)
         layout.addWidget(box)
 
         position = QtGui.QGroupBox("Motor displacements h (mm)")
+        position.setToolTip("Read back from the controller after each move, stop or fault")
         pos_grid = QtGui.QGridLayout(position)
         self.position_labels = []
-        for i in range(LINKS):
+        for i in range(LINKS):  # two links a row: h1 h2 / h3 h4 / h5 h6
             label = QtGui.QLabel("-")
             label.setAlignment(QtCore.Qt.AlignRight | QtCore.Qt.AlignVCenter)
-            label.setMinimumWidth(50)
-            pos_grid.addWidget(QtGui.QLabel(f"h{i + 1}"), i // 3, 2 * (i % 3))
-            pos_grid.addWidget(label, i // 3, 2 * (i % 3) + 1)
+            label.setMinimumWidth(fm.horizontalAdvance("-40.000") + 4)
+            pos_grid.addWidget(QtGui.QLabel(f"h{i + 1}"), i // 2, 2 * (i % 2))
+            pos_grid.addWidget(label, i // 2, 2 * (i % 2) + 1)
             self.position_labels.append(label)
+        pos_grid.setColumnStretch(1, 1)
+        pos_grid.setColumnStretch(3, 1)
         layout.addWidget(position)
 
         jog = QtGui.QGroupBox("Jog one axis")
-        jog_layout = QtGui.QVBoxLayout(jog)
-        jog_row = QtGui.QHBoxLayout()
-        jog_layout.addLayout(jog_row)
+        jog_grid = QtGui.QGridLayout(jog)
         self.axis_combo = QtGui.QComboBox()
         self.axis_combo.addItems([f"link {i + 1}" for i in range(LINKS)])
+        self.axis_combo.setToolTip("The link to move")
         self.step_spin = QtGui.QDoubleSpinBox()
         self.step_spin.setRange(0.001, 40.0)
         self.step_spin.setDecimals(3)
         self.step_spin.setValue(1.0)
         self.step_spin.setSuffix(" mm")
-        self.jog_minus = QtGui.QPushButton("\u2212")
-        self.jog_plus = QtGui.QPushButton("+")
+        self.step_spin.setToolTip("Step of one jog")
+        self.step_spin.setSizePolicy(QtGui.QSizePolicy.Expanding, QtGui.QSizePolicy.Fixed)
+        self.jog_minus = row_button("\u2212")
+        self.jog_plus = row_button("+")
+        self.jog_minus.setToolTip("Move the link down by the step")
+        self.jog_plus.setToolTip("Move the link up by the step")
         self.jog_minus.clicked.connect(lambda: self.jog(-1.0))
         self.jog_plus.clicked.connect(lambda: self.jog(+1.0))
-        self.home_button = QtGui.QPushButton("Home")
+        self.home_button = row_button("Home")
         self.home_button.setToolTip("Run the controller's homing cycle (h = 0)")
         self.home_button.clicked.connect(self.home)
-        for w in (self.axis_combo, self.step_spin, self.jog_minus, self.jog_plus):
-            jog_row.addWidget(w)
-        jog_layout.addWidget(self.home_button)
+        jog_grid.addWidget(self.axis_combo, 0, 0)
+        jog_grid.addWidget(self.step_spin, 0, 1, 1, 2)
+        for column, w in enumerate((self.jog_minus, self.jog_plus, self.home_button)):
+            jog_grid.addWidget(w, 1, column)
         layout.addWidget(jog)
 
         run = QtGui.QGroupBox("Measurement session")
-        run_grid = QtGui.QGridLayout(run)
+        run_layout = QtGui.QVBoxLayout(run)
         self.poses_edit = QtGui.QLineEdit()
-        self.poses_edit.setPlaceholderText("planned poses CSV (pose,x,y,z,phi,theta,psi)")
-        poses_button = QtGui.QPushButton("File...")
+        self.poses_edit.setPlaceholderText("poses CSV")
+        self.poses_edit.setToolTip("The planned poses (CSV: pose,x,y,z,phi,theta,psi); "
+                                   "Plan poses fills it in")
+        poses_button = QtGui.QToolButton()
+        poses_button.setText("...")
+        poses_button.setToolTip("Choose the planned poses CSV")
         poses_button.clicked.connect(self._choose_poses)
-        self.journal_edit = QtGui.QLineEdit(os.path.join(
-            tempfile.gettempdir(), f"threeplanes-{self.doc.Name}-session.jsonl"))
+        self.poses_button = poses_button
+        self.journal_edit = QtGui.QLineEdit(default_journal_path(self.doc))
         self.journal_edit.setToolTip("Session journal: every pose is on disk before the next "
-                                     "move; an existing journal is resumed")
-        self.run_button = QtGui.QPushButton("Run session")
+                                     "move. Run asks before resuming one that exists.")
+        journal_button = QtGui.QToolButton()
+        journal_button.setText("...")
+        journal_button.setToolTip("Choose the journal file (a new one, or one to resume)")
+        journal_button.clicked.connect(self._choose_journal)
+        self.journal_button = journal_button
+        for edit in (self.poses_edit, self.journal_edit):
+            # a narrow field shows a few characters of a path: its tooltip shows it all
+            def show_path(text, edit=edit, tip=edit.toolTip()):
+                edit.setToolTip(f"{text}\n\n{tip}" if text else tip)
+            edit.textChanged.connect(show_path)
+            show_path(edit.text())
+        self.run_button = row_button("Run")
+        self.run_button.setToolTip("Run the session: drive to each pose, measure, record")
         self.run_button.clicked.connect(self.run_session)
-        self.pause_button = QtGui.QPushButton("Pause")
+        self.pause_button = row_button("Pause")
+        self.pause_button.setToolTip("Pause after the pose in progress")
         self.pause_button.clicked.connect(self.pause)
-        self.resume_button = QtGui.QPushButton("Resume")
+        self.resume_button = row_button("Resume")
         self.resume_button.setToolTip("Reconnect and go on from the pose that stopped")
         self.resume_button.clicked.connect(self.resume)
-        self.points_button = QtGui.QPushButton("Probe points of this pose...")
+        self.points_button = QtGui.QPushButton("Points of this pose...")
+        self.points_button.setToolTip("The CMM's probe points file of the pose reached")
         self.points_button.clicked.connect(self._choose_points)
-        self.import_button = QtGui.QPushButton("Add the recorded poses to the document")
+        self.import_button = QtGui.QPushButton("Add poses to document")
+        self.import_button.setToolTip("Add the recorded poses to the document's session "
+                                      "(asks before replacing its measurements)")
         self.import_button.clicked.connect(self.import_recorded)
         self.progress = QtGui.QProgressBar()
         self.progress.setRange(0, 1000)
-        run_grid.addWidget(QtGui.QLabel("Poses"), 0, 0)
-        run_grid.addWidget(self.poses_edit, 0, 1)
-        run_grid.addWidget(poses_button, 0, 2)
-        plan_row, limits_row = self._build_plan_rows()
-        run_grid.addWidget(QtGui.QLabel("Plan"), 1, 0)
-        run_grid.addLayout(plan_row, 1, 1, 1, 2)
-        run_grid.addWidget(QtGui.QLabel("Limits"), 2, 0)
-        run_grid.addLayout(limits_row, 2, 1, 1, 2)
-        run_grid.addWidget(QtGui.QLabel("Journal"), 3, 0)
-        run_grid.addWidget(self.journal_edit, 3, 1, 1, 2)
+
+        def file_row(text, edit, button):
+            row = QtGui.QHBoxLayout()
+            row.addWidget(QtGui.QLabel(text))
+            row.addWidget(edit, 1)
+            row.addWidget(button)
+            return row
+        run_layout.addLayout(file_row("Poses", self.poses_edit, poses_button))
+        run_layout.addLayout(self._build_plan_grid())
+        run_layout.addLayout(file_row("Journal", self.journal_edit, journal_button))
         buttons = QtGui.QHBoxLayout()
         for w in (self.run_button, self.pause_button, self.resume_button):
             buttons.addWidget(w)
-        run_grid.addLayout(buttons, 4, 0, 1, 3)
-        run_grid.addWidget(self.progress, 5, 0, 1, 3)
-        run_grid.addWidget(self.points_button, 6, 0, 1, 3)
-        run_grid.addWidget(self.import_button, 7, 0, 1, 3)
+        run_layout.addLayout(buttons)
+        run_layout.addWidget(self.progress)
+        run_layout.addWidget(self.points_button)
+        run_layout.addWidget(self.import_button)
         layout.addWidget(run)
+        layout.addStretch(1)
 
-        self.status_label = QtGui.QLabel()
-        self.status_label.setWordWrap(True)
-        self.status_label.setSizePolicy(QtGui.QSizePolicy.Ignored, QtGui.QSizePolicy.Preferred)
-        self.status_label.setMinimumHeight(5 * self.form.fontMetrics().lineSpacing())
-        layout.addWidget(self.status_label)
-
-    def _build_plan_rows(self):
-        """The planner's inputs, two rows: count, criterion and the Plan button; the limits.
-
-        Two rows of the session box rather than a box of their own: the panel must stay
-        short enough for its status line to show without scrolling.
-        """
-        def spin(key, low, high, decimals, prefix, suffix, tip):
+    def _build_plan_grid(self):
+        """The planner's inputs: count and criterion, one limit a row, the Plan button."""
+        def spin(key, low, high, decimals, suffix, tip):
             widget = QtGui.QDoubleSpinBox()
             widget.setRange(low, high)
             widget.setDecimals(decimals)
-            widget.setPrefix(prefix)
             widget.setSuffix(suffix)
             widget.setValue(preferences.get(key))
             widget.setToolTip(tip)
             return widget
         # The ranges are those planning.WorkspaceLimits accepts (rotation below 90 deg,
         # condition >= 1); both limits 0 is refused by it, in the status line.
-        self.translation_spin = spin("PlanTranslation", 0.0, 500.0, 2, "\u00b1", " mm",
+        self.translation_spin = spin("PlanTranslation", 0.0, 500.0, 2, " mm",
                                      "Translation limit: each of x, y, z of a planned pose "
                                      "within +- this")
-        self.rotation_spin = spin("PlanRotation", 0.0, 89.99, 2, "\u00b1", " deg",
+        self.rotation_spin = spin("PlanRotation", 0.0, 89.99, 2, " deg",
                                   "Rotation limit: each of phi, theta, psi of a planned pose "
                                   "within +- this")
-        self.condition_spin = spin("PlanMaxCondition", 1.0, 1000.0, 2, "\u03ba \u2264 ", "",
+        self.condition_spin = spin("PlanMaxCondition", 1.0, 1000.0, 2, "",
                                    "Singularity margin: largest condition number (kappa) of the "
                                    "scaled inverse Jacobian at a planned pose (the default robot "
                                    "has 1.6 at home, about 2 at +-8 mm/+-4 deg)")
@@ -315,10 +433,6 @@ class DriveRobotPanel:
             self.criterion_combo.addItem(text, criterion)
         self.criterion_combo.setCurrentIndex(
             self.criterion_combo.findData(preferences.plan_criterion()))
-        # long texts must not widen the panel beyond the task view
-        self.criterion_combo.setSizeAdjustPolicy(
-            QtGui.QComboBox.AdjustToMinimumContentsLengthWithIcon)
-        self.criterion_combo.setMinimumContentsLength(6)
         self.criterion_combo.setToolTip(
             "I: least average predicted pose error over random poses within the limits, "
             "exchanged from the D_s design; D: D_s-optimal on the robot's parameters")
@@ -332,16 +446,23 @@ class DriveRobotPanel:
             "Choose the poses that make the calibration most accurate (engine planner, "
             "within these limits and the strokes); writes the poses CSV next to the journal")
         self.plan_button.clicked.connect(lambda: self.plan_poses())
-        plan_row, limits_row = QtGui.QHBoxLayout(), QtGui.QHBoxLayout()
-        plan_row.addWidget(self.plan_count_spin)
-        plan_row.addWidget(self.criterion_combo)
-        plan_row.addWidget(self.plan_button, 1)
-        for w in (self.translation_spin, self.rotation_spin, self.condition_spin):
-            # share the row's width; their size hints (the largest value) would widen the panel
-            w.setSizePolicy(QtGui.QSizePolicy.Ignored, QtGui.QSizePolicy.Fixed)
-            w.setMinimumWidth(self.form.fontMetrics().horizontalAdvance("\u00b110.00 deg") + 24)
-            limits_row.addWidget(w)
-        return plan_row, limits_row
+        for w in (self.plan_count_spin, self.translation_spin, self.rotation_spin,
+                  self.condition_spin):
+            # may be narrower than their largest value (500.00 mm) needs: the row shares
+            # the task view's width
+            w.setSizePolicy(QtGui.QSizePolicy.Expanding, QtGui.QSizePolicy.Fixed)
+        grid = QtGui.QGridLayout()
+        grid.addWidget(self.plan_count_spin, 0, 0)
+        grid.addWidget(self.criterion_combo, 0, 1)
+        for row, (text, widget) in enumerate((("Translation \u00b1", self.translation_spin),
+                                              ("Rotation \u00b1", self.rotation_spin),
+                                              ("Condition \u2264", self.condition_spin)), 1):
+            label = QtGui.QLabel(text)
+            label.setToolTip(widget.toolTip())
+            grid.addWidget(label, row, 0)
+            grid.addWidget(widget, row, 1)
+        grid.addWidget(self.plan_button, 4, 0, 1, 2)
+        return grid
 
     def workspace_limits(self):
         """``planning.WorkspaceLimits`` of the fields and the nominal's strokes (InputError)."""
@@ -363,6 +484,8 @@ class DriveRobotPanel:
             w.setEnabled(connected and not busy and self.waiting_pose is None)
         self.state_button.setEnabled(connected and not busy)
         self.plan_button.setEnabled(not busy and self.session is None)
+        for w in (self.poses_edit, self.poses_button, self.journal_edit, self.journal_button):
+            w.setEnabled(self.session is None)  # the running session's journal stays put
         paused = self.session is not None and self.session.state == "paused"
         self.run_button.setEnabled(connected and not busy and self.session is None)
         self.pause_button.setEnabled(busy and self.session is not None)
@@ -460,7 +583,9 @@ class DriveRobotPanel:
 
     def stop(self):
         """Stop at once, whatever is running (GUI thread; never waits for the queue)."""
-        if self.session is not None:
+        if self.session is not None and self.is_busy():
+            # Only a session in progress (or about to start) pauses: a request left by a
+            # STOP between runs would stop the next run after one pose.
             self.session.request_pause()
         controller = self.controller
         if controller is None:
@@ -474,40 +599,103 @@ class DriveRobotPanel:
             elif self.worker.busy:
                 controller.stop()
             else:
-                self.worker.submit("stop", lambda worker: controller.stop())
+                def job(worker):
+                    controller.stop()
+                    self._report_state(worker, " (stopped)")
+                self.worker.submit("stop", job)
         except Exception as error:  # noqa: BLE001 - the link may be gone; say so, never raise
             self._status(f"Stop could not be sent: {error}", ERROR_STYLE)
             return
         self._status("STOP sent.", WARN_STYLE)
 
+    def _report_after_fault(self, worker):
+        """After a fault or STOP (worker thread): the controller's state and position now,
+        not those of the last report (the robot may have stopped mid-move)."""
+        from ThreePlanesWorkbench.motion.driver import MotionFault
+        controller = self.controller
+        if controller is None:
+            return
+        if controller.link is not None and not controller.link.alive:
+            worker.reported.emit("state", "link lost: position unknown until Resume "
+                                          "reconnects")
+            worker.reported.emit("position", None)
+            return
+        try:
+            self._report_state(worker, " (after the stop)")
+        except MotionFault as error:
+            worker.reported.emit("state", f"no answer ({error}): position unknown")
+            worker.reported.emit("position", None)
+
     # -- session ------------------------------------------------------------------------
+    def ask(self, title, text, choices):
+        """A modal question; ``choices`` are ``(key, button text)``, the first the default.
+        Returns the key chosen, or None (Cancel, Escape)."""
+        box = QtGui.QMessageBox(QtGui.QMessageBox.Question, title, text,
+                                QtGui.QMessageBox.Cancel, self.form)
+        buttons = {}
+        for key, label in choices:
+            buttons[key] = box.addButton(label, QtGui.QMessageBox.AcceptRole)
+        box.setDefaultButton(buttons[choices[0][0]])
+        box.exec_()
+        clicked = box.clickedButton()
+        return next((key for key, button in buttons.items() if button is clicked), None)
+
     def _choose_poses(self):
         path, _ = QtGui.QFileDialog.getOpenFileName(self.form, "Planned poses", "",
                                                     "CSV (*.csv);;All files (*)")
         if path:
             self.poses_edit.setText(path)
 
+    def _choose_journal(self):
+        # No overwrite question: Run asks what to do with a journal that exists.
+        path, _ = QtGui.QFileDialog.getSaveFileName(
+            self.form, "Session journal", self.journal_edit.text().strip(),
+            "Session journal (*.jsonl);;All files (*)",
+            options=QtGui.QFileDialog.DontConfirmOverwrite)
+        if path:
+            self.journal_edit.setText(path)
+
+    def _journal_path(self):
+        """The journal field, as an absolute path (InputError when empty); the default
+        folder of unsaved documents is made here, when first used."""
+        path = self.journal_edit.text().strip()
+        if not path:
+            raise InputError("no journal path: type one or choose it with ...")
+        path = os.path.abspath(path)
+        folder = os.path.dirname(path)
+        if not os.path.isdir(folder) and folder.endswith(SESSIONS_FOLDER):
+            os.makedirs(folder, exist_ok=True)
+        return path
+
     def plan_path(self):
         """Where the plan goes: next to the journal, named after it."""
-        journal = self.journal_edit.text().strip()
-        if not journal:
-            raise InputError("no journal path: the plan is written next to the journal")
-        return os.path.splitext(journal)[0] + "-poses.csv"
+        return plan_path_of(self._journal_path())
 
     def plan_poses(self, path=None):
         """Plan ``plan_count_spin`` poses on the worker, within :meth:`workspace_limits`, by
-        the criterion chosen; write them to ``path`` (CSV, default :meth:`plan_path`)."""
+        the criterion chosen; write them to ``path`` (CSV, default :meth:`plan_path`).
+
+        When the journal of the field exists, its poses file is its session's record: the
+        new plan goes with a new journal (:func:`free_journal_path`, put in the field)."""
         from ThreePlanesWorkbench.formats.atomic import check_writable
         from ThreePlanesWorkbench.formats.tables import write_poses
         count = self.plan_count_spin.value()
         criterion = self.criterion_combo.currentData()
+        moved = ""
         try:
-            path = path or self.plan_path()
+            if path is None:
+                journal = self._journal_path()
+                if os.path.exists(journal):
+                    new_journal = free_journal_path(journal)
+                    self.journal_edit.setText(new_journal)
+                    moved = (f" The journal {journal} exists (its session was planned "
+                             f"already): this plan is for a new journal, {new_journal}.")
+                path = self.plan_path()
             # Document objects are read here, in the GUI thread, not by the worker.
             nominal = self.nominal()
             limits = self.workspace_limits()
             check_writable(path)
-        except InputError as error:
+        except (InputError, OSError) as error:
             self._status(f"Not planned: {error}", ERROR_STYLE)
             return
         # What a plan succeeds with becomes the next panel's default (Edit > Preferences too).
@@ -536,8 +724,9 @@ class DriveRobotPanel:
                          f"some parameters undetermined; plan more poses")
             worker.reported.emit("planned", (path, f"{count} poses planned "
                                                    f"({plan.criterion}-optimal) {within} "
-                                                   f"into {path}; {error}.", bounded,
+                                                   f"into {path}; {error}.{moved}", bounded,
                                                    settings))
+        _journal_of_document[self.doc.Uid] = self.journal_edit.text().strip()
         self.worker.submit("plan poses", job)
         self.plan_button.setEnabled(False)  # until the worker's "idle" report
 
@@ -548,59 +737,115 @@ class DriveRobotPanel:
         if path:
             self.give_points(path)
 
-    def run_session(self):
-        """Open (or resume) the journal and run every pending pose."""
+    def _new_journal(self, path):
+        """Create the journal ``path`` from the poses of the Poses field (InputError)."""
         from ThreePlanesWorkbench.formats.tables import read_poses
-        from ThreePlanesWorkbench.motion.session import Journal, MeasurementSession, plan_session
+        from ThreePlanesWorkbench.motion.session import Journal, plan_session
+        poses_path = self.poses_edit.text().strip()
+        if not poses_path:
+            raise InputError("no planned poses: choose a poses CSV or Plan poses")
+        poses_path = os.path.abspath(poses_path)
+        if poses_path == path:
+            raise InputError("the journal cannot be the poses file", file=path)
+        numbers, vectors = read_poses(poses_path)
+        header = plan_session(self.nominal(), numbers, vectors, self.limits(),
+                              source=poses_path, port=self.port,
+                              dialect=self.dialect_combo.currentText(), poses_file=poses_path)
+        return Journal.create(path, header)
+
+    def _existing_journal(self, path):
+        """Ask what to do with the journal ``path`` that exists: ``(journal, note)`` to run,
+        or None when not run (the status line says why)."""
+        from ThreePlanesWorkbench.motion.session import Journal
+        journal = Journal.open(path)
+        plan = journal.plan()
+        recorded = journal.recorded()
+        planned_from = journal.header.get("options", {}).get("poses_file")
+        new_path = free_journal_path(path)
+        poses_path = self.poses_edit.text().strip()
+        choice = self.ask(
+            "The journal exists",
+            f"The journal {path} exists: {len(recorded)} of its {len(plan)} poses are "
+            f"recorded" + (f" (planned from {planned_from})" if planned_from else "") + ".\n\n"
+            f"Resume it: its own plan, the poses not recorded yet"
+            + (f" (the Poses field {poses_path} is not used)" if poses_path else "") + ".\n"
+            f"New journal: start {new_path} with the poses of the Poses field.",
+            [("resume", "Resume it"), ("new", "New journal")])
+        if choice == "resume":
+            return journal, (f"Resuming {path} ({len(recorded)} of {len(plan)} poses "
+                             f"recorded; its own plan). ")
+        if choice == "new":
+            self.journal_edit.setText(new_path)
+            return self._new_journal(new_path), ""
+        self._status(f"Not started: the journal {path} exists; resume it or choose another "
+                     f"file.", WARN_STYLE)
+        return None
+
+    def run_session(self):
+        """Run every pending pose of the journal of the Journal field: a new journal from the
+        Poses field, or, when it exists, as the user answers (resume it or a new journal)."""
+        from ThreePlanesWorkbench.motion.session import MeasurementSession
+        note = ""
         try:
-            path = self.journal_edit.text().strip()
+            path = self._journal_path()
             if os.path.exists(path):
-                journal = Journal.open(path)
+                chosen = self._existing_journal(path)
+                if chosen is None:
+                    return
+                journal, note = chosen
             else:
-                poses_path = self.poses_edit.text().strip()
-                numbers, vectors = read_poses(poses_path)
-                header = plan_session(self.nominal(), numbers, vectors, self.limits(),
-                                      source=poses_path, port=self.port)
-                journal = Journal.create(path, header)
-        except InputError as error:
+                journal = self._new_journal(path)
+            session = MeasurementSession(journal, self.controller, feed=preferences.get("Feed"))
+        except (InputError, OSError) as error:
             self._status(f"Cannot start: {error}", ERROR_STYLE)
             return
-        self.journal = journal
-        self.session = MeasurementSession(journal, self.controller, feed=preferences.get("Feed"))
+        _journal_of_document[self.doc.Uid] = journal.path
+        self.journal, self.session = journal, session
+        self._status(note + "Running...")
         self._continue()
 
     def _continue(self):
-        def job(worker):
-            from ThreePlanesWorkbench.motion.cmm import TwinSource
-            session = self.session
+        """Go on with the pending poses on the worker (step API): drive, show where the
+        robot is, measure (twin) or wait for the CMM file, record, honour a pause."""
+        from ThreePlanesWorkbench.motion.cmm import TwinSource
+        session = self.session
+        if self.twin is not None:
+            session.source = TwinSource(self.twin)
 
-            def progress(fraction, message):
-                worker.reported.emit("progress", (fraction, message))
-            if self.twin is not None:
-                # the simulated CMM measures every pose: the session's own loop
-                session.source = TwinSource(self.twin)
-                session.run(progress=progress)
-                worker.reported.emit("position", self.controller.position().tolist())
-                if session.state == "paused":
-                    worker.reported.emit("paused", "Paused after the pose in progress.")
-                else:
-                    worker.reported.emit("done", f"All {len(session.journal.plan())} poses "
-                                                 f"recorded in {session.journal.path}.")
-                return
-            planned = session.next_pose()
-            if planned is None:
-                progress(1.0, "all poses recorded")
-                worker.reported.emit("done", f"All poses recorded in {session.journal.path}.")
-                return
-            progress(session.progress_fraction(), f"pose {planned.number}: moving")
-            h_read = session.drive(planned)
-            worker.reported.emit("position", h_read.tolist())
-            self._pending = (planned, h_read)
-            worker.reported.emit("need_points", planned.number)
+        def job(worker):
+            total = len(session.journal.plan())
+            while True:
+                planned = session.next_pose()
+                if planned is None:
+                    worker.reported.emit("progress", (1.0, "all poses recorded"))
+                    self._report_state(worker)
+                    worker.reported.emit("done", f"All {total} poses recorded in "
+                                                 f"{session.journal.path}.")
+                    return
+                done = total - len(session.pending())
+                worker.reported.emit("progress", (session.progress_fraction(),
+                                                  f"pose {planned.number} ({done + 1} of "
+                                                  f"{total}): moving"))
+                worker.reported.emit("state", f"moving to pose {planned.number}")
+                h_read = session.drive(planned)
+                worker.reported.emit("position", h_read.tolist())
+                worker.reported.emit("state", f"at pose {planned.number}")
+                if session.source is None:
+                    self._pending = (planned, h_read)
+                    worker.reported.emit("need_points", planned.number)
+                    return
+                worker.reported.emit("progress", (session.progress_fraction(),
+                                                  f"pose {planned.number}: measuring"))
+                session.record(planned, h_read, session.measure(planned, h_read))
+                if session.take_pause_request():
+                    self._report_state(worker, " (paused)")
+                    worker.reported.emit("paused", f"Paused after pose {planned.number}.")
+                    return
         self.worker.submit("session", job)
 
     def give_points(self, path):
-        """The CMM file of the pose the session waits for: record it, go on."""
+        """The CMM file of the pose the session waits for: record it, go on (or stay paused
+        when Pause was pressed meanwhile)."""
         from ThreePlanesWorkbench.formats.load import read_points
         planned, h_read = self._pending
         try:
@@ -611,6 +856,9 @@ class DriveRobotPanel:
             self._status(f"Pose {planned.number} not recorded: {error}", ERROR_STYLE)
             return
         self.waiting_pose = None
+        if self.session.take_pause_request():
+            self._on_report("paused", f"Paused after pose {planned.number}.")
+            return
         self._continue()
 
     def pause(self):
@@ -627,25 +875,47 @@ class DriveRobotPanel:
                 self.controller.close()
             self.controller = self._open(port, dialect)
             self.session.reconnect(self.controller)
-            worker.reported.emit("state", f"reconnected to {port}")
+            self._report_state(worker, f" (reconnected to {port})")
         self.worker.submit("reconnect", job)
         self._continue()
 
     def import_recorded(self):
-        """Add the journal's poses to the document's session (one undoable transaction)."""
+        """Add the journal's poses to the document's session (one undoable transaction);
+        asks first when the session holds measurements: replace them, or add to them."""
         from ThreePlanesWorkbench.document import make
         records = self.journal.recorded()
         motors = {pose: np.asarray(r["h_read"], float) for pose, r in records.items()}
         measurements = self.journal.measurements()
+        session = self.doc_session
+        replace, stale = True, []
+        if session is not None and session.Document is self.doc:
+            held = session_data.measurements_of(session)
+            if held:
+                stale = session_data.results_of(session)
+                results = (f" and {len(stale)} calibration result(s) computed from them "
+                           f"({', '.join(r.Label for r in stale)}), which stay"
+                           if stale else "")
+                choice = self.ask(
+                    "Add the recorded poses",
+                    f"{session.Label} holds {len(held)} measured pose(s){results}.\n\n"
+                    f"Replace: its measurements become the {len(records)} recorded poses of "
+                    f"{self.journal.path}.\nAdd: the recorded poses join them (their pose "
+                    f"numbers must be new).",
+                    [("replace", "Replace"), ("add", "Add")])
+                if choice is None:
+                    self._status("Not added: the session's measurements are unchanged.",
+                                 WARN_STYLE)
+                    return
+                replace = choice == "replace"
         self.doc.openTransaction("Add the recorded poses")
         try:
-            session = self.doc_session
             if session is None:
                 planes = make.find(self.doc, "ThreePlanes::Planes")
                 session = make.make_session(self.doc, self.nominal(),
                                             planes=planes[0] if planes else None,
                                             nominal_source="embedded default robot")
             self.imported = make.import_measurements(session, measurements, motors,
+                                                     replace=replace,
                                                      motors_source=self.journal.path)
         except InputError as error:
             self.doc.abortTransaction()
@@ -655,7 +925,13 @@ class DriveRobotPanel:
         for measurement in self.imported:
             measurement.Visibility = False
         self.doc_session = session
-        self._status(f"{len(self.imported)} poses added to {session.Label}.", OK_STYLE)
+        if replace and stale:
+            self._status(f"{len(records)} poses replace the measurements of {session.Label}. "
+                         f"{', '.join(r.Label for r in stale)} was calibrated from the "
+                         f"replaced measurements: calibrate again.", WARN_STYLE)
+        else:
+            self._status(f"{len(records)} poses added to {session.Label} "
+                         f"({len(self.imported)} measured poses now).", OK_STYLE)
 
     # -- reports from the worker ----------------------------------------------------------
     def _on_report(self, kind, payload):
@@ -671,7 +947,7 @@ class DriveRobotPanel:
         elif kind == "error":
             self._status(payload, ERROR_STYLE)
         elif kind == "paused":
-            self._status(payload + " Fix the cause, then Resume.", WARN_STYLE)
+            self._status(payload, WARN_STYLE)
         elif kind == "progress":
             fraction, message = payload
             self.progress.setValue(int(round(1000 * fraction)))

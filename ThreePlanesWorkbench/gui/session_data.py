@@ -9,6 +9,7 @@ from ThreePlanesWorkbench.errors import InputError
 from ThreePlanesWorkbench.gui.commands import threeplanes_objects
 
 MEASUREMENT = "ThreePlanes::Measurement"
+RESULT = "ThreePlanes::Result"
 
 
 def sessions(doc):
@@ -43,3 +44,9 @@ def calibration_inputs(session):
     if not measurements.planes:
         raise InputError(f"{session.Label} holds no measurements", element=session.Label)
     return nominal, measurements, make.session_motors(session)
+
+
+def results_of(session):
+    """The session's calibration Result objects, in group order."""
+    return [o for o in session.Group
+            if getattr(getattr(o, "Proxy", None), "Type", None) == RESULT]

@@ -148,6 +148,68 @@ def test_fault_pauses_with_journal_intact_then_resumes(tmp_path, twin, plan, fau
     check_complete(journal.path, twin, plan, tmp_path)
 
 
+def test_stop_during_a_move_pauses_once_and_resume_runs_to_the_end(tmp_path, twin, plan):
+    """The GUI's STOP: request_pause() and a feed hold written from another thread while
+    pose 3 moves. The hold faults the move; that fault fulfils the pause request, so the
+    run after reconnecting records every remaining pose (not one, then pause again)."""
+    # time_factor 1: the moves take real time (~0.1-0.3 s), long enough to hold one;
+    # 7 poses of the plan keep the test short.
+    url = "tpsim://stop-resume?time_factor=1"
+    controller = open_controller(url, **FAST)
+    sim = sim_module.named("stop-resume")
+    poses = 7
+    journal = new_journal(tmp_path, twin, (plan[0][:poses], plan[1][:poses]))
+    session = MeasurementSession(journal, controller, TwinSource(twin))
+
+    def press_stop():
+        deadline = time.monotonic() + 10.0
+        while not sim.is_moving() and time.monotonic() < deadline:
+            time.sleep(0.001)
+        controller.link.write(b"!", note="! (STOP)")
+
+    def progress(fraction, message):
+        if message.startswith("pose 3 ") and message.endswith("moving"):
+            session.request_pause()
+            threading.Thread(target=press_stop, daemon=True).start()
+    with pytest.raises(SessionPaused, match="paused at pose 3: .*went to Hold"):
+        session.run(progress=progress)
+    assert session.state == "paused"
+    controller.close()
+    again = open_controller(url, **FAST)
+    session.reconnect(again)
+    try:
+        assert session.run() == poses - 3
+    finally:
+        again.close()
+        sim_module.forget("stop-resume")
+    assert session.state == "done"
+    kinds = [r["record"] + str(r.get("pose", "")) for r in Journal.open(journal.path).records]
+    assert kinds == [f"pose{n}" for n in range(3)] + ["fault3", "resume"] + \
+        [f"pose{n}" for n in range(3, poses)]
+
+
+def test_pause_request_is_taken_once_by_the_step_api(tmp_path, twin, plan):
+    controller = open_controller(f"tpsim://take-pause?time_factor={TIME_FACTOR}", **FAST)
+    session = MeasurementSession(new_journal(tmp_path, twin, plan), controller)
+    try:
+        assert session.take_pause_request() is False
+        session.request_pause()
+        assert session.take_pause_request() is True
+        assert session.take_pause_request() is False   # honoured once
+        # a fault (refused points) fulfils a pending request
+        planned = session.next_pose()
+        h = session.drive(planned)
+        session.request_pause()
+        incomplete = twin.measure(h[None])
+        incomplete.planes = incomplete.planes[:2]
+        with pytest.raises(SessionPaused, match="gamma missing"):
+            session.record(planned, h, incomplete)
+        assert session.take_pause_request() is False
+    finally:
+        controller.close()
+        sim_module.forget("take-pause")
+
+
 def test_refused_pose_stops_the_session_before_anything_is_sent(tmp_path, twin):
     limits = MotionLimits.for_params(twin.nominal)
     poses = np.array([[0, 0, 0, 0, 0, 0], [0, 0, 60.0, 0, 0, 0]])

@@ -1,0 +1,330 @@
+"""Drive-robot panel, session handling on the simulator (tpsim:// URL): a journal that
+exists is resumed or renewed only as the user answers, and its plan file is never
+overwritten; STOP in a session shows where the robot stopped and one Resume finishes;
+adding the recorded poses asks before replacing the session's measurements; the
+journal is per document; the panel fits FreeCAD's default Combo View width (264 px)."""
+import os
+import shutil
+import tempfile
+import unittest
+
+import FreeCAD
+import FreeCADGui as Gui
+import numpy as np
+
+from PySide import QtCore, QtGui
+
+from tpgui_helpers import (DEFAULT_COMBO_WIDTH, cut_widgets, events, save_panel, task_view,
+                           wait_until, widen_combo_view)
+
+
+def answer(button_text, tries=250):
+    """Click ``button_text`` in the next modal question box (within ``tries`` * 20 ms).
+
+    Returns a list that receives the question's text (empty: no question was asked)."""
+    asked = []
+
+    def click(left=tries):
+        box = QtGui.QApplication.activeModalWidget()
+        if not isinstance(box, QtGui.QMessageBox):
+            if left > 0:
+                QtCore.QTimer.singleShot(20, lambda: click(left - 1))
+            return
+        asked.append(box.text())
+        for button in box.buttons():
+            if button.text().replace("&", "") == button_text:
+                button.click()
+                return
+        asked.append(f"no button {button_text!r} in "
+                     f"{[b.text() for b in box.buttons()]}")
+        box.reject()
+    QtCore.QTimer.singleShot(0, click)
+    return asked
+
+
+def journal_story(path):
+    """The journal's records as short words: pose3, fault4, resume, ..."""
+    from ThreePlanesWorkbench.motion.session import Journal
+    return [r["record"] + str(r.get("pose", "")) for r in Journal.open(path).records]
+
+
+class TestRobotPanelSessions(unittest.TestCase):
+    def setUp(self):
+        Gui.activateWorkbench("ThreePlanesWorkbench")
+        self.assertEqual(widen_combo_view(DEFAULT_COMBO_WIDTH), DEFAULT_COMBO_WIDTH)
+        self.folder = tempfile.mkdtemp(prefix="tp-gui-robot-session-")
+        self.doc = FreeCAD.newDocument("TpRobotSession")
+        self.panel = None
+        self.sims = set()
+
+    def tearDown(self):
+        from ThreePlanesWorkbench.motion import simulator
+        if Gui.Control.activeDialog() and self.panel is not None:
+            self.panel.reject()
+        events()
+        FreeCAD.closeDocument(self.doc.Name)
+        shutil.rmtree(self.folder, ignore_errors=True)
+        for name in self.sims:
+            simulator.forget(name)
+
+    def open_panel(self, doc=None):
+        from ThreePlanesWorkbench.gui.panel_robot import DriveRobotPanel
+        if self.panel is not None and not self.panel.closed:
+            self.panel.reject()
+            events()
+        self.panel = DriveRobotPanel(doc or self.doc)
+        Gui.Control.showDialog(self.panel)
+        events()
+        return self.panel
+
+    def settle(self, timeout=60):
+        self.assertTrue(wait_until(lambda: not self.panel.is_busy(), timeout=timeout))
+        events()
+
+    def connect(self, name, options="time_factor=0.02"):
+        self.sims.add(name)
+        self.panel.port_combo.setEditText(f"tpsim://{name}?{options}")
+        self.panel.connect_button.click()
+        self.settle()
+        self.assertIsNotNone(self.panel.controller, self.panel.status_label.text())
+
+    def poses_file(self, name, count, first=0, seed=2):
+        """A poses CSV: home, then ``count - 1`` random poses reachable by the nominal."""
+        from ThreePlanesWorkbench.engine.twin import make_twin
+        from ThreePlanesWorkbench.formats.tables import write_poses
+        poses = np.vstack([np.zeros(6), make_twin(seed=0).random_poses(
+            count - 1, translation=5.0, rotation=2.0, rng=np.random.default_rng(seed))])
+        path = os.path.join(self.folder, name)
+        write_poses(path, np.arange(first, first + count), poses)
+        return path
+
+    def shown_position(self):
+        return np.array([float(label.text()) for label in self.panel.position_labels])
+
+    # -- item 1 -----------------------------------------------------------------------
+    def test_an_existing_journal_runs_only_as_answered_and_keeps_its_plan_file(self):
+        from ThreePlanesWorkbench.gui.panel_robot import plan_path_of
+        from ThreePlanesWorkbench.motion import simulator
+        journal = os.path.join(self.folder, "session é.jsonl")
+        own_plan = plan_path_of(journal)            # the file Plan poses would write
+        shutil.copy(self.poses_file("four.csv", 4), own_plan)
+        with open(own_plan, "rb") as f:
+            own_plan_bytes = f.read()
+        panel = self.open_panel()
+        panel.journal_edit.setText(journal)
+        panel.poses_edit.setText(own_plan)
+        self.connect("gui-journal")
+        panel.run_button.click()
+        self.settle()
+        self.assertIn("All 4 poses recorded", panel.status_label.text())
+        story = journal_story(journal)
+        # The next panel on the document proposes the same journal: it can be resumed.
+        panel = self.open_panel()
+        self.assertEqual(panel.journal_edit.text(), journal)
+        self.connect("gui-journal")
+        moves = simulator.named("gui-journal").moves
+        panel.poses_edit.setText(self.poses_file("six.csv", 6, seed=3))
+        # Cancel: nothing runs, nothing written.
+        asked = answer("Cancel")
+        panel.run_button.click()
+        self.settle()
+        self.assertEqual(len(asked), 1, asked)
+        self.assertIn("4 of its 4 poses are recorded", asked[0])
+        self.assertIn(f"planned from {own_plan}", asked[0])
+        self.assertIn("Not started: the journal", panel.status_label.text())
+        self.assertIsNone(panel.session)
+        self.assertEqual(journal_story(journal), story)
+        # Resume it: its own plan; the poses field's 6 poses are not driven.
+        asked = answer("Resume it")
+        panel.run_button.click()
+        self.settle()
+        self.assertEqual(len(asked), 1, asked)
+        self.assertIn("All 4 poses recorded", panel.status_label.text())
+        self.assertEqual(simulator.named("gui-journal").moves, moves)
+        self.assertEqual(journal_story(journal), story)
+        # New journal: the 6 poses go into a journal of their own next to it.
+        panel = self.open_panel()
+        self.connect("gui-journal")
+        panel.poses_edit.setText(os.path.join(self.folder, "six.csv"))
+        asked = answer("New journal")
+        panel.run_button.click()
+        self.settle()
+        self.assertEqual(len(asked), 1, asked)
+        second = os.path.join(self.folder, "session é-2.jsonl")
+        self.assertEqual(panel.journal_edit.text(), second)
+        self.assertIn(f"All 6 poses recorded in {second}", panel.status_label.text())
+        self.assertEqual(sorted(panel.journal.recorded()), list(range(6)))
+        self.assertEqual(journal_story(journal), story)
+        # Plan poses next to a journal that exists: a new journal name, the old plan kept.
+        panel = self.open_panel()
+        panel.journal_edit.setText(journal)
+        panel.plan_count_spin.setValue(4)
+        panel.plan_button.click()
+        self.settle(timeout=120)
+        third = os.path.join(self.folder, "session é-3.jsonl")
+        self.assertEqual(panel.journal_edit.text(), third, panel.status_label.text())
+        self.assertEqual(panel.poses_edit.text(), plan_path_of(third))
+        self.assertTrue(os.path.exists(plan_path_of(third)))
+        self.assertIn(f"this plan is for a new journal, {third}", panel.status_label.text())
+        with open(own_plan, "rb") as f:
+            self.assertEqual(f.read(), own_plan_bytes)
+        self.assertEqual(journal_story(journal), story)
+
+    def test_the_default_journal_is_the_documents_own(self):
+        from ThreePlanesWorkbench.gui.panel_robot import SESSIONS_FOLDER
+        first = self.open_panel().journal_edit.text()
+        other = FreeCAD.newDocument("TpRobotSession")  # same label, another document
+        try:
+            second = self.open_panel(other).journal_edit.text()
+        finally:
+            self.panel.reject()
+            events()
+            FreeCAD.closeDocument(other.Name)
+        folder = os.path.join(FreeCAD.getUserAppDataDir(), SESSIONS_FOLDER)
+        for path in (first, second):
+            self.assertEqual(os.path.dirname(path), folder)
+            self.assertFalse(os.path.exists(path))
+            self.assertFalse(path.startswith(tempfile.gettempdir()))
+        self.assertNotEqual(first, second)
+        # a name taken (a journal of an earlier FreeCAD run of a document of that name)
+        # is not proposed again
+        os.makedirs(folder, exist_ok=True)
+        with open(first, "w") as f:
+            f.write("taken\n")
+        try:
+            self.assertNotEqual(self.open_panel().journal_edit.text(), first)
+        finally:
+            os.remove(first)
+        # a saved document: next to its file
+        self.doc.saveAs(os.path.join(self.folder, "cell 3.FCStd"))
+        self.assertEqual(self.open_panel().journal_edit.text(),
+                         os.path.join(self.folder, "cell 3-session.jsonl"))
+
+    # -- items 2 and 3 ----------------------------------------------------------------
+    def test_stop_in_a_session_shows_where_it_stopped_and_one_resume_finishes(self):
+        from ThreePlanesWorkbench.gui import preferences
+        from ThreePlanesWorkbench.motion import simulator
+        panel = self.open_panel()
+        journal = os.path.join(self.folder, "stop.jsonl")
+        panel.journal_edit.setText(journal)
+        panel.poses_edit.setText(self.poses_file("five.csv", 5))
+        # Real time and 300 mm/min: a move of a few mm takes about a second.
+        self.connect("gui-stop-session", "time_factor=1")
+        sim = simulator.named("gui-stop-session")
+        old_feed = preferences.get("Feed")
+        preferences.put("Feed", 300.0)
+        self.addCleanup(preferences.put, "Feed", old_feed)
+        panel.run_button.click()
+        # STOP while the move to pose 2 is under way
+        self.assertTrue(wait_until(lambda: panel.journal is not None and
+                                   len(panel.journal.recorded()) == 2 and sim.is_moving(),
+                                   timeout=30))
+        events()
+        self.assertEqual(panel.state_label.text(), "moving to pose 2")
+        np.testing.assert_allclose(self.shown_position(), panel.journal.recorded()[1]["h_read"],
+                                   atol=1e-3)  # pose 1's read-back, shown as it was reached
+        panel.stop_button.click()
+        self.settle(timeout=30)
+        self.assertIn("Paused at pose 2", panel.status_label.text())
+        self.assertFalse(sim.is_moving())
+        # Shown: the controller's state and position read after the stop, mid-move.
+        self.assertEqual(panel.state_label.text(), "Idle (after the stop)")
+        stopped = sim.position()
+        np.testing.assert_allclose(self.shown_position(), stopped, atol=1e-3)
+        target = panel.session.journal.plan()[2].h
+        start = np.array(panel.journal.recorded()[1]["h_read"])
+        self.assertGreater(np.abs(stopped - target).max(), 0.05)
+        self.assertGreater(np.abs(stopped - start).max(), 0.05)
+        save_panel(panel.form, "robot-session-stopped-264.png")
+        self.assertTrue(panel.resume_button.isEnabled())
+        panel.resume_button.click()
+        self.settle(timeout=60)
+        self.assertIn("All 5 poses recorded", panel.status_label.text())
+        self.assertEqual(journal_story(journal), ["pose0", "pose1", "fault2", "resume",
+                                                  "pose2", "pose3", "pose4"])
+        np.testing.assert_allclose(self.shown_position(), panel.journal.recorded()[4]["h_read"],
+                                   atol=1e-3)
+        self.assertTrue(panel.state_label.text().startswith("Idle"), panel.state_label.text())
+
+    # -- item 19 ----------------------------------------------------------------------
+    def test_adding_the_recorded_poses_asks_before_replacing_measurements(self):
+        from ThreePlanesWorkbench.gui import session_data
+        panel = self.open_panel()
+        panel.journal_edit.setText(os.path.join(self.folder, "first.jsonl"))
+        panel.poses_edit.setText(self.poses_file("three.csv", 3))
+        self.connect("gui-add")
+        panel.run_button.click()
+        self.settle()
+        # A new session: no question (a question box would get this answer at once).
+        asked = answer("Cancel", tries=10)
+        panel.import_button.click()
+        wait_until(lambda: False, timeout=0.4)  # the unused answer runs out
+        session = panel.doc_session
+        poses = lambda: [m.Pose for m in session_data.measurements_of(session)]  # noqa: E731
+        self.assertEqual(poses(), [0, 1, 2])
+        self.assertEqual(asked, [])
+        # a second session, poses 10..12, into the same document session
+        panel = self.open_panel()
+        panel.journal_edit.setText(os.path.join(self.folder, "second.jsonl"))
+        panel.poses_edit.setText(self.poses_file("ten.csv", 3, first=10, seed=4))
+        self.connect("gui-add")
+        panel.run_button.click()
+        self.settle()
+        for button, expected in (("Cancel", [0, 1, 2]), ("Add", [0, 1, 2, 10, 11, 12]),
+                                 ("Replace", [10, 11, 12])):
+            held = len(poses())
+            asked = answer(button)
+            panel.import_button.click()
+            events()
+            self.assertEqual(len(asked), 1, (button, asked))
+            self.assertIn(f"holds {held} measured pose(s)", asked[0])
+            self.assertEqual(poses(), expected, (button, panel.status_label.text()))
+        self.assertIn("3 poses added", panel.status_label.text())
+        # Adding pose numbers the session has already is refused, nothing changed.
+        asked = answer("Add")
+        panel.import_button.click()
+        events()
+        self.assertIn("already has pose(s) 10, 11, 12", panel.status_label.text())
+        self.assertEqual(poses(), [10, 11, 12])
+
+    # -- item 6 -----------------------------------------------------------------------
+    def test_the_panel_fits_the_default_combo_view_width(self):
+        from ThreePlanesWorkbench.gui.panel_robot import SIMULATOR_LABEL
+        panel = self.open_panel()
+        # the port list's own simulator entry (a typed URL is longer than any field)
+        self.assertEqual(panel.port_combo.currentText(), SIMULATOR_LABEL)
+        self.sims.add("threeplanes-gui")
+        panel.connect_button.click()
+        self.settle()
+        self.assertIsNotNone(panel.controller, panel.status_label.text())
+        # the widest readout: a negative displacement with three decimals
+        panel.axis_combo.setCurrentIndex(2)
+        panel.step_spin.setValue(38.765)
+        panel.jog_minus.click()
+        self.settle()
+        self.assertEqual(panel.position_labels[2].text(), "-38.765")
+        events(10)
+        area = task_view(panel.form)
+        self.assertEqual(cut_widgets(panel.form), [])
+        self.assertEqual(area.horizontalScrollBar().maximum(), 0)
+        # every button and readout lies within the visible width of the task view
+        viewport = area.viewport()
+        widgets = ([w for w in panel.form.findChildren(QtGui.QAbstractButton)
+                    if w.isVisibleTo(panel.form)]
+                   + panel.position_labels + [panel.state_label, panel.status_label,
+                                              panel.progress])
+        self.assertGreater(len(widgets), 20)
+        for widget in widgets:
+            left = widget.mapTo(viewport, QtCore.QPoint(0, 0)).x()
+            self.assertGreaterEqual(left, 0, widget)
+            self.assertLessEqual(left + widget.width(), viewport.width(),
+                                 (type(widget).__name__, getattr(widget, "text", str)()))
+        for spin in panel.form.findChildren(QtGui.QAbstractSpinBox):  # the value shows
+            edit = spin.findChild(QtGui.QLineEdit)
+            self.assertGreaterEqual(edit.width(), spin.fontMetrics().horizontalAdvance(
+                spin.text()) + 4, spin.text())
+        for label in panel.position_labels:  # the whole value shows
+            self.assertGreaterEqual(label.contentsRect().width(),
+                                    label.fontMetrics().horizontalAdvance(label.text()))
+        path = save_panel(panel.form, "robot-panel-264.png")
+        self.assertTrue(os.path.getsize(path) > 0)
