@@ -33,6 +33,7 @@ poses CSV next to the journal. The fields start from the workbench preferences
 and store what was planned with.
 """
 
+import json
 import os
 import queue
 import re
@@ -81,6 +82,27 @@ def free_journal_path(path):
         if not os.path.exists(candidate) and not os.path.exists(plan_path_of(candidate)):
             return candidate
         number += 1
+
+
+def journals_planned_from(poses_path):
+    """The journals in the folder of ``poses_path`` whose sessions were planned from it
+    (their header's ``poses_file``): that file is their record and must not change."""
+    poses_path = os.path.abspath(poses_path)
+    folder = os.path.dirname(poses_path)
+    found = []
+    for name in sorted(os.listdir(folder)) if os.path.isdir(folder) else []:
+        if not name.endswith(".jsonl"):
+            continue
+        path = os.path.join(folder, name)
+        try:
+            with open(path, encoding="utf-8") as f:
+                header = json.loads(f.readline())
+        except (OSError, ValueError):
+            continue  # not a journal (or unreadable): it names no poses file
+        options = header.get("options") if isinstance(header, dict) else None
+        if isinstance(options, dict) and options.get("poses_file") == poses_path:
+            found.append(path)
+    return found
 
 
 def default_journal_path(doc):
@@ -675,8 +697,9 @@ class DriveRobotPanel:
         """Plan ``plan_count_spin`` poses on the worker, within :meth:`workspace_limits`, by
         the criterion chosen; write them to ``path`` (CSV, default :meth:`plan_path`).
 
-        When the journal of the field exists, its poses file is its session's record: the
-        new plan goes with a new journal (:func:`free_journal_path`, put in the field)."""
+        When the journal of the field exists, or its poses file is the plan of a journal
+        (:func:`journals_planned_from`), that file is a session's record: the new plan goes
+        with a new journal (:func:`free_journal_path`, put in the field)."""
         from ThreePlanesWorkbench.formats.atomic import check_writable
         from ThreePlanesWorkbench.formats.tables import write_poses
         count = self.plan_count_spin.value()
@@ -685,10 +708,15 @@ class DriveRobotPanel:
         try:
             if path is None:
                 journal = self._journal_path()
-                if os.path.exists(journal):
+                users = [journal] if os.path.exists(journal) else \
+                    journals_planned_from(plan_path_of(journal))
+                if users:
                     new_journal = free_journal_path(journal)
                     self.journal_edit.setText(new_journal)
-                    moved = (f" The journal {journal} exists (its session was planned "
+                    moved = (f" The journal {users[0]} exists and was planned from "
+                             f"{plan_path_of(journal)}: this plan is for a new journal, "
+                             f"{new_journal}." if users[0] != journal else
+                             f" The journal {journal} exists (its session was planned "
                              f"already): this plan is for a new journal, {new_journal}.")
                 path = self.plan_path()
             # Document objects are read here, in the GUI thread, not by the worker.

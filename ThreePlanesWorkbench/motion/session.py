@@ -459,11 +459,13 @@ class MeasurementSession:
         self._pause.set()
 
     def take_pause_request(self):
-        """True once for a pending :meth:`request_pause` (and clears it): the step API's
-        caller asks this after each :meth:`record` and stops there when True."""
+        """True once for a pending :meth:`request_pause`, which it clears; the session is
+        then ``paused``. The step API's caller asks this after each :meth:`record` and
+        stops there when True."""
         if not self._pause.is_set():
             return False
         self._pause.clear()
+        self.state = "paused"
         return True
 
     def reconnect(self, controller):
@@ -499,7 +501,6 @@ class MeasurementSession:
             self.record(planned, h_read, points)
             count += 1
             if self.take_pause_request():  # honoured: the next run() goes on
-                self.state = "paused"
                 return count
         if progress:
             progress(1.0, "all poses recorded")

@@ -194,7 +194,7 @@ def test_pause_request_is_taken_once_by_the_step_api(tmp_path, twin, plan):
     try:
         assert session.take_pause_request() is False
         session.request_pause()
-        assert session.take_pause_request() is True
+        assert session.take_pause_request() is True and session.state == "paused"
         assert session.take_pause_request() is False   # honoured once
         # a fault (refused points) fulfils a pending request
         planned = session.next_pose()

@@ -169,6 +169,26 @@ class TestRobotPanelSessions(unittest.TestCase):
         with open(own_plan, "rb") as f:
             self.assertEqual(f.read(), own_plan_bytes)
         self.assertEqual(journal_story(journal), story)
+        # A new journal name whose poses file another journal was planned from ("New
+        # journal" above ran six.csv; here: a journal run from fresh-poses.csv).
+        fresh_plan = shutil.copy(os.path.join(self.folder, "six.csv"),
+                                 os.path.join(self.folder, "fresh-poses.csv"))
+        panel = self.open_panel()
+        self.connect("gui-journal")
+        panel.journal_edit.setText(os.path.join(self.folder, "other.jsonl"))
+        panel.poses_edit.setText(fresh_plan)
+        panel.run_button.click()
+        self.settle()
+        self.assertIn("All 6 poses recorded", panel.status_label.text())
+        panel = self.open_panel()
+        panel.journal_edit.setText(os.path.join(self.folder, "fresh.jsonl"))  # not a journal
+        panel.plan_count_spin.setValue(4)
+        panel.plan_button.click()
+        self.settle(timeout=120)
+        self.assertEqual(panel.journal_edit.text(), os.path.join(self.folder, "fresh-2.jsonl"))
+        self.assertIn(f"was planned from {fresh_plan}", panel.status_label.text())
+        with open(fresh_plan, "rb") as f, open(os.path.join(self.folder, "six.csv"), "rb") as g:
+            self.assertEqual(f.read(), g.read())
 
     def test_the_default_journal_is_the_documents_own(self):
         from ThreePlanesWorkbench.gui.panel_robot import SESSIONS_FOLDER
@@ -328,3 +348,83 @@ class TestRobotPanelSessions(unittest.TestCase):
                                     label.fontMetrics().horizontalAdvance(label.text()))
         path = save_panel(panel.form, "robot-panel-264.png")
         self.assertTrue(os.path.getsize(path) > 0)
+
+    def test_replacing_measurements_says_which_result_is_now_stale(self):
+        from ThreePlanesWorkbench.document import make
+        from ThreePlanesWorkbench.engine.twin import make_twin
+        twin = make_twin(seed=7)
+        h = twin.calibration_motors(20)
+        session = make.make_session(self.doc, twin.nominal, method="seed")
+        make.import_measurements(session, twin.measure(h), (np.arange(len(h)), h))
+        result = make.calibrate_session(session)
+        panel = self.open_panel()
+        panel.journal_edit.setText(os.path.join(self.folder, "again.jsonl"))
+        panel.poses_edit.setText(self.poses_file("three.csv", 3))
+        self.connect("gui-stale")
+        panel.run_button.click()
+        self.settle()
+        asked = answer("Replace")
+        panel.import_button.click()
+        events()
+        self.assertEqual(len(asked), 1, asked)
+        self.assertIn(f"holds {len(h)} measured pose(s) and 1 calibration result(s) computed from "
+                      f"them ({result.Label})", asked[0])
+        text = panel.status_label.text()
+        self.assertIn(f"3 poses replace the measurements of {session.Label}", text)
+        self.assertIn(f"{result.Label} was calibrated from the replaced measurements: "
+                      f"calibrate again", text)
+        self.assertIsNotNone(self.doc.getObject(result.Name))  # kept: the user decides
+
+    # -- the CMM-file mode: Pause while driving stops after that pose's points -------------
+    def test_cmm_files_pose_by_pose_and_pause_while_driving(self):
+        from ThreePlanesWorkbench.engine.twin import make_twin
+        from ThreePlanesWorkbench.formats.csv_points import write_points_csv
+        from ThreePlanesWorkbench.gui import preferences
+        from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
+        sim = ControllerSimulator("grbl", time_factor=1)
+        server = PtyServer(sim).start()
+        self.addCleanup(server.stop)
+        old_feed = preferences.get("Feed")
+        preferences.put("Feed", 300.0)  # a move of a few mm takes about a second
+        self.addCleanup(preferences.put, "Feed", old_feed)
+        twin = make_twin(seed=0)
+        panel = self.open_panel()
+        panel.journal_edit.setText(os.path.join(self.folder, "cmm.jsonl"))
+        panel.poses_edit.setText(self.poses_file("three.csv", 3))
+        # a serial device (not tpsim://): no twin, the CMM's files are asked for
+        panel.port_combo.setEditText(server.path)
+        panel.connect_button.click()
+        self.settle()
+        self.assertIsNone(panel.twin)
+
+        def give_points():
+            """What the CMM measured at the pose reached, through the panel's file input."""
+            self.assertTrue(panel.points_button.isEnabled())
+            path = os.path.join(self.folder, f"pose{panel.waiting_pose}.csv")
+            write_points_csv(path, twin.measure(panel.position[None]))
+            panel.give_points(path)
+            events()
+        panel.run_button.click()
+        self.settle()
+        self.assertEqual(panel.waiting_pose, 0)
+        self.assertIn("Pose 0 reached", panel.status_label.text())
+        give_points()                       # pose 0 recorded; the move to pose 1 starts
+        self.assertTrue(wait_until(sim.is_moving, timeout=10))
+        self.assertTrue(panel.pause_button.isEnabled())
+        panel.pause_button.click()
+        self.settle()
+        self.assertEqual(panel.waiting_pose, 1)  # the pose in progress is finished
+        give_points()
+        self.assertEqual(panel.status_label.text(), "Paused after pose 1.")
+        self.assertEqual(sorted(panel.journal.recorded()), [0, 1])
+        wait_until(lambda: False, timeout=0.3)
+        self.assertFalse(sim.is_moving())   # not on to pose 2
+        self.assertTrue(panel.resume_button.isEnabled())
+        panel.resume_button.click()
+        self.settle()
+        self.assertEqual(panel.waiting_pose, 2)
+        give_points()
+        self.settle()
+        self.assertIn("All 3 poses recorded", panel.status_label.text())
+        self.assertEqual(journal_story(panel.journal.path),
+                         ["pose0", "pose1", "resume", "pose2"])
