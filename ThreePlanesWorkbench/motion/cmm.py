@@ -21,15 +21,25 @@ Bad or missing points raise :class:`InputError`, which pauses the session
   the planned pose seen from the CMM, and touched with ``PtMeas``.
 """
 
+import hashlib
 import os
 import sys
 import time
 
 import numpy as np
 
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.errors import InputError, warn
 from ThreePlanesWorkbench.formats.load import read_from_folder, read_points
 from ThreePlanesWorkbench.formats.points import Measurements, PlanePoints
+
+
+def _digest(path):
+    """SHA-256 of the file's bytes, or None when it cannot be read."""
+    try:
+        with open(path, "rb") as f:
+            return hashlib.sha256(f.read()).hexdigest()
+    except OSError:
+        return None
 
 
 def _renumber(measurements, pose):
@@ -43,8 +53,10 @@ class WatchedFolder:
 
     Files present when the source is made are ignored, so a resumed session
     does not take old files again. A file is taken once its size has not
-    changed for ``settle`` s (the CMM finished writing it). Waits at most
-    ``timeout`` s per pose (None: forever).
+    changed for ``settle`` s (the CMM finished writing it). A file with the
+    same bytes as one already there or taken (a copy of an earlier pose's
+    file, dropped by mistake) is not taken: a warning names both, and the wait
+    goes on. Waits at most ``timeout`` s per pose (None: forever).
     """
 
     def __init__(self, folder, plane_map=None, timeout=None, poll=0.2, settle=0.3):
@@ -56,6 +68,12 @@ class WatchedFolder:
         self.poll = poll
         self.settle = settle
         self.seen = set(self._candidates())
+        # The bytes' digest of every file there or taken: {digest: path}.
+        self.digests = {}
+        for path in sorted(self.seen):
+            digest = _digest(path)
+            if digest is not None:
+                self.digests.setdefault(digest, path)
 
     def _candidates(self):
         return sorted(os.path.join(self.folder, n) for n in os.listdir(self.folder)
@@ -79,6 +97,13 @@ class WatchedFolder:
                 if first is not None and first[0] == size and \
                         time.monotonic() - first[1] >= self.settle:
                     self.seen.add(path)
+                    digest = _digest(path)
+                    if digest is not None and digest in self.digests:
+                        warn(f"a copy of {self.digests[digest]}: not taken as pose "
+                             f"{planned.number}'s points; waiting for a file the CMM "
+                             f"writes anew", file=path)
+                        continue
+                    self.digests[digest] = path
                     measurements = read_points(path, self.plane_map)
                     poses = measurements.poses()
                     if len(poses) != 1:

@@ -380,3 +380,30 @@ def test_alarm_fault_is_journaled_with_its_kind(tmp_path, twin, plan):
     assert isinstance(info.value.fault, ControllerAlarm)
     fault = Journal.open(session.journal.path).faults()[0]
     assert fault["kind"] == "alarm" and "hard limit" in fault["message"]
+
+
+def test_watched_folder_does_not_take_a_copy_of_an_earlier_file(tmp_path, twin):
+    import shutil
+    import warnings
+    from ThreePlanesWorkbench.errors import ThreePlanesWarning
+    folder = tmp_path / "cmm"
+    folder.mkdir()
+    home = folder / "home.csv"
+    write_points_csv(str(home), twin.measure(np.zeros((1, 6))))
+    source = WatchedFolder(str(folder), timeout=5.0, poll=0.01, settle=0.05)
+    h = twin.motors_for(np.array([[1.0, 2, 3, 0.5, -0.5, 1]]))
+
+    def user_then_cmm():
+        time.sleep(0.1)
+        shutil.copy(home, folder / "home-copy.csv")    # dropped by mistake
+        time.sleep(0.3)
+        write_points_csv(str(folder / "pose2.csv"), twin.measure(h))
+    writer = threading.Thread(target=user_then_cmm)
+    writer.start()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        got = source.acquire(PlannedPose(2, 2, np.zeros(6), h[0]), h[0])
+    writer.join()
+    assert {p.source for p in got.planes} == {str(folder / "pose2.csv")}
+    said = [str(w.message) for w in caught if issubclass(w.category, ThreePlanesWarning)]
+    assert len(said) == 1 and "home-copy.csv" in said[0] and f"a copy of {home}" in said[0]
