@@ -55,8 +55,11 @@ def main():
     import warnings
     from ThreePlanesWorkbench.errors import ThreePlanesWarning
 
+    said = []   # kept in the Result too
+
     def show(message, category, filename, lineno, file=None, line=None):
         if issubclass(category, ThreePlanesWarning):
+            said.append(str(message))
             print(f"warning: {message}", file=sys.stderr)
         else:
             sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
@@ -105,7 +108,8 @@ def main():
                                 make.session_motors(session), method=method,
                                 motors_source=env["TP_MOTORS"])
         errors = make.calibration_pose_errors(nominal, calibration)
-        result = make.make_result(session, calibration, nominal, pose_errors=errors)
+        result = make.make_result(session, calibration, nominal, pose_errors=errors,
+                                  warnings=said)
         data = ReportData(nominal=nominal, identified=calibration.params,
                           errors_before=errors["before"], errors_after=errors["after"],
                           std=calibration.std, pose_numbers=errors["pose_numbers"],

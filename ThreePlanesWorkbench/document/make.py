@@ -363,7 +363,8 @@ def calibration_pose_errors(nominal, calibration):
             "after": pose_errors(after[ok], measured)}
 
 
-def make_result(session, calibration, nominal=None, pose_errors=None, label="Result"):
+def make_result(session, calibration, nominal=None, pose_errors=None, label="Result",
+                warnings=()):
     """Store a calibration's outcome in the session: a Result with Table I and Table II.
 
     ``calibration`` is an ``engine.identification.CalibrationResult``;
@@ -372,6 +373,8 @@ def make_result(session, calibration, nominal=None, pose_errors=None, label="Res
     "pose_numbers": [...], "before": (K, 6), "after": (K, 6)}`` in um and
     arc-minutes (``engine.verification.pose_errors``), optionally with
     ``"desired"`` poses (K, 6); by default :func:`calibration_pose_errors`.
+    ``warnings`` are the texts of the ThreePlanesWarnings the calibration gave
+    (kept in the Result's ``Warnings``, shown again with it).
     """
     from ThreePlanesWorkbench.report import tables
     require_kind(session, SessionProxy.Type)
@@ -402,6 +405,7 @@ def make_result(session, calibration, nominal=None, pose_errors=None, label="Res
         obj.StandardDeviations = [float(v) for v in calibration.std]
         obj.ParameterLabels = link_parameter_labels()
         obj.PosesUsed = [int(p) for p in calibration.poses]
+        obj.Warnings = [str(w) for w in warnings]
         obj.IdentifiabilityJson = json.dumps(data["identifiability"], indent=2)
         ident = data["identifiability"]
         obj.Rank = _number(ident.get("rank"), int)

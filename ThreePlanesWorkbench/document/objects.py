@@ -296,6 +296,9 @@ class ResultProxy(_Proxy):
              "Names of the 60 parameters ('link 1 Px' ... 'link 6 l')", read_only=True)
         _add(obj, "App::PropertyIntegerList", "PosesUsed", "Result",
              "Pose numbers used by the identification", read_only=True)
+        _add(obj, "App::PropertyStringList", "Warnings", "Result",
+             "What the calibration warned of (left-out points, motor scale errors, "
+             "undetermined combinations...), one per item", read_only=True)
         _add(obj, "App::PropertyString", "IdentifiabilityJson", "Identifiability",
              "Rank and condition figures of the identification (JSON)", read_only=True)
         _add(obj, "App::PropertyInteger", "Rank", "Identifiability",

@@ -594,7 +594,9 @@ class CalibratePanel:
         try:
             self.created = make.make_result(self.session, self.outcome["result"],
                                             nominal=self.worker.inputs[0],
-                                            pose_errors=self.outcome["errors"])
+                                            pose_errors=self.outcome["errors"],
+                                            warnings=[str(w) for w in
+                                                      self.outcome["warnings"]])
         except InputError as error:
             self._status(f"Not saved: {error}", ERROR_STYLE)
             return False
@@ -632,6 +634,7 @@ class ResultPanel(CalibratePanel):
                           pose_numbers=data.pose_numbers, pose_label=data.pose_label,
                           identifiability=kept.get("identifiability"),
                           statistics=kept.get("statistics"))
+        self._show_warnings(list(getattr(result, "Warnings", [])))
         errors_of = ("the calibration poses (in-sample fit)"
                      if data.pose_label == "calibration pose" else "verification poses")
         self._status(f"{result.Label}: method {result.Method}, calibrated on "

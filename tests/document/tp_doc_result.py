@@ -124,6 +124,26 @@ class TestResultTransactions(unittest.TestCase):
         self.assertEqual(snapshot(self.doc), self.before[0])
         self.assertEqual(list(self.session.Group), self.before[2])
 
+    def test_warnings_are_kept_with_the_result_and_saved(self):
+        import os
+        import shutil
+        import tempfile
+        said = ["full method: motor 3 moved 0.907 % +- 0.123 % less than its displacements say",
+                "full method: only 51 of 57 combinations of the unknowns are determined"]
+        result = make.make_result(self.session, self.calibration, warnings=said)
+        self.assertEqual(list(result.Warnings), said)
+        folder = tempfile.mkdtemp(prefix="tp-result-warnings-")
+        self.addCleanup(shutil.rmtree, folder, ignore_errors=True)
+        path = os.path.join(folder, "kept.FCStd")
+        self.doc.saveAs(path)
+        name, label = self.doc.Name, result.Name
+        FreeCAD.closeDocument(name)
+        reopened = FreeCAD.openDocument(path)
+        try:
+            self.assertEqual(list(reopened.getObject(label).Warnings), said)
+        finally:
+            FreeCAD.closeDocument(reopened.Name)
+
     def test_calibrating_an_empty_session_is_refused(self):
         empty = make.make_session(self.doc, self.twin.nominal, label="Empty")
         with self.assertRaises(InputError) as ctx:

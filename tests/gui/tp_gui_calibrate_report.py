@@ -151,6 +151,12 @@ class TestCalibrateReport(unittest.TestCase):
         Gui.Control.showDialog(again)
         events()
         self.assertEqual(again.identifiability_label.text(), text)
+        # The calibration's warnings are kept with the Result and shown again.
+        warned = panel.outcome["warnings"]
+        self.assertTrue(any("combinations of the unknowns are determined" in w for w in warned))
+        self.assertEqual(list(result.Warnings), warned)
+        self.assertTrue(again.warnings_label.isVisible())
+        self.assertEqual(again.warnings_label.text(), "\n".join(f"• {w}" for w in warned))
         self.assertIn("in-sample", again.errors_note.text())
         self.assertIn("in-sample", again.status_label.text())
         self.assertEqual(cut_widgets(again.form), [])
