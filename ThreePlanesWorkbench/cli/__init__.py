@@ -49,6 +49,7 @@ COMMANDS = {
     "ik": ("ik", "inverse kinematics: motor displacements of poses"),
     "fk": ("fk", "forward kinematics: poses of motor displacements"),
     "plan": ("plan", "choose K measurement poses that make the calibration most accurate"),
+    "verify": ("verify", "pose errors reached - desired from CMM points (paper IV.B, Table II)"),
     "robot": ("robot", "drive the robot's controller: ports, move, home, session run/resume"),
     "simulate": ("simulate", "the digital twin: a robot and CMM whose truth is known"),
     "demo": ("demo", "the main job on the embedded default (see the README)"),

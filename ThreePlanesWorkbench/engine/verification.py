@@ -63,9 +63,10 @@ def error_statistics(errors):
 class Verification:
     """One verification run: the displacements sent and the errors found.
 
-    ``desired``, ``reached`` (K, 6) pose vectors (mm, deg); ``h`` (K, 6) mm;
-    ``errors`` (K, 6) in (um, arc-minutes); ``statistics`` from
-    :func:`error_statistics`.
+    ``desired``, ``reached`` (K, 6) pose vectors (mm, deg); ``h`` (K, 6) mm
+    (None when the model is not known); ``errors`` (K, 6) in (um,
+    arc-minutes); ``statistics`` from :func:`error_statistics`; ``poses`` the
+    pose numbers of the rows, when they came from measurements.
     """
 
     desired: np.ndarray
@@ -73,6 +74,7 @@ class Verification:
     reached: np.ndarray
     errors: np.ndarray
     statistics: dict
+    poses: list = None
 
 
 def displacements_for(params, desired):
@@ -103,7 +105,8 @@ def verify_measured(params, desired, measurements, home_poses=(0,)):
 
     ``desired`` is ``{pose number: pose vector (6,)}`` (mm, deg) of the poses
     the robot was driven to with the displacements of
-    :func:`displacements_for` (``params``); ``measurements`` holds the probe
+    :func:`displacements_for` (``params``; None: not known, ``h`` is then
+    None too); ``measurements`` holds the probe
     points of those poses and of at least one home measurement (pose numbers
     in ``home_poses``, taken at h = 0). The reached poses are bTp(k) by the
     three-planes method (eqns 5-6), relative to the measured home.
@@ -126,8 +129,10 @@ def verify_measured(params, desired, measurements, home_poses=(0,)):
     wanted = np.array([desired[p] for p in targets], dtype=float).reshape(-1, 6)
     reached = matrix_to_pose(bTp[len(homes):])
     errors = pose_errors(wanted, reached)
-    return Verification(desired=wanted, h=displacements_for(params, wanted), reached=reached,
-                        errors=errors, statistics=error_statistics(errors))
+    return Verification(desired=wanted,
+                        h=None if params is None else displacements_for(params, wanted),
+                        reached=reached, errors=errors, statistics=error_statistics(errors),
+                        poses=targets)
 
 
 def comparison_table(before, after, statistic="rms"):

@@ -4,6 +4,7 @@ import subprocess
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+EXTENSIONS = ["verify"]
 SPEC_COMMANDS = ["planes", "frames", "calibrate", "ik", "fk", "plan", "robot", "simulate", "demo"]
 
 
@@ -16,7 +17,10 @@ def test_help_lists_every_spec_command():
     out = run_cli("--help")
     assert out.returncode == 0
     listed = [line.split()[0] for line in out.stdout.splitlines() if line.startswith("  ")]
-    assert listed == SPEC_COMMANDS
+    # SPEC section 3's commands in its order, and ours beyond it (verify: the paper's
+    # verification on a real robot's measurements, which SPEC's list has no command for).
+    assert [c for c in listed if c not in EXTENSIONS] == SPEC_COMMANDS
+    assert set(listed) - set(SPEC_COMMANDS) == set(EXTENSIONS)
 
 
 def test_unknown_command_is_refused():

@@ -1,0 +1,75 @@
+"""``verify --desired D.csv --points F [--before-points F0] [--out errors.csv]``: the paper's IV.B.
+
+The robot was driven to the desired poses (``pose,x,y,z,phi,theta,psi``, mm and
+degrees, bTp; e.g. ``robot session run --params R.json --poses D.csv``, which
+commands them with the inverse kinematics of R.json) and the CMM measured the
+three planes there, with a home measurement (pose 0, h = 0) in the same
+points. The reached poses are bTp(k) by the three-planes method relative to
+that home; the errors reached - desired are printed as RMS, maximum and
+3-sigma per component (um, arc-minutes). With ``--before-points`` (the same
+desired poses driven with the nominal model) both runs are printed side by
+side, as the paper's Table II. ``--out`` writes the per-pose errors:
+``run,pose,x,y,z,phi,theta,psi`` (um, arc-minutes; run ``before`` or ``after``).
+"""
+
+from ThreePlanesWorkbench.cli.points_options import (add_points_arguments,
+                                                     check_outputs_spare_inputs)
+from ThreePlanesWorkbench.engine.verification import (COMPONENTS, UNITS, comparison_table,
+                                                      verify_measured)
+from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.formats.atomic import write_text_atomic
+from ThreePlanesWorkbench.formats.load import read_points
+from ThreePlanesWorkbench.formats.points import parse_plane_map
+from ThreePlanesWorkbench.formats.tables import format_table, read_poses
+
+#: The statistics printed, in the order of the paper's discussion.
+STATISTICS = ("rms", "max", "three_sigma")
+
+
+def add_arguments(parser):
+    parser.add_argument("--desired", required=True, metavar="D.csv",
+                        help="the poses the robot was driven to: pose,x,y,z,phi,theta,psi "
+                             "(mm, deg)")
+    add_points_arguments(parser)
+    parser.add_argument("--before-points", nargs="+", metavar="F0",
+                        help="probe points of the same desired poses driven with the nominal "
+                             "model (for before/after, the paper's Table II)")
+    parser.add_argument("--out", metavar="ERRORS.csv",
+                        help="output: run,pose,x,y,z,phi,theta,psi (um, arc-minutes)")
+
+
+def _errors(desired, paths, args, source):
+    measurements = read_points(paths, parse_plane_map(args.planes), units=args.units,
+                               pose=args.pose)
+    try:
+        return verify_measured(None, desired, measurements)
+    except InputError as exc:
+        raise exc.located(file=source) from None
+
+
+def run(args):
+    inputs = [args.desired] + args.points + (args.before_points or [])
+    check_outputs_spare_inputs([args.out], inputs)
+    numbers, vectors = read_poses(args.desired)
+    desired = {int(p): v for p, v in zip(numbers, vectors)}
+    after = _errors(desired, args.points, args, ", ".join(args.points))
+    runs = [("after", after)]
+    if args.before_points:
+        before = _errors(desired, args.before_points, args, ", ".join(args.before_points))
+        runs.insert(0, ("before", before))
+    if args.out:
+        rows = [[name, pose, *map(float, errors)]
+                for name, result in runs for pose, errors in zip(result.poses, result.errors)]
+        write_text_atomic(args.out, format_table(["run", "pose", *COMPONENTS], rows))
+    count = len(after.errors)
+    if args.before_points:
+        for statistic in STATISTICS:
+            print(comparison_table(runs[0][1], after, statistic))
+    else:
+        print(f"Pose errors reached - desired over {count} poses (um, arc-minutes)")
+        print(f"{'pose variable':<14}" + "".join(f"{s:>14}" for s in
+                                                 ("RMS", "maximum", "3-sigma")))
+        for j, (name, unit) in enumerate(zip(COMPONENTS, UNITS)):
+            print(f"{name + ' (' + unit + ')':<14}" + "".join(
+                f"{after.statistics[s][j]:>14.4f}" for s in STATISTICS))
+    return 0
