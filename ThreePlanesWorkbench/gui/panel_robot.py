@@ -53,6 +53,9 @@ SIMULATOR_URL = "tpsim://threeplanes-gui?time_factor=0.05"
 SIMULATOR_LABEL = "Simulator (digital twin)"
 LINKS = 6
 HOME_TIMEOUT_S = 120.0
+#: Seconds between two updates of the h readouts during a move (the controller is
+#: polled faster; a readout per poll would flood the GUI thread with repaints).
+POSITION_REFRESH_S = 0.1
 DEFAULT_PLAN_COUNT = 21
 #: Seed of the planner's random candidates: the same panel inputs give the same plan.
 PLAN_SEED = 0
@@ -542,8 +545,22 @@ class DriveRobotPanel:
         from ThreePlanesWorkbench.motion.driver import open_controller
         axes = preferences.get("AxisLetters").strip() or None
         kwargs = {"axis_names": list(axes)} if axes and dialect == "grbl" else {}
-        return open_controller(port, dialect=dialect, baudrate=preferences.get("BaudRate"),
-                               **kwargs)
+        controller = open_controller(port, dialect=dialect,
+                                     baudrate=preferences.get("BaudRate"), **kwargs)
+        controller.on_position = self._live_position()
+        return controller
+
+    def _live_position(self):
+        """The controller's ``on_position``: the h readouts follow a move, at most every
+        :data:`POSITION_REFRESH_S` (called on the worker thread; the signal is queued)."""
+        last = [0.0]
+
+        def show(h):
+            now = time.monotonic()
+            if now - last[0] >= POSITION_REFRESH_S:
+                last[0] = now
+                self.worker.reported.emit("position", np.asarray(h, dtype=float).tolist())
+        return show
 
     def _report_state(self, worker, note=""):
         """Ask the controller for its state (grbl ``?``) and position; report both."""

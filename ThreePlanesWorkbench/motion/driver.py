@@ -257,10 +257,15 @@ class Controller:
         Seconds to wait for any reply.
     poll_interval : float
         Seconds between status polls while moving.
+
+    ``on_position``, when set to a callable, receives the displacements h (6,)
+    mm read back at every poll of :meth:`wait_idle`: where the robot is during a
+    move (a GUI's readouts). It runs on the thread that waits, and must not raise.
     """
 
     dialect = None
     default_axes = None
+    on_position = None
 
     def __init__(self, link, axis_names=None, link_axes=None, reply_timeout=2.0,
                  poll_interval=0.05):

@@ -158,6 +158,9 @@ class GcsController(Controller):
                     raise ControllerAlarm(code, ERROR_TEXT.get(code, "motion error"))
                 raise ControllerErrorReply(code, ERROR_TEXT.get(code, "unknown error"))
             on_target = self.axis_values("ONT?", lambda v: int(v) == 1)
+            if self.on_position is not None:
+                # GCS's on-target answer has no position: one POS? more per poll.
+                self.on_position(self.position())
             if all(on_target[a] for a in self.link_axes):
                 h = self.position()
                 gap = float(np.max(np.abs(h - target)))

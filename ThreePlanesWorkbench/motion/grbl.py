@@ -174,6 +174,8 @@ class GrblController(Controller):
         short = 0
         while True:
             state, h = self.status()
+            if self.on_position is not None:
+                self.on_position(h)
             if state == "Idle":
                 if np.max(np.abs(h - target)) <= POSITION_TOLERANCE:
                     return h

@@ -293,3 +293,25 @@ def test_a_controller_of_the_other_dialect_is_named_on_a_real_pty(spoken, served
         assert f"is it a {served} controller?" in str(caught.value)
     finally:
         server.stop()
+
+
+@pytest.mark.parametrize("dialect", ["grbl", "gcs"])
+def test_positions_read_back_during_a_move_reach_the_callback(dialect):
+    # 0.2 of real time: a 30 mm move at 600 mm/min takes 0.6 s, polled every 10 ms.
+    url = f"tpsim://{fresh_name()}?dialect={dialect}&time_factor=0.2"
+    controller = open_controller(url, reply_timeout=1.0, poll_interval=0.01)
+    seen = []
+    controller.on_position = seen.append
+    target = np.array([30.0, -30.0, 15.0, 0.0, 5.0, -5.0])
+    try:
+        final = controller.move_and_wait(target, feed=600.0, timeout=10.0)
+    finally:
+        controller.close()
+    seen = np.array(seen)
+    assert len(seen) >= 5
+    # On the way: strictly between home and the target at some poll, never beyond it,
+    # the largest axis moving monotonically, and the last read-back is the final one.
+    along = seen[:, 0] / target[0]
+    assert np.any((along > 0.05) & (along < 0.95))
+    assert np.all(np.diff(along) >= -1e-9) and np.all(along <= 1 + 1e-6)
+    assert np.allclose(seen[-1], final)

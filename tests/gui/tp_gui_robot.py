@@ -123,6 +123,10 @@ class TestDriveRobotPanel(unittest.TestCase):
             self.panel.jog_plus.click()
             sim = simulator.named("gui-stop")
             self.assertTrue(wait_until(sim.is_moving, timeout=10))
+            # The readouts follow the move (the controller's read-back, every 0.1 s).
+            self.assertTrue(wait_until(lambda: 0.5 < self.shown_position()[0] < 15.0,
+                                       timeout=10), self.shown_position())
+            self.assertTrue(sim.is_moving())
             self.panel.stop_button.click()
             self.settle(timeout=20)
         finally:

@@ -241,8 +241,11 @@ class TestRobotPanelSessions(unittest.TestCase):
                                    timeout=30))
         events()
         self.assertEqual(panel.state_label.text(), "moving to pose 2")
-        np.testing.assert_allclose(self.shown_position(), panel.journal.recorded()[1]["h_read"],
-                                   atol=1e-3)  # pose 1's read-back, shown as it was reached
+        # The readouts leave pose 1's read-back and follow the move (live, every 0.1 s).
+        reached_1 = np.asarray(panel.journal.recorded()[1]["h_read"])
+        self.assertTrue(wait_until(lambda: np.max(np.abs(np.asarray(self.shown_position())
+                                                          - reached_1)) > 0.01, timeout=5))
+        self.assertTrue(sim.is_moving())
         panel.stop_button.click()
         self.settle(timeout=30)
         self.assertIn("Paused at pose 2", panel.status_label.text())
