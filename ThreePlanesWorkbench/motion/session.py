@@ -188,20 +188,6 @@ class Journal:
         # Every record ends with its newline, written in one append: bytes after the
         # last newline are a record torn by a crash, anything else must parse.
         complete, _, torn = data.rpartition(b"\n")
-        if torn.strip():
-            line = complete.count(b"\n") + 2 if complete else 1
-            warn("the last journal line is incomplete (a crash while writing it); it is "
-                 "dropped", file=path, line=line)
-            if repair:
-                with open(path, "r+b") as f:
-                    try:  # never cut a line a running session is writing
-                        fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-                    except BlockingIOError:
-                        raise InputError("the journal is in use by another running session",
-                                         file=path) from None
-                    f.truncate(len(complete) + 1 if complete else 0)
-                    f.flush()
-                    os.fsync(f.fileno())
         parsed = []
         for n, raw in enumerate(complete.split(b"\n") if complete else [], start=1):
             if not raw.strip():
@@ -218,6 +204,22 @@ class Journal:
         header = parsed[0][1]
         if header.get("schema") != SCHEMA:
             raise InputError(f"unknown journal schema {header.get('schema')!r}", file=path, line=1)
+        # Only a file that is a journal is repaired: a torn tail is cut once the rest
+        # has parsed as one (a poses CSV without its last newline stays whole).
+        if torn.strip():
+            line = complete.count(b"\n") + 2
+            warn("the last journal line is incomplete (a crash while writing it); it is "
+                 "dropped", file=path, line=line)
+            if repair:
+                with open(path, "r+b") as f:
+                    try:  # never cut a line a running session is writing
+                        fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+                    except BlockingIOError:
+                        raise InputError("the journal is in use by another running session",
+                                         file=path) from None
+                    f.truncate(len(complete) + 1)
+                    f.flush()
+                    os.fsync(f.fileno())
         journal = cls(path, header, [])
         seen = {}
         for n, record in parsed[1:]:
@@ -425,6 +427,14 @@ class MeasurementSession:
         """Journal the pose (durable before returning). ``measurements`` may be for any pose
         number: they are renumbered to ``planned.number``."""
         try:
+            given = measurements.poses()
+            if len(given) > 1:
+                # Renumbered, several poses' planes would replace each other silently.
+                sources = sorted({p.source for p in measurements.planes if p.source})
+                raise InputError(f"pose {planned.number}: the points hold {len(given)} poses "
+                                 f"({', '.join(map(str, given[:5]))}"
+                                 f"{', ...' if len(given) > 5 else ''}), expected this pose's "
+                                 f"alone", file=", ".join(sources) or None)
             renumbered = Measurements([PlanePoints(planned.number, p.label, p.xyz, p.ijk,
                                                    p.lines, p.source, p.fitted, p.compensated,
                                                    p.probe_radius)

@@ -280,6 +280,13 @@ def test_step_api_with_points_given_by_the_caller(tmp_path, twin, plan):
     incomplete.planes = incomplete.planes[:2]
     with pytest.raises(SessionPaused, match="gamma missing"):
         session.record(planned, h, incomplete)
+    # A file of several poses (a whole campaign given as this pose's points): renumbered,
+    # its poses' planes would replace each other; refused, nothing recorded.
+    several = twin.measure(np.vstack([h, h]))
+    with pytest.raises(SessionPaused, match=r"the points hold 2 poses \(0, 1\), expected "
+                                            r"this pose's alone"):
+        session.record(planned, h, several)
+    assert planned.number not in Journal.open(journal.path).recorded()
     session.record_points(twin.measure(h[None]))
     with pytest.raises(InputError, match="no pose is waiting for its points"):
         session.record_points(twin.measure(h[None]))
@@ -407,3 +414,17 @@ def test_watched_folder_does_not_take_a_copy_of_an_earlier_file(tmp_path, twin):
     assert {p.source for p in got.planes} == {str(folder / "pose2.csv")}
     said = [str(w.message) for w in caught if issubclass(w.category, ThreePlanesWarning)]
     assert len(said) == 1 and "home-copy.csv" in said[0] and f"a copy of {home}" in said[0]
+
+
+def test_a_file_that_is_not_a_journal_is_refused_and_left_whole(tmp_path):
+    # A poses CSV without its last newline looks like a journal with a torn last line:
+    # it must be refused before any repair cuts that line off.
+    path = tmp_path / "poses.csv"
+    path.write_bytes(b"pose,x,y,z,phi,theta,psi\n0,0,0,0,0,0,0\n1,1,0,0,0,0,0")
+    before = path.read_bytes()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        with pytest.raises(InputError, match="the journal is corrupt"):
+            Journal.open(str(path))
+    assert path.read_bytes() == before
+    assert not [w for w in caught if issubclass(w.category, ThreePlanesWarning)]
