@@ -214,10 +214,11 @@ def predicted_text(prediction):
     length_name, length_factor = preferences.length_unit()
     angle_name, angle_factor = preferences.angle_unit()
     return (f"Predicted at new poses in the calibrated range (from the parameters' covariance): "
-            f"{prediction['position_um'] * length_factor / 1000.0:.4g} {length_name} RMS position, "
+            f"{prediction['position_um'] * length_factor / 1000.0:.4g} {length_name} position, "
             f"{prediction['angle_arcmin'] * angle_factor / 60.0:.4g}"
-            f"{'' if angle_name == chr(39) else ' '}{angle_name} RMS angle, "
-            f"over {prediction.get('poses', 0)} poses.")
+            f"{'' if angle_name == chr(39) else ' '}{angle_name} angle, RMS per axis "
+            f"(as Table II's x, y, z and phi, theta, psi) over {prediction.get('poses', 0)} "
+            f"poses.")
 
 
 def figure_png(spec, before, after, pose_numbers, pose_label, dpi=80):

@@ -714,9 +714,10 @@ class DriveRobotPanel:
         """Plan ``plan_count_spin`` poses on the worker, within :meth:`workspace_limits`, by
         the criterion chosen; write them to ``path`` (CSV, default :meth:`plan_path`).
 
-        When the journal of the field exists, or its poses file is the plan of a journal
-        (:func:`journals_planned_from`), that file is a session's record: the new plan goes
-        with a new journal (:func:`free_journal_path`, put in the field)."""
+        When the journal of the field exists, or its poses file exists (the plan of a
+        journal, :func:`journals_planned_from` names it when it is in the same folder),
+        that file is a session's record: the new plan goes with a new journal
+        (:func:`free_journal_path`, put in the field)."""
         from ThreePlanesWorkbench.formats.atomic import check_writable
         from ThreePlanesWorkbench.formats.tables import write_poses
         count = self.plan_count_spin.value()
@@ -725,16 +726,25 @@ class DriveRobotPanel:
         try:
             if path is None:
                 journal = self._journal_path()
+                plan_file = plan_path_of(journal)
                 users = [journal] if os.path.exists(journal) else \
-                    journals_planned_from(plan_path_of(journal))
-                if users:
+                    journals_planned_from(plan_file)
+                # A poses file that exists may be the record of a journal kept elsewhere
+                # (another folder, another name): it is never written over either.
+                if users or os.path.exists(plan_file):
                     new_journal = free_journal_path(journal)
                     self.journal_edit.setText(new_journal)
-                    moved = (f" The journal {users[0]} exists and was planned from "
-                             f"{plan_path_of(journal)}: this plan is for a new journal, "
-                             f"{new_journal}." if users[0] != journal else
-                             f" The journal {journal} exists (its session was planned "
-                             f"already): this plan is for a new journal, {new_journal}.")
+                    if not users:
+                        moved = (f" The poses file {plan_file} exists (a session may have "
+                                 f"been planned from it): this plan is for a new journal, "
+                                 f"{new_journal}.")
+                    elif users[0] != journal:
+                        moved = (f" The journal {users[0]} exists and was planned from "
+                                 f"{plan_file}: this plan is for a new journal, "
+                                 f"{new_journal}.")
+                    else:
+                        moved = (f" The journal {journal} exists (its session was planned "
+                                 f"already): this plan is for a new journal, {new_journal}.")
                 path = self.plan_path()
             # Document objects are read here, in the GUI thread, not by the worker.
             nominal = self.nominal()

@@ -189,6 +189,18 @@ class TestRobotPanelSessions(unittest.TestCase):
         self.assertIn(f"was planned from {fresh_plan}", panel.status_label.text())
         with open(fresh_plan, "rb") as f, open(os.path.join(self.folder, "six.csv"), "rb") as g:
             self.assertEqual(f.read(), g.read())
+        # A poses file with no journal beside it (its journal kept elsewhere): kept too.
+        lonely = os.path.join(self.folder, "lonely.jsonl")
+        lonely_plan = shutil.copy(os.path.join(self.folder, "six.csv"), plan_path_of(lonely))
+        panel = self.open_panel()
+        panel.journal_edit.setText(lonely)
+        panel.plan_count_spin.setValue(4)
+        panel.plan_button.click()
+        self.settle(timeout=120)
+        self.assertEqual(panel.journal_edit.text(), os.path.join(self.folder, "lonely-2.jsonl"))
+        self.assertIn(f"The poses file {lonely_plan} exists", panel.status_label.text())
+        with open(lonely_plan, "rb") as f, open(os.path.join(self.folder, "six.csv"), "rb") as g:
+            self.assertEqual(f.read(), g.read())
 
     def test_the_default_journal_is_the_documents_own(self):
         from ThreePlanesWorkbench.gui.panel_robot import SESSIONS_FOLDER
