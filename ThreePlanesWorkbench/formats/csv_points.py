@@ -3,7 +3,8 @@
 Styles read (any mix of them):
 
 - the SPEC's CSV: a header ``pose,plane,x,y,z[,i,j,k]``, columns in any order,
-  further columns ignored, rows in any order (grouped by pose and plane);
+  further columns ignored, rows in any order (grouped by pose and plane; a
+  plane given as two or more whole blocks is warned of, see :func:`_groups`);
   header names are matched loosely (``X [mm]``, ``meas_x``, ``Feature``,
   ``NX``... see :data:`COLUMN_NAMES`);
 - plain point exports without a header: 3 columns (x y z) or 6 (x y z i j k),
@@ -83,9 +84,7 @@ def read_points_csv(path, units=None, pose=None):
         Labels as written (mapping to alpha/beta/gamma is ``Measurements.mapped``).
     """
     content, declared, declared_line, layout = _directives(read_text(path), path)
-    delimiter, decimal_comma = sniff_separator(line for _, line in content)
-    rows = [(n, split_fields(line, delimiter)) for n, line in content]
-    header_at = next((k for k, (_, f) in enumerate(rows) if len(f) > 1), None)
+    rows, header_at, decimal_comma = _table_rows(content)
     if header_at is None:
         raise InputError("no line with coordinates (x y z)", file=path, line=rows[0][0])
     header_line, header = rows[header_at]
@@ -119,7 +118,7 @@ def read_points_csv(path, units=None, pose=None):
         raise InputError("the file has a pose column: a pose cannot also be given for it",
                          file=path, line=header_line)
     file_pose = None if "pose" in columns else pose_from_name(path, pose)
-    groups = _groups(rows, columns, expected, like, file_pose, decimal_comma, path)
+    groups, runs = _groups(rows, columns, expected, like, file_pose, decimal_comma, path)
     out = Measurements()
     for (row_pose, _), (label, entries) in groups.items():
         data = np.array([v for _, v in entries], dtype=float)
@@ -133,7 +132,32 @@ def read_points_csv(path, units=None, pose=None):
         plane = PlanePoints(pose=row_pose, label=label, xyz=data[:, :3] * scale, ijk=ijk,
                             lines=[n for n, _ in entries], source=path)
         out.add(check_plane(plane))
+    # After every plane passed its checks: a file refused says only why.
+    for key, blocks in runs.items():
+        if len(blocks) > 1 and min(count for _, _, count in blocks) >= MIN_BLOCK_POINTS:
+            row_pose, (label, entries) = key[0], groups[key]
+            what = (f"pose {row_pose}, " if row_pose is not None else "") + f"plane {label}"
+            spans = [f"{first}-{last}" for first, last, _ in blocks]
+            spans = ", ".join(spans[:-1]) + " and " + spans[-1]
+            warn(f"{what} is given in {len(blocks)} separate blocks (lines {spans}), each "
+                 f"a whole plane of {MIN_BLOCK_POINTS} or more points: they are read as one "
+                 f"plane of {len(entries)} points (a plane measured again, pasted with the "
+                 f"same pose number?)", file=path, line=blocks[1][0])
     return out
+
+
+def _table_rows(content):
+    """``(rows, header_at, decimal_comma)`` of a file's content lines (:func:`_directives`).
+
+    ``rows`` is ``[(line number, fields)]``; ``header_at`` is the index in ``rows``
+    of the first row of more than one field (the header, or the first data row
+    of a file without one), None when there is none: a one-word line before it
+    is a title or a feature label, not the header.
+    """
+    delimiter, decimal_comma = sniff_separator(line for _, line in content)
+    rows = [(n, split_fields(line, delimiter)) for n, line in content]
+    header_at = next((k for k, (_, f) in enumerate(rows) if len(f) > 1), None)
+    return rows, header_at, decimal_comma
 
 
 #: Tables the project writes that are not probe points: kind -> (the header names that
@@ -162,18 +186,19 @@ def project_table_kind(header):
 
 
 def file_table_kind(path):
-    """:func:`project_table_kind` of a file's first data line; None when it is not one.
+    """:func:`project_table_kind` of a file's header; None when it is not one.
 
-    For choosing the files of a folder: a file that cannot be read, or whose
-    first line is not such a header, gives None (its reader then says what is wrong).
+    For choosing the files of a folder. The header is found as
+    :func:`read_points_csv` finds it (the first line of more than one field: a
+    title line before it is passed over). A file that cannot be read, or whose
+    header is no such table's, gives None (its reader then says what is wrong).
     """
     try:
         content, _, _, _ = _directives(read_text(path), path)
     except InputError:
         return None
-    first = content[0][1]
-    delimiter, _ = sniff_separator([first])
-    return project_table_kind(split_fields(first, delimiter))
+    rows, header_at, _ = _table_rows(content)
+    return None if header_at is None else project_table_kind(rows[header_at][1])
 
 
 def _directives(text, path):
@@ -211,21 +236,44 @@ def _directives(text, path):
     return content, declared, declared_line, layout
 
 
+#: A block of a plane's rows this long is a plane measurement on its own (a plane
+#: needs three points): two or more such blocks of one plane of one pose are warned of.
+MIN_BLOCK_POINTS = 3
+
+
 def _groups(rows, columns, expected, like, file_pose, decimal_comma, path):
-    """``{(pose, label lower): (label, [(line, values)])}`` of the data rows.
+    """``(groups, runs)`` of the data rows.
+
+    ``groups`` is ``{(pose, label lower): (label, [(line, values)])}``; ``runs``
+    is ``{same key: [[first line, last line, points]]}``, the blocks of
+    consecutive rows of each group (a feature label line starts a new block).
 
     Without a plane column, a row of one word starts the points of that feature
     label; the label is None for files without such rows (the file is one plane).
     Rows are grouped by (pose, plane) wherever they are: the SPEC sets no row
     order (a file sorted by plane, or shuffled, is the same measurement), and
     each point keeps its own line for messages.
+
+    Telling a shuffled file from a plane given twice (a re-measured plane pasted
+    with the same pose number, which would be merged into one wrong plane): the
+    reader warns when a group's rows form two or more blocks and EVERY block has
+    :data:`MIN_BLOCK_POINTS` or more points, each block then being a plane
+    measurement on its own. Shuffled rows break a group into many short blocks
+    (mostly single rows), and a group whose blocks are all that long is all but
+    contiguous, which a shuffle almost never gives (in 20000 random shuffles:
+    0.15 % of those of one pose's 3 planes of 8 points, none of 3 planes of 4 or
+    20 points, nor of 9 or 21 planes of 8 points); a plane
+    whose last point came after other rows (a block of 1 or 2) is no second
+    measurement either. (A block copied unchanged is also refused when the planes
+    are fitted: ``engine.planes`` refuses a point given twice.)
     """
     width = max(columns.values()) + 1
-    groups, section = {}, None
+    groups, runs, section, previous = {}, {}, None, None
     for number, fields in rows:
         if "plane" not in columns and len(fields) == 1 and not is_number(fields[0],
                                                                           decimal_comma):
             section = fields[0].strip("[]: ") or fields[0]
+            previous = None
             continue
         if expected is not None and len(fields) != expected:
             raise InputError(f"{len(fields)} fields: a file without a header has 3 (x y z) "
@@ -245,13 +293,18 @@ def _groups(rows, columns, expected, like, file_pose, decimal_comma, path):
                 raise InputError("empty plane label", file=path, line=number)
         key = (row_pose, (label or "").lower())
         groups.setdefault(key, (label, []))[1].append((number, values))
+        blocks = runs.setdefault(key, [])
+        if key != previous:
+            blocks.append([number, number, 0])
+        blocks[-1][1:] = [number, blocks[-1][2] + 1]
+        previous = key
     if not groups:
         raise InputError("no points in the file", file=path)
     if section is not None and any(label is None for label, _ in groups.values()):
         first = min(n for label, entries in groups.values() if label is None
                     for n, _ in entries)
         raise InputError("points before the first feature label line", file=path, line=first)
-    return groups
+    return groups, runs
 
 
 def sniff_separator(lines):

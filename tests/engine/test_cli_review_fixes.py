@@ -1,6 +1,6 @@
 """Fixes of the user review of 2026-12-12, on the real command line (``python3 -m``).
 
-Items: 13 rows in any order, 14 motors/poses tables in every separator style,
+Items: 13 rows in any order (and a plane given twice), 14 motors/poses tables in every separator style,
 15 a planes or frames table given as points, 8 negative option values and
 ``--stroke``, 16 Ctrl-C and a closed output pipe, 17 ``--out -``, 7 a folder
 written by the project given as points.
@@ -47,22 +47,65 @@ def campaign(tmp_path_factory):
 
 # -- 13: SPEC section 2 sets no row order ---------------------------------------------
 
-def test_shuffled_points_give_the_frames_of_the_sorted_file(campaign, tmp_path):
-    with open(campaign / "points.csv") as f:
+@pytest.fixture(scope="module")
+def campaign_8(tmp_path_factory):
+    """``simulate``'s folder with 8 points per plane: shuffled, a plane's rows may form
+    blocks of 3 or more (what the warning of a plane given twice looks at)."""
+    folder = tmp_path_factory.mktemp("campaign8") / "campaign"
+    run = run_cli("simulate", "--out", folder, "--poses", 6, "--seed", 7,
+                  "--points-per-plane", 8)
+    assert run.returncode == 0, run.stderr
+    return folder
+
+
+def test_shuffled_points_give_the_frames_of_the_sorted_file(campaign_8, tmp_path):
+    with open(campaign_8 / "points.csv") as f:
         header, *rows = f.read().splitlines()
+    assert len(rows) == 7 * 3 * 8
     order = np.random.default_rng(13).permutation(len(rows))
     (tmp_path / "shuffled.csv").write_text("\n".join([header] + [rows[k] for k in order]) + "\n")
-    sorted_run = run_cli("frames", "--points", campaign / "points.csv", "--out",
+    sorted_run = run_cli("frames", "--points", campaign_8 / "points.csv", "--out",
                          tmp_path / "sorted_frames.csv")
     shuffled_run = run_cli("frames", "--points", tmp_path / "shuffled.csv", "--out",
                            tmp_path / "shuffled_frames.csv")
     assert sorted_run.returncode == 0 and shuffled_run.returncode == 0, shuffled_run.stderr
+    # every plane starts again after other rows, yet none is taken for a plane given twice
+    assert shuffled_run.stderr == sorted_run.stderr == ""
     columns, expected = table(tmp_path / "sorted_frames.csv")
     columns_shuffled, got = table(tmp_path / "shuffled_frames.csv")
     assert columns_shuffled == columns and len(got) == 7
     np.testing.assert_array_equal(got[:, 0], expected[:, 0])  # the same poses, same order
     # The same points summed in another order: equal to rounding (1e-9 mm / deg).
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9)
+
+
+def test_a_pose_measured_again_under_the_same_number_is_warned_of(campaign, tmp_path):
+    """Pose 0's 12 rows, then the same rows with x + 0.5 mm (a second measurement pasted
+    with pose number 0): read as one plane of 8 points each, and each plane says so."""
+    with open(campaign / "points.csv") as f:
+        header, *rows = f.read().splitlines()
+    pose0 = [r for r in rows if r.startswith("0,")]
+    assert len(pose0) == 12
+    moved = []
+    for row in pose0:
+        cells = row.split(",")
+        cells[2] = repr(float(cells[2]) + 0.5)
+        moved.append(",".join(cells))
+    points = tmp_path / "twice.csv"
+    points.write_text("\n".join([header] + pose0 + moved) + "\n")
+    run = run_cli("planes", "--points", points, "--out", tmp_path / "planes.csv")
+    assert run.returncode == 0, run.stderr
+    with open(tmp_path / "planes.csv", newline="") as f:
+        fitted = list(csv.DictReader(f))
+    assert [(r["pose"], r["plane"], r["points"]) for r in fitted] == [
+        ("0", "alpha", "8"), ("0", "beta", "8"), ("0", "gamma", "8")]
+    # line 1 the header, lines 2-13 the first measurement (4 rows per plane), 14-25 the second
+    assert run.stderr.splitlines() == [
+        f"warning: {points}:{14 + 4 * k}: pose 0, plane {label} is given in 2 separate "
+        f"blocks (lines {2 + 4 * k}-{5 + 4 * k} and {14 + 4 * k}-{17 + 4 * k}), each a whole "
+        f"plane of 3 or more points: they are read as one plane of 8 points (a plane "
+        f"measured again, pasted with the same pose number?)"
+        for k, label in enumerate(("alpha", "beta", "gamma"))]
 
 
 # -- 14: motors and poses tables in the points CSV's separator styles ------------------
@@ -169,9 +212,17 @@ def test_robot_move_takes_a_negative_pose_and_stroke(bare_nominal, stroke):
     run = run_cli("robot", "move", "--port", "tpsim://review8?dialect=grbl", "--params",
                   bare_nominal, "--pose", "-1,2,-1,0.5,-0.3,1", *option)
     assert run.returncode == 0, run.stderr
-    # the displacements of that pose, not of another: link 1 moves down about 2.2 mm
+    # the displacements of that pose, not of another: the inverse kinematics of the pose
+    # read with its signs (any sign lost moves some link by 0.1 mm or more)
+    from ThreePlanesWorkbench.engine.kinematics import inverse_kinematics
+    from ThreePlanesWorkbench.engine.params import RobotParameters
+    from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
+    expected = inverse_kinematics(RobotParameters.read(str(bare_nominal)),
+                                  pose_to_matrix([-1, 2, -1, 0.5, -0.3, 1]))
     h = [float(v) for v in run.stdout.split("h = ")[1].split()[0].split(",")]
-    assert len(h) == 6 and -2.3 < h[0] < -2.2
+    # The read-back: grbl moves to the commanded 4 decimals and reports MPos with 3,
+    # so it is within 0.5e-4 + 0.5e-3 mm of the inverse kinematics.
+    np.testing.assert_allclose(h, expected, rtol=0, atol=0.55e-3 + 1e-9)
 
 
 def test_an_abbreviated_option_takes_a_negative_value_too(bare_nominal):

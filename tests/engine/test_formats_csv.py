@@ -264,6 +264,67 @@ def test_shuffled_rows_read_as_the_sorted_file(tmp_path):
         np.testing.assert_array_equal(q.xyz, [p.xyz[p.lines.index(r + 2)] for r in rows_of_q])
 
 
+def caught_warnings(path):
+    """``(measurements, [warning texts])`` of a read that must not fail."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        m = read_points_csv(path)
+    return m, [str(w.message) for w in caught if issubclass(w.category, ThreePlanesWarning)]
+
+
+def test_a_plane_measured_again_with_the_same_pose_number_is_warned_of(tmp_path):
+    """The reviewer's case: pose 0's 12 rows, then the same rows with x + 0.5 (a plane
+    measured again, pasted with pose number 0): still read (rows may come in any order),
+    as one plane of 8 points per plane, but each plane warns with its pose, plane and lines."""
+    first = [f"0,{label},{x},{y},{z}" for label, z in (("alpha", 5), ("beta", 6), ("gamma", 7))
+             for x, y in ((0, 0), (10, 0), (0, 10), (7, 3))]
+    again = [f"0,{label},{float(x) + 0.5},{y},{z}" for label, x, y, z in
+             (r.split(",")[1:] for r in first)]
+    path = write(tmp_path, "p.csv", "pose,plane,x,y,z\n" + "\n".join(first + again) + "\n")
+    m, texts = caught_warnings(path)
+    assert [(p.pose, p.label, len(p.xyz)) for p in m.planes] == [
+        (0, "alpha", 8), (0, "beta", 8), (0, "gamma", 8)]
+    # line 1 the header, lines 2-13 the first block, 14-25 the second
+    assert texts == [f"{path}:{14 + 4 * k}: pose 0, plane {label} is given in 2 separate "
+                     f"blocks (lines {2 + 4 * k}-{5 + 4 * k} and {14 + 4 * k}-{17 + 4 * k}), "
+                     f"each a whole plane of 3 or more points: they are read as one plane of "
+                     f"8 points (a plane measured again, pasted with the same pose number?)"
+                     for k, label in enumerate(("alpha", "beta", "gamma"))]
+
+
+def test_a_feature_label_given_twice_in_a_plain_export_is_warned_of(tmp_path):
+    # PLN_A's section again after PLN_B's, and then right after itself: three blocks
+    path = write(tmp_path, "run_3.txt", "PLN_A\n0 0 5\n10 0 5\n0 10 5\nPLN_B\n0 0 6\n"
+                                        "1 0 6\n0 1 6\nPLN_A\n1 1 5\n9 1 5\n1 9 5\n"
+                                        "PLN_A\n2 2 5\n8 2 5\n2 8 5\n")
+    m, texts = caught_warnings(path)
+    assert {p.label: len(p.xyz) for p in m.planes} == {"PLN_A": 9, "PLN_B": 3}
+    assert len(texts) == 1
+    assert texts[0].startswith(f"{path}:10: pose 3, plane PLN_A is given in 3 separate blocks "
+                               "(lines 2-4, 10-12 and 14-16)"), texts
+
+
+def test_a_shuffled_file_of_many_points_per_plane_does_not_warn(tmp_path):
+    """Shuffled rows start every plane again many times; none is a whole block twice.
+
+    One pose, 3 planes of 8 points: the case where a shuffle gives two whole blocks
+    most often (0.15 % of shuffles, see csv_points._groups); the seed is one of the rest.
+    """
+    rows = [f"0,{label},{x},{y},{z}" for label, z in (("alpha", 5), ("beta", 6), ("gamma", 7))
+            for x, y in ((0, 0), (10, 0), (0, 10), (7, 3), (3, 7), (9, 9), (5, 1), (1, 5))]
+    order = np.random.default_rng(11).permutation(len(rows))
+    path = write(tmp_path, "r.csv", "pose,plane,x,y,z\n" + "\n".join(rows[k] for k in order))
+    m, texts = caught_warnings(path)
+    assert texts == []
+    assert [len(p.xyz) for p in m.planes] == [8, 8, 8]
+    # every plane does start again after other rows (what the warning must not take for
+    # a plane given twice), in blocks of which some have 2 or more points
+    for p in m.planes:
+        gaps = np.diff(p.lines)
+        assert np.any(gaps > 1), p.lines
+    assert any(np.any(np.diff(p.lines) == 1) for p in m.planes)
+
+
 def test_planes_may_come_in_any_order_when_each_is_contiguous(tmp_path):
     """Plane by plane over all poses (pose 1's alpha after pose 0's gamma) is fine."""
     rows = [f"{pose},{label},{x},{y},{z}" for label, z in (("a", 5), ("b", 6))
@@ -336,6 +397,28 @@ def test_a_project_table_given_as_points_says_what_it_is(tmp_path, text, kind, w
     assert "not probe points" in caught.value.message
     assert caught.value.line == text.count("\n", 0, text.index("pose")) + 1  # the header
     assert file_table_kind(path) == kind
+
+
+def test_a_title_line_before_a_project_table_s_header_is_passed_over(tmp_path):
+    """The header is found as the points reader finds it (the first line of more than
+    one field), so a titled planes table in a folder is skipped, not read as points."""
+    from ThreePlanesWorkbench.formats.csv_points import file_table_kind
+    from ThreePlanesWorkbench.formats.load import read_points
+    folder = tmp_path / "campaign"
+    folder.mkdir()
+    table = write(folder, "planes.csv", "Planes\npose,plane,x,y,z,i,j,k,points,flatness,rms\n"
+                                        "0,alpha,0,0,5,0,0,1,3,0.001,0.0004\n")
+    assert file_table_kind(table) == "planes"
+    points = "pose,plane,x,y,z\n" + "".join(f"0,{label},{x},{y},{z}\n" for label, z in
+                                              (("alpha", 5), ("beta", 6), ("gamma", 7))
+                                              for x, y in ((0, 0), (10, 0), (0, 10)))
+    write(folder, "points.csv", points)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        m = read_points(str(folder))
+    assert sorted(p.label for p in m.planes) == ["alpha", "beta", "gamma"]
+    assert [str(w.message) for w in caught] == [
+        f"{folder}: skipped a table that is not probe points: planes.csv (fitted planes)"]
 
 
 def test_a_points_csv_with_more_columns_is_no_project_table(tmp_path):
