@@ -5,49 +5,48 @@ Campaigns come from the digital twin: 5 poses (home included) leave the full met
 under-determined (rank 39 of 57 for this twin and seed), 12 poses determine it.
 """
 import os
-import shutil
-import tempfile
 import unittest
 import warnings
+from contextlib import contextmanager
 
-import FreeCAD
 import FreeCADGui as Gui
-import numpy as np
 
-from tpgui_helpers import (DEFAULT_COMBO_WIDTH, cut_widgets, events, fits_columns,
-                           save_combo_view, wait_until, widen_combo_view)
+from tpgui_helpers import (NarrowPanelCase, cut_widgets, events, fits_columns, save_combo_view,
+                           wait_until)
 
 UNRELATED = "FemMigrateApp.find_spec() not found; falling back to find_module()"
+#: Warnings of other code that Python's and FreeCAD's default filters let through to
+#: ``warnings.showwarning`` (an ImportWarning or DeprecationWarning never gets there, so
+#: it would not show whether the recorder passes other warnings on).
+UNRELATED_WARNINGS = ((UNRELATED, UserWarning),
+                      ("invalid value encountered in divide", RuntimeWarning))
 
 
-class TestCalibrateReport(unittest.TestCase):
+@contextmanager
+def previous_showwarning():
+    """Collect ``(text, category)`` of what warning_capture passes on to the
+    showwarning it was installed in front of (FreeCAD's report view otherwise)."""
+    from ThreePlanesWorkbench.gui import warning_capture
+    shown = []
+    previous = warning_capture._installed["previous"]
+    warning_capture._installed["previous"] = \
+        lambda message, category, *args, **kw: shown.append((str(message), category))
+    try:
+        yield shown
+    finally:
+        warning_capture._installed["previous"] = previous
+
+
+class TestCalibrateReport(NarrowPanelCase, unittest.TestCase):
     maxDiff = None  # the lists of cut widgets are read in full
+    folder_prefix = "tp-gui-cal-"
+    document_name = "TpCalReport"
 
     @classmethod
     def setUpClass(cls):
-        from ThreePlanesWorkbench.engine.twin import make_twin
-        cls.folder = tempfile.mkdtemp(prefix="tp-gui-cal-")
-        cls.twin = make_twin(seed=3)
-        cls.campaigns = {}
-        for poses in (5, 12):
-            folder = os.path.join(cls.folder, f"c{poses}")
-            cls.twin.write(folder, cls.twin.calibration_motors(poses, rng=np.random.default_rng(5)))
-            cls.campaigns[poses] = folder
-
-    @classmethod
-    def tearDownClass(cls):
-        shutil.rmtree(cls.folder, ignore_errors=True)
-
-    def setUp(self):
-        Gui.activateWorkbench("ThreePlanesWorkbench")
-        self.assertLessEqual(widen_combo_view(), DEFAULT_COMBO_WIDTH + 2)
-        self.doc = FreeCAD.newDocument("TpCalReport")
-
-    def tearDown(self):
-        if Gui.Control.activeDialog():
-            Gui.Control.closeDialog()
-        events()
-        FreeCAD.closeDocument(self.doc.Name)
+        super().setUpClass()
+        cls.campaigns = {poses: cls.write_campaign(os.path.join(cls.folder, f"c{poses}"), poses)
+                         for poses in (5, 12)}
 
     def import_campaign(self, poses):
         from ThreePlanesWorkbench.gui.panel_import import ImportPointsPanel
@@ -91,21 +90,28 @@ class TestCalibrateReport(unittest.TestCase):
 
         class NoisyWorker(panel_calibrate.CalibrationWorker):
             """Other code warns on the worker thread while the engine runs (as FreeCAD's
-            import hooks do when a module is first imported there)."""
+            import hooks or numpy do there)."""
 
             def _progress(self, fraction, message):
-                warnings.warn(UNRELATED, ImportWarning)
-                warnings.warn("some library's deprecation", DeprecationWarning)
+                for text, category in UNRELATED_WARNINGS:
+                    warnings.warn(text, category)
                 super()._progress(fraction, message)
 
         filters = list(warnings.filters)
-        panel = self.calibrate("full", NoisyWorker)
+        with previous_showwarning() as shown:
+            panel = self.calibrate("full", NoisyWorker)
         texts = panel.outcome["warnings"]
         # The engine's own: 5 poses do not determine the 57 unknowns.
         self.assertTrue(any("only 39 of 57 combinations" in t for t in texts), texts)
-        self.assertFalse(any(UNRELATED in t or "deprecation" in t for t in texts), texts)
+        # The others went on to where warnings went before, not to the panel (each is
+        # shown at least once: the default filters show a warning once per place).
+        for text, category in UNRELATED_WARNINGS:
+            self.assertIn((text, category), shown)
+            self.assertFalse(any(text in t for t in texts), texts)
+            self.assertNotIn(text, panel.warnings_label.text() + panel.status_label.text())
+        # ... and the calibration's own were recorded only, not passed on as well.
+        self.assertFalse(set(texts) & {text for text, _ in shown}, shown)
         self.assertIn("only 39 of 57", panel.warnings_label.text())
-        self.assertNotIn("FemMigrate", panel.warnings_label.text() + panel.status_label.text())
         self.assertTrue(panel.warnings_label.isVisible())
         # The worker left the process's warning machinery as it found it.
         self.assertEqual(list(warnings.filters), filters)
@@ -191,7 +197,7 @@ class TestWarningCapture(unittest.TestCase):
 
     def test_a_thread_records_its_own_threeplanes_warnings_only(self):
         import threading
-        from ThreePlanesWorkbench.errors import warn
+        from ThreePlanesWorkbench.errors import ThreePlanesWarning, warn
         from ThreePlanesWorkbench.gui import warning_capture
         started, main_warned, worker_lists = threading.Event(), threading.Event(), []
 
@@ -200,26 +206,27 @@ class TestWarningCapture(unittest.TestCase):
                 started.set()
                 main_warned.wait(10)  # the GUI thread warns while this one records
                 warn("the worker's own")
-                warnings.warn(UNRELATED, ImportWarning)
+                for text, category in UNRELATED_WARNINGS:
+                    warnings.warn(text, category)
                 with warning_capture.recording() as inner:
                     warn("nested")
                 worker_lists.append((list(caught), list(inner)))
 
-        thread = threading.Thread(target=worker)
-        thread.start()
-        self.assertTrue(started.wait(10))
-        with warning_capture.recording() as mine:
-            warn("the GUI thread's")
-        main_warned.set()
-        thread.join(10)
+        with previous_showwarning() as shown:
+            thread = threading.Thread(target=worker)
+            thread.start()
+            self.assertTrue(started.wait(10))
+            with warning_capture.recording() as mine:
+                warn("the GUI thread's")
+            main_warned.set()
+            thread.join(10)
+            # Outside any recording, a ThreePlanesWarning goes where warnings went before.
+            warn("nobody records this")
         self.assertEqual(worker_lists, [(["the worker's own"], ["nested"])])
         self.assertEqual(mine, ["the GUI thread's"])
-        # Outside any recording, a ThreePlanesWarning goes where warnings went before.
-        shown = []
-        previous = warning_capture._installed["previous"]
-        warning_capture._installed["previous"] = lambda *args, **kw: shown.append(str(args[0]))
-        try:
-            warn("nobody records this")
-        finally:
-            warning_capture._installed["previous"] = previous
-        self.assertEqual(shown, ["nobody records this"])
+        # The worker's other warnings were not recorded: they went on, as did the last one;
+        # the recorded ones did not.
+        for expected in list(UNRELATED_WARNINGS) + [("nobody records this", ThreePlanesWarning)]:
+            self.assertIn(expected, shown)
+        self.assertFalse({"the worker's own", "nested", "the GUI thread's"}
+                         & {text for text, _ in shown}, shown)

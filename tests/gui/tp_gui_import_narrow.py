@@ -4,16 +4,12 @@ The files are the digital twin's campaign (mm, no units line); an inch copy is
 the same points divided by 25.4 with no declaration, as a CMM set to inches writes.
 """
 import os
-import shutil
-import tempfile
 import unittest
 
-import FreeCAD
 import FreeCADGui as Gui
 import numpy as np
 
-from tpgui_helpers import (DEFAULT_COMBO_WIDTH, cut_widgets, events, fits_columns,
-                           save_combo_view, widen_combo_view)
+from tpgui_helpers import NarrowPanelCase, cut_widgets, events, fits_columns, save_combo_view
 
 
 def write_scaled(source, target, factor, header_line=None):
@@ -29,18 +25,18 @@ def write_scaled(source, target, factor, header_line=None):
         f.write("\n".join(out) + "\n")
 
 
-class TestImportNarrow(unittest.TestCase):
+class TestImportNarrow(NarrowPanelCase, unittest.TestCase):
     maxDiff = None  # the lists of cut widgets are read in full
+    folder_prefix = "tp-gui-import-"
+    document_name = "TpImportNarrow"
 
     @classmethod
     def setUpClass(cls):
-        from ThreePlanesWorkbench.engine.twin import make_twin
-        cls.folder = tempfile.mkdtemp(prefix="tp-gui-import-")
+        super().setUpClass()
         # a deep folder with long names: the path is much longer than the field
-        cls.deep = os.path.join(cls.folder, "a rather long folder name of the CMM exports",
-                                "campaign of the robot's calibration")
-        twin = make_twin(seed=3)
-        twin.write(cls.deep, twin.calibration_motors(4, rng=np.random.default_rng(5)))
+        cls.deep = cls.write_campaign(
+            os.path.join(cls.folder, "a rather long folder name of the CMM exports",
+                         "campaign of the robot's calibration"), 4)
         cls.points = os.path.join(cls.deep, "points.csv")
         cls.motors = os.path.join(cls.deep, "motors.csv")
         cls.inch = os.path.join(cls.folder, "points-inch.csv")
@@ -48,24 +44,15 @@ class TestImportNarrow(unittest.TestCase):
         cls.declared_mm = os.path.join(cls.folder, "points-declared-mm.csv")
         write_scaled(cls.points, cls.declared_mm, 1.0, header_line="# units: mm")
 
-    @classmethod
-    def tearDownClass(cls):
-        shutil.rmtree(cls.folder, ignore_errors=True)
-
     def setUp(self):
         from ThreePlanesWorkbench.gui import preferences
-        Gui.activateWorkbench("ThreePlanesWorkbench")
-        self.assertLessEqual(widen_combo_view(), DEFAULT_COMBO_WIDTH + 2)
-        self.doc = FreeCAD.newDocument("TpImportNarrow")
+        super().setUp()
         self.saved_units = preferences.get("ImportUnits")
 
     def tearDown(self):
         from ThreePlanesWorkbench.gui import preferences
         preferences.put("ImportUnits", self.saved_units)
-        if Gui.Control.activeDialog():
-            Gui.Control.closeDialog()
-        events()
-        FreeCAD.closeDocument(self.doc.Name)
+        super().tearDown()
 
     def open_panel(self):
         from ThreePlanesWorkbench.gui.panel_import import ImportPointsPanel

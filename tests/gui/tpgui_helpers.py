@@ -1,8 +1,12 @@
 """Shared helpers of the GUI tests (not a test module: its name does not match tp_gui_*)."""
 import os
+import shutil
+import tempfile
 import time
 
+import FreeCAD
 import FreeCADGui as Gui
+import numpy as np
 from PySide import QtCore, QtGui
 
 SHOTS = os.environ.get("TP_SCREENSHOTS", os.path.abspath("build/screenshots"))
@@ -163,3 +167,50 @@ def save_combo_view(name):
     path = os.path.join(SHOTS, name)
     docks[0].grab().save(path)
     return path
+
+
+class NarrowPanelCase:
+    """Mixin of ``unittest.TestCase`` for tests of task panels at the default Combo View
+    width on the digital twin's campaigns (``class T(NarrowPanelCase, unittest.TestCase)``).
+
+    The class gets a temporary ``folder`` (removed after its tests) and ``twin``
+    (``make_twin(seed=3)``); :meth:`write_campaign` writes a campaign into a folder.
+    Each test gets the workbench active, the Combo View at :data:`DEFAULT_COMBO_WIDTH`
+    and a new document ``self.doc`` (named :attr:`document_name`), closed after the
+    test with any task dialog still open.
+    """
+
+    folder_prefix = "tp-gui-"
+    document_name = "TpNarrowPanel"
+
+    @classmethod
+    def setUpClass(cls):
+        from ThreePlanesWorkbench.engine.twin import make_twin
+        super().setUpClass()
+        cls.folder = tempfile.mkdtemp(prefix=cls.folder_prefix)
+        cls.twin = make_twin(seed=3)
+
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(cls.folder, ignore_errors=True)
+        super().tearDownClass()
+
+    @classmethod
+    def write_campaign(cls, folder, poses):
+        """The twin's campaign of ``poses`` poses besides home (points.csv, motors.csv...)
+        written into ``folder``; returns ``folder``."""
+        cls.twin.write(folder, cls.twin.calibration_motors(poses, rng=np.random.default_rng(5)))
+        return folder
+
+    def setUp(self):
+        super().setUp()
+        Gui.activateWorkbench("ThreePlanesWorkbench")
+        self.assertLessEqual(widen_combo_view(), DEFAULT_COMBO_WIDTH + 2)
+        self.doc = FreeCAD.newDocument(self.document_name)
+
+    def tearDown(self):
+        if Gui.Control.activeDialog():
+            Gui.Control.closeDialog()
+        events()
+        FreeCAD.closeDocument(self.doc.Name)
+        super().tearDown()
