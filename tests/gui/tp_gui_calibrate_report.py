@@ -186,8 +186,8 @@ class TestCalibrateReport(NarrowPanelCase, unittest.TestCase):
         self.assertIn("All 57 unknowns are determined", panel.identifiability_label.text())
         # Determined: the panel gives the engine's predicted error at new poses (um default).
         predicted = panel.outcome["result"].statistics["predicted_pose_error"]
-        self.assertIn(f"{predicted['position_um']:.4g} um RMS position",
-                      panel.predicted_label.text())
+        self.assertIn(f"{predicted['position_um']:.4g} um position", panel.predicted_label.text())
+        self.assertIn("RMS per axis", panel.predicted_label.text())
         self.assertNotIn("Not separated", panel.identifiability_label.text())
         self.assertFalse(panel.warnings_label.isVisible())
 
