@@ -18,10 +18,11 @@ def add_points_arguments(parser):
                              "number in its file name)")
 
 
-def read_points_from_args(args):
-    """The :class:`Measurements` the options name, labels mapped to alpha/beta/gamma."""
-    return read_points(args.points, parse_plane_map(args.planes), units=args.units,
-                       pose=args.pose)
+def read_points_from_args(args, paths=None):
+    """The :class:`Measurements` the options name (``paths`` instead of ``--points``:
+    another set of files read with the same options), labels mapped to alpha/beta/gamma."""
+    return read_points(args.points if paths is None else paths, parse_plane_map(args.planes),
+                       units=args.units, pose=args.pose)
 
 
 def check_outputs_spare_inputs(outputs, inputs):

@@ -13,13 +13,12 @@ side, as the paper's Table II. ``--out`` writes the per-pose errors:
 """
 
 from ThreePlanesWorkbench.cli.points_options import (add_points_arguments,
-                                                     check_outputs_spare_inputs)
+                                                     check_outputs_spare_inputs,
+                                                     read_points_from_args)
 from ThreePlanesWorkbench.engine.verification import (COMPONENTS, UNITS, comparison_table,
                                                       verify_measured)
 from ThreePlanesWorkbench.errors import InputError
 from ThreePlanesWorkbench.formats.atomic import write_text_atomic
-from ThreePlanesWorkbench.formats.load import read_points
-from ThreePlanesWorkbench.formats.points import parse_plane_map
 from ThreePlanesWorkbench.formats.tables import format_table, read_poses
 
 #: The statistics printed, in the order of the paper's discussion.
@@ -39,8 +38,7 @@ def add_arguments(parser):
 
 
 def _errors(desired, paths, args, source):
-    measurements = read_points(paths, parse_plane_map(args.planes), units=args.units,
-                               pose=args.pose)
+    measurements = read_points_from_args(args, paths)
     try:
         return verify_measured(None, desired, measurements)
     except InputError as exc:

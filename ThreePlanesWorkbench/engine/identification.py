@@ -397,7 +397,8 @@ def predicted_accuracy(result, count=PREDICTION_POSES, seed=0):
     nothing of it), ``None`` figures and a note saying so.
     """
     from ThreePlanesWorkbench.engine import identification_full as full
-    from ThreePlanesWorkbench.engine.kinematics import UnreachablePoseError, inverse_kinematics
+    from ThreePlanesWorkbench.engine.kinematics import (UnreachablePoseError,
+                                                        inverse_kinematics, within_stroke)
     from ThreePlanesWorkbench.engine.planning import pose_sensitivity, predicted_pose_error
     from ThreePlanesWorkbench.engine.rotations import matrix_to_pose, pose_to_matrix
     fit = result.details
@@ -413,16 +414,20 @@ def predicted_accuracy(result, count=PREDICTION_POSES, seed=0):
     desired = pose_to_matrix(low + (high - low) * rng.uniform(size=(count, 6)))
     params = result.params
     try:
-        h = inverse_kinematics(params, desired)
-    except UnreachablePoseError:
+        inverse_kinematics(params, desired)
+        reachable = np.ones(count, dtype=bool)
+    except UnreachablePoseError as exc:
         # The box's corners may leave the workspace: keep the poses the robot reaches.
-        h = np.array([_reachable_or_nan(params, T) for T in desired])
-    ok = np.all(np.isfinite(h), axis=1)
-    if params.stroke is not None:
-        ok &= np.all((h >= params.stroke[:, 0]) & (h <= params.stroke[:, 1]), axis=1)
-    if not ok.any():
+        reachable = ~np.any(exc.unreachable, axis=1)
+    if not reachable.any():
         return {"position_um": None, "angle_arcmin": None, "per_axis": None, "poses": 0,
                 "note": "not predictable: no pose of the calibrated range is reachable"}
+    desired = desired[reachable]
+    h = inverse_kinematics(params, desired)
+    ok = np.all(within_stroke(params, h), axis=1)
+    if not ok.any():
+        return {"position_um": None, "angle_arcmin": None, "per_axis": None, "poses": 0,
+                "note": "not predictable: no pose of the calibrated range is within the strokes"}
     G = pose_sensitivity(params, desired[ok], h[ok])
     prediction = predicted_pose_error(fit.covariance, G)
     arcmin = np.degrees(1.0) * 60.0
@@ -432,14 +437,6 @@ def predicted_accuracy(result, count=PREDICTION_POSES, seed=0):
             "per_axis": prediction.per_axis * scale, "poses": int(ok.sum()),
             "note": "predicted RMS error at new poses within the range of the calibration "
                     "poses, from the parameters' covariance"}
-
-
-def _reachable_or_nan(params, T):
-    from ThreePlanesWorkbench.engine.kinematics import UnreachablePoseError, inverse_kinematics
-    try:
-        return inverse_kinematics(params, T)
-    except UnreachablePoseError:
-        return np.full(LINKS, np.nan)
 
 
 __all__ = ["calibrate", "CalibrationResult", "METHODS", "predicted_accuracy",

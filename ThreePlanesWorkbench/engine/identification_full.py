@@ -243,12 +243,8 @@ class FullModel:
         Columns: the robot unknowns, the CMM frame ``(dt, w)``, the plane angles.
         """
         d = self.data
-        n, dn = plane_normals(x[ROBOT_UNKNOWNS + FRAME_UNKNOWNS:])
-        bTm = np.linalg.inv(mTb)
-        y = d.x @ bTm[:3, :3].T + bTm[:3, 3]                     # points in {b}
-        R, t = T[d.pose, :3, :3], T[d.pose, :3, 3]
-        Rn = np.einsum("mab,mb->ma", R, n[d.plane])              # plane normal in {b}
-        q = y - t
+        _, dn = plane_normals(x[ROBOT_UNKNOWNS + FRAME_UNKNOWNS:])
+        y, R, Rn, q = self._point_geometry(x, mTb, T)
         r = np.einsum("ma,ma->m", Rn, q) - d.offset
         if not jacobian:
             return r
@@ -266,6 +262,17 @@ class FullModel:
             on = d.plane == plane
             J[on, c + column] = np.einsum("ma,ma->m", R[on] @ derivative, q[on])
         return r, J
+
+    def _point_geometry(self, x, mTb, T):
+        """Per point, in {b}: the point ``y`` (m, 3), its pose's rotation ``R`` (m, 3, 3),
+        its plane's normal ``Rn`` (m, 3) and ``q = y - t`` (m, 3), mm."""
+        d = self.data
+        n, _ = plane_normals(x[ROBOT_UNKNOWNS + FRAME_UNKNOWNS:])
+        bTm = np.linalg.inv(mTb)
+        y = d.x @ bTm[:3, :3].T + bTm[:3, 3]
+        R, t = T[d.pose, :3, :3], T[d.pose, :3, 3]
+        Rn = np.einsum("mab,mb->ma", R, n[d.plane])
+        return y, R, Rn, y - t
 
     @staticmethod
     def _twist_rows(Rn, q):
@@ -291,17 +298,12 @@ class FullModel:
         closure g_i = |v_i| - l_i has dg_i/dh_i = -e_i . u_i, so the pose moves
         by d twist/d s_i = M[:, :, i] (e_i . u_i) h_i.
         """
-        d = self.data
         params = self.params(x)
         e, M = self._closures(params, T)
         along = np.einsum("kia,ia->ki", e, params.u) * self.h            # (K, 6)
         D = M * along[:, None, :]                                        # (K, 6 twist, 6)
-        n, _ = plane_normals(x[ROBOT_UNKNOWNS + FRAME_UNKNOWNS:])
-        bTm = np.linalg.inv(mTb)
-        y = d.x @ bTm[:3, :3].T + bTm[:3, 3]
-        Rn = np.einsum("mab,mb->ma", T[d.pose, :3, :3], n[d.plane])
-        A = self._twist_rows(Rn, y - T[d.pose, :3, 3])
-        return np.einsum("ma,mac->mc", A, D[d.pose])
+        _, _, Rn, q = self._point_geometry(x, mTb, T)
+        return np.einsum("ma,mac->mc", self._twist_rows(Rn, q), D[self.data.pose])
 
     def pose_derivatives(self, x, T):
         """d(twist)/d(robot unknowns) (K, 6, 48) of every pose at fixed h, by implicit
