@@ -297,7 +297,7 @@ def _calibrate_seed(nominal, poses, h, measured, progress, motors_source, nomina
 
 
 def calibrate(nominal, measurements, motors, method="full", progress=None, motors_source=None,
-              nominal_source=None):
+              nominal_source=None, extension_for=None):
     """Identify the 60 geometric parameters.
 
     Parameters
@@ -313,6 +313,9 @@ def calibrate(nominal, measurements, motors, method="full", progress=None, motor
         Progress report; it may raise to cancel.
     motors_source, nominal_source : str, optional
         Files of the displacements and of the nominal, for messages.
+    extension_for : callable(poses, is_home), optional
+        The full method's unknowns beyond the geometry for the poses paired
+        (engine/model_calibration.py); None or a None return: the geometric model.
 
     Raises :class:`InputError` for inconsistent input, naming the file (and
     the line of the pose) it most likely comes from.
@@ -339,8 +342,10 @@ def calibrate(nominal, measurements, motors, method="full", progress=None, motor
                                      nominal_source)
         else:
             from ThreePlanesWorkbench.engine.identification_full import identify_full
+            extension = None if extension_for is None else extension_for(poses, is_home)
             result = identify_full(nominal, measurements, poses, h, measured,
-                                   progress=progress, motors_source=motors_source)
+                                   progress=progress, motors_source=motors_source,
+                                   extension=extension)
     except InputError as exc:
         # What the methods do not place is the campaign's size: the probe points' files.
         raise exc.located(file=_points_files(measurements)) from None

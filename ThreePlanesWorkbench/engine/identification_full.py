@@ -243,7 +243,7 @@ class FullModel:
         Columns: the robot unknowns, the CMM frame ``(dt, w)``, the plane angles.
         """
         d = self.data
-        _, dn = plane_normals(x[ROBOT_UNKNOWNS + FRAME_UNKNOWNS:])
+        _, dn = plane_normals(x[ROBOT_UNKNOWNS + FRAME_UNKNOWNS:UNKNOWNS])
         y, R, Rn, q = self._point_geometry(x, mTb, T)
         r = np.einsum("ma,ma->m", Rn, q) - d.offset
         if not jacobian:
@@ -267,7 +267,7 @@ class FullModel:
         """Per point, in {b}: the point ``y`` (m, 3), its pose's rotation ``R`` (m, 3, 3),
         its plane's normal ``Rn`` (m, 3) and ``q = y - t`` (m, 3), mm."""
         d = self.data
-        n, _ = plane_normals(x[ROBOT_UNKNOWNS + FRAME_UNKNOWNS:])
+        n, _ = plane_normals(x[ROBOT_UNKNOWNS + FRAME_UNKNOWNS:UNKNOWNS])
         bTm = np.linalg.inv(mTb)
         y = d.x @ bTm[:3, :3].T + bTm[:3, 3]
         R, t = T[d.pose, :3, :3], T[d.pose, :3, 3]
@@ -579,7 +579,7 @@ def motor_scale_test(Z, U, r, sigma2):
 
 def identify_full(nominal, measurements, poses, h, measured_poses=None, progress=None,
                   reject_sigma=REJECT_SIGMA, max_iterations=50, max_rounds=6,
-                  motors_source=None):
+                  motors_source=None, extension=None):
     """Identify the robot from the probe points directly (module docstring).
 
     Parameters
@@ -602,17 +602,20 @@ def identify_full(nominal, measurements, poses, h, measured_poses=None, progress
     motors_source : str, optional
         File of ``h``: displacements the points do not fit are reported there,
         at the line of the pose that fits worst.
+    extension : engine.identification_models.ModelTerms, optional
+        Unknowns beyond the geometry (drive model, compliance, drift), appended
+        after the 57; None: the geometric model.
 
     Returns a :class:`~ThreePlanesWorkbench.engine.identification.CalibrationResult`
     with ``details`` the :class:`FullFit`.
     """
     from ThreePlanesWorkbench.engine.identification import CalibrationResult
     fit = fit_full(nominal, measurements, poses, h, measured_poses, progress, reject_sigma,
-                   max_iterations, max_rounds, motors_source=motors_source)
+                   max_iterations, max_rounds, motors_source=motors_source, extension=extension)
     from ThreePlanesWorkbench.engine.identifiability import analyse
     report = analyse(fit.jacobian, fit.labels)
     statistics = {"points": int(len(fit.kept)), "points_used": int(fit.kept.sum()),
-                  "unknowns": UNKNOWNS, "rank": fit.rank, "dof": fit.dof,
+                  "unknowns": len(fit.labels), "rank": fit.rank, "dof": fit.dof,
                   "sigma_um": fit.sigma * 1e3, "residual_rms_um": fit.rms * 1e3,
                   "residual_max_um": float(np.max(np.abs(fit.residuals[fit.kept]))) * 1e3,
                   "iterations": fit.iterations, "rejection_rounds": fit.rounds,
@@ -634,7 +637,8 @@ def identify_full(nominal, measurements, poses, h, measured_poses=None, progress
 
 
 def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None,
-             reject_sigma=REJECT_SIGMA, max_iterations=50, max_rounds=6, motors_source=None):
+             reject_sigma=REJECT_SIGMA, max_iterations=50, max_rounds=6, motors_source=None,
+             extension=None):
     """The fit behind :func:`identify_full`; returns a :class:`FullFit`."""
 
     def refuse(message, pose):
@@ -652,9 +656,16 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
     u0 = nominal.u / np.linalg.norm(nominal.u, axis=1, keepdims=True)
     dominant, free = track_axes(u0)
     signs = np.sign(u0[np.arange(LINKS), dominant])
-    model = FullModel(h, data, dominant, free, signs, nominal.stroke)
     mTb, angles = _start_values(measurements, poses, h, nominal)
     x = np.concatenate([unknowns_from_robot(nominal, free), np.zeros(FRAME_UNKNOWNS), angles])
+    labels = unknown_labels(free)
+    if extension is None:
+        model = FullModel(h, data, dominant, free, signs, nominal.stroke)
+    else:
+        # Further unknowns after the 57 (engine/identification_models.py).
+        model = extension.model(h, data, dominant, free, signs, nominal.stroke)
+        x = np.concatenate([x, extension.start()])
+        labels = labels + extension.labels()
     try:
         T = model.poses(x, T0=measured_poses)
     except kinematics.ForwardKinematicsError as exc:
@@ -708,8 +719,8 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
     scale = np.linalg.norm(Jk, axis=0)
     scale[scale == 0] = 1.0
     Vs, rank, span = _covariance_scaled(Jk / scale)
-    if rank < UNKNOWNS:
-        warn(f"full method: only {rank} of {UNKNOWNS} combinations of the unknowns are "
+    if rank < len(x):
+        warn(f"full method: only {rank} of {len(x)} combinations of the unknowns are "
              f"determined by these poses (see the identifiability report)")
     dof = int(kept.sum()) - rank
     ssr = float(rk @ rk)
@@ -735,7 +746,7 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
     L = to_parameter_vector_map(params, dominant, free)
     C60 = L @ C[:ROBOT_UNKNOWNS, :ROBOT_UNKNOWNS] @ L.T
     std_unknowns = np.sqrt(np.maximum(np.diag(C), 0.0))
-    normals, _ = plane_normals(x[ROBOT_UNKNOWNS + FRAME_UNKNOWNS:])
+    normals, _ = plane_normals(x[ROBOT_UNKNOWNS + FRAME_UNKNOWNS:UNKNOWNS])
     outliers = []
     for q in np.flatnonzero(~kept):
         outliers.append({"pose": int(data.pose_number[q]), "plane": PLANE_NAMES[data.plane[q]],
@@ -751,9 +762,9 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
     if progress is not None:
         progress(1.0, "full method: done")
     return FullFit(params=params, std=np.sqrt(np.maximum(np.diag(C60), 0.0)), covariance=C60,
-                   unknown_covariance=C, labels=unknown_labels(free), mTb=mTb,
+                   unknown_covariance=C, labels=labels, mTb=mTb,
                    mTb_std=std_unknowns[ROBOT_UNKNOWNS:ROBOT_UNKNOWNS + FRAME_UNKNOWNS],
-                   plane_normals=normals, plane_std=std_unknowns[-PLANE_UNKNOWNS:], poses=T,
+                   plane_normals=normals, plane_std=std_unknowns[ROBOT_UNKNOWNS + FRAME_UNKNOWNS:UNKNOWNS], poses=T,
                    residuals=r, kept=kept, sigma=float(np.sqrt(sigma2)),
                    rms=float(np.sqrt(ssr / kept.sum())), dof=dof, rank=rank,
                    outliers=outliers, jacobian=Jk, iterations=iterations, rounds=rounds,

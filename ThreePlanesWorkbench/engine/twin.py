@@ -260,6 +260,15 @@ class DigitalTwin:
         return np.vstack([np.zeros((1, 6)), self.motors_for(desired)])
 
     # -- the CMM ----------------------------------------------------------------
+    def cmm_frames(self, count):
+        """mTb (count, 4, 4) while the CMM measures each of ``count`` poses in turn: the
+        same transform throughout (a drifting twin, engine/twin_effects.py, moves it)."""
+        return np.broadcast_to(self.mTb, (count, 4, 4))
+
+    def effects_truth(self):
+        """Further keys of truth.json: the truth of effects beyond the geometry (none here)."""
+        return {}
+
     def measure(self, h_list, outliers=0, outlier_um=30.0, rng=None):
         """Probe points of the three planes at each displacement row of ``h_list`` (K, 6).
 
@@ -285,7 +294,7 @@ class DigitalTwin:
                              f"(one of {', '.join(LAYOUTS)})")
         pattern = probe_pattern(n) if self.layout == "spread" else None
         out = Measurements()
-        mTp_all = self.mTb @ self.true_pose(h_list)
+        mTp_all = self.cmm_frames(len(h_list)) @ self.true_pose(h_list)
         for pose, mTp in enumerate(mTp_all):
             R, t = mTp[:3, :3], mTp[:3, 3]
             for k, name in enumerate(PLANE_NAMES):
@@ -336,6 +345,7 @@ class DigitalTwin:
                             "noise_um": self.noise_um, "seed": self.seed,
                             "layout": self.layout,
                             "injected_outliers": [list(o) for o in self.injected_outliers]})
+        truth.extra.update(self.effects_truth())
         os.makedirs(folder, exist_ok=True)
         write_points_csv(os.path.join(folder, "points.csv"), measurements)
         write_motors(os.path.join(folder, "motors.csv"), poses, h_list)

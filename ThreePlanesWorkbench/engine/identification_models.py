@@ -1,0 +1,348 @@
+"""Models beyond the 60 geometric parameters, identified by the full method.
+
+Terms (any combination, on top of the geometry):
+
+- ``drive``: per motor a scale error, a periodic lead error at the screw
+  pitch (sine and cosine; a second harmonic as an option) and a backlash
+  (engine/drive_model.py). The forward kinematics runs at the carriage
+  displacements the drive model gives for the commands and their motion
+  order.
+- ``compliance``: per link the compliance-times-load product kappa_i and the
+  load's centre of mass (engine/compliance.py); the links shorten by
+  kappa_i (phi_i(T) - phi_i(home)) under the platform's static equilibrium.
+  Only the products are identifiable, not compliance and load apart.
+- ``drift``: the CMM-to-base transform moving linearly with time (the order
+  the poses were measured in), mTb(tau) = mTb . [exp(tau w), tau dt], tau
+  from 0 at the first row of the motors file to 1 at the last; estimated
+  when several home measurements pin it down.
+
+Jacobian, analytic like the geometry's (engine/identification_full.py): a
+motor's carriage moved by dc_i moves the pose by ``M[:, :, i] (e_i . u_i)
+dc_i`` (M the inverse of the closures' twist Jacobian); a link shorter by
+d delta_i moves it as a carriage shift ``d delta_i (d shift / d delta)``
+(the exact closure, engine/compliance.py). The forces' own dependence on the
+pose is left out of the derivatives (relative size delta / l, 1e-4): it
+slows Levenberg-Marquardt by nothing measurable and changes no covariance.
+Drift columns are the frame's columns times tau.
+
+The unknowns follow the 57 of the geometric model in the order drive,
+compliance, drift (:class:`ModelTerms`).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ThreePlanesWorkbench.engine import kinematics
+from ThreePlanesWorkbench.engine.compliance import ComplianceModel, length_change_to_displacement
+from ThreePlanesWorkbench.engine.drive_model import DriveModel, last_directions
+from ThreePlanesWorkbench.engine.identification_full import (FRAME_UNKNOWNS, ROBOT_UNKNOWNS,
+                                                            UNKNOWNS, FullModel)
+
+#: The names of ``calibrate --model``.
+MODEL_TERMS = ("geometric", "drive", "compliance")
+DRIFT_UNKNOWNS = 6
+#: Iterations of the loaded forward kinematics (the shortening's change with the pose
+#: is 1e-4 of it per iteration).
+LOADED_ITERATIONS = 3
+
+
+def parse_model(text):
+    """``"drive,compliance"`` -> the set of terms; ValueError naming an unknown one."""
+    terms = [t.strip().lower() for t in str(text).split(",") if t.strip()]
+    for t in terms:
+        if t not in MODEL_TERMS:
+            raise ValueError(f"unknown model term {t!r} (use {', '.join(MODEL_TERMS)}, "
+                             f"comma-separated)")
+    return set(terms) - {"geometric"}
+
+
+def motion_state(motors, poses):
+    """Per measured pose (in the order of ``poses``): ``up`` (K, 6), the direction of each
+    motor's last motion (1 positive), and ``tau`` (K,), the row's place in the motors
+    file from 0 (first row) to 1 (last).
+
+    ``motors`` is ``(pose_numbers, h)`` in the order driven (SPEC.md section 2) or a dict
+    in that order.
+    """
+    if isinstance(motors, dict):
+        numbers, h = list(motors), np.array([motors[p] for p in motors], dtype=float)
+    else:
+        numbers, h = list(motors[0]), np.asarray(motors[1], dtype=float)
+    h = h.reshape(-1, 6)
+    up_all = last_directions(h)
+    row = {int(p): k for k, p in enumerate(numbers)}
+    rows = np.array([row.get(int(p), 0) for p in poses])
+    tau = rows / max(len(numbers) - 1, 1)
+    return up_all[rows], tau
+
+
+@dataclass
+class ModelTerms:
+    """What to identify beyond the geometry, and the motion order of the data.
+
+    ``pitch_mm``/``harmonics``: the drive model (None: no drive term);
+    ``gravity`` (3,): the compliance term's gravity direction in {b} (None: none);
+    ``drift``: estimate the CMM's drift; ``up`` (K, 6), ``tau`` (K,): per measured
+    pose the motors' last directions and its time (:func:`motion_state`).
+    """
+
+    up: np.ndarray
+    tau: np.ndarray
+    pitch_mm: float = None
+    harmonics: int = 1
+    gravity: np.ndarray = None
+    drift: bool = False
+
+    @property
+    def drive_count(self):
+        return 0 if self.pitch_mm is None else 6 * (2 + 2 * self.harmonics)
+
+    @property
+    def compliance_count(self):
+        return 0 if self.gravity is None else ComplianceModel.PER_MODEL
+
+    @property
+    def count(self):
+        return self.drive_count + self.compliance_count + (DRIFT_UNKNOWNS if self.drift else 0)
+
+    def names(self):
+        return ([n for n, on in (("drive", self.pitch_mm is not None),
+                                 ("compliance", self.gravity is not None),
+                                 ("drift", self.drift)) if on])
+
+    def start(self):
+        return np.zeros(self.count)
+
+    def labels(self):
+        out = []
+        if self.pitch_mm is not None:
+            out += DriveModel.zero(self.pitch_mm, self.harmonics).labels()
+        if self.gravity is not None:
+            out += ComplianceModel.labels()
+        if self.drift:
+            out += [f"CMM drift {a}" for a in "xyz"] + [f"CMM drift rotation about {a}"
+                                                        for a in "xyz"]
+        return out
+
+    def split(self, x):
+        """(DriveModel or None, ComplianceModel or None, drift (6,) or None) of the full x."""
+        c = UNKNOWNS
+        drive = compliance = drift = None
+        if self.pitch_mm is not None:
+            drive = DriveModel.from_vector(x[c:c + self.drive_count], self.pitch_mm,
+                                           self.harmonics)
+            c += self.drive_count
+        if self.gravity is not None:
+            compliance = ComplianceModel.from_vector(x[c:c + self.compliance_count],
+                                                     self.gravity)
+            c += self.compliance_count
+        if self.drift:
+            drift = np.asarray(x[c:c + DRIFT_UNKNOWNS], dtype=float)
+        return drive, compliance, drift
+
+    def model(self, h, data, dominant, free, signs, stroke=None):
+        return ExtendedModel(self, h, data, dominant, free, signs, stroke)
+
+
+class ExtendedModel(FullModel):
+    """The full method's model with the :class:`ModelTerms` (module docstring).
+
+    ``self.h`` is the rigid-equivalent carriage displacement of the last
+    evaluation (commands through the drive model, shifted by the links'
+    shortening); ``self.commands`` the displacements of the motors file.
+    """
+
+    def __init__(self, terms, h, data, dominant, free, signs, stroke=None):
+        super().__init__(h, data, dominant, free, signs, stroke)
+        self.terms = terms
+        self.commands = self.h.copy()
+
+    def carriages(self, x):
+        drive, _, _ = self.terms.split(x)
+        return self.commands if drive is None else drive.carriage(self.commands, self.terms.up)
+
+    def effective(self, x, T):
+        """Rigid-equivalent displacements (K, 6) at poses T: carriages + the shortening's shift."""
+        c = self.carriages(x)
+        _, compliance, _ = self.terms.split(x)
+        if compliance is None:
+            return c
+        params = self.params(x)
+        return c + length_change_to_displacement(params, T, c, compliance.shortening(params, T))
+
+    def poses(self, x, T0=None):
+        params = self.params(x)
+        c = self.carriages(x)
+        self.h = c
+        T = kinematics.forward_kinematics(params, c, T0=T0, tol=1e-12)
+        if self.terms.gravity is not None:
+            for _ in range(LOADED_ITERATIONS):
+                self.h = self.effective(x, T)
+                T = kinematics.forward_kinematics(params, self.h, T0=T, tol=1e-12)
+        return T
+
+    def _point_geometry(self, x, mTb, T):
+        y, R, Rn, q = super()._point_geometry(x, mTb, T)
+        _, _, drift = self.terms.split(x)
+        if drift is not None:
+            # mTb(tau) = mTb . E(tau): y -> E^-1 y = R_E^T (y - tau dt).
+            from scipy.spatial.transform import Rotation
+            tau = self.terms.tau[self.data.pose]
+            R_E = Rotation.from_rotvec(tau[:, None] * drift[3:]).as_matrix()
+            y = np.einsum("mba,mb->ma", R_E, y - tau[:, None] * drift[:3])
+            q = y - T[self.data.pose, :3, 3]
+        return y, R, Rn, q
+
+    def evaluate(self, x, mTb, T, jacobian=True):
+        self.h = self.effective(x, T)
+        if not jacobian:
+            return super().evaluate(x, mTb, T, jacobian=False)
+        r, J = super().evaluate(x, mTb, T)
+        return r, np.hstack([J, self.extra_jacobian(x, mTb, T)])
+
+    def extra_jacobian(self, x, mTb, T):
+        """d r / d(the terms' unknowns) (m, count), at poses T (see module docstring)."""
+        d = self.data
+        params = self.params(x)
+        drive, compliance, drift = self.terms.split(x)
+        e, M = self._closures(params, T)
+        along = np.einsum("kia,ia->ki", e, params.u)                     # e_i . u_i (K, 6)
+        y, _, Rn, q = self._point_geometry(x, mTb, T)
+        A = self._twist_rows(Rn, q)                                      # (m, 6)
+        blocks = []
+        if drive is not None:
+            # Pose per unknown of motor i: M[:, :, i] (e_i . u_i) d carriage_i / d unknown.
+            cols = drive.columns(self.commands, self.terms.up)            # (K, 6, per)
+            D = np.einsum("kti,ki,kip->ktip", M, along, cols).reshape(len(T), 6, -1)
+            blocks.append(np.einsum("ma,mac->mc", A, D[d.pose]))
+        if compliance is not None:
+            c = self.carriages(x)
+            delta, dcols = compliance.shortening_and_columns(params, T)
+            _, slope = length_change_to_displacement(params, T, c, delta, slope=True)
+            D = np.einsum("kti,ki,kip->ktp", M, along * slope, dcols)
+            blocks.append(np.einsum("ma,mac->mc", A, D[d.pose]))
+        if drift is not None:
+            tau = self.terms.tau[d.pose][:, None]
+            blocks.append(np.hstack([-Rn * tau, -np.cross(y, Rn) * tau]))
+        return np.hstack(blocks) if blocks else np.zeros((len(d.x), 0))
+
+    def motor_scale_jacobian(self, x, mTb, T):
+        """Scale errors of the commands (as the geometric model's test), through the drives."""
+        params = self.params(x)
+        e, M = self._closures(params, T)
+        along = np.einsum("kia,ia->ki", e, params.u) * self.commands
+        _, _, Rn, q = self._point_geometry(x, mTb, T)
+        D = M * along[:, None, :]
+        return np.einsum("ma,mac->mc", self._twist_rows(Rn, q), D[self.data.pose])
+
+
+def term_results(terms, x, covariance):
+    """The identified terms in words and their standard deviations, JSON-ready, and the
+    model objects: ``(summary dict, {json key: model dict})``."""
+    std = np.sqrt(np.maximum(np.diag(covariance), 0.0))
+    drive, compliance, drift = terms.split(x)
+    sdrive, scompliance, sdrift = terms.split(std)
+    summary, keys = {}, {}
+    if drive is not None:
+        summary["drive"] = {
+            "pitch_mm": drive.pitch_mm,
+            "scale_ppm": (drive.scale * 1e6).tolist(), "scale_std_ppm": (sdrive.scale * 1e6).tolist(),
+            "lead_sin_um": (drive.sin * 1e3).tolist(), "lead_sin_std_um": (sdrive.sin * 1e3).tolist(),
+            "lead_cos_um": (drive.cos * 1e3).tolist(), "lead_cos_std_um": (sdrive.cos * 1e3).tolist(),
+            "backlash_um": (drive.backlash * 1e3).tolist(),
+            "backlash_std_um": (sdrive.backlash * 1e3).tolist()}
+        keys["drive_model"] = drive.to_dict()
+        keys["drive_model_std"] = sdrive.to_dict()["motors"]
+    if compliance is not None:
+        summary["compliance"] = {
+            "kappa_um": (compliance.kappa * 1e3).tolist(),
+            "kappa_std_um": (scompliance.kappa * 1e3).tolist(),
+            "centre_of_mass_mm": compliance.centre.tolist(),
+            "centre_of_mass_std_mm": scompliance.centre.tolist(),
+            "gravity": compliance.gravity.tolist(),
+            "note": "only compliance x load products are identifiable: kappa_i is link i's "
+                    "compliance (um/N) times the load's weight (N)"}
+        keys["compliance_model"] = compliance.to_dict()
+    if drift is not None:
+        size = float(np.linalg.norm(drift[:3]))
+        summary["drift"] = {"dt_um": (drift[:3] * 1e3).tolist(),
+                            "dt_std_um": (sdrift[:3] * 1e3).tolist(),
+                            "w_urad": (drift[3:] * 1e6).tolist(),
+                            "w_std_urad": (sdrift[3:] * 1e6).tolist(),
+                            "size_um": size * 1e3,
+                            "note": "the CMM-to-base transform's drift over the session "
+                                    "(first to last row of the motors file), estimated and "
+                                    "removed"}
+    return summary, keys
+
+
+def models_of(params):
+    """(DriveModel or None, ComplianceModel or None) a parameters file holds (added keys)."""
+    drive = compliance = None
+    if "drive_model" in params.extra:
+        drive = DriveModel.from_dict(params.extra["drive_model"])
+    if "compliance_model" in params.extra:
+        compliance = ComplianceModel.from_dict(params.extra["compliance_model"])
+    return drive, compliance
+
+
+def model_inverse_kinematics(params, T, drive=None, compliance=None):
+    """Commands (K, 6) that put the robot with these models at poses T (K, 4, 4), driven in
+    row order from home: the rigid IK, the loaded links' shift, the drive's inverse.
+
+    Returns ``(commands, consistent)`` (:meth:`DriveModel.commands_for`; all True
+    without a drive model).
+    """
+    T = np.asarray(T, dtype=float).reshape(-1, 4, 4)
+    rigid = kinematics.inverse_kinematics(params, T)
+    carriage = rigid
+    if compliance is not None:
+        delta = compliance.shortening(params, T)
+        # The loaded link closes where the rigid one would need ``shift`` more.
+        carriage = rigid - length_change_to_displacement(params, T, rigid, delta)
+    if drive is None:
+        return carriage, np.ones(carriage.shape, dtype=bool)
+    return drive.commands_for(carriage)
+
+
+def model_forward_kinematics(params, commands, drive=None, compliance=None):
+    """Poses (K, 4, 4) of commands (K, 6) driven in row order from home, with the models."""
+    commands = np.atleast_2d(np.asarray(commands, dtype=float))
+    c = commands if drive is None else drive.carriage(commands, last_directions(commands))
+    T = kinematics.forward_kinematics(params, c)
+    if compliance is not None:
+        for _ in range(LOADED_ITERATIONS):
+            shift = length_change_to_displacement(params, T, c, compliance.shortening(params, T))
+            T = kinematics.forward_kinematics(params, c + shift, T0=T)
+    return T
+
+
+def model_pose_sensitivity(model, x, T):
+    """d(pose twist)/d(unknowns) (K, 6, n) at fixed commands, every unknown of the fit
+    (frame and plane columns zero: they do not move the robot)."""
+    params = model.params(x)
+    model.h = model.effective(x, T)
+    D = np.zeros((len(T), 6, len(x)))
+    D[:, :, :ROBOT_UNKNOWNS] = model.pose_derivatives(x, T)
+    drive, compliance, _ = model.terms.split(x)
+    e, M = model._closures(params, T)
+    along = np.einsum("kia,ia->ki", e, params.u)
+    c = UNKNOWNS
+    if drive is not None:
+        cols = drive.columns(model.commands, model.terms.up)
+        n = model.terms.drive_count
+        D[:, :, c:c + n] = np.einsum("kti,ki,kip->ktip", M, along, cols).reshape(len(T), 6, -1)
+        c += n
+    if compliance is not None:
+        carriage = model.carriages(x)
+        delta, dcols = compliance.shortening_and_columns(params, T)
+        _, slope = length_change_to_displacement(params, T, carriage, delta, slope=True)
+        D[:, :, c:c + ComplianceModel.PER_MODEL] = np.einsum("kti,ki,kip->ktp", M,
+                                                             along * slope, dcols)
+    return D
+
+
+__all__ = ["ModelTerms", "ExtendedModel", "MODEL_TERMS", "parse_model", "motion_state",
+           "term_results", "models_of", "model_inverse_kinematics", "model_forward_kinematics",
+           "model_pose_sensitivity"]

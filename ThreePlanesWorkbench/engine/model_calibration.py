@@ -1,0 +1,154 @@
+"""Calibration with a model beyond the geometry, and the adequacy check of every calibration.
+
+:func:`calibrate_model` runs :func:`engine.identification.calibrate` (the
+full method) with the terms of ``model`` (``"geometric"``, ``"drive"``,
+``"compliance"``, ``"drive,compliance"``; engine/identification_models.py),
+adds the CMM's drift when the data hold several home measurements at
+different times, keeps the identified models in the parameters as added
+JSON keys (``drive_model``, ``compliance_model``; SPEC: readers ignore
+unknown keys), and checks the model's adequacy (engine/adequacy.py): the
+one-line warning, the figures under ``statistics["adequacy"]``.
+"""
+
+import numpy as np
+
+from ThreePlanesWorkbench.engine import identification_full as full
+from ThreePlanesWorkbench.engine.identification import calibrate
+from ThreePlanesWorkbench.engine.identification_models import (ExtendedModel, ModelTerms,
+                                                             model_inverse_kinematics,
+                                                             model_pose_sensitivity,
+                                                             motion_state, parse_model,
+                                                             term_results)
+from ThreePlanesWorkbench.errors import InputError, warn
+
+
+def calibrate_model(nominal, measurements, motors, model="geometric", screw_pitch_mm=None,
+                    harmonics=1, gravity=None, cmm_noise_um=None, method="full",
+                    progress=None, motors_source=None, nominal_source=None):
+    """Calibrate with ``model`` and check its adequacy; returns the CalibrationResult.
+
+    ``motors`` is ``(pose_numbers, h)`` in the order driven (SPEC.md section 2).
+    ``screw_pitch_mm`` is required by the drive term, ``gravity`` (3,) in {b} by the
+    compliance term; ``harmonics`` 1 or 2 of the lead error; ``cmm_noise_um`` the
+    CMM's noise (um) for the adequacy test (default: the plane fits' own scatter).
+    """
+    try:
+        terms = parse_model(model)
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
+    if "drive" in terms and not (screw_pitch_mm and screw_pitch_mm > 0):
+        raise InputError("--model drive needs the screw pitch (--screw-pitch MM, positive)")
+    if "compliance" in terms and gravity is None:
+        raise InputError("--model compliance needs gravity's direction in the base frame "
+                         "(--gravity GX,GY,GZ; the paper's set-up is 0,-1,0)")
+    if harmonics not in (1, 2):
+        raise InputError(f"--harmonics {harmonics}: the lead error has 1 or 2 harmonics")
+    if gravity is not None:
+        g = np.asarray(gravity, dtype=float)
+        if g.shape != (3,) or not np.all(np.isfinite(g)) or not np.linalg.norm(g) > 0:
+            raise InputError(f"--gravity {gravity}: three numbers, not all zero")
+        gravity = g / np.linalg.norm(g)
+    if method != "full" and terms:
+        raise InputError(f"--model {model} needs the full method (--method full)")
+    chosen = {}
+
+    def extension_for(poses, is_home):
+        up, tau = motion_state(motors, poses)
+        drift = bool(np.count_nonzero(is_home) >= 2 and np.ptp(tau[is_home]) > 0)
+        chosen["terms"] = ModelTerms(up, tau, pitch_mm=screw_pitch_mm if "drive" in terms
+                                     else None, harmonics=harmonics,
+                                     gravity=gravity if "compliance" in terms else None,
+                                     drift=drift)
+        return chosen["terms"] if chosen["terms"].count else None
+
+    result = calibrate(nominal, measurements, motors, method=method, progress=progress,
+                       motors_source=motors_source, nominal_source=nominal_source,
+                       extension_for=extension_for if method == "full" else None)
+    if method != "full":
+        return result
+    fit = result.details
+    terms_used = chosen["terms"]
+    name = ",".join(terms_used.names()[:2]) if terms_used.count else "geometric"
+    if terms_used.count:
+        summary, keys = term_results(terms_used, fit.unknowns, fit.unknown_covariance)
+        result.params.extra.update(keys)
+        result.params.extra["model"] = ",".join(["geometric"] + terms_used.names())
+        result.statistics["model"] = summary
+        if "drift" in summary:
+            warn(f"drift: the CMM-to-base transform moved {summary['drift']['size_um']:.2f} um "
+                 f"over the session (from the {int(np.count_nonzero(terms_used.tau >= 0))} "
+                 f"poses' times and the repeated home measurements); estimated and removed")
+        result.statistics["predicted_pose_error"] = predicted_accuracy_model(result,
+                                                                             terms_used)
+    data = full._gather_points(measurements, result.poses)
+    model_obj = ExtendedModel(terms_used, result.h, data, *_parametrisation(nominal),
+                              nominal.stroke)
+    model_obj.h = model_obj.effective(fit.unknowns, fit.poses)
+    from ThreePlanesWorkbench.engine.adequacy import assess
+    figures, message = assess(model_obj, fit, cmm_noise_um, screw_pitch_mm, name)
+    result.statistics["adequacy"] = figures
+    if message:
+        warn(message)
+    return result
+
+
+def _parametrisation(nominal):
+    u0 = nominal.u / np.linalg.norm(nominal.u, axis=1, keepdims=True)
+    dominant, free = full.track_axes(u0)
+    return dominant, free, np.sign(u0[np.arange(6), dominant])
+
+
+#: Poses drawn in the calibrated range for the prediction (as the geometric one's).
+PREDICTION_POSES = 200
+
+
+def predicted_accuracy_model(result, terms, count=PREDICTION_POSES, seed=0):
+    """The extended model's predicted RMS error at new poses (as
+    identification.predicted_accuracy, with every unknown's covariance)."""
+    from ThreePlanesWorkbench.engine.rotations import matrix_to_pose, pose_to_matrix
+    fit = result.details
+    if fit.rank < len(fit.unknowns):
+        return {"position_um": None, "angle_arcmin": None, "per_axis": None, "poses": 0,
+                "note": f"not predictable: only {fit.rank} of {len(fit.unknowns)} combinations "
+                        f"of the unknowns are determined by these poses (see the "
+                        f"identifiability report)"}
+    vectors = matrix_to_pose(fit.poses)
+    low, high = vectors.min(axis=0), vectors.max(axis=0)
+    rng = np.random.default_rng(seed)
+    desired = pose_to_matrix(low + (high - low) * rng.uniform(size=(count, 6)))
+    per_axis = pose_error_prediction(result, terms, desired)
+    if per_axis is None:
+        return {"position_um": None, "angle_arcmin": None, "per_axis": None, "poses": 0,
+                "note": "not predictable: the poses of the calibrated range are not reachable"}
+    arcmin = np.degrees(1.0) * 60.0
+    scale = np.array([1e3] * 3 + [arcmin] * 3)
+    return {"position_um": float(np.sqrt(np.mean(per_axis[:3] ** 2))) * 1e3,
+            "angle_arcmin": float(np.sqrt(np.mean(per_axis[3:] ** 2))) * arcmin,
+            "per_axis": per_axis * scale, "poses": count,
+            "note": "predicted RMS error at new poses within the range of the calibration "
+                    "poses, from the covariance of every unknown (geometry and model terms)"}
+
+
+def pose_error_prediction(result, terms, desired):
+    """Predicted RMS (6,) (mm, rad) of the pose error at ``desired`` (K, 4, 4) driven in
+    order from home with the model's inverse, from the fit's covariance; None if unreachable."""
+    from ThreePlanesWorkbench.engine.identification_models import models_of
+    from ThreePlanesWorkbench.engine.kinematics import UnreachablePoseError
+    fit = result.details
+    drive, compliance = models_of(result.params)
+    try:
+        commands, _ = model_inverse_kinematics(result.params, desired, drive, compliance)
+    except UnreachablePoseError:
+        return None
+    from ThreePlanesWorkbench.engine.drive_model import last_directions
+    held = ModelTerms(last_directions(commands), np.zeros(len(commands)),
+                      pitch_mm=terms.pitch_mm, harmonics=terms.harmonics,
+                      gravity=terms.gravity, drift=terms.drift)
+    dominant, free, signs = _parametrisation(result.params)
+    model = ExtendedModel(held, commands, None, dominant, free, signs)
+    G = model_pose_sensitivity(model, fit.unknowns, desired)
+    var = np.einsum("kan,nm,kam->ka", G, fit.unknown_covariance, G)
+    return np.sqrt(np.mean(var, axis=0))
+
+
+__all__ = ["calibrate_model", "predicted_accuracy_model", "pose_error_prediction"]
