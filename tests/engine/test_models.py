@@ -1,0 +1,249 @@
+"""Models beyond the 60 parameters (issue 15): drive model, compliance, drift, adequacy.
+
+Compared with the twin's known truth (engine/twin_effects.py, its own solver
+and parametrisation) and, for the Jacobians, with central finite differences
+of the model's own residuals.
+"""
+import json
+import warnings
+
+import numpy as np
+import pytest
+
+from ThreePlanesWorkbench.engine import identification_full as full
+from ThreePlanesWorkbench.engine.compliance import ComplianceModel, force_ratios
+from ThreePlanesWorkbench.engine.drive_model import DriveModel, last_directions
+from ThreePlanesWorkbench.engine.identification_models import (ModelTerms, model_forward_kinematics,
+                                                             model_inverse_kinematics, models_of,
+                                                             motion_state)
+from ThreePlanesWorkbench.engine.model_calibration import calibrate_model
+from ThreePlanesWorkbench.engine.params import RobotParameters
+from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
+from ThreePlanesWorkbench.engine.twin_effects import (TwinDrift, make_effects_twin, random_drives,
+                                                     random_load)
+from ThreePlanesWorkbench.errors import InputError, ThreePlanesWarning
+
+
+def campaign(seed, drives=False, load=False, drift=None, poses=60, homes=()):
+    rng = np.random.default_rng(100 + seed)
+    twin = make_effects_twin(seed, drives=random_drives(rng) if drives else None,
+                             load=random_load(rng) if load else None, drift=drift)
+    h = twin.calibration_motors(poses)
+    for k in sorted(homes, reverse=True):
+        h = np.insert(h, k, 0.0, axis=0)
+    return twin, h, twin.measure(h)
+
+
+def calibrated(twin, h, measurements, model, **options):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = calibrate_model(twin.nominal, measurements, (np.arange(len(h)), h), model=model,
+                                 screw_pitch_mm=5.0, gravity=(0.0, -1.0, 0.0), **options)
+    return result, [str(w.message) for w in caught if issubclass(w.category, ThreePlanesWarning)]
+
+
+def test_last_directions_follow_the_rows_from_home_reached_moving_negative():
+    h = np.array([[0.0, 1, -1, 0, 0, 0], [2.0, 1, -2, 0, 0, 0], [1.0, 1, -1, 0, 0, 0]])
+    up = last_directions(h)
+    np.testing.assert_array_equal(up[:, 0], [0, 1, 0])     # home, up, down
+    np.testing.assert_array_equal(up[:, 1], [1, 1, 1])     # a motor that stops keeps it
+    np.testing.assert_array_equal(up[:, 2], [0, 0, 1])
+    np.testing.assert_array_equal(up[:, 3], [0, 0, 0])
+
+
+def test_drive_model_is_zero_at_home_and_its_inverse_is_sequence_aware():
+    rng = np.random.default_rng(1)
+    drive = DriveModel(5.0, rng.normal(0, 1e-3, 6), rng.normal(0, 2e-3, (6, 2)),
+                       rng.normal(0, 2e-3, (6, 2)), rng.uniform(4e-3, 8e-3, 6))
+    assert np.all(drive.carriage(np.zeros(6), np.zeros(6)) == 0.0)
+    target = rng.uniform(-10, 10, (30, 6))
+    commands, consistent = drive.commands_for(target)
+    assert consistent.all()
+    np.testing.assert_allclose(drive.carriage(commands, last_directions(commands)), target,
+                               atol=1e-12)
+    # The same target reached from the other side needs a command one backlash away.
+    c_up, _ = drive.commands_for(np.array([[-1.0] * 6, [1.0] * 6]))
+    c_down, _ = drive.commands_for(np.array([[3.0] * 6, [1.0] * 6]))
+    np.testing.assert_allclose(drive.carriage(c_up[1], 1.0) - drive.carriage(c_up[1], 0.0),
+                               drive.backlash)
+    assert np.all(c_up[1] < c_down[1])
+
+
+def test_drive_model_of_the_twin_matches_its_amplitude_and_phase_form():
+    twin, h, _ = campaign(2, drives=True, poses=10)
+    d = twin.drives
+    model = DriveModel(d.pitch_mm, d.scale, d.amplitude_mm * np.cos(d.phase_rad),
+                       d.amplitude_mm * np.sin(d.phase_rad), d.backlash_mm)
+    np.testing.assert_allclose(model.carriage(h, last_directions(h)), d.carriage(h), atol=1e-13)
+
+
+def test_link_forces_balance_the_load_as_the_twin_solves_them():
+    twin, h, _ = campaign(4, load=True, poses=5)
+    T = twin.true_pose(h)
+    carriage = twin.carriages(h)
+    phi0, Phi = force_ratios(twin.truth, T, twin.load.gravity)
+    for k in range(len(h)):
+        forces = twin.load.forces(twin.truth, T[k, :3, :3], T[k, :3, 3], carriage[k])
+        # The estimators close the links rigidly; the twin's loaded links are ~0.3 mm
+        # shorter, which turns the link lines by ~1e-3 of the forces.
+        np.testing.assert_allclose((phi0[k] + Phi[k] @ twin.load.centre_mm) * twin.load.weight_n,
+                                   forces, rtol=0, atol=2e-3 * np.abs(forces).max())
+
+
+def jacobian_errors(loaded):
+    """Largest |analytic - central difference| over each checked column, relative to the
+    column's largest entry, for a model with drives (2 harmonics), drift and, when
+    ``loaded``, compliance."""
+    twin, h, m = campaign(3, drives=True, load=loaded, poses=12, homes=(6,))
+    poses = list(range(len(h)))
+    up, tau = motion_state((np.arange(len(h)), h), poses)
+    terms = ModelTerms(up, tau, pitch_mm=5.0, harmonics=2, drift=True,
+                       gravity=np.array([0.0, -1.0, 0.0]) if loaded else None)
+    data = full._gather_points(m, poses)
+    dominant, free = full.track_axes(twin.nominal.u)
+    signs = np.sign(twin.nominal.u[np.arange(6), dominant])
+    model = terms.model(h, data, dominant, free, signs)
+    rng = np.random.default_rng(0)
+    x = np.concatenate([full.unknowns_from_robot(twin.truth, free), np.zeros(6),
+                        [0.26, 0.23, 0.26], rng.normal(0, 2e-3, terms.count)])
+    c = full.UNKNOWNS + terms.drive_count
+    # A session's drift (5 um, 50 urad): its columns drop terms of that relative size.
+    x[-6:] = [5e-3, -3e-3, 2e-3, 5e-5, -2e-5, 3e-5]
+    steps = np.full(len(x), 1e-6)
+    if loaded:
+        x[c:c + 6] = rng.uniform(0.2, 0.4, 6)          # kappa, mm
+        x[c + 6:c + 9] = [10.0, -20.0, 15.0]           # centre of mass, mm
+        steps[c:c + 6], steps[c + 6:c + 9] = 1e-4, 1e-2
+    mTb = twin.mTb
+    T = model.poses(x)
+    _, J = model.evaluate(x, mTb, T)
+
+    def residuals(xv):
+        return model.evaluate(xv, mTb, model.poses(xv, T0=T), jacobian=False)
+
+    worst = {}
+    for j in list(range(full.UNKNOWNS, len(x))) + [0, 4, 7, 20]:
+        xp, xm = x.copy(), x.copy()
+        xp[j] += steps[j]
+        xm[j] -= steps[j]
+        numeric = (residuals(xp) - residuals(xm)) / (2 * steps[j])
+        worst[j] = np.abs(J[:, j] - numeric).max() / np.abs(numeric).max()
+    return worst
+
+
+def test_drive_and_drift_jacobian_matches_finite_differences():
+    worst = jacobian_errors(loaded=False)
+    drift = [worst.pop(j) for j in sorted(worst)[-6:]]
+    assert max(worst.values()) < 1e-5, worst
+    assert max(drift) < 2e-4, drift
+
+
+def test_compliance_jacobian_matches_finite_differences_to_the_neglected_term():
+    # Left out of the analytic columns (engine/identification_models.py): the link
+    # forces' change with the pose, kappa x d phi / d pose ~ 0.3 mm x 1e-2 / mm here.
+    worst = jacobian_errors(loaded=True)
+    assert max(worst.values()) < 1e-2, worst
+
+
+def test_drive_calibration_recovers_the_twins_drives_and_poses():
+    twin, h, m = campaign(1, drives=True)
+    result, messages = calibrated(twin, h, m, "drive")
+    drive, compliance = models_of(result.params)
+    assert compliance is None
+    std = result.statistics["model"]["drive"]
+    d = twin.drives
+    for estimate, truth, sd in ((drive.backlash, d.backlash_mm, np.array(std["backlash_std_um"]) * 1e-3),
+                                (drive.scale, d.scale, np.array(std["scale_std_ppm"]) * 1e-6),
+                                (drive.sin[:, 0], (d.amplitude_mm * np.cos(d.phase_rad))[:, 0],
+                                 np.array(std["lead_sin_std_um"])[:, 0] * 1e-3)):
+        assert np.all(np.abs(estimate - truth) < 4.5 * sd), (estimate, truth, sd)
+    # The model's poses at the calibration commands against the twin's true poses.
+    T = model_forward_kinematics(result.params, h, drive)
+    true = twin.true_pose(h)
+    error = np.linalg.norm(T[:, :3, 3] - true[:, :3, 3], axis=1)
+    assert np.sqrt(np.mean(error ** 2)) < 1.5e-3
+    assert not any("model adequacy" in msg for msg in messages)
+
+
+def test_geometric_calibration_of_a_robot_with_drive_errors_is_flagged_with_the_drives():
+    twin, h, m = campaign(1, drives=True)
+    result, messages = calibrated(twin, h, m, "geometric")
+    adequacy = [msg for msg in messages if msg.startswith("model adequacy")]
+    assert len(adequacy) == 1 and "drive errors" in adequacy[0]
+    assert result.statistics["adequacy"]["fits"] is False
+    assert "drive_model" not in result.params.extra
+
+
+def test_a_clean_twin_passes_the_adequacy_check():
+    twin, h, m = campaign(5)
+    result, messages = calibrated(twin, h, m, "geometric")
+    assert result.statistics["adequacy"]["fits"] is True
+    assert not any("model adequacy" in msg for msg in messages)
+    stated, _ = calibrated(twin, h, m, "geometric", cmm_noise_um=1.0)
+    assert stated.statistics["adequacy"]["noise_source"] == "stated CMM noise"
+    assert stated.statistics["adequacy"]["fits"] is True
+
+
+def test_compliance_calibration_predicts_the_loaded_twin():
+    twin, h, m = campaign(2, load=True)
+    geometric, _ = calibrated(twin, h, m, "geometric")
+    result, _ = calibrated(twin, h, m, "compliance")
+    _, compliance = models_of(result.params)
+    assert np.all(compliance.kappa > 0)
+    desired = pose_to_matrix(twin.random_poses(30, rng=np.random.default_rng(7)))
+    errors = {}
+    for name, r in (("geometric", geometric), ("compliance", result)):
+        drive, comp = models_of(r.params)
+        commands, _ = model_inverse_kinematics(r.params, desired, drive, comp)
+        reached = twin.true_pose(commands)
+        errors[name] = np.sqrt(np.mean(np.sum((reached[:, :3, 3] - desired[:, :3, 3]) ** 2, 1)))
+    assert errors["compliance"] < errors["geometric"] / 2.5, errors
+    assert "only compliance x load products are identifiable" in \
+        result.statistics["model"]["compliance"]["note"]
+
+
+def test_drift_from_repeated_homes_is_estimated_and_removed():
+    drift = TwinDrift(np.array([3e-3, -4e-3, 1e-3]), np.array([2e-5, -1e-5, 3e-5]))
+    twin, h, m = campaign(6, drift=drift, poses=40, homes=(20, 40))
+    h = np.vstack([h, np.zeros((1, 6))])
+    m = twin.measure(h)
+    result, messages = calibrated(twin, h, m, "geometric")
+    found = result.statistics["model"]["drift"]
+    np.testing.assert_allclose(found["dt_um"], drift.dt_mm * 1e3,
+                               atol=4.5 * max(found["dt_std_um"]))
+    assert any(msg.startswith("drift: the CMM-to-base transform moved") for msg in messages)
+
+
+def test_parameters_json_keeps_the_models_as_added_keys(tmp_path):
+    twin, h, m = campaign(1, drives=True, poses=30)
+    result, _ = calibrated(twin, h, m, "drive")
+    path = tmp_path / "R.json"
+    result.write(str(path))
+    data = json.loads(path.read_text())
+    assert data["model"] == "geometric,drive" and data["drive_model"]["pitch_mm"] == 5.0
+    params = RobotParameters.read(str(path))
+    drive, _ = models_of(params)
+    np.testing.assert_array_equal(drive.to_vector(), models_of(result.params)[0].to_vector())
+    desired = pose_to_matrix(twin.random_poses(10, rng=np.random.default_rng(3)))
+    commands, _ = model_inverse_kinematics(params, desired, drive)
+    np.testing.assert_allclose(model_forward_kinematics(params, commands, drive), desired,
+                               atol=1e-9)
+
+
+def test_compliance_inverse_and_forward_kinematics_agree():
+    twin, _, _ = campaign(1, poses=2)
+    comp = ComplianceModel(np.full(6, 0.3), [5.0, -10.0, 20.0], [0.0, -1.0, 0.0])
+    desired = pose_to_matrix(twin.random_poses(10, rng=np.random.default_rng(3)))
+    commands, _ = model_inverse_kinematics(twin.truth, desired, None, comp)
+    np.testing.assert_allclose(model_forward_kinematics(twin.truth, commands, None, comp), desired,
+                               atol=1e-9)
+
+
+def test_model_options_are_checked():
+    twin, h, m = campaign(1, poses=8)
+    with pytest.raises(InputError, match="screw pitch"):
+        calibrate_model(twin.nominal, m, (np.arange(len(h)), h), model="drive")
+    with pytest.raises(InputError, match="gravity"):
+        calibrate_model(twin.nominal, m, (np.arange(len(h)), h), model="compliance")
+    with pytest.raises(InputError, match="unknown model term"):
+        calibrate_model(twin.nominal, m, (np.arange(len(h)), h), model="thermal")
