@@ -54,8 +54,9 @@ def write_points(path, labels=None, poses=POSES, ijk=True, home_error=None):
             truth[pose] = T
             for name in NORMALS:
                 for p in face_points(name, rng) @ T[:3, :3].T + T[:3, 3]:
-                    row = [pose, labels[name], *map(repr, p)]
-                    w.writerow(row + (list(map(repr, T[:3, :3] @ NORMALS[name])) if ijk else []))
+                    row = [pose, labels[name], *(repr(float(v)) for v in p)]
+                    w.writerow(row + ([repr(float(v)) for v in T[:3, :3] @ NORMALS[name]]
+                                      if ijk else []))
     return truth
 
 
@@ -180,7 +181,7 @@ def test_nearly_parallel_planes_exit_2_with_angles(tmp_path, gamma_normal, messa
         v = np.cross(nrm, u)
         for a, b in rng.uniform(-10, 10, (4, 2)):
             p = np.asarray(p0) + a * u + b * v
-            rows.append(",".join(map(repr, [0, name, *p, *nrm])).replace("'", ""))
+            rows.append(",".join(["0", name, *(repr(float(v)) for v in (*p, *nrm))]))
     pts.write_text("\n".join(rows) + "\n")
     out = tmp_path / "poses.csv"
     res = run_cli("frames", "--points", pts, "--out", out)

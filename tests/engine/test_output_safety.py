@@ -443,14 +443,23 @@ def _as_unprivileged():
 @pytest.fixture
 def shared_folder(campaign):
     """A folder every user may enter and read (pytest's own are root's only), holding
-    the campaign's points and nominal; removed after the test."""
+    the campaign's points and nominal and a copy of the package: the checkout may sit
+    where the other user cannot read it (a home folder of mode 0700); removed after
+    the test."""
     import tempfile
     folder = tempfile.mkdtemp(prefix="tp-output-safety-")
     try:
         os.chmod(folder, 0o755)
         for name in ("points.csv", "nominal.json"):
             shutil.copy(campaign / name, folder)
-            os.chmod(os.path.join(folder, name), 0o644)
+        shutil.copytree(os.path.join(ROOT, "ThreePlanesWorkbench"),
+                        os.path.join(folder, "ThreePlanesWorkbench"),
+                        ignore=shutil.ignore_patterns("__pycache__"))
+        for path, dirs, files in os.walk(folder):
+            for name in dirs:
+                os.chmod(os.path.join(path, name), 0o755)
+            for name in files:
+                os.chmod(os.path.join(path, name), 0o644)
         yield folder
     finally:
         shutil.rmtree(folder)
@@ -473,7 +482,7 @@ def test_an_unprivileged_user_writes_to_stdout_redirected_to_a_file(shared_folde
         out = subprocess.run([*_as_unprivileged(), PYTHON, "-m", "ThreePlanesWorkbench",
                               *argv, "--out", "/dev/stdout"], cwd=shared_folder,
                              stdout=captured, stderr=subprocess.PIPE, text=True, timeout=120,
-                             env=dict(os.environ, PYTHONPATH=ROOT,
+                             env=dict(os.environ, PYTHONPATH=shared_folder,
                                       PYTHONDONTWRITEBYTECODE="1"))
     assert out.returncode == 0, out.stderr
     lines = open(path).read().splitlines()
