@@ -1,5 +1,5 @@
-"""Calibrate panel at the default Combo View width: its own warnings only, the in-sample
-label of Table II, the identifiability report in words, and nothing cut at 264 px.
+"""Calibrate panel at the task dock's default width: its own warnings only, the in-sample
+label of Table II, the identifiability report in words, and nothing cut at that width.
 
 Campaigns come from the digital twin: 5 poses (home included) leave the full method
 under-determined (rank 39 of 57 for this twin and seed), 12 poses determine it.
@@ -11,7 +11,7 @@ from contextlib import contextmanager
 
 import FreeCADGui as Gui
 
-from tpgui_helpers import (NarrowPanelCase, cut_widgets, events, fits_columns, save_combo_view,
+from tpgui_helpers import (NarrowPanelCase, cut_widgets, events, fits_columns, save_task_dock,
                            wait_until)
 
 UNRELATED = "FemMigrateApp.find_spec() not found; falling back to find_module()"
@@ -82,7 +82,7 @@ class TestCalibrateReport(NarrowPanelCase, unittest.TestCase):
             panel.view_combo.setCurrentIndex(index)
             self.assertIs(panel.tabs.currentIndex(), index)
             self.assertEqual(cut_widgets(panel.form), [], panel.view_combo.currentText())
-            save_combo_view(f"{shot}-{index + 1}.png")
+            save_task_dock(f"{shot}-{index + 1}.png")
 
     def test_only_the_calibrations_own_warnings_reach_the_panel(self):
         self.import_campaign(5)
@@ -167,7 +167,7 @@ class TestCalibrateReport(NarrowPanelCase, unittest.TestCase):
         self.assertIn("in-sample", again.status_label.text())
         self.assertEqual(cut_widgets(again.form), [])
         again.view_combo.setCurrentIndex(3)
-        save_combo_view("result-264-identifiability.png")
+        save_task_dock("result-264-identifiability.png")
 
     def test_seed_method_report_per_link_and_a_determined_full_fit(self):
         self.import_campaign(12)

@@ -36,6 +36,20 @@ class TestThreePlanesWorkbenchGui(unittest.TestCase):
             self.assertGreater(os.path.getsize(path), 1000, path)
         FreeCAD.closeDocument(doc.Name)
 
+    def test_the_task_dock_is_found_and_its_default_width_is_this_versions(self):
+        """The narrow-panel tests check the panels at DEFAULT_TASK_WIDTHS' width for the
+        running FreeCAD: the width Qt gives the dock holding the task view on a fresh
+        profile, the largest size hint of it and of the docks tabbed with it (0.20's
+        Combo View alone, 1.0's Tasks with Model), with no task dialog open."""
+        from tpgui_helpers import default_task_width, task_dock
+        if Gui.Control.activeDialog():
+            Gui.Control.closeDialog()
+        dock = task_dock()
+        expected = {0: "Combo View"}.get(int(FreeCAD.Version()[0]), "Tasks")
+        self.assertEqual(dock.objectName(), expected)
+        tabbed = [dock, *Gui.getMainWindow().tabifiedDockWidgets(dock)]
+        self.assertEqual(max(d.sizeHint().width() for d in tabbed), default_task_width())
+
 
 class TestCommandsAndPreferences(unittest.TestCase):
     """Every command has an SVG icon, a tooltip and status text, and is enabled only when it can act."""

@@ -1,4 +1,4 @@
-"""Import panel at FreeCAD's default Combo View width (264 px), and its units choice.
+"""Import panel at the task dock's default width (FreeCAD's own), and its units choice.
 
 The files are the digital twin's campaign (mm, no units line); an inch copy is
 the same points divided by 25.4 with no declaration, as a CMM set to inches writes.
@@ -9,7 +9,7 @@ import unittest
 import FreeCADGui as Gui
 import numpy as np
 
-from tpgui_helpers import NarrowPanelCase, cut_widgets, events, fits_columns, save_combo_view
+from tpgui_helpers import NarrowPanelCase, cut_widgets, events, fits_columns, save_task_dock
 
 
 def write_scaled(source, target, factor, header_line=None):
@@ -67,14 +67,14 @@ class TestImportNarrow(NarrowPanelCase, unittest.TestCase):
 
     def test_every_control_fits_and_the_file_name_shows(self):
         panel = self.open_panel()
-        save_combo_view("import-264-empty.png")
+        save_task_dock("import-264-empty.png")
         self.assertEqual(cut_widgets(panel.form), [])
         panel.set_points([self.points])
         panel.set_motors(self.motors)
         events()
         self.assertIn("Ready to import", panel.status_text())
         self.assertEqual(panel.table.rowCount(), 3 * 5)  # home and 4 poses
-        save_combo_view("import-264-ready.png")
+        save_task_dock("import-264-ready.png")
         self.assertEqual(cut_widgets(panel.form), [])
         self.assertTrue(fits_columns(panel.table), "the preview scrolls sideways")
         # The paths are longer than their fields: each field shows its end, the file name.
@@ -93,7 +93,7 @@ class TestImportNarrow(NarrowPanelCase, unittest.TestCase):
         # A long error message with a path wraps instead of being cut.
         panel.set_points([os.path.join(self.deep, "no such file.csv")])
         self.assertTrue(panel.status_text().startswith("Cannot read"), panel.status_text())
-        save_combo_view("import-264-error.png")
+        save_task_dock("import-264-error.png")
         self.assertEqual(cut_widgets(panel.form), [])
 
     def test_inch_files_read_with_the_units_chosen(self):
@@ -111,7 +111,7 @@ class TestImportNarrow(NarrowPanelCase, unittest.TestCase):
         # Same points, read back in mm: the same flatness to the 3 decimals shown (um).
         np.testing.assert_allclose(self.flatness(panel), mm_flatness, atol=2e-3)
         self.assertIn("Ready to import", panel.status_text())
-        save_combo_view("import-264-inch.png")
+        save_task_dock("import-264-inch.png")
         self.assertEqual(cut_widgets(panel.form), [])
         # A file that declares mm while the user says inch is refused, not guessed at.
         panel.set_points([self.declared_mm])

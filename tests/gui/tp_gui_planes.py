@@ -5,8 +5,8 @@ import FreeCAD
 import FreeCADGui as Gui
 import numpy as np
 
-from tpgui_helpers import (DEFAULT_COMBO_WIDTH, cut_widgets, events, save_panel, save_view,
-                           widen_combo_view)
+from tpgui_helpers import (cut_widgets, default_task_width, events, save_panel, save_view,
+                           set_task_dock_width)
 
 
 class TestPickPlanesPanel(unittest.TestCase):
@@ -14,8 +14,8 @@ class TestPickPlanesPanel(unittest.TestCase):
 
     def setUp(self):
         Gui.activateWorkbench("ThreePlanesWorkbench")
-        # FreeCAD's default Combo View width: the panel must fit it
-        self.assertLessEqual(widen_combo_view(), DEFAULT_COMBO_WIDTH + 2)
+        # the task dock's default width on this FreeCAD version: the panel must fit it
+        self.assertLessEqual(set_task_dock_width(), default_task_width() + 2)
         self.doc = FreeCAD.newDocument("TpPlanes")
         self.box = self.doc.addObject("Part::Box", "EndEffector")
         self.box.Length, self.box.Width, self.box.Height = 40, 30, 20

@@ -11,7 +11,7 @@ import numpy as np
 
 from PySide import QtCore, QtGui
 
-from tpgui_helpers import events, save_panel, wait_until, widen_combo_view
+from tpgui_helpers import events, save_panel, set_task_dock_width, wait_until
 
 PLAN_KEYS = ("PlanTranslation", "PlanRotation", "PlanMaxCondition", "PlanCriterion")
 
@@ -38,7 +38,7 @@ class TestDriveRobotPanel(unittest.TestCase):
             preferences.put(key, preferences.DEFAULTS[key])
         self.addCleanup(lambda: [preferences.put(k, preferences.DEFAULTS[k]) for k in PLAN_KEYS])
         Gui.activateWorkbench("ThreePlanesWorkbench")
-        widen_combo_view()
+        set_task_dock_width()
         self.folder = tempfile.mkdtemp(prefix="tp-gui-robot-")
         self.doc = FreeCAD.newDocument("TpRobot")
         from ThreePlanesWorkbench.gui.panel_robot import DriveRobotPanel

@@ -2,7 +2,7 @@
 exists is resumed or renewed only as the user answers, and its plan file is never
 overwritten; STOP in a session shows where the robot stopped and one Resume finishes;
 adding the recorded poses asks before replacing the session's measurements; the
-journal is per document; the panel fits FreeCAD's default Combo View width (264 px)."""
+journal is per document; the panel fits the task dock's default width (264 px on FreeCAD 0.20 and 1.0)."""
 import os
 import shutil
 import tempfile
@@ -14,8 +14,8 @@ import numpy as np
 
 from PySide import QtCore, QtGui
 
-from tpgui_helpers import (DEFAULT_COMBO_WIDTH, cut_widgets, events, save_panel, task_view,
-                           wait_until, widen_combo_view)
+from tpgui_helpers import (cut_widgets, default_task_width, events, save_panel,
+                           set_task_dock_width, task_view, wait_until)
 
 
 def answer(button_text, tries=250):
@@ -51,7 +51,7 @@ def journal_story(path):
 class TestRobotPanelSessions(unittest.TestCase):
     def setUp(self):
         Gui.activateWorkbench("ThreePlanesWorkbench")
-        self.assertEqual(widen_combo_view(DEFAULT_COMBO_WIDTH), DEFAULT_COMBO_WIDTH)
+        self.assertEqual(set_task_dock_width(), default_task_width())
         self.folder = tempfile.mkdtemp(prefix="tp-gui-robot-session-")
         self.doc = FreeCAD.newDocument("TpRobotSession")
         self.panel = None

@@ -15,8 +15,8 @@ import FreeCADGui as Gui
 import numpy as np
 import Part
 
-from tpgui_helpers import (cut_widgets, events, fits_columns, save_combo_view, save_panel,
-                           save_view, wait_until, widen_combo_view)
+from tpgui_helpers import (cut_widgets, events, fits_columns, save_panel, save_task_dock,
+                           save_view, set_task_dock_width, wait_until)
 
 
 def corner_solid(normals, size=40.0):
@@ -63,7 +63,7 @@ class TestWorkflow(unittest.TestCase):
 
     def setUp(self):
         Gui.activateWorkbench("ThreePlanesWorkbench")
-        widen_combo_view()
+        set_task_dock_width()
         self.doc = FreeCAD.newDocument("TpWorkflow")
         part = self.doc.addObject("Part::Feature", "EndEffector")
         part.Shape = corner_solid(self.twin.plane_normals)
@@ -157,7 +157,7 @@ class TestWorkflow(unittest.TestCase):
         # 4 points with 1 um noise per coordinate: least-squares flatness of a few um.
         flatness_um = [float(panel.table.item(r, 2).text()) for r in range(3 * poses)]
         self.assertTrue(all(0.0 < f < 10.0 for f in flatness_um), flatness_um)
-        # at the default Combo View width (264 px) nothing is cut or off-screen
+        # at the task dock's default width nothing is cut or off-screen
         self.assertEqual(cut_widgets(panel.form), [])
         self.assertTrue(fits_columns(panel.table))
         save_panel(panel.form, "import-panel.png")
@@ -294,7 +294,7 @@ class TestWorkflow(unittest.TestCase):
         self.assertTrue(result.ViewObject.Proxy.doubleClicked(result.ViewObject))
         events()
         self.assertTrue(Gui.Control.activeDialog())
-        save_combo_view("result-panel-reopened.png")
+        save_task_dock("result-panel-reopened.png")
         from ThreePlanesWorkbench.gui.panel_calibrate import ResultPanel
         panel = ResultPanel(result)  # the same widgets, checked here without the dialog
         self.assertEqual([panel.table_two.item(r, 2).text() for r in range(6)],

@@ -28,19 +28,52 @@ def wait_until(predicate, timeout=30.0, step=0.02):
     return predicate()
 
 
-#: Width of FreeCAD 0.20's Combo View on a fresh profile (px): panels must fit it.
-DEFAULT_COMBO_WIDTH = 264
+#: Width (px) of the dock holding the task panels on a fresh FreeCAD profile under Xvfb
+#: (1280x1024), by FreeCAD version: the panels must fit it, as users first see them.
+#: 0.20 shows one "Combo View" dock (model tree and tasks on two tabs inside it); 1.0
+#: has a "Model" and a "Tasks" dock, tabbed together (Tasks' own size hint is 216 px,
+#: Model's 260: the tabs get the larger). Measured by starting FreeCAD with an empty
+#: HOME and reading the dock's width; it is the largest size hint of the dock and the
+#: docks tabbed with it, which tp_gui_foundation checks against this table.
+DEFAULT_TASK_WIDTHS = {(0, 20): 264, (1, 0): 260}
 
 
-def widen_combo_view(width=DEFAULT_COMBO_WIDTH):
-    """Set the Combo View (model tree and task panels) width under Xvfb; by default the
-    width a fresh FreeCAD profile has, so that the tests see the panels as users first do."""
+def freecad_version():
+    """FreeCAD's (major, minor) version as integers, e.g. (0, 20) or (1, 0)."""
+    major, minor = FreeCAD.Version()[:2]
+    return int(major), int(minor)
+
+
+def default_task_width():
+    """The task dock's width on a fresh profile of the running FreeCAD (px): the entry
+    of :data:`DEFAULT_TASK_WIDTHS` for the newest version not after the running one."""
+    version = freecad_version()
+    known = [v for v in DEFAULT_TASK_WIDTHS if v <= version] or [min(DEFAULT_TASK_WIDTHS)]
+    return DEFAULT_TASK_WIDTHS[max(known)]
+
+
+def task_dock():
+    """The dock widget that shows the task panels, as the running FreeCAD lays it out
+    (0.20's Combo View, 1.0's Tasks): the dock holding FreeCAD's task view widget."""
     window = Gui.getMainWindow()
-    docks = [d for d in window.findChildren(QtGui.QDockWidget) if d.objectName() == "Combo View"]
-    if docks:
-        window.resizeDocks(docks, [width], QtCore.Qt.Horizontal)
+    for dock in window.findChildren(QtGui.QDockWidget):
+        if any(child.metaObject().className() == "Gui::TaskView::TaskView"
+               for child in dock.findChildren(QtGui.QWidget)):
+            return dock
+    raise LookupError("no dock of FreeCAD's main window holds the task view")
+
+
+def set_task_dock_width(width=None):
+    """Set the task dock's width under Xvfb, by default to the width it has on a fresh
+    profile of this FreeCAD version (earlier tests may have widened it), and show it
+    (on 1.0 it shares a tab with the model tree); returns the width it got (px)."""
+    window = Gui.getMainWindow()
+    dock = task_dock()
+    dock.show()
+    dock.raise_()
+    window.resizeDocks([dock], [width or default_task_width()], QtCore.Qt.Horizontal)
     events()
-    return docks[0].width() if docks else None
+    return dock.width()
 
 
 def task_view(form):
@@ -158,24 +191,25 @@ def save_view(name, width=900, height=700):
     return path
 
 
-def save_combo_view(name):
-    """Screenshot of the Combo View dock (the task panel shown, whoever opened it)."""
+def save_task_dock(name):
+    """Screenshot of the task dock (the task panel shown, whoever opened it)."""
     events()
     os.makedirs(SHOTS, exist_ok=True)
-    docks = [d for d in Gui.getMainWindow().findChildren(QtGui.QDockWidget)
-             if d.objectName() == "Combo View"]
+    dock = task_dock()
+    dock.raise_()
+    events()
     path = os.path.join(SHOTS, name)
-    docks[0].grab().save(path)
+    dock.grab().save(path)
     return path
 
 
 class NarrowPanelCase:
-    """Mixin of ``unittest.TestCase`` for tests of task panels at the default Combo View
-    width on the digital twin's campaigns (``class T(NarrowPanelCase, unittest.TestCase)``).
+    """Mixin of ``unittest.TestCase`` for tests of task panels at the task dock's default
+    width (this FreeCAD version's own) on the digital twin's campaigns (``class T(NarrowPanelCase, unittest.TestCase)``).
 
     The class gets a temporary ``folder`` (removed after its tests) and ``twin``
     (``make_twin(seed=3)``); :meth:`write_campaign` writes a campaign into a folder.
-    Each test gets the workbench active, the Combo View at :data:`DEFAULT_COMBO_WIDTH`
+    Each test gets the workbench active, the task dock at :func:`default_task_width`
     and a new document ``self.doc`` (named :attr:`document_name`), closed after the
     test with any task dialog still open.
     """
@@ -205,7 +239,7 @@ class NarrowPanelCase:
     def setUp(self):
         super().setUp()
         Gui.activateWorkbench("ThreePlanesWorkbench")
-        self.assertLessEqual(widen_combo_view(), DEFAULT_COMBO_WIDTH + 2)
+        self.assertLessEqual(set_task_dock_width(), default_task_width() + 2)
         self.doc = FreeCAD.newDocument(self.document_name)
 
     def tearDown(self):
