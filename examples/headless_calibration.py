@@ -11,11 +11,14 @@ Variables
                 (several separated by ``:``)                           required
     TP_MOTORS   motor displacements CSV (pose,h1..h6)                  required
     TP_NOMINAL  nominal parameters JSON (SPEC schema), or
-    TP_CAD      a FreeCAD document with the robot drawn by the naming
-                convention (P1..P6, B1..B6, T1..T6, L1..L6) and a
-                ThreePlanes Planes object on the end-effector: the nominal
-                is read from the model and the session is added to a copy
-                of that document                                       one of the two
+    TP_CAD      a FreeCAD document with a ThreePlanes Planes object on the
+                end-effector and either a ThreePlanes Robot object bound
+                to the model's joints and tracks (Define the robot), or the
+                robot drawn by the naming convention (P1..P6, B1..B6,
+                T1..T6, L1..L6; a Robot bound to them is added): the
+                nominal is the Robot's, the session records the Robot and
+                is added to a copy of that document                    one of the two
+    TP_ROBOT    label of the Robot object to use when TP_CAD holds several  optional
     TP_PLANES   CMM labels of the planes: alpha=A,beta=B,gamma=C       optional
     TP_METHOD   full (default) or seed                                 optional
     TP_PROBE_RADIUS  probe radius, mm, for uncompensated points        optional
@@ -40,10 +43,28 @@ def _find_workbench():
         sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
+def _robot_of(doc, planes, label, path):
+    """The document's Robot object (``label`` chooses among several), or one bound to a
+    model drawn by the naming convention."""
+    from ThreePlanesWorkbench.document import make, make_robot
+    from ThreePlanesWorkbench.errors import InputError
+    robots = make.find(doc, "ThreePlanes::Robot")
+    if label:
+        robots = [r for r in robots if r.Label == label]
+        if len(robots) != 1:
+            raise InputError(f"no Robot object labelled {label!r}", file=path)
+    if len(robots) > 1:
+        raise InputError(f"the document holds {len(robots)} Robot objects "
+                         f"({', '.join(r.Label for r in robots)}): set TP_ROBOT", file=path)
+    if robots:
+        return robots[0]
+    return make_robot.make_robot(doc, planes, make_robot.picks_from_naming_convention(doc))
+
+
 def main():
     _find_workbench()
     import FreeCAD
-    from ThreePlanesWorkbench.document import cad_nominal, make
+    from ThreePlanesWorkbench.document import make
     from ThreePlanesWorkbench.document.objects import kind_of
     from ThreePlanesWorkbench.document.save import save_document
     from ThreePlanesWorkbench.engine.identification import calibrate
@@ -92,17 +113,19 @@ def main():
                 raise InputError(f"the document must hold one ThreePlanes Planes object, it "
                                  f"holds {len(planes)}", file=env["TP_CAD"])
             planes = planes[0]
-            nominal = cad_nominal.read_nominal_from_cad(planes)
-            source = f"CAD model {os.path.basename(env['TP_CAD'])}"
+            robot = _robot_of(doc, planes, env.get("TP_ROBOT"), env["TP_CAD"])
+            nominal = None
+            source = f"Robot: {robot.Label} in {os.path.basename(env['TP_CAD'])}"
         else:
             doc = FreeCAD.newDocument("calibration")
-            planes = None
+            planes = robot = None
             nominal = RobotParameters.read(env["TP_NOMINAL"])
             source = env["TP_NOMINAL"]
 
         session = make.make_session(doc, nominal, planes=planes, nominal_source=source,
                                     plane_map=plane_text, probe_radius=probe_radius,
-                                    method=method)
+                                    method=method, robot=robot)
+        nominal = make.session_nominal(session)
         make.import_files(session, env["TP_POINTS"].split(":"), env["TP_MOTORS"])
         calibration = calibrate(nominal, make.session_measurements(session),
                                 make.session_motors(session), method=method,

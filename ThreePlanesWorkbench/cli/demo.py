@@ -7,8 +7,9 @@
 2. draws the embedded default robot (``engine.nominal``) and its end-effector
    with the three planes, placed on the CMM's table where the digital twin
    stands (``document.demo_model``); picks the planes on the model;
-3. reads the nominal parameters back from the CAD model (naming convention of
-   ``document.cad_nominal``) and starts a session with them;
+3. binds a Robot object (``document.robot_object``) to the model's joints,
+   tracks and links (filled from the naming convention of
+   ``document.cad_nominal``) and starts a session from the Robot's nominal;
 4. measures the digital twin (``engine.twin``: a truth the estimators never
    see) at home and at K poses, imports the points into the document;
 5. calibrates (``engine.identification.calibrate``);
@@ -143,8 +144,8 @@ def _run(args):
         _require("engine.identification_full")
     verification = _require("engine.verification")
     demo_model = _require("document.demo_model")
-    cad_nominal = _require("document.cad_nominal")
     make = _require("document.make")
+    make_robot = _require("document.make_robot")
     save = _require("document.save")
     report_html = _require("report.html")
     from ThreePlanesWorkbench.formats.csv_points import write_points_csv
@@ -157,14 +158,15 @@ def _run(args):
     ee, faces = built["end_effector"], built["faces"]
     planes = make.make_planes(doc, (ee, faces["alpha"]), (ee, faces["beta"]),
                               (ee, faces["gamma"]))
-    nominal = cad_nominal.read_nominal_from_cad(planes, container=built["robot"])
+    robot = make_robot.make_robot(
+        doc, planes, make_robot.picks_from_naming_convention(doc, container=built["robot"]))
+    session = make.make_session(doc, None, robot=robot, method=args.method)
+    nominal = make.session_nominal(session)
     drift = np.max(np.abs(nominal.to_vector() - twin.nominal.to_vector()))
-    _say(f"nominal parameters read from the CAD model (largest difference from the embedded "
-         f"default: {drift:.1e} mm); planes at {planes.AngleAlphaBeta.Value:.1f}, "
-         f"{planes.AngleAlphaGamma.Value:.1f}, {planes.AngleBetaGamma.Value:.1f} deg, "
-         f"condition {planes.Condition:.2f}")
-    session = make.make_session(doc, nominal, planes=planes, method=args.method,
-                                nominal_source="CAD model: Robot (document.cad_nominal)")
+    _say(f"nominal parameters from the Robot bound to the CAD model (largest difference from "
+         f"the embedded default: {drift:.1e} mm; conditioning at home {robot.Condition:.2f}); "
+         f"planes at {planes.AngleAlphaBeta.Value:.1f}, {planes.AngleAlphaGamma.Value:.1f}, "
+         f"{planes.AngleBetaGamma.Value:.1f} deg, condition {planes.Condition:.2f}")
 
     h = twin.calibration_motors(args.poses)
     pose_numbers = np.arange(len(h))
@@ -258,7 +260,7 @@ def _summary(args, twin, nominal, calibration, seconds, true_runs):
     nj, nu, nl = _parameter_errors(nominal, twin.truth)
     ij, iu, il = _parameter_errors(calibration.params, twin.truth)
     summary = {
-        "nominal parameters": "read from the CAD model in the document",
+        "nominal parameters": "the Robot bound to the CAD model in the document",
         "calibration poses": f"home + {args.poses}",
         "verification poses": f"{args.verify} fresh poses, driven with each model, measured by "
                               "the CMM (eqns 5-6)",

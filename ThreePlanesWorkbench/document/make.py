@@ -28,6 +28,7 @@ from ThreePlanesWorkbench.document.objects import (METHODS, PLANE_PROPERTY_PREFI
                                                    SessionProxy, attach_view_provider,
                                                    kind_of, placement_from_matrix,
                                                    require_kind, vector)
+from ThreePlanesWorkbench.document.robot_object import robot_nominal
 from ThreePlanesWorkbench.engine.params import RobotParameters, link_parameter_labels
 from ThreePlanesWorkbench.errors import InputError
 from ThreePlanesWorkbench.formats.points import PLANE_NAMES, parse_plane_map
@@ -132,20 +133,31 @@ def _check_planes(obj):
 
 # -- session ------------------------------------------------------------------------
 def make_session(doc, nominal, planes=None, nominal_source="", plane_map="", probe_radius=0.0,
-                 compensated=True, method="full", label="Session"):
+                 compensated=True, method="full", label="Session", robot=None):
     """A calibration session holding the nominal parameters and the measurement settings.
 
-    ``nominal`` is a :class:`RobotParameters` (validated here); ``planes``
-    the Planes object, if any; ``plane_map`` the CMM labels of the planes
+    ``nominal`` is a :class:`RobotParameters` (validated here), or None with
+    ``robot``, a ``ThreePlanes::Robot`` whose current nominal the session
+    takes and records (``Robot``, ``NominalSource`` "Robot: <label>"; each
+    calibration takes the Robot's nominal again, see
+    :func:`nominal_from_robot`); ``planes`` the Planes object, if any
+    (default: the Robot's); ``plane_map`` the CMM labels of the planes
     (``alpha=LABEL,beta=LABEL,gamma=LABEL``).
     """
     _check_settings(plane_map, probe_radius, method)
+    if robot is not None:
+        if nominal is not None:
+            raise InputError("give the nominal or the Robot it comes from, not both")
+        nominal = robot_nominal(robot)
+        nominal_source = nominal_source or robot_source(robot)
+        planes = robot.Planes if planes is None else planes
     if planes is not None:
         require_kind(planes, PlanesProxy.Type)
     nominal_json = nominal.validate(nominal_source or None).to_json()
     with transaction(doc, "New calibration session"):
         obj = _new(doc, "App::DocumentObjectGroupPython", SessionProxy, "Session", label)
         obj.Planes = planes
+        obj.Robot = robot
         obj.NominalJson = nominal_json
         obj.NominalSource = nominal_source
         obj.PlaneMap = plane_map
@@ -190,6 +202,29 @@ def nominal_from_cad(session, container=None):
     where = container.Label if container is not None else session.Document.Name
     set_nominal(session, params, f"CAD model: {where}")
     return params
+
+
+def robot_source(robot):
+    """A Session's ``NominalSource`` for a nominal taken from ``robot``."""
+    return f"Robot: {robot.Label}"
+
+
+def nominal_from_robot(session):
+    """Take the session's Robot's current nominal (the CAD model may have changed since).
+
+    A session without a Robot keeps its nominal. When the Robot's nominal
+    differs from the session's, the session's is replaced (one transaction;
+    ``NominalSource`` says so). Returns the session's nominal
+    :class:`RobotParameters`; raises :class:`InputError` when the Robot fails a check.
+    """
+    require_kind(session, SessionProxy.Type)
+    robot = getattr(session, "Robot", None)
+    if robot is None:
+        return session_nominal(session)
+    params = robot_nominal(robot)
+    if params.to_json() != session.NominalJson:
+        set_nominal(session, params, robot_source(robot))
+    return session_nominal(session)
 
 
 def session_nominal(session):
@@ -324,11 +359,12 @@ def session_motors(session):
 def calibrate_session(session, method=None, progress=None, pose_errors=None, label="Result"):
     """Calibrate from the session's measurements and add the Result (one transaction).
 
-    The computation runs first, outside any transaction; only the Result is
+    A session made from a Robot first takes the Robot's current nominal
+    (:func:`nominal_from_robot`). The computation runs first, outside any transaction; only the Result is
     written. ``pose_errors`` as for :func:`make_result`.
     """
     from ThreePlanesWorkbench.engine.identification import calibrate
-    nominal = session_nominal(session)
+    nominal = nominal_from_robot(session)
     measurements = session_measurements(session)
     if not measurements.planes:
         raise InputError(f"{session.Label} has no measurements", element=session.Label)

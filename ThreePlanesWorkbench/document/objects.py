@@ -22,7 +22,9 @@ as in the SPEC; the document's own coordinates are written {d}):
 
 ``ThreePlanes::Session`` (App::DocumentObjectGroupPython), a calibration
     ``Planes``: the Planes object; ``NominalJson``: the nominal parameters
-    (SPEC JSON) and ``NominalSource`` where they came from; measurement
+    (SPEC JSON) and ``NominalSource`` where they came from; ``Robot``: the
+    ``ThreePlanes::Robot`` they were taken from, if any (see
+    :mod:`.robot_object`); measurement
     settings ``PlaneMap`` (``alpha=LABEL,...``), ``ProbeRadius``,
     ``Compensated``, ``Method`` (identification method); ``Group``: its
     Measurement and Result objects.
@@ -196,6 +198,9 @@ class SessionProxy(_Proxy):
              "Nominal robot parameters, SPEC JSON (threeplanes/robot-parameters@1)")
         _add(obj, "App::PropertyString", "NominalSource", "Nominal",
              "Where the nominal parameters came from (file, CAD model, embedded default)")
+        _add(obj, "App::PropertyLink", "Robot", "Nominal",
+             "The Robot (ThreePlanes::Robot) the nominal comes from, if any: each "
+             "calibration takes its current nominal")
         _add(obj, "App::PropertyString", "PlaneMap", "Measurement settings",
              "CMM feature labels of the planes: alpha=LABEL,beta=LABEL,gamma=LABEL "
              "(empty: the labels are alpha, beta, gamma)")

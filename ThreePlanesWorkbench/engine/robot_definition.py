@@ -1,22 +1,27 @@
 """Nominal robot parameters from the geometry of a CAD model, and the checks that make them usable.
 
-The CAD model gives, per link i, four things in the document's frame {d}
-(mm): the platform joint centre, the carriage joint centre with the motor at
-home, two points of the track (its ends, or two picked limits of the
-carriage's travel, in the order of positive motor displacement) and, when
-the model states it, the link length. :func:`define_robot` turns them into
-the SPEC's parameters in the platform frame {p} at home, which is the base
-frame (SPEC.md section 1), given the platform frame dTp (4, 4) that the three
+The CAD model gives, per link i, in the document's frame {d} (mm): the
+platform joint centre, the carriage joint centre with the motor at home,
+two points of the track's line (its ends when the track has ends), two
+limits of the carriage's travel when they are picked, and the link length
+when the model states it. :func:`define_robot` turns them into the SPEC's
+parameters in the platform frame {p} at home, which is the base frame
+(SPEC.md section 1), given the platform frame dTp (4, 4) that the three
 planes define in the document: ``x_p = inverse(dTp) . x_d``.
 
-- ``u_i`` is the unit vector from the track's first point to its second;
-- ``stroke_i = [(first - B_i) . u_i, (second - B_i) . u_i]`` (mm);
+- ``u_i`` is the unit vector along the track's line that points from the
+  carriage joint toward the platform joint's side, ``(P_i - B_i) . u_i > 0``
+  (a CAD model's edges and cylinder axes run either way; this does not
+  depend on how the file happens to orient them), the other way when the
+  link is ``reversed``;
+- ``stroke_i = [h_min, h_max]`` (mm): the track's ends (or the picked
+  limits) projected on ``u_i`` from B_i;
 - ``l_i`` is the stated length, or ``|P_i - B_i|`` when there is none.
 
 Checks, each reported against the link that fails (:class:`LinkProblem`):
 
 - ``on track``: B_i within ``on_track_tolerance`` (mm) of its track's line,
-  and the home position (h = 0) within the track's two points;
+  and the home position (h = 0) within the stroke;
 - ``closure``: ``| |P_i - B_i| - l_i |`` within ``closure_tolerance`` (mm);
 - ``distinct``: no two links with the same carriage joint (two carriages
   cannot be at one place; coincident platform joints are a design some
@@ -24,7 +29,7 @@ Checks, each reported against the link that fails (:class:`LinkProblem`):
 - ``conditioning``: the condition number of the scaled 6x6 inverse
   Jacobian at home (:func:`kinematics.jacobian_condition`) is at most
   :data:`CONDITION_ERROR` (a warning above :data:`CONDITION_WARNING`); the
-  links named are those of the Jacobian's most nearly dependent combination.
+  links named are those of the Jacobian's nearly dependent combinations.
 
 No FreeCAD here: the document layer reads the geometry, this module does the math.
 """
@@ -54,20 +59,25 @@ WEAK_LINK_SHARE = 0.3
 class LinkGeometry:
     """What the CAD model says of one link, in the document frame {d} (mm).
 
-    ``track`` is (2, 3): the track's two points, from the lowest to the highest
-    carriage position (positive motor displacement points from the first to the
-    second). ``length`` is None when the link length is the joints' distance at home.
+    ``track`` (2, 3): two points of the track's line, its ends unless
+    ``limits`` (2, 3) are given (then they bound the stroke, projected on the
+    line). ``length`` is None when the link length is the joints' distance at
+    home; ``reversed`` makes u point away from the platform joint's side.
     """
 
     platform: np.ndarray
     carriage: np.ndarray
     track: np.ndarray
     length: float = None
+    limits: np.ndarray = None
+    reversed: bool = False
 
     def __post_init__(self):
         self.platform = np.asarray(self.platform, dtype=float).reshape(3)
         self.carriage = np.asarray(self.carriage, dtype=float).reshape(3)
         self.track = np.asarray(self.track, dtype=float).reshape(2, 3)
+        if self.limits is not None:
+            self.limits = np.asarray(self.limits, dtype=float).reshape(2, 3)
         if self.length is not None:
             self.length = float(self.length)
 
@@ -147,13 +157,16 @@ def define_robot(links, dTp, on_track_tolerance=ON_TRACK_TOLERANCE_MM,
                                             "the same point: no direction"))
             continue
         u[i] = span[i] / span_length[i]
+        if ((P[i] - B[i]) @ u[i] < 0) != links[i].reversed:
+            u[i] = -u[i]
         off = B[i] - track[i, 0]
         out.track_offset[i] = np.linalg.norm(off - (off @ u[i]) * u[i])
         if out.track_offset[i] > on_track_tolerance:
             out.problems.append(LinkProblem(
                 i + 1, "on track", f"the carriage joint is {out.track_offset[i]:.4g} mm off "
                 f"its track's line (tolerance {on_track_tolerance:g} mm)"))
-        lo, hi = (track[i, 0] - B[i]) @ u[i], (track[i, 1] - B[i]) @ u[i]
+        ends = track[i] if links[i].limits is None else to_platform_frame(dTp, links[i].limits)
+        lo, hi = np.sort((ends - B[i]) @ u[i])
         # Home at a track's very end (drawn so) is on the track, not beyond it.
         lo = 0.0 if 0.0 < lo <= on_track_tolerance else lo
         hi = 0.0 if -on_track_tolerance <= hi < 0.0 else hi

@@ -45,7 +45,14 @@ class TestDemo(unittest.TestCase):
         self.addCleanup(FreeCAD.closeDocument, doc.Name)
         session, = make.find(doc, "ThreePlanes::Session")
         result, = make.find(doc, "ThreePlanes::Result")
-        self.assertIn("CAD model", session.NominalSource)
+        # The nominal came from a Robot bound to the demo's CAD model, saved with its links.
+        robot, = make.find(doc, "ThreePlanes::Robot")
+        self.assertIs(session.Robot, robot)
+        self.assertEqual(session.NominalSource, f"Robot: {robot.Label}")
+        self.assertEqual(session.NominalJson, robot.NominalJson)
+        self.assertEqual([robot.getPropertyByName(f"Link{i}Platform")[0].Label
+                          for i in range(1, 7)], [f"P{i}" for i in range(1, 7)])
+        self.assertEqual(robot.Link6Track[0].Label, "T6")
         np.testing.assert_allclose(make.session_nominal(session).to_vector(),
                                    default_nominal().to_vector(), atol=1e-9)
         self.assertEqual(len(make.children(session, "ThreePlanes::Measurement")), 13)

@@ -10,9 +10,10 @@ import FreeCAD
 import numpy as np
 
 import ThreePlanesWorkbench
-from ThreePlanesWorkbench.document import make
+from ThreePlanesWorkbench.document import make, make_robot
 from ThreePlanesWorkbench.engine.twin import make_twin
 from tp_docfixtures import robot_with_planes
+from tp_robotfixtures import ball_picks, build_primitive_robot, planes_on
 
 SCRIPT = os.path.join(ThreePlanesWorkbench.ROOT_DIR, "examples", "headless_calibration.py")
 
@@ -77,11 +78,41 @@ class TestHeadlessExample(unittest.TestCase):
         doc = FreeCAD.openDocument(os.path.join(out, "calibration.FCStd"))
         self.addCleanup(FreeCAD.closeDocument, doc.Name)
         session, = make.find(doc, "ThreePlanes::Session")
-        self.assertEqual(session.NominalSource, "CAD model robot.FCStd")
+        # A model drawn by the naming convention gets a Robot bound to it.
+        robot, = make.find(doc, "ThreePlanes::Robot")
+        self.assertIs(session.Robot, robot)
+        self.assertEqual(robot.Link3Carriage[0].Label, "B3")
+        self.assertEqual(session.NominalSource, f"Robot: {robot.Label} in robot.FCStd")
         self.assertIs(session.Planes, make.find(doc, "ThreePlanes::Planes")[0])
         np.testing.assert_allclose(make.session_nominal(session).to_vector(),
                                    self.twin.nominal.to_vector(), atol=1e-9)
         self.assertTrue(doc.getObjectsByLabel("EndEffector"))
+
+    def test_nominal_from_the_robot_object_of_a_cad_document(self):
+        """Balls and rails without names: the Robot object the user defined is the nominal."""
+        doc = FreeCAD.newDocument("HeadlessBalls")
+        objects = build_primitive_robot(doc, self.twin.nominal, dTp=self.twin.mTb)
+        planes = planes_on(doc, objects["EndEffector"], dTp=self.twin.mTb)
+        for label in ("Balls", "Balls again"):
+            make_robot.make_robot(doc, planes, ball_picks(objects), label=label)
+        cad = os.path.join(self.folder, "balls.FCStd")
+        doc.saveAs(cad)
+        FreeCAD.closeDocument(doc.Name)
+        out = os.path.join(self.folder, "out-balls")
+        run = self._run(out, TP_CAD=cad)
+        self.assertEqual(run.returncode, 2, run.stdout + run.stderr)
+        self.assertIn("holds 2 Robot objects (Balls, Balls again): set TP_ROBOT", run.stderr)
+        run = self._run(out, TP_CAD=cad, TP_ROBOT="Balls again")
+        self.assertEqual(run.returncode, 0, run.stdout + run.stderr)
+        doc = FreeCAD.openDocument(os.path.join(out, "calibration.FCStd"))
+        self.addCleanup(FreeCAD.closeDocument, doc.Name)
+        session, = make.find(doc, "ThreePlanes::Session")
+        self.assertEqual(session.Robot.Label, "Balls again")
+        self.assertEqual(session.NominalSource, "Robot: Balls again in balls.FCStd")
+        np.testing.assert_allclose(make.session_nominal(session).to_vector(),
+                                   self.twin.nominal.to_vector(), atol=1e-9)
+        result, = make.find(doc, "ThreePlanes::Result")
+        self.assertEqual(result.NominalJson, session.NominalJson)
 
     def test_bad_input_exits_2_and_writes_nothing(self):
         out = os.path.join(self.folder, "out-bad")

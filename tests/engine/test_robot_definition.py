@@ -53,13 +53,30 @@ def test_a_joint_moved_in_the_document_moves_by_the_same_vector_in_the_platform_
     assert after.l[2] == pytest.approx(np.linalg.norm(after.P[2] - after.B[2]), abs=1e-12)
 
 
-def test_a_track_drawn_the_other_way_reverses_u_and_the_stroke():
+def test_u_points_toward_the_platform_joint_whichever_way_the_track_is_drawn():
     nominal = default_nominal()
     links = drawn_links(nominal)
     links[4].track = links[4].track[::-1].copy()
     params = define_robot(links, dTp).params
+    assert np.allclose(params.u, nominal.u, atol=1e-13)
+    assert np.allclose(params.stroke, nominal.stroke, atol=1e-11)
+    links[4].reversed = True
+    params = define_robot(links, dTp).params
     assert np.allclose(params.u[4], -nominal.u[4], atol=1e-13)
     assert np.allclose(params.stroke[4], -nominal.stroke[4][::-1], atol=1e-11)
+
+
+def test_picked_limits_bound_the_stroke_projected_on_the_track():
+    nominal = default_nominal()
+    links = drawn_links(nominal)
+    # Two end stops beside the track (3 mm off its line), at -12 and +30 mm from home.
+    side = np.cross(nominal.u[1], [1.0, 0.0, 0.0])
+    side = 3.0 * side / np.linalg.norm(side)
+    stops = nominal.B[1] + side + np.outer([30.0, -12.0], nominal.u[1])
+    links[1].limits = to_document(stops)
+    params = define_robot(links, dTp).params
+    assert np.allclose(params.stroke[1], [-12.0, 30.0], atol=1e-11)
+    assert np.allclose(np.delete(params.stroke, 1, axis=0), np.delete(nominal.stroke, 1, axis=0))
 
 
 def test_a_carriage_joint_off_its_track_is_named_with_its_distance():

@@ -1,0 +1,141 @@
+"""Make-functions of the ``ThreePlanes::Robot`` object (one transaction each, as in :mod:`.make`).
+
+Typical use (``freecadcmd``), with the robot's features picked from an
+imported STEP assembly or filled from the naming convention::
+
+    from ThreePlanesWorkbench.document import make, make_robot
+    picks = make_robot.picks_from_naming_convention(doc, container=robot_part)
+    robot = make_robot.make_robot(doc, planes, picks)       # NominalJson, Problems
+    session = make.make_session(doc, None, planes=planes, robot=robot)
+
+A link's features are given as :class:`~.robot_object.LinkPicks`: ``(object,
+"Element")`` pairs, ``""`` for a whole object (a datum point, a sphere, a
+track line).
+"""
+
+from ThreePlanesWorkbench.document import cad_nominal
+from ThreePlanesWorkbench.document.make import _new, _recompute, transaction
+from ThreePlanesWorkbench.document.objects import PlanesProxy, require_kind
+from ThreePlanesWorkbench.document.robot_object import (LENGTH_SOURCES, ROBOT_TYPE, LinkPicks,
+                                                        RobotProxy, link_property, point_of,
+                                                        robot_nominal, robot_picks, track_of)
+from ThreePlanesWorkbench.engine.params import LINKS
+from ThreePlanesWorkbench.errors import InputError
+
+
+def _link_value(pick):
+    if not pick:
+        return None
+    obj, sub = pick
+    return (obj, [sub] if sub else [])
+
+
+def _write_picks(robot, picks):
+    picks = list(picks)
+    if len(picks) != LINKS:
+        raise InputError(f"a robot has {LINKS} links, {len(picks)} given")
+    for i, pick in enumerate(picks, start=1):
+        if pick.length_from not in LENGTH_SOURCES:
+            raise InputError(f"link {i}: unknown length source {pick.length_from!r} (use "
+                             f"{', '.join(LENGTH_SOURCES)})")
+        setattr(robot, link_property(i, "Platform"), _link_value(pick.platform))
+        setattr(robot, link_property(i, "Carriage"), _link_value(pick.carriage))
+        setattr(robot, link_property(i, "Track"), _link_value(pick.track))
+        setattr(robot, link_property(i, "Limits"),
+                [(obj, [sub] if sub else []) for obj, sub in pick.limits])
+        setattr(robot, link_property(i, "Reversed"), bool(pick.reversed))
+        setattr(robot, link_property(i, "LengthFrom"), pick.length_from)
+        robot.setExpression(link_property(i, "Length"), pick.length_expression or None)
+        if not pick.length_expression:
+            setattr(robot, link_property(i, "Length"), float(pick.length))
+        setattr(robot, link_property(i, "LengthObject"), pick.length_object)
+
+
+def make_robot(doc, planes, picks, label="Robot definition"):
+    """A ``ThreePlanes::Robot`` bound to the features ``picks`` (six LinkPicks).
+
+    The nominal is in ``planes``' platform frame. Refuses (InputError naming
+    the link, document unchanged) features of the wrong kind and failed
+    checks. Returns the Robot, whose ``NominalJson`` holds the nominal.
+    """
+    require_kind(planes, PlanesProxy.Type)
+    with transaction(doc, "Define the robot"):
+        robot = _new(doc, "App::FeaturePython", RobotProxy, "Robot", label)
+        robot.Planes = planes
+        _write_picks(robot, picks)
+        _recompute(doc, [robot])
+    return robot
+
+
+def set_robot(robot, picks=None, planes=None, on_track_tolerance=None, closure_tolerance=None):
+    """Change a Robot's features, Planes or tolerances (one transaction, checked as make_robot)."""
+    require_kind(robot, ROBOT_TYPE)
+    with transaction(robot.Document, "Change the robot"):
+        if planes is not None:
+            robot.Planes = require_kind(planes, PlanesProxy.Type)
+        if picks is not None:
+            _write_picks(robot, picks)
+        if on_track_tolerance is not None:
+            robot.OnTrackTolerance = float(on_track_tolerance)
+        if closure_tolerance is not None:
+            robot.ClosureTolerance = float(closure_tolerance)
+        robot.touch()
+        _recompute(robot.Document, [robot])
+    return robot
+
+
+def picks_from_naming_convention(doc, container=None):
+    """The six LinkPicks of a model that follows the naming convention of :mod:`.cad_nominal`.
+
+    P1..P6, B1..B6 (points or coordinate systems), T1..T6 (track lines,
+    from the lowest to the highest carriage position), lengths from
+    spreadsheet aliases l1..l6 (bound by an expression, so an edited sheet
+    follows) or the links L1..L6. Raises :class:`InputError` listing what is
+    missing.
+    """
+    objects = cad_nominal.labelled_objects(doc, container)
+    wanted = [f"{k}{i}" for k in ("P", "B", "T") for i in range(1, LINKS + 1)]
+    missing = [name for name in wanted if name not in objects]
+    if missing:
+        where = container.Label if container is not None else doc.Name
+        raise InputError(f"the model lacks {', '.join(missing)} (naming convention: P1..P6, "
+                         f"B1..B6 points, T1..T6 track lines, L1..L6 links or spreadsheet "
+                         f"aliases l1..l6)", element=where)
+    aliases = _sheet_aliases(objects)
+    picks = []
+    for i in range(1, LINKS + 1):
+        pick = LinkPicks(platform=(objects[f"P{i}"], ""), carriage=(objects[f"B{i}"], ""),
+                         track=(objects[f"T{i}"], ""))
+        # The convention's u runs from the track line's start to its end; the Robot's
+        # default points toward the platform joint: reversed where the two differ.
+        P, B = point_of(*pick.platform)[0], point_of(*pick.carriage)[0]
+        ends = track_of(*pick.track)[0]
+        pick.reversed = bool((ends[1] - ends[0]) @ (P - B) < 0)
+        if i in aliases:
+            pick.length_from = "Value"
+            pick.length_expression = aliases[i]
+        elif f"L{i}" in objects:
+            pick.length_from = "Link solid or line"
+            pick.length_object = objects[f"L{i}"]
+        else:
+            raise InputError(f"no length for link {i}: draw L{i} or give a spreadsheet cell "
+                             f"the alias l{i}", element=doc.Name)
+        picks.append(pick)
+    return picks
+
+
+def _sheet_aliases(objects):
+    """``{link: "Sheet.l3"}``: the expressions of spreadsheet cells aliased l1..l6."""
+    cad_nominal.sheet_lengths(objects)  # refuses an alias given twice with different values
+    found = {}
+    for obj in objects.values():
+        if obj.TypeId != "Spreadsheet::Sheet":
+            continue
+        for i in range(1, LINKS + 1):
+            if i not in found and obj.getCellFromAlias(f"l{i}"):
+                found[i] = f"{obj.Name}.l{i}"
+    return found
+
+
+__all__ = ["make_robot", "set_robot", "picks_from_naming_convention", "robot_nominal",
+           "robot_picks", "LinkPicks"]
