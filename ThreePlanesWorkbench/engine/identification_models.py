@@ -84,7 +84,9 @@ class ModelTerms:
     ``pitch_mm``/``harmonics``: the drive model (None: no drive term);
     ``gravity`` (3,): the compliance term's gravity direction in {b} (None: none);
     ``drift``: estimate the CMM's drift; ``up`` (K, 6), ``tau`` (K,): per measured
-    pose the motors' last directions and its time (:func:`motion_state`).
+    pose the motors' last directions and its time (:func:`motion_state`);
+    ``mask`` (bool, the full layout's length): the terms' entries that are
+    unknowns, the others fixed at zero (None: all; see :meth:`groups`).
     """
 
     up: np.ndarray
@@ -93,6 +95,7 @@ class ModelTerms:
     harmonics: int = 1
     gravity: np.ndarray = None
     drift: bool = False
+    mask: np.ndarray = None
 
     @property
     def drive_count(self):
@@ -103,18 +106,68 @@ class ModelTerms:
         return 0 if self.gravity is None else ComplianceModel.PER_MODEL
 
     @property
-    def count(self):
+    def layout_count(self):
+        """Entries of the full layout: drive, compliance, drift."""
         return self.drive_count + self.compliance_count + (DRIFT_UNKNOWNS if self.drift else 0)
 
+    @property
+    def active(self):
+        return (np.ones(self.layout_count, dtype=bool) if self.mask is None
+                else np.asarray(self.mask, dtype=bool))
+
+    @property
+    def count(self):
+        """Unknowns beyond the 57."""
+        return int(np.count_nonzero(self.active))
+
     def names(self):
-        return ([n for n, on in (("drive", self.pitch_mm is not None),
-                                 ("compliance", self.gravity is not None),
-                                 ("drift", self.drift)) if on])
+        out = []
+        for name, (lo, hi) in self.spans().items():
+            if hi > lo and self.active[lo:hi].any():
+                out.append(name)
+        return out
+
+    def spans(self):
+        """{term: (first, end)} in the full layout."""
+        a = self.drive_count
+        b = a + self.compliance_count
+        return {"drive": (0, a), "compliance": (a, b), "drift": (b, self.layout_count)}
+
+    def groups(self):
+        """Entries tested together for significance: per motor its scale, its lead error
+        (all harmonics) and its backlash; the compliance term; the drift."""
+        out = []
+        if self.pitch_mm is not None:
+            per = 2 + 2 * self.harmonics
+            for i in range(6):
+                out += [(f"motor {i + 1} scale", [i * per]),
+                        (f"motor {i + 1} lead error", list(range(i * per + 1, i * per + per - 1))),
+                        (f"motor {i + 1} backlash", [i * per + per - 1])]
+        lo, hi = self.spans()["compliance"]
+        if hi > lo:
+            out.append(("compliance x load", list(range(lo, hi))))
+        lo, hi = self.spans()["drift"]
+        if hi > lo:
+            out.append(("CMM drift", list(range(lo, hi))))
+        return out
+
+    def with_mask(self, mask):
+        return ModelTerms(self.up, self.tau, self.pitch_mm, self.harmonics, self.gravity,
+                          self.drift, np.asarray(mask, dtype=bool))
+
+    def expand(self, x):
+        """The full layout's entries (zeros where fixed) of a full unknown vector x."""
+        out = np.zeros(self.layout_count)
+        out[self.active] = np.asarray(x, dtype=float)[UNKNOWNS:UNKNOWNS + self.count]
+        return out
 
     def start(self):
         return np.zeros(self.count)
 
     def labels(self):
+        return [label for label, on in zip(self.layout_labels(), self.active) if on]
+
+    def layout_labels(self):
         out = []
         if self.pitch_mm is not None:
             out += DriveModel.zero(self.pitch_mm, self.harmonics).labels()
@@ -127,7 +180,8 @@ class ModelTerms:
 
     def split(self, x):
         """(DriveModel or None, ComplianceModel or None, drift (6,) or None) of the full x."""
-        c = UNKNOWNS
+        x = self.expand(x)
+        c = 0
         drive = compliance = drift = None
         if self.pitch_mm is not None:
             drive = DriveModel.from_vector(x[c:c + self.drive_count], self.pitch_mm,
@@ -225,7 +279,8 @@ class ExtendedModel(FullModel):
         if drift is not None:
             tau = self.terms.tau[d.pose][:, None]
             blocks.append(np.hstack([-Rn * tau, -np.cross(y, Rn) * tau]))
-        return np.hstack(blocks) if blocks else np.zeros((len(d.x), 0))
+        full_layout = np.hstack(blocks) if blocks else np.zeros((len(d.x), 0))
+        return full_layout[:, self.terms.active]
 
     def motor_scale_jacobian(self, x, mTb, T):
         """Scale errors of the commands (as the geometric model's test), through the drives."""
@@ -244,6 +299,9 @@ def term_results(terms, x, covariance):
     drive, compliance, drift = terms.split(x)
     sdrive, scompliance, sdrift = terms.split(std)
     summary, keys = {}, {}
+    fixed = [label for label, on in zip(terms.layout_labels(), terms.active) if not on]
+    if fixed:
+        summary["fixed_at_zero"] = fixed
     if drive is not None:
         summary["drive"] = {
             "pitch_mm": drive.pitch_mm,
@@ -323,7 +381,7 @@ def model_pose_sensitivity(model, x, T):
     (frame and plane columns zero: they do not move the robot)."""
     params = model.params(x)
     model.h = model.effective(x, T)
-    D = np.zeros((len(T), 6, len(x)))
+    D = np.zeros((len(T), 6, UNKNOWNS + model.terms.layout_count))
     D[:, :, :ROBOT_UNKNOWNS] = model.pose_derivatives(x, T)
     drive, compliance, _ = model.terms.split(x)
     e, M = model._closures(params, T)
@@ -340,7 +398,7 @@ def model_pose_sensitivity(model, x, T):
         _, slope = length_change_to_displacement(params, T, carriage, delta, slope=True)
         D[:, :, c:c + ComplianceModel.PER_MODEL] = np.einsum("kti,ki,kip->ktp", M,
                                                              along * slope, dcols)
-    return D
+    return D[:, :, np.concatenate([np.ones(UNKNOWNS, dtype=bool), model.terms.active])]
 
 
 __all__ = ["ModelTerms", "ExtendedModel", "MODEL_TERMS", "parse_model", "motion_state",

@@ -10,6 +10,8 @@ unknown keys), and checks the model's adequacy (engine/adequacy.py): the
 one-line warning, the figures under ``statistics["adequacy"]``.
 """
 
+import warnings
+
 import numpy as np
 
 from ThreePlanesWorkbench.engine import identification_full as full
@@ -24,13 +26,20 @@ from ThreePlanesWorkbench.errors import InputError, warn
 
 def calibrate_model(nominal, measurements, motors, model="geometric", screw_pitch_mm=None,
                     harmonics=1, gravity=None, cmm_noise_um=None, method="full",
-                    progress=None, motors_source=None, nominal_source=None):
+                    progress=None, motors_source=None, nominal_source=None,
+                    select_terms=True):
     """Calibrate with ``model`` and check its adequacy; returns the CalibrationResult.
 
     ``motors`` is ``(pose_numbers, h)`` in the order driven (SPEC.md section 2).
     ``screw_pitch_mm`` is required by the drive term, ``gravity`` (3,) in {b} by the
     compliance term; ``harmonics`` 1 or 2 of the lead error; ``cmm_noise_um`` the
     CMM's noise (um) for the adequacy test (default: the plane fits' own scatter).
+    With ``select_terms``, a group of a term's unknowns (a motor's scale, lead
+    error or backlash; the compliance term; the drift) the data do not show
+    (Wald test, p > :data:`SELECT_P`) is fixed at zero and the fit repeated:
+    an unknown the robot does not have only adds its variance (measured: an
+    unselected drive term costs 30 % at new poses on a robot without drive
+    errors).
     """
     try:
         terms = parse_model(model)
@@ -58,17 +67,59 @@ def calibrate_model(nominal, measurements, motors, model="geometric", screw_pitc
         chosen["terms"] = ModelTerms(up, tau, pitch_mm=screw_pitch_mm if "drive" in terms
                                      else None, harmonics=harmonics,
                                      gravity=gravity if "compliance" in terms else None,
-                                     drift=drift)
+                                     drift=drift, mask=chosen.get("mask"))
         return chosen["terms"] if chosen["terms"].count else None
 
-    result = calibrate(nominal, measurements, motors, method=method, progress=progress,
-                       motors_source=motors_source, nominal_source=nominal_source,
-                       extension_for=extension_for if method == "full" else None)
+    def run():
+        return calibrate(nominal, measurements, motors, method=method, progress=progress,
+                         motors_source=motors_source, nominal_source=nominal_source,
+                         extension_for=extension_for if method == "full" else None)
+
+    def run_recorded(mask):
+        chosen["mask"] = mask
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            out = run()
+        return out, list(caught), chosen["terms"]
+
+    fixed = []
+    if method != "full" or not terms or not select_terms:
+        result = run()
+    else:
+        # The full model first; groups of unknowns the data do not show are then fixed
+        # at zero and the fit repeated; the messages given are the final fit's.
+        final = run_recorded(None)
+        layout = final[2]
+        mask = significant_terms(final[0].details, layout)
+        lo, hi = layout.spans()["compliance"]
+        if hi > lo:
+            # Bilinear (kappa x centre): the likelihood ratio against the fit without it.
+            without = np.ones(layout.layout_count, dtype=bool)
+            without[lo:hi] = False
+            reduced = run_recorded(without)
+            mask[lo:hi] = likelihood_ratio_p(final[0].details, reduced[0].details) < SELECT_P
+            if np.array_equal(mask, without):
+                final = reduced
+        if not mask.all() and not np.array_equal(mask, final[2].active):
+            final = run_recorded(mask)
+        result = final[0]
+        for w in final[1]:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+        fixed = [label for label, on in zip(layout.layout_labels(), mask) if not on]
+        chosen["terms"] = final[2]
+        if fixed:
+            warn(f"model: {len(fixed)} of {len(mask)} unknowns beyond the geometry are not "
+                 f"shown by the data (p > {SELECT_P:g}) and were fixed at zero: "
+                 + ", ".join(fixed[:6]) + (", ..." if len(fixed) > 6 else ""))
     if method != "full":
         return result
     fit = result.details
     terms_used = chosen["terms"]
+    # The motion order and terms of the fit: the prediction at new poses needs them.
+    result.model_terms = terms_used
     name = ",".join(terms_used.names()[:2]) if terms_used.count else "geometric"
+    if fixed and not terms_used.count:
+        result.statistics["model"] = {"fixed_at_zero": fixed}
     if terms_used.count:
         summary, keys = term_results(terms_used, fit.unknowns, fit.unknown_covariance)
         result.params.extra.update(keys)
@@ -78,8 +129,7 @@ def calibrate_model(nominal, measurements, motors, model="geometric", screw_pitc
             warn(f"drift: the CMM-to-base transform moved {summary['drift']['size_um']:.2f} um "
                  f"over the session (from the {int(np.count_nonzero(terms_used.tau >= 0))} "
                  f"poses' times and the repeated home measurements); estimated and removed")
-        result.statistics["predicted_pose_error"] = predicted_accuracy_model(result,
-                                                                             terms_used)
+        result.statistics["predicted_pose_error"] = predicted_accuracy_model(result)
     data = full._gather_points(measurements, result.poses)
     model_obj = ExtendedModel(terms_used, result.h, data, *_parametrisation(nominal),
                               nominal.stroke)
@@ -92,6 +142,39 @@ def calibrate_model(nominal, measurements, motors, model="geometric", screw_pitc
     return result
 
 
+#: A group of unknowns is kept when its test's p-value is below this.
+SELECT_P = 0.01
+
+
+def likelihood_ratio_p(larger, smaller):
+    """p-value of the F test of the residual decrease from the fit ``smaller`` to the fit
+    ``larger`` (FullFit each, the latter with more unknowns)."""
+    from scipy import stats
+    extra = max(smaller.dof - larger.dof, 1)
+    ssr_l, ssr_s = larger.sigma ** 2 * larger.dof, smaller.sigma ** 2 * smaller.dof
+    F = max(ssr_s - ssr_l, 0.0) / extra / (ssr_l / larger.dof)
+    return float(stats.f.sf(F, extra, larger.dof))
+
+
+def significant_terms(fit, terms):
+    """Mask (full layout) of the groups (:meth:`ModelTerms.groups`) whose estimates differ
+    from zero significantly: Wald test theta^T C^-1 theta / p against F(p, dof)."""
+    from scipy import stats
+    layout = np.flatnonzero(terms.active)          # full-layout index of each unknown
+    where = {int(j): full.UNKNOWNS + k for k, j in enumerate(layout)}
+    mask = terms.active.copy()
+    for _, entries in terms.groups():
+        idx = [where[j] for j in entries if j in where]
+        if not idx:
+            continue
+        theta = fit.unknowns[idx]
+        C = fit.unknown_covariance[np.ix_(idx, idx)]
+        statistic = float(theta @ np.linalg.pinv(C) @ theta) / len(idx)
+        if stats.f.sf(statistic, len(idx), max(fit.dof, 1)) > SELECT_P:
+            mask[entries] = False
+    return mask
+
+
 def _parametrisation(nominal):
     u0 = nominal.u / np.linalg.norm(nominal.u, axis=1, keepdims=True)
     dominant, free = full.track_axes(u0)
@@ -102,7 +185,7 @@ def _parametrisation(nominal):
 PREDICTION_POSES = 200
 
 
-def predicted_accuracy_model(result, terms, count=PREDICTION_POSES, seed=0):
+def predicted_accuracy_model(result, count=PREDICTION_POSES, seed=0):
     """The extended model's predicted RMS error at new poses (as
     identification.predicted_accuracy, with every unknown's covariance)."""
     from ThreePlanesWorkbench.engine.rotations import matrix_to_pose, pose_to_matrix
@@ -116,7 +199,7 @@ def predicted_accuracy_model(result, terms, count=PREDICTION_POSES, seed=0):
     low, high = vectors.min(axis=0), vectors.max(axis=0)
     rng = np.random.default_rng(seed)
     desired = pose_to_matrix(low + (high - low) * rng.uniform(size=(count, 6)))
-    per_axis = pose_error_prediction(result, terms, desired)
+    per_axis = pose_error_prediction(result, desired)
     if per_axis is None:
         return {"position_um": None, "angle_arcmin": None, "per_axis": None, "poses": 0,
                 "note": "not predictable: the poses of the calibrated range are not reachable"}
@@ -129,9 +212,11 @@ def predicted_accuracy_model(result, terms, count=PREDICTION_POSES, seed=0):
                     "poses, from the covariance of every unknown (geometry and model terms)"}
 
 
-def pose_error_prediction(result, terms, desired):
+def pose_error_prediction(result, desired):
     """Predicted RMS (6,) (mm, rad) of the pose error at ``desired`` (K, 4, 4) driven in
-    order from home with the model's inverse, from the fit's covariance; None if unreachable."""
+    order from home with the model's inverse, from the fit's covariance; None if unreachable.
+    ``result`` is a :func:`calibrate_model` result."""
+    terms = result.model_terms
     from ThreePlanesWorkbench.engine.identification_models import models_of
     from ThreePlanesWorkbench.engine.kinematics import UnreachablePoseError
     fit = result.details
@@ -143,7 +228,7 @@ def pose_error_prediction(result, terms, desired):
     from ThreePlanesWorkbench.engine.drive_model import last_directions
     held = ModelTerms(last_directions(commands), np.zeros(len(commands)),
                       pitch_mm=terms.pitch_mm, harmonics=terms.harmonics,
-                      gravity=terms.gravity, drift=terms.drift)
+                      gravity=terms.gravity, drift=terms.drift, mask=terms.mask)
     dominant, free, signs = _parametrisation(result.params)
     model = ExtendedModel(held, commands, None, dominant, free, signs)
     G = model_pose_sensitivity(model, fit.unknowns, desired)

@@ -147,7 +147,8 @@ def test_compliance_jacobian_matches_finite_differences_to_the_neglected_term():
 
 def test_drive_calibration_recovers_the_twins_drives_and_poses():
     twin, h, m = campaign(1, drives=True)
-    result, messages = calibrated(twin, h, m, "drive")
+    # Every unknown estimated (no selection): unbiased within its standard deviation.
+    result, messages = calibrated(twin, h, m, "drive", select_terms=False)
     drive, compliance = models_of(result.params)
     assert compliance is None
     std = result.statistics["model"]["drive"]
@@ -163,6 +164,19 @@ def test_drive_calibration_recovers_the_twins_drives_and_poses():
     error = np.linalg.norm(T[:, :3, 3] - true[:, :3, 3], axis=1)
     assert np.sqrt(np.mean(error ** 2)) < 1.5e-3
     assert not any("model adequacy" in msg for msg in messages)
+
+
+def test_term_selection_keeps_what_the_robot_has_and_fixes_what_it_lacks():
+    twin, h, m = campaign(1, drives=True)
+    result, _ = calibrated(twin, h, m, "drive")
+    fixed = result.statistics["model"]["drive"] and result.statistics["model"].get(
+        "fixed_at_zero", [])
+    assert not any("backlash" in label for label in fixed)      # 4-8 um, 0.3 um std
+    clean, h, m = campaign(5)
+    result, messages = calibrated(clean, h, m, "drive,compliance")
+    fixed = result.statistics["model"]["fixed_at_zero"]
+    assert len(fixed) >= 24           # of 33: at p = 0.01 a clean robot keeps few groups
+    assert any(msg.startswith("model: ") and "fixed at zero" in msg for msg in messages)
 
 
 def test_geometric_calibration_of_a_robot_with_drive_errors_is_flagged_with_the_drives():
