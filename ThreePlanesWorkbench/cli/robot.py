@@ -105,9 +105,20 @@ def add_arguments(parser):
                                      "--touch-points), twin:SEED (the digital twin)")
         q.add_argument("--touch-points", help="ipp: a home measurement (points with i,j,k) "
                                               "giving where to touch each plane")
+        q.add_argument("--clearance", type=float, metavar="MM",
+                       help="ipp: the probe's clearance above the planes while it moves "
+                            "between points, planes and poses (default 10 mm)")
+        q.add_argument("--tool", metavar="NAME", help="ipp: ChangeTool to this tool first "
+                                                      "(default: the active tool)")
+        q.add_argument("--home-cmm", action="store_true",
+                       help="ipp: Home() the CMM when it is not homed (else refused)")
+        q.add_argument("--clear-errors", action="store_true",
+                       help="ipp: ClearAllErrors() without asking when the CMM holds an "
+                            "error - check the machine first!")
         q.add_argument("--planes", help="alpha=LABEL,beta=LABEL,gamma=LABEL (CMM labels)")
-        q.add_argument("--cmm-timeout", type=float, default=3600.0,
-                       help="seconds to wait for a pose's points file (watch:, default 3600)")
+        q.add_argument("--cmm-timeout", type=float,
+                       help="seconds to wait for a pose's points file (watch:, default 3600) "
+                            "or for each CMM answer (ipp:, default 60)")
         q.add_argument("--export", metavar="DIR", help="when done, write points.csv, "
                                                        "motors.csv, poses.csv into DIR")
     q = ssub.add_parser("export", help="write the journal's SPEC CSVs")
@@ -300,7 +311,22 @@ def _cmm_spec(spec):
     return kind, value, reads
 
 
-def _source(args, cmm_spec):
+def _confirm_clear(args):
+    """How an I++ CMM's held error gets cleared: --clear-errors, else ask on a terminal."""
+    if args.clear_errors:
+        return lambda text: True
+    if not sys.stdin.isatty():
+        return None
+
+    def ask(text):
+        try:
+            return input(f"{text} [y/N] ").strip().lower() in ("y", "yes")
+        except EOFError:
+            return False
+    return ask
+
+
+def _source(args, cmm_spec, plan_targets=()):
     from ThreePlanesWorkbench.formats.load import read_points
     from ThreePlanesWorkbench.formats.points import parse_plane_map
     from ThreePlanesWorkbench.motion import cmm
@@ -311,7 +337,8 @@ def _source(args, cmm_spec):
                          "twin:SEED")
     kind, value, reads = cmm_spec
     if kind == "watch" and reads:
-        return cmm.WatchedFolder(value, plane_map, timeout=args.cmm_timeout)
+        return cmm.WatchedFolder(value, plane_map,
+                                 timeout=3600.0 if args.cmm_timeout is None else args.cmm_timeout)
     if kind == "file" and reads:
         return cmm.ImportedPoints(reads, plane_map)
     if kind == "prompt":
@@ -324,8 +351,14 @@ def _source(args, cmm_spec):
         if not args.touch_points:
             raise InputError("--cmm ipp:// needs --touch-points (a home measurement with i,j,k)")
         targets = read_points(args.touch_points, plane_map)
-        return cmm.IppSource(IppClient(host, int(port or DEFAULT_PORT),
-                                       log=_log(args, args.journal + ".log", "cmm ")), targets)
+        client = IppClient(host, int(port or DEFAULT_PORT),
+                           timeout=60.0 if args.cmm_timeout is None else args.cmm_timeout,
+                           log=_log(args, args.journal + ".log", "cmm "),
+                           confirm_clear=_confirm_clear(args))
+        source = cmm.IppSource(client, targets, plan_targets, clearance=args.clearance,
+                               home=args.home_cmm, tool=args.tool)
+        print(source.describe(), file=sys.stderr)
+        return source
     if kind == "twin":
         from ThreePlanesWorkbench.engine.twin import make_twin
         try:
@@ -404,7 +437,7 @@ def _session_run(args):
                          "choose another file", file=args.journal)
     if args.export:
         _check_export(args.export)
-    source = _source(args, cmm_spec)
+    source = _source(args, cmm_spec, [p["target"] for p in header["plan"]])
     return _drive_session(args, lambda: Journal.create(args.journal, header), source,
                           args.journal)
 
@@ -457,7 +490,7 @@ def _session_resume(args):
         return _session_dry_run(args, header)
     if args.export:
         _check_export(args.export)
-    source = _source(args, cmm_spec)
+    source = _source(args, cmm_spec, [p.target for p in journal.plan()])
 
     def resumed():
         journal.lock()  # before the first append: one running session per journal

@@ -8,7 +8,9 @@
 - :mod:`.safety`: stroke, reachability and path checks before anything is sent;
 - :mod:`.session`: the journaled measurement session (step API for the GUI);
 - :mod:`.cmm`, :mod:`.ipp`: where probe points come from (watched folder,
-  imported or typed points, the digital twin, a live CMM over I++ DME).
+  imported or typed points, the digital twin, a live CMM over I++ DME);
+  :mod:`.probe_path`: the CMM probe's clearance path around the corner;
+  :mod:`.ipp_simulator`: a CMM that speaks I++ DME as its specification says.
 
 Importing this package registers the ``tpsim://`` pyserial URL scheme (the
 controller simulator) through ``serial.protocol_handler_packages``.

@@ -15,7 +15,9 @@ options). Then one line per event, each appended, flushed and fsync'ed
 before the next move:
 
 - ``{"record": "pose", "pose": k, "target": [6], "h_commanded": [6],
-  "h_read": [6], "planes": [{"plane", "xyz", "ijk", "source"}], "time"}``
+  "h_read": [6], "planes": [{"plane", "xyz", "ijk", "source"}], "time"}``; a live
+  CMM adds to each plane the probe ball's reported ``"centre"`` of each point,
+  the ``"radius"`` the point was compensated with and the ``"tool"``
 - ``{"record": "fault", "pose": k, "kind", "message", "stop_sent", "time"}``
 - ``{"record": "resume", "time"}``
 
@@ -358,6 +360,7 @@ class MeasurementSession:
         self._pause = threading.Event()
         self._position = None
         self._driven = None
+        self._extras = None
 
     # -- step API --------------------------------------------------------------------------
     def pending(self):
@@ -418,10 +421,15 @@ class MeasurementSession:
 
     def measure(self, planned, h_read):
         """The probe points of ``planned`` from the session's source (InputError pauses)."""
+        self._extras = None
         try:
-            return self.source.acquire(planned, h_read)
+            points = self.source.acquire(planned, h_read)
         except InputError as exc:
             self._fault(planned, exc)
+        # what a source keeps beside the points (a live CMM: ball centres, radius, tool)
+        take = getattr(self.source, "take_journal_extras", None)
+        self._extras = take() if take else None
+        return points
 
     def record(self, planned, h_read, measurements):
         """Journal the pose (durable before returning). ``measurements`` may be for any pose
@@ -442,6 +450,9 @@ class MeasurementSession:
             planes = planes_record(renumbered, planned.number)
         except InputError as exc:
             self._fault(planned, exc)
+        extras, self._extras = self._extras or {}, None
+        for entry in planes:
+            entry.update(extras.get(entry["plane"], {}))
         if planned.number in self.journal.recorded():
             raise InputError(f"pose {planned.number} is recorded already", file=self.journal.path)
         self.journal.append({"record": "pose", "pose": planned.number,

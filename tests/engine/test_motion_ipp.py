@@ -1,33 +1,49 @@
-"""A live CMM over I++ DME (a tiny server on 127.0.0.1) feeding a measurement session.
+"""A live CMM over I++ DME feeding a measurement session.
 
-The server touches the digital twin's TRUE planes at the TRUE pose for the
-simulated controller's present position; the session only sees what the
-I++ client reports.
+The CMM is :mod:`motion.ipp_simulator`, which behaves as I++ DME 1.4.3 says:
+it reports the centre of the probe's ball (and ER), holds an error until
+ClearAllErrors, refuses motion until homed, stops a move that comes into
+the material with 2504 "Collision" and sends events between the lines of
+an answer. Its part is the digital twin's corner at the TRUE pose for the
+simulated controller's present position; the session sees only what the
+I++ client reports. The parser is tested on every response of NIST's
+``allResOK.res`` and every line the servers of NIST's sessions sent.
 """
+import functools
+import glob
 import os
+import re
 import subprocess
 import sys
 
 import numpy as np
 import pytest
+from scipy.optimize import nnls
 
 from ThreePlanesWorkbench.engine.twin import make_twin
 from ThreePlanesWorkbench.formats.csv_points import write_points_csv
+from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.tables import write_poses
 from ThreePlanesWorkbench.motion import simulator as sim_module
 from ThreePlanesWorkbench.motion.cmm import IppSource
 from ThreePlanesWorkbench.motion.driver import open_controller
-from ThreePlanesWorkbench.motion.ipp import (CmmError, IppClient, IppServer, parse_items,
-                                             planes_touch)
+from ThreePlanesWorkbench.motion.ipp import (CmmError, IppClient, IppError, Named, Response,
+                                             ResponseSyntaxError, Touch, parse_data,
+                                             parse_response, surface_point)
+from ThreePlanesWorkbench.motion.ipp_simulator import CornerPart, IppServer, SimulatedCmm
 from ThreePlanesWorkbench.motion.safety import MotionLimits
 from ThreePlanesWorkbench.motion.session import (Journal, MeasurementSession, SessionPaused,
                                                  plan_session)
 from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+IPPDME = os.path.join(ROOT, "..", "shared", "external", "ippdme")
 # A reply takes microseconds; 1 s leaves room for a loaded machine.
 FAST = {"reply_timeout": 1.0, "poll_interval": 0.005}
-POSES = 6
+POSES = 4
+PER_POSE = 12          # 4 points on each of the 3 planes
+RADIUS = 1.5           # the simulated tool's ball, mm
+NOISE_MM = 0.001       # the simulated CMM's noise, 1 sigma per coordinate
 
 
 @pytest.fixture(scope="module")
@@ -35,79 +51,409 @@ def twin():
     return make_twin(seed=21, noise_um=0.0)
 
 
-def on_true_planes(twin, journal, atol=1e-3):
-    """Every recorded point on its true plane at the true pose of its read-back h.
-    The server touches at the exact simulated position, the journal holds grbl's
-    read-back with 3 decimals (0.5 um per axis): 1 um covers that rounding."""
+def true_frame(twin, sim):
+    """mTp of the twin's TRUE pose where the simulated robot stands (solved once per h)."""
+    @functools.lru_cache(maxsize=16)
+    def solved(h):
+        return twin.mTb @ twin.true_pose(np.array(h))
+    return lambda: solved(tuple(sim.position()))
+
+
+class Rig:
+    """The simulated controller, the CMM standing over the twin's corner, a plan."""
+
+    def __init__(self, twin, tmp_path, name, **cmm_options):
+        self.twin = twin
+        self.sim = sim_module.named(name, time_factor=0.01)
+        self.url = f"tpsim://{name}"
+        part = CornerPart(true_frame(twin, self.sim), twin.plane_normals)
+        options = dict(homed=True, noise_mm=NOISE_MM, tools={"Probe1": RADIUS, "Star2": 2.5},
+                       home_position=twin.mTb[:3, 3] + [0.0, 0.0, 120.0])
+        options.update(cmm_options)
+        self.cmm = SimulatedCmm(part, **options)
+        self.poses = np.vstack([np.zeros(6), twin.random_poses(POSES - 1,
+                                                               rng=np.random.default_rng(5))])
+        limits = MotionLimits.for_params(twin.nominal, max_feed=3000.0)
+        self.header = plan_session(twin.nominal, np.arange(POSES), self.poses, limits)
+        self.journal_path = str(tmp_path / f"{name}.jsonl")
+        self.touch_points = twin.measure(np.zeros((1, 6)))
+
+    def journal(self):
+        return Journal.create(self.journal_path, self.header)
+
+    def source(self, port, **options):
+        client = IppClient("127.0.0.1", port, timeout=options.pop("timeout", 5.0),
+                           confirm_clear=options.pop("confirm_clear", None))
+        return IppSource(client, self.touch_points, self.poses, **options)
+
+
+def distance_to_corner(points, corner, normals):
+    """Distance of each point to the material {y: N (y - o) <= 0}, by Moreau's
+    decomposition: the distance to a convex cone is the length of the projection on
+    its polar cone, the cone spanned by the normals (a non-negative least squares)."""
+    return np.array([np.linalg.norm(normals.T @ nnls(normals.T, p - corner)[0])
+                     for p in np.atleast_2d(points)])
+
+
+def moves_clear(twin, moves, radius, step=0.1):
+    """The least distance from the part of the ball's centre over every move (sampled
+    every ``step`` mm), independent of the simulator's own collision test."""
+    least = np.inf
+    for start, end, mTp in moves:
+        normals = twin.plane_normals @ mTp[:3, :3].T
+        count = max(2, int(np.ceil(np.linalg.norm(end - start) / step)) + 1)
+        samples = start + np.linspace(0, 1, count)[:, None] * (end - start)
+        least = min(least, distance_to_corner(samples, mTp[:3, 3], normals).min())
+    return least
+
+
+def surface_distances(twin, journal):
+    """Distance of every recorded point from its true plane at the true pose of its h."""
+    out = []
     for record in journal.recorded().values():
         mTp = twin.mTb @ twin.true_pose(np.array(record["h_read"]))
         for j, plane in enumerate(record["planes"]):
             normal = mTp[:3, :3] @ twin.plane_normals[j]
-            d = (np.array(plane["xyz"]) - mTp[:3, 3]) @ normal
-            assert np.max(np.abs(d)) < atol
+            out.extend((np.array(plane["xyz"]) - mTp[:3, 3]) @ normal)
+    return np.array(out)
 
 
-def test_parse_items():
-    assert parse_items("X(75.00000), Y(-50), Z(+4e1), IJK(0,0,1)") == {
-        "X": [75.0], "Y": [-50.0], "Z": [40.0], "IJK": [0.0, 0.0, 1.0]}
+# -- response parser ---------------------------------------------------------------------
+def nist_responses():
+    """The responses of allResOK.res (separated by lines ``\\\\``, ending with ``:``)."""
+    text = open(os.path.join(IPPDME, "allResOK.res")).read()
+    return [line for block in text.split("\\\\") for line in block.strip().splitlines()
+            if line.strip() != ":"]
 
 
-def test_session_measured_live_over_ipp(tmp_path, twin):
-    sim = sim_module.named("ipp-session", time_factor=0.01)
-    touch = planes_touch(lambda: twin.mTb @ twin.true_pose(sim.position()), twin.plane_normals)
-    plan = (np.arange(POSES), np.vstack([np.zeros(6), twin.random_poses(POSES - 1)]))
-    limits = MotionLimits.for_params(twin.nominal, max_feed=3000.0)
-    journal = Journal.create(str(tmp_path / "j.jsonl"),
-                             plan_session(twin.nominal, *plan, limits))
-    home_targets = twin.measure(np.zeros((1, 6)))
-    with IppServer(touch, errors={17: "No touch"}) as server:
-        client = IppClient("127.0.0.1", server.port, timeout=5.0)
-        controller = open_controller("tpsim://ipp-session", **FAST)
-        session = MeasurementSession(journal, controller, IppSource(client, home_targets))
-        # 12 touches a pose: the 17th fails on pose 1 -> paused, pose 0 kept
-        with pytest.raises(SessionPaused, match="pose 1: .*No touch"):
+def test_parser_reads_every_response_of_nist_allresok():
+    lines = nist_responses()
+    assert len(lines) == 100
+    responses = [parse_response(line) for line in lines]
+    kinds = {r.kind for r in responses}
+    assert kinds == {"&", "#", "%", "!"}
+    by_tag = {}
+    for r in responses:
+        by_tag.setdefault(r.tag, []).append(r)
+    # every command's answer: & first, % last (the E0000 events stand alone)
+    for tag, answer in by_tag.items():
+        if tag != "E0000":
+            assert answer[0].kind == "&" and answer[-1].kind == "%", tag
+    assert by_tag["00401"][1].error == IppError(2, "0513", "00401 StopDaemon(E1234)",
+                                                "Daemon does not exist")
+    assert by_tag["00101"][1].data == (Named("", (1.0, 0.0, 0.0)),)
+    assert by_tag["00301"][1].data == ("Speed", "Number")
+    assert by_tag["01201"][1].data == (Named("IsHomed", (1.0,)),)
+    assert by_tag["01101"][1].data == (Named("Tool.Name", ("Probe1",)),)
+    volume = by_tag["01501"][1].data[0]
+    assert volume.name == "Tool.CollisionVolume" and volume.args[0] == "OBB" and \
+        len(volume.args) == 16
+    assert len(by_tag["02001"][1].data) == 9
+    assert by_tag["E0901"][1].data == (Named("ErrStatus", (0.0,)),)
+    events = by_tag["E0000"]
+    assert len(events) == 8 and all(r.event and r.kind == "#" for r in events)
+    assert events[2].data == (Named("GoTo", (Named("Tool.A", (45.0,)), Named("Z", (-0.4003,)),
+                                             Named("Y", (-0.129,)), Named("X", (12.45,)),
+                                             Named("Tool.B", (4.0,)))),)
+    assert events[5].data[0].args[-1] == Named("ER", (4.0,))
+
+
+def test_parser_reads_every_line_real_servers_sent():
+    count = 0
+    for path in sorted(glob.glob(os.path.join(IPPDME, "*_Server.log"))):
+        for line in open(path):
+            match = re.search(r" Sent: (.*)$", line)
+            if match:
+                parse_response(match.group(1))
+                count += 1
+    assert count == 876
+    # the real order of a PtMeas report is the server's: read by name, not position
+    line = ("00169 # ER(3.00000), IJK(0.00000,0.00000,1.00000), X(-43.00000), Y(15.00000), "
+            "Z(33.99561), Tool.A(0.00000), Tool.B(0.00000)")
+    data = parse_response(line).data
+    assert {v.name: v.args for v in data}["Z"] == (33.99561,)
+    assert parse_response('00010 ! Error(3, 1008, "00010 GoTo(X(10000000)) : GoTo: TARGET '
+                          'POINT OUT OF WORK VOLUME", "Target position out of machine volume")'
+                          ).error.code == "1008"
+
+
+@pytest.mark.parametrize("line", ["hello", "00001 ?", "0001 &", "00001 # X(1", "00001 % x",
+                                  "00001 # X(1) Y(2)", "00001 ! Error(2, 1003)", "E00001 &"])
+def test_parser_refuses_what_is_not_ipp(line):
+    with pytest.raises(ResponseSyntaxError):
+        parse_response(line)
+
+
+def test_surface_point_is_the_centre_less_the_radius_along_the_normal():
+    touch = Touch(np.array([1.0, 2.0, 4.5]), np.array([0.0, 0.0, 2.0]), 1.5)
+    point, ijk, radius = surface_point(touch, None, [0, 0, 1])
+    assert np.allclose(point, [1.0, 2.0, 3.0]) and np.allclose(ijk, [0, 0, 1]) and radius == 1.5
+    # without ER, the tool's radius; without either, refused
+    point, _, _ = surface_point(Touch(touch.centre, None, None), 2.0, [0, 0, 1])
+    assert np.allclose(point, [1.0, 2.0, 2.5])
+    with pytest.raises(CmmError, match="no effective radius"):
+        surface_point(Touch(touch.centre, None, None), None, [0, 0, 1])
+    # NIST's simulator reports IJK(0,0,1) for a probe along -y: not compensated blindly
+    with pytest.raises(CmmError, match="90 deg from the approach"):
+        surface_point(Touch(touch.centre, np.array([0.0, 0.0, 1.0]), 3.0), None, [0, -1, 0])
+
+
+# -- the simulated CMM as the specification says -------------------------------------------
+def test_simulator_holds_errors_refuses_unhomed_and_stops_a_move_through_the_part(tmp_path,
+                                                                                   twin):
+    rig = Rig(twin, tmp_path, "ipp-spec", homed=False)
+    corner = twin.mTb[:3, 3]
+    normals = twin.plane_normals @ twin.mTb[:3, :3].T
+    above = [corner + 15.0 * n + 12.0 * np.cross(n, normals[(k + 1) % 3])
+             for k, n in enumerate(normals)]
+    with IppServer(rig.cmm) as server:
+        client = IppClient("127.0.0.1", server.port, timeout=2.0)
+        client.open()
+        with pytest.raises(CmmError, match="Protocol error"):
+            client.command("StartSession()")
+        with pytest.raises(CmmError, match="Use ClearAllErrors to continue"):
+            client.command("IsHomed()")
+        client.command("ClearAllErrors()")
+        assert client.is_homed() is False
+        with pytest.raises(CmmError, match="not homed"):
+            client.go_to(above[0])
+        client.command("ClearAllErrors()")
+        client.command("Home()")
+        assert client.is_homed() is True
+        client.go_to(above[0] + 40 * normals[0])
+        assert rig.cmm.collisions == []
+        # straight through the corner: the old client's alpha -> beta move
+        through = corner - 0.5 * normals.sum(axis=0)
+        with pytest.raises(CmmError, match="'Collision' \\(2504, severity 3\\)"):
+            client.go_to(through)
+        assert len(rig.cmm.collisions) == 1
+        # stopped at the last free sample before the ball came into the part
+        assert distance_to_corner(rig.cmm.position, corner, normals)[0] == pytest.approx(
+            RADIUS, abs=0.06)
+        # the error is held, also for a new connection, until ClearAllErrors
+        client.close()
+        other = IppClient("127.0.0.1", server.port, timeout=2.0)
+        with pytest.raises(CmmError, match="holds an error.*--clear-errors"):
+            other.open()
+        other.confirm_clear = lambda text: "Collision" in text or "error" in text
+        other.open()
+        assert other.is_homed() is True
+        # events between the lines of an answer are logged, not taken as the answer
+        other.command("OnPtMeasReport(ER(), IJK(), X(), Y(), Z())")
+        other.go_to(corner + 10 * normals[0] + 8 * np.cross(normals[0], normals[1]))
+        touch = other.pt_meas(corner + 8 * np.cross(normals[0], normals[1]), normals[0])
+        other.close()
+    assert touch.radius == RADIUS and np.allclose(touch.ijk, normals[0], atol=1e-5)
+    assert distance_to_corner(touch.centre, corner, normals)[0] == pytest.approx(RADIUS,
+                                                                                abs=0.01)
+    assert any(" event E0000: # GoTo(X(" in line for line in other.log.lines)
+
+
+# -- sessions ------------------------------------------------------------------------------
+def test_session_over_ipp_measures_the_true_surfaces_without_touching_the_part(tmp_path,
+                                                                              twin):
+    rig = Rig(twin, tmp_path, "ipp-session")
+    with IppServer(rig.cmm) as server:
+        source = rig.source(server.port)
+        controller = open_controller(rig.url, **FAST)
+        session = MeasurementSession(rig.journal(), controller, source)
+        assert session.run() == POSES
+        controller.close()
+        source.close()
+    journal = Journal.open(rig.journal_path)
+    distances = surface_distances(twin, journal)
+    # noise 1 um per coordinate, grbl's read-back h rounded to 0.5 um: 6 um is > 5 sigma
+    assert np.abs(distances).max() < 0.006, np.abs(distances).max()
+    # the ball's centres, 1.5 mm out along the normal, are journaled beside the points
+    for record in journal.recorded().values():
+        for plane in record["planes"]:
+            offsets = np.array(plane["centre"]) - np.array(plane["xyz"])
+            assert np.allclose(offsets, RADIUS * np.array(plane["ijk"]), atol=1e-9)
+            assert plane["radius"] == [RADIUS] * 4 and plane["tool"] == "Probe1"
+    assert rig.cmm.collisions == [] and rig.cmm.pt_meas_count == PER_POSE * POSES
+    least = moves_clear(twin, rig.cmm.moves, RADIUS)
+    assert least >= RADIUS - 1e-6, least          # the ball touches only where it measures
+    # the straight move the old client made from alpha to beta crosses the part at every pose
+    for record in journal.recorded().values():
+        mTp = twin.mTb @ twin.true_pose(np.array(record["h_read"]))
+        normals = twin.plane_normals @ mTp[:3, :3].T
+        alpha, beta = record["planes"][0], record["planes"][1]
+        start = np.array(alpha["xyz"][-1]) + 2.0 * normals[0]
+        end = np.array(beta["xyz"][0]) + 4.0 * normals[1]
+        samples = start + np.linspace(0, 1, 200)[:, None] * (end - start)
+        assert distance_to_corner(samples, mTp[:3, 3], normals).min() < RADIUS
+    log = "\n".join(source.client.log.lines)
+    assert "> 00001 StartSession()" in log and "EndSession()" in log
+    assert "tool Probe1, radius 1.5 mm" in log and "event E0000" in log
+
+
+def test_unhomed_cmm_is_refused_before_anything_moves_or_homed_when_asked(tmp_path, twin):
+    rig = Rig(twin, tmp_path, "ipp-unhomed", homed=False)
+    with IppServer(rig.cmm) as server:
+        with pytest.raises(CmmError, match=r"not homed \(IsHomed\(\) = 0\): nothing was moved"):
+            rig.source(server.port)
+        assert rig.cmm.moves == [] and not rig.cmm.homed
+        source = rig.source(server.port, home=True, tool="Star2")
+        assert rig.cmm.homed and rig.cmm.tool == "Star2"
+        assert "tool Star2, radius 2.5 mm" in source.describe()
+        controller = open_controller(rig.url, **FAST)
+        session = MeasurementSession(rig.journal(), controller, source)
+        assert session.run() == POSES
+        controller.close()
+        source.close()
+    sent = [line.split(" > ", 1)[1] for line in source.client.log.lines if " > " in line]
+    assert sent[1:5] == ["00002 IsHomed()", "00003 Home()", "00004 IsHomed()",
+                         '00005 ChangeTool("Star2")']
+    journal = Journal.open(rig.journal_path)
+    assert np.abs(surface_distances(twin, journal)).max() < 0.006
+    assert {p["tool"] for r in journal.recorded().values() for p in r["planes"]} == {"Star2"}
+
+
+def test_surface_not_found_pauses_and_resume_clears_and_measures_every_pose_once(tmp_path,
+                                                                                 twin):
+    # the 17th touch is pose 1's first point of beta
+    rig = Rig(twin, tmp_path, "ipp-fault", faults={PER_POSE + 5: "1006"})
+    answers = []
+    with IppServer(rig.cmm) as server:
+        source = rig.source(server.port)
+        controller = open_controller(rig.url, **FAST)
+        session = MeasurementSession(rig.journal(), controller, source)
+        with pytest.raises(SessionPaused, match=r"pose 1: ipp://127.0.0.1:\d+: pose 1, plane beta, point 1 \(.*\): "
+                                                r"the CMM refused 'PtMeas.*'Surface not found' "
+                                                r"\(1006, severity 2\)"):
             session.run()
-        assert sorted(Journal.open(journal.path).recorded()) == [0]
+        assert sorted(Journal.open(rig.journal_path).recorded()) == [0]
+        # resuming without the operator's word leaves the error standing
+        session.reconnect(controller)
+        with pytest.raises(SessionPaused, match="holds an error .*Surface not found.*clear"):
+            session.run()
+        assert rig.cmm.error is not None and rig.cmm.pt_meas_count == PER_POSE + 5
+        # the operator agrees: ClearAllErrors, pose 1 measured again from its first point
+        source.client.confirm_clear = lambda text: answers.append(text) or True
         session.reconnect(controller)
         assert session.run() == POSES - 1
         controller.close()
-        sent = [line for line in client.log.lines if " > " in line]
-        client.close()
-    assert sent[0].endswith("> 00001 StartSession()")
-    assert any("PtMeas(X(" in line for line in sent)
-    assert server.measured == 12 * POSES + 5
-    on_true_planes(twin, Journal.open(journal.path))
+        source.close()
+    assert len(answers) == 1 and "Surface not found" in answers[0]
+    journal = Journal.open(rig.journal_path)
+    assert sorted(journal.recorded()) == list(range(POSES))
+    assert rig.cmm.pt_meas_count == PER_POSE * POSES + 5
+    assert rig.cmm.collisions == []
+    assert moves_clear(twin, rig.cmm.moves, RADIUS) >= RADIUS - 1e-6
+    assert np.abs(surface_distances(twin, journal)).max() < 0.006
+    assert [f["pose"] for f in journal.faults()] == [1, 1]
 
 
-def test_client_errors_name_the_cmm():
-    with IppServer(lambda p, n: (p, n)) as server:
+def test_timeouts_drops_and_event_errors_pause_and_lose_nothing(tmp_path, twin):
+    faults = {5: "silence", PER_POSE + 3: "drop", 2 * PER_POSE + 7: "estop"}
+    rig = Rig(twin, tmp_path, "ipp-link", faults=faults)
+    with IppServer(rig.cmm) as server:
+        source = rig.source(server.port, timeout=0.5, confirm_clear=lambda text: True)
+        controller = open_controller(rig.url, **FAST)
+        session = MeasurementSession(rig.journal(), controller, source)
+        messages = []
+        for _ in range(3):
+            with pytest.raises(SessionPaused) as paused:
+                session.run()
+            messages.append(str(paused.value))
+            session.reconnect(controller)
+        assert session.run() == POSES - 1
+        controller.close()
+        source.close()
+    assert "pose 0, plane beta, point 1" in messages[0]
+    assert "no answer from the CMM within 0.5 s" in messages[0] and "pose 0" in messages[0]
+    assert "closed the connection" in messages[1] and "pose 0" in messages[1]
+    assert "'Emergency stop' (0500, severity 3) by itself" in messages[2]
+    journal = Journal.open(rig.journal_path)
+    assert sorted(journal.recorded()) == list(range(POSES))
+    assert rig.cmm.collisions == []
+    assert np.abs(surface_distances(twin, journal)).max() < 0.006
+
+
+def test_radius_from_the_tool_without_er_else_refused(tmp_path, twin):
+    rig = Rig(twin, tmp_path, "ipp-no-er", report_er=False)
+    with IppServer(rig.cmm) as server:
+        source = rig.source(server.port)
+        controller = open_controller(rig.url, **FAST)
+        session = MeasurementSession(rig.journal(), controller, source)
+        assert session.run() == POSES
+        controller.close()
+        source.close()
+    assert np.abs(surface_distances(twin, Journal.open(rig.journal_path))).max() < 0.006
+    rig = Rig(twin, tmp_path, "ipp-no-radius", report_er=False, avr_radius=False)
+    with IppServer(rig.cmm) as server:
+        source = rig.source(server.port)
+        assert "radius unknown" in source.describe()
+        controller = open_controller(rig.url, **FAST)
+        session = MeasurementSession(rig.journal(), controller, source)
+        with pytest.raises(SessionPaused, match="no effective radius ER.*cannot be "
+                                                "compensated"):
+            session.run()
+        controller.close()
+        source.close()
+    assert Journal.open(rig.journal_path).recorded() == {}
+
+
+def test_client_errors_name_the_cmm(tmp_path, twin):
+    rig = Rig(twin, tmp_path, "ipp-names")
+    with IppServer(rig.cmm) as server:
         port = server.port
         client = IppClient("127.0.0.1", port, timeout=2.0)
-        with pytest.raises(CmmError, match=r"ipp://127.0.0.1:\d+: the CMM refused 'Frobnicate\(\)'"):
+        client.open()
+        with pytest.raises(CmmError, match=r"ipp://127.0.0.1:\d+: the CMM refused "
+                                           r"'Frobnicate\(\)': 'Unsupported command: Frobnicate' \(0501"):
             client.command("Frobnicate()")
         client.close()
     with pytest.raises(CmmError, match="cannot connect to the CMM"):
-        IppClient("127.0.0.1", port, timeout=1.0)
+        IppClient("127.0.0.1", port, timeout=1.0).open()
+
+
+# -- the command line ----------------------------------------------------------------------
+def _robot(tmp_path, *args):
+    return subprocess.run(
+        [sys.executable, "-m", "ThreePlanesWorkbench", "robot", "session", *args,
+         "--reply-timeout", "1", "--poll", "0.01"],
+        cwd=tmp_path, env=dict(os.environ, PYTHONPATH=ROOT), capture_output=True, text=True,
+        timeout=120, stdin=subprocess.DEVNULL)
 
 
 def test_cli_session_with_a_live_cmm(tmp_path, twin):
     sim = ControllerSimulator("grbl", time_factor=0.01)
-    touch = planes_touch(lambda: twin.mTb @ twin.true_pose(sim.position()), twin.plane_normals)
+    part = CornerPart(true_frame(twin, sim), twin.plane_normals)
+    cmm = SimulatedCmm(part, homed=False, noise_mm=NOISE_MM,
+                       home_position=twin.mTb[:3, 3] + [0.0, 0.0, 120.0],
+                       faults={PER_POSE + 5: "1006"})
     twin.nominal.write(str(tmp_path / "nominal.json"))
-    write_poses(str(tmp_path / "plan.csv"), range(4),
-                np.vstack([np.zeros(6), twin.random_poses(3)]))
+    write_poses(str(tmp_path / "plan.csv"), range(POSES),
+                np.vstack([np.zeros(6), twin.random_poses(POSES - 1)]))
     write_points_csv(str(tmp_path / "touch.csv"), twin.measure(np.zeros((1, 6))))
-    with PtyServer(sim) as pty_server, IppServer(touch) as ipp_server:
-        out = subprocess.run(
-            [sys.executable, "-m", "ThreePlanesWorkbench", "robot", "session", "run",
-             "--port", pty_server.path, "--params", "nominal.json", "--poses", "plan.csv",
-             "--journal", "j.jsonl", "--cmm", f"ipp://127.0.0.1:{ipp_server.port}",
-             "--touch-points", "touch.csv", "--reply-timeout", "1", "--poll", "0.01"],
-            cwd=tmp_path, env=dict(os.environ, PYTHONPATH=ROOT), capture_output=True,
-            text=True, timeout=60)
-    assert out.returncode == 0, out.stderr
+    with PtyServer(sim) as pty_server, IppServer(cmm) as ipp_server:
+        cmm_options = ["--cmm", f"ipp://127.0.0.1:{ipp_server.port}", "--touch-points",
+                       "touch.csv", "--clearance", "12", "--tool", "Probe1"]
+        run = ["run", "--port", pty_server.path, "--params", "nominal.json", "--poses",
+               "plan.csv", "--journal", "j.jsonl", *cmm_options]
+        refused = _robot(tmp_path, *run)
+        assert refused.returncode == 2, refused.stderr
+        assert "not homed" in refused.stderr and "--home-cmm" in refused.stderr
+        assert not (tmp_path / "j.jsonl").exists() and cmm.moves == []
+        paused = _robot(tmp_path, *run, "--home-cmm")
+        assert paused.returncode == 1, paused.stderr
+        assert "pose 1, plane beta, point 1" in paused.stderr
+        assert "Surface not found" in paused.stderr
+        resume = ["resume", "--port", pty_server.path, "--journal", "j.jsonl", *cmm_options]
+        held = _robot(tmp_path, *resume)
+        assert held.returncode == 2, held.stderr
+        assert "holds an error" in held.stderr and "--clear-errors" in held.stderr
+        done = _robot(tmp_path, *resume, "--clear-errors", "--export", "out")
+        assert done.returncode == 0, done.stderr
     journal = Journal.open(str(tmp_path / "j.jsonl"))
-    assert sorted(journal.recorded()) == [0, 1, 2, 3]
-    on_true_planes(twin, journal)
+    assert sorted(journal.recorded()) == list(range(POSES))
+    assert cmm.collisions == [] and cmm.pt_meas_count == PER_POSE * POSES + 5
+    exported = read_points(str(tmp_path / "out" / "points.csv"))
+    assert len(exported.planes) == 3 * POSES
+    assert np.abs(surface_distances(twin, journal)).max() < 0.006
     log = (tmp_path / "j.jsonl.log").read_text()
-    assert "cmm > 00003 PtMeas(" in log and " > G90 G1 X" in log
+    assert "cmm > 00003 Home()" in log and "ClearAllErrors()" in log
+    assert " > G90 G1 X" in log and "tool Probe1, radius 1.5 mm" in log
+    # every run whose session started ended it (the one refused at StartSession had none)
+    assert log.count("EndSession()") == 3
