@@ -1,0 +1,99 @@
+"""Write tests/document/data/threeplanes_v1.FCStd: one object of every kind, saved by the GUI.
+
+The fixture pins what a saved document holds today (issue 18): FreeCAD stores
+each proxy's and view provider's module and class name in the file, so a
+document saved by this version must keep opening after the code moves
+(tests/document/tp_doc_saved_fixture.py and tests/gui/tp_gui_saved_fixture.py
+open it). Run it again only when the document's layout changes on purpose:
+
+    xvfb-run -a freecad scripts/make_document_fixture.py
+
+Objects: a box (the end-effector's solid), the Planes on three of its faces,
+a Session of the digital twin (seed 7) with 12 measured poses and home, and
+its seed-method Result with the Table I and II spreadsheets. Beside the file,
+``threeplanes_v1.json`` lists, per object, its proxy's and view provider's
+module and class as saved and the values the test compares.
+"""
+
+import json
+import os
+import sys
+
+import FreeCAD
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+if ROOT not in sys.path:
+    sys.path.insert(0, ROOT)
+
+import numpy as np  # noqa: E402 - after the checkout is on sys.path, like the package
+
+from ThreePlanesWorkbench.document import make  # noqa: E402
+from ThreePlanesWorkbench.engine.twin import make_twin  # noqa: E402
+
+DATA = os.path.join(ROOT, "tests", "document", "data")
+PATH = os.path.join(DATA, "threeplanes_v1.FCStd")
+POSES = 12
+
+
+def build(doc):
+    box = doc.addObject("Part::Box", "EndEffector")
+    box.Length, box.Width, box.Height = 40.0, 30.0, 20.0
+    doc.recompute()
+    # Face1 x = 0, Face3 y = 0, Face5 z = 0: the corner at the box's origin.
+    planes = make.make_planes(doc, (box, "Face1"), (box, "Face3"), (box, "Face5"))
+    twin = make_twin(seed=7)
+    h = twin.calibration_motors(POSES)
+    session = make.make_session(doc, twin.nominal, planes=planes, method="seed")
+    make.import_measurements(session, twin.measure(h), (np.arange(len(h)), h))
+    result = make.calibrate_session(session)
+    return [box, planes, session, result]
+
+
+def describe(doc):
+    """Per ThreePlanes object: kind, proxy and view-provider classes, compared values."""
+    out = {}
+    for obj in doc.Objects:
+        kind = getattr(getattr(obj, "Proxy", None), "Type", None)
+        if not isinstance(kind, str) or not kind.startswith("ThreePlanes::"):
+            continue
+        entry = {"kind": kind, "label": obj.Label,
+                 "proxy": [type(obj.Proxy).__module__, type(obj.Proxy).__name__]}
+        view = obj.ViewObject.Proxy if obj.ViewObject is not None else None
+        entry["view_provider"] = [type(view).__module__, type(view).__name__]
+        values = {}
+        for name in obj.PropertiesList:
+            value = getattr(obj, name)
+            if isinstance(value, (str, int, float, bool)) and name not in (
+                    "Label2", "ExpressionEngine", "Visibility"):
+                values[name] = value
+            elif isinstance(value, FreeCAD.Placement):
+                values[name] = [repr(float(v)) for v in value.toMatrix().A]
+            elif isinstance(value, FreeCAD.Vector):
+                values[name] = [repr(float(v)) for v in value]
+            elif isinstance(value, list) and all(isinstance(v, (int, float)) for v in value):
+                values[name] = [repr(float(v)) for v in value]
+            elif isinstance(value, list) and value and isinstance(value[0], FreeCAD.Vector):
+                values[name] = [[repr(float(c)) for c in v] for v in value]
+        entry["values"] = values
+        out[obj.Name] = entry
+    return out
+
+
+def main():
+    doc = FreeCAD.newDocument("ThreePlanesFixture")
+    build(doc)
+    os.makedirs(DATA, exist_ok=True)
+    doc.saveAs(PATH)
+    with open(os.path.join(DATA, "threeplanes_v1.json"), "w") as f:
+        json.dump(describe(doc), f, indent=1, sort_keys=True)
+        f.write("\n")
+    FreeCAD.Console.PrintMessage(f"wrote {PATH}\n")
+
+
+try:
+    main()
+except BaseException:
+    import traceback
+    traceback.print_exc(file=sys.__stderr__)
+    os._exit(1)
+os._exit(0)  # FreeCAD's GUI would stay open otherwise

@@ -1,0 +1,110 @@
+"""A document saved by an earlier version opens with its objects, proxies and values.
+
+tests/document/data/threeplanes_v1.FCStd was written by
+scripts/make_document_fixture.py (FreeCAD's GUI, before issue 18's moves): it
+names each proxy by the module and class it had then. Its companion
+threeplanes_v1.json holds the values saved; they must read back as saved and
+come out the same when the document is recomputed by today's code.
+"""
+import json
+import os
+import shutil
+import tempfile
+import unittest
+
+import FreeCAD
+import numpy as np
+
+from ThreePlanesWorkbench.document import make
+from ThreePlanesWorkbench.document.objects import kind_of
+from ThreePlanesWorkbench.engine.params import RobotParameters
+from ThreePlanesWorkbench.engine.twin import make_twin
+
+DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data")
+FIXTURE = os.path.join(DATA, "threeplanes_v1.FCStd")
+
+
+def _as_floats(value):
+    """A saved value (repr strings, nested) or a property value as a float array."""
+    if isinstance(value, FreeCAD.Placement):
+        return np.array(value.toMatrix().A, dtype=float)
+    if isinstance(value, FreeCAD.Vector):
+        return np.array(tuple(value), dtype=float)
+    if isinstance(value, list) and value and isinstance(value[0], FreeCAD.Vector):
+        return np.array([tuple(v) for v in value], dtype=float)
+    return np.array(value, dtype=float)
+
+
+class TestSavedFixture(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        with open(os.path.join(DATA, "threeplanes_v1.json")) as f:
+            cls.saved = json.load(f)
+        cls.folder = tempfile.mkdtemp(prefix="tp-fixture-")
+        path = os.path.join(cls.folder, "fixture.FCStd")
+        shutil.copy(FIXTURE, path)  # the checked-in file is never written
+        cls.doc = FreeCAD.openDocument(path)
+
+    @classmethod
+    def tearDownClass(cls):
+        FreeCAD.closeDocument(cls.doc.Name)
+        shutil.rmtree(cls.folder)
+
+    def assert_values(self, name, stage):
+        obj = self.doc.getObject(name)
+        for prop, saved in self.saved[name]["values"].items():
+            value = getattr(obj, prop)
+            with self.subTest(object=name, property=prop, stage=stage):
+                if isinstance(saved, (str, bool)):
+                    self.assertEqual(value, saved)
+                elif stage == "read":  # as saved (placements are kept as quaternions)
+                    np.testing.assert_allclose(_as_floats(value), _as_floats(saved),
+                                               rtol=1e-12, atol=1e-12)
+                else:  # recomputed: the same fits and frames to rounding
+                    np.testing.assert_allclose(_as_floats(value), _as_floats(saved),
+                                               rtol=1e-9, atol=1e-9)
+
+    def test_every_kind_is_there_with_its_proxy(self):
+        kinds = sorted({entry["kind"] for entry in self.saved.values()})
+        self.assertEqual(kinds, ["ThreePlanes::Measurement", "ThreePlanes::Planes",
+                                 "ThreePlanes::Result", "ThreePlanes::Session"])
+        for name, entry in self.saved.items():
+            obj = self.doc.getObject(name)
+            self.assertIsNotNone(obj, name)
+            self.assertEqual(kind_of(obj), entry["kind"])
+            # The proxy was restored from the class the file names.
+            self.assertEqual(type(obj.Proxy).__name__, entry["proxy"][1])
+        session = self.doc.getObject("Session")
+        self.assertEqual(session.Planes, self.doc.getObject("Planes"))
+        self.assertEqual(len(make.children(session, "ThreePlanes::Measurement")), 13)
+        result = self.doc.getObject("Result")
+        self.assertEqual(result.TableI.TypeId, "Spreadsheet::Sheet")
+        self.assertEqual(result.TableII.TypeId, "Spreadsheet::Sheet")
+
+    def test_values_read_back_as_saved(self):
+        for name in self.saved:
+            self.assert_values(name, "read")
+
+    def test_recompute_gives_the_saved_values(self):
+        for name in self.saved:
+            self.doc.getObject(name).touch()
+        self.doc.recompute()
+        for name in self.saved:
+            obj = self.doc.getObject(name)
+            self.assertNotIn("Invalid", obj.State, name)
+            self.assert_values(name, "recomputed")
+
+    def test_result_reads_as_parameters_nearer_the_twin(self):
+        twin = make_twin(seed=7)
+        result = self.doc.getObject("Result")
+        identified = RobotParameters.from_dict(json.loads(result.ParametersJson),
+                                               validate=False)
+        truth = twin.truth.to_vector()
+        before = np.sqrt(np.mean((twin.nominal.to_vector() - truth) ** 2))
+        after = np.sqrt(np.mean((identified.to_vector() - truth) ** 2))
+        self.assertLess(after, before)
+        self.assertEqual(list(result.PosesUsed), list(range(13)))
+
+
+if __name__ == "__main__":
+    unittest.main()
