@@ -2,6 +2,12 @@
 # ThreePlanesWorkbench.gui.workbench; __file__ is undefined here (FreeCAD 0.20).
 import FreeCADGui
 
+from ThreePlanesWorkbench.gui import view_hook
+
+# Objects made or opened before the workbench is first activated get their view
+# providers too (the document layer asks the GUI through this hook).
+view_hook.install()
+
 
 class ThreePlanesWorkbench(FreeCADGui.Workbench):
     import ThreePlanesWorkbench as _package

@@ -22,10 +22,10 @@ import json
 import numpy as np
 
 import FreeCAD
-from ThreePlanesWorkbench.document import geometry
+from ThreePlanesWorkbench.document import geometry, view_hook
 from ThreePlanesWorkbench.document.objects import (METHODS, PLANE_PROPERTY_PREFIX,
                                                    MeasurementProxy, PlanesProxy, ResultProxy,
-                                                   SessionProxy, attach_view_provider,
+                                                   SessionProxy,
                                                    kind_of, placement_from_matrix,
                                                    require_kind, vector)
 from ThreePlanesWorkbench.document.robot_object import robot_nominal
@@ -70,7 +70,7 @@ def _new(doc, type_name, proxy_class, name, label=None):
     proxy_class(obj)
     if label:
         obj.Label = label
-    attach_view_provider(obj)
+    view_hook.attach(obj)
     return obj
 
 

@@ -57,25 +57,13 @@ as in the SPEC; the document's own coordinates are written {d}):
 import FreeCAD
 import numpy as np
 
+from ThreePlanesWorkbench.document import view_hook
 from ThreePlanesWorkbench.errors import InputError
 
 #: Identification methods a session offers (engine.identification.METHODS, default first).
 METHODS = ("full", "seed")
 
 PLANE_PROPERTY_PREFIX = {"alpha": "Alpha", "beta": "Beta", "gamma": "Gamma"}
-
-
-def attach_view_provider(obj):
-    """Give ``obj`` its view provider when a GUI runs (issue 8's layer provides them)."""
-    if not FreeCAD.GuiUp:
-        return
-    try:
-        from ThreePlanesWorkbench.gui import view_providers
-    except ModuleNotFoundError as exc:
-        if exc.name != "ThreePlanesWorkbench.gui.view_providers":
-            raise
-        return  # no GUI layer for these objects yet: FreeCAD's default view provider
-    view_providers.attach(obj)
 
 
 def _add(obj, type_name, name, group, doc, read_only=False):
@@ -104,7 +92,7 @@ class _Proxy:
         # proxies to restore: give the objects theirs when a GUI opens it.
         view = getattr(obj, "ViewObject", None)
         if FreeCAD.GuiUp and view is not None and not hasattr(view.Proxy, "__dict__"):
-            attach_view_provider(obj)
+            view_hook.attach(obj)
 
     # FreeCAD 0.20 persists proxies through __getstate__/__setstate__; later
     # versions call dumps/loads. The state is the type only: data is in properties.

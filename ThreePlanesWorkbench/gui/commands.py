@@ -9,25 +9,9 @@ import FreeCAD
 import FreeCADGui
 
 import ThreePlanesWorkbench
-from ThreePlanesWorkbench import resource_path
-
-
-def icon(name):
-    return resource_path("icons", f"{name}.svg")
-
-
-def threeplanes_objects(doc, kind=None):
-    """Objects of ``doc`` whose proxy ``Type`` is ``ThreePlanes::<kind>`` (any kind if None)."""
-    if doc is None:
-        return []
-    found = []
-    for obj in doc.Objects:
-        type_name = getattr(getattr(obj, "Proxy", None), "Type", "")
-        if not isinstance(type_name, str) or not type_name.startswith("ThreePlanes::"):
-            continue
-        if kind is None or type_name == f"ThreePlanes::{kind}":
-            found.append(obj)
-    return found
+from ThreePlanesWorkbench.gui import session_data
+from ThreePlanesWorkbench.gui.icons import icon
+from ThreePlanesWorkbench.gui.session_data import threeplanes_objects
 
 
 def _free_to_start():
@@ -120,7 +104,6 @@ class CalibrateCommand(_Command):
     def IsActive(self):
         if not _free_to_start():
             return False
-        from ThreePlanesWorkbench.gui import session_data
         return session_data.can_calibrate(FreeCAD.ActiveDocument)
 
 

@@ -29,7 +29,7 @@ from PySide import QtCore, QtGui
 
 from ThreePlanesWorkbench.errors import InputError
 from ThreePlanesWorkbench.gui import preferences, session_data, warning_capture
-from ThreePlanesWorkbench.gui.commands import icon
+from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.panel_planes import ERROR_STYLE, OK_STYLE, WARN_STYLE
 
 #: (key, text shown, tooltip): short texts, the panel is narrow

@@ -22,7 +22,7 @@ from PySide import QtCore, QtGui
 from ThreePlanesWorkbench.errors import InputError
 from ThreePlanesWorkbench.formats.points import PLANE_NAMES, parse_plane_map
 from ThreePlanesWorkbench.gui import preferences, warning_capture
-from ThreePlanesWorkbench.gui.commands import icon
+from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.panel_planes import (ERROR_STYLE, OK_STYLE, WARN_STYLE, breakable,
                                                    show_path_end)
 

@@ -18,7 +18,7 @@ from PySide import QtGui
 from ThreePlanesWorkbench.errors import InputError
 from ThreePlanesWorkbench.formats.points import PLANE_NAMES
 from ThreePlanesWorkbench.gui import overlays, preferences, selection, warning_capture
-from ThreePlanesWorkbench.gui.commands import icon
+from ThreePlanesWorkbench.gui.icons import icon
 
 OK_STYLE = "color: #106010;"
 WARN_STYLE = "color: #a05000; font-weight: bold;"

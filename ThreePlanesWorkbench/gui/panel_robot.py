@@ -46,7 +46,7 @@ from PySide import QtCore, QtGui
 from ThreePlanesWorkbench.engine import planning
 from ThreePlanesWorkbench.errors import InputError
 from ThreePlanesWorkbench.gui import preferences, session_data
-from ThreePlanesWorkbench.gui.commands import icon
+from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.panel_planes import ERROR_STYLE, OK_STYLE, WARN_STYLE
 
 SIMULATOR_URL = "tpsim://threeplanes-gui?time_factor=0.05"

@@ -5,11 +5,20 @@ their properties; this module only finds them and hands their content to the
 engine in the engine's types.
 """
 
+from ThreePlanesWorkbench.document import make
+from ThreePlanesWorkbench.document.objects import kind_of
 from ThreePlanesWorkbench.errors import InputError
-from ThreePlanesWorkbench.gui.commands import threeplanes_objects
 
 MEASUREMENT = "ThreePlanes::Measurement"
 RESULT = "ThreePlanes::Result"
+
+
+def threeplanes_objects(doc, kind=None):
+    """Objects of ``doc`` whose proxy ``Type`` is ``ThreePlanes::<kind>`` (any kind if None)."""
+    if doc is None:
+        return []
+    return [o for o in doc.Objects if kind_of(o) is not None
+            and (kind is None or kind_of(o) == f"ThreePlanes::{kind}")]
 
 
 def sessions(doc):
@@ -38,7 +47,6 @@ def calibration_inputs(session):
 
     Raises :class:`InputError` when the session lacks what a calibration needs.
     """
-    from ThreePlanesWorkbench.document import make
     nominal = make.session_nominal(session)
     measurements = make.session_measurements(session)
     if not measurements.planes:

@@ -39,7 +39,7 @@ import numpy as np
 from PySide import QtCore
 
 from ThreePlanesWorkbench.gui import overlays, preferences
-from ThreePlanesWorkbench.gui.commands import icon
+from ThreePlanesWorkbench.gui.icons import icon
 
 ICONS = {"ThreePlanes::Planes": "ThreePlanes_Planes",
          "ThreePlanes::Session": "ThreePlanes_Session",
