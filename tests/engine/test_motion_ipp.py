@@ -457,3 +457,30 @@ def test_cli_session_with_a_live_cmm(tmp_path, twin):
     assert " > G90 G1 X" in log and "tool Probe1, radius 1.5 mm" in log
     # every run whose session started ended it (the one refused at StartSession had none)
     assert log.count("EndSession()") == 3
+
+
+# -- the clearance path ----------------------------------------------------------------------
+def test_park_point_stays_clear_at_every_planned_pose_and_the_rule_refuses_a_shortcut(twin):
+    from ThreePlanesWorkbench.engine.rotations import invert_transform, pose_to_matrix
+    from ThreePlanesWorkbench.errors import InputError
+    from ThreePlanesWorkbench.motion.probe_path import CornerPath
+    mTb = twin.mTb
+    normals = twin.plane_normals @ mTb[:3, :3].T
+    poses = np.vstack([np.zeros(6), twin.random_poses(6, rng=np.random.default_rng(3))])
+    motions = [mTb @ pose_to_matrix(p) @ invert_transform(mTb) for p in poses]
+    path = CornerPath(mTb[:3, 3], normals, 10.0, motions)
+    for D in motions:
+        # the park point is 10 mm above all three planes of the moved corner ...
+        assert path.heights(path.park, D).min() >= 10.0 - 1e-9
+        corner, moved = path.at(D)
+        assert distance_to_corner(path.park, corner, moved)[0] >= 10.0 - 1e-9
+    # ... and no nearer than it must be: at one pose it is exactly 10 mm above a plane
+    assert min(path.heights(path.park, D).min() for D in motions) == pytest.approx(10.0)
+    # a move from above alpha to above beta straight over the edge is refused
+    on_face = 12.0 * twin.edges.sum(axis=1) @ mTb[:3, :3].T + mTb[:3, 3]   # (3, 3) {m}
+    over_alpha = on_face[0] + 10.0 * normals[0]
+    over_beta = on_face[1] + 10.0 * normals[1]
+    assert not path.segment_clear(over_alpha, over_beta, np.eye(4))
+    with pytest.raises(InputError, match="is not 10 mm above one plane at both ends"):
+        path.check([path.park, over_alpha, over_beta], np.eye(4), "pose 0")
+    path.check([path.park, over_alpha, path.park, over_beta], np.eye(4), "pose 0")
