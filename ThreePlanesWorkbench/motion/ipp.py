@@ -474,6 +474,12 @@ class IppClient:
                 raise CmmError("Home() finished but IsHomed() still answers 0", file=self.name,
                                kind="state")
         if tool:
+            # a tool the CMM does not have would leave it in error (1502): ask first
+            known = self._optional("EnumTools()")
+            names = [str(v) for line in known or [] for v in line if isinstance(v, str)]
+            if known is not None and tool not in names:
+                raise CmmError(f"the CMM has no tool {tool!r} (EnumTools(): "
+                               f"{', '.join(names) or 'none'})", file=self.name, kind="state")
             self.command(f'ChangeTool("{tool}")')
         name = named_values([v for line in self.command("GetProp(Tool.Name())")
                              for v in line]).get("Tool.Name")

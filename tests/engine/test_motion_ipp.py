@@ -301,9 +301,13 @@ def test_unhomed_cmm_is_refused_before_anything_moves_or_homed_when_asked(tmp_pa
         assert session.run() == POSES
         controller.close()
         source.close()
+        # a tool the CMM does not have is refused before ChangeTool could put it in error
+        with pytest.raises(CmmError, match=r"no tool 'Star3' \(EnumTools\(\): Probe1, Star2\)"):
+            rig.source(server.port, tool="Star3")
+        assert rig.cmm.error is None and rig.cmm.tool == "Star2"
     sent = [line.split(" > ", 1)[1] for line in source.client.log.lines if " > " in line]
-    assert sent[1:5] == ["00002 IsHomed()", "00003 Home()", "00004 IsHomed()",
-                         '00005 ChangeTool("Star2")']
+    assert sent[1:6] == ["00002 IsHomed()", "00003 Home()", "00004 IsHomed()",
+                         "00005 EnumTools()", '00006 ChangeTool("Star2")']
     journal = Journal.open(rig.journal_path)
     assert np.abs(surface_distances(twin, journal)).max() < 0.006
     assert {p["tool"] for r in journal.recorded().values() for p in r["planes"]} == {"Star2"}
