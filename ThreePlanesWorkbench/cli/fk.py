@@ -5,10 +5,18 @@ row of the motors CSV (``pose,h1..h6``, mm) into the poses CSV
 (``pose,x,y,z,phi,theta,psi``, mm and degrees, bTp). Displacements that no
 pose closes are bad input: exit 2 naming the motors file's line;
 displacements outside a stroke given in the parameters are warned about.
+
+With a drive model or a compliance term in the parameters (``calibrate
+--model``), the rows are commands driven in order from home (reached moving
+negative): the carriages are where the drive model puts them, the links
+shortened under the load (engine/identification_models.model_forward_kinematics).
 """
 
 import numpy as np
 
+from ThreePlanesWorkbench.engine.drive_model import last_directions
+from ThreePlanesWorkbench.engine.identification_models import (model_forward_kinematics,
+                                                             models_of)
 from ThreePlanesWorkbench.engine.kinematics import forward_kinematics, within_stroke
 from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.engine.rotations import matrix_to_pose
@@ -38,7 +46,12 @@ def run(args):
         warn(f"pose {int(poses[k])}: h{j + 1} = {h[k, j]:g} mm is outside its stroke "
              f"[{params.stroke[j, 0]:g}, {params.stroke[j, 1]:g}] mm", file=args.motors,
              line=line_of_pose(args.motors, int(poses[k])))
-    T, info = forward_kinematics(params, h, tol=TOLERANCE_MM, max_iter=MAX_ITERATIONS,
+    try:
+        drive, compliance = models_of(params)
+    except ValueError as exc:
+        raise InputError(str(exc), file=args.params) from None
+    carriages = h if drive is None else drive.carriage(h, last_directions(h))
+    T, info = forward_kinematics(params, carriages, tol=TOLERANCE_MM, max_iter=MAX_ITERATIONS,
                                  full_output=True)
     failed = np.flatnonzero(~info["converged"])
     if failed.size:
@@ -49,5 +62,7 @@ def run(args):
                          f"displacements (Newton from home stopped at a link residual of "
                          f"{info['residual'][k]:.3g} mm){more}", file=args.motors,
                          line=line_of_pose(args.motors, pose))
+    if compliance is not None:
+        T = model_forward_kinematics(params, h, drive, compliance)
     write_poses(args.out, poses, matrix_to_pose(T))
     return 0

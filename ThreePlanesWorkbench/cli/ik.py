@@ -5,12 +5,20 @@ pose of the poses CSV (``pose,x,y,z,phi,theta,psi``, mm and degrees) into the
 motors CSV (``pose,h1..h6``, mm). An unreachable pose is bad input: exit 2
 naming the poses file's line and the link. Displacements outside a stroke
 given in the parameters are written but warned about.
+
+Parameters holding a drive model or a compliance term (``calibrate --model``;
+the JSON keys ``drive_model``, ``compliance_model``) give the commands that
+put the loaded robot's carriages where the geometry wants them: the rows are
+the order the poses will be driven in, from home reached moving negative,
+and the drive model is inverted row by row with the direction of each
+motor's move (engine/identification_models.model_inverse_kinematics).
 """
 
 import numpy as np
 
-from ThreePlanesWorkbench.engine.kinematics import (UnreachablePoseError, inverse_kinematics,
-                                                    within_stroke)
+from ThreePlanesWorkbench.engine.identification_models import (model_inverse_kinematics,
+                                                             models_of)
+from ThreePlanesWorkbench.engine.kinematics import UnreachablePoseError, within_stroke
 from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
 from ThreePlanesWorkbench.errors import InputError, warn
@@ -32,13 +40,22 @@ def run(args):
     params = RobotParameters.read(args.params)
     poses, vectors = read_poses(args.poses)
     try:
-        h = inverse_kinematics(params, pose_to_matrix(vectors))
+        drive, compliance = models_of(params)
+    except ValueError as exc:
+        raise InputError(str(exc), file=args.params) from None
+    try:
+        h, consistent = model_inverse_kinematics(params, pose_to_matrix(vectors), drive,
+                                                 compliance)
     except UnreachablePoseError as exc:
         pose = int(poses[exc.pose_index])
         why = (f"its platform joint is {exc.shortfall:.4g} mm beyond the link length from "
                f"its track" if np.isfinite(exc.shortfall) else "too far for floating point")
         raise InputError(f"pose {pose} is unreachable: link {exc.link} cannot reach it ({why})",
                          file=args.poses, line=line_of_pose(args.poses, pose)) from None
+    for k, j in np.argwhere(~consistent):
+        warn(f"pose {int(poses[k])}: motor {j + 1} moves less than its backlash from the "
+             f"previous pose, so no single move puts it there; approach it from farther",
+             file=args.poses, line=line_of_pose(args.poses, int(poses[k])))
     inside = within_stroke(params, h)
     for k, j in np.argwhere(~inside):
         warn(f"pose {int(poses[k])}: link {j + 1} needs h = {h[k, j]:.4f} mm, outside its "

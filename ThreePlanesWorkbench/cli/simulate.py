@@ -2,7 +2,8 @@
 
     simulate --out DIR [--poses K] [--seed S] [--noise-um U] [--points-per-plane N]
              [--translation MM] [--rotation DEG] [--outliers N] [--outlier-um U]
-             [--layout spread|random]
+             [--layout spread|random] [--drive-errors [--screw-pitch MM]]
+             [--load-n N [--gravity GX,GY,GZ]] [--drift-um U] [--repeat-home N]
 
 Writes DIR/points.csv, motors.csv, nominal.json, truth.json and
 true_poses.csv: home (pose 0) and K poses the nominal robot is driven to,
@@ -13,10 +14,23 @@ sometimes gives nearly collinear points and badly conditioned plane fits).
 ``calibrate --points DIR/points.csv
 --motors DIR/motors.csv --nominal DIR/nominal.json`` then has a truth to be
 compared with.
+
+Effects beyond the geometry (engine/twin_effects.py), drawn from the seed at
+the magnitudes of issue 15, their truth in truth.json (``twin_drives``,
+``twin_load``, ``twin_drift``): ``--drive-errors`` (scale 0.15 %, lead error
+1.5-3 um at ``--screw-pitch`` (default 5 mm), backlash 4-8 um; the motors
+file's rows are the order driven, from home reached moving negative);
+``--load-n N`` (link compliance 1.2-2.8 um/N, the load's centre of mass 30 mm
+off the platform's origin, gravity along ``--gravity``, default 0,-1,0);
+``--drift-um U`` (the CMM's view of the base drifting by U um over the
+session); ``--repeat-home N`` measures home again after every N poses and
+at the end (what drift estimation needs).
 """
 
 import math
 import os
+
+import numpy as np
 
 from ThreePlanesWorkbench.errors import InputError
 from ThreePlanesWorkbench.formats.atomic import all_or_none, check_folder, check_writable
@@ -42,6 +56,18 @@ def add_arguments(parser):
     parser.add_argument("--layout", choices=("spread", "random"), default="spread",
                         help="where the probe touches each plane: a CMM program's spread "
                              "pattern, jittered per pose (default), or uniformly at random")
+    parser.add_argument("--drive-errors", action="store_true",
+                        help="ball-screw drive errors: scale, lead error, backlash")
+    parser.add_argument("--screw-pitch", type=float, default=5.0, metavar="MM",
+                        help="screw pitch of the drive errors' lead error (default 5)")
+    parser.add_argument("--load-n", type=float, default=0.0, metavar="N",
+                        help="load on the platform (N) on compliant links (default 0: rigid)")
+    parser.add_argument("--gravity", default="0,-1,0", metavar="GX,GY,GZ",
+                        help="gravity's direction in the base frame (default 0,-1,0)")
+    parser.add_argument("--drift-um", type=float, default=0.0, metavar="U",
+                        help="drift of the CMM's view of the base over the session, um")
+    parser.add_argument("--repeat-home", type=int, default=0, metavar="N",
+                        help="measure home again after every N poses and at the end")
 
 
 #: The files written into the folder (engine.twin.DigitalTwin.write).
@@ -70,13 +96,39 @@ def run(args):
         for name in OUTPUT_FILES:
             check_writable(os.path.join(args.out, name))
 
-    from ThreePlanesWorkbench.engine.twin import make_twin
-    twin = make_twin(seed=args.seed, noise_um=args.noise_um,
-                     points_per_plane=args.points_per_plane, layout=args.layout)
+    for option, value in (("--screw-pitch", args.screw_pitch), ("--load-n", args.load_n),
+                          ("--drift-um", args.drift_um)):
+        if not (math.isfinite(value) and value >= 0):
+            raise InputError(f"{option} {value:g}: must be a finite number, zero or positive")
+    if args.screw_pitch <= 0:
+        raise InputError(f"--screw-pitch {args.screw_pitch:g}: must be positive")
+    if args.repeat_home < 0:
+        raise InputError(f"--repeat-home {args.repeat_home}: must be zero or positive")
+    from ThreePlanesWorkbench.cli.calibrate import parse_gravity
+    gravity = np.array(parse_gravity(args.gravity))
+    from ThreePlanesWorkbench.engine import twin_effects as effects
+    rng = np.random.default_rng([args.seed, 15])   # the effects' own stream: same geometry
+    twin = effects.make_effects_twin(
+        seed=args.seed, noise_um=args.noise_um, points_per_plane=args.points_per_plane,
+        layout=args.layout,
+        drives=effects.random_drives(rng, pitch_mm=args.screw_pitch) if args.drive_errors
+        else None,
+        load=effects.random_load(rng, weight_n=args.load_n, gravity=gravity) if args.load_n
+        else None,
+        drift=effects.random_drift(rng, args.drift_um) if args.drift_um else None)
     try:
         h = twin.calibration_motors(args.poses, args.translation, args.rotation)
     except ValueError as exc:
         raise InputError(str(exc)) from None
+    if args.repeat_home:
+        rows = [h[:1]]
+        for start in range(1, len(h), args.repeat_home):
+            rows += [h[start:start + args.repeat_home], np.zeros((1, 6))]
+        h = np.vstack(rows)
+    total = len(h) * 3 * args.points_per_plane
+    if args.outliers > total:
+        raise InputError(f"--outliers {args.outliers}: must be between 0 and {total} "
+                         f"(the number of points)")
     try:
         with all_or_none():  # a failed file (disk full) leaves the folder's old files
             twin.write(args.out, h, outliers=args.outliers, outlier_um=args.outlier_um)
@@ -85,7 +137,7 @@ def run(args):
         # files themselves are written by write_text_atomic, which says so itself.
         raise InputError(f"cannot make the folder: {exc.strerror or exc}",
                          file=exc.filename or args.out) from None
-    print(f"simulate: wrote {args.poses + 1} poses ({total} points, {args.layout} layout, "
+    print(f"simulate: wrote {len(h)} poses ({total} points, {args.layout} layout, "
           f"noise {args.noise_um:g} um, "
           f"{args.outliers} mis-touched) to {args.out}: points.csv motors.csv nominal.json "
           f"truth.json true_poses.csv")

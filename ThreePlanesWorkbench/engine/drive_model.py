@@ -34,6 +34,9 @@ import numpy as np
 LINKS = 6
 #: Newton iterations of the inverse (the drive is within 1e-3 of the identity).
 INVERSE_ITERATIONS = 8
+#: A carriage target this close (mm) to the previous one is no move: rounding of a
+#: pose written and read again (home's inverse kinematics is 1e-13, not 0).
+STILL_MM = 1e-7
 
 
 def last_directions(h):
@@ -146,7 +149,8 @@ class DriveModel:
 
         Sequence aware: row k's direction is that of its carriage target from
         row k-1's (from home, reached moving negative, for row 0); a motor
-        whose target does not change keeps its command. Newton's method on the
+        whose target does not change (by more than :data:`STILL_MM`) keeps its
+        command. Newton's method on the
         drive's map per motor. Returns ``(commands, consistent)``,
         ``consistent`` (K, 6) False where the command found moves the other way
         than assumed (a move shorter than the backlash: no single move reaches it).
@@ -158,13 +162,14 @@ class DriveModel:
         previous_command = np.zeros(target.shape[1])
         up = np.zeros(target.shape[1])
         for k in range(len(target)):
-            move = np.sign(target[k] - previous_target)
+            change = target[k] - previous_target
+            move = np.where(np.abs(change) > STILL_MM, np.sign(change), 0.0)
             up = np.where(move > 0, 1.0, np.where(move < 0, 0.0, up))
             c = target[k] - self.backlash * up
             for _ in range(INVERSE_ITERATIONS):
                 c = c - (self.carriage(c, up) - target[k]) / self.slope(c)
             c = np.where(move == 0, previous_command, c)
-            consistent[k] = (np.sign(c - previous_command) == move)
+            consistent[k] = (move == 0) | (np.sign(c - previous_command) == move)
             commands[k] = c
             previous_target, previous_command = target[k], c
         return commands, consistent

@@ -17,6 +17,8 @@ A refused move raises :class:`MoveRefused`, an :class:`InputError` (exit status
 
 import numpy as np
 
+from ThreePlanesWorkbench.engine.identification_models import (model_inverse_kinematics,
+                                                             models_of)
 from ThreePlanesWorkbench.engine.kinematics import (UnreachablePoseError, forward_kinematics,
                                                     inverse_kinematics)
 from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
@@ -98,6 +100,9 @@ class MotionLimits:
 def displacements_for_poses(params, pose_vectors, limits, labels=None):
     """Motor displacements (n, 6) of pose vectors (n, 6) (mm, deg), all checked.
 
+    With a drive model or compliance term in ``params``, the commands of the
+    model's inverse for the poses driven in row order from home.
+
     ``labels`` name the poses in messages (default ``pose 0``, ``pose 1``...).
     Raises :class:`MoveRefused` for an unreachable pose or a stroke violation;
     its ``pose_index`` is the row of ``pose_vectors`` refused (for a caller to
@@ -107,7 +112,17 @@ def displacements_for_poses(params, pose_vectors, limits, labels=None):
     labels = labels or [f"pose {k}" for k in range(len(vectors))]
     T = pose_to_matrix(vectors)
     try:
-        h = inverse_kinematics(params, T)
+        drive, compliance = models_of(params)
+    except ValueError as exc:
+        raise MoveRefused(f"the parameters' models cannot be used: {exc}") from None
+    try:
+        if drive is None and compliance is None:
+            h = inverse_kinematics(params, T)
+        else:
+            # Calibrated drives or compliance (engine/identification_models.py): the rows
+            # are driven in order from home, the drive model inverted with each move's
+            # direction.
+            h = model_inverse_kinematics(params, T, drive, compliance)[0]
     except UnreachablePoseError as exc:
         k = exc.pose_index
         refused = MoveRefused(f"{labels[k]} ({_pose_text(vectors[k])}) is unreachable: link "

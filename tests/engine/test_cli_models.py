@@ -1,0 +1,109 @@
+"""``simulate`` with drive errors, load and drift; ``calibrate --model``; ``ik``/``fk`` with models."""
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from ThreePlanesWorkbench.engine.params import RobotParameters
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "ThreePlanesWorkbench", *map(str, args)],
+                          cwd=ROOT, capture_output=True, text=True, timeout=300)
+
+
+def files(folder):
+    return ["--points", folder / "points.csv", "--motors", folder / "motors.csv",
+            "--nominal", folder / "nominal.json"]
+
+
+def table(path):
+    return np.loadtxt(path, delimiter=",", skiprows=1)
+
+
+@pytest.fixture(scope="module")
+def drives(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("drives")
+    run = run_cli("simulate", "--out", folder, "--poses", 60, "--seed", 3, "--drive-errors")
+    assert run.returncode == 0, run.stderr
+    return folder
+
+
+def test_geometric_calibration_warns_and_the_drive_model_fits(drives, tmp_path):
+    truth = json.loads((drives / "truth.json").read_text())
+    assert len(truth["twin_drives"]["backlash_mm"]) == 6
+    geometric = run_cli("calibrate", *files(drives), "--out", tmp_path / "g.json")
+    assert geometric.returncode == 0, geometric.stderr
+    lines = [x for x in geometric.stderr.splitlines() if "model adequacy" in x]
+    assert len(lines) == 1 and "drive errors" in lines[0] and "backlash" in lines[0]
+    assert "does not fit" in geometric.stdout
+    drive = run_cli("calibrate", *files(drives), "--out", tmp_path / "d.json", "--model", "drive",
+                    "--screw-pitch", 5)
+    assert drive.returncode == 0, drive.stderr
+    assert "model adequacy" not in drive.stderr and "(fits)" in drive.stdout
+    data = json.loads((tmp_path / "d.json").read_text())
+    assert data["model"] == "geometric,drive"
+    found = np.array([m["backlash_mm"] for m in data["drive_model"]["motors"]])
+    np.testing.assert_allclose(found, truth["twin_drives"]["backlash_mm"], atol=1.5e-3)
+
+
+def test_fk_and_ik_use_the_drive_model_in_the_order_driven(drives, tmp_path):
+    params = tmp_path / "d.json"
+    assert run_cli("calibrate", *files(drives), "--out", params, "--model", "drive",
+                   "--screw-pitch", 5).returncode == 0
+    # An older reader sees the geometry.
+    RobotParameters.read(str(params))
+    fk = run_cli("fk", "--params", params, "--motors", drives / "motors.csv", "--out",
+                 tmp_path / "fk.csv")
+    assert fk.returncode == 0, fk.stderr
+    reached, true = table(tmp_path / "fk.csv"), table(drives / "true_poses.csv")
+    error = np.linalg.norm(reached[:, 1:4] - true[:, 1:4], axis=1)
+    assert np.sqrt(np.mean(error ** 2)) < 1.5e-3         # mm: the drive model's accuracy
+    ik = run_cli("ik", "--params", params, "--poses", tmp_path / "fk.csv", "--out",
+                 tmp_path / "ik.csv")
+    assert ik.returncode == 0 and ik.stderr == "", ik.stderr
+    np.testing.assert_allclose(table(tmp_path / "ik.csv"), table(drives / "motors.csv"),
+                               atol=1e-6)
+
+
+def test_compliance_model_on_a_loaded_twin(tmp_path):
+    folder = tmp_path / "load"
+    assert run_cli("simulate", "--out", folder, "--poses", 40, "--seed", 2, "--load-n", 150,
+                   "--gravity", "0,-1,0").returncode == 0
+    run = run_cli("calibrate", *files(folder), "--out", tmp_path / "c.json", "--model",
+                  "compliance", "--gravity", "0,-1,0")
+    assert run.returncode == 0, run.stderr
+    data = json.loads((tmp_path / "c.json").read_text())
+    assert data["compliance_model"]["gravity"] == [0.0, -1.0, 0.0]
+    assert "only compliance x load products" in data["statistics"]["model"]["compliance"]["note"]
+
+
+def test_drift_of_a_session_with_repeated_homes_is_reported(tmp_path):
+    folder = tmp_path / "drift"
+    assert run_cli("simulate", "--out", folder, "--poses", 30, "--seed", 1, "--drift-um", 6,
+                   "--repeat-home", 10).returncode == 0
+    motors = table(folder / "motors.csv")
+    assert np.count_nonzero(~motors[:, 1:].any(axis=1)) == 4
+    run = run_cli("calibrate", *files(folder), "--out", tmp_path / "r.json")
+    assert run.returncode == 0, run.stderr
+    assert "drift: the CMM-to-base transform moved" in run.stderr
+
+
+@pytest.mark.parametrize("options, message", [
+    (("--model", "drive"), "--screw-pitch"),
+    (("--model", "compliance"), "--gravity"),
+    (("--model", "compliance", "--gravity", "0,0,0"), "not all zero"),
+    (("--model", "thermal"), "unknown model term"),
+    (("--model", "drive", "--screw-pitch", 5, "--method", "seed"), "full method"),
+])
+def test_bad_model_options_are_refused_and_nothing_is_written(drives, tmp_path, options,
+                                                               message):
+    out = tmp_path / "r.json"
+    run = run_cli("calibrate", *files(drives), "--out", out, *options)
+    assert run.returncode == 2 and message in run.stderr, run.stderr
+    assert not out.exists()
