@@ -249,7 +249,8 @@ class Touch:
 
 
 def _fmt(v):
-    return repr(float(v))
+    """A coordinate on the wire: mm to the nanometre."""
+    return f"{float(v):.6f}"
 
 
 class IppClient:
@@ -430,7 +431,9 @@ class IppClient:
                     continue
                 if error.code != USE_CLEAR_ALL_ERRORS or self.held_error is None:
                     self.held_error = error  # 0514 repeats an error held: keep that one
-                raise CmmError(f"the CMM refused {text!r}: {error.text!r} ({error.code}, "
+                # a long command (PtMeas with its numbers) by its name: the log has it all
+                what = text if len(text) <= 40 else text.split("(", 1)[0]
+                raise CmmError(f"the CMM refused {what}: {error.text!r} ({error.code}, "
                                f"severity {error.severity})", file=self.name, error=error)
 
     def _optional(self, text):
@@ -505,6 +508,16 @@ class IppClient:
                                         if isinstance(v, Named) and v.args)
         self.log.note(summary)
         return summary
+
+    def state_text(self):
+        """The CMM's state in a few words, for a panel: connected, homed, tool, error."""
+        if self.held_error is not None:
+            return f"holds an error: {self.held_error.text} ({self.held_error.code})"
+        if not self.connected:
+            return "not connected"
+        radius = "radius unknown" if self.tool_radius is None else f"r {self.tool_radius:g} mm"
+        homed = {True: "homed", False: "not homed", None: "homing not asked"}[self.homed]
+        return f"{homed}, tool {self.tool_name or '?'} ({radius})"
 
     # -- motion --------------------------------------------------------------------------
     def position(self):

@@ -323,7 +323,7 @@ def test_surface_not_found_pauses_and_resume_clears_and_measures_every_pose_once
         controller = open_controller(rig.url, **FAST)
         session = MeasurementSession(rig.journal(), controller, source)
         with pytest.raises(SessionPaused, match=r"pose 1: ipp://127.0.0.1:\d+: pose 1, plane beta, point 1 \(.*\): "
-                                                r"the CMM refused 'PtMeas.*'Surface not found' "
+                                                r"the CMM refused PtMeas: 'Surface not found' "
                                                 r"\(1006, severity 2\)"):
             session.run()
         assert sorted(Journal.open(rig.journal_path).recorded()) == [0]
@@ -405,7 +405,7 @@ def test_client_errors_name_the_cmm(tmp_path, twin):
         client = IppClient("127.0.0.1", port, timeout=2.0)
         client.open()
         with pytest.raises(CmmError, match=r"ipp://127.0.0.1:\d+: the CMM refused "
-                                           r"'Frobnicate\(\)': 'Unsupported command: Frobnicate' \(0501"):
+                                           r"Frobnicate\(\): 'Unsupported command: Frobnicate' \(0501"):
             client.command("Frobnicate()")
         client.close()
     with pytest.raises(CmmError, match="cannot connect to the CMM"):
