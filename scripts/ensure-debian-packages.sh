@@ -4,7 +4,8 @@
 # sudo when not root.
 set -euo pipefail
 packages=(freecad python3-numpy python3-scipy python3-serial python3-matplotlib
-          python3-pytest python3-hypothesis python3-mpmath xvfb xauth)
+          python3-pytest python3-hypothesis python3-mpmath xvfb xauth
+          cmake build-essential)  # these two build grblHAL's simulator, a test peer
 missing=()
 for p in "${packages[@]}"; do
   status=$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null || true)

@@ -63,6 +63,10 @@ def _motion_options(p, params=True):
     p.add_argument("--poll", type=float, default=0.05, help="status poll interval, s")
     p.add_argument("--clear-alarm", action="store_true",
                    help="unlock a controller in alarm first ($X / ERR?) - check the robot!")
+    p.add_argument("--origin", help="grbl: the machine position (mm) of h = 0 of each link, "
+                                    "X,Y,Z,A,B,C, or 'here' (the robot stands at its home "
+                                    "pose); needed where the controller homes (default 0; "
+                                    "resume: the journal's)")
     p.add_argument("--log", help="traffic log file, appended ('-' for stderr)")
     p.add_argument("--dry-run", action="store_true",
                    help="send nothing; print what would be sent")
@@ -121,6 +125,11 @@ def add_arguments(parser):
                             "or for each CMM answer (ipp:, default 60)")
         q.add_argument("--export", metavar="DIR", help="when done, write points.csv, "
                                                        "motors.csv, poses.csv into DIR")
+        if name == "resume":
+            q.add_argument("--confirm-position", action="store_true",
+                           help="the robot is where the controller reports it (checked by "
+                                "you): resume although a reset or power loss may have lost "
+                                "its position")
     q = ssub.add_parser("export", help="write the journal's SPEC CSVs")
     q.add_argument("--journal", required=True)
     q.add_argument("--out", required=True, metavar="DIR",
@@ -145,8 +154,33 @@ def _names(text):
 
 
 def _controller_kwargs(args):
-    return {"axis_names": _names(args.axes), "link_axes": _names(args.link_axes),
-            "reply_timeout": args.reply_timeout, "poll_interval": args.poll}
+    kwargs = {"axis_names": _names(args.axes), "link_axes": _names(args.link_axes),
+              "reply_timeout": args.reply_timeout, "poll_interval": args.poll}
+    origin = _origin(args)
+    if origin is not None and not isinstance(origin, str):
+        kwargs["origin"] = origin
+    return kwargs
+
+
+def _origin(args):
+    """``--origin``: None, ``"here"`` or the (6,) machine positions of h = 0 (mm)."""
+    text = getattr(args, "origin", None)
+    if text is None:
+        return None
+    if getattr(args, "dialect", None) == "gcs":
+        raise InputError("--origin is for grbl controllers (a PI controller references its "
+                         "axes itself)")
+    if isinstance(text, str) and text.strip().lower() == "here":
+        return "here"
+    try:
+        values = np.array([float(v) for v in
+                           (text if isinstance(text, (list, tuple)) else str(text).split(","))])
+    except (TypeError, ValueError):
+        values = np.array([])
+    if values.shape != (6,) or not np.all(np.isfinite(values)):
+        raise InputError(f"--origin {text!r} is not six numbers X,Y,Z,A,B,C (mm, the machine "
+                         f"position of h = 0 of each link) nor 'here'")
+    return values
 
 
 def _log_file(args, default):
@@ -167,8 +201,13 @@ def _log(args, default, label=""):
     return TrafficLog(sys.stderr if target is None else target, label=label)
 
 
-def _connect(args, log):
-    """A connected controller, or a dry-run one; InputError for bad options."""
+def _connect(args, log, stroke=None, homing=False):
+    """A connected controller, or a dry-run one; InputError for bad options.
+
+    The controller's setup is checked for moves within ``stroke`` (6, 2) mm
+    (``check_setup``), or for its homing cycle (``homing``: a controller in
+    alarm is accepted). Its warnings go to stderr, one line each.
+    """
     from ThreePlanesWorkbench.motion import driver
     try:
         args.dialect = driver.choose_dialect(args.port, args.dialect)
@@ -177,15 +216,21 @@ def _connect(args, log):
             return driver.DryRunController(cls, **_controller_kwargs(args))
         if not args.port:
             raise InputError("--port is required (a device path or a pyserial URL)")
+        kwargs = _controller_kwargs(args)
         link = driver.SerialLink(driver.open_serial(args.port, args.baudrate), log=log,
                                  name=args.port)
-        controller = cls(link, **_controller_kwargs(args))
+        controller = cls(link, **kwargs)
     except ValueError as exc:
         raise InputError(str(exc)) from None
     try:
-        if args.clear_alarm:
+        driver.connect(controller, allow_alarm=args.clear_alarm or homing)
+        for warning in getattr(controller, "warnings", []):
+            print(f"warning: {args.port}: {warning}", file=sys.stderr)
+        if args.clear_alarm and getattr(controller, "state", "Alarm") == "Alarm":
             controller.clear_alarm()
-        driver.connect(controller)
+        if _origin(args) == "here":
+            controller.set_origin()
+        controller.check_setup(stroke, moving=not homing)
     except BaseException:
         controller.close()
         raise
@@ -255,7 +300,7 @@ def _move(args):
         log.note(f"move to pose {_fmt(pose)}: h = {_fmt(h)} mm")
         return controller.move_and_wait(h, feed, args.timeout or move_timeout(start, h, feed))
 
-    return _drive(args, move)
+    return _drive(args, move, stroke=limits.stroke)
 
 
 def _home(args):
@@ -268,7 +313,12 @@ def _home(args):
 
     def home(controller, log):
         if args.cycle:
-            controller.home_cycle(args.timeout or 120.0)
+            def progress(state, h):
+                print(f"homing: {state}, h = {_fmt(h)} mm", file=sys.stderr, flush=True)
+            if args.dry_run:
+                controller.home_cycle(args.timeout or 120.0)
+            else:
+                controller.home_cycle(args.timeout or 120.0, progress=progress)
             return controller.position()
         start, target = controller.position(), np.zeros(6)
         if params is not None:
@@ -276,10 +326,10 @@ def _home(args):
         return controller.move_and_wait(target, feed,
                                         args.timeout or move_timeout(start, target, feed))
 
-    return _drive(args, home)
+    return _drive(args, home, homing=args.cycle)
 
 
-def _drive(args, action):
+def _drive(args, action, stroke=None, homing=False):
     """Connect, run ``action(controller, log)`` -> displacements read back, print them.
 
     A controller or link fault stops the robot and exits as :func:`_fault_exit`
@@ -291,7 +341,7 @@ def _drive(args, action):
     log = _log(args, DRIVE_LOG)
     controller = None
     try:
-        controller = _connect(args, log)
+        controller = _connect(args, log, stroke=stroke, homing=homing)
         h_read = action(controller, log)
     except MotionFault as fault:
         return _fault_exit(args, fault)
@@ -438,8 +488,14 @@ def _session_run(args):
     if args.export:
         _check_export(args.export)
     source = _source(args, cmm_spec, [p["target"] for p in header["plan"]])
-    return _drive_session(args, lambda: Journal.create(args.journal, header), source,
-                          args.journal)
+
+    def created(controller):
+        # The origin the moves are made from, stored for resume (and checked there).
+        origin = getattr(controller, "origin", None)
+        header["options"]["origin"] = None if origin is None or \
+            not getattr(controller, "origin_given", False) else origin.tolist()
+        return Journal.create(args.journal, header)
+    return _drive_session(args, created, source, args.journal, limits.stroke)
 
 
 def _session_dry_run(args, header):
@@ -482,6 +538,15 @@ def _session_resume(args):
     options = journal.header.get("options", {})
     args.port = args.port or options.get("port")
     args.dialect = _dialect(args.port, args.dialect or options.get("dialect"))
+    if options.get("origin") is not None:
+        # The moves of a session are made from one origin: the journal's.
+        given = _origin(args)
+        if given is not None and (isinstance(given, str) or
+                                  not np.allclose(given, options["origin"])):
+            raise InputError(f"--origin {args.origin} differs from the session's origin "
+                             f"{','.join(f'{v:g}' for v in options['origin'])}: resume with "
+                             f"the journal's (leave --origin out)", file=args.journal)
+        args.origin = options["origin"]
     if args.dry_run:
         done = journal.recorded()
         left = [p for p in journal.header["plan"] if p["pose"] not in done]
@@ -492,11 +557,11 @@ def _session_resume(args):
         _check_export(args.export)
     source = _source(args, cmm_spec, [p.target for p in journal.plan()])
 
-    def resumed():
+    def resumed(controller):
         journal.lock()  # before the first append: one running session per journal
         journal.append({"record": "resume", "time": _now()})
         return journal
-    return _drive_session(args, resumed, source, args.journal)
+    return _drive_session(args, resumed, source, args.journal, journal.limits().stroke)
 
 
 def _now():
@@ -504,21 +569,28 @@ def _now():
     return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="milliseconds")
 
 
-def _drive_session(args, make_journal, source, journal_path):
-    """Connect, then create/reopen the journal (so a failed connection leaves none) and run."""
+def _drive_session(args, make_journal, source, journal_path, stroke):
+    """Connect (setup checked for ``stroke``), then create/reopen the journal
+    (``make_journal(controller)``: a failed connection leaves none), check that a
+    resumed session's position is trusted, and run."""
     from ThreePlanesWorkbench.motion.driver import MotionFault
     from ThreePlanesWorkbench.motion.session import MeasurementSession, SessionPaused
     log = _log(args, journal_path + ".log")
     controller = None
     try:
         try:
-            controller = _connect(args, log)
+            controller = _connect(args, log, stroke=stroke)
         except MotionFault as fault:
             return _fault_exit(args, fault)
-        journal = make_journal()
+        journal = make_journal(controller)
         session = MeasurementSession(journal, controller, source, feed=args.feed,
                                      timeout=args.timeout)
         try:
+            if args.session_action == "resume":
+                try:
+                    session.check_position(confirm=args.confirm_position)
+                except MotionFault as fault:
+                    return _fault_exit(args, fault)
             count = session.run(progress=_progress)
         except SessionPaused as paused:
             done = len(journal.recorded())

@@ -266,6 +266,8 @@ class Controller:
     dialect = None
     default_axes = None
     on_position = None
+    #: Axis rates (6,) mm/min the controller caps each link at, when it says (grbl $110-).
+    max_rates = None
 
     def __init__(self, link, axis_names=None, link_axes=None, reply_timeout=2.0,
                  poll_interval=0.05):
@@ -293,9 +295,14 @@ class Controller:
         return values[self._link_index]
 
     # -- to implement ------------------------------------------------------------------
-    def connect(self):
-        """Handshake; raise :class:`ControllerStateError` when the controller is locked."""
+    def connect(self, allow_alarm=False):
+        """Handshake; raise :class:`ControllerStateError` when the controller is locked
+        (unless ``allow_alarm``: to home or unlock it)."""
         raise NotImplementedError
+
+    def check_setup(self, stroke=None, moving=True):
+        """Refuse, before any move, a controller set up so that moves would be wrong
+        (grbl: :meth:`~.grbl.GrblController.check_setup`); ``stroke`` (6, 2) mm."""
 
     def command_lines(self, h, feed):
         """The lines a move to ``h`` (mm) at ``feed`` (mm/min) sends, in order."""
@@ -362,14 +369,19 @@ class Controller:
             self.link.close()
 
 
-def move_timeout(h_from, h_to, feed, margin=5.0, factor=2.0):
+def move_timeout(h_from, h_to, feed, margin=5.0, factor=2.0, max_rates=None):
     """A generous deadline (s) for a move: ``factor`` x the nominal time at ``feed`` + margin.
 
     The nominal time is the Euclidean length of the joint-space move at ``feed``
-    (mm/min), which is how grbl interpolates all axes of one G1 line.
+    (mm/min), which is how grbl interpolates all axes of one G1 line, or longer
+    when an axis would exceed its maximum rate ``max_rates`` (6,) mm/min (the
+    controller then slows the whole move down).
     """
-    distance = float(np.linalg.norm(np.asarray(h_to, float) - np.asarray(h_from, float)))
-    return factor * distance / (feed / 60.0) + margin
+    delta = np.abs(np.asarray(h_to, float) - np.asarray(h_from, float))
+    nominal = float(np.linalg.norm(delta)) / (feed / 60.0)
+    if max_rates is not None:
+        nominal = max(nominal, float(np.max(delta / (np.asarray(max_rates, float) / 60.0))))
+    return factor * nominal + margin
 
 
 class DryRunController(Controller):
@@ -386,7 +398,7 @@ class DryRunController(Controller):
     def _say(self, text):
         print(f"would send: {text}", file=self.out)
 
-    def connect(self):
+    def connect(self, allow_alarm=False):
         for line in self._real.connect_lines():
             self._say(line)
 
@@ -468,11 +480,11 @@ def open_controller(port, dialect=None, log=None, baudrate=115200, **kwargs):
     return controller
 
 
-def connect(controller):
-    """``controller.connect()``; a timeout or garbled answer of that first exchange
-    names the other dialect (a PI controller addressed in grbl times out on ``?``)."""
+def connect(controller, allow_alarm=False):
+    """``controller.connect(allow_alarm)``; a timeout or garbled answer of that first
+    exchange names the other dialect (a PI controller addressed in grbl times out on ``?``)."""
     try:
-        controller.connect()
+        controller.connect(allow_alarm=allow_alarm)
     except (ControllerTimeout, GarbledReply) as exc:
         other = [d for d in DIALECTS if d != controller.dialect][0]
         exc.message = (f"{exc.message} (is it a {other} controller? the dialect spoken was "

@@ -134,7 +134,7 @@ class GcsController(Controller):
         return values
 
     # -- interface -------------------------------------------------------------------
-    def connect(self):
+    def connect(self, allow_alarm=False):
         self.link.discard_input()
         self.identity = self.query("*IDN?")[0]
         code = self.error_code()

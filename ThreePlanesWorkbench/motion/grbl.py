@@ -1,20 +1,39 @@
-"""grbl-1.1-style G-code controller (grblHAL, FluidNC and the like with six axes).
+"""grbl-1.1-style G-code controller: grblHAL, grbl, FluidNC and the like with six axes.
 
-Protocol used (shared/docs/cmm-and-motion-notes.md):
+Protocol used (shared/docs/cmm-and-motion-notes.md, measured on grblHAL's own
+firmware, ``tests/engine/test_grblhal_firmware.py``):
 
 - every line is answered ``ok`` or ``error:N``; the controller may push
-  ``ALARM:N``, ``[MSG:...]`` and, after a reset, its ``Grbl ...`` banner;
-- ``?`` (no newline) returns ``<State|MPos:x,y,z,a,b,c|FS:feed,speed>``;
-- ``!`` feed hold, ``~`` resume, Ctrl-X (0x18) soft reset; the stop after a
-  fault is ``!`` and, once the hold is complete, Ctrl-X (see :meth:`GrblController.stop`);
-- a move is one line ``G90 G1 X.. Y.. Z.. A.. B.. C.. F..`` (absolute, mm,
-  feed in mm/min), then ``?`` is polled until ``Idle`` at the target.
+  ``ALARM:N``, ``[MSG:...]`` and, after a reset, its banner (``Grbl 1.1h [...]``,
+  ``GrblHAL 1.1f [...]``, FluidNC's ``Grbl 3.7 [FluidNC v3.7 ...]``);
+- ``?`` (no newline) returns ``<State|MPos:x,y,z,a,b,c|...>`` (``WPos`` instead
+  with ``$10`` bit 0 clear, inches with ``$13=1``, ``H:1`` when homed on grblHAL);
+- ``!`` feed hold, ``~`` resume, Ctrl-X soft reset, Ctrl-Y (grblHAL) stop:
+  flush the planner without a reset;
+- a move is one line ``G90 G53 G1 X.. Y.. Z.. A.. B.. C.. F..``: absolute, in
+  machine coordinates (G53: no G54-G59/G92 offset can shift it), mm (``G21`` at
+  connection), feed in mm/min; then ``?`` is polled until ``Idle`` at the target.
+
+Connecting identifies the firmware (``$I``) and reads its settings (``$$``):
+steps/mm (``$100``-``$105``) give the arrival tolerance, ``$13`` the report
+units, ``$10`` machine or work positions, ``$22`` homing, ``$20`` and
+``$130``-``$135`` the soft-limit travel, ``$110``-``$115`` the axis rates,
+``$376`` rotary axes. What would make positions wrong is refused with one line
+saying what to change (:class:`ControllerSetupError`); the rest is handled
+(inch reports converted, work positions corrected by the work offset) or
+warned of (:attr:`GrblController.warnings`).
+
+Link i's displacement h_i (mm) is the machine position of its axis minus
+``origin[i]``, the machine position of the robot's home pose (h = 0): 0 unless
+the controller homes to a switch at the end of travel, where the user gives it.
 
 Axis letters are ``XYZABC`` by default (``XYZUVW`` on other firmwares), in
-the order the controller reports ``MPos``.
+the order the controller reports its positions.
 """
 
+import re
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -22,33 +41,160 @@ from ThreePlanesWorkbench.motion.driver import (LINKS, Controller, ControllerAla
                                                 ControllerErrorReply, ControllerStateError,
                                                 ControllerTimeout, GarbledReply, MotionFault)
 
-#: grbl 1.1 error codes a six-axis move can meet.
+#: grbl 1.1 error codes (1-38) and grblHAL's further ones (same numbering).
 ERROR_TEXT = {
     1: "G-code words consist of a letter and a value; letter was not found",
     2: "missing the expected G-code word value or numeric value format is not valid",
-    3: "grbl '$' system command was not recognized or supported",
+    3: "'$' system command was not recognized or supported",
+    4: "negative value received for an expected positive value",
+    5: "homing cycle failure: homing is not enabled in the settings ($22)",
+    6: "step pulse time must be at least 2 microseconds",
+    7: "a settings read failed; the affected settings were restored to their defaults",
+    8: "'$' command only allowed when the controller is Idle",
     9: "G-code commands are locked out during alarm or jog state",
-    15: "jog target exceeds machine travel",
-    20: "unsupported or invalid g-code command found in block",
+    10: "soft limits cannot be enabled without homing also enabled",
+    11: "maximum line length exceeded; the line was not executed",
+    12: "a '$' setting value makes the step rate exceed the maximum supported",
+    13: "safety door detected as opened and door state initiated",
+    14: "build info or startup line exceeded the line length limit; not stored",
+    15: "jog target exceeds machine travel; the jog was ignored",
+    16: "jog command has no '=' or contains prohibited G-code",
+    17: "laser mode requires a PWM output",
+    18: "reset asserted",
+    19: "non-positive value",
+    20: "unsupported or invalid G-code command found in the block",
+    21: "more than one G-code command of the same modal group in the block",
     22: "feed rate has not yet been set or is undefined",
+    23: "G-code command in the block requires an integer value",
+    24: "more than one G-code command that requires axis words in the block",
+    25: "repeated G-code word found in the block",
+    26: "no axis words found in the block for a command that requires them",
+    27: "line number value is invalid",
+    28: "G-code command is missing a required value word",
+    29: "G59.x work coordinate systems are not supported",
+    30: "G53 only allowed with G0 and G1 motion modes",
+    31: "axis words found in the block when no command or modal state uses them",
+    32: "G2 and G3 arcs require at least one in-plane axis word",
     33: "the motion command has an invalid target",
+    34: "arc radius value is invalid",
+    35: "G2 and G3 arcs require at least one in-plane offset word",
+    36: "unused value words found in the block",
+    37: "G43.1 dynamic tool length offset is not assigned to the tool length axis",
+    38: "tool number greater than the maximum supported value or undefined tool",
+    39: "value out of range",
+    40: "G-code command not allowed while a tool change is pending",
+    41: "spindle not running when motion commanded in CSS or spindle sync mode",
+    42: "plane must be ZX for threading",
+    43: "maximum feed rate exceeded",
+    44: "RPM out of range",
+    45: "only homing is allowed while a limit switch is engaged",
+    46: "home the machine to continue (homing required: $H)",
+    47: "ATC: current tool is not set (M61)",
+    48: "value word conflict",
+    49: "power-on self test failed; a hard reset is required",
+    50: "emergency stop active",
+    51: "motor fault",
+    52: "setting value is out of range",
+    53: "setting is not available, possibly because the driver does not support it",
+    54: "retract position is less than drill depth",
+    55: "attempt to home two auto-squared axes at the same time",
+    56: "coordinate system is locked",
+    57: "unexpected file demarcation",
+    58: "port is not available",
+    77: "authentication required",
+    78: "access denied",
+    79: "not allowed while a critical event is active",
+    84: "could not open the file",
+    86: "port is not usable",
+    87: "tool in spindle",
+    88: "no tool in spindle",
+    253: "user-defined error",
 }
-#: grbl 1.1 alarm codes.
+#: grbl 1.1 alarm codes (1-9) and grblHAL's further ones.
 ALARM_TEXT = {
     1: "hard limit triggered; machine position is likely lost, re-homing is recommended",
     2: "soft limit: the G-code motion target exceeds machine travel",
-    3: "reset while in motion; machine position is likely lost",
+    3: "reset while in motion; machine position is likely lost, re-homing is recommended",
     4: "probe fail: not in the expected initial state",
     5: "probe fail: did not contact the workpiece",
     6: "homing fail: reset during the homing cycle",
     7: "homing fail: safety door opened during homing",
     8: "homing fail: pull-off travel failed to clear the limit switch",
-    9: "homing fail: could not find the limit switch",
+    9: "homing fail: could not find the limit switch within the search distance "
+       "(check the switches' wiring and the max travel $130-$135)",
+    10: "emergency stop asserted; clear it and reset",
+    11: "homing required: run the homing cycle ($H) to continue",
+    12: "limit switch engaged; clear it before continuing",
+    13: "probe protection triggered; clear it before continuing",
+    14: "spindle at speed timeout",
+    15: "homing fail: could not find the second limit switch of an auto-squared axis",
+    16: "power-on self test failed",
+    17: "motor fault",
+    18: "homing fail: bad configuration",
+    19: "Modbus exception: timeout or message error",
+    20: "I/O expander communication failed",
+    21: "non-volatile storage (EEPROM) failure",
+    22: "buffer overflow",
 }
-#: Reported positions have three decimals: a position within this is "at the target" (mm).
+#: Alarms after which the machine position can no longer be trusted.
+POSITION_LOST_ALARMS = (1, 3, 6, 7, 8, 9, 10, 15)
+#: Arrival tolerance when the controller lists no steps/mm (mm): half a step at 250/mm.
 POSITION_TOLERANCE = 2e-3
 #: Idle polls away from the target tolerated before "stopped short" is a fault.
 IDLE_SHORT_POLLS = 3
+#: Decimals of the coordinates a move line carries (0.1 um: below any step).
+COMMAND_DECIMALS = 4
+MM_PER_INCH = 25.4
+#: A reset banner: ``Grbl 1.1h ['$' for help]``, ``GrblHAL 1.1f ['$' or '$HELP' for help]``,
+#: FluidNC's ``Grbl 3.7 [FluidNC v3.7.8 ... '$' for help]``.
+BANNER = re.compile(r"^Grbl(HAL)?\s+\S+\s*\[", re.IGNORECASE)
+#: Seconds between status polls while the homing cycle runs.
+HOMING_POLL_S = 1.0
+
+
+def is_banner(line):
+    """True for the line a grbl-family controller prints when it (re)starts."""
+    return bool(BANNER.match(line))
+
+
+class ControllerSetupError(ControllerStateError):
+    """The controller's settings would make the session wrong; nothing was moved."""
+
+    kind = "setup"
+
+
+@dataclass
+class Firmware:
+    """What the controller says it is: ``family`` grblHAL, FluidNC, grbl or grbl-compatible,
+    its version text, and the axis letters it reports (``$I``'s ``[AXS:6:XYZABC]``)."""
+
+    family: str
+    version: str = ""
+    axes: str = ""
+
+    def __str__(self):
+        return f"{self.family} {self.version}".strip()
+
+
+def identify(info_lines):
+    """:class:`Firmware` from the lines of ``$I`` (and a banner, when one was seen)."""
+    family, version, axes = "grbl-compatible", "", ""
+    for line in info_lines:
+        body = line.strip()
+        if body.startswith("[VER:"):
+            version = body[5:-1].rstrip(":")
+            if "fluidnc" in body.lower():
+                family = "FluidNC"
+            elif family == "grbl-compatible" and re.match(r"\d", version):
+                family = "grbl"
+        elif body.upper() == "[FIRMWARE:GRBLHAL]" or body.lower().startswith("grblhal "):
+            family = "grblHAL"
+        elif body.startswith("[AXS:"):
+            parts = body[5:-1].split(":")
+            axes = parts[1] if len(parts) > 1 else ""
+        elif "fluidnc" in body.lower():
+            family = "FluidNC"
+    return Firmware(family, version, axes)
 
 
 def parse_status(text):
@@ -71,21 +217,63 @@ def parse_status(text):
     return state, positions, fields
 
 
+def _decimals(raw):
+    """Decimals of each coordinate of a position field ('1.0000,2.000' -> [4, 3])."""
+    return np.array([len(v.split(".")[1]) if "." in v else 0 for v in raw.split(",")])
+
+
 class GrblController(Controller):
-    """A grbl 1.1 controller on a :class:`~.driver.SerialLink`."""
+    """A grbl-family controller on a :class:`~.driver.SerialLink`.
+
+    ``origin`` (6,) mm: the machine position of each link's h = 0 (None: not
+    given; 0 is then assumed where the controller does not home, and refused by
+    :meth:`check_setup` where it does). After :meth:`connect`: :attr:`firmware`,
+    :attr:`settings` (``{number: text}``), :attr:`tolerance` (6,) mm,
+    :attr:`max_rates` (6,) mm/min or None, :attr:`warnings` (one line each).
+    """
 
     dialect = "grbl"
     default_axes = tuple("XYZABC")
 
+    def __init__(self, link, *args, origin=None, **kwargs):
+        super().__init__(link, *args, **kwargs)
+        self.origin_given = origin is not None
+        self.origin = np.zeros(LINKS) if origin is None else \
+            np.asarray(origin, dtype=float).reshape(LINKS)
+        self.firmware = Firmware("grbl-compatible")
+        self.settings = {}
+        self.tolerance = np.full(LINKS, POSITION_TOLERANCE)
+        self.max_rates = None
+        self.warnings = []
+        self.state = None
+        self.homed = None          # grblHAL's H: field (True/False), None when not reported
+        self._inch_axes = np.zeros(len(self.axis_names), bool)  # reported in inches
+        self._work_offset = None   # WCO (mm) when positions come as WPos
+
+    def set_origin(self, origin=None):
+        """Make ``origin`` (6,) mm, or where the links are now (None: the robot stands at
+        its home pose), the machine position of h = 0."""
+        if origin is None:
+            self.status()
+            origin = self._machine_links
+        self.origin = np.asarray(origin, dtype=float).reshape(LINKS).copy()
+        self.origin_given = True
+        self.link.log.note(f"origin (machine position of h = 0): "
+                           f"{', '.join(f'{a}{v:g}' for a, v in zip(self.link_axes, self.origin))}")
+
     # -- lines (also used by dry runs) --------------------------------------------
     def connect_lines(self):
-        return ["?", "G21 G90"]
+        return ["?", "$I", "$$", "G21 G90"]
+
+    def machine_target(self, h):
+        """Machine coordinates (mm) of the link axes for displacements ``h`` (6,)."""
+        return self.origin + np.asarray(h, dtype=float).reshape(LINKS)
 
     def command_lines(self, h, feed):
-        h = np.asarray(h, dtype=float).reshape(LINKS)
-        words = " ".join(f"{axis}{round(float(value), 4) + 0.0:.4f}"
-                         for axis, value in zip(self.link_axes, h))
-        return [f"G90 G1 {words} F{feed:.1f}"]
+        target = self.machine_target(h)
+        words = " ".join(f"{axis}{round(float(value), COMMAND_DECIMALS) + 0.0:.4f}"
+                         for axis, value in zip(self.link_axes, target))
+        return [f"G90 G53 G1 {words} F{feed:.1f}"]
 
     def home_lines(self):
         return ["$H"]
@@ -93,76 +281,300 @@ class GrblController(Controller):
     def clear_alarm_line(self):
         return "$X"
 
+    # -- settings --------------------------------------------------------------------
+    def _setting(self, number, cast=float):
+        text = self.settings.get(number)
+        if text is None:
+            return None
+        try:
+            return cast(float(text)) if cast is int else cast(text)
+        except ValueError:
+            return None
+
+    def _axis_settings(self, base):
+        """Per-link values of ``$base+axis`` (steps/mm 100, rate 110, travel 130), or None."""
+        values = [self._setting(base + self.axis_names.index(a)) for a in self.link_axes]
+        return None if any(v is None for v in values) else np.array(values)
+
+    @property
+    def homing_enabled(self):
+        flags = self._setting(22, int)
+        return bool(flags and flags & 1)
+
+    @property
+    def homing_required(self):
+        """``$22`` bits 0 and 2: homing enabled and required at startup (init lock)."""
+        flags = self._setting(22, int)
+        return bool(flags and flags & 1 and flags & 4)
+
+    def _rotary_links(self):
+        mask = self._setting(376, int) or 0
+        if self.firmware.family != "grblHAL" or not mask:
+            return []
+        # $376 bit 0 is the fourth axis (A), bit 1 the fifth...
+        return [i for i, a in enumerate(self.link_axes)
+                if self.axis_names.index(a) >= 3 and mask & (1 << (self.axis_names.index(a) - 3))]
+
+    def _apply_settings(self, report_decimals):
+        """Tolerance, units, rates and warnings from :attr:`settings` (after ``$$``);
+        ``report_decimals`` per axis, as the status report writes them."""
+        steps = self._axis_settings(100)
+        rotary = self._rotary_links()
+        inches = self._setting(13, int) == 1
+        self._inch_axes = np.zeros(len(self.axis_names), bool)
+        if inches:
+            rotary_axes = {self.link_axes[i] for i in rotary}
+            self._inch_axes = np.array([k < 3 or a not in rotary_axes
+                                        for k, a in enumerate(self.axis_names)])
+        if steps is not None and np.all(steps > 0):
+            # A position is a whole number of steps: the target rounds to the nearest
+            # step, the report to its decimals (in inches: 0.0001 in = 2.54 um),
+            # the command line to 4 decimals.
+            unit = np.where(self._inch_axes[self._link_index], MM_PER_INCH, 1.0)
+            decimals = np.resize(report_decimals, len(self.axis_names))[self._link_index]
+            self.tolerance = (0.5 / steps + 0.5 * 10.0 ** -decimals.astype(float) * unit
+                              + 0.5 * 10.0 ** -COMMAND_DECIMALS + 1e-9)
+        rates = self._axis_settings(110)
+        self.max_rates = rates if rates is not None and np.all(rates > 0) else None
+        if rotary:
+            letters = ", ".join(self.link_axes[i] for i in rotary)
+            self.warnings.append(
+                f"$376={self.settings[376]}: the controller treats axes {letters} (links "
+                f"{', '.join(str(i + 1) for i in rotary)}) as rotary (degrees); the tracks are "
+                f"linear: set $376=0")
+
+    def check_setup(self, stroke=None, moving=True):
+        """Refuse (:class:`ControllerSetupError`, one line saying what to change) what
+        would make moves wrong: a homing controller without an origin, or not homed;
+        a travel shorter than a stroke; a stroke outside the soft-limit envelope.
+
+        ``stroke`` (6, 2) mm of h. ``moving`` False (homing) skips the origin checks.
+        """
+        name = self.link.name if self.link is not None else "controller"
+        if not moving:
+            return
+        if self.homing_enabled and not self.origin_given:
+            raise ControllerSetupError(
+                f"{name}: the controller homes ($22={self.settings[22]}): its machine zero is "
+                f"where homing ends, not the robot's home pose; give the machine position of "
+                f"h = 0 with --origin X,Y,Z,A,B,C (or --origin here with the robot at its "
+                f"home pose)")
+        if self.state == "Alarm":
+            if self.homing_required:
+                raise ControllerSetupError(
+                    f"{name}: the controller must be homed first (homing required, "
+                    f"$22={self.settings[22]}): run robot home --cycle")
+            raise ControllerSetupError(f"{name}: the controller is in alarm (locked); check "
+                                       f"the robot, then clear the alarm (--clear-alarm)")
+        if self.homing_enabled and self.homed is False:
+            raise ControllerSetupError(f"{name}: the controller is not homed ($22="
+                                       f"{self.settings[22]}): run robot home --cycle")
+        if stroke is None:
+            return
+        stroke = np.asarray(stroke, dtype=float).reshape(LINKS, 2)
+        travel = self._axis_settings(130)
+        if travel is None:
+            return
+        span = stroke[:, 1] - stroke[:, 0]
+        short = np.flatnonzero(span > travel + 1e-9)
+        if short.size:
+            i = short[0]
+            number = 130 + self.axis_names.index(self.link_axes[i])
+            raise ControllerSetupError(
+                f"{name}: link {i + 1}: the controller's travel ${number}={self.settings[number]}"
+                f" mm is shorter than the stroke [{stroke[i, 0]:g}, {stroke[i, 1]:g}] mm; set "
+                f"${number} to the track's travel (at least {span[i]:g})")
+        if self._setting(20, int) == 1 and self.homing_enabled:
+            force_origin = bool((self._setting(22, int) or 0) & 8)
+            direction = self._setting(23, int) or 0
+            for i, axis in enumerate(self.link_axes):
+                k = self.axis_names.index(axis)
+                lo, hi = (0.0, travel[i]) if force_origin and direction & (1 << k) \
+                    else (-travel[i], 0.0)
+                window = self.origin[i] + stroke[i]
+                if window[0] < lo - 1e-9 or window[1] > hi + 1e-9:
+                    raise ControllerSetupError(
+                        f"{name}: link {i + 1}: the stroke [{stroke[i, 0]:g}, {stroke[i, 1]:g}] "
+                        f"mm about the origin {axis}{self.origin[i]:g} reaches machine "
+                        f"{axis}{window[0]:g}..{window[1]:g}, outside the soft limits "
+                        f"{lo:g}..{hi:g} ($20=1, ${130 + k}); correct --origin or the travel")
+
     # -- protocol ----------------------------------------------------------------------
     def _other_line(self, line, context):
         """React to a pushed or unexpected line; return normally only for harmless ones."""
         if line.startswith("ALARM:"):
-            code = _code(line[6:])
-            raise ControllerAlarm(code, ALARM_TEXT.get(code, "unknown alarm") + context)
+            raise _alarm(line, context)
         if line.startswith("error:"):
             code = _code(line[6:])
             raise ControllerErrorReply(code, ERROR_TEXT.get(code, "unknown error"))
         if line.startswith("[") and line.endswith("]"):
             return  # [MSG:...], [VER:...]: informational, already logged
-        if line.startswith("Grbl "):
-            raise ControllerStateError(f"{self.link.name}: the controller was reset "
-                                       f"(banner {line!r}){context}")
+        if is_banner(line):
+            reset = ControllerStateError(f"{self.link.name}: the controller was reset "
+                                         f"(banner {line!r}); its position may be lost{context}")
+            reset.position_lost = True
+            raise reset
         if line == "ok" or (line.startswith("<") and line.endswith(">")):
             return
         raise GarbledReply(f"{self.link.name}: unexpected reply {line!r}{context}")
 
-    def _command(self, text, timeout=None):
-        """Send one line and wait for its ``ok``."""
+    def _command(self, text, timeout=None, collect=None):
+        """Send one line and wait for its ``ok``; lines before it go to ``collect`` (a list)
+        when given."""
         self.link.send_line(text)
-        deadline = time.monotonic() + (timeout or self.reply_timeout)
+        limit = timeout or self.reply_timeout
+        deadline = time.monotonic() + limit
         while True:
             remaining = deadline - time.monotonic()
             if remaining <= 0:
                 raise ControllerTimeout(f"{self.link.name}: no 'ok' to {text!r} within "
-                                        f"{timeout or self.reply_timeout:g} s")
+                                        f"{limit:g} s")
             try:
                 line = self.link.readline(remaining)
             except ControllerTimeout:
                 raise ControllerTimeout(f"{self.link.name}: no 'ok' to {text!r} within "
-                                        f"{timeout or self.reply_timeout:g} s") from None
+                                        f"{limit:g} s") from None
             if line == "ok":
                 return
             if line.startswith("error:"):
                 code = _code(line[6:])
                 raise ControllerErrorReply(code, ERROR_TEXT.get(code, "unknown error"), text)
+            if collect is not None and not line.startswith(("ALARM:", "<")) \
+                    and not is_banner(line):
+                collect.append(line)
+                continue
             self._other_line(line, f" (while waiting for 'ok' to {text!r})")
 
-    def status(self):
-        """Poll ``?``: ``(state, h (6,) or None)``."""
-        self.link.write(b"?", note="?")
-        deadline = time.monotonic() + self.reply_timeout
-        while True:
-            remaining = deadline - time.monotonic()
+    def _status_line(self, banner_ok=False):
+        """Send ``?`` and return its report; one re-poll when the first is not answered."""
+        for attempt in (1, 2):
+            self.link.write(b"?", note="?")
+            deadline = time.monotonic() + self.reply_timeout
             try:
-                if remaining <= 0:
-                    raise ControllerTimeout("")
-                line = self.link.readline(remaining)
+                while True:
+                    remaining = deadline - time.monotonic()
+                    if remaining <= 0:
+                        raise ControllerTimeout("")
+                    line = self.link.readline(remaining)
+                    if line.startswith("<") and line.endswith(">"):
+                        return line
+                    if banner_ok and (is_banner(line) or line.startswith("ALARM:")):
+                        continue  # a controller starting up as the port opens
+                    self._other_line(line, " (while polling the status)")
             except ControllerTimeout:
-                raise ControllerTimeout(f"{self.link.name}: no status report to '?' within "
-                                        f"{self.reply_timeout:g} s") from None
-            if line.startswith("<") and line.endswith(">"):
-                state, positions, _ = parse_status(line)
-                if positions is None or len(positions) < len(self.axis_names) or \
-                        not np.all(np.isfinite(positions)):
-                    raise GarbledReply(f"{self.link.name}: status report without "
-                                       f"{len(self.axis_names)} finite positions: {line!r}")
-                return state, self.axes_to_links(positions[:len(self.axis_names)])
-            self._other_line(line, " (while polling the status)")
+                if attempt == 2:
+                    raise ControllerTimeout(
+                        f"{self.link.name}: no status report to '?' within "
+                        f"{self.reply_timeout:g} s, twice") from None
+                self.link.log.note("no status report; polling once more")
+
+    def status(self, banner_ok=False):
+        """Poll ``?``: ``(state, h (6,))``; sets :attr:`state` and :attr:`homed`."""
+        return self._report(self._status_line(banner_ok))
+
+    def _report(self, line):
+        """``(state, h (6,))`` of a status report line, in mm from the origin."""
+        state, positions, fields = parse_status(line)
+        if positions is None or len(positions) < len(self.axis_names) or \
+                not np.all(np.isfinite(positions)):
+            raise GarbledReply(f"{self.link.name}: status report without "
+                               f"{len(self.axis_names)} finite positions: {line!r}")
+        values = np.asarray(positions[:len(self.axis_names)], dtype=float)
+        values = np.where(self._inch_axes, values * MM_PER_INCH, values)
+        if "WCO" in fields:
+            try:
+                wco = np.array([float(v) for v in fields["WCO"].split(",")][:len(values)])
+                self._work_offset = np.where(self._inch_axes, wco * MM_PER_INCH, wco)
+            except ValueError:
+                pass
+        if "MPos" not in fields and self._work_offset is not None:
+            values = values + self._work_offset  # WPos = MPos - WCO
+        if "H" in fields:
+            self.homed = fields["H"].split(",")[0].strip() == "1"
+        self.state = state
+        self._machine_links = self.axes_to_links(values)
+        return state, self._machine_links - self.origin
 
     # -- interface -------------------------------------------------------------------
-    def connect(self):
+    def connect(self, allow_alarm=False):
+        """Identify the firmware, read its settings and check them; then ``G21 G90``.
+
+        A controller in Alarm is refused unless ``allow_alarm`` (homing, clearing).
+        """
         self.link.discard_input()
-        state, _ = self.status()
-        if state == "Alarm":
+        self.warnings = []
+        line = self._status_line(banner_ok=True)
+        state, positions, fields = parse_status(line)
+        self.state = state
+        info = []
+        try:
+            self._command("$I", collect=info)
+        except ControllerErrorReply:
+            info = []  # not every grbl-like firmware answers $I
+        self.firmware = identify(info)
+        if self.firmware.axes and self.firmware.axes != "".join(self.axis_names):
+            raise ControllerSetupError(
+                f"{self.link.name}: the controller reports axes {self.firmware.axes} ($I) but "
+                f"{''.join(self.axis_names)} were expected: give --axes {self.firmware.axes}"
+                + (" (six are needed)" if len(self.firmware.axes) < LINKS else ""))
+        listing = []
+        try:
+            self._command("$$", timeout=max(self.reply_timeout, 5.0), collect=listing)
+        except ControllerErrorReply:
+            listing = []
+        self.settings = {}
+        for entry in listing:
+            match = re.match(r"^\$(\d+)=(\S*)", entry)
+            if match:
+                self.settings[int(match.group(1))] = match.group(2)
+        raw = fields.get("MPos", fields.get("WPos", "0.000"))
+        self._apply_settings(_decimals(raw))
+        if not self.settings:
+            self.warnings.append(f"{self.firmware} lists no settings ($$): steps/mm unknown, "
+                                 f"arrival tolerance {POSITION_TOLERANCE:g} mm")
+        if "MPos" not in fields:
+            self._work_offset = self._read_work_offset()
+        for text in self.warnings:
+            self.link.log.note(f"warning: {text}")
+        self.link.log.note(f"connected: {self.firmware}, arrival tolerance "
+                           f"{', '.join(f'{t:.4f}' for t in self.tolerance)} mm")
+        self.status()
+        if self.state == "Alarm" and not allow_alarm:
+            if self.homing_required:
+                raise ControllerSetupError(
+                    f"{self.link.name}: the controller must be homed first (homing required, "
+                    f"$22={self.settings[22]}): run robot home --cycle")
             raise ControllerStateError(f"{self.link.name}: the controller is in alarm "
                                        f"(locked); check the robot, then clear the alarm "
                                        f"($X, option --clear-alarm)")
-        self._command("G21 G90")
+        if self.state != "Alarm":
+            self._command("G21 G90")
+
+    def _read_work_offset(self):
+        """The work offset (mm, per axis) between WPos and MPos: the active G54-G59.3
+        system plus G92 and the tool length offset (``$#``, ``$G``)."""
+        offsets, modes = [], []
+        self._command("$#", collect=offsets)
+        self._command("$G", collect=modes)
+        table = {}
+        for entry in offsets:
+            match = re.match(r"^\[(G5[4-9](?:\.\d)?|G92|TLO):([^\]:]*)", entry)
+            if match:
+                values = np.array([float(v) for v in match.group(2).split(",")])
+                if values.size == 1:  # grbl's TLO: one value, on the tool length axis (Z)
+                    values = np.where(np.arange(len(self.axis_names)) == 2, values[0], 0.0)
+                table[match.group(1)] = np.resize(values, len(self.axis_names))
+        active = "G54"
+        for entry in modes:
+            match = re.search(r"\b(G5[4-9](?:\.\d)?)\b", entry)
+            if match:
+                active = match.group(1)
+        zero = np.zeros(len(self.axis_names))
+        offset = table.get(active, zero) + table.get("G92", zero) + table.get("TLO", zero)
+        offset = np.where(self._inch_axes, offset * MM_PER_INCH, offset)
+        self.link.log.note(f"positions are reported as WPos: work offset {active}+G92+TLO = "
+                           f"{', '.join(f'{v:g}' for v in offset)} mm")
+        return offset
 
     def send_move(self, h, feed):
         for line in self.command_lines(h, feed):
@@ -177,13 +589,16 @@ class GrblController(Controller):
             if self.on_position is not None:
                 self.on_position(h)
             if state == "Idle":
-                if np.max(np.abs(h - target)) <= POSITION_TOLERANCE:
+                gap = np.abs(h - target)
+                if np.all(gap <= self.tolerance):
                     return h
                 short += 1
                 if short >= IDLE_SHORT_POLLS:
+                    worst = int(np.argmax(gap - self.tolerance))
                     raise ControllerStateError(
                         f"{self.link.name}: the controller is idle but not at the target "
-                        f"(largest gap {np.max(np.abs(h - target)):.4f} mm)")
+                        f"(link {worst + 1}: {gap[worst]:.4f} mm off, tolerance "
+                        f"{self.tolerance[worst]:.4f} mm)")
             elif state == "Alarm":
                 raise ControllerAlarm("?", "the controller reports the Alarm state")
             elif state in ("Hold", "Door", "Sleep"):
@@ -198,15 +613,22 @@ class GrblController(Controller):
         return self.status()[1]
 
     def stop(self):
-        """Feed hold (``!``); once the hold is complete, soft reset (Ctrl-X) to flush the
-        rest of the move from the planner, so that no ``~`` can ever resume it.
+        """Feed hold (``!``), wait until the hold is complete (``Hold:0``), then flush the
+        rest of the move so that no ``~`` can ever resume it.
 
-        A reset while the axes still move would lose the position (ALARM:3), so
-        Ctrl-X goes out only after a status report says ``Hold:0`` (stopped); if
-        the controller does not answer, only the hold is sent.
+        grblHAL flushes with its stop command (Ctrl-Y): no reset, so a homed machine
+        stays homed and out of Alarm. Other firmwares get a soft reset (Ctrl-X), which
+        keeps the position of an axis at rest. A reset while the axes still move would
+        lose the position (ALARM:3), so nothing more than the hold goes out unless a
+        status report says ``Hold:0``.
         """
         self.link.write(b"!", note="! (feed hold)")
-        if self._hold_complete():
+        if not self._hold_complete():
+            return True
+        if self.firmware.family == "grblHAL":
+            self.link.write(b"\x19", note="^Y (stop: flush the held move, no reset)")
+            self._wait_stopped()
+        else:
             self.link.write(b"\x18", note="^X (soft reset: flush the held move)")
             self._skip_until_banner()
         return True
@@ -231,10 +653,23 @@ class GrblController(Controller):
             time.sleep(self.poll_interval)
         return False
 
+    def _wait_stopped(self):
+        """After Ctrl-Y: until a status report says Idle (or the deadline passes)."""
+        deadline = time.monotonic() + self.reply_timeout
+        while time.monotonic() < deadline:
+            self.link.write(b"?", note="?")
+            try:
+                line = self.link.readline(max(0.0, deadline - time.monotonic()))
+            except MotionFault:
+                return
+            if line.startswith("<Idle"):
+                return
+            time.sleep(self.poll_interval)
+
     def _skip_until_banner(self):
         deadline = time.monotonic() + self.reply_timeout
         try:
-            while not self.link.readline(max(0.0, deadline - time.monotonic())).startswith("Grbl "):
+            while not is_banner(self.link.readline(max(0.0, deadline - time.monotonic()))):
                 pass
         except MotionFault:
             pass
@@ -244,11 +679,63 @@ class GrblController(Controller):
         self.link.write(b"\x18", note="^X (soft reset)")
         return True
 
-    def home_cycle(self, timeout):
-        self._command("$H", timeout=timeout)
+    def home_cycle(self, timeout, progress=None):
+        """Run ``$H``: polls the state every :data:`HOMING_POLL_S` s (``progress(state, h)``
+        and :attr:`on_position` see it); an alarm is raised named (ALARM:9: no switch
+        found), and so is a refusal (error 5: homing disabled in ``$22``)."""
+        name = self.link.name
+        self.link.send_line("$H")
+        start = time.monotonic()
+        next_poll = start + HOMING_POLL_S
+        while True:
+            now = time.monotonic()
+            if now - start > timeout:
+                raise ControllerTimeout(f"{name}: homing did not end within {timeout:g} s")
+            try:
+                line = self.link.readline(max(0.05, min(next_poll, start + timeout) - now))
+            except ControllerTimeout:
+                line = None
+            if line == "ok":
+                self.status()
+                self.link.log.note("homing complete")
+                return
+            if line is not None and line.startswith("<") and line.endswith(">"):
+                state, h = self._report(line)
+                if progress is not None:
+                    progress(state, h)
+                if self.on_position is not None:
+                    self.on_position(h)
+            elif line is not None:
+                if line.startswith("ALARM:"):
+                    raise _alarm(line, " (homing failed)")
+                if line.startswith("error:"):
+                    code = _code(line[6:])
+                    raise ControllerErrorReply(code, ERROR_TEXT.get(code, "unknown error"), "$H")
+                self._other_line(line, " (while homing)")
+            if time.monotonic() >= next_poll:
+                self.link.write(b"?", note="?")
+                next_poll = time.monotonic() + HOMING_POLL_S
 
     def clear_alarm(self):
+        """``$X``; refused, saying why, when the controller requires homing (grblHAL
+        answers ``$X`` there with error 46)."""
+        if self.homing_required and self.state == "Alarm":
+            raise ControllerSetupError(
+                f"{self.link.name}: the controller requires homing ($22={self.settings[22]}): "
+                f"the alarm clears only by homing; run robot home --cycle")
         self._command("$X")
+        self.status()
+        if self.state != "Alarm":
+            self._command("G21 G90")
+
+
+def _alarm(line, context=""):
+    """The :class:`ControllerAlarm` of an ``ALARM:N`` line, named from :data:`ALARM_TEXT`;
+    ``position_lost`` for the alarms after which the machine position is not trusted."""
+    code = _code(line[6:])
+    alarm = ControllerAlarm(code, ALARM_TEXT.get(code, "unknown alarm") + context)
+    alarm.position_lost = code in POSITION_LOST_ALARMS
+    return alarm
 
 
 def _code(text):

@@ -65,7 +65,8 @@ from ThreePlanesWorkbench.formats.atomic import fsync_folder
 from ThreePlanesWorkbench.formats.csv_points import write_points_csv
 from ThreePlanesWorkbench.formats.points import PLANE_NAMES, Measurements, PlanePoints
 from ThreePlanesWorkbench.formats.tables import line_of_pose, write_motors, write_poses
-from ThreePlanesWorkbench.motion.driver import MotionFault, move_timeout
+from ThreePlanesWorkbench.motion.driver import (ConnectionLost, ControllerStateError,
+                                                MotionFault, move_timeout)
 from ThreePlanesWorkbench.motion.safety import (MotionLimits, MoveRefused, check_path,
                                                 displacements_for_poses)
 
@@ -84,6 +85,12 @@ class PlannedPose:
     number: int
     target: np.ndarray
     h: np.ndarray
+
+
+class PositionLost(ControllerStateError):
+    """Resume refused: the controller's position cannot be trusted (reset, power loss)."""
+
+    kind = "position"
 
 
 class SessionPaused(Exception):
@@ -303,6 +310,26 @@ class Journal:
             write_poses(poses_path, order, [recorded[n]["target"] for n in order])
 
 
+def _last_known_position(journal):
+    """``(h (6,) or None, fault record or None)``: where the journal last knew the robot to
+    be. ``(None, fault)`` when the last fault lost the position; ``(None, None)`` when
+    nothing was driven yet."""
+    for record in reversed(journal.records):
+        kind = record["record"]
+        if kind == "pose":
+            return np.array(record["h_read"], float), None
+        if kind == "resume":
+            for key in ("confirmed_position", "h"):
+                if record.get(key) is not None:
+                    return np.array(record[key], float), None
+        if kind == "fault":
+            if record.get("h_known") is not None:
+                return np.array(record["h_known"], float), record
+            if "h_known" in record or record.get("kind") in ("connection", "timeout"):
+                return None, record
+    return None, None
+
+
 def planes_record(measurements, pose):
     """The journal form of the three planes of ``pose`` in ``measurements`` (checked)."""
     by_pose = measurements.by_pose()
@@ -379,7 +406,17 @@ class MeasurementSession:
             return None
         return pending[0]
 
-    def _fault(self, planned, fault):
+    def _position_after(self, fault):
+        """Where the robot stopped after ``fault`` (6,) mm, or None when the controller's
+        position is lost or unreadable (link lost, controller reset, position-losing alarm)."""
+        if isinstance(fault, ConnectionLost) or getattr(fault, "position_lost", False):
+            return None
+        try:
+            return np.asarray(self.controller.position(), dtype=float)
+        except MotionFault:
+            return None
+
+    def _fault(self, planned, fault, h_known):
         self.state = "paused"
         self.last_fault = fault
         # A fault pauses the session: a pause asked for before it (the GUI's STOP asks for
@@ -389,22 +426,29 @@ class MeasurementSession:
         self.journal.append({"record": "fault", "pose": planned.number,
                              "kind": getattr(fault, "kind", "refused"), "message": str(fault),
                              "stop_sent": bool(getattr(fault, "stop_sent", False)),
+                             "h_known": None if h_known is None else
+                             np.asarray(h_known, float).tolist(),
                              "time": _now()})
         raise SessionPaused(planned.number, fault) from fault
 
     def drive(self, planned):
         """Check, move to the pose, wait for idle; return the read-back displacements (6,)."""
         self.state = "moving"
+        start = None
         try:
             start = self.controller.position() if self._position is None else self._position
             self.limits.check(planned.h, f"pose {planned.number}")
             check_path(self.params, start, planned.h, what=f"the move to pose {planned.number}")
-            timeout = self.timeout or move_timeout(start, planned.h, self.feed)
+            timeout = self.timeout or move_timeout(start, planned.h, self.feed,
+                                                   max_rates=self.controller.max_rates)
             h_read = self.controller.move_and_wait(planned.h, self.feed, timeout)
-        except (MotionFault, MoveRefused) as fault:
+        except MoveRefused as fault:  # nothing moved: the robot is where it was
+            self._driven = None
+            self._fault(planned, fault, start)
+        except MotionFault as fault:
             self._position = None
             self._driven = None
-            self._fault(planned, fault)
+            self._fault(planned, fault, self._position_after(fault))
         except KeyboardInterrupt:
             # the controller has been stopped by move_and_wait; keep the journal's story
             self._position = None
@@ -425,7 +469,7 @@ class MeasurementSession:
         try:
             points = self.source.acquire(planned, h_read)
         except InputError as exc:
-            self._fault(planned, exc)
+            self._fault(planned, exc, h_read)
         # what a source keeps beside the points (a live CMM: ball centres, radius, tool)
         take = getattr(self.source, "take_journal_extras", None)
         self._extras = take() if take else None
@@ -449,7 +493,7 @@ class MeasurementSession:
                                        for p in measurements.planes])
             planes = planes_record(renumbered, planned.number)
         except InputError as exc:
-            self._fault(planned, exc)
+            self._fault(planned, exc, h_read)
         extras, self._extras = self._extras or {}, None
         for entry in planes:
             entry.update(extras.get(entry["plane"], {}))
@@ -488,6 +532,41 @@ class MeasurementSession:
         self._pause.clear()
         self.state = "paused"
         return True
+
+    def check_position(self, confirm=False):
+        """Before a resumed session moves: refuse (:class:`PositionLost`, saying why) when
+        the controller's position cannot be trusted, i.e. the journal's last known
+        position of the robot is unknown (the link was lost or the controller reset) or
+        differs from what the controller reports (a reset or power loss: it then
+        reports 0 wherever the axes are), unless the controller is homed (its position is
+        referenced again) or ``confirm`` (the user checked the robot is where the
+        controller says; journaled). Returns the controller's h (6,)."""
+        h_now = np.asarray(self.controller.position(), dtype=float)
+        known, cause = _last_known_position(self.journal)
+        if known is None and cause is None:
+            return h_now  # nothing driven yet: the session starts where the robot is
+        tolerance = getattr(self.controller, "tolerance", 1e-3)
+        if known is not None and np.all(np.abs(h_now - known) <= tolerance):
+            return h_now
+        if getattr(self.controller, "homed", None) is True:
+            self.journal.append({"record": "resume", "homed": True,
+                                 "h": h_now.tolist(), "time": _now()})
+            return h_now
+        if confirm:
+            self.journal.append({"record": "resume", "confirmed_position": h_now.tolist(),
+                                 "time": _now()})
+            return h_now
+        now = ", ".join(f"{v:.3f}" for v in h_now)
+        if known is None:
+            why = (f"the robot's position is unknown since the fault at pose {cause['pose']} "
+                   f"({cause['kind']}): a controller reset or powered off since reports h = 0 "
+                   f"wherever the axes are")
+        else:
+            was = ", ".join(f"{v:.3f}" for v in known)
+            why = (f"the controller reports h = {now} but the robot was last at h = {was}: it "
+                   f"was reset or powered off and its position is lost")
+        raise PositionLost(f"{why}; home it (robot home --cycle) or, having checked that the "
+                           f"robot is at h = {now}, resume with --confirm-position")
 
     def reconnect(self, controller):
         """Go on with a (re)connected controller after a fault."""

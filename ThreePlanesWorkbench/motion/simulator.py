@@ -249,6 +249,17 @@ class ControllerSimulator:
         mpos = ",".join(f"{v:.3f}" for v in pos)
         return f"<{state}|MPos:{mpos}|FS:{feed},0>\r\n".encode()
 
+    def _grbl_settings(self):
+        """``$$`` as grbl 1.1 lists the settings a session reads: machine positions in mm,
+        no homing lock, 1000 steps/mm (its positions are continuous), its feed cap and
+        the span of its soft limits as travel."""
+        travel = self.limits[:, 1] - self.limits[:, 0]
+        lines = ["$10=1", "$13=0", "$20=0", "$22=0"]
+        lines += [f"${100 + k}=1000.000" for k in range(LINKS)]
+        lines += [f"${110 + k}={self.max_feed:.3f}" for k in range(LINKS)]
+        lines += [f"${130 + k}={travel[k]:.3f}" for k in range(LINKS)]
+        return ("\r\n".join(lines) + "\r\nok\r\n").encode()
+
     def _grbl_realtime(self, ch):
         if ch == b"?":
             self._emit(self._grbl_status())
@@ -296,6 +307,8 @@ class ControllerSimulator:
                     self._emit(b"ok\r\n")
             elif upper == "$I":
                 self._emit(b"[VER:1.1h.20190825:ThreePlanes simulator]\r\nok\r\n")
+            elif upper == "$$":
+                self._emit(self._grbl_settings())
             else:
                 self._emit(b"error:3\r\n")
             return
@@ -318,8 +331,8 @@ class ControllerSimulator:
                     self._absolute = True
                 elif code == 91:
                     self._absolute = False
-                elif code in (21, 94):
-                    pass
+                elif code in (21, 53, 94):
+                    pass  # mm, machine coordinates (its only ones), feed per minute
                 else:
                     self._emit(b"error:20\r\n")
                     return

@@ -49,7 +49,7 @@ def test_move_sends_link_i_on_the_ith_axis_and_logs_with_timestamps(files, twin)
     h = twin.motors_for(np.array([[1.0, 2, 3, 1, -1, 2]]))[0]
     words = " ".join(f"{a}{v:.4f}" for a, v in zip("XYZABC", h))
     log = (tmp / "threeplanes-robot.log").read_text().splitlines()
-    assert any(line.endswith(f"> G90 G1 {words} F600.0") for line in log)
+    assert any(line.endswith(f"> G90 G53 G1 {words} F600.0") for line in log)
     assert any(line.endswith("< ok") for line in log)
     assert all(line[:4] == "2026" or line[:2] == "20" for line in log)
     printed = np.array(out.stdout.split("=")[1].split()[0].split(","), dtype=float)
@@ -99,7 +99,7 @@ def test_session_dry_run_prints_and_writes_nothing(files):
     out = robot("session", "run", "--dry-run", "--params", "nominal.json", "--poses",
                 "plan.csv", "--journal", "j.jsonl", cwd=tmp)
     assert out.returncode == 0, out.stderr
-    assert out.stdout.count("would send: G90 G1 X") == 21
+    assert out.stdout.count("would send: G90 G53 G1 X") == 21
     assert not (tmp / "j.jsonl").exists() and not (tmp / "j.jsonl.log").exists()
 
 

@@ -94,7 +94,7 @@ def test_move_reads_back_the_target_and_logs_every_line(rig_factory, transport, 
     assert all(re.match(stamp + r" [<>#] ", line) for line in rig.log.lines)
     sent = [line.split(" ", 2)[2] for line in rig.log.lines if " > " in line]
     if dialect == "grbl":
-        assert "G90 G1 X1.5000 Y-2.2500 Z3.0000 A-4.1250 B5.5000 C-6.0000 F600.0" in sent
+        assert "G90 G53 G1 X1.5000 Y-2.2500 Z3.0000 A-4.1250 B5.5000 C-6.0000 F600.0" in sent
         assert any(" < ok" in line for line in rig.log.lines)
         assert any(" < <Idle|MPos:1.500,-2.250" in line for line in rig.log.lines)
     else:
@@ -126,7 +126,7 @@ def test_axis_letters_and_link_mapping():
         controller.close()
     assert np.allclose(h, TARGET, atol=6e-4)
     assert np.allclose(sim_module.named(name).position(), TARGET[::-1])
-    assert any("G90 G1 W1.5000 V-2.2500 U3.0000 Z-4.1250 Y5.5000 X-6.0000" in line
+    assert any("G90 G53 G1 W1.5000 V-2.2500 U3.0000 Z-4.1250 Y5.5000 X-6.0000" in line
                for line in log.lines)
     with pytest.raises(ValueError, match="distinct"):
         GrblController(None, link_axes="XXYZAB")
@@ -245,7 +245,7 @@ def test_dry_run_sends_nothing_and_prints_the_lines(capsys):
     dry.connect()
     dry.move_and_wait(TARGET, 300.0, 5.0)
     out = capsys.readouterr().out
-    assert "would send: G90 G1 X1.5000 Y-2.2500 Z3.0000 A-4.1250 B5.5000 C-6.0000 F300.0" in out
+    assert "would send: G90 G53 G1 X1.5000 Y-2.2500 Z3.0000 A-4.1250 B5.5000 C-6.0000 F300.0" in out
     assert np.allclose(dry.position(), TARGET)
 
 

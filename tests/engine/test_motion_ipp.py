@@ -458,7 +458,7 @@ def test_cli_session_with_a_live_cmm(tmp_path, twin):
     assert np.abs(surface_distances(twin, journal)).max() < 0.006
     log = (tmp_path / "j.jsonl.log").read_text()
     assert "cmm > 00003 Home()" in log and "ClearAllErrors()" in log
-    assert " > G90 G1 X" in log and "tool Probe1, radius 1.5 mm" in log
+    assert " > G90 G53 G1 X" in log and "tool Probe1, radius 1.5 mm" in log
     # every run whose session started ended it (the one refused at StartSession had none)
     assert log.count("EndSession()") == 3
 

@@ -62,5 +62,5 @@ def test_feed_is_capped_at_the_maximum(tmp_path):
     session.drive(planned)
     controller.close()
     session.close()
-    moves = [line for line in log.lines if " > G90 G1 " in line]
+    moves = [line for line in log.lines if " > G90 G53 G1 " in line]
     assert moves and all(line.endswith(" F450.0") for line in moves)

@@ -103,7 +103,7 @@ def test_full_session_of_21_poses(tmp_path, twin, plan, transport):
     assert progress[-1] == (1.0, "all poses recorded")
     assert [f for f, _ in progress] == sorted(f for f, _ in progress)
     check_complete(journal.path, twin, plan, tmp_path)
-    moves = [line for line in open(tmp_path / "traffic.log") if " > G90 G1 " in line]
+    moves = [line for line in open(tmp_path / "traffic.log") if " > G90 G53 G1 " in line]
     assert len(moves) == POSES
 
 
