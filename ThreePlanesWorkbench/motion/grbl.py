@@ -458,8 +458,10 @@ class GrblController(Controller):
                     line = self.link.readline(remaining)
                     if line.startswith("<") and line.endswith(">"):
                         return line
-                    if banner_ok and (is_banner(line) or line.startswith("ALARM:")):
-                        continue  # a controller starting up as the port opens
+                    if banner_ok and (is_banner(line) or line.startswith(("ALARM:", "error:"))):
+                        # A controller starting up as the port opens (grblHAL pushes
+                        # error:7 on a fresh EEPROM); '?' itself is never answered so.
+                        continue
                     self._other_line(line, " (while polling the status)")
             except ControllerTimeout:
                 if attempt == 2:

@@ -64,10 +64,58 @@ class GrblHalFirmware:
         self._sim_master = None
         self._stop = threading.Event()
         self._thread = None
+        self._lose_reports = 0
+        self.lost_reports = 0
+
+    def lose_status_reports(self, count=1):
+        """Drop the next ``count`` status reports (``<...>`` lines) on their way to the
+        product, as a noisy line would: the re-poll is tested on the real firmware."""
+        self._lose_reports = count
+
+    def configure(self, settings):
+        """Write ``$n=value`` settings on a freshly started firmware, then restart it so
+        that they are in force from power-up.
+
+        Settings are written before any soft reset: after one, this grblHAL build hangs
+        on the next setting write (SOURCE.md).
+        """
+        self.send([f"${n}={v}" for n, v in settings])
+        time.sleep(1.0)  # let the firmware commit its EEPROM file
+        self.stop()
+        return self.start()
+
+    def send(self, lines):
+        """Send lines as another program would (each answered ``ok``), on a port of its own."""
+        import serial
+        port = serial.Serial(self.path, 115200, timeout=0.05)
+        try:
+            # Until the firmware answers a status request (it has booted).
+            seen, deadline = b"", time.monotonic() + 10.0
+            while b"<" not in seen:
+                if time.monotonic() > deadline:
+                    raise RuntimeError(f"grblHAL: no status report at start: {seen!r}")
+                port.write(b"?")
+                seen += port.read(200)
+            time.sleep(0.2)
+            port.reset_input_buffer()
+            for text in lines:
+                port.write((text + "\n").encode("ascii"))
+                reply, deadline = b"", time.monotonic() + 10.0
+                while not reply.endswith(b"ok\r\n") and b"error" not in reply:
+                    if time.monotonic() > deadline:
+                        raise RuntimeError(f"grblHAL: no reply to {text!r}: {reply!r}")
+                    reply += port.read(100)
+                if b"error" in reply:
+                    raise RuntimeError(f"grblHAL refused {text!r}: {reply!r}")
+        finally:
+            port.close()
 
     def start(self):
         """Start (or restart) the firmware; its banner comes on the port."""
         assert self.process is None
+        # What the product sent while the firmware was off is lost, as on a real line.
+        while select.select([self._user_master], [], [], 0)[0]:
+            os.read(self._user_master, 4096)
         self._sim_master, sim_slave = pty.openpty()
         _raw(sim_slave)
         self.process = subprocess.Popen(
@@ -83,14 +131,28 @@ class GrblHalFirmware:
 
     def _copy(self, sim):
         user = self._user_master
+        pending = b""  # firmware output held back while a status report is to be lost
         while not self._stop.is_set():
             try:
                 ready, _, _ = select.select([sim, user], [], [], 0.05)
-                for src, dst in ((sim, user), (user, sim)):
-                    if src in ready:
-                        data = os.read(src, 4096)
-                        if data:
-                            os.write(dst, data)
+                if user in ready:
+                    data = os.read(user, 4096)
+                    if data:
+                        os.write(sim, data)
+                if sim in ready:
+                    data = os.read(sim, 4096)
+                    if self._lose_reports or pending:
+                        pending += data
+                        data = b""
+                        while b"\n" in pending:
+                            line, _, pending = pending.partition(b"\n")
+                            if self._lose_reports and line.startswith(b"<"):
+                                self._lose_reports -= 1
+                                self.lost_reports += 1
+                                continue
+                            data += line + b"\n"
+                    if data:
+                        os.write(user, data)
             except OSError:
                 return  # the firmware's side closed (killed)
 

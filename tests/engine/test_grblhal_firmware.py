@@ -1,0 +1,424 @@
+"""The robot commands against grblHAL's own firmware (issue 14), as a user runs them.
+
+The peer is grblHAL 1.1f (build 20260817) compiled as its PC simulator with six
+axes (``scripts/build-grblhal-sim.sh``, once into build/; skipped when no C
+compiler and cmake are there), on a pseudo-terminal (``grblhal_firmware.py``).
+Each configuration is a firmware of its own with its settings written at power-up
+and restarted; the configurations run in parallel threads (each a firmware process
+and CLI subprocesses) so that the module takes about as long as its slowest one.
+
+The firmware's quirks, as measured (SOURCE.md) and worked with here:
+
+- serial input is read at about 50 bytes/s: a G1 line of six axes takes about
+  1.2 s to be acknowledged (the commands run with ``--reply-timeout 5``), and the
+  plans are short (home and three poses within +-4 mm / +-2 deg);
+- there are no limit switches: ``$H`` with the shipped homing cycles ends in
+  ALARM:9 after about 38 s (tested once, with ``$22=5``); a homing that succeeds is
+  grblHAL's "manual" homing (``$22`` bit 5, no automatic cycles ``$44-$49=0``);
+- after a soft reset (Ctrl-X) the next setting write hangs the firmware: settings
+  are written only on a fresh start (``GrblHalFirmware.configure``), and the
+  product never writes settings;
+- defaults: 250 steps/mm, 500 mm/min, acceleration 10 mm/s^2, travel 200 mm,
+  ``$376=7`` (A, B, C rotary), ``$22=0``, ``$10=511`` (MPos reported).
+
+Every session that runs is checked pose by pose: the displacements commanded are
+the twin's own closed-form inverse kinematics of the planned pose, and the
+displacements read back are within the machine's resolution of them (half a step
+plus half the last reported decimal, in mm, converted from inches where reported).
+"""
+
+import concurrent.futures
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from grblhal_firmware import GrblHalFirmware, build_simulator  # noqa: E402
+from ThreePlanesWorkbench.engine.twin import make_twin  # noqa: E402
+from ThreePlanesWorkbench.formats.tables import write_poses  # noqa: E402
+from ThreePlanesWorkbench.motion.driver import ControllerTimeout, open_controller  # noqa: E402
+from ThreePlanesWorkbench.motion.grbl import ALARM_TEXT, ERROR_TEXT, is_banner  # noqa: E402
+from ThreePlanesWorkbench.motion.session import Journal  # noqa: E402
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+ENV = dict(os.environ, PYTHONPATH=ROOT)
+OPTIONS = ["--reply-timeout", "5", "--poll", "0.1"]
+LINEAR = [(376, 0)]  # the tracks are linear: A, B, C not rotary
+ORIGIN = -45.0       # machine position of h = 0 on a homed machine (soft limits -200..0)
+
+
+def robot(*args, cwd, timeout=180):
+    return subprocess.run([sys.executable, "-m", "ThreePlanesWorkbench", "robot", *args],
+                          cwd=cwd, env=ENV, capture_output=True, text=True, timeout=timeout)
+
+
+def session_args(port, journal="session.jsonl", *more):
+    return ["session", "run", "--port", port, "--params", "nominal.json", "--poses",
+            "plan.csv", "--journal", journal, "--cmm", "twin:5", *OPTIONS, *more]
+
+
+def resolution(steps_per_mm, decimals=3, inch=False):
+    """Half a step plus half the last reported decimal (mm)."""
+    return 0.5 / steps_per_mm + 0.5 * 10.0 ** -decimals * (25.4 if inch else 1.0) + 1e-6
+
+
+class Scenario:
+    """One firmware configuration: its folder, firmware, campaign files and results."""
+
+    def __init__(self, root, name, binary, twin, poses):
+        self.folder = root / name
+        self.folder.mkdir()
+        twin.nominal.write(str(self.folder / "nominal.json"))
+        write_poses(str(self.folder / "plan.csv"), range(len(poses)), poses)
+        self.firmware = GrblHalFirmware(binary, str(self.folder / "firmware"))
+        self.port = self.firmware.path
+        self.results = {}
+        self.started = None
+
+    def run(self, *args, **kwargs):
+        return robot(*args, cwd=self.folder, **kwargs)
+
+    def journal(self, name="session.jsonl"):
+        return Journal.open(str(self.folder / name), repair=False)
+
+    def log(self, name):
+        return (self.folder / name).read_text()
+
+    def machine_position(self, work_offset=0.0):
+        """The firmware's MPos (mm), read on a port of its own, without the product
+        (WPos + ``work_offset`` when it reports work positions)."""
+        import serial
+        port = serial.Serial(self.port, 115200, timeout=0.05)
+        try:
+            port.reset_input_buffer()
+            port.write(b"?")
+            reply, deadline = b"", time.monotonic() + 5.0
+            while b">" not in reply and time.monotonic() < deadline:
+                reply += port.read(200)
+        finally:
+            port.close()
+        text = reply.decode("ascii")
+        key = "MPos:" if "MPos:" in text else "WPos:"
+        field = text[text.index(key) + 5:].split("|")[0].rstrip(">\r\n")
+        values = np.array([float(v) for v in field.split(",")])
+        return values if key == "MPos:" else values + work_offset
+
+
+# -- the configurations ------------------------------------------------------------------
+def default_settings(s):
+    """As shipped: $376=7 (A, B, C rotary) is warned of, the session runs to the end."""
+    s.results["session"] = s.run(*session_args(s.port))
+    s.results["final MPos"] = s.machine_position()
+
+
+def steps_80(s):
+    """80 steps/mm: 0.0125 mm per step, far above the old fixed 0.002 mm tolerance."""
+    s.firmware.configure([(100 + k, 80) for k in range(6)] + LINEAR)
+    s.results["session"] = s.run(*session_args(s.port))
+
+
+def work_offset(s):
+    """A G54 offset left by another program, and positions reported as WPos ($10=0).
+    (This build keeps no G54 offset across a restart: it is set after power-up.)"""
+    s.firmware.configure(LINEAR + [(10, 0)])
+    s.firmware.send(["G10 L2 P1 X1 Y-2 Z0.5 A3"])
+    s.results["session"] = s.run(*session_args(s.port))
+    s.results["final MPos"] = s.machine_position(work_offset=np.array([1, -2, 0.5, 3, 0, 0]))
+
+
+def homing_required(s):
+    """$22=5: starts in ALARM:11; the session refuses, $X is not sent, $H ends in ALARM:9."""
+    s.firmware.configure([(22, 5)])
+    s.results["session"] = s.run(*session_args(s.port))
+    s.results["clear"] = s.run("move", "--port", s.port, "--params", "nominal.json",
+                               "--pose", "0,0,0,0,0,0", "--clear-alarm", *OPTIONS)
+    s.results["home"] = s.run("home", "--port", s.port, "--cycle", *OPTIONS)
+
+
+def inch_reports(s):
+    """$13=1: X, Y, Z reported in inches (4 decimals), A, B, C rotary ($376=7) in degrees."""
+    s.firmware.configure([(13, 1)])
+    s.results["session"] = s.run(*session_args(s.port))
+
+
+def kill_and_restart(s):
+    """Power cut (SIGKILL) during the move to the third pose, restart, resume."""
+    s.firmware.configure(LINEAR)
+    journal = s.folder / "session.jsonl"
+    process = subprocess.Popen([sys.executable, "-m", "ThreePlanesWorkbench", "robot",
+                                *session_args(s.port)], cwd=s.folder, env=ENV,
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        if journal.exists() and journal.read_text().count('"record": "pose"') >= 2:
+            log = s.folder / "session.jsonl.log"
+            if log.read_text().count("> G90 G53 G1") >= 3:
+                break
+        time.sleep(0.05)
+    time.sleep(1.5)  # the line is acknowledged, the axes are on their way
+    s.firmware.kill()
+    s.results["killed"] = process.communicate(timeout=60)
+    s.results["killed rc"] = process.returncode
+    s.firmware.start()
+    s.results["resume"] = s.run("session", "resume", "--journal", "session.jsonl",
+                                "--cmm", "twin:5", *OPTIONS)
+    s.results["confirmed"] = s.run("session", "resume", "--journal", "session.jsonl",
+                                   "--cmm", "twin:5", "--confirm-position", *OPTIONS)
+
+
+def homed_origin_and_stop(s):
+    """Manual homing with soft limits: origin required, checked against the travel; a
+    stop (Ctrl-C) keeps the machine homed and out of Alarm."""
+    s.firmware.configure([(22, 33), (20, 1)] + [(44 + k, 0) for k in range(6)] + LINEAR)
+    s.results["no origin"] = s.run(*session_args(s.port))
+    s.results["home"] = s.run("home", "--port", s.port, "--cycle", *OPTIONS)
+    s.results["origin here"] = s.run(*session_args(s.port, "here.jsonl", "--origin", "here"))
+    origin = ",".join([str(ORIGIN)] * 6)
+    s.results["to origin"] = s.run("home", "--port", s.port, "--origin", origin, *OPTIONS)
+    s.results["session"] = s.run(*session_args(s.port, "session.jsonl", "--origin", origin))
+    s.results["final MPos"] = s.machine_position()
+    process = subprocess.Popen([sys.executable, "-m", "ThreePlanesWorkbench", "robot", "move",
+                                "--port", s.port, "--params", "nominal.json", "--origin", origin,
+                                "--pose", "0,0,6,0,0,0", "--log", "stop.log", *OPTIONS],
+                               cwd=s.folder, env=ENV, stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:  # until the move line is acknowledged
+        path = s.folder / "stop.log"
+        if path.exists() and "< ok" in path.read_text().partition("> G90 G53 G1")[2]:
+            break
+        time.sleep(0.05)
+    time.sleep(0.3)
+    process.send_signal(signal.SIGINT)
+    s.results["stopped"] = process.communicate(timeout=60)
+    s.results["stopped rc"] = process.returncode
+    s.results["after stop"] = s.run("move", "--port", s.port, "--params", "nominal.json",
+                                    "--origin", origin, "--pose", "0,0,0,0,0,0", *OPTIONS)
+
+
+def protocol(s):
+    """Identification, code tables, the reset banner and the re-poll, on the Python API."""
+    controller = open_controller(s.port, reply_timeout=3.0)
+    try:
+        s.results["firmware"] = controller.firmware
+        s.results["warnings"] = list(controller.warnings)
+        for command, key in (("$EE", "errors"), ("$EA", "alarms")):
+            listing = []
+            controller._command(command, collect=listing)
+            s.results[key] = {int(line.split(":")[1].split("|")[0]): line for line in listing
+                              if line.startswith(("[ERRORCODE:", "[ALARMCODE:"))}
+        s.firmware.lose_status_reports(1)
+        s.results["one lost"] = controller.status()
+        s.firmware.lose_status_reports(2)
+        try:
+            controller.status()
+        except ControllerTimeout as exc:
+            s.results["two lost"] = exc
+        s.results["lost"] = s.firmware.lost_reports
+        s.results["log"] = list(controller.log.lines)
+        controller.reset()
+        try:
+            controller._command("G4 P0", timeout=5.0)
+        except Exception as exc:  # noqa: BLE001 - the test asserts what it is
+            s.results["reset"] = exc
+    finally:
+        controller.close()
+
+
+SCENARIOS = [homing_required, kill_and_restart, homed_origin_and_stop, default_settings,
+             steps_80, work_offset, inch_reports, protocol]
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    binary, why = build_simulator()
+    if binary is None:
+        pytest.skip(f"grblHAL simulator not built: {why}")
+    twin = make_twin(seed=5)
+    poses = np.vstack([np.zeros(6), twin.random_poses(3, translation=4.0, rotation=2.0,
+                                                      rng=np.random.default_rng(14))])
+    root = tmp_path_factory.mktemp("grblhal")
+    scenarios = {f.__name__: Scenario(root, f.__name__, binary, twin, poses)
+                 for f in SCENARIOS}
+
+    def run(function):
+        scenario = scenarios[function.__name__]
+        scenario.started = time.monotonic()
+        try:
+            scenario.firmware.start()
+            function(scenario)
+        except Exception as exc:  # noqa: BLE001 - reported by the scenario's test
+            scenario.results["crash"] = exc
+        scenario.results["seconds"] = time.monotonic() - scenario.started
+        return scenario
+    # Three firmware processes at a time: each busy-waits at about 40 % of a core.
+    try:
+        with concurrent.futures.ThreadPoolExecutor(max_workers=3) as pool:
+            list(pool.map(run, SCENARIOS))
+    finally:
+        for scenario in scenarios.values():
+            scenario.firmware.close()
+    for name, scenario in scenarios.items():
+        print(f"grblHAL {name}: {scenario.results['seconds']:.1f} s")
+    return {"twin": twin, "poses": poses, **scenarios}
+
+
+def result(runs, name):
+    scenario = runs[name]
+    assert "crash" not in scenario.results, repr(scenario.results.get("crash"))
+    return scenario
+
+
+def assert_every_pose_at_its_ik(runs, scenario, tolerance, journal="session.jsonl"):
+    recorded = scenario.journal(journal).recorded()
+    assert sorted(recorded) == list(range(len(runs["poses"])))
+    ik = runs["twin"].motors_for(runs["poses"])  # the twin's own closed form
+    gaps = []
+    for k, record in recorded.items():
+        assert np.allclose(record["h_commanded"], ik[k], atol=1e-6)
+        gaps.append(np.abs(np.array(record["h_read"]) - ik[k]))
+    gaps = np.array(gaps)
+    assert np.all(gaps <= tolerance), gaps.max()
+    return gaps
+
+
+def one_error_line(completed):
+    lines = [line for line in completed.stderr.splitlines() if line.startswith("error:")]
+    assert len(lines) == 1, completed.stderr
+    return lines[0]
+
+
+# -- 4, 5: the firmware named, its codes known ---------------------------------------------
+def test_firmware_identified_and_its_error_and_alarm_codes_known(runs):
+    s = result(runs, "protocol")
+    assert s.results["firmware"].family == "grblHAL"
+    assert s.results["firmware"].axes == "XYZABC"
+    assert set(s.results["errors"]) - {0} <= set(ERROR_TEXT), \
+        sorted(set(s.results["errors"]) - set(ERROR_TEXT))
+    assert set(s.results["alarms"]) <= set(ALARM_TEXT)
+    assert "Home machine" in s.results["errors"][46] and "home" in ERROR_TEXT[46]
+    assert "Homing required" in s.results["alarms"][11] and "homing required" in ALARM_TEXT[11]
+
+
+def test_a_reset_is_recognised_by_its_grblhal_banner(runs):
+    s = result(runs, "protocol")
+    reset = s.results["reset"]
+    assert type(reset).__name__ == "ControllerStateError" and "was reset" in str(reset)
+    assert "GrblHAL 1.1f" in str(reset) and reset.position_lost
+    assert is_banner("GrblHAL 1.1f ['$' or '$HELP' for help]")
+
+
+# -- 7: one re-poll before a lost status reply is a fault ---------------------------------
+def test_one_lost_status_report_is_polled_again_two_are_a_fault(runs):
+    s = result(runs, "protocol")
+    assert s.results["one lost"][0] == "Idle"
+    assert isinstance(s.results["two lost"], ControllerTimeout)
+    assert "twice" in str(s.results["two lost"])
+    assert s.results["lost"] == 3
+    assert sum("polling once more" in line for line in s.results["log"]) == 2
+
+
+# -- 9: settings at connect; shipped defaults -------------------------------------------
+def test_default_settings_run_to_the_end_with_the_rotary_axes_warned_of(runs):
+    s = result(runs, "default_settings")
+    out = s.results["session"]
+    assert out.returncode == 0, out.stderr
+    warnings = [line for line in out.stderr.splitlines() if line.startswith("warning:")]
+    assert len(warnings) == 1 and "$376=7" in warnings[0] and "set $376=0" in warnings[0]
+    assert_every_pose_at_its_ik(runs, s, resolution(250))
+    last = runs["twin"].motors_for(runs["poses"][-1:])[0]
+    assert np.all(np.abs(s.results["final MPos"] - last) <= resolution(250))
+
+
+# -- 1: arrival tolerance from steps/mm -----------------------------------------------------
+def test_80_steps_per_mm_runs_to_the_end_within_half_a_step(runs):
+    s = result(runs, "steps_80")
+    out = s.results["session"]
+    assert out.returncode == 0, out.stderr
+    gaps = assert_every_pose_at_its_ik(runs, s, resolution(80))
+    assert gaps.max() > 0.002  # the old fixed tolerance would have refused these arrivals
+    assert "arrival tolerance 0.0068" in s.log("session.jsonl.log")
+
+
+# -- 2: machine coordinates, whatever the work offsets -----------------------------------
+def test_a_g54_offset_and_work_positions_do_not_shift_the_moves(runs):
+    s = result(runs, "work_offset")
+    out = s.results["session"]
+    assert out.returncode == 0, out.stderr
+    assert_every_pose_at_its_ik(runs, s, resolution(250))
+    log = s.log("session.jsonl.log")
+    assert "work offset G54+G92+TLO = 1, -2, 0.5, 3, 0, 0 mm" in log
+    last = runs["twin"].motors_for(runs["poses"][-1:])[0]
+    assert np.all(np.abs(s.results["final MPos"] - last) <= resolution(250))
+
+
+# -- 9: inch reports converted, rotary axes not -------------------------------------------
+def test_inch_reports_are_converted_and_the_session_runs_to_the_end(runs):
+    s = result(runs, "inch_reports")
+    out = s.results["session"]
+    assert out.returncode == 0, out.stderr
+    # X, Y, Z in inches (0.0001 in), A, B, C rotary, in "degrees" with three decimals
+    tolerance = np.r_[[resolution(250, 4, inch=True)] * 3, [resolution(250)] * 3]
+    assert_every_pose_at_its_ik(runs, s, tolerance)
+
+
+# -- 3: homing required ---------------------------------------------------------------------
+def test_homing_required_refuses_before_any_move_and_homing_alarms_are_named(runs):
+    s = result(runs, "homing_required")
+    session = s.results["session"]
+    assert session.returncode == 1
+    line = one_error_line(session)
+    assert "must be homed first" in line and "robot home --cycle" in line
+    assert not (s.folder / "session.jsonl").exists()
+    assert "G1" not in s.log("session.jsonl.log")
+    clear = s.results["clear"]
+    assert clear.returncode == 1 and "robot home --cycle" in one_error_line(clear)
+    assert "> $X" not in s.log("threeplanes-robot.log")  # error 46 is not asked for
+    home = s.results["home"]
+    assert home.returncode == 1
+    assert "homing: Home" in home.stderr  # progress while the cycle runs
+    line = one_error_line(home)
+    assert "alarm 9" in line and "could not find the limit switch" in line
+
+
+# -- origin, homing that succeeds, 8: stops that keep a homed machine homed ----------------
+def test_homed_machine_origin_checked_session_runs_and_a_stop_keeps_it_homed(runs):
+    s = result(runs, "homed_origin_and_stop")
+    assert "--origin" in one_error_line(s.results["no origin"])
+    assert s.results["home"].returncode == 0, s.results["home"].stderr
+    here = one_error_line(s.results["origin here"])
+    assert "soft limits" in here and "$130" in here
+    assert s.results["to origin"].returncode == 0, s.results["to origin"].stderr
+    out = s.results["session"]
+    assert out.returncode == 0, out.stderr
+    assert s.journal().header["options"]["origin"] == [ORIGIN] * 6
+    assert_every_pose_at_its_ik(runs, s, resolution(250))
+    last = runs["twin"].motors_for(runs["poses"][-1:])[0]
+    assert np.all(np.abs(s.results["final MPos"] - ORIGIN - last) <= resolution(250))
+    assert s.results["stopped rc"] == 130, s.results["stopped"]
+    log = s.log("stop.log")
+    assert "^Y (stop" in log and "^X" not in log and "Grbl" not in log.split("^Y")[1]
+    after = s.results["after stop"]
+    assert after.returncode == 0, after.stderr  # still homed, not in Alarm
+
+
+# -- 6: a power cut mid-session ---------------------------------------------------------
+def test_resume_after_a_power_cut_refuses_until_confirmed_then_finishes(runs):
+    s = result(runs, "kill_and_restart")
+    assert s.results["killed rc"] == 1, s.results["killed"]
+    resume = s.results["resume"]
+    assert resume.returncode == 1
+    line = one_error_line(resume)
+    assert "position is unknown" in line and "--confirm-position" in line
+    confirmed = s.results["confirmed"]
+    assert confirmed.returncode == 0, confirmed.stderr
+    assert_every_pose_at_its_ik(runs, s, resolution(250))
+    records = [json.loads(line) for line in (s.folder / "session.jsonl").read_text().splitlines()]
+    assert any(r.get("confirmed_position") is not None for r in records)
+    assert sum(r["record"] == "pose" for r in records) == len(runs["poses"])
