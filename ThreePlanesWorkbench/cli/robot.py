@@ -8,6 +8,10 @@
     robot session export --journal J --out DIR
     robot simulator [--dialect grbl|gcs] [--faults SPEC] [--time-factor F]
 
+``--cmm ipp://HOST[:PORT]`` drives a live CMM over I++ DME (``--touch-points``
+home.csv, ``--tool NAME``, ``--clearance MM``, ``--home-cmm``, ``--clear-errors``;
+see motion/cmm.py IppSource and motion/probe_path.py).
+
 ``--port`` takes a device path or any pyserial URL (``socket://``,
 ``rfc2217://``, ``loop://``, and ``tpsim://`` for the project's controller
 simulator). Link i is driven by the i-th axis letter (``--axes``, default
