@@ -15,8 +15,8 @@ pose:
 - the park point: ``o + s * d`` with ``n_k . d = 1`` for all three planes
   (the direction out of the corner that rises above all three equally), ``s``
   the least that keeps it ``clearance`` above all three planes at EVERY
-  planned pose and at poses interpolated between consecutive ones: the probe
-  waits there while the robot moves;
+  planned pose and at poses interpolated between consecutive ones and from
+  home to each: the probe waits there while the robot moves;
 - for each plane, for each point p: GoTo ``p + clearance * n`` (above the
   point, along the normal), PtMeas(p, n) (the CMM approaches and retracts
   along n); after the plane's last point GoTo ``p + clearance * n`` again
@@ -79,7 +79,10 @@ class CornerPath:
     def _park_point(self, motions):
         samples = [np.eye(4)]
         vectors = [matrix_to_pose(D) for D in motions]
-        for a, b in zip(vectors, vectors[1:]):
+        # the moves of the plan, and from home to every pose (a session resumed after
+        # the robot was homed drives from there)
+        moves = list(zip(vectors, vectors[1:])) + [(np.zeros(6), v) for v in vectors]
+        for a, b in moves:
             for t in np.linspace(0.0, 1.0, INTERPOLATED + 2):
                 samples.append(pose_to_matrix(a + t * (b - a)))
         need = self.clearance
