@@ -542,16 +542,24 @@ class IppClient:
         data = self.command(f"PtMeas(X({x}), Y({y}), Z({z}), IJK({i}, {j}, {k}))")
         if not data:
             raise CmmError("PtMeas returned no point", file=self.name)
-        values = named_values(data[-1])
         try:
-            centre = np.array([float(values[a][0]) for a in "XYZ"])
-            direction = _vector(values["IJK"], 3, "IJK") if "IJK" in values else None
-            radius = float(values["ER"][0]) if values.get("ER") else None
-        except (KeyError, IndexError, TypeError, ValueError):
-            raise CmmError(f"PtMeas returned no X, Y, Z: {data[-1]!r}", file=self.name) \
-                from None
-        self.reports_er = self.reports_er or radius is not None
-        return Touch(centre, direction, radius)
+            touch = touch_of(data[-1])
+        except CmmError as exc:
+            raise CmmError(exc.message, file=self.name) from None
+        self.reports_er = self.reports_er or touch.radius is not None
+        return touch
+
+
+def touch_of(data):
+    """The :class:`Touch` of a PtMeas data line (values by name, in any order)."""
+    values = named_values(data)
+    try:
+        centre = np.array([float(values[a][0]) for a in "XYZ"])
+        direction = _vector(values["IJK"], 3, "IJK") if "IJK" in values else None
+        radius = float(values["ER"][0]) if values.get("ER") else None
+    except (KeyError, IndexError, TypeError, ValueError):
+        raise CmmError(f"PtMeas returned no X, Y, Z: {data!r}") from None
+    return Touch(centre, direction, radius)
 
 
 def surface_point(touch, fallback_radius, commanded_ijk, max_angle_deg=30.0):
@@ -584,4 +592,4 @@ def surface_point(touch, fallback_radius, commanded_ijk, max_angle_deg=30.0):
 
 __all__ = ["CmmError", "IppClient", "IppError", "Named", "Number", "Response",
            "ResponseSyntaxError", "Touch", "named_values", "parse_data", "parse_response",
-           "surface_point", "DEFAULT_PORT"]
+           "surface_point", "touch_of", "DEFAULT_PORT"]

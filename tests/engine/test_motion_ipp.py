@@ -29,7 +29,7 @@ from ThreePlanesWorkbench.motion.cmm import IppSource
 from ThreePlanesWorkbench.motion.driver import open_controller
 from ThreePlanesWorkbench.motion.ipp import (CmmError, IppClient, IppError, Named, Response,
                                              ResponseSyntaxError, Touch, parse_data,
-                                             parse_response, surface_point)
+                                             parse_response, surface_point, touch_of)
 from ThreePlanesWorkbench.motion.ipp_simulator import CornerPart, IppServer, SimulatedCmm
 from ThreePlanesWorkbench.motion.safety import MotionLimits
 from ThreePlanesWorkbench.motion.session import (Journal, MeasurementSession, SessionPaused,
@@ -175,6 +175,36 @@ def test_parser_reads_every_line_real_servers_sent():
     assert parse_response('00010 ! Error(3, 1008, "00010 GoTo(X(10000000)) : GoTo: TARGET '
                           'POINT OUT OF WORK VOLUME", "Target position out of machine volume")'
                           ).error.code == "1008"
+
+
+def test_nist_dcx_session_compensates_to_the_commanded_points_or_is_refused():
+    """NIST's DCXPart session: each PtMeas the server got and the centre it reported
+    (ER 3 mm). Its simulator touches at the nominal point but always reports IJK(0,0,1):
+    where that is the approach, centre - ER * IJK is the commanded point; where it is
+    not (the side faces), the client refuses to compensate along a wrong direction."""
+    commanded, exact, refused = {}, 0, 0
+    for line in open(os.path.join(IPPDME, "DCXPart_Server.log")):
+        match = re.search(r" received: (\d{5}) PtMeas\((.*)\)$", line)
+        if match:
+            values = {v.name: v.args for v in parse_data(match.group(2))}
+            commanded[match.group(1)] = (np.array([float(values[a][0]) for a in "XYZ"]),
+                                         np.array([float(v) for v in values["IJK"]]))
+            continue
+        match = re.search(r" Sent: (\d{5} # .*)$", line)
+        if match and match.group(1)[:5] in commanded:
+            response = parse_response(match.group(1))
+            point, ijk = commanded.pop(response.tag)
+            touch = touch_of(response.data)
+            assert touch.radius == 3.0
+            if np.allclose(ijk / np.linalg.norm(ijk), touch.ijk):
+                surface, _, _ = surface_point(touch, None, ijk)
+                assert np.allclose(surface, point, atol=1e-5)
+                exact += 1
+            else:
+                with pytest.raises(CmmError, match="not compensated"):
+                    surface_point(touch, None, ijk)
+                refused += 1
+    assert (exact, refused) == (8, 48) and not commanded
 
 
 @pytest.mark.parametrize("line", ["hello", "00001 ?", "0001 &", "00001 # X(1", "00001 % x",
