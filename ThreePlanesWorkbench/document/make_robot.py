@@ -101,6 +101,7 @@ def picks_from_naming_convention(doc, container=None):
         raise InputError(f"the model lacks {', '.join(missing)} (naming convention: P1..P6, "
                          f"B1..B6 points, T1..T6 track lines, L1..L6 links or spreadsheet "
                          f"aliases l1..l6)", element=where)
+    sheet_values = cad_nominal.sheet_lengths(objects)  # refuses an alias given twice, differing
     aliases = _sheet_aliases(objects)
     picks = []
     for i in range(1, LINKS + 1):
@@ -114,6 +115,7 @@ def picks_from_naming_convention(doc, container=None):
         if i in aliases:
             pick.length_from = "Value"
             pick.length_expression = aliases[i]
+            pick.length = sheet_values[i]  # what the expression gives now (the panel shows it)
         elif f"L{i}" in objects:
             pick.length_from = "Link solid or line"
             pick.length_object = objects[f"L{i}"]
@@ -126,7 +128,6 @@ def picks_from_naming_convention(doc, container=None):
 
 def _sheet_aliases(objects):
     """``{link: "Sheet.l3"}``: the expressions of spreadsheet cells aliased l1..l6."""
-    cad_nominal.sheet_lengths(objects)  # refuses an alias given twice with different values
     found = {}
     for obj in objects.values():
         if obj.TypeId != "Spreadsheet::Sheet":

@@ -82,6 +82,12 @@ class LinkPicks:
 
 # -- reading features in the document frame {d} ---------------------------------------------
 def _where(obj, sub):
+    """``"Ball3.Face1"``: the element and the object that owns it (not the path to it)."""
+    if sub and "." in sub:
+        try:
+            obj, sub = geometry.resolve_element(obj, sub)
+        except InputError:
+            pass
     return f"{obj.Label}.{sub}" if sub else obj.Label
 
 
@@ -223,7 +229,8 @@ def read_robot(planes, picks, on_track_tolerance=ON_TRACK_TOLERANCE_MM,
 
     Changes nothing in the document (the panel calls it as the user picks).
     A link whose features are missing or of the wrong kind gets a
-    ``"geometry"`` problem; the engine's checks run once all six are read.
+    ``"geometry"`` problem; the engine checks the links read (those of the
+    whole robot once all six are).
     """
     problems, links = [], []
     for i, pick in enumerate(picks, start=1):
@@ -238,10 +245,12 @@ def read_robot(planes, picks, on_track_tolerance=ON_TRACK_TOLERANCE_MM,
     elif "Invalid" in planes.State:
         problems.insert(0, LinkProblem(0, "geometry", f"{planes.Label} is invalid: pick "
                                                      f"its faces again"))
-    if problems:
+    if any(p.link == 0 for p in problems):
         return RobotReading(RobotDefinition(problems=problems), links)
     dTp = matrix_from_placement(planes.NominalFrame)
-    return RobotReading(define_robot(links, dTp, on_track_tolerance, closure_tolerance), links)
+    definition = define_robot(links, dTp, on_track_tolerance, closure_tolerance)
+    definition.problems = problems + definition.problems  # the links read so far, checked
+    return RobotReading(definition, links)
 
 
 # -- the document object ---------------------------------------------------------------------

@@ -130,43 +130,63 @@ def to_platform_frame(dTp, points):
     return np.asarray(points, dtype=float) @ pTd[:3, :3].T + pTd[:3, 3]
 
 
+def track_axis(P, B, track, limits=None, reversed=False):
+    """``(u (3,), (h_min, h_max), offset)`` of one link, in the frame its points are given in.
+
+    ``u`` is the unit direction of ``track`` (2, 3) pointing toward the
+    platform joint's side (away from it when ``reversed``); the stroke is
+    ``track`` (or ``limits`` (2, 3)) projected on u from B (mm); ``offset`` is
+    B's distance from the track's line (mm). The track's two points must differ.
+    """
+    track = np.asarray(track, dtype=float)
+    u = (track[1] - track[0]) / np.linalg.norm(track[1] - track[0])
+    if ((np.asarray(P) - B) @ u < 0) != bool(reversed):
+        u = -u
+    off = B - track[0]
+    offset = float(np.linalg.norm(off - (off @ u) * u))
+    ends = track if limits is None else np.asarray(limits, dtype=float)
+    lo, hi = np.sort((ends - B) @ u)
+    return u, (float(lo), float(hi)), offset
+
+
 def define_robot(links, dTp, on_track_tolerance=ON_TRACK_TOLERANCE_MM,
                  closure_tolerance=CLOSURE_TOLERANCE_MM,
                  distinct_tolerance=DISTINCT_TOLERANCE_MM):
     """The nominal parameters of six :class:`LinkGeometry` and the checks (module docstring).
 
-    ``dTp`` (4, 4) is the platform frame at home in {d}. Returns a
-    :class:`RobotDefinition`; the parameters are None when any check fails
-    at error level.
+    ``dTp`` (4, 4) is the platform frame at home in {d}. A link given as None
+    is not defined yet: the others are checked as far as they can be alone
+    (the checks of the whole robot, distinct carriage joints among the links
+    given aside, wait for all six). Returns a :class:`RobotDefinition`; the
+    parameters are None while a link is missing or any check fails at error level.
     """
     links = list(links)
     if len(links) != LINKS:
         raise ValueError(f"a robot has {LINKS} links, not {len(links)}")
-    P = to_platform_frame(dTp, [g.platform for g in links])
-    B = to_platform_frame(dTp, [g.carriage for g in links])
-    track = to_platform_frame(dTp, np.array([g.track for g in links]))
-    out = RobotDefinition(track_offset=np.zeros(LINKS), closure=np.zeros(LINKS))
+    given = [i for i, g in enumerate(links) if g is not None]
+    nan3 = np.full(3, np.nan)
+    P = to_platform_frame(dTp, [nan3 if g is None else g.platform for g in links])
+    B = to_platform_frame(dTp, [nan3 if g is None else g.carriage for g in links])
+    track = to_platform_frame(dTp, np.array([[nan3, nan3] if g is None else g.track
+                                             for g in links]))
+    out = RobotDefinition(track_offset=np.full(LINKS, np.nan), closure=np.full(LINKS, np.nan))
     span = track[:, 1] - track[:, 0]
     span_length = np.linalg.norm(span, axis=1)
     u = np.zeros((LINKS, 3))
     stroke = np.zeros((LINKS, 2))
     l = np.zeros(LINKS)
-    for i in range(LINKS):
+    for i in given:
         if span_length[i] <= distinct_tolerance:
             out.problems.append(LinkProblem(i + 1, "on track", "the track's two points are "
                                             "the same point: no direction"))
             continue
-        u[i] = span[i] / span_length[i]
-        if ((P[i] - B[i]) @ u[i] < 0) != links[i].reversed:
-            u[i] = -u[i]
-        off = B[i] - track[i, 0]
-        out.track_offset[i] = np.linalg.norm(off - (off @ u[i]) * u[i])
+        limits = None if links[i].limits is None else to_platform_frame(dTp, links[i].limits)
+        u[i], (lo, hi), out.track_offset[i] = track_axis(P[i], B[i], track[i], limits,
+                                                         links[i].reversed)
         if out.track_offset[i] > on_track_tolerance:
             out.problems.append(LinkProblem(
                 i + 1, "on track", f"the carriage joint is {out.track_offset[i]:.4g} mm off "
                 f"its track's line (tolerance {on_track_tolerance:g} mm)"))
-        ends = track[i] if links[i].limits is None else to_platform_frame(dTp, links[i].limits)
-        lo, hi = np.sort((ends - B[i]) @ u[i])
         # Home at a track's very end (drawn so) is on the track, not beyond it.
         lo = 0.0 if 0.0 < lo <= on_track_tolerance else lo
         hi = 0.0 if -on_track_tolerance <= hi < 0.0 else hi
@@ -186,13 +206,13 @@ def define_robot(links, dTp, on_track_tolerance=ON_TRACK_TOLERANCE_MM,
             out.problems.append(LinkProblem(
                 i + 1, "closure", f"|P - B| = {distance:.6g} mm at home but the link length is "
                 f"{l[i]:.6g} mm ({out.closure[i]:+.4g} mm; tolerance {closure_tolerance:g} mm)"))
-    for i in range(LINKS):
-        for j in range(i):
+    for i in given:
+        for j in (j for j in given if j < i):
             if np.linalg.norm(B[i] - B[j]) <= distinct_tolerance:
                 same_p = np.linalg.norm(P[i] - P[j]) <= distinct_tolerance
                 what = "is the same link as" if same_p else "has the same carriage joint as"
                 out.problems.append(LinkProblem(i + 1, "distinct", f"{what} link {j + 1}"))
-    if out.errors:
+    if out.errors or len(given) < LINKS:
         return out
     params = RobotParameters(P, B, u, l, stroke=stroke)
     out.condition, weak = home_conditioning(params)

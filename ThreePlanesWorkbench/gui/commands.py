@@ -60,6 +60,27 @@ class PickPlanesCommand(_Command):
         return _free_to_start() and _has_solid(FreeCAD.ActiveDocument)
 
 
+class DefineRobotCommand(_Command):
+    icon_name = "ThreePlanes_DefineRobot"
+    menu_text = "Define the robot"
+    tool_tip = ("Bind the nominal robot to the CAD model: pick each link's platform joint, "
+                "carriage joint and track (or fill them from the naming convention); the "
+                "nominal follows when the model changes")
+    status_tip = "Pick the joints and tracks of the six links on the model"
+
+    def Activated(self):
+        from ThreePlanesWorkbench.gui.panel_robot_definition import DefineRobotPanel
+        doc = FreeCAD.ActiveDocument
+        robots = threeplanes_objects(doc, "Robot")
+        chosen = [o for o in FreeCADGui.Selection.getSelection(doc.Name) if o in robots]
+        # Edit the selected Robot, else the document's first one, else define a new one.
+        robot = (chosen or robots or [None])[0]
+        FreeCADGui.Control.showDialog(DefineRobotPanel(doc, robot))
+
+    def IsActive(self):
+        return _free_to_start() and bool(threeplanes_objects(FreeCAD.ActiveDocument, "Planes"))
+
+
 class ImportPointsCommand(_Command):
     icon_name = "ThreePlanes_ImportPoints"
     menu_text = "Import probe points..."
@@ -158,6 +179,7 @@ class AboutCommand(_Command):
 #: command name -> command object, in menu order
 COMMANDS = {
     "ThreePlanes_PickPlanes": PickPlanesCommand(),
+    "ThreePlanes_DefineRobot": DefineRobotCommand(),
     "ThreePlanes_ImportPoints": ImportPointsCommand(),
     "ThreePlanes_DriveRobot": DriveRobotCommand(),
     "ThreePlanes_Calibrate": CalibrateCommand(),
@@ -165,7 +187,7 @@ COMMANDS = {
     "ThreePlanes_Preferences": PreferencesCommand(),
     "ThreePlanes_About": AboutCommand(),
 }
-TOOLBAR = ["ThreePlanes_PickPlanes", "ThreePlanes_ImportPoints", "ThreePlanes_DriveRobot",
+TOOLBAR = ["ThreePlanes_PickPlanes", "ThreePlanes_DefineRobot", "ThreePlanes_ImportPoints", "ThreePlanes_DriveRobot",
            "ThreePlanes_Calibrate", "ThreePlanes_ToggleOverlays"]
 MENU = TOOLBAR + ["Separator", "ThreePlanes_Preferences", "ThreePlanes_About"]
 

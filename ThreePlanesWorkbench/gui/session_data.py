@@ -45,9 +45,11 @@ def can_calibrate(doc):
 def calibration_inputs(session):
     """``(nominal RobotParameters, Measurements, {pose: h (6,)})`` of a session.
 
-    Raises :class:`InputError` when the session lacks what a calibration needs.
+    A session made from a Robot takes the Robot's current nominal first (the CAD
+    model may have changed since), so that the calibration starts from it. Raises
+    :class:`InputError` when the session lacks what a calibration needs.
     """
-    nominal = make.session_nominal(session)
+    nominal = make.nominal_from_robot(session)
     measurements = make.session_measurements(session)
     if not measurements.planes:
         raise InputError(f"{session.Label} holds no measurements", element=session.Label)

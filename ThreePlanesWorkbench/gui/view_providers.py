@@ -44,7 +44,8 @@ from ThreePlanesWorkbench.gui.icons import icon
 ICONS = {"ThreePlanes::Planes": "ThreePlanes_Planes",
          "ThreePlanes::Session": "ThreePlanes_Session",
          "ThreePlanes::Measurement": "ThreePlanes_Measurement",
-         "ThreePlanes::Result": "ThreePlanes_Result"}
+         "ThreePlanes::Result": "ThreePlanes_Result",
+         "ThreePlanes::Robot": "ThreePlanes_DefineRobot"}
 PLANE_COLOURS = {"Alpha": (0.95, 0.75, 0.0), "Beta": (0.85, 0.2, 0.85), "Gamma": (0.0, 0.75, 0.8)}
 PLANE_PREFIXES = ("Alpha", "Beta", "Gamma")
 DISPLAY_MODE = "Overlay"
@@ -96,7 +97,8 @@ def attach(obj):
     providers = {"ThreePlanes::Planes": PlanesViewProvider,
                  "ThreePlanes::Session": SessionViewProvider,
                  "ThreePlanes::Measurement": MeasurementViewProvider,
-                 "ThreePlanes::Result": ResultViewProvider}
+                 "ThreePlanes::Result": ResultViewProvider,
+                 "ThreePlanes::Robot": RobotViewProvider}
     cls = providers.get(_kind(obj), ViewProvider)
     if obj.ViewObject is not None:
         cls(obj.ViewObject)
@@ -306,6 +308,36 @@ class PlanesViewProvider(OverlayViewProvider):
             return False
         from ThreePlanesWorkbench.gui.panel_planes import PickPlanesPanel
         FreeCADGui.Control.showDialog(PickPlanesPanel(vobj.Object.Document, vobj.Object))
+        return True
+
+
+class RobotViewProvider(OverlayViewProvider):
+    """The Robot's six links on the model (joints, links, track arrows over the strokes);
+    double-click to edit them in the Define the robot panel."""
+
+    watched = ("NominalJson", "Problems")
+
+    def redraw(self):
+        from ThreePlanesWorkbench.document.robot_object import read_robot, robot_picks
+        from ThreePlanesWorkbench.gui import robot_drawing
+        root = self._clear()
+        if root is None:
+            return
+        obj = self.Object
+        reading = read_robot(obj.Planes, robot_picks(obj))
+        failing = {p.link for p in reading.definition.errors}
+        sketches = [robot_drawing.sketch_of(i, g, "incomplete" if g is None else
+                                            ("error" if i in failing else "ok"))
+                    for i, g in enumerate(reading.geometry, start=1)]
+        self._drawing = self._add(robot_drawing.RobotDrawing())
+        self._drawing.set_links(sketches)
+
+    def doubleClicked(self, vobj):  # noqa: N802 - FreeCAD API
+        import FreeCADGui
+        if FreeCADGui.Control.activeDialog():
+            return False
+        from ThreePlanesWorkbench.gui.panel_robot_definition import DefineRobotPanel
+        FreeCADGui.Control.showDialog(DefineRobotPanel(vobj.Object.Document, vobj.Object))
         return True
 
 

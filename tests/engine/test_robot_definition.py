@@ -156,3 +156,13 @@ def test_a_badly_conditioned_robot_is_warned_of_and_names_the_dependent_links():
 def test_to_platform_frame_inverts_the_placement():
     points = np.random.default_rng(1).normal(0, 100, (5, 3))
     assert np.allclose(to_platform_frame(dTp, to_document(points)), points, atol=1e-11)
+
+
+def test_links_not_defined_yet_leave_the_others_checked_alone():
+    links = drawn_links(default_nominal(), stated_lengths=True)
+    links[0].length += 0.01
+    links[2] = links[5] = None
+    out = define_robot(links, dTp)
+    assert out.params is None and np.isnan(out.condition)
+    assert [(p.link, p.check) for p in out.problems] == [(1, "closure")]
+    assert np.isnan(out.closure[2]) and out.closure[0] == pytest.approx(-0.01, abs=1e-11)

@@ -68,7 +68,7 @@ class TestCommandsAndPreferences(unittest.TestCase):
             self.assertTrue(resources["StatusTip"], name)
             with open(resources["Pixmap"]) as svg:
                 self.assertIn("<svg", svg.read())
-        self.assertEqual(len(commands.TOOLBAR), 5)
+        self.assertEqual(len(commands.TOOLBAR), 6)
 
     def test_commands_are_enabled_only_when_they_make_sense(self):
         from ThreePlanesWorkbench.gui import commands
@@ -77,8 +77,8 @@ class TestCommandsAndPreferences(unittest.TestCase):
         Gui.updateGui()
         c = commands.COMMANDS
         # No document: nothing to pick, import into, drive or calibrate.
-        for name in ("ThreePlanes_PickPlanes", "ThreePlanes_ImportPoints",
-                     "ThreePlanes_DriveRobot", "ThreePlanes_Calibrate",
+        for name in ("ThreePlanes_PickPlanes", "ThreePlanes_DefineRobot",
+                     "ThreePlanes_ImportPoints", "ThreePlanes_DriveRobot", "ThreePlanes_Calibrate",
                      "ThreePlanes_ToggleOverlays"):
             self.assertFalse(c[name].IsActive(), name)
         self.assertTrue(c["ThreePlanes_Preferences"].IsActive())
@@ -90,6 +90,7 @@ class TestCommandsAndPreferences(unittest.TestCase):
             doc.addObject("Part::Box", "Box")
             doc.recompute()
             self.assertTrue(c["ThreePlanes_PickPlanes"].IsActive())
+            self.assertFalse(c["ThreePlanes_DefineRobot"].IsActive())  # no Planes object yet
             # While a task panel is open, no other command starts.
             from ThreePlanesWorkbench.gui.panel_planes import PickPlanesPanel
             panel = PickPlanesPanel(doc)
