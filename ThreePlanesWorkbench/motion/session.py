@@ -18,8 +18,20 @@ before the next move:
   "h_read": [6], "planes": [{"plane", "xyz", "ijk", "source"}], "time"}``; a live
   CMM adds to each plane the probe ball's reported ``"centre"`` of each point,
   the ``"radius"`` the point was compensated with and the ``"tool"``
-- ``{"record": "fault", "pose": k, "kind", "message", "stop_sent", "time"}``
-- ``{"record": "resume", "time"}``
+- ``{"record": "move", "pose": k, "from": [6], "h": [6], "time"}`` before each move
+  is sent: where the robot was and where it is going
+- ``{"record": "fault", "pose": k, "kind", "message", "stop_sent", "h_known", "time"}``;
+  ``h_known`` where the robot stopped, read back after the stop, or null when the
+  position is lost (link lost, controller reset, a position-losing alarm)
+- ``{"record": "resume", "time"}``, with ``"confirmed_position": [6]`` when the user
+  confirmed the controller's position (``--confirm-position``) or ``"homed": true,
+  "h": [6]`` when the controller was homed again
+
+Before a resumed session moves, :meth:`MeasurementSession.check_position`
+compares the controller's position with the journal's last known one (or the
+target of the move in flight): after a reset or power loss a controller reports
+0 wherever the axes are, and resume refuses until the robot is homed again or
+the user confirms the position.
 
 A crash or power cut loses at most the pose in flight; a torn last line (a
 crash during the append) is cut off with a warning on the next open. A
@@ -311,23 +323,25 @@ class Journal:
 
 
 def _last_known_position(journal):
-    """``(h (6,) or None, fault record or None)``: where the journal last knew the robot to
-    be. ``(None, fault)`` when the last fault lost the position; ``(None, None)`` when
-    nothing was driven yet."""
+    """``(h, in_flight, lost)``: where the journal last knew the robot to be (6,) mm or
+    None, the target of a move sent after that (or None), and the fault record after
+    which the position is lost (or None). ``(None, None, None)``: nothing driven yet."""
     for record in reversed(journal.records):
         kind = record["record"]
         if kind == "pose":
-            return np.array(record["h_read"], float), None
+            return np.array(record["h_read"], float), None, None
+        if kind == "move":
+            return np.array(record["from"], float), np.array(record["h"], float), None
         if kind == "resume":
             for key in ("confirmed_position", "h"):
                 if record.get(key) is not None:
-                    return np.array(record[key], float), None
+                    return np.array(record[key], float), None, None
         if kind == "fault":
             if record.get("h_known") is not None:
-                return np.array(record["h_known"], float), record
+                return np.array(record["h_known"], float), None, None
             if "h_known" in record or record.get("kind") in ("connection", "timeout"):
-                return None, record
-    return None, None
+                return None, None, record
+    return None, None, None
 
 
 def planes_record(measurements, pose):
@@ -441,6 +455,9 @@ class MeasurementSession:
             check_path(self.params, start, planned.h, what=f"the move to pose {planned.number}")
             timeout = self.timeout or move_timeout(start, planned.h, self.feed,
                                                    max_rates=self.controller.max_rates)
+            self.journal.append({"record": "move", "pose": planned.number,
+                                 "from": np.asarray(start, float).tolist(),
+                                 "h": planned.h.tolist(), "time": _now()})
             h_read = self.controller.move_and_wait(planned.h, self.feed, timeout)
         except MoveRefused as fault:  # nothing moved: the robot is where it was
             self._driven = None
@@ -542,11 +559,17 @@ class MeasurementSession:
         referenced again) or ``confirm`` (the user checked the robot is where the
         controller says; journaled). Returns the controller's h (6,)."""
         h_now = np.asarray(self.controller.position(), dtype=float)
-        known, cause = _last_known_position(self.journal)
-        if known is None and cause is None:
+        known, in_flight, lost = _last_known_position(self.journal)
+        if known is None and lost is None:
             return h_now  # nothing driven yet: the session starts where the robot is
         tolerance = getattr(self.controller, "tolerance", 1e-3)
-        if known is not None and np.all(np.abs(h_now - known) <= tolerance):
+        origin = getattr(self.controller, "origin", np.zeros(6))
+
+        def at(h):
+            return h is not None and bool(np.all(np.abs(h_now - h) <= tolerance))
+        # What a reset or power-up reports: machine position 0 on every axis.
+        reset_like = bool(np.all(np.abs(h_now + origin) <= tolerance))
+        if at(known) or (at(in_flight) and not reset_like):
             return h_now
         if getattr(self.controller, "homed", None) is True:
             self.journal.append({"record": "resume", "homed": True,
@@ -558,13 +581,14 @@ class MeasurementSession:
             return h_now
         now = ", ".join(f"{v:.3f}" for v in h_now)
         if known is None:
-            why = (f"the robot's position is unknown since the fault at pose {cause['pose']} "
-                   f"({cause['kind']}): a controller reset or powered off since reports h = 0 "
+            why = (f"the robot's position is unknown since the fault at pose {lost['pose']} "
+                   f"({lost['kind']}): a controller reset or powered off since reports h = 0 "
                    f"wherever the axes are")
         else:
             was = ", ".join(f"{v:.3f}" for v in known)
-            why = (f"the controller reports h = {now} but the robot was last at h = {was}: it "
-                   f"was reset or powered off and its position is lost")
+            why = (f"the controller reports h = {now} but the robot was last at h = {was}"
+                   + ("" if in_flight is None else " (or going to the next pose)")
+                   + ": it was reset or powered off and its position is lost")
         raise PositionLost(f"{why}; home it (robot home --cycle) or, having checked that the "
                            f"robot is at h = {now}, resume with --confirm-position")
 

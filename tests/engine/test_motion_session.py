@@ -184,8 +184,8 @@ def test_stop_during_a_move_pauses_once_and_resume_runs_to_the_end(tmp_path, twi
         sim_module.forget("stop-resume")
     assert session.state == "done"
     kinds = [r["record"] + str(r.get("pose", "")) for r in Journal.open(journal.path).records]
-    assert kinds == [f"pose{n}" for n in range(3)] + ["fault3", "resume"] + \
-        [f"pose{n}" for n in range(3, poses)]
+    assert kinds == [f"{r}{n}" for n in range(3) for r in ("move", "pose")] + \
+        ["move3", "fault3", "resume"] + [f"{r}{n}" for n in range(3, poses) for r in ("move", "pose")]
 
 
 def test_pause_request_is_taken_once_by_the_step_api(tmp_path, twin, plan):
@@ -260,7 +260,7 @@ def test_journal_torn_tail_is_dropped_and_duplicates_refused(tmp_path, twin, pla
         Journal.open(journal.path)                        # clean now
     lines = open(journal.path).read().splitlines()
     with open(journal.path, "a") as f:
-        f.write(lines[1] + "\n")
+        f.write(next(line for line in lines if '"record": "pose"' in line) + "\n")
     with pytest.raises(InputError, match="pose 0 is recorded twice"):
         Journal.open(journal.path)
     with pytest.raises(InputError, match="exists already"):

@@ -43,9 +43,11 @@ def answer(button_text, tries=250):
 
 
 def journal_story(path):
-    """The journal's records as short words: pose3, fault4, resume, ..."""
+    """The journal's records as short words: pose3, fault4, resume, ... (the move record
+    written before each move is left out)."""
     from ThreePlanesWorkbench.motion.session import Journal
-    return [r["record"] + str(r.get("pose", "")) for r in Journal.open(path).records]
+    return [r["record"] + str(r.get("pose", "")) for r in Journal.open(path).records
+            if r["record"] != "move"]
 
 
 class TestRobotPanelSessions(unittest.TestCase):
