@@ -52,6 +52,9 @@ def add_arguments(parser):
     parser.add_argument("--gravity", metavar="GX,GY,GZ",
                         help="gravity's direction in the base frame for the compliance term "
                              "(the paper's set-up: 0,-1,0)")
+    parser.add_argument("--pattern", metavar="F.png",
+                        help="write the residual pattern (apparent motor errors against "
+                             "displacement and direction, pose errors against time) as a PNG")
     parser.add_argument("--cmm-noise-um", type=float, metavar="U",
                         help="the CMM's noise (um) for the model adequacy check (default: "
                              "the plane fits' own scatter)")
@@ -69,7 +72,8 @@ def parse_gravity(text):
 
 
 def run(args):
-    check_outputs_spare_inputs([args.out], args.points + [args.motors, args.nominal])
+    outputs = [args.out] + ([args.pattern] if args.pattern else [])
+    check_outputs_spare_inputs(outputs, args.points + [args.motors, args.nominal])
     gravity = None if args.gravity is None else parse_gravity(args.gravity)
     if args.cmm_noise_um is not None and not (math.isfinite(args.cmm_noise_um)
                                               and args.cmm_noise_um > 0):
@@ -82,7 +86,18 @@ def run(args):
                              gravity=gravity, cmm_noise_um=args.cmm_noise_um,
                              method=args.method, motors_source=args.motors,
                              nominal_source=args.nominal)
-    result.write(args.out)
+    pattern = result.statistics.get("adequacy", {}).get("pattern")
+    if args.pattern and pattern is None:
+        raise InputError("--pattern: the residual pattern comes from the full method "
+                         "(--method full)")
+    if args.pattern:
+        from ThreePlanesWorkbench.formats.atomic import all_or_none
+        from ThreePlanesWorkbench.report.plots import PATTERN_FIGURE, plot_model_pattern
+        with all_or_none():
+            plot_model_pattern(pattern, args.pattern, title=PATTERN_FIGURE[1].split(":")[0])
+            result.write(args.out)
+    else:
+        result.write(args.out)
     stats = result.statistics
     if "residual_rms_um" in stats:
         # The full method fits the probe points: its residual is the figure to read.

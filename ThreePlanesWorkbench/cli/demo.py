@@ -12,7 +12,8 @@
    ``document.cad_nominal``) and starts a session from the Robot's nominal;
 4. measures the digital twin (``engine.twin``: a truth the estimators never
    see) at home and at K poses, imports the points into the document;
-5. calibrates (``engine.identification.calibrate``);
+5. calibrates (``engine.model_calibration.calibrate_model``: the geometric model and
+   its adequacy check, whose residual pattern the report shows);
 6. verifies as the paper does: V fresh desired poses, driven with the nominal
    and with the identified parameters, measured by the CMM (eqns 5-6);
 7. writes DIR/calibration.FCStd, DIR/report.html with the plots of Figures 4-10,
@@ -136,10 +137,11 @@ def _run(args):
     # The folder and every file the demo writes into it, checked before anything is made.
     check_folder(out)
     if os.path.isdir(out):
-        for name in OUTPUT_FILES + tuple(f for f, *_ in report_plots.FIGURES):
+        for name in (OUTPUT_FILES + tuple(f for f, *_ in report_plots.FIGURES)
+                     + (report_plots.PATTERN_FIGURE[0],)):
             check_writable(os.path.join(out, name))
     FreeCAD = import_freecad()
-    identification = _require("engine.identification")
+    calibrate_model = _require("engine.model_calibration").calibrate_model
     if args.method == "full":
         _require("engine.identification_full")
     verification = _require("engine.verification")
@@ -185,9 +187,9 @@ def _run(args):
             _say(f"  calibrating {fraction:4.0%} {message}")
 
     t0 = time.time()
-    calibration = identification.calibrate(nominal, make.session_measurements(session),
-                                            make.session_motors(session),
-                                            method=args.method, progress=progress)
+    calibration = calibrate_model(nominal, make.session_measurements(session),
+                                  make.session_motors(session), method=args.method,
+                                  progress=progress)
     calibrate_seconds = time.time() - t0
     _say(f"calibrated ({calibration.method}) in {calibrate_seconds:.2f} s")
 
@@ -211,7 +213,8 @@ def _run(args):
         errors_after=errors["after"], std=calibration.std, truth=twin.truth,
         pose_numbers=np.array(errors["pose_numbers"]), method=calibration.method,
         title="ThreePlanes demo: the embedded default robot on a digital twin",
-        summary=_summary(args, twin, nominal, calibration, calibrate_seconds, true_runs))
+        summary=_summary(args, twin, nominal, calibration, calibrate_seconds, true_runs),
+        adequacy=calibration.statistics.get("adequacy"))
     make_folder(out)
     fcstd = os.path.join(out, "calibration.FCStd")
     result_label = result.Label

@@ -363,13 +363,14 @@ def calibrate_session(session, method=None, progress=None, pose_errors=None, lab
     (:func:`nominal_from_robot`). The computation runs first, outside any transaction; only the Result is
     written. ``pose_errors`` as for :func:`make_result`.
     """
-    from ThreePlanesWorkbench.engine.identification import calibrate
+    from ThreePlanesWorkbench.engine.model_calibration import calibrate_model
     nominal = nominal_from_robot(session)
     measurements = session_measurements(session)
     if not measurements.planes:
         raise InputError(f"{session.Label} has no measurements", element=session.Label)
-    calibration = calibrate(nominal, measurements, session_motors(session),
-                            method=method or session.Method, progress=progress)
+    # The geometric model, checked against the CMM's noise (engine/adequacy.py).
+    calibration = calibrate_model(nominal, measurements, session_motors(session),
+                                  method=method or session.Method, progress=progress)
     return make_result(session, calibration, nominal, pose_errors=pose_errors, label=label)
 
 

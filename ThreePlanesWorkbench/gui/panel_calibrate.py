@@ -77,12 +77,13 @@ class CalibrationWorker(QtCore.QThread):
         nominal, measurements, motors, method = self.inputs
         try:
             from ThreePlanesWorkbench.document.make import calibration_pose_errors
-            from ThreePlanesWorkbench.engine.identification import calibrate
+            from ThreePlanesWorkbench.engine.model_calibration import calibrate_model
             # Only this thread's ThreePlanesWarnings, without touching the process's
             # warning filters (other threads warn too: FreeCAD's imports, the GUI).
             with warning_capture.recording() as caught:
-                result = calibrate(nominal, measurements, motors, method=method,
-                                   progress=self._progress)
+                # The geometric model, checked against the CMM's noise (engine/adequacy.py).
+                result = calibrate_model(nominal, measurements, motors, method=method,
+                                         progress=self._progress)
                 errors = calibration_pose_errors(nominal, result)
             self.outcome = {"result": result, "errors": errors,
                             "before": errors["before"], "after": errors["after"],

@@ -14,7 +14,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ThreePlanesWorkbench.formats.atomic import write_text_atomic
-from ThreePlanesWorkbench.report.plots import FIGURES, plot_pose_errors
+from ThreePlanesWorkbench.report.plots import (FIGURES, PATTERN_FIGURE, plot_model_pattern,
+                                               plot_pose_errors)
 from ThreePlanesWorkbench.report.tables import (format_text_table, table_one_cells,
                                                 table_one_rows, table_two_cells,
                                                 table_two_rows)
@@ -47,6 +48,9 @@ class ReportData:
         Links shown in Table I (all six by default; the paper shows link 4).
     pose_label : str
         What the poses of the errors are (the plots' x axis).
+    adequacy : dict, optional
+        The calibration's ``statistics["adequacy"]`` (engine/adequacy.py): its
+        verdict goes to the summary, its residual pattern to a figure.
     """
 
     nominal: object
@@ -61,6 +65,7 @@ class ReportData:
     summary: dict = field(default_factory=dict)
     table_one_links: list = None
     pose_label: str = "verification pose"
+    adequacy: dict = None
 
     def table_one(self):
         return table_one_cells(table_one_rows(self.nominal, self.identified, self.std,
@@ -92,7 +97,11 @@ def write_report(folder, data, name="report.html"):
     os.makedirs(folder, exist_ok=True)
     plots = plot_pose_errors(data.errors_before, data.errors_after, folder, data.pose_numbers,
                              pose_label=data.pose_label)
-    page = _page(data, [(os.path.basename(plots[f]), title) for f, title, _, _ in FIGURES])
+    images = [(os.path.basename(plots[f]), title) for f, title, _, _ in FIGURES]
+    if data.adequacy and data.adequacy.get("pattern"):
+        plot_model_pattern(data.adequacy["pattern"], os.path.join(folder, PATTERN_FIGURE[0]))
+        images.append(PATTERN_FIGURE)
+    page = _page(data, images)
     path = os.path.join(folder, name)
     write_text_atomic(path, page)
     return path
@@ -109,6 +118,16 @@ def _html_table(cells, caption):
 def _page(data, images):
     stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     summary = dict(data.summary)
+    if data.adequacy and data.adequacy.get("noise_um") is not None:
+        a = data.adequacy
+        verdict = "fits"
+        if not a["fits"]:
+            verdict = "does not fit; likely " + ("; ".join(
+                f"{c['kind']} ({c['share_of_excess']:.0%} of the excess: "
+                f"{', '.join(c['terms'])})" for c in a.get("causes", [])) or "unknown")
+        summary["model adequacy"] = (f"residual sigma {a['sigma_um']:.3g} um against the "
+                                     f"CMM's {a['noise_um']:.3g} um ({a['noise_source']}): "
+                                     f"{verdict}")
     if data.method:
         summary = {"identification method": data.method, **summary}
     summary.setdefault(f"{data.pose_label}s", str(np.asarray(data.errors_after).reshape(-1, 6)

@@ -8,6 +8,11 @@ verification pose number.
 - Fig. 4 / 5: position errors along x, y, z before / after calibration
 - Fig. 6 / 7: angle errors phi, theta, psi before / after
 - Fig. 8 / 9 / 10: x, y and phi, before and after on one plot
+
+and the model adequacy's residual pattern (:func:`plot_model_pattern`): per
+motor, the apparent motor errors of the calibration poses against the
+motor's displacement, coloured by the direction of its last motion, and the
+poses' apparent translation errors against time.
 """
 
 import io
@@ -100,3 +105,63 @@ def _save_atomic(fig, path):
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png")
     write_bytes_atomic(path, buffer.getvalue())
+
+
+#: File and title of the residual pattern figure (engine/adequacy.py's ``pattern``).
+PATTERN_FIGURE = ("fig11_model_pattern.png",
+                  "Residual pattern: apparent motor errors against displacement and direction "
+                  "(a slope: scale; a gap between the colours: backlash; a wave: lead error), "
+                  "and the poses' errors against time (a trend: drift)")
+
+
+def make_pattern_figure(pattern, dpi=100, title=None):
+    """The matplotlib Figure of a calibration's residual pattern.
+
+    ``pattern`` is ``statistics["adequacy"]["pattern"]``: ``apparent_motor_error_um``
+    (K, 6), ``commands_mm`` (K, 6), ``last_motion_positive`` (K, 6), ``time`` (K,) and
+    ``twist_um_urad`` (K, 6) (NaN or None where a pose has too few points).
+    """
+    error = np.asarray(pattern["apparent_motor_error_um"], dtype=float)
+    commands = np.asarray(pattern["commands_mm"], dtype=float)
+    up = np.asarray(pattern["last_motion_positive"], dtype=float) > 0.5
+    time = np.asarray(pattern["time"], dtype=float)
+    twist = np.asarray(pattern["twist_um_urad"], dtype=float)
+    fig = Figure(figsize=(10.0, 5.2), dpi=dpi)
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(2, 4)
+    for i in range(6):
+        ax = axes.flat[i]
+        for mask, colour, label in ((up[:, i], "tab:red", "last move +"),
+                                    (~up[:, i], "tab:blue", "last move -")):
+            ax.plot(commands[mask, i], error[mask, i], "o", markersize=3, color=colour,
+                    label=label)
+        ax.axhline(0.0, color="0.6", linewidth=0.8)
+        ax.set_title(f"motor {i + 1}", fontsize=9)
+        ax.set_xlabel("displacement (mm)", fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.grid(True, alpha=0.3)
+        if i % 4 == 0:
+            ax.set_ylabel("apparent error (um)", fontsize=8)
+    axes.flat[0].legend(fontsize=7, loc="best")
+    ax = axes.flat[6]
+    for c, name in enumerate("xyz"):
+        ax.plot(time, twist[:, c], marker=_MARKERS[name], markersize=3, linewidth=0.8,
+                label=name)
+    ax.axhline(0.0, color="0.6", linewidth=0.8)
+    ax.set_title("pose error against time", fontsize=9)
+    ax.set_xlabel("time (first to last row)", fontsize=8)
+    ax.set_ylabel("translation (um)", fontsize=8)
+    ax.tick_params(labelsize=7)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+    axes.flat[7].axis("off")
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def plot_model_pattern(pattern, path, dpi=100, title=None):
+    """Write :func:`make_pattern_figure` as a PNG at ``path`` (atomically); return ``path``."""
+    _save_atomic(make_pattern_figure(pattern, dpi, title), path)
+    return path
