@@ -3,11 +3,18 @@
     plan --nominal N.json --count K --out poses.csv [--translation MM] [--rotation DEG]
          [--stroke LO:HI] [--max-condition C] [--seed S] [--candidates N]
          [--random-plans R] [--criterion I|D] [--motors-out motors.csv]
+         [--model drive --screw-pitch MM [--harmonics 2]]
 
 Writes the SPEC's poses file (``pose,x,y,z,phi,theta,psi``, mm and degrees)
 with K rows, home (all zeros) first, and prints the plan's predicted
 post-calibration pose error next to that of random plans of K poses within
 the same limits (see :mod:`ThreePlanesWorkbench.engine.planning`).
+
+``--model drive`` also orders the poses (home first) so that the drive
+model's backlash is best determined (each motor arriving from both sides:
+:mod:`ThreePlanesWorkbench.engine.drive_planning`), the file's rows being the
+order to drive them in, and prints the backlash's predicted standard
+deviations; drive terms the poses cannot separate are named.
 """
 
 import functools
@@ -65,6 +72,13 @@ def add_arguments(parser):
                         help="probe points per plane and pose (default 4)")
     parser.add_argument("--motors-out", metavar="motors.csv",
                         help="also write the nominal's motor displacements of the plan")
+    parser.add_argument("--model", default="geometric", choices=("geometric", "drive"),
+                        help="drive: also order the poses to determine the drive model "
+                             "(calibrate --model drive)")
+    parser.add_argument("--screw-pitch", type=float, metavar="MM",
+                        help="ball-screw pitch (mm) of the drive model (with --model drive)")
+    parser.add_argument("--harmonics", type=int, default=1, choices=(1, 2),
+                        help="harmonics of the drive model's lead error (default 1)")
 
 
 def _error_text(prediction):
@@ -91,6 +105,9 @@ def run(args):
         raise InputError(f"--points-per-plane {args.points_per_plane}: a plane needs at least 3")
     if args.random_plans < 0:
         raise InputError(f"--random-plans {args.random_plans}: must be >= 0")
+    if args.model == "drive" and not (args.screw_pitch and np.isfinite(args.screw_pitch)
+                                      and args.screw_pitch > 0):
+        raise InputError("--model drive needs the screw pitch (--screw-pitch MM, positive)")
     nominal = RobotParameters.read(args.nominal)
     if args.stroke is not None:
         stroke = parse_stroke(args.stroke)
@@ -110,12 +127,18 @@ def run(args):
     plan = planning.plan_poses(nominal, args.count, limits, jacobian, rng=rng,
                                candidates=args.candidates, random_plans=args.random_plans,
                                criterion=args.criterion)
+    poses, h, drive = plan.poses, plan.h, None
+    if args.model == "drive":
+        from ThreePlanesWorkbench.engine.drive_planning import order_for_drives
+        drive = order_for_drives(nominal, plan.h, args.screw_pitch, args.harmonics,
+                                 args.noise_um, args.points_per_plane, rng=rng)
+        poses, h = plan.poses[drive.order], plan.h[drive.order]
     # Everything computed: now write both files, or neither.
     pose_numbers = np.arange(args.count)
     with all_or_none():
-        write_poses(args.out, pose_numbers, plan.poses)
+        write_poses(args.out, pose_numbers, poses)
         if args.motors_out:
-            write_motors(args.motors_out, pose_numbers, plan.h)
+            write_motors(args.motors_out, pose_numbers, h)
 
     print(f"plan: {args.count} poses (home + {args.count - 1}) chosen from {plan.candidates} "
           f"candidates within +-{limits.translation:g} mm, +-{limits.rotation:g} deg, "
@@ -155,5 +178,16 @@ def run(args):
     if not np.isfinite(plan.predicted.position_rms):
         warn(f"{args.count} poses cannot determine every combination the limits allow; "
              f"plan more poses")
+    if drive is not None:
+        print(f"drive model ({args.screw_pitch:g} mm pitch): poses ordered to be driven as "
+              f"written, for the backlash: predicted std "
+              f"{drive.std.min() * 1e3:.2f}-{drive.std.max() * 1e3:.2f} um per motor (the plan's "
+              f"own order: {drive.std_planned.min() * 1e3:.2f}-"
+              f"{drive.std_planned.max() * 1e3:.2f} um)")
+        if drive.report.rank < drive.report.unknowns:
+            shown = "; ".join(u["phrase"] for u in drive.report.unresolved[:3])
+            warn(f"these poses leave {drive.report.unknowns - drive.report.rank} combination(s) "
+                 f"of the drive model undetermined: {shown}; plan more poses or widen the "
+                 f"limits")
     print(f"wrote {args.out}" + (f" and {args.motors_out}" if args.motors_out else ""))
     return 0

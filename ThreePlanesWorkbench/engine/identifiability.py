@@ -177,8 +177,11 @@ def design_points(points_per_plane=4, plane_normals=None):
     return points, plane_normals
 
 
-def model_jacobian(params, h, points_per_plane=4, plane_normals=None):
+def model_jacobian(params, h, points_per_plane=4, plane_normals=None, extension=None):
     """The full method's Jacobian (K, 3 n, 57) at ``params`` for displacements ``h`` (K, 6).
+
+    ``extension`` (engine/identification_models.ModelTerms) appends its unknowns'
+    columns, at zero (the drive model's, for ``plan --model drive``).
 
     Rows: the points of :func:`design_points` on alpha, beta, gamma at each
     pose (mm of residual per unit of each unknown); columns as
@@ -204,9 +207,15 @@ def model_jacobian(params, h, points_per_plane=4, plane_normals=None):
                           offset=np.zeros(K * 3 * n), pose_number=np.repeat(np.arange(K), 3 * n),
                           index=np.tile(np.arange(n), 3 * K), source=[None] * (K * 3 * n),
                           line=[None] * (K * 3 * n))
-    model = full.FullModel(h, data, dominant, free, signs, params.stroke)
+    labels = full.unknown_labels(free)
+    if extension is None:
+        model = full.FullModel(h, data, dominant, free, signs, params.stroke)
+    else:
+        model = extension.model(h, data, dominant, free, signs, params.stroke)
+        x = np.concatenate([x, extension.start()])
+        labels = labels + extension.labels()
     _, J = model.evaluate(x, np.eye(4), T)
-    return J.reshape(K, 3 * n, full.UNKNOWNS), full.unknown_labels(free), (dominant, free, closed)
+    return J.reshape(K, 3 * n, len(x)), labels, (dominant, free, closed)
 
 
 def full_method_jacobian(params, h, noise_um=1.0, points_per_plane=4, plane_normals=None):

@@ -107,3 +107,15 @@ def test_bad_model_options_are_refused_and_nothing_is_written(drives, tmp_path, 
     run = run_cli("calibrate", *files(drives), "--out", out, *options)
     assert run.returncode == 2 and message in run.stderr, run.stderr
     assert not out.exists()
+
+
+def test_plan_for_the_drive_model_orders_the_poses_home_first(drives, tmp_path):
+    run = run_cli("plan", "--nominal", drives / "nominal.json", "--count", 12, "--candidates", 60,
+                  "--random-plans", 0, "--out", tmp_path / "p.csv", "--model", "drive",
+                  "--screw-pitch", 5, "--motors-out", tmp_path / "m.csv")
+    assert run.returncode == 0, run.stderr
+    assert "drive model (5 mm pitch): poses ordered" in run.stdout
+    assert not table(tmp_path / "m.csv")[0, 1:].any()
+    refused = run_cli("plan", "--nominal", drives / "nominal.json", "--count", 12,
+                      "--out", tmp_path / "q.csv", "--model", "drive")
+    assert refused.returncode == 2 and "--screw-pitch" in refused.stderr

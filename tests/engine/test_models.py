@@ -261,3 +261,20 @@ def test_model_options_are_checked():
         calibrate_model(twin.nominal, m, (np.arange(len(h)), h), model="compliance")
     with pytest.raises(InputError, match="unknown model term"):
         calibrate_model(twin.nominal, m, (np.arange(len(h)), h), model="thermal")
+
+
+def test_drive_plan_order_and_its_backlash_uncertainty_agree_with_the_full_design():
+    from ThreePlanesWorkbench.engine.drive_planning import order_for_drives
+    from ThreePlanesWorkbench.engine.identifiability import model_jacobian
+    twin, h, _ = campaign(2, poses=15)
+    design = order_for_drives(twin.nominal, h, 5.0, orders=40, rng=np.random.default_rng(1))
+    assert design.order[0] == 0 and sorted(design.order) == list(range(len(h)))
+    assert np.sum(design.std ** 2) <= np.sum(design.std_planned ** 2)
+    # Independently: the design Jacobian of the poses in that order, its covariance by SVD.
+    ordered = h[design.order]
+    terms = ModelTerms(last_directions(ordered), np.linspace(0, 1, len(h)), pitch_mm=5.0)
+    blocks, labels, _ = model_jacobian(twin.nominal, ordered, extension=terms)
+    J = blocks.reshape(-1, blocks.shape[-1]) / 1e-3
+    covariance = np.linalg.pinv(J.T @ J)
+    backlash = [labels.index(f"motor {i + 1} backlash") for i in range(6)]
+    np.testing.assert_allclose(design.std, np.sqrt(np.diag(covariance)[backlash]), rtol=1e-4)
