@@ -403,10 +403,10 @@ class GrblController(Controller):
     def _other_line(self, line, context):
         """React to a pushed or unexpected line; return normally only for harmless ones."""
         if line.startswith("ALARM:"):
-            raise _alarm(line, context)
+            raise _alarm(line, self.firmware.family, context)
         if line.startswith("error:"):
             code = _code(line[6:])
-            raise ControllerErrorReply(code, ERROR_TEXT.get(code, "unknown error"))
+            raise ControllerErrorReply(code, error_text(code, self.firmware.family))
         if line.startswith("[") and line.endswith("]"):
             return  # [MSG:...], [VER:...]: informational, already logged
         if is_banner(line):
@@ -438,7 +438,7 @@ class GrblController(Controller):
                 return
             if line.startswith("error:"):
                 code = _code(line[6:])
-                raise ControllerErrorReply(code, ERROR_TEXT.get(code, "unknown error"), text)
+                raise ControllerErrorReply(code, error_text(code, self.firmware.family), text)
             if collect is not None and not line.startswith(("ALARM:", "<")) \
                     and not is_banner(line):
                 collect.append(line)
@@ -709,10 +709,10 @@ class GrblController(Controller):
                     self.on_position(h)
             elif line is not None:
                 if line.startswith("ALARM:"):
-                    raise _alarm(line, " (homing failed)")
+                    raise _alarm(line, self.firmware.family, " (homing failed)")
                 if line.startswith("error:"):
                     code = _code(line[6:])
-                    raise ControllerErrorReply(code, ERROR_TEXT.get(code, "unknown error"), "$H")
+                    raise ControllerErrorReply(code, error_text(code, self.firmware.family), "$H")
                 self._other_line(line, " (while homing)")
             if time.monotonic() >= next_poll:
                 self.link.write(b"?", note="?")
@@ -731,12 +731,32 @@ class GrblController(Controller):
             self._command("G21 G90")
 
 
-def _alarm(line, context=""):
-    """The :class:`ControllerAlarm` of an ``ALARM:N`` line, named from :data:`ALARM_TEXT`;
+#: The codes grbl 1.1 defines; beyond them each firmware numbers its own (FluidNC's
+#: ALARM:14 is "unhomed", grblHAL's a spindle timeout): named for grblHAL only.
+GRBL_ERRORS, GRBL_ALARMS = 38, 9
+
+
+def error_text(code, family):
+    """What ``error:code`` means on a firmware of ``family``."""
+    if family == "grblHAL" or (isinstance(code, int) and code <= GRBL_ERRORS):
+        return ERROR_TEXT.get(code, "unknown error")
+    return f"error {code} of {family} (see its documentation)"
+
+
+def alarm_text(code, family):
+    """What ``ALARM:code`` means on a firmware of ``family``."""
+    if family == "grblHAL" or (isinstance(code, int) and code <= GRBL_ALARMS):
+        return ALARM_TEXT.get(code, "unknown alarm")
+    return f"alarm {code} of {family} (see its documentation)"
+
+
+def _alarm(line, family, context=""):
+    """The :class:`ControllerAlarm` of an ``ALARM:N`` line, named by :func:`alarm_text`;
     ``position_lost`` for the alarms after which the machine position is not trusted."""
     code = _code(line[6:])
-    alarm = ControllerAlarm(code, ALARM_TEXT.get(code, "unknown alarm") + context)
-    alarm.position_lost = code in POSITION_LOST_ALARMS
+    alarm = ControllerAlarm(code, alarm_text(code, family) + context)
+    alarm.position_lost = code in POSITION_LOST_ALARMS if family == "grblHAL" or \
+        (isinstance(code, int) and code <= GRBL_ALARMS) else True
     return alarm
 
 
