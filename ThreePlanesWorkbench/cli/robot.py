@@ -498,6 +498,8 @@ def _session_run(args):
         origin = getattr(controller, "origin", None)
         header["options"]["origin"] = None if origin is None or \
             not getattr(controller, "origin_given", False) else origin.tolist()
+        if hasattr(controller, "identity"):
+            header["options"]["controller"] = controller.identity()
         return Journal.create(args.journal, header)
     return _drive_session(args, created, source, args.journal, limits.stroke)
 
@@ -562,6 +564,8 @@ def _session_resume(args):
     source = _source(args, cmm_spec, [p.target for p in journal.plan()])
 
     def resumed(controller):
+        if hasattr(controller, "check_same"):
+            controller.check_same(options.get("controller"))
         journal.lock()  # before the first append: one running session per journal
         journal.append({"record": "resume", "time": _now()})
         return journal
@@ -584,9 +588,9 @@ def _drive_session(args, make_journal, source, journal_path, stroke):
     try:
         try:
             controller = _connect(args, log, stroke=stroke)
+            journal = make_journal(controller)
         except MotionFault as fault:
             return _fault_exit(args, fault)
-        journal = make_journal(controller)
         session = MeasurementSession(journal, controller, source, feed=args.feed,
                                      timeout=args.timeout)
         try:

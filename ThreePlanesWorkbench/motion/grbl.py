@@ -250,6 +250,24 @@ class GrblController(Controller):
         self._inch_axes = np.zeros(len(self.axis_names), bool)  # reported in inches
         self._work_offset = None   # WCO (mm) when positions come as WPos
 
+    def identity(self):
+        """What a journal keeps of this controller, to check at resume (:meth:`check_same`)."""
+        steps = self._axis_settings(100)
+        return {"firmware": str(self.firmware),
+                "steps_per_mm": None if steps is None else steps.tolist()}
+
+    def check_same(self, identity):
+        """Refuse a controller whose steps/mm differ from ``identity``'s (a journal's): the
+        session's origin and every recorded position are in the old units."""
+        steps, before = self._axis_settings(100), (identity or {}).get("steps_per_mm")
+        if steps is None or before is None or np.allclose(steps, before):
+            return
+        i = int(np.argmax(np.abs(steps - np.asarray(before))))
+        number = 100 + self.axis_names.index(self.link_axes[i])
+        raise ControllerSetupError(
+            f"{self.link.name}: link {i + 1}: ${number} is {steps[i]:g} steps/mm, the session "
+            f"started with {before[i]:g}: restore ${number}={before[i]:g} to resume it")
+
     def set_origin(self, origin=None):
         """Make ``origin`` (6,) mm, or where the links are now (None: the robot stands at
         its home pose), the machine position of h = 0."""

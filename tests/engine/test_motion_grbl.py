@@ -56,3 +56,18 @@ def test_tolerance_and_rates_come_from_the_settings_the_controller_lists():
             controller.check_setup(np.tile([-50.0, 50.0], (6, 1)))
     finally:
         controller.close()
+
+
+def test_a_resumed_session_refuses_a_controller_whose_steps_per_mm_changed():
+    controller = open_controller("tpsim://identity?time_factor=0.01", **FAST)
+    try:
+        identity = controller.identity()
+        assert identity["steps_per_mm"] == [1000.0] * 6
+        controller.check_same(identity)
+        controller.check_same({})  # a journal of an older version keeps none
+        changed = dict(identity, steps_per_mm=[1000.0, 250.0, 1000.0, 1000.0, 1000.0, 1000.0])
+        with pytest.raises(ControllerSetupError, match=r"link 2: \$101 is 1000 steps/mm, the "
+                                                       r"session started with 250"):
+            controller.check_same(changed)
+    finally:
+        controller.close()
