@@ -36,8 +36,8 @@ import numpy as np
 from ThreePlanesWorkbench.engine import kinematics
 from ThreePlanesWorkbench.engine.compliance import ComplianceModel, length_change_to_displacement
 from ThreePlanesWorkbench.engine.drive_model import DriveModel, last_directions
-from ThreePlanesWorkbench.engine.identification_full import (FRAME_UNKNOWNS, ROBOT_UNKNOWNS,
-                                                            UNKNOWNS, FullModel)
+from ThreePlanesWorkbench.engine.identification_full import (ROBOT_UNKNOWNS, UNKNOWNS,
+                                                            FullModel)
 
 #: The names of ``calibrate --model``.
 MODEL_TERMS = ("geometric", "drive", "compliance")
@@ -255,32 +255,36 @@ class ExtendedModel(FullModel):
         r, J = super().evaluate(x, mTb, T)
         return r, np.hstack([J, self.extra_jacobian(x, mTb, T)])
 
-    def extra_jacobian(self, x, mTb, T):
-        """d r / d(the terms' unknowns) (m, count), at poses T (see module docstring)."""
-        d = self.data
+    def term_pose_derivatives(self, x, T):
+        """d(pose twist)/d(drive and compliance entries) (K, 6, drive + compliance count),
+        full layout, at fixed commands (see module docstring)."""
         params = self.params(x)
-        drive, compliance, drift = self.terms.split(x)
+        drive, compliance, _ = self.terms.split(x)
         e, M = self._closures(params, T)
         along = np.einsum("kia,ia->ki", e, params.u)                     # e_i . u_i (K, 6)
-        y, _, Rn, q = self._point_geometry(x, mTb, T)
-        A = self._twist_rows(Rn, q)                                      # (m, 6)
-        blocks = []
+        blocks = [np.zeros((len(T), 6, 0))]
         if drive is not None:
             # Pose per unknown of motor i: M[:, :, i] (e_i . u_i) d carriage_i / d unknown.
             cols = drive.columns(self.commands, self.terms.up)            # (K, 6, per)
-            D = np.einsum("kti,ki,kip->ktip", M, along, cols).reshape(len(T), 6, -1)
-            blocks.append(np.einsum("ma,mac->mc", A, D[d.pose]))
+            blocks.append(np.einsum("kti,ki,kip->ktip", M, along, cols).reshape(len(T), 6, -1))
         if compliance is not None:
-            c = self.carriages(x)
             delta, dcols = compliance.shortening_and_columns(params, T)
-            _, slope = length_change_to_displacement(params, T, c, delta, slope=True)
-            D = np.einsum("kti,ki,kip->ktp", M, along * slope, dcols)
-            blocks.append(np.einsum("ma,mac->mc", A, D[d.pose]))
+            _, slope = length_change_to_displacement(params, T, self.carriages(x), delta,
+                                                     slope=True)
+            blocks.append(np.einsum("kti,ki,kip->ktp", M, along * slope, dcols))
+        return np.concatenate(blocks, axis=2)
+
+    def extra_jacobian(self, x, mTb, T):
+        """d r / d(the terms' unknowns) (m, count), at poses T (see module docstring)."""
+        d = self.data
+        _, _, drift = self.terms.split(x)
+        y, _, Rn, q = self._point_geometry(x, mTb, T)
+        D = self.term_pose_derivatives(x, T)
+        blocks = [np.einsum("ma,mac->mc", self._twist_rows(Rn, q), D[d.pose])]
         if drift is not None:
             tau = self.terms.tau[d.pose][:, None]
             blocks.append(np.hstack([-Rn * tau, -np.cross(y, Rn) * tau]))
-        full_layout = np.hstack(blocks) if blocks else np.zeros((len(d.x), 0))
-        return full_layout[:, self.terms.active]
+        return np.hstack(blocks)[:, self.terms.active]
 
     def motor_scale_jacobian(self, x, mTb, T):
         """Scale errors of the commands (as the geometric model's test), through the drives."""
@@ -303,13 +307,12 @@ def term_results(terms, x, covariance):
     if fixed:
         summary["fixed_at_zero"] = fixed
     if drive is not None:
-        summary["drive"] = {
-            "pitch_mm": drive.pitch_mm,
-            "scale_ppm": (drive.scale * 1e6).tolist(), "scale_std_ppm": (sdrive.scale * 1e6).tolist(),
-            "lead_sin_um": (drive.sin * 1e3).tolist(), "lead_sin_std_um": (sdrive.sin * 1e3).tolist(),
-            "lead_cos_um": (drive.cos * 1e3).tolist(), "lead_cos_std_um": (sdrive.cos * 1e3).tolist(),
-            "backlash_um": (drive.backlash * 1e3).tolist(),
-            "backlash_std_um": (sdrive.backlash * 1e3).tolist()}
+        summary["drive"] = {"pitch_mm": drive.pitch_mm}
+        for name, unit, factor in (("scale", "ppm", 1e6), ("sin", "um", 1e3),
+                                   ("cos", "um", 1e3), ("backlash", "um", 1e3)):
+            key = name if name in ("scale", "backlash") else "lead_" + name
+            summary["drive"][f"{key}_{unit}"] = (getattr(drive, name) * factor).tolist()
+            summary["drive"][f"{key}_std_{unit}"] = (getattr(sdrive, name) * factor).tolist()
         keys["drive_model"] = drive.to_dict()
         keys["drive_model_std"] = sdrive.to_dict()["motors"]
     if compliance is not None:
@@ -378,26 +381,12 @@ def model_forward_kinematics(params, commands, drive=None, compliance=None):
 
 def model_pose_sensitivity(model, x, T):
     """d(pose twist)/d(unknowns) (K, 6, n) at fixed commands, every unknown of the fit
-    (frame and plane columns zero: they do not move the robot)."""
-    params = model.params(x)
+    (frame, plane and drift columns zero: they do not move the robot)."""
     model.h = model.effective(x, T)
     D = np.zeros((len(T), 6, UNKNOWNS + model.terms.layout_count))
     D[:, :, :ROBOT_UNKNOWNS] = model.pose_derivatives(x, T)
-    drive, compliance, _ = model.terms.split(x)
-    e, M = model._closures(params, T)
-    along = np.einsum("kia,ia->ki", e, params.u)
-    c = UNKNOWNS
-    if drive is not None:
-        cols = drive.columns(model.commands, model.terms.up)
-        n = model.terms.drive_count
-        D[:, :, c:c + n] = np.einsum("kti,ki,kip->ktip", M, along, cols).reshape(len(T), 6, -1)
-        c += n
-    if compliance is not None:
-        carriage = model.carriages(x)
-        delta, dcols = compliance.shortening_and_columns(params, T)
-        _, slope = length_change_to_displacement(params, T, carriage, delta, slope=True)
-        D[:, :, c:c + ComplianceModel.PER_MODEL] = np.einsum("kti,ki,kip->ktp", M,
-                                                             along * slope, dcols)
+    terms = model.term_pose_derivatives(x, T)
+    D[:, :, UNKNOWNS:UNKNOWNS + terms.shape[2]] = terms
     return D[:, :, np.concatenate([np.ones(UNKNOWNS, dtype=bool), model.terms.active])]
 
 

@@ -225,7 +225,12 @@ def predicted_text(prediction):
 def figure_png(spec, before, after, pose_numbers, pose_label, dpi=80):
     """PNG bytes of one of the report's Figures 4-10."""
     from ThreePlanesWorkbench.report.plots import make_figure
-    fig = make_figure(spec, before, after, pose_numbers, dpi=dpi, pose_label=pose_label)
+    return figure_bytes(make_figure(spec, before, after, pose_numbers, dpi=dpi,
+                                    pose_label=pose_label))
+
+
+def figure_bytes(fig):
+    """PNG bytes of a matplotlib Figure."""
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png")
     return buffer.getvalue()
@@ -498,7 +503,8 @@ class CalibratePanel:
         (``CalibrationResult.statistics``) gives the predicted error at new poses."""
         self.shown = {"nominal": nominal, "identified": identified, "std": std,
                       "before": before, "after": after, "pose_numbers": list(pose_numbers),
-                      "pose_label": pose_label}
+                      "pose_label": pose_label,
+                      "pattern": ((statistics or {}).get("adequacy") or {}).get("pattern")}
         self._fill_table_one()
         self._fill_table_two()
         self._fill_plots()
@@ -565,7 +571,7 @@ class CalibratePanel:
         self.errors_note.setStyleSheet(IN_SAMPLE_STYLE if in_sample else "")
 
     def _fill_plots(self):
-        from ThreePlanesWorkbench.report.plots import FIGURES
+        from ThreePlanesWorkbench.report.plots import FIGURES, PATTERN_FIGURE, make_pattern_figure
         while self.plots_layout.count():
             item = self.plots_layout.takeAt(0)
             if item.widget() is not None:
@@ -578,6 +584,14 @@ class CalibratePanel:
                                            shown["pose_numbers"], shown["pose_label"]))
             label = FigureLabel(pixmap)
             label.setToolTip(spec[1])
+            self.plots_layout.addWidget(label)
+            self.figure_labels.append(label)
+        if shown.get("pattern"):
+            # The model adequacy's residual pattern (engine/adequacy.py): drives, drift.
+            pixmap = QtGui.QPixmap()
+            pixmap.loadFromData(figure_bytes(make_pattern_figure(shown["pattern"], dpi=80)))
+            label = FigureLabel(pixmap)
+            label.setToolTip(PATTERN_FIGURE[1])
             self.plots_layout.addWidget(label)
             self.figure_labels.append(label)
 

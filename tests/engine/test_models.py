@@ -153,10 +153,11 @@ def test_drive_calibration_recovers_the_twins_drives_and_poses():
     assert compliance is None
     std = result.statistics["model"]["drive"]
     d = twin.drives
-    for estimate, truth, sd in ((drive.backlash, d.backlash_mm, np.array(std["backlash_std_um"]) * 1e-3),
-                                (drive.scale, d.scale, np.array(std["scale_std_ppm"]) * 1e-6),
-                                (drive.sin[:, 0], (d.amplitude_mm * np.cos(d.phase_rad))[:, 0],
-                                 np.array(std["lead_sin_std_um"])[:, 0] * 1e-3)):
+    lead_sin = (d.amplitude_mm * np.cos(d.phase_rad))[:, 0]
+    for estimate, truth, sd in (
+            (drive.backlash, d.backlash_mm, np.array(std["backlash_std_um"]) * 1e-3),
+            (drive.scale, d.scale, np.array(std["scale_std_ppm"]) * 1e-6),
+            (drive.sin[:, 0], lead_sin, np.array(std["lead_sin_std_um"])[:, 0] * 1e-3)):
         assert np.all(np.abs(estimate - truth) < 4.5 * sd), (estimate, truth, sd)
     # The model's poses at the calibration commands against the twin's true poses.
     T = model_forward_kinematics(result.params, h, drive)

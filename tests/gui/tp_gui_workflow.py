@@ -236,7 +236,9 @@ class TestWorkflow(unittest.TestCase):
         # (4 points per plane) leaves. Every component must improve.
         self.assertTrue(all(b > a for b, a in zip(pre, post)), (pre, post))
         self.assertGreater(pre[1], 5 * post[1])
-        self.assertEqual(len(panel.figure_labels), 7)
+        # Figures 4-10 and the model adequacy's residual pattern.
+        self.assertEqual(len(panel.figure_labels), 8)
+        self.assertIn("Residual pattern", panel.figure_labels[-1].toolTip())
         # 12 poses determine every unknown: no warning, the report says so.
         self.assertEqual(panel.outcome["warnings"], [])
         self.assertIn("All 57 unknowns are determined", panel.identifiability_label.text())
@@ -299,7 +301,7 @@ class TestWorkflow(unittest.TestCase):
         panel = ResultPanel(result)  # the same widgets, checked here without the dialog
         self.assertEqual([panel.table_two.item(r, 2).text() for r in range(6)],
                          [f"{v:.4f}" for v in post])
-        self.assertEqual(len(panel.figure_labels), 7)
+        self.assertEqual(len(panel.figure_labels), 8)
         Gui.Control.closeDialog()
         events()
         # The toolbar's toggle hides every overlay at once, and shows them again.
