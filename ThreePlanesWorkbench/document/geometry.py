@@ -7,6 +7,7 @@ of the solid (SPEC.md section 1), checked against the solid itself.
 """
 
 import numpy as np
+import Part
 
 import FreeCAD
 from ThreePlanesWorkbench.engine import frames
@@ -19,14 +20,43 @@ PLANARITY_TOLERANCE_MM = 1e-6
 SIDE_TEST_FRACTION = 1e-4
 
 
+def containers(obj):
+    """The containers holding ``obj``, innermost first: App::Part, Body, groups, and the
+    App::LinkGroup a STEP import through the GUI makes (``getGlobalPlacement`` and
+    ``getParentGeoFeatureGroup`` pass over link groups)."""
+    chain, current = [], obj
+    while True:
+        parent = next((p for p in current.InList
+                       if current in (getattr(p, "Group", None) or [])
+                       or current in (getattr(p, "ElementList", None) or [])), None)
+        if parent is None or parent in chain:
+            return chain
+        chain.append(parent)
+        current = parent
+
+
+def document_path(obj):
+    """``(top, "Parent.Child.")``: the top-level container of ``obj`` and the sub-object path
+    from it to ``obj`` (``(obj, "")`` for a top-level object)."""
+    chain = containers(obj)
+    if not chain:
+        return obj, ""
+    names = [o.Name for o in reversed(chain[:-1])] + [obj.Name]
+    return chain[-1], ".".join(names) + "."
+
+
 def global_shape(obj):
-    """A copy of ``obj.Shape`` placed in the document's global frame."""
+    """A copy of ``obj.Shape`` placed in the document's global frame (through every
+    container's placement, link groups included)."""
     shape = getattr(obj, "Shape", None)
     if shape is None or shape.isNull():
         raise InputError(f"{obj.Label} has no shape", element=obj.Label)
-    shape = shape.copy()
-    shape.Placement = obj.getGlobalPlacement()
-    return shape
+    top, path = document_path(obj)
+    if not path:
+        shape = shape.copy()
+        shape.Placement = obj.getGlobalPlacement()
+        return shape
+    return Part.getShape(top, path, needSubElement=True)
 
 
 def resolve_element(obj, sub):

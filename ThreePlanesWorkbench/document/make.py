@@ -123,11 +123,7 @@ def _check_planes(obj):
     for name in PLANE_NAMES:
         target, subs = getattr(obj, name.capitalize())
         owner, _ = geometry.resolve_element(target, subs[0])
-        parent = owner.getParentGeoFeatureGroup()
-        while parent is not None:
-            if parent not in containers:
-                containers.append(parent)
-            parent = parent.getParentGeoFeatureGroup()
+        containers.extend(c for c in geometry.containers(owner) if c not in containers)
     obj.Containers = containers
 
 

@@ -93,17 +93,15 @@ def _where(obj, sub):
 
 def element_shape(obj, sub):
     """The shape of ``obj``'s element ``sub`` (``"Face3"``, ``"Part.Body.Face3"``, ``""`` for
-    the whole object), placed in the document's global frame {d}."""
+    the whole object), placed in the document's global frame {d}: through every container
+    above ``obj`` (App::Part, Body, the link groups of a STEP import) and along the path."""
+    top, path = geometry.document_path(obj)
     try:
-        shape = Part.getShape(obj, sub, needSubElement=True)
+        shape = Part.getShape(top, path + sub, needSubElement=True)
     except Exception:  # noqa: BLE001 - FreeCAD raises assorted errors for bad paths
         shape = None
     if shape is None or shape.isNull():
         raise InputError(f"{_where(obj, sub)} has no shape", element=_where(obj, sub))
-    parent = obj.getParentGeoFeatureGroup()
-    if parent is not None:
-        shape = shape.copy()
-        shape.Placement = parent.getGlobalPlacement().multiply(shape.Placement)
     return shape
 
 
@@ -371,11 +369,9 @@ def linked_containers(obj):
                     targets.extend((item[0], s) for s in (item[1] or [""]))
     for target, sub in targets:
         owner = geometry.resolve_element(target, sub)[0] if sub and "." in sub else target
-        parent = owner.getParentGeoFeatureGroup()
-        while parent is not None:
-            if parent not in found:
-                found.append(parent)
-            parent = parent.getParentGeoFeatureGroup()
+        for container in geometry.containers(owner) + geometry.containers(target):
+            if container not in found:
+                found.append(container)
     return found
 
 

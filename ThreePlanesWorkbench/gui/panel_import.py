@@ -23,6 +23,7 @@ from ThreePlanesWorkbench.errors import InputError
 from ThreePlanesWorkbench.formats.points import PLANE_NAMES, parse_plane_map
 from ThreePlanesWorkbench.gui import preferences, warning_capture
 from ThreePlanesWorkbench.gui.icons import icon
+from ThreePlanesWorkbench.gui.nominal_choice import NominalChoice
 from ThreePlanesWorkbench.gui.panel_planes import (ERROR_STYLE, OK_STYLE, WARN_STYLE, breakable,
                                                    show_path_end)
 
@@ -121,24 +122,17 @@ class ImportPointsPanel:
         self.session_combo.setSizeAdjustPolicy(
             QtGui.QComboBox.AdjustToMinimumContentsLengthWithIcon)
         self.session_combo.setMinimumContentsLength(8)
-        self.nominal_edit = QtGui.QLineEdit()
-        self.nominal_edit.setPlaceholderText("default robot")
-        self.nominal_edit.setToolTip("Nominal robot parameters of the new session (SPEC JSON); "
-                                     "empty: the embedded default robot")
-        self.nominal_button = QtGui.QToolButton()
-        self.nominal_button.setText("...")
-        self.nominal_button.setToolTip("Choose the nominal parameters JSON")
-        self.nominal_button.clicked.connect(self._choose_nominal)
+        self.nominal_choice = NominalChoice(self.doc)
         nominal_row = QtGui.QHBoxLayout()
-        nominal_row.addWidget(self.nominal_edit, 1)
-        nominal_row.addWidget(self.nominal_button)
+        nominal_row.addWidget(self.nominal_choice.combo, 1)
+        nominal_row.addWidget(self.nominal_choice.button)
         self.replace_check = QtGui.QCheckBox("Replace its poses")
         self.replace_check.setToolTip("Replace the session's measurements (unchecked: add the "
                                       "poses to them)")
         self.replace_check.setChecked(True)
         target_form.addRow("Session", self.session_combo)
         nominal_label = QtGui.QLabel("Nominal")
-        nominal_label.setToolTip(self.nominal_edit.toolTip())
+        nominal_label.setToolTip(self.nominal_choice.combo.toolTip())
         target_form.addRow(nominal_label, nominal_row)
         target_form.addRow(self.replace_check)
         layout.addWidget(target)
@@ -191,7 +185,7 @@ class ImportPointsPanel:
 
     def _session_changed(self, _index=None):
         new = not self.session_combo.currentData()
-        self.nominal_edit.setEnabled(new)
+        self.nominal_choice.set_enabled(new)
         self.replace_check.setEnabled(not new)
 
     def _set_headers(self):
@@ -218,13 +212,6 @@ class ImportPointsPanel:
         if path:
             self.last_folder = path
             self.set_points([path])
-
-    def _choose_nominal(self):
-        path, _ = QtGui.QFileDialog.getOpenFileName(self.form, "Nominal robot parameters",
-                                                    self.last_folder, "JSON (*.json);;All files (*)")
-        if path:
-            self.nominal_edit.setText(path)
-            show_path_end(self.nominal_edit)
 
     def _choose_motors(self):
         path, _ = QtGui.QFileDialog.getOpenFileName(self.form, "Motor displacements",
@@ -417,13 +404,8 @@ class ImportPointsPanel:
     def import_into_document(self):
         """Create the session if asked and add the poses: ONE transaction, aborted on error."""
         from ThreePlanesWorkbench.document import make
-        from ThreePlanesWorkbench.engine.nominal import default_nominal
-        from ThreePlanesWorkbench.engine.params import RobotParameters
         name = self.session_combo.currentData()
-        nominal_path = self.nominal_edit.text().strip()
-        nominal = None
-        if not name:
-            nominal = RobotParameters.read(nominal_path) if nominal_path else default_nominal()
+        nominal = None if name else self.nominal_choice.session_arguments()
         mapping = ",".join(f"{plane}={label}" for label, plane in self.plane_map().items())
         motors = self.motors if self.motors is not None else {}
         planes = make.find(self.doc, "ThreePlanes::Planes")
@@ -433,10 +415,12 @@ class ImportPointsPanel:
                 session = self.doc.getObject(name)
                 replace = self.replace_check.isChecked()
             else:
+                robot = nominal["robot"]
                 session = make.make_session(
-                    self.doc, nominal, planes=planes[0] if planes else None,
-                    nominal_source=nominal_path or "embedded default robot",
-                    plane_map=mapping)
+                    self.doc, nominal["nominal"], robot=robot,
+                    planes=robot.Planes if robot is not None else (planes[0] if planes
+                                                                   else None),
+                    nominal_source=nominal["nominal_source"], plane_map=mapping)
                 replace = True
             with warning_capture.recording() as caught:
                 created = make.import_measurements(

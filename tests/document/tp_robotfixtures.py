@@ -61,9 +61,9 @@ def build_primitive_robot(doc, params, dTp=dTp):
     return {o.Label: o for o in doc.Objects}
 
 
-def planes_on(doc, ee, dTp=dTp):
-    """The Planes object on the end-effector's alpha, beta, gamma faces, found by their
-    outward normals in {d} (a STEP import renumbers faces and may bake placements in)."""
+def plane_face_names(ee, dTp=dTp):
+    """``[alpha, beta, gamma]`` face names of the end-effector ``ee``, found by their outward
+    normals in {d} (a STEP import renumbers faces and may bake placements in)."""
     normals = demo_model.design_normals() @ dTp[:3, :3].T
     names = []
     for n in normals:
@@ -77,7 +77,26 @@ def planes_on(doc, ee, dTp=dTp):
                 names.append(f"Face{k + 1}")
                 break
     assert len(names) == 3, names
-    return make.make_planes(doc, *[(ee, name) for name in names])
+    return names
+
+
+def planes_on(doc, ee, dTp=dTp):
+    """The Planes object on the end-effector's alpha, beta, gamma faces."""
+    return make.make_planes(doc, *[(ee, name) for name in plane_face_names(ee, dTp)])
+
+
+def assembly_path(obj, sub):
+    """``(top-level object, "Part.Child.Obj.Face1")``: a click on ``obj``'s element in the 3D
+    view, as FreeCAD reports it for an object inside App::Part containers."""
+    names, top = [obj.Name], obj
+    parent = obj.getParentGeoFeatureGroup()
+    while parent is not None:
+        top = parent
+        names.insert(0, parent.Name)
+        parent = parent.getParentGeoFeatureGroup()
+    if top is obj:
+        return obj, sub
+    return top, ".".join(names[1:]) + "." + sub
 
 
 def cylinder_face(obj):

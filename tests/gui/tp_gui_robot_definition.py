@@ -15,28 +15,12 @@ from ThreePlanesWorkbench.engine.nominal import default_nominal
 from ThreePlanesWorkbench.engine.twin import make_twin
 from PySide import QtGui
 from tpgui_helpers import (cut_widgets, default_task_width, events, save_panel, save_view,
-                           set_task_dock_width, task_dock, task_view)
+                           set_task_dock_width, shown_form, task_button, task_view)
 
 # The document tests' robot of primitives (balls at the joints, cylinders for the rails).
 sys.path.insert(0, os.path.join(ThreePlanesWorkbench.ROOT_DIR, "tests", "document"))
 from tp_robotfixtures import (EXACT_MM, build_primitive_robot, cylinder_face,  # noqa: E402
                               planes_on)
-
-
-def shown_form():
-    """The Define the robot form in the task dock (opened by a command or a double-click)."""
-    form = task_dock().findChild(QtGui.QWidget, "RobotDefinition")
-    assert form is not None, "no Define the robot panel is shown"
-    return form
-
-
-def task_button(text):
-    """The task dialog's standard button ``text`` ("OK", "Cancel"), as a user clicks it."""
-    for box in task_dock().findChildren(QtGui.QDialogButtonBox):
-        for button in box.buttons():
-            if button.text().replace("&", "") == text and button.isVisible():
-                return button
-    raise LookupError(f"no {text} button in the task dock")
 
 
 class TestDefineRobotPanel(unittest.TestCase):

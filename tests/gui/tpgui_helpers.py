@@ -248,3 +248,19 @@ class NarrowPanelCase:
         events()
         FreeCAD.closeDocument(self.doc.Name)
         super().tearDown()
+
+
+def shown_form(name="RobotDefinition"):
+    """The form named ``name`` in the task dock (a panel a command or a double-click opened)."""
+    form = task_dock().findChild(QtGui.QWidget, name)
+    assert form is not None, f"no {name} panel is shown"
+    return form
+
+
+def task_button(text):
+    """The task dialog's standard button ``text`` ("OK", "Cancel"), as a user clicks it."""
+    for box in task_dock().findChildren(QtGui.QDialogButtonBox):
+        for button in box.buttons():
+            if button.text().replace("&", "") == text and button.isVisible():
+                return button
+    raise LookupError(f"no {text} button in the task dock")

@@ -1,0 +1,96 @@
+"""The nominal a new session starts from: the default robot, a Robot bound to the CAD model,
+or a SPEC JSON file; one combo box (and its "..." button) that the panels share.
+
+A Robot of the document (``ThreePlanes::Robot``) is offered first when there
+is one: the user defined it for this model, and a session made from it
+records it and takes its current nominal at each calibration
+(``document.make.nominal_from_robot``). A JSON file is chosen with "..." and
+then listed by its name (the whole path in the tooltip).
+"""
+
+import os
+
+from PySide import QtCore, QtGui
+
+from ThreePlanesWorkbench.document import make
+from ThreePlanesWorkbench.document.robot_object import ROBOT_TYPE, robot_nominal
+from ThreePlanesWorkbench.engine.nominal import default_nominal
+from ThreePlanesWorkbench.engine.params import RobotParameters
+
+DEFAULT_SOURCE = "embedded default robot"
+
+
+class NominalChoice:
+    """``combo`` and ``button`` (put them in a row), and what they choose.
+
+    Items carry ``"default:"``, ``"robot:<object name>"`` or ``"file:<path>"``.
+    """
+
+    def __init__(self, doc, parent=None):
+        self.doc = doc
+        self.combo = QtGui.QComboBox(parent)
+        self.combo.setObjectName("nominalChoice")
+        self.combo.setSizeAdjustPolicy(QtGui.QComboBox.AdjustToMinimumContentsLengthWithIcon)
+        self.combo.setMinimumContentsLength(8)
+        self.combo.setToolTip("The nominal robot of the new session: a Robot bound to the CAD "
+                              "model (Define the robot), the embedded default robot, or a "
+                              "parameters JSON file (...)")
+        self.button = QtGui.QToolButton(parent)
+        self.button.setText("...")
+        self.button.setToolTip("Choose a nominal parameters JSON file (SPEC schema)")
+        self.button.clicked.connect(self.choose_file)
+        for robot in make.find(doc, ROBOT_TYPE):
+            self.combo.addItem(robot.Label, f"robot:{robot.Name}")
+            self.combo.setItemData(self.combo.count() - 1,
+                                   f"Robot {robot.Label}: the nominal bound to the CAD model",
+                                   QtCore.Qt.ToolTipRole)
+        self.combo.addItem("Default robot", "default:")
+        self.combo.setCurrentIndex(0)
+
+    def set_enabled(self, enabled):
+        self.combo.setEnabled(enabled)
+        self.button.setEnabled(enabled)
+
+    def choose_file(self):
+        path, _ = QtGui.QFileDialog.getOpenFileName(self.combo, "Nominal robot parameters",
+                                                    "", "Robot parameters (*.json)")
+        if path:
+            self.set_file(path)
+
+    def set_file(self, path):
+        """List the JSON file ``path`` (by its name) and choose it."""
+        index = self.combo.findData(f"file:{path}")
+        if index < 0:
+            self.combo.addItem(os.path.basename(path), f"file:{path}")
+            index = self.combo.count() - 1
+            self.combo.setItemData(index, path, QtCore.Qt.ToolTipRole)
+        self.combo.setCurrentIndex(index)
+        self.combo.setToolTip(path)
+
+    def set_robot(self, robot):
+        """Choose the Robot object ``robot``."""
+        self.combo.setCurrentIndex(self.combo.findData(f"robot:{robot.Name}"))
+
+    def choice(self):
+        """``(kind, value)``: ``("default", "")``, ``("robot", name)`` or ``("file", path)``."""
+        kind, _, value = (self.combo.currentData() or "default:").partition(":")
+        return kind, value
+
+    def session_arguments(self):
+        """Keyword arguments of ``make.make_session`` for the choice: ``nominal``, ``robot``,
+        ``nominal_source``. Raises InputError (a bad file, a Robot failing a check)."""
+        kind, value = self.choice()
+        if kind == "robot":
+            return {"nominal": None, "robot": self.doc.getObject(value), "nominal_source": ""}
+        if kind == "file":
+            return {"nominal": RobotParameters.read(value), "robot": None,
+                    "nominal_source": value}
+        return {"nominal": default_nominal(), "robot": None, "nominal_source": DEFAULT_SOURCE}
+
+    def nominal(self):
+        """The chosen nominal :class:`RobotParameters` (a Robot's current one)."""
+        kind, value = self.choice()
+        if kind == "robot":
+            return robot_nominal(self.doc.getObject(value))
+        return self.session_arguments()["nominal"]
+
