@@ -356,8 +356,8 @@ def calibrate_session(session, method=None, progress=None, pose_errors=None, lab
     """Calibrate from the session's measurements and add the Result (one transaction).
 
     A session made from a Robot first takes the Robot's current nominal
-    (:func:`nominal_from_robot`). The computation runs first, outside any transaction; only the Result is
-    written. ``pose_errors`` as for :func:`make_result`.
+    (:func:`nominal_from_robot`). The computation runs first, outside any
+    transaction; only the Result is written. ``pose_errors`` as for :func:`make_result`.
     """
     from ThreePlanesWorkbench.engine.model_calibration import calibrate_model
     nominal = nominal_from_robot(session)
