@@ -2,6 +2,7 @@
 sessions that follow the Robot, saving and reopening, the naming convention."""
 import json
 import os
+import subprocess
 import tempfile
 import unittest
 
@@ -9,15 +10,18 @@ import FreeCAD
 import Import
 import numpy as np
 
+import ThreePlanesWorkbench
 from ThreePlanesWorkbench.document import cad_nominal, make, make_robot
 from ThreePlanesWorkbench.document.objects import vector
 from ThreePlanesWorkbench.document.robot_object import robot_nominal
+from ThreePlanesWorkbench.engine.kinematics import inverse_kinematics
 from ThreePlanesWorkbench.engine.nominal import default_nominal
-from ThreePlanesWorkbench.engine.rotations import invert_transform
+from ThreePlanesWorkbench.engine.rotations import invert_transform, pose_to_matrix
 from ThreePlanesWorkbench.errors import InputError
 from tp_docfixtures import new_document, placement_matrix, robot_with_planes, snapshot
 from tp_robotfixtures import EXACT_MM, STEP_MM, ball_picks, build_primitive_robot, \
     cylinder_face, dTp, planes_on
+
 
 def assert_robot(test, read, params, tolerance):
     np.testing.assert_allclose(read.P, params.P, atol=tolerance)
@@ -91,6 +95,31 @@ class TestRobotOnPrimitives(unittest.TestCase):
                                                        FreeCAD.Rotation(30, 10, 5))
         doc.recompute()
         assert_robot(self, robot_nominal(robot), after, EXACT_MM)
+
+    def test_the_cli_reads_the_robots_nominal_json(self):
+        """NominalJson is the SPEC's parameters file: the command line's ik takes it as it is."""
+        doc = new_document(self, "RobotCli")
+        objects = build_primitive_robot(doc, default_nominal())
+        robot = make_robot.make_robot(doc, planes_on(doc, objects["EndEffector"]),
+                                      ball_picks(objects))
+        folder = tempfile.mkdtemp(prefix="tp-robot-cli-")
+        params = os.path.join(folder, "nominal.json")
+        with open(params, "w", encoding="utf-8") as f:
+            f.write(robot.NominalJson)
+        poses = os.path.join(folder, "poses.csv")
+        with open(poses, "w", encoding="utf-8") as f:
+            f.write("pose,x,y,z,phi,theta,psi\n0,0,0,0,0,0,0\n1,1.5,-2,3,0.5,-0.3,1\n")
+        run = subprocess.run(["/usr/bin/python3", "-m", "ThreePlanesWorkbench", "ik",
+                              "--params", params, "--poses", poses, "--out", "-"],
+                             cwd=ThreePlanesWorkbench.ROOT_DIR, capture_output=True, text=True,
+                             timeout=120)
+        self.assertEqual(run.returncode, 0, run.stderr)
+        rows = [line.split(",") for line in run.stdout.strip().splitlines()]
+        self.assertEqual(rows[0], ["pose", "h1", "h2", "h3", "h4", "h5", "h6"])
+        expected = inverse_kinematics(default_nominal(),
+                                      pose_to_matrix(np.array([1.5, -2, 3, 0.5, -0.3, 1])))
+        np.testing.assert_allclose([float(v) for v in rows[2][1:]], expected, atol=1e-9)
+        np.testing.assert_allclose([float(v) for v in rows[1][1:]], 0.0, atol=1e-9)
 
     def test_wrong_kinds_and_failed_checks_are_refused_naming_the_link(self):
         doc = new_document(self, "RobotRefusals")
