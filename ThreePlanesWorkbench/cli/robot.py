@@ -232,7 +232,7 @@ def _connect(args, log, stroke=None, homing=False):
             print(f"warning: {args.port}: {warning}", file=sys.stderr)
         if args.clear_alarm and getattr(controller, "state", "Alarm") == "Alarm":
             controller.clear_alarm()
-        if _origin(args) == "here":
+        if isinstance(_origin(args), str):  # "here"
             controller.set_origin()
         controller.check_setup(stroke, moving=not homing)
     except BaseException:

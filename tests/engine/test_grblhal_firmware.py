@@ -10,8 +10,9 @@ and CLI subprocesses) so that the module takes about as long as its slowest one.
 The firmware's quirks, as measured (SOURCE.md) and worked with here:
 
 - serial input is read at about 50 bytes/s: a G1 line of six axes takes about
-  1.2 s to be acknowledged (the commands run with ``--reply-timeout 5``), and the
-  plans are short (home and three poses within +-4 mm / +-2 deg);
+  1.2 s to be acknowledged, longer when the machine is busy (the commands run with
+  ``--reply-timeout 10``; 5 s in the run whose firmware is killed, which then waits
+  for three silent replies), and the plans are short (home and three poses within +-4 mm / +-2 deg);
 - there are no limit switches: ``$H`` with the shipped homing cycles ends in
   ALARM:9 after about 38 s (tested once, with ``$22=5``); a homing that succeeds is
   grblHAL's "manual" homing (``$22`` bit 5, no automatic cycles ``$44-$49=0``);
@@ -48,7 +49,7 @@ from ThreePlanesWorkbench.motion.session import Journal  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 ENV = dict(os.environ, PYTHONPATH=ROOT)
-OPTIONS = ["--reply-timeout", "5", "--poll", "0.1"]
+OPTIONS = ["--reply-timeout", "10", "--poll", "0.1"]
 LINEAR = [(376, 0)]  # the tracks are linear: A, B, C not rotary
 ORIGIN = -45.0       # machine position of h = 0 on a homed machine (soft limits -200..0)
 
@@ -152,7 +153,8 @@ def kill_and_restart(s):
     s.firmware.configure(LINEAR)
     journal = s.folder / "session.jsonl"
     process = subprocess.Popen([sys.executable, "-m", "ThreePlanesWorkbench", "robot",
-                                *session_args(s.port)], cwd=s.folder, env=ENV,
+                                *session_args(s.port), "--reply-timeout", "5"], cwd=s.folder,
+                               env=ENV,
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:
