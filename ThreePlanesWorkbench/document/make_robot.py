@@ -14,7 +14,7 @@ track line).
 """
 
 from ThreePlanesWorkbench.document import cad_nominal
-from ThreePlanesWorkbench.document.make import _new, _recompute, transaction
+from ThreePlanesWorkbench.document.make import _new, transaction
 from ThreePlanesWorkbench.document.objects import PlanesProxy, require_kind
 from ThreePlanesWorkbench.document.robot_object import (LENGTH_SOURCES, ROBOT_TYPE, LinkPicks,
                                                         RobotProxy, link_property, point_of,
@@ -41,8 +41,8 @@ def _write_picks(robot, picks):
         setattr(robot, link_property(i, "Platform"), _link_value(pick.platform))
         setattr(robot, link_property(i, "Carriage"), _link_value(pick.carriage))
         setattr(robot, link_property(i, "Track"), _link_value(pick.track))
-        setattr(robot, link_property(i, "Limits"),
-                [(obj, [sub] if sub else []) for obj, sub in pick.limits])
+        # [sub] even for a whole object: an empty list drops the entry from the property.
+        setattr(robot, link_property(i, "Limits"), [(obj, [sub]) for obj, sub in pick.limits])
         setattr(robot, link_property(i, "Reversed"), bool(pick.reversed))
         setattr(robot, link_property(i, "LengthFrom"), pick.length_from)
         robot.setExpression(link_property(i, "Length"), pick.length_expression or None)
@@ -63,8 +63,18 @@ def make_robot(doc, planes, picks, label="Robot definition"):
         robot = _new(doc, "App::FeaturePython", RobotProxy, "Robot", label)
         robot.Planes = planes
         _write_picks(robot, picks)
-        _recompute(doc, [robot])
+        _recompute_robot(robot)
     return robot
+
+
+def _recompute_robot(robot):
+    """Recompute; raise an InputError naming the Robot and its first failed check."""
+    robot.Document.recompute()
+    if "Invalid" in robot.State or "Error" in robot.State:
+        problems = [p for p in robot.Problems if not p.startswith("warning:")]
+        raise InputError(f"{robot.Label}: {problems[0] if problems else 'recompute failed'}"
+                         + (f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""),
+                         element=robot.Label)
 
 
 def set_robot(robot, picks=None, planes=None, on_track_tolerance=None, closure_tolerance=None):
@@ -80,7 +90,7 @@ def set_robot(robot, picks=None, planes=None, on_track_tolerance=None, closure_t
         if closure_tolerance is not None:
             robot.ClosureTolerance = float(closure_tolerance)
         robot.touch()
-        _recompute(robot.Document, [robot])
+        _recompute_robot(robot)
     return robot
 
 

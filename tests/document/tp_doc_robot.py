@@ -96,6 +96,72 @@ class TestRobotOnPrimitives(unittest.TestCase):
         doc.recompute()
         assert_robot(self, robot_nominal(robot), after, EXACT_MM)
 
+    def test_every_kind_of_feature(self):
+        """A vertex, a circular edge, a datum point, a coordinate system; a solid's linear
+        edge, a datum line with two end stops as limits: the robot they stand for."""
+        import PartDesign  # noqa: F401  (registers the datum types in the console)
+        doc = new_document(self, "RobotKinds")
+        params = default_nominal()
+        objects = build_primitive_robot(doc, params)
+        platform, base = objects["Platform"], objects["Base"]
+        picks = ball_picks(objects)
+        along = [FreeCAD.Rotation(FreeCAD.Vector(0, 0, 1), vector(u)) for u in params.u]
+        corner = doc.addObject("Part::Box", "Corner")  # a corner at P1
+        corner.Placement.Base = vector(params.P[0])
+        platform.addObject(corner)
+        pin = doc.addObject("Part::Cylinder", "Pin")   # its base circle centred on B2
+        pin.Radius, pin.Height = 2.0, 5.0
+        pin.Placement.Base = vector(params.B[1])
+        base.addObject(pin)
+        body = doc.addObject("PartDesign::Body", "PlatformBody")
+        platform.addObject(body)
+        point = body.newObject("PartDesign::Point", "JointPoint")
+        point.Placement.Base = vector(params.P[2])
+        base_body = doc.addObject("PartDesign::Body", "BaseBody")
+        base.addObject(base_body)
+        frame = base_body.newObject("PartDesign::CoordinateSystem", "JointFrame")
+        frame.Placement.Base = vector(params.B[3])
+        lo, hi = params.stroke[4]
+        bar = doc.addObject("Part::Box", "Bar")        # a square rail, an edge on track 5
+        bar.Length = bar.Width = 3.0
+        bar.Height = float(hi - lo)
+        bar.Placement = FreeCAD.Placement(vector(params.B[4] + lo * params.u[4]), along[4])
+        base.addObject(bar)
+        line = base_body.newObject("PartDesign::Line", "Axis6")
+        line.Placement = FreeCAD.Placement(vector(params.B[5]), along[5])
+        side = np.cross(params.u[5], [1.0, 0.0, 0.0])
+        stops = []
+        for k, h in enumerate(params.stroke[5]):
+            stop = doc.addObject("Part::Vertex", f"Stop{k}")
+            stop.X, stop.Y, stop.Z = (float(v) for v in params.B[5] + h * params.u[5]
+                                      + 3.0 * side / np.linalg.norm(side))
+            base.addObject(stop)
+            stops.append((stop, ""))
+        doc.recompute()
+        start = params.B[4] + lo * params.u[4]
+
+        def on_track_5(v):
+            off = np.array(tuple(v.Point)) - start
+            return np.linalg.norm(off - (off @ params.u[4]) * params.u[4]) < 1e-9
+        bar_edge = next(f"Edge{k + 1}" for k, e in enumerate(bar.Shape.Edges)
+                        if all(on_track_5(v) for v in e.Vertexes))
+        picks[0].platform = (corner, next(f"Vertex{k + 1}" for k, v in enumerate(
+            corner.Shape.Vertexes) if (v.Point - corner.Placement.Base).Length < 1e-9))
+        picks[1].carriage = (pin, next(f"Edge{k + 1}" for k, e in enumerate(pin.Shape.Edges)
+                                       if hasattr(e.Curve, "Radius")
+                                       and (e.Curve.Center - pin.Placement.Base).Length < 1e-9))
+        picks[2].platform = (point, "")
+        picks[3].carriage = (frame, "")
+        picks[4].track = (bar, bar_edge)
+        picks[5].track, picks[5].limits = (line, ""), stops
+        robot = make_robot.make_robot(doc, planes_on(doc, objects["EndEffector"]), picks)
+        assert_robot(self, robot_nominal(robot), params, EXACT_MM)
+        # Without its limits a datum line has no stroke: the message says what to pick.
+        picks[5].limits = []
+        with self.assertRaises(InputError) as raised:
+            make_robot.set_robot(robot, picks)
+        self.assertIn("link 6: a datum line has no ends: pick two limits", str(raised.exception))
+
     def test_the_cli_reads_the_robots_nominal_json(self):
         """NominalJson is the SPEC's parameters file: the command line's ik takes it as it is."""
         doc = new_document(self, "RobotCli")
