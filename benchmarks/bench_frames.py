@@ -18,7 +18,7 @@ from ThreePlanesWorkbench.engine.planes import fit_planes  # noqa: E402
 from ThreePlanesWorkbench.engine.rotations import (invert_transform, matrix_to_pose,  # noqa: E402
                                                    pose_to_matrix)
 from ThreePlanesWorkbench.engine.twin import corner_edges  # noqa: E402
-from ThreePlanesWorkbench.formats.points import Measurements, PlanePoints  # noqa: E402
+from ThreePlanesWorkbench.core.points import Measurements, PlanePoints  # noqa: E402
 
 NORMALS = {"alpha": np.array([0.0, 0.0, 1.0]),
            "beta": np.array([0.0, np.cos(np.radians(17)), np.sin(np.radians(17))]),

@@ -28,7 +28,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from ThreePlanesWorkbench.engine.frames import measured_frames  # noqa: E402
 from ThreePlanesWorkbench.engine.rotations import invert_transform  # noqa: E402
 from ThreePlanesWorkbench.engine.twin import make_twin  # noqa: E402
-from ThreePlanesWorkbench.formats.points import Measurements, PlanePoints  # noqa: E402
+from ThreePlanesWorkbench.core.points import Measurements, PlanePoints  # noqa: E402
 from ThreePlanesWorkbench.motion import simulator as sim_module  # noqa: E402
 from ThreePlanesWorkbench.motion.cmm import IppSource  # noqa: E402
 from ThreePlanesWorkbench.motion.driver import open_controller  # noqa: E402

@@ -47,7 +47,7 @@ def _robot_of(doc, planes, label, path):
     """The document's Robot object (``label`` chooses among several), or one bound to a
     model drawn by the naming convention."""
     from ThreePlanesWorkbench.document import make, make_robot
-    from ThreePlanesWorkbench.errors import InputError
+    from ThreePlanesWorkbench.core.errors import InputError
     robots = make.find(doc, "ThreePlanes::Robot")
     if label:
         robots = [r for r in robots if r.Label == label]
@@ -69,12 +69,12 @@ def main():
     from ThreePlanesWorkbench.document.save import save_document
     from ThreePlanesWorkbench.engine.identification import calibrate
     from ThreePlanesWorkbench.engine.params import RobotParameters
-    from ThreePlanesWorkbench.errors import InputError
-    from ThreePlanesWorkbench.formats.points import parse_plane_map
+    from ThreePlanesWorkbench.core.errors import InputError
+    from ThreePlanesWorkbench.core.points import parse_plane_map
     from ThreePlanesWorkbench.report.html import ReportData, text_tables, write_report
 
     import warnings
-    from ThreePlanesWorkbench.errors import ThreePlanesWarning
+    from ThreePlanesWorkbench.core.errors import ThreePlanesWarning
 
     said = []   # kept in the Result too
 

@@ -39,7 +39,7 @@ import sys
 import warnings
 
 from ThreePlanesWorkbench import __version__
-from ThreePlanesWorkbench.errors import InputError, ThreePlanesWarning
+from ThreePlanesWorkbench.core.errors import InputError, ThreePlanesWarning
 
 #: command -> (module, one-line help). Order as in SPEC.md section 3.
 COMMANDS = {

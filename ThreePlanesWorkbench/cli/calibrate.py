@@ -23,7 +23,7 @@ import math
 
 from ThreePlanesWorkbench.engine.identification import METHODS
 from ThreePlanesWorkbench.engine.model_calibration import calibrate_model
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.cli.points_options import (add_points_arguments,
                                                      check_outputs_spare_inputs,

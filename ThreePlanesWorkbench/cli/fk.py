@@ -20,7 +20,7 @@ from ThreePlanesWorkbench.engine.identification_models import (model_forward_kin
 from ThreePlanesWorkbench.engine.kinematics import forward_kinematics, within_stroke
 from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.engine.rotations import matrix_to_pose
-from ThreePlanesWorkbench.errors import InputError, warn
+from ThreePlanesWorkbench.core.errors import InputError, warn
 from ThreePlanesWorkbench.formats.atomic import check_not_input
 from ThreePlanesWorkbench.formats.tables import line_of_pose, read_motors, write_poses
 

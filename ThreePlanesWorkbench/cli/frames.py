@@ -19,7 +19,7 @@ from ThreePlanesWorkbench.engine.frames import (frames_from_fits, home_poses, me
 from ThreePlanesWorkbench.engine.pose_uncertainty import (pose_covariances,
                                                           pose_standard_uncertainties)
 from ThreePlanesWorkbench.engine.rotations import matrix_to_pose
-from ThreePlanesWorkbench.errors import InputError, warn
+from ThreePlanesWorkbench.core.errors import InputError, warn
 from ThreePlanesWorkbench.formats.atomic import all_or_none, check_writable, write_text_atomic
 from ThreePlanesWorkbench.cli.points_options import (add_points_arguments,
                                                      check_outputs_spare_inputs,

@@ -21,7 +21,7 @@ from ThreePlanesWorkbench.engine.identification_models import (model_inverse_kin
 from ThreePlanesWorkbench.engine.kinematics import UnreachablePoseError, within_stroke
 from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
-from ThreePlanesWorkbench.errors import InputError, warn
+from ThreePlanesWorkbench.core.errors import InputError, warn
 from ThreePlanesWorkbench.formats.atomic import check_not_input
 from ThreePlanesWorkbench.formats.tables import line_of_pose, read_poses, write_motors
 

@@ -24,7 +24,7 @@ import numpy as np
 from ThreePlanesWorkbench.engine import planning
 from ThreePlanesWorkbench.engine.identifiability import full_method_jacobian
 from ThreePlanesWorkbench.engine.params import RobotParameters
-from ThreePlanesWorkbench.errors import InputError, warn
+from ThreePlanesWorkbench.core.errors import InputError, warn
 from ThreePlanesWorkbench.formats.atomic import all_or_none, check_not_input, check_writable
 from ThreePlanesWorkbench.formats.tables import write_motors, write_poses
 from ThreePlanesWorkbench.motion.safety import parse_stroke

@@ -13,7 +13,7 @@ position along its normal, mm), both from the plane's own residuals (NaN with
 import numpy as np
 
 from ThreePlanesWorkbench.engine.frames import measured_planes
-from ThreePlanesWorkbench.errors import warn
+from ThreePlanesWorkbench.core.errors import warn
 from ThreePlanesWorkbench.formats.atomic import write_text_atomic
 from ThreePlanesWorkbench.cli.points_options import (add_points_arguments,
                                                      check_outputs_spare_inputs,

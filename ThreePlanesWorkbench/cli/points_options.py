@@ -2,7 +2,7 @@
 
 from ThreePlanesWorkbench.formats.atomic import check_not_input
 from ThreePlanesWorkbench.formats.load import read_from_folder, read_points
-from ThreePlanesWorkbench.formats.points import parse_plane_map
+from ThreePlanesWorkbench.core.points import parse_plane_map
 
 
 def add_points_arguments(parser):

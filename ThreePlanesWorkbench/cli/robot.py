@@ -33,7 +33,7 @@ import threading
 import numpy as np
 
 from ThreePlanesWorkbench.cli.points_options import check_outputs_spare_inputs
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.atomic import (all_or_none, check_folder, check_writable,
                                                  make_folder)
 
@@ -382,7 +382,7 @@ def _confirm_clear(args):
 
 def _source(args, cmm_spec, plan_targets=()):
     from ThreePlanesWorkbench.formats.load import read_points
-    from ThreePlanesWorkbench.formats.points import parse_plane_map
+    from ThreePlanesWorkbench.core.points import parse_plane_map
     from ThreePlanesWorkbench.motion import cmm
     plane_map = parse_plane_map(args.planes)
     spec = args.cmm

@@ -32,7 +32,7 @@ import os
 
 import numpy as np
 
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.atomic import all_or_none, check_folder, check_writable
 
 

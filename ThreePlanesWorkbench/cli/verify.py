@@ -17,7 +17,7 @@ from ThreePlanesWorkbench.cli.points_options import (add_points_arguments,
                                                      read_points_from_args)
 from ThreePlanesWorkbench.engine.verification import (COMPONENTS, UNITS, comparison_table,
                                                       verify_measured)
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.atomic import write_text_atomic
 from ThreePlanesWorkbench.formats.tables import format_table, read_poses
 

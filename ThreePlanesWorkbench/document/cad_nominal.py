@@ -31,7 +31,7 @@ from ThreePlanesWorkbench.document import geometry
 from ThreePlanesWorkbench.document.objects import matrix_from_placement
 from ThreePlanesWorkbench.engine.params import LINKS, RobotParameters
 from ThreePlanesWorkbench.engine.rotations import invert_transform
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError
 
 #: B_i farther than this (mm) from the line of its track is refused.
 ON_TRACK_TOLERANCE_MM = 1e-6

@@ -28,7 +28,7 @@ import FreeCAD
 from ThreePlanesWorkbench.document.make import transaction
 from ThreePlanesWorkbench.document.objects import placement_from_matrix, vector
 from ThreePlanesWorkbench.engine import twin as twin_design
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError
 
 #: The platform disc: radius and z range in {p} (mm); joint pins rise from its top.
 DISC_RADIUS = 70.0

@@ -11,8 +11,8 @@ import Part
 
 import FreeCAD
 from ThreePlanesWorkbench.engine import frames
-from ThreePlanesWorkbench.errors import InputError
-from ThreePlanesWorkbench.formats.points import PLANE_NAMES, Measurements, PlanePoints
+from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements, PlanePoints
 
 #: A face is planar when it deviates from a plane by less than this (mm).
 PLANARITY_TOLERANCE_MM = 1e-6

@@ -3,7 +3,7 @@
 Every function that changes the document does it in ONE transaction: on any
 error the transaction is aborted and the document is as it was (no object
 half-made, no property half-set), and the error propagates (bad input is an
-:class:`~ThreePlanesWorkbench.errors.InputError`). When the caller already
+:class:`~ThreePlanesWorkbench.core.errors.InputError`). When the caller already
 has a transaction open (a GUI command, a script grouping several steps),
 the function joins it and the caller decides.
 
@@ -30,8 +30,8 @@ from ThreePlanesWorkbench.document.objects import (METHODS, PLANE_PROPERTY_PREFI
                                                    require_kind, vector)
 from ThreePlanesWorkbench.document.robot_object import robot_nominal
 from ThreePlanesWorkbench.engine.params import RobotParameters, link_parameter_labels
-from ThreePlanesWorkbench.errors import InputError
-from ThreePlanesWorkbench.formats.points import PLANE_NAMES, parse_plane_map
+from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.points import PLANE_NAMES, parse_plane_map
 
 
 @contextlib.contextmanager
@@ -251,7 +251,7 @@ def import_measurements(session, measurements, motors, replace=True, motors_sour
     """
     from ThreePlanesWorkbench.engine import frames
     from ThreePlanesWorkbench.engine.identification import pair_poses
-    from ThreePlanesWorkbench.formats.points import Measurements
+    from ThreePlanesWorkbench.core.points import Measurements
 
     require_kind(session, SessionProxy.Type)
     doc = session.Document
@@ -338,7 +338,7 @@ def _fill_measurement(obj, pose, h, planes, settings):
 
 def session_measurements(session):
     """The session's probe points as engine :class:`Measurements` (all poses)."""
-    from ThreePlanesWorkbench.formats.points import Measurements
+    from ThreePlanesWorkbench.core.points import Measurements
     out = Measurements()
     for obj in children(session, MeasurementProxy.Type):
         out.planes += geometry.measurement_points(obj).planes

@@ -20,7 +20,7 @@ from ThreePlanesWorkbench.document.robot_object import (LENGTH_SOURCES, ROBOT_TY
                                                         RobotProxy, link_property, point_of,
                                                         robot_nominal, robot_picks, track_of)
 from ThreePlanesWorkbench.engine.params import LINKS
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError
 
 
 def _link_value(pick):

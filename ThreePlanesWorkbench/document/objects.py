@@ -58,7 +58,7 @@ import FreeCAD
 import numpy as np
 
 from ThreePlanesWorkbench.document import view_hook
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError
 
 #: Identification methods a session offers (engine.identification.METHODS, default first).
 METHODS = ("full", "seed")

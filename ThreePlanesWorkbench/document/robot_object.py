@@ -49,7 +49,7 @@ from ThreePlanesWorkbench.engine.robot_definition import (CLOSURE_TOLERANCE_MM,
                                                           ON_TRACK_TOLERANCE_MM, LinkGeometry,
                                                           LinkProblem, RobotDefinition,
                                                           define_robot)
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError
 
 ROBOT_TYPE = "ThreePlanes::Robot"
 #: Where a link's length comes from (``Link{i}LengthFrom``), the default first.

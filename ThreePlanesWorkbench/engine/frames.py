@@ -15,8 +15,8 @@ from scipy.spatial.transform import Rotation
 
 from ThreePlanesWorkbench.engine.planes import PlaneFit, PointSetError, fit_planes
 from ThreePlanesWorkbench.engine.rotations import invert_transform, make_transform
-from ThreePlanesWorkbench.errors import InputError, warn
-from ThreePlanesWorkbench.formats.points import PLANE_NAMES
+from ThreePlanesWorkbench.core.errors import InputError, warn
+from ThreePlanesWorkbench.core.points import PLANE_NAMES
 
 #: Two planes at less than this angle (deg) are too close to parallel to intersect reliably.
 MIN_PLANE_ANGLE_DEG = 1.0

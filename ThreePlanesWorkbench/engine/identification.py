@@ -20,7 +20,7 @@ import numpy as np
 from ThreePlanesWorkbench.engine.frames import measured_frames, relative_poses
 from ThreePlanesWorkbench.engine.params import LINK_PARAMETER_NAMES, LINKS, RobotParameters
 from ThreePlanesWorkbench.engine.rotations import invert_transform
-from ThreePlanesWorkbench.errors import InputError, warn
+from ThreePlanesWorkbench.core.errors import InputError, warn
 from ThreePlanesWorkbench.formats.tables import line_of_pose
 
 METHODS = ("full", "seed")

@@ -56,9 +56,9 @@ from scipy.spatial.transform import Rotation
 
 from ThreePlanesWorkbench.engine import kinematics
 from ThreePlanesWorkbench.engine.params import LINK_PARAMETER_NAMES, LINKS, RobotParameters
-from ThreePlanesWorkbench.errors import InputError, warn
+from ThreePlanesWorkbench.core.errors import InputError, warn
 from ThreePlanesWorkbench.formats.tables import line_of_pose
-from ThreePlanesWorkbench.formats.points import PLANE_NAMES, Measurements
+from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements
 
 ROBOT_UNKNOWNS = 8 * LINKS          # Px Py Pz Bx By Bz and u's two free components, per link
 FRAME_UNKNOWNS = 6                  # the CMM frame: dt (mm), w (rad) of the base frame in {b}

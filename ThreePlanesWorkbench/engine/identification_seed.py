@@ -23,7 +23,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from ThreePlanesWorkbench.engine.params import LINKS, RobotParameters
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.tables import line_of_pose
 
 #: Free parameters of one link, in the order of the per-link vector.

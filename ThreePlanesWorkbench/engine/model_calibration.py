@@ -21,7 +21,7 @@ from ThreePlanesWorkbench.engine.identification_models import (ExtendedModel, Mo
                                                              model_pose_sensitivity,
                                                              motion_state, parse_model,
                                                              term_results)
-from ThreePlanesWorkbench.errors import InputError, warn
+from ThreePlanesWorkbench.core.errors import InputError, warn
 
 
 def calibrate_model(nominal, measurements, motors, model="geometric", screw_pitch_mm=None,

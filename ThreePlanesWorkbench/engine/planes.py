@@ -36,7 +36,7 @@ from functools import cached_property
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError, cKDTree
 
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError
 
 #: Two points closer than this (mm) are the same point given twice.
 DUPLICATE_TOLERANCE = 1e-9

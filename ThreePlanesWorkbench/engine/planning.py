@@ -121,7 +121,7 @@ import numpy as np
 
 from ThreePlanesWorkbench.engine import kinematics
 from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError
 
 #: Default limits: the workspace the calibration benchmark of issue 4 uses.
 DEFAULT_TRANSLATION = 8.0   # mm

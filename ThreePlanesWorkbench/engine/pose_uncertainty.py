@@ -26,7 +26,7 @@ normal) is given, or pooled over all fitted planes' residuals:
 import numpy as np
 
 from ThreePlanesWorkbench.engine.rotations import matrix_to_rpy
-from ThreePlanesWorkbench.formats.points import PLANE_NAMES
+from ThreePlanesWorkbench.core.points import PLANE_NAMES
 
 PARAMETERS_PER_PLANE = 4          # dn (3, with a rank-2 covariance) and dh
 PARAMETERS_PER_POSE = 3 * PARAMETERS_PER_PLANE

@@ -33,7 +33,7 @@ from ThreePlanesWorkbench.engine.nominal import default_nominal
 from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.engine.rotations import (make_transform, matrix_to_pose,
                                                   pose_to_matrix)
-from ThreePlanesWorkbench.formats.points import PLANE_NAMES, Measurements, PlanePoints
+from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements, PlanePoints
 
 #: Perturbations of the truth from the nominal (1 sigma), after the paper's
 #: Table I: joint positions ~1-2 mm, track directions a few mrad, lengths 0.5 mm.

@@ -110,11 +110,11 @@ def verify_measured(params, desired, measurements, home_poses=(0,)):
     points of those poses and of at least one home measurement (pose numbers
     in ``home_poses``, taken at h = 0). The reached poses are bTp(k) by the
     three-planes method (eqns 5-6), relative to the measured home.
-    Raises :class:`~ThreePlanesWorkbench.errors.InputError` for a desired pose
+    Raises :class:`~ThreePlanesWorkbench.core.errors.InputError` for a desired pose
     without points or no home measurement.
     """
     from ThreePlanesWorkbench.engine.identification import measured_relative_poses
-    from ThreePlanesWorkbench.errors import InputError
+    from ThreePlanesWorkbench.core.errors import InputError
     measured = measurements.poses()
     homes = [p for p in measured if p in set(home_poses)]
     if not homes:

@@ -16,7 +16,7 @@ import sys
 import tempfile
 import threading
 
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError
 
 
 def write_text_atomic(path, text, encoding="utf-8"):

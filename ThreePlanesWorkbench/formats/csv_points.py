@@ -27,10 +27,10 @@ import re
 
 import numpy as np
 
-from ThreePlanesWorkbench.errors import InputError, warn
+from ThreePlanesWorkbench.core.errors import InputError, warn
 from ThreePlanesWorkbench.formats.atomic import write_text_atomic
 from ThreePlanesWorkbench.formats.plane_checks import check_plane
-from ThreePlanesWorkbench.formats.points import Measurements, PlanePoints
+from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 from ThreePlanesWorkbench.formats.text import (
     is_number, label_from_name, parse_number, pose_from_name, read_text, resolve_units,
     split_lines, unit_scale)

@@ -25,9 +25,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ThreePlanesWorkbench.errors import InputError, warn
+from ThreePlanesWorkbench.core.errors import InputError, warn
 from ThreePlanesWorkbench.formats.plane_checks import check_plane
-from ThreePlanesWorkbench.formats.points import Measurements, OtherFeature, PlanePoints
+from ThreePlanesWorkbench.core.points import Measurements, OtherFeature, PlanePoints
 from ThreePlanesWorkbench.formats.text import (
     feature_kind, parse_number, pose_from_name, read_text, resolve_units, split_lines,
     unit_scale)

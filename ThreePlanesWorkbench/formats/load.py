@@ -9,10 +9,10 @@ integer of its file name unless the user says otherwise (``pose=``).
 import os
 import re
 
-from ThreePlanesWorkbench.errors import InputError, warn
+from ThreePlanesWorkbench.core.errors import InputError, warn
 from ThreePlanesWorkbench.formats.csv_points import file_table_kind, read_points_csv
 from ThreePlanesWorkbench.formats.dmis import read_dmis
-from ThreePlanesWorkbench.formats.points import Measurements
+from ThreePlanesWorkbench.core.points import Measurements
 from ThreePlanesWorkbench.formats.qif import read_qif
 
 #: Reader by file extension (lower case); each is ``reader(path, units=, pose=)``.

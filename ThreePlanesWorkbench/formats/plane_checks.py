@@ -13,7 +13,7 @@ formats layer stays free of the engine.
 
 import numpy as np
 
-from ThreePlanesWorkbench.errors import InputError, warn
+from ThreePlanesWorkbench.core.errors import InputError, warn
 
 #: A vector whose length differs from 1 by more than this is "not a unit vector".
 #: CMM files print 4 to 6 decimals; rounding then changes the length by < 1e-4.

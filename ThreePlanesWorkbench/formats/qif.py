@@ -30,9 +30,9 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.plane_checks import check_plane
-from ThreePlanesWorkbench.formats.points import Measurements, OtherFeature, PlanePoints
+from ThreePlanesWorkbench.core.points import Measurements, OtherFeature, PlanePoints
 from ThreePlanesWorkbench.formats.text import (
     LENGTH_UNITS, feature_kind, parse_number, pose_from_name)
 

@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.atomic import write_text_atomic
 from ThreePlanesWorkbench.formats.csv_points import sniff_separator, split_fields
 from ThreePlanesWorkbench.formats.text import split_lines

@@ -9,7 +9,7 @@ import math
 import os
 import re
 
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError
 
 #: Length units a file may declare, as the factor that turns them into mm.
 LENGTH_UNITS = {

@@ -27,7 +27,7 @@ import math
 import FreeCADGui
 from PySide import QtCore, QtGui
 
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.gui import preferences, session_data, warning_capture
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.panel_planes import ERROR_STYLE, OK_STYLE, WARN_STYLE

@@ -19,8 +19,8 @@ import FreeCAD
 import FreeCADGui
 from PySide import QtCore, QtGui
 
-from ThreePlanesWorkbench.errors import InputError
-from ThreePlanesWorkbench.formats.points import PLANE_NAMES, parse_plane_map
+from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.points import PLANE_NAMES, parse_plane_map
 from ThreePlanesWorkbench.gui import preferences, warning_capture
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.nominal_choice import NominalChoice

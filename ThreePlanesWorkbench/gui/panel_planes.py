@@ -15,8 +15,8 @@ and the helpers that keep long paths readable in a narrow panel.
 import FreeCADGui
 from PySide import QtGui
 
-from ThreePlanesWorkbench.errors import InputError
-from ThreePlanesWorkbench.formats.points import PLANE_NAMES
+from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.points import PLANE_NAMES
 from ThreePlanesWorkbench.gui import overlays, preferences, selection, warning_capture
 from ThreePlanesWorkbench.gui.icons import icon
 

@@ -44,7 +44,7 @@ import numpy as np
 from PySide import QtCore, QtGui
 
 from ThreePlanesWorkbench.engine import planning
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.gui import preferences, session_data
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.panel_planes import ERROR_STYLE, OK_STYLE, WARN_STYLE

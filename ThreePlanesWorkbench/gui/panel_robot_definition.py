@@ -35,7 +35,7 @@ from ThreePlanesWorkbench.engine.params import LINKS
 from ThreePlanesWorkbench.engine.robot_definition import (CLOSURE_TOLERANCE_MM,
                                                           ON_TRACK_TOLERANCE_MM,
                                                           to_platform_frame, track_axis)
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.gui import overlays, robot_drawing
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.panel_planes import ERROR_STYLE, OK_STYLE, WARN_STYLE

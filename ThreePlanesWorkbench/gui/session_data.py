@@ -7,7 +7,7 @@ engine in the engine's types.
 
 from ThreePlanesWorkbench.document import make
 from ThreePlanesWorkbench.document.objects import kind_of
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError
 
 MEASUREMENT = "ThreePlanes::Measurement"
 RESULT = "ThreePlanes::Result"

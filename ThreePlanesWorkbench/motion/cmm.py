@@ -1,6 +1,6 @@
 """Where a session's probe points come from: one ``acquire(planned, h_read)`` interface.
 
-Every source returns :class:`~ThreePlanesWorkbench.formats.points.Measurements`
+Every source returns :class:`~ThreePlanesWorkbench.core.points.Measurements`
 holding the three planes (labels mapped to alpha/beta/gamma) of the pose just
 driven to; the session renumbers them to the planned pose and checks them.
 Bad or missing points raise :class:`InputError`, which pauses the session
@@ -28,9 +28,9 @@ import time
 
 import numpy as np
 
-from ThreePlanesWorkbench.errors import InputError, warn
+from ThreePlanesWorkbench.core.errors import InputError, warn
 from ThreePlanesWorkbench.formats.load import read_from_folder, read_points
-from ThreePlanesWorkbench.formats.points import PLANE_NAMES, Measurements, PlanePoints
+from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements, PlanePoints
 from ThreePlanesWorkbench.motion.ipp import CmmError
 
 

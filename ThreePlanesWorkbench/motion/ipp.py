@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.motion.driver import TrafficLog
 
 DEFAULT_PORT = 1294

@@ -31,7 +31,7 @@ by the robot's errors, which the clearance must cover).
 import numpy as np
 
 from ThreePlanesWorkbench.engine.rotations import matrix_to_pose, pose_to_matrix
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError
 
 #: Default clearance, mm: the ball's centre keeps this far above a plane while moving;
 #: covers a few mm of pose error on a 20-30 mm corner and leaves the probe near it.

@@ -22,7 +22,7 @@ from ThreePlanesWorkbench.engine.identification_models import (model_inverse_kin
 from ThreePlanesWorkbench.engine.kinematics import (UnreachablePoseError, forward_kinematics,
                                                     inverse_kinematics)
 from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError
 
 LINKS = 6
 #: Default feed cap (mm/min) when none is configured.

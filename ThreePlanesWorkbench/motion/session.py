@@ -72,10 +72,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ThreePlanesWorkbench.errors import InputError, warn
+from ThreePlanesWorkbench.core.errors import InputError, warn
 from ThreePlanesWorkbench.formats.atomic import fsync_folder
 from ThreePlanesWorkbench.formats.csv_points import write_points_csv
-from ThreePlanesWorkbench.formats.points import PLANE_NAMES, Measurements, PlanePoints
+from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements, PlanePoints
 from ThreePlanesWorkbench.formats.tables import line_of_pose, write_motors, write_poses
 from ThreePlanesWorkbench.motion.driver import (ConnectionLost, ControllerStateError,
                                                 MotionFault, move_timeout)

@@ -13,7 +13,7 @@ import Part
 from FreeCAD import Vector
 
 from ThreePlanesWorkbench.engine import frames
-from ThreePlanesWorkbench.formats.points import Measurements, PlanePoints
+from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 
 
 def vec(v):

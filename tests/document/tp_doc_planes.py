@@ -7,7 +7,7 @@ import Part
 
 from ThreePlanesWorkbench.document import make
 from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError
 from tp_docfixtures import new_document, placement_matrix, robot_with_planes, snapshot
 
 

@@ -8,7 +8,7 @@ import numpy as np
 from ThreePlanesWorkbench.document import make
 from ThreePlanesWorkbench.engine.params import SCHEMA, RobotParameters
 from ThreePlanesWorkbench.engine.twin import make_twin
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError
 from tp_docfixtures import new_document, snapshot
 
 

@@ -17,7 +17,7 @@ from ThreePlanesWorkbench.document.robot_object import robot_nominal
 from ThreePlanesWorkbench.engine.kinematics import inverse_kinematics
 from ThreePlanesWorkbench.engine.nominal import default_nominal
 from ThreePlanesWorkbench.engine.rotations import invert_transform, pose_to_matrix
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError
 from tp_docfixtures import new_document, placement_matrix, robot_with_planes, snapshot
 from tp_robotfixtures import EXACT_MM, STEP_MM, ball_picks, build_primitive_robot, \
     cylinder_face, dTp, planes_on

@@ -6,8 +6,8 @@ import numpy as np
 from ThreePlanesWorkbench.document import make
 from ThreePlanesWorkbench.engine.rotations import invert_transform
 from ThreePlanesWorkbench.engine.twin import make_twin
-from ThreePlanesWorkbench.errors import InputError
-from ThreePlanesWorkbench.formats.points import Measurements, PlanePoints
+from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 from tp_docfixtures import new_document, placement_matrix, snapshot
 
 

@@ -124,7 +124,7 @@ def test_params_are_not_needed_but_the_rows_keep_their_pose_numbers():
 
 
 def _renumbered(twin, h):
-    from ThreePlanesWorkbench.formats.points import Measurements, PlanePoints
+    from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
     numbers = (0, 4, 7, 9)
     m = twin.measure(h)
     return Measurements([PlanePoints(numbers[p.pose], p.label, p.xyz, p.ijk, p.lines, p.source)

@@ -6,9 +6,9 @@ import warnings
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.errors import InputError, ThreePlanesWarning
+from ThreePlanesWorkbench.core.errors import InputError, ThreePlanesWarning
 from ThreePlanesWorkbench.formats.csv_points import read_points_csv, write_points_csv
-from ThreePlanesWorkbench.formats.points import Measurements, PlanePoints
+from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 
 DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "formats")
 

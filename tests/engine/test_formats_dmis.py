@@ -6,7 +6,7 @@ import warnings
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.errors import InputError, ThreePlanesWarning
+from ThreePlanesWorkbench.core.errors import InputError, ThreePlanesWarning
 from ThreePlanesWorkbench.formats.dmis import parse_dmis, read_dmis
 
 HERE = os.path.dirname(os.path.abspath(__file__))

@@ -15,11 +15,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from ThreePlanesWorkbench.errors import InputError, ThreePlanesWarning
+from ThreePlanesWorkbench.core.errors import InputError, ThreePlanesWarning
 from ThreePlanesWorkbench.formats.csv_points import read_points_csv
 from ThreePlanesWorkbench.formats.dmis import read_dmis
 from ThreePlanesWorkbench.formats.load import read_points
-from ThreePlanesWorkbench.formats.points import Measurements
+from ThreePlanesWorkbench.core.points import Measurements
 from ThreePlanesWorkbench.formats.qif import read_qif
 
 HERE = os.path.dirname(os.path.abspath(__file__))

@@ -10,9 +10,9 @@ import warnings
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.errors import InputError, ThreePlanesWarning
+from ThreePlanesWorkbench.core.errors import InputError, ThreePlanesWarning
 from ThreePlanesWorkbench.formats.load import read_points
-from ThreePlanesWorkbench.formats.points import parse_plane_map
+from ThreePlanesWorkbench.core.points import parse_plane_map
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))

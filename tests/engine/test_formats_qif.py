@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from ThreePlanesWorkbench.engine.frames import measured_frames, measured_planes
-from ThreePlanesWorkbench.errors import InputError, ThreePlanesWarning
+from ThreePlanesWorkbench.core.errors import InputError, ThreePlanesWarning
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.qif import read_qif
 

@@ -11,8 +11,8 @@ import pytest
 from ThreePlanesWorkbench.engine import frames, planes
 from ThreePlanesWorkbench.engine.planes import fit_plane
 from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
-from ThreePlanesWorkbench.errors import InputError, ThreePlanesWarning
-from ThreePlanesWorkbench.formats.points import Measurements, PlanePoints
+from ThreePlanesWorkbench.core.errors import InputError, ThreePlanesWarning
+from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 
 # The corner geometry and point generator of test_frames.py (file basenames are unique,
 # so it is loaded by path rather than imported as a package module).

@@ -8,8 +8,8 @@ from scipy.spatial.transform import Rotation
 from ThreePlanesWorkbench.engine import frames
 from ThreePlanesWorkbench.engine.rotations import (invert_transform, matrix_to_pose,
                                                    pose_to_matrix)
-from ThreePlanesWorkbench.errors import ThreePlanesWarning
-from ThreePlanesWorkbench.formats.points import Measurements, PlanePoints
+from ThreePlanesWorkbench.core.errors import ThreePlanesWarning
+from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 
 unit = st.tuples(*[st.floats(-1, 1, allow_nan=False)] * 3).map(np.array).filter(
     lambda v: np.linalg.norm(v) > 0.2).map(lambda v: v / np.linalg.norm(v))

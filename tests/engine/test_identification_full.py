@@ -9,8 +9,8 @@ from ThreePlanesWorkbench.engine import identification_full as full
 from ThreePlanesWorkbench.engine.identification import calibrate
 from ThreePlanesWorkbench.engine.kinematics import forward_kinematics
 from ThreePlanesWorkbench.engine.twin import make_twin
-from ThreePlanesWorkbench.errors import InputError, ThreePlanesWarning
-from ThreePlanesWorkbench.formats.points import Measurements, PlanePoints
+from ThreePlanesWorkbench.core.errors import InputError, ThreePlanesWarning
+from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 
 
 #: u_z of each (vertical) track is fixed by |u| = 1 to second order: its error and

@@ -7,7 +7,7 @@ from ThreePlanesWorkbench.engine.identification_seed import identify_seed
 from ThreePlanesWorkbench.engine.kinematics import inverse_kinematics
 from ThreePlanesWorkbench.engine.nominal import default_nominal
 from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError
 from tests.engine.test_kinematics import random_poses, skewed_robot
 
 
@@ -94,7 +94,7 @@ def test_calibrate_seed_on_the_twin_reduces_held_out_errors():
 def test_pairing_of_measurements_and_motors():
     from ThreePlanesWorkbench.engine.identification import pair_poses
     from ThreePlanesWorkbench.engine.twin import make_twin
-    from ThreePlanesWorkbench.errors import ThreePlanesWarning
+    from ThreePlanesWorkbench.core.errors import ThreePlanesWarning
     twin = make_twin(seed=2)
     h = twin.calibration_motors(3)
     h[2] = 0.0  # a second home measurement

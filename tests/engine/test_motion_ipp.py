@@ -496,7 +496,7 @@ def test_cli_session_with_a_live_cmm(tmp_path, twin):
 # -- the clearance path ----------------------------------------------------------------------
 def test_park_point_stays_clear_at_every_planned_pose_and_the_rule_refuses_a_shortcut(twin):
     from ThreePlanesWorkbench.engine.rotations import invert_transform, pose_to_matrix
-    from ThreePlanesWorkbench.errors import InputError
+    from ThreePlanesWorkbench.core.errors import InputError
     from ThreePlanesWorkbench.motion.probe_path import CornerPath
     mTb = twin.mTb
     normals = twin.plane_normals @ mTb[:3, :3].T

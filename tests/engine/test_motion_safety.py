@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from ThreePlanesWorkbench.engine.nominal import default_nominal
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.motion.driver import TrafficLog, open_controller
 from ThreePlanesWorkbench.motion.safety import (MotionLimits, MoveRefused,
                                                 displacements_for_poses, parse_stroke)

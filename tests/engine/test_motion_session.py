@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from ThreePlanesWorkbench.engine.twin import make_twin
-from ThreePlanesWorkbench.errors import InputError, ThreePlanesWarning
+from ThreePlanesWorkbench.core.errors import InputError, ThreePlanesWarning
 from ThreePlanesWorkbench.formats.csv_points import write_points_csv
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.tables import read_motors, read_poses
@@ -392,7 +392,7 @@ def test_alarm_fault_is_journaled_with_its_kind(tmp_path, twin, plan):
 def test_watched_folder_does_not_take_a_copy_of_an_earlier_file(tmp_path, twin):
     import shutil
     import warnings
-    from ThreePlanesWorkbench.errors import ThreePlanesWarning
+    from ThreePlanesWorkbench.core.errors import ThreePlanesWarning
     folder = tmp_path / "cmm"
     folder.mkdir()
     home = folder / "home.csv"

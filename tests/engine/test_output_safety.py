@@ -32,7 +32,7 @@ import threading
 
 import pytest
 
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats import atomic
 from ThreePlanesWorkbench.formats.atomic import all_or_none, check_not_input
 
@@ -568,7 +568,7 @@ def test_a_temporary_file_that_cannot_be_written_removes_every_temporary(tmp_pat
     (tmp_path / "a.txt").write_text("old a\n")
     (tmp_path / "b.txt").write_text("old b\n")
     script = ("import sys\n"
-              "from ThreePlanesWorkbench.errors import InputError\n"
+              "from ThreePlanesWorkbench.core.errors import InputError\n"
               "from ThreePlanesWorkbench.formats.atomic import write_files_atomic\n"
               "try:\n"
               "    write_files_atomic({'a.txt': b'new a\\n', 'b.txt': b'x' * 4096})\n"

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from ThreePlanesWorkbench.engine.params import RobotParameters
-from ThreePlanesWorkbench.errors import InputError, ThreePlanesWarning
+from ThreePlanesWorkbench.core.errors import InputError, ThreePlanesWarning
 
 
 def closed_params():

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from ThreePlanesWorkbench.engine.planes import PlaneFit, fit_plane, fit_planes
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError
 
 
 def plane_points(normal, point, n, rng, noise=0.0, size=40.0):

@@ -5,7 +5,7 @@ import pytest
 from ThreePlanesWorkbench.engine import frames, pose_uncertainty
 from ThreePlanesWorkbench.engine.planes import fit_planes
 from ThreePlanesWorkbench.engine.rotations import invert_transform, matrix_to_pose, pose_to_matrix
-from ThreePlanesWorkbench.formats.points import Measurements, PlanePoints
+from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 
 # A non-orthogonal convex corner in {p} (outward normals), as in test_frames.py.
 NORMALS = {"alpha": np.array([0.0, 0.0, 1.0]),

@@ -9,7 +9,7 @@ import pytest
 
 from ThreePlanesWorkbench.engine.identification import calibrate
 from ThreePlanesWorkbench.engine.twin import make_twin
-from ThreePlanesWorkbench.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 

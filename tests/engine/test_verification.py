@@ -58,7 +58,7 @@ def test_verify_before_and_after_on_a_known_robot():
 def test_verify_measured_with_the_twins_cmm():
     """Poses measured by the three-planes method agree with the twin's truth to CMM noise."""
     from ThreePlanesWorkbench.engine.twin import make_twin
-    from ThreePlanesWorkbench.errors import InputError
+    from ThreePlanesWorkbench.core.errors import InputError
     twin = make_twin(seed=3, points_per_plane=12)
     desired = twin.random_poses(10, rng=np.random.default_rng(1))
     h = ver.displacements_for(twin.nominal, desired)

@@ -197,7 +197,7 @@ class TestWarningCapture(unittest.TestCase):
 
     def test_a_thread_records_its_own_threeplanes_warnings_only(self):
         import threading
-        from ThreePlanesWorkbench.errors import ThreePlanesWarning, warn
+        from ThreePlanesWorkbench.core.errors import ThreePlanesWarning, warn
         from ThreePlanesWorkbench.gui import warning_capture
         started, main_warned, worker_lists = threading.Event(), threading.Event(), []
 

@@ -1,0 +1,9 @@
+"""The core below every other layer: the data the engine works on and how problems are told.
+
+- :mod:`.points`  probe points and planes of a campaign, with the file and line
+                  each was read from (``PlanePoints``, ``Measurements``, ``PLANE_NAMES``)
+- :mod:`.errors`  :class:`~.errors.InputError`, the one error bad input raises,
+                  naming file, line and problem
+
+The core imports nothing of the package and needs numpy only.
+"""
