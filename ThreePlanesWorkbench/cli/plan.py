@@ -22,7 +22,7 @@ import functools
 import numpy as np
 
 from ThreePlanesWorkbench.engine import planning
-from ThreePlanesWorkbench.engine.identifiability import full_method_jacobian
+from ThreePlanesWorkbench.engine.design import full_method_jacobian
 from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.core.errors import InputError, warn
 from ThreePlanesWorkbench.formats.atomic import all_or_none, check_not_input, check_writable

@@ -10,7 +10,7 @@ the lead error do not depend on the order.
 poses (random permutations, reproducible from the generator) for the one
 that minimises the sum of the backlash's predicted variances (the order
 changes nothing else), from the full method's design Jacobian with the
-drive columns (identifiability.model_jacobian) and every other unknown
+drive columns (design.model_jacobian) and every other unknown
 estimated with it (the Schur complement). Only the backlash columns change
 with the order, by the direction of each motor's last move: the Jacobian is
 computed once with every motor "up" and its backlash columns masked per order.
@@ -21,7 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ThreePlanesWorkbench.engine.drive_model import last_directions
-from ThreePlanesWorkbench.engine.identifiability import analyse, model_jacobian
+from ThreePlanesWorkbench.engine.design import model_jacobian
+from ThreePlanesWorkbench.engine.identifiability import analyse
 from ThreePlanesWorkbench.engine.identification_full import UNKNOWNS
 from ThreePlanesWorkbench.engine.identification_models import ModelTerms
 

@@ -416,3 +416,14 @@ def home_poses(poses, motors=None, zero_tolerance=0.0):
             if p in motors and np.all(np.abs(np.asarray(motors[p])) <= zero_tolerance):
                 is_home[k] = True
     return is_home
+
+
+def measured_relative_poses(measurements, poses, is_home):
+    """bTp(k) (K, 4, 4) of ``poses`` by the three-planes method (eqns 5 and 6)."""
+    return relative_poses(measured_frames_of(measurements, poses), is_home)
+
+
+def measured_frames_of(measurements, poses):
+    """mTp(k) (K, 4, 4) of ``poses``, the platform frames in the CMM frame (eqn 5)."""
+    frames = measured_frames(measurements)
+    return np.array([frames[p] for p in poses])

@@ -14,10 +14,8 @@ track components). With ``s_1 >= ... >= s_n`` its singular values and m rows:
   vectors of the (near-)zero singular values, written in words ("link 3:
   B_z and P_z together"), and the weakest determined ones.
 
-:func:`full_method_jacobian` gives the planner (``engine/planning.py``) the
-full method's Jacobian at the nominal for given motor displacements, with
-probe points laid out on the platform planes' patches as the twin's CMM
-touches them: no measured data needed.
+The Jacobian of a set of poses not yet measured (for the planner) is
+:mod:`.design`'s.
 """
 
 from dataclasses import dataclass, field
@@ -25,11 +23,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import qr
 
-from ThreePlanesWorkbench.engine import identification_full as full
-from ThreePlanesWorkbench.engine import kinematics
-
-#: Scaled singular values below this fraction of the largest count as zero.
-RANK_RTOL = full.RANK_RTOL
+#: Singular values of the column-scaled Jacobian below this fraction of the
+#: largest one count as zero (rank deficiency); the full method's fit uses the same cut.
+RANK_RTOL = 1e-9
 #: A combination counts as "hardly determined" below this fraction of s_1.
 WEAK_RTOL = 1e-4
 #: Components of a combination smaller than this fraction of its largest are not named.
@@ -155,92 +151,4 @@ def analyse(jacobian, labels, weakest=3):
                                  unresolved=unresolved, weak=weak)
 
 
-def design_points(points_per_plane=4, plane_normals=None):
-    """Probe points (3, n, 3) in {p} laid out on the planes' patches, and the normals.
-
-    ``plane_normals`` (3, 3) in {p} default to the twin's design
-    (``twin.BETA_TILT_DEG``, ``twin.GAMMA_NORMAL``). The n points of a face are
-    a CMM program's spread pattern (``twin.probe_pattern``, without the jitter)
-    on its patch (the twin's ``PATCH_RANGE_MM`` along both edges from the
-    corner), so that predictions assume the layout a metrologist probes.
-    """
-    from ThreePlanesWorkbench.engine import twin
-    if plane_normals is None:
-        gamma = np.asarray(twin.GAMMA_NORMAL, dtype=float)
-        plane_normals = np.array([[0.0, 0.0, 1.0], twin.beta_normal(np.radians(twin.BETA_TILT_DEG)),
-                                  gamma / np.linalg.norm(gamma)])
-    plane_normals = np.asarray(plane_normals, dtype=float)
-    edges = twin.corner_edges(plane_normals)
-    lo, hi = twin.PATCH_RANGE_MM
-    s, t = (lo + (hi - lo) * twin.probe_pattern(points_per_plane)).T
-    points = s[None, :, None] * edges[:, None, 0] + t[None, :, None] * edges[:, None, 1]
-    return points, plane_normals
-
-
-def model_jacobian(params, h, points_per_plane=4, plane_normals=None, extension=None):
-    """The full method's Jacobian (K, 3 n, 57) at ``params`` for displacements ``h`` (K, 6).
-
-    ``extension`` (engine/identification_models.ModelTerms) appends its unknowns'
-    columns, at zero (the drive model's, for ``plan --model drive``).
-
-    Rows: the points of :func:`design_points` on alpha, beta, gamma at each
-    pose (mm of residual per unit of each unknown); columns as
-    :func:`identification_full.unknown_labels`. The CMM frame is taken as
-    the base frame (the Jacobian does not depend on where the CMM is).
-    Returns ``(blocks, labels, free_axes)``.
-    """
-    h = np.atleast_2d(np.asarray(h, dtype=float))
-    points, normals = design_points(points_per_plane, plane_normals)
-    u = params.u / np.linalg.norm(params.u, axis=1, keepdims=True)
-    dominant, free = full.track_axes(u)
-    signs = np.sign(u[np.arange(full.LINKS), dominant])
-    x = np.concatenate([full.unknowns_from_robot(params, free), np.zeros(full.FRAME_UNKNOWNS),
-                        full.plane_angles(normals)])
-    closed = full.robot_from_unknowns(x, dominant, free, signs, params.stroke)
-    T = kinematics.forward_kinematics(closed, h)
-    K, n = len(h), points_per_plane
-    # Points in {m} = {b}: each plane's pattern carried by the pose.
-    local = np.broadcast_to(points.reshape(1, 3 * n, 3), (K, 3 * n, 3))
-    xyz = np.einsum("kab,kmb->kma", T[:, :3, :3], local) + T[:, None, :3, 3]
-    data = full.PointData(x=xyz.reshape(-1, 3), pose=np.repeat(np.arange(K), 3 * n),
-                          plane=np.tile(np.repeat(np.arange(3), n), K),
-                          offset=np.zeros(K * 3 * n), pose_number=np.repeat(np.arange(K), 3 * n),
-                          index=np.tile(np.arange(n), 3 * K), source=[None] * (K * 3 * n),
-                          line=[None] * (K * 3 * n))
-    labels = full.unknown_labels(free)
-    if extension is None:
-        model = full.FullModel(h, data, dominant, free, signs, params.stroke)
-    else:
-        model = extension.model(h, data, dominant, free, signs, params.stroke)
-        x = np.concatenate([x, extension.start()])
-        labels = labels + extension.labels()
-    _, J = model.evaluate(x, np.eye(4), T)
-    return J.reshape(K, 3 * n, len(x)), labels, (dominant, free, closed)
-
-
-def full_method_jacobian(params, h, noise_um=1.0, points_per_plane=4, plane_normals=None):
-    """For the planner: the whitened Jacobian as ``planning.DesignJacobian``.
-
-    ``blocks`` (K, 3 n, 57) = :func:`model_jacobian` / sigma (sigma =
-    ``noise_um`` in mm, the CMM's noise along the normal), ``to_parameters``
-    (60, 57) maps the unknowns to the 60-vector (zero columns for the CMM
-    frame and the planes), ``interest`` the 48 robot unknowns.
-    """
-    from ThreePlanesWorkbench.engine.planning import DesignJacobian
-    blocks, _, (dominant, free, closed) = model_jacobian(params, h, points_per_plane,
-                                                         plane_normals)
-    to_parameters = np.zeros((60, full.UNKNOWNS))
-    to_parameters[:, :full.ROBOT_UNKNOWNS] = full.to_parameter_vector_map(closed, dominant, free)
-    return DesignJacobian(blocks=blocks / (noise_um * 1e-3), to_parameters=to_parameters,
-                          interest=np.arange(full.ROBOT_UNKNOWNS))
-
-
-def design_report(params, h, points_per_plane=4, plane_normals=None):
-    """:func:`analyse` of :func:`model_jacobian` for displacements ``h``: what a set of
-    poses would determine, before measuring."""
-    blocks, labels, _ = model_jacobian(params, h, points_per_plane, plane_normals)
-    return analyse(blocks.reshape(-1, full.UNKNOWNS), labels)
-
-
-__all__ = ["IdentifiabilityReport", "analyse", "describe_combination", "design_points",
-           "model_jacobian", "full_method_jacobian", "design_report"]
+__all__ = ["IdentifiabilityReport", "analyse", "describe_combination", "RANK_RTOL"]

@@ -13,118 +13,24 @@ Both return a :class:`CalibrationResult`. Lengths in mm, angles in degrees
 (pose vectors) or radians (internal rotation vectors).
 """
 
-from dataclasses import dataclass, field
-
 import numpy as np
 
-from ThreePlanesWorkbench.engine.frames import measured_frames, relative_poses
-from ThreePlanesWorkbench.engine.params import LINK_PARAMETER_NAMES, LINKS, RobotParameters
-from ThreePlanesWorkbench.engine.rotations import invert_transform
 from ThreePlanesWorkbench.core.errors import InputError, warn
+from ThreePlanesWorkbench.engine import identification_full as full
+from ThreePlanesWorkbench.engine.calibration_result import CalibrationResult
+from ThreePlanesWorkbench.engine.frames import measured_frames_of, relative_poses
+from ThreePlanesWorkbench.engine.identification_seed import identify_seed
+from ThreePlanesWorkbench.engine.kinematics import (UnreachablePoseError, forward_kinematics,
+                                                    inverse_kinematics, within_stroke)
+from ThreePlanesWorkbench.engine.params import LINKS
+from ThreePlanesWorkbench.engine.planning import pose_sensitivity, predicted_pose_error
+from ThreePlanesWorkbench.engine.rotations import invert_transform, matrix_to_pose, pose_to_matrix
+from ThreePlanesWorkbench.engine.verification import error_statistics, pose_errors, summary_dict
 from ThreePlanesWorkbench.formats.tables import line_of_pose
 
 METHODS = ("full", "seed")
 #: Displacements all below this (mm, 1 nm) are home: nothing moved, nothing to identify.
 MIN_MOTION_MM = 1e-6
-
-
-@dataclass
-class CalibrationResult:
-    """Outcome of a calibration.
-
-    Attributes
-    ----------
-    params : RobotParameters
-        Identified geometry.
-    std : ndarray (60,)
-        Standard deviation of every parameter (vector order of
-        ``RobotParameters.to_vector``), mm and unitless for u; NaN where the
-        method cannot tell.
-    method : str
-        ``"full"`` or ``"seed"``.
-    poses : list of int
-        Pose numbers used, in the order of ``h`` and ``measured_poses``.
-    h : ndarray (K, 6)
-        Their motor displacements, mm.
-    measured_poses : ndarray (K, 4, 4)
-        bTp(k) measured by the three-planes method (eqn 6).
-    measured_in_base : ndarray (K, 4, 4) or None
-        The same measured platform frames in the base frame the method
-        estimated: inverse(mTb) . mTp(k) for the full method, which estimates
-        the CMM-to-base transform mTb from all poses, so that these poses do
-        not carry the home measurement's own noise (eqn 6 puts it into every
-        bTp(k)). None for the seed method, whose base frame is the measured home.
-    statistics : dict
-        JSON-ready figures of the fit (residuals, counts, per-link details).
-    identifiability : dict
-        JSON-ready rank / condition figures of the identification Jacobian.
-    outliers : list of dict
-        Probe points the method detected as mis-touched (pose, plane, index,
-        file, line, residual_um), empty when the method does not look.
-    details : object
-        The method's own result object, for callers who need more.
-    """
-
-    params: RobotParameters
-    std: np.ndarray
-    method: str
-    poses: list
-    h: np.ndarray
-    measured_poses: np.ndarray
-    statistics: dict = field(default_factory=dict)
-    identifiability: dict = field(default_factory=dict)
-    outliers: list = field(default_factory=list)
-    details: object = None
-    measured_in_base: np.ndarray = None
-
-    def std_dict(self):
-        """The deviations in the JSON layout of the parameters: ``{"links": [{P, B, u, l}]}``."""
-        s = np.asarray(self.std, dtype=float).reshape(LINKS, len(LINK_PARAMETER_NAMES))
-        return {"links": [{"P": _floats(s[i, 0:3]), "B": _floats(s[i, 3:6]),
-                           "u": _floats(s[i, 6:9]), "l": _float(s[i, 9])}
-                          for i in range(LINKS)]}
-
-    def to_dict(self):
-        """The SPEC's parameters JSON plus ``method``, ``std``, ``statistics``,
-        ``identifiability`` and ``outliers``."""
-        data = self.params.to_dict()
-        data.update({"method": self.method, "std": self.std_dict(),
-                     "statistics": _jsonable(self.statistics),
-                     "identifiability": _jsonable(self.identifiability),
-                     "outliers": _jsonable(self.outliers)})
-        return data
-
-    def write(self, path):
-        """Write :meth:`to_dict` as JSON, atomically."""
-        import json
-        from ThreePlanesWorkbench.formats.atomic import write_text_atomic
-        write_text_atomic(path, json.dumps(self.to_dict(), indent=2) + "\n")
-
-
-def _float(v):
-    v = float(v)
-    return v if np.isfinite(v) else None
-
-
-def _floats(values):
-    return [_float(v) for v in values]
-
-
-def _jsonable(value):
-    """numpy scalars/arrays to Python numbers/lists (NaN and inf become null)."""
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        return _float(value)
-    return value
 
 
 def motors_table(motors):
@@ -242,17 +148,6 @@ def _points_files(measurements):
     return ", ".join(files) or None
 
 
-def measured_relative_poses(measurements, poses, is_home):
-    """bTp(k) (K, 4, 4) of ``poses`` by the three-planes method (eqns 5 and 6)."""
-    return relative_poses(_measured_frames(measurements, poses), is_home)
-
-
-def _measured_frames(measurements, poses):
-    """mTp(k) (K, 4, 4) of ``poses``, the platform frames in the CMM frame (eqn 5)."""
-    frames = measured_frames(measurements)
-    return np.array([frames[p] for p in poses])
-
-
 def pose_fit_statistics(params, measured_poses, h):
     """How well ``params`` explain the measured poses: FK(params, h) vs bTp(k).
 
@@ -264,9 +159,6 @@ def pose_fit_statistics(params, measured_poses, h):
 
 def _pose_fit(params, measured_poses, h):
     """:func:`pose_fit_statistics` and the (K,) bool of the poses whose FK converged."""
-    from ThreePlanesWorkbench.engine.kinematics import forward_kinematics
-    from ThreePlanesWorkbench.engine.verification import (error_statistics, pose_errors,
-                                                          summary_dict)
     predicted, info = forward_kinematics(params, h, full_output=True)
     ok = info["converged"]
     if ok.any():
@@ -278,7 +170,6 @@ def _pose_fit(params, measured_poses, h):
 
 
 def _calibrate_seed(nominal, poses, h, measured, progress, motors_source, nominal_source):
-    from ThreePlanesWorkbench.engine.identification_seed import identify_seed
     seed = identify_seed(nominal, measured, h, progress=progress, pose_numbers=poses,
                          motors_source=motors_source, nominal_source=nominal_source)
     links = [{"link": f.link, "ssr_mm4": f.ssr, "rms_mm2": f.rms, "evaluations": f.nfev,
@@ -329,9 +220,8 @@ def calibrate(nominal, measurements, motors, method="full", progress=None, motor
         raise InputError(f"no measured pose moves the motors (largest displacement "
                          f"{largest:.3g} mm): a calibration needs poses away from home",
                          file=motors_source)
-    mTp = _measured_frames(measurements, poses)
+    mTp = measured_frames_of(measurements, poses)
     measured = relative_poses(mTp, is_home)
-    from ThreePlanesWorkbench.engine.kinematics import forward_kinematics
     nominal_poses, info = forward_kinematics(nominal, h, full_output=True)
     reached = info["converged"]
     check_units_and_mirroring(nominal, measured[reached], nominal_poses[reached],
@@ -341,11 +231,10 @@ def calibrate(nominal, measurements, motors, method="full", progress=None, motor
             result = _calibrate_seed(nominal, poses, h, measured, progress, motors_source,
                                      nominal_source)
         else:
-            from ThreePlanesWorkbench.engine.identification_full import identify_full
             extension = None if extension_for is None else extension_for(poses, is_home)
-            result = identify_full(nominal, measurements, poses, h, measured,
-                                   progress=progress, motors_source=motors_source,
-                                   extension=extension)
+            result = full.identify_full(nominal, measurements, poses, h, measured,
+                                        progress=progress, motors_source=motors_source,
+                                        extension=extension)
     except InputError as exc:
         # What the methods do not place is the campaign's size: the probe points' files.
         raise exc.located(file=_points_files(measurements)) from None
@@ -401,11 +290,6 @@ def predicted_accuracy(result, count=PREDICTION_POSES, seed=0):
     combination of the unknowns undetermined (the covariance then says
     nothing of it), ``None`` figures and a note saying so.
     """
-    from ThreePlanesWorkbench.engine import identification_full as full
-    from ThreePlanesWorkbench.engine.kinematics import (UnreachablePoseError,
-                                                        inverse_kinematics, within_stroke)
-    from ThreePlanesWorkbench.engine.planning import pose_sensitivity, predicted_pose_error
-    from ThreePlanesWorkbench.engine.rotations import matrix_to_pose, pose_to_matrix
     fit = result.details
     if fit.rank < full.UNKNOWNS:
         return {"position_um": None, "angle_arcmin": None, "per_axis": None, "poses": 0,
@@ -444,6 +328,6 @@ def predicted_accuracy(result, count=PREDICTION_POSES, seed=0):
                     "poses, from the parameters' covariance"}
 
 
-__all__ = ["calibrate", "CalibrationResult", "METHODS", "predicted_accuracy",
+__all__ = ["calibrate", "METHODS", "predicted_accuracy",
            "check_units_and_mirroring",
-           "pair_poses", "measured_relative_poses", "pose_fit_statistics", "motors_table"]
+           "pair_poses", "pose_fit_statistics", "motors_table"]

@@ -55,6 +55,9 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from ThreePlanesWorkbench.engine import kinematics
+from ThreePlanesWorkbench.engine.calibration_result import CalibrationResult
+from ThreePlanesWorkbench.engine.frames import frames_from_fits, measured_planes
+from ThreePlanesWorkbench.engine.identifiability import RANK_RTOL, analyse
 from ThreePlanesWorkbench.engine.params import LINK_PARAMETER_NAMES, LINKS, RobotParameters
 from ThreePlanesWorkbench.core.errors import InputError, warn
 from ThreePlanesWorkbench.formats.tables import line_of_pose
@@ -101,9 +104,6 @@ CONVERGED_DECREASE = 1e-16
 #: ... or below this when rounding stops every step: the unknowns are then
 #: within ~1e-3 of their standard deviations of the optimum.
 FLOOR_DECREASE = 1e-8
-#: Singular values of the column-scaled Jacobian below this fraction of the
-#: largest one count as zero (rank deficiency).
-RANK_RTOL = 1e-9
 
 
 def unknown_labels(free_axes):
@@ -408,7 +408,6 @@ def plane_noise(data, min_dof=10):
 
 def _start_values(measurements, poses, h, nominal):
     """mTb and the plane angles from the frame of the pose nearest home (issue 3's fits)."""
-    from ThreePlanesWorkbench.engine.frames import frames_from_fits, measured_planes
     nearest = int(np.argmin(np.abs(h).sum(axis=1)))
     pose = poses[nearest]
     sub = Measurements([p for p in measurements.planes if p.pose == pose])
@@ -606,13 +605,11 @@ def identify_full(nominal, measurements, poses, h, measured_poses=None, progress
         Unknowns beyond the geometry (drive model, compliance, drift), appended
         after the 57; None: the geometric model.
 
-    Returns a :class:`~ThreePlanesWorkbench.engine.identification.CalibrationResult`
+    Returns a :class:`~ThreePlanesWorkbench.engine.calibration_result.CalibrationResult`
     with ``details`` the :class:`FullFit`.
     """
-    from ThreePlanesWorkbench.engine.identification import CalibrationResult
     fit = fit_full(nominal, measurements, poses, h, measured_poses, progress, reject_sigma,
                    max_iterations, max_rounds, motors_source=motors_source, extension=extension)
-    from ThreePlanesWorkbench.engine.identifiability import analyse
     report = analyse(fit.jacobian, fit.labels)
     statistics = {"points": int(len(fit.kept)), "points_used": int(fit.kept.sum()),
                   "unknowns": len(fit.labels), "rank": fit.rank, "dof": fit.dof,

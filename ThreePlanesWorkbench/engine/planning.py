@@ -101,7 +101,7 @@ Prediction (:func:`predicted_pose_error`)
     predicted to achieve; the same for random plans in the same limits is
     the comparison.
 
-    The probe points are laid out as :func:`identifiability.design_points`
+    The probe points are laid out as :func:`design.design_points`
     does (a CMM program's spread pattern near the patch's corners): how well
     the prediction matches a measurement depends on how spread the real
     points are. On the twin's spread pattern the plans measure what is
@@ -120,6 +120,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ThreePlanesWorkbench.engine import kinematics
+from ThreePlanesWorkbench.engine.design import full_method_jacobian
 from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
 from ThreePlanesWorkbench.core.errors import InputError
 
@@ -563,22 +564,6 @@ def pose_sensitivity(params, T, h):
 
 
 @dataclass
-class DesignJacobian:
-    """The full method's identification Jacobian for given motor displacements.
-
-    ``blocks`` (K, m, n): whitened residual rows (unit noise) of each pose's
-    probe points against the n unknowns of the full method;
-    ``to_parameters`` (60, n): d(60-vector of the robot)/d(unknowns), zero
-    columns for the nuisance unknowns (CMM frame, planes); ``interest``:
-    indices of the robot's unknowns (for D_s).
-    """
-
-    blocks: np.ndarray
-    to_parameters: np.ndarray
-    interest: np.ndarray
-
-
-@dataclass
 class Plan:
     """A planned set of poses and what it is predicted to achieve."""
 
@@ -623,7 +608,7 @@ def plan_poses(params, count, limits, jacobian=None, rng=None, candidates=DEFAUL
 
     ``jacobian(params, h (K, 6)) -> DesignJacobian`` is the full method's
     identification Jacobian at the nominal; the default is
-    :func:`identifiability.full_method_jacobian` (1 um CMM noise, 4 points
+    :func:`design.full_method_jacobian` (1 um CMM noise, 4 points
     per plane laid out as the twin's CMM touches them).
     The prediction assumes the whitened noise of that Jacobian (sigma = 1 in
     its units); ``random_plans`` random designs of the same size within the
@@ -640,7 +625,6 @@ def plan_poses(params, count, limits, jacobian=None, rng=None, candidates=DEFAUL
     if count < 2:
         raise InputError(f"count {count} must be at least 2 (home and one more pose)")
     if jacobian is None:
-        from ThreePlanesWorkbench.engine.identifiability import full_method_jacobian
         jacobian = full_method_jacobian
     rng = np.random.default_rng() if rng is None else rng
     report = progress or (lambda fraction, message: None)

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.engine.frames import measured_relative_poses
 from ThreePlanesWorkbench.engine.kinematics import inverse_kinematics
 from ThreePlanesWorkbench.engine.rotations import matrix_to_pose, pose_to_matrix
 
@@ -113,8 +115,6 @@ def verify_measured(params, desired, measurements, home_poses=(0,)):
     Raises :class:`~ThreePlanesWorkbench.core.errors.InputError` for a desired pose
     without points or no home measurement.
     """
-    from ThreePlanesWorkbench.engine.identification import measured_relative_poses
-    from ThreePlanesWorkbench.core.errors import InputError
     measured = measurements.poses()
     homes = [p for p in measured if p in set(home_poses)]
     if not homes:

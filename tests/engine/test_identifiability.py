@@ -2,10 +2,10 @@
 import numpy as np
 import pytest
 
+from ThreePlanesWorkbench.engine import design
 from ThreePlanesWorkbench.engine import identifiability as idf
 from ThreePlanesWorkbench.engine import identification_full as full
 from ThreePlanesWorkbench.engine.nominal import default_nominal
-from ThreePlanesWorkbench.engine.planning import DesignJacobian
 from ThreePlanesWorkbench.engine.twin import make_twin
 
 
@@ -50,7 +50,7 @@ def test_two_inseparable_columns_are_named_in_words():
 def test_home_only_determines_the_cmm_frame_and_the_planes_only(nominal):
     # At home the poses do not depend on the robot (FK(0) = I for every closed
     # geometry), so only the 6 + 3 frame and plane unknowns are determined.
-    report = idf.design_report(nominal, np.zeros((3, 6)))
+    report = design.design_report(nominal, np.zeros((3, 6)))
     assert report.rank == full.FRAME_UNKNOWNS + full.PLANE_UNKNOWNS
     assert len(report.unresolved) == full.ROBOT_UNKNOWNS
     assert all(name.startswith("link ") for item in report.unresolved
@@ -62,7 +62,7 @@ def test_pure_vertical_motion_leaves_the_known_combinations_free(nominal):
     # Then raising P_i and B_i of a link together, or tilting a track in its
     # direction of no effect, cannot be seen.
     h = np.outer(np.linspace(-10, 10, 8), np.ones(6))
-    report = idf.design_report(nominal, h)
+    report = design.design_report(nominal, h)
     assert report.rank < full.UNKNOWNS
     phrases = " | ".join(item["phrase"] for item in report.unresolved)
     assert "B_z and P_z together" in phrases or "P_z and B_z together" in phrases
@@ -71,7 +71,7 @@ def test_pure_vertical_motion_leaves_the_known_combinations_free(nominal):
 
 def test_random_poses_determine_everything(nominal):
     twin = make_twin(seed=0)
-    report = idf.design_report(nominal, twin.calibration_motors(20))
+    report = design.design_report(nominal, twin.calibration_motors(20))
     assert report.rank == full.UNKNOWNS and not report.unresolved
     assert 1 < report.condition < 1e4 and report.observability["O1"] > 0
     assert len(report.weak) == 3 and report.summary().startswith("rank 57 of 57")
@@ -80,13 +80,13 @@ def test_random_poses_determine_everything(nominal):
 def test_design_jacobian_is_whitened_and_maps_to_the_60_vector(nominal):
     twin = make_twin(seed=2, noise_um=0.0)
     h = twin.calibration_motors(4)
-    design = idf.full_method_jacobian(nominal, h, noise_um=2.0)
-    assert isinstance(design, DesignJacobian)
-    assert design.blocks.shape == (5, 12, full.UNKNOWNS)
-    np.testing.assert_array_equal(design.interest, np.arange(full.ROBOT_UNKNOWNS))
+    jacobian = design.full_method_jacobian(nominal, h, noise_um=2.0)
+    assert isinstance(jacobian, design.DesignJacobian)
+    assert jacobian.blocks.shape == (5, 12, full.UNKNOWNS)
+    np.testing.assert_array_equal(jacobian.interest, np.arange(full.ROBOT_UNKNOWNS))
     # Whitened by the noise: 2 um = 0.002 mm.
-    raw, _, _ = idf.model_jacobian(nominal, h)
-    np.testing.assert_allclose(design.blocks, raw / 0.002)
+    raw, _, _ = design.model_jacobian(nominal, h)
+    np.testing.assert_allclose(jacobian.blocks, raw / 0.002)
     # to_parameters is the derivative of the 60-vector: check by a small step.
     dominant, free = full.track_axes(nominal.u)
     signs = np.sign(nominal.u[np.arange(6), dominant])
@@ -94,6 +94,6 @@ def test_design_jacobian_is_whitened_and_maps_to_the_60_vector(nominal):
     step = np.random.default_rng(3).normal(size=full.ROBOT_UNKNOWNS) * 1e-6
     moved = full.robot_from_unknowns(x + step, dominant, free, signs).to_vector()
     here = full.robot_from_unknowns(x, dominant, free, signs).to_vector()
-    np.testing.assert_allclose(moved - here, design.to_parameters[:, :48] @ step,
+    np.testing.assert_allclose(moved - here, jacobian.to_parameters[:, :48] @ step,
                                atol=1e-11)
-    assert not design.to_parameters[:, 48:].any()
+    assert not jacobian.to_parameters[:, 48:].any()
