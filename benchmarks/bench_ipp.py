@@ -31,7 +31,7 @@ from ThreePlanesWorkbench.engine.twin import make_twin  # noqa: E402
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints  # noqa: E402
 from ThreePlanesWorkbench.motion import simulator as sim_module  # noqa: E402
 from ThreePlanesWorkbench.motion.cmm import IppSource  # noqa: E402
-from ThreePlanesWorkbench.motion.driver import open_controller  # noqa: E402
+from ThreePlanesWorkbench.motion.dialects import open_controller  # noqa: E402
 from ThreePlanesWorkbench.motion.ipp import IppClient  # noqa: E402
 from ThreePlanesWorkbench.motion.ipp_simulator import (CornerPart, IppServer,  # noqa: E402
                                                        SimulatedCmm)

@@ -19,7 +19,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from ThreePlanesWorkbench.engine.twin import make_twin  # noqa: E402
 from ThreePlanesWorkbench.motion.cmm import TwinSource  # noqa: E402
-from ThreePlanesWorkbench.motion.driver import open_controller  # noqa: E402
+from ThreePlanesWorkbench.motion.dialects import open_controller  # noqa: E402
 from ThreePlanesWorkbench.motion.safety import MotionLimits  # noqa: E402
 from ThreePlanesWorkbench.motion.session import (Journal, MeasurementSession,  # noqa: E402
                                                  plan_session)

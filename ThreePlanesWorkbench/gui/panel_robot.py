@@ -542,7 +542,7 @@ class DriveRobotPanel:
 
     # -- jobs -----------------------------------------------------------------------
     def _open(self, port, dialect):
-        from ThreePlanesWorkbench.motion.driver import open_controller
+        from ThreePlanesWorkbench.motion.dialects import open_controller
         axes = preferences.get("AxisLetters").strip() or None
         kwargs = {"axis_names": list(axes)} if axes and dialect == "grbl" else {}
         controller = open_controller(port, dialect=dialect,

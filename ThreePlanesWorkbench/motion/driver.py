@@ -15,7 +15,9 @@ Every line sent and received goes through a :class:`TrafficLog` with a UTC
 timestamp (``>`` sent, ``<`` received, ``#`` a note).
 
 Dialects: :mod:`.grbl` (the default, grbl-1.1-style G-code) and :mod:`.gcs`
-(PI GCS). :func:`open_controller` builds one on a pyserial port or URL.
+(PI GCS) subclass :class:`Controller`; :func:`.dialects.open_controller`
+builds one on a pyserial port or URL (``tpsim://`` is registered by the
+package's ``__init__``).
 """
 
 import datetime
@@ -25,6 +27,7 @@ import time
 
 import numpy as np
 import serial
+from serial.tools import list_ports as lp
 
 LINKS = 6
 
@@ -147,8 +150,6 @@ def _printable(data):
 def open_serial(port, baudrate=115200, timeout=0.05):
     """Open a device path or any pyserial URL (``socket://``, ``rfc2217://``, ``loop://``,
     ``tpsim://``); raise :class:`ConnectionLost` with the reason when it fails."""
-    from ThreePlanesWorkbench.motion import simulator  # registers the tpsim:// scheme
-    del simulator
     try:
         return serial.serial_for_url(port, baudrate=baudrate, timeout=timeout,
                                      write_timeout=2.0)
@@ -432,67 +433,6 @@ class DryRunController(Controller):
         pass
 
 
-def dialect_class(name):
-    """The :class:`Controller` subclass of dialect ``name`` (``grbl`` or ``gcs``)."""
-    if name == "grbl":
-        from ThreePlanesWorkbench.motion.grbl import GrblController
-        return GrblController
-    if name == "gcs":
-        from ThreePlanesWorkbench.motion.gcs import GcsController
-        return GcsController
-    raise ValueError(f"unknown dialect {name!r} (grbl or gcs)")
-
-
-DIALECTS = ("grbl", "gcs")
-
-
-def choose_dialect(port, dialect=None):
-    """The dialect to speak on ``port``: ``dialect`` if given, else the one a
-    ``tpsim://...?dialect=`` URL names, else grbl.
-
-    Raises ``ValueError`` when ``dialect`` contradicts the URL's: the simulated
-    controller would answer every line in the other dialect.
-    """
-    from urllib.parse import parse_qs, urlsplit
-    named = None
-    if isinstance(port, str) and port.startswith("tpsim://"):
-        named = parse_qs(urlsplit(port).query).get("dialect", [None])[-1]
-    if dialect and named and dialect != named:
-        raise ValueError(f"the dialect is {dialect} but the simulated controller of {port} "
-                         f"speaks {named}: give one of the two")
-    return dialect or named or "grbl"
-
-
-def open_controller(port, dialect=None, log=None, baudrate=115200, **kwargs):
-    """Open ``port`` (device path or pyserial URL) and return a connected controller.
-
-    ``dialect`` as :func:`choose_dialect` decides. A controller that does not
-    answer the first exchange of that dialect is reported with the other
-    dialect named (a PI controller addressed in grbl times out on ``?``).
-    """
-    link = SerialLink(open_serial(port, baudrate=baudrate), log=log, name=port)
-    controller = dialect_class(choose_dialect(port, dialect))(link, **kwargs)
-    try:
-        connect(controller)
-    except BaseException:
-        link.close()
-        raise
-    return controller
-
-
-def connect(controller, allow_alarm=False):
-    """``controller.connect(allow_alarm)``; a timeout or garbled answer of that first
-    exchange names the other dialect (a PI controller addressed in grbl times out on ``?``)."""
-    try:
-        controller.connect(allow_alarm=allow_alarm)
-    except (ControllerTimeout, GarbledReply) as exc:
-        other = [d for d in DIALECTS if d != controller.dialect][0]
-        exc.message = (f"{exc.message} (is it a {other} controller? the dialect spoken was "
-                       f"{controller.dialect})")
-        raise
-
-
 def list_ports():
     """``[(device, description, hwid)]`` of the serial ports pyserial finds."""
-    from serial.tools import list_ports as lp
     return [(p.device, p.description, p.hwid) for p in sorted(lp.comports())]

@@ -43,7 +43,8 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from grblhal_firmware import GrblHalFirmware, build_simulator  # noqa: E402
 from ThreePlanesWorkbench.engine.twin import make_twin  # noqa: E402
 from ThreePlanesWorkbench.formats.tables import write_poses  # noqa: E402
-from ThreePlanesWorkbench.motion.driver import ControllerTimeout, open_controller  # noqa: E402
+from ThreePlanesWorkbench.motion.dialects import open_controller  # noqa: E402
+from ThreePlanesWorkbench.motion.driver import ControllerTimeout  # noqa: E402
 from ThreePlanesWorkbench.motion.grbl import ALARM_TEXT, ERROR_TEXT, is_banner  # noqa: E402
 from ThreePlanesWorkbench.motion.session import Journal  # noqa: E402
 

@@ -12,7 +12,7 @@ import pytest
 
 from ThreePlanesWorkbench.engine.twin import make_twin
 from ThreePlanesWorkbench.formats.tables import read_motors, write_poses
-from ThreePlanesWorkbench.motion.driver import open_controller
+from ThreePlanesWorkbench.motion.dialects import open_controller
 from ThreePlanesWorkbench.motion.session import Journal
 from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
 

@@ -16,7 +16,8 @@ from ThreePlanesWorkbench.motion import simulator as sim_module
 from ThreePlanesWorkbench.motion.driver import (ConnectionLost, ControllerAlarm,
                                                 ControllerErrorReply, ControllerTimeout,
                                                 DryRunController, GarbledReply, SerialLink,
-                                                TrafficLog, open_controller, open_serial)
+                                                TrafficLog, open_serial)
+from ThreePlanesWorkbench.motion.dialects import open_controller
 from ThreePlanesWorkbench.motion.gcs import GcsController
 from ThreePlanesWorkbench.motion.grbl import GrblController, parse_status
 from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer

@@ -26,7 +26,7 @@ from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.tables import write_poses
 from ThreePlanesWorkbench.motion import simulator as sim_module
 from ThreePlanesWorkbench.motion.cmm import IppSource
-from ThreePlanesWorkbench.motion.driver import open_controller
+from ThreePlanesWorkbench.motion.dialects import open_controller
 from ThreePlanesWorkbench.motion.ipp import (CmmError, IppClient, IppError, Named, Response,
                                              ResponseSyntaxError, Touch, parse_data,
                                              parse_response, surface_point, touch_of)

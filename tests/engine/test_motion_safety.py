@@ -4,7 +4,8 @@ import pytest
 
 from ThreePlanesWorkbench.engine.nominal import default_nominal
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.motion.driver import TrafficLog, open_controller
+from ThreePlanesWorkbench.motion.dialects import open_controller
+from ThreePlanesWorkbench.motion.driver import TrafficLog
 from ThreePlanesWorkbench.motion.safety import (MotionLimits, MoveRefused,
                                                 displacements_for_poses, parse_stroke)
 from ThreePlanesWorkbench.motion.session import Journal, MeasurementSession, plan_session

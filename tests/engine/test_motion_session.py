@@ -21,8 +21,8 @@ from ThreePlanesWorkbench.formats.tables import read_motors, read_poses
 from ThreePlanesWorkbench.motion import simulator as sim_module
 from ThreePlanesWorkbench.motion.cmm import (ImportedPoints, PromptSource, TwinSource,
                                              WatchedFolder)
-from ThreePlanesWorkbench.motion.driver import (ConnectionLost, ControllerAlarm, TrafficLog,
-                                                open_controller)
+from ThreePlanesWorkbench.motion.dialects import open_controller
+from ThreePlanesWorkbench.motion.driver import ConnectionLost, ControllerAlarm, TrafficLog
 from ThreePlanesWorkbench.motion.safety import MotionLimits, MoveRefused
 from ThreePlanesWorkbench.motion.session import (Journal, MeasurementSession, PlannedPose,
                                                  SessionPaused, plan_session)
