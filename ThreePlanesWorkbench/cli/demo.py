@@ -35,6 +35,8 @@ import numpy as np
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.atomic import (all_or_none, check_folder, check_writable,
                                                  make_folder)
+from ThreePlanesWorkbench.formats.csv_points import write_points_csv
+from ThreePlanesWorkbench.formats.tables import write_motors
 
 FREECAD_LIBS = ("/usr/lib/freecad-python3/lib", "/usr/lib/freecad/lib",
                 "/usr/local/lib/freecad/lib")
@@ -150,8 +152,6 @@ def _run(args):
     make_robot = _require("document.make_robot")
     save = _require("document.save")
     report_html = _require("report.html")
-    from ThreePlanesWorkbench.formats.csv_points import write_points_csv
-    from ThreePlanesWorkbench.formats.tables import write_motors
 
     _say(f"FreeCAD {'.'.join(FreeCAD.Version()[:3])}: building the default robot and its "
          f"end-effector")

@@ -25,6 +25,7 @@ link failed (the robot was stopped, feed hold sent when the link was alive)
 or the session paused; 130 interrupted by Ctrl-C (a stop is sent first).
 """
 
+import datetime
 import os
 import signal
 import sys
@@ -34,8 +35,21 @@ import numpy as np
 
 from ThreePlanesWorkbench.cli.points_options import check_outputs_spare_inputs
 from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.points import parse_plane_map
+from ThreePlanesWorkbench.engine.params import RobotParameters
+from ThreePlanesWorkbench.engine.twin import make_twin
 from ThreePlanesWorkbench.formats.atomic import (all_or_none, check_folder, check_writable,
                                                  make_folder)
+from ThreePlanesWorkbench.formats.load import read_points
+from ThreePlanesWorkbench.formats.tables import read_poses
+from ThreePlanesWorkbench.motion import cmm, dialects, driver
+from ThreePlanesWorkbench.motion.driver import MotionFault, TrafficLog, list_ports, move_timeout
+from ThreePlanesWorkbench.motion.ipp import DEFAULT_PORT, IppClient
+from ThreePlanesWorkbench.motion.safety import (MotionLimits, check_path, displacements_for_poses,
+                                                parse_stroke)
+from ThreePlanesWorkbench.motion.session import (Journal, MeasurementSession, SessionPaused,
+                                                 plan_session)
+from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
 
 SESSION_FILES = ("points.csv", "motors.csv", "poses.csv")
 #: The traffic log of move and home (sessions log beside their journal).
@@ -196,7 +210,6 @@ def _log_file(args, default):
 
 
 def _log(args, default, label=""):
-    from ThreePlanesWorkbench.motion.driver import TrafficLog
     if args.dry_run:
         return TrafficLog(None)
     target = _log_file(args, default)
@@ -212,10 +225,9 @@ def _connect(args, log, stroke=None, homing=False):
     (``check_setup``), or for its homing cycle (``homing``: a controller in
     alarm is accepted). Its warnings go to stderr, one line each.
     """
-    from ThreePlanesWorkbench.motion import driver
     try:
-        args.dialect = driver.choose_dialect(args.port, args.dialect)
-        cls = driver.dialect_class(args.dialect)
+        args.dialect = dialects.choose_dialect(args.port, args.dialect)
+        cls = dialects.dialect_class(args.dialect)
         if args.dry_run:
             return driver.DryRunController(cls, **_controller_kwargs(args))
         if not args.port:
@@ -227,7 +239,7 @@ def _connect(args, log, stroke=None, homing=False):
     except ValueError as exc:
         raise InputError(str(exc)) from None
     try:
-        driver.connect(controller, allow_alarm=args.clear_alarm or homing)
+        dialects.connect(controller, allow_alarm=args.clear_alarm or homing)
         for warning in getattr(controller, "warnings", []):
             print(f"warning: {args.port}: {warning}", file=sys.stderr)
         if args.clear_alarm and getattr(controller, "state", "Alarm") == "Alarm":
@@ -242,10 +254,9 @@ def _connect(args, log, stroke=None, homing=False):
 
 
 def _dialect(port, given):
-    """``given``, else a ``tpsim://`` URL's own, else grbl (``driver.choose_dialect``)."""
-    from ThreePlanesWorkbench.motion import driver
+    """``given``, else a ``tpsim://`` URL's own, else grbl (``dialects.choose_dialect``)."""
     try:
-        return driver.choose_dialect(port, given)
+        return dialects.choose_dialect(port, given)
     except ValueError as exc:
         raise InputError(str(exc)) from None
 
@@ -275,7 +286,6 @@ def _fmt(h):
 
 # -- actions ---------------------------------------------------------------------------------
 def _ports(args):
-    from ThreePlanesWorkbench.motion.driver import list_ports
     ports = list_ports()
     for device, description, hwid in ports:
         print(f"{device}\t{description}\t{hwid}")
@@ -286,10 +296,6 @@ def _ports(args):
 
 
 def _move(args):
-    from ThreePlanesWorkbench.engine.params import RobotParameters
-    from ThreePlanesWorkbench.motion.driver import move_timeout
-    from ThreePlanesWorkbench.motion.safety import (MotionLimits, check_path,
-                                                    displacements_for_poses)
     params = RobotParameters.read(args.params)
     limits = MotionLimits.for_params(params, args.stroke, args.max_feed, source=args.params)
     feed = limits.feed(args.feed)
@@ -308,9 +314,6 @@ def _move(args):
 
 
 def _home(args):
-    from ThreePlanesWorkbench.engine.params import RobotParameters
-    from ThreePlanesWorkbench.motion.driver import move_timeout
-    from ThreePlanesWorkbench.motion.safety import MotionLimits, check_path
     params = RobotParameters.read(args.params) if args.params else None
     limits = MotionLimits(np.tile([-np.inf, np.inf], (6, 1)), args.max_feed)
     feed = limits.feed(args.feed)
@@ -339,7 +342,6 @@ def _drive(args, action, stroke=None, homing=False):
     A controller or link fault stops the robot and exits as :func:`_fault_exit`
     says; the port and the traffic log are closed whatever happens.
     """
-    from ThreePlanesWorkbench.motion.driver import MotionFault
     # The log is appended to: appended to the parameters, it would spoil them.
     check_outputs_spare_inputs([_log_file(args, DRIVE_LOG)], [args.params])
     log = _log(args, DRIVE_LOG)
@@ -381,9 +383,6 @@ def _confirm_clear(args):
 
 
 def _source(args, cmm_spec, plan_targets=()):
-    from ThreePlanesWorkbench.formats.load import read_points
-    from ThreePlanesWorkbench.core.points import parse_plane_map
-    from ThreePlanesWorkbench.motion import cmm
     plane_map = parse_plane_map(args.planes)
     spec = args.cmm
     if spec is None:
@@ -398,7 +397,6 @@ def _source(args, cmm_spec, plan_targets=()):
     if kind == "prompt":
         return cmm.PromptSource(plane_map)
     if kind == "ipp":
-        from ThreePlanesWorkbench.motion.ipp import DEFAULT_PORT, IppClient
         host, _, port = value.lstrip("/").rstrip("/").partition(":")
         if not host or (port and not port.isdigit()):
             raise InputError(f"--cmm {spec!r}: expected ipp://HOST[:PORT]")
@@ -414,7 +412,6 @@ def _source(args, cmm_spec, plan_targets=()):
         print(source.describe(), file=sys.stderr)
         return source
     if kind == "twin":
-        from ThreePlanesWorkbench.engine.twin import make_twin
         try:
             seed = int(value or 0)
         except ValueError:
@@ -452,7 +449,6 @@ def _export(journal, folder):
 
 
 def _session(args):
-    from ThreePlanesWorkbench.motion.session import Journal
     if args.session_action == "export":
         check_outputs_spare_inputs(_export_files(args.out), [args.journal])
         journal = Journal.open(args.journal, repair=False)
@@ -465,10 +461,6 @@ def _session(args):
 
 
 def _session_run(args):
-    from ThreePlanesWorkbench.engine.params import RobotParameters
-    from ThreePlanesWorkbench.formats.tables import read_poses
-    from ThreePlanesWorkbench.motion.safety import MotionLimits
-    from ThreePlanesWorkbench.motion.session import Journal, plan_session
     cmm_spec = _cmm_spec(args.cmm)
     if not args.dry_run:  # a dry run writes nothing
         check_outputs_spare_inputs(
@@ -506,13 +498,10 @@ def _session_run(args):
 
 def _session_dry_run(args, header):
     """Check the whole plan (strokes, reachability, paths) and print every line."""
-    from ThreePlanesWorkbench.engine.params import RobotParameters
-    from ThreePlanesWorkbench.motion import driver
-    from ThreePlanesWorkbench.motion.safety import check_path
     params = RobotParameters.from_dict(header["params"])
     feed = min(args.feed or header["max_feed"], header["max_feed"])
     try:
-        controller = driver.DryRunController(driver.dialect_class(args.dialect),
+        controller = driver.DryRunController(dialects.dialect_class(args.dialect),
                                              **_controller_kwargs(args))
     except ValueError as exc:
         raise InputError(str(exc)) from None
@@ -532,7 +521,6 @@ def _session_dry_run(args, header):
 
 
 def _session_resume(args):
-    from ThreePlanesWorkbench.motion.session import Journal
     cmm_spec = _cmm_spec(args.cmm)
     if not args.dry_run:
         # The journal is read and appended to by design; nothing else may touch it.
@@ -573,7 +561,6 @@ def _session_resume(args):
 
 
 def _now():
-    import datetime
     return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="milliseconds")
 
 
@@ -581,8 +568,6 @@ def _drive_session(args, make_journal, source, journal_path, stroke):
     """Connect (setup checked for ``stroke``), then create/reopen the journal
     (``make_journal(controller)``: a failed connection leaves none), check that a
     resumed session's position is trusted, and run."""
-    from ThreePlanesWorkbench.motion.driver import MotionFault
-    from ThreePlanesWorkbench.motion.session import MeasurementSession, SessionPaused
     log = _log(args, journal_path + ".log")
     controller = None
     try:
@@ -623,8 +608,6 @@ def _drive_session(args, make_journal, source, journal_path, stroke):
 
 
 def _simulator(args):
-    from ThreePlanesWorkbench.motion.safety import parse_stroke
-    from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
     try:
         sim = ControllerSimulator(args.dialect, faults=args.faults, time_factor=args.time_factor,
                                   limits=parse_stroke(args.limits, "--limits"), axes=args.axes)

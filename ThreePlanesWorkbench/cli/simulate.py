@@ -34,6 +34,8 @@ import numpy as np
 
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.atomic import all_or_none, check_folder, check_writable
+from ThreePlanesWorkbench.cli.calibrate import parse_gravity
+from ThreePlanesWorkbench.engine import twin_effects as effects
 
 
 def add_arguments(parser):
@@ -104,9 +106,7 @@ def run(args):
         raise InputError(f"--screw-pitch {args.screw_pitch:g}: must be positive")
     if args.repeat_home < 0:
         raise InputError(f"--repeat-home {args.repeat_home}: must be zero or positive")
-    from ThreePlanesWorkbench.cli.calibrate import parse_gravity
     gravity = np.array(parse_gravity(args.gravity))
-    from ThreePlanesWorkbench.engine import twin_effects as effects
     rng = np.random.default_rng([args.seed, 15])   # the effects' own stream: same geometry
     twin = effects.make_effects_twin(
         seed=args.seed, noise_um=args.noise_um, points_per_plane=args.points_per_plane,

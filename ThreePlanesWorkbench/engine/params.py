@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ThreePlanesWorkbench.core.errors import InputError, warn
+from ThreePlanesWorkbench.formats.atomic import write_text_atomic
 
 SCHEMA = "threeplanes/robot-parameters@1"
 LINKS = 6
@@ -175,7 +176,6 @@ class RobotParameters:
 
     def write(self, path):
         """Write the JSON file atomically (nothing half-written on failure)."""
-        from ThreePlanesWorkbench.formats.atomic import write_text_atomic
         write_text_atomic(path, self.to_json())
 
 

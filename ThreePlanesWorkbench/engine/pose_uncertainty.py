@@ -27,6 +27,7 @@ import numpy as np
 
 from ThreePlanesWorkbench.engine.rotations import matrix_to_rpy
 from ThreePlanesWorkbench.core.points import PLANE_NAMES
+from ThreePlanesWorkbench.engine.frames import mean_transform
 
 PARAMETERS_PER_PLANE = 4          # dn (3, with a rank-2 covariance) and dh
 PARAMETERS_PER_POSE = 3 * PARAMETERS_PER_PLANE
@@ -135,7 +136,6 @@ def pose_covariances(fits, frames, is_home, sigma=None, degrees=True, absolute=F
     if absolute:
         H = np.eye(4)
     else:
-        from ThreePlanesWorkbench.engine.frames import mean_transform
         H = mean_transform(T[homes])
     R_H, o_H = H[:3, :3], H[:3, 3]
     out = np.zeros((len(poses), 6, 6))

@@ -34,6 +34,8 @@ from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.engine.rotations import (make_transform, matrix_to_pose,
                                                   pose_to_matrix)
 from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements, PlanePoints
+from ThreePlanesWorkbench.formats.csv_points import write_points_csv
+from ThreePlanesWorkbench.formats.tables import write_motors, write_poses
 
 #: Perturbations of the truth from the nominal (1 sigma), after the paper's
 #: Table I: joint positions ~1-2 mm, track directions a few mrad, lengths 0.5 mm.
@@ -332,8 +334,6 @@ class DigitalTwin:
         and ``true_poses.csv`` (the true bTp of every pose). Returns the
         :class:`Measurements` written.
         """
-        from ThreePlanesWorkbench.formats.csv_points import write_points_csv
-        from ThreePlanesWorkbench.formats.tables import write_motors, write_poses
 
         h_list = np.atleast_2d(np.asarray(h_list, dtype=float))
         measurements = self.measure(h_list, outliers=outliers, outlier_um=outlier_um)

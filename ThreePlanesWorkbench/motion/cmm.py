@@ -29,9 +29,13 @@ import time
 import numpy as np
 
 from ThreePlanesWorkbench.core.errors import InputError, warn
-from ThreePlanesWorkbench.formats.load import read_from_folder, read_points
 from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements, PlanePoints
-from ThreePlanesWorkbench.motion.ipp import CmmError
+from ThreePlanesWorkbench.engine.frames import measured_frames
+from ThreePlanesWorkbench.engine.planes import fit_plane
+from ThreePlanesWorkbench.engine.rotations import invert_transform, pose_to_matrix
+from ThreePlanesWorkbench.formats.load import read_from_folder, read_points
+from ThreePlanesWorkbench.motion.ipp import CmmError, surface_point
+from ThreePlanesWorkbench.motion.probe_path import DEFAULT_CLEARANCE_MM, CornerPath, corner_of
 
 
 def _digest(path):
@@ -236,11 +240,6 @@ class IppSource:
 
     def __init__(self, client, home_points, plan_targets, clearance=None, home=False,
                  tool=None):
-        from ThreePlanesWorkbench.engine.frames import measured_frames
-        from ThreePlanesWorkbench.engine.planes import fit_plane
-        from ThreePlanesWorkbench.engine.rotations import invert_transform, pose_to_matrix
-        from ThreePlanesWorkbench.motion.probe_path import (DEFAULT_CLEARANCE_MM, CornerPath,
-                                                              corner_of)
         home_points.require_planes()
         if len(home_points.poses()) != 1:
             raise InputError(f"the touch points must be one home measurement, found poses "
@@ -337,7 +336,6 @@ class IppSource:
         client.go_to(path.park)
 
     def acquire(self, planned, h_read):
-        from ThreePlanesWorkbench.motion.ipp import surface_point
         D = self._motion(planned.target)
         where = f"pose {planned.number}"
         out, extras = Measurements(), {}

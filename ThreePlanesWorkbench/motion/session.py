@@ -81,6 +81,7 @@ from ThreePlanesWorkbench.motion.driver import (ConnectionLost, ControllerStateE
                                                 MotionFault, move_timeout)
 from ThreePlanesWorkbench.motion.safety import (MotionLimits, MoveRefused, check_path,
                                                 displacements_for_poses)
+from ThreePlanesWorkbench.engine.params import RobotParameters
 
 SCHEMA = "threeplanes/session-journal@1"
 
@@ -277,7 +278,6 @@ class Journal:
         return [r for r in self.records if r["record"] == "fault"]
 
     def params(self):
-        from ThreePlanesWorkbench.engine.params import RobotParameters
         return RobotParameters.from_dict(self.header["params"], source=self.path)
 
     def limits(self):
