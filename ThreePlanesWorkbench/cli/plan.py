@@ -28,6 +28,7 @@ from ThreePlanesWorkbench.core.errors import InputError, warn
 from ThreePlanesWorkbench.formats.atomic import all_or_none, check_not_input, check_writable
 from ThreePlanesWorkbench.formats.tables import write_motors, write_poses
 from ThreePlanesWorkbench.motion.safety import parse_stroke
+from ThreePlanesWorkbench.engine.drive_planning import order_for_drives
 
 ARCMIN_PER_RAD = 60.0 * 180.0 / np.pi
 
@@ -129,7 +130,6 @@ def run(args):
                                criterion=args.criterion)
     poses, h, drive = plan.poses, plan.h, None
     if args.model == "drive":
-        from ThreePlanesWorkbench.engine.drive_planning import order_for_drives
         drive = order_for_drives(nominal, plan.h, args.screw_pitch, args.harmonics,
                                  args.noise_um, args.points_per_plane, rng=rng)
         poses, h = plan.poses[drive.order], plan.h[drive.order]

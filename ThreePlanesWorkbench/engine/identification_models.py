@@ -32,6 +32,7 @@ compliance, drift (:class:`ModelTerms`).
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from ThreePlanesWorkbench.engine import kinematics
 from ThreePlanesWorkbench.engine.compliance import ComplianceModel, length_change_to_displacement
@@ -241,7 +242,6 @@ class ExtendedModel(FullModel):
         _, _, drift = self.terms.split(x)
         if drift is not None:
             # mTb(tau) = mTb . E(tau): y -> E^-1 y = R_E^T (y - tau dt).
-            from scipy.spatial.transform import Rotation
             tau = self.terms.tau[self.data.pose]
             R_E = Rotation.from_rotvec(tau[:, None] * drift[3:]).as_matrix()
             y = np.einsum("mba,mb->ma", R_E, y - tau[:, None] * drift[:3])

@@ -13,15 +13,20 @@ one-line warning, the figures under ``statistics["adequacy"]``.
 import warnings
 
 import numpy as np
+from scipy import stats
 
+from ThreePlanesWorkbench.core.errors import InputError, warn
 from ThreePlanesWorkbench.engine import identification_full as full
+from ThreePlanesWorkbench.engine.adequacy import assess
+from ThreePlanesWorkbench.engine.drive_model import last_directions
 from ThreePlanesWorkbench.engine.identification import calibrate
 from ThreePlanesWorkbench.engine.identification_models import (ExtendedModel, ModelTerms,
                                                              model_inverse_kinematics,
-                                                             model_pose_sensitivity,
+                                                             model_pose_sensitivity, models_of,
                                                              motion_state, parse_model,
                                                              term_results)
-from ThreePlanesWorkbench.core.errors import InputError, warn
+from ThreePlanesWorkbench.engine.kinematics import UnreachablePoseError
+from ThreePlanesWorkbench.engine.rotations import matrix_to_pose, pose_to_matrix
 
 
 def calibrate_model(nominal, measurements, motors, model="geometric", screw_pitch_mm=None,
@@ -134,7 +139,6 @@ def calibrate_model(nominal, measurements, motors, model="geometric", screw_pitc
     model_obj = ExtendedModel(terms_used, result.h, data, *_parametrisation(nominal),
                               nominal.stroke)
     model_obj.h = model_obj.effective(fit.unknowns, fit.poses)
-    from ThreePlanesWorkbench.engine.adequacy import assess
     figures, message = assess(model_obj, fit, cmm_noise_um, screw_pitch_mm, name)
     result.statistics["adequacy"] = figures
     if message:
@@ -149,7 +153,6 @@ SELECT_P = 0.01
 def likelihood_ratio_p(larger, smaller):
     """p-value of the F test of the residual decrease from the fit ``smaller`` to the fit
     ``larger`` (FullFit each, the latter with more unknowns)."""
-    from scipy import stats
     extra = max(smaller.dof - larger.dof, 1)
     ssr_l, ssr_s = larger.sigma ** 2 * larger.dof, smaller.sigma ** 2 * smaller.dof
     F = max(ssr_s - ssr_l, 0.0) / extra / (ssr_l / larger.dof)
@@ -159,7 +162,6 @@ def likelihood_ratio_p(larger, smaller):
 def significant_terms(fit, terms):
     """Mask (full layout) of the groups (:meth:`ModelTerms.groups`) whose estimates differ
     from zero significantly: Wald test theta^T C^-1 theta / p against F(p, dof)."""
-    from scipy import stats
     layout = np.flatnonzero(terms.active)          # full-layout index of each unknown
     where = {int(j): full.UNKNOWNS + k for k, j in enumerate(layout)}
     mask = terms.active.copy()
@@ -188,7 +190,6 @@ PREDICTION_POSES = 200
 def predicted_accuracy_model(result, count=PREDICTION_POSES, seed=0):
     """The extended model's predicted RMS error at new poses (as
     identification.predicted_accuracy, with every unknown's covariance)."""
-    from ThreePlanesWorkbench.engine.rotations import matrix_to_pose, pose_to_matrix
     fit = result.details
     if fit.rank < len(fit.unknowns):
         return {"position_um": None, "angle_arcmin": None, "per_axis": None, "poses": 0,
@@ -217,15 +218,12 @@ def pose_error_prediction(result, desired):
     order from home with the model's inverse, from the fit's covariance; None if unreachable.
     ``result`` is a :func:`calibrate_model` result."""
     terms = result.model_terms
-    from ThreePlanesWorkbench.engine.identification_models import models_of
-    from ThreePlanesWorkbench.engine.kinematics import UnreachablePoseError
     fit = result.details
     drive, compliance = models_of(result.params)
     try:
         commands, _ = model_inverse_kinematics(result.params, desired, drive, compliance)
     except UnreachablePoseError:
         return None
-    from ThreePlanesWorkbench.engine.drive_model import last_directions
     held = ModelTerms(last_directions(commands), np.zeros(len(commands)),
                       pitch_mm=terms.pitch_mm, harmonics=terms.harmonics,
                       gravity=terms.gravity, drift=terms.drift, mask=terms.mask)
