@@ -1,18 +1,22 @@
 """ThreePlanes Workbench: CMM-based kinematic calibration of a six-track parallel robot.
 
-Layers (each importable alone):
+Layers, lowest first; each imports only the layers below it (README, "How the
+code is laid out"; ``tests/engine/test_import_layers.py`` checks it):
 
-- ``engine``   planes, frames, rotations, robot model, identification, digital twin
-               (numpy/scipy only)
-- ``formats``  readers and writers of the SPEC's files and of CMM formats (numpy only)
-- ``motion``   controller drivers, simulator, measurement sessions (pyserial, numpy)
-- ``report``   plots and HTML reports (matplotlib)
-- ``document`` FreeCAD document objects (FreeCAD, no GUI)
-- ``gui``      FreeCAD GUI: commands, task panels, overlays (FreeCADGui, Qt, Coin)
-- ``cli``      ``python3 -m ThreePlanesWorkbench COMMAND``
+- ``core``      probe points and planes with their file and line, errors (numpy only)
+- ``formats``   readers and writers of the SPEC's files and of CMM formats (numpy only)
+- ``engine``    planes, frames, rotations, robot model, identification, planning,
+                digital twin (numpy/scipy only)
+- ``motion``    controller drivers and dialects, simulator, measurement sessions
+                (pyserial, numpy)
+- ``report``    plots and HTML reports (matplotlib)
+- ``document``  FreeCAD document objects (FreeCAD, no GUI)
+- ``gui``       FreeCAD GUI: commands, task panels, overlays (FreeCADGui, Qt, Coin)
+- ``cli``       ``python3 -m ThreePlanesWorkbench COMMAND``
 
-Units: millimetres and degrees in every file; radians inside the engine unless a
-function says otherwise.
+Units: millimetres and degrees in every file and in every pose vector
+``(x, y, z, phi, theta, psi)``; radians only in rotation vectors and angles
+inside the engine, where a function's docstring says so.
 """
 
 import os
