@@ -22,6 +22,7 @@ package's ``__init__``).
 
 import datetime
 import sys
+import termios
 import threading
 import time
 
@@ -179,7 +180,9 @@ class SerialLink:
         try:
             self.port.write(data)
             self.port.flush()
-        except (serial.SerialException, OSError) as exc:
+        except (serial.SerialException, OSError, termios.error) as exc:
+            # pyserial's flush on a pseudo-terminal whose other end has gone raises
+            # termios.error (EIO), which is no OSError.
             self.alive = False
             raise ConnectionLost(f"{self.name}: connection lost while sending: {exc}") from None
 
