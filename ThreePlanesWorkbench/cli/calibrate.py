@@ -28,6 +28,7 @@ from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.cli.points_options import (add_points_arguments,
                                                      check_outputs_spare_inputs,
                                                      read_points_from_args)
+from ThreePlanesWorkbench.formats.atomic import all_or_none
 from ThreePlanesWorkbench.formats.tables import read_motors
 
 
@@ -91,7 +92,7 @@ def run(args):
         raise InputError("--pattern: the residual pattern comes from the full method "
                          "(--method full)")
     if args.pattern:
-        from ThreePlanesWorkbench.formats.atomic import all_or_none
+        # matplotlib loads late, on purpose: only --pattern draws.
         from ThreePlanesWorkbench.report.plots import PATTERN_FIGURE, plot_model_pattern
         with all_or_none():
             plot_model_pattern(pattern, args.pattern, title=PATTERN_FIGURE[1].split(":")[0])

@@ -4,7 +4,7 @@ connect step's settings on the project's simulator (its ``$$`` is grbl 1.1's for
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.motion.driver import open_controller
+from ThreePlanesWorkbench.motion.dialects import open_controller
 from ThreePlanesWorkbench.motion.grbl import (ControllerSetupError, alarm_text, error_text,
                                               identify, is_banner)
 
