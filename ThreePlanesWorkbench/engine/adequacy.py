@@ -9,6 +9,12 @@ CMM's own noise sigma_0, from (in this order of preference)
   identification_full.plane_noise): F test of sigma^2 / sigma_0^2, both
   estimates with their degrees of freedom.
 
+With several home measurements, the scatter of all home poses' points about
+one plane per face (``home_scatter_um``) is reported beside them: CMM noise
+plus the robot's repeatability at home, including backlash (home reached
+from either side) and drift, so it is a figure to read, not the test's
+reference.
+
 The model is said not to fit when the test's p-value is below
 :data:`P_VALUE` and sigma exceeds sigma_0 by more than :data:`MIN_EXCESS`
 (a significant but practically nil excess is not worth a warning).
@@ -59,6 +65,21 @@ def _flatness_dof(data):
     key = data.pose * 3 + data.plane
     counts = np.bincount(np.unique(key, return_inverse=True)[1])
     return int(np.sum(np.maximum(counts - 3, 0)))
+
+
+def home_scatter(data, home_poses, min_dof=10):
+    """Scatter (mm) of the points of all home poses about one plane per face, or None
+    when fewer than two homes or ``min_dof`` degrees of freedom."""
+    if len(home_poses) < 2:
+        return None
+    ssr, dof = 0.0, 0
+    at_home = np.isin(data.pose, home_poses)
+    for plane in range(3):
+        pts = data.x[at_home & (data.plane == plane)]
+        if len(pts) > 3:
+            ssr += float(np.linalg.svd(pts - pts.mean(axis=0), compute_uv=False)[-1] ** 2)
+            dof += len(pts) - 3
+    return float(np.sqrt(ssr / dof)) if dof >= min_dof else None
 
 
 def candidate_causes(model, fit, pitch_mm=None):
@@ -128,9 +149,12 @@ def assess(model, fit, cmm_noise_um=None, pitch_mm=None, model_name="geometric")
     flatness_dof = _flatness_dof(model.data)
     noise = None if cmm_noise_um is None else cmm_noise_um * 1e-3
     ref, source, p = noise_test(fit.sigma, fit.dof, noise, fit.flatness_sigma, flatness_dof)
+    homes = np.flatnonzero(~np.any(model.commands != 0.0, axis=1))
+    scatter = home_scatter(model.data, homes)
     out = {"sigma_um": fit.sigma * 1e3, "dof": fit.dof,
            "noise_um": None if ref is None else ref * 1e3, "noise_source": source,
-           "p_value": p, "fits": True, "causes": []}
+           "p_value": p, "fits": True, "causes": [],
+           "home_scatter_um": None if scatter is None else scatter * 1e3}
     motor, twists = residual_pattern(model, fit)
     out["pattern"] = {"apparent_motor_error_um": motor, "commands_mm": model.commands,
                       "last_motion_positive": model.terms.up, "time": model.terms.tau,

@@ -279,3 +279,20 @@ def test_drive_plan_order_and_its_backlash_uncertainty_agree_with_the_full_desig
     covariance = np.linalg.pinv(J.T @ J)
     backlash = [labels.index(f"motor {i + 1} backlash") for i in range(6)]
     np.testing.assert_allclose(design.std, np.sqrt(np.diag(covariance)[backlash]), rtol=1e-4)
+
+
+def test_session_moves_use_the_drive_model_of_the_parameters():
+    from ThreePlanesWorkbench.engine.kinematics import inverse_kinematics
+    from ThreePlanesWorkbench.motion.safety import MotionLimits, displacements_for_poses
+    twin, h, m = campaign(1, drives=True, poses=30)
+    result, _ = calibrated(twin, h, m, "drive")
+    params = RobotParameters.from_dict(json.loads(json.dumps(result.to_dict())))
+    vectors = twin.random_poses(6, rng=np.random.default_rng(4))
+    limits = MotionLimits.for_params(params, "-40:40")
+    commands = displacements_for_poses(params, vectors, limits)
+    drive, _ = models_of(params)
+    expected, _ = model_inverse_kinematics(params, pose_to_matrix(vectors), drive)
+    np.testing.assert_array_equal(commands, expected)
+    # ... which differ from the geometry's by the drives (micrometres, backlash included).
+    rigid = inverse_kinematics(params, pose_to_matrix(vectors))
+    assert 1e-3 < np.abs(commands - rigid).max() < 0.1
