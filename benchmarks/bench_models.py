@@ -21,7 +21,11 @@ with the range of the twins' own figures.
    robot of the same geometry measured the same way. Goals as above.
 3. Twins without the effects: each model against the geometric one on the
    same data. Goal: at most 10 % worse.
-4. Uncertainty: the fit's covariance (every unknown) propagated to the
+4. Drift (not a goal of the issue, its size reported): twins whose CMM view
+   of the base drifts 5 um over the session, home measured again after
+   every 15 poses; the drift the calibration reports against the truth.
+
+Uncertainty (in 1 and 2): the fit's covariance (every unknown) propagated to the
    held-out poses (model_calibration.pose_error_prediction) against the
    actual errors over the repeated twins, per axis pooled. Goal: the ratio
    actual / predicted within 25 % of 1.
@@ -150,6 +154,29 @@ def cost_section(twins, poses, held_out):
               f"cost {m[0] / g[0] - 1.0:+.1%}  {mark(m[0] <= 1.10 * g[0])}")
 
 
+def drift_section(twins, poses):
+    from ThreePlanesWorkbench.engine.twin_effects import random_drift
+    print("\n4. Drift of 5 um over the session, home measured again after every 15 poses")
+    found, true, std = [], [], []
+    for s in range(twins):
+        rng = np.random.default_rng(700 + s)
+        twin = make_effects_twin(s, drift=random_drift(rng, 5.0))
+        h = twin.calibration_motors(poses)
+        rows = [h[:1]]
+        for start in range(1, len(h), 15):
+            rows += [h[start:start + 15], np.zeros((1, 6))]
+        h = np.vstack(rows)
+        result = calibrate_quietly(twin, h, twin.measure(h), "geometric")
+        drift = result.statistics["model"]["drift"]
+        found.append(drift["dt_um"])
+        std.append(drift["dt_std_um"])
+        true.append(twin.drift.dt_mm * 1e3)
+    error = np.array(found) - np.array(true)
+    print(f"  translation drift: true {np.mean(np.linalg.norm(true, axis=1)):.2f} um, error of "
+          f"the estimate {np.sqrt(np.mean(error ** 2)):.2f} um RMS per axis, its reported std "
+          f"{np.sqrt(np.mean(np.array(std) ** 2)):.2f} um")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--twins", type=int, default=12)
@@ -165,6 +192,7 @@ def main(argv=None):
                    "load", "compliance", args.twins, args.poses, args.held_out,
                    "rigid robot, same measurements")
     cost_section(args.twins, args.poses, args.held_out)
+    drift_section(args.twins, args.poses)
 
 
 if __name__ == "__main__":

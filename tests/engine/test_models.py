@@ -296,3 +296,12 @@ def test_session_moves_use_the_drive_model_of_the_parameters():
     # ... which differ from the geometry's by the drives (micrometres, backlash included).
     rigid = inverse_kinematics(params, pose_to_matrix(vectors))
     assert 1e-3 < np.abs(commands - rigid).max() < 0.1
+
+
+def test_drift_without_repeated_homes_is_named_as_the_likely_cause():
+    drift = TwinDrift(np.array([8e-3, 0.0, 0.0]), np.array([0.0, 0.0, 8e-5]))
+    twin, h, m = campaign(3, drift=drift)
+    result, messages = calibrated(twin, h, m, "geometric")
+    adequacy = [msg for msg in messages if msg.startswith("model adequacy")]
+    assert len(adequacy) == 1 and "drift" in adequacy[0] and "drive errors" not in adequacy[0]
+    assert result.statistics["adequacy"]["causes"][0]["kind"] == "drift"
