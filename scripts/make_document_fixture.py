@@ -8,8 +8,8 @@ open it). Run it again only when the document's layout changes on purpose:
 
     xvfb-run -a freecad scripts/make_document_fixture.py
 
-Objects: a box (the end-effector's solid), the Planes on three of its faces,
-a Session of the digital twin (seed 7) with 12 measured poses and home, and
+Objects: the demo robot's CAD model, the Planes on its end-effector, the
+Robot bound to the model by the naming convention, a Session of the digital twin (seed 7) with 12 measured poses and home, and
 its seed-method Result with the Table I and II spreadsheets. Beside the file,
 ``threeplanes_v1.json`` lists, per object, its proxy's and view provider's
 module and class as saved and the values the test compares.
@@ -27,7 +27,7 @@ if ROOT not in sys.path:
 
 import numpy as np  # noqa: E402 - after the checkout is on sys.path, like the package
 
-from ThreePlanesWorkbench.document import make  # noqa: E402
+from ThreePlanesWorkbench.document import demo_model, make, make_robot  # noqa: E402
 from ThreePlanesWorkbench.engine.twin import make_twin  # noqa: E402
 
 DATA = os.path.join(ROOT, "tests", "document", "data")
@@ -36,17 +36,17 @@ POSES = 12
 
 
 def build(doc):
-    box = doc.addObject("Part::Box", "EndEffector")
-    box.Length, box.Width, box.Height = 40.0, 30.0, 20.0
-    doc.recompute()
-    # Face1 x = 0, Face3 y = 0, Face5 z = 0: the corner at the box's origin.
-    planes = make.make_planes(doc, (box, "Face1"), (box, "Face3"), (box, "Face5"))
     twin = make_twin(seed=7)
+    built = demo_model.build_robot(doc, twin.nominal, dTb=twin.mTb)
+    ee, faces = built["end_effector"], built["faces"]
+    planes = make.make_planes(doc, *[(ee, faces[n]) for n in ("alpha", "beta", "gamma")])
+    picks = make_robot.picks_from_naming_convention(doc, container=built["robot"])
+    robot = make_robot.make_robot(doc, planes, picks)
     h = twin.calibration_motors(POSES)
     session = make.make_session(doc, twin.nominal, planes=planes, method="seed")
     make.import_measurements(session, twin.measure(h), (np.arange(len(h)), h))
     result = make.calibrate_session(session)
-    return [box, planes, session, result]
+    return [planes, robot, session, result]
 
 
 def describe(doc):
@@ -84,6 +84,8 @@ def main():
     build(doc)
     os.makedirs(DATA, exist_ok=True)
     doc.saveAs(PATH)
+    if os.path.exists(PATH + "1"):
+        os.remove(PATH + "1")  # FreeCAD's backup of the previous fixture
     with open(os.path.join(DATA, "threeplanes_v1.json"), "w") as f:
         json.dump(describe(doc), f, indent=1, sort_keys=True)
         f.write("\n")

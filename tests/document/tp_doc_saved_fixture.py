@@ -24,6 +24,22 @@ DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data")
 FIXTURE = os.path.join(DATA, "threeplanes_v1.FCStd")
 
 
+def _json_parts(text):
+    """A JSON text as (its structure with numbers blanked, its numbers as floats)."""
+    numbers = []
+
+    def walk(value):
+        if isinstance(value, bool) or value is None or isinstance(value, str):
+            return value
+        if isinstance(value, (int, float)):
+            numbers.append(float(value))
+            return 0
+        if isinstance(value, list):
+            return [walk(v) for v in value]
+        return {k: walk(v) for k, v in value.items()}
+    return walk(json.loads(text)), np.array(numbers)
+
+
 def _as_floats(value):
     """A saved value (repr strings, nested) or a property value as a float array."""
     if isinstance(value, FreeCAD.Placement):
@@ -55,7 +71,15 @@ class TestSavedFixture(unittest.TestCase):
         for prop, saved in self.saved[name]["values"].items():
             value = getattr(obj, prop)
             with self.subTest(object=name, property=prop, stage=stage):
-                if isinstance(saved, (str, bool)):
+                if prop.endswith("Json") and saved:
+                    # The Robot recomputes its nominal from the CAD on opening: the
+                    # same numbers to rounding (placements compose at |x| ~ 600 mm).
+                    structure, numbers = _json_parts(value)
+                    saved_structure, saved_numbers = _json_parts(saved)
+                    self.assertEqual(structure, saved_structure)
+                    np.testing.assert_allclose(numbers, saved_numbers, rtol=1e-12,
+                                               atol=1e-9)
+                elif isinstance(saved, (str, bool)):
                     self.assertEqual(value, saved)
                 elif stage == "read":  # as saved (placements are kept as quaternions)
                     np.testing.assert_allclose(_as_floats(value), _as_floats(saved),
@@ -67,7 +91,8 @@ class TestSavedFixture(unittest.TestCase):
     def test_every_kind_is_there_with_its_proxy(self):
         kinds = sorted({entry["kind"] for entry in self.saved.values()})
         self.assertEqual(kinds, ["ThreePlanes::Measurement", "ThreePlanes::Planes",
-                                 "ThreePlanes::Result", "ThreePlanes::Session"])
+                                 "ThreePlanes::Result", "ThreePlanes::Robot",
+                                 "ThreePlanes::Session"])
         for name, entry in self.saved.items():
             obj = self.doc.getObject(name)
             self.assertIsNotNone(obj, name)
@@ -77,6 +102,10 @@ class TestSavedFixture(unittest.TestCase):
         session = self.doc.getObject("Session")
         self.assertEqual(session.Planes, self.doc.getObject("Planes"))
         self.assertEqual(len(make.children(session, "ThreePlanes::Measurement")), 13)
+        robot = self.doc.getObject("Robot001")  # "Robot" is the model's App::Part
+        self.assertEqual(robot.Planes, self.doc.getObject("Planes"))
+        self.assertEqual(RobotParameters.from_dict(json.loads(robot.NominalJson)).to_vector()
+                         .shape, (60,))
         result = self.doc.getObject("Result")
         self.assertEqual(result.TableI.TypeId, "Spreadsheet::Sheet")
         self.assertEqual(result.TableII.TypeId, "Spreadsheet::Sheet")

@@ -44,7 +44,7 @@ class TestSavedFixtureInTheGui(unittest.TestCase):
                 self.assertEqual(type(view.Proxy).__name__, entry["view_provider"][1])
                 icon = view.Proxy.getIcon()
                 self.assertTrue(os.path.isfile(icon), icon)
-                self.assertTrue(os.path.basename(icon).startswith("ThreePlanes_"), icon)
+                self.assertTrue(os.path.basename(icon).startswith("ThreePlanes"), icon)
 
     def test_session_and_planes_draw_their_frames(self):
         session = self.doc.getObject("Session").ViewObject.Proxy
