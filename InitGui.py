@@ -17,6 +17,7 @@ class ThreePlanesWorkbench(FreeCADGui.Workbench):
     del _package
 
     def Initialize(self):
+        # Late on purpose, as FreeCAD's workbenches do: loaded when first chosen.
         from ThreePlanesWorkbench.gui import workbench
         workbench.initialize(self)
 

@@ -22,16 +22,24 @@ import json
 import numpy as np
 
 import FreeCAD
+from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements, parse_plane_map
 from ThreePlanesWorkbench.document import geometry, view_hook
+from ThreePlanesWorkbench.document.cad_nominal import read_nominal_from_cad
 from ThreePlanesWorkbench.document.objects import (METHODS, PLANE_PROPERTY_PREFIX,
                                                    MeasurementProxy, PlanesProxy, ResultProxy,
-                                                   SessionProxy,
-                                                   kind_of, placement_from_matrix,
+                                                   SessionProxy, kind_of, placement_from_matrix,
                                                    require_kind, vector)
 from ThreePlanesWorkbench.document.robot_object import robot_nominal
+from ThreePlanesWorkbench.engine import frames
+from ThreePlanesWorkbench.engine.identification import motors_table, pair_poses
+from ThreePlanesWorkbench.engine.kinematics import forward_kinematics
+from ThreePlanesWorkbench.engine.model_calibration import calibrate_model
 from ThreePlanesWorkbench.engine.params import RobotParameters, link_parameter_labels
-from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.core.points import PLANE_NAMES, parse_plane_map
+from ThreePlanesWorkbench.engine.verification import pose_errors
+from ThreePlanesWorkbench.formats.load import read_points
+from ThreePlanesWorkbench.formats.tables import read_motors
+from ThreePlanesWorkbench.report import tables
 
 
 @contextlib.contextmanager
@@ -189,7 +197,6 @@ def nominal_from_cad(session, container=None):
     convention of :mod:`ThreePlanesWorkbench.document.cad_nominal`; one
     transaction. Returns the parameters.
     """
-    from ThreePlanesWorkbench.document.cad_nominal import read_nominal_from_cad
     require_kind(session, SessionProxy.Type)
     if session.Planes is None:
         raise InputError(f"{session.Label} has no Planes object to place the base frame",
@@ -249,9 +256,6 @@ def import_measurements(session, measurements, motors, replace=True, motors_sour
     the same transaction); otherwise pose numbers must be new. Returns the
     Measurement objects, ordered by pose.
     """
-    from ThreePlanesWorkbench.engine import frames
-    from ThreePlanesWorkbench.engine.identification import pair_poses
-    from ThreePlanesWorkbench.core.points import Measurements
 
     require_kind(session, SessionProxy.Type)
     doc = session.Document
@@ -302,8 +306,6 @@ def import_files(session, points, motors, replace=True):
     ``points`` is a path or a list of paths (CSV, DMIS, QIF files or folders),
     read with the session's ``PlaneMap``; ``motors`` the motor displacements CSV.
     """
-    from ThreePlanesWorkbench.formats.load import read_points
-    from ThreePlanesWorkbench.formats.tables import read_motors
     require_kind(session, SessionProxy.Type)
     measurements = read_points(points, parse_plane_map(session.PlaneMap))
     return import_measurements(session, measurements, read_motors(motors), replace=replace,
@@ -311,7 +313,6 @@ def import_files(session, points, motors, replace=True):
 
 
 def _motor_dict(motors):
-    from ThreePlanesWorkbench.engine.identification import motors_table
     return motors_table(motors)
 
 
@@ -338,7 +339,6 @@ def _fill_measurement(obj, pose, h, planes, settings):
 
 def session_measurements(session):
     """The session's probe points as engine :class:`Measurements` (all poses)."""
-    from ThreePlanesWorkbench.core.points import Measurements
     out = Measurements()
     for obj in children(session, MeasurementProxy.Type):
         out.planes += geometry.measurement_points(obj).planes
@@ -359,7 +359,6 @@ def calibrate_session(session, method=None, progress=None, pose_errors=None, lab
     (:func:`nominal_from_robot`). The computation runs first, outside any
     transaction; only the Result is written. ``pose_errors`` as for :func:`make_result`.
     """
-    from ThreePlanesWorkbench.engine.model_calibration import calibrate_model
     nominal = nominal_from_robot(session)
     measurements = session_measurements(session)
     if not measurements.planes:
@@ -382,8 +381,6 @@ def calibration_pose_errors(nominal, calibration):
     These are fit residuals, not an independent verification; poses where
     either prediction does not converge are left out.
     """
-    from ThreePlanesWorkbench.engine.kinematics import forward_kinematics
-    from ThreePlanesWorkbench.engine.verification import pose_errors
     h = np.asarray(calibration.h, dtype=float)
     before, info_b = forward_kinematics(nominal, h, full_output=True)
     after, info_a = forward_kinematics(calibration.params, h, full_output=True)
@@ -409,7 +406,6 @@ def make_result(session, calibration, nominal=None, pose_errors=None, label="Res
     ``warnings`` are the texts of the ThreePlanesWarnings the calibration gave
     (kept in the Result's ``Warnings``, shown again with it).
     """
-    from ThreePlanesWorkbench.report import tables
     require_kind(session, SessionProxy.Type)
     nominal = session_nominal(session) if nominal is None else nominal
     errors = calibration_pose_errors(nominal, calibration) if pose_errors is None else pose_errors
@@ -506,6 +502,7 @@ def result_report_data(result, title=None):
     Everything comes from the Result's properties, so a saved document's
     report can be written again (``report.html.write_report``).
     """
+    # Late on purpose: report.html loads matplotlib (seconds), needed only for a report.
     from ThreePlanesWorkbench.report.html import ReportData
     require_kind(result, ResultProxy.Type)
     errors = json.loads(result.PoseErrorsJson)

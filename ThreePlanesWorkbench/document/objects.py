@@ -57,8 +57,9 @@ as in the SPEC; the document's own coordinates are written {d}):
 import FreeCAD
 import numpy as np
 
-from ThreePlanesWorkbench.document import view_hook
 from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.document import geometry, view_hook
+from ThreePlanesWorkbench.engine.rotations import invert_transform, matrix_to_pose
 
 #: Identification methods a session offers (engine.identification.METHODS, default first).
 METHODS = ("full", "seed")
@@ -160,7 +161,6 @@ class PlanesProxy(_Proxy):
              "error is up to this many times the planes' errors)", read_only=True)
 
     def execute(self, obj):
-        from ThreePlanesWorkbench.document import geometry
         planes = geometry.planes_of(obj)
         T, geo = geometry.nominal_frame(planes)
         for name, (point, normal) in zip(PLANE_PROPERTY_PREFIX.values(), planes):
@@ -247,8 +247,6 @@ class MeasurementProxy(_Proxy):
              read_only=True)
 
     def execute(self, obj):
-        from ThreePlanesWorkbench.document import geometry
-        from ThreePlanesWorkbench.engine.rotations import invert_transform, matrix_to_pose
         fits, mTp = geometry.fit_measurement(obj)
         for name, fit in fits.items():
             prefix = PLANE_PROPERTY_PREFIX[name]

@@ -2,14 +2,16 @@
 
 Each command is enabled only when it makes sense: a document is open, no other
 task panel is shown, and what it works on exists (a solid to pick faces on,
-measurements to calibrate, overlays to toggle).
+measurements to calibrate, overlays to toggle). Each command imports its panel
+when activated, late on purpose: the workbench imports this module when it
+loads, and the panels bring the engine, motion and report layers with them.
 """
 
 import FreeCAD
 import FreeCADGui
 
 import ThreePlanesWorkbench
-from ThreePlanesWorkbench.gui import session_data
+from ThreePlanesWorkbench.gui import preferences, session_data
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.session_data import threeplanes_objects
 
@@ -51,7 +53,7 @@ class PickPlanesCommand(_Command):
     status_tip = "Click three planar faces of the end-effector: alpha, then beta, then gamma"
 
     def Activated(self):
-        from ThreePlanesWorkbench.gui.panel_planes import PickPlanesPanel
+        from ThreePlanesWorkbench.gui.panel_planes import PickPlanesPanel  # late: see above
         doc = FreeCAD.ActiveDocument
         existing = threeplanes_objects(doc, "Planes")  # re-pick rather than add a second one
         FreeCADGui.Control.showDialog(PickPlanesPanel(doc, existing[0] if existing else None))
@@ -89,7 +91,7 @@ class ImportPointsCommand(_Command):
     status_tip = "Import the probe points of the measured poses into the document"
 
     def Activated(self):
-        from ThreePlanesWorkbench.gui.panel_import import ImportPointsPanel
+        from ThreePlanesWorkbench.gui.panel_import import ImportPointsPanel  # late: see above
         FreeCADGui.Control.showDialog(ImportPointsPanel(FreeCAD.ActiveDocument))
 
     def IsActive(self):
@@ -104,7 +106,7 @@ class DriveRobotCommand(_Command):
     status_tip = "Drive the robot and run the measurement session"
 
     def Activated(self):
-        from ThreePlanesWorkbench.gui.panel_robot import DriveRobotPanel
+        from ThreePlanesWorkbench.gui.panel_robot import DriveRobotPanel  # late: see above
         FreeCADGui.Control.showDialog(DriveRobotPanel(FreeCAD.ActiveDocument))
 
     def IsActive(self):
@@ -119,7 +121,7 @@ class CalibrateCommand(_Command):
     status_tip = "Calibrate the robot from the session's measurements"
 
     def Activated(self):
-        from ThreePlanesWorkbench.gui.panel_calibrate import CalibratePanel
+        from ThreePlanesWorkbench.gui.panel_calibrate import CalibratePanel  # late: see above
         FreeCADGui.Control.showDialog(CalibratePanel(FreeCAD.ActiveDocument))
 
     def IsActive(self):
@@ -155,7 +157,6 @@ class PreferencesCommand(_Command):
     status_tip = "Open the ThreePlanes preferences page"
 
     def Activated(self):
-        from ThreePlanesWorkbench.gui import preferences
         FreeCADGui.showPreferences(preferences.PAGE_GROUP, 0)
 
     def IsActive(self):

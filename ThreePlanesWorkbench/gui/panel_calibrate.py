@@ -1,6 +1,7 @@
 """Task panel: calibrate, without freezing the GUI, then read Table I, Table II and the plots.
 
-The engine's ``calibrate`` runs in a ``QThread``; its progress callback
+The engine's ``calibrate`` runs as a job of the panel's worker
+(:class:`~.worker.TaskWorker`, off the GUI thread); its progress callback
 feeds the progress bar and raises :class:`Cancelled` when the user presses
 Cancel. When it is done the panel shows the paper's Table I (nominal and
 identified parameters of a link), Table II (RMS pose errors before and after)
@@ -28,9 +29,14 @@ import FreeCADGui
 from PySide import QtCore, QtGui
 
 from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.document import make
+from ThreePlanesWorkbench.document.make import calibration_pose_errors
+from ThreePlanesWorkbench.engine.model_calibration import calibrate_model
 from ThreePlanesWorkbench.gui import preferences, session_data, warning_capture
 from ThreePlanesWorkbench.gui.icons import icon
-from ThreePlanesWorkbench.gui.panel_planes import ERROR_STYLE, OK_STYLE, WARN_STYLE
+from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE
+from ThreePlanesWorkbench.gui.worker import TaskWorker
+from ThreePlanesWorkbench.report.tables import table_one_cells, table_one_rows, table_two_rows
 
 #: (key, text shown, tooltip): short texts, the panel is narrow
 METHODS = (("full", "full (all points)", "Ours: all probe points at once (most accurate)"),
@@ -55,29 +61,29 @@ class Cancelled(Exception):
     """Raised from the progress callback to stop a calibration."""
 
 
-class CalibrationWorker(QtCore.QThread):
-    """Runs ``calibrate`` off the GUI thread; signals carry progress and the outcome."""
+class CalibrationJob:
+    """``calibrate`` and the calibration poses' errors, as a job of the panel's worker.
 
-    progressed = QtCore.Signal(float, str)
-    succeeded = QtCore.Signal(object)
-    failed = QtCore.Signal(str)
+    Reports ``progress`` ((fraction, message)), then ``succeeded`` (the outcome
+    dict) or ``failed`` (the message shown); ``cancel_requested`` stops it at
+    the next progress callback.
+    """
 
     def __init__(self, nominal, measurements, motors, method):
-        super().__init__()
         self.inputs = (nominal, measurements, motors, method)
         self.cancel_requested = False
         self.outcome = None
+        self.report = None
 
     def _progress(self, fraction, message):
         if self.cancel_requested:
             raise Cancelled()
-        self.progressed.emit(float(fraction), str(message))
+        self.report("progress", (float(fraction), str(message)))
 
-    def run(self):
+    def __call__(self, report):
+        self.report = report
         nominal, measurements, motors, method = self.inputs
         try:
-            from ThreePlanesWorkbench.document.make import calibration_pose_errors
-            from ThreePlanesWorkbench.engine.model_calibration import calibrate_model
             # Only this thread's ThreePlanesWarnings, without touching the process's
             # warning filters (other threads warn too: FreeCAD's imports, the GUI).
             with warning_capture.recording() as caught:
@@ -90,39 +96,18 @@ class CalibrationWorker(QtCore.QThread):
                             "warnings": list(caught)}
         except Cancelled:
             self.outcome = "cancelled"
-            self.failed.emit("Cancelled: nothing was changed.")
+            report("failed", "Cancelled: nothing was changed.")
             return
         except (InputError, ValueError) as error:
             self.outcome = error
-            self.failed.emit(f"Calibration failed: {error}")
+            report("failed", f"Calibration failed: {error}")
             return
-        except Exception as error:  # noqa: BLE001 - a thread that dies silently freezes the panel
+        except Exception as error:  # noqa: BLE001 - a job that dies silently freezes the panel
             self.outcome = error
-            self.failed.emit(f"Calibration failed (internal error {type(error).__name__}: "
+            report("failed", f"Calibration failed (internal error {type(error).__name__}: "
                              f"{error}); please report it.")
             return
-        self.succeeded.emit(self.outcome)
-
-
-class _Relay(QtCore.QObject):
-    """Receives the worker's signals in the GUI thread (a QObject created there), so the
-    connections are queued and the panel's widgets are only touched by the GUI thread."""
-
-    def __init__(self, panel):
-        super().__init__()
-        self.panel = panel
-
-    @QtCore.Slot(float, str)
-    def progressed(self, fraction, message):
-        self.panel._on_progress(fraction, message)
-
-    @QtCore.Slot(object)
-    def succeeded(self, outcome):
-        self.panel._on_success(outcome)
-
-    @QtCore.Slot(str)
-    def failed(self, message):
-        self.panel._on_failure(message)
+        report("succeeded", self.outcome)
 
 
 class FigureLabel(QtGui.QLabel):
@@ -224,6 +209,7 @@ def predicted_text(prediction):
 
 def figure_png(spec, before, after, pose_numbers, pose_label, dpi=80):
     """PNG bytes of one of the report's Figures 4-10."""
+    # Late on purpose: matplotlib takes a second to load, needed only once results are shown.
     from ThreePlanesWorkbench.report.plots import make_figure
     return figure_bytes(make_figure(spec, before, after, pose_numbers, dpi=dpi,
                                     pose_label=pose_label))
@@ -243,11 +229,11 @@ class CalibratePanel:
         self.doc = doc
         found = session_data.sessions(doc)
         self.session = session or (found[0] if found else None)
-        self.worker = None
+        self.worker = TaskWorker(self._on_report)
+        self.job = None
         self.outcome = None
         self.shown = None
         self.created = None
-        self.relay = _Relay(self)
         self._build_form(found)
 
     # -- widgets -------------------------------------------------------------
@@ -436,31 +422,37 @@ class CalibratePanel:
         self._show_warnings([])
         self.progress.setValue(0)
         self._handled = False
-        self.worker = CalibrationWorker(nominal, measurements, motors, self.method())
-        self.worker.progressed.connect(self.relay.progressed, QtCore.Qt.QueuedConnection)
-        self.worker.succeeded.connect(self.relay.succeeded, QtCore.Qt.QueuedConnection)
-        self.worker.failed.connect(self.relay.failed, QtCore.Qt.QueuedConnection)
+        self.job = CalibrationJob(nominal, measurements, motors, self.method())
         self.run_button.setEnabled(False)
         self.cancel_button.setEnabled(True)
         self.method_combo.setEnabled(False)
         self._status("Calibrating...", "")
         warning_capture.install()  # here, on the GUI thread: the worker only registers a list
-        self.worker.start()
+        self.worker.submit("calibrate", self.job)
 
     def cancel(self):
         if self.is_running():
-            self.worker.cancel_requested = True
+            self.job.cancel_requested = True
             self._status("Cancelling...", WARN_STYLE)
 
     def is_running(self):
-        """The worker runs, or its last signal has not reached the panel yet."""
-        return self.worker is not None and (self.worker.isRunning() or not self._handled)
+        """The calibration runs, or its last report has not reached the panel yet."""
+        return self.job is not None and (self.worker.pending() or not self._handled)
 
     def _idle(self):
         self._handled = True
         self.run_button.setEnabled(True)
         self.cancel_button.setEnabled(False)
         self.method_combo.setEnabled(True)
+
+    def _on_report(self, kind, payload):
+        """The worker's reports (GUI thread): the job's own; busy/idle need nothing."""
+        if kind == "progress":
+            self._on_progress(*payload)
+        elif kind == "succeeded":
+            self._on_success(payload)
+        elif kind in ("failed", "error"):
+            self._on_failure(payload)
 
     def _on_progress(self, fraction, message):
         self.progress.setValue(int(round(1000 * min(max(fraction, 0.0), 1.0))))
@@ -476,7 +468,7 @@ class CalibratePanel:
         self.outcome = outcome
         self.progress.setValue(1000)
         result = outcome["result"]
-        self.show_results(nominal=self.worker.inputs[0], identified=result.params,
+        self.show_results(nominal=self.job.inputs[0], identified=result.params,
                           std=result.std, before=outcome["before"], after=outcome["after"],
                           pose_numbers=outcome["errors"]["pose_numbers"],
                           pose_label="calibration pose",
@@ -533,7 +525,6 @@ class CalibratePanel:
     def _fill_table_one(self):
         if not self.shown:
             return
-        from ThreePlanesWorkbench.report.tables import table_one_cells, table_one_rows
         choice = self.link_combo.currentText()
         links = None if choice == "all" else [int(choice)]
         shown = self.shown
@@ -550,7 +541,6 @@ class CalibratePanel:
         self.table_one.setColumnHidden(0, True)
 
     def _fill_table_two(self):
-        from ThreePlanesWorkbench.report.tables import table_two_rows
         length_name, length_factor = preferences.length_unit()
         angle_name, angle_factor = preferences.angle_unit()
         in_sample = self.shown["pose_label"] == "calibration pose"
@@ -571,6 +561,7 @@ class CalibratePanel:
         self.errors_note.setStyleSheet(IN_SAMPLE_STYLE if in_sample else "")
 
     def _fill_plots(self):
+        # Late on purpose, as in figure_png: matplotlib loads with the first results.
         from ThreePlanesWorkbench.report.plots import FIGURES, PATTERN_FIGURE, make_pattern_figure
         while self.plots_layout.count():
             item = self.plots_layout.takeAt(0)
@@ -606,10 +597,9 @@ class CalibratePanel:
         if not self.outcome:
             self._status("Run a calibration first (or Close).", WARN_STYLE)
             return False
-        from ThreePlanesWorkbench.document import make
         try:
             self.created = make.make_result(self.session, self.outcome["result"],
-                                            nominal=self.worker.inputs[0],
+                                            nominal=self.job.inputs[0],
                                             pose_errors=self.outcome["errors"],
                                             warnings=[str(w) for w in
                                                       self.outcome["warnings"]])
@@ -621,8 +611,8 @@ class CalibratePanel:
 
     def reject(self):
         if self.is_running():
-            self.worker.cancel_requested = True
-            self.worker.wait(10000)
+            self.job.cancel_requested = True
+            self.worker.finish(10000)
         FreeCADGui.Control.closeDialog()
         return True
 
@@ -631,10 +621,10 @@ class ResultPanel(CalibratePanel):
     """A kept Result, shown again (double-click it in the tree): its tables and figures."""
 
     def __init__(self, result):
-        from ThreePlanesWorkbench.document import make
         self.doc = result.Document
         self.session = None
         self.worker = None
+        self.job = None
         self.outcome = None
         self.shown = None
         self.created = None

@@ -21,11 +21,16 @@ from PySide import QtCore, QtGui
 
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import PLANE_NAMES, parse_plane_map
-from ThreePlanesWorkbench.gui import preferences, warning_capture
+from ThreePlanesWorkbench.document import make
+from ThreePlanesWorkbench.engine import frames
+from ThreePlanesWorkbench.engine.identification import pair_poses
+from ThreePlanesWorkbench.formats.load import read_points
+from ThreePlanesWorkbench.formats.tables import read_motors
+from ThreePlanesWorkbench.gui import preferences, session_data, warning_capture
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.nominal_choice import NominalChoice
-from ThreePlanesWorkbench.gui.panel_planes import (ERROR_STYLE, OK_STYLE, WARN_STYLE, breakable,
-                                                   show_path_end)
+from ThreePlanesWorkbench.gui.styles import (ERROR_STYLE, OK_STYLE, WARN_STYLE, breakable,
+                                             show_path_end)
 
 NOT_MAPPED = "(none)"
 #: the plane column shows the paper's letters (narrow); the tooltip gives the name
@@ -114,7 +119,6 @@ class ImportPointsPanel:
         target_form.setRowWrapPolicy(QtGui.QFormLayout.WrapLongRows)
         target_form.setFieldGrowthPolicy(QtGui.QFormLayout.AllNonFixedFieldsGrow)
         self.session_combo = QtGui.QComboBox()
-        from ThreePlanesWorkbench.gui import session_data
         for session in session_data.sessions(self.doc):
             self.session_combo.addItem(session.Label, session.Name)
         self.session_combo.addItem("New session", "")
@@ -237,8 +241,6 @@ class ImportPointsPanel:
 
     def reload(self):
         """Read the files again; fill the label combos; refresh the preview."""
-        from ThreePlanesWorkbench.formats.load import read_points
-        from ThreePlanesWorkbench.formats.tables import read_motors
         self.raw = None
         self.motors = None
         self.measurements = None
@@ -303,8 +305,6 @@ class ImportPointsPanel:
     # -- preview -------------------------------------------------------------
     def update_preview(self):
         """Map, check and fit; show one row per pose and plane. True when importable."""
-        from ThreePlanesWorkbench.engine import frames
-        from ThreePlanesWorkbench.engine.identification import pair_poses
         self.measurements = None
         if self.raw is None:
             self._show_table([])
@@ -403,7 +403,6 @@ class ImportPointsPanel:
 
     def import_into_document(self):
         """Create the session if asked and add the poses: ONE transaction, aborted on error."""
-        from ThreePlanesWorkbench.document import make
         name = self.session_combo.currentData()
         nominal = None if name else self.nominal_choice.session_arguments()
         mapping = ",".join(f"{plane}={label}" for label, plane in self.plane_map().items())

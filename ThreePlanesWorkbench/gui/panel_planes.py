@@ -8,8 +8,6 @@ document's three-planes object in one undoable transaction.
 
 The panel fits FreeCAD's default Combo View (264 px): each plane's field has
 a row of its own, under its button and Clear, and shows the face first.
-This module also holds what the workbench's panels share: the status styles
-and the helpers that keep long paths readable in a narrow panel.
 """
 
 import FreeCADGui
@@ -17,33 +15,16 @@ from PySide import QtGui
 
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import PLANE_NAMES
+from ThreePlanesWorkbench.document import geometry, make
+from ThreePlanesWorkbench.engine import frames
 from ThreePlanesWorkbench.gui import overlays, preferences, selection, warning_capture
 from ThreePlanesWorkbench.gui.icons import icon
+from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE
 
-OK_STYLE = "color: #106010;"
-WARN_STYLE = "color: #a05000; font-weight: bold;"
-ERROR_STYLE = "color: #b00000; font-weight: bold;"
 #: colour of each picked face's normal arrow (the slot's colour in the panel too)
 SLOT_COLOURS = {"alpha": (0.95, 0.75, 0.0), "beta": (0.85, 0.2, 0.85), "gamma": (0.0, 0.75, 0.8)}
 #: the slot's colour darkened for its text in the panel (yellow on grey is hard to read)
 TEXT_SHADE = 0.7
-#: zero-width space: a line-break opportunity that shows nothing
-_BREAK = "\u200b"
-
-
-def breakable(text):
-    """``text`` with invisible break opportunities after path separators, so that a word-
-    wrapped label can break a long path instead of being cut (a label breaks at spaces only)."""
-    return text.replace("/", "/" + _BREAK).replace("\\", "\\" + _BREAK)
-
-
-def show_path_end(edit):
-    """Scroll a line edit to the end of its text (the file name), the whole text as tooltip.
-
-    A path longer than the field shows its end, the part that tells files apart."""
-    edit.setCursorPosition(len(edit.text()))
-    if edit.text():
-        edit.setToolTip(edit.text())
 
 
 class PickPlanesPanel:
@@ -172,7 +153,6 @@ class PickPlanesPanel:
     # -- validation and the frame drawn --------------------------------------
     def _planes(self):
         """{name: (point, outward normal)} of the filled slots, document frame."""
-        from ThreePlanesWorkbench.document import geometry
         found = {}
         for name, slot in self.slots.items():
             if slot is not None:
@@ -184,7 +164,6 @@ class PickPlanesPanel:
 
     def _validate(self):
         """Update the angles, the status line and the triad; True when the triple is usable."""
-        from ThreePlanesWorkbench.engine import frames
         self.frame = None
         try:
             planes = self._planes()
@@ -250,7 +229,6 @@ class PickPlanesPanel:
         if not self._validate():
             QtGui.QApplication.beep()
             return False
-        from ThreePlanesWorkbench.document import make
         faces = [self.slots[n] for n in PLANE_NAMES]
         try:
             if self.planes is not None:

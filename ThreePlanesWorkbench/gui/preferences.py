@@ -6,6 +6,7 @@ panels read them through :func:`get`. Combo boxes store their index.
 """
 
 import FreeCAD
+import FreeCADGui
 
 from ThreePlanesWorkbench import resource_path
 from ThreePlanesWorkbench.engine import planning
@@ -105,7 +106,6 @@ def plan_criterion():
 
 def register_page():
     """Add the page to Edit > Preferences (called once from the workbench)."""
-    import FreeCADGui
     # The dialog shows the group's icon, looked up by name as preferences-<group>.svg.
     FreeCADGui.addIconPath(resource_path("icons"))
     FreeCADGui.addPreferencePage(PAGE_UI, PAGE_GROUP)

@@ -35,10 +35,16 @@ import json
 import weakref
 
 import FreeCAD
+import FreeCADGui
 import numpy as np
+from pivy import coin
 from PySide import QtCore
 
+from ThreePlanesWorkbench.engine.kinematics import forward_kinematics
+from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.gui import overlays, preferences
+from ThreePlanesWorkbench.gui.panel_calibrate import ResultPanel
+from ThreePlanesWorkbench.gui.panel_planes import PickPlanesPanel
 from ThreePlanesWorkbench.gui.icons import icon
 
 ICONS = {"ThreePlanes::Planes": "ThreePlanes_Planes",
@@ -199,7 +205,6 @@ class OverlayViewProvider(ViewProvider):
     """A view provider whose overlay is its one display mode (not for groups)."""
 
     def attach(self, vobj):
-        from pivy import coin
         super().attach(vobj)
         self.root = coin.SoSeparator()
         self.root.setName("ThreePlanesOverlay")
@@ -257,7 +262,6 @@ class _SelectionFollower:
     def follow(self, provider, on):
         if on:
             if not self.registered:
-                import FreeCADGui
                 FreeCADGui.Selection.addObserver(self)
                 self.registered = True
             self.providers.add(provider)
@@ -303,10 +307,8 @@ class PlanesViewProvider(OverlayViewProvider):
         return self._triad
 
     def doubleClicked(self, vobj):  # noqa: N802 - FreeCAD API
-        import FreeCADGui
         if FreeCADGui.Control.activeDialog():
             return False
-        from ThreePlanesWorkbench.gui.panel_planes import PickPlanesPanel
         FreeCADGui.Control.showDialog(PickPlanesPanel(vobj.Object.Document, vobj.Object))
         return True
 
@@ -411,7 +413,6 @@ class SessionViewProvider(ViewProvider):
         # A group must not get a display mode of its own: FreeCAD then keeps its children
         # visible whatever their Visibility. The overlay hangs in the root node under a
         # switch that follows the session's Visibility (the tree's toggle) instead.
-        from pivy import coin
         self._frames = None
         super().attach(vobj)
         self.root = coin.SoSeparator()
@@ -424,7 +425,6 @@ class SessionViewProvider(ViewProvider):
         self.request_redraw()
 
     def _follow_visibility(self, vobj):
-        from pivy import coin
         self.switch.whichChild = coin.SO_SWITCH_ALL if vobj.Visibility else coin.SO_SWITCH_NONE
 
     def add_view_properties(self, vobj):
@@ -471,7 +471,6 @@ class SessionViewProvider(ViewProvider):
 
     def reference_parameters(self):
         """The RobotParameters the frames are compared with (see ``CompareWith``)."""
-        from ThreePlanesWorkbench.engine.params import RobotParameters
         obj = self.Object
         if getattr(obj.ViewObject, "CompareWith", COMPARE_WITH[0]) == COMPARE_WITH[1]:
             results = _find_kind(obj.Group, "ThreePlanes::Result")
@@ -482,7 +481,6 @@ class SessionViewProvider(ViewProvider):
 
     def frames(self):
         """``[(pose, predicted dT, drawn dT)]`` for all the session's measured poses (4, 4 each)."""
-        from ThreePlanesWorkbench.engine.kinematics import forward_kinematics
         obj = self.Object
         measurements = sorted(_find_kind(obj.Group, "ThreePlanes::Measurement"),
                               key=lambda m: m.Pose)
@@ -503,7 +501,6 @@ class SessionViewProvider(ViewProvider):
 
     def selected_poses(self):
         """Pose numbers of this session's Measurements selected in the GUI."""
-        import FreeCADGui
         obj = self.Object
         mine = {m.Name for m in obj.Group}
         return {o.Pose for o in FreeCADGui.Selection.getSelection(obj.Document.Name)
@@ -564,9 +561,7 @@ class ResultViewProvider(ViewProvider):
     """A calibration result: double-click shows its Table I, Table II and figures again."""
 
     def doubleClicked(self, vobj):  # noqa: N802 - FreeCAD API
-        import FreeCADGui
         if FreeCADGui.Control.activeDialog():
             return False
-        from ThreePlanesWorkbench.gui.panel_calibrate import ResultPanel
         FreeCADGui.Control.showDialog(ResultPanel(vobj.Object))
         return True

@@ -59,19 +59,19 @@ class TestCalibrateReport(NarrowPanelCase, unittest.TestCase):
         self.assertTrue(accepted, "" if accepted else panel.status_text())
         events()
 
-    def calibrate(self, method, worker_class=None):
+    def calibrate(self, method, job_class=None):
         from ThreePlanesWorkbench.gui import panel_calibrate
         panel = panel_calibrate.CalibratePanel(self.doc)
         Gui.Control.showDialog(panel)
         events()
         panel.method_combo.setCurrentIndex(panel.method_combo.findData(method))
-        original = panel_calibrate.CalibrationWorker
-        if worker_class is not None:
-            panel_calibrate.CalibrationWorker = worker_class
+        original = panel_calibrate.CalibrationJob
+        if job_class is not None:
+            panel_calibrate.CalibrationJob = job_class
         try:
             panel.run_button.click()
         finally:
-            panel_calibrate.CalibrationWorker = original
+            panel_calibrate.CalibrationJob = original
         self.assertTrue(wait_until(lambda: not panel.is_running(), timeout=60))
         events()
         self.assertIsNotNone(panel.outcome, panel.status_label.text())
@@ -88,7 +88,7 @@ class TestCalibrateReport(NarrowPanelCase, unittest.TestCase):
         self.import_campaign(5)
         from ThreePlanesWorkbench.gui import panel_calibrate, warning_capture
 
-        class NoisyWorker(panel_calibrate.CalibrationWorker):
+        class NoisyJob(panel_calibrate.CalibrationJob):
             """Other code warns on the worker thread while the engine runs (as FreeCAD's
             import hooks or numpy do there)."""
 
@@ -99,7 +99,7 @@ class TestCalibrateReport(NarrowPanelCase, unittest.TestCase):
 
         filters = list(warnings.filters)
         with previous_showwarning() as shown:
-            panel = self.calibrate("full", NoisyWorker)
+            panel = self.calibrate("full", NoisyJob)
         texts = panel.outcome["warnings"]
         # The engine's own: 5 poses do not determine the 57 unknowns.
         self.assertTrue(any("only 39 of 57 combinations" in t for t in texts), texts)

@@ -208,7 +208,7 @@ class TestDriveRobotPanel(unittest.TestCase):
 
     def test_plan_poses_refusals_go_to_the_status_line(self):
         from ThreePlanesWorkbench.gui import preferences
-        from ThreePlanesWorkbench.gui.panel_planes import ERROR_STYLE
+        from ThreePlanesWorkbench.gui.styles import ERROR_STYLE
         panel = self.panel
         panel.journal_edit.setText(os.path.join(self.folder, "journal.jsonl"))
         panel.plan_count_spin.setValue(5)

@@ -105,7 +105,7 @@ class TestRobotPanelSessions(unittest.TestCase):
 
     # -- item 1 -----------------------------------------------------------------------
     def test_an_existing_journal_runs_only_as_answered_and_keeps_its_plan_file(self):
-        from ThreePlanesWorkbench.gui.panel_robot import plan_path_of
+        from ThreePlanesWorkbench.usecases.session_files import plan_path_of
         from ThreePlanesWorkbench.motion import simulator
         journal = os.path.join(self.folder, "session é.jsonl")
         own_plan = plan_path_of(journal)            # the file Plan poses would write
@@ -205,7 +205,7 @@ class TestRobotPanelSessions(unittest.TestCase):
             self.assertEqual(f.read(), g.read())
 
     def test_the_default_journal_is_the_documents_own(self):
-        from ThreePlanesWorkbench.gui.panel_robot import SESSIONS_FOLDER
+        from ThreePlanesWorkbench.usecases.session_files import SESSIONS_FOLDER
         first = self.open_panel().journal_edit.text()
         other = FreeCAD.newDocument("TpRobotSession")  # same label, another document
         try:

@@ -1,0 +1,186 @@
+"""The Drive the robot panel's link to the controller: connect, state, jog, home, STOP.
+
+Every exchange runs as a job of the panel's :class:`~.worker.TaskWorker` (one
+thread, so the serial link has one reader), except STOP, which bypasses the
+queue: for grbl it writes the real-time feed hold ``!`` at once (the job's
+wait then sees the hold and finishes the stop); other dialects get their stop
+command. After a fault the controller is asked where the robot really is.
+Every move is checked against the strokes (``MotionLimits``) before it is sent.
+"""
+
+import time
+
+import numpy as np
+
+from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.gui import preferences
+from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, WARN_STYLE
+from ThreePlanesWorkbench.motion.dialects import open_controller
+from ThreePlanesWorkbench.motion.driver import MotionFault, list_ports, move_timeout
+from ThreePlanesWorkbench.motion.grbl import GrblController
+from ThreePlanesWorkbench.motion.session import SessionPaused
+
+SIMULATOR_URL = "tpsim://threeplanes-gui?time_factor=0.05"
+SIMULATOR_LABEL = "Simulator (digital twin)"
+HOME_TIMEOUT_S = 120.0
+#: Seconds between two updates of the h readouts during a move (the controller is
+#: polled faster; a readout per poll would flood the GUI thread with repaints).
+POSITION_REFRESH_S = 0.1
+
+
+class ControllerJobs:
+    """Part of :class:`~.panel_robot.DriveRobotPanel`: its controller, jogs and STOP."""
+
+    def refresh_ports(self):
+        current = self.port_combo.currentText()
+        self.port_combo.clear()
+        self.port_combo.addItem(SIMULATOR_LABEL, SIMULATOR_URL)
+        for device, description, _hwid in list_ports():
+            self.port_combo.addItem(f"{device} ({description})", device)
+        default = preferences.get("SerialPort")
+        if default:
+            self.port_combo.addItem(default, default)
+        index = self.port_combo.findText(current) if current else -1
+        self.port_combo.setCurrentIndex(max(index, 0) if not default or current
+                                        else self.port_combo.count() - 1)
+
+    def port_url(self):
+        data = self.port_combo.currentData()
+        text = self.port_combo.currentText().strip()
+        return data if data and self.port_combo.itemText(self.port_combo.currentIndex()) == text \
+            else text
+
+    def _open(self, port, dialect):
+        axes = preferences.get("AxisLetters").strip() or None
+        kwargs = {"axis_names": list(axes)} if axes and dialect == "grbl" else {}
+        controller = open_controller(port, dialect=dialect,
+                                     baudrate=preferences.get("BaudRate"), **kwargs)
+        controller.on_position = self._live_position()
+        return controller
+
+    def _live_position(self):
+        """The controller's ``on_position``: the h readouts follow a move, at most every
+        :data:`POSITION_REFRESH_S` (called on the worker thread; the signal is queued)."""
+        last = [0.0]
+
+        def show(h):
+            now = time.monotonic()
+            if now - last[0] >= POSITION_REFRESH_S:
+                last[0] = now
+                self.worker.report("position", np.asarray(h, dtype=float).tolist())
+        return show
+
+    def _report_state(self, report, note=""):
+        """Ask the controller for its state (grbl ``?``) and position; report both."""
+        if isinstance(self.controller, GrblController):
+            state, h = self.controller.status()
+        else:  # PI GCS has no one-word state: its position answers for it
+            state, h = "on line", self.controller.position()
+        report("state", f"{state}{note}")
+        report("position", None if h is None else np.asarray(h).tolist())
+
+    def read_state(self):
+        self.worker.submit("read state", lambda report: self._report_state(report))
+
+    def connect(self):
+        port, dialect = self.port_url(), self.dialect_combo.currentText()
+
+        def job(report):
+            controller = self._open(port, dialect)
+            self.controller, self.port = controller, port
+            if port.startswith("tpsim://"):
+                self.twin = make_twin(seed=0, nominal=self.nominal())
+            self._report_state(report, f" (connected to {port}, {dialect})")
+        self.worker.submit("connect", job)
+
+    def disconnect(self):
+        def job(report):
+            if self.controller is not None:
+                self.controller.close()
+            self.controller = None
+            report("state", "disconnected")
+            report("position", None)
+        self.worker.submit("disconnect", job)
+
+    def jog(self, direction):
+        link = self.axis_combo.currentIndex()
+        step = direction * self.step_spin.value()
+
+        def job(report):
+            limits = self.limits()
+            start = self.controller.position()
+            target = start.copy()
+            target[link] += step
+            limits.check(target, f"jog of link {link + 1}")
+            feed = limits.feed(preferences.get("Feed"))
+            report("state", f"moving link {link + 1} by {step:+.3f} mm")
+            self.controller.move_and_wait(target, feed, move_timeout(start, target, feed))
+            self._report_state(report)
+        self.worker.submit("jog", job)
+
+    def home(self):
+        def job(report):
+            report("state", "homing")
+            self.controller.home_cycle(HOME_TIMEOUT_S)
+            self._report_state(report, " (homed)")
+        self.worker.submit("home", job)
+
+    def stop(self):
+        """Stop at once, whatever is running (GUI thread; never waits for the queue)."""
+        if self.session is not None and self.is_busy():
+            # Only a session in progress (or about to start) pauses: a request left by a
+            # STOP between runs would stop the next run after one pose.
+            self.session.request_pause()
+        controller = self.controller
+        if controller is None:
+            self._status("Not connected: nothing to stop.", WARN_STYLE)
+            return
+        try:
+            if isinstance(controller, GrblController) and self.worker.busy:
+                # real-time byte: the worker, polling the move, sees Hold and ends the stop
+                controller.link.write(b"!", note="! (feed hold, STOP button)")
+            elif self.worker.busy:
+                controller.stop()
+            else:
+                def job(report):
+                    controller.stop()
+                    self._report_state(report, " (stopped)")
+                self.worker.submit("stop", job)
+        except Exception as error:  # noqa: BLE001 - the link may be gone; say so, never raise
+            self._status(f"Stop could not be sent: {error}", ERROR_STYLE)
+            return
+        self._status("STOP sent.", WARN_STYLE)
+
+    def _report_after_fault(self, report):
+        """After a fault or STOP (worker thread): the controller's state and position now,
+        not those of the last report (the robot may have stopped mid-move)."""
+        controller = self.controller
+        if controller is None:
+            return
+        if controller.link is not None and not controller.link.alive:
+            report("state", "link lost: position unknown until Resume "
+                                          "reconnects")
+            report("position", None)
+            return
+        try:
+            self._report_state(report, " (after the stop)")
+        except MotionFault as error:
+            report("state", f"no answer ({error}): position unknown")
+            report("position", None)
+
+
+    def on_worker_error(self, report, name, error):
+        """The worker's ``on_error`` (worker thread): a fault or a pause leaves the robot
+        where it stopped, so the controller is asked where that is. True when handled."""
+        if isinstance(error, SessionPaused):
+            report("paused", f"Paused at pose {error.pose}: {error.fault}. "
+                             f"Fix the cause, then Resume.")
+        elif isinstance(error, MotionFault):
+            report("error", f"{name}: {error}")
+        else:
+            return False
+        try:
+            self._report_after_fault(report)
+        except Exception as inner:  # noqa: BLE001 - reporting must not kill the worker
+            report("state", f"unknown ({type(inner).__name__}: {inner})")
+        return True

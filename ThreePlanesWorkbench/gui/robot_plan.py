@@ -1,0 +1,95 @@
+"""The Drive the robot panel's planner: K poses for the most accurate calibration.
+
+"Plan poses" asks the engine's planner (``engine.planning.plan_poses``) for K
+poses within the workspace limits of its fields (translation mm, rotation deg,
+maximum condition number, as ``plan --translation/--rotation/--max-condition``)
+and the nominal's strokes, by its criterion (I or D, ``plan --criterion``), as
+a job of the panel's worker (the planner takes seconds), and writes them as
+the SPEC poses CSV next to the journal (``usecases.session_files`` says where,
+never over a session's record). The fields start from the workbench
+preferences and store what was planned with.
+"""
+
+import numpy as np
+
+from ThreePlanesWorkbench.engine import planning
+from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.formats.atomic import check_writable
+from ThreePlanesWorkbench.formats.tables import write_poses
+from ThreePlanesWorkbench.gui.styles import ERROR_STYLE
+from ThreePlanesWorkbench.usecases import session_files
+
+#: Seed of the planner's random candidates: the same panel inputs give the same plan.
+PLAN_SEED = 0
+ARCMIN_PER_RAD = 60.0 * 180.0 / np.pi
+
+
+class PlanJobs:
+    """Part of :class:`~.panel_robot.DriveRobotPanel`: Plan poses."""
+
+    def workspace_limits(self):
+        """``planning.WorkspaceLimits`` of the fields and the nominal's strokes (InputError)."""
+        return planning.WorkspaceLimits(translation=self.translation_spin.value(),
+                                        rotation=self.rotation_spin.value(),
+                                        stroke=self.limits().stroke,
+                                        max_condition=self.condition_spin.value())
+
+    def plan_path(self):
+        """Where the plan goes: next to the journal, named after it."""
+        return session_files.plan_path_of(self._journal_path())
+
+    def plan_poses(self, path=None):
+        """Plan ``plan_count_spin`` poses on the worker, within :meth:`workspace_limits`, by
+        the criterion chosen; write them to ``path`` (CSV, default :meth:`plan_path`).
+
+        Never over a session's record: where the plan goes is
+        :func:`session_files.plan_destination`'s (a new journal, put in the field, when the
+        journal or its poses file exists)."""
+        count = self.plan_count_spin.value()
+        criterion = self.criterion_combo.currentData()
+        moved = ""
+        try:
+            if path is None:
+                destination = session_files.plan_destination(self._journal_path())
+                if destination.note:
+                    self.journal_edit.setText(destination.journal)
+                    moved = " " + destination.note
+                path = destination.poses
+            # Document objects are read here, in the GUI thread, not by the worker.
+            nominal = self.nominal()
+            limits = self.workspace_limits()
+            check_writable(path)
+        except (InputError, OSError) as error:
+            self._status(f"Not planned: {error}", ERROR_STYLE)
+            return
+        # What a plan succeeds with becomes the next panel's default (Edit > Preferences too).
+        settings = {"PlanTranslation": limits.translation, "PlanRotation": limits.rotation,
+                    "PlanMaxCondition": limits.max_condition,
+                    "PlanCriterion": planning.CRITERIA.index(criterion)}
+        within = (f"within \u00b1{limits.translation:g} mm, \u00b1{limits.rotation:g} deg, "
+                  f"condition \u2264 {limits.max_condition:g}")
+
+        def job(report):
+            def progress(fraction, message):
+                report("progress", (fraction, f"Planning {count} poses: {message}"))
+            plan = planning.plan_poses(nominal, count, limits,
+                                       rng=np.random.default_rng(PLAN_SEED),
+                                       random_plans=0, progress=progress, criterion=criterion)
+            write_poses(path, np.arange(count), plan.poses)  # home first, as planned
+            predicted = plan.predicted
+            bounded = bool(np.isfinite(predicted.position_rms))
+            if bounded:
+                error = (f"predicted post-calibration pose error "
+                         f"{predicted.position_rms * 1000:.2f} um, "
+                         f"{predicted.orientation_rms * ARCMIN_PER_RAD:.3f}' (RMS per axis "
+                         f"over {plan.held_out} poses, CMM noise 1 um)")
+            else:
+                error = (f"predicted post-calibration pose error unbounded: {count} poses leave "
+                         f"some parameters undetermined; plan more poses")
+            report("planned", (path, f"{count} poses planned ({plan.criterion}-optimal) "
+                                     f"{within} into {path}; {error}.{moved}", bounded,
+                                     settings))
+        self.remember_journal(self.journal_edit.text().strip())
+        self.worker.submit("plan poses", job)
+        self.plan_button.setEnabled(False)  # until the worker's "idle" report
+

@@ -1,0 +1,71 @@
+"""The Drive the robot panel's last step: the recorded poses into the document's session.
+
+One undoable transaction through the document layer; asks first when the
+session holds measurements (replace them, or add to them) and says which
+calibration results the replaced measurements leave stale.
+"""
+
+import numpy as np
+
+from ThreePlanesWorkbench.document import make
+from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.gui import session_data
+from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE
+
+
+class RecordedPoses:
+    """Part of :class:`~.panel_robot.DriveRobotPanel`: Add poses to document."""
+
+    def import_recorded(self):
+        """Add the journal's poses to the document's session (one undoable transaction);
+        asks first when the session holds measurements: replace them, or add to them."""
+        records = self.journal.recorded()
+        motors = {pose: np.asarray(r["h_read"], float) for pose, r in records.items()}
+        measurements = self.journal.measurements()
+        session = self.doc_session
+        replace, stale = True, []
+        if session is not None and session.Document is self.doc:
+            held = session_data.measurements_of(session)
+            if held:
+                stale = session_data.results_of(session)
+                results = (f" and {len(stale)} calibration result(s) computed from them "
+                           f"({', '.join(r.Label for r in stale)}), which stay"
+                           if stale else "")
+                choice = self.ask(
+                    "Add the recorded poses",
+                    f"{session.Label} holds {len(held)} measured pose(s){results}.\n\n"
+                    f"Replace: its measurements become the {len(records)} recorded poses of "
+                    f"{self.journal.path}.\nAdd: the recorded poses join them (their pose "
+                    f"numbers must be new).",
+                    [("replace", "Replace"), ("add", "Add")])
+                if choice is None:
+                    self._status("Not added: the session's measurements are unchanged.",
+                                 WARN_STYLE)
+                    return
+                replace = choice == "replace"
+        self.doc.openTransaction("Add the recorded poses")
+        try:
+            if session is None:
+                planes = make.find(self.doc, "ThreePlanes::Planes")
+                session = make.make_session(self.doc, self.nominal(),
+                                            planes=planes[0] if planes else None,
+                                            nominal_source="embedded default robot")
+            self.imported = make.import_measurements(session, measurements, motors,
+                                                     replace=replace,
+                                                     motors_source=self.journal.path)
+        except InputError as error:
+            self.doc.abortTransaction()
+            self._status(f"Not added: {error}", ERROR_STYLE)
+            return
+        self.doc.commitTransaction()
+        for measurement in self.imported:
+            measurement.Visibility = False
+        self.doc_session = session
+        if replace and stale:
+            self._status(f"{len(records)} poses replace the measurements of {session.Label}. "
+                         f"{', '.join(r.Label for r in stale)} was calibrated from the "
+                         f"replaced measurements: calibrate again.", WARN_STYLE)
+        else:
+            self._status(f"{len(records)} poses added to {session.Label} "
+                         f"({len(self.imported)} measured poses now).", OK_STYLE)
+

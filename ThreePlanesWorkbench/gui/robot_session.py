@@ -1,0 +1,186 @@
+"""The Drive the robot panel's measurement session: run the poses, record, pause, resume.
+
+The motion layer does the work (``Journal``/``MeasurementSession``: each
+recorded pose is on disk before the next move), as jobs of the panel's
+worker. Run with a journal that exists asks: resume it (its own plan) or
+start a new journal (``usecases.session_files`` names it). Probe points of
+each pose come from the digital twin when the simulator is used, else the
+session pauses and the panel asks for the CMM's file of that pose. A fault
+stops the robot and pauses the session; Resume reconnects and goes on where
+it stopped.
+"""
+
+import os
+
+from PySide import QtGui
+
+from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.formats.load import read_points
+from ThreePlanesWorkbench.formats.tables import read_poses
+from ThreePlanesWorkbench.gui import preferences
+from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, WARN_STYLE
+from ThreePlanesWorkbench.motion.cmm import TwinSource
+from ThreePlanesWorkbench.motion.session import Journal, MeasurementSession, plan_session
+from ThreePlanesWorkbench.usecases import session_files
+
+
+class SessionJobs:
+    """Part of :class:`~.panel_robot.DriveRobotPanel`: its session's journal and run."""
+
+    def choose_poses(self):
+        path, _ = QtGui.QFileDialog.getOpenFileName(self.form, "Planned poses", "",
+                                                    "CSV (*.csv);;All files (*)")
+        if path:
+            self.poses_edit.setText(path)
+
+    def choose_journal(self):
+        # No overwrite question: Run asks what to do with a journal that exists.
+        path, _ = QtGui.QFileDialog.getSaveFileName(
+            self.form, "Session journal", self.journal_edit.text().strip(),
+            "Session journal (*.jsonl);;All files (*)",
+            options=QtGui.QFileDialog.DontConfirmOverwrite)
+        if path:
+            self.journal_edit.setText(path)
+
+    def _journal_path(self):
+        """The journal field, as an absolute path (:func:`session_files.journal_path`)."""
+        return session_files.journal_path(self.journal_edit.text())
+
+    def choose_points(self):
+        path, _ = QtGui.QFileDialog.getOpenFileName(self.form, f"Probe points of pose "
+                                                    f"{self.waiting_pose}", "",
+                                                    "CMM files (*.csv *.dmi *.dmo *.qif);;All (*)")
+        if path:
+            self.give_points(path)
+
+    def _new_journal(self, path):
+        """Create the journal ``path`` from the poses of the Poses field (InputError)."""
+        poses_path = session_files.check_new_journal(path, self.poses_edit.text())
+        numbers, vectors = read_poses(poses_path)
+        header = plan_session(self.nominal(), numbers, vectors, self.limits(),
+                              source=poses_path, port=self.port,
+                              dialect=self.dialect_combo.currentText(), poses_file=poses_path)
+        return Journal.create(path, header)
+
+    def _existing_journal(self, path):
+        """Ask what to do with the journal ``path`` that exists: ``(journal, note)`` to run,
+        or None when not run (the status line says why)."""
+        journal = Journal.open(path)
+        plan = journal.plan()
+        recorded = journal.recorded()
+        planned_from = journal.header.get("options", {}).get("poses_file")
+        new_path = session_files.free_journal_path(path)
+        poses_path = self.poses_edit.text().strip()
+        choice = self.ask(
+            "The journal exists",
+            f"The journal {path} exists: {len(recorded)} of its {len(plan)} poses are "
+            f"recorded" + (f" (planned from {planned_from})" if planned_from else "") + ".\n\n"
+            f"Resume it: its own plan, the poses not recorded yet"
+            + (f" (the Poses field {poses_path} is not used)" if poses_path else "") + ".\n"
+            f"New journal: start {new_path} with the poses of the Poses field.",
+            [("resume", "Resume it"), ("new", "New journal")])
+        if choice == "resume":
+            return journal, (f"Resuming {path} ({len(recorded)} of {len(plan)} poses "
+                             f"recorded; its own plan). ")
+        if choice == "new":
+            self.journal_edit.setText(new_path)
+            return self._new_journal(new_path), ""
+        self._status(f"Not started: the journal {path} exists; resume it or choose another "
+                     f"file.", WARN_STYLE)
+        return None
+
+    def run_session(self):
+        """Run every pending pose of the journal of the Journal field: a new journal from the
+        Poses field, or, when it exists, as the user answers (resume it or a new journal)."""
+        note = ""
+        try:
+            path = self._journal_path()
+            if os.path.exists(path):
+                chosen = self._existing_journal(path)
+                if chosen is None:
+                    return
+                journal, note = chosen
+            else:
+                journal = self._new_journal(path)
+            session = MeasurementSession(journal, self.controller, feed=preferences.get("Feed"))
+        except (InputError, OSError) as error:
+            self._status(f"Cannot start: {error}", ERROR_STYLE)
+            return
+        self.remember_journal(journal.path)
+        self.journal, self.session = journal, session
+        self._status(note + "Running...")
+        self._continue()
+
+    def _continue(self):
+        """Go on with the pending poses on the worker (step API): drive, show where the
+        robot is, measure (twin) or wait for the CMM file, record, honour a pause."""
+        session = self.session
+        if self.twin is not None:
+            session.source = TwinSource(self.twin)
+
+        def job(report):
+            total = len(session.journal.plan())
+            while True:
+                planned = session.next_pose()
+                if planned is None:
+                    report("progress", (1.0, "all poses recorded"))
+                    self._report_state(report)
+                    report("done", f"All {total} poses recorded in "
+                                                 f"{session.journal.path}.")
+                    return
+                done = total - len(session.pending())
+                report("progress", (session.progress_fraction(),
+                                                  f"pose {planned.number} ({done + 1} of "
+                                                  f"{total}): moving"))
+                report("state", f"moving to pose {planned.number}")
+                h_read = session.drive(planned)
+                report("position", h_read.tolist())
+                report("state", f"at pose {planned.number}")
+                if session.source is None:
+                    self._pending = (planned, h_read)
+                    report("need_points", planned.number)
+                    return
+                report("progress", (session.progress_fraction(),
+                                                  f"pose {planned.number}: measuring"))
+                session.record(planned, h_read, session.measure(planned, h_read))
+                if session.take_pause_request():
+                    self._report_state(report, " (paused)")
+                    report("paused", f"Paused after pose {planned.number}.")
+                    return
+        self.worker.submit("session", job)
+
+    def give_points(self, path):
+        """The CMM file of the pose the session waits for: record it, go on (or stay paused
+        when Pause was pressed meanwhile)."""
+        planned, h_read = self._pending
+        try:
+            measurements = read_points(path)
+            measurements.require_planes()
+            self.session.record(planned, h_read, measurements)
+        except InputError as error:
+            self._status(f"Pose {planned.number} not recorded: {error}", ERROR_STYLE)
+            return
+        self.waiting_pose = None
+        if self.session.take_pause_request():
+            self._on_report("paused", f"Paused after pose {planned.number}.")
+            return
+        self._continue()
+
+    def pause(self):
+        if self.session is not None:
+            self.session.request_pause()
+            self._status("Pausing after the pose in progress...", WARN_STYLE)
+
+    def resume(self):
+        """Reconnect (the link may have dropped) and go on with the pending poses."""
+        port, dialect = self.port, self.dialect_combo.currentText()
+
+        def job(report):
+            if self.controller is not None:
+                self.controller.close()
+            self.controller = self._open(port, dialect)
+            self.session.reconnect(self.controller)
+            self._report_state(report, f" (reconnected to {port})")
+        self.worker.submit("reconnect", job)
+        self._continue()
+
