@@ -71,7 +71,7 @@ class DefineRobotCommand(_Command):
     status_tip = "Pick the joints and tracks of the six links on the model"
 
     def Activated(self):
-        from ThreePlanesWorkbench.gui.panel_robot_definition import DefineRobotPanel
+        from ThreePlanesWorkbench.gui.panel_robot_definition import DefineRobotPanel  # late
         doc = FreeCAD.ActiveDocument
         robots = threeplanes_objects(doc, "Robot")
         chosen = [o for o in FreeCADGui.Selection.getSelection(doc.Name) if o in robots]

@@ -38,7 +38,7 @@ from ThreePlanesWorkbench.engine.robot_definition import (CLOSURE_TOLERANCE_MM,
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.gui import overlays, robot_drawing
 from ThreePlanesWorkbench.gui.icons import icon
-from ThreePlanesWorkbench.gui.panel_planes import ERROR_STYLE, OK_STYLE, WARN_STYLE
+from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE
 
 #: The slots of a link, in picking order, and their names in the form.
 SLOTS = ("platform", "carriage", "track", "limits", "length")

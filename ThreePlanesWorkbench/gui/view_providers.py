@@ -40,12 +40,14 @@ import numpy as np
 from pivy import coin
 from PySide import QtCore
 
+from ThreePlanesWorkbench.document.robot_object import read_robot, robot_picks
 from ThreePlanesWorkbench.engine.kinematics import forward_kinematics
 from ThreePlanesWorkbench.engine.params import RobotParameters
-from ThreePlanesWorkbench.gui import overlays, preferences
+from ThreePlanesWorkbench.gui import overlays, preferences, robot_drawing
+from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.panel_calibrate import ResultPanel
 from ThreePlanesWorkbench.gui.panel_planes import PickPlanesPanel
-from ThreePlanesWorkbench.gui.icons import icon
+from ThreePlanesWorkbench.gui.panel_robot_definition import DefineRobotPanel
 
 ICONS = {"ThreePlanes::Planes": "ThreePlanes_Planes",
          "ThreePlanes::Session": "ThreePlanes_Session",
@@ -320,8 +322,6 @@ class RobotViewProvider(OverlayViewProvider):
     watched = ("NominalJson", "Problems")
 
     def redraw(self):
-        from ThreePlanesWorkbench.document.robot_object import read_robot, robot_picks
-        from ThreePlanesWorkbench.gui import robot_drawing
         root = self._clear()
         if root is None:
             return
@@ -335,10 +335,8 @@ class RobotViewProvider(OverlayViewProvider):
         self._drawing.set_links(sketches)
 
     def doubleClicked(self, vobj):  # noqa: N802 - FreeCAD API
-        import FreeCADGui
         if FreeCADGui.Control.activeDialog():
             return False
-        from ThreePlanesWorkbench.gui.panel_robot_definition import DefineRobotPanel
         FreeCADGui.Control.showDialog(DefineRobotPanel(vobj.Object.Document, vobj.Object))
         return True
 
