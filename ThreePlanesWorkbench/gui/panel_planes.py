@@ -6,13 +6,15 @@ shows the angles between the planes and the frame's conditioning (from the
 engine), and draws the nominal platform frame on the model. OK creates the
 document's three-planes object in one undoable transaction.
 
-The panel fits FreeCAD's default Combo View (264 px): each plane's field has
-a row of its own, under its button and Clear, and shows the face first.
+The form is ``resources/ui/pick_planes.ui``. It fits FreeCAD's default Combo
+View (264 px): each plane's field has a row of its own, under its button and
+Clear, and shows the face first.
 """
 
 import FreeCADGui
 from PySide import QtGui
 
+from ThreePlanesWorkbench import resource_path
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import PLANE_NAMES
 from ThreePlanesWorkbench.document import geometry, make
@@ -59,59 +61,28 @@ class PickPlanesPanel:
 
     # -- widgets -------------------------------------------------------------
     def _build_form(self):
-        self.form = QtGui.QWidget()
-        self.form.setWindowTitle("Three planes")
+        """The form of ``resources/ui/pick_planes.ui``; the slots' colours, the room the
+        labels keep and the connections are set here."""
+        self.form = FreeCADGui.PySideUic.loadUi(resource_path("ui", "pick_planes.ui"))
         self.form.setWindowIcon(QtGui.QIcon(icon("ThreePlanes_PickPlanes")))
-        layout = QtGui.QVBoxLayout(self.form)
-        hint = QtGui.QLabel("Click the planar faces of the end-effector in the 3D view: alpha "
-                            "(holds X and Y, its normal is Z), beta (its line with alpha is X), "
-                            "then gamma (fixes the origin). Other elements are refused.")
-        hint.setWordWrap(True)
-        layout.addWidget(hint)
-        grid = QtGui.QGridLayout()
-        grid.setColumnStretch(1, 1)
-        self.radio = {}
-        self.fields = {}
-        self.clear_buttons = {}
+        self.radio, self.fields, self.clear_buttons = {}, {}, {}
         group = QtGui.QButtonGroup(self.form)
-        for index, name in enumerate(PLANE_NAMES):
-            row = 2 * index
-            radio = QtGui.QRadioButton(name)
+        for name in PLANE_NAMES:
+            radio = self.form.findChild(QtGui.QRadioButton, f"radio_{name}")
             r, g, b = (int(255 * TEXT_SHADE * c) for c in SLOT_COLOURS[name])
             radio.setStyleSheet(f"QRadioButton {{ color: rgb({r},{g},{b}); font-weight: bold; }}")
-            radio.setToolTip(f"The next face clicked becomes plane {name}")
             radio.toggled.connect(lambda on, n=name: on and self._set_active(n))
             group.addButton(radio)
-            field = QtGui.QLineEdit()
-            field.setReadOnly(True)
-            field.setPlaceholderText("click a planar face")
-            field.setObjectName(f"slot_{name}")
-            clear = QtGui.QToolButton()
-            clear.setText("Clear")
-            clear.setToolTip(f"Forget plane {name}'s face and pick it again")
+            clear = self.form.findChild(QtGui.QToolButton, f"clear_{name}")
             clear.clicked.connect(lambda checked=False, n=name: self.clear_slot(n))
-            # the field on a row of its own: "Face6 of EndEffector" fits a 264 px task view
-            grid.addWidget(radio, row, 0)
-            grid.addWidget(clear, row, 2)
-            grid.addWidget(field, row + 1, 0, 1, 3)
-            self.radio[name], self.fields[name], self.clear_buttons[name] = radio, field, clear
-        layout.addLayout(grid)
-        box = QtGui.QGroupBox("Validation")
-        box_layout = QtGui.QVBoxLayout(box)
-        self.angles_label = QtGui.QLabel()
-        self.angles_label.setObjectName("angles")
-        self.angles_label.setWordWrap(True)
-        self.status_label = QtGui.QLabel()
-        self.status_label.setObjectName("status")
-        self.status_label.setWordWrap(True)
+            self.radio[name], self.clear_buttons[name] = radio, clear
+            self.fields[name] = self.form.findChild(QtGui.QLineEdit, f"slot_{name}")
+        self.angles_label = self.form.findChild(QtGui.QLabel, "angles")
+        self.status_label = self.form.findChild(QtGui.QLabel, "status")
         # Room reserved for the longest texts: the task box does not grow after it is shown.
         lines = self.form.fontMetrics().lineSpacing()
         self.angles_label.setMinimumHeight(7 * lines)
         self.status_label.setMinimumHeight(7 * lines)
-        box_layout.addWidget(self.angles_label)
-        box_layout.addWidget(self.status_label)
-        layout.addWidget(box)
-        layout.addStretch(1)
 
     # -- selection -----------------------------------------------------------
     def _set_active(self, name):
