@@ -159,15 +159,26 @@ def likelihood_ratio_p(larger, smaller):
     return float(stats.f.sf(F, extra, larger.dof))
 
 
+#: A group whose Jacobian columns are all below this fraction of the largest one is not
+#: excited by the poses.
+NOT_EXCITED = 1e-12
+
+
 def significant_terms(fit, terms):
     """Mask (full layout) of the groups (:meth:`ModelTerms.groups`) whose estimates differ
     from zero significantly: Wald test theta^T C^-1 theta / p against F(p, dof)."""
     layout = np.flatnonzero(terms.active)          # full-layout index of each unknown
     where = {int(j): full.UNKNOWNS + k for k, j in enumerate(layout)}
     mask = terms.active.copy()
+    reference = float(np.linalg.norm(fit.jacobian, axis=0).max())
     for _, entries in terms.groups():
         idx = [where[j] for j in entries if j in where]
         if not idx:
+            continue
+        if not np.any(np.linalg.norm(fit.jacobian[:, idx], axis=0) > NOT_EXCITED * reference):
+            # Columns of zeros (a motor that never moved): nothing to estimate, and the
+            # fit's round-off (1e-15 over a variance of 1e-33) is no evidence.
+            mask[entries] = False
             continue
         theta = fit.unknowns[idx]
         C = fit.unknown_covariance[np.ix_(idx, idx)]

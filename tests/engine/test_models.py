@@ -305,3 +305,18 @@ def test_drift_without_repeated_homes_is_named_as_the_likely_cause():
     adequacy = [msg for msg in messages if msg.startswith("model adequacy")]
     assert len(adequacy) == 1 and "drift" in adequacy[0] and "drive errors" not in adequacy[0]
     assert result.statistics["adequacy"]["causes"][0]["kind"] == "drift"
+
+
+def test_drive_terms_of_a_motor_that_never_moves_are_named_and_then_fixed():
+    rng = np.random.default_rng(3)
+    twin = make_effects_twin(3, drives=random_drives(rng))
+    h = np.vstack([np.zeros((1, 6)), rng.uniform(-6, 6, (40, 6))])
+    h[:, 0] = 0.0                       # motor 1 stays at home: its drive is not seen
+    m = twin.measure(h)
+    everything, _ = calibrated(twin, h, m, "drive", select_terms=False)
+    phrases = " ".join(u["phrase"] for u in everything.identifiability["unresolved"])
+    for term in ("motor 1 scale", "motor 1 backlash", "motor 1 lead error sin 1x pitch"):
+        assert term in phrases
+    selected, messages = calibrated(twin, h, m, "drive")
+    fixed = selected.statistics["model"]["fixed_at_zero"]
+    assert {"motor 1 scale", "motor 1 backlash"} <= set(fixed)
