@@ -12,6 +12,7 @@ import os
 
 from PySide import QtCore, QtGui
 
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.document import make
 from ThreePlanesWorkbench.document.robot_object import ROBOT_TYPE, robot_nominal
 from ThreePlanesWorkbench.engine.nominal import default_nominal
@@ -23,11 +24,13 @@ DEFAULT_SOURCE = "embedded default robot"
 class NominalChoice:
     """``combo`` and ``button`` (put them in a row), and what they choose.
 
-    Items carry ``"default:"``, ``"robot:<object name>"`` or ``"file:<path>"``.
+    Items carry ``"default:"``, ``"robot:<object name>"`` or ``"file:<path>"``, and
+    ``"session:<object name>"`` once a session of the document decides (:meth:`set_session`).
     """
 
-    def __init__(self, doc, parent=None):
+    def __init__(self, doc, parent=None, session=None):
         self.doc = doc
+        self.session = None
         self.combo = QtGui.QComboBox(parent)
         self.combo.setObjectName("nominalChoice")
         self.combo.setSizeAdjustPolicy(QtGui.QComboBox.AdjustToMinimumContentsLengthWithIcon)
@@ -46,6 +49,20 @@ class NominalChoice:
                                    QtCore.Qt.ToolTipRole)
         self.combo.addItem("Default robot", "default:")
         self.combo.setCurrentIndex(0)
+        if session is not None:
+            self.set_session(session)
+
+    def set_session(self, session):
+        """The document's session decides (the robot panel drives with its nominal): it is
+        listed first, chosen, and the choice is closed."""
+        self.session = session
+        if self.combo.findData(f"session:{session.Name}") < 0:
+            self.combo.insertItem(0, session.Label, f"session:{session.Name}")
+            self.combo.setItemData(0, f"The nominal of {session.Label} "
+                                      f"({session.NominalSource or 'no source given'})",
+                                   QtCore.Qt.ToolTipRole)
+        self.combo.setCurrentIndex(0)
+        self.set_enabled(False)
 
     def set_enabled(self, enabled):
         self.combo.setEnabled(enabled)
@@ -72,7 +89,8 @@ class NominalChoice:
         self.combo.setCurrentIndex(self.combo.findData(f"robot:{robot.Name}"))
 
     def choice(self):
-        """``(kind, value)``: ``("default", "")``, ``("robot", name)`` or ``("file", path)``."""
+        """``(kind, value)``: ``("default", "")``, ``("robot", name)``, ``("file", path)`` or
+        ``("session", name)``."""
         kind, _, value = (self.combo.currentData() or "default:").partition(":")
         return kind, value
 
@@ -80,6 +98,8 @@ class NominalChoice:
         """Keyword arguments of ``make.make_session`` for the choice: ``nominal``, ``robot``,
         ``nominal_source``. Raises InputError (a bad file, a Robot failing a check)."""
         kind, value = self.choice()
+        if kind == "session":
+            raise InputError(f"{self.session.Label} exists: its nominal is the session's")
         if kind == "robot":
             return {"nominal": None, "robot": self.doc.getObject(value), "nominal_source": ""}
         if kind == "file":
@@ -88,8 +108,13 @@ class NominalChoice:
         return {"nominal": default_nominal(), "robot": None, "nominal_source": DEFAULT_SOURCE}
 
     def nominal(self):
-        """The chosen nominal :class:`RobotParameters` (a Robot's current one)."""
+        """The chosen nominal :class:`RobotParameters`: a Robot's current one; a session's
+        own, or its Robot's current one when it was made from a Robot."""
         kind, value = self.choice()
+        if kind == "session":
+            session = self.doc.getObject(value)
+            robot = getattr(session, "Robot", None)
+            return robot_nominal(robot) if robot is not None else make.session_nominal(session)
         if kind == "robot":
             return robot_nominal(self.doc.getObject(value))
         return self.session_arguments()["nominal"]

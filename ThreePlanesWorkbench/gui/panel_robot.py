@@ -20,8 +20,6 @@ import FreeCADGui
 import numpy as np
 from PySide import QtGui
 
-from ThreePlanesWorkbench.document import make
-from ThreePlanesWorkbench.engine.nominal import default_nominal
 from ThreePlanesWorkbench.gui import preferences, robot_form, session_data
 from ThreePlanesWorkbench.gui.robot_controller import (SIMULATOR_LABEL, SIMULATOR_URL,
                                                        ControllerJobs)
@@ -64,10 +62,10 @@ class DriveRobotPanel(ControllerJobs, PlanJobs, SessionJobs, RecordedPoses):
         self._update_buttons()
 
     def nominal(self):
-        """Parameters for the inverse kinematics: the session's nominal, else the default."""
-        if self.doc_session is not None:
-            return make.session_nominal(self.doc_session)
-        return default_nominal()
+        """Parameters for the inverse kinematics: the document session's nominal (its Robot's
+        current one for a session made from a Robot), else the one chosen in the panel (a
+        Robot bound to the CAD model, the default robot or a JSON file)."""
+        return self.nominal_choice.nominal()
 
     def limits(self):
         return MotionLimits.for_params(self.nominal(), max_feed=max(preferences.get("Feed"), 1.0))

@@ -12,6 +12,7 @@ from PySide import QtCore, QtGui
 from ThreePlanesWorkbench.engine import planning
 from ThreePlanesWorkbench.gui import preferences
 from ThreePlanesWorkbench.gui.icons import icon
+from ThreePlanesWorkbench.gui.nominal_choice import NominalChoice
 
 LINKS = 6
 DEFAULT_PLAN_COUNT = 21
@@ -98,6 +99,16 @@ def build_form(panel):
     grid.addWidget(QtGui.QLabel("State"), 3, 0)
     grid.addWidget(panel.state_label, 3, 1)
     grid.addWidget(panel.state_button, 3, 2)
+    # The model the moves are computed with: the document session's, else the one chosen.
+    panel.nominal_choice = NominalChoice(panel.doc, session=panel.doc_session)
+    nominal_label = QtGui.QLabel("Model")
+    nominal_label.setToolTip("The nominal robot the moves are computed with: the document's "
+                             "session's, else a Robot bound to the CAD model, the default "
+                             "robot or a JSON file")
+    # the choice on a row of its own under its label: a Robot's name gets the width
+    grid.addWidget(nominal_label, 4, 0, 1, 3)
+    grid.addWidget(panel.nominal_choice.combo, 5, 0, 1, 2)
+    grid.addWidget(panel.nominal_choice.button, 5, 2)
     grid.setColumnStretch(1, 1)
     layout.addWidget(box)
 

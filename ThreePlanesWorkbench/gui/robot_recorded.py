@@ -47,9 +47,13 @@ class RecordedPoses:
         try:
             if session is None:
                 planes = make.find(self.doc, "ThreePlanes::Planes")
-                session = make.make_session(self.doc, self.nominal(),
-                                            planes=planes[0] if planes else None,
-                                            nominal_source="embedded default robot")
+                chosen = self.nominal_choice.session_arguments()
+                robot = chosen["robot"]
+                session = make.make_session(
+                    self.doc, chosen["nominal"], robot=robot,
+                    planes=robot.Planes if robot is not None else (planes[0] if planes
+                                                                   else None),
+                    nominal_source=chosen["nominal_source"])
             self.imported = make.import_measurements(session, measurements, motors,
                                                      replace=replace,
                                                      motors_source=self.journal.path)
@@ -61,6 +65,7 @@ class RecordedPoses:
         for measurement in self.imported:
             measurement.Visibility = False
         self.doc_session = session
+        self.nominal_choice.set_session(session)  # from now on the session's nominal drives
         if replace and stale:
             self._status(f"{len(records)} poses replace the measurements of {session.Label}. "
                          f"{', '.join(r.Label for r in stale)} was calibrated from the "

@@ -196,3 +196,65 @@ class TestDefineRobotByConvention(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+class TestRobotAsTheDrivingModel(unittest.TestCase):
+    """Drive the robot computes its moves with the Robot bound to the CAD model."""
+
+    def setUp(self):
+        Gui.activateWorkbench("ThreePlanesWorkbench")
+        self.assertLessEqual(set_task_dock_width(), default_task_width() + 2)
+        self.doc = FreeCAD.newDocument("TpRobotDrive")
+        self.objects = build_primitive_robot(self.doc, default_nominal())
+        planes = planes_on(self.doc, self.objects["EndEffector"])
+        from ThreePlanesWorkbench.document import make_robot
+        from tp_robotfixtures import ball_picks
+        self.robot = make_robot.make_robot(self.doc, planes, ball_picks(self.objects))
+        self.panel = None
+
+    def tearDown(self):
+        if self.panel is not None and Gui.Control.activeDialog():
+            self.panel.reject()
+        events()
+        FreeCAD.closeDocument(self.doc.Name)
+
+    def open_panel(self):
+        from ThreePlanesWorkbench.gui.panel_robot import DriveRobotPanel
+        self.panel = DriveRobotPanel(self.doc)
+        Gui.Control.showDialog(self.panel)
+        events()
+        return self.panel
+
+    def test_the_robot_is_offered_first_and_followed(self):
+        panel = self.open_panel()
+        choice = panel.nominal_choice
+        self.assertEqual(choice.choice(), ("robot", self.robot.Name))
+        self.assertEqual([choice.combo.itemText(k) for k in range(choice.combo.count())],
+                         [self.robot.Label, "Default robot"])
+        self.assertTrue(choice.combo.isEnabled())
+        np.testing.assert_allclose(panel.nominal().to_vector(), default_nominal().to_vector(),
+                                   atol=EXACT_MM)
+        self.assertEqual(cut_widgets(panel.form), [])
+        save_panel(panel.form, "robot-panel-model-choice.png")
+        # The CAD changes: the next move is computed with the moved joint.
+        ball = self.objects["PlatformBall5"]
+        ball.Placement.Base = ball.Placement.Base + FreeCAD.Vector(0, 0, 1)
+        self.doc.recompute()
+        moved = panel.nominal().P - default_nominal().P
+        np.testing.assert_allclose(moved[4], [0, 0, 1], atol=EXACT_MM)
+        choice.combo.setCurrentIndex(choice.combo.findData("default:"))
+        np.testing.assert_allclose(panel.nominal().P, default_nominal().P, atol=0)
+
+    def test_a_session_made_from_the_robot_decides(self):
+        session = make.make_session(self.doc, None, robot=self.robot)
+        panel = self.open_panel()
+        choice = panel.nominal_choice
+        self.assertEqual(choice.choice(), ("session", session.Name))
+        self.assertEqual(choice.combo.currentText(), session.Label)
+        self.assertFalse(choice.combo.isEnabled())
+        ball = self.objects["CarriageBall2"]
+        ball.Placement.Base = ball.Placement.Base + FreeCAD.Vector(0, 0, 1)  # along track 2
+        self.doc.recompute()
+        moved = panel.nominal().B - default_nominal().B
+        np.testing.assert_allclose(moved[1], [0, 0, 1], atol=EXACT_MM)
+        self.assertEqual(cut_widgets(panel.form), [])
