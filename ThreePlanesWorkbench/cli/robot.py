@@ -45,8 +45,8 @@ from ThreePlanesWorkbench.formats.tables import read_poses
 from ThreePlanesWorkbench.motion import cmm, dialects, driver
 from ThreePlanesWorkbench.motion.driver import MotionFault, TrafficLog, list_ports, move_timeout
 from ThreePlanesWorkbench.motion.ipp import DEFAULT_PORT, IppClient
-from ThreePlanesWorkbench.motion.safety import (MotionLimits, check_path, displacements_for_poses,
-                                                parse_stroke)
+from ThreePlanesWorkbench.motion.safety import (MotionLimits, check_path, check_paths,
+                                                displacements_for_poses, parse_stroke)
 from ThreePlanesWorkbench.motion.session import (Journal, MeasurementSession, SessionPaused,
                                                  plan_session)
 from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
@@ -474,7 +474,7 @@ def _session_run(args):
     header = plan_session(params, numbers, vectors, limits, source=args.poses, port=args.port,
                           dialect=args.dialect, poses_file=os.path.abspath(args.poses))
     if args.dry_run:
-        return _session_dry_run(args, header)
+        return _session_dry_run(args, header, paths_checked=True)
     # Every output before the session starts: an --export refused after hours of
     # measuring would be found too late.
     check_writable(args.journal)
@@ -496,8 +496,12 @@ def _session_run(args):
     return _drive_session(args, created, source, args.journal, limits.stroke)
 
 
-def _session_dry_run(args, header):
-    """Check the whole plan (strokes, reachability, paths) and print every line."""
+def _session_dry_run(args, header, paths_checked=False):
+    """Check the whole plan (strokes, reachability, paths) and print every line.
+
+    ``paths_checked``: the moves of the plan, from home, were path-checked already
+    (by ``plan_session``); a resumed plan's moves are checked here, all at once.
+    """
     params = RobotParameters.from_dict(header["params"])
     feed = min(args.feed or header["max_feed"], header["max_feed"])
     try:
@@ -505,16 +509,17 @@ def _session_dry_run(args, header):
                                              **_controller_kwargs(args))
     except ValueError as exc:
         raise InputError(str(exc)) from None
+    targets = np.array([entry["h"] for entry in header["plan"]], dtype=float).reshape(-1, 6)
+    starts = np.vstack([np.zeros((1, 6)), targets[:-1]])
+    if not paths_checked:
+        check_paths(params, starts, targets,
+                    whats=[f"the move to pose {entry['pose']}" for entry in header["plan"]])
     controller.connect()
-    h_prev = np.zeros(6)
-    for entry in header["plan"]:
-        h = np.array(entry["h"])
-        check_path(params, h_prev, h, what=f"the move to pose {entry['pose']}")
+    for entry, h_prev, h in zip(header["plan"], starts, targets):
         print(f"# pose {entry['pose']}: {_fmt(entry['target'])} -> h = {_fmt(h)} mm")
         controller.send_move(h, feed)
         controller.wait_idle(h, args.timeout or driver.move_timeout(h_prev, h, feed))
         print(f"# (take the probe points of pose {entry['pose']})")
-        h_prev = h
     print(f"dry run: {len(header['plan'])} poses checked; nothing sent, no journal written",
           file=sys.stderr)
     return 0

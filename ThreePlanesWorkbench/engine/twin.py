@@ -128,16 +128,69 @@ def solve_pose(truth, h, T0=None):
         R = Rotation.from_rotvec(x[3:]).as_matrix()
         return np.linalg.norm(truth.P @ R.T + x[:3] - carriage, axis=1) - truth.l
 
-    if T0 is None:
-        x0 = np.zeros(6)
-    else:
-        x0 = np.concatenate([T0[:3, 3], Rotation.from_matrix(T0[:3, :3]).as_rotvec()])
+    x0 = np.zeros(6) if T0 is None else _pose_coordinates(np.asarray(T0, dtype=float))
     sol = least_squares(residual, x0, xtol=1e-15, ftol=1e-15, gtol=1e-15, method="lm")
     worst = np.max(np.abs(residual(sol.x)))
     if not worst < SOLVE_TOLERANCE_MM:
         raise RuntimeError(f"twin: the links do not close for h = {h.tolist()} "
                            f"(largest residual {worst:.3g} mm)")
     return make_transform(Rotation.from_rotvec(sol.x[3:]).as_matrix(), sol.x[:3])
+
+
+#: Newton iterations of :func:`solve_poses` before a pose is left to :func:`solve_pose`.
+BATCH_ITERATIONS = 30
+
+
+def solve_poses(truth, h, T0=None):
+    """:func:`solve_pose` of every row of ``h`` (K, 6) -> (K, 4, 4), all at once.
+
+    The same equations and unknowns, solved by Newton's method on all poses
+    together with a 2-point numerical Jacobian (one batch of residuals per
+    unknown) until the steps stop shrinking (the links then close to rounding);
+    a pose that does not close within :data:`SOLVE_TOLERANCE_MM` after
+    :data:`BATCH_ITERATIONS` is solved again alone by :func:`solve_pose`.
+    """
+    h = np.atleast_2d(np.asarray(h, dtype=float))
+    carriage = truth.B + h[:, :, None] * truth.u                         # (K, 6, 3)
+
+    def residual(x):
+        R = Rotation.from_rotvec(x[:, 3:]).as_matrix()                   # (K, 3, 3)
+        joints = np.einsum("kij,lj->kli", R, truth.P) + x[:, None, :3]
+        return np.linalg.norm(joints - carriage, axis=2) - truth.l       # (K, 6)
+
+    x = np.zeros((len(h), 6))
+    if T0 is not None:
+        x[:] = _pose_coordinates(np.asarray(T0, dtype=float))
+    r = residual(x)
+    for _ in range(BATCH_ITERATIONS):
+        # scipy's 2-point step: sqrt(eps) relative, at least sqrt(eps) absolute
+        step = np.sqrt(np.finfo(float).eps) * np.maximum(1.0, np.abs(x))
+        J = np.empty((len(h), 6, 6))
+        for j in range(6):
+            shifted = x.copy()
+            shifted[:, j] += step[:, j]
+            J[:, :, j] = (residual(shifted) - r) / step[:, j, None]
+        try:
+            dx = np.linalg.solve(J, -r[:, :, None])[:, :, 0]
+        except np.linalg.LinAlgError:
+            break
+        x_new = x + dx
+        r_new = residual(x_new)
+        better = np.max(np.abs(r_new), axis=1) < np.max(np.abs(r), axis=1)
+        if not np.any(better):
+            break
+        x[better], r[better] = x_new[better], r_new[better]
+    T = np.tile(np.eye(4), (len(h), 1, 1))
+    T[:, :3, :3] = Rotation.from_rotvec(x[:, 3:]).as_matrix()
+    T[:, :3, 3] = x[:, :3]
+    for k in np.flatnonzero(~(np.max(np.abs(r), axis=1) < SOLVE_TOLERANCE_MM)):
+        T[k] = solve_pose(truth, h[k], T0)
+    return T
+
+
+def _pose_coordinates(T):
+    """Translation and rotation vector (6,) of a transform (4, 4)."""
+    return np.concatenate([T[:3, 3], Rotation.from_matrix(T[:3, :3]).as_rotvec()])
 
 
 @dataclass
@@ -191,13 +244,14 @@ class DigitalTwin:
     def true_pose(self, h, T0=None):
         """True bTp for motor displacements ``h`` (6,) -> (4, 4), or (K, 6) -> (K, 4, 4).
 
-        :func:`solve_pose` of the truth for each row, each started from ``T0``
-        (default home, which reaches every pose of the +-8 mm / +-4 deg workspace).
+        :func:`solve_pose` of the truth for each row (:func:`solve_poses`, all at
+        once), each started from ``T0`` (default home, which reaches every pose of
+        the +-8 mm / +-4 deg workspace).
         """
         h = np.asarray(h, dtype=float)
         if h.ndim == 1:
             return solve_pose(self.truth, h, T0)
-        return np.array([solve_pose(self.truth, row, T0) for row in h])
+        return solve_poses(self.truth, h, T0)
 
     def motors_for(self, poses, params=None):
         """Motor displacements (K, 6) that put ``params`` (default: the nominal) at ``poses``.
@@ -420,5 +474,5 @@ def make_twin(seed=0, noise_um=1.0, points_per_plane=4, nominal=None,
                        seed=seed)
 
 
-__all__ = ["DigitalTwin", "make_twin", "perturbed_truth", "solve_pose", "corner_edges",
-           "beta_normal", "probe_pattern", "LAYOUTS"]
+__all__ = ["DigitalTwin", "make_twin", "perturbed_truth", "solve_pose", "solve_poses",
+           "corner_edges", "beta_normal", "probe_pattern", "LAYOUTS"]

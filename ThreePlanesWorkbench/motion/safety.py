@@ -140,29 +140,64 @@ def displacements_for_poses(params, pose_vectors, limits, labels=None):
 
 def check_path(params, h_from, h_to, samples=PATH_SAMPLES, what="the move"):
     """Refuse a straight joint-space move that leaves the workspace or changes branch."""
-    h_from = np.asarray(h_from, dtype=float).reshape(LINKS)
-    h_to = np.asarray(h_to, dtype=float).reshape(LINKS)
-    if np.allclose(h_from, h_to):
+    check_paths(params, np.reshape(h_from, (1, LINKS)), np.reshape(h_to, (1, LINKS)),
+                samples, [what])
+
+
+def check_paths(params, h_from, h_to, samples=PATH_SAMPLES, whats=None):
+    """:func:`check_path` of a sequence of moves ``h_from[m] -> h_to[m]`` (M, 6), mm.
+
+    One batch of forward kinematics for every sample of every move, each
+    started from the pose at the move's start, and one of inverse kinematics
+    back; the refusal is that of the first failing move in order, at its first
+    failing sample (``whats[m]`` names move m, default ``the move``); its
+    ``move_index`` is m.
+    """
+    h_from = np.asarray(h_from, dtype=float).reshape(-1, LINKS)
+    h_to = np.asarray(h_to, dtype=float).reshape(-1, LINKS)
+    whats = whats or ["the move"] * len(h_from)
+    moving = np.flatnonzero([not np.allclose(a, b) for a, b in zip(h_from, h_to)])
+    if moving.size == 0:
         return
-    T = np.eye(4)
+    start, end = h_from[moving], h_to[moving]
+    T_start, info = forward_kinematics(params, start, full_output=True)
+    fractions = np.linspace(0.0, 1.0, samples + 2)[1:]
+    h = start[:, None, :] + fractions[None, :, None] * (end - start)[:, None, :]
+    T, along = forward_kinematics(params, h, T0=T_start[:, None], full_output=True)
+    back = _inverse_or_nan(params, T)
+    on_branch = np.all(np.abs(back - h) < BRANCH_TOLERANCE, axis=-1)
+    for k, m in enumerate(moving):
+        refusal = _path_refusal(info["converged"][k], along["converged"][k], on_branch[k],
+                                fractions, start[k])
+        if refusal:
+            refused = MoveRefused(f"{whats[m]}: {refusal}")
+            refused.move_index = int(m)
+            raise refused
+
+
+def _path_refusal(start_converged, converged, on_branch, fractions, h_start):
+    """Why one move is refused (its first failing sample), or None."""
+    if not start_converged:
+        return (f"the present displacements {h_start.round(4).tolist()} have no pose "
+                f"(forward kinematics fails)")
+    for s, sample_converged, kept in zip(fractions, converged, on_branch):
+        if not sample_converged:
+            return (f"the motor path passes near a singular or unreachable configuration "
+                    f"at {s:.0%} of the way")
+        if not kept:
+            return f"the motor path leaves the assembly branch of home at {s:.0%} of the way"
+    return None
+
+
+def _inverse_or_nan(params, T):
+    """Inverse kinematics of poses ``T (..., 4, 4)``, NaN rows for the unreachable ones."""
     try:
-        T = forward_kinematics(params, h_from)
-    except ValueError:
-        raise MoveRefused(f"{what}: the present displacements {h_from.round(4).tolist()} "
-                          f"have no pose (forward kinematics fails)") from None
-    for s in np.linspace(0.0, 1.0, samples + 2)[1:]:
-        h = h_from + s * (h_to - h_from)
-        T, info = forward_kinematics(params, h, T0=T, full_output=True)
-        if not info["converged"]:
-            raise MoveRefused(f"{what}: the motor path passes near a singular or unreachable "
-                              f"configuration at {s:.0%} of the way")
-        try:
-            back = inverse_kinematics(params, T)
-        except UnreachablePoseError:
-            back = np.full(LINKS, np.nan)
-        if not np.all(np.abs(back - h) < BRANCH_TOLERANCE):
-            raise MoveRefused(f"{what}: the motor path leaves the assembly branch of home at "
-                              f"{s:.0%} of the way")
+        return inverse_kinematics(params, T)
+    except UnreachablePoseError as exc:
+        reachable = ~np.any(exc.unreachable, axis=-1)
+        h = np.full(T.shape[:-2] + (LINKS,), np.nan)
+        h[reachable] = inverse_kinematics(params, T[reachable])
+        return h
 
 
 def _pose_text(vector):

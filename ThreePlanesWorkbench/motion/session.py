@@ -80,7 +80,7 @@ from ThreePlanesWorkbench.formats.tables import line_of_pose, write_motors, writ
 from ThreePlanesWorkbench.motion.driver import (ConnectionLost, ControllerStateError,
                                                 MotionFault, move_timeout)
 from ThreePlanesWorkbench.motion.safety import (MotionLimits, MoveRefused, check_path,
-                                                displacements_for_poses)
+                                                check_paths, displacements_for_poses)
 from ThreePlanesWorkbench.engine.params import RobotParameters
 
 SCHEMA = "threeplanes/session-journal@1"
@@ -142,11 +142,11 @@ def plan_session(params, pose_numbers, pose_vectors, limits, source=None, **opti
             raise
         raise located(refused, numbers[index]) from None
     # the whole sequence of moves, from home, before the session starts
-    for n, h_from, h_to in zip(numbers, np.vstack([np.zeros(6), h[:-1]]), h):
-        try:
-            check_path(params, h_from, h_to, what=f"the move to pose {n}")
-        except MoveRefused as refused:
-            raise located(refused, n) from None
+    try:
+        check_paths(params, np.vstack([np.zeros(6), h[:-1]]), h,
+                    whats=[f"the move to pose {n}" for n in numbers])
+    except MoveRefused as refused:
+        raise located(refused, numbers[refused.move_index]) from None
     plan = [{"pose": n, "target": v.tolist(), "h": hk.tolist()}
             for n, v, hk in zip(numbers, vectors, h)]
     return {"record": "session", "schema": SCHEMA, "created": _now(),
