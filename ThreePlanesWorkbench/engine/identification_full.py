@@ -396,13 +396,20 @@ def plane_noise(data, min_dof=10):
     of n - 3, when that is at least ``min_dof`` (outliers included, so it is
     an upper bound when there are mis-touches).
     """
-    ssr, dof = 0.0, 0
     key = data.pose * 3 + data.plane
-    for k in np.unique(key):
-        pts = data.x[key == k]
-        if len(pts) > 3:
-            ssr += float(np.linalg.svd(pts - pts.mean(axis=0), compute_uv=False)[-1] ** 2)
-            dof += len(pts) - 3
+    order = np.argsort(key, kind="stable")      # each plane's points in their file order
+    keys, first, counts = np.unique(key[order], return_index=True, return_counts=True)
+    ssr_of = np.zeros(len(keys))
+    # one stacked SVD per plane size: (planes, n, 3) centred
+    for n in np.unique(counts[counts > 3]):
+        groups = np.flatnonzero(counts == n)
+        pts = data.x[order[first[groups, None] + np.arange(n)]]
+        s = np.linalg.svd(pts - pts.mean(axis=1, keepdims=True), compute_uv=False)
+        ssr_of[groups] = s[:, -1] ** 2
+    ssr = 0.0
+    for value in ssr_of[counts > 3].tolist():   # summed in the order of the planes' keys
+        ssr += value
+    dof = int(np.sum(counts[counts > 3] - 3))
     return float(np.sqrt(ssr / dof)) if dof >= min_dof else None
 
 
