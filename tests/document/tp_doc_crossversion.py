@@ -85,10 +85,25 @@ class TestAcrossFreeCADVersions(unittest.TestCase):
         text = open(page, encoding="utf-8").read()
         for before, after in zip(result.RmsBefore, result.RmsAfter):
             self.assertIn(f"<td>{before:.4f}</td><td>{after:.4f}</td>", text)
+        # The fit starts from frames recomputed here, equal to the saved ones to about
+        # 1e-12 mm: it lands within 1e-6 (mm; the axes' unit components, 0.1 um over a
+        # 100 mm link) of the saved result, a thousandth of the CMM's 1 um noise
+        # (measured: 2e-8 mm apart, from 0.20 to 1.0 and back).
         session = make.find(doc, "ThreePlanes::Session")[0]
         second = make.calibrate_session(session, label="Second")
-        self.assertEqual(json.loads(second.ParametersJson)["links"],
-                         json.loads(result.ParametersJson)["links"])
+        links = [json.loads(r.ParametersJson)["links"] for r in (second, result)]
+        self.assertEqual([sorted(link) for link in links[0]],
+                         [sorted(link) for link in links[1]])
+        np.testing.assert_allclose(_numbers(links[0]), _numbers(links[1]), rtol=0, atol=1e-6)
+
+
+def _numbers(value):
+    """The numbers of a JSON value (lists and dicts, keys in order), flattened."""
+    if isinstance(value, dict):
+        return [x for key in sorted(value) for x in _numbers(value[key])]
+    if isinstance(value, list):
+        return [x for item in value for x in _numbers(item)]
+    return [float(value)]
 
 
 if __name__ == "__main__":
