@@ -9,7 +9,8 @@ FC_HOME := $(abspath $(BUILD))/freecad-home
 FC_MOD  := $(FC_HOME)/.local/share/FreeCAD/Mod
 USER_MOD := $(HOME)/.local/share/FreeCAD/Mod
 
-.PHONY: all deps demo test test-engine test-document test-gui bench install uninstall clean
+.PHONY: all deps demo test test-engine test-document test-gui test-debian13 bench install uninstall \
+        clean
 
 all: test
 
@@ -43,6 +44,12 @@ test-document: $(FC_MOD)/ThreePlanes
 
 test-gui: $(FC_MOD)/ThreePlanes
 	HOME=$(FC_HOME) BUILD=$(BUILD) tests/run_gui_tests.sh
+
+# make test and make demo on Debian 13 (FreeCAD 1.0) in a Debian 13 root built once and
+# cached outside the checkout, and a document saved by each FreeCAD opened by the
+# other (root, and the network for the first build: scripts/debian13-root.sh).
+test-debian13: deps
+	@scripts/debian13-root.sh
 
 bench: deps
 	@for b in benchmarks/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done

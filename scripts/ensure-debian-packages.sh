@@ -3,7 +3,8 @@
 # Quick (dpkg-query only) when everything is there; apt-get update first otherwise;
 # sudo when not root.
 set -euo pipefail
-packages=(freecad python3-numpy python3-scipy python3-serial python3-matplotlib
+# make: the README's commands (present on most systems, not in a minimal Debian root).
+packages=(make freecad python3-numpy python3-scipy python3-serial python3-matplotlib
           python3-pytest python3-hypothesis python3-mpmath xvfb xauth
           cmake build-essential)  # these two build grblHAL's simulator, a test peer
 missing=()
