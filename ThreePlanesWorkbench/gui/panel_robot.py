@@ -142,6 +142,8 @@ class DriveRobotPanel(ControllerJobs, PlanJobs, SessionJobs, RecordedPoses):
                          "probe points file.", WARN_STYLE)
         elif kind == "done":
             self._status(payload, OK_STYLE)
+        elif kind == "position_doubt":
+            self.confirm_position(payload)
         elif kind == "planned":
             path, message, bounded, settings = payload
             for key, value in settings.items():

@@ -18,7 +18,7 @@ from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, WARN_STYLE
 from ThreePlanesWorkbench.motion.dialects import open_controller
 from ThreePlanesWorkbench.motion.driver import MotionFault, list_ports, move_timeout
 from ThreePlanesWorkbench.motion.grbl import GrblController
-from ThreePlanesWorkbench.motion.session import SessionPaused
+from ThreePlanesWorkbench.motion.session import PositionLost, SessionPaused
 
 SIMULATOR_URL = "tpsim://threeplanes-gui?time_factor=0.05"
 SIMULATOR_LABEL = "Simulator (digital twin)"
@@ -175,6 +175,9 @@ class ControllerJobs:
         if isinstance(error, SessionPaused):
             report("paused", f"Paused at pose {error.pose}: {error.fault}. "
                              f"Fix the cause, then Resume.")
+        elif isinstance(error, PositionLost):  # nothing moved: the user is asked to confirm
+            report("position_doubt", str(error))
+            return True
         elif isinstance(error, MotionFault):
             report("error", f"{name}: {error}")
         else:

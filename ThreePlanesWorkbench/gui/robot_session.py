@@ -166,6 +166,24 @@ class SessionJobs:
             return
         self._continue()
 
+    def confirm_position(self, why):
+        """A resumed session refused to move (a reset or power loss may have lost the
+        robot's position): go on only when the user says the robot is where the controller
+        reports it (journaled), else stay paused."""
+        text = why.split("; home it")[0]
+        self._status(f"Not resumed: {text}.", WARN_STYLE)
+        chosen = self.ask("Robot position in doubt",
+                          f"{text[0].upper()}{text[1:]}.\n\nHome the machine, or check that "
+                          f"the robot is where the controller reports it.",
+                          [("confirm", "The robot is there")])
+        if chosen != "confirm" or self.session is None:
+            return
+        session = self.session
+        self.worker.submit("confirm position",
+                           lambda report: session.check_position(confirm=True))
+        self._status("Running...")
+        self._continue()
+
     def pause(self):
         if self.session is not None:
             self.session.request_pause()

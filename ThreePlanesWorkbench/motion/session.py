@@ -324,24 +324,28 @@ class Journal:
 
 def _last_known_position(journal):
     """``(h, in_flight, lost)``: where the journal last knew the robot to be (6,) mm or
-    None, the target of a move sent after that (or None), and the fault record after
-    which the position is lost (or None). ``(None, None, None)``: nothing driven yet."""
+    None, the target of the move sent after that (or None), and the fault record after
+    which the controller's position is in doubt (or None). After such a fault (link
+    lost, controller reset, a position-losing alarm) ``h`` and ``in_flight`` are the
+    start and target of the move it interrupted, when journaled: a controller that
+    kept its position is at one of them. ``(None, None, None)``: nothing driven yet."""
+    lost = None
     for record in reversed(journal.records):
         kind = record["record"]
         if kind == "pose":
-            return np.array(record["h_read"], float), None, None
+            return (None if lost else np.array(record["h_read"], float)), None, lost
         if kind == "move":
-            return np.array(record["from"], float), np.array(record["h"], float), None
-        if kind == "resume":
+            return np.array(record["from"], float), np.array(record["h"], float), lost
+        if kind == "resume" and lost is None:
             for key in ("confirmed_position", "h"):
                 if record.get(key) is not None:
                     return np.array(record[key], float), None, None
-        if kind == "fault":
+        if kind == "fault" and lost is None:
             if record.get("h_known") is not None:
                 return np.array(record["h_known"], float), None, None
             if "h_known" in record or record.get("kind") in ("connection", "timeout"):
-                return None, None, record
-    return None, None, None
+                lost = record
+    return None, None, lost
 
 
 def planes_record(measurements, pose):
@@ -402,6 +406,7 @@ class MeasurementSession:
         self._position = None
         self._driven = None
         self._extras = None
+        self._checked = False  # controller setup and position checked since (re)connecting
 
     # -- step API --------------------------------------------------------------------------
     def pending(self):
@@ -446,7 +451,15 @@ class MeasurementSession:
         raise SessionPaused(planned.number, fault) from fault
 
     def drive(self, planned):
-        """Check, move to the pose, wait for idle; return the read-back displacements (6,)."""
+        """Check, move to the pose, wait for idle; return the read-back displacements (6,).
+
+        The first move after connecting checks the controller's setup for the strokes
+        and, for a resumed journal, its position (:meth:`check_position`): a refusal
+        raises the controller's fault (ControllerSetupError, PositionLost) before
+        anything moves, and journals nothing."""
+        if not self._checked:
+            self.controller.check_setup(self.limits.stroke)
+            self.check_position()
         self.state = "moving"
         start = None
         try:
@@ -552,14 +565,18 @@ class MeasurementSession:
 
     def check_position(self, confirm=False):
         """Before a resumed session moves: refuse (:class:`PositionLost`, saying why) when
-        the controller's position cannot be trusted, i.e. the journal's last known
-        position of the robot is unknown (the link was lost or the controller reset) or
-        differs from what the controller reports (a reset or power loss: it then
-        reports 0 wherever the axes are), unless the controller is homed (its position is
-        referenced again) or ``confirm`` (the user checked the robot is where the
-        controller says; journaled). Returns the controller's h (6,)."""
+        the controller's position cannot be trusted, unless the controller is homed (its
+        position is referenced again) or ``confirm`` (the user checked the robot is where
+        the controller says; journaled). Returns the controller's h (6,).
+
+        Trusted: the journal's last known position; the target of a move in flight; after
+        a fault that put the position in doubt (link lost, controller reset, alarm), the
+        start or the target of the interrupted move. Never the all-zero machine position
+        a reset or power-up reports, after a fault or in place of a move's target."""
         h_now = np.asarray(self.controller.position(), dtype=float)
+        self._position = None
         known, in_flight, lost = _last_known_position(self.journal)
+        self._checked = True  # until a refusal below
         if known is None and lost is None:
             return h_now  # nothing driven yet: the session starts where the robot is
         tolerance = getattr(self.controller, "tolerance", 1e-3)
@@ -569,7 +586,7 @@ class MeasurementSession:
             return h is not None and bool(np.all(np.abs(h_now - h) <= tolerance))
         # What a reset or power-up reports: machine position 0 on every axis.
         reset_like = bool(np.all(np.abs(h_now + origin) <= tolerance))
-        if at(known) or (at(in_flight) and not reset_like):
+        if (lost is None and at(known)) or (not reset_like and (at(known) or at(in_flight))):
             return h_now
         if getattr(self.controller, "homed", None) is True:
             self.journal.append({"record": "resume", "homed": True,
@@ -579,11 +596,13 @@ class MeasurementSession:
             self.journal.append({"record": "resume", "confirmed_position": h_now.tolist(),
                                  "time": _now()})
             return h_now
+        self._checked = False
         now = ", ".join(f"{v:.3f}" for v in h_now)
-        if known is None:
+        if lost is not None:
             why = (f"the robot's position is unknown since the fault at pose {lost['pose']} "
-                   f"({lost['kind']}): a controller reset or powered off since reports h = 0 "
-                   f"wherever the axes are")
+                   f"({lost['kind']}) and the controller reports h = {now}, neither where "
+                   f"that move started nor its target: a controller reset or powered off "
+                   f"reports h = 0 wherever the axes are")
         else:
             was = ", ".join(f"{v:.3f}" for v in known)
             why = (f"the controller reports h = {now} but the robot was last at h = {was}"
@@ -593,9 +612,11 @@ class MeasurementSession:
                            f"robot is at h = {now}, resume with --confirm-position")
 
     def reconnect(self, controller):
-        """Go on with a (re)connected controller after a fault."""
+        """Go on with a (re)connected controller after a fault (its setup and position are
+        checked before the next move)."""
         self.controller = controller
         self._position = None
+        self._checked = False
         self.journal.append({"record": "resume", "time": _now()})
         self.state = "ready"
 

@@ -25,7 +25,7 @@ from ThreePlanesWorkbench.motion.dialects import open_controller
 from ThreePlanesWorkbench.motion.driver import ConnectionLost, ControllerAlarm, TrafficLog
 from ThreePlanesWorkbench.motion.safety import MotionLimits, MoveRefused
 from ThreePlanesWorkbench.motion.session import (Journal, MeasurementSession, PlannedPose,
-                                                 SessionPaused, plan_session)
+                                                 PositionLost, SessionPaused, plan_session)
 from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
 
 TIME_FACTOR = 0.01
@@ -142,6 +142,14 @@ def test_fault_pauses_with_journal_intact_then_resumes(tmp_path, twin, plan, fau
         again = open_controller(url, **FAST)
     session.reconnect(again)
     try:
+        if fault.startswith(("alarm", "drop")):
+            # ALARM:1 (hard limit), or the controller losing its host, stopped the axes
+            # part-way: the position is in doubt until the operator confirms it (or homes
+            # the machine).
+            with pytest.raises(PositionLost, match="position is unknown since the fault at "
+                                                   "pose 3 "):
+                session.run()
+            session.check_position(confirm=True)
         assert session.run() == POSES - 3
     finally:
         again.close()

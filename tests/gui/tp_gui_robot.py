@@ -11,7 +11,7 @@ import numpy as np
 
 from PySide import QtCore, QtGui
 
-from tpgui_helpers import events, save_panel, set_task_dock_width, wait_until
+from tpgui_helpers import answer, events, save_panel, set_task_dock_width, wait_until
 
 PLAN_KEYS = ("PlanTranslation", "PlanRotation", "PlanMaxCondition", "PlanCriterion")
 
@@ -265,7 +265,13 @@ class TestDriveRobotPanel(unittest.TestCase):
         self.assertEqual(sorted(self.panel.journal.recorded()), [0, 1])
         self.assertTrue(self.panel.resume_button.isEnabled())
         save_panel(self.panel.form, "robot-panel-paused.png")
+        # The link dropped mid-move: the controller stopped part-way, neither at the start
+        # nor at the target of that move, so Resume asks before it trusts the position.
+        asked = answer("The robot is there")
         self.panel.resume_button.click()
+        self.settle()
+        self.assertEqual(len(asked), 1, asked)
+        self.assertIn("position is unknown since the fault at pose 2", asked[0])
         self.settle()
         self.assertIn("All 6 poses recorded", self.panel.status_label.text())
         self.assertEqual(sorted(self.panel.journal.recorded()), list(range(6)))

@@ -14,32 +14,8 @@ import numpy as np
 
 from PySide import QtCore, QtGui
 
-from tpgui_helpers import (cut_widgets, default_task_width, events, save_panel,
+from tpgui_helpers import (answer, cut_widgets, default_task_width, events, save_panel,
                            set_task_dock_width, task_view, wait_until)
-
-
-def answer(button_text, tries=250):
-    """Click ``button_text`` in the next modal question box (within ``tries`` * 20 ms).
-
-    Returns a list that receives the question's text (empty: no question was asked)."""
-    asked = []
-
-    def click(left=tries):
-        box = QtGui.QApplication.activeModalWidget()
-        if not isinstance(box, QtGui.QMessageBox):
-            if left > 0:
-                QtCore.QTimer.singleShot(20, lambda: click(left - 1))
-            return
-        asked.append(box.text())
-        for button in box.buttons():
-            if button.text().replace("&", "") == button_text:
-                button.click()
-                return
-        asked.append(f"no button {button_text!r} in "
-                     f"{[b.text() for b in box.buttons()]}")
-        box.reject()
-    QtCore.QTimer.singleShot(0, click)
-    return asked
 
 
 def journal_story(path):

@@ -17,6 +17,30 @@ def events(rounds=3):
         QtGui.QApplication.processEvents()
 
 
+def answer(button_text, tries=250):
+    """Click ``button_text`` in the next modal question box (within ``tries`` * 20 ms).
+
+    Returns a list that receives the question's text (empty: no question was asked)."""
+    asked = []
+
+    def click(left=tries):
+        box = QtGui.QApplication.activeModalWidget()
+        if not isinstance(box, QtGui.QMessageBox):
+            if left > 0:
+                QtCore.QTimer.singleShot(20, lambda: click(left - 1))
+            return
+        asked.append(box.text())
+        for button in box.buttons():
+            if button.text().replace("&", "") == button_text:
+                button.click()
+                return
+        asked.append(f"no button {button_text!r} in "
+                     f"{[b.text() for b in box.buttons()]}")
+        box.reject()
+    QtCore.QTimer.singleShot(0, click)
+    return asked
+
+
 def wait_until(predicate, timeout=30.0, step=0.02):
     """Process events until ``predicate()`` is true; False after ``timeout`` seconds."""
     end = time.monotonic() + timeout
