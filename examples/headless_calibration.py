@@ -74,7 +74,7 @@ def main():
     from ThreePlanesWorkbench.report.html import ReportData, text_tables, write_report
 
     import warnings
-    from ThreePlanesWorkbench.core.errors import ThreePlanesWarning
+    from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
 
     said = []   # kept in the Result too
 

@@ -1,12 +1,12 @@
 """Command line: ``/usr/bin/python3 -m ThreePlanesWorkbench COMMAND ...`` (SPEC.md section 3).
 
 Each command lives in its own module ``ThreePlanesWorkbench.cli.<module>``
-exposing ``add_arguments(parser)`` and ``run(args) -> int``. Modules load
-lazily, so ``--help`` is fast and a command not built yet says so.
+exposing ``add_arguments(parser)`` and ``run(args, diagnostics) -> int``: it
+parses, calls the use cases (``ThreePlanesWorkbench.usecases``) and prints.
+Modules load lazily, so ``--help`` is fast.
 
 Exit status: 0 on success; 2 on bad input, with one line on stderr naming the
-file, the line and what is wrong (an :class:`InputError`); 3 for a command not
-built yet; 130 when interrupted (Ctrl-C: one line ``error: interrupted``); 141
+file, the line and what is wrong (an :class:`InputError`); 130 when interrupted (Ctrl-C: one line ``error: interrupted``); 141
 when the reader of the standard output closed it before the command was done
 (``... | head -1``: quietly, as ``cat`` or ``yes`` end by SIGPIPE, so that a
 script with ``set -o pipefail`` knows the output was cut short); anything else
@@ -23,11 +23,14 @@ Dispatcher rules common to every command:
   ``/dev/stdout`` and what the command prints goes to stderr, so the standard
   output holds the file alone. Output folders cannot be the standard output.
 
-Warnings (``warning: ...`` lines) are held back until the command ends: on bad
+Diagnostics (``core.diagnostics``: what the work found odd but not wrong) are
+printed as ``warning: ...`` lines, held back until the command ends: on bad
 input the one error line is all stderr gets, as the SPEC requires, and a
 warning about input that is then refused would only mislead. ``robot session``
 prints them at once: a session runs for hours, drives hardware and interleaves
-them with its progress.
+them with its progress. Python warnings are held and printed the same way; a
+ThreePlanesWarning among them (the document layer of ``demo`` still issues its
+diagnostics so) is printed as a ``warning:`` line too.
 """
 
 import argparse
@@ -39,7 +42,8 @@ import sys
 import warnings
 
 from ThreePlanesWorkbench import __version__
-from ThreePlanesWorkbench.core.errors import InputError, ThreePlanesWarning
+from ThreePlanesWorkbench.core.diagnostics import Diagnostics, ThreePlanesWarning
+from ThreePlanesWorkbench.core.errors import InputError
 
 #: command -> (module, one-line help). Order as in SPEC.md section 3.
 COMMANDS = {
@@ -55,7 +59,6 @@ COMMANDS = {
     "demo": ("demo", "the main job on the embedded default (see the README)"),
 }
 
-NOT_BUILT = 3
 #: 128 + SIGINT and 128 + SIGPIPE, the statuses of a process ended by those signals.
 INTERRUPTED = 130
 BROKEN_PIPE = 141
@@ -82,13 +85,7 @@ def _usage():
 
 
 def _load(name):
-    module = COMMANDS[name][0]
-    try:
-        return importlib.import_module(f"ThreePlanesWorkbench.cli.{module}")
-    except ModuleNotFoundError as exc:
-        if exc.name == f"ThreePlanesWorkbench.cli.{module}":
-            return None
-        raise
+    return importlib.import_module(f"ThreePlanesWorkbench.cli.{COMMANDS[name][0]}")
 
 
 #: (command, action) whose warnings are printed as they come (see the module docstring).
@@ -101,28 +98,42 @@ def _warning_text(message, category, filename, lineno, line=None):
     return warnings.formatwarning(message, category, filename, lineno, line)
 
 
-def _show_warning(message, category, filename, lineno, file=None, line=None):
-    sys.stderr.write(_warning_text(message, category, filename, lineno, line))
+class CommandParser(argparse.ArgumentParser):
+    """An ``ArgumentParser`` that remembers its long options and subcommands.
 
+    :func:`_join_negative_values` needs to know which options take a value;
+    argparse keeps that in private attributes, so the parser records it as the
+    options are added (``add_argument`` and ``add_subparsers`` are public).
+    Subcommand parsers are made of this class too (argparse's default).
+    """
 
-def _subcommands(parser):
-    return next((a.choices for a in parser._actions
-                 if isinstance(a, argparse._SubParsersAction)), None)
+    def __init__(self, *args, **kwargs):
+        self.long_options = {}      # "--name" -> takes one value
+        self.subcommands = {}       # name -> CommandParser
+        super().__init__(*args, **kwargs)
 
+    def add_argument(self, *args, **kwargs):
+        action = super().add_argument(*args, **kwargs)
+        for option in action.option_strings:
+            if option.startswith("--"):
+                self.long_options[option] = action.nargs in (None, "?")
+        return action
 
-def _value_option(parser, token):
-    """The action of ``parser`` the long option ``token`` (or a unique abbreviation of
-    it) names when it takes one value, else None."""
-    if not token.startswith("--") or "=" in token:
-        return None
-    actions = parser._option_string_actions
-    action = actions.get(token)
-    if action is None and parser.allow_abbrev:
-        matches = {actions[o] for o in actions if o.startswith(token) and o.startswith("--")}
-        action = matches.pop() if len(matches) == 1 else None
-    if action is None or action.nargs not in (None, "?"):
-        return None
-    return action
+    def add_subparsers(self, **kwargs):
+        action = super().add_subparsers(**kwargs)
+        self.subcommands = action.choices  # filled as add_parser makes them
+        return action
+
+    def value_option(self, token):
+        """Whether the long option ``token`` (or a unique abbreviation of it) takes one value."""
+        if not token.startswith("--") or "=" in token:
+            return False
+        if token in self.long_options:
+            return self.long_options[token]
+        if not self.allow_abbrev:
+            return False
+        matches = [o for o in self.long_options if o.startswith(token)]
+        return len(matches) == 1 and self.long_options[matches[0]]
 
 
 def _join_negative_values(parser, argv):
@@ -136,10 +147,9 @@ def _join_negative_values(parser, argv):
         token = argv[k]
         if token == "--":
             return out + argv[k:]
-        choices = _subcommands(parser)
-        if choices and token in choices:
-            parser = choices[token]
-        elif _value_option(parser, token) is not None and k + 1 < len(argv):
+        if token in parser.subcommands:
+            parser = parser.subcommands[token]
+        elif parser.value_option(token) and k + 1 < len(argv):
             value = argv[k + 1]
             out += [f"{token}={value}"] if _NEGATIVE_NUMBERS.fullmatch(value) else [token, value]
             k += 2
@@ -215,30 +225,34 @@ def _main(argv):
         print(f"error: unknown command {name!r}\n\n{_usage()}", file=sys.stderr)
         return 2
     module = _load(name)
-    if module is None:
-        print(f"error: the command {name!r} is not built yet", file=sys.stderr)
-        return NOT_BUILT
-    parser = argparse.ArgumentParser(prog=f"python3 -m ThreePlanesWorkbench {name}",
-                                     description=COMMANDS[name][1])
+    parser = CommandParser(prog=f"python3 -m ThreePlanesWorkbench {name}",
+                           description=COMMANDS[name][1])
     module.add_arguments(parser)
     args = parser.parse_args(_join_negative_values(parser, argv[1:]))
     held = []
+    live = (name, getattr(args, "action", None)) in LIVE_WARNINGS
+
+    def tell(text):
+        if live:
+            sys.stderr.write(text)
+        else:
+            held.append(text)
 
     def hold_warning(message, category, filename, lineno, file=None, line=None):
-        held.append(_warning_text(message, category, filename, lineno, line))
+        tell(_warning_text(message, category, filename, lineno, line))
 
+    diagnostics = Diagnostics(report=lambda d: tell(f"warning: {d}\n"))
     try:
         to_stdout = _standard_output_options(name, args)
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     previous = warnings.showwarning, sys.stdout
-    live = (name, getattr(args, "action", None)) in LIVE_WARNINGS
-    warnings.showwarning = _show_warning if live else hold_warning
+    warnings.showwarning = hold_warning
     if to_stdout:
         sys.stdout = sys.stderr  # the file alone on the standard output
     try:
-        status = module.run(args) or 0
+        status = module.run(args, diagnostics) or 0
         previous[1].flush()  # a closed pipe shows here, not at exit
     except InputError as exc:
         if to_stdout and _stdout_closed():  # the file could not go to a closed pipe

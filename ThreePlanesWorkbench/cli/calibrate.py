@@ -21,15 +21,10 @@ plane fits' own scatter) and says in one line when the model leaves more.
 
 import math
 
-from ThreePlanesWorkbench.engine.identification import METHODS
-from ThreePlanesWorkbench.engine.model_calibration import calibrate_model
+from ThreePlanesWorkbench.cli.points_options import add_points_arguments
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.engine.params import RobotParameters
-from ThreePlanesWorkbench.cli.points_options import (add_points_arguments,
-                                                     check_outputs_spare_inputs,
-                                                     read_points_from_args)
-from ThreePlanesWorkbench.formats.atomic import all_or_none
-from ThreePlanesWorkbench.formats.tables import read_motors
+from ThreePlanesWorkbench.engine.identification import METHODS
+from ThreePlanesWorkbench.usecases.campaign import calibrate_campaign, calibration_summary
 
 
 def add_arguments(parser):
@@ -72,51 +67,16 @@ def parse_gravity(text):
     return values
 
 
-def run(args):
-    outputs = [args.out] + ([args.pattern] if args.pattern else [])
-    check_outputs_spare_inputs(outputs, args.points + [args.motors, args.nominal])
+def run(args, diagnostics):
     gravity = None if args.gravity is None else parse_gravity(args.gravity)
     if args.cmm_noise_um is not None and not (math.isfinite(args.cmm_noise_um)
                                               and args.cmm_noise_um > 0):
         raise InputError(f"--cmm-noise-um {args.cmm_noise_um:g}: must be positive")
-    nominal = RobotParameters.read(args.nominal)
-    numbers, h = read_motors(args.motors)
-    measurements = read_points_from_args(args)
-    result = calibrate_model(nominal, measurements, (numbers, h), model=args.model,
-                             screw_pitch_mm=args.screw_pitch, harmonics=args.harmonics,
-                             gravity=gravity, cmm_noise_um=args.cmm_noise_um,
-                             method=args.method, motors_source=args.motors,
-                             nominal_source=args.nominal)
-    pattern = result.statistics.get("adequacy", {}).get("pattern")
-    if args.pattern and pattern is None:
-        raise InputError("--pattern: the residual pattern comes from the full method "
-                         "(--method full)")
-    if args.pattern:
-        # matplotlib loads late, on purpose: only --pattern draws.
-        from ThreePlanesWorkbench.report.plots import PATTERN_FIGURE, plot_model_pattern
-        with all_or_none():
-            plot_model_pattern(pattern, args.pattern, title=PATTERN_FIGURE[1].split(":")[0])
-            result.write(args.out)
-    else:
-        result.write(args.out)
-    stats = result.statistics
-    if "residual_rms_um" in stats:
-        # The full method fits the probe points: its residual is the figure to read.
-        quality = (f"probe-point residual RMS {stats['residual_rms_um']:.3g} um, "
-                   f"{len(result.outliers)} point(s) left out")
-        predicted = stats["predicted_pose_error"]
-        # What a verification would show, not the in-sample fit.
-        quality += ("; at new poses: " + predicted["note"] if predicted["position_um"] is None
-                    else f"; predicted at new poses in the calibrated range "
-                         f"{predicted['position_um']:.3g} um, {predicted['angle_arcmin']:.3g}'")
-    else:
-        fit = stats["pose_fit"]["rms"]
-        quality = "measured vs model pose RMS (um, '): " + ", ".join(
-            f"{k} {v:.3g}" for k, v in fit.items() if v is not None)
-    adequacy = stats.get("adequacy")
-    if adequacy and adequacy["noise_um"] is not None:
-        quality += (f"; model {result.params.extra.get('model', 'geometric')}: sigma "
-                    f"{adequacy['sigma_um']:.3g} um against the CMM's {adequacy['noise_um']:.3g} "
-                    f"um ({'fits' if adequacy['fits'] else 'does not fit'})")
-    print(f"calibrate ({result.method}): {len(result.poses)} poses; {quality}; wrote {args.out}")
+    result = calibrate_campaign(args.points, args.motors, args.nominal, out=args.out,
+                                method=args.method, plane_map=args.planes, units=args.units,
+                                pose=args.pose, model=args.model,
+                                screw_pitch_mm=args.screw_pitch, harmonics=args.harmonics,
+                                gravity=gravity, cmm_noise_um=args.cmm_noise_um,
+                                pattern=args.pattern, diagnostics=diagnostics)
+    print(f"calibrate ({result.method}): {calibration_summary(result)}; wrote {args.out}")
     return 0

@@ -20,8 +20,7 @@
    the campaign's files (points.csv, motors.csv, nominal.json from the CAD,
    calibrated.json, truth.json) and prints Table I and Table II.
 
-Nothing is faked: a missing piece (FreeCAD, an engine module) is named and
-the command fails (exit status 3).
+Nothing is faked: without FreeCAD the command says so and fails (exit status 3).
 """
 
 import importlib
@@ -33,14 +32,21 @@ import time
 import numpy as np
 
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.formats.atomic import (all_or_none, check_folder, check_writable,
-                                                 make_folder)
+from ThreePlanesWorkbench.engine import identification_full, identification_seed
+from ThreePlanesWorkbench.engine import twin as twin_module
+from ThreePlanesWorkbench.engine import verification
+from ThreePlanesWorkbench.engine.model_calibration import calibrate_model
+from ThreePlanesWorkbench.formats.atomic import all_or_none, make_folder
 from ThreePlanesWorkbench.formats.csv_points import write_points_csv
 from ThreePlanesWorkbench.formats.tables import write_motors
+from ThreePlanesWorkbench.report import html as report_html
+from ThreePlanesWorkbench.report import plots as report_plots
+from ThreePlanesWorkbench.usecases.outputs import check_output_folder
 
 FREECAD_LIBS = ("/usr/lib/freecad-python3/lib", "/usr/lib/freecad/lib",
                 "/usr/local/lib/freecad/lib")
-MISSING = 3  # same status as a command not built yet
+#: Exit status without FreeCAD: the demo cannot be run here.
+MISSING = 3
 #: The files the demo writes into its folder besides the report's plots.
 OUTPUT_FILES = ("report.html", "points.csv", "motors.csv", "nominal.json", "calibrated.json",
                 "truth.json", "calibration.FCStd")
@@ -82,22 +88,20 @@ def import_freecad():
     return FreeCAD
 
 
-def _require(module):
-    try:
-        return importlib.import_module(f"ThreePlanesWorkbench.{module}")
-    except ModuleNotFoundError as exc:
-        if exc.name and exc.name.startswith("ThreePlanesWorkbench"):
-            raise MissingPiece(f"the demo needs {exc.name}, which is not built yet") from None
-        raise
+def _document_layer():
+    """The document modules the demo uses. Loaded late on purpose: they import FreeCAD,
+    which :func:`import_freecad` has to find first."""
+    return tuple(importlib.import_module(f"ThreePlanesWorkbench.document.{name}")
+                 for name in ("demo_model", "make", "make_robot", "save"))
 
 
 def _say(text):
     print(text, flush=True)
 
 
-def run(args):
+def run(args, diagnostics):
     try:
-        return _run(args)
+        return _run(args, diagnostics)
     except MissingPiece as exc:
         print(f"error: {exc}", file=sys.stderr)
         return MISSING
@@ -120,16 +124,14 @@ def _minimum_poses(method, points_per_plane):
     """The fewest calibration poses besides home the identification method accepts."""
     if method == "seed":
         # more than FREE_PER_LINK poses, home included
-        return _require("engine.identification_seed").FREE_PER_LINK
+        return identification_seed.FREE_PER_LINK
     # more probe points than unknowns: (K + 1) poses x 3 planes x n points > UNKNOWNS
-    return _require("engine.identification_full").UNKNOWNS // (3 * points_per_plane)
+    return identification_full.UNKNOWNS // (3 * points_per_plane)
 
 
-def _run(args):
+def _run(args, diagnostics):
     started = time.time()
     _check_options(args)
-    twin_module = _require("engine.twin")
-    report_plots = _require("report.plots")
     twin = twin_module.make_twin(seed=args.seed, noise_um=args.noise_um)
     least = _minimum_poses(args.method, twin.points_per_plane)
     if args.poses < least:
@@ -137,21 +139,10 @@ def _run(args):
                          f"{least} poses besides home")
     out = os.path.abspath(args.out)
     # The folder and every file the demo writes into it, checked before anything is made.
-    check_folder(out)
-    if os.path.isdir(out):
-        for name in (OUTPUT_FILES + tuple(f for f, *_ in report_plots.FIGURES)
-                     + (report_plots.PATTERN_FIGURE[0],)):
-            check_writable(os.path.join(out, name))
+    check_output_folder(out, OUTPUT_FILES + tuple(f for f, *_ in report_plots.FIGURES)
+                        + (report_plots.PATTERN_FIGURE[0],))
     FreeCAD = import_freecad()
-    calibrate_model = _require("engine.model_calibration").calibrate_model
-    if args.method == "full":
-        _require("engine.identification_full")
-    verification = _require("engine.verification")
-    demo_model = _require("document.demo_model")
-    make = _require("document.make")
-    make_robot = _require("document.make_robot")
-    save = _require("document.save")
-    report_html = _require("report.html")
+    demo_model, make, make_robot, save = _document_layer()
 
     _say(f"FreeCAD {'.'.join(FreeCAD.Version()[:3])}: building the default robot and its "
          f"end-effector")
@@ -189,7 +180,7 @@ def _run(args):
     t0 = time.time()
     calibration = calibrate_model(nominal, make.session_measurements(session),
                                   make.session_motors(session), method=args.method,
-                                  progress=progress)
+                                  progress=progress, diagnostics=diagnostics)
     calibrate_seconds = time.time() - t0
     _say(f"calibrated ({calibration.method}) in {calibrate_seconds:.2f} s")
 
@@ -199,7 +190,8 @@ def _run(args):
         h_run = verification.displacements_for(params, desired)
         measured = twin.measure(np.vstack([np.zeros((1, 6)), h_run]))
         targets = {k + 1: desired[k] for k in range(len(desired))}
-        runs[name] = verification.verify_measured(params, targets, measured)
+        runs[name] = verification.verify_measured(params, targets, measured,
+                                                  diagnostics=diagnostics)
         # What the CMM cannot show: the pose truly reached (the twin knows it). The
         # measured errors above also hold each pose's own measurement noise.
         true_runs[name] = verification.verify(params, desired, twin.true_pose)

@@ -17,12 +17,13 @@ import numpy as np
 from ThreePlanesWorkbench.engine.drive_model import last_directions
 from ThreePlanesWorkbench.engine.identification_models import (model_forward_kinematics,
                                                              models_of)
-from ThreePlanesWorkbench.engine.kinematics import forward_kinematics, within_stroke
+from ThreePlanesWorkbench.engine.kinematics import (forward_kinematics, outside_stroke_text,
+                                                    within_stroke)
 from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.engine.rotations import matrix_to_pose
-from ThreePlanesWorkbench.core.errors import InputError, warn
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.atomic import check_not_input
-from ThreePlanesWorkbench.formats.tables import line_of_pose, read_motors, write_poses
+from ThreePlanesWorkbench.formats.tables import read_motors, write_poses
 
 #: Link residual (mm) at which a pose counts as solved.
 TOLERANCE_MM = 1e-9
@@ -38,14 +39,14 @@ def add_arguments(parser):
                         help="output: pose,x,y,z,phi,theta,psi (mm, deg)")
 
 
-def run(args):
+def run(args, diagnostics):
     check_not_input([args.out], [args.params, args.motors])
-    params = RobotParameters.read(args.params)
-    poses, h = read_motors(args.motors)
+    params = RobotParameters.read(args.params, diagnostics=diagnostics)
+    table = read_motors(args.motors)
+    poses, h = table
     for k, j in np.argwhere(~within_stroke(params, h)):
-        warn(f"pose {int(poses[k])}: h{j + 1} = {h[k, j]:g} mm is outside its stroke "
-             f"[{params.stroke[j, 0]:g}, {params.stroke[j, 1]:g}] mm", file=args.motors,
-             line=line_of_pose(args.motors, int(poses[k])))
+        diagnostics.warn(outside_stroke_text(int(poses[k]), j, h[k, j], params.stroke[j]),
+                         file=args.motors, line=table.lines[int(poses[k])])
     try:
         drive, compliance = models_of(params)
     except ValueError as exc:
@@ -61,7 +62,7 @@ def run(args):
         raise InputError(f"pose {pose}: no platform pose closes all six links at these "
                          f"displacements (Newton from home stopped at a link residual of "
                          f"{info['residual'][k]:.3g} mm){more}", file=args.motors,
-                         line=line_of_pose(args.motors, pose))
+                         line=table.lines[pose])
     if compliance is not None:
         T = model_forward_kinematics(params, h, drive, compliance)
     write_poses(args.out, poses, matrix_to_pose(T))

@@ -14,17 +14,16 @@ noise pooled from all planes' residuals).
 
 import numpy as np
 
+from ThreePlanesWorkbench.cli.points_options import add_points_arguments, read_points_from_args
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.engine.frames import (frames_from_fits, home_poses, measured_planes,
                                                 relative_poses)
 from ThreePlanesWorkbench.engine.pose_uncertainty import (pose_covariances,
                                                           pose_standard_uncertainties)
 from ThreePlanesWorkbench.engine.rotations import matrix_to_pose
-from ThreePlanesWorkbench.core.errors import InputError, warn
-from ThreePlanesWorkbench.formats.atomic import all_or_none, check_writable, write_text_atomic
-from ThreePlanesWorkbench.cli.points_options import (add_points_arguments,
-                                                     check_outputs_spare_inputs,
-                                                     read_points_from_args)
+from ThreePlanesWorkbench.formats.atomic import all_or_none, write_text_atomic
 from ThreePlanesWorkbench.formats.tables import POSE_COLUMNS, format_table, read_motors
+from ThreePlanesWorkbench.usecases.outputs import check_output_files, check_outputs_spare_inputs
 
 UNCERTAINTY_COLUMNS = ("pose", "u_x", "u_y", "u_z", "u_phi", "u_theta", "u_psi")
 
@@ -44,16 +43,14 @@ def add_arguments(parser):
                         help="output: pose,x,y,z,phi,theta,psi (mm, deg)")
 
 
-def run(args):
+def run(args, diagnostics):
     if args.sigma is not None and not (np.isfinite(args.sigma) and args.sigma > 0):
         raise InputError(f"--sigma {args.sigma:g}: the probe noise must be a positive number")
     check_outputs_spare_inputs([args.out, args.uncertainty], args.points + [args.motors])
-    for path in (args.out, args.uncertainty):
-        if path:
-            check_writable(path)  # a refused second output must leave no first one
-    measurements = read_points_from_args(args).require_planes()
-    fits = measured_planes(measurements)
-    frames = frames_from_fits(fits, measurements)
+    check_output_files([args.out, args.uncertainty])
+    measurements = read_points_from_args(args, diagnostics).require_planes()
+    fits = measured_planes(measurements, diagnostics=diagnostics)
+    frames = frames_from_fits(fits, measurements, diagnostics)
     poses = list(frames)
     motors = None
     if args.motors:
@@ -77,8 +74,8 @@ def run(args):
         cov = pose_covariances(fits, frames, is_home, sigma=args.sigma, absolute=args.absolute)
         u = pose_standard_uncertainties(cov)
         if not np.all(np.isfinite(u)):
-            warn("the probe noise is unknown (planes of 3 points or fitted features only; "
-                 "give --sigma): uncertainties written as nan")
+            diagnostics.warn("the probe noise is unknown (planes of 3 points or fitted "
+                             "features only; give --sigma): uncertainties written as nan")
         uncertainty_text = format_table(UNCERTAINTY_COLUMNS,
                                         [[int(p), *map(float, row)] for p, row in zip(poses, u)])
     text = format_table(POSE_COLUMNS, [[int(p), *map(float, row)] for p, row in zip(poses, vectors)])

@@ -18,12 +18,13 @@ import numpy as np
 
 from ThreePlanesWorkbench.engine.identification_models import (model_inverse_kinematics,
                                                              models_of)
-from ThreePlanesWorkbench.engine.kinematics import UnreachablePoseError, within_stroke
+from ThreePlanesWorkbench.engine.kinematics import (UnreachablePoseError, outside_stroke_text,
+                                                    within_stroke)
 from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
-from ThreePlanesWorkbench.core.errors import InputError, warn
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.atomic import check_not_input
-from ThreePlanesWorkbench.formats.tables import line_of_pose, read_poses, write_motors
+from ThreePlanesWorkbench.formats.tables import read_poses, write_motors
 
 
 def add_arguments(parser):
@@ -35,10 +36,11 @@ def add_arguments(parser):
                         help="output: pose,h1,...,h6 (mm from home)")
 
 
-def run(args):
+def run(args, diagnostics):
     check_not_input([args.out], [args.params, args.poses])
-    params = RobotParameters.read(args.params)
-    poses, vectors = read_poses(args.poses)
+    params = RobotParameters.read(args.params, diagnostics=diagnostics)
+    table = read_poses(args.poses)
+    poses, vectors = table
     try:
         drive, compliance = models_of(params)
     except ValueError as exc:
@@ -51,15 +53,14 @@ def run(args):
         why = (f"its platform joint is {exc.shortfall:.4g} mm beyond the link length from "
                f"its track" if np.isfinite(exc.shortfall) else "too far for floating point")
         raise InputError(f"pose {pose} is unreachable: link {exc.link} cannot reach it ({why})",
-                         file=args.poses, line=line_of_pose(args.poses, pose)) from None
+                         file=args.poses, line=table.lines[pose]) from None
     for k, j in np.argwhere(~consistent):
-        warn(f"pose {int(poses[k])}: motor {j + 1} moves less than its backlash from the "
-             f"previous pose, so no single move puts it there; approach it from farther",
-             file=args.poses, line=line_of_pose(args.poses, int(poses[k])))
+        diagnostics.warn(f"pose {int(poses[k])}: motor {j + 1} moves less than its backlash "
+                         f"from the previous pose, so no single move puts it there; approach "
+                         f"it from farther", file=args.poses, line=table.lines[int(poses[k])])
     inside = within_stroke(params, h)
     for k, j in np.argwhere(~inside):
-        warn(f"pose {int(poses[k])}: link {j + 1} needs h = {h[k, j]:.4f} mm, outside its "
-             f"stroke [{params.stroke[j, 0]:g}, {params.stroke[j, 1]:g}] mm",
-             file=args.poses, line=line_of_pose(args.poses, int(poses[k])))
+        diagnostics.warn(outside_stroke_text(int(poses[k]), j, h[k, j], params.stroke[j]),
+                         file=args.poses, line=table.lines[int(poses[k])])
     write_motors(args.out, poses, h)
     return 0

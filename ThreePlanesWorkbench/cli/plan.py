@@ -17,18 +17,10 @@ order to drive them in, and prints the backlash's predicted standard
 deviations; drive terms the poses cannot separate are named.
 """
 
-import functools
-
 import numpy as np
 
 from ThreePlanesWorkbench.engine import planning
-from ThreePlanesWorkbench.engine.design import full_method_jacobian
-from ThreePlanesWorkbench.engine.params import RobotParameters
-from ThreePlanesWorkbench.core.errors import InputError, warn
-from ThreePlanesWorkbench.formats.atomic import all_or_none, check_not_input, check_writable
-from ThreePlanesWorkbench.formats.tables import write_motors, write_poses
-from ThreePlanesWorkbench.motion.safety import parse_stroke
-from ThreePlanesWorkbench.engine.drive_planning import order_for_drives
+from ThreePlanesWorkbench.usecases.plan import plan_to_files
 
 ARCMIN_PER_RAD = 60.0 * 180.0 / np.pi
 
@@ -89,57 +81,16 @@ def _error_text(prediction):
             f"{prediction.orientation_rms * ARCMIN_PER_RAD:.3f}'")
 
 
-def run(args):
-    check_not_input([args.out, args.motors_out], [args.nominal])
-    # Both outputs checked before the planning: a refused --motors-out leaves no --out.
-    for path in (args.out, args.motors_out):
-        if path:
-            check_writable(path)
-    if args.count < 2:
-        raise InputError(f"--count {args.count}: a plan needs at least 2 poses "
-                         f"(home and one more)")
-    if args.candidates < 10:
-        raise InputError(f"--candidates {args.candidates}: need at least 10")
-    if not (np.isfinite(args.noise_um) and args.noise_um > 0):
-        raise InputError(f"--noise-um {args.noise_um:g}: must be a positive number")
-    if args.points_per_plane < 3:
-        raise InputError(f"--points-per-plane {args.points_per_plane}: a plane needs at least 3")
-    if args.random_plans < 0:
-        raise InputError(f"--random-plans {args.random_plans}: must be >= 0")
-    if args.model == "drive" and not (args.screw_pitch and np.isfinite(args.screw_pitch)
-                                      and args.screw_pitch > 0):
-        raise InputError("--model drive needs the screw pitch (--screw-pitch MM, positive)")
-    nominal = RobotParameters.read(args.nominal)
-    if args.stroke is not None:
-        stroke = parse_stroke(args.stroke)
-    elif nominal.stroke is not None:
-        stroke = nominal.stroke
-    else:
-        raise InputError("the nominal has no 'stroke' per link: give --stroke LO:HI (mm)",
-                         file=args.nominal)
-    limits = planning.WorkspaceLimits(translation=args.translation, rotation=args.rotation,
-                                      stroke=stroke, max_condition=args.max_condition)
-    if args.count - 1 > args.candidates:
-        raise InputError(f"--count {args.count} needs at least {args.count - 1} candidates, "
-                         f"not --candidates {args.candidates}")
-    rng = np.random.default_rng(args.seed)
-    jacobian = functools.partial(full_method_jacobian, noise_um=args.noise_um,
-                                 points_per_plane=args.points_per_plane)
-    plan = planning.plan_poses(nominal, args.count, limits, jacobian, rng=rng,
-                               candidates=args.candidates, random_plans=args.random_plans,
-                               criterion=args.criterion)
-    poses, h, drive = plan.poses, plan.h, None
-    if args.model == "drive":
-        drive = order_for_drives(nominal, plan.h, args.screw_pitch, args.harmonics,
-                                 args.noise_um, args.points_per_plane, rng=rng)
-        poses, h = plan.poses[drive.order], plan.h[drive.order]
-    # Everything computed: now write both files, or neither.
-    pose_numbers = np.arange(args.count)
-    with all_or_none():
-        write_poses(args.out, pose_numbers, poses)
-        if args.motors_out:
-            write_motors(args.motors_out, pose_numbers, h)
-
+def run(args, diagnostics):
+    plan, drive = plan_to_files(args.nominal, args.count, args.out, args.motors_out,
+                                translation=args.translation, rotation=args.rotation,
+                                stroke=args.stroke, max_condition=args.max_condition,
+                                seed=args.seed, candidates=args.candidates,
+                                random_plans=args.random_plans, criterion=args.criterion,
+                                noise_um=args.noise_um, points_per_plane=args.points_per_plane,
+                                model=args.model, screw_pitch_mm=args.screw_pitch,
+                                harmonics=args.harmonics, diagnostics=diagnostics)
+    limits = plan.limits
     print(f"plan: {args.count} poses (home + {args.count - 1}) chosen from {plan.candidates} "
           f"candidates within +-{limits.translation:g} mm, +-{limits.rotation:g} deg, "
           f"strokes [{limits.stroke[:, 0].min():g}, {limits.stroke[:, 1].max():g}] mm, "
@@ -171,23 +122,11 @@ def run(args):
         if len(finite) < len(plan.random_predicted):
             print(f"  ({len(plan.random_predicted) - len(finite)} random plans left parameters "
                   f"undetermined)")
-    if plan.identifiable < plan.unknowns:
-        warn(f"poses within these limits determine only {plan.identifiable} independent "
-             f"combinations of the {plan.unknowns} unknowns: the calibration will not correct "
-             f"poses outside the limits (widen --translation/--rotation)")
-    if not np.isfinite(plan.predicted.position_rms):
-        warn(f"{args.count} poses cannot determine every combination the limits allow; "
-             f"plan more poses")
     if drive is not None:
         print(f"drive model ({args.screw_pitch:g} mm pitch): poses ordered to be driven as "
               f"written, for the backlash: predicted std "
               f"{drive.std.min() * 1e3:.2f}-{drive.std.max() * 1e3:.2f} um per motor (the plan's "
               f"own order: {drive.std_planned.min() * 1e3:.2f}-"
               f"{drive.std_planned.max() * 1e3:.2f} um)")
-        if drive.report.rank < drive.report.unknowns:
-            shown = "; ".join(u["phrase"] for u in drive.report.unresolved[:3])
-            warn(f"these poses leave {drive.report.unknowns - drive.report.rank} combination(s) "
-                 f"of the drive model undetermined: {shown}; plan more poses or widen the "
-                 f"limits")
     print(f"wrote {args.out}" + (f" and {args.motors_out}" if args.motors_out else ""))
     return 0

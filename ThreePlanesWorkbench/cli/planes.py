@@ -12,13 +12,11 @@ position along its normal, mm), both from the plane's own residuals (NaN with
 
 import numpy as np
 
+from ThreePlanesWorkbench.cli.points_options import add_points_arguments, read_points_from_args
 from ThreePlanesWorkbench.engine.frames import measured_planes
-from ThreePlanesWorkbench.core.errors import warn
 from ThreePlanesWorkbench.formats.atomic import write_text_atomic
-from ThreePlanesWorkbench.cli.points_options import (add_points_arguments,
-                                                     check_outputs_spare_inputs,
-                                                     read_points_from_args)
 from ThreePlanesWorkbench.formats.tables import PLANE_COLUMNS, format_table
+from ThreePlanesWorkbench.usecases.outputs import check_outputs_spare_inputs
 
 EXTRA_COLUMNS = ("minimum_zone", "u_normal", "u_offset")
 
@@ -41,18 +39,19 @@ def plane_rows(fits):
     return rows
 
 
-def run(args):
+def run(args, diagnostics):
     check_outputs_spare_inputs([args.out], args.points)
-    measurements = read_points_from_args(args)
-    fits = measured_planes(measurements)
+    measurements = read_points_from_args(args, diagnostics)
+    fits = measured_planes(measurements, diagnostics=diagnostics)
     given = measurements.by_pose()
     for pose, planes in fits.items():
         for label, fit in planes.items():
             if not fit.oriented:
                 source, line = given[pose][label].where(0)
-                warn(f"pose {pose}, plane {label}: no probe vectors and no other plane to tell "
-                     "the outward side; the normal's sign is a convention (largest component "
-                     "positive)", file=source, line=line)
+                diagnostics.warn(f"pose {pose}, plane {label}: no probe vectors and no other "
+                                 "plane to tell the outward side; the normal's sign is a "
+                                 "convention (largest component positive)",
+                                 file=source, line=line)
     text = format_table(PLANE_COLUMNS + EXTRA_COLUMNS, plane_rows(fits))
     write_text_atomic(args.out, text)
     return 0

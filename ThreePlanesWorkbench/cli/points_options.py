@@ -1,8 +1,6 @@
-"""The probe-point options shared by ``planes``, ``frames`` and ``calibrate``."""
+"""The probe-point options shared by ``planes``, ``frames``, ``calibrate`` and ``verify``."""
 
-from ThreePlanesWorkbench.formats.atomic import check_not_input
-from ThreePlanesWorkbench.formats.load import read_from_folder, read_points
-from ThreePlanesWorkbench.core.points import parse_plane_map
+from ThreePlanesWorkbench.usecases.campaign import read_campaign_points
 
 
 def add_points_arguments(parser):
@@ -18,14 +16,8 @@ def add_points_arguments(parser):
                              "number in its file name)")
 
 
-def read_points_from_args(args, paths=None):
+def read_points_from_args(args, diagnostics, paths=None):
     """The :class:`Measurements` the options name (``paths`` instead of ``--points``:
     another set of files read with the same options), labels mapped to alpha/beta/gamma."""
-    return read_points(args.points if paths is None else paths, parse_plane_map(args.planes),
-                       units=args.units, pose=args.pose)
-
-
-def check_outputs_spare_inputs(outputs, inputs):
-    """:func:`check_not_input` with the folder rule of probe points (``--points DIR``,
-    ``--cmm watch:DIR``): the one check of every command on its outputs."""
-    check_not_input(outputs, inputs, folder_reads=read_from_folder)
+    return read_campaign_points(args.points if paths is None else paths, args.planes,
+                                units=args.units, pose=args.pose, diagnostics=diagnostics)

@@ -33,25 +33,23 @@ import threading
 
 import numpy as np
 
-from ThreePlanesWorkbench.cli.points_options import check_outputs_spare_inputs
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import parse_plane_map
 from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.engine.twin import make_twin
-from ThreePlanesWorkbench.formats.atomic import (all_or_none, check_folder, check_writable,
-                                                 make_folder)
+from ThreePlanesWorkbench.formats.atomic import check_writable
 from ThreePlanesWorkbench.formats.load import read_points
-from ThreePlanesWorkbench.formats.tables import read_poses
 from ThreePlanesWorkbench.motion import cmm, dialects, driver
 from ThreePlanesWorkbench.motion.driver import MotionFault, TrafficLog, list_ports, move_timeout
 from ThreePlanesWorkbench.motion.ipp import DEFAULT_PORT, IppClient
 from ThreePlanesWorkbench.motion.safety import (MotionLimits, check_path, check_paths,
                                                 displacements_for_poses, parse_stroke)
-from ThreePlanesWorkbench.motion.session import (Journal, MeasurementSession, SessionPaused,
-                                                 plan_session)
+from ThreePlanesWorkbench.motion.session import Journal, MeasurementSession, SessionPaused
 from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
+from ThreePlanesWorkbench.usecases.outputs import check_outputs_spare_inputs
+from ThreePlanesWorkbench.usecases.session import (check_export, export_files, export_session,
+                                                   plan_session_files)
 
-SESSION_FILES = ("points.csv", "motors.csv", "poses.csv")
 #: The traffic log of move and home (sessions log beside their journal).
 DRIVE_LOG = "threeplanes-robot.log"
 
@@ -295,8 +293,8 @@ def _ports(args):
     return 0
 
 
-def _move(args):
-    params = RobotParameters.read(args.params)
+def _move(args, diagnostics):
+    params = RobotParameters.read(args.params, diagnostics=diagnostics)
     limits = MotionLimits.for_params(params, args.stroke, args.max_feed, source=args.params)
     feed = limits.feed(args.feed)
     pose = _parse_pose(args.pose)
@@ -313,8 +311,8 @@ def _move(args):
     return _drive(args, move, stroke=limits.stroke)
 
 
-def _home(args):
-    params = RobotParameters.read(args.params) if args.params else None
+def _home(args, diagnostics):
+    params = RobotParameters.read(args.params, diagnostics=diagnostics) if args.params else None
     limits = MotionLimits(np.tile([-np.inf, np.inf], (6, 1)), args.max_feed)
     feed = limits.feed(args.feed)
 
@@ -382,7 +380,7 @@ def _confirm_clear(args):
     return ask
 
 
-def _source(args, cmm_spec, plan_targets=()):
+def _source(args, cmm_spec, diagnostics, plan_targets=()):
     plane_map = parse_plane_map(args.planes)
     spec = args.cmm
     if spec is None:
@@ -391,24 +389,25 @@ def _source(args, cmm_spec, plan_targets=()):
     kind, value, reads = cmm_spec
     if kind == "watch" and reads:
         return cmm.WatchedFolder(value, plane_map,
-                                 timeout=3600.0 if args.cmm_timeout is None else args.cmm_timeout)
+                                 timeout=3600.0 if args.cmm_timeout is None else args.cmm_timeout,
+                                 diagnostics=diagnostics)
     if kind == "file" and reads:
-        return cmm.ImportedPoints(reads, plane_map)
+        return cmm.ImportedPoints(reads, plane_map, diagnostics=diagnostics)
     if kind == "prompt":
-        return cmm.PromptSource(plane_map)
+        return cmm.PromptSource(plane_map, diagnostics=diagnostics)
     if kind == "ipp":
         host, _, port = value.lstrip("/").rstrip("/").partition(":")
         if not host or (port and not port.isdigit()):
             raise InputError(f"--cmm {spec!r}: expected ipp://HOST[:PORT]")
         if not args.touch_points:
             raise InputError("--cmm ipp:// needs --touch-points (a home measurement with i,j,k)")
-        targets = read_points(args.touch_points, plane_map)
+        targets = read_points(args.touch_points, plane_map, diagnostics=diagnostics)
         client = IppClient(host, int(port or DEFAULT_PORT),
                            timeout=60.0 if args.cmm_timeout is None else args.cmm_timeout,
                            log=_log(args, args.journal + ".log", "cmm "),
                            confirm_clear=_confirm_clear(args))
         source = cmm.IppSource(client, targets, plan_targets, clearance=args.clearance,
-                               home=args.home_cmm, tool=args.tool)
+                               home=args.home_cmm, tool=args.tool, diagnostics=diagnostics)
         print(source.describe(), file=sys.stderr)
         return source
     if kind == "twin":
@@ -425,54 +424,28 @@ def _progress(fraction, message):
     print(f"[{fraction:4.0%}] {message}", file=sys.stderr, flush=True)
 
 
-def _export_files(folder):
-    """The files an export writes into ``folder`` (none when not exporting)."""
-    return [os.path.join(folder, n) for n in SESSION_FILES] if folder else []
-
-
-def _check_export(folder):
-    """Refuse an export folder that cannot be made or whose files cannot be written."""
-    check_folder(folder)
-    if os.path.isdir(folder):
-        for name in SESSION_FILES:
-            check_writable(os.path.join(folder, name))
-
-
-def _export(journal, folder):
-    _check_export(folder)
-    journal.exportable()  # before the folder is made
-    make_folder(folder)
-    points, motors, poses = _export_files(folder)
-    with all_or_none():  # three new files, or (a write failed) three old ones
-        journal.export(points, motors, poses)
-    return points, motors, poses
-
-
-def _session(args):
+def _session(args, diagnostics):
     if args.session_action == "export":
-        check_outputs_spare_inputs(_export_files(args.out), [args.journal])
-        journal = Journal.open(args.journal, repair=False)
-        for path in _export(journal, args.out):
+        check_outputs_spare_inputs(export_files(args.out), [args.journal])
+        journal = Journal.open(args.journal, repair=False, diagnostics=diagnostics)
+        for path in export_session(journal, args.out, diagnostics):
             print(path)
         return 0
     if args.session_action == "run":
-        return _session_run(args)
-    return _session_resume(args)
+        return _session_run(args, diagnostics)
+    return _session_resume(args, diagnostics)
 
 
-def _session_run(args):
+def _session_run(args, diagnostics):
     cmm_spec = _cmm_spec(args.cmm)
     if not args.dry_run:  # a dry run writes nothing
         check_outputs_spare_inputs(
-            [args.journal, _log_file(args, args.journal + ".log")] + _export_files(args.export),
+            [args.journal, _log_file(args, args.journal + ".log")] + export_files(args.export),
             [args.params, args.poses, args.touch_points] + cmm_spec[2])
-    params = RobotParameters.read(args.params)
-    limits = MotionLimits.for_params(params, args.stroke, args.max_feed, source=args.params)
-    limits.feed(args.feed)
-    numbers, vectors = read_poses(args.poses)
     args.dialect = _dialect(args.port, args.dialect)
-    header = plan_session(params, numbers, vectors, limits, source=args.poses, port=args.port,
-                          dialect=args.dialect, poses_file=os.path.abspath(args.poses))
+    _, limits, header = plan_session_files(args.params, args.poses, args.stroke, args.max_feed,
+                                           args.feed, diagnostics=diagnostics, port=args.port,
+                                           dialect=args.dialect)
     if args.dry_run:
         return _session_dry_run(args, header, paths_checked=True)
     # Every output before the session starts: an --export refused after hours of
@@ -482,8 +455,8 @@ def _session_run(args):
         raise InputError("the journal exists already: resume it (robot session resume) or "
                          "choose another file", file=args.journal)
     if args.export:
-        _check_export(args.export)
-    source = _source(args, cmm_spec, [p["target"] for p in header["plan"]])
+        check_export(args.export)
+    source = _source(args, cmm_spec, diagnostics, [p["target"] for p in header["plan"]])
 
     def created(controller):
         # The origin the moves are made from, stored for resume (and checked there).
@@ -493,7 +466,7 @@ def _session_run(args):
         if hasattr(controller, "identity"):
             header["options"]["controller"] = controller.identity()
         return Journal.create(args.journal, header)
-    return _drive_session(args, created, source, args.journal, limits.stroke)
+    return _drive_session(args, created, source, args.journal, limits.stroke, diagnostics)
 
 
 def _session_dry_run(args, header, paths_checked=False):
@@ -525,14 +498,14 @@ def _session_dry_run(args, header, paths_checked=False):
     return 0
 
 
-def _session_resume(args):
+def _session_resume(args, diagnostics):
     cmm_spec = _cmm_spec(args.cmm)
     if not args.dry_run:
         # The journal is read and appended to by design; nothing else may touch it.
         check_outputs_spare_inputs(
-            [_log_file(args, args.journal + ".log")] + _export_files(args.export),
+            [_log_file(args, args.journal + ".log")] + export_files(args.export),
             [args.journal, args.touch_points] + cmm_spec[2])
-    journal = Journal.open(args.journal)
+    journal = Journal.open(args.journal, diagnostics=diagnostics)
     # the controller the session started with, unless told otherwise
     options = journal.header.get("options", {})
     args.port = args.port or options.get("port")
@@ -553,8 +526,8 @@ def _session_resume(args):
         print(f"# {len(done)} poses recorded, {len(left)} to go", file=sys.stderr)
         return _session_dry_run(args, header)
     if args.export:
-        _check_export(args.export)
-    source = _source(args, cmm_spec, [p.target for p in journal.plan()])
+        check_export(args.export)
+    source = _source(args, cmm_spec, diagnostics, [p.target for p in journal.plan()])
 
     def resumed(controller):
         if hasattr(controller, "check_same"):
@@ -562,14 +535,15 @@ def _session_resume(args):
         journal.lock()  # before the first append: one running session per journal
         journal.append({"record": "resume", "time": _now()})
         return journal
-    return _drive_session(args, resumed, source, args.journal, journal.limits().stroke)
+    return _drive_session(args, resumed, source, args.journal, journal.limits().stroke,
+                          diagnostics)
 
 
 def _now():
     return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="milliseconds")
 
 
-def _drive_session(args, make_journal, source, journal_path, stroke):
+def _drive_session(args, make_journal, source, journal_path, stroke, diagnostics):
     """Connect (setup checked for ``stroke``), then create/reopen the journal
     (``make_journal(controller)``: a failed connection leaves none), check that a
     resumed session's position is trusted, and run."""
@@ -607,7 +581,7 @@ def _drive_session(args, make_journal, source, journal_path, stroke):
     print(f"recorded {count} poses ({len(journal.recorded())} of {len(journal.plan())}); "
           f"journal {journal.path}")
     if args.export:
-        for path in _export(journal, args.export):
+        for path in export_session(journal, args.export, diagnostics):
             print(path)
     return 0
 
@@ -632,11 +606,13 @@ def _simulator(args):
     return 0
 
 
-def run(args):
-    actions = {"ports": _ports, "move": _move, "home": _home, "session": _session,
-               "simulator": _simulator}
+def run(args, diagnostics):
+    actions = {"ports": lambda: _ports(args), "move": lambda: _move(args, diagnostics),
+               "home": lambda: _home(args, diagnostics),
+               "session": lambda: _session(args, diagnostics),
+               "simulator": lambda: _simulator(args)}
     try:
-        return actions[args.action](args)
+        return actions[args.action]()
     except KeyboardInterrupt:
         print("error: interrupted; a stop was sent to the controller if it was moving",
               file=sys.stderr)

@@ -28,14 +28,14 @@ at the end (what drift estimation needs).
 """
 
 import math
-import os
 
 import numpy as np
 
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.formats.atomic import all_or_none, check_folder, check_writable
+from ThreePlanesWorkbench.formats.atomic import all_or_none
 from ThreePlanesWorkbench.cli.calibrate import parse_gravity
 from ThreePlanesWorkbench.engine import twin_effects as effects
+from ThreePlanesWorkbench.usecases.outputs import check_output_folder
 
 
 def add_arguments(parser):
@@ -76,7 +76,7 @@ def add_arguments(parser):
 OUTPUT_FILES = ("points.csv", "motors.csv", "true_poses.csv", "nominal.json", "truth.json")
 
 
-def run(args):
+def run(args, diagnostics):
     if args.seed < 0:
         raise InputError(f"--seed {args.seed}: the seed must be zero or positive")
     if args.poses < 1:
@@ -93,10 +93,7 @@ def run(args):
                          f"(the number of points)")
     # The folder and its files before any is written: a refused last file must not
     # leave the first ones.
-    check_folder(args.out)
-    if os.path.isdir(args.out):
-        for name in OUTPUT_FILES:
-            check_writable(os.path.join(args.out, name))
+    check_output_folder(args.out, OUTPUT_FILES)
 
     for option, value in (("--screw-pitch", args.screw_pitch), ("--load-n", args.load_n),
                           ("--drift-um", args.drift_um)):

@@ -12,14 +12,9 @@ side, as the paper's Table II. ``--out`` writes the per-pose errors:
 ``run,pose,x,y,z,phi,theta,psi`` (um, arc-minutes; run ``before`` or ``after``).
 """
 
-from ThreePlanesWorkbench.cli.points_options import (add_points_arguments,
-                                                     check_outputs_spare_inputs,
-                                                     read_points_from_args)
-from ThreePlanesWorkbench.engine.verification import (COMPONENTS, UNITS, comparison_table,
-                                                      verify_measured)
-from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.formats.atomic import write_text_atomic
-from ThreePlanesWorkbench.formats.tables import format_table, read_poses
+from ThreePlanesWorkbench.cli.points_options import add_points_arguments
+from ThreePlanesWorkbench.engine.verification import COMPONENTS, UNITS, comparison_table
+from ThreePlanesWorkbench.usecases.verify import verify_campaign
 
 #: The statistics printed, in the order of the paper's discussion.
 STATISTICS = ("rms", "max", "three_sigma")
@@ -37,28 +32,11 @@ def add_arguments(parser):
                         help="output: run,pose,x,y,z,phi,theta,psi (um, arc-minutes)")
 
 
-def _errors(desired, paths, args, source):
-    measurements = read_points_from_args(args, paths)
-    try:
-        return verify_measured(None, desired, measurements)
-    except InputError as exc:
-        raise exc.located(file=source) from None
-
-
-def run(args):
-    inputs = [args.desired] + args.points + (args.before_points or [])
-    check_outputs_spare_inputs([args.out], inputs)
-    numbers, vectors = read_poses(args.desired)
-    desired = {int(p): v for p, v in zip(numbers, vectors)}
-    after = _errors(desired, args.points, args, ", ".join(args.points))
-    runs = [("after", after)]
-    if args.before_points:
-        before = _errors(desired, args.before_points, args, ", ".join(args.before_points))
-        runs.insert(0, ("before", before))
-    if args.out:
-        rows = [[name, pose, *map(float, errors)]
-                for name, result in runs for pose, errors in zip(result.poses, result.errors)]
-        write_text_atomic(args.out, format_table(["run", "pose", *COMPONENTS], rows))
+def run(args, diagnostics):
+    runs = verify_campaign(args.desired, args.points, args.before_points, out=args.out,
+                           plane_map=args.planes, units=args.units, pose=args.pose,
+                           diagnostics=diagnostics)
+    after = runs[-1][1]
     count = len(after.errors)
     if args.before_points:
         for statistic in STATISTICS:

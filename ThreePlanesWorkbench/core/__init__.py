@@ -4,6 +4,7 @@
                   each was read from (``PlanePoints``, ``Measurements``, ``PLANE_NAMES``)
 - :mod:`.errors`  :class:`~.errors.InputError`, the one error bad input raises,
                   naming file, line and problem
+- :mod:`.diagnostics`  what is odd but not wrong, returned with the results
 
 The core imports nothing of the package and needs numpy only.
 """

@@ -1,11 +1,12 @@
-"""Errors and warnings shared by every layer.
+"""The error bad input raises, shared by every layer.
 
 An :class:`InputError` is the one kind of error bad input may raise: it names the
 file, the line (or XML element) and what is wrong, so that the command line can
-print it as one line and exit with status 2 (SPEC.md section 3).
+print it as one line and exit with status 2 (SPEC.md section 3). What is odd but
+not wrong is a diagnostic (:mod:`.diagnostics`).
 """
 
-import warnings
+from ThreePlanesWorkbench.core.diagnostics import location
 
 
 class InputError(ValueError):
@@ -32,12 +33,7 @@ class InputError(ValueError):
 
     def location(self):
         """``file:line`` / ``file: element`` / ``file``, or '' when unknown."""
-        where = self.file or ""
-        if self.line is not None:
-            where = f"{where}:{self.line}" if where else f"line {self.line}"
-        if self.element:
-            where = f"{where}: {self.element}" if where else self.element
-        return where
+        return location(self.file, self.line, self.element)
 
     def __str__(self):
         where = self.location()
@@ -49,13 +45,3 @@ class InputError(ValueError):
                           file=self.file or file,
                           line=self.line if self.line is not None else line,
                           element=self.element or element)
-
-
-class ThreePlanesWarning(UserWarning):
-    """An oddity a metrologist wants to know of, not an error."""
-
-
-def warn(message, file=None, line=None, element=None):
-    """Emit a :class:`ThreePlanesWarning` that names its location like an error."""
-    text = str(InputError(message, file=file, line=line, element=element))
-    warnings.warn(text, ThreePlanesWarning, stacklevel=2)

@@ -94,11 +94,13 @@ class Measurements:
     """All probe points of a measurement campaign, grouped by (pose, label).
 
     ``others`` lists the features of the files that are not planes, so that a
-    plane map naming one of them can say what it is.
+    plane map naming one of them can say what it is; ``diagnostics`` what the
+    readers found odd but not wrong (:class:`~.diagnostics.Diagnostics`).
     """
 
     planes: list = field(default_factory=list)
     others: list = field(default_factory=list)
+    diagnostics: list = field(default_factory=list)
 
     def add(self, plane_points):
         self.planes.append(plane_points)
@@ -126,7 +128,7 @@ class Measurements:
         for two features of one pose that map to the same plane.
         """
         lookup = {k.lower(): v for k, v in (plane_map or {}).items()}
-        out = Measurements(others=list(self.others))
+        out = Measurements(others=list(self.others), diagnostics=self.diagnostics)
         taken = {}
         for p in self.planes:
             key = p.label.lower()

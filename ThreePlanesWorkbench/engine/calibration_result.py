@@ -50,6 +50,8 @@ class CalibrationResult:
         file, line, residual_um), empty when the method does not look.
     details : object
         The method's own result object, for callers who need more.
+    diagnostics : core.diagnostics.Diagnostics
+        What the calibration found odd but not wrong, in the order found.
     """
 
     params: RobotParameters
@@ -63,6 +65,7 @@ class CalibrationResult:
     outliers: list = field(default_factory=list)
     details: object = None
     measured_in_base: np.ndarray = None
+    diagnostics: list = field(default_factory=list)
 
     def std_dict(self):
         """The deviations in the JSON layout of the parameters: ``{"links": [{P, B, u, l}]}``."""

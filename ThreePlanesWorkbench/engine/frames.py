@@ -15,7 +15,8 @@ from scipy.spatial.transform import Rotation
 
 from ThreePlanesWorkbench.engine.planes import PlaneFit, PointSetError, fit_planes
 from ThreePlanesWorkbench.engine.rotations import invert_transform, make_transform
-from ThreePlanesWorkbench.core.errors import InputError, warn
+from ThreePlanesWorkbench.core.diagnostics import collector
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import PLANE_NAMES
 
 #: Two planes at less than this angle (deg) are too close to parallel to intersect reliably.
@@ -84,12 +85,13 @@ def _condition_of_unit_rows(n_a, n_b, n_g):
         return np.sqrt(largest / smallest)
 
 
-def check_frame_geometry(n_a, n_b, n_g, warn_condition=True, where=None):
+def check_frame_geometry(n_a, n_b, n_g, warn_condition=True, where=None, diagnostics=None):
     """Raise :class:`DegenerateFrameError` for degenerate triples; warn when ill-conditioned.
 
     ``where`` (callable index -> str) names a triple in messages (e.g. its pose).
     Returns the :func:`frame_geometry` dict.
     """
+    diagnostics = collector(diagnostics)
     geo = frame_geometry(n_a, n_b, n_g)
     name = where or (lambda k: f"plane triple {k}" if np.ndim(geo["condition"]) else "the planes")
     pairs = (("alpha", "beta", "angle_ab"), ("alpha", "gamma", "angle_ag"),
@@ -113,9 +115,9 @@ def check_frame_geometry(n_a, n_b, n_g, warn_condition=True, where=None):
         if poor.any():
             k = int(np.argmax(poor))
             more = f" and {int(poor.sum()) - 1} more" if poor.sum() > 1 else ""
-            warn(f"{name(k)}{more}: the plane geometry amplifies probe noise "
-                 f"(condition number {float(np.atleast_1d(geo['condition'])[k]):.1f} > "
-                 f"{CONDITION_WARNING:g}; {_angles_text(geo, k)})")
+            diagnostics.warn(f"{name(k)}{more}: the plane geometry amplifies probe noise "
+                             f"(condition number {float(np.atleast_1d(geo['condition'])[k]):.1f} > "
+                             f"{CONDITION_WARNING:g}; {_angles_text(geo, k)})")
     return geo
 
 
@@ -126,7 +128,7 @@ def _angles_text(geo, k):
             f"{pick['out_of_plane']:.3f} deg")
 
 
-def platform_frame(point_a, n_a, point_b, n_b, point_g, n_g, check=True):
+def platform_frame(point_a, n_a, point_b, n_b, point_g, n_g, check=True, diagnostics=None):
     """The platform frame mTp from the planes alpha, beta, gamma (paper eqn 5, SPEC section 1).
 
     Parameters
@@ -146,7 +148,7 @@ def platform_frame(point_a, n_a, point_b, n_b, point_g, n_g, check=True):
                                     for v in (point_a, n_a, point_b, n_b, point_g, n_g))
     n_a, n_b, n_g = (v / np.linalg.norm(v, axis=-1, keepdims=True) for v in (n_a, n_b, n_g))
     if check:
-        check_frame_geometry(n_a, n_b, n_g)
+        check_frame_geometry(n_a, n_b, n_g, diagnostics=diagnostics)
     N = np.stack(np.broadcast_arrays(n_a, n_b, n_g), axis=-2)
     d = np.stack([np.einsum("...i,...i->...", n, p)
                   for n, p in ((n_a, p_a), (n_b, p_b), (n_g, p_g))], axis=-1)
@@ -197,7 +199,7 @@ def relative_poses(mTp, is_home):
     return out
 
 
-def measured_planes(measurements, sigma=None):
+def measured_planes(measurements, sigma=None, diagnostics=None):
     """Fit every plane of every pose: ``{pose: {label: PlaneFit}}``.
 
     Planes given only as a fitted feature (``PlanePoints.fitted``, no points)
@@ -217,7 +219,7 @@ def measured_planes(measurements, sigma=None):
         fits = _measured_planes_batched(by_pose, sigma)
     except InputError:
         fits = _measured_planes_one_by_one(by_pose, sigma)
-    _check_probe_vectors(by_pose, fits)
+    _check_probe_vectors(by_pose, fits, collector(diagnostics))
     return fits
 
 
@@ -225,7 +227,7 @@ def measured_planes(measurements, sigma=None):
 PROBE_VECTOR_CHECK_POSES = 10
 
 
-def _check_probe_vectors(by_pose, fits):
+def _check_probe_vectors(by_pose, fits, diagnostics):
     """Warn when the probe vectors i,j,k point into the material.
 
     SPEC section 1 orients each plane's normal by its points' i,j,k (outward).
@@ -256,11 +258,11 @@ def _check_probe_vectors(by_pose, fits):
     if checked:
         first = next(iter(by_pose.values()))
         source = next(iter(first.values())).where(0)[0]
-        warn(f"the probe vectors i,j,k point into the material on every plane of the first "
-             f"{checked} pose(s) (the other faces' points lie in front of each face): they "
-             f"look like approach vectors; SPEC's i,j,k are outward normals, and the frames "
-             f"come out mirrored. Negate i,j,k (or leave them out: the corner orients the "
-             f"planes)", file=source)
+        diagnostics.warn(f"the probe vectors i,j,k point into the material on every plane of the first "
+                         f"{checked} pose(s) (the other faces' points lie in front of each face): they "
+                         f"look like approach vectors; SPEC's i,j,k are outward normals, and the frames "
+                         f"come out mirrored. Negate i,j,k (or leave them out: the corner orients the "
+                         f"planes)", file=source)
 
 
 def _inside_points(planes, label):
@@ -332,7 +334,7 @@ def _measured_planes_one_by_one(by_pose, sigma):
     return fits
 
 
-def frames_from_fits(fits, measurements=None):
+def frames_from_fits(fits, measurements=None, diagnostics=None):
     """``{pose: mTp}`` from ``{pose: {alpha|beta|gamma: PlaneFit}}``, checking each triple.
 
     Degenerate triples raise :class:`InputError`; ill-conditioned ones give
@@ -340,29 +342,30 @@ def frames_from_fits(fits, measurements=None):
     poses are checked and built at once (vectorised); when a plane is missing
     or a triple degenerate, pose by pose, to report the first such pose.
     """
+    diagnostics = collector(diagnostics)
     poses = list(fits)
     if not poses or any(name not in fits[pose] for pose in poses for name in PLANE_NAMES):
-        return _frames_pose_by_pose(fits, measurements)
+        return _frames_pose_by_pose(fits, measurements, diagnostics)
     planes = [[fits[pose][name] for pose in poses] for name in PLANE_NAMES]
     points = [np.stack([fit.point for fit in plane]) for plane in planes]
     normals = [np.stack([fit.normal for fit in plane]) for plane in planes]
     try:
         geo = check_frame_geometry(*normals, warn_condition=False)
     except DegenerateFrameError:
-        return _frames_pose_by_pose(fits, measurements)
+        return _frames_pose_by_pose(fits, measurements, diagnostics)
     mTp = platform_frame(points[0], normals[0], points[1], normals[1], points[2], normals[2],
                          check=False)
     poor = geo["condition"] > CONDITION_WARNING
     if poor.any():
         k = int(np.argmax(np.where(poor, geo["condition"], -np.inf)))
         more = f" (and {int(poor.sum()) - 1} more poses)" if poor.sum() > 1 else ""
-        warn(f"pose {poses[k]}{more}: the plane geometry amplifies probe noise (condition "
-             f"number {float(geo['condition'][k]):.1f} > {CONDITION_WARNING:g}; "
-             f"{_angles_text(geo, k)})", file=_sources(measurements, poses[k]))
+        diagnostics.warn(f"pose {poses[k]}{more}: the plane geometry amplifies probe noise (condition "
+                         f"number {float(geo['condition'][k]):.1f} > {CONDITION_WARNING:g}; "
+                         f"{_angles_text(geo, k)})", file=_sources(measurements, poses[k]))
     return dict(zip(poses, mTp))
 
 
-def _frames_pose_by_pose(fits, measurements):
+def _frames_pose_by_pose(fits, measurements, diagnostics):
     frames, poor = {}, []
     for pose, planes in fits.items():
         missing = [name for name in PLANE_NAMES if name not in planes]
@@ -382,9 +385,9 @@ def _frames_pose_by_pose(fits, measurements):
     if poor:
         condition, pose, geo = max(poor, key=lambda item: item[0])
         more = f" (and {len(poor) - 1} more poses)" if len(poor) > 1 else ""
-        warn(f"pose {pose}{more}: the plane geometry amplifies probe noise (condition number "
-             f"{condition:.1f} > {CONDITION_WARNING:g}; {_angles_text(geo, 0)})",
-             file=_sources(measurements, pose))
+        diagnostics.warn(f"pose {pose}{more}: the plane geometry amplifies probe noise (condition number "
+                         f"{condition:.1f} > {CONDITION_WARNING:g}; {_angles_text(geo, 0)})",
+                         file=_sources(measurements, pose))
     return frames
 
 
@@ -395,15 +398,17 @@ def _sources(measurements, pose):
     return ", ".join(files) or None
 
 
-def measured_frames(measurements, sigma=None):
+def measured_frames(measurements, sigma=None, diagnostics=None):
     """``{pose: mTp (4, 4)}``: the platform frame of every pose, from its three fitted planes.
 
     ``measurements`` must have its labels mapped to alpha/beta/gamma
     (``Measurements.mapped``). Raises :class:`InputError` (file and line) for
-    bad points, a missing plane or a degenerate triple; warns when a triple is
-    ill-conditioned.
+    bad points, a missing plane or a degenerate triple; tells ``diagnostics``
+    (``core.diagnostics``) when a triple is ill-conditioned or the probe vectors
+    look reversed.
     """
-    return frames_from_fits(measured_planes(measurements, sigma=sigma), measurements)
+    return frames_from_fits(measured_planes(measurements, sigma=sigma, diagnostics=diagnostics),
+                            measurements, diagnostics)
 
 
 def home_poses(poses, motors=None, zero_tolerance=0.0):
@@ -418,12 +423,12 @@ def home_poses(poses, motors=None, zero_tolerance=0.0):
     return is_home
 
 
-def measured_relative_poses(measurements, poses, is_home):
+def measured_relative_poses(measurements, poses, is_home, diagnostics=None):
     """bTp(k) (K, 4, 4) of ``poses`` by the three-planes method (eqns 5 and 6)."""
-    return relative_poses(measured_frames_of(measurements, poses), is_home)
+    return relative_poses(measured_frames_of(measurements, poses, diagnostics), is_home)
 
 
-def measured_frames_of(measurements, poses):
+def measured_frames_of(measurements, poses, diagnostics=None):
     """mTp(k) (K, 4, 4) of ``poses``, the platform frames in the CMM frame (eqn 5)."""
-    frames = measured_frames(measurements)
+    frames = measured_frames(measurements, diagnostics=diagnostics)
     return np.array([frames[p] for p in poses])

@@ -15,18 +15,20 @@ Both return a :class:`CalibrationResult`. Lengths in mm, angles in degrees
 
 import numpy as np
 
-from ThreePlanesWorkbench.core.errors import InputError, warn
+from ThreePlanesWorkbench.core.diagnostics import collector, gathering
+from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.tables import row_lines
 from ThreePlanesWorkbench.engine import identification_full as full
 from ThreePlanesWorkbench.engine.calibration_result import CalibrationResult
 from ThreePlanesWorkbench.engine.frames import measured_frames_of, relative_poses
 from ThreePlanesWorkbench.engine.identification_seed import identify_seed
 from ThreePlanesWorkbench.engine.kinematics import (UnreachablePoseError, forward_kinematics,
-                                                    inverse_kinematics, within_stroke)
+                                                    inverse_kinematics, outside_stroke_text,
+                                                    within_stroke)
 from ThreePlanesWorkbench.engine.params import LINKS
 from ThreePlanesWorkbench.engine.planning import pose_sensitivity, predicted_pose_error
 from ThreePlanesWorkbench.engine.rotations import invert_transform, matrix_to_pose, pose_to_matrix
 from ThreePlanesWorkbench.engine.verification import error_statistics, pose_errors, summary_dict
-from ThreePlanesWorkbench.formats.tables import line_of_pose
 
 METHODS = ("full", "seed")
 #: Displacements all below this (mm, 1 nm) are home: nothing moved, nothing to identify.
@@ -41,7 +43,7 @@ def motors_table(motors):
     return {int(p): np.asarray(row, dtype=float).reshape(LINKS) for p, row in zip(numbers, h)}
 
 
-def pair_poses(measurements, motors, motors_source=None, stroke=None):
+def pair_poses(measurements, motors, motors_source=None, stroke=None, diagnostics=None):
     """Pose numbers measured and their displacements: ``(poses, h (K, 6), is_home (K,))``.
 
     SPEC.md section 2: pose 0 is home (its displacements, if given, must be
@@ -49,14 +51,16 @@ def pair_poses(measurements, motors, motors_source=None, stroke=None):
     pose without displacements is an :class:`InputError`; displacements
     without measurements are warned about and left out, and so are
     displacements outside ``stroke`` ((6, 2) mm, the nominal's), which the
-    robot cannot have made unless the stroke or the file is wrong.
+    robot cannot have made unless the stroke or the file is wrong (both told
+    to ``diagnostics``, see ``core.diagnostics``).
     """
-    table = motors_table(motors)
+    diagnostics = collector(diagnostics)
+    table, lines = motors_table(motors), row_lines(motors)
     measured = measurements.poses()
     if 0 in table and np.any(table[0] != 0.0):
         raise InputError("pose 0 is the home measurement, but its motor displacements are "
                          f"not all zero ({', '.join(f'{v:g}' for v in table[0])})",
-                         file=motors_source, line=line_of_pose(motors_source, 0))
+                         file=motors_source, line=lines.get(0))
     missing = [p for p in measured if p != 0 and p not in table]
     if missing:
         shown = ", ".join(str(p) for p in missing[:5]) + (", ..." if len(missing) > 5 else "")
@@ -66,17 +70,16 @@ def pair_poses(measurements, motors, motors_source=None, stroke=None):
     if unmeasured:
         shown = ", ".join(str(p) for p in unmeasured[:5]) + (", ..." if len(unmeasured) > 5
                                                              else "")
-        warn(f"motor displacements of pose(s) {shown} have no probe points and are not used",
-             file=motors_source)
+        diagnostics.warn(f"motor displacements of pose(s) {shown} have no probe points and are not used",
+                         file=motors_source)
     h = np.array([table.get(p, np.zeros(LINKS)) for p in measured]).reshape(-1, LINKS)
     if stroke is not None:
         outside = np.argwhere((h < stroke[:, 0]) | (h > stroke[:, 1]))
         if len(outside):
             k, j = outside[0]
             more = f" ({len(outside)} displacements in all)" if len(outside) > 1 else ""
-            warn(f"pose {measured[k]}: h{j + 1} = {h[k, j]:g} mm is outside the nominal's "
-                 f"stroke [{stroke[j, 0]:g}, {stroke[j, 1]:g}] mm{more}", file=motors_source,
-                 line=line_of_pose(motors_source, measured[k]))
+            diagnostics.warn(outside_stroke_text(measured[k], j, h[k, j], stroke[j]) + more,
+                             file=motors_source, line=lines.get(measured[k]))
     is_home = np.array([p == 0 or not np.any(h[k]) for k, p in enumerate(measured)], dtype=bool)
     if not is_home.any():
         # The probe points lack it: they are the file to fix (or the motors file, if a
@@ -169,9 +172,11 @@ def _pose_fit(params, measured_poses, h):
     return stats, ok
 
 
-def _calibrate_seed(nominal, poses, h, measured, progress, motors_source, nominal_source):
+def _calibrate_seed(nominal, poses, h, measured, progress, motors_source, motors_lines,
+                    nominal_source):
     seed = identify_seed(nominal, measured, h, progress=progress, pose_numbers=poses,
-                         motors_source=motors_source, nominal_source=nominal_source)
+                         motors_source=motors_source, motors_lines=motors_lines,
+                         nominal_source=nominal_source)
     links = [{"link": f.link, "ssr_mm4": f.ssr, "rms_mm2": f.rms, "evaluations": f.nfev,
               "converged": f.success} for f in seed.links]
     # The paper's fit does not force bTp(home) = I: say how far home is from closing.
@@ -188,7 +193,7 @@ def _calibrate_seed(nominal, poses, h, measured, progress, motors_source, nomina
 
 
 def calibrate(nominal, measurements, motors, method="full", progress=None, motors_source=None,
-              nominal_source=None, extension_for=None):
+              nominal_source=None, extension_for=None, diagnostics=None):
     """Identify the 60 geometric parameters.
 
     Parameters
@@ -198,7 +203,8 @@ def calibrate(nominal, measurements, motors, method="full", progress=None, motor
     measurements : Measurements
         Probe points with labels mapped to alpha/beta/gamma, in {m}, mm.
     motors : dict {pose: h (6,)} or (pose_numbers, h (n, 6))
-        Motor displacements from home, mm.
+        Motor displacements from home, mm; a ``core.tables.PoseTable`` (as
+        ``read_motors`` returns) also gives the line of each pose for messages.
     method : "full" or "seed"
     progress : callable(fraction, message), optional
         Progress report; it may raise to cancel.
@@ -207,20 +213,25 @@ def calibrate(nominal, measurements, motors, method="full", progress=None, motor
     extension_for : callable(poses, is_home), optional
         The full method's unknowns beyond the geometry for the poses paired
         (engine/model_calibration.py); None or a None return: the geometric model.
+    diagnostics : core.diagnostics.Diagnostics, optional
+        Also given what the calibration finds odd; the result carries them as
+        ``CalibrationResult.diagnostics``.
 
     Raises :class:`InputError` for inconsistent input, naming the file (and
     the line of the pose) it most likely comes from.
     """
     if method not in METHODS:
         raise InputError(f"unknown method {method!r} (use {' or '.join(METHODS)})")
-    poses, h, is_home = pair_poses(measurements, motors, motors_source, stroke=nominal.stroke)
+    diagnostics = gathering(diagnostics)
+    poses, h, is_home = pair_poses(measurements, motors, motors_source, stroke=nominal.stroke,
+                                   diagnostics=diagnostics)
     # Here, not in pair_poses: a session may hold the home measurement alone.
     largest = float(np.abs(h).max())
     if largest <= MIN_MOTION_MM:
         raise InputError(f"no measured pose moves the motors (largest displacement "
                          f"{largest:.3g} mm): a calibration needs poses away from home",
                          file=motors_source)
-    mTp = measured_frames_of(measurements, poses)
+    mTp = measured_frames_of(measurements, poses, diagnostics)
     measured = relative_poses(mTp, is_home)
     nominal_poses, info = forward_kinematics(nominal, h, full_output=True)
     reached = info["converged"]
@@ -229,12 +240,13 @@ def calibrate(nominal, measurements, motors, method="full", progress=None, motor
     try:
         if method == "seed":
             result = _calibrate_seed(nominal, poses, h, measured, progress, motors_source,
-                                     nominal_source)
+                                     row_lines(motors), nominal_source)
         else:
             extension = None if extension_for is None else extension_for(poses, is_home)
             result = full.identify_full(nominal, measurements, poses, h, measured,
                                         progress=progress, motors_source=motors_source,
-                                        extension=extension)
+                                        motors_lines=row_lines(motors), extension=extension,
+                                        diagnostics=diagnostics)
     except InputError as exc:
         # What the methods do not place is the campaign's size: the probe points' files.
         raise exc.located(file=_points_files(measurements)) from None
@@ -246,7 +258,7 @@ def calibrate(nominal, measurements, motors, method="full", progress=None, motor
         raise InputError(f"pose {first}: the identified robot cannot reach these motor "
                          f"displacements ({fit['not_converged']} of {len(poses)} poses): the "
                          f"displacements do not match the measured poses", file=motors_source,
-                         line=line_of_pose(motors_source, first))
+                         line=row_lines(motors).get(first))
     result.statistics.setdefault("pose_fit", fit)
     mTb = getattr(result.details, "mTb", None)
     if mTb is not None:
@@ -260,11 +272,12 @@ def calibrate(nominal, measurements, motors, method="full", progress=None, motor
             nominal_um = 1e3 * float(np.sqrt(np.mean(
                 (nominal_poses[reached, :3, 3] - measured[reached, :3, 3]) ** 2)))
             if prediction["position_um"] > nominal_um:
-                warn(f"full method: the calibrated robot is predicted to miss new poses by "
-                     f"{prediction['position_um']:.3g} um RMS, more than the nominal misses "
-                     f"the calibration poses ({nominal_um:.3g} um): the poses do not "
-                     f"determine the robot well enough; measure more poses (the `plan` "
-                     f"command chooses them)")
+                diagnostics.warn(f"full method: the calibrated robot is predicted to miss new poses by "
+                                 f"{prediction['position_um']:.3g} um RMS, more than the nominal misses "
+                                 f"the calibration poses ({nominal_um:.3g} um): the poses do not "
+                                 f"determine the robot well enough; measure more poses (the `plan` "
+                                 f"command chooses them)")
+    result.diagnostics = diagnostics
     return result
 
 

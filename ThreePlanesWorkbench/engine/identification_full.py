@@ -59,8 +59,8 @@ from ThreePlanesWorkbench.engine.calibration_result import CalibrationResult
 from ThreePlanesWorkbench.engine.frames import frames_from_fits, measured_planes
 from ThreePlanesWorkbench.engine.identifiability import RANK_RTOL, analyse
 from ThreePlanesWorkbench.engine.params import LINK_PARAMETER_NAMES, LINKS, RobotParameters
-from ThreePlanesWorkbench.core.errors import InputError, warn
-from ThreePlanesWorkbench.formats.tables import line_of_pose
+from ThreePlanesWorkbench.core.diagnostics import collector, gathering
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements
 
 ROBOT_UNKNOWNS = 8 * LINKS          # Px Py Pz Bx By Bz and u's two free components, per link
@@ -413,13 +413,13 @@ def plane_noise(data, min_dof=10):
     return float(np.sqrt(ssr / dof)) if dof >= min_dof else None
 
 
-def _start_values(measurements, poses, h, nominal):
+def _start_values(measurements, poses, h, nominal, diagnostics):
     """mTb and the plane angles from the frame of the pose nearest home (issue 3's fits)."""
     nearest = int(np.argmin(np.abs(h).sum(axis=1)))
     pose = poses[nearest]
     sub = Measurements([p for p in measurements.planes if p.pose == pose])
-    fits = measured_planes(sub)
-    mTp = frames_from_fits(fits, sub)[pose]
+    fits = measured_planes(sub, diagnostics=diagnostics)
+    mTp = frames_from_fits(fits, sub, diagnostics)[pose]
     normals_p = np.array([mTp[:3, :3].T @ fits[pose][name].normal for name in PLANE_NAMES])
     T = kinematics.forward_kinematics(nominal, h[nearest])
     return mTp @ np.linalg.inv(T), plane_angles(normals_p)
@@ -585,7 +585,7 @@ def motor_scale_test(Z, U, r, sigma2):
 
 def identify_full(nominal, measurements, poses, h, measured_poses=None, progress=None,
                   reject_sigma=REJECT_SIGMA, max_iterations=50, max_rounds=6,
-                  motors_source=None, extension=None):
+                  motors_source=None, motors_lines=None, extension=None, diagnostics=None):
     """Identify the robot from the probe points directly (module docstring).
 
     Parameters
@@ -607,16 +607,21 @@ def identify_full(nominal, measurements, poses, h, measured_poses=None, progress
         Rejection threshold in robust standard deviations (``inf``: keep all).
     motors_source : str, optional
         File of ``h``: displacements the points do not fit are reported there,
-        at the line of the pose that fits worst.
+        at the line of the pose that fits worst (``motors_lines``: ``{pose: line}``).
     extension : engine.identification_models.ModelTerms, optional
         Unknowns beyond the geometry (drive model, compliance, drift), appended
         after the 57; None: the geometric model.
+    diagnostics : core.diagnostics.Diagnostics, optional
+        Also given what the fit finds odd (rejected points, a fit that did not
+        converge, a rank short of the unknowns...).
 
     Returns a :class:`~ThreePlanesWorkbench.engine.calibration_result.CalibrationResult`
-    with ``details`` the :class:`FullFit`.
+    with ``details`` the :class:`FullFit` and the ``diagnostics``.
     """
+    diagnostics = gathering(diagnostics)
     fit = fit_full(nominal, measurements, poses, h, measured_poses, progress, reject_sigma,
-                   max_iterations, max_rounds, motors_source=motors_source, extension=extension)
+                   max_iterations, max_rounds, motors_source=motors_source,
+                   motors_lines=motors_lines, extension=extension, diagnostics=diagnostics)
     report = analyse(fit.jacobian, fit.labels)
     statistics = {"points": int(len(fit.kept)), "points_used": int(fit.kept.sum()),
                   "unknowns": len(fit.labels), "rank": fit.rank, "dof": fit.dof,
@@ -637,18 +642,19 @@ def identify_full(nominal, measurements, poses, h, measured_poses=None, progress
     return CalibrationResult(params=fit.params, std=fit.std, method="full", poses=list(poses),
                              h=np.asarray(h, dtype=float), measured_poses=measured,
                              statistics=statistics, identifiability=report.to_dict(),
-                             outliers=fit.outliers, details=fit)
+                             outliers=fit.outliers, details=fit, diagnostics=diagnostics)
 
 
 def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None,
              reject_sigma=REJECT_SIGMA, max_iterations=50, max_rounds=6, motors_source=None,
-             extension=None):
+             motors_lines=None, extension=None, diagnostics=None):
     """The fit behind :func:`identify_full`; returns a :class:`FullFit`."""
+    diagnostics = collector(diagnostics)
 
     def refuse(message, pose):
         """Displacements the points do not fit: name the motors file's line of ``pose``."""
         return InputError(f"pose {pose}: {message}", file=motors_source,
-                          line=line_of_pose(motors_source, pose))
+                          line=(motors_lines or {}).get(pose))
 
     h = np.asarray(h, dtype=float).reshape(-1, LINKS)
     poses = list(poses)
@@ -660,7 +666,7 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
     u0 = nominal.u / np.linalg.norm(nominal.u, axis=1, keepdims=True)
     dominant, free = track_axes(u0)
     signs = np.sign(u0[np.arange(LINKS), dominant])
-    mTb, angles = _start_values(measurements, poses, h, nominal)
+    mTb, angles = _start_values(measurements, poses, h, nominal, diagnostics)
     x = np.concatenate([unknowns_from_robot(nominal, free), np.zeros(FRAME_UNKNOWNS), angles])
     labels = unknown_labels(free)
     if extension is None:
@@ -705,8 +711,8 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
             break
         kept = new_kept
     else:
-        warn(f"full method: the set of rejected points still changed after {max_rounds} "
-             f"rounds")
+        diagnostics.warn(f"full method: the set of rejected points still changed after {max_rounds} "
+                         f"rounds")
     residual_rms = float(np.sqrt(np.mean(r[kept] ** 2)))
     if residual_rms > MAX_RESIDUAL_RMS_MM:
         per_pose = (np.bincount(data.pose[kept], weights=r[kept] ** 2, minlength=len(poses))
@@ -716,35 +722,35 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
                      f"the pose numbers of the motor displacements match those of the "
                      f"points, and the plane labels", poses[int(np.argmax(per_pose))])
     if not converged:
-        warn(f"full method: the fit stopped after {iterations} iterations without converging "
-             f"(the results may be inaccurate)")
+        diagnostics.warn(f"full method: the fit stopped after {iterations} iterations without converging "
+                         f"(the results may be inaccurate)")
 
     Jk, rk = J[kept], r[kept]
     scale = np.linalg.norm(Jk, axis=0)
     scale[scale == 0] = 1.0
     Vs, rank, span = _covariance_scaled(Jk / scale)
     if rank < len(x):
-        warn(f"full method: only {rank} of {len(x)} combinations of the unknowns are "
-             f"determined by these poses (see the identifiability report)")
+        diagnostics.warn(f"full method: only {rank} of {len(x)} combinations of the unknowns are "
+                         f"determined by these poses (see the identifiability report)")
     dof = int(kept.sum()) - rank
     ssr = float(rk @ rk)
     sigma2 = ssr / dof
     flatness_sigma = plane_noise(data)
     if (flatness_sigma is not None and np.sqrt(sigma2) > RESIDUAL_FLOOR_MM
             and np.sqrt(sigma2) > MODEL_NOISE_RATIO_WARNING * flatness_sigma):
-        warn(f"full method: the robot model explains the points to {np.sqrt(sigma2) * 1e3:.2f} um "
-             f"(sigma), the planes alone to {flatness_sigma * 1e3:.2f} um: the robot has errors "
-             f"the geometric model lacks (deformation, backlash, thermal drift) or some motor "
-             f"displacements are wrong")
+        diagnostics.warn(f"full method: the robot model explains the points to {np.sqrt(sigma2) * 1e3:.2f} um "
+                         f"(sigma), the planes alone to {flatness_sigma * 1e3:.2f} um: the robot has errors "
+                         f"the geometric model lacks (deformation, backlash, thermal drift) or some motor "
+                         f"displacements are wrong")
     motor_scale = motor_scale_test(model.motor_scale_jacobian(x, mTb, T)[kept], span, rk, sigma2)
     for i in np.flatnonzero(motor_scale.z > MOTOR_SCALE_SIGMA):
-        warn(f"full method: motor {i + 1} moved {abs(motor_scale.estimate[i]) * 100:.3f} % "
-             f"+- {motor_scale.std[i] * 100:.3f} % "
-             f"{'more' if motor_scale.estimate[i] > 0 else 'less'} than its displacements "
-             f"say ({motor_scale.z[i]:.0f} sigma): an error of the controller's axis scaling "
-             f"(steps per mm, lead-screw pitch) that the 60 geometric parameters cannot "
-             f"represent, partly absorbed into them; check axis {i + 1}'s scaling and measure "
-             f"again")
+        diagnostics.warn(f"full method: motor {i + 1} moved {abs(motor_scale.estimate[i]) * 100:.3f} % "
+                         f"+- {motor_scale.std[i] * 100:.3f} % "
+                         f"{'more' if motor_scale.estimate[i] > 0 else 'less'} than its displacements "
+                         f"say ({motor_scale.z[i]:.0f} sigma): an error of the controller's axis scaling "
+                         f"(steps per mm, lead-screw pitch) that the 60 geometric parameters cannot "
+                         f"represent, partly absorbed into them; check axis {i + 1}'s scaling and measure "
+                         f"again")
     C = sigma2 * Vs / np.outer(scale, scale)
     params = model.params(x)
     L = to_parameter_vector_map(params, dominant, free)
@@ -757,11 +763,11 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
                          "index": int(data.index[q]), "file": data.source[q],
                          "line": data.line[q], "residual_um": float(r[q] * 1e3)})
     if outliers:
-        warn(f"full method: {len(outliers)} probe point(s) do not fit the others (beyond "
-             f"{reject_sigma:g} sigma) and were left out: "
-             + "; ".join(_outlier_place(o) + f"pose {o['pose']} {o['plane']} point "
-                         f"{o['index'] + 1} ({o['residual_um']:+.1f} um)" for o in outliers[:5])
-             + ("; ..." if len(outliers) > 5 else ""))
+        diagnostics.warn(f"full method: {len(outliers)} probe point(s) do not fit the others (beyond "
+                         f"{reject_sigma:g} sigma) and were left out: "
+                         + "; ".join(_outlier_place(o) + f"pose {o['pose']} {o['plane']} point "
+                                     f"{o['index'] + 1} ({o['residual_um']:+.1f} um)" for o in outliers[:5])
+                         + ("; ..." if len(outliers) > 5 else ""))
     params.extra["method"] = "full"
     if progress is not None:
         progress(1.0, "full method: done")

@@ -24,7 +24,6 @@ from scipy.optimize import least_squares
 
 from ThreePlanesWorkbench.engine.params import LINKS, RobotParameters
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.formats.tables import line_of_pose
 
 #: Free parameters of one link, in the order of the per-link vector.
 SEED_PARAMETER_NAMES = ("Px", "Py", "Pz", "Bx", "By", "Bz", "a", "b", "l")
@@ -100,7 +99,7 @@ def _jacobian(x, sign, R, t, h):
 
 
 def identify_seed(nominal, poses, h, progress=None, pose_numbers=None, motors_source=None,
-                  nominal_source=None):
+                  nominal_source=None, motors_lines=None):
     """Fit every link by the paper's method.
 
     Parameters
@@ -117,6 +116,8 @@ def identify_seed(nominal, poses, h, progress=None, pose_numbers=None, motors_so
         The pose numbers of the rows, for messages (default 0, 1, ...).
     motors_source, nominal_source : str, optional
         Files of the displacements and of the nominal, for messages.
+    motors_lines : dict {pose: line}, optional
+        Line of each pose's displacements in ``motors_source``.
 
     Raises :class:`InputError` when there are fewer poses than free parameters
     per link, a nominal track is too far from Z_b for eqn (7), or a link's
@@ -167,7 +168,7 @@ def identify_seed(nominal, poses, h, progress=None, pose_numbers=None, motors_so
                              f"measured poses (eqn-9 residuals of {rms_mm:.3g} mm RMS, the "
                              f"worst at this pose): the motor displacements do not match the "
                              f"poses' probe points", file=motors_source,
-                             line=line_of_pose(motors_source, worst))
+                             line=(motors_lines or {}).get(worst))
         P[i], B[i], u[i], l[i] = Pi, Bi, ui, li
         residuals[:, i] = r
         J = _jacobian(sol.x, sign, *args[1:])

@@ -338,8 +338,15 @@ def within_stroke(params, h):
     return (h >= params.stroke[:, 0]) & (h <= params.stroke[:, 1])
 
 
+def outside_stroke_text(pose, link, h, stroke):
+    """The one text of a displacement outside its stroke (``link`` 0-based, ``h`` and
+    ``stroke`` (lo, hi) in mm): ``pose 2: h1 = 45 mm is outside its stroke [-40, 40] mm``."""
+    return (f"pose {pose}: h{link + 1} = {h:g} mm is outside its stroke "
+            f"[{stroke[0]:g}, {stroke[1]:g}] mm")
+
+
 __all__ = ["UnreachablePoseError", "ForwardKinematicsError", "inverse_kinematics",
            "forward_kinematics", "kinematic_jacobian", "inverse_jacobian",
            "jacobian_condition", "characteristic_length", "link_residuals", "link_vectors",
            "link_parameter_derivatives", "platform_joints", "home_branch", "on_home_branch",
-           "within_stroke"]
+           "within_stroke", "outside_stroke_text"]

@@ -10,12 +10,11 @@ unknown keys), and checks the model's adequacy (engine/adequacy.py): the
 one-line warning, the figures under ``statistics["adequacy"]``.
 """
 
-import warnings
-
 import numpy as np
 from scipy import stats
 
-from ThreePlanesWorkbench.core.errors import InputError, warn
+from ThreePlanesWorkbench.core.diagnostics import Diagnostics, gathering
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.engine import identification_full as full
 from ThreePlanesWorkbench.engine.adequacy import assess
 from ThreePlanesWorkbench.engine.drive_model import last_directions
@@ -32,7 +31,7 @@ from ThreePlanesWorkbench.engine.rotations import matrix_to_pose, pose_to_matrix
 def calibrate_model(nominal, measurements, motors, model="geometric", screw_pitch_mm=None,
                     harmonics=1, gravity=None, cmm_noise_um=None, method="full",
                     progress=None, motors_source=None, nominal_source=None,
-                    select_terms=True):
+                    select_terms=True, diagnostics=None):
     """Calibrate with ``model`` and check its adequacy; returns the CalibrationResult.
 
     ``motors`` is ``(pose_numbers, h)`` in the order driven (SPEC.md section 2).
@@ -44,8 +43,10 @@ def calibrate_model(nominal, measurements, motors, model="geometric", screw_pitc
     (Wald test, p > :data:`SELECT_P`) is fixed at zero and the fit repeated:
     an unknown the robot does not have only adds its variance (measured: an
     unselected drive term costs 30 % at new poses on a robot without drive
-    errors).
+    errors). The result's ``diagnostics`` (also given to ``diagnostics``) are the
+    final fit's, the selection's and the adequacy check's.
     """
+    diagnostics = gathering(diagnostics)
     try:
         terms = parse_model(model)
     except ValueError as exc:
@@ -75,21 +76,20 @@ def calibrate_model(nominal, measurements, motors, model="geometric", screw_pitc
                                      drift=drift, mask=chosen.get("mask"))
         return chosen["terms"] if chosen["terms"].count else None
 
-    def run():
+    def run(found):
         return calibrate(nominal, measurements, motors, method=method, progress=progress,
                          motors_source=motors_source, nominal_source=nominal_source,
-                         extension_for=extension_for if method == "full" else None)
+                         extension_for=extension_for if method == "full" else None,
+                         diagnostics=found)
 
     def run_recorded(mask):
         chosen["mask"] = mask
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            out = run()
-        return out, list(caught), chosen["terms"]
+        found = Diagnostics()
+        return run(found), found, chosen["terms"]
 
     fixed = []
     if method != "full" or not terms or not select_terms:
-        result = run()
+        result = run(diagnostics)
     else:
         # The full model first; groups of unknowns the data do not show are then fixed
         # at zero and the fit repeated; the messages given are the final fit's.
@@ -108,14 +108,16 @@ def calibrate_model(nominal, measurements, motors, model="geometric", screw_pitc
         if not mask.all() and not np.array_equal(mask, final[2].active):
             final = run_recorded(mask)
         result = final[0]
-        for w in final[1]:
-            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+        for d in final[1]:
+            diagnostics.warn(d.message, d.file, d.line, d.element)
         fixed = [label for label, on in zip(layout.layout_labels(), mask) if not on]
         chosen["terms"] = final[2]
         if fixed:
-            warn(f"model: {len(fixed)} of {len(mask)} unknowns beyond the geometry are not "
-                 f"shown by the data (p > {SELECT_P:g}) and were fixed at zero: "
-                 + ", ".join(fixed[:6]) + (", ..." if len(fixed) > 6 else ""))
+            diagnostics.warn(
+                f"model: {len(fixed)} of {len(mask)} unknowns beyond the geometry are not "
+                f"shown by the data (p > {SELECT_P:g}) and were fixed at zero: "
+                + ", ".join(fixed[:6]) + (", ..." if len(fixed) > 6 else ""))
+    result.diagnostics = diagnostics
     if method != "full":
         return result
     fit = result.details
@@ -131,9 +133,10 @@ def calibrate_model(nominal, measurements, motors, model="geometric", screw_pitc
         result.params.extra["model"] = ",".join(["geometric"] + terms_used.names())
         result.statistics["model"] = summary
         if "drift" in summary:
-            warn(f"drift: the CMM-to-base transform moved {summary['drift']['size_um']:.2f} um "
-                 f"over the session (from the {int(np.count_nonzero(terms_used.tau >= 0))} "
-                 f"poses' times and the repeated home measurements); estimated and removed")
+            diagnostics.warn(
+                f"drift: the CMM-to-base transform moved {summary['drift']['size_um']:.2f} um "
+                f"over the session (from the {int(np.count_nonzero(terms_used.tau >= 0))} "
+                f"poses' times and the repeated home measurements); estimated and removed")
         result.statistics["predicted_pose_error"] = predicted_accuracy_model(result)
     data = full._gather_points(measurements, result.poses)
     model_obj = ExtendedModel(terms_used, result.h, data, *_parametrisation(nominal),
@@ -142,7 +145,8 @@ def calibrate_model(nominal, measurements, motors, model="geometric", screw_pitc
     figures, message = assess(model_obj, fit, cmm_noise_um, screw_pitch_mm, name)
     result.statistics["adequacy"] = figures
     if message:
-        warn(message)
+        diagnostics.warn(message)
+    result.diagnostics = diagnostics
     return result
 
 

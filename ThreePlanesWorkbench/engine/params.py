@@ -20,7 +20,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ThreePlanesWorkbench.core.errors import InputError, warn
+from ThreePlanesWorkbench.core.diagnostics import collector
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.atomic import write_text_atomic
 
 SCHEMA = "threeplanes/robot-parameters@1"
@@ -76,11 +77,13 @@ class RobotParameters:
         return np.linalg.norm(self.P - self.B, axis=1) - self.l
 
     # -- validation ----------------------------------------------------------
-    def validate(self, source=None):
-        """Check the geometry; raise :class:`InputError` or warn (see module constants).
+    def validate(self, source=None, diagnostics=None):
+        """Check the geometry; raise :class:`InputError` or tell ``diagnostics``
+        (``core.diagnostics``) of a home that closes poorly (see module constants).
 
         ``source`` names the file in messages.
         """
+        diagnostics = collector(diagnostics)
         for name in ("P", "B", "u", "l"):
             values = getattr(self, name)
             if not np.all(np.isfinite(values)):
@@ -106,8 +109,8 @@ class RobotParameters:
                 raise InputError(f"link {i + 1}: home does not close: |P - B| - l = {gap:.4f} mm "
                                  f"(more than {HOME_CLOSURE_ERROR_FRACTION:.0%} of l)", file=source)
             if abs(gap) > HOME_CLOSURE_WARN_MM:
-                warn(f"link {i + 1}: home closes only to {gap * 1000:.1f} um "
-                     f"(|P - B| - l; tolerance {HOME_CLOSURE_WARN_MM * 1000:g} um)", file=source)
+                diagnostics.warn(f"link {i + 1}: home closes only to {gap * 1000:.1f} um "
+                                 f"(|P - B| - l; tolerance {HOME_CLOSURE_WARN_MM * 1000:g} um)", file=source)
         return self
 
     # -- JSON ------------------------------------------------------------------
@@ -128,7 +131,7 @@ class RobotParameters:
         return json.dumps(self.to_dict(), indent=2) + "\n"
 
     @classmethod
-    def from_dict(cls, data, source=None, validate=True):
+    def from_dict(cls, data, source=None, validate=True, diagnostics=None):
         """Parameters from the SPEC's JSON structure; unknown keys go to ``extra``."""
         if not isinstance(data, dict):
             raise InputError("robot parameters must be a JSON object", file=source)
@@ -158,10 +161,10 @@ class RobotParameters:
         extra = {k: v for k, v in data.items() if k not in ("schema", "units", "links")}
         params = cls(arrays["P"], arrays["B"], arrays["u"], arrays["l"],
                      stroke=arrays["stroke"] or None, extra=extra)
-        return params.validate(source) if validate else params
+        return params.validate(source, diagnostics) if validate else params
 
     @classmethod
-    def read(cls, path, validate=True):
+    def read(cls, path, validate=True, diagnostics=None):
         """Read the SPEC's robot-parameters JSON file at ``path``."""
         try:
             with open(path, encoding="utf-8-sig") as f:
@@ -172,7 +175,7 @@ class RobotParameters:
             data = json.loads(text)
         except json.JSONDecodeError as exc:
             raise InputError(f"not valid JSON: {exc.msg}", file=path, line=exc.lineno) from None
-        return cls.from_dict(data, source=path, validate=validate)
+        return cls.from_dict(data, source=path, validate=validate, diagnostics=diagnostics)
 
     def write(self, path):
         """Write the JSON file atomically (nothing half-written on failure)."""

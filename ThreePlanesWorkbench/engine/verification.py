@@ -102,7 +102,7 @@ def verify(params, desired, measure):
                         statistics=error_statistics(errors))
 
 
-def verify_measured(params, desired, measurements, home_poses=(0,)):
+def verify_measured(params, desired, measurements, home_poses=(0,), diagnostics=None):
     """The paper's verification with CMM measurements of the poses reached.
 
     ``desired`` is ``{pose number: pose vector (6,)}`` (mm, deg) of the poses
@@ -125,7 +125,8 @@ def verify_measured(params, desired, measurements, home_poses=(0,)):
     if missing:
         raise InputError(f"desired pose {missing[0]} has no probe points")
     order = homes + targets
-    bTp = measured_relative_poses(measurements, order, np.array([p in homes for p in order]))
+    bTp = measured_relative_poses(measurements, order, np.array([p in homes for p in order]),
+                                  diagnostics)
     wanted = np.array([desired[p] for p in targets], dtype=float).reshape(-1, 6)
     reached = matrix_to_pose(bTp[len(homes):])
     errors = pose_errors(wanted, reached)

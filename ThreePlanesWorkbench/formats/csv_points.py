@@ -27,7 +27,8 @@ import re
 
 import numpy as np
 
-from ThreePlanesWorkbench.core.errors import InputError, warn
+from ThreePlanesWorkbench.core.diagnostics import gathering
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.atomic import write_text_atomic
 from ThreePlanesWorkbench.formats.plane_checks import check_plane
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
@@ -65,7 +66,7 @@ _DECIMAL_COMMA = re.compile(r"[+-]?\d*,\d+(?:[eE][+-]?\d+)?|[+-]?\d+")
 _HEADER_UNIT = re.compile(r"^(.*?)[\s_]*(?:[\[(]\s*([A-Za-z]+)\s*[\])]|_(mm|in|inch))$", re.I)
 
 
-def read_points_csv(path, units=None, pose=None):
+def read_points_csv(path, units=None, pose=None, diagnostics=None):
     """Read a points CSV or plain ASCII export into :class:`Measurements`.
 
     Parameters
@@ -78,11 +79,16 @@ def read_points_csv(path, units=None, pose=None):
         Pose of a file without a pose column (default: the last integer of
         its name); an error for a file with one.
 
+    diagnostics : core.diagnostics.Diagnostics, optional
+        Also given what the reader finds odd (see ``core.diagnostics``).
+
     Returns
     -------
     Measurements
-        Labels as written (mapping to alpha/beta/gamma is ``Measurements.mapped``).
+        Labels as written (mapping to alpha/beta/gamma is ``Measurements.mapped``),
+        with ``diagnostics``.
     """
+    diagnostics = gathering(diagnostics)
     content, declared, declared_line, layout = _directives(read_text(path), path)
     rows, header_at, decimal_comma = _table_rows(content)
     if header_at is None:
@@ -119,19 +125,19 @@ def read_points_csv(path, units=None, pose=None):
                          file=path, line=header_line)
     file_pose = None if "pose" in columns else pose_from_name(path, pose)
     groups, runs = _groups(rows, columns, expected, like, file_pose, decimal_comma, path)
-    out = Measurements()
+    out = Measurements(diagnostics=diagnostics)
     for (row_pose, _), (label, entries) in groups.items():
         data = np.array([v for _, v in entries], dtype=float)
         ijk = data[:, 3:6] if "i" in columns else None
         if ijk is not None and not np.any(ijk):
-            warn(f"the probe vectors of {label or 'the points'} are all zero: ignored",
-                 file=path, line=entries[0][0])
+            diagnostics.warn(f"the probe vectors of {label or 'the points'} are all zero: ignored",
+                             file=path, line=entries[0][0])
             ijk = None
         if label is None:
             label = label_from_name(path, pose_in_name=pose is None)
         plane = PlanePoints(pose=row_pose, label=label, xyz=data[:, :3] * scale, ijk=ijk,
                             lines=[n for n, _ in entries], source=path)
-        out.add(check_plane(plane))
+        out.add(check_plane(plane, diagnostics=diagnostics))
     # After every plane passed its checks: a file refused says only why.
     for key, blocks in runs.items():
         if len(blocks) > 1 and min(count for _, _, count in blocks) >= MIN_BLOCK_POINTS:
@@ -139,10 +145,10 @@ def read_points_csv(path, units=None, pose=None):
             what = (f"pose {row_pose}, " if row_pose is not None else "") + f"plane {label}"
             spans = [f"{first}-{last}" for first, last, _ in blocks]
             spans = ", ".join(spans[:-1]) + " and " + spans[-1]
-            warn(f"{what} is given in {len(blocks)} separate blocks (lines {spans}), each "
-                 f"a whole plane of {MIN_BLOCK_POINTS} or more points: they are read as one "
-                 f"plane of {len(entries)} points (a plane measured again, pasted with the "
-                 f"same pose number?)", file=path, line=blocks[1][0])
+            diagnostics.warn(f"{what} is given in {len(blocks)} separate blocks (lines {spans}), each "
+                             f"a whole plane of {MIN_BLOCK_POINTS} or more points: they are read as one "
+                             f"plane of {len(entries)} points (a plane measured again, pasted with the "
+                             f"same pose number?)", file=path, line=blocks[1][0])
     return out
 
 

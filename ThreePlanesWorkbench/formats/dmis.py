@@ -25,7 +25,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ThreePlanesWorkbench.core.errors import InputError, warn
+from ThreePlanesWorkbench.core.diagnostics import collector, gathering
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.plane_checks import check_plane
 from ThreePlanesWorkbench.core.points import Measurements, OtherFeature, PlanePoints
 from ThreePlanesWorkbench.formats.text import (
@@ -68,15 +69,17 @@ class DmisFile:
     constructed: dict = field(default_factory=dict)
 
 
-def read_dmis(path, units=None, pose=None):
+def read_dmis(path, units=None, pose=None, diagnostics=None):
     """Read the planes of one DMIS file (one pose) into :class:`Measurements`.
 
     ``units`` applies when the file has no UNITS statement (one that
     contradicts it is an error); ``pose`` overrides the pose number taken from
-    the file name. Raises :class:`InputError` naming the file and line.
+    the file name. Raises :class:`InputError` naming the file and line. The
+    result carries the diagnostics, also given to ``diagnostics``.
     """
-    dmis = parse_dmis(path, units)
-    out = Measurements()
+    diagnostics = gathering(diagnostics)
+    dmis = parse_dmis(path, units, diagnostics)
+    out = Measurements(diagnostics=diagnostics)
     labels = {}
     for table in (dmis.nominal, dmis.actual, dmis.measured):
         for label, (kind, line, _) in table.items():
@@ -92,7 +95,7 @@ def read_dmis(path, units=None, pose=None):
         if "PLANE" not in kinds and label not in dmis.constructed:
             out.others.append(OtherFeature(None, label, feature_kind(kind), path, line))
             continue
-        plane = _plane(dmis, label)
+        plane = _plane(dmis, label, diagnostics)
         if plane is None:
             out.others.append(OtherFeature(None, label, "a PLANE with only its nominal F() "
                                            "definition (not measured)", path, line))
@@ -104,13 +107,13 @@ def read_dmis(path, units=None, pose=None):
     file_pose = pose_from_name(path, pose)
     for plane, fitted_line in planes:
         plane.pose = file_pose
-        out.add(check_plane(plane, fitted_line=fitted_line))
+        out.add(check_plane(plane, fitted_line=fitted_line, diagnostics=diagnostics))
     for other in out.others:
         other.pose = file_pose
     return out
 
 
-def _plane(dmis, label):
+def _plane(dmis, label, diagnostics):
     """``(PlanePoints, fitted_line)`` of a plane label, or None for a nominal-only plane."""
     path = dmis.path
     nominal = dmis.nominal.get(label)
@@ -128,8 +131,8 @@ def _plane(dmis, label):
         return None
     with_ijk = bool(points) and all(p[2] is not None for p in points)
     if points and not with_ijk and any(p[2] is not None for p in points):
-        warn(f"only some points of plane {label} have probe vectors: vectors ignored",
-             file=path, line=points[0][0])
+        diagnostics.warn(f"only some points of plane {label} have probe vectors: vectors ignored",
+                         file=path, line=points[0][0])
     plane = PlanePoints(
         pose=0, label=label,
         xyz=np.array([p[1] for p in points], dtype=float).reshape(-1, 3),
@@ -156,8 +159,9 @@ def _point_feature(dmis, ref, line):
                      f"(no FA({label})=FEAT/POINT nor MEAS/POINT)", file=dmis.path, line=line)
 
 
-def parse_dmis(path, units=None):
+def parse_dmis(path, units=None, diagnostics=None):
     """The features and measurements of a DMIS file, as a :class:`DmisFile`."""
+    diagnostics = collector(diagnostics)
     dmis = DmisFile(path)
     scale = resolve_units(None, units)
     block = None  # (kind, label, line, points) inside MEAS ... ENDMES
@@ -196,8 +200,8 @@ def parse_dmis(path, units=None):
                 raise InputError(f"the MEAS block of plane {label} has no PTMEAS points",
                                  file=path, line=line)
             if declared is not None and declared != len(points):
-                warn(f"MEAS/{kind} of F({label}) announces {declared} points, its block has "
-                     f"{len(points)}", file=path, line=line)
+                diagnostics.warn(f"MEAS/{kind} of F({label}) announces {declared} points, its block has "
+                                 f"{len(points)}", file=path, line=line)
             if label in dmis.measured:
                 raise InputError(f"F({label}) is measured twice (first on line "
                                  f"{dmis.measured[label][1]}): one measurement per feature "

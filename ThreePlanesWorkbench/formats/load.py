@@ -9,13 +9,14 @@ integer of its file name unless the user says otherwise (``pose=``).
 import os
 import re
 
-from ThreePlanesWorkbench.core.errors import InputError, warn
+from ThreePlanesWorkbench.core.diagnostics import gathering
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.csv_points import file_table_kind, read_points_csv
 from ThreePlanesWorkbench.formats.dmis import read_dmis
 from ThreePlanesWorkbench.core.points import Measurements
 from ThreePlanesWorkbench.formats.qif import read_qif
 
-#: Reader by file extension (lower case); each is ``reader(path, units=, pose=)``.
+#: Reader by file extension (lower case); each is ``reader(path, units=, pose=, diagnostics=)``.
 READERS = {
     ".csv": read_points_csv, ".txt": read_points_csv, ".tsv": read_points_csv,
     ".xyz": read_points_csv, ".asc": read_points_csv,
@@ -27,7 +28,7 @@ READERS = {
 TABLE_NAMES = {"planes": "fitted planes", "poses": "poses", "motors": "motor displacements"}
 
 
-def read_points(paths, plane_map=None, units=None, pose=None):
+def read_points(paths, plane_map=None, units=None, pose=None, diagnostics=None):
     """Read probe points from one or more files or folders.
 
     Parameters
@@ -45,21 +46,25 @@ def read_points(paths, plane_map=None, units=None, pose=None):
     pose : int or dict, optional
         The pose of the one file read, or ``{file path or name: pose}``, instead
         of the number in the file name.
+    diagnostics : core.diagnostics.Diagnostics, optional
+        Also given what the readers find odd (see ``core.diagnostics``).
 
     Returns
     -------
     Measurements
-        Labels mapped to plane names where possible.
+        Labels mapped to plane names where possible, with the readers'
+        ``diagnostics``.
 
     Raises :class:`InputError` for a file or folder that does not exist, an
     unknown file type, bad content (see the readers), the same plane of the
     same pose given by two files, and map labels that match no plane.
     """
+    diagnostics = gathering(diagnostics)
     if isinstance(paths, str):
         paths = [paths]
-    files = _files(paths)
+    files = _files(paths, diagnostics)
     poses = _poses(files, pose)
-    merged = Measurements()
+    merged = Measurements(diagnostics=diagnostics)
     origin = {}
     for path in files:
         ext = os.path.splitext(path)[1].lower()
@@ -67,7 +72,7 @@ def read_points(paths, plane_map=None, units=None, pose=None):
         if reader is None:
             raise InputError(f"unknown file type {ext or '(none)'!r} "
                              f"(known: {', '.join(sorted(READERS))})", file=path)
-        read = reader(path, units=units, pose=poses.get(path))
+        read = reader(path, units=units, pose=poses.get(path), diagnostics=diagnostics)
         for plane in read.planes:
             key = (plane.pose, plane.label.lower())
             if key in origin and origin[key] != path:
@@ -88,7 +93,7 @@ def read_from_folder(name):
     return not name.startswith(".") and os.path.splitext(name)[1].lower() in READERS
 
 
-def _files(paths):
+def _files(paths, diagnostics):
     files = []
     for path in paths:
         if os.path.isdir(path):
@@ -119,7 +124,7 @@ def _files(paths):
                 notes.append(f"{'tables that are' if len(tables) > 1 else 'a table that is'} "
                              f"not probe points: {table_note}")
             if notes:
-                warn("skipped " + "; and ".join(notes), file=path)
+                diagnostics.warn("skipped " + "; and ".join(notes), file=path)
             files += found
         elif not os.path.exists(path):
             raise InputError("no such file or folder", file=path)

@@ -1,7 +1,7 @@
 """Checks every reader applies to a plane it read: enough points, a real plane, sane vectors.
 
 Errors (:class:`InputError`): no points and no fitted plane, fewer than three
-points, points on a line, zero vectors. Warnings (``errors.warn``): probe
+points, points on a line, zero vectors. Diagnostics (``core.diagnostics``): probe
 vectors or a fitted normal that are not unit vectors (they are normalised),
 and probe vectors or a fitted normal that disagree with the normal of the
 points by more than :data:`NORMAL_TOLERANCE_DEG`.
@@ -13,7 +13,8 @@ formats layer stays free of the engine.
 
 import numpy as np
 
-from ThreePlanesWorkbench.core.errors import InputError, warn
+from ThreePlanesWorkbench.core.diagnostics import collector
+from ThreePlanesWorkbench.core.errors import InputError
 
 #: A vector whose length differs from 1 by more than this is "not a unit vector".
 #: CMM files print 4 to 6 decimals; rounding then changes the length by < 1e-4.
@@ -30,13 +31,14 @@ COLLINEAR_RELATIVE = 1e-9
 COORDINATE_LIMIT = 1e6
 
 
-def normalise_vectors(ijk, what, source=None, lines=None, element=None):
+def normalise_vectors(ijk, what, source=None, lines=None, element=None, diagnostics=None):
     """Unit vectors from ``ijk (n, 3)``; warn once about those that were not unit length.
 
     ``what`` names them in messages: a plural ("probe vectors of plane A") for
     several, a singular ("the normal of the fitted plane A") for one.
     Raises :class:`InputError` for a zero vector (no direction at all).
     """
+    diagnostics = collector(diagnostics)
     ijk = np.asarray(ijk, dtype=float).reshape(-1, 3)
     several = len(ijk) > 1
     length = np.linalg.norm(ijk, axis=1)
@@ -50,12 +52,12 @@ def normalise_vectors(ijk, what, source=None, lines=None, element=None):
         k = int(off[np.argmax(np.abs(length[off] - 1.0))])
         verb = (f"{off.size} of {len(ijk)} {what} are not unit vectors" if several
                 else f"{what} is not a unit vector")
-        warn(f"{verb} (length {length[k]:.6g}); normalised",
-             file=source, line=_line(lines, k), element=element)
+        diagnostics.warn(f"{verb} (length {length[k]:.6g}); normalised",
+                         file=source, line=_line(lines, k), element=element)
     return ijk / length[:, None]
 
 
-def check_plane(plane, element=None, fitted_line=None):
+def check_plane(plane, element=None, fitted_line=None, diagnostics=None):
     """Validate a :class:`PlanePoints` just read; normalise its vectors; warn on oddities.
 
     ``plane.xyz`` must then hold three or more points not on a line, or be
@@ -64,6 +66,7 @@ def check_plane(plane, element=None, fitted_line=None):
     used). ``fitted_line`` is the line of the fitted plane, for messages.
     Returns ``plane``.
     """
+    diagnostics = collector(diagnostics)
     name, source = plane.label, plane.source
     where = dict(file=source, element=element)
     coordinates = [plane.xyz] + ([np.asarray(plane.fitted[0], dtype=float)] if plane.fitted
@@ -77,7 +80,7 @@ def check_plane(plane, element=None, fitted_line=None):
     if plane.fitted is not None:
         point, normal = plane.fitted
         normal = normalise_vectors(normal, f"the normal of the fitted plane {name}",
-                                   source, [fitted_line], element)[0]
+                                   source, [fitted_line], element, diagnostics)[0]
         plane.fitted = (np.asarray(point, dtype=float).reshape(3), normal)
     n = len(plane.xyz)
     if n == 0:
@@ -88,8 +91,8 @@ def check_plane(plane, element=None, fitted_line=None):
         if plane.fitted is None:
             raise InputError(f"plane {name} has {n} point{'s' if n > 1 else ''}: fewer than "
                              "three", line=_line(plane.lines, 0), **where)
-        warn(f"plane {name} has only {n} point{'s' if n > 1 else ''}: the CMM's fitted plane "
-             "is used", line=_line(plane.lines, 0), **where)
+        diagnostics.warn(f"plane {name} has only {n} point{'s' if n > 1 else ''}: the CMM's fitted plane "
+                         "is used", line=_line(plane.lines, 0), **where)
         plane.xyz, plane.ijk, plane.lines = np.zeros((0, 3)), None, []
         return plane
     centred = plane.xyz - plane.xyz.mean(axis=0)
@@ -102,16 +105,16 @@ def check_plane(plane, element=None, fitted_line=None):
     normal = vt[2]
     if plane.ijk is not None:
         plane.ijk = normalise_vectors(plane.ijk, f"probe vectors of plane {name}",
-                                      source, plane.lines, element)
+                                      source, plane.lines, element, diagnostics)
         if plane.ijk.sum(axis=0) @ normal < 0:
             normal = -normal
         angles = np.degrees(np.arccos(np.clip(plane.ijk @ normal, -1.0, 1.0)))
         bad = np.flatnonzero(angles > NORMAL_TOLERANCE_DEG)
         if bad.size:
             k = int(bad[np.argmax(angles[bad])])
-            warn(f"{bad.size} of {n} probe vectors of plane {name} differ from the normal of "
-                 f"its points by more than {NORMAL_TOLERANCE_DEG:g} deg (worst "
-                 f"{angles[k]:.1f} deg)", line=_line(plane.lines, k), **where)
+            diagnostics.warn(f"{bad.size} of {n} probe vectors of plane {name} differ from the normal of "
+                             f"its points by more than {NORMAL_TOLERANCE_DEG:g} deg (worst "
+                             f"{angles[k]:.1f} deg)", line=_line(plane.lines, k), **where)
     if plane.fitted is not None:
         fitted_normal = plane.fitted[1]
         cosine = fitted_normal @ normal
@@ -119,8 +122,8 @@ def check_plane(plane, element=None, fitted_line=None):
             cosine = abs(cosine)  # the points alone do not tell the outward side
         angle = np.degrees(np.arccos(np.clip(cosine, -1.0, 1.0)))
         if angle > NORMAL_TOLERANCE_DEG:
-            warn(f"the fitted normal of plane {name} differs from the normal of its points "
-                 f"by {angle:.1f} deg", line=fitted_line, **where)
+            diagnostics.warn(f"the fitted normal of plane {name} differs from the normal of its points "
+                             f"by {angle:.1f} deg", line=fitted_line, **where)
     return plane
 
 

@@ -30,6 +30,7 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
+from ThreePlanesWorkbench.core.diagnostics import gathering
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.plane_checks import check_plane
 from ThreePlanesWorkbench.core.points import Measurements, OtherFeature, PlanePoints
@@ -122,13 +123,14 @@ def parse_xml(path):
     return _Tree(root[0], namespaces[root[0]], lines, parents)
 
 
-def read_qif(path, units=None, pose=None):
+def read_qif(path, units=None, pose=None, diagnostics=None):
     """Read the planes of one QIF 3 results file (one pose) into :class:`Measurements`.
 
     ``units`` (mm or inch) applies when the file has no FileUnits (FileUnits
     that contradict it are an error); ``pose`` overrides the pose number of
     the file name. Raises :class:`InputError` naming the file, line and element.
     """
+    diagnostics = gathering(diagnostics)
     tree = parse_xml(path)
     root = tree.root
     _check_version(tree, path)
@@ -137,7 +139,7 @@ def read_qif(path, units=None, pose=None):
     for element in root.iter():
         if "id" in element.attrib:
             by_id.setdefault(element.attrib["id"].strip(), element)
-    out = Measurements()
+    out = Measurements(diagnostics=diagnostics)
     planes, results_with_planes = [], set()
     for results in root.iter("MeasurementResults"):
         for features in results.findall("MeasuredFeatures"):
@@ -168,7 +170,8 @@ def read_qif(path, units=None, pose=None):
                              line=tree.where(element)[0], element=tree.where(element)[1])
         seen[plane.label.lower()] = tree.where(element)[0]
         plane.pose = file_pose
-        out.add(check_plane(plane, element=tree.where(element)[1], fitted_line=fitted_line))
+        out.add(check_plane(plane, element=tree.where(element)[1], fitted_line=fitted_line,
+                            diagnostics=diagnostics))
     for other in out.others:
         other.pose = file_pose
     return out

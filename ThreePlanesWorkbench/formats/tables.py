@@ -17,6 +17,7 @@ import math
 import numpy as np
 
 from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.tables import PoseTable
 from ThreePlanesWorkbench.formats.atomic import write_text_atomic
 from ThreePlanesWorkbench.formats.csv_points import sniff_separator, split_fields
 from ThreePlanesWorkbench.formats.text import split_lines
@@ -31,8 +32,10 @@ PLANE_COLUMNS = ("pose", "plane", "x", "y", "z", "i", "j", "k", "points", "flatn
 def read_numeric_table(path, columns):
     """Read a CSV with a header naming ``columns`` (any order, extra columns ignored).
 
-    Returns ``(pose_numbers, values)``: an int array (n,) and a float array
-    (n, len(columns) - 1). Raises :class:`InputError` naming file and line.
+    Returns a :class:`~ThreePlanesWorkbench.core.tables.PoseTable`
+    ``(pose_numbers, values)``: an int array (n,) and a float array
+    (n, len(columns) - 1), with the file and the line of each pose's row.
+    Raises :class:`InputError` naming file and line.
     """
     try:
         with open(path, "rb") as f:
@@ -88,7 +91,8 @@ def read_numeric_table(path, columns):
         values.append(vals)
     if not poses:
         raise InputError("no data rows after the header", file=path, line=header_line)
-    return np.array(poses, dtype=int), np.array(values, dtype=float)
+    return PoseTable(np.array(poses, dtype=int), np.array(values, dtype=float), source=path,
+                     lines=seen)
 
 
 def _rows(text, path=None):
@@ -112,33 +116,6 @@ def _rows(text, path=None):
 def _decimal_point(text):
     # "1,5" -> "1.5"; a field with both marks ("1.000,5") is left for float() to refuse.
     return text.replace(",", ".", 1) if "." not in text else text
-
-
-def line_of_pose(path, pose):
-    """1-based line of the data row of ``pose`` in a table CSV, or None.
-
-    For messages about a row found bad after reading (an unreachable pose,
-    displacements no pose closes). The table readers reject duplicate pose
-    numbers, so the row is unique. None when ``path`` is None or unreadable.
-    """
-    if path is None:
-        return None
-    try:
-        with open(path, encoding="utf-8-sig", newline="") as f:
-            rows, _ = _rows(f.read())
-    except (OSError, UnicodeDecodeError, InputError):
-        return None
-    if not rows:
-        return None
-    names = [h.strip().lower() for h in rows[0][1]]
-    column = names.index("pose") if "pose" in names else 0
-    for n, row in rows[1:]:
-        try:
-            if len(row) > column and int(row[column].strip()) == int(pose):
-                return n
-        except ValueError:
-            continue
-    return None
 
 
 def format_table(columns, rows):

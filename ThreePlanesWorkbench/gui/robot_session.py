@@ -56,9 +56,10 @@ class SessionJobs:
     def _new_journal(self, path):
         """Create the journal ``path`` from the poses of the Poses field (InputError)."""
         poses_path = session_files.check_new_journal(path, self.poses_edit.text())
-        numbers, vectors = read_poses(poses_path)
+        table = read_poses(poses_path)
+        numbers, vectors = table
         header = plan_session(self.nominal(), numbers, vectors, self.limits(),
-                              source=poses_path, port=self.port,
+                              source=poses_path, lines=table.lines, port=self.port,
                               dialect=self.dialect_combo.currentText(), poses_file=poses_path)
         return Journal.create(path, header)
 

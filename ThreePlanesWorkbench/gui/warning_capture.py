@@ -7,7 +7,7 @@ warning of every thread (FreeCAD's import machinery warns at any time, e.g.
 use of the module. Instead, :func:`install` (called once, on the GUI thread,
 when this module is imported) puts one dispatcher in front of
 ``warnings.showwarning``; :func:`recording` registers a list for the calling
-thread only. A :class:`~ThreePlanesWorkbench.core.errors.ThreePlanesWarning`
+thread only. A :class:`~ThreePlanesWorkbench.core.diagnostics.ThreePlanesWarning`
 emitted on a thread that records goes into its list; every other warning goes
 on to where it went before (FreeCAD's report view).
 
@@ -20,7 +20,7 @@ import threading
 import warnings
 from contextlib import contextmanager
 
-from ThreePlanesWorkbench.core.errors import ThreePlanesWarning
+from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
 
 _local = threading.local()
 _installed = {"previous": None}

@@ -28,7 +28,8 @@ import time
 
 import numpy as np
 
-from ThreePlanesWorkbench.core.errors import InputError, warn
+from ThreePlanesWorkbench.core.diagnostics import collector
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements, PlanePoints
 from ThreePlanesWorkbench.engine.frames import measured_frames
 from ThreePlanesWorkbench.engine.planes import fit_plane
@@ -61,14 +62,17 @@ class WatchedFolder:
     changed for ``settle`` s (the CMM finished writing it). A file with the
     same bytes as one already there or taken (a copy of an earlier pose's
     file, dropped by mistake) is not taken: a warning names both, and the wait
-    goes on. Waits at most ``timeout`` s per pose (None: forever).
+    goes on. Waits at most ``timeout`` s per pose (None: forever). That
+    warning and the readers' go to ``diagnostics`` (``core.diagnostics``).
     """
 
-    def __init__(self, folder, plane_map=None, timeout=None, poll=0.2, settle=0.3):
+    def __init__(self, folder, plane_map=None, timeout=None, poll=0.2, settle=0.3,
+                 diagnostics=None):
         if not os.path.isdir(folder):
             raise InputError("the watched folder does not exist", file=folder)
         self.folder = folder
         self.plane_map = plane_map
+        self.diagnostics = collector(diagnostics)
         self.timeout = timeout
         self.poll = poll
         self.settle = settle
@@ -104,12 +108,14 @@ class WatchedFolder:
                     self.seen.add(path)
                     digest = _digest(path)
                     if digest is not None and digest in self.digests:
-                        warn(f"a copy of {self.digests[digest]}: not taken as pose "
-                             f"{planned.number}'s points; waiting for a file the CMM "
-                             f"writes anew", file=path)
+                        self.diagnostics.warn(
+                            f"a copy of {self.digests[digest]}: not taken as pose "
+                            f"{planned.number}'s points; waiting for a file the CMM "
+                            f"writes anew", file=path)
                         continue
                     self.digests[digest] = path
-                    measurements = read_points(path, self.plane_map)
+                    measurements = read_points(path, self.plane_map,
+                                               diagnostics=self.diagnostics)
                     poses = measurements.poses()
                     if len(poses) != 1:
                         raise InputError(f"expected the points of one pose, found poses "
@@ -126,8 +132,8 @@ class WatchedFolder:
 class ImportedPoints:
     """Points measured beforehand or typed into a file: pose ``k`` takes that pose's rows."""
 
-    def __init__(self, paths, plane_map=None):
-        self.measurements = read_points(paths, plane_map)
+    def __init__(self, paths, plane_map=None, diagnostics=None):
+        self.measurements = read_points(paths, plane_map, diagnostics=diagnostics)
         self.paths = paths
 
     def describe(self):
@@ -147,8 +153,9 @@ class PromptSource:
     or blanks), ending with an empty line. ``pause`` pauses the session. A bad
     answer is reported and asked again."""
 
-    def __init__(self, plane_map=None, ask=input, out=None):
+    def __init__(self, plane_map=None, ask=input, out=None, diagnostics=None):
         self.plane_map = plane_map
+        self.diagnostics = collector(diagnostics)
         self.ask = ask
         self.out = out or sys.stderr
 
@@ -181,7 +188,7 @@ class PromptSource:
                 print(f"error: {exc}", file=self.out)
 
     def _from_file(self, path, pose):
-        measurements = read_points(path)
+        measurements = read_points(path, diagnostics=self.diagnostics)
         if pose in measurements.poses():
             return Measurements([p for p in measurements.planes if p.pose == pose])
         if len(measurements.poses()) != 1:
@@ -239,7 +246,7 @@ class IppSource:
     """
 
     def __init__(self, client, home_points, plan_targets, clearance=None, home=False,
-                 tool=None):
+                 tool=None, diagnostics=None):
         home_points.require_planes()
         if len(home_points.poses()) != 1:
             raise InputError(f"the touch points must be one home measurement, found poses "
@@ -254,7 +261,8 @@ class IppSource:
         normals = np.array([f.normal for f in fits])
         corner = corner_of(normals, [f.point for f in fits])
         # mTp(home) = mTb: the planned poses bTp(k) are given in its axes
-        self.mTp_home = next(iter(measured_frames(home_points).values()))
+        self.mTp_home = next(iter(measured_frames(home_points,
+                                                  diagnostics=diagnostics).values()))
         self._invert, self._pose = invert_transform, pose_to_matrix
         self.clearance = DEFAULT_CLEARANCE_MM if clearance is None else float(clearance)
         self.path = CornerPath(corner, normals, self.clearance,

@@ -72,11 +72,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ThreePlanesWorkbench.core.errors import InputError, warn
+from ThreePlanesWorkbench.core.diagnostics import collector
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.atomic import fsync_folder
 from ThreePlanesWorkbench.formats.csv_points import write_points_csv
 from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements, PlanePoints
-from ThreePlanesWorkbench.formats.tables import line_of_pose, write_motors, write_poses
+from ThreePlanesWorkbench.formats.tables import write_motors, write_poses
 from ThreePlanesWorkbench.motion.driver import (ConnectionLost, ControllerStateError,
                                                 MotionFault, move_timeout)
 from ThreePlanesWorkbench.motion.safety import (MotionLimits, MoveRefused, check_path,
@@ -115,12 +116,13 @@ class SessionPaused(Exception):
         super().__init__(f"session paused at pose {pose}: {fault}")
 
 
-def plan_session(params, pose_numbers, pose_vectors, limits, source=None, **options):
+def plan_session(params, pose_numbers, pose_vectors, limits, source=None, lines=None,
+                 **options):
     """The journal header of a session: every pose IK'd and checked, and every move of the
     sequence (from home) path-checked (raises MoveRefused).
 
-    ``source`` is the poses CSV the plan was read from: a refusal names it and the
-    line of the pose. ``options`` (port, dialect, feed, ...) are stored for
+    ``source`` is the poses CSV the plan was read from and ``lines`` ``{pose: line}``
+    (``read_poses(...).lines``): a refusal names the file and the line of the pose. ``options`` (port, dialect, feed, ...) are stored for
     information and resume.
     """
     numbers = [int(n) for n in pose_numbers]
@@ -130,7 +132,7 @@ def plan_session(params, pose_numbers, pose_vectors, limits, source=None, **opti
     def located(refused, pose):
         if source is None:
             return refused
-        return MoveRefused(refused.message, file=source, line=line_of_pose(source, pose))
+        return MoveRefused(refused.message, file=source, line=(lines or {}).get(pose))
 
     vectors = np.atleast_2d(np.asarray(pose_vectors, dtype=float))
     try:
@@ -200,8 +202,9 @@ class Journal:
         return cls(path, header, [])
 
     @classmethod
-    def open(cls, path, repair=True):
-        """Read a journal. A torn last line is cut off (with a warning) when ``repair``."""
+    def open(cls, path, repair=True, diagnostics=None):
+        """Read a journal. A torn last line is cut off (told to ``diagnostics``) when ``repair``."""
+        diagnostics = collector(diagnostics)
         try:
             with open(path, "rb") as f:
                 data = f.read()
@@ -230,8 +233,8 @@ class Journal:
         # has parsed as one (a poses CSV without its last newline stays whole).
         if torn.strip():
             line = complete.count(b"\n") + 2
-            warn("the last journal line is incomplete (a crash while writing it); it is "
-                 "dropped", file=path, line=line)
+            diagnostics.warn("the last journal line is incomplete (a crash while writing it); it is "
+                             "dropped", file=path, line=line)
             if repair:
                 with open(path, "r+b") as f:
                     try:  # never cut a line a running session is writing
@@ -304,15 +307,20 @@ class Journal:
             raise InputError("the journal has no recorded pose to export", file=self.path)
         return recorded
 
-    def export(self, points_path, motors_path, poses_path=None):
-        """Write the SPEC's points CSV and motors CSV (read-back h); optionally planned poses."""
+    def export(self, points_path, motors_path, poses_path=None, diagnostics=None):
+        """Write the SPEC's points CSV and motors CSV (read-back h); optionally planned poses.
+
+        Planes recorded without points, which the CSV cannot hold, are told to
+        ``diagnostics`` (``core.diagnostics``).
+        """
+        diagnostics = collector(diagnostics)
         recorded = self.exportable()
         order = [p.number for p in self.plan() if p.number in recorded]
         measurements = self.measurements()
         fitted_only = [(p.pose, p.label) for p in measurements.planes if len(p.xyz) == 0]
         if fitted_only:
-            warn(f"{len(fitted_only)} plane(s) were recorded as fitted planes without points "
-                 f"and cannot go into the points CSV", file=self.path)
+            diagnostics.warn(f"{len(fitted_only)} plane(s) were recorded as fitted planes without points "
+                             f"and cannot go into the points CSV", file=self.path)
             measurements = Measurements([p for p in measurements.planes if len(p.xyz)])
         measurements.planes.sort(key=lambda p: (order.index(p.pose), p.label))
         h = [recorded[n]["h_read"] for n in order]

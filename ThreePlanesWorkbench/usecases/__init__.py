@@ -1,1 +1,15 @@
-"""Use cases: what the CLI, the document layer and the GUI do with the engine, said once."""
+"""Use cases: the jobs the command line, the document layer and the GUI share.
+
+Each takes file names and options, does the whole job by the engine, formats
+and motion layers, follows the output rules of :mod:`.outputs` and returns the
+results with their diagnostics (``core.diagnostics``); the interfaces parse
+their input, call one, and show what it returns.
+
+- :mod:`.outputs`        the output rules: no output is an input, every output is
+                         checked before the work, all outputs or none
+- :mod:`.campaign`       read a campaign's probe points; calibrate a campaign
+- :mod:`.plan`           plan measurement poses to files
+- :mod:`.verify`         the paper's verification from measured points
+- :mod:`.session`        plan a session from files; export a session journal
+- :mod:`.session_files`  the names of a session's journal and plan files
+"""

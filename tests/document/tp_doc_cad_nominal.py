@@ -11,7 +11,8 @@ from ThreePlanesWorkbench.engine.nominal import default_nominal
 from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
 from ThreePlanesWorkbench.engine.twin import make_twin
-from ThreePlanesWorkbench.core.errors import InputError, ThreePlanesWarning
+from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
+from ThreePlanesWorkbench.core.errors import InputError
 from tp_docfixtures import new_document, robot_with_planes, snapshot
 
 # Coordinates go through one placement product and its inverse in double precision

@@ -73,7 +73,7 @@ def test_ik_warns_outside_stroke(tmp_path):
                   "--out", tmp_path / "motors.csv")
     assert out.returncode == 0, out.stderr
     assert out.stderr.count("warning:") == 6
-    assert "poses.csv:2: pose 3: link 1 needs h = 45.0000 mm" in out.stderr
+    assert "poses.csv:2: pose 3: h1 = 45 mm is outside its stroke [-40, 40] mm" in out.stderr
 
 
 def test_fk_rejects_displacements_no_pose_closes(tmp_path):

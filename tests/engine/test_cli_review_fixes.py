@@ -259,9 +259,8 @@ def test_a_negative_seed_reaches_the_command_s_own_check(tmp_path):
 
 
 def test_only_number_lists_are_joined_to_their_option():
-    import argparse
-    from ThreePlanesWorkbench.cli import _join_negative_values
-    parser = argparse.ArgumentParser()
+    from ThreePlanesWorkbench.cli import CommandParser, _join_negative_values
+    parser = CommandParser()
     parser.add_argument("--out")
     parser.add_argument("--flag", action="store_true")
     sub = parser.add_subparsers(dest="action").add_parser("move")
@@ -381,7 +380,7 @@ class _Raising:
     def add_arguments(self, parser):
         parser.add_argument("--out")
 
-    def run(self, args):
+    def run(self, args, diagnostics):
         raise self.error
 
 

@@ -6,7 +6,8 @@ import warnings
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.core.errors import InputError, ThreePlanesWarning
+from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.csv_points import read_points_csv, write_points_csv
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 
@@ -348,17 +349,19 @@ MOTORS_TEXT = "pose,h1,h2,h3,h4,h5,h6\n0,0,0,0,0,0,0\n1,1.5,-2.25,3,4,5,6.125\n"
 
 @pytest.mark.parametrize("style", ["semicolon", "tab", "spaces", "spaces_decimal_comma"])
 def test_motors_table_reads_in_every_separator_style(tmp_path, style):
-    from ThreePlanesWorkbench.formats.tables import line_of_pose, read_motors
+    from ThreePlanesWorkbench.formats.tables import read_motors
     text = {"semicolon": MOTORS_TEXT.replace(",", ";").replace(".", ","),
             "tab": MOTORS_TEXT.replace(",", "\t"),
             "spaces": MOTORS_TEXT.replace(",", "  "),
             "spaces_decimal_comma": MOTORS_TEXT.replace(",", " ").replace(".", ",")}[style]
     expected = read_motors(write(tmp_path, "comma.csv", MOTORS_TEXT))
     path = write(tmp_path, "m.csv", "# exported by a spreadsheet\n" + text)
-    poses, h = read_motors(path)
+    table = read_motors(path)
+    poses, h = table
     np.testing.assert_array_equal(poses, expected[0])
     np.testing.assert_array_equal(h, expected[1])
-    assert line_of_pose(path, 1) == 4
+    # The table keeps each row's line, for messages about a row found bad later.
+    assert (table.source, table.lines[1]) == (path, 4)
 
 
 def test_poses_table_with_semicolons_names_a_bad_value_by_line(tmp_path):

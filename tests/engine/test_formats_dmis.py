@@ -6,7 +6,8 @@ import warnings
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.core.errors import InputError, ThreePlanesWarning
+from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.dmis import parse_dmis, read_dmis
 
 HERE = os.path.dirname(os.path.abspath(__file__))

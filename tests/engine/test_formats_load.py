@@ -10,7 +10,8 @@ import warnings
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.core.errors import InputError, ThreePlanesWarning
+from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.core.points import parse_plane_map
 

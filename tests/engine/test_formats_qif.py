@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from ThreePlanesWorkbench.engine.frames import measured_frames, measured_planes
-from ThreePlanesWorkbench.core.errors import InputError, ThreePlanesWarning
+from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.qif import read_qif
 

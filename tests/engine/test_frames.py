@@ -7,7 +7,8 @@ from scipy.spatial.transform import Rotation
 
 from ThreePlanesWorkbench.engine import frames
 from ThreePlanesWorkbench.engine.rotations import invert_transform, pose_to_matrix
-from ThreePlanesWorkbench.core.errors import InputError, ThreePlanesWarning
+from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 
 # A non-orthogonal corner in {p}: alpha is z = 0 (normal +z); beta contains the
@@ -275,7 +276,7 @@ def _twin_measurements(negate=False, drop=False):
 def test_approach_vectors_pointing_into_the_material_are_warned():
     import warnings
     from ThreePlanesWorkbench.engine.frames import measured_frames
-    from ThreePlanesWorkbench.core.errors import ThreePlanesWarning
+    from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
 
     def messages(m):
         with warnings.catch_warnings(record=True) as caught:

@@ -11,7 +11,8 @@ import pytest
 from ThreePlanesWorkbench.engine import frames, planes
 from ThreePlanesWorkbench.engine.planes import fit_plane
 from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
-from ThreePlanesWorkbench.core.errors import InputError, ThreePlanesWarning
+from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 
 # The corner geometry and point generator of test_frames.py (file basenames are unique,

@@ -8,7 +8,7 @@ from scipy.spatial.transform import Rotation
 from ThreePlanesWorkbench.engine import frames
 from ThreePlanesWorkbench.engine.rotations import (invert_transform, matrix_to_pose,
                                                    pose_to_matrix)
-from ThreePlanesWorkbench.core.errors import ThreePlanesWarning
+from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 
 unit = st.tuples(*[st.floats(-1, 1, allow_nan=False)] * 3).map(np.array).filter(

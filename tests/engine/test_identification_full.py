@@ -9,7 +9,8 @@ from ThreePlanesWorkbench.engine import identification_full as full
 from ThreePlanesWorkbench.engine.identification import calibrate
 from ThreePlanesWorkbench.engine.kinematics import forward_kinematics
 from ThreePlanesWorkbench.engine.twin import make_twin
-from ThreePlanesWorkbench.core.errors import InputError, ThreePlanesWarning
+from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 
 

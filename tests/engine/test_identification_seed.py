@@ -94,7 +94,7 @@ def test_calibrate_seed_on_the_twin_reduces_held_out_errors():
 def test_pairing_of_measurements_and_motors():
     from ThreePlanesWorkbench.engine.identification import pair_poses
     from ThreePlanesWorkbench.engine.twin import make_twin
-    from ThreePlanesWorkbench.core.errors import ThreePlanesWarning
+    from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
     twin = make_twin(seed=2)
     h = twin.calibration_motors(3)
     h[2] = 0.0  # a second home measurement

@@ -21,7 +21,8 @@ from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
 from ThreePlanesWorkbench.engine.twin_effects import (TwinDrift, make_effects_twin, random_drives,
                                                      random_load)
-from ThreePlanesWorkbench.core.errors import InputError, ThreePlanesWarning
+from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
+from ThreePlanesWorkbench.core.errors import InputError
 
 
 def campaign(seed, drives=False, load=False, drift=None, poses=60, homes=()):

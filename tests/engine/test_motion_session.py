@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 from ThreePlanesWorkbench.engine.twin import make_twin
-from ThreePlanesWorkbench.core.errors import InputError, ThreePlanesWarning
+from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.csv_points import write_points_csv
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.tables import read_motors, read_poses
@@ -232,13 +233,14 @@ def test_refused_pose_names_the_poses_file_and_its_line(tmp_path, twin):
     source = str(tmp_path / "poses.csv")
     with open(source, "w") as f:
         f.write("pose,x,y,z,phi,theta,psi\n0,0,0,0,0,0,0\n# a comment\n7,300,0,0,0,0,0\n")
+    lines = read_poses(source).lines
     with pytest.raises(MoveRefused, match="pose 7 .* is unreachable") as caught:
         plan_session(twin.nominal, [0, 7], [[0] * 6, [300.0, 0, 0, 0, 0, 0]], limits,
-                     source=source)
+                     source=source, lines=lines)
     assert (caught.value.file, caught.value.line) == (source, 4)
     with pytest.raises(MoveRefused, match="outside the stroke") as caught:
         plan_session(twin.nominal, [0, 7], [[0] * 6, [0, 0, 60.0, 0, 0, 0]], limits,
-                     source=source)
+                     source=source, lines=lines)
     assert (caught.value.file, caught.value.line) == (source, 4)
 
 
@@ -400,7 +402,7 @@ def test_alarm_fault_is_journaled_with_its_kind(tmp_path, twin, plan):
 def test_watched_folder_does_not_take_a_copy_of_an_earlier_file(tmp_path, twin):
     import shutil
     import warnings
-    from ThreePlanesWorkbench.core.errors import ThreePlanesWarning
+    from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
     folder = tmp_path / "cmm"
     folder.mkdir()
     home = folder / "home.csv"

@@ -7,7 +7,7 @@ import pytest
 from ThreePlanesWorkbench.engine import identification_full as full
 from ThreePlanesWorkbench.engine.identification import calibrate
 from ThreePlanesWorkbench.engine.twin import make_twin
-from ThreePlanesWorkbench.core.errors import ThreePlanesWarning
+from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
 
 
 def scaled_campaign(seed, scale):

@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from ThreePlanesWorkbench.engine.params import RobotParameters
-from ThreePlanesWorkbench.core.errors import InputError, ThreePlanesWarning
+from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
+from ThreePlanesWorkbench.core.errors import InputError
 
 
 def closed_params():

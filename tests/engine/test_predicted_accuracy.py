@@ -7,7 +7,7 @@ from ThreePlanesWorkbench.engine.identification import calibrate
 from ThreePlanesWorkbench.engine.kinematics import inverse_kinematics
 from ThreePlanesWorkbench.engine.rotations import matrix_to_pose, pose_to_matrix
 from ThreePlanesWorkbench.engine.twin import make_twin
-from ThreePlanesWorkbench.core.errors import ThreePlanesWarning
+from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
 
 
 def calibrated(seed, poses, nominal=None):

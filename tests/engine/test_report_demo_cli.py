@@ -1,7 +1,5 @@
-"""The demo command refuses to pretend: a missing piece is named and the exit status is 3."""
+"""The demo command refuses to pretend: without FreeCAD it says so and the exit status is 3."""
 import sys
-
-import pytest
 
 from ThreePlanesWorkbench.cli import demo, main
 
@@ -17,10 +15,3 @@ def test_demo_without_freecad_says_so_and_writes_nothing(tmp_path, monkeypatch, 
     assert len(err) == 1 and err[0].startswith("error: FreeCAD's console library was not found")
     assert "no-freecad-here" in err[0]
     assert not out.exists()
-
-
-def test_a_missing_module_is_named():
-    with pytest.raises(demo.MissingPiece) as info:
-        demo._require("engine.no_such_piece")
-    assert str(info.value) == ("the demo needs ThreePlanesWorkbench.engine.no_such_piece, "
-                               "which is not built yet")

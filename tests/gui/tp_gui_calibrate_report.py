@@ -197,7 +197,8 @@ class TestWarningCapture(unittest.TestCase):
 
     def test_a_thread_records_its_own_threeplanes_warnings_only(self):
         import threading
-        from ThreePlanesWorkbench.core.errors import ThreePlanesWarning, warn
+        from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning, collector
+        warn = collector(None).warn  # issued as a ThreePlanesWarning, as the engine does
         from ThreePlanesWorkbench.gui import warning_capture
         started, main_warned, worker_lists = threading.Event(), threading.Event(), []
 

@@ -1,0 +1,93 @@
+"""Diagnostics: the oddities a metrologist wants to know of, returned with the results.
+
+A reader or an engine function that meets something worth telling (a plane
+that amplifies probe noise, a motor displacement outside its stroke, points
+rejected as mis-touched) but not worth refusing appends a :class:`Diagnostic`
+to the :class:`Diagnostics` its caller gave, as scipy's ``OptimizeResult``
+carries its ``message``: the command line prints them as ``warning:`` lines,
+the panels list them, a result object keeps them. Nothing goes through a
+global channel, so two tasks running in two threads never see each other's.
+
+A caller that gives no list (a script calling the library directly) still
+hears of them: each is then issued as a :class:`ThreePlanesWarning` through
+Python's :mod:`warnings`, the one channel such a caller is sure to see.
+"""
+
+import warnings
+from dataclasses import dataclass
+
+
+class ThreePlanesWarning(UserWarning):
+    """A diagnostic issued to a caller that collects none (see the module docstring)."""
+
+
+def location(file=None, line=None, element=None):
+    """``file:line`` / ``file: element`` / ``file``, or '' when unknown."""
+    where = file or ""
+    if line is not None:
+        where = f"{where}:{line}" if where else f"line {line}"
+    if element:
+        where = f"{where}: {element}" if where else element
+    return where
+
+
+@dataclass(frozen=True)
+class Diagnostic:
+    """One oddity: what it is, and the file, line or XML element it comes from."""
+
+    message: str
+    file: str = None
+    line: int = None
+    element: str = None
+
+    def __str__(self):
+        where = location(self.file, self.line, self.element)
+        return f"{where}: {self.message}" if where else self.message
+
+
+class Diagnostics(list):
+    """The :class:`Diagnostic` objects of one task, in the order they were found.
+
+    ``report(diagnostic)``, when given, is called as each one is added (a
+    session running for hours shows them as they come).
+    """
+
+    def __init__(self, items=(), report=None):
+        super().__init__(items)
+        self.report = report
+
+    def warn(self, message, file=None, line=None, element=None):
+        """Add a diagnostic that names its location as an error does; one already
+        there is not added again (a plane fitted twice tells its oddity once)."""
+        diagnostic = Diagnostic(message, file=file, line=line, element=element)
+        if diagnostic in self:
+            return diagnostic
+        self.append(diagnostic)
+        if self.report is not None:
+            self.report(diagnostic)
+        return diagnostic
+
+    def messages(self):
+        """The texts, ``file:line: message``."""
+        return [str(d) for d in self]
+
+
+class _IssuedAsWarnings(Diagnostics):
+    """For a caller that collects none: each diagnostic becomes a ThreePlanesWarning."""
+
+    def warn(self, message, file=None, line=None, element=None):
+        diagnostic = Diagnostic(message, file=file, line=line, element=element)
+        warnings.warn(str(diagnostic), ThreePlanesWarning, stacklevel=3)
+        return diagnostic
+
+
+def collector(diagnostics):
+    """``diagnostics`` itself, or for None a collector that issues each as a warning."""
+    return _IssuedAsWarnings() if diagnostics is None else diagnostics
+
+
+def gathering(diagnostics):
+    """A new :class:`Diagnostics` for a result to carry, each item also passed on to
+    ``diagnostics`` (issued as a warning when that is None)."""
+    sink = collector(diagnostics)
+    return Diagnostics(report=lambda d: sink.warn(d.message, d.file, d.line, d.element))

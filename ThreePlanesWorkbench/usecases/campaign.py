@@ -1,0 +1,89 @@
+"""A measurement campaign: its probe points read, and the robot calibrated from them."""
+
+from ThreePlanesWorkbench.core.diagnostics import gathering
+from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.points import parse_plane_map
+from ThreePlanesWorkbench.engine.model_calibration import calibrate_model
+from ThreePlanesWorkbench.engine.params import RobotParameters
+from ThreePlanesWorkbench.formats.atomic import all_or_none
+from ThreePlanesWorkbench.formats.load import read_points
+from ThreePlanesWorkbench.formats.tables import read_motors
+from ThreePlanesWorkbench.usecases.outputs import check_outputs_spare_inputs
+
+
+def read_campaign_points(paths, plane_map=None, units=None, pose=None, diagnostics=None):
+    """The :class:`~ThreePlanesWorkbench.core.points.Measurements` of ``paths`` (files or
+    folders), labels mapped to alpha/beta/gamma.
+
+    ``plane_map`` is the text ``alpha=LABEL,beta=LABEL,gamma=LABEL`` (None: the
+    labels are the plane names); ``units`` and ``pose`` as ``formats.load.read_points``.
+    """
+    return read_points(paths, parse_plane_map(plane_map), units=units, pose=pose,
+                       diagnostics=diagnostics)
+
+
+def calibrate_campaign(points, motors, nominal, out=None, method="full", plane_map=None,
+                       units=None, pose=None, model="geometric", screw_pitch_mm=None,
+                       harmonics=1, gravity=None, cmm_noise_um=None, pattern=None,
+                       progress=None, diagnostics=None):
+    """Identify the robot from a campaign's files and write the result.
+
+    ``points`` (list of files or folders), ``motors`` (motors CSV) and
+    ``nominal`` (parameters JSON) are read, the robot calibrated by ``method``
+    with the terms of ``model`` (``engine.model_calibration.calibrate_model``:
+    ``screw_pitch_mm``, ``harmonics``, ``gravity``, ``cmm_noise_um``) and, when
+    ``out`` is given, the result written there as the SPEC's JSON
+    with the fit's figures, and with ``pattern`` the model adequacy's residual
+    pattern figure beside it: both or neither, and only once the whole
+    calibration succeeded. Returns the
+    :class:`~ThreePlanesWorkbench.engine.calibration_result.CalibrationResult`
+    with every diagnostic of the reading and of the fit (also given to
+    ``diagnostics``). Bad input raises ``InputError`` naming file and line.
+    """
+    diagnostics = gathering(diagnostics)
+    check_outputs_spare_inputs([out, pattern], list(points) + [motors, nominal])
+    nominal_params = RobotParameters.read(nominal, diagnostics=diagnostics)
+    table = read_motors(motors)
+    measurements = read_campaign_points(points, plane_map, units, pose, diagnostics)
+    result = calibrate_model(nominal_params, measurements, table, model=model,
+                             screw_pitch_mm=screw_pitch_mm, harmonics=harmonics,
+                             gravity=gravity, cmm_noise_um=cmm_noise_um, method=method,
+                             progress=progress, motors_source=motors, nominal_source=nominal,
+                             diagnostics=diagnostics)
+    figure = result.statistics.get("adequacy", {}).get("pattern")
+    if pattern and figure is None:
+        raise InputError("--pattern: the residual pattern comes from the full method "
+                         "(--method full)")
+    with all_or_none():
+        if pattern:
+            # matplotlib loads late, on purpose: only a pattern figure needs it.
+            from ThreePlanesWorkbench.report.plots import PATTERN_FIGURE, plot_model_pattern
+            plot_model_pattern(figure, pattern, title=PATTERN_FIGURE[1].split(":")[0])
+        if out:
+            result.write(out)
+    result.diagnostics = diagnostics
+    return result
+
+
+def calibration_summary(result):
+    """One line on how well the calibration fits, and what it predicts at new poses."""
+    stats = result.statistics
+    if "residual_rms_um" in stats:
+        # The full method fits the probe points: its residual is the figure to read.
+        quality = (f"probe-point residual RMS {stats['residual_rms_um']:.3g} um, "
+                   f"{len(result.outliers)} point(s) left out")
+        predicted = stats["predicted_pose_error"]
+        # What a verification would show, not the in-sample fit.
+        quality += ("; at new poses: " + predicted["note"] if predicted["position_um"] is None
+                    else f"; predicted at new poses in the calibrated range "
+                         f"{predicted['position_um']:.3g} um, {predicted['angle_arcmin']:.3g}'")
+    else:
+        fit = stats["pose_fit"]["rms"]
+        quality = "measured vs model pose RMS (um, '): " + ", ".join(
+            f"{k} {v:.3g}" for k, v in fit.items() if v is not None)
+    adequacy = stats.get("adequacy")
+    if adequacy and adequacy["noise_um"] is not None:
+        quality += (f"; model {result.params.extra.get('model', 'geometric')}: sigma "
+                    f"{adequacy['sigma_um']:.3g} um against the CMM's {adequacy['noise_um']:.3g} "
+                    f"um ({'fits' if adequacy['fits'] else 'does not fit'})")
+    return f"{len(result.poses)} poses; {quality}"
