@@ -30,11 +30,12 @@ def test_unknown_command_is_refused():
 
 
 def test_engine_layers_import_without_freecad():
-    """The layer rule: engine, formats, motion, report and cli import no FreeCAD, Qt or Coin."""
+    """The layer rule: core, formats, engine, motion, report, usecases and cli import no
+    FreeCAD, Qt or Coin."""
     code = """
 import pkgutil, importlib, sys
 import ThreePlanesWorkbench
-for layer in ("engine", "formats", "motion", "report", "cli"):
+for layer in ("core", "formats", "engine", "motion", "report", "usecases", "cli"):
     package = importlib.import_module("ThreePlanesWorkbench." + layer)
     for info in pkgutil.walk_packages(package.__path__, package.__name__ + "."):
         importlib.import_module(info.name)
