@@ -87,11 +87,11 @@ def main():
             r["D_s"].append(post_calibration_error(twin, plan_d.h, desired, args.repeats))
             r["random"].append(post_calibration_error(twin, h_random, desired, args.repeats))
             for key, p in (("predicted", plan), ("predicted_D_s", plan_d)):
-                r[key].append((p.predicted.position_rms * 1000,
-                               p.predicted.orientation_rms * ARCMIN_PER_RAD))
+                r[key].append((p.predicted.position_rms_mm * 1000,
+                               p.predicted.orientation_rms_rad * ARCMIN_PER_RAD))
             r["predicted_random"].append((
-                np.median([p.position_rms for p in plan.random_predicted]) * 1000,
-                np.median([p.orientation_rms for p in plan.random_predicted]) * ARCMIN_PER_RAD))
+                np.median([p.position_rms_mm for p in plan.random_predicted]) * 1000,
+                np.median([p.orientation_rms_rad for p in plan.random_predicted]) * ARCMIN_PER_RAD))
             print(f"twin {seed} K={k:2d}: planned {r['planned'][-1][0]:6.2f} um "
                   f"{r['planned'][-1][1]:6.3f}'   D_s {r['D_s'][-1][0]:6.2f} um "
                   f"{r['D_s'][-1][1]:6.3f}'   random {r['random'][-1][0]:6.2f} um "

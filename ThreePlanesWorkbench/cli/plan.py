@@ -75,10 +75,10 @@ def add_arguments(parser):
 
 
 def _error_text(prediction):
-    if not np.isfinite(prediction.position_rms):
+    if not np.isfinite(prediction.position_rms_mm):
         return "unbounded (the poses leave some parameters undetermined)"
-    return (f"{prediction.position_rms * 1000:.2f} um, "
-            f"{prediction.orientation_rms * ARCMIN_PER_RAD:.3f}'")
+    return (f"{prediction.position_rms_mm * 1000:.2f} um, "
+            f"{prediction.orientation_rms_rad * ARCMIN_PER_RAD:.3f}'")
 
 
 def run(args, diagnostics):
@@ -110,12 +110,12 @@ def run(args, diagnostics):
           f"{args.points_per_plane} points per plane):")
     print(f"  planned: {_error_text(plan.predicted)}")
     if plan.random_predicted:
-        finite = [p for p in plan.random_predicted if np.isfinite(p.position_rms)]
+        finite = [p for p in plan.random_predicted if np.isfinite(p.position_rms_mm)]
         if finite:
-            pos = np.median([p.position_rms for p in finite])
-            ang = np.median([p.orientation_rms for p in finite])
-            ratio_p = pos / plan.predicted.position_rms
-            ratio_a = ang / plan.predicted.orientation_rms
+            pos = np.median([p.position_rms_mm for p in finite])
+            ang = np.median([p.orientation_rms_rad for p in finite])
+            ratio_p = pos / plan.predicted.position_rms_mm
+            ratio_a = ang / plan.predicted.orientation_rms_rad
             print(f"  random:  {pos * 1000:.2f} um, {ang * ARCMIN_PER_RAD:.3f}' (median of "
                   f"{len(finite)} random plans of {args.count} poses, same limits; "
                   f"planned is {ratio_p:.2f}x / {ratio_a:.2f}x lower)")

@@ -334,8 +334,8 @@ def predicted_accuracy(result, count=PREDICTION_POSES, seed=0):
     prediction = predicted_pose_error(fit.covariance, G)
     arcmin = np.degrees(1.0) * 60.0
     scale = np.array([1e3] * 3 + [arcmin] * 3)
-    return {"position_um": prediction.position_rms * 1e3,
-            "angle_arcmin": prediction.orientation_rms * arcmin,
+    return {"position_um": prediction.position_rms_mm * 1e3,
+            "angle_arcmin": prediction.orientation_rms_rad * arcmin,
             "per_axis": prediction.per_axis * scale, "poses": int(ok.sum()),
             "note": "predicted RMS error at new poses within the range of the calibration "
                     "poses, from the parameters' covariance"}

@@ -520,8 +520,8 @@ def pseudo_inverse_covariance(M, rtol=1e-10):
 class PoseErrorPrediction:
     """Predicted RMS pose error over held-out poses (first-order, from the covariance)."""
 
-    position_rms: float      # mm, sqrt(mean over poses of E|dt|^2 / 3), per axis
-    orientation_rms: float   # rad, sqrt(mean over poses of E|w|^2 / 3), per axis
+    position_rms_mm: float      # mm, sqrt(mean over poses of E|dt|^2 / 3), per axis
+    orientation_rms_rad: float  # rad, sqrt(mean over poses of E|w|^2 / 3), per axis
     per_axis: np.ndarray     # (6,) RMS of dt_x, dt_y, dt_z (mm) and w_x, w_y, w_z (rad)
 
 

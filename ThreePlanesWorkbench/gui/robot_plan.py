@@ -77,11 +77,11 @@ class PlanJobs:
                                        random_plans=0, progress=progress, criterion=criterion)
             write_poses(path, np.arange(count), plan.poses)  # home first, as planned
             predicted = plan.predicted
-            bounded = bool(np.isfinite(predicted.position_rms))
+            bounded = bool(np.isfinite(predicted.position_rms_mm))
             if bounded:
                 error = (f"predicted post-calibration pose error "
-                         f"{predicted.position_rms * 1000:.2f} um, "
-                         f"{predicted.orientation_rms * ARCMIN_PER_RAD:.3f}' (RMS per axis "
+                         f"{predicted.position_rms_mm * 1000:.2f} um, "
+                         f"{predicted.orientation_rms_rad * ARCMIN_PER_RAD:.3f}' (RMS per axis "
                          f"over {plan.held_out} poses, CMM noise 1 um)")
             else:
                 error = (f"predicted post-calibration pose error unbounded: {count} poses leave "

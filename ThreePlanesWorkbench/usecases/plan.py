@@ -88,7 +88,7 @@ def plan_to_files(nominal, count, out, motors_out=None,
                          f"independent combinations of the {plan.unknowns} unknowns: the "
                          f"calibration will not correct poses outside the limits (widen "
                          f"--translation/--rotation)")
-    if not np.isfinite(plan.predicted.position_rms):
+    if not np.isfinite(plan.predicted.position_rms_mm):
         diagnostics.warn(f"{count} poses cannot determine every combination the limits allow; "
                          f"plan more poses")
     if drive is not None and drive.report.rank < drive.report.unknowns:

@@ -259,7 +259,7 @@ def test_predicted_pose_error_is_the_propagated_covariance():
     e = np.einsum("jan,sn->sja", G, p)
     mc = np.sqrt(np.mean(e ** 2, axis=(0, 1)))
     np.testing.assert_allclose(pred.per_axis, mc, rtol=0.06)  # 4000*50 samples: ~2% noise
-    assert pred.position_rms == pytest.approx(np.sqrt(np.mean(pred.per_axis[:3] ** 2)))
+    assert pred.position_rms_mm == pytest.approx(np.sqrt(np.mean(pred.per_axis[:3] ** 2)))
 
 
 def test_pseudo_inverse_leaves_out_gauge_directions():
@@ -299,8 +299,8 @@ def test_a_plan_calibrates_the_twin_better_than_random_poses_as_predicted():
                                                                  limits).ok)
     assert plan.rank == plan.identifiable == 57      # 48 robot + 6 CMM frame + 3 planes
     assert plan.criterion == "I"
-    predicted_random = np.median([p.position_rms for p in plan.random_predicted])
-    assert plan.predicted.position_rms < predicted_random / 1.5
+    predicted_random = np.median([p.position_rms_mm for p in plan.random_predicted])
+    assert plan.predicted.position_rms_mm < predicted_random / 1.5
 
     desired = twin.random_poses(30, rng=rng)
 
@@ -316,4 +316,4 @@ def test_a_plan_calibrates_the_twin_better_than_random_poses_as_predicted():
     # One calibration's error is one draw around the prediction (a quadratic form of a
     # 48-dimensional Gaussian over 30 poses, ~25 % spread; the benchmark averages many):
     # within a factor 2 it is the prediction of the same thing.
-    assert 0.5 < planned / plan.predicted.position_rms < 2.0
+    assert 0.5 < planned / plan.predicted.position_rms_mm < 2.0
