@@ -19,10 +19,9 @@ deviations; drive terms the poses cannot separate are named.
 
 import numpy as np
 
+from ThreePlanesWorkbench.core.units import ARCMIN_PER_RAD
 from ThreePlanesWorkbench.engine import planning
 from ThreePlanesWorkbench.usecases.plan import plan_to_files
-
-ARCMIN_PER_RAD = 60.0 * 180.0 / np.pi
 
 
 def add_arguments(parser):

@@ -5,6 +5,8 @@
 - :mod:`.errors`  :class:`~.errors.InputError`, the one error bad input raises,
                   naming file, line and problem
 - :mod:`.diagnostics`  what is odd but not wrong, returned with the results
+- :mod:`.tables`  a table of poses as read, with the line of each row
+- :mod:`.units`  the robot's six links and the unit conversions, defined once
 
-The core imports nothing of the package and needs numpy only.
+The core imports no other layer of the package and needs numpy only.
 """

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-LINKS = 6
+from ThreePlanesWorkbench.core.units import LINKS
 
 
 def unit_gravity(gravity):

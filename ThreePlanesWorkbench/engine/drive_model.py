@@ -31,7 +31,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-LINKS = 6
+from ThreePlanesWorkbench.core.units import LINKS
+
 #: Newton iterations of the inverse (the drive is within 1e-3 of the identity).
 INVERSE_ITERATIONS = 8
 #: A carriage target this close (mm) to the previous one is no move: rounding of a

@@ -18,6 +18,7 @@ import numpy as np
 from ThreePlanesWorkbench.core.diagnostics import collector, gathering
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.tables import row_lines
+from ThreePlanesWorkbench.core.units import ARCMIN_PER_RAD, MM_PER_INCH, UM_PER_MM
 from ThreePlanesWorkbench.engine import identification_full as full
 from ThreePlanesWorkbench.engine.calibration_result import CalibrationResult
 from ThreePlanesWorkbench.engine.frames import measured_frames_of, relative_poses
@@ -90,8 +91,6 @@ def pair_poses(measurements, motors, motors_source=None, stroke=None, diagnostic
     return measured, h, is_home
 
 
-#: Millimetres per inch: points read in the wrong one of the two units.
-INCH_MM = 25.4
 #: The nominal's prediction must explain the measured poses this many times better
 #: (RMS) after the correction than before for the check to name the cause: a
 #: nominal's own errors (~0.1 mm) stay far below a unit or mirror error (mm).
@@ -127,8 +126,8 @@ def check_units_and_mirroring(nominal, measured_poses, predicted_poses, points_f
         return float(np.sqrt(np.mean(d ** 2)))
 
     plain = misfit(M)
-    for factor, label, units in ((INCH_MM, "inches read as millimetres", "inch"),
-                                 (1.0 / INCH_MM, "millimetres read as inches", "mm")):
+    for factor, label, units in ((MM_PER_INCH, "inches read as millimetres", "inch"),
+                                 (1.0 / MM_PER_INCH, "millimetres read as inches", "mm")):
         scaled = M.copy()
         scaled[:, :3, 3] *= factor
         if misfit(scaled) * CORRECTION_GAIN < plain:
@@ -332,10 +331,9 @@ def predicted_accuracy(result, count=PREDICTION_POSES, seed=0):
                 "note": "not predictable: no pose of the calibrated range is within the strokes"}
     G = pose_sensitivity(params, desired[ok], h[ok])
     prediction = predicted_pose_error(fit.covariance, G)
-    arcmin = np.degrees(1.0) * 60.0
-    scale = np.array([1e3] * 3 + [arcmin] * 3)
+    scale = np.array([UM_PER_MM] * 3 + [ARCMIN_PER_RAD] * 3)
     return {"position_um": prediction.position_rms_mm * 1e3,
-            "angle_arcmin": prediction.orientation_rms_rad * arcmin,
+            "angle_arcmin": prediction.orientation_rms_rad * ARCMIN_PER_RAD,
             "per_axis": prediction.per_axis * scale, "poses": int(ok.sum()),
             "note": "predicted RMS error at new poses within the range of the calibration "
                     "poses, from the parameters' covariance"}

@@ -24,7 +24,8 @@ one :class:`~ThreePlanesWorkbench.engine.params.RobotParameters`.
 
 import numpy as np
 
-LINKS = 6
+from ThreePlanesWorkbench.core.units import LINKS
+
 #: Largest Newton step of forward kinematics, translation (mm) and rotation (rad).
 MAX_STEP_MM = 10.0
 MAX_STEP_RAD = 0.1

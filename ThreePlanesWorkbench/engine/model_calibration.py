@@ -15,6 +15,7 @@ from scipy import stats
 
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics, gathering
 from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.units import ARCMIN_PER_RAD, UM_PER_MM
 from ThreePlanesWorkbench.engine import identification_full as full
 from ThreePlanesWorkbench.engine.adequacy import assess
 from ThreePlanesWorkbench.engine.drive_model import last_directions
@@ -219,10 +220,9 @@ def predicted_accuracy_model(result, count=PREDICTION_POSES, seed=0):
     if per_axis is None:
         return {"position_um": None, "angle_arcmin": None, "per_axis": None, "poses": 0,
                 "note": "not predictable: the poses of the calibrated range are not reachable"}
-    arcmin = np.degrees(1.0) * 60.0
-    scale = np.array([1e3] * 3 + [arcmin] * 3)
+    scale = np.array([UM_PER_MM] * 3 + [ARCMIN_PER_RAD] * 3)
     return {"position_um": float(np.sqrt(np.mean(per_axis[:3] ** 2))) * 1e3,
-            "angle_arcmin": float(np.sqrt(np.mean(per_axis[3:] ** 2))) * arcmin,
+            "angle_arcmin": float(np.sqrt(np.mean(per_axis[3:] ** 2))) * ARCMIN_PER_RAD,
             "per_axis": per_axis * scale, "poses": count,
             "note": "predicted RMS error at new poses within the range of the calibration "
                     "poses, from the covariance of every unknown (geometry and model terms)"}

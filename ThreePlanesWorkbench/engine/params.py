@@ -20,12 +20,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ThreePlanesWorkbench.core.units import LINKS
 from ThreePlanesWorkbench.core.diagnostics import collector
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.atomic import write_text_atomic
 
 SCHEMA = "threeplanes/robot-parameters@1"
-LINKS = 6
 #: Names of the ten parameters of a link, in vector order.
 LINK_PARAMETER_NAMES = ("Px", "Py", "Pz", "Bx", "By", "Bz", "ux", "uy", "uz", "l")
 #: Home closure | P_i - B_i | = l_i: warn above this mismatch (mm).

@@ -27,6 +27,7 @@ import numpy as np
 
 from ThreePlanesWorkbench.core.diagnostics import collector, gathering
 from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.units import MM_PER_INCH
 from ThreePlanesWorkbench.formats.plane_checks import check_plane
 from ThreePlanesWorkbench.core.points import Measurements, OtherFeature, PlanePoints
 from ThreePlanesWorkbench.formats.text import (
@@ -34,8 +35,8 @@ from ThreePlanesWorkbench.formats.text import (
     unit_scale)
 
 #: DMIS length units -> mm.
-DMIS_UNITS = {"mm": 1.0, "cm": 10.0, "meter": 1000.0, "m": 1000.0, "inch": 25.4,
-              "feet": 304.8}
+DMIS_UNITS = {"mm": 1.0, "cm": 10.0, "meter": 1000.0, "m": 1000.0, "inch": MM_PER_INCH,
+              "feet": 12 * MM_PER_INCH}
 
 _LABELLED = re.compile(r"\s*([A-Za-z]{1,3})\s*\(\s*([^()]*?)\s*\)\s*=\s*(.*)", re.S)
 _MAJOR = re.compile(r"\s*([A-Za-z][A-Za-z0-9_]*)\s*(?:/\s*(.*))?", re.S)

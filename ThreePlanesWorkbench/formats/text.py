@@ -10,12 +10,14 @@ import os
 import re
 
 from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.units import MM_PER_INCH
 
 #: Length units a file may declare, as the factor that turns them into mm.
 LENGTH_UNITS = {
     "mm": 1.0, "millimeter": 1.0, "millimeters": 1.0, "millimetre": 1.0,
     "millimetres": 1.0, "metric": 1.0,
-    "inch": 25.4, "inches": 25.4, "in": 25.4, "english": 25.4, "imperial": 25.4,
+    "inch": MM_PER_INCH, "inches": MM_PER_INCH, "in": MM_PER_INCH, "english": MM_PER_INCH,
+    "imperial": MM_PER_INCH,
 }
 
 _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eEdD][+-]?\d+)?")
@@ -110,7 +112,7 @@ def resolve_units(declared, user, file=None, line=None, element=None):
 
 
 def _unit_name(scale):
-    return "mm" if scale == 1.0 else "inch" if scale == 25.4 else f"{scale:g} mm per unit"
+    return "mm" if scale == 1.0 else "inch" if scale == MM_PER_INCH else f"{scale:g} mm per unit"
 
 
 def pose_from_name(path, pose=None):

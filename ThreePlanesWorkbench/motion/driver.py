@@ -27,10 +27,10 @@ import threading
 import time
 
 import numpy as np
+
+from ThreePlanesWorkbench.core.units import LINKS
 import serial
 from serial.tools import list_ports as lp
-
-LINKS = 6
 
 
 # -- faults ----------------------------------------------------------------------------------

@@ -37,6 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ThreePlanesWorkbench.core.units import MM_PER_INCH
 from ThreePlanesWorkbench.motion.driver import (LINKS, Controller, ControllerAlarm,
                                                 ControllerErrorReply, ControllerStateError,
                                                 ControllerTimeout, GarbledReply, MotionFault)
@@ -144,7 +145,6 @@ POSITION_TOLERANCE = 2e-3
 IDLE_SHORT_POLLS = 3
 #: Decimals of the coordinates a move line carries (0.1 um: below any step).
 COMMAND_DECIMALS = 4
-MM_PER_INCH = 25.4
 #: A reset banner: ``Grbl 1.1h ['$' for help]``, ``GrblHAL 1.1f ['$' or '$HELP' for help]``,
 #: FluidNC's ``Grbl 3.7 [FluidNC v3.7.8 ... '$' for help]``.
 BANNER = re.compile(r"^Grbl(HAL)?\s+\S+\s*\[", re.IGNORECASE)

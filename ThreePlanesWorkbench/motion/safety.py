@@ -17,6 +17,7 @@ A refused move raises :class:`MoveRefused`, an :class:`InputError` (exit status
 
 import numpy as np
 
+from ThreePlanesWorkbench.core.units import LINKS
 from ThreePlanesWorkbench.engine.identification_models import (model_inverse_kinematics,
                                                              models_of)
 from ThreePlanesWorkbench.engine.kinematics import (UnreachablePoseError, forward_kinematics,
@@ -24,7 +25,6 @@ from ThreePlanesWorkbench.engine.kinematics import (UnreachablePoseError, forwar
 from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
 from ThreePlanesWorkbench.core.errors import InputError
 
-LINKS = 6
 #: Default feed cap (mm/min) when none is configured.
 DEFAULT_MAX_FEED = 600.0
 #: Samples of the joint-space path checked by forward kinematics (ends excluded).

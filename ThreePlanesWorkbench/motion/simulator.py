@@ -44,7 +44,8 @@ import tty
 
 import numpy as np
 
-LINKS = 6
+from ThreePlanesWorkbench.core.units import LINKS
+
 FAULT_KINDS = ("error", "alarm", "drop", "silence", "garble")
 GRBL_BANNER = b"\r\nGrbl 1.1h ['$' for help]\r\n"
 GCS_IDENTITY = "ThreePlanes,simulated GCS controller,0,1.0"

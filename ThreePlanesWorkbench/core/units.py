@@ -1,0 +1,17 @@
+"""Units, defined once.
+
+Every file and every pose vector ``(x, y, z, phi, theta, psi)`` is in millimetres
+and degrees; rotation vectors and angles inside the engine are in radians, where a
+function's docstring says so. Messages and reports show small errors in
+micrometres and arc-minutes; names carry their unit (``*_mm``, ``*_um``,
+``*_rad``, ``*_arcmin``).
+"""
+
+import math
+
+#: The six links (tracks, motors) of the robot: link i is "link i+1" in messages and files.
+LINKS = 6
+MM_PER_INCH = 25.4
+UM_PER_MM = 1000.0
+ARCMIN_PER_DEG = 60.0
+ARCMIN_PER_RAD = ARCMIN_PER_DEG * 180.0 / math.pi
