@@ -24,6 +24,7 @@ from ThreePlanesWorkbench.core.units import LINKS
 from ThreePlanesWorkbench.core.diagnostics import collector
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.atomic import write_text_atomic
+from ThreePlanesWorkbench.formats.text import read_text
 
 SCHEMA = "threeplanes/robot-parameters@1"
 #: Names of the ten parameters of a link, in vector order.
@@ -167,12 +168,7 @@ class RobotParameters:
     def read(cls, path, validate=True, diagnostics=None):
         """Read the SPEC's robot-parameters JSON file at ``path``."""
         try:
-            with open(path, encoding="utf-8-sig") as f:
-                text = f.read()
-        except OSError as exc:
-            raise InputError(f"cannot read: {exc.strerror}", file=path) from None
-        try:
-            data = json.loads(text)
+            data = json.loads(read_text(path))
         except json.JSONDecodeError as exc:
             raise InputError(f"not valid JSON: {exc.msg}", file=path, line=exc.lineno) from None
         return cls.from_dict(data, source=path, validate=validate, diagnostics=diagnostics)

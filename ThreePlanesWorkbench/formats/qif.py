@@ -35,7 +35,7 @@ from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.plane_checks import check_plane
 from ThreePlanesWorkbench.core.points import Measurements, OtherFeature, PlanePoints
 from ThreePlanesWorkbench.formats.text import (
-    LENGTH_UNITS, feature_kind, parse_number, pose_from_name)
+    LENGTH_UNITS, feature_kind, parse_number, pose_from_name, read_bytes)
 
 QIF3_NAMESPACE = "http://qifstandards.org/xsd/qif3"
 _MEASUREMENT = "FeatureMeasurement"
@@ -67,11 +67,7 @@ def parse_xml(path):
     Raises :class:`InputError` for unreadable or malformed XML and for any DOCTYPE
     or ENTITY declaration.
     """
-    try:
-        with open(path, "rb") as f:
-            data = f.read()
-    except OSError as exc:
-        raise InputError(f"cannot read: {exc.strerror or exc}", file=path) from None
+    data = read_bytes(path)
     parser = expat.ParserCreate(namespace_separator=" ")
     parser.buffer_text = True
     parser.SetParamEntityParsing(expat.XML_PARAM_ENTITY_PARSING_NEVER)

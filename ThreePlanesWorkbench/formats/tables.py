@@ -9,7 +9,6 @@ spaces, and a decimal comma in all but the comma-separated style. They are
 written comma-separated with decimal points.
 """
 
-import codecs
 import csv
 import io
 import math
@@ -20,7 +19,7 @@ from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.tables import PoseTable
 from ThreePlanesWorkbench.formats.atomic import write_text_atomic
 from ThreePlanesWorkbench.formats.csv_points import sniff_separator, split_fields
-from ThreePlanesWorkbench.formats.text import split_lines
+from ThreePlanesWorkbench.formats.text import read_text, split_lines
 
 MOTOR_COLUMNS = ("pose", "h1", "h2", "h3", "h4", "h5", "h6")
 POSE_COLUMNS = ("pose", "x", "y", "z", "phi", "theta", "psi")
@@ -37,19 +36,7 @@ def read_numeric_table(path, columns):
     (n, len(columns) - 1), with the file and the line of each pose's row.
     Raises :class:`InputError` naming file and line.
     """
-    try:
-        with open(path, "rb") as f:
-            data = f.read()
-    except OSError as exc:
-        raise InputError(f"cannot read: {exc.strerror}", file=path) from None
-    if data.startswith(codecs.BOM_UTF8):
-        data = data[len(codecs.BOM_UTF8):]
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise InputError(f"not UTF-8 text (byte 0x{data[exc.start]:02x})", file=path,
-                         line=data[:exc.start].count(b"\n") + 1) from None
-    rows, decimal_comma = _rows(text, path)
+    rows, decimal_comma = _rows(read_text(path), path)
     if not rows:
         raise InputError("the file is empty", file=path)
     header_line, header = rows[0]

@@ -24,16 +24,22 @@ _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eEdD][+-]?\d+)?")
 _INTEGER = re.compile(r"\d+")
 
 
+def read_bytes(path):
+    """The bytes of ``path``; :class:`InputError` naming it when it cannot be read."""
+    try:
+        with open(path, "rb") as f:
+            return f.read()
+    except OSError as exc:
+        raise InputError(f"cannot read: {exc.strerror or exc}", file=path) from None
+
+
 def read_text(path):
-    """Decoded text of ``path`` (BOM honoured; UTF-8, else UTF-16 by BOM, else Latin-1).
+    """Decoded text of ``path`` (BOM honoured; UTF-8, else UTF-16 by BOM, else Latin-1):
+    the one decoding of every text file the project reads.
 
     Raises :class:`InputError` for an unreadable or binary file.
     """
-    try:
-        with open(path, "rb") as f:
-            data = f.read()
-    except OSError as exc:
-        raise InputError(f"cannot read: {exc.strerror or exc}", file=path) from None
+    data = read_bytes(path)
     if data.startswith((b"\xff\xfe", b"\xfe\xff")):
         try:
             return data.decode("utf-16")
