@@ -36,21 +36,21 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")   # "on one core" (issue 4)
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-import warnings                                        # noqa: E402
+import warnings
 
-import numpy as np                                     # noqa: E402
-from scipy.optimize._numdiff import approx_derivative  # noqa: E402
-from scipy.spatial.transform import Rotation           # noqa: E402
+import numpy as np
+from scipy.optimize._numdiff import approx_derivative
+from scipy.spatial.transform import Rotation
 
-from ThreePlanesWorkbench.engine import identification_full as full    # noqa: E402
-from ThreePlanesWorkbench.engine.identification import calibrate       # noqa: E402
-from ThreePlanesWorkbench.engine.kinematics import inverse_kinematics  # noqa: E402
-from ThreePlanesWorkbench.engine.nominal import default_nominal       # noqa: E402
-from ThreePlanesWorkbench.engine.planning import (WorkspaceLimits, plan_poses,  # noqa: E402
+from ThreePlanesWorkbench.engine import identification_full as full
+from ThreePlanesWorkbench.engine.identification import calibrate
+from ThreePlanesWorkbench.engine.kinematics import inverse_kinematics
+from ThreePlanesWorkbench.engine.nominal import default_nominal
+from ThreePlanesWorkbench.engine.planning import (WorkspaceLimits, plan_poses,
                                                   pose_sensitivity, predicted_pose_error)
-from ThreePlanesWorkbench.engine.rotations import pose_to_matrix       # noqa: E402
-from ThreePlanesWorkbench.engine.twin import make_twin                 # noqa: E402
-from ThreePlanesWorkbench.engine.verification import pose_errors       # noqa: E402
+from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
+from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.engine.verification import pose_errors
 
 ARCMIN = np.degrees(1.0) * 60.0   # arc-minutes per radian
 

@@ -15,8 +15,8 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning  # noqa: E402
-from ThreePlanesWorkbench.formats.load import read_points  # noqa: E402
+from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
+from ThreePlanesWorkbench.formats.load import read_points
 
 NORMALS = np.eye(3)[[2, 0, 1]]  # top +z, side +x, front +y
 

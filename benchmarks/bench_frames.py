@@ -13,12 +13,12 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from ThreePlanesWorkbench.engine import frames, pose_uncertainty  # noqa: E402
-from ThreePlanesWorkbench.engine.planes import fit_planes  # noqa: E402
-from ThreePlanesWorkbench.engine.rotations import (invert_transform, matrix_to_pose,  # noqa: E402
+from ThreePlanesWorkbench.engine import frames, pose_uncertainty
+from ThreePlanesWorkbench.engine.planes import fit_planes
+from ThreePlanesWorkbench.engine.rotations import (invert_transform, matrix_to_pose,
                                                    pose_to_matrix)
-from ThreePlanesWorkbench.engine.twin import corner_edges  # noqa: E402
-from ThreePlanesWorkbench.core.points import Measurements, PlanePoints  # noqa: E402
+from ThreePlanesWorkbench.engine.twin import corner_edges
+from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 
 NORMALS = {"alpha": np.array([0.0, 0.0, 1.0]),
            "beta": np.array([0.0, np.cos(np.radians(17)), np.sin(np.radians(17))]),

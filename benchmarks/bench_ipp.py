@@ -25,18 +25,18 @@ from scipy.optimize import nnls
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from ThreePlanesWorkbench.engine.frames import measured_frames  # noqa: E402
-from ThreePlanesWorkbench.engine.rotations import invert_transform  # noqa: E402
-from ThreePlanesWorkbench.engine.twin import make_twin  # noqa: E402
-from ThreePlanesWorkbench.core.points import Measurements, PlanePoints  # noqa: E402
-from ThreePlanesWorkbench.motion import simulator as sim_module  # noqa: E402
-from ThreePlanesWorkbench.motion.cmm import IppSource  # noqa: E402
-from ThreePlanesWorkbench.motion.dialects import open_controller  # noqa: E402
-from ThreePlanesWorkbench.motion.ipp import IppClient  # noqa: E402
-from ThreePlanesWorkbench.motion.ipp_simulator import (CornerPart, IppServer,  # noqa: E402
+from ThreePlanesWorkbench.engine.frames import measured_frames
+from ThreePlanesWorkbench.engine.rotations import invert_transform
+from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
+from ThreePlanesWorkbench.motion import simulator as sim_module
+from ThreePlanesWorkbench.motion.cmm import IppSource
+from ThreePlanesWorkbench.motion.dialects import open_controller
+from ThreePlanesWorkbench.motion.ipp import IppClient
+from ThreePlanesWorkbench.motion.ipp_simulator import (CornerPart, IppServer,
                                                        SimulatedCmm)
-from ThreePlanesWorkbench.motion.safety import MotionLimits  # noqa: E402
-from ThreePlanesWorkbench.motion.session import (Journal, MeasurementSession,  # noqa: E402
+from ThreePlanesWorkbench.motion.safety import MotionLimits
+from ThreePlanesWorkbench.motion.session import (Journal, MeasurementSession,
                                                  plan_session)
 
 POSES = 21

@@ -13,13 +13,13 @@ import time
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # one core: stable figures on a shared machine
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-import numpy as np  # noqa: E402
+import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from ThreePlanesWorkbench.engine import kinematics as kin  # noqa: E402
-from ThreePlanesWorkbench.engine.nominal import default_nominal  # noqa: E402
-from ThreePlanesWorkbench.engine.rotations import matrix_to_pose, pose_to_matrix  # noqa: E402
+from ThreePlanesWorkbench.engine import kinematics as kin
+from ThreePlanesWorkbench.engine.nominal import default_nominal
+from ThreePlanesWorkbench.engine.rotations import matrix_to_pose, pose_to_matrix
 
 SPAN = np.array([8.0, 8.0, 8.0, 4.0, 4.0, 4.0])
 

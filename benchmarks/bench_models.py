@@ -40,17 +40,17 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-import warnings                                        # noqa: E402
+import warnings
 
-import numpy as np                                     # noqa: E402
+import numpy as np
 
-from ThreePlanesWorkbench.engine.identification_models import (  # noqa: E402
+from ThreePlanesWorkbench.engine.identification_models import (
     model_inverse_kinematics, models_of)
-from ThreePlanesWorkbench.engine.model_calibration import (calibrate_model,  # noqa: E402
+from ThreePlanesWorkbench.engine.model_calibration import (calibrate_model,
                                                            pose_error_prediction)
-from ThreePlanesWorkbench.engine.rotations import pose_to_matrix      # noqa: E402
-from ThreePlanesWorkbench.engine.twin import DigitalTwin               # noqa: E402
-from ThreePlanesWorkbench.engine.twin_effects import (make_effects_twin,  # noqa: E402
+from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
+from ThreePlanesWorkbench.engine.twin import DigitalTwin
+from ThreePlanesWorkbench.engine.twin_effects import (make_effects_twin,
                                                       random_drives, random_load)
 
 PITCH_MM = 5.0

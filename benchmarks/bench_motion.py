@@ -17,13 +17,13 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from ThreePlanesWorkbench.engine.twin import make_twin  # noqa: E402
-from ThreePlanesWorkbench.motion.cmm import TwinSource  # noqa: E402
-from ThreePlanesWorkbench.motion.dialects import open_controller  # noqa: E402
-from ThreePlanesWorkbench.motion.safety import MotionLimits  # noqa: E402
-from ThreePlanesWorkbench.motion.session import (Journal, MeasurementSession,  # noqa: E402
+from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.motion.cmm import TwinSource
+from ThreePlanesWorkbench.motion.dialects import open_controller
+from ThreePlanesWorkbench.motion.safety import MotionLimits
+from ThreePlanesWorkbench.motion.session import (Journal, MeasurementSession,
                                                  plan_session)
-from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer  # noqa: E402
+from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
 
 POSES = 21
 

@@ -116,7 +116,7 @@ else:  # inside FreeCAD's GUI
     code = 0
     try:
         main()
-    except Exception:  # noqa: BLE001 - FreeCAD would swallow it and keep the GUI open
+    except Exception:  # FreeCAD would swallow it and keep the GUI open
         traceback.print_exc(file=sys.__stderr__)
         code = 1
     sys.__stdout__.flush()

@@ -25,14 +25,14 @@ import time
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # one core: stable CPU times on a shared machine
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-import numpy as np  # noqa: E402
+import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from ThreePlanesWorkbench.engine import planning  # noqa: E402
-from ThreePlanesWorkbench.engine.identification import calibrate  # noqa: E402
-from ThreePlanesWorkbench.engine.twin import LAYOUTS, make_twin  # noqa: E402
-from ThreePlanesWorkbench.engine.verification import verify  # noqa: E402
+from ThreePlanesWorkbench.engine import planning
+from ThreePlanesWorkbench.engine.identification import calibrate
+from ThreePlanesWorkbench.engine.twin import LAYOUTS, make_twin
+from ThreePlanesWorkbench.engine.verification import verify
 
 COUNTS = (10, 20, 40)
 ARCMIN_PER_RAD = 60.0 * 180.0 / np.pi

@@ -38,7 +38,7 @@ import sys
 def _find_workbench():
     """Import the workbench: installed as an addon, or from this checkout."""
     try:
-        import ThreePlanesWorkbench  # noqa: F401
+        import ThreePlanesWorkbench
     except ImportError:
         sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 

@@ -40,13 +40,13 @@ import numpy as np
 import pytest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from grblhal_firmware import GrblHalFirmware, build_simulator  # noqa: E402
-from ThreePlanesWorkbench.engine.twin import make_twin  # noqa: E402
-from ThreePlanesWorkbench.formats.tables import write_poses  # noqa: E402
-from ThreePlanesWorkbench.motion.dialects import open_controller  # noqa: E402
-from ThreePlanesWorkbench.motion.driver import ControllerTimeout  # noqa: E402
-from ThreePlanesWorkbench.motion.grbl import ALARM_TEXT, ERROR_TEXT, is_banner  # noqa: E402
-from ThreePlanesWorkbench.motion.session import Journal  # noqa: E402
+from grblhal_firmware import GrblHalFirmware, build_simulator
+from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.formats.tables import write_poses
+from ThreePlanesWorkbench.motion.dialects import open_controller
+from ThreePlanesWorkbench.motion.driver import ControllerTimeout
+from ThreePlanesWorkbench.motion.grbl import ALARM_TEXT, ERROR_TEXT, is_banner
+from ThreePlanesWorkbench.motion.session import Journal
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 ENV = dict(os.environ, PYTHONPATH=ROOT)
@@ -228,7 +228,7 @@ def protocol(s):
         controller.reset()
         try:
             controller._command("G4 P0", timeout=5.0)
-        except Exception as exc:  # noqa: BLE001 - the test asserts what it is
+        except Exception as exc:  # the test asserts what it is
             s.results["reset"] = exc
     finally:
         controller.close()
@@ -256,7 +256,7 @@ def runs(tmp_path_factory):
         try:
             scenario.firmware.start()
             function(scenario)
-        except Exception as exc:  # noqa: BLE001 - reported by the scenario's test
+        except Exception as exc:  # reported by the scenario's test
             scenario.results["crash"] = exc
         scenario.results["seconds"] = time.monotonic() - scenario.started
         return scenario

@@ -647,7 +647,7 @@ def test_a_block_renames_at_its_end_and_leaves_other_threads_alone(tmp_path):
 def test_check_not_input_folder_rule(tmp_path):
     """An input folder: a name the reader would take clashes, existing or not; others not."""
     (tmp_path / "cmm").mkdir()
-    reads = lambda name: name.endswith(".csv")  # noqa: E731
+    reads = lambda name: name.endswith(".csv")
     with pytest.raises(InputError, match="input folder"):
         check_not_input([str(tmp_path / "cmm" / "new.csv")], [str(tmp_path / "cmm")], reads)
     check_not_input([str(tmp_path / "cmm" / "new.json")], [str(tmp_path / "cmm")], reads)
