@@ -397,7 +397,7 @@ def make_result(session, calibration, nominal=None, pose_errors=None, label="Res
                 warnings=()):
     """Store a calibration's outcome in the session: a Result with Table I and Table II.
 
-    ``calibration`` is an ``engine.identification.CalibrationResult``;
+    ``calibration`` is an ``engine.calibration_result.CalibrationResult``;
     ``nominal`` the parameters it started from (default: the session's).
     ``pose_errors`` is ``{"kind": "verification"|"calibration poses",
     "pose_numbers": [...], "before": (K, 6), "after": (K, 6)}`` in um and
