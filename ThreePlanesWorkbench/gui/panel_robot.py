@@ -6,6 +6,7 @@ The panel is the sum of its jobs, one module each:
 - :mod:`.robot_controller`: connect, state, jog, home, STOP, faults;
 - :mod:`.robot_plan`: Plan poses (the engine's planner);
 - :mod:`.robot_session`: the session's journal and run, pause, resume, CMM files;
+- :mod:`.robot_cmm`: the CMM box (files, or a live CMM over I++ DME) and its state;
 - :mod:`.robot_recorded`: the recorded poses into the document;
 - ``usecases.session_files``: where the journal and the plan go.
 
@@ -99,6 +100,7 @@ class DriveRobotPanel(ControllerJobs, PlanJobs, SessionJobs, RecordedPoses):
         self.run_button.setEnabled(connected and not busy and self.session is None)
         self.pause_button.setEnabled(busy and self.session is not None)
         self.resume_button.setEnabled(not busy and paused)
+        self.cmm.set_enabled(not busy and (self.session is None or paused))
         self.points_button.setEnabled(self.waiting_pose is not None and not busy)
         self.import_button.setEnabled(not busy and self.journal is not None
                                       and bool(self.journal.recorded()))
@@ -128,6 +130,8 @@ class DriveRobotPanel(ControllerJobs, PlanJobs, SessionJobs, RecordedPoses):
         elif kind == "state":
             self.state = payload
             self.state_label.setText(payload)
+        elif kind == "cmm":
+            self.cmm.show_state(payload)
         elif kind == "error":
             self._status(payload, ERROR_STYLE)
         elif kind == "paused":
@@ -166,6 +170,7 @@ class DriveRobotPanel(ControllerJobs, PlanJobs, SessionJobs, RecordedPoses):
         if self.controller is not None:
             controller = self.controller
             self.worker.submit("close", lambda report: controller.close())
+        self.worker.submit("close the CMM", lambda report: self.cmm.close())  # EndSession
         self.worker.finish()
         self.closed = True
         if self.journal is not None:

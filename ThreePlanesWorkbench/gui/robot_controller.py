@@ -153,7 +153,10 @@ class ControllerJobs:
 
     def _report_after_fault(self, report):
         """After a fault or STOP (worker thread): the controller's state and position now,
-        not those of the last report (the robot may have stopped mid-move)."""
+        not those of the last report (the robot may have stopped mid-move); the CMM's
+        state when one is live."""
+        if self.cmm.source is not None:
+            report("cmm", self.cmm.state())
         controller = self.controller
         if controller is None:
             return

@@ -11,6 +11,7 @@ from PySide import QtCore, QtGui
 
 from ThreePlanesWorkbench.engine import planning
 from ThreePlanesWorkbench.gui import preferences
+from ThreePlanesWorkbench.gui.robot_cmm import CmmBox
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.nominal_choice import NominalChoice
 
@@ -153,6 +154,9 @@ def build_form(panel):
     for column, w in enumerate((panel.jog_minus, panel.jog_plus, panel.home_button)):
         jog_grid.addWidget(w, 1, column)
     layout.addWidget(jog)
+
+    panel.cmm = CmmBox(panel)
+    layout.addWidget(panel.cmm.box)
 
     run = QtGui.QGroupBox("Measurement session")
     run_layout = QtGui.QVBoxLayout(run)

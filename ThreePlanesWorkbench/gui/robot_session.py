@@ -4,8 +4,9 @@ The motion layer does the work (``Journal``/``MeasurementSession``: each
 recorded pose is on disk before the next move), as jobs of the panel's
 worker. Run with a journal that exists asks: resume it (its own plan) or
 start a new journal (``usecases.session_files`` names it). Probe points of
-each pose come from the digital twin when the simulator is used, else the
-session pauses and the panel asks for the CMM's file of that pose. A fault
+each pose come from the CMM box (:mod:`.robot_cmm`): a live CMM over I++ DME,
+else the digital twin when the simulator is used, else the session pauses and
+the panel asks for the CMM's file of that pose. A fault
 stops the robot and pauses the session; Resume reconnects and goes on where
 it stopped.
 """
@@ -116,10 +117,27 @@ class SessionJobs:
         """Go on with the pending poses on the worker (step API): drive, show where the
         robot is, measure (twin) or wait for the CMM file, record, honour a pause."""
         session = self.session
-        if self.twin is not None:
+        live = self.cmm.live()
+        if live:
+            try:
+                settings = self.cmm.settings()
+            except InputError as error:
+                session.state = "paused"  # Resume once the fields are right
+                self._status(f"Cannot measure: {error}", ERROR_STYLE)
+                self._update_buttons()
+                return
+            targets = [p.target for p in session.journal.plan()]
+        elif self.twin is not None:
             session.source = TwinSource(self.twin)
 
         def job(report):
+            if live:
+                try:  # homed, tool and radius before the first move
+                    session.source = self.cmm.prepare(settings, targets,
+                                                      session.journal.path + ".log", report)
+                except InputError:
+                    session.state = "paused"  # Resume tries again
+                    raise
             total = len(session.journal.plan())
             while True:
                 planned = session.next_pose()
@@ -144,6 +162,8 @@ class SessionJobs:
                 report("progress", (session.progress_fraction(),
                                                   f"pose {planned.number}: measuring"))
                 session.record(planned, h_read, session.measure(planned, h_read))
+                if live:
+                    report("cmm", self.cmm.state())
                 if session.take_pause_request():
                     self._report_state(report, " (paused)")
                     report("paused", f"Paused after pose {planned.number}.")
@@ -193,6 +213,10 @@ class SessionJobs:
     def resume(self):
         """Reconnect (the link may have dropped) and go on with the pending poses."""
         port, dialect = self.port, self.dialect_combo.currentText()
+        if self.cmm.live() and not self.cmm.offer_clear(self.cmm.last_error or
+                                                        self.session.last_fault):
+            self._status("Not resumed: the CMM still holds its error.", WARN_STYLE)
+            return
 
         def job(report):
             if self.controller is not None:
