@@ -21,6 +21,8 @@ plane fits' own scatter) and says in one line when the model leaves more.
 
 import math
 
+import numpy as np
+
 from ThreePlanesWorkbench.cli.points_options import add_points_arguments
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.engine.identification import METHODS
@@ -79,4 +81,34 @@ def run(args, diagnostics):
                                 gravity=gravity, cmm_noise_um=args.cmm_noise_um,
                                 pattern=args.pattern, diagnostics=diagnostics)
     print(f"calibrate ({result.method}): {calibration_summary(result)}; wrote {args.out}")
+    for line in model_lines(result.statistics.get("model", {})):
+        print(f"  {line}")
     return 0
+
+
+def model_lines(model):
+    """A line per identified term (``statistics["model"]``), ranges over the motors/links."""
+    def span(values):
+        values = [abs(v) for v in values]
+        return f"{min(values):.3g}-{max(values):.3g}"
+
+    lines = []
+    drive = model.get("drive")
+    if drive:
+        amplitude = [float(np.hypot(a, b)) for a, b in zip(np.ravel(drive["lead_sin_um"]),
+                                                          np.ravel(drive["lead_cos_um"]))]
+        lines.append(f"drive model ({drive['pitch_mm']:g} mm pitch): backlash "
+                     f"{span(drive['backlash_um'])} um, scale error "
+                     f"{span(np.asarray(drive['scale_ppm']) * 1e-4)} %, lead error amplitude "
+                     f"{span(amplitude)} um (|values| over the motors)")
+    compliance = model.get("compliance")
+    if compliance:
+        lines.append(f"compliance x load (kappa): {span(compliance['kappa_um'])} um per link, "
+                     f"centre of mass {np.round(compliance['centre_of_mass_mm'], 1).tolist()} mm "
+                     f"(only the products of compliance and load are identifiable)")
+    drift = model.get("drift")
+    if drift:
+        lines.append(f"drift over the session: {drift['size_um']:.3g} um (removed)")
+    if model.get("fixed_at_zero"):
+        lines.append(f"{len(model['fixed_at_zero'])} term(s) fixed at zero, not shown by the data")
+    return lines
