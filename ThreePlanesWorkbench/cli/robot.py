@@ -22,7 +22,10 @@ Every command sent and every reply is logged with a UTC timestamp
 Exit status: 0 done; 2 refused before anything was sent (bad input: a pose
 out of reach or outside the strokes, a bad file); 1 the controller or the
 link failed (the robot was stopped, feed hold sent when the link was alive)
-or the session paused; 130 interrupted by Ctrl-C (a stop is sent first).
+or the session paused; 128 + the signal's number when a signal ended it: 130 Ctrl-C
+(SIGINT), 143 SIGTERM (``timeout``, service managers), 129 SIGHUP (a closed terminal
+or SSH link); the robot is stopped first and a session journals it. A signal the
+process was started with ignored (``nohup``) stays ignored.
 """
 
 import datetime
@@ -33,7 +36,7 @@ import threading
 
 import numpy as np
 
-from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError, Interrupted
 from ThreePlanesWorkbench.core.points import parse_plane_map
 from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.engine.twin import make_twin
@@ -349,6 +352,11 @@ def _drive(args, action, stroke=None, homing=False):
         h_read = action(controller, log)
     except MotionFault as fault:
         return _fault_exit(args, fault)
+    except KeyboardInterrupt as interrupt:
+        # move_and_wait stops its own move; a homing cycle (or anything else) not yet
+        if controller is not None and not hasattr(interrupt, "stop_sent"):
+            interrupt.stop_sent = controller.safe_stop(str(interrupt) or "interrupted")
+        raise
     finally:
         if controller is not None:
             controller.close()
@@ -606,17 +614,63 @@ def _simulator(args):
     return 0
 
 
+#: The signals that end a driving command as Ctrl-C does (a closed terminal sends SIGHUP).
+ENDING_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
+class _StopOnSignals:
+    """While active, SIGINT, SIGTERM and SIGHUP raise :class:`Interrupted` in the main
+    thread, so that the robot is stopped (``move_and_wait``, ``_drive``) and a session
+    journals it, exactly as on Ctrl-C. Only the first signal raises: later ones must
+    not break off the stop being sent. A signal inherited as ignored (``nohup``,
+    a background job's SIGINT) stays ignored. The previous handlers come back on exit."""
+
+    def __enter__(self):
+        self.previous = {}
+        self.raised = False
+        for sig in ENDING_SIGNALS:
+            if signal.getsignal(sig) is not signal.SIG_IGN:
+                self.previous[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def _handle(self, signum, frame):
+        if self.raised:
+            return
+        self.raised = True
+        raise Interrupted(signum, signal.Signals(signum).name)
+
+    def __exit__(self, *exc):
+        for sig, handler in self.previous.items():
+            signal.signal(sig, handler)
+        return False
+
+
+def _say(text):
+    """One line on stderr, which a closed terminal may no longer take (EIO)."""
+    try:
+        print(text, file=sys.stderr, flush=True)
+    except OSError:
+        pass
+
+
 def run(args, diagnostics):
     actions = {"ports": lambda: _ports(args), "move": lambda: _move(args, diagnostics),
                "home": lambda: _home(args, diagnostics),
-               "session": lambda: _session(args, diagnostics),
-               "simulator": lambda: _simulator(args)}
+               "session": lambda: _session(args, diagnostics)}
+    if args.action not in actions:
+        return _simulator(args)  # a server: TERM and INT end it cleanly, status 0
     try:
-        return actions[args.action]()
-    except KeyboardInterrupt:
-        print("error: interrupted; a stop was sent to the controller if it was moving",
-              file=sys.stderr)
-        return 130
+        with _StopOnSignals():
+            return actions[args.action]()
+    except KeyboardInterrupt as interrupt:
+        signum = getattr(interrupt, "signum", signal.SIGINT)
+        name = getattr(interrupt, "name", "Ctrl-C")
+        stopped = getattr(interrupt, "stop_sent", None)
+        told = {True: "a stop was sent to the controller",
+                False: "no stop could be sent (the link was down or nothing was moving)",
+                None: "nothing was moving"}[stopped]
+        _say(f"error: interrupted by {name}; {told}")
+        return 128 + int(signum)
 
 
 __all__ = ["add_arguments", "run"]

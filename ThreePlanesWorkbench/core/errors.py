@@ -45,3 +45,20 @@ class InputError(ValueError):
                           file=self.file or file,
                           line=self.line if self.line is not None else line,
                           element=self.element or element)
+
+
+class Interrupted(KeyboardInterrupt):
+    """A signal that ends the process (SIGINT, SIGTERM, SIGHUP) arrived.
+
+    A :class:`KeyboardInterrupt`, so that every place that stops the robot on
+    Ctrl-C stops it on these too; ``signum`` gives the exit status 128 + signum.
+    """
+
+    def __init__(self, signum, name):
+        super().__init__(f"interrupted by {name}")
+        self.signum = signum
+        self.name = name
+        self.message = f"interrupted by {name}"
+
+    def __str__(self):
+        return self.message

@@ -350,9 +350,10 @@ class Controller:
         except MotionFault as fault:
             fault.stop_sent = self.safe_stop(str(fault.message))
             raise
-        except KeyboardInterrupt:
-            # Ctrl-C (or a GUI thread interrupt) while the axes may move: stop them first.
-            self.safe_stop("interrupted by the user")
+        except KeyboardInterrupt as interrupt:
+            # Ctrl-C, SIGTERM or SIGHUP (core.errors.Interrupted) or a GUI thread interrupt
+            # while the axes may move: stop them first, and say so to whoever catches it.
+            interrupt.stop_sent = self.safe_stop(str(interrupt) or "interrupted by the user")
             raise
 
     def safe_stop(self, reason):

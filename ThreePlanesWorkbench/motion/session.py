@@ -487,14 +487,17 @@ class MeasurementSession:
             self._position = None
             self._driven = None
             self._fault(planned, fault, self._position_after(fault))
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as interrupt:
             # the controller has been stopped by move_and_wait; keep the journal's story
+            # (Ctrl-C, or SIGTERM/SIGHUP as core.errors.Interrupted: named)
             self._position = None
             self.state = "paused"
             self._pause.clear()  # fulfilled by this stop, as in _fault
             self.journal.append({"record": "fault", "pose": planned.number,
-                                 "kind": "interrupted", "message": "interrupted by the user",
-                                 "stop_sent": True, "time": _now()})
+                                 "kind": "interrupted",
+                                 "message": str(interrupt) or "interrupted by the user",
+                                 "stop_sent": bool(getattr(interrupt, "stop_sent", False)),
+                                 "time": _now()})
             raise
         self._position = np.asarray(h_read, dtype=float)
         self._driven = planned
