@@ -79,7 +79,8 @@ def run(args, diagnostics):
                                 pose=args.pose, model=args.model,
                                 screw_pitch_mm=args.screw_pitch, harmonics=args.harmonics,
                                 gravity=gravity, cmm_noise_um=args.cmm_noise_um,
-                                pattern=args.pattern, diagnostics=diagnostics)
+                                pattern=args.pattern, diagnostics=diagnostics,
+                                skip_unmapped=args.skip_unmapped)
     print(f"calibrate ({result.method}): {calibration_summary(result)}; wrote {args.out}")
     for line in model_lines(result.statistics.get("model", {})):
         print(f"  {line}")

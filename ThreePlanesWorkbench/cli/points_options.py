@@ -14,10 +14,14 @@ def add_points_arguments(parser):
     parser.add_argument("--pose", type=int, metavar="N",
                         help="pose number of the one CMM file given (default: the last "
                              "number in its file name)")
+    parser.add_argument("--skip-unmapped", action="store_true",
+                        help="leave out (with a warning naming each file) the plane "
+                             "features --planes does not name, instead of refusing them")
 
 
 def read_points_from_args(args, diagnostics, paths=None):
     """The :class:`Measurements` the options name (``paths`` instead of ``--points``:
     another set of files read with the same options), labels mapped to alpha/beta/gamma."""
     return read_campaign_points(args.points if paths is None else paths, args.planes,
-                                units=args.units, pose=args.pose, diagnostics=diagnostics)
+                                units=args.units, pose=args.pose, diagnostics=diagnostics,
+                                skip_unmapped=args.skip_unmapped)

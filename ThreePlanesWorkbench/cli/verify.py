@@ -35,7 +35,7 @@ def add_arguments(parser):
 def run(args, diagnostics):
     runs = verify_campaign(args.desired, args.points, args.before_points, out=args.out,
                            plane_map=args.planes, units=args.units, pose=args.pose,
-                           diagnostics=diagnostics)
+                           diagnostics=diagnostics, skip_unmapped=args.skip_unmapped)
     after = runs[-1][1]
     count = len(after.errors)
     if args.before_points:

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.diagnostics import Diagnostic
 
 PLANE_NAMES = ("alpha", "beta", "gamma")
 
@@ -116,27 +117,32 @@ class Measurements:
             grouped.setdefault(p.pose, {})[p.label] = p
         return dict(sorted(grouped.items()))
 
-    def mapped(self, plane_map=None):
+    def mapped(self, plane_map=None, skip_unmapped=False):
         """Measurements with labels mapped to alpha/beta/gamma.
 
         ``plane_map`` is ``{cmm_label: plane_name}`` (see :func:`parse_plane_map`);
         labels are compared case-insensitively. Without a map, labels that
-        already are plane names are normalised to lower case. With a map,
-        features it does not name are left out unless their label already is
-        a plane name. The CMM label stays in ``PlanePoints.feature``. Raises
-        :class:`InputError` for a label of the map that matches no plane, and
-        for two features of one pose that map to the same plane.
+        already are plane names are normalised to lower case. With a map, a
+        plane feature it does not name (and whose label is no plane name) is an
+        :class:`InputError` naming its file and line, so that no pose or plane
+        vanishes unseen; with ``skip_unmapped`` such features are left out, each
+        file's named in one diagnostic. The CMM label stays in
+        ``PlanePoints.feature``. Also raises :class:`InputError` for a label of the
+        map that matches no plane, and for two features of one pose that map to
+        the same plane.
         """
         lookup = {k.lower(): v for k, v in (plane_map or {}).items()}
         out = Measurements(others=list(self.others), diagnostics=self.diagnostics)
         taken = {}
+        unmapped = []
         for p in self.planes:
             key = p.label.lower()
             name = lookup.get(key, key if key in PLANE_NAMES else None)
             if name is None:
                 if not plane_map:
                     out.add(p)
-                # else: a feature the user did not map (e.g. a datum) is not a plane of the frame
+                else:  # a feature the map does not name (a datum? a mislabelled file?)
+                    unmapped.append(p)
                 continue
             first = taken.setdefault((p.pose, name), p)
             if first is not p:
@@ -155,7 +161,44 @@ class Measurements:
             known = sorted({q.label for q in self.planes}, key=str.lower)
             raise InputError(f"plane label {label!r} (mapped to {name}) matches no plane "
                              f"(planes read: {', '.join(known) or 'none'})", file=sources)
+        if unmapped:
+            self._unmapped(unmapped, out, plane_map, skip_unmapped)
         return out
+
+    def _unmapped(self, unmapped, out, plane_map, skip):
+        """Refuse (or, ``skip``, tell of) the plane features ``unmapped`` no label of
+        ``plane_map`` names; a file none of whose planes is mapped loses a pose."""
+        mapped_sources = {p.source for p in out.planes}
+        by_file = {}
+        for p in unmapped:
+            by_file.setdefault(p.source, []).append(p)
+        labels = ", ".join(plane_map)
+        if not skip:
+            source, features = next(iter(by_file.items()))
+            first = features[0]
+            whole = ("none of its planes is mapped, so pose "
+                     f"{first.pose} would be lost" if source not in mapped_sources else
+                     f"pose {first.pose}")
+            names = ", ".join(sorted({q.label for q in features}, key=str.lower))
+            more = (f" (and {len(by_file) - 1} other file{'s' if len(by_file) > 2 else ''})"
+                    if len(by_file) > 1 else "")
+            raise InputError(f"plane feature{'s' if len(features) > 1 else ''} {names} "
+                             f"map{'' if len(features) > 1 else 's'} to no plane ({whole}; "
+                             f"the plane map names {labels}){more}: map "
+                             f"{'them' if len(features) > 1 else 'it'}, or skip unmapped "
+                             f"features", file=source, line=first.where(0)[1])
+        report = getattr(self.diagnostics, "warn", None)
+        for source, features in by_file.items():
+            names = ", ".join(f"{q.label} (pose {q.pose})" for q in features)
+            text = (f"left out {len(features)} plane feature{'s' if len(features) > 1 else ''} "
+                    f"the plane map does not name: {names}"
+                    + ("; no plane of this file is used" if source not in mapped_sources
+                       else ""))
+            line = features[0].where(0)[1]
+            if report is not None:
+                report(text, file=source, line=line)
+            else:  # a plain list (Measurements built by hand)
+                self.diagnostics.append(Diagnostic(text, file=source, line=line))
 
     def require_planes(self):
         """Raise :class:`InputError` unless every pose has alpha, beta and gamma."""

@@ -28,7 +28,8 @@ READERS = {
 TABLE_NAMES = {"planes": "fitted planes", "poses": "poses", "motors": "motor displacements"}
 
 
-def read_points(paths, plane_map=None, units=None, pose=None, diagnostics=None):
+def read_points(paths, plane_map=None, units=None, pose=None, diagnostics=None,
+                skip_unmapped=False):
     """Read probe points from one or more files or folders.
 
     Parameters
@@ -48,6 +49,9 @@ def read_points(paths, plane_map=None, units=None, pose=None, diagnostics=None):
         of the number in the file name.
     diagnostics : core.diagnostics.Diagnostics, optional
         Also given what the readers find odd (see ``core.diagnostics``).
+    skip_unmapped : bool
+        With a ``plane_map``, leave out (and tell of) the plane features it does
+        not name instead of refusing them (``Measurements.mapped``).
 
     Returns
     -------
@@ -57,7 +61,8 @@ def read_points(paths, plane_map=None, units=None, pose=None, diagnostics=None):
 
     Raises :class:`InputError` for a file or folder that does not exist, an
     unknown file type, bad content (see the readers), the same plane of the
-    same pose given by two files, and map labels that match no plane.
+    same pose given by two files, map labels that match no plane and plane
+    features the map does not name (unless ``skip_unmapped``).
     """
     diagnostics = gathering(diagnostics)
     if isinstance(paths, str):
@@ -82,7 +87,7 @@ def read_points(paths, plane_map=None, units=None, pose=None, diagnostics=None):
             origin[key] = path
             merged.add(plane)
         merged.others += read.others
-    return merged.mapped(plane_map)
+    return merged.mapped(plane_map, skip_unmapped=skip_unmapped)
 
 
 def read_from_folder(name):

@@ -11,7 +11,9 @@ One file is one pose (SPEC.md section 2). What is read:
   ``ProbeRadius``);
 - the feature's name: ``FeatureItemId`` -> ``FeatureItem/FeatureName``, else its
   ``FeatureNominal``'s ``Name``, else ``id<measurement id>``; the nominal's
-  Location/Normal become ``PlanePoints.nominal``;
+  Location/Normal become ``PlanePoints.nominal``; a plane's ``FeatureItemId``
+  that names no element is an error (its name unknown, no plane map could
+  name it, and its pose would lose a plane unseen);
 - ``FileUnits/PrimaryUnits/LinearUnit`` (``UnitConversion/Factor`` to metres,
   or the unit name; mm when absent).
 
@@ -148,6 +150,13 @@ def read_qif(path, units=None, pose=None, diagnostics=None):
                 if kind != "Plane":
                     out.others.append(OtherFeature(None, name, feature_kind(kind), path, line))
                     continue
+                item_id = (meas.findtext("FeatureItemId") or "").strip()
+                if item_id and item_id not in by_id:
+                    # its name unknown, no plane map could name it: it would vanish
+                    raise InputError(f"the FeatureItemId {item_id!r} of "
+                                     f"PlaneFeatureMeasurement {meas.attrib.get('id', '?')} "
+                                     f"names no element of the file (which plane is it?)",
+                                     file=path, line=line, element=tree.where(meas)[1])
                 planes.append(_plane(tree, meas, name, by_id, scale, path))
                 results_with_planes.add(results)
     if len(results_with_planes) > 1:

@@ -11,21 +11,23 @@ from ThreePlanesWorkbench.formats.tables import read_motors
 from ThreePlanesWorkbench.usecases.outputs import check_outputs_spare_inputs
 
 
-def read_campaign_points(paths, plane_map=None, units=None, pose=None, diagnostics=None):
+def read_campaign_points(paths, plane_map=None, units=None, pose=None, diagnostics=None,
+                         skip_unmapped=False):
     """The :class:`~ThreePlanesWorkbench.core.points.Measurements` of ``paths`` (files or
-    folders), labels mapped to alpha/beta/gamma.
+    folders), labels mapped to alpha/beta/gamma (``skip_unmapped``: leave out, with a
+    diagnostic, the plane features the map does not name instead of refusing them).
 
     ``plane_map`` is the text ``alpha=LABEL,beta=LABEL,gamma=LABEL`` (None: the
     labels are the plane names); ``units`` and ``pose`` as ``formats.load.read_points``.
     """
     return read_points(paths, parse_plane_map(plane_map), units=units, pose=pose,
-                       diagnostics=diagnostics)
+                       diagnostics=diagnostics, skip_unmapped=skip_unmapped)
 
 
 def calibrate_campaign(points, motors, nominal, out=None, method="full", plane_map=None,
                        units=None, pose=None, model="geometric", screw_pitch_mm=None,
                        harmonics=1, gravity=None, cmm_noise_um=None, pattern=None,
-                       progress=None, diagnostics=None):
+                       progress=None, diagnostics=None, skip_unmapped=False):
     """Identify the robot from a campaign's files and write the result.
 
     ``points`` (list of files or folders), ``motors`` (motors CSV) and
@@ -38,13 +40,15 @@ def calibrate_campaign(points, motors, nominal, out=None, method="full", plane_m
     calibration succeeded. Returns the
     :class:`~ThreePlanesWorkbench.engine.calibration_result.CalibrationResult`
     with every diagnostic of the reading and of the fit (also given to
-    ``diagnostics``). Bad input raises ``InputError`` naming file and line.
+    ``diagnostics``). Bad input raises ``InputError`` naming file and line;
+    ``skip_unmapped`` as :func:`read_campaign_points`.
     """
     diagnostics = gathering(diagnostics)
     check_outputs_spare_inputs([out, pattern], list(points) + [motors, nominal])
     nominal_params = RobotParameters.read(nominal, diagnostics=diagnostics)
     table = read_motors(motors)
-    measurements = read_campaign_points(points, plane_map, units, pose, diagnostics)
+    measurements = read_campaign_points(points, plane_map, units, pose, diagnostics,
+                                        skip_unmapped=skip_unmapped)
     result = calibrate_model(nominal_params, measurements, table, model=model,
                              screw_pitch_mm=screw_pitch_mm, harmonics=harmonics,
                              gravity=gravity, cmm_noise_um=cmm_noise_um, method=method,

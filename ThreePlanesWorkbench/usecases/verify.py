@@ -10,14 +10,14 @@ from ThreePlanesWorkbench.usecases.outputs import check_outputs_spare_inputs
 
 
 def verify_campaign(desired, points, before_points=None, out=None, plane_map=None, units=None,
-                    pose=None, diagnostics=None):
+                    pose=None, diagnostics=None, skip_unmapped=False):
     """Verify the poses of ``desired`` (poses CSV) reached as ``points`` measured them.
 
     ``before_points``: the same desired poses driven with the nominal model (the
     paper's Table II compares both). ``out`` gets the per-pose errors
     ``run,pose,x,y,z,phi,theta,psi`` (um, arc-minutes). Returns
     ``[(run name, Verification)]``, ``before`` first when given; the readers'
-    diagnostics go to ``diagnostics``.
+    diagnostics go to ``diagnostics``; ``skip_unmapped`` as ``read_campaign_points``.
     """
     diagnostics = gathering(diagnostics)
     inputs = [desired] + list(points) + list(before_points or [])
@@ -26,7 +26,8 @@ def verify_campaign(desired, points, before_points=None, out=None, plane_map=Non
     wanted = {int(p): v for p, v in zip(numbers, vectors)}
 
     def errors(paths):
-        measurements = read_campaign_points(paths, plane_map, units, pose, diagnostics)
+        measurements = read_campaign_points(paths, plane_map, units, pose, diagnostics,
+                                            skip_unmapped=skip_unmapped)
         try:
             return verify_measured(None, wanted, measurements, diagnostics=diagnostics)
         except InputError as exc:
