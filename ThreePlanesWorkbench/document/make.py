@@ -245,7 +245,8 @@ def children(session, kind):
 
 
 # -- measurements -----------------------------------------------------------------------
-def import_measurements(session, measurements, motors, replace=True, motors_source=None):
+def import_measurements(session, measurements, motors, replace=True, motors_source=None,
+                        diagnostics=None):
     """Add the measured poses to a session: one Measurement object per pose.
 
     ``measurements`` are probe points with labels mapped to alpha/beta/gamma
@@ -254,7 +255,9 @@ def import_measurements(session, measurements, motors, replace=True, motors_sour
     and its frame checked BEFORE anything is added; any bad pose refuses the
     whole import. ``replace`` removes the session's previous measurements (in
     the same transaction); otherwise pose numbers must be new. Returns the
-    Measurement objects, ordered by pose.
+    Measurement objects, ordered by pose. What the pairing and the frames find odd
+    goes to ``diagnostics`` (:class:`~ThreePlanesWorkbench.core.diagnostics.Diagnostics`;
+    None: issued as warnings).
     """
 
     require_kind(session, SessionProxy.Type)
@@ -275,8 +278,9 @@ def import_measurements(session, measurements, motors, replace=True, motors_sour
     else:
         old_objects = []
     measurements.require_planes()
-    poses, h, is_home = pair_poses(measurements, motors, motors_source)
-    mTp_by_pose = frames.measured_frames(measurements)
+    poses, h, is_home = pair_poses(measurements, motors, motors_source,
+                                   diagnostics=diagnostics)
+    mTp_by_pose = frames.measured_frames(measurements, diagnostics=diagnostics)
     mTp = np.array([mTp_by_pose[p] for p in poses])
     home = frames.mean_transform(mTp[is_home])
     home_placement = placement_from_matrix(home)
@@ -352,12 +356,15 @@ def session_motors(session):
 
 
 # -- calibration and result ------------------------------------------------------------------
-def calibrate_session(session, method=None, progress=None, pose_errors=None, label="Result"):
+def calibrate_session(session, method=None, progress=None, pose_errors=None, label="Result",
+                      diagnostics=None):
     """Calibrate from the session's measurements and add the Result (one transaction).
 
     A session made from a Robot first takes the Robot's current nominal
     (:func:`nominal_from_robot`). The computation runs first, outside any
     transaction; only the Result is written. ``pose_errors`` as for :func:`make_result`.
+    The calibration's diagnostics are kept in the Result (``Warnings``) and also
+    given to ``diagnostics`` (None: issued as warnings).
     """
     nominal = nominal_from_robot(session)
     measurements = session_measurements(session)
@@ -365,8 +372,10 @@ def calibrate_session(session, method=None, progress=None, pose_errors=None, lab
         raise InputError(f"{session.Label} has no measurements", element=session.Label)
     # The geometric model, checked against the CMM's noise (engine/adequacy.py).
     calibration = calibrate_model(nominal, measurements, session_motors(session),
-                                  method=method or session.Method, progress=progress)
-    return make_result(session, calibration, nominal, pose_errors=pose_errors, label=label)
+                                  method=method or session.Method, progress=progress,
+                                  diagnostics=diagnostics)
+    return make_result(session, calibration, nominal, pose_errors=pose_errors, label=label,
+                       warnings=[str(d) for d in calibration.diagnostics])
 
 
 def calibration_pose_errors(nominal, calibration):

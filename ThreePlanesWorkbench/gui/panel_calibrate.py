@@ -12,8 +12,8 @@ Before/after errors here are those of the calibration poses (the document
 layer's ``calibration_pose_errors``): for every measured pose, measured bTp(k)
 minus the pose that the nominal (before) or the identified (after) parameters
 predict for its motor displacements; an in-sample fit, not an independent
-verification, and the panel says so. The ThreePlanesWarnings of the calibration
-(and only those: :mod:`warning_capture`) are listed under the status line, and
+verification, and the panel says so. The diagnostics the calibration returns
+with its result (and only those) are listed under the status line, and
 the identifiability report (rank, condition, what the poses cannot separate) has
 a view of its own.
 
@@ -28,11 +28,12 @@ import math
 import FreeCADGui
 from PySide import QtCore, QtGui
 
+from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.document import make
 from ThreePlanesWorkbench.document.make import calibration_pose_errors
 from ThreePlanesWorkbench.engine.model_calibration import calibrate_model
-from ThreePlanesWorkbench.gui import preferences, session_data, warning_capture
+from ThreePlanesWorkbench.gui import preferences, session_data
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE
 from ThreePlanesWorkbench.gui.worker import TaskWorker
@@ -84,16 +85,16 @@ class CalibrationJob:
         self.report = report
         nominal, measurements, motors, method = self.inputs
         try:
-            # Only this thread's ThreePlanesWarnings, without touching the process's
-            # warning filters (other threads warn too: FreeCAD's imports, the GUI).
-            with warning_capture.recording() as caught:
-                # The geometric model, checked against the CMM's noise (engine/adequacy.py).
-                result = calibrate_model(nominal, measurements, motors, method=method,
-                                         progress=self._progress)
-                errors = calibration_pose_errors(nominal, result)
+            # The calibration's own diagnostics come back with its result (other
+            # threads' warnings never reach this list).
+            diagnostics = Diagnostics()
+            # The geometric model, checked against the CMM's noise (engine/adequacy.py).
+            result = calibrate_model(nominal, measurements, motors, method=method,
+                                     progress=self._progress, diagnostics=diagnostics)
+            errors = calibration_pose_errors(nominal, result)
             self.outcome = {"result": result, "errors": errors,
                             "before": errors["before"], "after": errors["after"],
-                            "warnings": list(caught)}
+                            "warnings": diagnostics.messages()}
         except Cancelled:
             self.outcome = "cancelled"
             report("failed", "Cancelled: nothing was changed.")
@@ -427,7 +428,6 @@ class CalibratePanel:
         self.cancel_button.setEnabled(True)
         self.method_combo.setEnabled(False)
         self._status("Calibrating...", "")
-        warning_capture.install()  # here, on the GUI thread: the worker only registers a list
         self.worker.submit("calibrate", self.job)
 
     def cancel(self):

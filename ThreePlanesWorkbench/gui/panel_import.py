@@ -19,6 +19,7 @@ import FreeCAD
 import FreeCADGui
 from PySide import QtCore, QtGui
 
+from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import PLANE_NAMES, parse_plane_map
 from ThreePlanesWorkbench.document import make
@@ -26,7 +27,7 @@ from ThreePlanesWorkbench.engine import frames
 from ThreePlanesWorkbench.engine.identification import pair_poses
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.tables import read_motors
-from ThreePlanesWorkbench.gui import preferences, session_data, warning_capture
+from ThreePlanesWorkbench.gui import preferences, session_data
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.nominal_choice import NominalChoice
 from ThreePlanesWorkbench.gui.styles import (ERROR_STYLE, OK_STYLE, WARN_STYLE, breakable,
@@ -251,11 +252,11 @@ class ImportPointsPanel:
             self.update_preview()
             return
         try:
-            with warning_capture.recording() as caught:
-                self.raw = read_points(self.paths(), units=self.units())
-                if self.motors_edit.text().strip():
-                    self.motors = read_motors(self.motors_edit.text().strip())
-            self.read_warnings = list(caught)
+            diagnostics = Diagnostics()
+            self.raw = read_points(self.paths(), units=self.units(), diagnostics=diagnostics)
+            if self.motors_edit.text().strip():
+                self.motors = read_motors(self.motors_edit.text().strip())
+            self.read_warnings = diagnostics.messages()
         except InputError as error:
             self.raw = None
             self._fill_combos([])
@@ -324,17 +325,18 @@ class ImportPointsPanel:
             self._show_table([])
             self._status(f"Choose the CMM label of {', '.join(missing)}.", WARN_STYLE)
             return False
-        with warning_capture.recording() as caught:
-            try:
-                mapped = self.raw.mapped(mapping).require_planes()
-                fits = frames.measured_planes(mapped)
-                frames.frames_from_fits(fits, mapped)
-                if self.motors is not None:  # the pairing the import will do, checked now
-                    pair_poses(mapped, self.motors, self.motors_edit.text().strip() or None)
-            except InputError as error:
-                self._show_table([])
-                self._status(f"Cannot import: {error}", ERROR_STYLE)
-                return False
+        diagnostics = Diagnostics()
+        try:
+            mapped = self.raw.mapped(mapping).require_planes()
+            fits = frames.measured_planes(mapped, diagnostics=diagnostics)
+            frames.frames_from_fits(fits, mapped, diagnostics=diagnostics)
+            if self.motors is not None:  # the pairing the import will do, checked now
+                pair_poses(mapped, self.motors, self.motors_edit.text().strip() or None,
+                           diagnostics=diagnostics)
+        except InputError as error:
+            self._show_table([])
+            self._status(f"Cannot import: {error}", ERROR_STYLE)
+            return False
         rows = []
         by_pose = mapped.by_pose()
         reverse = {name: label for label, name in mapping.items()}
@@ -347,7 +349,7 @@ class ImportPointsPanel:
                              _number(fit.flatness * factor), _number(fit.rms * factor)])
         self._show_table(rows, [f"pose {pose}, plane {name}: CMM label {reverse[name]}"
                                 for pose in fits for name in PLANE_NAMES])
-        notes = getattr(self, "read_warnings", []) + list(caught)
+        notes = getattr(self, "read_warnings", []) + diagnostics.messages()
         self.measurements = mapped
         unit, _ = preferences.length_unit()
         self.summary_label.setText(
@@ -421,15 +423,16 @@ class ImportPointsPanel:
                                                                    else None),
                     nominal_source=nominal["nominal_source"], plane_map=mapping)
                 replace = True
-            with warning_capture.recording() as caught:
-                created = make.import_measurements(
-                    session, self.measurements, motors, replace=replace,
-                    motors_source=self.motors_edit.text().strip() or None)
+            diagnostics = Diagnostics()
+            created = make.import_measurements(
+                session, self.measurements, motors, replace=replace,
+                motors_source=self.motors_edit.text().strip() or None,
+                diagnostics=diagnostics)
         except BaseException:
             self.doc.abortTransaction()
             raise
         self.doc.commitTransaction()
-        for warning in caught:  # the panel closes: the report view keeps them
+        for warning in diagnostics.messages():  # the panel closes: the report view keeps them
             FreeCAD.Console.PrintWarning(f"ThreePlanes import: {warning}\n")
         # A session has tens of poses and draws all their frames itself: the poses' own
         # overlays (points and frame) start hidden; Space in the tree shows one.

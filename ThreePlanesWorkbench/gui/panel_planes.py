@@ -16,10 +16,11 @@ from PySide import QtGui
 
 from ThreePlanesWorkbench import resource_path
 from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.points import PLANE_NAMES
 from ThreePlanesWorkbench.document import geometry, make
 from ThreePlanesWorkbench.engine import frames
-from ThreePlanesWorkbench.gui import overlays, preferences, selection, warning_capture
+from ThreePlanesWorkbench.gui import overlays, preferences, selection
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE
 
@@ -161,14 +162,14 @@ class PickPlanesPanel:
             "  gamma out of the alpha-beta normals' plane {out_of_plane:.2f}\u00b0\n"
             "Condition number {condition:.2f} (1 = orthogonal corner)".format(
                 **{k: float(v) for k, v in geometry.items()}))
-        with warning_capture.recording() as caught:
-            try:
-                self.frame = frames.platform_frame(*args)
-            except InputError as error:
-                self._status(f"Not usable: {error.message}", ERROR_STYLE)
-                return False
-        if caught:
-            self._status("Warning: " + "; ".join(caught), WARN_STYLE)
+        diagnostics = Diagnostics()
+        try:
+            self.frame = frames.platform_frame(*args, diagnostics=diagnostics)
+        except InputError as error:
+            self._status(f"Not usable: {error.message}", ERROR_STYLE)
+            return False
+        if diagnostics:
+            self._status("Warning: " + "; ".join(diagnostics.messages()), WARN_STYLE)
         else:
             self._status("The three planes define the platform frame (drawn on the model).",
                          OK_STYLE)

@@ -153,3 +153,23 @@ class TestResultTransactions(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+class TestCalibrateSessionDiagnostics(unittest.TestCase):
+    """``calibrate_session`` returns its diagnostics with the Result, not as warnings."""
+
+    def test_an_under_determined_calibration_keeps_its_diagnostics_in_the_result(self):
+        import warnings
+        from ThreePlanesWorkbench.core.diagnostics import Diagnostics, ThreePlanesWarning
+        doc = FreeCAD.newDocument("ResultDiagnostics")
+        self.addCleanup(FreeCAD.closeDocument, doc.Name)
+        _, _, session = _calibrated(doc, poses=4)  # home + 4: too few for the 57 unknowns
+        session.Method = "full"
+        found = Diagnostics()
+        with warnings.catch_warnings(record=True) as issued:
+            warnings.simplefilter("always")
+            result = make.calibrate_session(session, diagnostics=found)
+        self.assertEqual([w for w in issued if issubclass(w.category, ThreePlanesWarning)], [])
+        self.assertTrue(any("combinations of the unknowns" in t for t in found.messages()),
+                        found.messages())
+        self.assertEqual(list(result.Warnings), found.messages())

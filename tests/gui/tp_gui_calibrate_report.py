@@ -1,4 +1,4 @@
-"""Calibrate panel at the task dock's default width: its own warnings only, the in-sample
+"""Calibrate panel at the task dock's default width: its own diagnostics only, the in-sample
 label of Table II, the identifiability report in words, and nothing cut at that width.
 
 Campaigns come from the digital twin: 5 poses (home included) leave the full method
@@ -23,18 +23,17 @@ UNRELATED_WARNINGS = ((UNRELATED, UserWarning),
 
 
 @contextmanager
-def previous_showwarning():
-    """Collect ``(text, category)`` of what warning_capture passes on to the
-    showwarning it was installed in front of (FreeCAD's report view otherwise)."""
-    from ThreePlanesWorkbench.gui import warning_capture
+def shown_warnings():
+    """Collect ``(text, category)`` of every warning that reaches ``warnings.showwarning``
+    (FreeCAD's report view otherwise), from any thread."""
     shown = []
-    previous = warning_capture._installed["previous"]
-    warning_capture._installed["previous"] = \
+    previous = warnings.showwarning
+    warnings.showwarning = \
         lambda message, category, *args, **kw: shown.append((str(message), category))
     try:
         yield shown
     finally:
-        warning_capture._installed["previous"] = previous
+        warnings.showwarning = previous
 
 
 class TestCalibrateReport(NarrowPanelCase, unittest.TestCase):
@@ -86,7 +85,8 @@ class TestCalibrateReport(NarrowPanelCase, unittest.TestCase):
 
     def test_only_the_calibrations_own_warnings_reach_the_panel(self):
         self.import_campaign(5)
-        from ThreePlanesWorkbench.gui import panel_calibrate, warning_capture
+        from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
+        from ThreePlanesWorkbench.gui import panel_calibrate
 
         class NoisyJob(panel_calibrate.CalibrationJob):
             """Other code warns on the worker thread while the engine runs (as FreeCAD's
@@ -98,8 +98,11 @@ class TestCalibrateReport(NarrowPanelCase, unittest.TestCase):
                 super()._progress(fraction, message)
 
         filters = list(warnings.filters)
-        with previous_showwarning() as shown:
+        with shown_warnings() as shown:
+            hook = warnings.showwarning
             panel = self.calibrate("full", NoisyJob)
+            # The worker left the process's warning machinery as it found it.
+            self.assertIs(warnings.showwarning, hook)
         texts = panel.outcome["warnings"]
         # The engine's own: 5 poses do not determine the 57 unknowns.
         self.assertTrue(any("only 39 of 57 combinations" in t for t in texts), texts)
@@ -109,13 +112,12 @@ class TestCalibrateReport(NarrowPanelCase, unittest.TestCase):
             self.assertIn((text, category), shown)
             self.assertFalse(any(text in t for t in texts), texts)
             self.assertNotIn(text, panel.warnings_label.text() + panel.status_label.text())
-        # ... and the calibration's own were recorded only, not passed on as well.
+        # ... and the calibration's own came back with its result, not as warnings too.
         self.assertFalse(set(texts) & {text for text, _ in shown}, shown)
+        self.assertNotIn(ThreePlanesWarning, {category for _, category in shown}, shown)
         self.assertIn("only 39 of 57", panel.warnings_label.text())
         self.assertTrue(panel.warnings_label.isVisible())
-        # The worker left the process's warning machinery as it found it.
         self.assertEqual(list(warnings.filters), filters)
-        self.assertIs(warnings.showwarning, warning_capture._dispatch)
         # The same data again: the same warning again (not once per process).
         panel.run_button.click()
         self.assertTrue(wait_until(lambda: not panel.is_running(), timeout=60))
@@ -190,44 +192,3 @@ class TestCalibrateReport(NarrowPanelCase, unittest.TestCase):
         self.assertIn("RMS per axis", panel.predicted_label.text())
         self.assertNotIn("Not separated", panel.identifiability_label.text())
         self.assertFalse(panel.warnings_label.isVisible())
-
-
-class TestWarningCapture(unittest.TestCase):
-    """The recorder behind the panels, with real threads: each records its own only."""
-
-    def test_a_thread_records_its_own_threeplanes_warnings_only(self):
-        import threading
-        from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning, collector
-        warn = collector(None).warn  # issued as a ThreePlanesWarning, as the engine does
-        from ThreePlanesWorkbench.gui import warning_capture
-        started, main_warned, worker_lists = threading.Event(), threading.Event(), []
-
-        def worker():
-            with warning_capture.recording() as caught:
-                started.set()
-                main_warned.wait(10)  # the GUI thread warns while this one records
-                warn("the worker's own")
-                for text, category in UNRELATED_WARNINGS:
-                    warnings.warn(text, category)
-                with warning_capture.recording() as inner:
-                    warn("nested")
-                worker_lists.append((list(caught), list(inner)))
-
-        with previous_showwarning() as shown:
-            thread = threading.Thread(target=worker)
-            thread.start()
-            self.assertTrue(started.wait(10))
-            with warning_capture.recording() as mine:
-                warn("the GUI thread's")
-            main_warned.set()
-            thread.join(10)
-            # Outside any recording, a ThreePlanesWarning goes where warnings went before.
-            warn("nobody records this")
-        self.assertEqual(worker_lists, [(["the worker's own"], ["nested"])])
-        self.assertEqual(mine, ["the GUI thread's"])
-        # The worker's other warnings were not recorded: they went on, as did the last one;
-        # the recorded ones did not.
-        for expected in list(UNRELATED_WARNINGS) + [("nobody records this", ThreePlanesWarning)]:
-            self.assertIn(expected, shown)
-        self.assertFalse({"the worker's own", "nested", "the GUI thread's"}
-                         & {text for text, _ in shown}, shown)
