@@ -10,6 +10,8 @@ rotation mean (scipy's ``Rotation.mean``, the chordal L2 mean of the
 quaternions) and the arithmetic mean origin of every home measurement.
 """
 
+from dataclasses import replace
+
 import numpy as np
 from scipy.spatial.transform import Rotation
 
@@ -219,8 +221,75 @@ def measured_planes(measurements, sigma=None, diagnostics=None):
         fits = _measured_planes_batched(by_pose, sigma)
     except InputError:
         fits = _measured_planes_one_by_one(by_pose, sigma)
-    _check_probe_vectors(by_pose, fits, collector(diagnostics))
+    diagnostics = collector(diagnostics)
+    _make_normals_agree(by_pose, fits, diagnostics)
+    _check_probe_vectors(by_pose, fits, diagnostics)
     return fits
+
+
+#: Pose-plane reversals named one by one in :func:`_make_normals_agree`'s warning.
+REVERSALS_NAMED = 10
+
+
+def _make_normals_agree(by_pose, fits, diagnostics):
+    """Reverse, with a warning naming pose and plane, a plane whose normal is opposite to
+    the same plane's at most other poses; refuse a plane whose poses split evenly.
+
+    The platform turns by degrees between poses, so a plane's normal in {m} keeps its
+    direction within a few degrees; one more than 90 degrees from the others' is a
+    reversed orientation (probe vectors i,j,k reversed on that plane alone), which
+    would turn that pose's frame by 180 degrees. Reversal on every plane of every
+    pose (approach vectors: mirrored frames) agrees with itself and is
+    :func:`_check_probe_vectors`' to find.
+    """
+    labels = sorted({label for planes in fits.values() for label in planes})
+    reversed_planes = []
+    for label in labels:
+        # an unoriented plane's sign is arbitrary anyway (a lone plane without i,j,k)
+        poses = [pose for pose in fits if fits[pose].get(label) is not None
+                 and fits[pose][label].oriented]
+        if len(poses) < 2:
+            continue
+        normals = np.array([fits[pose][label].normal for pose in poses], dtype=float)
+        axis = np.linalg.eigh(normals.T @ normals)[1][:, -1]  # the normals' common line
+        along = normals @ axis
+        if np.count_nonzero(along < 0) > np.count_nonzero(along > 0):
+            along = -along
+        opposite = [pose for pose, a in zip(poses, along) if a < 0]
+        if not opposite:
+            continue
+        agreeing = len(poses) - len(opposite)
+        if len(opposite) == agreeing:
+            first = [pose for pose, a in zip(poses, along) if a > 0][0]
+            raise InputError(f"plane {label}: its normal at pose(s) "
+                             f"{', '.join(map(str, opposite[:REVERSALS_NAMED]))} is opposite "
+                             f"to its normal at {agreeing} other pose(s) (e.g. pose {first}), "
+                             f"and as many poses say each: the probe vectors i,j,k of one "
+                             f"side are reversed; correct them",
+                             file=by_pose[opposite[0]][label].where(0)[0],
+                             line=by_pose[opposite[0]][label].where(0)[1])
+        for pose in opposite:
+            fits[pose][label] = _reversed(fits[pose][label])
+            reversed_planes.append((pose, label))
+        consensus = len(poses) - len(opposite)
+        for pose in opposite[:REVERSALS_NAMED]:
+            source, line = by_pose[pose][label].where(0)
+            diagnostics.warn(f"pose {pose}, plane {label}: its normal is opposite to the same "
+                             f"plane's at {consensus} other pose(s) (probe vectors i,j,k "
+                             f"reversed on this plane?): reversed to agree with them",
+                             file=source, line=line)
+        if len(opposite) > REVERSALS_NAMED:
+            diagnostics.warn(f"plane {label}: {len(opposite) - REVERSALS_NAMED} more poses' "
+                             f"normals reversed likewise")
+    return reversed_planes
+
+
+def _reversed(fit):
+    """``fit`` with its normal reversed: the probe-radius offset, applied along the wrong
+    normal, moves to the other side (2 r), and the signed residuals change sign."""
+    return replace(fit, normal=-fit.normal,
+                   point=fit.point + 2.0 * fit.probe_radius * fit.normal,
+                   residuals=-fit.residuals)
 
 
 #: Poses whose probe vectors :func:`_check_probe_vectors` compares with the corner.
