@@ -61,7 +61,7 @@ def _motion_options(p, params=True):
     p.add_argument("--port", help="device path or pyserial URL (e.g. /dev/ttyUSB0, "
                                   "socket://host:port, tpsim://name?dialect=grbl); "
                                   "resume: the journal's by default")
-    p.add_argument("--dialect", choices=("grbl", "gcs"),
+    p.add_argument("--dialect", choices=dialects.DIALECTS,
                    help="controller language (default grbl; resume: the journal's)")
     p.add_argument("--baudrate", type=int, default=115200)
     p.add_argument("--axes", help="the controller's axis names in the order it reports "
@@ -156,7 +156,7 @@ def add_arguments(parser):
 
     p = sub.add_parser("simulator", help="serve the controller simulator on a pseudo-terminal "
                                          "(prints its device path)")
-    p.add_argument("--dialect", choices=("grbl", "gcs"), default="grbl")
+    p.add_argument("--dialect", choices=dialects.DIALECTS, default="grbl")
     p.add_argument("--faults", default="", help="KIND@N,... (error, alarm, drop, silence, "
                                                 "garble; N = move number)")
     p.add_argument("--time-factor", type=float, default=1.0,

@@ -59,10 +59,8 @@ import numpy as np
 
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.document import geometry, view_hook
+from ThreePlanesWorkbench.engine.identification import METHODS  # a session's choices
 from ThreePlanesWorkbench.engine.rotations import invert_transform, matrix_to_pose
-
-#: Identification methods a session offers (engine.identification.METHODS, default first).
-METHODS = ("full", "seed")
 
 PLANE_PROPERTY_PREFIX = {"alpha": "Alpha", "beta": "Beta", "gamma": "Gamma"}
 

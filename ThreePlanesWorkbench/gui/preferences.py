@@ -10,6 +10,7 @@ import FreeCADGui
 
 from ThreePlanesWorkbench import resource_path
 from ThreePlanesWorkbench.engine import planning
+from ThreePlanesWorkbench.motion.dialects import DIALECTS
 
 PARAM_PATH = "User parameter:BaseApp/Preferences/Mod/ThreePlanes"
 PAGE_UI = resource_path("ui", "preferences.ui")
@@ -36,7 +37,6 @@ DEFAULTS = {
     "PlanMaxCondition": float(planning.DEFAULT_MAX_CONDITION),  # singularity margin
     "PlanCriterion": planning.CRITERIA.index(planning.DEFAULT_CRITERION),  # index in CRITERIA
 }
-DIALECTS = ("grbl", "gcs")
 LENGTH_UNITS = (("um", 1000.0), ("mm", 1.0))        # name, factor from mm
 ANGLE_UNITS = (("'", 60.0), ("deg", 1.0))           # name, factor from degrees
 #: The import's units option (key given to formats.load.read_points, text, tooltip), in the
