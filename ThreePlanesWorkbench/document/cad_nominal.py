@@ -58,6 +58,20 @@ def labelled_objects(doc, container=None):
     return table
 
 
+def convention_objects(doc, container=None):
+    """``{label: object}`` of the objects searched, once P1..P6, B1..B6 and T1..T6 are all
+    there; else an :class:`InputError` listing the labels missing."""
+    objects = labelled_objects(doc, container)
+    wanted = [f"{k}{i}" for k in ("P", "B", "T") for i in range(1, LINKS + 1)]
+    missing = [name for name in wanted if name not in objects]
+    if missing:
+        where = container.Label if container is not None else doc.Name
+        raise InputError(f"the robot model lacks {', '.join(missing)} (see the naming "
+                         f"convention: P1..P6, B1..B6 points, T1..T6 track lines, L1..L6 "
+                         f"links or spreadsheet aliases l1..l6)", element=where)
+    return objects
+
+
 def joint_centre(obj):
     """The point a datum point / LCS object stands for, in {d} (mm)."""
     if "CoordinateSystem" in obj.TypeId or obj.isDerivedFrom("App::Placement"):
@@ -147,14 +161,7 @@ def read_nominal_from_cad(planes, container=None, validate=True):
         raise InputError(f"{planes.Label} is invalid: recompute it first", element=planes.Label)
     dTb = matrix_from_placement(planes.NominalFrame)
     bTd = invert_transform(dTb)
-    objects = labelled_objects(doc, container)
-    wanted = [f"{k}{i}" for k in ("P", "B", "T") for i in range(1, LINKS + 1)]
-    missing = [name for name in wanted if name not in objects]
-    if missing:
-        where = container.Label if container is not None else doc.Name
-        raise InputError(f"the robot model lacks {', '.join(missing)} (see the naming "
-                         f"convention: P1..P6, B1..B6 points, T1..T6 track lines, L1..L6 "
-                         f"links or spreadsheet aliases l1..l6)", element=where)
+    objects = convention_objects(doc, container)
     lengths_from_sheet = sheet_lengths(objects)
 
     def to_base(points):

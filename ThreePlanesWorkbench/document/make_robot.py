@@ -103,14 +103,7 @@ def picks_from_naming_convention(doc, container=None):
     follows) or the links L1..L6. Raises :class:`InputError` listing what is
     missing.
     """
-    objects = cad_nominal.labelled_objects(doc, container)
-    wanted = [f"{k}{i}" for k in ("P", "B", "T") for i in range(1, LINKS + 1)]
-    missing = [name for name in wanted if name not in objects]
-    if missing:
-        where = container.Label if container is not None else doc.Name
-        raise InputError(f"the model lacks {', '.join(missing)} (naming convention: P1..P6, "
-                         f"B1..B6 points, T1..T6 track lines, L1..L6 links or spreadsheet "
-                         f"aliases l1..l6)", element=where)
+    objects = cad_nominal.convention_objects(doc, container)
     sheet_values = cad_nominal.sheet_lengths(objects)  # refuses an alias given twice, differing
     aliases = _sheet_aliases(objects)
     picks = []
