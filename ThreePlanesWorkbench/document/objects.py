@@ -320,8 +320,41 @@ class ResultProxy(_Proxy):
              "Spreadsheet: RMS pose errors before and after (paper's Table II)")
 
 
+class VerificationProxy(_Proxy):
+    """The paper's verification (IV.B) of a Result: the desired poses driven with the
+    nominal and with the Result, measured, Table II before/after (``make_verification``)."""
+
+    Type = "ThreePlanes::Verification"
+
+    def add_properties(self, obj):
+        # Hidden: a plain link would make the Result a child of this group, and an object
+        # is in one group only (the Result is the session's).
+        _add(obj, "App::PropertyLinkHidden", "Result", "Verification",
+             "The Result whose parameters drove the robot in the 'after' run")
+        _add(obj, "App::PropertyString", "DesiredPoses", "Verification",
+             "The desired poses file (pose,x,y,z,phi,theta,psi; mm, deg)", read_only=True)
+        _add(obj, "App::PropertyStringList", "BeforePoints", "Verification",
+             "Probe points of the desired poses driven with the nominal", read_only=True)
+        _add(obj, "App::PropertyStringList", "AfterPoints", "Verification",
+             "Probe points of the desired poses driven with the Result", read_only=True)
+        _add(obj, "App::PropertyIntegerList", "Poses", "Verification",
+             "Pose numbers verified (home excluded)", read_only=True)
+        _add(obj, "App::PropertyString", "ErrorsJson", "Pose errors",
+             "Per-pose errors reached - desired, before and after (JSON; um and arc-minutes)",
+             read_only=True)
+        _add(obj, "App::PropertyFloatList", "RmsBefore", "Pose errors",
+             "RMS pose errors with the nominal: x, y, z (um), phi, theta, psi (arc-minutes)",
+             read_only=True)
+        _add(obj, "App::PropertyFloatList", "RmsAfter", "Pose errors",
+             "RMS pose errors with the Result: x, y, z (um), phi, theta, psi (arc-minutes)",
+             read_only=True)
+        _add(obj, "App::PropertyLink", "TableII", "Tables",
+             "Spreadsheet: RMS pose errors before and after (paper's Table II)")
+
+
 #: Proxy class by kind, for the make-functions.
-PROXIES = {cls.Type: cls for cls in (PlanesProxy, SessionProxy, MeasurementProxy, ResultProxy)}
+PROXIES = {cls.Type: cls for cls in (PlanesProxy, SessionProxy, MeasurementProxy, ResultProxy,
+                                     VerificationProxy)}
 
 
 def kind_of(obj):

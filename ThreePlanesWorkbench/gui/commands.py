@@ -11,6 +11,7 @@ import FreeCAD
 import FreeCADGui
 
 import ThreePlanesWorkbench
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.gui import preferences, session_data
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.session_data import threeplanes_objects
@@ -130,6 +131,69 @@ class CalibrateCommand(_Command):
         return session_data.can_calibrate(FreeCAD.ActiveDocument)
 
 
+def chosen_result(doc):
+    """The Result selected in the tree, else the document's latest one (None: no Result)."""
+    results = threeplanes_objects(doc, "Result")
+    chosen = [o for o in FreeCADGui.Selection.getSelection(doc.Name) if o in results]
+    return (chosen or results[-1:] or [None])[0]
+
+
+def choose_export_folder(result):
+    """Ask for the folder an export goes to ("" when cancelled); tests replace this."""
+    from PySide import QtGui  # late: the workbench loads without Qt dialogs
+    return QtGui.QFileDialog.getExistingDirectory(
+        FreeCADGui.getMainWindow(), f"Export {result.Label}: parameters JSON and report")
+
+
+class ExportResultCommand(_Command):
+    icon_name = "ThreePlanes_ExportResult"
+    menu_text = "Export the result..."
+    tool_tip = ("Write the selected Result (else the latest) into a folder: parameters.json "
+                "(the SPEC's schema, for the controller, ik and Drive the robot) and "
+                "report.html with Table I, Table II and the figures")
+    status_tip = "Export the calibrated parameters and the report"
+
+    def Activated(self):
+        from ThreePlanesWorkbench.document.make import result_report_data  # late: matplotlib
+        from ThreePlanesWorkbench.usecases.result_export import export_result
+        from PySide import QtGui
+        doc = FreeCAD.ActiveDocument
+        result = chosen_result(doc)
+        folder = choose_export_folder(result)
+        if not folder:
+            return
+        try:
+            parameters, report = export_result(result.ParametersJson,
+                                               result_report_data(result), folder)
+        except InputError as exc:
+            QtGui.QMessageBox.critical(FreeCADGui.getMainWindow(), "Export refused",
+                                       f"{result.Label} was not exported: {exc}")
+            return
+        text = f"{result.Label} exported: {parameters} and {report}"
+        FreeCAD.Console.PrintMessage(text + "\n")
+        FreeCADGui.getMainWindow().statusBar().showMessage(text, 15000)
+
+    def IsActive(self):
+        return FreeCAD.ActiveDocument is not None and bool(
+            threeplanes_objects(FreeCAD.ActiveDocument, "Result"))
+
+
+class VerifyCommand(_Command):
+    icon_name = "ThreePlanes_Verify"
+    menu_text = "Verify the calibration..."
+    tool_tip = ("The paper's verification: the desired poses driven with the nominal and with "
+                "a Result, both runs measured; Table II before/after kept as a Verification")
+    status_tip = "Verify a Result with fresh poses driven with each model"
+
+    def Activated(self):
+        from ThreePlanesWorkbench.gui.panel_verify import VerifyPanel  # late: see above
+        doc = FreeCAD.ActiveDocument
+        FreeCADGui.Control.showDialog(VerifyPanel(doc, chosen_result(doc)))
+
+    def IsActive(self):
+        return _free_to_start() and bool(threeplanes_objects(FreeCAD.ActiveDocument, "Result"))
+
+
 class ToggleOverlaysCommand(_Command):
     icon_name = "ThreePlanes_ToggleOverlays"
     menu_text = "Show/hide frame overlays"
@@ -184,12 +248,15 @@ COMMANDS = {
     "ThreePlanes_ImportPoints": ImportPointsCommand(),
     "ThreePlanes_DriveRobot": DriveRobotCommand(),
     "ThreePlanes_Calibrate": CalibrateCommand(),
+    "ThreePlanes_Verify": VerifyCommand(),
+    "ThreePlanes_ExportResult": ExportResultCommand(),
     "ThreePlanes_ToggleOverlays": ToggleOverlaysCommand(),
     "ThreePlanes_Preferences": PreferencesCommand(),
     "ThreePlanes_About": AboutCommand(),
 }
 TOOLBAR = ["ThreePlanes_PickPlanes", "ThreePlanes_DefineRobot", "ThreePlanes_ImportPoints", "ThreePlanes_DriveRobot",
-           "ThreePlanes_Calibrate", "ThreePlanes_ToggleOverlays"]
+           "ThreePlanes_Calibrate", "ThreePlanes_Verify", "ThreePlanes_ExportResult",
+           "ThreePlanes_ToggleOverlays"]
 MENU = TOOLBAR + ["Separator", "ThreePlanes_Preferences", "ThreePlanes_About"]
 
 

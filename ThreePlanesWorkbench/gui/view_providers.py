@@ -53,7 +53,8 @@ ICONS = {"ThreePlanes::Planes": "ThreePlanes_Planes",
          "ThreePlanes::Session": "ThreePlanes_Session",
          "ThreePlanes::Measurement": "ThreePlanes_Measurement",
          "ThreePlanes::Result": "ThreePlanes_Result",
-         "ThreePlanes::Robot": "ThreePlanes_DefineRobot"}
+         "ThreePlanes::Robot": "ThreePlanes_DefineRobot",
+         "ThreePlanes::Verification": "ThreePlanes_Verification"}
 PLANE_COLOURS = {"Alpha": (0.95, 0.75, 0.0), "Beta": (0.85, 0.2, 0.85), "Gamma": (0.0, 0.75, 0.8)}
 PLANE_PREFIXES = ("Alpha", "Beta", "Gamma")
 DISPLAY_MODE = "Overlay"

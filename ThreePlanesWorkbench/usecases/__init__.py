@@ -11,5 +11,6 @@ their input, call one, and show what it returns.
 - :mod:`.plan`           plan measurement poses to files
 - :mod:`.verify`         the paper's verification from measured points
 - :mod:`.session`        plan a session from files; export a session journal
+- :mod:`.result_export`  a Result's parameters JSON and HTML report written to a folder
 - :mod:`.session_files`  the names of a session's journal and plan files
 """

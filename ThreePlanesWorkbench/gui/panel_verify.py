@@ -1,0 +1,151 @@
+"""Verify a calibration (the paper's IV.B): which Result, the desired poses, the two runs.
+
+The robot is driven to the desired poses twice in Drive the robot (its Model
+choice: the nominal, then the Result), the CMM measuring each run with a home
+measurement (pose 0). This panel takes the desired poses file and the probe
+points of both runs, and the use case (``document.make_verification``)
+computes Table II before/after and keeps it as a Verification object.
+"""
+
+import FreeCADGui
+from PySide import QtGui
+
+from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.document.make_verification import make_verification
+from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, show_path_end
+from ThreePlanesWorkbench.gui.icons import icon
+from ThreePlanesWorkbench.gui.session_data import threeplanes_objects
+
+POINTS_FILTER = "CMM probe points (*.csv *.dmi *.dmis *.txt *.qif *.xml);;All files (*)"
+
+
+class _PathsRow:
+    """A line edit of paths (separated by ';') with a "..." button choosing files."""
+
+    def __init__(self, parent, title, tool_tip, many=True, file_filter=POINTS_FILTER):
+        self.title, self.many, self.filter = title, many, file_filter
+        self.edit = QtGui.QLineEdit(parent)
+        self.edit.setToolTip(tool_tip)
+        self.button = QtGui.QToolButton(parent)
+        self.button.setText("...")
+        self.button.setToolTip(f"Choose {title}")
+        self.button.clicked.connect(self.choose)
+
+    def choose(self):
+        if self.many:
+            paths, _ = QtGui.QFileDialog.getOpenFileNames(self.edit, self.title, "", self.filter)
+        else:
+            path, _ = QtGui.QFileDialog.getOpenFileName(self.edit, self.title, "", self.filter)
+            paths = [path] if path else []
+        if paths:
+            self.set_paths(paths)
+
+    def set_paths(self, paths):
+        self.edit.setText("; ".join(paths))
+        show_path_end(self.edit)
+
+    def paths(self):
+        return [p.strip() for p in self.edit.text().split(";") if p.strip()]
+
+
+class VerifyPanel:
+    """Task panel of ThreePlanes_Verify; ``outcome`` is the Verification once made."""
+
+    def __init__(self, doc, result=None):
+        self.doc = doc
+        self.outcome = None
+        self.form = QtGui.QWidget()
+        self.form.setObjectName("VerifyPanel")
+        self.form.setWindowTitle("Verify a calibration")
+        self.form.setWindowIcon(QtGui.QIcon(icon("ThreePlanes_Verify")))
+        layout = QtGui.QVBoxLayout(self.form)
+        intro = QtGui.QLabel(
+            "Drive the robot to the desired poses twice (Drive the robot, Model: the nominal, "
+            "then the Result), measuring each run with a home pose 0; give both runs here.")
+        intro.setWordWrap(True)
+        layout.addWidget(intro)
+        grid = QtGui.QGridLayout()
+        grid.addWidget(QtGui.QLabel("Result"), 0, 0)
+        self.result_combo = QtGui.QComboBox(self.form)
+        self.result_combo.setSizeAdjustPolicy(
+            QtGui.QComboBox.AdjustToMinimumContentsLengthWithIcon)
+        self.result_combo.setMinimumContentsLength(8)
+        self.result_combo.setToolTip("The Result whose parameters drove the 'after' run")
+        for obj in threeplanes_objects(doc, "Result"):
+            self.result_combo.addItem(obj.Label, obj.Name)
+        if result is not None:
+            self.result_combo.setCurrentIndex(self.result_combo.findData(result.Name))
+        grid.addWidget(self.result_combo, 0, 1, 1, 2)
+        self.rows = {
+            "desired": _PathsRow(self.form, "the desired poses",
+                                 "The poses both runs were driven to: pose,x,y,z,phi,theta,psi "
+                                 "(mm, deg)", many=False,
+                                 file_filter="Poses (*.csv);;All files (*)"),
+            "before": _PathsRow(self.form, "the points of the run with the nominal",
+                                "Probe points measured after driving with the nominal "
+                                "(files, or one session folder)"),
+            "after": _PathsRow(self.form, "the points of the run with the Result",
+                               "Probe points measured after driving with the Result"),
+        }
+        for r, (key, title) in enumerate((("desired", "Desired poses"),
+                                          ("before", "With the nominal"),
+                                          ("after", "With the Result")), start=1):
+            label = QtGui.QLabel(title)
+            label.setToolTip(self.rows[key].edit.toolTip())
+            grid.addWidget(label, 2 * r - 1, 0, 1, 3)
+            grid.addWidget(self.rows[key].edit, 2 * r, 0, 1, 2)
+            grid.addWidget(self.rows[key].button, 2 * r, 2)
+        grid.setColumnStretch(1, 1)
+        layout.addLayout(grid)
+        self.status_label = QtGui.QLabel("")
+        self.status_label.setWordWrap(True)
+        layout.addWidget(self.status_label)
+        layout.addStretch(1)
+
+    def set_paths(self, desired, before, after):
+        """Fill the three rows (a script's or a test's way of choosing files)."""
+        self.rows["desired"].set_paths([desired])
+        self.rows["before"].set_paths(list(before))
+        self.rows["after"].set_paths(list(after))
+
+    def status_text(self):
+        return self.status_label.text()
+
+    def _show(self, text, error=False):
+        self.status_label.setText(text)
+        self.status_label.setStyleSheet(ERROR_STYLE if error else OK_STYLE)
+
+    def accept(self):
+        """Verify and keep the Verification; on bad input the panel stays open saying why."""
+        name = self.result_combo.currentData()
+        result = self.doc.getObject(name) if name else None
+        desired = self.rows["desired"].paths()
+        try:
+            if result is None:
+                raise InputError("no Result to verify: calibrate first")
+            if not desired:
+                raise InputError("no desired poses: choose the poses file both runs were "
+                                 "driven to")
+            self.outcome = make_verification(result, desired[0], self.rows["before"].paths(),
+                                             self.rows["after"].paths())
+        except (InputError, OSError) as exc:
+            self._show(f"Not verified: {exc}", error=True)
+            return False
+        FreeCADGui.Control.closeDialog()
+        return True
+
+    def reject(self):
+        FreeCADGui.Control.closeDialog()
+        return True
+
+    def getStandardButtons(self):  # noqa: N802 - FreeCAD API
+        return int(QtGui.QDialogButtonBox.Ok | QtGui.QDialogButtonBox.Cancel)
+
+
+def summary(verification):
+    """One line: the RMS before and after of each pose variable."""
+    names = ("x", "y", "z", "phi", "theta", "psi")
+    units = ("um", "um", "um", "'", "'", "'")
+    return ", ".join(f"{n} {b:.3g} -> {a:.3g} {u}" for n, u, b, a in
+                     zip(names, units, verification.RmsBefore, verification.RmsAfter))
+

@@ -1,0 +1,127 @@
+"""Closing the loop in the GUI: a Result exported (parameters JSON and report) and verified
+(the desired poses driven with the nominal and with the Result, measured, Table II kept).
+
+The campaign and both verification runs come from the digital twin, whose truth is
+known: driven with the calibrated parameters it must land closer to the desired poses
+than with the nominal (the twin's nominal errors are tens of um; a 12-pose calibration
+at 1 um CMM noise leaves a few um).
+"""
+import json
+import os
+import unittest
+
+import numpy as np
+
+import FreeCADGui as Gui
+
+from tpgui_helpers import NarrowPanelCase, cut_widgets, events, save_task_dock
+
+
+class TestResultLoop(NarrowPanelCase, unittest.TestCase):
+    folder_prefix = "tp-gui-loop-"
+    document_name = "TpResultLoop"
+
+    @classmethod
+    def setUpClass(cls):
+        super().setUpClass()
+        cls.campaign = cls.write_campaign(os.path.join(cls.folder, "campaign"), 12)
+
+    def calibrated(self):
+        from ThreePlanesWorkbench.document import make
+        session = make.make_session(self.doc, self.twin.nominal, nominal_source="twin")
+        make.import_files(session, os.path.join(self.campaign, "points.csv"),
+                          os.path.join(self.campaign, "motors.csv"))
+        return session, make.calibrate_session(session)
+
+    def test_export_writes_the_parameters_json_and_the_report(self):
+        from ThreePlanesWorkbench.engine.params import RobotParameters
+        from ThreePlanesWorkbench.gui import commands
+        _session, result = self.calibrated()
+        Gui.Selection.clearSelection()
+        Gui.Selection.addSelection(result)
+        self.assertTrue(commands.COMMANDS["ThreePlanes_ExportResult"].IsActive())
+        folder = os.path.join(self.folder, "export")
+        asked = []
+        original = commands.choose_export_folder
+        commands.choose_export_folder = lambda r: asked.append(r.Label) or folder
+        try:
+            Gui.runCommand("ThreePlanes_ExportResult")
+            events()
+        finally:
+            commands.choose_export_folder = original
+        self.assertEqual(asked, [result.Label])
+        exported = RobotParameters.read(os.path.join(folder, "parameters.json"))
+        identified = RobotParameters.from_dict(json.loads(result.ParametersJson))
+        np.testing.assert_array_equal(exported.to_vector(), identified.to_vector())
+        with open(os.path.join(folder, "report.html"), encoding="utf-8") as page:
+            text = page.read()
+        for figure in ("fig04_position_before.png", "fig10_phi_before_after.png"):
+            self.assertIn(figure, text)
+            self.assertGreater(os.path.getsize(os.path.join(folder, figure)), 1000)
+        self.assertIn("Table I", text)
+
+    def test_export_refused_into_a_file_names_it_and_writes_nothing(self):
+        from ThreePlanesWorkbench.gui import commands
+        from tpgui_helpers import answer
+        _session, result = self.calibrated()
+        blocker = os.path.join(self.folder, "not-a-folder")
+        with open(blocker, "w") as f:
+            f.write("x")
+        original = commands.choose_export_folder
+        commands.choose_export_folder = lambda r: blocker
+        asked = answer("OK")
+        try:
+            Gui.runCommand("ThreePlanes_ExportResult")
+            events()
+        finally:
+            commands.choose_export_folder = original
+        self.assertTrue(asked and "not exported" in asked[0] and blocker in asked[0], asked)
+
+    def test_verify_keeps_table_two_before_and_after(self):
+        from ThreePlanesWorkbench.engine.params import RobotParameters
+        from ThreePlanesWorkbench.formats.tables import write_poses
+        from ThreePlanesWorkbench.gui import commands
+        from ThreePlanesWorkbench.gui.panel_verify import summary
+        session, result = self.calibrated()
+        identified = RobotParameters.from_dict(json.loads(result.ParametersJson))
+        desired = self.twin.random_poses(8, rng=np.random.default_rng(11))
+        desired_path = os.path.join(self.folder, "desired.csv")
+        write_poses(desired_path, range(1, 9), desired)
+        runs = {}
+        for run, params in (("nominal", None), ("result", identified)):
+            folder = os.path.join(self.folder, f"run-{run}")
+            self.twin.write(folder, np.vstack([np.zeros((1, 6)),
+                                               self.twin.motors_for(desired, params)]))
+            runs[run] = [os.path.join(folder, "points.csv")]
+        self.assertTrue(commands.COMMANDS["ThreePlanes_Verify"].IsActive())
+        from ThreePlanesWorkbench.gui.panel_verify import VerifyPanel
+        panel = VerifyPanel(self.doc, commands.chosen_result(self.doc))  # as the command does
+        Gui.Control.showDialog(panel)
+        events()
+        self.assertEqual(panel.result_combo.currentData(), result.Name)
+        # Refused without the runs: said in the panel, which stays open, nothing added.
+        panel.set_paths(desired_path, [], runs["result"])
+        self.assertFalse(panel.accept())
+        self.assertIn("both runs", panel.status_text())
+        self.assertFalse([o for o in self.doc.Objects if o.Name.startswith("Verification")])
+        panel.set_paths(desired_path, runs["nominal"], runs["result"])
+        save_task_dock("verify-panel.png")
+        self.assertEqual(cut_widgets(panel.form), [])
+        accepted = panel.accept()  # refused, the panel stays open and says why
+        self.assertTrue(accepted, "" if accepted else panel.status_text())
+        verification = panel.outcome
+        self.assertEqual(list(verification.Poses), list(range(1, 9)))
+        self.assertIn(verification, session.Group)
+        self.assertEqual(self.doc.UndoNames[0], f"Verify {result.Label}")
+        # The calibrated model lands closer to the desired poses, in position and angle.
+        for j in range(6):
+            self.assertLess(verification.RmsAfter[j], 0.5 * verification.RmsBefore[j],
+                            summary(verification))
+        sheet = verification.TableII
+        self.assertEqual(sheet.get("C1"), "pre-calibration")
+        self.assertAlmostEqual(float(sheet.get("D2")), verification.RmsAfter[0], places=9)
+        self.assertIn("verification poses", sheet.get("A9"))
+
+
+if __name__ == "__main__":
+    unittest.main()
