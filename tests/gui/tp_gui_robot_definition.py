@@ -1,7 +1,9 @@
 """Define the robot panel: picking on a robot of primitives, the gate, checks next to each
 link, the Coin drawing, the naming convention, at the default panel width."""
 import os
+import shutil
 import sys
+import tempfile
 import unittest
 
 import FreeCAD
@@ -150,6 +152,26 @@ class TestDefineRobotPanel(unittest.TestCase):
         events()
         self.assertFalse(Gui.Control.activeDialog())
         self.assertEqual(len(make.find(self.doc, "ThreePlanes::Robot")), 1)
+        # Saved and reopened in the GUI: the Robot draws its links and opens its panel again.
+        folder = tempfile.mkdtemp(prefix="tp-gui-robot-")
+        self.addCleanup(shutil.rmtree, folder)
+        path = os.path.join(folder, "robot.FCStd")
+        self.doc.saveAs(path)
+        FreeCAD.closeDocument(self.doc.Name)
+        self.doc = FreeCAD.openDocument(path)
+        events()
+        robot, = make.find(self.doc, "ThreePlanes::Robot")
+        proxy = robot.ViewObject.Proxy
+        self.assertEqual(type(proxy).__name__, "RobotViewProvider")
+        proxy.refresh()
+        self.assertEqual(len(proxy._drawing.sketches), 6)
+        self.assertTrue(all(s.state == "ok" for s in proxy._drawing.sketches))
+        self.assertTrue(proxy.doubleClicked(robot.ViewObject))
+        events()
+        self.assertEqual(shown_form().findChild(QtGui.QLabel, "linkCheck3").text(),
+                         "ok: l = 95.000 mm")
+        task_button("Cancel").click()
+        events()
 
 
 class TestDefineRobotByConvention(unittest.TestCase):
