@@ -13,6 +13,7 @@ A link's features are given as :class:`~.robot_object.LinkPicks`: ``(object,
 track line).
 """
 
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.document import cad_nominal
 from ThreePlanesWorkbench.document.make import _new, transaction
 from ThreePlanesWorkbench.document.objects import PlanesProxy, require_kind
@@ -20,7 +21,6 @@ from ThreePlanesWorkbench.document.robot_object import (LENGTH_SOURCES, ROBOT_TY
                                                         RobotProxy, link_property, point_of,
                                                         robot_nominal, robot_picks, track_of)
 from ThreePlanesWorkbench.engine.params import LINKS
-from ThreePlanesWorkbench.core.errors import InputError
 
 
 def _link_value(pick):

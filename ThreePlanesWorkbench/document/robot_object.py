@@ -42,6 +42,7 @@ import numpy as np
 import Part
 
 import FreeCAD
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.document import cad_nominal, geometry
 from ThreePlanesWorkbench.document.objects import _add, _Proxy, matrix_from_placement
 from ThreePlanesWorkbench.engine.params import LINKS, RobotParameters
@@ -49,7 +50,6 @@ from ThreePlanesWorkbench.engine.robot_definition import (CLOSURE_TOLERANCE_MM,
                                                           ON_TRACK_TOLERANCE_MM, LinkGeometry,
                                                           LinkProblem, RobotDefinition,
                                                           define_robot)
-from ThreePlanesWorkbench.core.errors import InputError
 
 ROBOT_TYPE = "ThreePlanes::Robot"
 #: Where a link's length comes from (``Link{i}LengthFrom``), the default first.

@@ -27,6 +27,7 @@ import FreeCADGui
 from PySide import QtCore, QtGui
 
 from ThreePlanesWorkbench import resource_path
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.document import geometry, make, make_robot
 from ThreePlanesWorkbench.document.objects import matrix_from_placement
 from ThreePlanesWorkbench.document.robot_object import (LENGTH_SOURCES, LinkPicks, point_of,
@@ -35,7 +36,6 @@ from ThreePlanesWorkbench.engine.params import LINKS
 from ThreePlanesWorkbench.engine.robot_definition import (CLOSURE_TOLERANCE_MM,
                                                           ON_TRACK_TOLERANCE_MM,
                                                           to_platform_frame, track_axis)
-from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.gui import overlays, robot_drawing
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE
@@ -364,8 +364,8 @@ class DefineRobotPanel:
                              or self.reading.geometry[p.link - 1] is not None})
             text = f"{defined} of {LINKS} links picked."
             if failed:
-                text += f" Link {', '.join(map(str, failed))} fail{'s' if len(failed) == 1 else ''}" \
-                        f" a check."
+                verb = "fails" if len(failed) == 1 else "fail"
+                text += f" Link {', '.join(map(str, failed))} {verb} a check."
             if self.gate.last_refusal:
                 text += f" Refused: {self.gate.last_refusal}."
             self._status(text, WARN_STYLE if self.gate.last_refusal or failed else "")
