@@ -40,10 +40,9 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-import warnings
-
 import numpy as np
 
+from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.engine.identification_models import (
     model_inverse_kinematics, models_of)
 from ThreePlanesWorkbench.engine.model_calibration import (calibrate_model,
@@ -58,10 +57,9 @@ GRAVITY = (0.0, -1.0, 0.0)
 
 
 def calibrate_quietly(twin, h, measurements, model):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return calibrate_model(twin.nominal, measurements, (np.arange(len(h)), h), model=model,
-                               screw_pitch_mm=PITCH_MM, gravity=GRAVITY)
+    """The calibration, its diagnostics kept in the result (not printed)."""
+    return calibrate_model(twin.nominal, measurements, (np.arange(len(h)), h), model=model,
+                           screw_pitch_mm=PITCH_MM, gravity=GRAVITY, diagnostics=Diagnostics())
 
 
 def held_out_errors(twin, result, desired_T, rigid=False):

@@ -5,7 +5,6 @@ and parametrisation) and, for the Jacobians, with central finite differences
 of the model's own residuals.
 """
 import json
-import warnings
 
 import numpy as np
 import pytest
@@ -21,7 +20,7 @@ from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
 from ThreePlanesWorkbench.engine.twin_effects import (TwinDrift, make_effects_twin, random_drives,
                                                      random_load)
-from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
+from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
 
 
@@ -36,11 +35,13 @@ def campaign(seed, drives=False, load=False, drift=None, poses=60, homes=()):
 
 
 def calibrated(twin, h, measurements, model, **options):
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        result = calibrate_model(twin.nominal, measurements, (np.arange(len(h)), h), model=model,
-                                 screw_pitch_mm=5.0, gravity=(0.0, -1.0, 0.0), **options)
-    return result, [str(w.message) for w in caught if issubclass(w.category, ThreePlanesWarning)]
+    """The result and its diagnostics' messages (the caller's list, kept by the result)."""
+    found = Diagnostics()
+    result = calibrate_model(twin.nominal, measurements, (np.arange(len(h)), h), model=model,
+                             screw_pitch_mm=5.0, gravity=(0.0, -1.0, 0.0), diagnostics=found,
+                             **options)
+    assert list(result.diagnostics) == list(found)
+    return result, [d.message for d in found]
 
 
 def test_last_directions_follow_the_rows_from_home_reached_moving_negative():
