@@ -59,9 +59,22 @@ def transaction(doc, name):
     try:
         yield
     except BaseException:
-        doc.abortTransaction()
+        abort_transaction(doc)
         raise
     doc.commitTransaction()
+
+
+def abort_transaction(doc):
+    """Abort ``doc``'s transaction, and the application's one with it.
+
+    A transaction in which nothing changed (a step refused before its first
+    change) is only the application's *active* transaction: ``abortTransaction``
+    leaves it open, and the next change of any document (a calibration) would
+    join it under its name. It is closed here.
+    """
+    doc.abortTransaction()
+    if FreeCAD.getActiveTransaction() is not None:
+        FreeCAD.closeActiveTransaction(True)
 
 
 def _recompute(doc, objects):
@@ -267,8 +280,9 @@ def import_measurements(session, measurements, motors, replace=True, motors_sour
         known = {o.Pose for o in old}
         clash = sorted(known & set(measurements.poses()))
         if clash:
-            raise InputError(f"{session.Label} already has pose(s) "
-                             f"{', '.join(map(str, clash[:5]))}", element=session.Label)
+            raise InputError(f"already has the {_poses_text(clash)} being added: number "
+                             f"the new poses after {max(known)}, or replace the measurements",
+                             element=session.Label)
         merged = Measurements(list(session_measurements(session).planes) +
                               list(measurements.planes))
         table = dict(session_motors(session))
@@ -289,6 +303,8 @@ def import_measurements(session, measurements, motors, replace=True, motors_sour
     with transaction(doc, "Import measurements"):
         for obj in old if replace else []:
             doc.removeObject(obj.Name)
+        if replace and old:
+            mark_stale(session, f"its measurements were replaced by {len(poses)} poses")
         created = []
         for pose, row in zip(poses, h):
             if pose in {o.Pose for o in old_objects}:
@@ -302,6 +318,30 @@ def import_measurements(session, measurements, motors, replace=True, motors_sour
             obj.HomeFrame = home_placement
         _recompute(doc, old_objects + created)
     return sorted(old_objects + created, key=lambda o: o.Pose)
+
+
+def _poses_text(poses):
+    """``"pose 3"``, ``"2 poses 3, 7"`` or ``"21 poses 0-20"`` (a run of numbers as a range)."""
+    poses = sorted(poses)
+    if len(poses) == 1:
+        return f"pose {poses[0]}"
+    if poses == list(range(poses[0], poses[-1] + 1)):
+        return f"{len(poses)} poses {poses[0]}-{poses[-1]}"
+    shown = ", ".join(map(str, poses[:8])) + (", ..." if len(poses) > 8 else "")
+    return f"{len(poses)} poses {shown}"
+
+
+#: What a stale Result's label ends with.
+STALE_SUFFIX = " (stale)"
+
+
+def mark_stale(session, reason):
+    """Mark the session's Results stale: ``StaleBecause`` says why, the label ends with
+    :data:`STALE_SUFFIX` (undone with the step that made them stale)."""
+    for result in children(session, ResultProxy.Type):
+        if not result.StaleBecause:
+            result.StaleBecause = reason
+            result.Label = result.Label + STALE_SUFFIX
 
 
 def import_files(session, points, motors, replace=True):

@@ -314,6 +314,9 @@ class ResultProxy(_Proxy):
         _add(obj, "App::PropertyFloatList", "RmsAfter", "Pose errors",
              "RMS pose errors after calibration: x, y, z (um), phi, theta, psi (arc-minutes)",
              read_only=True)
+        _add(obj, "App::PropertyString", "StaleBecause", "Result",
+             "Why this Result no longer describes its session's measurements (empty: it does)",
+             read_only=True)
         _add(obj, "App::PropertyLink", "TableI", "Tables",
              "Spreadsheet: nominal and identified parameters per link (paper's Table I)")
         _add(obj, "App::PropertyLink", "TableII", "Tables",

@@ -34,6 +34,19 @@ NAME_FRACTION = 0.4
 NAME_COUNT = 6
 
 
+#: Independent equations one more measured pose can add at most: its probe points depend
+#: on the geometry only through the pose bTp(k), six numbers (x, y, z, phi, theta, psi).
+EQUATIONS_PER_POSE = 6
+
+
+def more_poses_needed(rank, unknowns):
+    """The fewest further poses that could determine all ``unknowns`` from ``rank``: each
+    pose raises the rank by :data:`EQUATIONS_PER_POSE` at most (0 when none are missing).
+    A lower bound: poses that move the links like the ones measured add less."""
+    missing = max(int(unknowns) - int(rank), 0)
+    return -(-missing // EQUATIONS_PER_POSE)
+
+
 @dataclass
 class IdentifiabilityReport:
     """Figures of a column-scaled identification Jacobian (module docstring).

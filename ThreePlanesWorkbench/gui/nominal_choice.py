@@ -1,5 +1,7 @@
 """The nominal a new session starts from: the default robot, a Robot bound to the CAD model,
-or a SPEC JSON file; one combo box (and its "..." button) that the panels share.
+or a SPEC JSON file; one combo box (and its "..." button) that the panels share. Where the
+moves are computed (Drive the robot), a calibration Result of the document is offered too:
+driving with it is the "after" run of a verification.
 
 A Robot of the document (``ThreePlanes::Robot``) is offered first when there
 is one: the user defined it for this model, and a session made from it
@@ -8,29 +10,34 @@ records it and takes its current nominal at each calibration
 then listed by its name (the whole path in the tooltip).
 """
 
+import json
 import os
 
 from PySide import QtCore, QtGui
 
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.document import make
+from ThreePlanesWorkbench.document.objects import ResultProxy
 from ThreePlanesWorkbench.document.robot_object import ROBOT_TYPE, robot_nominal
 from ThreePlanesWorkbench.engine.nominal import default_nominal
 from ThreePlanesWorkbench.engine.params import RobotParameters
 
 DEFAULT_SOURCE = "embedded default robot"
+RESULT_TYPE = ResultProxy.Type
 
 
 class NominalChoice:
     """``combo`` and ``button`` (put them in a row), and what they choose.
 
     Items carry ``"default:"``, ``"robot:<object name>"`` or ``"file:<path>"``, and
-    ``"session:<object name>"`` once a session of the document decides (:meth:`set_session`).
+    ``"session:<object name>"`` once a session of the document decides (:meth:`set_session`);
+    with ``offer_results``, ``"result:<object name>"`` for each Result of the document.
     """
 
-    def __init__(self, doc, parent=None, session=None):
+    def __init__(self, doc, parent=None, session=None, offer_results=False):
         self.doc = doc
         self.session = None
+        self.offer_results = offer_results
         self.combo = QtGui.QComboBox(parent)
         self.combo.setObjectName("nominalChoice")
         self.combo.setSizeAdjustPolicy(QtGui.QComboBox.AdjustToMinimumContentsLengthWithIcon)
@@ -48,6 +55,12 @@ class NominalChoice:
                                    f"Robot {robot.Label}: the nominal bound to the CAD model",
                                    QtCore.Qt.ToolTipRole)
         self.combo.addItem("Default robot", "default:")
+        for result in make.find(doc, RESULT_TYPE) if offer_results else []:
+            self.combo.addItem(f"{result.Label} (calibrated)", f"result:{result.Name}")
+            self.combo.setItemData(self.combo.count() - 1,
+                                   f"The parameters calibrated in {result.Label} (method "
+                                   f"{result.Method}, {len(result.PosesUsed)} poses)",
+                                   QtCore.Qt.ToolTipRole)
         self.combo.setCurrentIndex(0)
         if session is not None:
             self.set_session(session)
@@ -62,7 +75,15 @@ class NominalChoice:
                                       f"({session.NominalSource or 'no source given'})",
                                    QtCore.Qt.ToolTipRole)
         self.combo.setCurrentIndex(0)
-        self.set_enabled(False)
+        if self.offer_results and self.combo.findData("result:", QtCore.Qt.UserRole,
+                                                      QtCore.Qt.MatchStartsWith) >= 0:
+            # The session's nominal, or one of its Results: nothing else.
+            for index in reversed(range(self.combo.count())):
+                if self.combo.itemData(index).split(":")[0] in ("robot", "default", "file"):
+                    self.combo.removeItem(index)
+            self.button.setEnabled(False)
+        else:
+            self.set_enabled(False)
 
     def set_enabled(self, enabled):
         self.combo.setEnabled(enabled)
@@ -102,6 +123,10 @@ class NominalChoice:
             raise InputError(f"{self.session.Label} exists: its nominal is the session's")
         if kind == "robot":
             return {"nominal": None, "robot": self.doc.getObject(value), "nominal_source": ""}
+        if kind == "result":
+            result = self.doc.getObject(value)
+            return {"nominal": result_parameters(result), "robot": None,
+                    "nominal_source": f"{result.Label} of {self.doc.Name}"}
         if kind == "file":
             return {"nominal": RobotParameters.read(value), "robot": None,
                     "nominal_source": value}
@@ -118,4 +143,22 @@ class NominalChoice:
         if kind == "robot":
             return robot_nominal(self.doc.getObject(value))
         return self.session_arguments()["nominal"]
+
+    def robot_nominal(self):
+        """The nominal of the robot itself (a simulator's twin is built from it): as
+        :meth:`nominal`, but a Result chosen counts as the session's nominal (or the
+        default robot without a session)."""
+        if self.choice()[0] != "result":
+            return self.nominal()
+        if self.session is not None:
+            robot = getattr(self.session, "Robot", None)
+            return robot_nominal(robot) if robot is not None else make.session_nominal(
+                self.session)
+        return default_nominal()
+
+
+def result_parameters(result):
+    """The parameters calibrated in a Result (the paper's method's need not close at home)."""
+    return RobotParameters.from_dict(json.loads(result.ParametersJson), validate=False,
+                                     source=result.Label)
 

@@ -32,6 +32,7 @@ from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.document import make
 from ThreePlanesWorkbench.document.make import calibration_pose_errors
+from ThreePlanesWorkbench.engine.identifiability import EQUATIONS_PER_POSE, more_poses_needed
 from ThreePlanesWorkbench.engine.model_calibration import calibrate_model
 from ThreePlanesWorkbench.gui import preferences, session_data
 from ThreePlanesWorkbench.gui.icons import icon
@@ -170,8 +171,8 @@ def identifiability_text(data):
             lines.append(f"Only {rank} of the {unknowns} combinations of unknowns are determined "
                          f"by these poses ({data['rows']} residuals): the measurements cannot "
                          f"tell apart the parameters of each combination below, so the "
-                         f"identified values along it are not measured. More poses, moving "
-                         f"the links differently, are needed.")
+                         f"identified values along it are not measured. "
+                         f"{more_poses_text(data)}")
         else:
             lines.append(f"All {unknowns} unknowns are determined by these poses "
                          f"({data['rows']} residuals).")
@@ -190,6 +191,27 @@ def identifiability_text(data):
     if data.get("note"):
         lines.append(f"({data['note']})")
     return "\n".join(lines)
+
+
+def more_poses_text(data):
+    """What the poses lack, in words ("" when they determine every unknown): how many more
+    poses at least (``engine.identifiability.more_poses_needed``)."""
+    if not data:
+        return ""
+    if "per_link" in data:  # the paper's method: each pose adds one equation per link
+        needed = max((link["free_parameters"] - link["rank"] for link in data["per_link"]),
+                     default=0)
+        adds = "one equation per link"
+    elif data.get("rank") is not None and data.get("unknowns") is not None:
+        needed = more_poses_needed(data["rank"], data["unknowns"])
+        adds = f"at most {EQUATIONS_PER_POSE} equations"
+    else:
+        return ""
+    if needed <= 0:
+        return ""
+    poses = "1 more pose is" if needed == 1 else f"{needed} more poses are"
+    return (f"At least {poses} needed (each pose adds {adds}), moving the links differently "
+            f"from the poses measured (Drive the robot: Plan poses).")
 
 
 def predicted_text(prediction):
@@ -597,6 +619,10 @@ class CalibratePanel:
         if not self.outcome:
             self._status("Run a calibration first (or Close).", WARN_STYLE)
             return False
+        lacking = more_poses_text(self.outcome["result"].identifiability)
+        if lacking and not self.keep_underdetermined(lacking):
+            self._status("Not kept: the result is under-determined. " + lacking, WARN_STYLE)
+            return False
         try:
             self.created = make.make_result(self.session, self.outcome["result"],
                                             nominal=self.job.inputs[0],
@@ -608,6 +634,18 @@ class CalibratePanel:
             return False
         FreeCADGui.Control.closeDialog()
         return True
+
+    def keep_underdetermined(self, lacking):
+        """Ask before keeping a Result the poses do not determine; True to keep it."""
+        box = QtGui.QMessageBox(QtGui.QMessageBox.Warning, "Keep an under-determined result?",
+                                "These poses do not determine every parameter: along the "
+                                "combinations they leave open, the identified values are not "
+                                f"measured.\n\n{lacking}", QtGui.QMessageBox.NoButton,
+                                self.form)
+        keep = box.addButton("Keep it", QtGui.QMessageBox.AcceptRole)
+        box.setDefaultButton(box.addButton("Do not keep", QtGui.QMessageBox.RejectRole))
+        box.exec_()
+        return box.clickedButton() is keep
 
     def reject(self):
         if self.is_running():

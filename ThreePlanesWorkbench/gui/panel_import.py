@@ -410,8 +410,9 @@ class ImportPointsPanel:
         mapping = ",".join(f"{plane}={label}" for label, plane in self.plane_map().items())
         motors = self.motors if self.motors is not None else {}
         planes = make.find(self.doc, "ThreePlanes::Planes")
-        self.doc.openTransaction("Import probe points")
-        try:
+        title = (f"Import {len(self.measurements.poses())} poses into "
+                 f"{self.doc.getObject(name).Label}" if name else "Import probe points")
+        with make.transaction(self.doc, title):
             if name:
                 session = self.doc.getObject(name)
                 replace = self.replace_check.isChecked()
@@ -428,10 +429,6 @@ class ImportPointsPanel:
                 session, self.measurements, motors, replace=replace,
                 motors_source=self.motors_edit.text().strip() or None,
                 diagnostics=diagnostics)
-        except BaseException:
-            self.doc.abortTransaction()
-            raise
-        self.doc.commitTransaction()
         for warning in diagnostics.messages():  # the panel closes: the report view keeps them
             FreeCAD.Console.PrintWarning(f"ThreePlanes import: {warning}\n")
         # A session has tens of poses and draws all their frames itself: the poses' own

@@ -84,12 +84,14 @@ class ControllerJobs:
 
     def connect(self):
         port, dialect = self.port_url(), self.dialect_combo.currentText()
+        # Read in the GUI thread; the simulator is the robot itself, never a Result's model.
+        robot = self.nominal_choice.robot_nominal() if port.startswith("tpsim://") else None
 
         def job(report):
             controller = self._open(port, dialect)
             self.controller, self.port = controller, port
-            if port.startswith("tpsim://"):
-                self.twin = make_twin(seed=0, nominal=self.nominal())
+            if robot is not None:
+                self.twin = make_twin(seed=0, nominal=robot)
             self._report_state(report, f" (connected to {port}, {dialect})")
         self.worker.submit("connect", job)
 

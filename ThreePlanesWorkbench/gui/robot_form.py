@@ -101,11 +101,13 @@ def build_form(panel):
     grid.addWidget(panel.state_label, 3, 1)
     grid.addWidget(panel.state_button, 3, 2)
     # The model the moves are computed with: the document session's, else the one chosen.
-    panel.nominal_choice = NominalChoice(panel.doc, session=panel.doc_session)
+    panel.nominal_choice = NominalChoice(panel.doc, session=panel.doc_session,
+                                         offer_results=True)
     nominal_label = QtGui.QLabel("Model")
-    nominal_label.setToolTip("The nominal robot the moves are computed with: the document's "
-                             "session's, else a Robot bound to the CAD model, the default "
-                             "robot or a JSON file")
+    nominal_label.setToolTip("The model the moves are computed with: the document's "
+                             "session's nominal or one of its calibrated Results (to verify "
+                             "it), else a Robot bound to the CAD model, the default robot or a "
+                             "JSON file")
     # the choice on a row of its own under its label: a Robot's name gets the width
     grid.addWidget(nominal_label, 4, 0, 1, 3)
     grid.addWidget(panel.nominal_choice.combo, 5, 0, 1, 2)

@@ -27,9 +27,9 @@ class RecordedPoses:
         if session is not None and session.Document is self.doc:
             held = session_data.measurements_of(session)
             if held:
-                stale = session_data.results_of(session)
+                stale = [r.Label for r in session_data.results_of(session)]
                 results = (f" and {len(stale)} calibration result(s) computed from them "
-                           f"({', '.join(r.Label for r in stale)}), which stay"
+                           f"({', '.join(stale)}), which stay (marked stale)"
                            if stale else "")
                 choice = self.ask(
                     "Add the recorded poses",
@@ -43,32 +43,34 @@ class RecordedPoses:
                                  WARN_STYLE)
                     return
                 replace = choice == "replace"
-        self.doc.openTransaction("Add the recorded poses")
+        # Named for what it does: the undo stack says what Undo takes back.
+        title = (f"New session with {len(records)} recorded poses" if session is None else
+                 f"{'Replace' if replace else 'Add'} {len(records)} recorded poses "
+                 f"{'in' if replace else 'to'} {session.Label}")
         try:
-            if session is None:
-                planes = make.find(self.doc, "ThreePlanes::Planes")
-                chosen = self.nominal_choice.session_arguments()
-                robot = chosen["robot"]
-                session = make.make_session(
-                    self.doc, chosen["nominal"], robot=robot,
-                    planes=robot.Planes if robot is not None else (planes[0] if planes
-                                                                   else None),
-                    nominal_source=chosen["nominal_source"])
-            self.imported = make.import_measurements(session, measurements, motors,
-                                                     replace=replace,
-                                                     motors_source=self.journal.path)
+            with make.transaction(self.doc, title):
+                if session is None:
+                    planes = make.find(self.doc, "ThreePlanes::Planes")
+                    chosen = self.nominal_choice.session_arguments()
+                    robot = chosen["robot"]
+                    session = make.make_session(
+                        self.doc, chosen["nominal"], robot=robot,
+                        planes=robot.Planes if robot is not None else (planes[0] if planes
+                                                                       else None),
+                        nominal_source=chosen["nominal_source"])
+                self.imported = make.import_measurements(session, measurements, motors,
+                                                         replace=replace,
+                                                         motors_source=self.journal.path)
         except InputError as error:
-            self.doc.abortTransaction()
             self._status(f"Not added: {error}", ERROR_STYLE)
             return
-        self.doc.commitTransaction()
         for measurement in self.imported:
             measurement.Visibility = False
         self.doc_session = session
         self.nominal_choice.set_session(session)  # from now on the session's nominal drives
         if replace and stale:
             self._status(f"{len(records)} poses replace the measurements of {session.Label}. "
-                         f"{', '.join(r.Label for r in stale)} was calibrated from the "
+                         f"{', '.join(stale)} was calibrated from the "
                          f"replaced measurements: calibrate again.", WARN_STYLE)
         else:
             self._status(f"{len(records)} poses added to {session.Label} "

@@ -114,7 +114,7 @@ class TestImport(unittest.TestCase):
         with self.assertRaises(InputError) as ctx:
             make.import_measurements(session, extra, {3: h[3], 4: h[4], 5: h[0]},
                                      replace=False)
-        self.assertIn("already has pose(s) 3, 4, 5", str(ctx.exception))
+        self.assertIn("already has the 3 poses 3-5 being added", str(ctx.exception))
 
     def test_files_are_read_with_the_sessions_plane_map(self):
         import os

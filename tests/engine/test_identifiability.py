@@ -97,3 +97,17 @@ def test_design_jacobian_is_whitened_and_maps_to_the_60_vector(nominal):
     np.testing.assert_allclose(moved - here, jacobian.to_parameters[:, :48] @ step,
                                atol=1e-11)
     assert not jacobian.to_parameters[:, 48:].any()
+
+
+def test_one_more_pose_raises_the_rank_by_six_at_most(nominal):
+    # The bound more_poses_needed relies on, checked on the full method's own Jacobian:
+    # poses added one at a time to home never raise its rank by more than 6.
+    twin = make_twin(seed=4)
+    h = twin.calibration_motors(12, rng=np.random.default_rng(8))
+    ranks = [design.design_report(nominal, h[:k]).rank for k in range(1, len(h) + 1)]
+    steps = np.diff(ranks)
+    assert steps.max() <= idf.EQUATIONS_PER_POSE and ranks[-1] == 57
+    for k, rank in enumerate(ranks[:-1], start=1):
+        # the poses still to come do determine everything, and not fewer than the bound says
+        assert len(h) - k >= idf.more_poses_needed(rank, 57)
+    assert idf.more_poses_needed(39, 57) == 3 and idf.more_poses_needed(57, 57) == 0

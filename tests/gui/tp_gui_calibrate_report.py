@@ -150,8 +150,19 @@ class TestCalibrateReport(NarrowPanelCase, unittest.TestCase):
         self.assertIn("Condition number infinite", text)
         self.assert_fits(panel, "calibrate-264-rank-deficient")
 
-        # Kept, and shown again from the document: the same report and label.
+        # Which poses would help: at least 3 more (57 - 39 = 18, 6 equations a pose).
+        self.assertIn("At least 3 more poses are needed", text)
+        # OK asks first: not kept unless the user says so, and the status says why.
+        from tpgui_helpers import answer
+        asked = answer("Do not keep")
+        self.assertFalse(panel.accept())
+        self.assertIn("do not determine every parameter", asked[0] if asked else "no question")
+        self.assertIn("At least 3 more poses", panel.status_label.text())
+        self.assertFalse([o for o in self.doc.Objects if o.Name.startswith("Result")])
+        # Kept when confirmed, and shown again from the document: the same report and label.
+        asked = answer("Keep it")
         self.assertTrue(panel.accept())
+        self.assertTrue(asked)
         events()
         result = panel.created
         from ThreePlanesWorkbench.gui.panel_calibrate import ResultPanel

@@ -123,5 +123,64 @@ class TestResultLoop(NarrowPanelCase, unittest.TestCase):
         self.assertIn("verification poses", sheet.get("A9"))
 
 
+    def test_the_overlay_toggle_restores_what_was_shown_even_after_a_reopen(self):
+        import FreeCAD
+        session, _result = self.calibrated()
+        measured = [o for o in session.Group if o.Name.startswith("Measurement")]
+        for obj in measured[1:]:  # as the import leaves them: the home pose's points only
+            obj.Visibility = False
+        shown_before = {o.Name: o.ViewObject.Visibility for o in self.doc.Objects
+                        if hasattr(getattr(o, "Proxy", None), "Type")}
+        self.assertIn(False, shown_before.values())
+        Gui.runCommand("ThreePlanes_ToggleOverlays")
+        events()
+        self.assertFalse(any(self.doc.getObject(n).ViewObject.Visibility for n in shown_before))
+        path = os.path.join(self.folder, "toggled.FCStd")
+        self.doc.saveAs(path)
+        name = self.doc.Name
+        FreeCAD.closeDocument(name)
+        self.doc = FreeCAD.openDocument(path)
+        events()
+        self.assertFalse(any(self.doc.getObject(n).ViewObject.Visibility for n in shown_before))
+        Gui.runCommand("ThreePlanes_ToggleOverlays")
+        events()
+        self.assertEqual({n: self.doc.getObject(n).ViewObject.Visibility for n in shown_before},
+                         shown_before)
+        # Everything hidden by hand: the toggle shows every overlay.
+        for n in shown_before:
+            self.doc.getObject(n).ViewObject.Visibility = False
+        Gui.runCommand("ThreePlanes_ToggleOverlays")
+        events()
+        self.assertTrue(all(self.doc.getObject(n).ViewObject.Visibility for n in shown_before))
+
+
+    def test_drive_the_robot_computes_the_moves_with_a_chosen_result(self):
+        from ThreePlanesWorkbench.engine.params import RobotParameters
+        from ThreePlanesWorkbench.gui.panel_robot import DriveRobotPanel
+        session, result = self.calibrated()
+        panel = DriveRobotPanel(self.doc)
+        Gui.Control.showDialog(panel)
+        events()
+        try:
+            choice = panel.nominal_choice
+            # The session's nominal, or its Result: nothing else once the session decides.
+            items = [choice.combo.itemData(i) for i in range(choice.combo.count())]
+            self.assertEqual(items, [f"session:{session.Name}", f"result:{result.Name}"])
+            self.assertTrue(choice.combo.isEnabled())
+            self.assertFalse(choice.button.isEnabled())
+            nominal = self.twin.nominal.to_vector()
+            np.testing.assert_array_equal(panel.nominal().to_vector(), nominal)
+            choice.combo.setCurrentIndex(1)
+            identified = RobotParameters.from_dict(json.loads(result.ParametersJson))
+            np.testing.assert_array_equal(panel.nominal().to_vector(), identified.to_vector())
+            # The simulated robot stays the session's robot whatever model drives it.
+            np.testing.assert_array_equal(choice.robot_nominal().to_vector(), nominal)
+            save_task_dock("robot-panel-model-result.png")
+            self.assertEqual(cut_widgets(panel.form), [])
+        finally:
+            panel.reject()
+            events()
+
+
 if __name__ == "__main__":
     unittest.main()

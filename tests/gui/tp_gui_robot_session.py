@@ -297,8 +297,13 @@ class TestRobotPanelSessions(unittest.TestCase):
         asked = answer("Add")
         panel.import_button.click()
         events()
-        self.assertIn("already has pose(s) 10, 11, 12", panel.status_label.text())
+        self.assertIn("already has the 3 poses 10-12 being added: number the new poses "
+                      "after 12", panel.status_label.text())
         self.assertEqual(poses(), [10, 11, 12])
+        # The refused step leaves no transaction open for the next one to join.
+        self.assertIsNone(FreeCAD.getActiveTransaction())
+        self.assertTrue(self.doc.UndoNames[0].startswith("Replace 3 recorded poses in "),
+                        self.doc.UndoNames)
 
     # -- item 6 -----------------------------------------------------------------------
     def test_the_panel_fits_the_default_combo_view_width(self):
@@ -350,6 +355,7 @@ class TestRobotPanelSessions(unittest.TestCase):
         session = make.make_session(self.doc, twin.nominal, method="seed")
         make.import_measurements(session, twin.measure(h), (np.arange(len(h)), h))
         result = make.calibrate_session(session)
+        label = result.Label
         panel = self.open_panel()
         panel.journal_edit.setText(os.path.join(self.folder, "again.jsonl"))
         panel.poses_edit.setText(self.poses_file("three.csv", 3))
@@ -361,12 +367,15 @@ class TestRobotPanelSessions(unittest.TestCase):
         events()
         self.assertEqual(len(asked), 1, asked)
         self.assertIn(f"holds {len(h)} measured pose(s) and 1 calibration result(s) computed from "
-                      f"them ({result.Label})", asked[0])
+                      f"them ({label})", asked[0])
         text = panel.status_label.text()
         self.assertIn(f"3 poses replace the measurements of {session.Label}", text)
-        self.assertIn(f"{result.Label} was calibrated from the replaced measurements: "
+        self.assertIn(f"{label} was calibrated from the replaced measurements: "
                       f"calibrate again", text)
         self.assertIsNotNone(self.doc.getObject(result.Name))  # kept: the user decides
+        # ... and marked in the tree and in its properties.
+        self.assertEqual(result.Label, label + " (stale)")
+        self.assertIn("replaced by 3 poses", result.StaleBecause)
 
     # -- the CMM-file mode: Pause while driving stops after that pose's points -------------
     def test_cmm_files_pose_by_pose_and_pause_while_driving(self):

@@ -304,14 +304,16 @@ class TestWorkflow(unittest.TestCase):
         self.assertEqual(len(panel.figure_labels), 8)
         Gui.Control.closeDialog()
         events()
-        # The toolbar's toggle hides every overlay at once, and shows them again.
+        # The toolbar's toggle hides every overlay at once, and shows again exactly those
+        # shown before.
+        overlays = [o for o in self.doc.Objects if hasattr(getattr(o, "Proxy", None), "Type")]
+        shown = [o.ViewObject.Visibility for o in overlays]
         Gui.runCommand("ThreePlanes_ToggleOverlays")
         events()
-        overlays = [o for o in self.doc.Objects if hasattr(getattr(o, "Proxy", None), "Type")]
         self.assertFalse(any(o.ViewObject.Visibility for o in overlays))
         Gui.runCommand("ThreePlanes_ToggleOverlays")
         events()
-        self.assertTrue(all(o.ViewObject.Visibility for o in overlays))
+        self.assertEqual([o.ViewObject.Visibility for o in overlays], shown)
 
     def test_import_errors_are_shown_in_the_panel_and_nothing_is_created(self):
         bad = os.path.join(self.folder, "bad-points.csv")
