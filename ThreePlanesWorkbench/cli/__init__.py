@@ -98,6 +98,33 @@ def _warning_text(message, category, filename, lineno, line=None):
     return warnings.formatwarning(message, category, filename, lineno, line)
 
 
+#: The largest value each whole-number option takes (every one takes 0 or more): a
+#: count beyond the memory or time it needs is refused before any work starts.
+#: simulate: 10,000 poses took 147 MB and 17 s (about 9 KB and 1.7 ms a pose).
+INT_LIMITS = {
+    "--poses": 100_000, "--verify": 100_000, "--count": 10_000, "--candidates": 100_000,
+    "--random-plans": 1_000, "--points-per-plane": 10_000, "--outliers": 1_000_000,
+    "--repeat-home": 10_000, "--seed": 2 ** 32 - 1, "--pose": 2 ** 31 - 1,
+    "--baudrate": 100_000_000, "--harmonics": 2,
+}
+
+
+def _whole_number(option):
+    """argparse type: an int from 0 to :data:`INT_LIMITS` [option]; the error names both."""
+    limit = INT_LIMITS.get(option, 2 ** 31 - 1)
+
+    def parse(text):
+        value = text.strip()
+        if not re.fullmatch(r"[+-]?\d{1,30}", value):
+            raise argparse.ArgumentTypeError(f"{text!r}: not a whole number")
+        number = int(value)
+        if not 0 <= number <= limit:
+            raise argparse.ArgumentTypeError(f"{number}: outside 0..{limit}")
+        return number
+    parse.__name__ = "whole number"
+    return parse
+
+
 class CommandParser(argparse.ArgumentParser):
     """An ``ArgumentParser`` that remembers its long options and subcommands.
 
@@ -112,7 +139,17 @@ class CommandParser(argparse.ArgumentParser):
         self.subcommands = {}       # name -> CommandParser
         super().__init__(*args, **kwargs)
 
+    def error(self, message):
+        """One line naming the option, as every refusal of bad input (argparse's own
+        prints the usage before it): ``error: --seed -1: outside 0..4294967295``."""
+        named = re.fullmatch(r"argument (--[\w-]+)[^:]*: (.*)", message, re.S)
+        text = f"{named[1]} {named[2]}" if named else message
+        self.exit(2, f"error: {text} (see {self.prog} --help)\n")
+
     def add_argument(self, *args, **kwargs):
+        if kwargs.get("type") is int:  # bounded (INT_LIMITS), refused before any work
+            kwargs["type"] = _whole_number(next((a for a in args if a.startswith("--")),
+                                                args[0]))
         action = super().add_argument(*args, **kwargs)
         for option in action.option_strings:
             if option.startswith("--"):
@@ -228,7 +265,10 @@ def _main(argv):
     parser = CommandParser(prog=f"python3 -m ThreePlanesWorkbench {name}",
                            description=COMMANDS[name][1])
     module.add_arguments(parser)
-    args = parser.parse_args(_join_negative_values(parser, argv[1:]))
+    try:
+        args = parser.parse_args(_join_negative_values(parser, argv[1:]))
+    except SystemExit as exc:  # --help (0) or a refused option (2, one line printed)
+        return exc.code if isinstance(exc.code, int) else 2
     held = []
     live = (name, getattr(args, "action", None)) in LIVE_WARNINGS
 

@@ -109,8 +109,7 @@ def run(args, diagnostics):
 
 def _check_options(args):
     """Refuse bad options before anything is made (InputError: exit status 2, one line)."""
-    if args.seed < 0:
-        raise InputError(f"--seed {args.seed}: the seed must be zero or positive")
+    # whole-number options are 0..their limit by the parser (cli.INT_LIMITS)
     if args.poses < 1:
         raise InputError(f"--poses {args.poses}: need at least one pose besides home")
     if args.verify < 1:

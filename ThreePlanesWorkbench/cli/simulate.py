@@ -77,8 +77,7 @@ OUTPUT_FILES = ("points.csv", "motors.csv", "true_poses.csv", "nominal.json", "t
 
 
 def run(args, diagnostics):
-    if args.seed < 0:
-        raise InputError(f"--seed {args.seed}: the seed must be zero or positive")
+    # whole-number options are 0..their limit by the parser (cli.INT_LIMITS)
     if args.poses < 1:
         raise InputError(f"--poses {args.poses}: need at least one pose besides home")
     if args.points_per_plane < 3:
@@ -101,8 +100,6 @@ def run(args, diagnostics):
             raise InputError(f"{option} {value:g}: must be a finite number, zero or positive")
     if args.screw_pitch <= 0:
         raise InputError(f"--screw-pitch {args.screw_pitch:g}: must be positive")
-    if args.repeat_home < 0:
-        raise InputError(f"--repeat-home {args.repeat_home}: must be zero or positive")
     gravity = np.array(parse_gravity(args.gravity))
     rng = np.random.default_rng([args.seed, 15])   # the effects' own stream: same geometry
     twin = effects.make_effects_twin(

@@ -24,7 +24,7 @@ from ThreePlanesWorkbench.core.units import LINKS
 from ThreePlanesWorkbench.core.diagnostics import collector
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.atomic import write_text_atomic
-from ThreePlanesWorkbench.formats.text import read_text
+from ThreePlanesWorkbench.formats.text import read_json
 
 SCHEMA = "threeplanes/robot-parameters@1"
 #: Names of the ten parameters of a link, in vector order.
@@ -167,10 +167,7 @@ class RobotParameters:
     @classmethod
     def read(cls, path, validate=True, diagnostics=None):
         """Read the SPEC's robot-parameters JSON file at ``path``."""
-        try:
-            data = json.loads(read_text(path))
-        except json.JSONDecodeError as exc:
-            raise InputError(f"not valid JSON: {exc.msg}", file=path, line=exc.lineno) from None
+        data = read_json(path)  # within the readers' limits (formats.text)
         return cls.from_dict(data, source=path, validate=validate, diagnostics=diagnostics)
 
     def write(self, path):

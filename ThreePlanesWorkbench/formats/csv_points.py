@@ -33,10 +33,13 @@ from ThreePlanesWorkbench.formats.atomic import write_text_atomic
 from ThreePlanesWorkbench.formats.plane_checks import check_plane
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 from ThreePlanesWorkbench.formats.text import (
-    is_number, label_from_name, parse_number, pose_from_name, read_text, resolve_units,
+    check_line_length, is_number, label_from_name, parse_number, pose_from_name, read_text, resolve_units,
     split_lines, unit_scale)
 
 COMMENT_PREFIXES = ("#", "//", "!", "%", "$$")
+
+#: The largest pose number (as the motors and poses tables take, ``tables.MAX_POSE``).
+MAX_POSE = 2 ** 31 - 1
 
 
 def _names(*bases):
@@ -90,7 +93,7 @@ def read_points_csv(path, units=None, pose=None, diagnostics=None):
     """
     diagnostics = gathering(diagnostics)
     content, declared, declared_line, layout = _directives(read_text(path), path)
-    rows, header_at, decimal_comma = _table_rows(content)
+    rows, header_at, decimal_comma = _table_rows(content, path)
     if header_at is None:
         raise InputError("no line with coordinates (x y z)", file=path, line=rows[0][0])
     header_line, header = rows[header_at]
@@ -152,7 +155,7 @@ def read_points_csv(path, units=None, pose=None, diagnostics=None):
     return out
 
 
-def _table_rows(content):
+def _table_rows(content, path=None):
     """``(rows, header_at, decimal_comma)`` of a file's content lines (:func:`_directives`).
 
     ``rows`` is ``[(line number, fields)]``; ``header_at`` is the index in ``rows``
@@ -161,7 +164,14 @@ def _table_rows(content):
     is a title or a feature label, not the header.
     """
     delimiter, decimal_comma = sniff_separator(line for _, line in content)
-    rows = [(n, split_fields(line, delimiter)) for n, line in content]
+    rows = []
+    for n, line in content:
+        try:
+            rows.append((n, split_fields(line, delimiter)))
+        except InputError as exc:
+            raise exc.located(file=path, line=n) from None
+        except csv.Error as exc:
+            raise InputError(f"not a CSV line: {exc}", file=path, line=n) from None
     header_at = next((k for k, (_, f) in enumerate(rows) if len(f) > 1), None)
     return rows, header_at, decimal_comma
 
@@ -201,9 +211,9 @@ def file_table_kind(path):
     """
     try:
         content, _, _, _ = _directives(read_text(path), path)
+        rows, header_at, _ = _table_rows(content, path)
     except InputError:
         return None
-    rows, header_at, _ = _table_rows(content)
     return None if header_at is None else project_table_kind(rows[header_at][1])
 
 
@@ -343,6 +353,7 @@ def split_fields(line, delimiter):
     Quotes are honoured as in CSV; empty fields at the end of the line are
     dropped (exports often end every line with a separator).
     """
+    check_line_length(line)  # the caller names the file and line
     if delimiter is None:
         fields = line.split()
     else:
@@ -388,9 +399,10 @@ def _columns(header, path, line):
 
 def _pose(text, path, line):
     value = text.strip()
-    if not re.fullmatch(r"\+?\d+(\.0*)?", value):
-        raise InputError(f"pose {value!r} is not a whole number >= 0", file=path, line=line)
-    return int(float(value))
+    if not re.fullmatch(r"\+?\d+(\.0*)?", value) or int(value.split(".")[0]) > MAX_POSE:
+        raise InputError(f"pose {value!r} is not a whole number from 0 to {MAX_POSE}",
+                         file=path, line=line)
+    return int(value.split(".")[0])
 
 
 def write_points_csv(path, measurements):

@@ -31,7 +31,7 @@ from ThreePlanesWorkbench.core.units import MM_PER_INCH
 from ThreePlanesWorkbench.formats.plane_checks import check_plane
 from ThreePlanesWorkbench.core.points import Measurements, OtherFeature, PlanePoints
 from ThreePlanesWorkbench.formats.text import (
-    feature_kind, parse_number, pose_from_name, read_text, resolve_units, split_lines,
+    check_line_length, feature_kind, parse_number, pose_from_name, read_text, resolve_units, split_lines,
     unit_scale)
 
 #: DMIS length units -> mm.
@@ -224,6 +224,7 @@ def _statements(text, path):
     """Statements with their first line: comments removed, continuations joined."""
     statements, pending, start = [], None, None
     for number, raw in enumerate(split_lines(text), start=1):
+        check_line_length(raw, path, number)
         code = _without_comment(raw).rstrip()
         continued = code.endswith("$")
         if continued:

@@ -95,6 +95,8 @@ def _rows(text, path=None):
     for n, line in lines:
         try:
             rows.append((n, split_fields(line, delimiter)))
+        except InputError as exc:  # a line over the limit
+            raise exc.located(file=path, line=n) from None
         except csv.Error as exc:
             raise InputError(f"not a CSV table: {exc}", file=path, line=n) from None
     return rows, decimal_comma

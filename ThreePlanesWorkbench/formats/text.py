@@ -5,9 +5,13 @@ code page, with any line ending; numbers may carry a ``+`` sign, a Fortran ``D``
 exponent or, in semicolon/tab separated exports, a decimal comma.
 """
 
+import json
 import math
 import os
 import re
+import stat
+
+import numpy as np
 
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.units import MM_PER_INCH
@@ -20,17 +24,88 @@ LENGTH_UNITS = {
     "imperial": MM_PER_INCH,
 }
 
+#: Limits every reader enforces before it parses (an InputError naming the file, the
+#: limit and the value): a file's size (the readers hold a file in memory, about ten
+#: times its size at the peak), a line of a line-based format (CSV, tables, DMIS; the
+#: csv module's own field limit, so no field can exceed it), a JSON file's nesting
+#: and the digits of a JSON integer.
+MAX_FILE_BYTES = 512 * 2 ** 20
+MAX_LINE_CHARS = 131072
+MAX_JSON_DEPTH = 64
+MAX_JSON_INT_DIGITS = 30
+
 _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eEdD][+-]?\d+)?")
 _INTEGER = re.compile(r"\d+")
 
 
-def read_bytes(path):
-    """The bytes of ``path``; :class:`InputError` naming it when it cannot be read."""
+def read_bytes(path, limit=MAX_FILE_BYTES):
+    """The bytes of ``path``; :class:`InputError` naming it when it cannot be read, is a
+    device (``/dev/zero`` would never end) or holds more than ``limit`` bytes (a pipe
+    is read up to the limit, a regular file's size is checked before reading)."""
     try:
         with open(path, "rb") as f:
-            return f.read()
+            info = os.fstat(f.fileno())
+            if stat.S_ISCHR(info.st_mode) or stat.S_ISBLK(info.st_mode):
+                raise InputError("a device, not a file (the readers take files and pipes)",
+                                 file=path)
+            if stat.S_ISREG(info.st_mode) and info.st_size > limit:
+                raise InputError(f"{info.st_size} bytes: over the limit of {limit} bytes "
+                                 f"a file may hold", file=path)
+            data = f.read(limit + 1)
     except OSError as exc:
         raise InputError(f"cannot read: {exc.strerror or exc}", file=path) from None
+    if len(data) > limit:
+        raise InputError(f"more than {limit} bytes: over the limit a file may hold",
+                         file=path)
+    return data
+
+
+def check_line_length(line, file=None, number=None):
+    """:class:`InputError` naming the line when it is longer than :data:`MAX_LINE_CHARS`."""
+    if len(line) > MAX_LINE_CHARS:
+        raise InputError(f"a line of {len(line)} characters: over the limit of "
+                         f"{MAX_LINE_CHARS}", file=file, line=number)
+
+
+def _json_integer(text):
+    if len(text.lstrip("-")) > MAX_JSON_INT_DIGITS:
+        raise ValueError(f"an integer of {len(text.lstrip('-'))} digits in the JSON: over "
+                         f"the limit of {MAX_JSON_INT_DIGITS}")
+    return int(text)
+
+
+_JSON_STRING = re.compile(r'"(?:[^"\\]|\\.)*"')
+
+
+def json_depth(text):
+    """The deepest nesting of arrays and objects in JSON ``text`` (strings skipped)."""
+    code = np.frombuffer(_JSON_STRING.sub('""', text).encode("utf-8", "replace"), np.uint8)
+    steps = (np.isin(code, OPENING).astype(np.int64) - np.isin(code, CLOSING))
+    return int(np.cumsum(steps).max(initial=0))
+
+
+#: The bytes that open and close JSON arrays and objects.
+OPENING, CLOSING = np.frombuffer(b"[{", np.uint8), np.frombuffer(b"]}", np.uint8)
+
+
+def load_json(text, file=None):
+    """``json.loads(text)`` within :data:`MAX_JSON_DEPTH` and :data:`MAX_JSON_INT_DIGITS`,
+    or an :class:`InputError` naming the file (and the line of a syntax error)."""
+    depth = json_depth(text)
+    if depth > MAX_JSON_DEPTH:
+        raise InputError(f"JSON nested {depth} deep: over the limit of {MAX_JSON_DEPTH}",
+                         file=file)
+    try:
+        return json.loads(text, parse_int=_json_integer)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"not valid JSON: {exc.msg}", file=file, line=exc.lineno) from None
+    except ValueError as exc:  # an integer over the limit
+        raise InputError(str(exc), file=file) from None
+
+
+def read_json(path):
+    """The JSON document of the file ``path`` (:func:`read_text`, :func:`load_json`)."""
+    return load_json(read_text(path), file=path)
 
 
 def read_text(path):

@@ -96,10 +96,12 @@ def test_stroke_is_read_alike_by_plan_and_robot(bare_nominal, tmp_path):
     assert messages == {"error: --stroke '-40' is not LO:HI (or LO,HI) in mm, e.g. -40:40\n"}
 
 
-def test_a_negative_seed_reaches_the_command_s_own_check(tmp_path):
+def test_a_negative_seed_reaches_the_whole_number_check(tmp_path):
     run = run_cli("simulate", "--out", tmp_path / "s", "--seed", "-1")
     assert run.returncode == 2 and "expected one argument" not in run.stderr
-    assert run.stderr == "error: --seed -1: the seed must be zero or positive\n"
+    assert run.stderr == ("error: --seed -1: outside 0..4294967295 (see python3 -m "
+                          "ThreePlanesWorkbench simulate --help)\n")
+    assert not (tmp_path / "s").exists()
 
 
 def test_only_number_lists_are_joined_to_their_option():
