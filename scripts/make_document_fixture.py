@@ -25,10 +25,10 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 if ROOT not in sys.path:
     sys.path.insert(0, ROOT)
 
-import numpy as np  # noqa: E402 - after the checkout is on sys.path, like the package
+import numpy as np  # after the checkout is on sys.path, like the package
 
-from ThreePlanesWorkbench.document import demo_model, make, make_robot  # noqa: E402
-from ThreePlanesWorkbench.engine.twin import make_twin  # noqa: E402
+from ThreePlanesWorkbench.document import demo_model, make, make_robot
+from ThreePlanesWorkbench.engine.twin import make_twin
 
 DATA = os.path.join(ROOT, "tests", "document", "data")
 PATH = os.path.join(DATA, "threeplanes_v1.FCStd")

@@ -82,7 +82,7 @@ def solid_face(obj, sub):
     shape = global_shape(owner)
     try:
         face = shape.getElement(element)
-    except Exception:  # noqa: BLE001 - OCC raises assorted errors for a missing index
+    except Exception:  # OCC raises assorted errors for a missing index
         raise InputError(f"{owner.Label} has no {element} (it has {len(shape.Faces)} faces)",
                          element=where) from None
     solid = next((s for s in shape.Solids if any(f.isSame(face) for f in s.Faces)), None)

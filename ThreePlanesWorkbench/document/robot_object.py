@@ -98,7 +98,7 @@ def element_shape(obj, sub):
     top, path = geometry.document_path(obj)
     try:
         shape = Part.getShape(top, path + sub, needSubElement=True)
-    except Exception:  # noqa: BLE001 - FreeCAD raises assorted errors for bad paths
+    except Exception:  # FreeCAD raises assorted errors for bad paths
         shape = None
     if shape is None or shape.isNull():
         raise InputError(f"{_where(obj, sub)} has no shape", element=_where(obj, sub))
@@ -303,7 +303,7 @@ class RobotProxy(_Proxy):
              "Condition number of the scaled 6x6 inverse Jacobian at home (1 = isotropic)",
              read_only=True)
 
-    def onChanged(self, obj, prop):  # noqa: N802 - FreeCAD's name
+    def onChanged(self, obj, prop):  # FreeCAD's name
         if prop.startswith("Link") and "Restore" not in obj.State and \
                 "Containers" in obj.PropertiesList:
             containers = linked_containers(obj)

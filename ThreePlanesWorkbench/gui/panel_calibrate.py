@@ -104,7 +104,7 @@ class CalibrationJob:
             self.outcome = error
             report("failed", f"Calibration failed: {error}")
             return
-        except Exception as error:  # noqa: BLE001 - a job that dies silently freezes the panel
+        except Exception as error:  # a job that dies silently freezes the panel
             self.outcome = error
             report("failed", f"Calibration failed (internal error {type(error).__name__}: "
                              f"{error}); please report it.")
@@ -128,17 +128,17 @@ class FigureLabel(QtGui.QLabel):
         if self.pixmap() is None or self.pixmap().width() != width:
             self.setPixmap(self.original.scaledToWidth(width, QtCore.Qt.SmoothTransformation))
 
-    def hasHeightForWidth(self):  # noqa: N802 - Qt API
+    def hasHeightForWidth(self):  # Qt API
         return True
 
-    def heightForWidth(self, width):  # noqa: N802 - Qt API
+    def heightForWidth(self, width):  # Qt API
         w = min(width, self.max_width)
         return int(math.ceil(w * self.original.height() / max(self.original.width(), 1)))
 
-    def sizeHint(self):  # noqa: N802 - Qt API
+    def sizeHint(self):  # Qt API
         return QtCore.QSize(self.max_width, self.heightForWidth(self.max_width))
 
-    def resizeEvent(self, event):  # noqa: N802 - Qt API
+    def resizeEvent(self, event):  # Qt API
         self._scale(event.size().width())
         super().resizeEvent(event)
 
@@ -609,7 +609,7 @@ class CalibratePanel:
             self.figure_labels.append(label)
 
     # -- task dialog API -----------------------------------------------------
-    def getStandardButtons(self):  # noqa: N802 - FreeCAD API
+    def getStandardButtons(self):  # FreeCAD API
         return int(QtGui.QDialogButtonBox.Ok | QtGui.QDialogButtonBox.Close)
 
     def accept(self):
@@ -685,7 +685,7 @@ class ResultPanel(CalibratePanel):
                      f"{len(result.PosesUsed)} poses; Table II: errors of {errors_of}.",
                      OK_STYLE)
 
-    def getStandardButtons(self):  # noqa: N802 - FreeCAD API
+    def getStandardButtons(self):  # FreeCAD API
         return int(QtGui.QDialogButtonBox.Close)
 
     def reject(self):

@@ -388,7 +388,7 @@ class ImportPointsPanel:
         return self.status_label.toolTip()
 
     # -- task dialog API -----------------------------------------------------
-    def getStandardButtons(self):  # noqa: N802 - FreeCAD API
+    def getStandardButtons(self):  # FreeCAD API
         return int(QtGui.QDialogButtonBox.Ok | QtGui.QDialogButtonBox.Cancel)
 
     def accept(self):

@@ -91,7 +91,7 @@ class PickPlanesPanel:
         if not self.radio[name].isChecked():
             self.radio[name].setChecked(True)
 
-    def addSelection(self, doc_name, obj_name, sub, pnt=None):  # noqa: N802 - FreeCAD observer API
+    def addSelection(self, doc_name, obj_name, sub, pnt=None):  # FreeCAD observer API
         if doc_name != self.doc.Name or not sub:
             return
         obj = self.doc.getObject(obj_name)
@@ -194,7 +194,7 @@ class PickPlanesPanel:
             self.overlay.add(self.triad)
 
     # -- task dialog API -----------------------------------------------------
-    def getStandardButtons(self):  # noqa: N802 - FreeCAD API
+    def getStandardButtons(self):  # FreeCAD API
         return int(QtGui.QDialogButtonBox.Ok | QtGui.QDialogButtonBox.Cancel)
 
     def accept(self):

@@ -161,7 +161,7 @@ class DriveRobotPanel(ControllerJobs, PlanJobs, SessionJobs, RecordedPoses):
         return self.worker.pending()
 
     # -- task dialog API ----------------------------------------------------------------
-    def getStandardButtons(self):  # noqa: N802 - FreeCAD API
+    def getStandardButtons(self):  # FreeCAD API
         return int(QtGui.QDialogButtonBox.Close)
 
     def reject(self):

@@ -281,7 +281,7 @@ class DefineRobotPanel:
             return error.message
         return None
 
-    def addSelection(self, doc_name, obj_name, sub, pnt=None):  # noqa: N802 - FreeCAD API
+    def addSelection(self, doc_name, obj_name, sub, pnt=None):  # FreeCAD API
         try:
             mine = doc_name == self.doc.Name
         except ReferenceError:  # the document was closed under the panel: stop listening
@@ -430,7 +430,7 @@ class DefineRobotPanel:
         self.status_label.setStyleSheet(style)
 
     # -- task dialog API -----------------------------------------------------------------
-    def getStandardButtons(self):  # noqa: N802 - FreeCAD API
+    def getStandardButtons(self):  # FreeCAD API
         return int(QtGui.QDialogButtonBox.Ok | QtGui.QDialogButtonBox.Cancel)
 
     def accept(self):

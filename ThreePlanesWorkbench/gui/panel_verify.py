@@ -138,7 +138,7 @@ class VerifyPanel:
         FreeCADGui.Control.closeDialog()
         return True
 
-    def getStandardButtons(self):  # noqa: N802 - FreeCAD API
+    def getStandardButtons(self):  # FreeCAD API
         return int(QtGui.QDialogButtonBox.Ok | QtGui.QDialogButtonBox.Cancel)
 
 

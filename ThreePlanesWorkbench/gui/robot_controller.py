@@ -148,7 +148,7 @@ class ControllerJobs:
                     controller.stop()
                     self._report_state(report, " (stopped)")
                 self.worker.submit("stop", job)
-        except Exception as error:  # noqa: BLE001 - the link may be gone; say so, never raise
+        except Exception as error:  # the link may be gone; say so, never raise
             self._status(f"Stop could not be sent: {error}", ERROR_STYLE)
             return
         self._status("STOP sent.", WARN_STYLE)
@@ -189,6 +189,6 @@ class ControllerJobs:
             return False
         try:
             self._report_after_fault(report)
-        except Exception as inner:  # noqa: BLE001 - reporting must not kill the worker
+        except Exception as inner:  # reporting must not kill the worker
             report("state", f"unknown ({type(inner).__name__}: {inner})")
         return True

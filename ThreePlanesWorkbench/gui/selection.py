@@ -13,7 +13,7 @@ def planar_face(obj, sub):
         return None
     try:
         face = obj.getSubObject(sub)
-    except Exception:  # noqa: BLE001 - FreeCAD raises assorted errors for bad paths
+    except Exception:  # FreeCAD raises assorted errors for bad paths
         return None
     if not isinstance(face, Part.Face):
         return None

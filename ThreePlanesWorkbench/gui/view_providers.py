@@ -127,14 +127,14 @@ class ViewProvider:
         self.Object = vobj.Object
         self.add_view_properties(vobj)
 
-    def getIcon(self):  # noqa: N802
+    def getIcon(self):
         return icon(ICONS.get(_kind(self.Object), "ThreePlanesWorkbench"))
 
-    def updateData(self, obj, prop):  # noqa: N802
+    def updateData(self, obj, prop):
         if prop in self.watched:
             self.request_redraw()
 
-    def onChanged(self, vobj, prop):  # noqa: N802
+    def onChanged(self, vobj, prop):
         if prop in ("TriadSize", "Exaggeration"):
             self.request_redraw()
 
@@ -214,13 +214,13 @@ class OverlayViewProvider(ViewProvider):
         vobj.addDisplayMode(self.root, DISPLAY_MODE)
         self.request_redraw()
 
-    def getDisplayModes(self, vobj):  # noqa: N802 - FreeCAD API
+    def getDisplayModes(self, vobj):  # FreeCAD API
         return [DISPLAY_MODE]
 
-    def getDefaultDisplayMode(self):  # noqa: N802
+    def getDefaultDisplayMode(self):
         return DISPLAY_MODE
 
-    def setDisplayMode(self, mode):  # noqa: N802
+    def setDisplayMode(self, mode):
         return mode
 
 
@@ -276,7 +276,7 @@ class _SelectionFollower:
             provider.request_redraw(frames_changed=False)
 
     # FreeCAD's observer interface (addSelection(doc, obj, sub, pnt), clearSelection(doc), ...)
-    addSelection = removeSelection = setSelection = clearSelection = _changed  # noqa: N815
+    addSelection = removeSelection = setSelection = clearSelection = _changed
 
 
 SELECTION = _SelectionFollower()
@@ -309,7 +309,7 @@ class PlanesViewProvider(OverlayViewProvider):
         self.refresh()
         return self._triad
 
-    def doubleClicked(self, vobj):  # noqa: N802 - FreeCAD API
+    def doubleClicked(self, vobj):  # FreeCAD API
         if FreeCADGui.Control.activeDialog():
             return False
         FreeCADGui.Control.showDialog(PickPlanesPanel(vobj.Object.Document, vobj.Object))
@@ -335,7 +335,7 @@ class RobotViewProvider(OverlayViewProvider):
         self._drawing = self._add(robot_drawing.RobotDrawing())
         self._drawing.set_links(sketches)
 
-    def doubleClicked(self, vobj):  # noqa: N802 - FreeCAD API
+    def doubleClicked(self, vobj):  # FreeCAD API
         if FreeCADGui.Control.activeDialog():
             return False
         FreeCADGui.Control.showDialog(DefineRobotPanel(vobj.Object.Document, vobj.Object))
@@ -356,7 +356,7 @@ class MeasurementViewProvider(OverlayViewProvider):
         # Hidden (as imported poses start): built when shown or read, not for nothing.
         return bool(self.Object.ViewObject.Visibility)
 
-    def onChanged(self, vobj, prop):  # noqa: N802
+    def onChanged(self, vobj, prop):
         if prop == "Visibility" and vobj.Visibility:
             self.refresh()
         else:
@@ -452,7 +452,7 @@ class SessionViewProvider(ViewProvider):
                       "Write the pose numbers only when at most this many frames are drawn",
                       overlays.MAX_LABELS)
 
-    def onChanged(self, vobj, prop):  # noqa: N802
+    def onChanged(self, vobj, prop):
         if prop == "Visibility" and hasattr(self, "switch"):
             self._follow_visibility(vobj)
         elif prop in ("CompareWith", "Exaggeration"):
@@ -559,7 +559,7 @@ class SessionViewProvider(ViewProvider):
 class ResultViewProvider(ViewProvider):
     """A calibration result: double-click shows its Table I, Table II and figures again."""
 
-    def doubleClicked(self, vobj):  # noqa: N802 - FreeCAD API
+    def doubleClicked(self, vobj):  # FreeCAD API
         if FreeCADGui.Control.activeDialog():
             return False
         FreeCADGui.Control.showDialog(ResultPanel(vobj.Object))

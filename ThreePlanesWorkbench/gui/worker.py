@@ -89,7 +89,7 @@ class TaskWorker(QtCore.QThread):
             self.report("busy", name)
             try:
                 job(self.report)
-            except Exception as error:  # noqa: BLE001 - a dead worker would freeze the panel
+            except Exception as error:  # a dead worker would freeze the panel
                 self._failed(name, error)
             finally:
                 self.busy = False
@@ -99,7 +99,7 @@ class TaskWorker(QtCore.QThread):
         try:
             if self.on_error is not None and self.on_error(self.report, name, error):
                 return
-        except Exception as inner:  # noqa: BLE001 - reporting must not kill the worker
+        except Exception as inner:  # reporting must not kill the worker
             error = inner
         if isinstance(error, EXPECTED_ERRORS):
             self.report("error", f"{name}: {error}")

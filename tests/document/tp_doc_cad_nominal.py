@@ -48,7 +48,7 @@ class TestNominalFromCad(unittest.TestCase):
         self._assert_same(read, twin.truth)
 
     def test_coordinate_system_and_spreadsheet_stand_in(self):
-        import PartDesign  # noqa: F401  (registers the LCS type in the console)
+        import PartDesign  # (registers the LCS type in the console)
         doc = new_document(self, "CadLcs")
         params = default_nominal()
         built, planes = robot_with_planes(doc, params, dTb=np.eye(4))

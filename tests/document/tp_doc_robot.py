@@ -99,7 +99,7 @@ class TestRobotOnPrimitives(unittest.TestCase):
     def test_every_kind_of_feature(self):
         """A vertex, a circular edge, a datum point, a coordinate system; a solid's linear
         edge, a datum line with two end stops as limits: the robot they stand for."""
-        import PartDesign  # noqa: F401  (registers the datum types in the console)
+        import PartDesign  # (registers the datum types in the console)
         doc = new_document(self, "RobotKinds")
         params = default_nominal()
         objects = build_primitive_robot(doc, params)

@@ -29,7 +29,7 @@ from tpgui_helpers import (cut_widgets, default_task_width, events, save_panel, 
                            set_task_dock_width, shown_form, task_button, wait_until)
 
 sys.path.insert(0, os.path.join(ThreePlanesWorkbench.ROOT_DIR, "tests", "document"))
-from tp_robotfixtures import (assembly_path, build_primitive_robot, cylinder_face,  # noqa: E402
+from tp_robotfixtures import (assembly_path, build_primitive_robot, cylinder_face,
                               plane_face_names)
 
 #: A STEP file keeps 13 significant digits of ~600 mm coordinates: 1e-8 mm covers it.

@@ -21,7 +21,7 @@ from tpgui_helpers import (cut_widgets, default_task_width, events, save_panel, 
 
 # The document tests' robot of primitives (balls at the joints, cylinders for the rails).
 sys.path.insert(0, os.path.join(ThreePlanesWorkbench.ROOT_DIR, "tests", "document"))
-from tp_robotfixtures import (EXACT_MM, build_primitive_robot, cylinder_face,  # noqa: E402
+from tp_robotfixtures import (EXACT_MM, build_primitive_robot, cylinder_face,
                               planes_on)
 
 

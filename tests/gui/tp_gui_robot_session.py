@@ -273,7 +273,7 @@ class TestRobotPanelSessions(unittest.TestCase):
         panel.import_button.click()
         wait_until(lambda: False, timeout=0.4)  # the unused answer runs out
         session = panel.doc_session
-        poses = lambda: [m.Pose for m in session_data.measurements_of(session)]  # noqa: E731
+        poses = lambda: [m.Pose for m in session_data.measurements_of(session)]
         self.assertEqual(poses(), [0, 1, 2])
         self.assertEqual(asked, [])
         # a second session, poses 10..12, into the same document session
