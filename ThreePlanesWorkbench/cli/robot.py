@@ -2,9 +2,11 @@
 
     robot ports
     robot move    --port URL --params R.json --pose x,y,z,phi,theta,psi [--dialect grbl|gcs]
-    robot home    --port URL [--cycle]
+    robot home    --port URL [--cycle] [--origin X,Y,Z,A,B,C|here]
     robot session run    --port URL --params R.json --poses poses.csv --journal J --cmm SOURCE
+                         [--origin X,Y,Z,A,B,C|here]
     robot session resume --port URL --journal J --cmm SOURCE [--clear-alarm]
+                         [--confirm-position]
     robot session export --journal J --out DIR
     robot simulator [--dialect grbl|gcs] [--faults SPEC] [--time-factor F]
 
@@ -18,6 +20,11 @@ simulator). Link i is driven by the i-th axis letter (``--axes``, default
 XYZABC for grbl, 1..6 for GCS) unless ``--link-axes`` maps them otherwise.
 Every command sent and every reply is logged with a UTC timestamp
 (``--log``; sessions log beside their journal).
+
+grbl controllers are identified and their settings checked at connection
+(motion/grbl.py); ``--origin`` is the machine position of h = 0 where the
+controller homes; ``resume`` refuses a position a reset or power loss may have
+lost unless ``--confirm-position`` (motion/session.py ``check_position``).
 
 Exit status: 0 done; 2 refused before anything was sent (bad input: a pose
 out of reach or outside the strokes, a bad file); 1 the controller or the

@@ -148,6 +148,8 @@ class DriveRobotPanel(ControllerJobs, PlanJobs, SessionJobs, RecordedPoses):
             self._status(payload, OK_STYLE)
         elif kind == "position_doubt":
             self.confirm_position(payload)
+        elif kind == "warning":
+            self._status(f"Warning: {payload}", WARN_STYLE)
         elif kind == "planned":
             path, message, bounded, settings = payload
             for key, value in settings.items():

@@ -53,7 +53,9 @@ class ControllerJobs:
     def _open(self, port, dialect):
         axes = preferences.get("AxisLetters").strip() or None
         kwargs = {"axis_names": list(axes)} if axes and dialect == "grbl" else {}
-        controller = open_controller(port, dialect=dialect,
+        # A controller in alarm is connected too: one that requires homing starts so,
+        # and Home is what clears it (moves and sessions refuse it meanwhile).
+        controller = open_controller(port, dialect=dialect, allow_alarm=True,
                                      baudrate=preferences.get("BaudRate"), **kwargs)
         controller.on_position = self._live_position()
         return controller
@@ -93,6 +95,8 @@ class ControllerJobs:
             if robot is not None:
                 self.twin = make_twin(seed=0, nominal=robot)
             self._report_state(report, f" (connected to {port}, {dialect})")
+            for text in getattr(controller, "warnings", []):  # grbl's settings, one line each
+                report("warning", text)
         self.worker.submit("connect", job)
 
     def disconnect(self):

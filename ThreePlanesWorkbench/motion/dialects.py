@@ -41,17 +41,19 @@ def choose_dialect(port, dialect=None):
     return dialect or named or "grbl"
 
 
-def open_controller(port, dialect=None, log=None, baudrate=115200, **kwargs):
+def open_controller(port, dialect=None, log=None, baudrate=115200, allow_alarm=False,
+                    **kwargs):
     """Open ``port`` (device path or pyserial URL) and return a connected controller.
 
     ``dialect`` as :func:`choose_dialect` decides. A controller that does not
     answer the first exchange of that dialect is reported with the other
-    dialect named (a PI controller addressed in grbl times out on ``?``).
+    dialect named (a PI controller addressed in grbl times out on ``?``). One in
+    alarm is refused unless ``allow_alarm`` (to home or unlock it).
     """
     link = SerialLink(open_serial(port, baudrate=baudrate), log=log, name=port)
     controller = dialect_class(choose_dialect(port, dialect))(link, **kwargs)
     try:
-        connect(controller)
+        connect(controller, allow_alarm=allow_alarm)
     except BaseException:
         link.close()
         raise

@@ -99,6 +99,22 @@ class TestDriveRobotPanel(unittest.TestCase):
         self.assertEqual(self.panel.state_label.text(), "Idle (homed)")
         simulator.forget("gui-jog")
 
+    def test_a_controller_in_alarm_connects_and_home_clears_it(self):
+        """A controller that requires homing starts in Alarm: the panel connects to it (the
+        command line refuses to move it), Home runs its cycle and the alarm is gone."""
+        from ThreePlanesWorkbench.motion import simulator
+        sim = simulator.named("gui-alarm", time_factor=0.02)
+        sim.receive(b"G1 X99 F100\n")  # beyond its soft limits: ALARM:2
+        self.assertEqual(sim.state, "Alarm")
+        self.connect("tpsim://gui-alarm?time_factor=0.02")
+        self.assertTrue(self.panel.state_label.text().startswith("Alarm (connected to "),
+                        self.panel.state_label.text())
+        self.panel.home_button.click()
+        self.settle()
+        self.assertEqual(self.panel.state_label.text(), "Idle (homed)")
+        self.assertEqual(sim.state, "Idle")
+        simulator.forget("gui-alarm")
+
     def test_the_pi_gcs_dialect_behind_the_same_panel(self):
         from ThreePlanesWorkbench.motion import simulator
         self.panel.dialect_combo.setCurrentText("gcs")
