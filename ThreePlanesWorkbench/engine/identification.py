@@ -22,7 +22,7 @@ from ThreePlanesWorkbench.core.units import ARCMIN_PER_RAD, MM_PER_INCH, UM_PER_
 from ThreePlanesWorkbench.engine import identification_full as full
 from ThreePlanesWorkbench.engine.calibration_result import CalibrationResult
 from ThreePlanesWorkbench.engine.frames import measured_frames_of, relative_poses
-from ThreePlanesWorkbench.engine.identification_seed import identify_seed
+from ThreePlanesWorkbench.engine.identification_seed import CONDITION_WARNING, identify_seed
 from ThreePlanesWorkbench.engine.kinematics import (UnreachablePoseError, forward_kinematics,
                                                     inverse_kinematics, outside_stroke_text,
                                                     within_stroke)
@@ -172,10 +172,21 @@ def _pose_fit(params, measured_poses, h):
 
 
 def _calibrate_seed(nominal, poses, h, measured, progress, motors_source, motors_lines,
-                    nominal_source):
+                    nominal_source, diagnostics):
     seed = identify_seed(nominal, measured, h, progress=progress, pose_numbers=poses,
                          motors_source=motors_source, motors_lines=motors_lines,
                          nominal_source=nominal_source)
+    poor = [f for f in seed.links if not f.condition <= CONDITION_WARNING]
+    if poor:
+        # The paper's method has no error prediction; the full method's warns likewise.
+        worst = max(poor, key=lambda f: f.condition)
+        diagnostics.warn(f"paper's method: the poses do not determine link"
+                         f"{'s' if len(poor) > 1 else ''} "
+                         f"{', '.join(str(f.link) for f in poor)} (condition number up to "
+                         f"{worst.condition:.3g} > {CONDITION_WARNING:g}; weakest: "
+                         f"{worst.weakest}): the fit at the calibration poses says nothing of "
+                         f"the error at new poses, which can be far larger; measure poses "
+                         f"that rotate the platform more (the `plan` command chooses them)")
     links = [{"link": f.link, "ssr_mm4": f.ssr, "rms_mm2": f.rms, "evaluations": f.nfev,
               "converged": f.success} for f in seed.links]
     # The paper's fit does not force bTp(home) = I: say how far home is from closing.
@@ -239,7 +250,7 @@ def calibrate(nominal, measurements, motors, method="full", progress=None, motor
     try:
         if method == "seed":
             result = _calibrate_seed(nominal, poses, h, measured, progress, motors_source,
-                                     row_lines(motors), nominal_source)
+                                     row_lines(motors), nominal_source, diagnostics)
         else:
             extension = None if extension_for is None else extension_for(poses, is_home)
             result = full.identify_full(nominal, measurements, poses, h, measured,

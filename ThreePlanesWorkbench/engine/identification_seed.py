@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
+from ThreePlanesWorkbench.engine.identifiability import describe_combination
 from ThreePlanesWorkbench.engine.params import LINKS, RobotParameters
 from ThreePlanesWorkbench.core.errors import InputError
 
@@ -35,6 +36,13 @@ MIN_TRACK_C = 0.2
 #: measured poses (rows swapped, wrong file). The twin's 1 um noise gives ~5 um;
 #: the full method refuses points at the same 1 mm level.
 MAX_LINK_RESIDUAL_RMS_MM = 1.0
+#: A link's column-scaled Jacobian condition number above which its nine parameters
+#: are not determined by the poses and the in-sample fit says nothing of the error at
+#: new poses. Measured on 3 twins, 20 poses within +-8 mm and +-R deg, 50 held-out
+#: poses: R = 4: condition 2.2e3-2.3e3, held-out 2.4-3.0 um; R = 1: 5.3e3-6.4e3,
+#: 4.2-5.9 um; R = 0.3: 1.5e4-2.0e4, 16-21 um; translations only: 5.7e4-1.1e5,
+#: 665-949 um (while the fit says ~1.5 um).
+CONDITION_WARNING = 1e4
 
 
 @dataclass
@@ -54,6 +62,7 @@ class SeedLinkFit:
     nfev: int
     success: bool
     message: str
+    weakest: str = ""
 
 
 @dataclass
@@ -175,7 +184,9 @@ def identify_seed(nominal, poses, h, progress=None, pose_numbers=None, motors_so
         ssr = float(r @ r)
         scale = np.linalg.norm(J, axis=0)
         scale[scale == 0] = 1.0
-        s = np.linalg.svd(J / scale, compute_uv=False)
+        _, s, Vt = np.linalg.svd(J / scale, full_matrices=False)
+        weakest, _ = describe_combination(
+            Vt[-1], [f"link {i + 1} {n[0]}_{n[1:]}" for n in SEED_PARAMETER_NAMES])
         rank = int(np.sum(s > s[0] * 1e-10))
         cov = ssr / (K - FREE_PER_LINK) * np.linalg.pinv(J.T @ J)
         du = np.array([[1.0, 0.0], [0.0, 1.0], [-ui[0] / ui[2], -ui[1] / ui[2]]])
@@ -184,7 +195,7 @@ def identify_seed(nominal, poses, h, progress=None, pose_numbers=None, motors_so
         fits.append(SeedLinkFit(link=i + 1, ssr=ssr, rms=float(np.sqrt(ssr / K)), rank=rank,
                                 condition=float(s[0] / s[-1]) if s[-1] > 0 else np.inf,
                                 nfev=int(sol.nfev), success=bool(sol.success),
-                                message=str(sol.message)))
+                                message=str(sol.message), weakest=weakest))
     if progress is not None:
         progress(1.0, "paper's method: done")
     params = RobotParameters(P, B, u, l, stroke=nominal.stroke, extra={})

@@ -109,3 +109,25 @@ def test_pairing_of_measurements_and_motors():
         pair_poses(m, {k: v for k, v in motors.items() if k != 3}, motors_source="m.csv")
     with pytest.raises(InputError, match="pose 0 is the home measurement"):
         pair_poses(m, {**motors, 0: np.ones(6)})
+
+
+def test_poses_that_do_not_determine_the_links_are_warned_about():
+    """Translations only: the fit at the calibration poses is ~1.5 um while new poses are
+    missed by hundreds of um (the issue's 77 um / 11.5' case): the paper's method must
+    say so, as the full method does; poses that rotate +-4 deg give no warning."""
+    from ThreePlanesWorkbench.core.diagnostics import Diagnostics
+    from ThreePlanesWorkbench.engine.identification import calibrate
+    from ThreePlanesWorkbench.engine.twin import make_twin
+    twin = make_twin(seed=2)
+    warned = {}
+    for rotation in (0.0, 4.0):
+        h = twin.calibration_motors(20, rotation=rotation)
+        diagnostics = Diagnostics()
+        calibrate(twin.nominal, twin.measure(h), (np.arange(len(h)), h), method="seed",
+                  diagnostics=diagnostics)
+        warned[rotation] = [t for t in diagnostics.messages() if "do not determine link" in t]
+    assert warned[4.0] == []
+    assert len(warned[0.0]) == 1
+    assert warned[0.0][0].startswith("paper's method: the poses do not determine links "
+                                     "1, 2, 3, 4, 5, 6 (condition number up to ")
+    assert "weakest: link " in warned[0.0][0] and "rotate the platform more" in warned[0.0][0]
