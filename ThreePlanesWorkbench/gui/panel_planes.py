@@ -22,6 +22,7 @@ from ThreePlanesWorkbench.document import geometry, make
 from ThreePlanesWorkbench.engine import frames
 from ThreePlanesWorkbench.gui import overlays, preferences, selection
 from ThreePlanesWorkbench.gui.icons import icon
+from ThreePlanesWorkbench.gui.selection import PickingPanel
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE
 
 #: colour of each picked face's normal arrow (the slot's colour in the panel too)
@@ -30,7 +31,7 @@ SLOT_COLOURS = {"alpha": (0.95, 0.75, 0.0), "beta": (0.85, 0.2, 0.85), "gamma": 
 TEXT_SHADE = 0.7
 
 
-class PickPlanesPanel:
+class PickPlanesPanel(PickingPanel):
     """The panel; ``form`` is its widget. ``slots[name]`` is ``(obj, sub)`` or None.
 
     With ``planes`` (a ThreePlanes::Planes object) the panel starts from its faces and
@@ -194,9 +195,6 @@ class PickPlanesPanel:
             self.overlay.add(self.triad)
 
     # -- task dialog API -----------------------------------------------------
-    def getStandardButtons(self):  # FreeCAD API
-        return int(QtGui.QDialogButtonBox.Ok | QtGui.QDialogButtonBox.Cancel)
-
     def accept(self):
         if not self._validate():
             QtGui.QApplication.beep()
@@ -213,14 +211,3 @@ class PickPlanesPanel:
         self._close()
         return True
 
-    def reject(self):
-        self._close()
-        return True
-
-    def _close(self):
-        FreeCADGui.Selection.removeObserver(self)
-        FreeCADGui.Selection.removeSelectionGate()
-        if self.overlay is not None:
-            self.overlay.remove()
-            self.overlay = None
-        FreeCADGui.Control.closeDialog()

@@ -38,6 +38,7 @@ from ThreePlanesWorkbench.engine.robot_definition import (CLOSURE_TOLERANCE_MM,
                                                           to_platform_frame, track_axis)
 from ThreePlanesWorkbench.gui import overlays, robot_drawing
 from ThreePlanesWorkbench.gui.icons import icon
+from ThreePlanesWorkbench.gui.selection import PickingPanel
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE
 
 #: The slots of a link, in picking order, and their names in the form.
@@ -81,7 +82,7 @@ class FeatureGate:
         return False
 
 
-class DefineRobotPanel:
+class DefineRobotPanel(PickingPanel):
     """The panel; ``form`` is its widget, ``picks`` the six links' :class:`LinkPicks`.
 
     With ``robot`` (a ThreePlanes::Robot) the panel starts from its features and OK
@@ -430,9 +431,6 @@ class DefineRobotPanel:
         self.status_label.setStyleSheet(style)
 
     # -- task dialog API -----------------------------------------------------------------
-    def getStandardButtons(self):  # FreeCAD API
-        return int(QtGui.QDialogButtonBox.Ok | QtGui.QDialogButtonBox.Cancel)
-
     def accept(self):
         self.refresh()
         planes = self.planes()
@@ -450,15 +448,4 @@ class DefineRobotPanel:
         self._close()
         return True
 
-    def reject(self):
-        self._close()
-        return True
-
-    def _close(self):
-        FreeCADGui.Selection.removeObserver(self)
-        FreeCADGui.Selection.removeSelectionGate()
-        if self.overlay is not None:
-            self.overlay.remove()
-            self.overlay = None
-        FreeCADGui.Control.closeDialog()
 

@@ -1,6 +1,9 @@
-"""Selection helpers: a gate that admits planar faces only, and face look-up."""
+"""Selection helpers: a gate that admits planar faces only, face look-up, and the
+closing of a task panel that picks in the 3D view."""
 
+import FreeCADGui
 import Part
+from PySide import QtGui
 
 
 def planar_face(obj, sub):
@@ -40,3 +43,24 @@ class PlanarFaceGate:
         self.last_refusal = f"{obj.Label}.{sub} is not a planar face"
         return False
 
+
+
+class PickingPanel:
+    """Closing of a task panel that picks in the 3D view: it observes the selection
+    through a gate and draws an ``overlay`` (an object with ``remove()``, or None).
+    Cancel leaves the document as it was."""
+
+    def getStandardButtons(self):  # FreeCAD API
+        return int(QtGui.QDialogButtonBox.Ok | QtGui.QDialogButtonBox.Cancel)
+
+    def reject(self):
+        self._close()
+        return True
+
+    def _close(self):
+        FreeCADGui.Selection.removeObserver(self)
+        FreeCADGui.Selection.removeSelectionGate()
+        if self.overlay is not None:
+            self.overlay.remove()
+            self.overlay = None
+        FreeCADGui.Control.closeDialog()
