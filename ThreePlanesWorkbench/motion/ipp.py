@@ -43,6 +43,9 @@ HOME_TIMEOUT = 600.0
 #: Error codes the client reacts to (I++ DME 1.4 error table).
 USE_CLEAR_ALL_ERRORS = "0514"
 EMERGENCY_STOP = "0500"
+#: The refusals that say a server does not know a query (0501 "Unsupported command",
+#: 0510 "Bad property"): nothing moved, nothing is wrong with the machine.
+NOT_SUPPORTED = frozenset({"0501", "0510"})
 
 
 class CmmError(InputError):
@@ -436,18 +439,28 @@ class IppClient:
                 raise CmmError(f"the CMM refused {what}: {error.text!r} ({error.code}, "
                                f"severity {error.severity})", file=self.name, error=error)
 
-    def _optional(self, text):
-        """A query a server may not know: its data, or None (an error it raised is
-        cleared at once: nothing moved, the refusal was of this query alone)."""
+    def _optional(self, text, cleared=False):
+        """A query a server may not know: its data, or None. A refusal saying the query
+        is not supported (:data:`NOT_SUPPORTED`) while no error was held before is
+        cleared at once (nothing moved); any other error (an emergency stop, 0514 of an
+        error held) goes through :meth:`clear_errors` (the operator's word), then the
+        query is asked once more."""
+        held_before = self.held_error
         try:
             return self.command(text)
         except CmmError as exc:
             if exc.kind != "refused":
                 raise
-            self.log.note(f"{text} is not supported here ({exc.error}); cleared")
-            self.command("ClearAllErrors()")
-            self.held_error = None
-            return None
+            if exc.error is not None and exc.error.code in NOT_SUPPORTED and \
+                    held_before is None:
+                self.log.note(f"{text} is not supported here ({exc.error}); cleared")
+                self.command("ClearAllErrors()")
+                self.held_error = None
+                return None
+            if cleared:
+                raise
+            self.clear_errors()
+            return self._optional(text, cleared=True)
 
     # -- machine state -------------------------------------------------------------------
     def is_homed(self):

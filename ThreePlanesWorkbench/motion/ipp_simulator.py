@@ -32,7 +32,8 @@ Faults for tests (``faults``, keyed by the 1-based PtMeas count):
 ``{7: "1006"}`` answers PtMeas 7 with that error after the approach (1006
 "Surface not found", 1003 "No touch", ...), ``"estop"`` sends the event
 ``E0000 ! Error(3, 0500, ...)`` "Emergency stop", ``"silence"`` never answers
-that PtMeas, ``"drop"`` closes the connection.
+that PtMeas, ``"drop"`` closes the connection. A key naming a command
+(``{"EnumTools": "0500"}``) answers the next such command with that error, once.
 """
 
 import socketserver
@@ -266,6 +267,8 @@ class _Connection:
             raise SimulatorError("0508", "no session (StartSession first)")
         if cmm.error:
             raise SimulatorError("0514")
+        if name in cmm.faults:
+            raise SimulatorError(cmm.faults.pop(name))
         if name == "IsHomed":
             return [f"# IsHomed({int(cmm.homed)})"]
         if name == "Home":

@@ -343,6 +343,28 @@ def test_unhomed_cmm_is_refused_before_anything_moves_or_homed_when_asked(tmp_pa
     assert {p["tool"] for r in journal.recorded().values() for p in r["planes"]} == {"Star2"}
 
 
+def test_an_emergency_stop_answering_an_optional_query_is_not_cleared_without_the_operator(
+        tmp_path, twin):
+    # the CMM answers EnumTools() with an emergency stop: only the operator may clear it
+    rig = Rig(twin, tmp_path, "ipp-estop-query", faults={"EnumTools": "0500"})
+    with IppServer(rig.cmm) as server:
+        with pytest.raises(CmmError, match=r"holds an error .*Emergency stop.*--clear-errors"):
+            rig.source(server.port, tool="Star2")
+        assert rig.cmm.error == ("0500", 3, "Emergency stop") and rig.cmm.tool == "Probe1"
+        # the same again, the operator asked this time (the machine's own error reset first)
+        rig.cmm.error, rig.cmm.faults["EnumTools"] = None, "0500"
+        answers = []
+        source = rig.source(server.port, tool="Star2",
+                            confirm_clear=lambda text: answers.append(text) or True)
+        assert "tool Star2" in source.describe()
+        source.close()
+    assert len(answers) == 1 and "Emergency stop" in answers[0]
+    sent = [line.split(" > ", 1)[1].split(" ", 1)[1] for line in source.client.log.lines
+            if " > " in line]
+    assert sent[:6] == ["StartSession()", "IsHomed()", "EnumTools()", "ClearAllErrors()",
+                        "EnumTools()", 'ChangeTool("Star2")']
+
+
 def test_surface_not_found_pauses_and_resume_clears_and_measures_every_pose_once(tmp_path,
                                                                                  twin):
     # the 17th touch is pose 1's first point of beta
