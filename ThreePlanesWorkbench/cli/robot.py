@@ -395,7 +395,7 @@ def _confirm_clear(args):
     return ask
 
 
-def _source(args, cmm_spec, diagnostics, plan_targets=()):
+def _source(args, cmm_spec, diagnostics, plan_targets=(), since=None):
     plane_map = parse_plane_map(args.planes)
     spec = args.cmm
     if spec is None:
@@ -405,7 +405,7 @@ def _source(args, cmm_spec, diagnostics, plan_targets=()):
     if kind == "watch" and reads:
         return cmm.WatchedFolder(value, plane_map,
                                  timeout=3600.0 if args.cmm_timeout is None else args.cmm_timeout,
-                                 diagnostics=diagnostics)
+                                 diagnostics=diagnostics, since=since)
     if kind == "file" and reads:
         return cmm.ImportedPoints(reads, plane_map, diagnostics=diagnostics)
     if kind == "prompt":
@@ -542,7 +542,15 @@ def _session_resume(args, diagnostics):
         return _session_dry_run(args, header)
     if args.export:
         check_export(args.export)
-    source = _source(args, cmm_spec, diagnostics, [p.target for p in journal.plan()])
+    # A file written while the session was paused (after its last record, a fault) is
+    # new to it: the pending pose measured again. After a crash, files there are old.
+    last = next((r for r in reversed(journal.records) if r["record"] in ("fault", "pose")),
+                None)
+    paused_at = (datetime.datetime.fromisoformat(last["time"]).timestamp()
+                 if last is not None and last["record"] == "fault" and last.get("time")
+                 else None)
+    source = _source(args, cmm_spec, diagnostics, [p.target for p in journal.plan()],
+                     since=paused_at)
 
     def resumed(controller):
         if hasattr(controller, "check_same"):

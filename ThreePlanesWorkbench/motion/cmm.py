@@ -23,6 +23,7 @@ Bad or missing points raise :class:`InputError`, which pauses the session
 
 import hashlib
 import os
+import re
 import sys
 import time
 
@@ -48,6 +49,19 @@ def _digest(path):
         return None
 
 
+def _mtime(path):
+    try:
+        return os.path.getmtime(path)
+    except OSError:
+        return 0.0
+
+
+def _pose_in_name(path):
+    """The last number of a file's name without its extension (``p1b.dmi`` -> 1), or None."""
+    numbers = re.findall(r"\d+", os.path.splitext(os.path.basename(path))[0])
+    return int(numbers[-1]) if numbers else None
+
+
 def _renumber(measurements, pose):
     return Measurements([PlanePoints(pose, p.label, p.xyz, p.ijk, p.lines, p.source, p.fitted,
                                      p.compensated, p.probe_radius)
@@ -64,10 +78,17 @@ class WatchedFolder:
     file, dropped by mistake) is not taken: a warning names both, and the wait
     goes on. Waits at most ``timeout`` s per pose (None: forever). That
     warning and the readers' go to ``diagnostics`` (``core.diagnostics``).
+
+    A file whose name holds a number (the last one: ``p1b.dmi`` is pose 1) is that
+    pose's file: one named for another pose than the one measured now is not taken
+    for it (a warning says so) but kept for the pose it names; a file without a
+    number is the next pose's. ``since`` (seconds since the epoch, a resumed
+    session's pause) makes files already there but written since then new: the
+    file measured again while the session was paused is taken.
     """
 
     def __init__(self, folder, plane_map=None, timeout=None, poll=0.2, settle=0.3,
-                 diagnostics=None):
+                 diagnostics=None, since=None):
         if not os.path.isdir(folder):
             raise InputError("the watched folder does not exist", file=folder)
         self.folder = folder
@@ -76,7 +97,9 @@ class WatchedFolder:
         self.timeout = timeout
         self.poll = poll
         self.settle = settle
-        self.seen = set(self._candidates())
+        self.seen = {path for path in self._candidates()
+                     if since is None or _mtime(path) < since}
+        self.held = {}  # pose number -> a settled new file named for that pose
         # The bytes' digest of every file there or taken: {digest: path}.
         self.digests = {}
         for path in sorted(self.seen):
@@ -94,6 +117,8 @@ class WatchedFolder:
     def acquire(self, planned, h_read):
         deadline = None if self.timeout is None else time.monotonic() + self.timeout
         sizes = {}
+        if planned.number in self.held:
+            return self._take(self.held.pop(planned.number), planned)
         while True:
             for path in self._candidates():
                 if path in self.seen:
@@ -114,19 +139,32 @@ class WatchedFolder:
                             f"writes anew", file=path)
                         continue
                     self.digests[digest] = path
-                    measurements = read_points(path, self.plane_map,
-                                               diagnostics=self.diagnostics)
-                    poses = measurements.poses()
-                    if len(poses) != 1:
-                        raise InputError(f"expected the points of one pose, found poses "
-                                         f"{poses}", file=path)
-                    return _renumber(measurements, planned.number)
+                    named = _pose_in_name(path)
+                    if named is not None and named != planned.number:
+                        self.diagnostics.warn(
+                            f"named for pose {named}, but pose {planned.number} is measured "
+                            f"now: not taken for it (kept for pose {named})", file=path)
+                        self.held[named] = path
+                        continue
+                    return self._take(path, planned)
                 if first is None or first[0] != size:
                     sizes[path] = (size, time.monotonic())
             if deadline is not None and time.monotonic() > deadline:
+                held = ", ".join(f"{os.path.basename(f)} (pose {n})"
+                                 for n, f in sorted(self.held.items()))
                 raise InputError(f"pose {planned.number}: no new points file within "
-                                 f"{self.timeout:g} s", file=self.folder)
+                                 f"{self.timeout:g} s"
+                                 + (f" (files named for other poses: {held})" if held else ""),
+                                 file=self.folder)
             time.sleep(self.poll)
+
+    def _take(self, path, planned):
+        measurements = read_points(path, self.plane_map, diagnostics=self.diagnostics)
+        poses = measurements.poses()
+        if len(poses) != 1:
+            raise InputError(f"expected the points of one pose, found poses {poses}",
+                             file=path)
+        return _renumber(measurements, planned.number)
 
 
 class ImportedPoints:
