@@ -15,7 +15,8 @@
 # namespace of the run's own (unshare --mount): the mounts vanish with the run however
 # it ends, and a trap unmounts them as well. The tests run in a network namespace of
 # their own too (loopback only): Xvfb's abstract sockets then cannot clash with a
-# server of the host, and the tests cannot reach the network.
+# server of the host, and the tests cannot reach the network; and in a PID namespace:
+# when the run is stopped, every process it started in the root ends with it.
 #
 # `scripts/debian13-root.sh --build` only builds the root (or adds missing packages).
 # Needs root (chroot, mount), debootstrap, unshare and network access for the first
@@ -207,7 +208,12 @@ chmod 755 "$root/srv" "$root/srv/threeplanes"
 find "$root/srv/threeplanes" -mindepth 1 -maxdepth 1 -name 'run.*' -mmin +1440 \
   -exec rm -rf --one-file-system {} +
 rundir=$(mktemp -d "$root/srv/threeplanes/run.XXXXXX")
-trap 'rm -rf --one-file-system "$rundir"' EXIT
+# Stopped, the run ends the namespace of the tests (unshare's child, and with it every
+# process in the root, is killed when unshare is) and removes its folder.
+inside=""
+trap '[ -z "$inside" ] || kill -KILL "$inside" 2>/dev/null; rm -rf --one-file-system "$rundir"' EXIT
+trap 'exit 130' INT
+trap 'exit 143' TERM
 mkdir -p "$rundir/$name" "$rundir/cross/host" "$rundir/cross/root"
 tar -C "$checkout" --exclude=./build --exclude=./.git --exclude=./demo-output -cf - . \
   | tar -C "$rundir/$name" -xf -
@@ -235,7 +241,11 @@ rc=0
 host_cross "$rundir/cross-host-save.log" TP_CROSS_SAVE_DIR="$rundir/cross/host" || rc=1
 say "make test, make demo and the cross-version documents in the Debian 13 root ($root_versions)"
 start=$(date +%s)
-unshare --mount --net -- bash "$self" --run-inside "$rundir" || rc=1
+# In the background and waited for: a signal to this script is handled at once.
+unshare --mount --net --pid --fork --kill-child -- bash "$self" --run-inside "$rundir" &
+inside=$!
+wait "$inside" || rc=1
+inside=""
 host_cross "$rundir/cross-host-open.log" TP_CROSS_OPEN_DIR="$rundir/cross/root" || rc=1
 # The logs and the GUI's screenshots stay in the checkout's build folder.
 keep="$checkout/build/debian13"
