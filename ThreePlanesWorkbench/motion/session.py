@@ -493,11 +493,16 @@ class MeasurementSession:
             self._position = None
             self.state = "paused"
             self._pause.clear()  # fulfilled by this stop, as in _fault
-            self.journal.append({"record": "fault", "pose": planned.number,
-                                 "kind": "interrupted",
-                                 "message": str(interrupt) or "interrupted by the user",
-                                 "stop_sent": bool(getattr(interrupt, "stop_sent", False)),
-                                 "time": _now()})
+            stop_sent = bool(getattr(interrupt, "stop_sent", False))
+            record = {"record": "fault", "pose": planned.number, "kind": "interrupted",
+                      "message": str(interrupt) or "interrupted by the user",
+                      "stop_sent": stop_sent, "time": _now()}
+            if stop_sent:
+                # the stop waited for the axes to rest part-way, at neither end of the
+                # move: where they rest, read back, is what a resume checks against
+                h_known = self._position_after(interrupt)
+                record["h_known"] = None if h_known is None else h_known.tolist()
+            self.journal.append(record)
             raise
         self._position = np.asarray(h_read, dtype=float)
         self._driven = planned

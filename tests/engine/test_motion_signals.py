@@ -133,6 +133,38 @@ def test_a_signal_during_a_session_move_stops_it_and_is_journaled(folder, up_20,
     assert [r["pose"] for r in records if r.get("record") == "pose"] == [0]
 
 
+def test_a_session_stopped_part_way_by_a_signal_resumes_and_records_every_pose_once(folder,
+                                                                                   up_20):
+    sim = ControllerSimulator("grbl", time_factor=1.0)
+    with PtyServer(sim) as server:
+        process = _start(["session", "run", "--port", server.path, "--params", "nominal.json",
+                          "--poses", "plan.csv", "--journal", "j.jsonl", "--cmm", "twin:5",
+                          "--feed", "300", *FAST], folder,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         preexec_fn=_default_signals)
+        try:
+            _wait_moving(sim, process)
+            process.send_signal(signal.SIGTERM)  # the process this test started
+            _, err = process.communicate(timeout=30)
+        finally:
+            if process.poll() is None:
+                process.kill()
+        assert process.returncode == 143, err
+        _assert_stopped_short(sim, up_20)
+        held = np.asarray(sim.position(), float)
+        resumed = subprocess.run([sys.executable, "-m", "ThreePlanesWorkbench", "robot",
+                                  "session", "resume", "--port", server.path, "--journal",
+                                  "j.jsonl", "--cmm", "twin:5", *FAST], cwd=folder, env=ENV,
+                                 text=True, capture_output=True, timeout=120)
+        assert resumed.returncode == 0, resumed.stderr
+        np.testing.assert_allclose(sim.position(), up_20, atol=0.01)
+    records = [json.loads(line) for line in (folder / "j.jsonl").read_text().splitlines()]
+    fault, = [r for r in records if r.get("record") == "fault"]
+    # where the robot was held, read back after the stop (grbl reports 0.001 mm)
+    np.testing.assert_allclose(fault["h_known"], held, atol=0.001)
+    assert [r["pose"] for r in records if r.get("record") == "pose"] == [0, 1]
+
+
 def test_sigterm_during_a_homing_cycle_stops_it(folder):
     sim = ControllerSimulator("grbl", time_factor=1.0)
     with PtyServer(sim) as server:
