@@ -308,12 +308,17 @@ def _move(args, diagnostics):
     limits = MotionLimits.for_params(params, args.stroke, args.max_feed, source=args.params)
     feed = limits.feed(args.feed)
     pose = _parse_pose(args.pose)
-    h = displacements_for_poses(params, pose[None], limits, labels=["the pose"])[0]
+    # refused before connecting when unreachable or outside the stroke (from home)
+    displacements_for_poses(params, pose[None], limits, labels=["the pose"])
 
     def move(controller, log):
         start = controller.position()
         if args.dry_run:
             print("(dry run: the path is checked from home, h = 0)", file=sys.stderr)
+        # A drive model's commands depend on where the robot stands: from its position,
+        # the directions of its motors' last motions unknown.
+        h = displacements_for_poses(params, pose[None], limits, labels=["the pose"],
+                                    start=start, up=np.full(6, np.nan))[0]
         check_path(params, start, h, what="the move")
         log.note(f"move to pose {_fmt(pose)}: h = {_fmt(h)} mm")
         return controller.move_and_wait(h, feed, args.timeout or move_timeout(start, h, feed))

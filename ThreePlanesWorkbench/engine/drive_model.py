@@ -145,32 +145,49 @@ class DriveModel:
         return np.concatenate([h[..., None], np.sin(phase), np.cos(phase) - 1.0,
                                up[..., None]], axis=-1)
 
-    def commands_for(self, carriage):
+    def commands_for(self, carriage, start=None, up=None):
         """Commands (K, 6) that put the carriages at ``carriage`` (K, 6), driven in row order.
 
         Sequence aware: row k's direction is that of its carriage target from
-        row k-1's (from home, reached moving negative, for row 0); a motor
-        whose target does not change (by more than :data:`STILL_MM`) keeps its
-        command. Newton's method on the
+        row k-1's; row 0's from where the robot stands: ``start`` (6,) its last
+        commanded displacements (default home, 0) and ``up`` (6,) the
+        directions of its last motions (1 positive, 0 negative, NaN unknown;
+        default 0: home is reached moving negative). A motor of unknown
+        direction stands somewhere within its backlash: its direction is that
+        of its target from that band. A motor whose target does not change (by
+        more than :data:`STILL_MM`) keeps its command. Newton's method on the
         drive's map per motor. Returns ``(commands, consistent)``,
         ``consistent`` (K, 6) False where the command found moves the other way
-        than assumed (a move shorter than the backlash: no single move reaches it).
+        than assumed (a move shorter than the backlash: no single move reaches
+        it) or where a motor that does not move has an unknown direction.
         """
         target = np.atleast_2d(np.asarray(carriage, dtype=float))
         commands = np.zeros_like(target)
         consistent = np.ones(target.shape, dtype=bool)
-        previous_target = np.zeros(target.shape[1])
-        previous_command = np.zeros(target.shape[1])
-        up = np.zeros(target.shape[1])
+        previous_command = (np.zeros(target.shape[1]) if start is None
+                            else np.array(start, dtype=float).reshape(target.shape[1]))
+        up = (np.zeros(target.shape[1]) if up is None
+              else np.array(up, dtype=float).reshape(target.shape[1]))
+        previous_target = self.carriage(previous_command, np.nan_to_num(up))
         for k in range(len(target)):
             change = target[k] - previous_target
             move = np.where(np.abs(change) > STILL_MM, np.sign(change), 0.0)
+            unknown = np.isnan(up)
+            if np.any(unknown):
+                ends = np.stack([self.carriage(previous_command, 0.0),
+                                 self.carriage(previous_command, 1.0)])
+                band = np.where(target[k] > ends.max(axis=0) + STILL_MM, 1.0,
+                                np.where(target[k] < ends.min(axis=0) - STILL_MM, -1.0, 0.0))
+                move = np.where(unknown, band, move)
+            undetermined = unknown & (move == 0)
             up = np.where(move > 0, 1.0, np.where(move < 0, 0.0, up))
-            c = target[k] - self.backlash * up
+            known_up = np.nan_to_num(up)
+            c = target[k] - self.backlash * known_up
             for _ in range(INVERSE_ITERATIONS):
-                c = c - (self.carriage(c, up) - target[k]) / self.slope(c)
+                c = c - (self.carriage(c, known_up) - target[k]) / self.slope(c)
             c = np.where(move == 0, previous_command, c)
-            consistent[k] = (move == 0) | (np.sign(c - previous_command) == move)
+            consistent[k] = (((move == 0) & ~undetermined)
+                             | (np.sign(c - previous_command) == move))
             commands[k] = c
             previous_target, previous_command = target[k], c
         return commands, consistent

@@ -348,9 +348,10 @@ def models_of(params):
     return drive, compliance
 
 
-def model_inverse_kinematics(params, T, drive=None, compliance=None):
+def model_inverse_kinematics(params, T, drive=None, compliance=None, start=None, up=None):
     """Commands (K, 6) that put the robot with these models at poses T (K, 4, 4), driven in
-    row order from home: the rigid IK, the loaded links' shift, the drive's inverse.
+    row order from where it stands (``start``, ``up``: :meth:`DriveModel.commands_for`;
+    default home): the rigid IK, the loaded links' shift, the drive's inverse.
 
     Returns ``(commands, consistent)`` (:meth:`DriveModel.commands_for`; all True
     without a drive model).
@@ -364,7 +365,7 @@ def model_inverse_kinematics(params, T, drive=None, compliance=None):
         carriage = rigid - length_change_to_displacement(params, T, rigid, delta)
     if drive is None:
         return carriage, np.ones(carriage.shape, dtype=bool)
-    return drive.commands_for(carriage)
+    return drive.commands_for(carriage, start, up)
 
 
 def model_forward_kinematics(params, commands, drive=None, compliance=None):

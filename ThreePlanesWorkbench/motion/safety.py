@@ -97,11 +97,17 @@ class MotionLimits:
             raise MoveRefused(f"{what} refused, outside the stroke: {details}")
 
 
-def displacements_for_poses(params, pose_vectors, limits, labels=None):
+def displacements_for_poses(params, pose_vectors, limits, labels=None, start=None, up=None):
     """Motor displacements (n, 6) of pose vectors (n, 6) (mm, deg), all checked.
 
     With a drive model or compliance term in ``params``, the commands of the
-    model's inverse for the poses driven in row order from home.
+    model's inverse for the poses driven in row order from where the robot
+    stands: ``start`` (6,) its commanded displacements and ``up`` (6,) the
+    directions of its motors' last motions (1, 0 or NaN for unknown), default
+    home reached moving negative (:meth:`DriveModel.commands_for`). A pose the
+    drive model cannot reach by a single move of some motor (a move shorter
+    than its backlash, or a motor of unknown direction that would not move)
+    is refused.
 
     ``labels`` name the poses in messages (default ``pose 0``, ``pose 1``...).
     Raises :class:`MoveRefused` for an unreachable pose or a stroke violation;
@@ -122,7 +128,15 @@ def displacements_for_poses(params, pose_vectors, limits, labels=None):
             # Calibrated drives or compliance (engine/identification_models.py): the rows
             # are driven in order from home, the drive model inverted with each move's
             # direction.
-            h = model_inverse_kinematics(params, T, drive, compliance)[0]
+            h, consistent = model_inverse_kinematics(params, T, drive, compliance, start, up)
+            for k, j in np.argwhere(~consistent)[:1]:
+                refused = MoveRefused(
+                    f"{labels[k]} ({_pose_text(vectors[k])}) refused: motor {j + 1} moves less "
+                    f"than its backlash from where it stands (or its last direction is "
+                    f"unknown), so no single move puts its carriage there by the drive model; "
+                    f"approach it from farther")
+                refused.pose_index = int(k)
+                raise refused
     except UnreachablePoseError as exc:
         k = exc.pose_index
         refused = MoveRefused(f"{labels[k]} ({_pose_text(vectors[k])}) is unreachable: link "

@@ -19,7 +19,9 @@ before the next move:
   CMM adds to each plane the probe ball's reported ``"centre"`` of each point,
   the ``"radius"`` the point was compensated with and the ``"tool"``
 - ``{"record": "move", "pose": k, "from": [6], "h": [6], "time"}`` before each move
-  is sent: where the robot was and where it is going
+  is sent: where the robot was and where it is going; with a drive model in the
+  parameters also ``"up": [6]``, the directions of the motors' last motions once
+  it is done (1, 0, or null for unknown)
 - ``{"record": "fault", "pose": k, "kind", "message", "stop_sent", "h_known", "time"}``;
   ``h_known`` where the robot stopped, read back after the stop, or null when the
   position is lost (link lost, controller reset, a position-losing alarm)
@@ -68,7 +70,7 @@ import fcntl
 import json
 import os
 import threading
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -82,6 +84,7 @@ from ThreePlanesWorkbench.motion.driver import (ConnectionLost, ControllerStateE
                                                 MotionFault, move_timeout)
 from ThreePlanesWorkbench.motion.safety import (MotionLimits, MoveRefused, check_path,
                                                 check_paths, displacements_for_poses)
+from ThreePlanesWorkbench.engine.identification_models import models_of
 from ThreePlanesWorkbench.engine.params import RobotParameters
 
 SCHEMA = "threeplanes/session-journal@1"
@@ -356,6 +359,31 @@ def _last_known_position(journal):
     return None, None, lost
 
 
+def _drive_state(journal):
+    """``(commanded, up)``: the last commanded displacements (6,) mm and the directions of
+    the motors' last motions (6,) (1, 0, NaN unknown) the journal knows of, for a drive
+    model's inverse, or ``(None, None)`` when unknown (after a fault, or a journal without
+    directions). A new session starts from home reached moving negative; a re-homing
+    puts it there again."""
+    state = (np.zeros(6), np.zeros(6))
+    move = None
+    for record in journal.records:
+        kind = record["record"]
+        if kind == "move":
+            move = record
+        elif kind == "pose" and move is not None:
+            up = move.get("up")
+            state = (None, None) if up is None else (
+                np.array(move["h"], float),
+                np.array([np.nan if v is None else v for v in up], float))
+            move = None
+        elif kind == "fault":
+            state, move = (None, None), None
+        elif kind == "resume" and record.get("homed"):
+            state, move = (np.zeros(6), np.zeros(6)), None
+    return state
+
+
 def planes_record(measurements, pose):
     """The journal form of the three planes of ``pose`` in ``measurements`` (checked)."""
     by_pose = measurements.by_pose()
@@ -415,6 +443,11 @@ class MeasurementSession:
         self._driven = None
         self._extras = None
         self._checked = False  # controller setup and position checked since (re)connecting
+        try:
+            self._drive_model = models_of(self.params)[0]
+        except ValueError as exc:
+            raise InputError(f"the parameters' models cannot be used: {exc}",
+                             file=journal.path) from None
 
     # -- step API --------------------------------------------------------------------------
     def pending(self):
@@ -472,13 +505,17 @@ class MeasurementSession:
         start = None
         try:
             start = self.controller.position() if self._position is None else self._position
+            planned, up = self._commands_from(planned, start)
             self.limits.check(planned.h, f"pose {planned.number}")
             check_path(self.params, start, planned.h, what=f"the move to pose {planned.number}")
             timeout = self.timeout or move_timeout(start, planned.h, self.feed,
                                                    max_rates=self.controller.max_rates)
-            self.journal.append({"record": "move", "pose": planned.number,
-                                 "from": np.asarray(start, float).tolist(),
-                                 "h": planned.h.tolist(), "time": _now()})
+            move = {"record": "move", "pose": planned.number,
+                    "from": np.asarray(start, float).tolist(),
+                    "h": planned.h.tolist(), "time": _now()}
+            if up is not None:
+                move["up"] = [None if np.isnan(v) else float(v) for v in up]
+            self.journal.append(move)
             h_read = self.controller.move_and_wait(planned.h, self.feed, timeout)
         except MoveRefused as fault:  # nothing moved: the robot is where it was
             self._driven = None
@@ -509,6 +546,24 @@ class MeasurementSession:
         self.state = "measuring"
         return self._position.copy()
 
+    def _commands_from(self, planned, start):
+        """``(planned, up)``: with a drive model, ``planned`` with the commands of the
+        model's inverse from where the robot stands (the journal's last commanded
+        displacements and directions when the controller is there, else its position with
+        the directions unknown) and the directions after the move; the plan's otherwise
+        (``up`` None). Raises MoveRefused when the model cannot reach the pose."""
+        if self._drive_model is None:
+            return planned, None
+        commanded, up = _drive_state(self.journal)
+        tolerance = getattr(self.controller, "tolerance", 1e-3)
+        if commanded is None or not np.all(np.abs(commanded - start) <= tolerance):
+            commanded, up = np.asarray(start, float), np.full(6, np.nan)
+        h = displacements_for_poses(self.params, planned.target[None], self.limits,
+                                    labels=[f"pose {planned.number}"], start=commanded,
+                                    up=up)[0]
+        after = np.where(h > commanded, 1.0, np.where(h < commanded, 0.0, up))
+        return replace(planned, h=h), after
+
     def measure(self, planned, h_read):
         """The probe points of ``planned`` from the session's source (InputError pauses)."""
         self._extras = None
@@ -524,6 +579,8 @@ class MeasurementSession:
     def record(self, planned, h_read, measurements):
         """Journal the pose (durable before returning). ``measurements`` may be for any pose
         number: they are renumbered to ``planned.number``."""
+        if self._driven is not None and self._driven.number == planned.number:
+            planned = self._driven  # its commands, from where the robot stood
         try:
             given = measurements.poses()
             if len(given) > 1:
