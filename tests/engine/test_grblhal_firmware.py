@@ -186,23 +186,35 @@ def homed_origin_and_stop(s):
     s.results["to origin"] = s.run("home", "--port", s.port, "--origin", origin, *OPTIONS)
     s.results["session"] = s.run(*session_args(s.port, "session.jsonl", "--origin", origin))
     s.results["final MPos"] = s.machine_position()
+    # Ctrl-C, then SIGTERM (timeout, service managers) and SIGHUP (a closed terminal):
+    # each mid-move, each must stop the firmware and leave it homed.
+    for sig, name in ((signal.SIGINT, "stop"), (signal.SIGTERM, "term"),
+                      (signal.SIGHUP, "hup")):
+        interrupted_move(s, origin, sig, name)
+
+
+def interrupted_move(s, origin, sig, name):
+    """``robot move`` sent ``sig`` once the firmware acknowledged the move line, then a
+    move back to home: results ``name``, ``name rc``, ``after name``; log ``name.log``."""
     process = subprocess.Popen([sys.executable, "-m", "ThreePlanesWorkbench", "robot", "move",
                                 "--port", s.port, "--params", "nominal.json", "--origin", origin,
-                                "--pose", "0,0,6,0,0,0", "--log", "stop.log", *OPTIONS],
+                                "--pose", "0,0,6,0,0,0", "--log", f"{name}.log", *OPTIONS],
                                cwd=s.folder, env=ENV, stdout=subprocess.PIPE,
-                               stderr=subprocess.PIPE, text=True)
+                               stderr=subprocess.PIPE, text=True,
+                               preexec_fn=lambda: [signal.signal(g, signal.SIG_DFL) for g in
+                                                   (signal.SIGINT, signal.SIGHUP)])
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:  # until the move line is acknowledged
-        path = s.folder / "stop.log"
+        path = s.folder / f"{name}.log"
         if path.exists() and "< ok" in path.read_text().partition("> G90 G53 G1")[2]:
             break
         time.sleep(0.05)
     time.sleep(0.3)
-    process.send_signal(signal.SIGINT)
-    s.results["stopped"] = process.communicate(timeout=60)
-    s.results["stopped rc"] = process.returncode
-    s.results["after stop"] = s.run("move", "--port", s.port, "--params", "nominal.json",
-                                    "--origin", origin, "--pose", "0,0,0,0,0,0", *OPTIONS)
+    process.send_signal(sig)  # the process this test started
+    s.results["stopped" if name == "stop" else name] = process.communicate(timeout=60)
+    s.results[f"{'stopped' if name == 'stop' else name} rc"] = process.returncode
+    s.results[f"after {name}"] = s.run("move", "--port", s.port, "--params", "nominal.json",
+                                       "--origin", origin, "--pose", "0,0,0,0,0,0", *OPTIONS)
 
 
 def protocol(s):
@@ -409,6 +421,15 @@ def test_homed_machine_origin_checked_session_runs_and_a_stop_keeps_it_homed(run
     assert "^Y (stop" in log and "^X" not in log and "Grbl" not in log.split("^Y")[1]
     after = s.results["after stop"]
     assert after.returncode == 0, after.stderr  # still homed, not in Alarm
+    for sig, name in ((signal.SIGTERM, "term"), (signal.SIGHUP, "hup")):
+        assert s.results[f"{name} rc"] == 128 + sig, s.results[name]
+        assert f"interrupted by {sig.name}; a stop was sent" in s.results[name][1]
+        log = s.log(f"{name}.log")
+        assert f"stopping after: interrupted by {sig.name}" in log and "^Y (stop" in log
+        assert "^X" not in log
+        after = s.results[f"after {name}"]
+        assert after.returncode == 0, after.stderr  # stopped short, homed, not in Alarm
+        assert "< ok" in log.partition("> G90 G53 G1")[2]
 
 
 # -- 6: a power cut mid-session ---------------------------------------------------------
