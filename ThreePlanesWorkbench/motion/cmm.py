@@ -415,6 +415,11 @@ class IppSource:
                                        "tool": self.client.tool_name}
         except CmmError as exc:
             raise exc.with_context(where) from None
+        except KeyboardInterrupt as interrupt:
+            # Ctrl-C, SIGTERM/SIGHUP or the GUI's STOP while the CMM may move: stop it
+            interrupt.stop_sent = self.client.abort(f"{where}: "
+                                                    f"{interrupt or 'interrupted by the user'}")
+            raise
         self._extras = extras
         return out
 

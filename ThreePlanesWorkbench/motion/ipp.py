@@ -40,6 +40,8 @@ from ThreePlanesWorkbench.motion.driver import TrafficLog
 DEFAULT_PORT = 1294
 #: Seconds to wait for Home(): a homing cycle takes minutes on a big machine.
 HOME_TIMEOUT = 600.0
+#: Seconds to wait for the server's ``%`` to ``AbortE()`` (a fast command: at once).
+ABORT_TIMEOUT = 5.0
 #: Error codes the client reacts to (I++ DME 1.4 error table).
 USE_CLEAR_ALL_ERRORS = "0514"
 EMERGENCY_STOP = "0500"
@@ -286,6 +288,7 @@ class IppClient:
         self.reports_er = False
         self._buffer = b""
         self._tag = 0
+        self._event_tag = 0
 
     # -- connection ---------------------------------------------------------------------
     @property
@@ -438,6 +441,32 @@ class IppClient:
                 what = text if len(text) <= 40 else text.split("(", 1)[0]
                 raise CmmError(f"the CMM refused {what}: {error.text!r} ({error.code}, "
                                f"severity {error.severity})", file=self.name, error=error)
+
+    def abort(self, reason):
+        """``AbortE()``, the E-tagged fast command the server runs ahead of any command in
+        progress: it stops the machine's motion. Never raises (called while an interrupt
+        unwinds); True when the server acknowledged it. Later lines of the aborted
+        command carry its own tag and are skipped by the next :meth:`command`."""
+        if self.sock is None:
+            return False
+        self.log.note(f"aborting after: {reason}")
+        self._event_tag = self._event_tag % 9999 + 1
+        tag = f"E{self._event_tag:04d}"
+        self.log.sent(f"{tag} AbortE()")
+        try:
+            self.sock.sendall(f"{tag} AbortE()\r\n".encode("ascii"))
+            while True:
+                raw = self._readline(min(self.timeout, ABORT_TIMEOUT))
+                try:
+                    response = parse_response(raw) if raw else None
+                except ResponseSyntaxError:
+                    continue
+                if response is not None and response.tag == tag and response.kind == "%":
+                    return True
+        except (CmmError, OSError) as exc:
+            self._drop()
+            self.log.note(f"AbortE() unanswered: {exc}")
+            return False
 
     def _optional(self, text, cleared=False):
         """A query a server may not know: its data, or None. A refusal saying the query

@@ -25,6 +25,7 @@ What it does as the specification says (section numbers of I++ DME 1.4.3):
 - 8.2: an error of severity >= 2 leaves every command but ClearAllErrors,
   EndSession and GetErrStatusE answered with 0514 "Use ClearAllErrors to
   continue"; a second StartSession in a session is 0008 "Protocol error".
+- 6.3.1 AbortE(): answered at once (counted in ``aborts``).
 - Events: each motion command's position is reported by an ``E0000`` line
   between its ``&`` and its ``%`` (after the data line of a PtMeas).
 
@@ -136,6 +137,7 @@ class SimulatedCmm:
                        "Retract": float(retract)}
         self.error = None          # (code, severity, text) held until ClearAllErrors
         self.pt_meas_count = 0
+        self.aborts = 0            # AbortE() commands received
         self.collisions = []       # (start, end, where) of every move that hit the part
         self.moves = []            # (start, end, mTp) of every straight move made
         self.lock = threading.RLock()
@@ -260,6 +262,9 @@ class _Connection:
             return []
         if name == "ClearAllErrors":
             cmm.error = None
+            return []
+        if name == "AbortE":  # a fast command: stops whatever the machine is doing
+            cmm.aborts += 1
             return []
         if name == "GetErrStatusE":
             return [f"# ErrStatus({1 if cmm.error else 0})"]

@@ -571,6 +571,18 @@ class MeasurementSession:
             points = self.source.acquire(planned, h_read)
         except InputError as exc:
             self._fault(planned, exc, h_read)
+        except KeyboardInterrupt as interrupt:
+            # the source has stopped its machine (a live CMM: AbortE); the robot stands at
+            # h_read. Journal the interruption, as during a move.
+            self.state = "paused"
+            self._pause.clear()
+            self.journal.append({"record": "fault", "pose": planned.number,
+                                 "kind": "interrupted",
+                                 "message": str(interrupt) or "interrupted by the user",
+                                 "stop_sent": bool(getattr(interrupt, "stop_sent", False)),
+                                 "h_known": np.asarray(h_read, float).tolist(),
+                                 "time": _now()})
+            raise
         # what a source keeps beside the points (a live CMM: ball centres, radius, tool)
         take = getattr(self.source, "take_journal_extras", None)
         self._extras = take() if take else None

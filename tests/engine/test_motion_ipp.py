@@ -13,8 +13,11 @@ import functools
 import glob
 import os
 import re
+import signal
 import subprocess
 import sys
+import threading
+import time
 
 import numpy as np
 import pytest
@@ -423,6 +426,44 @@ def test_timeouts_drops_and_event_errors_pause_and_lose_nothing(tmp_path, twin):
     journal = Journal.open(rig.journal_path)
     assert sorted(journal.recorded()) == list(range(POSES))
     assert rig.cmm.collisions == []
+    assert np.abs(surface_distances(twin, journal)).max() < 0.006
+
+
+def test_an_interrupt_during_ptmeas_aborts_the_cmm_is_journaled_and_resumes(tmp_path, twin):
+    # PtMeas 5 never finishes (the CMM still busy): a real SIGINT arrives meanwhile
+    rig = Rig(twin, tmp_path, "ipp-abort", faults={5: "silence"})
+    with IppServer(rig.cmm) as server:
+        source = rig.source(server.port, timeout=60.0)
+        controller = open_controller(rig.url, **FAST)
+        session = MeasurementSession(rig.journal(), controller, source)
+
+        def interrupt_when_busy():
+            deadline = time.monotonic() + 60
+            while rig.cmm.pt_meas_count < 5 and time.monotonic() < deadline:
+                time.sleep(0.01)
+            time.sleep(0.2)  # the client waits inside PtMeas 5
+            os.kill(os.getpid(), signal.SIGINT)  # this test's own process: KeyboardInterrupt
+
+        sender = threading.Thread(target=interrupt_when_busy)
+        started = time.monotonic()
+        sender.start()
+        try:
+            with pytest.raises(KeyboardInterrupt):
+                session.run()
+        finally:
+            sender.join()
+        assert time.monotonic() - started < 30  # not the 60 s reply timeout
+        assert rig.cmm.aborts == 1 and rig.cmm.pt_meas_count == 5
+        fault, = Journal.open(rig.journal_path).faults()
+        assert fault["pose"] == 0 and fault["kind"] == "interrupted" and fault["stop_sent"]
+        session.reconnect(controller)
+        assert session.run() == POSES
+        controller.close()
+        source.close()
+    sent = [line.split(" > ", 1)[1] for line in source.client.log.lines if " > " in line]
+    assert [line for line in sent if "AbortE" in line] == ["E0001 AbortE()"]
+    journal = Journal.open(rig.journal_path)
+    assert sorted(journal.recorded()) == list(range(POSES))
     assert np.abs(surface_distances(twin, journal)).max() < 0.006
 
 
