@@ -87,7 +87,7 @@ def run_twin(seed, effect, models, poses, held_out):
         result = calibrate_quietly(twin, h, measurements, model)
         errors[model] = held_out_errors(twin, result, desired)
         if model != "geometric":
-            predicted[model] = pose_error_prediction(result, desired)[:3] * 1e3
+            predicted[model] = pose_error_prediction(result, desired).per_axis[:3] * 1e3
     if effect == "drives":
         # The same points, the motors file holding where the carriages really went.
         known = calibrate_quietly(twin, twin.carriages(h), measurements, "geometric")

@@ -315,16 +315,34 @@ def predicted_accuracy(result, count=PREDICTION_POSES, seed=0):
     """
     fit = result.details
     if fit.rank < full.UNKNOWNS:
-        return {"position_um": None, "angle_arcmin": None, "per_axis": None, "poses": 0,
-                "note": f"not predictable: only {fit.rank} of {full.UNKNOWNS} combinations of "
-                        f"the unknowns are determined by these poses, so the error at new "
-                        f"poses can be any size; measure more poses (see the "
-                        f"identifiability report)"}
-    vectors = matrix_to_pose(fit.poses)
+        return unpredictable(f"only {fit.rank} of {full.UNKNOWNS} combinations of the unknowns "
+                             f"are determined by these poses, so the error at new poses can "
+                             f"be any size; measure more poses (see the identifiability "
+                             f"report)")
+    desired, h, why = prediction_poses(result.params, fit.poses, count, seed)
+    if why:
+        return unpredictable(why)
+    return accuracy_summary(predicted_pose_error(fit.covariance,
+                                                 pose_sensitivity(result.params, desired, h)),
+                            len(desired), "predicted RMS error at new poses within the range of the "
+                            "calibration poses, from the parameters' covariance")
+
+
+def unpredictable(why):
+    """The :func:`predicted_accuracy` dict of a prediction that cannot be made."""
+    return {"position_um": None, "angle_arcmin": None, "per_axis": None, "poses": 0,
+            "note": f"not predictable: {why}"}
+
+
+def prediction_poses(params, poses, count=PREDICTION_POSES, seed=0):
+    """``(desired (J, 4, 4), h (J, 6), None)``: ``count`` poses drawn uniformly in the box
+    of the pose vectors of ``poses`` (K, 4, 4) (reproducible, ``seed``), the J of them the
+    robot ``params`` reaches within its strokes, and their inverse kinematics (mm); or
+    ``(None, None, why)`` when there are none."""
+    vectors = matrix_to_pose(poses)
     low, high = vectors.min(axis=0), vectors.max(axis=0)
     rng = np.random.default_rng(seed)
     desired = pose_to_matrix(low + (high - low) * rng.uniform(size=(count, 6)))
-    params = result.params
     try:
         inverse_kinematics(params, desired)
         reachable = np.ones(count, dtype=bool)
@@ -332,24 +350,25 @@ def predicted_accuracy(result, count=PREDICTION_POSES, seed=0):
         # The box's corners may leave the workspace: keep the poses the robot reaches.
         reachable = ~np.any(exc.unreachable, axis=1)
     if not reachable.any():
-        return {"position_um": None, "angle_arcmin": None, "per_axis": None, "poses": 0,
-                "note": "not predictable: no pose of the calibrated range is reachable"}
+        return None, None, "no pose of the calibrated range is reachable"
     desired = desired[reachable]
     h = inverse_kinematics(params, desired)
     ok = np.all(within_stroke(params, h), axis=1)
     if not ok.any():
-        return {"position_um": None, "angle_arcmin": None, "per_axis": None, "poses": 0,
-                "note": "not predictable: no pose of the calibrated range is within the strokes"}
-    G = pose_sensitivity(params, desired[ok], h[ok])
-    prediction = predicted_pose_error(fit.covariance, G)
+        return None, None, "no pose of the calibrated range is within the strokes"
+    return desired[ok], h[ok], None
+
+
+def accuracy_summary(prediction, poses, note):
+    """The :func:`predicted_accuracy` dict of a ``planning.PoseErrorPrediction`` over
+    ``poses`` poses."""
     scale = np.array([UM_PER_MM] * 3 + [ARCMIN_PER_RAD] * 3)
     return {"position_um": prediction.position_rms_mm * 1e3,
             "angle_arcmin": prediction.orientation_rms_rad * ARCMIN_PER_RAD,
-            "per_axis": prediction.per_axis * scale, "poses": int(ok.sum()),
-            "note": "predicted RMS error at new poses within the range of the calibration "
-                    "poses, from the parameters' covariance"}
+            "per_axis": prediction.per_axis * scale, "poses": int(poses), "note": note}
 
 
-__all__ = ["calibrate", "METHODS", "predicted_accuracy",
+__all__ = ["calibrate", "METHODS", "predicted_accuracy", "prediction_poses",
+           "accuracy_summary", "unpredictable",
            "check_units_and_mirroring",
            "pair_poses", "pose_fit_statistics", "motors_table"]

@@ -15,18 +15,19 @@ from scipy import stats
 
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics, gathering
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.core.units import ARCMIN_PER_RAD, UM_PER_MM
 from ThreePlanesWorkbench.engine import identification_full as full
 from ThreePlanesWorkbench.engine.adequacy import assess
 from ThreePlanesWorkbench.engine.drive_model import last_directions
-from ThreePlanesWorkbench.engine.identification import calibrate
+from ThreePlanesWorkbench.engine.identification import (PREDICTION_POSES, accuracy_summary,
+                                                        calibrate, prediction_poses,
+                                                        unpredictable)
 from ThreePlanesWorkbench.engine.identification_models import (ExtendedModel, ModelTerms,
                                                              model_inverse_kinematics,
                                                              model_pose_sensitivity, models_of,
                                                              motion_state, parse_model,
                                                              term_results)
 from ThreePlanesWorkbench.engine.kinematics import UnreachablePoseError
-from ThreePlanesWorkbench.engine.rotations import matrix_to_pose, pose_to_matrix
+from ThreePlanesWorkbench.engine.planning import predicted_pose_error
 
 
 def calibrate_model(nominal, measurements, motors, model="geometric", screw_pitch_mm=None,
@@ -199,39 +200,28 @@ def _parametrisation(nominal):
     return dominant, free, np.sign(u0[np.arange(6), dominant])
 
 
-#: Poses drawn in the calibrated range for the prediction (as the geometric one's).
-PREDICTION_POSES = 200
-
-
 def predicted_accuracy_model(result, count=PREDICTION_POSES, seed=0):
     """The extended model's predicted RMS error at new poses (as
-    identification.predicted_accuracy, with every unknown's covariance)."""
+    identification.predicted_accuracy: the same poses of the calibrated range, reachable
+    and within the strokes, with every unknown's covariance)."""
     fit = result.details
     if fit.rank < len(fit.unknowns):
-        return {"position_um": None, "angle_arcmin": None, "per_axis": None, "poses": 0,
-                "note": f"not predictable: only {fit.rank} of {len(fit.unknowns)} combinations "
-                        f"of the unknowns are determined by these poses (see the "
-                        f"identifiability report)"}
-    vectors = matrix_to_pose(fit.poses)
-    low, high = vectors.min(axis=0), vectors.max(axis=0)
-    rng = np.random.default_rng(seed)
-    desired = pose_to_matrix(low + (high - low) * rng.uniform(size=(count, 6)))
-    per_axis = pose_error_prediction(result, desired)
-    if per_axis is None:
-        return {"position_um": None, "angle_arcmin": None, "per_axis": None, "poses": 0,
-                "note": "not predictable: the poses of the calibrated range are not reachable"}
-    scale = np.array([UM_PER_MM] * 3 + [ARCMIN_PER_RAD] * 3)
-    return {"position_um": float(np.sqrt(np.mean(per_axis[:3] ** 2))) * 1e3,
-            "angle_arcmin": float(np.sqrt(np.mean(per_axis[3:] ** 2))) * ARCMIN_PER_RAD,
-            "per_axis": per_axis * scale, "poses": count,
-            "note": "predicted RMS error at new poses within the range of the calibration "
-                    "poses, from the covariance of every unknown (geometry and model terms)"}
+        return unpredictable(f"only {fit.rank} of {len(fit.unknowns)} combinations of the "
+                             f"unknowns are determined by these poses (see the "
+                             f"identifiability report)")
+    desired, _, why = prediction_poses(result.params, fit.poses, count, seed)
+    if why:
+        return unpredictable(why)
+    return accuracy_summary(pose_error_prediction(result, desired), len(desired),
+                            "predicted RMS error at new poses within the range of the "
+                            "calibration poses, from the covariance of every unknown "
+                            "(geometry and model terms)")
 
 
 def pose_error_prediction(result, desired):
-    """Predicted RMS (6,) (mm, rad) of the pose error at ``desired`` (K, 4, 4) driven in
-    order from home with the model's inverse, from the fit's covariance; None if unreachable.
-    ``result`` is a :func:`calibrate_model` result."""
+    """Predicted pose error (``planning.PoseErrorPrediction``, mm and rad) at ``desired``
+    (K, 4, 4) driven in order from home with the model's inverse, from the fit's
+    covariance; None if unreachable. ``result`` is a :func:`calibrate_model` result."""
     terms = result.model_terms
     fit = result.details
     drive, compliance = models_of(result.params)
@@ -245,8 +235,7 @@ def pose_error_prediction(result, desired):
     dominant, free, signs = _parametrisation(result.params)
     model = ExtendedModel(held, commands, None, dominant, free, signs)
     G = model_pose_sensitivity(model, fit.unknowns, desired)
-    var = np.einsum("kan,nm,kam->ka", G, fit.unknown_covariance, G)
-    return np.sqrt(np.mean(var, axis=0))
+    return predicted_pose_error(fit.unknown_covariance, G)
 
 
 __all__ = ["calibrate_model", "predicted_accuracy_model", "pose_error_prediction"]
