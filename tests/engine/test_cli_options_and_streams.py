@@ -51,11 +51,13 @@ def bare_nominal(campaign, tmp_path_factory):
 
 
 @pytest.mark.parametrize("stroke", ["-40:40", "-40,40", "=-40:40"])
-def test_robot_move_takes_a_negative_pose_and_stroke(bare_nominal, stroke):
+def test_robot_move_takes_a_negative_pose_and_stroke(bare_nominal, stroke, tmp_path):
     option = ["--stroke" + stroke] if stroke.startswith("=") else ["--stroke", stroke]
     run = run_cli("robot", "move", "--port", "tpsim://review8?dialect=grbl", "--params",
-                  bare_nominal, "--pose", "-1,2,-1,0.5,-0.3,1", *option)
+                  bare_nominal, "--pose", "-1,2,-1,0.5,-0.3,1", *option, cwd=tmp_path)
     assert run.returncode == 0, run.stderr
+    # the traffic log goes to the working directory: the test's, not the checkout
+    assert "> ?" in (tmp_path / "threeplanes-robot.log").read_text()
     # the displacements of that pose, not of another: the inverse kinematics of the pose
     # read with its signs (any sign lost moves some link by 0.1 mm or more)
     from ThreePlanesWorkbench.engine.kinematics import inverse_kinematics
@@ -122,6 +124,12 @@ def test_only_number_lists_are_joined_to_their_option():
 
 # -- 16: Ctrl-C and a closed standard output -------------------------------------------
 
+def _cpu_seconds(pid):
+    """User + system CPU time (s) of process ``pid`` so far (Linux /proc)."""
+    fields = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def test_ctrl_c_during_plan_is_one_line_and_status_130(campaign, tmp_path):
     out = tmp_path / "plan.csv"
     # SIGINT's default action in the child even when the test runs with it ignored
@@ -132,7 +140,12 @@ def test_ctrl_c_during_plan_is_one_line_and_status_130(campaign, tmp_path):
          "--candidates", "20000", "--random-plans", "0"],
         cwd=tmp_path, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    time.sleep(2.0)  # well into the search (20000 candidates take a minute)
+    # well into the search (20000 candidates take a minute): after 1.5 s of the child's
+    # own CPU time (its imports take a fraction of that), however loaded the machine is
+    deadline = time.monotonic() + 120
+    while _cpu_seconds(process.pid) < 1.5 and time.monotonic() < deadline and \
+            process.poll() is None:
+        time.sleep(0.05)
     assert process.poll() is None
     process.send_signal(signal.SIGINT)
     stdout, stderr = process.communicate(timeout=60)
