@@ -198,7 +198,10 @@ def interrupted_move(s, origin, sig, name):
     move back to home: results ``name``, ``name rc``, ``after name``; log ``name.log``."""
     process = subprocess.Popen([sys.executable, "-m", "ThreePlanesWorkbench", "robot", "move",
                                 "--port", s.port, "--params", "nominal.json", "--origin", origin,
-                                "--pose", "0,0,6,0,0,0", "--log", f"{name}.log", *OPTIONS],
+                                "--pose", "0,0,6,0,0,0", "--log", f"{name}.log",
+                                # slow enough (about 12 s) that the signal always finds the
+                                # axes moving, however loaded the machine is
+                                "--feed", "30", *OPTIONS],
                                cwd=s.folder, env=ENV, stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, text=True,
                                preexec_fn=lambda: [signal.signal(g, signal.SIG_DFL) for g in
