@@ -97,6 +97,7 @@ def calibrate_model(nominal, measurements, motors, model="geometric", screw_pitc
         # at zero and the fit repeated; the messages given are the final fit's.
         final = run_recorded(None)
         layout = final[2]
+        full_fit = final[0].details
         mask = significant_terms(final[0].details, layout)
         lo, hi = layout.spans()["compliance"]
         if hi > lo:
@@ -115,10 +116,21 @@ def calibrate_model(nominal, measurements, motors, model="geometric", screw_pitc
         fixed = [label for label, on in zip(layout.layout_labels(), mask) if not on]
         chosen["terms"] = final[2]
         if fixed:
-            diagnostics.warn(
-                f"model: {len(fixed)} of {len(mask)} unknowns beyond the geometry are not "
-                f"shown by the data (p > {SELECT_P:g}) and were fixed at zero: "
-                + ", ".join(fixed[:6]) + (", ..." if len(fixed) > 6 else ""))
+            apart = separable_fractions(full_fit, layout)
+            absorbed = [label for label, on, f in zip(layout.layout_labels(), mask, apart)
+                        if not on and f < SEPARABLE]
+            unseen = [label for label in fixed if label not in absorbed]
+            parts = []
+            if absorbed:
+                parts.append(f"{len(absorbed)} not separable from the geometry (less than "
+                             f"{SEPARABLE:.0%} of their effect differs from a change of the "
+                             f"geometric parameters: the geometry absorbs them): "
+                             + _listed(absorbed))
+            if unseen:
+                parts.append(f"{len(unseen)} not shown by the data (p > {SELECT_P:g}): "
+                             + _listed(unseen))
+            diagnostics.warn(f"model: {len(fixed)} of {len(mask)} unknowns beyond the geometry "
+                             f"were fixed at zero, " + "; ".join(parts))
     result.diagnostics = diagnostics
     if method != "full":
         return result
@@ -154,6 +166,36 @@ def calibrate_model(nominal, measurements, motors, model="geometric", screw_pitc
 
 #: A group of unknowns is kept when its test's p-value is below this.
 SELECT_P = 0.01
+
+
+def _listed(labels, shown=6):
+    return ", ".join(labels[:shown]) + (", ..." if len(labels) > shown else "")
+
+
+#: A term whose Jacobian column lies this close to the span of the geometric columns (the
+#: fraction of its norm outside it) is not separable from the geometry: on the twin of
+#: ``simulate --drive-errors --seed 3 --poses 30`` the scales' columns are 5-8 % outside
+#: (their standard deviations 12-20 times those of a separable term), the lead errors'
+#: and backlashes' 42-81 %.
+SEPARABLE = 0.1
+
+
+def separable_fractions(fit, terms):
+    """Per unknown of the full layout (``terms.layout_count``): the fraction of its
+    Jacobian column's norm outside the span of the fit's geometric, frame and plane
+    columns (column-scaled, rank to 1e-10); NaN for unknowns not in the fit."""
+    J = fit.jacobian
+    G = J[:, :full.UNKNOWNS]
+    norms = np.linalg.norm(G, axis=0)
+    U, S, _ = np.linalg.svd(G / np.where(norms > 0, norms, 1.0), full_matrices=False)
+    Q = U[:, :int(np.sum(S > S[0] * 1e-10))]
+    out = np.full(terms.layout_count, np.nan)
+    for k, j in enumerate(np.flatnonzero(terms.active)):
+        c = J[:, full.UNKNOWNS + k]
+        size = np.linalg.norm(c)
+        if size > 0:
+            out[j] = np.linalg.norm(c - Q @ (Q.T @ c)) / size
+    return out
 
 
 def likelihood_ratio_p(larger, smaller):

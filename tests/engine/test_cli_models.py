@@ -119,3 +119,36 @@ def test_plan_for_the_drive_model_orders_the_poses_home_first(drives, tmp_path):
     refused = run_cli("plan", "--nominal", drives / "nominal.json", "--count", 12,
                       "--out", tmp_path / "q.csv", "--model", "drive")
     assert refused.returncode == 2 and "--screw-pitch" in refused.stderr
+
+
+def test_terms_the_geometry_absorbs_are_named_so_and_the_separable_ones_match_the_twin(
+        tmp_path):
+    folder = tmp_path / "sim"
+    assert run_cli("simulate", "--out", folder, "--poses", 30, "--seed", 3,
+                   "--drive-errors").returncode == 0
+    run = run_cli("calibrate", *files(folder), "--out", tmp_path / "d.json", "--model", "drive",
+                  "--screw-pitch", 5)
+    assert run.returncode == 0, run.stderr
+    line = next(x for x in run.stderr.splitlines() if "fixed at zero" in x)
+    absorbed = line.split("not separable from the geometry")[1].split(";")[0]
+    assert "motor 1 scale" in absorbed, line
+    # Compared with the twin's drives (its periodic error A sin(2 pi c / p + phase) is the
+    # model's sin term A cos(phase) and cos term A sin(phase)), every term kept within 4.5
+    # of its reported standard deviations (about 20 terms: a false alarm below 1e-4).
+    data = json.loads((tmp_path / "d.json").read_text())
+    truth = json.loads((folder / "truth.json").read_text())["twin_drives"]
+    amplitude, phase = (np.array(truth[k])[:, 0] for k in ("amplitude_mm", "phase_rad"))
+    kept = 0
+    for i, (found, std) in enumerate(zip(data["drive_model"]["motors"],
+                                         data["drive_model_std"])):
+        for estimate, sd, true in (
+                (found["scale"], std["scale"], truth["scale"][i]),
+                (found["lead_sin_mm"][0], std["lead_sin_mm"][0],
+                 amplitude[i] * np.cos(phase[i])),
+                (found["lead_cos_mm"][0], std["lead_cos_mm"][0],
+                 amplitude[i] * np.sin(phase[i])),
+                (found["backlash_mm"], std["backlash_mm"], truth["backlash_mm"][i])):
+            if sd > 0:                              # kept (a term fixed at zero has sd 0)
+                kept += 1
+                assert abs(estimate - true) < 4.5 * sd, (i + 1, estimate, true, sd)
+    assert kept >= 12
