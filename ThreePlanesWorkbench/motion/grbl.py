@@ -150,6 +150,14 @@ COMMAND_DECIMALS = 4
 BANNER = re.compile(r"^Grbl(HAL)?\s+\S+\s*\[", re.IGNORECASE)
 #: Seconds between status polls while the homing cycle runs.
 HOMING_POLL_S = 1.0
+#: How the refusals name what the user does about them: the command line's options.
+#: A GUI gives its own words (its fields, its buttons) in ``GrblController.remedies``.
+CLI_REMEDIES = {
+    "origin": "with --origin X,Y,Z,A,B,C (or --origin here with the robot at its home pose)",
+    "correct origin": "correct --origin",
+    "home": "run robot home --cycle",
+    "clear alarm": "clear the alarm ($X, option --clear-alarm)",
+}
 
 
 def is_banner(line):
@@ -249,6 +257,7 @@ class GrblController(Controller):
         self.homed = None          # grblHAL's H: field (True/False), None when not reported
         self._inch_axes = np.zeros(len(self.axis_names), bool)  # reported in inches
         self._work_offset = None   # WCO (mm) when positions come as WPos
+        self.remedies = dict(CLI_REMEDIES)
 
     def identity(self):
         """What a journal keeps of this controller, to check at resume (:meth:`check_same`)."""
@@ -375,18 +384,17 @@ class GrblController(Controller):
             raise ControllerSetupError(
                 f"{name}: the controller homes ($22={self.settings[22]}): its machine zero is "
                 f"where homing ends, not the robot's home pose; give the machine position of "
-                f"h = 0 with --origin X,Y,Z,A,B,C (or --origin here with the robot at its "
-                f"home pose)")
+                f"h = 0 {self.remedies['origin']}")
         if self.state == "Alarm":
             if self.homing_required:
                 raise ControllerSetupError(
                     f"{name}: the controller must be homed first (homing required, "
-                    f"$22={self.settings[22]}): run robot home --cycle")
+                    f"$22={self.settings[22]}): {self.remedies['home']}")
             raise ControllerSetupError(f"{name}: the controller is in alarm (locked); check "
-                                       f"the robot, then clear the alarm (--clear-alarm)")
+                                       f"the robot, then {self.remedies['clear alarm']}")
         if self.homing_enabled and self.homed is False:
             raise ControllerSetupError(f"{name}: the controller is not homed ($22="
-                                       f"{self.settings[22]}): run robot home --cycle")
+                                       f"{self.settings[22]}): {self.remedies['home']}")
         if stroke is None:
             return
         stroke = np.asarray(stroke, dtype=float).reshape(LINKS, 2)
@@ -403,19 +411,38 @@ class GrblController(Controller):
                 f" mm is shorter than the stroke [{stroke[i, 0]:g}, {stroke[i, 1]:g}] mm; set "
                 f"${number} to the track's travel (at least {span[i]:g})")
         if self._setting(20, int) == 1 and self.homing_enabled:
-            force_origin = bool((self._setting(22, int) or 0) & 8)
-            direction = self._setting(23, int) or 0
             for i, axis in enumerate(self.link_axes):
                 k = self.axis_names.index(axis)
-                lo, hi = (0.0, travel[i]) if force_origin and direction & (1 << k) \
-                    else (-travel[i], 0.0)
+                (lo, hi), pulloff = self._soft_limits(k, travel[i])
                 window = self.origin[i] + stroke[i]
                 if window[0] < lo - 1e-9 or window[1] > hi + 1e-9:
+                    shrunk = (f"; the pull-off $27={self.settings[27]} is kept clear of the "
+                              f"switches since hard limits are on ($21=1)") if pulloff else ""
                     raise ControllerSetupError(
                         f"{name}: link {i + 1}: the stroke [{stroke[i, 0]:g}, {stroke[i, 1]:g}] "
                         f"mm about the origin {axis}{self.origin[i]:g} reaches machine "
                         f"{axis}{window[0]:g}..{window[1]:g}, outside the soft limits "
-                        f"{lo:g}..{hi:g} ($20=1, ${130 + k}); correct --origin or the travel")
+                        f"{lo:g}..{hi:g} ($20=1, ${130 + k}{shrunk}); "
+                        f"{self.remedies['correct origin']} or the travel")
+
+    def _soft_limits(self, k, travel):
+        """The soft-limit envelope (lo, hi) mm in machine coordinates of the homed axis
+        ``k`` with ``travel`` mm, and the pull-off (mm) it is shrunk by, as grblHAL's
+        ``limits_set_work_envelope`` sets them: [-travel, 0], or [0, travel] when homing
+        sets the origin ($22 bit 3) and the axis homes towards negative ($23); shrunk by
+        the pull-off $27 at the switch end(s) when hard limits are on ($21 bit 0) and
+        the axis is in a homing cycle ($44-$49; grbl 1.1 lists none and has no shrink).
+        """
+        cycles = 0
+        for number in range(44, 50):
+            cycles |= self._setting(number, int) or 0
+        hard = bool((self._setting(21, int) or 0) & 1)
+        pulloff = (self._setting(27) or 0.0) if hard and cycles & (1 << k) else 0.0
+        if (self._setting(22, int) or 0) & 8:  # force origin: 0 where homing ended
+            if (self._setting(23, int) or 0) & (1 << k):
+                return (0.0, travel - pulloff), pulloff
+            return (-travel + pulloff, 0.0), pulloff
+        return (-travel + pulloff, -pulloff), pulloff
 
     # -- protocol ----------------------------------------------------------------------
     def _other_line(self, line, context):
@@ -563,10 +590,10 @@ class GrblController(Controller):
             if self.homing_required:
                 raise ControllerSetupError(
                     f"{self.link.name}: the controller must be homed first (homing required, "
-                    f"$22={self.settings[22]}): run robot home --cycle")
+                    f"$22={self.settings[22]}): {self.remedies['home']}")
             raise ControllerStateError(f"{self.link.name}: the controller is in alarm "
-                                       f"(locked); check the robot, then clear the alarm "
-                                       f"($X, option --clear-alarm)")
+                                       f"(locked); check the robot, then "
+                                       f"{self.remedies['clear alarm']}")
         if self.state != "Alarm":
             self._command("G21 G90")
 
@@ -742,7 +769,7 @@ class GrblController(Controller):
         if self.homing_required and self.state == "Alarm":
             raise ControllerSetupError(
                 f"{self.link.name}: the controller requires homing ($22={self.settings[22]}): "
-                f"the alarm clears only by homing; run robot home --cycle")
+                f"the alarm clears only by homing; {self.remedies['home']}")
         self._command("$X")
         self.status()
         if self.state != "Alarm":

@@ -177,8 +177,11 @@ def kill_and_restart(s):
 
 def homed_origin_and_stop(s):
     """Manual homing with soft limits: origin required, checked against the travel; a
-    stop (Ctrl-C) keeps the machine homed and out of Alarm."""
-    s.firmware.configure([(22, 33), (20, 1)] + [(44 + k, 0) for k in range(6)] + LINEAR)
+    stop (Ctrl-C) keeps the machine homed and out of Alarm. Hard limits are on ($21=1)
+    with a 10 mm pull-off ($27): the firmware shrinks its envelope by it only for axes
+    in a homing cycle, none here, so the stroke reaching machine -5 mm is not refused."""
+    s.firmware.configure([(22, 33), (20, 1), (21, 1), (27, 10)]
+                         + [(44 + k, 0) for k in range(6)] + LINEAR)
     s.results["no origin"] = s.run(*session_args(s.port))
     s.results["home"] = s.run("home", "--port", s.port, "--cycle", *OPTIONS)
     s.results["origin here"] = s.run(*session_args(s.port, "here.jsonl", "--origin", "here"))
