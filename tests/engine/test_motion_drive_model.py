@@ -81,12 +81,17 @@ def test_robot_move_commands_the_drive_models_inverse_from_where_the_robot_stand
     sent = sent_commands(tmp / "threeplanes-robot.log")
     assert len(sent) == 2
     carriages = inverse_kinematics(params, pose_to_matrix(np.array([first, second])))
+    # The second move from where the first left the robot (its read-back): the drive's
+    # forward map of what was sent puts the carriages where the geometry wants them (each
+    # motor's direction that of its move; slope ~1: the rounding of the words).
+    stood = np.array(outs[0].stdout.split("=")[1].split()[0].split(","), dtype=float)
+    up = np.where(sent[1] > stood, 1.0, 0.0)
+    np.testing.assert_allclose(drive.carriage(sent[1], up), carriages[1], atol=SENT_MM)
+    # ... the commands of the sequence-aware inverse
     # the first from home, every direction unknown (all motors move)
     expected_first, ok = drive.commands_for(carriages[:1], np.zeros(6), np.full(6, np.nan))
     assert ok.all()
     np.testing.assert_allclose(sent[0], expected_first[0], atol=SENT_MM)
-    # the second from where the first left the robot (its read-back)
-    stood = np.array(outs[0].stdout.split("=")[1].split()[0].split(","), dtype=float)
     expected_second, ok = drive.commands_for(carriages[1:], stood, np.full(6, np.nan))
     assert ok.all()
     np.testing.assert_allclose(sent[1], expected_second[0], atol=SENT_MM)
@@ -113,9 +118,12 @@ def test_a_session_started_away_from_home_commands_from_where_the_robot_is(drive
         planned = session.next_pose()
         h_read = session.drive(planned)
         carriage = inverse_kinematics(params, pose_to_matrix(vectors[:1]))
+        moves = [r for r in journal.records if r["record"] == "move"]
+        up = np.where(np.array(moves[0]["h"]) > stood, 1.0, 0.0)
+        np.testing.assert_allclose(drive.carriage(moves[0]["h"], up), carriage[0], atol=1e-9)
+        assert moves[0]["up"] == up.tolist()
         expected, ok = drive.commands_for(carriage, stood, np.full(6, np.nan))
         assert ok.all()
-        moves = [r for r in journal.records if r["record"] == "move"]
         np.testing.assert_allclose(moves[0]["h"], expected[0], atol=1e-9)
         np.testing.assert_allclose(h_read, expected[0], atol=1e-3)
         assert np.abs(expected[0] - journal.plan()[0].h).max() > BACKLASH_MM / 2
