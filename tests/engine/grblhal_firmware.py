@@ -16,6 +16,7 @@ Run as a script it prints the device path and serves until Ctrl-C:
 import os
 import pty
 import select
+import shutil
 import subprocess
 import sys
 import termios
@@ -27,12 +28,25 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 BUILD_SCRIPT = os.path.join(ROOT, "scripts", "build-grblhal-sim.sh")
 
 
-def build_simulator():
-    """Path of the built simulator (building it first when needed), or None with the
-    reason when it cannot be built here (no compiler, no sources)."""
-    result = subprocess.run([BUILD_SCRIPT], capture_output=True, text=True)
+class FirmwareBuildError(RuntimeError):
+    """The firmware's build failed although cmake and a C compiler are here."""
+
+
+def build_simulator(script=BUILD_SCRIPT):
+    """Path of the built simulator (building it first when needed) and "", or None with
+    the reason when it cannot be built here (no cmake or no C compiler). Any other
+    failure of the build raises :class:`FirmwareBuildError` with its output: a broken
+    build must not pass for a machine without the tools."""
+    missing = [tool for tool in ("cmake", "cc") if shutil.which(tool) is None]
+    if missing:
+        return None, f"{' and '.join(missing)} not found (Debian: cmake build-essential)"
+    result = subprocess.run([script], capture_output=True, text=True)
     if result.returncode != 0:
-        return None, result.stderr.strip()
+        output = (result.stdout + result.stderr).strip()
+        log = os.path.join(ROOT, "build", "grblhal-sim.tmp", "build.log")
+        if "build.log" in output and os.path.exists(log):
+            output += "\n" + "".join(open(log, errors="replace").readlines()[-40:])
+        raise FirmwareBuildError(f"{script} failed (exit {result.returncode}):\n{output}")
     return result.stdout.strip().splitlines()[-1], ""
 
 

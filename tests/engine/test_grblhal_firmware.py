@@ -40,7 +40,7 @@ import numpy as np
 import pytest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from grblhal_firmware import GrblHalFirmware, build_simulator
+from grblhal_firmware import FirmwareBuildError, GrblHalFirmware, build_simulator
 from ThreePlanesWorkbench.engine.twin import make_twin
 from ThreePlanesWorkbench.formats.tables import write_poses
 from ThreePlanesWorkbench.motion.dialects import open_controller
@@ -254,6 +254,18 @@ def protocol(s):
 
 SCENARIOS = [homing_required, kill_and_restart, homed_origin_and_stop, default_settings,
              steps_80, work_offset, inch_reports, protocol]
+
+
+def test_a_broken_firmware_build_fails_with_its_output_and_only_missing_tools_skip(
+        tmp_path, monkeypatch):
+    script = tmp_path / "build.sh"
+    script.write_text("#!/bin/sh\necho 'protocol.c:12: error: expected ;' >&2\nexit 1\n")
+    script.chmod(0o755)
+    with pytest.raises(FirmwareBuildError, match=r"exit 1\):\nprotocol.c:12: error"):
+        build_simulator(str(script))
+    monkeypatch.setenv("PATH", str(tmp_path))  # neither cmake nor cc: a skip, not a failure
+    binary, why = build_simulator(str(script))
+    assert binary is None and why.startswith("cmake and cc not found")
 
 
 @pytest.fixture(scope="module")
