@@ -45,13 +45,13 @@ class Rig:
             name = fresh_name()
             url = f"tpsim://{name}?dialect={dialect}&time_factor={time_factor}&faults={faults}"
             self.port = url
-            self.controller = open_controller(url, dialect, log=self.log, **FAST, **kwargs)
+            self.controller = open_controller(url, dialect, log=self.log, **dict(FAST, **kwargs))
             self.sim = sim_module.named(name)
         else:
             self.sim = ControllerSimulator(dialect, faults=faults, time_factor=time_factor)
             self.server = PtyServer(self.sim).start()
             self.port = self.server.path
-            self.controller = open_controller(self.port, dialect, log=self.log, **FAST, **kwargs)
+            self.controller = open_controller(self.port, dialect, log=self.log, **dict(FAST, **kwargs))
 
     def close(self):
         self.controller.close()
@@ -153,7 +153,12 @@ def test_each_fault_stops_the_robot_with_a_clear_message(rig_factory, transport,
     # last 3 s (real time) so that the stop catches it part-way; the garbled reply is
     # noticed at once, 0.2 s leave a loaded machine the time to stop it part-way.
     factor = {"silence": 3.0, "garble": 0.2}.get(fault.split("@")[0], TIME_FACTOR)
-    rig = rig_factory(transport, dialect, faults=fault, time_factor=factor)
+    # The 1 s reply timeout is what the silent controller tests; every other fault gets
+    # 10 s, so that a reply a loaded machine delays (GCS polls ERR?, ONT? and POS?
+    # through the pty server's thread) is not taken for a silent controller.
+    reply_timeout = 1.0 if fault.startswith("silence") else 10.0
+    rig = rig_factory(transport, dialect, faults=fault, time_factor=factor,
+                      reply_timeout=reply_timeout)
     with pytest.raises(error) as info:
         rig.controller.move_and_wait(TARGET, 600.0, timeout=5.0)
     assert text in str(info.value).lower()
@@ -161,7 +166,8 @@ def test_each_fault_stops_the_robot_with_a_clear_message(rig_factory, transport,
     if stop_sent:
         assert "robot stopped" in str(info.value)
         stop = "!" if dialect == "grbl" else "HLT"
-        assert wait_for(lambda: stop in rig.sim.received), rig.sim.received
+        # the pty server's thread hands the stop over when the machine lets it run
+        assert wait_for(lambda: stop in rig.sim.received, timeout=10.0), rig.sim.received
     assert not rig.sim.is_moving()
     position = rig.sim.position()
     if moved:

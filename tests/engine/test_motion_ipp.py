@@ -407,7 +407,20 @@ def test_timeouts_drops_and_event_errors_pause_and_lose_nothing(tmp_path, twin):
     faults = {5: "silence", PER_POSE + 3: "drop", 2 * PER_POSE + 7: "estop"}
     rig = Rig(twin, tmp_path, "ipp-link", faults=faults)
     with IppServer(rig.cmm) as server:
-        source = rig.source(server.port, timeout=0.5, confirm_clear=lambda text: True)
+        source = rig.source(server.port, timeout=30.0, confirm_clear=lambda text: True)
+        # 0.5 s for the silenced PtMeas (the 5th) alone: 30 s for every other line, so a
+        # loaded machine pauses the session at the three faults and nowhere else
+        client, pt_meas, calls = source.client, source.client.pt_meas, []
+
+        def pt_meas_short_when_silenced(point, ijk):
+            calls.append(point)
+            client.timeout = 0.5 if len(calls) == 5 else 30.0
+            try:
+                return pt_meas(point, ijk)
+            finally:
+                client.timeout = 30.0
+
+        client.pt_meas = pt_meas_short_when_silenced
         controller = open_controller(rig.url, **FAST)
         session = MeasurementSession(rig.journal(), controller, source)
         messages = []

@@ -28,7 +28,8 @@ from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 ENV = dict(os.environ, PYTHONPATH=ROOT)
-FAST = ["--reply-timeout", "1", "--poll", "0.01"]
+# 5 s for a reply: a loaded machine is slow; no test here waits for one to time out
+FAST = ["--reply-timeout", "5", "--poll", "0.01"]
 SIGNALS = [signal.SIGINT, signal.SIGTERM, signal.SIGHUP]
 
 
