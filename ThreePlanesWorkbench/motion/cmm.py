@@ -416,7 +416,7 @@ class IppSource:
         except CmmError as exc:
             raise exc.with_context(where) from None
         except KeyboardInterrupt as interrupt:
-            # Ctrl-C, SIGTERM/SIGHUP or the GUI's STOP while the CMM may move: stop it
+            # Ctrl-C, SIGTERM or SIGHUP (core.errors.Interrupted) while the CMM may move
             interrupt.stop_sent = self.client.abort(f"{where}: "
                                                     f"{interrupt or 'interrupted by the user'}")
             raise
