@@ -28,8 +28,14 @@ test: deps
 	if [ $$rc -ne 0 ]; then echo "make test: FAILED"; else echo "make test: all levels passed"; fi; \
 	exit $$rc
 
+# The engine level on every core when pytest-xdist is there (Debian's
+# python3-pytest-xdist; the suite runs alike without it), BLAS on one thread per
+# worker (the tests' matrices are small: more threads only contend). A quick loop
+# while developing: make test-engine PYTEST_ARGS='-m "not slow"'.
+XDIST   := $(shell $(PY) -c 'import xdist' 2>/dev/null && printf -- '-n auto')
 test-engine:
-	$(PY) -m pytest -q --import-mode=importlib -p no:cacheprovider tests/engine
+	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 \
+	  $(PY) -m pytest -q --import-mode=importlib -p no:cacheprovider $(XDIST) $(PYTEST_ARGS) tests/engine
 
 $(FC_MOD)/ThreePlanes:
 	mkdir -p $(FC_MOD)

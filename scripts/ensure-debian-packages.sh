@@ -5,7 +5,7 @@
 set -euo pipefail
 # make: the README's commands (present on most systems, not in a minimal Debian root).
 packages=(make freecad python3-numpy python3-scipy python3-serial python3-matplotlib
-          python3-pytest python3-hypothesis python3-mpmath xvfb xauth
+          python3-pytest python3-pytest-xdist python3-hypothesis python3-mpmath xvfb xauth
           cmake build-essential)  # these two build grblHAL's simulator, a test peer
 missing=()
 for p in "${packages[@]}"; do

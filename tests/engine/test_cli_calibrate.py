@@ -1,8 +1,5 @@
 """``calibrate`` on the command line, on files written by the digital twin."""
 import json
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -12,13 +9,7 @@ from ThreePlanesWorkbench.engine.params import RobotParameters, link_parameter_l
 from ThreePlanesWorkbench.engine.twin import make_twin
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.tables import read_motors
-
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-
-
-def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "ThreePlanesWorkbench", *map(str, args)],
-                          cwd=ROOT, capture_output=True, text=True, timeout=120)
+from cli_runner import run_cli
 
 
 @pytest.fixture(scope="module")

@@ -1,7 +1,4 @@
 """``ik`` and ``fk`` on the command line: real files, SPEC error behaviour (exit 2, nothing written)."""
-import os
-import subprocess
-import sys
 
 import numpy as np
 
@@ -9,13 +6,7 @@ from ThreePlanesWorkbench.engine.kinematics import inverse_kinematics
 from ThreePlanesWorkbench.engine.nominal import default_nominal
 from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
 from ThreePlanesWorkbench.formats.tables import read_motors, read_poses
-
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-
-
-def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "ThreePlanesWorkbench", *map(str, args)],
-                          cwd=ROOT, capture_output=True, text=True, timeout=120)
+from cli_runner import run_cli
 
 
 def write_poses_csv(path, rows, comment=True):

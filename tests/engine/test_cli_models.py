@@ -1,20 +1,11 @@
 """``simulate`` with drive errors, load and drift; ``calibrate --model``; ``ik``/``fk`` with models."""
 import json
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
 from ThreePlanesWorkbench.engine.params import RobotParameters
-
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-
-
-def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "ThreePlanesWorkbench", *map(str, args)],
-                          cwd=ROOT, capture_output=True, text=True, timeout=300)
+from cli_runner import run_cli
 
 
 def files(folder):

@@ -11,14 +11,9 @@ import time
 
 import numpy as np
 import pytest
+from cli_runner import run_cli
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-
-
-def run_cli(*args, cwd=None, **options):
-    return subprocess.run([sys.executable, "-m", "ThreePlanesWorkbench", *map(str, args)],
-                          cwd=cwd or ROOT, capture_output=True, text=True, timeout=120,
-                          env=_env(), **options)
 
 
 def _env():

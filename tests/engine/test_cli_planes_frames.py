@@ -1,26 +1,18 @@
 """`planes` and `frames` on real files, run as the SPEC's command line (exit codes, outputs)."""
 import csv
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
 from ThreePlanesWorkbench.engine.rotations import invert_transform, matrix_to_pose, pose_to_matrix
 from ThreePlanesWorkbench.formats.tables import read_poses
+from cli_runner import run_cli
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 NORMALS = {"alpha": np.array([0.0, 0.0, 1.0]),
            "beta": np.array([0.0, np.cos(np.radians(17)), np.sin(np.radians(17))]),
            "gamma": np.array([1.0, 0.25, 0.3]) / np.linalg.norm([1.0, 0.25, 0.3])}
 MTB = pose_to_matrix([300, 200, 100, 10, 20, 30])
 POSES = {0: [0] * 6, 1: [1, 2, 3, 4, 5, 6], 2: [-2, 1, 0, -3, 2, 1], 3: [0] * 6}
-
-
-def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "ThreePlanesWorkbench", *map(str, args)],
-                          cwd=ROOT, capture_output=True, text=True, timeout=120)
 
 
 def face_points(name, rng, n=5):

@@ -1,16 +1,7 @@
 """--units and --pose, shared by planes, frames and calibrate, reach the readers."""
-import os
-import subprocess
-import sys
 
 import numpy as np
-
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-
-
-def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "ThreePlanesWorkbench", *args], cwd=ROOT,
-                          capture_output=True, text=True, timeout=120)
+from cli_runner import run_cli
 
 
 def write_plain_export(path):

@@ -3,8 +3,6 @@
 import csv
 import os
 import shutil
-import subprocess
-import sys
 import warnings
 
 import numpy as np
@@ -14,9 +12,9 @@ from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.core.points import parse_plane_map
+from cli_runner import run_cli
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-ROOT = os.path.dirname(os.path.dirname(HERE))
 DATA = os.path.join(HERE, "data", "formats")
 MAP = "alpha=PLN_TOP,beta=PLN_SIDE,gamma=PLN_FRONT"
 
@@ -131,11 +129,6 @@ def test_units_option_reaches_the_readers(tmp_path):
     np.testing.assert_allclose(plane.xyz[1], [254.0, 0.0, 127.0])
     with pytest.raises(InputError, match="declares inch but the units option says mm"):
         read_points(os.path.join(DATA, "corner_pose_4.dmo"), units="mm")
-
-
-def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "ThreePlanesWorkbench", *args], cwd=ROOT,
-                          capture_output=True, text=True, timeout=120)
 
 
 def test_planes_command_reads_dmis_and_qif_end_to_end(tmp_path):
