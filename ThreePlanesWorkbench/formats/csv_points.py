@@ -30,11 +30,11 @@ import numpy as np
 from ThreePlanesWorkbench.core.diagnostics import gathering
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.atomic import write_text_atomic
-from ThreePlanesWorkbench.formats.plane_checks import check_plane
+from ThreePlanesWorkbench.formats.plane_checks import check_plane, silent_planes
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 from ThreePlanesWorkbench.formats.text import (
-    check_line_length, is_number, label_from_name, parse_number, pose_from_name, read_text, resolve_units,
-    split_lines, unit_scale)
+    check_line_length, is_number, label_from_name, parse_number, parse_numbers,
+    pose_from_name, read_text, resolve_units, split_lines, unit_scale)
 
 COMMENT_PREFIXES = ("#", "//", "!", "%", "$$")
 
@@ -129,18 +129,28 @@ def read_points_csv(path, units=None, pose=None, diagnostics=None):
     file_pose = None if "pose" in columns else pose_from_name(path, pose)
     groups, runs = _groups(rows, columns, expected, like, file_pose, decimal_comma, path)
     out = Measurements(diagnostics=diagnostics)
+    planes, zero_vectors = [], []   # zero_vectors: the label named in that warning, or None
     for (row_pose, _), (label, entries) in groups.items():
         data = np.array([v for _, v in entries], dtype=float)
         ijk = data[:, 3:6] if "i" in columns else None
+        zero_vectors.append(None)
         if ijk is not None and not np.any(ijk):
-            diagnostics.warn(f"the probe vectors of {label or 'the points'} are all zero: ignored",
-                             file=path, line=entries[0][0])
+            zero_vectors[-1] = label or "the points"
             ijk = None
         if label is None:
             label = label_from_name(path, pose_in_name=pose is None)
-        plane = PlanePoints(pose=row_pose, label=label, xyz=data[:, :3] * scale, ijk=ijk,
-                            lines=[n for n, _ in entries], source=path)
-        out.add(check_plane(plane, diagnostics=diagnostics))
+        planes.append(PlanePoints(pose=row_pose, label=label, xyz=data[:, :3] * scale, ijk=ijk,
+                                  lines=[n for n, _ in entries], source=path))
+    clean = silent_planes(planes)  # all planes' checks at once; the others one by one
+    for k, (plane, zero) in enumerate(zip(planes, zero_vectors)):
+        if zero:
+            diagnostics.warn(f"the probe vectors of {zero} are all zero: ignored",
+                             file=path, line=plane.lines[0])
+        if k in clean:
+            plane.ijk = clean[k]
+        else:
+            check_plane(plane, diagnostics=diagnostics)
+        out.add(plane)
     # After every plane passed its checks: a file refused says only why.
     for key, blocks in runs.items():
         if len(blocks) > 1 and min(count for _, _, count in blocks) >= MIN_BLOCK_POINTS:
@@ -258,7 +268,27 @@ MIN_BLOCK_POINTS = 3
 
 
 def _groups(rows, columns, expected, like, file_pose, decimal_comma, path):
-    """``(groups, runs)`` of the data rows.
+    """``(groups, runs)`` of the data rows (see :func:`_grouped_rows`).
+
+    The numbers of every row are parsed at once after the rows are grouped; a
+    file with anything to refuse is read again row by row, number by number, so
+    that the error is that of the first bad row.
+    """
+    if not decimal_comma:
+        try:
+            grouped = _grouped_rows(rows, columns, expected, like, file_pose, False, path,
+                                    numbers_later=True)
+        except InputError:
+            grouped = None
+        if grouped is not None:
+            return grouped
+    return _grouped_rows(rows, columns, expected, like, file_pose, decimal_comma, path)
+
+
+def _grouped_rows(rows, columns, expected, like, file_pose, decimal_comma, path,
+                  numbers_later=False):
+    """``(groups, runs)`` of the data rows; with ``numbers_later`` their numbers parsed
+    in one batch after the loop, and None when one of them is refused.
 
     ``groups`` is ``{(pose, label lower): (label, [(line, values)])}``; ``runs``
     is ``{same key: [[first line, last line, points]]}``, the blocks of
@@ -284,6 +314,9 @@ def _groups(rows, columns, expected, like, file_pose, decimal_comma, path):
     are fitted: ``engine.planes`` refuses a point given twice.)
     """
     width = max(columns.values()) + 1
+    value_names = [c for c in "xyzijk" if c in columns]
+    value_columns = [columns[c] for c in value_names]
+    tokens = []   # numbers_later: every row's number fields, parsed after the loop
     groups, runs, section, previous = {}, {}, None, None
     for number, fields in rows:
         if "plane" not in columns and len(fields) == 1 and not is_number(fields[0],
@@ -298,8 +331,12 @@ def _groups(rows, columns, expected, like, file_pose, decimal_comma, path):
         if len(fields) < width:
             raise InputError(f"{len(fields)} fields, the header needs {width}", file=path,
                              line=number)
-        values = [parse_number(fields[columns[c]], c, path, number, decimal_comma=decimal_comma)
-                  for c in "xyzijk" if c in columns]
+        if numbers_later:
+            values = len(tokens)
+            tokens.extend([fields[k] for k in value_columns])
+        else:
+            values = [parse_number(fields[k], c, path, number, decimal_comma=decimal_comma)
+                      for c, k in zip(value_names, value_columns)]
         row_pose = _pose(fields[columns["pose"]], path, number) if "pose" in columns \
             else file_pose
         label = section
@@ -320,6 +357,14 @@ def _groups(rows, columns, expected, like, file_pose, decimal_comma, path):
         first = min(n for label, entries in groups.values() if label is None
                     for n, _ in entries)
         raise InputError("points before the first feature label line", file=path, line=first)
+    if numbers_later:
+        values = parse_numbers(tokens)
+        if values is None:
+            return None
+        table = np.array(values).reshape(-1, len(value_columns))
+        for _, entries in groups.values():
+            entries[:] = [(number, table[start // len(value_columns)])
+                          for number, start in entries]
     return groups, runs
 
 

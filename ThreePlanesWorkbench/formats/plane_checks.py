@@ -127,5 +127,50 @@ def check_plane(plane, element=None, fitted_line=None, diagnostics=None):
     return plane
 
 
+def silent_planes(planes):
+    """``{index: normalised ijk or None}`` of the ``planes`` that :func:`check_plane`
+    passes with nothing to report, all checked at once.
+
+    Those are the planes of three or more points without a fitted plane whose
+    coordinates, spread and unit probe vectors near the points' normal pass
+    every check: nearly all of a file. They are checked together, one stacked
+    SVD per number of points, with the arithmetic of :func:`check_plane`; a
+    reader gives every other plane to :func:`check_plane` in its turn, so the
+    errors and diagnostics, and their order, are those of checking one plane at
+    a time.
+    """
+    clean = {}
+    by_shape = {}
+    for k, plane in enumerate(planes):
+        if plane.fitted is None and len(plane.xyz) >= 3:
+            by_shape.setdefault((len(plane.xyz), plane.ijk is not None), []).append(k)
+    for (n, with_ijk), members in by_shape.items():
+        xyz = np.stack([planes[k].xyz for k in members])                  # (G, n, 3)
+        good = (np.abs(xyz) <= COORDINATE_LIMIT).all(axis=(1, 2))
+        centred = xyz - xyz.mean(axis=1, keepdims=True)
+        _, s, vt = np.linalg.svd(centred, full_matrices=False)
+        off_line = np.hypot(s[:, 1], s[:, 2]) / np.sqrt(n)
+        extent = np.ptp(xyz, axis=1).max(axis=1)
+        good &= ~(off_line <= COLLINEAR_ABSOLUTE + COLLINEAR_RELATIVE * extent)
+        ijk = None
+        if with_ijk:
+            raw = np.stack([np.asarray(planes[k].ijk, dtype=float).reshape(-1, 3)
+                            for k in members])
+            length = np.linalg.norm(raw, axis=2)
+            good &= (length >= 1e-12).all(axis=1) & \
+                ~(np.abs(length - 1.0) > UNIT_TOLERANCE).any(axis=1)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                ijk = raw / length[:, :, None]
+            normal = vt[:, 2]
+            flip = np.einsum("ga,ga->g", ijk.sum(axis=1), normal) < 0
+            normal = np.where(flip[:, None], -normal, normal)
+            angles = np.degrees(np.arccos(np.clip(np.einsum("gna,ga->gn", ijk, normal),
+                                                  -1.0, 1.0)))
+            good &= ~(angles > NORMAL_TOLERANCE_DEG).any(axis=1)
+        for g in np.flatnonzero(good):
+            clean[members[g]] = None if ijk is None else ijk[g]
+    return clean
+
+
 def _line(lines, k):
     return lines[k] if lines and k < len(lines) else None

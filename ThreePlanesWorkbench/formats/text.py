@@ -36,6 +36,10 @@ MAX_JSON_INT_DIGITS = 30
 
 _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eEdD][+-]?\d+)?")
 _INTEGER = re.compile(r"\d+")
+#: Tokens of :data:`_NUMBER`, one a line: many checked by one match. Each token is an
+#: atomic group: a refused line costs one step back, not a search of the digits' splits.
+_NUMBER_LINES = re.compile(r"(?:(?>[+-]?(?:\d+\.?\d*|\.\d+)(?:[eEdD][+-]?\d+)?)\n)*"
+                           r"(?>[+-]?(?:\d+\.?\d*|\.\d+)(?:[eEdD][+-]?\d+)?)")
 
 
 def read_bytes(path, limit=MAX_FILE_BYTES):
@@ -157,6 +161,17 @@ def parse_number(token, what, file=None, line=None, element=None, decimal_comma=
         raise InputError(f"{what} = {token.strip()!r} is out of range", file=file, line=line,
                          element=element)
     return value
+
+
+def parse_numbers(tokens):
+    """Floats (list) of ``tokens`` that :func:`parse_number` accepts without a decimal
+    comma, all at once; None when one of them it would refuse (or none is given):
+    then :func:`parse_number` of each, in its turn, names the first."""
+    text = "\n".join([token.strip() for token in tokens])
+    if not _NUMBER_LINES.fullmatch(text):
+        return None
+    values = list(map(float, text.replace("d", "e").replace("D", "e").split("\n")))
+    return values if all(map(math.isfinite, values)) else None
 
 
 def is_number(token, decimal_comma=False):

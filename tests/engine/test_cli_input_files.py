@@ -1,30 +1,14 @@
-"""What the commands take as input files, on the real command line (``python3 -m``).
+"""What the commands take as input files, on the command line (``cli_runner.run_cli``).
 
 Rows in any order (and a plane given twice), motors and poses tables in every
 separator style, a planes or frames table given as points, a folder the
 project wrote given as points.
 """
 import csv
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
-
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-
-
-def run_cli(*args, cwd=None, **options):
-    return subprocess.run([sys.executable, "-m", "ThreePlanesWorkbench", *map(str, args)],
-                          cwd=cwd or ROOT, capture_output=True, text=True, timeout=120,
-                          env=_env(), **options)
-
-
-def _env():
-    env = dict(os.environ)
-    env["PYTHONPATH"] = ROOT + os.pathsep + env.get("PYTHONPATH", "")
-    return env
+from cli_runner import run_cli
 
 
 def table(path):
