@@ -32,7 +32,7 @@ test: deps
 # python3-pytest-xdist; the suite runs alike without it), BLAS on one thread per
 # worker (the tests' matrices are small: more threads only contend). A quick loop
 # while developing: make test-engine PYTEST_ARGS='-m "not slow"'.
-XDIST   := $(shell $(PY) -c 'import xdist' 2>/dev/null && printf -- '-n auto')
+XDIST   := $(shell $(PY) -c 'import xdist' 2>/dev/null && printf -- '-n auto --dist loadfile')
 test-engine:
 	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 \
 	  $(PY) -m pytest -q --import-mode=importlib -p no:cacheprovider $(XDIST) $(PYTEST_ARGS) tests/engine

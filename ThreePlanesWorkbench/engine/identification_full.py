@@ -695,8 +695,8 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
         iterations += its
         if not np.isfinite(reject_sigma):
             break
-        if rounds > 1 and np.sqrt(np.mean(r[kept] ** 2)) > MAX_RESIDUAL_RMS_MM:
-            break  # rejecting points has had its chance: the data are refused below
+        if np.sqrt(np.mean(r[kept] ** 2)) > MAX_RESIDUAL_RMS_MM:
+            break  # no rejection explains that much: the data are refused below
         z, _ = _standardised(r, J, kept)
         robust = max(1.4826 * np.median(np.abs(z[kept])), RESIDUAL_FLOOR_MM)
         new_kept = np.abs(z) <= reject_sigma * robust
