@@ -25,6 +25,7 @@ def drives(tmp_path_factory):
     return folder
 
 
+@pytest.mark.slow
 def test_geometric_calibration_warns_and_the_drive_model_fits(drives, tmp_path):
     truth = json.loads((drives / "truth.json").read_text())
     assert len(truth["twin_drives"]["backlash_mm"]) == 6
@@ -62,6 +63,7 @@ def test_fk_and_ik_use_the_drive_model_in_the_order_driven(drives, tmp_path):
                                atol=1e-6)
 
 
+@pytest.mark.slow
 def test_compliance_model_on_a_loaded_twin(tmp_path):
     folder = tmp_path / "load"
     assert run_cli("simulate", "--out", folder, "--poses", 40, "--seed", 2, "--load-n", 150,

@@ -131,6 +131,7 @@ def _renumbered(twin, h):
                          for p in m.planes])
 
 
+@pytest.mark.slow
 def test_the_readme_flow_with_the_simulated_controller_and_the_twin(tmp_path):
     # README "Driving the robot": two sessions on the desired poses (nominal, then
     # calibrated), exported, then verify on the export folders.

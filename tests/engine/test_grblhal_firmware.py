@@ -48,6 +48,8 @@ from ThreePlanesWorkbench.motion.driver import ControllerTimeout
 from ThreePlanesWorkbench.motion.grbl import ALARM_TEXT, ERROR_TEXT, is_banner
 from ThreePlanesWorkbench.motion.session import Journal
 
+pytestmark = pytest.mark.slow  # end to end: the firmware's own sessions
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 ENV = dict(os.environ, PYTHONPATH=ROOT)
 OPTIONS = ["--reply-timeout", "10", "--poll", "0.1"]

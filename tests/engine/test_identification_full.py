@@ -125,6 +125,7 @@ def test_mis_touches_are_found_reported_and_dropped():
     np.testing.assert_allclose(result.std, reference.std, rtol=1e-4)
 
 
+@pytest.mark.slow
 def test_reported_std_matches_the_monte_carlo_spread():
     # One twin, 40 noise draws of the same campaign: the sample spread of each
     # parameter against the std the method reports. A sigma^2 from scipy's

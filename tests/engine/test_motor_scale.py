@@ -49,6 +49,7 @@ def test_scale_columns_match_finite_differences_of_the_model():
         assert np.max(np.abs(Z[:, i] - numeric)) < 1e-5 * np.max(np.abs(numeric))
 
 
+@pytest.mark.slow
 def test_clean_motors_raise_no_warning_and_the_statistic_is_standard():
     # 30 twins x 6 motors: the scale estimate over its std is a unit normal when the
     # motors are right. Its sample std over 180 values has a relative spread of ~5 %,

@@ -127,6 +127,7 @@ def test_plane_given_as_a_fitted_feature():
         PlaneFit.from_feature([1, 2, 3], [0, 0, 0])
 
 
+@pytest.mark.slow
 def test_propagated_plane_uncertainty_matches_monte_carlo():
     # 2000 noisy repetitions of 9 points on a 30 mm square, sigma 2 um along the
     # normal. With 2000 samples a standard deviation is known to about

@@ -281,6 +281,7 @@ def test_pseudo_inverse_leaves_out_gauge_directions():
 # -- the planner on the full method and the digital twin -----------------------------------
 
 
+@pytest.mark.slow
 def test_a_plan_calibrates_the_twin_better_than_random_poses_as_predicted():
     from ThreePlanesWorkbench.engine.identification import calibrate
     from ThreePlanesWorkbench.engine.twin import make_twin

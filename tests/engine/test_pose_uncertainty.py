@@ -7,6 +7,8 @@ from ThreePlanesWorkbench.engine.planes import fit_planes
 from ThreePlanesWorkbench.engine.rotations import invert_transform, matrix_to_pose, pose_to_matrix
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 
+pytestmark = pytest.mark.slow  # Monte-Carlo against the propagated covariances
+
 # A non-orthogonal convex corner in {p} (outward normals), as in test_frames.py.
 NORMALS = {"alpha": np.array([0.0, 0.0, 1.0]),
            "beta": np.array([0.0, np.cos(np.radians(17)), np.sin(np.radians(17))]),
