@@ -89,6 +89,7 @@ class DriveRobotPanel(ControllerJobs, PlanJobs, SessionJobs, RecordedPoses):
         connected = self.controller is not None
         busy = self.worker.busy
         self.connect_button.setEnabled(not connected and not busy)
+        self.origin_edit.setEnabled(not connected and not busy)  # read at Connect
         self.disconnect_button.setEnabled(connected and not busy)
         for w in (self.jog_minus, self.jog_plus, self.home_button):
             w.setEnabled(connected and not busy and self.waiting_pose is None)

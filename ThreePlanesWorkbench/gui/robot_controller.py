@@ -12,6 +12,7 @@ import time
 
 import numpy as np
 
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.engine.twin import make_twin
 from ThreePlanesWorkbench.gui import preferences
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, WARN_STYLE
@@ -23,6 +24,15 @@ from ThreePlanesWorkbench.motion.session import PositionLost, SessionPaused
 SIMULATOR_URL = "tpsim://threeplanes-gui?time_factor=0.05"
 SIMULATOR_LABEL = "Simulator (digital twin)"
 HOME_TIMEOUT_S = 120.0
+#: The refusals of a grbl controller in the panel's words (its field and buttons), not
+#: the command line's options (``GrblController.remedies``).
+GUI_REMEDIES = {
+    "origin": "in the Origin field (X,Y,Z,A,B,C mm, or here with the robot at its home "
+              "pose): Disconnect, fill it in, Connect",
+    "correct origin": "correct the Origin field (Disconnect, correct, Connect)",
+    "home": "press Home",
+    "clear alarm": "press Home",
+}
 #: Seconds between two updates of the h readouts during a move (the controller is
 #: polled faster; a readout per poll would flood the GUI thread with repaints).
 POSITION_REFRESH_S = 0.1
@@ -50,13 +60,43 @@ class ControllerJobs:
         return data if data and self.port_combo.itemText(self.port_combo.currentIndex()) == text \
             else text
 
-    def _open(self, port, dialect):
+    def origin_choice(self):
+        """The Origin field: None (empty), ``"here"`` or the (6,) machine positions (mm)
+        of h = 0; InputError naming the field when it is neither."""
+        text = self.origin_edit.text().strip()
+        if not text:
+            return None
+        if text.lower() == "here":
+            return "here"
+        try:
+            values = np.array([float(v) for v in text.split(",")])
+        except ValueError:
+            values = np.array([])
+        if values.shape != (6,) or not np.all(np.isfinite(values)):
+            raise InputError(f"Origin {text!r} is not six numbers X,Y,Z,A,B,C (mm, the "
+                             f"machine position of h = 0 of each link) nor 'here'")
+        return values
+
+    def _open(self, port, dialect, origin=None):
+        """The connected controller; ``origin`` (:meth:`origin_choice`) made its
+        machine position of h = 0 (grbl)."""
         axes = preferences.get("AxisLetters").strip() or None
         kwargs = {"axis_names": list(axes)} if axes and dialect == "grbl" else {}
         # A controller in alarm is connected too: one that requires homing starts so,
         # and Home is what clears it (moves and sessions refuse it meanwhile).
         controller = open_controller(port, dialect=dialect, allow_alarm=True,
                                      baudrate=preferences.get("BaudRate"), **kwargs)
+        try:
+            if isinstance(controller, GrblController):
+                controller.remedies.update(GUI_REMEDIES)
+                if origin is not None:
+                    controller.set_origin(None if isinstance(origin, str) else origin)
+            elif origin is not None:
+                raise InputError("the Origin field is for grbl controllers (a PI controller "
+                                 "references its axes itself): leave it empty")
+        except BaseException:
+            controller.close()
+            raise
         controller.on_position = self._live_position()
         return controller
 
@@ -86,11 +126,16 @@ class ControllerJobs:
 
     def connect(self):
         port, dialect = self.port_url(), self.dialect_combo.currentText()
+        try:
+            origin = self.origin_choice()
+        except InputError as error:
+            self._status(f"Not connected: {error}", ERROR_STYLE)
+            return
         # Read in the GUI thread; the simulator is the robot itself, never a Result's model.
         robot = self.nominal_choice.robot_nominal() if port.startswith("tpsim://") else None
 
         def job(report):
-            controller = self._open(port, dialect)
+            controller = self._open(port, dialect, origin)
             self.controller, self.port = controller, port
             if robot is not None:
                 self.twin = make_twin(seed=0, nominal=robot)

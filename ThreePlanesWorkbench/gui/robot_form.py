@@ -76,6 +76,15 @@ def build_form(panel):
     panel.dialect_combo.addItems(list(preferences.DIALECTS))
     panel.dialect_combo.setCurrentText(preferences.dialect())
     panel.dialect_combo.setToolTip("The controller's command language: grbl or PI GCS")
+    panel.origin_edit = QtGui.QLineEdit()
+    panel.origin_edit.setPlaceholderText("X,Y,Z,A,B,C or here")
+    panel.origin_edit.setToolTip(
+        "grbl controller that homes: the machine position (mm) of h = 0 of each link, "
+        "X,Y,Z,A,B,C, or 'here' with the robot at its home pose. Empty: machine zero is "
+        "h = 0 (a controller that does not home). Read at Connect; a session's journal "
+        "keeps it for resume.")
+    origin_label = QtGui.QLabel("Origin")
+    origin_label.setToolTip(panel.origin_edit.toolTip())
     panel.connect_button = QtGui.QPushButton("Connect")
     panel.connect_button.clicked.connect(panel.connect)
     panel.disconnect_button = QtGui.QPushButton("Disconnect")
@@ -93,13 +102,15 @@ def build_form(panel):
     grid.addWidget(refresh, 0, 2)
     grid.addWidget(QtGui.QLabel("Dialect"), 1, 0)
     grid.addWidget(panel.dialect_combo, 1, 1, 1, 2)
+    grid.addWidget(origin_label, 2, 0)
+    grid.addWidget(panel.origin_edit, 2, 1, 1, 2)
     connection = QtGui.QHBoxLayout()
     for w in (panel.connect_button, panel.disconnect_button):
         connection.addWidget(w)
-    grid.addLayout(connection, 2, 0, 1, 3)
-    grid.addWidget(QtGui.QLabel("State"), 3, 0)
-    grid.addWidget(panel.state_label, 3, 1)
-    grid.addWidget(panel.state_button, 3, 2)
+    grid.addLayout(connection, 3, 0, 1, 3)
+    grid.addWidget(QtGui.QLabel("State"), 4, 0)
+    grid.addWidget(panel.state_label, 4, 1)
+    grid.addWidget(panel.state_button, 4, 2)
     # The model the moves are computed with: the document session's, else the one chosen.
     panel.nominal_choice = NominalChoice(panel.doc, session=panel.doc_session,
                                          offer_results=True)
@@ -109,9 +120,9 @@ def build_form(panel):
                              "it), else a Robot bound to the CAD model, the default robot or a "
                              "JSON file")
     # the choice on a row of its own under its label: a Robot's name gets the width
-    grid.addWidget(nominal_label, 4, 0, 1, 3)
-    grid.addWidget(panel.nominal_choice.combo, 5, 0, 1, 2)
-    grid.addWidget(panel.nominal_choice.button, 5, 2)
+    grid.addWidget(nominal_label, 5, 0, 1, 3)
+    grid.addWidget(panel.nominal_choice.combo, 6, 0, 1, 2)
+    grid.addWidget(panel.nominal_choice.button, 6, 2)
     grid.setColumnStretch(1, 1)
     layout.addWidget(box)
 

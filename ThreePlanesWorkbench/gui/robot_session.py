@@ -13,6 +13,8 @@ it stopped.
 
 import os
 
+import numpy as np
+
 from PySide import QtGui
 
 from ThreePlanesWorkbench.core.errors import InputError
@@ -21,6 +23,7 @@ from ThreePlanesWorkbench.formats.tables import read_poses
 from ThreePlanesWorkbench.gui import preferences
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, WARN_STYLE
 from ThreePlanesWorkbench.motion.cmm import TwinSource
+from ThreePlanesWorkbench.motion.driver import MotionFault
 from ThreePlanesWorkbench.motion.session import Journal, MeasurementSession, plan_session
 from ThreePlanesWorkbench.usecases import session_files
 
@@ -62,7 +65,26 @@ class SessionJobs:
         header = plan_session(self.nominal(), numbers, vectors, self.limits(),
                               source=poses_path, lines=table.lines, port=self.port,
                               dialect=self.dialect_combo.currentText(), poses_file=poses_path)
+        # The origin the moves are made from, kept for resume (as the command line does).
+        origin = getattr(self.controller, "origin", None)
+        header["options"]["origin"] = origin.tolist() if origin is not None and \
+            getattr(self.controller, "origin_given", False) else None
         return Journal.create(path, header)
+
+    def _take_journal_origin(self, journal):
+        """Make the journal's origin the controller's (its moves were made from it), and
+        show it in the Origin field; InputError when the field gives another one."""
+        origin = journal.header.get("options", {}).get("origin")
+        controller = self.controller
+        if origin is None or not hasattr(controller, "set_origin"):
+            return
+        if getattr(controller, "origin_given", False) and \
+                not np.allclose(controller.origin, origin):
+            raise InputError(f"the Origin field differs from the session's origin "
+                             f"{','.join(f'{v:g}' for v in origin)}: Disconnect, empty the field "
+                             f"(or give that origin), Connect", file=journal.path)
+        controller.set_origin(origin)
+        self.origin_edit.setText(",".join(f"{v:g}" for v in origin))
 
     def _existing_journal(self, path):
         """Ask what to do with the journal ``path`` that exists: ``(journal, note)`` to run,
@@ -102,10 +124,13 @@ class SessionJobs:
                 if chosen is None:
                     return
                 journal, note = chosen
+                self._take_journal_origin(journal)
             else:
+                if self.controller is not None:  # refused before a journal is written
+                    self.controller.check_setup(self.limits().stroke)
                 journal = self._new_journal(path)
             session = MeasurementSession(journal, self.controller, feed=preferences.get("Feed"))
-        except (InputError, OSError) as error:
+        except (InputError, OSError, MotionFault) as error:
             self._status(f"Cannot start: {error}", ERROR_STYLE)
             return
         self.remember_journal(journal.path)
@@ -218,10 +243,18 @@ class SessionJobs:
             self._status("Not resumed: the CMM still holds its error.", WARN_STYLE)
             return
 
+        # the session's moves are made from its journal's origin, else the field's
+        origin = self.session.journal.header.get("options", {}).get("origin")
+        try:
+            origin = self.origin_choice() if origin is None else np.asarray(origin)
+        except InputError as error:
+            self._status(f"Not resumed: {error}", ERROR_STYLE)
+            return
+
         def job(report):
             if self.controller is not None:
                 self.controller.close()
-            self.controller = self._open(port, dialect)
+            self.controller = self._open(port, dialect, origin)
             self.session.reconnect(self.controller)
             self._report_state(report, f" (reconnected to {port})")
         self.worker.submit("reconnect", job)

@@ -19,7 +19,8 @@ faults. Two transports make it reachable like real hardware:
 URL / constructor options: ``dialect=grbl|gcs``, ``faults=SPEC``,
 ``time_factor=F`` (simulated seconds per real second is 1/F), ``limits=LO:HI``
 (soft limits, mm, every axis), ``axes=XYZABC`` (grbl letters),
-``max_feed=MM_PER_MIN``.
+``max_feed=MM_PER_MIN``, ``homing=1`` (grbl: lists ``$22=1``, a controller that homes,
+whose machine zero is not the robot's h = 0).
 
 Faults, ``SPEC`` = comma-separated ``KIND@N`` (N = the 1-based index of the
 move command, G1/G0 line or MOV, that triggers it):
@@ -79,7 +80,7 @@ class ControllerSimulator:
     """
 
     def __init__(self, dialect="grbl", faults="", time_factor=1.0, limits=(-40.0, 40.0),
-                 axes=None, max_feed=6000.0, clock=time.monotonic):
+                 axes=None, max_feed=6000.0, homing=False, clock=time.monotonic):
         if dialect not in ("grbl", "gcs"):
             raise ValueError(f"unknown dialect {dialect!r} (grbl or gcs)")
         self.dialect = dialect
@@ -89,6 +90,7 @@ class ControllerSimulator:
         default_axes = "XYZABC" if dialect == "grbl" else "123456"
         self.axes = list(axes or default_axes)
         self.max_feed = float(max_feed)
+        self.homing = bool(homing)
         self.clock = clock
         self._lock = threading.RLock()
         self.received = []
@@ -252,10 +254,10 @@ class ControllerSimulator:
 
     def _grbl_settings(self):
         """``$$`` as grbl 1.1 lists the settings a session reads: machine positions in mm,
-        no homing lock, 1000 steps/mm (its positions are continuous), its feed cap and
+        homing enabled only when asked (``homing``), no homing lock, 1000 steps/mm (its positions are continuous), its feed cap and
         the span of its soft limits as travel."""
         travel = self.limits[:, 1] - self.limits[:, 0]
-        lines = ["$10=1", "$13=0", "$20=0", "$22=0"]
+        lines = ["$10=1", "$13=0", "$20=0", f"$22={int(self.homing)}"]
         lines += [f"${100 + k}=1000.000" for k in range(LINKS)]
         lines += [f"${110 + k}={self.max_feed:.3f}" for k in range(LINKS)]
         lines += [f"${130 + k}={travel[k]:.3f}" for k in range(LINKS)]

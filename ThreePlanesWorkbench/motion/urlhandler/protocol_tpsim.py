@@ -43,6 +43,8 @@ def simulator_options(url):
             options["axes"] = value
         elif key == "max_feed":
             options["max_feed"] = float(value)
+        elif key == "homing":
+            options["homing"] = value not in ("", "0")
         else:
             raise ValueError(f"unknown tpsim option {key!r}")
     return name, options
