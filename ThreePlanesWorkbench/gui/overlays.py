@@ -247,6 +247,40 @@ class Markers:
         self._markers.numPoints = len(points)
 
 
+class Legend:
+    """What the overlays mean, written in a corner of the 3D view: ``node`` is an
+    ``SoSeparator`` with a camera of its own (the screen's -1..1 square), ``lines`` the
+    texts drawn top-down as ``(text, colour)``.
+
+    Its bounding box is ignored (where Coin can), so that View fit frames the model only.
+    """
+
+    def __init__(self, lines, corner=(-0.97, 0.92), spacing=0.07):
+        self.lines = list(lines)
+        self.node = coin.SoSeparator()
+        self.node.setName("ThreePlanesLegend")
+        if hasattr(self.node, "boundingBoxIgnoring"):
+            self.node.boundingBoxIgnoring = True
+        camera = coin.SoOrthographicCamera()
+        camera.viewportMapping = coin.SoCamera.LEAVE_ALONE
+        camera.height = 2.0
+        camera.position = (0.0, 0.0, 1.0)
+        self.node.addChild(camera)
+        annotation = coin.SoAnnotation()
+        self.node.addChild(annotation)
+        for k, (text, colour) in enumerate(self.lines):
+            line = coin.SoSeparator()
+            base = coin.SoBaseColor()
+            base.rgb = colour
+            where = coin.SoTranslation()
+            where.translation = (corner[0], corner[1] - k * spacing, 0.0)
+            words = coin.SoText2()
+            words.string = text
+            for child in (base, where, words):
+                line.addChild(child)
+            annotation.addChild(line)
+
+
 class Switch:
     """An ``SoSwitch`` whose children are shown all together or not at all."""
 

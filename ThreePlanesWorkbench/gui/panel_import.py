@@ -15,6 +15,8 @@ their fields, short labels with tooltips, path fields scrolled to the file name.
 
 import os
 
+import numpy as np
+
 import FreeCAD
 import FreeCADGui
 from PySide import QtCore, QtGui
@@ -23,8 +25,10 @@ from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import PLANE_NAMES, parse_plane_map
 from ThreePlanesWorkbench.document import make
+from ThreePlanesWorkbench.document.objects import PLANE_PROPERTY_PREFIX
 from ThreePlanesWorkbench.engine import frames
 from ThreePlanesWorkbench.engine.identification import pair_poses
+from ThreePlanesWorkbench.engine.plane_labels import naming_check, naming_text
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.tables import read_motors
 from ThreePlanesWorkbench.gui import preferences, session_data
@@ -337,6 +341,11 @@ class ImportPointsPanel:
             self._show_table([])
             self._status(f"Cannot import: {error}", ERROR_STYLE)
             return False
+        wrong = self.wrong_naming(fits)
+        if wrong:
+            self._show_table([])
+            self._status(wrong, ERROR_STYLE)
+            return False
         rows = []
         by_pose = mapped.by_pose()
         reverse = {name: label for label, name in mapping.items()}
@@ -361,6 +370,48 @@ class ImportPointsPanel:
         else:
             self._status("Ready to import.", OK_STYLE)
         return True
+
+    def picked_planes(self):
+        """The Planes object whose faces the poses are measured on: the chosen session's,
+        else the document's first (None when no faces were picked)."""
+        name = self.session_combo.currentData()
+        session = self.doc.getObject(name) if name else None
+        planes = getattr(session, "Planes", None) if session is not None else None
+        found = make.find(self.doc, "ThreePlanes::Planes")
+        return planes or (found[0] if found else None)
+
+    def wrong_naming(self, fits):
+        """Why the label mapping looks wrong against the picked CAD faces ("" when it fits
+        or no faces are picked): at home the measured normals are the faces' turned by
+        one rotation (``engine.plane_labels``)."""
+        planes = self.picked_planes()
+        if planes is None:
+            return ""
+        cad = {n: np.array(getattr(planes, f"{PLANE_PROPERTY_PREFIX[n]}Normal"), dtype=float)
+               for n in PLANE_NAMES}
+        if not all(np.isfinite(v).all() and np.linalg.norm(v) > 0.5 for v in cad.values()):
+            return ""
+        poses = list(fits)
+        homes = [p for p, home in zip(poses, frames.home_poses(poses, self._motor_map()))
+                 if home]
+        home = homes[0] if homes else poses[0]
+        wrong = naming_check({n: fits[home][n].normal for n in PLANE_NAMES}, cad)
+        if wrong is None:
+            return ""
+        renaming, given, best = wrong
+        labels = {name: label for label, name in self.plane_map().items()}
+        fix = ", ".join(f"{labels[m]} is {renaming[m]}" for m in PLANE_NAMES
+                        if renaming[m] != m)
+        return (f"Not importable: {naming_text(renaming)} against the faces picked in "
+                f"{planes.Label} (at pose {home} the named planes are {given:.0f} deg off "
+                f"their faces, {best:.2g} deg once renamed). Map the CMM's labels so that "
+                f"{fix}.")
+
+    def _motor_map(self):
+        if self.motors is None:
+            return None
+        numbers, h = self.motors
+        return {int(p): row for p, row in zip(numbers, h)}
 
     def _show_table(self, rows, labels=()):
         """One row per pose and plane; ``labels`` the plane cells' tooltips (CMM labels)."""

@@ -48,7 +48,7 @@ class PickPlanesPanel(PickingPanel):
         self._build_form()
         view = FreeCADGui.getDocument(doc.Name).activeView() if FreeCADGui.getDocument(doc.Name) else None
         self.overlay = overlays.ViewOverlay(view) if view is not None and hasattr(view, "getSceneGraph") else None
-        self.triad = overlays.Triad(size=preferences.get("TriadSize"), label="nominal {p}")
+        self.triad = overlays.Triad(size=preferences.get("TriadSize"), label="nominal platform frame")
         FreeCADGui.Selection.clearSelection()
         FreeCADGui.Selection.addSelectionGate(self.gate)
         FreeCADGui.Selection.addObserver(self)

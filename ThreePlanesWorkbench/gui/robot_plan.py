@@ -13,6 +13,7 @@ preferences and store what was planned with.
 import numpy as np
 
 from ThreePlanesWorkbench.engine import planning
+from ThreePlanesWorkbench.engine.identifiability import EQUATIONS_PER_POSE, more_poses_needed
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.atomic import check_writable
 from ThreePlanesWorkbench.formats.tables import write_poses
@@ -83,9 +84,16 @@ class PlanJobs:
                          f"{predicted.position_rms_mm * 1000:.2f} um, "
                          f"{predicted.orientation_rms_rad * ARCMIN_PER_RAD:.3f}' (RMS per axis "
                          f"over {plan.held_out} poses, CMM noise 1 um)")
+            elif plan.identifiable < plan.unknowns:
+                error = (f"predicted post-calibration pose error unbounded: poses within these "
+                         f"limits determine only {plan.identifiable} of the {plan.unknowns} "
+                         f"unknowns whatever their number; widen the translation or rotation")
             else:
-                error = (f"predicted post-calibration pose error unbounded: {count} poses leave "
-                         f"some parameters undetermined; plan more poses")
+                needed = count + more_poses_needed(plan.rank, plan.unknowns)
+                error = (f"predicted post-calibration pose error unbounded: {count} poses "
+                         f"determine {plan.rank} of the {plan.unknowns} unknowns; the "
+                         f"calibration needs at least {needed} poses (home included; each "
+                         f"pose adds at most {EQUATIONS_PER_POSE}): plan {needed} or more")
             report("planned", (path, f"{count} poses planned ({plan.criterion}-optimal) "
                                      f"{within} into {path}; {error}.{moved}", bounded,
                                      settings))

@@ -296,7 +296,8 @@ class PlanesViewProvider(OverlayViewProvider):
         if root is None:
             return
         obj, size = self.Object, self.Object.ViewObject.TriadSize
-        self._triad = self._add(overlays.Triad(matrix(obj.NominalFrame), size, "nominal {p}"))
+        self._triad = self._add(overlays.Triad(matrix(obj.NominalFrame), size,
+                                                 "nominal platform frame"))
         for prefix in PLANE_PREFIXES:
             point, normal = getattr(obj, f"{prefix}Point"), getattr(obj, f"{prefix}Normal")
             if normal.Length > 0:
@@ -542,6 +543,8 @@ class SessionViewProvider(ViewProvider):
         self._triads = self._add(overlays.TriadSet(
             transforms[:, 1], vobj.TriadSize, [str(pose) for pose, _, _ in shown],
             max_labels=vobj.MaxLabels, line_width=3.0))
+        self._legend = self._add(overlays.Legend(legend_lines(vobj.Exaggeration,
+                                                              vobj.CompareWith)))
 
     @property
     def triads(self):
@@ -554,6 +557,22 @@ class SessionViewProvider(ViewProvider):
         """:class:`overlays.TriadSet` of the predicted frames drawn (dashed), up to date."""
         self.refresh()
         return self._nominal_triads
+
+
+#: Colour of the legend's text (the triads' own colours name the axes).
+LEGEND_TEXT = (0.1, 0.1, 0.1)
+
+
+def legend_lines(exaggeration, compare_with):
+    """The legend of a session's overlay: ``(text, colour)`` per line."""
+    predicted = "nominal" if compare_with == "Nominal" else "latest result"
+    return [("ThreePlanes session overlay", LEGEND_TEXT),
+            (f"solid triads: measured frames, deviation x{exaggeration:g}", LEGEND_TEXT),
+            (f"dashed triads: predicted by the {predicted}", LEGEND_TEXT),
+            ("X red, Y green, Z blue; numbers: poses", LEGEND_TEXT),
+            ("points on alpha", PLANE_COLOURS["Alpha"]),
+            ("points on beta", PLANE_COLOURS["Beta"]),
+            ("points on gamma", PLANE_COLOURS["Gamma"])]
 
 
 class ResultViewProvider(ViewProvider):

@@ -22,6 +22,14 @@ def count_nodes(node):
     return total
 
 
+def legend_nodes(vp):
+    """Nodes of the session's legend: a fixed few (a camera and 4 per line of text), whatever
+    the number of poses."""
+    nodes = count_nodes(vp._legend.node)
+    assert nodes == 3 + 4 * len(vp._legend.lines), nodes
+    return nodes
+
+
 def drawn_lines(triads):
     """What Coin is given to draw: per frame (origin, X end, Y end, Z end), shape (N, 4, 3).
 
@@ -93,7 +101,7 @@ class TestManyPoseOverlays(unittest.TestCase):
         # Two TriadSets of 11 nodes and the root; no labels for 1000 frames. One Triad per
         # pose (the earlier drawing) made about 40 nodes per pose: 40,000 here.
         self.assertFalse(vp.triads.labelled)
-        self.assertLessEqual(count_nodes(vp.root), 25)
+        self.assertLessEqual(count_nodes(vp.root) - legend_nodes(vp), 25)
         self.assertEqual(labels(vp.triads), [])
         # The poses' own overlays are hidden: nothing is built for them (their root only).
         self.assertEqual(self.pose_nodes, POSES)
@@ -128,8 +136,8 @@ class TestManyPoseOverlays(unittest.TestCase):
         self.assertTrue(vp.triads.labelled)
         self.assertEqual(labels(vp.triads), [str(p) for p in range(100, 200, 10)])
         self.assertEqual(labels(vp.nominal_triads), [])
-        # root + 2 x 11 nodes + the labels' colour + 2 per label
-        self.assertEqual(count_nodes(vp.root), 1 + 22 + 1 + 2 * 10)
+        # root + 2 x 11 nodes + the labels' colour + 2 per label, and the legend
+        self.assertEqual(count_nodes(vp.root) - legend_nodes(vp), 1 + 22 + 1 + 2 * 10)
         # the frames drawn are those of the poses kept, by pose number
         by_pose = {pose: drawn for pose, _, drawn in vp.frames()}
         np.testing.assert_allclose(vp.triads.transforms,

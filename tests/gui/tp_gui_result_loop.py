@@ -182,5 +182,33 @@ class TestResultLoop(NarrowPanelCase, unittest.TestCase):
             events()
 
 
+    def test_the_session_overlay_explains_itself_in_a_legend(self):
+        from tpgui_helpers import save_view
+        session, _result = self.calibrated()
+        Gui.activeDocument().activeView().viewIsometric()
+        Gui.SendMsgToActiveView("ViewFit")
+        events()
+        provider = session.ViewObject.Proxy
+        provider.triads  # drawn up to date
+        legend = provider._legend
+        texts = [text for text, _ in legend.lines]
+        self.assertIn(f"solid triads: measured frames, deviation "
+                      f"x{session.ViewObject.Exaggeration:g}", texts)
+        self.assertIn("dashed triads: predicted by the nominal", texts)
+        # the points' colours are the markers' own
+        from ThreePlanesWorkbench.gui.view_providers import PLANE_COLOURS
+        self.assertIn(("points on beta", PLANE_COLOURS["Beta"]), legend.lines)
+        last = provider.root.getChild(provider.root.getNumChildren() - 1)
+        self.assertEqual(last.getName().getString(), "ThreePlanesLegend")
+        session.ViewObject.Exaggeration = 250.0
+        session.ViewObject.CompareWith = "Latest result"
+        events()
+        provider.triads
+        texts = [text for text, _ in provider._legend.lines]
+        self.assertIn("solid triads: measured frames, deviation x250", texts)
+        self.assertIn("dashed triads: predicted by the latest result", texts)
+        save_view("session-legend.png")
+
+
 if __name__ == "__main__":
     unittest.main()

@@ -222,6 +222,18 @@ class TestDriveRobotPanel(unittest.TestCase):
                           panel.condition_spin.value(), panel.criterion_combo.currentData()),
                          (10.0, 2.5, 1.9, "D"))
 
+    def test_too_few_planned_poses_are_told_with_the_number_needed(self):
+        # 8 poses (home + 7) determine 9 + 7 x 6 = 51 of the full method's 57 unknowns
+        # (tests/engine/test_identifiability.py): one more pose at least.
+        panel = self.panel
+        panel.journal_edit.setText(os.path.join(self.folder, "few.jsonl"))
+        panel.plan_count_spin.setValue(8)
+        panel.plan_button.click()
+        self.settle(timeout=120)
+        text = panel.status_label.text()
+        self.assertIn("8 poses determine 51 of the 57 unknowns; the calibration needs at "
+                      "least 9 poses", text)
+
     def test_plan_poses_refusals_go_to_the_status_line(self):
         from ThreePlanesWorkbench.gui import preferences
         from ThreePlanesWorkbench.gui.styles import ERROR_STYLE

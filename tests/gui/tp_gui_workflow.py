@@ -146,6 +146,15 @@ class TestWorkflow(unittest.TestCase):
                   for i in range(panel.map_combos["alpha"].count())]
         self.assertEqual(labels, ["(none)", "PLN_FRONT", "PLN_SIDE", "PLN_TOP"])
         self.assertIn("Choose the CMM label", panel.status_label.text())
+        # alpha and beta swapped: named before import, against the faces picked.
+        panel.set_mapping(alpha="PLN_SIDE", beta="PLN_TOP", gamma="PLN_FRONT")
+        events()
+        self.assertIn("alpha and beta look swapped against the faces picked in Planes",
+                      panel.status_text())
+        self.assertIn("Map the CMM's labels so that PLN_SIDE is beta, PLN_TOP is alpha.",
+                      panel.status_text())
+        save_panel(panel.form, "import-panel-swapped.png")
+        self.assertFalse(panel.accept())
         panel.set_mapping(alpha="PLN_TOP", beta="PLN_SIDE", gamma="PLN_FRONT")
         events()
         self.assertIn("Ready to import", panel.status_label.text())
