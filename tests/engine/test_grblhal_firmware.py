@@ -292,9 +292,11 @@ def runs(tmp_path_factory):
             scenario.results["crash"] = exc
         scenario.results["seconds"] = time.monotonic() - scenario.started
         return scenario
-    # Three firmware processes at a time: each busy-waits at about 40 % of a core.
+    # Two firmware processes at a time: each busy-waits at about 40 % of a core, and a
+    # starved simulator was seen to end a move a step short ("idle but not at the
+    # target", 0.0044 mm) when three ran beside the other pytest worker on 2 cores.
     try:
-        with concurrent.futures.ThreadPoolExecutor(max_workers=3) as pool:
+        with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
             list(pool.map(run, SCENARIOS))
     finally:
         for scenario in scenarios.values():
