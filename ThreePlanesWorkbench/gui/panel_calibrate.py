@@ -43,6 +43,12 @@ from ThreePlanesWorkbench.report.tables import table_one_cells, table_one_rows, 
 #: (key, text shown, tooltip): short texts, the panel is narrow
 METHODS = (("full", "full (all points)", "Ours: all probe points at once (most accurate)"),
            ("seed", "seed (paper, eqn 9)", "The paper's: per link, eqn 9 on the measured poses"))
+#: The models beyond the 60 geometric parameters (engine/model_calibration.py): key given
+#: to calibrate_model, combo text, tooltip.
+MODELS = (("geometric", "geometric (60)", "The paper's 60 geometric parameters"),
+          ("drive", "+ drives", "Per motor: scale, lead error at the screw pitch, backlash"),
+          ("compliance", "+ compliance", "Links shortened under the platform's weight"),
+          ("drive,compliance", "+ drives, compliance", "Both terms"))
 #: The views of the results (combo text, tooltip), in the order of the stacked pages.
 VIEWS = (("Table I: parameters", "Nominal and identified parameters of a link (the paper's Table I)"),
          ("Table II: pose errors", "RMS pose errors before and after (the paper's Table II)"),
@@ -71,8 +77,10 @@ class CalibrationJob:
     the next progress callback.
     """
 
-    def __init__(self, nominal, measurements, motors, method):
+    def __init__(self, nominal, measurements, motors, method, model_options=None):
         self.inputs = (nominal, measurements, motors, method)
+        #: calibrate_model's model, screw_pitch_mm, gravity (default: geometric)
+        self.model_options = dict(model_options or {})
         self.cancel_requested = False
         self.outcome = None
         self.report = None
@@ -89,9 +97,10 @@ class CalibrationJob:
             # The calibration's own diagnostics come back with its result (other
             # threads' warnings never reach this list).
             diagnostics = Diagnostics()
-            # The geometric model, checked against the CMM's noise (engine/adequacy.py).
+            # The chosen model, checked against the CMM's noise (engine/adequacy.py).
             result = calibrate_model(nominal, measurements, motors, method=method,
-                                     progress=self._progress, diagnostics=diagnostics)
+                                     progress=self._progress, diagnostics=diagnostics,
+                                     **self.model_options)
             errors = calibration_pose_errors(nominal, result)
             self.outcome = {"result": result, "errors": errors,
                             "before": errors["before"], "after": errors["after"],
@@ -281,12 +290,30 @@ class CalibratePanel:
         self.method_combo.setToolTip("\n".join(f"{t}: {tip}" for _k, t, tip in METHODS))
         if self.session is not None and getattr(self.session, "Method", "full") == "seed":
             self.method_combo.setCurrentIndex(1)
-        for combo in (self.session_combo, self.method_combo):
+        self.model_combo = QtGui.QComboBox()
+        for i, (key, text, tip) in enumerate(MODELS):
+            self.model_combo.addItem(text, key)
+            self.model_combo.setItemData(i, tip, QtCore.Qt.ToolTipRole)
+        self.model_combo.setToolTip("Terms identified beside the 60 geometric parameters")
+        self.model_combo.currentIndexChanged.connect(self._model_changed)
+        self.pitch_edit = QtGui.QLineEdit()
+        self.pitch_edit.setPlaceholderText("mm, e.g. 5")
+        self.pitch_edit.setToolTip("Lead of the tracks' ball screws (mm per turn): the period "
+                                   "of the lead error the drive term identifies")
+        self.gravity_edit = QtGui.QLineEdit()
+        self.gravity_edit.setPlaceholderText("e.g. 0,-1,0")
+        self.gravity_edit.setToolTip("Direction of gravity in the base frame {b} (GX,GY,GZ); "
+                                     "the paper's set-up is 0,-1,0")
+        for combo in (self.session_combo, self.method_combo, self.model_combo):
             # long texts must not widen the panel beyond the task view
             combo.setSizeAdjustPolicy(QtGui.QComboBox.AdjustToMinimumContentsLengthWithIcon)
             combo.setMinimumContentsLength(12)
         setup.addRow("Session", self.session_combo)
         setup.addRow("Method", self.method_combo)
+        setup.addRow("Model", self.model_combo)
+        setup.addRow("Pitch", self.pitch_edit)
+        setup.addRow("Gravity", self.gravity_edit)
+        self._model_changed()
         layout.addWidget(self.setup_widget)
         row = QtGui.QHBoxLayout()
         self.run_button = QtGui.QPushButton(QtGui.QIcon(icon("ThreePlanes_Calibrate")), "Run")
@@ -430,12 +457,50 @@ class CalibratePanel:
     def method(self):
         return self.method_combo.currentData()
 
+    def _model_changed(self, *_):
+        terms = self.model_combo.currentData() or ""
+        self.pitch_edit.setEnabled("drive" in terms)
+        self.gravity_edit.setEnabled("compliance" in terms)
+
+    def model_options(self):
+        """``calibrate_model``'s model, screw_pitch_mm and gravity from the fields;
+        InputError naming the field that cannot be used."""
+        model = self.model_combo.currentData()
+        options = {"model": model}
+        if model == "geometric":
+            return options
+        if self.method() != "full":
+            raise InputError("the drive and compliance terms need the full method "
+                             "(Method: full)")
+        if "drive" in model:
+            text = self.pitch_edit.text().strip().replace(",", ".")
+            try:
+                pitch = float(text)
+            except ValueError:
+                pitch = float("nan")
+            if not math.isfinite(pitch) or pitch <= 0:
+                raise InputError(f"Pitch {text!r}: give the screw pitch in mm (a positive "
+                                 f"number) for the drive term")
+            options["screw_pitch_mm"] = pitch
+        if "compliance" in model:
+            text = self.gravity_edit.text().strip()
+            try:
+                gravity = [float(v) for v in text.split(",")]
+            except ValueError:
+                gravity = []
+            if len(gravity) != 3 or not all(map(math.isfinite, gravity)) or not any(gravity):
+                raise InputError(f"Gravity {text!r}: give gravity's direction in the base "
+                                 f"frame as GX,GY,GZ (the paper's set-up: 0,-1,0)")
+            options["gravity"] = gravity
+        return options
+
     def run(self):
         """Start the calibration in a worker thread (returns at once)."""
         if self.is_running():
             return
         try:
             nominal, measurements, motors = session_data.calibration_inputs(self.session)
+            model_options = self.model_options()
         except InputError as error:
             self._status(f"Cannot calibrate: {error}", ERROR_STYLE)
             return
@@ -445,10 +510,11 @@ class CalibratePanel:
         self._show_warnings([])
         self.progress.setValue(0)
         self._handled = False
-        self.job = CalibrationJob(nominal, measurements, motors, self.method())
+        self.job = CalibrationJob(nominal, measurements, motors, self.method(), model_options)
         self.run_button.setEnabled(False)
         self.cancel_button.setEnabled(True)
-        self.method_combo.setEnabled(False)
+        for field in (self.method_combo, self.model_combo, self.pitch_edit, self.gravity_edit):
+            field.setEnabled(False)
         self._status("Calibrating...", "")
         self.worker.submit("calibrate", self.job)
 
@@ -466,6 +532,8 @@ class CalibratePanel:
         self.run_button.setEnabled(True)
         self.cancel_button.setEnabled(False)
         self.method_combo.setEnabled(True)
+        self.model_combo.setEnabled(True)
+        self._model_changed()
 
     def _on_report(self, kind, payload):
         """The worker's reports (GUI thread): the job's own; busy/idle need nothing."""

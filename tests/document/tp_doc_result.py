@@ -173,3 +173,25 @@ class TestCalibrateSessionDiagnostics(unittest.TestCase):
         self.assertTrue(any("combinations of the unknowns" in t for t in found.messages()),
                         found.messages())
         self.assertEqual(list(result.Warnings), found.messages())
+
+
+class TestCalibrateSessionModels(unittest.TestCase):
+    """``calibrate_session`` with the drive term: the Result's parameters carry it."""
+
+    def test_the_drive_terms_go_into_the_results_parameters(self):
+        from ThreePlanesWorkbench.engine.twin_effects import make_effects_twin, random_drives
+        doc = FreeCAD.newDocument("ResultDriveModel")
+        self.addCleanup(FreeCAD.closeDocument, doc.Name)
+        twin = make_effects_twin(3, drives=random_drives(np.random.default_rng(103)))
+        h = twin.calibration_motors(30)
+        session = make.make_session(doc, twin.nominal)
+        make.import_measurements(session, twin.measure(h), (np.arange(len(h)), h))
+        drive = make.calibrate_session(session, model="drive", screw_pitch_mm=5.0,
+                                       label="Drive")
+        geometric = make.calibrate_session(session, label="Geometric")
+        with_drive = json.loads(drive.ParametersJson)
+        self.assertEqual(len(with_drive["drive_model"]["motors"]), 6)
+        self.assertNotIn("drive_model", json.loads(geometric.ParametersJson))
+        # what Export and Drive the robot read: the same parameters, drive term included
+        read = RobotParameters.from_dict(with_drive, validate=False)
+        self.assertEqual(read.extra["drive_model"], with_drive["drive_model"])

@@ -203,3 +203,38 @@ class TestCalibrateReport(NarrowPanelCase, unittest.TestCase):
         self.assertIn("RMS per axis", panel.predicted_label.text())
         self.assertNotIn("Not separated", panel.identifiability_label.text())
         self.assertFalse(panel.warnings_label.isVisible())
+
+    def test_the_drive_term_is_chosen_with_its_pitch_and_kept_in_the_result(self):
+        self.import_campaign(12)
+        from ThreePlanesWorkbench.gui import panel_calibrate
+        panel = panel_calibrate.CalibratePanel(self.doc)
+        Gui.Control.showDialog(panel)
+        events()
+        self.assertFalse(panel.pitch_edit.isEnabled())  # geometric: no pitch asked
+        panel.model_combo.setCurrentIndex(panel.model_combo.findData("drive"))
+        self.assertTrue(panel.pitch_edit.isEnabled())
+        self.assertFalse(panel.gravity_edit.isEnabled())
+        self.assertEqual(cut_widgets(panel.form), [])
+        save_task_dock("calibrate-drive-model.png")
+        panel.run_button.click()  # no pitch yet: refused in the panel, naming the field
+        events()
+        self.assertFalse(panel.is_running())
+        self.assertIn("Pitch", panel.status_label.text())
+        panel.method_combo.setCurrentIndex(panel.method_combo.findData("seed"))
+        panel.pitch_edit.setText("5")
+        panel.run_button.click()
+        events()
+        self.assertIn("need the full method", panel.status_label.text())
+        panel.method_combo.setCurrentIndex(panel.method_combo.findData("full"))
+        panel.run_button.click()
+        self.assertTrue(wait_until(lambda: not panel.is_running(), timeout=120))
+        events()
+        self.assertIsNotNone(panel.outcome, panel.status_label.text())
+        # This twin's drives are perfect: the engine tried the drive terms and fixed them
+        # at zero, saying so (with real drive errors they go into the parameters: the
+        # document test tp_doc_result.TestCalibrateSessionModels).
+        result = panel.outcome["result"]
+        self.assertIn("model", result.statistics)
+        self.assertTrue(any("beyond the geometry" in w for w in panel.outcome["warnings"]),
+                        panel.outcome["warnings"])
+
