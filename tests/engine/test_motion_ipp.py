@@ -455,8 +455,16 @@ def test_an_interrupt_during_ptmeas_aborts_the_cmm_is_journaled_and_resumes(tmp_
             while rig.cmm.pt_meas_count < 5 and time.monotonic() < deadline:
                 time.sleep(0.01)
             time.sleep(0.2)  # the client waits inside PtMeas 5
-            os.kill(os.getpid(), signal.SIGINT)  # this test's own process: KeyboardInterrupt
+            # To the main thread itself: a signal sent to the process may be taken by any
+            # of its threads (the simulators', the test runner's), and the main thread's
+            # wait for the CMM would then not be interrupted until its 60 s timeout.
+            signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
 
+        if threading.current_thread() is not threading.main_thread():
+            pytest.skip("a signal reaches only the main thread; this test runs in another")
+        # Python's own Ctrl-C handler, whatever the test runner's worker set (a pytest-xdist
+        # worker may start with SIGINT ignored, and the signal then never arrives).
+        previous = signal.signal(signal.SIGINT, signal.default_int_handler)
         sender = threading.Thread(target=interrupt_when_busy)
         started = time.monotonic()
         sender.start()
@@ -465,6 +473,7 @@ def test_an_interrupt_during_ptmeas_aborts_the_cmm_is_journaled_and_resumes(tmp_
                 session.run()
         finally:
             sender.join()
+            signal.signal(signal.SIGINT, previous)
         assert time.monotonic() - started < 30  # not the 60 s reply timeout
         assert rig.cmm.aborts == 1 and rig.cmm.pt_meas_count == 5
         fault, = Journal.open(rig.journal_path).faults()
