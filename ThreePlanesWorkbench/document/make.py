@@ -24,7 +24,7 @@ import numpy as np
 import FreeCAD
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements, parse_plane_map
-from ThreePlanesWorkbench.document import geometry, view_hook
+from ThreePlanesWorkbench.document import geometry, sheets, view_hook
 from ThreePlanesWorkbench.document.cad_nominal import read_nominal_from_cad
 from ThreePlanesWorkbench.document.objects import (METHODS, PLANE_PROPERTY_PREFIX,
                                                    MeasurementProxy, PlanesProxy, ResultProxy,
@@ -518,8 +518,12 @@ def _number(value, kind):
 def _table_one_cells(rows):
     cells = [["link", "parameter", "nominal", "identified", "identified - nominal", "std"]]
     for link, name, nominal, identified, std, _truth in rows:
+        # Deviations and std of lengths are micrometres: at FreeCAD's 2 decimals
+        # their millimetres read 0.00. The direction cosines u have no unit.
+        unit = None if name.startswith("u") else "um"
         cells.append([link, f"{name[0]}{link}{name[1:]}", nominal, identified,
-                      identified - nominal, std])
+                      sheets.Shown(identified - nominal, unit),
+                      None if std is None else sheets.Shown(std, unit)])
     return cells
 
 
@@ -532,20 +536,10 @@ def _table_two_cells(rows, kind):
 
 
 def _sheet(doc, name, label, cells):
-    """A Spreadsheet with ``cells`` (rows of str / numbers; None and NaN left empty)."""
+    """A Spreadsheet with ``cells`` (:func:`sheets.write_sheet`), its columns fitted."""
     sheet = doc.addObject("Spreadsheet::Sheet", name)
     sheet.Label = label
-    for r, row in enumerate(cells, start=1):
-        for c, value in enumerate(row):
-            if value is None or (isinstance(value, float) and not np.isfinite(value)):
-                continue
-            address = f"{chr(ord('A') + c)}{r}"
-            if isinstance(value, str):
-                sheet.set(address, "'" + value)  # a leading ' keeps text as text
-            else:
-                sheet.set(address, repr(float(value)) if isinstance(value, float)
-                          else str(value))
-    return sheet
+    return sheets.write_sheet(sheet, cells)
 
 
 def result_report_data(result, title=None):

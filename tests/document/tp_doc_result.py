@@ -85,6 +85,93 @@ class TestResult(unittest.TestCase):
             self.assertEqual(sheet.get(f"D{k + 2}"), self.result.RmsAfter[k])
 
 
+#: Advance (px) of a digit in the spreadsheet view's default font (Sans Serif 9 pt, measured
+#: under Xvfb with QFontMetrics: the widest characters the tables show; letters average 5.8).
+DIGIT_PX = 7
+#: The cell's margins and grid line (px).
+MARGIN_PX = 6
+
+
+def shown_cells(sheet, rows, columns):
+    """``{(row, column): text}`` of what FreeCAD's spreadsheet view shows: text as is,
+    numbers with the Units preference's decimals, in their display unit when one is set."""
+    places = FreeCAD.ParamGet("User parameter:BaseApp/Preferences/Units").GetInt("Decimals", 2)
+    scale = {"um": 1000.0, "mm": 1.0}
+    out = {}
+    for r in range(1, rows + 1):
+        for c in range(columns):
+            address = f"{chr(ord('A') + c)}{r}"
+            if not sheet.getContents(address):
+                continue
+            value = sheet.get(address)
+            if isinstance(value, str):
+                out[r, c] = value
+            else:
+                unit = sheet.getDisplayUnit(address)
+                out[r, c] = (f"{value * scale[unit]:.{places}f} {unit}" if unit
+                             else f"{value:.{places}f}")
+    return out
+
+
+class TestTableSheetsShowTheirTexts(unittest.TestCase):
+    """Each column of Table I and Table II is as wide as the widest text it shows (the
+    100 px default cut "post-calibration" and "identified - nominal"), and Table I shows
+    the deviations and std of lengths in micrometres (in mm they read 0.00)."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.twin, cls.doc, cls.session = _calibrated(FreeCAD.newDocument("ResultSheets"),
+                                                     poses=12)
+        cls.result = make.calibrate_session(cls.session)
+
+    @classmethod
+    def tearDownClass(cls):
+        FreeCAD.closeDocument(cls.doc.Name)
+
+    def assert_columns_fit(self, sheet, rows, columns, note_row=None):
+        shown = shown_cells(sheet, rows, columns)
+        widths = [sheet.getColumnWidth(chr(ord("A") + c)) for c in range(columns)]
+        for (r, c), text in shown.items():
+            need = DIGIT_PX * len(text) + MARGIN_PX
+            if r == note_row:  # merged across the table
+                self.assertGreaterEqual(sum(widths), need, text)
+            else:
+                self.assertGreaterEqual(widths[c], need, (sheet.Label, r, c, text))
+        return shown, widths
+
+    def test_table_one_columns_fit_and_small_lengths_read_in_micrometres(self):
+        sheet = self.result.TableI
+        shown, widths = self.assert_columns_fit(sheet, 61, 6)
+        self.assertEqual(shown[1, 4], "identified - nominal")
+        self.assertGreater(widths[4], 100)  # the default cut it
+        nominal, std = self.twin.nominal.to_vector(), self.result.StandardDeviations
+        identified = RobotParameters.from_dict(json.loads(self.result.ParametersJson),
+                                               validate=False).to_vector()
+        names = [label.split()[-1] for label in self.result.ParameterLabels]
+        for k in range(60):
+            row = k + 2
+            # the cells keep mm; a length's deviation and std are shown in um
+            self.assertAlmostEqual(sheet.get(f"E{row}"), identified[k] - nominal[k],
+                                   places=12)
+            unit = None if names[k].startswith("u") else "um"
+            self.assertEqual(sheet.getDisplayUnit(f"E{row}"), unit, names[k])
+            if np.isfinite(std[k]):
+                self.assertEqual(sheet.get(f"F{row}"), std[k])
+                self.assertEqual(sheet.getDisplayUnit(f"F{row}"), unit, names[k])
+        # a std of a few um is readable: not "0.00"
+        length_rows = [k for k in range(60) if not names[k].startswith("u")
+                       and np.isfinite(std[k])]
+        self.assertTrue(any(shown[k + 2, 5] != "0.00 um" for k in length_rows))
+
+    def test_table_two_columns_fit_with_its_note_merged(self):
+        sheet = self.result.TableII
+        shown, widths = self.assert_columns_fit(sheet, 9, 4, note_row=9)
+        self.assertEqual(shown[1, 3], "post-calibration")
+        self.assertEqual(shown[9, 0], "RMS over the calibration poses")
+        # the note does not widen the first column: it is merged across the table
+        self.assertLess(widths[0], DIGIT_PX * len(shown[9, 0]))
+
+
 class TestResultTransactions(unittest.TestCase):
     def setUp(self):
         from ThreePlanesWorkbench.engine.identification import calibrate
