@@ -19,6 +19,22 @@ from ThreePlanesWorkbench.engine.verification import COMPONENTS as POSE_VARIABLE
 from ThreePlanesWorkbench.engine.verification import UNITS as REPORT_UNITS
 
 
+#: Unit of each of a link's ten parameters: the joint centres P (in {p}) and B (in {b}) and
+#: the length l in mm; the track direction u is a unit vector, its components have none.
+PARAMETER_UNITS = {"Px": "mm", "Py": "mm", "Pz": "mm", "Bx": "mm", "By": "mm", "Bz": "mm",
+                   "ux": "1", "uy": "1", "uz": "1", "l": "mm"}
+
+
+def parameter_meaning(name, link):
+    """What parameter ``name`` (``LINK_PARAMETER_NAMES``) of ``link`` (1-based) is, in words."""
+    if name == "l":
+        return f"length of link {link}"
+    axis = name[1].upper()
+    return {"P": f"platform joint {link}, {axis} in {{p}}",
+            "B": f"carriage joint {link} at home, {axis} in {{b}}",
+            "u": f"track {link} direction, {axis} component"}[name[0]]
+
+
 def rms(errors):
     """Root mean square over poses of ``(K, 6)`` errors, per variable (same units)."""
     errors = np.asarray(errors, dtype=float).reshape(-1, 6)
