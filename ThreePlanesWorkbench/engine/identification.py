@@ -23,6 +23,9 @@ from ThreePlanesWorkbench.engine import identification_full as full
 from ThreePlanesWorkbench.engine.calibration_result import CalibrationResult
 from ThreePlanesWorkbench.engine.frames import measured_frames_of, relative_poses
 from ThreePlanesWorkbench.engine.identification_seed import CONDITION_WARNING, identify_seed
+from ThreePlanesWorkbench.engine.input_faults import (check_file_units,
+                                                      check_points_on_their_planes,
+                                                      points_off_their_planes)
 from ThreePlanesWorkbench.engine.kinematics import (UnreachablePoseError, forward_kinematics,
                                                     inverse_kinematics, outside_stroke_text,
                                                     within_stroke)
@@ -172,10 +175,16 @@ def _pose_fit(params, measured_poses, h):
 
 
 def _calibrate_seed(nominal, poses, h, measured, progress, motors_source, motors_lines,
-                    nominal_source, diagnostics):
+                    nominal_source, diagnostics, measured_points):
     seed = identify_seed(nominal, measured, h, progress=progress, pose_numbers=poses,
                          motors_source=motors_source, motors_lines=motors_lines,
                          nominal_source=nominal_source)
+    off = points_off_their_planes(measured_points)
+    if off is not None:
+        # The full method leaves such points out (and names them); this one cannot.
+        text, source, line = off
+        diagnostics.warn(f"paper's method: {text}: it fits the poses these points give, "
+                         f"turned by them; remeasure or remove them", file=source, line=line)
     poor = [f for f in seed.links if not f.condition <= CONDITION_WARNING]
     if poor:
         # The paper's method has no error prediction; the full method's warns likewise.
@@ -245,12 +254,14 @@ def calibrate(nominal, measurements, motors, method="full", progress=None, motor
     measured = relative_poses(mTp, is_home)
     nominal_poses, info = forward_kinematics(nominal, h, full_output=True)
     reached = info["converged"]
+    check_file_units(nominal, mTp, is_home, nominal_poses, reached, poses, measurements)
     check_units_and_mirroring(nominal, measured[reached], nominal_poses[reached],
                               _points_files(measurements))
     try:
         if method == "seed":
             result = _calibrate_seed(nominal, poses, h, measured, progress, motors_source,
-                                     row_lines(motors), nominal_source, diagnostics)
+                                     row_lines(motors), nominal_source, diagnostics,
+                                     measurements)
         else:
             extension = None if extension_for is None else extension_for(poses, is_home)
             result = full.identify_full(nominal, measurements, poses, h, measured,
@@ -258,6 +269,8 @@ def calibrate(nominal, measurements, motors, method="full", progress=None, motor
                                         motors_lines=row_lines(motors), extension=extension,
                                         diagnostics=diagnostics)
     except InputError as exc:
+        # Mis-touched points fail the fit at their poses: name them, not the motors.
+        check_points_on_their_planes(measurements, exc)
         # What the methods do not place is the campaign's size: the probe points' files.
         raise exc.located(file=_points_files(measurements)) from None
     fit, converged = _pose_fit(result.params, measured, h)

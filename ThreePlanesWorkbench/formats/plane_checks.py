@@ -27,6 +27,11 @@ NORMAL_TOLERANCE_DEG = 5.0
 #: fraction of their extent lie on a line and define no plane.
 COLLINEAR_ABSOLUTE = 1e-7
 COLLINEAR_RELATIVE = 1e-9
+#: Points of one plane that all lie within this (mm, a micrometre) of each other are no
+#: plane a CMM measures (its probe's own ball is a millimetre or more): a scale or unit
+#: mix-up, named as such rather than as points "on a line" (the line test's absolute
+#: floor is below the spread of such points).
+MIN_PLANE_EXTENT = 1e-3
 #: Coordinates beyond this (mm, a kilometre) are not a CMM's: a unit or format mix-up.
 COORDINATE_LIMIT = 1e6
 
@@ -99,6 +104,10 @@ def check_plane(plane, element=None, fitted_line=None, diagnostics=None):
     _, s, vt = np.linalg.svd(centred, full_matrices=False)
     off_line = np.hypot(s[1], s[2]) / np.sqrt(n)
     extent = np.ptp(plane.xyz, axis=0).max()
+    if COLLINEAR_RELATIVE * extent < off_line and extent < MIN_PLANE_EXTENT:
+        raise InputError(f"the {n} points of plane {name} all lie within {extent:.3g} mm of "
+                         f"each other: too small for a measured plane (check the file's "
+                         f"units or scale)", line=_line(plane.lines, 0), **where)
     if off_line <= COLLINEAR_ABSOLUTE + COLLINEAR_RELATIVE * extent:
         raise InputError(f"the {n} points of plane {name} lie on a line (or coincide): they "
                          "define no plane", line=_line(plane.lines, 0), **where)
@@ -152,6 +161,7 @@ def silent_planes(planes):
         off_line = np.hypot(s[:, 1], s[:, 2]) / np.sqrt(n)
         extent = np.ptp(xyz, axis=1).max(axis=1)
         good &= ~(off_line <= COLLINEAR_ABSOLUTE + COLLINEAR_RELATIVE * extent)
+        good &= extent >= MIN_PLANE_EXTENT
         ijk = None
         if with_ijk:
             raw = np.stack([np.asarray(planes[k].ijk, dtype=float).reshape(-1, 3)
