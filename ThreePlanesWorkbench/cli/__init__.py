@@ -24,7 +24,8 @@ Dispatcher rules common to every command:
   output holds the file alone. Output folders cannot be the standard output.
 
 Diagnostics (``core.diagnostics``: what the work found odd but not wrong) are
-printed as ``warning: ...`` lines, held back until the command ends: on bad
+printed as ``warning: ...`` lines (a note, something left out on purpose such as
+a folder's files of no known type, as a ``note: ...`` line), held back until the command ends: on bad
 input the one error line is all stderr gets, as the SPEC requires, and a
 warning about input that is then refused would only mislead. ``robot session``
 prints them at once: a session runs for hours, drives hardware and interleaves
@@ -281,7 +282,7 @@ def _main(argv):
     def hold_warning(message, category, filename, lineno, file=None, line=None):
         tell(_warning_text(message, category, filename, lineno, line))
 
-    diagnostics = Diagnostics(report=lambda d: tell(f"warning: {d}\n"))
+    diagnostics = Diagnostics(report=lambda d: tell(f"{d.kind}: {d}\n"))
     try:
         to_stdout = _standard_output_options(name, args)
     except InputError as exc:

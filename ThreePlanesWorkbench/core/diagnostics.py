@@ -11,6 +11,11 @@ global channel, so two tasks running in two threads never see each other's.
 A caller that gives no list (a script calling the library directly) still
 hears of them: each is then issued as a :class:`ThreePlanesWarning` through
 Python's :mod:`warnings`, the one channel such a caller is sure to see.
+
+Most diagnostics are warnings (the data may be wrong). A reader that leaves something
+out on purpose and loses no data (a folder's files of no known type, the project's own
+tables beside the probe points) adds a *note* instead (:meth:`Diagnostics.note`): the
+interfaces show it as information, not as a warning.
 """
 
 import warnings
@@ -31,14 +36,20 @@ def location(file=None, line=None, element=None):
     return where
 
 
+#: the kinds of diagnostic: the data may be wrong / information, nothing was lost
+WARNING, NOTE = "warning", "note"
+
+
 @dataclass(frozen=True)
 class Diagnostic:
-    """One oddity: what it is, and the file, line or XML element it comes from."""
+    """One oddity: what it is, the file, line or XML element it comes from, and its
+    ``kind`` (:data:`WARNING` or :data:`NOTE`)."""
 
     message: str
     file: str = None
     line: int = None
     element: str = None
+    kind: str = WARNING
 
     def __str__(self):
         where = location(self.file, self.line, self.element)
@@ -56,10 +67,10 @@ class Diagnostics(list):
         super().__init__(items)
         self.report = report
 
-    def warn(self, message, file=None, line=None, element=None):
+    def warn(self, message, file=None, line=None, element=None, kind=WARNING):
         """Add a diagnostic that names its location as an error does; one already
         there is not added again (a plane fitted twice tells its oddity once)."""
-        diagnostic = Diagnostic(message, file=file, line=line, element=element)
+        diagnostic = Diagnostic(message, file=file, line=line, element=element, kind=kind)
         if diagnostic in self:
             return diagnostic
         self.append(diagnostic)
@@ -67,16 +78,24 @@ class Diagnostics(list):
             self.report(diagnostic)
         return diagnostic
 
-    def messages(self):
-        """The texts, ``file:line: message``."""
-        return [str(d) for d in self]
+    def note(self, message, file=None, line=None, element=None):
+        """Add a note: something left out on purpose, no data lost (see the module)."""
+        return self.warn(message, file=file, line=line, element=element, kind=NOTE)
+
+    def of_kind(self, kind):
+        """The :class:`Diagnostic` objects of ``kind`` (:data:`WARNING` or :data:`NOTE`)."""
+        return [d for d in self if d.kind == kind]
+
+    def messages(self, kind=None):
+        """The texts, ``file:line: message``; only those of ``kind`` when given."""
+        return [str(d) for d in self if kind is None or d.kind == kind]
 
 
 class _IssuedAsWarnings(Diagnostics):
     """For a caller that collects none: each diagnostic becomes a ThreePlanesWarning."""
 
-    def warn(self, message, file=None, line=None, element=None):
-        diagnostic = Diagnostic(message, file=file, line=line, element=element)
+    def warn(self, message, file=None, line=None, element=None, kind=WARNING):
+        diagnostic = Diagnostic(message, file=file, line=line, element=element, kind=kind)
         warnings.warn(str(diagnostic), ThreePlanesWarning, stacklevel=3)
         return diagnostic
 
@@ -90,4 +109,5 @@ def gathering(diagnostics):
     """A new :class:`Diagnostics` for a result to carry, each item also passed on to
     ``diagnostics`` (issued as a warning when that is None)."""
     sink = collector(diagnostics)
-    return Diagnostics(report=lambda d: sink.warn(d.message, d.file, d.line, d.element))
+    return Diagnostics(report=lambda d: sink.warn(d.message, d.file, d.line, d.element,
+                                                  kind=d.kind))

@@ -112,7 +112,7 @@ def calibrate_model(nominal, measurements, motors, model="geometric", screw_pitc
             final = run_recorded(mask)
         result = final[0]
         for d in final[1]:
-            diagnostics.warn(d.message, d.file, d.line, d.element)
+            diagnostics.warn(d.message, d.file, d.line, d.element, kind=d.kind)
         fixed = [label for label, on in zip(layout.layout_labels(), mask) if not on]
         chosen["terms"] = final[2]
         if fixed:

@@ -129,7 +129,7 @@ def _files(paths, diagnostics):
                 notes.append(f"{'tables that are' if len(tables) > 1 else 'a table that is'} "
                              f"not probe points: {table_note}")
             if notes:
-                diagnostics.warn("skipped " + "; and ".join(notes), file=path)
+                diagnostics.note("skipped " + "; and ".join(notes), file=path)
             files += found
         elif not os.path.exists(path):
             raise InputError("no such file or folder", file=path)

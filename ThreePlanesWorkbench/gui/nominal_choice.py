@@ -29,23 +29,27 @@ RESULT_TYPE = ResultProxy.Type
 class NominalChoice:
     """``combo`` and ``button`` (put them in a row), and what they choose.
 
+    A form loaded from a ``.ui`` file gives its own ``combo`` and ``button`` (named
+    ``nominalChoice`` and ``nominalButton`` there), which this sets up; else they are made.
+
     Items carry ``"default:"``, ``"robot:<object name>"`` or ``"file:<path>"``, and
     ``"session:<object name>"`` once a session of the document decides (:meth:`set_session`);
     with ``offer_results``, ``"result:<object name>"`` for each Result of the document.
     """
 
-    def __init__(self, doc, parent=None, session=None, offer_results=False):
+    def __init__(self, doc, parent=None, session=None, offer_results=False, combo=None,
+                 button=None):
         self.doc = doc
         self.session = None
         self.offer_results = offer_results
-        self.combo = QtGui.QComboBox(parent)
+        self.combo = combo if combo is not None else QtGui.QComboBox(parent)
         self.combo.setObjectName("nominalChoice")
         self.combo.setSizeAdjustPolicy(QtGui.QComboBox.AdjustToMinimumContentsLengthWithIcon)
         self.combo.setMinimumContentsLength(8)
         self.combo.setToolTip("The nominal robot of the new session: a Robot bound to the CAD "
                               "model (Define the robot), the embedded default robot, or a "
                               "parameters JSON file (...)")
-        self.button = QtGui.QToolButton(parent)
+        self.button = button if button is not None else QtGui.QToolButton(parent)
         self.button.setText("...")
         self.button.setToolTip("Choose a nominal parameters JSON file (SPEC schema)")
         self.button.clicked.connect(self.choose_file)

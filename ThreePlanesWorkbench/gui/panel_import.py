@@ -9,8 +9,9 @@ motor displacements file when one is given.
 
 Files that do not declare their units are read in the units chosen (mm or
 inch; the default from the preferences), a file that declares other units is
-refused. The panel fits FreeCAD's default Combo View (264 px): buttons under
-their fields, short labels with tooltips, path fields scrolled to the file name.
+refused. The form is ``resources/ui/import_points.ui``; it fits FreeCAD's default
+Combo View (264 px): buttons under their fields, short labels with tooltips, path
+fields scrolled to the file name.
 """
 
 import os
@@ -21,7 +22,8 @@ import FreeCAD
 import FreeCADGui
 from PySide import QtCore, QtGui
 
-from ThreePlanesWorkbench.core.diagnostics import Diagnostics
+from ThreePlanesWorkbench import resource_path
+from ThreePlanesWorkbench.core.diagnostics import NOTE, WARNING, Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import PLANE_NAMES, parse_plane_map
 from ThreePlanesWorkbench.document import make
@@ -58,6 +60,7 @@ class ImportPointsPanel:
         self.raw = None            # Measurements as read (CMM labels)
         self.measurements = None   # mapped to alpha/beta/gamma, checked
         self.motors = None         # (poses, h) or None
+        self.read_diagnostics = Diagnostics()  # what the readers found (warnings and notes)
         self.created = []
         self._build_form()
         folder = preferences.get("ImportFolder")
@@ -66,131 +69,59 @@ class ImportPointsPanel:
 
     # -- widgets -------------------------------------------------------------
     def _build_form(self):
-        self.form = QtGui.QWidget()
-        self.form.setWindowTitle("Import probe points")
+        """The form of ``resources/ui/import_points.ui``; the items that come from the
+        preferences and the document, the preview's column sizing, the room the status
+        texts keep and the connections are set here."""
+        self.form = FreeCADGui.PySideUic.loadUi(resource_path("ui", "import_points.ui"))
         self.form.setWindowIcon(QtGui.QIcon(icon("ThreePlanes_ImportPoints")))
-        layout = QtGui.QVBoxLayout(self.form)
-        files = QtGui.QGroupBox("Files")
-        grid = QtGui.QGridLayout(files)
-        self.points_edit = QtGui.QLineEdit()
-        self.points_edit.setPlaceholderText("files or a folder")
-        self.points_edit.setToolTip("Probe points: points CSV, DMIS or QIF files "
-                                    "(;-separated) or a session folder")
+        find = self.form.findChild
+        self.points_edit = find(QtGui.QLineEdit, "pointsEdit")
         self.points_edit.editingFinished.connect(self.reload)
-        self.file_button = QtGui.QPushButton("Files...")
-        self.file_button.setToolTip("Choose one or more points files")
+        self.file_button = find(QtGui.QPushButton, "fileButton")
         self.file_button.clicked.connect(self._choose_files)
-        self.folder_button = QtGui.QPushButton("Folder...")
-        self.folder_button.setToolTip("Choose a session folder (every points file in it)")
+        self.folder_button = find(QtGui.QPushButton, "folderButton")
         self.folder_button.clicked.connect(self._choose_folder)
-        self.motors_edit = QtGui.QLineEdit()
-        self.motors_edit.setPlaceholderText("optional")
-        self.motors_edit.setToolTip("Motor displacements CSV (pose,h1..h6), optional")
+        self.motors_edit = find(QtGui.QLineEdit, "motorsEdit")
         self.motors_edit.editingFinished.connect(self.reload)
-        self.motors_button = QtGui.QPushButton("File...")
-        self.motors_button.setToolTip("Choose the motor displacements CSV")
+        self.motors_button = find(QtGui.QPushButton, "motorsButton")
         self.motors_button.clicked.connect(self._choose_motors)
-        self.units_combo = QtGui.QComboBox()
+        self.units_combo = find(QtGui.QComboBox, "unitsCombo")
         for i, (key, text, tip) in enumerate(preferences.IMPORT_UNITS):
             self.units_combo.addItem(text, key)
             self.units_combo.setItemData(i, tip, QtCore.Qt.ToolTipRole)
-        self.units_combo.setToolTip("Units of the files that do not declare theirs (a file "
-                                    "that declares other units is refused)")
-        self.units_combo.setSizeAdjustPolicy(QtGui.QComboBox.AdjustToMinimumContentsLengthWithIcon)
-        self.units_combo.setMinimumContentsLength(6)
         self.units_combo.setCurrentIndex(preferences.import_units_index())
         self.units_combo.currentIndexChanged.connect(lambda _i: self.reload())
-        # Each field gets the whole width, its buttons on the row below it.
-        grid.addWidget(QtGui.QLabel("Points"), 0, 0)
-        grid.addWidget(self.points_edit, 0, 1)
-        buttons = QtGui.QHBoxLayout()
-        buttons.addStretch(1)
-        buttons.addWidget(self.file_button)
-        buttons.addWidget(self.folder_button)
-        grid.addLayout(buttons, 1, 0, 1, 2)
-        grid.addWidget(QtGui.QLabel("Motors"), 2, 0)
-        grid.addWidget(self.motors_edit, 2, 1)
-        motors_row = QtGui.QHBoxLayout()
-        motors_row.addStretch(1)
-        motors_row.addWidget(self.motors_button)
-        grid.addLayout(motors_row, 3, 0, 1, 2)
-        grid.addWidget(QtGui.QLabel("Units"), 4, 0)
-        grid.addWidget(self.units_combo, 4, 1)
-        grid.setColumnStretch(1, 1)
-        layout.addWidget(files)
 
-        target = QtGui.QGroupBox("Into")
-        target_form = QtGui.QFormLayout(target)
-        target_form.setRowWrapPolicy(QtGui.QFormLayout.WrapLongRows)
-        target_form.setFieldGrowthPolicy(QtGui.QFormLayout.AllNonFixedFieldsGrow)
-        self.session_combo = QtGui.QComboBox()
+        self.session_combo = find(QtGui.QComboBox, "sessionCombo")
         for session in session_data.sessions(self.doc):
             self.session_combo.addItem(session.Label, session.Name)
         self.session_combo.addItem("New session", "")
         self.session_combo.currentIndexChanged.connect(self._session_changed)
-        self.session_combo.setSizeAdjustPolicy(
-            QtGui.QComboBox.AdjustToMinimumContentsLengthWithIcon)
-        self.session_combo.setMinimumContentsLength(8)
-        self.nominal_choice = NominalChoice(self.doc)
-        nominal_row = QtGui.QHBoxLayout()
-        nominal_row.addWidget(self.nominal_choice.combo, 1)
-        nominal_row.addWidget(self.nominal_choice.button)
-        self.replace_check = QtGui.QCheckBox("Replace its poses")
-        self.replace_check.setToolTip("Replace the session's measurements (unchecked: add the "
-                                      "poses to them)")
-        self.replace_check.setChecked(True)
-        target_form.addRow("Session", self.session_combo)
-        nominal_label = QtGui.QLabel("Nominal")
-        nominal_label.setToolTip(self.nominal_choice.combo.toolTip())
-        target_form.addRow(nominal_label, nominal_row)
-        target_form.addRow(self.replace_check)
-        layout.addWidget(target)
+        self.nominal_choice = NominalChoice(self.doc, combo=find(QtGui.QComboBox, "nominalChoice"),
+                                            button=find(QtGui.QToolButton, "nominalButton"))
+        find(QtGui.QLabel, "nominalLabel").setToolTip(self.nominal_choice.combo.toolTip())
+        self.replace_check = find(QtGui.QCheckBox, "replaceCheck")
         self._session_changed()
 
-        mapping = QtGui.QGroupBox("CMM labels")
-        mapping.setToolTip("The CMM feature label of each of the three planes")
-        form = QtGui.QFormLayout(mapping)
-        form.setFieldGrowthPolicy(QtGui.QFormLayout.AllNonFixedFieldsGrow)
         self.map_combos = {}
         for name in PLANE_NAMES:
-            combo = QtGui.QComboBox()
-            combo.setObjectName(f"map_{name}")
-            # long CMM labels must not widen the panel beyond the task view
-            combo.setSizeAdjustPolicy(QtGui.QComboBox.AdjustToMinimumContentsLengthWithIcon)
-            combo.setMinimumContentsLength(8)
-            combo.setToolTip(f"The CMM feature whose points lie on plane {name}")
+            combo = find(QtGui.QComboBox, f"map_{name}")
             combo.currentIndexChanged.connect(lambda _i: self.update_preview())
-            form.addRow(name, combo)
             self.map_combos[name] = combo
-        layout.addWidget(mapping)
 
-        self.status_label = QtGui.QLabel()
-        self.status_label.setObjectName("status")
-        self.status_label.setWordWrap(True)
-        self.status_label.setSizePolicy(QtGui.QSizePolicy.Ignored, QtGui.QSizePolicy.Preferred)
-        self.status_label.setMinimumHeight(4 * self.form.fontMetrics().lineSpacing())
-        self.status_label.setTextInteractionFlags(QtCore.Qt.TextSelectableByMouse)
-        # above the preview: an error shows without scrolling the narrow, tall panel
-        layout.addWidget(self.status_label)
-        # No group box around the preview: its frame would take the width the columns need.
-        preview_title = QtGui.QLabel("<b>Preview</b>")
-        self.summary_label = QtGui.QLabel()
-        self.summary_label.setWordWrap(True)
-        self.summary_label.setSizePolicy(QtGui.QSizePolicy.Ignored, QtGui.QSizePolicy.Preferred)
-        self.table = QtGui.QTableWidget(0, len(PREVIEW_COLUMNS))
+        lines = self.form.fontMetrics().lineSpacing()
+        self.status_label = find(QtGui.QLabel, "status")
+        self.status_label.setMinimumHeight(4 * lines)
+        self.notes_label = find(QtGui.QLabel, "notes")
+        self.notes_label.hide()
+        self.summary_label = find(QtGui.QLabel, "summary")
+        self.table = find(QtGui.QTableWidget, "preview")
         self._set_headers()
-        self.table.verticalHeader().setVisible(False)
-        self.table.setEditTriggers(QtGui.QAbstractItemView.NoEditTriggers)
         header = self.table.horizontalHeader()
         header.setSectionResizeMode(QtGui.QHeaderView.ResizeToContents)
         # the last column takes what is left (StretchLastSection keeps a width computed
         # before the vertical scroll bar appeared, and the table then scrolls sideways)
         header.setSectionResizeMode(len(PREVIEW_COLUMNS) - 1, QtGui.QHeaderView.Stretch)
-        self.table.setHorizontalScrollBarPolicy(QtCore.Qt.ScrollBarAsNeeded)
-        self.table.setMinimumHeight(220)
-        layout.addWidget(preview_title)
-        layout.addWidget(self.summary_label)
-        layout.addWidget(self.table)
 
     def _session_changed(self, _index=None):
         new = not self.session_combo.currentData()
@@ -251,6 +182,7 @@ class ImportPointsPanel:
         self.measurements = None
         for edit in (self.points_edit, self.motors_edit):
             show_path_end(edit)
+        self._notes([])
         if not self.paths():
             self._fill_combos([])
             self.update_preview()
@@ -260,13 +192,14 @@ class ImportPointsPanel:
             self.raw = read_points(self.paths(), units=self.units(), diagnostics=diagnostics)
             if self.motors_edit.text().strip():
                 self.motors = read_motors(self.motors_edit.text().strip())
-            self.read_warnings = diagnostics.messages()
+            self.read_diagnostics = diagnostics
         except InputError as error:
             self.raw = None
             self._fill_combos([])
             self._show_table([])
             self._status(f"Cannot read: {error}", ERROR_STYLE)
             return
+        self._notes(self.read_diagnostics.of_kind(NOTE))
         labels = sorted({p.label for p in self.raw.planes}, key=str.lower)
         self._fill_combos(labels)
         self.update_preview()
@@ -358,17 +291,19 @@ class ImportPointsPanel:
                              _number(fit.flatness * factor), _number(fit.rms * factor)])
         self._show_table(rows, [f"pose {pose}, plane {name}: CMM label {reverse[name]}"
                                 for pose in fits for name in PLANE_NAMES])
-        notes = getattr(self, "read_warnings", []) + diagnostics.messages()
+        diagnostics[:0] = self.read_diagnostics
         self.measurements = mapped
         unit, _ = preferences.length_unit()
         self.summary_label.setText(
             f"{len(by_pose)} poses, {sum(len(p.xyz) for p in mapped.planes)} points"
             + ("" if self.motors is None else f", motor displacements of {len(self.motors[0])} poses")
             + f"; flatness and rms in {unit}")
-        if notes:
-            self._status("Warning: " + "; ".join(notes), WARN_STYLE)
+        warnings = diagnostics.messages(WARNING)
+        if warnings:
+            self._status("Warning: " + "; ".join(warnings), WARN_STYLE)
         else:
             self._status("Ready to import.", OK_STYLE)
+        self._notes(diagnostics.of_kind(NOTE))
         return True
 
     def picked_planes(self):
@@ -433,6 +368,21 @@ class ImportPointsPanel:
         self.status_label.setText(breakable(text))
         self.status_label.setToolTip(text)
         self.status_label.setStyleSheet(style)
+
+    def _notes(self, notes):
+        """What the readers left out on purpose (``Diagnostic`` notes: a folder's files of
+        no known type, the project's tables), under the status line in the default text
+        colour: information, no data lost. A note names its folder by its name (the
+        Points field shows the path); the tooltip has the whole."""
+        shown = "; ".join(f"{os.path.basename(d.file.rstrip(os.sep)) or d.file}: {d.message}"
+                          if d.file and d.line is None else str(d) for d in notes)
+        self.notes_label.setText(breakable(f"Note: {shown}" if notes else ""))
+        self.notes_label.setToolTip("Note: " + "; ".join(map(str, notes)) if notes else "")
+        self.notes_label.setVisible(bool(notes))
+
+    def notes_text(self):
+        """The notes line as written ("" when there is none)."""
+        return self.notes_label.toolTip()
 
     def status_text(self):
         """The status line as written (without the line-break hints)."""

@@ -1,7 +1,8 @@
 """Task panel: pick the alpha, beta and gamma faces on the model.
 
-A selection gate admits planar faces only; each click fills the active slot
-and moves on to the next empty one. As soon as the three are known the panel
+A selection gate admits planar faces only, and the panel says at once why it
+refused an element; each click fills the active slot and moves on to the next
+empty one. As soon as the three are known the panel
 shows the angles between the planes and the frame's conditioning (from the
 engine), and draws the nominal platform frame on the model. OK creates the
 document's three-planes object in one undoable transaction.
@@ -44,7 +45,7 @@ class PickPlanesPanel(PickingPanel):
         self.slots = {name: None for name in PLANE_NAMES}
         self.frame = None          # (4, 4) nominal mTp in the document frame, when valid
         self.created = None        # the document object made on accept
-        self.gate = selection.PlanarFaceGate()
+        self.gate = selection.PlanarFaceGate(on_refusal=self._show_refusal)
         self._build_form()
         view = FreeCADGui.getDocument(doc.Name).activeView() if FreeCADGui.getDocument(doc.Name) else None
         self.overlay = overlays.ViewOverlay(view) if view is not None and hasattr(view, "getSceneGraph") else None
@@ -81,6 +82,9 @@ class PickPlanesPanel(PickingPanel):
             self.fields[name] = self.form.findChild(QtGui.QLineEdit, f"slot_{name}")
         self.angles_label = self.form.findChild(QtGui.QLabel, "angles")
         self.status_label = self.form.findChild(QtGui.QLabel, "status")
+        self.refusal_label = self.form.findChild(QtGui.QLabel, "refusal")
+        self.refusal_label.setStyleSheet(WARN_STYLE)
+        self.refusal_label.hide()
         # Room reserved for the longest texts: the task box does not grow after it is shown.
         lines = self.form.fontMetrics().lineSpacing()
         self.angles_label.setMinimumHeight(7 * lines)
@@ -100,8 +104,21 @@ class PickPlanesPanel(PickingPanel):
             return
         self.set_slot(self.active, obj, sub)
 
+    def _show_refusal(self, reason):
+        """The gate refused an element: say why at once (not only at the next pick), under
+        the status line, until a face is picked or a slot cleared."""
+        self.refusal_label.setText(f"Refused: {reason}. Pick a planar face for "
+                                   f"{self.active}.")
+        self.refusal_label.show()
+
+    def _clear_refusal(self):
+        self.gate.last_refusal = ""
+        self.refusal_label.clear()
+        self.refusal_label.hide()
+
     def set_slot(self, name, obj, sub):
         """Fill slot ``name`` with face ``sub`` of ``obj`` and activate the next empty slot."""
+        self._clear_refusal()
         self.slots[name] = (obj, sub)
         self._show_slot(name)
         empty = [n for n in PLANE_NAMES if self.slots[n] is None]
@@ -118,6 +135,7 @@ class PickPlanesPanel(PickingPanel):
         field.setToolTip(f"Plane {name}: {sub} of {obj.Label} ({obj.Name})")
 
     def clear_slot(self, name):
+        self._clear_refusal()
         self.slots[name] = None
         self.fields[name].clear()
         self._set_active(name)
@@ -149,9 +167,6 @@ class PickPlanesPanel(PickingPanel):
         missing = [n for n in PLANE_NAMES if n not in planes]
         if missing:
             self._status(f"Pick {', '.join(missing)}.", "")
-            if self.gate.last_refusal:
-                self._status(f"Pick {', '.join(missing)}. Refused: {self.gate.last_refusal}.",
-                             WARN_STYLE)
             return False
         args = [v for n in PLANE_NAMES for v in planes[n]]
         geometry = frames.frame_geometry(*(planes[n][1] for n in PLANE_NAMES))

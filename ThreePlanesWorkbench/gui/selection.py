@@ -26,12 +26,16 @@ def planar_face(obj, sub):
 class PlanarFaceGate:
     """``Gui.Selection.addSelectionGate`` filter: planar faces only.
 
-    ``rejected`` counts refusals and ``last_refusal`` says why (shown in the panel).
+    ``rejected`` counts refusals and ``last_refusal`` says why; ``on_refusal(reason)``,
+    when given, is called at each refusal, so that the panel says why at once. FreeCAD
+    asks the gate when the pointer moves onto an element too (pre-selection, with the
+    forbidden cursor) and again at the click: either way the element cannot be picked.
     """
 
-    def __init__(self):
+    def __init__(self, on_refusal=None):
         self.rejected = 0
         self.last_refusal = ""
+        self.on_refusal = on_refusal
 
     def allow(self, doc, obj, sub):
         if not sub:
@@ -41,6 +45,8 @@ class PlanarFaceGate:
             return True
         self.rejected += 1
         self.last_refusal = f"{obj.Label}.{sub} is not a planar face"
+        if self.on_refusal is not None:
+            self.on_refusal(self.last_refusal)
         return False
 
 

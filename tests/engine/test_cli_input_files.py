@@ -139,8 +139,10 @@ def test_simulate_folder_as_points_reads_its_points_and_skips_its_tables(campaig
     from_folder = run_cli("frames", "--points", campaign, "--out", tmp_path / "from_folder.csv")
     assert from_file.returncode == 0 and from_folder.returncode == 0, from_folder.stderr
     assert (tmp_path / "from_folder.csv").read_text() == (tmp_path / "from_file.csv").read_text()
-    notes = [line for line in from_folder.stderr.splitlines() if line.startswith("warning:")]
-    assert len(notes) == 1, from_folder.stderr  # one note names what was skipped
+    # one note names what was skipped: information, not a warning (no data are lost)
+    notes = [line for line in from_folder.stderr.splitlines() if line.startswith("note:")]
+    assert len(notes) == 1, from_folder.stderr
+    assert "warning:" not in from_folder.stderr
     for skipped in ("nominal.json", "truth.json", "motors.csv (motor displacements)",
                     "true_poses.csv (poses)"):
         assert skipped in notes[0]

@@ -4,8 +4,8 @@ import warnings
 
 import pytest
 
-from ThreePlanesWorkbench.core.diagnostics import (Diagnostic, Diagnostics, ThreePlanesWarning,
-                                                   collector, gathering)
+from ThreePlanesWorkbench.core.diagnostics import (NOTE, WARNING, Diagnostic, Diagnostics,
+                                                   ThreePlanesWarning, collector, gathering)
 from ThreePlanesWorkbench.engine.identification import calibrate
 from ThreePlanesWorkbench.engine.nominal import default_nominal
 from ThreePlanesWorkbench.engine.twin import make_twin
@@ -63,6 +63,26 @@ def test_without_a_list_a_caller_still_hears_of_them_as_warnings(tmp_path):
     inner = gathering(mine)
     inner.warn("odd")
     assert list(inner) == list(mine) == [Diagnostic("odd")]
+
+
+def test_a_folder_s_skipped_files_are_a_note_not_a_warning(tmp_path):
+    """Files left out on purpose lose no data: the interfaces show them as information."""
+    folder = tmp_path / "session"
+    folder.mkdir()
+    write(folder, "points.csv", ZERO_VECTORS)
+    write(folder, "readme.txt.bak", "a file of no known type")
+    found = Diagnostics()
+    read_points(str(folder), diagnostics=found)
+    assert [d.kind for d in found] == [NOTE, WARNING]  # the file skipped, the zero vectors
+    assert found.messages(NOTE) == [f"{folder}: skipped 1 entry of no known type: "
+                                    "readme.txt.bak"]
+    assert found.of_kind(WARNING) == [found[1]] and "all zero" in found[1].message
+    # gathering passes the kind on; a caller with no list still hears of a note
+    mine = Diagnostics()
+    gathering(mine).note("left out", file="f")
+    assert mine == [Diagnostic("left out", file="f", kind=NOTE)]
+    with pytest.warns(ThreePlanesWarning, match="skipped 1 entry"):
+        read_points(str(folder))
 
 
 def test_two_threads_each_get_only_their_own_diagnostics(tmp_path):

@@ -25,6 +25,10 @@ def write_scaled(source, target, factor, header_line=None):
         f.write("\n".join(out) + "\n")
 
 
+#: the label combos' first item (no CMM label chosen), as gui.panel_import names it
+NOT_MAPPED = "(none)"
+
+
 class TestImportNarrow(NarrowPanelCase, unittest.TestCase):
     maxDiff = None  # the lists of cut widgets are read in full
     folder_prefix = "tp-gui-import-"
@@ -95,6 +99,59 @@ class TestImportNarrow(NarrowPanelCase, unittest.TestCase):
         self.assertTrue(panel.status_text().startswith("Cannot read"), panel.status_text())
         save_task_dock("import-264-error.png")
         self.assertEqual(cut_widgets(panel.form), [])
+
+    def test_skipped_files_are_a_note_and_every_status_text_fits(self):
+        from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE
+        panel = self.open_panel()
+        # The campaign folder: its points, and the project's tables and JSON files beside
+        # them, which the reader skips on purpose. Information, not a warning.
+        panel.set_points([self.deep])
+        events()
+        self.assertEqual(panel.status_text(), "Ready to import.")
+        self.assertEqual(panel.status_label.styleSheet(), OK_STYLE)
+        note = panel.notes_text()
+        self.assertTrue(note.startswith(f"Note: {self.deep}: skipped "), note)
+        for skipped in ("nominal.json", "motors.csv (motor displacements)", "not probe points",
+                        "of no known type"):
+            self.assertIn(skipped, note)
+        # the label names the folder by its name (the Points field holds the path)
+        self.assertIn("campaign of the robot's calibration: skipped 2 entries",
+                      panel.notes_label.text().replace("\u200b", ""))
+        self.assertTrue(panel.notes_label.isVisible())
+        self.assertEqual(panel.notes_label.styleSheet(), "")  # the default text colour
+        save_task_dock("import-264-skipped-note.png")
+        self.assertEqual(cut_widgets(panel.form), [])
+        # A single file skips nothing: no note.
+        panel.set_points([self.points])
+        self.assertEqual(panel.notes_text(), "")
+        self.assertFalse(panel.notes_label.isVisible())
+        # The other status texts, each whole at 264 px.
+        panel.set_points([self.deep])
+        texts = []
+        for mapping, style in (({"alpha": "beta"}, ERROR_STYLE),   # beta twice
+                               ({"alpha": NOT_MAPPED}, WARN_STYLE)):
+            combo = panel.map_combos["alpha"]
+            combo.setCurrentIndex(combo.findText(mapping["alpha"]))
+            events()
+            texts.append(panel.status_text())
+            self.assertEqual(panel.status_label.styleSheet(), style, panel.status_text())
+            self.assertIn("skipped", panel.notes_text())  # what was read stays told
+            self.assertEqual(cut_widgets(panel.form), [], panel.status_text())
+        self.assertEqual(texts, ["Each plane needs its own CMM label.",
+                                 "Choose the CMM label of alpha."])
+        save_task_dock("import-264-unmapped.png")
+        panel.set_mapping(alpha="alpha")
+        self.assertEqual(panel.status_text(), "Ready to import.")
+        # A motors file that does not pair with the points: the longest "Cannot import".
+        short = os.path.join(self.folder, "motors-short.csv")
+        with open(self.motors) as f:
+            lines = f.read().splitlines()
+        with open(short, "w") as f:
+            f.write("\n".join(lines[:-1]) + "\n")
+        panel.set_motors(short)
+        self.assertTrue(panel.status_text().startswith("Cannot import"), panel.status_text())
+        save_task_dock("import-264-cannot-import.png")
+        self.assertEqual(cut_widgets(panel.form), [], panel.status_text())
 
     def test_inch_files_read_with_the_units_chosen(self):
         from ThreePlanesWorkbench.gui import preferences

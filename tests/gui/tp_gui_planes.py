@@ -41,12 +41,23 @@ class TestPickPlanesPanel(unittest.TestCase):
 
     def test_gate_refuses_edges_and_curved_faces(self):
         self.pick(self.box, "Edge1")
+        # Said at once, not only at the next pick.
+        self.assertTrue(self.panel.refusal_label.isVisible())
+        self.assertEqual(self.panel.refusal_label.text(),
+                         "Refused: EndEffector.Edge1 is not a planar face. Pick a planar "
+                         "face for alpha.")
+        self.assertEqual(self.panel.status_label.text(), "Pick alpha, beta, gamma.")
+        self.assertEqual(cut_widgets(self.panel.form), [])
+        save_panel(self.panel.form, "planes-panel-refused.png")
         self.pick(self.cyl, "Face1")  # the cylinder's lateral face
+        self.assertIn("Shaft.Face1 is not a planar face", self.panel.refusal_label.text())
         self.assertIsNone(self.panel.slots["alpha"])
         self.assertEqual(self.panel.fields["alpha"].text(), "")
         self.assertGreaterEqual(self.panel.gate.rejected, 2)
         self.pick(self.cyl, "Face2")  # its flat top is a plane and is admitted
         self.assertEqual(self.panel.slots["alpha"], (self.cyl, "Face2"))
+        self.assertFalse(self.panel.refusal_label.isVisible())  # a face picked: the refusal goes
+        self.assertEqual(self.panel.status_label.text(), "Pick beta, gamma.")
 
     def test_three_faces_give_the_frame_of_the_corner(self):
         # Face6 top (+z) = alpha, Face2 (+x) = beta, Face4 (+y) = gamma.
