@@ -35,7 +35,7 @@ or SSH link); the robot is stopped first and a session journals it. A signal the
 process was started with ignored (``nohup``) stays ignored.
 """
 
-import datetime
+import contextlib
 import os
 import signal
 import sys
@@ -54,8 +54,11 @@ from ThreePlanesWorkbench.motion.driver import MotionFault, TrafficLog, list_por
 from ThreePlanesWorkbench.motion.ipp import DEFAULT_PORT, IppClient
 from ThreePlanesWorkbench.motion.safety import (MotionLimits, check_path, check_paths,
                                                 displacements_for_poses, parse_stroke)
-from ThreePlanesWorkbench.motion.session import Journal, MeasurementSession, SessionPaused
+from ThreePlanesWorkbench.motion.session import Journal
 from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
+from ThreePlanesWorkbench.usecases.drive import (ControllerOptions, DriveSession,
+                                                 connect_controller, paused_since,
+                                                 resume_journal, start_journal)
 from ThreePlanesWorkbench.usecases.outputs import check_outputs_spare_inputs
 from ThreePlanesWorkbench.usecases.session import (check_export, export_files, export_session,
                                                    plan_session_files)
@@ -226,39 +229,33 @@ def _log(args, default, label=""):
     return TrafficLog(sys.stderr if target is None else target, label=label)
 
 
-def _connect(args, log, stroke=None, homing=False):
-    """A connected controller, or a dry-run one; InputError for bad options.
+def _controller_options(args):
+    """The ``usecases.drive.ControllerOptions`` of the command's options."""
+    return ControllerOptions(port=args.port, dialect=args.dialect, baudrate=args.baudrate,
+                             axis_names=_names(args.axes), link_axes=_names(args.link_axes),
+                             reply_timeout=args.reply_timeout, poll_interval=args.poll,
+                             origin=_origin(args), clear_alarm=args.clear_alarm)
 
-    The controller's setup is checked for moves within ``stroke`` (6, 2) mm
-    (``check_setup``), or for its homing cycle (``homing``: a controller in
-    alarm is accepted). Its warnings go to stderr, one line each.
+
+def _connect(args, log, diagnostics, stroke=None, homing=False):
+    """A connected controller (``usecases.drive.connect_controller``), or a dry-run one;
+    InputError for bad options.
+
+    The controller's setup is checked for moves within ``stroke`` (6, 2) mm, or for
+    its homing cycle (``homing``: a controller in alarm is accepted). Its warnings
+    go to ``diagnostics`` (stderr, one ``warning:`` line each).
     """
-    try:
-        args.dialect = dialects.choose_dialect(args.port, args.dialect)
-        cls = dialects.dialect_class(args.dialect)
-        if args.dry_run:
-            return driver.DryRunController(cls, **_controller_kwargs(args))
-        if not args.port:
-            raise InputError("--port is required (a device path or a pyserial URL)")
-        kwargs = _controller_kwargs(args)
-        link = driver.SerialLink(driver.open_serial(args.port, args.baudrate), log=log,
-                                 name=args.port)
-        controller = cls(link, **kwargs)
-    except ValueError as exc:
-        raise InputError(str(exc)) from None
-    try:
-        dialects.connect(controller, allow_alarm=args.clear_alarm or homing)
-        for warning in getattr(controller, "warnings", []):
-            print(f"warning: {args.port}: {warning}", file=sys.stderr)
-        if args.clear_alarm and getattr(controller, "state", "Alarm") == "Alarm":
-            controller.clear_alarm()
-        if isinstance(_origin(args), str):  # "here"
-            controller.set_origin()
-        controller.check_setup(stroke, moving=not homing)
-    except BaseException:
-        controller.close()
-        raise
-    return controller
+    args.dialect = _dialect(args.port, args.dialect)
+    if args.dry_run:
+        try:
+            return driver.DryRunController(dialects.dialect_class(args.dialect),
+                                           **_controller_kwargs(args))
+        except ValueError as exc:
+            raise InputError(str(exc)) from None
+    if not args.port:
+        raise InputError("--port is required (a device path or a pyserial URL)")
+    return connect_controller(_controller_options(args), log, stroke=stroke, homing=homing,
+                              diagnostics=diagnostics)
 
 
 def _dialect(port, given):
@@ -323,7 +320,7 @@ def _move(args, diagnostics):
         log.note(f"move to pose {_fmt(pose)}: h = {_fmt(h)} mm")
         return controller.move_and_wait(h, feed, args.timeout or move_timeout(start, h, feed))
 
-    return _drive(args, move, stroke=limits.stroke)
+    return _drive(args, move, diagnostics, stroke=limits.stroke)
 
 
 def _home(args, diagnostics):
@@ -346,10 +343,10 @@ def _home(args, diagnostics):
         return controller.move_and_wait(target, feed,
                                         args.timeout or move_timeout(start, target, feed))
 
-    return _drive(args, home, homing=args.cycle)
+    return _drive(args, home, diagnostics, homing=args.cycle)
 
 
-def _drive(args, action, stroke=None, homing=False):
+def _drive(args, action, diagnostics, stroke=None, homing=False):
     """Connect, run ``action(controller, log)`` -> displacements read back, print them.
 
     A controller or link fault stops the robot and exits as :func:`_fault_exit`
@@ -360,7 +357,7 @@ def _drive(args, action, stroke=None, homing=False):
     log = _log(args, DRIVE_LOG)
     controller = None
     try:
-        controller = _connect(args, log, stroke=stroke, homing=homing)
+        controller = _connect(args, log, diagnostics, stroke=stroke, homing=homing)
         h_read = action(controller, log)
     except MotionFault as fault:
         return _fault_exit(args, fault)
@@ -478,15 +475,9 @@ def _session_run(args, diagnostics):
         check_export(args.export)
     source = _source(args, cmm_spec, diagnostics, [p["target"] for p in header["plan"]])
 
-    def created(controller):
-        # The origin the moves are made from, stored for resume (and checked there).
-        origin = getattr(controller, "origin", None)
-        header["options"]["origin"] = None if origin is None or \
-            not getattr(controller, "origin_given", False) else origin.tolist()
-        if hasattr(controller, "identity"):
-            header["options"]["controller"] = controller.identity()
-        return Journal.create(args.journal, header)
-    return _drive_session(args, created, source, args.journal, limits.stroke, diagnostics)
+    return _drive_session(args, lambda controller: start_journal(args.journal, header,
+                                                                 controller),
+                          source, args.journal, limits.stroke, diagnostics)
 
 
 def _session_dry_run(args, header, paths_checked=False):
@@ -547,66 +538,47 @@ def _session_resume(args, diagnostics):
         return _session_dry_run(args, header)
     if args.export:
         check_export(args.export)
-    # A file written while the session was paused (after its last record, a fault) is
-    # new to it: the pending pose measured again. After a crash, files there are old.
-    last = next((r for r in reversed(journal.records) if r["record"] in ("fault", "pose")),
-                None)
-    paused_at = (datetime.datetime.fromisoformat(last["time"]).timestamp()
-                 if last is not None and last["record"] == "fault" and last.get("time")
-                 else None)
+    # A file written while the session was paused is new to it (usecases.drive.paused_since).
     source = _source(args, cmm_spec, diagnostics, [p.target for p in journal.plan()],
-                     since=paused_at)
-
-    def resumed(controller):
-        if hasattr(controller, "check_same"):
-            controller.check_same(options.get("controller"))
-        journal.lock()  # before the first append: one running session per journal
-        journal.append({"record": "resume", "time": _now()})
-        return journal
-    return _drive_session(args, resumed, source, args.journal, journal.limits().stroke,
-                          diagnostics)
-
-
-def _now():
-    return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="milliseconds")
+                     since=paused_since(journal))
+    return _drive_session(args, lambda controller: resume_journal(journal, controller),
+                          source, args.journal, journal.limits().stroke, diagnostics)
 
 
 def _drive_session(args, make_journal, source, journal_path, stroke, diagnostics):
     """Connect (setup checked for ``stroke``), then create/reopen the journal
     (``make_journal(controller)``: a failed connection leaves none), check that a
-    resumed session's position is trusted, and run."""
+    resumed session's position is trusted, and run it (``usecases.drive.DriveSession``;
+    an ending signal calls its stop)."""
     log = _log(args, journal_path + ".log")
     controller = None
     try:
         try:
-            controller = _connect(args, log, stroke=stroke)
+            controller = _connect(args, log, diagnostics, stroke=stroke)
             journal = make_journal(controller)
         except MotionFault as fault:
             return _fault_exit(args, fault)
-        session = MeasurementSession(journal, controller, source, feed=args.feed,
-                                     timeout=args.timeout)
-        try:
+        with DriveSession(journal, controller, source, feed=args.feed, timeout=args.timeout,
+                          diagnostics=diagnostics) as session, \
+                _StopOnSignals.calling(session.stop):
             if args.session_action == "resume":
                 try:
                     session.check_position(confirm=args.confirm_position)
                 except MotionFault as fault:
                     return _fault_exit(args, fault)
-            count = session.run(progress=_progress)
-        except SessionPaused as paused:
-            done = len(journal.recorded())
-            print(f"error: {journal.path}: {paused}; {done} of {len(journal.plan())} poses "
-                  f"recorded; fix the cause, then: robot session resume --journal "
+            result = session.run(on_progress=_progress)
+        if result.paused is not None:
+            print(f"error: {journal.path}: {result.paused}; {result.done} of {result.total} "
+                  f"poses recorded; fix the cause, then: robot session resume --journal "
                   f"{journal.path} ...", file=sys.stderr)
             return 1
-        finally:
-            session.close()
     finally:
         if controller is not None:
             controller.close()
         if hasattr(source, "close"):
             source.close()
         log.close()
-    print(f"recorded {count} poses ({len(journal.recorded())} of {len(journal.plan())}); "
+    print(f"recorded {result.recorded} poses ({result.done} of {result.total}); "
           f"journal {journal.path}")
     if args.export:
         for path in export_session(journal, args.export, diagnostics):
@@ -645,6 +617,19 @@ class _StopOnSignals:
     not break off the stop being sent. A signal inherited as ignored (``nohup``,
     a background job's SIGINT) stays ignored. The previous handlers come back on exit."""
 
+    #: What else an ending signal calls first (``calling``): a running session's stop.
+    on_signal = []
+
+    @classmethod
+    @contextlib.contextmanager
+    def calling(cls, stop):
+        """While in the block, an ending signal calls ``stop(name)`` before it raises."""
+        cls.on_signal.append(stop)
+        try:
+            yield
+        finally:
+            cls.on_signal.remove(stop)
+
     def __enter__(self):
         self.previous = {}
         self.raised = False
@@ -657,7 +642,10 @@ class _StopOnSignals:
         if self.raised:
             return
         self.raised = True
-        raise Interrupted(signum, signal.Signals(signum).name)
+        name = signal.Signals(signum).name
+        for stop in list(self.on_signal):
+            stop(name)
+        raise Interrupted(signum, name)
 
     def __exit__(self, *exc):
         for sig, handler in self.previous.items():

@@ -1,0 +1,419 @@
+"""Drive the robot: connect to its controller, stop it, and run a journaled session.
+
+The one driving loop of the command line (``robot move|home|session``) and of
+the Drive the robot panel; each is a thin caller that parses its input, calls
+these and shows what they return.
+
+- :func:`connect_controller`: open the port, speak the dialect, take the origin
+  of h = 0, check the setup; the controller's warnings go to ``diagnostics``.
+- :func:`stop_now`: the stop of a STOP button or an ending signal, from any
+  thread (grbl: the real-time feed hold while another thread polls the move).
+- :func:`start_journal` / :func:`resume_journal`: a new journal (the origin the
+  moves are made from and the controller's identity kept for resume), or one
+  reopened to go on with.
+- :class:`DriveSession`: runs the pending poses of a journal pose by pose
+  (drive, read back, measure or wait for the caller's points, record), with
+  callbacks for progress, moves, poses reached and recorded; :meth:`~DriveSession.pause`
+  (finish the pose in progress, then wait) and :meth:`~DriveSession.stop` (halt
+  now) are thread-safe. :meth:`~DriveSession.run` returns a :class:`DriveResult`:
+  what ended the run (all done, paused, waiting for points, stopped, a fault), the
+  position read back after a stop or fault, and the run's diagnostics.
+
+The robot's safety (strokes, paths, the position a resume trusts) and the
+journal's format stay in :mod:`ThreePlanesWorkbench.motion.session`.
+"""
+
+import datetime
+import threading
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ThreePlanesWorkbench.core.diagnostics import Diagnostics, collector
+from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.motion import dialects, driver
+from ThreePlanesWorkbench.motion.grbl import GrblController
+from ThreePlanesWorkbench.motion.session import Journal, MeasurementSession, SessionPaused
+
+
+def _now():
+    return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="milliseconds")
+
+
+# -- the controller ------------------------------------------------------------------------
+@dataclass
+class ControllerOptions:
+    """How to reach and set up a controller.
+
+    ``origin``: None, ``"here"`` (the robot stands at its home pose) or the (6,)
+    machine positions (mm) of h = 0 of each link (grbl). ``remedies`` replace the
+    grbl controller's advice in refusals (the panel names its fields, the command
+    line its options). ``reply_timeout`` and ``poll_interval`` in seconds.
+    """
+
+    port: str
+    dialect: str = None
+    baudrate: int = 115200
+    axis_names: list = None
+    link_axes: list = None
+    reply_timeout: float = 2.0
+    poll_interval: float = 0.05
+    origin: object = None
+    clear_alarm: bool = False
+    remedies: dict = None
+
+    def controller_kwargs(self):
+        """The keyword arguments of the dialect's controller class."""
+        kwargs = {"reply_timeout": self.reply_timeout, "poll_interval": self.poll_interval}
+        if self.axis_names is not None:
+            kwargs["axis_names"] = self.axis_names
+        if self.link_axes is not None:
+            kwargs["link_axes"] = self.link_axes
+        if self.origin is not None and not isinstance(self.origin, str):
+            kwargs["origin"] = np.asarray(self.origin, dtype=float)
+        return kwargs
+
+
+def connect_controller(options, log=None, stroke=None, homing=False, allow_alarm=False,
+                       check_setup=True, diagnostics=None):
+    """The connected controller of ``options``; the port is closed again on any error.
+
+    A controller in alarm is refused unless ``allow_alarm``, ``homing`` (its homing
+    cycle clears it) or ``options.clear_alarm`` (unlocked here). With ``check_setup``
+    its setup is checked for moves within ``stroke`` (6, 2) mm, or for its homing
+    cycle (``homing``). What its settings make odd goes to ``diagnostics``, one item
+    each, named by the port. InputError for a bad dialect or option; MotionFault
+    when the controller refuses or does not answer.
+    """
+    diagnostics = collector(diagnostics)
+    try:
+        dialect = dialects.choose_dialect(options.port, options.dialect)
+        cls = dialects.dialect_class(dialect)
+        link = driver.SerialLink(driver.open_serial(options.port, options.baudrate), log=log,
+                                 name=options.port)
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
+    try:
+        try:
+            controller = cls(link, **options.controller_kwargs())
+        except ValueError as exc:
+            raise InputError(str(exc)) from None
+        if options.remedies and hasattr(controller, "remedies"):
+            controller.remedies.update(options.remedies)
+        dialects.connect(controller, allow_alarm=allow_alarm or options.clear_alarm or homing)
+        for warning in getattr(controller, "warnings", []):
+            diagnostics.warn(warning, file=options.port)
+        if options.clear_alarm and getattr(controller, "state", "Alarm") == "Alarm":
+            controller.clear_alarm()
+        if isinstance(options.origin, str):  # "here"
+            controller.set_origin()
+        if check_setup:
+            controller.check_setup(stroke, moving=not homing)
+    except BaseException:
+        link.close()
+        raise
+    return controller
+
+
+def stop_now(controller, reason, busy):
+    """Stop the robot at once (any thread); True when a stop went out on a live link.
+
+    ``busy``: another thread is driving the controller (a job polling its move).
+    grbl then gets the real-time feed hold ``!`` alone, which needs no reply: the
+    polling thread sees the hold, ends the move as a fault and completes the stop
+    (``move_and_wait``), then asks where the axes rest. Other dialects get their
+    stop command. Not ``busy``: the whole stop of the dialect, here. Raises
+    MotionFault when the link refuses the write.
+    """
+    if controller is None:
+        return False
+    if controller.link is not None and not controller.link.alive:
+        return False
+    if busy and isinstance(controller, GrblController):
+        controller.link.write(b"!", note=f"! (feed hold, {reason})")
+        return True
+    return bool(controller.stop())
+
+
+# -- the journal ---------------------------------------------------------------------------
+def start_journal(path, header, controller):
+    """Create the journal ``path`` of the session ``header`` (``plan_session``) once
+    connected: the origin the moves are made from and the controller's identity go
+    into its options, for resume to check against."""
+    origin = getattr(controller, "origin", None)
+    header["options"]["origin"] = origin.tolist() if origin is not None and \
+        getattr(controller, "origin_given", False) else None
+    if hasattr(controller, "identity"):
+        header["options"]["controller"] = controller.identity()
+    return Journal.create(path, header)
+
+
+def resume_journal(journal, controller):
+    """Take ``journal`` to go on with on ``controller``: refused when the controller is
+    not the one the session started with (``check_same``) or another session runs the
+    journal; journals the resume."""
+    if hasattr(controller, "check_same"):
+        controller.check_same(journal.header.get("options", {}).get("controller"))
+    journal.lock()  # before the first append: one running session per journal
+    journal.append({"record": "resume", "time": _now()})
+    return journal
+
+
+def paused_since(journal):
+    """When the session paused on its last fault (POSIX seconds), or None (its last
+    record is a pose, or nothing was driven). A CMM file written after that is new to
+    it (the pending pose measured again); after a crash, files there are old."""
+    last = next((r for r in reversed(journal.records) if r["record"] in ("fault", "pose")),
+                None)
+    if last is None or last["record"] != "fault" or not last.get("time"):
+        return None
+    return datetime.datetime.fromisoformat(last["time"]).timestamp()
+
+
+# -- the session ---------------------------------------------------------------------------
+#: What ended a run (:attr:`DriveResult.state`).
+DONE, PAUSED, WAITING, STOPPED, FAULT = "done", "paused", "waiting", "stopped", "fault"
+
+
+@dataclass
+class DriveResult:
+    """What a :meth:`DriveSession.run` did and why it ended.
+
+    ``state``: :data:`DONE` (every planned pose recorded), :data:`PAUSED` (a pause
+    was asked for: the pose in progress was finished), :data:`WAITING` (the robot
+    stands at ``pose`` and waits for its points: :meth:`DriveSession.give_points`),
+    :data:`STOPPED` (a stop halted the robot during ``pose``, not recorded) or
+    :data:`FAULT` (the controller, the link or the points failed at ``pose``; the
+    robot was stopped). After a stop or a fault, ``paused`` is the
+    :class:`~ThreePlanesWorkbench.motion.session.SessionPaused` (the fault journaled)
+    and ``h_known`` where the robot rests, read back (6,) mm, or None when unknown
+    (link lost, controller reset). ``recorded``: poses recorded by this run;
+    ``done`` of ``total``: recorded in the journal.
+    """
+
+    state: str
+    journal: str
+    recorded: int
+    done: int
+    total: int
+    pose: int = None
+    paused: SessionPaused = None
+    h_known: np.ndarray = None
+    stop_reason: str = None
+    diagnostics: Diagnostics = field(default_factory=Diagnostics)
+
+    @property
+    def fault(self):
+        return None if self.paused is None else self.paused.fault
+
+    def message(self):
+        """The end of the run in plain words, for a status line."""
+        if self.state == DONE:
+            return f"All {self.total} poses recorded in {self.journal}."
+        if self.state == PAUSED:
+            return f"Paused after pose {self.pose}."
+        if self.state == WAITING:
+            return (f"Pose {self.pose} reached: measure it with the CMM, then give its probe "
+                    f"points file.")
+        where = ("where it rests is unknown (the link or the controller lost it)"
+                 if self.h_known is None else
+                 "h = " + ", ".join(f"{v:.3f}" for v in self.h_known) + " mm, read back")
+        if self.state == STOPPED:
+            return (f"Stopped during pose {self.pose} ({self.stop_reason}): motion halted, "
+                    f"{where}; pose {self.pose} is not recorded. Resume drives it again.")
+        return f"Paused at pose {self.pose}: {self.fault}. Fix the cause, then Resume."
+
+
+class DriveSession:
+    """Runs the pending poses of a journal (see the module docstring).
+
+    Parameters
+    ----------
+    journal : motion.session.Journal
+        Locked for this session until :meth:`close`.
+    controller : motion.driver.Controller
+        Connected.
+    source : motion.cmm source or None
+        ``acquire(planned, h_read) -> Measurements``; None: the run stops at each
+        pose reached (:data:`WAITING`) and the caller gives its points.
+    feed : float, optional
+        mm/min, capped by the journal's maximum feed.
+    timeout : float, optional
+        Seconds per move (default from the move and the feed).
+    diagnostics : core.diagnostics.Diagnostics, optional
+        Where the run's diagnostics go (each result carries them).
+    """
+
+    def __init__(self, journal, controller, source=None, feed=None, timeout=None,
+                 diagnostics=None):
+        self.session = MeasurementSession(journal, controller, source, feed=feed,
+                                          timeout=timeout)
+        self.journal = journal
+        self.diagnostics = Diagnostics() if diagnostics is None else diagnostics
+        self.waiting = None          # (planned pose, h read back) waiting for its points
+        self._lock = threading.Lock()
+        self._runner = None          # the thread in run(), or None
+        self._stop_reason = None
+
+    # -- what the interfaces read and set ---------------------------------------------------
+    @property
+    def controller(self):
+        return self.session.controller
+
+    @property
+    def source(self):
+        return self.session.source
+
+    @source.setter
+    def source(self, source):
+        self.session.source = source
+
+    @property
+    def state(self):
+        """``ready``, ``moving``, ``measuring``, ``paused`` or ``done`` (the session's)."""
+        return self.session.state
+
+    @property
+    def last_fault(self):
+        return self.session.last_fault
+
+    @property
+    def running(self):
+        return self._runner is not None
+
+    def _result(self, state, recorded, pose=None, paused=None, h_known=None):
+        return DriveResult(state, self.journal.path, recorded, len(self.journal.recorded()),
+                           len(self.journal.plan()), pose=pose, paused=paused,
+                           h_known=h_known, stop_reason=self._stop_reason,
+                           diagnostics=self.diagnostics)
+
+    # -- pause and stop (any thread) ------------------------------------------------------
+    def pause(self):
+        """Finish the pose in progress (moved, measured, recorded), then end the run
+        (:data:`PAUSED`); asked between runs, the next run stops after one pose."""
+        self.session.request_pause()
+
+    def stop(self, reason="STOP"):
+        """Halt the robot now, whatever it does (any thread, a signal handler too).
+
+        From another thread than the run's (a STOP button) the stop goes out at once
+        (:func:`stop_now`) and the run ends :data:`STOPPED` once the controller's
+        wait has seen it, with the position read back. On the run's own thread (a
+        signal handler interrupting it) nothing is written here, mid-exchange: the
+        handler's exception (``KeyboardInterrupt``) makes the move stop itself and is
+        journaled as an interruption. Between runs the session moves nothing and
+        nothing is sent (a caller that jogs or homes may still :func:`stop_now`).
+        Returns True when a stop was sent here.
+        """
+        with self._lock:
+            runner = self._runner
+            if runner is None:
+                return False
+            self._stop_reason = reason
+        self.session.request_pause()  # a fault fulfils it; a pose ending meanwhile honours it
+        if runner == threading.get_ident():
+            return False
+        return stop_now(self.controller, reason, busy=True)
+
+    # -- the run ----------------------------------------------------------------------------
+    def run(self, on_progress=None, on_move=None, on_reached=None, on_recorded=None):
+        """Drive, measure and record every pending pose (the caller's thread).
+
+        ``on_progress(fraction, message)`` between steps; ``on_move(pose)`` before each
+        move; ``on_reached(pose, h_read)`` once there, with the displacements read back
+        (6,) mm; ``on_recorded(pose)`` once the pose is durable in the journal. Returns
+        a :class:`DriveResult`. Raises the controller's MotionFault when its setup or
+        a resumed position is refused before anything moves (nothing journaled), and
+        ``KeyboardInterrupt`` (journaled) when a signal or Ctrl-C ended it.
+        """
+        with self._lock:
+            self._runner = threading.get_ident()
+            self._stop_reason = None
+        session = self.session
+        recorded = 0
+        try:
+            while True:
+                planned = session.next_pose()
+                if planned is None:
+                    if on_progress:
+                        on_progress(1.0, "all poses recorded")
+                    return self._result(DONE, recorded)
+                total = len(self.journal.plan())
+                if on_progress:
+                    on_progress(session.progress_fraction(),
+                                f"pose {planned.number} "
+                                f"({total - len(session.pending()) + 1} of {total}): moving")
+                if on_move:
+                    on_move(planned.number)
+                h_read = session.drive(planned)
+                if on_reached:
+                    on_reached(planned.number, h_read)
+                if session.source is None:
+                    self.waiting = (planned, h_read)
+                    return self._result(WAITING, recorded, pose=planned.number)
+                if on_progress:
+                    on_progress(session.progress_fraction(),
+                                f"pose {planned.number}: measuring")
+                session.record(planned, h_read, session.measure(planned, h_read))
+                recorded += 1
+                if on_recorded:
+                    on_recorded(planned.number)
+                if session.take_pause_request():
+                    return self._result(PAUSED, recorded, pose=planned.number)
+        except SessionPaused as paused:
+            return self._paused(paused, recorded)
+        finally:
+            with self._lock:
+                self._runner = None
+
+    def _paused(self, paused, recorded):
+        fault = next((r for r in reversed(self.journal.records) if r["record"] == "fault"),
+                     None)
+        h_known = None if fault is None or fault.get("h_known") is None else \
+            np.asarray(fault["h_known"], dtype=float)
+        state = STOPPED if self._stop_reason is not None else FAULT
+        return self._result(state, recorded, pose=paused.pose, paused=paused, h_known=h_known)
+
+    def give_points(self, measurements):
+        """Record the pose the run waits for (:data:`WAITING`) with ``measurements``.
+
+        True when a pause was asked for meanwhile (the caller stays paused), False
+        when the next :meth:`run` may go on. InputError, the session still waiting,
+        when the points are refused (a plane missing, too few points, other poses).
+        """
+        if self.waiting is None:
+            raise InputError("no pose is waiting for its points: run the session first")
+        planned, h_read = self.waiting
+        try:
+            self.session.record(planned, h_read, measurements)
+        except SessionPaused as paused:
+            # journaled as a fault; the same pose takes corrected points
+            raise paused.fault from None
+        self.waiting = None
+        return self.session.take_pause_request()
+
+    def check_position(self, confirm=False):
+        """Before a resumed session moves: refuse (PositionLost) a position a reset or
+        power loss may have lost, unless ``confirm`` (the user checked it; journaled)."""
+        return self.session.check_position(confirm=confirm)
+
+    def reconnect(self, controller):
+        """Go on with a (re)connected controller after a fault or a stop."""
+        self.waiting = None
+        self.session.reconnect(controller)
+
+    def close(self):
+        """Release the journal for another session (the controller stays the caller's)."""
+        self.session.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+
+__all__ = ["ControllerOptions", "DONE", "DriveResult", "DriveSession", "FAULT", "PAUSED",
+           "STOPPED", "WAITING", "connect_controller", "paused_since", "resume_journal",
+           "start_journal", "stop_now"]
