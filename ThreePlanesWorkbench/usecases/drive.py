@@ -143,8 +143,9 @@ def start_journal(path, header, controller):
     origin = getattr(controller, "origin", None)
     header["options"]["origin"] = origin.tolist() if origin is not None and \
         getattr(controller, "origin_given", False) else None
-    if hasattr(controller, "identity"):
-        header["options"]["controller"] = controller.identity()
+    identity = getattr(controller, "identity", None)
+    if callable(identity):  # grbl's settings; a PI controller's identity is its *IDN? text
+        header["options"]["controller"] = identity()
     return Journal.create(path, header)
 
 

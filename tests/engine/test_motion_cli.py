@@ -240,3 +240,29 @@ def test_bad_simulator_limits_name_their_option(tmp_path):
     assert run.returncode == 2
     assert run.stderr.strip().splitlines() == [
         "error: --limits '5:4': LO <= 0 <= HI and LO < HI required (mm; home is h = 0)"]
+
+
+def test_session_run_and_resume_on_a_pi_gcs_controller(files, twin):
+    """A PI controller's identity is its *IDN? text (no steps/mm to compare): the journal
+    is started and resumed on it as on grbl (it once failed with a TypeError)."""
+    tmp, poses = files
+    write_poses(str(tmp / "three.csv"), range(3), poses[:3])
+    url = "tpsim://cli-gcs-session?dialect=gcs&time_factor=0.01"
+    out = robot("session", "run", "--port", url, "--dialect", "gcs", "--params", "nominal.json",
+                "--poses", "three.csv", "--journal", "gcs.jsonl", "--cmm", "twin:5", *FAST,
+                cwd=tmp)
+    assert out.returncode == 0, out.stderr
+    assert "recorded 3 poses (3 of 3)" in out.stdout
+    journal = Journal.open(str(tmp / "gcs.jsonl"))
+    assert journal.header["options"]["dialect"] == "gcs"
+    assert "controller" not in journal.header["options"]
+    # A new process: a new simulated controller at h = 0, not where the robot was left.
+    out = robot("session", "resume", "--journal", "gcs.jsonl", "--cmm", "twin:5", *FAST,
+                cwd=tmp)
+    assert out.returncode == 1 and "its position is lost" in out.stderr, out.stderr
+    out = robot("session", "resume", "--journal", "gcs.jsonl", "--cmm", "twin:5",
+                "--confirm-position", *FAST, cwd=tmp)
+    assert out.returncode == 0, out.stderr
+    assert "recorded 0 poses (3 of 3)" in out.stdout
+    assert [r["record"] for r in Journal.open(str(tmp / "gcs.jsonl")).records][-2:] == \
+        ["resume", "resume"]

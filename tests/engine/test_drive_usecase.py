@@ -1,0 +1,291 @@
+"""The drive use case (usecases/drive.py): the loop the robot command and the panel share.
+
+Against the project's controller simulator over its pyserial URL (tpsim://), the
+probe points measured by the digital twin: connect (origin, identity kept in the
+journal), a whole run, Pause (the pose in progress finished), STOP from another
+thread (halted mid-move, the position read back, one resume finishes), the
+caller's points (waiting, refused, given), a fault, a stop on the run's own
+thread (a signal handler: nothing written mid-exchange) and resume_journal.
+"""
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from ThreePlanesWorkbench.core.diagnostics import Diagnostics
+from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.motion import simulator as sim_module
+from ThreePlanesWorkbench.motion.cmm import TwinSource
+from ThreePlanesWorkbench.motion.driver import ControllerStateError
+from ThreePlanesWorkbench.motion.grbl import GrblController
+from ThreePlanesWorkbench.motion.safety import MotionLimits
+from ThreePlanesWorkbench.motion.session import Journal, plan_session
+from ThreePlanesWorkbench.usecases import drive
+from ThreePlanesWorkbench.usecases.drive import (DONE, FAULT, PAUSED, STOPPED, WAITING,
+                                                 ControllerOptions, DriveSession)
+
+TIME_FACTOR = 0.01
+FAST = {"reply_timeout": 1.0, "poll_interval": 0.005}
+POSES = 6
+
+
+@pytest.fixture(scope="module")
+def twin():
+    return make_twin(seed=11)
+
+
+@pytest.fixture(scope="module")
+def plan(twin):
+    return np.arange(POSES), np.vstack([np.zeros(6), twin.random_poses(POSES - 1)])
+
+
+@pytest.fixture
+def simulators():
+    names = []
+    yield names
+    for name in names:
+        sim_module.forget(name)
+
+
+def connect(simulators, name, options="", **kwargs):
+    simulators.append(name)
+    url = f"tpsim://{name}?time_factor={TIME_FACTOR}{options}"
+    return drive.connect_controller(ControllerOptions(url, **FAST, **kwargs))
+
+
+def header(twin, plan, max_feed=3000.0):
+    limits = MotionLimits.for_params(twin.nominal, max_feed=max_feed)
+    return plan_session(twin.nominal, *plan, limits, port="test")
+
+
+def story(path):
+    return [r["record"] + str(r.get("pose", "")) for r in Journal.open(path).records
+            if r["record"] != "move"]
+
+
+def test_connect_takes_the_origin_and_the_journal_keeps_it_with_the_identity(
+        tmp_path, twin, plan, simulators):
+    origin = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]
+    controller = connect(simulators, "drive-origin", origin=origin)
+    try:
+        assert isinstance(controller, GrblController)
+        np.testing.assert_allclose(controller.origin, origin)
+        assert controller.origin_given
+        journal = drive.start_journal(str(tmp_path / "j.jsonl"), header(twin, plan),
+                                      controller)
+        options = Journal.open(journal.path).header["options"]
+        assert options["origin"] == origin
+        assert options["controller"] == controller.identity()
+    finally:
+        controller.close()
+    # Without an origin none is stored (the controller's 0 is not a given one).
+    controller = connect(simulators, "drive-origin")
+    try:
+        journal = drive.start_journal(str(tmp_path / "k.jsonl"), header(twin, plan),
+                                      controller)
+        assert journal.header["options"]["origin"] is None
+    finally:
+        controller.close()
+    # A bad dialect is bad input, named as such; nothing is left open.
+    with pytest.raises(InputError, match="dialect"):
+        drive.connect_controller(ControllerOptions("tpsim://drive-bad", dialect="marlin"))
+
+
+def test_a_whole_run_returns_done_with_its_callbacks_in_order(tmp_path, twin, plan,
+                                                              simulators):
+    controller = connect(simulators, "drive-full")
+    journal = drive.start_journal(str(tmp_path / "j.jsonl"), header(twin, plan), controller)
+    events = []
+    diagnostics = Diagnostics()
+    try:
+        with DriveSession(journal, controller, TwinSource(twin),
+                          diagnostics=diagnostics) as session:
+            result = session.run(on_progress=lambda f, m: events.append(("progress", f)),
+                                 on_move=lambda n: events.append(("move", n)),
+                                 on_reached=lambda n, h: events.append(("reached", n)),
+                                 on_recorded=lambda n: events.append(("recorded", n)))
+    finally:
+        controller.close()
+    assert (result.state, result.recorded, result.done, result.total) == \
+        (DONE, POSES, POSES, POSES)
+    assert result.diagnostics is diagnostics
+    assert result.message() == f"All {POSES} poses recorded in {journal.path}."
+    steps = [e for e in events if e[0] != "progress"]
+    assert steps == [(kind, n) for n in range(POSES) for kind in ("move", "reached", "recorded")]
+    fractions = [f for kind, f in events if kind == "progress"]
+    assert fractions == sorted(fractions) and fractions[-1] == 1.0
+    # The read-back displacements are the twin's own inverse kinematics of the plan.
+    h = np.array([journal.recorded()[n]["h_read"] for n in range(POSES)])
+    np.testing.assert_allclose(h, twin.motors_for(plan[1]), atol=6e-4)
+    # closed: the journal is free for another session
+    DriveSession(Journal.open(journal.path), connect(simulators, "drive-full")).close()
+
+
+def test_pause_from_another_thread_finishes_the_pose_in_progress(tmp_path, twin, plan,
+                                                                 simulators):
+    controller = connect(simulators, "drive-pause")
+    journal = drive.start_journal(str(tmp_path / "j.jsonl"), header(twin, plan), controller)
+    session = DriveSession(journal, controller, TwinSource(twin))
+
+    def pause_during(pose):
+        if pose == 2:
+            threading.Thread(target=session.pause).start()
+            time.sleep(0.05)  # the pause lands while pose 2 moves or is measured
+    try:
+        result = session.run(on_move=pause_during)
+        assert (result.state, result.pose, result.recorded) == (PAUSED, 2, 3)
+        assert result.message() == "Paused after pose 2."
+        assert session.state == "paused"
+        assert "!" not in sim_module.named("drive-pause").received  # nothing was stopped
+        result = session.run()
+        assert (result.state, result.recorded, result.done) == (DONE, POSES - 3, POSES)
+    finally:
+        session.close()
+        controller.close()
+    assert story(journal.path) == [f"pose{n}" for n in range(POSES)]
+
+
+def test_stop_from_another_thread_halts_mid_move_and_one_resume_finishes(
+        tmp_path, twin, plan, simulators):
+    """The panel's STOP: sent at once from the GUI thread while the run's thread polls
+    the move; the run ends STOPPED with the position the controller reads back, between
+    the start and the target of the move; reconnected, one run records the rest."""
+    simulators.append("drive-stop")
+    url = "tpsim://drive-stop?time_factor=1"  # real time: a move lasts long enough to stop
+    controller = drive.connect_controller(ControllerOptions(url, **FAST))
+    sim = sim_module.named("drive-stop")
+    journal = drive.start_journal(str(tmp_path / "j.jsonl"), header(twin, plan, 300.0),
+                                  controller)
+    session = DriveSession(journal, controller, TwinSource(twin), feed=300.0)
+    sent = []
+
+    def press_stop():
+        deadline = time.monotonic() + 10.0
+        while not sim.is_moving() and time.monotonic() < deadline:
+            time.sleep(0.001)
+        time.sleep(0.05)
+        sent.append(session.stop("STOP button"))
+
+    def stop_during(pose):
+        if pose == 2:
+            threading.Thread(target=press_stop, daemon=True).start()
+    try:
+        result = session.run(on_move=stop_during)
+        assert sent == [True]
+        assert (result.state, result.pose, result.recorded) == (STOPPED, 2, 2)
+        assert result.stop_reason == "STOP button"
+        assert isinstance(result.fault, ControllerStateError)
+        assert not sim.is_moving()
+        np.testing.assert_allclose(result.h_known, sim.position(), atol=1e-3)
+        start = np.asarray(journal.recorded()[1]["h_read"])
+        target = journal.plan()[2].h
+        assert np.abs(result.h_known - start).max() > 0.01
+        assert np.abs(result.h_known - target).max() > 0.01
+        text = result.message()
+        assert text.startswith("Stopped during pose 2 (STOP button): motion halted, h = ")
+        assert "pose 2 is not recorded. Resume drives it again." in text
+        # Pause reads otherwise: the difference is the point of the two buttons.
+        assert "Paused" not in text
+        controller.close()
+        again = drive.connect_controller(ControllerOptions(url, **FAST))
+        session.reconnect(again)
+        try:
+            result = session.run()
+        finally:
+            again.close()
+        assert (result.state, result.recorded, result.stop_reason) == (DONE, POSES - 2, None)
+    finally:
+        session.close()
+        controller.close()
+    assert story(journal.path) == ["pose0", "pose1", "fault2", "resume"] + \
+        [f"pose{n}" for n in range(2, POSES)]
+
+
+def test_stop_on_the_runs_own_thread_writes_nothing_mid_exchange(tmp_path, twin, plan,
+                                                                 simulators):
+    """A signal handler runs on the thread it interrupts: stop() only marks the stop (the
+    handler's exception then stops the move); between runs stop() sends nothing."""
+    controller = connect(simulators, "drive-own-thread")
+    sim = sim_module.named("drive-own-thread")
+    journal = drive.start_journal(str(tmp_path / "j.jsonl"), header(twin, plan), controller)
+    session = DriveSession(journal, controller, TwinSource(twin))
+    try:
+        assert session.stop("SIGTERM") is False  # between runs
+
+        def interrupt(pose):
+            if pose == 1:
+                assert session.stop("SIGTERM") is False
+                raise KeyboardInterrupt("SIGTERM")
+        with pytest.raises(KeyboardInterrupt):
+            session.run(on_move=interrupt)
+        assert "!" not in sim.received
+        assert not session.running
+    finally:
+        session.close()
+        controller.close()
+    assert story(journal.path) == ["pose0"]
+
+
+def test_points_given_by_the_caller_pose_by_pose(tmp_path, twin, plan, simulators):
+    controller = connect(simulators, "drive-points", "&dialect=gcs", dialect="gcs")
+    journal = drive.start_journal(str(tmp_path / "j.jsonl"), header(twin, plan), controller)
+    session = DriveSession(journal, controller)
+    try:
+        with pytest.raises(InputError, match="no pose is waiting"):
+            session.give_points(twin.measure(np.zeros((1, 6))))
+        result = session.run()
+        assert (result.state, result.pose, result.recorded) == (WAITING, 0, 0)
+        assert "Pose 0 reached" in result.message()
+        h = session.waiting[1]
+        incomplete = twin.measure(h[None])
+        incomplete.planes = incomplete.planes[:2]
+        with pytest.raises(InputError, match="gamma missing"):
+            session.give_points(incomplete)
+        assert session.waiting is not None           # corrected points may follow
+        assert session.give_points(twin.measure(h[None])) is False
+        assert session.waiting is None
+        result = session.run()
+        assert (result.state, result.pose) == (WAITING, 1)
+        session.pause()                               # pressed while the CMM measures
+        assert session.give_points(twin.measure(session.waiting[1][None])) is True
+        assert sorted(journal.recorded()) == [0, 1]
+    finally:
+        session.close()
+        controller.close()
+
+
+def test_a_fault_ends_the_run_with_the_fault_and_resume_journal_goes_on(
+        tmp_path, twin, plan, simulators):
+    name = "drive-fault"
+    url = f"tpsim://{name}?time_factor={TIME_FACTOR}&faults=error@3"
+    simulators.append(name)
+    controller = drive.connect_controller(ControllerOptions(url, **FAST))
+    journal = drive.start_journal(str(tmp_path / "j.jsonl"), header(twin, plan), controller)
+    assert drive.paused_since(journal) is None
+    session = DriveSession(journal, controller, TwinSource(twin))
+    try:
+        result = session.run()
+    finally:
+        session.close()
+        controller.close()
+    assert (result.state, result.pose, result.recorded) == (FAULT, 2, 2)
+    assert "error 33" in str(result.fault) and result.stop_reason is None
+    assert result.message().startswith("Paused at pose 2: ")
+    assert result.message().endswith("Fix the cause, then Resume.")
+    assert result.h_known is not None                  # read back after the stop
+    # The command line's resume: the journal reopened, the same controller checked.
+    reopened = Journal.open(journal.path)
+    fault_time = reopened.faults()[-1]["time"]
+    assert abs(drive.paused_since(reopened) - np.datetime64(fault_time[:23]).astype(
+        "datetime64[ms]").astype(float) / 1000.0) < 1e-3
+    again = drive.connect_controller(ControllerOptions(url, **FAST))
+    try:
+        drive.resume_journal(reopened, again)
+        with DriveSession(reopened, again, TwinSource(twin)) as resumed:
+            assert resumed.run().state == DONE
+    finally:
+        again.close()
+    assert story(journal.path) == ["pose0", "pose1", "fault2", "resume"] + \
+        [f"pose{n}" for n in range(2, POSES)]
