@@ -125,6 +125,17 @@ def candidate_causes(model, fit, pitch_mm=None):
     return out
 
 
+def _least_squares(A, b):
+    """Minimum-norm least-squares solutions (G, c) of stacked systems ``A`` (G, n, c),
+    ``b`` (G, n), by SVD with ``numpy.linalg.lstsq``'s default cut (singular values
+    below machine epsilon x max(n, c) x the largest count as zero)."""
+    U, s, Vt = np.linalg.svd(A, full_matrices=False)
+    cut = np.finfo(float).eps * max(A.shape[1:]) * s[:, :1]
+    with np.errstate(divide="ignore"):
+        inverse = np.where(s > cut, 1.0 / s, 0.0)
+    return np.einsum("gji,gj->gi", Vt, inverse * np.einsum("gnj,gn->gj", U, b))
+
+
 def residual_pattern(model, fit):
     """Per pose: the apparent motor errors (K, 6) um and twist (K, 6) (module docstring)."""
     d = model.data
@@ -133,10 +144,15 @@ def residual_pattern(model, fit):
     A = model._twist_rows(Rn, q)
     K = len(fit.poses)
     twists = np.full((K, 6), np.nan)
-    for k in range(K):
-        on = kept & (d.pose == k)
-        if np.count_nonzero(on) >= 6:
-            twists[k] = -np.linalg.lstsq(A[on], fit.residuals[on], rcond=None)[0]
+    # Each pose's kept points in their order, poses of equal count solved together.
+    points = np.flatnonzero(kept)
+    points = points[np.argsort(d.pose[points], kind="stable")]
+    counts = np.bincount(d.pose[points], minlength=K)
+    first = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    for n in np.unique(counts[counts >= 6]):
+        group = np.flatnonzero(counts == n)
+        rows = points[first[group, None] + np.arange(n)]                   # (poses, n)
+        twists[group] = -_least_squares(A[rows], fit.residuals[rows])
     params = model.params(fit.unknowns)
     Jinv = kinematics.inverse_jacobian(params, fit.poses, model.h)
     motor = np.einsum("kij,kj->ki", Jinv, np.nan_to_num(twists))

@@ -128,18 +128,23 @@ def sparse_null_basis(N):
     return B
 
 
-def analyse(jacobian, labels, weakest=3):
+def analyse(jacobian, labels, weakest=3, svd=None):
     """:class:`IdentifiabilityReport` of an identification Jacobian (m, n).
 
     ``labels`` names the n unknowns (see :func:`identification_full.unknown_labels`);
     ``weakest`` determined combinations are described besides the null space.
+    ``svd``: ``(s, Vt)`` of the column-scaled Jacobian when the caller has it (the
+    full method's fit does; an SVD of 120,000 x 57 takes half a second).
     """
     J = np.asarray(jacobian, dtype=float)
     m, n = J.shape
     scale = np.linalg.norm(J, axis=0)
     dead = scale == 0
     scale[dead] = 1.0
-    _, s, Vt = np.linalg.svd(J / scale, full_matrices=False)
+    if svd is None:
+        _, s, Vt = np.linalg.svd(J / scale, full_matrices=False)
+    else:
+        s, Vt = svd
     s = np.concatenate([s, np.zeros(n - len(s))]) if len(s) < n else s
     if len(Vt) < n:
         # Fewer rows than unknowns: complete the basis of the null space.

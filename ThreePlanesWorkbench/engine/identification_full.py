@@ -210,9 +210,26 @@ def _gather_points(measurements, poses):
         number += [pp.pose] * n
         index += list(range(n))
         source += [pp.source] * n
-        line += [pp.where(q)[1] for q in range(n)]
+        known = list((pp.lines or [])[:n])     # as pp.where(q): None past the known lines
+        line += known + [None] * (n - len(known))
     return PointData(np.concatenate(xs), np.array(pose), np.array(plane), np.array(offset),
                      np.array(number), np.array(index), source, line)
+
+
+#: Points per block of :func:`through_poses`: the block's gathered pose matrices
+#: (block x 6 x columns) stay in the cache instead of one (m, 6, 48) array.
+POINT_BLOCK = 1024
+
+
+def through_poses(A, D, pose):
+    """Rows ``A[i] @ D[pose[i]]`` (m, c): per point, its twist row ``A`` (m, 6) times its
+    pose's derivative ``D`` (K, 6, c), in blocks of :data:`POINT_BLOCK` points (linear
+    in m, the same numbers as one einsum over all points)."""
+    out = np.empty((len(A), D.shape[2]))
+    for start in range(0, len(A), POINT_BLOCK):
+        block = slice(start, start + POINT_BLOCK)
+        np.einsum("ma,mac->mc", A[block], D[pose[block]], out=out[block])
+    return out
 
 
 class FullModel:
@@ -250,8 +267,7 @@ class FullModel:
             return r
         J = np.zeros((len(r), UNKNOWNS))
         A = self._twist_rows(Rn, q)
-        J[:, :ROBOT_UNKNOWNS] = np.einsum("ma,mac->mc", A,
-                                          self.pose_derivatives(x, T)[d.pose])
+        J[:, :ROBOT_UNKNOWNS] = through_poses(A, self.pose_derivatives(x, T), d.pose)
         # CMM frame moved by (dt, w) in {b}: y -> y - dt - w x y.
         c = ROBOT_UNKNOWNS
         J[:, c:c + 3] = -Rn
@@ -303,7 +319,7 @@ class FullModel:
         along = np.einsum("kia,ia->ki", e, params.u) * self.h            # (K, 6)
         D = M * along[:, None, :]                                        # (K, 6 twist, 6)
         _, _, Rn, q = self._point_geometry(x, mTb, T)
-        return np.einsum("ma,mac->mc", self._twist_rows(Rn, q), D[self.data.pose])
+        return through_poses(self._twist_rows(Rn, q), D, self.data.pose)
 
     def pose_derivatives(self, x, T):
         """d(twist)/d(robot unknowns) (K, 6, 48) of every pose at fixed h, by implicit
@@ -360,7 +376,9 @@ class FullFit:
     rejection; ``unknowns`` the 57-vector's robot and plane entries (the CMM
     frame entries are zero: it is kept as ``mTb``); ``flatness_sigma`` mm
     (:func:`plane_noise`, None when the planes have too few points);
-    ``motor_scale`` the :class:`MotorScaleTest` of the fit.
+    ``motor_scale`` the :class:`MotorScaleTest` of the fit; ``jacobian_svd``
+    ``(s, Vt)`` of ``jacobian`` with each column over its 2-norm (columns of zeros
+    left as they are): the identifiability report's, computed once.
     """
 
     params: RobotParameters
@@ -386,6 +404,7 @@ class FullFit:
     unknowns: np.ndarray
     flatness_sigma: float = None
     motor_scale: "MotorScaleTest" = None
+    jacobian_svd: tuple = None
 
 
 def plane_noise(data, min_dof=10):
@@ -500,7 +519,9 @@ def _solve(model, x, mTb, T, kept, progress, max_iterations, fraction0, fraction
 
 
 def _standardised(r, J, kept):
-    """Residuals over their standard deviation in units of sigma, and the rank.
+    """Residuals over their standard deviation in units of sigma, the rank, and the
+    SVD ``(U, s, Vt)`` of the kept rows of J column-scaled (as in :func:`fit_full`),
+    which the covariance reuses when the set of kept points stays.
 
     A kept point's residual has variance sigma^2 (1 - h_ii) (h_ii its leverage
     in the fit); a left-out point's, sigma^2 (1 + h) with h = J_i (J^T J)^-1 J_i^T
@@ -517,15 +538,18 @@ def _standardised(r, J, kept):
         # (J_i V_r / s_r)^2 summed: J_i (J^T J)^+ J_i^T of each left-out point.
         projected = (J[~kept] / scale) @ Vt[:rank].T / s[:rank]
         variance[~kept] = 1.0 + np.sum(projected ** 2, axis=1)
-    return r / np.sqrt(np.maximum(variance, 1e-12)), rank
+    return r / np.sqrt(np.maximum(variance, 1e-12)), rank, (U, s, Vt)
 
 
-def _covariance_scaled(Js):
-    """``((Js^T Js)^+, rank, U)`` by SVD with the rank cut of :data:`RANK_RTOL`;
-    ``U`` (m, rank) is an orthonormal basis of the columns' span."""
-    U, s, Vt = np.linalg.svd(Js, full_matrices=False)
+def _covariance_scaled(Js, svd=None):
+    """``((Js^T Js)^+, rank, U, (s, Vt))`` by SVD with the rank cut of :data:`RANK_RTOL`;
+    ``U`` (m, rank) is an orthonormal basis of the columns' span, ``s`` and ``Vt`` the
+    singular values and right vectors of ``Js``. ``svd``: the ``(U, s, Vt)`` of ``Js``
+    when already computed."""
+    U, s, Vt = np.linalg.svd(Js, full_matrices=False) if svd is None else svd
     good = s > RANK_RTOL * s[0]
-    return (Vt[good].T / s[good] ** 2) @ Vt[good], int(np.count_nonzero(good)), U[:, good]
+    return ((Vt[good].T / s[good] ** 2) @ Vt[good], int(np.count_nonzero(good)), U[:, good],
+            (s, Vt))
 
 
 def _outlier_place(outlier):
@@ -622,7 +646,7 @@ def identify_full(nominal, measurements, poses, h, measured_poses=None, progress
     fit = fit_full(nominal, measurements, poses, h, measured_poses, progress, reject_sigma,
                    max_iterations, max_rounds, motors_source=motors_source,
                    motors_lines=motors_lines, extension=extension, diagnostics=diagnostics)
-    report = analyse(fit.jacobian, fit.labels)
+    report = analyse(fit.jacobian, fit.labels, svd=fit.jacobian_svd)
     statistics = {"points": int(len(fit.kept)), "points_used": int(fit.kept.sum()),
                   "unknowns": len(fit.labels), "rank": fit.rank, "dof": fit.dof,
                   "sigma_um": fit.sigma * 1e3, "residual_rms_um": fit.rms * 1e3,
@@ -687,6 +711,7 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
     r0 = model.evaluate(x, mTb, T, jacobian=False)
     kept = np.abs(r0) <= PRESCREEN_SIGMA * 1.4826 * np.median(np.abs(r0))
     iterations, rounds = 0, 0
+    svd_of_kept = None      # the SVD of the scaled Jacobian's rows of ``kept``, once known
     for rounds in range(1, max_rounds + 1):
         # Most fits need one or two rounds: each takes half of what is left.
         x, mTb, T, r, J, its, converged = _solve(model, x, mTb, T, kept, progress,
@@ -697,7 +722,7 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
             break
         if np.sqrt(np.mean(r[kept] ** 2)) > MAX_RESIDUAL_RMS_MM:
             break  # no rejection explains that much: the data are refused below
-        z, _ = _standardised(r, J, kept)
+        z, _, svd_of_kept = _standardised(r, J, kept)
         robust = max(1.4826 * np.median(np.abs(z[kept])), RESIDUAL_FLOOR_MM)
         new_kept = np.abs(z) <= reject_sigma * robust
         if np.count_nonzero(~new_kept) > MAX_REJECTED_FRACTION * m:
@@ -709,7 +734,7 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
                          f"labels", poses[worst])
         if np.array_equal(new_kept, kept):
             break
-        kept = new_kept
+        kept, svd_of_kept = new_kept, None
     else:
         diagnostics.warn(f"full method: the set of rejected points still changed after {max_rounds} "
                          f"rounds")
@@ -728,7 +753,7 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
     Jk, rk = J[kept], r[kept]
     scale = np.linalg.norm(Jk, axis=0)
     scale[scale == 0] = 1.0
-    Vs, rank, span = _covariance_scaled(Jk / scale)
+    Vs, rank, span, jacobian_svd = _covariance_scaled(Jk / scale, svd_of_kept)
     if rank < len(x):
         diagnostics.warn(f"full method: only {rank} of {len(x)} combinations of the unknowns are "
                          f"determined by these poses (see the identifiability report)")
@@ -777,7 +802,8 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
                    plane_normals=normals, plane_std=std_unknowns[ROBOT_UNKNOWNS + FRAME_UNKNOWNS:UNKNOWNS], poses=T,
                    residuals=r, kept=kept, sigma=float(np.sqrt(sigma2)),
                    rms=float(np.sqrt(ssr / kept.sum())), dof=dof, rank=rank,
-                   outliers=outliers, jacobian=Jk, iterations=iterations, rounds=rounds,
+                   outliers=outliers, jacobian=Jk, jacobian_svd=jacobian_svd,
+                   iterations=iterations, rounds=rounds,
                    unknowns=x, flatness_sigma=flatness_sigma, motor_scale=motor_scale)
 
 

@@ -38,7 +38,7 @@ from ThreePlanesWorkbench.engine import kinematics
 from ThreePlanesWorkbench.engine.compliance import ComplianceModel, length_change_to_displacement
 from ThreePlanesWorkbench.engine.drive_model import DriveModel, last_directions
 from ThreePlanesWorkbench.engine.identification_full import (ROBOT_UNKNOWNS, UNKNOWNS,
-                                                            FullModel)
+                                                            FullModel, through_poses)
 
 #: The names of ``calibrate --model``.
 MODEL_TERMS = ("geometric", "drive", "compliance")
@@ -280,7 +280,7 @@ class ExtendedModel(FullModel):
         _, _, drift = self.terms.split(x)
         y, _, Rn, q = self._point_geometry(x, mTb, T)
         D = self.term_pose_derivatives(x, T)
-        blocks = [np.einsum("ma,mac->mc", self._twist_rows(Rn, q), D[d.pose])]
+        blocks = [through_poses(self._twist_rows(Rn, q), D, d.pose)]
         if drift is not None:
             tau = self.terms.tau[d.pose][:, None]
             blocks.append(np.hstack([-Rn * tau, -np.cross(y, Rn) * tau]))
@@ -293,7 +293,7 @@ class ExtendedModel(FullModel):
         along = np.einsum("kia,ia->ki", e, params.u) * self.commands
         _, _, Rn, q = self._point_geometry(x, mTb, T)
         D = M * along[:, None, :]
-        return np.einsum("ma,mac->mc", self._twist_rows(Rn, q), D[self.data.pose])
+        return through_poses(self._twist_rows(Rn, q), D, self.data.pose)
 
 
 def term_results(terms, x, covariance):
