@@ -178,6 +178,23 @@ class ExportResultCommand(_Command):
             threeplanes_objects(FreeCAD.ActiveDocument, "Result"))
 
 
+class ShowResultsCommand(_Command):
+    icon_name = "ThreePlanes_ShowResults"
+    menu_text = "Show results"
+    tool_tip = ("Open the selected Result (else the latest) in a document tab: Table I with "
+                "units and identified - nominal, Table II, the figures (enlarge, save as PNG) "
+                "and what the poses determine, with the poses that would help")
+    status_tip = "Show a calibration's tables, figures and identifiability report"
+
+    def Activated(self):
+        from ThreePlanesWorkbench.gui.results_view import show_result  # late: matplotlib
+        show_result(chosen_result(FreeCAD.ActiveDocument))
+
+    def IsActive(self):
+        return FreeCAD.ActiveDocument is not None and bool(
+            threeplanes_objects(FreeCAD.ActiveDocument, "Result"))
+
+
 class VerifyCommand(_Command):
     icon_name = "ThreePlanes_Verify"
     menu_text = "Verify the calibration..."
@@ -286,6 +303,7 @@ COMMANDS = {
     "ThreePlanes_ImportPoints": ImportPointsCommand(),
     "ThreePlanes_DriveRobot": DriveRobotCommand(),
     "ThreePlanes_Calibrate": CalibrateCommand(),
+    "ThreePlanes_ShowResults": ShowResultsCommand(),
     "ThreePlanes_Verify": VerifyCommand(),
     "ThreePlanes_ExportResult": ExportResultCommand(),
     "ThreePlanes_ToggleOverlays": ToggleOverlaysCommand(),
@@ -293,7 +311,7 @@ COMMANDS = {
     "ThreePlanes_About": AboutCommand(),
 }
 TOOLBAR = ["ThreePlanes_PickPlanes", "ThreePlanes_DefineRobot", "ThreePlanes_ImportPoints", "ThreePlanes_DriveRobot",
-           "ThreePlanes_Calibrate", "ThreePlanes_Verify", "ThreePlanes_ExportResult",
+           "ThreePlanes_Calibrate", "ThreePlanes_ShowResults", "ThreePlanes_Verify", "ThreePlanes_ExportResult",
            "ThreePlanes_ToggleOverlays"]
 MENU = TOOLBAR + ["Separator", "ThreePlanes_Preferences", "ThreePlanes_About"]
 

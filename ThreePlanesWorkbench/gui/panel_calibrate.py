@@ -1,28 +1,25 @@
-"""Task panel: calibrate, without freezing the GUI, then read Table I, Table II and the plots.
+"""Task panel: calibrate, without freezing the GUI, then a summary and Show results.
 
 The engine's ``calibrate`` runs as a job of the panel's worker
 (:class:`~.worker.TaskWorker`, off the GUI thread); its progress callback
 feeds the progress bar and raises :class:`Cancelled` when the user presses
-Cancel. When it is done the panel shows the paper's Table I (nominal and
-identified parameters of a link), Table II (RMS pose errors before and after)
-and Figures 4-10 (per-pose errors before and after), and OK keeps the result in
-the document (one undoable transaction, through the document layer).
+Cancel. When it is done the panel says in a few lines how the fit went (the
+worst RMS before and after, whether the poses determine every parameter, the
+error predicted at new poses) and Show results opens the results view
+(``gui/results_view.py``: Tables I and II, the figures and the identifiability
+report in a document tab of their own); OK keeps the result in the document (one
+undoable transaction, through the document layer).
 
 Before/after errors here are those of the calibration poses (the document
 layer's ``calibration_pose_errors``): for every measured pose, measured bTp(k)
 minus the pose that the nominal (before) or the identified (after) parameters
 predict for its motor displacements; an in-sample fit, not an independent
 verification, and the panel says so. The diagnostics the calibration returns
-with its result (and only those) are listed under the status line, and
-the identifiability report (rank, condition, what the poses cannot separate) has
-a view of its own.
+with its result (and only those) are listed under the status line.
 
-The panel fits FreeCAD's default Combo View (264 px): the views are chosen with
-a combo box instead of a tab bar that would be cut, figures scale to the width.
+The panel fits FreeCAD's default Combo View (264 px).
 """
 
-import io
-import json
 import math
 
 import FreeCADGui
@@ -38,7 +35,7 @@ from ThreePlanesWorkbench.gui import preferences, session_data
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE
 from ThreePlanesWorkbench.gui.worker import TaskWorker
-from ThreePlanesWorkbench.report.tables import table_one_cells, table_one_rows, table_two_rows
+from ThreePlanesWorkbench.report.tables import worst_rms_text
 
 #: (key, text shown, tooltip): short texts, the panel is narrow
 METHODS = (("full", "full (all points)", "Ours: all probe points at once (most accurate)"),
@@ -49,20 +46,7 @@ MODELS = (("geometric", "geometric (60)", "The paper's 60 geometric parameters")
           ("drive", "+ drives", "Per motor: scale, lead error at the screw pitch, backlash"),
           ("compliance", "+ compliance", "Links shortened under the platform's weight"),
           ("drive,compliance", "+ drives, compliance", "Both terms"))
-#: The views of the results (combo text, tooltip), in the order of the stacked pages.
-VIEWS = (("Table I: parameters", "Nominal and identified parameters of a link (the paper's Table I)"),
-         ("Table II: pose errors", "RMS pose errors before and after (the paper's Table II)"),
-         ("Figures 4-10", "Per-pose errors before and after (the paper's Figures 4-10)"),
-         ("Identifiability", "What the poses determine: rank, condition, combinations "
-                             "of parameters they cannot separate"))
-IN_SAMPLE_NOTE = ("Fit at the calibration poses (in-sample), not a verification: RMS of "
-                  "measured minus predicted pose at the poses the parameters were fitted to "
-                  "(pre: nominal, post: identified). It looks good even when the calibration "
-                  "is poor; only poses left out of the fit (verify) show the accuracy reached.")
 IN_SAMPLE_STYLE = "color: #a05000;"  # the warning colour, not bold: a note to read, not an alarm
-VERIFICATION_NOTE = ("RMS over the verification poses (not used in the fit) of reached minus "
-                     "desired pose, driven with the nominal (pre) and the identified (post) "
-                     "parameters.")
 
 
 class Cancelled(Exception):
@@ -121,87 +105,6 @@ class CalibrationJob:
         report("succeeded", self.outcome)
 
 
-class FigureLabel(QtGui.QLabel):
-    """A figure that scales to the width it is given (never wider than the panel)."""
-
-    def __init__(self, pixmap, max_width=340):
-        super().__init__()
-        self.original = pixmap
-        self.max_width = max_width
-        self.setSizePolicy(QtGui.QSizePolicy.Ignored, QtGui.QSizePolicy.Preferred)
-        self.setMinimumWidth(80)
-        self._scale(max_width)
-
-    def _scale(self, width):
-        width = max(1, min(int(width), self.max_width))
-        if self.pixmap() is None or self.pixmap().width() != width:
-            self.setPixmap(self.original.scaledToWidth(width, QtCore.Qt.SmoothTransformation))
-
-    def hasHeightForWidth(self):  # Qt API
-        return True
-
-    def heightForWidth(self, width):  # Qt API
-        w = min(width, self.max_width)
-        return int(math.ceil(w * self.original.height() / max(self.original.width(), 1)))
-
-    def sizeHint(self):  # Qt API
-        return QtCore.QSize(self.max_width, self.heightForWidth(self.max_width))
-
-    def resizeEvent(self, event):  # Qt API
-        self._scale(event.size().width())
-        super().resizeEvent(event)
-
-
-def identifiability_text(data):
-    """The identifiability report in words (plain text), from ``CalibrationResult.identifiability``.
-
-    ``data`` is the dict of the full method (rank, unknowns, rows, condition,
-    observability, unresolved, weak) or of the seed method (per_link), as
-    calibrated or as read back from a Result's JSON (inf/NaN there are null).
-    """
-    def number(value):
-        return "infinite" if value is None or not math.isfinite(float(value)) else f"{float(value):.3g}"
-
-    if not data:
-        return "This result holds no identifiability figures."
-    lines = []
-    if "per_link" in data:
-        lines.append("The paper's method fits each link's 9 parameters on its own "
-                     "(eqn 9); per link:")
-        for link in data["per_link"]:
-            short = link["free_parameters"] - link["rank"]
-            lines.append(f"• link {link['link']}: rank {link['rank']} of "
-                         f"{link['free_parameters']}, condition {number(link['condition'])}"
-                         + (f" ({short} combination{'s' if short > 1 else ''} not determined)"
-                            if short > 0 else ""))
-    else:
-        rank, unknowns = data["rank"], data["unknowns"]
-        if rank < unknowns:
-            lines.append(f"Only {rank} of the {unknowns} combinations of unknowns are determined "
-                         f"by these poses ({data['rows']} residuals): the measurements cannot "
-                         f"tell apart the parameters of each combination below, so the "
-                         f"identified values along it are not measured. "
-                         f"{more_poses_text(data)}")
-        else:
-            lines.append(f"All {unknowns} unknowns are determined by these poses "
-                         f"({data['rows']} residuals).")
-        obs = data.get("observability") or {}
-        lines.append(f"Condition number {number(data.get('condition'))} (column-scaled "
-                     f"Jacobian; large = some combinations hardly determined)"
-                     + (f", O1 {number(obs.get('O1'))}, O3 {number(obs.get('O3'))}."
-                        if obs else "."))
-        if data.get("unresolved"):
-            lines.append("Not separated by the data:")
-            lines += [f"• {item['phrase']}" for item in data["unresolved"]]
-        if data.get("weak"):
-            lines.append("Most weakly determined (scaled singular value):")
-            lines += [f"• {item['phrase']} ({number(item.get('singular_value'))})"
-                      for item in data["weak"]]
-    if data.get("note"):
-        lines.append(f"({data['note']})")
-    return "\n".join(lines)
-
-
 def more_poses_text(data):
     """What the poses lack, in words ("" when they determine every unknown): how many more
     poses at least (``engine.identifiability.more_poses_needed``)."""
@@ -237,21 +140,6 @@ def predicted_text(prediction):
             f"{'' if angle_name == chr(39) else ' '}{angle_name} angle, RMS per axis "
             f"(as Table II's x, y, z and phi, theta, psi) over {prediction.get('poses', 0)} "
             f"poses.")
-
-
-def figure_png(spec, before, after, pose_numbers, pose_label, dpi=80):
-    """PNG bytes of one of the report's Figures 4-10."""
-    # Late on purpose: matplotlib takes a second to load, needed only once results are shown.
-    from ThreePlanesWorkbench.report.plots import make_figure
-    return figure_bytes(make_figure(spec, before, after, pose_numbers, dpi=dpi,
-                                    pose_label=pose_label))
-
-
-def figure_bytes(fig):
-    """PNG bytes of a matplotlib Figure."""
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png")
-    return buffer.getvalue()
 
 
 class CalibratePanel:
@@ -345,96 +233,34 @@ class CalibratePanel:
         self.warnings_label.hide()
         layout.addWidget(self.warnings_label)
 
-        # A combo box chooses the view: a tab bar of four would be cut at 264 px.
-        view_row = QtGui.QHBoxLayout()
-        view_row.addWidget(QtGui.QLabel("Show"))
-        self.view_combo = QtGui.QComboBox()
-        for i, (text, tip) in enumerate(VIEWS):
-            self.view_combo.addItem(text)
-            self.view_combo.setItemData(i, tip, QtCore.Qt.ToolTipRole)
-        self.view_combo.setSizeAdjustPolicy(
-            QtGui.QComboBox.AdjustToMinimumContentsLengthWithIcon)
-        self.view_combo.setMinimumContentsLength(8)
-        view_row.addWidget(self.view_combo, 1)
-        self.view_widget = QtGui.QWidget()
-        self.view_widget.setLayout(view_row)
-        view_row.setContentsMargins(0, 0, 0, 0)
-        self.view_widget.setEnabled(False)
-        layout.addWidget(self.view_widget)
-        self.tabs = QtGui.QStackedWidget()
-        self.tabs.setEnabled(False)
-        self.view_combo.currentIndexChanged.connect(self.tabs.setCurrentIndex)
-        self.tabs.currentChanged.connect(self._view_changed)
-        table_one = QtGui.QWidget()
-        t1 = QtGui.QVBoxLayout(table_one)
-        t1.setContentsMargins(0, 0, 0, 0)
-        link_row = QtGui.QHBoxLayout()
-        link_row.addWidget(QtGui.QLabel("Link"))
-        self.link_combo = QtGui.QComboBox()
-        self.link_combo.addItems([str(i) for i in range(1, 7)] + ["all"])
-        self.link_combo.setCurrentIndex(3)  # the paper shows link 4
-        self.link_combo.currentIndexChanged.connect(lambda _i: self._fill_table_one())
-        link_row.addWidget(self.link_combo)
-        link_row.addStretch(1)
-        t1.addLayout(link_row)
-        self.table_one = self._table()
-        t1.addWidget(self.table_one)
-        self.table_two = self._table()
-        # six rows: shown whole, never a scroll bar of their own
-        self.table_two.setSizeAdjustPolicy(QtGui.QAbstractScrollArea.AdjustToContents)
-        self.table_two.setVerticalScrollBarPolicy(QtCore.Qt.ScrollBarAlwaysOff)
-        self.errors_note = QtGui.QLabel()
-        self.errors_note.setObjectName("errors_note")
-        self.errors_note.setWordWrap(True)
-        self.errors_note.setSizePolicy(QtGui.QSizePolicy.Ignored, QtGui.QSizePolicy.Preferred)
-        table_two = QtGui.QWidget()
-        t2 = QtGui.QVBoxLayout(table_two)
-        t2.setContentsMargins(0, 0, 0, 0)
-        # The note first: what these numbers are is the thing not to miss.
-        t2.addWidget(self.errors_note)
-        t2.addWidget(self.table_two)
-        # What a verification would show, as the full method predicts it (or why it cannot).
-        self.predicted_label = QtGui.QLabel()
-        self.predicted_label.setObjectName("predicted")
-        self.predicted_label.setWordWrap(True)
-        self.predicted_label.setSizePolicy(QtGui.QSizePolicy.Ignored,
-                                           QtGui.QSizePolicy.Preferred)
-        t2.addWidget(self.predicted_label)
-        self.plots = QtGui.QWidget()
-        self.plots_layout = QtGui.QVBoxLayout(self.plots)
-        self.plots_layout.setContentsMargins(0, 0, 0, 0)
-        scroll = QtGui.QScrollArea()
-        scroll.setWidgetResizable(True)
-        scroll.setHorizontalScrollBarPolicy(QtCore.Qt.ScrollBarAlwaysOff)
-        scroll.setWidget(self.plots)
-        self.identifiability_label = QtGui.QLabel()
-        self.identifiability_label.setObjectName("identifiability")
-        self.identifiability_label.setWordWrap(True)
-        self.identifiability_label.setAlignment(QtCore.Qt.AlignTop | QtCore.Qt.AlignLeft)
-        self.identifiability_label.setTextInteractionFlags(QtCore.Qt.TextSelectableByMouse)
-        self.identifiability_label.setSizePolicy(QtGui.QSizePolicy.Ignored,
-                                                 QtGui.QSizePolicy.Preferred)
-        ident_scroll = QtGui.QScrollArea()
-        ident_scroll.setWidgetResizable(True)
-        ident_scroll.setHorizontalScrollBarPolicy(QtCore.Qt.ScrollBarAlwaysOff)
-        ident_scroll.setWidget(self.identifiability_label)
-        for page in (table_one, table_two, scroll, ident_scroll):
-            self.tabs.addWidget(page)
-        self.tabs.setMinimumHeight(420)
-        layout.addWidget(self.tabs)
+        # What the fit gave, in a few lines; the tables, figures and the identifiability
+        # report are in the results view (a document tab), not squeezed in here.
+        self.summary_label = self._wrapped("summary")
+        self.summary_label.setStyleSheet(IN_SAMPLE_STYLE)
+        self.identifiability_label = self._wrapped("identifiability")
+        self.predicted_label = self._wrapped("predicted")
+        for label in (self.summary_label, self.identifiability_label, self.predicted_label):
+            label.hide()
+            layout.addWidget(label)
+        self.show_button = QtGui.QPushButton(QtGui.QIcon(icon("ThreePlanes_ShowResults")),
+                                             "Show results")
+        self.show_button.setToolTip("Tables I and II, the figures and the identifiability "
+                                    "report in a document tab of their own")
+        self.show_button.setEnabled(False)
+        self.show_button.clicked.connect(self.show_results_view)
+        layout.addWidget(self.show_button)
+        layout.addStretch(1)
+        self.results_view = None
         self._session_changed()
 
-    def _view_changed(self, index):
-        if self.view_combo.currentIndex() != index:
-            self.view_combo.setCurrentIndex(index)
-
     @staticmethod
-    def _table():
-        table = QtGui.QTableWidget(0, 0)
-        table.verticalHeader().setVisible(False)
-        table.setEditTriggers(QtGui.QAbstractItemView.NoEditTriggers)
-        table.horizontalHeader().setSectionResizeMode(QtGui.QHeaderView.ResizeToContents)
-        return table
+    def _wrapped(name):
+        label = QtGui.QLabel()
+        label.setObjectName(name)
+        label.setWordWrap(True)
+        label.setSizePolicy(QtGui.QSizePolicy.Ignored, QtGui.QSizePolicy.Preferred)
+        label.setTextInteractionFlags(QtCore.Qt.TextSelectableByMouse)
+        return label
 
     def _session_changed(self, _index=None):
         name = self.session_combo.currentData()
@@ -505,8 +331,7 @@ class CalibratePanel:
             self._status(f"Cannot calibrate: {error}", ERROR_STYLE)
             return
         self.outcome = None
-        self.tabs.setEnabled(False)
-        self.view_widget.setEnabled(False)
+        self.show_button.setEnabled(False)
         self._show_warnings([])
         self.progress.setValue(0)
         self._handled = False
@@ -558,12 +383,8 @@ class CalibratePanel:
         self.outcome = outcome
         self.progress.setValue(1000)
         result = outcome["result"]
-        self.show_results(nominal=self.job.inputs[0], identified=result.params,
-                          std=result.std, before=outcome["before"], after=outcome["after"],
-                          pose_numbers=outcome["errors"]["pose_numbers"],
-                          pose_label="calibration pose",
-                          identifiability=result.identifiability,
-                          statistics=result.statistics)
+        self.show_summary(outcome["before"], outcome["after"], result.identifiability,
+                          result.statistics)
         text = (f"Done ({result.method}): {len(result.poses)} poses. "
                 "OK keeps the result in the document.")
         self._show_warnings(outcome["warnings"])
@@ -578,103 +399,33 @@ class CalibratePanel:
         self.warnings_label.setVisible(bool(texts))
 
     # -- results -----------------------------------------------------------------
-    def show_results(self, nominal, identified, std, before, after, pose_numbers, pose_label,
-                     identifiability=None, statistics=None):
-        """Fill Table I, Table II, the figures (errors in um and arc-minutes) and the
-        identifiability view (``CalibrationResult.identifiability``); ``statistics``
-        (``CalibrationResult.statistics``) gives the predicted error at new poses."""
-        self.shown = {"nominal": nominal, "identified": identified, "std": std,
-                      "before": before, "after": after, "pose_numbers": list(pose_numbers),
-                      "pose_label": pose_label,
-                      "pattern": ((statistics or {}).get("adequacy") or {}).get("pattern")}
-        self._fill_table_one()
-        self._fill_table_two()
-        self._fill_plots()
-        self.identifiability_label.setText(identifiability_text(identifiability or {}))
+    def show_summary(self, before, after, identifiability, statistics):
+        """The fit in a few lines: the worst RMS before and after (in-sample), whether the
+        poses determine every parameter, the error predicted at new poses."""
+        self.summary_label.setText(worst_rms_text(
+            before, after, "calibration poses (in-sample fit, not a verification)",
+            preferences.length_unit(), preferences.angle_unit_in_words()))
+        lacking = more_poses_text(identifiability)
+        self.identifiability_label.setText(
+            (lacking or "The poses determine every parameter.") if identifiability else "")
+        self.identifiability_label.setStyleSheet(WARN_STYLE if lacking else "")
         self.predicted_label.setText(predicted_text((statistics or {}).get("predicted_pose_error")))
-        self.predicted_label.setVisible(bool(self.predicted_label.text()))
-        self.tabs.setEnabled(True)
-        self.view_widget.setEnabled(True)
+        for label in (self.summary_label, self.identifiability_label, self.predicted_label):
+            label.setVisible(bool(label.text()))
+        self.show_button.setEnabled(True)
 
-    def _fill(self, table, cells, numeric_from=2):
-        table.clear()
-        table.setColumnCount(len(cells[0]))
-        table.setRowCount(len(cells) - 1)
-        table.setHorizontalHeaderLabels(cells[0])
-        for r, row in enumerate(cells[1:]):
-            for c, text in enumerate(row):
-                item = QtGui.QTableWidgetItem(text)
-                if c >= numeric_from:
-                    item.setTextAlignment(QtCore.Qt.AlignRight | QtCore.Qt.AlignVCenter)
-                table.setItem(r, c, item)
-        header = table.horizontalHeader()
-        header.setSectionResizeMode(QtGui.QHeaderView.ResizeToContents)
-        # the last column takes the width left: no sideways scrolling when the columns fit
-        header.setSectionResizeMode(len(cells[0]) - 1, QtGui.QHeaderView.Stretch)
-
-    def _fill_table_one(self):
-        if not self.shown:
-            return
-        choice = self.link_combo.currentText()
-        links = None if choice == "all" else [int(choice)]
-        shown = self.shown
-        cells = table_one_cells(
-            table_one_rows(shown["nominal"], shown["identified"], shown["std"], links=links))
-        # short headers (the panel is narrow), the full words in their tooltips
-        full = list(cells[0])
-        cells[0] = [{"parameter": "", "identified": "ident."}.get(h, h) for h in full]
-        self._fill(self.table_one, cells)
-        for c, text in enumerate(full):
-            self.table_one.horizontalHeaderItem(c).setToolTip(
-                f"{text} (mm; u unit-free)" if c >= 2 else text)
-        # the link's number is in every symbol (P4x ...): its column only takes width
-        self.table_one.setColumnHidden(0, True)
-
-    def _fill_table_two(self):
-        length_name, length_factor = preferences.length_unit()
-        angle_name, angle_factor = preferences.angle_unit()
-        in_sample = self.shown["pose_label"] == "calibration pose"
-        cells = [["RMS", "pre", "post (fit)" if in_sample else "post"]]
-        for name, unit, before, after in table_two_rows(self.shown["before"],
-                                                        self.shown["after"]):
-            # report units are um and arc-minutes; shown in the preferred units
-            scale = length_factor / 1000.0 if unit == "um" else angle_factor / 60.0
-            shown = length_name if unit == "um" else angle_name
-            cells.append([f"{name} ({shown})", f"{before * scale:.4f}", f"{after * scale:.4f}"])
-        self._fill(self.table_two, cells, numeric_from=1)
-        tips = ("pose variable (unit)", "pre-calibration: with the nominal parameters",
-                "post-calibration: with the identified parameters"
-                + (", at the poses they were fitted to (in-sample)" if in_sample else ""))
-        for c, tip in enumerate(tips):
-            self.table_two.horizontalHeaderItem(c).setToolTip(tip)
-        self.errors_note.setText(IN_SAMPLE_NOTE if in_sample else VERIFICATION_NOTE)
-        self.errors_note.setStyleSheet(IN_SAMPLE_STYLE if in_sample else "")
-
-    def _fill_plots(self):
-        # Late on purpose, as in figure_png: matplotlib loads with the first results.
-        from ThreePlanesWorkbench.report.plots import FIGURES, PATTERN_FIGURE, make_pattern_figure
-        while self.plots_layout.count():
-            item = self.plots_layout.takeAt(0)
-            if item.widget() is not None:
-                item.widget().deleteLater()
-        self.figure_labels = []
-        shown = self.shown
-        for spec in FIGURES:
-            pixmap = QtGui.QPixmap()
-            pixmap.loadFromData(figure_png(spec, shown["before"], shown["after"],
-                                           shown["pose_numbers"], shown["pose_label"]))
-            label = FigureLabel(pixmap)
-            label.setToolTip(spec[1])
-            self.plots_layout.addWidget(label)
-            self.figure_labels.append(label)
-        if shown.get("pattern"):
-            # The model adequacy's residual pattern (engine/adequacy.py): drives, drift.
-            pixmap = QtGui.QPixmap()
-            pixmap.loadFromData(figure_bytes(make_pattern_figure(shown["pattern"], dpi=80)))
-            label = FigureLabel(pixmap)
-            label.setToolTip(PATTERN_FIGURE[1])
-            self.plots_layout.addWidget(label)
-            self.figure_labels.append(label)
+    def show_results_view(self):
+        """Open the results view of the calibration just run (not kept yet)."""
+        # Late on purpose: the view brings matplotlib (a second to load), needed only here.
+        from ThreePlanesWorkbench.gui.results_view import content_of_calibration, show_results
+        if not self.outcome:
+            return None
+        title = f"{self.session.Label if self.session else 'calibration'}, not kept yet " \
+                f"({self.outcome['result'].method})"
+        content = content_of_calibration(title, self.job.inputs[0], self.outcome["result"],
+                                         self.outcome["errors"], self.outcome["warnings"])
+        self.results_view = show_results(content)
+        return self.results_view
 
     # -- task dialog API -----------------------------------------------------
     def getStandardButtons(self):  # FreeCAD API
@@ -719,43 +470,5 @@ class CalibratePanel:
         if self.is_running():
             self.job.cancel_requested = True
             self.worker.finish(10000)
-        FreeCADGui.Control.closeDialog()
-        return True
-
-
-class ResultPanel(CalibratePanel):
-    """A kept Result, shown again (double-click it in the tree): its tables and figures."""
-
-    def __init__(self, result):
-        self.doc = result.Document
-        self.session = None
-        self.worker = None
-        self.job = None
-        self.outcome = None
-        self.shown = None
-        self.created = None
-        self.result = result
-        self._build_form([])
-        self.form.setWindowTitle(f"Calibration result: {result.Label}")
-        for widget in (self.setup_widget, self.run_button, self.cancel_button, self.progress):
-            widget.hide()
-        data = make.result_report_data(result)
-        kept = json.loads(result.ParametersJson)
-        self.show_results(nominal=data.nominal, identified=data.identified, std=data.std,
-                          before=data.errors_before, after=data.errors_after,
-                          pose_numbers=data.pose_numbers, pose_label=data.pose_label,
-                          identifiability=kept.get("identifiability"),
-                          statistics=kept.get("statistics"))
-        self._show_warnings(list(getattr(result, "Warnings", [])))
-        errors_of = ("the calibration poses (in-sample fit)"
-                     if data.pose_label == "calibration pose" else "verification poses")
-        self._status(f"{result.Label}: method {result.Method}, calibrated on "
-                     f"{len(result.PosesUsed)} poses; Table II: errors of {errors_of}.",
-                     OK_STYLE)
-
-    def getStandardButtons(self):  # FreeCAD API
-        return int(QtGui.QDialogButtonBox.Close)
-
-    def reject(self):
         FreeCADGui.Control.closeDialog()
         return True

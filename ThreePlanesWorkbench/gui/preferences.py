@@ -90,6 +90,13 @@ def angle_unit():
     return ANGLE_UNITS[min(max(get("AngleUnit"), 0), len(ANGLE_UNITS) - 1)]
 
 
+def angle_unit_in_words():
+    """:func:`angle_unit` with the arc-minute written out ("arcmin" for "'"), for sentences
+    and table cells where a lone apostrophe reads as a typo."""
+    name, factor = angle_unit()
+    return ("arcmin" if name == "'" else name), factor
+
+
 def import_units_index():
     """Index in :data:`IMPORT_UNITS` of the import's default units option."""
     return min(max(get("ImportUnits"), 0), len(IMPORT_UNITS) - 1)

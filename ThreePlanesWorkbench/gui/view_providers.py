@@ -45,7 +45,6 @@ from ThreePlanesWorkbench.engine.kinematics import forward_kinematics
 from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.gui import overlays, preferences, robot_drawing
 from ThreePlanesWorkbench.gui.icons import icon
-from ThreePlanesWorkbench.gui.panel_calibrate import ResultPanel
 from ThreePlanesWorkbench.gui.panel_planes import PickPlanesPanel
 from ThreePlanesWorkbench.gui.panel_robot_definition import DefineRobotPanel
 
@@ -576,10 +575,11 @@ def legend_lines(exaggeration, compare_with):
 
 
 class ResultViewProvider(ViewProvider):
-    """A calibration result: double-click shows its Table I, Table II and figures again."""
+    """A calibration result: double-click opens its results view (a document tab, as a
+    spreadsheet's double-click does)."""
 
     def doubleClicked(self, vobj):  # FreeCAD API
-        if FreeCADGui.Control.activeDialog():
-            return False
-        FreeCADGui.Control.showDialog(ResultPanel(vobj.Object))
+        # Late on purpose: the view brings matplotlib (a second to load).
+        from ThreePlanesWorkbench.gui.results_view import show_result
+        show_result(vobj.Object)
         return True

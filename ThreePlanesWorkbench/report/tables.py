@@ -97,6 +97,21 @@ def table_two_rows(errors_before, errors_after):
             for name, unit, b, a in zip(POSE_VARIABLES, REPORT_UNITS, before, after)]
 
 
+def worst_rms_text(errors_before, errors_after, kind, length_unit=("um", 1000.0),
+                   angle_unit=("arcmin", 60.0)):
+    """One line: the largest RMS position and angle errors before and after, over the
+    poses ``kind`` names; ``length_unit``, ``angle_unit``: (name, factor from mm / deg)."""
+    rows = table_two_rows(errors_before, errors_after)
+    lf, af = length_unit[1] / 1000.0, angle_unit[1] / 60.0
+
+    def worst(group, column):
+        return max(r[column] for r in group)
+    position, angle = rows[:3], rows[3:]
+    return (f"Worst RMS over the {kind}: position {worst(position, 2) * lf:.4g} -> "
+            f"{worst(position, 3) * lf:.4g} {length_unit[0]}, angle {worst(angle, 2) * af:.4g}"
+            f" -> {worst(angle, 3) * af:.4g} {angle_unit[0]} (nominal -> identified).")
+
+
 def table_two_cells(rows):
     out = [["pose variable", "unit", "pre-calibration", "post-calibration"]]
     out += [[name, unit, f"{b:.4f}", f"{a:.4f}"] for name, unit, b, a in rows]

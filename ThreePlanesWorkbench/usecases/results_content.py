@@ -28,7 +28,8 @@ from ThreePlanesWorkbench.engine.pose_advice import advise_poses
 from ThreePlanesWorkbench.report.plots import (FIGURES, PATTERN_FIGURE, make_figure,
                                                make_pattern_figure)
 from ThreePlanesWorkbench.report.tables import (PARAMETER_UNITS, parameter_meaning,
-                                                table_one_rows, table_two_rows)
+                                                table_one_rows, table_two_rows,
+                                                worst_rms_text)
 
 #: Table I's columns in the results view.
 TABLE_ONE_HEADER = ("parameter", "what it is", "unit", "nominal", "identified",
@@ -68,6 +69,7 @@ class ResultsContent:
     figures: list = field(default_factory=list)
     identifiability: list = field(default_factory=list)   # paragraphs of plain text
     advice: object = None                                 # engine.pose_advice.PoseAdvice
+    warnings: list = field(default_factory=list)          # what the calibration warned of
 
     def identifiability_text(self):
         return "\n\n".join(self.identifiability)
@@ -76,7 +78,7 @@ class ResultsContent:
 def results_content(title, nominal, identified, std, before, after, pose_numbers,
                     pose_label, identifiability=None, statistics=None, h=None,
                     length_unit=("um", 1000.0), angle_unit=("arcmin", 60.0),
-                    missing_h_reason=None):
+                    missing_h_reason=None, warnings=()):
     """The :class:`ResultsContent` of one calibration.
 
     ``nominal``, ``identified``: RobotParameters; ``std`` (60,) mm / unit-free; ``before``,
@@ -85,7 +87,8 @@ def results_content(title, nominal, identified, std, before, after, pose_numbers
     (``CalibrationResult``, or the Result's JSON); ``h`` (K, 6) mm: the motor
     displacements of the poses the calibration used, for the poses that would help
     (None: not worked out, ``missing_h_reason`` says why). ``length_unit``,
-    ``angle_unit``: (name, factor from mm / from degrees) of Table II.
+    ``angle_unit``: (name, factor from mm / from degrees) of Table II; ``warnings``: the
+    texts of what the calibration warned of.
     """
     identifiability = identifiability or {}
     statistics = statistics or {}
@@ -105,14 +108,15 @@ def results_content(title, nominal, identified, std, before, after, pose_numbers
     count = 0 if h is None else len(np.atleast_2d(h))
     return ResultsContent(
         title=title,
-        summary=summary_text(before, after, in_sample, length_unit, angle_unit),
+        summary=worst_rms_text(before, after, "calibration poses (in-sample fit)" if in_sample
+                               else "verification poses", length_unit, angle_unit),
         table_one=table_one_view_cells(nominal, identified, std),
         table_two=table_two_view_cells(before, after, in_sample, length_unit, angle_unit),
         table_two_note=(IN_SAMPLE_NOTE if in_sample else VERIFICATION_NOTE),
         figures=figures,
         identifiability=identifiability_paragraphs(identifiability, advice, count,
                                                    missing_h_reason),
-        advice=advice)
+        advice=advice, warnings=[str(w) for w in warnings])
 
 
 IN_SAMPLE_NOTE = ("Fit at the calibration poses (in-sample), not a verification: RMS of "
@@ -164,21 +168,6 @@ def table_two_view_cells(before, after, in_sample, length_unit=("um", 1000.0),
     return cells
 
 
-def summary_text(before, after, in_sample, length_unit=("um", 1000.0),
-                 angle_unit=("arcmin", 60.0)):
-    """One line: the largest RMS position and angle error before and after."""
-    rows = table_two_rows(before, after)
-    position = [r for r in rows if r[1] == "um"]
-    angle = [r for r in rows if r[1] != "um"]
-    lf, af = length_unit[1] / 1000.0, angle_unit[1] / 60.0
-    worst = (lambda rs, k: max(r[k] for r in rs))
-    kind = "calibration poses (in-sample fit)" if in_sample else "verification poses"
-    return (f"Worst RMS over the {kind}: position {worst(position, 2) * lf:.4g} -> "
-            f"{worst(position, 3) * lf:.4g} {length_unit[0]}, angle "
-            f"{worst(angle, 2) * af:.4g} -> {worst(angle, 3) * af:.4g} {angle_unit[0]} "
-            f"(nominal -> identified).")
-
-
 def _fixed(value, decimals, sign=False):
     text = f"{value:+.{decimals}f}" if sign else f"{value:.{decimals}f}"
     if float(text) == 0.0:  # no "-0.0000"
@@ -209,26 +198,63 @@ def unknown_words(label):
             }.get(label, label)
 
 
+def _part(label):
+    """``(link or None, what moves, axis or None)`` of an unknown's label, for sentences."""
+    if label.startswith("link "):
+        head, name = label.rsplit(" ", 1)
+        letter, axis = name.split("_")
+        what = {"P": "platform joint", "B": "carriage joint at home",
+                "u": "track direction"}[letter]
+        return head.split()[1], what, _COORDINATE.get(axis, axis)
+    if label.startswith("CMM frame rotation about "):
+        return None, "the CMM's turn to the base about", label[-1].upper()
+    if label.startswith("CMM frame "):
+        return None, "the CMM's place to the base along", label[-1].upper()
+    return None, unknown_words(label), None
+
+
 def combination_words(components, determined=False):
-    """A combination of unknowns (``{label: weight}``, the largest weight 1) in a sentence:
-    one the poses cannot see (``determined`` False) or see only faintly (True)."""
+    """A combination of unknowns (``{label: weight}``, the largest weight 1) as a motion in
+    words: what moves along which axis, the signs relative to the first ("+Z and -Y": one
+    up while the other down). ``determined``: the poses see it faintly (else not at all)."""
     items = sorted(components.items(), key=lambda kv: -abs(kv[1]))
-    tail = ("these poses see this change only faintly" if determined
-            else "no probe point of these poses moves when they do")
-    if len(items) == 1:
-        return f"{_capital(unknown_words(items[0][0]))} on its own: {tail}."
+    tail = ("these poses see it only faintly" if determined
+            else "it moves no probe point of these poses")
     pair = _link_ends(items)
     if pair:
         link, axis, same = pair
         return (f"Link {link}: its platform joint and its carriage joint shifted "
                 f"{'together' if same else 'against each other'} along {axis}: {tail}.")
-    (first, w1), rest = items[0], items[1:NAMED_COMPONENTS]
-    names = [unknown_words(first)] + [
-        f"{unknown_words(label)} {'the same way' if weight * w1 > 0 else 'the opposite way'}"
-        for label, weight in rest]
-    more = len(items) - 1 - len(rest)
-    return (f"{_capital(names[0])} changing with " + ", ".join(names[1:])
-            + (f" and {more} more" if more > 0 else "") + f": {tail}.")
+    shown, more = items[:NAMED_COMPONENTS], len(items) - NAMED_COMPONENTS
+    first = shown[0][1]
+    parts = [(_part(label), "+" if weight * first > 0 else "-") for label, weight in shown]
+    links = {link for (link, _, _), _ in parts}
+    one_link = len(links) == 1 and None not in links
+    groups = []   # [(link, what), [signed axes]] in order of size
+    for (link, what, axis), sign in parts:
+        key = (link, what)
+        if groups and groups[-1][0] == key:
+            groups[-1][1].append((sign, axis))
+        else:
+            groups.append((key, [(sign, axis)]))
+    pieces = []
+    for (link, what), axes in groups:
+        owner = "its" if one_link else (f"link {link}'s" if link else "")
+        if axes[0][1] is None:  # an angle of a plane: no axis, only more or less
+            pieces.append(f"{what} {'growing' if axes[0][0] == '+' else 'shrinking'}")
+            continue
+        towards = " and ".join(f"{sign}{axis}" for sign, axis in axes)
+        if link is None:
+            pieces.append(f"{what} {towards}")
+        elif what == "track direction":
+            pieces.append(f"{owner} track direction turning towards {towards}")
+        else:
+            pieces.append(f"{owner} {what} moving along {towards}")
+    text = (", ".join(pieces[:-1]) + " and " + pieces[-1] + " together" if len(pieces) > 1
+            else pieces[0]).strip()
+    text = f"Link {links.pop()}: {text}" if one_link else _capital(text)
+    return (text + (f" (and {more} more parameter{'s' if more > 1 else ''})" if more > 0
+                    else "") + f": {tail}.")
 
 
 #: Unknowns named in one combination's sentence (the largest ones).
@@ -301,7 +327,9 @@ def _full_paragraphs(data, poses):
                for i in items):
             lines.append(LINK_ENDS_NOTE)
         if lines:
-            out.append("What the data cannot determine:\n" + "\n".join(lines))
+            out.append("What the data cannot determine (the signs say which way each part "
+                       "moves with the first: +Z and -Y, one along Z while the other goes "
+                       "back along Y):\n" + "\n".join(lines))
     condition = data.get("condition")
     if condition is not None and math.isfinite(float(condition)):
         out.append(f"The best determined combination of parameters is {float(condition):.3g} "
@@ -366,14 +394,18 @@ def advice_paragraphs(advice, missing_h_reason=None):
                     f"{c.smallest_after / advice.smallest_before:.2f} times better determined")
         lines.append(f"• a {c.words} from home: {what}")
     kinds = {c.kind for c in helping}
+    tied = [c for c in advice.candidates if c.rank_after == advice.best.rank_after]
+    too_few = advice.rank_before < advice.unknowns and \
+        {c.kind for c in tied} == {"translation", "rotation"}
     axes = ", ".join(sorted({c.axis for c in helping}))
-    hint = (f"Turning the platform (about {axes}) is what these poses lack"
+    hint = ("Almost any further pose helps as much: these poses are too few" if too_few else
+            f"Turning the platform (about {axes}) is what these poses lack"
             if kinds == {"rotation"} else
             f"Moving the platform along {axes} is what these poses lack"
             if kinds == {"translation"} else "Motions like these are what these poses lack")
     return ["Poses that would help most (each tried alone, added to the poses measured, with "
             "the robot's strokes respected):\n" + "\n".join(lines) +
-            f"\n{hint}: add several such poses at different positions (Drive the robot: Plan "
+            f"\n{hint}. Add several such poses at different positions (Drive the robot: Plan "
             f"poses chooses a full set for you)."]
 
 

@@ -14,6 +14,7 @@ from ThreePlanesWorkbench.engine import design, kinematics
 from ThreePlanesWorkbench.engine.pose_advice import advise_poses, single_motion_poses
 from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
 from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.report import tables
 from ThreePlanesWorkbench.report.tables import LINK_PARAMETER_NAMES
 from ThreePlanesWorkbench.usecases import results_content as rc
 
@@ -172,5 +173,6 @@ def test_table_two_and_the_summary_in_the_units_asked_for():
     assert cells[1] == ["x", "mm", f"{np.sqrt(1250) / 1000:.4f}", f"{np.sqrt(12.5) / 1000:.4f}",
                         f"{(np.sqrt(12.5) - np.sqrt(1250)) / 1000:+.4f}"]
     assert cells[4][:4] == ["phi", "deg", "0.0200", "0.0020"]
-    text = rc.summary_text(before, after, True)
-    assert "calibration poses (in-sample fit)" in text and "35.36 -> 3.536 um" in text
+    text = tables.worst_rms_text(before, after, "calibration poses")
+    assert text == ("Worst RMS over the calibration poses: position 35.36 -> 3.536 um, "
+                    "angle 1.2 -> 0.12 arcmin (nominal -> identified).")

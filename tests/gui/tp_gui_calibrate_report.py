@@ -1,5 +1,6 @@
 """Calibrate panel at the task dock's default width: its own diagnostics only, the in-sample
-label of Table II, the identifiability report in words, and nothing cut at that width.
+label of Table II, the identifiability report in words (in the results view the panel
+opens), and nothing cut at that width.
 
 Campaigns come from the digital twin: 5 poses (home included) leave the full method
 under-determined (rank 39 of 57 for this twin and seed), 12 poses determine it.
@@ -77,11 +78,15 @@ class TestCalibrateReport(NarrowPanelCase, unittest.TestCase):
         return panel
 
     def assert_fits(self, panel, shot):
-        for index in range(panel.view_combo.count()):
-            panel.view_combo.setCurrentIndex(index)
-            self.assertIs(panel.tabs.currentIndex(), index)
-            self.assertEqual(cut_widgets(panel.form), [], panel.view_combo.currentText())
-            save_task_dock(f"{shot}-{index + 1}.png")
+        self.assertEqual(cut_widgets(panel.form), [])
+        save_task_dock(f"{shot}.png")
+
+    @staticmethod
+    def results_view(panel):
+        """The results view of the panel's calibration (its Show results button)."""
+        panel.show_button.click()
+        events()
+        return panel.results_view
 
     def test_only_the_calibrations_own_warnings_reach_the_panel(self):
         self.import_campaign(5)
@@ -125,33 +130,29 @@ class TestCalibrateReport(NarrowPanelCase, unittest.TestCase):
         self.assertEqual(panel.outcome["warnings"], texts)
 
         # Item 5: Table II of the calibration poses says it is an in-sample fit.
-        panel.view_combo.setCurrentIndex(1)
-        self.assertIn("in-sample", panel.errors_note.text())
-        self.assertIn("not a verification", panel.errors_note.text())
-        self.assertEqual(panel.table_two.horizontalHeaderItem(2).text(), "post (fit)")
+        self.assertIn("in-sample fit, not a verification", panel.summary_label.text())
+        view = self.results_view(panel)
+        self.assertIn("in-sample", view.table_two_note.text())
+        self.assertIn("not a verification", view.table_two_note.text())
+        self.assertEqual(view.table_two.horizontalHeaderItem(3).text(),
+                         "post-calibration (fit)")
         # ... and what new poses would show cannot be predicted from 5 poses.
         self.assertIn("At new poses: not predictable: only 39 of 57", panel.predicted_label.text())
-        self.assertTrue(fits_columns(panel.table_two))
-        panel.view_combo.setCurrentIndex(0)  # Table I fits too, of one link and of all
-        self.assertTrue(fits_columns(panel.table_one))
-        panel.link_combo.setCurrentIndex(panel.link_combo.findText("all"))
-        self.assertEqual(panel.table_one.rowCount(), 60)
-        self.assertTrue(fits_columns(panel.table_one))
-        self.assertEqual(panel.table_one.item(59, 1).text(), "l6")
+        self.assertTrue(fits_columns(view.table_two))
+        self.assertEqual(view.table_one.rowCount(), 60)
+        self.assertEqual(view.table_one.item(59, 0).text(), "l6")
         # Item 20: the identifiability report, in words, from the result's own figures.
         report = panel.outcome["result"].identifiability
-        panel.view_combo.setCurrentIndex(3)
-        text = panel.identifiability_label.text()
-        self.assertIn("Only 39 of the 57 combinations", text)
-        self.assertIn("Not separated by the data:", text)
         self.assertEqual(len(report["unresolved"]), 57 - 39)
-        for item in report["unresolved"]:
-            self.assertIn(item["phrase"], text)
-        self.assertIn("Condition number infinite", text)
+        text = view.identifiability.toPlainText()
+        self.assertIn("leave 18 of the 57 unknowns undetermined", text)
+        self.assertIn("What the data cannot determine", text)
+        self.assertIn("Poses that would help most", text)
         self.assert_fits(panel, "calibrate-264-rank-deficient")
 
         # Which poses would help: at least 3 more (57 - 39 = 18, 6 equations a pose).
         self.assertIn("At least 3 more poses are needed", text)
+        self.assertIn("At least 3 more poses are needed", panel.identifiability_label.text())
         # OK asks first: not kept unless the user says so, and the status says why.
         from tpgui_helpers import answer
         asked = answer("Do not keep")
@@ -165,43 +166,47 @@ class TestCalibrateReport(NarrowPanelCase, unittest.TestCase):
         self.assertTrue(asked)
         events()
         result = panel.created
-        from ThreePlanesWorkbench.gui.panel_calibrate import ResultPanel
-        again = ResultPanel(result)
-        Gui.Control.showDialog(again)
+        from ThreePlanesWorkbench.gui.results_view import show_result
+        again = show_result(result)
         events()
-        self.assertEqual(again.identifiability_label.text(), text)
+        self.assertEqual(again.identifiability.toPlainText(), text)
         # The calibration's warnings are kept with the Result and shown again.
         warned = panel.outcome["warnings"]
         self.assertTrue(any("combinations of the unknowns are determined" in w for w in warned))
         self.assertEqual(list(result.Warnings), warned)
         self.assertTrue(again.warnings_label.isVisible())
         self.assertEqual(again.warnings_label.text(), "\n".join(f"• {w}" for w in warned))
-        self.assertIn("in-sample", again.errors_note.text())
-        self.assertIn("in-sample", again.status_label.text())
-        self.assertEqual(cut_widgets(again.form), [])
-        again.view_combo.setCurrentIndex(3)
-        save_task_dock("result-264-identifiability.png")
+        self.assertIn("in-sample", again.table_two_note.text())
+        again.subwindow.close()
+        view.subwindow.close()
 
     def test_seed_method_report_per_link_and_a_determined_full_fit(self):
         self.import_campaign(12)
         panel = self.calibrate("seed")
         self.assertEqual(panel.outcome["warnings"], [])
-        text = panel.identifiability_label.text()
         per_link = panel.outcome["result"].identifiability["per_link"]
         self.assertEqual(len(per_link), 6)
-        for link in per_link:
-            self.assertIn(f"link {link['link']}: rank {link['rank']} of 9", text)
+        self.assertTrue(all(link["rank"] == 9 for link in per_link), per_link)
+        self.assertEqual(panel.identifiability_label.text(),
+                         "The poses determine every parameter.")
+        view = self.results_view(panel)
+        text = view.identifiability.toPlainText()
+        self.assertIn("fits each link's 9 parameters on its own", text)
+        self.assertIn("Every link's parameters are determined", text)
+        view.subwindow.close()
         self.assert_fits(panel, "calibrate-264-seed")
         panel.method_combo.setCurrentIndex(panel.method_combo.findData("full"))
         panel.run_button.click()
         self.assertTrue(wait_until(lambda: not panel.is_running(), timeout=60))
         events()
-        self.assertIn("All 57 unknowns are determined", panel.identifiability_label.text())
+        view = self.results_view(panel)
+        self.assertIn("determine every one of the 57 unknowns", view.identifiability.toPlainText())
+        self.assertNotIn("cannot determine", view.identifiability.toPlainText())
+        view.subwindow.close()
         # Determined: the panel gives the engine's predicted error at new poses (um default).
         predicted = panel.outcome["result"].statistics["predicted_pose_error"]
         self.assertIn(f"{predicted['position_um']:.4g} um position", panel.predicted_label.text())
         self.assertIn("RMS per axis", panel.predicted_label.text())
-        self.assertNotIn("Not separated", panel.identifiability_label.text())
         self.assertFalse(panel.warnings_label.isVisible())
 
     def test_the_drive_term_is_chosen_with_its_pitch_and_kept_in_the_result(self):

@@ -68,7 +68,7 @@ class TestCommandsAndPreferences(unittest.TestCase):
             self.assertTrue(resources["StatusTip"], name)
             with open(resources["Pixmap"]) as svg:
                 self.assertIn("<svg", svg.read())
-        self.assertEqual(len(commands.TOOLBAR), 8)
+        self.assertEqual(len(commands.TOOLBAR), 9)
 
     def test_commands_are_enabled_only_when_they_make_sense(self):
         from ThreePlanesWorkbench.gui import commands
@@ -80,7 +80,7 @@ class TestCommandsAndPreferences(unittest.TestCase):
         for name in ("ThreePlanes_PickPlanes", "ThreePlanes_DefineRobot",
                      "ThreePlanes_ImportPoints", "ThreePlanes_DriveRobot", "ThreePlanes_Calibrate",
                      "ThreePlanes_ToggleOverlays", "ThreePlanes_Verify",
-                     "ThreePlanes_ExportResult"):
+                     "ThreePlanes_ExportResult", "ThreePlanes_ShowResults"):
             self.assertFalse(c[name].IsActive(), name)
         self.assertTrue(c["ThreePlanes_Preferences"].IsActive())
         doc = FreeCAD.newDocument("TpCommands")

@@ -15,8 +15,8 @@ import FreeCADGui as Gui
 import numpy as np
 import Part
 
-from tpgui_helpers import (cut_widgets, events, fits_columns, save_panel, save_task_dock,
-                           save_view, set_task_dock_width, wait_until)
+from tpgui_helpers import (cut_widgets, events, fits_columns, save_panel, save_view,
+                           set_task_dock_width, wait_until)
 
 
 def corner_solid(normals, size=40.0):
@@ -235,29 +235,31 @@ class TestWorkflow(unittest.TestCase):
         events()
         self.assertIsNotNone(panel.outcome, panel.status_label.text())
         self.assertEqual(panel.progress.value(), 1000)
-        self.assertEqual(panel.table_one.rowCount(), 10)  # link 4, as in the paper
-        self.assertEqual(panel.table_one.item(0, 1).text()[:2], "P4")
-        self.assertEqual(panel.table_two.rowCount(), 6)
-        pre = [float(panel.table_two.item(r, 1).text()) for r in range(6)]
-        post = [float(panel.table_two.item(r, 2).text()) for r in range(6)]
+        # The panel sums the fit up; the tables and figures are in the results view.
+        self.assertIn("in-sample fit", panel.summary_label.text())
+        self.assertEqual(cut_widgets(panel.form), [])
+        save_panel(panel.form, "calibrate-panel-summary.png")
+        panel.show_button.click()
+        events()
+        view = panel.results_view
+        self.assertEqual(view.table_one.rowCount(), 60)
+        self.assertEqual(view.table_one.item(30, 0).text(), "P4x")
+        self.assertEqual(view.table_two.rowCount(), 6)
+        pre = [float(view.table_two.item(r, 2).text()) for r in range(6)]
+        post = [float(view.table_two.item(r, 3).text()) for r in range(6)]
         # Errors of the calibration poses (measured - predicted): the nominal model misses by
         # ~100 um; the identified one only by what the measured home frame's own noise
         # (4 points per plane) leaves. Every component must improve.
         self.assertTrue(all(b > a for b, a in zip(pre, post)), (pre, post))
         self.assertGreater(pre[1], 5 * post[1])
         # Figures 4-10 and the model adequacy's residual pattern.
-        self.assertEqual(len(panel.figure_labels), 8)
-        self.assertIn("Residual pattern", panel.figure_labels[-1].toolTip())
+        self.assertEqual(len(view.content.figures), 8)
+        self.assertIn("Residual pattern", view.content.figures[-1].title)
         # 12 poses determine every unknown: no warning, the report says so.
         self.assertEqual(panel.outcome["warnings"], [])
-        self.assertIn("All 57 unknowns are determined", panel.identifiability_label.text())
-        for index, name in enumerate(("table1", "table2", "figures", "identifiability")):
-            panel.view_combo.setCurrentIndex(index)
-            self.assertEqual(cut_widgets(panel.form), [], name)
-            save_panel(panel.form, f"calibrate-panel-{name}.png")
-        # the figures are scaled to the panel's width, not wider
-        self.assertLessEqual(panel.figure_labels[0].pixmap().width(),
-                             panel.figure_labels[0].width())
+        self.assertIn("determine every one of the 57 unknowns",
+                      view.identifiability.toPlainText())
+        view.subwindow.close()
         self.assertTrue(panel.accept())
         events()
         result = panel.created
@@ -300,18 +302,19 @@ class TestWorkflow(unittest.TestCase):
         session = self.doc.getObject(session_name)
         self.assertEqual(len(session.ViewObject.Proxy.triads), poses)
         self.assertEqual(len(self.doc.getObject(home_name).ViewObject.Proxy.markers), 3)
-        # Double-clicking the kept Result shows its tables and figures again, from the file.
+        # Double-clicking the kept Result shows its tables and figures again, from the file,
+        # in a document tab (the results view), not in a task panel.
         result = self.doc.getObject(result_name)
         self.assertTrue(result.ViewObject.Proxy.doubleClicked(result.ViewObject))
         events()
-        self.assertTrue(Gui.Control.activeDialog())
-        save_task_dock("result-panel-reopened.png")
-        from ThreePlanesWorkbench.gui.panel_calibrate import ResultPanel
-        panel = ResultPanel(result)  # the same widgets, checked here without the dialog
-        self.assertEqual([panel.table_two.item(r, 2).text() for r in range(6)],
+        self.assertFalse(Gui.Control.activeDialog())
+        from ThreePlanesWorkbench.gui.results_view import ResultsView, mdi_area
+        view = mdi_area().activeSubWindow().widget()
+        self.assertIsInstance(view, ResultsView)
+        self.assertEqual([view.table_two.item(r, 3).text() for r in range(6)],
                          [f"{v:.4f}" for v in post])
-        self.assertEqual(len(panel.figure_labels), 8)
-        Gui.Control.closeDialog()
+        self.assertEqual(len(view.content.figures), 8)
+        view.subwindow.close()
         events()
         # The toolbar's toggle hides every overlay at once, and shows again exactly those
         # shown before.

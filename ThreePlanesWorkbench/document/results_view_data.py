@@ -1,0 +1,61 @@
+"""A Result's results-view content, from what the document keeps (a saved document too).
+
+Everything comes from the Result's stored properties (its parameters, nominal, pose
+errors and identifiability JSON) and, for the poses that would help, the motor
+displacements of the poses it used from its session's measurements: nothing from the
+calibration's objects in memory, so a reopened document shows the same view.
+"""
+
+import json
+
+import numpy as np
+
+from ThreePlanesWorkbench.document.make import session_motors
+from ThreePlanesWorkbench.document.objects import ResultProxy, SessionProxy, kind_of, require_kind
+from ThreePlanesWorkbench.engine.params import RobotParameters
+from ThreePlanesWorkbench.usecases.results_content import results_content
+
+
+def result_session(result):
+    """The Session holding ``result`` (None when it is not in one)."""
+    return next((o for o in result.InList if kind_of(o) == SessionProxy.Type), None)
+
+
+def result_displacements(result):
+    """``(h (K, 6) mm, None)`` of the poses ``result`` used, from its session, or
+    ``(None, why not)`` when the session no longer holds them as calibrated."""
+    stale = getattr(result, "StaleBecause", "")
+    if stale:
+        return None, f"the session's measurements changed after this calibration ({stale})"
+    session = result_session(result)
+    if session is None:
+        return None, "this Result is not in a calibration session"
+    motors = session_motors(session)
+    missing = [p for p in result.PosesUsed if p not in motors]
+    if missing:
+        return None, (f"the session no longer holds pose{'s' if len(missing) > 1 else ''} "
+                      f"{', '.join(map(str, missing[:5]))}{' ...' if len(missing) > 5 else ''}")
+    return np.array([motors[p] for p in result.PosesUsed], dtype=float).reshape(-1, 6), None
+
+
+def result_content(result, length_unit=("um", 1000.0), angle_unit=("arcmin", 60.0)):
+    """``usecases.results_content.ResultsContent`` of a Result object."""
+    require_kind(result, ResultProxy.Type)
+    kept = json.loads(result.ParametersJson)
+    errors = json.loads(result.PoseErrorsJson)
+    h, why_not = result_displacements(result)
+    return results_content(
+        title=result.Label,
+        nominal=RobotParameters.from_dict(json.loads(result.NominalJson), validate=False),
+        identified=RobotParameters.from_dict(kept, validate=False),
+        std=np.array(result.StandardDeviations, dtype=float),
+        before=errors["before"], after=errors["after"], pose_numbers=errors["pose_numbers"],
+        pose_label=("verification pose" if errors["kind"] == "verification"
+                    else "calibration pose"),
+        identifiability=json.loads(result.IdentifiabilityJson or "{}"),
+        statistics=json.loads(result.StatisticsJson or "{}"),
+        h=h, length_unit=length_unit, angle_unit=angle_unit, missing_h_reason=why_not,
+        warnings=list(result.Warnings))
+
+
+__all__ = ["result_content", "result_displacements", "result_session"]

@@ -1,0 +1,274 @@
+"""The results view: a calibration's Tables I and II, its figures and its identifiability
+report in a document tab of their own (an MDI sub-window, as FreeCAD's spreadsheet view).
+
+What is shown comes ready from ``usecases.results_content`` (a Result's, through
+``document.results_view_data``, or a calibration not kept yet, from the Calibrate
+panel): this module only lays it out. The figures are the report's matplotlib
+figures rendered to PNG (``results_content.FIGURE_DPI``) when the Figures tab is first
+shown; a click on one (or Enlarge) shows it at full size, Save PNG... writes it.
+One view per Result: showing it again brings its tab to the front, refreshed.
+"""
+
+import FreeCADGui
+from PySide import QtCore, QtGui
+
+from ThreePlanesWorkbench.document.results_view_data import result_content
+from ThreePlanesWorkbench.formats.atomic import write_bytes_atomic
+from ThreePlanesWorkbench.gui import preferences
+from ThreePlanesWorkbench.gui.icons import icon
+from ThreePlanesWorkbench.gui.styles import WARN_STYLE
+from ThreePlanesWorkbench.usecases.results_content import results_content
+
+#: Width (px) of a figure in the Figures tab; the full size is one click away.
+TILE_WIDTH = 460
+TAB_NAMES = ("Table I: parameters", "Table II: pose errors", "Figures", "Identifiability")
+
+#: Open views by key (document and Result names), so that a second Show brings it back.
+_OPEN = {}
+
+
+def mdi_area():
+    """FreeCAD's document area (where 3D views and spreadsheets are tabs)."""
+    return FreeCADGui.getMainWindow().findChild(QtGui.QMdiArea)
+
+
+def show_results(content, key=None, stale=""):
+    """Open (or bring back) the results view of ``content`` (a ``ResultsContent``) as a
+    sub-window of FreeCAD's document area; returns the :class:`ResultsView`.
+
+    ``key`` identifies the Result (None: a calibration not kept, always a new view);
+    ``stale`` (the Result's StaleBecause) is shown as a warning above the tabs.
+    """
+    old = _OPEN.get(key) if key is not None else None
+    if old is not None:
+        try:
+            old.subwindow.close()
+        except RuntimeError:  # deleted by Qt with its window
+            pass
+        _OPEN.pop(key, None)
+    view = ResultsView(content, stale)
+    area = mdi_area()
+    sub = area.addSubWindow(view)
+    sub.setWindowTitle(f"Results: {content.title}")
+    sub.setWindowIcon(QtGui.QIcon(icon("ThreePlanes_ShowResults")))
+    sub.setAttribute(QtCore.Qt.WA_DeleteOnClose)
+    view.subwindow = sub
+    sub.show()
+    area.setActiveSubWindow(sub)
+    if key is not None:
+        _OPEN[key] = view
+        sub.destroyed.connect(lambda *_: _OPEN.pop(key, None))
+    return view
+
+
+def show_result(result):
+    """Open the results view of a Result object (from what the document keeps)."""
+    content = result_content(result, preferences.length_unit(),
+                             preferences.angle_unit_in_words())
+    return show_results(content, key=(result.Document.Name, result.Name),
+                        stale=getattr(result, "StaleBecause", ""))
+
+
+def content_of_calibration(title, nominal, calibration, errors, warnings=()):
+    """The ``ResultsContent`` of a calibration not kept yet (the Calibrate panel's):
+    ``calibration`` a ``CalibrationResult``, ``errors`` its ``calibration_pose_errors``,
+    ``warnings`` the texts of its diagnostics."""
+    return results_content(title=title, nominal=nominal, identified=calibration.params,
+                           std=calibration.std, before=errors["before"],
+                           after=errors["after"], pose_numbers=errors["pose_numbers"],
+                           pose_label="calibration pose",
+                           identifiability=calibration.identifiability,
+                           statistics=calibration.statistics, h=calibration.h,
+                           length_unit=preferences.length_unit(),
+                           angle_unit=preferences.angle_unit_in_words(),
+                           warnings=warnings)
+
+
+def choose_png_path(parent, name):
+    """Ask where a figure goes ("" when cancelled); tests replace this."""
+    path, _ = QtGui.QFileDialog.getSaveFileName(parent, "Save the figure as PNG", name,
+                                                "PNG images (*.png)")
+    if path and not path.lower().endswith(".png"):
+        path += ".png"
+    return path
+
+
+class ResultsView(QtGui.QWidget):
+    """The view's widget: a heading and four tabs (:data:`TAB_NAMES`)."""
+
+    def __init__(self, content, stale=""):
+        super().__init__()
+        self.content = content
+        self.subwindow = None
+        self.pngs = {}
+        self.tiles = []
+        self.setObjectName("ThreePlanesResultsView")
+        layout = QtGui.QVBoxLayout(self)
+        heading = QtGui.QLabel(f"<b>{_escape(content.title)}</b>: {_escape(content.summary)}")
+        heading.setWordWrap(True)
+        layout.addWidget(heading)
+        self.stale_label = QtGui.QLabel(f"Stale: {stale}" if stale else "")
+        self.stale_label.setWordWrap(True)
+        self.stale_label.setStyleSheet(WARN_STYLE)
+        self.stale_label.setVisible(bool(stale))
+        layout.addWidget(self.stale_label)
+        self.warnings_label = QtGui.QLabel("\n".join(f"• {w}" for w in content.warnings))
+        self.warnings_label.setObjectName("warnings")
+        self.warnings_label.setWordWrap(True)
+        self.warnings_label.setStyleSheet(WARN_STYLE)
+        self.warnings_label.setTextInteractionFlags(QtCore.Qt.TextSelectableByMouse)
+        self.warnings_label.setVisible(bool(content.warnings))
+        layout.addWidget(self.warnings_label)
+        self.tabs = QtGui.QTabWidget()
+        layout.addWidget(self.tabs, 1)
+        self.table_one = self._table(content.table_one, numeric_from=3)
+        self.tabs.addTab(self.table_one, TAB_NAMES[0])
+        page = QtGui.QWidget()
+        column = QtGui.QVBoxLayout(page)
+        self.table_two = self._table(content.table_two, numeric_from=2)
+        self.table_two.setSizeAdjustPolicy(QtGui.QAbstractScrollArea.AdjustToContents)
+        self.table_two_note = QtGui.QLabel(content.table_two_note)
+        self.table_two_note.setWordWrap(True)
+        column.addWidget(self.table_two_note)
+        column.addWidget(self.table_two)
+        column.addStretch(1)
+        self.tabs.addTab(page, TAB_NAMES[1])
+        self.figures_page = QtGui.QWidget()
+        self.figures_grid = QtGui.QGridLayout(self.figures_page)
+        scroll = QtGui.QScrollArea()
+        scroll.setWidgetResizable(True)
+        scroll.setWidget(self.figures_page)
+        self.tabs.addTab(scroll, TAB_NAMES[2])
+        self.identifiability = QtGui.QPlainTextEdit(content.identifiability_text())
+        self.identifiability.setReadOnly(True)
+        self.identifiability.setObjectName("identifiability")
+        self.tabs.addTab(self.identifiability, TAB_NAMES[3])
+        self.tabs.currentChanged.connect(self._tab_changed)
+
+    @staticmethod
+    def _table(cells, numeric_from):
+        table = QtGui.QTableWidget(len(cells) - 1, len(cells[0]))
+        table.setHorizontalHeaderLabels(cells[0])
+        table.verticalHeader().setVisible(False)
+        table.setEditTriggers(QtGui.QAbstractItemView.NoEditTriggers)
+        for r, row in enumerate(cells[1:]):
+            for c, text in enumerate(row):
+                item = QtGui.QTableWidgetItem(text)
+                if c >= numeric_from:
+                    item.setTextAlignment(QtCore.Qt.AlignRight | QtCore.Qt.AlignVCenter)
+                table.setItem(r, c, item)
+        table.horizontalHeader().setSectionResizeMode(QtGui.QHeaderView.ResizeToContents)
+        return table
+
+    # -- figures ---------------------------------------------------------------------
+    def _tab_changed(self, index):
+        if index == 2:
+            self.render_figures()
+
+    def render_figures(self):
+        """Render the figures to PNG once, and lay them out two a row."""
+        if self.tiles:
+            return
+        QtGui.QApplication.setOverrideCursor(QtCore.Qt.WaitCursor)
+        try:
+            for index, figure in enumerate(self.content.figures):
+                self.pngs[index] = figure.png()
+                tile = FigureTile(self, index)
+                self.figures_grid.addWidget(tile, index // 2, index % 2)
+                self.tiles.append(tile)
+            self.figures_grid.setRowStretch(len(self.tiles) // 2 + 1, 1)
+        finally:
+            QtGui.QApplication.restoreOverrideCursor()
+
+    def pixmap(self, index):
+        pixmap = QtGui.QPixmap()
+        pixmap.loadFromData(self.pngs[index], "PNG")
+        return pixmap
+
+    def save_png(self, index, path=None):
+        """Write figure ``index``'s PNG to ``path`` (asked for when None); returns the path
+        written ("" when cancelled)."""
+        self.render_figures()
+        if path is None:
+            path = choose_png_path(self, self.content.figures[index].name)
+        if not path:
+            return ""
+        try:
+            write_bytes_atomic(path, self.pngs[index])
+        except OSError as error:
+            QtGui.QMessageBox.critical(self, "Figure not saved", f"{path}: {error}")
+            return ""
+        FreeCADGui.getMainWindow().statusBar().showMessage(f"Figure saved: {path}", 10000)
+        return path
+
+    def enlarge(self, index):
+        """Show figure ``index`` at its full size in a window of its own; returns it."""
+        self.render_figures()
+        dialog = FigureDialog(self, index)
+        dialog.show()
+        return dialog
+
+
+class FigureTile(QtGui.QWidget):
+    """One figure in the Figures tab: the picture (click: enlarge), Enlarge and Save PNG..."""
+
+    def __init__(self, view, index):
+        super().__init__()
+        self.view, self.index = view, index
+        figure = view.content.figures[index]
+        layout = QtGui.QVBoxLayout(self)
+        layout.setContentsMargins(2, 2, 2, 6)
+        self.picture = QtGui.QLabel()
+        self.picture.setPixmap(view.pixmap(index).scaledToWidth(TILE_WIDTH,
+                                                                QtCore.Qt.SmoothTransformation))
+        self.picture.setToolTip(f"{figure.title}\nClick to enlarge")
+        self.picture.setCursor(QtCore.Qt.PointingHandCursor)
+        self.picture.mousePressEvent = lambda _event: view.enlarge(index)
+        layout.addWidget(self.picture)
+        row = QtGui.QHBoxLayout()
+        self.enlarge_button = QtGui.QPushButton("Enlarge")
+        self.enlarge_button.clicked.connect(lambda: view.enlarge(index))
+        self.save_button = QtGui.QPushButton("Save PNG...")
+        self.save_button.setToolTip(f"Write {figure.name} where you choose")
+        self.save_button.clicked.connect(lambda: view.save_png(index))
+        row.addWidget(self.enlarge_button)
+        row.addWidget(self.save_button)
+        row.addStretch(1)
+        layout.addLayout(row)
+
+
+class FigureDialog(QtGui.QDialog):
+    """A figure at full size (scrolled when the screen is smaller), with Save PNG..."""
+
+    def __init__(self, view, index):
+        super().__init__(view)
+        figure = view.content.figures[index]
+        self.setWindowTitle(figure.title)
+        self.setAttribute(QtCore.Qt.WA_DeleteOnClose)
+        layout = QtGui.QVBoxLayout(self)
+        self.picture = QtGui.QLabel()
+        self.picture.setPixmap(view.pixmap(index))
+        scroll = QtGui.QScrollArea()
+        scroll.setWidget(self.picture)
+        layout.addWidget(scroll, 1)
+        row = QtGui.QHBoxLayout()
+        save = QtGui.QPushButton("Save PNG...")
+        save.clicked.connect(lambda: view.save_png(index))
+        close = QtGui.QPushButton("Close")
+        close.clicked.connect(self.close)
+        row.addStretch(1)
+        row.addWidget(save)
+        row.addWidget(close)
+        layout.addLayout(row)
+        size = self.picture.pixmap().size()
+        screen = FreeCADGui.getMainWindow().size()
+        self.resize(min(size.width() + 40, screen.width()),
+                    min(size.height() + 80, screen.height()))
+
+
+def _escape(text):
+    return (text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;"))
+
+
+__all__ = ["ResultsView", "show_results", "show_result", "content_of_calibration", "mdi_area",
+           "TAB_NAMES"]
