@@ -6,10 +6,11 @@ code is laid out"; ``tests/engine/test_import_layers.py`` checks it):
 - ``core``      probe points and planes with their file and line, errors (numpy only)
 - ``formats``   readers and writers of the SPEC's files and of CMM formats (numpy only)
 - ``engine``    planes, frames, rotations, robot model, identification, planning,
-                digital twin (numpy/scipy only)
+                digital twin (numpy/scipy only; it opens no file)
 - ``motion``    controller drivers and dialects, simulator, measurement sessions
                 (pyserial, numpy)
 - ``report``    plots and HTML reports (matplotlib)
+- ``usecases``  the jobs the interfaces share, and the files of the engine's types
 - ``document``  FreeCAD document objects (FreeCAD, no GUI)
 - ``gui``       FreeCAD GUI: commands, task panels, overlays (FreeCADGui, Qt, Coin)
 - ``cli``       ``python3 -m ThreePlanesWorkbench COMMAND``

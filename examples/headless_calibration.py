@@ -68,10 +68,10 @@ def main():
     from ThreePlanesWorkbench.document.objects import kind_of
     from ThreePlanesWorkbench.document.save import save_document
     from ThreePlanesWorkbench.engine.identification import calibrate
-    from ThreePlanesWorkbench.engine.params import RobotParameters
     from ThreePlanesWorkbench.core.errors import InputError
     from ThreePlanesWorkbench.core.points import parse_plane_map
     from ThreePlanesWorkbench.report.html import ReportData, text_tables, write_report
+    from ThreePlanesWorkbench.usecases.parameter_files import read_parameters, write_result
 
     import warnings
     from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
@@ -119,7 +119,7 @@ def main():
         else:
             doc = FreeCAD.newDocument("calibration")
             planes = robot = None
-            nominal = RobotParameters.read(env["TP_NOMINAL"])
+            nominal = read_parameters(env["TP_NOMINAL"])
             source = env["TP_NOMINAL"]
 
         session = make.make_session(doc, nominal, planes=planes, nominal_source=source,
@@ -144,7 +144,7 @@ def main():
                                                   "the measured poses (fit, not verification)"})
         os.makedirs(out, exist_ok=True)
         page = write_report(out, data)
-        calibration.write(os.path.join(out, "calibrated.json"))
+        write_result(os.path.join(out, "calibrated.json"), calibration)
         fcstd = os.path.join(out, "calibration.FCStd")
         save_document(doc, fcstd)  # with the view data FreeCAD's GUI needs to show it
     except InputError as exc:

@@ -42,6 +42,7 @@ from ThreePlanesWorkbench.formats.tables import write_motors
 from ThreePlanesWorkbench.report import html as report_html
 from ThreePlanesWorkbench.report import plots as report_plots
 from ThreePlanesWorkbench.usecases.outputs import check_output_folder
+from ThreePlanesWorkbench.usecases.parameter_files import write_parameters, write_result
 
 FREECAD_LIBS = ("/usr/lib/freecad-python3/lib", "/usr/lib/freecad/lib",
                 "/usr/local/lib/freecad/lib")
@@ -216,9 +217,9 @@ def _run(args, diagnostics):
         page = report_html.write_report(out, data)
         write_points_csv(os.path.join(out, "points.csv"), measurements)
         write_motors(os.path.join(out, "motors.csv"), pose_numbers, h)
-        nominal.write(os.path.join(out, "nominal.json"))
-        calibration.write(os.path.join(out, "calibrated.json"))
-        twin.truth.write(os.path.join(out, "truth.json"))
+        write_parameters(os.path.join(out, "nominal.json"), nominal)
+        write_result(os.path.join(out, "calibrated.json"), calibration)
+        write_parameters(os.path.join(out, "truth.json"), twin.truth)
         outputs.stage(fcstd, lambda path: save.save_document(doc, path))
     FreeCAD.closeDocument(doc.Name)
 

@@ -19,11 +19,11 @@ from ThreePlanesWorkbench.engine.identification_models import (model_forward_kin
                                                              models_of)
 from ThreePlanesWorkbench.engine.kinematics import (forward_kinematics, outside_stroke_text,
                                                     within_stroke)
-from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.engine.rotations import matrix_to_pose
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.atomic import check_not_input
 from ThreePlanesWorkbench.formats.tables import read_motors, write_poses
+from ThreePlanesWorkbench.usecases.parameter_files import read_parameters
 
 #: Link residual (mm) at which a pose counts as solved.
 TOLERANCE_MM = 1e-9
@@ -41,7 +41,7 @@ def add_arguments(parser):
 
 def run(args, diagnostics):
     check_not_input([args.out], [args.params, args.motors])
-    params = RobotParameters.read(args.params, diagnostics=diagnostics)
+    params = read_parameters(args.params, diagnostics=diagnostics)
     table = read_motors(args.motors)
     poses, h = table
     for k, j in np.argwhere(~within_stroke(params, h)):

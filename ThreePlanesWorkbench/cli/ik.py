@@ -20,11 +20,11 @@ from ThreePlanesWorkbench.engine.identification_models import (model_inverse_kin
                                                              models_of)
 from ThreePlanesWorkbench.engine.kinematics import (UnreachablePoseError, outside_stroke_text,
                                                     within_stroke)
-from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.atomic import check_not_input
 from ThreePlanesWorkbench.formats.tables import read_poses, write_motors
+from ThreePlanesWorkbench.usecases.parameter_files import read_parameters
 
 
 def add_arguments(parser):
@@ -38,7 +38,7 @@ def add_arguments(parser):
 
 def run(args, diagnostics):
     check_not_input([args.out], [args.params, args.poses])
-    params = RobotParameters.read(args.params, diagnostics=diagnostics)
+    params = read_parameters(args.params, diagnostics=diagnostics)
     table = read_poses(args.poses)
     poses, vectors = table
     try:

@@ -62,6 +62,7 @@ from ThreePlanesWorkbench.usecases.drive import (ControllerOptions, DriveSession
 from ThreePlanesWorkbench.usecases.outputs import check_outputs_spare_inputs
 from ThreePlanesWorkbench.usecases.session import (check_export, export_files, export_session,
                                                    plan_session_files)
+from ThreePlanesWorkbench.usecases.parameter_files import read_parameters
 
 #: The traffic log of move and home (sessions log beside their journal).
 DRIVE_LOG = "threeplanes-robot.log"
@@ -301,7 +302,7 @@ def _ports(args):
 
 
 def _move(args, diagnostics):
-    params = RobotParameters.read(args.params, diagnostics=diagnostics)
+    params = read_parameters(args.params, diagnostics=diagnostics)
     limits = MotionLimits.for_params(params, args.stroke, args.max_feed, source=args.params)
     feed = limits.feed(args.feed)
     pose = _parse_pose(args.pose)
@@ -324,7 +325,7 @@ def _move(args, diagnostics):
 
 
 def _home(args, diagnostics):
-    params = RobotParameters.read(args.params, diagnostics=diagnostics) if args.params else None
+    params = read_parameters(args.params, diagnostics=diagnostics) if args.params else None
     limits = MotionLimits(np.tile([-np.inf, np.inf], (6, 1)), args.max_feed)
     feed = limits.feed(args.feed)
 

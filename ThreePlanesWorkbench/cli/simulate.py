@@ -1,4 +1,4 @@
-"""``simulate``: measure the digital twin and write the SPEC's files (engine/twin.py).
+"""``simulate``: measure the digital twin and write the SPEC's files (usecases.simulated_campaign).
 
     simulate --out DIR [--poses K] [--seed S] [--noise-um U] [--points-per-plane N]
              [--translation MM] [--rotation DEG] [--outliers N] [--outlier-um U]
@@ -36,6 +36,8 @@ from ThreePlanesWorkbench.formats.atomic import all_or_none
 from ThreePlanesWorkbench.cli.calibrate import parse_gravity
 from ThreePlanesWorkbench.engine import twin_effects as effects
 from ThreePlanesWorkbench.usecases.outputs import check_output_folder
+from ThreePlanesWorkbench.usecases.simulated_campaign import (CAMPAIGN_FILES,
+                                                             write_simulated_campaign)
 
 
 def add_arguments(parser):
@@ -72,10 +74,6 @@ def add_arguments(parser):
                         help="measure home again after every N poses and at the end")
 
 
-#: The files written into the folder (engine.twin.DigitalTwin.write).
-OUTPUT_FILES = ("points.csv", "motors.csv", "true_poses.csv", "nominal.json", "truth.json")
-
-
 def run(args, diagnostics):
     # whole-number options are 0..their limit by the parser (cli.INT_LIMITS)
     if args.poses < 1:
@@ -92,7 +90,7 @@ def run(args, diagnostics):
                          f"(the number of points)")
     # The folder and its files before any is written: a refused last file must not
     # leave the first ones.
-    check_output_folder(args.out, OUTPUT_FILES)
+    check_output_folder(args.out, CAMPAIGN_FILES)
 
     for option, value in (("--screw-pitch", args.screw_pitch), ("--load-n", args.load_n),
                           ("--drift-um", args.drift_um)):
@@ -125,7 +123,8 @@ def run(args, diagnostics):
                          f"(the number of points)")
     try:
         with all_or_none():  # a failed file (disk full) leaves the folder's old files
-            twin.write(args.out, h, outliers=args.outliers, outlier_um=args.outlier_um)
+            write_simulated_campaign(twin, args.out, h, outliers=args.outliers,
+                                     outlier_um=args.outlier_um)
     except OSError as exc:
         # The folder cannot be made (a file is in the way, no permission); the
         # files themselves are written by write_text_atomic, which says so itself.

@@ -6,13 +6,11 @@ through ``identification.calibrate``); :meth:`CalibrationResult.to_dict` is the
 SPEC's parameters JSON plus the fit's figures, JSON-ready (NaN and inf become null).
 """
 
-import json
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ThreePlanesWorkbench.engine.params import LINK_PARAMETER_NAMES, LINKS, RobotParameters
-from ThreePlanesWorkbench.formats.atomic import write_text_atomic
 
 
 @dataclass
@@ -83,10 +81,6 @@ class CalibrationResult:
                      "identifiability": _jsonable(self.identifiability),
                      "outliers": _jsonable(self.outliers)})
         return data
-
-    def write(self, path):
-        """Write :meth:`to_dict` as JSON, atomically."""
-        write_text_atomic(path, json.dumps(self.to_dict(), indent=2) + "\n")
 
 
 def _float(v):

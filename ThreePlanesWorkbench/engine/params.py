@@ -1,4 +1,4 @@
-"""The robot's geometric parameters (SPEC.md sections 1-2) and their JSON file.
+"""The robot's geometric parameters (SPEC.md sections 1-2) and their JSON structure.
 
 Link i (0-based here, "link i+1" in messages and files) has
 
@@ -23,8 +23,6 @@ import numpy as np
 from ThreePlanesWorkbench.core.units import LINKS
 from ThreePlanesWorkbench.core.diagnostics import collector
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.formats.atomic import write_text_atomic
-from ThreePlanesWorkbench.formats.text import read_json
 
 SCHEMA = "threeplanes/robot-parameters@1"
 #: Names of the ten parameters of a link, in vector order.
@@ -163,16 +161,6 @@ class RobotParameters:
         params = cls(arrays["P"], arrays["B"], arrays["u"], arrays["l"],
                      stroke=arrays["stroke"] or None, extra=extra)
         return params.validate(source, diagnostics) if validate else params
-
-    @classmethod
-    def read(cls, path, validate=True, diagnostics=None):
-        """Read the SPEC's robot-parameters JSON file at ``path``."""
-        data = read_json(path)  # within the readers' limits (formats.text)
-        return cls.from_dict(data, source=path, validate=validate, diagnostics=diagnostics)
-
-    def write(self, path):
-        """Write the JSON file atomically (nothing half-written on failure)."""
-        write_text_atomic(path, self.to_json())
 
 
 def _numbers(value, size, what, source):

@@ -22,7 +22,6 @@ convex corner at the origin of {p} (material on the side where n . x < 0 for
 all three), so every outward normal points away from the other two faces.
 """
 
-import os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -34,8 +33,6 @@ from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.engine.rotations import (make_transform, matrix_to_pose,
                                                   pose_to_matrix)
 from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements, PlanePoints
-from ThreePlanesWorkbench.formats.csv_points import write_points_csv
-from ThreePlanesWorkbench.formats.tables import write_motors, write_poses
 
 #: Perturbations of the truth from the nominal (1 sigma), after the paper's
 #: Table I: joint positions ~1-2 mm, track directions a few mrad, lengths 0.5 mm.
@@ -377,22 +374,19 @@ class DigitalTwin:
                 self.injected_outliers.append((plane.pose, plane.label, index))
         return out
 
-    # -- files --------------------------------------------------------------------
-    def write(self, folder, h_list, outliers=0, outlier_um=30.0):
-        """Write a measurement campaign in the SPEC's files into ``folder``.
+    # -- a campaign ---------------------------------------------------------------
+    def campaign(self, h_list, outliers=0, outlier_um=30.0):
+        """A measurement campaign at the motor displacements ``h_list`` (K x 6, mm):
+        :meth:`measure` with ``outliers`` points mis-touched by ``outlier_um`` (um),
+        with the true poses and the truth to compare with.
 
-        ``points.csv`` (probe points with i,j,k), ``motors.csv``,
-        ``nominal.json``, ``truth.json`` (the true parameters plus keys
-        ``mTb`` (4x4 rows), ``plane_normals`` (in {p}), ``noise_um``, ``seed``,
-        ``layout``)
-        and ``true_poses.csv`` (the true bTp of every pose). Returns the
-        :class:`Measurements` written.
+        The truth is the true parameters plus keys ``mTb`` (4x4 rows),
+        ``plane_normals`` (in {p}), ``noise_um``, ``seed``, ``layout``,
+        ``injected_outliers`` and the effects' own (:meth:`effects_truth`): what
+        ``simulate`` writes to truth.json (``usecases.simulated_campaign``).
         """
-
         h_list = np.atleast_2d(np.asarray(h_list, dtype=float))
         measurements = self.measure(h_list, outliers=outliers, outlier_um=outlier_um)
-        poses = np.arange(len(h_list))
-        true_poses = matrix_to_pose(self.true_pose(h_list))
         truth = self.truth.copy()
         truth.extra.update({"mTb": self.mTb.tolist(),
                             "plane_normals": self.plane_normals.tolist(),
@@ -400,13 +394,27 @@ class DigitalTwin:
                             "layout": self.layout,
                             "injected_outliers": [list(o) for o in self.injected_outliers]})
         truth.extra.update(self.effects_truth())
-        os.makedirs(folder, exist_ok=True)
-        write_points_csv(os.path.join(folder, "points.csv"), measurements)
-        write_motors(os.path.join(folder, "motors.csv"), poses, h_list)
-        write_poses(os.path.join(folder, "true_poses.csv"), poses, true_poses)
-        self.nominal.write(os.path.join(folder, "nominal.json"))
-        truth.write(os.path.join(folder, "truth.json"))
-        return measurements
+        return SimulatedCampaign(measurements=measurements, poses=np.arange(len(h_list)),
+                                 h=h_list, true_poses=matrix_to_pose(self.true_pose(h_list)),
+                                 nominal=self.nominal, truth=truth)
+
+
+@dataclass
+class SimulatedCampaign:
+    """What :meth:`DigitalTwin.campaign` measured: the SPEC's files' contents.
+
+    ``measurements`` the probe points (``core.points.Measurements``), ``poses``
+    the pose numbers 0..K-1, ``h`` (K, 6) their motor displacements (mm),
+    ``true_poses`` (K, 6) the true bTp of each as pose vectors (mm, degrees),
+    ``nominal`` and ``truth`` (``RobotParameters``, the truth with the twin's keys).
+    """
+
+    measurements: Measurements
+    poses: np.ndarray
+    h: np.ndarray
+    true_poses: np.ndarray
+    nominal: RobotParameters
+    truth: RobotParameters
 
 
 def perturbed_truth(nominal, rng, joint_sigma=JOINT_SIGMA_MM, tilt_sigma=TRACK_TILT_SIGMA_RAD,

@@ -21,6 +21,7 @@ from ThreePlanesWorkbench.document.objects import ResultProxy
 from ThreePlanesWorkbench.document.robot_object import ROBOT_TYPE, robot_nominal
 from ThreePlanesWorkbench.engine.nominal import default_nominal
 from ThreePlanesWorkbench.engine.params import RobotParameters
+from ThreePlanesWorkbench.usecases.parameter_files import read_parameters
 
 DEFAULT_SOURCE = "embedded default robot"
 RESULT_TYPE = ResultProxy.Type
@@ -132,7 +133,7 @@ class NominalChoice:
             return {"nominal": result_parameters(result), "robot": None,
                     "nominal_source": f"{result.Label} of {self.doc.Name}"}
         if kind == "file":
-            return {"nominal": RobotParameters.read(value), "robot": None,
+            return {"nominal": read_parameters(value), "robot": None,
                     "nominal_source": value}
         return {"nominal": default_nominal(), "robot": None, "nominal_source": DEFAULT_SOURCE}
 

@@ -13,4 +13,6 @@ their input, call one, and show what it returns.
 - :mod:`.session`        plan a session from files; export a session journal
 - :mod:`.result_export`  a Result's parameters JSON and HTML report written to a folder
 - :mod:`.session_files`  the names of a session's journal and plan files
+- :mod:`.parameter_files` the robot's parameters and a calibration's result as JSON files
+- :mod:`.simulated_campaign` a campaign measured on the digital twin written as the SPEC's files
 """

@@ -4,11 +4,11 @@ from ThreePlanesWorkbench.core.diagnostics import gathering
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import parse_plane_map
 from ThreePlanesWorkbench.engine.model_calibration import calibrate_model
-from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.formats.atomic import all_or_none
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.tables import read_motors
 from ThreePlanesWorkbench.usecases.outputs import check_outputs_spare_inputs
+from ThreePlanesWorkbench.usecases.parameter_files import read_parameters, write_result
 
 
 def read_campaign_points(paths, plane_map=None, units=None, pose=None, diagnostics=None,
@@ -45,7 +45,7 @@ def calibrate_campaign(points, motors, nominal, out=None, method="full", plane_m
     """
     diagnostics = gathering(diagnostics)
     check_outputs_spare_inputs([out, pattern], list(points) + [motors, nominal])
-    nominal_params = RobotParameters.read(nominal, diagnostics=diagnostics)
+    nominal_params = read_parameters(nominal, diagnostics=diagnostics)
     table = read_motors(motors)
     measurements = read_campaign_points(points, plane_map, units, pose, diagnostics,
                                         skip_unmapped=skip_unmapped)
@@ -64,7 +64,7 @@ def calibrate_campaign(points, motors, nominal, out=None, method="full", plane_m
             from ThreePlanesWorkbench.report.plots import PATTERN_FIGURE, plot_model_pattern
             plot_model_pattern(figure, pattern, title=PATTERN_FIGURE[1].split(":")[0])
         if out:
-            result.write(out)
+            write_result(out, result)
     result.diagnostics = diagnostics
     return result
 

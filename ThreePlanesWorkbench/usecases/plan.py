@@ -9,11 +9,11 @@ from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.engine import planning
 from ThreePlanesWorkbench.engine.design import full_method_jacobian
 from ThreePlanesWorkbench.engine.drive_planning import order_for_drives
-from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.formats.atomic import all_or_none
 from ThreePlanesWorkbench.formats.tables import write_motors, write_poses
 from ThreePlanesWorkbench.motion.safety import parse_stroke
 from ThreePlanesWorkbench.usecases.outputs import check_output_files, check_outputs_spare_inputs
+from ThreePlanesWorkbench.usecases.parameter_files import read_parameters
 
 
 def plan_to_files(nominal, count, out, motors_out=None,
@@ -53,7 +53,7 @@ def plan_to_files(nominal, count, out, motors_out=None,
     if model == "drive" and not (screw_pitch_mm and np.isfinite(screw_pitch_mm)
                                  and screw_pitch_mm > 0):
         raise InputError("--model drive needs the screw pitch (--screw-pitch MM, positive)")
-    params = RobotParameters.read(nominal, diagnostics=diagnostics)
+    params = read_parameters(nominal, diagnostics=diagnostics)
     if stroke is not None:
         strokes = parse_stroke(stroke)
     elif params.stroke is not None:

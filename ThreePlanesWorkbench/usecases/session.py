@@ -2,12 +2,12 @@
 
 import os
 
-from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.formats.atomic import all_or_none, make_folder
 from ThreePlanesWorkbench.formats.tables import read_poses
 from ThreePlanesWorkbench.motion.safety import DEFAULT_MAX_FEED, MotionLimits
 from ThreePlanesWorkbench.motion.session import plan_session
 from ThreePlanesWorkbench.usecases.outputs import check_output_folder, folder_files
+from ThreePlanesWorkbench.usecases.parameter_files import read_parameters
 
 #: What an export writes into its folder: the SPEC's points, motors and poses.
 SESSION_FILES = ("points.csv", "motors.csv", "poses.csv")
@@ -47,7 +47,7 @@ def plan_session_files(params_path, poses_path, stroke=None, max_feed=DEFAULT_MA
     line). ``stroke``, ``max_feed`` and ``feed`` as ``MotionLimits.for_params``;
     ``options`` (port, dialect, ...) go to the header.
     """
-    params = RobotParameters.read(params_path, diagnostics=diagnostics)
+    params = read_parameters(params_path, diagnostics=diagnostics)
     limits = MotionLimits.for_params(params, stroke, max_feed, source=params_path)
     limits.feed(feed)
     table = read_poses(poses_path)

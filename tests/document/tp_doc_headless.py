@@ -12,6 +12,7 @@ import numpy as np
 import ThreePlanesWorkbench
 from ThreePlanesWorkbench.document import make, make_robot
 from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.usecases.simulated_campaign import write_simulated_campaign
 from tp_docfixtures import robot_with_planes
 from tp_robotfixtures import ball_picks, build_primitive_robot, planes_on
 
@@ -24,7 +25,7 @@ class TestHeadlessExample(unittest.TestCase):
         cls.folder = tempfile.mkdtemp(prefix="tp-headless-")
         cls.twin = make_twin(seed=9)
         cls.data = os.path.join(cls.folder, "campaign")
-        cls.twin.write(cls.data, cls.twin.calibration_motors(12))
+        write_simulated_campaign(cls.twin, cls.data, cls.twin.calibration_motors(12))
 
     @classmethod
     def tearDownClass(cls):

@@ -8,6 +8,7 @@ from ThreePlanesWorkbench.engine.rotations import invert_transform
 from ThreePlanesWorkbench.engine.twin import make_twin
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
+from ThreePlanesWorkbench.usecases.simulated_campaign import write_simulated_campaign
 from tp_docfixtures import new_document, placement_matrix, snapshot
 
 
@@ -123,7 +124,7 @@ class TestImport(unittest.TestCase):
         twin, h, measured = _campaign(noise_um=1.0, poses=3)
         folder = tempfile.mkdtemp(prefix="tp-import-")
         self.addCleanup(shutil.rmtree, folder)
-        twin.write(folder, h)
+        write_simulated_campaign(twin, folder, h)
         points = os.path.join(folder, "points.csv")
         with open(points) as f:  # CMM feature labels instead of the plane names
             text = f.read().replace(",alpha,", ",PLN_A,").replace(",beta,", ",PLN_B,")

@@ -9,6 +9,8 @@ from ThreePlanesWorkbench.engine.params import RobotParameters, link_parameter_l
 from ThreePlanesWorkbench.engine.twin import make_twin
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.tables import read_motors
+from ThreePlanesWorkbench.usecases.parameter_files import read_parameters
+from ThreePlanesWorkbench.usecases.simulated_campaign import write_simulated_campaign
 from cli_runner import run_cli
 
 
@@ -16,7 +18,7 @@ from cli_runner import run_cli
 def campaign(tmp_path_factory):
     folder = tmp_path_factory.mktemp("twin")
     twin = make_twin(seed=4)
-    twin.write(str(folder), twin.calibration_motors(20))
+    write_simulated_campaign(twin, str(folder), twin.calibration_motors(20))
     return folder, twin
 
 
@@ -35,7 +37,7 @@ def test_seed_method_writes_spec_json_with_statistics(campaign, tmp_path):
     params = RobotParameters.from_dict(data, validate=False)  # seed: home need not close
     # Same as the library on the same files (the CLI adds nothing of its own).
     numbers, h = read_motors(str(folder / "motors.csv"))
-    library = calibrate(RobotParameters.read(str(folder / "nominal.json")),
+    library = calibrate(read_parameters(str(folder / "nominal.json")),
                         read_points([str(folder / "points.csv")]), (numbers, h), method="seed")
     assert np.allclose(params.to_vector(), library.params.to_vector(), atol=1e-9)
     std = data["std"]["links"]

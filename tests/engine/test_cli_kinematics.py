@@ -6,6 +6,7 @@ from ThreePlanesWorkbench.engine.kinematics import inverse_kinematics
 from ThreePlanesWorkbench.engine.nominal import default_nominal
 from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
 from ThreePlanesWorkbench.formats.tables import read_motors, read_poses
+from ThreePlanesWorkbench.usecases.parameter_files import write_parameters
 from cli_runner import run_cli
 
 
@@ -19,7 +20,7 @@ def write_poses_csv(path, rows, comment=True):
 
 def test_ik_then_fk_round_trip(tmp_path):
     params_file = tmp_path / "robot.json"
-    default_nominal().write(str(params_file))
+    write_parameters(str(params_file), default_nominal())
     poses = np.array([[0, 0, 0, 0, 0, 0], [5.0, -3.0, 2.0, 1.5, -2.0, 3.0],
                       [-8.0, 8.0, -8.0, -4.0, 4.0, -4.0]])
     write_poses_csv(tmp_path / "poses.csv", [[k, *row] for k, row in enumerate(poses)])
@@ -41,7 +42,7 @@ def test_ik_then_fk_round_trip(tmp_path):
 
 def test_ik_unreachable_pose_names_line_and_link(tmp_path):
     params_file = tmp_path / "robot.json"
-    default_nominal().write(str(params_file))
+    write_parameters(str(params_file), default_nominal())
     write_poses_csv(tmp_path / "poses.csv", [[0, 0, 0, 0, 0, 0, 0], [7, 90.0, 0, 0, 0, 0, 0]])
     out_file = tmp_path / "motors.csv"
     out = run_cli("ik", "--params", params_file, "--poses", tmp_path / "poses.csv",
@@ -57,7 +58,7 @@ def test_ik_unreachable_pose_names_line_and_link(tmp_path):
 
 def test_ik_warns_outside_stroke(tmp_path):
     params_file = tmp_path / "robot.json"
-    default_nominal().write(str(params_file))
+    write_parameters(str(params_file), default_nominal())
     # A 45 mm lift moves every carriage by 45 mm, beyond the +-40 mm strokes.
     write_poses_csv(tmp_path / "poses.csv", [[3, 0, 0, 45.0, 0, 0, 0]], comment=False)
     out = run_cli("ik", "--params", params_file, "--poses", tmp_path / "poses.csv",
@@ -69,7 +70,7 @@ def test_ik_warns_outside_stroke(tmp_path):
 
 def test_fk_rejects_displacements_no_pose_closes(tmp_path):
     params_file = tmp_path / "robot.json"
-    default_nominal().write(str(params_file))
+    write_parameters(str(params_file), default_nominal())
     motors = tmp_path / "motors.csv"
     motors.write_text("pose,h1,h2,h3,h4,h5,h6\n0,0,0,0,0,0,0\n4,200,-200,0,0,0,0\n")
     out = run_cli("fk", "--params", params_file, "--motors", motors,
@@ -88,7 +89,7 @@ def test_bad_inputs_exit_2_with_location(tmp_path):
     assert out.returncode == 2
     assert f"{params_file}: expected 6 links, found 1" in out.stderr
     good = tmp_path / "good.json"
-    default_nominal().write(str(good))
+    write_parameters(str(good), default_nominal())
     out = run_cli("fk", "--params", good, "--motors", motors, "--out", tmp_path / "p.csv")
     assert out.returncode == 2
     assert f"{motors}:2: h6 = 'zero' is not a number" in out.stderr
@@ -97,7 +98,7 @@ def test_bad_inputs_exit_2_with_location(tmp_path):
 
 def test_fk_warns_outside_stroke(tmp_path):
     params_file = tmp_path / "robot.json"
-    default_nominal().write(str(params_file))
+    write_parameters(str(params_file), default_nominal())
     motors = tmp_path / "motors.csv"
     motors.write_text("pose,h1,h2,h3,h4,h5,h6\n2,45,45,45,45,45,45\n")
     out = run_cli("fk", "--params", params_file, "--motors", motors,

@@ -4,7 +4,7 @@ import json
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.engine.params import RobotParameters
+from ThreePlanesWorkbench.usecases.parameter_files import read_parameters
 from cli_runner import run_cli
 
 
@@ -49,7 +49,7 @@ def test_fk_and_ik_use_the_drive_model_in_the_order_driven(drives, tmp_path):
     assert run_cli("calibrate", *files(drives), "--out", params, "--model", "drive",
                    "--screw-pitch", 5).returncode == 0
     # An older reader sees the geometry.
-    RobotParameters.read(str(params))
+    read_parameters(str(params))
     fk = run_cli("fk", "--params", params, "--motors", drives / "motors.csv", "--out",
                  tmp_path / "fk.csv")
     assert fk.returncode == 0, fk.stderr

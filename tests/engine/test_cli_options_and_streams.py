@@ -56,9 +56,9 @@ def test_robot_move_takes_a_negative_pose_and_stroke(bare_nominal, stroke, tmp_p
     # the displacements of that pose, not of another: the inverse kinematics of the pose
     # read with its signs (any sign lost moves some link by 0.1 mm or more)
     from ThreePlanesWorkbench.engine.kinematics import inverse_kinematics
-    from ThreePlanesWorkbench.engine.params import RobotParameters
     from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
-    expected = inverse_kinematics(RobotParameters.read(str(bare_nominal)),
+    from ThreePlanesWorkbench.usecases.parameter_files import read_parameters
+    expected = inverse_kinematics(read_parameters(str(bare_nominal)),
                                   pose_to_matrix([-1, 2, -1, 0.5, -0.3, 1]))
     h = [float(v) for v in run.stdout.split("h = ")[1].split()[0].split(",")]
     # The read-back: grbl moves to the commanded 4 decimals and reports MPos with 3,

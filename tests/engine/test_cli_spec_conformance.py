@@ -19,6 +19,8 @@ import pytest
 
 from ThreePlanesWorkbench import cli
 from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.usecases.parameter_files import read_parameters
+from ThreePlanesWorkbench.usecases.simulated_campaign import write_simulated_campaign
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 DMIS_MAP = "alpha=PLN_A,beta=PLN_B,gamma=PLN_G"
@@ -70,7 +72,7 @@ def files(tmp_path_factory):
     """Good campaign files (``good``) and bad variants (``bad``: name -> path)."""
     folder = tmp_path_factory.mktemp("campaign")
     twin = make_twin(seed=7)
-    twin.write(str(folder), twin.calibration_motors(POSES))
+    write_simulated_campaign(twin, str(folder), twin.calibration_motors(POSES))
     good = {"points": str(folder / "points.csv"), "motors": str(folder / "motors.csv"),
             "nominal": str(folder / "nominal.json"), "params": str(folder / "truth.json"),
             "poses": str(folder / "true_poses.csv")}
@@ -488,11 +490,10 @@ def test_session_run_names_the_poses_file_and_line_of_an_unreachable_pose(files,
 def test_session_export_refusal_makes_no_folder(files, tmp_path, capsys, where):
     """--out under a file gave a traceback; a journal with nothing to export left the
     folder made."""
-    from ThreePlanesWorkbench.engine.params import RobotParameters
     from ThreePlanesWorkbench.motion.safety import MotionLimits
     from ThreePlanesWorkbench.motion.session import Journal, plan_session
     good, _, folder = files
-    nominal = RobotParameters.read(good["nominal"])
+    nominal = read_parameters(good["nominal"])
     journal = tmp_path / "j.jsonl"
     Journal.create(str(journal), plan_session(nominal, [0], [[0.0] * 6],
                                               MotionLimits.for_params(nominal)))

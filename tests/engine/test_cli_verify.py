@@ -13,6 +13,7 @@ from ThreePlanesWorkbench.engine.twin import make_twin
 from ThreePlanesWorkbench.engine.verification import pose_errors
 from ThreePlanesWorkbench.formats.csv_points import write_points_csv
 from ThreePlanesWorkbench.formats.tables import read_motors, write_poses
+from ThreePlanesWorkbench.usecases.simulated_campaign import write_simulated_campaign
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
@@ -29,7 +30,7 @@ def verified(tmp_path_factory):
     poses are then the twin's own true poses, so the errors have an exact reference."""
     folder = tmp_path_factory.mktemp("verify")
     twin = make_twin(seed=8)
-    twin.write(str(folder), twin.calibration_motors(20))
+    write_simulated_campaign(twin, str(folder), twin.calibration_motors(20))
     assert cli("calibrate", "--points", folder / "points.csv", "--motors",
                folder / "motors.csv", "--nominal", folder / "nominal.json",
                "--out", folder / "R.json").returncode == 0

@@ -47,6 +47,7 @@ from ThreePlanesWorkbench.motion.dialects import open_controller
 from ThreePlanesWorkbench.motion.driver import ControllerTimeout
 from ThreePlanesWorkbench.motion.grbl import ALARM_TEXT, ERROR_TEXT, is_banner
 from ThreePlanesWorkbench.motion.session import Journal
+from ThreePlanesWorkbench.usecases.parameter_files import write_parameters
 
 pytestmark = pytest.mark.slow  # end to end: the firmware's own sessions
 
@@ -78,7 +79,7 @@ class Scenario:
     def __init__(self, root, name, binary, twin, poses):
         self.folder = root / name
         self.folder.mkdir()
-        twin.nominal.write(str(self.folder / "nominal.json"))
+        write_parameters(str(self.folder / "nominal.json"), twin.nominal)
         write_poses(str(self.folder / "plan.csv"), range(len(poses)), poses)
         self.firmware = GrblHalFirmware(binary, str(self.folder / "firmware"))
         self.port = self.firmware.path

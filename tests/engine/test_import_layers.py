@@ -10,8 +10,10 @@ The layer order (README "How the code is laid out"), lowest first::
     core < formats < engine < {motion, report} < usecases < document < {gui, cli}
 
 A module may import modules of its own layer and of the layers below it, never
-of a layer above nor of a sibling in braces. The package's ``__init__`` (paths
-and version) sits with ``core``; ``__main__`` (``python3 -m``) above ``cli``.
+of a layer above nor of a sibling in braces. The engine, besides, imports no
+reader or writer (``formats``) and opens no file (issue 18). The package's
+``__init__`` (paths and version) sits with ``core``; ``__main__`` (``python3 -m``)
+above ``cli``.
 """
 
 import ast
@@ -154,3 +156,56 @@ def test_imports_point_down_the_layer_order(layer):
             if other != layer and LAYER_RANK[other] >= LAYER_RANK[layer]:
                 wrong.append(f"{module} (line {line}) imports {target}")
     assert not wrong, f"{layer} imports a layer above or beside it:\n" + "\n".join(wrong)
+
+
+#: What opens a file: the built-in and its aliases, and the file forms of json and numpy.
+FILE_OPENERS = {"open", "io.open", "os.open", "os.fdopen", "codecs.open", "json.dump",
+                "json.load", "np.load", "np.save", "np.savez", "np.loadtxt", "np.savetxt",
+                "np.genfromtxt", "numpy.load", "numpy.save", "numpy.loadtxt", "numpy.savetxt"}
+
+
+def file_openings(tree):
+    """``(call, line)`` of each call in ``tree`` that opens a file: a name of
+    :data:`FILE_OPENERS`, a method ``.open``/``.read_text``/``.write_text`` (pathlib)
+    or a ``.tofile``/``.fromfile`` of numpy."""
+    for node in ast.walk(tree):
+        if not isinstance(node, ast.Call):
+            continue
+        name = _dotted(node.func)
+        method = node.func.attr if isinstance(node.func, ast.Attribute) else None
+        if name in FILE_OPENERS or method in ("open", "read_text", "write_text", "read_bytes",
+                                              "write_bytes", "tofile", "fromfile"):
+            yield name or f".{method}", node.lineno
+
+
+def _dotted(node):
+    """``a.b.c`` of a name or an attribute chain, else None."""
+    if isinstance(node, ast.Name):
+        return node.id
+    if isinstance(node, ast.Attribute):
+        base = _dotted(node.value)
+        return f"{base}.{node.attr}" if base else None
+    return None
+
+
+def test_the_file_check_finds_every_way_of_opening():
+    tree = ast.parse("with open(p) as f: pass\nio.open(p)\njson.dump(d, f)\n"
+                     "np.savetxt(p, a)\npathlib.Path(p).write_text('x')\n"
+                     "json.dumps(d)\nnp.asarray(a)\n")
+    assert sorted(line for _, line in file_openings(tree)) == [1, 2, 3, 4, 5]
+
+
+def test_the_engine_opens_no_file_and_imports_no_reader():
+    """Issue 18: the engine works on the core's types and never opens a file; the
+    readers and writers (``formats``) and the jobs that use them (``usecases``) do."""
+    wrong = []
+    for module, path in sorted(package_modules().items()):
+        if layer_of(module) != "engine":
+            continue
+        wrong += [f"{module} (line {line}) imports {target}"
+                  for target, line in sorted(GRAPH[module].items())
+                  if layer_of(target) == "formats"]
+        with open(path, encoding="utf-8") as f:
+            tree = ast.parse(f.read(), filename=path)
+        wrong += [f"{module} (line {line}) calls {call}" for call, line in file_openings(tree)]
+    assert not wrong, "the engine touches files:\n" + "\n".join(wrong)

@@ -22,6 +22,7 @@ from ThreePlanesWorkbench.engine.twin_effects import (TwinDrift, make_effects_tw
                                                      random_load)
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.usecases.parameter_files import read_parameters, write_result
 
 
 def campaign(seed, drives=False, load=False, drift=None, poses=60, homes=()):
@@ -235,10 +236,10 @@ def test_parameters_json_keeps_the_models_as_added_keys(tmp_path):
     twin, h, m = campaign(1, drives=True, poses=30)
     result, _ = calibrated(twin, h, m, "drive")
     path = tmp_path / "R.json"
-    result.write(str(path))
+    write_result(str(path), result)
     data = json.loads(path.read_text())
     assert data["model"] == "geometric,drive" and data["drive_model"]["pitch_mm"] == 5.0
-    params = RobotParameters.read(str(path))
+    params = read_parameters(str(path))
     drive, _ = models_of(params)
     np.testing.assert_array_equal(drive.to_vector(), models_of(result.params)[0].to_vector())
     desired = pose_to_matrix(twin.random_poses(10, rng=np.random.default_rng(3)))

@@ -15,6 +15,7 @@ from ThreePlanesWorkbench.formats.tables import read_motors, write_poses
 from ThreePlanesWorkbench.motion.dialects import open_controller
 from ThreePlanesWorkbench.motion.session import Journal
 from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
+from ThreePlanesWorkbench.usecases.parameter_files import write_parameters
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 ENV = dict(os.environ, PYTHONPATH=ROOT)
@@ -35,7 +36,7 @@ def twin():
 
 @pytest.fixture
 def files(tmp_path, twin):
-    twin.nominal.write(str(tmp_path / "nominal.json"))
+    write_parameters(str(tmp_path / "nominal.json"), twin.nominal)
     poses = np.vstack([np.zeros(6), twin.random_poses(20)])
     write_poses(str(tmp_path / "plan.csv"), range(21), poses)
     return tmp_path, poses

@@ -10,7 +10,6 @@ import pytest
 
 from ThreePlanesWorkbench.engine.drive_model import DriveModel
 from ThreePlanesWorkbench.engine.kinematics import inverse_kinematics
-from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
 from ThreePlanesWorkbench.engine.twin import make_twin
 from ThreePlanesWorkbench.formats.tables import write_poses
@@ -18,6 +17,7 @@ from ThreePlanesWorkbench.motion.dialects import open_controller
 from ThreePlanesWorkbench.motion.safety import MotionLimits
 from ThreePlanesWorkbench.motion.session import Journal, MeasurementSession, plan_session
 from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
+from ThreePlanesWorkbench.usecases.parameter_files import read_parameters
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 ENV = dict(os.environ, PYTHONPATH=ROOT)
@@ -41,7 +41,7 @@ def drive_params(tmp_path):
                        np.full((6, 1), -1e-3), np.full(6, BACKLASH_MM))
     data["drive_model"] = drive.to_dict()
     (tmp_path / "drive.json").write_text(json.dumps(data))
-    params = RobotParameters.read(str(tmp_path / "drive.json"))
+    params = read_parameters(str(tmp_path / "drive.json"))
     return tmp_path, params, drive
 
 

@@ -38,6 +38,7 @@ from ThreePlanesWorkbench.motion.safety import MotionLimits
 from ThreePlanesWorkbench.motion.session import (Journal, MeasurementSession, SessionPaused,
                                                  plan_session)
 from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
+from ThreePlanesWorkbench.usecases.parameter_files import write_parameters
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 IPPDME = os.path.join(ROOT, "..", "shared", "external", "ippdme")
@@ -542,7 +543,7 @@ def test_cli_session_with_a_live_cmm(tmp_path, twin):
     cmm = SimulatedCmm(part, homed=False, noise_mm=NOISE_MM,
                        home_position=twin.mTb[:3, 3] + [0.0, 0.0, 120.0],
                        faults={PER_POSE + 5: "1006"})
-    twin.nominal.write(str(tmp_path / "nominal.json"))
+    write_parameters(str(tmp_path / "nominal.json"), twin.nominal)
     write_poses(str(tmp_path / "plan.csv"), range(POSES),
                 np.vstack([np.zeros(6), twin.random_poses(POSES - 1)]))
     write_points_csv(str(tmp_path / "touch.csv"), twin.measure(np.zeros((1, 6))))

@@ -25,6 +25,7 @@ from ThreePlanesWorkbench.engine.twin import make_twin
 from ThreePlanesWorkbench.formats.tables import write_poses
 from ThreePlanesWorkbench.motion.dialects import open_controller
 from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
+from ThreePlanesWorkbench.usecases.parameter_files import write_parameters
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 ENV = dict(os.environ, PYTHONPATH=ROOT)
@@ -53,7 +54,7 @@ def up_20(twin):
 
 @pytest.fixture
 def folder(tmp_path, twin):
-    twin.nominal.write(str(tmp_path / "nominal.json"))
+    write_parameters(str(tmp_path / "nominal.json"), twin.nominal)
     # home, then a pose 20 mm up: about 4 s at 300 mm/min in real time
     write_poses(str(tmp_path / "plan.csv"), range(2),
                 np.array([np.zeros(6), [0, 0, 20, 0, 0, 0]]))

@@ -7,6 +7,7 @@ import pytest
 from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
 from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.usecases.parameter_files import read_parameters, write_parameters
 
 
 def closed_params():
@@ -21,10 +22,10 @@ def test_json_round_trip_keeps_values_and_unknown_keys(tmp_path):
     params = closed_params()
     params.extra["method"] = "full"
     path = tmp_path / "p.json"
-    params.write(str(path))
+    write_parameters(str(path), params)
     data = json.loads(path.read_text())
     assert data["schema"] == "threeplanes/robot-parameters@1" and len(data["links"]) == 6
-    back = RobotParameters.read(str(path))
+    back = read_parameters(str(path))
     np.testing.assert_array_equal(back.to_vector(), params.to_vector())
     np.testing.assert_array_equal(back.stroke, params.stroke)
     assert back.extra["method"] == "full"
@@ -48,32 +49,32 @@ def test_errors_name_file_and_problem(tmp_path):
     good = closed_params().to_dict()
     bad = json.loads(json.dumps(good)); bad["links"] = bad["links"][:5]
     with pytest.raises(InputError, match="bad.json: expected 6 links, found 5"):
-        RobotParameters.read(write(tmp_path, bad))
+        read_parameters(write(tmp_path, bad))
     bad = json.loads(json.dumps(good)); bad["links"][2]["u"] = [0, 0, 2]
     with pytest.raises(InputError, match="link 3: track direction u has length 2"):
-        RobotParameters.read(write(tmp_path, bad))
+        read_parameters(write(tmp_path, bad))
     with pytest.raises(InputError, match=r"bad.json:3: not valid JSON"):
-        RobotParameters.read(write(tmp_path, '{\n"links":\n [,]}'))
+        read_parameters(write(tmp_path, '{\n"links":\n [,]}'))
     bad = json.loads(json.dumps(good)); bad["links"][0]["l"] = "95"
     with pytest.raises(InputError, match="link 1: l must be a number"):
-        RobotParameters.read(write(tmp_path, bad))
+        read_parameters(write(tmp_path, bad))
 
 
 def test_home_closure_warns_then_refuses(tmp_path):
     data = closed_params().to_dict()
     data["links"][4]["l"] += 0.01
     with pytest.warns(ThreePlanesWarning, match="link 5: home closes only to -10.0 um"):
-        RobotParameters.read(write(tmp_path, data))
+        read_parameters(write(tmp_path, data))
     data["links"][4]["l"] += 30
     with pytest.raises(InputError, match="link 5: home does not close"):
-        RobotParameters.read(write(tmp_path, data))
+        read_parameters(write(tmp_path, data))
 
 
 def test_written_files_get_ordinary_permissions(tmp_path):
     import os
     import stat
     path = tmp_path / "p.json"
-    closed_params().write(str(path))
+    write_parameters(str(path), closed_params())
     umask = os.umask(0)
     os.umask(umask)
     assert stat.S_IMODE(os.stat(path).st_mode) == 0o666 & ~umask

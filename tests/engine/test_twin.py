@@ -4,11 +4,12 @@ import os
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
 from ThreePlanesWorkbench.engine.twin import make_twin, solve_pose
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.tables import read_motors, read_poses
+from ThreePlanesWorkbench.usecases.parameter_files import read_parameters
+from ThreePlanesWorkbench.usecases.simulated_campaign import write_simulated_campaign
 
 
 @pytest.fixture(scope="module")
@@ -105,7 +106,7 @@ def test_own_solver_does_not_depend_on_engine_kinematics():
 def test_write_produces_the_spec_files(tmp_path):
     twin = make_twin(seed=5)
     h = twin.calibration_motors(4)
-    written = twin.write(str(tmp_path), h)
+    written = write_simulated_campaign(twin, str(tmp_path), h)
     names = sorted(os.listdir(tmp_path))
     assert names == ["motors.csv", "nominal.json", "points.csv", "true_poses.csv", "truth.json"]
     m = read_points([str(tmp_path / "points.csv")]).mapped().require_planes()
@@ -113,7 +114,7 @@ def test_write_produces_the_spec_files(tmp_path):
     poses, h_read = read_motors(str(tmp_path / "motors.csv"))
     np.testing.assert_array_equal(poses, np.arange(5))
     np.testing.assert_allclose(h_read, h, rtol=0, atol=1e-12)
-    truth = RobotParameters.read(str(tmp_path / "truth.json"))
+    truth = read_parameters(str(tmp_path / "truth.json"))
     np.testing.assert_allclose(truth.to_vector(), twin.truth.to_vector(), atol=1e-12)
     np.testing.assert_allclose(np.array(truth.extra["mTb"]), twin.mTb, atol=1e-12)
     assert truth.extra["layout"] == "spread"

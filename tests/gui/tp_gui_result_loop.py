@@ -36,6 +36,7 @@ class TestResultLoop(NarrowPanelCase, unittest.TestCase):
     def test_export_writes_the_parameters_json_and_the_report(self):
         from ThreePlanesWorkbench.engine.params import RobotParameters
         from ThreePlanesWorkbench.gui import commands
+        from ThreePlanesWorkbench.usecases.parameter_files import read_parameters
         _session, result = self.calibrated()
         Gui.Selection.clearSelection()
         Gui.Selection.addSelection(result)
@@ -50,7 +51,7 @@ class TestResultLoop(NarrowPanelCase, unittest.TestCase):
         finally:
             commands.choose_export_folder = original
         self.assertEqual(asked, [result.Label])
-        exported = RobotParameters.read(os.path.join(folder, "parameters.json"))
+        exported = read_parameters(os.path.join(folder, "parameters.json"))
         identified = RobotParameters.from_dict(json.loads(result.ParametersJson))
         np.testing.assert_array_equal(exported.to_vector(), identified.to_vector())
         with open(os.path.join(folder, "report.html"), encoding="utf-8") as page:
@@ -82,6 +83,7 @@ class TestResultLoop(NarrowPanelCase, unittest.TestCase):
         from ThreePlanesWorkbench.formats.tables import write_poses
         from ThreePlanesWorkbench.gui import commands
         from ThreePlanesWorkbench.gui.panel_verify import summary
+        from ThreePlanesWorkbench.usecases.simulated_campaign import write_simulated_campaign
         session, result = self.calibrated()
         identified = RobotParameters.from_dict(json.loads(result.ParametersJson))
         desired = self.twin.random_poses(8, rng=np.random.default_rng(11))
@@ -90,8 +92,9 @@ class TestResultLoop(NarrowPanelCase, unittest.TestCase):
         runs = {}
         for run, params in (("nominal", None), ("result", identified)):
             folder = os.path.join(self.folder, f"run-{run}")
-            self.twin.write(folder, np.vstack([np.zeros((1, 6)),
-                                               self.twin.motors_for(desired, params)]))
+            write_simulated_campaign(self.twin, folder,
+                                     np.vstack([np.zeros((1, 6)),
+                                                self.twin.motors_for(desired, params)]))
             runs[run] = [os.path.join(folder, "points.csv")]
         self.assertTrue(commands.COMMANDS["ThreePlanes_Verify"].IsActive())
         from ThreePlanesWorkbench.gui.panel_verify import VerifyPanel

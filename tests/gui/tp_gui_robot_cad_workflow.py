@@ -24,6 +24,7 @@ import numpy as np
 import ThreePlanesWorkbench
 from ThreePlanesWorkbench.document import make
 from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.usecases.simulated_campaign import write_simulated_campaign
 from PySide import QtGui
 from tpgui_helpers import (cut_widgets, default_task_width, events, save_panel, save_view,
                            set_task_dock_width, shown_form, task_button, wait_until)
@@ -44,7 +45,7 @@ class TestStepAssemblyToCalibration(unittest.TestCase):
         cls.folder = tempfile.mkdtemp(prefix="tp-gui-step-")
         cls.twin = make_twin(seed=3)
         cls.h = cls.twin.calibration_motors(12, rng=np.random.default_rng(5))
-        cls.twin.write(cls.folder, cls.h)
+        write_simulated_campaign(cls.twin, cls.folder, cls.h)
         # The vendor's file: the robot drawn where the twin stands on the CMM table.
         vendor = FreeCAD.newDocument("TpVendor")
         objects = build_primitive_robot(vendor, cls.twin.nominal, dTp=cls.twin.mTb)

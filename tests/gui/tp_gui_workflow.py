@@ -50,10 +50,11 @@ class TestWorkflow(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         from ThreePlanesWorkbench.engine.twin import make_twin
+        from ThreePlanesWorkbench.usecases.simulated_campaign import write_simulated_campaign
         cls.folder = tempfile.mkdtemp(prefix="tp-gui-")
         cls.twin = make_twin(seed=3)
         cls.h = cls.twin.calibration_motors(12, rng=np.random.default_rng(5))
-        cls.twin.write(cls.folder, cls.h)
+        write_simulated_campaign(cls.twin, cls.folder, cls.h)
         relabel(os.path.join(cls.folder, "points.csv"),
                 {"alpha": "PLN_TOP", "beta": "PLN_SIDE", "gamma": "PLN_FRONT"})
 

@@ -257,7 +257,9 @@ class NarrowPanelCase:
     def write_campaign(cls, folder, poses):
         """The twin's campaign of ``poses`` poses besides home (points.csv, motors.csv...)
         written into ``folder``; returns ``folder``."""
-        cls.twin.write(folder, cls.twin.calibration_motors(poses, rng=np.random.default_rng(5)))
+        from ThreePlanesWorkbench.usecases.simulated_campaign import write_simulated_campaign
+        write_simulated_campaign(cls.twin, folder,
+                                 cls.twin.calibration_motors(poses, rng=np.random.default_rng(5)))
         return folder
 
     def setUp(self):
