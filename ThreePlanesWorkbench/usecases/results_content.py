@@ -292,12 +292,14 @@ def identifiability_paragraphs(data, advice=None, poses=0, missing_h_reason=None
     if not data:
         return ["This result holds no identifiability figures."]
     out = []
-    if "per_link" in data:
-        out += _seed_paragraphs(data)
-    else:
-        out += _full_paragraphs(data, poses)
-    out += advice_paragraphs(advice, missing_h_reason)
-    return out
+    seed = "per_link" in data
+    out += _seed_paragraphs(data, poses) if seed else _full_paragraphs(data, poses)
+    advice_text = advice_paragraphs(advice, missing_h_reason)
+    if seed and advice is not None:
+        # The advice is the full method's (all probe points at once): say so.
+        advice_text[-1] += (" (Worked out for the full method, which fits all the probe "
+                            "points at once; poses that help it help every link's fit too.)")
+    return out + advice_text
 
 
 def _full_paragraphs(data, poses):
@@ -342,15 +344,16 @@ def _full_paragraphs(data, poses):
     return out
 
 
-def _seed_paragraphs(data):
+def _seed_paragraphs(data, poses=0):
     lines = []
     short_links = []
     for link in data["per_link"]:
         short = int(link["free_parameters"]) - int(link["rank"])
         if short > 0:
             short_links.append((link["link"], short))
-    out = ["The paper's method fits each link's 9 parameters on its own, from the link's "
-           "equation at every pose (eqn 9)."]
+    at = f"each of these {poses} poses" if poses else "every pose"
+    out = [f"The paper's method fits each link's 9 parameters on its own, from the link's "
+           f"equation at {at} (eqn 9)."]
     if short_links:
         needed = max(s for _, s in short_links)
         for link, short in short_links:

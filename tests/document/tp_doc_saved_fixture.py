@@ -134,6 +134,36 @@ class TestSavedFixture(unittest.TestCase):
         self.assertLess(after, before)
         self.assertEqual(list(result.PosesUsed), list(range(13)))
 
+    def test_the_results_view_of_an_old_result_comes_from_the_file(self):
+        # The results view's content, rebuilt from the saved Result and its session's
+        # measurements alone (no calibration in memory): Table I against the saved
+        # parameters, and the poses that would help from the saved motor displacements.
+        from ThreePlanesWorkbench.document.results_view_data import (result_content,
+                                                                     result_displacements)
+        result = self.doc.getObject("Result")
+        content = result_content(result)
+        identified = RobotParameters.from_dict(json.loads(result.ParametersJson),
+                                               validate=False).to_vector()
+        nominal = RobotParameters.from_dict(json.loads(result.NominalJson),
+                                            validate=False).to_vector()
+        rows = content.table_one[1:]
+        self.assertEqual(len(rows), 60)
+        for k, row in enumerate(rows):
+            fine = 1e-6 if row[2] == "1" else 1e-5
+            self.assertAlmostEqual(float(row[5]), identified[k] - nominal[k], delta=0.6 * fine)
+        h, why_not = result_displacements(result)
+        self.assertIsNone(why_not)
+        session = self.doc.getObject("Session")
+        motors = make.session_motors(session)
+        np.testing.assert_array_equal(h, [motors[p] for p in result.PosesUsed])
+        self.assertIsNotNone(content.advice)
+        text = content.identifiability_text()
+        self.assertIn(f"at each of these {len(result.PosesUsed)} poses", text)  # seed method
+        self.assertIn("Worked out for the full method", text)
+        self.assertIn("Poses that would help most", text)
+        self.assertEqual(len(content.figures), 7 + bool(
+            json.loads(result.StatisticsJson).get("adequacy", {}).get("pattern")))
+
 
 if __name__ == "__main__":
     unittest.main()
