@@ -155,6 +155,7 @@ class TestWorkflow(unittest.TestCase):
         self.assertIn("Map the CMM's labels so that PLN_SIDE is beta, PLN_TOP is alpha.",
                       panel.status_text())
         save_panel(panel.form, "import-panel-swapped.png")
+        self.assertEqual(cut_widgets(panel.form), [])  # the long message whole at 264 px
         self.assertFalse(panel.accept())
         panel.set_mapping(alpha="PLN_TOP", beta="PLN_SIDE", gamma="PLN_FRONT")
         events()
