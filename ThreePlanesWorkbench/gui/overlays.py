@@ -8,17 +8,32 @@ multiplies row vectors, so the matrix goes in transposed.
 Measured frames differ from nominal ones by micrometres; to make that visible
 a frame is drawn at ``nominal . exp(factor . log(nominal^-1 . measured))``: the
 deviation's translation and rotation vector scaled by the exaggeration factor.
+
+Labels (pose numbers, "nominal platform frame") are :class:`ScreenLabels`: placed in
+screen pixels at each redraw of the view, where the frames' origins project, so that
+they do not overlap whatever the camera (:mod:`.label_layout`).
 """
+
+import itertools
+import weakref
 
 import numpy as np
 from pivy import coin
 from scipy.spatial.transform import Rotation
+
+from ThreePlanesWorkbench.gui import label_layout
 
 AXIS_COLOURS = ((0.9, 0.1, 0.1), (0.1, 0.7, 0.1), (0.15, 0.25, 0.95))  # X red, Y green, Z blue
 MARKERS = {5: "CIRCLE_FILLED_5_5", 7: "CIRCLE_FILLED_7_7", 9: "CIRCLE_FILLED_9_9"}
 #: Frames beyond which a TriadSet writes no labels: a 21-pose plan keeps its pose numbers,
 #: a few hundred overlap into a blot.
 MAX_LABELS = 30
+#: Size (px) of a character of Coin's default SoText2 font, rounded up (the legend's
+#: 27 characters span 188 px in FreeCAD 0.20 under Xvfb: 7 px each; 10 px high).
+CHARACTER_PX = (8.0, 12.0)
+LABEL_COLOUR = (0.1, 0.1, 0.1)
+LEADER_COLOUR = (0.45, 0.45, 0.45)
+LABEL_BACKGROUND = (1.0, 1.0, 0.94)
 
 
 def exaggerated(nominal, measured, factor):
@@ -48,7 +63,8 @@ def _sb_matrix(transform):
 class Triad:
     """One frame triad: ``node`` is an ``SoAnnotation`` to put in a scene graph."""
 
-    def __init__(self, transform=np.eye(4), size=20.0, label="", line_width=3.0, dashed=False):
+    def __init__(self, transform=np.eye(4), size=20.0, label="", line_width=3.0, dashed=False,
+                 scene=None):
         self.node = coin.SoAnnotation()
         self.node.setName("ThreePlanesTriad")
         self._matrix = coin.SoMatrixTransform()
@@ -60,15 +76,10 @@ class Triad:
         light = coin.SoLightModel()
         light.model = coin.SoLightModel.BASE_COLOR
         self.node.addChild(light)
+        self.labels = ScreenLabels(scene=scene)
+        self.node.addChild(self.labels.node)
         self.node.addChild(self._matrix)
         self.node.addChild(style)
-        self._text = coin.SoText2()
-        text_group = coin.SoSeparator()
-        text_colour = coin.SoBaseColor()
-        text_colour.rgb = (0.1, 0.1, 0.1)
-        text_group.addChild(text_colour)
-        text_group.addChild(self._text)
-        self.node.addChild(text_group)
         self.node.addChild(self._scale)
         for axis, colour in enumerate(AXIS_COLOURS):
             group = coin.SoSeparator()
@@ -91,13 +102,21 @@ class Triad:
     def set_transform(self, transform):
         self.transform = np.array(transform, float)
         self._matrix.matrix.setValue(_sb_matrix(self.transform))
+        if hasattr(self, "label") and hasattr(self, "size"):
+            self.set_label(self.label)
 
     def set_size(self, size):
         self.size = float(size)
         self._scale.scaleFactor.setValue(self.size, self.size, self.size)
+        if hasattr(self, "label"):
+            self.set_label(self.label)
 
     def set_label(self, label):
-        self._text.string.setValue(label or "")
+        self.label = label or ""
+        origin = self.transform[:3, 3]
+        axes = [(origin, end) for end in self.axis_end_points()]
+        self.labels.set_labels([origin] if self.label else [],
+                               [self.label] if self.label else [], axes)
 
     def axis_end_points(self):
         """Ends of the X, Y, Z lines in the scene's frame (mm), shape (3, 3)."""
@@ -120,7 +139,7 @@ class TriadSet:
     """
 
     def __init__(self, transforms=np.zeros((0, 4, 4)), size=20.0, labels=None,
-                 max_labels=MAX_LABELS, line_width=3.0, dashed=False):
+                 max_labels=MAX_LABELS, line_width=3.0, dashed=False, scene=None):
         self.node = coin.SoAnnotation()
         self.node.setName("ThreePlanesTriads")
         light = coin.SoLightModel()
@@ -140,8 +159,8 @@ class TriadSet:
             self.node.addChild(base)
             self.node.addChild(lines)
             self._lines.append(lines)
-        self._text = coin.SoSeparator()
-        self.node.addChild(self._text)
+        self._labels = ScreenLabels(scene=scene)
+        self.node.addChild(self._labels.node)
         self.max_labels = int(max_labels)
         self.set_frames(transforms, size, labels)
 
@@ -171,29 +190,230 @@ class TriadSet:
         self._draw_labels()
 
     def _draw_labels(self):
-        self._text.removeAllChildren()
-        if not self.labels or len(self) > self.max_labels:
-            self.labelled = False
-            return
-        colour = coin.SoBaseColor()
-        colour.rgb = (0.1, 0.1, 0.1)
-        self._text.addChild(colour)
-        # SoTranslation accumulates inside the separator: each moves from the previous origin.
-        previous = np.zeros(3)
-        for origin, label in zip(self.transforms[:, :3, 3], self.labels):
-            move = coin.SoTranslation()
-            move.translation.setValue(*(origin - previous).tolist())
-            text = coin.SoText2()
-            text.string.setValue(label)
-            self._text.addChild(move)
-            self._text.addChild(text)
-            previous = origin
-        self.labelled = True
+        self.labelled = bool(self.labels) and len(self) <= self.max_labels
+        # the axes, for the labels of this set and of others to keep off
+        axes = np.stack([np.repeat(self.transforms[:, None, :3, 3], 3, axis=1),
+                         self.axis_end_points()], axis=2).reshape(-1, 2, 3)
+        if self.labelled:
+            self._labels.set_labels(self.transforms[:, :3, 3], self.labels, axes)
+        else:
+            self._labels.set_labels([], [], axes if len(self) <= self.max_labels else ())
+
+    @property
+    def screen_labels(self):
+        """The :class:`ScreenLabels` writing the frames' labels."""
+        return self._labels
 
     def axis_end_points(self):
         """Ends of the X, Y, Z lines in the scene's frame (mm), shape (N, 3, 3)."""
         return (self.transforms[:, None, :3, 3]
                 + self.size * np.swapaxes(self.transforms[:, :3, :3], 1, 2))
+
+
+def project(points, to_clip, viewport):
+    """Pixels (N, 2) where ``points`` (N, 3) fall in ``viewport`` (width, height px), by
+    ``to_clip`` (4, 4: the row-vector matrix from the points' coordinates to clip space)."""
+    points = np.asarray(points, float).reshape(-1, 3)
+    clip = np.hstack([points, np.ones((len(points), 1))]) @ to_clip
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ndc = clip[:, :2] / clip[:, 3:]
+    return (ndc + 1.0) / 2.0 * np.asarray(viewport, float)
+
+
+def _layout_labels(labels, action):
+    """SoCallback of a :class:`ScreenLabels` (``labels``: a weak reference to it)."""
+    alive = labels()
+    if alive is not None:
+        alive.layout(action)
+
+
+class ScreenLabels:
+    """Texts at 3D anchors, placed in screen pixels where they overlap neither each other
+    nor another anchor: ``node`` is an ``SoSeparator`` to put in a scene graph.
+
+    At each render an ``SoCallback`` projects the anchors (mm, in the coordinates of the
+    node's place in the graph) with the view's own camera and viewport, lays the labels
+    out (:func:`label_layout.place_labels`) and moves the texts, drawn under a camera of
+    their own spanning the viewport (-1..1), with a leader line from a moved label to its
+    anchor. They keep off the lines ``segments`` (the axes) of every ScreenLabels of the
+    same scene, and a ScreenLabels made later avoids the labels of those made before it
+    (``boxes`` of the last layout, px).
+    """
+
+    _serials = itertools.count()
+    _alive = weakref.WeakValueDictionary()
+
+    def __init__(self, anchors=(), texts=(), segments=(), scene=None):
+        self.serial = next(ScreenLabels._serials)
+        #: Labels of the same ``scene`` (a document's name: its views show them all) keep
+        #: off each other's lines; None: only off their own.
+        self.scene = scene
+        ScreenLabels._alive[self.serial] = self
+        self.node = coin.SoSeparator()
+        self.node.setName("ThreePlanesLabels")
+        # the texts move at each render without notifying: no cache may keep them
+        self.node.renderCaching = coin.SoSeparator.OFF
+        self._callback = coin.SoCallback()
+        # Coin keeps the callback: a weak reference lets these labels go (and out of
+        # the others' obstacles) when their drawing is dropped
+        self._callback.setCallback(_layout_labels, weakref.ref(self))
+        self.node.addChild(self._callback)
+        screen = coin.SoSeparator()
+        camera = coin.SoOrthographicCamera()
+        camera.viewportMapping = coin.SoCamera.LEAVE_ALONE
+        camera.height = 2.0
+        camera.position = (0.0, 0.0, 1.0)
+        camera.nearDistance = 0.5
+        camera.farDistance = 1.5
+        light = coin.SoLightModel()
+        light.model = coin.SoLightModel.BASE_COLOR
+        leader_colour = coin.SoBaseColor()
+        leader_colour.rgb = LEADER_COLOUR
+        style = coin.SoDrawStyle()
+        style.lineWidth = 1.0
+        self._leader_points = coin.SoCoordinate3()
+        self._leaders = coin.SoIndexedLineSet()
+        # a pale box behind each text keeps it readable over lines it could not avoid
+        # (the CAD model's edges, frames drawn by other objects)
+        back_colour = coin.SoBaseColor()
+        back_colour.rgb = LABEL_BACKGROUND
+        self._back_points = coin.SoCoordinate3()
+        self._backs = coin.SoFaceSet()
+        self._texts = coin.SoSeparator()
+        children = [camera, light, leader_colour, style, self._leader_points,
+                    self._leaders, back_colour, self._back_points, self._backs, self._texts]
+        if hasattr(coin, "SoDepthBuffer"):  # screen drawings: their order decides, not depth
+            depth = coin.SoDepthBuffer()
+            depth.test = False
+            children.insert(1, depth)
+        for child in children:
+            screen.addChild(child)
+        self.node.addChild(screen)
+        self.set_labels(anchors, texts, segments)
+
+    def set_labels(self, anchors, texts, segments=()):
+        """Write ``texts`` at ``anchors`` (N, 3 mm) instead, off the lines ``segments``
+        (M, 2, 3 mm: the axes drawn) where there is room."""
+        self.anchors = np.array(anchors, float).reshape(-1, 3)
+        self.segments = np.array(segments, float).reshape(-1, 2, 3)
+        self.texts = [str(t) for t in texts]
+        self.sizes = np.array([[CHARACTER_PX[0] * len(t) + 1.0, CHARACTER_PX[1]]
+                               for t in self.texts]).reshape(-1, 2)
+        self._texts.removeAllChildren()
+        self._moves = []
+        if self.texts:
+            colour = coin.SoBaseColor()
+            colour.rgb = LABEL_COLOUR
+            self._texts.addChild(colour)
+        for text in self.texts:
+            group = coin.SoSeparator()
+            move = coin.SoTranslation()
+            words = coin.SoText2()
+            words.string.setValue(text)
+            group.addChild(move)
+            group.addChild(words)
+            self._texts.addChild(group)
+            self._moves.append(move)
+        self._leaders.coordIndex.deleteValues(0)
+        self._leader_points.point.deleteValues(0)
+        self._back_points.point.deleteValues(0)
+        self._backs.numVertices.deleteValues(0)
+        self.screen_anchors = np.zeros((0, 2))
+        self.model = np.eye(4)
+        self.boxes = np.zeros((0, 4))
+        self.view_key = None
+        self.viewport = np.ones(2)
+        self._last = None
+
+    def layout(self, action):
+        """Lay the labels out for the view ``action`` (an SoGLRenderAction) renders."""
+        if not action.isOfType(coin.SoGLRenderAction.getClassTypeId()):
+            return
+        state = action.getState()
+        volume = coin.SoViewVolumeElement.get(state)
+        region = coin.SoViewportRegionElement.get(state)
+        model = coin.SoModelMatrixElement.get(state)
+        viewport = np.array(region.getViewportSizePixels().getValue(), float)
+        # row vectors, as Coin multiplies: model matrix, then the view volume's
+        self.model = np.array(model.getValue(), float)
+        view = np.array(volume.getMatrix().getValue(), float)
+        view_key = (tuple(viewport), np.round(view, 9).tobytes())
+        self.view_key = view_key
+        if self.texts:
+            self.place(project(self.anchors, self.model @ view, viewport), viewport,
+                       view_key, view)
+
+    def obstacles(self, view_key, view, viewport):
+        """Boxes (K, 4 px) of the labels made before these and laid out in this view, and
+        the lines (M, 2, 2 px) of all in the same scene, projected by ``view`` (4, 4)."""
+        boxes = []
+        lines = [project(self.segments.reshape(-1, 3), self.model @ view,
+                         viewport).reshape(-1, 2, 2)]
+        for serial, other in sorted(ScreenLabels._alive.items()):
+            if serial == self.serial or self.scene is None or other.scene != self.scene:
+                continue
+            if serial < self.serial and other.view_key == view_key:
+                boxes.append(other.boxes)
+            if len(other.segments):
+                lines.append(project(other.segments.reshape(-1, 3), other.model @ view,
+                                     viewport).reshape(-1, 2, 2))
+        return (np.vstack(boxes) if boxes else np.zeros((0, 4)), np.concatenate(lines))
+
+    def place(self, screen_anchors, viewport, view_key, view):
+        """Lay the labels out for anchors at ``screen_anchors`` (N, 2 px) in ``viewport``
+        of the ``view`` (4, 4: the view volume's matrix) and move the texts there (without
+        notifying: this runs while Coin renders)."""
+        avoid, lines = self.obstacles(view_key, view, viewport)
+        key = (view_key, np.round(screen_anchors, 1).tobytes(), avoid.tobytes(),
+               np.round(lines, 1).tobytes())
+        if key == self._last:
+            return
+        self._last = key
+        corners = label_layout.place_labels(screen_anchors, self.sizes, viewport, avoid,
+                                            lines)
+        self.screen_anchors, self.view_key = np.array(screen_anchors, float), view_key
+        self.boxes = np.hstack([corners, corners + self.sizes])
+        self.viewport = np.array(viewport, float)
+
+        def to_screen(px):  # the texts' camera spans the viewport: -1..1 both ways
+            return (2.0 * np.asarray(px) / self.viewport - 1.0).tolist()
+        for move, corner in zip(self._moves, corners):
+            move.enableNotify(False)
+            move.translation.setValue(*to_screen(corner), 0.0)
+            move.enableNotify(True)
+        points, index = [], []
+        for anchor, corner, size in zip(self.screen_anchors, corners, self.sizes):
+            end = label_layout.leader_end(anchor, corner, size)
+            if np.hypot(*(end - anchor)) > label_layout.ANCHOR_PX + 1.0:
+                index += [len(points), len(points) + 1, -1]
+                points += [to_screen(anchor) + [0.0], to_screen(end) + [0.0]]
+        # the boxes behind the texts, 1 px larger all round; the text's descent below
+        # the baseline is inside its height (CHARACTER_PX)
+        corners_of_boxes = []
+        for x0, y0, x1, y1 in self.boxes + [-1.0, -3.0, 1.0, 1.0]:
+            corners_of_boxes += [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
+        backs = [to_screen(c) + [0.0] for c in corners_of_boxes]
+        nodes = (self._leader_points, self._leaders, self._back_points, self._backs)
+        for node in nodes:
+            node.enableNotify(False)
+        self._leader_points.point.deleteValues(0)
+        self._leaders.coordIndex.deleteValues(0)
+        if points:
+            self._leader_points.point.setValues(0, len(points), points)
+            self._leaders.coordIndex.setValues(0, len(index), index)
+        self._back_points.point.deleteValues(0)
+        self._backs.numVertices.deleteValues(0)
+        self._back_points.point.setValues(0, len(backs), backs)
+        self._backs.numVertices.setValues(0, len(self.boxes), [4] * len(self.boxes))
+        for node in nodes:
+            node.enableNotify(True)
+
+    @property
+    def leaders(self):
+        """Leader lines drawn, as (M, 2, 2) px ends (anchor, label)."""
+        points = np.array([tuple(v) for v in self._leader_points.point.getValues()]
+                          ).reshape(-1, 3)[:, :2]
+        return ((points + 1.0) / 2.0).reshape(-1, 2, 2) * self.viewport
 
 
 class Arrow:

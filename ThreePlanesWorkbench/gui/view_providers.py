@@ -296,7 +296,8 @@ class PlanesViewProvider(OverlayViewProvider):
             return
         obj, size = self.Object, self.Object.ViewObject.TriadSize
         self._triad = self._add(overlays.Triad(matrix(obj.NominalFrame), size,
-                                                 "nominal platform frame"))
+                                               "nominal platform frame",
+                                               scene=obj.Document.Name))
         for prefix in PLANE_PREFIXES:
             point, normal = getattr(obj, f"{prefix}Point"), getattr(obj, f"{prefix}Normal")
             if normal.Length > 0:
@@ -378,7 +379,7 @@ class MeasurementViewProvider(OverlayViewProvider):
                     shown, PLANE_COLOURS[prefix], preferences.get("MarkerSize")))
         self._triad = self._add(overlays.Triad(dTb @ matrix(obj.RelativePose),
                                                obj.ViewObject.TriadSize, f"pose {obj.Pose}",
-                                               line_width=2.0))
+                                               line_width=2.0, scene=obj.Document.Name))
 
     @property
     def markers(self):
@@ -537,11 +538,12 @@ class SessionViewProvider(ViewProvider):
         vobj = self.Object.ViewObject
         shown = self.shown_frames()
         transforms = np.array([f[1:] for f in shown]).reshape(-1, 2, 4, 4)
+        scene = self.Object.Document.Name
         self._nominal_triads = self._add(overlays.TriadSet(
-            transforms[:, 0], vobj.TriadSize, line_width=1.5, dashed=True))
+            transforms[:, 0], vobj.TriadSize, line_width=1.5, dashed=True, scene=scene))
         self._triads = self._add(overlays.TriadSet(
             transforms[:, 1], vobj.TriadSize, [str(pose) for pose, _, _ in shown],
-            max_labels=vobj.MaxLabels, line_width=3.0))
+            max_labels=vobj.MaxLabels, line_width=3.0, scene=scene))
         self._legend = self._add(overlays.Legend(legend_lines(vobj.Exaggeration,
                                                               vobj.CompareWith)))
 

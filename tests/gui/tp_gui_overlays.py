@@ -98,10 +98,11 @@ class TestManyPoseOverlays(unittest.TestCase):
         vp, vobj = self.vp, self.session.ViewObject
         self.assertEqual(len(vp.triads), POSES)
         self.assertEqual(len(vp.nominal_triads), POSES)
-        # Two TriadSets of 11 nodes and the root; no labels for 1000 frames. One Triad per
-        # pose (the earlier drawing) made about 40 nodes per pose: 40,000 here.
+        # Two TriadSets of 11 nodes and 13 of (empty) labels, and the root; no labels for
+        # 1000 frames. One Triad per pose (the earlier drawing) made about 40 nodes per
+        # pose: 40,000 here.
         self.assertFalse(vp.triads.labelled)
-        self.assertLessEqual(count_nodes(vp.root) - legend_nodes(vp), 25)
+        self.assertLessEqual(count_nodes(vp.root) - legend_nodes(vp), 49)
         self.assertEqual(labels(vp.triads), [])
         # The poses' own overlays are hidden: nothing is built for them (their root only).
         self.assertEqual(self.pose_nodes, POSES)
@@ -136,8 +137,9 @@ class TestManyPoseOverlays(unittest.TestCase):
         self.assertTrue(vp.triads.labelled)
         self.assertEqual(labels(vp.triads), [str(p) for p in range(100, 200, 10)])
         self.assertEqual(labels(vp.nominal_triads), [])
-        # root + 2 x 11 nodes + the labels' colour + 2 per label, and the legend
-        self.assertEqual(count_nodes(vp.root) - legend_nodes(vp), 1 + 22 + 1 + 2 * 10)
+        # root + 2 x (11 nodes + 13 of labels) + the labels' colour + 3 per label, and the
+        # legend
+        self.assertEqual(count_nodes(vp.root) - legend_nodes(vp), 1 + 48 + 1 + 3 * 10)
         # the frames drawn are those of the poses kept, by pose number
         by_pose = {pose: drawn for pose, _, drawn in vp.frames()}
         np.testing.assert_allclose(vp.triads.transforms,
