@@ -110,7 +110,8 @@ def results_content(title, nominal, identified, std, before, after, pose_numbers
         title=title,
         summary=worst_rms_text(before, after, "calibration poses (in-sample fit)" if in_sample
                                else "verification poses", length_unit, angle_unit),
-        table_one=table_one_view_cells(nominal, identified, std),
+        table_one=table_one_view_cells(nominal, identified, std)
+        + model_term_cells(statistics.get("model")),
         table_two=table_two_view_cells(before, after, in_sample, length_unit, angle_unit),
         table_two_note=(IN_SAMPLE_NOTE if in_sample else VERIFICATION_NOTE),
         figures=figures,
@@ -152,6 +153,50 @@ def table_one_view_cells(nominal, identified, std=None):
                       _fixed(nom, wide), _fixed(ident, wide), _fixed(ident - nom, fine, True),
                       "" if sd is None or not math.isfinite(sd) else _fixed(sd, fine)])
     return cells
+
+
+def model_term_cells(summary):
+    """Table I's rows of the terms beyond the geometry (``statistics["model"]`` of a drive or
+    compliance calibration, ``engine.identification_models.term_results``), in their
+    units; the nominal has none of them, so nominal is 0 and identified - nominal the value
+    (the centre of mass has no nominal); a term the data did not show is "fixed at 0". No
+    rows without such terms."""
+    summary = summary or {}
+    rows = []
+
+    def add(symbol, words, unit, values, stds, nominal=0.0):
+        for i, value in enumerate(values):
+            sd = stds[i] if stds is not None and i < len(stds) else None
+            rows.append([symbol(i), words(i), unit,
+                         "" if nominal is None else _fixed(nominal, 3),
+                         _fixed(value, 3), "" if nominal is None else _fixed(value - nominal,
+                                                                             3, True),
+                         "" if sd is None or not math.isfinite(sd) else
+                         "fixed at 0" if sd == 0 and value == 0 else _fixed(sd, 3)])
+    drive = summary.get("drive")
+    if drive:
+        add(lambda i: f"scale{i + 1}", lambda i: f"motor {i + 1} scale error", "ppm",
+            drive.get("scale_ppm", []), drive.get("scale_std_ppm"))
+        for kind in ("sin", "cos"):
+            values = drive.get(f"lead_{kind}_um", [])
+            stds = drive.get(f"lead_{kind}_std_um") or [None] * len(values)
+            for i, (harmonics, sd) in enumerate(zip(values, stds)):
+                harmonics = np.atleast_1d(harmonics)
+                sd = np.atleast_1d(sd) if sd is not None else [None] * len(harmonics)
+                add(lambda k, i=i: f"lead{i + 1}{kind}{k + 1}",
+                    lambda k, i=i: f"motor {i + 1} lead error, {kind}e {k + 1}x per turn"
+                    if kind == "sin" else f"motor {i + 1} lead error, cosine {k + 1}x per turn",
+                    "um", list(harmonics), list(sd))
+        add(lambda i: f"backlash{i + 1}", lambda i: f"motor {i + 1} backlash", "um",
+            drive.get("backlash_um", []), drive.get("backlash_std_um"))
+    compliance = summary.get("compliance")
+    if compliance:
+        add(lambda i: f"kappa{i + 1}", lambda i: f"link {i + 1} shortening under the load",
+            "um", compliance.get("kappa_um", []), compliance.get("kappa_std_um"))
+        add(lambda i: f"com{'xyz'[i]}", lambda i: f"load's centre of mass, {'XYZ'[i]} in {{p}}",
+            "mm", compliance.get("centre_of_mass_mm", []),
+            compliance.get("centre_of_mass_std_mm"), nominal=None)
+    return rows
 
 
 def table_two_view_cells(before, after, in_sample, length_unit=("um", 1000.0),

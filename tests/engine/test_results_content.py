@@ -176,3 +176,27 @@ def test_table_two_and_the_summary_in_the_units_asked_for():
     text = tables.worst_rms_text(before, after, "calibration poses")
     assert text == ("Worst RMS over the calibration poses: position 35.36 -> 3.536 um, "
                     "angle 1.2 -> 0.12 arcmin (nominal -> identified).")
+
+
+def test_table_one_lists_the_drive_and_compliance_terms_in_their_units(twin):
+    # statistics["model"] as engine.identification_models.term_results writes it.
+    summary = {"drive": {"pitch_mm": 5.0, "scale_ppm": [100.0 * k for k in range(6)],
+                         "scale_std_ppm": [2.0] * 6,
+                         "lead_sin_um": [[1.5]] * 6, "lead_sin_std_um": [[0.1]] * 6,
+                         "lead_cos_um": [[-0.5]] * 6, "lead_cos_std_um": [[0.1]] * 6,
+                         "backlash_um": [3.0] * 6, "backlash_std_um": [0.2] * 6},
+               "compliance": {"kappa_um": [4.0] * 6, "kappa_std_um": [0.5] * 6,
+                              "centre_of_mass_mm": [1.0, 2.0, 30.0],
+                              "centre_of_mass_std_mm": [0.1, 0.1, 0.3]}}
+    rows = rc.model_term_cells(summary)
+    assert len(rows) == 6 * 4 + 6 + 3
+    by_symbol = {r[0]: r for r in rows}
+    assert by_symbol["scale3"] == ["scale3", "motor 3 scale error", "ppm", "0.000", "200.000",
+                                   "+200.000", "2.000"]
+    assert by_symbol["lead2sin1"][2:6] == ["um", "0.000", "1.500", "+1.500"]
+    assert by_symbol["backlash6"][2] == "um" and by_symbol["kappa1"][2] == "um"
+    assert by_symbol["comz"][2:] == ["mm", "", "30.000", "", "0.300"]
+    assert by_symbol["lead2sin1"][1] == "motor 2 lead error, sine 1x per turn"
+    summary["drive"]["scale_ppm"][0] = summary["drive"]["scale_std_ppm"][0] = 0.0
+    assert rc.model_term_cells(summary)[0][6] == "fixed at 0"  # the fit left it out
+    assert rc.model_term_cells(None) == [] and rc.model_term_cells({"fixed_at_zero": ["x"]}) == []
