@@ -99,6 +99,10 @@ def _jsonable(value):
     if isinstance(value, (list, tuple)):
         return [_jsonable(v) for v in value]
     if isinstance(value, np.ndarray):
+        if value.dtype.kind in "biu" or (value.dtype.kind == "f" and np.isfinite(value).all()):
+            # Python bools, ints and floats already: the per-pose arrays of 10,000 poses
+            # are 300,000 numbers, too many to look at one by one.
+            return value.tolist()
         return _jsonable(value.tolist())
     if isinstance(value, (bool, np.bool_)):
         return bool(value)
