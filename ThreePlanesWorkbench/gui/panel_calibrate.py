@@ -424,7 +424,7 @@ class CalibratePanel:
                 f"({self.outcome['result'].method})"
         content = content_of_calibration(title, self.job.inputs[0], self.outcome["result"],
                                          self.outcome["errors"], self.outcome["warnings"])
-        self.results_view = show_results(content)
+        self.results_view = show_results(content, document=self.doc.Name)
         return self.results_view
 
     # -- task dialog API -----------------------------------------------------

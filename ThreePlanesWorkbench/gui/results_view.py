@@ -6,9 +6,12 @@ What is shown comes ready from ``usecases.results_content`` (a Result's, through
 panel): this module only lays it out. The figures are the report's matplotlib
 figures rendered to PNG (``results_content.FIGURE_DPI``) when the Figures tab is first
 shown; a click on one (or Enlarge) shows it at full size, Save PNG... writes it.
-One view per Result: showing it again brings its tab to the front, refreshed.
+One view per Result: showing it again brings its tab to the front, refreshed. A view
+belongs to its document, as a spreadsheet's does: closing the document (or deleting the
+Result) closes it.
 """
 
+import FreeCAD
 import FreeCADGui
 from PySide import QtCore, QtGui
 
@@ -23,30 +26,63 @@ from ThreePlanesWorkbench.usecases.results_content import results_content
 TILE_WIDTH = 460
 TAB_NAMES = ("Table I: parameters", "Table II: pose errors", "Figures", "Identifiability")
 
-#: Open views by key (document and Result names), so that a second Show brings it back.
-_OPEN = {}
-
-
 def mdi_area():
     """FreeCAD's document area (where 3D views and spreadsheets are tabs)."""
     return FreeCADGui.getMainWindow().findChild(QtGui.QMdiArea)
 
 
-def show_results(content, key=None, stale=""):
+class _DocumentWatcher:
+    """Closes the views of a document when it closes, and of a Result when it is deleted
+    (FreeCAD's document observer API)."""
+
+    def slotDeletedDocument(self, doc):  # FreeCAD API
+        close_views(lambda view: view.document == doc.Name)
+
+    def slotDeletedObject(self, obj):  # FreeCAD API
+        try:
+            key = (obj.Document.Name, obj.Name)
+        except (AttributeError, RuntimeError):
+            return
+        close_views(lambda view: view.key == key)
+
+
+_WATCHER = []
+
+
+def _watch_documents():
+    if not _WATCHER:
+        _WATCHER.append(_DocumentWatcher())
+        FreeCAD.addDocumentObserver(_WATCHER[0])
+
+
+def open_views():
+    """The results views shown, as :class:`ResultsView` widgets."""
+    area = mdi_area()
+    return [s.widget() for s in area.subWindowList() if isinstance(s.widget(), ResultsView)]
+
+
+def close_views(which):
+    """Close the results views for which ``which(view)`` is true."""
+    for view in open_views():
+        if which(view):
+            view.subwindow.close()
+
+
+def show_results(content, key=None, stale="", document=None):
     """Open (or bring back) the results view of ``content`` (a ``ResultsContent``) as a
     sub-window of FreeCAD's document area; returns the :class:`ResultsView`.
 
-    ``key`` identifies the Result (None: a calibration not kept, always a new view);
-    ``stale`` (the Result's StaleBecause) is shown as a warning above the tabs.
+    ``key`` identifies the Result, (document name, object name) (None: a calibration
+    not kept, always a new view); ``stale`` (the Result's StaleBecause) is shown as a
+    warning above the tabs; ``document`` (a name; default the key's) closes the view
+    when it closes.
     """
-    old = _OPEN.get(key) if key is not None else None
-    if old is not None:
-        try:
-            old.subwindow.close()
-        except RuntimeError:  # deleted by Qt with its window
-            pass
-        _OPEN.pop(key, None)
+    _watch_documents()
+    if key is not None:
+        close_views(lambda view: view.key == key)
     view = ResultsView(content, stale)
+    view.key = key
+    view.document = document or (key[0] if key else None)
     area = mdi_area()
     sub = area.addSubWindow(view)
     sub.setWindowTitle(f"Results: {content.title}")
@@ -55,9 +91,6 @@ def show_results(content, key=None, stale=""):
     view.subwindow = sub
     sub.show()
     area.setActiveSubWindow(sub)
-    if key is not None:
-        _OPEN[key] = view
-        sub.destroyed.connect(lambda *_: _OPEN.pop(key, None))
     return view
 
 
@@ -100,6 +133,8 @@ class ResultsView(QtGui.QWidget):
         super().__init__()
         self.content = content
         self.subwindow = None
+        self.key = None        # (document name, Result name); None: not kept yet
+        self.document = None   # name of the document the view belongs to
         self.pngs = {}
         self.tiles = []
         self.setObjectName("ThreePlanesResultsView")
@@ -271,4 +306,4 @@ def _escape(text):
 
 
 __all__ = ["ResultsView", "show_results", "show_result", "content_of_calibration", "mdi_area",
-           "TAB_NAMES"]
+           "open_views", "close_views", "TAB_NAMES"]

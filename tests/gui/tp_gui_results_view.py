@@ -12,8 +12,6 @@ import os
 import struct
 import unittest
 
-import numpy as np
-
 import FreeCAD
 import FreeCADGui as Gui
 from PySide import QtGui
@@ -177,6 +175,7 @@ class TestResultsView(NarrowPanelCase, unittest.TestCase):
         name = kept.Name
         FreeCAD.closeDocument(self.doc.Name)
         events()
+        self.assertEqual(self.shown_views(), [])  # closed with their document
         self.doc = FreeCAD.openDocument(path)
         events()
         kept = self.doc.getObject(name)
@@ -194,9 +193,9 @@ class TestResultsView(NarrowPanelCase, unittest.TestCase):
 
     @staticmethod
     def shown_views():
-        from ThreePlanesWorkbench.gui.results_view import ResultsView, mdi_area
-        return [s.widget() for s in mdi_area().subWindowList()
-                if isinstance(s.widget(), ResultsView)]
+        from ThreePlanesWorkbench.gui.results_view import open_views
+        events()  # a closed sub-window goes at the next events
+        return open_views()
 
     @staticmethod
     def texts(view):
@@ -233,7 +232,10 @@ class TestResultsView(NarrowPanelCase, unittest.TestCase):
         self.assertTrue(view.stale_label.isVisible())
         self.assertIn("cannot be worked out: the session's measurements changed",
                       view.identifiability.toPlainText())
-        np.testing.assert_array_equal(len(self.shown_views()), 1)
+        self.assertEqual(len(self.shown_views()), 1)  # the Result's view, refreshed
+        # Deleting the Result closes its view.
+        self.doc.removeObject(result.Name)
+        self.assertEqual(self.shown_views(), [])
 
 
 if __name__ == "__main__":
