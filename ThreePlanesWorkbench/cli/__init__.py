@@ -197,6 +197,23 @@ def _join_negative_values(parser, argv):
     return out
 
 
+#: Options whose empty value means something (``--faults ""``: none).
+EMPTY_ALLOWED = ("faults",)
+
+
+def _refuse_empty_values(args):
+    """:class:`InputError` naming the first option given an empty value (``--out ""``:
+    no file, folder or number is named by nothing; the system's own message would
+    name no file)."""
+    for dest, value in vars(args).items():
+        values = value if isinstance(value, list) else [value]
+        if dest not in EMPTY_ALLOWED and any(isinstance(v, str) and not v.strip()
+                                             for v in values):
+            among = f" among its {len(values)} values" if len(values) > 1 else ""
+            raise InputError(f"--{dest.replace('_', '-')}: an empty value{among} (it names "
+                             f"nothing)")
+
+
 def _standard_output_options(name, args):
     """Map ``-`` of the output file options to ``/dev/stdout``; True when one was.
 
@@ -284,6 +301,7 @@ def _main(argv):
 
     diagnostics = Diagnostics(report=lambda d: tell(f"{d.kind}: {d}\n"))
     try:
+        _refuse_empty_values(args)
         to_stdout = _standard_output_options(name, args)
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -74,6 +74,18 @@ def add_arguments(parser):
                         help="measure home again after every N poses and at the end")
 
 
+#: At most this many probe points (about 750 bytes of memory each while the twin makes
+#: them: 10,000 poses of 12 points took 147 MB): a little over the --poses limit at the
+#: default four points per plane; more is refused before any work starts.
+MAX_POINTS = 1_300_000
+#: The largest --noise-um, --outlier-um and --drift-um (um, a metre): beyond, the points
+#: leave any CMM's volume and the readers would refuse the files written.
+MAX_MICROMETRES = 1e6
+#: The largest --load-n (N): at the twin's compliance (up to 2.8 um/N) 10 kN shortens
+#: a link by 28 mm, a quarter of its length; beyond, the loaded links do not close.
+MAX_LOAD_N = 1e4
+
+
 def run(args, diagnostics):
     # whole-number options are 0..their limit by the parser (cli.INT_LIMITS)
     if args.poses < 1:
@@ -85,6 +97,21 @@ def run(args, diagnostics):
         if not (math.isfinite(value) and value >= 0):
             raise InputError(f"{option} {value:g}: must be a finite number, zero or positive")
     total = (args.poses + 1) * 3 * args.points_per_plane
+    repeats = -(-args.poses // args.repeat_home) if args.repeat_home else 0
+    if (args.poses + 1 + repeats) * 3 * args.points_per_plane > MAX_POINTS:
+        more = f" and --repeat-home {args.repeat_home}" if repeats else ""
+        raise InputError(f"--poses {args.poses} with --points-per-plane "
+                         f"{args.points_per_plane}{more}: "
+                         f"{(args.poses + 1 + repeats) * 3 * args.points_per_plane} probe "
+                         f"points, beyond the "
+                         f"{MAX_POINTS} the twin makes in bounded memory (about 750 bytes each)")
+    for option, value in (("--noise-um", args.noise_um), ("--outlier-um", args.outlier_um),
+                          ("--drift-um", args.drift_um)):
+        if value > MAX_MICROMETRES:
+            raise InputError(f"{option} {value:g}: beyond {MAX_MICROMETRES:g} um")
+    if args.load_n > MAX_LOAD_N:
+        raise InputError(f"--load-n {args.load_n:g}: beyond {MAX_LOAD_N:g} N (the twin's "
+                         f"links would shorten by more than a quarter of their length)")
     if not 0 <= args.outliers <= total:
         raise InputError(f"--outliers {args.outliers}: must be between 0 and {total} "
                          f"(the number of points)")

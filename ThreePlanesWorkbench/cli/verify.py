@@ -42,10 +42,12 @@ def run(args, diagnostics):
         for statistic in STATISTICS:
             print(comparison_table(runs[0][1], after, statistic))
     else:
-        print(f"Pose errors reached - desired over {count} poses (um, arc-minutes)")
+        print(f"Pose errors reached - desired over {count} pose{'s' if count > 1 else ''} "
+              f"(um, arc-minutes)" + ("; 3-sigma needs two poses or more" if count < 2 else ""))
         print(f"{'pose variable':<14}" + "".join(f"{s:>14}" for s in
                                                  ("RMS", "maximum", "3-sigma")))
         for j, (name, unit) in enumerate(zip(COMPONENTS, UNITS)):
             print(f"{name + ' (' + unit + ')':<14}" + "".join(
-                f"{after.statistics[s][j]:>14.4f}" for s in STATISTICS))
+                f"{after.statistics[s][j]:>14.4f}" if count > 1 or s != "three_sigma"
+                else f"{'-':>14}" for s in STATISTICS))
     return 0

@@ -38,10 +38,15 @@ uses. The solver is Levenberg-Marquardt on column-scaled normal equations
 
 Robustness. After a fit, each residual is standardised by a robust scale
 (1.4826 x the median absolute standardised residual) and its leverage
-(``r_i / (s sqrt(1 - h_ii))``); points beyond ``reject_sigma`` (default 4:
-a good point is dropped with probability 6e-5, a mis-touch of 10 um with
-1 um noise is caught) are dropped and the fit is repeated from where it
-stopped, re-admitting points that fit again, until the set stops changing.
+(``r_i / (s sqrt(1 - h_ii))``); points beyond ``reject_sigma`` are dropped
+and the fit is repeated from where it stopped, re-admitting points that fit
+again, until the set stops changing. The default threshold grows with the
+number of points m (:func:`rejection_threshold`, Chauvenet's criterion with a
+Bonferroni bound): m P(|z| > t) = :data:`FALSE_REJECTIONS`, never below
+:data:`REJECT_SIGMA`, so that clean data lose no genuine point (expected
+false rejections <= 0.01 per calibration; a fixed 4 sigma drops 1.5 of the
+24,012 points of 2,001 poses) while a mis-touch of 10 um with 1 um noise is
+still caught (t is 5.1 sigma at 24,012 points, 5.8 at 1.3 million).
 The rejected points are reported with their file and line.
 
 Uncertainty. ``sigma^2 = SSR / (m - n)`` over the points kept (n the rank);
@@ -53,6 +58,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.spatial.transform import Rotation
+from scipy.special import ndtri
 
 from ThreePlanesWorkbench.engine import kinematics
 from ThreePlanesWorkbench.engine.calibration_result import CalibrationResult
@@ -68,8 +74,11 @@ FRAME_UNKNOWNS = 6                  # the CMM frame: dt (mm), w (rad) of the bas
 PLANE_UNKNOWNS = 3                  # beta tilt, gamma azimuth, gamma elevation (rad)
 UNKNOWNS = ROBOT_UNKNOWNS + FRAME_UNKNOWNS + PLANE_UNKNOWNS
 AXES = "xyz"
-#: Default rejection threshold, in robust standard deviations.
+#: The least rejection threshold, in robust standard deviations (small point sets).
 REJECT_SIGMA = 4.0
+#: Expected number of genuine points rejected on clean (Gaussian) data, whatever
+#: their number: the default threshold is chosen for it (:func:`rejection_threshold`).
+FALSE_REJECTIONS = 0.01
 #: Before the first fit, points this many robust deviations off the nominal's
 #: prediction are set aside (a swapped plane label, a gross mis-touch) so that
 #: they cannot drag the first fit away; they come back if they fit at the end.
@@ -607,8 +616,19 @@ def motor_scale_test(Z, U, r, sigma2):
     return MotorScaleTest(estimate=estimate, std=std, z=z, visible=visible)
 
 
+def rejection_threshold(points, false_rejections=FALSE_REJECTIONS):
+    """Rejection threshold (robust standard deviations) for ``points`` residuals.
+
+    Chauvenet's criterion with a Bonferroni bound: the t with ``points`` x
+    P(|z| > t) = ``false_rejections`` for standard normal z, so that clean data
+    lose that many genuine points on average whatever their number; never below
+    :data:`REJECT_SIGMA`.
+    """
+    return max(REJECT_SIGMA, float(-ndtri(false_rejections / (2.0 * max(points, 1)))))
+
+
 def identify_full(nominal, measurements, poses, h, measured_poses=None, progress=None,
-                  reject_sigma=REJECT_SIGMA, max_iterations=50, max_rounds=6,
+                  reject_sigma=None, max_iterations=50, max_rounds=6,
                   motors_source=None, motors_lines=None, extension=None, diagnostics=None):
     """Identify the robot from the probe points directly (module docstring).
 
@@ -627,8 +647,9 @@ def identify_full(nominal, measurements, poses, h, measured_poses=None, progress
         kinematics (the fit predicts every pose from the parameters).
     progress : callable(fraction, message), optional
         Called every iteration; it may raise to cancel.
-    reject_sigma : float
-        Rejection threshold in robust standard deviations (``inf``: keep all).
+    reject_sigma : float, optional
+        Rejection threshold in robust standard deviations (``inf``: keep all;
+        default :func:`rejection_threshold` of the number of points).
     motors_source : str, optional
         File of ``h``: displacements the points do not fit are reported there,
         at the line of the pose that fits worst (``motors_lines``: ``{pose: line}``).
@@ -670,7 +691,7 @@ def identify_full(nominal, measurements, poses, h, measured_poses=None, progress
 
 
 def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None,
-             reject_sigma=REJECT_SIGMA, max_iterations=50, max_rounds=6, motors_source=None,
+             reject_sigma=None, max_iterations=50, max_rounds=6, motors_source=None,
              motors_lines=None, extension=None, diagnostics=None):
     """The fit behind :func:`identify_full`; returns a :class:`FullFit`."""
     diagnostics = collector(diagnostics)
@@ -687,6 +708,8 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
     if m <= UNKNOWNS:
         raise InputError(f"the full method needs more than {UNKNOWNS} probe points "
                          f"(it estimates {UNKNOWNS} unknowns); got {m}")
+    if reject_sigma is None:
+        reject_sigma = rejection_threshold(m)
     u0 = nominal.u / np.linalg.norm(nominal.u, axis=1, keepdims=True)
     dominant, free = track_axes(u0)
     signs = np.sign(u0[np.arange(LINKS), dominant])
@@ -789,7 +812,7 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
                          "line": data.line[q], "residual_um": float(r[q] * 1e3)})
     if outliers:
         diagnostics.warn(f"full method: {len(outliers)} probe point(s) do not fit the others (beyond "
-                         f"{reject_sigma:g} sigma) and were left out: "
+                         f"{reject_sigma:.3g} sigma) and were left out: "
                          + "; ".join(_outlier_place(o) + f"pose {o['pose']} {o['plane']} point "
                                      f"{o['index'] + 1} ({o['residual_um']:+.1f} um)" for o in outliers[:5])
                          + ("; ..." if len(outliers) > 5 else ""))

@@ -33,6 +33,10 @@ HOME_CLOSURE_WARN_MM = 1e-3
 HOME_CLOSURE_ERROR_FRACTION = 0.1
 #: |u_i| must be 1 within this (a file rounded to 1e-6 still passes).
 UNIT_TOLERANCE = 1e-5
+#: Joint coordinates and link lengths beyond this (mm, a kilometre, as the CMM points'
+#: limit) are no robot's: a unit or format mix-up, refused before any arithmetic
+#: (squares of 1e154 mm overflow).
+MAX_LENGTH_MM = 1e6
 
 
 @dataclass
@@ -88,6 +92,14 @@ class RobotParameters:
             if not np.all(np.isfinite(values)):
                 link = int(np.argwhere(~np.isfinite(values.reshape(LINKS, -1)))[0][0]) + 1
                 raise InputError(f"link {link}: {name} is not a finite number", file=source)
+        for name in ("P", "B", "l"):
+            values = getattr(self, name).reshape(LINKS, -1)
+            beyond = np.argwhere(np.abs(values) > MAX_LENGTH_MM)
+            if len(beyond):
+                link, k = beyond[0]
+                raise InputError(f"link {link + 1}: {name} = {values[link, k]:.6g} mm is beyond "
+                                 f"{MAX_LENGTH_MM:g} mm, no robot's size (check the units)",
+                                 file=source)
         norms = np.linalg.norm(self.u, axis=1)
         for i, n in enumerate(norms):
             if abs(n - 1.0) > UNIT_TOLERANCE:
@@ -105,7 +117,7 @@ class RobotParameters:
         closure = self.home_closure()
         for i, gap in enumerate(closure):
             if abs(gap) > HOME_CLOSURE_ERROR_FRACTION * self.l[i]:
-                raise InputError(f"link {i + 1}: home does not close: |P - B| - l = {gap:.4f} mm "
+                raise InputError(f"link {i + 1}: home does not close: |P - B| - l = {gap:.6g} mm "
                                  f"(more than {HOME_CLOSURE_ERROR_FRACTION:.0%} of l)", file=source)
             if abs(gap) > HOME_CLOSURE_WARN_MM:
                 diagnostics.warn(f"link {i + 1}: home closes only to {gap * 1000:.1f} um "

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ThreePlanesWorkbench.core.diagnostics import collector
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.engine.frames import measured_relative_poses
 from ThreePlanesWorkbench.engine.kinematics import inverse_kinematics
@@ -121,9 +122,22 @@ def verify_measured(params, desired, measurements, home_poses=(0,), diagnostics=
         raise InputError(f"verification needs a home measurement (pose "
                          f"{' or '.join(str(p) for p in home_poses)} at h = 0)")
     targets = sorted(p for p in desired if p not in homes)
+    if not targets:
+        raise InputError("the desired poses hold no pose besides home: nothing to verify")
     missing = [p for p in targets if p not in measured]
     if missing:
-        raise InputError(f"desired pose {missing[0]} has no probe points")
+        more = f" ({len(missing)} of {len(targets)} desired poses)" if len(missing) > 1 else ""
+        raise InputError(f"desired pose {missing[0]} has no probe points{more}")
+    unused = [p for p in measured if p not in desired and p not in homes]
+    if unused:
+        # Points of poses nobody desired: a wrong desired file, or pose numbers shifted.
+        shown = ", ".join(str(p) for p in unused[:5]) + (", ..." if len(unused) > 5 else "")
+        files = sorted({pp.source for pp in measurements.planes
+                        if pp.pose in set(unused) and pp.source})
+        collector(diagnostics).warn(
+            f"the probe points of pose(s) {shown} ({len(unused)} of {len(measured)} measured "
+            f"poses) have no desired pose and are not verified",
+            file=", ".join(files[:3]) + (", ..." if len(files) > 3 else "") or None)
     order = homes + targets
     bTp = measured_relative_poses(measurements, order, np.array([p in homes for p in order]),
                                   diagnostics)
@@ -148,6 +162,9 @@ def comparison_table(before, after, statistic="rms"):
         stats = stats.statistics if isinstance(stats, Verification) else stats
         rows.append(np.asarray(stats[statistic]))
     title = {"rms": "root-mean-square", "max": "maximum", "three_sigma": "3-sigma"}[statistic]
+    if statistic == "three_sigma" and min(_pose_count(r) for r in (before, after)) < 2:
+        return (f"Pose errors, {title} (um, arc-minutes): not defined for a single pose "
+                f"(a standard deviation needs two)\n")
     lines = [f"Pose errors, {title} (um, arc-minutes)",
              f"{'pose variable':<14}{'pre-calibration':>18}{'post-calibration':>18}{'ratio':>9}"]
     for j, (name, unit) in enumerate(zip(COMPONENTS, UNITS)):
@@ -155,6 +172,11 @@ def comparison_table(before, after, statistic="rms"):
         lines.append(f"{name + ' (' + unit + ')':<14}{rows[0][j]:>18.4f}{rows[1][j]:>18.4f}"
                      f"{ratio:>9.1f}")
     return "\n".join(lines) + "\n"
+
+
+def _pose_count(stats):
+    """The number of poses of a statistics dict or :class:`Verification`."""
+    return (stats.statistics if isinstance(stats, Verification) else stats)["count"]
 
 
 def summary_dict(stats):

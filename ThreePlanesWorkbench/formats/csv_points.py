@@ -161,8 +161,43 @@ def read_points_csv(path, units=None, pose=None, diagnostics=None):
             diagnostics.warn(f"{what} is given in {len(blocks)} separate blocks (lines {spans}), each "
                              f"a whole plane of {MIN_BLOCK_POINTS} or more points: they are read as one "
                              f"plane of {len(entries)} points (a plane measured again, pasted with the "
-                             f"same pose number?)", file=path, line=blocks[1][0])
+                             f"same pose number?); {_blocks_agreement(entries, blocks, scale)}",
+                             file=path, line=blocks[1][0])
     return out
+
+
+#: Blocks of one plane whose points lie this many times their own scatter (and this
+#: many mm, a few probe noises) off each other's plane disagree: not one plane twice.
+BLOCKS_DISAGREE_FACTOR = 10.0
+BLOCKS_DISAGREE_MM = 0.005
+
+
+def _blocks_agreement(entries, blocks, scale):
+    """Whether the ``blocks`` ``[first line, last line, points]`` of one plane's
+    ``entries`` ``[(line, values)]`` lie on one plane: the words for the warning.
+
+    Each block after the first is compared with the first block's own plane
+    (least squares): the RMS distance of its points from it, mm, against the
+    first block's own scatter.
+    """
+    lines = np.array([n for n, _ in entries])
+    xyz = np.array([v[:3] for _, v in entries], dtype=float) * scale
+    first = xyz[(lines >= blocks[0][0]) & (lines <= blocks[0][1])]
+    centre = first.mean(axis=0)
+    _, s, vt = np.linalg.svd(first - centre, full_matrices=False)
+    if not s[1] > 0:
+        return "the first block defines no plane to compare the others with"
+    own = float(s[2] / np.sqrt(len(first)))
+    worst = max(((float(np.sqrt(np.mean(((xyz[(lines >= a) & (lines <= b)] - centre)
+                                          @ vt[2]) ** 2))), a, b) for a, b, _ in blocks[1:]))
+    off, a, b = worst
+    if off > max(BLOCKS_DISAGREE_FACTOR * own, BLOCKS_DISAGREE_MM):
+        return (f"the blocks disagree: lines {a}-{b} lie {off:.3g} mm (RMS) off the plane of "
+                f"lines {blocks[0][0]}-{blocks[0][1]}, whose own points scatter "
+                f"{own:.2g} mm; the plane merged from them is wrong: keep one block, or "
+                f"give the other its own pose")
+    return (f"the blocks agree (lines {a}-{b} lie {off:.2g} mm RMS off the plane of lines "
+            f"{blocks[0][0]}-{blocks[0][1]})")
 
 
 def _table_rows(content, path=None):

@@ -211,20 +211,29 @@ def _unit_name(scale):
     return "mm" if scale == 1.0 else "inch" if scale == MM_PER_INCH else f"{scale:g} mm per unit"
 
 
+#: The largest pose number, as every table and option takes (``tables.MAX_POSE``).
+MAX_POSE = 2 ** 31 - 1
+
+
 def pose_from_name(path, pose=None):
     """Pose number of a one-pose file: ``pose`` if given, else the last integer of its name.
 
     The name is the base name without its extension (``pose_12.dmo`` -> 12).
+    A number beyond :data:`MAX_POSE` is an :class:`InputError`.
     """
     if pose is not None:
-        if isinstance(pose, bool) or not isinstance(pose, int) or pose < 0:
-            raise InputError(f"pose {pose!r} is not a whole number >= 0", file=path)
+        if isinstance(pose, bool) or not isinstance(pose, int) or not 0 <= pose <= MAX_POSE:
+            raise InputError(f"pose {pose!r} is not a whole number from 0 to {MAX_POSE}",
+                             file=path)
         return pose
     stem = os.path.splitext(os.path.basename(path))[0]
     numbers = _INTEGER.findall(stem)
     if not numbers:
         raise InputError("no pose number in the file name (name it like pose_3"
                          f"{os.path.splitext(path)[1]}, or give the pose)", file=path)
+    if len(numbers[-1].lstrip("0")) > len(str(MAX_POSE)) or int(numbers[-1]) > MAX_POSE:
+        raise InputError(f"the pose number {numbers[-1]} of the file name is beyond "
+                         f"{MAX_POSE} (rename the file, or give the pose)", file=path)
     return int(numbers[-1])
 
 

@@ -81,7 +81,10 @@ def test_a_pose_measured_again_under_the_same_number_is_warned_of(campaign, tmp_
     assert [(r["pose"], r["plane"], r["points"]) for r in fitted] == [
         ("0", "alpha", "8"), ("0", "beta", "8"), ("0", "gamma", "8")]
     # line 1 the header, lines 2-13 the first measurement (4 rows per plane), 14-25 the second
-    assert run.stderr.splitlines() == [
+    # x + 0.5 mm keeps alpha's points on its plane (normal near z), not the others'.
+    said = [line.split("; the blocks ") for line in run.stderr.splitlines()]
+    assert [s[1].split(" ")[0] for s in said] == ["agree", "disagree:", "disagree:"], said
+    assert [s[0] for s in said] == [
         f"warning: {points}:{14 + 4 * k}: pose 0, plane {label} is given in 2 separate "
         f"blocks (lines {2 + 4 * k}-{5 + 4 * k} and {14 + 4 * k}-{17 + 4 * k}), each a whole "
         f"plane of 3 or more points: they are read as one plane of 8 points (a plane "

@@ -286,10 +286,13 @@ def test_a_plane_measured_again_with_the_same_pose_number_is_warned_of(tmp_path)
     assert [(p.pose, p.label, len(p.xyz)) for p in m.planes] == [
         (0, "alpha", 8), (0, "beta", 8), (0, "gamma", 8)]
     # line 1 the header, lines 2-13 the first block, 14-25 the second
+    # All three planes are z = const, so x + 0.5 keeps each block on the other's plane.
     assert texts == [f"{path}:{14 + 4 * k}: pose 0, plane {label} is given in 2 separate "
                      f"blocks (lines {2 + 4 * k}-{5 + 4 * k} and {14 + 4 * k}-{17 + 4 * k}), "
                      f"each a whole plane of 3 or more points: they are read as one plane of "
-                     f"8 points (a plane measured again, pasted with the same pose number?)"
+                     f"8 points (a plane measured again, pasted with the same pose number?); "
+                     f"the blocks agree (lines {14 + 4 * k}-{17 + 4 * k} lie 0 mm RMS off the "
+                     f"plane of lines {2 + 4 * k}-{5 + 4 * k})"
                      for k, label in enumerate(("alpha", "beta", "gamma"))]
 
 
