@@ -14,7 +14,9 @@ the issue's goal:
 - ``frames`` of 5000 poses (60,012 points) against a plain baseline that
   imports numpy and scipy and parses the same CSV with the csv module;
 - ``robot session run --dry-run`` of 200 poses against ``calibrate`` of 20;
-- ``simulate --poses 5000`` (goal: a few seconds).
+- ``simulate --poses 5000`` (goal: a few seconds);
+- ``calibrate`` of 10,000 poses (120,012 points) against ``calibrate`` of
+  1000 (goal: seconds, and linear in the poses: at most 10 times the 1000).
 
 The campaigns are the twin's (``simulate --seed 1``), written into a temporary
 folder (``--keep DIR`` to keep them). The environment is the user's: BLAS
@@ -106,13 +108,16 @@ def run_rows(work, repeat):
 
     # simulate 5000 is a row of its own; its first folder is the frames row's input
     simulate_5000 = median_cpu(simulate_into("c5000", 5000), repeat, ROOT)
-    for name, poses in (("c20", 20), ("c200", 200), ("c1000", 1000)):
+    for name, poses in (("c20", 20), ("c200", 200), ("c1000", 1000), ("c10000", 10000)):
         cpu_seconds(simulate_into(name, poses)(0), ROOT)
-    c20, c200, c1000, c5000 = (work / f"{n}-0" for n in ("c20", "c200", "c1000", "c5000"))
+    c20, c200, c1000, c5000, c10000 = (work / f"{n}-0" for n in
+                                       ("c20", "c200", "c1000", "c5000", "c10000"))
 
     calibrate_20 = median_cpu(lambda k: calibrate(c20, work / f"r20-{k}.json"), repeat, ROOT)
     calibrate_1000 = median_cpu(lambda k: calibrate(c1000, work / f"r1000-{k}.json"),
                                 repeat, ROOT)
+    calibrate_10000 = median_cpu(lambda k: calibrate(c10000, work / f"r10000-{k}.json"),
+                                 repeat, ROOT)
     frames_5000 = median_cpu(lambda k: tp("frames", "--points", c5000 / "points.csv", "--out",
                                           work / f"frames-{k}.csv"), repeat, ROOT)
     plain_5000 = median_cpu(lambda k: [PYTHON, "-c", PLAIN_READER, c5000 / "points.csv"],
@@ -130,6 +135,8 @@ def run_rows(work, repeat):
         ("robot session run --dry-run, 200 poses", dry_run_200,
          "calibrate, 20 poses", calibrate_20, "<= 3x"),
         ("simulate --poses 5000", simulate_5000, None, None, "a few seconds"),
+        ("calibrate, 10,000 poses (120,012 points)", calibrate_10000,
+         "calibrate, 1000 poses", calibrate_1000, "seconds, <= 10x (linear)"),
     ]
 
 
