@@ -280,7 +280,7 @@ def import_measurements(session, measurements, motors, replace=True, motors_sour
         known = {o.Pose for o in old}
         clash = sorted(known & set(measurements.poses()))
         if clash:
-            raise InputError(f"already has the {_poses_text(clash)} being added: number "
+            raise InputError(f"already has the {poses_text(clash)} being added: number "
                              f"the new poses after {max(known)}, or replace the measurements",
                              element=session.Label)
         merged = Measurements(list(session_measurements(session).planes) +
@@ -320,7 +320,7 @@ def import_measurements(session, measurements, motors, replace=True, motors_sour
     return sorted(old_objects + created, key=lambda o: o.Pose)
 
 
-def _poses_text(poses):
+def poses_text(poses):
     """``"pose 3"``, ``"2 poses 3, 7"`` or ``"21 poses 0-20"`` (a run of numbers as a range)."""
     poses = sorted(poses)
     if len(poses) == 1:

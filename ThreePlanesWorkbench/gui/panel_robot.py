@@ -6,6 +6,8 @@ The panel is the sum of its jobs, one module each:
 - :mod:`.robot_controller`: connect, state, jog, home, STOP, faults;
 - :mod:`.robot_plan`: Plan poses (the engine's planner);
 - :mod:`.robot_session`: the session's journal and run, pause, resume, CMM files;
+- ``usecases.drive``: connecting, stopping and the session's loop (shared with the
+  command line);
 - :mod:`.robot_cmm`: the CMM box (files, or a live CMM over I++ DME) and its state;
 - :mod:`.robot_recorded`: the recorded poses into the document;
 - ``usecases.session_files``: where the journal and the plan go.
@@ -45,14 +47,14 @@ class DriveRobotPanel(ControllerJobs, PlanJobs, SessionJobs, RecordedPoses):
     def __init__(self, doc):
         self.doc = doc
         self.controller = None
-        self.session = None          # motion.session.MeasurementSession
+        self.session = None          # usecases.drive.DriveSession
         self.journal = None
         self.twin = None
         self.port = None
         self.position = None
         self.state = "disconnected"
         self.waiting_pose = None     # pose number whose probe points the panel waits for
-        self._pending = None         # (planned pose, h read back) of that pose
+        self.stop_pressed = False    # STOP pressed since the last motion was started
         self.imported = []
         self.closed = False
         found = session_data.sessions(doc)
@@ -135,6 +137,8 @@ class DriveRobotPanel(ControllerJobs, PlanJobs, SessionJobs, RecordedPoses):
             self.cmm.show_state(payload)
         elif kind == "error":
             self._status(payload, ERROR_STYLE)
+        elif kind == "connected":
+            self._status(payload, OK_STYLE)
         elif kind == "paused":
             self._status(payload, WARN_STYLE)
         elif kind == "progress":
@@ -169,7 +173,7 @@ class DriveRobotPanel(ControllerJobs, PlanJobs, SessionJobs, RecordedPoses):
 
     def reject(self):
         if self.session is not None:
-            self.session.request_pause()
+            self.session.pause()
         if self.controller is not None:
             controller = self.controller
             self.worker.submit("close", lambda report: controller.close())

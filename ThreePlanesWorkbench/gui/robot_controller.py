@@ -1,28 +1,35 @@
 """The Drive the robot panel's link to the controller: connect, state, jog, home, STOP.
 
-Every exchange runs as a job of the panel's :class:`~.worker.TaskWorker` (one
-thread, so the serial link has one reader), except STOP, which bypasses the
-queue: for grbl it writes the real-time feed hold ``!`` at once (the job's
-wait then sees the hold and finishes the stop); other dialects get their stop
-command. After a fault the controller is asked where the robot really is.
-Every move is checked against the strokes (``MotionLimits``) before it is sent.
+Connecting and stopping are ``usecases.drive``'s (``connect_controller``,
+``stop_now``, ``DriveSession.stop``), as for the command line. Every exchange
+runs as a job of the panel's :class:`~.worker.TaskWorker` (one thread, so the
+serial link has one reader), except STOP, which bypasses the queue: for grbl
+it writes the real-time feed hold ``!`` at once (the job's wait then sees the
+hold and finishes the stop); other dialects get their stop command. After a
+fault or a stop the controller is asked where the robot really is. Every move
+is checked against the strokes (``MotionLimits``) before it is sent.
 """
 
 import time
 
 import numpy as np
 
+from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.engine.twin import make_twin
 from ThreePlanesWorkbench.gui import preferences
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, WARN_STYLE
-from ThreePlanesWorkbench.motion.dialects import open_controller
-from ThreePlanesWorkbench.motion.driver import MotionFault, list_ports, move_timeout
+from ThreePlanesWorkbench.motion import dialects
+from ThreePlanesWorkbench.motion.driver import (ConnectionLost, MotionFault, list_ports,
+                                                move_timeout)
 from ThreePlanesWorkbench.motion.grbl import GrblController
-from ThreePlanesWorkbench.motion.session import PositionLost, SessionPaused
+from ThreePlanesWorkbench.motion.session import PositionLost
+from ThreePlanesWorkbench.usecases.drive import ControllerOptions, connect_controller, stop_now
 
 SIMULATOR_URL = "tpsim://threeplanes-gui?time_factor=0.05"
 SIMULATOR_LABEL = "Simulator (digital twin)"
+#: How the journal and the traffic log name a stop of the panel's button.
+STOP_REASON = "STOP button"
 HOME_TIMEOUT_S = 120.0
 #: The refusals of a grbl controller in the panel's words (its field and buttons), not
 #: the command line's options (``GrblController.remedies``).
@@ -77,26 +84,23 @@ class ControllerJobs:
                              f"machine position of h = 0 of each link) nor 'here'")
         return values
 
-    def _open(self, port, dialect, origin=None):
-        """The connected controller; ``origin`` (:meth:`origin_choice`) made its
-        machine position of h = 0 (grbl)."""
+    def _open(self, port, dialect, origin=None, diagnostics=None):
+        """The connected controller (``usecases.drive.connect_controller``); ``origin``
+        (:meth:`origin_choice`) made its machine position of h = 0 (grbl). What its
+        settings make odd goes to ``diagnostics``."""
+        if origin is not None and dialects.choose_dialect(port, dialect) != "grbl":
+            raise InputError("the Origin field is for grbl controllers (a PI controller "
+                             "references its axes itself): leave it empty")
         axes = preferences.get("AxisLetters").strip() or None
-        kwargs = {"axis_names": list(axes)} if axes and dialect == "grbl" else {}
+        options = ControllerOptions(port, dialect=dialect, baudrate=preferences.get("BaudRate"),
+                                    axis_names=list(axes) if axes and dialect == "grbl" else None,
+                                    origin=origin, remedies=GUI_REMEDIES)
         # A controller in alarm is connected too: one that requires homing starts so,
-        # and Home is what clears it (moves and sessions refuse it meanwhile).
-        controller = open_controller(port, dialect=dialect, allow_alarm=True,
-                                     baudrate=preferences.get("BaudRate"), **kwargs)
-        try:
-            if isinstance(controller, GrblController):
-                controller.remedies.update(GUI_REMEDIES)
-                if origin is not None:
-                    controller.set_origin(None if isinstance(origin, str) else origin)
-            elif origin is not None:
-                raise InputError("the Origin field is for grbl controllers (a PI controller "
-                                 "references its axes itself): leave it empty")
-        except BaseException:
-            controller.close()
-            raise
+        # and Home is what clears it (moves and sessions refuse it meanwhile). Its setup
+        # is checked when a session starts, for the strokes of the robot chosen then.
+        controller = connect_controller(options, allow_alarm=True, check_setup=False,
+                                        diagnostics=Diagnostics() if diagnostics is None
+                                        else diagnostics)
         controller.on_position = self._live_position()
         return controller
 
@@ -135,13 +139,20 @@ class ControllerJobs:
         robot = self.nominal_choice.robot_nominal() if port.startswith("tpsim://") else None
 
         def job(report):
-            controller = self._open(port, dialect, origin)
+            diagnostics = Diagnostics()
+            controller = self._open(port, dialect, origin, diagnostics)
             self.controller, self.port = controller, port
             if robot is not None:
                 self.twin = make_twin(seed=0, nominal=robot)
             self._report_state(report, f" (connected to {port}, {dialect})")
-            for text in getattr(controller, "warnings", []):  # grbl's settings, one line each
-                report("warning", text)
+            # The status line now says so: what it said before Connect ("Not connected:
+            # nothing to stop", a refusal) is over.
+            # (the port is on the state line: a URL is one word too long for this one)
+            report("connected", f"Connected to the {dialect} controller; its state and "
+                                f"position are shown below.")
+            for diagnostic in diagnostics:  # grbl's settings, one line each
+                report("warning", diagnostic.message)
+        self.stop_pressed = False
         self.worker.submit("connect", job)
 
     def disconnect(self):
@@ -154,6 +165,7 @@ class ControllerJobs:
         self.worker.submit("disconnect", job)
 
     def jog(self, direction):
+        self.stop_pressed = False
         link = self.axis_combo.currentIndex()
         step = direction * self.step_spin.value()
 
@@ -170,6 +182,8 @@ class ControllerJobs:
         self.worker.submit("jog", job)
 
     def home(self):
+        self.stop_pressed = False
+
         def job(report):
             report("state", "homing")
             self.controller.home_cycle(HOME_TIMEOUT_S)
@@ -177,30 +191,37 @@ class ControllerJobs:
         self.worker.submit("home", job)
 
     def stop(self):
-        """Stop at once, whatever is running (GUI thread; never waits for the queue)."""
-        if self.session is not None and self.is_busy():
-            # Only a session in progress (or about to start) pauses: a request left by a
-            # STOP between runs would stop the next run after one pose.
-            self.session.request_pause()
+        """STOP: halt the robot now, whatever runs (GUI thread; never waits for the queue).
+
+        A session's run ends Stopped at the pose in progress (not recorded), a jog or a
+        homing ends there; then the controller is asked where the axes rest. Pause,
+        unlike STOP, finishes the pose in progress first (:meth:`pause`)."""
         controller = self.controller
         if controller is None:
             self._status("Not connected: nothing to stop.", WARN_STYLE)
             return
+        self.stop_pressed = True
+        session = self.session
         try:
-            if isinstance(controller, GrblController) and self.worker.busy:
-                # real-time byte: the worker, polling the move, sees Hold and ends the stop
-                controller.link.write(b"!", note="! (feed hold, STOP button)")
-            elif self.worker.busy:
-                controller.stop()
+            if session is not None and session.running:
+                session.stop(STOP_REASON)  # the feed hold at once; the run sees it
             else:
-                def job(report):
-                    controller.stop()
-                    self._report_state(report, " (stopped)")
-                self.worker.submit("stop", job)
+                if session is not None and self.is_busy():
+                    # a run about to start stops after its first pose; a request left
+                    # by a STOP between runs would stop the next run after one pose
+                    session.pause()
+                if self.worker.busy:  # a jog or a homing polls the controller
+                    stop_now(controller, STOP_REASON, busy=True)
+                else:
+                    def job(report):
+                        stop_now(controller, STOP_REASON, busy=False)
+                        self._report_state(report, " (stopped)")
+                    self.worker.submit("stop", job)
         except Exception as error:  # the link may be gone; say so, never raise
             self._status(f"Stop could not be sent: {error}", ERROR_STYLE)
             return
-        self._status("STOP sent.", WARN_STYLE)
+        self._status("STOP sent: the robot halts now; where it stopped is read back from "
+                     "the controller.", WARN_STYLE)
 
     def _report_after_fault(self, report):
         """After a fault or STOP (worker thread): the controller's state and position now,
@@ -224,18 +245,19 @@ class ControllerJobs:
 
 
     def on_worker_error(self, report, name, error):
-        """The worker's ``on_error`` (worker thread): a fault or a pause leaves the robot
+        """The worker's ``on_error`` (worker thread): a fault or a STOP leaves the robot
         where it stopped, so the controller is asked where that is. True when handled."""
-        if isinstance(error, SessionPaused):
-            report("paused", f"Paused at pose {error.pose}: {error.fault}. "
-                             f"Fix the cause, then Resume.")
-        elif isinstance(error, PositionLost):  # nothing moved: the user is asked to confirm
+        if isinstance(error, PositionLost):  # nothing moved: the user is asked to confirm
             report("position_doubt", str(error))
             return True
-        elif isinstance(error, MotionFault):
-            report("error", f"{name}: {error}")
-        else:
+        if not isinstance(error, MotionFault):
             return False
+        if self.stop_pressed and not isinstance(error, ConnectionLost):
+            # the fault is the stop's own (grbl: Hold during the move); a lost link is not
+            report("paused", f"Stopped by STOP during the {name}: motion halted, position "
+                             f"read back.")
+        else:
+            report("error", f"{name}: {error}")
         try:
             self._report_after_fault(report)
         except Exception as inner:  # reporting must not kill the worker

@@ -31,12 +31,18 @@ class RecordedPoses:
                 results = (f" and {len(stale)} calibration result(s) computed from them "
                            f"({', '.join(stale)}), which stay (marked stale)"
                            if stale else "")
+                clash = sorted({m.Pose for m in held} & set(records))
+                # said before the choice, with the way out (the refusal would say it after)
+                refused = (f"\n\n{session.Label} has {make.poses_text(clash)} of these "
+                           f"already: Add would be refused. Replace them, or plan and run "
+                           f"poses numbered after {max(m.Pose for m in held)}."
+                           if clash else "")
                 choice = self.ask(
                     "Add the recorded poses",
                     f"{session.Label} holds {len(held)} measured pose(s){results}.\n\n"
                     f"Replace: its measurements become the {len(records)} recorded poses of "
                     f"{self.journal.path}.\nAdd: the recorded poses join them (their pose "
-                    f"numbers must be new).",
+                    f"numbers must be new).{refused}",
                     [("replace", "Replace"), ("add", "Add")])
                 if choice is None:
                     self._status("Not added: the session's measurements are unchanged.",

@@ -1,14 +1,15 @@
 """The Drive the robot panel's measurement session: run the poses, record, pause, resume.
 
-The motion layer does the work (``Journal``/``MeasurementSession``: each
-recorded pose is on disk before the next move), as jobs of the panel's
-worker. Run with a journal that exists asks: resume it (its own plan) or
+``usecases.drive.DriveSession`` does the work (the loop the command line
+runs too: each recorded pose is on disk before the next move), as jobs of the
+panel's worker. Run with a journal that exists asks: resume it (its own plan) or
 start a new journal (``usecases.session_files`` names it). Probe points of
 each pose come from the CMM box (:mod:`.robot_cmm`): a live CMM over I++ DME,
 else the digital twin when the simulator is used, else the session pauses and
-the panel asks for the CMM's file of that pose. A fault
-stops the robot and pauses the session; Resume reconnects and goes on where
-it stopped.
+the panel asks for the CMM's file of that pose. Pause finishes the pose in
+progress, then waits; STOP (:mod:`.robot_controller`) halts the robot at once,
+the pose not recorded; a fault stops the robot and pauses the session. Resume
+reconnects and goes on where it stopped.
 """
 
 import os
@@ -24,8 +25,8 @@ from ThreePlanesWorkbench.gui import preferences
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, WARN_STYLE
 from ThreePlanesWorkbench.motion.cmm import TwinSource
 from ThreePlanesWorkbench.motion.driver import MotionFault
-from ThreePlanesWorkbench.motion.session import Journal, MeasurementSession, plan_session
-from ThreePlanesWorkbench.usecases import session_files
+from ThreePlanesWorkbench.motion.session import Journal, plan_session
+from ThreePlanesWorkbench.usecases import drive, session_files
 
 
 class SessionJobs:
@@ -66,10 +67,7 @@ class SessionJobs:
                               source=poses_path, lines=table.lines, port=self.port,
                               dialect=self.dialect_combo.currentText(), poses_file=poses_path)
         # The origin the moves are made from, kept for resume (as the command line does).
-        origin = getattr(self.controller, "origin", None)
-        header["options"]["origin"] = origin.tolist() if origin is not None and \
-            getattr(self.controller, "origin_given", False) else None
-        return Journal.create(path, header)
+        return drive.start_journal(path, header, self.controller)
 
     def _take_journal_origin(self, journal):
         """Make the journal's origin the controller's (its moves were made from it), and
@@ -129,25 +127,27 @@ class SessionJobs:
                 if self.controller is not None:  # refused before a journal is written
                     self.controller.check_setup(self.limits().stroke)
                 journal = self._new_journal(path)
-            session = MeasurementSession(journal, self.controller, feed=preferences.get("Feed"))
+            session = drive.DriveSession(journal, self.controller, feed=preferences.get("Feed"))
         except (InputError, OSError, MotionFault) as error:
             self._status(f"Cannot start: {error}", ERROR_STYLE)
             return
         self.remember_journal(journal.path)
         self.journal, self.session = journal, session
+        self.stop_pressed = False
         self._status(note + "Running...")
         self._continue()
 
     def _continue(self):
-        """Go on with the pending poses on the worker (step API): drive, show where the
-        robot is, measure (twin) or wait for the CMM file, record, honour a pause."""
+        """Go on with the pending poses on the worker (``DriveSession.run``): drive, show
+        where the robot is, measure (twin, live CMM) or wait for the CMM file, record;
+        then say what ended the run (done, paused, stopped, a fault)."""
         session = self.session
         live = self.cmm.live()
         if live:
             try:
                 settings = self.cmm.settings()
             except InputError as error:
-                session.state = "paused"  # Resume once the fields are right
+                session.mark_paused()  # Resume once the fields are right
                 self._status(f"Cannot measure: {error}", ERROR_STYLE)
                 self._update_buttons()
                 return
@@ -156,59 +156,48 @@ class SessionJobs:
             session.source = TwinSource(self.twin)
 
         def job(report):
+            def reached(pose, h_read):
+                report("position", h_read.tolist())
+                report("state", f"at pose {pose}")
             if live:
                 try:  # homed, tool and radius before the first move
                     session.source = self.cmm.prepare(settings, targets,
                                                       session.journal.path + ".log", report)
                 except InputError:
-                    session.state = "paused"  # Resume tries again
+                    session.mark_paused()  # Resume tries again
                     raise
-            total = len(session.journal.plan())
-            while True:
-                planned = session.next_pose()
-                if planned is None:
-                    report("progress", (1.0, "all poses recorded"))
-                    self._report_state(report)
-                    report("done", f"All {total} poses recorded in "
-                                                 f"{session.journal.path}.")
-                    return
-                done = total - len(session.pending())
-                report("progress", (session.progress_fraction(),
-                                                  f"pose {planned.number} ({done + 1} of "
-                                                  f"{total}): moving"))
-                report("state", f"moving to pose {planned.number}")
-                h_read = session.drive(planned)
-                report("position", h_read.tolist())
-                report("state", f"at pose {planned.number}")
-                if session.source is None:
-                    self._pending = (planned, h_read)
-                    report("need_points", planned.number)
-                    return
-                report("progress", (session.progress_fraction(),
-                                                  f"pose {planned.number}: measuring"))
-                session.record(planned, h_read, session.measure(planned, h_read))
-                if live:
-                    report("cmm", self.cmm.state())
-                if session.take_pause_request():
-                    self._report_state(report, " (paused)")
-                    report("paused", f"Paused after pose {planned.number}.")
-                    return
+            result = session.run(
+                on_progress=lambda fraction, message: report("progress", (fraction, message)),
+                on_move=lambda pose: report("state", f"moving to pose {pose}"),
+                on_reached=reached,
+                on_recorded=(lambda pose: report("cmm", self.cmm.state())) if live else None)
+            if result.state == drive.DONE:
+                self._report_state(report)
+                report("done", result.message())
+            elif result.state == drive.WAITING:
+                report("need_points", result.pose)
+            elif result.state == drive.PAUSED:
+                self._report_state(report, " (paused)")
+                report("paused", result.message())
+            else:  # stopped or a fault: the robot was stopped; where is it?
+                report("paused", result.message())
+                self._report_after_fault(report)
         self.worker.submit("session", job)
 
     def give_points(self, path):
         """The CMM file of the pose the session waits for: record it, go on (or stay paused
         when Pause was pressed meanwhile)."""
-        planned, h_read = self._pending
+        pose = self.waiting_pose
         try:
             measurements = read_points(path)
             measurements.require_planes()
-            self.session.record(planned, h_read, measurements)
+            paused = self.session.give_points(measurements)
         except InputError as error:
-            self._status(f"Pose {planned.number} not recorded: {error}", ERROR_STYLE)
+            self._status(f"Pose {pose} not recorded: {error}", ERROR_STYLE)
             return
         self.waiting_pose = None
-        if self.session.take_pause_request():
-            self._on_report("paused", f"Paused after pose {planned.number}.")
+        if paused:
+            self._on_report("paused", f"Paused after pose {pose}.")
             return
         self._continue()
 
@@ -231,9 +220,12 @@ class SessionJobs:
         self._continue()
 
     def pause(self):
+        """Pause: finish the pose in progress (moved, measured, recorded), then wait for
+        Resume. Unlike STOP, nothing is halted."""
         if self.session is not None:
-            self.session.request_pause()
-            self._status("Pausing after the pose in progress...", WARN_STYLE)
+            self.session.pause()
+            self._status("Pausing: the pose in progress is finished (measured and "
+                         "recorded), then the session waits for Resume.", WARN_STYLE)
 
     def resume(self):
         """Reconnect (the link may have dropped) and go on with the pending poses."""
@@ -250,6 +242,8 @@ class SessionJobs:
         except InputError as error:
             self._status(f"Not resumed: {error}", ERROR_STYLE)
             return
+
+        self.stop_pressed = False
 
         def job(report):
             if self.controller is not None:

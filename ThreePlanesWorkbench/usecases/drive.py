@@ -216,10 +216,9 @@ class DriveResult:
         if self.state == WAITING:
             return (f"Pose {self.pose} reached: measure it with the CMM, then give its probe "
                     f"points file.")
-        where = ("where it rests is unknown (the link or the controller lost it)"
-                 if self.h_known is None else
-                 "h = " + ", ".join(f"{v:.3f}" for v in self.h_known) + " mm, read back")
         if self.state == STOPPED:
+            where = ("position unknown (the link or the controller lost it)"
+                     if self.h_known is None else "position read back")
             return (f"Stopped during pose {self.pose} ({self.stop_reason}): motion halted, "
                     f"{where}; pose {self.pose} is not recorded. Resume drives it again.")
         return f"Paused at pose {self.pose}: {self.fault}. Fix the cause, then Resume."
@@ -273,6 +272,10 @@ class DriveSession:
     def state(self):
         """``ready``, ``moving``, ``measuring``, ``paused`` or ``done`` (the session's)."""
         return self.session.state
+
+    def mark_paused(self):
+        """A run that could not start (the CMM refused it) waits for the next one."""
+        self.session.state = "paused"
 
     @property
     def last_fault(self):

@@ -184,8 +184,8 @@ def test_stop_from_another_thread_halts_mid_move_and_one_resume_finishes(
         assert np.abs(result.h_known - start).max() > 0.01
         assert np.abs(result.h_known - target).max() > 0.01
         text = result.message()
-        assert text.startswith("Stopped during pose 2 (STOP button): motion halted, h = ")
-        assert "pose 2 is not recorded. Resume drives it again." in text
+        assert text == ("Stopped during pose 2 (STOP button): motion halted, position read "
+                        "back; pose 2 is not recorded. Resume drives it again.")
         # Pause reads otherwise: the difference is the point of the two buttons.
         assert "Paused" not in text
         controller.close()

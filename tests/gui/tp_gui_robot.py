@@ -11,7 +11,8 @@ import numpy as np
 
 from PySide import QtCore, QtGui
 
-from tpgui_helpers import answer, events, save_panel, set_task_dock_width, wait_until
+from tpgui_helpers import (answer, cut_widgets, events, save_panel, set_task_dock_width,
+                           wait_until)
 
 PLAN_KEYS = ("PlanTranslation", "PlanRotation", "PlanMaxCondition", "PlanCriterion")
 
@@ -128,6 +129,19 @@ class TestDriveRobotPanel(unittest.TestCase):
                             simulator.named("gui-gcs").received if isinstance(line, str)))
         simulator.forget("gui-gcs")
 
+    def test_connect_replaces_what_the_status_line_said_before(self):
+        from ThreePlanesWorkbench.motion import simulator
+        self.panel.stop_button.click()
+        self.assertEqual(self.panel.status_label.text(), "Not connected: nothing to stop.")
+        self.connect("tpsim://gui-status?time_factor=0.02")
+        self.assertEqual(self.panel.status_label.text(),
+                         "Connected to the grbl controller; its state and position are "
+                         "shown below.")
+        self.assertEqual([w for w in cut_widgets(self.panel.form)
+                          if w.startswith("QLabel status")], [])
+        save_panel(self.panel.form, "robot-panel-connected-264.png")
+        simulator.forget("gui-status")
+
     def test_stop_halts_a_move_in_progress(self):
         from ThreePlanesWorkbench.gui import preferences
         from ThreePlanesWorkbench.motion import simulator
@@ -150,7 +164,8 @@ class TestDriveRobotPanel(unittest.TestCase):
         self.assertFalse(sim.is_moving())
         stopped_at = sim.position()[0]
         self.assertLess(stopped_at, 19.0)  # it stopped well before the target
-        self.assertIn("Hold", self.panel.status_label.text())
+        self.assertEqual(self.panel.status_label.text(),
+                         "Stopped by STOP during the jog: motion halted, position read back.")
         self.panel.state_button.click()  # what the controller says now
         self.settle()
         self.assertIn(self.panel.state_label.text(), ("Idle", "Hold:0", "Hold"))

@@ -237,8 +237,13 @@ class TestRobotPanelSessions(unittest.TestCase):
                                                           - reached_1)) > 0.01, timeout=5))
         self.assertTrue(sim.is_moving())
         panel.stop_button.click()
+        # STOP says what it does, unlike Pause: halt now, the position read back
+        self.assertEqual(panel.status_label.text(), "STOP sent: the robot halts now; where it "
+                         "stopped is read back from the controller.")
         self.settle(timeout=30)
-        self.assertIn("Paused at pose 2", panel.status_label.text())
+        self.assertEqual(panel.status_label.text(), "Stopped during pose 2 (STOP button): "
+                         "motion halted, position read back; pose 2 is not recorded. Resume "
+                         "drives it again.")
         self.assertFalse(sim.is_moving())
         # Shown: the controller's state and position read after the stop, mid-move.
         self.assertEqual(panel.state_label.text(), "Idle (after the stop)")
@@ -293,10 +298,14 @@ class TestRobotPanelSessions(unittest.TestCase):
             self.assertIn(f"holds {held} measured pose(s)", asked[0])
             self.assertEqual(poses(), expected, (button, panel.status_label.text()))
         self.assertIn("3 poses added", panel.status_label.text())
-        # Adding pose numbers the session has already is refused, nothing changed.
+        # Adding pose numbers the session has already is refused, nothing changed; the
+        # question says so before, with the way out.
         asked = answer("Add")
         panel.import_button.click()
         events()
+        self.assertIn(f"{panel.doc_session.Label} has 3 poses 10-12 of these already: Add "
+                      f"would be refused. Replace them, or plan and run poses numbered after "
+                      f"12.", asked[0])
         self.assertIn("already has the 3 poses 10-12 being added: number the new poses "
                       "after 12", panel.status_label.text())
         self.assertEqual(poses(), [10, 11, 12])
@@ -414,6 +423,10 @@ class TestRobotPanelSessions(unittest.TestCase):
         self.assertTrue(wait_until(sim.is_moving, timeout=10))
         self.assertTrue(panel.pause_button.isEnabled())
         panel.pause_button.click()
+        # Pause says what it does, unlike STOP: the pose in progress is finished first
+        self.assertEqual(panel.status_label.text(), "Pausing: the pose in progress is "
+                         "finished (measured and recorded), then the session waits for "
+                         "Resume.")
         self.settle()
         self.assertEqual(panel.waiting_pose, 1)  # the pose in progress is finished
         give_points()
