@@ -156,9 +156,12 @@ class ExportResultCommand(_Command):
     def Activated(self):
         from ThreePlanesWorkbench.document.make import result_report_data  # late: matplotlib
         from ThreePlanesWorkbench.usecases.result_export import export_result
+        from ThreePlanesWorkbench.gui.stale_result import confirm_stale  # late: Qt dialogs
         from PySide import QtGui
         doc = FreeCAD.ActiveDocument
         result = chosen_result(doc)
+        if not confirm_stale(result, "Export"):
+            return
         folder = choose_export_folder(result)
         if not folder:
             return

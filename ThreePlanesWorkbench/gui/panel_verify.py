@@ -12,9 +12,10 @@ from PySide import QtGui
 
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.document.make_verification import make_verification
-from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, show_path_end
+from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE, show_path_end
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.session_data import threeplanes_objects
+from ThreePlanesWorkbench.gui.stale_result import confirm_stale
 
 POINTS_FILTER = "CMM probe points (*.csv *.dmi *.dmis *.txt *.qif *.xml);;All files (*)"
 
@@ -101,6 +102,19 @@ class VerifyPanel:
         self.status_label.setWordWrap(True)
         layout.addWidget(self.status_label)
         layout.addStretch(1)
+        self.result_combo.currentIndexChanged.connect(self._result_chosen)
+        self._result_chosen()
+
+    def _result_chosen(self, *_):
+        """A stale Result says so when chosen, before the runs are given."""
+        name = self.result_combo.currentData()
+        result = self.doc.getObject(name) if name else None
+        if result is not None and getattr(result, "StaleBecause", ""):
+            self.status_label.setText(f"{result.Label} is stale: {result.StaleBecause}. "
+                                      f"OK will ask before verifying it.")
+            self.status_label.setStyleSheet(WARN_STYLE)
+        else:
+            self.status_label.setText("")
 
     def set_paths(self, desired, before, after):
         """Fill the three rows (a script's or a test's way of choosing files)."""
@@ -126,6 +140,11 @@ class VerifyPanel:
             if not desired:
                 raise InputError("no desired poses: choose the poses file both runs were "
                                  "driven to")
+            if not confirm_stale(result, "Verify"):
+                self._show(f"Not verified: {result.Label} is stale "
+                           f"({result.StaleBecause}); calibrate again, or OK and "
+                           f"Verify anyway", error=True)
+                return False
             self.outcome = make_verification(result, desired[0], self.rows["before"].paths(),
                                              self.rows["after"].paths())
         except (InputError, OSError) as exc:

@@ -177,7 +177,9 @@ class ViewProvider:
     def _alive(self):
         try:
             return self.Object.ViewObject is not None
-        except (ReferenceError, AttributeError):  # deleted, or the document closed
+        except (ReferenceError, AttributeError, RuntimeError):
+            # deleted (RuntimeError: removed from its document, e.g. by an import that
+            # replaces the poses, while a redraw was scheduled), or the document closed
             return False
 
     def _clear(self):

@@ -1,0 +1,118 @@
+"""Export and Verify of a stale Result (its session's measurements replaced since it was
+calibrated) say that it is stale and why, and go on only when the user says so; a Result
+that is not stale asks nothing."""
+import json
+import os
+import unittest
+
+import numpy as np
+
+import FreeCADGui as Gui
+
+from tpgui_helpers import (NarrowPanelCase, answer, cut_widgets, events, save_task_dock,
+                          wait_until)
+
+
+class TestStaleResult(NarrowPanelCase, unittest.TestCase):
+    folder_prefix = "tp-gui-stale-"
+    document_name = "TpStaleResult"
+
+    @classmethod
+    def setUpClass(cls):
+        super().setUpClass()
+        cls.campaign = cls.write_campaign(os.path.join(cls.folder, "campaign"), 12)
+
+    def calibrated(self, stale):
+        """A session and its Result; ``stale``: then the measurements imported again (which
+        replaces them and marks the Result, as the import panel does)."""
+        from ThreePlanesWorkbench.document import make
+        session = make.make_session(self.doc, self.twin.nominal, nominal_source="twin")
+        files = (os.path.join(self.campaign, "points.csv"),
+                 os.path.join(self.campaign, "motors.csv"))
+        make.import_files(session, *files)
+        result = make.calibrate_session(session)
+        if stale:
+            make.import_files(session, *files)
+            self.assertIn("replaced", result.StaleBecause)
+        return session, result
+
+    def export(self, result, button, tries=250):
+        """Run ThreePlanes_Export on ``result``, clicking ``button`` if asked within
+        ``tries`` polls after the command; returns (the question's texts, the folder
+        asked for or None)."""
+        from ThreePlanesWorkbench.gui import commands
+        Gui.Selection.clearSelection()
+        Gui.Selection.addSelection(result)
+        folder = os.path.join(self.folder, f"export-{self.id().split('.')[-1]}-{button}")
+        chosen = []
+        original = commands.choose_export_folder
+        commands.choose_export_folder = lambda r: chosen.append(r.Label) or folder
+        asked = answer(button, tries)
+        try:
+            Gui.runCommand("ThreePlanes_ExportResult")
+            # until asked, or the poll is over (a poll left running would answer the
+            # next test's question): each try is a 20 ms timer of the event loop
+            wait_until(lambda: bool(asked), timeout=0.05 * tries + 0.5)
+        finally:
+            commands.choose_export_folder = original
+        return asked, (folder if chosen else None)
+
+    def test_export_of_a_stale_result_asks_and_cancel_writes_nothing(self):
+        _session, result = self.calibrated(stale=True)
+        asked, folder = self.export(result, "Cancel")
+        self.assertEqual(len(asked), 1, asked)
+        self.assertIn(f"{result.Label} is stale: {result.StaleBecause}", asked[0])
+        self.assertIsNone(folder)  # not even asked where to
+        self.assertEqual([f for f in os.listdir(self.folder) if "a_stale" in f], [])
+        asked, folder = self.export(result, "Export anyway")
+        self.assertEqual(len(asked), 1, asked)
+        with open(os.path.join(folder, "parameters.json"), encoding="utf-8") as f:
+            self.assertEqual(json.load(f)["links"], json.loads(result.ParametersJson)["links"])
+
+    def test_export_of_a_current_result_asks_nothing(self):
+        _session, result = self.calibrated(stale=False)
+        asked, folder = self.export(result, "Cancel", tries=10)
+        self.assertEqual(asked, [])
+        self.assertTrue(os.path.isfile(os.path.join(folder, "parameters.json")))
+
+    def test_verify_of_a_stale_result_says_so_and_asks(self):
+        from ThreePlanesWorkbench.engine.params import RobotParameters
+        from ThreePlanesWorkbench.formats.tables import write_poses
+        from ThreePlanesWorkbench.gui import commands
+        from ThreePlanesWorkbench.gui.panel_verify import VerifyPanel
+        from ThreePlanesWorkbench.usecases.simulated_campaign import write_simulated_campaign
+        session, result = self.calibrated(stale=True)
+        identified = RobotParameters.from_dict(json.loads(result.ParametersJson))
+        desired = self.twin.random_poses(6, rng=np.random.default_rng(11))
+        desired_path = os.path.join(self.folder, "desired.csv")
+        write_poses(desired_path, range(1, 7), desired)
+        runs = {}
+        for run, params in (("nominal", None), ("result", identified)):
+            folder = os.path.join(self.folder, f"run-{run}")
+            write_simulated_campaign(self.twin, folder,
+                                     np.vstack([np.zeros((1, 6)),
+                                                self.twin.motors_for(desired, params)]))
+            runs[run] = [os.path.join(folder, "points.csv")]
+        panel = VerifyPanel(self.doc, commands.chosen_result(self.doc))
+        Gui.Control.showDialog(panel)
+        events()
+        # said as soon as the Result is chosen
+        self.assertIn(f"{result.Label} is stale: {result.StaleBecause}", panel.status_text())
+        panel.set_paths(desired_path, runs["nominal"], runs["result"])
+        save_task_dock("verify-panel-stale.png")
+        self.assertEqual(cut_widgets(panel.form), [])
+        asked = answer("Cancel")
+        self.assertFalse(panel.accept())
+        self.assertEqual(len(asked), 1, asked)
+        self.assertIn("Verify", asked[0])
+        self.assertIn("Not verified", panel.status_text())
+        self.assertFalse([o for o in self.doc.Objects if o.Name.startswith("Verification")])
+        asked = answer("Verify anyway")
+        accepted = panel.accept()  # closes the panel
+        self.assertTrue(accepted, "" if accepted else panel.status_text())
+        self.assertEqual(len(asked), 1, asked)
+        self.assertIn(panel.outcome, session.Group)
+
+
+if __name__ == "__main__":
+    unittest.main()
