@@ -22,8 +22,9 @@ from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.styles import WARN_STYLE
 from ThreePlanesWorkbench.usecases.results_content import results_content
 
-#: Width (px) of a figure in the Figures tab; the full size is one click away.
-TILE_WIDTH = 460
+#: Narrowest a figure gets in the Figures tab (px): two a row share the tab's width above
+#: it; the full size is one click away.
+TILE_MIN_WIDTH = 240
 TAB_NAMES = ("Table I: parameters", "Table II: pose errors", "Figures", "Identifiability")
 
 def mdi_area():
@@ -170,10 +171,13 @@ class ResultsView(QtGui.QWidget):
         self.tabs.addTab(page, TAB_NAMES[1])
         self.figures_page = QtGui.QWidget()
         self.figures_grid = QtGui.QGridLayout(self.figures_page)
-        scroll = QtGui.QScrollArea()
-        scroll.setWidgetResizable(True)
-        scroll.setWidget(self.figures_page)
-        self.tabs.addTab(scroll, TAB_NAMES[2])
+        self.figures_scroll = _ResizingScrollArea(self._fit_tiles)
+        self.figures_scroll.setWidgetResizable(True)
+        # Always there: a bar appearing once the figures are in would narrow the room the
+        # tiles were fitted to, and the tab would scroll sideways.
+        self.figures_scroll.setVerticalScrollBarPolicy(QtCore.Qt.ScrollBarAlwaysOn)
+        self.figures_scroll.setWidget(self.figures_page)
+        self.tabs.addTab(self.figures_scroll, TAB_NAMES[2])
         self.identifiability = QtGui.QPlainTextEdit(content.identifiability_text())
         self.identifiability.setReadOnly(True)
         self.identifiability.setObjectName("identifiability")
@@ -214,6 +218,19 @@ class ResultsView(QtGui.QWidget):
             self.figures_grid.setRowStretch(len(self.tiles) // 2 + 1, 1)
         finally:
             QtGui.QApplication.restoreOverrideCursor()
+        self._fit_tiles()
+
+    def tile_width(self):
+        """Width (px) of each of two figures a row in the Figures tab as wide as it is now."""
+        margins = self.figures_grid.contentsMargins()
+        room = (self.figures_scroll.viewport().width() - margins.left() - margins.right()
+                - self.figures_grid.horizontalSpacing() - 2 * 4 - 2)
+        return max(TILE_MIN_WIDTH, room // 2)
+
+    def _fit_tiles(self):
+        width = self.tile_width()
+        for tile in self.tiles:
+            tile.fit(width)
 
     def pixmap(self, index):
         pixmap = QtGui.QPixmap()
@@ -253,9 +270,9 @@ class FigureTile(QtGui.QWidget):
         figure = view.content.figures[index]
         layout = QtGui.QVBoxLayout(self)
         layout.setContentsMargins(2, 2, 2, 6)
+        self.original = view.pixmap(index)
         self.picture = QtGui.QLabel()
-        self.picture.setPixmap(view.pixmap(index).scaledToWidth(TILE_WIDTH,
-                                                                QtCore.Qt.SmoothTransformation))
+        self.fit(TILE_MIN_WIDTH)
         self.picture.setToolTip(f"{figure.title}\nClick to enlarge")
         self.picture.setCursor(QtCore.Qt.PointingHandCursor)
         self.picture.mousePressEvent = lambda _event: view.enlarge(index)
@@ -270,6 +287,25 @@ class FigureTile(QtGui.QWidget):
         row.addWidget(self.save_button)
         row.addStretch(1)
         layout.addLayout(row)
+
+    def fit(self, width):
+        """Show the figure ``width`` px wide (never wider than its full size)."""
+        width = min(int(width), self.original.width())
+        if self.picture.pixmap() is None or self.picture.pixmap().width() != width:
+            self.picture.setPixmap(self.original.scaledToWidth(width,
+                                                               QtCore.Qt.SmoothTransformation))
+
+
+class _ResizingScrollArea(QtGui.QScrollArea):
+    """A scroll area that calls ``on_resize()`` when its size changes."""
+
+    def __init__(self, on_resize):
+        super().__init__()
+        self.on_resize = on_resize
+
+    def resizeEvent(self, event):  # Qt API
+        super().resizeEvent(event)
+        self.on_resize()
 
 
 class FigureDialog(QtGui.QDialog):

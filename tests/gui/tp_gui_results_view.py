@@ -128,6 +128,9 @@ class TestResultsView(NarrowPanelCase, unittest.TestCase):
         events()
         self.assertEqual(len(view.tiles), 8)
         self.assertIn("Residual pattern", view.content.figures[-1].title)
+        # Two a row, as wide as the tab allows: no sideways scrolling.
+        self.assertEqual(view.figures_scroll.horizontalScrollBar().maximum(), 0)
+        self.assertGreater(view.tiles[0].picture.pixmap().width(), 300)
         save_window("results-view-figures.png")
         dialog = view.enlarge(0)
         events()
