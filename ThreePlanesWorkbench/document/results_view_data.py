@@ -11,7 +11,8 @@ import json
 import numpy as np
 
 from ThreePlanesWorkbench.document.make import session_motors
-from ThreePlanesWorkbench.document.objects import ResultProxy, SessionProxy, kind_of, require_kind
+from ThreePlanesWorkbench.document.objects import (ResultProxy, SessionProxy, VerificationProxy,
+                                                   kind_of, require_kind)
 from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.usecases.results_content import results_content
 
@@ -38,6 +39,18 @@ def result_displacements(result):
     return np.array([motors[p] for p in result.PosesUsed], dtype=float).reshape(-1, 6), None
 
 
+def result_verifications(result):
+    """``(title, before, after)`` of the Verifications of ``result`` in its document (pose
+    errors in um and arc-minutes, from their ErrorsJson)."""
+    out = []
+    for obj in result.Document.Objects:
+        if kind_of(obj) == VerificationProxy.Type and obj.Result == result:
+            errors = json.loads(obj.ErrorsJson)
+            out.append((f"{obj.Label}: {len(obj.Poses)} verification poses",
+                        errors["before"], errors["after"]))
+    return out
+
+
 def result_content(result, length_unit=("um", 1000.0), angle_unit=("arcmin", 60.0)):
     """``usecases.results_content.ResultsContent`` of a Result object."""
     require_kind(result, ResultProxy.Type)
@@ -55,7 +68,7 @@ def result_content(result, length_unit=("um", 1000.0), angle_unit=("arcmin", 60.
         identifiability=json.loads(result.IdentifiabilityJson or "{}"),
         statistics=json.loads(result.StatisticsJson or "{}"),
         h=h, length_unit=length_unit, angle_unit=angle_unit, missing_h_reason=why_not,
-        warnings=list(result.Warnings))
+        warnings=list(result.Warnings), verifications=result_verifications(result))
 
 
-__all__ = ["result_content", "result_displacements", "result_session"]
+__all__ = ["result_content", "result_displacements", "result_session", "result_verifications"]

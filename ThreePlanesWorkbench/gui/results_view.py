@@ -167,6 +167,16 @@ class ResultsView(QtGui.QWidget):
         self.table_two_note.setWordWrap(True)
         column.addWidget(self.table_two_note)
         column.addWidget(self.table_two)
+        # The paper's Table II proper: poses not used in the fit (the Verify command's).
+        self.verification_tables = []
+        for title, note, cells in content.verification_tables:
+            heading = QtGui.QLabel(f"<b>{_escape(title)}</b>. {_escape(note)}")
+            heading.setWordWrap(True)
+            column.addWidget(heading)
+            table = self._table(cells, numeric_from=2)
+            table.setSizeAdjustPolicy(QtGui.QAbstractScrollArea.AdjustToContents)
+            column.addWidget(table)
+            self.verification_tables.append(table)
         column.addStretch(1)
         self.tabs.addTab(page, TAB_NAMES[1])
         self.figures_page = QtGui.QWidget()

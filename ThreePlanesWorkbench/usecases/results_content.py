@@ -70,6 +70,8 @@ class ResultsContent:
     identifiability: list = field(default_factory=list)   # paragraphs of plain text
     advice: object = None                                 # engine.pose_advice.PoseAdvice
     warnings: list = field(default_factory=list)          # what the calibration warned of
+    #: Table II of each verification of this calibration: (title, note, cells)
+    verification_tables: list = field(default_factory=list)
 
     def identifiability_text(self):
         return "\n\n".join(self.identifiability)
@@ -78,7 +80,7 @@ class ResultsContent:
 def results_content(title, nominal, identified, std, before, after, pose_numbers,
                     pose_label, identifiability=None, statistics=None, h=None,
                     length_unit=("um", 1000.0), angle_unit=("arcmin", 60.0),
-                    missing_h_reason=None, warnings=()):
+                    missing_h_reason=None, warnings=(), verifications=()):
     """The :class:`ResultsContent` of one calibration.
 
     ``nominal``, ``identified``: RobotParameters; ``std`` (60,) mm / unit-free; ``before``,
@@ -88,7 +90,8 @@ def results_content(title, nominal, identified, std, before, after, pose_numbers
     displacements of the poses the calibration used, for the poses that would help
     (None: not worked out, ``missing_h_reason`` says why). ``length_unit``,
     ``angle_unit``: (name, factor from mm / from degrees) of Table II; ``warnings``: the
-    texts of what the calibration warned of.
+    texts of what the calibration warned of; ``verifications``: ``(title, before, after)``
+    of each verification of these parameters (errors as ``before``, ``after``).
     """
     identifiability = identifiability or {}
     statistics = statistics or {}
@@ -117,7 +120,12 @@ def results_content(title, nominal, identified, std, before, after, pose_numbers
         figures=figures,
         identifiability=identifiability_paragraphs(identifiability, advice, count,
                                                    missing_h_reason),
-        advice=advice, warnings=[str(w) for w in warnings])
+        advice=advice, warnings=[str(w) for w in warnings],
+        verification_tables=[
+            (title, VERIFICATION_NOTE, table_two_view_cells(
+                np.asarray(b, dtype=float).reshape(-1, 6),
+                np.asarray(a, dtype=float).reshape(-1, 6), False, length_unit, angle_unit))
+            for title, b, a in verifications])
 
 
 IN_SAMPLE_NOTE = ("Fit at the calibration poses (in-sample), not a verification: RMS of "

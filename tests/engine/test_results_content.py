@@ -200,3 +200,15 @@ def test_table_one_lists_the_drive_and_compliance_terms_in_their_units(twin):
     summary["drive"]["scale_ppm"][0] = summary["drive"]["scale_std_ppm"][0] = 0.0
     assert rc.model_term_cells(summary)[0][6] == "fixed at 0"  # the fit left it out
     assert rc.model_term_cells(None) == [] and rc.model_term_cells({"fixed_at_zero": ["x"]}) == []
+
+
+def test_a_verifications_table_two_is_of_fresh_poses(twin):
+    before, after = np.full((4, 6), 20.0), np.full((4, 6), 2.0)
+    content = rc.results_content("R", twin.nominal, twin.truth, None, before * 0.5, after * 0.5,
+                                 range(1, 5), "calibration pose",
+                                 verifications=[("Verification: 4 poses", before, after)])
+    (title, note, cells), = content.verification_tables
+    assert title == "Verification: 4 poses" and "not used in the fit" in note
+    assert cells[0][3] == "post-calibration" and cells[1][2:4] == ["20.0000", "2.0000"]
+    assert content.table_two[0][3] == "post-calibration (fit)"  # the fit's own: in-sample
+    assert content.advice is None  # no motor displacements given

@@ -124,6 +124,16 @@ class TestResultLoop(NarrowPanelCase, unittest.TestCase):
         self.assertEqual(sheet.get("C1"), "pre-calibration")
         self.assertAlmostEqual(float(sheet.get("D2")), verification.RmsAfter[0], places=9)
         self.assertIn("verification poses", sheet.get("A9"))
+        # The Result's results view shows this Table II beside the fit's.
+        from ThreePlanesWorkbench.gui.results_view import show_result
+        view = show_result(result)
+        events()
+        self.assertEqual(len(view.verification_tables), 1)
+        table = view.verification_tables[0]
+        self.assertEqual(table.horizontalHeaderItem(3).text(), "post-calibration")
+        self.assertEqual([float(table.item(r, 3).text()) for r in range(6)],
+                         [round(v, 4) for v in verification.RmsAfter])
+        view.subwindow.close()
 
 
     def test_the_overlay_toggle_restores_what_was_shown_even_after_a_reopen(self):
