@@ -27,7 +27,8 @@ from ThreePlanesWorkbench.engine.identifiability import EQUATIONS_PER_POSE, more
 from ThreePlanesWorkbench.engine.pose_advice import advise_poses
 from ThreePlanesWorkbench.report.plots import (FIGURES, PATTERN_FIGURE, make_figure,
                                                make_pattern_figure)
-from ThreePlanesWorkbench.report.tables import (PARAMETER_UNITS, parameter_meaning,
+from ThreePlanesWorkbench.report.tables import (LINK_PARAMETER_NAMES, PARAMETER_UNITS,
+                                                parameter_meaning,
                                                 table_one_rows, table_two_rows,
                                                 worst_rms_text)
 
@@ -99,7 +100,12 @@ def results_content(title, nominal, identified, std, before, after, pose_numbers
     after = np.asarray(after, dtype=float).reshape(-1, 6)
     advice = None
     if h is not None and len(np.atleast_2d(h)):
-        advice = advise_poses(identified, h)
+        try:
+            advice = advise_poses(identified, h)
+        except (ValueError, np.linalg.LinAlgError) as error:
+            # e.g. the identified geometry reaches none of the candidates, or the poses
+            # measured (UnreachablePoseError, InputError are ValueErrors): the rest stands.
+            missing_h_reason = f"the analysis failed on these poses ({error})"
     in_sample = pose_label == "calibration pose"
     figures = [Figure(spec[0], spec[1],
                       _renderer(make_figure, spec, before, after, list(pose_numbers),
@@ -119,7 +125,7 @@ def results_content(title, nominal, identified, std, before, after, pose_numbers
         table_two_note=(IN_SAMPLE_NOTE if in_sample else VERIFICATION_NOTE),
         figures=figures,
         identifiability=identifiability_paragraphs(identifiability, advice, count,
-                                                   missing_h_reason),
+                                                   missing_h_reason, std),
         advice=advice, warnings=[str(w) for w in warnings],
         verification_tables=[
             (title, VERIFICATION_NOTE, table_two_view_cells(
@@ -334,19 +340,24 @@ def _capital(text):
     return text[:1].upper() + text[1:]
 
 
-def identifiability_paragraphs(data, advice=None, poses=0, missing_h_reason=None):
+def identifiability_paragraphs(data, advice=None, poses=0, missing_h_reason=None, std=None):
     """The identifiability report as paragraphs of plain text.
 
     ``data``: ``CalibrationResult.identifiability`` (full method: rank, unknowns, rows,
     condition, unresolved, weak; seed method: per_link); ``advice``: the
     ``engine.pose_advice.PoseAdvice`` of the poses measured (None: not worked out,
-    ``missing_h_reason`` says why); ``poses``: how many poses were used.
+    ``missing_h_reason`` says why); ``poses``: how many poses were used; ``std`` (60,)
+    the parameters' standard deviations (mm, unit-free) for the least precise ones.
     """
     if not data:
         return ["This result holds no identifiability figures."]
     out = []
     seed = "per_link" in data
     out += _seed_paragraphs(data, poses) if seed else _full_paragraphs(data, poses)
+    determined = (all(int(l["rank"]) >= int(l["free_parameters"]) for l in data["per_link"])
+                  if seed else int(data["rank"]) >= int(data["unknowns"]))
+    if determined:  # an undetermined fit's deviations say nothing along what it lacks
+        out += precision_paragraphs(std)
     advice_text = advice_paragraphs(advice, missing_h_reason)
     if seed and advice is not None:
         # The advice is the full method's (all probe points at once): say so.
@@ -422,6 +433,34 @@ def _seed_paragraphs(data, poses=0):
                    f"{worst['link']} (condition number {float(worst['condition']):.3g}: the "
                    f"CMM's noise is amplified that much along its weakest combination).")
     return out
+
+
+#: Parameters named as the least precisely identified.
+LEAST_PRECISE = 3
+
+
+def precision_paragraphs(std):
+    """The parameters identified least precisely (largest standard deviation), in words:
+    the lengths (mm) and the track directions (their components' std as an angle)."""
+    if std is None:
+        return []
+    std = np.asarray(std, dtype=float).reshape(-1)
+    if std.size != 60 or not np.any(np.isfinite(std)):
+        return []
+    names = [(link, name) for link in range(1, 7) for name in LINK_PARAMETER_NAMES]
+    lengths = [(s, f"{name[0]}{link}{name[1:]} ({parameter_meaning(name, link)})")
+               for (link, name), s in zip(names, std)
+               if PARAMETER_UNITS[name] == "mm" and math.isfinite(s)]
+    lengths.sort(key=lambda item: -item[0])
+    text = ", ".join(f"{words} +-{s:.3g} mm" if s >= 0.1 else f"{words} +-{s * 1000:.3g} um"
+                     for s, words in lengths[:LEAST_PRECISE])
+    tracks = std.reshape(6, 10)[:, 6:9]
+    worst = int(np.nanargmax(np.nanmax(tracks, axis=1))) if np.any(np.isfinite(tracks)) else None
+    track = ("" if worst is None else
+             f"; the least precise track direction is track {worst + 1}'s, "
+             f"+-{math.degrees(float(np.nanmax(tracks[worst]))) * 60:.3g} arc-minutes")
+    return [f"Least precisely identified (one standard deviation): {text}{track}. The "
+            f"more poses, and the more they differ, the smaller these get."]
 
 
 def advice_paragraphs(advice, missing_h_reason=None):

@@ -212,3 +212,17 @@ def test_a_verifications_table_two_is_of_fresh_poses(twin):
     assert cells[0][3] == "post-calibration" and cells[1][2:4] == ["20.0000", "2.0000"]
     assert content.table_two[0][3] == "post-calibration (fit)"  # the fit's own: in-sample
     assert content.advice is None  # no motor displacements given
+
+
+def test_the_least_precise_parameters_are_named_with_their_std():
+    std = np.full(60, 2e-3)
+    std.reshape(6, 10)[:, 6:9] = 1e-5   # the track directions' components (unit-free)
+    std[13] = 0.55     # link 2 Bx... index 13 is link 2's 4th: Bx
+    std[15] = 0.04     # link 2 Bz
+    std[26] = 1e-4     # link 3 uy: 0.344 arc-minutes
+    text = rc.precision_paragraphs(std)[0]
+    assert text.startswith("Least precisely identified (one standard deviation): "
+                           "B2x (carriage joint 2 at home, X in {b}) +-0.55 mm, "
+                           "B2z (carriage joint 2 at home, Z in {b}) +-40 um, ")
+    assert "track 3's, +-0.344 arc-minutes" in text
+    assert rc.precision_paragraphs(None) == [] and rc.precision_paragraphs(np.full(60, np.nan)) == []
