@@ -39,6 +39,7 @@ import numpy as np
 from scipy import stats
 
 from ThreePlanesWorkbench.engine import kinematics
+from ThreePlanesWorkbench.engine.identifiability import RANK_RTOL
 from ThreePlanesWorkbench.engine.identification_full import UNKNOWNS
 from ThreePlanesWorkbench.engine.identification_models import ModelTerms
 
@@ -87,11 +88,14 @@ def candidate_causes(model, fit, pitch_mm=None):
     d = model.data
     kept = fit.kept
     r = fit.residuals[kept]
-    Jk = fit.jacobian
-    scale = np.linalg.norm(Jk, axis=0)
-    scale[scale == 0] = 1.0
-    U, s, _ = np.linalg.svd(Jk / scale, full_matrices=False)
-    U = U[:, s > 1e-9 * s[0]]
+    if fit.span is not None:
+        U = fit.span            # the same SVD and rank cut, done by the fit
+    else:
+        Jk = fit.jacobian
+        scale = np.linalg.norm(Jk, axis=0)
+        scale[scale == 0] = 1.0
+        U, s, _ = np.linalg.svd(Jk / scale, full_matrices=False)
+        U = U[:, s > RANK_RTOL * s[0]]
     up, tau = model.terms.up, model.terms.tau
     groups = []
     probe = ModelTerms(up, tau, pitch_mm=pitch_mm if pitch_mm else 1.0, drift=True)

@@ -387,7 +387,9 @@ class FullFit:
     (:func:`plane_noise`, None when the planes have too few points);
     ``motor_scale`` the :class:`MotorScaleTest` of the fit; ``jacobian_svd``
     ``(s, Vt)`` of ``jacobian`` with each column over its 2-norm (columns of zeros
-    left as they are): the identifiability report's, computed once.
+    left as they are): the identifiability report's, computed once; ``span``
+    (m_kept, rank) the left singular vectors of the same SVD above its rank cut (an
+    orthonormal basis of the span of the scaled Jacobian's columns).
     """
 
     params: RobotParameters
@@ -414,6 +416,7 @@ class FullFit:
     flatness_sigma: float = None
     motor_scale: "MotorScaleTest" = None
     jacobian_svd: tuple = None
+    span: np.ndarray = None
 
 
 def plane_noise(data, min_dof=10):
@@ -825,7 +828,7 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
                    plane_normals=normals, plane_std=std_unknowns[ROBOT_UNKNOWNS + FRAME_UNKNOWNS:UNKNOWNS], poses=T,
                    residuals=r, kept=kept, sigma=float(np.sqrt(sigma2)),
                    rms=float(np.sqrt(ssr / kept.sum())), dof=dof, rank=rank,
-                   outliers=outliers, jacobian=Jk, jacobian_svd=jacobian_svd,
+                   outliers=outliers, jacobian=Jk, jacobian_svd=jacobian_svd, span=span,
                    iterations=iterations, rounds=rounds,
                    unknowns=x, flatness_sigma=flatness_sigma, motor_scale=motor_scale)
 
