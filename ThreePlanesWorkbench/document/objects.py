@@ -54,23 +54,106 @@ as in the SPEC; the document's own coordinates are written {d}):
     Tables I and II), which are also its ``Group``.
 """
 
+import json
+
 import FreeCAD
 import numpy as np
 
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.document import geometry, view_hook
 from ThreePlanesWorkbench.engine.identification import METHODS  # a session's choices
+from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.engine.rotations import invert_transform, matrix_to_pose
 
 PLANE_PROPERTY_PREFIX = {"alpha": "Alpha", "beta": "Beta", "gamma": "Gamma"}
 
 
-def _add(obj, type_name, name, group, doc, read_only=False):
-    """Add a property unless it exists (objects saved by an older version get it on restore)."""
+def _add(obj, type_name, name, group, doc, read_only=False, hidden=False):
+    """Add a property unless it exists (objects saved by an older version get it on restore).
+
+    ``hidden``: not in the property editor (the JSON stores: their readable summaries
+    are shown instead, and nobody edits JSON by hand)."""
     if name not in obj.PropertiesList:
         obj.addProperty(type_name, name, group, doc)
-    if read_only:
+    if hidden:
+        obj.setEditorMode(name, ["ReadOnly", "Hidden"])
+    elif read_only:
         obj.setEditorMode(name, 1)
+
+
+def _json(text, default):
+    try:
+        return json.loads(text) if text else default
+    except ValueError:
+        return default
+
+
+def _numbers(values, places):
+    return ", ".join(f"{float(v):.{places}f}" for v in values)
+
+
+def parameter_lines(text):
+    """The SPEC parameters JSON ``text`` in words, a line per link: P and B (mm, 4
+    decimals: 0.1 um), u, l (mm); [] for no text."""
+    data = _json(text, None)
+    if data is None:
+        return [] if not text else ["(the parameters do not parse as JSON)"]
+    try:
+        params = RobotParameters.from_dict(data, validate=False)
+    except (InputError, KeyError, TypeError, ValueError) as exc:
+        return [f"(the parameters do not parse: {exc})"]
+    return [f"link {i + 1}: P ({_numbers(params.P[i], 4)}) mm, B ({_numbers(params.B[i], 4)}) "
+            f"mm, u ({_numbers(params.u[i], 6)}), l {params.l[i]:.4f} mm"
+            for i in range(len(params.l))]
+
+
+def statistics_lines(text):
+    """The fit's residual statistics (JSON ``text``) in words: the points used, the
+    residuals and the CMM noise they show (full method), or the poses' fit and each
+    link's (seed)."""
+    stats = _json(text, {})
+    lines = []
+    if "points" in stats:
+        lines.append(f"probe points used: {stats.get('points_used')} of {stats['points']}")
+    for key, words in (("residual_rms_um", "residual RMS"), ("residual_max_um", "largest residual"),
+                       ("sigma_um", "noise estimated (sigma)")):
+        if isinstance(stats.get(key), (int, float)):
+            lines.append(f"{words}: {stats[key]:.3g} um")
+    if isinstance(stats.get("poses"), int):
+        lines.append(f"poses fitted: {stats['poses']}"
+                     + (f" ({stats['home_measurements']} at home)"
+                        if isinstance(stats.get("home_measurements"), int) else ""))
+    fit = stats.get("pose_fit")
+    if isinstance(fit, dict) and isinstance(fit.get("rms"), dict):
+        rms = fit["rms"]
+        lines.append("pose fit RMS: " + ", ".join(
+            f"{k} {rms[k]:.3g}" for k in ("x", "y", "z") if k in rms) + " um; " + ", ".join(
+            f"{k} {rms[k]:.3g}" for k in ("phi", "theta", "psi") if k in rms) + " arcmin")
+    links = stats.get("links")
+    for link in links if isinstance(links, list) else []:
+        if isinstance(link, dict) and "link" in link:
+            state = "converged" if link.get("converged") else "NOT converged"
+            lines.append(f"link {link['link']}: {state} after {link.get('evaluations')} "
+                         f"evaluations")
+    return lines
+
+
+def outlier_lines(text):
+    """The probe points left out as mis-touched (JSON ``text``), a line each; "none"."""
+    points = _json(text, [])
+    if not points:
+        return ["none"]
+    lines = []
+    for p in points:
+        if isinstance(p, dict):
+            where = f"{p.get('file')}:{p.get('line')}" if p.get("file") else ""
+            residual = p.get("residual_um")
+            lines.append(f"pose {p.get('pose')} {p.get('plane')} point {p.get('index')}"
+                         + (f", {residual:.3g} um off" if isinstance(residual, float) else "")
+                         + (f" ({where})" if where else ""))
+        else:
+            lines.append(str(p))
+    return lines
 
 
 class _Proxy:
@@ -80,13 +163,32 @@ class _Proxy:
     #: Version of the property layout, kept in the file.
     Version = 1
 
+    #: Readable summaries of hidden JSON stores: ``{json property: (summary property,
+    #: function of the JSON text giving the summary's lines)}``, kept up to date.
+    summaries = {}
+
     def __init__(self, obj):
         obj.Proxy = self
         self.Type = type(self).Type
         self.add_properties(obj)
+        self.update_summaries(obj)
+
+    def onChanged(self, obj, prop):  # FreeCAD's name
+        if prop in self.summaries and "Restore" not in obj.State:
+            self.update_summaries(obj, [prop])
+
+    def update_summaries(self, obj, stores=None):
+        """Set the summaries of ``stores`` (all by default) from their JSON, where changed."""
+        for store in stores or self.summaries:
+            summary, lines = self.summaries[store]
+            if store in obj.PropertiesList and summary in obj.PropertiesList:
+                text = lines(getattr(obj, store))
+                if list(getattr(obj, summary)) != text:
+                    setattr(obj, summary, text)
 
     def onDocumentRestored(self, obj):
         self.add_properties(obj)
+        self.update_summaries(obj)  # a document saved before the summaries existed
         # A document saved without a GUI (freecadcmd, make demo) has no view-provider
         # proxies to restore: give the objects theirs when a GUI opens it.
         view = getattr(obj, "ViewObject", None)
@@ -176,12 +278,16 @@ class SessionProxy(_Proxy):
     """A calibration session: nominal parameters, settings and its measurements."""
 
     Type = "ThreePlanes::Session"
+    summaries = {"NominalJson": ("NominalParameters", parameter_lines)}
 
     def add_properties(self, obj):
         _add(obj, "App::PropertyLink", "Planes", "Session",
              "The three planes (ThreePlanes::Planes) that define the platform frame")
         _add(obj, "App::PropertyString", "NominalJson", "Nominal",
-             "Nominal robot parameters, SPEC JSON (threeplanes/robot-parameters@1)")
+             "Nominal robot parameters, SPEC JSON (threeplanes/robot-parameters@1)",
+             hidden=True)
+        _add(obj, "App::PropertyStringList", "NominalParameters", "Nominal",
+             "The nominal parameters per link: P, B (mm), u, l (mm)", read_only=True)
         _add(obj, "App::PropertyString", "NominalSource", "Nominal",
              "Where the nominal parameters came from (file, CAD model, embedded default)")
         _add(obj, "App::PropertyLink", "Robot", "Nominal",
@@ -269,13 +375,19 @@ class ResultProxy(_Proxy):
     """The outcome of a calibration (filled once by ``make.make_result``)."""
 
     Type = "ThreePlanes::Result"
+    summaries = {"ParametersJson": ("IdentifiedParameters", parameter_lines),
+                 "StatisticsJson": ("Residuals", statistics_lines),
+                 "OutliersJson": ("LeftOutPoints", outlier_lines)}
 
     def add_properties(self, obj):
         _add(obj, "App::PropertyString", "ParametersJson", "Result",
              "Identified parameters, SPEC JSON (threeplanes/robot-parameters@1) with method, "
-             "std, statistics, identifiability and outliers", read_only=True)
+             "std, statistics, identifiability and outliers", hidden=True)
+        _add(obj, "App::PropertyStringList", "IdentifiedParameters", "Result",
+             "The identified parameters per link: P, B (mm), u, l (mm); Table I compares "
+             "them with the nominal", read_only=True)
         _add(obj, "App::PropertyString", "NominalJson", "Result",
-             "The nominal parameters the calibration started from (SPEC JSON)", read_only=True)
+             "The nominal parameters the calibration started from (SPEC JSON)", hidden=True)
         _add(obj, "App::PropertyString", "Method", "Result", "Identification method",
              read_only=True)
         _add(obj, "App::PropertyFloatList", "StandardDeviations", "Result",
@@ -289,7 +401,7 @@ class ResultProxy(_Proxy):
              "What the calibration warned of (left-out points, motor scale errors, "
              "undetermined combinations...), one per item", read_only=True)
         _add(obj, "App::PropertyString", "IdentifiabilityJson", "Identifiability",
-             "Rank and condition figures of the identification (JSON)", read_only=True)
+             "Rank and condition figures of the identification (JSON)", hidden=True)
         _add(obj, "App::PropertyInteger", "Rank", "Identifiability",
              "Numerical rank of the identification Jacobian (-1: the method gives none)",
              read_only=True)
@@ -299,12 +411,17 @@ class ResultProxy(_Proxy):
              "Condition number of the column-scaled identification Jacobian (-1: none)",
              read_only=True)
         _add(obj, "App::PropertyString", "StatisticsJson", "Identifiability",
-             "Residual statistics of the fit (JSON)", read_only=True)
+             "Residual statistics of the fit (JSON)", hidden=True)
+        _add(obj, "App::PropertyStringList", "Residuals", "Identifiability",
+             "How well the identified model fits the probe points", read_only=True)
         _add(obj, "App::PropertyString", "OutliersJson", "Identifiability",
-             "Probe points detected as mis-touched (JSON list)", read_only=True)
+             "Probe points detected as mis-touched (JSON list)", hidden=True)
+        _add(obj, "App::PropertyStringList", "LeftOutPoints", "Identifiability",
+             "Probe points left out as mis-touched: pose, plane, point, how far off, file "
+             "and line", read_only=True)
         _add(obj, "App::PropertyString", "PoseErrorsJson", "Pose errors",
              "Per-pose errors reached - desired before and after calibration (JSON; um and "
-             "arc-minutes)", read_only=True)
+             "arc-minutes)", hidden=True)
         _add(obj, "App::PropertyString", "PoseErrorsKind", "Pose errors",
              "'verification' (fresh poses driven with each model) or 'calibration poses' "
              "(the models' predictions of the measured poses)", read_only=True)
@@ -344,7 +461,7 @@ class VerificationProxy(_Proxy):
              "Pose numbers verified (home excluded)", read_only=True)
         _add(obj, "App::PropertyString", "ErrorsJson", "Pose errors",
              "Per-pose errors reached - desired, before and after (JSON; um and arc-minutes)",
-             read_only=True)
+             hidden=True)
         _add(obj, "App::PropertyFloatList", "RmsBefore", "Pose errors",
              "RMS pose errors with the nominal: x, y, z (um), phi, theta, psi (arc-minutes)",
              read_only=True)

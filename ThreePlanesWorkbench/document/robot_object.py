@@ -44,7 +44,8 @@ import Part
 import FreeCAD
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.document import cad_nominal, geometry
-from ThreePlanesWorkbench.document.objects import _add, _Proxy, matrix_from_placement
+from ThreePlanesWorkbench.document.objects import (_add, _Proxy, matrix_from_placement,
+                                                   parameter_lines)
 from ThreePlanesWorkbench.engine.params import LINKS, RobotParameters
 from ThreePlanesWorkbench.engine.robot_definition import (CLOSURE_TOLERANCE_MM,
                                                           ON_TRACK_TOLERANCE_MM, LinkGeometry,
@@ -256,6 +257,7 @@ class RobotProxy(_Proxy):
     """The nominal robot bound to the CAD model (module docstring)."""
 
     Type = ROBOT_TYPE
+    summaries = {"NominalJson": ("NominalParameters", parameter_lines)}
 
     def add_properties(self, obj):
         _add(obj, "App::PropertyLink", "Planes", "Robot",
@@ -296,7 +298,10 @@ class RobotProxy(_Proxy):
                  f"Solid or line of link {i} when LengthFrom is 'Link solid or line'")
         _add(obj, "App::PropertyString", "NominalJson", "Nominal",
              "Nominal robot parameters in the platform frame, SPEC JSON "
-             "(threeplanes/robot-parameters@1); empty while a check fails", read_only=True)
+             "(threeplanes/robot-parameters@1); empty while a check fails", hidden=True)
+        _add(obj, "App::PropertyStringList", "NominalParameters", "Nominal",
+             "The nominal parameters read from the model, per link: P, B (mm), u, l (mm); "
+             "empty while a check fails", read_only=True)
         _add(obj, "App::PropertyStringList", "Problems", "Nominal",
              "Failed checks, 'link i: ...' (warnings start with 'warning:')", read_only=True)
         _add(obj, "App::PropertyFloat", "Condition", "Nominal",
@@ -304,6 +309,7 @@ class RobotProxy(_Proxy):
              read_only=True)
 
     def onChanged(self, obj, prop):  # FreeCAD's name
+        super().onChanged(obj, prop)
         if prop.startswith("Link") and "Restore" not in obj.State and \
                 "Containers" in obj.PropertiesList:
             containers = linked_containers(obj)
