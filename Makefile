@@ -30,9 +30,11 @@ test: deps
 
 # The engine level on every core when pytest-xdist is there (Debian's
 # python3-pytest-xdist; the suite runs alike without it), BLAS on one thread per
-# worker (the tests' matrices are small: more threads only contend). A quick loop
+# worker (the tests' matrices are small: more threads only contend). One worker more
+# than the cores: the grblHAL firmware's module, collected first (tests/engine/conftest.py),
+# spends its minutes waiting on its serial lines, not computing. A quick loop
 # while developing: make test-engine PYTEST_ARGS='-m "not slow"'.
-XDIST   := $(shell $(PY) -c 'import xdist' 2>/dev/null && printf -- '-n auto --dist loadfile')
+XDIST   := $(shell $(PY) -c 'import os, xdist; print("-n", len(os.sched_getaffinity(0)) + 1, "--dist loadfile")' 2>/dev/null)
 test-engine:
 	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 \
 	  $(PY) -m pytest -q --import-mode=importlib -p no:cacheprovider $(XDIST) $(PYTEST_ARGS) tests/engine

@@ -255,8 +255,10 @@ def protocol(s):
         controller.close()
 
 
-SCENARIOS = [homing_required, kill_and_restart, homed_origin_and_stop, default_settings,
-             steps_80, work_offset, inch_reports, protocol]
+#: Longest first (seconds measured on a loaded 2-core machine: 65, 46, 45, 17, 17, 15, 13,
+#: 11), so that the two at a time end together rather than one long one last.
+SCENARIOS = [homed_origin_and_stop, kill_and_restart, homing_required, steps_80, work_offset,
+             inch_reports, default_settings, protocol]
 
 
 def test_a_broken_firmware_build_fails_with_its_output_and_only_missing_tools_skip(

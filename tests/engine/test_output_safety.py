@@ -4,9 +4,13 @@ Every command of SPEC.md section 3 that reads files and writes files refuses
 an output (``--out``, a second output, a file of an output folder, an
 appended log) that is one of its inputs, before it computes anything: exit
 status 2, one stderr line naming the output and the input, every file left
-byte for byte. The commands run as the user runs them, ``/usr/bin/python3 -m
-ThreePlanesWorkbench`` in a subprocess, on files made by ``simulate`` and a
-journal recorded by ``robot session run`` on the controller simulator.
+byte for byte. The commands run through ``cli_runner.run_cli`` (in the tests' interpreter, the
+dispatcher's ``main`` as ``python3 -m ThreePlanesWorkbench`` runs it; a process for
+the ``robot`` commands and an output under ``/dev/``), and as ``/usr/bin/python3 -m
+ThreePlanesWorkbench`` in a subprocess (:func:`tp`) where the process's own
+descriptors, file-size limit or user are what is tested; on files made by
+``simulate`` and a journal recorded by ``robot session run`` on the controller
+simulator.
 
 The all-or-none writing is tested with real write failures: ``/dev/full``
 (every write fails with ENOSPC) as one output among several, reached through
@@ -31,6 +35,7 @@ import subprocess
 import threading
 
 import pytest
+from cli_runner import run_cli
 
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats import atomic
@@ -65,7 +70,7 @@ def tp(*argv, cwd, stdout=subprocess.PIPE, preexec_fn=None):
 def campaign(tmp_path_factory):
     """A folder with simulate's files and a recorded session journal ``j.jsonl``."""
     folder = tmp_path_factory.mktemp("campaign")
-    made = tp("simulate", "--out", "sim", "--poses", "3", "--seed", "5", cwd=folder)
+    made = run_cli("simulate", "--out", "sim", "--poses", "3", "--seed", "5", cwd=folder)
     assert made.returncode == 0, made.stderr
     sim = folder / "sim"
     run = tp("robot", "session", "run", "--port", SIMULATOR, "--params", "nominal.json",
@@ -220,7 +225,7 @@ def test_an_output_that_is_an_input_is_refused_and_nothing_changes(work, case):
     if setup:
         setup(work)
     before = snapshot(work)
-    out = tp(*argv, cwd=work)
+    out = run_cli(*argv, cwd=work)
     err = out.stderr.splitlines()
     assert out.returncode == 2 and len(err) == 1, out.stderr
     assert err[0].startswith(f"error: {output}: this output "), err
@@ -257,15 +262,15 @@ def test_the_refusal_says_what_the_write_would_do(work, case):
     setup, points, output, says = MESSAGES[case]
     if setup:
         setup(work)
-    out = tp("planes", "--points", points, "--out", output, cwd=work)
+    out = run_cli("planes", "--points", points, "--out", output, cwd=work)
     assert out.returncode == 2
     assert out.stderr == f"error: {output}: this output {says}; choose another output\n"
 
 
 def test_each_refusal_comes_before_any_computation(work):
     """A missing points file: the clash is found first (nothing is read before it)."""
-    out = tp("calibrate", "--points", "missing.csv", "--motors", "motors.csv", "--nominal",
-             "nominal.json", "--out", "motors.csv", cwd=work)
+    out = run_cli("calibrate", "--points", "missing.csv", "--motors", "motors.csv",
+                  "--nominal", "nominal.json", "--out", "motors.csv", cwd=work)
     assert out.returncode == 2
     assert out.stderr.startswith("error: motors.csv: this output is the input motors.csv")
 
@@ -281,7 +286,7 @@ def test_the_same_names_apart_from_the_inputs_are_written(work):
                  ["ik", "--params", "truth.json", "--poses", "true_poses.csv", "--out",
                   "m.csv"],
                  ["robot", "session", "export", "--journal", "j.jsonl", "--out", "export"]):
-        out = tp(*argv, cwd=work)
+        out = run_cli(*argv, cwd=work)
         assert out.returncode == 0, (argv, out.stderr)
     for name in ("planes.csv", "cmm/planes.json", "f.csv", "u.csv", "m.csv",
                  "export/points.csv", "export/motors.csv", "export/poses.csv"):
@@ -310,12 +315,12 @@ def test_a_device_output_never_clashes(work):
 def test_calibrate_to_stdout_redirected_to_a_file_keeps_the_json_then_the_summary(tmp_path):
     """The JSON goes through the standard output's descriptor, so the summary printed
     after it follows it in the file instead of overwriting its first bytes."""
-    assert tp("simulate", "--out", "sim", "--poses", "5", "--seed", "5",
-              cwd=tmp_path).returncode == 0  # 72 probe points: enough for the 57 unknowns
+    assert run_cli("simulate", "--out", "sim", "--poses", "5", "--seed", "5",
+                   cwd=tmp_path).returncode == 0  # 72 probe points: enough for the 57 unknowns
     sim = tmp_path / "sim"
     argv = ["calibrate", "--points", "points.csv", "--motors", "motors.csv", "--nominal",
             "nominal.json", "--out"]
-    assert tp(*argv, "r.json", cwd=sim).returncode == 0  # the same result, to a file
+    assert run_cli(*argv, "r.json", cwd=sim).returncode == 0  # the same result, to a file
     with open(sim / "c.txt", "w") as captured:
         out = tp(*argv, "/dev/stdout", cwd=sim, stdout=captured)
     assert out.returncode == 0, out.stderr
@@ -330,7 +335,7 @@ def test_calibrate_to_stdout_redirected_to_a_file_keeps_the_json_then_the_summar
 def test_plan_to_stdout_redirected_to_a_file_keeps_the_csv_then_the_summary(work):
     argv = ["plan", "--nominal", "nominal.json", "--count", "3", "--candidates", "10",
             "--random-plans", "0", "--seed", "1", "--out"]
-    assert tp(*argv, "p.csv", cwd=work).returncode == 0
+    assert run_cli(*argv, "p.csv", cwd=work).returncode == 0
     with open(work / "f.txt", "w") as captured:
         out = tp(*argv, "/dev/stdout", cwd=work, stdout=captured)
     assert out.returncode == 0, out.stderr
@@ -346,7 +351,8 @@ def test_plan_to_stdout_redirected_to_a_file_keeps_the_csv_then_the_summary(work
 def test_two_outputs_to_stdout_are_both_written_in_order(work, to_file):
     """frames --out /dev/stdout --uncertainty /dev/stdout: the poses, then the uncertainties."""
     argv = ["frames", "--points", "points.csv"]
-    assert tp(*argv, "--out", "f.csv", "--uncertainty", "u.csv", cwd=work).returncode == 0
+    assert run_cli(*argv, "--out", "f.csv", "--uncertainty", "u.csv",
+                   cwd=work).returncode == 0
     expected = (work / "f.csv").read_text() + (work / "u.csv").read_text()
     argv += ["--out", "/dev/stdout", "--uncertainty", "/dev/stdout"]
     if to_file:
@@ -522,20 +528,20 @@ def test_simulate_failing_on_its_third_file_leaves_every_file_old(work):
     """simulate writes points, motors, true_poses, nominal, truth: true_poses fails
     (a link to /dev/full), and the new points and motors (another seed) do not land."""
     sim = work / "again"
-    assert tp("simulate", "--out", str(sim), "--poses", "3", "--seed", "1",
-              cwd=work).returncode == 0
+    assert run_cli("simulate", "--out", str(sim), "--poses", "3", "--seed", "1",
+                   cwd=work).returncode == 0
     os.unlink(sim / "true_poses.csv")
     os.symlink("/dev/full", sim / "true_poses.csv")
     before = snapshot(sim)
-    out = tp("simulate", "--out", str(sim), "--poses", "3", "--seed", "2", cwd=work)
+    out = run_cli("simulate", "--out", str(sim), "--poses", "3", "--seed", "2", cwd=work)
     assert out.returncode == 2, out.stderr
     assert out.stderr.splitlines() == [f"error: {sim / 'true_poses.csv'}: cannot write: No "
                                        f"space left on device"], out.stderr
     assert snapshot(sim) == before and _no_temporaries(sim)
     # the control: without the failing file, seed 2 does replace them
     os.unlink(sim / "true_poses.csv")
-    assert tp("simulate", "--out", str(sim), "--poses", "3", "--seed", "2",
-              cwd=work).returncode == 0
+    assert run_cli("simulate", "--out", str(sim), "--poses", "3", "--seed", "2",
+                   cwd=work).returncode == 0
     assert (sim / "points.csv").read_bytes() != before["points.csv"]
 
 
