@@ -1,6 +1,6 @@
 """The probe-point options shared by ``planes``, ``frames``, ``calibrate`` and ``verify``."""
 
-from ThreePlanesWorkbench.usecases.campaign import read_campaign_points
+from ThreePlanesWorkbench.usecases.campaign_points import read_campaign_points
 
 
 def add_points_arguments(parser):

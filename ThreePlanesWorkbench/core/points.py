@@ -6,7 +6,7 @@ CMM frame {m}, mm; a :class:`Measurements` holds all of them. Plane labels are
 feature labels.
 """
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -72,6 +72,16 @@ class PlanePoints:
         self.xyz = np.asarray(self.xyz, dtype=float).reshape(-1, 3)
         if self.ijk is not None:
             self.ijk = np.asarray(self.ijk, dtype=float).reshape(-1, 3)
+
+    def relabelled(self, label, feature):
+        """A copy named ``label``, keeping the CMM's label ``feature`` (the arrays shared).
+
+        As ``dataclasses.replace`` without its checks again (a campaign maps
+        thousands of planes; this one passed them when it was made).
+        """
+        copy = object.__new__(PlanePoints)
+        copy.__dict__.update(self.__dict__, label=label, feature=feature)
+        return copy
 
     def where(self, k=0):
         """(file, line) of point ``k`` for error messages."""
@@ -149,7 +159,7 @@ class Measurements:
                 raise InputError(f"pose {p.pose}: both {first.label!r} ({first.source}) and "
                                  f"{p.label!r} are plane {name}", file=p.source,
                                  line=p.where(0)[1])
-            out.add(replace(p, label=name, feature=p.feature or p.label))
+            out.add(p.relabelled(name, p.feature or p.label))
         for label, name in (plane_map or {}).items():
             if any(q.label.lower() == label.lower() for q in self.planes):
                 continue

@@ -365,8 +365,8 @@ def _measured_planes_batched(by_pose, sigma):
                            probe_radius=radius, compensated=compensated, sigma=sigma,
                            inside=None if inside_shape is None else
                            np.stack([inside for _, _, _, inside in members]))
-        for k, (pose, label, _, _) in enumerate(members):
-            fits[pose][label] = batch.take(k)
+        for (pose, label, _, _), fit in zip(members, batch.unstack()):
+            fits[pose][label] = fit
     return fits
 
 

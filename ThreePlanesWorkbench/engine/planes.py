@@ -118,6 +118,15 @@ class PlaneFit:
             values[name] = np.asarray(values[name])[index]
         return PlaneFit(**values)
 
+    def unstack(self):
+        """The planes of a stack of one leading axis: ``[take(0), take(1), ...]``, made
+        together (a campaign has thousands)."""
+        shared = {name: getattr(self, name) for name in self.__dataclass_fields__
+                  if name not in self.STACKED}
+        stacked = [list(np.asarray(getattr(self, name))) for name in self.STACKED]
+        return [PlaneFit(**shared, **dict(zip(self.STACKED, plane)))
+                for plane in zip(*stacked)]
+
     @property
     def normal_std(self):
         """RMS angular uncertainty of the normal, rad: sqrt(trace(normal_cov))."""

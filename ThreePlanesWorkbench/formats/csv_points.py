@@ -24,6 +24,7 @@ Styles read (any mix of them):
 import csv
 import io
 import re
+from itertools import repeat
 
 import numpy as np
 
@@ -33,8 +34,8 @@ from ThreePlanesWorkbench.formats.atomic import write_text_atomic
 from ThreePlanesWorkbench.formats.plane_checks import check_plane, silent_planes
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 from ThreePlanesWorkbench.formats.text import (
-    check_line_length, is_number, label_from_name, parse_number, parse_numbers,
-    pose_from_name, read_text, resolve_units, split_lines, unit_scale)
+    NotUtf8, check_line_length, is_number, label_from_name, line_batches,
+    parse_number, parse_number_lines, pose_from_name, resolve_units, unit_scale)
 
 COMMENT_PREFIXES = ("#", "//", "!", "%", "$$")
 
@@ -69,7 +70,7 @@ _DECIMAL_COMMA = re.compile(r"[+-]?\d*,\d+(?:[eE][+-]?\d+)?|[+-]?\d+")
 _HEADER_UNIT = re.compile(r"^(.*?)[\s_]*(?:[\[(]\s*([A-Za-z]+)\s*[\])]|_(mm|in|inch))$", re.I)
 
 
-def read_points_csv(path, units=None, pose=None, diagnostics=None):
+def read_points_csv(path, units=None, pose=None, diagnostics=None, progress=None):
     """Read a points CSV or plain ASCII export into :class:`Measurements`.
 
     Parameters
@@ -81,89 +82,448 @@ def read_points_csv(path, units=None, pose=None, diagnostics=None):
     pose : int or None
         Pose of a file without a pose column (default: the last integer of
         its name); an error for a file with one.
-
     diagnostics : core.diagnostics.Diagnostics, optional
         Also given what the reader finds odd (see ``core.diagnostics``).
+    progress : callable, optional
+        ``progress(bytes read, total bytes or None)``, called as the file is read.
 
     Returns
     -------
     Measurements
         Labels as written (mapping to alpha/beta/gamma is ``Measurements.mapped``),
         with ``diagnostics``.
+
+    The file is read in one pass, :data:`~.text.CHUNK_BYTES` at a time: a bad
+    line is reported when it is read (the rest of the file is not), and what
+    is held beside the points read is one such part of the text. The rows of a
+    part are parsed together (a part with anything unusual in it, row by row);
+    the planes' checks run once the file is read, all planes at once.
     """
     diagnostics = gathering(diagnostics)
-    content, declared, declared_line, layout = _directives(read_text(path), path)
-    rows, header_at, decimal_comma = _table_rows(content, path)
-    if header_at is None:
-        raise InputError("no line with coordinates (x y z)", file=path, line=rows[0][0])
-    header_line, header = rows[header_at]
-    if all(is_number(f, decimal_comma) for f in header):
-        if layout is None and len(header) not in (3, 6):
-            raise InputError(f"{len(header)} fields: a file without a header has 3 (x y z) "
-                             "or 6 (x y z i j k) per line", file=path, line=header_line)
-        expected = layout or len(header)
-        columns = dict(zip("xyzijk", range(expected)))
-        like = "the XYZ format line" if layout else f"line {header_line}"
-        header_line = None
-    else:
-        if layout is not None:
-            raise InputError("a header line after the XYZ... format line", file=path,
-                             line=header_line)
-        kind = project_table_kind(header)
-        if kind is not None:
-            _, what, source = PROJECT_TABLES[kind]
-            raise InputError(f"this is {what}, not probe points: give the probe points "
-                             f"(pose,plane,x,y,z[,i,j,k]){source}", file=path, line=header_line)
-        columns, header_scale = _columns(header, path, header_line)
-        if header_scale is not None:
-            if declared is not None and header_scale != declared:
-                raise InputError(f"the header's units contradict those of line "
-                                 f"{declared_line}", file=path, line=header_line)
-            declared = header_scale
-        expected, like = None, None
-        rows = rows[:header_at] + rows[header_at + 1:]
-    scale = resolve_units(declared, units, file=path, line=declared_line)
-    if "pose" in columns and pose is not None:
-        raise InputError("the file has a pose column: a pose cannot also be given for it",
-                         file=path, line=header_line)
-    file_pose = None if "pose" in columns else pose_from_name(path, pose)
-    groups, runs = _groups(rows, columns, expected, like, file_pose, decimal_comma, path)
-    out = Measurements(diagnostics=diagnostics)
-    planes, zero_vectors = [], []   # zero_vectors: the label named in that warning, or None
-    for (row_pose, _), (label, entries) in groups.items():
-        data = np.array([v for _, v in entries], dtype=float)
-        ijk = data[:, 3:6] if "i" in columns else None
-        zero_vectors.append(None)
-        if ijk is not None and not np.any(ijk):
-            zero_vectors[-1] = label or "the points"
-            ijk = None
-        if label is None:
-            label = label_from_name(path, pose_in_name=pose is None)
-        planes.append(PlanePoints(pose=row_pose, label=label, xyz=data[:, :3] * scale, ijk=ijk,
-                                  lines=[n for n, _ in entries], source=path))
-    clean = silent_planes(planes)  # all planes' checks at once; the others one by one
-    for k, (plane, zero) in enumerate(zip(planes, zero_vectors)):
-        if zero:
-            diagnostics.warn(f"the probe vectors of {zero} are all zero: ignored",
-                             file=path, line=plane.lines[0])
-        if k in clean:
-            plane.ijk = clean[k]
+    try:
+        parser = _parse(path, units, pose, progress, latin1=False)
+    except NotUtf8:
+        parser = _parse(path, units, pose, progress, latin1=True)
+    return parser.measurements(diagnostics)
+
+
+def _parse(path, units, pose, progress, latin1, header_only=False):
+    parser = _PointsParser(path, units, pose, header_only)
+    batches = line_batches(path, progress=progress, latin1=latin1)
+    try:
+        for first, lines in batches:
+            parser.feed(first, lines)
+            if parser.stopped:
+                return parser
+    finally:
+        batches.close()
+    parser.finish()
+    return parser
+
+
+#: First characters (of a stripped line) of the lines :meth:`_PointsParser.feed` classifies
+#: one by one: blank, comment and units lines start so (and others, which it keeps).
+_DIRECTIVE_STARTS = frozenset(["", "#", "/", "!", "%", "$", "u", "U"])
+#: Pose fields of a whole part at once (one a line); longer numbers go row by row.
+_POSE_LINES = re.compile(r"(?:\+?\d{1,10}(?:\.0*)?\n)*\+?\d{1,10}(?:\.0*)?")
+
+
+class _PointsParser:
+    """The state of one pass over a points file (:func:`read_points_csv`).
+
+    Lines go through :meth:`feed` in order: the units and format lines are
+    taken wherever they are, the separator is sniffed from the first data
+    lines, the header analysed when it comes, and every data row is stored as
+    its (pose, label) group's number, its line and its values (unscaled: a
+    units line may come last). ``header_only`` stops at the header (for
+    :func:`file_table_kind`), keeping its fields in ``header_fields``.
+    """
+
+    def __init__(self, path, units, pose, header_only=False):
+        self.path, self.units, self.pose, self.header_only = path, units, pose, header_only
+        self.stopped = False
+        self.header_fields = None
+        # directives
+        self.declared, self.declared_line, self.layout = None, None, None
+        self.header_scale, self.header_units_line = None, None
+        self.content_seen = False
+        # separator and header
+        self.unsniffed = []          # content lines before the separator is known
+        self.delimiter, self.decimal_comma = None, None
+        self.before_header = []      # one-field rows before the header: (line, fields)
+        self.first_row_line = None
+        self.columns = None
+        # rows
+        self.section, self.previous = None, -1
+        self.index, self.group_labels = {}, []
+        self.gid_parts, self.line_parts, self.value_parts, self.start_parts = [], [], [], []
+        self.single_rows = []        # rows read by _row, stored together (_flush_single_rows)
+
+    # -- lines -----------------------------------------------------------------
+
+    def feed(self, first, lines):
+        """Take the physical lines ``lines``, the first of them line ``first``."""
+        stripped = list(map(str.strip, lines))
+        if not self.content_seen or not _DIRECTIVE_STARTS.isdisjoint(
+                {line[:1] for line in stripped}):
+            numbers, content = self._directives(first, stripped)
         else:
-            check_plane(plane, diagnostics=diagnostics)
-        out.add(plane)
-    # After every plane passed its checks: a file refused says only why.
-    for key, blocks in runs.items():
-        if len(blocks) > 1 and min(count for _, _, count in blocks) >= MIN_BLOCK_POINTS:
-            row_pose, (label, entries) = key[0], groups[key]
-            what = (f"pose {row_pose}, " if row_pose is not None else "") + f"plane {label}"
-            spans = [f"{first}-{last}" for first, last, _ in blocks]
+            numbers, content = range(first, first + len(lines)), stripped
+        if content:
+            self._content(numbers, content)
+
+    def _directives(self, first, lines):
+        """``(numbers, content lines)`` of the stripped ``lines``; the units and format
+        lines taken."""
+        numbers, content = [], []
+        for number, line in enumerate(lines, start=first):
+            if not line:
+                continue
+            if line.startswith(COMMENT_PREFIXES):
+                m = _UNITS_COMMENT.search(line)
+                unit = m.group(1) if m else None
+            elif (m := _FORMAT_LINE.fullmatch(line)) and not self.content_seen:
+                self.layout = 6 if m.group(1) else 3
+                unit = m.group(2)
+            elif m := _UNITS_LINE.fullmatch(line):
+                unit = m.group(1)
+            else:
+                self.content_seen = True
+                numbers.append(number)
+                content.append(line)
+                continue
+            if unit:
+                self._declare(unit, number)
+        return numbers, content
+
+    def _declare(self, unit, number):
+        scale = unit_scale(unit, file=self.path, line=number)
+        if self.declared is not None and scale != self.declared:
+            raise InputError(f"units {unit} contradict those of line {self.declared_line}",
+                             file=self.path, line=number)
+        if self.header_scale is not None and scale != self.header_scale:
+            raise InputError(f"the header's units contradict those of line {number}",
+                             file=self.path, line=self.header_units_line)
+        self.declared, self.declared_line = scale, number
+        if self.columns is not None:
+            self.scale()
+
+    def scale(self):
+        """The factor to mm of the file's numbers, as declared so far and the option."""
+        declared = self.header_scale if self.header_scale is not None else self.declared
+        return resolve_units(declared, self.units, file=self.path, line=self.declared_line)
+
+    def _content(self, numbers, lines):
+        if self.columns is None and self.decimal_comma is None:  # no separator yet
+            k = next((k for k, line in enumerate(lines) if _decides_separator(line)), None)
+            if k is None:
+                self.unsniffed += zip(numbers, lines)
+                return
+            self.delimiter, self.decimal_comma = sniff_separator(
+                [text for _, text in self.unsniffed] + [lines[k]])
+            pending, self.unsniffed = self.unsniffed, []
+            self._until_header([n for n, _ in pending], [text for _, text in pending])
+        if self.columns is None:
+            numbers, lines = self._until_header(numbers, lines)
+            if self.columns is None or self.stopped:
+                return
+        self._rows(numbers, lines)
+
+    def _until_header(self, numbers, lines):
+        """Split lines one by one up to the header (analysed); the lines after it."""
+        for k, (number, line) in enumerate(zip(numbers, lines)):
+            fields = self._split(number, line)
+            if self.first_row_line is None:
+                self.first_row_line = number
+            if len(fields) > 1:
+                self._header(number, fields)
+                return numbers[k + 1:], lines[k + 1:]
+            self.before_header.append((number, fields))
+        return [], []
+
+    def _split(self, number, line):
+        try:
+            return split_fields(line, self.delimiter)
+        except InputError as exc:
+            raise exc.located(file=self.path, line=number) from None
+        except csv.Error as exc:
+            raise InputError(f"not a CSV line: {exc}", file=self.path, line=number) from None
+
+    def _header(self, header_line, header):
+        path = self.path
+        if self.header_only:
+            self.header_fields, self.stopped = header, True
+            return
+        rows = self.before_header
+        if all(is_number(f, self.decimal_comma) for f in header):
+            if self.layout is None and len(header) not in (3, 6):
+                raise InputError(f"{len(header)} fields: a file without a header has 3 (x y z) "
+                                 "or 6 (x y z i j k) per line", file=path, line=header_line)
+            self.expected = self.layout or len(header)
+            columns = dict(zip("xyzijk", range(self.expected)))
+            self.like = "the XYZ format line" if self.layout else f"line {header_line}"
+            rows = rows + [(header_line, header)]
+            header_line = None
+        else:
+            if self.layout is not None:
+                raise InputError("a header line after the XYZ... format line", file=path,
+                                 line=header_line)
+            kind = project_table_kind(header)
+            if kind is not None:
+                _, what, source = PROJECT_TABLES[kind]
+                raise InputError(f"this is {what}, not probe points: give the probe points "
+                                 f"(pose,plane,x,y,z[,i,j,k]){source}", file=path,
+                                 line=header_line)
+            columns, header_scale = _columns(header, path, header_line)
+            if header_scale is not None:
+                if self.declared is not None and header_scale != self.declared:
+                    raise InputError(f"the header's units contradict those of line "
+                                     f"{self.declared_line}", file=path, line=header_line)
+                self.header_scale, self.header_units_line = header_scale, header_line
+            self.expected, self.like = None, None
+        self.columns = columns
+        self.scale()
+        if "pose" in columns and self.pose is not None:
+            raise InputError("the file has a pose column: a pose cannot also be given for it",
+                             file=path, line=header_line)
+        self.file_pose = None if "pose" in columns else pose_from_name(path, self.pose)
+        self.width = max(columns.values()) + 1
+        self.value_names = [c for c in "xyzijk" if c in columns]
+        self.value_columns = [columns[c] for c in self.value_names]
+        self.before_header = []
+        for number, fields in rows:
+            self._row(number, fields)
+
+    # -- rows ------------------------------------------------------------------
+
+    def _rows(self, numbers, lines):
+        """Data lines: all at once when nothing in them is unusual, else row by row."""
+        if not lines:
+            return
+        if not self._fast_rows(numbers, lines):
+            for number, line in zip(numbers, lines):
+                self._row(number, self._split(number, line))
+
+    def _fast_rows(self, numbers, lines):
+        """Store the rows of ``lines`` parsed together; False (nothing stored) when one
+        of them needs :meth:`_row`: quotes, a line ending in its separator, rows of
+        different numbers of fields or of fewer than the header needs, a feature
+        label line, or a field the batch parsing refuses (:meth:`_row` then names it).
+
+        The fields of all rows are split as one list, row after row, so that a
+        column is a slice of it.
+        """
+        delimiter, columns = self.delimiter, self.columns
+        joined = "\n".join(lines)
+        if delimiter is None:
+            counts = set(map(len, map(str.split, lines)))
+            fields = joined.split()
+        else:
+            if '"' in joined or f"{delimiter}\n" in joined or joined.endswith(delimiter):
+                return False
+            counts = set(map(str.count, lines, repeat(delimiter)))
+            counts = {count + 1 for count in counts}
+            fields = joined.replace(delimiter, "\n").split("\n")
+        if len(counts) != 1:
+            return False
+        width = counts.pop()
+        if width < max(self.width, 2) or (self.expected is not None and width != self.expected):
+            return False
+        n = len(lines)
+        tokens = [token for k in self.value_columns for token in map(str.strip, fields[k::width])]
+        if self.decimal_comma:
+            tokens = [t.replace(",", ".", 1) if "," in t and "." not in t else t
+                      for t in tokens]
+        values = parse_number_lines(tokens)
+        if values is None:
+            return False
+        if "pose" in columns:
+            pose_text = "\n".join(map(str.strip, fields[columns["pose"]::width]))
+            if not _POSE_LINES.fullmatch(pose_text):
+                return False
+            if "." in pose_text or "+" in pose_text:
+                poses = [int(t.split(".")[0]) for t in pose_text.split("\n")]
+            else:
+                poses = list(map(int, pose_text.split("\n")))
+            if max(poses) > MAX_POSE:
+                return False
+        else:
+            poses = [self.file_pose] * n
+        if "plane" in columns:
+            labels = list(map(str.strip, fields[columns["plane"]::width]))
+            if not all(labels):
+                return False
+            lowers = list(map(str.lower, labels))
+        else:
+            labels = [self.section] * n
+            lowers = [(self.section or "").lower()] * n
+        keys = list(zip(poses, lowers))
+        get = self.index.get
+        gids = [get(key) for key in keys]
+        if None in gids:
+            for k, gid in enumerate(gids):
+                if gid is None:
+                    gids[k] = self._group(keys[k], labels[k])
+        gids = np.array(gids, dtype=np.int64)
+        starts = np.empty(n, dtype=bool)
+        starts[0] = gids[0] != self.previous
+        np.not_equal(gids[1:], gids[:-1], out=starts[1:])
+        self.previous = int(gids[-1])
+        self._flush_single_rows()
+        self.gid_parts.append(gids)
+        self.line_parts.append(np.asarray(numbers, dtype=np.int64))
+        self.value_parts.append(values.reshape(len(self.value_columns), n).T)
+        self.start_parts.append(starts)
+        return True
+
+    def _group(self, key, label):
+        gid = self.index.get(key)
+        if gid is None:
+            gid = self.index[key] = len(self.group_labels)
+            self.group_labels.append(label)
+        return gid
+
+    def _row(self, number, fields):
+        """One data row (or feature label line) read on its own: the reference for what
+        :meth:`_fast_rows` does at once, and what names a bad row."""
+        path, columns, decimal_comma = self.path, self.columns, self.decimal_comma
+        if "plane" not in columns and len(fields) == 1 and not is_number(fields[0],
+                                                                          decimal_comma):
+            self.section = fields[0].strip("[]: ") or fields[0]
+            self.previous = -1
+            return
+        if self.expected is not None and len(fields) != self.expected:
+            raise InputError(f"{len(fields)} fields: a file without a header has 3 (x y z) "
+                             f"or 6 (x y z i j k) on every line, {self.expected} like "
+                             f"{self.like}", file=path, line=number)
+        if len(fields) < self.width:
+            raise InputError(f"{len(fields)} fields, the header needs {self.width}", file=path,
+                             line=number)
+        values = [parse_number(fields[k], c, path, number, decimal_comma=decimal_comma)
+                  for c, k in zip(self.value_names, self.value_columns)]
+        row_pose = _pose(fields[columns["pose"]], path, number) if "pose" in columns \
+            else self.file_pose
+        label = self.section
+        if "plane" in columns:
+            label = fields[columns["plane"]].strip()
+            if not label:
+                raise InputError("empty plane label", file=path, line=number)
+        gid = self._group((row_pose, (label or "").lower()), label)
+        self.single_rows.append((gid, number, values, gid != self.previous))
+        self.previous = gid
+
+    def _flush_single_rows(self):
+        """Store the rows :meth:`_row` read as arrays, after those stored before them."""
+        if self.single_rows:
+            gids, numbers, values, starts = zip(*self.single_rows)
+            self.single_rows = []
+            self.gid_parts.append(np.array(gids, dtype=np.int64))
+            self.line_parts.append(np.array(numbers, dtype=np.int64))
+            self.value_parts.append(np.array(values, dtype=float).reshape(len(gids), -1))
+            self.start_parts.append(np.array(starts, dtype=bool))
+
+    # -- the end ---------------------------------------------------------------
+
+    def finish(self):
+        """The checks that need the whole file: points and a header at all."""
+        if not self.content_seen:
+            raise InputError("no points in the file", file=self.path)
+        if self.columns is None and not self.stopped:
+            if self.unsniffed:
+                self.delimiter, self.decimal_comma = sniff_separator(
+                    [text for _, text in self.unsniffed])
+                pending, self.unsniffed = self.unsniffed, []
+                self._until_header([n for n, _ in pending], [text for _, text in pending])
+            if self.columns is None and not self.stopped:
+                raise InputError("no line with coordinates (x y z)", file=self.path,
+                                 line=self.first_row_line)
+        self._compact()
+
+    def _compact(self):
+        """Join the stored parts into one array each."""
+        self._flush_single_rows()
+        if len(self.gid_parts) > 1:
+            self.gid_parts = [np.concatenate(self.gid_parts)]
+            self.line_parts = [np.concatenate(self.line_parts)]
+            self.value_parts = [np.concatenate(self.value_parts)]
+            self.start_parts = [np.concatenate(self.start_parts)]
+
+    def measurements(self, diagnostics):
+        """The :class:`Measurements` of the rows read, each plane checked."""
+        path = self.path
+        if not self.group_labels:
+            raise InputError("no points in the file", file=path)
+        self._compact()
+        gids, lines = self.gid_parts[0], self.line_parts[0]
+        values, starts = self.value_parts[0], self.start_parts[0]
+        unlabelled = [g for g, label in enumerate(self.group_labels) if label is None]
+        if self.section is not None and unlabelled:
+            first = int(lines[np.isin(gids, unlabelled)].min())
+            raise InputError("points before the first feature label line", file=path,
+                             line=first)
+        scale = self.scale()
+        order = np.argsort(gids, kind="stable")
+        counts = np.bincount(gids, minlength=len(self.group_labels))
+        bounds = np.concatenate([[0], np.cumsum(counts)]).tolist()
+        ordered = values[order]
+        xyz = ordered[:, :3] * scale
+        ijk = ordered[:, 3:6] if "i" in self.columns else None
+        given = None
+        if ijk is not None:
+            given = np.add.reduceat(ijk.any(axis=1), bounds[:-1]) > 0
+        ordered_lines = lines[order].tolist()
+        file_label = label_from_name(path, pose_in_name=self.pose is None)
+        planes, zero_vectors = [], []   # zero_vectors: the label named in that warning, or None
+        for g, ((row_pose, _), label) in enumerate(zip(self.index, self.group_labels)):
+            a, b = bounds[g], bounds[g + 1]
+            plane_ijk = None if ijk is None else ijk[a:b]
+            zero_vectors.append(None)
+            if plane_ijk is not None and not given[g]:
+                zero_vectors[-1] = label or "the points"
+                plane_ijk = None
+            planes.append(PlanePoints(pose=row_pose, label=file_label if label is None else label,
+                                      xyz=xyz[a:b], ijk=plane_ijk, lines=ordered_lines[a:b],
+                                      source=path))
+        out = Measurements(diagnostics=diagnostics)
+        clean = silent_planes(planes)  # all planes' checks at once; the others one by one
+        for k, (plane, zero) in enumerate(zip(planes, zero_vectors)):
+            if zero:
+                diagnostics.warn(f"the probe vectors of {zero} are all zero: ignored",
+                                 file=path, line=plane.lines[0])
+            if k in clean:
+                plane.ijk = clean[k]
+            else:
+                check_plane(plane, diagnostics=diagnostics)
+            out.add(plane)
+        # After every plane passed its checks: a file refused says only why.
+        self._warn_blocks(planes, gids, lines, starts, diagnostics)
+        return out
+
+    def _warn_blocks(self, planes, gids, lines, starts, diagnostics):
+        """Warn of a plane given as two or more whole blocks (see :data:`MIN_BLOCK_POINTS`)."""
+        first_rows = np.flatnonzero(starts)
+        last_rows = np.concatenate([first_rows[1:] - 1, [len(gids) - 1]])
+        block_gids = gids[first_rows]
+        block_sizes = last_rows - first_rows + 1
+        by_group = np.argsort(block_gids, kind="stable")
+        blocks_of = np.bincount(block_gids, minlength=len(planes))
+        offsets = np.concatenate([[0], np.cumsum(blocks_of)[:-1]])
+        smallest = np.minimum.reduceat(block_sizes[by_group], offsets)
+        for g in np.flatnonzero((blocks_of > 1) & (smallest >= MIN_BLOCK_POINTS)):
+            mine = by_group[offsets[g]:offsets[g] + blocks_of[g]]
+            plane = planes[g]
+            label = self.group_labels[g]
+            what = (f"pose {plane.pose}, " if plane.pose is not None else "") + \
+                f"plane {label}"
+            blocks = [(int(lines[first_rows[b]]), int(lines[last_rows[b]])) for b in mine]
+            spans = [f"{first}-{last}" for first, last in blocks]
             spans = ", ".join(spans[:-1]) + " and " + spans[-1]
-            diagnostics.warn(f"{what} is given in {len(blocks)} separate blocks (lines {spans}), each "
-                             f"a whole plane of {MIN_BLOCK_POINTS} or more points: they are read as one "
-                             f"plane of {len(entries)} points (a plane measured again, pasted with the "
-                             f"same pose number?); {_blocks_agreement(entries, blocks, scale)}",
-                             file=path, line=blocks[1][0])
-    return out
+            diagnostics.warn(f"{what} is given in {len(mine)} separate blocks (lines {spans}), "
+                             f"each a whole plane of {MIN_BLOCK_POINTS} or more points: they "
+                             f"are read as one plane of {len(plane.xyz)} points (a plane "
+                             f"measured again, pasted with the same pose number?); "
+                             f"{_blocks_agreement(np.array(plane.lines), plane.xyz, blocks)}",
+                             file=self.path, line=blocks[1][0])
 
 
 #: Blocks of one plane whose points lie this many times their own scatter (and this
@@ -172,16 +532,15 @@ BLOCKS_DISAGREE_FACTOR = 10.0
 BLOCKS_DISAGREE_MM = 0.005
 
 
-def _blocks_agreement(entries, blocks, scale):
-    """Whether the ``blocks`` ``[first line, last line, points]`` of one plane's
-    ``entries`` ``[(line, values)]`` lie on one plane: the words for the warning.
+def _blocks_agreement(lines, xyz, blocks):
+    """Whether the ``blocks`` ``[(first line, last line)]`` of one plane's points
+    ``xyz`` (n, 3), mm, read from ``lines`` (n,) lie on one plane: the words for the
+    warning.
 
     Each block after the first is compared with the first block's own plane
     (least squares): the RMS distance of its points from it, mm, against the
     first block's own scatter.
     """
-    lines = np.array([n for n, _ in entries])
-    xyz = np.array([v[:3] for _, v in entries], dtype=float) * scale
     first = xyz[(lines >= blocks[0][0]) & (lines <= blocks[0][1])]
     centre = first.mean(axis=0)
     _, s, vt = np.linalg.svd(first - centre, full_matrices=False)
@@ -189,7 +548,7 @@ def _blocks_agreement(entries, blocks, scale):
         return "the first block defines no plane to compare the others with"
     own = float(s[2] / np.sqrt(len(first)))
     worst = max(((float(np.sqrt(np.mean(((xyz[(lines >= a) & (lines <= b)] - centre)
-                                          @ vt[2]) ** 2))), a, b) for a, b, _ in blocks[1:]))
+                                          @ vt[2]) ** 2))), a, b) for a, b in blocks[1:]))
     off, a, b = worst
     if off > max(BLOCKS_DISAGREE_FACTOR * own, BLOCKS_DISAGREE_MM):
         return (f"the blocks disagree: lines {a}-{b} lie {off:.3g} mm (RMS) off the plane of "
@@ -200,25 +559,9 @@ def _blocks_agreement(entries, blocks, scale):
             f"{blocks[0][0]}-{blocks[0][1]})")
 
 
-def _table_rows(content, path=None):
-    """``(rows, header_at, decimal_comma)`` of a file's content lines (:func:`_directives`).
-
-    ``rows`` is ``[(line number, fields)]``; ``header_at`` is the index in ``rows``
-    of the first row of more than one field (the header, or the first data row
-    of a file without one), None when there is none: a one-word line before it
-    is a title or a feature label, not the header.
-    """
-    delimiter, decimal_comma = sniff_separator(line for _, line in content)
-    rows = []
-    for n, line in content:
-        try:
-            rows.append((n, split_fields(line, delimiter)))
-        except InputError as exc:
-            raise exc.located(file=path, line=n) from None
-        except csv.Error as exc:
-            raise InputError(f"not a CSV line: {exc}", file=path, line=n) from None
-    header_at = next((k for k, (_, f) in enumerate(rows) if len(f) > 1), None)
-    return rows, header_at, decimal_comma
+def _decides_separator(line):
+    """Whether :func:`sniff_separator` decides on ``line`` (else it reads on)."""
+    return "\t" in line or ";" in line or "," in line or len(line.split()) > 1
 
 
 #: Tables the project writes that are not probe points: kind -> (the header names that
@@ -251,156 +594,36 @@ def file_table_kind(path):
 
     For choosing the files of a folder. The header is found as
     :func:`read_points_csv` finds it (the first line of more than one field: a
-    title line before it is passed over). A file that cannot be read, or whose
-    header is no such table's, gives None (its reader then says what is wrong).
+    title line before it is passed over), and the file is read no further. A
+    file that cannot be read, or whose header is no such table's, gives None
+    (its reader then says what is wrong).
     """
     try:
-        content, _, _, _ = _directives(read_text(path), path)
-        rows, header_at, _ = _table_rows(content, path)
+        try:
+            parser = _parse(path, None, None, None, latin1=False, header_only=True)
+        except NotUtf8:
+            parser = _parse(path, None, None, None, latin1=True, header_only=True)
     except InputError:
         return None
-    return None if header_at is None else project_table_kind(rows[header_at][1])
-
-
-def _directives(text, path):
-    """``(content lines, declared scale, its line, layout)``: units and format lines read.
-
-    ``content`` is ``[(line number, text)]`` of the lines that are neither blank,
-    comments, units declarations nor the ``XYZ[IJK] [unit]`` first line;
-    ``layout`` is 3 or 6 when that line gives the columns, else None.
-    """
-    declared, declared_line, layout = None, None, None
-    content = []
-    for number, raw in enumerate(split_lines(text), start=1):
-        line = raw.strip()
-        if not line:
-            continue
-        if line.startswith(COMMENT_PREFIXES):
-            m = _UNITS_COMMENT.search(line)
-            unit = m.group(1) if m else None
-        elif (m := _FORMAT_LINE.fullmatch(line)) and not content:
-            layout = 6 if m.group(1) else 3
-            unit = m.group(2)
-        elif m := _UNITS_LINE.fullmatch(line):
-            unit = m.group(1)
-        else:
-            content.append((number, line))
-            continue
-        if unit:
-            scale = unit_scale(unit, file=path, line=number)
-            if declared is not None and scale != declared:
-                raise InputError(f"units {unit} contradict those of line {declared_line}",
-                                 file=path, line=number)
-            declared, declared_line = scale, number
-    if not content:
-        raise InputError("no points in the file", file=path)
-    return content, declared, declared_line, layout
+    return None if parser.header_fields is None else project_table_kind(parser.header_fields)
 
 
 #: A block of a plane's rows this long is a plane measurement on its own (a plane
 #: needs three points): two or more such blocks of one plane of one pose are warned of.
+#:
+#: Telling a shuffled file from a plane given twice (a re-measured plane pasted
+#: with the same pose number, which would be merged into one wrong plane): the
+#: reader warns when a group's rows form two or more blocks and EVERY block has
+#: :data:`MIN_BLOCK_POINTS` or more points, each block then being a plane
+#: measurement on its own. Shuffled rows break a group into many short blocks
+#: (mostly single rows), and a group whose blocks are all that long is all but
+#: contiguous, which a shuffle almost never gives (in 20000 random shuffles:
+#: 0.15 % of those of one pose's 3 planes of 8 points, none of 3 planes of 4 or
+#: 20 points, nor of 9 or 21 planes of 8 points); a plane
+#: whose last point came after other rows (a block of 1 or 2) is no second
+#: measurement either. (A block copied unchanged is also refused when the planes
+#: are fitted: ``engine.planes`` refuses a point given twice.)
 MIN_BLOCK_POINTS = 3
-
-
-def _groups(rows, columns, expected, like, file_pose, decimal_comma, path):
-    """``(groups, runs)`` of the data rows (see :func:`_grouped_rows`).
-
-    The numbers of every row are parsed at once after the rows are grouped; a
-    file with anything to refuse is read again row by row, number by number, so
-    that the error is that of the first bad row.
-    """
-    if not decimal_comma:
-        try:
-            grouped = _grouped_rows(rows, columns, expected, like, file_pose, False, path,
-                                    numbers_later=True)
-        except InputError:
-            grouped = None
-        if grouped is not None:
-            return grouped
-    return _grouped_rows(rows, columns, expected, like, file_pose, decimal_comma, path)
-
-
-def _grouped_rows(rows, columns, expected, like, file_pose, decimal_comma, path,
-                  numbers_later=False):
-    """``(groups, runs)`` of the data rows; with ``numbers_later`` their numbers parsed
-    in one batch after the loop, and None when one of them is refused.
-
-    ``groups`` is ``{(pose, label lower): (label, [(line, values)])}``; ``runs``
-    is ``{same key: [[first line, last line, points]]}``, the blocks of
-    consecutive rows of each group (a feature label line starts a new block).
-
-    Without a plane column, a row of one word starts the points of that feature
-    label; the label is None for files without such rows (the file is one plane).
-    Rows are grouped by (pose, plane) wherever they are: the SPEC sets no row
-    order (a file sorted by plane, or shuffled, is the same measurement), and
-    each point keeps its own line for messages.
-
-    Telling a shuffled file from a plane given twice (a re-measured plane pasted
-    with the same pose number, which would be merged into one wrong plane): the
-    reader warns when a group's rows form two or more blocks and EVERY block has
-    :data:`MIN_BLOCK_POINTS` or more points, each block then being a plane
-    measurement on its own. Shuffled rows break a group into many short blocks
-    (mostly single rows), and a group whose blocks are all that long is all but
-    contiguous, which a shuffle almost never gives (in 20000 random shuffles:
-    0.15 % of those of one pose's 3 planes of 8 points, none of 3 planes of 4 or
-    20 points, nor of 9 or 21 planes of 8 points); a plane
-    whose last point came after other rows (a block of 1 or 2) is no second
-    measurement either. (A block copied unchanged is also refused when the planes
-    are fitted: ``engine.planes`` refuses a point given twice.)
-    """
-    width = max(columns.values()) + 1
-    value_names = [c for c in "xyzijk" if c in columns]
-    value_columns = [columns[c] for c in value_names]
-    tokens = []   # numbers_later: every row's number fields, parsed after the loop
-    groups, runs, section, previous = {}, {}, None, None
-    for number, fields in rows:
-        if "plane" not in columns and len(fields) == 1 and not is_number(fields[0],
-                                                                          decimal_comma):
-            section = fields[0].strip("[]: ") or fields[0]
-            previous = None
-            continue
-        if expected is not None and len(fields) != expected:
-            raise InputError(f"{len(fields)} fields: a file without a header has 3 (x y z) "
-                             f"or 6 (x y z i j k) on every line, {expected} like {like}",
-                             file=path, line=number)
-        if len(fields) < width:
-            raise InputError(f"{len(fields)} fields, the header needs {width}", file=path,
-                             line=number)
-        if numbers_later:
-            values = len(tokens)
-            tokens.extend([fields[k] for k in value_columns])
-        else:
-            values = [parse_number(fields[k], c, path, number, decimal_comma=decimal_comma)
-                      for c, k in zip(value_names, value_columns)]
-        row_pose = _pose(fields[columns["pose"]], path, number) if "pose" in columns \
-            else file_pose
-        label = section
-        if "plane" in columns:
-            label = fields[columns["plane"]].strip()
-            if not label:
-                raise InputError("empty plane label", file=path, line=number)
-        key = (row_pose, (label or "").lower())
-        groups.setdefault(key, (label, []))[1].append((number, values))
-        blocks = runs.setdefault(key, [])
-        if key != previous:
-            blocks.append([number, number, 0])
-        blocks[-1][1:] = [number, blocks[-1][2] + 1]
-        previous = key
-    if not groups:
-        raise InputError("no points in the file", file=path)
-    if section is not None and any(label is None for label, _ in groups.values()):
-        first = min(n for label, entries in groups.values() if label is None
-                    for n, _ in entries)
-        raise InputError("points before the first feature label line", file=path, line=first)
-    if numbers_later:
-        values = parse_numbers(tokens)
-        if values is None:
-            return None
-        table = np.array(values).reshape(-1, len(value_columns))
-        for _, entries in groups.values():
-            entries[:] = [(number, table[start // len(value_columns)])
-                          for number, start in entries]
-    return groups, runs
 
 
 def sniff_separator(lines):
@@ -479,7 +702,9 @@ def _columns(header, path, line):
 
 def _pose(text, path, line):
     value = text.strip()
-    if not re.fullmatch(r"\+?\d+(\.0*)?", value) or int(value.split(".")[0]) > MAX_POSE:
+    digits = value.lstrip("+").split(".")[0].lstrip("0")
+    if not re.fullmatch(r"\+?\d+(\.0*)?", value) or len(digits) > 10 or \
+            int(value.split(".")[0]) > MAX_POSE:
         raise InputError(f"pose {value!r} is not a whole number from 0 to {MAX_POSE}",
                          file=path, line=line)
     return int(value.split(".")[0])

@@ -8,6 +8,7 @@ integer of its file name unless the user says otherwise (``pose=``).
 
 import os
 import re
+import stat
 
 from ThreePlanesWorkbench.core.diagnostics import gathering
 from ThreePlanesWorkbench.core.errors import InputError
@@ -29,7 +30,7 @@ TABLE_NAMES = {"planes": "fitted planes", "poses": "poses", "motors": "motor dis
 
 
 def read_points(paths, plane_map=None, units=None, pose=None, diagnostics=None,
-                skip_unmapped=False):
+                skip_unmapped=False, progress=None):
     """Read probe points from one or more files or folders.
 
     Parameters
@@ -52,6 +53,9 @@ def read_points(paths, plane_map=None, units=None, pose=None, diagnostics=None,
     skip_unmapped : bool
         With a ``plane_map``, leave out (and tell of) the plane features it does
         not name instead of refusing them (``Measurements.mapped``).
+    progress : callable, optional
+        ``progress(bytes read, total bytes or None)`` over all the files (None:
+        a pipe among them), called as a CSV is read and after each other file.
 
     Returns
     -------
@@ -71,13 +75,24 @@ def read_points(paths, plane_map=None, units=None, pose=None, diagnostics=None,
     poses = _poses(files, pose)
     merged = Measurements(diagnostics=diagnostics)
     origin = {}
-    for path in files:
+    sizes = [_size(path) for path in files]
+    total = None if None in sizes else sum(sizes)
+    done = 0
+    for path, size in zip(files, sizes):
         ext = os.path.splitext(path)[1].lower()
         reader = READERS.get(ext)
         if reader is None:
             raise InputError(f"unknown file type {ext or '(none)'!r} "
                              f"(known: {', '.join(sorted(READERS))})", file=path)
-        read = reader(path, units=units, pose=poses.get(path), diagnostics=diagnostics)
+        options = dict(units=units, pose=poses.get(path), diagnostics=diagnostics)
+        if progress is not None and reader is read_points_csv:
+            # The CSV reader streams and tells its bytes; a DMIS or QIF file holds
+            # one pose and is read whole: progress after it.
+            options["progress"] = lambda n, _, before=done: progress(before + n, total)
+        read = reader(path, **options)
+        done += size or 0
+        if progress is not None:
+            progress(done, total)
         for plane in read.planes:
             key = (plane.pose, plane.label.lower())
             if key in origin and origin[key] != path:
@@ -138,6 +153,15 @@ def _files(paths, diagnostics):
     if len(set(map(os.path.abspath, files))) < len(files):
         raise InputError("a file is given twice", file=", ".join(files))
     return files
+
+
+def _size(path):
+    """Bytes of a regular file; None for a pipe or what cannot be asked (read says why)."""
+    try:
+        info = os.stat(path)
+    except OSError:
+        return None
+    return info.st_size if stat.S_ISREG(info.st_mode) else None
 
 
 def _poses(files, pose):

@@ -5,6 +5,7 @@ code page, with any line ending; numbers may carry a ``+`` sign, a Fortran ``D``
 exponent or, in semicolon/tab separated exports, a decimal comma.
 """
 
+import codecs
 import json
 import math
 import os
@@ -36,10 +37,8 @@ MAX_JSON_INT_DIGITS = 30
 
 _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eEdD][+-]?\d+)?")
 _INTEGER = re.compile(r"\d+")
-#: Tokens of :data:`_NUMBER`, one a line: many checked by one match. Each token is an
-#: atomic group: a refused line costs one step back, not a search of the digits' splits.
-_NUMBER_LINES = re.compile(r"(?:(?>[+-]?(?:\d+\.?\d*|\.\d+)(?:[eEdD][+-]?\d+)?)\n)*"
-                           r"(?>[+-]?(?:\d+\.?\d*|\.\d+)(?:[eEdD][+-]?\d+)?)")
+#: The characters of tokens of :data:`_NUMBER` joined by newlines.
+_NUMBER_CHARACTERS = b"0123456789.eEdD+-\n"
 
 
 def read_bytes(path, limit=MAX_FILE_BYTES):
@@ -62,6 +61,123 @@ def read_bytes(path, limit=MAX_FILE_BYTES):
         raise InputError(f"more than {limit} bytes: over the limit a file may hold",
                          file=path)
     return data
+
+
+#: Bytes the streaming readers (:func:`line_batches`) read at a time: a bad line is
+#: reported once the batch holding it is read, and the text held beside a reader's
+#: results is about this much.
+CHUNK_BYTES = 1 << 20
+#: Lines of an already decoded text (UTF-16) given per batch.
+BATCH_LINES = 8192
+
+
+class NotUtf8(Exception):
+    """Raised by :func:`line_batches` when a byte that is not UTF-8 comes after UTF-8
+    text that was not ASCII: the whole file is Latin-1 (as :func:`read_text` decodes
+    it), so the lines given so far were decoded wrongly and the reader starts again
+    with ``latin1=True``."""
+
+
+def line_batches(path, progress=None, latin1=False, chunk_bytes=None):
+    """``(first line number, [lines])`` of ``path``, read :data:`CHUNK_BYTES` at a time.
+
+    The lines are those of :func:`split_lines` of :func:`read_text`, in order
+    (a line ending split across two reads is one ending), with the same checks
+    and messages, each raised when the part of the file holding the fault is
+    read: a device, a file over :data:`MAX_FILE_BYTES` (a regular file's size is
+    checked before reading), a NUL byte, bad UTF-16. UTF-8 is read as UTF-8 and
+    a file with a byte that is not UTF-8 as Latin-1 (see :class:`NotUtf8`).
+    ``progress(bytes read, total bytes or None)`` is called after each read of
+    ``chunk_bytes`` (default :data:`CHUNK_BYTES`).
+    """
+    limit = MAX_FILE_BYTES
+    chunk_bytes = chunk_bytes or CHUNK_BYTES
+    try:
+        with open(path, "rb") as f:
+            info = os.fstat(f.fileno())
+            if stat.S_ISCHR(info.st_mode) or stat.S_ISBLK(info.st_mode):
+                raise InputError("a device, not a file (the readers take files and pipes)",
+                                 file=path)
+            total = info.st_size if stat.S_ISREG(info.st_mode) else None
+            if total is not None and total > limit:
+                raise InputError(f"{total} bytes: over the limit of {limit} bytes "
+                                 f"a file may hold", file=path)
+            yield from _batches(f, path, total, progress, latin1, chunk_bytes)
+    except OSError as exc:
+        raise InputError(f"cannot read: {exc.strerror or exc}", file=path) from None
+
+
+def _batches(f, path, total, progress, latin1, chunk_bytes):
+    limit = MAX_FILE_BYTES
+    done, newlines, number, carry = 0, 0, 1, ""
+    decoder = None if latin1 else codecs.getincrementaldecoder("utf-8")()
+    given_non_ascii = False
+    while True:
+        chunk = f.read(chunk_bytes)
+        if done == 0 and chunk.startswith((b"\xff\xfe", b"\xfe\xff")):
+            yield from _utf16_batches(chunk, f, path, progress)
+            return
+        done += len(chunk)
+        if done > limit:
+            raise InputError(f"more than {limit} bytes: over the limit a file may hold",
+                             file=path)
+        if b"\x00" in chunk:
+            line = newlines + chunk[:chunk.index(b"\x00")].count(b"\n") + 1
+            raise InputError("binary data (a NUL byte): not a text file", file=path, line=line)
+        newlines += chunk.count(b"\n")
+        final = not chunk
+        if decoder is None:
+            text = chunk.decode("latin-1")
+        else:
+            try:
+                text = decoder.decode(chunk, final=final)
+            except UnicodeDecodeError:
+                if given_non_ascii:
+                    raise NotUtf8() from None
+                decoder, text = None, chunk.decode("latin-1")
+        if done == len(chunk) and text.startswith("\ufeff"):
+            text = text[1:]  # the UTF-8 byte-order mark ("utf-8-sig")
+        given_non_ascii = given_non_ascii or not chunk.isascii()
+        lines, carry = _complete_lines(carry + text, final)
+        if progress is not None:
+            progress(done, total)
+        if lines:
+            yield number, lines
+            number += len(lines)
+        if final:
+            return
+
+
+def _utf16_batches(first, f, path, progress):
+    data = first + f.read(MAX_FILE_BYTES + 1 - len(first))
+    if len(data) > MAX_FILE_BYTES:
+        raise InputError(f"more than {MAX_FILE_BYTES} bytes: over the limit a file may hold",
+                         file=path)
+    try:
+        text = data.decode("utf-16")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"not valid UTF-16 text ({exc.reason} at byte {exc.start})",
+                         file=path) from None
+    if progress is not None:
+        progress(len(data), len(data))
+    lines = split_lines(text)
+    for start in range(0, len(lines), BATCH_LINES):
+        yield start + 1, lines[start:start + BATCH_LINES]
+
+
+def _complete_lines(text, final):
+    """``(lines, rest)``: the whole lines of ``text`` and what follows the last ending.
+
+    A CR at the very end is kept in ``rest``: a LF may follow it in the next read.
+    """
+    if final:
+        return split_lines(text), ""
+    end = len(text) - 1 if text.endswith("\r") else len(text)
+    cut = max(text.rfind("\n", 0, end), text.rfind("\r", 0, end))
+    if cut < 0:
+        return [], text
+    body = text[:cut - 1] if text[cut] == "\n" and text[cut - 1:cut] == "\r" else text[:cut]
+    return split_lines(body), text[cut + 1:]
 
 
 def check_line_length(line, file=None, number=None):
@@ -141,6 +257,10 @@ def split_lines(text):
     ``str.splitlines`` is not used: it also splits at form feeds and other
     separators, which would shift line numbers away from what an editor shows.
     """
+    if "\r" not in text:
+        return text.split("\n")  # the common cases at C speed
+    if text.count("\r") == text.count("\r\n") == text.count("\n"):
+        return text.split("\r\n")
     return re.split(r"\r\n|\r|\n", text)
 
 
@@ -163,15 +283,25 @@ def parse_number(token, what, file=None, line=None, element=None, decimal_comma=
     return value
 
 
-def parse_numbers(tokens):
-    """Floats (list) of ``tokens`` that :func:`parse_number` accepts without a decimal
-    comma, all at once; None when one of them it would refuse (or none is given):
-    then :func:`parse_number` of each, in its turn, names the first."""
-    text = "\n".join([token.strip() for token in tokens])
-    if not _NUMBER_LINES.fullmatch(text):
+def parse_number_lines(tokens):
+    """Float array of ``tokens`` (stripped, no decimal comma), each a number
+    :func:`parse_number` accepts, parsed at once; None when one of them it would
+    refuse (then :func:`parse_number` of each, in its turn, names the first).
+
+    The tokens are checked to hold only digits, signs, points and exponent
+    letters; over those characters Python's ``float`` accepts what
+    :data:`_NUMBER` does, once ``d`` and ``D`` exponents are written ``e``.
+    """
+    text = "\n".join(tokens)
+    if not tokens or not text.isascii() or text.encode("ascii").translate(
+            None, _NUMBER_CHARACTERS):
         return None
-    values = list(map(float, text.replace("d", "e").replace("D", "e").split("\n")))
-    return values if all(map(math.isfinite, values)) else None
+    try:
+        values = np.fromiter(map(float, text.replace("d", "e").replace("D", "e").split("\n")),
+                             dtype=float, count=len(tokens))
+    except ValueError:
+        return None
+    return values if np.isfinite(values).all() else None
 
 
 def is_number(token, decimal_comma=False):

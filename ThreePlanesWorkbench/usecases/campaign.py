@@ -2,26 +2,12 @@
 
 from ThreePlanesWorkbench.core.diagnostics import gathering
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.core.points import parse_plane_map
 from ThreePlanesWorkbench.engine.model_calibration import calibrate_model
 from ThreePlanesWorkbench.formats.atomic import all_or_none
-from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.tables import read_motors
+from ThreePlanesWorkbench.usecases.campaign_points import read_campaign_points
 from ThreePlanesWorkbench.usecases.outputs import check_outputs_spare_inputs
 from ThreePlanesWorkbench.usecases.parameter_files import read_parameters, write_result
-
-
-def read_campaign_points(paths, plane_map=None, units=None, pose=None, diagnostics=None,
-                         skip_unmapped=False):
-    """The :class:`~ThreePlanesWorkbench.core.points.Measurements` of ``paths`` (files or
-    folders), labels mapped to alpha/beta/gamma (``skip_unmapped``: leave out, with a
-    diagnostic, the plane features the map does not name instead of refusing them).
-
-    ``plane_map`` is the text ``alpha=LABEL,beta=LABEL,gamma=LABEL`` (None: the
-    labels are the plane names); ``units`` and ``pose`` as ``formats.load.read_points``.
-    """
-    return read_points(paths, parse_plane_map(plane_map), units=units, pose=pose,
-                       diagnostics=diagnostics, skip_unmapped=skip_unmapped)
 
 
 def calibrate_campaign(points, motors, nominal, out=None, method="full", plane_map=None,

@@ -5,7 +5,7 @@ from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.engine.verification import COMPONENTS, verify_measured
 from ThreePlanesWorkbench.formats.atomic import write_text_atomic
 from ThreePlanesWorkbench.formats.tables import format_table, read_poses
-from ThreePlanesWorkbench.usecases.campaign import read_campaign_points
+from ThreePlanesWorkbench.usecases.campaign_points import read_campaign_points
 from ThreePlanesWorkbench.usecases.outputs import check_outputs_spare_inputs
 
 

@@ -312,7 +312,7 @@ def test_a_shuffled_file_of_many_points_per_plane_does_not_warn(tmp_path):
     """Shuffled rows start every plane again many times; none is a whole block twice.
 
     One pose, 3 planes of 8 points: the case where a shuffle gives two whole blocks
-    most often (0.15 % of shuffles, see csv_points._groups); the seed is one of the rest.
+    most often (0.15 % of shuffles, see csv_points.MIN_BLOCK_POINTS); the seed is one of the rest.
     """
     rows = [f"0,{label},{x},{y},{z}" for label, z in (("alpha", 5), ("beta", 6), ("gamma", 7))
             for x, y in ((0, 0), (10, 0), (0, 10), (7, 3), (3, 7), (9, 9), (5, 1), (1, 5))]
