@@ -46,18 +46,16 @@ import numpy as np
 from ThreePlanesWorkbench.core.errors import InputError, Interrupted
 from ThreePlanesWorkbench.core.points import parse_plane_map
 from ThreePlanesWorkbench.engine.params import RobotParameters
-from ThreePlanesWorkbench.engine.twin import make_twin
 from ThreePlanesWorkbench.formats.atomic import check_writable
-from ThreePlanesWorkbench.formats.load import read_points
-from ThreePlanesWorkbench.motion import cmm, dialects, driver
-from ThreePlanesWorkbench.motion.driver import MotionFault, TrafficLog, list_ports, move_timeout
-from ThreePlanesWorkbench.motion.ipp import DEFAULT_PORT, IppClient
-from ThreePlanesWorkbench.motion.safety import (MotionLimits, check_path, check_paths,
+from ThreePlanesWorkbench.motion import dialects, driver
+from ThreePlanesWorkbench.motion.driver import MotionFault, TrafficLog, list_ports
+from ThreePlanesWorkbench.motion.safety import (MotionLimits, check_paths,
                                                 displacements_for_poses, parse_stroke)
 from ThreePlanesWorkbench.motion.session import Journal
 from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
+from ThreePlanesWorkbench.usecases.cmm_source import KINDS, SourceSpec, points_source
 from ThreePlanesWorkbench.usecases.drive import (ControllerOptions, DriveSession,
-                                                 connect_controller, paused_since,
+                                                 connect_controller, move_to, paused_since,
                                                  resume_journal, start_journal)
 from ThreePlanesWorkbench.usecases.outputs import check_outputs_spare_inputs
 from ThreePlanesWorkbench.usecases.session import (check_export, export_files, export_session,
@@ -317,9 +315,8 @@ def _move(args, diagnostics):
         # the directions of its motors' last motions unknown.
         h = displacements_for_poses(params, pose[None], limits, labels=["the pose"],
                                     start=start, up=np.full(6, np.nan))[0]
-        check_path(params, start, h, what="the move")
         log.note(f"move to pose {_fmt(pose)}: h = {_fmt(h)} mm")
-        return controller.move_and_wait(h, feed, args.timeout or move_timeout(start, h, feed))
+        return move_to(controller, h, feed, args.timeout, start=start, params=params)
 
     return _drive(args, move, diagnostics, stroke=limits.stroke)
 
@@ -338,11 +335,8 @@ def _home(args, diagnostics):
             else:
                 controller.home_cycle(args.timeout or 120.0, progress=progress)
             return controller.position()
-        start, target = controller.position(), np.zeros(6)
-        if params is not None:
-            check_path(params, start, target, what="the move home")
-        return controller.move_and_wait(target, feed,
-                                        args.timeout or move_timeout(start, target, feed))
+        return move_to(controller, np.zeros(6), feed, args.timeout, params=params,
+                       what="the move home")
 
     return _drive(args, home, diagnostics, homing=args.cycle)
 
@@ -375,14 +369,6 @@ def _drive(args, action, diagnostics, stroke=None, homing=False):
     return 0
 
 
-def _cmm_spec(spec):
-    """``--cmm`` parsed (once): ``(kind, value, reads)``, ``reads`` the files
-    (file:A,B) or the folder (watch:DIR) the source reads, else empty."""
-    kind, _, value = (spec or "").partition(":")
-    reads = {"file": value.split(","), "watch": [value]}.get(kind, []) if value else []
-    return kind, value, reads
-
-
 def _confirm_clear(args):
     """How an I++ CMM's held error gets cleared: --clear-errors, else ask on a terminal."""
     if args.clear_errors:
@@ -399,43 +385,19 @@ def _confirm_clear(args):
 
 
 def _source(args, cmm_spec, diagnostics, plan_targets=(), since=None):
-    plane_map = parse_plane_map(args.planes)
-    spec = args.cmm
-    if spec is None:
-        raise InputError("--cmm is required: watch:DIR, file:POINTS, prompt, ipp://HOST or "
-                         "twin:SEED")
-    kind, value, reads = cmm_spec
-    if kind == "watch" and reads:
-        return cmm.WatchedFolder(value, plane_map,
-                                 timeout=3600.0 if args.cmm_timeout is None else args.cmm_timeout,
-                                 diagnostics=diagnostics, since=since)
-    if kind == "file" and reads:
-        return cmm.ImportedPoints(reads, plane_map, diagnostics=diagnostics)
-    if kind == "prompt":
-        return cmm.PromptSource(plane_map, diagnostics=diagnostics)
-    if kind == "ipp":
-        host, _, port = value.lstrip("/").rstrip("/").partition(":")
-        if not host or (port and not port.isdigit()):
-            raise InputError(f"--cmm {spec!r}: expected ipp://HOST[:PORT]")
-        if not args.touch_points:
-            raise InputError("--cmm ipp:// needs --touch-points (a home measurement with i,j,k)")
-        targets = read_points(args.touch_points, plane_map, diagnostics=diagnostics)
-        client = IppClient(host, int(port or DEFAULT_PORT),
-                           timeout=60.0 if args.cmm_timeout is None else args.cmm_timeout,
-                           log=_log(args, args.journal + ".log", "cmm "),
-                           confirm_clear=_confirm_clear(args))
-        source = cmm.IppSource(client, targets, plan_targets, clearance=args.clearance,
-                               home=args.home_cmm, tool=args.tool, diagnostics=diagnostics)
+    """The points source of ``--cmm`` (``usecases.cmm_source.points_source``)."""
+    if args.cmm is None:
+        raise InputError(f"--cmm is required: {KINDS}")
+    live = cmm_spec.kind == "ipp"
+    source = points_source(cmm_spec, parse_plane_map(args.planes), timeout=args.cmm_timeout,
+                           touch_points=args.touch_points, clearance=args.clearance,
+                           tool=args.tool, home=args.home_cmm,
+                           confirm_clear=_confirm_clear(args) if live else None,
+                           log=_log(args, args.journal + ".log", "cmm ") if live else None,
+                           plan_targets=plan_targets, since=since, diagnostics=diagnostics)
+    if live:
         print(source.describe(), file=sys.stderr)
-        return source
-    if kind == "twin":
-        try:
-            seed = int(value or 0)
-        except ValueError:
-            raise InputError(f"--cmm twin:{value}: the seed must be an integer") from None
-        return cmm.TwinSource(make_twin(seed=seed))
-    raise InputError(f"--cmm {spec!r}: expected watch:DIR, file:POINTS, prompt, ipp://HOST or "
-                     f"twin:SEED")
+    return source
 
 
 def _progress(fraction, message):
@@ -455,11 +417,11 @@ def _session(args, diagnostics):
 
 
 def _session_run(args, diagnostics):
-    cmm_spec = _cmm_spec(args.cmm)
+    cmm_spec = SourceSpec.parse(args.cmm)
     if not args.dry_run:  # a dry run writes nothing
         check_outputs_spare_inputs(
             [args.journal, _log_file(args, args.journal + ".log")] + export_files(args.export),
-            [args.params, args.poses, args.touch_points] + cmm_spec[2])
+            [args.params, args.poses, args.touch_points] + list(cmm_spec.reads))
     args.dialect = _dialect(args.port, args.dialect)
     _, limits, header = plan_session_files(args.params, args.poses, args.stroke, args.max_feed,
                                            args.feed, diagnostics=diagnostics, port=args.port,
@@ -511,12 +473,12 @@ def _session_dry_run(args, header, paths_checked=False):
 
 
 def _session_resume(args, diagnostics):
-    cmm_spec = _cmm_spec(args.cmm)
+    cmm_spec = SourceSpec.parse(args.cmm)
     if not args.dry_run:
         # The journal is read and appended to by design; nothing else may touch it.
         check_outputs_spare_inputs(
             [_log_file(args, args.journal + ".log")] + export_files(args.export),
-            [args.journal, args.touch_points] + cmm_spec[2])
+            [args.journal, args.touch_points] + list(cmm_spec.reads))
     journal = Journal.open(args.journal, diagnostics=diagnostics)
     # the controller the session started with, unless told otherwise
     options = journal.header.get("options", {})

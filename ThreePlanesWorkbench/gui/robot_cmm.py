@@ -2,8 +2,8 @@
 
 "Files" (the default): the digital twin measures when the robot is the
 simulator, else the panel asks for the CMM's points file of each pose.
-"I++ DME": a live CMM (:class:`~ThreePlanesWorkbench.motion.cmm.IppSource`)
-at host and port, with the tool (empty: the active one), the clearance of
+"I++ DME": a live CMM (``usecases.cmm_source.open_ipp_source``, as the command
+line's ``--cmm ipp://``) at host and port, with the tool (empty: the active one), the clearance of
 the probe's path around the corner, the home measurement saying where to
 touch, and whether an unhomed CMM may be homed. The CMM is prepared on the
 panel's worker thread when the session starts (homed, tool, radius: shown
@@ -17,12 +17,12 @@ import os
 
 from PySide import QtGui
 
+from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.formats.load import read_points
-from ThreePlanesWorkbench.motion.cmm import IppSource
 from ThreePlanesWorkbench.motion.driver import TrafficLog
-from ThreePlanesWorkbench.motion.ipp import DEFAULT_PORT, CmmError, IppClient
+from ThreePlanesWorkbench.motion.ipp import DEFAULT_PORT, CmmError
 from ThreePlanesWorkbench.motion.probe_path import DEFAULT_CLEARANCE_MM
+from ThreePlanesWorkbench.usecases.cmm_source import open_ipp_source
 
 SOURCES = (("files", "Files / twin"), ("ipp", "I++ DME (live)"))
 
@@ -141,20 +141,27 @@ class CmmBox:
         """Connect and prepare the live CMM (worker thread); the source, or CmmError."""
         if self.source is not None:
             return self.source
-        targets = read_points(settings["touch"])
-        client = IppClient(settings["host"], settings["port"],
-                           log=TrafficLog(log_path, label="cmm "),
-                           confirm_clear=self._take_confirmation)
-        report("cmm", f"connecting to {client.name}")
+        made = []
+
+        def connecting(client):
+            made.append(client)
+            report("cmm", f"connecting to {client.name}")
+        log = TrafficLog(log_path, label="cmm ")
         try:
-            self.source = IppSource(client, targets, plan_targets,
-                                    clearance=settings["clearance"], home=settings["home"],
-                                    tool=settings["tool"])
+            self.source = open_ipp_source(
+                settings["host"], settings["port"], settings["touch"], plan_targets,
+                clearance=settings["clearance"], home=settings["home"], tool=settings["tool"],
+                log=log, confirm_clear=self._take_confirmation, on_client=connecting,
+                diagnostics=Diagnostics(report=lambda d: report("warning", str(d))))
         except CmmError as error:
             self.last_error = error
+            client, = made
             report("cmm", client.state_text() if client.held_error else
                                  f"refused: {error.message}")
-            client.log.close()
+            log.close()
+            raise
+        except InputError:  # the touch points or the clearance (IppSource closed its client)
+            log.close()
             raise
         self.last_error = None
         report("cmm", self.state())

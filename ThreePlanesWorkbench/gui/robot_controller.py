@@ -20,11 +20,11 @@ from ThreePlanesWorkbench.engine.twin import make_twin
 from ThreePlanesWorkbench.gui import preferences
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, WARN_STYLE
 from ThreePlanesWorkbench.motion import dialects
-from ThreePlanesWorkbench.motion.driver import (ConnectionLost, MotionFault, list_ports,
-                                                move_timeout)
+from ThreePlanesWorkbench.motion.driver import ConnectionLost, MotionFault, list_ports
 from ThreePlanesWorkbench.motion.grbl import GrblController
 from ThreePlanesWorkbench.motion.session import PositionLost
-from ThreePlanesWorkbench.usecases.drive import ControllerOptions, connect_controller, stop_now
+from ThreePlanesWorkbench.usecases.drive import (ControllerOptions, connect_controller,
+                                                 move_to, stop_now)
 
 SIMULATOR_URL = "tpsim://threeplanes-gui?time_factor=0.05"
 SIMULATOR_LABEL = "Simulator (digital twin)"
@@ -174,10 +174,9 @@ class ControllerJobs:
             start = self.controller.position()
             target = start.copy()
             target[link] += step
-            limits.check(target, f"jog of link {link + 1}")
-            feed = limits.feed(preferences.get("Feed"))
+            limits.check(target, f"jog of link {link + 1}")  # refused before it is told
             report("state", f"moving link {link + 1} by {step:+.3f} mm")
-            self.controller.move_and_wait(target, feed, move_timeout(start, target, feed))
+            move_to(self.controller, target, limits.feed(preferences.get("Feed")), start=start)
             self._report_state(report)
         self.worker.submit("jog", job)
 

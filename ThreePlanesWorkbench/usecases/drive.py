@@ -6,6 +6,7 @@ these and shows what they return.
 
 - :func:`connect_controller`: open the port, speak the dialect, take the origin
   of h = 0, check the setup; the controller's warnings go to ``diagnostics``.
+- :func:`move_to`: one move, its strokes and path checked first, waited for;
 - :func:`stop_now`: the stop of a STOP button or an ending signal, from any
   thread (grbl: the real-time feed hold while another thread polls the move).
 - :func:`start_journal` / :func:`resume_journal`: a new journal (the origin the
@@ -33,6 +34,7 @@ from ThreePlanesWorkbench.core.diagnostics import Diagnostics, collector
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.motion import dialects, driver
 from ThreePlanesWorkbench.motion.grbl import GrblController
+from ThreePlanesWorkbench.motion.safety import check_path
 from ThreePlanesWorkbench.motion.session import Journal, MeasurementSession, SessionPaused
 
 
@@ -133,6 +135,27 @@ def stop_now(controller, reason, busy):
         controller.link.write(b"!", note=f"! (feed hold, {reason})")
         return True
     return bool(controller.stop())
+
+
+def move_to(controller, target, feed, timeout=None, start=None, params=None, limits=None,
+            what="the move"):
+    """Move to the displacements ``target`` (6,) mm and wait until idle there; return
+    the displacements read back (6,) mm.
+
+    Checked before anything is sent (MoveRefused): within the strokes of ``limits``
+    and, with ``params``, the whole path from ``start`` (the controller's position
+    when None) within reach (``check_path``). ``feed`` mm/min; ``timeout`` seconds
+    (default twice the move's time at the feed + 5 s). On a fault the robot is
+    stopped (``move_and_wait``) and the MotionFault raised.
+    """
+    start = controller.position() if start is None else np.asarray(start, dtype=float)
+    target = np.asarray(target, dtype=float)
+    if limits is not None:
+        limits.check(target, what)
+    if params is not None:
+        check_path(params, start, target, what=what)
+    return controller.move_and_wait(target, feed,
+                                    timeout or driver.move_timeout(start, target, feed))
 
 
 # -- the journal ---------------------------------------------------------------------------
@@ -419,5 +442,5 @@ class DriveSession:
 
 
 __all__ = ["ControllerOptions", "DONE", "DriveResult", "DriveSession", "FAULT", "PAUSED",
-           "STOPPED", "WAITING", "connect_controller", "paused_since", "resume_journal",
+           "STOPPED", "WAITING", "connect_controller", "move_to", "paused_since", "resume_journal",
            "start_journal", "stop_now"]

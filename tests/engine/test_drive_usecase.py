@@ -20,7 +20,7 @@ from ThreePlanesWorkbench.motion import simulator as sim_module
 from ThreePlanesWorkbench.motion.cmm import TwinSource
 from ThreePlanesWorkbench.motion.driver import ControllerStateError
 from ThreePlanesWorkbench.motion.grbl import GrblController
-from ThreePlanesWorkbench.motion.safety import MotionLimits
+from ThreePlanesWorkbench.motion.safety import MotionLimits, MoveRefused
 from ThreePlanesWorkbench.motion.session import Journal, plan_session
 from ThreePlanesWorkbench.usecases import drive
 from ThreePlanesWorkbench.usecases.drive import (DONE, FAULT, PAUSED, STOPPED, WAITING,
@@ -289,3 +289,23 @@ def test_a_fault_ends_the_run_with_the_fault_and_resume_journal_goes_on(
         again.close()
     assert story(journal.path) == ["pose0", "pose1", "fault2", "resume"] + \
         [f"pose{n}" for n in range(2, POSES)]
+
+
+def test_move_to_checks_the_strokes_and_the_path_before_sending(twin, simulators):
+    controller = connect(simulators, "drive-move")
+    sim = sim_module.named("drive-move")
+    limits = MotionLimits.for_params(twin.nominal, max_feed=3000.0)
+    target = twin.motors_for(np.array([[1.0, 2, 3, 1, -1, 2]]))[0]
+    try:
+        h = drive.move_to(controller, target, 3000.0, params=twin.nominal, limits=limits)
+        np.testing.assert_allclose(h, target, atol=6e-4)
+        moves = sim.moves
+        outside = target.copy()
+        outside[0] = limits.stroke[0, 1] + 1.0
+        with pytest.raises(MoveRefused, match="link 1"):
+            drive.move_to(controller, outside, 3000.0, limits=limits, what="the jog")
+        assert sim.moves == moves                        # nothing sent
+        h = drive.move_to(controller, np.zeros(6), 3000.0, params=twin.nominal)
+        np.testing.assert_allclose(h, 0.0, atol=6e-4)
+    finally:
+        controller.close()
