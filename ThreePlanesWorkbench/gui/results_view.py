@@ -27,6 +27,7 @@ from ThreePlanesWorkbench.usecases.results_content import results_content
 TILE_MIN_WIDTH = 240
 TAB_NAMES = ("Table I: parameters", "Table II: pose errors", "Figures", "Identifiability")
 
+
 def mdi_area():
     """FreeCAD's document area (where 3D views and spreadsheets are tabs)."""
     return FreeCADGui.getMainWindow().findChild(QtGui.QMdiArea)

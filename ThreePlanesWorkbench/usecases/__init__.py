@@ -13,6 +13,9 @@ their input, call one, and show what it returns.
 - :mod:`.session`        plan a session from files; export a session journal
 - :mod:`.result_export`  a Result's parameters JSON and HTML report written to a folder
 - :mod:`.session_files`  the names of a session's journal and plan files
+- :mod:`.results_content` what the results view shows: Table I with units, Table II, the
+                         figures, the identifiability report in words with the poses
+                         that would help (``engine.pose_advice``)
 - :mod:`.parameter_files` the robot's parameters and a calibration's result as JSON files
 - :mod:`.simulated_campaign` a campaign measured on the digital twin written as the SPEC's files
 """

@@ -128,10 +128,10 @@ def results_content(title, nominal, identified, std, before, after, pose_numbers
                                                    missing_h_reason, std),
         advice=advice, warnings=[str(w) for w in warnings],
         verification_tables=[
-            (title, VERIFICATION_NOTE, table_two_view_cells(
+            (name, VERIFICATION_NOTE, table_two_view_cells(
                 np.asarray(b, dtype=float).reshape(-1, 6),
                 np.asarray(a, dtype=float).reshape(-1, 6), False, length_unit, angle_unit))
-            for title, b, a in verifications])
+            for name, b, a in verifications])
 
 
 IN_SAMPLE_NOTE = ("Fit at the calibration poses (in-sample), not a verification: RMS of "
