@@ -46,6 +46,7 @@ def line_samples(segments, spacing=LINE_SAMPLE_PX):
     """Points (P, 2) px along ``segments`` (M, 2, 2 px: start, end) at most ``spacing``
     apart, ends included."""
     segments = np.asarray(segments, float).reshape(-1, 2, 2)
+    segments = segments[np.all(np.isfinite(segments), axis=(1, 2))]  # (behind the camera)
     if len(segments) == 0:
         return np.zeros((0, 2))
     lengths = np.linalg.norm(segments[:, 1] - segments[:, 0], axis=1)

@@ -34,6 +34,8 @@ CHARACTER_PX = (8.0, 12.0)
 LABEL_COLOUR = (0.1, 0.1, 0.1)
 LEADER_COLOUR = (0.45, 0.45, 0.45)
 LABEL_BACKGROUND = (1.0, 1.0, 0.94)
+#: Where a label not shown goes (px): far outside any viewport, so Coin culls its text.
+OFF_SCREEN = -1.0e5
 
 
 def exaggerated(nominal, measured, factor):
@@ -216,7 +218,7 @@ def project(points, to_clip, viewport):
     points = np.asarray(points, float).reshape(-1, 3)
     clip = np.hstack([points, np.ones((len(points), 1))]) @ to_clip
     with np.errstate(divide="ignore", invalid="ignore"):
-        ndc = clip[:, :2] / clip[:, 3:]
+        ndc = np.where(clip[:, 3:] > 0, clip[:, :2] / clip[:, 3:], np.nan)  # w <= 0: behind
     return (ndc + 1.0) / 2.0 * np.asarray(viewport, float)
 
 
@@ -321,6 +323,7 @@ class ScreenLabels:
         self.screen_anchors = np.zeros((0, 2))
         self.model = np.eye(4)
         self.boxes = np.zeros((0, 4))
+        self.shown = np.zeros(0, bool)
         self.view_key = None
         self.viewport = np.ones(2)
         self._last = None
@@ -369,9 +372,15 @@ class ScreenLabels:
         if key == self._last:
             return
         self._last = key
-        corners = label_layout.place_labels(screen_anchors, self.sizes, viewport, avoid,
-                                            lines)
-        self.screen_anchors, self.view_key = np.array(screen_anchors, float), view_key
+        screen_anchors = np.array(screen_anchors, float)
+        # an origin off the screen (or behind the camera: not finite) has no label: pulled
+        # in to the edge it would name nothing in sight
+        self.shown = (np.all(np.isfinite(screen_anchors), axis=1)
+                      & np.all((screen_anchors >= 0) & (screen_anchors <= viewport), axis=1))
+        corners = np.full((len(self.texts), 2), OFF_SCREEN)
+        corners[self.shown] = label_layout.place_labels(
+            screen_anchors[self.shown], self.sizes[self.shown], viewport, avoid, lines)
+        self.screen_anchors, self.view_key = screen_anchors, view_key
         self.boxes = np.hstack([corners, corners + self.sizes])
         self.viewport = np.array(viewport, float)
 
@@ -382,7 +391,8 @@ class ScreenLabels:
             move.translation.setValue(*to_screen(corner), 0.0)
             move.enableNotify(True)
         points, index = [], []
-        for anchor, corner, size in zip(self.screen_anchors, corners, self.sizes):
+        for anchor, corner, size in zip(self.screen_anchors[self.shown], corners[self.shown],
+                                        self.sizes[self.shown]):
             end = label_layout.leader_end(anchor, corner, size)
             if np.hypot(*(end - anchor)) > label_layout.ANCHOR_PX + 1.0:
                 index += [len(points), len(points) + 1, -1]
@@ -390,7 +400,7 @@ class ScreenLabels:
         # the boxes behind the texts, 1 px larger all round; the text's descent below
         # the baseline is inside its height (CHARACTER_PX)
         corners_of_boxes = []
-        for x0, y0, x1, y1 in self.boxes + [-1.0, -3.0, 1.0, 1.0]:
+        for x0, y0, x1, y1 in self.boxes[self.shown] + [-1.0, -3.0, 1.0, 1.0]:
             corners_of_boxes += [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
         backs = [to_screen(c) + [0.0] for c in corners_of_boxes]
         nodes = (self._leader_points, self._leaders, self._back_points, self._backs)
@@ -403,8 +413,9 @@ class ScreenLabels:
             self._leaders.coordIndex.setValues(0, len(index), index)
         self._back_points.point.deleteValues(0)
         self._backs.numVertices.deleteValues(0)
-        self._back_points.point.setValues(0, len(backs), backs)
-        self._backs.numVertices.setValues(0, len(self.boxes), [4] * len(self.boxes))
+        if backs:
+            self._back_points.point.setValues(0, len(backs), backs)
+            self._backs.numVertices.setValues(0, len(backs) // 4, [4] * (len(backs) // 4))
         for node in nodes:
             node.enableNotify(True)
 
@@ -481,13 +492,33 @@ class Legend:
         self.node.setName("ThreePlanesLegend")
         if hasattr(self.node, "boundingBoxIgnoring"):
             self.node.boundingBoxIgnoring = True
+        # camera and texts inside the annotation: drawn with it, after the frames
+        annotation = coin.SoAnnotation()
+        self.node.addChild(annotation)
         camera = coin.SoOrthographicCamera()
         camera.viewportMapping = coin.SoCamera.LEAVE_ALONE
         camera.height = 2.0
         camera.position = (0.0, 0.0, 1.0)
-        self.node.addChild(camera)
-        annotation = coin.SoAnnotation()
-        self.node.addChild(annotation)
+        annotation.addChild(camera)
+        if hasattr(coin, "SoDepthBuffer"):
+            # written over the frames: their depths are not comparable with the screen's
+            depth = coin.SoDepthBuffer()
+            depth.test = False
+            annotation.addChild(depth)
+        # a pale box behind the texts, sized in pixels at each render (the texts are)
+        self.corner, self.spacing = corner, spacing
+        self._callback = coin.SoCallback()
+        self._callback.setCallback(_size_legend, weakref.ref(self))
+        light = coin.SoLightModel()
+        light.model = coin.SoLightModel.BASE_COLOR
+        back_colour = coin.SoBaseColor()
+        back_colour.rgb = LABEL_BACKGROUND
+        self._back_points = coin.SoCoordinate3()
+        back = coin.SoFaceSet()
+        back.numVertices.setValue(4)
+        for child in (self._callback, light, back_colour, self._back_points, back):
+            annotation.addChild(child)
+        self.size_background((900.0, 700.0))
         for k, (text, colour) in enumerate(self.lines):
             line = coin.SoSeparator()
             base = coin.SoBaseColor()
@@ -499,6 +530,30 @@ class Legend:
             for child in (base, where, words):
                 line.addChild(child)
             annotation.addChild(line)
+
+    def size_background(self, viewport):
+        """Fit the box behind the texts to them in a ``viewport`` (width, height px)."""
+        width, height = (float(v) for v in viewport)
+        pad_x, pad_y = 2 * 4.0 / width, 2 * 4.0 / height  # 4 px, in the -1..1 square
+        widest = max((len(text) for text, _ in self.lines), default=0)
+        x0 = self.corner[0] - pad_x
+        x1 = self.corner[0] + 2 * CHARACTER_PX[0] * widest / width + pad_x
+        y1 = self.corner[1] + 2 * CHARACTER_PX[1] / height + pad_y
+        y0 = self.corner[1] - (len(self.lines) - 1) * self.spacing - pad_y - 2 * 3.0 / height
+        corners = [[x0, y0, 0.0], [x1, y0, 0.0], [x1, y1, 0.0], [x0, y1, 0.0]]
+        if corners != getattr(self, "_corners", None):
+            self._corners = corners
+            self._back_points.enableNotify(False)  # (runs while Coin renders)
+            self._back_points.point.setValues(0, 4, corners)
+            self._back_points.enableNotify(True)
+
+
+def _size_legend(legend, action):
+    """SoCallback of a :class:`Legend` (``legend``: a weak reference to it)."""
+    alive = legend()
+    if alive is not None and action.isOfType(coin.SoGLRenderAction.getClassTypeId()):
+        region = coin.SoViewportRegionElement.get(action.getState())
+        alive.size_background(region.getViewportSizePixels().getValue())
 
 
 class Switch:

@@ -57,6 +57,7 @@ class TestPoseLabels(unittest.TestCase):
         is inside the viewport and near its anchor, with a leader line when moved."""
         boxes, anchors = labels.boxes, labels.screen_anchors
         self.assertEqual(len(boxes), len(labels.texts))
+        self.assertTrue(labels.shown.all())  # every origin is in sight after View fit
         for (i, a), (j, b) in itertools.combinations(enumerate(boxes), 2):
             self.assertFalse(overlapping(a, b), (labels.texts[i], labels.texts[j], a, b))
         for a in boxes:
@@ -129,6 +130,32 @@ class TestPoseLabels(unittest.TestCase):
                 self.assertEqual(planes_labels.view_key, labels.view_key)
                 if name == "isometric":  # the case is a real one: naive labels collide
                     self.assertGreater(self.naive_overlaps(labels), 3, name)
+
+    def test_an_origin_out_of_sight_has_no_label(self):
+        from pivy import coin
+        view = Gui.activeDocument().activeView()
+        view.viewIsometric()
+        Gui.SendMsgToActiveView("ViewFit")
+        labels = self.session.ViewObject.Proxy.triads.screen_labels
+        # zoomed in on pose 0's origin: the frames far from it leave the picture
+        camera = view.getCameraNode()
+        origins = self.session.ViewObject.Proxy.triads.transforms[:, :3, 3]
+        camera.focalDistance = camera.focalDistance.getValue()
+        camera.height = 6.0
+        centre = origins[0]
+        direction = camera.orientation.getValue().multVec(coin.SbVec3f(0, 0, -1)).getValue()
+        camera.position = tuple(centre - 200.0 * np.array(direction))
+        save_view("labels-zoomed-in.png", 900, 700)
+        inside = np.all((labels.screen_anchors >= 0) & (labels.screen_anchors <= (900, 700)),
+                        axis=1)
+        self.assertTrue(inside[0])
+        self.assertFalse(inside.all())
+        np.testing.assert_array_equal(labels.shown, inside)
+        # those shown are laid out as before; the others are nowhere on the screen
+        self.assertTrue(np.all(labels.boxes[~labels.shown, 2] < 0))
+        self.assertEqual(len(labels.leaders), int(np.sum(
+            [np.linalg.norm(np.clip(a, b[:2], b[2:]) - a) > 4.0
+             for a, b in zip(labels.screen_anchors[inside], labels.boxes[inside])])))
 
     def test_the_view_on_screen_lays_out_its_own_viewport(self):
         view = Gui.activeDocument().activeView()

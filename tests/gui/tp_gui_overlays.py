@@ -23,10 +23,10 @@ def count_nodes(node):
 
 
 def legend_nodes(vp):
-    """Nodes of the session's legend: a fixed few (a camera and 4 per line of text), whatever
-    the number of poses."""
+    """Nodes of the session's legend: a fixed few (a camera, a depth test switched off, its
+    background's 5 and 4 per line of text), whatever the number of poses."""
     nodes = count_nodes(vp._legend.node)
-    assert nodes == 3 + 4 * len(vp._legend.lines), nodes
+    assert nodes == 9 + 4 * len(vp._legend.lines), nodes
     return nodes
 
 
