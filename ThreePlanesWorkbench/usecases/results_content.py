@@ -14,7 +14,8 @@ returns a :class:`ResultsContent` of texts and tables the GUI only lays out.
   are um and arc-minutes).
 - The identifiability report: what the poses cannot determine, in words, and the
   single motions from home that would help most (``engine.pose_advice``, on the
-  full method's Jacobian of the poses measured).
+  full method's Jacobian of the poses measured, at the nominal geometry: the design the
+  robot is driven by, sound even when an ill-determined fit is far off).
 """
 
 import io
@@ -23,7 +24,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ThreePlanesWorkbench.engine.identifiability import EQUATIONS_PER_POSE, more_poses_needed
+from ThreePlanesWorkbench.engine.identifiability import (EQUATIONS_PER_POSE, WEAK_RTOL,
+                                                         more_poses_needed)
 from ThreePlanesWorkbench.engine.pose_advice import advise_poses
 from ThreePlanesWorkbench.report.plots import (FIGURES, PATTERN_FIGURE, make_figure,
                                                make_pattern_figure)
@@ -101,7 +103,9 @@ def results_content(title, nominal, identified, std, before, after, pose_numbers
     advice = None
     if h is not None and len(np.atleast_2d(h)):
         try:
-            advice = advise_poses(identified, h)
+            # At the nominal: the design the robot is driven by, and sound when the
+            # identified geometry is not (an ill-determined fit may be off by centimetres).
+            advice = advise_poses(nominal, h)
         except (ValueError, np.linalg.LinAlgError) as error:
             # e.g. the identified geometry reaches none of the candidates, or the poses
             # measured (UnreachablePoseError, InputError are ValueErrors): the rest stands.
@@ -358,7 +362,7 @@ def identifiability_paragraphs(data, advice=None, poses=0, missing_h_reason=None
                   if seed else int(data["rank"]) >= int(data["unknowns"]))
     if determined:  # an undetermined fit's deviations say nothing along what it lacks
         out += precision_paragraphs(std)
-    advice_text = advice_paragraphs(advice, missing_h_reason)
+    advice_text = advice_paragraphs(advice, missing_h_reason, fit_determined=determined)
     if seed and advice is not None:
         # The advice is the full method's (all probe points at once): say so.
         advice_text[-1] += (" (Worked out for the full method, which fits all the probe "
@@ -401,10 +405,19 @@ def _full_paragraphs(data, poses):
         out.append(f"The best determined combination of parameters is {float(condition):.3g} "
                    f"times better determined than the worst (the condition number: 1 would "
                    f"be ideal; the CMM's noise is amplified that much more along the worst).")
-    weak = [w for w in (data.get("weak") or []) if rank >= unknowns or w.get("hardly_determined")]
+    weak = data.get("weak") or []
     if weak and rank >= unknowns:
-        out.append("Least well determined:\n" + "\n".join(
-            f"• {combination_words(w['components'], determined=True)}" for w in weak[:1]))
+        hardly = [w for w in weak if w.get("hardly_determined")]
+        if hardly:
+            out.append(f"{len(hardly)} combination{'s are' if len(hardly) > 1 else ' is'} "
+                       f"hardly determined (more than {1 / WEAK_RTOL:.0f} times worse than the "
+                       f"best): along {'them' if len(hardly) > 1 else 'it'} the identified "
+                       f"values are little better than the nominal's guesses.\n" + "\n".join(
+                           f"• {combination_words(w['components'], determined=True)}"
+                           for w in hardly[:NAMED_COMBINATIONS]))
+        else:
+            out.append("Least well determined:\n" + "\n".join(
+                f"• {combination_words(w['components'], determined=True)}" for w in weak[:1]))
     return out
 
 
@@ -463,8 +476,11 @@ def precision_paragraphs(std):
             f"more poses, and the more they differ, the smaller these get."]
 
 
-def advice_paragraphs(advice, missing_h_reason=None):
-    """Which motions from home would help most, in words (``engine.pose_advice``)."""
+def advice_paragraphs(advice, missing_h_reason=None, fit_determined=False):
+    """Which motions from home would help most, in words (``engine.pose_advice``).
+
+    ``fit_determined``: the calibration's own report found every unknown determined; when
+    the advice's analysis at the nominal does not, the words say why both are true."""
     if advice is None:
         return [f"Which poses would help cannot be worked out: "
                 f"{missing_h_reason or 'the motor displacements of the poses are not known'}."]
@@ -474,10 +490,20 @@ def advice_paragraphs(advice, missing_h_reason=None):
             motions.add((c.kind, c.axis))
             helping.append(c)
     helping = helping[:HELPING_POSES]
+    if not advice.candidates:
+        return ["None of the simple motions tried (a translation along or a tilt about X, Y "
+                "or Z from home) is within the robot's strokes and away from its singular "
+                "poses: Drive the robot: Plan poses finds poses that are."]
     if not helping:
         return ["None of the simple motions tried (a translation along or a tilt about X, Y "
                 "or Z from home) would determine the parameters noticeably better."]
     lines = []
+    preface = ""
+    if fit_determined and advice.rank_before < advice.unknowns:
+        preface = (f"At the nominal geometry these poses leave "
+                   f"{advice.unknowns - advice.rank_before} combinations undetermined: the fit "
+                   f"tells them apart only through the robot's small deviations from its "
+                   f"design, so they are hardly determined.\n")
     for c in helping:
         if advice.rank_before < advice.unknowns:
             gained = c.rank_after - advice.rank_before
@@ -498,8 +524,8 @@ def advice_paragraphs(advice, missing_h_reason=None):
             if kinds == {"rotation"} else
             f"Moving the platform along {axes} is what these poses lack"
             if kinds == {"translation"} else "Motions like these are what these poses lack")
-    return ["Poses that would help most (each tried alone, added to the poses measured, with "
-            "the robot's strokes respected):\n" + "\n".join(lines) +
+    return [preface + "Poses that would help most (each tried alone, added to the poses "
+            "measured, with the robot's strokes respected):\n" + "\n".join(lines) +
             f"\n{hint}. Add several such poses at different positions (Drive the robot: Plan "
             f"poses chooses a full set for you)."]
 

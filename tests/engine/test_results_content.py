@@ -226,3 +226,30 @@ def test_the_least_precise_parameters_are_named_with_their_std():
                            "B2z (carriage joint 2 at home, Z in {b}) +-40 um, ")
     assert "track 3's, +-0.344 arc-minutes" in text
     assert rc.precision_paragraphs(None) == [] and rc.precision_paragraphs(np.full(60, np.nan)) == []
+
+
+def test_a_calibration_of_translations_only_is_told_to_turn_the_platform(twin):
+    # End to end on the twin's measured probe points: poses that only translate (for the
+    # controller's nominal model; the true robot turns a little on the way), the full
+    # method's own report, then the words of the results view. The fit separates every
+    # unknown, but only through the robot's small deviations: hardly determined.
+    from ThreePlanesWorkbench.core.diagnostics import Diagnostics
+    from ThreePlanesWorkbench.engine.model_calibration import calibrate_model
+    poses = random_poses(7, 10, zero_columns=(3, 4, 5))
+    h = np.vstack([np.zeros((1, 6)), twin.motors_for(poses)])
+    result = calibrate_model(twin.nominal, twin.measure(h), (np.arange(len(h)), h),
+                             diagnostics=Diagnostics())
+    report = result.identifiability
+    assert report["rank"] == 57 and report["condition"] > 1e5
+    content = rc.results_content("twin", twin.nominal, result.params, result.std,
+                                 np.ones((len(h), 6)), np.ones((len(h), 6)), range(len(h)),
+                                 "calibration pose", report, result.statistics, h=result.h)
+    advice = content.advice
+    assert (advice.rank_before, advice.unknowns) == (39, 57)  # at the nominal
+    assert advice.best.kind == "rotation" and advice.best.rank_after == 45
+    assert all(c.rank_after == 39 for c in advice.candidates if c.kind == "translation")
+    text = content.identifiability_text()
+    assert "hardly determined (more than 10000 times worse than the best)" in text
+    assert "At the nominal geometry these poses leave 18 combinations undetermined" in text
+    assert "Turning the platform (about X, Y, Z) is what these poses lack" in text
+    assert "translation along" not in text
