@@ -6,10 +6,10 @@ smallest singular values are small). This module tries simple poses a design
 engineer can drive by hand, each a single motion from home: a translation
 of +-``translation`` mm along X, Y or Z, or a tilt of +-``rotation`` degrees
 about X, Y or Z of the base frame {b} (pose vectors of
-``engine.rotations.pose_to_matrix``: a tilt about Z is phi, about Y theta, about X psi). For every candidate it adds the
-candidate's rows to the full method's Jacobian of the poses measured
-(``design.model_jacobian``: the probe-point layout of a CMM program, at the
-given parameters) and measures what the candidate adds:
+``engine.rotations.pose_to_matrix``: a turn about Z is phi, about Y theta, about X
+psi). For every candidate it adds the candidate's rows to the full method's Jacobian
+of the poses measured (``design.model_jacobian``: the probe-point layout of a CMM
+program, at the given parameters) and measures what the candidate adds:
 
 - ``rank_after``: the rank of the column-scaled Jacobian with the pose added;
 - ``smallest_after``: its smallest singular value (0 while the rank is short);

@@ -156,7 +156,8 @@ def test_table_one_has_units_and_identified_minus_nominal(twin):
         assert float(row[5]) == pytest.approx(iv[k] - nv[k], abs=0.6 * 10 ** -fine)
         assert row[5][0] in "+-"
         assert float(row[6]) == pytest.approx(std[k], abs=0.6 * 10 ** -fine)
-    assert cells[10][1] == "length of link 1" and cells[4][1] == "carriage joint 1 at home, X in {b}"
+    assert cells[10][1] == "length of link 1"
+    assert cells[4][1] == "carriage joint 1 at home, X in {b}"
     # the twin's joints are off by about 1 mm: the difference column shows it
     assert max(abs(float(r[5])) for r in cells[1:] if r[2] == "mm") > 0.5
 
@@ -225,7 +226,8 @@ def test_the_least_precise_parameters_are_named_with_their_std():
                            "B2x (carriage joint 2 at home, X in {b}) +-0.55 mm, "
                            "B2z (carriage joint 2 at home, Z in {b}) +-40 um, ")
     assert "track 3's, +-0.344 arc-minutes" in text
-    assert rc.precision_paragraphs(None) == [] and rc.precision_paragraphs(np.full(60, np.nan)) == []
+    assert rc.precision_paragraphs(None) == []
+    assert rc.precision_paragraphs(np.full(60, np.nan)) == []
 
 
 def test_a_calibration_of_translations_only_is_told_to_turn_the_platform(twin):
