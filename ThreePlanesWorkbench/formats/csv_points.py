@@ -215,7 +215,7 @@ class _PointsParser:
 
     def _content(self, numbers, lines):
         if self.columns is None and self.decimal_comma is None:  # no separator yet
-            k = next((k for k, line in enumerate(lines) if _decides_separator(line)), None)
+            k = next((k for k, line in enumerate(lines) if decides_separator(line)), None)
             if k is None:
                 self.unsniffed += zip(numbers, lines)
                 return
@@ -559,8 +559,9 @@ def _blocks_agreement(lines, xyz, blocks):
             f"{blocks[0][0]}-{blocks[0][1]})")
 
 
-def _decides_separator(line):
-    """Whether :func:`sniff_separator` decides on ``line`` (else it reads on)."""
+def decides_separator(line):
+    """Whether :func:`sniff_separator` decides on ``line`` (else it reads on): a reader
+    that streams holds the lines before it, one word each."""
     return "\t" in line or ";" in line or "," in line or len(line.split()) > 1
 
 

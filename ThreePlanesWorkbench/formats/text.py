@@ -283,22 +283,25 @@ def parse_number(token, what, file=None, line=None, element=None, decimal_comma=
     return value
 
 
-def parse_number_lines(tokens):
+def parse_number_lines(tokens, fortran=True):
     """Float array of ``tokens`` (stripped, no decimal comma), each a number
     :func:`parse_number` accepts, parsed at once; None when one of them it would
     refuse (then :func:`parse_number` of each, in its turn, names the first).
+    Without ``fortran``, a ``d`` or ``D`` exponent is refused too (the tables take
+    what Python's ``float`` takes).
 
     The tokens are checked to hold only digits, signs, points and exponent
     letters; over those characters Python's ``float`` accepts what
     :data:`_NUMBER` does, once ``d`` and ``D`` exponents are written ``e``.
     """
     text = "\n".join(tokens)
-    if not tokens or not text.isascii() or text.encode("ascii").translate(
-            None, _NUMBER_CHARACTERS):
+    allowed = _NUMBER_CHARACTERS if fortran else _NUMBER_CHARACTERS.translate(None, b"dD")
+    if not tokens or not text.isascii() or text.encode("ascii").translate(None, allowed):
         return None
+    if fortran:
+        text = text.replace("d", "e").replace("D", "e")
     try:
-        values = np.fromiter(map(float, text.replace("d", "e").replace("D", "e").split("\n")),
-                             dtype=float, count=len(tokens))
+        values = np.fromiter(map(float, text.split("\n")), dtype=float, count=len(tokens))
     except ValueError:
         return None
     return values if np.isfinite(values).all() else None

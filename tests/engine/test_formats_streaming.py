@@ -18,6 +18,7 @@ from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats import csv_points, text
 from ThreePlanesWorkbench.formats.csv_points import read_points_csv
 from ThreePlanesWorkbench.formats.load import read_points
+from ThreePlanesWorkbench.formats.tables import read_motors, read_poses
 
 
 class CountingFile(io.BufferedReader):
@@ -173,3 +174,48 @@ def test_progress_is_told_as_the_files_are_read(tmp_path, monkeypatch):
     both = size + (tmp_path / "b.csv").stat().st_size
     assert told[-1] == (both, both) and all(total == both for _, total in told)
     assert [done for done, _ in told] == sorted(done for done, _ in told)
+
+
+def motors_lines(poses, seed=0):
+    rng = np.random.default_rng(seed)
+    return ["pose,h1,h2,h3,h4,h5,h6"] + [
+        f"{pose}," + ",".join(repr(float(v)) for v in rng.uniform(-20, 20, 6))
+        for pose in range(poses)]
+
+
+def test_a_motors_table_with_a_bad_value_on_line_2_is_refused_after_one_part(
+        tmp_path, counted):
+    lines = motors_lines(4000)                   # about 500 kB
+    lines[1] = "0,1.2.3," + lines[1].split(",", 2)[2]
+    path = write_lines(tmp_path, lines, name="motors.csv")
+    with pytest.raises(InputError) as caught:
+        read_motors(path)
+    assert str(caught.value) == f"{path}:2: h1 = '1.2.3' is not a number"
+    assert counted.read_bytes <= 4096
+
+
+def test_a_poses_table_with_a_pose_given_twice_at_the_end_names_both_lines(
+        tmp_path, counted):
+    lines = [line.replace("h", "") for line in motors_lines(4000)]
+    lines[0] = "pose,x,y,z,phi,theta,psi"
+    lines.append("17" + lines[18][2:])
+    path = write_lines(tmp_path, lines, name="poses.csv")
+    with pytest.raises(InputError) as caught:
+        read_poses(path)
+    assert str(caught.value) == f"{path}:{len(lines)}: pose 17 is given twice (first on line 19)"
+
+
+def test_a_table_read_in_parts_is_the_table_read_in_one(tmp_path, monkeypatch):
+    lines = motors_lines(700, seed=2)
+    lines.insert(50, "# a comment")
+    lines.insert(90, "")
+    lines[120] = lines[120].replace(",", ", ")
+    path = write_lines(tmp_path, lines, name="motors.csv", ending="\r\n")
+    whole = read_motors(path)
+    monkeypatch.setattr(text, "CHUNK_BYTES", 61)
+    told = []
+    parts = read_motors(path, progress=lambda done, total: told.append(done))
+    assert np.array_equal(parts[0], whole[0]) and np.array_equal(parts[1], whole[1])
+    assert parts.lines == whole.lines and parts.lines[0] == 2 and parts.lines[699] == 703
+    assert whole[1].shape == (700, 6) and whole[0].dtype == int
+    assert told == sorted(told) and told[-1] == (tmp_path / "motors.csv").stat().st_size
