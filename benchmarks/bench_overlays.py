@@ -113,6 +113,10 @@ else:  # inside FreeCAD's GUI
 
     from ThreePlanesWorkbench.document import make
     from ThreePlanesWorkbench.engine.twin import make_twin
+    from ThreePlanesWorkbench.gui import view_hook
+    # The private HOME has no addon, so InitGui.py did not run: give the objects their
+    # view providers as it does.
+    view_hook.install()
     code = 0
     try:
         main()
