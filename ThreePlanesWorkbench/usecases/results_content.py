@@ -526,7 +526,8 @@ def advice_paragraphs(advice, missing_h_reason=None, fit_determined=False):
             if kinds == {"translation"} else "Motions like these are what these poses lack")
     return [preface + "Poses that would help most (each tried alone, added to the poses "
             "measured, with the robot's strokes respected):\n" + "\n".join(lines) +
-            f"\n{hint}. Add several such poses at different positions (Drive the robot: Plan "
+            f"\n{hint}. Add several {'' if too_few else 'such '}poses at different positions "
+            f"{'and angles ' if too_few else ''}(Drive the robot: Plan "
             f"poses chooses a full set for you)."]
 
 
