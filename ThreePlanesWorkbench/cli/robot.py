@@ -55,8 +55,8 @@ from ThreePlanesWorkbench.motion.session import Journal
 from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
 from ThreePlanesWorkbench.usecases.cmm_source import KINDS, SourceSpec, points_source
 from ThreePlanesWorkbench.usecases.drive import (ControllerOptions, DriveSession,
-                                                 connect_controller, move_to, paused_since,
-                                                 resume_journal, start_journal)
+                                                 connect_controller, journal_origin, move_to,
+                                                 paused_since, resume_journal, start_journal)
 from ThreePlanesWorkbench.usecases.outputs import check_outputs_spare_inputs
 from ThreePlanesWorkbench.usecases.session import (check_export, export_files, export_session,
                                                    plan_session_files)
@@ -484,15 +484,11 @@ def _session_resume(args, diagnostics):
     options = journal.header.get("options", {})
     args.port = args.port or options.get("port")
     args.dialect = _dialect(args.port, args.dialect or options.get("dialect"))
-    if options.get("origin") is not None:
-        # The moves of a session are made from one origin: the journal's.
-        given = _origin(args)
-        if given is not None and (isinstance(given, str) or
-                                  not np.allclose(given, options["origin"])):
-            raise InputError(f"--origin {args.origin} differs from the session's origin "
-                             f"{','.join(f'{v:g}' for v in options['origin'])}: resume with "
-                             f"the journal's (leave --origin out)", file=args.journal)
-        args.origin = options["origin"]
+    # The moves of a session are made from one origin: the journal's.
+    origin = journal_origin(journal, _origin(args), what=f"--origin {args.origin}",
+                            remedy="resume with the journal's (leave --origin out)")
+    if origin is not None and not isinstance(origin, str):
+        args.origin = origin.tolist()
     if args.dry_run:
         done = journal.recorded()
         left = [p for p in journal.header["plan"] if p["pose"] not in done]

@@ -14,8 +14,6 @@ reconnects and goes on where it stopped.
 
 import os
 
-import numpy as np
-
 from PySide import QtGui
 
 from ThreePlanesWorkbench.core.errors import InputError
@@ -72,15 +70,15 @@ class SessionJobs:
     def _take_journal_origin(self, journal):
         """Make the journal's origin the controller's (its moves were made from it), and
         show it in the Origin field; InputError when the field gives another one."""
-        origin = journal.header.get("options", {}).get("origin")
         controller = self.controller
-        if origin is None or not hasattr(controller, "set_origin"):
+        if not hasattr(controller, "set_origin"):
             return
-        if getattr(controller, "origin_given", False) and \
-                not np.allclose(controller.origin, origin):
-            raise InputError(f"the Origin field differs from the session's origin "
-                             f"{','.join(f'{v:g}' for v in origin)}: Disconnect, empty the field "
-                             f"(or give that origin), Connect", file=journal.path)
+        given = controller.origin if getattr(controller, "origin_given", False) else None
+        origin = drive.journal_origin(journal, given, what="the Origin field",
+                                      remedy="Disconnect, empty the field (or give that "
+                                             "origin), Connect")
+        if origin is None:
+            return
         controller.set_origin(origin)
         self.origin_edit.setText(",".join(f"{v:g}" for v in origin))
 
@@ -236,9 +234,11 @@ class SessionJobs:
             return
 
         # the session's moves are made from its journal's origin, else the field's
-        origin = self.session.journal.header.get("options", {}).get("origin")
+        journal = self.session.journal
         try:
-            origin = self.origin_choice() if origin is None else np.asarray(origin)
+            origin = (self.origin_choice()
+                      if journal.header.get("options", {}).get("origin") is None
+                      else drive.journal_origin(journal))
         except InputError as error:
             self._status(f"Not resumed: {error}", ERROR_STYLE)
             return

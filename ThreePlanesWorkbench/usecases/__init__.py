@@ -16,6 +16,11 @@ their input, call one, and show what it returns.
 - :mod:`.results_content` what the results view shows: Table I with units, Table II, the
                          figures, the identifiability report in words with the poses
                          that would help (``engine.pose_advice``)
+- :mod:`.drive`          drive the robot: connect, move, stop, run or resume a
+                         journaled session pose by pose (the command line's and
+                         the panel's one loop)
+- :mod:`.cmm_source`     where a session's probe points come from (--cmm kinds,
+                         a live CMM over I++ DME)
 - :mod:`.parameter_files` the robot's parameters and a calibration's result as JSON files
 - :mod:`.simulated_campaign` a campaign measured on the digital twin written as the SPEC's files
 """

@@ -11,7 +11,8 @@ these and shows what they return.
   thread (grbl: the real-time feed hold while another thread polls the move).
 - :func:`start_journal` / :func:`resume_journal`: a new journal (the origin the
   moves are made from and the controller's identity kept for resume), or one
-  reopened to go on with.
+  reopened to go on with (:func:`journal_origin`: from the origin it keeps;
+  :func:`paused_since`: when it paused).
 - :class:`DriveSession`: runs the pending poses of a journal pose by pose
   (drive, read back, measure or wait for the caller's points, record), with
   callbacks for progress, moves, poses reached and recorded; :meth:`~DriveSession.pause`
@@ -181,6 +182,21 @@ def resume_journal(journal, controller):
     journal.lock()  # before the first append: one running session per journal
     journal.append({"record": "resume", "time": _now()})
     return journal
+
+
+def journal_origin(journal, given=None, what="the origin given", remedy="leave it out"):
+    """The origin (6,) mm a resumed session's moves are made from: the journal's when it
+    keeps one, else ``given`` (None, ``"here"`` or (6,) mm). A ``given`` origin that
+    differs from the journal's (``"here"`` always may) is refused (InputError naming
+    ``what`` and saying ``remedy``): the session's recorded positions are from its own."""
+    kept = journal.header.get("options", {}).get("origin")
+    if kept is None:
+        return given
+    kept = np.asarray(kept, dtype=float)
+    if given is not None and (isinstance(given, str) or not np.allclose(given, kept)):
+        raise InputError(f"{what} differs from the session's origin "
+                         f"{','.join(f'{v:g}' for v in kept)}: {remedy}", file=journal.path)
+    return kept
 
 
 def paused_since(journal):
@@ -442,5 +458,5 @@ class DriveSession:
 
 
 __all__ = ["ControllerOptions", "DONE", "DriveResult", "DriveSession", "FAULT", "PAUSED",
-           "STOPPED", "WAITING", "connect_controller", "move_to", "paused_since", "resume_journal",
+           "STOPPED", "WAITING", "connect_controller", "journal_origin", "move_to", "paused_since", "resume_journal",
            "start_journal", "stop_now"]

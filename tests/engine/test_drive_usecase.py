@@ -309,3 +309,23 @@ def test_move_to_checks_the_strokes_and_the_path_before_sending(twin, simulators
         np.testing.assert_allclose(h, 0.0, atol=6e-4)
     finally:
         controller.close()
+
+
+def test_a_resumed_session_keeps_its_journals_origin(tmp_path, twin, plan, simulators):
+    origin = [0.5, 0.0, -1.0, 2.0, 0.0, 0.0]
+    controller = connect(simulators, "drive-journal-origin", origin=origin)
+    try:
+        journal = drive.start_journal(str(tmp_path / "j.jsonl"), header(twin, plan),
+                                      controller)
+    finally:
+        controller.close()
+    np.testing.assert_allclose(drive.journal_origin(journal), origin)
+    np.testing.assert_allclose(drive.journal_origin(journal, np.array(origin)), origin)
+    for other in ("here", [0.0] * 6):
+        with pytest.raises(InputError, match=r"--origin X differs from the session's origin "
+                                             r"0.5,0,-1,2,0,0: leave it out"):
+            drive.journal_origin(journal, other, what="--origin X", remedy="leave it out")
+    # A journal without one: the origin given, whatever it is.
+    plain = Journal.create(str(tmp_path / "k.jsonl"), header(twin, plan))
+    assert drive.journal_origin(plain, "here") == "here"
+    assert drive.journal_origin(plain) is None
