@@ -16,7 +16,7 @@ import numpy as np
 import Part
 
 from tpgui_helpers import (cut_widgets, events, fits_columns, save_panel, save_view,
-                           set_task_dock_width, wait_until)
+                           set_task_dock_width, task_button, wait_until)
 
 
 def corner_solid(normals, size=40.0):
@@ -128,8 +128,9 @@ class TestWorkflow(unittest.TestCase):
         self.assertTrue(planes.ViewObject.Proxy.doubleClicked(planes.ViewObject))
         events()
         self.assertTrue(Gui.Control.activeDialog())
-        Gui.Control.closeDialog()
+        task_button("Cancel").click()  # as a user closes it: its preview goes with it
         events()
+        self.assertFalse(Gui.Control.activeDialog())
         from ThreePlanesWorkbench.gui.panel_planes import PickPlanesPanel
         again = PickPlanesPanel(self.doc, planes)
         Gui.Control.showDialog(again)
