@@ -14,7 +14,9 @@ The firmware's quirks, as measured (SOURCE.md) and worked with here:
   ``--reply-timeout 10``; 5 s in the run whose firmware is killed, which then waits
   for three silent replies), and the plans are short (home and three poses within +-4 mm / +-2 deg);
 - there are no limit switches: ``$H`` with the shipped homing cycles ends in
-  ALARM:9 after about 38 s (tested once, with ``$22=5``); a homing that succeeds is
+  ALARM:9 once it has searched 1.5 times the travel at the seek rate, about 38 s
+  with the shipped 200 mm and 500 mm/min (tested once, with ``$22=5`` and a travel
+  of 80 mm: about 15 s, still longer than the reply timeout); a homing that succeeds is
   grblHAL's "manual" homing (``$22`` bit 5, no automatic cycles ``$44-$49=0``);
 - after a soft reset (Ctrl-X) the next setting write hangs the firmware: settings
   are written only on a fresh start (``GrblHalFirmware.configure``), and the
@@ -138,8 +140,10 @@ def work_offset(s):
 
 
 def homing_required(s):
-    """$22=5: starts in ALARM:11; the session refuses, $X is not sent, $H ends in ALARM:9."""
-    s.firmware.configure([(22, 5)])
+    """$22=5: starts in ALARM:11; the session refuses, $X is not sent, $H ends in ALARM:9.
+    The travel ($130-$135, soft limits off) only bounds the homing's search: 80 mm ends
+    it after about 15 s instead of 38 s."""
+    s.firmware.configure([(22, 5)] + [(130 + k, 80) for k in range(6)])
     s.results["session"] = s.run(*session_args(s.port))
     s.results["clear"] = s.run("move", "--port", s.port, "--params", "nominal.json",
                                "--pose", "0,0,0,0,0,0", "--clear-alarm", *OPTIONS)
@@ -255,8 +259,9 @@ def protocol(s):
         controller.close()
 
 
-#: Longest first (seconds measured on a loaded 2-core machine: 65, 46, 45, 17, 17, 15, 13,
-#: 11), so that the two at a time end together rather than one long one last.
+#: Longest first (seconds measured on a loaded 2-core machine: 65, 46, 45 with the shipped
+#: travel, 17, 17, 15, 13, 11), so that the two at a time end together rather than one
+#: long one last.
 SCENARIOS = [homed_origin_and_stop, kill_and_restart, homing_required, steps_80, work_offset,
              inch_reports, default_settings, protocol]
 
