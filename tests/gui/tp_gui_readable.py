@@ -1,5 +1,6 @@
 """Selecting a session or a Result shows readable properties in the property editor, not
-their JSON stores (hidden: nobody reads or edits raw JSON there)."""
+their JSON stores (hidden: nobody reads or edits raw JSON there); the Result's Table I and
+Table II spreadsheets show every text whole."""
 import os
 import unittest
 
@@ -56,6 +57,34 @@ class TestReadableProperties(NarrowPanelCase, unittest.TestCase):
                         self.assertFalse(value.lstrip().startswith("{"), value[:60])
             if combo is not None:
                 combo.grab().save(os.path.join(SHOTS, f"properties-{obj.Name}.png"))
+
+
+    def test_table_sheets_show_every_text_whole(self):
+        from ThreePlanesWorkbench.document import make
+        campaign = self.write_campaign(os.path.join(self.folder, "sheets"), 12)
+        session = make.make_session(self.doc, self.twin.nominal, nominal_source="twin")
+        make.import_files(session, os.path.join(campaign, "points.csv"),
+                          os.path.join(campaign, "motors.csv"))
+        result = make.calibrate_session(session)
+        for sheet in (result.TableI, result.TableII):
+            sheet.ViewObject.doubleClicked()  # opens its view, as a double-click in the tree
+            events(10)
+            view = Gui.getMainWindow().findChild(QtGui.QMdiArea).activeSubWindow()
+            table = view.findChild(QtGui.QTableView)
+            model, metrics = table.model(), QtGui.QFontMetrics(table.font())
+            cut = []
+            for r in range(min(model.rowCount(), 70)):
+                for c in range(min(model.columnCount(), 8)):
+                    text = model.data(model.index(r, c))
+                    if not text or table.columnSpan(r, c) > 1:
+                        continue
+                    # the text's advance and the cell's margins (3 px a side)
+                    if metrics.horizontalAdvance(str(text)) + 6 > table.columnWidth(c):
+                        cut.append((r + 1, c, text, table.columnWidth(c)))
+            self.assertEqual(cut, [], sheet.Label)
+            view.grab().save(os.path.join(SHOTS, f"sheet-{sheet.Name}.png"))
+            view.close()
+            events()
 
 
 if __name__ == "__main__":
