@@ -18,13 +18,13 @@ from PySide import QtGui
 
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.load import read_points
-from ThreePlanesWorkbench.formats.tables import read_poses
 from ThreePlanesWorkbench.gui import preferences
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, WARN_STYLE
 from ThreePlanesWorkbench.motion.cmm import TwinSource
 from ThreePlanesWorkbench.motion.driver import MotionFault
-from ThreePlanesWorkbench.motion.session import Journal, plan_session
+from ThreePlanesWorkbench.motion.session import Journal
 from ThreePlanesWorkbench.usecases import drive, session_files
+from ThreePlanesWorkbench.usecases.session import plan_session_poses
 
 
 class SessionJobs:
@@ -59,11 +59,8 @@ class SessionJobs:
     def _new_journal(self, path):
         """Create the journal ``path`` from the poses of the Poses field (InputError)."""
         poses_path = session_files.check_new_journal(path, self.poses_edit.text())
-        table = read_poses(poses_path)
-        numbers, vectors = table
-        header = plan_session(self.nominal(), numbers, vectors, self.limits(),
-                              source=poses_path, lines=table.lines, port=self.port,
-                              dialect=self.dialect_combo.currentText(), poses_file=poses_path)
+        header = plan_session_poses(self.nominal(), self.limits(), poses_path, port=self.port,
+                                    dialect=self.dialect_combo.currentText())
         # The origin the moves are made from, kept for resume (as the command line does).
         return drive.start_journal(path, header, self.controller)
 

@@ -50,8 +50,16 @@ def plan_session_files(params_path, poses_path, stroke=None, max_feed=DEFAULT_MA
     params = read_parameters(params_path, diagnostics=diagnostics)
     limits = MotionLimits.for_params(params, stroke, max_feed, source=params_path)
     limits.feed(feed)
+    return params, limits, plan_session_poses(params, limits, poses_path, **options)
+
+
+def plan_session_poses(params, limits, poses_path, **options):
+    """The journal header of a session of the robot ``params`` within ``limits``
+    (``MotionLimits``) over the poses of ``poses_path``, every pose and every move
+    from home checked (``MoveRefused`` names the poses file's line); ``options``
+    (port, dialect, ...) and the poses file go to the header. The command line's
+    ``robot session run`` and the panel's Run plan with it."""
     table = read_poses(poses_path)
     numbers, vectors = table
-    header = plan_session(params, numbers, vectors, limits, source=poses_path,
-                          lines=table.lines, poses_file=os.path.abspath(poses_path), **options)
-    return params, limits, header
+    return plan_session(params, numbers, vectors, limits, source=poses_path,
+                        lines=table.lines, poses_file=os.path.abspath(poses_path), **options)

@@ -329,3 +329,23 @@ def test_a_resumed_session_keeps_its_journals_origin(tmp_path, twin, plan, simul
     plain = Journal.create(str(tmp_path / "k.jsonl"), header(twin, plan))
     assert drive.journal_origin(plain, "here") == "here"
     assert drive.journal_origin(plain) is None
+
+
+def test_the_panels_plan_from_a_poses_file_names_the_line_of_a_refused_pose(tmp_path, twin):
+    from ThreePlanesWorkbench.formats.tables import write_poses
+    from ThreePlanesWorkbench.usecases.session import plan_session_poses
+    limits = MotionLimits.for_params(twin.nominal, max_feed=3000.0)
+    poses = tmp_path / "poses.csv"
+    write_poses(str(poses), [0, 1, 2], np.array([np.zeros(6), [1.0, 0, 2, 0, 1, 0],
+                                                 [0, 0, 80.0, 0, 0, 0]]))
+    with pytest.raises(MoveRefused) as refused:
+        plan_session_poses(twin.nominal, limits, str(poses), port="tpsim://x")
+    assert (refused.value.file, refused.value.line) == (str(poses), 4)  # header + 3 rows
+    write_poses(str(poses), [0, 1], np.array([np.zeros(6), [1.0, 0, 2, 0, 1, 0]]))
+    planned = plan_session_poses(twin.nominal, limits, str(poses), port="tpsim://x",
+                                 dialect="grbl")
+    assert planned["options"] == {"port": "tpsim://x", "dialect": "grbl",
+                                  "poses_file": str(poses)}
+    np.testing.assert_allclose([p["h"] for p in planned["plan"]],
+                               twin.motors_for(np.array([np.zeros(6), [1.0, 0, 2, 0, 1, 0]])),
+                               atol=1e-9)
