@@ -5,20 +5,19 @@ import subprocess
 import sys
 
 import numpy as np
+from cli_runner import run_cli
 
 from ThreePlanesWorkbench.engine import kinematics
 from ThreePlanesWorkbench.engine.nominal import default_nominal
 from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
 from ThreePlanesWorkbench.formats.tables import read_motors, read_poses
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 # Small runs: few candidates and random plans keep each call to a second or two.
 FAST = ["--candidates", "150", "--random-plans", "2"]
 
 
 def run_plan(*args):
-    return subprocess.run([sys.executable, "-m", "ThreePlanesWorkbench", "plan", *args],
-                          cwd=ROOT, capture_output=True, text=True, timeout=300)
+    return run_cli("plan", *args)
 
 
 def write_nominal(path, stroke=True):

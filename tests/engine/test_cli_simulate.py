@@ -1,19 +1,13 @@
 """``simulate`` on the command line: the SPEC's files, and exit 2 with nothing written on bad input."""
-import os
-import subprocess
-import sys
-
 import numpy as np
+from cli_runner import run_cli
 
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.tables import read_motors
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-
 
 def _run(*args):
-    return subprocess.run([sys.executable, "-m", "ThreePlanesWorkbench", "simulate", *args],
-                          cwd=ROOT, capture_output=True, text=True, timeout=120)
+    return run_cli("simulate", *args)
 
 
 def test_simulate_writes_a_campaign(tmp_path):

@@ -1,11 +1,9 @@
 """``verify``: the paper's verification from CMM points, against the twin's true poses."""
 import csv
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from cli_runner import run_cli
 
 from ThreePlanesWorkbench.engine.kinematics import inverse_kinematics
 from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
@@ -15,12 +13,9 @@ from ThreePlanesWorkbench.formats.csv_points import write_points_csv
 from ThreePlanesWorkbench.formats.tables import read_motors, write_poses
 from ThreePlanesWorkbench.usecases.simulated_campaign import write_simulated_campaign
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-
 
 def cli(*args):
-    return subprocess.run([sys.executable, "-m", "ThreePlanesWorkbench", *map(str, args)],
-                          cwd=ROOT, capture_output=True, text=True, timeout=120)
+    return run_cli(*args)
 
 
 @pytest.fixture(scope="module")

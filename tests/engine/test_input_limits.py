@@ -3,22 +3,17 @@ option, the limit and the value, nothing written; never a traceback (they were
 ``_csv.Error``, ``RecursionError``, ``ValueError``, ``MemoryError`` after 45 s, and a
 read of /dev/zero that took all memory)."""
 import os
-import subprocess
-import sys
 
 import pytest
+from cli_runner import run_cli
 
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats import text
 from ThreePlanesWorkbench.formats.load import read_points
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-
 
 def cli(*args, cwd):
-    return subprocess.run([sys.executable, "-m", "ThreePlanesWorkbench", *map(str, args)],
-                          cwd=cwd, env=dict(os.environ, PYTHONPATH=ROOT), capture_output=True,
-                          text=True, timeout=60)
+    return run_cli(*args, cwd=cwd)
 
 
 def one_error_line(run):

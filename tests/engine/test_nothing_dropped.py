@@ -5,25 +5,21 @@ points at nothing (its name unknown, no map could name it) is refused."""
 
 import os
 import shutil
-import subprocess
-import sys
 
 import pytest
+from cli_runner import run_cli
 
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import parse_plane_map
 from ThreePlanesWorkbench.formats.load import read_points
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-ROOT = os.path.dirname(os.path.dirname(HERE))
 DATA = os.path.join(HERE, "data", "formats")
 MAP = "alpha=PLN_TOP,beta=PLN_SIDE,gamma=PLN_FRONT"
 
 
 def cli(*args, cwd):
-    return subprocess.run([sys.executable, "-m", "ThreePlanesWorkbench", *args], cwd=cwd,
-                          env=dict(os.environ, PYTHONPATH=ROOT), capture_output=True,
-                          text=True, timeout=120)
+    return run_cli(*args, cwd=cwd)
 
 
 @pytest.fixture
