@@ -17,7 +17,8 @@ predict for its motor displacements; an in-sample fit, not an independent
 verification, and the panel says so. The diagnostics the calibration returns
 with its result (and only those) are listed under the status line.
 
-The panel fits FreeCAD's default Combo View (264 px).
+The form is ``resources/ui/calibrate.ui``; it fits FreeCAD's default Combo View
+(264 px).
 """
 
 import math
@@ -32,6 +33,7 @@ from ThreePlanesWorkbench.document.make import calibration_pose_errors
 from ThreePlanesWorkbench.engine.identifiability import EQUATIONS_PER_POSE, more_poses_needed
 from ThreePlanesWorkbench.engine.model_calibration import calibrate_model
 from ThreePlanesWorkbench.gui import preferences, session_data
+from ThreePlanesWorkbench.gui.forms import load_form
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE
 from ThreePlanesWorkbench.gui.worker import TaskWorker
@@ -158,109 +160,57 @@ class CalibratePanel:
 
     # -- widgets -------------------------------------------------------------
     def _build_form(self, found):
-        self.form = QtGui.QWidget()
-        self.form.setWindowTitle("Calibrate")
+        """The form of ``resources/ui/calibrate.ui``; the sessions, methods and models
+        listed, the icons, the room the status keeps and the connections are set here."""
+        self.form = load_form("calibrate")
         self.form.setWindowIcon(QtGui.QIcon(icon("ThreePlanes_Calibrate")))
-        layout = QtGui.QVBoxLayout(self.form)
-        self.setup_widget = QtGui.QWidget()
-        setup = QtGui.QFormLayout(self.setup_widget)
-        setup.setContentsMargins(0, 0, 0, 0)
-        self.session_combo = QtGui.QComboBox()
+        find = self.form.findChild
+        self.setup_widget = find(QtGui.QWidget, "setupWidget")
+        self.session_combo = find(QtGui.QComboBox, "sessionCombo")
         for s in found:
             self.session_combo.addItem(s.Label, s.Name)
         if self.session is not None:
             self.session_combo.setCurrentIndex(max(0, self.session_combo.findData(self.session.Name)))
         self.session_combo.currentIndexChanged.connect(self._session_changed)
-        self.method_combo = QtGui.QComboBox()
+        self.method_combo = find(QtGui.QComboBox, "methodCombo")
         for i, (key, text, tip) in enumerate(METHODS):
             self.method_combo.addItem(text, key)
             self.method_combo.setItemData(i, tip, QtCore.Qt.ToolTipRole)
         self.method_combo.setToolTip("\n".join(f"{t}: {tip}" for _k, t, tip in METHODS))
         if self.session is not None and getattr(self.session, "Method", "full") == "seed":
             self.method_combo.setCurrentIndex(1)
-        self.model_combo = QtGui.QComboBox()
+        self.model_combo = find(QtGui.QComboBox, "modelCombo")
         for i, (key, text, tip) in enumerate(MODELS):
             self.model_combo.addItem(text, key)
             self.model_combo.setItemData(i, tip, QtCore.Qt.ToolTipRole)
-        self.model_combo.setToolTip("Terms identified beside the 60 geometric parameters")
         self.model_combo.currentIndexChanged.connect(self._model_changed)
-        self.pitch_edit = QtGui.QLineEdit()
-        self.pitch_edit.setPlaceholderText("mm, e.g. 5")
-        self.pitch_edit.setToolTip("Lead of the tracks' ball screws (mm per turn): the period "
-                                   "of the lead error the drive term identifies")
-        self.gravity_edit = QtGui.QLineEdit()
-        self.gravity_edit.setPlaceholderText("e.g. 0,-1,0")
-        self.gravity_edit.setToolTip("Direction of gravity in the base frame {b} (GX,GY,GZ); "
-                                     "the paper's set-up is 0,-1,0")
-        for combo in (self.session_combo, self.method_combo, self.model_combo):
-            # long texts must not widen the panel beyond the task view
-            combo.setSizeAdjustPolicy(QtGui.QComboBox.AdjustToMinimumContentsLengthWithIcon)
-            combo.setMinimumContentsLength(12)
-        setup.addRow("Session", self.session_combo)
-        setup.addRow("Method", self.method_combo)
-        setup.addRow("Model", self.model_combo)
-        setup.addRow("Pitch", self.pitch_edit)
-        setup.addRow("Gravity", self.gravity_edit)
+        self.pitch_edit = find(QtGui.QLineEdit, "pitchEdit")
+        self.gravity_edit = find(QtGui.QLineEdit, "gravityEdit")
         self._model_changed()
-        layout.addWidget(self.setup_widget)
-        row = QtGui.QHBoxLayout()
-        self.run_button = QtGui.QPushButton(QtGui.QIcon(icon("ThreePlanes_Calibrate")), "Run")
+        self.run_button = find(QtGui.QPushButton, "runButton")
+        self.run_button.setIcon(QtGui.QIcon(icon("ThreePlanes_Calibrate")))
         self.run_button.clicked.connect(self.run)
-        self.cancel_button = QtGui.QPushButton("Cancel run")
-        self.cancel_button.setEnabled(False)
+        self.cancel_button = find(QtGui.QPushButton, "cancelButton")
         self.cancel_button.clicked.connect(self.cancel)
-        row.addWidget(self.run_button)
-        row.addWidget(self.cancel_button)
-        layout.addLayout(row)
-        self.progress = QtGui.QProgressBar()
-        self.progress.setRange(0, 1000)
-        self.progress.setValue(0)
-        self.progress.setFormat("%p%")
-        layout.addWidget(self.progress)
-        self.status_label = QtGui.QLabel()
-        self.status_label.setWordWrap(True)
-        self.status_label.setSizePolicy(QtGui.QSizePolicy.Ignored, QtGui.QSizePolicy.Preferred)
+        self.progress = find(QtGui.QProgressBar, "progress")
+        self.status_label = find(QtGui.QLabel, "status")
         self.status_label.setMinimumHeight(3 * self.form.fontMetrics().lineSpacing())
-        layout.addWidget(self.status_label)
-        # The calibration's warnings, one per line (they are long: wrapped, selectable).
-        self.warnings_label = QtGui.QLabel()
-        self.warnings_label.setObjectName("warnings")
-        self.warnings_label.setWordWrap(True)
-        self.warnings_label.setSizePolicy(QtGui.QSizePolicy.Ignored,
-                                          QtGui.QSizePolicy.Preferred)
+        self.warnings_label = find(QtGui.QLabel, "warnings")
         self.warnings_label.setStyleSheet(WARN_STYLE)
-        self.warnings_label.setTextInteractionFlags(QtCore.Qt.TextSelectableByMouse)
         self.warnings_label.hide()
-        layout.addWidget(self.warnings_label)
-
         # What the fit gave, in a few lines; the tables, figures and the identifiability
         # report are in the results view (a document tab), not squeezed in here.
-        self.summary_label = self._wrapped("summary")
+        self.summary_label = find(QtGui.QLabel, "summary")
         self.summary_label.setStyleSheet(IN_SAMPLE_STYLE)
-        self.identifiability_label = self._wrapped("identifiability")
-        self.predicted_label = self._wrapped("predicted")
+        self.identifiability_label = find(QtGui.QLabel, "identifiability")
+        self.predicted_label = find(QtGui.QLabel, "predicted")
         for label in (self.summary_label, self.identifiability_label, self.predicted_label):
             label.hide()
-            layout.addWidget(label)
-        self.show_button = QtGui.QPushButton(QtGui.QIcon(icon("ThreePlanes_ShowResults")),
-                                             "Show results")
-        self.show_button.setToolTip("Tables I and II, the figures and the identifiability "
-                                    "report in a document tab of their own")
-        self.show_button.setEnabled(False)
+        self.show_button = find(QtGui.QPushButton, "showButton")
+        self.show_button.setIcon(QtGui.QIcon(icon("ThreePlanes_ShowResults")))
         self.show_button.clicked.connect(self.show_results_view)
-        layout.addWidget(self.show_button)
-        layout.addStretch(1)
         self.results_view = None
         self._session_changed()
-
-    @staticmethod
-    def _wrapped(name):
-        label = QtGui.QLabel()
-        label.setObjectName(name)
-        label.setWordWrap(True)
-        label.setSizePolicy(QtGui.QSizePolicy.Ignored, QtGui.QSizePolicy.Preferred)
-        label.setTextInteractionFlags(QtCore.Qt.TextSelectableByMouse)
-        return label
 
     def _session_changed(self, _index=None):
         name = self.session_combo.currentData()

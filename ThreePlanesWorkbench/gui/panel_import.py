@@ -22,7 +22,6 @@ import FreeCAD
 import FreeCADGui
 from PySide import QtCore, QtGui
 
-from ThreePlanesWorkbench import resource_path
 from ThreePlanesWorkbench.core.diagnostics import NOTE, WARNING, Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import PLANE_NAMES, parse_plane_map
@@ -34,6 +33,7 @@ from ThreePlanesWorkbench.engine.plane_labels import naming_check, naming_text
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.tables import read_motors
 from ThreePlanesWorkbench.gui import preferences, session_data
+from ThreePlanesWorkbench.gui.forms import load_form
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.nominal_choice import NominalChoice
 from ThreePlanesWorkbench.gui.styles import (ERROR_STYLE, OK_STYLE, WARN_STYLE, breakable,
@@ -72,7 +72,7 @@ class ImportPointsPanel:
         """The form of ``resources/ui/import_points.ui``; the items that come from the
         preferences and the document, the preview's column sizing, the room the status
         texts keep and the connections are set here."""
-        self.form = FreeCADGui.PySideUic.loadUi(resource_path("ui", "import_points.ui"))
+        self.form = load_form("import_points")
         self.form.setWindowIcon(QtGui.QIcon(icon("ThreePlanes_ImportPoints")))
         find = self.form.findChild
         self.points_edit = find(QtGui.QLineEdit, "pointsEdit")

@@ -15,13 +15,13 @@ Clear, and shows the face first.
 import FreeCADGui
 from PySide import QtGui
 
-from ThreePlanesWorkbench import resource_path
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.points import PLANE_NAMES
 from ThreePlanesWorkbench.document import geometry, make
 from ThreePlanesWorkbench.engine import frames
 from ThreePlanesWorkbench.gui import overlays, preferences, selection
+from ThreePlanesWorkbench.gui.forms import load_form
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.selection import PickingPanel
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE
@@ -66,7 +66,7 @@ class PickPlanesPanel(PickingPanel):
     def _build_form(self):
         """The form of ``resources/ui/pick_planes.ui``; the slots' colours, the room the
         labels keep and the connections are set here."""
-        self.form = FreeCADGui.PySideUic.loadUi(resource_path("ui", "pick_planes.ui"))
+        self.form = load_form("pick_planes")
         self.form.setWindowIcon(QtGui.QIcon(icon("ThreePlanes_PickPlanes")))
         self.radio, self.fields, self.clear_buttons = {}, {}, {}
         group = QtGui.QButtonGroup(self.form)

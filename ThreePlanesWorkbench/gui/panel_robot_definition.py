@@ -26,7 +26,6 @@ Combo View (264 px).
 import FreeCADGui
 from PySide import QtCore, QtGui
 
-from ThreePlanesWorkbench import resource_path
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.document import geometry, make, make_robot
 from ThreePlanesWorkbench.document.objects import matrix_from_placement
@@ -37,6 +36,7 @@ from ThreePlanesWorkbench.engine.robot_definition import (CLOSURE_TOLERANCE_MM,
                                                           ON_TRACK_TOLERANCE_MM,
                                                           to_platform_frame, track_axis)
 from ThreePlanesWorkbench.gui import overlays, robot_drawing
+from ThreePlanesWorkbench.gui.forms import load_form
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.selection import PickingPanel
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE
@@ -99,7 +99,7 @@ class DefineRobotPanel(PickingPanel):
         self.link = 1          # the link being edited, 1..6
         self.active = "platform"
         self.gate = FeatureGate(self)
-        self.form = FreeCADGui.PySideUic.loadUi(resource_path("ui", "robot_definition.ui"))
+        self.form = load_form("robot_definition")
         self.form.setWindowIcon(QtGui.QIcon(icon("ThreePlanes_DefineRobot")))
         self._find_widgets()
         self._connect()

@@ -9,13 +9,12 @@ as attributes of the panel (``panel.stop_button``, ``panel.journal_edit``,
 CMM box (``gui.robot_cmm``) and connects the widgets to the panel's methods.
 """
 
-import FreeCADGui
 from PySide import QtCore, QtGui
 
-from ThreePlanesWorkbench import resource_path
 from ThreePlanesWorkbench.engine import planning
 from ThreePlanesWorkbench.gui import preferences
 from ThreePlanesWorkbench.gui.robot_cmm import CmmBox
+from ThreePlanesWorkbench.gui.forms import load_form
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.nominal_choice import NominalChoice
 
@@ -26,7 +25,7 @@ CRITERION_LABELS = ("I-optimal", "D-optimal")
 
 def build_form(panel):
     """Load the form and give ``panel`` its widgets, set up and connected."""
-    panel.form = FreeCADGui.PySideUic.loadUi(resource_path("ui", "drive_robot.ui"))
+    panel.form = load_form("drive_robot")
     panel.form.setWindowIcon(QtGui.QIcon(icon("ThreePlanes_DriveRobot")))
     fm = panel.form.fontMetrics()
 
