@@ -17,9 +17,12 @@ def load_form(name):
     """
     form = FreeCADGui.PySideUic.loadUi(resource_path("ui", f"{name}.ui"))
     layout = form.layout()
-    window = form.style().pixelMetric(QtGui.QStyle.PM_DefaultTopLevelMargin)
-    margins = layout.contentsMargins() if layout is not None else None
-    if margins is not None and {margins.left(), margins.top(), margins.right(),
-                                margins.bottom()} == {window}:
+    if layout is None:
+        return form
+    # The style's margin for the form while it is a window (not yet in the task view);
+    # PM_LayoutLeftMargin, not Qt 5's PM_DefaultTopLevelMargin that Qt 6 dropped.
+    window = form.style().pixelMetric(QtGui.QStyle.PM_LayoutLeftMargin, None, form)
+    margins = layout.contentsMargins()
+    if {margins.left(), margins.top(), margins.right(), margins.bottom()} == {window}:
         layout.setContentsMargins(-1, -1, -1, -1)  # negative: the style's, when shown
     return form

@@ -31,8 +31,10 @@ def build_form(panel):
 
     def find(kind, name):
         widget = panel.form.findChild(kind, name)
-        if widget is None:
-            raise LookupError(f"drive_robot.ui has no {kind.__name__} {name}")
+        if widget is None:  # say what answers to the name, if anything does
+            other = panel.form.findChild(QtCore.QObject, name)
+            raise LookupError(f"drive_robot.ui has no {kind.__name__} {name} (found: "
+                              f"{type(other).__name__ if other is not None else 'nothing'})")
         return widget
 
     panel.stop_button = find(QtGui.QPushButton, "stopButton")

@@ -73,6 +73,13 @@ class TestImportNarrow(NarrowPanelCase, unittest.TestCase):
         panel = self.open_panel()
         save_task_dock("import-264-empty.png")
         self.assertEqual(cut_widgets(panel.form), [])
+        # The .ui form keeps a child's margins in the task view (the loader gives it a
+        # window's): the width a code-built form had (gui/forms.load_form).
+        from PySide import QtGui
+        self.assertFalse(panel.form.isWindow())
+        child_margin = panel.form.style().pixelMetric(QtGui.QStyle.PM_LayoutLeftMargin, None,
+                                                      panel.form)
+        self.assertEqual(panel.form.layout().contentsMargins().left(), child_margin)
         panel.set_points([self.points])
         panel.set_motors(self.motors)
         events()
