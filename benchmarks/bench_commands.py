@@ -14,9 +14,12 @@ the issue's goal:
 - ``frames`` of 5000 poses (60,012 points) against a plain baseline that
   imports numpy and scipy and parses the same CSV with the csv module;
 - ``robot session run --dry-run`` of 200 poses against ``calibrate`` of 20;
-- ``simulate --poses 5000`` (goal: a few seconds);
+- ``simulate --poses 5000`` (goal: a few seconds, read as at most 5);
 - ``calibrate`` of 10,000 poses (120,012 points) against ``calibrate`` of
-  1000 (goal: seconds, and linear in the poses: at most 10 times the 1000).
+  1000 (goal: seconds, read as at most 10, and linear in the poses: at most
+  10 times the 1000).
+
+Each goal is followed by MET or NOT MET.
 
 The campaigns are the twin's (``simulate --seed 1``), written into a temporary
 folder (``--keep DIR`` to keep them). The environment is the user's: BLAS
@@ -25,6 +28,7 @@ threads are not pinned.
 
 import argparse
 import os
+import re
 import resource
 import shutil
 import statistics
@@ -94,11 +98,22 @@ def main():
           f"{'ratio':>6} | goal")
     print(f"| {'-' * 52} | {'-' * 7} | {'-' * 40} | {'-' * 6} | {'-' * 6} | ----")
     for work_text, seconds, base_text, base_seconds, goal in rows:
+        ratio = None if base_text is None else seconds / base_seconds
+        goal = f"{goal}: {verdict(goal, seconds, ratio)}"
         if base_text is None:
             print(f"| {work_text:<52} | {seconds:7.2f} | {'':<40} | {'':>6} | {'':>6} | {goal}")
         else:
             print(f"| {work_text:<52} | {seconds:7.2f} | {base_text:<40} | {base_seconds:6.2f} | "
-                  f"{seconds / base_seconds:5.1f}x | {goal}")
+                  f"{ratio:5.1f}x | {goal}")
+
+
+def verdict(goal, seconds, ratio):
+    """MET or NOT MET of a goal's limits, written ``<= 2.5x`` (ratio to the baseline)
+    and ``<= 5 s`` (CPU seconds) in its text."""
+    met = True
+    for limit, unit in re.findall(r"<= ([0-9.]+) ?(x|s)\b", goal):
+        met &= (ratio if unit == "x" else seconds) <= float(limit)
+    return "MET" if met else "NOT MET"
 
 
 def run_rows(work, repeat):
@@ -134,9 +149,9 @@ def run_rows(work, repeat):
          "csv module + numpy + scipy, same file", plain_5000, "<= 3x"),
         ("robot session run --dry-run, 200 poses", dry_run_200,
          "calibrate, 20 poses", calibrate_20, "<= 3x"),
-        ("simulate --poses 5000", simulate_5000, None, None, "a few seconds"),
+        ("simulate --poses 5000", simulate_5000, None, None, "a few seconds, <= 5 s"),
         ("calibrate, 10,000 poses (120,012 points)", calibrate_10000,
-         "calibrate, 1000 poses", calibrate_1000, "seconds, <= 10x (linear)"),
+         "calibrate, 1000 poses", calibrate_1000, "<= 10 s, <= 10x (linear)"),
     ]
 
 
