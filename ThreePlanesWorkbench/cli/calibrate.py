@@ -24,6 +24,7 @@ import math
 import numpy as np
 
 from ThreePlanesWorkbench.cli.points_options import add_points_arguments
+from ThreePlanesWorkbench.cli.progress import ReadProgress
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.engine.identification import METHODS
 from ThreePlanesWorkbench.usecases.campaign import calibrate_campaign, calibration_summary
@@ -74,13 +75,15 @@ def run(args, diagnostics):
     if args.cmm_noise_um is not None and not (math.isfinite(args.cmm_noise_um)
                                               and args.cmm_noise_um > 0):
         raise InputError(f"--cmm-noise-um {args.cmm_noise_um:g}: must be positive")
-    result = calibrate_campaign(args.points, args.motors, args.nominal, out=args.out,
-                                method=args.method, plane_map=args.planes, units=args.units,
-                                pose=args.pose, model=args.model,
-                                screw_pitch_mm=args.screw_pitch, harmonics=args.harmonics,
-                                gravity=gravity, cmm_noise_um=args.cmm_noise_um,
-                                pattern=args.pattern, diagnostics=diagnostics,
-                                skip_unmapped=args.skip_unmapped)
+    with ReadProgress("probe points") as read_progress:
+        result = calibrate_campaign(args.points, args.motors, args.nominal, out=args.out,
+                                    method=args.method, plane_map=args.planes,
+                                    units=args.units, pose=args.pose, model=args.model,
+                                    screw_pitch_mm=args.screw_pitch, harmonics=args.harmonics,
+                                    gravity=gravity, cmm_noise_um=args.cmm_noise_um,
+                                    pattern=args.pattern, diagnostics=diagnostics,
+                                    skip_unmapped=args.skip_unmapped,
+                                    read_progress=read_progress)
     print(f"calibrate ({result.method}): {calibration_summary(result)}; wrote {args.out}")
     for line in model_lines(result.statistics.get("model", {})):
         print(f"  {line}")

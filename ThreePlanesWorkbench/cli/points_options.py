@@ -1,5 +1,6 @@
 """The probe-point options shared by ``planes``, ``frames``, ``calibrate`` and ``verify``."""
 
+from ThreePlanesWorkbench.cli.progress import ReadProgress
 from ThreePlanesWorkbench.usecases.campaign_points import read_campaign_points
 
 
@@ -21,7 +22,10 @@ def add_points_arguments(parser):
 
 def read_points_from_args(args, diagnostics, paths=None):
     """The :class:`Measurements` the options name (``paths`` instead of ``--points``:
-    another set of files read with the same options), labels mapped to alpha/beta/gamma."""
-    return read_campaign_points(args.points if paths is None else paths, args.planes,
-                                units=args.units, pose=args.pose, diagnostics=diagnostics,
-                                skip_unmapped=args.skip_unmapped)
+    another set of files read with the same options), labels mapped to alpha/beta/gamma.
+    A long read shows its progress on a terminal (``cli.progress``)."""
+    with ReadProgress("probe points") as progress:
+        return read_campaign_points(args.points if paths is None else paths, args.planes,
+                                    units=args.units, pose=args.pose,
+                                    diagnostics=diagnostics, skip_unmapped=args.skip_unmapped,
+                                    progress=progress)

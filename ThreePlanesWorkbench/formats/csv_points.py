@@ -465,9 +465,9 @@ class _PointsParser:
         order = np.argsort(gids, kind="stable")
         counts = np.bincount(gids, minlength=len(self.group_labels))
         bounds = np.concatenate([[0], np.cumsum(counts)]).tolist()
-        ordered = values[order]
-        xyz = ordered[:, :3] * scale
-        ijk = ordered[:, 3:6] if "i" in self.columns else None
+        xyz = values[order, :3]
+        xyz *= scale
+        ijk = values[order, 3:6] if "i" in self.columns else None
         given = None
         if ijk is not None:
             given = np.add.reduceat(ijk.any(axis=1), bounds[:-1]) > 0

@@ -153,33 +153,44 @@ def silent_planes(planes):
     for k, plane in enumerate(planes):
         if plane.fitted is None and len(plane.xyz) >= 3:
             by_shape.setdefault((len(plane.xyz), plane.ijk is not None), []).append(k)
-    for (n, with_ijk), members in by_shape.items():
-        xyz = np.stack([planes[k].xyz for k in members])                  # (G, n, 3)
-        good = (np.abs(xyz) <= COORDINATE_LIMIT).all(axis=(1, 2))
-        centred = xyz - xyz.mean(axis=1, keepdims=True)
-        _, s, vt = np.linalg.svd(centred, full_matrices=False)
-        off_line = np.hypot(s[:, 1], s[:, 2]) / np.sqrt(n)
-        extent = np.ptp(xyz, axis=1).max(axis=1)
-        good &= ~(off_line <= COLLINEAR_ABSOLUTE + COLLINEAR_RELATIVE * extent)
-        good &= extent >= MIN_PLANE_EXTENT
-        ijk = None
-        if with_ijk:
-            raw = np.stack([np.asarray(planes[k].ijk, dtype=float).reshape(-1, 3)
-                            for k in members])
-            length = np.linalg.norm(raw, axis=2)
-            good &= (length >= 1e-12).all(axis=1) & \
-                ~(np.abs(length - 1.0) > UNIT_TOLERANCE).any(axis=1)
-            with np.errstate(invalid="ignore", divide="ignore"):
-                ijk = raw / length[:, :, None]
-            normal = vt[:, 2]
-            flip = np.einsum("ga,ga->g", ijk.sum(axis=1), normal) < 0
-            normal = np.where(flip[:, None], -normal, normal)
-            angles = np.degrees(np.arccos(np.clip(np.einsum("gna,ga->gn", ijk, normal),
-                                                  -1.0, 1.0)))
-            good &= ~(angles > NORMAL_TOLERANCE_DEG).any(axis=1)
-        for g in np.flatnonzero(good):
-            clean[members[g]] = None if ijk is None else ijk[g]
+    for (n, with_ijk), alike in by_shape.items():
+        for start in range(0, len(alike), SILENT_BATCH):
+            _check_alike(planes, alike[start:start + SILENT_BATCH], n, with_ijk, clean)
     return clean
+
+
+#: Planes checked in one stack by :func:`silent_planes`: its dozen arrays of 24 bytes a
+#: point take a few megabytes however large the campaign.
+SILENT_BATCH = 8192
+
+
+def _check_alike(planes, members, n, with_ijk, clean):
+    """:func:`silent_planes` of the planes ``members`` of ``n`` points each."""
+    xyz = np.stack([planes[k].xyz for k in members])                  # (G, n, 3)
+    good = (np.abs(xyz) <= COORDINATE_LIMIT).all(axis=(1, 2))
+    centred = xyz - xyz.mean(axis=1, keepdims=True)
+    _, s, vt = np.linalg.svd(centred, full_matrices=False)
+    off_line = np.hypot(s[:, 1], s[:, 2]) / np.sqrt(n)
+    extent = np.ptp(xyz, axis=1).max(axis=1)
+    good &= ~(off_line <= COLLINEAR_ABSOLUTE + COLLINEAR_RELATIVE * extent)
+    good &= extent >= MIN_PLANE_EXTENT
+    ijk = None
+    if with_ijk:
+        raw = np.stack([np.asarray(planes[k].ijk, dtype=float).reshape(-1, 3)
+                        for k in members])
+        length = np.linalg.norm(raw, axis=2)
+        good &= (length >= 1e-12).all(axis=1) & \
+            ~(np.abs(length - 1.0) > UNIT_TOLERANCE).any(axis=1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            ijk = raw / length[:, :, None]
+        normal = vt[:, 2]
+        flip = np.einsum("ga,ga->g", ijk.sum(axis=1), normal) < 0
+        normal = np.where(flip[:, None], -normal, normal)
+        angles = np.degrees(np.arccos(np.clip(np.einsum("gna,ga->gn", ijk, normal),
+                                              -1.0, 1.0)))
+        good &= ~(angles > NORMAL_TOLERANCE_DEG).any(axis=1)
+    for g in np.flatnonzero(good):
+        clean[members[g]] = None if ijk is None else ijk[g]
 
 
 def _line(lines, k):

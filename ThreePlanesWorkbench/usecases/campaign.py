@@ -13,7 +13,8 @@ from ThreePlanesWorkbench.usecases.parameter_files import read_parameters, write
 def calibrate_campaign(points, motors, nominal, out=None, method="full", plane_map=None,
                        units=None, pose=None, model="geometric", screw_pitch_mm=None,
                        harmonics=1, gravity=None, cmm_noise_um=None, pattern=None,
-                       progress=None, diagnostics=None, skip_unmapped=False):
+                       progress=None, diagnostics=None, skip_unmapped=False,
+                       read_progress=None):
     """Identify the robot from a campaign's files and write the result.
 
     ``points`` (list of files or folders), ``motors`` (motors CSV) and
@@ -27,13 +28,15 @@ def calibrate_campaign(points, motors, nominal, out=None, method="full", plane_m
     :class:`~ThreePlanesWorkbench.engine.calibration_result.CalibrationResult`
     with every diagnostic of the reading and of the fit (also given to
     ``diagnostics``). Bad input raises ``InputError`` naming file and line;
-    ``skip_unmapped`` as :func:`read_campaign_points`.
+    ``skip_unmapped`` as :func:`read_campaign_points`; ``read_progress(bytes read,
+    total bytes or None)`` is told as the points are read.
     """
     diagnostics = gathering(diagnostics)
     check_outputs_spare_inputs([out, pattern], list(points) + [motors, nominal])
     nominal_params = read_parameters(nominal, diagnostics=diagnostics)
     table = read_motors(motors)
     measurements = read_campaign_points(points, plane_map, units, pose, diagnostics,
+                                        progress=read_progress,
                                         skip_unmapped=skip_unmapped)
     result = calibrate_model(nominal_params, measurements, table, model=model,
                              screw_pitch_mm=screw_pitch_mm, harmonics=harmonics,
