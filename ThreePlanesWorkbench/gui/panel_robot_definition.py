@@ -5,9 +5,10 @@ platform joint centre, the carriage joint centre at home and the track, and
 optionally two stroke limits and the link solid; a selection gate admits only
 the kinds of feature the active slot takes (``document.robot_object``:
 vertices, spherical faces, circular edges, datum points, coordinate systems
-for points; linear edges, cylindrical faces, datum lines for tracks) and the
-status line says why a click was refused. Each pick fills the active slot and
-moves on to the next empty one (and to the next link when a link is done).
+for points; linear edges, cylindrical faces, datum lines for tracks) and a
+line above the link's slots says at once why a click was refused. Each pick
+fills the active slot and moves on to the next empty one (and to the next link
+when a link is done).
 
 As you pick the panel reads the features (``robot_object.read_robot``, the
 same code the Robot object recomputes with), shows the current link's values
@@ -79,6 +80,7 @@ class FeatureGate:
             return True
         self.rejected += 1
         self.last_refusal = reason
+        self.panel.show_refusal(reason)
         return False
 
 
@@ -135,6 +137,9 @@ class DefineRobotPanel(PickingPanel):
         self.values_label = find(QtGui.QLabel, "values")
         self.link_problems = find(QtGui.QLabel, "linkProblems")
         self.status_label = find(QtGui.QLabel, "status")
+        self.refusal_label = find(QtGui.QLabel, "refusal")
+        self.refusal_label.setStyleSheet(WARN_STYLE)
+        self.refusal_label.hide()
         mono = QtGui.QFont("Monospace")
         mono.setStyleHint(QtGui.QFont.TypeWriter)
         self.values_label.setFont(mono)
@@ -235,6 +240,7 @@ class DefineRobotPanel(PickingPanel):
             widget.setEnabled(source == "Link solid or line")
 
     def clear_slot(self, slot):
+        self._clear_refusal()
         pick = self.picks[self.link - 1]
         if slot == "limits":
             pick.limits = []
@@ -297,10 +303,22 @@ class DefineRobotPanel(PickingPanel):
         # The same feature may be wanted again (another link's slot): let a click re-select it.
         QtCore.QTimer.singleShot(0, FreeCADGui.Selection.clearSelection)
 
+    def show_refusal(self, reason):
+        """The gate refused a feature: say why at once (FreeCAD asks the gate when the
+        pointer moves onto a feature too), above the link's slots, until a feature is
+        taken or a slot cleared."""
+        self.refusal_label.setText(f"Refused: {reason}.")
+        self.refusal_label.show()
+
+    def _clear_refusal(self):
+        self.gate.last_refusal = ""
+        self.refusal_label.clear()
+        self.refusal_label.hide()
+
     def take(self, obj, sub):
         """Fill the active slot with ``(obj, sub)`` and move on to the next empty one."""
         pick = self.picks[self.link - 1]
-        self.gate.last_refusal = ""
+        self._clear_refusal()
         if self.active == "limits":
             # A third limit starts the pair again: the last two clicks are the limits.
             pick.limits = (pick.limits if len(pick.limits) < 2 else []) + [(obj, sub)]
@@ -367,9 +385,7 @@ class DefineRobotPanel(PickingPanel):
             if failed:
                 verb = "fails" if len(failed) == 1 else "fail"
                 text += f" Link {', '.join(map(str, failed))} {verb} a check."
-            if self.gate.last_refusal:
-                text += f" Refused: {self.gate.last_refusal}."
-            self._status(text, WARN_STYLE if self.gate.last_refusal or failed else "")
+            self._status(text, WARN_STYLE if failed else "")
         self._draw(states)
 
     def _link_state(self, i):

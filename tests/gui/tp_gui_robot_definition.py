@@ -70,9 +70,16 @@ class TestDefineRobotPanel(unittest.TestCase):
         self.assertIsNone(panel.picks[0].platform)
         self.assertGreaterEqual(panel.gate.rejected, 1)
         self.assertIn("Rail1.Face2 is a plane face, not a sphere", panel.gate.last_refusal)
+        # said at once, under the status line, not only at the next pick
+        self.assertTrue(panel.refusal_label.isVisible())
+        self.assertIn("Refused: Rail1.Face2 is a plane face, not a sphere",
+                      panel.refusal_label.text())
+        self.assertEqual(cut_widgets(panel.form), [])
+        save_panel(panel.form, "robot-definition-refused.png")
         # A ball's face is no track either.
         self.click("Platform", "PlatformBall1", "Face1")
         self.assertEqual(panel.active, "carriage")
+        self.assertFalse(panel.refusal_label.isVisible())  # a feature taken: it goes
         self.click("Base", "CarriageBall1", "Face1")
         self.click("Base", "CarriageBall2", "Face1")
         self.assertEqual(panel.active, "track")
