@@ -280,7 +280,8 @@ class DriveSession:
     timeout : float, optional
         Seconds per move (default from the move and the feed).
     diagnostics : core.diagnostics.Diagnostics, optional
-        Where the run's diagnostics go (each result carries them).
+        The task's diagnostics, which each result carries: give the same list to
+        :func:`connect_controller` and the points source (the command line does).
     """
 
     def __init__(self, journal, controller, source=None, feed=None, timeout=None,
