@@ -28,7 +28,7 @@ import numpy as np
 from ThreePlanesWorkbench.core.diagnostics import collector, gathering
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.units import MM_PER_INCH
-from ThreePlanesWorkbench.formats.plane_checks import check_plane
+from ThreePlanesWorkbench.formats.plane_checks import check_plane, silent_planes
 from ThreePlanesWorkbench.core.points import Measurements, OtherFeature, PlanePoints
 from ThreePlanesWorkbench.formats.text import (
     check_line_length, feature_kind, parse_number, pose_from_name, read_text, resolve_units, split_lines,
@@ -106,9 +106,14 @@ def read_dmis(path, units=None, pose=None, diagnostics=None):
         found = ", ".join(f"{o.label} ({o.kind})" for o in out.others) or "no features"
         raise InputError(f"no measured plane in the file (found: {found})", file=path)
     file_pose = pose_from_name(path, pose)
-    for plane, fitted_line in planes:
+    clean = silent_planes([plane for plane, _ in planes])  # at once; the others one by one
+    for k, (plane, fitted_line) in enumerate(planes):
         plane.pose = file_pose
-        out.add(check_plane(plane, fitted_line=fitted_line, diagnostics=diagnostics))
+        if k in clean:
+            plane.ijk = clean[k]
+        else:
+            check_plane(plane, fitted_line=fitted_line, diagnostics=diagnostics)
+        out.add(plane)
     for other in out.others:
         other.pose = file_pose
     return out
@@ -245,6 +250,10 @@ def _statements(text, path):
 
 def _without_comment(line):
     """The line up to a ``$$`` that is not inside a quoted text."""
+    if "$$" not in line:
+        return line
+    if "'" not in line:
+        return line[:line.index("$$")]
     quoted = False
     for k, ch in enumerate(line):
         if ch == "'":
@@ -271,6 +280,9 @@ def _statement(text, line, path):
 
 def _split_args(text):
     """Comma-separated arguments, commas inside quotes or parentheses kept."""
+    if "'" not in text and "(" not in text and ")" not in text:
+        args = [arg.strip() for arg in text.split(",")]  # nothing kept together
+        return args if any(args) else []
     args, depth, quoted, current = [], 0, False, []
     for ch in text:
         if ch == "'":

@@ -34,7 +34,7 @@ import numpy as np
 
 from ThreePlanesWorkbench.core.diagnostics import gathering
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.formats.plane_checks import check_plane
+from ThreePlanesWorkbench.formats.plane_checks import check_plane, silent_planes
 from ThreePlanesWorkbench.core.points import Measurements, OtherFeature, PlanePoints
 from ThreePlanesWorkbench.formats.text import (
     LENGTH_UNITS, feature_kind, parse_number, pose_from_name, read_bytes)
@@ -168,15 +168,20 @@ def read_qif(path, units=None, pose=None, diagnostics=None):
                          file=path)
     file_pose = pose_from_name(path, pose)
     seen = {}
-    for plane, element, fitted_line in planes:
+    clean = silent_planes([plane for plane, _, _ in planes])  # at once; the others in turn
+    for k, (plane, element, fitted_line) in enumerate(planes):
         if plane.label.lower() in seen:
             raise InputError(f"two planes are named {plane.label!r} (the other at line "
                              f"{seen[plane.label.lower()]})", file=path,
                              line=tree.where(element)[0], element=tree.where(element)[1])
         seen[plane.label.lower()] = tree.where(element)[0]
         plane.pose = file_pose
-        out.add(check_plane(plane, element=tree.where(element)[1], fitted_line=fitted_line,
-                            diagnostics=diagnostics))
+        if k in clean:
+            plane.ijk = clean[k]
+        else:
+            check_plane(plane, element=tree.where(element)[1], fitted_line=fitted_line,
+                        diagnostics=diagnostics)
+        out.add(plane)
     for other in out.others:
         other.pose = file_pose
     return out
