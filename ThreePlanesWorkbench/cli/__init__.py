@@ -36,6 +36,7 @@ diagnostics so) is printed as a ``warning:`` line too.
 
 import argparse
 import importlib
+import math
 import os
 import re
 import select
@@ -44,7 +45,7 @@ import warnings
 
 from ThreePlanesWorkbench import __version__
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics, ThreePlanesWarning
-from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError, quoted
 
 #: command -> (module, one-line help). Order as in SPEC.md section 3.
 COMMANDS = {
@@ -117,12 +118,41 @@ def _whole_number(option):
     def parse(text):
         value = text.strip()
         if not re.fullmatch(r"[+-]?\d{1,30}", value):
-            raise argparse.ArgumentTypeError(f"{text!r}: not a whole number")
+            raise argparse.ArgumentTypeError(f"{quoted(text)}: not a whole number")
         number = int(value)
         if not 0 <= number <= limit:
             raise argparse.ArgumentTypeError(f"{number}: outside 0..{limit}")
         return number
     parse.__name__ = "whole number"
+    return parse
+
+
+#: The largest magnitude a real-number option takes (mm, um, degrees, seconds, N,
+#: mm/min: a kilometre or 30 years is no option's): beyond, squares overflow and
+#: ratios become NaN deep in the work instead of being refused here.
+REAL_LIMIT = 1e9
+#: Real-number options that must be above zero (intervals, timeouts, feeds, factors).
+POSITIVE_REALS = {"--poll", "--reply-timeout", "--timeout", "--feed", "--max-feed",
+                  "--time-factor", "--cmm-timeout", "--screw-pitch", "--max-condition",
+                  "--clearance"}
+
+
+def _real_number(option):
+    """argparse type: a finite float within +-:data:`REAL_LIMIT` (above zero for
+    :data:`POSITIVE_REALS`); the error names both."""
+
+    def parse(text):
+        try:
+            number = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{quoted(text)}: not a number") from None
+        if not math.isfinite(number) or abs(number) > REAL_LIMIT:
+            raise argparse.ArgumentTypeError(f"{number:g}: not a finite number within "
+                                             f"+-{REAL_LIMIT:g}")
+        if option in POSITIVE_REALS and not number > 0:
+            raise argparse.ArgumentTypeError(f"{number:g}: must be above zero")
+        return number
+    parse.__name__ = "number"
     return parse
 
 
@@ -145,12 +175,16 @@ class CommandParser(argparse.ArgumentParser):
         prints the usage before it): ``error: --seed -1: outside 0..4294967295``."""
         named = re.fullmatch(r"argument (--[\w-]+)[^:]*: (.*)", message, re.S)
         text = f"{named[1]} {named[2]}" if named else message
+        # argparse quotes a refused value whole: a 5,000-character one is cut.
+        text = re.sub(r"'([^'\n]{60,})'", lambda m: quoted(m[1]), text.replace("\n", " "))
         self.exit(2, f"error: {text} (see {self.prog} --help)\n")
 
     def add_argument(self, *args, **kwargs):
+        option = next((a for a in args if a.startswith("--")), args[0] if args else None)
         if kwargs.get("type") is int:  # bounded (INT_LIMITS), refused before any work
-            kwargs["type"] = _whole_number(next((a for a in args if a.startswith("--")),
-                                                args[0]))
+            kwargs["type"] = _whole_number(option)
+        elif kwargs.get("type") is float:  # finite and bounded (REAL_LIMIT), likewise
+            kwargs["type"] = _real_number(option)
         action = super().add_argument(*args, **kwargs)
         for option in action.option_strings:
             if option.startswith("--"):

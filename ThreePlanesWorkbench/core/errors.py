@@ -9,6 +9,19 @@ not wrong is a diagnostic (:mod:`.diagnostics`).
 from ThreePlanesWorkbench.core.diagnostics import location
 
 
+#: The most characters of the input an error message quotes (:func:`quoted`).
+QUOTE_LIMIT = 60
+
+
+def quoted(value, limit=QUOTE_LIMIT):
+    """``repr(value)`` for a message, its middle cut when longer than ``limit``: a
+    message quoting a 5,000-digit field or a megabyte string is one nobody reads."""
+    text = repr(value)
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit * 2 // 3]}...{text[-(limit // 4):]} ({len(text)} characters)"
+
+
 class InputError(ValueError):
     """Bad user input: a file, a value or an option that cannot be used.
 

@@ -22,7 +22,7 @@ import numpy as np
 
 from ThreePlanesWorkbench.core.units import LINKS
 from ThreePlanesWorkbench.core.diagnostics import collector
-from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError, quoted
 
 SCHEMA = "threeplanes/robot-parameters@1"
 #: Names of the ten parameters of a link, in vector order.
@@ -148,10 +148,11 @@ class RobotParameters:
             raise InputError("robot parameters must be a JSON object", file=source)
         schema = data.get("schema", SCHEMA)
         if schema != SCHEMA:
-            raise InputError(f"unknown schema {schema!r} (expected {SCHEMA!r})", file=source)
+            raise InputError(f"unknown schema {quoted(schema)} (expected {SCHEMA!r})",
+                             file=source)
         units = data.get("units", "mm")
         if units != "mm":
-            raise InputError(f"units {units!r} are not supported (use mm)", file=source)
+            raise InputError(f"units {quoted(units)} are not supported (use mm)", file=source)
         links = data.get("links")
         if not isinstance(links, list) or len(links) != LINKS:
             count = len(links) if isinstance(links, list) else "no"
@@ -179,11 +180,12 @@ def _numbers(value, size, what, source):
     """A float or a list of ``size`` floats from JSON, or an InputError."""
     if size is None:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise InputError(f"{what} must be a number, not {value!r}", file=source)
+            raise InputError(f"{what} must be a number, not {quoted(value)}", file=source)
         return float(value)
     if not isinstance(value, list) or len(value) != size or any(
             isinstance(v, bool) or not isinstance(v, (int, float)) for v in value):
-        raise InputError(f"{what} must be a list of {size} numbers, not {value!r}", file=source)
+        raise InputError(f"{what} must be a list of {size} numbers, not {quoted(value)}",
+                         file=source)
     return [float(v) for v in value]
 
 

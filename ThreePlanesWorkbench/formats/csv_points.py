@@ -29,7 +29,7 @@ from itertools import repeat
 import numpy as np
 
 from ThreePlanesWorkbench.core.diagnostics import gathering
-from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError, quoted
 from ThreePlanesWorkbench.formats.atomic import write_text_atomic
 from ThreePlanesWorkbench.formats.plane_checks import check_plane, silent_planes
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
@@ -706,7 +706,7 @@ def _pose(text, path, line):
     digits = value.lstrip("+").split(".")[0].lstrip("0")
     if not re.fullmatch(r"\+?\d+(\.0*)?", value) or len(digits) > 10 or \
             int(value.split(".")[0]) > MAX_POSE:
-        raise InputError(f"pose {value!r} is not a whole number from 0 to {MAX_POSE}",
+        raise InputError(f"pose {quoted(value)} is not a whole number from 0 to {MAX_POSE}",
                          file=path, line=line)
     return int(value.split(".")[0])
 

@@ -17,7 +17,7 @@ from itertools import repeat
 
 import numpy as np
 
-from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError, quoted
 from ThreePlanesWorkbench.core.tables import PoseTable
 from ThreePlanesWorkbench.formats.atomic import write_text_atomic
 from ThreePlanesWorkbench.formats.csv_points import (decides_separator, sniff_separator,
@@ -178,7 +178,7 @@ class _TableParser:
         except ValueError:
             pose = -1
         if not 0 <= pose <= MAX_POSE:
-            raise InputError(f"pose {pose_text!r} is not a whole number from 0 to {MAX_POSE}",
+            raise InputError(f"pose {quoted(pose_text)} is not a whole number from 0 to {MAX_POSE}",
                              file=path, line=line)
         if pose in self.seen:
             raise InputError(f"pose {pose} is given twice (first on line {self.seen[pose]})",
@@ -190,10 +190,10 @@ class _TableParser:
             try:
                 v = float(_decimal_point(text_value) if self.decimal_comma else text_value)
             except ValueError:
-                raise InputError(f"{col} = {text_value!r} is not a number", file=path,
+                raise InputError(f"{col} = {quoted(text_value)} is not a number", file=path,
                                  line=line) from None
             if not math.isfinite(v):
-                raise InputError(f"{col} = {text_value!r} is not finite", file=path, line=line)
+                raise InputError(f"{col} = {quoted(text_value)} is not finite", file=path, line=line)
             vals.append(v)
         self.pose_parts.append(np.array([pose], dtype=int))
         self.value_parts.append(np.array([vals], dtype=float))

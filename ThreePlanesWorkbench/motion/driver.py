@@ -28,6 +28,7 @@ import time
 
 import numpy as np
 
+from ThreePlanesWorkbench.core.errors import quoted
 from ThreePlanesWorkbench.core.units import LINKS
 import serial
 from serial.tools import list_ports as lp
@@ -278,12 +279,14 @@ class Controller:
         self.link = link
         self.axis_names = list(axis_names or self.default_axes)
         if len(self.axis_names) < LINKS or len(set(self.axis_names)) != len(self.axis_names):
-            raise ValueError(f"need {LINKS} distinct axis names, got {self.axis_names}")
+            raise ValueError(f"need {LINKS} distinct axis names, got "
+                             f"{quoted(''.join(map(str, self.axis_names)))}")
         self.link_axes = list(link_axes or self.axis_names[:LINKS])
         unknown = [a for a in self.link_axes if a not in self.axis_names]
         if len(self.link_axes) != LINKS or len(set(self.link_axes)) != LINKS or unknown:
             raise ValueError(f"link axes must be {LINKS} distinct names among "
-                             f"{''.join(self.axis_names)}, got {self.link_axes}")
+                             f"{''.join(self.axis_names)}, got "
+                             f"{quoted(''.join(map(str, self.link_axes)))}")
         self.reply_timeout = float(reply_timeout)
         self.poll_interval = float(poll_interval)
         # index into the controller's reported axes of each link

@@ -75,11 +75,12 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ThreePlanesWorkbench.core.diagnostics import collector
-from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError, quoted
 from ThreePlanesWorkbench.formats.atomic import fsync_folder
 from ThreePlanesWorkbench.formats.csv_points import write_points_csv
 from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements, PlanePoints
 from ThreePlanesWorkbench.formats.tables import write_motors, write_poses
+from ThreePlanesWorkbench.formats.text import load_json
 from ThreePlanesWorkbench.motion.driver import (ConnectionLost, ControllerStateError,
                                                 MotionFault, move_timeout)
 from ThreePlanesWorkbench.motion.safety import (MotionLimits, MoveRefused, check_path,
@@ -159,6 +160,11 @@ def plan_session(params, pose_numbers, pose_vectors, limits, source=None, lines=
             "max_feed": limits.max_feed, "plan": plan, "options": options}
 
 
+def _whole_number(value):
+    """Whether a journal's ``pose`` is a pose number (0 and up; not a bool)."""
+    return isinstance(value, int) and not isinstance(value, bool) and value >= 0
+
+
 class Journal:
     """The append-only, fsync'ed session journal (see the module docstring)."""
 
@@ -221,11 +227,16 @@ class Journal:
             if not raw.strip():
                 continue
             try:
-                record = json.loads(raw.decode("utf-8"))
-                if not isinstance(record, dict) or "record" not in record:
-                    raise ValueError("not a journal record")
-            except (ValueError, UnicodeDecodeError) as exc:
+                record = load_json(raw.decode("utf-8"))  # within the readers' depth limit
+                if not isinstance(record, dict) or not isinstance(record.get("record"), str):
+                    raise InputError("not a journal record")
+                if record["record"] == "pose" and not _whole_number(record.get("pose")):
+                    raise InputError(f"pose {quoted(record.get('pose'))} is not a whole number")
+            except UnicodeDecodeError as exc:
                 raise InputError(f"the journal is corrupt: {exc}", file=path, line=n) from None
+            except InputError as exc:
+                raise InputError(f"the journal is corrupt: {exc.message}", file=path,
+                                 line=n) from None
             parsed.append((n, record))
         if not parsed or parsed[0][1].get("record") != "session":
             raise InputError("not a session journal (no header line)", file=path, line=1)

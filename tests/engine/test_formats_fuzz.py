@@ -30,13 +30,18 @@ FUZZ = settings(max_examples=int(os.environ.get("TP_FUZZ_EXAMPLES", "120")), dea
                 database=None, suppress_health_check=[HealthCheck.too_slow])
 
 
+#: The longest error message a reader may print.
+MAX_MESSAGE = 600
+
+
 def fixture_bytes(name):
     with open(os.path.join(DATA, name), "rb") as f:
         return f.read()
 
 
-def read_or_refuse(reader, data, suffix):
-    """Run ``reader`` on ``data``; only InputError may escape. Returns what was read."""
+def read_or_refuse(reader, data, suffix, named=None):
+    """Run ``reader`` on ``data``; only InputError may escape, naming the file written (or
+    ``named``). Returns what was read."""
     with tempfile.TemporaryDirectory() as folder:
         path = os.path.join(folder, "fuzz_7" + suffix)
         with open(path, "wb") as f:
@@ -47,7 +52,9 @@ def read_or_refuse(reader, data, suffix):
             try:
                 result = reader(path)
             except InputError as exc:
-                assert str(exc)  # a message, located
+                text = str(exc)  # a message naming the file, one line a user can read
+                assert exc.file and (named or path) in exc.file, text
+                assert "\n" not in text and len(text) <= MAX_MESSAGE, text[:2000]
                 return None
     assert isinstance(result, Measurements)
     for plane in result.planes:
@@ -164,4 +171,4 @@ def test_random_edits_of_a_valid_file(suffix, data):
 def test_read_points_with_any_plane_map(name, label):
     # Any map label: the plane or a clear error, never a crash.
     read_or_refuse(lambda _: read_points(os.path.join(DATA, name), {label: "alpha"}), b"",
-                   ".csv")
+                   ".csv", named=os.path.join(DATA, name))
