@@ -52,6 +52,12 @@ as in the SPEC; the document's own coordinates are written {d}):
     (``verification`` or ``calibration poses``), ``RmsBefore``,
     ``RmsAfter``; ``TableI``, ``TableII``: its spreadsheets (paper's
     Tables I and II), which are also its ``Group``.
+
+The ``...Json`` properties are stores for programs: hidden from the property
+editor, each shown in words by a read-only summary its proxy keeps up to date
+(``_Proxy.summaries``): ``NominalParameters`` (a session's or Robot's
+``NominalJson``), ``IdentifiedParameters``, ``Residuals`` and ``LeftOutPoints``
+(a Result's ``ParametersJson``, ``StatisticsJson``, ``OutliersJson``).
 """
 
 import json
