@@ -15,7 +15,7 @@ from ThreePlanesWorkbench.document.make_verification import make_verification
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE, show_path_end
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.session_data import threeplanes_objects
-from ThreePlanesWorkbench.gui.stale_result import confirm_stale
+from ThreePlanesWorkbench.gui.stale_result import confirm_stale, plain_label
 
 POINTS_FILTER = "CMM probe points (*.csv *.dmi *.dmis *.txt *.qif *.xml);;All files (*)"
 
@@ -110,7 +110,7 @@ class VerifyPanel:
         name = self.result_combo.currentData()
         result = self.doc.getObject(name) if name else None
         if result is not None and getattr(result, "StaleBecause", ""):
-            self.status_label.setText(f"{result.Label} is stale: {result.StaleBecause}. "
+            self.status_label.setText(f"{plain_label(result)} is stale: {result.StaleBecause}. "
                                       f"OK will ask before verifying it.")
             self.status_label.setStyleSheet(WARN_STYLE)
         else:
@@ -141,7 +141,7 @@ class VerifyPanel:
                 raise InputError("no desired poses: choose the poses file both runs were "
                                  "driven to")
             if not confirm_stale(result, "Verify"):
-                self._show(f"Not verified: {result.Label} is stale "
+                self._show(f"Not verified: {plain_label(result)} is stale "
                            f"({result.StaleBecause}); calibrate again, or OK and "
                            f"Verify anyway", error=True)
                 return False

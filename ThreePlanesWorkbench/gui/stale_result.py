@@ -4,6 +4,14 @@ before it is exported or verified, and used only when the user goes on."""
 import FreeCADGui
 from PySide import QtGui
 
+from ThreePlanesWorkbench.document.make import STALE_SUFFIX
+
+
+def plain_label(result):
+    """The Result's label without its " (stale)" mark (the message says it is stale)."""
+    label = result.Label
+    return label[:-len(STALE_SUFFIX)] if label.endswith(STALE_SUFFIX) else label
+
 
 def confirm_stale(result, doing):
     """True to go on ``doing`` ("Export", "Verify") ``result``. A stale Result (its
@@ -15,9 +23,10 @@ def confirm_stale(result, doing):
     box = QtGui.QMessageBox(FreeCADGui.getMainWindow())
     box.setIcon(QtGui.QMessageBox.Warning)
     box.setWindowTitle(f"{doing} a stale Result?")
-    box.setText(f"{result.Label} is stale: {reason}. Its parameters were identified from "
+    name = plain_label(result)
+    box.setText(f"{name} is stale: {reason}. Its parameters were identified from "
                 f"measurements the session no longer holds; calibrate again to use the "
-                f"new ones. {doing} {result.Label} anyway?")
+                f"new ones. {doing} {name} anyway?")
     go = box.addButton(f"{doing} anyway", QtGui.QMessageBox.AcceptRole)
     cancel = box.addButton(QtGui.QMessageBox.Cancel)
     box.setDefaultButton(cancel)

@@ -61,7 +61,8 @@ class TestStaleResult(NarrowPanelCase, unittest.TestCase):
         _session, result = self.calibrated(stale=True)
         asked, folder = self.export(result, "Cancel")
         self.assertEqual(len(asked), 1, asked)
-        self.assertIn(f"{result.Label} is stale: {result.StaleBecause}", asked[0])
+        self.assertEqual(result.Label, "Result (stale)")  # named once as stale, not twice
+        self.assertIn(f"Result is stale: {result.StaleBecause}", asked[0])
         self.assertIsNone(folder)  # not even asked where to
         self.assertEqual([f for f in os.listdir(self.folder) if "a_stale" in f], [])
         asked, folder = self.export(result, "Export anyway")
@@ -97,7 +98,8 @@ class TestStaleResult(NarrowPanelCase, unittest.TestCase):
         Gui.Control.showDialog(panel)
         events()
         # said as soon as the Result is chosen
-        self.assertIn(f"{result.Label} is stale: {result.StaleBecause}", panel.status_text())
+        self.assertIn(f"Result is stale: {result.StaleBecause}", panel.status_text())
+        self.assertNotIn("(stale) is stale", panel.status_text())
         panel.set_paths(desired_path, runs["nominal"], runs["result"])
         save_task_dock("verify-panel-stale.png")
         self.assertEqual(cut_widgets(panel.form), [])
