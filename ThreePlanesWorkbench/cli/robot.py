@@ -55,8 +55,9 @@ from ThreePlanesWorkbench.motion.session import Journal
 from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
 from ThreePlanesWorkbench.usecases.cmm_source import KINDS, SourceSpec, points_source
 from ThreePlanesWorkbench.usecases.drive import (ControllerOptions, DriveSession,
-                                                 connect_controller, journal_origin, move_to,
-                                                 paused_since, resume_journal, start_journal)
+                                                 connect_controller, home_cycle, journal_origin,
+                                                 move_to, paused_since, resume_journal,
+                                                 start_journal)
 from ThreePlanesWorkbench.usecases.outputs import check_outputs_spare_inputs
 from ThreePlanesWorkbench.usecases.session import (check_export, export_files, export_session,
                                                    plan_session_files)
@@ -330,11 +331,8 @@ def _home(args, diagnostics):
         if args.cycle:
             def progress(state, h):
                 print(f"homing: {state}, h = {_fmt(h)} mm", file=sys.stderr, flush=True)
-            if args.dry_run:
-                controller.home_cycle(args.timeout or 120.0)
-            else:
-                controller.home_cycle(args.timeout or 120.0, progress=progress)
-            return controller.position()
+            return home_cycle(controller, args.timeout,
+                              progress=None if args.dry_run else progress)
         return move_to(controller, np.zeros(6), feed, args.timeout, params=params,
                        what="the move home")
 

@@ -24,13 +24,12 @@ from ThreePlanesWorkbench.motion.driver import ConnectionLost, MotionFault, list
 from ThreePlanesWorkbench.motion.grbl import GrblController
 from ThreePlanesWorkbench.motion.session import PositionLost
 from ThreePlanesWorkbench.usecases.drive import (ControllerOptions, connect_controller,
-                                                 move_to, stop_now)
+                                                 home_cycle, move_to, stop_now)
 
 SIMULATOR_URL = "tpsim://threeplanes-gui?time_factor=0.05"
 SIMULATOR_LABEL = "Simulator (digital twin)"
 #: How the journal and the traffic log name a stop of the panel's button.
 STOP_REASON = "STOP button"
-HOME_TIMEOUT_S = 120.0
 #: The refusals of a grbl controller in the panel's words (its field and buttons), not
 #: the command line's options (``GrblController.remedies``).
 GUI_REMEDIES = {
@@ -185,7 +184,7 @@ class ControllerJobs:
 
         def job(report):
             report("state", "homing")
-            self.controller.home_cycle(HOME_TIMEOUT_S)
+            home_cycle(self.controller)
             self._report_state(report, " (homed)")
         self.worker.submit("home", job)
 

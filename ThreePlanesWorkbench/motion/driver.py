@@ -331,8 +331,9 @@ class Controller:
         """Stop any motion at once (feed hold / halt). Return True when it was sent."""
         raise NotImplementedError
 
-    def home_cycle(self, timeout):
-        """Run the controller's own referencing cycle (grbl ``$H``, GCS ``FRF``)."""
+    def home_cycle(self, timeout, progress=None):
+        """Run the controller's own referencing cycle (grbl ``$H``, GCS ``FRF``);
+        ``progress(state, h)`` is told how it goes (as often as the dialect can)."""
         raise NotImplementedError
 
     def clear_alarm(self):
@@ -428,7 +429,7 @@ class DryRunController(Controller):
     def stop(self):
         return False
 
-    def home_cycle(self, timeout):
+    def home_cycle(self, timeout, progress=None):
         for line in self._real.home_lines():
             self._say(line)
         self._h = np.zeros(LINKS)

@@ -185,10 +185,12 @@ class GcsController(Controller):
         self.link.send_line("HLT")
         return True
 
-    def home_cycle(self, timeout):
+    def home_cycle(self, timeout, progress=None):
         self._set(self.home_lines()[0])
-        self.wait_idle(np.zeros(LINKS), timeout)
+        h = self.wait_idle(np.zeros(LINKS), timeout)
         self._last_target = np.zeros(LINKS)
+        if progress is not None:  # GCS tells no state while referencing: only its end
+            progress("referenced", h)
 
     def clear_alarm(self):
         code = self.error_code()

@@ -7,6 +7,7 @@ these and shows what they return.
 - :func:`connect_controller`: open the port, speak the dialect, take the origin
   of h = 0, check the setup; the controller's warnings go to ``diagnostics``.
 - :func:`move_to`: one move, its strokes and path checked first, waited for;
+  :func:`home_cycle`: the controller's own homing cycle;
 - :func:`stop_now`: the stop of a STOP button or an ending signal, from any
   thread (grbl: the real-time feed hold while another thread polls the move).
 - :func:`start_journal` / :func:`resume_journal`: a new journal (the origin the
@@ -44,6 +45,10 @@ def _now():
 
 
 # -- the controller ------------------------------------------------------------------------
+#: Seconds a homing cycle may take.
+HOME_TIMEOUT_S = 120.0
+
+
 @dataclass
 class ControllerOptions:
     """How to reach and set up a controller.
@@ -157,6 +162,14 @@ def move_to(controller, target, feed, timeout=None, start=None, params=None, lim
         check_path(params, start, target, what=what)
     return controller.move_and_wait(target, feed,
                                     timeout or driver.move_timeout(start, target, feed))
+
+
+def home_cycle(controller, timeout=None, progress=None):
+    """Run the controller's own homing / referencing cycle (grbl ``$H``, GCS ``FRF``)
+    and return where it ends, read back (6,) mm. ``timeout`` seconds (default
+    :data:`HOME_TIMEOUT_S`); ``progress(state, h)`` is told how it goes."""
+    controller.home_cycle(timeout or HOME_TIMEOUT_S, progress=progress)
+    return controller.position()
 
 
 # -- the journal ---------------------------------------------------------------------------
@@ -458,6 +471,6 @@ class DriveSession:
         return False
 
 
-__all__ = ["ControllerOptions", "DONE", "DriveResult", "DriveSession", "FAULT", "PAUSED",
-           "STOPPED", "WAITING", "connect_controller", "journal_origin", "move_to", "paused_since", "resume_journal",
+__all__ = ["ControllerOptions", "DONE", "HOME_TIMEOUT_S", "DriveResult", "DriveSession", "FAULT", "PAUSED",
+           "STOPPED", "WAITING", "connect_controller", "home_cycle", "journal_origin", "move_to", "paused_since", "resume_journal",
            "start_journal", "stop_now"]

@@ -267,3 +267,14 @@ def test_session_run_and_resume_on_a_pi_gcs_controller(files, twin):
     assert "recorded 0 poses (3 of 3)" in out.stdout
     assert [r["record"] for r in Journal.open(str(tmp / "gcs.jsonl")).records][-2:] == \
         ["resume", "resume"]
+
+
+def test_home_cycle_on_a_pi_controller_reports_its_end(files):
+    """FRF on a PI controller: the command's progress line comes once, at the end (it
+    once failed with a TypeError: GCS's home_cycle took no progress)."""
+    tmp, _ = files
+    out = robot("home", "--cycle", "--port", "tpsim://?dialect=gcs&time_factor=0.01",
+                "--dialect", "gcs", *FAST, cwd=tmp)
+    assert out.returncode == 0, out.stderr
+    assert out.stderr.strip().splitlines()[-1].startswith("homing: referenced, h = 0.0000,")
+    assert out.stdout.startswith("h = 0.0000,")
