@@ -56,8 +56,8 @@ from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
 from ThreePlanesWorkbench.usecases.cmm_source import KINDS, SourceSpec, points_source
 from ThreePlanesWorkbench.usecases.drive import (ControllerOptions, DriveSession,
                                                  connect_controller, home_cycle, journal_origin,
-                                                 move_to, paused_since, resume_journal,
-                                                 start_journal)
+                                                 move_to, parse_origin, paused_since,
+                                                 resume_journal, start_journal)
 from ThreePlanesWorkbench.usecases.outputs import check_outputs_spare_inputs
 from ThreePlanesWorkbench.usecases.session import (check_export, export_files, export_session,
                                                    plan_session_files)
@@ -199,17 +199,7 @@ def _origin(args):
     if getattr(args, "dialect", None) == "gcs":
         raise InputError("--origin is for grbl controllers (a PI controller references its "
                          "axes itself)")
-    if isinstance(text, str) and text.strip().lower() == "here":
-        return "here"
-    try:
-        values = np.array([float(v) for v in
-                           (text if isinstance(text, (list, tuple)) else str(text).split(","))])
-    except (TypeError, ValueError):
-        values = np.array([])
-    if values.shape != (6,) or not np.all(np.isfinite(values)):
-        raise InputError(f"--origin {text!r} is not six numbers X,Y,Z,A,B,C (mm, the machine "
-                         f"position of h = 0 of each link) nor 'here'")
-    return values
+    return parse_origin(text, "--origin")
 
 
 def _log_file(args, default):

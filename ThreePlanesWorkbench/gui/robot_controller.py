@@ -24,7 +24,7 @@ from ThreePlanesWorkbench.motion.driver import ConnectionLost, MotionFault, list
 from ThreePlanesWorkbench.motion.grbl import GrblController
 from ThreePlanesWorkbench.motion.session import PositionLost
 from ThreePlanesWorkbench.usecases.drive import (ControllerOptions, connect_controller,
-                                                 home_cycle, move_to, stop_now)
+                                                 home_cycle, move_to, parse_origin, stop_now)
 
 SIMULATOR_URL = "tpsim://threeplanes-gui?time_factor=0.05"
 SIMULATOR_LABEL = "Simulator (digital twin)"
@@ -69,19 +69,7 @@ class ControllerJobs:
     def origin_choice(self):
         """The Origin field: None (empty), ``"here"`` or the (6,) machine positions (mm)
         of h = 0; InputError naming the field when it is neither."""
-        text = self.origin_edit.text().strip()
-        if not text:
-            return None
-        if text.lower() == "here":
-            return "here"
-        try:
-            values = np.array([float(v) for v in text.split(",")])
-        except ValueError:
-            values = np.array([])
-        if values.shape != (6,) or not np.all(np.isfinite(values)):
-            raise InputError(f"Origin {text!r} is not six numbers X,Y,Z,A,B,C (mm, the "
-                             f"machine position of h = 0 of each link) nor 'here'")
-        return values
+        return parse_origin(self.origin_edit.text().strip() or None, "Origin")
 
     def _open(self, port, dialect, origin=None, diagnostics=None):
         """The connected controller (``usecases.drive.connect_controller``); ``origin``

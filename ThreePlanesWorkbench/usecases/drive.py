@@ -4,7 +4,7 @@ The one driving loop of the command line (``robot move|home|session``) and of
 the Drive the robot panel; each is a thin caller that parses its input, calls
 these and shows what they return.
 
-- :func:`connect_controller`: open the port, speak the dialect, take the origin
+- :func:`parse_origin` / :func:`connect_controller`: the origin as typed; open the port, speak the dialect, take the origin
   of h = 0, check the setup; the controller's warnings go to ``diagnostics``.
 - :func:`move_to`: one move, its strokes and path checked first, waited for;
   :func:`home_cycle`: the controller's own homing cycle;
@@ -80,6 +80,25 @@ class ControllerOptions:
         if self.origin is not None and not isinstance(self.origin, str):
             kwargs["origin"] = np.asarray(self.origin, dtype=float)
         return kwargs
+
+
+def parse_origin(text, name="the origin"):
+    """An origin as typed: None (none given), ``"here"`` or the (6,) machine positions
+    (mm) of h = 0 of each link, from ``X,Y,Z,A,B,C`` (or a sequence of six numbers);
+    InputError naming ``name`` (the option or the field) otherwise."""
+    if text is None:
+        return None
+    if isinstance(text, str) and text.strip().lower() == "here":
+        return "here"
+    try:
+        values = np.array([float(v) for v in
+                           (str(text).split(",") if isinstance(text, str) else text)])
+    except (TypeError, ValueError):
+        values = np.array([])
+    if values.shape != (6,) or not np.all(np.isfinite(values)):
+        raise InputError(f"{name} {text!r} is not six numbers X,Y,Z,A,B,C (mm, the machine "
+                         f"position of h = 0 of each link) nor 'here'")
+    return values
 
 
 def connect_controller(options, log=None, stroke=None, homing=False, allow_alarm=False,
@@ -472,5 +491,5 @@ class DriveSession:
 
 
 __all__ = ["ControllerOptions", "DONE", "HOME_TIMEOUT_S", "DriveResult", "DriveSession", "FAULT", "PAUSED",
-           "STOPPED", "WAITING", "connect_controller", "home_cycle", "journal_origin", "move_to", "paused_since", "resume_journal",
+           "STOPPED", "WAITING", "connect_controller", "home_cycle", "journal_origin", "move_to", "parse_origin", "paused_since", "resume_journal",
            "start_journal", "stop_now"]

@@ -349,3 +349,15 @@ def test_the_panels_plan_from_a_poses_file_names_the_line_of_a_refused_pose(tmp_
     np.testing.assert_allclose([p["h"] for p in planned["plan"]],
                                twin.motors_for(np.array([np.zeros(6), [1.0, 0, 2, 0, 1, 0]])),
                                atol=1e-9)
+
+
+def test_an_origin_as_typed():
+    assert drive.parse_origin(None) is None
+    assert drive.parse_origin(" Here ") == "here"
+    np.testing.assert_array_equal(drive.parse_origin("1,2,3,4,5,-6.5"), [1, 2, 3, 4, 5, -6.5])
+    np.testing.assert_array_equal(drive.parse_origin([0, 0, 0, 1, 0, 0]), [0, 0, 0, 1, 0, 0])
+    for bad in ("", "1,2,3", "1,2,3,4,5,x", "1,2,3,4,5,nan", "there"):
+        with pytest.raises(InputError, match=r"^Origin '.*' is not six numbers X,Y,Z,A,B,C "
+                                             r"\(mm, the machine position of h = 0 of each "
+                                             r"link\) nor 'here'$"):
+            drive.parse_origin(bad, "Origin")
