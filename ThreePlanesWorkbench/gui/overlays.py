@@ -34,6 +34,9 @@ CHARACTER_PX = (8.0, 12.0)
 LABEL_COLOUR = (0.1, 0.1, 0.1)
 LEADER_COLOUR = (0.45, 0.45, 0.45)
 LABEL_BACKGROUND = (1.0, 1.0, 0.94)
+#: ScreenLabels in one document beyond which each keeps off its own lines only: the
+#: cost of avoiding each other grows with their square, and so many are a crowd anyway.
+CROWD = 40
 #: Where a label not shown goes (px): far outside any viewport, so Coin culls its text.
 OFF_SCREEN = -1.0e5
 
@@ -244,6 +247,10 @@ class ScreenLabels:
 
     _serials = itertools.count()
     _alive = weakref.WeakValueDictionary()
+    #: Changes of any ScreenLabels' texts or lines, and the members of each scene as of a
+    #: count of changes: ``{scene: (stamp, [weak references by serial])}``.
+    _changes = 0
+    _members = {}
 
     def __init__(self, anchors=(), texts=(), segments=(), scene=None):
         self.serial = next(ScreenLabels._serials)
@@ -296,6 +303,7 @@ class ScreenLabels:
     def set_labels(self, anchors, texts, segments=()):
         """Write ``texts`` at ``anchors`` (N, 3 mm) instead, off the lines ``segments``
         (M, 2, 3 mm: the axes drawn) where there is room."""
+        ScreenLabels._changes += 1
         self.anchors = np.array(anchors, float).reshape(-1, 3)
         self.segments = np.array(segments, float).reshape(-1, 2, 3)
         self.texts = [str(t) for t in texts]
@@ -352,8 +360,12 @@ class ScreenLabels:
         boxes = []
         lines = [project(self.segments.reshape(-1, 3), self.model @ view,
                          viewport).reshape(-1, 2, 2)]
-        for serial, other in sorted(ScreenLabels._alive.items()):
-            if serial == self.serial or self.scene is None or other.scene != self.scene:
+        others = self.scene_members()
+        if len(others) > CROWD:  # e.g. every pose's own triad shown: each keeps to itself
+            others = []
+        for other in others:
+            serial = other.serial
+            if serial == self.serial:
                 continue
             if serial < self.serial and other.view_key == view_key:
                 boxes.append(other.boxes)
@@ -362,16 +374,32 @@ class ScreenLabels:
                                      viewport).reshape(-1, 2, 2))
         return (np.vstack(boxes) if boxes else np.zeros((0, 4)), np.concatenate(lines))
 
+    def scene_members(self):
+        """The ScreenLabels of this scene, by serial (recounted only after a change)."""
+        if self.scene is None:
+            return [self]
+        stamp = (ScreenLabels._changes, len(ScreenLabels._alive))
+        known = ScreenLabels._members.get(self.scene)
+        if known is None or known[0] != stamp:
+            # weak: the cache must not keep a dropped drawing's labels alive
+            members = [weakref.ref(other) for _, other in sorted(ScreenLabels._alive.items())
+                       if other.scene == self.scene]
+            known = ScreenLabels._members[self.scene] = (stamp, members)
+        return [other for other in (ref() for ref in known[1]) if other is not None]
+
     def place(self, screen_anchors, viewport, view_key, view):
         """Lay the labels out for anchors at ``screen_anchors`` (N, 2 px) in ``viewport``
         of the ``view`` (4, 4: the view volume's matrix) and move the texts there (without
         notifying: this runs while Coin renders)."""
-        avoid, lines = self.obstacles(view_key, view, viewport)
-        key = (view_key, np.round(screen_anchors, 1).tobytes(), avoid.tobytes(),
-               np.round(lines, 1).tobytes())
+        # Laid out again only when the camera, the anchors or some labels' lines changed:
+        # the others' boxes move only with the camera (cheap to test first: a frame
+        # redrawn for anything else costs a comparison).
+        key = (view_key, np.round(screen_anchors, 1).tobytes(), ScreenLabels._changes,
+               len(ScreenLabels._alive))
         if key == self._last:
             return
         self._last = key
+        avoid, lines = self.obstacles(view_key, view, viewport)
         screen_anchors = np.array(screen_anchors, float)
         # an origin off the screen (or behind the camera: not finite) has no label: pulled
         # in to the edge it would name nothing in sight

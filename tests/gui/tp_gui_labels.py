@@ -157,6 +157,35 @@ class TestPoseLabels(unittest.TestCase):
             [np.linalg.norm(np.clip(a, b[:2], b[2:]) - a) > 4.0
              for a, b in zip(labels.screen_anchors[inside], labels.boxes[inside])])))
 
+    def test_every_pose_shown_stays_quick(self):
+        # Each pose's own triad shown (a label each): labels beyond overlays.CROWD in a
+        # document keep to their own lines, else each would project all the others'
+        # (quadratic: 20 poses are few, but the rule is the same for 1000).
+        import time
+        from ThreePlanesWorkbench.gui import overlays
+        poses = [o for o in self.session.Group if hasattr(o, "RelativePose")]
+        self.addCleanup(lambda: [setattr(m.ViewObject, "Visibility", False) for m in poses])
+        saved = overlays.CROWD
+        self.addCleanup(setattr, overlays, "CROWD", saved)
+        overlays.CROWD = 5  # 21 poses + the session's and the Planes' labels: a crowd
+        for m in poses:
+            m.ViewObject.Visibility = True
+        events()
+        view = Gui.activeDocument().activeView()
+        view.viewIsometric()
+        Gui.SendMsgToActiveView("ViewFit")
+        start = time.perf_counter()
+        save_view("labels-every-pose-shown.png")
+        took = time.perf_counter() - start
+        triad_labels = [m.ViewObject.Proxy.triad.labels for m in poses]
+        self.assertEqual([t.texts for t in triad_labels],
+                         [[f"pose {m.Pose}"] for m in poses])
+        self.assertGreater(len(triad_labels[0].scene_members()), overlays.CROWD)
+        avoid, lines = triad_labels[0].obstacles(triad_labels[0].view_key,
+                                                 np.eye(4), (900, 700))
+        self.assertEqual((len(avoid), len(lines)), (0, 3))  # its own three axes only
+        self.assertLess(took, 10.0)
+
     def test_the_view_on_screen_lays_out_its_own_viewport(self):
         view = Gui.activeDocument().activeView()
         view.viewIsometric()
