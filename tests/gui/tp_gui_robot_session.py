@@ -427,6 +427,7 @@ class TestRobotPanelSessions(unittest.TestCase):
         self.assertEqual(panel.status_label.text(), "Pausing: the pose in progress is "
                          "finished (measured and recorded), then the session waits for "
                          "Resume.")
+        save_panel(panel.form, "robot-session-pausing-264.png")
         self.settle()
         self.assertEqual(panel.waiting_pose, 1)  # the pose in progress is finished
         give_points()
