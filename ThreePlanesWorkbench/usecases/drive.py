@@ -1,11 +1,14 @@
-"""Drive the robot: connect to its controller, stop it, and run a journaled session.
+"""Drive the robot: connect to its controller, move, home, stop it, and run a
+journaled session.
 
 The one driving loop of the command line (``robot move|home|session``) and of
 the Drive the robot panel; each is a thin caller that parses its input, calls
-these and shows what they return.
+these and shows what they return. Where a session's points come from is
+:mod:`.cmm_source`'s.
 
-- :func:`parse_origin` / :func:`connect_controller`: the origin as typed; open the port, speak the dialect, take the origin
-  of h = 0, check the setup; the controller's warnings go to ``diagnostics``.
+- :func:`parse_origin`: the origin of h = 0 as typed (X,Y,Z,A,B,C or here);
+  :func:`connect_controller`: open the port, speak the dialect, take the origin,
+  check the setup; the controller's warnings go to ``diagnostics``.
 - :func:`move_to`: one move, its strokes and path checked first, waited for;
   :func:`home_cycle`: the controller's own homing cycle;
 - :func:`stop_now`: the stop of a STOP button or an ending signal, from any
