@@ -45,19 +45,18 @@ import numpy as np
 
 from ThreePlanesWorkbench.core.errors import InputError, Interrupted
 from ThreePlanesWorkbench.core.points import parse_plane_map
-from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.formats.atomic import check_writable
 from ThreePlanesWorkbench.motion import dialects, driver
 from ThreePlanesWorkbench.motion.driver import MotionFault, TrafficLog, list_ports
-from ThreePlanesWorkbench.motion.safety import (MotionLimits, check_paths,
-                                                displacements_for_poses, parse_stroke)
+from ThreePlanesWorkbench.motion.safety import (MotionLimits, displacements_for_poses,
+                                                parse_stroke)
 from ThreePlanesWorkbench.motion.session import Journal
 from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
 from ThreePlanesWorkbench.usecases.cmm_source import KINDS, SourceSpec, points_source
 from ThreePlanesWorkbench.usecases.drive import (ControllerOptions, DriveSession,
-                                                 connect_controller, home_cycle, journal_origin,
-                                                 move_to, parse_origin, paused_since,
-                                                 resume_journal, start_journal)
+                                                 connect_controller, dry_run_session, home_cycle,
+                                                 journal_origin, move_to, parse_origin,
+                                                 paused_since, resume_journal, start_journal)
 from ThreePlanesWorkbench.usecases.outputs import check_outputs_spare_inputs
 from ThreePlanesWorkbench.usecases.session import (check_export, export_files, export_session,
                                                    plan_session_files)
@@ -437,24 +436,15 @@ def _session_dry_run(args, header, paths_checked=False):
     ``paths_checked``: the moves of the plan, from home, were path-checked already
     (by ``plan_session``); a resumed plan's moves are checked here, all at once.
     """
-    params = RobotParameters.from_dict(header["params"])
-    feed = min(args.feed or header["max_feed"], header["max_feed"])
     try:
         controller = driver.DryRunController(dialects.dialect_class(args.dialect),
                                              **_controller_kwargs(args))
     except ValueError as exc:
         raise InputError(str(exc)) from None
-    targets = np.array([entry["h"] for entry in header["plan"]], dtype=float).reshape(-1, 6)
-    starts = np.vstack([np.zeros((1, 6)), targets[:-1]])
-    if not paths_checked:
-        check_paths(params, starts, targets,
-                    whats=[f"the move to pose {entry['pose']}" for entry in header["plan"]])
-    controller.connect()
-    for entry, h_prev, h in zip(header["plan"], starts, targets):
-        print(f"# pose {entry['pose']}: {_fmt(entry['target'])} -> h = {_fmt(h)} mm")
-        controller.send_move(h, feed)
-        controller.wait_idle(h, args.timeout or driver.move_timeout(h_prev, h, feed))
-        print(f"# (take the probe points of pose {entry['pose']})")
+    dry_run_session(header, controller, args.feed, args.timeout, paths_checked,
+                    on_move=lambda pose, target, h: print(f"# pose {pose}: {_fmt(target)} -> "
+                                                          f"h = {_fmt(h)} mm"),
+                    on_reached=lambda pose: print(f"# (take the probe points of pose {pose})"))
     print(f"dry run: {len(header['plan'])} poses checked; nothing sent, no journal written",
           file=sys.stderr)
     return 0

@@ -16,7 +16,8 @@ these and shows what they return. Where a session's points come from is
 - :func:`start_journal` / :func:`resume_journal`: a new journal (the origin the
   moves are made from and the controller's identity kept for resume), or one
   reopened to go on with (:func:`journal_origin`: from the origin it keeps;
-  :func:`paused_since`: when it paused).
+  :func:`paused_since`: when it paused); :func:`dry_run_session`: a plan gone
+  through with nothing sent.
 - :class:`DriveSession`: runs the pending poses of a journal pose by pose
   (drive, read back, measure or wait for the caller's points, record), with
   callbacks for progress, moves, poses reached and recorded; :meth:`~DriveSession.pause`
@@ -37,9 +38,10 @@ import numpy as np
 
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics, collector
 from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.engine.params import RobotParameters
 from ThreePlanesWorkbench.motion import dialects, driver
 from ThreePlanesWorkbench.motion.grbl import GrblController
-from ThreePlanesWorkbench.motion.safety import check_path
+from ThreePlanesWorkbench.motion.safety import check_path, check_paths
 from ThreePlanesWorkbench.motion.session import Journal, MeasurementSession, SessionPaused
 
 
@@ -243,6 +245,36 @@ def paused_since(journal):
     if last is None or last["record"] != "fault" or not last.get("time"):
         return None
     return datetime.datetime.fromisoformat(last["time"]).timestamp()
+
+
+def dry_run_session(header, controller, feed=None, timeout=None, paths_checked=False,
+                    on_move=None, on_reached=None):
+    """Go through a session's plan (``header``: a journal's, or the pending part of
+    it) on a ``driver.DryRunController``: nothing is sent, nothing journaled, every
+    move told as the real run would make it. Returns how many poses were checked.
+
+    ``paths_checked``: the moves of the plan, from home, were path-checked already
+    (``plan_session``); otherwise they are here, all at once (MoveRefused). ``feed``
+    mm/min, capped by the plan's maximum; ``timeout`` seconds per move.
+    ``on_move(pose, target, h)`` before each move (pose vector mm/deg,
+    displacements mm), ``on_reached(pose)`` where the points would be taken.
+    """
+    params = RobotParameters.from_dict(header["params"])
+    feed = min(feed or header["max_feed"], header["max_feed"])
+    targets = np.array([entry["h"] for entry in header["plan"]], dtype=float).reshape(-1, 6)
+    starts = np.vstack([np.zeros((1, 6)), targets[:-1]])
+    if not paths_checked:
+        check_paths(params, starts, targets,
+                    whats=[f"the move to pose {entry['pose']}" for entry in header["plan"]])
+    controller.connect()
+    for entry, h_prev, h in zip(header["plan"], starts, targets):
+        if on_move:
+            on_move(entry["pose"], np.asarray(entry["target"], dtype=float), h)
+        controller.send_move(h, feed)
+        controller.wait_idle(h, timeout or driver.move_timeout(h_prev, h, feed))
+        if on_reached:
+            on_reached(entry["pose"])
+    return len(header["plan"])
 
 
 # -- the session ---------------------------------------------------------------------------
@@ -494,5 +526,5 @@ class DriveSession:
 
 
 __all__ = ["ControllerOptions", "DONE", "HOME_TIMEOUT_S", "DriveResult", "DriveSession", "FAULT", "PAUSED",
-           "STOPPED", "WAITING", "connect_controller", "home_cycle", "journal_origin", "move_to", "parse_origin", "paused_since", "resume_journal",
+           "STOPPED", "WAITING", "connect_controller", "dry_run_session", "home_cycle", "journal_origin", "move_to", "parse_origin", "paused_since", "resume_journal",
            "start_journal", "stop_now"]

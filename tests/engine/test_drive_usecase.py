@@ -361,3 +361,26 @@ def test_an_origin_as_typed():
                                              r"\(mm, the machine position of h = 0 of each "
                                              r"link\) nor 'here'$"):
             drive.parse_origin(bad, "Origin")
+
+
+def test_a_dry_run_goes_through_the_plan_and_sends_nothing(twin, plan):
+    import io
+    from ThreePlanesWorkbench.motion.driver import DryRunController
+    out = io.StringIO()
+    controller = DryRunController(GrblController, out=out)
+    told = []
+    count = drive.dry_run_session(header(twin, plan), controller, feed=600.0,
+                                  on_move=lambda pose, target, h: told.append((pose, h)),
+                                  on_reached=lambda pose: told.append(pose))
+    assert count == POSES
+    assert [t for t in told if not isinstance(t, tuple)] == list(range(POSES))
+    np.testing.assert_allclose([h for t in told if isinstance(t, tuple) for h in [t[1]]],
+                               twin.motors_for(plan[1]), atol=1e-9)
+    sent = [line for line in out.getvalue().splitlines() if " G1 " in line]
+    assert len(sent) == POSES and all(line.startswith("would send: ") for line in sent)
+    # A plan whose move from one pose to the next leaves the reachable region: refused
+    # (a resumed plan's moves are checked here, all at once).
+    bad = header(twin, plan)
+    bad["plan"][2]["h"] = [150.0, -150, 150, -150, 150, -150]
+    with pytest.raises(MoveRefused, match="the move to pose 2: .*singular or unreachable"):
+        drive.dry_run_session(bad, DryRunController(GrblController, out=io.StringIO()))
