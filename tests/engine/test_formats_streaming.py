@@ -219,3 +219,12 @@ def test_a_table_read_in_parts_is_the_table_read_in_one(tmp_path, monkeypatch):
     assert parts.lines == whole.lines and parts.lines[0] == 2 and parts.lines[699] == 703
     assert whole[1].shape == (700, 6) and whole[0].dtype == int
     assert told == sorted(told) and told[-1] == (tmp_path / "motors.csv").stat().st_size
+
+
+def test_a_folder_tells_a_big_table_by_its_header_without_reading_the_rest(
+        tmp_path, counted):
+    """Choosing a folder's files reads each CSV only up to its header."""
+    lines = motors_lines(4000)
+    path = write_lines(tmp_path, lines, name="motors.csv")
+    assert csv_points.file_table_kind(path) == "motors"
+    assert counted.read_bytes <= 4096
