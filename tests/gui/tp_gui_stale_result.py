@@ -9,8 +9,32 @@ import numpy as np
 
 import FreeCADGui as Gui
 
-from tpgui_helpers import (NarrowPanelCase, answer, cut_widgets, events, save_task_dock,
-                          wait_until)
+from PySide import QtGui
+
+from tpgui_helpers import NarrowPanelCase, cut_widgets, events, save_task_dock
+
+
+class answering:
+    """While in this block, a question box (QMessageBox.exec_) is answered with the button
+    ``text`` at once, its text kept in ``asked``. Not modal: a question poller left
+    running by an earlier test (tpgui_helpers.answer) cannot answer it instead."""
+
+    def __init__(self, text):
+        self.text, self.asked = text, []
+
+    def __enter__(self):
+        def exec_(box):
+            self.asked.append(box.text())
+            buttons = [b for b in box.buttons() if b.text().replace("&", "") == self.text]
+            self.asked += [] if buttons else [f"no button {self.text!r}"]
+            (buttons or [box.buttons()[-1]])[0].click()
+            return 0
+        self.original = QtGui.QMessageBox.exec_
+        QtGui.QMessageBox.exec_ = exec_
+        return self.asked
+
+    def __exit__(self, *_):
+        QtGui.QMessageBox.exec_ = self.original
 
 
 class TestStaleResult(NarrowPanelCase, unittest.TestCase):
@@ -36,10 +60,9 @@ class TestStaleResult(NarrowPanelCase, unittest.TestCase):
             self.assertIn("replaced", result.StaleBecause)
         return session, result
 
-    def export(self, result, button, tries=250):
-        """Run ThreePlanes_Export on ``result``, clicking ``button`` if asked within
-        ``tries`` polls after the command; returns (the question's texts, the folder
-        asked for or None)."""
+    def export(self, result, button):
+        """Run ThreePlanes_Export on ``result``, clicking ``button`` if asked; returns
+        (the question's texts, the folder asked for or None)."""
         from ThreePlanesWorkbench.gui import commands
         Gui.Selection.clearSelection()
         Gui.Selection.addSelection(result)
@@ -47,12 +70,10 @@ class TestStaleResult(NarrowPanelCase, unittest.TestCase):
         chosen = []
         original = commands.choose_export_folder
         commands.choose_export_folder = lambda r: chosen.append(r.Label) or folder
-        asked = answer(button, tries)
         try:
-            Gui.runCommand("ThreePlanes_ExportResult")
-            # until asked, or the poll is over (a poll left running would answer the
-            # next test's question): each try is a 20 ms timer of the event loop
-            wait_until(lambda: bool(asked), timeout=0.05 * tries + 0.5)
+            with answering(button) as asked:
+                Gui.runCommand("ThreePlanes_ExportResult")
+                events()
         finally:
             commands.choose_export_folder = original
         return asked, (folder if chosen else None)
@@ -72,7 +93,7 @@ class TestStaleResult(NarrowPanelCase, unittest.TestCase):
 
     def test_export_of_a_current_result_asks_nothing(self):
         _session, result = self.calibrated(stale=False)
-        asked, folder = self.export(result, "Cancel", tries=10)
+        asked, folder = self.export(result, "Cancel")
         self.assertEqual(asked, [])
         self.assertTrue(os.path.isfile(os.path.join(folder, "parameters.json")))
 
@@ -103,14 +124,14 @@ class TestStaleResult(NarrowPanelCase, unittest.TestCase):
         panel.set_paths(desired_path, runs["nominal"], runs["result"])
         save_task_dock("verify-panel-stale.png")
         self.assertEqual(cut_widgets(panel.form), [])
-        asked = answer("Cancel")
-        self.assertFalse(panel.accept())
+        with answering("Cancel") as asked:
+            self.assertFalse(panel.accept())
         self.assertEqual(len(asked), 1, asked)
         self.assertIn("Verify", asked[0])
         self.assertIn("Not verified", panel.status_text())
         self.assertFalse([o for o in self.doc.Objects if o.Name.startswith("Verification")])
-        asked = answer("Verify anyway")
-        accepted = panel.accept()  # closes the panel
+        with answering("Verify anyway") as asked:
+            accepted = panel.accept()  # closes the panel
         self.assertTrue(accepted, "" if accepted else panel.status_text())
         self.assertEqual(len(asked), 1, asked)
         self.assertIn(panel.outcome, session.Group)
