@@ -18,9 +18,10 @@ from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.engine import identification_full as full
 from ThreePlanesWorkbench.engine.adequacy import assess
 from ThreePlanesWorkbench.engine.drive_model import last_directions
-from ThreePlanesWorkbench.engine.identification import (PREDICTION_POSES, accuracy_summary,
-                                                        calibrate, prediction_poses,
-                                                        unpredictable)
+from ThreePlanesWorkbench.engine.accuracy_prediction import (PREDICTION_POSES,
+                                                             accuracy_summary, prediction_poses,
+                                                             unpredictable)
+from ThreePlanesWorkbench.engine.identification import calibrate
 from ThreePlanesWorkbench.engine.identification_models import (ExtendedModel, ModelTerms,
                                                              model_inverse_kinematics,
                                                              model_pose_sensitivity, models_of,
@@ -244,7 +245,7 @@ def _parametrisation(nominal):
 
 def predicted_accuracy_model(result, count=PREDICTION_POSES, seed=0):
     """The extended model's predicted RMS error at new poses (as
-    identification.predicted_accuracy: the same poses of the calibrated range, reachable
+    accuracy_prediction.predicted_accuracy: the same poses of the calibrated range, reachable
     and within the strokes, with every unknown's covariance)."""
     fit = result.details
     if fit.rank < len(fit.unknowns):

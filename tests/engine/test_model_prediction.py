@@ -4,7 +4,7 @@ import copy
 
 import numpy as np
 
-from ThreePlanesWorkbench.engine.identification import prediction_poses
+from ThreePlanesWorkbench.engine.accuracy_prediction import prediction_poses
 from ThreePlanesWorkbench.engine.model_calibration import calibrate_model, predicted_accuracy_model
 from ThreePlanesWorkbench.engine.twin_effects import make_effects_twin, random_drives
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics
