@@ -25,7 +25,7 @@ import numpy as np
 
 from ThreePlanesWorkbench.cli.points_options import add_points_arguments
 from ThreePlanesWorkbench.cli.progress import ReadProgress
-from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError, quoted
 from ThreePlanesWorkbench.engine.identification import METHODS
 from ThreePlanesWorkbench.usecases.campaign import calibrate_campaign, calibration_summary
 
@@ -66,7 +66,8 @@ def parse_gravity(text):
     except ValueError:
         values = []
     if len(values) != 3 or not all(math.isfinite(v) for v in values) or not any(values):
-        raise InputError(f"--gravity {text}: three numbers GX,GY,GZ, not all zero")
+        raise InputError(f"--gravity {text if text.isprintable() else quoted(text)}: three "
+                         f"numbers GX,GY,GZ, not all zero")
     return values
 
 

@@ -209,7 +209,10 @@ def test_hostile_argument(campaign, tmp_path, name, option, value):
             line = line.replace(a, "<argument>")
         assert len(line) <= MAX_LINE, said
     if done.returncode == 2:
-        assert any(line.startswith("error: ") for line in done.stderr.splitlines()), said
+        lines = done.stderr.splitlines()
+        assert any(line.startswith("error: ") for line in lines), said
+        if name.split()[0] != "robot":  # one line, as SPEC section 3 says (robot logs too)
+            assert len(lines) == 1, said
 
 
 def test_every_command_is_covered():

@@ -6,7 +6,9 @@ Two outcomes only: a result that keeps the reader's promise (finite numbers,
 pose numbers whole and unique, unit track directions, a journal's header), or
 an InputError naming the file, in one line of bounded length (a message quoting
 a megabyte of the input is not one a user can read). Inputs are random bytes,
-streams of each format's own words, and random edits of a valid file.
+streams of each format's own words, and random edits of a valid file. The
+parsers of option texts (plane map, stroke, gravity, model, simulator faults)
+are fuzzed the same way.
 """
 
 import json
@@ -20,14 +22,19 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from test_formats_fuzz import NUMBER, edited
+from ThreePlanesWorkbench.cli.calibrate import parse_gravity
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics, ThreePlanesWarning
 from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.points import parse_plane_map
+from ThreePlanesWorkbench.engine.identification_models import parse_model
 from ThreePlanesWorkbench.engine.params import UNIT_TOLERANCE
 from ThreePlanesWorkbench.engine.twin import make_twin
 from ThreePlanesWorkbench.formats.tables import (MAX_POSE, format_table, read_motors,
                                                  read_poses)
 from ThreePlanesWorkbench.motion.session import SCHEMA as JOURNAL_SCHEMA
+from ThreePlanesWorkbench.motion.safety import parse_stroke
 from ThreePlanesWorkbench.motion.session import Journal
+from ThreePlanesWorkbench.motion.simulator import parse_faults
 from ThreePlanesWorkbench.usecases.parameter_files import read_parameters
 
 # TP_FUZZ_EXAMPLES=5000 for a long hunt; the default keeps the suite at a few seconds.
@@ -207,3 +214,21 @@ def test_the_valid_files_read(kind):
 ])
 def test_hostile_files(kind, data):
     read_or_refuse(kind, data)
+
+
+OPTION_WORDS = ["alpha", "beta", "gamma", "=", ",", ":", ";", "@", "PLN_A", "drive",
+                "compliance", "geometric", "error", "alarm", "drop", "silence", "-", " "]
+
+
+@pytest.mark.parametrize("parse, refusal", [
+    (parse_plane_map, InputError), (parse_stroke, InputError), (parse_gravity, InputError),
+    (parse_model, ValueError), (parse_faults, ValueError)])
+@FUZZ
+@given(text=st.text(max_size=40) | st.lists(st.one_of(NUMBER, st.sampled_from(OPTION_WORDS)),
+                                             max_size=10).map("".join))
+def test_option_parsers(parse, refusal, text):
+    """The parsers of option texts: a value, or their one refusal (the CLI names the option)."""
+    try:
+        parse(text)
+    except refusal as exc:
+        assert "\n" not in str(exc)
