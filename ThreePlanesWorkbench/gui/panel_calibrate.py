@@ -33,7 +33,7 @@ from ThreePlanesWorkbench.document.make import calibration_pose_errors
 from ThreePlanesWorkbench.engine.identifiability import EQUATIONS_PER_POSE, more_poses_needed
 from ThreePlanesWorkbench.engine.model_calibration import calibrate_model
 from ThreePlanesWorkbench.gui import preferences, session_data
-from ThreePlanesWorkbench.gui.forms import load_form
+from ThreePlanesWorkbench.gui.forms import finder, load_form
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE
 from ThreePlanesWorkbench.gui.worker import TaskWorker
@@ -164,7 +164,7 @@ class CalibratePanel:
         listed, the icons, the room the status keeps and the connections are set here."""
         self.form = load_form("calibrate")
         self.form.setWindowIcon(QtGui.QIcon(icon("ThreePlanes_Calibrate")))
-        find = self.form.findChild
+        find = finder(self.form)
         self.setup_widget = find(QtGui.QWidget, "setupWidget")
         self.session_combo = find(QtGui.QComboBox, "sessionCombo")
         for s in found:

@@ -33,7 +33,7 @@ from ThreePlanesWorkbench.engine.plane_labels import naming_check, naming_text
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.tables import read_motors
 from ThreePlanesWorkbench.gui import preferences, session_data
-from ThreePlanesWorkbench.gui.forms import load_form
+from ThreePlanesWorkbench.gui.forms import finder, load_form
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.nominal_choice import NominalChoice
 from ThreePlanesWorkbench.gui.styles import (ERROR_STYLE, OK_STYLE, WARN_STYLE, breakable,
@@ -74,7 +74,7 @@ class ImportPointsPanel:
         texts keep and the connections are set here."""
         self.form = load_form("import_points")
         self.form.setWindowIcon(QtGui.QIcon(icon("ThreePlanes_ImportPoints")))
-        find = self.form.findChild
+        find = finder(self.form)
         self.points_edit = find(QtGui.QLineEdit, "pointsEdit")
         self.points_edit.editingFinished.connect(self.reload)
         self.file_button = find(QtGui.QPushButton, "fileButton")

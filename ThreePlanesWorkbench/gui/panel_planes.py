@@ -21,7 +21,7 @@ from ThreePlanesWorkbench.core.points import PLANE_NAMES
 from ThreePlanesWorkbench.document import geometry, make
 from ThreePlanesWorkbench.engine import frames
 from ThreePlanesWorkbench.gui import overlays, preferences, selection
-from ThreePlanesWorkbench.gui.forms import load_form
+from ThreePlanesWorkbench.gui.forms import finder, load_form
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.selection import PickingPanel
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE
@@ -68,21 +68,22 @@ class PickPlanesPanel(PickingPanel):
         labels keep and the connections are set here."""
         self.form = load_form("pick_planes")
         self.form.setWindowIcon(QtGui.QIcon(icon("ThreePlanes_PickPlanes")))
+        find = finder(self.form)
         self.radio, self.fields, self.clear_buttons = {}, {}, {}
         group = QtGui.QButtonGroup(self.form)
         for name in PLANE_NAMES:
-            radio = self.form.findChild(QtGui.QRadioButton, f"radio_{name}")
+            radio = find(QtGui.QRadioButton, f"radio_{name}")
             r, g, b = (int(255 * TEXT_SHADE * c) for c in SLOT_COLOURS[name])
             radio.setStyleSheet(f"QRadioButton {{ color: rgb({r},{g},{b}); font-weight: bold; }}")
             radio.toggled.connect(lambda on, n=name: on and self._set_active(n))
             group.addButton(radio)
-            clear = self.form.findChild(QtGui.QToolButton, f"clear_{name}")
+            clear = find(QtGui.QToolButton, f"clear_{name}")
             clear.clicked.connect(lambda checked=False, n=name: self.clear_slot(n))
             self.radio[name], self.clear_buttons[name] = radio, clear
-            self.fields[name] = self.form.findChild(QtGui.QLineEdit, f"slot_{name}")
-        self.angles_label = self.form.findChild(QtGui.QLabel, "angles")
-        self.status_label = self.form.findChild(QtGui.QLabel, "status")
-        self.refusal_label = self.form.findChild(QtGui.QLabel, "refusal")
+            self.fields[name] = find(QtGui.QLineEdit, f"slot_{name}")
+        self.angles_label = find(QtGui.QLabel, "angles")
+        self.status_label = find(QtGui.QLabel, "status")
+        self.refusal_label = find(QtGui.QLabel, "refusal")
         self.refusal_label.setStyleSheet(WARN_STYLE)
         self.refusal_label.hide()
         # Room reserved for the longest texts: the task box does not grow after it is shown.

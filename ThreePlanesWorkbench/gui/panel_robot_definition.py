@@ -37,7 +37,7 @@ from ThreePlanesWorkbench.engine.robot_definition import (CLOSURE_TOLERANCE_MM,
                                                           ON_TRACK_TOLERANCE_MM,
                                                           to_platform_frame, track_axis)
 from ThreePlanesWorkbench.gui import overlays, robot_drawing
-from ThreePlanesWorkbench.gui.forms import load_form
+from ThreePlanesWorkbench.gui.forms import finder, load_form
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.selection import PickingPanel
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE
@@ -121,7 +121,7 @@ class DefineRobotPanel(PickingPanel):
 
     # -- widgets ---------------------------------------------------------------
     def _find_widgets(self):
-        find = self.form.findChild
+        find = finder(self.form)
         self.planes_box = find(QtGui.QComboBox, "planesBox")
         self.fill_button = find(QtGui.QPushButton, "fillButton")
         self.link_radios = [find(QtGui.QRadioButton, f"linkRadio{i}") for i in range(1, 7)]

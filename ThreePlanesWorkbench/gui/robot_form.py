@@ -14,7 +14,7 @@ from PySide import QtCore, QtGui
 from ThreePlanesWorkbench.engine import planning
 from ThreePlanesWorkbench.gui import preferences
 from ThreePlanesWorkbench.gui.robot_cmm import CmmBox
-from ThreePlanesWorkbench.gui.forms import load_form
+from ThreePlanesWorkbench.gui.forms import finder, load_form
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.nominal_choice import NominalChoice
 
@@ -29,13 +29,7 @@ def build_form(panel):
     panel.form.setWindowIcon(QtGui.QIcon(icon("ThreePlanes_DriveRobot")))
     fm = panel.form.fontMetrics()
 
-    def find(kind, name):
-        widget = panel.form.findChild(kind, name)
-        if widget is None:  # say what answers to the name, if anything does
-            other = panel.form.findChild(QtCore.QObject, name)
-            raise LookupError(f"drive_robot.ui has no {kind.__name__} {name} (found: "
-                              f"{type(other).__name__ if other is not None else 'nothing'})")
-        return widget
+    find = finder(panel.form)
 
     panel.stop_button = find(QtGui.QPushButton, "stopButton")
     panel.stop_button.clicked.connect(panel.stop)
