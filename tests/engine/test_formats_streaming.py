@@ -15,7 +15,7 @@ import pytest
 
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.formats import csv_points, text
+from ThreePlanesWorkbench.formats import csv_points, tables, text
 from ThreePlanesWorkbench.formats.csv_points import read_points_csv
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.tables import read_motors, read_poses
@@ -228,3 +228,55 @@ def test_a_folder_tells_a_big_table_by_its_header_without_reading_the_rest(
     path = write_lines(tmp_path, lines, name="motors.csv")
     assert csv_points.file_table_kind(path) == "motors"
     assert counted.read_bytes <= 4096
+
+
+def row_by_row(monkeypatch):
+    """Every part read row by row, as a part with something unusual in it is."""
+    monkeypatch.setattr(csv_points._PointsParser, "_fast_rows", lambda self, n, l: False)
+    monkeypatch.setattr(tables._TableParser, "_fast_rows", lambda self, n, l: False)
+
+
+@pytest.mark.parametrize("style", ["spec", "semicolon decimal comma", "spaces", "shuffled",
+                                   "inch header", "plain six columns"])
+def test_rows_parsed_at_once_are_the_rows_parsed_one_by_one(tmp_path, monkeypatch, style):
+    rng = np.random.default_rng(5)
+    lines = spec_rows(30, seed=5)
+    if style == "semicolon decimal comma":
+        lines = [line.replace(",", ";").replace(".", ",") for line in lines]
+    elif style == "spaces":
+        lines = ["  ".join(line.split(",")) for line in lines]
+    elif style == "shuffled":
+        body = lines[1:]
+        rng.shuffle(body)
+        lines = lines[:1] + body
+    elif style == "inch header":
+        lines[0] = "pose,plane,x [in],y [in],z [in],i,j,k"
+    elif style == "plain six columns":
+        lines = ["XYZIJK METRIC"] + [",".join(line.split(",")[2:]) for line in lines[1:13]]
+    path = write_lines(tmp_path, lines, name="alpha_3.csv")
+    monkeypatch.setattr(text, "CHUNK_BYTES", 512)
+    at_once = read_points_csv(path, diagnostics=Diagnostics())
+    row_by_row(monkeypatch)
+    one_by_one = read_points_csv(path, diagnostics=Diagnostics())
+    assert [(p.pose, p.label, p.lines) for p in at_once.planes] == \
+        [(p.pose, p.label, p.lines) for p in one_by_one.planes]
+    for a, b in zip(at_once.planes, one_by_one.planes):
+        assert np.array_equal(a.xyz, b.xyz) and np.array_equal(a.ijk, b.ijk)
+        assert type(a.pose) is int and a.xyz.dtype == float
+    assert at_once.diagnostics.messages() == one_by_one.diagnostics.messages()
+
+
+def test_a_table_parsed_at_once_is_the_table_parsed_one_by_one(tmp_path, monkeypatch):
+    lines = motors_lines(300, seed=4)
+    lines[0] = "h6;h5;h4;h3;h2;h1;pose;note"
+    rows = [line.split(",") for line in lines[1:]]
+    lines[1:] = [";".join([v.replace(".", ",") for v in reversed(row[1:])] + [row[0], "x"])
+                 for row in rows]
+    path = write_lines(tmp_path, lines, name="motors.csv")
+    monkeypatch.setattr(text, "CHUNK_BYTES", 512)
+    at_once = read_motors(path)
+    row_by_row(monkeypatch)
+    one_by_one = read_motors(path)
+    assert np.array_equal(at_once[0], one_by_one[0]) and at_once[0].dtype == one_by_one[0].dtype
+    assert np.array_equal(at_once[1], one_by_one[1]) and at_once.lines == one_by_one.lines
+    assert at_once[0].tolist() == list(range(300))
