@@ -389,7 +389,8 @@ class FullFit:
     ``(s, Vt)`` of ``jacobian`` with each column over its 2-norm (columns of zeros
     left as they are): the identifiability report's, computed once; ``span``
     (m_kept, rank) the left singular vectors of the same SVD above its rank cut (an
-    orthonormal basis of the span of the scaled Jacobian's columns).
+    orthonormal basis of the span of the scaled Jacobian's columns); ``points`` the
+    :class:`PointData` fitted (every point, in the order of ``residuals``).
     """
 
     params: RobotParameters
@@ -417,6 +418,7 @@ class FullFit:
     motor_scale: "MotorScaleTest" = None
     jacobian_svd: tuple = None
     span: np.ndarray = None
+    points: PointData = None
 
 
 def plane_noise(data, min_dof=10):
@@ -828,7 +830,7 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
                    plane_normals=normals, plane_std=std_unknowns[ROBOT_UNKNOWNS + FRAME_UNKNOWNS:UNKNOWNS], poses=T,
                    residuals=r, kept=kept, sigma=float(np.sqrt(sigma2)),
                    rms=float(np.sqrt(ssr / kept.sum())), dof=dof, rank=rank,
-                   outliers=outliers, jacobian=Jk, jacobian_svd=jacobian_svd, span=span,
+                   outliers=outliers, jacobian=Jk, jacobian_svd=jacobian_svd, span=span, points=data,
                    iterations=iterations, rounds=rounds,
                    unknowns=x, flatness_sigma=flatness_sigma, motor_scale=motor_scale)
 

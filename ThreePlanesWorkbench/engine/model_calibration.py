@@ -153,7 +153,8 @@ def calibrate_model(nominal, measurements, motors, model="geometric", screw_pitc
                 f"over the session (from the {int(np.count_nonzero(terms_used.tau >= 0))} "
                 f"poses' times and the repeated home measurements); estimated and removed")
         result.statistics["predicted_pose_error"] = predicted_accuracy_model(result)
-    data = full._gather_points(measurements, result.poses)
+    data = fit.points if fit.points is not None else full._gather_points(measurements,
+                                                                         result.poses)
     model_obj = ExtendedModel(terms_used, result.h, data, *_parametrisation(nominal),
                               nominal.stroke)
     model_obj.h = model_obj.effective(fit.unknowns, fit.poses)
