@@ -111,9 +111,9 @@ def _batches(f, path, total, progress, latin1, chunk_bytes):
     limit = MAX_FILE_BYTES
     done, newlines, number, carry = 0, 0, 1, ""
     decoder = None if latin1 else codecs.getincrementaldecoder("utf-8")()
-    given_non_ascii = False
+    given_non_ascii, first_text = False, True
     while True:
-        chunk = f.read(chunk_bytes)
+        chunk = f.read(chunk_bytes if done else max(chunk_bytes, 2))  # a UTF-16 BOM whole
         if done == 0 and chunk.startswith((b"\xff\xfe", b"\xfe\xff")):
             yield from _utf16_batches(chunk, f, path, progress)
             return
@@ -135,8 +135,10 @@ def _batches(f, path, total, progress, latin1, chunk_bytes):
                 if given_non_ascii:
                     raise NotUtf8() from None
                 decoder, text = None, chunk.decode("latin-1")
-        if done == len(chunk) and text.startswith("\ufeff"):
-            text = text[1:]  # the UTF-8 byte-order mark ("utf-8-sig")
+        if first_text and text:
+            first_text = False
+            if decoder is not None and text.startswith("\ufeff"):
+                text = text[1:]  # the UTF-8 byte-order mark ("utf-8-sig")
         given_non_ascii = given_non_ascii or not chunk.isascii()
         lines, carry = _complete_lines(carry + text, final)
         if progress is not None:

@@ -8,10 +8,13 @@ object the reader opens, not timed.
 """
 
 import io
+import os
 import re
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
@@ -280,3 +283,35 @@ def test_a_table_parsed_at_once_is_the_table_parsed_one_by_one(tmp_path, monkeyp
     assert np.array_equal(at_once[0], one_by_one[0]) and at_once[0].dtype == one_by_one[0].dtype
     assert np.array_equal(at_once[1], one_by_one[1]) and at_once.lines == one_by_one.lines
     assert at_once[0].tolist() == list(range(300))
+
+
+@settings(max_examples=int(os.environ.get("TP_FUZZ_EXAMPLES", "120")), deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(pieces=st.lists(st.sampled_from([b"a", b"1,2", b"\r", b"\n", b"\r\n", b"\xc3\xa4",
+                                        b"\xe9", b"\xef\xbb\xbf", b"\x00", b" ", b"\xff\xfe",
+                                        b"\xfe\xff"]),
+                       max_size=40),
+       chunk=st.integers(1, 9))
+def test_any_bytes_in_parts_give_the_lines_or_the_error_of_the_whole_file(
+        tmp_path, pieces, chunk):
+    """Line endings, byte-order marks, UTF-8 and Latin-1 split anywhere between parts:
+    the lines of read_text, or its error (a NUL byte: its line), or NotUtf8 where the
+    whole file turns out Latin-1 after UTF-8 lines were given."""
+    path = tmp_path / "f.csv"
+    path.write_bytes(b"".join(pieces))
+    try:
+        whole = text.split_lines(text.read_text(str(path)))
+    except InputError as exc:
+        whole = str(exc)
+    def lines(latin1):
+        try:
+            return [line for _, batch in text.line_batches(str(path), latin1=latin1,
+                                                            chunk_bytes=chunk) for line in batch]
+        except InputError as exc:
+            return str(exc)
+
+    try:
+        parts = lines(latin1=False)
+    except text.NotUtf8:
+        parts = lines(latin1=True)
+    assert parts == whole
