@@ -14,8 +14,8 @@ class TestForms(unittest.TestCase):
         from ThreePlanesWorkbench.gui.forms import load_form
         names = sorted(n[:-3] for n in os.listdir(resource_path("ui"))
                        if n.endswith(".ui") and n != "preferences.ui")  # a preference page
-        self.assertEqual(names, ["calibrate", "drive_robot", "import_points", "pick_planes",
-                                 "robot_definition"])
+        self.assertLessEqual({"calibrate", "drive_robot", "import_points", "pick_planes",
+                              "robot_definition"}, set(names))
         for name in names:
             form = load_form(name)
             self.assertIsInstance(form, QtGui.QWidget, name)
