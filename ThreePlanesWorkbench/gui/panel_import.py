@@ -3,7 +3,12 @@
 The panel reads the files with the formats layer, lists the CMM's feature
 labels, lets the user map them to alpha, beta and gamma, and previews per
 pose and plane the number of points and the flatness (fitted by the engine).
-Errors are shown in the panel, never as a traceback. OK adds the poses to the
+Errors are shown in the panel, never as a traceback. The files are read as a
+job of the panel's worker (:class:`~.worker.TaskWorker`, off the GUI thread):
+the status line tells the bytes read as the readers report them, the panel
+stays responsive, and a read that fails, is replaced by another or is
+cancelled with the panel leaves nothing behind (the document is changed only
+by OK). OK adds the poses to the
 document in one undoable transaction (through the document layer), with the
 motor displacements file when one is given.
 
@@ -15,6 +20,8 @@ fields scrolled to the file name.
 """
 
 import os
+import threading
+import time
 
 import numpy as np
 
@@ -38,6 +45,7 @@ from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.nominal_choice import NominalChoice
 from ThreePlanesWorkbench.gui.styles import (ERROR_STYLE, OK_STYLE, WARN_STYLE, breakable,
                                              show_path_end)
+from ThreePlanesWorkbench.gui.worker import TaskWorker
 
 NOT_MAPPED = "(none)"
 #: the plane column shows the paper's letters (narrow); the tooltip gives the name
@@ -52,6 +60,53 @@ PREVIEW_COLUMNS = (("pose", "Pose number and plane: \u03b1 alpha, \u03b2 beta, \
 FILE_FILTER = "CMM files (*.csv *.txt *.dmi *.dmo *.dms *.qif *.xml);;All files (*)"
 
 
+class Cancelled(Exception):
+    """Raised from a read's progress callback to stop it (not an input error)."""
+
+
+class ReadJob:
+    """Read the points (and the motors file, "" for none) as a job of the panel's worker.
+
+    Reports ``progress`` ((what, bytes read, total bytes or None)) as the readers
+    call back, then ``read`` ((Measurements, motors or None, Diagnostics)) or
+    ``failed`` (the message shown: the error with its file and line); each
+    payload is ``(job, data)`` so that the panel drops a replaced job's reports.
+    Setting ``cancelled`` stops the read at its next progress callback, with no
+    report at all.
+    """
+
+    def __init__(self, paths, units, motors_path):
+        self.inputs = (list(paths), units, motors_path)
+        self.cancelled = threading.Event()
+
+    def __call__(self, report):
+        paths, units, motors_path = self.inputs
+
+        def progress(what):
+            def call(done, total):
+                if self.cancelled.is_set():
+                    raise Cancelled()
+                report("progress", (self, (what, done, total)))
+            return call
+        try:
+            diagnostics = Diagnostics()
+            raw = read_points(paths, units=units, diagnostics=diagnostics,
+                              progress=progress("points"))
+            motors = (read_motors(motors_path, progress=progress("motors")) if motors_path
+                      else None)
+        except Cancelled:
+            return
+        except InputError as error:
+            report("failed", (self, f"Cannot read: {error}"))
+            return
+        except Exception as error:  # a job that dies silently leaves the panel reading
+            report("failed", (self, f"Cannot read (internal error {type(error).__name__}: "
+                                    f"{error}); please report it."))
+            return
+        if not self.cancelled.is_set():
+            report("read", (self, (raw, motors, diagnostics)))
+
+
 class ImportPointsPanel:
     """The panel; ``form`` is its widget. ``measurements`` holds the mapped points once valid."""
 
@@ -62,6 +117,9 @@ class ImportPointsPanel:
         self.motors = None         # (poses, h) or None
         self.read_diagnostics = Diagnostics()  # what the readers found (warnings and notes)
         self.created = []
+        self.read_job = None       # the ReadJob running, until its last report is shown
+        self.read_progress = []    # its progress reports as shown: (what, bytes, total)
+        self.worker = TaskWorker(self._on_report)
         self._build_form()
         folder = preferences.get("ImportFolder")
         self.last_folder = folder if folder and os.path.isdir(folder) else os.getcwd()
@@ -160,23 +218,34 @@ class ImportPointsPanel:
             self.set_motors(path)
 
     # -- reading -------------------------------------------------------------
+    # set_points, set_motors and set_units are the panel's script API: each returns once
+    # the files are read (the fields' own edits read on the worker and return at once).
     def set_points(self, paths):
+        """Read these points files or folders; returns when they are read."""
         self.points_edit.setText(";".join(paths))
         self.reload()
+        self.wait_read()
 
     def set_motors(self, path):
+        """Read this motor displacements file with the points; returns when read."""
         self.motors_edit.setText(path)
         self.reload()
+        self.wait_read()
 
     def set_units(self, key):
-        """Choose the units option by key: "" (as the files say), "mm" or "inch"."""
+        """Choose the units option by key: "" (as the files say), "mm" or "inch"; the
+        files are read again (returns when they are)."""
         self.units_combo.setCurrentIndex(self.units_combo.findData(key))
+        self.wait_read()
 
     def paths(self):
         return [p.strip() for p in self.points_edit.text().split(";") if p.strip()]
 
     def reload(self):
-        """Read the files again; fill the label combos; refresh the preview."""
+        """Read the files again, on the panel's worker (returns at once): the status line
+        tells the bytes read; when done the label combos are filled and the preview
+        refreshed. A read still running is cancelled first (its results are dropped)."""
+        self.cancel_read()
         self.raw = None
         self.motors = None
         self.measurements = None
@@ -187,18 +256,64 @@ class ImportPointsPanel:
             self._fill_combos([])
             self.update_preview()
             return
-        try:
-            diagnostics = Diagnostics()
-            self.raw = read_points(self.paths(), units=self.units(), diagnostics=diagnostics)
-            if self.motors_edit.text().strip():
-                self.motors = read_motors(self.motors_edit.text().strip())
-            self.read_diagnostics = diagnostics
-        except InputError as error:
-            self.raw = None
-            self._fill_combos([])
-            self._show_table([])
-            self._status(f"Cannot read: {error}", ERROR_STYLE)
+        self._fill_combos([])
+        self._show_table([])
+        self.read_progress = []
+        self.read_job = ReadJob(self.paths(), self.units(), self.motors_edit.text().strip())
+        self._status("Reading...", "")
+        self.worker.submit("read", self.read_job)
+
+    def reading(self):
+        """A read runs, or its last report has not reached the panel yet."""
+        return self.read_job is not None
+
+    def cancel_read(self):
+        """Stop the read in progress (at its next progress report); nothing of it is kept."""
+        if self.read_job is not None:
+            self.read_job.cancelled.set()
+            self.read_job = None
+
+    def wait_read(self, timeout=60.0):
+        """For scripts and tests: process events until the read started is done (its
+        results shown); False when it still runs after ``timeout`` seconds."""
+        end = time.monotonic() + timeout
+        while self.reading() and time.monotonic() < end:
+            QtGui.QApplication.processEvents(QtCore.QEventLoop.AllEvents, 20)
+            time.sleep(0.002)
+        return not self.reading()
+
+    def _on_report(self, kind, payload):
+        """The worker's reports (GUI thread). A job's own come as ``(job, data)``: those of
+        a read cancelled or replaced are dropped."""
+        if kind not in ("progress", "read", "failed"):
+            return  # busy/idle; a ReadJob's own errors come as "failed"
+        job, data = payload
+        if job is not self.read_job:
             return
+        if kind == "progress":
+            self._on_progress(*data)
+        elif kind == "read":
+            self.read_job = None
+            self._on_read(*data)
+        elif kind == "failed":
+            self.read_job = None
+            self._read_failed(data)
+
+    def _on_progress(self, what, done, total):
+        """One report of the readers' ``progress(bytes read, total or None)``."""
+        self.read_progress.append((what, done, total))
+        megabytes = f"{done / 1e6:.1f}"
+        self._status(f"Reading {what}: {megabytes} of {total / 1e6:.1f} MB "
+                     f"({100 * done / total:.0f} %)..." if total else
+                     f"Reading {what}: {megabytes} MB...", "")
+
+    def _read_failed(self, message):
+        self._fill_combos([])
+        self._show_table([])
+        self._status(message, ERROR_STYLE)
+
+    def _on_read(self, raw, motors, diagnostics):
+        self.raw, self.motors, self.read_diagnostics = raw, motors, diagnostics
         self._notes(self.read_diagnostics.of_kind(NOTE))
         labels = sorted({p.label for p in self.raw.planes}, key=str.lower)
         self._fill_combos(labels)
@@ -393,6 +508,9 @@ class ImportPointsPanel:
         return int(QtGui.QDialogButtonBox.Ok | QtGui.QDialogButtonBox.Cancel)
 
     def accept(self):
+        if self.reading():
+            self._status("Still reading the files: wait for them (or Cancel).", WARN_STYLE)
+            return False
         if self.measurements is None and not self.update_preview():
             QtGui.QApplication.beep()
             return False
@@ -440,6 +558,8 @@ class ImportPointsPanel:
         return created
 
     def reject(self):
+        self.cancel_read()
+        self.worker.finish(10000)  # a cancelled read stops at its next 1 MiB
         FreeCADGui.Control.closeDialog()
         return True
 
