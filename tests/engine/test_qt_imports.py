@@ -1,7 +1,10 @@
 """Qt only through FreeCAD's ``PySide`` module: FreeCAD maps it to the binding it was
 built with (PySide2 on Qt 5 for FreeCAD 0.20 and 1.0, PySide6 for a FreeCAD built on
 Qt 6), so the product runs on either without change. A direct import of a binding or
-of shiboken, by statement or by name (importlib, __import__), fails this test."""
+of shiboken, by statement or by name (importlib, __import__), fails this test, but for
+shiboken in gui/forms.py: FreeCAD's PySide has no shiboken of its own, and find_widget
+needs the binding's ``invalidate`` to drop a stale wrapper; it takes shiboken2 on Qt 5 and
+shiboken6 on Qt 6, the binding FreeCAD's PySide maps to on each."""
 import ast
 import os
 
@@ -9,6 +12,8 @@ import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 BINDINGS = {"PySide2", "PySide6", "shiboken", "shiboken2", "shiboken6", "PyQt5", "PyQt6"}
+#: The one module allowed a binding's runtime, and which: (line-free) module names.
+ALLOWED = {os.path.join("ThreePlanesWorkbench", "gui", "forms.py"): {"shiboken2", "shiboken6"}}
 
 
 def product_files():
@@ -41,7 +46,27 @@ def direct_qt_imports(source, filename="<source>"):
 @pytest.mark.parametrize("path", product_files(), ids=lambda p: os.path.relpath(p, ROOT))
 def test_the_product_imports_qt_only_through_freecads_pyside(path):
     with open(path, encoding="utf-8") as f:
-        assert direct_qt_imports(f.read(), path) == []
+        found = direct_qt_imports(f.read(), path)
+    allowed = ALLOWED.get(os.path.relpath(path, ROOT), set())
+    assert [(line, name) for line, name in found if name not in allowed] == []
+
+
+def test_forms_takes_the_shiboken_of_the_binding_freecad_maps_to():
+    """gui/forms.py's shiboken import is keyed on Qt's major version (PySide2 is Qt 5,
+    PySide6 Qt 6), so it loads the runtime of the binding that is loaded."""
+    path = os.path.join(ROOT, *next(iter(ALLOWED)).split(os.sep))
+    with open(path, encoding="utf-8") as f:
+        source = f.read()
+    tree = ast.parse(source)
+    chosen = [node for node in ast.walk(tree) if isinstance(node, ast.If)
+              and "qVersion" in ast.unparse(node.test)]
+    assert len(chosen) == 1
+    body = {alias.name for node in chosen[0].body if isinstance(node, ast.Import)
+            for alias in node.names}
+    orelse = {alias.name for node in chosen[0].orelse if isinstance(node, ast.Import)
+              for alias in node.names}
+    assert ('"5."' in ast.unparse(chosen[0].test) or "'5.'" in ast.unparse(chosen[0].test))
+    assert (body, orelse) == ({"shiboken2"}, {"shiboken6"})
 
 
 def test_the_check_finds_each_way_of_importing_a_binding():
