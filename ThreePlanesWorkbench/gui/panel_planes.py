@@ -50,9 +50,7 @@ class PickPlanesPanel(PickingPanel):
         view = FreeCADGui.getDocument(doc.Name).activeView() if FreeCADGui.getDocument(doc.Name) else None
         self.overlay = overlays.ViewOverlay(view) if view is not None and hasattr(view, "getSceneGraph") else None
         self.triad = overlays.Triad(size=preferences.get("TriadSize"), label="nominal platform frame")
-        FreeCADGui.Selection.clearSelection()
-        FreeCADGui.Selection.addSelectionGate(self.gate)
-        FreeCADGui.Selection.addObserver(self)
+        self.start_picking(self.gate)
         if planes is not None:
             for name in PLANE_NAMES:
                 target, subs = getattr(planes, name.capitalize()) or (None, [])

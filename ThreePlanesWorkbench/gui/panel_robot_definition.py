@@ -113,9 +113,7 @@ class DefineRobotPanel(PickingPanel):
         self.drawing = robot_drawing.RobotDrawing()
         if self.overlay is not None:
             self.overlay.add(self.drawing)
-        FreeCADGui.Selection.clearSelection()
-        FreeCADGui.Selection.addSelectionGate(self.gate)
-        FreeCADGui.Selection.addObserver(self)
+        self.start_picking(self.gate)
         first_open = next((i for i in range(1, LINKS + 1) if self._next_slot(i)), 1)
         self.set_link(first_open)
 

@@ -3,7 +3,7 @@ closing of a task panel that picks in the 3D view."""
 
 import FreeCADGui
 import Part
-from PySide import QtGui
+from PySide import QtCore, QtGui
 
 
 def planar_face(obj, sub):
@@ -51,10 +51,59 @@ class PlanarFaceGate:
 
 
 
+#: The gate a picking panel installed last and has not removed (FreeCAD holds one gate
+#: at a time and cannot say whose it is): a panel removes the gate only while it is its own.
+_installed_gate = None
+
+
+class _FormWatch(QtCore.QObject):
+    """Calls ``on_deleted()`` from a slot without arguments, connected to the
+    ``destroyed`` signal of a QObject that :meth:`PickingPanel.start_picking` makes
+    in Python as a child of the form (Qt deletes it with the form).
+
+    Not the form's own ``destroyed``: connected to it (a lambda or this slot alike),
+    later forms came back from the loader as dead wrappers ("Internal C++ object
+    already deleted" in ``load_form``, tp_gui_panel_close), as if the binding kept
+    the wrapper of the form (which the loader, not Python, made) and handed it to a
+    new form at the same address. A QObject made in Python is one whose deletion the
+    binding sees; with it the test's 8 closings in turn pass.
+    """
+
+    def __init__(self, on_deleted):
+        super().__init__()
+        self.on_deleted = on_deleted
+
+    @QtCore.Slot()
+    def form_deleted(self):
+        self.on_deleted()
+
+
 class PickingPanel:
     """Closing of a task panel that picks in the 3D view: it observes the selection
     through a gate and draws an ``overlay`` (an object with ``remove()``, or None).
-    Cancel leaves the document as it was."""
+    Cancel leaves the document as it was.
+
+    FreeCAD calls neither ``accept`` nor ``reject`` when the dialog is closed another
+    way (``FreeCADGui.Control.closeDialog()``, a command of another workbench closing
+    it for its own): it deletes the ``form`` (at once, in 0.20's closeDialog). So the
+    observer, the gate and the overlay are released when the form is deleted
+    (:meth:`start_picking`, through :class:`_FormWatch`), whoever closed it, once; the
+    release touches no widget (they are being deleted).
+    """
+
+    def start_picking(self, gate):
+        """Install ``gate`` and this panel as selection observer, released with the form."""
+        global _installed_gate
+        self.gate = gate
+        self._released = False
+        FreeCADGui.Selection.clearSelection()
+        FreeCADGui.Selection.addSelectionGate(gate)
+        _installed_gate = gate
+        FreeCADGui.Selection.addObserver(self)
+        # Told by a child of the form made here, not by the form's own signal (see
+        # _FormWatch): Qt deletes it with the form.
+        self._form_watch = _FormWatch(self.release)
+        QtCore.QObject(self.form).destroyed.connect(self._form_watch.form_deleted)
 
     def getStandardButtons(self):  # FreeCAD API
         return int(QtGui.QDialogButtonBox.Ok | QtGui.QDialogButtonBox.Cancel)
@@ -63,10 +112,24 @@ class PickingPanel:
         self._close()
         return True
 
-    def _close(self):
+    def release(self):
+        """Stop observing the selection, remove the gate (if still this panel's) and the
+        overlay; called by OK, Cancel and the form's deletion, acts once."""
+        global _installed_gate
+        if getattr(self, "_released", True):
+            return
+        self._released = True
         FreeCADGui.Selection.removeObserver(self)
-        FreeCADGui.Selection.removeSelectionGate()
-        if self.overlay is not None:
-            self.overlay.remove()
-            self.overlay = None
+        if _installed_gate is self.gate:
+            FreeCADGui.Selection.removeSelectionGate()
+            _installed_gate = None
+        overlay, self.overlay = self.overlay, None
+        if overlay is not None:
+            try:
+                overlay.remove()
+            except (RuntimeError, ReferenceError):
+                pass  # the view went first (its document closed): nothing is left to remove
+
+    def _close(self):
+        self.release()
         FreeCADGui.Control.closeDialog()
