@@ -6,15 +6,17 @@ What is shown comes ready from ``usecases.results_content`` (a Result's, through
 panel): this module only lays it out. The figures are the report's matplotlib
 figures rendered to PNG (``results_content.FIGURE_DPI``) when the Figures tab is first
 shown; a click on one (or Enlarge) shows it at full size, Save PNG... writes it.
-One view per Result: showing it again brings its tab to the front, refreshed. A view
-belongs to its document, as a spreadsheet's does: closing the document (or deleting the
-Result) closes it.
+One view per Result: showing it again brings its tab to the front, refreshed; a
+Verification of the Result added (the Verify command), changed, deleted or undone
+refreshes it in place, through a document observer. A view belongs to its document, as
+a spreadsheet's does: closing the document (or deleting the Result) closes it.
 """
 
 import FreeCAD
 import FreeCADGui
 from PySide import QtCore, QtGui
 
+from ThreePlanesWorkbench.document.objects import VerificationProxy, kind_of
 from ThreePlanesWorkbench.document.results_view_data import result_content
 from ThreePlanesWorkbench.formats.atomic import write_bytes_atomic
 from ThreePlanesWorkbench.gui import preferences
@@ -33,9 +35,14 @@ def mdi_area():
     return FreeCADGui.getMainWindow().findChild(QtGui.QMdiArea)
 
 
+#: Properties of a Verification that change what its Result's view shows.
+VERIFICATION_PROPERTIES = ("Result", "ErrorsJson", "Poses", "Label")
+
+
 class _DocumentWatcher:
-    """Closes the views of a document when it closes, and of a Result when it is deleted
-    (FreeCAD's document observer API)."""
+    """Closes the views of a document when it closes, and of a Result when it is deleted;
+    refreshes a document's Result views when a Verification is added, changed, deleted
+    or undone (FreeCAD's document observer API)."""
 
     def slotDeletedDocument(self, doc):  # FreeCAD API
         close_views(lambda view: view.document == doc.Name)
@@ -46,6 +53,54 @@ class _DocumentWatcher:
         except (AttributeError, RuntimeError):
             return
         close_views(lambda view: view.key == key)
+        if kind_of(obj) == VerificationProxy.Type:
+            refresh_later(key[0])
+
+    def slotCreatedObject(self, obj):  # FreeCAD API; a redo brings a Verification back so
+        if kind_of(obj) == VerificationProxy.Type:
+            try:
+                refresh_later(obj.Document.Name)
+            except (AttributeError, RuntimeError):
+                pass
+
+    def slotChangedObject(self, obj, prop):  # FreeCAD API; called for every change: cheap
+        if prop in VERIFICATION_PROPERTIES and kind_of(obj) == VerificationProxy.Type:
+            try:
+                refresh_later(obj.Document.Name)
+            except (AttributeError, RuntimeError):
+                pass
+
+
+#: Documents whose Result views are to be refreshed when the event loop next runs.
+_PENDING_REFRESH = set()
+
+
+def refresh_later(document):
+    """Refresh the Result views of ``document`` (a name) once the change in progress is
+    done: a Verification's properties are set one by one, in one transaction."""
+    if not _PENDING_REFRESH:
+        QtCore.QTimer.singleShot(0, _refresh_pending)
+    _PENDING_REFRESH.add(document)
+
+
+def _refresh_pending():
+    documents = set(_PENDING_REFRESH)
+    _PENDING_REFRESH.clear()
+    for document in documents:
+        refresh_views(document)
+
+
+def refresh_views(document):
+    """Show again, in place, what the document keeps for each open view of its Results."""
+    doc = FreeCAD.listDocuments().get(document)
+    if doc is None:  # closed meanwhile: its views went with it
+        return
+    for view in open_views():
+        result = doc.getObject(view.key[1]) if view.key and view.key[0] == document else None
+        if result is not None:
+            view.show_content(result_content(result, preferences.length_unit(),
+                                             preferences.angle_unit_in_words()),
+                              stale=getattr(result, "StaleBecause", ""))
 
 
 _WATCHER = []
@@ -133,14 +188,30 @@ class ResultsView(QtGui.QWidget):
 
     def __init__(self, content, stale=""):
         super().__init__()
-        self.content = content
         self.subwindow = None
         self.key = None        # (document name, Result name); None: not kept yet
         self.document = None   # name of the document the view belongs to
+        self.setObjectName("ThreePlanesResultsView")
+        self._outer = QtGui.QVBoxLayout(self)
+        self._outer.setContentsMargins(0, 0, 0, 0)
+        self.body = None       # the widget showing the content; a refresh makes a new one
+        self.show_content(content, stale)
+
+    def show_content(self, content, stale=""):
+        """Lay out ``content`` (a ``ResultsContent``); again on a refresh, which keeps the
+        tab shown (the figures are rendered anew when it is the Figures tab)."""
+        shown = self.tabs.currentIndex() if self.body is not None else 0
+        old = self.body
+        self.content = content
         self.pngs = {}
         self.tiles = []
-        self.setObjectName("ThreePlanesResultsView")
-        layout = QtGui.QVBoxLayout(self)
+        self.body = QtGui.QWidget()
+        self._outer.addWidget(self.body)
+        if old is not None:
+            self._outer.removeWidget(old)
+            old.hide()
+            old.deleteLater()
+        layout = QtGui.QVBoxLayout(self.body)
         heading = QtGui.QLabel(f"<b>{_escape(content.title)}</b>: {_escape(content.summary)}")
         heading.setWordWrap(True)
         layout.addWidget(heading)
@@ -194,6 +265,7 @@ class ResultsView(QtGui.QWidget):
         self.identifiability.setObjectName("identifiability")
         self.tabs.addTab(self.identifiability, TAB_NAMES[3])
         self.tabs.currentChanged.connect(self._tab_changed)
+        self.tabs.setCurrentIndex(shown)
 
     @staticmethod
     def _table(cells, numeric_from):
