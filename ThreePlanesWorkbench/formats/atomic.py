@@ -59,6 +59,13 @@ def check_writable(path):
     # permissions are what counts.
     if not os.access(folder, os.W_OK | os.X_OK):
         raise InputError(f"cannot write: {os.strerror(errno.EACCES)}", file=path)
+    try:
+        longest = os.pathconf(folder, "PC_NAME_MAX")
+    except (OSError, ValueError):
+        longest = 255
+    if len(os.fsencode(os.path.basename(path))) > longest:
+        raise InputError(f"cannot write: {os.strerror(errno.ENAMETOOLONG)} (more than "
+                         f"{longest} bytes)", file=path)
 
 
 def check_folder(path):

@@ -28,7 +28,7 @@ import time
 
 import numpy as np
 
-from ThreePlanesWorkbench.core.errors import quoted
+from ThreePlanesWorkbench.core.errors import InputError, quoted
 from ThreePlanesWorkbench.core.units import LINKS
 import serial
 from serial.tools import list_ports as lp
@@ -113,7 +113,11 @@ class TrafficLog:
         self._lock = threading.Lock()
         self._own = False
         if isinstance(target, str):
-            self._stream = open(target, "a", encoding="utf-8")
+            try:
+                self._stream = open(target, "a", encoding="utf-8")
+            except OSError as exc:
+                raise InputError(f"cannot write the traffic log: {exc.strerror or exc}",
+                                 file=target) from None
             self._own = True
         else:
             self._stream = target
