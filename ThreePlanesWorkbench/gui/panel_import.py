@@ -256,8 +256,7 @@ class ImportPointsPanel:
             self._fill_combos([])
             self.update_preview()
             return
-        self._fill_combos([])
-        self._show_table([])
+        self._show_table([])  # the label combos keep their choice for the files read again
         self.read_progress = []
         self.read_job = ReadJob(self.paths(), self.units(), self.motors_edit.text().strip())
         self._status("Reading...", "")

@@ -145,6 +145,18 @@ class TestImportProgress(NarrowPanelCase, unittest.TestCase):
         events()
         self.assertEqual(len(panel.created), 5)
 
+    def test_labels_chosen_stay_chosen_when_the_files_are_read_again(self):
+        panel = self.open_panel()
+        panel.set_points([self.big])
+        panel.set_mapping(alpha="gamma", gamma="alpha")
+        chosen = {name: combo.currentText() for name, combo in panel.map_combos.items()}
+        self.assertEqual(chosen, {"alpha": "gamma", "beta": "beta", "gamma": "alpha"})
+        panel.set_units("mm")  # read again, on the worker
+        self.assertFalse(panel.reading())
+        self.assertEqual({name: combo.currentText() for name, combo in panel.map_combos.items()},
+                         chosen)
+        panel.reject()
+
     def test_a_bad_line_late_in_a_big_file_names_file_and_line(self):
         panel = self.open_panel()
         self.type_points(panel, self.bad)
