@@ -152,9 +152,7 @@ def test_stop_from_another_thread_halts_mid_move_and_one_resume_finishes(
     """The panel's STOP: sent at once from the GUI thread while the run's thread polls
     the move; the run ends STOPPED with the position the controller reads back, between
     the start and the target of the move; reconnected, one run records the rest."""
-    simulators.append("drive-stop")
-    url = "tpsim://drive-stop?time_factor=1"  # real time: a move lasts long enough to stop
-    controller = drive.connect_controller(ControllerOptions(url, **FAST))
+    controller = connect(simulators, "drive-stop")
     sim = sim_module.named("drive-stop")
     journal = drive.start_journal(str(tmp_path / "j.jsonl"), header(twin, plan, 300.0),
                                   controller)
@@ -169,6 +167,10 @@ def test_stop_from_another_thread_halts_mid_move_and_one_resume_finishes(
         sent.append(session.stop("STOP button"))
 
     def stop_during(pose):
+        # Pose 2's move in real time (seconds at 300 mm/min), long enough to be stopped
+        # 50 ms in; the moves before it at the fast factor. The simulator reads its
+        # time factor when a move starts, and on_move runs before the move is sent.
+        sim.time_factor = 1.0 if pose == 2 else TIME_FACTOR
         if pose == 2:
             threading.Thread(target=press_stop, daemon=True).start()
     try:
@@ -189,7 +191,8 @@ def test_stop_from_another_thread_halts_mid_move_and_one_resume_finishes(
         # Pause reads otherwise: the difference is the point of the two buttons.
         assert "Paused" not in text
         controller.close()
-        again = drive.connect_controller(ControllerOptions(url, **FAST))
+        sim.time_factor = TIME_FACTOR  # the resumed moves need no real time
+        again = connect(simulators, "drive-stop")
         session.reconnect(again)
         try:
             result = session.run()
