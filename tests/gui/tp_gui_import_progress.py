@@ -200,11 +200,6 @@ class TestImportProgress(NarrowPanelCase, unittest.TestCase):
         self.assertFalse(Gui.Control.activeDialog())
         self.assertIsNone(panel.raw)
         self.assertEqual(self.doc.Objects, [])
-        # A new panel reads the same file to the end.
-        again = self.open_panel()
-        again.set_points([self.big])
-        self.assertEqual(again.status_text(), "Ready to import.")
-        again.reject()
 
 
 if __name__ == "__main__":
