@@ -12,9 +12,10 @@ a live CMM over I++ DME.
 The panel's CMM box opens its live CMM through :func:`open_ipp_source` too.
 """
 
+import re
 from dataclasses import dataclass
 
-from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.errors import InputError, quoted
 from ThreePlanesWorkbench.engine.twin import make_twin
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.motion import cmm
@@ -25,6 +26,8 @@ WATCH_TIMEOUT_S = 3600.0
 #: Seconds to wait for each answer of a live CMM.
 IPP_TIMEOUT_S = 60.0
 KINDS = "watch:DIR, file:POINTS, prompt, ipp://HOST or twin:SEED"
+#: The largest seed of ``twin:SEED`` (numpy's seeds are unsigned; simulate --seed's limit).
+MAX_TWIN_SEED = 2 ** 32 - 1
 
 
 @dataclass(frozen=True)
@@ -99,11 +102,12 @@ def points_source(spec, plane_map=None, timeout=None, touch_points=None, clearan
                                timeout=IPP_TIMEOUT_S if timeout is None else timeout, log=log,
                                confirm_clear=confirm_clear, diagnostics=diagnostics)
     if kind == "twin":
-        try:
-            seed = int(value or 0)
-        except ValueError:
-            raise InputError(f"--cmm twin:{value}: the seed must be an integer") from None
-        return cmm.TwinSource(make_twin(seed=seed))
+        text = (value or "0").strip()
+        # The twin's seed as simulate --seed takes it: 0 to 2^32 - 1, decimal digits.
+        if not re.fullmatch(r"\d{1,10}", text) or int(text) > MAX_TWIN_SEED:
+            raise InputError(f"--cmm twin:{quoted(value)[1:-1]}: the seed must be a whole "
+                             f"number from 0 to {MAX_TWIN_SEED}")
+        return cmm.TwinSource(make_twin(seed=int(text)))
     raise InputError(f"--cmm {spec.text!r}: expected {KINDS}")
 
 

@@ -41,7 +41,9 @@ def test_each_kind_makes_its_source(tmp_path):
 @pytest.mark.parametrize("text,message", [
     ("marlin:x", "expected watch:DIR, file:POINTS, prompt, ipp://HOST or twin:SEED"),
     ("watch:", "expected watch:DIR"),
-    ("twin:x", "the seed must be an integer"),
+    ("twin:x", "the seed must be a whole number from 0 to 4294967295"),
+    ("twin:-1", "the seed must be a whole number from 0 to 4294967295"),  # was numpy's error
+    ("twin:4294967296", "the seed must be a whole number from 0 to 4294967295"),
     ("ipp://", "expected ipp://HOST[:PORT]"),
     ("ipp://host:port", "expected ipp://HOST[:PORT]"),
     ("ipp://host", "needs --touch-points"),
