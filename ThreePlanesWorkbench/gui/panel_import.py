@@ -40,6 +40,7 @@ from ThreePlanesWorkbench.engine.plane_labels import naming_check, naming_text
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.tables import read_motors
 from ThreePlanesWorkbench.gui import preferences, session_data
+from ThreePlanesWorkbench.gui.form_lifetime import when_deleted
 from ThreePlanesWorkbench.gui.forms import finder, load_form
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.nominal_choice import NominalChoice
@@ -121,6 +122,9 @@ class ImportPointsPanel:
         self.read_progress = []    # its progress reports as shown: (what, bytes, total)
         self.worker = TaskWorker(self._on_report)
         self._build_form()
+        # Closed without OK or Cancel (closeDialog): the read's reports must not reach
+        # the deleted widgets.
+        self._form_watch = when_deleted(self.form, self.cancel_read)
         folder = preferences.get("ImportFolder")
         self.last_folder = folder if folder and os.path.isdir(folder) else os.getcwd()
         self._status("Choose a points file or a session folder.", "")

@@ -3,7 +3,9 @@ closing of a task panel that picks in the 3D view."""
 
 import FreeCADGui
 import Part
-from PySide import QtCore, QtGui
+from PySide import QtGui
+
+from ThreePlanesWorkbench.gui.form_lifetime import when_deleted
 
 
 def planar_face(obj, sub):
@@ -56,28 +58,6 @@ class PlanarFaceGate:
 _installed_gate = None
 
 
-class _FormWatch(QtCore.QObject):
-    """Calls ``on_deleted()`` from a slot without arguments, connected to the
-    ``destroyed`` signal of a QObject that :meth:`PickingPanel.start_picking` makes
-    in Python as a child of the form (Qt deletes it with the form).
-
-    Not the form's own ``destroyed``: connected to it (a lambda or this slot alike),
-    later forms came back from the loader as dead wrappers ("Internal C++ object
-    already deleted" in ``load_form``, tp_gui_panel_close), as if the binding kept
-    the wrapper of the form (which the loader, not Python, made) and handed it to a
-    new form at the same address. A QObject made in Python is one whose deletion the
-    binding sees; with it the test's 8 closings in turn pass.
-    """
-
-    def __init__(self, on_deleted):
-        super().__init__()
-        self.on_deleted = on_deleted
-
-    @QtCore.Slot()
-    def form_deleted(self):
-        self.on_deleted()
-
-
 class PickingPanel:
     """Closing of a task panel that picks in the 3D view: it observes the selection
     through a gate and draws an ``overlay`` (an object with ``remove()``, or None).
@@ -87,7 +67,7 @@ class PickingPanel:
     way (``FreeCADGui.Control.closeDialog()``, a command of another workbench closing
     it for its own): it deletes the ``form`` (at once, in 0.20's closeDialog). So the
     observer, the gate and the overlay are released when the form is deleted
-    (:meth:`start_picking`, through :class:`_FormWatch`), whoever closed it, once; the
+    (:meth:`start_picking`, through ``form_lifetime.when_deleted``), whoever closed it, once; the
     release touches no widget (they are being deleted).
     """
 
@@ -100,10 +80,7 @@ class PickingPanel:
         FreeCADGui.Selection.addSelectionGate(gate)
         _installed_gate = gate
         FreeCADGui.Selection.addObserver(self)
-        # Told by a child of the form made here, not by the form's own signal (see
-        # _FormWatch): Qt deletes it with the form.
-        self._form_watch = _FormWatch(self.release)
-        QtCore.QObject(self.form).destroyed.connect(self._form_watch.form_deleted)
+        self._form_watch = when_deleted(self.form, self.release)
 
     def getStandardButtons(self):  # FreeCAD API
         return int(QtGui.QDialogButtonBox.Ok | QtGui.QDialogButtonBox.Cancel)

@@ -145,6 +145,27 @@ class TestImportProgress(NarrowPanelCase, unittest.TestCase):
         events()
         self.assertEqual(len(panel.created), 5)
 
+    def test_closed_by_close_dialog_mid_read(self):
+        """Closed without Cancel (as another command closes it): the read is cancelled
+        with the form, its later reports reach no deleted widget (a traceback would
+        fail the run), nothing is added."""
+        from ThreePlanesWorkbench.gui import panel_import
+        panel = self.open_panel()
+        with PausedRead(panel_import) as paused:
+            self.type_points(panel, self.big)
+            job = paused.job = panel.read_job
+            self.assertTrue(wait_until(lambda: panel.read_progress, timeout=30))
+            Gui.Control.closeDialog()
+            self.assertTrue(job.cancelled.is_set())
+            self.assertFalse(panel.reading())
+        panel.worker.finish()
+        self.assertFalse(panel.worker.isRunning())
+        events()
+        self.assertEqual(len(panel.read_progress), 1)  # nothing shown after the close
+        self.assertIsNone(panel.raw)
+        self.assertFalse(Gui.Control.activeDialog())
+        self.assertEqual(self.doc.Objects, [])
+
     def test_labels_chosen_stay_chosen_when_the_files_are_read_again(self):
         panel = self.open_panel()
         panel.set_points([self.big])
