@@ -1,6 +1,8 @@
 """The panels' forms: ``resources/ui/<name>.ui`` loaded as Draft's task panels load theirs,
 and their widgets found by object name."""
 
+import gc
+
 import FreeCAD
 import FreeCADGui
 from PySide import QtCore, QtGui
@@ -24,6 +26,13 @@ def load_form(name):
     child margins (9 px), as a form built in code gets: those 4 px are kept for the
     264 px Combo View. Margins a ``.ui`` file sets itself (0 for the robot panel) stay.
     """
+    # A closed panel's widget wrappers are often held only by reference cycles (the panel,
+    # its form's signal connections and lambdas that name the panel). Until the cyclic
+    # collector frees them, the binding keeps each mapped to its widget's old address, and
+    # a widget the loader makes at one of those addresses is handed that stale wrapper
+    # (of another type, or "already deleted"): seen in about one full GUI run in four.
+    # Collecting first leaves no such wrapper; find_widget repairs any that remain.
+    gc.collect()
     form = FreeCADGui.PySideUic.loadUi(resource_path("ui", f"{name}.ui"))
     layout = form.layout()
     if layout is None:
@@ -41,26 +50,29 @@ def find_widget(form, kind, name):
     """The child ``name`` of ``form``, a ``kind`` (e.g. ``QtGui.QLabel``); LookupError when
     the form has none.
 
-    ``findChild`` compares the Python wrapper's type, not the widget's: a widget the
-    loader made in C++ at the address of a deleted object whose wrapper the binding
-    still holds (seen once in about a hundred panels opened by the GUI tests) answers
-    with that old wrapper's type and is not found. Such a wrapper is dropped
+    ``findChild`` answers with the wrapper the binding holds for the child's address: a
+    widget the loader made in C++ at the address of a deleted object whose wrapper is
+    still alive answers with that old wrapper, of the old type (and is then not found as
+    ``kind``) or marked "already deleted". Such a wrapper is dropped
     (``shiboken.invalidate``) and the widget looked up again, which wraps it anew.
     """
-    widget = form.findChild(kind, name)
-    if widget is not None:
-        return widget
-    other = form.findChild(QtCore.QObject, name)
-    if other is not None and other.inherits(kind.staticMetaObject.className()):
-        FreeCAD.Console.PrintLog(f"ThreePlanes: {name} of {form.objectName()} was wrapped as "
-                                 f"{type(other).__name__}, a wrapper left from a deleted "
-                                 f"object: wrapped again\n")
-        shiboken.invalidate(other)
+    other = None
+    for _ in range(3):  # one repair is enough; more would mean the binding is broken
         widget = form.findChild(kind, name)
-        if widget is not None:
+        if widget is not None and shiboken.isValid(widget):
             return widget
-    raise LookupError(f"{form.objectName()} has no {kind.__name__} {name} (found: "
-                      f"{type(other).__name__ if other is not None else 'nothing'})")
+        other = widget if widget is not None else form.findChild(QtCore.QObject, name)
+        if other is None:
+            break
+        if shiboken.isValid(other) and not other.inherits(kind.staticMetaObject.className()):
+            break  # a live child of another kind: the form really has no such widget
+        FreeCAD.Console.PrintLog(f"ThreePlanes: {name} of {form.objectName()} was wrapped by "
+                                 f"a wrapper left from a deleted object: wrapped again\n")
+        shiboken.invalidate(other)
+    found = "nothing"
+    if other is not None:
+        found = type(other).__name__ if shiboken.isValid(other) else "a deleted object"
+    raise LookupError(f"{form.objectName()} has no {kind.__name__} {name} (found: {found})")
 
 
 def finder(form):

@@ -45,3 +45,27 @@ class TestForms(unittest.TestCase):
             find_widget(form, QtGui.QPushButton, "warnings")
         form.deleteLater()
         events()
+
+    def test_loading_a_form_frees_the_wrappers_closed_panels_hold_in_cycles(self):
+        import gc
+        import weakref
+        from ThreePlanesWorkbench.gui.forms import load_form
+
+        class ClosedPanel:
+            """A closed panel that names itself (as its lambdas and helpers do): a cycle."""
+
+        panel = ClosedPanel()
+        panel.form = QtGui.QWidget()
+        panel.label = QtGui.QLabel(panel.form)
+        panel.cycle = panel
+        held = weakref.ref(panel.label)
+        gc.disable()  # no collection behind the test's back
+        try:
+            del panel
+            self.assertIsNotNone(held())  # only the cycle holds the old wrapper
+            form = load_form("calibrate")
+            self.assertIsNone(held())  # the loader ran after the cycle was collected
+        finally:
+            gc.enable()
+        form.deleteLater()
+        events()
