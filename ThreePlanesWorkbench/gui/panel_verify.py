@@ -12,10 +12,11 @@ from PySide import QtGui
 
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.document.make_verification import make_verification
-from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE, show_path_end
+from ThreePlanesWorkbench.gui.forms import finder, load_form
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.session_data import threeplanes_objects
 from ThreePlanesWorkbench.gui.stale_result import confirm_stale, plain_label
+from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE, show_path_end
 
 POINTS_FILTER = "CMM probe points (*.csv *.dmi *.dmis *.txt *.qif *.xml);;All files (*)"
 
@@ -23,13 +24,9 @@ POINTS_FILTER = "CMM probe points (*.csv *.dmi *.dmis *.txt *.qif *.xml);;All fi
 class _PathsRow:
     """A line edit of paths (separated by ';') with a "..." button choosing files."""
 
-    def __init__(self, parent, title, tool_tip, many=True, file_filter=POINTS_FILTER):
+    def __init__(self, edit, button, title, many=True, file_filter=POINTS_FILTER):
         self.title, self.many, self.filter = title, many, file_filter
-        self.edit = QtGui.QLineEdit(parent)
-        self.edit.setToolTip(tool_tip)
-        self.button = QtGui.QToolButton(parent)
-        self.button.setText("...")
-        self.button.setToolTip(f"Choose {title}")
+        self.edit, self.button = edit, button
         self.button.clicked.connect(self.choose)
 
     def choose(self):
@@ -49,59 +46,35 @@ class _PathsRow:
         return [p.strip() for p in self.edit.text().split(";") if p.strip()]
 
 
+#: The rows of paths: the key (``<key>Label``, ``<key>Edit``, ``<key>Button`` in
+#: ``verify.ui``), the file dialog's title, whether it takes several files, its filter.
+ROWS = (("desired", "the desired poses", False, "Poses (*.csv);;All files (*)"),
+        ("before", "the points of the run with the nominal", True, POINTS_FILTER),
+        ("after", "the points of the run with the Result", True, POINTS_FILTER))
+
+
 class VerifyPanel:
-    """Task panel of ThreePlanes_Verify; ``outcome`` is the Verification once made."""
+    """Task panel of ThreePlanes_Verify; ``outcome`` is the Verification once made.
+    Its form is ``resources/ui/verify.ui``."""
 
     def __init__(self, doc, result=None):
         self.doc = doc
         self.outcome = None
-        self.form = QtGui.QWidget()
-        self.form.setObjectName("VerifyPanel")
-        self.form.setWindowTitle("Verify a calibration")
+        self.form = load_form("verify")
         self.form.setWindowIcon(QtGui.QIcon(icon("ThreePlanes_Verify")))
-        layout = QtGui.QVBoxLayout(self.form)
-        intro = QtGui.QLabel(
-            "Drive the robot to the desired poses twice (Drive the robot, Model: the nominal, "
-            "then the Result), measuring each run with a home pose 0; give both runs here.")
-        intro.setWordWrap(True)
-        layout.addWidget(intro)
-        grid = QtGui.QGridLayout()
-        grid.addWidget(QtGui.QLabel("Result"), 0, 0)
-        self.result_combo = QtGui.QComboBox(self.form)
-        self.result_combo.setSizeAdjustPolicy(
-            QtGui.QComboBox.AdjustToMinimumContentsLengthWithIcon)
-        self.result_combo.setMinimumContentsLength(8)
-        self.result_combo.setToolTip("The Result whose parameters drove the 'after' run")
+        find = finder(self.form)
+        self.result_combo = find(QtGui.QComboBox, "resultCombo")
         for obj in threeplanes_objects(doc, "Result"):
             self.result_combo.addItem(obj.Label, obj.Name)
         if result is not None:
             self.result_combo.setCurrentIndex(self.result_combo.findData(result.Name))
-        grid.addWidget(self.result_combo, 0, 1, 1, 2)
-        self.rows = {
-            "desired": _PathsRow(self.form, "the desired poses",
-                                 "The poses both runs were driven to: pose,x,y,z,phi,theta,psi "
-                                 "(mm, deg)", many=False,
-                                 file_filter="Poses (*.csv);;All files (*)"),
-            "before": _PathsRow(self.form, "the points of the run with the nominal",
-                                "Probe points measured after driving with the nominal "
-                                "(files, or one session folder)"),
-            "after": _PathsRow(self.form, "the points of the run with the Result",
-                               "Probe points measured after driving with the Result"),
-        }
-        for r, (key, title) in enumerate((("desired", "Desired poses"),
-                                          ("before", "With the nominal"),
-                                          ("after", "With the Result")), start=1):
-            label = QtGui.QLabel(title)
-            label.setToolTip(self.rows[key].edit.toolTip())
-            grid.addWidget(label, 2 * r - 1, 0, 1, 3)
-            grid.addWidget(self.rows[key].edit, 2 * r, 0, 1, 2)
-            grid.addWidget(self.rows[key].button, 2 * r, 2)
-        grid.setColumnStretch(1, 1)
-        layout.addLayout(grid)
-        self.status_label = QtGui.QLabel("")
-        self.status_label.setWordWrap(True)
-        layout.addWidget(self.status_label)
-        layout.addStretch(1)
+        self.rows = {}
+        for key, title, many, file_filter in ROWS:
+            self.rows[key] = _PathsRow(find(QtGui.QLineEdit, f"{key}Edit"),
+                                       find(QtGui.QToolButton, f"{key}Button"), title,
+                                       many=many, file_filter=file_filter)
+            find(QtGui.QLabel, f"{key}Label").setToolTip(self.rows[key].edit.toolTip())
+        self.status_label = find(QtGui.QLabel, "status")
         self.result_combo.currentIndexChanged.connect(self._result_chosen)
         self._result_chosen()
 

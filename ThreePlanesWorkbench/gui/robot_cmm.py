@@ -19,16 +19,20 @@ from PySide import QtGui
 
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.gui.forms import finder, load_form
 from ThreePlanesWorkbench.motion.driver import TrafficLog
 from ThreePlanesWorkbench.motion.ipp import DEFAULT_PORT, CmmError
 from ThreePlanesWorkbench.motion.probe_path import DEFAULT_CLEARANCE_MM
 from ThreePlanesWorkbench.usecases.cmm_source import open_ipp_source
 
 SOURCES = (("files", "Files / twin"), ("ipp", "I++ DME (live)"))
+#: The labels of the I++ DME rows (``<name>Label`` in ``robot_cmm.ui``).
+LIVE_ROWS = ("host", "port", "tool", "clearance", "touch", "state")
 
 
 class CmmBox:
-    """The box (``box``), its fields, and the live source once prepared (``source``)."""
+    """The box (``box``, ``resources/ui/robot_cmm.ui``), its fields, and the live source
+    once prepared (``source``)."""
 
     def __init__(self, panel):
         self.panel = panel
@@ -36,69 +40,27 @@ class CmmBox:
         #: The error that stopped the last prepare (the session was paused by it).
         self.last_error = None
         self._clear_confirmed = False
-        self.box = QtGui.QGroupBox("CMM")
-        grid = QtGui.QGridLayout(self.box)
-        self.source_combo = QtGui.QComboBox()
+        self.box = load_form("robot_cmm")
+        find = finder(self.box)
+        self.source_combo = find(QtGui.QComboBox, "sourceCombo")
         for key, text in SOURCES:
             self.source_combo.addItem(text, key)
-        self.source_combo.setToolTip("Where the probe points come from: files the CMM writes "
-                                     "(or the digital twin with the simulator), or a live CMM "
-                                     "driven over I++ DME")
-        self.host_edit = QtGui.QLineEdit("localhost")
-        self.host_edit.setToolTip("The I++ DME server: host name or address")
-        self.port_spin = QtGui.QSpinBox()
-        self.port_spin.setRange(1, 65535)
+        self.host_edit = find(QtGui.QLineEdit, "hostEdit")
+        self.port_spin = find(QtGui.QSpinBox, "portSpin")
         self.port_spin.setValue(DEFAULT_PORT)
-        self.port_spin.setToolTip("The I++ DME server's TCP port (1294 by default)")
-        self.tool_edit = QtGui.QLineEdit()
-        self.tool_edit.setPlaceholderText("active tool")
-        self.tool_edit.setToolTip("ChangeTool to this tool first; empty: the active tool")
-        self.clearance_spin = QtGui.QDoubleSpinBox()
-        self.clearance_spin.setRange(1.0, 200.0)
-        self.clearance_spin.setDecimals(1)
+        self.tool_edit = find(QtGui.QLineEdit, "toolEdit")
+        self.clearance_spin = find(QtGui.QDoubleSpinBox, "clearanceSpin")
         self.clearance_spin.setValue(DEFAULT_CLEARANCE_MM)
-        self.clearance_spin.setSuffix(" mm")
-        self.clearance_spin.setToolTip(
-            "The probe's clearance above the planes while it moves between points, planes "
-            "and poses (both ends of every move this far above one same plane); it must "
-            "cover the robot's pose errors. Check the rest of your end-effector.")
-        self.touch_edit = QtGui.QLineEdit()
-        self.touch_edit.setPlaceholderText("home points (i,j,k)")
-        self.touch_edit.setToolTip("A home measurement with probe vectors (CSV, DMIS, QIF): "
-                                   "where to touch each plane")
-        self.touch_button = QtGui.QToolButton()
-        self.touch_button.setText("...")
-        self.touch_button.setToolTip("Choose the home measurement")
+        self.touch_edit = find(QtGui.QLineEdit, "touchEdit")
+        self.touch_button = find(QtGui.QToolButton, "touchButton")
         self.touch_button.clicked.connect(self._choose_touch_points)
-        self.home_check = QtGui.QCheckBox("Home the CMM if needed")
-        self.home_check.setToolTip("Home() a CMM that is not homed (every axis drives to its "
-                                   "reference: the way must be clear); unchecked, an unhomed "
-                                   "CMM is refused")
-        self.state_label = QtGui.QLabel("not connected")
-        self.state_label.setObjectName("cmm_state")
-        self.state_label.setWordWrap(True)
-        self.state_label.setSizePolicy(QtGui.QSizePolicy.Ignored, QtGui.QSizePolicy.Preferred)
-        self.state_label.setToolTip("The CMM's state: homed, tool and radius, or the error "
-                                    "it holds")
-        grid.addWidget(self.source_combo, 0, 0, 1, 3)
-        self.live_rows = []
-
-        def row(r, text, widget, extra=None):
-            label = QtGui.QLabel(text)
-            grid.addWidget(label, r, 0)
-            grid.addWidget(widget, r, 1, 1, 1 if extra else 2)
-            if extra:
-                grid.addWidget(extra, r, 2)
-            self.live_rows.extend(w for w in (label, widget, extra) if w)
-        row(1, "Host", self.host_edit)
-        row(2, "Port", self.port_spin)
-        row(3, "Tool", self.tool_edit)
-        row(4, "Clear.", self.clearance_spin)
-        row(5, "Touch", self.touch_edit, self.touch_button)
-        grid.addWidget(self.home_check, 6, 0, 1, 3)
-        row(7, "State", self.state_label)
-        self.live_rows.append(self.home_check)
-        grid.setColumnStretch(1, 1)
+        self.home_check = find(QtGui.QCheckBox, "homeCheck")
+        self.state_label = find(QtGui.QLabel, "cmm_state")
+        #: What shows for a live CMM only: the I++ DME rows, their labels, the home check.
+        self.live_rows = [find(QtGui.QLabel, f"{name}Label") for name in LIVE_ROWS]
+        self.live_rows += [self.host_edit, self.port_spin, self.tool_edit, self.clearance_spin,
+                           self.touch_edit, self.touch_button, self.home_check,
+                           self.state_label]
         self.source_combo.currentIndexChanged.connect(lambda _i: self._show_rows())
         self._show_rows()
 

@@ -73,7 +73,7 @@ def build_form(panel):
     panel.home_button = find(QtGui.QToolButton, "homeButton")
     panel.home_button.clicked.connect(panel.home)
 
-    panel.cmm = CmmBox(panel)  # built by its module, in after the jog box
+    panel.cmm = CmmBox(panel)  # its own form (robot_cmm.ui), in after the jog box
     layout = panel.form.layout()
     layout.insertWidget(layout.indexOf(find(QtGui.QGroupBox, "jogBox")) + 1, panel.cmm.box)
     # Tab goes through the CMM box where it stands, not after the last button.

@@ -15,7 +15,7 @@ class TestForms(unittest.TestCase):
         names = sorted(n[:-3] for n in os.listdir(resource_path("ui"))
                        if n.endswith(".ui") and n != "preferences.ui")  # a preference page
         self.assertLessEqual({"calibrate", "drive_robot", "import_points", "pick_planes",
-                              "robot_definition"}, set(names))
+                              "robot_cmm", "robot_definition", "verify"}, set(names))
         for name in names:
             form = load_form(name)
             self.assertIsInstance(form, QtGui.QWidget, name)
