@@ -161,9 +161,10 @@ def test_stop_during_a_move_pauses_once_and_resume_runs_to_the_end(tmp_path, twi
     """The GUI's STOP: request_pause() and a feed hold written from another thread while
     pose 3 moves. The hold faults the move; that fault fulfils the pause request, so the
     run after reconnecting records every remaining pose (not one, then pause again)."""
-    # time_factor 1: the moves take real time (~0.1-0.3 s), long enough to hold one;
-    # 7 poses of the plan keep the test short.
-    url = "tpsim://stop-resume?time_factor=1"
+    # Pose 3's move in real time (~0.1-0.3 s), long enough to hold it; the others at the
+    # fast factor (the simulator reads it when a move starts; "moving" comes before the
+    # move is sent). 7 poses of the plan keep the test short.
+    url = f"tpsim://stop-resume?time_factor={TIME_FACTOR}"
     controller = open_controller(url, **FAST)
     sim = sim_module.named("stop-resume")
     poses = 7
@@ -178,12 +179,14 @@ def test_stop_during_a_move_pauses_once_and_resume_runs_to_the_end(tmp_path, twi
 
     def progress(fraction, message):
         if message.startswith("pose 3 ") and message.endswith("moving"):
+            sim.time_factor = 1.0
             session.request_pause()
             threading.Thread(target=press_stop, daemon=True).start()
     with pytest.raises(SessionPaused, match="paused at pose 3: .*went to Hold"):
         session.run(progress=progress)
     assert session.state == "paused"
     controller.close()
+    sim.time_factor = TIME_FACTOR
     again = open_controller(url, **FAST)
     session.reconnect(again)
     try:

@@ -154,6 +154,7 @@ def test_a_session_stopped_part_way_by_a_signal_resumes_and_records_every_pose_o
         assert process.returncode == 143, err
         _assert_stopped_short(sim, up_20)
         held = np.asarray(sim.position(), float)
+        sim.time_factor = 0.01  # only the stopped move needs real time, not the resume's
         resumed = subprocess.run([sys.executable, "-m", "ThreePlanesWorkbench", "robot",
                                   "session", "resume", "--port", server.path, "--journal",
                                   "j.jsonl", "--cmm", "twin:5", *FAST], cwd=folder, env=ENV,
