@@ -137,6 +137,7 @@ def test_session_killed_mid_way_resumes_and_records_every_pose_once(files, twin)
         assert first.returncode == -signal.SIGKILL
         recorded_before = len(Journal.open(journal, repair=False).recorded())
         assert 7 <= recorded_before < 21
+        sim.time_factor = 0.01  # only the killed run needs moves that last
         second = robot("session", "resume", *common, "--export", "out", cwd=tmp)
         # nothing left to do; the port comes from the journal
         third = robot("session", "resume", "--journal", journal, "--cmm", "twin:5", *FAST,
