@@ -26,6 +26,7 @@ import importlib
 import os
 import random
 import re
+import shutil
 import subprocess
 
 import pytest
@@ -188,9 +189,18 @@ def case_id(case):
     return f"{name}|{option}|{shown!r}"
 
 
+def own_copy(campaign, tmp_path):
+    """The campaign's files copied for one test: a hostile value may name one as the
+    output of a command that does not read it (``robot home --log nominal.json`` appends
+    to it, as asked), and no later test may see it changed."""
+    d = tmp_path / "in"
+    shutil.copytree(campaign, d, ignore=shutil.ignore_patterns("out"))
+    return d
+
+
 @pytest.mark.parametrize("name, option, value", cases(), ids=[case_id(c) for c in cases()])
 def test_hostile_argument(campaign, tmp_path, name, option, value):
-    d = campaign
+    d = own_copy(campaign, tmp_path)
     base = working_commands(d)[name]
     base = [a.replace(f"{d}/out", str(tmp_path)) for a in base]
     argv = with_option(base, option, fill(value, d)) if value is not None else (
@@ -228,7 +238,8 @@ def test_every_command_is_covered():
 def test_the_working_commands_work(campaign, tmp_path, name):
     if name in ("robot simulator", "demo", "robot session resume") and not FULL:
         pytest.skip("long (TP_HOSTILE=all runs it)")
-    argv = [a.replace(f"{campaign}/out", str(tmp_path)) for a in working_commands(campaign)[name]]
+    d = own_copy(campaign, tmp_path)
+    argv = [a.replace(f"{d}/out", str(tmp_path)) for a in working_commands(d)[name]]
     done = run_hostile(argv, tmp_path, name)
     if done is not None:
         assert done.returncode == 0, (argv, done.stderr)
