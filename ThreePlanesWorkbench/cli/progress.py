@@ -47,14 +47,21 @@ class ReadProgress:
             text = f"{min(done / total, 1.0):.0%} ({megabytes} of {total / 1e6:.0f} MB)"
         else:
             text = f"{megabytes} MB"
-        self.stream.write(f"\rreading {self.what}: {text}{ERASE_LINE}")
-        self.stream.flush()
+        self._write(f"\rreading {self.what}: {text}{ERASE_LINE}")
+
+    def _write(self, text):
+        """Write to the terminal; a terminal gone (EIO after a hang-up) ends the progress
+        line, not the read, whose errors must name the input, not the terminal."""
+        try:
+            self.stream.write(text)
+            self.stream.flush()
+        except OSError:
+            self.enabled = False
 
     def __enter__(self):
         return self
 
     def __exit__(self, *exc):
-        if self.shown is not None:
-            self.stream.write(f"\r{ERASE_LINE}")
-            self.stream.flush()
+        if self.shown is not None and self.enabled:
+            self._write(f"\r{ERASE_LINE}")
         return False

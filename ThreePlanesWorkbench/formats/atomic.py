@@ -63,9 +63,12 @@ def check_writable(path):
         longest = os.pathconf(folder, "PC_NAME_MAX")
     except (OSError, ValueError):
         longest = 255
+    # The temporary file beside it (_write_temporary) carries the name and a longer prefix.
+    longest -= TEMPORARY_NAME_EXTRA
     if len(os.fsencode(os.path.basename(path))) > longest:
         raise InputError(f"cannot write: {os.strerror(errno.ENAMETOOLONG)} (more than "
-                         f"{longest} bytes)", file=path)
+                         f"{longest} bytes, the temporary file beside it needs "
+                         f"{TEMPORARY_NAME_EXTRA} more)", file=path)
 
 
 def check_folder(path):
@@ -236,6 +239,11 @@ def _clash(out, inp, folder, device):
         return f"this output is {what}: writing it would destroy the input; choose another output"
     effect = ": writing it would destroy the input" if destroys else ""
     return f"this output is the same file as {what} (through a link){effect}; choose another output"
+
+
+#: What the temporary file's name adds to the output's: the ".tmp-" prefix and mkstemp's
+#: eight random characters.
+TEMPORARY_NAME_EXTRA = len(".tmp-") + 8
 
 
 def _folder_of(path):

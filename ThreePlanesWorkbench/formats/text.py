@@ -131,7 +131,14 @@ def _batches(f, path, total, progress, latin1, chunk_bytes):
         else:
             try:
                 text = decoder.decode(chunk, final=final)
-            except UnicodeDecodeError:
+            except UnicodeDecodeError as exc:
+                if given_non_ascii and total is None:
+                    # A pipe cannot be read again from its start as Latin-1.
+                    line = (newlines - chunk.count(b"\n")
+                            + exc.object[:exc.start].count(b"\n") + 1)
+                    raise InputError("a byte that is not UTF-8 after UTF-8 text: save the "
+                                     "file as UTF-8 (a pipe cannot be read again as "
+                                     "Latin-1)", file=path, line=line) from None
                 if given_non_ascii:
                     raise NotUtf8() from None
                 decoder, text = None, chunk.decode("latin-1")

@@ -128,7 +128,6 @@ class SessionJobs:
             return
         self.remember_journal(journal.path)
         self.journal, self.session = journal, session
-        self.stop_pressed = False
         self._status(note + "Running...")
         self._continue()
 
@@ -136,6 +135,7 @@ class SessionJobs:
         """Go on with the pending poses on the worker (``DriveSession.run``): drive, show
         where the robot is, measure (twin, live CMM) or wait for the CMM file, record;
         then say what ended the run (done, paused, stopped, a fault)."""
+        self.stop_pressed = False  # a STOP of an earlier run is not this run's ending
         session = self.session
         live = self.cmm.live()
         if live:

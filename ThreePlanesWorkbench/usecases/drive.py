@@ -358,7 +358,9 @@ class DriveSession:
         self.journal = journal
         self.diagnostics = Diagnostics() if diagnostics is None else diagnostics
         self.waiting = None          # (planned pose, h read back) waiting for its points
-        self._lock = threading.Lock()
+        # Re-entrant: on the command line the signal handler calls stop() on the thread
+        # that may be inside run()'s own short locked blocks.
+        self._lock = threading.RLock()
         self._runner = None          # the thread in run(), or None
         self._stop_reason = None
 

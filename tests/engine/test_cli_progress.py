@@ -97,3 +97,19 @@ def test_frames_on_a_terminal_shows_the_read_and_erases_it(tmp_path):
     assert text.startswith("\rreading probe points: ") and "of 0 MB" in text
     assert text.endswith(f"\r{ERASE_LINE}")
     assert (tmp_path / "poses.csv").read_text().startswith("pose,x,y,z,phi,theta,psi")
+
+
+class GoneTerminal(Terminal):
+    """A terminal after a hang-up: every write fails with EIO."""
+    def write(self, text):
+        raise OSError(5, "Input/output error")
+
+
+def test_a_terminal_gone_ends_the_progress_line_not_the_read():
+    stream, clock = GoneTerminal(), Clock()
+    with ReadProgress("probe points", stream=stream, clock=clock) as told:
+        clock.now += progress.QUIET_SECONDS + 1
+        told(31_000_000, 76_000_000)  # the write fails: no error reaches the reader
+        assert not told.enabled
+        clock.now += progress.UPDATE_SECONDS + 1
+        told(40_000_000, 76_000_000)

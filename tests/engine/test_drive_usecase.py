@@ -231,6 +231,29 @@ def test_stop_on_the_runs_own_thread_writes_nothing_mid_exchange(tmp_path, twin,
     assert story(journal.path) == ["pose0"]
 
 
+def test_a_signal_inside_runs_locked_blocks_does_not_hang_stop(tmp_path, twin, plan,
+                                                                simulators):
+    """A signal handler may interrupt run() inside its short locked blocks, on the same
+    thread; its stop() must not wait for the lock that thread holds (a hang until
+    SIGKILL). Run on a thread of its own so that a hang fails the test, not the suite."""
+    controller = connect(simulators, "drive-locked-signal")
+    journal = drive.start_journal(str(tmp_path / "j.jsonl"), header(twin, plan), controller)
+    session = DriveSession(journal, controller, TwinSource(twin))
+    answers = []
+
+    def handler_inside_the_lock():
+        with session._lock:  # where run() stands when the signal comes
+            answers.append(session.stop("SIGTERM"))
+    try:
+        worker = threading.Thread(target=handler_inside_the_lock, daemon=True)
+        worker.start()
+        worker.join(10)
+        assert not worker.is_alive() and answers == [False]
+    finally:
+        session.close()
+        controller.close()
+
+
 def test_points_given_by_the_caller_pose_by_pose(tmp_path, twin, plan, simulators):
     controller = connect(simulators, "drive-points", "&dialect=gcs", dialect="gcs")
     journal = drive.start_journal(str(tmp_path / "j.jsonl"), header(twin, plan), controller)

@@ -315,3 +315,17 @@ def test_any_bytes_in_parts_give_the_lines_or_the_error_of_the_whole_file(
     except text.NotUtf8:
         parts = lines(latin1=True)
     assert parts == whole
+
+
+def test_latin1_after_non_ascii_utf8_from_a_pipe_is_refused_naming_the_line():
+    """A pipe cannot be read again from its start as Latin-1: the byte is named."""
+    read, write = os.pipe()
+    os.write(write, ("x\n" * 10 + "\u00e9\n").encode() + b"a\n" * 5 + b"\xe9\n")
+    os.close(write)
+    try:
+        with pytest.raises(InputError) as caught:
+            list(text.line_batches(f"/proc/self/fd/{read}", chunk_bytes=4))
+    finally:
+        os.close(read)
+    assert caught.value.line == 17
+    assert "not UTF-8 after UTF-8 text" in str(caught.value)

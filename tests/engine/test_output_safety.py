@@ -659,3 +659,18 @@ def test_check_not_input_folder_rule(tmp_path):
     check_not_input([str(tmp_path / "cmm" / "new.json")], [str(tmp_path / "cmm")], reads)
     check_not_input([str(tmp_path / "new.csv")], [str(tmp_path / "cmm")], reads)
     check_not_input([None, "/dev/null"], ["/dev/null", None])
+
+
+def test_a_name_the_temporary_file_cannot_carry_is_refused_before_work(tmp_path):
+    """check_writable refuses before any work a name whose temporary file (".tmp-",
+    eight random characters, the name) would be over the folder's NAME_MAX; the longest
+    name it accepts is then written."""
+    longest = os.pathconf(tmp_path, "PC_NAME_MAX") - atomic.TEMPORARY_NAME_EXTRA
+    too_long = str(tmp_path / ("p" * (longest - 4) + "x.json"))
+    with pytest.raises(InputError, match="temporary file beside it"):
+        atomic.check_writable(too_long)
+    fits = str(tmp_path / ("p" * (longest - 5) + ".json"))
+    atomic.check_writable(fits)
+    atomic.write_text_atomic(fits, "{}\n")
+    with open(fits, encoding="utf-8") as f:
+        assert f.read() == "{}\n"

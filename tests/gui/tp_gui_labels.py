@@ -157,11 +157,10 @@ class TestPoseLabels(unittest.TestCase):
             [np.linalg.norm(np.clip(a, b[:2], b[2:]) - a) > 4.0
              for a, b in zip(labels.screen_anchors[inside], labels.boxes[inside])])))
 
-    def test_every_pose_shown_stays_quick(self):
+    def test_every_pose_shown_keeps_labels_to_their_own_lines(self):
         # Each pose's own triad shown (a label each): labels beyond overlays.CROWD in a
         # document keep to their own lines, else each would project all the others'
         # (quadratic: 20 poses are few, but the rule is the same for 1000).
-        import time
         from ThreePlanesWorkbench.gui import overlays
         poses = [o for o in self.session.Group if hasattr(o, "RelativePose")]
         self.addCleanup(lambda: [setattr(m.ViewObject, "Visibility", False) for m in poses])
@@ -174,9 +173,7 @@ class TestPoseLabels(unittest.TestCase):
         view = Gui.activeDocument().activeView()
         view.viewIsometric()
         Gui.SendMsgToActiveView("ViewFit")
-        start = time.perf_counter()
-        save_view("labels-every-pose-shown.png")
-        took = time.perf_counter() - start
+        save_view("labels-every-pose-shown.png")  # its cost: benchmarks/bench_overlays.py
         triad_labels = [m.ViewObject.Proxy.triad.labels for m in poses]
         self.assertEqual([t.texts for t in triad_labels],
                          [[f"pose {m.Pose}"] for m in poses])
@@ -184,7 +181,6 @@ class TestPoseLabels(unittest.TestCase):
         avoid, lines = triad_labels[0].obstacles(triad_labels[0].view_key,
                                                  np.eye(4), (900, 700))
         self.assertEqual((len(avoid), len(lines)), (0, 3))  # its own three axes only
-        self.assertLess(took, 10.0)
 
     def test_the_view_on_screen_lays_out_its_own_viewport(self):
         view = Gui.activeDocument().activeView()

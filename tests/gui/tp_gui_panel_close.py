@@ -77,7 +77,6 @@ class TestPickingPanelClosed(unittest.TestCase):
         self.assertGreaterEqual(self.scene.findChild(node), 0)
         Gui.Control.closeDialog()
         events()
-        pass
         self.assertFalse(Gui.Control.activeDialog())
         # The preview is gone from the scene graph; no gate refuses the edge any more; the
         # observer hears nothing.
