@@ -37,6 +37,10 @@ class MoveRefused(InputError):
     """A move that the safety checks refuse; nothing was sent."""
 
 
+#: The longest stroke (mm) ``--stroke`` takes: a kilometre.
+MAX_STROKE_MM = 1e6
+
+
 def parse_stroke(text, option="--stroke"):
     """``"LO:HI"`` or ``"LO,HI"`` (mm, every link) -> (6, 2) array; InputError when malformed.
 
@@ -51,6 +55,9 @@ def parse_stroke(text, option="--stroke"):
     if not (np.isfinite(lo) and np.isfinite(hi) and lo <= 0.0 <= hi and lo < hi):
         raise InputError(f"{option} {text!r}: LO <= 0 <= HI and LO < HI required (mm; home "
                          "is h = 0)")
+    if max(-lo, hi) > MAX_STROKE_MM:
+        raise InputError(f"{option} {text!r}: a stroke beyond {MAX_STROKE_MM:g} mm is no "
+                         f"track's")
     return np.tile([lo, hi], (LINKS, 1))
 
 

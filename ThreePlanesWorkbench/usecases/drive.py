@@ -87,6 +87,10 @@ class ControllerOptions:
         return kwargs
 
 
+#: The largest machine position (mm) an origin takes: a kilometre, no machine's travel.
+MAX_MACHINE_MM = 1e6
+
+
 def parse_origin(text, name="the origin"):
     """An origin as typed: None (none given), ``"here"`` or the (6,) machine positions
     (mm) of h = 0 of each link, from ``X,Y,Z,A,B,C`` (or a sequence of six numbers);
@@ -103,6 +107,9 @@ def parse_origin(text, name="the origin"):
     if values.shape != (6,) or not np.all(np.isfinite(values)):
         raise InputError(f"{name} {text!r} is not six numbers X,Y,Z,A,B,C (mm, the machine "
                          f"position of h = 0 of each link) nor 'here'")
+    if np.any(np.abs(values) > MAX_MACHINE_MM):
+        # 1e308 reached the controller as a 300-digit target, and the path check as inf.
+        raise InputError(f"{name} {text!r}: a machine position beyond {MAX_MACHINE_MM:g} mm")
     return values
 
 

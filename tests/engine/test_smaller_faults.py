@@ -11,6 +11,8 @@ import numpy as np
 import pytest
 
 from cli_runner import run_cli
+from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.motion.safety import parse_stroke
 
 MAP = "alpha=PLN_ALPHA,beta=PLN_BETA,gamma=PLN_GAMMA"
 
@@ -190,3 +192,14 @@ def test_a_remeasured_plane_that_agrees_is_said_to(sim, tmp_path):
     assert done.returncode == 0, done.stderr
     warned = [w for w in done.stderr.splitlines() if "separate blocks" in w]
     assert len(warned) == 1 and f"the blocks agree (lines {c}-{d} lie" in warned[0], done.stderr
+
+
+def test_robot_refuses_machine_positions_and_strokes_beyond_a_kilometre(sim):
+    # --origin 1e308 reached the controller as a 300-digit G53 target and the session's
+    # path check as inf (found by tests/engine/test_cli_hostile.py, TP_HOSTILE=all).
+    line = refused(run_cli("robot", "home", "--port", "tpsim://", "--origin",
+                           "1e308,0,0,0,0,0"))
+    assert line == "error: --origin '1e308,0,0,0,0,0': a machine position beyond 1e+06 mm"
+    with pytest.raises(InputError, match="a stroke beyond 1e"):
+        parse_stroke("-1e308:1e308")
+    assert parse_stroke("-40:40").tolist() == [[-40.0, 40.0]] * 6
