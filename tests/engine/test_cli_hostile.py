@@ -81,7 +81,7 @@ def working_commands(d):
         "robot session export": ["robot", "session", "export", "--journal",
                                  f"{d}/journal.jsonl", "--out", f"{d}/out/export"],
         "robot simulator": ["robot", "simulator"],
-        "demo": ["demo", "--out", f"{d}/out/demo", "--poses", "8", "--verify", "2",
+        "demo": ["demo", "--out", f"{d}/out/demo", "--poses", "10", "--verify", "2",
                  "--method", "seed"],
     }
 
