@@ -55,7 +55,7 @@ def run_cli(*args, cwd=None, process=False, timeout=300, **options):
             status = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
             if exc.code is not None and not isinstance(exc.code, int):
                 print(exc.code, file=sys.stderr)
-        except Exception:  # noqa: BLE001 - a bug: the traceback and status 1, as python's
+        except Exception:  # a bug: the traceback and status 1, as python's
             traceback.print_exc()
             status = 1
         finally:

@@ -26,12 +26,16 @@ import importlib
 import os
 import random
 import re
+import select
 import shutil
+import signal
 import subprocess
+import sys
+import tempfile
 
 import pytest
 
-from cli_runner import run_cli
+from cli_runner import ROOT, run_cli
 from ThreePlanesWorkbench import cli
 
 FULL = os.environ.get("TP_HOSTILE") == "all"
@@ -100,7 +104,7 @@ def parser_of(name):
 def options_of(name):
     """``[(option, takes_value)]`` of the command ``name``, help left out."""
     out = []
-    for action in parser_of(name)._actions:  # noqa: SLF001 - argparse keeps them only here
+    for action in parser_of(name)._actions:  # argparse keeps its options only here
         if isinstance(action, (argparse._HelpAction, argparse._SubParsersAction)):
             continue
         longs = [o for o in action.option_strings if o.startswith("--")]
@@ -174,13 +178,35 @@ def fill(value, d):
 
 
 def run_hostile(argv, cwd, name):
-    serving = name == "robot simulator"
-    try:
-        return run_cli(*argv, cwd=cwd, timeout=4 if serving else 120)
-    except subprocess.TimeoutExpired:
-        if serving:   # the simulator serves until stopped: it started, which is fine
-            return None
-        raise
+    if name == "robot simulator":
+        return run_serving(argv, cwd)
+    return run_cli(*argv, cwd=cwd, timeout=120)
+
+
+def run_serving(argv, cwd, wait_s=120):
+    """``robot simulator``, which serves until stopped: its first line on stdout (the
+    port) says it started, whatever the machine's load; it is then stopped with SIGTERM,
+    and its status and stderr are what it said up to then. A process that ends without
+    that line is a refusal (or a crash) whose status and stderr are checked as any."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = ROOT + os.pathsep + env.get("PYTHONPATH", "")
+    with tempfile.TemporaryFile("w+") as err:
+        process = subprocess.Popen([sys.executable, "-m", "ThreePlanesWorkbench", *argv],
+                                   cwd=cwd, stdout=subprocess.PIPE, stderr=err, text=True,
+                                   env=env)
+        try:
+            ready, _, _ = select.select([process.stdout], [], [], wait_s)
+            assert ready, f"{argv!r}: neither served nor ended in {wait_s} s"
+            if process.stdout.readline():  # the port: it serves
+                process.send_signal(signal.SIGTERM)
+            status = process.wait(wait_s)
+        finally:
+            if process.poll() is None:
+                process.kill()
+                process.wait()
+            process.stdout.close()
+        err.seek(0)
+        return subprocess.CompletedProcess(argv, status, "", err.read())
 
 
 def case_id(case):
@@ -206,8 +232,6 @@ def test_hostile_argument(campaign, tmp_path, name, option, value):
     argv = with_option(base, option, fill(value, d)) if value is not None else (
         with_option(base, option, None) if option in base else base + [option])
     done = run_hostile(argv, tmp_path, name)
-    if done is None:
-        return
     said = f"{argv!r}\nstatus {done.returncode}\nstderr:\n{done.stderr[-3000:]}"
     assert "Traceback" not in done.stderr, said
     assert not PYTHON_WARNING.search(done.stderr), said

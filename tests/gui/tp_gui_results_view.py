@@ -105,7 +105,10 @@ class TestResultsView(NarrowPanelCase, unittest.TestCase):
         result = panel.outcome["result"]
         nominal = panel.job.inputs[0].to_vector()
         identified = result.params.to_vector()
-        cell = lambda r, c: table.item(r, c).text()  # noqa: E731
+
+        def cell(r, c):
+            return table.item(r, c).text()
+
         for r in range(60):
             unit = "1" if cell(r, 0).startswith("u") else "mm"
             self.assertEqual(cell(r, 2), unit, cell(r, 0))
