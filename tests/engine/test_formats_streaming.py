@@ -55,7 +55,7 @@ def spec_rows(poses, points=4, seed=0, first=0):
     lines = ["pose,plane,x,y,z,i,j,k"]
     for pose in range(first, first + poses):
         for offset, label in enumerate(("alpha", "beta", "gamma")):
-            for x, y in rng.uniform(0, 100, (points, 2)):
+            for x, y in rng.uniform(0, 100, (points, 2)).tolist():  # floats: repr is the number
                 z = 0.01 * x - 0.02 * y + 10 * offset
                 lines.append(f"{pose},{label},{x!r},{y!r},{z!r},0,0,1")
     return lines
