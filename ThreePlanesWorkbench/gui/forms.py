@@ -2,6 +2,7 @@
 and their widgets found by object name."""
 
 import gc
+import xml.etree.ElementTree as ElementTree
 
 import FreeCAD
 import FreeCADGui
@@ -17,6 +18,35 @@ else:
     import shiboken6 as shiboken
 
 
+#: Loads of one form before giving up on stale wrappers (a reload puts the widgets at
+#: other addresses: the spoiled form is kept, so its own stay taken).
+LOAD_ATTEMPTS = 4
+#: Forms loaded with a spoiled widget, kept so that no new widget takes their addresses.
+_SPOILED_FORMS = []
+
+
+def widget_names(path):
+    """The object names of the form and its widgets in the ``.ui`` file ``path``."""
+    return [w.get("name") for w in ElementTree.parse(path).getroot().iter("widget")
+            if w.get("name")]
+
+
+def spoiled_widgets(form, names):
+    """Which of ``names`` (the form's own included) the binding cannot hand out as the
+    widget it is: not found by name, "already deleted", or wrapped as another class."""
+    spoiled = []
+    for name in names:
+        widget = form if form.objectName() == name else form.findChild(QtCore.QObject, name)
+        try:
+            good = (widget is not None and shiboken.isValid(widget)
+                    and type(widget).__name__ == widget.metaObject().className())
+        except RuntimeError:  # a wrapper whose object was deleted
+            good = False
+        if not good:
+            spoiled.append(name)
+    return spoiled
+
+
 def load_form(name):
     """The widget of ``resources/ui/<name>.ui``, loaded with ``FreeCADGui.PySideUic.loadUi``
     (FreeCAD 0.20 and 1.0).
@@ -30,10 +60,24 @@ def load_form(name):
     # its form's signal connections and lambdas that name the panel). Until the cyclic
     # collector frees them, the binding keeps each mapped to its widget's old address, and
     # a widget the loader makes at one of those addresses is handed that stale wrapper
-    # (of another type, or "already deleted"): seen in about one full GUI run in four.
-    # Collecting first leaves no such wrapper; find_widget repairs any that remain.
-    gc.collect()
-    form = FreeCADGui.PySideUic.loadUi(resource_path("ui", f"{name}.ui"))
+    # (of another type, "already deleted", or one that is not a QObject at all, so the
+    # widget cannot be found by name): seen in about one full GUI run in four. Collecting
+    # first frees most; a form that still has a spoiled widget is kept (so its addresses
+    # stay taken) and loaded again, which puts its widgets at other addresses.
+    path = resource_path("ui", f"{name}.ui")
+    names = widget_names(path)
+    for _ in range(LOAD_ATTEMPTS):
+        gc.collect()
+        form = FreeCADGui.PySideUic.loadUi(path)
+        spoiled = spoiled_widgets(form, names)
+        if not spoiled:
+            break
+        FreeCAD.Console.PrintLog(f"ThreePlanes: {name}.ui loaded with stale wrappers for "
+                                 f"{', '.join(spoiled)}: loaded again\n")
+        _SPOILED_FORMS.append(form)
+    else:
+        raise LookupError(f"{name}.ui: the widgets {', '.join(spoiled)} cannot be reached "
+                          f"after {LOAD_ATTEMPTS} loads (stale wrappers of the binding)")
     layout = form.layout()
     if layout is None:
         return form
@@ -64,7 +108,7 @@ def find_widget(form, kind, name):
         other = widget if widget is not None else form.findChild(QtCore.QObject, name)
         if other is None:
             break
-        if shiboken.isValid(other) and not other.inherits(kind.staticMetaObject.className()):
+        if shiboken.isValid(other) and not other.inherits(kind.__name__):
             break  # a live child of another kind: the form really has no such widget
         FreeCAD.Console.PrintLog(f"ThreePlanes: {name} of {form.objectName()} was wrapped by "
                                  f"a wrapper left from a deleted object: wrapped again\n")

@@ -69,3 +69,33 @@ class TestForms(unittest.TestCase):
             gc.enable()
         form.deleteLater()
         events()
+
+    def test_a_form_loaded_with_a_stale_wrapper_is_loaded_again(self):
+        import FreeCADGui
+        from ThreePlanesWorkbench.gui import forms
+        real_load = FreeCADGui.PySideUic.loadUi
+        loads, stale = [], []
+
+        def load_spoiled_once(path):
+            form = real_load(path)
+            loads.append(form)
+            if len(loads) == 1:  # what a stale wrapper at the label's address does
+                label = form.findChild(QtGui.QLabel, "warnings")
+                address = forms.shiboken.getCppPointer(label)[0]
+                forms.shiboken.invalidate(label)
+                stale.append(forms.shiboken.wrapInstance(address, QtGui.QWidget))
+            return form
+        FreeCADGui.PySideUic.loadUi = load_spoiled_once
+        try:
+            form = forms.load_form("calibrate")
+        finally:
+            FreeCADGui.PySideUic.loadUi = real_load
+        self.assertEqual(len(loads), 2)
+        self.assertIs(forms._SPOILED_FORMS[-1], loads[0])  # kept: its addresses stay taken
+        self.assertEqual(forms.spoiled_widgets(form, forms.widget_names(
+            forms.resource_path("ui", "calibrate.ui"))), [])
+        self.assertIsInstance(form.findChild(QtGui.QLabel, "warnings"), QtGui.QLabel)
+        self.assertEqual(forms.spoiled_widgets(loads[0], ["Calibrate", "warnings"]),
+                         ["warnings"])
+        form.deleteLater()
+        events()
