@@ -5,8 +5,9 @@ code is laid out"; ``tests/engine/test_import_layers.py`` checks it):
 
 - ``core``      probe points and planes with their file and line, errors (numpy only)
 - ``formats``   readers and writers of the SPEC's files and of CMM formats (numpy only)
-- ``engine``    planes, frames, rotations, robot model, identification, planning,
-                digital twin (numpy/scipy only; it opens no file)
+- ``engine``    the calibration in stages: measure (planes, frames, poses) <
+                robot (parameters, kinematics) < {simulate, identify, verify}
+                < plan < calibrate (numpy/scipy only; it opens no file)
 - ``motion``    controller drivers and dialects, simulator, measurement sessions
                 (pyserial, numpy)
 - ``report``    plots and HTML reports (matplotlib)

@@ -7,7 +7,7 @@ Run: /usr/bin/python3 benchmarks/bench_calibration.py [--twins N] [--quick]
    default) and "random" (uniform on each face, sometimes nearly collinear),
    and for two designs of the campaign: 20 random poses within +-8 mm /
    +-4 deg plus home (the issue's figures), and 20 poses plus home planned
-   by engine.planning within the same limits (what the product recommends).
+   by engine.plan.planning within the same limits (what the product recommends).
    Per twin (seed s): 4 points per plane, 1 um noise; calibrate with the full
    method and with the paper's (seed) method on the same data; then drive
    to 50 random held-out desired poses with the inverse kinematics of each
@@ -42,15 +42,15 @@ import numpy as np
 from scipy.optimize._numdiff import approx_derivative
 from scipy.spatial.transform import Rotation
 
-from ThreePlanesWorkbench.engine import identification_full as full
-from ThreePlanesWorkbench.engine.identification import calibrate
-from ThreePlanesWorkbench.engine.kinematics import inverse_kinematics
-from ThreePlanesWorkbench.engine.nominal import default_nominal
-from ThreePlanesWorkbench.engine.planning import (WorkspaceLimits, plan_poses,
-                                                  pose_sensitivity, predicted_pose_error)
-from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
-from ThreePlanesWorkbench.engine.twin import make_twin
-from ThreePlanesWorkbench.engine.verification import pose_errors
+from ThreePlanesWorkbench.engine.calibrate.calibration import calibrate
+from ThreePlanesWorkbench.engine.identify import full
+from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
+from ThreePlanesWorkbench.engine.plan.planning import (WorkspaceLimits, plan_poses,
+                                                       pose_sensitivity, predicted_pose_error)
+from ThreePlanesWorkbench.engine.robot.kinematics import inverse_kinematics
+from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
+from ThreePlanesWorkbench.engine.verify.verification import pose_errors
 
 ARCMIN = np.degrees(1.0) * 60.0   # arc-minutes per radian
 
@@ -125,7 +125,7 @@ LAYOUT_NOTES = {
 }
 DESIGN_NOTES = {
     "random": "20 random poses + home",
-    "planned": "20 poses + home planned by engine.planning (I-optimal, the `plan` command)",
+    "planned": "20 poses + home planned by engine.plan.planning (I-optimal, the `plan` command)",
 }
 #: Bootstrap resamples of the twins for the ratios' confidence intervals.
 BOOTSTRAP = 4000

@@ -13,11 +13,11 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from ThreePlanesWorkbench.engine import frames, pose_uncertainty
-from ThreePlanesWorkbench.engine.planes import fit_planes
-from ThreePlanesWorkbench.engine.rotations import (invert_transform, matrix_to_pose,
-                                                   pose_to_matrix)
-from ThreePlanesWorkbench.engine.twin import corner_edges
+from ThreePlanesWorkbench.engine.measure import frames, pose_uncertainty
+from ThreePlanesWorkbench.engine.measure.planes import fit_planes
+from ThreePlanesWorkbench.engine.measure.rotations import (invert_transform, matrix_to_pose,
+                                                           pose_to_matrix)
+from ThreePlanesWorkbench.engine.simulate.twin import corner_edges
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 
 NORMALS = {"alpha": np.array([0.0, 0.0, 1.0]),

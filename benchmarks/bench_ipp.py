@@ -25,9 +25,9 @@ from scipy.optimize import nnls
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from ThreePlanesWorkbench.engine.frames import measured_frames
-from ThreePlanesWorkbench.engine.rotations import invert_transform
-from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.engine.measure.frames import measured_frames
+from ThreePlanesWorkbench.engine.measure.rotations import invert_transform
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 from ThreePlanesWorkbench.motion import simulator as sim_module
 from ThreePlanesWorkbench.motion.cmm import IppSource

@@ -17,9 +17,9 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from ThreePlanesWorkbench.engine import kinematics as kin
-from ThreePlanesWorkbench.engine.nominal import default_nominal
-from ThreePlanesWorkbench.engine.rotations import matrix_to_pose, pose_to_matrix
+from ThreePlanesWorkbench.engine.measure.rotations import matrix_to_pose, pose_to_matrix
+from ThreePlanesWorkbench.engine.robot import kinematics as kin
+from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
 
 SPAN = np.array([8.0, 8.0, 8.0, 4.0, 4.0, 4.0])
 

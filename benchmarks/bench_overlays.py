@@ -112,7 +112,7 @@ else:  # inside FreeCAD's GUI
     from pivy import coin
 
     from ThreePlanesWorkbench.document import make
-    from ThreePlanesWorkbench.engine.twin import make_twin
+    from ThreePlanesWorkbench.engine.simulate.twin import make_twin
     from ThreePlanesWorkbench.gui import view_hook
     # The private HOME has no addon, so InitGui.py did not run: give the objects their
     # view providers as it does.

@@ -29,10 +29,10 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from ThreePlanesWorkbench.engine import planning
-from ThreePlanesWorkbench.engine.identification import calibrate
-from ThreePlanesWorkbench.engine.twin import LAYOUTS, make_twin
-from ThreePlanesWorkbench.engine.verification import verify
+from ThreePlanesWorkbench.engine.calibrate.calibration import calibrate
+from ThreePlanesWorkbench.engine.plan import planning
+from ThreePlanesWorkbench.engine.simulate.twin import LAYOUTS, make_twin
+from ThreePlanesWorkbench.engine.verify.verification import verify
 
 COUNTS = (10, 20, 40)
 ARCMIN_PER_RAD = 60.0 * 180.0 / np.pi

@@ -67,7 +67,7 @@ def main():
     from ThreePlanesWorkbench.document import make
     from ThreePlanesWorkbench.document.objects import kind_of
     from ThreePlanesWorkbench.document.save import save_document
-    from ThreePlanesWorkbench.engine.identification import calibrate
+    from ThreePlanesWorkbench.engine.calibrate.calibration import calibrate
     from ThreePlanesWorkbench.core.errors import InputError
     from ThreePlanesWorkbench.core.points import parse_plane_map
     from ThreePlanesWorkbench.report.html import ReportData, text_tables, write_report

@@ -28,7 +28,7 @@ if ROOT not in sys.path:
 import numpy as np  # after the checkout is on sys.path, like the package
 
 from ThreePlanesWorkbench.document import demo_model, make, make_robot
-from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 
 DATA = os.path.join(ROOT, "tests", "document", "data")
 PATH = os.path.join(DATA, "threeplanes_v1.FCStd")

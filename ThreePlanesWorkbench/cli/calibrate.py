@@ -10,7 +10,7 @@ per-link least squares. Nothing is written unless the whole calibration
 succeeds.
 
 ``--model`` adds terms beyond the geometry to the full method
-(engine/model_calibration.py): ``drive`` (per motor scale, lead error at
+(engine/calibrate/model_calibration.py): ``drive`` (per motor scale, lead error at
 ``--screw-pitch MM`` with ``--harmonics 2`` as an option, backlash; the
 motors file's rows are the order driven), ``compliance`` (links shortened
 under the load, ``--gravity GX,GY,GZ`` in the base frame), or both
@@ -26,7 +26,7 @@ import numpy as np
 from ThreePlanesWorkbench.cli.points_options import add_points_arguments
 from ThreePlanesWorkbench.cli.progress import ReadProgress
 from ThreePlanesWorkbench.core.errors import InputError, quoted
-from ThreePlanesWorkbench.engine.identification import METHODS
+from ThreePlanesWorkbench.engine.calibrate.calibration import METHODS
 from ThreePlanesWorkbench.usecases.campaign import calibrate_campaign, calibration_summary
 
 

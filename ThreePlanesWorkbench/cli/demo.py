@@ -4,15 +4,15 @@
 
 1. finds FreeCAD's console library by itself (Debian: /usr/lib/freecad-python3/lib;
    ``FREECAD_LIB`` names another folder) and starts a document;
-2. draws the embedded default robot (``engine.nominal``) and its end-effector
+2. draws the embedded default robot (``engine.robot.nominal``) and its end-effector
    with the three planes, placed on the CMM's table where the digital twin
    stands (``document.demo_model``); picks the planes on the model;
 3. binds a Robot object (``document.robot_object``) to the model's joints,
    tracks and links (filled from the naming convention of
    ``document.cad_nominal``) and starts a session from the Robot's nominal;
-4. measures the digital twin (``engine.twin``: a truth the estimators never
+4. measures the digital twin (``engine.simulate.twin``: a truth the estimators never
    see) at home and at K poses, imports the points into the document;
-5. calibrates (``engine.model_calibration.calibrate_model``: the geometric model and
+5. calibrates (``engine.calibrate.model_calibration.calibrate_model``: the geometric model and
    its adequacy check, whose residual pattern the report shows);
 6. verifies as the paper does: V fresh desired poses, driven with the nominal
    and with the identified parameters, measured by the CMM (eqns 5-6);
@@ -32,10 +32,10 @@ import time
 import numpy as np
 
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.engine import identification_full, identification_seed
-from ThreePlanesWorkbench.engine import twin as twin_module
-from ThreePlanesWorkbench.engine import verification
-from ThreePlanesWorkbench.engine.model_calibration import calibrate_model
+from ThreePlanesWorkbench.engine.calibrate.model_calibration import calibrate_model
+from ThreePlanesWorkbench.engine.identify import full, seed
+from ThreePlanesWorkbench.engine.simulate import twin as twin_module
+from ThreePlanesWorkbench.engine.verify import verification
 from ThreePlanesWorkbench.formats.atomic import all_or_none, make_folder
 from ThreePlanesWorkbench.formats.csv_points import write_points_csv
 from ThreePlanesWorkbench.formats.tables import write_motors
@@ -124,9 +124,9 @@ def _minimum_poses(method, points_per_plane):
     """The fewest calibration poses besides home the identification method accepts."""
     if method == "seed":
         # more than FREE_PER_LINK poses, home included
-        return identification_seed.FREE_PER_LINK
+        return seed.FREE_PER_LINK
     # more probe points than unknowns: (K + 1) poses x 3 planes x n points > UNKNOWNS
-    return identification_full.UNKNOWNS // (3 * points_per_plane)
+    return full.UNKNOWNS // (3 * points_per_plane)
 
 
 def _run(args, diagnostics):

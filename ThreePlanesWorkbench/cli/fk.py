@@ -9,17 +9,16 @@ displacements outside a stroke given in the parameters are warned about.
 With a drive model or a compliance term in the parameters (``calibrate
 --model``), the rows are commands driven in order from home (reached moving
 negative): the carriages are where the drive model puts them, the links
-shortened under the load (engine/identification_models.model_forward_kinematics).
+shortened under the load (engine/identify/models.model_forward_kinematics).
 """
 
 import numpy as np
 
-from ThreePlanesWorkbench.engine.drive_model import last_directions
-from ThreePlanesWorkbench.engine.identification_models import (model_forward_kinematics,
-                                                             models_of)
-from ThreePlanesWorkbench.engine.kinematics import (forward_kinematics, outside_stroke_text,
-                                                    within_stroke)
-from ThreePlanesWorkbench.engine.rotations import matrix_to_pose
+from ThreePlanesWorkbench.engine.identify.models import model_forward_kinematics, models_of
+from ThreePlanesWorkbench.engine.measure.rotations import matrix_to_pose
+from ThreePlanesWorkbench.engine.robot.drive_model import last_directions
+from ThreePlanesWorkbench.engine.robot.kinematics import (forward_kinematics, outside_stroke_text,
+                                                          within_stroke)
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.atomic import check_not_input
 from ThreePlanesWorkbench.formats.tables import read_motors, write_poses

@@ -16,11 +16,11 @@ import numpy as np
 
 from ThreePlanesWorkbench.cli.points_options import add_points_arguments, read_points_from_args
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.engine.frames import (frames_from_fits, home_poses, measured_planes,
-                                                relative_poses)
-from ThreePlanesWorkbench.engine.pose_uncertainty import (pose_covariances,
-                                                          pose_standard_uncertainties)
-from ThreePlanesWorkbench.engine.rotations import matrix_to_pose
+from ThreePlanesWorkbench.engine.measure.frames import (frames_from_fits, home_poses,
+                                                        measured_planes, relative_poses)
+from ThreePlanesWorkbench.engine.measure.pose_uncertainty import (pose_covariances,
+                                                                  pose_standard_uncertainties)
+from ThreePlanesWorkbench.engine.measure.rotations import matrix_to_pose
 from ThreePlanesWorkbench.formats.atomic import all_or_none, write_text_atomic
 from ThreePlanesWorkbench.formats.tables import POSE_COLUMNS, format_table, read_motors
 from ThreePlanesWorkbench.usecases.outputs import check_output_files, check_outputs_spare_inputs

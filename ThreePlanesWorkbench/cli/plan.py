@@ -8,11 +8,11 @@
 Writes the SPEC's poses file (``pose,x,y,z,phi,theta,psi``, mm and degrees)
 with K rows, home (all zeros) first, and prints the plan's predicted
 post-calibration pose error next to that of random plans of K poses within
-the same limits (see :mod:`ThreePlanesWorkbench.engine.planning`).
+the same limits (see :mod:`ThreePlanesWorkbench.engine.plan.planning`).
 
 ``--model drive`` also orders the poses (home first) so that the drive
 model's backlash is best determined (each motor arriving from both sides:
-:mod:`ThreePlanesWorkbench.engine.drive_planning`), the file's rows being the
+:mod:`ThreePlanesWorkbench.engine.plan.drive_planning`), the file's rows being the
 order to drive them in, and prints the backlash's predicted standard
 deviations; drive terms the poses cannot separate are named.
 """
@@ -20,7 +20,7 @@ deviations; drive terms the poses cannot separate are named.
 import numpy as np
 
 from ThreePlanesWorkbench.core.units import ARCMIN_PER_RAD
-from ThreePlanesWorkbench.engine import planning
+from ThreePlanesWorkbench.engine.plan import planning
 from ThreePlanesWorkbench.usecases.plan import plan_to_files
 
 

@@ -15,7 +15,7 @@ sometimes gives nearly collinear points and badly conditioned plane fits).
 --motors DIR/motors.csv --nominal DIR/nominal.json`` then has a truth to be
 compared with.
 
-Effects beyond the geometry (engine/twin_effects.py), drawn from the seed at
+Effects beyond the geometry (engine/simulate/twin_effects.py), drawn from the seed at
 the magnitudes of issue 15, their truth in truth.json (``twin_drives``,
 ``twin_load``, ``twin_drift``): ``--drive-errors`` (scale 0.15 %, lead error
 1.5-3 um at ``--screw-pitch`` (default 5 mm), backlash 4-8 um; the motors
@@ -34,7 +34,7 @@ import numpy as np
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.atomic import all_or_none
 from ThreePlanesWorkbench.cli.calibrate import parse_gravity
-from ThreePlanesWorkbench.engine import twin_effects as effects
+from ThreePlanesWorkbench.engine.simulate import twin_effects as effects
 from ThreePlanesWorkbench.usecases.outputs import check_output_folder
 from ThreePlanesWorkbench.usecases.simulated_campaign import (CAMPAIGN_FILES,
                                                              write_simulated_campaign)

@@ -13,7 +13,7 @@ side, as the paper's Table II. ``--out`` writes the per-pose errors:
 """
 
 from ThreePlanesWorkbench.cli.points_options import add_points_arguments
-from ThreePlanesWorkbench.engine.verification import COMPONENTS, UNITS, comparison_table
+from ThreePlanesWorkbench.engine.verify.verification import COMPONENTS, UNITS, comparison_table
 from ThreePlanesWorkbench.usecases.verify import verify_campaign
 
 #: The statistics printed, in the order of the paper's discussion.

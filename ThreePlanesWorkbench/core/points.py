@@ -42,7 +42,7 @@ class PlanePoints:
     compensated : bool
         False when ``xyz`` are probe-ball centres (QIF ``Compensated`` false);
         the plane fit then moves the plane by ``-probe_radius`` along its
-        outward normal (``engine/planes.fit_plane``).
+        outward normal (``engine/measure/planes.fit_plane``).
     probe_radius : float
         Probe ball radius, mm (0 when unknown or irrelevant).
     feature : str or None

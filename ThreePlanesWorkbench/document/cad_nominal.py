@@ -29,8 +29,8 @@ import Part
 
 from ThreePlanesWorkbench.document import geometry
 from ThreePlanesWorkbench.document.objects import matrix_from_placement
-from ThreePlanesWorkbench.engine.params import LINKS, RobotParameters
-from ThreePlanesWorkbench.engine.rotations import invert_transform
+from ThreePlanesWorkbench.engine.measure.rotations import invert_transform
+from ThreePlanesWorkbench.engine.robot.params import LINKS, RobotParameters
 from ThreePlanesWorkbench.core.errors import InputError
 
 #: B_i farther than this (mm) from the line of its track is refused.

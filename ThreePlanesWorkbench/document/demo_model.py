@@ -16,7 +16,7 @@ parameters read back from the drawing are the ones it was drawn from:
     the stroke), carriages ``Carriage1`` .. ``6``, carriage joints ``B1`` .. ``B6``;
   - ``Links``: cylinders ``L1`` .. ``L6`` of length l_i from B_i toward P_i.
 
-The planes' design is the digital twin's (``engine.twin``: beta tilted
+The planes' design is the digital twin's (``engine.simulate.twin``: beta tilted
 ``BETA_TILT_DEG`` from the xz plane, gamma's normal ``GAMMA_NORMAL``), so the
 probe points the twin simulates lie on these faces.
 """
@@ -27,7 +27,7 @@ import Part
 import FreeCAD
 from ThreePlanesWorkbench.document.make import transaction
 from ThreePlanesWorkbench.document.objects import placement_from_matrix, vector
-from ThreePlanesWorkbench.engine import twin as twin_design
+from ThreePlanesWorkbench.engine.simulate import twin as twin_design
 from ThreePlanesWorkbench.core.errors import InputError
 
 #: The platform disc: radius and z range in {p} (mm); joint pins rise from its top.

@@ -10,7 +10,7 @@ import numpy as np
 import Part
 
 import FreeCAD
-from ThreePlanesWorkbench.engine import frames
+from ThreePlanesWorkbench.engine.measure import frames
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements, PlanePoints
 
@@ -148,7 +148,7 @@ def planes_of(planes_obj):
 
 
 def nominal_frame(planes):
-    """dTp (4, 4) and the geometry figures of ``[(point, normal)] * 3`` (engine.frames)."""
+    """dTp (4, 4) and the geometry figures of ``[(point, normal)] * 3`` (engine.measure.frames)."""
     (p_a, n_a), (p_b, n_b), (p_g, n_g) = planes
     geo = frames.check_frame_geometry(n_a, n_b, n_g)
     return frames.platform_frame(p_a, n_a, p_b, n_b, p_g, n_g, check=False), geo
@@ -175,7 +175,7 @@ def measurement_points(obj):
 
 
 def fit_measurement(obj):
-    """``({plane: PlaneFit}, mTp (4, 4))`` of a Measurement object (engine.frames)."""
+    """``({plane: PlaneFit}, mTp (4, 4))`` of a Measurement object (engine.measure.frames)."""
     points = measurement_points(obj)
     fits = frames.measured_planes(points)
     mTp = frames.frames_from_fits(fits, points)[obj.Pose]

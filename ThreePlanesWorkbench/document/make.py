@@ -31,12 +31,12 @@ from ThreePlanesWorkbench.document.objects import (METHODS, PLANE_PROPERTY_PREFI
                                                    SessionProxy, kind_of, placement_from_matrix,
                                                    require_kind, vector)
 from ThreePlanesWorkbench.document.robot_object import robot_nominal
-from ThreePlanesWorkbench.engine import frames
-from ThreePlanesWorkbench.engine.identification import motors_table, pair_poses
-from ThreePlanesWorkbench.engine.kinematics import forward_kinematics
-from ThreePlanesWorkbench.engine.model_calibration import calibrate_model
-from ThreePlanesWorkbench.engine.params import RobotParameters, link_parameter_labels
-from ThreePlanesWorkbench.engine.verification import pose_errors
+from ThreePlanesWorkbench.engine.calibrate.calibration import motors_table, pair_poses
+from ThreePlanesWorkbench.engine.calibrate.model_calibration import calibrate_model
+from ThreePlanesWorkbench.engine.measure import frames
+from ThreePlanesWorkbench.engine.robot.kinematics import forward_kinematics
+from ThreePlanesWorkbench.engine.robot.params import RobotParameters, link_parameter_labels
+from ThreePlanesWorkbench.engine.verify.verification import pose_errors
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.tables import read_motors
 from ThreePlanesWorkbench.report import tables
@@ -405,14 +405,14 @@ def calibrate_session(session, method=None, progress=None, pose_errors=None, lab
     transaction; only the Result is written. ``pose_errors`` as for :func:`make_result`.
     The calibration's diagnostics are kept in the Result (``Warnings``) and also
     given to ``diagnostics`` (None: issued as warnings). ``model``, ``screw_pitch_mm``
-    (mm) and ``gravity`` ((3,) in {b}) as for ``engine.model_calibration.calibrate_model``:
+    (mm) and ``gravity`` ((3,) in {b}) as for ``engine.calibrate.model_calibration.calibrate_model``:
     the drive and compliance terms go into the Result's ParametersJson.
     """
     nominal = nominal_from_robot(session)
     measurements = session_measurements(session)
     if not measurements.planes:
         raise InputError(f"{session.Label} has no measurements", element=session.Label)
-    # The chosen model, checked against the CMM's noise (engine/adequacy.py).
+    # The chosen model, checked against the CMM's noise (engine/identify/adequacy.py).
     calibration = calibrate_model(nominal, measurements, session_motors(session),
                                   method=method or session.Method, progress=progress,
                                   diagnostics=diagnostics, model=model,
@@ -426,7 +426,7 @@ def calibration_pose_errors(nominal, calibration):
 
     For every calibration pose the model predicts the pose from the motor
     displacements (forward kinematics); the error is measured - predicted, in
-    um and arc-minutes (``engine.verification.pose_errors``), before (nominal)
+    um and arc-minutes (``engine.verify.verification.pose_errors``), before (nominal)
     and after (identified). The measured poses are those in the base frame the
     calibration estimated when it did (the full method: free of the home
     measurement's own noise, which eqn 6 adds to every pose), else eqn 6's.
@@ -449,11 +449,11 @@ def make_result(session, calibration, nominal=None, pose_errors=None, label="Res
                 warnings=()):
     """Store a calibration's outcome in the session: a Result with Table I and Table II.
 
-    ``calibration`` is an ``engine.calibration_result.CalibrationResult``;
+    ``calibration`` is an ``engine.identify.calibration_result.CalibrationResult``;
     ``nominal`` the parameters it started from (default: the session's).
     ``pose_errors`` is ``{"kind": "verification"|"calibration poses",
     "pose_numbers": [...], "before": (K, 6), "after": (K, 6)}`` in um and
-    arc-minutes (``engine.verification.pose_errors``), optionally with
+    arc-minutes (``engine.verify.verification.pose_errors``), optionally with
     ``"desired"`` poses (K, 6); by default :func:`calibration_pose_errors`.
     ``warnings`` are the texts of the ThreePlanesWarnings the calibration gave
     (kept in the Result's ``Warnings``, shown again with it).

@@ -20,7 +20,7 @@ from ThreePlanesWorkbench.document.objects import PlanesProxy, require_kind
 from ThreePlanesWorkbench.document.robot_object import (LENGTH_SOURCES, ROBOT_TYPE, LinkPicks,
                                                         RobotProxy, link_property, point_of,
                                                         robot_nominal, robot_picks, track_of)
-from ThreePlanesWorkbench.engine.params import LINKS
+from ThreePlanesWorkbench.engine.robot.params import LINKS
 
 
 def _link_value(pick):

@@ -67,9 +67,9 @@ import numpy as np
 
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.document import geometry, view_hook
-from ThreePlanesWorkbench.engine.identification import METHODS  # a session's choices
-from ThreePlanesWorkbench.engine.params import RobotParameters
-from ThreePlanesWorkbench.engine.rotations import invert_transform, matrix_to_pose
+from ThreePlanesWorkbench.engine.calibrate.calibration import METHODS  # a session's choices
+from ThreePlanesWorkbench.engine.measure.rotations import invert_transform, matrix_to_pose
+from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 
 PLANE_PROPERTY_PREFIX = {"alpha": "Alpha", "beta": "Beta", "gamma": "Gamma"}
 

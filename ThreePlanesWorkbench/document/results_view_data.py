@@ -13,7 +13,7 @@ import numpy as np
 from ThreePlanesWorkbench.document.make import session_motors
 from ThreePlanesWorkbench.document.objects import (ResultProxy, SessionProxy, VerificationProxy,
                                                    kind_of, require_kind)
-from ThreePlanesWorkbench.engine.params import RobotParameters
+from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 from ThreePlanesWorkbench.usecases.results_content import results_content
 
 

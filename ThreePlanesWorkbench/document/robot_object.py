@@ -18,7 +18,7 @@ picked, not named):
   between its planar end faces).
 
 On recompute the Robot reads the features in the document frame {d}, and
-:func:`engine.robot_definition.define_robot` turns them into the nominal
+:func:`engine.robot.robot_definition.define_robot` turns them into the nominal
 parameters in the platform frame of its Planes object, with the checks
 (B on its track, |P - B| = l at home, links distinct, conditioning at
 home). ``NominalJson`` then holds the nominal (the SPEC's parameters
@@ -46,11 +46,11 @@ from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.document import cad_nominal, geometry
 from ThreePlanesWorkbench.document.objects import (_add, _Proxy, matrix_from_placement,
                                                    parameter_lines)
-from ThreePlanesWorkbench.engine.params import LINKS, RobotParameters
-from ThreePlanesWorkbench.engine.robot_definition import (CLOSURE_TOLERANCE_MM,
-                                                          ON_TRACK_TOLERANCE_MM, LinkGeometry,
-                                                          LinkProblem, RobotDefinition,
-                                                          define_robot)
+from ThreePlanesWorkbench.engine.robot.params import LINKS, RobotParameters
+from ThreePlanesWorkbench.engine.robot.robot_definition import (CLOSURE_TOLERANCE_MM,
+                                                                ON_TRACK_TOLERANCE_MM,
+                                                                LinkGeometry, LinkProblem,
+                                                                RobotDefinition, define_robot)
 
 ROBOT_TYPE = "ThreePlanes::Robot"
 #: Where a link's length comes from (``Link{i}LengthFrom``), the default first.

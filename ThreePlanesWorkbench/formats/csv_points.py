@@ -623,7 +623,7 @@ def file_table_kind(path):
 #: 20 points, nor of 9 or 21 planes of 8 points); a plane
 #: whose last point came after other rows (a block of 1 or 2) is no second
 #: measurement either. (A block copied unchanged is also refused when the planes
-#: are fitted: ``engine.planes`` refuses a point given twice.)
+#: are fitted: ``engine.measure.planes`` refuses a point given twice.)
 MIN_BLOCK_POINTS = 3
 
 

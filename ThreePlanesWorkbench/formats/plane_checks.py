@@ -7,7 +7,7 @@ and probe vectors or a fitted normal that disagree with the normal of the
 points by more than :data:`NORMAL_TOLERANCE_DEG`.
 
 The points' normal here is a plain SVD (total least squares) normal: the
-check needs only a direction, not the full fit of ``engine/planes.py``, and the
+check needs only a direction, not the full fit of ``engine/measure/planes.py``, and the
 formats layer stays free of the engine.
 """
 

@@ -19,7 +19,7 @@ One file is one pose (SPEC.md section 2). What is read:
 
 Uncompensated points (``Compensated`` false) are probe-ball centres: they are
 kept as they are with ``compensated=False`` and ``probe_radius`` set, and the
-plane fit (``engine/planes.fit_plane``) moves the plane one radius inward.
+plane fit (``engine/measure/planes.fit_plane``) moves the plane one radius inward.
 
 The XML is parsed with the standard library's expat, which never fetches
 external entities; a DOCTYPE or ENTITY declaration is refused outright (no

@@ -19,8 +19,8 @@ from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.document import make
 from ThreePlanesWorkbench.document.objects import ResultProxy
 from ThreePlanesWorkbench.document.robot_object import ROBOT_TYPE, robot_nominal
-from ThreePlanesWorkbench.engine.nominal import default_nominal
-from ThreePlanesWorkbench.engine.params import RobotParameters
+from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
+from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 from ThreePlanesWorkbench.usecases.parameter_files import read_parameters
 
 DEFAULT_SOURCE = "embedded default robot"

@@ -30,8 +30,9 @@ from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.document import make
 from ThreePlanesWorkbench.document.make import calibration_pose_errors
-from ThreePlanesWorkbench.engine.identifiability import EQUATIONS_PER_POSE, more_poses_needed
-from ThreePlanesWorkbench.engine.model_calibration import calibrate_model
+from ThreePlanesWorkbench.engine.calibrate.model_calibration import calibrate_model
+from ThreePlanesWorkbench.engine.identify.identifiability import (EQUATIONS_PER_POSE,
+                                                                  more_poses_needed)
 from ThreePlanesWorkbench.gui import preferences, session_data
 from ThreePlanesWorkbench.gui.forms import finder, load_form
 from ThreePlanesWorkbench.gui.icons import icon
@@ -42,7 +43,7 @@ from ThreePlanesWorkbench.report.tables import worst_rms_text
 #: (key, text shown, tooltip): short texts, the panel is narrow
 METHODS = (("full", "full (all points)", "Ours: all probe points at once (most accurate)"),
            ("seed", "seed (paper, eqn 9)", "The paper's: per link, eqn 9 on the measured poses"))
-#: The models beyond the 60 geometric parameters (engine/model_calibration.py): key given
+#: The models beyond the 60 geometric parameters (engine/calibrate/model_calibration.py): key given
 #: to calibrate_model, combo text, tooltip.
 MODELS = (("geometric", "geometric (60)", "The paper's 60 geometric parameters"),
           ("drive", "+ drives", "Per motor: scale, lead error at the screw pitch, backlash"),
@@ -83,7 +84,7 @@ class CalibrationJob:
             # The calibration's own diagnostics come back with its result (other
             # threads' warnings never reach this list).
             diagnostics = Diagnostics()
-            # The chosen model, checked against the CMM's noise (engine/adequacy.py).
+            # The chosen model, checked against the CMM's noise (engine/identify/adequacy.py).
             result = calibrate_model(nominal, measurements, motors, method=method,
                                      progress=self._progress, diagnostics=diagnostics,
                                      **self.model_options)
@@ -109,7 +110,7 @@ class CalibrationJob:
 
 def more_poses_text(data):
     """What the poses lack, in words ("" when they determine every unknown): how many more
-    poses at least (``engine.identifiability.more_poses_needed``)."""
+    poses at least (``engine.identify.identifiability.more_poses_needed``)."""
     if not data:
         return ""
     if "per_link" in data:  # the paper's method: each pose adds one equation per link

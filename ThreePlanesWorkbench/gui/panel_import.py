@@ -34,9 +34,9 @@ from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import PLANE_NAMES, parse_plane_map
 from ThreePlanesWorkbench.document import make
 from ThreePlanesWorkbench.document.objects import PLANE_PROPERTY_PREFIX
-from ThreePlanesWorkbench.engine import frames
-from ThreePlanesWorkbench.engine.identification import pair_poses
-from ThreePlanesWorkbench.engine.plane_labels import naming_check, naming_text
+from ThreePlanesWorkbench.engine.calibrate.calibration import pair_poses
+from ThreePlanesWorkbench.engine.measure import frames
+from ThreePlanesWorkbench.engine.measure.plane_labels import naming_check, naming_text
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.tables import read_motors
 from ThreePlanesWorkbench.gui import preferences, session_data
@@ -436,7 +436,7 @@ class ImportPointsPanel:
     def wrong_naming(self, fits):
         """Why the label mapping looks wrong against the picked CAD faces ("" when it fits
         or no faces are picked): at home the measured normals are the faces' turned by
-        one rotation (``engine.plane_labels``)."""
+        one rotation (``engine.measure.plane_labels``)."""
         planes = self.picked_planes()
         if planes is None:
             return ""

@@ -19,7 +19,7 @@ from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.points import PLANE_NAMES
 from ThreePlanesWorkbench.document import geometry, make
-from ThreePlanesWorkbench.engine import frames
+from ThreePlanesWorkbench.engine.measure import frames
 from ThreePlanesWorkbench.gui import overlays, preferences, selection
 from ThreePlanesWorkbench.gui.forms import finder, load_form
 from ThreePlanesWorkbench.gui.icons import icon

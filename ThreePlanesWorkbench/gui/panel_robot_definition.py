@@ -32,10 +32,10 @@ from ThreePlanesWorkbench.document import geometry, make, make_robot
 from ThreePlanesWorkbench.document.objects import matrix_from_placement
 from ThreePlanesWorkbench.document.robot_object import (LENGTH_SOURCES, LinkPicks, point_of,
                                                         read_robot, robot_picks, track_of)
-from ThreePlanesWorkbench.engine.params import LINKS
-from ThreePlanesWorkbench.engine.robot_definition import (CLOSURE_TOLERANCE_MM,
-                                                          ON_TRACK_TOLERANCE_MM,
-                                                          to_platform_frame, track_axis)
+from ThreePlanesWorkbench.engine.robot.params import LINKS
+from ThreePlanesWorkbench.engine.robot.robot_definition import (CLOSURE_TOLERANCE_MM,
+                                                                ON_TRACK_TOLERANCE_MM,
+                                                                to_platform_frame, track_axis)
 from ThreePlanesWorkbench.gui import overlays, robot_drawing
 from ThreePlanesWorkbench.gui.forms import finder, load_form
 from ThreePlanesWorkbench.gui.icons import icon

@@ -9,7 +9,7 @@ import FreeCAD
 import FreeCADGui
 
 from ThreePlanesWorkbench import resource_path
-from ThreePlanesWorkbench.engine import planning
+from ThreePlanesWorkbench.engine.plan import planning
 from ThreePlanesWorkbench.motion.dialects import DIALECTS
 
 PARAM_PATH = "User parameter:BaseApp/Preferences/Mod/ThreePlanes"

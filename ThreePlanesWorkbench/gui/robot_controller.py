@@ -16,7 +16,7 @@ import numpy as np
 
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.gui import preferences
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, WARN_STYLE
 from ThreePlanesWorkbench.motion import dialects

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from pivy import coin
 
-from ThreePlanesWorkbench.engine.robot_definition import track_axis
+from ThreePlanesWorkbench.engine.robot.robot_definition import track_axis
 
 COLOURS = {"current": (1.0, 0.55, 0.0), "ok": (0.1, 0.6, 0.1), "error": (0.85, 0.05, 0.05),
            "incomplete": (0.45, 0.45, 0.45)}

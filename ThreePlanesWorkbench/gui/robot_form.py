@@ -11,7 +11,7 @@ CMM box (``gui.robot_cmm``) and connects the widgets to the panel's methods.
 
 from PySide import QtCore, QtGui
 
-from ThreePlanesWorkbench.engine import planning
+from ThreePlanesWorkbench.engine.plan import planning
 from ThreePlanesWorkbench.gui import preferences
 from ThreePlanesWorkbench.gui.robot_cmm import CmmBox
 from ThreePlanesWorkbench.gui.forms import finder, load_form

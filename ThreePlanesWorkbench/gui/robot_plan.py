@@ -1,6 +1,6 @@
 """The Drive the robot panel's planner: K poses for the most accurate calibration.
 
-"Plan poses" asks the engine's planner (``engine.planning.plan_poses``) for K
+"Plan poses" asks the engine's planner (``engine.plan.planning.plan_poses``) for K
 poses within the workspace limits of its fields (translation mm, rotation deg,
 maximum condition number, as ``plan --translation/--rotation/--max-condition``)
 and the nominal's strokes, by its criterion (I or D, ``plan --criterion``), as
@@ -12,8 +12,9 @@ preferences and store what was planned with.
 
 import numpy as np
 
-from ThreePlanesWorkbench.engine import planning
-from ThreePlanesWorkbench.engine.identifiability import EQUATIONS_PER_POSE, more_poses_needed
+from ThreePlanesWorkbench.engine.identify.identifiability import (EQUATIONS_PER_POSE,
+                                                                  more_poses_needed)
+from ThreePlanesWorkbench.engine.plan import planning
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.atomic import check_writable
 from ThreePlanesWorkbench.formats.tables import write_poses

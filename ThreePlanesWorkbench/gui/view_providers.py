@@ -41,8 +41,8 @@ from pivy import coin
 from PySide import QtCore
 
 from ThreePlanesWorkbench.document.robot_object import read_robot, robot_picks
-from ThreePlanesWorkbench.engine.kinematics import forward_kinematics
-from ThreePlanesWorkbench.engine.params import RobotParameters
+from ThreePlanesWorkbench.engine.robot.kinematics import forward_kinematics
+from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 from ThreePlanesWorkbench.gui import overlays, preferences, robot_drawing
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.panel_planes import PickPlanesPanel

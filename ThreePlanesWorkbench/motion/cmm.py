@@ -32,9 +32,9 @@ import numpy as np
 from ThreePlanesWorkbench.core.diagnostics import collector
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements, PlanePoints
-from ThreePlanesWorkbench.engine.frames import measured_frames
-from ThreePlanesWorkbench.engine.planes import fit_plane
-from ThreePlanesWorkbench.engine.rotations import invert_transform, pose_to_matrix
+from ThreePlanesWorkbench.engine.measure.frames import measured_frames
+from ThreePlanesWorkbench.engine.measure.planes import fit_plane
+from ThreePlanesWorkbench.engine.measure.rotations import invert_transform, pose_to_matrix
 from ThreePlanesWorkbench.formats.load import read_from_folder, read_points
 from ThreePlanesWorkbench.motion.ipp import CmmError, surface_point
 from ThreePlanesWorkbench.motion.probe_path import DEFAULT_CLEARANCE_MM, CornerPath, corner_of

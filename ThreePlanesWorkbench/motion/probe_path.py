@@ -30,7 +30,7 @@ by the robot's errors, which the clearance must cover).
 
 import numpy as np
 
-from ThreePlanesWorkbench.engine.rotations import matrix_to_pose, pose_to_matrix
+from ThreePlanesWorkbench.engine.measure.rotations import matrix_to_pose, pose_to_matrix
 from ThreePlanesWorkbench.core.errors import InputError
 
 #: Default clearance, mm: the ball's centre keeps this far above a plane while moving;

@@ -18,11 +18,10 @@ A refused move raises :class:`MoveRefused`, an :class:`InputError` (exit status
 import numpy as np
 
 from ThreePlanesWorkbench.core.units import LINKS
-from ThreePlanesWorkbench.engine.identification_models import (model_inverse_kinematics,
-                                                             models_of)
-from ThreePlanesWorkbench.engine.kinematics import (UnreachablePoseError, forward_kinematics,
-                                                    inverse_kinematics)
-from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
+from ThreePlanesWorkbench.engine.identify.models import model_inverse_kinematics, models_of
+from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
+from ThreePlanesWorkbench.engine.robot.kinematics import (UnreachablePoseError, forward_kinematics,
+                                                          inverse_kinematics)
 from ThreePlanesWorkbench.core.errors import InputError
 
 #: Default feed cap (mm/min) when none is configured.
@@ -132,7 +131,7 @@ def displacements_for_poses(params, pose_vectors, limits, labels=None, start=Non
         if drive is None and compliance is None:
             h = inverse_kinematics(params, T)
         else:
-            # Calibrated drives or compliance (engine/identification_models.py): the rows
+            # Calibrated drives or compliance (engine/identify/models.py): the rows
             # are driven in order from home, the drive model inverted with each move's
             # direction.
             h, consistent = model_inverse_kinematics(params, T, drive, compliance, start, up)

@@ -85,8 +85,8 @@ from ThreePlanesWorkbench.motion.driver import (ConnectionLost, ControllerStateE
                                                 MotionFault, move_timeout)
 from ThreePlanesWorkbench.motion.safety import (MotionLimits, MoveRefused, check_path,
                                                 check_paths, displacements_for_poses)
-from ThreePlanesWorkbench.engine.identification_models import models_of
-from ThreePlanesWorkbench.engine.params import RobotParameters
+from ThreePlanesWorkbench.engine.identify.models import models_of
+from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 
 SCHEMA = "threeplanes/session-journal@1"
 

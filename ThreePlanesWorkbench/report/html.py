@@ -49,7 +49,7 @@ class ReportData:
     pose_label : str
         What the poses of the errors are (the plots' x axis).
     adequacy : dict, optional
-        The calibration's ``statistics["adequacy"]`` (engine/adequacy.py): its
+        The calibration's ``statistics["adequacy"]`` (engine/identify/adequacy.py): its
         verdict goes to the summary, its residual pattern to a figure.
     """
 

@@ -2,7 +2,7 @@
 
 Errors are ``(K, 6)`` arrays, reached minus desired pose, ``x, y, z`` in
 micrometres and ``phi, theta, psi`` in arc-minutes (as
-``engine.verification.pose_errors`` gives them), plotted against the
+``engine.verify.verification.pose_errors`` gives them), plotted against the
 verification pose number.
 
 - Fig. 4 / 5: position errors along x, y, z before / after calibration
@@ -107,7 +107,7 @@ def _save_atomic(fig, path):
     write_bytes_atomic(path, buffer.getvalue())
 
 
-#: File and title of the residual pattern figure (engine/adequacy.py's ``pattern``).
+#: File and title of the residual pattern figure (engine/identify/adequacy.py's ``pattern``).
 PATTERN_FIGURE = ("fig11_model_pattern.png",
                   "Residual pattern: apparent motor errors against displacement and direction "
                   "(a slope: scale; a gap between the colours: backlash; a wave: lead error), "

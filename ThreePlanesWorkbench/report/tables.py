@@ -7,16 +7,16 @@
   pose variable: x, y, z in micrometres and phi, theta, psi in arc-minutes.
 
 Pose errors come in as ``(K, 6)`` arrays, reached minus desired, in the
-units of :func:`ThreePlanesWorkbench.engine.verification.pose_errors`:
+units of :func:`ThreePlanesWorkbench.engine.verify.verification.pose_errors`:
 ``x, y, z`` in micrometres and ``phi, theta, psi`` in arc-minutes. This
 module only summarises; it computes no kinematics.
 """
 
 import numpy as np
 
-from ThreePlanesWorkbench.engine.params import LINK_PARAMETER_NAMES, LINKS
-from ThreePlanesWorkbench.engine.verification import COMPONENTS as POSE_VARIABLES
-from ThreePlanesWorkbench.engine.verification import UNITS as REPORT_UNITS
+from ThreePlanesWorkbench.engine.robot.params import LINK_PARAMETER_NAMES, LINKS
+from ThreePlanesWorkbench.engine.verify.verification import COMPONENTS as POSE_VARIABLES
+from ThreePlanesWorkbench.engine.verify.verification import UNITS as REPORT_UNITS
 
 
 #: Unit of each of a link's ten parameters: the joint centres P (in {p}) and B (in {b}) and

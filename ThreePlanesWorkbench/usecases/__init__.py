@@ -15,7 +15,7 @@ their input, call one, and show what it returns.
 - :mod:`.session_files`  the names of a session's journal and plan files
 - :mod:`.results_content` what the results view shows: Table I with units, Table II, the
                          figures, the identifiability report in words with the poses
-                         that would help (``engine.pose_advice``)
+                         that would help (``engine.plan.pose_advice``)
 - :mod:`.drive`          drive the robot: connect, move, stop, run or resume a
                          journaled session pose by pose (the command line's and
                          the panel's one loop)

@@ -2,7 +2,7 @@
 
 from ThreePlanesWorkbench.core.diagnostics import gathering
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.engine.model_calibration import calibrate_model
+from ThreePlanesWorkbench.engine.calibrate.model_calibration import calibrate_model
 from ThreePlanesWorkbench.formats.atomic import all_or_none
 from ThreePlanesWorkbench.formats.tables import read_motors
 from ThreePlanesWorkbench.usecases.campaign_points import read_campaign_points
@@ -19,13 +19,13 @@ def calibrate_campaign(points, motors, nominal, out=None, method="full", plane_m
 
     ``points`` (list of files or folders), ``motors`` (motors CSV) and
     ``nominal`` (parameters JSON) are read, the robot calibrated by ``method``
-    with the terms of ``model`` (``engine.model_calibration.calibrate_model``:
+    with the terms of ``model`` (``engine.calibrate.model_calibration.calibrate_model``:
     ``screw_pitch_mm``, ``harmonics``, ``gravity``, ``cmm_noise_um``) and, when
     ``out`` is given, the result written there as the SPEC's JSON
     with the fit's figures, and with ``pattern`` the model adequacy's residual
     pattern figure beside it: both or neither, and only once the whole
     calibration succeeded. Returns the
-    :class:`~ThreePlanesWorkbench.engine.calibration_result.CalibrationResult`
+    :class:`~ThreePlanesWorkbench.engine.identify.calibration_result.CalibrationResult`
     with every diagnostic of the reading and of the fit (also given to
     ``diagnostics``). Bad input raises ``InputError`` naming file and line;
     ``skip_unmapped`` as :func:`read_campaign_points`; ``read_progress(bytes read,

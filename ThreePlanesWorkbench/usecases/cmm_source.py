@@ -16,7 +16,7 @@ import re
 from dataclasses import dataclass
 
 from ThreePlanesWorkbench.core.errors import InputError, quoted
-from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.motion import cmm
 from ThreePlanesWorkbench.motion.ipp import DEFAULT_PORT, IppClient

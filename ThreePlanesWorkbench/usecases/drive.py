@@ -38,7 +38,7 @@ import numpy as np
 
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics, collector
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.engine.params import RobotParameters
+from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 from ThreePlanesWorkbench.motion import dialects, driver
 from ThreePlanesWorkbench.motion.grbl import GrblController
 from ThreePlanesWorkbench.motion.safety import check_path, check_paths

@@ -9,7 +9,7 @@ failed write leaves nothing half-written.
 
 import json
 
-from ThreePlanesWorkbench.engine.params import RobotParameters
+from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 from ThreePlanesWorkbench.formats.atomic import write_text_atomic
 from ThreePlanesWorkbench.formats.text import read_json
 
@@ -28,6 +28,6 @@ def write_parameters(path, params):
 
 
 def write_result(path, result):
-    """Write a calibration's result (``engine.calibration_result.CalibrationResult``):
+    """Write a calibration's result (``engine.identify.calibration_result.CalibrationResult``):
     the SPEC's parameters JSON with the fit's figures (``result.to_dict()``)."""
     write_text_atomic(path, json.dumps(result.to_dict(), indent=2) + "\n")

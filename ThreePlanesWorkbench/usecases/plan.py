@@ -6,9 +6,9 @@ import numpy as np
 
 from ThreePlanesWorkbench.core.diagnostics import gathering
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.engine import planning
-from ThreePlanesWorkbench.engine.design import full_method_jacobian
-from ThreePlanesWorkbench.engine.drive_planning import order_for_drives
+from ThreePlanesWorkbench.engine.plan import planning
+from ThreePlanesWorkbench.engine.plan.design import full_method_jacobian
+from ThreePlanesWorkbench.engine.plan.drive_planning import order_for_drives
 from ThreePlanesWorkbench.formats.atomic import all_or_none
 from ThreePlanesWorkbench.formats.tables import write_motors, write_poses
 from ThreePlanesWorkbench.motion.safety import parse_stroke
@@ -31,9 +31,9 @@ def plan_to_files(nominal, count, out, motors_out=None,
     strokes; ``translation`` (mm) and ``rotation`` (deg) bound every pose
     component; ``noise_um`` and ``points_per_plane`` are the CMM's for the
     predicted error. With ``model`` "drive" (``screw_pitch_mm``, ``harmonics``)
-    the poses are ordered for the backlash (``engine.drive_planning``) and
+    the poses are ordered for the backlash (``engine.plan.drive_planning``) and
     written in that order. Returns ``(plan, drive)``: the
-    :class:`~ThreePlanesWorkbench.engine.planning.Plan` and the drive ordering
+    :class:`~ThreePlanesWorkbench.engine.plan.planning.Plan` and the drive ordering
     (None for the geometric model); limits no plan can overcome are told to
     ``diagnostics``.
     """

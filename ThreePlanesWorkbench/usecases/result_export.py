@@ -3,7 +3,7 @@
 import json
 import os
 
-from ThreePlanesWorkbench.engine.params import RobotParameters
+from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 from ThreePlanesWorkbench.formats.atomic import all_or_none, make_folder, write_text_atomic
 from ThreePlanesWorkbench.report.html import write_report
 from ThreePlanesWorkbench.report.plots import FIGURES

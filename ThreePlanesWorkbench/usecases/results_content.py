@@ -13,7 +13,7 @@ returns a :class:`ResultsContent` of texts and tables the GUI only lays out.
 - Table II: RMS pose errors before and after, in the units asked for (the report's
   are um and arc-minutes).
 - The identifiability report: what the poses cannot determine, in words, and the
-  single motions from home that would help most (``engine.pose_advice``, on the
+  single motions from home that would help most (``engine.plan.pose_advice``, on the
   full method's Jacobian of the poses measured, at the nominal geometry: the design the
   robot is driven by, sound even when an ill-determined fit is far off).
 """
@@ -24,9 +24,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ThreePlanesWorkbench.engine.identifiability import (EQUATIONS_PER_POSE, WEAK_RTOL,
-                                                         more_poses_needed)
-from ThreePlanesWorkbench.engine.pose_advice import advise_poses
+from ThreePlanesWorkbench.engine.identify.identifiability import (EQUATIONS_PER_POSE, WEAK_RTOL,
+                                                                  more_poses_needed)
+from ThreePlanesWorkbench.engine.plan.pose_advice import advise_poses
 from ThreePlanesWorkbench.report.plots import (FIGURES, PATTERN_FIGURE, make_figure,
                                                make_pattern_figure)
 from ThreePlanesWorkbench.report.tables import (LINK_PARAMETER_NAMES, PARAMETER_UNITS,
@@ -71,7 +71,7 @@ class ResultsContent:
     table_two_note: str
     figures: list = field(default_factory=list)
     identifiability: list = field(default_factory=list)   # paragraphs of plain text
-    advice: object = None                                 # engine.pose_advice.PoseAdvice
+    advice: object = None                                 # engine.plan.pose_advice.PoseAdvice
     warnings: list = field(default_factory=list)          # what the calibration warned of
     #: Table II of each verification of this calibration: (title, note, cells)
     verification_tables: list = field(default_factory=list)
@@ -175,7 +175,7 @@ def table_one_view_cells(nominal, identified, std=None):
 
 def model_term_cells(summary):
     """Table I's rows of the terms beyond the geometry (``statistics["model"]`` of a drive or
-    compliance calibration, ``engine.identification_models.term_results``), in their
+    compliance calibration, ``engine.identify.models.term_results``), in their
     units; the nominal has none of them, so nominal is 0 and identified - nominal the value
     (the centre of mass has no nominal); a term the data did not show is "fixed at 0". No
     rows without such terms."""
@@ -240,7 +240,7 @@ def _fixed(value, decimals, sign=False):
 
 # -- identifiability in words -------------------------------------------------------------
 def unknown_words(label):
-    """An unknown of the full method (``identification_full.unknown_labels``) in words."""
+    """An unknown of the full method (``identify.full.unknown_labels``) in words."""
     if label.startswith("link "):
         head, name = label.rsplit(" ", 1)
         link = head.split()[1]
@@ -349,7 +349,7 @@ def identifiability_paragraphs(data, advice=None, poses=0, missing_h_reason=None
 
     ``data``: ``CalibrationResult.identifiability`` (full method: rank, unknowns, rows,
     condition, unresolved, weak; seed method: per_link); ``advice``: the
-    ``engine.pose_advice.PoseAdvice`` of the poses measured (None: not worked out,
+    ``engine.plan.pose_advice.PoseAdvice`` of the poses measured (None: not worked out,
     ``missing_h_reason`` says why); ``poses``: how many poses were used; ``std`` (60,)
     the parameters' standard deviations (mm, unit-free) for the least precise ones.
     """
@@ -477,7 +477,7 @@ def precision_paragraphs(std):
 
 
 def advice_paragraphs(advice, missing_h_reason=None, fit_determined=False):
-    """Which motions from home would help most, in words (``engine.pose_advice``).
+    """Which motions from home would help most, in words (``engine.plan.pose_advice``).
 
     ``fit_determined``: the calibration's own report found every unknown determined; when
     the advice's analysis at the nominal does not, the words say why both are true."""

@@ -1,9 +1,9 @@
 """A campaign measured on the digital twin, written as the SPEC's files (``simulate``).
 
-The twin (``engine/twin.py``) measures; this writes what it measured into a
+The twin (``engine/simulate/twin.py``) measures; this writes what it measured into a
 folder: ``points.csv`` (probe points with i,j,k), ``motors.csv``,
 ``nominal.json``, ``truth.json`` (the true parameters plus the twin's keys,
-``engine.twin.DigitalTwin.campaign``) and ``true_poses.csv`` (the true bTp of
+``engine.simulate.twin.DigitalTwin.campaign``) and ``true_poses.csv`` (the true bTp of
 every pose).
 """
 

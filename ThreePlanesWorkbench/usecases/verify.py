@@ -2,7 +2,7 @@
 
 from ThreePlanesWorkbench.core.diagnostics import gathering
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.engine.verification import COMPONENTS, verify_measured
+from ThreePlanesWorkbench.engine.verify.verification import COMPONENTS, verify_measured
 from ThreePlanesWorkbench.formats.atomic import write_text_atomic
 from ThreePlanesWorkbench.formats.tables import format_table, read_poses
 from ThreePlanesWorkbench.usecases.campaign_points import read_campaign_points

@@ -7,10 +7,10 @@ import FreeCAD
 import numpy as np
 
 from ThreePlanesWorkbench.document import cad_nominal, make
-from ThreePlanesWorkbench.engine.nominal import default_nominal
-from ThreePlanesWorkbench.engine.params import RobotParameters
-from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
-from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
+from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
+from ThreePlanesWorkbench.engine.robot.params import RobotParameters
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
 from ThreePlanesWorkbench.core.errors import InputError
 from tp_docfixtures import new_document, robot_with_planes, snapshot

@@ -12,7 +12,7 @@ import numpy as np
 
 import ThreePlanesWorkbench
 from ThreePlanesWorkbench.document import make
-from ThreePlanesWorkbench.engine.nominal import default_nominal
+from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
 from ThreePlanesWorkbench.report.plots import FIGURES
 
 

@@ -15,5 +15,5 @@ class TestThreePlanesInstalledInConsole(unittest.TestCase):
 
     def test_console_mode_has_no_gui(self):
         self.assertFalse(FreeCAD.GuiUp)
-        import ThreePlanesWorkbench.engine.params
+        import ThreePlanesWorkbench.engine.robot.params
         self.assertNotIn("ThreePlanesWorkbench.gui", sys.modules)

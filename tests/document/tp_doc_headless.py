@@ -11,7 +11,7 @@ import numpy as np
 
 import ThreePlanesWorkbench
 from ThreePlanesWorkbench.document import make, make_robot
-from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.usecases.simulated_campaign import write_simulated_campaign
 from tp_docfixtures import robot_with_planes
 from tp_robotfixtures import ball_picks, build_primitive_robot, planes_on

@@ -12,7 +12,7 @@ import FreeCAD
 import Part
 from FreeCAD import Vector
 
-from ThreePlanesWorkbench.engine import frames
+from ThreePlanesWorkbench.engine.measure import frames
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 
 

@@ -12,7 +12,7 @@ import numpy as np
 
 from ThreePlanesWorkbench.document import make
 from ThreePlanesWorkbench.document.objects import kind_of
-from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from tp_docfixtures import new_document, placement_matrix, robot_with_planes
 
 KINDS = ("ThreePlanes::Planes", "ThreePlanes::Session", "ThreePlanes::Measurement",

@@ -6,7 +6,7 @@ import numpy as np
 import Part
 
 from ThreePlanesWorkbench.document import make
-from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
+from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
 from ThreePlanesWorkbench.core.errors import InputError
 from tp_docfixtures import new_document, placement_matrix, robot_with_planes, snapshot
 

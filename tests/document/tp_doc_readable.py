@@ -13,8 +13,8 @@ import numpy as np
 
 from ThreePlanesWorkbench.document import make
 from ThreePlanesWorkbench.document.objects import kind_of
-from ThreePlanesWorkbench.engine.params import RobotParameters
-from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.engine.robot.params import RobotParameters
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from tp_docfixtures import new_document
 
 FIXTURE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data",
@@ -90,7 +90,7 @@ class TestReadableProperties(unittest.TestCase):
     def test_the_robot_shows_its_nominal_in_words(self):
         import json
         from ThreePlanesWorkbench.document import make_robot
-        from ThreePlanesWorkbench.engine.nominal import default_nominal
+        from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
         from tp_robotfixtures import ball_picks, build_primitive_robot, planes_on
         doc = new_document(self, "ReadableRobot")
         objects = build_primitive_robot(doc, default_nominal())

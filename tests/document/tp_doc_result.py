@@ -6,8 +6,8 @@ import FreeCAD
 import numpy as np
 
 from ThreePlanesWorkbench.document import make
-from ThreePlanesWorkbench.engine.params import SCHEMA, RobotParameters
-from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.engine.robot.params import SCHEMA, RobotParameters
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.core.errors import InputError
 from tp_docfixtures import new_document, snapshot
 
@@ -174,7 +174,7 @@ class TestTableSheetsShowTheirTexts(unittest.TestCase):
 
 class TestResultTransactions(unittest.TestCase):
     def setUp(self):
-        from ThreePlanesWorkbench.engine.identification import calibrate
+        from ThreePlanesWorkbench.engine.calibrate.calibration import calibrate
         self.twin, self.doc, self.session = _calibrated(new_document(self, "ResultTx"),
                                                         poses=12)
         self.calibration = calibrate(self.twin.nominal, make.session_measurements(self.session),
@@ -266,7 +266,8 @@ class TestCalibrateSessionModels(unittest.TestCase):
     """``calibrate_session`` with the drive term: the Result's parameters carry it."""
 
     def test_the_drive_terms_go_into_the_results_parameters(self):
-        from ThreePlanesWorkbench.engine.twin_effects import make_effects_twin, random_drives
+        from ThreePlanesWorkbench.engine.simulate.twin_effects import (make_effects_twin,
+                                                                       random_drives)
         doc = FreeCAD.newDocument("ResultDriveModel")
         self.addCleanup(FreeCAD.closeDocument, doc.Name)
         twin = make_effects_twin(3, drives=random_drives(np.random.default_rng(103)))

@@ -14,9 +14,9 @@ import ThreePlanesWorkbench
 from ThreePlanesWorkbench.document import cad_nominal, make, make_robot
 from ThreePlanesWorkbench.document.objects import vector
 from ThreePlanesWorkbench.document.robot_object import robot_nominal
-from ThreePlanesWorkbench.engine.kinematics import inverse_kinematics
-from ThreePlanesWorkbench.engine.nominal import default_nominal
-from ThreePlanesWorkbench.engine.rotations import invert_transform, pose_to_matrix
+from ThreePlanesWorkbench.engine.measure.rotations import invert_transform, pose_to_matrix
+from ThreePlanesWorkbench.engine.robot.kinematics import inverse_kinematics
+from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
 from ThreePlanesWorkbench.core.errors import InputError
 from tp_docfixtures import new_document, placement_matrix, robot_with_planes, snapshot
 from tp_robotfixtures import EXACT_MM, STEP_MM, ball_picks, build_primitive_robot, \
@@ -336,7 +336,7 @@ class TestRobotFromNamingConvention(unittest.TestCase):
 
 class TestSessionFollowsItsRobot(unittest.TestCase):
     def test_each_calibration_starts_from_the_robots_current_nominal(self):
-        from ThreePlanesWorkbench.engine.twin import make_twin
+        from ThreePlanesWorkbench.engine.simulate.twin import make_twin
         twin = make_twin(seed=3)
         doc = new_document(self, "RobotCalibrate")
         built, planes = robot_with_planes(doc)

@@ -17,8 +17,8 @@ import numpy as np
 
 from ThreePlanesWorkbench.document import make
 from ThreePlanesWorkbench.document.objects import kind_of
-from ThreePlanesWorkbench.engine.params import RobotParameters
-from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.engine.robot.params import RobotParameters
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 
 DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data")
 FIXTURE = os.path.join(DATA, "threeplanes_v1.FCStd")

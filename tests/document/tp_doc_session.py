@@ -4,8 +4,8 @@ import unittest
 import numpy as np
 
 from ThreePlanesWorkbench.document import make
-from ThreePlanesWorkbench.engine.rotations import invert_transform
-from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.engine.measure.rotations import invert_transform
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 from ThreePlanesWorkbench.usecases.simulated_campaign import write_simulated_campaign

@@ -3,7 +3,7 @@ import FreeCAD
 import numpy as np
 
 from ThreePlanesWorkbench.document import demo_model, make
-from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 
 
 def new_document(test, name):

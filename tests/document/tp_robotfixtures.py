@@ -7,7 +7,7 @@ import Part
 from ThreePlanesWorkbench.document import demo_model, make
 from ThreePlanesWorkbench.document.objects import placement_from_matrix, vector
 from ThreePlanesWorkbench.document.robot_object import LinkPicks, element_shape
-from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
+from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
 
 #: Where the robot stands in the document: {p} at home seen from {d}.
 dTp = pose_to_matrix([312.0, -145.0, 460.0, 27.0, 1.5, -2.0])

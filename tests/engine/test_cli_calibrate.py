@@ -4,9 +4,9 @@ import json
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.engine.identification import calibrate
-from ThreePlanesWorkbench.engine.params import RobotParameters, link_parameter_labels
-from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.engine.calibrate.calibration import calibrate
+from ThreePlanesWorkbench.engine.robot.params import RobotParameters, link_parameter_labels
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.tables import read_motors
 from ThreePlanesWorkbench.usecases.parameter_files import read_parameters
@@ -88,7 +88,7 @@ def test_bad_nominal_and_bad_method(campaign, tmp_path):
 
 def test_default_full_method_beats_the_seed_on_held_out_poses(campaign, tmp_path):
     """Default method on the twin's files, then both results verified on 50 new poses."""
-    from ThreePlanesWorkbench.engine.verification import verify
+    from ThreePlanesWorkbench.engine.verify.verification import verify
     folder, twin = campaign
     results = {}
     for method in ("full", "seed"):

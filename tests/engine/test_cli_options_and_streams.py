@@ -55,8 +55,8 @@ def test_robot_move_takes_a_negative_pose_and_stroke(bare_nominal, stroke, tmp_p
     assert "> ?" in (tmp_path / "threeplanes-robot.log").read_text()
     # the displacements of that pose, not of another: the inverse kinematics of the pose
     # read with its signs (any sign lost moves some link by 0.1 mm or more)
-    from ThreePlanesWorkbench.engine.kinematics import inverse_kinematics
-    from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
+    from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
+    from ThreePlanesWorkbench.engine.robot.kinematics import inverse_kinematics
     from ThreePlanesWorkbench.usecases.parameter_files import read_parameters
     expected = inverse_kinematics(read_parameters(str(bare_nominal)),
                                   pose_to_matrix([-1, 2, -1, 0.5, -0.3, 1]))

@@ -7,9 +7,9 @@ import sys
 import numpy as np
 from cli_runner import run_cli
 
-from ThreePlanesWorkbench.engine import kinematics
-from ThreePlanesWorkbench.engine.nominal import default_nominal
-from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
+from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
+from ThreePlanesWorkbench.engine.robot import kinematics
+from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
 from ThreePlanesWorkbench.formats.tables import read_motors, read_poses
 
 # Small runs: few candidates and random plans keep each call to a second or two.
@@ -132,7 +132,7 @@ def test_refused_second_output_leaves_no_first_one(tmp_path):
     import json
     import subprocess
     import sys
-    from ThreePlanesWorkbench.engine.nominal import default_nominal
+    from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     nominal = tmp_path / "nominal.json"
     nominal.write_text(json.dumps(default_nominal().to_dict()))

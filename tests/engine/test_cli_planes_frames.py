@@ -4,7 +4,8 @@ import csv
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.engine.rotations import invert_transform, matrix_to_pose, pose_to_matrix
+from ThreePlanesWorkbench.engine.measure.rotations import (invert_transform, matrix_to_pose,
+                                                           pose_to_matrix)
 from ThreePlanesWorkbench.formats.tables import read_poses
 from cli_runner import run_cli
 
@@ -184,7 +185,7 @@ def test_nearly_parallel_planes_exit_2_with_angles(tmp_path, gamma_normal, messa
 
 def test_plane_rows_of_a_fitted_feature_and_a_three_point_plane():
     from ThreePlanesWorkbench.cli.planes import plane_rows
-    from ThreePlanesWorkbench.engine.planes import PlaneFit, fit_plane
+    from ThreePlanesWorkbench.engine.measure.planes import PlaneFit, fit_plane
     fits = {5: {"alpha": PlaneFit.from_feature([1, 2, 3], [0, 0, 1]),
                 "beta": fit_plane([[0, 0, 0], [1, 0, 0], [0, 0, 1]], ijk=[[0, -1, 0]] * 3)}}
     feature, three = plane_rows(fits)

@@ -18,7 +18,7 @@ import sys
 import pytest
 
 from ThreePlanesWorkbench import cli
-from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.usecases.parameter_files import read_parameters
 from ThreePlanesWorkbench.usecases.simulated_campaign import write_simulated_campaign
 

@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 from cli_runner import run_cli
 
-from ThreePlanesWorkbench.engine.kinematics import inverse_kinematics
-from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
-from ThreePlanesWorkbench.engine.twin import make_twin
-from ThreePlanesWorkbench.engine.verification import pose_errors
+from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
+from ThreePlanesWorkbench.engine.robot.kinematics import inverse_kinematics
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
+from ThreePlanesWorkbench.engine.verify.verification import pose_errors
 from ThreePlanesWorkbench.formats.csv_points import write_points_csv
 from ThreePlanesWorkbench.formats.tables import read_motors, write_poses
 from ThreePlanesWorkbench.usecases.simulated_campaign import write_simulated_campaign
@@ -108,7 +108,7 @@ def test_the_output_may_not_be_an_input(verified):
 
 def test_params_are_not_needed_but_the_rows_keep_their_pose_numbers():
     # The engine call the command makes: no model, h left out.
-    from ThreePlanesWorkbench.engine.verification import verify_measured
+    from ThreePlanesWorkbench.engine.verify.verification import verify_measured
     twin = make_twin(seed=9, noise_um=0.0)
     desired = np.vstack([np.zeros(6), twin.random_poses(3, rng=np.random.default_rng(1))])
     h = twin.motors_for(desired)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.formats.csv_points import write_points_csv
 from ThreePlanesWorkbench.motion import cmm
 from ThreePlanesWorkbench.motion.session import PlannedPose

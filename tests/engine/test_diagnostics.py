@@ -6,9 +6,9 @@ import pytest
 
 from ThreePlanesWorkbench.core.diagnostics import (NOTE, WARNING, Diagnostic, Diagnostics,
                                                    ThreePlanesWarning, collector, gathering)
-from ThreePlanesWorkbench.engine.identification import calibrate
-from ThreePlanesWorkbench.engine.nominal import default_nominal
-from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.engine.calibrate.calibration import calibrate
+from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.formats.load import read_points
 
 #: A points CSV whose plane A has all-zero probe vectors (a reader's diagnostic, line 2).

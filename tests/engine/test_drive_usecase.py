@@ -15,7 +15,7 @@ import pytest
 
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.motion import simulator as sim_module
 from ThreePlanesWorkbench.motion.cmm import TwinSource
 from ThreePlanesWorkbench.motion.driver import ControllerStateError

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from ThreePlanesWorkbench.engine import frames
-from ThreePlanesWorkbench.engine.rotations import invert_transform, pose_to_matrix
+from ThreePlanesWorkbench.engine.measure import frames
+from ThreePlanesWorkbench.engine.measure.rotations import invert_transform, pose_to_matrix
 from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
@@ -262,7 +262,7 @@ def test_ill_conditioned_campaign_warns_once_with_the_worst_pose():
 
 
 def _twin_measurements(negate=False, drop=False):
-    from ThreePlanesWorkbench.engine.twin import make_twin
+    from ThreePlanesWorkbench.engine.simulate.twin import make_twin
     twin = make_twin(seed=4)
     m = twin.measure(twin.calibration_motors(3))
     for pp in m.planes:
@@ -275,7 +275,7 @@ def _twin_measurements(negate=False, drop=False):
 
 def test_approach_vectors_pointing_into_the_material_are_warned():
     import warnings
-    from ThreePlanesWorkbench.engine.frames import measured_frames
+    from ThreePlanesWorkbench.engine.measure.frames import measured_frames
     from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
 
     def messages(m):

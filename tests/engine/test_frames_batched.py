@@ -8,9 +8,9 @@ import warnings
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.engine import frames, planes
-from ThreePlanesWorkbench.engine.planes import fit_plane
-from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
+from ThreePlanesWorkbench.engine.measure import frames, planes
+from ThreePlanesWorkbench.engine.measure.planes import fit_plane
+from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
 from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints

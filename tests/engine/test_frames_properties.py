@@ -5,9 +5,9 @@ import numpy as np
 from hypothesis import assume, given, settings, strategies as st
 from scipy.spatial.transform import Rotation
 
-from ThreePlanesWorkbench.engine import frames
-from ThreePlanesWorkbench.engine.rotations import (invert_transform, matrix_to_pose,
-                                                   pose_to_matrix)
+from ThreePlanesWorkbench.engine.measure import frames
+from ThreePlanesWorkbench.engine.measure.rotations import (invert_transform, matrix_to_pose,
+                                                           pose_to_matrix)
 from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 

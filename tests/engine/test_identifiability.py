@@ -2,11 +2,11 @@
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.engine import design
-from ThreePlanesWorkbench.engine import identifiability as idf
-from ThreePlanesWorkbench.engine import identification_full as full
-from ThreePlanesWorkbench.engine.nominal import default_nominal
-from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.engine.identify import identifiability as idf
+from ThreePlanesWorkbench.engine.identify import full
+from ThreePlanesWorkbench.engine.plan import design
+from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 
 
 @pytest.fixture(scope="module")

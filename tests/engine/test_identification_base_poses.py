@@ -7,9 +7,11 @@ never sees).
 """
 import numpy as np
 
-from ThreePlanesWorkbench.engine import identification, twin as twin_module, verification
-from ThreePlanesWorkbench.engine.frames import measured_frames
-from ThreePlanesWorkbench.engine.rotations import invert_transform
+from ThreePlanesWorkbench.engine.calibrate import calibration
+from ThreePlanesWorkbench.engine.measure.frames import measured_frames
+from ThreePlanesWorkbench.engine.measure.rotations import invert_transform
+from ThreePlanesWorkbench.engine.simulate import twin as twin_module
+from ThreePlanesWorkbench.engine.verify import verification
 
 
 def campaign(seed):
@@ -19,7 +21,7 @@ def campaign(seed):
     twin = twin_module.make_twin(seed=seed, noise_um=2.0, layout="random")
     h = twin.calibration_motors(20)
     measurements = twin.measure(h)
-    result = identification.calibrate(twin.nominal, measurements, (np.arange(len(h)), h))
+    result = calibration.calibrate(twin.nominal, measurements, (np.arange(len(h)), h))
     return twin, h, measurements, result
 
 
@@ -50,6 +52,6 @@ def test_home_noise_bias_is_removed():
 def test_seed_method_has_no_base_poses_of_its_own():
     twin = twin_module.make_twin(seed=1)
     h = twin.calibration_motors(20)
-    result = identification.calibrate(twin.nominal, twin.measure(h), (np.arange(len(h)), h),
-                                       method="seed")
+    result = calibration.calibrate(twin.nominal, twin.measure(h), (np.arange(len(h)), h),
+                                   method="seed")
     assert result.measured_in_base is None

@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from ThreePlanesWorkbench.engine import identification_full as full
-from ThreePlanesWorkbench.engine.identification import calibrate
-from ThreePlanesWorkbench.engine.kinematics import forward_kinematics
-from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.engine.calibrate.calibration import calibrate
+from ThreePlanesWorkbench.engine.identify import full
+from ThreePlanesWorkbench.engine.robot.kinematics import forward_kinematics
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints

@@ -3,10 +3,10 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from ThreePlanesWorkbench.engine.identification_seed import identify_seed
-from ThreePlanesWorkbench.engine.kinematics import inverse_kinematics
-from ThreePlanesWorkbench.engine.nominal import default_nominal
-from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
+from ThreePlanesWorkbench.engine.identify.seed import identify_seed
+from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
+from ThreePlanesWorkbench.engine.robot.kinematics import inverse_kinematics
+from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
 from ThreePlanesWorkbench.core.errors import InputError
 from tests.engine.test_kinematics import random_poses, skewed_robot
 
@@ -72,9 +72,9 @@ def test_too_few_poses_is_refused():
 # -- through calibrate(): the twin's probe points, frames (eqns 5-6), held-out verification --
 
 def test_calibrate_seed_on_the_twin_reduces_held_out_errors():
-    from ThreePlanesWorkbench.engine.identification import calibrate
-    from ThreePlanesWorkbench.engine.twin import make_twin
-    from ThreePlanesWorkbench.engine.verification import verify
+    from ThreePlanesWorkbench.engine.calibrate.calibration import calibrate
+    from ThreePlanesWorkbench.engine.simulate.twin import make_twin
+    from ThreePlanesWorkbench.engine.verify.verification import verify
     twin = make_twin(seed=1)
     h = twin.calibration_motors(20)
     result = calibrate(twin.nominal, twin.measure(h), {k: row for k, row in enumerate(h)},
@@ -92,8 +92,8 @@ def test_calibrate_seed_on_the_twin_reduces_held_out_errors():
 
 
 def test_pairing_of_measurements_and_motors():
-    from ThreePlanesWorkbench.engine.identification import pair_poses
-    from ThreePlanesWorkbench.engine.twin import make_twin
+    from ThreePlanesWorkbench.engine.calibrate.calibration import pair_poses
+    from ThreePlanesWorkbench.engine.simulate.twin import make_twin
     from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
     twin = make_twin(seed=2)
     h = twin.calibration_motors(3)
@@ -116,8 +116,8 @@ def test_poses_that_do_not_determine_the_links_are_warned_about():
     missed by hundreds of um (the issue's 77 um / 11.5' case): the paper's method must
     say so, as the full method does; poses that rotate +-4 deg give no warning."""
     from ThreePlanesWorkbench.core.diagnostics import Diagnostics
-    from ThreePlanesWorkbench.engine.identification import calibrate
-    from ThreePlanesWorkbench.engine.twin import make_twin
+    from ThreePlanesWorkbench.engine.calibrate.calibration import calibrate
+    from ThreePlanesWorkbench.engine.simulate.twin import make_twin
     twin = make_twin(seed=2)
     warned = {}
     for rotation in (0.0, 4.0):

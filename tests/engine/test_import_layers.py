@@ -14,6 +14,11 @@ of a layer above nor of a sibling in braces. The engine, besides, imports no
 reader or writer (``formats``) and opens no file (issue 18). The package's
 ``__init__`` (paths and version) sits with ``core``; ``__main__`` (``python3 -m``)
 above ``cli``.
+
+Inside the engine, its stages (sub-packages) follow the data the same way, lowest
+first, and every engine module sits in one::
+
+    measure < robot < {simulate, identify, verify} < plan < calibrate
 """
 
 import ast
@@ -29,6 +34,11 @@ PACKAGE_DIR = os.path.dirname(os.path.abspath(ThreePlanesWorkbench.__file__))
 #: Layer name -> rank; equal ranks are siblings, which may not import each other.
 LAYER_RANK = {"core": 0, "formats": 1, "engine": 2, "motion": 3, "report": 3, "usecases": 4,
               "document": 5, "gui": 6, "cli": 6, "__main__": 7}
+
+
+#: Inside the engine: stage (sub-package of ``engine``) -> rank, as :data:`LAYER_RANK`.
+ENGINE_STAGE_RANK = {"measure": 0, "robot": 1, "simulate": 2, "identify": 2, "verify": 2,
+                     "plan": 3, "calibrate": 4}
 
 
 def package_modules():
@@ -88,6 +98,13 @@ def layer_of(module):
     return "core" if len(parts) == 1 else parts[1]
 
 
+def stage_of(module):
+    """The engine stage of a dotted module name of the engine: its folder under
+    ``engine`` (None for ``engine`` itself)."""
+    parts = module.split(".")
+    return parts[2] if len(parts) > 2 else None
+
+
 def find_cycle(graph):
     """One import cycle as a list of modules (first repeated last), or None."""
     state = {}
@@ -120,10 +137,10 @@ GRAPH = import_graph()
 
 def test_the_graph_sees_function_level_and_relative_imports():
     tree = ast.parse("from . import b\nfrom ..core import errors\n"
-                     "def f():\n    import ThreePlanesWorkbench.engine.kinematics\n")
+                     "def f():\n    import ThreePlanesWorkbench.engine.robot.kinematics\n")
     names = {n for n, _ in imported_names(tree, f"{PACKAGE}.motion.a", is_package=False)}
     assert {f"{PACKAGE}.motion.b", f"{PACKAGE}.core.errors",
-            f"{PACKAGE}.engine.kinematics"} <= names
+            f"{PACKAGE}.engine.robot.kinematics"} <= names
     # ``from package import module`` is an edge to the module itself.
     assert f"{PACKAGE}.motion.simulator" in GRAPH[f"{PACKAGE}.motion.urlhandler.protocol_tpsim"]
 
@@ -209,3 +226,24 @@ def test_the_engine_opens_no_file_and_imports_no_reader():
             tree = ast.parse(f.read(), filename=path)
         wrong += [f"{module} (line {line}) calls {call}" for call, line in file_openings(tree)]
     assert not wrong, "the engine touches files:\n" + "\n".join(wrong)
+
+
+def test_every_engine_module_sits_in_a_stage():
+    loose = sorted(m for m in GRAPH if layer_of(m) == "engine" and m != f"{PACKAGE}.engine"
+                   and stage_of(m) not in ENGINE_STAGE_RANK)
+    assert not loose, (f"engine modules outside the stages {sorted(ENGINE_STAGE_RANK)}: "
+                       f"{loose}; put them in one (README, 'How the code is laid out')")
+
+
+@pytest.mark.parametrize("stage", sorted(ENGINE_STAGE_RANK))
+def test_engine_imports_point_down_the_stage_order(stage):
+    wrong = []
+    for module, edges in sorted(GRAPH.items()):
+        if layer_of(module) != "engine" or stage_of(module) != stage:
+            continue
+        for target, line in sorted(edges.items()):
+            other = stage_of(target) if layer_of(target) == "engine" else None
+            if other and other != stage and ENGINE_STAGE_RANK[other] >= ENGINE_STAGE_RANK[stage]:
+                wrong.append(f"{module} (line {line}) imports {target}")
+    assert not wrong, (f"engine.{stage} imports a stage above or beside it:\n"
+                       + "\n".join(wrong))

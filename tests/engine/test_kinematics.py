@@ -2,10 +2,10 @@
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.engine import kinematics as kin
-from ThreePlanesWorkbench.engine.nominal import default_nominal
-from ThreePlanesWorkbench.engine.params import RobotParameters
-from ThreePlanesWorkbench.engine.rotations import matrix_to_pose, pose_to_matrix
+from ThreePlanesWorkbench.engine.measure.rotations import matrix_to_pose, pose_to_matrix
+from ThreePlanesWorkbench.engine.robot import kinematics as kin
+from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
+from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 
 SPAN = np.array([8.0, 8.0, 8.0, 4.0, 4.0, 4.0])  # mm, deg: the calibration workspace
 

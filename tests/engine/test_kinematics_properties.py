@@ -2,10 +2,10 @@
 import numpy as np
 from hypothesis import given, settings, strategies as st
 
-from ThreePlanesWorkbench.engine import kinematics as kin
-from ThreePlanesWorkbench.engine.nominal import default_nominal
-from ThreePlanesWorkbench.engine.rotations import matrix_to_pose, pose_to_matrix
-from ThreePlanesWorkbench.engine.twin import perturbed_truth
+from ThreePlanesWorkbench.engine.measure.rotations import matrix_to_pose, pose_to_matrix
+from ThreePlanesWorkbench.engine.robot import kinematics as kin
+from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
+from ThreePlanesWorkbench.engine.simulate.twin import perturbed_truth
 
 poses = st.lists(st.floats(-1.0, 1.0), min_size=6, max_size=6).map(
     lambda v: np.array(v) * [8.0, 8.0, 8.0, 4.0, 4.0, 4.0])

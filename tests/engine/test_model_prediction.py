@@ -1,12 +1,13 @@
 """The extended model's predicted accuracy at new poses: the geometric prediction's poses
-(reachable, within the strokes) and its propagation (engine/identification.py)."""
+(reachable, within the strokes) and its propagation (engine/calibrate/calibration.py)."""
 import copy
 
 import numpy as np
 
-from ThreePlanesWorkbench.engine.accuracy_prediction import prediction_poses
-from ThreePlanesWorkbench.engine.model_calibration import calibrate_model, predicted_accuracy_model
-from ThreePlanesWorkbench.engine.twin_effects import make_effects_twin, random_drives
+from ThreePlanesWorkbench.engine.calibrate.accuracy_prediction import prediction_poses
+from ThreePlanesWorkbench.engine.calibrate.model_calibration import (calibrate_model,
+                                                                     predicted_accuracy_model)
+from ThreePlanesWorkbench.engine.simulate.twin_effects import make_effects_twin, random_drives
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 
 

@@ -1,6 +1,6 @@
 """Models beyond the 60 parameters (issue 15): drive model, compliance, drift, adequacy.
 
-Compared with the twin's known truth (engine/twin_effects.py, its own solver
+Compared with the twin's known truth (engine/simulate/twin_effects.py, its own solver
 and parametrisation) and, for the Jacobians, with central finite differences
 of the model's own residuals.
 """
@@ -9,17 +9,17 @@ import json
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.engine import identification_full as full
-from ThreePlanesWorkbench.engine.compliance import ComplianceModel, force_ratios
-from ThreePlanesWorkbench.engine.drive_model import DriveModel, last_directions
-from ThreePlanesWorkbench.engine.identification_models import (ModelTerms, model_forward_kinematics,
-                                                             model_inverse_kinematics, models_of,
-                                                             motion_state)
-from ThreePlanesWorkbench.engine.model_calibration import calibrate_model
-from ThreePlanesWorkbench.engine.params import RobotParameters
-from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
-from ThreePlanesWorkbench.engine.twin_effects import (TwinDrift, make_effects_twin, random_drives,
-                                                     random_load)
+from ThreePlanesWorkbench.engine.calibrate.model_calibration import calibrate_model
+from ThreePlanesWorkbench.engine.identify import full
+from ThreePlanesWorkbench.engine.identify.models import (ModelTerms, model_forward_kinematics,
+                                                         model_inverse_kinematics, models_of,
+                                                         motion_state)
+from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
+from ThreePlanesWorkbench.engine.robot.compliance import ComplianceModel, force_ratios
+from ThreePlanesWorkbench.engine.robot.drive_model import DriveModel, last_directions
+from ThreePlanesWorkbench.engine.robot.params import RobotParameters
+from ThreePlanesWorkbench.engine.simulate.twin_effects import (TwinDrift, make_effects_twin,
+                                                               random_drives, random_load)
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.usecases.parameter_files import read_parameters, write_result
@@ -142,7 +142,7 @@ def test_drive_and_drift_jacobian_matches_finite_differences():
 
 
 def test_compliance_jacobian_matches_finite_differences_to_the_neglected_term():
-    # Left out of the analytic columns (engine/identification_models.py): the link
+    # Left out of the analytic columns (engine/identify/models.py): the link
     # forces' change with the pose, kappa x d phi / d pose ~ 0.3 mm x 1e-2 / mm here.
     worst = jacobian_errors(loaded=True)
     assert max(worst.values()) < 1e-2, worst
@@ -268,8 +268,8 @@ def test_model_options_are_checked():
 
 
 def test_drive_plan_order_and_its_backlash_uncertainty_agree_with_the_full_design():
-    from ThreePlanesWorkbench.engine.drive_planning import order_for_drives
-    from ThreePlanesWorkbench.engine.design import model_jacobian
+    from ThreePlanesWorkbench.engine.plan.design import model_jacobian
+    from ThreePlanesWorkbench.engine.plan.drive_planning import order_for_drives
     twin, h, _ = campaign(2, poses=15)
     design = order_for_drives(twin.nominal, h, 5.0, orders=40, rng=np.random.default_rng(1))
     assert design.order[0] == 0 and sorted(design.order) == list(range(len(h)))
@@ -285,7 +285,7 @@ def test_drive_plan_order_and_its_backlash_uncertainty_agree_with_the_full_desig
 
 
 def test_session_moves_use_the_drive_model_of_the_parameters():
-    from ThreePlanesWorkbench.engine.kinematics import inverse_kinematics
+    from ThreePlanesWorkbench.engine.robot.kinematics import inverse_kinematics
     from ThreePlanesWorkbench.motion.safety import MotionLimits, displacements_for_poses
     twin, h, m = campaign(1, drives=True, poses=30)
     result, _ = calibrated(twin, h, m, "drive")

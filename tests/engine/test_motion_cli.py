@@ -10,7 +10,7 @@ import time
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.formats.tables import read_motors, write_poses
 from ThreePlanesWorkbench.motion.dialects import open_controller
 from ThreePlanesWorkbench.motion.session import Journal
@@ -47,7 +47,7 @@ def test_move_sends_link_i_on_the_ith_axis_and_logs_with_timestamps(files, twin)
     out = robot("move", "--port", "tpsim://?time_factor=0.01", "--params", "nominal.json",
                 "--pose", POSE, *FAST, cwd=tmp)
     assert out.returncode == 0, out.stderr
-    # the twin's own closed-form IK (independent of engine/kinematics.py)
+    # the twin's own closed-form IK (independent of engine/robot/kinematics.py)
     h = twin.motors_for(np.array([[1.0, 2, 3, 1, -1, 2]]))[0]
     words = " ".join(f"{a}{v:.4f}" for a, v in zip("XYZABC", h))
     log = (tmp / "threeplanes-robot.log").read_text().splitlines()

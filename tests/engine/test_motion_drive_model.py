@@ -8,10 +8,10 @@ import sys
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.engine.drive_model import DriveModel
-from ThreePlanesWorkbench.engine.kinematics import inverse_kinematics
-from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
-from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
+from ThreePlanesWorkbench.engine.robot.drive_model import DriveModel
+from ThreePlanesWorkbench.engine.robot.kinematics import inverse_kinematics
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.formats.tables import write_poses
 from ThreePlanesWorkbench.motion.dialects import open_controller
 from ThreePlanesWorkbench.motion.safety import MotionLimits

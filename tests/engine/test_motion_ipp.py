@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 from scipy.optimize import nnls
 
-from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.formats.csv_points import write_points_csv
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.tables import write_poses
@@ -581,7 +581,7 @@ def test_cli_session_with_a_live_cmm(tmp_path, twin):
 
 # -- the clearance path ----------------------------------------------------------------------
 def test_park_point_stays_clear_at_every_planned_pose_and_the_rule_refuses_a_shortcut(twin):
-    from ThreePlanesWorkbench.engine.rotations import invert_transform, pose_to_matrix
+    from ThreePlanesWorkbench.engine.measure.rotations import invert_transform, pose_to_matrix
     from ThreePlanesWorkbench.core.errors import InputError
     from ThreePlanesWorkbench.motion.probe_path import CornerPath
     mTb = twin.mTb

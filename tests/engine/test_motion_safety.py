@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.engine.nominal import default_nominal
+from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.motion.dialects import open_controller
 from ThreePlanesWorkbench.motion.driver import TrafficLog

@@ -13,7 +13,7 @@ import warnings
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.csv_points import write_points_csv

@@ -21,7 +21,7 @@ import time
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.formats.tables import write_poses
 from ThreePlanesWorkbench.motion.dialects import open_controller
 from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer

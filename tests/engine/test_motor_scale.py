@@ -4,9 +4,9 @@ import warnings
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.engine import identification_full as full
-from ThreePlanesWorkbench.engine.identification import calibrate
-from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.engine.calibrate.calibration import calibrate
+from ThreePlanesWorkbench.engine.identify import full
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
 
 

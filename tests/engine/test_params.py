@@ -4,7 +4,7 @@ import json
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.engine.params import RobotParameters
+from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.usecases.parameter_files import read_parameters, write_parameters

@@ -11,9 +11,9 @@ import pytest
 
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.engine.frames import measured_frames
-from ThreePlanesWorkbench.engine.identification import calibrate
-from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.engine.calibrate.calibration import calibrate
+from ThreePlanesWorkbench.engine.measure.frames import measured_frames
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.formats.tables import write_motors
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -51,7 +51,7 @@ def test_one_reversed_plane_is_reversed_back_with_a_warning(campaign, label):
 def test_without_the_check_the_frame_would_be_turned_by_180_degrees(campaign):
     # the failure the check prevents, shown on the same data: the reversed plane's own fit
     _, _, m = campaign
-    from ThreePlanesWorkbench.engine.planes import fit_plane
+    from ThreePlanesWorkbench.engine.measure.planes import fit_plane
     plane = next(p for p in _reverse(m, 5, "alpha").planes if p.pose == 5 and p.label == "alpha")
     fit = fit_plane(plane.xyz, plane.ijk)
     truth = next(p for p in m.planes if p.pose == 5 and p.label == "alpha")

@@ -2,9 +2,10 @@
 measurement against its true plane normals (the model's faces), in another frame."""
 import numpy as np
 
-from ThreePlanesWorkbench.engine import frames
-from ThreePlanesWorkbench.engine.plane_labels import WRONG_NAMING_DEG, naming_check, naming_text
-from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.engine.measure import frames
+from ThreePlanesWorkbench.engine.measure.plane_labels import (WRONG_NAMING_DEG, naming_check,
+                                                              naming_text)
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 
 
 def home_normals(seed=2):

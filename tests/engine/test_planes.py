@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.engine.planes import PlaneFit, fit_plane, fit_planes
+from ThreePlanesWorkbench.engine.measure.planes import PlaneFit, fit_plane, fit_planes
 from ThreePlanesWorkbench.core.errors import InputError
 
 

@@ -4,8 +4,8 @@ long thin patches, points 1000 mm from the origin with um noise, nearly collinea
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.engine import planes
-from ThreePlanesWorkbench.engine.planes import fit_planes
+from ThreePlanesWorkbench.engine.measure import planes
+from ThreePlanesWorkbench.engine.measure.planes import fit_planes
 
 EPS = np.finfo(float).eps
 

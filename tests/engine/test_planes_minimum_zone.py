@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 from scipy.spatial.transform import Rotation
 
-from ThreePlanesWorkbench.engine.planes import fit_plane, minimum_zone
+from ThreePlanesWorkbench.engine.measure.planes import fit_plane, minimum_zone
 
 
 def brute_force_width(xyz):

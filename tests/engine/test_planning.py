@@ -4,11 +4,12 @@ import itertools
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.engine import kinematics, planning
-from ThreePlanesWorkbench.engine.nominal import default_nominal
-from ThreePlanesWorkbench.engine.params import RobotParameters
-from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
-from ThreePlanesWorkbench.engine.twin import solve_pose
+from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
+from ThreePlanesWorkbench.engine.plan import planning
+from ThreePlanesWorkbench.engine.robot import kinematics
+from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
+from ThreePlanesWorkbench.engine.robot.params import RobotParameters
+from ThreePlanesWorkbench.engine.simulate.twin import solve_pose
 from ThreePlanesWorkbench.core.errors import InputError
 
 
@@ -283,9 +284,9 @@ def test_pseudo_inverse_leaves_out_gauge_directions():
 
 @pytest.mark.slow
 def test_a_plan_calibrates_the_twin_better_than_random_poses_as_predicted():
-    from ThreePlanesWorkbench.engine.identification import calibrate
-    from ThreePlanesWorkbench.engine.twin import make_twin
-    from ThreePlanesWorkbench.engine.verification import verify
+    from ThreePlanesWorkbench.engine.calibrate.calibration import calibrate
+    from ThreePlanesWorkbench.engine.simulate.twin import make_twin
+    from ThreePlanesWorkbench.engine.verify.verification import verify
 
     twin = make_twin(seed=11)
     limits = planning.WorkspaceLimits(stroke=twin.nominal.stroke)

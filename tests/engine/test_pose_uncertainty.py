@@ -2,9 +2,10 @@
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.engine import frames, pose_uncertainty
-from ThreePlanesWorkbench.engine.planes import fit_planes
-from ThreePlanesWorkbench.engine.rotations import invert_transform, matrix_to_pose, pose_to_matrix
+from ThreePlanesWorkbench.engine.measure import frames, pose_uncertainty
+from ThreePlanesWorkbench.engine.measure.planes import fit_planes
+from ThreePlanesWorkbench.engine.measure.rotations import (invert_transform, matrix_to_pose,
+                                                           pose_to_matrix)
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 
 pytestmark = pytest.mark.slow  # Monte-Carlo against the propagated covariances

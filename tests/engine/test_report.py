@@ -5,7 +5,7 @@ import matplotlib.image
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.engine.nominal import default_nominal
+from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
 from ThreePlanesWorkbench.report import html as report_html
 from ThreePlanesWorkbench.report import plots, tables
 

@@ -1,5 +1,5 @@
 """The results view's content: Table I with units and identified - nominal, Table II, and the
-identifiability report in words with the poses that would help (engine/pose_advice.py).
+identifiability report in words with the poses that would help (engine/plan/pose_advice.py).
 
 The twins' poses here leave out a known motion: poses that only translate cannot see a
 link's two ends shifting together (rank 39 of 57, the 18 missing are 3 per link), so any
@@ -10,10 +10,11 @@ and a full-rank set without tilts about X is helped most by a tilt about X.
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.engine import design, kinematics
-from ThreePlanesWorkbench.engine.pose_advice import advise_poses, single_motion_poses
-from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
-from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
+from ThreePlanesWorkbench.engine.plan import design
+from ThreePlanesWorkbench.engine.plan.pose_advice import advise_poses, single_motion_poses
+from ThreePlanesWorkbench.engine.robot import kinematics
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.report import tables
 from ThreePlanesWorkbench.report.tables import LINK_PARAMETER_NAMES
 from ThreePlanesWorkbench.usecases import results_content as rc
@@ -180,7 +181,7 @@ def test_table_two_and_the_summary_in_the_units_asked_for():
 
 
 def test_table_one_lists_the_drive_and_compliance_terms_in_their_units(twin):
-    # statistics["model"] as engine.identification_models.term_results writes it.
+    # statistics["model"] as engine.identify.models.term_results writes it.
     summary = {"drive": {"pitch_mm": 5.0, "scale_ppm": [100.0 * k for k in range(6)],
                          "scale_std_ppm": [2.0] * 6,
                          "lead_sin_um": [[1.5]] * 6, "lead_sin_std_um": [[0.1]] * 6,
@@ -236,7 +237,7 @@ def test_a_calibration_of_translations_only_is_told_to_turn_the_platform(twin):
     # method's own report, then the words of the results view. The fit separates every
     # unknown, but only through the robot's small deviations: hardly determined.
     from ThreePlanesWorkbench.core.diagnostics import Diagnostics
-    from ThreePlanesWorkbench.engine.model_calibration import calibrate_model
+    from ThreePlanesWorkbench.engine.calibrate.model_calibration import calibrate_model
     poses = random_poses(7, 10, zero_columns=(3, 4, 5))
     h = np.vstack([np.zeros((1, 6)), twin.motors_for(poses)])
     result = calibrate_model(twin.nominal, twin.measure(h), (np.arange(len(h)), h),

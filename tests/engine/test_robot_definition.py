@@ -1,12 +1,12 @@
-"""Nominal parameters from CAD geometry (engine.robot_definition): frames and the link checks."""
+"""Nominal parameters from CAD geometry (engine.robot.robot_definition): frames and the link checks."""
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.engine import kinematics
-from ThreePlanesWorkbench.engine.nominal import default_nominal
-from ThreePlanesWorkbench.engine.robot_definition import (CONDITION_ERROR, LinkGeometry,
-                                                          define_robot, to_platform_frame)
-from ThreePlanesWorkbench.engine.rotations import invert_transform, pose_to_matrix
+from ThreePlanesWorkbench.engine.measure.rotations import invert_transform, pose_to_matrix
+from ThreePlanesWorkbench.engine.robot import kinematics
+from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
+from ThreePlanesWorkbench.engine.robot.robot_definition import (CONDITION_ERROR, LinkGeometry,
+                                                                define_robot, to_platform_frame)
 
 #: The robot drawn somewhere in the document: {p} at home seen from {d}.
 dTp = pose_to_matrix(np.array([250.0, -40.0, 615.0, 33.0, -12.0, 71.0]))

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.engine import rotations
+from ThreePlanesWorkbench.engine.measure import rotations
 
 
 def rz(a):

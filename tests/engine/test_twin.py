@@ -4,8 +4,8 @@ import os
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
-from ThreePlanesWorkbench.engine.twin import make_twin, solve_pose
+from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin, solve_pose
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.tables import read_motors, read_poses
 from ThreePlanesWorkbench.usecases.parameter_files import read_parameters
@@ -95,9 +95,9 @@ def test_noise_has_the_requested_size_and_outliers_are_mis_touches():
 
 
 def test_own_solver_does_not_depend_on_engine_kinematics():
-    import ThreePlanesWorkbench.engine.twin as twin_module
+    import ThreePlanesWorkbench.engine.simulate.twin as twin_module
     source = open(twin_module.__file__).read()
-    assert "engine.kinematics" not in source and "import kinematics" not in source
+    assert "engine.robot.kinematics" not in source and "import kinematics" not in source
     twin = make_twin(seed=2)
     T = solve_pose(twin.truth, np.array([3.0, -2.0, 1.0, 4.0, -1.0, 0.5]))
     assert np.max(np.abs(_link_gaps(twin.truth, T, np.array([3.0, -2, 1, 4, -1, 0.5])))) < 1e-9
@@ -137,8 +137,8 @@ def _patch_coordinates(twin, measurements, poses):
 
 
 def test_spread_layout_is_the_jittered_pattern_and_well_conditioned():
-    from ThreePlanesWorkbench.engine.twin import (PATCH_RANGE_MM, PATTERN_JITTER, make_twin,
-                                                  probe_pattern)
+    from ThreePlanesWorkbench.engine.simulate.twin import (PATCH_RANGE_MM, PATTERN_JITTER,
+                                                           make_twin, probe_pattern)
     lo, hi = PATCH_RANGE_MM
     size = hi - lo
     # Worst case of the 4-point pattern: corners at 0.15 / 0.85 of the patch, each
@@ -180,7 +180,7 @@ def test_spread_layout_is_the_jittered_pattern_and_well_conditioned():
 
 
 def test_probe_pattern_for_other_counts_is_spread_and_not_collinear():
-    from ThreePlanesWorkbench.engine.twin import PATTERN_RANGE, probe_pattern
+    from ThreePlanesWorkbench.engine.simulate.twin import PATTERN_RANGE, probe_pattern
     for n in range(3, 17):
         p = probe_pattern(n)
         assert p.shape == (n, 2) and len(np.unique(p, axis=0)) == n

@@ -2,10 +2,10 @@
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.engine import verification as ver
-from ThreePlanesWorkbench.engine.kinematics import forward_kinematics
-from ThreePlanesWorkbench.engine.nominal import default_nominal
-from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
+from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
+from ThreePlanesWorkbench.engine.robot.kinematics import forward_kinematics
+from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
+from ThreePlanesWorkbench.engine.verify import verification as ver
 from tests.engine.test_kinematics import random_poses, skewed_robot
 
 
@@ -57,7 +57,7 @@ def test_verify_before_and_after_on_a_known_robot():
 
 def test_verify_measured_with_the_twins_cmm():
     """Poses measured by the three-planes method agree with the twin's truth to CMM noise."""
-    from ThreePlanesWorkbench.engine.twin import make_twin
+    from ThreePlanesWorkbench.engine.simulate.twin import make_twin
     from ThreePlanesWorkbench.core.errors import InputError
     twin = make_twin(seed=3, points_per_plane=12)
     desired = twin.random_poses(10, rng=np.random.default_rng(1))

@@ -24,7 +24,7 @@ class TestPoseLabels(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         from ThreePlanesWorkbench.document import make
-        from ThreePlanesWorkbench.engine.twin import make_twin
+        from ThreePlanesWorkbench.engine.simulate.twin import make_twin
         from ThreePlanesWorkbench.document.geometry import outward_plane, solid_face
         twin = make_twin(seed=3)
         h = twin.calibration_motors(POSES, rng=np.random.default_rng(5))

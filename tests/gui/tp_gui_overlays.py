@@ -59,7 +59,7 @@ class TestManyPoseOverlays(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         from ThreePlanesWorkbench.document import make
-        from ThreePlanesWorkbench.engine.twin import make_twin
+        from ThreePlanesWorkbench.engine.simulate.twin import make_twin
         cls.twin = make_twin(seed=4)
         rng = np.random.default_rng(8)
         h = cls.twin.calibration_motors(POSES - 1, rng=rng)

@@ -34,7 +34,7 @@ class TestResultLoop(NarrowPanelCase, unittest.TestCase):
         return session, make.calibrate_session(session)
 
     def test_export_writes_the_parameters_json_and_the_report(self):
-        from ThreePlanesWorkbench.engine.params import RobotParameters
+        from ThreePlanesWorkbench.engine.robot.params import RobotParameters
         from ThreePlanesWorkbench.gui import commands
         from ThreePlanesWorkbench.usecases.parameter_files import read_parameters
         _session, result = self.calibrated()
@@ -79,7 +79,7 @@ class TestResultLoop(NarrowPanelCase, unittest.TestCase):
         self.assertTrue(asked and "not exported" in asked[0] and blocker in asked[0], asked)
 
     def test_verify_keeps_table_two_before_and_after(self):
-        from ThreePlanesWorkbench.engine.params import RobotParameters
+        from ThreePlanesWorkbench.engine.robot.params import RobotParameters
         from ThreePlanesWorkbench.formats.tables import write_poses
         from ThreePlanesWorkbench.gui import commands
         from ThreePlanesWorkbench.gui.panel_verify import summary
@@ -168,7 +168,7 @@ class TestResultLoop(NarrowPanelCase, unittest.TestCase):
 
 
     def test_drive_the_robot_computes_the_moves_with_a_chosen_result(self):
-        from ThreePlanesWorkbench.engine.params import RobotParameters
+        from ThreePlanesWorkbench.engine.robot.params import RobotParameters
         from ThreePlanesWorkbench.gui.panel_robot import DriveRobotPanel
         session, result = self.calibrated()
         panel = DriveRobotPanel(self.doc)

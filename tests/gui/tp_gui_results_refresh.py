@@ -32,7 +32,7 @@ class TestResultsViewRefresh(NarrowPanelCase, unittest.TestCase):
     def verification_runs(self, result):
         """(desired poses CSV, [points before], [points after]) of the twin driven to 8
         desired poses with the nominal and with ``result``'s parameters."""
-        from ThreePlanesWorkbench.engine.params import RobotParameters
+        from ThreePlanesWorkbench.engine.robot.params import RobotParameters
         from ThreePlanesWorkbench.formats.tables import write_poses
         from ThreePlanesWorkbench.usecases.simulated_campaign import write_simulated_campaign
         identified = RobotParameters.from_dict(json.loads(result.ParametersJson))

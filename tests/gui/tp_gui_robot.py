@@ -173,11 +173,11 @@ class TestDriveRobotPanel(unittest.TestCase):
         simulator.forget("gui-stop")
 
     def test_plan_poses_within_the_limits_of_the_fields(self):
-        from ThreePlanesWorkbench.engine import planning
-        from ThreePlanesWorkbench.engine.kinematics import (inverse_kinematics,
-                                                            jacobian_condition)
-        from ThreePlanesWorkbench.engine.nominal import default_nominal
-        from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
+        from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
+        from ThreePlanesWorkbench.engine.plan import planning
+        from ThreePlanesWorkbench.engine.robot.kinematics import (inverse_kinematics,
+                                                                  jacobian_condition)
+        from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
         from ThreePlanesWorkbench.formats.tables import read_poses
         from ThreePlanesWorkbench.gui import preferences
         panel = self.panel
@@ -290,7 +290,7 @@ class TestDriveRobotPanel(unittest.TestCase):
         self.assertIn("Not planned: no journal path", panel.status_label.text())
 
     def test_session_pauses_on_a_dropped_link_resumes_and_lands_in_the_document(self):
-        from ThreePlanesWorkbench.engine.twin import make_twin
+        from ThreePlanesWorkbench.engine.simulate.twin import make_twin
         from ThreePlanesWorkbench.formats.tables import write_poses
         from ThreePlanesWorkbench.motion import simulator
         poses = np.vstack([np.zeros(6), make_twin(seed=0).random_poses(

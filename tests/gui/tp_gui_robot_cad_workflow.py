@@ -23,7 +23,7 @@ import numpy as np
 
 import ThreePlanesWorkbench
 from ThreePlanesWorkbench.document import make
-from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.usecases.simulated_campaign import write_simulated_campaign
 from PySide import QtGui
 from tpgui_helpers import (cut_widgets, default_task_width, events, save_panel, save_view,

@@ -43,7 +43,7 @@ class TestRobotPanelLiveCmm(unittest.TestCase):
         events()
 
     def test_a_live_cmm_refused_unhomed_then_homed_paused_cleared_and_every_pose_once(self):
-        from ThreePlanesWorkbench.engine.twin import make_twin
+        from ThreePlanesWorkbench.engine.simulate.twin import make_twin
         from ThreePlanesWorkbench.formats.csv_points import write_points_csv
         from ThreePlanesWorkbench.formats.tables import write_poses
         from ThreePlanesWorkbench.gui.panel_robot import DriveRobotPanel

@@ -13,8 +13,8 @@ import numpy as np
 import ThreePlanesWorkbench
 from ThreePlanesWorkbench.document import cad_nominal, make
 from ThreePlanesWorkbench.document.robot_object import robot_nominal
-from ThreePlanesWorkbench.engine.nominal import default_nominal
-from ThreePlanesWorkbench.engine.twin import make_twin
+from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from PySide import QtGui
 from tpgui_helpers import (cut_widgets, default_task_width, events, save_panel, save_view,
                            set_task_dock_width, shown_form, task_button, task_view)

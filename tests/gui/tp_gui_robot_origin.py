@@ -50,7 +50,7 @@ class TestRobotPanelOrigin(unittest.TestCase):
         self.assertIsNotNone(self.panel.controller, self.panel.status_label.text())
 
     def test_a_homing_controller_needs_the_origin_field_and_moves_from_it(self):
-        from ThreePlanesWorkbench.engine.twin import make_twin
+        from ThreePlanesWorkbench.engine.simulate.twin import make_twin
         from ThreePlanesWorkbench.formats.tables import write_poses
         from ThreePlanesWorkbench.motion import simulator
         from ThreePlanesWorkbench.motion.session import Journal

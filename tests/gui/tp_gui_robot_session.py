@@ -68,7 +68,7 @@ class TestRobotPanelSessions(unittest.TestCase):
 
     def poses_file(self, name, count, first=0, seed=2):
         """A poses CSV: home, then ``count - 1`` random poses reachable by the nominal."""
-        from ThreePlanesWorkbench.engine.twin import make_twin
+        from ThreePlanesWorkbench.engine.simulate.twin import make_twin
         from ThreePlanesWorkbench.formats.tables import write_poses
         poses = np.vstack([np.zeros(6), make_twin(seed=0).random_poses(
             count - 1, translation=5.0, rotation=2.0, rng=np.random.default_rng(seed))])
@@ -358,7 +358,7 @@ class TestRobotPanelSessions(unittest.TestCase):
 
     def test_replacing_measurements_says_which_result_is_now_stale(self):
         from ThreePlanesWorkbench.document import make
-        from ThreePlanesWorkbench.engine.twin import make_twin
+        from ThreePlanesWorkbench.engine.simulate.twin import make_twin
         twin = make_twin(seed=7)
         h = twin.calibration_motors(20)
         session = make.make_session(self.doc, twin.nominal, method="seed")
@@ -388,7 +388,7 @@ class TestRobotPanelSessions(unittest.TestCase):
 
     # -- the CMM-file mode: Pause while driving stops after that pose's points -------------
     def test_cmm_files_pose_by_pose_and_pause_while_driving(self):
-        from ThreePlanesWorkbench.engine.twin import make_twin
+        from ThreePlanesWorkbench.engine.simulate.twin import make_twin
         from ThreePlanesWorkbench.formats.csv_points import write_points_csv
         from ThreePlanesWorkbench.gui import preferences
         from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer

@@ -98,7 +98,7 @@ class TestStaleResult(NarrowPanelCase, unittest.TestCase):
         self.assertTrue(os.path.isfile(os.path.join(folder, "parameters.json")))
 
     def test_verify_of_a_stale_result_says_so_and_asks(self):
-        from ThreePlanesWorkbench.engine.params import RobotParameters
+        from ThreePlanesWorkbench.engine.robot.params import RobotParameters
         from ThreePlanesWorkbench.formats.tables import write_poses
         from ThreePlanesWorkbench.gui import commands
         from ThreePlanesWorkbench.gui.panel_verify import VerifyPanel

@@ -1,6 +1,6 @@
 """The main job through the GUI: pick three faces, import the twin's files, calibrate, keep the result.
 
-The digital twin (engine.twin) writes a measurement campaign in the SPEC's
+The digital twin (engine.simulate.twin) writes a measurement campaign in the SPEC's
 files; the CAD end-effector is built with the twin's three planes, so the
 imported points land on the model. Everything is driven through the panels'
 widgets and the selection API; the engine is only used to make the inputs.
@@ -49,7 +49,7 @@ class TestWorkflow(unittest.TestCase):
 
     @classmethod
     def setUpClass(cls):
-        from ThreePlanesWorkbench.engine.twin import make_twin
+        from ThreePlanesWorkbench.engine.simulate.twin import make_twin
         from ThreePlanesWorkbench.usecases.simulated_campaign import write_simulated_campaign
         cls.folder = tempfile.mkdtemp(prefix="tp-gui-")
         cls.twin = make_twin(seed=3)
@@ -276,8 +276,8 @@ class TestWorkflow(unittest.TestCase):
         self.assertEqual(len(data["links"]), 6)
         # Check the kept parameters against the twin's truth (its own pose solver) on fresh
         # poses, as the paper's verification does: drive each model's IK, compare reached poses.
-        from ThreePlanesWorkbench.engine.params import RobotParameters
-        from ThreePlanesWorkbench.engine.verification import verify
+        from ThreePlanesWorkbench.engine.robot.params import RobotParameters
+        from ThreePlanesWorkbench.engine.verify.verification import verify
         identified = RobotParameters.from_dict(data)
         desired = self.twin.random_poses(8, rng=np.random.default_rng(11))
         before = verify(self.twin.nominal, desired, self.twin.true_pose).statistics["rms"]

@@ -243,7 +243,7 @@ class NarrowPanelCase:
 
     @classmethod
     def setUpClass(cls):
-        from ThreePlanesWorkbench.engine.twin import make_twin
+        from ThreePlanesWorkbench.engine.simulate.twin import make_twin
         super().setUpClass()
         cls.folder = tempfile.mkdtemp(prefix=cls.folder_prefix)
         cls.twin = make_twin(seed=3)

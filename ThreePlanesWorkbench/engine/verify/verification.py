@@ -15,9 +15,9 @@ import numpy as np
 
 from ThreePlanesWorkbench.core.diagnostics import collector
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.engine.frames import measured_relative_poses
-from ThreePlanesWorkbench.engine.kinematics import inverse_kinematics
-from ThreePlanesWorkbench.engine.rotations import matrix_to_pose, pose_to_matrix
+from ThreePlanesWorkbench.engine.measure.frames import measured_relative_poses
+from ThreePlanesWorkbench.engine.measure.rotations import matrix_to_pose, pose_to_matrix
+from ThreePlanesWorkbench.engine.robot.kinematics import inverse_kinematics
 
 COMPONENTS = ("x", "y", "z", "phi", "theta", "psi")
 UNITS = ("um", "um", "um", "'", "'", "'")
@@ -83,7 +83,7 @@ class Verification:
 def displacements_for(params, desired):
     """Motor displacements (K, 6) that ``params`` predicts for the desired poses.
 
-    Raises :class:`~ThreePlanesWorkbench.engine.kinematics.UnreachablePoseError`.
+    Raises :class:`~ThreePlanesWorkbench.engine.robot.kinematics.UnreachablePoseError`.
     """
     return inverse_kinematics(params, pose_to_matrix(_as_pose_vectors(desired)))
 

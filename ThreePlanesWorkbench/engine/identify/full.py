@@ -14,7 +14,7 @@ with
   one angle: its *tilt*), gamma passes through the origin (two angles,
   azimuth and elevation of its normal);
 - ``bTp(j)`` the forward kinematics of the robot's parameters at the
-  pose's motor displacements ``h_j`` (``engine/kinematics.py``, batched
+  pose's motor displacements ``h_j`` (``engine/robot/kinematics.py``, batched
   Newton, warm-started from the previous iteration);
 - ``mTb`` the unknown CMM-to-base transform;
 - ``offset`` the probe radius for uncompensated ball centres, else 0.
@@ -60,11 +60,11 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 from scipy.special import ndtri
 
-from ThreePlanesWorkbench.engine import kinematics
-from ThreePlanesWorkbench.engine.calibration_result import CalibrationResult
-from ThreePlanesWorkbench.engine.frames import frames_from_fits, measured_planes
-from ThreePlanesWorkbench.engine.identifiability import RANK_RTOL, analyse
-from ThreePlanesWorkbench.engine.params import LINK_PARAMETER_NAMES, LINKS, RobotParameters
+from ThreePlanesWorkbench.engine.identify.calibration_result import CalibrationResult
+from ThreePlanesWorkbench.engine.identify.identifiability import RANK_RTOL, analyse
+from ThreePlanesWorkbench.engine.measure.frames import frames_from_fits, measured_planes
+from ThreePlanesWorkbench.engine.robot import kinematics
+from ThreePlanesWorkbench.engine.robot.params import LINK_PARAMETER_NAMES, LINKS, RobotParameters
 from ThreePlanesWorkbench.core.diagnostics import collector, gathering
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements
@@ -658,14 +658,14 @@ def identify_full(nominal, measurements, poses, h, measured_poses=None, progress
     motors_source : str, optional
         File of ``h``: displacements the points do not fit are reported there,
         at the line of the pose that fits worst (``motors_lines``: ``{pose: line}``).
-    extension : engine.identification_models.ModelTerms, optional
+    extension : engine.identify.models.ModelTerms, optional
         Unknowns beyond the geometry (drive model, compliance, drift), appended
         after the 57; None: the geometric model.
     diagnostics : core.diagnostics.Diagnostics, optional
         Also given what the fit finds odd (rejected points, a fit that did not
         converge, a rank short of the unknowns...).
 
-    Returns a :class:`~ThreePlanesWorkbench.engine.calibration_result.CalibrationResult`
+    Returns a :class:`~ThreePlanesWorkbench.engine.identify.calibration_result.CalibrationResult`
     with ``details`` the :class:`FullFit` and the ``diagnostics``.
     """
     diagnostics = gathering(diagnostics)
@@ -724,7 +724,7 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
     if extension is None:
         model = FullModel(h, data, dominant, free, signs, nominal.stroke)
     else:
-        # Further unknowns after the 57 (engine/identification_models.py).
+        # Further unknowns after the 57 (engine/identify/models.py).
         model = extension.model(h, data, dominant, free, signs, nominal.stroke)
         x = np.concatenate([x, extension.start()])
         labels = labels + extension.labels()

@@ -19,7 +19,7 @@ frame {b}; the perturbed pose is ``bTp' = [exp([w]x) R, t + dt]``. A point
 fixed on the platform at ``bTp.P`` then moves by ``dt + w x (R P)``.
 
 Everything is vectorised over leading axes of ``T`` and ``h``; ``params`` is
-one :class:`~ThreePlanesWorkbench.engine.params.RobotParameters`.
+one :class:`~ThreePlanesWorkbench.engine.robot.params.RobotParameters`.
 """
 
 import numpy as np

@@ -10,7 +10,7 @@ nominal values; the third track component comes from eqn (7),
 ``c = s sqrt(1 - a^2 - b^2)`` with ``s`` the sign of the nominal's c. The
 measured poses bTp(k) are taken as exact (the home pose included), and each
 link is fitted on its own: the two simplifications that the project's full
-method (``identification_full``) removes.
+method (``identify.full``) removes.
 
 The parametrisation needs |c| away from 0, i.e. tracks not perpendicular to
 Z_b (true of the paper's robot and the embedded default, whose tracks are
@@ -22,8 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
-from ThreePlanesWorkbench.engine.identifiability import describe_combination
-from ThreePlanesWorkbench.engine.params import LINKS, RobotParameters
+from ThreePlanesWorkbench.engine.identify.identifiability import describe_combination
+from ThreePlanesWorkbench.engine.robot.params import LINKS, RobotParameters
 from ThreePlanesWorkbench.core.errors import InputError
 
 #: Free parameters of one link, in the order of the per-link vector.

@@ -4,11 +4,11 @@ Terms (any combination, on top of the geometry):
 
 - ``drive``: per motor a scale error, a periodic lead error at the screw
   pitch (sine and cosine; a second harmonic as an option) and a backlash
-  (engine/drive_model.py). The forward kinematics runs at the carriage
+  (engine/robot/drive_model.py). The forward kinematics runs at the carriage
   displacements the drive model gives for the commands and their motion
   order.
 - ``compliance``: per link the compliance-times-load product kappa_i and the
-  load's centre of mass (engine/compliance.py); the links shorten by
+  load's centre of mass (engine/robot/compliance.py); the links shorten by
   kappa_i (phi_i(T) - phi_i(home)) under the platform's static equilibrium.
   Only the products are identifiable, not compliance and load apart.
 - ``drift``: the CMM-to-base transform moving linearly with time (the order
@@ -16,11 +16,11 @@ Terms (any combination, on top of the geometry):
   from 0 at the first row of the motors file to 1 at the last; estimated
   when several home measurements pin it down.
 
-Jacobian, analytic like the geometry's (engine/identification_full.py): a
+Jacobian, analytic like the geometry's (engine/identify/full.py): a
 motor's carriage moved by dc_i moves the pose by ``M[:, :, i] (e_i . u_i)
 dc_i`` (M the inverse of the closures' twist Jacobian); a link shorter by
 d delta_i moves it as a carriage shift ``d delta_i (d shift / d delta)``
-(the exact closure, engine/compliance.py). The forces' own dependence on the
+(the exact closure, engine/robot/compliance.py). The forces' own dependence on the
 pose is left out of the derivatives (relative size delta / l, 1e-4): it
 slows Levenberg-Marquardt by nothing measurable and changes no covariance.
 Drift columns are the frame's columns times tau.
@@ -34,11 +34,12 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ThreePlanesWorkbench.engine import kinematics
-from ThreePlanesWorkbench.engine.compliance import ComplianceModel, length_change_to_displacement
-from ThreePlanesWorkbench.engine.drive_model import DriveModel, last_directions
-from ThreePlanesWorkbench.engine.identification_full import (ROBOT_UNKNOWNS, UNKNOWNS,
-                                                            FullModel, through_poses)
+from ThreePlanesWorkbench.engine.identify.full import (ROBOT_UNKNOWNS, UNKNOWNS, FullModel,
+                                                       through_poses)
+from ThreePlanesWorkbench.engine.robot import kinematics
+from ThreePlanesWorkbench.engine.robot.compliance import (ComplianceModel,
+                                                          length_change_to_displacement)
+from ThreePlanesWorkbench.engine.robot.drive_model import DriveModel, last_directions
 
 #: The names of ``calibrate --model``.
 MODEL_TERMS = ("geometric", "drive", "compliance")

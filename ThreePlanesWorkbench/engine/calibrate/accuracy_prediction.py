@@ -10,11 +10,11 @@ models' own prediction (``model_calibration.predicted_accuracy_model``).
 import numpy as np
 
 from ThreePlanesWorkbench.core.units import ARCMIN_PER_RAD, UM_PER_MM
-from ThreePlanesWorkbench.engine import identification_full as full
-from ThreePlanesWorkbench.engine.kinematics import (UnreachablePoseError, inverse_kinematics,
-                                                    within_stroke)
-from ThreePlanesWorkbench.engine.planning import pose_sensitivity, predicted_pose_error
-from ThreePlanesWorkbench.engine.rotations import matrix_to_pose, pose_to_matrix
+from ThreePlanesWorkbench.engine.identify import full
+from ThreePlanesWorkbench.engine.measure.rotations import matrix_to_pose, pose_to_matrix
+from ThreePlanesWorkbench.engine.plan.planning import pose_sensitivity, predicted_pose_error
+from ThreePlanesWorkbench.engine.robot.kinematics import (UnreachablePoseError, inverse_kinematics,
+                                                          within_stroke)
 
 #: Poses drawn in the calibrated range to predict the error at new poses.
 PREDICTION_POSES = 200

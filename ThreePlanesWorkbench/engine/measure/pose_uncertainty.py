@@ -25,9 +25,9 @@ normal) is given, or pooled over all fitted planes' residuals:
 
 import numpy as np
 
-from ThreePlanesWorkbench.engine.rotations import matrix_to_rpy
+from ThreePlanesWorkbench.engine.measure.frames import mean_transform
 from ThreePlanesWorkbench.core.points import PLANE_NAMES
-from ThreePlanesWorkbench.engine.frames import mean_transform
+from ThreePlanesWorkbench.engine.measure.rotations import matrix_to_rpy
 
 PARAMETERS_PER_PLANE = 4          # dn (3, with a rank-2 covariance) and dh
 PARAMETERS_PER_POSE = 3 * PARAMETERS_PER_PLANE

@@ -1,6 +1,6 @@
 """The order of a plan's poses for the drive model: backlash needs arrivals from both sides.
 
-A plan's poses (engine/planning.py) determine the geometry whatever order
+A plan's poses (engine/plan/planning.py) determine the geometry whatever order
 they are driven in; the drive model's backlash does not: a motor's backlash
 is only seen between poses reached moving up and poses reached moving down,
 at displacements that the geometry cannot explain otherwise. The scale and
@@ -20,11 +20,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ThreePlanesWorkbench.engine.drive_model import last_directions
-from ThreePlanesWorkbench.engine.design import model_jacobian
-from ThreePlanesWorkbench.engine.identifiability import analyse
-from ThreePlanesWorkbench.engine.identification_full import UNKNOWNS
-from ThreePlanesWorkbench.engine.identification_models import ModelTerms
+from ThreePlanesWorkbench.engine.identify.full import UNKNOWNS
+from ThreePlanesWorkbench.engine.identify.identifiability import analyse
+from ThreePlanesWorkbench.engine.identify.models import ModelTerms
+from ThreePlanesWorkbench.engine.plan.design import model_jacobian
+from ThreePlanesWorkbench.engine.robot.drive_model import last_directions
 
 #: Orders tried besides the planned one.
 DEFAULT_ORDERS = 300

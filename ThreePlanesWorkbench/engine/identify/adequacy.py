@@ -6,7 +6,7 @@ CMM's own noise sigma_0, from (in this order of preference)
 
 - a stated noise (``--cmm-noise-um``): chi-square test of SSR / sigma_0^2;
 - the plane fits' own scatter (each plane of each pose fitted alone,
-  identification_full.plane_noise): F test of sigma^2 / sigma_0^2, both
+  identify.full.plane_noise): F test of sigma^2 / sigma_0^2, both
   estimates with their degrees of freedom.
 
 With several home measurements, the scatter of all home poses' points about
@@ -22,7 +22,7 @@ The model is said not to fit when the test's p-value is below
 Likely causes. Terms the model lacks are tried one group at a time by a
 score test at the fit (their residual columns, made orthogonal to the span
 of the fit's Jacobian, regressed on the residuals): each motor's scale,
-backlash and (with a screw pitch) periodic lead error (engine/drive_model.py)
+backlash and (with a screw pitch) periodic lead error (engine/robot/drive_model.py)
 and the CMM's drift in time (the frame's columns times the time).
 The share of the residual's excess over the noise each explains names the
 drives or the drift.
@@ -38,10 +38,10 @@ between the colours, a lead error a wave; against time, a trend is drift.
 import numpy as np
 from scipy import stats
 
-from ThreePlanesWorkbench.engine import kinematics
-from ThreePlanesWorkbench.engine.identifiability import RANK_RTOL
-from ThreePlanesWorkbench.engine.identification_full import UNKNOWNS
-from ThreePlanesWorkbench.engine.identification_models import ModelTerms
+from ThreePlanesWorkbench.engine.identify.full import UNKNOWNS
+from ThreePlanesWorkbench.engine.identify.identifiability import RANK_RTOL
+from ThreePlanesWorkbench.engine.identify.models import ModelTerms
+from ThreePlanesWorkbench.engine.robot import kinematics
 
 #: A residual this unlikely under the CMM's noise alone is significant ...
 P_VALUE = 1e-3

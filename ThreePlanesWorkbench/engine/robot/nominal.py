@@ -12,7 +12,7 @@ number of about 1.5, far from singular. Strokes are +-40 mm.
 
 import numpy as np
 
-from ThreePlanesWorkbench.engine.params import RobotParameters
+from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 
 BASE_RADIUS = 100.0       # mm, circle of the carriage joints
 PLATFORM_RADIUS = 60.0    # mm, circle of the platform joints

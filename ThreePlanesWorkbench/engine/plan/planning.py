@@ -1,7 +1,7 @@
 """Pose planning: choose the K measurement poses that make the calibration most accurate.
 
 Which poses are measured decides how well the full method (probe points of
-the three planes, all fitted at once; :mod:`identification_full`) can
+the three planes, all fitted at once; :mod:`identify.full`) can
 separate the 60 geometric parameters. This module picks them.
 
 Workspace limits (:class:`WorkspaceLimits`)
@@ -119,9 +119,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ThreePlanesWorkbench.engine import kinematics
-from ThreePlanesWorkbench.engine.design import full_method_jacobian
-from ThreePlanesWorkbench.engine.rotations import pose_to_matrix
+from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
+from ThreePlanesWorkbench.engine.plan.design import full_method_jacobian
+from ThreePlanesWorkbench.engine.robot import kinematics
 from ThreePlanesWorkbench.core.errors import InputError
 
 #: Default limits: the workspace the calibration benchmark of issue 4 uses.

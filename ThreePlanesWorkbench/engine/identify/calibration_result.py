@@ -1,8 +1,8 @@
 """What a calibration returns: the identified parameters with their uncertainty and the fit's figures.
 
 :class:`CalibrationResult` is the one result type of both methods
-(``identification_full.identify_full`` and ``identification_seed.identify_seed``
-through ``identification.calibrate``); :meth:`CalibrationResult.to_dict` is the
+(``identify.full.identify_full`` and ``identify.seed.identify_seed``
+through ``calibration.calibrate``); :meth:`CalibrationResult.to_dict` is the
 SPEC's parameters JSON plus the fit's figures, JSON-ready (NaN and inf become null).
 """
 
@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ThreePlanesWorkbench.engine.params import LINK_PARAMETER_NAMES, LINKS, RobotParameters
+from ThreePlanesWorkbench.engine.robot.params import LINK_PARAMETER_NAMES, LINKS, RobotParameters
 
 
 @dataclass

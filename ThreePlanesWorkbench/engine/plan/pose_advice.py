@@ -6,7 +6,7 @@ smallest singular values are small). This module tries simple poses a design
 engineer can drive by hand, each a single motion from home: a translation
 of +-``translation`` mm along X, Y or Z, or a tilt of +-``rotation`` degrees
 about X, Y or Z of the base frame {b} (pose vectors of
-``engine.rotations.pose_to_matrix``: a turn about Z is phi, about Y theta, about X
+``engine.measure.rotations.pose_to_matrix``: a turn about Z is phi, about Y theta, about X
 psi). For every candidate it adds the candidate's rows to the full method's Jacobian
 of the poses measured (``design.model_jacobian``: the probe-point layout of a CMM
 program, at the given parameters) and measures what the candidate adds:
@@ -31,10 +31,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ThreePlanesWorkbench.engine import design
-from ThreePlanesWorkbench.engine.identifiability import RANK_RTOL
-from ThreePlanesWorkbench.engine.planning import (DEFAULT_ROTATION, DEFAULT_TRANSLATION,
-                                                  WorkspaceLimits, check_poses, push_to_edge)
+from ThreePlanesWorkbench.engine.identify.identifiability import RANK_RTOL
+from ThreePlanesWorkbench.engine.plan import design
+from ThreePlanesWorkbench.engine.plan.planning import (DEFAULT_ROTATION, DEFAULT_TRANSLATION,
+                                                       WorkspaceLimits, check_poses, push_to_edge)
 
 #: The weakest determined directions besides the null space that a candidate should raise.
 WEAK_DIRECTIONS = 3

@@ -11,7 +11,7 @@ Independence: the twin's true pose for motor displacements ``h`` comes from
 its own solver (:func:`solve_pose`: scipy's ``least_squares`` on the link
 length equations, pose as translation + rotation vector, numerical
 Jacobian), and its inverse kinematics (:meth:`DigitalTwin.motors_for`) is its
-own closed form. Neither uses ``engine/kinematics.py``, so an error in the
+own closed form. Neither uses ``engine/robot/kinematics.py``, so an error in the
 estimators' kinematics cannot hide in both.
 
 Frames and units (SPEC.md section 1): mm, {m} the CMM's frame, {b} the base
@@ -28,10 +28,10 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
-from ThreePlanesWorkbench.engine.nominal import default_nominal
-from ThreePlanesWorkbench.engine.params import RobotParameters
-from ThreePlanesWorkbench.engine.rotations import (make_transform, matrix_to_pose,
-                                                  pose_to_matrix)
+from ThreePlanesWorkbench.engine.measure.rotations import (make_transform, matrix_to_pose,
+                                                           pose_to_matrix)
+from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
+from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements, PlanePoints
 
 #: Perturbations of the truth from the nominal (1 sigma), after the paper's
@@ -315,7 +315,7 @@ class DigitalTwin:
     # -- the CMM ----------------------------------------------------------------
     def cmm_frames(self, count):
         """mTb (count, 4, 4) while the CMM measures each of ``count`` poses in turn: the
-        same transform throughout (a drifting twin, engine/twin_effects.py, moves it)."""
+        same transform throughout (a drifting twin, engine/simulate/twin_effects.py, moves it)."""
         return np.broadcast_to(self.mTb, (count, 4, 4))
 
     def effects_truth(self):
@@ -452,7 +452,7 @@ def make_twin(seed=0, noise_um=1.0, points_per_plane=4, nominal=None,
               length_sigma=LENGTH_SIGMA_MM, layout="spread"):
     """A reproducible :class:`DigitalTwin` from ``seed``.
 
-    ``nominal`` defaults to :func:`~ThreePlanesWorkbench.engine.nominal.default_nominal`;
+    ``nominal`` defaults to :func:`~ThreePlanesWorkbench.engine.robot.nominal.default_nominal`;
     the truth is :func:`perturbed_truth` of it. The CMM frame is anywhere on the
     table: the base's origin 200-600 mm x 100-500 mm x 50-200 mm in {m},
     turned by any angle about the CMM's z and tilted by up to ~0.5 deg. The

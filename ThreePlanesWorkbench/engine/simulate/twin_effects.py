@@ -3,9 +3,9 @@
 A real robot's ball screws do not put the carriages where the controller
 says, its links give under the platform's load, and the CMM's view of the
 base drifts as the room warms. :class:`EffectsTwin` is a
-:class:`~ThreePlanesWorkbench.engine.twin.DigitalTwin` with any of the three,
-so the models that estimate them (engine/drive_model.py,
-engine/compliance.py, engine/identification_models.py) have a truth to be
+:class:`~ThreePlanesWorkbench.engine.simulate.twin.DigitalTwin` with any of the three,
+so the models that estimate them (engine/robot/drive_model.py,
+engine/robot/compliance.py, engine/identify/models.py) have a truth to be
 compared with, and users can rehearse.
 
 Independence: each effect is written in its own terms here, not with the
@@ -25,8 +25,8 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
-from ThreePlanesWorkbench.engine.rotations import make_transform
-from ThreePlanesWorkbench.engine.twin import SOLVE_TOLERANCE_MM, DigitalTwin, make_twin
+from ThreePlanesWorkbench.engine.measure.rotations import make_transform
+from ThreePlanesWorkbench.engine.simulate.twin import SOLVE_TOLERANCE_MM, DigitalTwin, make_twin
 
 #: The issue's magnitudes (issue 15): scale 0.15 %, periodic lead error 1.5-3 um
 #: at a 5 mm pitch, backlash 4-8 um ...
@@ -222,7 +222,7 @@ def random_drift(rng, size_um):
 
 
 def make_effects_twin(seed=0, drives=None, load=None, drift=None, **twin_options):
-    """:func:`~ThreePlanesWorkbench.engine.twin.make_twin` of ``seed`` with the effects given
+    """:func:`~ThreePlanesWorkbench.engine.simulate.twin.make_twin` of ``seed`` with the effects given
     (:class:`TwinDrives`, :class:`TwinLoad`, :class:`TwinDrift` or None); the geometry, CMM
     frame, planes and noise are those of the plain twin of the same seed."""
     base = make_twin(seed=seed, **twin_options)

@@ -1,12 +1,12 @@
 """Calibration with a model beyond the geometry, and the adequacy check of every calibration.
 
-:func:`calibrate_model` runs :func:`engine.identification.calibrate` (the
+:func:`calibrate_model` runs :func:`engine.calibrate.calibration.calibrate` (the
 full method) with the terms of ``model`` (``"geometric"``, ``"drive"``,
-``"compliance"``, ``"drive,compliance"``; engine/identification_models.py),
+``"compliance"``, ``"drive,compliance"``; engine/identify/models.py),
 adds the CMM's drift when the data hold several home measurements at
 different times, keeps the identified models in the parameters as added
 JSON keys (``drive_model``, ``compliance_model``; SPEC: readers ignore
-unknown keys), and checks the model's adequacy (engine/adequacy.py): the
+unknown keys), and checks the model's adequacy (engine/identify/adequacy.py): the
 one-line warning, the figures under ``statistics["adequacy"]``.
 """
 
@@ -15,20 +15,20 @@ from scipy import stats
 
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics, gathering
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.engine import identification_full as full
-from ThreePlanesWorkbench.engine.adequacy import assess
-from ThreePlanesWorkbench.engine.drive_model import last_directions
-from ThreePlanesWorkbench.engine.accuracy_prediction import (PREDICTION_POSES,
-                                                             accuracy_summary, prediction_poses,
-                                                             unpredictable)
-from ThreePlanesWorkbench.engine.identification import calibrate
-from ThreePlanesWorkbench.engine.identification_models import (ExtendedModel, ModelTerms,
-                                                             model_inverse_kinematics,
-                                                             model_pose_sensitivity, models_of,
-                                                             motion_state, parse_model,
-                                                             term_results)
-from ThreePlanesWorkbench.engine.kinematics import UnreachablePoseError
-from ThreePlanesWorkbench.engine.planning import predicted_pose_error
+from ThreePlanesWorkbench.engine.calibrate.accuracy_prediction import (PREDICTION_POSES,
+                                                                       accuracy_summary,
+                                                                       prediction_poses,
+                                                                       unpredictable)
+from ThreePlanesWorkbench.engine.calibrate.calibration import calibrate
+from ThreePlanesWorkbench.engine.identify import full
+from ThreePlanesWorkbench.engine.identify.adequacy import assess
+from ThreePlanesWorkbench.engine.identify.models import (ExtendedModel, ModelTerms,
+                                                         model_inverse_kinematics,
+                                                         model_pose_sensitivity, models_of,
+                                                         motion_state, parse_model, term_results)
+from ThreePlanesWorkbench.engine.plan.planning import predicted_pose_error
+from ThreePlanesWorkbench.engine.robot.drive_model import last_directions
+from ThreePlanesWorkbench.engine.robot.kinematics import UnreachablePoseError
 
 
 def calibrate_model(nominal, measurements, motors, model="geometric", screw_pitch_mm=None,

@@ -22,7 +22,7 @@ import numpy as np
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.units import MM_PER_INCH
-from ThreePlanesWorkbench.engine.frames import measured_planes, relative_poses
+from ThreePlanesWorkbench.engine.measure.frames import measured_planes, relative_poses
 
 #: A correction must explain the poses this many times better (RMS) to be named:
 #: the nominal's own errors (~0.1 mm) stay far below a unit error (mm).
@@ -55,7 +55,7 @@ def check_file_units(nominal, mTp, is_home, predicted, reached, poses, measureme
     1/25.4); when scaling back the poses of one file explains the measured
     poses :data:`CORRECTION_GAIN` times better, that file is named. Files are
     tried only when there are several; a campaign of one file is
-    ``identification.check_units_and_mirroring``'s. Raises :class:`InputError`.
+    ``calibration.check_units_and_mirroring``'s. Raises :class:`InputError`.
     """
     files_of = {}
     for pp in measurements.planes:

@@ -4,9 +4,9 @@
 then hands them to one of two methods:
 
 - ``"full"`` (default): the project's statistically efficient estimator,
-  :func:`ThreePlanesWorkbench.engine.identification_full.identify_full`
+  :func:`ThreePlanesWorkbench.engine.identify.full.identify_full`
   (probe points fitted directly, poses predicted by the forward kinematics).
-- ``"seed"``: the paper's per-link method (:mod:`identification_seed`) on
+- ``"seed"``: the paper's per-link method (:mod:`identify.seed`) on
   the measured relative poses bTp(k) (eqn 6).
 
 Both return a :class:`CalibrationResult`. Lengths in mm, angles in degrees
@@ -19,18 +19,19 @@ from ThreePlanesWorkbench.core.diagnostics import collector, gathering
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.tables import row_lines
 from ThreePlanesWorkbench.core.units import MM_PER_INCH
-from ThreePlanesWorkbench.engine import identification_full as full
-from ThreePlanesWorkbench.engine.accuracy_prediction import predicted_accuracy
-from ThreePlanesWorkbench.engine.calibration_result import CalibrationResult
-from ThreePlanesWorkbench.engine.frames import measured_frames_of, relative_poses
-from ThreePlanesWorkbench.engine.identification_seed import CONDITION_WARNING, identify_seed
-from ThreePlanesWorkbench.engine.input_faults import (check_file_units,
-                                                      check_points_on_their_planes,
-                                                      points_off_their_planes)
-from ThreePlanesWorkbench.engine.kinematics import forward_kinematics, outside_stroke_text
-from ThreePlanesWorkbench.engine.params import LINKS
-from ThreePlanesWorkbench.engine.rotations import invert_transform
-from ThreePlanesWorkbench.engine.verification import error_statistics, pose_errors, summary_dict
+from ThreePlanesWorkbench.engine.calibrate.accuracy_prediction import predicted_accuracy
+from ThreePlanesWorkbench.engine.calibrate.input_faults import (check_file_units,
+                                                                check_points_on_their_planes,
+                                                                points_off_their_planes)
+from ThreePlanesWorkbench.engine.identify import full
+from ThreePlanesWorkbench.engine.identify.calibration_result import CalibrationResult
+from ThreePlanesWorkbench.engine.identify.seed import CONDITION_WARNING, identify_seed
+from ThreePlanesWorkbench.engine.measure.frames import measured_frames_of, relative_poses
+from ThreePlanesWorkbench.engine.measure.rotations import invert_transform
+from ThreePlanesWorkbench.engine.robot.kinematics import forward_kinematics, outside_stroke_text
+from ThreePlanesWorkbench.engine.robot.params import LINKS
+from ThreePlanesWorkbench.engine.verify.verification import (error_statistics, pose_errors,
+                                                             summary_dict)
 
 METHODS = ("full", "seed")
 #: Displacements all below this (mm, 1 nm) are home: nothing moved, nothing to identify.
@@ -229,7 +230,7 @@ def calibrate(nominal, measurements, motors, method="full", progress=None, motor
         Files of the displacements and of the nominal, for messages.
     extension_for : callable(poses, is_home), optional
         The full method's unknowns beyond the geometry for the poses paired
-        (engine/model_calibration.py); None or a None return: the geometric model.
+        (engine/calibrate/model_calibration.py); None or a None return: the geometric model.
     diagnostics : core.diagnostics.Diagnostics, optional
         Also given what the calibration finds odd; the result carries them as
         ``CalibrationResult.diagnostics``.

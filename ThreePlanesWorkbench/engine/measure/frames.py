@@ -15,8 +15,8 @@ from dataclasses import replace
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ThreePlanesWorkbench.engine.planes import PlaneFit, PointSetError, fit_planes
-from ThreePlanesWorkbench.engine.rotations import invert_transform, make_transform
+from ThreePlanesWorkbench.engine.measure.planes import PlaneFit, PointSetError, fit_planes
+from ThreePlanesWorkbench.engine.measure.rotations import invert_transform, make_transform
 from ThreePlanesWorkbench.core.diagnostics import collector
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import PLANE_NAMES

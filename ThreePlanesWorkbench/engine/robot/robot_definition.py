@@ -38,9 +38,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ThreePlanesWorkbench.engine import kinematics
-from ThreePlanesWorkbench.engine.params import LINKS, RobotParameters
-from ThreePlanesWorkbench.engine.rotations import invert_transform
+from ThreePlanesWorkbench.engine.measure.rotations import invert_transform
+from ThreePlanesWorkbench.engine.robot import kinematics
+from ThreePlanesWorkbench.engine.robot.params import LINKS, RobotParameters
 
 #: Default tolerances (mm): B off its track's line; home closure |P - B| - l;
 #: two carriage joints closer than this are the same point.

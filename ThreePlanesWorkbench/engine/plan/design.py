@@ -1,6 +1,6 @@
 """The full method's Jacobian for poses not yet measured: what a plan of poses would determine.
 
-:func:`full_method_jacobian` gives the planner (``engine/planning.py``) the
+:func:`full_method_jacobian` gives the planner (``engine/plan/planning.py``) the
 full method's Jacobian at the nominal for given motor displacements, with
 probe points laid out on the platform planes' patches as the twin's CMM
 touches them: no measured data needed. :func:`design_report` is the
@@ -11,9 +11,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ThreePlanesWorkbench.engine import identification_full as full
-from ThreePlanesWorkbench.engine import kinematics, twin
-from ThreePlanesWorkbench.engine.identifiability import analyse
+from ThreePlanesWorkbench.engine.identify import full
+from ThreePlanesWorkbench.engine.identify.identifiability import analyse
+from ThreePlanesWorkbench.engine.robot import kinematics
+from ThreePlanesWorkbench.engine.simulate import twin
 
 
 @dataclass
@@ -57,12 +58,12 @@ def design_points(points_per_plane=4, plane_normals=None):
 def model_jacobian(params, h, points_per_plane=4, plane_normals=None, extension=None):
     """The full method's Jacobian (K, 3 n, 57) at ``params`` for displacements ``h`` (K, 6).
 
-    ``extension`` (engine/identification_models.ModelTerms) appends its unknowns'
+    ``extension`` (engine/identify/models.ModelTerms) appends its unknowns'
     columns, at zero (the drive model's, for ``plan --model drive``).
 
     Rows: the points of :func:`design_points` on alpha, beta, gamma at each
     pose (mm of residual per unit of each unknown); columns as
-    :func:`identification_full.unknown_labels`. The CMM frame is taken as
+    :func:`identify.full.unknown_labels`. The CMM frame is taken as
     the base frame (the Jacobian does not depend on where the CMM is).
     Returns ``(blocks, labels, free_axes)``.
     """
