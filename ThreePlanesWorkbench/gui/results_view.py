@@ -114,8 +114,11 @@ def _watch_documents():
 
 def open_views():
     """The results views shown, as :class:`ResultsView` widgets."""
-    area = mdi_area()
-    return [s.widget() for s in area.subWindowList() if isinstance(s.widget(), ResultsView)]
+    # A sub-window the area made at the address of a deleted widget may come back with
+    # that widget's stale wrapper (see gui/forms.py), not a QMdiSubWindow: it is skipped
+    # (a view in it is missed by this call) rather than raising in a document observer.
+    windows = [s for s in mdi_area().subWindowList() if isinstance(s, QtGui.QMdiSubWindow)]
+    return [s.widget() for s in windows if isinstance(s.widget(), ResultsView)]
 
 
 def close_views(which):
