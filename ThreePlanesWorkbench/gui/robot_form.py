@@ -79,7 +79,10 @@ def build_form(panel):
     # Tab goes through the CMM box where it stands, not after the last button.
     previous = panel.home_button
     for widget in panel.cmm.box.children():
-        if isinstance(widget, QtGui.QWidget) and widget.focusPolicy() & QtCore.Qt.TabFocus:
+        # isWidgetType asks the object, not its wrapper: a stale wrapper (gui/forms.py) can
+        # name a QWidget where a layout now stands, and focusPolicy() on it would crash.
+        if (isinstance(widget, QtGui.QWidget) and widget.isWidgetType()
+                and widget.focusPolicy() & QtCore.Qt.TabFocus):
             QtGui.QWidget.setTabOrder(previous, widget)
             previous = widget
 
