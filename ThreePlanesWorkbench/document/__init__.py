@@ -1,7 +1,8 @@
 """The document layer: FreeCAD document objects (FreeCAD, no GUI; works in freecadcmd).
 
 - :mod:`.objects`: the proxies (``ThreePlanes::Planes``, ``Session``, ``Measurement``,
-  ``Result``) and the properties they keep
+  ``Result``) and the properties they keep; :mod:`.summaries`, their JSON stores in words
+- :mod:`.conversions`: numpy arrays as FreeCAD vectors and placements, and back
 - :mod:`.make`: the make-functions scripts and GUI commands call, one transaction each
 - :mod:`.geometry`: faces, outward normals and probe points between FreeCAD and the engine
 - :mod:`.cad_nominal`: nominal parameters read from a robot drawn by a naming convention

@@ -28,7 +28,7 @@ import numpy as np
 import Part
 
 from ThreePlanesWorkbench.document import geometry
-from ThreePlanesWorkbench.document.objects import matrix_from_placement
+from ThreePlanesWorkbench.document.conversions import matrix_from_placement
 from ThreePlanesWorkbench.engine.measure.rotations import invert_transform
 from ThreePlanesWorkbench.engine.robot.params import LINKS, RobotParameters
 from ThreePlanesWorkbench.core.errors import InputError

@@ -26,7 +26,7 @@ import Part
 
 import FreeCAD
 from ThreePlanesWorkbench.document.make import transaction
-from ThreePlanesWorkbench.document.objects import placement_from_matrix, vector
+from ThreePlanesWorkbench.document.conversions import placement_from_matrix, vector
 from ThreePlanesWorkbench.engine.simulate import twin as twin_design
 from ThreePlanesWorkbench.core.errors import InputError
 

@@ -26,10 +26,10 @@ from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements, parse_plane_map
 from ThreePlanesWorkbench.document import geometry, sheets, view_hook
 from ThreePlanesWorkbench.document.cad_nominal import read_nominal_from_cad
+from ThreePlanesWorkbench.document.conversions import placement_from_matrix, vector
 from ThreePlanesWorkbench.document.objects import (METHODS, PLANE_PROPERTY_PREFIX,
                                                    MeasurementProxy, PlanesProxy, ResultProxy,
-                                                   SessionProxy, kind_of, placement_from_matrix,
-                                                   require_kind, vector)
+                                                   SessionProxy, kind_of, require_kind)
 from ThreePlanesWorkbench.document.robot_object import robot_nominal
 from ThreePlanesWorkbench.engine.calibrate.calibration import motors_table, pair_poses
 from ThreePlanesWorkbench.engine.calibrate.model_calibration import calibrate_model

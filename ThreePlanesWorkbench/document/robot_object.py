@@ -44,8 +44,9 @@ import Part
 import FreeCAD
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.document import cad_nominal, geometry
-from ThreePlanesWorkbench.document.objects import (_add, _Proxy, matrix_from_placement,
-                                                   parameter_lines)
+from ThreePlanesWorkbench.document.conversions import matrix_from_placement
+from ThreePlanesWorkbench.document.objects import _add, _Proxy
+from ThreePlanesWorkbench.document.summaries import parameter_lines
 from ThreePlanesWorkbench.engine.robot.params import LINKS, RobotParameters
 from ThreePlanesWorkbench.engine.robot.robot_definition import (CLOSURE_TOLERANCE_MM,
                                                                 ON_TRACK_TOLERANCE_MM,

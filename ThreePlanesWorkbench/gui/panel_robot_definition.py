@@ -29,7 +29,7 @@ from PySide import QtCore, QtGui
 
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.document import geometry, make, make_robot
-from ThreePlanesWorkbench.document.objects import matrix_from_placement
+from ThreePlanesWorkbench.document.conversions import matrix_from_placement
 from ThreePlanesWorkbench.document.robot_object import (LENGTH_SOURCES, LinkPicks, point_of,
                                                         read_robot, robot_picks, track_of)
 from ThreePlanesWorkbench.engine.robot.params import LINKS

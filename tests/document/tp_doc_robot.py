@@ -12,7 +12,7 @@ import numpy as np
 
 import ThreePlanesWorkbench
 from ThreePlanesWorkbench.document import cad_nominal, make, make_robot
-from ThreePlanesWorkbench.document.objects import vector
+from ThreePlanesWorkbench.document.conversions import vector
 from ThreePlanesWorkbench.document.robot_object import robot_nominal
 from ThreePlanesWorkbench.engine.measure.rotations import invert_transform, pose_to_matrix
 from ThreePlanesWorkbench.engine.robot.kinematics import inverse_kinematics

@@ -5,7 +5,7 @@ import numpy as np
 import Part
 
 from ThreePlanesWorkbench.document import demo_model, make
-from ThreePlanesWorkbench.document.objects import placement_from_matrix, vector
+from ThreePlanesWorkbench.document.conversions import placement_from_matrix, vector
 from ThreePlanesWorkbench.document.robot_object import LinkPicks, element_shape
 from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
 
