@@ -14,6 +14,9 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from ThreePlanesWorkbench.engine.measure import frames, pose_uncertainty
+from ThreePlanesWorkbench.engine.measure.campaign_frames import frames_from_fits, measured_frames
+from ThreePlanesWorkbench.engine.measure.campaign_planes import measured_planes
+from ThreePlanesWorkbench.engine.measure.poses import relative_poses
 from ThreePlanesWorkbench.engine.measure.planes import fit_planes
 from ThreePlanesWorkbench.engine.measure.rotations import (invert_transform, matrix_to_pose,
                                                            pose_to_matrix)
@@ -55,7 +58,7 @@ def measure(pts, ijk):
                                   for v in (fits[name].point, fits[name].normal)])
     is_home = np.zeros(len(mTp), bool)
     is_home[0] = True
-    return frames.relative_poses(mTp, is_home)
+    return relative_poses(mTp, is_home)
 
 
 def main():
@@ -101,7 +104,7 @@ def main():
         cpu = np.inf
         for _ in range(3):
             start_cpu = time.process_time()
-            frames.measured_frames(m)
+            measured_frames(m)
             cpu = min(cpu, time.process_time() - start_cpu)
         print(f"{count:>8} {cpu:>24.4f}")
 
@@ -122,8 +125,8 @@ def main():
         for name, loc in locations.items():
             m.add(PlanePoints(k, name, loc @ T[:3, :3].T + T[:3, 3],
                               np.tile(T[:3, :3] @ NORMALS[name], (POINTS, 1))))
-    plane_fits = frames.measured_planes(m)
-    cov = pose_uncertainty.pose_covariances(plane_fits, frames.frames_from_fits(plane_fits),
+    plane_fits = measured_planes(m)
+    cov = pose_uncertainty.pose_covariances(plane_fits, frames_from_fits(plane_fits),
                                             [True, False], sigma=SIGMA)
     u = pose_uncertainty.pose_standard_uncertainties(cov)[1]
     print(f"pose noise of bTp(1) for probe noise {1000 * SIGMA:g} um, {POINTS} points per "

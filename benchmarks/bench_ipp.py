@@ -25,7 +25,7 @@ from scipy.optimize import nnls
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from ThreePlanesWorkbench.engine.measure.frames import measured_frames
+from ThreePlanesWorkbench.engine.measure.campaign_frames import measured_frames
 from ThreePlanesWorkbench.engine.measure.rotations import invert_transform
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints

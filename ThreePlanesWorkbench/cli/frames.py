@@ -16,8 +16,9 @@ import numpy as np
 
 from ThreePlanesWorkbench.cli.points_options import add_points_arguments, read_points_from_args
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.engine.measure.frames import (frames_from_fits, home_poses,
-                                                        measured_planes, relative_poses)
+from ThreePlanesWorkbench.engine.measure.campaign_frames import frames_from_fits
+from ThreePlanesWorkbench.engine.measure.campaign_planes import measured_planes
+from ThreePlanesWorkbench.engine.measure.poses import home_poses, relative_poses
 from ThreePlanesWorkbench.engine.measure.pose_uncertainty import (pose_covariances,
                                                                   pose_standard_uncertainties)
 from ThreePlanesWorkbench.engine.measure.rotations import matrix_to_pose

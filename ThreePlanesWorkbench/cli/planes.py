@@ -13,7 +13,7 @@ position along its normal, mm), both from the plane's own residuals (NaN with
 import numpy as np
 
 from ThreePlanesWorkbench.cli.points_options import add_points_arguments, read_points_from_args
-from ThreePlanesWorkbench.engine.measure.frames import measured_planes
+from ThreePlanesWorkbench.engine.measure.campaign_planes import measured_planes
 from ThreePlanesWorkbench.formats.atomic import write_text_atomic
 from ThreePlanesWorkbench.formats.tables import PLANE_COLUMNS, format_table
 from ThreePlanesWorkbench.usecases.outputs import check_outputs_spare_inputs

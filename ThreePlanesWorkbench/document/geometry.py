@@ -11,6 +11,8 @@ import Part
 
 import FreeCAD
 from ThreePlanesWorkbench.engine.measure import frames
+from ThreePlanesWorkbench.engine.measure.campaign_frames import frames_from_fits
+from ThreePlanesWorkbench.engine.measure.campaign_planes import measured_planes
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements, PlanePoints
 
@@ -175,8 +177,8 @@ def measurement_points(obj):
 
 
 def fit_measurement(obj):
-    """``({plane: PlaneFit}, mTp (4, 4))`` of a Measurement object (engine.measure.frames)."""
+    """``({plane: PlaneFit}, mTp (4, 4))`` of a Measurement object (engine.measure.campaign_frames)."""
     points = measurement_points(obj)
-    fits = frames.measured_planes(points)
-    mTp = frames.frames_from_fits(fits, points)[obj.Pose]
+    fits = measured_planes(points)
+    mTp = frames_from_fits(fits, points)[obj.Pose]
     return fits[obj.Pose], mTp

@@ -33,7 +33,8 @@ from ThreePlanesWorkbench.document.objects import (METHODS, PLANE_PROPERTY_PREFI
 from ThreePlanesWorkbench.document.robot_object import robot_nominal
 from ThreePlanesWorkbench.engine.calibrate.calibration import motors_table, pair_poses
 from ThreePlanesWorkbench.engine.calibrate.model_calibration import calibrate_model
-from ThreePlanesWorkbench.engine.measure import frames
+from ThreePlanesWorkbench.engine.measure.campaign_frames import measured_frames
+from ThreePlanesWorkbench.engine.measure.poses import mean_transform
 from ThreePlanesWorkbench.engine.robot.kinematics import forward_kinematics
 from ThreePlanesWorkbench.engine.robot.params import RobotParameters, link_parameter_labels
 from ThreePlanesWorkbench.engine.verify.verification import pose_errors
@@ -294,9 +295,9 @@ def import_measurements(session, measurements, motors, replace=True, motors_sour
     measurements.require_planes()
     poses, h, is_home = pair_poses(measurements, motors, motors_source,
                                    diagnostics=diagnostics)
-    mTp_by_pose = frames.measured_frames(measurements, diagnostics=diagnostics)
+    mTp_by_pose = measured_frames(measurements, diagnostics=diagnostics)
     mTp = np.array([mTp_by_pose[p] for p in poses])
-    home = frames.mean_transform(mTp[is_home])
+    home = mean_transform(mTp[is_home])
     home_placement = placement_from_matrix(home)
     by_pose = measurements.by_pose()
     settings = (bool(session.Compensated), float(session.ProbeRadius.Value))

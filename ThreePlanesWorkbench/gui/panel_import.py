@@ -35,7 +35,9 @@ from ThreePlanesWorkbench.core.points import PLANE_NAMES, parse_plane_map
 from ThreePlanesWorkbench.document import make
 from ThreePlanesWorkbench.document.objects import PLANE_PROPERTY_PREFIX
 from ThreePlanesWorkbench.engine.calibrate.calibration import pair_poses
-from ThreePlanesWorkbench.engine.measure import frames
+from ThreePlanesWorkbench.engine.measure.campaign_frames import frames_from_fits
+from ThreePlanesWorkbench.engine.measure.campaign_planes import measured_planes
+from ThreePlanesWorkbench.engine.measure.poses import home_poses
 from ThreePlanesWorkbench.engine.measure.plane_labels import naming_check, naming_text
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.tables import read_motors
@@ -383,8 +385,8 @@ class ImportPointsPanel:
         diagnostics = Diagnostics()
         try:
             mapped = self.raw.mapped(mapping).require_planes()
-            fits = frames.measured_planes(mapped, diagnostics=diagnostics)
-            frames.frames_from_fits(fits, mapped, diagnostics=diagnostics)
+            fits = measured_planes(mapped, diagnostics=diagnostics)
+            frames_from_fits(fits, mapped, diagnostics=diagnostics)
             if self.motors is not None:  # the pairing the import will do, checked now
                 pair_poses(mapped, self.motors, self.motors_edit.text().strip() or None,
                            diagnostics=diagnostics)
@@ -445,7 +447,7 @@ class ImportPointsPanel:
         if not all(np.isfinite(v).all() and np.linalg.norm(v) > 0.5 for v in cad.values()):
             return ""
         poses = list(fits)
-        homes = [p for p, home in zip(poses, frames.home_poses(poses, self._motor_map()))
+        homes = [p for p, home in zip(poses, home_poses(poses, self._motor_map()))
                  if home]
         home = homes[0] if homes else poses[0]
         wrong = naming_check({n: fits[home][n].normal for n in PLANE_NAMES}, cad)

@@ -32,7 +32,7 @@ import numpy as np
 from ThreePlanesWorkbench.core.diagnostics import collector
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements, PlanePoints
-from ThreePlanesWorkbench.engine.measure.frames import measured_frames
+from ThreePlanesWorkbench.engine.measure.campaign_frames import measured_frames
 from ThreePlanesWorkbench.engine.measure.planes import fit_plane
 from ThreePlanesWorkbench.engine.measure.rotations import invert_transform, pose_to_matrix
 from ThreePlanesWorkbench.formats.load import read_from_folder, read_points

@@ -13,6 +13,7 @@ import Part
 from FreeCAD import Vector
 
 from ThreePlanesWorkbench.engine.measure import frames
+from ThreePlanesWorkbench.engine.measure.campaign_frames import measured_frames
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 
 
@@ -84,7 +85,7 @@ class TestFrameAgainstOpenCascade(unittest.TestCase):
             m_bare.add(PlanePoints(0, name, xyz))
             labelled[name] = face
         for m in (m_ijk, m_bare):
-            T = frames.measured_frames(m)[0]
+            T = measured_frames(m)[0]
             np.testing.assert_allclose(T[:3, 3], arr(corner), atol=1e-9)
             n_a = arr(labelled["alpha"].normalAt(0.5, 0.5))
             n_b = arr(labelled["beta"].normalAt(0.5, 0.5))

@@ -6,7 +6,8 @@ import warnings
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.engine.measure.frames import measured_frames, measured_planes
+from ThreePlanesWorkbench.engine.measure.campaign_frames import measured_frames
+from ThreePlanesWorkbench.engine.measure.campaign_planes import measured_planes
 from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.load import read_points

@@ -6,6 +6,8 @@ from hypothesis import assume, given, settings, strategies as st
 from scipy.spatial.transform import Rotation
 
 from ThreePlanesWorkbench.engine.measure import frames
+from ThreePlanesWorkbench.engine.measure.campaign_frames import measured_frames
+from ThreePlanesWorkbench.engine.measure.poses import relative_poses
 from ThreePlanesWorkbench.engine.measure.rotations import (invert_transform, matrix_to_pose,
                                                            pose_to_matrix)
 from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
@@ -71,8 +73,8 @@ def test_rigid_motion_of_all_points_moves_the_frame_by_that_motion(n_a, n_b, n_g
              for name, (xyz, n) in planes.items()}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ThreePlanesWarning)
-        T = frames.measured_frames(measurements_of(planes))[0]
-        TG = frames.measured_frames(measurements_of(moved))[0]
+        T = measured_frames(measurements_of(planes))[0]
+        TG = measured_frames(measurements_of(moved))[0]
     # Tolerance: coordinates up to ~900 mm, double precision ~1e-16 relative, and
     # the condition of the geometry (<= ~10 here): 1e-11 mm and 1e-13 rad.
     np.testing.assert_allclose(TG[:3, 3], (G @ T)[:3, 3], atol=1e-10)
@@ -87,10 +89,10 @@ def test_relative_poses_do_not_depend_on_where_the_robot_stands_in_the_cmm(mTb, 
                                             rng.uniform(-10, 10, (len(moves), 3))]))
     small[0] = np.eye(4)
     mTp = mTb @ small
-    np.testing.assert_allclose(frames.relative_poses(mTp, np.arange(len(moves)) == 0), small,
+    np.testing.assert_allclose(relative_poses(mTp, np.arange(len(moves)) == 0), small,
                                atol=1e-11)
     other = moves[1] @ mTp                                # the robot elsewhere on the table
-    np.testing.assert_allclose(frames.relative_poses(other, np.arange(len(moves)) == 0), small,
+    np.testing.assert_allclose(relative_poses(other, np.arange(len(moves)) == 0), small,
                                atol=1e-10)
 
 

@@ -8,7 +8,7 @@ never sees).
 import numpy as np
 
 from ThreePlanesWorkbench.engine.calibrate import calibration
-from ThreePlanesWorkbench.engine.measure.frames import measured_frames
+from ThreePlanesWorkbench.engine.measure.campaign_frames import measured_frames
 from ThreePlanesWorkbench.engine.measure.rotations import invert_transform
 from ThreePlanesWorkbench.engine.simulate import twin as twin_module
 from ThreePlanesWorkbench.engine.verify import verification

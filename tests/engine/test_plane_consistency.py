@@ -12,7 +12,7 @@ import pytest
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.engine.calibrate.calibration import calibrate
-from ThreePlanesWorkbench.engine.measure.frames import measured_frames
+from ThreePlanesWorkbench.engine.measure.campaign_frames import measured_frames
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.formats.tables import write_motors
 

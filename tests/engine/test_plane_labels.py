@@ -2,7 +2,7 @@
 measurement against its true plane normals (the model's faces), in another frame."""
 import numpy as np
 
-from ThreePlanesWorkbench.engine.measure import frames
+from ThreePlanesWorkbench.engine.measure.campaign_planes import measured_planes
 from ThreePlanesWorkbench.engine.measure.plane_labels import (WRONG_NAMING_DEG, naming_check,
                                                               naming_text)
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
@@ -10,7 +10,7 @@ from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 
 def home_normals(seed=2):
     twin = make_twin(seed=seed)
-    fits = frames.measured_planes(twin.measure(np.zeros((1, 6))))
+    fits = measured_planes(twin.measure(np.zeros((1, 6))))
     measured = {name: fit.normal for name, fit in fits[0].items()}
     cad = dict(zip(("alpha", "beta", "gamma"), twin.plane_normals))
     return measured, cad

@@ -3,6 +3,9 @@ import numpy as np
 import pytest
 
 from ThreePlanesWorkbench.engine.measure import frames, pose_uncertainty
+from ThreePlanesWorkbench.engine.measure.campaign_frames import frames_from_fits
+from ThreePlanesWorkbench.engine.measure.campaign_planes import measured_planes
+from ThreePlanesWorkbench.engine.measure.poses import mean_transform
 from ThreePlanesWorkbench.engine.measure.planes import fit_planes
 from ThreePlanesWorkbench.engine.measure.rotations import (invert_transform, matrix_to_pose,
                                                            pose_to_matrix)
@@ -55,8 +58,8 @@ def predicted(locations, truths, home_flags):
         for name, pts in locations.items():
             xyz = pts @ T[:3, :3].T + T[:3, 3]
             m.add(PlanePoints(pose, name, xyz, np.tile(T[:3, :3] @ NORMALS[name], (len(xyz), 1))))
-    fits = frames.measured_planes(m)
-    mTp = frames.frames_from_fits(fits)
+    fits = measured_planes(m)
+    mTp = frames_from_fits(fits)
     return pose_uncertainty.pose_covariances(fits, mTp, home_flags, sigma=SIGMA)
 
 
@@ -98,7 +101,7 @@ def test_several_homes_and_a_home_pose_itself_match_monte_carlo():
     F = [frames_of(trials(locations, truths[p], rng, count), truths[p]) for p in truths]
     home = np.empty((count, 4, 4))
     for t in range(count):
-        home[t] = frames.mean_transform(np.stack([F[0][t], F[2][t]]))
+        home[t] = mean_transform(np.stack([F[0][t], F[2][t]]))
     prop = predicted(locations, truths, [True, False, True])
     for k in (1, 2):
         poses = matrix_to_pose(invert_transform(home) @ F[k])
@@ -114,10 +117,10 @@ def test_pooled_sigma_is_the_residual_estimate():
     m = Measurements()
     for name, xyz in noisy.items():
         m.add(PlanePoints(0, name, xyz[0], np.tile(T[:3, :3] @ NORMALS[name], (6, 1))))
-    fits = frames.measured_planes(m)
+    fits = measured_planes(m)
     ss = sum(float(np.sum(f.residuals ** 2)) for f in fits[0].values())
     assert pose_uncertainty.pooled_sigma(fits) == pytest.approx(np.sqrt(ss / 9), rel=1e-12)
-    mTp = frames.frames_from_fits(fits)
+    mTp = frames_from_fits(fits)
     cov = pose_uncertainty.pose_covariances(fits, mTp, [True], absolute=True)
     assert cov.shape == (1, 6, 6) and np.all(np.isfinite(cov))
     # The covariance scales with sigma^2.
@@ -137,8 +140,8 @@ def test_absolute_frame_covariance_matches_monte_carlo():
     for name, pts in locations.items():
         m.add(PlanePoints(0, name, pts @ T[:3, :3].T + T[:3, 3],
                           np.tile(T[:3, :3] @ NORMALS[name], (len(pts), 1))))
-    fits = frames.measured_planes(m)
-    absolute = pose_uncertainty.pose_covariances(fits, frames.frames_from_fits(fits), [True],
+    fits = measured_planes(m)
+    absolute = pose_uncertainty.pose_covariances(fits, frames_from_fits(fits), [True],
                                                  sigma=SIGMA, absolute=True)[0]
     assert_covariance_close(mc, absolute, 0.1)
     # Relative to itself a single home pose is exactly the identity: zero covariance.

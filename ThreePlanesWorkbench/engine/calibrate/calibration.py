@@ -26,7 +26,8 @@ from ThreePlanesWorkbench.engine.calibrate.input_faults import (check_file_units
 from ThreePlanesWorkbench.engine.identify import full
 from ThreePlanesWorkbench.engine.identify.calibration_result import CalibrationResult
 from ThreePlanesWorkbench.engine.identify.seed import CONDITION_WARNING, identify_seed
-from ThreePlanesWorkbench.engine.measure.frames import measured_frames_of, relative_poses
+from ThreePlanesWorkbench.engine.measure.campaign_frames import measured_frames_of
+from ThreePlanesWorkbench.engine.measure.poses import relative_poses
 from ThreePlanesWorkbench.engine.measure.rotations import invert_transform
 from ThreePlanesWorkbench.engine.robot.kinematics import forward_kinematics, outside_stroke_text
 from ThreePlanesWorkbench.engine.robot.params import LINKS

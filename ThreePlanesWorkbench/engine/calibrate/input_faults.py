@@ -22,7 +22,8 @@ import numpy as np
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.units import MM_PER_INCH
-from ThreePlanesWorkbench.engine.measure.frames import measured_planes, relative_poses
+from ThreePlanesWorkbench.engine.measure.campaign_planes import measured_planes
+from ThreePlanesWorkbench.engine.measure.poses import relative_poses
 
 #: A correction must explain the poses this many times better (RMS) to be named:
 #: the nominal's own errors (~0.1 mm) stay far below a unit error (mm).

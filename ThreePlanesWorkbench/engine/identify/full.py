@@ -62,7 +62,8 @@ from scipy.special import ndtri
 
 from ThreePlanesWorkbench.engine.identify.calibration_result import CalibrationResult
 from ThreePlanesWorkbench.engine.identify.identifiability import RANK_RTOL, analyse
-from ThreePlanesWorkbench.engine.measure.frames import frames_from_fits, measured_planes
+from ThreePlanesWorkbench.engine.measure.campaign_frames import frames_from_fits
+from ThreePlanesWorkbench.engine.measure.campaign_planes import measured_planes
 from ThreePlanesWorkbench.engine.robot import kinematics
 from ThreePlanesWorkbench.engine.robot.params import LINK_PARAMETER_NAMES, LINKS, RobotParameters
 from ThreePlanesWorkbench.core.diagnostics import collector, gathering

@@ -25,7 +25,7 @@ normal) is given, or pooled over all fitted planes' residuals:
 
 import numpy as np
 
-from ThreePlanesWorkbench.engine.measure.frames import mean_transform
+from ThreePlanesWorkbench.engine.measure.poses import mean_transform
 from ThreePlanesWorkbench.core.points import PLANE_NAMES
 from ThreePlanesWorkbench.engine.measure.rotations import matrix_to_rpy
 
@@ -100,9 +100,9 @@ def pose_covariances(fits, frames, is_home, sigma=None, degrees=True, absolute=F
     Parameters
     ----------
     fits : dict
-        ``{pose: {"alpha"|"beta"|"gamma": PlaneFit}}`` (``frames.measured_planes``).
+        ``{pose: {"alpha"|"beta"|"gamma": PlaneFit}}`` (``campaign_planes.measured_planes``).
     frames : dict
-        ``{pose: mTp (4, 4)}`` built from those fits (``frames.frames_from_fits``).
+        ``{pose: mTp (4, 4)}`` built from those fits (``campaign_frames.frames_from_fits``).
     is_home : array (K,) of bool
         Home measurements, in the order of ``frames``.
     sigma : float, optional

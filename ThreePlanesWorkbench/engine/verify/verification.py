@@ -15,7 +15,7 @@ import numpy as np
 
 from ThreePlanesWorkbench.core.diagnostics import collector
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.engine.measure.frames import measured_relative_poses
+from ThreePlanesWorkbench.engine.measure.poses import measured_relative_poses
 from ThreePlanesWorkbench.engine.measure.rotations import matrix_to_pose, pose_to_matrix
 from ThreePlanesWorkbench.engine.robot.kinematics import inverse_kinematics
 

@@ -6,7 +6,8 @@ import pytest
 from hypothesis import given, settings, strategies as st
 from scipy.spatial.transform import Rotation
 
-from ThreePlanesWorkbench.engine.measure.planes import fit_plane, minimum_zone
+from ThreePlanesWorkbench.engine.measure.minimum_zone import minimum_zone
+from ThreePlanesWorkbench.engine.measure.planes import fit_plane
 
 
 def brute_force_width(xyz):
