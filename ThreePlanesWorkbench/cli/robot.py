@@ -46,10 +46,12 @@ import numpy as np
 from ThreePlanesWorkbench.core.errors import InputError, Interrupted
 from ThreePlanesWorkbench.core.points import parse_plane_map
 from ThreePlanesWorkbench.formats.atomic import check_writable
-from ThreePlanesWorkbench.motion import dialects, driver
-from ThreePlanesWorkbench.motion.driver import MotionFault, TrafficLog, list_ports
+from ThreePlanesWorkbench.motion import dialects
+from ThreePlanesWorkbench.motion.controller import DryRunController
+from ThreePlanesWorkbench.motion.faults import MotionFault
 from ThreePlanesWorkbench.motion.safety import (MotionLimits, displacements_for_poses,
                                                 parse_stroke)
+from ThreePlanesWorkbench.motion.serial_link import TrafficLog, list_ports
 from ThreePlanesWorkbench.motion.session import Journal
 from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
 from ThreePlanesWorkbench.usecases.cmm_source import KINDS, SourceSpec, points_source
@@ -237,8 +239,8 @@ def _connect(args, log, diagnostics, stroke=None, homing=False):
     args.dialect = _dialect(args.port, args.dialect)
     if args.dry_run:
         try:
-            return driver.DryRunController(dialects.dialect_class(args.dialect),
-                                           **_controller_kwargs(args))
+            return DryRunController(dialects.dialect_class(args.dialect),
+                                    **_controller_kwargs(args))
         except ValueError as exc:
             raise InputError(str(exc)) from None
     if not args.port:
@@ -437,8 +439,8 @@ def _session_dry_run(args, header, paths_checked=False):
     (by ``plan_session``); a resumed plan's moves are checked here, all at once.
     """
     try:
-        controller = driver.DryRunController(dialects.dialect_class(args.dialect),
-                                             **_controller_kwargs(args))
+        controller = DryRunController(dialects.dialect_class(args.dialect),
+                                      **_controller_kwargs(args))
     except ValueError as exc:
         raise InputError(str(exc)) from None
     dry_run_session(header, controller, args.feed, args.timeout, paths_checked,

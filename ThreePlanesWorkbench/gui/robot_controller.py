@@ -20,7 +20,8 @@ from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.gui import preferences
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, WARN_STYLE
 from ThreePlanesWorkbench.motion import dialects
-from ThreePlanesWorkbench.motion.driver import ConnectionLost, MotionFault, list_ports
+from ThreePlanesWorkbench.motion.faults import ConnectionLost, MotionFault
+from ThreePlanesWorkbench.motion.serial_link import list_ports
 from ThreePlanesWorkbench.motion.grbl import GrblController
 from ThreePlanesWorkbench.motion.session import PositionLost
 from ThreePlanesWorkbench.usecases.drive import (ControllerOptions, connect_controller,

@@ -21,7 +21,7 @@ from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.gui import preferences
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, WARN_STYLE
 from ThreePlanesWorkbench.motion.cmm import TwinSource
-from ThreePlanesWorkbench.motion.driver import MotionFault
+from ThreePlanesWorkbench.motion.faults import MotionFault
 from ThreePlanesWorkbench.motion.session import Journal
 from ThreePlanesWorkbench.usecases import drive, session_files
 from ThreePlanesWorkbench.usecases.session import plan_session_poses

@@ -1,7 +1,9 @@
 """Motion: controller drivers, a controller simulator, measurement sessions (pyserial, no FreeCAD).
 
-- :mod:`.driver`: the dialect-neutral :class:`~.driver.Controller`, its faults,
-  the serial link with deadlines, the timestamped traffic log, dry runs;
+- :mod:`.controller`: the dialect-neutral :class:`~.controller.Controller`,
+  dry runs and move deadlines; :mod:`.faults`: what can go wrong, by kind;
+  :mod:`.serial_link`: the serial link with deadlines and the timestamped
+  traffic log;
 - :mod:`.grbl`, :mod:`.gcs`: grbl-1.1-style G-code and PI GCS;
 - :mod:`.simulator`: a controller simulator on a pseudo-terminal or at
   ``tpsim://`` URLs, with injected faults;

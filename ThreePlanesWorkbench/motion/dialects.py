@@ -1,15 +1,15 @@
 """The controller dialects and the factory that opens a controller in one of them.
 
-Above :mod:`.driver` (the dialect-neutral interface) and the dialects it
+Above :mod:`.controller` (the dialect-neutral interface) and the dialects it
 names (:mod:`.grbl`, :mod:`.gcs`), so that none of them imports another's
-subclasses. A new dialect is a :class:`~.driver.Controller` subclass in a
+subclasses. A new dialect is a :class:`~.controller.Controller` subclass in a
 module of its own, named here in :data:`CONTROLLERS`.
 """
 
 from urllib.parse import parse_qs, urlsplit
 
-from ThreePlanesWorkbench.motion.driver import (ControllerTimeout, GarbledReply, SerialLink,
-                                                open_serial)
+from ThreePlanesWorkbench.motion.faults import ControllerTimeout, GarbledReply
+from ThreePlanesWorkbench.motion.serial_link import SerialLink, open_serial
 from ThreePlanesWorkbench.motion.gcs import GcsController
 from ThreePlanesWorkbench.motion.grbl import GrblController
 

@@ -18,9 +18,11 @@ import time
 
 import numpy as np
 
-from ThreePlanesWorkbench.motion.driver import (LINKS, Controller, ControllerAlarm,
-                                                ControllerErrorReply, ControllerStateError,
-                                                ControllerTimeout, GarbledReply)
+from ThreePlanesWorkbench.core.units import LINKS
+from ThreePlanesWorkbench.motion.controller import Controller
+from ThreePlanesWorkbench.motion.faults import (ControllerAlarm, ControllerErrorReply,
+                                                ControllerStateError, ControllerTimeout,
+                                                GarbledReply)
 
 #: PI GCS error codes a move can meet.
 ERROR_TEXT = {

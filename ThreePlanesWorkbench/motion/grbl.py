@@ -37,10 +37,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ThreePlanesWorkbench.core.units import MM_PER_INCH
-from ThreePlanesWorkbench.motion.driver import (LINKS, Controller, ControllerAlarm,
-                                                ControllerErrorReply, ControllerStateError,
-                                                ControllerTimeout, GarbledReply, MotionFault)
+from ThreePlanesWorkbench.core.units import LINKS, MM_PER_INCH
+from ThreePlanesWorkbench.motion.controller import Controller
+from ThreePlanesWorkbench.motion.faults import (ControllerAlarm, ControllerErrorReply,
+                                                ControllerStateError, ControllerTimeout,
+                                                GarbledReply, MotionFault)
 
 #: grbl 1.1 error codes (1-38) and grblHAL's further ones (same numbering).
 ERROR_TEXT = {
@@ -231,7 +232,7 @@ def _decimals(raw):
 
 
 class GrblController(Controller):
-    """A grbl-family controller on a :class:`~.driver.SerialLink`.
+    """A grbl-family controller on a :class:`~.serial_link.SerialLink`.
 
     ``origin`` (6,) mm: the machine position of each link's h = 0 (None: not
     given; 0 is then assumed where the controller does not home, and refused by

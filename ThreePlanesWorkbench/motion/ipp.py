@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.motion.driver import TrafficLog
+from ThreePlanesWorkbench.motion.serial_link import TrafficLog
 
 DEFAULT_PORT = 1294
 #: Seconds to wait for Home(): a homing cycle takes minutes on a big machine.

@@ -81,8 +81,8 @@ from ThreePlanesWorkbench.formats.csv_points import write_points_csv
 from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements, PlanePoints
 from ThreePlanesWorkbench.formats.tables import write_motors, write_poses
 from ThreePlanesWorkbench.formats.text import load_json
-from ThreePlanesWorkbench.motion.driver import (ConnectionLost, ControllerStateError,
-                                                MotionFault, move_timeout)
+from ThreePlanesWorkbench.motion.controller import move_timeout
+from ThreePlanesWorkbench.motion.faults import ConnectionLost, ControllerStateError, MotionFault
 from ThreePlanesWorkbench.motion.safety import (MotionLimits, MoveRefused, check_path,
                                                 check_paths, displacements_for_poses)
 from ThreePlanesWorkbench.engine.identify.models import models_of
@@ -427,15 +427,15 @@ class MeasurementSession:
     Parameters
     ----------
     journal : Journal
-    controller : driver.Controller
-        Connected; a :class:`~.driver.DryRunController` for dry runs.
+    controller : controller.Controller
+        Connected; a :class:`~.controller.DryRunController` for dry runs.
     source : cmm points source or None
         ``source.acquire(planned, h_read) -> Measurements``; None when the caller
         passes the points to :meth:`record` itself (GUI).
     feed : float, optional
         mm/min, capped by the journal's maximum feed.
     timeout : float, optional
-        Seconds per move; default from the move length and feed (:func:`~.driver.move_timeout`).
+        Seconds per move; default from the move length and feed (:func:`~.controller.move_timeout`).
     """
 
     def __init__(self, journal, controller, source=None, feed=None, timeout=None):

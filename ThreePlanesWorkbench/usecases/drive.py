@@ -39,9 +39,11 @@ import numpy as np
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics, collector
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.engine.robot.params import RobotParameters
-from ThreePlanesWorkbench.motion import dialects, driver
+from ThreePlanesWorkbench.motion import dialects
+from ThreePlanesWorkbench.motion.controller import move_timeout
 from ThreePlanesWorkbench.motion.grbl import GrblController
 from ThreePlanesWorkbench.motion.safety import check_path, check_paths
+from ThreePlanesWorkbench.motion.serial_link import SerialLink, open_serial
 from ThreePlanesWorkbench.motion.session import Journal, MeasurementSession, SessionPaused
 
 
@@ -128,8 +130,8 @@ def connect_controller(options, log=None, stroke=None, homing=False, allow_alarm
     try:
         dialect = dialects.choose_dialect(options.port, options.dialect)
         cls = dialects.dialect_class(dialect)
-        link = driver.SerialLink(driver.open_serial(options.port, options.baudrate), log=log,
-                                 name=options.port)
+        link = SerialLink(open_serial(options.port, options.baudrate), log=log,
+                          name=options.port)
     except ValueError as exc:
         raise InputError(str(exc)) from None
     try:
@@ -192,7 +194,7 @@ def move_to(controller, target, feed, timeout=None, start=None, params=None, lim
     if params is not None:
         check_path(params, start, target, what=what)
     return controller.move_and_wait(target, feed,
-                                    timeout or driver.move_timeout(start, target, feed))
+                                    timeout or move_timeout(start, target, feed))
 
 
 def home_cycle(controller, timeout=None, progress=None):
@@ -257,7 +259,7 @@ def paused_since(journal):
 def dry_run_session(header, controller, feed=None, timeout=None, paths_checked=False,
                     on_move=None, on_reached=None):
     """Go through a session's plan (``header``: a journal's, or the pending part of
-    it) on a ``driver.DryRunController``: nothing is sent, nothing journaled, every
+    it) on a ``controller.DryRunController``: nothing is sent, nothing journaled, every
     move told as the real run would make it. Returns how many poses were checked.
 
     ``paths_checked``: the moves of the plan, from home, were path-checked already
@@ -278,7 +280,7 @@ def dry_run_session(header, controller, feed=None, timeout=None, paths_checked=F
         if on_move:
             on_move(entry["pose"], np.asarray(entry["target"], dtype=float), h)
         controller.send_move(h, feed)
-        controller.wait_idle(h, timeout or driver.move_timeout(h_prev, h, feed))
+        controller.wait_idle(h, timeout or move_timeout(h_prev, h, feed))
         if on_reached:
             on_reached(entry["pose"])
     return len(header["plan"])
@@ -344,7 +346,7 @@ class DriveSession:
     ----------
     journal : motion.session.Journal
         Locked for this session until :meth:`close`.
-    controller : motion.driver.Controller
+    controller : motion.controller.Controller
         Connected.
     source : motion.cmm source or None
         ``acquire(planned, h_read) -> Measurements``; None: the run stops at each

@@ -18,7 +18,7 @@ from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.motion import simulator as sim_module
 from ThreePlanesWorkbench.motion.cmm import TwinSource
-from ThreePlanesWorkbench.motion.driver import ControllerStateError
+from ThreePlanesWorkbench.motion.faults import ControllerStateError
 from ThreePlanesWorkbench.motion.grbl import GrblController
 from ThreePlanesWorkbench.motion.safety import MotionLimits, MoveRefused
 from ThreePlanesWorkbench.motion.session import Journal, plan_session
@@ -391,7 +391,7 @@ def test_an_origin_as_typed():
 
 def test_a_dry_run_goes_through_the_plan_and_sends_nothing(twin, plan):
     import io
-    from ThreePlanesWorkbench.motion.driver import DryRunController
+    from ThreePlanesWorkbench.motion.controller import DryRunController
     out = io.StringIO()
     controller = DryRunController(GrblController, out=out)
     told = []

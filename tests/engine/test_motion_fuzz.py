@@ -5,7 +5,8 @@ import serial
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
-from ThreePlanesWorkbench.motion.driver import MotionFault, SerialLink
+from ThreePlanesWorkbench.motion.faults import MotionFault
+from ThreePlanesWorkbench.motion.serial_link import SerialLink
 from ThreePlanesWorkbench.motion.gcs import GcsController
 from ThreePlanesWorkbench.motion.grbl import GrblController
 

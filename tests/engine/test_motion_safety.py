@@ -5,7 +5,7 @@ import pytest
 from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.motion.dialects import open_controller
-from ThreePlanesWorkbench.motion.driver import TrafficLog
+from ThreePlanesWorkbench.motion.serial_link import TrafficLog
 from ThreePlanesWorkbench.motion.safety import (MotionLimits, MoveRefused,
                                                 displacements_for_poses, parse_stroke)
 from ThreePlanesWorkbench.motion.session import Journal, MeasurementSession, plan_session

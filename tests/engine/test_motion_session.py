@@ -23,7 +23,8 @@ from ThreePlanesWorkbench.motion import simulator as sim_module
 from ThreePlanesWorkbench.motion.cmm import (ImportedPoints, PromptSource, TwinSource,
                                              WatchedFolder)
 from ThreePlanesWorkbench.motion.dialects import open_controller
-from ThreePlanesWorkbench.motion.driver import ConnectionLost, ControllerAlarm, TrafficLog
+from ThreePlanesWorkbench.motion.faults import ConnectionLost, ControllerAlarm
+from ThreePlanesWorkbench.motion.serial_link import TrafficLog
 from ThreePlanesWorkbench.motion.safety import MotionLimits, MoveRefused
 from ThreePlanesWorkbench.motion.session import (Journal, MeasurementSession, PlannedPose,
                                                  PositionLost, SessionPaused, plan_session)

@@ -1,4 +1,4 @@
-"""Controller drivers against the simulator, on a real pseudo-terminal and through tpsim://.
+"""The grbl and GCS controllers against the simulator, on a real pseudo-terminal and tpsim://.
 
 Every fault the simulator can inject must surface as the right MotionFault with
 a clear message and leave the simulated robot stopped; the stop (feed hold /
@@ -10,13 +10,13 @@ import time
 
 import numpy as np
 import pytest
-import serial
 
 from ThreePlanesWorkbench.motion import simulator as sim_module
-from ThreePlanesWorkbench.motion.driver import (ConnectionLost, ControllerAlarm,
+from ThreePlanesWorkbench.motion.controller import DryRunController
+from ThreePlanesWorkbench.motion.faults import (ConnectionLost, ControllerAlarm,
                                                 ControllerErrorReply, ControllerTimeout,
-                                                DryRunController, GarbledReply, SerialLink,
-                                                TrafficLog, open_serial)
+                                                GarbledReply)
+from ThreePlanesWorkbench.motion.serial_link import TrafficLog
 from ThreePlanesWorkbench.motion.dialects import open_controller
 from ThreePlanesWorkbench.motion.gcs import GcsController
 from ThreePlanesWorkbench.motion.grbl import GrblController, parse_status
@@ -227,24 +227,6 @@ def test_feed_hold_and_resume_in_the_simulator():
     sim.receive(b"?")
     state, positions, fields = parse_status(sim.poll().decode().strip())
     assert state == "Idle" and positions[0] == 10.0 and fields["FS"] == "0,0"
-
-
-def test_serial_link_reports_garbage_and_timeouts():
-    port = serial.serial_for_url("loop://", timeout=0.01)
-    link = SerialLink(port, name="loop://")
-    port.write(b"\xff\xfe garbage\r\n")
-    with pytest.raises(GarbledReply, match="garbled"):
-        link.readline(0.2)
-    with pytest.raises(ControllerTimeout, match="no reply within 0.05 s"):
-        link.readline(0.05)
-    link.close()
-
-
-def test_open_serial_names_the_port_it_cannot_open():
-    with pytest.raises(ConnectionLost, match="/nonexistent/ttyX: cannot open the port"):
-        open_serial("/nonexistent/ttyX")
-    with pytest.raises(ConnectionLost, match="unknown tpsim option"):
-        open_serial("tpsim://?colour=red")
 
 
 def test_dry_run_sends_nothing_and_prints_the_lines(capsys):

@@ -1,252 +1,34 @@
-"""The dialect-neutral controller interface, its faults, the serial link and the traffic log.
+"""The dialect-neutral controller interface, dry runs and move deadlines.
 
 A :class:`Controller` drives the six motors of the robot to absolute
 displacements ``h`` (mm from home, link 1 first). Link ``i`` is driven by the
 controller axis ``link_axes[i]``; by default link i is on the i-th axis of
 ``axis_names`` (grbl: ``XYZABC`` or ``XYZUVW``; PI GCS: ``1``..``6``).
 
-Every wait has a timeout. Every problem the controller reports, or fails to
-report, raises a :class:`MotionFault`; :meth:`Controller.move_and_wait` then
-stops the robot (feed hold / halt) before re-raising, whenever the link is
-still alive, and records on the fault whether the stop was sent
-(``fault.stop_sent``). Nothing is ever left moving blind.
-
-Every line sent and received goes through a :class:`TrafficLog` with a UTC
-timestamp (``>`` sent, ``<`` received, ``#`` a note).
+Every wait has a timeout (:func:`move_timeout` gives a move's). Every problem
+the controller reports, or fails to report, raises a
+:class:`~.faults.MotionFault`; :meth:`Controller.move_and_wait` then stops the
+robot (feed hold / halt) before re-raising, whenever the link is still alive,
+and records on the fault whether the stop was sent (``fault.stop_sent``).
+Nothing is ever left moving blind. Controllers talk over a
+:class:`~.serial_link.SerialLink`, whose traffic log keeps every line.
 
 Dialects: :mod:`.grbl` (the default, grbl-1.1-style G-code) and :mod:`.gcs`
 (PI GCS) subclass :class:`Controller`; :func:`.dialects.open_controller`
 builds one on a pyserial port or URL (``tpsim://`` is registered by the
-package's ``__init__``).
+package's ``__init__``). :class:`DryRunController` sends nothing and prints
+what a controller of a dialect would be sent.
 """
 
-import datetime
 import sys
-import termios
-import threading
-import time
 
 import numpy as np
 
-from ThreePlanesWorkbench.core.errors import InputError, quoted
+from ThreePlanesWorkbench.core.errors import quoted
 from ThreePlanesWorkbench.core.units import LINKS
-import serial
-from serial.tools import list_ports as lp
+from ThreePlanesWorkbench.motion.faults import MotionFault
 
 
-# -- faults ----------------------------------------------------------------------------------
-class MotionFault(Exception):
-    """Something went wrong with the controller or its link; the move did not complete.
-
-    ``stop_sent`` tells whether a stop (feed hold / halt) was sent afterwards.
-    """
-
-    kind = "fault"
-
-    def __init__(self, message):
-        super().__init__(message)
-        self.message = message
-        self.stop_sent = False
-
-    def __str__(self):
-        if self.stop_sent:
-            return f"{self.message}; robot stopped (stop sent to the controller)"
-        return self.message
-
-
-class ControllerErrorReply(MotionFault):
-    """The controller refused a command (grbl ``error:N``, GCS ``ERR?`` != 0)."""
-
-    kind = "error"
-
-    def __init__(self, code, text, command=None):
-        where = f" to {command!r}" if command else ""
-        super().__init__(f"controller replied error {code}{where}: {text}")
-        self.code = code
-
-
-class ControllerAlarm(MotionFault):
-    """The controller raised an alarm (grbl ``ALARM:N``, GCS motion error)."""
-
-    kind = "alarm"
-
-    def __init__(self, code, text):
-        super().__init__(f"controller alarm {code}: {text}")
-        self.code = code
-
-
-class ControllerTimeout(MotionFault):
-    """No (complete) answer within the timeout."""
-
-    kind = "timeout"
-
-
-class ConnectionLost(MotionFault):
-    """The serial link is gone (cable pulled, device closed, controller reset)."""
-
-    kind = "connection"
-
-
-class GarbledReply(MotionFault):
-    """A reply that is not valid for the dialect (noise, wrong baud rate, other device)."""
-
-    kind = "garbled"
-
-
-class ControllerStateError(MotionFault):
-    """The controller is in a state that forbids the request (alarm lock, hold, not at target)."""
-
-    kind = "state"
-
-
-# -- traffic log -------------------------------------------------------------------------
-class TrafficLog:
-    """Timestamped log of every line sent (``>``) and received (``<``), and notes (``#``).
-
-    ``target`` is a path (appended to), a text stream, or None (kept in memory only,
-    see :attr:`lines`). Each line is flushed at once so that a crash keeps the log.
-    """
-
-    def __init__(self, target=None, label=""):
-        self.lines = []
-        self.label = label
-        self._lock = threading.Lock()
-        self._own = False
-        if isinstance(target, str):
-            try:
-                self._stream = open(target, "a", encoding="utf-8")
-            except OSError as exc:
-                raise InputError(f"cannot write the traffic log: {exc.strerror or exc}",
-                                 file=target) from None
-            self._own = True
-        else:
-            self._stream = target
-
-    def _write(self, mark, text):
-        stamp = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="microseconds")
-        line = f"{stamp} {self.label}{mark} {text}"
-        with self._lock:
-            self.lines.append(line)
-            if self._stream is not None:
-                self._stream.write(line + "\n")
-                self._stream.flush()
-
-    def sent(self, data):
-        self._write(">", _printable(data))
-
-    def received(self, data):
-        self._write("<", _printable(data))
-
-    def note(self, text):
-        self._write("#", text)
-
-    def close(self):
-        if self._own and self._stream is not None:
-            self._stream.close()
-            self._stream = None
-
-
-def _printable(data):
-    if isinstance(data, bytes):
-        data = data.decode("latin-1")
-    return data.encode("unicode_escape").decode("ascii")
-
-
-# -- serial link -------------------------------------------------------------------------
-def open_serial(port, baudrate=115200, timeout=0.05):
-    """Open a device path or any pyserial URL (``socket://``, ``rfc2217://``, ``loop://``,
-    ``tpsim://``); raise :class:`ConnectionLost` with the reason when it fails."""
-    try:
-        return serial.serial_for_url(port, baudrate=baudrate, timeout=timeout,
-                                     write_timeout=2.0)
-    except (serial.SerialException, OSError, ValueError) as exc:
-        raise ConnectionLost(f"{port}: cannot open the port: {exc}") from None
-
-
-class SerialLink:
-    """Line-oriented access to a pyserial port with deadlines and logging.
-
-    ``readline(timeout)`` returns one line without its terminator (CR/LF);
-    serial exceptions become :class:`ConnectionLost`; bytes that are not
-    printable ASCII become :class:`GarbledReply`.
-    """
-
-    def __init__(self, port_object, log=None, name=None):
-        self.port = port_object
-        self.log = log or TrafficLog()
-        self.name = name or getattr(port_object, "port", "?")
-        self._buffer = bytearray()
-        self.alive = True
-
-    def write(self, data, note=None):
-        if isinstance(data, str):
-            data = data.encode("ascii")
-        self.log.sent(data if note is None else note)
-        try:
-            self.port.write(data)
-            self.port.flush()
-        except (serial.SerialException, OSError, termios.error) as exc:
-            # pyserial's flush on a pseudo-terminal whose other end has gone raises
-            # termios.error (EIO), which is no OSError.
-            self.alive = False
-            raise ConnectionLost(f"{self.name}: connection lost while sending: {exc}") from None
-
-    def send_line(self, text, terminator="\n"):
-        self.write(text + terminator, note=text)
-
-    def readline(self, timeout, keep_space=False):
-        """One line (str, no terminator) within ``timeout`` s, else :class:`ControllerTimeout`.
-
-        Empty lines are skipped. Surrounding blanks are stripped unless
-        ``keep_space`` (PI GCS marks a continued multi-line answer with a
-        trailing space).
-        """
-        deadline = time.monotonic() + timeout
-        while True:
-            ends = [k for k in (self._buffer.find(b"\n"), self._buffer.find(b"\r")) if k >= 0]
-            if ends:
-                k = min(ends)
-                raw = bytes(self._buffer[:k])
-                del self._buffer[:k + 1]
-                if not raw.strip():
-                    continue
-                self.log.received(raw)
-                text = self._decode(raw)
-                return text if keep_space else text.strip()
-            if time.monotonic() > deadline:
-                pending = bytes(self._buffer)
-                raise ControllerTimeout(f"{self.name}: no reply within {timeout:g} s"
-                                        + (f" (partial: {pending!r})" if pending else ""))
-            self._fill()
-
-    def _fill(self):
-        try:
-            chunk = self.port.read(max(1, self.port.in_waiting or 1))
-        except (serial.SerialException, OSError) as exc:
-            self.alive = False
-            raise ConnectionLost(f"{self.name}: connection lost: {exc}") from None
-        self._buffer += chunk
-
-    def _decode(self, raw):
-        if any(b < 0x20 and b != 0x09 or b > 0x7E for b in raw):
-            raise GarbledReply(f"{self.name}: garbled reply from the controller: {raw!r}")
-        return raw.decode("ascii")
-
-    def discard_input(self):
-        self._buffer.clear()
-        try:
-            self.port.reset_input_buffer()
-        except (serial.SerialException, OSError):
-            self.alive = False
-
-    def close(self):
-        try:
-            self.port.close()
-        except (serial.SerialException, OSError):
-            pass
-
-
-# -- the interface -------------------------------------------------------------------------
 class Controller:
     """Dialect-neutral motion controller of the six tracks.
 
@@ -443,8 +225,3 @@ class DryRunController(Controller):
 
     def close(self):
         pass
-
-
-def list_ports():
-    """``[(device, description, hwid)]`` of the serial ports pyserial finds."""
-    return [(p.device, p.description, p.hwid) for p in sorted(lp.comports())]

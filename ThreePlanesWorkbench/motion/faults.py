@@ -1,0 +1,72 @@
+"""The faults of the motion layer: what a controller or its link did wrong, by kind.
+
+Every problem a controller reports, or fails to report, raises a
+:class:`MotionFault`; its subclasses say which kind (``kind``: an error reply,
+an alarm, a timeout, a lost connection, a garbled reply, a forbidding state).
+:meth:`~.controller.Controller.move_and_wait` stops the robot before
+re-raising one and records on it whether the stop was sent (``stop_sent``).
+"""
+
+
+class MotionFault(Exception):
+    """Something went wrong with the controller or its link; the move did not complete.
+
+    ``stop_sent`` tells whether a stop (feed hold / halt) was sent afterwards.
+    """
+
+    kind = "fault"
+
+    def __init__(self, message):
+        super().__init__(message)
+        self.message = message
+        self.stop_sent = False
+
+    def __str__(self):
+        if self.stop_sent:
+            return f"{self.message}; robot stopped (stop sent to the controller)"
+        return self.message
+
+
+class ControllerErrorReply(MotionFault):
+    """The controller refused a command (grbl ``error:N``, GCS ``ERR?`` != 0)."""
+
+    kind = "error"
+
+    def __init__(self, code, text, command=None):
+        where = f" to {command!r}" if command else ""
+        super().__init__(f"controller replied error {code}{where}: {text}")
+        self.code = code
+
+
+class ControllerAlarm(MotionFault):
+    """The controller raised an alarm (grbl ``ALARM:N``, GCS motion error)."""
+
+    kind = "alarm"
+
+    def __init__(self, code, text):
+        super().__init__(f"controller alarm {code}: {text}")
+        self.code = code
+
+
+class ControllerTimeout(MotionFault):
+    """No (complete) answer within the timeout."""
+
+    kind = "timeout"
+
+
+class ConnectionLost(MotionFault):
+    """The serial link is gone (cable pulled, device closed, controller reset)."""
+
+    kind = "connection"
+
+
+class GarbledReply(MotionFault):
+    """A reply that is not valid for the dialect (noise, wrong baud rate, other device)."""
+
+    kind = "garbled"
+
+
+class ControllerStateError(MotionFault):
+    """The controller is in a state that forbids the request (alarm lock, hold, not at target)."""
+
+    kind = "state"
