@@ -100,6 +100,12 @@ class OtherFeature:
     line: int = None
 
 
+def feature_kind(kind):
+    """``'a CIRCLE feature'`` / ``'an EdgePoint feature'``: the :attr:`OtherFeature.kind`
+    of a feature of type ``kind``, as messages name it."""
+    return f"{'an' if kind[:1].lower() in 'aeiou' else 'a'} {kind} feature"
+
+
 @dataclass
 class Measurements:
     """All probe points of a measurement campaign, grouped by (pose, label).

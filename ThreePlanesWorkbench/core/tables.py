@@ -1,5 +1,9 @@
 """A table of poses as read: pose numbers and values, with the line each row came from."""
 
+#: The largest pose number a table, a file name or an option gives (0 is home): the
+#: bound keeps pose numbers in a C int.
+MAX_POSE = 2 ** 31 - 1
+
 
 class PoseTable(tuple):
     """``(pose_numbers (n,), values (n, m))``, as the table readers return them.

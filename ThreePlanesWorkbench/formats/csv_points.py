@@ -33,14 +33,13 @@ from ThreePlanesWorkbench.core.errors import InputError, quoted
 from ThreePlanesWorkbench.formats.atomic import write_text_atomic
 from ThreePlanesWorkbench.formats.plane_checks import check_plane, silent_planes
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
-from ThreePlanesWorkbench.formats.text import (
-    NotUtf8, check_line_length, is_number, label_from_name, line_batches,
-    parse_number, parse_number_lines, pose_from_name, resolve_units, unit_scale)
+from ThreePlanesWorkbench.core.tables import MAX_POSE
+from ThreePlanesWorkbench.formats.file_names import label_from_name, pose_from_name
+from ThreePlanesWorkbench.formats.length_units import resolve_units, unit_scale
+from ThreePlanesWorkbench.formats.numbers import is_number, parse_number, parse_number_lines
+from ThreePlanesWorkbench.formats.text import NotUtf8, check_line_length, line_batches
 
 COMMENT_PREFIXES = ("#", "//", "!", "%", "$$")
-
-#: The largest pose number (as the motors and poses tables take, ``tables.MAX_POSE``).
-MAX_POSE = 2 ** 31 - 1
 
 
 def _names(*bases):

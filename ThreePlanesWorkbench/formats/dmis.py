@@ -29,10 +29,12 @@ from ThreePlanesWorkbench.core.diagnostics import collector, gathering
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.units import MM_PER_INCH
 from ThreePlanesWorkbench.formats.plane_checks import check_plane, silent_planes
-from ThreePlanesWorkbench.core.points import Measurements, OtherFeature, PlanePoints
-from ThreePlanesWorkbench.formats.text import (
-    check_line_length, feature_kind, parse_number, pose_from_name, read_text, resolve_units, split_lines,
-    unit_scale)
+from ThreePlanesWorkbench.core.points import (Measurements, OtherFeature, PlanePoints,
+                                               feature_kind)
+from ThreePlanesWorkbench.formats.file_names import pose_from_name
+from ThreePlanesWorkbench.formats.length_units import resolve_units, unit_scale
+from ThreePlanesWorkbench.formats.numbers import parse_number
+from ThreePlanesWorkbench.formats.text import check_line_length, read_text, split_lines
 
 #: DMIS length units -> mm.
 DMIS_UNITS = {"mm": 1.0, "cm": 10.0, "meter": 1000.0, "m": 1000.0, "inch": MM_PER_INCH,

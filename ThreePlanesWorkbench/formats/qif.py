@@ -35,9 +35,12 @@ import numpy as np
 from ThreePlanesWorkbench.core.diagnostics import gathering
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.plane_checks import check_plane, silent_planes
-from ThreePlanesWorkbench.core.points import Measurements, OtherFeature, PlanePoints
-from ThreePlanesWorkbench.formats.text import (
-    LENGTH_UNITS, feature_kind, parse_number, pose_from_name, read_bytes)
+from ThreePlanesWorkbench.core.points import (Measurements, OtherFeature, PlanePoints,
+                                               feature_kind)
+from ThreePlanesWorkbench.formats.file_names import pose_from_name
+from ThreePlanesWorkbench.formats.length_units import LENGTH_UNITS
+from ThreePlanesWorkbench.formats.numbers import parse_number
+from ThreePlanesWorkbench.formats.text import read_bytes
 
 QIF3_NAMESPACE = "http://qifstandards.org/xsd/qif3"
 _MEASUREMENT = "FeatureMeasurement"

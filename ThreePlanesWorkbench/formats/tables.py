@@ -18,16 +18,15 @@ from itertools import repeat
 import numpy as np
 
 from ThreePlanesWorkbench.core.errors import InputError, quoted
-from ThreePlanesWorkbench.core.tables import PoseTable
+from ThreePlanesWorkbench.core.tables import MAX_POSE, PoseTable
 from ThreePlanesWorkbench.formats.atomic import write_text_atomic
 from ThreePlanesWorkbench.formats.csv_points import (decides_separator, sniff_separator,
                                                      split_fields)
-from ThreePlanesWorkbench.formats.text import NotUtf8, line_batches, parse_number_lines
+from ThreePlanesWorkbench.formats.numbers import parse_number_lines
+from ThreePlanesWorkbench.formats.text import NotUtf8, line_batches
 
 MOTOR_COLUMNS = ("pose", "h1", "h2", "h3", "h4", "h5", "h6")
 POSE_COLUMNS = ("pose", "x", "y", "z", "phi", "theta", "psi")
-#: Pose numbers are 0 (home) and up; the bound keeps them in a C int.
-MAX_POSE = 2 ** 31 - 1
 PLANE_COLUMNS = ("pose", "plane", "x", "y", "z", "i", "j", "k", "points", "flatness", "rms")
 
 

@@ -1,65 +1,61 @@
-"""What every CMM reader needs from a text file: decoding, lines, numbers, units, pose.
+"""The text of a file as every reader takes it: its bytes within limits, decoded, in lines.
 
 Real CMM software writes UTF-8, UTF-16 (with a byte-order mark) or a Windows
-code page, with any line ending; numbers may carry a ``+`` sign, a Fortran ``D``
-exponent or, in semicolon/tab separated exports, a decimal comma.
+code page, with any line ending. A file is read whole (:func:`read_text`) or
+streamed a part at a time (:func:`line_batches`), with the same decoding,
+limits and messages.
 """
 
 import codecs
-import json
-import math
+import contextlib
 import os
 import re
 import stat
 
-import numpy as np
-
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.core.units import MM_PER_INCH
-
-#: Length units a file may declare, as the factor that turns them into mm.
-LENGTH_UNITS = {
-    "mm": 1.0, "millimeter": 1.0, "millimeters": 1.0, "millimetre": 1.0,
-    "millimetres": 1.0, "metric": 1.0,
-    "inch": MM_PER_INCH, "inches": MM_PER_INCH, "in": MM_PER_INCH, "english": MM_PER_INCH,
-    "imperial": MM_PER_INCH,
-}
 
 #: Limits every reader enforces before it parses (an InputError naming the file, the
 #: limit and the value): a file's size (the readers hold a file in memory, about ten
-#: times its size at the peak), a line of a line-based format (CSV, tables, DMIS; the
-#: csv module's own field limit, so no field can exceed it), a JSON file's nesting
-#: and the digits of a JSON integer.
+#: times its size at the peak) and a line of a line-based format (CSV, tables, DMIS;
+#: the csv module's own field limit, so no field can exceed it). JSON has limits of
+#: its own (``formats.json_limits``).
 MAX_FILE_BYTES = 512 * 2 ** 20
 MAX_LINE_CHARS = 131072
-MAX_JSON_DEPTH = 64
-MAX_JSON_INT_DIGITS = 30
-
-_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eEdD][+-]?\d+)?")
-_INTEGER = re.compile(r"\d+")
-#: The characters of tokens of :data:`_NUMBER` joined by newlines.
-_NUMBER_CHARACTERS = b"0123456789.eEdD+-\n"
+#: The byte-order marks of UTF-16 (little and big endian).
+UTF16_MARKS = (b"\xff\xfe", b"\xfe\xff")
 
 
-def read_bytes(path, limit=MAX_FILE_BYTES):
-    """The bytes of ``path``; :class:`InputError` naming it when it cannot be read, is a
-    device (``/dev/zero`` would never end) or holds more than ``limit`` bytes (a pipe
-    is read up to the limit, a regular file's size is checked before reading)."""
+@contextlib.contextmanager
+def _opened(path, limit):
+    """``(file, size)``: ``path`` open for reading bytes and its size (None for a pipe).
+
+    :class:`InputError` naming it when it cannot be opened or read (inside the
+    block too), is a device (``/dev/zero`` would never end) or is a regular
+    file of more than ``limit`` bytes (checked before reading).
+    """
     try:
         with open(path, "rb") as f:
             info = os.fstat(f.fileno())
             if stat.S_ISCHR(info.st_mode) or stat.S_ISBLK(info.st_mode):
                 raise InputError("a device, not a file (the readers take files and pipes)",
                                  file=path)
-            if stat.S_ISREG(info.st_mode) and info.st_size > limit:
-                raise InputError(f"{info.st_size} bytes: over the limit of {limit} bytes "
+            total = info.st_size if stat.S_ISREG(info.st_mode) else None
+            if total is not None and total > limit:
+                raise InputError(f"{total} bytes: over the limit of {limit} bytes "
                                  f"a file may hold", file=path)
-            data = f.read(limit + 1)
+            yield f, total
     except OSError as exc:
         raise InputError(f"cannot read: {exc.strerror or exc}", file=path) from None
+
+
+def read_bytes(path, limit=MAX_FILE_BYTES):
+    """The bytes of ``path``; :class:`InputError` naming it when it cannot be read, is a
+    device (``/dev/zero`` would never end) or holds more than ``limit`` bytes (a pipe
+    is read up to the limit, a regular file's size is checked before reading)."""
+    with _opened(path, limit) as (f, _):
+        data = f.read(limit + 1)
     if len(data) > limit:
-        raise InputError(f"more than {limit} bytes: over the limit a file may hold",
-                         file=path)
+        raise _over_limit(limit, path)
     return data
 
 
@@ -90,21 +86,9 @@ def line_batches(path, progress=None, latin1=False, chunk_bytes=None):
     ``progress(bytes read, total bytes or None)`` is called after each read of
     ``chunk_bytes`` (default :data:`CHUNK_BYTES`).
     """
-    limit = MAX_FILE_BYTES
     chunk_bytes = chunk_bytes or CHUNK_BYTES
-    try:
-        with open(path, "rb") as f:
-            info = os.fstat(f.fileno())
-            if stat.S_ISCHR(info.st_mode) or stat.S_ISBLK(info.st_mode):
-                raise InputError("a device, not a file (the readers take files and pipes)",
-                                 file=path)
-            total = info.st_size if stat.S_ISREG(info.st_mode) else None
-            if total is not None and total > limit:
-                raise InputError(f"{total} bytes: over the limit of {limit} bytes "
-                                 f"a file may hold", file=path)
-            yield from _batches(f, path, total, progress, latin1, chunk_bytes)
-    except OSError as exc:
-        raise InputError(f"cannot read: {exc.strerror or exc}", file=path) from None
+    with _opened(path, MAX_FILE_BYTES) as (f, total):
+        yield from _batches(f, path, total, progress, latin1, chunk_bytes)
 
 
 def _batches(f, path, total, progress, latin1, chunk_bytes):
@@ -114,16 +98,14 @@ def _batches(f, path, total, progress, latin1, chunk_bytes):
     given_non_ascii, first_text = False, True
     while True:
         chunk = f.read(chunk_bytes if done else max(chunk_bytes, 2))  # a UTF-16 BOM whole
-        if done == 0 and chunk.startswith((b"\xff\xfe", b"\xfe\xff")):
+        if done == 0 and chunk.startswith(UTF16_MARKS):
             yield from _utf16_batches(chunk, f, path, progress)
             return
         done += len(chunk)
         if done > limit:
-            raise InputError(f"more than {limit} bytes: over the limit a file may hold",
-                             file=path)
+            raise _over_limit(limit, path)
         if b"\x00" in chunk:
-            line = newlines + chunk[:chunk.index(b"\x00")].count(b"\n") + 1
-            raise InputError("binary data (a NUL byte): not a text file", file=path, line=line)
+            raise _binary(chunk, path, newlines)
         newlines += chunk.count(b"\n")
         final = not chunk
         if decoder is None:
@@ -160,13 +142,8 @@ def _batches(f, path, total, progress, latin1, chunk_bytes):
 def _utf16_batches(first, f, path, progress):
     data = first + f.read(MAX_FILE_BYTES + 1 - len(first))
     if len(data) > MAX_FILE_BYTES:
-        raise InputError(f"more than {MAX_FILE_BYTES} bytes: over the limit a file may hold",
-                         file=path)
-    try:
-        text = data.decode("utf-16")
-    except UnicodeDecodeError as exc:
-        raise InputError(f"not valid UTF-16 text ({exc.reason} at byte {exc.start})",
-                         file=path) from None
+        raise _over_limit(MAX_FILE_BYTES, path)
+    text = _utf16_text(data, path)
     if progress is not None:
         progress(len(data), len(data))
     lines = split_lines(text)
@@ -189,52 +166,30 @@ def _complete_lines(text, final):
     return split_lines(body), text[cut + 1:]
 
 
+def _over_limit(limit, path):
+    return InputError(f"more than {limit} bytes: over the limit a file may hold", file=path)
+
+
+def _binary(data, path, newlines_before=0):
+    """The refusal of ``data`` holding a NUL byte, naming its line (after
+    ``newlines_before`` line endings read before ``data``)."""
+    line = newlines_before + data[:data.index(b"\x00")].count(b"\n") + 1
+    return InputError("binary data (a NUL byte): not a text file", file=path, line=line)
+
+
+def _utf16_text(data, path):
+    try:
+        return data.decode("utf-16")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"not valid UTF-16 text ({exc.reason} at byte {exc.start})",
+                         file=path) from None
+
+
 def check_line_length(line, file=None, number=None):
     """:class:`InputError` naming the line when it is longer than :data:`MAX_LINE_CHARS`."""
     if len(line) > MAX_LINE_CHARS:
         raise InputError(f"a line of {len(line)} characters: over the limit of "
                          f"{MAX_LINE_CHARS}", file=file, line=number)
-
-
-def _json_integer(text):
-    if len(text.lstrip("-")) > MAX_JSON_INT_DIGITS:
-        raise ValueError(f"an integer of {len(text.lstrip('-'))} digits in the JSON: over "
-                         f"the limit of {MAX_JSON_INT_DIGITS}")
-    return int(text)
-
-
-_JSON_STRING = re.compile(r'"(?:[^"\\]|\\.)*"')
-
-
-def json_depth(text):
-    """The deepest nesting of arrays and objects in JSON ``text`` (strings skipped)."""
-    code = np.frombuffer(_JSON_STRING.sub('""', text).encode("utf-8", "replace"), np.uint8)
-    steps = (np.isin(code, OPENING).astype(np.int64) - np.isin(code, CLOSING))
-    return int(np.cumsum(steps).max(initial=0))
-
-
-#: The bytes that open and close JSON arrays and objects.
-OPENING, CLOSING = np.frombuffer(b"[{", np.uint8), np.frombuffer(b"]}", np.uint8)
-
-
-def load_json(text, file=None):
-    """``json.loads(text)`` within :data:`MAX_JSON_DEPTH` and :data:`MAX_JSON_INT_DIGITS`,
-    or an :class:`InputError` naming the file (and the line of a syntax error)."""
-    depth = json_depth(text)
-    if depth > MAX_JSON_DEPTH:
-        raise InputError(f"JSON nested {depth} deep: over the limit of {MAX_JSON_DEPTH}",
-                         file=file)
-    try:
-        return json.loads(text, parse_int=_json_integer)
-    except json.JSONDecodeError as exc:
-        raise InputError(f"not valid JSON: {exc.msg}", file=file, line=exc.lineno) from None
-    except ValueError as exc:  # an integer over the limit
-        raise InputError(str(exc), file=file) from None
-
-
-def read_json(path):
-    """The JSON document of the file ``path`` (:func:`read_text`, :func:`load_json`)."""
-    return load_json(read_text(path), file=path)
 
 
 def read_text(path):
@@ -244,15 +199,10 @@ def read_text(path):
     Raises :class:`InputError` for an unreadable or binary file.
     """
     data = read_bytes(path)
-    if data.startswith((b"\xff\xfe", b"\xfe\xff")):
-        try:
-            return data.decode("utf-16")
-        except UnicodeDecodeError as exc:
-            raise InputError(f"not valid UTF-16 text ({exc.reason} at byte {exc.start})",
-                             file=path) from None
+    if data.startswith(UTF16_MARKS):
+        return _utf16_text(data, path)
     if b"\x00" in data:
-        line = data[:data.index(b"\x00")].count(b"\n") + 1
-        raise InputError("binary data (a NUL byte): not a text file", file=path, line=line)
+        raise _binary(data, path)
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError:
@@ -271,130 +221,3 @@ def split_lines(text):
     if text.count("\r") == text.count("\r\n") == text.count("\n"):
         return text.split("\r\n")
     return re.split(r"\r\n|\r|\n", text)
-
-
-def parse_number(token, what, file=None, line=None, element=None, decimal_comma=False):
-    """``float`` of ``token``, finite, or :class:`InputError` naming ``what``.
-
-    Accepts a sign, a decimal point, an exponent (``e``, ``E``, ``d``, ``D``) and,
-    when ``decimal_comma`` is set, a comma as the decimal mark.
-    """
-    text = token.strip()
-    if decimal_comma and "," in text and "." not in text:
-        text = text.replace(",", ".", 1)
-    if not _NUMBER.fullmatch(text):
-        raise InputError(f"{what} = {token.strip()!r} is not a number", file=file, line=line,
-                         element=element)
-    value = float(text.replace("d", "e").replace("D", "e"))
-    if not math.isfinite(value):
-        raise InputError(f"{what} = {token.strip()!r} is out of range", file=file, line=line,
-                         element=element)
-    return value
-
-
-def parse_number_lines(tokens, fortran=True):
-    """Float array of ``tokens`` (stripped, no decimal comma), each a number
-    :func:`parse_number` accepts, parsed at once; None when one of them it would
-    refuse (then :func:`parse_number` of each, in its turn, names the first).
-    Without ``fortran``, a ``d`` or ``D`` exponent is refused too (the tables take
-    what Python's ``float`` takes).
-
-    The tokens are checked to hold only digits, signs, points and exponent
-    letters; over those characters Python's ``float`` accepts what
-    :data:`_NUMBER` does, once ``d`` and ``D`` exponents are written ``e``.
-    """
-    text = "\n".join(tokens)
-    allowed = _NUMBER_CHARACTERS if fortran else _NUMBER_CHARACTERS.translate(None, b"dD")
-    if not tokens or not text.isascii() or text.encode("ascii").translate(None, allowed):
-        return None
-    if fortran:
-        text = text.replace("d", "e").replace("D", "e")
-    try:
-        values = np.fromiter(map(float, text.split("\n")), dtype=float, count=len(tokens))
-    except ValueError:
-        return None
-    return values if np.isfinite(values).all() else None
-
-
-def is_number(token, decimal_comma=False):
-    """True when :func:`parse_number` would accept ``token``."""
-    text = token.strip()
-    if decimal_comma and "," in text and "." not in text:
-        text = text.replace(",", ".", 1)
-    return bool(_NUMBER.fullmatch(text))
-
-
-def unit_scale(name, file=None, line=None, element=None, known=LENGTH_UNITS):
-    """The factor turning a length in unit ``name`` into mm (:class:`InputError` if unknown)."""
-    key = name.strip().lower()
-    if key not in known:
-        raise InputError(f"unknown unit {name.strip()!r} (known: mm, inch)", file=file,
-                         line=line, element=element)
-    return known[key]
-
-
-def resolve_units(declared, user, file=None, line=None, element=None):
-    """Scale to mm from the file's declaration and the user's ``units`` option.
-
-    ``declared`` is the file's factor (or None), ``user`` the option's unit
-    name (or None). When both are given they must agree: a file that says one
-    unit and a user who says another is a mistake to stop, not to guess at.
-    """
-    user_scale = unit_scale(user, element="units option") if user else None
-    if declared is None:
-        return 1.0 if user_scale is None else user_scale
-    if user_scale is not None and not math.isclose(declared, user_scale):
-        raise InputError(f"the file declares {_unit_name(declared)} but the units option "
-                         f"says {user}", file=file, line=line, element=element)
-    return declared
-
-
-def _unit_name(scale):
-    return "mm" if scale == 1.0 else "inch" if scale == MM_PER_INCH else f"{scale:g} mm per unit"
-
-
-#: The largest pose number, as every table and option takes (``tables.MAX_POSE``).
-MAX_POSE = 2 ** 31 - 1
-
-
-def pose_from_name(path, pose=None):
-    """Pose number of a one-pose file: ``pose`` if given, else the last integer of its name.
-
-    The name is the base name without its extension (``pose_12.dmo`` -> 12).
-    A number beyond :data:`MAX_POSE` is an :class:`InputError`.
-    """
-    if pose is not None:
-        if isinstance(pose, bool) or not isinstance(pose, int) or not 0 <= pose <= MAX_POSE:
-            raise InputError(f"pose {pose!r} is not a whole number from 0 to {MAX_POSE}",
-                             file=path)
-        return pose
-    stem = os.path.splitext(os.path.basename(path))[0]
-    numbers = _INTEGER.findall(stem)
-    if not numbers:
-        raise InputError("no pose number in the file name (name it like pose_3"
-                         f"{os.path.splitext(path)[1]}, or give the pose)", file=path)
-    if len(numbers[-1].lstrip("0")) > len(str(MAX_POSE)) or int(numbers[-1]) > MAX_POSE:
-        raise InputError(f"the pose number {numbers[-1]} of the file name is beyond "
-                         f"{MAX_POSE} (rename the file, or give the pose)", file=path)
-    return int(numbers[-1])
-
-
-def label_from_name(path, pose_in_name=True):
-    """Plane label of a one-plane file: its name without extension and pose number.
-
-    ``alpha_3.txt`` -> ``alpha``; ``PLN_A-07.xyz`` -> ``PLN_A``. With
-    ``pose_in_name`` False (the user gave the pose) the whole name is the label.
-    """
-    stem = os.path.splitext(os.path.basename(path))[0]
-    if pose_in_name:
-        matches = list(_INTEGER.finditer(stem))
-        if matches:
-            m = matches[-1]
-            left, right = stem[:m.start()].rstrip("_-. "), stem[m.end():].lstrip("_-. ")
-            stem = "_".join(s for s in (left, right) if s)
-    return stem or os.path.basename(path)
-
-
-def feature_kind(kind):
-    """``'a CIRCLE feature'`` / ``'an EdgePoint feature'``: a feature type for messages."""
-    return f"{'an' if kind[:1].lower() in 'aeiou' else 'a'} {kind} feature"

@@ -80,7 +80,7 @@ from ThreePlanesWorkbench.formats.atomic import fsync_folder
 from ThreePlanesWorkbench.formats.csv_points import write_points_csv
 from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements, PlanePoints
 from ThreePlanesWorkbench.formats.tables import write_motors, write_poses
-from ThreePlanesWorkbench.formats.text import load_json
+from ThreePlanesWorkbench.formats.json_limits import load_json
 from ThreePlanesWorkbench.motion.controller import move_timeout
 from ThreePlanesWorkbench.motion.faults import ConnectionLost, ControllerStateError, MotionFault
 from ThreePlanesWorkbench.motion.safety import (MotionLimits, MoveRefused, check_path,

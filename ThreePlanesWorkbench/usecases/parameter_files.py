@@ -3,7 +3,7 @@
 The engine turns these into and out of JSON structures
 (``RobotParameters.from_dict``/``to_json``, ``CalibrationResult.to_dict``) and
 never opens a file; the files are read here within the readers' limits
-(``formats.text.read_json``) and written atomically (``formats.atomic``), so a
+(``formats.json_limits.read_json``) and written atomically (``formats.atomic``), so a
 failed write leaves nothing half-written.
 """
 
@@ -11,7 +11,7 @@ import json
 
 from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 from ThreePlanesWorkbench.formats.atomic import write_text_atomic
-from ThreePlanesWorkbench.formats.text import read_json
+from ThreePlanesWorkbench.formats.json_limits import read_json
 
 
 def read_parameters(path, validate=True, diagnostics=None):

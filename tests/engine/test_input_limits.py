@@ -67,11 +67,6 @@ def test_hostile_json_is_refused_before_it_is_parsed(tmp_path, nominal, content,
     assert not (tmp_path / "x.csv").exists()
 
 
-def test_json_depth_skips_brackets_inside_strings():
-    assert text.json_depth('{"a": "[[[[{{", "b": [1, {"c": "\\"]"}]}') == 3
-    assert text.load_json('{"links": [[1, 2], {"x": -3}]}') == {"links": [[1, 2], {"x": -3}]}
-
-
 @pytest.mark.parametrize("option, value, limit", [
     ("--seed", "-1", "0..4294967295"), ("--count", "10001", "0..10000"),
     ("--candidates", "99999999999", "0..100000")])

@@ -26,11 +26,11 @@ from ThreePlanesWorkbench.cli.calibrate import parse_gravity
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics, ThreePlanesWarning
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import parse_plane_map
+from ThreePlanesWorkbench.core.tables import MAX_POSE
 from ThreePlanesWorkbench.engine.identify.models import parse_model
 from ThreePlanesWorkbench.engine.robot.params import UNIT_TOLERANCE
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
-from ThreePlanesWorkbench.formats.tables import (MAX_POSE, format_table, read_motors,
-                                                 read_poses)
+from ThreePlanesWorkbench.formats.tables import format_table, read_motors, read_poses
 from ThreePlanesWorkbench.motion.session import SCHEMA as JOURNAL_SCHEMA
 from ThreePlanesWorkbench.motion.safety import parse_stroke
 from ThreePlanesWorkbench.motion.session import Journal
