@@ -110,7 +110,7 @@ def run(args, diagnostics):
 
 def _check_options(args):
     """Refuse bad options before anything is made (InputError: exit status 2, one line)."""
-    # whole-number options are 0..their limit by the parser (cli.INT_LIMITS)
+    # whole-number options are 0..their limit by the parser (cli.parser.INT_LIMITS)
     if args.poses < 1:
         raise InputError(f"--poses {args.poses}: need at least one pose besides home")
     if args.verify < 1:

@@ -87,7 +87,7 @@ MAX_LOAD_N = 1e4
 
 
 def run(args, diagnostics):
-    # whole-number options are 0..their limit by the parser (cli.INT_LIMITS)
+    # whole-number options are 0..their limit by the parser (cli.parser.INT_LIMITS)
     if args.poses < 1:
         raise InputError(f"--poses {args.poses}: need at least one pose besides home")
     if args.points_per_plane < 3:

@@ -37,6 +37,7 @@ import pytest
 
 from cli_runner import ROOT, run_cli
 from ThreePlanesWorkbench import cli
+from ThreePlanesWorkbench.cli.parser import CommandParser
 
 FULL = os.environ.get("TP_HOSTILE") == "all"
 #: What a run may end with, per command (SPEC.md section 3).
@@ -94,7 +95,7 @@ def parser_of(name):
     """The parser of ``name`` ("robot session run"): the dispatcher's, followed down."""
     words = name.split()
     module = importlib.import_module(f"ThreePlanesWorkbench.cli.{cli.COMMANDS[words[0]][0]}")
-    parser = cli.CommandParser(prog=words[0])
+    parser = CommandParser(prog=words[0])
     module.add_arguments(parser)
     for word in words[1:]:
         parser = parser.subcommands[word]

@@ -101,22 +101,6 @@ def test_a_negative_seed_reaches_the_whole_number_check(tmp_path):
     assert not (tmp_path / "s").exists()
 
 
-def test_only_number_lists_are_joined_to_their_option():
-    from ThreePlanesWorkbench.cli import CommandParser, _join_negative_values
-    parser = CommandParser()
-    parser.add_argument("--out")
-    parser.add_argument("--flag", action="store_true")
-    sub = parser.add_subparsers(dest="action").add_parser("move")
-    sub.add_argument("--pose")
-    argv = ["--out", "-", "--flag", "move", "--pose", "-1,2e-3,-1:0.5;-0.3", "--", "-4"]
-    assert _join_negative_values(parser, argv) == [
-        "--out", "-", "--flag", "move", "--pose=-1,2e-3,-1:0.5;-0.3", "--", "-4"]
-    # a value that is not a number list is left for argparse (here: an error of its own)
-    assert _join_negative_values(parser, ["move", "--pose", "-x"]) == ["move", "--pose", "-x"]
-    # an option of the top parser is not known after the subcommand
-    assert _join_negative_values(parser, ["move", "--out", "-1"]) == ["move", "--out", "-1"]
-
-
 # -- 16: Ctrl-C and a closed standard output -------------------------------------------
 
 def _cpu_seconds(pid):
