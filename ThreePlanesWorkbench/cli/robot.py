@@ -33,35 +33,31 @@ or the session paused; 128 + the signal's number when a signal ended it: 130 Ctr
 (SIGINT), 143 SIGTERM (``timeout``, service managers), 129 SIGHUP (a closed terminal
 or SSH link); the robot is stopped first and a session journals it. A signal the
 process was started with ignored (``nohup``) stays ignored.
+
+This module holds the command's options and its actions but sessions: ``robot
+session`` is cli/robot_session.py, the link to the controller (options, traffic
+log, a fault's message) cli/robot_link.py, the ending signals cli/stop_signals.py.
 """
 
-import contextlib
-import os
 import signal
 import sys
 import threading
 
 import numpy as np
 
-from ThreePlanesWorkbench.core.errors import InputError, Interrupted
-from ThreePlanesWorkbench.core.points import parse_plane_map
-from ThreePlanesWorkbench.formats.atomic import check_writable
+from ThreePlanesWorkbench.cli.robot_link import (comma_numbers, connect, fault_exit, log_file,
+                                                 traffic_log)
+from ThreePlanesWorkbench.cli.robot_session import session
+from ThreePlanesWorkbench.cli.stop_signals import StopOnSignals
+from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.motion import dialects
-from ThreePlanesWorkbench.motion.controller import DryRunController
 from ThreePlanesWorkbench.motion.faults import MotionFault
 from ThreePlanesWorkbench.motion.safety import (MotionLimits, displacements_for_poses,
                                                 parse_stroke)
-from ThreePlanesWorkbench.motion.serial_link import TrafficLog, list_ports
-from ThreePlanesWorkbench.motion.session import Journal
+from ThreePlanesWorkbench.motion.serial_link import list_ports
 from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
-from ThreePlanesWorkbench.usecases.cmm_source import KINDS, SourceSpec, points_source
-from ThreePlanesWorkbench.usecases.drive import (ControllerOptions, DriveSession,
-                                                 connect_controller, dry_run_session, home_cycle,
-                                                 journal_origin, move_to, parse_origin,
-                                                 paused_since, resume_journal, start_journal)
+from ThreePlanesWorkbench.usecases.drive import home_cycle, move_to
 from ThreePlanesWorkbench.usecases.outputs import check_outputs_spare_inputs
-from ThreePlanesWorkbench.usecases.session import (check_export, export_files, export_session,
-                                                   plan_session_files)
 from ThreePlanesWorkbench.usecases.parameter_files import read_parameters
 
 #: The traffic log of move and home (sessions log beside their journal).
@@ -176,95 +172,6 @@ def add_arguments(parser):
     p.add_argument("--axes", help="axis letters (grbl, default XYZABC)")
 
 
-# -- helpers ---------------------------------------------------------------------------------
-def _names(text):
-    if text is None:
-        return None
-    return [a.strip() for a in text.split(",")] if "," in text else list(text.strip())
-
-
-def _controller_kwargs(args):
-    kwargs = {"axis_names": _names(args.axes), "link_axes": _names(args.link_axes),
-              "reply_timeout": args.reply_timeout, "poll_interval": args.poll}
-    origin = _origin(args)
-    if origin is not None and not isinstance(origin, str):
-        kwargs["origin"] = origin
-    return kwargs
-
-
-def _origin(args):
-    """``--origin``: None, ``"here"`` or the (6,) machine positions of h = 0 (mm)."""
-    text = getattr(args, "origin", None)
-    if text is None:
-        return None
-    if getattr(args, "dialect", None) == "gcs":
-        raise InputError("--origin is for grbl controllers (a PI controller references its "
-                         "axes itself)")
-    return parse_origin(text, "--origin")
-
-
-def _log_file(args, default):
-    """The traffic log file the command appends to, or None (dry run, or stderr)."""
-    if args.dry_run:
-        return None  # nothing is sent, nothing to log
-    target = args.log or default
-    return None if target == "-" else target
-
-
-def _log(args, default, label=""):
-    if args.dry_run:
-        return TrafficLog(None)
-    target = _log_file(args, default)
-    if target is not None:
-        check_writable(target)
-    return TrafficLog(sys.stderr if target is None else target, label=label)
-
-
-def _controller_options(args):
-    """The ``usecases.drive.ControllerOptions`` of the command's options."""
-    return ControllerOptions(port=args.port, dialect=args.dialect, baudrate=args.baudrate,
-                             axis_names=_names(args.axes), link_axes=_names(args.link_axes),
-                             reply_timeout=args.reply_timeout, poll_interval=args.poll,
-                             origin=_origin(args), clear_alarm=args.clear_alarm)
-
-
-def _connect(args, log, diagnostics, stroke=None, homing=False):
-    """A connected controller (``usecases.drive.connect_controller``), or a dry-run one;
-    InputError for bad options.
-
-    The controller's setup is checked for moves within ``stroke`` (6, 2) mm, or for
-    its homing cycle (``homing``: a controller in alarm is accepted). Its warnings
-    go to ``diagnostics`` (stderr, one ``warning:`` line each).
-    """
-    args.dialect = _dialect(args.port, args.dialect)
-    if args.dry_run:
-        try:
-            return DryRunController(dialects.dialect_class(args.dialect),
-                                    **_controller_kwargs(args))
-        except ValueError as exc:
-            raise InputError(str(exc)) from None
-    if not args.port:
-        raise InputError("--port is required (a device path or a pyserial URL)")
-    return connect_controller(_controller_options(args), log, stroke=stroke, homing=homing,
-                              diagnostics=diagnostics)
-
-
-def _dialect(port, given):
-    """``given``, else a ``tpsim://`` URL's own, else grbl (``dialects.choose_dialect``)."""
-    try:
-        return dialects.choose_dialect(port, given)
-    except ValueError as exc:
-        raise InputError(str(exc)) from None
-
-
-def _fault_exit(args, fault):
-    message = str(fault)
-    if args.port and not message.startswith(args.port):
-        message = f"{args.port}: {message}"
-    print(f"error: {message}", file=sys.stderr)
-    return 1
-
-
 def _parse_pose(text):
     try:
         values = [float(v) for v in text.split(",")]
@@ -274,10 +181,6 @@ def _parse_pose(text):
         raise InputError(f"--pose {text!r} is not six numbers x,y,z,phi,theta,psi "
                          f"(mm, degrees)")
     return np.array(values)
-
-
-def _fmt(h):
-    return ",".join(f"{round(float(v), 4) + 0.0:.4f}" for v in h)  # + 0.0: no "-0.0000"
 
 
 # -- actions ---------------------------------------------------------------------------------
@@ -307,7 +210,7 @@ def _move(args, diagnostics):
         # the directions of its motors' last motions unknown.
         h = displacements_for_poses(params, pose[None], limits, labels=["the pose"],
                                     start=start, up=np.full(6, np.nan))[0]
-        log.note(f"move to pose {_fmt(pose)}: h = {_fmt(h)} mm")
+        log.note(f"move to pose {comma_numbers(pose)}: h = {comma_numbers(h)} mm")
         return move_to(controller, h, feed, args.timeout, start=start, params=params)
 
     return _drive(args, move, diagnostics, stroke=limits.stroke)
@@ -321,7 +224,7 @@ def _home(args, diagnostics):
     def home(controller, log):
         if args.cycle:
             def progress(state, h):
-                print(f"homing: {state}, h = {_fmt(h)} mm", file=sys.stderr, flush=True)
+                print(f"homing: {state}, h = {comma_numbers(h)} mm", file=sys.stderr, flush=True)
             return home_cycle(controller, args.timeout,
                               progress=None if args.dry_run else progress)
         return move_to(controller, np.zeros(6), feed, args.timeout, params=params,
@@ -333,18 +236,18 @@ def _home(args, diagnostics):
 def _drive(args, action, diagnostics, stroke=None, homing=False):
     """Connect, run ``action(controller, log)`` -> displacements read back, print them.
 
-    A controller or link fault stops the robot and exits as :func:`_fault_exit`
+    A controller or link fault stops the robot and exits as :func:`fault_exit`
     says; the port and the traffic log are closed whatever happens.
     """
     # The log is appended to: appended to the parameters, it would spoil them.
-    check_outputs_spare_inputs([_log_file(args, DRIVE_LOG)], [args.params])
-    log = _log(args, DRIVE_LOG)
+    check_outputs_spare_inputs([log_file(args, DRIVE_LOG)], [args.params])
+    log = traffic_log(args, DRIVE_LOG)
     controller = None
     try:
-        controller = _connect(args, log, diagnostics, stroke=stroke, homing=homing)
+        controller = connect(args, log, diagnostics, stroke=stroke, homing=homing)
         h_read = action(controller, log)
     except MotionFault as fault:
-        return _fault_exit(args, fault)
+        return fault_exit(args, fault)
     except KeyboardInterrupt as interrupt:
         # move_and_wait stops its own move; a homing cycle (or anything else) not yet
         if controller is not None and not hasattr(interrupt, "stop_sent"):
@@ -354,174 +257,7 @@ def _drive(args, action, diagnostics, stroke=None, homing=False):
         if controller is not None:
             controller.close()
         log.close()
-    print(f"h = {_fmt(h_read)} mm")
-    return 0
-
-
-def _confirm_clear(args):
-    """How an I++ CMM's held error gets cleared: --clear-errors, else ask on a terminal."""
-    if args.clear_errors:
-        return lambda text: True
-    if not sys.stdin.isatty():
-        return None
-
-    def ask(text):
-        try:
-            return input(f"{text} [y/N] ").strip().lower() in ("y", "yes")
-        except EOFError:
-            return False
-    return ask
-
-
-def _source(args, cmm_spec, diagnostics, plan_targets=(), since=None):
-    """The points source of ``--cmm`` (``usecases.cmm_source.points_source``)."""
-    if args.cmm is None:
-        raise InputError(f"--cmm is required: {KINDS}")
-    live = cmm_spec.kind == "ipp"
-    source = points_source(cmm_spec, parse_plane_map(args.planes), timeout=args.cmm_timeout,
-                           touch_points=args.touch_points, clearance=args.clearance,
-                           tool=args.tool, home=args.home_cmm,
-                           confirm_clear=_confirm_clear(args) if live else None,
-                           log=_log(args, args.journal + ".log", "cmm ") if live else None,
-                           plan_targets=plan_targets, since=since, diagnostics=diagnostics)
-    if live:
-        print(source.describe(), file=sys.stderr)
-    return source
-
-
-def _progress(fraction, message):
-    print(f"[{fraction:4.0%}] {message}", file=sys.stderr, flush=True)
-
-
-def _session(args, diagnostics):
-    if args.session_action == "export":
-        check_outputs_spare_inputs(export_files(args.out), [args.journal])
-        journal = Journal.open(args.journal, repair=False, diagnostics=diagnostics)
-        for path in export_session(journal, args.out, diagnostics):
-            print(path)
-        return 0
-    if args.session_action == "run":
-        return _session_run(args, diagnostics)
-    return _session_resume(args, diagnostics)
-
-
-def _session_run(args, diagnostics):
-    cmm_spec = SourceSpec.parse(args.cmm)
-    if not args.dry_run:  # a dry run writes nothing
-        check_outputs_spare_inputs(
-            [args.journal, _log_file(args, args.journal + ".log")] + export_files(args.export),
-            [args.params, args.poses, args.touch_points] + list(cmm_spec.reads))
-    args.dialect = _dialect(args.port, args.dialect)
-    _, limits, header = plan_session_files(args.params, args.poses, args.stroke, args.max_feed,
-                                           args.feed, diagnostics=diagnostics, port=args.port,
-                                           dialect=args.dialect)
-    if args.dry_run:
-        return _session_dry_run(args, header, paths_checked=True)
-    # Every output before the session starts: an --export refused after hours of
-    # measuring would be found too late.
-    check_writable(args.journal)
-    if os.path.exists(args.journal):
-        raise InputError("the journal exists already: resume it (robot session resume) or "
-                         "choose another file", file=args.journal)
-    if args.export:
-        check_export(args.export)
-    source = _source(args, cmm_spec, diagnostics, [p["target"] for p in header["plan"]])
-
-    return _drive_session(args, lambda controller: start_journal(args.journal, header,
-                                                                 controller),
-                          source, args.journal, limits.stroke, diagnostics)
-
-
-def _session_dry_run(args, header, paths_checked=False):
-    """Check the whole plan (strokes, reachability, paths) and print every line.
-
-    ``paths_checked``: the moves of the plan, from home, were path-checked already
-    (by ``plan_session``); a resumed plan's moves are checked here, all at once.
-    """
-    try:
-        controller = DryRunController(dialects.dialect_class(args.dialect),
-                                      **_controller_kwargs(args))
-    except ValueError as exc:
-        raise InputError(str(exc)) from None
-    dry_run_session(header, controller, args.feed, args.timeout, paths_checked,
-                    on_move=lambda pose, target, h: print(f"# pose {pose}: {_fmt(target)} -> "
-                                                          f"h = {_fmt(h)} mm"),
-                    on_reached=lambda pose: print(f"# (take the probe points of pose {pose})"))
-    print(f"dry run: {len(header['plan'])} poses checked; nothing sent, no journal written",
-          file=sys.stderr)
-    return 0
-
-
-def _session_resume(args, diagnostics):
-    cmm_spec = SourceSpec.parse(args.cmm)
-    if not args.dry_run:
-        # The journal is read and appended to by design; nothing else may touch it.
-        check_outputs_spare_inputs(
-            [_log_file(args, args.journal + ".log")] + export_files(args.export),
-            [args.journal, args.touch_points] + list(cmm_spec.reads))
-    journal = Journal.open(args.journal, diagnostics=diagnostics)
-    # the controller the session started with, unless told otherwise
-    options = journal.header.get("options", {})
-    args.port = args.port or options.get("port")
-    args.dialect = _dialect(args.port, args.dialect or options.get("dialect"))
-    # The moves of a session are made from one origin: the journal's.
-    origin = journal_origin(journal, _origin(args), what=f"--origin {args.origin}",
-                            remedy="resume with the journal's (leave --origin out)")
-    if origin is not None and not isinstance(origin, str):
-        args.origin = origin.tolist()
-    if args.dry_run:
-        done = journal.recorded()
-        left = [p for p in journal.header["plan"] if p["pose"] not in done]
-        header = dict(journal.header, plan=left)
-        print(f"# {len(done)} poses recorded, {len(left)} to go", file=sys.stderr)
-        return _session_dry_run(args, header)
-    if args.export:
-        check_export(args.export)
-    # A file written while the session was paused is new to it (usecases.drive.paused_since).
-    source = _source(args, cmm_spec, diagnostics, [p.target for p in journal.plan()],
-                     since=paused_since(journal))
-    return _drive_session(args, lambda controller: resume_journal(journal, controller),
-                          source, args.journal, journal.limits().stroke, diagnostics)
-
-
-def _drive_session(args, make_journal, source, journal_path, stroke, diagnostics):
-    """Connect (setup checked for ``stroke``), then create/reopen the journal
-    (``make_journal(controller)``: a failed connection leaves none), check that a
-    resumed session's position is trusted, and run it (``usecases.drive.DriveSession``;
-    an ending signal calls its stop)."""
-    log = _log(args, journal_path + ".log")
-    controller = None
-    try:
-        try:
-            controller = _connect(args, log, diagnostics, stroke=stroke)
-            journal = make_journal(controller)
-        except MotionFault as fault:
-            return _fault_exit(args, fault)
-        with DriveSession(journal, controller, source, feed=args.feed, timeout=args.timeout,
-                          diagnostics=diagnostics) as session, \
-                _StopOnSignals.calling(session.stop):
-            if args.session_action == "resume":
-                try:
-                    session.check_position(confirm=args.confirm_position)
-                except MotionFault as fault:
-                    return _fault_exit(args, fault)
-            result = session.run(on_progress=_progress)
-        if result.paused is not None:
-            print(f"error: {journal.path}: {result.paused}; {result.done} of {result.total} "
-                  f"poses recorded; fix the cause, then: robot session resume --journal "
-                  f"{journal.path} ...", file=sys.stderr)
-            return 1
-    finally:
-        if controller is not None:
-            controller.close()
-        if hasattr(source, "close"):
-            source.close()
-        log.close()
-    print(f"recorded {result.recorded} poses ({result.done} of {result.total}); "
-          f"journal {journal.path}")
-    if args.export:
-        for path in export_session(journal, args.export, diagnostics):
-            print(path)
+    print(f"h = {comma_numbers(h_read)} mm")
     return 0
 
 
@@ -545,53 +281,6 @@ def _simulator(args):
     return 0
 
 
-#: The signals that end a driving command as Ctrl-C does (a closed terminal sends SIGHUP).
-ENDING_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
-
-
-class _StopOnSignals:
-    """While active, SIGINT, SIGTERM and SIGHUP raise :class:`Interrupted` in the main
-    thread, so that the robot is stopped (``move_and_wait``, ``_drive``) and a session
-    journals it, exactly as on Ctrl-C. Only the first signal raises: later ones must
-    not break off the stop being sent. A signal inherited as ignored (``nohup``,
-    a background job's SIGINT) stays ignored. The previous handlers come back on exit."""
-
-    #: What else an ending signal calls first (``calling``): a running session's stop.
-    on_signal = []
-
-    @classmethod
-    @contextlib.contextmanager
-    def calling(cls, stop):
-        """While in the block, an ending signal calls ``stop(name)`` before it raises."""
-        cls.on_signal.append(stop)
-        try:
-            yield
-        finally:
-            cls.on_signal.remove(stop)
-
-    def __enter__(self):
-        self.previous = {}
-        self.raised = False
-        for sig in ENDING_SIGNALS:
-            if signal.getsignal(sig) is not signal.SIG_IGN:
-                self.previous[sig] = signal.signal(sig, self._handle)
-        return self
-
-    def _handle(self, signum, frame):
-        if self.raised:
-            return
-        self.raised = True
-        name = signal.Signals(signum).name
-        for stop in list(self.on_signal):
-            stop(name)
-        raise Interrupted(signum, name)
-
-    def __exit__(self, *exc):
-        for sig, handler in self.previous.items():
-            signal.signal(sig, handler)
-        return False
-
-
 def _say(text):
     """One line on stderr, which a closed terminal may no longer take (EIO)."""
     try:
@@ -603,11 +292,11 @@ def _say(text):
 def run(args, diagnostics):
     actions = {"ports": lambda: _ports(args), "move": lambda: _move(args, diagnostics),
                "home": lambda: _home(args, diagnostics),
-               "session": lambda: _session(args, diagnostics)}
+               "session": lambda: session(args, diagnostics)}
     if args.action not in actions:
         return _simulator(args)  # a server: TERM and INT end it cleanly, status 0
     try:
-        with _StopOnSignals():
+        with StopOnSignals():
             return actions[args.action]()
     except KeyboardInterrupt as interrupt:
         signum = getattr(interrupt, "signum", signal.SIGINT)
