@@ -70,3 +70,9 @@ class ControllerStateError(MotionFault):
     """The controller is in a state that forbids the request (alarm lock, hold, not at target)."""
 
     kind = "state"
+
+
+class ControllerSetupError(ControllerStateError):
+    """The controller's settings would make the session wrong; nothing was moved."""
+
+    kind = "setup"

@@ -47,7 +47,7 @@ from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.formats.tables import write_poses
 from ThreePlanesWorkbench.motion.dialects import open_controller
 from ThreePlanesWorkbench.motion.faults import ControllerTimeout
-from ThreePlanesWorkbench.motion.grbl import ALARM_TEXT, ERROR_TEXT, is_banner
+from ThreePlanesWorkbench.motion.grbl_replies import ALARM_TEXT, ERROR_TEXT, is_banner
 from ThreePlanesWorkbench.motion.session import Journal
 from ThreePlanesWorkbench.usecases.parameter_files import write_parameters
 

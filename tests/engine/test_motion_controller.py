@@ -19,7 +19,8 @@ from ThreePlanesWorkbench.motion.faults import (ConnectionLost, ControllerAlarm,
 from ThreePlanesWorkbench.motion.serial_link import TrafficLog
 from ThreePlanesWorkbench.motion.dialects import open_controller
 from ThreePlanesWorkbench.motion.gcs import GcsController
-from ThreePlanesWorkbench.motion.grbl import GrblController, parse_status
+from ThreePlanesWorkbench.motion.grbl import GrblController
+from ThreePlanesWorkbench.motion.grbl_replies import parse_status
 from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
 
 # Motion is simulated 100x faster than real time; a 20 mm move at 600 mm/min takes 20 ms.
