@@ -20,7 +20,7 @@ from ThreePlanesWorkbench.engine.measure.poses import relative_poses
 from ThreePlanesWorkbench.engine.measure.planes import fit_planes
 from ThreePlanesWorkbench.engine.measure.rotations import (invert_transform, matrix_to_pose,
                                                            pose_to_matrix)
-from ThreePlanesWorkbench.engine.simulate.twin import corner_edges
+from ThreePlanesWorkbench.engine.simulate.plane_corner import corner_edges
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 
 NORMALS = {"alpha": np.array([0.0, 0.0, 1.0]),

@@ -31,7 +31,8 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from ThreePlanesWorkbench.engine.calibrate.calibration import calibrate
 from ThreePlanesWorkbench.engine.plan import planning
-from ThreePlanesWorkbench.engine.simulate.twin import LAYOUTS, make_twin
+from ThreePlanesWorkbench.engine.simulate.plane_corner import LAYOUTS
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.engine.verify.verification import verify
 
 COUNTS = (10, 20, 40)

@@ -27,7 +27,7 @@ import Part
 import FreeCAD
 from ThreePlanesWorkbench.document.make import transaction
 from ThreePlanesWorkbench.document.conversions import placement_from_matrix, vector
-from ThreePlanesWorkbench.engine.simulate import twin as twin_design
+from ThreePlanesWorkbench.engine.simulate import plane_corner as twin_design
 from ThreePlanesWorkbench.core.errors import InputError
 
 #: The platform disc: radius and z range in {p} (mm); joint pins rise from its top.

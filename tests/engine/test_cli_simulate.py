@@ -29,7 +29,8 @@ def test_simulate_writes_a_campaign(tmp_path):
 def test_simulate_layout_option_places_the_points(tmp_path):
     import json
 
-    from ThreePlanesWorkbench.engine.simulate.twin import PATCH_RANGE_MM, make_twin
+    from ThreePlanesWorkbench.engine.simulate.plane_corner import PATCH_RANGE_MM
+    from ThreePlanesWorkbench.engine.simulate.twin import make_twin
     spread_dir, random_dir = tmp_path / "spread", tmp_path / "random"
     proc = _run("--out", str(spread_dir), "--poses", "5", "--seed", "3")
     assert proc.returncode == 0 and "spread layout" in proc.stdout, proc.stderr

@@ -9,7 +9,7 @@ from ThreePlanesWorkbench.engine.plan import planning
 from ThreePlanesWorkbench.engine.robot import kinematics
 from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
 from ThreePlanesWorkbench.engine.robot.params import RobotParameters
-from ThreePlanesWorkbench.engine.simulate.twin import solve_pose
+from ThreePlanesWorkbench.engine.simulate.twin_kinematics import solve_pose
 from ThreePlanesWorkbench.core.errors import InputError
 
 

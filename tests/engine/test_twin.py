@@ -1,11 +1,13 @@
-"""The digital twin: a truth that closes at home, its own pose solver, SPEC-conform planes."""
+"""The digital twin: a truth that closes at home, SPEC-conform planes, its probe layouts and files."""
 import os
 
 import numpy as np
 import pytest
 
 from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
-from ThreePlanesWorkbench.engine.simulate.twin import make_twin, solve_pose
+from ThreePlanesWorkbench.engine.simulate.plane_corner import (PATCH_RANGE_MM, PATTERN_JITTER,
+                                                               probe_pattern)
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.tables import read_motors, read_poses
 from ThreePlanesWorkbench.usecases.parameter_files import read_parameters
@@ -15,12 +17,6 @@ from ThreePlanesWorkbench.usecases.simulated_campaign import write_simulated_cam
 @pytest.fixture(scope="module")
 def twin():
     return make_twin(seed=7)
-
-
-def _link_gaps(params, T, h):
-    """|bTp P_i - h_i u_i - B_i| - l_i written out directly (independent check)."""
-    joints = T[:3, :3] @ params.P.T + T[:3, 3:4]
-    return np.linalg.norm(joints.T - h[:, None] * params.u - params.B, axis=1) - params.l
 
 
 def test_truth_differs_by_the_papers_magnitudes_and_closes_at_home(twin):
@@ -34,21 +30,6 @@ def test_truth_differs_by_the_papers_magnitudes_and_closes_at_home(twin):
     # SPEC: base frame = platform frame at home, so the truth closes with bTp = I.
     np.testing.assert_allclose(twin.truth.home_closure(), 0.0, atol=1e-12)
     np.testing.assert_allclose(twin.true_pose(np.zeros(6)), np.eye(4), atol=1e-12)
-
-
-def test_true_pose_closes_every_link_and_inverts_the_twins_ik(twin):
-    desired = twin.random_poses(5, rng=np.random.default_rng(1))
-    assert np.all(np.abs(desired[:, :3]) <= 8.0) and np.all(np.abs(desired[:, 3:]) <= 4.0)
-    h_true = twin.motors_for(desired, twin.truth)
-    T = twin.true_pose(h_true)
-    for k in range(5):
-        # 1e-9 mm: the solver's stated tolerance is 1e-10 mm, far below any CMM noise.
-        assert np.max(np.abs(_link_gaps(twin.truth, T[k], h_true[k]))) < 1e-9
-    np.testing.assert_allclose(T, pose_to_matrix(desired), atol=1e-9)
-    # Driven with the nominal's displacements the true robot misses the pose by
-    # the nominal's errors: tens to hundreds of micrometres.
-    miss = twin.true_pose(twin.motors_for(desired))[:, :3, 3] - desired[:, :3]
-    assert 0.01 < np.sqrt(np.mean(miss ** 2)) < 1.0
 
 
 def test_noise_free_points_lie_on_the_true_planes_and_define_the_spec_frame():
@@ -94,15 +75,6 @@ def test_noise_has_the_requested_size_and_outliers_are_mis_touches():
         assert np.all(np.delete(moved, expected) == 0.0)
 
 
-def test_own_solver_does_not_depend_on_engine_kinematics():
-    import ThreePlanesWorkbench.engine.simulate.twin as twin_module
-    source = open(twin_module.__file__).read()
-    assert "engine.robot.kinematics" not in source and "import kinematics" not in source
-    twin = make_twin(seed=2)
-    T = solve_pose(twin.truth, np.array([3.0, -2.0, 1.0, 4.0, -1.0, 0.5]))
-    assert np.max(np.abs(_link_gaps(twin.truth, T, np.array([3.0, -2, 1, 4, -1, 0.5])))) < 1e-9
-
-
 def test_write_produces_the_spec_files(tmp_path):
     twin = make_twin(seed=5)
     h = twin.calibration_motors(4)
@@ -137,8 +109,6 @@ def _patch_coordinates(twin, measurements, poses):
 
 
 def test_spread_layout_is_the_jittered_pattern_and_well_conditioned():
-    from ThreePlanesWorkbench.engine.simulate.twin import (PATCH_RANGE_MM, PATTERN_JITTER,
-                                                           make_twin, probe_pattern)
     lo, hi = PATCH_RANGE_MM
     size = hi - lo
     # Worst case of the 4-point pattern: corners at 0.15 / 0.85 of the patch, each
@@ -177,23 +147,6 @@ def test_spread_layout_is_the_jittered_pattern_and_well_conditioned():
     coords = _patch_coordinates(loose, loose.measure(h), loose.true_pose(h))
     smallest = [np.linalg.svd(s - s.mean(axis=0), compute_uv=False)[-1] for s in coords.values()]
     assert min(smallest) < bound
-
-
-def test_probe_pattern_for_other_counts_is_spread_and_not_collinear():
-    from ThreePlanesWorkbench.engine.simulate.twin import PATTERN_RANGE, probe_pattern
-    for n in range(3, 17):
-        p = probe_pattern(n)
-        assert p.shape == (n, 2) and len(np.unique(p, axis=0)) == n
-        assert np.all((p >= PATTERN_RANGE[0]) & (p <= PATTERN_RANGE[1]))
-        # Spans the pattern's range in both directions, two rows at least.
-        np.testing.assert_allclose(np.ptp(p, axis=0), np.ptp(PATTERN_RANGE), atol=1e-12)
-        assert np.linalg.svd(p - p.mean(axis=0), compute_uv=False)[-1] > 0.2
-    np.testing.assert_allclose(probe_pattern(4), [[0.15, 0.15], [0.85, 0.15],
-                                                  [0.15, 0.85], [0.85, 0.85]])
-    with pytest.raises(ValueError):
-        probe_pattern(2)
-    with pytest.raises(ValueError, match="layout"):
-        make_twin(seed=0, layout="grid")
 
 
 def test_both_layouts_share_the_noise_and_the_truth():

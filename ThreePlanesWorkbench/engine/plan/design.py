@@ -14,7 +14,7 @@ import numpy as np
 from ThreePlanesWorkbench.engine.identify import full
 from ThreePlanesWorkbench.engine.identify.identifiability import analyse
 from ThreePlanesWorkbench.engine.robot import kinematics
-from ThreePlanesWorkbench.engine.simulate import twin
+from ThreePlanesWorkbench.engine.simulate import plane_corner
 
 
 @dataclass
@@ -38,19 +38,19 @@ def design_points(points_per_plane=4, plane_normals=None):
     """Probe points (3, n, 3) in {p} laid out on the planes' patches, and the normals.
 
     ``plane_normals`` (3, 3) in {p} default to the twin's design
-    (``twin.BETA_TILT_DEG``, ``twin.GAMMA_NORMAL``). The n points of a face are
-    a CMM program's spread pattern (``twin.probe_pattern``, without the jitter)
-    on its patch (the twin's ``PATCH_RANGE_MM`` along both edges from the
-    corner), so that predictions assume the layout a metrologist probes.
+    (``plane_corner.BETA_TILT_DEG``, ``plane_corner.GAMMA_NORMAL``). The n points
+    of a face are a CMM program's spread pattern (``plane_corner.probe_pattern``,
+    without the jitter) on its patch (the twin's ``PATCH_RANGE_MM`` along both
+    edges from the corner), so that predictions assume the layout a metrologist probes.
     """
     if plane_normals is None:
-        gamma = np.asarray(twin.GAMMA_NORMAL, dtype=float)
-        plane_normals = np.array([[0.0, 0.0, 1.0], twin.beta_normal(np.radians(twin.BETA_TILT_DEG)),
-                                  gamma / np.linalg.norm(gamma)])
+        gamma = np.asarray(plane_corner.GAMMA_NORMAL, dtype=float)
+        beta = plane_corner.beta_normal(np.radians(plane_corner.BETA_TILT_DEG))
+        plane_normals = np.array([[0.0, 0.0, 1.0], beta, gamma / np.linalg.norm(gamma)])
     plane_normals = np.asarray(plane_normals, dtype=float)
-    edges = twin.corner_edges(plane_normals)
-    lo, hi = twin.PATCH_RANGE_MM
-    s, t = (lo + (hi - lo) * twin.probe_pattern(points_per_plane)).T
+    edges = plane_corner.corner_edges(plane_normals)
+    lo, hi = plane_corner.PATCH_RANGE_MM
+    s, t = (lo + (hi - lo) * plane_corner.probe_pattern(points_per_plane)).T
     points = s[None, :, None] * edges[:, None, 0] + t[None, :, None] * edges[:, None, 1]
     return points, plane_normals
 

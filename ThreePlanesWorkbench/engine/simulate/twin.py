@@ -2,17 +2,11 @@
 
 The twin is a six-track robot whose TRUE geometry differs from the nominal by
 the paper's magnitudes, standing somewhere on the CMM's table, with three
-non-perpendicular planes machined on its platform, and a CMM that touches a
-few points on each plane with about 1 um of noise. Tests, benchmarks and the
-demo measure it like a real robot and compare what the estimators find with
-the truth.
-
-Independence: the twin's true pose for motor displacements ``h`` comes from
-its own solver (:func:`solve_pose`: scipy's ``least_squares`` on the link
-length equations, pose as translation + rotation vector, numerical
-Jacobian), and its inverse kinematics (:meth:`DigitalTwin.motors_for`) is its
-own closed form. Neither uses ``engine/robot/kinematics.py``, so an error in the
-estimators' kinematics cannot hide in both.
+non-perpendicular planes machined on its platform (``plane_corner``), and a
+CMM that touches a few points on each plane with about 1 um of noise. Tests,
+benchmarks and the demo measure it like a real robot and compare what the
+estimators find with the truth. Its true poses and the motors for a pose come
+from its own kinematics (``twin_kinematics``), not the estimators'.
 
 Frames and units (SPEC.md section 1): mm, {m} the CMM's frame, {b} the base
 frame = the platform frame at home (h = 0), {p} the platform frame defined
@@ -25,13 +19,19 @@ all three), so every outward normal points away from the other two faces.
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
-from ThreePlanesWorkbench.engine.measure.rotations import (make_transform, matrix_to_pose,
-                                                           pose_to_matrix)
+from ThreePlanesWorkbench.engine.measure.rotations import make_transform, matrix_to_pose
 from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
 from ThreePlanesWorkbench.engine.robot.params import RobotParameters
+from ThreePlanesWorkbench.engine.simulate.plane_corner import (BETA_TILT_DEG, GAMMA_NORMAL,
+                                                               LAYOUTS, PATCH_RANGE_MM,
+                                                               PATTERN_JITTER,
+                                                               PLANE_DESIGN_SIGMA_DEG,
+                                                               beta_normal, corner_edges,
+                                                               probe_pattern)
+from ThreePlanesWorkbench.engine.simulate.twin_kinematics import (closed_form_motors, solve_pose,
+                                                                  solve_poses)
 from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements, PlanePoints
 
 #: Perturbations of the truth from the nominal (1 sigma), after the paper's
@@ -39,155 +39,6 @@ from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements, PlanePoi
 JOINT_SIGMA_MM = 1.0
 TRACK_TILT_SIGMA_RAD = 3e-3
 LENGTH_SIGMA_MM = 0.5
-#: Probe points are taken this far (mm) from the corner along each face's edges.
-PATCH_RANGE_MM = (4.0, 25.0)
-#: Where the CMM touches each face: "spread" = a CMM program's fixed, well-spread
-#: pattern (:func:`probe_pattern`) jittered per pose; "random" = uniform on the patch.
-LAYOUTS = ("spread", "random")
-#: The spread pattern's outermost points sit at these fractions of the patch
-#: (clear of its edges, as a CMM program keeps the stylus off the edges) ...
-PATTERN_RANGE = (0.15, 0.85)
-#: ... and each point moves by up to this fraction of the patch per pose
-#: (uniform, per coordinate): the fixture and the touch are never exactly repeated.
-PATTERN_JITTER = 0.1
-#: The planes' design in {p}: beta tilted this much from the xz plane toward +z
-#: (a bevel, not perpendicular to alpha), gamma's normal mostly along +x.
-BETA_TILT_DEG = 15.0
-GAMMA_NORMAL = (0.94, 0.22, 0.26)
-PLANE_DESIGN_SIGMA_DEG = 1.0
-#: Residual (mm) above which the twin's own pose solver is said to have failed.
-SOLVE_TOLERANCE_MM = 1e-10
-
-
-def beta_normal(tilt_rad):
-    """Outward normal of beta in {p} (contains the x axis): ``(0, cos t, sin t)``.
-
-    Its y component is positive so that X = n_beta x n_alpha is +x.
-    """
-    return np.array([0.0, np.cos(tilt_rad), np.sin(tilt_rad)])
-
-
-def corner_edges(normals):
-    """Edge directions of the convex corner, per face: array (3, 2, 3).
-
-    ``edges[k]`` are the two unit directions, from the corner along face k,
-    of its edges with the two other faces; each edge direction ``e`` of faces
-    k and j has ``n . e < 0`` for the third face (it runs along the material).
-    """
-    normals = np.asarray(normals, dtype=float)
-    edges = np.zeros((3, 2, 3))
-    for k in range(3):
-        others = [j for j in range(3) if j != k]
-        for slot, j in enumerate(others):
-            third = 3 - k - j
-            e = np.cross(normals[k], normals[j])
-            e /= np.linalg.norm(e)
-            edges[k, slot] = e if normals[third] @ e < 0 else -e
-    return edges
-
-
-def probe_pattern(n):
-    """A CMM program's well-spread pattern of ``n`` >= 3 points, (n, 2) fractions of the patch.
-
-    Rows of a grid between :data:`PATTERN_RANGE`: ``rows = max(2, round(sqrt(n)))``,
-    filled row by row with ``ceil(n / rows)`` points, the last row holding
-    the remainder, each row's points evenly spread across (a row of one is
-    centred). 4 points are the patch's corners, 3 a triangle, 5 two rows of
-    3 and 2, 9 a 3 x 3 grid. Never collinear: there are always two rows.
-    """
-    if n < 3:
-        raise ValueError(f"twin: a plane needs at least 3 probe points, not {n}")
-    lo, hi = PATTERN_RANGE
-    rows = max(2, int(round(np.sqrt(n))))
-    cols = int(np.ceil(n / rows))
-    counts = [cols] * (n // cols) + ([n % cols] if n % cols else [])
-    rows = len(counts)
-    out = []
-    for r, count in enumerate(counts):
-        v = lo + (hi - lo) * r / (rows - 1)
-        us = [0.5 * (lo + hi)] if count == 1 else np.linspace(lo, hi, count)
-        out.extend((u, v) for u in us)
-    return np.array(out)
-
-
-def solve_pose(truth, h, T0=None):
-    """The pose bTp (4, 4) at which the links of ``truth`` close for displacements ``h`` (6,).
-
-    Solves ``|R P_i + t - h_i u_i - B_i| - l_i = 0`` with scipy's
-    ``least_squares`` (translation + rotation vector, 2-point numerical
-    Jacobian) from ``T0`` (default home). Raises ``RuntimeError`` if the
-    links do not close within :data:`SOLVE_TOLERANCE_MM`.
-    """
-    h = np.asarray(h, dtype=float)
-    carriage = truth.B + h[:, None] * truth.u
-
-    def residual(x):
-        R = Rotation.from_rotvec(x[3:]).as_matrix()
-        return np.linalg.norm(truth.P @ R.T + x[:3] - carriage, axis=1) - truth.l
-
-    x0 = np.zeros(6) if T0 is None else _pose_coordinates(np.asarray(T0, dtype=float))
-    sol = least_squares(residual, x0, xtol=1e-15, ftol=1e-15, gtol=1e-15, method="lm")
-    worst = np.max(np.abs(residual(sol.x)))
-    if not worst < SOLVE_TOLERANCE_MM:
-        raise RuntimeError(f"twin: the links do not close for h = {h.tolist()} "
-                           f"(largest residual {worst:.3g} mm)")
-    return make_transform(Rotation.from_rotvec(sol.x[3:]).as_matrix(), sol.x[:3])
-
-
-#: Newton iterations of :func:`solve_poses` before a pose is left to :func:`solve_pose`.
-BATCH_ITERATIONS = 30
-
-
-def solve_poses(truth, h, T0=None):
-    """:func:`solve_pose` of every row of ``h`` (K, 6) -> (K, 4, 4), all at once.
-
-    The same equations and unknowns, solved by Newton's method on all poses
-    together with a 2-point numerical Jacobian (one batch of residuals per
-    unknown) until the steps stop shrinking (the links then close to rounding);
-    a pose that does not close within :data:`SOLVE_TOLERANCE_MM` after
-    :data:`BATCH_ITERATIONS` is solved again alone by :func:`solve_pose`.
-    """
-    h = np.atleast_2d(np.asarray(h, dtype=float))
-    carriage = truth.B + h[:, :, None] * truth.u                         # (K, 6, 3)
-
-    def residual(x):
-        R = Rotation.from_rotvec(x[:, 3:]).as_matrix()                   # (K, 3, 3)
-        joints = np.einsum("kij,lj->kli", R, truth.P) + x[:, None, :3]
-        return np.linalg.norm(joints - carriage, axis=2) - truth.l       # (K, 6)
-
-    x = np.zeros((len(h), 6))
-    if T0 is not None:
-        x[:] = _pose_coordinates(np.asarray(T0, dtype=float))
-    r = residual(x)
-    for _ in range(BATCH_ITERATIONS):
-        # scipy's 2-point step: sqrt(eps) relative, at least sqrt(eps) absolute
-        step = np.sqrt(np.finfo(float).eps) * np.maximum(1.0, np.abs(x))
-        J = np.empty((len(h), 6, 6))
-        for j in range(6):
-            shifted = x.copy()
-            shifted[:, j] += step[:, j]
-            J[:, :, j] = (residual(shifted) - r) / step[:, j, None]
-        try:
-            dx = np.linalg.solve(J, -r[:, :, None])[:, :, 0]
-        except np.linalg.LinAlgError:
-            break
-        x_new = x + dx
-        r_new = residual(x_new)
-        better = np.max(np.abs(r_new), axis=1) < np.max(np.abs(r), axis=1)
-        if not np.any(better):
-            break
-        x[better], r[better] = x_new[better], r_new[better]
-    T = np.tile(np.eye(4), (len(h), 1, 1))
-    T[:, :3, :3] = Rotation.from_rotvec(x[:, 3:]).as_matrix()
-    T[:, :3, 3] = x[:, :3]
-    for k in np.flatnonzero(~(np.max(np.abs(r), axis=1) < SOLVE_TOLERANCE_MM)):
-        T[k] = solve_pose(truth, h[k], T0)
-    return T
-
-
-def _pose_coordinates(T):
-    """Translation and rotation vector (6,) of a transform (4, 4)."""
-    return np.concatenate([T[:3, 3], Rotation.from_matrix(T[:3, :3]).as_rotvec()])
 
 
 @dataclass
@@ -260,26 +111,11 @@ class DigitalTwin:
         platform joint (SPEC's branch rule). Raises ``ValueError`` if a
         pose cannot be reached.
         """
-        h = self._closed_form_ik(poses, self.nominal if params is None else params)
+        h = closed_form_motors(poses, self.nominal if params is None else params)
         if np.any(np.isnan(h)):
             k, i = np.argwhere(np.isnan(h))[0]
             raise ValueError(f"twin: pose {k} is out of reach of link {i + 1}")
         return h
-
-    @staticmethod
-    def _closed_form_ik(poses, params):
-        """Eqn 9 solved for h per link, (K, 6); NaN where a link cannot reach."""
-        T = np.asarray(poses, dtype=float)
-        if T.shape[-1] == 6:
-            T = pose_to_matrix(T)
-        T = T.reshape(-1, 4, 4)
-        joints = np.einsum("kab,ib->kia", T[:, :3, :3], params.P) + T[:, None, :3, 3]
-        d = joints - params.B                                   # (K, 6, 3)
-        along = np.einsum("kia,ia->ki", d, params.u)            # u . d, |u| = 1
-        disc = along ** 2 - np.einsum("kia,kia->ki", d, d) + params.l ** 2
-        disc = np.where(disc < 0, np.nan, disc)
-        side = np.sign(np.einsum("ia,ia->i", params.P - params.B, params.u))
-        return along - side * np.sqrt(disc)
 
     def random_poses(self, k, translation=8.0, rotation=4.0, rng=None):
         """``k`` desired poses (k, 6) (mm, degrees), uniform in +-translation / +-rotation.
@@ -296,7 +132,7 @@ class DigitalTwin:
             trial = rng.uniform(-1.0, 1.0, (2 * k, 6)) * limit
             ok = np.ones(len(trial), dtype=bool)
             for params in (self.nominal, self.truth):
-                h = self._closed_form_ik(trial, params)
+                h = closed_form_motors(trial, params)
                 if params.stroke is not None:
                     ok &= np.all((h >= params.stroke[:, 0]) & (h <= params.stroke[:, 1]), axis=1)
                 ok &= np.all(np.isfinite(h), axis=1)
@@ -482,5 +318,4 @@ def make_twin(seed=0, noise_um=1.0, points_per_plane=4, nominal=None,
                        seed=seed)
 
 
-__all__ = ["DigitalTwin", "make_twin", "perturbed_truth", "solve_pose", "solve_poses",
-           "corner_edges", "beta_normal", "probe_pattern", "LAYOUTS"]
+__all__ = ["DigitalTwin", "SimulatedCampaign", "make_twin", "perturbed_truth"]

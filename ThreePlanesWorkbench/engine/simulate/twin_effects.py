@@ -26,7 +26,8 @@ from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
 from ThreePlanesWorkbench.engine.measure.rotations import make_transform
-from ThreePlanesWorkbench.engine.simulate.twin import SOLVE_TOLERANCE_MM, DigitalTwin, make_twin
+from ThreePlanesWorkbench.engine.simulate.twin import DigitalTwin, make_twin
+from ThreePlanesWorkbench.engine.simulate.twin_kinematics import SOLVE_TOLERANCE_MM
 
 #: The issue's magnitudes (issue 15): scale 0.15 %, periodic lead error 1.5-3 um
 #: at a 5 mm pitch, backlash 4-8 um ...
