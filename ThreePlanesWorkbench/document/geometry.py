@@ -177,7 +177,7 @@ def measurement_points(obj):
 
 
 def fit_measurement(obj):
-    """``({plane: PlaneFit}, mTp (4, 4))`` of a Measurement object (engine.measure.campaign_frames)."""
+    """``({plane: PlaneFit}, mTp (4, 4))`` of a Measurement object (engine.measure.campaign_*)."""
     points = measurement_points(obj)
     fits = measured_planes(points)
     mTp = frames_from_fits(fits, points)[obj.Pose]

@@ -104,7 +104,8 @@ def test_batched_fits_and_frames_equal_plane_by_plane(ijk):
             np.testing.assert_allclose(fits[pose][label].normal_std, one.normal_std, rtol=1e-9)
     batched = campaign_frames.frames_from_fits(fits, m)
     for pose in (0, 77, POSES - 1):
-        by_pose = campaign_frames.frames_from_fits({pose: fits[pose]}, m)[pose]   # one pose: the loop
+        # one pose: the pose-by-pose loop
+        by_pose = campaign_frames.frames_from_fits({pose: fits[pose]}, m)[pose]
         np.testing.assert_array_equal(batched[pose], by_pose)
 
 

@@ -11,6 +11,8 @@ platform frame {p}, B_i and u_i in the base frame {b}, lengths in mm.
   :func:`jacobian_condition`: the 6x6 Jacobians and their conditioning.
 - :func:`link_residuals`, :func:`link_parameter_derivatives`: the model's
   residual and its derivatives, for the estimators.
+- :func:`within_stroke`, :func:`outside_stroke_text`: displacements against
+  the strokes, and the one wording of a displacement outside its stroke.
 
 Twist convention (every Jacobian here): a small motion of the platform is
 the 6-vector ``(dt, w)``, ``dt`` the displacement of the platform frame's
