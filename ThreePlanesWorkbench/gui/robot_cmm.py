@@ -21,7 +21,8 @@ from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.gui.forms import finder, load_form
 from ThreePlanesWorkbench.motion.serial_link import TrafficLog
-from ThreePlanesWorkbench.motion.ipp import DEFAULT_PORT, CmmError
+from ThreePlanesWorkbench.motion.faults import CmmError
+from ThreePlanesWorkbench.motion.ipp import DEFAULT_PORT
 from ThreePlanesWorkbench.motion.probe_path import DEFAULT_CLEARANCE_MM
 from ThreePlanesWorkbench.usecases.cmm_source import open_ipp_source
 

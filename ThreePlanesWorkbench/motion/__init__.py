@@ -4,13 +4,16 @@
   dry runs and move deadlines; :mod:`.faults`: what can go wrong, by kind;
   :mod:`.serial_link`: the serial link with deadlines and the timestamped
   traffic log;
-- :mod:`.grbl`, :mod:`.gcs`: grbl-1.1-style G-code and PI GCS;
+- :mod:`.grbl`, :mod:`.gcs`: grbl-1.1-style G-code and PI GCS; :mod:`.grbl_replies`:
+  what a grbl-family controller's replies say (banners, firmware, status, codes);
 - :mod:`.simulator`: a controller simulator on a pseudo-terminal or at
   ``tpsim://`` URLs, with injected faults;
 - :mod:`.safety`: stroke, reachability and path checks before anything is sent;
 - :mod:`.session`: the journaled measurement session (step API for the GUI);
-- :mod:`.cmm`, :mod:`.ipp`: where probe points come from (watched folder,
-  imported or typed points, the digital twin, a live CMM over I++ DME);
+- :mod:`.cmm`: where probe points come from (watched folder, imported or typed
+  points, the digital twin, a live CMM over I++ DME); :mod:`.ipp`: the I++ DME
+  client, :mod:`.ipp_response` its response parser, :mod:`.probe_touch` a touch
+  compensated to the surface point;
   :mod:`.probe_path`: the CMM probe's clearance path around the corner;
   :mod:`.ipp_simulator`: a CMM that speaks I++ DME as its specification says.
 

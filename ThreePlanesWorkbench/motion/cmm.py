@@ -36,7 +36,8 @@ from ThreePlanesWorkbench.engine.measure.campaign_frames import measured_frames
 from ThreePlanesWorkbench.engine.measure.planes import fit_plane
 from ThreePlanesWorkbench.engine.measure.rotations import invert_transform, pose_to_matrix
 from ThreePlanesWorkbench.formats.load import read_from_folder, read_points
-from ThreePlanesWorkbench.motion.ipp import CmmError, surface_point
+from ThreePlanesWorkbench.motion.faults import CmmError
+from ThreePlanesWorkbench.motion.probe_touch import surface_point
 from ThreePlanesWorkbench.motion.probe_path import DEFAULT_CLEARANCE_MM, CornerPath, corner_of
 
 
@@ -276,9 +277,9 @@ class IppSource:
     or the active one queried): a machine that is not homed is refused here.
 
     Each PtMeas reports the ball's centre; the surface point is ``centre - ER * IJK``
-    (:func:`~.ipp.surface_point`), and the journal keeps the centres, the radius and
+    (:func:`~.probe_touch.surface_point`), and the journal keeps the centres, the radius and
     the tool beside the points (:meth:`take_journal_extras`). CMM errors, timeouts
-    and a lost connection raise :class:`~.ipp.CmmError` naming the pose, plane and
+    and a lost connection raise :class:`~.faults.CmmError` naming the pose, plane and
     point (the session pauses); the next pose reconnects when needed and, when the
     server holds an error, clears it only when the client's ``confirm_clear`` agrees.
     """

@@ -1,11 +1,16 @@
-"""The faults of the motion layer: what a controller or its link did wrong, by kind.
+"""The faults of the motion layer: what a controller, its link or the CMM did wrong, by kind.
 
 Every problem a controller reports, or fails to report, raises a
 :class:`MotionFault`; its subclasses say which kind (``kind``: an error reply,
 an alarm, a timeout, a lost connection, a garbled reply, a forbidding state).
 :meth:`~.controller.Controller.move_and_wait` stops the robot before
 re-raising one and records on it whether the stop was sent (``stop_sent``).
+A CMM that cannot deliver points raises a :class:`CmmError`, an
+:class:`~ThreePlanesWorkbench.core.errors.InputError` so that a session pauses
+on it.
 """
+
+from ThreePlanesWorkbench.core.errors import InputError
 
 
 class MotionFault(Exception):
@@ -76,3 +81,24 @@ class ControllerSetupError(ControllerStateError):
     """The controller's settings would make the session wrong; nothing was moved."""
 
     kind = "setup"
+
+
+class CmmError(InputError):
+    """The CMM could not deliver points: an error reply, an event error, no answer
+    within the timeout, or a lost connection.
+
+    ``kind`` is ``"refused"`` (an ``!`` answer), ``"event"`` (an ``E``-tag error),
+    ``"timeout"``, ``"dropped"`` or ``"state"`` (not homed, unknown tool, no
+    radius: the client refuses); ``error`` the server's :class:`IppError` when
+    there is one.
+    """
+
+    def __init__(self, message, file=None, kind="refused", error=None):
+        super().__init__(message, file=file)
+        self.kind = kind
+        self.error = error
+
+    def with_context(self, context):
+        """The same error with ``context`` (the pose and point) before its message."""
+        return CmmError(f"{context}: {self.message}", file=self.file, kind=self.kind,
+                        error=self.error)

@@ -1,4 +1,4 @@
-"""I++ DME 1.4 over TCP: the response parser and a client for a live CMM.
+"""The I++ DME 1.4 client of a live CMM over TCP: its session, machine state and probing.
 
 Protocol (I++ DME 1.4.3; facts in shared/docs/cmm-and-motion-notes.md). Every
 client line carries a tag, ``00180 PtMeas(X(75.0), Y(50.0), Z(40.0), IJK(-1,0,0))``;
@@ -8,13 +8,7 @@ data lines, ``!`` an error ``Error(severity, code, "cause", "text")`` and
 presses, move reports, errors not tied to a command; they may come between
 any two lines. An error of severity 2 or more leaves the server answering
 every command with 0514 "Use ClearAllErrors to continue" until
-``ClearAllErrors()``.
-
-:func:`parse_response` reads one server line into a :class:`Response`
-(every response kind of NIST's ``allResOK.res``); :func:`parse_data` reads a
-data payload (``X(1.5), IJK(0,0,1)``, ``"Probe1"``, ``(1, 0, 0)``,
-``GoTo(Tool.A(45), X(1))``) into values: :class:`Named`, :class:`Number`,
-strings.
+``ClearAllErrors()``. The answers are read by :mod:`.ipp_response`.
 
 :class:`IppClient` keeps a session: ``open()`` connects and sends
 ``StartSession()`` (a server holding an error is cleared only when the
@@ -22,19 +16,21 @@ caller's ``confirm_clear`` agrees), ``close()`` sends ``EndSession()``;
 ``prepare()`` checks ``IsHomed()`` (``Home()`` only when allowed), chooses or
 queries the active tool (name and radius) and asks ``OnPtMeasReport(X(),
 Y(), Z(), IJK(), ER())``; :meth:`IppClient.pt_meas` returns the probe
-centre, the reported direction and the effective radius. A refusal, an
-event error, a timeout or a dropped connection raises :class:`CmmError`
-(an :class:`InputError`, so a session pauses on it) and, for the last two,
-closes the connection so that the next :meth:`IppClient.open` starts afresh.
+centre, the reported direction and the effective radius (a
+:class:`~.probe_touch.Touch`). A refusal, an event error, a timeout or a
+dropped connection raises :class:`~.faults.CmmError` (an :class:`InputError`,
+so a session pauses on it) and, for the last two, closes the connection so
+that the next :meth:`IppClient.open` starts afresh.
 """
 
-import re
 import socket
-from dataclasses import dataclass
 
 import numpy as np
 
-from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.motion.faults import CmmError
+from ThreePlanesWorkbench.motion.ipp_response import (Named, ResponseSyntaxError, named_values,
+                                                      parse_response)
+from ThreePlanesWorkbench.motion.probe_touch import touch_of
 from ThreePlanesWorkbench.motion.serial_link import TrafficLog
 
 DEFAULT_PORT = 1294
@@ -48,209 +44,6 @@ EMERGENCY_STOP = "0500"
 #: The refusals that say a server does not know a query (0501 "Unsupported command",
 #: 0510 "Bad property"): nothing moved, nothing is wrong with the machine.
 NOT_SUPPORTED = frozenset({"0501", "0510"})
-
-
-class CmmError(InputError):
-    """The CMM could not deliver points: an error reply, an event error, no answer
-    within the timeout, or a lost connection.
-
-    ``kind`` is ``"refused"`` (an ``!`` answer), ``"event"`` (an ``E``-tag error),
-    ``"timeout"``, ``"dropped"`` or ``"state"`` (not homed, unknown tool, no
-    radius: the client refuses); ``error`` the server's :class:`IppError` when
-    there is one.
-    """
-
-    def __init__(self, message, file=None, kind="refused", error=None):
-        super().__init__(message, file=file)
-        self.kind = kind
-        self.error = error
-
-    def with_context(self, context):
-        """The same error with ``context`` (the pose and point) before its message."""
-        return CmmError(f"{context}: {self.message}", file=self.file, kind=self.kind,
-                        error=self.error)
-
-
-# -- response parser ---------------------------------------------------------------------
-class Number(float):
-    """A number of a response, keeping its text (error codes keep their leading zeros)."""
-
-    def __new__(cls, text):
-        value = super().__new__(cls, text)
-        value.text = text
-        return value
-
-
-@dataclass(frozen=True)
-class Named:
-    """``name(args)`` of a response: ``Tool.Name("Probe1")``, ``IJK(0,0,1)``; an
-    unnamed group ``(1, 0, 0)`` has the name ``""``."""
-
-    name: str
-    args: tuple
-
-
-@dataclass(frozen=True)
-class IppError:
-    """``Error(severity, code, "cause", "text")``: severity 0-1 warn, 2 and up stop
-    the server until ClearAllErrors(); ``code`` keeps its four digits."""
-
-    severity: int
-    code: str
-    cause: str
-    text: str
-
-    def __str__(self):
-        return f"error {self.code} (severity {self.severity}): {self.text}"
-
-
-@dataclass(frozen=True)
-class Response:
-    """One server line: ``tag`` (``"00180"``, ``"E0000"``), ``kind`` (``&``, ``#``,
-    ``!``, ``%``), the parsed ``data`` of a ``#`` line (a list of values), the
-    :class:`IppError` of a ``!`` line."""
-
-    tag: str
-    kind: str
-    data: tuple = ()
-    error: IppError = None
-    line: str = ""
-
-    @property
-    def event(self):
-        return self.tag.startswith("E")
-
-
-_TAG = re.compile(r"^(E\d{4}|\d{5})$")
-_TOKEN = re.compile(r"""\s*(?:
-    (?P<string>"[^"]*")
-  | (?P<number>[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)(?![A-Za-z_])
-  | (?P<name>[A-Za-z_][A-Za-z0-9_.]*)
-  | (?P<punct>[(),])
-)""", re.VERBOSE)
-
-
-class ResponseSyntaxError(ValueError):
-    """A server line that is not I++ DME."""
-
-
-def _tokens(text):
-    position = 0
-    text = text.rstrip()
-    while position < len(text):
-        match = _TOKEN.match(text, position)
-        if not match or match.end() == position:
-            raise ResponseSyntaxError(f"unexpected {text[position:position + 12]!r} at "
-                                      f"position {position + 1}")
-        position = match.end()
-        kind = match.lastgroup
-        yield kind, match.group(kind)
-
-
-def parse_data(text):
-    """The values of a data payload, in order: ``"X(1.5), Y(2)"`` ->
-    ``[Named("X", (1.5,)), Named("Y", (2.0,))]``. Named groups nest
-    (``GoTo(Tool.A(45), X(1))``); bare words (``OBB``, ``Switch``) are strings,
-    quoted strings lose their quotes. ResponseSyntaxError on bad syntax."""
-    tokens = list(_tokens(text))
-    position = 0
-
-    def value():
-        nonlocal position
-        if position >= len(tokens):
-            raise ResponseSyntaxError(f"a value is missing at the end of {text!r}")
-        kind, token = tokens[position]
-        position += 1
-        if kind == "string":
-            return token[1:-1]
-        if kind == "number":
-            return Number(token)
-        if kind == "name":
-            if position < len(tokens) and tokens[position] == ("punct", "("):
-                position += 1
-                return Named(token, group())
-            return token
-        if token == "(":
-            return Named("", group())
-        raise ResponseSyntaxError(f"unexpected {token!r} in {text!r}")
-
-    def group():
-        nonlocal position
-        args = []
-        if position < len(tokens) and tokens[position] == ("punct", ")"):
-            position += 1
-            return ()
-        while True:
-            args.append(value())
-            if position >= len(tokens):
-                raise ResponseSyntaxError(f"')' missing in {text!r}")
-            _, token = tokens[position]
-            position += 1
-            if token == ")":
-                return tuple(args)
-            if token != ",":
-                raise ResponseSyntaxError(f"',' or ')' expected, not {token!r}, in {text!r}")
-
-    out = []
-    while position < len(tokens):
-        out.append(value())
-        if position < len(tokens):
-            if tokens[position] != ("punct", ","):
-                raise ResponseSyntaxError(f"',' expected after {out[-1]!r} in {text!r}")
-            position += 1
-    return out
-
-
-def _error(payload, line):
-    values = parse_data(payload)
-    if len(values) != 1 or not isinstance(values[0], Named) or values[0].name != "Error" or \
-            len(values[0].args) != 4 or not all(isinstance(a, Number) for a in values[0].args[:2]):
-        raise ResponseSyntaxError(f"not Error(severity, code, \"cause\", \"text\"): {line!r}")
-    severity, code, cause, text = values[0].args
-    return IppError(int(severity), code.text.lstrip("+").zfill(4), str(cause), str(text))
-
-
-def parse_response(line):
-    """One server line -> :class:`Response`; ResponseSyntaxError if it is not I++."""
-    text = line.strip()
-    tag, _, rest = text.partition(" ")
-    if not _TAG.match(tag):
-        raise ResponseSyntaxError(f"no tag (5 digits or E and 4 digits) at the start of "
-                                  f"{line!r}")
-    rest = rest.strip()
-    kind, payload = rest[:1], rest[1:].strip()
-    if kind in ("&", "%"):
-        if payload:
-            raise ResponseSyntaxError(f"text after {kind!r} in {line!r}")
-        return Response(tag, kind, line=text)
-    if kind == "#":
-        return Response(tag, kind, tuple(parse_data(payload)), line=text)
-    if kind == "!":
-        return Response(tag, kind, error=_error(payload, line), line=text)
-    raise ResponseSyntaxError(f"unknown response kind {kind!r} in {line!r}")
-
-
-def named_values(data):
-    """``{name: args}`` of the :class:`Named` values of a data line (name as sent)."""
-    return {v.name: v.args for v in data if isinstance(v, Named)}
-
-
-def _vector(args, size, what):
-    if len(args) != size or not all(isinstance(a, float) for a in args):
-        raise ValueError(f"{what}: expected {size} numbers, got {args!r}")
-    return np.array([float(a) for a in args])
-
-
-# -- the client --------------------------------------------------------------------------
-@dataclass
-class Touch:
-    """One PtMeas as reported: ``centre`` (3,) of the probe ball, mm {m}; ``ijk``
-    the reported direction (unit, out of the material), None when not reported;
-    ``radius`` the reported effective radius ER, None when not reported."""
-
-    centre: np.ndarray
-    ijk: np.ndarray
-    radius: float
 
 
 def _fmt(v):
@@ -590,48 +383,3 @@ class IppClient:
             raise CmmError(exc.message, file=self.name) from None
         self.reports_er = self.reports_er or touch.radius is not None
         return touch
-
-
-def touch_of(data):
-    """The :class:`Touch` of a PtMeas data line (values by name, in any order)."""
-    values = named_values(data)
-    try:
-        centre = np.array([float(values[a][0]) for a in "XYZ"])
-        direction = _vector(values["IJK"], 3, "IJK") if "IJK" in values else None
-        radius = float(values["ER"][0]) if values.get("ER") else None
-    except (KeyError, IndexError, TypeError, ValueError):
-        raise CmmError(f"PtMeas returned no X, Y, Z: {data!r}") from None
-    return Touch(centre, direction, radius)
-
-
-def surface_point(touch, fallback_radius, commanded_ijk, max_angle_deg=30.0):
-    """The touched surface point ``centre - ER * IJK`` (IJK normalised, pointing out of
-    the material towards the probe) and the radius used.
-
-    The radius is the reported ER, else ``fallback_radius`` (the tool's); neither ->
-    CmmError. IJK is the reported one, else the commanded; a reported direction more
-    than ``max_angle_deg`` from the commanded one is refused (a wrong compensation
-    would move the point by up to twice the radius)."""
-    radius = touch.radius if touch.radius is not None else fallback_radius
-    if radius is None:
-        raise CmmError("the CMM reports no effective radius ER() and the tool's radius is "
-                       "unknown (GetProp(Tool.AvrRadius()) gave none): the probe centre "
-                       "cannot be compensated to the surface", kind="state")
-    commanded = np.asarray(commanded_ijk, dtype=float)
-    commanded = commanded / np.linalg.norm(commanded)
-    ijk = commanded if touch.ijk is None else touch.ijk
-    norm = np.linalg.norm(ijk)
-    if not norm > 0:
-        raise CmmError(f"the CMM reported the direction IJK{tuple(ijk)} of no length")
-    ijk = ijk / norm
-    angle = np.degrees(np.arccos(np.clip(ijk @ commanded, -1.0, 1.0)))
-    if angle > max_angle_deg:
-        raise CmmError(f"the CMM reported the direction IJK({', '.join(f'{v:.4f}' for v in ijk)}"
-                       f") {angle:.0f} deg from the approach IJK({', '.join(f'{v:.4f}' for v in commanded)}"
-                       f"): not compensated")
-    return touch.centre - radius * ijk, ijk, radius
-
-
-__all__ = ["CmmError", "IppClient", "IppError", "Named", "Number", "Response",
-           "ResponseSyntaxError", "Touch", "named_values", "parse_data", "parse_response",
-           "surface_point", "touch_of", "DEFAULT_PORT"]

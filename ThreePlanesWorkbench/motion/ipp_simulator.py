@@ -42,7 +42,7 @@ import threading
 
 import numpy as np
 
-from ThreePlanesWorkbench.motion.ipp import Named, ResponseSyntaxError, parse_data
+from ThreePlanesWorkbench.motion.ipp_response import Named, ResponseSyntaxError, parse_data
 
 #: Text and severity of the errors the simulator raises (I++ DME 1.4 error table).
 ERRORS = {"0008": (3, "Protocol error"), "0500": (3, "Emergency stop"),

@@ -6,13 +6,10 @@ ClearAllErrors, refuses motion until homed, stops a move that comes into
 the material with 2504 "Collision" and sends events between the lines of
 an answer. Its part is the digital twin's corner at the TRUE pose for the
 simulated controller's present position; the session sees only what the
-I++ client reports. The parser is tested on every response of NIST's
-``allResOK.res`` and every line the servers of NIST's sessions sent.
+I++ client reports. (The response parser's tests: test_motion_ipp_response.py.)
 """
 import functools
-import glob
 import os
-import re
 import signal
 import subprocess
 import sys
@@ -30,9 +27,8 @@ from ThreePlanesWorkbench.formats.tables import write_poses
 from ThreePlanesWorkbench.motion import simulator as sim_module
 from ThreePlanesWorkbench.motion.cmm import IppSource
 from ThreePlanesWorkbench.motion.dialects import open_controller
-from ThreePlanesWorkbench.motion.ipp import (CmmError, IppClient, IppError, Named, Response,
-                                             ResponseSyntaxError, Touch, parse_data,
-                                             parse_response, surface_point, touch_of)
+from ThreePlanesWorkbench.motion.faults import CmmError
+from ThreePlanesWorkbench.motion.ipp import IppClient
 from ThreePlanesWorkbench.motion.ipp_simulator import CornerPart, IppServer, SimulatedCmm
 from ThreePlanesWorkbench.motion.safety import MotionLimits
 from ThreePlanesWorkbench.motion.session import (Journal, MeasurementSession, SessionPaused,
@@ -41,7 +37,6 @@ from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
 from ThreePlanesWorkbench.usecases.parameter_files import write_parameters
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-IPPDME = os.path.join(ROOT, "..", "shared", "external", "ippdme")
 # A reply takes microseconds; 1 s leaves room for a loaded machine.
 FAST = {"reply_timeout": 1.0, "poll_interval": 0.005}
 POSES = 4
@@ -120,116 +115,6 @@ def surface_distances(twin, journal):
             normal = mTp[:3, :3] @ twin.plane_normals[j]
             out.extend((np.array(plane["xyz"]) - mTp[:3, 3]) @ normal)
     return np.array(out)
-
-
-# -- response parser ---------------------------------------------------------------------
-def nist_responses():
-    """The responses of allResOK.res (separated by lines ``\\\\``, ending with ``:``)."""
-    text = open(os.path.join(IPPDME, "allResOK.res")).read()
-    return [line for block in text.split("\\\\") for line in block.strip().splitlines()
-            if line.strip() != ":"]
-
-
-def test_parser_reads_every_response_of_nist_allresok():
-    lines = nist_responses()
-    assert len(lines) == 100
-    responses = [parse_response(line) for line in lines]
-    kinds = {r.kind for r in responses}
-    assert kinds == {"&", "#", "%", "!"}
-    by_tag = {}
-    for r in responses:
-        by_tag.setdefault(r.tag, []).append(r)
-    # every command's answer: & first, % last (the E0000 events stand alone)
-    for tag, answer in by_tag.items():
-        if tag != "E0000":
-            assert answer[0].kind == "&" and answer[-1].kind == "%", tag
-    assert by_tag["00401"][1].error == IppError(2, "0513", "00401 StopDaemon(E1234)",
-                                                "Daemon does not exist")
-    assert by_tag["00101"][1].data == (Named("", (1.0, 0.0, 0.0)),)
-    assert by_tag["00301"][1].data == ("Speed", "Number")
-    assert by_tag["01201"][1].data == (Named("IsHomed", (1.0,)),)
-    assert by_tag["01101"][1].data == (Named("Tool.Name", ("Probe1",)),)
-    volume = by_tag["01501"][1].data[0]
-    assert volume.name == "Tool.CollisionVolume" and volume.args[0] == "OBB" and \
-        len(volume.args) == 16
-    assert len(by_tag["02001"][1].data) == 9
-    assert by_tag["E0901"][1].data == (Named("ErrStatus", (0.0,)),)
-    events = by_tag["E0000"]
-    assert len(events) == 8 and all(r.event and r.kind == "#" for r in events)
-    assert events[2].data == (Named("GoTo", (Named("Tool.A", (45.0,)), Named("Z", (-0.4003,)),
-                                             Named("Y", (-0.129,)), Named("X", (12.45,)),
-                                             Named("Tool.B", (4.0,)))),)
-    assert events[5].data[0].args[-1] == Named("ER", (4.0,))
-
-
-def test_parser_reads_every_line_real_servers_sent():
-    count = 0
-    for path in sorted(glob.glob(os.path.join(IPPDME, "*_Server.log"))):
-        for line in open(path):
-            match = re.search(r" Sent: (.*)$", line)
-            if match:
-                parse_response(match.group(1))
-                count += 1
-    assert count == 876
-    # the real order of a PtMeas report is the server's: read by name, not position
-    line = ("00169 # ER(3.00000), IJK(0.00000,0.00000,1.00000), X(-43.00000), Y(15.00000), "
-            "Z(33.99561), Tool.A(0.00000), Tool.B(0.00000)")
-    data = parse_response(line).data
-    assert {v.name: v.args for v in data}["Z"] == (33.99561,)
-    assert parse_response('00010 ! Error(3, 1008, "00010 GoTo(X(10000000)) : GoTo: TARGET '
-                          'POINT OUT OF WORK VOLUME", "Target position out of machine volume")'
-                          ).error.code == "1008"
-
-
-def test_nist_dcx_session_compensates_to_the_commanded_points_or_is_refused():
-    """NIST's DCXPart session: each PtMeas the server got and the centre it reported
-    (ER 3 mm). Its simulator touches at the nominal point but always reports IJK(0,0,1):
-    where that is the approach, centre - ER * IJK is the commanded point; where it is
-    not (the side faces), the client refuses to compensate along a wrong direction."""
-    commanded, exact, refused = {}, 0, 0
-    for line in open(os.path.join(IPPDME, "DCXPart_Server.log")):
-        match = re.search(r" received: (\d{5}) PtMeas\((.*)\)$", line)
-        if match:
-            values = {v.name: v.args for v in parse_data(match.group(2))}
-            commanded[match.group(1)] = (np.array([float(values[a][0]) for a in "XYZ"]),
-                                         np.array([float(v) for v in values["IJK"]]))
-            continue
-        match = re.search(r" Sent: (\d{5} # .*)$", line)
-        if match and match.group(1)[:5] in commanded:
-            response = parse_response(match.group(1))
-            point, ijk = commanded.pop(response.tag)
-            touch = touch_of(response.data)
-            assert touch.radius == 3.0
-            if np.allclose(ijk / np.linalg.norm(ijk), touch.ijk):
-                surface, _, _ = surface_point(touch, None, ijk)
-                assert np.allclose(surface, point, atol=1e-5)
-                exact += 1
-            else:
-                with pytest.raises(CmmError, match="not compensated"):
-                    surface_point(touch, None, ijk)
-                refused += 1
-    assert (exact, refused) == (8, 48) and not commanded
-
-
-@pytest.mark.parametrize("line", ["hello", "00001 ?", "0001 &", "00001 # X(1", "00001 % x",
-                                  "00001 # X(1) Y(2)", "00001 ! Error(2, 1003)", "E00001 &"])
-def test_parser_refuses_what_is_not_ipp(line):
-    with pytest.raises(ResponseSyntaxError):
-        parse_response(line)
-
-
-def test_surface_point_is_the_centre_less_the_radius_along_the_normal():
-    touch = Touch(np.array([1.0, 2.0, 4.5]), np.array([0.0, 0.0, 2.0]), 1.5)
-    point, ijk, radius = surface_point(touch, None, [0, 0, 1])
-    assert np.allclose(point, [1.0, 2.0, 3.0]) and np.allclose(ijk, [0, 0, 1]) and radius == 1.5
-    # without ER, the tool's radius; without either, refused
-    point, _, _ = surface_point(Touch(touch.centre, None, None), 2.0, [0, 0, 1])
-    assert np.allclose(point, [1.0, 2.0, 2.5])
-    with pytest.raises(CmmError, match="no effective radius"):
-        surface_point(Touch(touch.centre, None, None), None, [0, 0, 1])
-    # NIST's simulator reports IJK(0,0,1) for a probe along -y: not compensated blindly
-    with pytest.raises(CmmError, match="90 deg from the approach"):
-        surface_point(Touch(touch.centre, np.array([0.0, 0.0, 1.0]), 3.0), None, [0, -1, 0])
 
 
 # -- the simulated CMM as the specification says -------------------------------------------
