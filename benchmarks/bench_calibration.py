@@ -44,6 +44,9 @@ from scipy.spatial.transform import Rotation
 
 from ThreePlanesWorkbench.engine.calibrate.calibration import calibrate
 from ThreePlanesWorkbench.engine.identify import full
+from ThreePlanesWorkbench.engine.identify.full_model import FullModel
+from ThreePlanesWorkbench.engine.identify.point_data import gather_points
+from ThreePlanesWorkbench.engine.identify.unknowns import ROBOT_UNKNOWNS, UNKNOWNS, track_axes
 from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
 from ThreePlanesWorkbench.engine.plan.planning import (WorkspaceLimits, plan_poses,
                                                        pose_sensitivity, predicted_pose_error)
@@ -270,17 +273,17 @@ def speed(quick):
     measurements = twin.measure(h)
     fit = full.fit_full(twin.nominal, measurements, list(range(len(h))), h)
     u0 = twin.nominal.u
-    dominant, free = full.track_axes(u0)
+    dominant, free = track_axes(u0)
     signs = np.sign(u0[np.arange(6), dominant])
-    data = full._gather_points(measurements, list(range(len(h))))
-    model = full.FullModel(h, data, dominant, free, signs)
+    data = gather_points(measurements, list(range(len(h))))
+    model = FullModel(h, data, dominant, free, signs)
     x0, mTb0, T0 = fit.unknowns, fit.mTb, fit.poses
 
     def residuals(z):
         # The same local coordinates as the analytic Jacobian: additive robot and
         # plane unknowns, the CMM frame moved by (dt, w) in {b}.
         x = x0.copy()
-        c = full.ROBOT_UNKNOWNS
+        c = ROBOT_UNKNOWNS
         x[:c] += z[:c]
         x[c + 6:] += z[c + 6:]
         motion = np.eye(4)
@@ -292,7 +295,7 @@ def speed(quick):
     def analytic():
         return model.evaluate(x0, mTb0, model.poses(x0, T0=T0))[1]
 
-    z0 = np.zeros(full.UNKNOWNS)
+    z0 = np.zeros(UNKNOWNS)
     t_an, _ = best_time(analytic, 20)
     t_fd, _ = best_time(lambda: approx_derivative(residuals, z0, method="2-point"), 5)
     J_an = analytic()

@@ -33,7 +33,8 @@ import numpy as np
 
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.engine.calibrate.model_calibration import calibrate_model
-from ThreePlanesWorkbench.engine.identify import full, seed
+from ThreePlanesWorkbench.engine.identify import seed
+from ThreePlanesWorkbench.engine.identify.unknowns import UNKNOWNS
 from ThreePlanesWorkbench.engine.simulate import twin as twin_module
 from ThreePlanesWorkbench.engine.verify import verification
 from ThreePlanesWorkbench.formats.atomic import all_or_none, make_folder
@@ -126,7 +127,7 @@ def _minimum_poses(method, points_per_plane):
         # more than FREE_PER_LINK poses, home included
         return seed.FREE_PER_LINK
     # more probe points than unknowns: (K + 1) poses x 3 planes x n points > UNKNOWNS
-    return full.UNKNOWNS // (3 * points_per_plane)
+    return UNKNOWNS // (3 * points_per_plane)
 
 
 def _run(args, diagnostics):

@@ -240,7 +240,7 @@ def _fixed(value, decimals, sign=False):
 
 # -- identifiability in words -------------------------------------------------------------
 def unknown_words(label):
-    """An unknown of the full method (``identify.full.unknown_labels``) in words."""
+    """An unknown of the full method (``identify.unknowns.unknown_labels``) in words."""
     if label.startswith("link "):
         head, name = label.rsplit(" ", 1)
         link = head.split()[1]

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from ThreePlanesWorkbench.engine.identify import identifiability as idf
-from ThreePlanesWorkbench.engine.identify import full
+from ThreePlanesWorkbench.engine.identify import unknowns
 from ThreePlanesWorkbench.engine.plan import design
 from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
@@ -15,7 +15,7 @@ def nominal():
 
 
 def labels():
-    return full.unknown_labels(full.track_axes(default_nominal().u)[1])
+    return unknowns.unknown_labels(unknowns.track_axes(default_nominal().u)[1])
 
 
 def test_orthogonal_columns_have_the_closed_form_figures():
@@ -51,8 +51,8 @@ def test_home_only_determines_the_cmm_frame_and_the_planes_only(nominal):
     # At home the poses do not depend on the robot (FK(0) = I for every closed
     # geometry), so only the 6 + 3 frame and plane unknowns are determined.
     report = design.design_report(nominal, np.zeros((3, 6)))
-    assert report.rank == full.FRAME_UNKNOWNS + full.PLANE_UNKNOWNS
-    assert len(report.unresolved) == full.ROBOT_UNKNOWNS
+    assert report.rank == unknowns.FRAME_UNKNOWNS + unknowns.PLANE_UNKNOWNS
+    assert len(report.unresolved) == unknowns.ROBOT_UNKNOWNS
     assert all(name.startswith("link ") for item in report.unresolved
                for name in item["components"])
 
@@ -63,7 +63,7 @@ def test_pure_vertical_motion_leaves_the_known_combinations_free(nominal):
     # direction of no effect, cannot be seen.
     h = np.outer(np.linspace(-10, 10, 8), np.ones(6))
     report = design.design_report(nominal, h)
-    assert report.rank < full.UNKNOWNS
+    assert report.rank < unknowns.UNKNOWNS
     phrases = " | ".join(item["phrase"] for item in report.unresolved)
     assert "B_z and P_z together" in phrases or "P_z and B_z together" in phrases
     assert "u_x and u_y together" in phrases or "u_y and u_x together" in phrases
@@ -72,7 +72,7 @@ def test_pure_vertical_motion_leaves_the_known_combinations_free(nominal):
 def test_random_poses_determine_everything(nominal):
     twin = make_twin(seed=0)
     report = design.design_report(nominal, twin.calibration_motors(20))
-    assert report.rank == full.UNKNOWNS and not report.unresolved
+    assert report.rank == unknowns.UNKNOWNS and not report.unresolved
     assert 1 < report.condition < 1e4 and report.observability["O1"] > 0
     assert len(report.weak) == 3 and report.summary().startswith("rank 57 of 57")
 
@@ -82,18 +82,18 @@ def test_design_jacobian_is_whitened_and_maps_to_the_60_vector(nominal):
     h = twin.calibration_motors(4)
     jacobian = design.full_method_jacobian(nominal, h, noise_um=2.0)
     assert isinstance(jacobian, design.DesignJacobian)
-    assert jacobian.blocks.shape == (5, 12, full.UNKNOWNS)
-    np.testing.assert_array_equal(jacobian.interest, np.arange(full.ROBOT_UNKNOWNS))
+    assert jacobian.blocks.shape == (5, 12, unknowns.UNKNOWNS)
+    np.testing.assert_array_equal(jacobian.interest, np.arange(unknowns.ROBOT_UNKNOWNS))
     # Whitened by the noise: 2 um = 0.002 mm.
     raw, _, _ = design.model_jacobian(nominal, h)
     np.testing.assert_allclose(jacobian.blocks, raw / 0.002)
     # to_parameters is the derivative of the 60-vector: check by a small step.
-    dominant, free = full.track_axes(nominal.u)
+    dominant, free = unknowns.track_axes(nominal.u)
     signs = np.sign(nominal.u[np.arange(6), dominant])
-    x = full.unknowns_from_robot(nominal, free)
-    step = np.random.default_rng(3).normal(size=full.ROBOT_UNKNOWNS) * 1e-6
-    moved = full.robot_from_unknowns(x + step, dominant, free, signs).to_vector()
-    here = full.robot_from_unknowns(x, dominant, free, signs).to_vector()
+    x = unknowns.unknowns_from_robot(nominal, free)
+    step = np.random.default_rng(3).normal(size=unknowns.ROBOT_UNKNOWNS) * 1e-6
+    moved = unknowns.robot_from_unknowns(x + step, dominant, free, signs).to_vector()
+    here = unknowns.robot_from_unknowns(x, dominant, free, signs).to_vector()
     np.testing.assert_allclose(moved - here, jacobian.to_parameters[:, :48] @ step,
                                atol=1e-11)
     assert not jacobian.to_parameters[:, 48:].any()

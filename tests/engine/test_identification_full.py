@@ -7,6 +7,8 @@ from scipy.spatial.transform import Rotation
 
 from ThreePlanesWorkbench.engine.calibrate.calibration import calibrate
 from ThreePlanesWorkbench.engine.identify import full
+from ThreePlanesWorkbench.engine.identify.full_model import RESIDUAL_FLOOR_MM
+from ThreePlanesWorkbench.engine.identify.unknowns import UNKNOWNS, plane_angles
 from ThreePlanesWorkbench.engine.robot.kinematics import forward_kinematics
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
@@ -51,52 +53,24 @@ def test_recovers_the_truth_within_its_reported_uncertainty(solved):
     assert np.all(np.abs(dt[:3, 3]) < 4.5 * result.mTb_std[:3])
     w = Rotation.from_matrix(dt[:3, :3]).as_rotvec()
     assert np.all(np.abs(w) < 4.5 * result.mTb_std[3:])
-    angles = full.plane_angles(twin.plane_normals)
-    assert np.all(np.abs(full.plane_angles(result.plane_normals) - angles)
+    angles = plane_angles(twin.plane_normals)
+    assert np.all(np.abs(plane_angles(result.plane_normals) - angles)
                   < 4.5 * result.plane_std)
     # Residuals are the 1 um CMM noise along the normals.
     assert 0.8e-3 < result.rms < 1.2e-3
-    assert result.rank == full.UNKNOWNS and not result.outliers
+    assert result.rank == UNKNOWNS and not result.outliers
 
 
 def test_sigma_is_ssr_over_m_minus_n_and_home_closes(solved):
     twin, h, m, result = solved
     r = result.residuals[result.kept]
-    assert result.dof == len(r) - full.UNKNOWNS
+    assert result.dof == len(r) - UNKNOWNS
     assert result.sigma == pytest.approx(np.sqrt(r @ r / result.dof), rel=1e-12)
     # SPEC: the base frame is the platform at home, FK(h = 0) = I exactly.
     np.testing.assert_allclose(result.params.home_closure(), 0.0, atol=1e-12)
     np.testing.assert_allclose(forward_kinematics(result.params, np.zeros(6)), np.eye(4),
                                atol=1e-12)
     np.testing.assert_allclose(np.linalg.norm(result.params.u, axis=1), 1.0, atol=1e-12)
-
-
-def test_analytic_jacobian_matches_central_differences(solved):
-    twin, h, m, result = solved
-    dominant, free = full.track_axes(twin.nominal.u)
-    signs = np.sign(twin.nominal.u[np.arange(6), dominant])
-    data = full._gather_points(m, list(range(len(h))))
-    model = full.FullModel(h, data, dominant, free, signs)
-    x0, mTb0 = result.unknowns, result.mTb
-
-    def residuals(z):
-        x = x0.copy()
-        x[:48] += z[:48]
-        x[54:] += z[54:]
-        motion = np.eye(4)
-        motion[:3, :3] = Rotation.from_rotvec(z[51:54]).as_matrix()
-        motion[:3, 3] = z[48:51]
-        return model.evaluate(x, mTb0 @ motion, model.poses(x, T0=result.poses), jacobian=False)
-
-    _, J = model.evaluate(x0, mTb0, result.poses)
-    step = 1e-5
-    for k in range(full.UNKNOWNS):
-        e = np.zeros(full.UNKNOWNS)
-        e[k] = step
-        column = (residuals(e) - residuals(-e)) / (2 * step)
-        # Central differences are exact to O(step^2) ~ 1e-10 relative here.
-        np.testing.assert_allclose(J[:, k], column, rtol=0, atol=1e-7 * np.abs(J).max(),
-                                   err_msg=full.unknown_labels(free)[k])
 
 
 def test_mis_touches_are_found_reported_and_dropped():
@@ -199,9 +173,9 @@ def test_bad_input_is_an_input_error():
 def test_calibrate_dispatches_to_the_full_method(solved):
     twin, h, m, result = solved
     out = calibrate(twin.nominal, m, (np.arange(len(h)), h), method="full")
-    assert out.method == "full" and out.details.rank == full.UNKNOWNS
+    assert out.method == "full" and out.details.rank == UNKNOWNS
     np.testing.assert_allclose(out.params.to_vector(), result.params.to_vector(), atol=1e-9)
-    assert out.identifiability["rank"] == full.UNKNOWNS
+    assert out.identifiability["rank"] == UNKNOWNS
     assert out.statistics["residual_rms_um"] == pytest.approx(result.rms * 1e3)
     data = out.to_dict()
     assert data["method"] == "full" and len(data["std"]["links"]) == 6
@@ -260,7 +234,7 @@ def test_noise_free_points_converge_without_warnings():
         warnings.simplefilter("error", ThreePlanesWarning)
         result = fit(twin, twin.measure(h), h)
     assert result.outliers == [] and result.rounds == 1
-    assert result.rms < full.RESIDUAL_FLOOR_MM
+    assert result.rms < RESIDUAL_FLOOR_MM
     # Noise-free points determine the truth to far below a micrometre; the bound is
     # loose against the floor's 1 nm, u_z aside (fixed by |u| = 1, see FIRST_ORDER).
     error = result.params.to_vector() - twin.truth.to_vector()

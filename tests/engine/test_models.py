@@ -10,10 +10,11 @@ import numpy as np
 import pytest
 
 from ThreePlanesWorkbench.engine.calibrate.model_calibration import calibrate_model
-from ThreePlanesWorkbench.engine.identify import full
 from ThreePlanesWorkbench.engine.identify.models import (ModelTerms, model_forward_kinematics,
                                                          model_inverse_kinematics, models_of,
                                                          motion_state)
+from ThreePlanesWorkbench.engine.identify.point_data import gather_points
+from ThreePlanesWorkbench.engine.identify.unknowns import UNKNOWNS, track_axes, unknowns_from_robot
 from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
 from ThreePlanesWorkbench.engine.robot.compliance import ComplianceModel, force_ratios
 from ThreePlanesWorkbench.engine.robot.drive_model import DriveModel, last_directions
@@ -102,14 +103,14 @@ def jacobian_errors(loaded):
     up, tau = motion_state((np.arange(len(h)), h), poses)
     terms = ModelTerms(up, tau, pitch_mm=5.0, harmonics=2, drift=True,
                        gravity=np.array([0.0, -1.0, 0.0]) if loaded else None)
-    data = full._gather_points(m, poses)
-    dominant, free = full.track_axes(twin.nominal.u)
+    data = gather_points(m, poses)
+    dominant, free = track_axes(twin.nominal.u)
     signs = np.sign(twin.nominal.u[np.arange(6), dominant])
     model = terms.model(h, data, dominant, free, signs)
     rng = np.random.default_rng(0)
-    x = np.concatenate([full.unknowns_from_robot(twin.truth, free), np.zeros(6),
+    x = np.concatenate([unknowns_from_robot(twin.truth, free), np.zeros(6),
                         [0.26, 0.23, 0.26], rng.normal(0, 2e-3, terms.count)])
-    c = full.UNKNOWNS + terms.drive_count
+    c = UNKNOWNS + terms.drive_count
     # A session's drift (5 um, 50 urad): its columns drop terms of that relative size.
     x[-6:] = [5e-3, -3e-3, 2e-3, 5e-5, -2e-5, 3e-5]
     steps = np.full(len(x), 1e-6)
@@ -125,7 +126,7 @@ def jacobian_errors(loaded):
         return model.evaluate(xv, mTb, model.poses(xv, T0=T), jacobian=False)
 
     worst = {}
-    for j in list(range(full.UNKNOWNS, len(x))) + [0, 4, 7, 20]:
+    for j in list(range(UNKNOWNS, len(x))) + [0, 4, 7, 20]:
         xp, xm = x.copy(), x.copy()
         xp[j] += steps[j]
         xm[j] -= steps[j]

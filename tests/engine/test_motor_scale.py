@@ -6,6 +6,10 @@ import pytest
 
 from ThreePlanesWorkbench.engine.calibrate.calibration import calibrate
 from ThreePlanesWorkbench.engine.identify import full
+from ThreePlanesWorkbench.engine.identify.full_model import FullModel
+from ThreePlanesWorkbench.engine.identify.motor_scale import MOTOR_SCALE_SIGMA
+from ThreePlanesWorkbench.engine.identify.point_data import gather_points
+from ThreePlanesWorkbench.engine.identify.unknowns import track_axes
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
 
@@ -30,9 +34,9 @@ def test_scale_columns_match_finite_differences_of_the_model():
     # (1 + s) and re-solve the forward kinematics, central differences.
     twin, h, m = scaled_campaign(3, np.zeros(6))
     result, _ = fit_recording(twin, m, h)
-    data = full._gather_points(m, list(range(len(h))))
-    model = full.FullModel(h, data, *full.track_axes(twin.nominal.u)[:2],
-                           np.sign(twin.nominal.u[np.arange(6), full.track_axes(
+    data = gather_points(m, list(range(len(h))))
+    model = FullModel(h, data, *track_axes(twin.nominal.u)[:2],
+                           np.sign(twin.nominal.u[np.arange(6), track_axes(
                                twin.nominal.u)[0]]))
     x, mTb = result.unknowns, result.mTb
     Z = model.motor_scale_jacobian(x, mTb, model.poses(x))
@@ -42,7 +46,7 @@ def test_scale_columns_match_finite_differences_of_the_model():
         for sign in (1.0, -1.0):
             factor = np.ones(6)
             factor[i] += sign * step
-            moved = full.FullModel(h * factor, data, model.dominant, model.free, model.signs)
+            moved = FullModel(h * factor, data, model.dominant, model.free, model.signs)
             columns.append(moved.evaluate(x, mTb, moved.poses(x), jacobian=False))
         numeric = (columns[0] - columns[1]) / (2 * step)
         # Central differences of residuals computed to ~1e-12 mm: error ~1e-12/1e-6 mm.
@@ -62,7 +66,7 @@ def test_clean_motors_raise_no_warning_and_the_statistic_is_standard():
         z.append(result.motor_scale.estimate / result.motor_scale.std)
     z = np.concatenate(z)
     assert np.all(np.isfinite(z))
-    assert np.max(np.abs(z)) < full.MOTOR_SCALE_SIGMA
+    assert np.max(np.abs(z)) < MOTOR_SCALE_SIGMA
     assert 0.75 < np.std(z) < 1.25
     assert abs(np.mean(z)) < 0.3     # 4 standard errors of the mean of 180 unit normals
 
@@ -80,7 +84,7 @@ def test_a_one_percent_scale_error_of_motor_3_is_named_and_measured(seed):
     # The estimate is unbiased to first order: within 4 of its std of the true 1 %.
     assert abs(test.estimate[2] - 0.01) < 4 * test.std[2]
     others = np.delete(np.arange(6), 2)
-    assert np.all(test.z[others] < full.MOTOR_SCALE_SIGMA)
+    assert np.all(test.z[others] < MOTOR_SCALE_SIGMA)
 
 
 def test_a_motor_that_never_moves_has_no_scale_and_no_warning():

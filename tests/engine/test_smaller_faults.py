@@ -1,6 +1,6 @@
 """The smaller faults of issue 19, item 9, each on real files through the command line.
 
-(The 4-sigma rule's part is tests/engine/test_rejection_threshold.py.)
+(The 4-sigma rule's part is tests/engine/test_rejection.py.)
 """
 
 import csv

@@ -10,7 +10,7 @@ models' own prediction (``model_calibration.predicted_accuracy_model``).
 import numpy as np
 
 from ThreePlanesWorkbench.core.units import ARCMIN_PER_RAD, UM_PER_MM
-from ThreePlanesWorkbench.engine.identify import full
+from ThreePlanesWorkbench.engine.identify.unknowns import UNKNOWNS
 from ThreePlanesWorkbench.engine.measure.rotations import matrix_to_pose, pose_to_matrix
 from ThreePlanesWorkbench.engine.plan.planning import pose_sensitivity, predicted_pose_error
 from ThreePlanesWorkbench.engine.robot.kinematics import (UnreachablePoseError, inverse_kinematics,
@@ -39,8 +39,8 @@ def predicted_accuracy(result, count=PREDICTION_POSES, seed=0):
     nothing of it), ``None`` figures and a note saying so.
     """
     fit = result.details
-    if fit.rank < full.UNKNOWNS:
-        return unpredictable(f"only {fit.rank} of {full.UNKNOWNS} combinations of the unknowns "
+    if fit.rank < UNKNOWNS:
+        return unpredictable(f"only {fit.rank} of {UNKNOWNS} combinations of the unknowns "
                              f"are determined by these poses, so the error at new poses can "
                              f"be any size; measure more poses (see the identifiability "
                              f"report)")

@@ -20,12 +20,13 @@ from ThreePlanesWorkbench.engine.calibrate.accuracy_prediction import (PREDICTIO
                                                                        prediction_poses,
                                                                        unpredictable)
 from ThreePlanesWorkbench.engine.calibrate.calibration import calibrate
-from ThreePlanesWorkbench.engine.identify import full
 from ThreePlanesWorkbench.engine.identify.adequacy import assess
 from ThreePlanesWorkbench.engine.identify.models import (ExtendedModel, ModelTerms,
                                                          model_inverse_kinematics,
                                                          model_pose_sensitivity, models_of,
                                                          motion_state, parse_model, term_results)
+from ThreePlanesWorkbench.engine.identify.point_data import gather_points
+from ThreePlanesWorkbench.engine.identify.unknowns import UNKNOWNS, track_axes
 from ThreePlanesWorkbench.engine.plan.planning import predicted_pose_error
 from ThreePlanesWorkbench.engine.robot.drive_model import last_directions
 from ThreePlanesWorkbench.engine.robot.kinematics import UnreachablePoseError
@@ -153,8 +154,7 @@ def calibrate_model(nominal, measurements, motors, model="geometric", screw_pitc
                 f"over the session (from the {int(np.count_nonzero(terms_used.tau >= 0))} "
                 f"poses' times and the repeated home measurements); estimated and removed")
         result.statistics["predicted_pose_error"] = predicted_accuracy_model(result)
-    data = fit.points if fit.points is not None else full._gather_points(measurements,
-                                                                         result.poses)
+    data = fit.points if fit.points is not None else gather_points(measurements, result.poses)
     model_obj = ExtendedModel(terms_used, result.h, data, *_parametrisation(nominal),
                               nominal.stroke)
     model_obj.h = model_obj.effective(fit.unknowns, fit.poses)
@@ -187,13 +187,13 @@ def separable_fractions(fit, terms):
     Jacobian column's norm outside the span of the fit's geometric, frame and plane
     columns (column-scaled, rank to 1e-10); NaN for unknowns not in the fit."""
     J = fit.jacobian
-    G = J[:, :full.UNKNOWNS]
+    G = J[:, :UNKNOWNS]
     norms = np.linalg.norm(G, axis=0)
     U, S, _ = np.linalg.svd(G / np.where(norms > 0, norms, 1.0), full_matrices=False)
     Q = U[:, :int(np.sum(S > S[0] * 1e-10))]
     out = np.full(terms.layout_count, np.nan)
     for k, j in enumerate(np.flatnonzero(terms.active)):
-        c = J[:, full.UNKNOWNS + k]
+        c = J[:, UNKNOWNS + k]
         size = np.linalg.norm(c)
         if size > 0:
             out[j] = np.linalg.norm(c - Q @ (Q.T @ c)) / size
@@ -218,7 +218,7 @@ def significant_terms(fit, terms):
     """Mask (full layout) of the groups (:meth:`ModelTerms.groups`) whose estimates differ
     from zero significantly: Wald test theta^T C^-1 theta / p against F(p, dof)."""
     layout = np.flatnonzero(terms.active)          # full-layout index of each unknown
-    where = {int(j): full.UNKNOWNS + k for k, j in enumerate(layout)}
+    where = {int(j): UNKNOWNS + k for k, j in enumerate(layout)}
     mask = terms.active.copy()
     reference = float(np.linalg.norm(fit.jacobian, axis=0).max())
     for _, entries in terms.groups():
@@ -240,7 +240,7 @@ def significant_terms(fit, terms):
 
 def _parametrisation(nominal):
     u0 = nominal.u / np.linalg.norm(nominal.u, axis=1, keepdims=True)
-    dominant, free = full.track_axes(u0)
+    dominant, free = track_axes(u0)
     return dominant, free, np.sign(u0[np.arange(6), dominant])
 
 

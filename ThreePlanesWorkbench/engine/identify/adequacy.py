@@ -6,7 +6,7 @@ CMM's own noise sigma_0, from (in this order of preference)
 
 - a stated noise (``--cmm-noise-um``): chi-square test of SSR / sigma_0^2;
 - the plane fits' own scatter (each plane of each pose fitted alone,
-  identify.full.plane_noise): F test of sigma^2 / sigma_0^2, both
+  :func:`plane_noise`): F test of sigma^2 / sigma_0^2, both
   estimates with their degrees of freedom.
 
 With several home measurements, the scatter of all home poses' points about
@@ -38,9 +38,9 @@ between the colours, a lead error a wave; against time, a trend is drift.
 import numpy as np
 from scipy import stats
 
-from ThreePlanesWorkbench.engine.identify.full import UNKNOWNS
 from ThreePlanesWorkbench.engine.identify.identifiability import RANK_RTOL
 from ThreePlanesWorkbench.engine.identify.models import ModelTerms
+from ThreePlanesWorkbench.engine.identify.unknowns import UNKNOWNS
 from ThreePlanesWorkbench.engine.robot import kinematics
 
 #: A residual this unlikely under the CMM's noise alone is significant ...
@@ -60,6 +60,31 @@ def noise_test(sigma, dof, noise=None, flatness=None, flatness_dof=None):
         return flatness, "plane fits' own scatter", float(
             stats.f.sf(sigma ** 2 / flatness ** 2, dof, flatness_dof))
     return None, None, None
+
+
+def plane_noise(data, min_dof=10):
+    """Pooled noise (mm) of the points about each plane's own best fit, or None.
+
+    Independent of the robot model: sum over (pose, plane) of the TLS fit's
+    SSR (smallest singular value squared of the centred points), over the sum
+    of n - 3, when that is at least ``min_dof`` (outliers included, so it is
+    an upper bound when there are mis-touches).
+    """
+    key = data.pose * 3 + data.plane
+    order = np.argsort(key, kind="stable")      # each plane's points in their file order
+    keys, first, counts = np.unique(key[order], return_index=True, return_counts=True)
+    ssr_of = np.zeros(len(keys))
+    # one stacked SVD per plane size: (planes, n, 3) centred
+    for n in np.unique(counts[counts > 3]):
+        groups = np.flatnonzero(counts == n)
+        pts = data.x[order[first[groups, None] + np.arange(n)]]
+        s = np.linalg.svd(pts - pts.mean(axis=1, keepdims=True), compute_uv=False)
+        ssr_of[groups] = s[:, -1] ** 2
+    ssr = 0.0
+    for value in ssr_of[counts > 3].tolist():   # summed in the order of the planes' keys
+        ssr += value
+    dof = int(np.sum(counts[counts > 3] - 3))
+    return float(np.sqrt(ssr / dof)) if dof >= min_dof else None
 
 
 def _flatness_dof(data):
@@ -216,4 +241,4 @@ def assess(model, fit, cmm_noise_um=None, pitch_mm=None, model_name="geometric")
     return out, message
 
 
-__all__ = ["assess", "noise_test", "candidate_causes", "residual_pattern"]
+__all__ = ["assess", "noise_test", "plane_noise", "candidate_causes", "residual_pattern"]

@@ -1,7 +1,7 @@
 """Identifiability of the full method: what the data determine, and what they cannot separate.
 
 All figures are of the *column-scaled* identification Jacobian: each column
-(one unknown of :mod:`identify.full`) divided by its 2-norm, so that
+(one unknown of :mod:`identify.unknowns`) divided by its 2-norm, so that
 the figures do not depend on the units of the unknowns (mm, rad, unit-free
 track components). With ``s_1 >= ... >= s_n`` its singular values and m rows:
 
@@ -131,7 +131,7 @@ def sparse_null_basis(N):
 def analyse(jacobian, labels, weakest=3, svd=None):
     """:class:`IdentifiabilityReport` of an identification Jacobian (m, n).
 
-    ``labels`` names the n unknowns (see :func:`identify.full.unknown_labels`);
+    ``labels`` names the n unknowns (see :func:`identify.unknowns.unknown_labels`);
     ``weakest`` determined combinations are described besides the null space.
     ``svd``: ``(s, Vt)`` of the column-scaled Jacobian when the caller has it (the
     full method's fit does; an SVD of 120,000 x 57 takes half a second).

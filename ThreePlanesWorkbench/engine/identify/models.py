@@ -16,7 +16,7 @@ Terms (any combination, on top of the geometry):
   from 0 at the first row of the motors file to 1 at the last; estimated
   when several home measurements pin it down.
 
-Jacobian, analytic like the geometry's (engine/identify/full.py): a
+Jacobian, analytic like the geometry's (engine/identify/full_model.py): a
 motor's carriage moved by dc_i moves the pose by ``M[:, :, i] (e_i . u_i)
 dc_i`` (M the inverse of the closures' twist Jacobian); a link shorter by
 d delta_i moves it as a carriage shift ``d delta_i (d shift / d delta)``
@@ -34,8 +34,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ThreePlanesWorkbench.engine.identify.full import (ROBOT_UNKNOWNS, UNKNOWNS, FullModel,
-                                                       through_poses)
+from ThreePlanesWorkbench.engine.identify.full_model import FullModel, through_poses
+from ThreePlanesWorkbench.engine.identify.unknowns import ROBOT_UNKNOWNS, UNKNOWNS
 from ThreePlanesWorkbench.engine.robot import kinematics
 from ThreePlanesWorkbench.engine.robot.compliance import (ComplianceModel,
                                                           length_change_to_displacement)

@@ -11,9 +11,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ThreePlanesWorkbench.engine.identify import full
+from ThreePlanesWorkbench.engine.identify.full_model import FullModel
 from ThreePlanesWorkbench.engine.identify.identifiability import analyse
+from ThreePlanesWorkbench.engine.identify.point_data import PointData
+from ThreePlanesWorkbench.engine.identify.unknowns import (FRAME_UNKNOWNS, ROBOT_UNKNOWNS,
+                                                           UNKNOWNS, plane_angles,
+                                                           robot_from_unknowns,
+                                                           to_parameter_vector_map, track_axes,
+                                                           unknown_labels, unknowns_from_robot)
 from ThreePlanesWorkbench.engine.robot import kinematics
+from ThreePlanesWorkbench.engine.robot.params import LINKS
 from ThreePlanesWorkbench.engine.simulate import plane_corner
 
 
@@ -63,31 +70,31 @@ def model_jacobian(params, h, points_per_plane=4, plane_normals=None, extension=
 
     Rows: the points of :func:`design_points` on alpha, beta, gamma at each
     pose (mm of residual per unit of each unknown); columns as
-    :func:`identify.full.unknown_labels`. The CMM frame is taken as
+    :func:`identify.unknowns.unknown_labels`. The CMM frame is taken as
     the base frame (the Jacobian does not depend on where the CMM is).
     Returns ``(blocks, labels, free_axes)``.
     """
     h = np.atleast_2d(np.asarray(h, dtype=float))
     points, normals = design_points(points_per_plane, plane_normals)
     u = params.u / np.linalg.norm(params.u, axis=1, keepdims=True)
-    dominant, free = full.track_axes(u)
-    signs = np.sign(u[np.arange(full.LINKS), dominant])
-    x = np.concatenate([full.unknowns_from_robot(params, free), np.zeros(full.FRAME_UNKNOWNS),
-                        full.plane_angles(normals)])
-    closed = full.robot_from_unknowns(x, dominant, free, signs, params.stroke)
+    dominant, free = track_axes(u)
+    signs = np.sign(u[np.arange(LINKS), dominant])
+    x = np.concatenate([unknowns_from_robot(params, free), np.zeros(FRAME_UNKNOWNS),
+                        plane_angles(normals)])
+    closed = robot_from_unknowns(x, dominant, free, signs, params.stroke)
     T = kinematics.forward_kinematics(closed, h)
     K, n = len(h), points_per_plane
     # Points in {m} = {b}: each plane's pattern carried by the pose.
     local = np.broadcast_to(points.reshape(1, 3 * n, 3), (K, 3 * n, 3))
     xyz = np.einsum("kab,kmb->kma", T[:, :3, :3], local) + T[:, None, :3, 3]
-    data = full.PointData(x=xyz.reshape(-1, 3), pose=np.repeat(np.arange(K), 3 * n),
-                          plane=np.tile(np.repeat(np.arange(3), n), K),
-                          offset=np.zeros(K * 3 * n), pose_number=np.repeat(np.arange(K), 3 * n),
-                          index=np.tile(np.arange(n), 3 * K), source=[None] * (K * 3 * n),
-                          line=[None] * (K * 3 * n))
-    labels = full.unknown_labels(free)
+    data = PointData(x=xyz.reshape(-1, 3), pose=np.repeat(np.arange(K), 3 * n),
+                     plane=np.tile(np.repeat(np.arange(3), n), K),
+                     offset=np.zeros(K * 3 * n), pose_number=np.repeat(np.arange(K), 3 * n),
+                     index=np.tile(np.arange(n), 3 * K), source=[None] * (K * 3 * n),
+                     line=[None] * (K * 3 * n))
+    labels = unknown_labels(free)
     if extension is None:
-        model = full.FullModel(h, data, dominant, free, signs, params.stroke)
+        model = FullModel(h, data, dominant, free, signs, params.stroke)
     else:
         model = extension.model(h, data, dominant, free, signs, params.stroke)
         x = np.concatenate([x, extension.start()])
@@ -106,17 +113,17 @@ def full_method_jacobian(params, h, noise_um=1.0, points_per_plane=4, plane_norm
     """
     blocks, _, (dominant, free, closed) = model_jacobian(params, h, points_per_plane,
                                                          plane_normals)
-    to_parameters = np.zeros((60, full.UNKNOWNS))
-    to_parameters[:, :full.ROBOT_UNKNOWNS] = full.to_parameter_vector_map(closed, dominant, free)
+    to_parameters = np.zeros((60, UNKNOWNS))
+    to_parameters[:, :ROBOT_UNKNOWNS] = to_parameter_vector_map(closed, dominant, free)
     return DesignJacobian(blocks=blocks / (noise_um * 1e-3), to_parameters=to_parameters,
-                          interest=np.arange(full.ROBOT_UNKNOWNS))
+                          interest=np.arange(ROBOT_UNKNOWNS))
 
 
 def design_report(params, h, points_per_plane=4, plane_normals=None):
     """:func:`analyse` of :func:`model_jacobian` for displacements ``h``: what a set of
     poses would determine, before measuring."""
     blocks, labels, _ = model_jacobian(params, h, points_per_plane, plane_normals)
-    return analyse(blocks.reshape(-1, full.UNKNOWNS), labels)
+    return analyse(blocks.reshape(-1, UNKNOWNS), labels)
 
 
 __all__ = ["DesignJacobian", "design_points", "model_jacobian", "full_method_jacobian",

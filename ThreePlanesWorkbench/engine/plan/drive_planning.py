@@ -20,9 +20,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ThreePlanesWorkbench.engine.identify.full import UNKNOWNS
 from ThreePlanesWorkbench.engine.identify.identifiability import analyse
 from ThreePlanesWorkbench.engine.identify.models import ModelTerms
+from ThreePlanesWorkbench.engine.identify.unknowns import UNKNOWNS
 from ThreePlanesWorkbench.engine.plan.design import model_jacobian
 from ThreePlanesWorkbench.engine.robot.drive_model import last_directions
 

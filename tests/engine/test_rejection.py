@@ -15,8 +15,8 @@ import pytest
 from scipy.special import ndtr
 
 from cli_runner import run_cli
-from ThreePlanesWorkbench.engine.identify.full import (FALSE_REJECTIONS, REJECT_SIGMA,
-                                                       rejection_threshold)
+from ThreePlanesWorkbench.engine.identify.rejection import (FALSE_REJECTIONS, REJECT_SIGMA,
+                                                            rejection_threshold)
 
 
 def expected_false_rejections(m, t):
