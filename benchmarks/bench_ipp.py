@@ -36,8 +36,9 @@ from ThreePlanesWorkbench.motion.ipp import IppClient
 from ThreePlanesWorkbench.motion.ipp_simulator import (CornerPart, IppServer,
                                                        SimulatedCmm)
 from ThreePlanesWorkbench.motion.safety import MotionLimits
-from ThreePlanesWorkbench.motion.session import (Journal, MeasurementSession,
-                                                 plan_session)
+from ThreePlanesWorkbench.motion.journal import Journal
+from ThreePlanesWorkbench.motion.session import MeasurementSession
+from ThreePlanesWorkbench.motion.session_plan import plan_session
 
 POSES = 21
 RADIUS = 1.5

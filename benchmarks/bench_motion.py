@@ -21,8 +21,9 @@ from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.motion.cmm import TwinSource
 from ThreePlanesWorkbench.motion.dialects import open_controller
 from ThreePlanesWorkbench.motion.safety import MotionLimits
-from ThreePlanesWorkbench.motion.session import (Journal, MeasurementSession,
-                                                 plan_session)
+from ThreePlanesWorkbench.motion.journal import Journal
+from ThreePlanesWorkbench.motion.session import MeasurementSession
+from ThreePlanesWorkbench.motion.session_plan import plan_session
 from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
 
 POSES = 21

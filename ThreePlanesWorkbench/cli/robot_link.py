@@ -2,7 +2,8 @@
 dry-run) controller, the traffic log, and a fault's one-line message.
 
 Shared by ``robot move``/``home`` (cli/robot.py) and ``robot session``
-(cli/robot_session.py); what connecting checks is ``usecases.drive.connect_controller``'s.
+(cli/robot_session.py); what connecting checks is
+``usecases.connection.connect_controller``'s.
 """
 
 import sys
@@ -12,8 +13,8 @@ from ThreePlanesWorkbench.formats.atomic import check_writable
 from ThreePlanesWorkbench.motion import dialects
 from ThreePlanesWorkbench.motion.controller import DryRunController
 from ThreePlanesWorkbench.motion.serial_link import TrafficLog
-from ThreePlanesWorkbench.usecases.drive import (ControllerOptions, connect_controller,
-                                                 parse_origin)
+from ThreePlanesWorkbench.usecases.connection import (ControllerOptions, connect_controller,
+                                                      parse_origin)
 
 
 def axis_names(text):
@@ -63,7 +64,7 @@ def traffic_log(args, default, label=""):
 
 
 def _controller_options(args):
-    """The ``usecases.drive.ControllerOptions`` of the command's options."""
+    """The ``usecases.connection.ControllerOptions`` of the command's options."""
     return ControllerOptions(port=args.port, dialect=args.dialect, baudrate=args.baudrate,
                              axis_names=axis_names(args.axes),
                              link_axes=axis_names(args.link_axes),
@@ -72,7 +73,7 @@ def _controller_options(args):
 
 
 def connect(args, log, diagnostics, stroke=None, homing=False):
-    """A connected controller (``usecases.drive.connect_controller``), or a dry-run one;
+    """A connected controller (``usecases.connection.connect_controller``), or a dry-run one;
     InputError for bad options.
 
     The controller's setup is checked for moves within ``stroke`` (6, 2) mm, or for

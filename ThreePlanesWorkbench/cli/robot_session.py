@@ -2,8 +2,8 @@
 run, export its SPEC CSVs.
 
 Each pose is driven and measured by ``usecases.drive.DriveSession`` (the loop the Drive
-the robot panel shares); the journal's format and the robot's safety are
-``motion/session.py``'s. The options are ``cli/robot.py``'s.
+the robot panel shares); the journal's format is ``motion/journal.py``'s, the plan's
+checks ``motion/session_plan.py``'s. The options are ``cli/robot.py``'s.
 """
 
 import os
@@ -19,13 +19,14 @@ from ThreePlanesWorkbench.formats.atomic import check_writable
 from ThreePlanesWorkbench.motion import dialects
 from ThreePlanesWorkbench.motion.controller import DryRunController
 from ThreePlanesWorkbench.motion.faults import MotionFault
-from ThreePlanesWorkbench.motion.session import Journal
+from ThreePlanesWorkbench.motion.journal import Journal
 from ThreePlanesWorkbench.usecases.cmm_source import KINDS, SourceSpec, points_source
 from ThreePlanesWorkbench.usecases.drive import (DriveSession, dry_run_session, journal_origin,
                                                  paused_since, resume_journal, start_journal)
 from ThreePlanesWorkbench.usecases.outputs import check_outputs_spare_inputs
-from ThreePlanesWorkbench.usecases.session import (check_export, export_files, export_session,
-                                                   plan_session_files)
+from ThreePlanesWorkbench.usecases.session_export import (check_export, export_files,
+                                                          export_session)
+from ThreePlanesWorkbench.usecases.session_plan import plan_session_files
 
 
 def _confirm_clear(args):

@@ -24,8 +24,9 @@ from ThreePlanesWorkbench.motion.faults import ConnectionLost, MotionFault
 from ThreePlanesWorkbench.motion.serial_link import list_ports
 from ThreePlanesWorkbench.motion.grbl import GrblController
 from ThreePlanesWorkbench.motion.session import PositionLost
-from ThreePlanesWorkbench.usecases.drive import (ControllerOptions, connect_controller,
-                                                 home_cycle, move_to, parse_origin, stop_now)
+from ThreePlanesWorkbench.usecases.connection import (ControllerOptions, connect_controller,
+                                                      parse_origin)
+from ThreePlanesWorkbench.usecases.drive import home_cycle, move_to, stop_now
 
 SIMULATOR_URL = "tpsim://threeplanes-gui?time_factor=0.05"
 SIMULATOR_LABEL = "Simulator (digital twin)"
@@ -73,7 +74,7 @@ class ControllerJobs:
         return parse_origin(self.origin_edit.text().strip() or None, "Origin")
 
     def _open(self, port, dialect, origin=None, diagnostics=None):
-        """The connected controller (``usecases.drive.connect_controller``); ``origin``
+        """The connected controller (``usecases.connection.connect_controller``); ``origin``
         (:meth:`origin_choice`) made its machine position of h = 0 (grbl). What its
         settings make odd goes to ``diagnostics``."""
         if origin is not None and dialects.choose_dialect(port, dialect) != "grbl":

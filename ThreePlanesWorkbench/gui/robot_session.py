@@ -22,9 +22,9 @@ from ThreePlanesWorkbench.gui import preferences
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, WARN_STYLE
 from ThreePlanesWorkbench.motion.cmm import TwinSource
 from ThreePlanesWorkbench.motion.faults import MotionFault
-from ThreePlanesWorkbench.motion.session import Journal
+from ThreePlanesWorkbench.motion.journal import Journal
 from ThreePlanesWorkbench.usecases import drive, session_files
-from ThreePlanesWorkbench.usecases.session import plan_session_poses
+from ThreePlanesWorkbench.usecases.session_plan import plan_session_poses
 
 
 class SessionJobs:

@@ -1,45 +1,17 @@
-"""Measurement session: drive the robot through the planned poses and record each one.
+"""Measurement session: drive the robot through a journal's planned poses and record each one.
 
-For each planned pose (paper II.B, IV.B): the motor displacements come from
-inverse kinematics (of the nominal or a calibrated model) and are checked
-(:mod:`.safety`) for every pose before the first move; the robot is driven,
-the controller polled until idle, the position read back, the probe points
-taken from a points source (:mod:`.cmm`: live CMM, watched folder, typed or
-imported, or the digital twin) and the pose recorded.
-
-Journal
--------
-A JSON-lines file. Line 1 is the header (``"record": "session"``: schema,
-robot parameters, the plan with every pose's target and displacements,
-options). Then one line per event, each appended, flushed and fsync'ed
-before the next move:
-
-- ``{"record": "pose", "pose": k, "target": [6], "h_commanded": [6],
-  "h_read": [6], "planes": [{"plane", "xyz", "ijk", "source"}], "time"}``; a live
-  CMM adds to each plane the probe ball's reported ``"centre"`` of each point,
-  the ``"radius"`` the point was compensated with and the ``"tool"``
-- ``{"record": "move", "pose": k, "from": [6], "h": [6], "time"}`` before each move
-  is sent: where the robot was and where it is going; with a drive model in the
-  parameters also ``"up": [6]``, the directions of the motors' last motions once
-  it is done (1, 0, or null for unknown)
-- ``{"record": "fault", "pose": k, "kind", "message", "stop_sent", "h_known", "time"}``;
-  ``h_known`` where the robot stopped, read back after the stop, or null when the
-  position is lost (link lost, controller reset, a position-losing alarm)
-- ``{"record": "resume", "time"}``, with ``"confirmed_position": [6]`` when the user
-  confirmed the controller's position (``--confirm-position``) or ``"homed": true,
-  "h": [6]`` when the controller was homed again
+For each planned pose (paper II.B, IV.B), planned and checked before the first
+move by :func:`.session_plan.plan_session`: the robot is driven (each move's
+strokes and path checked again from where it stands, :mod:`.safety`), the
+controller polled until idle, the position read back, the probe points taken
+from a points source (:mod:`.cmm`: live CMM, watched folder, typed or imported,
+or the digital twin) and the pose recorded in the session's :mod:`.journal`.
 
 Before a resumed session moves, :meth:`MeasurementSession.check_position`
 compares the controller's position with the journal's last known one (or the
 target of the move in flight): after a reset or power loss a controller reports
 0 wherever the axes are, and resume refuses until the robot is homed again or
 the user confirms the position.
-
-A crash or power cut loses at most the pose in flight; a torn last line (a
-crash during the append) is cut off with a warning on the next open. A
-session resumes from its journal (the plan is in it, so resume needs no other
-file) and records every pose exactly once. :meth:`Journal.export` writes the
-SPEC's points and motors CSVs (and the planned poses).
 
 Driving a session (the GUI's step API)
 --------------------------------------
@@ -65,44 +37,18 @@ the pose in flight is driven again from the start. ``session.close()``
 releases the journal's lock (one running session per journal).
 """
 
-import datetime
-import fcntl
-import json
-import os
 import threading
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 
-from ThreePlanesWorkbench.core.diagnostics import collector
-from ThreePlanesWorkbench.core.errors import InputError, quoted
-from ThreePlanesWorkbench.formats.atomic import fsync_folder
-from ThreePlanesWorkbench.formats.csv_points import write_points_csv
-from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements, PlanePoints
-from ThreePlanesWorkbench.formats.tables import write_motors, write_poses
-from ThreePlanesWorkbench.formats.json_limits import load_json
+from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 from ThreePlanesWorkbench.motion.controller import move_timeout
 from ThreePlanesWorkbench.motion.faults import ConnectionLost, ControllerStateError, MotionFault
-from ThreePlanesWorkbench.motion.safety import (MotionLimits, MoveRefused, check_path,
-                                                check_paths, displacements_for_poses)
+from ThreePlanesWorkbench.motion.journal import planes_record, timestamp
+from ThreePlanesWorkbench.motion.safety import MoveRefused, check_path, displacements_for_poses
 from ThreePlanesWorkbench.engine.identify.models import models_of
-from ThreePlanesWorkbench.engine.robot.params import RobotParameters
-
-SCHEMA = "threeplanes/session-journal@1"
-
-
-def _now():
-    return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="milliseconds")
-
-
-@dataclass
-class PlannedPose:
-    """One pose of the plan: its number, pose vector (mm, deg, bTp) and displacements (mm)."""
-
-    index: int
-    number: int
-    target: np.ndarray
-    h: np.ndarray
 
 
 class PositionLost(ControllerStateError):
@@ -118,230 +64,6 @@ class SessionPaused(Exception):
         self.pose = pose
         self.fault = fault
         super().__init__(f"session paused at pose {pose}: {fault}")
-
-
-def plan_session(params, pose_numbers, pose_vectors, limits, source=None, lines=None,
-                 **options):
-    """The journal header of a session: every pose IK'd and checked, and every move of the
-    sequence (from home) path-checked (raises MoveRefused).
-
-    ``source`` is the poses CSV the plan was read from and ``lines`` ``{pose: line}``
-    (``read_poses(...).lines``): a refusal names the file and the line of the pose. ``options`` (port, dialect, feed, ...) are stored for
-    information and resume.
-    """
-    numbers = [int(n) for n in pose_numbers]
-    if len(set(numbers)) != len(numbers):
-        raise InputError("the plan gives a pose number twice", file=source)
-
-    def located(refused, pose):
-        if source is None:
-            return refused
-        return MoveRefused(refused.message, file=source, line=(lines or {}).get(pose))
-
-    vectors = np.atleast_2d(np.asarray(pose_vectors, dtype=float))
-    try:
-        h = displacements_for_poses(params, vectors, limits,
-                                    labels=[f"pose {n}" for n in numbers])
-    except MoveRefused as refused:
-        index = getattr(refused, "pose_index", None)
-        if index is None:
-            raise
-        raise located(refused, numbers[index]) from None
-    # the whole sequence of moves, from home, before the session starts
-    try:
-        check_paths(params, np.vstack([np.zeros(6), h[:-1]]), h,
-                    whats=[f"the move to pose {n}" for n in numbers])
-    except MoveRefused as refused:
-        raise located(refused, numbers[refused.move_index]) from None
-    plan = [{"pose": n, "target": v.tolist(), "h": hk.tolist()}
-            for n, v, hk in zip(numbers, vectors, h)]
-    return {"record": "session", "schema": SCHEMA, "created": _now(),
-            "params": params.to_dict(), "stroke": limits.stroke.tolist(),
-            "max_feed": limits.max_feed, "plan": plan, "options": options}
-
-
-def _whole_number(value):
-    """Whether a journal's ``pose`` is a pose number (0 and up; not a bool)."""
-    return isinstance(value, int) and not isinstance(value, bool) and value >= 0
-
-
-class Journal:
-    """The append-only, fsync'ed session journal (see the module docstring)."""
-
-    def __init__(self, path, header, records):
-        self.path = path
-        self.header = header
-        self.records = records
-        self._lock_fd = None
-
-    def lock(self):
-        """Take the journal for one running session (an advisory ``flock``, released by
-        :meth:`unlock` or by the kernel when the process dies, even by SIGKILL)."""
-        if self._lock_fd is not None:
-            return
-        fd = os.open(self.path, os.O_RDONLY)
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            os.close(fd)
-            raise InputError("the journal is in use by another running session",
-                             file=self.path) from None
-        self._lock_fd = fd
-
-    def unlock(self):
-        if self._lock_fd is not None:
-            os.close(self._lock_fd)
-            self._lock_fd = None
-
-    # -- files ---------------------------------------------------------------------------
-    @classmethod
-    def create(cls, path, header):
-        """Start a new journal; refuse to overwrite one."""
-        if os.path.exists(path):
-            raise InputError("the journal exists already: resume it or choose another file",
-                             file=path)
-        folder = os.path.dirname(os.path.abspath(path))
-        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_APPEND, 0o644)
-        try:
-            os.write(fd, (json.dumps(header) + "\n").encode("utf-8"))
-            os.fsync(fd)
-        finally:
-            os.close(fd)
-        fsync_folder(folder)
-        return cls(path, header, [])
-
-    @classmethod
-    def open(cls, path, repair=True, diagnostics=None):
-        """Read a journal. A torn last line is cut off (told to ``diagnostics``) when ``repair``."""
-        diagnostics = collector(diagnostics)
-        try:
-            with open(path, "rb") as f:
-                data = f.read()
-        except OSError as exc:
-            raise InputError(f"cannot read the journal: {exc.strerror}", file=path) from None
-        # Every record ends with its newline, written in one append: bytes after the
-        # last newline are a record torn by a crash, anything else must parse.
-        complete, _, torn = data.rpartition(b"\n")
-        parsed = []
-        for n, raw in enumerate(complete.split(b"\n") if complete else [], start=1):
-            if not raw.strip():
-                continue
-            try:
-                record = load_json(raw.decode("utf-8"))  # within the readers' depth limit
-                if not isinstance(record, dict) or not isinstance(record.get("record"), str):
-                    raise InputError("not a journal record")
-                if record["record"] == "pose" and not _whole_number(record.get("pose")):
-                    raise InputError(f"pose {quoted(record.get('pose'))} is not a whole number")
-            except UnicodeDecodeError as exc:
-                raise InputError(f"the journal is corrupt: {exc}", file=path, line=n) from None
-            except InputError as exc:
-                raise InputError(f"the journal is corrupt: {exc.message}", file=path,
-                                 line=n) from None
-            parsed.append((n, record))
-        if not parsed or parsed[0][1].get("record") != "session":
-            raise InputError("not a session journal (no header line)", file=path, line=1)
-        header = parsed[0][1]
-        if header.get("schema") != SCHEMA:
-            raise InputError(f"unknown journal schema {header.get('schema')!r}", file=path, line=1)
-        # Only a file that is a journal is repaired: a torn tail is cut once the rest
-        # has parsed as one (a poses CSV without its last newline stays whole).
-        if torn.strip():
-            line = complete.count(b"\n") + 2
-            diagnostics.warn("the last journal line is incomplete (a crash while writing it); it is "
-                             "dropped", file=path, line=line)
-            if repair:
-                with open(path, "r+b") as f:
-                    try:  # never cut a line a running session is writing
-                        fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-                    except BlockingIOError:
-                        raise InputError("the journal is in use by another running session",
-                                         file=path) from None
-                    f.truncate(len(complete) + 1)
-                    f.flush()
-                    os.fsync(f.fileno())
-        journal = cls(path, header, [])
-        seen = {}
-        for n, record in parsed[1:]:
-            if record["record"] == "pose":
-                if record["pose"] in seen:
-                    raise InputError(f"pose {record['pose']} is recorded twice (first on line "
-                                     f"{seen[record['pose']]})", file=path, line=n)
-                seen[record["pose"]] = n
-            journal.records.append(record)
-        return journal
-
-    def append(self, record):
-        """Append one record and make it durable (flush + fsync) before returning."""
-        line = (json.dumps(record) + "\n").encode("utf-8")
-        fd = os.open(self.path, os.O_WRONLY | os.O_APPEND)
-        try:
-            os.write(fd, line)
-            os.fsync(fd)
-        finally:
-            os.close(fd)
-        self.records.append(record)
-
-    # -- content --------------------------------------------------------------------------
-    def plan(self):
-        return [PlannedPose(k, int(p["pose"]), np.array(p["target"], float),
-                            np.array(p["h"], float))
-                for k, p in enumerate(self.header["plan"])]
-
-    def recorded(self):
-        """``{pose number: pose record}`` of the poses recorded so far."""
-        return {r["pose"]: r for r in self.records if r["record"] == "pose"}
-
-    def faults(self):
-        return [r for r in self.records if r["record"] == "fault"]
-
-    def params(self):
-        return RobotParameters.from_dict(self.header["params"], source=self.path)
-
-    def limits(self):
-        return MotionLimits(self.header["stroke"], self.header["max_feed"])
-
-    def measurements(self):
-        """All recorded probe points as :class:`Measurements` (pose numbers of the plan)."""
-        out = Measurements()
-        for record in self.recorded().values():
-            for plane in record["planes"]:
-                fitted = plane.get("fitted")
-                out.add(PlanePoints(record["pose"], plane["plane"], np.array(plane["xyz"],
-                                                                             float).reshape(-1, 3),
-                                    None if plane.get("ijk") is None else np.array(plane["ijk"]),
-                                    source=plane.get("source") or self.path,
-                                    fitted=None if fitted is None else
-                                    (np.array(fitted[0]), np.array(fitted[1]))))
-        return out
-
-    def exportable(self):
-        """The recorded poses ``{number: record}``; InputError when there is none to export."""
-        recorded = self.recorded()
-        if not recorded:
-            raise InputError("the journal has no recorded pose to export", file=self.path)
-        return recorded
-
-    def export(self, points_path, motors_path, poses_path=None, diagnostics=None):
-        """Write the SPEC's points CSV and motors CSV (read-back h); optionally planned poses.
-
-        Planes recorded without points, which the CSV cannot hold, are told to
-        ``diagnostics`` (``core.diagnostics``).
-        """
-        diagnostics = collector(diagnostics)
-        recorded = self.exportable()
-        order = [p.number for p in self.plan() if p.number in recorded]
-        measurements = self.measurements()
-        fitted_only = [(p.pose, p.label) for p in measurements.planes if len(p.xyz) == 0]
-        if fitted_only:
-            diagnostics.warn(f"{len(fitted_only)} plane(s) were recorded as fitted planes without points "
-                             f"and cannot go into the points CSV", file=self.path)
-            measurements = Measurements([p for p in measurements.planes if len(p.xyz)])
-        measurements.planes.sort(key=lambda p: (order.index(p.pose), p.label))
-        h = [recorded[n]["h_read"] for n in order]
-        write_points_csv(points_path, measurements)
-        write_motors(motors_path, order, h)
-        if poses_path:
-            write_poses(poses_path, order, [recorded[n]["target"] for n in order])
 
 
 def _last_known_position(journal):
@@ -393,32 +115,6 @@ def _drive_state(journal):
         elif kind == "resume" and record.get("homed"):
             state, move = (np.zeros(6), np.zeros(6)), None
     return state
-
-
-def planes_record(measurements, pose):
-    """The journal form of the three planes of ``pose`` in ``measurements`` (checked)."""
-    by_pose = measurements.by_pose()
-    if len(by_pose) != 1:
-        raise InputError(f"pose {pose}: the points hold {len(by_pose)} poses, expected one")
-    planes = next(iter(by_pose.values()))
-    missing = [name for name in PLANE_NAMES if name not in planes]
-    if missing:
-        sources = sorted({p.source for p in planes.values() if p.source})
-        raise InputError(f"pose {pose}: plane(s) {', '.join(missing)} missing from the points "
-                         f"(found {', '.join(sorted(planes)) or 'none'})",
-                         file=", ".join(sources) or None)
-    out = []
-    for name in PLANE_NAMES:
-        p = planes[name]
-        if len(p.xyz) < 3 and p.fitted is None:
-            raise InputError(f"pose {pose}: plane {name} has {len(p.xyz)} points, at least 3 "
-                             f"are needed", file=p.source)
-        entry = {"plane": name, "xyz": p.xyz.tolist(),
-                 "ijk": None if p.ijk is None else p.ijk.tolist(), "source": p.source}
-        if p.fitted is not None:
-            entry["fitted"] = [np.asarray(p.fitted[0]).tolist(), np.asarray(p.fitted[1]).tolist()]
-        out.append(entry)
-    return out
 
 
 class MeasurementSession:
@@ -499,7 +195,7 @@ class MeasurementSession:
                              "stop_sent": bool(getattr(fault, "stop_sent", False)),
                              "h_known": None if h_known is None else
                              np.asarray(h_known, float).tolist(),
-                             "time": _now()})
+                             "time": timestamp()})
         raise SessionPaused(planned.number, fault) from fault
 
     def drive(self, planned):
@@ -523,7 +219,7 @@ class MeasurementSession:
                                                    max_rates=self.controller.max_rates)
             move = {"record": "move", "pose": planned.number,
                     "from": np.asarray(start, float).tolist(),
-                    "h": planned.h.tolist(), "time": _now()}
+                    "h": planned.h.tolist(), "time": timestamp()}
             if up is not None:
                 move["up"] = [None if np.isnan(v) else float(v) for v in up]
             self.journal.append(move)
@@ -544,7 +240,7 @@ class MeasurementSession:
             stop_sent = bool(getattr(interrupt, "stop_sent", False))
             record = {"record": "fault", "pose": planned.number, "kind": "interrupted",
                       "message": str(interrupt) or "interrupted by the user",
-                      "stop_sent": stop_sent, "time": _now()}
+                      "stop_sent": stop_sent, "time": timestamp()}
             if stop_sent:
                 # the stop waited for the axes to rest part-way, at neither end of the
                 # move: where they rest, read back, is what a resume checks against
@@ -592,7 +288,7 @@ class MeasurementSession:
                                  "message": str(interrupt) or "interrupted by the user",
                                  "stop_sent": bool(getattr(interrupt, "stop_sent", False)),
                                  "h_known": np.asarray(h_read, float).tolist(),
-                                 "time": _now()})
+                                 "time": timestamp()})
             raise
         # what a source keeps beside the points (a live CMM: ball centres, radius, tool)
         take = getattr(self.source, "take_journal_extras", None)
@@ -628,7 +324,7 @@ class MeasurementSession:
         self.journal.append({"record": "pose", "pose": planned.number,
                              "target": planned.target.tolist(), "h_commanded": planned.h.tolist(),
                              "h_read": np.asarray(h_read, float).tolist(), "planes": planes,
-                             "time": _now()})
+                             "time": timestamp()})
         self._driven = None
         self.state = "ready"
 
@@ -686,11 +382,11 @@ class MeasurementSession:
             return h_now
         if getattr(self.controller, "homed", None) is True:
             self.journal.append({"record": "resume", "homed": True,
-                                 "h": h_now.tolist(), "time": _now()})
+                                 "h": h_now.tolist(), "time": timestamp()})
             return h_now
         if confirm:
             self.journal.append({"record": "resume", "confirmed_position": h_now.tolist(),
-                                 "time": _now()})
+                                 "time": timestamp()})
             return h_now
         self._checked = False
         now = ", ".join(f"{v:.3f}" for v in h_now)
@@ -713,7 +409,7 @@ class MeasurementSession:
         self.controller = controller
         self._position = None
         self._checked = False
-        self.journal.append({"record": "resume", "time": _now()})
+        self.journal.append({"record": "resume", "time": timestamp()})
         self.state = "ready"
 
     # -- whole loop ------------------------------------------------------------------------

@@ -491,7 +491,8 @@ def test_session_export_refusal_makes_no_folder(files, tmp_path, capsys, where):
     """--out under a file gave a traceback; a journal with nothing to export left the
     folder made."""
     from ThreePlanesWorkbench.motion.safety import MotionLimits
-    from ThreePlanesWorkbench.motion.session import Journal, plan_session
+    from ThreePlanesWorkbench.motion.journal import Journal
+    from ThreePlanesWorkbench.motion.session_plan import plan_session
     good, _, folder = files
     nominal = read_parameters(good["nominal"])
     journal = tmp_path / "j.jsonl"

@@ -7,7 +7,7 @@ from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.formats.csv_points import write_points_csv
 from ThreePlanesWorkbench.motion import cmm
-from ThreePlanesWorkbench.motion.session import PlannedPose
+from ThreePlanesWorkbench.motion.journal import PlannedPose
 from ThreePlanesWorkbench.usecases.cmm_source import SourceSpec, open_ipp_source, points_source
 
 

@@ -21,10 +21,12 @@ from ThreePlanesWorkbench.motion.cmm import TwinSource
 from ThreePlanesWorkbench.motion.faults import ControllerStateError
 from ThreePlanesWorkbench.motion.grbl import GrblController
 from ThreePlanesWorkbench.motion.safety import MotionLimits, MoveRefused
-from ThreePlanesWorkbench.motion.session import Journal, plan_session
+from ThreePlanesWorkbench.motion.journal import Journal
+from ThreePlanesWorkbench.motion.session_plan import plan_session
 from ThreePlanesWorkbench.usecases import drive
+from ThreePlanesWorkbench.usecases.connection import ControllerOptions, connect_controller
 from ThreePlanesWorkbench.usecases.drive import (DONE, FAULT, PAUSED, STOPPED, WAITING,
-                                                 ControllerOptions, DriveSession)
+                                                 DriveSession)
 
 TIME_FACTOR = 0.01
 FAST = {"reply_timeout": 1.0, "poll_interval": 0.005}
@@ -52,7 +54,7 @@ def simulators():
 def connect(simulators, name, options="", **kwargs):
     simulators.append(name)
     url = f"tpsim://{name}?time_factor={TIME_FACTOR}{options}"
-    return drive.connect_controller(ControllerOptions(url, **FAST, **kwargs))
+    return connect_controller(ControllerOptions(url, **FAST, **kwargs))
 
 
 def header(twin, plan, max_feed=3000.0):
@@ -90,7 +92,7 @@ def test_connect_takes_the_origin_and_the_journal_keeps_it_with_the_identity(
         controller.close()
     # A bad dialect is bad input, named as such; nothing is left open.
     with pytest.raises(InputError, match="dialect"):
-        drive.connect_controller(ControllerOptions("tpsim://drive-bad", dialect="marlin"))
+        connect_controller(ControllerOptions("tpsim://drive-bad", dialect="marlin"))
 
 
 def test_a_whole_run_returns_done_with_its_callbacks_in_order(tmp_path, twin, plan,
@@ -287,7 +289,7 @@ def test_a_fault_ends_the_run_with_the_fault_and_resume_journal_goes_on(
     name = "drive-fault"
     url = f"tpsim://{name}?time_factor={TIME_FACTOR}&faults=error@3"
     simulators.append(name)
-    controller = drive.connect_controller(ControllerOptions(url, **FAST))
+    controller = connect_controller(ControllerOptions(url, **FAST))
     journal = drive.start_journal(str(tmp_path / "j.jsonl"), header(twin, plan), controller)
     assert drive.paused_since(journal) is None
     session = DriveSession(journal, controller, TwinSource(twin))
@@ -306,7 +308,7 @@ def test_a_fault_ends_the_run_with_the_fault_and_resume_journal_goes_on(
     fault_time = reopened.faults()[-1]["time"]
     assert abs(drive.paused_since(reopened) - np.datetime64(fault_time[:23]).astype(
         "datetime64[ms]").astype(float) / 1000.0) < 1e-3
-    again = drive.connect_controller(ControllerOptions(url, **FAST))
+    again = connect_controller(ControllerOptions(url, **FAST))
     try:
         drive.resume_journal(reopened, again)
         with DriveSession(reopened, again, TwinSource(twin)) as resumed:
@@ -355,38 +357,6 @@ def test_a_resumed_session_keeps_its_journals_origin(tmp_path, twin, plan, simul
     plain = Journal.create(str(tmp_path / "k.jsonl"), header(twin, plan))
     assert drive.journal_origin(plain, "here") == "here"
     assert drive.journal_origin(plain) is None
-
-
-def test_the_panels_plan_from_a_poses_file_names_the_line_of_a_refused_pose(tmp_path, twin):
-    from ThreePlanesWorkbench.formats.tables import write_poses
-    from ThreePlanesWorkbench.usecases.session import plan_session_poses
-    limits = MotionLimits.for_params(twin.nominal, max_feed=3000.0)
-    poses = tmp_path / "poses.csv"
-    write_poses(str(poses), [0, 1, 2], np.array([np.zeros(6), [1.0, 0, 2, 0, 1, 0],
-                                                 [0, 0, 80.0, 0, 0, 0]]))
-    with pytest.raises(MoveRefused) as refused:
-        plan_session_poses(twin.nominal, limits, str(poses), port="tpsim://x")
-    assert (refused.value.file, refused.value.line) == (str(poses), 4)  # header + 3 rows
-    write_poses(str(poses), [0, 1], np.array([np.zeros(6), [1.0, 0, 2, 0, 1, 0]]))
-    planned = plan_session_poses(twin.nominal, limits, str(poses), port="tpsim://x",
-                                 dialect="grbl")
-    assert planned["options"] == {"port": "tpsim://x", "dialect": "grbl",
-                                  "poses_file": str(poses)}
-    np.testing.assert_allclose([p["h"] for p in planned["plan"]],
-                               twin.motors_for(np.array([np.zeros(6), [1.0, 0, 2, 0, 1, 0]])),
-                               atol=1e-9)
-
-
-def test_an_origin_as_typed():
-    assert drive.parse_origin(None) is None
-    assert drive.parse_origin(" Here ") == "here"
-    np.testing.assert_array_equal(drive.parse_origin("1,2,3,4,5,-6.5"), [1, 2, 3, 4, 5, -6.5])
-    np.testing.assert_array_equal(drive.parse_origin([0, 0, 0, 1, 0, 0]), [0, 0, 0, 1, 0, 0])
-    for bad in ("", "1,2,3", "1,2,3,4,5,x", "1,2,3,4,5,nan", "there"):
-        with pytest.raises(InputError, match=r"^Origin '.*' is not six numbers X,Y,Z,A,B,C "
-                                             r"\(mm, the machine position of h = 0 of each "
-                                             r"link\) nor 'here'$"):
-            drive.parse_origin(bad, "Origin")
 
 
 def test_a_dry_run_goes_through_the_plan_and_sends_nothing(twin, plan):

@@ -48,7 +48,7 @@ from ThreePlanesWorkbench.formats.tables import write_poses
 from ThreePlanesWorkbench.motion.dialects import open_controller
 from ThreePlanesWorkbench.motion.faults import ControllerTimeout
 from ThreePlanesWorkbench.motion.grbl_replies import ALARM_TEXT, ERROR_TEXT, is_banner
-from ThreePlanesWorkbench.motion.session import Journal
+from ThreePlanesWorkbench.motion.journal import Journal
 from ThreePlanesWorkbench.usecases.parameter_files import write_parameters
 
 pytestmark = pytest.mark.slow  # end to end: the firmware's own sessions

@@ -13,7 +13,7 @@ import pytest
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.formats.tables import read_motors, write_poses
 from ThreePlanesWorkbench.motion.dialects import open_controller
-from ThreePlanesWorkbench.motion.session import Journal
+from ThreePlanesWorkbench.motion.journal import Journal
 from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
 from ThreePlanesWorkbench.usecases.parameter_files import write_parameters
 

@@ -15,7 +15,9 @@ from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.formats.tables import write_poses
 from ThreePlanesWorkbench.motion.dialects import open_controller
 from ThreePlanesWorkbench.motion.safety import MotionLimits
-from ThreePlanesWorkbench.motion.session import Journal, MeasurementSession, plan_session
+from ThreePlanesWorkbench.motion.journal import Journal
+from ThreePlanesWorkbench.motion.session import MeasurementSession
+from ThreePlanesWorkbench.motion.session_plan import plan_session
 from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
 from ThreePlanesWorkbench.usecases.parameter_files import read_parameters
 

@@ -31,8 +31,9 @@ from ThreePlanesWorkbench.motion.faults import CmmError
 from ThreePlanesWorkbench.motion.ipp import IppClient
 from ThreePlanesWorkbench.motion.ipp_simulator import CornerPart, IppServer, SimulatedCmm
 from ThreePlanesWorkbench.motion.safety import MotionLimits
-from ThreePlanesWorkbench.motion.session import (Journal, MeasurementSession, SessionPaused,
-                                                 plan_session)
+from ThreePlanesWorkbench.motion.journal import Journal
+from ThreePlanesWorkbench.motion.session import MeasurementSession, SessionPaused
+from ThreePlanesWorkbench.motion.session_plan import plan_session
 from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
 from ThreePlanesWorkbench.usecases.parameter_files import write_parameters
 

@@ -3,12 +3,15 @@ import numpy as np
 import pytest
 
 from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.motion.dialects import open_controller
 from ThreePlanesWorkbench.motion.serial_link import TrafficLog
-from ThreePlanesWorkbench.motion.safety import (MotionLimits, MoveRefused,
+from ThreePlanesWorkbench.motion.safety import (MotionLimits, MoveRefused, check_path,
                                                 displacements_for_poses, parse_stroke)
-from ThreePlanesWorkbench.motion.session import Journal, MeasurementSession, plan_session
+from ThreePlanesWorkbench.motion.journal import Journal
+from ThreePlanesWorkbench.motion.session import MeasurementSession
+from ThreePlanesWorkbench.motion.session_plan import plan_session
 
 
 def test_strokes_come_from_the_parameters_else_the_option():
@@ -65,3 +68,12 @@ def test_feed_is_capped_at_the_maximum(tmp_path):
     session.close()
     moves = [line for line in log.lines if " > G90 G53 G1 " in line]
     assert moves and all(line.endswith(" F450.0") for line in moves)
+
+
+def test_path_through_an_unreachable_region_is_refused():
+    twin = make_twin(seed=11)
+    # Strokes of +-200 mm let the motors ask for what the links cannot do.
+    with pytest.raises(MoveRefused, match="singular or unreachable"):
+        check_path(twin.nominal, np.zeros(6), np.array([150.0, -150, 150, -150, 150, -150]))
+    h = twin.motors_for(np.array([[3.0, -2, 1, 2, -1, 3]]))[0]
+    check_path(twin.nominal, np.zeros(6), h)   # an ordinary move passes

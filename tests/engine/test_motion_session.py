@@ -4,8 +4,6 @@ The probe points come from the digital twin measuring its TRUE pose at the
 read-back displacements, so the exported files can be checked against the
 twin's truth, which the session never sees.
 """
-import json
-import os
 import threading
 import time
 import warnings
@@ -24,11 +22,13 @@ from ThreePlanesWorkbench.motion.cmm import (ImportedPoints, PromptSource, TwinS
                                              WatchedFolder)
 from ThreePlanesWorkbench.motion.dialects import open_controller
 from ThreePlanesWorkbench.motion.faults import ConnectionLost, ControllerAlarm
+from ThreePlanesWorkbench.motion.journal import Journal, PlannedPose
 from ThreePlanesWorkbench.motion.serial_link import TrafficLog
-from ThreePlanesWorkbench.motion.safety import MotionLimits, MoveRefused
-from ThreePlanesWorkbench.motion.session import (Journal, MeasurementSession, PlannedPose,
-                                                 PositionLost, SessionPaused, plan_session)
+from ThreePlanesWorkbench.motion.safety import MotionLimits
+from ThreePlanesWorkbench.motion.session import MeasurementSession, PositionLost, SessionPaused
+from ThreePlanesWorkbench.motion.session_plan import plan_session
 from ThreePlanesWorkbench.motion.simulator import ControllerSimulator, PtyServer
+from ThreePlanesWorkbench.usecases.session_export import write_session_files
 
 TIME_FACTOR = 0.01
 # A reply takes microseconds; 1 s leaves room for a loaded machine.
@@ -62,7 +62,7 @@ def check_complete(journal_path, twin, plan, tmp_path):
     commanded = np.array([journal.recorded()[n]["h_commanded"] for n in plan[0]])
     assert np.allclose(commanded, twin.motors_for(plan[1]), atol=1e-9)
     points, motors, poses = (str(tmp_path / n) for n in ("p.csv", "m.csv", "poses.csv"))
-    journal.export(points, motors, poses)
+    write_session_files(journal, points, motors, poses)
     numbers_m, h = read_motors(motors)
     assert list(numbers_m) == list(plan[0])
     assert np.allclose(h, commanded, atol=6e-4)    # read back with grbl's 3 decimals
@@ -223,64 +223,6 @@ def test_pause_request_is_taken_once_by_the_step_api(tmp_path, twin, plan):
         sim_module.forget("take-pause")
 
 
-def test_refused_pose_stops_the_session_before_anything_is_sent(tmp_path, twin):
-    limits = MotionLimits.for_params(twin.nominal)
-    poses = np.array([[0, 0, 0, 0, 0, 0], [0, 0, 60.0, 0, 0, 0]])
-    with pytest.raises(MoveRefused, match="pose 1 .* outside the stroke: link 1"):
-        plan_session(twin.nominal, [0, 1], poses, limits)
-    with pytest.raises(MoveRefused, match="pose 7 .* is unreachable: link 1"):
-        plan_session(twin.nominal, [0, 7], [[0] * 6, [300.0, 0, 0, 0, 0, 0]], limits)
-
-
-def test_refused_pose_names_the_poses_file_and_its_line(tmp_path, twin):
-    limits = MotionLimits.for_params(twin.nominal)
-    source = str(tmp_path / "poses.csv")
-    with open(source, "w") as f:
-        f.write("pose,x,y,z,phi,theta,psi\n0,0,0,0,0,0,0\n# a comment\n7,300,0,0,0,0,0\n")
-    lines = read_poses(source).lines
-    with pytest.raises(MoveRefused, match="pose 7 .* is unreachable") as caught:
-        plan_session(twin.nominal, [0, 7], [[0] * 6, [300.0, 0, 0, 0, 0, 0]], limits,
-                     source=source, lines=lines)
-    assert (caught.value.file, caught.value.line) == (source, 4)
-    with pytest.raises(MoveRefused, match="outside the stroke") as caught:
-        plan_session(twin.nominal, [0, 7], [[0] * 6, [0, 0, 60.0, 0, 0, 0]], limits,
-                     source=source, lines=lines)
-    assert (caught.value.file, caught.value.line) == (source, 4)
-
-
-def test_journal_torn_tail_is_dropped_and_duplicates_refused(tmp_path, twin, plan):
-    journal = new_journal(tmp_path, twin, plan)
-    controller = open_controller(f"tpsim://torn?time_factor={TIME_FACTOR}", **FAST)
-    session = MeasurementSession(journal, controller, TwinSource(twin))
-    for _ in range(2):
-        planned = session.next_pose()
-        h = session.drive(planned)
-        session.record(planned, h, session.measure(planned, h))
-    controller.close()
-    size = os.path.getsize(journal.path)
-    with open(journal.path, "ab") as f:
-        f.write(b'{"record": "pose", "pose": 2, "tar')     # a crash in mid-append
-    # while a session holds the journal, nobody cuts its last line
-    with pytest.warns(ThreePlanesWarning, match="incomplete"), \
-            pytest.raises(InputError, match="in use by another running session"):
-        Journal.open(journal.path)
-    session.close()
-    with pytest.warns(ThreePlanesWarning, match="incomplete"):
-        reopened = Journal.open(journal.path)
-    assert sorted(reopened.recorded()) == [0, 1]
-    assert os.path.getsize(journal.path) == size          # cut back to the last full record
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        Journal.open(journal.path)                        # clean now
-    lines = open(journal.path).read().splitlines()
-    with open(journal.path, "a") as f:
-        f.write(next(line for line in lines if '"record": "pose"' in line) + "\n")
-    with pytest.raises(InputError, match="pose 0 is recorded twice"):
-        Journal.open(journal.path)
-    with pytest.raises(InputError, match="exists already"):
-        Journal.create(journal.path, json.loads(lines[0]))
-
-
 def test_step_api_with_points_given_by_the_caller(tmp_path, twin, plan):
     """The GUI's way: next_pose / drive / record with points it got itself."""
     journal = new_journal(tmp_path, twin, plan)
@@ -368,15 +310,6 @@ def test_imported_and_prompted_points(tmp_path, twin):
         paused.acquire(PlannedPose(1, 1, np.zeros(6), np.zeros(6)), np.zeros(6))
 
 
-def test_path_through_an_unreachable_region_is_refused(twin):
-    from ThreePlanesWorkbench.motion.safety import check_path
-    # Strokes of +-200 mm let the motors ask for what the links cannot do.
-    with pytest.raises(MoveRefused, match="singular or unreachable"):
-        check_path(twin.nominal, np.zeros(6), np.array([150.0, -150, 150, -150, 150, -150]))
-    h = twin.motors_for(np.array([[3.0, -2, 1, 2, -1, 3]]))[0]
-    check_path(twin.nominal, np.zeros(6), h)   # an ordinary move passes
-
-
 def test_drop_reported_as_connection_lost_through_a_pty(tmp_path, twin, plan):
     sim = ControllerSimulator("grbl", faults="drop@2", time_factor=TIME_FACTOR)
     with PtyServer(sim) as server:
@@ -428,17 +361,3 @@ def test_watched_folder_does_not_take_a_copy_of_an_earlier_file(tmp_path, twin):
     assert {p.source for p in got.planes} == {str(folder / "pose2.csv")}
     said = [str(w.message) for w in caught if issubclass(w.category, ThreePlanesWarning)]
     assert len(said) == 1 and "home-copy.csv" in said[0] and f"a copy of {home}" in said[0]
-
-
-def test_a_file_that_is_not_a_journal_is_refused_and_left_whole(tmp_path):
-    # A poses CSV without its last newline looks like a journal with a torn last line:
-    # it must be refused before any repair cuts that line off.
-    path = tmp_path / "poses.csv"
-    path.write_bytes(b"pose,x,y,z,phi,theta,psi\n0,0,0,0,0,0,0\n1,1,0,0,0,0,0")
-    before = path.read_bytes()
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        with pytest.raises(InputError, match="the journal is corrupt"):
-            Journal.open(str(path))
-    assert path.read_bytes() == before
-    assert not [w for w in caught if issubclass(w.category, ThreePlanesWarning)]

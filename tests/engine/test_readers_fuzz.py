@@ -31,9 +31,9 @@ from ThreePlanesWorkbench.engine.identify.models import parse_model
 from ThreePlanesWorkbench.engine.robot.params import UNIT_TOLERANCE
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.formats.tables import format_table, read_motors, read_poses
-from ThreePlanesWorkbench.motion.session import SCHEMA as JOURNAL_SCHEMA
+from ThreePlanesWorkbench.motion.journal import SCHEMA as JOURNAL_SCHEMA
 from ThreePlanesWorkbench.motion.safety import parse_stroke
-from ThreePlanesWorkbench.motion.session import Journal
+from ThreePlanesWorkbench.motion.journal import Journal
 from ThreePlanesWorkbench.motion.simulator import parse_faults
 from ThreePlanesWorkbench.usecases.parameter_files import read_parameters
 

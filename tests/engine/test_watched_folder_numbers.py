@@ -14,7 +14,7 @@ from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.formats.csv_points import write_points_csv
 from ThreePlanesWorkbench.motion.cmm import WatchedFolder
-from ThreePlanesWorkbench.motion.session import PlannedPose
+from ThreePlanesWorkbench.motion.journal import PlannedPose
 
 
 @pytest.fixture(scope="module")

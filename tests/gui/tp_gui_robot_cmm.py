@@ -49,7 +49,7 @@ class TestRobotPanelLiveCmm(unittest.TestCase):
         from ThreePlanesWorkbench.gui.panel_robot import DriveRobotPanel
         from ThreePlanesWorkbench.motion import simulator
         from ThreePlanesWorkbench.motion.ipp_simulator import CornerPart, IppServer, SimulatedCmm
-        from ThreePlanesWorkbench.motion.session import Journal
+        from ThreePlanesWorkbench.motion.journal import Journal
         twin = make_twin(seed=0, noise_um=0.0)
         sim = simulator.named("tp-gui-ipp", time_factor=0.01)
 

@@ -53,7 +53,7 @@ class TestRobotPanelOrigin(unittest.TestCase):
         from ThreePlanesWorkbench.engine.simulate.twin import make_twin
         from ThreePlanesWorkbench.formats.tables import write_poses
         from ThreePlanesWorkbench.motion import simulator
-        from ThreePlanesWorkbench.motion.session import Journal
+        from ThreePlanesWorkbench.motion.journal import Journal
         panel = self.panel
         twin = make_twin(seed=0)
         poses = np.vstack([np.zeros(6), twin.random_poses(

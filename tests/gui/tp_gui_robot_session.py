@@ -21,7 +21,7 @@ from tpgui_helpers import (answer, cut_widgets, default_task_width, events, save
 def journal_story(path):
     """The journal's records as short words: pose3, fault4, resume, ... (the move record
     written before each move is left out)."""
-    from ThreePlanesWorkbench.motion.session import Journal
+    from ThreePlanesWorkbench.motion.journal import Journal
     return [r["record"] + str(r.get("pose", "")) for r in Journal.open(path).records
             if r["record"] != "move"]
 

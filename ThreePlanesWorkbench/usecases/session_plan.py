@@ -1,42 +1,11 @@
-"""A measurement session: planned from files, and its journal exported as the SPEC's files."""
+"""Plan a measurement session from files: a parameters file and a poses CSV to a journal header."""
 
 import os
 
-from ThreePlanesWorkbench.formats.atomic import all_or_none, make_folder
 from ThreePlanesWorkbench.formats.tables import read_poses
 from ThreePlanesWorkbench.motion.safety import DEFAULT_MAX_FEED, MotionLimits
-from ThreePlanesWorkbench.motion.session import plan_session
-from ThreePlanesWorkbench.usecases.outputs import check_output_folder, folder_files
+from ThreePlanesWorkbench.motion.session_plan import plan_session
 from ThreePlanesWorkbench.usecases.parameter_files import read_parameters
-
-#: What an export writes into its folder: the SPEC's points, motors and poses.
-SESSION_FILES = ("points.csv", "motors.csv", "poses.csv")
-
-
-def export_files(folder):
-    """The files an export writes into ``folder`` (none when not exporting)."""
-    return folder_files(folder, SESSION_FILES)
-
-
-def check_export(folder):
-    """Refuse an export folder that cannot be made or whose files cannot be written."""
-    check_output_folder(folder, SESSION_FILES)
-
-
-def export_session(journal, folder, diagnostics=None):
-    """Write the journal's recorded poses into ``folder`` as :data:`SESSION_FILES`.
-
-    Checked first (the folder, and that the journal has a pose to export), then
-    the three files are all new or, when a write fails, all as they were.
-    Returns their paths.
-    """
-    check_export(folder)
-    journal.exportable()  # before the folder is made
-    make_folder(folder)
-    points, motors, poses = export_files(folder)
-    with all_or_none():
-        journal.export(points, motors, poses, diagnostics=diagnostics)
-    return points, motors, poses
 
 
 def plan_session_files(params_path, poses_path, stroke=None, max_feed=DEFAULT_MAX_FEED, feed=None,
