@@ -30,9 +30,9 @@ from ThreePlanesWorkbench.engine.measure.rotations import invert_transform
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 from ThreePlanesWorkbench.motion import simulator as sim_module
-from ThreePlanesWorkbench.motion.cmm import IppSource
 from ThreePlanesWorkbench.motion.dialects import open_controller
 from ThreePlanesWorkbench.motion.ipp import IppClient
+from ThreePlanesWorkbench.motion.ipp_source import IppSource
 from ThreePlanesWorkbench.motion.ipp_simulator import (CornerPart, IppServer,
                                                        SimulatedCmm)
 from ThreePlanesWorkbench.motion.safety import MotionLimits

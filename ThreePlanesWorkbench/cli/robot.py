@@ -12,7 +12,7 @@
 
 ``--cmm ipp://HOST[:PORT]`` drives a live CMM over I++ DME (``--touch-points``
 home.csv, ``--tool NAME``, ``--clearance MM``, ``--home-cmm``, ``--clear-errors``;
-see motion/cmm.py IppSource and motion/probe_path.py).
+see motion/ipp_source.py and motion/probe_path.py).
 
 ``--port`` takes a device path or any pyserial URL (``socket://``,
 ``rfc2217://``, ``loop://``, and ``tpsim://`` for the project's controller

@@ -11,9 +11,9 @@
 - :mod:`.safety`: stroke, reachability and path checks before anything is sent;
 - :mod:`.session`: the journaled measurement session (step API for the GUI);
 - :mod:`.cmm`: where probe points come from (watched folder, imported or typed
-  points, the digital twin, a live CMM over I++ DME); :mod:`.ipp`: the I++ DME
-  client, :mod:`.ipp_response` its response parser, :mod:`.probe_touch` a touch
-  compensated to the surface point;
+  points, the digital twin); :mod:`.ipp_source`: a live CMM over I++ DME as a
+  source, through :mod:`.ipp` (the client), :mod:`.ipp_response` (its response
+  parser) and :mod:`.probe_touch` (a touch compensated to the surface point);
   :mod:`.probe_path`: the CMM probe's clearance path around the corner;
   :mod:`.ipp_simulator`: a CMM that speaks I++ DME as its specification says.
 

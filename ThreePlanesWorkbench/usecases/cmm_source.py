@@ -6,7 +6,7 @@ a live CMM over I++ DME.
 - ``watch:DIR``: a new CMM file in DIR per pose (``cmm.WatchedFolder``);
 - ``file:POINTS[,POINTS...]``: points imported, all poses (``cmm.ImportedPoints``);
 - ``prompt``: typed in (``cmm.PromptSource``);
-- ``ipp://HOST[:PORT]``: a live CMM (``cmm.IppSource``, :func:`open_ipp_source`);
+- ``ipp://HOST[:PORT]``: a live CMM (``ipp_source.IppSource``, :func:`open_ipp_source`);
 - ``twin:SEED``: the digital twin measures (``cmm.TwinSource``).
 
 The panel's CMM box opens its live CMM through :func:`open_ipp_source` too.
@@ -20,6 +20,7 @@ from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.motion import cmm
 from ThreePlanesWorkbench.motion.ipp import DEFAULT_PORT, IppClient
+from ThreePlanesWorkbench.motion.ipp_source import IppSource
 
 #: Seconds to wait for a pose's file in a watched folder.
 WATCH_TIMEOUT_S = 3600.0
@@ -66,8 +67,8 @@ def open_ipp_source(host, port, touch_points, plan_targets, plane_map=None, clea
     client = IppClient(host, port, timeout=timeout, log=log, confirm_clear=confirm_clear)
     if on_client is not None:
         on_client(client)
-    return cmm.IppSource(client, targets, plan_targets, clearance=clearance, home=home,
-                         tool=tool, diagnostics=diagnostics)
+    return IppSource(client, targets, plan_targets, clearance=clearance, home=home,
+                     tool=tool, diagnostics=diagnostics)
 
 
 def points_source(spec, plane_map=None, timeout=None, touch_points=None, clearance=None,

@@ -25,10 +25,10 @@ from ThreePlanesWorkbench.formats.csv_points import write_points_csv
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.tables import write_poses
 from ThreePlanesWorkbench.motion import simulator as sim_module
-from ThreePlanesWorkbench.motion.cmm import IppSource
 from ThreePlanesWorkbench.motion.dialects import open_controller
 from ThreePlanesWorkbench.motion.faults import CmmError
 from ThreePlanesWorkbench.motion.ipp import IppClient
+from ThreePlanesWorkbench.motion.ipp_source import IppSource
 from ThreePlanesWorkbench.motion.ipp_simulator import CornerPart, IppServer, SimulatedCmm
 from ThreePlanesWorkbench.motion.safety import MotionLimits
 from ThreePlanesWorkbench.motion.journal import Journal
