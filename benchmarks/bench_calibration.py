@@ -20,7 +20,7 @@ Run: /usr/bin/python3 benchmarks/bench_calibration.py [--twins N] [--quick]
    with a noise-free home measurement: not a method, a split of its loss.
 2. Statistical efficiency. The full method's covariance sigma^2 (J^T J)^-1
    propagated to each held-out pose by the pose sensitivity at fixed motor
-   displacements (planning.pose_sensitivity) predicts the RMS error; the
+   displacements (error_propagation.pose_sensitivity) predicts the RMS error; the
    ratio actual / predicted over the repeated twins should be 1 (goal: within
    25%). Compared as twists (dt in um, rotation vector in arc-minutes).
 3. Speed on one core: the full method on 21 and on 1001 poses; the analytic
@@ -48,8 +48,10 @@ from ThreePlanesWorkbench.engine.identify.full_model import FullModel
 from ThreePlanesWorkbench.engine.identify.point_data import gather_points
 from ThreePlanesWorkbench.engine.identify.unknowns import ROBOT_UNKNOWNS, UNKNOWNS, track_axes
 from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
-from ThreePlanesWorkbench.engine.plan.planning import (WorkspaceLimits, plan_poses,
-                                                       pose_sensitivity, predicted_pose_error)
+from ThreePlanesWorkbench.engine.plan.planning import plan_poses
+from ThreePlanesWorkbench.engine.plan.workspace import WorkspaceLimits
+from ThreePlanesWorkbench.engine.robot.error_propagation import (pose_sensitivity,
+                                                                 predicted_pose_error)
 from ThreePlanesWorkbench.engine.robot.kinematics import inverse_kinematics
 from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin

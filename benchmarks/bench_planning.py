@@ -30,7 +30,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from ThreePlanesWorkbench.engine.calibrate.calibration import calibrate
-from ThreePlanesWorkbench.engine.plan import planning
+from ThreePlanesWorkbench.engine.plan import planning, workspace
 from ThreePlanesWorkbench.engine.simulate.plane_corner import LAYOUTS
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.engine.verify.verification import verify
@@ -55,7 +55,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--twins", type=int, default=5)
     parser.add_argument("--held-out", type=int, default=50)
-    parser.add_argument("--candidates", type=int, default=planning.DEFAULT_CANDIDATES)
+    parser.add_argument("--candidates", type=int, default=workspace.DEFAULT_CANDIDATES)
     parser.add_argument("--repeats", type=int, default=4)
     parser.add_argument("--layout", choices=LAYOUTS, default="spread",
                         help="the twin's probe-point layout (default spread)")
@@ -66,7 +66,7 @@ def main():
     plan_times = {k: [] for k in COUNTS}
     for seed in range(1, args.twins + 1):
         twin = make_twin(seed=seed, layout=args.layout)
-        limits = planning.WorkspaceLimits(stroke=twin.nominal.stroke)
+        limits = workspace.WorkspaceLimits(stroke=twin.nominal.stroke)
         rng = np.random.default_rng(1000 + seed)
         desired = twin.random_poses(args.held_out, limits.translation, limits.rotation, rng)
         for k in COUNTS:
@@ -81,7 +81,7 @@ def main():
                                          rng=np.random.default_rng(plan_seed),
                                          candidates=args.candidates, random_plans=0,
                                          criterion="D")
-            _, h_random = planning.random_feasible_poses(twin.nominal, limits, k - 1, rng)
+            _, h_random = workspace.random_feasible_poses(twin.nominal, limits, k - 1, rng)
             h_random = np.vstack([np.zeros((1, 6)), h_random])
             r = results[k]
             r["planned"].append(post_calibration_error(twin, plan.h, desired, args.repeats))

@@ -20,7 +20,7 @@ deviations; drive terms the poses cannot separate are named.
 import numpy as np
 
 from ThreePlanesWorkbench.core.units import ARCMIN_PER_RAD
-from ThreePlanesWorkbench.engine.plan import planning
+from ThreePlanesWorkbench.engine.plan import planning, workspace
 from ThreePlanesWorkbench.usecases.plan import plan_to_files
 
 
@@ -32,25 +32,25 @@ def add_arguments(parser):
                         help="number of poses in the plan, home included (>= 2)")
     parser.add_argument("--out", required=True, metavar="poses.csv",
                         help="the poses file to write (home first)")
-    parser.add_argument("--translation", type=float, default=planning.DEFAULT_TRANSLATION,
+    parser.add_argument("--translation", type=float, default=workspace.DEFAULT_TRANSLATION,
                         metavar="MM", help="each of x, y, z within +-MM "
-                                           f"(default {planning.DEFAULT_TRANSLATION:g})")
-    parser.add_argument("--rotation", type=float, default=planning.DEFAULT_ROTATION,
+                                           f"(default {workspace.DEFAULT_TRANSLATION:g})")
+    parser.add_argument("--rotation", type=float, default=workspace.DEFAULT_ROTATION,
                         metavar="DEG", help="each of phi, theta, psi within +-DEG "
-                                            f"(default {planning.DEFAULT_ROTATION:g})")
+                                            f"(default {workspace.DEFAULT_ROTATION:g})")
     parser.add_argument("--stroke", metavar="LO:HI",
                         help="motor limits in mm for every link, e.g. --stroke -40:40 or "
                              "-40,40 (overrides the nominal's 'stroke')")
-    parser.add_argument("--max-condition", type=float, default=planning.DEFAULT_MAX_CONDITION,
+    parser.add_argument("--max-condition", type=float, default=workspace.DEFAULT_MAX_CONDITION,
                         metavar="C", help="singularity margin: largest condition number of the "
                                           "scaled inverse Jacobian allowed at a pose "
-                                          f"(default {planning.DEFAULT_MAX_CONDITION:g}; "
+                                          f"(default {workspace.DEFAULT_MAX_CONDITION:g}; "
                                           "the default robot has 1.6 at home)")
     parser.add_argument("--seed", type=int, default=0,
                         help="seed of the random candidates (default 0: reproducible plans)")
-    parser.add_argument("--candidates", type=int, default=planning.DEFAULT_CANDIDATES,
+    parser.add_argument("--candidates", type=int, default=workspace.DEFAULT_CANDIDATES,
                         metavar="N", help="random candidate poses to choose from "
-                                          f"(default {planning.DEFAULT_CANDIDATES})")
+                                          f"(default {workspace.DEFAULT_CANDIDATES})")
     parser.add_argument("--random-plans", type=int, default=10, metavar="R",
                         help="random plans to compare with (default 10; 0 skips)")
     parser.add_argument("--criterion", choices=planning.CRITERIA,

@@ -9,7 +9,7 @@ import FreeCAD
 import FreeCADGui
 
 from ThreePlanesWorkbench import resource_path
-from ThreePlanesWorkbench.engine.plan import planning
+from ThreePlanesWorkbench.engine.plan import planning, workspace
 from ThreePlanesWorkbench.motion.dialects import DIALECTS
 
 PARAM_PATH = "User parameter:BaseApp/Preferences/Mod/ThreePlanes"
@@ -32,9 +32,9 @@ DEFAULTS = {
     "ImportFolder": "",
     "ImportUnits": 0,       # index in IMPORT_UNITS: files that do not declare their units
     # The robot panel's pose planner (the panel stores what it last planned with):
-    "PlanTranslation": float(planning.DEFAULT_TRANSLATION),    # mm, x, y, z each within +-
-    "PlanRotation": float(planning.DEFAULT_ROTATION),          # deg, phi, theta, psi each
-    "PlanMaxCondition": float(planning.DEFAULT_MAX_CONDITION),  # singularity margin
+    "PlanTranslation": float(workspace.DEFAULT_TRANSLATION),    # mm, x, y, z each within +-
+    "PlanRotation": float(workspace.DEFAULT_ROTATION),          # deg, phi, theta, psi each
+    "PlanMaxCondition": float(workspace.DEFAULT_MAX_CONDITION),  # singularity margin
     "PlanCriterion": planning.CRITERIA.index(planning.DEFAULT_CRITERION),  # index in CRITERIA
 }
 LENGTH_UNITS = (("um", 1000.0), ("mm", 1.0))        # name, factor from mm

@@ -14,7 +14,7 @@ import numpy as np
 
 from ThreePlanesWorkbench.engine.identify.identifiability import (EQUATIONS_PER_POSE,
                                                                   more_poses_needed)
-from ThreePlanesWorkbench.engine.plan import planning
+from ThreePlanesWorkbench.engine.plan import planning, workspace
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.atomic import check_writable
 from ThreePlanesWorkbench.formats.tables import write_poses
@@ -30,11 +30,11 @@ class PlanJobs:
     """Part of :class:`~.panel_robot.DriveRobotPanel`: Plan poses."""
 
     def workspace_limits(self):
-        """``planning.WorkspaceLimits`` of the fields and the nominal's strokes (InputError)."""
-        return planning.WorkspaceLimits(translation=self.translation_spin.value(),
-                                        rotation=self.rotation_spin.value(),
-                                        stroke=self.limits().stroke,
-                                        max_condition=self.condition_spin.value())
+        """``workspace.WorkspaceLimits`` of the fields and the nominal's strokes (InputError)."""
+        return workspace.WorkspaceLimits(translation=self.translation_spin.value(),
+                                         rotation=self.rotation_spin.value(),
+                                         stroke=self.limits().stroke,
+                                         max_condition=self.condition_spin.value())
 
     def plan_path(self):
         """Where the plan goes: next to the journal, named after it."""

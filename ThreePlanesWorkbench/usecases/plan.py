@@ -6,8 +6,8 @@ import numpy as np
 
 from ThreePlanesWorkbench.core.diagnostics import gathering
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.engine.plan import planning
-from ThreePlanesWorkbench.engine.plan.design import full_method_jacobian
+from ThreePlanesWorkbench.engine.plan import planning, workspace
+from ThreePlanesWorkbench.engine.plan.design_jacobian import full_method_jacobian
 from ThreePlanesWorkbench.engine.plan.drive_planning import order_for_drives
 from ThreePlanesWorkbench.formats.atomic import all_or_none
 from ThreePlanesWorkbench.formats.tables import write_motors, write_poses
@@ -17,9 +17,9 @@ from ThreePlanesWorkbench.usecases.parameter_files import read_parameters
 
 
 def plan_to_files(nominal, count, out, motors_out=None,
-                  translation=planning.DEFAULT_TRANSLATION, rotation=planning.DEFAULT_ROTATION,
-                  stroke=None, max_condition=planning.DEFAULT_MAX_CONDITION, seed=0,
-                  candidates=planning.DEFAULT_CANDIDATES, random_plans=10,
+                  translation=workspace.DEFAULT_TRANSLATION, rotation=workspace.DEFAULT_ROTATION,
+                  stroke=None, max_condition=workspace.DEFAULT_MAX_CONDITION, seed=0,
+                  candidates=workspace.DEFAULT_CANDIDATES, random_plans=10,
                   criterion=planning.DEFAULT_CRITERION, noise_um=1.0, points_per_plane=4,
                   model="geometric", screw_pitch_mm=None, harmonics=1, progress=None,
                   diagnostics=None):
@@ -61,8 +61,8 @@ def plan_to_files(nominal, count, out, motors_out=None,
     else:
         raise InputError("the nominal has no 'stroke' per link: give --stroke LO:HI (mm)",
                          file=nominal)
-    limits = planning.WorkspaceLimits(translation=translation, rotation=rotation,
-                                      stroke=strokes, max_condition=max_condition)
+    limits = workspace.WorkspaceLimits(translation=translation, rotation=rotation,
+                                       stroke=strokes, max_condition=max_condition)
     if count - 1 > candidates:
         raise InputError(f"--count {count} needs at least {count - 1} candidates, "
                          f"not --candidates {candidates}")

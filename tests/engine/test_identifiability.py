@@ -4,7 +4,7 @@ import pytest
 
 from ThreePlanesWorkbench.engine.identify import identifiability as idf
 from ThreePlanesWorkbench.engine.identify import unknowns
-from ThreePlanesWorkbench.engine.plan import design
+from ThreePlanesWorkbench.engine.plan import design_jacobian
 from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 
@@ -50,7 +50,7 @@ def test_two_inseparable_columns_are_named_in_words():
 def test_home_only_determines_the_cmm_frame_and_the_planes_only(nominal):
     # At home the poses do not depend on the robot (FK(0) = I for every closed
     # geometry), so only the 6 + 3 frame and plane unknowns are determined.
-    report = design.design_report(nominal, np.zeros((3, 6)))
+    report = design_jacobian.design_report(nominal, np.zeros((3, 6)))
     assert report.rank == unknowns.FRAME_UNKNOWNS + unknowns.PLANE_UNKNOWNS
     assert len(report.unresolved) == unknowns.ROBOT_UNKNOWNS
     assert all(name.startswith("link ") for item in report.unresolved
@@ -62,7 +62,7 @@ def test_pure_vertical_motion_leaves_the_known_combinations_free(nominal):
     # Then raising P_i and B_i of a link together, or tilting a track in its
     # direction of no effect, cannot be seen.
     h = np.outer(np.linspace(-10, 10, 8), np.ones(6))
-    report = design.design_report(nominal, h)
+    report = design_jacobian.design_report(nominal, h)
     assert report.rank < unknowns.UNKNOWNS
     phrases = " | ".join(item["phrase"] for item in report.unresolved)
     assert "B_z and P_z together" in phrases or "P_z and B_z together" in phrases
@@ -71,7 +71,7 @@ def test_pure_vertical_motion_leaves_the_known_combinations_free(nominal):
 
 def test_random_poses_determine_everything(nominal):
     twin = make_twin(seed=0)
-    report = design.design_report(nominal, twin.calibration_motors(20))
+    report = design_jacobian.design_report(nominal, twin.calibration_motors(20))
     assert report.rank == unknowns.UNKNOWNS and not report.unresolved
     assert 1 < report.condition < 1e4 and report.observability["O1"] > 0
     assert len(report.weak) == 3 and report.summary().startswith("rank 57 of 57")
@@ -80,12 +80,12 @@ def test_random_poses_determine_everything(nominal):
 def test_design_jacobian_is_whitened_and_maps_to_the_60_vector(nominal):
     twin = make_twin(seed=2, noise_um=0.0)
     h = twin.calibration_motors(4)
-    jacobian = design.full_method_jacobian(nominal, h, noise_um=2.0)
-    assert isinstance(jacobian, design.DesignJacobian)
+    jacobian = design_jacobian.full_method_jacobian(nominal, h, noise_um=2.0)
+    assert isinstance(jacobian, design_jacobian.DesignJacobian)
     assert jacobian.blocks.shape == (5, 12, unknowns.UNKNOWNS)
     np.testing.assert_array_equal(jacobian.interest, np.arange(unknowns.ROBOT_UNKNOWNS))
     # Whitened by the noise: 2 um = 0.002 mm.
-    raw, _, _ = design.model_jacobian(nominal, h)
+    raw, _, _ = design_jacobian.model_jacobian(nominal, h)
     np.testing.assert_allclose(jacobian.blocks, raw / 0.002)
     # to_parameters is the derivative of the 60-vector: check by a small step.
     dominant, free = unknowns.track_axes(nominal.u)
@@ -104,7 +104,7 @@ def test_one_more_pose_raises_the_rank_by_six_at_most(nominal):
     # poses added one at a time to home never raise its rank by more than 6.
     twin = make_twin(seed=4)
     h = twin.calibration_motors(12, rng=np.random.default_rng(8))
-    ranks = [design.design_report(nominal, h[:k]).rank for k in range(1, len(h) + 1)]
+    ranks = [design_jacobian.design_report(nominal, h[:k]).rank for k in range(1, len(h) + 1)]
     steps = np.diff(ranks)
     assert steps.max() <= idf.EQUATIONS_PER_POSE and ranks[-1] == 57
     for k, rank in enumerate(ranks[:-1], start=1):

@@ -269,7 +269,7 @@ def test_model_options_are_checked():
 
 
 def test_drive_plan_order_and_its_backlash_uncertainty_agree_with_the_full_design():
-    from ThreePlanesWorkbench.engine.plan.design import model_jacobian
+    from ThreePlanesWorkbench.engine.plan.design_jacobian import model_jacobian
     from ThreePlanesWorkbench.engine.plan.drive_planning import order_for_drives
     twin, h, _ = campaign(2, poses=15)
     design = order_for_drives(twin.nominal, h, 5.0, orders=40, rng=np.random.default_rng(1))

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
-from ThreePlanesWorkbench.engine.plan import design
+from ThreePlanesWorkbench.engine.plan import design_jacobian
 from ThreePlanesWorkbench.engine.plan.pose_advice import advise_poses, single_motion_poses
 from ThreePlanesWorkbench.engine.robot import kinematics
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
@@ -63,7 +63,7 @@ def test_translations_only_any_turn_helps_and_no_translation_does(twin):
     # of the advice's scaling and ordering).
     best = advice.best
     added = np.vstack([h, displacements(params, best.pose[None, :])])
-    assert design.design_report(params, added).rank == best.rank_after
+    assert design_jacobian.design_report(params, added).rank == best.rank_after
 
 
 def test_translations_and_turns_about_z_lack_the_tilts(twin):
@@ -97,9 +97,9 @@ def test_hardly_tilted_poses_are_helped_most_by_a_tilt(twin):
     assert max(c.smallest_after for c in others) < advice.best.smallest_after / 1.5
     # Independently: the smallest singular value of the column-scaled Jacobian with the
     # pose added, the columns scaled as the advice does (measured and every candidate).
-    J0 = design.model_jacobian(params, h)[0].reshape(-1, 57)
-    Jc = design.model_jacobian(params, displacements(params, [c.pose for c in
-                                                               advice.candidates]))[0]
+    J0 = design_jacobian.model_jacobian(params, h)[0].reshape(-1, 57)
+    Jc = design_jacobian.model_jacobian(params, displacements(params, [c.pose for c in
+                                                                        advice.candidates]))[0]
     scale = np.sqrt((J0 ** 2).sum(0) + (Jc ** 2).sum((0, 1)))
     s = np.linalg.svd(np.vstack([J0, Jc[0]]) / scale, compute_uv=False)
     assert s[-1] == pytest.approx(advice.best.smallest_after, rel=1e-9)
@@ -111,7 +111,7 @@ def test_hardly_tilted_poses_are_helped_most_by_a_tilt(twin):
 def test_the_report_in_words_names_what_is_missing_and_what_helps(twin):
     params = twin.truth
     h = displacements(params, random_poses(1, 12, zero_columns=(3, 4, 5)))
-    data = design.design_report(params, h).to_dict()
+    data = design_jacobian.design_report(params, h).to_dict()
     text = "\n\n".join(rc.identifiability_paragraphs(data, advise_poses(params, h), 12))
     assert "These 12 poses leave 18 of the 57 unknowns undetermined" in text
     assert "At least 3 more poses are needed" in text

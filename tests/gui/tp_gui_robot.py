@@ -174,7 +174,7 @@ class TestDriveRobotPanel(unittest.TestCase):
 
     def test_plan_poses_within_the_limits_of_the_fields(self):
         from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
-        from ThreePlanesWorkbench.engine.plan import planning
+        from ThreePlanesWorkbench.engine.plan import planning, workspace
         from ThreePlanesWorkbench.engine.robot.kinematics import (inverse_kinematics,
                                                                   jacobian_condition)
         from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
@@ -183,9 +183,9 @@ class TestDriveRobotPanel(unittest.TestCase):
         panel = self.panel
         # The fields start from the planner's defaults (preferences untouched).
         self.assertEqual(panel.plan_count_spin.value(), 21)
-        self.assertEqual(panel.translation_spin.value(), planning.DEFAULT_TRANSLATION)
-        self.assertEqual(panel.rotation_spin.value(), planning.DEFAULT_ROTATION)
-        self.assertEqual(panel.condition_spin.value(), planning.DEFAULT_MAX_CONDITION)
+        self.assertEqual(panel.translation_spin.value(), workspace.DEFAULT_TRANSLATION)
+        self.assertEqual(panel.rotation_spin.value(), workspace.DEFAULT_ROTATION)
+        self.assertEqual(panel.condition_spin.value(), workspace.DEFAULT_MAX_CONDITION)
         self.assertEqual(panel.criterion_combo.currentData(), planning.DEFAULT_CRITERION)
         self.assertEqual(panel.translation_spin.suffix(), " mm")
         self.assertEqual(panel.rotation_spin.suffix(), " deg")

@@ -12,7 +12,8 @@ import numpy as np
 from ThreePlanesWorkbench.core.units import ARCMIN_PER_RAD, UM_PER_MM
 from ThreePlanesWorkbench.engine.identify.unknowns import UNKNOWNS
 from ThreePlanesWorkbench.engine.measure.rotations import matrix_to_pose, pose_to_matrix
-from ThreePlanesWorkbench.engine.plan.planning import pose_sensitivity, predicted_pose_error
+from ThreePlanesWorkbench.engine.robot.error_propagation import (pose_sensitivity,
+                                                                 predicted_pose_error)
 from ThreePlanesWorkbench.engine.robot.kinematics import (UnreachablePoseError, inverse_kinematics,
                                                           within_stroke)
 
@@ -29,7 +30,7 @@ def predicted_accuracy(result, count=PREDICTION_POSES, seed=0):
     show: ``count`` poses drawn uniformly in the box of the calibration poses'
     pose vectors (the calibrated range; reproducible, ``seed``), commanded
     with the identified model's inverse kinematics, and the parameters'
-    covariance propagated to the pose reached (``planning.pose_sensitivity``;
+    covariance propagated to the pose reached (``error_propagation.pose_sensitivity``;
     the benchmark checks the prediction against the twin's truth: within 7 %).
 
     Returns a dict: ``position_um`` and ``angle_arcmin`` (RMS per axis, the
@@ -85,7 +86,7 @@ def prediction_poses(params, poses, count=PREDICTION_POSES, seed=0):
 
 
 def accuracy_summary(prediction, poses, note):
-    """The :func:`predicted_accuracy` dict of a ``planning.PoseErrorPrediction`` over
+    """The :func:`predicted_accuracy` dict of a ``error_propagation.PoseErrorPrediction`` over
     ``poses`` poses."""
     scale = np.array([UM_PER_MM] * 3 + [ARCMIN_PER_RAD] * 3)
     return {"position_um": prediction.position_rms_mm * 1e3,

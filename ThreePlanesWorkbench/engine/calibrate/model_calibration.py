@@ -27,8 +27,8 @@ from ThreePlanesWorkbench.engine.identify.models import (ExtendedModel, ModelTer
                                                          motion_state, parse_model, term_results)
 from ThreePlanesWorkbench.engine.identify.point_data import gather_points
 from ThreePlanesWorkbench.engine.identify.unknowns import UNKNOWNS, track_axes
-from ThreePlanesWorkbench.engine.plan.planning import predicted_pose_error
 from ThreePlanesWorkbench.engine.robot.drive_model import last_directions
+from ThreePlanesWorkbench.engine.robot.error_propagation import predicted_pose_error
 from ThreePlanesWorkbench.engine.robot.kinematics import UnreachablePoseError
 
 
@@ -263,7 +263,7 @@ def predicted_accuracy_model(result, count=PREDICTION_POSES, seed=0):
 
 
 def pose_error_prediction(result, desired):
-    """Predicted pose error (``planning.PoseErrorPrediction``, mm and rad) at ``desired``
+    """Predicted pose error (``error_propagation.PoseErrorPrediction``, mm and rad) at ``desired``
     (K, 4, 4) driven in order from home with the model's inverse, from the fit's
     covariance; None if unreachable. ``result`` is a :func:`calibrate_model` result."""
     terms = result.model_terms

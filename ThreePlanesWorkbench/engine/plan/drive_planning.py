@@ -10,7 +10,7 @@ the lead error do not depend on the order.
 poses (random permutations, reproducible from the generator) for the one
 that minimises the sum of the backlash's predicted variances (the order
 changes nothing else), from the full method's design Jacobian with the
-drive columns (design.model_jacobian) and every other unknown
+drive columns (design_jacobian.model_jacobian) and every other unknown
 estimated with it (the Schur complement). Only the backlash columns change
 with the order, by the direction of each motor's last move: the Jacobian is
 computed once with every motor "up" and its backlash columns masked per order.
@@ -23,7 +23,7 @@ import numpy as np
 from ThreePlanesWorkbench.engine.identify.identifiability import analyse
 from ThreePlanesWorkbench.engine.identify.models import ModelTerms
 from ThreePlanesWorkbench.engine.identify.unknowns import UNKNOWNS
-from ThreePlanesWorkbench.engine.plan.design import model_jacobian
+from ThreePlanesWorkbench.engine.plan.design_jacobian import model_jacobian
 from ThreePlanesWorkbench.engine.robot.drive_model import last_directions
 
 #: Orders tried besides the planned one.

@@ -8,7 +8,7 @@ of +-``translation`` mm along X, Y or Z, or a tilt of +-``rotation`` degrees
 about X, Y or Z of the base frame {b} (pose vectors of
 ``engine.measure.rotations.pose_to_matrix``: a turn about Z is phi, about Y theta, about X
 psi). For every candidate it adds the candidate's rows to the full method's Jacobian
-of the poses measured (``design.model_jacobian``: the probe-point layout of a CMM
+of the poses measured (``design_jacobian.model_jacobian``: the probe-point layout of a CMM
 program, at the given parameters) and measures what the candidate adds:
 
 - ``rank_after``: the rank of the column-scaled Jacobian with the pose added;
@@ -24,7 +24,7 @@ when the rank becomes full, by ``weak_gain`` otherwise. The columns are
 scaled once, by the norms of the measured and all candidate rows together,
 so that every candidate is compared on the same scale. Candidates that the
 robot cannot reach within its strokes are pulled back towards home
-(``planning.push_to_edge``); those that remain out of reach are left out.
+(``workspace.push_to_edge``); those that remain out of reach are left out.
 """
 
 from dataclasses import dataclass, field
@@ -32,9 +32,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ThreePlanesWorkbench.engine.identify.identifiability import RANK_RTOL
-from ThreePlanesWorkbench.engine.plan import design
-from ThreePlanesWorkbench.engine.plan.planning import (DEFAULT_ROTATION, DEFAULT_TRANSLATION,
-                                                       WorkspaceLimits, check_poses, push_to_edge)
+from ThreePlanesWorkbench.engine.plan import design_jacobian
+from ThreePlanesWorkbench.engine.plan.workspace import (DEFAULT_ROTATION, DEFAULT_TRANSLATION,
+                                                        WorkspaceLimits, check_poses, push_to_edge)
 
 #: The weakest determined directions besides the null space that a candidate should raise.
 WEAK_DIRECTIONS = 3
@@ -127,7 +127,7 @@ def advise_poses(params, h, translation=DEFAULT_TRANSLATION, rotation=DEFAULT_RO
     limits = WorkspaceLimits(translation=max(translation, 0.0), rotation=max(rotation, 0.0),
                              stroke=stroke)
     reached = _reachable(params, poses, limits)
-    measured, _, _ = design.model_jacobian(params, h, points_per_plane)
+    measured, _, _ = design_jacobian.model_jacobian(params, h, points_per_plane)
     measured = measured.reshape(-1, measured.shape[-1])
     n = measured.shape[1]
     kept = [k for k in range(len(poses)) if reached[k] is not None]
@@ -135,7 +135,7 @@ def advise_poses(params, h, translation=DEFAULT_TRANSLATION, rotation=DEFAULT_RO
     blocks = np.zeros((0, 0, n))
     if len(tried):
         hc = check_poses(params, tried, limits).h
-        blocks, _, _ = design.model_jacobian(params, hc, points_per_plane)
+        blocks, _, _ = design_jacobian.model_jacobian(params, hc, points_per_plane)
     # One column scale for all: the measured rows and every candidate's.
     scale = np.sqrt(np.sum(measured ** 2, axis=0) + np.sum(blocks ** 2, axis=(0, 1)))
     scale[scale == 0] = 1.0
