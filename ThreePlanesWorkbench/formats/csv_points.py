@@ -4,7 +4,7 @@ Styles read (any mix of them):
 
 - the SPEC's CSV: a header ``pose,plane,x,y,z[,i,j,k]``, columns in any order,
   further columns ignored, rows in any order (grouped by pose and plane; a
-  plane given as two or more whole blocks is warned of, see :func:`_groups`);
+  plane given as two or more whole blocks is warned of, see :data:`MIN_BLOCK_POINTS`);
   header names are matched loosely (``X [mm]``, ``meas_x``, ``Feature``,
   ``NX``... see :data:`COLUMN_NAMES`);
 - plain point exports without a header: 3 columns (x y z) or 6 (x y z i j k),
@@ -24,7 +24,6 @@ Styles read (any mix of them):
 import csv
 import io
 import re
-from itertools import repeat
 
 import numpy as np
 
@@ -34,10 +33,13 @@ from ThreePlanesWorkbench.formats.atomic import write_text_atomic
 from ThreePlanesWorkbench.formats.plane_checks import check_plane, silent_planes
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 from ThreePlanesWorkbench.core.tables import MAX_POSE
+from ThreePlanesWorkbench.formats.delimited import (decides_separator, sniff_separator,
+                                                    split_fields, split_rows)
 from ThreePlanesWorkbench.formats.file_names import label_from_name, pose_from_name
 from ThreePlanesWorkbench.formats.length_units import resolve_units, unit_scale
 from ThreePlanesWorkbench.formats.numbers import is_number, parse_number, parse_number_lines
-from ThreePlanesWorkbench.formats.text import NotUtf8, check_line_length, line_batches
+from ThreePlanesWorkbench.formats.tables import PROJECT_TABLES, project_table_kind
+from ThreePlanesWorkbench.formats.text import NotUtf8, line_batches
 
 COMMENT_PREFIXES = ("#", "//", "!", "%", "$$")
 
@@ -65,7 +67,6 @@ _ALIASES = {alias: col for col, names in COLUMN_NAMES.items() for alias in names
 _UNITS_LINE = re.compile(r"units?\s*[:=/,;\t ]\s*([A-Za-z]+)[\s,;]*", re.I)
 _UNITS_COMMENT = re.compile(r"\bunits?\s*[:=]\s*([A-Za-z]+)", re.I)
 _FORMAT_LINE = re.compile(r"XYZ(IJK)?(?:\s*[,;\t ]\s*([A-Za-z]+))?[\s,;]*", re.I)
-_DECIMAL_COMMA = re.compile(r"[+-]?\d*,\d+(?:[eE][+-]?\d+)?|[+-]?\d+")
 _HEADER_UNIT = re.compile(r"^(.*?)[\s_]*(?:[\[(]\s*([A-Za-z]+)\s*[\])]|_(mm|in|inch))$", re.I)
 
 
@@ -312,20 +313,11 @@ class _PointsParser:
         The fields of all rows are split as one list, row after row, so that a
         column is a slice of it.
         """
-        delimiter, columns = self.delimiter, self.columns
-        joined = "\n".join(lines)
-        if delimiter is None:
-            counts = set(map(len, map(str.split, lines)))
-            fields = joined.split()
-        else:
-            if '"' in joined or f"{delimiter}\n" in joined or joined.endswith(delimiter):
-                return False
-            counts = set(map(str.count, lines, repeat(delimiter)))
-            counts = {count + 1 for count in counts}
-            fields = joined.replace(delimiter, "\n").split("\n")
-        if len(counts) != 1:
+        columns = self.columns
+        split = split_rows(lines, self.delimiter)
+        if split is None:
             return False
-        width = counts.pop()
+        fields, width = split
         if width < max(self.width, 2) or (self.expected is not None and width != self.expected):
             return False
         n = len(lines)
@@ -558,37 +550,6 @@ def _blocks_agreement(lines, xyz, blocks):
             f"{blocks[0][0]}-{blocks[0][1]})")
 
 
-def decides_separator(line):
-    """Whether :func:`sniff_separator` decides on ``line`` (else it reads on): a reader
-    that streams holds the lines before it, one word each."""
-    return "\t" in line or ";" in line or "," in line or len(line.split()) > 1
-
-
-#: Tables the project writes that are not probe points: kind -> (the header names that
-#: tell it, what it is, what to give instead). A header holding all those names is not
-#: a CMM export's (no CMM names a column h4 or flatness next to x, y, z by chance).
-PROJECT_TABLES = {
-    "planes": ({"pose", "plane", "points", "flatness", "rms"},
-               "a planes table (one fitted plane per row, as `planes` writes it)",
-               " the planes were fitted to"),
-    "poses": ({"pose", "x", "y", "z", "phi", "theta", "psi"},
-              "a poses table (pose,x,y,z,phi,theta,psi, as `frames`, `fk` and `plan` "
-              "write it)", ""),
-    "motors": ({"pose", "h1", "h2", "h3", "h4", "h5", "h6"},
-               "a motor displacements table (pose,h1,...,h6: the motors input)", ""),
-}
-
-
-def project_table_kind(header):
-    """``'planes'``, ``'poses'``, ``'motors'`` or None: which table of the project a header is.
-
-    ``header`` is the list of a first row's fields (see :data:`PROJECT_TABLES`).
-    """
-    names = {h.strip().lower() for h in header}
-    return next((kind for kind, (needed, _, _) in PROJECT_TABLES.items() if needed <= names),
-                None)
-
-
 def file_table_kind(path):
     """:func:`project_table_kind` of a file's header; None when it is not one.
 
@@ -624,47 +585,6 @@ def file_table_kind(path):
 #: measurement either. (A block copied unchanged is also refused when the planes
 #: are fitted: ``engine.measure.planes`` refuses a point given twice.)
 MIN_BLOCK_POINTS = 3
-
-
-def sniff_separator(lines):
-    """``(delimiter, decimal_comma)`` of a table's text lines (no blank or comment lines).
-
-    The delimiter is that of the first line that has one: tab, semicolon,
-    comma, or None for spaces. Commas in a space-separated line of
-    decimal-comma numbers (``1,5 2,5 3,5``) are decimal marks, not separators.
-    A decimal comma is read in every style but the comma-separated one. The
-    points CSV and the motors/poses tables (``formats.tables``) share this rule.
-    """
-    delimiter = None
-    for line in lines:
-        if "\t" in line or ";" in line:
-            delimiter = "\t" if "\t" in line else ";"
-            break
-        words = line.split()
-        if "," in line:
-            if not (len(words) > 1 and all(_DECIMAL_COMMA.fullmatch(w) for w in words)):
-                delimiter = ","
-            break
-        if len(words) > 1:
-            break
-    return delimiter, delimiter != ","
-
-
-def split_fields(line, delimiter):
-    """Fields of ``line`` (stripped) for a delimiter of :func:`sniff_separator`.
-
-    Quotes are honoured as in CSV; empty fields at the end of the line are
-    dropped (exports often end every line with a separator).
-    """
-    check_line_length(line)  # the caller names the file and line
-    if delimiter is None:
-        fields = line.split()
-    else:
-        fields = next(csv.reader([line], delimiter=delimiter, skipinitialspace=True))
-    fields = [f.strip() for f in fields]
-    while len(fields) > 1 and not fields[-1]:
-        fields.pop()
-    return fields
 
 
 def _columns(header, path, line):

@@ -25,7 +25,7 @@ READERS = {
     ".qif": read_qif,
 }
 
-#: What a table of the project (``csv_points.PROJECT_TABLES``) holds, for the folder note.
+#: What a table of the project (``tables.PROJECT_TABLES``) holds, for the folder note.
 TABLE_NAMES = {"planes": "fitted planes", "poses": "poses", "motors": "motor displacements"}
 
 

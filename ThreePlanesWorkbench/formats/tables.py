@@ -4,30 +4,55 @@
 - poses:  ``pose,x,y,z,phi,theta,psi`` (mm, degrees; the platform frame in {b})
 - planes: ``pose,plane,x,y,z,i,j,k,points,flatness,rms`` (written by ``planes``)
 
-They are read with the points CSV's separators: comma, semicolon, tab or
-spaces, and a decimal comma in all but the comma-separated style. They are
-written comma-separated with decimal points.
+They are read with the points CSV's separators (``formats.delimited``): comma,
+semicolon, tab or spaces, and a decimal comma in all but the comma-separated
+style. They are written comma-separated with decimal points. A header tells
+which of them a table is (:func:`project_table_kind`), so that the points
+readers can refuse or pass over them.
 """
 
 import csv
 import io
 import math
 import re
-from itertools import repeat
 
 import numpy as np
 
 from ThreePlanesWorkbench.core.errors import InputError, quoted
 from ThreePlanesWorkbench.core.tables import MAX_POSE, PoseTable
 from ThreePlanesWorkbench.formats.atomic import write_text_atomic
-from ThreePlanesWorkbench.formats.csv_points import (decides_separator, sniff_separator,
-                                                     split_fields)
+from ThreePlanesWorkbench.formats.delimited import (decides_separator, sniff_separator,
+                                                    split_fields, split_rows)
 from ThreePlanesWorkbench.formats.numbers import parse_number_lines
 from ThreePlanesWorkbench.formats.text import NotUtf8, line_batches
 
 MOTOR_COLUMNS = ("pose", "h1", "h2", "h3", "h4", "h5", "h6")
 POSE_COLUMNS = ("pose", "x", "y", "z", "phi", "theta", "psi")
 PLANE_COLUMNS = ("pose", "plane", "x", "y", "z", "i", "j", "k", "points", "flatness", "rms")
+
+#: Tables the project writes that are not probe points: kind -> (the header names that
+#: tell it, what it is, what to give instead). A header holding all those names is not
+#: a CMM export's (no CMM names a column h4 or flatness next to x, y, z by chance).
+PROJECT_TABLES = {
+    "planes": ({"pose", "plane", "points", "flatness", "rms"},
+               "a planes table (one fitted plane per row, as `planes` writes it)",
+               " the planes were fitted to"),
+    "poses": (set(POSE_COLUMNS),
+              "a poses table (pose,x,y,z,phi,theta,psi, as `frames`, `fk` and `plan` "
+              "write it)", ""),
+    "motors": (set(MOTOR_COLUMNS),
+               "a motor displacements table (pose,h1,...,h6: the motors input)", ""),
+}
+
+
+def project_table_kind(header):
+    """``'planes'``, ``'poses'``, ``'motors'`` or None: which table of the project a header is.
+
+    ``header`` is the list of a first row's fields (see :data:`PROJECT_TABLES`).
+    """
+    names = {h.strip().lower() for h in header}
+    return next((kind for kind, (needed, _, _) in PROJECT_TABLES.items() if needed <= names),
+                None)
 
 
 def read_numeric_table(path, columns, progress=None):
@@ -131,19 +156,10 @@ class _TableParser:
         needs :meth:`_row`: quotes, a line ending in its separator, rows of different
         numbers of fields or of fewer than the header's, a pose that is not plain
         digits or is given twice, a value the batch parsing refuses."""
-        delimiter = self.delimiter
-        joined = "\n".join(lines)
-        if delimiter is None:
-            counts = set(map(len, map(str.split, lines)))
-            fields = joined.split()
-        else:
-            if '"' in joined or f"{delimiter}\n" in joined or joined.endswith(delimiter):
-                return False
-            counts = {count + 1 for count in map(str.count, lines, repeat(delimiter))}
-            fields = joined.replace(delimiter, "\n").split("\n")
-        if len(counts) != 1:
+        split = split_rows(lines, self.delimiter)
+        if split is None:
             return False
-        width = counts.pop()
+        fields, width = split
         if width < len(self.names):
             return False
         pose_text = "\n".join(map(str.strip, fields[self.index[0]::width]))
