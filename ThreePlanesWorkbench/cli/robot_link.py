@@ -18,7 +18,8 @@ from ThreePlanesWorkbench.usecases.connection import (ControllerOptions, connect
 
 
 def axis_names(text):
-    """``--axes``/``--link-axes``: "XYZABC" or "1,2,3,4,5,6" as a list of names (None: not given)."""
+    """``--axes``/``--link-axes``: "XYZABC" or "1,2,3,4,5,6" as a list of axis names (None:
+    not given)."""
     if text is None:
         return None
     return [a.strip() for a in text.split(",")] if "," in text else list(text.strip())

@@ -117,8 +117,8 @@ def _session_dry_run(args, header, paths_checked=False):
     except ValueError as exc:
         raise InputError(str(exc)) from None
     dry_run_session(header, controller, args.feed, args.timeout, paths_checked,
-                    on_move=lambda pose, target, h: print(f"# pose {pose}: {comma_numbers(target)} -> "
-                                                          f"h = {comma_numbers(h)} mm"),
+                    on_move=lambda pose, target, h: print(
+                        f"# pose {pose}: {comma_numbers(target)} -> h = {comma_numbers(h)} mm"),
                     on_reached=lambda pose: print(f"# (take the probe points of pose {pose})"))
     print(f"dry run: {len(header['plan'])} poses checked; nothing sent, no journal written",
           file=sys.stderr)

@@ -5,10 +5,6 @@ Z blue, inside an ``SoAnnotation`` so it stays visible through solids. Frames
 are (4, 4) homogeneous transforms in the document's frame (mm); Coin
 multiplies row vectors, so the matrix goes in transposed.
 
-Measured frames differ from nominal ones by micrometres; to make that visible
-a frame is drawn at ``nominal . exp(factor . log(nominal^-1 . measured))``: the
-deviation's translation and rotation vector scaled by the exaggeration factor.
-
 Labels (pose numbers, "nominal platform frame") are :class:`ScreenLabels`: placed in
 screen pixels at each redraw of the view, where the frames' origins project, so that
 they do not overlap whatever the camera (:mod:`.label_layout`).
@@ -19,7 +15,6 @@ import weakref
 
 import numpy as np
 from pivy import coin
-from scipy.spatial.transform import Rotation
 
 from ThreePlanesWorkbench.gui import label_layout
 
@@ -39,25 +34,6 @@ LABEL_BACKGROUND = (1.0, 1.0, 0.94)
 CROWD = 40
 #: Where a label not shown goes (px): far outside any viewport, so Coin culls its text.
 OFF_SCREEN = -1.0e5
-
-
-def exaggerated(nominal, measured, factor):
-    """The frame drawn for ``measured`` next to ``nominal`` with its deviation x ``factor``.
-
-    Parameters
-    ----------
-    nominal, measured : (4, 4) array
-        Frames in the same reference frame (mm).
-    factor : float
-        1 draws the measured frame itself.
-    """
-    nominal = np.asarray(nominal, float)
-    delta = np.linalg.solve(nominal, np.asarray(measured, float))
-    scaled = np.eye(4)
-    scaled[:3, :3] = Rotation.from_rotvec(
-        factor * Rotation.from_matrix(delta[:3, :3]).as_rotvec()).as_matrix()
-    scaled[:3, 3] = factor * delta[:3, 3]
-    return nominal @ scaled
 
 
 def _sb_matrix(transform):

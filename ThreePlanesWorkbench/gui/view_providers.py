@@ -40,13 +40,14 @@ import numpy as np
 from pivy import coin
 from PySide import QtCore
 
+from ThreePlanesWorkbench.document.conversions import matrix_from_placement
 from ThreePlanesWorkbench.document.robot_object import read_robot, robot_picks
-from ThreePlanesWorkbench.engine.robot.kinematics import forward_kinematics
 from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 from ThreePlanesWorkbench.gui import overlays, preferences, robot_drawing
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.panel_planes import PickPlanesPanel
 from ThreePlanesWorkbench.gui.panel_robot_definition import DefineRobotPanel
+from ThreePlanesWorkbench.usecases.overlay_frames import pose_filter, predicted_and_drawn
 
 ICONS = {"ThreePlanes::Planes": "ThreePlanes_Planes",
          "ThreePlanes::Session": "ThreePlanes_Session",
@@ -60,11 +61,6 @@ DISPLAY_MODE = "Overlay"
 COMPARE_WITH = ["Nominal", "Latest result"]
 #: Delay of a deferred redraw while the document recomputes (ms).
 RETRY_MS = 50
-
-
-def matrix(placement):
-    """(4, 4) numpy transform of a FreeCAD Placement."""
-    return np.array(placement.toMatrix().A, dtype=float).reshape(4, 4)
 
 
 def _kind(obj):
@@ -97,7 +93,7 @@ def base_in_document(obj):
     planes = _planes_of(obj)
     if planes is None or not hasattr(planes, "NominalFrame"):
         return np.eye(4)
-    return matrix(planes.NominalFrame)
+    return matrix_from_placement(planes.NominalFrame)
 
 
 def attach(obj):
@@ -235,24 +231,6 @@ def _add_float(vobj, name, group, doc, default):
     _add_property(vobj, "App::PropertyFloat", name, group, doc, default)
 
 
-def pose_filter(poses, first=0, last=-1, every=1, selected=None):
-    """Mask (N,) bool of the poses drawn, for pose numbers ``poses`` (N,) in ascending order.
-
-    Poses numbered ``first`` to ``last`` (``last`` < 0: no upper bound), of those every
-    ``every``-th in order starting with the first, and, when ``selected`` is a set of pose
-    numbers, only those in it.
-    """
-    poses = np.asarray(poses, dtype=int)
-    in_range = poses >= first
-    if last >= 0:
-        in_range &= poses <= last
-    keep = np.zeros(len(poses), dtype=bool)
-    keep[np.flatnonzero(in_range)[::max(int(every), 1)]] = True
-    if selected is not None:
-        keep &= np.isin(poses, sorted(selected))
-    return keep
-
-
 class _SelectionFollower:
     """Redraws the sessions that draw only the selected poses when the selection changes.
 
@@ -297,7 +275,7 @@ class PlanesViewProvider(OverlayViewProvider):
         if root is None:
             return
         obj, size = self.Object, self.Object.ViewObject.TriadSize
-        self._triad = self._add(overlays.Triad(matrix(obj.NominalFrame), size,
+        self._triad = self._add(overlays.Triad(matrix_from_placement(obj.NominalFrame), size,
                                                "nominal platform frame",
                                                scene=obj.Document.Name))
         for prefix in PLANE_PREFIXES:
@@ -371,7 +349,7 @@ class MeasurementViewProvider(OverlayViewProvider):
             return
         obj = self.Object
         dTb = base_in_document(obj)
-        dTm = dTb @ np.linalg.inv(matrix(obj.HomeFrame))
+        dTm = dTb @ np.linalg.inv(matrix_from_placement(obj.HomeFrame))
         self._markers = {}
         for prefix in PLANE_PREFIXES:
             points = np.array([tuple(v) for v in getattr(obj, f"{prefix}Points")]).reshape(-1, 3)
@@ -379,7 +357,7 @@ class MeasurementViewProvider(OverlayViewProvider):
                 shown = points @ dTm[:3, :3].T + dTm[:3, 3]
                 self._markers[prefix] = self._add(overlays.Markers(
                     shown, PLANE_COLOURS[prefix], preferences.get("MarkerSize")))
-        self._triad = self._add(overlays.Triad(dTb @ matrix(obj.RelativePose),
+        self._triad = self._add(overlays.Triad(dTb @ matrix_from_placement(obj.RelativePose),
                                                obj.ViewObject.TriadSize, f"pose {obj.Pose}",
                                                line_width=2.0, scene=obj.Document.Name))
 
@@ -490,16 +468,11 @@ class SessionViewProvider(ViewProvider):
             return []
         nominal = self.reference_parameters()
         h = np.array([list(m.MotorDisplacements) or [0.0] * 6 for m in measurements])
-        predicted, info = forward_kinematics(nominal, h, full_output=True)
+        measured = [matrix_from_placement(m.RelativePose) for m in measurements]
         dTb = base_in_document(obj)
-        factor = obj.ViewObject.Exaggeration
-        out = []
-        for m, bTp_nominal, ok in zip(measurements, predicted, info["converged"]):
-            if not ok:
-                continue
-            drawn = overlays.exaggerated(bTp_nominal, matrix(m.RelativePose), factor)
-            out.append((m.Pose, dTb @ bTp_nominal, dTb @ drawn))
-        return out
+        return [(measurements[k].Pose, dTb @ predicted, dTb @ drawn)
+                for k, predicted, drawn in predicted_and_drawn(nominal, h, measured,
+                                                               obj.ViewObject.Exaggeration)]
 
     def selected_poses(self):
         """Pose numbers of this session's Measurements selected in the GUI."""
