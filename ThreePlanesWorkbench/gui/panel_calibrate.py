@@ -21,8 +21,6 @@ The form is ``resources/ui/calibrate.ui``; it fits FreeCAD's default Combo View
 (264 px).
 """
 
-import math
-
 import FreeCADGui
 from PySide import QtCore, QtGui
 
@@ -31,14 +29,14 @@ from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.document import make
 from ThreePlanesWorkbench.document.make import calibration_pose_errors
 from ThreePlanesWorkbench.engine.calibrate.model_calibration import calibrate_model
-from ThreePlanesWorkbench.engine.identify.identifiability import (EQUATIONS_PER_POSE,
-                                                                  more_poses_needed)
 from ThreePlanesWorkbench.gui import preferences, session_data
 from ThreePlanesWorkbench.gui.forms import finder, load_form
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE
 from ThreePlanesWorkbench.gui.worker import TaskWorker
 from ThreePlanesWorkbench.report.tables import worst_rms_text
+from ThreePlanesWorkbench.usecases.model_options import calibration_model_options
+from ThreePlanesWorkbench.usecases.pose_shortfall import more_poses_text
 
 #: (key, text shown, tooltip): short texts, the panel is narrow
 METHODS = (("full", "full (all points)", "Ours: all probe points at once (most accurate)"),
@@ -106,27 +104,6 @@ class CalibrationJob:
                              f"{error}); please report it.")
             return
         report("succeeded", self.outcome)
-
-
-def more_poses_text(data):
-    """What the poses lack, in words ("" when they determine every unknown): how many more
-    poses at least (``engine.identify.identifiability.more_poses_needed``)."""
-    if not data:
-        return ""
-    if "per_link" in data:  # the paper's method: each pose adds one equation per link
-        needed = max((link["free_parameters"] - link["rank"] for link in data["per_link"]),
-                     default=0)
-        adds = "one equation per link"
-    elif data.get("rank") is not None and data.get("unknowns") is not None:
-        needed = more_poses_needed(data["rank"], data["unknowns"])
-        adds = f"at most {EQUATIONS_PER_POSE} equations"
-    else:
-        return ""
-    if needed <= 0:
-        return ""
-    poses = "1 more pose is" if needed == 1 else f"{needed} more poses are"
-    return (f"At least {poses} needed (each pose adds {adds}), moving the links differently "
-            f"from the poses measured (Drive the robot: Plan poses).")
 
 
 def predicted_text(prediction):
@@ -242,34 +219,8 @@ class CalibratePanel:
     def model_options(self):
         """``calibrate_model``'s model, screw_pitch_mm and gravity from the fields;
         InputError naming the field that cannot be used."""
-        model = self.model_combo.currentData()
-        options = {"model": model}
-        if model == "geometric":
-            return options
-        if self.method() != "full":
-            raise InputError("the drive and compliance terms need the full method "
-                             "(Method: full)")
-        if "drive" in model:
-            text = self.pitch_edit.text().strip().replace(",", ".")
-            try:
-                pitch = float(text)
-            except ValueError:
-                pitch = float("nan")
-            if not math.isfinite(pitch) or pitch <= 0:
-                raise InputError(f"Pitch {text!r}: give the screw pitch in mm (a positive "
-                                 f"number) for the drive term")
-            options["screw_pitch_mm"] = pitch
-        if "compliance" in model:
-            text = self.gravity_edit.text().strip()
-            try:
-                gravity = [float(v) for v in text.split(",")]
-            except ValueError:
-                gravity = []
-            if len(gravity) != 3 or not all(map(math.isfinite, gravity)) or not any(gravity):
-                raise InputError(f"Gravity {text!r}: give gravity's direction in the base "
-                                 f"frame as GX,GY,GZ (the paper's set-up: 0,-1,0)")
-            options["gravity"] = gravity
-        return options
+        return calibration_model_options(self.model_combo.currentData(), self.method(),
+                                         self.pitch_edit.text(), self.gravity_edit.text())
 
     def run(self):
         """Start the calibration in a worker thread (returns at once)."""
