@@ -5,7 +5,7 @@ Run: /usr/bin/python3 benchmarks/bench_models.py [--twins N] [--poses K]
 Per twin (seed s): the geometry, CMM frame and planes of make_twin(s), 60
 poses plus home (the issue's campaign), 4 points per plane, 1 um noise; held
 out: 50 random desired poses driven in order from home with each parameter
-set's inverse (engine/identify/models.model_inverse_kinematics, the
+set's inverse (engine/identify/model_kinematics.model_inverse_kinematics, the
 drive model's inverse sequence aware), the TRUE pose reached (the twin's own
 solver, drives and loaded links included) against the desired one; the
 figure is the 3D position RMS over all held-out poses of all twins (um),
@@ -45,7 +45,8 @@ import numpy as np
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.engine.calibrate.model_calibration import (calibrate_model,
                                                                      pose_error_prediction)
-from ThreePlanesWorkbench.engine.identify.models import model_inverse_kinematics, models_of
+from ThreePlanesWorkbench.engine.identify.model_kinematics import (model_inverse_kinematics,
+                                                                   models_of)
 from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
 from ThreePlanesWorkbench.engine.simulate.twin import DigitalTwin
 from ThreePlanesWorkbench.engine.simulate.twin_effects import (make_effects_twin, random_drives,

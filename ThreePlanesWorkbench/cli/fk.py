@@ -9,12 +9,13 @@ displacements outside a stroke given in the parameters are warned about.
 With a drive model or a compliance term in the parameters (``calibrate
 --model``), the rows are commands driven in order from home (reached moving
 negative): the carriages are where the drive model puts them, the links
-shortened under the load (engine/identify/models.model_forward_kinematics).
+shortened under the load (engine/identify/model_kinematics.model_forward_kinematics).
 """
 
 import numpy as np
 
-from ThreePlanesWorkbench.engine.identify.models import model_forward_kinematics, models_of
+from ThreePlanesWorkbench.engine.identify.model_kinematics import (model_forward_kinematics,
+                                                                   models_of)
 from ThreePlanesWorkbench.engine.measure.rotations import matrix_to_pose
 from ThreePlanesWorkbench.engine.robot.drive_model import last_directions
 from ThreePlanesWorkbench.engine.robot.kinematics import (forward_kinematics, outside_stroke_text,

@@ -11,12 +11,13 @@ the JSON keys ``drive_model``, ``compliance_model``) give the commands that
 put the loaded robot's carriages where the geometry wants them: the rows are
 the order the poses will be driven in, from home reached moving negative,
 and the drive model is inverted row by row with the direction of each
-motor's move (engine/identify/models.model_inverse_kinematics).
+motor's move (engine/identify/model_kinematics.model_inverse_kinematics).
 """
 
 import numpy as np
 
-from ThreePlanesWorkbench.engine.identify.models import model_inverse_kinematics, models_of
+from ThreePlanesWorkbench.engine.identify.model_kinematics import (model_inverse_kinematics,
+                                                                   models_of)
 from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
 from ThreePlanesWorkbench.engine.robot.kinematics import (UnreachablePoseError,
                                                           outside_stroke_text, within_stroke)

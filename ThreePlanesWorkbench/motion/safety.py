@@ -18,7 +18,8 @@ A refused move raises :class:`MoveRefused`, an :class:`InputError` (exit status
 import numpy as np
 
 from ThreePlanesWorkbench.core.units import LINKS
-from ThreePlanesWorkbench.engine.identify.models import model_inverse_kinematics, models_of
+from ThreePlanesWorkbench.engine.identify.model_kinematics import (model_inverse_kinematics,
+                                                                   models_of)
 from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
 from ThreePlanesWorkbench.engine.robot.kinematics import (UnreachablePoseError, forward_kinematics,
                                                           inverse_kinematics)

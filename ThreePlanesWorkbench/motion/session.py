@@ -48,7 +48,7 @@ from ThreePlanesWorkbench.motion.controller import move_timeout
 from ThreePlanesWorkbench.motion.faults import ConnectionLost, ControllerStateError, MotionFault
 from ThreePlanesWorkbench.motion.journal import planes_record, timestamp
 from ThreePlanesWorkbench.motion.safety import MoveRefused, check_path, displacements_for_poses
-from ThreePlanesWorkbench.engine.identify.models import models_of
+from ThreePlanesWorkbench.engine.identify.model_kinematics import models_of
 
 
 class PositionLost(ControllerStateError):

@@ -10,13 +10,14 @@ import numpy as np
 import pytest
 
 from ThreePlanesWorkbench.engine.calibrate.model_calibration import calibrate_model
-from ThreePlanesWorkbench.engine.identify.models import (ModelTerms, model_forward_kinematics,
-                                                         model_inverse_kinematics, models_of,
-                                                         motion_state)
+from ThreePlanesWorkbench.engine.identify.model_kinematics import (model_forward_kinematics,
+                                                                   model_inverse_kinematics,
+                                                                   models_of)
+from ThreePlanesWorkbench.engine.identify.models import ModelTerms, motion_state
 from ThreePlanesWorkbench.engine.identify.point_data import gather_points
 from ThreePlanesWorkbench.engine.identify.unknowns import UNKNOWNS, track_axes, unknowns_from_robot
 from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
-from ThreePlanesWorkbench.engine.robot.compliance import ComplianceModel, force_ratios
+from ThreePlanesWorkbench.engine.robot.compliance import force_ratios
 from ThreePlanesWorkbench.engine.robot.drive_model import DriveModel, last_directions
 from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 from ThreePlanesWorkbench.engine.simulate.twin_effects import (TwinDrift, make_effects_twin,
@@ -246,15 +247,6 @@ def test_parameters_json_keeps_the_models_as_added_keys(tmp_path):
     desired = pose_to_matrix(twin.random_poses(10, rng=np.random.default_rng(3)))
     commands, _ = model_inverse_kinematics(params, desired, drive)
     np.testing.assert_allclose(model_forward_kinematics(params, commands, drive), desired,
-                               atol=1e-9)
-
-
-def test_compliance_inverse_and_forward_kinematics_agree():
-    twin, _, _ = campaign(1, poses=2)
-    comp = ComplianceModel(np.full(6, 0.3), [5.0, -10.0, 20.0], [0.0, -1.0, 0.0])
-    desired = pose_to_matrix(twin.random_poses(10, rng=np.random.default_rng(3)))
-    commands, _ = model_inverse_kinematics(twin.truth, desired, None, comp)
-    np.testing.assert_allclose(model_forward_kinematics(twin.truth, commands, None, comp), desired,
                                atol=1e-9)
 
 

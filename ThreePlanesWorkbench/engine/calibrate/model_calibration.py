@@ -21,10 +21,11 @@ from ThreePlanesWorkbench.engine.calibrate.accuracy_prediction import (PREDICTIO
                                                                        unpredictable)
 from ThreePlanesWorkbench.engine.calibrate.calibration import calibrate
 from ThreePlanesWorkbench.engine.identify.adequacy import assess
+from ThreePlanesWorkbench.engine.identify.model_kinematics import (model_inverse_kinematics,
+                                                                   models_of)
 from ThreePlanesWorkbench.engine.identify.models import (ExtendedModel, ModelTerms,
-                                                         model_inverse_kinematics,
-                                                         model_pose_sensitivity, models_of,
-                                                         motion_state, parse_model, term_results)
+                                                         model_pose_sensitivity, motion_state,
+                                                         parse_model, term_results)
 from ThreePlanesWorkbench.engine.identify.point_data import gather_points
 from ThreePlanesWorkbench.engine.identify.unknowns import UNKNOWNS, track_axes
 from ThreePlanesWorkbench.engine.robot.drive_model import last_directions

@@ -35,6 +35,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from ThreePlanesWorkbench.engine.identify.full_model import FullModel, through_poses
+from ThreePlanesWorkbench.engine.identify.model_kinematics import LOADED_ITERATIONS
 from ThreePlanesWorkbench.engine.identify.unknowns import ROBOT_UNKNOWNS, UNKNOWNS
 from ThreePlanesWorkbench.engine.robot import kinematics
 from ThreePlanesWorkbench.engine.robot.compliance import (ComplianceModel,
@@ -44,9 +45,6 @@ from ThreePlanesWorkbench.engine.robot.drive_model import DriveModel, last_direc
 #: The names of ``calibrate --model``.
 MODEL_TERMS = ("geometric", "drive", "compliance")
 DRIFT_UNKNOWNS = 6
-#: Iterations of the loaded forward kinematics (the shortening's change with the pose
-#: is 1e-4 of it per iteration).
-LOADED_ITERATIONS = 3
 
 
 def parse_model(text):
@@ -339,48 +337,6 @@ def term_results(terms, x, covariance):
     return summary, keys
 
 
-def models_of(params):
-    """(DriveModel or None, ComplianceModel or None) a parameters file holds (added keys)."""
-    drive = compliance = None
-    if "drive_model" in params.extra:
-        drive = DriveModel.from_dict(params.extra["drive_model"])
-    if "compliance_model" in params.extra:
-        compliance = ComplianceModel.from_dict(params.extra["compliance_model"])
-    return drive, compliance
-
-
-def model_inverse_kinematics(params, T, drive=None, compliance=None, start=None, up=None):
-    """Commands (K, 6) that put the robot with these models at poses T (K, 4, 4), driven in
-    row order from where it stands (``start``, ``up``: :meth:`DriveModel.commands_for`;
-    default home): the rigid IK, the loaded links' shift, the drive's inverse.
-
-    Returns ``(commands, consistent)`` (:meth:`DriveModel.commands_for`; all True
-    without a drive model).
-    """
-    T = np.asarray(T, dtype=float).reshape(-1, 4, 4)
-    rigid = kinematics.inverse_kinematics(params, T)
-    carriage = rigid
-    if compliance is not None:
-        delta = compliance.shortening(params, T)
-        # The loaded link closes where the rigid one would need ``shift`` more.
-        carriage = rigid - length_change_to_displacement(params, T, rigid, delta)
-    if drive is None:
-        return carriage, np.ones(carriage.shape, dtype=bool)
-    return drive.commands_for(carriage, start, up)
-
-
-def model_forward_kinematics(params, commands, drive=None, compliance=None):
-    """Poses (K, 4, 4) of commands (K, 6) driven in row order from home, with the models."""
-    commands = np.atleast_2d(np.asarray(commands, dtype=float))
-    c = commands if drive is None else drive.carriage(commands, last_directions(commands))
-    T = kinematics.forward_kinematics(params, c)
-    if compliance is not None:
-        for _ in range(LOADED_ITERATIONS):
-            shift = length_change_to_displacement(params, T, c, compliance.shortening(params, T))
-            T = kinematics.forward_kinematics(params, c + shift, T0=T)
-    return T
-
-
 def model_pose_sensitivity(model, x, T):
     """d(pose twist)/d(unknowns) (K, 6, n) at fixed commands, every unknown of the fit
     (frame, plane and drift columns zero: they do not move the robot)."""
@@ -393,5 +349,4 @@ def model_pose_sensitivity(model, x, T):
 
 
 __all__ = ["ModelTerms", "ExtendedModel", "MODEL_TERMS", "parse_model", "motion_state",
-           "term_results", "models_of", "model_inverse_kinematics", "model_forward_kinematics",
-           "model_pose_sensitivity"]
+           "term_results", "model_pose_sensitivity"]
