@@ -37,7 +37,8 @@ from ThreePlanesWorkbench.engine.identify import seed
 from ThreePlanesWorkbench.engine.identify.unknowns import UNKNOWNS
 from ThreePlanesWorkbench.engine.simulate import twin as twin_module
 from ThreePlanesWorkbench.engine.verify import verification
-from ThreePlanesWorkbench.formats.atomic import all_or_none, make_folder
+from ThreePlanesWorkbench.formats.atomic import all_or_none
+from ThreePlanesWorkbench.formats.output_paths import make_folder
 from ThreePlanesWorkbench.formats.csv_points import write_points_csv
 from ThreePlanesWorkbench.formats.tables import write_motors
 from ThreePlanesWorkbench.report import html as report_html

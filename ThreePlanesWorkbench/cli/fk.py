@@ -21,7 +21,7 @@ from ThreePlanesWorkbench.engine.robot.drive_model import last_directions
 from ThreePlanesWorkbench.engine.robot.kinematics import (forward_kinematics, outside_stroke_text,
                                                           within_stroke)
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.formats.atomic import check_not_input
+from ThreePlanesWorkbench.formats.output_paths import check_not_input
 from ThreePlanesWorkbench.formats.tables import read_motors, write_poses
 from ThreePlanesWorkbench.usecases.parameter_files import read_parameters
 

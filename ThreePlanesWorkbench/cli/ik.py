@@ -22,7 +22,7 @@ from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
 from ThreePlanesWorkbench.engine.robot.kinematics import (UnreachablePoseError,
                                                           outside_stroke_text, within_stroke)
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.formats.atomic import check_not_input
+from ThreePlanesWorkbench.formats.output_paths import check_not_input
 from ThreePlanesWorkbench.formats.tables import read_poses, write_motors
 from ThreePlanesWorkbench.usecases.parameter_files import read_parameters
 

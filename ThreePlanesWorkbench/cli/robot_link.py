@@ -9,7 +9,7 @@ Shared by ``robot move``/``home`` (cli/robot.py) and ``robot session``
 import sys
 
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.formats.atomic import check_writable
+from ThreePlanesWorkbench.formats.output_paths import check_writable
 from ThreePlanesWorkbench.motion import dialects
 from ThreePlanesWorkbench.motion.controller import DryRunController
 from ThreePlanesWorkbench.motion.serial_link import TrafficLog

@@ -15,7 +15,7 @@ from ThreePlanesWorkbench.cli.robot_link import (comma_numbers, connect, control
 from ThreePlanesWorkbench.cli.stop_signals import StopOnSignals
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import parse_plane_map
-from ThreePlanesWorkbench.formats.atomic import check_writable
+from ThreePlanesWorkbench.formats.output_paths import check_writable
 from ThreePlanesWorkbench.motion import dialects
 from ThreePlanesWorkbench.motion.controller import DryRunController
 from ThreePlanesWorkbench.motion.faults import MotionFault

@@ -16,7 +16,7 @@ from ThreePlanesWorkbench.engine.identify.identifiability import (EQUATIONS_PER_
                                                                   more_poses_needed)
 from ThreePlanesWorkbench.engine.plan import planning, workspace
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.formats.atomic import check_writable
+from ThreePlanesWorkbench.formats.output_paths import check_writable
 from ThreePlanesWorkbench.formats.tables import write_poses
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE
 from ThreePlanesWorkbench.usecases import session_files

@@ -11,12 +11,12 @@
 
 import os
 
-from ThreePlanesWorkbench.formats.atomic import check_folder, check_not_input, check_writable
+from ThreePlanesWorkbench.formats.output_paths import check_folder, check_not_input, check_writable
 from ThreePlanesWorkbench.formats.load import read_from_folder
 
 
 def check_outputs_spare_inputs(outputs, inputs):
-    """``formats.atomic.check_not_input`` with the folder rule of probe points
+    """``formats.output_paths.check_not_input`` with the folder rule of probe points
     (``--points DIR``, ``--cmm watch:DIR``): the one check of every job on its outputs."""
     check_not_input(outputs, inputs, folder_reads=read_from_folder)
 

@@ -4,7 +4,8 @@ import json
 import os
 
 from ThreePlanesWorkbench.engine.robot.params import RobotParameters
-from ThreePlanesWorkbench.formats.atomic import all_or_none, make_folder, write_text_atomic
+from ThreePlanesWorkbench.formats.atomic import all_or_none, write_text_atomic
+from ThreePlanesWorkbench.formats.output_paths import make_folder
 from ThreePlanesWorkbench.report.html import write_report
 from ThreePlanesWorkbench.report.plots import FIGURES
 from ThreePlanesWorkbench.usecases.outputs import check_output_folder

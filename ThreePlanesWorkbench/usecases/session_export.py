@@ -3,7 +3,8 @@
 from ThreePlanesWorkbench.core.diagnostics import collector
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import Measurements
-from ThreePlanesWorkbench.formats.atomic import all_or_none, make_folder
+from ThreePlanesWorkbench.formats.atomic import all_or_none
+from ThreePlanesWorkbench.formats.output_paths import make_folder
 from ThreePlanesWorkbench.formats.csv_points import write_points_csv
 from ThreePlanesWorkbench.formats.tables import write_motors, write_poses
 from ThreePlanesWorkbench.usecases.outputs import check_output_folder, folder_files

@@ -39,7 +39,8 @@ from cli_runner import run_cli
 
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats import atomic
-from ThreePlanesWorkbench.formats.atomic import all_or_none, check_not_input
+from ThreePlanesWorkbench.formats.atomic import all_or_none
+from ThreePlanesWorkbench.formats.output_paths import check_not_input, check_writable
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 PYTHON = "/usr/bin/python3"
@@ -668,9 +669,9 @@ def test_a_name_the_temporary_file_cannot_carry_is_refused_before_work(tmp_path)
     longest = os.pathconf(tmp_path, "PC_NAME_MAX") - atomic.TEMPORARY_NAME_EXTRA
     too_long = str(tmp_path / ("p" * (longest - 4) + "x.json"))
     with pytest.raises(InputError, match="temporary file beside it"):
-        atomic.check_writable(too_long)
+        check_writable(too_long)
     fits = str(tmp_path / ("p" * (longest - 5) + ".json"))
-    atomic.check_writable(fits)
+    check_writable(fits)
     atomic.write_text_atomic(fits, "{}\n")
     with open(fits, encoding="utf-8") as f:
         assert f.read() == "{}\n"
