@@ -60,10 +60,10 @@ def render(view, name):
 def bench(size, twin, out):
     measurements, motors = campaign(twin, size)
     doc = FreeCAD.newDocument(f"BenchOverlays{size}")
-    session = make.make_session(doc, twin.nominal, nominal_source="twin")
+    session = make_session.make_session(doc, twin.nominal, nominal_source="twin")
     vp, vobj = session.ViewObject.Proxy, session.ViewObject
     t = time.perf_counter()
-    created = make.import_measurements(session, measurements, motors)
+    created = make_measurements.import_measurements(session, measurements, motors)
     for measurement in created:          # as the import panels do
         measurement.ViewObject.Visibility = False
     Gui.updateGui()                      # the deferred redraws run
@@ -111,7 +111,7 @@ else:  # inside FreeCAD's GUI
     import numpy as np
     from pivy import coin
 
-    from ThreePlanesWorkbench.document import make
+    from ThreePlanesWorkbench.document import make_measurements, make_session
     from ThreePlanesWorkbench.engine.simulate.twin import make_twin
     from ThreePlanesWorkbench.gui import view_hook
     # The private HOME has no addon, so InitGui.py did not run: give the objects their

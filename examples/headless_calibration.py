@@ -46,9 +46,9 @@ def _find_workbench():
 def _robot_of(doc, planes, label, path):
     """The document's Robot object (``label`` chooses among several), or one bound to a
     model drawn by the naming convention."""
-    from ThreePlanesWorkbench.document import make, make_robot
+    from ThreePlanesWorkbench.document import kinds, make_robot
     from ThreePlanesWorkbench.core.errors import InputError
-    robots = make.find(doc, "ThreePlanes::Robot")
+    robots = kinds.find(doc, "ThreePlanes::Robot")
     if label:
         robots = [r for r in robots if r.Label == label]
         if len(robots) != 1:
@@ -64,8 +64,9 @@ def _robot_of(doc, planes, label, path):
 def main():
     _find_workbench()
     import FreeCAD
-    from ThreePlanesWorkbench.document import make
-    from ThreePlanesWorkbench.document.objects import kind_of
+    from ThreePlanesWorkbench.document import (make_measurements, make_result, make_session,
+                                               session_contents)
+    from ThreePlanesWorkbench.document.kinds import kind_of
     from ThreePlanesWorkbench.document.save import save_document
     from ThreePlanesWorkbench.engine.calibrate.calibration import calibrate
     from ThreePlanesWorkbench.core.errors import InputError
@@ -122,17 +123,17 @@ def main():
             nominal = read_parameters(env["TP_NOMINAL"])
             source = env["TP_NOMINAL"]
 
-        session = make.make_session(doc, nominal, planes=planes, nominal_source=source,
-                                    plane_map=plane_text, probe_radius=probe_radius,
-                                    method=method, robot=robot)
-        nominal = make.session_nominal(session)
-        make.import_files(session, env["TP_POINTS"].split(":"), env["TP_MOTORS"])
-        calibration = calibrate(nominal, make.session_measurements(session),
-                                make.session_motors(session), method=method,
+        session = make_session.make_session(doc, nominal, planes=planes, nominal_source=source,
+                                            plane_map=plane_text, probe_radius=probe_radius,
+                                            method=method, robot=robot)
+        nominal = session_contents.session_nominal(session)
+        make_measurements.import_files(session, env["TP_POINTS"].split(":"), env["TP_MOTORS"])
+        calibration = calibrate(nominal, session_contents.session_measurements(session),
+                                session_contents.session_motors(session), method=method,
                                 motors_source=env["TP_MOTORS"])
-        errors = make.calibration_pose_errors(nominal, calibration)
-        result = make.make_result(session, calibration, nominal, pose_errors=errors,
-                                  warnings=said)
+        errors = make_result.calibration_pose_errors(nominal, calibration)
+        result = make_result.make_result(session, calibration, nominal, pose_errors=errors,
+                                         warnings=said)
         data = ReportData(nominal=nominal, identified=calibration.params,
                           errors_before=errors["before"], errors_after=errors["after"],
                           std=calibration.std, pose_numbers=errors["pose_numbers"],

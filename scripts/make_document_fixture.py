@@ -27,7 +27,8 @@ if ROOT not in sys.path:
 
 import numpy as np  # after the checkout is on sys.path, like the package
 
-from ThreePlanesWorkbench.document import demo_model, make, make_robot
+from ThreePlanesWorkbench.document import (calibrate_session, demo_model, make_measurements,
+                                           make_planes, make_robot, make_session)
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 
 DATA = os.path.join(ROOT, "tests", "document", "data")
@@ -39,13 +40,13 @@ def build(doc):
     twin = make_twin(seed=7)
     built = demo_model.build_robot(doc, twin.nominal, dTb=twin.mTb)
     ee, faces = built["end_effector"], built["faces"]
-    planes = make.make_planes(doc, *[(ee, faces[n]) for n in ("alpha", "beta", "gamma")])
+    planes = make_planes.make_planes(doc, *[(ee, faces[n]) for n in ("alpha", "beta", "gamma")])
     picks = make_robot.picks_from_naming_convention(doc, container=built["robot"])
     robot = make_robot.make_robot(doc, planes, picks)
     h = twin.calibration_motors(POSES)
-    session = make.make_session(doc, twin.nominal, planes=planes, method="seed")
-    make.import_measurements(session, twin.measure(h), (np.arange(len(h)), h))
-    result = make.calibrate_session(session)
+    session = make_session.make_session(doc, twin.nominal, planes=planes, method="seed")
+    make_measurements.import_measurements(session, twin.measure(h), (np.arange(len(h)), h))
+    result = calibrate_session.calibrate_session(session)
     return [planes, robot, session, result]
 
 

@@ -95,7 +95,8 @@ def _document_layer():
     """The document modules the demo uses. Loaded late on purpose: they import FreeCAD,
     which :func:`import_freecad` has to find first."""
     return tuple(importlib.import_module(f"ThreePlanesWorkbench.document.{name}")
-                 for name in ("demo_model", "make", "make_robot", "save"))
+                 for name in ("demo_model", "make_planes", "make_robot", "make_session",
+                              "session_contents", "make_measurements", "make_result", "save"))
 
 
 def _say(text):
@@ -144,19 +145,20 @@ def _run(args, diagnostics):
     check_output_folder(out, OUTPUT_FILES + tuple(f for f, *_ in report_plots.FIGURES)
                         + (report_plots.PATTERN_FIGURE[0],))
     FreeCAD = import_freecad()
-    demo_model, make, make_robot, save = _document_layer()
+    (demo_model, make_planes, make_robot, make_session, session_contents, make_measurements,
+     make_result, save) = _document_layer()
 
     _say(f"FreeCAD {'.'.join(FreeCAD.Version()[:3])}: building the default robot and its "
          f"end-effector")
     doc = FreeCAD.newDocument("calibration")
     built = demo_model.build_robot(doc, twin.nominal, dTb=twin.mTb)
     ee, faces = built["end_effector"], built["faces"]
-    planes = make.make_planes(doc, (ee, faces["alpha"]), (ee, faces["beta"]),
-                              (ee, faces["gamma"]))
+    planes = make_planes.make_planes(doc, (ee, faces["alpha"]), (ee, faces["beta"]),
+                                     (ee, faces["gamma"]))
     robot = make_robot.make_robot(
         doc, planes, make_robot.picks_from_naming_convention(doc, container=built["robot"]))
-    session = make.make_session(doc, None, robot=robot, method=args.method)
-    nominal = make.session_nominal(session)
+    session = make_session.make_session(doc, None, robot=robot, method=args.method)
+    nominal = session_contents.session_nominal(session)
     drift = np.max(np.abs(nominal.to_vector() - twin.nominal.to_vector()))
     _say(f"nominal parameters from the Robot bound to the CAD model (largest difference from "
          f"the embedded default: {drift:.1e} mm; conditioning at home {robot.Condition:.2f}); "
@@ -166,7 +168,7 @@ def _run(args, diagnostics):
     h = twin.calibration_motors(args.poses)
     pose_numbers = np.arange(len(h))
     measurements = twin.measure(h)
-    make.import_measurements(session, measurements, (pose_numbers, h))
+    make_measurements.import_measurements(session, measurements, (pose_numbers, h))
     _say(f"digital twin measured at home and {args.poses} poses "
          f"({twin.points_per_plane} points per plane in the {twin.layout} layout, "
          f"noise {args.noise_um:g} um)")
@@ -180,8 +182,8 @@ def _run(args, diagnostics):
             _say(f"  calibrating {fraction:4.0%} {message}")
 
     t0 = time.time()
-    calibration = calibrate_model(nominal, make.session_measurements(session),
-                                  make.session_motors(session), method=args.method,
+    calibration = calibrate_model(nominal, session_contents.session_measurements(session),
+                                  session_contents.session_motors(session), method=args.method,
                                   progress=progress, diagnostics=diagnostics)
     calibrate_seconds = time.time() - t0
     _say(f"calibrated ({calibration.method}) in {calibrate_seconds:.2f} s")
@@ -200,7 +202,7 @@ def _run(args, diagnostics):
     errors = {"kind": "verification", "pose_numbers": list(range(1, len(desired) + 1)),
               "desired": desired, "before": runs["before"].errors,
               "after": runs["after"].errors}
-    result = make.make_result(session, calibration, nominal, pose_errors=errors)
+    result = make_result.make_result(session, calibration, nominal, pose_errors=errors)
 
     data = report_html.ReportData(
         nominal=nominal, identified=calibration.params, errors_before=errors["before"],

@@ -25,7 +25,7 @@ import numpy as np
 import Part
 
 import FreeCAD
-from ThreePlanesWorkbench.document.make import transaction
+from ThreePlanesWorkbench.document.changes import transaction
 from ThreePlanesWorkbench.document.conversions import placement_from_matrix, vector
 from ThreePlanesWorkbench.engine.simulate import plane_corner as twin_design
 from ThreePlanesWorkbench.core.errors import InputError

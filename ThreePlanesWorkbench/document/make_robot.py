@@ -1,12 +1,12 @@
-"""Make-functions of the ``ThreePlanes::Robot`` object (one transaction each, as in :mod:`.make`).
+"""Make-functions of the ``ThreePlanes::Robot`` object (one transaction each, :mod:`.changes`).
 
 Typical use (``freecadcmd``), with the robot's features picked from an
 imported STEP assembly or filled from the naming convention::
 
-    from ThreePlanesWorkbench.document import make, make_robot
+    from ThreePlanesWorkbench.document import make_robot, make_session
     picks = make_robot.picks_from_naming_convention(doc, container=robot_part)
     robot = make_robot.make_robot(doc, planes, picks)       # NominalJson, Problems
-    session = make.make_session(doc, None, planes=planes, robot=robot)
+    session = make_session.make_session(doc, None, planes=planes, robot=robot)
 
 A link's features are given as :class:`~.robot_object.LinkPicks`: ``(object,
 "Element")`` pairs, ``""`` for a whole object (a datum point, a sphere, a
@@ -15,11 +15,12 @@ track line).
 
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.document import cad_nominal
-from ThreePlanesWorkbench.document.make import _new, transaction
-from ThreePlanesWorkbench.document.objects import PlanesProxy, require_kind
+from ThreePlanesWorkbench.document.changes import new_object, transaction
+from ThreePlanesWorkbench.document.kinds import require_kind
+from ThreePlanesWorkbench.document.objects import PlanesProxy
 from ThreePlanesWorkbench.document.robot_object import (LENGTH_SOURCES, ROBOT_TYPE, LinkPicks,
                                                         RobotProxy, link_property, point_of,
-                                                        robot_nominal, robot_picks, track_of)
+                                                        track_of)
 from ThreePlanesWorkbench.engine.robot.params import LINKS
 
 
@@ -60,7 +61,7 @@ def make_robot(doc, planes, picks, label="Robot definition"):
     """
     require_kind(planes, PlanesProxy.Type)
     with transaction(doc, "Define the robot"):
-        robot = _new(doc, "App::FeaturePython", RobotProxy, "Robot", label)
+        robot = new_object(doc, "App::FeaturePython", RobotProxy, "Robot", label)
         robot.Planes = planes
         _write_picks(robot, picks)
         _recompute_robot(robot)
@@ -141,5 +142,4 @@ def _sheet_aliases(objects):
     return found
 
 
-__all__ = ["make_robot", "set_robot", "picks_from_naming_convention", "robot_nominal",
-           "robot_picks", "LinkPicks"]
+__all__ = ["make_robot", "set_robot", "picks_from_naming_convention"]

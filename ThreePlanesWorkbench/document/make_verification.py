@@ -12,9 +12,10 @@ them as a Verification object with its Table II spreadsheet::
 import json
 
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.document.make import (_new, _recompute, _sheet, _table_two_cells,
-                                                transaction)
-from ThreePlanesWorkbench.document.objects import ResultProxy, VerificationProxy, require_kind
+from ThreePlanesWorkbench.document import sheets
+from ThreePlanesWorkbench.document.changes import new_object, recompute_checked, transaction
+from ThreePlanesWorkbench.document.kinds import require_kind
+from ThreePlanesWorkbench.document.objects import ResultProxy, VerificationProxy
 from ThreePlanesWorkbench.report import tables
 from ThreePlanesWorkbench.usecases.verify import verify_campaign
 
@@ -50,8 +51,8 @@ def make_verification(result, desired, before_points, after_points, plane_map=No
     rows = tables.table_two_rows(before.errors, after.errors)
     doc = result.Document
     with transaction(doc, f"Verify {result.Label}"):
-        obj = _new(doc, "App::DocumentObjectGroupPython", VerificationProxy, "Verification",
-                   label or f"Verification of {result.Label}")
+        obj = new_object(doc, "App::DocumentObjectGroupPython", VerificationProxy, "Verification",
+                         label or f"Verification of {result.Label}")
         obj.Result = result
         obj.DesiredPoses = str(desired)
         obj.BeforePoints = [str(p) for p in before_points]
@@ -65,10 +66,10 @@ def make_verification(result, desired, before_points, after_points, plane_map=No
             "before": before.errors.tolist(), "after": after.errors.tolist()})
         obj.RmsBefore = [row[2] for row in rows]
         obj.RmsAfter = [row[3] for row in rows]
-        obj.TableII = _sheet(doc, "TableII", f"{obj.Label} Table II",
-                             _table_two_cells(rows, "verification poses"))
+        obj.TableII = sheets.add_sheet(doc, "TableII", f"{obj.Label} Table II",
+                                       sheets.table_two_cells(rows, "verification poses"))
         obj.addObject(obj.TableII)
         if session is not None:
             session.addObject(obj)
-        _recompute(doc, [obj, obj.TableII])
+        recompute_checked(doc, [obj, obj.TableII])
     return obj

@@ -4,7 +4,7 @@ Every object is a Python feature whose proxy ``Type`` is ``ThreePlanes::<Kind>``
 (SPEC.md section 4). Proxies hold no data of their own: everything lives in
 properties, so a FreeCAD without the workbench still opens the file and reads
 the values (the proxy is then missing, the properties are not). The objects
-are created by the make-functions of :mod:`ThreePlanesWorkbench.document.make`.
+are created by the make-functions (``document/make_<kind>.py``, :mod:`.changes`).
 
 Kinds and their properties (lengths in mm, angles in degrees, frames named
 as in the SPEC; the document's own coordinates are written {d}):
@@ -63,7 +63,6 @@ editor, each shown in words by a read-only summary its proxy keeps up to date
 import FreeCAD
 import numpy as np
 
-from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.document import geometry, view_hook
 from ThreePlanesWorkbench.document.conversions import (matrix_from_placement,
                                                        placement_from_matrix, vector)
@@ -289,7 +288,7 @@ def _finite_or(value, fallback):
 
 
 class ResultProxy(_Proxy):
-    """The outcome of a calibration (filled once by ``make.make_result``)."""
+    """The outcome of a calibration (filled once by ``make_result.make_result``)."""
 
     Type = "ThreePlanes::Result"
     summaries = {"ParametersJson": ("IdentifiedParameters", parameter_lines),
@@ -392,18 +391,3 @@ class VerificationProxy(_Proxy):
 #: Proxy class by kind, for the make-functions.
 PROXIES = {cls.Type: cls for cls in (PlanesProxy, SessionProxy, MeasurementProxy, ResultProxy,
                                      VerificationProxy)}
-
-
-def kind_of(obj):
-    """``"ThreePlanes::<Kind>"`` of a workbench object, else None."""
-    proxy = getattr(obj, "Proxy", None)
-    type_name = getattr(proxy, "Type", None)
-    return type_name if isinstance(type_name, str) and type_name.startswith(
-        "ThreePlanes::") else None
-
-
-def require_kind(obj, kind):
-    if kind_of(obj) != kind:
-        label = getattr(obj, "Label", repr(obj))
-        raise InputError(f"{label} is not a {kind} object")
-    return obj

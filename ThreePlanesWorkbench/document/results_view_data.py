@@ -10,9 +10,9 @@ import json
 
 import numpy as np
 
-from ThreePlanesWorkbench.document.make import session_motors
-from ThreePlanesWorkbench.document.objects import (ResultProxy, SessionProxy, VerificationProxy,
-                                                   kind_of, require_kind)
+from ThreePlanesWorkbench.document.session_contents import session_motors
+from ThreePlanesWorkbench.document.kinds import kind_of, require_kind
+from ThreePlanesWorkbench.document.objects import ResultProxy, SessionProxy, VerificationProxy
 from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 from ThreePlanesWorkbench.usecases.results_content import results_content
 

@@ -97,3 +97,35 @@ def write_sheet(sheet, cells):
     for c, width in widths.items():
         sheet.setColumnWidth(column_name(c), width)
     return sheet
+
+
+# -- the paper's tables -----------------------------------------------------------------
+def table_one_cells(rows):
+    """Table I's cells from ``report.tables.table_one_rows``: per parameter nominal,
+    identified (mm; u unit-free), identified - nominal and std shown in um."""
+    cells = [["link", "parameter", "nominal", "identified", "identified - nominal", "std"]]
+    for link, name, nominal, identified, std, _truth in rows:
+        # Deviations and std of lengths are micrometres: at FreeCAD's 2 decimals
+        # their millimetres read 0.00. The direction cosines u have no unit.
+        unit = None if name.startswith("u") else "um"
+        cells.append([link, f"{name[0]}{link}{name[1:]}", nominal, identified,
+                      Shown(identified - nominal, unit),
+                      None if std is None else Shown(std, unit)])
+    return cells
+
+
+def table_two_cells(rows, kind):
+    """Table II's cells from ``report.tables.table_two_rows`` (um, arc-minutes), with a
+    note saying the RMS is over the ``kind`` poses."""
+    cells = [["pose variable", "unit", "pre-calibration", "post-calibration"]]
+    cells += [[name, "arcmin" if unit == "'" else unit, b, a] for name, unit, b, a in rows]
+    cells.append([])
+    cells.append([f"RMS over the {kind}"])
+    return cells
+
+
+def add_sheet(doc, name, label, cells):
+    """A Spreadsheet with ``cells`` (:func:`write_sheet`), its columns fitted."""
+    sheet = doc.addObject("Spreadsheet::Sheet", name)
+    sheet.Label = label
+    return write_sheet(sheet, cells)

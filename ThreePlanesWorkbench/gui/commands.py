@@ -155,7 +155,8 @@ class ExportResultCommand(_Command):
     status_tip = "Export the calibrated parameters and the report"
 
     def Activated(self):
-        from ThreePlanesWorkbench.document.make import result_report_data  # late: matplotlib
+        # late: matplotlib
+        from ThreePlanesWorkbench.document.result_report_data import result_report_data
         from ThreePlanesWorkbench.usecases.result_export import export_result
         from ThreePlanesWorkbench.gui.stale_result import confirm_stale  # late: Qt dialogs
         from PySide import QtGui

@@ -6,7 +6,7 @@ driving with it is the "after" run of a verification.
 A Robot of the document (``ThreePlanes::Robot``) is offered first when there
 is one: the user defined it for this model, and a session made from it
 records it and takes its current nominal at each calibration
-(``document.make.nominal_from_robot``). A JSON file is chosen with "..." and
+(``document.make_session.nominal_from_robot``). A JSON file is chosen with "..." and
 then listed by its name (the whole path in the tooltip).
 """
 
@@ -16,7 +16,7 @@ import os
 from PySide import QtCore, QtGui
 
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.document import make
+from ThreePlanesWorkbench.document import kinds, session_contents
 from ThreePlanesWorkbench.document.objects import ResultProxy
 from ThreePlanesWorkbench.document.robot_object import ROBOT_TYPE, robot_nominal
 from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
@@ -54,13 +54,13 @@ class NominalChoice:
         self.button.setText("...")
         self.button.setToolTip("Choose a nominal parameters JSON file (SPEC schema)")
         self.button.clicked.connect(self.choose_file)
-        for robot in make.find(doc, ROBOT_TYPE):
+        for robot in kinds.find(doc, ROBOT_TYPE):
             self.combo.addItem(robot.Label, f"robot:{robot.Name}")
             self.combo.setItemData(self.combo.count() - 1,
                                    f"Robot {robot.Label}: the nominal bound to the CAD model",
                                    QtCore.Qt.ToolTipRole)
         self.combo.addItem("Default robot", "default:")
-        for result in make.find(doc, RESULT_TYPE) if offer_results else []:
+        for result in kinds.find(doc, RESULT_TYPE) if offer_results else []:
             self.combo.addItem(f"{result.Label} (calibrated)", f"result:{result.Name}")
             self.combo.setItemData(self.combo.count() - 1,
                                    f"The parameters calibrated in {result.Label} (method "
@@ -121,8 +121,8 @@ class NominalChoice:
         return kind, value
 
     def session_arguments(self):
-        """Keyword arguments of ``make.make_session`` for the choice: ``nominal``, ``robot``,
-        ``nominal_source``. Raises InputError (a bad file, a Robot failing a check)."""
+        """Keyword arguments of ``make_session.make_session`` for the choice: ``nominal``,
+        ``robot``, ``nominal_source``. Raises InputError (a bad file, a Robot failing a check)."""
         kind, value = self.choice()
         if kind == "session":
             raise InputError(f"{self.session.Label} exists: its nominal is the session's")
@@ -144,7 +144,8 @@ class NominalChoice:
         if kind == "session":
             session = self.doc.getObject(value)
             robot = getattr(session, "Robot", None)
-            return robot_nominal(robot) if robot is not None else make.session_nominal(session)
+            return (robot_nominal(robot) if robot is not None
+                    else session_contents.session_nominal(session))
         if kind == "robot":
             return robot_nominal(self.doc.getObject(value))
         return self.session_arguments()["nominal"]
@@ -157,8 +158,8 @@ class NominalChoice:
             return self.nominal()
         if self.session is not None:
             robot = getattr(self.session, "Robot", None)
-            return robot_nominal(robot) if robot is not None else make.session_nominal(
-                self.session)
+            return (robot_nominal(robot) if robot is not None
+                    else session_contents.session_nominal(self.session))
         return default_nominal()
 
 

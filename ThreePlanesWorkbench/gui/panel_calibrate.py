@@ -26,8 +26,8 @@ from PySide import QtCore, QtGui
 
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.document import make
-from ThreePlanesWorkbench.document.make import calibration_pose_errors
+from ThreePlanesWorkbench.document import make_result
+from ThreePlanesWorkbench.document.make_result import calibration_pose_errors
 from ThreePlanesWorkbench.engine.calibrate.model_calibration import calibrate_model
 from ThreePlanesWorkbench.gui import preferences, session_data
 from ThreePlanesWorkbench.gui.forms import finder, load_form
@@ -345,11 +345,11 @@ class CalibratePanel:
             self._status("Not kept: the result is under-determined. " + lacking, WARN_STYLE)
             return False
         try:
-            self.created = make.make_result(self.session, self.outcome["result"],
-                                            nominal=self.job.inputs[0],
-                                            pose_errors=self.outcome["errors"],
-                                            warnings=[str(w) for w in
-                                                      self.outcome["warnings"]])
+            self.created = make_result.make_result(self.session, self.outcome["result"],
+                                                   nominal=self.job.inputs[0],
+                                                   pose_errors=self.outcome["errors"],
+                                                   warnings=[str(w) for w in
+                                                             self.outcome["warnings"]])
         except InputError as error:
             self._status(f"Not saved: {error}", ERROR_STYLE)
             return False

@@ -32,7 +32,7 @@ from PySide import QtCore, QtGui
 from ThreePlanesWorkbench.core.diagnostics import NOTE, WARNING, Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import PLANE_NAMES, parse_plane_map
-from ThreePlanesWorkbench.document import make
+from ThreePlanesWorkbench.document import changes, kinds, make_measurements, make_session
 from ThreePlanesWorkbench.document.objects import PLANE_PROPERTY_PREFIX
 from ThreePlanesWorkbench.engine.calibrate.calibration import pair_poses
 from ThreePlanesWorkbench.engine.measure.campaign_frames import frames_from_fits
@@ -432,7 +432,7 @@ class ImportPointsPanel:
         name = self.session_combo.currentData()
         session = self.doc.getObject(name) if name else None
         planes = getattr(session, "Planes", None) if session is not None else None
-        found = make.find(self.doc, "ThreePlanes::Planes")
+        found = kinds.find(self.doc, "ThreePlanes::Planes")
         return planes or (found[0] if found else None)
 
     def wrong_naming(self, fits):
@@ -533,23 +533,23 @@ class ImportPointsPanel:
         nominal = None if name else self.nominal_choice.session_arguments()
         mapping = ",".join(f"{plane}={label}" for label, plane in self.plane_map().items())
         motors = self.motors if self.motors is not None else {}
-        planes = make.find(self.doc, "ThreePlanes::Planes")
+        planes = kinds.find(self.doc, "ThreePlanes::Planes")
         title = (f"Import {len(self.measurements.poses())} poses into "
                  f"{self.doc.getObject(name).Label}" if name else "Import probe points")
-        with make.transaction(self.doc, title):
+        with changes.transaction(self.doc, title):
             if name:
                 session = self.doc.getObject(name)
                 replace = self.replace_check.isChecked()
             else:
                 robot = nominal["robot"]
-                session = make.make_session(
+                session = make_session.make_session(
                     self.doc, nominal["nominal"], robot=robot,
                     planes=robot.Planes if robot is not None else (planes[0] if planes
                                                                    else None),
                     nominal_source=nominal["nominal_source"], plane_map=mapping)
                 replace = True
             diagnostics = Diagnostics()
-            created = make.import_measurements(
+            created = make_measurements.import_measurements(
                 session, self.measurements, motors, replace=replace,
                 motors_source=self.motors_edit.text().strip() or None,
                 diagnostics=diagnostics)

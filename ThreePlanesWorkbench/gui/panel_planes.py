@@ -18,7 +18,7 @@ from PySide import QtGui
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.points import PLANE_NAMES
-from ThreePlanesWorkbench.document import geometry, make
+from ThreePlanesWorkbench.document import geometry, make_planes
 from ThreePlanesWorkbench.engine.measure import frames
 from ThreePlanesWorkbench.gui import overlays, preferences, selection
 from ThreePlanesWorkbench.gui.forms import finder, load_form
@@ -216,9 +216,9 @@ class PickPlanesPanel(PickingPanel):
         faces = [self.slots[n] for n in PLANE_NAMES]
         try:
             if self.planes is not None:
-                self.created = make.set_planes(self.planes, *faces)
+                self.created = make_planes.set_planes(self.planes, *faces)
             else:
-                self.created = make.make_planes(self.doc, *faces)
+                self.created = make_planes.make_planes(self.doc, *faces)
         except InputError as error:
             self._status(f"Not created: {error}", ERROR_STYLE)
             return False

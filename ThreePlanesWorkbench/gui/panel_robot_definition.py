@@ -28,7 +28,7 @@ import FreeCADGui
 from PySide import QtCore, QtGui
 
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.document import geometry, make, make_robot
+from ThreePlanesWorkbench.document import geometry, kinds, make_robot
 from ThreePlanesWorkbench.document.conversions import matrix_from_placement
 from ThreePlanesWorkbench.document.robot_object import (LENGTH_SOURCES, LinkPicks, point_of,
                                                         read_robot, robot_picks, track_of)
@@ -172,7 +172,7 @@ class DefineRobotPanel(PickingPanel):
         self.planes_box.currentIndexChanged.connect(lambda index: self.refresh())
 
     def _fill_planes(self):
-        planes = make.find(self.doc, "ThreePlanes::Planes")
+        planes = kinds.find(self.doc, "ThreePlanes::Planes")
         self.planes_box.blockSignals(True)
         for obj in planes:
             self.planes_box.addItem(obj.Label, obj.Name)

@@ -16,7 +16,8 @@ import FreeCAD
 import FreeCADGui
 from PySide import QtCore, QtGui
 
-from ThreePlanesWorkbench.document.objects import VerificationProxy, kind_of
+from ThreePlanesWorkbench.document.kinds import kind_of
+from ThreePlanesWorkbench.document.objects import VerificationProxy
 from ThreePlanesWorkbench.document.results_view_data import result_content
 from ThreePlanesWorkbench.formats.atomic import write_bytes_atomic
 from ThreePlanesWorkbench.gui import preferences

@@ -7,7 +7,7 @@ calibration results the replaced measurements leave stale.
 
 import numpy as np
 
-from ThreePlanesWorkbench.document import make
+from ThreePlanesWorkbench.document import changes, kinds, make_measurements, make_session
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.gui import session_data
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE
@@ -33,9 +33,9 @@ class RecordedPoses:
                            if stale else "")
                 clash = sorted({m.Pose for m in held} & set(records))
                 # said before the choice, with the way out (the refusal would say it after)
-                refused = (f"\n\n{session.Label} has {make.poses_text(clash)} of these "
-                           f"already: Add would be refused. Replace them, or plan and run "
-                           f"poses numbered after {max(m.Pose for m in held)}."
+                refused = (f"\n\n{session.Label} has {make_measurements.poses_text(clash)} "
+                           f"of these already: Add would be refused. Replace them, or plan and "
+                           f"run poses numbered after {max(m.Pose for m in held)}."
                            if clash else "")
                 choice = self.ask(
                     "Add the recorded poses",
@@ -54,19 +54,19 @@ class RecordedPoses:
                  f"{'Replace' if replace else 'Add'} {len(records)} recorded poses "
                  f"{'in' if replace else 'to'} {session.Label}")
         try:
-            with make.transaction(self.doc, title):
+            with changes.transaction(self.doc, title):
                 if session is None:
-                    planes = make.find(self.doc, "ThreePlanes::Planes")
+                    planes = kinds.find(self.doc, "ThreePlanes::Planes")
                     chosen = self.nominal_choice.session_arguments()
                     robot = chosen["robot"]
-                    session = make.make_session(
+                    session = make_session.make_session(
                         self.doc, chosen["nominal"], robot=robot,
                         planes=robot.Planes if robot is not None else (planes[0] if planes
                                                                        else None),
                         nominal_source=chosen["nominal_source"])
-                self.imported = make.import_measurements(session, measurements, motors,
-                                                         replace=replace,
-                                                         motors_source=self.journal.path)
+                self.imported = make_measurements.import_measurements(
+                    session, measurements, motors, replace=replace,
+                    motors_source=self.journal.path)
         except InputError as error:
             self._status(f"Not added: {error}", ERROR_STYLE)
             return

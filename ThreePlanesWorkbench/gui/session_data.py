@@ -5,8 +5,8 @@ their properties; this module only finds them and hands their content to the
 engine in the engine's types.
 """
 
-from ThreePlanesWorkbench.document import make
-from ThreePlanesWorkbench.document.objects import kind_of
+from ThreePlanesWorkbench.document import make_session, session_contents
+from ThreePlanesWorkbench.document.kinds import kind_of
 from ThreePlanesWorkbench.core.errors import InputError
 
 MEASUREMENT = "ThreePlanes::Measurement"
@@ -49,11 +49,11 @@ def calibration_inputs(session):
     model may have changed since), so that the calibration starts from it. Raises
     :class:`InputError` when the session lacks what a calibration needs.
     """
-    nominal = make.nominal_from_robot(session)
-    measurements = make.session_measurements(session)
+    nominal = make_session.nominal_from_robot(session)
+    measurements = session_contents.session_measurements(session)
     if not measurements.planes:
         raise InputError(f"{session.Label} holds no measurements", element=session.Label)
-    return nominal, measurements, make.session_motors(session)
+    return nominal, measurements, session_contents.session_motors(session)
 
 
 def results_of(session):

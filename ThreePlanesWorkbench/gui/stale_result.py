@@ -4,7 +4,7 @@ before it is exported or verified, and used only when the user goes on."""
 import FreeCADGui
 from PySide import QtGui
 
-from ThreePlanesWorkbench.document.make import STALE_SUFFIX
+from ThreePlanesWorkbench.document.make_result import STALE_SUFFIX
 
 
 def plain_label(result):

@@ -6,7 +6,7 @@ import warnings
 import FreeCAD
 import numpy as np
 
-from ThreePlanesWorkbench.document import cad_nominal, make
+from ThreePlanesWorkbench.document import cad_nominal, make_session, session_contents
 from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
 from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
 from ThreePlanesWorkbench.engine.robot.params import RobotParameters
@@ -112,12 +112,12 @@ class TestNominalFromCad(unittest.TestCase):
     def test_session_takes_its_nominal_from_the_model_in_one_step(self):
         doc = new_document(self, "CadSession")
         built, planes = robot_with_planes(doc, default_nominal())
-        session = make.make_session(doc, make_twin(seed=1).truth, planes=planes,
-                                    nominal_source="elsewhere")
-        make.nominal_from_cad(session, built["robot"])
+        session = make_session.make_session(doc, make_twin(seed=1).truth, planes=planes,
+                                            nominal_source="elsewhere")
+        make_session.nominal_from_cad(session, built["robot"])
         self.assertEqual(doc.UndoNames[0], "Set the nominal parameters")
         self.assertEqual(session.NominalSource, "CAD model: Robot")
-        self._assert_same(make.session_nominal(session), default_nominal())
+        self._assert_same(session_contents.session_nominal(session), default_nominal())
 
     def test_missing_and_misplaced_objects_are_named(self):
         doc = new_document(self, "CadBad")
@@ -133,10 +133,10 @@ class TestNominalFromCad(unittest.TestCase):
         b2 = doc2.getObjectsByLabel("B2")[0]
         b2.X = b2.X.Value + 0.5  # tracks are vertical: 0.5 mm sideways
         doc2.recompute()
-        session = make.make_session(doc2, default_nominal(), planes=planes)
+        session = make_session.make_session(doc2, default_nominal(), planes=planes)
         before = (snapshot(doc2), session.NominalJson, doc2.UndoCount)
         with self.assertRaises(InputError) as ctx:
-            make.nominal_from_cad(session)
+            make_session.nominal_from_cad(session)
         self.assertIn("B2 is 0.5 mm off its track T2", str(ctx.exception))
         self.assertEqual((snapshot(doc2), session.NominalJson, doc2.UndoCount), before)
 

@@ -17,8 +17,8 @@ import unittest
 import FreeCAD
 import numpy as np
 
-from ThreePlanesWorkbench.document import make
-from ThreePlanesWorkbench.document.objects import kind_of
+from ThreePlanesWorkbench.document import calibrate_session, kinds, result_report_data
+from ThreePlanesWorkbench.document.kinds import kind_of
 from tp_doc_persistence import KINDS, _assert_same, _full_document, _values
 
 SAVE_DIR = os.environ.get("TP_CROSS_SAVE_DIR")
@@ -78,10 +78,11 @@ class TestAcrossFreeCADVersions(unittest.TestCase):
                     np.testing.assert_allclose(again[name][prop], value, atol=1e-9)
         # The report from the reopened Result, and a new calibration of its session.
         from ThreePlanesWorkbench.report.html import write_report
-        result = make.find(doc, "ThreePlanes::Result")[0]
+        result = kinds.find(doc, "ThreePlanes::Result")[0]
         folder = tempfile.mkdtemp(prefix="tp-crossversion-")
         self.addCleanup(shutil.rmtree, folder)
-        page = write_report(os.path.join(folder, "report"), make.result_report_data(result))
+        page = write_report(os.path.join(folder, "report"),
+                            result_report_data.result_report_data(result))
         text = open(page, encoding="utf-8").read()
         for before, after in zip(result.RmsBefore, result.RmsAfter):
             self.assertIn(f"<td>{before:.4f}</td><td>{after:.4f}</td>", text)
@@ -89,8 +90,8 @@ class TestAcrossFreeCADVersions(unittest.TestCase):
         # 1e-12 mm: it lands within 1e-6 (mm; the axes' unit components, 0.1 um over a
         # 100 mm link) of the saved result, a thousandth of the CMM's 1 um noise
         # (measured: 2e-8 mm apart, from 0.20 to 1.0 and back).
-        session = make.find(doc, "ThreePlanes::Session")[0]
-        second = make.calibrate_session(session, label="Second")
+        session = kinds.find(doc, "ThreePlanes::Session")[0]
+        second = calibrate_session.calibrate_session(session, label="Second")
         links = [json.loads(r.ParametersJson)["links"] for r in (second, result)]
         self.assertEqual([sorted(link) for link in links[0]],
                          [sorted(link) for link in links[1]])

@@ -11,7 +11,7 @@ import FreeCAD
 import numpy as np
 
 import ThreePlanesWorkbench
-from ThreePlanesWorkbench.document import make
+from ThreePlanesWorkbench.document import kinds, session_contents
 from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
 from ThreePlanesWorkbench.report.plots import FIGURES
 
@@ -43,19 +43,19 @@ class TestDemo(unittest.TestCase):
     def test_document_holds_the_calibration_the_terminal_and_report_show(self):
         doc = FreeCAD.openDocument(os.path.join(self.out, "calibration.FCStd"))
         self.addCleanup(FreeCAD.closeDocument, doc.Name)
-        session, = make.find(doc, "ThreePlanes::Session")
-        result, = make.find(doc, "ThreePlanes::Result")
+        session, = kinds.find(doc, "ThreePlanes::Session")
+        result, = kinds.find(doc, "ThreePlanes::Result")
         # The nominal came from a Robot bound to the demo's CAD model, saved with its links.
-        robot, = make.find(doc, "ThreePlanes::Robot")
+        robot, = kinds.find(doc, "ThreePlanes::Robot")
         self.assertIs(session.Robot, robot)
         self.assertEqual(session.NominalSource, f"Robot: {robot.Label}")
         self.assertEqual(session.NominalJson, robot.NominalJson)
         self.assertEqual([robot.getPropertyByName(f"Link{i}Platform")[0].Label
                           for i in range(1, 7)], [f"P{i}" for i in range(1, 7)])
         self.assertEqual(robot.Link6Track[0].Label, "T6")
-        np.testing.assert_allclose(make.session_nominal(session).to_vector(),
+        np.testing.assert_allclose(session_contents.session_nominal(session).to_vector(),
                                    default_nominal().to_vector(), atol=1e-9)
-        self.assertEqual(len(make.children(session, "ThreePlanes::Measurement")), 13)
+        self.assertEqual(len(kinds.children(session, "ThreePlanes::Measurement")), 13)
         self.assertEqual(result.PoseErrorsKind, "verification")
         self.assertEqual(result.Method, "full")
         ident = json.loads(result.IdentifiabilityJson)
@@ -72,7 +72,7 @@ class TestDemo(unittest.TestCase):
             row = re.search(rf"^{name}\s+\S+\s+(\S+)\s+(\S+)$", self.demo.stdout, re.M)
             self.assertEqual((row.group(1), row.group(2)), (f"{b:.4f}", f"{a:.4f}"))
             self.assertIn(f"<td>{b:.4f}</td><td>{a:.4f}</td>", page)
-        self.assertEqual(len(make.find(doc, "ThreePlanes::Planes")), 1)
+        self.assertEqual(len(kinds.find(doc, "ThreePlanes::Planes")), 1)
         self.assertTrue(doc.getObjectsByLabel("EndEffector"))
 
     def test_terminal_shows_the_true_error_the_cmm_cannot_see(self):

@@ -10,7 +10,7 @@ import FreeCAD
 import numpy as np
 
 import ThreePlanesWorkbench
-from ThreePlanesWorkbench.document import make, make_robot
+from ThreePlanesWorkbench.document import kinds, make_robot, session_contents
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.usecases.simulated_campaign import write_simulated_campaign
 from tp_docfixtures import robot_with_planes
@@ -51,7 +51,7 @@ class TestHeadlessExample(unittest.TestCase):
             self.assertTrue(os.path.isfile(os.path.join(out, name)), name)
         doc = FreeCAD.openDocument(os.path.join(out, "calibration.FCStd"))
         self.addCleanup(FreeCAD.closeDocument, doc.Name)
-        result, = make.find(doc, "ThreePlanes::Result")
+        result, = kinds.find(doc, "ThreePlanes::Result")
         self.assertEqual(result.PoseErrorsKind, "calibration poses")
         with open(os.path.join(out, "calibrated.json")) as f:
             self.assertEqual(json.loads(result.ParametersJson)["links"], json.load(f)["links"])
@@ -78,14 +78,14 @@ class TestHeadlessExample(unittest.TestCase):
         self.assertEqual(run.returncode, 0, run.stdout + run.stderr)
         doc = FreeCAD.openDocument(os.path.join(out, "calibration.FCStd"))
         self.addCleanup(FreeCAD.closeDocument, doc.Name)
-        session, = make.find(doc, "ThreePlanes::Session")
+        session, = kinds.find(doc, "ThreePlanes::Session")
         # A model drawn by the naming convention gets a Robot bound to it.
-        robot, = make.find(doc, "ThreePlanes::Robot")
+        robot, = kinds.find(doc, "ThreePlanes::Robot")
         self.assertIs(session.Robot, robot)
         self.assertEqual(robot.Link3Carriage[0].Label, "B3")
         self.assertEqual(session.NominalSource, f"Robot: {robot.Label} in robot.FCStd")
-        self.assertIs(session.Planes, make.find(doc, "ThreePlanes::Planes")[0])
-        np.testing.assert_allclose(make.session_nominal(session).to_vector(),
+        self.assertIs(session.Planes, kinds.find(doc, "ThreePlanes::Planes")[0])
+        np.testing.assert_allclose(session_contents.session_nominal(session).to_vector(),
                                    self.twin.nominal.to_vector(), atol=1e-9)
         self.assertTrue(doc.getObjectsByLabel("EndEffector"))
 
@@ -107,12 +107,12 @@ class TestHeadlessExample(unittest.TestCase):
         self.assertEqual(run.returncode, 0, run.stdout + run.stderr)
         doc = FreeCAD.openDocument(os.path.join(out, "calibration.FCStd"))
         self.addCleanup(FreeCAD.closeDocument, doc.Name)
-        session, = make.find(doc, "ThreePlanes::Session")
+        session, = kinds.find(doc, "ThreePlanes::Session")
         self.assertEqual(session.Robot.Label, "Balls again")
         self.assertEqual(session.NominalSource, "Robot: Balls again in balls.FCStd")
-        np.testing.assert_allclose(make.session_nominal(session).to_vector(),
+        np.testing.assert_allclose(session_contents.session_nominal(session).to_vector(),
                                    self.twin.nominal.to_vector(), atol=1e-9)
-        result, = make.find(doc, "ThreePlanes::Result")
+        result, = kinds.find(doc, "ThreePlanes::Result")
         self.assertEqual(result.NominalJson, session.NominalJson)
 
     def test_bad_input_exits_2_and_writes_nothing(self):

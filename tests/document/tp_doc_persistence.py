@@ -10,8 +10,9 @@ import unittest
 import FreeCAD
 import numpy as np
 
-from ThreePlanesWorkbench.document import make
-from ThreePlanesWorkbench.document.objects import kind_of
+from ThreePlanesWorkbench.document import (calibrate_session, kinds, make_measurements,
+                                           make_session, result_report_data)
+from ThreePlanesWorkbench.document.kinds import kind_of
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from tp_docfixtures import new_document, placement_matrix, robot_with_planes
 
@@ -72,11 +73,11 @@ def _full_document(test, path):
     doc = new_document(test, "Persist")
     twin = make_twin(seed=4)
     built, planes = robot_with_planes(doc, twin.nominal, dTb=twin.mTb)
-    session = make.make_session(doc, twin.nominal, planes=planes, method="seed",
-                                plane_map="alpha=PLN_A,beta=PLN_B,gamma=PLN_C")
+    session = make_session.make_session(doc, twin.nominal, planes=planes, method="seed",
+                                        plane_map="alpha=PLN_A,beta=PLN_B,gamma=PLN_C")
     h = twin.calibration_motors(10)
-    make.import_measurements(session, twin.measure(h), (np.arange(len(h)), h))
-    make.calibrate_session(session)
+    make_measurements.import_measurements(session, twin.measure(h), (np.arange(len(h)), h))
+    calibrate_session.calibrate_session(session)
     doc.saveAs(path)
     return doc
 
@@ -119,24 +120,24 @@ class TestSaveReopen(unittest.TestCase):
                     np.testing.assert_allclose(again[name][prop], value, atol=1e-9)
         # The report can be written again from the reopened Result alone.
         from ThreePlanesWorkbench.report.html import text_tables, write_report
-        result = make.find(doc, "ThreePlanes::Result")[0]
-        data = make.result_report_data(result)
+        result = kinds.find(doc, "ThreePlanes::Result")[0]
+        data = result_report_data.result_report_data(result)
         page = write_report(os.path.join(self.folder, "again"), data)
         text = open(page, encoding="utf-8").read()
         for b, a in zip(result.RmsBefore, result.RmsAfter):
             self.assertIn(f"<td>{b:.4f}</td><td>{a:.4f}</td>", text)
         self.assertIn(f"{result.RmsAfter[0]:.4f}", text_tables(data))
         # The reopened objects take new commands.
-        session = make.find(doc, "ThreePlanes::Session")[0]
-        result = make.calibrate_session(session, label="Second")
+        session = kinds.find(doc, "ThreePlanes::Session")[0]
+        result = calibrate_session.calibrate_session(session, label="Second")
         self.assertEqual(json.loads(result.ParametersJson)["links"],
-                         json.loads(make.find(doc, "ThreePlanes::Result")[0]
+                         json.loads(kinds.find(doc, "ThreePlanes::Result")[0]
                                     .ParametersJson)["links"])
 
     def test_a_freecad_without_the_workbench_reads_the_parameters(self):
         doc = _full_document(self, self.path)
-        expected = json.loads(make.find(doc, "ThreePlanes::Result")[0].ParametersJson)
-        rms_after = list(make.find(doc, "ThreePlanes::Result")[0].RmsAfter)
+        expected = json.loads(kinds.find(doc, "ThreePlanes::Result")[0].ParametersJson)
+        rms_after = list(kinds.find(doc, "ThreePlanes::Result")[0].RmsAfter)
         FreeCAD.closeDocument(doc.Name)
 
         # A bare HOME (no Mod link) and a folder outside the checkout: no workbench.

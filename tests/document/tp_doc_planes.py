@@ -5,7 +5,7 @@ import FreeCAD
 import numpy as np
 import Part
 
-from ThreePlanesWorkbench.document import make
+from ThreePlanesWorkbench.document import make_planes
 from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
 from ThreePlanesWorkbench.core.errors import InputError
 from tp_docfixtures import new_document, placement_matrix, robot_with_planes, snapshot
@@ -26,7 +26,7 @@ class TestPlanesFrame(unittest.TestCase):
         # Y = Z x X = -y, origin at the corner (0, 0, H) of the box.
         doc = new_document(self, "PlanesBox")
         box = _box(doc)
-        planes = make.make_planes(doc, (box, "Face6"), (box, "Face3"), (box, "Face1"))
+        planes = make_planes.make_planes(doc, (box, "Face6"), (box, "Face3"), (box, "Face1"))
         T = placement_matrix(planes.NominalFrame)
         expected = np.array([[-1, 0, 0, 5], [0, -1, 0, 6], [0, 0, 1, 37], [0, 0, 0, 1.0]])
         np.testing.assert_allclose(T, expected, atol=1e-12)
@@ -63,8 +63,9 @@ class TestPlanesFrame(unittest.TestCase):
         dTb = pose_to_matrix([50.0, 60.0, -70.0, -20.0, 1.0, 3.0])
         built, planes = robot_with_planes(doc, dTb=dTb)
         robot, faces = built["robot"], built["faces"]
-        by_path = make.make_planes(doc, *[(robot, f"Platform.EndEffector.{faces[n]}")
-                                          for n in ("alpha", "beta", "gamma")], label="ByPath")
+        by_path = make_planes.make_planes(
+            doc, *[(robot, f"Platform.EndEffector.{faces[n]}")
+                   for n in ("alpha", "beta", "gamma")], label="ByPath")
         np.testing.assert_allclose(placement_matrix(by_path.NominalFrame), dTb, atol=1e-9)
         self.assertIn(robot, by_path.Containers)
 
@@ -86,7 +87,7 @@ class TestPlanesFrame(unittest.TestCase):
         doc = new_document(self, "PlanesUndo")
         box = _box(doc)
         before = snapshot(doc)
-        make.make_planes(doc, (box, "Face6"), (box, "Face3"), (box, "Face1"))
+        make_planes.make_planes(doc, (box, "Face6"), (box, "Face3"), (box, "Face1"))
         self.assertEqual(doc.UndoNames[0], "Pick the three planes")
         doc.undo()
         self.assertEqual(snapshot(doc), before)
@@ -98,7 +99,7 @@ class TestPlanesRefused(unittest.TestCase):
     def _refused(self, doc, faces, words):
         before, undo = snapshot(doc), doc.UndoCount
         with self.assertRaises(InputError) as ctx:
-            make.make_planes(doc, *faces)
+            make_planes.make_planes(doc, *faces)
         self.assertIn(words, str(ctx.exception))
         self.assertEqual(snapshot(doc), before)
         self.assertEqual(doc.UndoCount, undo)
@@ -140,13 +141,13 @@ class TestPlanesRefused(unittest.TestCase):
     def test_bad_repick_keeps_the_previous_faces(self):
         doc = new_document(self, "PlanesRepick")
         box = _box(doc)
-        planes = make.make_planes(doc, (box, "Face6"), (box, "Face3"), (box, "Face1"))
+        planes = make_planes.make_planes(doc, (box, "Face6"), (box, "Face3"), (box, "Face1"))
         frame = placement_matrix(planes.NominalFrame)
         with self.assertRaises(InputError):
-            make.set_planes(planes, gamma=(box, "Face6"))
+            make_planes.set_planes(planes, gamma=(box, "Face6"))
         self.assertEqual(list(planes.Gamma[1]), ["Face1"])
         np.testing.assert_array_equal(placement_matrix(planes.NominalFrame), frame)
-        make.set_planes(planes, gamma=(box, "Face2"))  # x = L, normal +x: X stays -x
+        make_planes.set_planes(planes, gamma=(box, "Face2"))  # x = L, normal +x: X stays -x
         self.assertEqual(list(planes.Gamma[1]), ["Face2"])
         np.testing.assert_allclose(placement_matrix(planes.NominalFrame)[:3, 3], (15, 6, 37),
                                    atol=1e-12)

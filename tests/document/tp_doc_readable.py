@@ -11,8 +11,8 @@ import unittest
 import FreeCAD
 import numpy as np
 
-from ThreePlanesWorkbench.document import make
-from ThreePlanesWorkbench.document.objects import kind_of
+from ThreePlanesWorkbench.document import calibrate_session, make_measurements, make_session
+from ThreePlanesWorkbench.document.kinds import kind_of
 from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from tp_docfixtures import new_document
@@ -66,11 +66,11 @@ class TestReadableProperties(unittest.TestCase):
         twin = make_twin(seed=7)
         doc = new_document(self, "Readable")
         h = twin.calibration_motors(12)
-        session = make.make_session(doc, twin.nominal, method="full")
-        make.import_measurements(session, twin.measure(h), (np.arange(len(h)), h))
+        session = make_session.make_session(doc, twin.nominal, method="full")
+        make_measurements.import_measurements(session, twin.measure(h), (np.arange(len(h)), h))
         self.assert_hidden(session)
         self.assert_parameters(session.NominalParameters, twin.nominal)
-        result = make.calibrate_session(session)
+        result = calibrate_session.calibrate_session(session)
         self.assert_hidden(result)
         identified = RobotParameters.from_dict(json.loads(result.ParametersJson),
                                                validate=False)

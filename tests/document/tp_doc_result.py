@@ -5,7 +5,8 @@ import unittest
 import FreeCAD
 import numpy as np
 
-from ThreePlanesWorkbench.document import make
+from ThreePlanesWorkbench.document import (calibrate_session, make_measurements, make_result,
+                                           make_session, session_contents)
 from ThreePlanesWorkbench.engine.robot.params import SCHEMA, RobotParameters
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.core.errors import InputError
@@ -15,8 +16,8 @@ from tp_docfixtures import new_document, snapshot
 def _calibrated(doc, poses=20):
     twin = make_twin(seed=7)
     h = twin.calibration_motors(poses)
-    session = make.make_session(doc, twin.nominal, method="seed")
-    make.import_measurements(session, twin.measure(h), (np.arange(len(h)), h))
+    session = make_session.make_session(doc, twin.nominal, method="seed")
+    make_measurements.import_measurements(session, twin.measure(h), (np.arange(len(h)), h))
     return twin, doc, session
 
 
@@ -24,7 +25,7 @@ class TestResult(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         cls.twin, cls.doc, cls.session = _calibrated(FreeCAD.newDocument("ResultSeed"))
-        cls.result = make.calibrate_session(cls.session)
+        cls.result = calibrate_session.calibrate_session(cls.session)
 
     @classmethod
     def tearDownClass(cls):
@@ -122,7 +123,7 @@ class TestTableSheetsShowTheirTexts(unittest.TestCase):
     def setUpClass(cls):
         cls.twin, cls.doc, cls.session = _calibrated(FreeCAD.newDocument("ResultSheets"),
                                                      poses=12)
-        cls.result = make.calibrate_session(cls.session)
+        cls.result = calibrate_session.calibrate_session(cls.session)
 
     @classmethod
     def tearDownClass(cls):
@@ -177,8 +178,9 @@ class TestResultTransactions(unittest.TestCase):
         from ThreePlanesWorkbench.engine.calibrate.calibration import calibrate
         self.twin, self.doc, self.session = _calibrated(new_document(self, "ResultTx"),
                                                         poses=12)
-        self.calibration = calibrate(self.twin.nominal, make.session_measurements(self.session),
-                                     make.session_motors(self.session), method="seed")
+        self.calibration = calibrate(self.twin.nominal,
+                                     session_contents.session_measurements(self.session),
+                                     session_contents.session_motors(self.session), method="seed")
         self.before = (snapshot(self.doc), self.doc.UndoCount, list(self.session.Group))
 
     def _unchanged(self):
@@ -189,7 +191,7 @@ class TestResultTransactions(unittest.TestCase):
 
     def test_bad_pose_errors_are_refused(self):
         with self.assertRaises(InputError):
-            make.make_result(self.session, self.calibration, pose_errors={
+            make_result.make_result(self.session, self.calibration, pose_errors={
                 "kind": "verification", "before": np.zeros((5, 6)), "after": np.zeros((4, 6))})
         self._unchanged()
 
@@ -197,12 +199,12 @@ class TestResultTransactions(unittest.TestCase):
         # A kind that is no string fails when the property is set, after the Result
         # object exists and before its sheets do: the abort must remove everything.
         with self.assertRaises(TypeError):
-            make.make_result(self.session, self.calibration, pose_errors={
+            make_result.make_result(self.session, self.calibration, pose_errors={
                 "kind": 5, "before": np.ones((3, 6)), "after": np.ones((3, 6))})
         self._unchanged()
 
     def test_undo_removes_result_and_sheets(self):
-        make.make_result(self.session, self.calibration)
+        make_result.make_result(self.session, self.calibration)
         self.assertEqual(len(self.doc.Objects), len(self.before[0]) + 3)
         self.doc.undo()
         self._unchanged_after_undo()
@@ -217,7 +219,7 @@ class TestResultTransactions(unittest.TestCase):
         import tempfile
         said = ["full method: motor 3 moved 0.907 % +- 0.123 % less than its displacements say",
                 "full method: only 51 of 57 combinations of the unknowns are determined"]
-        result = make.make_result(self.session, self.calibration, warnings=said)
+        result = make_result.make_result(self.session, self.calibration, warnings=said)
         self.assertEqual(list(result.Warnings), said)
         folder = tempfile.mkdtemp(prefix="tp-result-warnings-")
         self.addCleanup(shutil.rmtree, folder, ignore_errors=True)
@@ -232,9 +234,9 @@ class TestResultTransactions(unittest.TestCase):
             FreeCAD.closeDocument(reopened.Name)
 
     def test_calibrating_an_empty_session_is_refused(self):
-        empty = make.make_session(self.doc, self.twin.nominal, label="Empty")
+        empty = make_session.make_session(self.doc, self.twin.nominal, label="Empty")
         with self.assertRaises(InputError) as ctx:
-            make.calibrate_session(empty)
+            calibrate_session.calibrate_session(empty)
         self.assertIn("no measurements", str(ctx.exception))
 
 
@@ -255,7 +257,7 @@ class TestCalibrateSessionDiagnostics(unittest.TestCase):
         found = Diagnostics()
         with warnings.catch_warnings(record=True) as issued:
             warnings.simplefilter("always")
-            result = make.calibrate_session(session, diagnostics=found)
+            result = calibrate_session.calibrate_session(session, diagnostics=found)
         self.assertEqual([w for w in issued if issubclass(w.category, ThreePlanesWarning)], [])
         self.assertTrue(any("combinations of the unknowns" in t for t in found.messages()),
                         found.messages())
@@ -272,11 +274,11 @@ class TestCalibrateSessionModels(unittest.TestCase):
         self.addCleanup(FreeCAD.closeDocument, doc.Name)
         twin = make_effects_twin(3, drives=random_drives(np.random.default_rng(103)))
         h = twin.calibration_motors(30)
-        session = make.make_session(doc, twin.nominal)
-        make.import_measurements(session, twin.measure(h), (np.arange(len(h)), h))
-        drive = make.calibrate_session(session, model="drive", screw_pitch_mm=5.0,
-                                       label="Drive")
-        geometric = make.calibrate_session(session, label="Geometric")
+        session = make_session.make_session(doc, twin.nominal)
+        make_measurements.import_measurements(session, twin.measure(h), (np.arange(len(h)), h))
+        drive = calibrate_session.calibrate_session(session, model="drive", screw_pitch_mm=5.0,
+                                                    label="Drive")
+        geometric = calibrate_session.calibrate_session(session, label="Geometric")
         with_drive = json.loads(drive.ParametersJson)
         self.assertEqual(len(with_drive["drive_model"]["motors"]), 6)
         self.assertNotIn("drive_model", json.loads(geometric.ParametersJson))

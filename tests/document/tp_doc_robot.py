@@ -11,7 +11,8 @@ import Import
 import numpy as np
 
 import ThreePlanesWorkbench
-from ThreePlanesWorkbench.document import cad_nominal, make, make_robot
+from ThreePlanesWorkbench.document import (cad_nominal, calibrate_session, kinds,
+                                           make_measurements, make_robot, make_session)
 from ThreePlanesWorkbench.document.conversions import vector
 from ThreePlanesWorkbench.document.robot_object import robot_nominal
 from ThreePlanesWorkbench.engine.measure.rotations import invert_transform, pose_to_matrix
@@ -254,7 +255,7 @@ class TestRobotThroughStep(unittest.TestCase):
         print(f"\nSTEP round trip: largest deviation from the drawn robot "
               f"{np.max(np.abs(read.to_vector() - expected.to_vector())):.3g} (mm / unitless)")
 
-        session = make.make_session(doc, None, robot=robot)
+        session = make_session.make_session(doc, None, robot=robot)
         self.assertIs(session.Robot, robot)
         self.assertEqual(robot.Label, "Robot definition")  # the assembly is "Robot"
         self.assertEqual(session.NominalSource, "Robot: Robot definition")
@@ -266,7 +267,7 @@ class TestRobotThroughStep(unittest.TestCase):
         ball.Placement.Base = ball.Placement.Base + vector(step)
         sheet.set("A1", repr(float(params.l[0]) + 0.0002))
         doc.recompute()
-        nominal = make.nominal_from_robot(session)  # what the next calibration starts from
+        nominal = make_session.nominal_from_robot(session)  # what the next calibration starts from
         moved = nominal.P - read.P
         np.testing.assert_allclose(moved[3], step, atol=STEP_MM)
         np.testing.assert_allclose(np.delete(moved, 3, axis=0), 0.0, atol=EXACT_MM)
@@ -280,7 +281,7 @@ class TestRobotThroughStep(unittest.TestCase):
         FreeCAD.closeDocument(doc.Name)
         reopened = FreeCAD.openDocument(path)
         self.addCleanup(lambda: FreeCAD.closeDocument(reopened.Name))
-        (robot,) = make.find(reopened, "ThreePlanes::Robot")
+        (robot,) = kinds.find(reopened, "ThreePlanes::Robot")
         self.assertEqual(robot.Proxy.Type, "ThreePlanes::Robot")
         self.assertEqual(robot.Link4Platform[0].Label, "PlatformBall4")
         self.assertEqual(robot.Link2Track[0].Label, "Rail2")
@@ -344,15 +345,15 @@ class TestSessionFollowsItsRobot(unittest.TestCase):
         for pick in picks:  # the drawn link cylinders would no longer join the moved joint
             pick.length_from = "Distance at home"
         robot = make_robot.make_robot(doc, planes, picks)
-        session = make.make_session(doc, None, robot=robot)
+        session = make_session.make_session(doc, None, robot=robot)
         h = twin.calibration_motors(8)
-        make.import_measurements(session, twin.measure(h), (np.arange(len(h)), h))
-        first = make.calibrate_session(session)
+        make_measurements.import_measurements(session, twin.measure(h), (np.arange(len(h)), h))
+        first = calibrate_session.calibrate_session(session)
         self.assertEqual(first.NominalJson, robot.NominalJson)
         p1 = doc.getObjectsByLabel("P1")[0]
         p1.X = p1.X.Value + 1.0   # the platform drawing changed: joint 1 is 1 mm further along x
         doc.recompute()
-        second = make.calibrate_session(session)
+        second = calibrate_session.calibrate_session(session)
         moved = (json.loads(second.NominalJson)["links"][0]["P"][0]
                  - json.loads(first.NominalJson)["links"][0]["P"][0])
         # x of {d} is the Platform part's x (the robot part is placed at mTb): 1 mm in {p}

@@ -15,8 +15,8 @@ import unittest
 import FreeCAD
 import numpy as np
 
-from ThreePlanesWorkbench.document import make
-from ThreePlanesWorkbench.document.objects import kind_of
+from ThreePlanesWorkbench.document import session_contents
+from ThreePlanesWorkbench.document.kinds import children, kind_of
 from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 
@@ -101,7 +101,7 @@ class TestSavedFixture(unittest.TestCase):
             self.assertEqual(type(obj.Proxy).__name__, entry["proxy"][1])
         session = self.doc.getObject("Session")
         self.assertEqual(session.Planes, self.doc.getObject("Planes"))
-        self.assertEqual(len(make.children(session, "ThreePlanes::Measurement")), 13)
+        self.assertEqual(len(children(session, "ThreePlanes::Measurement")), 13)
         robot = self.doc.getObject("Robot001")  # "Robot" is the model's App::Part
         self.assertEqual(robot.Planes, self.doc.getObject("Planes"))
         self.assertEqual(RobotParameters.from_dict(json.loads(robot.NominalJson)).to_vector()
@@ -154,7 +154,7 @@ class TestSavedFixture(unittest.TestCase):
         h, why_not = result_displacements(result)
         self.assertIsNone(why_not)
         session = self.doc.getObject("Session")
-        motors = make.session_motors(session)
+        motors = session_contents.session_motors(session)
         np.testing.assert_array_equal(h, [motors[p] for p in result.PosesUsed])
         self.assertIsNotNone(content.advice)
         text = content.identifiability_text()

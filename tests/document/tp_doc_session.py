@@ -3,7 +3,7 @@ import unittest
 
 import numpy as np
 
-from ThreePlanesWorkbench.document import make
+from ThreePlanesWorkbench.document import make_measurements, make_session
 from ThreePlanesWorkbench.engine.measure.rotations import invert_transform
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.core.errors import InputError
@@ -20,7 +20,7 @@ def _campaign(noise_um, poses=6, seed=5):
 
 def _session(test, name, twin):
     doc = new_document(test, name)
-    return doc, make.make_session(doc, twin.nominal, nominal_source="twin nominal")
+    return doc, make_session.make_session(doc, twin.nominal, nominal_source="twin nominal")
 
 
 class TestImport(unittest.TestCase):
@@ -29,7 +29,7 @@ class TestImport(unittest.TestCase):
         # frame is mTb . bTp_true (the twin's own pose solver) to rounding.
         twin, h, measured = _campaign(noise_um=0.0)
         doc, session = _session(self, "SessionExact", twin)
-        objects = make.import_measurements(session, measured, (np.arange(len(h)), h))
+        objects = make_measurements.import_measurements(session, measured, (np.arange(len(h)), h))
         self.assertEqual([o.Pose for o in objects], list(range(len(h))))
         self.assertEqual(doc.UndoNames[0], "Import measurements")
         true = twin.true_pose(h)
@@ -53,7 +53,7 @@ class TestImport(unittest.TestCase):
                                              fitted=(p.xyz.mean(axis=0), p.ijk[0]))
                                  for p in measured.planes])
         doc, session = _session(self, "SessionFeatures", twin)
-        objects = make.import_measurements(session, features, (np.arange(len(h)), h))
+        objects = make_measurements.import_measurements(session, features, (np.arange(len(h)), h))
         for obj, bTp in zip(objects, twin.true_pose(h)):
             self.assertEqual(list(obj.AlphaPoints), [])
             self.assertEqual(len(obj.AlphaFeature), 6)
@@ -67,7 +67,7 @@ class TestImport(unittest.TestCase):
         # and 50 um bound the noise; a wrong sign or frame convention errs by O(1).
         twin, h, measured = _campaign(noise_um=1.0)
         doc, session = _session(self, "SessionNoisy", twin)
-        objects = make.import_measurements(session, measured, (np.arange(len(h)), h))
+        objects = make_measurements.import_measurements(session, measured, (np.arange(len(h)), h))
         for obj, bTp in zip(objects, twin.true_pose(h)):
             T = placement_matrix(obj.RelativePose)
             self.assertLess(np.max(np.abs(T[:3, 3] - bTp[:3, 3])), 0.05)
@@ -78,7 +78,7 @@ class TestImport(unittest.TestCase):
     def test_edited_points_are_refitted_on_recompute(self):
         twin, h, measured = _campaign(noise_um=0.0)
         doc, session = _session(self, "SessionEdit", twin)
-        obj = make.import_measurements(session, measured, (np.arange(len(h)), h))[2]
+        obj = make_measurements.import_measurements(session, measured, (np.arange(len(h)), h))[2]
         before = placement_matrix(obj.MeasuredFrame)
         n = obj.AlphaFitNormal
         obj.AlphaPoints = [p + n * 0.01 for p in obj.AlphaPoints]  # alpha 10 um outward
@@ -95,13 +95,12 @@ class TestImport(unittest.TestCase):
         twin, h, measured = _campaign(noise_um=1.0, poses=4)
         doc, session = _session(self, "SessionAdd", twin)
         first = Measurements([p for p in measured.planes if p.pose <= 2])
-        make.import_measurements(session, first, (np.arange(3), h[:3]))
+        make_measurements.import_measurements(session, first, (np.arange(3), h[:3]))
         extra_h = np.vstack([h[3:], np.zeros((1, 6))])  # pose 5: a second home measurement
         extra = twin.measure(np.vstack([np.zeros((3, 6)), extra_h]))
         extra = Measurements([p for p in extra.planes if p.pose >= 3])
-        objects = make.import_measurements(session, extra,
-                                           {3: extra_h[0], 4: extra_h[1], 5: extra_h[2]},
-                                           replace=False)
+        objects = make_measurements.import_measurements(
+            session, extra, {3: extra_h[0], 4: extra_h[1], 5: extra_h[2]}, replace=False)
         self.assertEqual([o.Pose for o in objects], [0, 1, 2, 3, 4, 5])
         homes = [placement_matrix(o.MeasuredFrame) for o in objects if o.IsHome]
         self.assertEqual(len(homes), 2)
@@ -113,8 +112,8 @@ class TestImport(unittest.TestCase):
                 obj.MeasuredFrame)
             np.testing.assert_allclose(placement_matrix(obj.RelativePose), rel, atol=1e-12)
         with self.assertRaises(InputError) as ctx:
-            make.import_measurements(session, extra, {3: h[3], 4: h[4], 5: h[0]},
-                                     replace=False)
+            make_measurements.import_measurements(session, extra, {3: h[3], 4: h[4], 5: h[0]},
+                                                  replace=False)
         self.assertIn("already has the 3 poses 3-5 being added", str(ctx.exception))
 
     def test_files_are_read_with_the_sessions_plane_map(self):
@@ -131,9 +130,10 @@ class TestImport(unittest.TestCase):
         with open(points, "w") as f:
             f.write(text.replace(",gamma,", ",PLN_C,"))
         doc = new_document(self, "SessionFiles")
-        session = make.make_session(doc, twin.nominal,
-                                    plane_map="alpha=PLN_A,beta=PLN_B,gamma=PLN_C")
-        objects = make.import_files(session, points, os.path.join(folder, "motors.csv"))
+        session = make_session.make_session(doc, twin.nominal,
+                                            plane_map="alpha=PLN_A,beta=PLN_B,gamma=PLN_C")
+        objects = make_measurements.import_files(session, points,
+                                                 os.path.join(folder, "motors.csv"))
         self.assertEqual([o.Pose for o in objects], [0, 1, 2, 3])
         self.assertEqual(objects[1].Source, points)
         self.assertEqual(doc.UndoNames[0], "Import measurements")
@@ -142,7 +142,7 @@ class TestImport(unittest.TestCase):
                                           - bTp[:3, 3])), 0.05)
         session.PlaneMap = "alpha=PLN_A,beta=PLN_X,gamma=PLN_C"
         with self.assertRaises(InputError) as ctx:
-            make.import_files(session, points, os.path.join(folder, "motors.csv"))
+            make_measurements.import_files(session, points, os.path.join(folder, "motors.csv"))
         self.assertIn("PLN_X", str(ctx.exception))
         self.assertEqual(len(session.Group), 4)
 
@@ -150,7 +150,7 @@ class TestImport(unittest.TestCase):
         twin, h, measured = _campaign(noise_um=1.0, poses=3)
         doc, session = _session(self, "SessionUndo", twin)
         before = snapshot(doc)
-        make.import_measurements(session, measured, (np.arange(len(h)), h))
+        make_measurements.import_measurements(session, measured, (np.arange(len(h)), h))
         doc.undo()
         self.assertEqual(snapshot(doc), before)
         self.assertEqual(list(session.Group), [])
@@ -162,14 +162,14 @@ class TestImportRefused(unittest.TestCase):
     def setUp(self):
         self.twin, self.h, self.measured = _campaign(noise_um=1.0, poses=5)
         self.doc, self.session = _session(self, "SessionRefused", self.twin)
-        self.good = make.import_measurements(self.session, self.measured,
-                                             (np.arange(len(self.h)), self.h))
+        self.good = make_measurements.import_measurements(self.session, self.measured,
+                                                          (np.arange(len(self.h)), self.h))
         self.before = (snapshot(self.doc), self.doc.UndoCount,
                        [placement_matrix(o.MeasuredFrame) for o in self.good])
 
     def _refused(self, measurements, motors, words):
         with self.assertRaises(InputError) as ctx:
-            make.import_measurements(self.session, measurements, motors)
+            make_measurements.import_measurements(self.session, measurements, motors)
         self.assertIn(words, str(ctx.exception))
         self.assertEqual(snapshot(self.doc), self.before[0])
         self.assertEqual(self.doc.UndoCount, self.before[1])
@@ -206,9 +206,9 @@ class TestImportRefused(unittest.TestCase):
 
     def test_bad_settings(self):
         with self.assertRaises(InputError):
-            make.make_session(self.doc, self.twin.nominal, method="fastest")
+            make_session.make_session(self.doc, self.twin.nominal, method="fastest")
         with self.assertRaises(InputError):
-            make.make_session(self.doc, self.twin.nominal, plane_map="alpha=A,delta=B")
+            make_session.make_session(self.doc, self.twin.nominal, plane_map="alpha=A,delta=B")
         self.assertEqual(snapshot(self.doc), self.before[0])
 
 
@@ -220,16 +220,16 @@ class TestCallerTransaction(unittest.TestCase):
         doc = new_document(self, "SessionJoin")
         doc.UndoMode = 1
         doc.openTransaction("Script step")
-        session = make.make_session(doc, twin.nominal)
-        make.import_measurements(session, measured, (np.arange(len(h)), h))
+        session = make_session.make_session(doc, twin.nominal)
+        make_measurements.import_measurements(session, measured, (np.arange(len(h)), h))
         doc.commitTransaction()
         self.assertEqual(doc.UndoNames, ["Script step"])
         self.assertEqual(len(session.Group), 4)
         before = snapshot(doc)
         doc.openTransaction("Failing step")
-        make.make_session(doc, twin.nominal, label="Second")
+        make_session.make_session(doc, twin.nominal, label="Second")
         with self.assertRaises(InputError):
-            make.import_measurements(session, measured, (np.arange(2), h[:2]))
+            make_measurements.import_measurements(session, measured, (np.arange(2), h[:2]))
         doc.abortTransaction()  # the caller's decision, as a GUI command does
         self.assertEqual(snapshot(doc), before)
         self.assertEqual(doc.UndoNames, ["Script step"])

@@ -2,7 +2,7 @@
 import FreeCAD
 import numpy as np
 
-from ThreePlanesWorkbench.document import demo_model, make
+from ThreePlanesWorkbench.document import demo_model, make_planes
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 
 
@@ -21,7 +21,7 @@ def robot_with_planes(doc, params=None, dTb=None):
     params = twin.nominal if params is None else params
     built = demo_model.build_robot(doc, params, dTb=twin.mTb if dTb is None else dTb)
     ee, faces = built["end_effector"], built["faces"]
-    planes = make.make_planes(doc, *[(ee, faces[n]) for n in ("alpha", "beta", "gamma")])
+    planes = make_planes.make_planes(doc, *[(ee, faces[n]) for n in ("alpha", "beta", "gamma")])
     return built, planes
 
 

@@ -4,7 +4,7 @@ import FreeCAD
 import numpy as np
 import Part
 
-from ThreePlanesWorkbench.document import demo_model, make
+from ThreePlanesWorkbench.document import demo_model, make_planes
 from ThreePlanesWorkbench.document.conversions import placement_from_matrix, vector
 from ThreePlanesWorkbench.document.robot_object import LinkPicks, element_shape
 from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
@@ -82,7 +82,7 @@ def plane_face_names(ee, dTp=dTp):
 
 def planes_on(doc, ee, dTp=dTp):
     """The Planes object on the end-effector's alpha, beta, gamma faces."""
-    return make.make_planes(doc, *[(ee, name) for name in plane_face_names(ee, dTp)])
+    return make_planes.make_planes(doc, *[(ee, name) for name in plane_face_names(ee, dTp)])
 
 
 def assembly_path(obj, sub):

@@ -186,8 +186,8 @@ class TestImportNarrow(NarrowPanelCase, unittest.TestCase):
         self.assertTrue(accepted, "" if accepted else panel.status_text())
         events()
         # The document keeps mm: home's alpha points are the mm file's, to rounding.
-        from ThreePlanesWorkbench.document import make
-        kept = make.session_measurements(panel.session).by_pose()[0]["alpha"].xyz
+        from ThreePlanesWorkbench.document import session_contents
+        kept = session_contents.session_measurements(panel.session).by_pose()[0]["alpha"].xyz
         raw = np.loadtxt(self.points, delimiter=",", skiprows=1, usecols=(2, 3, 4),
                          max_rows=len(kept))
         np.testing.assert_allclose(kept, raw, atol=1e-9)

@@ -23,7 +23,7 @@ def overlapping(a, b):
 class TestPoseLabels(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        from ThreePlanesWorkbench.document import make
+        from ThreePlanesWorkbench.document import make_measurements, make_planes, make_session
         from ThreePlanesWorkbench.engine.simulate.twin import make_twin
         from ThreePlanesWorkbench.document.geometry import outward_plane, solid_face
         twin = make_twin(seed=3)
@@ -39,10 +39,11 @@ class TestPoseLabels(unittest.TestCase):
                 (part, f"Face{i + 1}") for i in range(len(part.Shape.Faces))
                 if np.allclose(outward_plane(*solid_face(part, f"Face{i + 1}"))[1], normal,
                                atol=1e-7)))
-        cls.planes = make.make_planes(cls.doc, *faces)
-        cls.session = make.make_session(cls.doc, twin.nominal, planes=cls.planes,
-                                        nominal_source="twin")
-        for m in make.import_measurements(cls.session, twin.measure(h), (np.arange(len(h)), h)):
+        cls.planes = make_planes.make_planes(cls.doc, *faces)
+        cls.session = make_session.make_session(cls.doc, twin.nominal, planes=cls.planes,
+                                                nominal_source="twin")
+        for m in make_measurements.import_measurements(cls.session, twin.measure(h),
+                                                       (np.arange(len(h)), h)):
             m.ViewObject.Visibility = False  # as the import panels leave them
         cls.session.ViewObject.Exaggeration = 50.0
         events()

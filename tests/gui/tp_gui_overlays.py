@@ -58,16 +58,16 @@ def labels(triads):
 class TestManyPoseOverlays(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        from ThreePlanesWorkbench.document import make
+        from ThreePlanesWorkbench.document import make_measurements, make_session
         from ThreePlanesWorkbench.engine.simulate.twin import make_twin
         cls.twin = make_twin(seed=4)
         rng = np.random.default_rng(8)
         h = cls.twin.calibration_motors(POSES - 1, rng=rng)
         Gui.activateWorkbench("ThreePlanesWorkbench")
         cls.doc = FreeCAD.newDocument("TpOverlays")
-        cls.session = make.make_session(cls.doc, cls.twin.nominal, nominal_source="twin")
-        cls.created = make.import_measurements(cls.session, cls.twin.measure(h, rng=rng),
-                                               dict(enumerate(h)))
+        cls.session = make_session.make_session(cls.doc, cls.twin.nominal, nominal_source="twin")
+        cls.created = make_measurements.import_measurements(
+            cls.session, cls.twin.measure(h, rng=rng), dict(enumerate(h)))
         for measurement in cls.created:  # as the import panels leave them
             measurement.ViewObject.Visibility = False
         events()

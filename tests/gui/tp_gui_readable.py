@@ -31,12 +31,13 @@ class TestReadableProperties(NarrowPanelCase, unittest.TestCase):
     document_name = "TpReadable"
 
     def test_session_and_result_show_words_not_json(self):
-        from ThreePlanesWorkbench.document import make
+        from ThreePlanesWorkbench.document import (calibrate_session, make_measurements,
+                                                   make_session)
         campaign = self.write_campaign(os.path.join(self.folder, "campaign"), 12)
-        session = make.make_session(self.doc, self.twin.nominal, nominal_source="twin")
-        make.import_files(session, os.path.join(campaign, "points.csv"),
-                          os.path.join(campaign, "motors.csv"))
-        result = make.calibrate_session(session)
+        session = make_session.make_session(self.doc, self.twin.nominal, nominal_source="twin")
+        make_measurements.import_files(session, os.path.join(campaign, "points.csv"),
+                                       os.path.join(campaign, "motors.csv"))
+        result = calibrate_session.calibrate_session(session)
         combo = Gui.getMainWindow().findChild(QtGui.QDockWidget, "Combo View")
         for obj, readable in ((session, "Nominal Parameters"),
                               (result, "Identified Parameters")):
@@ -60,12 +61,13 @@ class TestReadableProperties(NarrowPanelCase, unittest.TestCase):
 
 
     def test_table_sheets_show_every_text_whole(self):
-        from ThreePlanesWorkbench.document import make
+        from ThreePlanesWorkbench.document import (calibrate_session, make_measurements,
+                                                   make_session)
         campaign = self.write_campaign(os.path.join(self.folder, "sheets"), 12)
-        session = make.make_session(self.doc, self.twin.nominal, nominal_source="twin")
-        make.import_files(session, os.path.join(campaign, "points.csv"),
-                          os.path.join(campaign, "motors.csv"))
-        result = make.calibrate_session(session)
+        session = make_session.make_session(self.doc, self.twin.nominal, nominal_source="twin")
+        make_measurements.import_files(session, os.path.join(campaign, "points.csv"),
+                                       os.path.join(campaign, "motors.csv"))
+        result = calibrate_session.calibrate_session(session)
         for sheet in (result.TableI, result.TableII):
             sheet.ViewObject.doubleClicked()  # opens its view, as a double-click in the tree
             events(10)

@@ -27,11 +27,12 @@ class TestResultLoop(NarrowPanelCase, unittest.TestCase):
         cls.campaign = cls.write_campaign(os.path.join(cls.folder, "campaign"), 12)
 
     def calibrated(self):
-        from ThreePlanesWorkbench.document import make
-        session = make.make_session(self.doc, self.twin.nominal, nominal_source="twin")
-        make.import_files(session, os.path.join(self.campaign, "points.csv"),
+        from ThreePlanesWorkbench.document import (calibrate_session, make_measurements,
+                                                   make_session)
+        session = make_session.make_session(self.doc, self.twin.nominal, nominal_source="twin")
+        make_measurements.import_files(session, os.path.join(self.campaign, "points.csv"),
                           os.path.join(self.campaign, "motors.csv"))
-        return session, make.calibrate_session(session)
+        return session, calibrate_session.calibrate_session(session)
 
     def test_export_writes_the_parameters_json_and_the_report(self):
         from ThreePlanesWorkbench.engine.robot.params import RobotParameters

@@ -49,13 +49,14 @@ class TestResultsViewRefresh(NarrowPanelCase, unittest.TestCase):
         return desired_path, runs["nominal"], runs["result"]
 
     def test_a_verification_added_later_shows_in_the_open_view(self):
-        from ThreePlanesWorkbench.document import make
+        from ThreePlanesWorkbench.document import (calibrate_session, make_measurements,
+                                                   make_session)
         from ThreePlanesWorkbench.document.make_verification import make_verification
         from ThreePlanesWorkbench.gui.results_view import TAB_NAMES, open_views, show_result
-        session = make.make_session(self.doc, self.twin.nominal, nominal_source="twin")
-        make.import_files(session, os.path.join(self.campaign, "points.csv"),
-                          os.path.join(self.campaign, "motors.csv"))
-        result = make.calibrate_session(session)
+        session = make_session.make_session(self.doc, self.twin.nominal, nominal_source="twin")
+        make_measurements.import_files(session, os.path.join(self.campaign, "points.csv"),
+                                       os.path.join(self.campaign, "motors.csv"))
+        result = calibrate_session.calibrate_session(session)
         view = show_result(result)
         view.tabs.setCurrentIndex(TAB_NAMES.index("Table II: pose errors"))
         events()

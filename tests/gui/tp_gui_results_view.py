@@ -210,14 +210,15 @@ class TestResultsView(NarrowPanelCase, unittest.TestCase):
                 [[table.item(r, c).text() for c in range(7)] for r in range(60)])
 
     def test_an_under_determined_result_says_which_poses_would_help(self):
-        from ThreePlanesWorkbench.document import make
+        from ThreePlanesWorkbench.document import (calibrate_session, make_measurements,
+                                                   make_result, make_session)
         from ThreePlanesWorkbench.gui.results_view import show_result
         folder = self.write_campaign(os.path.join(self.folder, "c5"), 5)
-        session = make.make_session(self.doc, self.twin.nominal, nominal_source="twin")
-        make.import_files(session, os.path.join(folder, "points.csv"),
-                          os.path.join(folder, "motors.csv"))
+        session = make_session.make_session(self.doc, self.twin.nominal, nominal_source="twin")
+        make_measurements.import_files(session, os.path.join(folder, "points.csv"),
+                                       os.path.join(folder, "motors.csv"))
         from ThreePlanesWorkbench.core.diagnostics import Diagnostics
-        result = make.calibrate_session(session, diagnostics=Diagnostics())
+        result = calibrate_session.calibrate_session(session, diagnostics=Diagnostics())
         view = show_result(result)
         events()
         view.tabs.setCurrentIndex(3)
@@ -232,7 +233,7 @@ class TestResultsView(NarrowPanelCase, unittest.TestCase):
         self.assertTrue(view.warnings_label.isVisible())
         save_window("results-view-under-determined.png")
         # A Result made stale says so, and why it cannot advise on its poses.
-        make.mark_stale(session, "the measurements were replaced")
+        make_result.mark_stale(session, "the measurements were replaced")
         view = show_result(result)
         events()
         self.assertTrue(view.stale_label.isVisible())

@@ -22,7 +22,7 @@ import ImportGui
 import numpy as np
 
 import ThreePlanesWorkbench
-from ThreePlanesWorkbench.document import make
+from ThreePlanesWorkbench.document import kinds
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.usecases.simulated_campaign import write_simulated_campaign
 from PySide import QtGui
@@ -107,7 +107,7 @@ class TestStepAssemblyToCalibration(unittest.TestCase):
         task_button("OK").click()
         events()
         self.assertFalse(Gui.Control.activeDialog())
-        robot, = make.find(self.doc, "ThreePlanes::Robot")
+        robot, = kinds.find(self.doc, "ThreePlanes::Robot")
         view = Gui.activeDocument().activeView()
         view.viewIsometric()
         view.fitAll()
@@ -130,7 +130,7 @@ class TestStepAssemblyToCalibration(unittest.TestCase):
         save_panel(importer.form, "robot-step-import.png")
         self.assertTrue(importer.accept())
         events()
-        session, = make.find(self.doc, "ThreePlanes::Session")
+        session, = kinds.find(self.doc, "ThreePlanes::Session")
         self.assertIs(session.Robot, robot)
         self.assertEqual(session.NominalSource, f"Robot: {robot.Label}")
 

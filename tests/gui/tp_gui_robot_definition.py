@@ -11,7 +11,7 @@ import FreeCADGui as Gui
 import numpy as np
 
 import ThreePlanesWorkbench
-from ThreePlanesWorkbench.document import cad_nominal, make
+from ThreePlanesWorkbench.document import cad_nominal, kinds, make_planes, make_session
 from ThreePlanesWorkbench.document.robot_object import robot_nominal
 from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
@@ -141,7 +141,7 @@ class TestDefineRobotPanel(unittest.TestCase):
         save_view("robot-definition-3d-view.png")
         self.assertTrue(panel.accept())
         events()
-        robot, = make.find(self.doc, "ThreePlanes::Robot")
+        robot, = kinds.find(self.doc, "ThreePlanes::Robot")
         self.assertIs(panel.created, robot)
         self.assertLess(graph.findChild(panel.drawing.node), 0)  # the panel's drawing is gone
         read = robot_nominal(robot)
@@ -158,7 +158,7 @@ class TestDefineRobotPanel(unittest.TestCase):
         task_button("Cancel").click()
         events()
         self.assertFalse(Gui.Control.activeDialog())
-        self.assertEqual(len(make.find(self.doc, "ThreePlanes::Robot")), 1)
+        self.assertEqual(len(kinds.find(self.doc, "ThreePlanes::Robot")), 1)
         # Saved and reopened in the GUI: the Robot draws its links and opens its panel again.
         folder = tempfile.mkdtemp(prefix="tp-gui-robot-")
         self.addCleanup(shutil.rmtree, folder)
@@ -167,7 +167,7 @@ class TestDefineRobotPanel(unittest.TestCase):
         FreeCAD.closeDocument(self.doc.Name)
         self.doc = FreeCAD.openDocument(path)
         events()
-        robot, = make.find(self.doc, "ThreePlanes::Robot")
+        robot, = kinds.find(self.doc, "ThreePlanes::Robot")
         proxy = robot.ViewObject.Proxy
         self.assertEqual(type(proxy).__name__, "RobotViewProvider")
         proxy.refresh()
@@ -190,8 +190,8 @@ class TestDefineRobotByConvention(unittest.TestCase):
         twin = make_twin(seed=3)
         self.built = demo_model.build_robot(self.doc, twin.nominal, dTb=twin.mTb)
         ee, faces = self.built["end_effector"], self.built["faces"]
-        self.planes = make.make_planes(self.doc, *[(ee, faces[n])
-                                                   for n in ("alpha", "beta", "gamma")])
+        self.planes = make_planes.make_planes(self.doc, *[(ee, faces[n])
+                                                          for n in ("alpha", "beta", "gamma")])
         Gui.SendMsgToActiveView("ViewFit")
 
     def tearDown(self):
@@ -216,7 +216,7 @@ class TestDefineRobotByConvention(unittest.TestCase):
         task_button("OK").click()
         events()
         self.assertFalse(Gui.Control.activeDialog())
-        robot, = make.find(self.doc, "ThreePlanes::Robot")
+        robot, = kinds.find(self.doc, "ThreePlanes::Robot")
         np.testing.assert_allclose(
             robot_nominal(robot).to_vector(),
             cad_nominal.read_nominal_from_cad(self.planes, self.built["robot"]).to_vector(),
@@ -275,7 +275,7 @@ class TestRobotAsTheDrivingModel(unittest.TestCase):
         np.testing.assert_allclose(panel.nominal().P, default_nominal().P, atol=0)
 
     def test_a_session_made_from_the_robot_decides(self):
-        session = make.make_session(self.doc, None, robot=self.robot)
+        session = make_session.make_session(self.doc, None, robot=self.robot)
         panel = self.open_panel()
         choice = panel.nominal_choice
         self.assertEqual(choice.choice(), ("session", session.Name))

@@ -357,13 +357,14 @@ class TestRobotPanelSessions(unittest.TestCase):
         self.assertTrue(os.path.getsize(path) > 0)
 
     def test_replacing_measurements_says_which_result_is_now_stale(self):
-        from ThreePlanesWorkbench.document import make
+        from ThreePlanesWorkbench.document import (calibrate_session, make_measurements,
+                                                   make_session)
         from ThreePlanesWorkbench.engine.simulate.twin import make_twin
         twin = make_twin(seed=7)
         h = twin.calibration_motors(20)
-        session = make.make_session(self.doc, twin.nominal, method="seed")
-        make.import_measurements(session, twin.measure(h), (np.arange(len(h)), h))
-        result = make.calibrate_session(session)
+        session = make_session.make_session(self.doc, twin.nominal, method="seed")
+        make_measurements.import_measurements(session, twin.measure(h), (np.arange(len(h)), h))
+        result = calibrate_session.calibrate_session(session)
         label = result.Label
         panel = self.open_panel()
         panel.journal_edit.setText(os.path.join(self.folder, "again.jsonl"))

@@ -49,14 +49,15 @@ class TestStaleResult(NarrowPanelCase, unittest.TestCase):
     def calibrated(self, stale):
         """A session and its Result; ``stale``: then the measurements imported again (which
         replaces them and marks the Result, as the import panel does)."""
-        from ThreePlanesWorkbench.document import make
-        session = make.make_session(self.doc, self.twin.nominal, nominal_source="twin")
+        from ThreePlanesWorkbench.document import (calibrate_session, make_measurements,
+                                                   make_session)
+        session = make_session.make_session(self.doc, self.twin.nominal, nominal_source="twin")
         files = (os.path.join(self.campaign, "points.csv"),
                  os.path.join(self.campaign, "motors.csv"))
-        make.import_files(session, *files)
-        result = make.calibrate_session(session)
+        make_measurements.import_files(session, *files)
+        result = calibrate_session.calibrate_session(session)
         if stale:
-            make.import_files(session, *files)
+            make_measurements.import_files(session, *files)
             self.assertIn("replaced", result.StaleBecause)
         return session, result
 
