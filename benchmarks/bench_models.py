@@ -26,7 +26,7 @@ with the range of the twins' own figures.
    every 15 poses; the drift the calibration reports against the truth.
 
 Uncertainty (in 1 and 2): the fit's covariance (every unknown) propagated to the
-   held-out poses (model_calibration.pose_error_prediction) against the
+   held-out poses (accuracy_prediction.pose_error_prediction) against the
    actual errors over the repeated twins, per axis pooled. Goal: the ratio
    actual / predicted within 25 % of 1.
 """
@@ -43,8 +43,8 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 import numpy as np
 
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics
-from ThreePlanesWorkbench.engine.calibrate.model_calibration import (calibrate_model,
-                                                                     pose_error_prediction)
+from ThreePlanesWorkbench.engine.calibrate.accuracy_prediction import pose_error_prediction
+from ThreePlanesWorkbench.engine.calibrate.model_calibration import calibrate_model
 from ThreePlanesWorkbench.engine.identify.model_kinematics import (model_inverse_kinematics,
                                                                    models_of)
 from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix

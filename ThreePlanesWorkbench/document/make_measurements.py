@@ -19,7 +19,7 @@ from ThreePlanesWorkbench.document.make_result import mark_stale
 from ThreePlanesWorkbench.document.objects import (PLANE_PROPERTY_PREFIX, MeasurementProxy,
                                                    SessionProxy)
 from ThreePlanesWorkbench.document.session_contents import session_measurements, session_motors
-from ThreePlanesWorkbench.engine.calibrate.calibration import motors_table, pair_poses
+from ThreePlanesWorkbench.engine.calibrate.pose_pairing import motors_table, pair_poses
 from ThreePlanesWorkbench.engine.measure.campaign_frames import measured_frames
 from ThreePlanesWorkbench.engine.measure.poses import mean_transform
 from ThreePlanesWorkbench.formats.load import read_points

@@ -34,7 +34,7 @@ from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import PLANE_NAMES, parse_plane_map
 from ThreePlanesWorkbench.document import changes, kinds, make_measurements, make_session
 from ThreePlanesWorkbench.document.objects import PLANE_PROPERTY_PREFIX
-from ThreePlanesWorkbench.engine.calibrate.calibration import pair_poses
+from ThreePlanesWorkbench.engine.calibrate.pose_pairing import pair_poses
 from ThreePlanesWorkbench.engine.measure.campaign_frames import frames_from_fits
 from ThreePlanesWorkbench.engine.measure.campaign_planes import measured_planes
 from ThreePlanesWorkbench.engine.measure.poses import home_poses

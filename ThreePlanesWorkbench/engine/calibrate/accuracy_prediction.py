@@ -1,17 +1,24 @@
 """The error a calibration predicts at NEW poses: poses drawn in the calibrated range,
-the parameters' covariance propagated to the poses reached.
+the covariance of what it identified propagated to the poses reached.
 
 :func:`predicted_accuracy` is the full method's prediction (``calibrate`` keeps it in
-``statistics["predicted_pose_error"]``); :func:`prediction_poses`,
-:func:`accuracy_summary` and :func:`unpredictable` are shared with the extended
-models' own prediction (``model_calibration.predicted_accuracy_model``).
+``statistics["predicted_pose_error"]``), :func:`predicted_accuracy_model` that of a
+calibration with a model beyond the geometry (``model_calibration.calibrate_model``
+keeps it there instead), whose :func:`pose_error_prediction` commands the poses with
+the model's inverse. Both draw the poses with :func:`prediction_poses` and report
+with :func:`accuracy_summary` or :func:`unpredictable`.
 """
 
 import numpy as np
 
 from ThreePlanesWorkbench.core.units import ARCMIN_PER_RAD, UM_PER_MM
-from ThreePlanesWorkbench.engine.identify.unknowns import UNKNOWNS
+from ThreePlanesWorkbench.engine.identify.model_kinematics import (model_inverse_kinematics,
+                                                                   models_of)
+from ThreePlanesWorkbench.engine.identify.models import (ExtendedModel, ModelTerms,
+                                                         model_pose_sensitivity)
+from ThreePlanesWorkbench.engine.identify.unknowns import UNKNOWNS, track_parametrisation
 from ThreePlanesWorkbench.engine.measure.rotations import matrix_to_pose, pose_to_matrix
+from ThreePlanesWorkbench.engine.robot.drive_model import last_directions
 from ThreePlanesWorkbench.engine.robot.error_propagation import (pose_sensitivity,
                                                                  predicted_pose_error)
 from ThreePlanesWorkbench.engine.robot.kinematics import (UnreachablePoseError, inverse_kinematics,
@@ -94,5 +101,44 @@ def accuracy_summary(prediction, poses, note):
             "per_axis": prediction.per_axis * scale, "poses": int(poses), "note": note}
 
 
-__all__ = ["PREDICTION_POSES", "predicted_accuracy", "prediction_poses", "accuracy_summary",
-           "unpredictable"]
+def predicted_accuracy_model(result, count=PREDICTION_POSES, seed=0):
+    """The extended model's predicted RMS error at new poses (as
+    :func:`predicted_accuracy`: the same poses of the calibrated range, reachable
+    and within the strokes, with every unknown's covariance)."""
+    fit = result.details
+    if fit.rank < len(fit.unknowns):
+        return unpredictable(f"only {fit.rank} of {len(fit.unknowns)} combinations of the "
+                             f"unknowns are determined by these poses (see the "
+                             f"identifiability report)")
+    desired, _, why = prediction_poses(result.params, fit.poses, count, seed)
+    if why:
+        return unpredictable(why)
+    return accuracy_summary(pose_error_prediction(result, desired), len(desired),
+                            "predicted RMS error at new poses within the range of the "
+                            "calibration poses, from the covariance of every unknown "
+                            "(geometry and model terms)")
+
+
+def pose_error_prediction(result, desired):
+    """Predicted pose error (``error_propagation.PoseErrorPrediction``, mm and rad) at
+    ``desired`` (K, 4, 4) driven in order from home with the model's inverse, from the
+    fit's covariance; None if unreachable. ``result`` is a
+    ``model_calibration.calibrate_model`` result."""
+    terms = result.model_terms
+    fit = result.details
+    drive, compliance = models_of(result.params)
+    try:
+        commands, _ = model_inverse_kinematics(result.params, desired, drive, compliance)
+    except UnreachablePoseError:
+        return None
+    held = ModelTerms(last_directions(commands), np.zeros(len(commands)),
+                      pitch_mm=terms.pitch_mm, harmonics=terms.harmonics,
+                      gravity=terms.gravity, drift=terms.drift, mask=terms.mask)
+    dominant, free, signs = track_parametrisation(result.params.u)
+    model = ExtendedModel(held, commands, None, dominant, free, signs)
+    G = model_pose_sensitivity(model, fit.unknowns, desired)
+    return predicted_pose_error(fit.unknown_covariance, G)
+
+
+__all__ = ["PREDICTION_POSES", "predicted_accuracy", "predicted_accuracy_model",
+           "pose_error_prediction", "prediction_poses", "accuracy_summary", "unpredictable"]

@@ -1,7 +1,8 @@
 """Calibration entry point: measurements + motor displacements -> identified parameters.
 
-:func:`calibrate` pairs the measured poses with the motor displacements,
-then hands them to one of two methods:
+:func:`calibrate` pairs the measured poses with the motor displacements
+(:mod:`.pose_pairing`), refuses inputs whose fault it can name
+(:mod:`.input_faults`), then hands them to one of two methods:
 
 - ``"full"`` (default): the project's statistically efficient estimator,
   :func:`ThreePlanesWorkbench.engine.identify.full.identify_full`
@@ -15,142 +16,28 @@ Both return a :class:`CalibrationResult`. Lengths in mm, angles in degrees
 
 import numpy as np
 
-from ThreePlanesWorkbench.core.diagnostics import collector, gathering
+from ThreePlanesWorkbench.core.diagnostics import gathering
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.tables import row_lines
-from ThreePlanesWorkbench.core.units import MM_PER_INCH
 from ThreePlanesWorkbench.engine.calibrate.accuracy_prediction import predicted_accuracy
 from ThreePlanesWorkbench.engine.calibrate.input_faults import (check_file_units,
                                                                 check_points_on_their_planes,
+                                                                check_units_and_mirroring,
                                                                 points_off_their_planes)
+from ThreePlanesWorkbench.engine.calibrate.pose_pairing import pair_poses, points_files
 from ThreePlanesWorkbench.engine.identify import full
 from ThreePlanesWorkbench.engine.identify.calibration_result import CalibrationResult
 from ThreePlanesWorkbench.engine.identify.seed import CONDITION_WARNING, identify_seed
 from ThreePlanesWorkbench.engine.measure.campaign_frames import measured_frames_of
 from ThreePlanesWorkbench.engine.measure.poses import relative_poses
 from ThreePlanesWorkbench.engine.measure.rotations import invert_transform
-from ThreePlanesWorkbench.engine.robot.kinematics import forward_kinematics, outside_stroke_text
-from ThreePlanesWorkbench.engine.robot.params import LINKS
+from ThreePlanesWorkbench.engine.robot.kinematics import forward_kinematics
 from ThreePlanesWorkbench.engine.verify.verification import (error_statistics, pose_errors,
                                                              summary_dict)
 
 METHODS = ("full", "seed")
 #: Displacements all below this (mm, 1 nm) are home: nothing moved, nothing to identify.
 MIN_MOTION_MM = 1e-6
-
-
-def motors_table(motors):
-    """``{pose: h (6,)}`` from a dict or from ``(pose_numbers, h)`` as ``read_motors`` returns."""
-    if isinstance(motors, dict):
-        return {int(p): np.asarray(h, dtype=float).reshape(LINKS) for p, h in motors.items()}
-    numbers, h = motors
-    return {int(p): np.asarray(row, dtype=float).reshape(LINKS) for p, row in zip(numbers, h)}
-
-
-def pair_poses(measurements, motors, motors_source=None, stroke=None, diagnostics=None):
-    """Pose numbers measured and their displacements: ``(poses, h (K, 6), is_home (K,))``.
-
-    SPEC.md section 2: pose 0 is home (its displacements, if given, must be
-    zero) and so is every pose whose six displacements are zero. A measured
-    pose without displacements is an :class:`InputError`; displacements
-    without measurements are warned about and left out, and so are
-    displacements outside ``stroke`` ((6, 2) mm, the nominal's), which the
-    robot cannot have made unless the stroke or the file is wrong (both told
-    to ``diagnostics``, see ``core.diagnostics``).
-    """
-    diagnostics = collector(diagnostics)
-    table, lines = motors_table(motors), row_lines(motors)
-    measured = measurements.poses()
-    if 0 in table and np.any(table[0] != 0.0):
-        raise InputError("pose 0 is the home measurement, but its motor displacements are "
-                         f"not all zero ({', '.join(f'{v:g}' for v in table[0])})",
-                         file=motors_source, line=lines.get(0))
-    missing = [p for p in measured if p != 0 and p not in table]
-    if missing:
-        shown = ", ".join(str(p) for p in missing[:5]) + (", ..." if len(missing) > 5 else "")
-        raise InputError(f"no motor displacements for measured pose(s) {shown}",
-                         file=motors_source)
-    unmeasured = sorted(set(table) - set(measured))
-    if unmeasured:
-        shown = ", ".join(str(p) for p in unmeasured[:5]) + (", ..." if len(unmeasured) > 5
-                                                             else "")
-        diagnostics.warn(f"motor displacements of pose(s) {shown} have no probe points and are not used",
-                         file=motors_source)
-    h = np.array([table.get(p, np.zeros(LINKS)) for p in measured]).reshape(-1, LINKS)
-    if stroke is not None:
-        outside = np.argwhere((h < stroke[:, 0]) | (h > stroke[:, 1]))
-        if len(outside):
-            k, j = outside[0]
-            more = f" ({len(outside)} displacements in all)" if len(outside) > 1 else ""
-            diagnostics.warn(outside_stroke_text(measured[k], j, h[k, j], stroke[j]) + more,
-                             file=motors_source, line=lines.get(measured[k]))
-    is_home = np.array([p == 0 or not np.any(h[k]) for k, p in enumerate(measured)], dtype=bool)
-    if not is_home.any():
-        # The probe points lack it: they are the file to fix (or the motors file, if a
-        # measured pose's displacements were meant to be zero).
-        raise InputError("no home measurement: pose 0, or a pose whose motor displacements "
-                         "are all zero, must be measured",
-                         file=_points_files(measurements) or motors_source)
-    return measured, h, is_home
-
-
-#: The nominal's prediction must explain the measured poses this many times better
-#: (RMS) after the correction than before for the check to name the cause: a
-#: nominal's own errors (~0.1 mm) stay far below a unit or mirror error (mm).
-CORRECTION_GAIN = 10.0
-#: ... and the poses must move at least this much (mm, largest translation).
-MIN_CHECK_MOTION_MM = 1.0
-#: The mirror of a frame built from reversed plane normals: X kept, Y and Z reversed.
-MIRROR = np.diag([1.0, -1.0, -1.0, 1.0])
-
-
-def check_units_and_mirroring(nominal, measured_poses, predicted_poses, points_files=None):
-    """Refuse points whose poses are those of the nominal scaled by 25.4 or mirrored.
-
-    Two mistakes give poses that no calibration can fit, and the fit would then
-    blame the data in general: points in inches read as millimetres (or the
-    reverse), whose measured translations are 1/25.4 (25.4) times what the
-    motors made while the rotations agree; and probe vectors reversed on all
-    planes, which mirror every frame (bTp -> C bTp C, C = diag(1, -1, -1)).
-    ``predicted_poses`` (K, 4, 4) are the nominal's forward kinematics at the
-    poses' displacements, which predicts ``measured_poses`` (K, 4, 4) to about a
-    tenth of a millimetre; when a correction explains the measured poses
-    :data:`CORRECTION_GAIN` times better, the error names it. Raises
-    :class:`InputError` naming the points' files; returns None otherwise.
-    """
-    T, M = np.asarray(predicted_poses), np.asarray(measured_poses)
-    if not len(T) or np.max(np.abs(T[:, :3, 3])) < MIN_CHECK_MOTION_MM:
-        return
-
-    def misfit(poses):
-        """RMS (mm) of the joint positions of ``poses`` against the prediction's."""
-        d = (np.einsum("kab,ib->kia", poses[:, :3, :3] - T[:, :3, :3], nominal.P)
-             + (poses[:, :3, 3] - T[:, :3, 3])[:, None, :])
-        return float(np.sqrt(np.mean(d ** 2)))
-
-    plain = misfit(M)
-    for factor, label, units in ((MM_PER_INCH, "inches read as millimetres", "inch"),
-                                 (1.0 / MM_PER_INCH, "millimetres read as inches", "mm")):
-        scaled = M.copy()
-        scaled[:, :3, 3] *= factor
-        if misfit(scaled) * CORRECTION_GAIN < plain:
-            raise InputError(f"the probe points look like {label}: the measured poses move "
-                             f"{1 / factor:.4g} times as far as the motors make them while "
-                             f"their rotations agree; give the points' units (--units "
-                             f"{units}, or the units line of the file)", file=points_files)
-    if misfit(MIRROR @ M @ MIRROR) * CORRECTION_GAIN < plain:
-        raise InputError("the measured poses are the mirror images of those the motors make "
-                         "(Y and Z reversed): the planes' normals point into the material; "
-                         "the probe vectors i,j,k must be outward normals (negate them, or "
-                         "leave them out)", file=points_files)
-
-
-def _points_files(measurements):
-    """The probe points' files, for messages: ``a.csv`` or ``p_0.dmi, p_1.dmi, ... (13 files)``."""
-    files = sorted({pp.source for pp in measurements.planes if pp.source})
-    if len(files) > 3:
-        return f"{', '.join(files[:2])}, ... ({len(files)} files)"
-    return ", ".join(files) or None
 
 
 def pose_fit_statistics(params, measured_poses, h):
@@ -256,7 +143,7 @@ def calibrate(nominal, measurements, motors, method="full", progress=None, motor
     reached = info["converged"]
     check_file_units(nominal, mTp, is_home, nominal_poses, reached, poses, measurements)
     check_units_and_mirroring(nominal, measured[reached], nominal_poses[reached],
-                              _points_files(measurements))
+                              points_files(measurements))
     try:
         if method == "seed":
             result = _calibrate_seed(nominal, poses, h, measured, progress, motors_source,
@@ -272,7 +159,7 @@ def calibrate(nominal, measurements, motors, method="full", progress=None, motor
         # Mis-touched points fail the fit at their poses: name them, not the motors.
         check_points_on_their_planes(measurements, exc)
         # What the methods do not place is the campaign's size: the probe points' files.
-        raise exc.located(file=_points_files(measurements)) from None
+        raise exc.located(file=points_files(measurements)) from None
     fit, converged = _pose_fit(result.params, measured, h)
     if not converged.all():
         # The identified robot cannot make displacements it is said to have made:
@@ -304,5 +191,4 @@ def calibrate(nominal, measurements, motors, method="full", progress=None, motor
     return result
 
 
-__all__ = ["calibrate", "METHODS", "check_units_and_mirroring",
-           "pair_poses", "pose_fit_statistics", "motors_table"]
+__all__ = ["calibrate", "METHODS", "pose_fit_statistics"]

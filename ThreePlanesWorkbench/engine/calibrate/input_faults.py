@@ -1,9 +1,11 @@
 """Which input is at fault when measured poses and motor displacements do not fit.
 
 A calibration that cannot fit its data blames, by default, the displacements
-at the worst pose. Two mistakes of the probe points look like that from
+at the worst pose. Mistakes of the probe points look like that from
 the fit's side, and are named here instead, with the file and line to fix:
 
+- :func:`check_units_and_mirroring`: the whole campaign in the other unit,
+  or its probe vectors reversed (every pose mirrored);
 - :func:`check_file_units`: one file of several in the other unit (inches
   read as millimetres or the reverse), e.g. one DMIS file of twenty whose
   ``UNITS/MM`` line is wrong: the poses measured from it are scaled about the
@@ -26,8 +28,13 @@ from ThreePlanesWorkbench.engine.measure.campaign_planes import measured_planes
 from ThreePlanesWorkbench.engine.measure.poses import relative_poses
 
 #: A correction must explain the poses this many times better (RMS) to be named:
-#: the nominal's own errors (~0.1 mm) stay far below a unit error (mm).
+#: the nominal's own errors (~0.1 mm) stay far below a unit or mirror error (mm).
 CORRECTION_GAIN = 10.0
+#: The whole campaign is checked when its poses move at least this much (mm, largest
+#: translation).
+MIN_CHECK_MOTION_MM = 1.0
+#: The mirror of a frame built from reversed plane normals: X kept, Y and Z reversed.
+MIRROR = np.diag([1.0, -1.0, -1.0, 1.0])
 #: Files tried one by one (the poses' worst misfits first, and the home files).
 MAX_FILES_TRIED = 20
 #: A plane whose RMS residual exceeds this many times the median of the
@@ -45,6 +52,45 @@ def joint_misfit(nominal, poses, predicted):
     return np.sqrt(np.mean(d ** 2, axis=(1, 2)))
 
 
+def check_units_and_mirroring(nominal, measured_poses, predicted_poses, points_files=None):
+    """Refuse points whose poses are those of the nominal scaled by 25.4 or mirrored.
+
+    Two mistakes give poses that no calibration can fit, and the fit would then
+    blame the data in general: points in inches read as millimetres (or the
+    reverse), whose measured translations are 1/25.4 (25.4) times what the
+    motors made while the rotations agree; and probe vectors reversed on all
+    planes, which mirror every frame (bTp -> C bTp C, C = diag(1, -1, -1)).
+    ``predicted_poses`` (K, 4, 4) are the nominal's forward kinematics at the
+    poses' displacements, which predicts ``measured_poses`` (K, 4, 4) to about a
+    tenth of a millimetre; when a correction explains the measured poses
+    :data:`CORRECTION_GAIN` times better, the error names it. Raises
+    :class:`InputError` naming the points' files; returns None otherwise.
+    """
+    T, M = np.asarray(predicted_poses), np.asarray(measured_poses)
+    if not len(T) or np.max(np.abs(T[:, :3, 3])) < MIN_CHECK_MOTION_MM:
+        return
+
+    def misfit(poses):
+        """RMS (mm) of the joint positions of ``poses`` against the prediction's."""
+        return float(np.sqrt(np.mean(joint_misfit(nominal, poses, T) ** 2)))
+
+    plain = misfit(M)
+    for factor, label, units in ((MM_PER_INCH, "inches read as millimetres", "inch"),
+                                 (1.0 / MM_PER_INCH, "millimetres read as inches", "mm")):
+        scaled = M.copy()
+        scaled[:, :3, 3] *= factor
+        if misfit(scaled) * CORRECTION_GAIN < plain:
+            raise InputError(f"the probe points look like {label}: the measured poses move "
+                             f"{1 / factor:.4g} times as far as the motors make them while "
+                             f"their rotations agree; give the points' units (--units "
+                             f"{units}, or the units line of the file)", file=points_files)
+    if misfit(MIRROR @ M @ MIRROR) * CORRECTION_GAIN < plain:
+        raise InputError("the measured poses are the mirror images of those the motors make "
+                         "(Y and Z reversed): the planes' normals point into the material; "
+                         "the probe vectors i,j,k must be outward normals (negate them, or "
+                         "leave them out)", file=points_files)
+
+
 def check_file_units(nominal, mTp, is_home, predicted, reached, poses, measurements):
     """Refuse one points file (of several) whose lengths are in the other unit.
 
@@ -56,7 +102,7 @@ def check_file_units(nominal, mTp, is_home, predicted, reached, poses, measureme
     1/25.4); when scaling back the poses of one file explains the measured
     poses :data:`CORRECTION_GAIN` times better, that file is named. Files are
     tried only when there are several; a campaign of one file is
-    ``calibration.check_units_and_mirroring``'s. Raises :class:`InputError`.
+    :func:`check_units_and_mirroring`'s. Raises :class:`InputError`.
     """
     files_of = {}
     for pp in measurements.planes:

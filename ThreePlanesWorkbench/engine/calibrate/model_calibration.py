@@ -4,33 +4,30 @@
 full method) with the terms of ``model`` (``"geometric"``, ``"drive"``,
 ``"compliance"``, ``"drive,compliance"``; engine/identify/models.py),
 adds the CMM's drift when the data hold several home measurements at
-different times, keeps the identified models in the parameters as added
-JSON keys (``drive_model``, ``compliance_model``; SPEC: readers ignore
-unknown keys), and checks the model's adequacy (engine/identify/adequacy.py): the
-one-line warning, the figures under ``statistics["adequacy"]``.
+different times, fixes at zero the unknowns the data do not show and fits
+again (the tests: engine/calibrate/term_significance.py), keeps the identified
+models in the parameters as added JSON keys (``drive_model``,
+``compliance_model``; SPEC: readers ignore unknown keys) and their predicted
+accuracy at new poses (``accuracy_prediction.predicted_accuracy_model``), and
+checks the model's adequacy (engine/identify/adequacy.py): the one-line
+warning, the figures under ``statistics["adequacy"]``.
 """
 
 import numpy as np
-from scipy import stats
 
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics, gathering
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.engine.calibrate.accuracy_prediction import (PREDICTION_POSES,
-                                                                       accuracy_summary,
-                                                                       prediction_poses,
-                                                                       unpredictable)
+from ThreePlanesWorkbench.engine.calibrate.accuracy_prediction import predicted_accuracy_model
 from ThreePlanesWorkbench.engine.calibrate.calibration import calibrate
+from ThreePlanesWorkbench.engine.calibrate.term_significance import (SELECT_P, SEPARABLE,
+                                                                     likelihood_ratio_p,
+                                                                     separable_fractions,
+                                                                     significant_terms)
 from ThreePlanesWorkbench.engine.identify.adequacy import assess
-from ThreePlanesWorkbench.engine.identify.model_kinematics import (model_inverse_kinematics,
-                                                                   models_of)
-from ThreePlanesWorkbench.engine.identify.models import (ExtendedModel, ModelTerms,
-                                                         model_pose_sensitivity, motion_state,
+from ThreePlanesWorkbench.engine.identify.models import (ExtendedModel, ModelTerms, motion_state,
                                                          parse_model, term_results)
 from ThreePlanesWorkbench.engine.identify.point_data import gather_points
-from ThreePlanesWorkbench.engine.identify.unknowns import UNKNOWNS, track_axes
-from ThreePlanesWorkbench.engine.robot.drive_model import last_directions
-from ThreePlanesWorkbench.engine.robot.error_propagation import predicted_pose_error
-from ThreePlanesWorkbench.engine.robot.kinematics import UnreachablePoseError
+from ThreePlanesWorkbench.engine.identify.unknowns import track_parametrisation
 
 
 def calibrate_model(nominal, measurements, motors, model="geometric", screw_pitch_mm=None,
@@ -156,7 +153,7 @@ def calibrate_model(nominal, measurements, motors, model="geometric", screw_pitc
                 f"poses' times and the repeated home measurements); estimated and removed")
         result.statistics["predicted_pose_error"] = predicted_accuracy_model(result)
     data = fit.points if fit.points is not None else gather_points(measurements, result.poses)
-    model_obj = ExtendedModel(terms_used, result.h, data, *_parametrisation(nominal),
+    model_obj = ExtendedModel(terms_used, result.h, data, *track_parametrisation(nominal.u),
                               nominal.stroke)
     model_obj.h = model_obj.effective(fit.unknowns, fit.poses)
     figures, message = assess(model_obj, fit, cmm_noise_um, screw_pitch_mm, name)
@@ -167,120 +164,8 @@ def calibrate_model(nominal, measurements, motors, model="geometric", screw_pitc
     return result
 
 
-#: A group of unknowns is kept when its test's p-value is below this.
-SELECT_P = 0.01
-
-
 def _listed(labels, shown=6):
     return ", ".join(labels[:shown]) + (", ..." if len(labels) > shown else "")
 
 
-#: A term whose Jacobian column lies this close to the span of the geometric columns (the
-#: fraction of its norm outside it) is not separable from the geometry: on the twin of
-#: ``simulate --drive-errors --seed 3 --poses 30`` the scales' columns are 5-8 % outside
-#: (their standard deviations 12-20 times those of a separable term), the lead errors'
-#: and backlashes' 42-81 %.
-SEPARABLE = 0.1
-
-
-def separable_fractions(fit, terms):
-    """Per unknown of the full layout (``terms.layout_count``): the fraction of its
-    Jacobian column's norm outside the span of the fit's geometric, frame and plane
-    columns (column-scaled, rank to 1e-10); NaN for unknowns not in the fit."""
-    J = fit.jacobian
-    G = J[:, :UNKNOWNS]
-    norms = np.linalg.norm(G, axis=0)
-    U, S, _ = np.linalg.svd(G / np.where(norms > 0, norms, 1.0), full_matrices=False)
-    Q = U[:, :int(np.sum(S > S[0] * 1e-10))]
-    out = np.full(terms.layout_count, np.nan)
-    for k, j in enumerate(np.flatnonzero(terms.active)):
-        c = J[:, UNKNOWNS + k]
-        size = np.linalg.norm(c)
-        if size > 0:
-            out[j] = np.linalg.norm(c - Q @ (Q.T @ c)) / size
-    return out
-
-
-def likelihood_ratio_p(larger, smaller):
-    """p-value of the F test of the residual decrease from the fit ``smaller`` to the fit
-    ``larger`` (FullFit each, the latter with more unknowns)."""
-    extra = max(smaller.dof - larger.dof, 1)
-    ssr_l, ssr_s = larger.sigma ** 2 * larger.dof, smaller.sigma ** 2 * smaller.dof
-    F = max(ssr_s - ssr_l, 0.0) / extra / (ssr_l / larger.dof)
-    return float(stats.f.sf(F, extra, larger.dof))
-
-
-#: A group whose Jacobian columns are all below this fraction of the largest one is not
-#: excited by the poses.
-NOT_EXCITED = 1e-12
-
-
-def significant_terms(fit, terms):
-    """Mask (full layout) of the groups (:meth:`ModelTerms.groups`) whose estimates differ
-    from zero significantly: Wald test theta^T C^-1 theta / p against F(p, dof)."""
-    layout = np.flatnonzero(terms.active)          # full-layout index of each unknown
-    where = {int(j): UNKNOWNS + k for k, j in enumerate(layout)}
-    mask = terms.active.copy()
-    reference = float(np.linalg.norm(fit.jacobian, axis=0).max())
-    for _, entries in terms.groups():
-        idx = [where[j] for j in entries if j in where]
-        if not idx:
-            continue
-        if not np.any(np.linalg.norm(fit.jacobian[:, idx], axis=0) > NOT_EXCITED * reference):
-            # Columns of zeros (a motor that never moved): nothing to estimate, and the
-            # fit's round-off (1e-15 over a variance of 1e-33) is no evidence.
-            mask[entries] = False
-            continue
-        theta = fit.unknowns[idx]
-        C = fit.unknown_covariance[np.ix_(idx, idx)]
-        statistic = float(theta @ np.linalg.pinv(C) @ theta) / len(idx)
-        if stats.f.sf(statistic, len(idx), max(fit.dof, 1)) > SELECT_P:
-            mask[entries] = False
-    return mask
-
-
-def _parametrisation(nominal):
-    u0 = nominal.u / np.linalg.norm(nominal.u, axis=1, keepdims=True)
-    dominant, free = track_axes(u0)
-    return dominant, free, np.sign(u0[np.arange(6), dominant])
-
-
-def predicted_accuracy_model(result, count=PREDICTION_POSES, seed=0):
-    """The extended model's predicted RMS error at new poses (as
-    accuracy_prediction.predicted_accuracy: the same poses of the calibrated range, reachable
-    and within the strokes, with every unknown's covariance)."""
-    fit = result.details
-    if fit.rank < len(fit.unknowns):
-        return unpredictable(f"only {fit.rank} of {len(fit.unknowns)} combinations of the "
-                             f"unknowns are determined by these poses (see the "
-                             f"identifiability report)")
-    desired, _, why = prediction_poses(result.params, fit.poses, count, seed)
-    if why:
-        return unpredictable(why)
-    return accuracy_summary(pose_error_prediction(result, desired), len(desired),
-                            "predicted RMS error at new poses within the range of the "
-                            "calibration poses, from the covariance of every unknown "
-                            "(geometry and model terms)")
-
-
-def pose_error_prediction(result, desired):
-    """Predicted pose error (``error_propagation.PoseErrorPrediction``, mm and rad) at ``desired``
-    (K, 4, 4) driven in order from home with the model's inverse, from the fit's
-    covariance; None if unreachable. ``result`` is a :func:`calibrate_model` result."""
-    terms = result.model_terms
-    fit = result.details
-    drive, compliance = models_of(result.params)
-    try:
-        commands, _ = model_inverse_kinematics(result.params, desired, drive, compliance)
-    except UnreachablePoseError:
-        return None
-    held = ModelTerms(last_directions(commands), np.zeros(len(commands)),
-                      pitch_mm=terms.pitch_mm, harmonics=terms.harmonics,
-                      gravity=terms.gravity, drift=terms.drift, mask=terms.mask)
-    dominant, free, signs = _parametrisation(result.params)
-    model = ExtendedModel(held, commands, None, dominant, free, signs)
-    G = model_pose_sensitivity(model, fit.unknowns, desired)
-    return predicted_pose_error(fit.unknown_covariance, G)
-
-
-__all__ = ["calibrate_model", "predicted_accuracy_model", "pose_error_prediction"]
+__all__ = ["calibrate_model"]

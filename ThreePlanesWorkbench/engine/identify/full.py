@@ -41,8 +41,9 @@ from ThreePlanesWorkbench.engine.identify.rejection import (MAX_REJECTED_FRACTIO
                                                             prescreened, rejection_threshold)
 from ThreePlanesWorkbench.engine.identify.unknowns import (FRAME_UNKNOWNS, ROBOT_UNKNOWNS,
                                                            UNKNOWNS, plane_angles, plane_normals,
-                                                           to_parameter_vector_map, track_axes,
-                                                           unknown_labels, unknowns_from_robot)
+                                                           to_parameter_vector_map,
+                                                           track_parametrisation, unknown_labels,
+                                                           unknowns_from_robot)
 from ThreePlanesWorkbench.engine.measure.campaign_frames import frames_from_fits
 from ThreePlanesWorkbench.engine.measure.campaign_planes import measured_planes
 from ThreePlanesWorkbench.engine.robot import kinematics
@@ -294,9 +295,7 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
                          f"(it estimates {UNKNOWNS} unknowns); got {m}")
     if reject_sigma is None:
         reject_sigma = rejection_threshold(m)
-    u0 = nominal.u / np.linalg.norm(nominal.u, axis=1, keepdims=True)
-    dominant, free = track_axes(u0)
-    signs = np.sign(u0[np.arange(LINKS), dominant])
+    dominant, free, signs = track_parametrisation(nominal.u)
     mTb, angles = _start_values(measurements, poses, h, nominal, diagnostics)
     x = np.concatenate([unknowns_from_robot(nominal, free), np.zeros(FRAME_UNKNOWNS), angles])
     labels = unknown_labels(free)

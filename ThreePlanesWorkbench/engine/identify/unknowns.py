@@ -47,6 +47,15 @@ def track_axes(u):
     return dominant, free
 
 
+def track_parametrisation(u):
+    """``(dominant, free, signs)`` of the track directions ``u`` (6, 3), of any length:
+    :func:`track_axes` of the unit directions and the sign of each one's dominant
+    component, as :func:`robot_from_unknowns` takes them."""
+    u = u / np.linalg.norm(u, axis=1, keepdims=True)
+    dominant, free = track_axes(u)
+    return dominant, free, np.sign(u[np.arange(LINKS), dominant])
+
+
 def robot_from_unknowns(x, dominant, free, signs, stroke=None):
     """RobotParameters from the 48 robot unknowns (l from the home closure)."""
     v = np.asarray(x[:ROBOT_UNKNOWNS], dtype=float).reshape(LINKS, 8)

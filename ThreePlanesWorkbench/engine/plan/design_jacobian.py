@@ -17,10 +17,10 @@ from ThreePlanesWorkbench.engine.identify.point_data import PointData
 from ThreePlanesWorkbench.engine.identify.unknowns import (FRAME_UNKNOWNS, ROBOT_UNKNOWNS,
                                                            UNKNOWNS, plane_angles,
                                                            robot_from_unknowns,
-                                                           to_parameter_vector_map, track_axes,
-                                                           unknown_labels, unknowns_from_robot)
+                                                           to_parameter_vector_map,
+                                                           track_parametrisation, unknown_labels,
+                                                           unknowns_from_robot)
 from ThreePlanesWorkbench.engine.robot import kinematics
-from ThreePlanesWorkbench.engine.robot.params import LINKS
 from ThreePlanesWorkbench.engine.simulate import plane_corner
 
 
@@ -76,9 +76,7 @@ def model_jacobian(params, h, points_per_plane=4, plane_normals=None, extension=
     """
     h = np.atleast_2d(np.asarray(h, dtype=float))
     points, normals = design_points(points_per_plane, plane_normals)
-    u = params.u / np.linalg.norm(params.u, axis=1, keepdims=True)
-    dominant, free = track_axes(u)
-    signs = np.sign(u[np.arange(LINKS), dominant])
+    dominant, free, signs = track_parametrisation(params.u)
     x = np.concatenate([unknowns_from_robot(params, free), np.zeros(FRAME_UNKNOWNS),
                         plane_angles(normals)])
     closed = robot_from_unknowns(x, dominant, free, signs, params.stroke)

@@ -1,13 +1,20 @@
-"""The full method's prediction of its error at new poses, against the twin's truth."""
+"""The error a calibration predicts at new poses (engine/calibrate/accuracy_prediction.py):
+the full method's against the twin's truth; the extended model's keeps the geometric
+prediction's poses (reachable, within the strokes)."""
+import copy
 import warnings
 
 import numpy as np
 
+from ThreePlanesWorkbench.engine.calibrate.accuracy_prediction import (predicted_accuracy_model,
+                                                                       prediction_poses)
 from ThreePlanesWorkbench.engine.calibrate.calibration import calibrate
+from ThreePlanesWorkbench.engine.calibrate.model_calibration import calibrate_model
 from ThreePlanesWorkbench.engine.measure.rotations import matrix_to_pose, pose_to_matrix
 from ThreePlanesWorkbench.engine.robot.kinematics import inverse_kinematics
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
-from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
+from ThreePlanesWorkbench.engine.simulate.twin_effects import make_effects_twin, random_drives
+from ThreePlanesWorkbench.core.diagnostics import Diagnostics, ThreePlanesWarning
 
 
 def calibrated(seed, poses, nominal=None):
@@ -68,3 +75,43 @@ def test_the_prediction_is_in_the_result_json():
     stats = result.to_dict()["statistics"]["predicted_pose_error"]
     assert 0.3 < stats["position_um"] < 3.0 and len(stats["per_axis"]) == 6
     assert "new poses" in stats["note"]
+
+
+# -- the extended model's prediction -------------------------------------------------------
+
+
+def drive_result():
+    rng = np.random.default_rng(101)
+    twin = make_effects_twin(1, drives=random_drives(rng))
+    h = twin.calibration_motors(30)
+    return calibrate_model(twin.nominal, twin.measure(h), (np.arange(len(h)), h),
+                           model="drive", screw_pitch_mm=5.0, diagnostics=Diagnostics())
+
+
+def test_prediction_keeps_the_reachable_poses_within_the_strokes():
+    result = drive_result()
+    whole = predicted_accuracy_model(result)
+    assert whole["poses"] == 200 and whole["position_um"] > 0
+    # A calibration pose far out: the box of the calibrated range leaves the workspace.
+    far = copy.copy(result)
+    far.details = copy.copy(result.details)
+    far.params = copy.deepcopy(result.params)
+    far.params.stroke = None                         # the workspace alone limits
+    out = np.eye(4)
+    out[0, 3] = 100.0                               # mm along x: beyond the links
+    far.details.poses = np.concatenate([result.details.poses, out[None]])
+    desired, _, why = prediction_poses(far.params, far.details.poses)
+    assert why is None and 0 < len(desired) < 200
+    reachable = predicted_accuracy_model(far)
+    assert reachable["poses"] == len(desired) and reachable["position_um"] > 0, reachable
+    # Strokes that cut the range: only the poses within them count.
+    narrow = copy.copy(result)
+    narrow.params = copy.deepcopy(result.params)
+    h = np.abs(result.details.poses[:, 2, 3]).max()
+    narrow.params.stroke = np.tile([-h / 4, h / 4], (6, 1))
+    desired, _, why = prediction_poses(narrow.params, narrow.details.poses)
+    inside = predicted_accuracy_model(narrow)
+    if why is None:
+        assert inside["poses"] == len(desired) < 200
+    else:
+        assert inside["position_um"] is None and why in inside["note"]
