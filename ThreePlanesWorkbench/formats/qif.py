@@ -21,14 +21,11 @@ Uncompensated points (``Compensated`` false) are probe-ball centres: they are
 kept as they are with ``compensated=False`` and ``probe_radius`` set, and the
 plane fit (``engine/measure/planes.fit_plane``) moves the plane one radius inward.
 
-The XML is parsed with the standard library's expat, which never fetches
-external entities; a DOCTYPE or ENTITY declaration is refused outright (no
+The XML is parsed by ``formats.xml_tree`` (expat, which never fetches
+external entities; a DOCTYPE or ENTITY declaration is refused outright, no
 entity expansion at all). QIF 2 files (another namespace and element names) are
 not supported and say so.
 """
-
-import xml.parsers.expat as expat
-import xml.etree.ElementTree as ET
 
 import numpy as np
 
@@ -40,88 +37,13 @@ from ThreePlanesWorkbench.core.points import (Measurements, OtherFeature, PlaneP
 from ThreePlanesWorkbench.formats.file_names import pose_from_name
 from ThreePlanesWorkbench.formats.length_units import LENGTH_UNITS
 from ThreePlanesWorkbench.formats.numbers import parse_number
-from ThreePlanesWorkbench.formats.text import read_bytes
+from ThreePlanesWorkbench.formats.xml_tree import parse_xml
 
 QIF3_NAMESPACE = "http://qifstandards.org/xsd/qif3"
 _MEASUREMENT = "FeatureMeasurement"
 #: Unit names of ``LinearUnit/UnitName`` without a conversion factor -> mm.
 QIF_UNITS = dict(LENGTH_UNITS, m=1000.0, meter=1000.0, metre=1000.0, cm=10.0,
                  micrometer=1e-3, um=1e-3, ft=304.8, foot=304.8, feet=304.8)
-
-
-class _Tree:
-    """An element tree with the line of every element and every element's parent."""
-
-    def __init__(self, root, namespace, lines, parents):
-        self.root, self.namespace, self.lines, self.parents = root, namespace, lines, parents
-
-    def where(self, element):
-        """``(line, 'Ancestor id=N/Element')`` of an element, for messages."""
-        path, node = [element.tag], element
-        while node in self.parents and "id" not in node.attrib:
-            node = self.parents[node]
-            path.append(node.tag)
-        if "id" in node.attrib:
-            path[-1] = f"{node.tag} id={node.attrib['id']}"
-        return self.lines.get(element), "/".join(reversed(path[-3:]))
-
-
-def parse_xml(path):
-    """Parse ``path`` with expat into an ElementTree of local names (see :class:`_Tree`).
-
-    Raises :class:`InputError` for unreadable or malformed XML and for any DOCTYPE
-    or ENTITY declaration.
-    """
-    data = read_bytes(path)
-    parser = expat.ParserCreate(namespace_separator=" ")
-    parser.buffer_text = True
-    parser.SetParamEntityParsing(expat.XML_PARAM_ENTITY_PARSING_NEVER)
-    stack, lines, parents, texts, namespaces = [], {}, {}, {}, {}
-    root = []
-
-    def refuse(what):
-        def handler(*_):
-            raise InputError(f"{what}: refused (QIF needs none; entities could expand or "
-                             "fetch data)", file=path, line=parser.CurrentLineNumber)
-        return handler
-
-    def start(name, attrs):
-        namespace, _, local = name.rpartition(" ")
-        element = ET.Element(local, attrs)
-        lines[element] = parser.CurrentLineNumber
-        namespaces[element] = namespace
-        if stack:
-            parents[element] = stack[-1]
-            stack[-1].append(element)
-        else:
-            root.append(element)
-        stack.append(element)
-
-    def end(_):
-        element = stack.pop()
-        element.text = "".join(texts.pop(element, []))
-
-    def data_handler(text):
-        if stack:
-            texts.setdefault(stack[-1], []).append(text)
-
-    parser.StartDoctypeDeclHandler = refuse("a DOCTYPE declaration")
-    parser.EntityDeclHandler = refuse("an ENTITY declaration")
-    parser.ExternalEntityRefHandler = refuse("an external entity")
-    parser.StartElementHandler = start
-    parser.EndElementHandler = end
-    parser.CharacterDataHandler = data_handler
-    try:
-        parser.Parse(data, True)
-    except expat.ExpatError as exc:
-        raise InputError(f"not well-formed XML: {expat.ErrorString(exc.code)} (column "
-                         f"{exc.offset + 1})", file=path, line=exc.lineno) from None
-    except (LookupError, UnicodeError) as exc:  # an encoding Python does not know or cannot apply
-        raise InputError(f"cannot decode the XML: {exc}", file=path,
-                         line=parser.CurrentLineNumber) from None
-    except RecursionError:
-        raise InputError("XML nested too deeply", file=path) from None
-    return _Tree(root[0], namespaces[root[0]], lines, parents)
 
 
 def read_qif(path, units=None, pose=None, diagnostics=None):
