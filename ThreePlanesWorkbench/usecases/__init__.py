@@ -14,8 +14,10 @@ their input, call one, and show what it returns.
 - :mod:`.result_export`  a Result's parameters JSON and HTML report written to a folder
 - :mod:`.session_files`  the names of a session's journal and plan files
 - :mod:`.results_content` what the results view shows: Table I with units, Table II, the
-                         figures, the identifiability report in words with the poses
-                         that would help (``engine.plan.pose_advice``)
+                         figures, the identifiability report with the poses that would
+                         help (``engine.plan.pose_advice``)
+- :mod:`.identifiability_words` that report in plain words: what the poses cannot
+                         determine, the least precise parameters, the poses that would help
 - :mod:`.drive`          drive the robot: connect, move, stop, run or resume a
                          journaled session pose by pose (the command line's and
                          the panel's one loop)
