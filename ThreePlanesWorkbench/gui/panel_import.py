@@ -34,11 +34,6 @@ from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import PLANE_NAMES, parse_plane_map
 from ThreePlanesWorkbench.document import changes, kinds, make_measurements, make_session
 from ThreePlanesWorkbench.document.objects import PLANE_PROPERTY_PREFIX
-from ThreePlanesWorkbench.engine.calibrate.pose_pairing import pair_poses
-from ThreePlanesWorkbench.engine.measure.campaign_frames import frames_from_fits
-from ThreePlanesWorkbench.engine.measure.campaign_planes import measured_planes
-from ThreePlanesWorkbench.engine.measure.poses import home_poses
-from ThreePlanesWorkbench.engine.measure.plane_labels import naming_check, naming_text
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.tables import read_motors
 from ThreePlanesWorkbench.gui import preferences, session_data
@@ -49,6 +44,7 @@ from ThreePlanesWorkbench.gui.nominal_choice import NominalChoice
 from ThreePlanesWorkbench.gui.styles import (ERROR_STYLE, OK_STYLE, WARN_STYLE, breakable,
                                              show_path_end)
 from ThreePlanesWorkbench.gui.worker import TaskWorker
+from ThreePlanesWorkbench.usecases.import_preview import check_import, naming_problem
 
 NOT_MAPPED = "(none)"
 #: the plane column shows the paper's letters (narrow); the tooltip gives the name
@@ -383,13 +379,9 @@ class ImportPointsPanel:
             self._status(f"Choose the CMM label of {', '.join(missing)}.", WARN_STYLE)
             return False
         diagnostics = Diagnostics()
-        try:
-            mapped = self.raw.mapped(mapping).require_planes()
-            fits = measured_planes(mapped, diagnostics=diagnostics)
-            frames_from_fits(fits, mapped, diagnostics=diagnostics)
-            if self.motors is not None:  # the pairing the import will do, checked now
-                pair_poses(mapped, self.motors, self.motors_edit.text().strip() or None,
-                           diagnostics=diagnostics)
+        try:  # the pairing with the motors the import will do, checked now
+            mapped, fits = check_import(self.raw, mapping, self.motors,
+                                        self.motors_edit.text().strip() or None, diagnostics)
         except InputError as error:
             self._show_table([])
             self._status(f"Cannot import: {error}", ERROR_STYLE)
@@ -444,29 +436,8 @@ class ImportPointsPanel:
             return ""
         cad = {n: np.array(getattr(planes, f"{PLANE_PROPERTY_PREFIX[n]}Normal"), dtype=float)
                for n in PLANE_NAMES}
-        if not all(np.isfinite(v).all() and np.linalg.norm(v) > 0.5 for v in cad.values()):
-            return ""
-        poses = list(fits)
-        homes = [p for p, home in zip(poses, home_poses(poses, self._motor_map()))
-                 if home]
-        home = homes[0] if homes else poses[0]
-        wrong = naming_check({n: fits[home][n].normal for n in PLANE_NAMES}, cad)
-        if wrong is None:
-            return ""
-        renaming, given, best = wrong
         labels = {name: label for label, name in self.plane_map().items()}
-        fix = ", ".join(f"{labels[m]} is {renaming[m]}" for m in PLANE_NAMES
-                        if renaming[m] != m)
-        return (f"Not importable: {naming_text(renaming)} against the faces picked in "
-                f"{planes.Label} (at pose {home} the named planes are {given:.0f} deg off "
-                f"their faces, {best:.2g} deg once renamed). Map the CMM's labels so that "
-                f"{fix}.")
-
-    def _motor_map(self):
-        if self.motors is None:
-            return None
-        numbers, h = self.motors
-        return {int(p): row for p, row in zip(numbers, h)}
+        return naming_problem(fits, cad, self.motors, labels, planes.Label)
 
     def _show_table(self, rows, labels=()):
         """One row per pose and plane; ``labels`` the plane cells' tooltips (CMM labels)."""
