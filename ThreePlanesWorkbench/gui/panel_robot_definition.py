@@ -34,13 +34,15 @@ from ThreePlanesWorkbench.document.robot_object import (LENGTH_SOURCES, LinkPick
                                                         read_robot, robot_picks, track_of)
 from ThreePlanesWorkbench.engine.robot.params import LINKS
 from ThreePlanesWorkbench.engine.robot.robot_definition import (CLOSURE_TOLERANCE_MM,
-                                                                ON_TRACK_TOLERANCE_MM,
-                                                                to_platform_frame, track_axis)
+                                                                ON_TRACK_TOLERANCE_MM)
 from ThreePlanesWorkbench.gui import overlays, robot_drawing
 from ThreePlanesWorkbench.gui.forms import finder, load_form
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.selection import PickingPanel
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE
+from ThreePlanesWorkbench.usecases.robot_definition_summary import (definition_status,
+                                                                  link_state,
+                                                                  link_values_text)
 
 #: The slots of a link, in picking order, and their names in the form.
 SLOTS = ("platform", "carriage", "track", "limits", "length")
@@ -367,43 +369,14 @@ class DefineRobotPanel(PickingPanel):
             label.setStyleSheet(STATE_STYLES[state])
             label.setToolTip(text)
         self._show_values()
-        general = [p for p in definition.problems if p.link == 0]
-        if general:
-            self._status(f"Not usable: {general[0].message}", ERROR_STYLE)
-        elif definition.params is not None:
-            warned = bool(definition.warnings)
-            self._status(f"The six links define the robot: condition number at home "
-                         f"{definition.condition:.3g}{' (see the warnings)' if warned else ''}. "
-                         f"OK keeps it.", WARN_STYLE if warned else OK_STYLE)
-        else:
-            defined = sum(g is not None for g in self.reading.geometry)
-            failed = sorted({p.link for p in definition.errors if p.check != "geometry"
-                             or self.reading.geometry[p.link - 1] is not None})
-            text = f"{defined} of {LINKS} links picked."
-            if failed:
-                verb = "fails" if len(failed) == 1 else "fail"
-                text += f" Link {', '.join(map(str, failed))} {verb} a check."
-            self._status(text, WARN_STYLE if failed else "")
+        state, text = definition_status(definition, self.reading.geometry)
+        self._status(text, STATE_STYLES[state])
         self._draw(states)
 
     def _link_state(self, i):
         """``(state, text)`` of link ``i`` for its line in the Links list."""
-        problems = self.reading.definition.problems_of(i)
-        pick = self.picks[i - 1]
-        errors = [p for p in problems if p.severity == "error"]
-        if errors:
-            picked = any(getattr(pick, s) for s in REQUIRED)
-            missing_only = all(p.check == "geometry" and p.message.startswith("no ")
-                               for p in errors)
-            if missing_only:
-                return ("incomplete", "not defined" if not picked else errors[0].message)
-            return "error", "; ".join(p.message for p in errors)
-        if problems:
-            return "warning", "; ".join(p.message for p in problems)
-        params = self.reading.definition.params
-        if params is None:
-            return "ok", "features picked"
-        return "ok", f"ok: l = {params.l[i - 1]:.3f} mm"
+        picked = any(getattr(self.picks[i - 1], s) for s in REQUIRED)
+        return link_state(self.reading.definition, i, picked)
 
     def _show_values(self):
         """The current link's values in {p}: joints, track direction, stroke, length."""
@@ -417,22 +390,8 @@ class DefineRobotPanel(PickingPanel):
         if geometry_d is None or planes is None or "Invalid" in planes.State:
             self.values_label.setText("")
             return
-        dTp = matrix_from_placement(planes.NominalFrame)
-        P, B = to_platform_frame(dTp, [geometry_d.platform, geometry_d.carriage])
-        limits = None if geometry_d.limits is None else to_platform_frame(dTp, geometry_d.limits)
-        u, (lo, hi), offset = track_axis(P, B, to_platform_frame(dTp, geometry_d.track), limits,
-                                         geometry_d.reversed)
-        distance = float(((P - B) ** 2).sum() ** 0.5)
-        length = distance if geometry_d.length is None else geometry_d.length
-
-        def row(name, v, digits=2):
-            # seven characters a number (round + 0.0: no "-0.000" for a zero component)
-            return f"{name:<2}" + "".join(f"{round(c, digits) + 0.0:7.{digits}f}" for c in v)
-        # Columns a 264 px panel shows whole (a wrapped row of numbers is unreadable).
-        self.values_label.setText("\n".join([
-            "in {p}, mm", row("P", P), row("B", B), row("u", u, 3),
-            f"stroke {lo:.3f}..{hi:.3f}", f"l     {length:.4f}", f"|P-B| {distance:.4f}",
-            f"B off track {offset:.4f}"]))
+        self.values_label.setText(link_values_text(matrix_from_placement(planes.NominalFrame),
+                                                   geometry_d))
 
     def _draw(self, states):
         sketches = [robot_drawing.sketch_of(i, g, "error" if s == "error" else
