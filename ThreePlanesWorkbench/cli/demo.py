@@ -14,8 +14,9 @@
    see) at home and at K poses, imports the points into the document;
 5. calibrates (``engine.calibrate.model_calibration.calibrate_model``: the geometric model and
    its adequacy check, whose residual pattern the report shows);
-6. verifies as the paper does: V fresh desired poses, driven with the nominal
-   and with the identified parameters, measured by the CMM (eqns 5-6);
+6. verifies as the paper does (``usecases.twin_demo``): V fresh desired poses,
+   driven with the nominal and with the identified parameters, measured by the CMM
+   (eqns 5-6);
 7. writes DIR/calibration.FCStd, DIR/report.html with the plots of Figures 4-10,
    the campaign's files (points.csv, motors.csv, nominal.json from the CAD,
    calibrated.json, truth.json) and prints Table I and Table II.
@@ -33,10 +34,7 @@ import numpy as np
 
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.engine.calibrate.model_calibration import calibrate_model
-from ThreePlanesWorkbench.engine.identify import seed
-from ThreePlanesWorkbench.engine.identify.unknowns import UNKNOWNS
 from ThreePlanesWorkbench.engine.simulate import twin as twin_module
-from ThreePlanesWorkbench.engine.verify import verification
 from ThreePlanesWorkbench.formats.atomic import all_or_none
 from ThreePlanesWorkbench.formats.output_paths import make_folder
 from ThreePlanesWorkbench.formats.csv_points import write_points_csv
@@ -45,6 +43,8 @@ from ThreePlanesWorkbench.report import html as report_html
 from ThreePlanesWorkbench.report import plots as report_plots
 from ThreePlanesWorkbench.usecases.outputs import check_output_folder
 from ThreePlanesWorkbench.usecases.parameter_files import write_parameters, write_result
+from ThreePlanesWorkbench.usecases.twin_demo import (demo_summary, minimum_poses, true_error_text,
+                                                     verify_on_twin)
 
 FREECAD_LIBS = ("/usr/lib/freecad-python3/lib", "/usr/lib/freecad/lib",
                 "/usr/local/lib/freecad/lib")
@@ -123,20 +123,11 @@ def _check_options(args):
                          f"positive")
 
 
-def _minimum_poses(method, points_per_plane):
-    """The fewest calibration poses besides home the identification method accepts."""
-    if method == "seed":
-        # more than FREE_PER_LINK poses, home included
-        return seed.FREE_PER_LINK
-    # more probe points than unknowns: (K + 1) poses x 3 planes x n points > UNKNOWNS
-    return UNKNOWNS // (3 * points_per_plane)
-
-
 def _run(args, diagnostics):
     started = time.time()
     _check_options(args)
     twin = twin_module.make_twin(seed=args.seed, noise_um=args.noise_um)
-    least = _minimum_poses(args.method, twin.points_per_plane)
+    least = minimum_poses(args.method, twin.points_per_plane)
     if args.poses < least:
         raise InputError(f"--poses {args.poses}: the {args.method} method needs at least "
                          f"{least} poses besides home")
@@ -188,20 +179,8 @@ def _run(args, diagnostics):
     calibrate_seconds = time.time() - t0
     _say(f"calibrated ({calibration.method}) in {calibrate_seconds:.2f} s")
 
-    desired = twin.random_poses(args.verify)
-    runs, true_runs = {}, {}
-    for name, params in (("before", nominal), ("after", calibration.params)):
-        h_run = verification.displacements_for(params, desired)
-        measured = twin.measure(np.vstack([np.zeros((1, 6)), h_run]))
-        targets = {k + 1: desired[k] for k in range(len(desired))}
-        runs[name] = verification.verify_measured(params, targets, measured,
-                                                  diagnostics=diagnostics)
-        # What the CMM cannot show: the pose truly reached (the twin knows it). The
-        # measured errors above also hold each pose's own measurement noise.
-        true_runs[name] = verification.verify(params, desired, twin.true_pose)
-    errors = {"kind": "verification", "pose_numbers": list(range(1, len(desired) + 1)),
-              "desired": desired, "before": runs["before"].errors,
-              "after": runs["after"].errors}
+    errors, true_runs = verify_on_twin(twin, nominal, calibration.params, args.verify,
+                                       diagnostics)
     result = make_result.make_result(session, calibration, nominal, pose_errors=errors)
 
     data = report_html.ReportData(
@@ -209,7 +188,9 @@ def _run(args, diagnostics):
         errors_after=errors["after"], std=calibration.std, truth=twin.truth,
         pose_numbers=np.array(errors["pose_numbers"]), method=calibration.method,
         title="ThreePlanes demo: the embedded default robot on a digital twin",
-        summary=_summary(args, twin, nominal, calibration, calibrate_seconds, true_runs),
+        summary=demo_summary(twin, nominal, calibration, true_runs, poses=args.poses,
+                             verify=args.verify, noise_um=args.noise_um, twin_seed=args.seed,
+                             seconds=calibrate_seconds),
         adequacy=calibration.statistics.get("adequacy"))
     make_folder(out)
     fcstd = os.path.join(out, "calibration.FCStd")
@@ -232,61 +213,10 @@ def _run(args, diagnostics):
     _say("Table II is measured by the CMM, as in the paper: each pose's own measurement noise")
     _say("is in it. The pose truly reached, which only the twin knows (RMS):")
     for name in ("before", "after"):
-        _say(f"  {name:<6} {_true_error_text(true_runs[name].statistics)}")
+        _say(f"  {name:<6} {true_error_text(true_runs[name].statistics)}")
     _say("")
     _say(f"document: {fcstd}")
     _say(f"report:   {page}")
     _say(f"({result_label}: ParametersJson holds the identified parameters; "
          f"done in {time.time() - started:.1f} s)")
     return 0
-
-
-def _parameter_errors(params, truth):
-    """Largest |params - truth| per kind: joints (mm), track directions (mrad), lengths (mm)."""
-    d = np.abs(params.to_vector() - truth.to_vector()).reshape(6, 10)
-    return d[:, 0:6].max(), 1000 * d[:, 6:9].max(), d[:, 9].max()
-
-
-def _true_error_text(statistics):
-    """``x 1.2, y 1.1, z 0.9 um; phi 0.11, theta 0.13, psi 0.12 '`` (RMS) of a verification."""
-    rms = statistics["rms"]
-    position = ", ".join(f"{k} {v:.2f}" for k, v in zip(("x", "y", "z"), rms[:3]))
-    angles = ", ".join(f"{k} {v:.3f}" for k, v in zip(("phi", "theta", "psi"), rms[3:]))
-    return f"{position} um; {angles} '"
-
-
-def _summary(args, twin, nominal, calibration, seconds, true_runs):
-    nj, nu, nl = _parameter_errors(nominal, twin.truth)
-    ij, iu, il = _parameter_errors(calibration.params, twin.truth)
-    summary = {
-        "nominal parameters": "the Robot bound to the CAD model in the document",
-        "calibration poses": f"home + {args.poses}",
-        "verification poses": f"{args.verify} fresh poses, driven with each model, measured by "
-                              "the CMM (eqns 5-6)",
-        "CMM noise": f"{args.noise_um:g} um per coordinate, "
-                     f"{twin.points_per_plane} points per plane ({twin.layout} layout)",
-        "twin seed": str(args.seed),
-        "nominal - truth (max)": f"joints {nj:.3f} mm, tracks {nu:.2f} mrad, lengths {nl:.3f} mm",
-        "identified - truth (max)": f"joints {ij:.4f} mm, tracks {iu:.3f} mrad, "
-                                    f"lengths {il:.4f} mm",
-        "identification time": f"{seconds:.2f} s",
-        "true pose error before (RMS, twin's truth)": _true_error_text(
-            true_runs["before"].statistics),
-        "true pose error after (RMS, twin's truth)": _true_error_text(
-            true_runs["after"].statistics),
-        "why measured errors are larger": "each verification pose is measured by the CMM "
-                                          "with the noise of its own plane fits",
-    }
-    ident = calibration.identifiability
-    for key in ("rank", "condition", "scaled_condition", "numerical_rank"):
-        value = ident.get(key)
-        if isinstance(value, float):
-            summary[f"identifiability: {key}"] = f"{value:.4g}"
-        elif isinstance(value, (int, str)):
-            summary[f"identifiability: {key}"] = str(value)
-    if calibration.outliers:
-        summary["outliers rejected"] = str(len(calibration.outliers))
-    fit = calibration.statistics.get("pose_fit", {}).get("rms")
-    if fit:
-        summary["calibration-pose fit RMS"] = ", ".join(f"{k} {v:.3f}" for k, v in fit.items())
-    return summary
