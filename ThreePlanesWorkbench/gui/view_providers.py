@@ -14,7 +14,8 @@ dTm = dTb . inverse(mTp(home)).
 A session draws, for every measured pose, the nominal frame (the pose the
 nominal parameters predict for the pose's motor displacements, by the
 engine's forward kinematics) and the measured one with its deviation
-multiplied by the ``Exaggeration`` factor. All of them go into two
+multiplied by the ``Exaggeration`` factor (``usecases/overlay_frames.py``
+computes them and which poses are shown). All of them go into two
 :class:`overlays.TriadSet` (eleven Coin nodes each, whatever the number of
 poses); the pose numbers are written only when at most ``MaxLabels`` frames
 are drawn. The view properties ``FirstPose``, ``LastPose``, ``EveryNth`` and
