@@ -42,11 +42,12 @@ Criterion of the plan: I-optimality, started from the D_s design (default)
     pose error after calibration at poses the robot will be sent to. The
     I-optimal design minimises exactly its first-order prediction: tr(A
     M^-1) with A = sum_j G_j^T G_j over :data:`WEIGHT_POSES` random poses
-    within the limits (``G_j`` the pose sensitivity of :func:`pose_sensitivity`
-    per unknown; position and orientation weighed equally at the D_s
-    design, :func:`pose_error_weight`). D_s spends information on every
-    parameter combination alike, including ones the poses of use hardly see.
-    The exchange (:func:`i_optimal_exchange`) starts from the D_s-optimal
+    within the limits (``G_j`` the pose sensitivity per unknown,
+    :func:`engine.robot.error_propagation.pose_sensitivity`; position and
+    orientation weighed equally at the D_s design, :func:`pose_error_weight`). D_s
+    spends information on every parameter combination alike, including ones
+    the poses of use hardly see. The exchange
+    (:func:`.optimal_design.i_optimal_exchange`) starts from the D_s-optimal
     design: I needs a design with finite variances, and the D_s design is a
     good one. A single added pose changes tr(A M^-1) by a Woodbury term, so
     the exchange is as cheap as D's (about twice the planning time in all).
@@ -77,7 +78,7 @@ Algorithm
     Fedorov-like exchange passes (:func:`.optimal_design.d_optimal_exchange`);
     the I-optimal exchange makes the same passes from the D_s design.
 
-Prediction (:func:`.error_propagation.predicted_pose_error`)
+Prediction (:func:`engine.robot.error_propagation.predicted_pose_error`)
     The parameters' covariance sigma^2 M^-1 (the full method's estimator at
     the nominal, sigma^2 = 1 in whitened units) propagated to held-out poses
     by the pose sensitivity at fixed motor displacements. The RMS over
