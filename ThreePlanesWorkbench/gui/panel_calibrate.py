@@ -36,7 +36,7 @@ from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE
 from ThreePlanesWorkbench.gui.worker import TaskWorker
 from ThreePlanesWorkbench.report.tables import worst_rms_text
 from ThreePlanesWorkbench.usecases.model_options import calibration_model_options
-from ThreePlanesWorkbench.usecases.pose_shortfall import more_poses_text
+from ThreePlanesWorkbench.usecases.identifiability_words import more_poses_text
 
 #: (key, text shown, tooltip): short texts, the panel is narrow
 METHODS = (("full", "full (all points)", "Ours: all probe points at once (most accurate)"),

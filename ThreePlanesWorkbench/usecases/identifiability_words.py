@@ -4,7 +4,9 @@ rest is determined, the parameters identified least precisely, and the poses tha
 Each function takes a calibration's figures (``CalibrationResult.identifiability``, the
 standard deviations, ``engine.plan.pose_advice.PoseAdvice``) and returns paragraphs of
 plain text, without the method's jargon (no rank, Jacobian or singular value): what the
-results view shows on its Identifiability tab (``usecases.results_content``).
+results view shows on its Identifiability tab (``usecases.results_content``);
+:func:`more_poses_text` says in one sentence what the Calibrate panel shows: how many
+more poses at least.
 """
 
 import math
@@ -329,3 +331,24 @@ def _helps(candidate, advice):
 
 __all__ = ["identifiability_paragraphs", "combination_words", "unknown_words",
            "precision_paragraphs", "advice_paragraphs"]
+
+
+def more_poses_text(data):
+    """What the poses lack, in words ("" when they determine every unknown): how many more
+    poses at least (``engine.identify.identifiability.more_poses_needed``)."""
+    if not data:
+        return ""
+    if "per_link" in data:  # the paper's method: each pose adds one equation per link
+        needed = max((link["free_parameters"] - link["rank"] for link in data["per_link"]),
+                     default=0)
+        adds = "one equation per link"
+    elif data.get("rank") is not None and data.get("unknowns") is not None:
+        needed = more_poses_needed(data["rank"], data["unknowns"])
+        adds = f"at most {EQUATIONS_PER_POSE} equations"
+    else:
+        return ""
+    if needed <= 0:
+        return ""
+    poses = "1 more pose is" if needed == 1 else f"{needed} more poses are"
+    return (f"At least {poses} needed (each pose adds {adds}), moving the links differently "
+            f"from the poses measured (Drive the robot: Plan poses).")
