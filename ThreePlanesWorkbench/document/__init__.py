@@ -15,8 +15,8 @@
 - :mod:`.geometry`: faces, outward normals and probe points between FreeCAD and the engine
 - :mod:`.cad_nominal`: nominal parameters read from a robot drawn by a naming convention
 - :mod:`.robot_object`: the ``ThreePlanes::Robot`` object, the nominal bound to the CAD
-  model's joints and tracks (recomputed when the model changes), and
-  :mod:`.make_robot`, its make-functions
+  model's joints and tracks (recomputed when the model changes); :mod:`.robot_features`,
+  the features it is bound to read in {d}; :mod:`.make_robot`, its make-functions
 - :mod:`.view_hook`: where the GUI gives the objects their view providers
 - :mod:`.demo_model`: the embedded default robot and end-effector as a CAD model
 - :mod:`.save`: saving headless documents so that FreeCAD's GUI shows them

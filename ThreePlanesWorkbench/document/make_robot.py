@@ -8,7 +8,7 @@ imported STEP assembly or filled from the naming convention::
     robot = make_robot.make_robot(doc, planes, picks)       # NominalJson, Problems
     session = make_session.make_session(doc, None, planes=planes, robot=robot)
 
-A link's features are given as :class:`~.robot_object.LinkPicks`: ``(object,
+A link's features are given as :class:`~.robot_features.LinkPicks`: ``(object,
 "Element")`` pairs, ``""`` for a whole object (a datum point, a sphere, a
 track line).
 """
@@ -18,9 +18,9 @@ from ThreePlanesWorkbench.document import cad_nominal
 from ThreePlanesWorkbench.document.changes import new_object, transaction
 from ThreePlanesWorkbench.document.kinds import require_kind
 from ThreePlanesWorkbench.document.objects import PlanesProxy
-from ThreePlanesWorkbench.document.robot_object import (LENGTH_SOURCES, ROBOT_TYPE, LinkPicks,
-                                                        RobotProxy, link_property, point_of,
-                                                        track_of)
+from ThreePlanesWorkbench.document.robot_features import (LENGTH_SOURCES, LinkPicks, point_of,
+                                                          track_of)
+from ThreePlanesWorkbench.document.robot_object import ROBOT_TYPE, RobotProxy, link_property
 from ThreePlanesWorkbench.engine.robot.params import LINKS
 
 

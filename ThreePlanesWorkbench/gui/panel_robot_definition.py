@@ -10,7 +10,7 @@ line above the link's slots says at once why a click was refused. Each pick
 fills the active slot and moves on to the next empty one (and to the next link
 when a link is done).
 
-As you pick the panel reads the features (``robot_object.read_robot``, the
+As you pick the panel reads the features (``robot_features.read_robot``, the
 same code the Robot object recomputes with), shows the current link's values
 in the platform frame {p}, and runs the engine's checks: each link's message
 stands next to it in the "Links" list (red: refused, orange: a warning). A
@@ -30,8 +30,9 @@ from PySide import QtCore, QtGui
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.document import geometry, kinds, make_robot
 from ThreePlanesWorkbench.document.conversions import matrix_from_placement
-from ThreePlanesWorkbench.document.robot_object import (LENGTH_SOURCES, LinkPicks, point_of,
-                                                        read_robot, robot_picks, track_of)
+from ThreePlanesWorkbench.document.robot_features import (LENGTH_SOURCES, LinkPicks, point_of,
+                                                          read_robot, track_of)
+from ThreePlanesWorkbench.document.robot_object import robot_picks
 from ThreePlanesWorkbench.engine.robot.params import LINKS
 from ThreePlanesWorkbench.engine.robot.robot_definition import (CLOSURE_TOLERANCE_MM,
                                                                 ON_TRACK_TOLERANCE_MM)

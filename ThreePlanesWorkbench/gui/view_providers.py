@@ -42,7 +42,8 @@ from pivy import coin
 from PySide import QtCore
 
 from ThreePlanesWorkbench.document.conversions import matrix_from_placement
-from ThreePlanesWorkbench.document.robot_object import read_robot, robot_picks
+from ThreePlanesWorkbench.document.robot_features import read_robot
+from ThreePlanesWorkbench.document.robot_object import robot_picks
 from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 from ThreePlanesWorkbench.gui import overlays, preferences, robot_drawing
 from ThreePlanesWorkbench.gui.icons import icon

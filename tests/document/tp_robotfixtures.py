@@ -6,7 +6,7 @@ import Part
 
 from ThreePlanesWorkbench.document import demo_model, make_planes
 from ThreePlanesWorkbench.document.conversions import placement_from_matrix, vector
-from ThreePlanesWorkbench.document.robot_object import LinkPicks, element_shape
+from ThreePlanesWorkbench.document.robot_features import LinkPicks, element_shape
 from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
 
 #: Where the robot stands in the document: {p} at home seen from {d}.
