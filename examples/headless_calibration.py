@@ -70,7 +70,7 @@ def main():
     from ThreePlanesWorkbench.document.save import save_document
     from ThreePlanesWorkbench.engine.calibrate.calibration import calibrate
     from ThreePlanesWorkbench.core.errors import InputError
-    from ThreePlanesWorkbench.core.points import parse_plane_map
+    from ThreePlanesWorkbench.core.plane_map import parse_plane_map
     from ThreePlanesWorkbench.report.html import ReportData, text_tables, write_report
     from ThreePlanesWorkbench.usecases.parameter_files import read_parameters, write_result
 

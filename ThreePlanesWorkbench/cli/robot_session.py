@@ -14,7 +14,7 @@ from ThreePlanesWorkbench.cli.robot_link import (comma_numbers, connect, control
                                                  origin_option, traffic_log)
 from ThreePlanesWorkbench.cli.stop_signals import StopOnSignals
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.core.points import parse_plane_map
+from ThreePlanesWorkbench.core.plane_map import parse_plane_map
 from ThreePlanesWorkbench.formats.output_paths import check_writable
 from ThreePlanesWorkbench.motion import dialects
 from ThreePlanesWorkbench.motion.controller import DryRunController

@@ -11,7 +11,8 @@ Typical use (``freecadcmd``)::
 import numpy as np
 
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements, parse_plane_map
+from ThreePlanesWorkbench.core.plane_map import parse_plane_map
+from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements
 from ThreePlanesWorkbench.document.changes import new_object, recompute_checked, transaction
 from ThreePlanesWorkbench.document.conversions import placement_from_matrix, vector
 from ThreePlanesWorkbench.document.kinds import children, require_kind

@@ -12,7 +12,7 @@ Typical use (``freecadcmd``)::
 import numpy as np
 
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.core.points import parse_plane_map
+from ThreePlanesWorkbench.core.plane_map import parse_plane_map
 from ThreePlanesWorkbench.document.cad_nominal import read_nominal_from_cad
 from ThreePlanesWorkbench.document.changes import new_object, recompute_checked, transaction
 from ThreePlanesWorkbench.document.kinds import require_kind

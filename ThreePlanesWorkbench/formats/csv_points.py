@@ -90,7 +90,7 @@ def read_points_csv(path, units=None, pose=None, diagnostics=None, progress=None
     Returns
     -------
     Measurements
-        Labels as written (mapping to alpha/beta/gamma is ``Measurements.mapped``),
+        Labels as written (mapping to alpha/beta/gamma is ``core.plane_map.map_planes``),
         with ``diagnostics``.
 
     The file is read in one pass, :data:`~.text.CHUNK_BYTES` at a time: a bad

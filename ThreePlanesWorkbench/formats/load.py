@@ -12,6 +12,7 @@ import stat
 
 from ThreePlanesWorkbench.core.diagnostics import gathering
 from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.plane_map import map_planes
 from ThreePlanesWorkbench.formats.csv_points import file_table_kind, read_points_csv
 from ThreePlanesWorkbench.formats.dmis import read_dmis
 from ThreePlanesWorkbench.core.points import Measurements
@@ -41,7 +42,7 @@ def read_points(paths, plane_map=None, units=None, pose=None, diagnostics=None,
         project's motors, poses and planes tables, which are skipped, as are
         files of no known type, with one warning).
     plane_map : dict, optional
-        ``{cmm_label: 'alpha'|'beta'|'gamma'}`` (see ``points.parse_plane_map``).
+        ``{cmm_label: 'alpha'|'beta'|'gamma'}`` (see ``core.plane_map.parse_plane_map``).
     units : {'mm', 'inch'}, optional
         Units of files that do not declare theirs (a file that declares other
         units is an error).
@@ -52,7 +53,7 @@ def read_points(paths, plane_map=None, units=None, pose=None, diagnostics=None,
         Also given what the readers find odd (see ``core.diagnostics``).
     skip_unmapped : bool
         With a ``plane_map``, leave out (and tell of) the plane features it does
-        not name instead of refusing them (``Measurements.mapped``).
+        not name instead of refusing them (``core.plane_map.map_planes``).
     progress : callable, optional
         ``progress(bytes read, total bytes or None)`` over all the files (None:
         a pipe among them), called as a CSV is read and after each other file.
@@ -102,7 +103,7 @@ def read_points(paths, plane_map=None, units=None, pose=None, diagnostics=None,
             origin[key] = path
             merged.add(plane)
         merged.others += read.others
-    return merged.mapped(plane_map, skip_unmapped=skip_unmapped)
+    return map_planes(merged, plane_map, skip_unmapped=skip_unmapped)
 
 
 def read_from_folder(name):

@@ -31,7 +31,8 @@ from PySide import QtCore, QtGui
 
 from ThreePlanesWorkbench.core.diagnostics import NOTE, WARNING, Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.core.points import PLANE_NAMES, parse_plane_map
+from ThreePlanesWorkbench.core.plane_map import parse_plane_map
+from ThreePlanesWorkbench.core.points import PLANE_NAMES
 from ThreePlanesWorkbench.document import changes, kinds, make_measurements, make_session
 from ThreePlanesWorkbench.document.objects import PLANE_PROPERTY_PREFIX
 from ThreePlanesWorkbench.formats.load import read_points

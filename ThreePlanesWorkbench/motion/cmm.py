@@ -29,6 +29,7 @@ import numpy as np
 
 from ThreePlanesWorkbench.core.diagnostics import collector
 from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.plane_map import map_planes
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 from ThreePlanesWorkbench.formats.load import read_from_folder, read_points
 
@@ -213,8 +214,8 @@ class PromptSource:
                     measurements = self._typed(planned.number)
                 else:
                     measurements = self._from_file(answer, planned.number)
-                measurements.mapped(self.plane_map).require_planes()
-                return _renumber(measurements.mapped(self.plane_map), planned.number)
+                map_planes(measurements, self.plane_map).require_planes()
+                return _renumber(map_planes(measurements, self.plane_map), planned.number)
             except InputError as exc:
                 print(f"error: {exc}", file=self.out)
 

@@ -5,7 +5,7 @@ without calibrating, and need not load the calibration (scipy.stats and the full
 method take about a third of a second to import).
 """
 
-from ThreePlanesWorkbench.core.points import parse_plane_map
+from ThreePlanesWorkbench.core.plane_map import parse_plane_map
 from ThreePlanesWorkbench.formats.load import read_points
 
 

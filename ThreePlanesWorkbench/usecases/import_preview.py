@@ -8,6 +8,7 @@ only when its OK imports what they accepted.
 
 import numpy as np
 
+from ThreePlanesWorkbench.core.plane_map import map_planes
 from ThreePlanesWorkbench.core.points import PLANE_NAMES
 from ThreePlanesWorkbench.engine.calibrate.pose_pairing import pair_poses
 from ThreePlanesWorkbench.engine.measure.campaign_frames import frames_from_fits
@@ -24,7 +25,7 @@ def check_import(raw, mapping, motors, motors_source, diagnostics):
 
     InputError for what would refuse the import; what is odd goes to ``diagnostics``.
     """
-    mapped = raw.mapped(mapping).require_planes()
+    mapped = map_planes(raw, mapping).require_planes()
     fits = measured_planes(mapped, diagnostics=diagnostics)
     frames_from_fits(fits, mapped, diagnostics=diagnostics)
     if motors is not None:

@@ -2,6 +2,7 @@
 import numpy as np
 from cli_runner import run_cli
 
+from ThreePlanesWorkbench.core.plane_map import map_planes
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.tables import read_motors
 
@@ -15,7 +16,7 @@ def test_simulate_writes_a_campaign(tmp_path):
     proc = _run("--out", str(out), "--poses", "3", "--seed", "2", "--outliers", "1")
     assert proc.returncode == 0, proc.stderr
     assert "wrote 4 poses" in proc.stdout
-    m = read_points([str(out / "points.csv")]).mapped().require_planes()
+    m = map_planes(read_points([str(out / "points.csv")])).require_planes()
     assert sorted(m.by_pose()) == [0, 1, 2, 3]
     assert all(len(p.xyz) == 4 and p.ijk is not None for p in m.planes)
     poses, h = read_motors(str(out / "motors.csv"))
@@ -44,7 +45,7 @@ def test_simulate_layout_option_places_the_points(tmp_path):
         _, h = read_motors(str(folder / "motors.csv"))
         poses = twin.mTb @ twin.true_pose(h)
         values = []
-        for plane in read_points([str(folder / "points.csv")]).mapped().planes:
+        for plane in map_planes(read_points([str(folder / "points.csv")])).planes:
             local = (plane.xyz - poses[plane.pose][:3, 3]) @ poses[plane.pose][:3, :3]
             k = ("alpha", "beta", "gamma").index(plane.label)
             s = np.linalg.lstsq(twin.edges[k].T, local.T, rcond=None)[0].T

@@ -1,4 +1,6 @@
-"""read_points: folders of one-pose files, pose numbers, mapping, duplicates, and the CLI."""
+"""read_points: folders of one-pose files, pose numbers, duplicates, and the CLI.
+
+(The plane map it applies: test_plane_map.py.)"""
 
 import csv
 import os
@@ -11,7 +13,7 @@ import pytest
 from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.load import read_points
-from ThreePlanesWorkbench.core.points import parse_plane_map
+from ThreePlanesWorkbench.core.plane_map import parse_plane_map
 from cli_runner import run_cli
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -82,29 +84,6 @@ def test_one_plane_per_file_exports_make_up_a_pose(tmp_path):
         (tmp_path / name).write_text("\n".join(rows) + "\n")
     m = quietly(str(tmp_path)).require_planes()
     assert list(m.by_pose()) == [2]
-
-
-def test_map_errors(tmp_path):
-    qif = os.path.join(DATA, "corner_pose_6.qif")
-    with pytest.raises(InputError, match=r"'PLN_X' \(mapped to gamma\) matches no plane"):
-        read_points(qif, parse_plane_map("alpha=PLN_TOP,beta=PLN_SIDE,gamma=PLN_X"))
-    with pytest.raises(InputError, match="names a Circle feature, not a measured plane"):
-        read_points(qif, parse_plane_map("alpha=PLN_TOP,beta=PLN_SIDE,gamma=HOLE1"))
-    for bad, words in (("alpha=A,alpha=B", "alpha is given twice"),
-                       ("alpha=A,beta=a", "label 'a' is mapped twice"),
-                       ("delta=A", "'delta' is not alpha, beta or gamma"),
-                       ("alpha", "is not NAME=LABEL"), ("alpha=", "no label given")):
-        with pytest.raises(InputError, match=words):
-            parse_plane_map(bad)
-
-
-def test_two_features_mapped_to_one_plane_of_a_pose(tmp_path):
-    path = tmp_path / "p.csv"
-    path.write_text("pose,plane,x,y,z\n" + "".join(
-        f"0,{label},{x},{y},5\n" for label in ("alpha", "PLN_A")
-        for x, y in ((0, 0), (10, 0), (0, 10))))
-    with pytest.raises(InputError, match="pose 0: both 'alpha' .* and 'PLN_A' are plane alpha"):
-        read_points(str(path), {"PLN_A": "alpha"})
 
 
 def test_missing_and_unknown_paths(tmp_path):

@@ -10,7 +10,7 @@ import pytest
 from cli_runner import run_cli
 
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.core.points import parse_plane_map
+from ThreePlanesWorkbench.core.plane_map import parse_plane_map
 from ThreePlanesWorkbench.formats.load import read_points
 
 HERE = os.path.dirname(os.path.abspath(__file__))

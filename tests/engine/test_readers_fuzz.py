@@ -25,7 +25,7 @@ from test_formats_fuzz import NUMBER, edited
 from ThreePlanesWorkbench.cli.calibrate import parse_gravity
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics, ThreePlanesWarning
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.core.points import parse_plane_map
+from ThreePlanesWorkbench.core.plane_map import parse_plane_map
 from ThreePlanesWorkbench.core.tables import MAX_POSE
 from ThreePlanesWorkbench.engine.identify.models import parse_model
 from ThreePlanesWorkbench.engine.robot.params import UNIT_TOLERANCE

@@ -4,6 +4,7 @@ import os
 import numpy as np
 import pytest
 
+from ThreePlanesWorkbench.core.plane_map import map_planes
 from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
 from ThreePlanesWorkbench.engine.simulate.plane_corner import (PATCH_RANGE_MM, PATTERN_JITTER,
                                                                probe_pattern)
@@ -81,7 +82,7 @@ def test_write_produces_the_spec_files(tmp_path):
     written = write_simulated_campaign(twin, str(tmp_path), h)
     names = sorted(os.listdir(tmp_path))
     assert names == ["motors.csv", "nominal.json", "points.csv", "true_poses.csv", "truth.json"]
-    m = read_points([str(tmp_path / "points.csv")]).mapped().require_planes()
+    m = map_planes(read_points([str(tmp_path / "points.csv")])).require_planes()
     assert len(m.planes) == len(written.planes) == 15
     poses, h_read = read_motors(str(tmp_path / "motors.csv"))
     np.testing.assert_array_equal(poses, np.arange(5))

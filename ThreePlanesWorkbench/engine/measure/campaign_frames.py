@@ -85,7 +85,7 @@ def measured_frames(measurements, sigma=None, diagnostics=None):
     """``{pose: mTp (4, 4)}``: the platform frame of every pose, from its three fitted planes.
 
     ``measurements`` must have its labels mapped to alpha/beta/gamma
-    (``Measurements.mapped``). Raises :class:`InputError` (file and line) for
+    (``core.plane_map.map_planes``). Raises :class:`InputError` (file and line) for
     bad points, a missing plane or a degenerate triple; tells ``diagnostics``
     (``core.diagnostics``) when a triple is ill-conditioned or the probe vectors
     look reversed.
