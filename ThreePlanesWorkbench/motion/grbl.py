@@ -89,6 +89,9 @@ class GrblController(Controller):
         self.warnings = []
         self.state = None
         self.homed = None          # grblHAL's H: field (True/False), None when not reported
+        # A feed hold went out alone (feed_hold): grbl holds even from Idle and reads no
+        # line until the hold is flushed, so the next command completes the stop first.
+        self.hold_pending = False
         self._inch_axes = np.zeros(len(self.axis_names), bool)  # reported in inches
         self._work_offset = None   # WCO (mm) when positions come as WPos
         self.remedies = dict(CLI_REMEDIES)
@@ -299,7 +302,8 @@ class GrblController(Controller):
 
     def _command(self, text, timeout=None, collect=None):
         """Send one line and wait for its ``ok``; lines before it go to ``collect`` (a list)
-        when given."""
+        when given. A hold left by :meth:`feed_hold` is flushed first (:meth:`stop`)."""
+        self._complete_hold()
         self.link.send_line(text)
         limit = timeout or self.reply_timeout
         deadline = time.monotonic() + limit
@@ -387,6 +391,7 @@ class GrblController(Controller):
         line = self._status_line(banner_ok=True)
         state, positions, fields = parse_status(line)
         self.state = state
+        self.hold_pending = state.startswith("Hold")  # held, it reads no line: flush it
         info = []
         try:
             self._command("$I", collect=info)
@@ -493,6 +498,19 @@ class GrblController(Controller):
     def position(self):
         return self.status()[1]
 
+    def feed_hold(self, note="feed hold"):
+        """Write the real-time feed hold ``!`` alone, from any thread (it needs no reply):
+        the thread polling a move sees the hold and completes the stop. grbl and grblHAL
+        hold from Idle too (``Hold:0``) and then read no line until the hold is flushed, so
+        the next command, on whichever thread sends it, completes the stop first."""
+        self.hold_pending = True
+        self.link.write(b"!", note=f"! ({note})")
+
+    def _complete_hold(self):
+        if self.hold_pending:
+            self.link.log.note("completing the stop of a feed hold sent alone")
+            self.stop()
+
     def stop(self):
         """Feed hold (``!``), wait until the hold is complete (``Hold:0``), then flush the
         rest of the move so that no ``~`` can ever resume it.
@@ -503,6 +521,7 @@ class GrblController(Controller):
         lose the position (ALARM:3), so nothing more than the hold goes out unless a
         status report says ``Hold:0``.
         """
+        self.hold_pending = False  # the hold this sends is flushed here
         self.link.write(b"!", note="! (feed hold)")
         if not self._hold_complete():
             return True
@@ -565,6 +584,7 @@ class GrblController(Controller):
         and :attr:`on_position` see it); an alarm is raised named (ALARM:9: no switch
         found), and so is a refusal (error 5: homing disabled in ``$22``)."""
         name = self.link.name
+        self._complete_hold()
         self.link.send_line("$H")
         start = time.monotonic()
         next_poll = start + HOMING_POLL_S

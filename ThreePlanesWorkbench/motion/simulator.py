@@ -114,6 +114,8 @@ class ControllerSimulator:
         self._motion_mode = 0          # grbl starts in G0
         self._hold_target = None
         self._hold_remaining = 0.0
+        # grbl lines that came during a hold: unread until ~ resumes or Ctrl-X drops them
+        self._held_lines = []
 
     # -- motion model -----------------------------------------------------------------
     def _now_position(self, now):
@@ -213,7 +215,9 @@ class ControllerSimulator:
                     self._line.clear()
                     if line or self.dialect == "grbl" and ch == b"\n":
                         self.received.append(line)
-                        if self.dialect == "grbl":
+                        if self.dialect == "grbl" and self._state == "Hold":
+                            self._held_lines.append(line)
+                        elif self.dialect == "grbl":
                             self._grbl_line(line)
                         else:
                             self._gcs_line(line)
@@ -239,6 +243,7 @@ class ControllerSimulator:
                 self._freeze(self._now_position(self.clock()))
                 self._state = "Idle"
                 self._hold_target = None
+                self._held_lines.clear()
                 self._out.clear()
                 self._line.clear()
                 if self.dialect == "grbl":
@@ -264,6 +269,10 @@ class ControllerSimulator:
         return ("\r\n".join(lines) + "\r\nok\r\n").encode()
 
     def _grbl_realtime(self, ch):
+        """``?`` status, ``!`` feed hold, ``~`` cycle start, Ctrl-X soft reset, as grbl 1.1
+        and grblHAL do (measured on grblHAL's firmware): a hold from Idle is a hold too
+        (``Hold:0`` at once, nothing to resume); while held, lines are not read (no
+        ``ok``) until ``~`` resumes and reads them or Ctrl-X drops them."""
         if ch == b"?":
             self._emit(self._grbl_status())
         elif ch == b"!":
@@ -274,16 +283,26 @@ class ControllerSimulator:
                 self._pending = None
                 self._freeze(self._now_position(now))
                 self._state = "Hold"
-        elif ch == b"~":
-            if self._state == "Hold" and self._hold_target is not None:
-                target = self._hold_target
+            elif self._state == "Idle":
                 self._hold_target = None
-                self._start_move(target, self._hold_remaining / max(self.time_factor, 1e-12))
+                self._state = "Hold"
+        elif ch == b"~":
+            if self._state == "Hold":
+                target, self._hold_target = self._hold_target, None
+                self._state = "Idle"
+                if target is not None:
+                    self._start_move(target,
+                                     self._hold_remaining / max(self.time_factor, 1e-12))
+                held, self._held_lines = self._held_lines, []
+                for line in held:
+                    self._grbl_line(line)
         elif ch == b"\x18":
             moving = self._state in ("Run", "Home")
             self._pending = None
             self._freeze(self._now_position(self.clock()))
             self._state = "Alarm" if moving else "Idle"
+            self._hold_target = None
+            self._held_lines.clear()
             self._line.clear()
             self._emit(GRBL_BANNER)
             if moving:

@@ -52,19 +52,21 @@ HOME_TIMEOUT_S = 120.0
 def stop_now(controller, reason, busy):
     """Stop the robot at once (any thread); True when a stop went out on a live link.
 
-    ``busy``: another thread is driving the controller (a job polling its move).
-    grbl then gets the real-time feed hold ``!`` alone, which needs no reply: the
-    polling thread sees the hold, ends the move as a fault and completes the stop
-    (``move_and_wait``), then asks where the axes rest. Other dialects get their
-    stop command. Not ``busy``: the whole stop of the dialect, here. Raises
-    MotionFault when the link refuses the write.
+    ``busy``: another thread is driving the controller (a job polling its move, or
+    measuring between two). grbl then gets the real-time feed hold ``!`` alone, which
+    needs no reply (``GrblController.feed_hold``): a polling thread sees the hold, ends
+    the move as a fault and completes the stop (``move_and_wait``), then asks where
+    the axes rest; a hold that came between moves (grbl holds from Idle too, and then
+    takes no command) is completed by the next command, on the thread that sends it.
+    Other dialects get their stop command. Not ``busy``: the whole stop of the
+    dialect, here. Raises MotionFault when the link refuses the write.
     """
     if controller is None:
         return False
     if controller.link is not None and not controller.link.alive:
         return False
     if busy and isinstance(controller, GrblController):
-        controller.link.write(b"!", note=f"! (feed hold, {reason})")
+        controller.feed_hold(f"feed hold, {reason}")
         return True
     return bool(controller.stop())
 
@@ -313,10 +315,13 @@ class DriveSession:
 
         From another thread than the run's (a STOP button) the stop goes out at once
         (:func:`stop_now`) and the run ends :data:`STOPPED` once the controller's
-        wait has seen it, with the position read back. On the run's own thread (a
-        signal handler interrupting it) nothing is written here, mid-exchange: the
-        handler's exception (``KeyboardInterrupt``) makes the move stop itself and is
-        journaled as an interruption. Between runs the session moves nothing and
+        wait has seen it, with the position read back; while a pose is measured (the
+        robot at rest) the pose is measured and recorded, the run ends :data:`PAUSED`
+        and the stop is completed on its thread (grbl holds from Idle too and would
+        take no further command). On the run's own thread (a signal handler
+        interrupting it) nothing is written here, mid-exchange: the handler's exception
+        (``KeyboardInterrupt``) makes the move stop itself and is journaled as an
+        interruption. Between runs the session moves nothing and
         nothing is sent (a caller that jogs or homes may still :func:`stop_now`).
         Returns True when a stop was sent here.
         """
@@ -378,6 +383,11 @@ class DriveSession:
         except SessionPaused as paused:
             return self._paused(paused, recorded)
         finally:
+            # A stop that came while no move was polled (measuring, recording) left grbl
+            # holding from Idle, taking no command: complete it here, on the run's thread,
+            # so that the controller is left ready for the next run, move or connection.
+            if getattr(self.controller, "hold_pending", False):
+                self.controller.safe_stop(self._stop_reason or "a feed hold sent alone")
             with self._lock:
                 self._runner = None
 

@@ -208,6 +208,72 @@ def test_stop_from_another_thread_halts_mid_move_and_one_resume_finishes(
         [f"pose{n}" for n in range(2, POSES)]
 
 
+def press_stop_at(session, pose, pressed):
+    """``on_reached`` that presses STOP (another thread, waited for) once the robot
+    stands at ``pose``: the run's thread then measures it."""
+    def reached(number, h_read):
+        if number == pose and not pressed:
+            button = threading.Thread(
+                target=lambda: pressed.append(session.stop("STOP button")))
+            button.start()
+            button.join()
+    return reached
+
+
+def test_stop_while_measuring_leaves_grbl_ready_for_the_next_run_and_move(
+        tmp_path, twin, plan):
+    """B5: the panel's STOP while a pose is measured sends the feed hold at once. grbl
+    (and the simulator, as grbl does) then holds from Idle, Hold:0, and reads no line:
+    without completing the stop, Resume's next move got no 'ok'. The run records the
+    pose measured at rest, ends Paused and completes the stop on its own thread (feed
+    hold, then, held, the flush: Ctrl-X on grbl 1.1); the next run and a move work."""
+    sim = sim_module.ControllerSimulator("grbl", time_factor=TIME_FACTOR)
+    with sim_module.PtyServer(sim) as server:
+        controller = connect_controller(ControllerOptions(server.path, **FAST))
+        journal = drive.start_journal(str(tmp_path / "j.jsonl"), header(twin, plan),
+                                      controller)
+        session = DriveSession(journal, controller, TwinSource(twin))
+        pressed = []
+        try:
+            result = session.run(on_reached=press_stop_at(session, 2, pressed))
+            assert pressed == [True]                          # the hold went out at once
+            assert (result.state, result.pose, result.recorded) == (PAUSED, 2, 3)
+            assert result.stop_reason == "STOP button"
+            state_after_stop = sim.state
+            flushed = "\x18" in sim.received[sim.received.index("!"):]
+            result = session.run()                             # Resume
+            assert (result.state, result.recorded) == (DONE, POSES - 3)
+            h = drive.move_to(controller, np.zeros(6), 3000.0)
+            np.testing.assert_allclose(h, 0.0, atol=6e-4)
+        finally:
+            session.close()
+            controller.close()
+    # the first run left the controller ready: held, then flushed, on the run's thread
+    assert (state_after_stop, flushed) == ("Idle", True)
+    assert story(journal.path) == [f"pose{n}" for n in range(POSES)]
+
+
+def test_a_hold_from_idle_takes_no_line_until_resumed_or_reset():
+    """The simulator as grbl 1.1 and grblHAL (measured on its firmware): ``!`` in Idle
+    holds (Hold:0); a line sent then is not read (no ok) until ``~`` reads it, and a
+    soft reset drops it."""
+    t = [0.0]
+    sim = sim_module.ControllerSimulator("grbl", clock=lambda: t[0])
+    sim.receive(b"!?")
+    assert sim.poll().startswith(b"<Hold:0|MPos:0.000,")
+    sim.receive(b"G90 G1 X10 F600\n")
+    t[0] = 5.0
+    assert sim.poll() == b"" and sim.state == "Hold" and sim.position()[0] == 0.0
+    sim.receive(b"~")
+    assert sim.poll() == b"ok\r\n" and sim.state == "Run"
+    t[0] = 10.0
+    assert sim.state == "Idle" and np.isclose(sim.position()[0], 10.0)
+    sim.receive(b"!G90 G1 X0\n\x18")
+    t[0] = 15.0
+    assert sim.poll().startswith(b"\r\nGrbl 1.1h") and sim.state == "Idle"
+    assert np.isclose(sim.position()[0], 10.0)           # the held line was dropped
+
+
 def test_stop_on_the_runs_own_thread_writes_nothing_mid_exchange(tmp_path, twin, plan,
                                                                  simulators):
     """A signal handler runs on the thread it interrupts: stop() only marks the stop (the

@@ -36,6 +36,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 import numpy as np
@@ -43,12 +44,18 @@ import pytest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from grblhal_firmware import FirmwareBuildError, GrblHalFirmware, build_simulator
+from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.formats.tables import write_poses
 from ThreePlanesWorkbench.motion.dialects import open_controller
 from ThreePlanesWorkbench.motion.faults import ControllerTimeout
 from ThreePlanesWorkbench.motion.grbl_replies import ALARM_TEXT, ERROR_TEXT, is_banner
+from ThreePlanesWorkbench.motion.cmm import TwinSource
 from ThreePlanesWorkbench.motion.journal import Journal
+from ThreePlanesWorkbench.motion.safety import MotionLimits
+from ThreePlanesWorkbench.motion.session_plan import plan_session
+from ThreePlanesWorkbench.usecases.connection import ControllerOptions, connect_controller
+from ThreePlanesWorkbench.usecases.drive import DriveSession, start_journal
 from ThreePlanesWorkbench.usecases.parameter_files import write_parameters
 
 pytestmark = pytest.mark.slow  # end to end: the firmware's own sessions
@@ -278,14 +285,21 @@ def test_a_broken_firmware_build_fails_with_its_output_and_only_missing_tools_sk
     assert binary is None and why.startswith("cmake and cc not found")
 
 
-@pytest.fixture(scope="module")
-def runs(tmp_path_factory):
+def firmware_and_campaign(count):
+    """The built simulator (skipped, saying why, when it cannot be built), the twin and
+    a short plan: home and ``count`` poses within +-4 mm / +-2 deg."""
     binary, why = build_simulator()
     if binary is None:
         pytest.skip(f"grblHAL simulator not built: {why}")
     twin = make_twin(seed=5)
-    poses = np.vstack([np.zeros(6), twin.random_poses(3, translation=4.0, rotation=2.0,
+    poses = np.vstack([np.zeros(6), twin.random_poses(count, translation=4.0, rotation=2.0,
                                                       rng=np.random.default_rng(14))])
+    return binary, twin, poses
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    binary, twin, poses = firmware_and_campaign(3)
     root = tmp_path_factory.mktemp("grblhal")
     scenarios = {f.__name__: Scenario(root, f.__name__, binary, twin, poses)
                  for f in SCENARIOS}
@@ -476,3 +490,53 @@ def test_resume_after_a_power_cut_refuses_until_confirmed_then_finishes(runs):
     records = [json.loads(line) for line in (s.folder / "session.jsonl").read_text().splitlines()]
     assert any(r.get("confirmed_position") is not None for r in records)
     assert sum(r["record"] == "pose" for r in records) == len(runs["poses"])
+
+
+# -- 7: STOP while a pose is measured (B5) ------------------------------------------------
+def test_stop_while_measuring_leaves_the_firmware_ready_for_the_next_run(tmp_path):
+    """The panel's STOP while the robot stands at a pose being measured: the feed hold
+    goes out at once and grblHAL holds from Idle (Hold:0), reading no line after it (as
+    measured: a G1 then gets no 'ok'). The run records the pose measured at rest, ends
+    Paused and completes the stop on its own thread (Ctrl-Y: Idle, position kept); the
+    resumed run then drives the last pose to its IK. Its own firmware, apart from the
+    module's scenarios, so that it runs alone."""
+    binary, twin, poses = firmware_and_campaign(2)
+    limits = MotionLimits.for_params(twin.nominal, max_feed=500.0)
+    header = plan_session(twin.nominal, range(len(poses)), poses, limits, port="grblHAL")
+    pressed = []
+    with GrblHalFirmware(binary, str(tmp_path / "firmware")) as firmware:
+        firmware.start()
+        told = Diagnostics()
+        controller = connect_controller(ControllerOptions(firmware.path, reply_timeout=10.0,
+                                                          poll_interval=0.1), diagnostics=told)
+        try:
+            assert controller.firmware.family == "grblHAL"
+            journal = start_journal(str(tmp_path / "j.jsonl"), header, controller)
+            with DriveSession(journal, controller, TwinSource(twin)) as session:
+                def reached(pose, h_read):
+                    if pose == 1 and not pressed:
+                        button = threading.Thread(
+                            target=lambda: pressed.append(session.stop("STOP button")))
+                        button.start()
+                        button.join()
+                first = session.run(on_reached=reached)
+                held = controller.link.log.lines[:]
+                state_after_stop, _ = controller.status()
+                resumed = session.run()
+        finally:
+            controller.close()
+    assert [item.message for item in told] == [
+        "$376=7: the controller treats axes A, B, C (links 4, 5, 6) as rotary (degrees); "
+        "the tracks are linear: set $376=0"]
+    assert pressed == [True]
+    assert (first.state, first.pose, first.recorded) == ("paused", 1, 2)
+    assert (resumed.state, resumed.recorded) == ("done", 1), resumed.message()
+    traffic = "\n".join(held)
+    assert "> ! (feed hold, STOP button)" in traffic and "<Hold:0|" in traffic
+    assert "^Y" in traffic.partition("<Hold:0|")[2]             # flushed once held
+    assert state_after_stop == "Idle"
+    recorded = Journal.open(str(tmp_path / "j.jsonl")).recorded()
+    ik = twin.motors_for(poses)  # the twin's own closed form
+    for k, record in recorded.items():
+        assert np.allclose(record["h_read"], ik[k], atol=resolution(250))
+    assert sorted(recorded) == [0, 1, 2]
