@@ -1,9 +1,10 @@
-"""The error bad input raises, shared by every layer.
+"""The exceptions every layer shares: bad input, and a signal that ends the process.
 
 An :class:`InputError` is the one kind of error bad input may raise: it names the
 file, the line (or XML element) and what is wrong, so that the command line can
 print it as one line and exit with status 2 (SPEC.md section 3). What is odd but
-not wrong is a diagnostic (:mod:`.diagnostics`).
+not wrong is a diagnostic (:mod:`.diagnostics`). :class:`Interrupted` is the
+SIGINT, SIGTERM or SIGHUP that stops whatever runs, the robot first.
 """
 
 from ThreePlanesWorkbench.core.diagnostics import location
