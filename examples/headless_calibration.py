@@ -72,6 +72,7 @@ def main():
     from ThreePlanesWorkbench.core.errors import InputError
     from ThreePlanesWorkbench.core.plane_map import parse_plane_map
     from ThreePlanesWorkbench.report.html import ReportData, text_tables, write_report
+    from ThreePlanesWorkbench.usecases.calibration_pose_errors import calibration_pose_errors
     from ThreePlanesWorkbench.usecases.parameter_files import read_parameters, write_result
 
     import warnings
@@ -131,7 +132,7 @@ def main():
         calibration = calibrate(nominal, session_contents.session_measurements(session),
                                 session_contents.session_motors(session), method=method,
                                 motors_source=env["TP_MOTORS"])
-        errors = make_result.calibration_pose_errors(nominal, calibration)
+        errors = calibration_pose_errors(nominal, calibration)
         result = make_result.make_result(session, calibration, nominal, pose_errors=errors,
                                          warnings=said)
         data = ReportData(nominal=nominal, identified=calibration.params,

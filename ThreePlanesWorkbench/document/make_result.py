@@ -1,7 +1,7 @@
 """Make-functions of the ``ThreePlanes::Result`` object: a calibration's outcome stored in
-its session with the paper's Table I and Table II spreadsheets, its pose errors (by
-default the calibration poses' fit residuals, um and arc-minutes), and Results marked
-stale when their session's measurements change.
+its session with the paper's Table I and Table II spreadsheets and its pose errors (by
+default the calibration poses' fit residuals, ``usecases.calibration_pose_errors``), and
+Results marked stale when their session's measurements change.
 """
 
 import json
@@ -14,34 +14,9 @@ from ThreePlanesWorkbench.document.changes import new_object, recompute_checked,
 from ThreePlanesWorkbench.document.kinds import children, require_kind
 from ThreePlanesWorkbench.document.objects import ResultProxy, SessionProxy
 from ThreePlanesWorkbench.document.session_contents import session_nominal
-from ThreePlanesWorkbench.engine.robot.kinematics import forward_kinematics
 from ThreePlanesWorkbench.engine.robot.params import link_parameter_labels
-from ThreePlanesWorkbench.engine.verify.verification import pose_errors
 from ThreePlanesWorkbench.report import tables
-
-
-def calibration_pose_errors(nominal, calibration):
-    """Errors on the calibration poses: measured bTp against each model's prediction.
-
-    For every calibration pose the model predicts the pose from the motor
-    displacements (forward kinematics); the error is measured - predicted, in
-    um and arc-minutes (``engine.verify.verification.pose_errors``), before (nominal)
-    and after (identified). The measured poses are those in the base frame the
-    calibration estimated when it did (the full method: free of the home
-    measurement's own noise, which eqn 6 adds to every pose), else eqn 6's.
-    These are fit residuals, not an independent verification; poses where
-    either prediction does not converge are left out.
-    """
-    h = np.asarray(calibration.h, dtype=float)
-    before, info_b = forward_kinematics(nominal, h, full_output=True)
-    after, info_a = forward_kinematics(calibration.params, h, full_output=True)
-    ok = info_b["converged"] & info_a["converged"]
-    measured = (calibration.measured_poses if calibration.measured_in_base is None
-                else calibration.measured_in_base)[ok]
-    return {"kind": "calibration poses",
-            "pose_numbers": [int(p) for p, good in zip(calibration.poses, ok) if good],
-            "before": pose_errors(before[ok], measured),
-            "after": pose_errors(after[ok], measured)}
+from ThreePlanesWorkbench.usecases.calibration_pose_errors import calibration_pose_errors
 
 
 def make_result(session, calibration, nominal=None, pose_errors=None, label="Result",

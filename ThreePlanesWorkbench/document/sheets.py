@@ -5,7 +5,9 @@ FreeCAD's spreadsheet shows a number with the user's number of decimals (the Uni
 preference, 2 by default), so a deviation of 0.0004 mm reads "0.00": such cells get a
 display unit ("um": FreeCAD then shows 0.40 um) while the cell keeps its value in mm.
 Columns are 100 px wide unless set, which cut "post-calibration" and "identified -
-nominal": each column is set to the width of its widest shown text.
+nominal": each column is set to the width of its widest shown text. The paper's Table I
+and Table II are laid out here as cells (:func:`table_one_cells`, :func:`table_two_cells`)
+for the sheets of a Result and a Verification (:func:`add_sheet`).
 """
 
 import FreeCAD

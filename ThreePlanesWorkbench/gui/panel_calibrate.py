@@ -10,8 +10,8 @@ error predicted at new poses) and Show results opens the results view
 report in a document tab of their own); OK keeps the result in the document (one
 undoable transaction, through the document layer).
 
-Before/after errors here are those of the calibration poses (the document
-layer's ``calibration_pose_errors``): for every measured pose, measured bTp(k)
+Before/after errors here are those of the calibration poses
+(``usecases.calibration_pose_errors``): for every measured pose, measured bTp(k)
 minus the pose that the nominal (before) or the identified (after) parameters
 predict for its motor displacements; an in-sample fit, not an independent
 verification, and the panel says so. The diagnostics the calibration returns
@@ -27,7 +27,7 @@ from PySide import QtCore, QtGui
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.document import make_result
-from ThreePlanesWorkbench.document.make_result import calibration_pose_errors
+from ThreePlanesWorkbench.usecases.calibration_pose_errors import calibration_pose_errors
 from ThreePlanesWorkbench.engine.calibrate.model_calibration import calibrate_model
 from ThreePlanesWorkbench.gui import preferences, session_data
 from ThreePlanesWorkbench.gui.forms import finder, load_form

@@ -11,6 +11,7 @@ their input, call one, and show what it returns.
 - :mod:`.plan`           plan measurement poses to files
 - :mod:`.verify`         the paper's verification from measured points
 - :mod:`.session`        plan a session from files; export a session journal
+- :mod:`.calibration_pose_errors` a calibration's fit residuals at its own poses
 - :mod:`.result_export`  a Result's parameters JSON and HTML report written to a folder
 - :mod:`.session_files`  the names of a session's journal and plan files
 - :mod:`.results_content` what the results view shows: Table I with units, Table II, the
