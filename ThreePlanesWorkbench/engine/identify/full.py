@@ -1,4 +1,7 @@
-"""The statistically efficient identification (``--method full``): all probe points at once.
+"""The full method's fit (``--method full``): the parameters from all probe points at once.
+
+Statistically efficient: its covariance is the Cramer-Rao bound of the data
+(README, the accuracy section).
 
 Every probe point is a residual of the point-on-plane model
 (:mod:`.full_model`: the robot's forward kinematics at the pose's motor
@@ -66,7 +69,7 @@ FLOOR_DECREASE = 1e-8
 
 @dataclass
 class FullFit:
-    """What the full method found (see the module docstring for frames and units).
+    """What the full method found (frames and units: :mod:`.full_model`, :mod:`.unknowns`).
 
     ``params`` the identified robot; ``std`` (60,) and ``covariance`` (60, 60)
     in the 60-vector order; ``unknown_covariance`` (57, 57) and
