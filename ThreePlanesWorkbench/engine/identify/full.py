@@ -1,7 +1,7 @@
 """The full method's fit (``--method full``): the parameters from all probe points at once.
 
 Statistically efficient: its covariance is the Cramer-Rao bound of the data
-(README, the accuracy section).
+(README, "Kinematics and calibration").
 
 Every probe point is a residual of the point-on-plane model
 (:mod:`.full_model`: the robot's forward kinematics at the pose's motor
