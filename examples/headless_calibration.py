@@ -46,7 +46,7 @@ def _find_workbench():
 def _robot_of(doc, planes, label, path):
     """The document's Robot object (``label`` chooses among several), or one bound to a
     model drawn by the naming convention."""
-    from ThreePlanesWorkbench.document import kinds, make_robot
+    from ThreePlanesWorkbench.document import kinds, make_robot, robot_features
     from ThreePlanesWorkbench.core.errors import InputError
     robots = kinds.find(doc, "ThreePlanes::Robot")
     if label:
@@ -58,7 +58,7 @@ def _robot_of(doc, planes, label, path):
                          f"({', '.join(r.Label for r in robots)}): set TP_ROBOT", file=path)
     if robots:
         return robots[0]
-    return make_robot.make_robot(doc, planes, make_robot.picks_from_naming_convention(doc))
+    return make_robot.make_robot(doc, planes, robot_features.picks_from_naming_convention(doc))
 
 
 def main():

@@ -28,7 +28,8 @@ if ROOT not in sys.path:
 import numpy as np  # after the checkout is on sys.path, like the package
 
 from ThreePlanesWorkbench.document import (calibrate_session, demo_model, make_measurements,
-                                           make_planes, make_robot, make_session)
+                                           make_planes, make_robot, make_session,
+                                           robot_features)
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 
 DATA = os.path.join(ROOT, "tests", "document", "data")
@@ -41,7 +42,7 @@ def build(doc):
     built = demo_model.build_robot(doc, twin.nominal, dTb=twin.mTb)
     ee, faces = built["end_effector"], built["faces"]
     planes = make_planes.make_planes(doc, *[(ee, faces[n]) for n in ("alpha", "beta", "gamma")])
-    picks = make_robot.picks_from_naming_convention(doc, container=built["robot"])
+    picks = robot_features.picks_from_naming_convention(doc, container=built["robot"])
     robot = make_robot.make_robot(doc, planes, picks)
     h = twin.calibration_motors(POSES)
     session = make_session.make_session(doc, twin.nominal, planes=planes, method="seed")

@@ -95,8 +95,9 @@ def _document_layer():
     """The document modules the demo uses. Loaded late on purpose: they import FreeCAD,
     which :func:`import_freecad` has to find first."""
     return tuple(importlib.import_module(f"ThreePlanesWorkbench.document.{name}")
-                 for name in ("demo_model", "make_planes", "make_robot", "make_session",
-                              "session_contents", "make_measurements", "make_result", "save"))
+                 for name in ("demo_model", "make_planes", "make_robot", "robot_features",
+                              "make_session", "session_contents", "make_measurements",
+                              "make_result", "save"))
 
 
 def _say(text):
@@ -136,8 +137,8 @@ def _run(args, diagnostics):
     check_output_folder(out, OUTPUT_FILES + tuple(f for f, *_ in report_plots.FIGURES)
                         + (report_plots.PATTERN_FIGURE[0],))
     FreeCAD = import_freecad()
-    (demo_model, make_planes, make_robot, make_session, session_contents, make_measurements,
-     make_result, save) = _document_layer()
+    (demo_model, make_planes, make_robot, robot_features, make_session, session_contents,
+     make_measurements, make_result, save) = _document_layer()
 
     _say(f"FreeCAD {'.'.join(FreeCAD.Version()[:3])}: building the default robot and its "
          f"end-effector")
@@ -147,7 +148,7 @@ def _run(args, diagnostics):
     planes = make_planes.make_planes(doc, (ee, faces["alpha"]), (ee, faces["beta"]),
                                      (ee, faces["gamma"]))
     robot = make_robot.make_robot(
-        doc, planes, make_robot.picks_from_naming_convention(doc, container=built["robot"]))
+        doc, planes, robot_features.picks_from_naming_convention(doc, container=built["robot"]))
     session = make_session.make_session(doc, None, robot=robot, method=args.method)
     nominal = session_contents.session_nominal(session)
     drift = np.max(np.abs(nominal.to_vector() - twin.nominal.to_vector()))

@@ -3,8 +3,8 @@
 Typical use (``freecadcmd``), with the robot's features picked from an
 imported STEP assembly or filled from the naming convention::
 
-    from ThreePlanesWorkbench.document import make_robot, make_session
-    picks = make_robot.picks_from_naming_convention(doc, container=robot_part)
+    from ThreePlanesWorkbench.document import make_robot, make_session, robot_features
+    picks = robot_features.picks_from_naming_convention(doc, container=robot_part)
     robot = make_robot.make_robot(doc, planes, picks)       # NominalJson, Problems
     session = make_session.make_session(doc, None, planes=planes, robot=robot)
 
@@ -14,12 +14,10 @@ track line).
 """
 
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.document import cad_nominal
 from ThreePlanesWorkbench.document.changes import new_object, transaction
 from ThreePlanesWorkbench.document.kinds import require_kind
 from ThreePlanesWorkbench.document.objects import PlanesProxy
-from ThreePlanesWorkbench.document.robot_features import (LENGTH_SOURCES, LinkPicks, point_of,
-                                                          track_of)
+from ThreePlanesWorkbench.document.robot_features import LENGTH_SOURCES
 from ThreePlanesWorkbench.document.robot_object import ROBOT_TYPE, RobotProxy, link_property
 from ThreePlanesWorkbench.engine.robot.params import LINKS
 
@@ -95,51 +93,4 @@ def set_robot(robot, picks=None, planes=None, on_track_tolerance=None, closure_t
     return robot
 
 
-def picks_from_naming_convention(doc, container=None):
-    """The six LinkPicks of a model that follows the naming convention of :mod:`.cad_nominal`.
-
-    P1..P6, B1..B6 (points or coordinate systems), T1..T6 (track lines,
-    from the lowest to the highest carriage position), lengths from
-    spreadsheet aliases l1..l6 (bound by an expression, so an edited sheet
-    follows) or the links L1..L6. Raises :class:`InputError` listing what is
-    missing.
-    """
-    objects = cad_nominal.convention_objects(doc, container)
-    sheet_values = cad_nominal.sheet_lengths(objects)  # refuses an alias given twice, differing
-    aliases = _sheet_aliases(objects)
-    picks = []
-    for i in range(1, LINKS + 1):
-        pick = LinkPicks(platform=(objects[f"P{i}"], ""), carriage=(objects[f"B{i}"], ""),
-                         track=(objects[f"T{i}"], ""))
-        # The convention's u runs from the track line's start to its end; the Robot's
-        # default points toward the platform joint: reversed where the two differ.
-        P, B = point_of(*pick.platform)[0], point_of(*pick.carriage)[0]
-        ends = track_of(*pick.track)[0]
-        pick.reversed = bool((ends[1] - ends[0]) @ (P - B) < 0)
-        if i in aliases:
-            pick.length_from = "Value"
-            pick.length_expression = aliases[i]
-            pick.length = sheet_values[i]  # what the expression gives now (the panel shows it)
-        elif f"L{i}" in objects:
-            pick.length_from = "Link solid or line"
-            pick.length_object = objects[f"L{i}"]
-        else:
-            raise InputError(f"no length for link {i}: draw L{i} or give a spreadsheet cell "
-                             f"the alias l{i}", element=doc.Name)
-        picks.append(pick)
-    return picks
-
-
-def _sheet_aliases(objects):
-    """``{link: "Sheet.l3"}``: the expressions of spreadsheet cells aliased l1..l6."""
-    found = {}
-    for obj in objects.values():
-        if obj.TypeId != "Spreadsheet::Sheet":
-            continue
-        for i in range(1, LINKS + 1):
-            if i not in found and obj.getCellFromAlias(f"l{i}"):
-                found[i] = f"{obj.Name}.l{i}"
-    return found
-
-
-__all__ = ["make_robot", "set_robot", "picks_from_naming_convention"]
+__all__ = ["make_robot", "set_robot"]

@@ -22,6 +22,8 @@ do: the features are picked, not named):
 parameters in the platform frame of a Planes object, with the checks (B on its
 track, |P - B| = l at home, links distinct, conditioning at home). The
 ``ThreePlanes::Robot`` object (:mod:`.robot_object`) keeps the picks and the result.
+A model drawn by the naming convention of :mod:`.cad_nominal` gives its picks at once
+(:func:`picks_from_naming_convention`).
 """
 
 from dataclasses import dataclass, field
@@ -32,6 +34,7 @@ import Part
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.document import cad_nominal, geometry
 from ThreePlanesWorkbench.document.conversions import matrix_from_placement
+from ThreePlanesWorkbench.engine.robot.params import LINKS
 from ThreePlanesWorkbench.engine.robot.robot_definition import (CLOSURE_TOLERANCE_MM,
                                                                 ON_TRACK_TOLERANCE_MM,
                                                                 LinkGeometry, LinkProblem,
@@ -229,3 +232,51 @@ def read_robot(planes, picks, on_track_tolerance=ON_TRACK_TOLERANCE_MM,
     definition = define_robot(links, dTp, on_track_tolerance, closure_tolerance)
     definition.problems = problems + definition.problems  # the links read so far, checked
     return RobotReading(definition, links)
+
+
+# -- the picks of a model drawn by the naming convention -----------------------------
+def picks_from_naming_convention(doc, container=None):
+    """The six LinkPicks of a model that follows the naming convention of :mod:`.cad_nominal`.
+
+    P1..P6, B1..B6 (points or coordinate systems), T1..T6 (track lines,
+    from the lowest to the highest carriage position), lengths from
+    spreadsheet aliases l1..l6 (bound by an expression, so an edited sheet
+    follows) or the links L1..L6. Raises :class:`InputError` listing what is
+    missing.
+    """
+    objects = cad_nominal.convention_objects(doc, container)
+    sheet_values = cad_nominal.sheet_lengths(objects)  # refuses an alias given twice, differing
+    aliases = _sheet_aliases(objects)
+    picks = []
+    for i in range(1, LINKS + 1):
+        pick = LinkPicks(platform=(objects[f"P{i}"], ""), carriage=(objects[f"B{i}"], ""),
+                         track=(objects[f"T{i}"], ""))
+        # The convention's u runs from the track line's start to its end; the Robot's
+        # default points toward the platform joint: reversed where the two differ.
+        P, B = point_of(*pick.platform)[0], point_of(*pick.carriage)[0]
+        ends = track_of(*pick.track)[0]
+        pick.reversed = bool((ends[1] - ends[0]) @ (P - B) < 0)
+        if i in aliases:
+            pick.length_from = "Value"
+            pick.length_expression = aliases[i]
+            pick.length = sheet_values[i]  # what the expression gives now (the panel shows it)
+        elif f"L{i}" in objects:
+            pick.length_from = "Link solid or line"
+            pick.length_object = objects[f"L{i}"]
+        else:
+            raise InputError(f"no length for link {i}: draw L{i} or give a spreadsheet cell "
+                             f"the alias l{i}", element=doc.Name)
+        picks.append(pick)
+    return picks
+
+
+def _sheet_aliases(objects):
+    """``{link: "Sheet.l3"}``: the expressions of spreadsheet cells aliased l1..l6."""
+    found = {}
+    for obj in objects.values():
+        if obj.TypeId != "Spreadsheet::Sheet":
+            continue
+        for i in range(1, LINKS + 1):
+            if i not in found and obj.getCellFromAlias(f"l{i}"):
+                found[i] = f"{obj.Name}.l{i}"
+    return found

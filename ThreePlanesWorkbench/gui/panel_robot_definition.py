@@ -30,7 +30,8 @@ from PySide import QtCore, QtGui
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.document import geometry, kinds, make_robot
 from ThreePlanesWorkbench.document.conversions import matrix_from_placement
-from ThreePlanesWorkbench.document.robot_features import (LENGTH_SOURCES, LinkPicks, point_of,
+from ThreePlanesWorkbench.document.robot_features import (LENGTH_SOURCES, LinkPicks,
+                                                          picks_from_naming_convention, point_of,
                                                           read_robot, track_of)
 from ThreePlanesWorkbench.document.robot_object import robot_picks
 from ThreePlanesWorkbench.engine.robot.params import LINKS
@@ -343,7 +344,7 @@ class DefineRobotPanel(PickingPanel):
 
     def fill_from_naming_convention(self):
         try:
-            self.picks = make_robot.picks_from_naming_convention(self.doc)
+            self.picks = picks_from_naming_convention(self.doc)
         except InputError as error:
             self._status(f"Not filled: {error.message}", ERROR_STYLE)
             return

@@ -12,7 +12,8 @@ import numpy as np
 
 import ThreePlanesWorkbench
 from ThreePlanesWorkbench.document import (cad_nominal, calibrate_session, kinds,
-                                           make_measurements, make_robot, make_session)
+                                           make_measurements, make_robot, make_session,
+                                           robot_features)
 from ThreePlanesWorkbench.document.conversions import vector
 from ThreePlanesWorkbench.document.robot_object import robot_nominal
 from ThreePlanesWorkbench.engine.measure.rotations import invert_transform, pose_to_matrix
@@ -300,7 +301,7 @@ class TestRobotFromNamingConvention(unittest.TestCase):
     def test_the_demo_model_filled_by_the_convention_reads_as_cad_nominal_does(self):
         doc = new_document(self, "RobotConvention")
         built, planes = robot_with_planes(doc)
-        picks = make_robot.picks_from_naming_convention(doc, container=built["robot"])
+        picks = robot_features.picks_from_naming_convention(doc, container=built["robot"])
         robot = make_robot.make_robot(doc, planes, picks)
         by_convention = cad_nominal.read_nominal_from_cad(planes, container=built["robot"])
         assert_robot(self, robot_nominal(robot), by_convention, EXACT_MM)
@@ -316,7 +317,7 @@ class TestRobotFromNamingConvention(unittest.TestCase):
             sheet.setAlias(f"B{i + 1}", f"l{i + 1}")
         doc.recompute()
         robot = make_robot.make_robot(
-            doc, planes, make_robot.picks_from_naming_convention(doc))
+            doc, planes, robot_features.picks_from_naming_convention(doc))
         self.assertEqual(dict(robot.ExpressionEngine)["Link3Length"], "Dimensions.l3")
         sheet.set("B3", repr(float(params.l[2]) + 0.0004))
         doc.recompute()
@@ -331,7 +332,7 @@ class TestRobotFromNamingConvention(unittest.TestCase):
         built, planes = robot_with_planes(doc)
         doc.removeObject(doc.getObjectsByLabel("T4")[0].Name)
         with self.assertRaises(InputError) as raised:
-            make_robot.picks_from_naming_convention(doc, container=built["robot"])
+            robot_features.picks_from_naming_convention(doc, container=built["robot"])
         self.assertIn("lacks T4", str(raised.exception))
 
 
@@ -341,7 +342,7 @@ class TestSessionFollowsItsRobot(unittest.TestCase):
         twin = make_twin(seed=3)
         doc = new_document(self, "RobotCalibrate")
         built, planes = robot_with_planes(doc)
-        picks = make_robot.picks_from_naming_convention(doc, built["robot"])
+        picks = robot_features.picks_from_naming_convention(doc, built["robot"])
         for pick in picks:  # the drawn link cylinders would no longer join the moved joint
             pick.length_from = "Distance at home"
         robot = make_robot.make_robot(doc, planes, picks)
