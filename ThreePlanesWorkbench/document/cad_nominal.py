@@ -128,21 +128,28 @@ def link_length(obj, axis):
     return float(abs((ends[1] - ends[0]) @ axis))
 
 
-def sheet_lengths(objects):
-    """``{link: length}`` from spreadsheet cells aliased ``l1`` .. ``l6``."""
-    found = {}
+def length_cells(objects):
+    """``(link, sheet)`` for every spreadsheet among ``objects`` with a cell aliased
+    ``l1`` .. ``l6``, in the objects' order."""
     for obj in objects.values():
         if obj.TypeId != "Spreadsheet::Sheet":
             continue
         for i in range(1, LINKS + 1):
             if obj.getCellFromAlias(f"l{i}"):
-                value = obj.get(f"l{i}")
-                length = float(getattr(value, "Value", value))
-                if i in found and found[i][0] != length:
-                    raise InputError(f"l{i} is given twice with different values "
-                                     f"({found[i][1]}: {found[i][0]}, {obj.Label}: {length})",
-                                     element=obj.Label)
-                found[i] = (length, obj.Label)
+                yield i, obj
+
+
+def sheet_lengths(objects):
+    """``{link: length}`` from spreadsheet cells aliased ``l1`` .. ``l6``."""
+    found = {}
+    for i, obj in length_cells(objects):
+        value = obj.get(f"l{i}")
+        length = float(getattr(value, "Value", value))
+        if i in found and found[i][0] != length:
+            raise InputError(f"l{i} is given twice with different values "
+                             f"({found[i][1]}: {found[i][0]}, {obj.Label}: {length})",
+                             element=obj.Label)
+        found[i] = (length, obj.Label)
     return {i: v[0] for i, v in found.items()}
 
 

@@ -273,10 +273,6 @@ def picks_from_naming_convention(doc, container=None):
 def _sheet_aliases(objects):
     """``{link: "Sheet.l3"}``: the expressions of spreadsheet cells aliased l1..l6."""
     found = {}
-    for obj in objects.values():
-        if obj.TypeId != "Spreadsheet::Sheet":
-            continue
-        for i in range(1, LINKS + 1):
-            if i not in found and obj.getCellFromAlias(f"l{i}"):
-                found[i] = f"{obj.Name}.l{i}"
+    for i, obj in cad_nominal.length_cells(objects):
+        found.setdefault(i, f"{obj.Name}.l{i}")
     return found
