@@ -1,7 +1,7 @@
 """Engine tests run under Debian's /usr/bin/python3 without FreeCAD; the checkout is the import root.
 
-The tests' own helpers (``cli_runner``, ``grblhal_firmware``, ``twin_poses``) import from this
-folder.
+The tests' own helpers (``cli_runner``, ``grblhal_firmware``, ``twin_poses``,
+``three_plane_corner``) import from this folder.
 Tests marked ``slow`` (Monte-Carlo runs, end-to-end sessions) run in ``make test``;
 ``-m "not slow"`` leaves them out of a quick run. A module marked slow as a whole
 (``pytestmark``: its cases share one long fixture, as the grblHAL firmware's sessions,
