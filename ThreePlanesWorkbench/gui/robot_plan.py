@@ -4,26 +4,19 @@
 poses within the workspace limits of its fields (translation mm, rotation deg,
 maximum condition number, as ``plan --translation/--rotation/--max-condition``)
 and the nominal's strokes, by its criterion (I or D, ``plan --criterion``), as
-a job of the panel's worker (the planner takes seconds), and writes them as
+a job of the panel's worker (the planner takes seconds; ``usecases.poses_plan``
+plans and words the outcome), and writes them as
 the SPEC poses CSV next to the journal (``usecases.session_files`` says where,
 never over a session's record). The fields start from the workbench
 preferences and store what was planned with.
 """
 
-import numpy as np
-
-from ThreePlanesWorkbench.engine.identify.identifiability import (EQUATIONS_PER_POSE,
-                                                                  more_poses_needed)
 from ThreePlanesWorkbench.engine.plan import planning, workspace
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.output_paths import check_writable
-from ThreePlanesWorkbench.formats.tables import write_poses
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE
 from ThreePlanesWorkbench.usecases import session_files
-
-#: Seed of the planner's random candidates: the same panel inputs give the same plan.
-PLAN_SEED = 0
-ARCMIN_PER_RAD = 60.0 * 180.0 / np.pi
+from ThreePlanesWorkbench.usecases.poses_plan import plan_poses_file, predicted_error_words
 
 
 class PlanJobs:
@@ -74,27 +67,8 @@ class PlanJobs:
         def job(report):
             def progress(fraction, message):
                 report("progress", (fraction, f"Planning {count} poses: {message}"))
-            plan = planning.plan_poses(nominal, count, limits,
-                                       rng=np.random.default_rng(PLAN_SEED),
-                                       random_plans=0, progress=progress, criterion=criterion)
-            write_poses(path, np.arange(count), plan.poses)  # home first, as planned
-            predicted = plan.predicted
-            bounded = bool(np.isfinite(predicted.position_rms_mm))
-            if bounded:
-                error = (f"predicted post-calibration pose error "
-                         f"{predicted.position_rms_mm * 1000:.2f} um, "
-                         f"{predicted.orientation_rms_rad * ARCMIN_PER_RAD:.3f}' (RMS per axis "
-                         f"over {plan.held_out} poses, CMM noise 1 um)")
-            elif plan.identifiable < plan.unknowns:
-                error = (f"predicted post-calibration pose error unbounded: poses within these "
-                         f"limits determine only {plan.identifiable} of the {plan.unknowns} "
-                         f"unknowns whatever their number; widen the translation or rotation")
-            else:
-                needed = count + more_poses_needed(plan.rank, plan.unknowns)
-                error = (f"predicted post-calibration pose error unbounded: {count} poses "
-                         f"determine {plan.rank} of the {plan.unknowns} unknowns; the "
-                         f"calibration needs at least {needed} poses (home included; each "
-                         f"pose adds at most {EQUATIONS_PER_POSE}): plan {needed} or more")
+            plan = plan_poses_file(nominal, count, limits, path, criterion, progress)
+            error, bounded = predicted_error_words(plan, count)
             report("planned", (path, f"{count} poses planned ({plan.criterion}-optimal) "
                                      f"{within} into {path}; {error}.{moved}", bounded,
                                      settings))
