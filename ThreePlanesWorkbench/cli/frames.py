@@ -9,21 +9,17 @@ displacements are all zero; several are averaged as rotations. Options beyond
 the SPEC's: ``--motors`` (as said), ``--uncertainty U.csv`` writes the
 propagated standard uncertainties ``pose,u_x,u_y,u_z,u_phi,u_theta,u_psi``
 (mm, deg), and ``--sigma MM`` sets the probe noise used for them (default: the
-noise pooled from all planes' residuals).
+noise pooled from all planes' residuals). They are computed by
+``usecases.measured_poses``.
 """
 
 import numpy as np
 
 from ThreePlanesWorkbench.cli.points_options import add_points_arguments, read_points_from_args
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.engine.measure.campaign_frames import frames_from_fits
-from ThreePlanesWorkbench.engine.measure.campaign_planes import measured_planes
-from ThreePlanesWorkbench.engine.measure.poses import home_poses, relative_poses
-from ThreePlanesWorkbench.engine.measure.pose_uncertainty import (pose_covariances,
-                                                                  pose_standard_uncertainties)
-from ThreePlanesWorkbench.engine.measure.rotations import matrix_to_pose
 from ThreePlanesWorkbench.formats.atomic import all_or_none, write_text_atomic
-from ThreePlanesWorkbench.formats.tables import POSE_COLUMNS, format_table, read_motors
+from ThreePlanesWorkbench.formats.tables import POSE_COLUMNS, format_table
+from ThreePlanesWorkbench.usecases.measured_poses import measured_poses
 from ThreePlanesWorkbench.usecases.outputs import check_output_files, check_outputs_spare_inputs
 
 UNCERTAINTY_COLUMNS = ("pose", "u_x", "u_y", "u_z", "u_phi", "u_theta", "u_psi")
@@ -50,33 +46,11 @@ def run(args, diagnostics):
     check_outputs_spare_inputs([args.out, args.uncertainty], args.points + [args.motors])
     check_output_files([args.out, args.uncertainty])
     measurements = read_points_from_args(args, diagnostics).require_planes()
-    fits = measured_planes(measurements, diagnostics=diagnostics)
-    frames = frames_from_fits(fits, measurements, diagnostics)
-    poses = list(frames)
-    motors = None
-    if args.motors:
-        motor_poses, h = read_motors(args.motors)
-        motors = dict(zip(motor_poses.tolist(), h))
-    is_home = home_poses(poses, motors)
-    mTp = np.stack([frames[p] for p in poses])
-    if args.absolute:
-        T = mTp
-    elif not is_home.any():
-        raise InputError("no home measurement: pose 0 is missing" +
-                         ("" if args.motors else " (give --motors to mark poses at zero "
-                          "displacements as home)"),
-                         file=", ".join(sorted({p.source for p in measurements.planes
-                                                if p.source})) or None)
-    else:
-        T = relative_poses(mTp, is_home)
-    vectors = matrix_to_pose(T)
+    poses, vectors, u = measured_poses(measurements, args.motors, args.absolute,
+                                       uncertainty=bool(args.uncertainty), sigma=args.sigma,
+                                       diagnostics=diagnostics)
     uncertainty_text = None
-    if args.uncertainty:
-        cov = pose_covariances(fits, frames, is_home, sigma=args.sigma, absolute=args.absolute)
-        u = pose_standard_uncertainties(cov)
-        if not np.all(np.isfinite(u)):
-            diagnostics.warn("the probe noise is unknown (planes of 3 points or fitted "
-                             "features only; give --sigma): uncertainties written as nan")
+    if u is not None:
         uncertainty_text = format_table(UNCERTAINTY_COLUMNS,
                                         [[int(p), *map(float, row)] for p, row in zip(poses, u)])
     text = format_table(POSE_COLUMNS, [[int(p), *map(float, row)] for p, row in zip(poses, vectors)])
