@@ -1,6 +1,6 @@
 """Write tests/document/data/threeplanes_v1.FCStd: one object of every kind, saved by the GUI.
 
-The fixture pins what a saved document holds today (issue 18): FreeCAD stores
+The fixture pins what a saved document holds today: FreeCAD stores
 each proxy's and view provider's module and class name in the file, so a
 document saved by this version must keep opening after the code moves
 (tests/document/tp_doc_saved_fixture.py and tests/gui/tp_gui_saved_fixture.py

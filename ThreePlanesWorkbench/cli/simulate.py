@@ -16,7 +16,7 @@ sometimes gives nearly collinear points and badly conditioned plane fits).
 compared with.
 
 Effects beyond the geometry (engine/simulate/twin_effects.py), drawn from the seed at
-the magnitudes of issue 15, their truth in truth.json (``twin_drives``,
+its default magnitudes, their truth in truth.json (``twin_drives``,
 ``twin_load``, ``twin_drift``): ``--drive-errors`` (scale 0.15 %, lead error
 1.5-3 um at ``--screw-pitch`` (default 5 mm), backlash 4-8 um; the motors
 file's rows are the order driven, from home reached moving negative);

@@ -1,10 +1,10 @@
 """A document saved by an earlier version opens with its objects, proxies and values.
 
 tests/document/data/threeplanes_v1.FCStd was written by
-scripts/make_document_fixture.py (FreeCAD's GUI, before issue 18's moves): it
-names each proxy by the module and class it had then. Its companion
-threeplanes_v1.json holds the values saved; they must read back as saved and
-come out the same when the document is recomputed by today's code.
+scripts/make_document_fixture.py (FreeCAD's GUI, before the package moved into
+its core and usecases layers): it names each proxy by the module and class it had
+then. Its companion threeplanes_v1.json holds the values saved; they must read
+back as saved and come out the same when the document is recomputed by today's code.
 """
 import json
 import os

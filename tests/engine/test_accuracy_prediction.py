@@ -32,7 +32,7 @@ def test_prediction_matches_the_true_error_at_new_poses_in_the_calibrated_range(
     # Independent of the prediction: new poses in the same box, commanded with the
     # identified model, reached by the twin's own solver. Over 10 twins x 50 poses the
     # RMS has a sampling spread of ~10 % (the twins' parameter errors dominate), so
-    # 25 % (the issue's "near the statistical limit" figure) catches a wrong
+    # 25 % (a prediction "near the statistical limit") catches a wrong
     # covariance scale (SSR against SSR/2: 41 %) or a wrong propagation.
     actual, predicted = [], []
     for seed in range(10):

@@ -1,4 +1,4 @@
-"""Every command with hostile arguments: never a traceback (issue 19, item 10).
+"""Every command with hostile arguments: never a traceback.
 
 Each option of each command of ``python3 -m ThreePlanesWorkbench`` (found from
 the commands' own parsers, so a new option is covered by itself) is given

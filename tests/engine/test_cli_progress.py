@@ -1,4 +1,4 @@
-"""Progress of long reads (issue 19 item 5): a line on stderr, only on a terminal and
+"""Progress of long reads: a line on stderr, only on a terminal and
 only after QUIET_SECONDS, updated in place and erased when the read is done."""
 
 import io

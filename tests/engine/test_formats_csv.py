@@ -1,4 +1,5 @@
-"""CSV and plain ASCII probe points: every style of issue 5, units, errors and warnings."""
+"""CSV and plain ASCII probe points: the SPEC's CSV, plain exports, encodings, units,
+errors and warnings."""
 
 import os
 import warnings

@@ -1,4 +1,4 @@
-"""Readers that stream (issue 19 item 5, issue 17): a bad line is reported when it is
+"""Readers that stream: a bad line is reported when it is
 read, not after the whole file; what a reader holds beside its results is one part of
 the file; the lines and points are those of reading the file whole; progress is told.
 

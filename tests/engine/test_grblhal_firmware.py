@@ -1,4 +1,4 @@
-"""The robot commands against grblHAL's own firmware (issue 14), as a user runs them.
+"""The robot commands against grblHAL's own firmware, as a user runs them.
 
 The peer is grblHAL 1.1f (build 20260817) compiled as its PC simulator with six
 axes (``scripts/build-grblhal-sim.sh``, once into build/; skipped when no C

@@ -93,7 +93,7 @@ def test_calibrate_seed_on_the_twin_reduces_held_out_errors():
 
 def test_poses_that_do_not_determine_the_links_are_warned_about():
     """Translations only: the fit at the calibration poses is ~1.5 um while new poses are
-    missed by hundreds of um (the issue's 77 um / 11.5' case): the paper's method must
+    missed by hundreds of um (77 um / 11.5' in the case that showed it): the paper's method must
     say so, as the full method does; poses that rotate +-4 deg give no warning."""
     from ThreePlanesWorkbench.core.diagnostics import Diagnostics
     from ThreePlanesWorkbench.engine.calibrate.calibration import calibrate

@@ -11,7 +11,7 @@ The layer order (README "How the code is laid out"), lowest first::
 
 A module may import modules of its own layer and of the layers below it, never
 of a layer above nor of a sibling in braces. The engine, besides, imports no
-reader or writer (``formats``) and opens no file (issue 18). The package's
+reader or writer (``formats``) and opens no file. The package's
 ``__init__`` (paths and version) sits with ``core``; ``__main__`` (``python3 -m``)
 above ``cli``.
 
@@ -213,7 +213,7 @@ def test_the_file_check_finds_every_way_of_opening():
 
 
 def test_the_engine_opens_no_file_and_imports_no_reader():
-    """Issue 18: the engine works on the core's types and never opens a file; the
+    """The engine works on the core's types and never opens a file; the
     readers and writers (``formats``) and the jobs that use them (``usecases``) do."""
     wrong = []
     for module, path in sorted(package_modules().items()):

@@ -1,4 +1,4 @@
-"""Models beyond the 60 parameters (issue 15): drive model, compliance, drift, adequacy.
+"""Models beyond the 60 parameters: drive model, compliance, drift, adequacy.
 
 Compared with the twin's known truth (engine/simulate/twin_effects.py, its own solver
 and parametrisation) and, for the Jacobians, with central finite differences

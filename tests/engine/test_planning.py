@@ -1,4 +1,4 @@
-"""Pose planning (issue 9): the planner on the full method and the digital twin."""
+"""Pose planning: the planner on the full method and the digital twin."""
 import numpy as np
 import pytest
 

@@ -1,4 +1,4 @@
-"""The full method's outlier threshold grows with the number of points (issue 19, item 9).
+"""The full method's outlier threshold grows with the number of points.
 
 A fixed 4-sigma rule drops genuine points of a large campaign: 24,012 points (2,001
 poses of 12) expect 24,012 x P(|z| > 4) = 1.52 false rejections, and the twin of
@@ -34,7 +34,7 @@ def test_expected_false_rejections_stay_below_the_stated_figure(m):
 
 
 def test_the_fixed_rule_would_not():
-    # What the issue saw: 2,001 poses of 12 points under the fixed 4-sigma rule.
+    # The case that showed it: 2,001 poses of 12 points under the fixed 4-sigma rule.
     assert expected_false_rejections(24_012, 4.0) == pytest.approx(1.52, abs=0.01)
     # ... and the threshold used instead still catches a 10 um mis-touch at 1 um noise.
     assert rejection_threshold(24_012) == pytest.approx(5.06, abs=0.01)

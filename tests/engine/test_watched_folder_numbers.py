@@ -1,6 +1,6 @@
 """The watched CMM folder takes a pose's file by the pose number in its name: after a
 pause and resume, the re-measured ``p1b`` is pose 1's and ``p2`` pose 2's, with a
-warning when a file's number and the pose measured now differ (the issue: ``p1b.dmi``
+warning when a file's number and the pose measured now differ (the fault this guards: ``p1b.dmi``
 ignored, ``p2.dmi`` recorded as pose 1 and every later pose shifted by one)."""
 import os
 import threading

@@ -58,7 +58,7 @@ def wait_until(predicate, timeout=30.0, step=0.02):
 #: has a "Model" and a "Tasks" dock, tabbed together (Tasks' own size hint is 216 px,
 #: Model's 260: the tabs get the larger). Measured by starting FreeCAD with an empty
 #: HOME and reading the dock's width; it is the largest size hint of the dock and the
-#: docks tabbed with it, which tp_gui_foundation checks against this table.
+#: docks tabbed with it, which tp_gui_workbench checks against this table.
 DEFAULT_TASK_WIDTHS = {(0, 20): 264, (1, 0): 260}
 
 

@@ -119,7 +119,7 @@ class FullFit:
 
 
 def _start_values(measurements, poses, h, nominal, diagnostics):
-    """mTb and the plane angles from the frame of the pose nearest home (issue 3's fits)."""
+    """mTb and the plane angles from the frame of the pose nearest home (its planes' own fits)."""
     nearest = int(np.argmin(np.abs(h).sum(axis=1)))
     pose = poses[nearest]
     sub = Measurements([p for p in measurements.planes if p.pose == pose])

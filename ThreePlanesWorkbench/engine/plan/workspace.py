@@ -29,7 +29,7 @@ from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
 from ThreePlanesWorkbench.engine.robot import kinematics
 from ThreePlanesWorkbench.core.errors import InputError
 
-#: Default limits: the workspace the calibration benchmark of issue 4 uses.
+#: Default limits: the workspace benchmarks/bench_calibration.py plans in.
 DEFAULT_TRANSLATION = 8.0   # mm
 DEFAULT_ROTATION = 4.0      # degrees
 #: Default singularity margin: at most this condition number of the scaled

@@ -29,7 +29,7 @@ from ThreePlanesWorkbench.engine.measure.rotations import make_transform
 from ThreePlanesWorkbench.engine.simulate.twin import DigitalTwin, make_twin
 from ThreePlanesWorkbench.engine.simulate.twin_kinematics import SOLVE_TOLERANCE_MM
 
-#: The issue's magnitudes (issue 15): scale 0.15 %, periodic lead error 1.5-3 um
+#: The twin's default magnitudes: scale 0.15 %, periodic lead error 1.5-3 um
 #: at a 5 mm pitch, backlash 4-8 um ...
 SCREW_PITCH_MM = 5.0
 SCALE_ERROR = 1.5e-3
@@ -193,7 +193,7 @@ class EffectsTwin(DigitalTwin):
 
 def random_drives(rng, pitch_mm=SCREW_PITCH_MM, scale=SCALE_ERROR, lead_um=LEAD_ERROR_UM,
                   backlash_um=BACKLASH_UM, harmonics=1):
-    """Drive errors of the issue's magnitudes: scale +-``scale`` (random sign), lead error
+    """Drive errors of the default magnitudes: scale +-``scale`` (random sign), lead error
     amplitude uniform in ``lead_um`` at a random phase (a second harmonic of half that, when
     ``harmonics`` is 2), backlash uniform in ``backlash_um``."""
     amplitude = rng.uniform(*lead_um, (6, 1)) * 1e-3
@@ -206,7 +206,7 @@ def random_drives(rng, pitch_mm=SCREW_PITCH_MM, scale=SCALE_ERROR, lead_um=LEAD_
 
 def random_load(rng, compliance_um_per_n=COMPLIANCE_UM_PER_N, weight_n=LOAD_N,
                 centre_mm=CENTRE_OF_MASS_MM, gravity=GRAVITY):
-    """A load of the issue's magnitudes: compliance uniform in the range per link, the
+    """A load of the default magnitudes: compliance uniform in the range per link, the
     centre of mass ``centre_mm`` from the platform's origin in a random direction."""
     direction = rng.normal(size=3)
     return TwinLoad(rng.uniform(*compliance_um_per_n, 6) * 1e-3, float(weight_n),

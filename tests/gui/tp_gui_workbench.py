@@ -21,15 +21,15 @@ class TestThreePlanesWorkbenchGui(unittest.TestCase):
         for name in ("ThreePlanes_About",):
             self.assertIn(name, Gui.listCommands())
         os.makedirs(SHOTS, exist_ok=True)
-        doc = FreeCAD.newDocument("TpFoundation")
+        doc = FreeCAD.newDocument("TpWorkbench")
         doc.addObject("Part::Box", "EndEffector")
         doc.recompute()
         view = Gui.activeDocument().activeView()
         view.viewIsometric()
         view.fitAll()
         Gui.updateGui()
-        view_png = os.path.join(SHOTS, "foundation-3d-view.png")
-        window_png = os.path.join(SHOTS, "foundation-main-window.png")
+        view_png = os.path.join(SHOTS, "workbench-3d-view.png")
+        window_png = os.path.join(SHOTS, "workbench-main-window.png")
         view.saveImage(view_png, 800, 600, "White")
         Gui.getMainWindow().grab().save(window_png)
         for path in (view_png, window_png):

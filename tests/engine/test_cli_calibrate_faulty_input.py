@@ -1,4 +1,4 @@
-"""A calibration that cannot fit its data names the input at fault (issue 19, item 8).
+"""A calibration that cannot fit its data names the input at fault.
 
 Each case is a `simulate` campaign edited as a careless user would: mis-touched
 points, one DMIS file of 21 in inches whose units line says MM, points scaled by
@@ -19,7 +19,7 @@ MAP = "alpha=PLN_ALPHA,beta=PLN_BETA,gamma=PLN_GAMMA"
 
 @pytest.fixture(scope="module")
 def campaign(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("culprits")
+    folder = tmp_path_factory.mktemp("faulty_input")
     done = run_cli("simulate", "--out", folder / "sim", "--seed", "3")
     assert done.returncode == 0, done.stderr
     rows = list(csv.DictReader(open(folder / "sim" / "points.csv")))
