@@ -12,7 +12,8 @@
 - :mod:`.session_contents`: what a Session holds, read for the engine; :mod:`.kinds`:
   objects told and found by kind; :mod:`.result_report_data` and
   :mod:`.results_view_data`: a saved Result's report and results-view content
-- :mod:`.geometry`: faces, outward normals and probe points between FreeCAD and the engine
+- :mod:`.geometry`: containers, faces and outward normals between FreeCAD and the engine;
+  :mod:`.measurement_points`: a Measurement's probe points for the engine, and their fit
 - :mod:`.cad_nominal`: nominal parameters read from a robot drawn by a naming convention
 - :mod:`.robot_object`: the ``ThreePlanes::Robot`` object, the nominal bound to the CAD
   model's joints and tracks (recomputed when the model changes); :mod:`.robot_features`,

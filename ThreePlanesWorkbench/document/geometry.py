@@ -1,4 +1,4 @@
-"""Geometry read from FreeCAD shapes and objects, handed to the engine as numpy arrays.
+"""Geometry read from FreeCAD shapes, handed to the engine as numpy arrays.
 
 Shapes are taken in the document's global frame {d}: an object inside
 ``App::Part`` containers is placed by its global placement. Planes of the
@@ -11,10 +11,8 @@ import Part
 
 import FreeCAD
 from ThreePlanesWorkbench.engine.measure import frames
-from ThreePlanesWorkbench.engine.measure.campaign_frames import frames_from_fits
-from ThreePlanesWorkbench.engine.measure.campaign_planes import measured_planes
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements, PlanePoints
+from ThreePlanesWorkbench.core.points import PLANE_NAMES
 
 #: A face is planar when it deviates from a plane by less than this (mm).
 PLANARITY_TOLERANCE_MM = 1e-6
@@ -154,31 +152,3 @@ def nominal_frame(planes):
     (p_a, n_a), (p_b, n_b), (p_g, n_g) = planes
     geo = frames.check_frame_geometry(n_a, n_b, n_g)
     return frames.platform_frame(p_a, n_a, p_b, n_b, p_g, n_g, check=False), geo
-
-
-def measurement_points(obj):
-    """The probe points of a Measurement object as engine :class:`Measurements` (one pose)."""
-    out = Measurements()
-    for name in PLANE_NAMES:
-        prefix = name.capitalize()
-        xyz = np.array([[v.x, v.y, v.z] for v in getattr(obj, f"{prefix}Points")]).reshape(-1, 3)
-        ijk = np.array([[v.x, v.y, v.z] for v in getattr(obj, f"{prefix}Vectors")])
-        feature = list(getattr(obj, f"{prefix}Feature"))
-        fitted = (np.array(feature[:3]), np.array(feature[3:6])) if len(feature) == 6 else None
-        if len(ijk) and len(ijk) != len(xyz):
-            raise InputError(f"{obj.Label}: {len(ijk)} probe vectors for {len(xyz)} points "
-                             f"of {name}", element=obj.Label)
-        out.add(PlanePoints(pose=obj.Pose, label=name, xyz=xyz,
-                            ijk=ijk.reshape(-1, 3) if len(ijk) else None,
-                            source=obj.Source or obj.Label, fitted=fitted,
-                            compensated=obj.Compensated,
-                            probe_radius=float(obj.ProbeRadius.Value)))
-    return out
-
-
-def fit_measurement(obj):
-    """``({plane: PlaneFit}, mTp (4, 4))`` of a Measurement object (engine.measure.campaign_*)."""
-    points = measurement_points(obj)
-    fits = measured_planes(points)
-    mTp = frames_from_fits(fits, points)[obj.Pose]
-    return fits[obj.Pose], mTp

@@ -66,6 +66,7 @@ import numpy as np
 from ThreePlanesWorkbench.document import geometry, view_hook
 from ThreePlanesWorkbench.document.conversions import (matrix_from_placement,
                                                        placement_from_matrix, vector)
+from ThreePlanesWorkbench.document.measurement_points import fit_measurement
 from ThreePlanesWorkbench.document.summaries import (outlier_lines, parameter_lines,
                                                      statistics_lines)
 from ThreePlanesWorkbench.engine.calibrate.calibration import METHODS  # a session's choices
@@ -267,7 +268,7 @@ class MeasurementProxy(_Proxy):
              read_only=True)
 
     def execute(self, obj):
-        fits, mTp = geometry.fit_measurement(obj)
+        fits, mTp = fit_measurement(obj)
         for name, fit in fits.items():
             prefix = PLANE_PROPERTY_PREFIX[name]
             setattr(obj, f"{prefix}FitPoint", vector(fit.point))

@@ -8,8 +8,8 @@ import numpy as np
 
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import Measurements
-from ThreePlanesWorkbench.document import geometry
 from ThreePlanesWorkbench.document.kinds import children, require_kind
+from ThreePlanesWorkbench.document.measurement_points import measurement_points
 from ThreePlanesWorkbench.document.objects import MeasurementProxy, SessionProxy
 from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 
@@ -27,7 +27,7 @@ def session_measurements(session):
     """The session's probe points as engine :class:`Measurements` (all poses)."""
     out = Measurements()
     for obj in children(session, MeasurementProxy.Type):
-        out.planes += geometry.measurement_points(obj).planes
+        out.planes += measurement_points(obj).planes
     return out
 
 
