@@ -6,8 +6,8 @@ The panel is the sum of its jobs, one module each:
 - :mod:`.robot_controller`: connect, state, jog, home, STOP, faults;
 - :mod:`.robot_plan`: Plan poses (the engine's planner);
 - :mod:`.robot_session`: the session's journal and run, pause, resume, CMM files;
-- ``usecases.drive``: connecting, stopping and the session's loop (shared with the
-  command line);
+- ``usecases.connection`` and ``usecases.drive``: connecting, stopping and the
+  session's loop (shared with the command line);
 - :mod:`.robot_cmm`: the CMM box (files, or a live CMM over I++ DME) and its state;
 - :mod:`.robot_recorded`: the recorded poses into the document;
 - ``usecases.session_files``: where the journal and the plan go.

@@ -1,11 +1,12 @@
 """The Drive the robot panel's link to the controller: connect, state, jog, home, STOP.
 
-Connecting and stopping are ``usecases.drive``'s (``connect_controller``,
-``stop_now``, ``DriveSession.stop``), as for the command line. Every exchange
-runs as a job of the panel's :class:`~.worker.TaskWorker` (one thread, so the
-serial link has one reader), except STOP, which bypasses the queue: for grbl
-it writes the real-time feed hold ``!`` at once (the job's wait then sees the
-hold and finishes the stop); other dialects get their stop command. After a
+Connecting is ``usecases.connection``'s (``connect_controller``), stopping
+``usecases.drive``'s (``stop_now``, ``DriveSession.stop``), as for the command
+line. Every exchange runs as a job of the panel's :class:`~.worker.TaskWorker`
+(one thread, so the serial link has one reader), except STOP, which bypasses the
+queue: for grbl it writes the real-time feed hold ``!`` at once (the job's wait
+then sees the hold and finishes the stop; a hold that came between moves is
+finished by the next command); other dialects get their stop command. After a
 fault or a stop the controller is asked where the robot really is. Every move
 is checked against the strokes (``MotionLimits``) before it is sent.
 """
