@@ -27,7 +27,8 @@ from ThreePlanesWorkbench.cli.points_options import add_points_arguments
 from ThreePlanesWorkbench.cli.progress import ReadProgress
 from ThreePlanesWorkbench.core.errors import InputError, quoted
 from ThreePlanesWorkbench.engine.calibrate.calibration import METHODS
-from ThreePlanesWorkbench.usecases.campaign import calibrate_campaign, calibration_summary
+from ThreePlanesWorkbench.usecases.calibration_summary import calibration_summary
+from ThreePlanesWorkbench.usecases.campaign import calibrate_campaign
 
 
 def add_arguments(parser):

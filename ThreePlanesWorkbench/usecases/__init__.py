@@ -8,6 +8,7 @@ their input, call one, and show what it returns.
 - :mod:`.outputs`        the output rules: no output is an input, every output is
                          checked before the work, all outputs or none
 - :mod:`.campaign`       read a campaign's probe points; calibrate a campaign
+- :mod:`.calibration_summary` a calibration's outcome in one line
 - :mod:`.plan`           plan measurement poses to files
 - :mod:`.verify`         the paper's verification from measured points
 - :mod:`.session`        plan a session from files; export a session journal
