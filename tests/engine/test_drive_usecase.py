@@ -253,6 +253,27 @@ def test_stop_while_measuring_leaves_grbl_ready_for_the_next_run_and_move(
     assert story(journal.path) == [f"pose{n}" for n in range(POSES)]
 
 
+def test_a_stop_between_moves_is_completed_by_the_next_command(twin, simulators):
+    """The panel's STOP while its worker is busy but polls no move (a jog just ended):
+    ``stop_now`` writes the feed hold alone and grbl holds from Idle; the next move,
+    whichever thread sends it, completes the stop first (hold complete, then Ctrl-X)
+    and then runs."""
+    controller = connect(simulators, "drive-hold-between")
+    sim = sim_module.named("drive-hold-between")
+    target = twin.motors_for(np.array([[1.0, 2, 3, 1, -1, 2]]))[0]
+    try:
+        assert drive.stop_now(controller, "STOP button", busy=True)
+        assert sim.state == "Hold" and controller.hold_pending
+        h = drive.move_to(controller, target, 3000.0)
+        np.testing.assert_allclose(h, target, atol=6e-4)
+        held = sim.received.index("!")
+        assert sim.received[held:].index("\x18") < sim.received[held:].index(
+            next(line for line in sim.received[held:] if " G1 " in line))
+        assert not controller.hold_pending
+    finally:
+        controller.close()
+
+
 def test_a_hold_from_idle_takes_no_line_until_resumed_or_reset():
     """The simulator as grbl 1.1 and grblHAL (measured on its firmware): ``!`` in Idle
     holds (Hold:0); a line sent then is not read (no ok) until ``~`` reads it, and a
