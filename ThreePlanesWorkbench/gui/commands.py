@@ -192,7 +192,7 @@ class ShowResultsCommand(_Command):
     status_tip = "Show a calibration's tables, figures and identifiability report"
 
     def Activated(self):
-        from ThreePlanesWorkbench.gui.results_view import show_result  # late: matplotlib
+        from ThreePlanesWorkbench.gui.results_tabs import show_result  # late: matplotlib
         show_result(chosen_result(FreeCAD.ActiveDocument))
 
     def IsActive(self):

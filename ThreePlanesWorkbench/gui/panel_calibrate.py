@@ -6,7 +6,7 @@ feeds the progress bar and raises :class:`Cancelled` when the user presses
 Cancel. When it is done the panel says in a few lines how the fit went (the
 worst RMS before and after, whether the poses determine every parameter, the
 error predicted at new poses) and Show results opens the results view
-(``gui/results_view.py``: Tables I and II, the figures and the identifiability
+(``gui/results_tabs.py``: Tables I and II, the figures and the identifiability
 report in a document tab of their own); OK keeps the result in the document (one
 undoable transaction, through the document layer).
 
@@ -319,7 +319,7 @@ class CalibratePanel:
     def show_results_view(self):
         """Open the results view of the calibration just run (not kept yet)."""
         # Late on purpose: the view brings matplotlib (a second to load), needed only here.
-        from ThreePlanesWorkbench.gui.results_view import content_of_calibration, show_results
+        from ThreePlanesWorkbench.gui.results_tabs import content_of_calibration, show_results
         if not self.outcome:
             return None
         title = f"{self.session.Label if self.session else 'calibration'}, not kept yet " \

@@ -559,6 +559,6 @@ class ResultViewProvider(ViewProvider):
 
     def doubleClicked(self, vobj):  # FreeCAD API
         # Late on purpose: the view brings matplotlib (a second to load).
-        from ThreePlanesWorkbench.gui.results_view import show_result
+        from ThreePlanesWorkbench.gui.results_tabs import show_result
         show_result(vobj.Object)
         return True

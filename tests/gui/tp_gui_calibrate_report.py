@@ -166,7 +166,7 @@ class TestCalibrateReport(NarrowPanelCase, unittest.TestCase):
         self.assertTrue(asked)
         events()
         result = panel.created
-        from ThreePlanesWorkbench.gui.results_view import show_result
+        from ThreePlanesWorkbench.gui.results_tabs import show_result
         again = show_result(result)
         events()
         self.assertEqual(again.identifiability.toPlainText(), text)

@@ -126,7 +126,7 @@ class TestResultLoop(NarrowPanelCase, unittest.TestCase):
         self.assertAlmostEqual(float(sheet.get("D2")), verification.RmsAfter[0], places=9)
         self.assertIn("verification poses", sheet.get("A9"))
         # The Result's results view shows this Table II beside the fit's.
-        from ThreePlanesWorkbench.gui.results_view import show_result
+        from ThreePlanesWorkbench.gui.results_tabs import show_result
         view = show_result(result)
         events()
         self.assertEqual(len(view.verification_tables), 1)

@@ -24,7 +24,7 @@ class TestResultsViewRefresh(NarrowPanelCase, unittest.TestCase):
         cls.campaign = cls.write_campaign(os.path.join(cls.folder, "campaign"), 12)
 
     def tearDown(self):
-        from ThreePlanesWorkbench.gui.results_view import close_views
+        from ThreePlanesWorkbench.gui.results_tabs import close_views
         close_views(lambda view: True)
         events()
         super().tearDown()
@@ -52,7 +52,8 @@ class TestResultsViewRefresh(NarrowPanelCase, unittest.TestCase):
         from ThreePlanesWorkbench.document import (calibrate_session, make_measurements,
                                                    make_session)
         from ThreePlanesWorkbench.document.make_verification import make_verification
-        from ThreePlanesWorkbench.gui.results_view import TAB_NAMES, open_views, show_result
+        from ThreePlanesWorkbench.gui.results_tabs import open_views, show_result
+        from ThreePlanesWorkbench.gui.results_view import TAB_NAMES
         session = make_session.make_session(self.doc, self.twin.nominal, nominal_source="twin")
         make_measurements.import_files(session, os.path.join(self.campaign, "points.csv"),
                                        os.path.join(self.campaign, "motors.csv"))

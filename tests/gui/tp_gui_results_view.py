@@ -50,7 +50,7 @@ class TestResultsView(NarrowPanelCase, unittest.TestCase):
         cls.campaign = cls.write_campaign(os.path.join(cls.folder, "c12"), 12)
 
     def tearDown(self):
-        from ThreePlanesWorkbench.gui.results_view import mdi_area
+        from ThreePlanesWorkbench.gui.results_tabs import mdi_area
         for sub in mdi_area().subWindowList():
             if sub.widget() is not None and sub.widget().objectName() == "ThreePlanesResultsView":
                 sub.close()
@@ -80,7 +80,7 @@ class TestResultsView(NarrowPanelCase, unittest.TestCase):
         return panel
 
     def test_the_view_of_a_calibration_and_of_its_result_saved_and_reopened(self):
-        from ThreePlanesWorkbench.gui import results_view
+        from ThreePlanesWorkbench.gui import results_tabs, results_view
         from ThreePlanesWorkbench.usecases.results_content import TABLE_ONE_HEADER
         panel = self.calibrate_in_panel()
         # The panel is lean: a summary and Show results, nothing cut at the default width.
@@ -95,8 +95,8 @@ class TestResultsView(NarrowPanelCase, unittest.TestCase):
         panel.show_button.click()
         events()
         view = panel.results_view
-        self.assertIn(view.subwindow, results_view.mdi_area().subWindowList())
-        self.assertIs(results_view.mdi_area().activeSubWindow(), view.subwindow)
+        self.assertIn(view.subwindow, results_tabs.mdi_area().subWindowList())
+        self.assertIs(results_tabs.mdi_area().activeSubWindow(), view.subwindow)
         # Table I: all 60 parameters with units and identified - nominal.
         table = view.table_one
         header = [table.horizontalHeaderItem(c).text() for c in range(table.columnCount())]
@@ -199,7 +199,7 @@ class TestResultsView(NarrowPanelCase, unittest.TestCase):
 
     @staticmethod
     def shown_views():
-        from ThreePlanesWorkbench.gui.results_view import open_views
+        from ThreePlanesWorkbench.gui.results_tabs import open_views
         events()  # a closed sub-window goes at the next events
         return open_views()
 
@@ -212,7 +212,7 @@ class TestResultsView(NarrowPanelCase, unittest.TestCase):
     def test_an_under_determined_result_says_which_poses_would_help(self):
         from ThreePlanesWorkbench.document import (calibrate_session, make_measurements,
                                                    make_result, make_session)
-        from ThreePlanesWorkbench.gui.results_view import show_result
+        from ThreePlanesWorkbench.gui.results_tabs import show_result
         folder = self.write_campaign(os.path.join(self.folder, "c5"), 5)
         session = make_session.make_session(self.doc, self.twin.nominal, nominal_source="twin")
         make_measurements.import_files(session, os.path.join(folder, "points.csv"),

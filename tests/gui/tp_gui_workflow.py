@@ -311,7 +311,8 @@ class TestWorkflow(unittest.TestCase):
         self.assertTrue(result.ViewObject.Proxy.doubleClicked(result.ViewObject))
         events()
         self.assertFalse(Gui.Control.activeDialog())
-        from ThreePlanesWorkbench.gui.results_view import ResultsView, mdi_area
+        from ThreePlanesWorkbench.gui.results_tabs import mdi_area
+        from ThreePlanesWorkbench.gui.results_view import ResultsView
         view = mdi_area().activeSubWindow().widget()
         self.assertIsInstance(view, ResultsView)
         self.assertEqual([view.table_two.item(r, 3).text() for r in range(6)],
