@@ -1,22 +1,34 @@
 """Engine tests run under Debian's /usr/bin/python3 without FreeCAD; the checkout is the import root.
 
 The tests' own helpers (``cli_runner``, ``grblhal_firmware``, ``twin_poses``,
-``three_plane_corner``) import from this folder.
+``three_plane_corner``, ``reader_fuzzing``) import from this folder.
 Tests marked ``slow`` (Monte-Carlo runs, end-to-end sessions) run in ``make test``;
 ``-m "not slow"`` leaves them out of a quick run. A module marked slow as a whole
 (``pytestmark``: its cases share one long fixture, as the grblHAL firmware's sessions,
 about a hundred seconds of waiting on a 50 bytes/s serial line) is collected first, so
 that ``make test-engine``'s ``--dist loadfile`` hands it to a worker at once: it waits
 beside the rest of the level instead of after it.
+
+Hypothesis draws the same examples on every run (its ``reproducible`` profile: a seed
+from each test's own code, no example database), so that a run in CI is reproducible
+and a failure seen once is seen again; ``--hypothesis-profile=random`` draws new ones
+(a long hunt: ``TP_FUZZ_EXAMPLES=5000 make test-engine
+PYTEST_ARGS=--hypothesis-profile=random``).
 """
 import os
 import sys
+
+from hypothesis import settings
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
 for folder in (ROOT, HERE):
     if folder not in sys.path:
         sys.path.insert(0, folder)
+
+settings.register_profile("reproducible", derandomize=True, database=None)
+settings.register_profile("random", derandomize=False, database=None)
+settings.load_profile("reproducible")
 
 
 def pytest_configure(config):

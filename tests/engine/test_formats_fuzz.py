@@ -7,16 +7,14 @@ parsers get deep), and random edits of valid files.
 """
 
 import os
-import tempfile
-import warnings
 
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
-from ThreePlanesWorkbench.core.errors import InputError
+from reader_fuzzing import NUMBER, edited, read_or_refuse
+
 from ThreePlanesWorkbench.formats.csv_points import read_points_csv
 from ThreePlanesWorkbench.formats.dmis import read_dmis
 from ThreePlanesWorkbench.formats.load import read_points
@@ -30,32 +28,17 @@ FUZZ = settings(max_examples=int(os.environ.get("TP_FUZZ_EXAMPLES", "120")), dea
                 database=None, suppress_health_check=[HealthCheck.too_slow])
 
 
-#: The longest error message a reader may print.
-MAX_MESSAGE = 600
-
-
 def fixture_bytes(name):
     with open(os.path.join(DATA, name), "rb") as f:
         return f.read()
 
 
-def read_or_refuse(reader, data, suffix, named=None):
+def read_points_or_refuse(reader, data, suffix, named=None):
     """Run ``reader`` on ``data``; only InputError may escape, naming the file written (or
-    ``named``). Returns what was read."""
-    with tempfile.TemporaryDirectory() as folder:
-        path = os.path.join(folder, "fuzz_7" + suffix)
-        with open(path, "wb") as f:
-            f.write(data)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", ThreePlanesWarning)
-            warnings.simplefilter("error", RuntimeWarning)  # numpy overflow etc. is a bug here
-            try:
-                result = reader(path)
-            except InputError as exc:
-                text = str(exc)  # a message naming the file, one line a user can read
-                assert exc.file and (named or path) in exc.file, text
-                assert "\n" not in text and len(text) <= MAX_MESSAGE, text[:2000]
-                return None
+    ``named``). Returns what was read: Measurements that keep the readers' promise."""
+    result, refusal = read_or_refuse(reader, data, suffix, named)
+    if refusal is not None:
+        return None
     assert isinstance(result, Measurements)
     for plane in result.planes:
         assert np.all(np.isfinite(plane.xyz))
@@ -65,35 +48,6 @@ def read_or_refuse(reader, data, suffix, named=None):
         if plane.fitted is not None:
             assert abs(np.linalg.norm(plane.fitted[1]) - 1.0) < 1e-12
     return result
-
-
-@st.composite
-def edited(draw, original):
-    """``original`` bytes with a few random deletions, insertions and line duplications."""
-    data = bytearray(original)
-    for _ in range(draw(st.integers(1, 4))):
-        action = draw(st.sampled_from(["delete", "insert", "replace", "duplicate"]))
-        at = draw(st.integers(0, len(data)))
-        if action == "delete":
-            del data[at:at + draw(st.integers(1, 40))]
-        elif action == "insert":
-            data[at:at] = draw(st.binary(max_size=12) | st.sampled_from(
-                [b",", b";", b"\t", b"$", b"$$", b"\n", b"\r", b"-", b"e", b"1e999", b"<", b">",
-                 b"</", b'"', b"'", b"(", b")", b"=", b"/", b"\xef\xbb\xbf", b"\x00", b"nan"]))
-        elif action == "replace" and at < len(data):
-            data[at] = draw(st.integers(0, 255))
-        else:
-            lines = bytes(data).split(b"\n")
-            k = draw(st.integers(0, max(len(lines) - 1, 0)))
-            lines.insert(k, lines[k] if lines else b"")
-            data = bytearray(b"\n".join(lines))
-    return bytes(data)
-
-
-NUMBER = st.one_of(st.integers(-1000, 1000).map(str),
-                   st.floats(allow_nan=True, allow_infinity=True, width=32).map(repr),
-                   st.sampled_from(["1e308", "-0", "+5", ".5", "5.", "1,5", "1d3", "0x10", "",
-                                    "1_0", "--1"]))
 
 
 def text_lines(words, separators):
@@ -147,21 +101,22 @@ VALID = {".csv": "corner_spec.csv", ".dmo": "corner_pose_4.dmo", ".qif": "corner
 @given(st.binary(max_size=300))
 def test_random_bytes(data):
     for suffix, reader in READERS.items():
-        read_or_refuse(reader, data, suffix)
+        read_points_or_refuse(reader, data, suffix)
 
 
 @pytest.mark.parametrize("suffix", sorted(READERS))
 @FUZZ
 @given(data=st.data())
 def test_streams_of_the_formats_own_words(suffix, data):
-    read_or_refuse(READERS[suffix], data.draw(GENERATED[suffix]), suffix)
+    read_points_or_refuse(READERS[suffix], data.draw(GENERATED[suffix]), suffix)
 
 
 @pytest.mark.parametrize("suffix", sorted(READERS))
 @FUZZ
 @given(data=st.data())
 def test_random_edits_of_a_valid_file(suffix, data):
-    read_or_refuse(READERS[suffix], data.draw(edited(fixture_bytes(VALID[suffix]))), suffix)
+    read_points_or_refuse(READERS[suffix], data.draw(edited(fixture_bytes(VALID[suffix]))),
+                          suffix)
 
 
 @FUZZ
@@ -170,5 +125,5 @@ def test_random_edits_of_a_valid_file(suffix, data):
        | st.text(max_size=30))
 def test_read_points_with_any_plane_map(name, label):
     # Any map label: the plane or a clear error, never a crash.
-    read_or_refuse(lambda _: read_points(os.path.join(DATA, name), {label: "alpha"}), b"",
-                   ".csv", named=os.path.join(DATA, name))
+    read_points_or_refuse(lambda _: read_points(os.path.join(DATA, name), {label: "alpha"}),
+                          b"", ".csv", named=os.path.join(DATA, name))

@@ -5,7 +5,8 @@ parameters JSON (nominal or calibrated) and a session's journal.
 Two outcomes only: a result that keeps the reader's promise (finite numbers,
 pose numbers whole and unique, unit track directions, a journal's header), or
 an InputError naming the file, in one line of bounded length (a message quoting
-a megabyte of the input is not one a user can read). Inputs are random bytes,
+a megabyte of the input is not one a user can read), and naming the line where
+the reader knows it (:func:`assert_names_the_line`). Inputs are random bytes,
 streams of each format's own words, and random edits of a valid file. The
 parsers of option texts (plane map, stroke, gravity, model, simulator faults)
 are fuzzed the same way.
@@ -13,17 +14,16 @@ are fuzzed the same way.
 
 import json
 import os
-import tempfile
-import warnings
 
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from test_formats_fuzz import NUMBER, edited
+from reader_fuzzing import NUMBER, edited, read_or_refuse
+
 from ThreePlanesWorkbench.cli.calibrate import parse_gravity
-from ThreePlanesWorkbench.core.diagnostics import Diagnostics, ThreePlanesWarning
+from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.plane_map import parse_plane_map
 from ThreePlanesWorkbench.core.tables import MAX_POSE
@@ -40,8 +40,6 @@ from ThreePlanesWorkbench.usecases.parameter_files import read_parameters
 # TP_FUZZ_EXAMPLES=5000 for a long hunt; the default keeps the suite at a few seconds.
 FUZZ = settings(max_examples=int(os.environ.get("TP_FUZZ_EXAMPLES", "60")), deadline=None,
                 database=None, suppress_health_check=[HealthCheck.too_slow])
-#: The longest error message a reader may print (one line a user can read).
-MAX_MESSAGE = 600
 
 NOMINAL = make_twin(seed=0).nominal
 VALID = {
@@ -89,23 +87,36 @@ READERS = {
 }
 
 
-def read_or_refuse(kind, data):
+#: The refusals of a table that has no line to name.
+WHOLE_TABLE_REFUSALS = ("the file is empty",)
+#: The parameters' refusals that come before the JSON is parsed, where the line is known
+#: (the checks of the parsed document have lost where a value stood).
+PARAMETERS_TEXT_REFUSALS = ("not valid JSON", "binary data")
+
+
+def assert_names_the_line(kind, error, data):
+    """A refusal names a line of the file wherever the reader knows one: every refusal of
+    a table but an empty file's, every refusal of a journal (one record a line), the
+    parameters' refusals of their text (JSON syntax, a NUL byte)."""
+    knows_the_line = (kind == "journal"
+                      or kind in ("motors", "poses")
+                      and not error.message.startswith(WHOLE_TABLE_REFUSALS)
+                      or kind == "parameters"
+                      and error.message.startswith(PARAMETERS_TEXT_REFUSALS))
+    if not knows_the_line:
+        return
+    lines = max(data.count(b"\n"), len(data.splitlines())) + 1
+    assert error.line is not None and 1 <= error.line <= lines, (error.line, str(error))
+    assert str(error).startswith(f"{error.file}:{error.line}: "), str(error)
+
+
+def read_kind_or_refuse(kind, data):
     """Run the reader of ``kind`` on ``data``; only a located InputError may escape."""
     reader, suffix, check = READERS[kind]
-    with tempfile.TemporaryDirectory() as folder:
-        path = os.path.join(folder, "fuzz_3" + suffix)
-        with open(path, "wb") as f:
-            f.write(data)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", ThreePlanesWarning)
-            warnings.simplefilter("error", RuntimeWarning)  # numpy overflow etc. is a bug here
-            try:
-                result = reader(path)
-            except InputError as exc:
-                text = str(exc)
-                assert exc.file and path in exc.file, text       # the file is named
-                assert "\n" not in text and len(text) <= MAX_MESSAGE, text[:2000]
-                return None
+    result, refusal = read_or_refuse(reader, data, suffix)
+    if refusal is not None:
+        assert_names_the_line(kind, refusal, data)
+        return None
     check(result)
     return result
 
@@ -184,26 +195,26 @@ GENERATED = {
 @FUZZ
 @given(data=st.binary(max_size=300))
 def test_random_bytes(kind, data):
-    read_or_refuse(kind, data)
+    read_kind_or_refuse(kind, data)
 
 
 @pytest.mark.parametrize("kind", sorted(READERS))
 @FUZZ
 @given(data=st.data())
 def test_streams_of_the_formats_own_words(kind, data):
-    read_or_refuse(kind, data.draw(GENERATED[kind]))
+    read_kind_or_refuse(kind, data.draw(GENERATED[kind]))
 
 
 @pytest.mark.parametrize("kind", sorted(READERS))
 @FUZZ
 @given(data=st.data())
 def test_random_edits_of_a_valid_file(kind, data):
-    read_or_refuse(kind, data.draw(edited(VALID[kind])))
+    read_kind_or_refuse(kind, data.draw(edited(VALID[kind])))
 
 
 @pytest.mark.parametrize("kind", sorted(READERS))
 def test_the_valid_files_read(kind):
-    assert read_or_refuse(kind, VALID[kind]) is not None
+    assert read_kind_or_refuse(kind, VALID[kind]) is not None
 
 
 @pytest.mark.parametrize("kind, data", [
@@ -213,7 +224,7 @@ def test_the_valid_files_read(kind):
     ("motors", b"pose,h1,h2,h3,h4,h5,h6\n" + b"9" * 5000 + b",0,0,0,0,0,0\n"),
 ])
 def test_hostile_files(kind, data):
-    read_or_refuse(kind, data)
+    read_kind_or_refuse(kind, data)
 
 
 OPTION_WORDS = ["alpha", "beta", "gamma", "=", ",", ":", ";", "@", "PLN_A", "drive",
