@@ -80,23 +80,10 @@ class TestResultLoop(NarrowPanelCase, unittest.TestCase):
         self.assertTrue(asked and "not exported" in asked[0] and blocker in asked[0], asked)
 
     def test_verify_keeps_table_two_before_and_after(self):
-        from ThreePlanesWorkbench.engine.robot.params import RobotParameters
-        from ThreePlanesWorkbench.formats.tables import write_poses
         from ThreePlanesWorkbench.gui import commands
         from ThreePlanesWorkbench.gui.panel_verify import summary
-        from ThreePlanesWorkbench.usecases.simulated_campaign import write_simulated_campaign
         session, result = self.calibrated()
-        identified = RobotParameters.from_dict(json.loads(result.ParametersJson))
-        desired = self.twin.random_poses(8, rng=np.random.default_rng(11))
-        desired_path = os.path.join(self.folder, "desired.csv")
-        write_poses(desired_path, range(1, 9), desired)
-        runs = {}
-        for run, params in (("nominal", None), ("result", identified)):
-            folder = os.path.join(self.folder, f"run-{run}")
-            write_simulated_campaign(self.twin, folder,
-                                     np.vstack([np.zeros((1, 6)),
-                                                self.twin.motors_for(desired, params)]))
-            runs[run] = [os.path.join(folder, "points.csv")]
+        desired_path, before, after = self.verification_runs(result, poses=8)
         self.assertTrue(commands.COMMANDS["ThreePlanes_Verify"].IsActive())
         from ThreePlanesWorkbench.gui.panel_verify import VerifyPanel
         panel = VerifyPanel(self.doc, commands.chosen_result(self.doc))  # as the command does
@@ -104,11 +91,11 @@ class TestResultLoop(NarrowPanelCase, unittest.TestCase):
         events()
         self.assertEqual(panel.result_combo.currentData(), result.Name)
         # Refused without the runs: said in the panel, which stays open, nothing added.
-        panel.set_paths(desired_path, [], runs["result"])
+        panel.set_paths(desired_path, [], after)
         self.assertFalse(panel.accept())
         self.assertIn("both runs", panel.status_text())
         self.assertFalse([o for o in self.doc.Objects if o.Name.startswith("Verification")])
-        panel.set_paths(desired_path, runs["nominal"], runs["result"])
+        panel.set_paths(desired_path, before, after)
         save_task_dock("verify-panel.png")
         self.assertEqual(cut_widgets(panel.form), [])
         accepted = panel.accept()  # refused, the panel stays open and says why

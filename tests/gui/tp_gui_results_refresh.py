@@ -5,11 +5,8 @@ the user was reading, without showing the Result again.
 The Result is a 12-pose calibration of the digital twin's campaign; the verification
 runs are the twin driven to 8 desired poses with the nominal and with the Result.
 """
-import json
 import os
 import unittest
-
-import numpy as np
 
 from tpgui_helpers import SHOTS, NarrowPanelCase, events
 
@@ -28,25 +25,6 @@ class TestResultsViewRefresh(NarrowPanelCase, unittest.TestCase):
         close_views(lambda view: True)
         events()
         super().tearDown()
-
-    def verification_runs(self, result):
-        """(desired poses CSV, [points before], [points after]) of the twin driven to 8
-        desired poses with the nominal and with ``result``'s parameters."""
-        from ThreePlanesWorkbench.engine.robot.params import RobotParameters
-        from ThreePlanesWorkbench.formats.tables import write_poses
-        from ThreePlanesWorkbench.usecases.simulated_campaign import write_simulated_campaign
-        identified = RobotParameters.from_dict(json.loads(result.ParametersJson))
-        desired = self.twin.random_poses(8, rng=np.random.default_rng(11))
-        desired_path = os.path.join(self.folder, "desired.csv")
-        write_poses(desired_path, range(1, 9), desired)
-        runs = {}
-        for run, params in (("nominal", None), ("result", identified)):
-            folder = os.path.join(self.folder, f"run-{run}")
-            write_simulated_campaign(self.twin, folder,
-                                     np.vstack([np.zeros((1, 6)),
-                                                self.twin.motors_for(desired, params)]))
-            runs[run] = [os.path.join(folder, "points.csv")]
-        return desired_path, runs["nominal"], runs["result"]
 
     def test_a_verification_added_later_shows_in_the_open_view(self):
         from ThreePlanesWorkbench.document import (calibrate_session, make_measurements,

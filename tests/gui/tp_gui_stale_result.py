@@ -5,8 +5,6 @@ import json
 import os
 import unittest
 
-import numpy as np
-
 import FreeCADGui as Gui
 
 from PySide import QtGui
@@ -99,30 +97,17 @@ class TestStaleResult(NarrowPanelCase, unittest.TestCase):
         self.assertTrue(os.path.isfile(os.path.join(folder, "parameters.json")))
 
     def test_verify_of_a_stale_result_says_so_and_asks(self):
-        from ThreePlanesWorkbench.engine.robot.params import RobotParameters
-        from ThreePlanesWorkbench.formats.tables import write_poses
         from ThreePlanesWorkbench.gui import commands
         from ThreePlanesWorkbench.gui.panel_verify import VerifyPanel
-        from ThreePlanesWorkbench.usecases.simulated_campaign import write_simulated_campaign
         session, result = self.calibrated(stale=True)
-        identified = RobotParameters.from_dict(json.loads(result.ParametersJson))
-        desired = self.twin.random_poses(6, rng=np.random.default_rng(11))
-        desired_path = os.path.join(self.folder, "desired.csv")
-        write_poses(desired_path, range(1, 7), desired)
-        runs = {}
-        for run, params in (("nominal", None), ("result", identified)):
-            folder = os.path.join(self.folder, f"run-{run}")
-            write_simulated_campaign(self.twin, folder,
-                                     np.vstack([np.zeros((1, 6)),
-                                                self.twin.motors_for(desired, params)]))
-            runs[run] = [os.path.join(folder, "points.csv")]
+        desired_path, before, after = self.verification_runs(result, poses=6)
         panel = VerifyPanel(self.doc, commands.chosen_result(self.doc))
         Gui.Control.showDialog(panel)
         events()
         # said as soon as the Result is chosen
         self.assertIn(f"Result is stale: {result.StaleBecause}", panel.status_text())
         self.assertNotIn("(stale) is stale", panel.status_text())
-        panel.set_paths(desired_path, runs["nominal"], runs["result"])
+        panel.set_paths(desired_path, before, after)
         save_task_dock("verify-panel-stale.png")
         self.assertEqual(cut_widgets(panel.form), [])
         with answering("Cancel") as asked:

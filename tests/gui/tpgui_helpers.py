@@ -1,4 +1,5 @@
 """Shared helpers of the GUI tests (not a test module: its name does not match tp_gui_*)."""
+import json
 import os
 import shutil
 import tempfile
@@ -261,6 +262,26 @@ class NarrowPanelCase:
         write_simulated_campaign(cls.twin, folder,
                                  cls.twin.calibration_motors(poses, rng=np.random.default_rng(5)))
         return folder
+
+    def verification_runs(self, result, poses=8):
+        """(desired poses CSV, [points before], [points after]): the twin driven to
+        ``poses`` random desired poses with the nominal and with ``result``'s parameters,
+        each run measured as a campaign of its own in this class's folder."""
+        from ThreePlanesWorkbench.engine.robot.params import RobotParameters
+        from ThreePlanesWorkbench.formats.tables import write_poses
+        from ThreePlanesWorkbench.usecases.simulated_campaign import write_simulated_campaign
+        identified = RobotParameters.from_dict(json.loads(result.ParametersJson))
+        desired = self.twin.random_poses(poses, rng=np.random.default_rng(11))
+        desired_path = os.path.join(self.folder, "desired.csv")
+        write_poses(desired_path, range(1, poses + 1), desired)
+        runs = {}
+        for run, params in (("nominal", None), ("result", identified)):
+            folder = os.path.join(self.folder, f"run-{run}")
+            write_simulated_campaign(self.twin, folder,
+                                     np.vstack([np.zeros((1, 6)),
+                                                self.twin.motors_for(desired, params)]))
+            runs[run] = [os.path.join(folder, "points.csv")]
+        return desired_path, runs["nominal"], runs["result"]
 
     def setUp(self):
         super().setUp()
