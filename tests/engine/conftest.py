@@ -18,6 +18,8 @@ PYTEST_ARGS=--hypothesis-profile=random``).
 import os
 import sys
 
+import numpy as np
+import pytest
 from hypothesis import settings
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -25,10 +27,26 @@ ROOT = os.path.dirname(os.path.dirname(HERE))
 for folder in (ROOT, HERE):
     if folder not in sys.path:
         sys.path.insert(0, folder)
+# Imported once the checkout is on the path.
+from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 
 settings.register_profile("reproducible", derandomize=True, database=None)
 settings.register_profile("random", derandomize=False, database=None)
 settings.load_profile("reproducible")
+
+
+@pytest.fixture(scope="module")
+def twin():
+    """The digital twin of seed 11 the motion and drive tests measure with, one a module."""
+    return make_twin(seed=11)
+
+
+@pytest.fixture(scope="module")
+def plan(twin, request):
+    """(pose numbers, poses): pose 0 = home, then ``POSES - 1`` (the module's constant)
+    random poses of ``twin`` within +-8 mm / +-4 deg, reachable within the strokes."""
+    count = request.module.POSES
+    return np.arange(count), np.vstack([np.zeros(6), twin.random_poses(count - 1)])
 
 
 def pytest_configure(config):

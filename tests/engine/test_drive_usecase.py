@@ -15,7 +15,6 @@ import pytest
 
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.motion import simulator as sim_module
 from ThreePlanesWorkbench.motion.cmm import TwinSource
 from ThreePlanesWorkbench.motion.faults import ControllerStateError
@@ -31,16 +30,6 @@ from ThreePlanesWorkbench.usecases.drive import (DONE, FAULT, PAUSED, STOPPED, W
 TIME_FACTOR = 0.01
 FAST = {"reply_timeout": 1.0, "poll_interval": 0.005}
 POSES = 6
-
-
-@pytest.fixture(scope="module")
-def twin():
-    return make_twin(seed=11)
-
-
-@pytest.fixture(scope="module")
-def plan(twin):
-    return np.arange(POSES), np.vstack([np.zeros(6), twin.random_poses(POSES - 1)])
 
 
 @pytest.fixture

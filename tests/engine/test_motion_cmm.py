@@ -10,15 +10,9 @@ import pytest
 
 from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.formats.csv_points import write_points_csv
 from ThreePlanesWorkbench.motion.cmm import ImportedPoints, PromptSource, WatchedFolder
 from ThreePlanesWorkbench.motion.journal import PlannedPose
-
-
-@pytest.fixture(scope="module")
-def twin():
-    return make_twin(seed=11)
 
 
 def test_watched_folder_takes_the_next_new_file(tmp_path, twin):

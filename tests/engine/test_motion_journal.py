@@ -4,12 +4,10 @@ import json
 import os
 import warnings
 
-import numpy as np
 import pytest
 
 from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.motion.cmm import TwinSource
 from ThreePlanesWorkbench.motion.dialects import open_controller
 from ThreePlanesWorkbench.motion.journal import Journal
@@ -20,17 +18,7 @@ from ThreePlanesWorkbench.motion.session_plan import plan_session
 TIME_FACTOR = 0.01
 # A reply takes microseconds; 1 s leaves room for a loaded machine.
 FAST = {"reply_timeout": 1.0, "poll_interval": 0.005}
-
-
-@pytest.fixture(scope="module")
-def twin():
-    return make_twin(seed=11)
-
-
-@pytest.fixture(scope="module")
-def plan(twin):
-    """Pose 0 = home, then 20 poses within +-8 mm / +-4 deg (reachable within the strokes)."""
-    return np.arange(21), np.vstack([np.zeros(6), twin.random_poses(20)])
+POSES = 21   # the plan fixture's (conftest.py): home and 20 poses
 
 
 def new_journal(tmp_path, twin, plan, name="session.jsonl"):

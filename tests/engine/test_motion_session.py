@@ -10,7 +10,6 @@ import time
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.tables import read_motors, read_poses
@@ -30,17 +29,6 @@ TIME_FACTOR = 0.01
 # A reply takes microseconds; 1 s leaves room for a loaded machine.
 FAST = {"reply_timeout": 1.0, "poll_interval": 0.005}
 POSES = 21
-
-
-@pytest.fixture(scope="module")
-def twin():
-    return make_twin(seed=11)
-
-
-@pytest.fixture(scope="module")
-def plan(twin):
-    """Pose 0 = home, then 20 poses within +-8 mm / +-4 deg (reachable within the strokes)."""
-    return np.arange(POSES), np.vstack([np.zeros(6), twin.random_poses(POSES - 1)])
 
 
 def new_journal(tmp_path, twin, plan, name="session.jsonl"):

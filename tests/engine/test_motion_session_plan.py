@@ -3,15 +3,9 @@ before anything is sent, naming the pose and the poses file's line."""
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.formats.tables import read_poses
 from ThreePlanesWorkbench.motion.safety import MotionLimits, MoveRefused
 from ThreePlanesWorkbench.motion.session_plan import plan_session
-
-
-@pytest.fixture(scope="module")
-def twin():
-    return make_twin(seed=11)
 
 
 def test_refused_pose_stops_the_session_before_anything_is_sent(tmp_path, twin):

@@ -3,15 +3,9 @@ pose, the header's options."""
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.formats.tables import write_poses
 from ThreePlanesWorkbench.motion.safety import MotionLimits, MoveRefused
 from ThreePlanesWorkbench.usecases.session_plan import plan_session_poses
-
-
-@pytest.fixture(scope="module")
-def twin():
-    return make_twin(seed=11)
 
 
 def test_the_panels_plan_from_a_poses_file_names_the_line_of_a_refused_pose(tmp_path, twin):
