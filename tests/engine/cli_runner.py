@@ -64,6 +64,16 @@ def run_cli(*args, cwd=None, process=False, timeout=300, **options):
                                        status, out.getvalue(), err.getvalue())
 
 
+def one_error_line(done):
+    """The one ``error:`` line of a refusal: exit status 2, nothing else on stderr (no
+    traceback, no warning), as SPEC.md section 3 has bad input end."""
+    assert done.returncode == 2, (done.returncode, done.stdout, done.stderr)
+    assert "Traceback" not in done.stderr, done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), done.stderr
+    return lines[0]
+
+
 def _same_in_process(argv):
     if not argv or argv[0] not in IN_PROCESS_COMMANDS:
         return False

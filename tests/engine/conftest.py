@@ -29,10 +29,21 @@ for folder in (ROOT, HERE):
         sys.path.insert(0, folder)
 # Imported once the checkout is on the path.
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
+from cli_runner import run_cli
 
 settings.register_profile("reproducible", derandomize=True, database=None)
 settings.register_profile("random", derandomize=False, database=None)
 settings.load_profile("reproducible")
+
+
+@pytest.fixture(scope="module")
+def campaign(tmp_path_factory):
+    """``simulate``'s folder of 6 poses besides home (seed 7), one a module: points.csv,
+    motors.csv, true_poses.csv, nominal.json, truth.json."""
+    folder = tmp_path_factory.mktemp("campaign") / "campaign"
+    run = run_cli("simulate", "--out", folder, "--poses", 6, "--seed", 7)
+    assert run.returncode == 0, run.stderr
+    return folder
 
 
 @pytest.fixture(scope="module")

@@ -12,7 +12,7 @@ import re
 
 import pytest
 
-from cli_runner import run_cli
+from cli_runner import one_error_line, run_cli
 
 MAP = "alpha=PLN_ALPHA,beta=PLN_BETA,gamma=PLN_GAMMA"
 
@@ -53,13 +53,6 @@ def calibrate(folder, points, method, *more):
     return run_cli("calibrate", "--points", points, "--motors", folder / "sim" / "motors.csv",
                    "--nominal", folder / "sim" / "nominal.json", "--out", folder / "r.json",
                    "--method", method, *more)
-
-
-def one_error_line(done):
-    assert done.returncode == 2, done.stderr
-    lines = done.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error: "), done.stderr
-    return lines[0]
 
 
 def off_along_probe_vector(k, row, every=10):

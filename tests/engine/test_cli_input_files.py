@@ -17,15 +17,6 @@ def table(path):
     return rows[0], np.array(rows[1:], dtype=float)
 
 
-@pytest.fixture(scope="module")
-def campaign(tmp_path_factory):
-    """``simulate``'s folder: points.csv, motors.csv, true_poses.csv, nominal and truth JSON."""
-    folder = tmp_path_factory.mktemp("campaign") / "campaign"
-    run = run_cli("simulate", "--out", folder, "--poses", 6, "--seed", 7)
-    assert run.returncode == 0, run.stderr
-    return folder
-
-
 # -- 13: SPEC section 2 sets no row order ---------------------------------------------
 
 @pytest.fixture(scope="module")
@@ -176,3 +167,42 @@ def test_a_folder_of_tables_only_says_so(campaign, tmp_path):
     assert run.returncode == 2 and not (tmp_path / "f.csv").exists()
     assert run.stderr == (f"error: {folder}: the folder holds no probe points, only the "
                           "project's tables: motors.csv (motor displacements)\n")
+
+
+# -- a plane measured again at the end of the file -------------------------------------
+
+def remeasured(campaign, path, offset_mm, noise_mm=0.0):
+    """points.csv with pose 3's beta measured again at its end, ``offset_mm`` outward."""
+    rows = list(csv.reader(open(campaign / "points.csv")))
+    rng = np.random.default_rng(4)
+    again = []
+    for r in rows[1:]:
+        if r[:2] == ["3", "beta"]:
+            x, i = np.array(r[2:5], float), np.array(r[5:8], float)
+            moved = x + offset_mm * i + rng.normal(0, noise_mm, 3) + rng.normal(0, 2.0, 3) * (
+                1 - np.abs(i))  # other points of the same plane, not the same points
+            moved -= ((moved - x) @ i - offset_mm) * i   # exactly offset_mm off, plus noise
+            moved += rng.normal(0, noise_mm) * i
+            again.append(r[:2] + [repr(float(v)) for v in moved] + r[5:])
+    with open(path, "w", newline="") as f:
+        csv.writer(f).writerows(rows + again)
+    first = [k + 1 for k, r in enumerate(rows) if r[:2] == ["3", "beta"]]
+    return (first[0], first[-1]), (len(rows) + 1, len(rows) + len(again))
+
+
+def test_a_remeasured_plane_a_millimetre_off_is_said_to_disagree(campaign, tmp_path):
+    (a, b), (c, d) = remeasured(campaign, tmp_path / "again.csv", 1.0, noise_mm=0.001)
+    done = run_cli("planes", "--points", tmp_path / "again.csv", "--out", tmp_path / "p.csv")
+    assert done.returncode == 0, done.stderr
+    warned = [w for w in done.stderr.splitlines() if "separate blocks" in w]
+    assert len(warned) == 1, done.stderr
+    assert f"the blocks disagree: lines {c}-{d} lie 1 mm (RMS) off the plane of lines " \
+           f"{a}-{b}" in warned[0], warned[0]
+
+
+def test_a_remeasured_plane_that_agrees_is_said_to(campaign, tmp_path):
+    (a, b), (c, d) = remeasured(campaign, tmp_path / "again.csv", 0.0, noise_mm=0.001)
+    done = run_cli("planes", "--points", tmp_path / "again.csv", "--out", tmp_path / "p.csv")
+    assert done.returncode == 0, done.stderr
+    warned = [w for w in done.stderr.splitlines() if "separate blocks" in w]
+    assert len(warned) == 1 and f"the blocks agree (lines {c}-{d} lie" in warned[0], done.stderr

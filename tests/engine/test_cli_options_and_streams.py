@@ -11,7 +11,7 @@ import time
 
 import numpy as np
 import pytest
-from cli_runner import run_cli
+from cli_runner import one_error_line, run_cli
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
@@ -20,15 +20,6 @@ def _env():
     env = dict(os.environ)
     env["PYTHONPATH"] = ROOT + os.pathsep + env.get("PYTHONPATH", "")
     return env
-
-
-@pytest.fixture(scope="module")
-def campaign(tmp_path_factory):
-    """``simulate``'s folder: points.csv, motors.csv, true_poses.csv, nominal and truth JSON."""
-    folder = tmp_path_factory.mktemp("campaign") / "campaign"
-    run = run_cli("simulate", "--out", folder, "--poses", 6, "--seed", 7)
-    assert run.returncode == 0, run.stderr
-    return folder
 
 
 # -- 8: option values starting with '-'; --stroke LO:HI and LO,HI ----------------------
@@ -232,3 +223,28 @@ def test_a_broken_pipe_that_is_not_stdout_is_not_hidden(monkeypatch, capsys):
     assert cli.main(["fk", "--out", "-"]) == 130
     assert capsys.readouterr().err == "error: interrupted\n"
     assert sys.stdout is not sys.stderr  # the '-' redirection is undone
+
+
+# -- an empty --out, an empty file among the --points ----------------------------------
+
+@pytest.mark.parametrize("command", [
+    ["planes", "--points", "{campaign}/points.csv"],
+    ["frames", "--points", "{campaign}/points.csv"],
+    ["ik", "--params", "{campaign}/nominal.json", "--poses", "{campaign}/true_poses.csv"],
+    ["fk", "--params", "{campaign}/nominal.json", "--motors", "{campaign}/motors.csv"],
+    ["plan", "--nominal", "{campaign}/nominal.json", "--count", "5"],
+    ["simulate"],
+    ["calibrate", "--points", "{campaign}/points.csv", "--motors", "{campaign}/motors.csv",
+     "--nominal", "{campaign}/nominal.json"],
+    ["verify", "--desired", "{campaign}/true_poses.csv", "--points", "{campaign}/points.csv"],
+])
+def test_an_empty_out_is_named(campaign, command):
+    args = [a.format(campaign=campaign) for a in command]
+    line = one_error_line(run_cli(*args, "--out", ""))
+    assert line == "error: --out: an empty value (it names nothing)"
+
+
+def test_an_empty_file_among_the_points_is_named(campaign, tmp_path):
+    line = one_error_line(run_cli("planes", "--points", campaign / "points.csv", "", "--out",
+                                  tmp_path / "p.csv"))
+    assert line.startswith("error: --points: an empty value among its 2 values")

@@ -1,6 +1,7 @@
 """``simulate`` on the command line: the SPEC's files, and exit 2 with nothing written on bad input."""
 import numpy as np
-from cli_runner import run_cli
+import pytest
+from cli_runner import one_error_line, run_cli
 
 from ThreePlanesWorkbench.core.plane_map import map_planes
 from ThreePlanesWorkbench.formats.load import read_points
@@ -74,3 +75,18 @@ def test_simulate_bad_input_exits_2_and_writes_nothing(tmp_path):
     proc = _run("--out", str(blocker))
     assert proc.returncode == 2 and str(blocker) in proc.stderr
     assert blocker.read_text() == "x"
+
+
+@pytest.mark.parametrize("args, named", [
+    (["--load-n", "1e9"], "--load-n"),          # was a RuntimeError traceback
+    (["--points-per-plane", "10000", "--poses", "100000"], "--points-per-plane"),  # was OOM
+    (["--poses", "100000", "--repeat-home", "1"], "--repeat-home"),
+    (["--outlier-um", "1e308", "--outliers", "3"], "--outlier-um"),
+    (["--drift-um", "1e9"], "--drift-um"),
+    (["--translation", "500"], "500"),
+])
+def test_a_failed_simulate_leaves_no_folder(tmp_path, args, named):
+    out = tmp_path / "deep" / "twin"
+    line = one_error_line(run_cli("simulate", "--out", out, *args))
+    assert named in line
+    assert not (tmp_path / "deep").exists()

@@ -3,7 +3,7 @@ import csv
 
 import numpy as np
 import pytest
-from cli_runner import run_cli
+from cli_runner import one_error_line, run_cli
 
 from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
 from ThreePlanesWorkbench.engine.robot.kinematics import inverse_kinematics
@@ -154,3 +154,38 @@ def test_the_readme_flow_with_the_simulated_controller_and_the_twin(tmp_path):
     # Before: the nominal's errors (~100 um on this twin); after: the calibration's ~1 um
     # plus each verification pose's own CMM noise (4 points per plane: a few um).
     assert rms["before"] > 50.0 and rms["after"] < 10.0
+
+
+def test_verify_names_the_poses_it_does_not_verify(campaign, tmp_path):
+    desired = open(campaign / "true_poses.csv").read().splitlines()
+    (tmp_path / "d3.csv").write_text("\n".join(desired[:4]) + "\n")     # home, 1, 2
+    done = run_cli("verify", "--desired", tmp_path / "d3.csv", "--points", campaign / "points.csv")
+    assert done.returncode == 0, done.stderr
+    assert "over 2 poses" in done.stdout
+    warned = [w for w in done.stderr.splitlines() if w.startswith("warning: ")]
+    assert len(warned) == 1 and "pose(s) 3, 4, 5, 6 (4 of 7 measured poses) have no desired " \
+        "pose and are not verified" in warned[0], done.stderr
+    assert str(campaign / "points.csv") in warned[0]
+
+
+def test_verify_of_one_pose_prints_no_nan(campaign, tmp_path):
+    desired = open(campaign / "true_poses.csv").read().splitlines()
+    (tmp_path / "d1.csv").write_text("\n".join(desired[:3]) + "\n")     # home and pose 1
+    done = run_cli("verify", "--desired", tmp_path / "d1.csv", "--points", campaign / "points.csv")
+    assert done.returncode == 0, done.stderr
+    assert "nan" not in done.stdout.lower()
+    assert "over 1 pose (um, arc-minutes); 3-sigma needs two poses or more" in done.stdout
+    table = [line.split() for line in done.stdout.splitlines()[2:]]
+    assert len(table) == 6 and all(row[-1] == "-" for row in table)
+    done = run_cli("verify", "--desired", tmp_path / "d1.csv", "--points", campaign / "points.csv",
+                   "--before-points", campaign / "points.csv")
+    assert done.returncode == 0, done.stderr
+    assert "nan" not in done.stdout.lower() and "not defined for a single pose" in done.stdout
+
+
+def test_verify_of_home_alone_is_refused(campaign, tmp_path):
+    desired = open(campaign / "true_poses.csv").read().splitlines()
+    (tmp_path / "d0.csv").write_text("\n".join(desired[:2]) + "\n")     # home only
+    line = one_error_line(run_cli("verify", "--desired", tmp_path / "d0.csv", "--points",
+                                  campaign / "points.csv"))
+    assert "no pose besides home" in line

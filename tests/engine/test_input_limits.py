@@ -2,26 +2,23 @@
 option, the limit and the value, nothing written; never a traceback (they were
 ``_csv.Error``, ``RecursionError``, ``ValueError``, ``MemoryError`` after 45 s, and a
 read of /dev/zero that took all memory)."""
+import csv
+import json
 import os
 
 import pytest
-from cli_runner import run_cli
+from cli_runner import one_error_line, run_cli
 
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats import text
 from ThreePlanesWorkbench.formats.load import read_points
+from ThreePlanesWorkbench.motion.safety import parse_stroke
+
+MAP = "alpha=PLN_ALPHA,beta=PLN_BETA,gamma=PLN_GAMMA"
 
 
 def cli(*args, cwd):
     return run_cli(*args, cwd=cwd)
-
-
-def one_error_line(run):
-    assert run.returncode == 2, run.stderr
-    assert "Traceback" not in run.stderr
-    lines = run.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error: "), lines
-    return lines[0]
 
 
 @pytest.fixture(scope="module")
@@ -105,3 +102,65 @@ def test_a_huge_pose_number_is_refused_not_rounded(tmp_path):
     with pytest.raises(InputError, match=r"points.csv:2: pose '99999999999999999999999' is "
                                          r"not a whole number from 0 to 2147483647"):
         read_points(str(path))
+
+
+def pose_file(campaign, folder, name):
+    """Pose 1 of ``campaign`` as a DMIS file ``folder/name``."""
+    rows = [r for r in csv.DictReader(open(campaign / "points.csv")) if r["pose"] == "1"]
+    dmis = ["UNITS/MM"]
+    for plane in ("alpha", "beta", "gamma"):
+        points = [r for r in rows if r["plane"] == plane]
+        dmis.append(f"MEAS/PLANE, F(PLN_{plane.upper()}), {len(points)}")
+        dmis += ["PTMEAS/CART, " + ", ".join(r[c] for c in "xyzijk") for r in points]
+        dmis.append("ENDMES")
+    folder.mkdir(exist_ok=True)
+    (folder / name).write_text("\n".join(dmis + ["ENDFIL", ""]))
+    return folder / name
+
+
+def test_a_pose_number_beyond_the_limit_in_a_file_name_is_refused(campaign, tmp_path):
+    # It was read as a float and written back as 99999999999999991611392.
+    big = pose_file(campaign, tmp_path / "big", "pose_99999999999999999999999.dmi")
+    line = one_error_line(run_cli("planes", "--points", big, "--planes", MAP, "--out",
+                                  tmp_path / "p.csv"))
+    assert str(big) in line and "2147483647" in line
+    assert not (tmp_path / "p.csv").exists()
+    largest = pose_file(campaign, tmp_path / "largest", "pose_2147483647.dmi")
+    done = run_cli("planes", "--points", largest, "--planes", MAP, "--out", tmp_path / "p.csv")
+    assert done.returncode == 0, done.stderr
+    assert {r["pose"] for r in csv.DictReader(open(tmp_path / "p.csv"))} == {"2147483647"}
+
+
+def test_a_pose_number_beyond_the_limit_in_a_table_is_refused(campaign, tmp_path):
+    rows = open(campaign / "motors.csv").read().splitlines()
+    rows[2] = "99999999999999999999999" + rows[2][rows[2].index(","):]
+    (tmp_path / "motors.csv").write_text("\n".join(rows) + "\n")
+    line = one_error_line(run_cli("fk", "--params", campaign / "nominal.json", "--motors",
+                                  tmp_path / "motors.csv", "--out", tmp_path / "f.csv"))
+    assert line.startswith(f"error: {tmp_path / 'motors.csv'}:3: ") and "2147483647" in line
+
+
+@pytest.mark.parametrize("where, value", [("l", 1e308), ("P", 1e308), ("B", -1e300),
+                                          ("l", 2e6)])
+def test_a_huge_length_is_one_short_line(campaign, tmp_path, where, value):
+    data = json.load(open(campaign / "nominal.json"))
+    if where == "l":
+        data["links"][2]["l"] = value
+    else:
+        data["links"][2][where][1] = value
+    (tmp_path / "n.json").write_text(json.dumps(data))
+    line = one_error_line(run_cli("ik", "--params", tmp_path / "n.json", "--poses",
+                                  campaign / "true_poses.csv", "--out", tmp_path / "m.csv"))
+    assert len(line) < 200, line   # a 1e308 printed with :f was 300 digits
+    assert f"link 3: {where} = {value:.6g} mm is beyond 1e+06 mm" in line
+
+
+def test_robot_refuses_machine_positions_and_strokes_beyond_a_kilometre(campaign):
+    # --origin 1e308 reached the controller as a 300-digit G53 target and the session's
+    # path check as inf (found by tests/engine/test_cli_hostile.py, TP_HOSTILE=all).
+    line = one_error_line(run_cli("robot", "home", "--port", "tpsim://", "--origin",
+                                  "1e308,0,0,0,0,0"))
+    assert line == "error: --origin '1e308,0,0,0,0,0': a machine position beyond 1e+06 mm"
+    with pytest.raises(InputError, match="a stroke beyond 1e"):
+        parse_stroke("-1e308:1e308")
+    assert parse_stroke("-40:40").tolist() == [[-40.0, 40.0]] * 6
