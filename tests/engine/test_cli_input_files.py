@@ -17,7 +17,7 @@ def table(path):
     return rows[0], np.array(rows[1:], dtype=float)
 
 
-# -- 13: SPEC section 2 sets no row order ---------------------------------------------
+# -- SPEC section 2 sets no row order -------------------------------------------------
 
 @pytest.fixture(scope="module")
 def campaign_8(tmp_path_factory):
@@ -83,7 +83,7 @@ def test_a_pose_measured_again_under_the_same_number_is_warned_of(campaign, tmp_
         for k, label in enumerate(("alpha", "beta", "gamma"))]
 
 
-# -- 14: motors and poses tables in the points CSV's separator styles ------------------
+# -- motors and poses tables in the points CSV's separator styles ----------------------
 
 def _restyle(source, target, separator):
     """``source`` CSV rewritten with ``separator`` and decimal commas."""
@@ -108,7 +108,7 @@ def test_semicolon_and_decimal_comma_motors_and_poses_on_the_command_line(campai
     assert (tmp_path / "ik_comma.csv").read_text() == (tmp_path / "ik_tab.csv").read_text()
 
 
-# -- 15: a planes or frames table given as points --------------------------------------
+# -- a planes or frames table given as points ------------------------------------------
 
 @pytest.mark.parametrize("writer, words", [("planes", "this is a planes table"),
                                            ("frames", "this is a poses table")])
@@ -125,7 +125,7 @@ def test_a_planes_or_frames_output_given_as_points_is_named(campaign, tmp_path, 
         assert "not probe points" in run.stderr and "pose,plane,x,y,z" in run.stderr
 
 
-# -- 7: a folder written by the project given as points --------------------------------
+# -- a folder written by the project given as points -----------------------------------
 
 def test_simulate_folder_as_points_reads_its_points_and_skips_its_tables(campaign, tmp_path):
     from_file = run_cli("frames", "--points", campaign / "points.csv", "--out",

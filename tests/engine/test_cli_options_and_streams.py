@@ -22,7 +22,7 @@ def _env():
     return env
 
 
-# -- 8: option values starting with '-'; --stroke LO:HI and LO,HI ----------------------
+# -- option values starting with '-'; --stroke LO:HI and LO,HI -------------------------
 
 @pytest.fixture(scope="module")
 def bare_nominal(campaign, tmp_path_factory):
@@ -92,7 +92,7 @@ def test_a_negative_seed_reaches_the_whole_number_check(tmp_path):
     assert not (tmp_path / "s").exists()
 
 
-# -- 16: Ctrl-C and a closed standard output -------------------------------------------
+# -- Ctrl-C and a closed standard output -----------------------------------------------
 
 def _cpu_seconds(pid):
     """User + system CPU time (s) of process ``pid`` so far (Linux /proc)."""
@@ -167,7 +167,7 @@ def test_an_output_to_a_closed_pipe_ends_quietly(campaign, tmp_path):
     assert os.listdir(tmp_path) == []
 
 
-# -- 17: --out - is the standard output --------------------------------------------------
+# -- --out - is the standard output ------------------------------------------------------
 
 def test_out_dash_writes_the_file_to_standard_output(campaign, tmp_path):
     expected = tmp_path / "frames.csv"

@@ -211,7 +211,7 @@ def press_stop_at(session, pose, pressed):
 
 def test_stop_while_measuring_leaves_grbl_ready_for_the_next_run_and_move(
         tmp_path, twin, plan):
-    """B5: the panel's STOP while a pose is measured sends the feed hold at once. grbl
+    """The panel's STOP while a pose is measured sends the feed hold at once. grbl
     (and the simulator, as grbl does) then holds from Idle, Hold:0, and reads no line:
     without completing the stop, Resume's next move got no 'ok'. The run records the
     pose measured at rest, ends Paused and completes the stop on its own thread (feed

@@ -353,7 +353,7 @@ def one_error_line(completed):
     return lines[0]
 
 
-# -- 4, 5: the firmware named, its codes known ---------------------------------------------
+# -- the firmware named, its codes known ---------------------------------------------------
 def test_firmware_identified_and_its_error_and_alarm_codes_known(runs):
     s = result(runs, "protocol")
     assert s.results["firmware"].family == "grblHAL"
@@ -373,7 +373,7 @@ def test_a_reset_is_recognised_by_its_grblhal_banner(runs):
     assert is_banner("GrblHAL 1.1f ['$' or '$HELP' for help]")
 
 
-# -- 7: one re-poll before a lost status reply is a fault ---------------------------------
+# -- one re-poll before a lost status reply is a fault ------------------------------------
 def test_one_lost_status_report_is_polled_again_two_are_a_fault(runs):
     s = result(runs, "protocol")
     assert s.results["one lost"][0] == "Idle"
@@ -383,7 +383,7 @@ def test_one_lost_status_report_is_polled_again_two_are_a_fault(runs):
     assert sum("polling once more" in line for line in s.results["log"]) == 2
 
 
-# -- 9: settings at connect; shipped defaults -------------------------------------------
+# -- settings at connect; shipped defaults ----------------------------------------------
 def test_default_settings_run_to_the_end_with_the_rotary_axes_warned_of(runs):
     s = result(runs, "default_settings")
     out = s.results["session"]
@@ -395,7 +395,7 @@ def test_default_settings_run_to_the_end_with_the_rotary_axes_warned_of(runs):
     assert np.all(np.abs(s.results["final MPos"] - last) <= resolution(250))
 
 
-# -- 1: arrival tolerance from steps/mm -----------------------------------------------------
+# -- arrival tolerance from steps/mm --------------------------------------------------------
 def test_80_steps_per_mm_runs_to_the_end_within_half_a_step(runs):
     s = result(runs, "steps_80")
     out = s.results["session"]
@@ -405,7 +405,7 @@ def test_80_steps_per_mm_runs_to_the_end_within_half_a_step(runs):
     assert "arrival tolerance 0.0068" in s.log("session.jsonl.log")
 
 
-# -- 2: machine coordinates, whatever the work offsets -----------------------------------
+# -- machine coordinates, whatever the work offsets --------------------------------------
 def test_a_g54_offset_and_work_positions_do_not_shift_the_moves(runs):
     s = result(runs, "work_offset")
     out = s.results["session"]
@@ -417,7 +417,7 @@ def test_a_g54_offset_and_work_positions_do_not_shift_the_moves(runs):
     assert np.all(np.abs(s.results["final MPos"] - last) <= resolution(250))
 
 
-# -- 9: inch reports converted, rotary axes not -------------------------------------------
+# -- inch reports converted, rotary axes not ----------------------------------------------
 def test_inch_reports_are_converted_and_the_session_runs_to_the_end(runs):
     s = result(runs, "inch_reports")
     out = s.results["session"]
@@ -427,7 +427,7 @@ def test_inch_reports_are_converted_and_the_session_runs_to_the_end(runs):
     assert_every_pose_at_its_ik(runs, s, tolerance)
 
 
-# -- 3: homing required ---------------------------------------------------------------------
+# -- homing required ------------------------------------------------------------------------
 def test_homing_required_refuses_before_any_move_and_homing_alarms_are_named(runs):
     s = result(runs, "homing_required")
     session = s.results["session"]
@@ -476,7 +476,7 @@ def test_homed_machine_origin_checked_session_runs_and_a_stop_keeps_it_homed(run
         assert "< ok" in log.partition("> G90 G53 G1")[2]
 
 
-# -- 6: a power cut mid-session ---------------------------------------------------------
+# -- a power cut mid-session ------------------------------------------------------------
 def test_resume_after_a_power_cut_refuses_until_confirmed_then_finishes(runs):
     s = result(runs, "kill_and_restart")
     assert s.results["killed rc"] == 1, s.results["killed"]
@@ -492,7 +492,7 @@ def test_resume_after_a_power_cut_refuses_until_confirmed_then_finishes(runs):
     assert sum(r["record"] == "pose" for r in records) == len(runs["poses"])
 
 
-# -- 7: STOP while a pose is measured (B5) ------------------------------------------------
+# -- STOP while a pose is measured --------------------------------------------------------
 def test_stop_while_measuring_leaves_the_firmware_ready_for_the_next_run(tmp_path):
     """The panel's STOP while the robot stands at a pose being measured: the feed hold
     goes out at once and grblHAL holds from Idle (Hold:0), reading no line after it (as

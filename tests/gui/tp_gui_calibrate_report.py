@@ -129,7 +129,7 @@ class TestCalibrateReport(NarrowPanelCase, unittest.TestCase):
         events()
         self.assertEqual(panel.outcome["warnings"], texts)
 
-        # Item 5: Table II of the calibration poses says it is an in-sample fit.
+        # Table II of the calibration poses says it is an in-sample fit.
         self.assertIn("in-sample fit, not a verification", panel.summary_label.text())
         view = self.results_view(panel)
         self.assertIn("in-sample", view.table_two_note.text())
@@ -141,7 +141,7 @@ class TestCalibrateReport(NarrowPanelCase, unittest.TestCase):
         self.assertTrue(fits_columns(view.table_two))
         self.assertEqual(view.table_one.rowCount(), 60)
         self.assertEqual(view.table_one.item(59, 0).text(), "l6")
-        # Item 20: the identifiability report, in words, from the result's own figures.
+        # The identifiability report, in words, from the result's own figures.
         report = panel.outcome["result"].identifiability
         self.assertEqual(len(report["unresolved"]), 57 - 39)
         text = view.identifiability.toPlainText()

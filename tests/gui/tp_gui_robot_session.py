@@ -79,7 +79,7 @@ class TestRobotPanelSessions(unittest.TestCase):
     def shown_position(self):
         return np.array([float(label.text()) for label in self.panel.position_labels])
 
-    # -- item 1 -----------------------------------------------------------------------
+    # -- the session's journal: an existing one, the document's own -------------------
     def test_an_existing_journal_runs_only_as_answered_and_keeps_its_plan_file(self):
         from ThreePlanesWorkbench.usecases.session_files import plan_path_of
         from ThreePlanesWorkbench.motion import simulator
@@ -210,7 +210,7 @@ class TestRobotPanelSessions(unittest.TestCase):
         self.assertEqual(self.open_panel().journal_edit.text(),
                          os.path.join(self.folder, "cell 3-session.jsonl"))
 
-    # -- items 2 and 3 ----------------------------------------------------------------
+    # -- STOP in a session, and one resume --------------------------------------------
     def test_stop_in_a_session_shows_where_it_stopped_and_one_resume_finishes(self):
         from ThreePlanesWorkbench.gui import preferences
         from ThreePlanesWorkbench.motion import simulator
@@ -264,7 +264,7 @@ class TestRobotPanelSessions(unittest.TestCase):
                                    atol=1e-3)
         self.assertTrue(panel.state_label.text().startswith("Idle"), panel.state_label.text())
 
-    # -- item 19 ----------------------------------------------------------------------
+    # -- the recorded poses added to the document -------------------------------------
     def test_adding_the_recorded_poses_asks_before_replacing_measurements(self):
         from ThreePlanesWorkbench.gui import session_data
         panel = self.open_panel()
@@ -314,7 +314,7 @@ class TestRobotPanelSessions(unittest.TestCase):
         self.assertTrue(self.doc.UndoNames[0].startswith("Replace 3 recorded poses in "),
                         self.doc.UndoNames)
 
-    # -- item 6 -----------------------------------------------------------------------
+    # -- the panel's width; measurements replaced -------------------------------------
     def test_the_panel_fits_the_default_combo_view_width(self):
         from ThreePlanesWorkbench.gui.panel_robot import SIMULATOR_LABEL
         panel = self.open_panel()
