@@ -1,4 +1,4 @@
-"""Calibration entry point: measurements + motor displacements -> identified parameters.
+"""One calibration by a method (full or seed): poses paired, inputs checked, parameters fitted.
 
 :func:`calibrate` pairs the measured poses with the motor displacements
 (:mod:`.pose_pairing`), refuses inputs whose fault it can name

@@ -1,11 +1,11 @@
-"""Calibration with a model beyond the geometry, and the adequacy check of every calibration.
+"""Calibration with a model of the robot: the geometry, or with drive and compliance terms.
 
 :func:`calibrate_model` runs :func:`engine.calibrate.calibration.calibrate` (the
 full method) with the terms of ``model`` (``"geometric"``, ``"drive"``,
 ``"compliance"``, ``"drive,compliance"``; engine/identify/models.py),
 adds the CMM's drift when the data hold several home measurements at
-different times, fixes at zero the unknowns the data do not show and fits
-again (the tests: engine/calibrate/term_significance.py), keeps the identified
+different times, keeps the unknowns the data show
+(engine/calibrate/term_selection.py), keeps the identified
 models in the parameters as added JSON keys (``drive_model``,
 ``compliance_model``; SPEC: readers ignore unknown keys) and their predicted
 accuracy at new poses (``accuracy_prediction.predicted_accuracy_model``), and
@@ -19,10 +19,7 @@ from ThreePlanesWorkbench.core.diagnostics import Diagnostics, gathering
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.engine.calibrate.accuracy_prediction import predicted_accuracy_model
 from ThreePlanesWorkbench.engine.calibrate.calibration import calibrate
-from ThreePlanesWorkbench.engine.calibrate.term_significance import (SELECT_P, SEPARABLE,
-                                                                     likelihood_ratio_p,
-                                                                     separable_fractions,
-                                                                     significant_terms)
+from ThreePlanesWorkbench.engine.calibrate.term_selection import selected_fit
 from ThreePlanesWorkbench.engine.identify.adequacy import assess
 from ThreePlanesWorkbench.engine.identify.models import (ExtendedModel, ModelTerms, motion_state,
                                                          parse_model, term_results)
@@ -42,10 +39,10 @@ def calibrate_model(nominal, measurements, motors, model="geometric", screw_pitc
     CMM's noise (um) for the adequacy test (default: the plane fits' own scatter).
     With ``select_terms``, a group of a term's unknowns (a motor's scale, lead
     error or backlash; the compliance term; the drift) the data do not show
-    (Wald test, p > :data:`SELECT_P`) is fixed at zero and the fit repeated:
-    an unknown the robot does not have only adds its variance (measured: an
-    unselected drive term costs 30 % at new poses on a robot without drive
-    errors). The result's ``diagnostics`` (also given to ``diagnostics``) are the
+    (Wald test, p > :data:`.term_selection.SELECT_P`) is fixed at zero and the
+    fit repeated: an unknown the robot does not have only adds its variance
+    (measured: an unselected drive term costs 30 % at new poses on a robot without
+    drive errors). The result's ``diagnostics`` (also given to ``diagnostics``) are the
     final fit's, the selection's and the adequacy check's.
     """
     diagnostics = gathering(diagnostics)
@@ -93,44 +90,7 @@ def calibrate_model(nominal, measurements, motors, model="geometric", screw_pitc
     if method != "full" or not terms or not select_terms:
         result = run(diagnostics)
     else:
-        # The full model first; groups of unknowns the data do not show are then fixed
-        # at zero and the fit repeated; the messages given are the final fit's.
-        final = run_recorded(None)
-        layout = final[2]
-        full_fit = final[0].details
-        mask = significant_terms(final[0].details, layout)
-        lo, hi = layout.spans()["compliance"]
-        if hi > lo:
-            # Bilinear (kappa x centre): the likelihood ratio against the fit without it.
-            without = np.ones(layout.layout_count, dtype=bool)
-            without[lo:hi] = False
-            reduced = run_recorded(without)
-            mask[lo:hi] = likelihood_ratio_p(final[0].details, reduced[0].details) < SELECT_P
-            if np.array_equal(mask, without):
-                final = reduced
-        if not mask.all() and not np.array_equal(mask, final[2].active):
-            final = run_recorded(mask)
-        result = final[0]
-        for d in final[1]:
-            diagnostics.warn(d.message, d.file, d.line, d.element, kind=d.kind)
-        fixed = [label for label, on in zip(layout.layout_labels(), mask) if not on]
-        chosen["terms"] = final[2]
-        if fixed:
-            apart = separable_fractions(full_fit, layout)
-            absorbed = [label for label, on, f in zip(layout.layout_labels(), mask, apart)
-                        if not on and f < SEPARABLE]
-            unseen = [label for label in fixed if label not in absorbed]
-            parts = []
-            if absorbed:
-                parts.append(f"{len(absorbed)} not separable from the geometry (less than "
-                             f"{SEPARABLE:.0%} of their effect differs from a change of the "
-                             f"geometric parameters: the geometry absorbs them): "
-                             + _listed(absorbed))
-            if unseen:
-                parts.append(f"{len(unseen)} not shown by the data (p > {SELECT_P:g}): "
-                             + _listed(unseen))
-            diagnostics.warn(f"model: {len(fixed)} of {len(mask)} unknowns beyond the geometry "
-                             f"were fixed at zero, " + "; ".join(parts))
+        result, chosen["terms"], fixed = selected_fit(run_recorded, diagnostics)
     result.diagnostics = diagnostics
     if method != "full":
         return result
@@ -162,10 +122,6 @@ def calibrate_model(nominal, measurements, motors, model="geometric", screw_pitc
         diagnostics.warn(message)
     result.diagnostics = diagnostics
     return result
-
-
-def _listed(labels, shown=6):
-    return ", ".join(labels[:shown]) + (", ..." if len(labels) > shown else "")
 
 
 __all__ = ["calibrate_model"]

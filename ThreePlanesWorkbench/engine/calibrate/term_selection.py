@@ -1,6 +1,10 @@
-"""Which unknowns of a model beyond the geometry the data show: a Wald test per group of
-a term's unknowns, a likelihood-ratio test between two fits, and how much of each
-unknown's effect a change of the geometric parameters cannot absorb.
+"""Which unknowns of a model beyond the geometry are kept: those the data show.
+
+:func:`selected_fit` fits the full model, fixes at zero the groups of unknowns the
+data do not show and fits again; its tests: a Wald test per group of a term's
+unknowns, a likelihood-ratio test between two fits (the bilinear compliance term),
+and how much of each unknown's effect a change of the geometric parameters cannot
+absorb (what the message says of a fixed unknown).
 
 The fits are the full method's (``FullFit``, its Jacobian columns the 57 unknowns of
 the geometry, CMM frame and planes, then the model's); ``terms`` their
@@ -81,5 +85,58 @@ def significant_terms(fit, terms):
     return mask
 
 
+def selected_fit(fit_with, diagnostics):
+    """The calibration with the groups of unknowns the data show; returns
+    ``(result, terms, fixed)``: the final fit's CalibrationResult, its ModelTerms and
+    the labels of the unknowns fixed at zero.
+
+    ``fit_with(mask)`` runs the full method with the unknowns of the full layout where
+    ``mask`` (bool, ``terms.layout_count``) is True (None: all) and returns
+    ``(result, its Diagnostics, its ModelTerms)``. The final fit's messages and the
+    selection's (which unknowns were fixed, and why) go to ``diagnostics``.
+    """
+    # The full model first; groups of unknowns the data do not show are then fixed
+    # at zero and the fit repeated; the messages given are the final fit's.
+    final = fit_with(None)
+    layout = final[2]
+    full_fit = final[0].details
+    mask = significant_terms(final[0].details, layout)
+    lo, hi = layout.spans()["compliance"]
+    if hi > lo:
+        # Bilinear (kappa x centre): the likelihood ratio against the fit without it.
+        without = np.ones(layout.layout_count, dtype=bool)
+        without[lo:hi] = False
+        reduced = fit_with(without)
+        mask[lo:hi] = likelihood_ratio_p(final[0].details, reduced[0].details) < SELECT_P
+        if np.array_equal(mask, without):
+            final = reduced
+    if not mask.all() and not np.array_equal(mask, final[2].active):
+        final = fit_with(mask)
+    for d in final[1]:
+        diagnostics.warn(d.message, d.file, d.line, d.element, kind=d.kind)
+    fixed = [label for label, on in zip(layout.layout_labels(), mask) if not on]
+    if fixed:
+        apart = separable_fractions(full_fit, layout)
+        absorbed = [label for label, on, f in zip(layout.layout_labels(), mask, apart)
+                    if not on and f < SEPARABLE]
+        unseen = [label for label in fixed if label not in absorbed]
+        parts = []
+        if absorbed:
+            parts.append(f"{len(absorbed)} not separable from the geometry (less than "
+                         f"{SEPARABLE:.0%} of their effect differs from a change of the "
+                         f"geometric parameters: the geometry absorbs them): "
+                         + _listed(absorbed))
+        if unseen:
+            parts.append(f"{len(unseen)} not shown by the data (p > {SELECT_P:g}): "
+                         + _listed(unseen))
+        diagnostics.warn(f"model: {len(fixed)} of {len(mask)} unknowns beyond the geometry "
+                         f"were fixed at zero, " + "; ".join(parts))
+    return final[0], final[2], fixed
+
+
+def _listed(labels, shown=6):
+    return ", ".join(labels[:shown]) + (", ..." if len(labels) > shown else "")
+
+
 __all__ = ["SELECT_P", "SEPARABLE", "separable_fractions", "likelihood_ratio_p",
-           "significant_terms"]
+           "significant_terms", "selected_fit"]
