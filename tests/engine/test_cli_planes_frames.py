@@ -8,22 +8,15 @@ from ThreePlanesWorkbench.engine.measure.rotations import (invert_transform, mat
                                                            pose_to_matrix)
 from ThreePlanesWorkbench.formats.tables import read_poses
 from cli_runner import run_cli
+from three_plane_corner import NORMALS, face_edges
 
-NORMALS = {"alpha": np.array([0.0, 0.0, 1.0]),
-           "beta": np.array([0.0, np.cos(np.radians(17)), np.sin(np.radians(17))]),
-           "gamma": np.array([1.0, 0.25, 0.3]) / np.linalg.norm([1.0, 0.25, 0.3])}
 MTB = pose_to_matrix([300, 200, 100, 10, 20, 30])
 POSES = {0: [0] * 6, 1: [1, 2, 3, 4, 5, 6], 2: [-2, 1, 0, -3, 2, 1], 3: [0] * 6}
 
 
 def face_points(name, rng, n=5):
-    nrm = NORMALS[name]
-    others = [v for k, v in NORMALS.items() if k != name]
-    edges = []
-    for k, other in enumerate(others):
-        e = np.cross(nrm, other)
-        e /= np.linalg.norm(e)
-        edges.append(-e if e @ others[1 - k] > 0 else e)
+    """``n`` random points on face ``name`` of the corner, {p} coordinates."""
+    edges = face_edges(name)
     st = rng.uniform(5, 30, (n, 2))
     return st[:, :1] * edges[0] + st[:, 1:] * edges[1]
 

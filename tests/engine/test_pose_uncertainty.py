@@ -10,26 +10,18 @@ from ThreePlanesWorkbench.engine.measure.planes import fit_planes
 from ThreePlanesWorkbench.engine.measure.rotations import (invert_transform, matrix_to_pose,
                                                            pose_to_matrix)
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
+from three_plane_corner import NORMALS, face_edges
 
 pytestmark = pytest.mark.slow  # Monte-Carlo against the propagated covariances
 
-# A non-orthogonal convex corner in {p} (outward normals), as in test_frames.py.
-NORMALS = {"alpha": np.array([0.0, 0.0, 1.0]),
-           "beta": np.array([0.0, np.cos(np.radians(17)), np.sin(np.radians(17))]),
-           "gamma": np.array([1.0, 0.25, 0.3]) / np.linalg.norm([1.0, 0.25, 0.3])}
 SIGMA = 0.002   # mm, probe noise along the surface normal
 
 
 def face_points(rng, n=5):
     """Fixed probe locations on each face of the corner, {p} coordinates."""
     out = {}
-    for name, nrm in NORMALS.items():
-        others = [v for k, v in NORMALS.items() if k != name]
-        edges = []
-        for k, other in enumerate(others):
-            e = np.cross(nrm, other)
-            e /= np.linalg.norm(e)
-            edges.append(-e if e @ others[1 - k] > 0 else e)
+    for name in NORMALS:
+        edges = face_edges(name)
         st = rng.uniform(5, 35, (n, 2))
         out[name] = st[:, :1] * edges[0] + st[:, 1:] * edges[1]
     return out
