@@ -90,8 +90,12 @@ class TestForms(unittest.TestCase):
             form = forms.load_form("calibrate")
         finally:
             FreeCADGui.PySideUic.loadUi = real_load
-        self.assertEqual(len(loads), 2)
-        self.assertIs(forms._SPOILED_FORMS[-1], loads[0])  # kept: its addresses stay taken
+        # A second load may meet a real stale wrapper left by an earlier test and load a
+        # third time; what matters is that every spoiled load is kept and the last is clean.
+        self.assertGreaterEqual(len(loads), 2)
+        self.assertIs(loads[-1], form)
+        kept = forms._SPOILED_FORMS[-(len(loads) - 1):]
+        self.assertEqual([id(f) for f in kept], [id(f) for f in loads[:-1]])  # addresses stay taken
         self.assertEqual(forms.spoiled_widgets(form, forms.widget_names(
             forms.resource_path("ui", "calibrate.ui"))), [])
         self.assertIsInstance(form.findChild(QtGui.QLabel, "warnings"), QtGui.QLabel)
