@@ -19,7 +19,8 @@ import numpy as np
 
 from ThreePlanesWorkbench.document import calibrate_session, kinds, result_report_data
 from ThreePlanesWorkbench.document.kinds import kind_of
-from tp_doc_persistence import KINDS, _assert_same, _full_document, _values
+from tp_doc_persistence import (KINDS, _assert_recomputes_as_saved, _assert_same,
+                                _full_document, _values)
 
 SAVE_DIR = os.environ.get("TP_CROSS_SAVE_DIR")
 OPEN_DIR = os.environ.get("TP_CROSS_OPEN_DIR")
@@ -65,17 +66,7 @@ class TestAcrossFreeCADVersions(unittest.TestCase):
                 self.assertIn(prop, reopened[name], f"{name}.{prop}")
                 _assert_same(self, reopened[name][prop], value, f"{name}.{prop}")
         # This version computes the same results from the saved inputs.
-        for obj in doc.Objects:
-            if kind_of(obj) in ("ThreePlanes::Planes", "ThreePlanes::Measurement"):
-                obj.touch()
-        doc.recompute()
-        again = _plain(_values(doc))
-        for name, props in saved.items():
-            for prop, value in props.items():
-                if isinstance(value, float):
-                    self.assertAlmostEqual(again[name][prop], value, places=9, msg=prop)
-                elif prop in ("MeasuredFrame", "RelativePose", "NominalFrame"):
-                    np.testing.assert_allclose(again[name][prop], value, atol=1e-9)
+        _assert_recomputes_as_saved(self, doc, saved, lambda d: _plain(_values(d)))
         # The report from the reopened Result, and a new calibration of its session.
         from ThreePlanesWorkbench.report.html import write_report
         result = kinds.find(doc, "ThreePlanes::Result")[0]

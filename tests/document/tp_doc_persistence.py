@@ -69,6 +69,23 @@ def _assert_same(test, got, expected, what):
         test.assertEqual(got, expected, what)
 
 
+def _assert_recomputes_as_saved(test, doc, saved, values=_values):
+    """Planes and Measurements recomputed from their saved inputs give the saved outputs:
+    each float to 9 decimal places, frames and relative poses to 1e-9 (``values(doc)``:
+    the form ``saved`` is in)."""
+    for obj in doc.Objects:
+        if kind_of(obj) in ("ThreePlanes::Planes", "ThreePlanes::Measurement"):
+            obj.touch()
+    doc.recompute()
+    again = values(doc)
+    for name, props in saved.items():
+        for prop, value in props.items():
+            if isinstance(value, float):
+                test.assertAlmostEqual(again[name][prop], value, places=9, msg=prop)
+            elif prop in ("MeasuredFrame", "RelativePose", "NominalFrame"):
+                np.testing.assert_allclose(again[name][prop], value, atol=1e-9)
+
+
 def _full_document(test, path):
     doc = new_document(test, "Persist")
     twin = make_twin(seed=4)
@@ -107,17 +124,7 @@ class TestSaveReopen(unittest.TestCase):
             if kind:
                 self.assertEqual(obj.Proxy.__getstate__()["Type"], kind)
         # Recomputing everything from the saved inputs gives the saved outputs.
-        for obj in doc.Objects:
-            if kind_of(obj) in ("ThreePlanes::Planes", "ThreePlanes::Measurement"):
-                obj.touch()
-        doc.recompute()
-        again = _values(doc)
-        for name, props in saved.items():
-            for prop, value in props.items():
-                if isinstance(value, float):
-                    self.assertAlmostEqual(again[name][prop], value, places=9, msg=prop)
-                elif prop in ("MeasuredFrame", "RelativePose", "NominalFrame"):
-                    np.testing.assert_allclose(again[name][prop], value, atol=1e-9)
+        _assert_recomputes_as_saved(self, doc, saved)
         # The report can be written again from the reopened Result alone.
         from ThreePlanesWorkbench.report.html import text_tables, write_report
         result = kinds.find(doc, "ThreePlanes::Result")[0]
