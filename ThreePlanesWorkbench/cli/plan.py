@@ -8,7 +8,8 @@
 Writes the SPEC's poses file (``pose,x,y,z,phi,theta,psi``, mm and degrees)
 with K rows, home (all zeros) first, and prints the plan's predicted
 post-calibration pose error next to that of random plans of K poses within
-the same limits (see :mod:`ThreePlanesWorkbench.engine.plan.planning`).
+the same limits (the plan: :mod:`ThreePlanesWorkbench.engine.plan.planning`; the
+limits and the random plans: :mod:`ThreePlanesWorkbench.engine.plan.workspace`).
 
 ``--model drive`` also orders the poses (home first) so that the drive
 model's backlash is best determined (each motor arriving from both sides:

@@ -21,8 +21,9 @@ def add_points_arguments(parser):
 
 
 def read_points_from_args(args, diagnostics, paths=None):
-    """The :class:`Measurements` the options name (``paths`` instead of ``--points``:
-    another set of files read with the same options), labels mapped to alpha/beta/gamma.
+    """The :class:`~ThreePlanesWorkbench.core.points.Measurements` the options name
+    (``paths`` instead of ``--points``: another set of files read with the same
+    options), labels mapped to alpha/beta/gamma.
     A long read shows its progress on a terminal (``cli.progress``)."""
     with ReadProgress("probe points") as progress:
         return read_campaign_points(args.points if paths is None else paths, args.planes,

@@ -25,7 +25,8 @@ def make_session(doc, nominal, planes=None, nominal_source="", plane_map="", pro
                  compensated=True, method="full", label="Session", robot=None):
     """A calibration session holding the nominal parameters and the measurement settings.
 
-    ``nominal`` is a :class:`RobotParameters` (validated here), or None with
+    ``nominal`` is a :class:`~ThreePlanesWorkbench.engine.robot.params.RobotParameters`
+    (validated here), or None with
     ``robot``, a ``ThreePlanes::Robot`` whose current nominal the session
     takes and records (``Robot``, ``NominalSource`` "Robot: <label>"; each
     calibration takes the Robot's nominal again, see
@@ -103,7 +104,8 @@ def nominal_from_robot(session):
     A session without a Robot keeps its nominal. When the Robot's nominal
     differs from the session's, the session's is replaced (one transaction;
     ``NominalSource`` says so). Returns the session's nominal
-    :class:`RobotParameters`; raises :class:`InputError` when the Robot fails a check.
+    :class:`~ThreePlanesWorkbench.engine.robot.params.RobotParameters`; raises
+    :class:`InputError` when the Robot fails a check.
     """
     require_kind(session, SessionProxy.Type)
     robot = getattr(session, "Robot", None)

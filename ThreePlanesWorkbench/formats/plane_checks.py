@@ -63,7 +63,7 @@ def normalise_vectors(ijk, what, source=None, lines=None, element=None, diagnost
 
 
 def check_plane(plane, element=None, fitted_line=None, diagnostics=None):
-    """Validate a :class:`PlanePoints` just read; normalise its vectors; warn on oddities.
+    """Validate a ``core.points.PlanePoints`` just read; normalise its vectors; warn on oddities.
 
     ``plane.xyz`` must then hold three or more points not on a line, or be
     empty with ``plane.fitted`` set. One or two points next to a fitted plane

@@ -1,4 +1,4 @@
-"""The dialect-neutral controller interface, dry runs and move deadlines.
+"""The controller interface a drive calls, whatever the dialect (a dry run implements it too).
 
 A :class:`Controller` drives the six motors of the robot to absolute
 displacements ``h`` (mm from home, link 1 first). Link ``i`` is driven by the
@@ -89,8 +89,8 @@ class Controller:
 
     # -- to implement ------------------------------------------------------------------
     def connect(self, allow_alarm=False):
-        """Handshake; raise :class:`ControllerStateError` when the controller is locked
-        (unless ``allow_alarm``: to home or unlock it)."""
+        """Handshake; raise :class:`~.faults.ControllerStateError` when the controller
+        is locked (unless ``allow_alarm``: to home or unlock it)."""
         raise NotImplementedError
 
     def check_setup(self, stroke=None, moving=True):

@@ -19,7 +19,7 @@ DIALECTS = tuple(CONTROLLERS)
 
 
 def dialect_class(name):
-    """The :class:`Controller` subclass of dialect ``name`` of :data:`DIALECTS`."""
+    """The :class:`~.controller.Controller` subclass of dialect ``name`` of :data:`DIALECTS`."""
     if name not in CONTROLLERS:
         raise ValueError(f"unknown dialect {name!r} ({' or '.join(DIALECTS)})")
     return CONTROLLERS[name]

@@ -89,8 +89,8 @@ class CmmError(InputError):
 
     ``kind`` is ``"refused"`` (an ``!`` answer), ``"event"`` (an ``E``-tag error),
     ``"timeout"``, ``"dropped"`` or ``"state"`` (not homed, unknown tool, no
-    radius: the client refuses); ``error`` the server's :class:`IppError` when
-    there is one.
+    radius: the client refuses); ``error`` the server's
+    :class:`~.ipp_response.IppError` when there is one.
     """
 
     def __init__(self, message, file=None, kind="refused", error=None):

@@ -18,9 +18,10 @@ queries the active tool (name and radius) and asks ``OnPtMeasReport(X(),
 Y(), Z(), IJK(), ER())``; :meth:`IppClient.pt_meas` returns the probe
 centre, the reported direction and the effective radius (a
 :class:`~.probe_touch.Touch`). A refusal, an event error, a timeout or a
-dropped connection raises :class:`~.faults.CmmError` (an :class:`InputError`,
-so a session pauses on it) and, for the last two, closes the connection so
-that the next :meth:`IppClient.open` starts afresh.
+dropped connection raises :class:`~.faults.CmmError` (an
+:class:`~ThreePlanesWorkbench.core.errors.InputError`, so a session pauses on it)
+and, for the last two, closes the connection so that the next
+:meth:`IppClient.open` starts afresh.
 """
 
 import socket
@@ -371,7 +372,8 @@ class IppClient:
 
     def pt_meas(self, point, ijk):
         """``PtMeas`` of the nominal surface point ``point`` approached along ``-ijk``
-        -> :class:`Touch` (the probe centre as reported, with IJK and ER when given)."""
+        -> :class:`~.probe_touch.Touch` (the probe centre as reported, with IJK and ER
+        when given)."""
         x, y, z = (_fmt(v) for v in point)
         i, j, k = (_fmt(v) for v in ijk)
         data = self.command(f"PtMeas(X({x}), Y({y}), Z({z}), IJK({i}, {j}, {k}))")

@@ -252,7 +252,7 @@ class DriveSession:
         Seconds per move (default from the move and the feed).
     diagnostics : core.diagnostics.Diagnostics, optional
         The task's diagnostics, which each result carries: give the same list to
-        :func:`connect_controller` and the points source (the command line does).
+        :func:`.connection.connect_controller` and the points source (the command line does).
     """
 
     def __init__(self, journal, controller, source=None, feed=None, timeout=None,

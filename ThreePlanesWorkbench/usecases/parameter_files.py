@@ -16,8 +16,8 @@ from ThreePlanesWorkbench.formats.json_limits import read_json
 
 def read_parameters(path, validate=True, diagnostics=None):
     """The :class:`RobotParameters` of the robot-parameters JSON file at ``path``;
-    :class:`InputError` naming the file for a bad one (``validate``: also the
-    geometry's checks, whose warnings go to ``diagnostics``)."""
+    :class:`~ThreePlanesWorkbench.core.errors.InputError` naming the file for a bad one
+    (``validate``: also the geometry's checks, whose warnings go to ``diagnostics``)."""
     return RobotParameters.from_dict(read_json(path), source=path, validate=validate,
                                      diagnostics=diagnostics)
 

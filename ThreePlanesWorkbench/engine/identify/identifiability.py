@@ -15,7 +15,7 @@ track components). With ``s_1 >= ... >= s_n`` its singular values and m rows:
   B_z and P_z together"), and the weakest determined ones.
 
 The Jacobian of a set of poses not yet measured (for the planner) is
-:mod:`.design`'s.
+:mod:`ThreePlanesWorkbench.engine.plan.design_jacobian`'s.
 """
 
 from dataclasses import dataclass, field

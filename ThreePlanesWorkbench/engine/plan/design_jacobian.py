@@ -4,7 +4,8 @@
 full method's Jacobian at the nominal for given motor displacements, with
 probe points laid out on the platform planes' patches as the twin's CMM
 touches them: no measured data needed. :func:`design_report` is the
-identifiability analysis (:func:`.identifiability.analyse`) of such a plan.
+identifiability analysis
+(:func:`ThreePlanesWorkbench.engine.identify.identifiability.analyse`) of such a plan.
 """
 
 from dataclasses import dataclass

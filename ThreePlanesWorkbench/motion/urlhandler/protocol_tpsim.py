@@ -51,7 +51,8 @@ def simulator_options(url):
 
 
 class Serial(SerialBase):
-    """A pyserial port whose other end is a :class:`ControllerSimulator`."""
+    """A pyserial port whose other end is a
+    :class:`~ThreePlanesWorkbench.motion.simulator.ControllerSimulator`."""
 
     def open(self):
         if self._port is None:
