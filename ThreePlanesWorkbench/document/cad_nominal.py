@@ -27,10 +27,11 @@ the document: ``x_b = inverse(dTp) . x_d``.
 import numpy as np
 import Part
 
+from ThreePlanesWorkbench.core.units import LINKS
 from ThreePlanesWorkbench.document import geometry
 from ThreePlanesWorkbench.document.conversions import matrix_from_placement
 from ThreePlanesWorkbench.engine.measure.rotations import invert_transform
-from ThreePlanesWorkbench.engine.robot.params import LINKS, RobotParameters
+from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 from ThreePlanesWorkbench.core.errors import InputError
 
 #: B_i farther than this (mm) from the line of its track is refused.

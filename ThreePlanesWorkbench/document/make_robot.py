@@ -14,12 +14,12 @@ track line).
 """
 
 from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.units import LINKS
 from ThreePlanesWorkbench.document.changes import new_object, transaction
 from ThreePlanesWorkbench.document.kinds import require_kind
 from ThreePlanesWorkbench.document.objects import PlanesProxy
 from ThreePlanesWorkbench.document.robot_features import LENGTH_SOURCES
 from ThreePlanesWorkbench.document.robot_object import ROBOT_TYPE, RobotProxy, link_property
-from ThreePlanesWorkbench.engine.robot.params import LINKS
 
 
 def _link_value(pick):

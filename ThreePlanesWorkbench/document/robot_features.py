@@ -32,9 +32,9 @@ import numpy as np
 import Part
 
 from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.units import LINKS
 from ThreePlanesWorkbench.document import cad_nominal, geometry
 from ThreePlanesWorkbench.document.conversions import matrix_from_placement
-from ThreePlanesWorkbench.engine.robot.params import LINKS
 from ThreePlanesWorkbench.engine.robot.robot_definition import (CLOSURE_TOLERANCE_MM,
                                                                 ON_TRACK_TOLERANCE_MM,
                                                                 LinkGeometry, LinkProblem,

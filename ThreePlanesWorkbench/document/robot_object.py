@@ -29,12 +29,13 @@ import numpy as np
 
 import FreeCAD
 from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.units import LINKS
 from ThreePlanesWorkbench.document import geometry
 from ThreePlanesWorkbench.document.objects import _add, _Proxy
 from ThreePlanesWorkbench.document.robot_features import (LENGTH_SOURCES, POINT_KINDS,
                                                           TRACK_KINDS, LinkPicks, read_robot)
 from ThreePlanesWorkbench.document.summaries import parameter_lines
-from ThreePlanesWorkbench.engine.robot.params import LINKS, RobotParameters
+from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 from ThreePlanesWorkbench.engine.robot.robot_definition import (CLOSURE_TOLERANCE_MM,
                                                                 ON_TRACK_TOLERANCE_MM)
 

@@ -28,13 +28,13 @@ import FreeCADGui
 from PySide import QtCore, QtGui
 
 from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.units import LINKS
 from ThreePlanesWorkbench.document import geometry, kinds, make_robot
 from ThreePlanesWorkbench.document.conversions import matrix_from_placement
 from ThreePlanesWorkbench.document.robot_features import (LENGTH_SOURCES, LinkPicks,
                                                           picks_from_naming_convention, point_of,
                                                           read_robot, track_of)
 from ThreePlanesWorkbench.document.robot_object import robot_picks
-from ThreePlanesWorkbench.engine.robot.params import LINKS
 from ThreePlanesWorkbench.engine.robot.robot_definition import (CLOSURE_TOLERANCE_MM,
                                                                 ON_TRACK_TOLERANCE_MM)
 from ThreePlanesWorkbench.gui import overlays, robot_drawing

@@ -14,7 +14,8 @@ module only summarises; it computes no kinematics.
 
 import numpy as np
 
-from ThreePlanesWorkbench.engine.robot.params import LINK_PARAMETER_NAMES, LINKS
+from ThreePlanesWorkbench.core.units import LINKS
+from ThreePlanesWorkbench.engine.robot.params import LINK_PARAMETER_NAMES
 from ThreePlanesWorkbench.engine.verify.verification import COMPONENTS as POSE_VARIABLES
 from ThreePlanesWorkbench.engine.verify.verification import UNITS as REPORT_UNITS
 

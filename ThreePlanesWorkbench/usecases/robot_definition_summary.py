@@ -7,7 +7,7 @@ themselves are ``engine.robot.robot_definition``'s. States are "ok", "warning",
 "error" and "incomplete" (nothing wrong yet, something not picked).
 """
 
-from ThreePlanesWorkbench.engine.robot.params import LINKS
+from ThreePlanesWorkbench.core.units import LINKS
 from ThreePlanesWorkbench.engine.robot.robot_definition import to_platform_frame, track_axis
 
 

@@ -7,7 +7,7 @@ from scipy.spatial.transform import Rotation
 
 from ThreePlanesWorkbench.engine.calibrate.calibration import calibrate
 from ThreePlanesWorkbench.engine.identify import full
-from ThreePlanesWorkbench.engine.identify.full_model import RESIDUAL_FLOOR_MM
+from ThreePlanesWorkbench.engine.identify.rejection import RESIDUAL_FLOOR_MM
 from ThreePlanesWorkbench.engine.identify.unknowns import UNKNOWNS, plane_angles
 from ThreePlanesWorkbench.engine.robot.kinematics import forward_kinematics
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin

@@ -9,8 +9,8 @@ import numpy as np
 from ThreePlanesWorkbench.core.diagnostics import collector
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.tables import row_lines
+from ThreePlanesWorkbench.core.units import LINKS
 from ThreePlanesWorkbench.engine.robot.kinematics import outside_stroke_text
-from ThreePlanesWorkbench.engine.robot.params import LINKS
 
 
 def motors_table(motors):

@@ -10,7 +10,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ThreePlanesWorkbench.engine.robot.params import LINK_PARAMETER_NAMES, LINKS, RobotParameters
+from ThreePlanesWorkbench.core.units import LINKS
+from ThreePlanesWorkbench.engine.robot.params import LINK_PARAMETER_NAMES, RobotParameters
 
 
 @dataclass

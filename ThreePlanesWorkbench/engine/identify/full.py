@@ -32,14 +32,16 @@ from scipy.spatial.transform import Rotation
 from ThreePlanesWorkbench.core.diagnostics import collector, gathering
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements
+from ThreePlanesWorkbench.core.units import LINKS
 from ThreePlanesWorkbench.engine.identify.adequacy import plane_noise
 from ThreePlanesWorkbench.engine.identify.calibration_result import CalibrationResult
-from ThreePlanesWorkbench.engine.identify.full_model import RESIDUAL_FLOOR_MM, FullModel
+from ThreePlanesWorkbench.engine.identify.full_model import FullModel
 from ThreePlanesWorkbench.engine.identify.identifiability import RANK_RTOL, analyse
 from ThreePlanesWorkbench.engine.identify.motor_scale import (MotorScaleTest, motor_scale_test,
                                                               motor_scale_warnings)
 from ThreePlanesWorkbench.engine.identify.point_data import PointData, gather_points
-from ThreePlanesWorkbench.engine.identify.rejection import (MAX_REJECTED_FRACTION, outlier_records,
+from ThreePlanesWorkbench.engine.identify.rejection import (MAX_REJECTED_FRACTION,
+                                                            RESIDUAL_FLOOR_MM, outlier_records,
                                                             outlier_warning, points_kept,
                                                             prescreened, rejection_threshold)
 from ThreePlanesWorkbench.engine.identify.unknowns import (FRAME_UNKNOWNS, ROBOT_UNKNOWNS,
@@ -50,7 +52,7 @@ from ThreePlanesWorkbench.engine.identify.unknowns import (FRAME_UNKNOWNS, ROBOT
 from ThreePlanesWorkbench.engine.measure.campaign_frames import frames_from_fits
 from ThreePlanesWorkbench.engine.measure.campaign_planes import measured_planes
 from ThreePlanesWorkbench.engine.robot import kinematics
-from ThreePlanesWorkbench.engine.robot.params import LINKS, RobotParameters
+from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 
 #: No geometric calibration explains the points this badly (RMS, mm): the
 #: data do not belong together (pose numbers, motors file, plane labels). A

@@ -26,16 +26,11 @@ uses. The Jacobian is m x 57 with m the number of points.
 
 import numpy as np
 
+from ThreePlanesWorkbench.core.units import LINKS
 from ThreePlanesWorkbench.engine.identify.unknowns import (FRAME_UNKNOWNS, ROBOT_UNKNOWNS,
                                                            UNKNOWNS, plane_normals,
                                                            robot_from_unknowns)
 from ThreePlanesWorkbench.engine.robot import kinematics
-from ThreePlanesWorkbench.engine.robot.params import LINKS
-
-#: Residuals below this (mm, 1 nm: under any CMM's resolution, above the forward
-#: kinematics' 1e-12 mm) are numerical noise: noise-free data (a twin at 0 um)
-#: converge there, and no point is rejected or warned about for deviating by less.
-RESIDUAL_FLOOR_MM = 1e-6
 
 
 #: Points per block of :func:`through_poses`: the block's gathered pose matrices
@@ -165,4 +160,4 @@ class FullModel:
         return D.reshape(len(T), 6, ROBOT_UNKNOWNS)
 
 
-__all__ = ["FullModel", "through_poses", "RESIDUAL_FLOOR_MM"]
+__all__ = ["FullModel", "through_poses"]

@@ -20,7 +20,6 @@ from scipy.special import ndtri
 
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import PLANE_NAMES
-from ThreePlanesWorkbench.engine.identify.full_model import RESIDUAL_FLOOR_MM
 from ThreePlanesWorkbench.engine.identify.identifiability import RANK_RTOL
 
 #: The least rejection threshold, in robust standard deviations (small point sets).
@@ -35,6 +34,10 @@ PRESCREEN_SIGMA = 10.0
 #: Refuse the data when more than this fraction of the points would be rejected:
 #: then the data, not a few mis-touches, is wrong (plane map, motors file).
 MAX_REJECTED_FRACTION = 0.1
+#: Residuals below this (mm, 1 nm: under any CMM's resolution, above the forward
+#: kinematics' 1e-12 mm) are numerical noise: noise-free data (a twin at 0 um)
+#: converge there, and no point is rejected or warned about for deviating by less.
+RESIDUAL_FLOOR_MM = 1e-6
 
 
 def rejection_threshold(points, false_rejections=FALSE_REJECTIONS):
@@ -115,4 +118,4 @@ def _outlier_place(outlier):
 
 __all__ = ["rejection_threshold", "prescreened", "points_kept", "standardised",
            "outlier_records", "outlier_warning", "REJECT_SIGMA", "FALSE_REJECTIONS",
-           "PRESCREEN_SIGMA", "MAX_REJECTED_FRACTION"]
+           "PRESCREEN_SIGMA", "MAX_REJECTED_FRACTION", "RESIDUAL_FLOOR_MM"]

@@ -22,8 +22,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
+from ThreePlanesWorkbench.core.units import LINKS
 from ThreePlanesWorkbench.engine.identify.identifiability import describe_combination
-from ThreePlanesWorkbench.engine.robot.params import LINKS, RobotParameters
+from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 from ThreePlanesWorkbench.core.errors import InputError
 
 #: Free parameters of one link, in the order of the per-link vector.

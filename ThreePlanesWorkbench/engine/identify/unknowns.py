@@ -14,7 +14,8 @@ the origin (two angles, azimuth and elevation of its normal).
 
 import numpy as np
 
-from ThreePlanesWorkbench.engine.robot.params import LINKS, RobotParameters
+from ThreePlanesWorkbench.core.units import LINKS
+from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 
 ROBOT_UNKNOWNS = 8 * LINKS          # Px Py Pz Bx By Bz and u's two free components, per link
 FRAME_UNKNOWNS = 6                  # the CMM frame: dt (mm), w (rad) of the base frame in {b}
@@ -115,6 +116,6 @@ def plane_angles(normals):
                      np.arcsin(np.clip(ng[2], -1.0, 1.0))])
 
 
-__all__ = ["unknown_labels", "track_axes", "robot_from_unknowns", "unknowns_from_robot",
-           "to_parameter_vector_map", "plane_normals", "plane_angles", "UNKNOWNS",
-           "ROBOT_UNKNOWNS", "FRAME_UNKNOWNS", "PLANE_UNKNOWNS"]
+__all__ = ["unknown_labels", "track_axes", "track_parametrisation", "robot_from_unknowns",
+           "unknowns_from_robot", "to_parameter_vector_map", "plane_normals", "plane_angles",
+           "UNKNOWNS", "ROBOT_UNKNOWNS", "FRAME_UNKNOWNS", "PLANE_UNKNOWNS"]

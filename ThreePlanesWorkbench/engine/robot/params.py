@@ -194,5 +194,4 @@ def link_parameter_labels():
     return [f"link {i + 1} {name}" for i in range(LINKS) for name in LINK_PARAMETER_NAMES]
 
 
-__all__ = ["RobotParameters", "SCHEMA", "LINKS", "LINK_PARAMETER_NAMES",
-           "link_parameter_labels"]
+__all__ = ["RobotParameters", "SCHEMA", "LINK_PARAMETER_NAMES", "link_parameter_labels"]

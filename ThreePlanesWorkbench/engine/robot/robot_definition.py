@@ -38,9 +38,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ThreePlanesWorkbench.core.units import LINKS
 from ThreePlanesWorkbench.engine.measure.rotations import invert_transform
 from ThreePlanesWorkbench.engine.robot import kinematics
-from ThreePlanesWorkbench.engine.robot.params import LINKS, RobotParameters
+from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 
 #: Default tolerances (mm): B off its track's line; home closure |P - B| - l;
 #: two carriage joints closer than this are the same point.
