@@ -1,18 +1,14 @@
 """Drive-robot panel on the controller simulator (tpsim:// URL): connect, jog, refuse, home,
 stop, and a measurement session that pauses on a dropped link and resumes."""
 import os
-import shutil
-import tempfile
 import unittest
 
-import FreeCAD
 import FreeCADGui as Gui
 import numpy as np
 
 from PySide import QtCore, QtGui
 
-from tpgui_helpers import (answer, cut_widgets, events, save_panel, set_task_dock_width,
-                           wait_until)
+from tpgui_helpers import DriveRobotPanelCase, answer, cut_widgets, events, save_panel, wait_until
 
 PLAN_KEYS = ("PlanTranslation", "PlanRotation", "PlanMaxCondition", "PlanCriterion")
 
@@ -30,7 +26,11 @@ def type_into(spin, text):
     events()
 
 
-class TestDriveRobotPanel(unittest.TestCase):
+class TestDriveRobotPanel(DriveRobotPanelCase, unittest.TestCase):
+    folder_prefix = "tp-gui-robot-"
+    document_name = "TpRobot"
+    open_at_setup = True
+
     def setUp(self):
         # The planner's fields start from stored preferences: start every test from the
         # defaults, and leave them so (another run shares the settings).
@@ -38,25 +38,7 @@ class TestDriveRobotPanel(unittest.TestCase):
         for key in PLAN_KEYS:
             preferences.put(key, preferences.DEFAULTS[key])
         self.addCleanup(lambda: [preferences.put(k, preferences.DEFAULTS[k]) for k in PLAN_KEYS])
-        Gui.activateWorkbench("ThreePlanesWorkbench")
-        set_task_dock_width()
-        self.folder = tempfile.mkdtemp(prefix="tp-gui-robot-")
-        self.doc = FreeCAD.newDocument("TpRobot")
-        from ThreePlanesWorkbench.gui.panel_robot import DriveRobotPanel
-        self.panel = DriveRobotPanel(self.doc)
-        Gui.Control.showDialog(self.panel)
-        events()
-
-    def tearDown(self):
-        if Gui.Control.activeDialog():
-            self.panel.reject()
-        events()
-        FreeCAD.closeDocument(self.doc.Name)
-        shutil.rmtree(self.folder, ignore_errors=True)
-
-    def settle(self, timeout=60):
-        self.assertTrue(wait_until(lambda: not self.panel.is_busy(), timeout=timeout))
-        events()
+        super().setUp()
 
     def connect(self, url):
         self.panel.port_combo.setEditText(url)

@@ -5,42 +5,23 @@ before ClearAllErrors and measures every pose exactly once. The CMM is the proje
 simulator over the digital twin's corner at the TRUE pose of the simulated robot."""
 import functools
 import os
-import shutil
-import tempfile
 import unittest
 
-import FreeCAD
 import FreeCADGui as Gui
 import numpy as np
 
 from tp_gui_robot_session import answer, journal_story
-from tpgui_helpers import (cut_widgets, default_task_width, events, save_panel,
-                           set_task_dock_width, wait_until)
+from tpgui_helpers import DriveRobotPanelCase, cut_widgets, events, save_panel
 
 PER_POSE = 12    # the twin's 4 points on each of the 3 planes
 RADIUS = 1.5
 
 
-class TestRobotPanelLiveCmm(unittest.TestCase):
-    def setUp(self):
-        Gui.activateWorkbench("ThreePlanesWorkbench")
-        self.assertEqual(set_task_dock_width(), default_task_width())
-        self.folder = tempfile.mkdtemp(prefix="tp-gui-robot-cmm-")
-        self.doc = FreeCAD.newDocument("TpRobotCmm")
-        self.panel = None
-
-    def tearDown(self):
-        from ThreePlanesWorkbench.motion import simulator
-        if Gui.Control.activeDialog() and self.panel is not None:
-            self.panel.reject()
-        events()
-        FreeCAD.closeDocument(self.doc.Name)
-        shutil.rmtree(self.folder, ignore_errors=True)
-        simulator.forget("tp-gui-ipp")
-
-    def settle(self, timeout=120):
-        self.assertTrue(wait_until(lambda: not self.panel.is_busy(), timeout=timeout))
-        events()
+class TestRobotPanelLiveCmm(DriveRobotPanelCase, unittest.TestCase):
+    folder_prefix = "tp-gui-robot-cmm-"
+    document_name = "TpRobotCmm"
+    simulators = ("tp-gui-ipp",)
+    settle_seconds = 120
 
     def test_a_live_cmm_refused_unhomed_then_homed_paused_cleared_and_every_pose_once(self):
         from ThreePlanesWorkbench.engine.simulate.twin import make_twin

@@ -4,44 +4,21 @@ written, in the panel's words (its Origin field, not the command line's ``--orig
 with one, every move is made from it, the journal keeps it, and the panel fits the task
 dock's default width."""
 import os
-import shutil
-import tempfile
 import unittest
 
-import FreeCAD
-import FreeCADGui as Gui
 import numpy as np
 
-from tpgui_helpers import (cut_widgets, default_task_width, events, save_panel,
-                           set_task_dock_width, wait_until)
+from tpgui_helpers import DriveRobotPanelCase, cut_widgets, save_panel
 
 SIM = "gui-origin"
 ORIGIN = np.array([2.0, -3.0, 1.5, 0.0, 4.0, -2.5])  # machine position of h = 0, mm
 
 
-class TestRobotPanelOrigin(unittest.TestCase):
-    def setUp(self):
-        Gui.activateWorkbench("ThreePlanesWorkbench")
-        self.assertEqual(set_task_dock_width(), default_task_width())
-        self.folder = tempfile.mkdtemp(prefix="tp-gui-robot-origin-")
-        self.doc = FreeCAD.newDocument("TpRobotOrigin")
-        from ThreePlanesWorkbench.gui.panel_robot import DriveRobotPanel
-        self.panel = DriveRobotPanel(self.doc)
-        Gui.Control.showDialog(self.panel)
-        events()
-
-    def tearDown(self):
-        from ThreePlanesWorkbench.motion import simulator
-        if Gui.Control.activeDialog():
-            self.panel.reject()
-        events()
-        FreeCAD.closeDocument(self.doc.Name)
-        shutil.rmtree(self.folder, ignore_errors=True)
-        simulator.forget(SIM)
-
-    def settle(self, timeout=60):
-        self.assertTrue(wait_until(lambda: not self.panel.is_busy(), timeout=timeout))
-        events()
+class TestRobotPanelOrigin(DriveRobotPanelCase, unittest.TestCase):
+    folder_prefix = "tp-gui-robot-origin-"
+    document_name = "TpRobotOrigin"
+    open_at_setup = True
+    simulators = (SIM,)
 
     def connect(self):
         self.panel.port_combo.setEditText(f"tpsim://{SIM}?time_factor=0.02&homing=1")

@@ -9,13 +9,12 @@ import tempfile
 import unittest
 
 import FreeCAD
-import FreeCADGui as Gui
 import numpy as np
 
 from PySide import QtCore, QtGui
 
-from tpgui_helpers import (answer, cut_widgets, default_task_width, events, save_panel,
-                           set_task_dock_width, task_view, wait_until)
+from tpgui_helpers import (DriveRobotPanelCase, answer, cut_widgets, events, save_panel,
+                           task_view, wait_until)
 
 
 def journal_story(path):
@@ -26,38 +25,9 @@ def journal_story(path):
             if r["record"] != "move"]
 
 
-class TestRobotPanelSessions(unittest.TestCase):
-    def setUp(self):
-        Gui.activateWorkbench("ThreePlanesWorkbench")
-        self.assertEqual(set_task_dock_width(), default_task_width())
-        self.folder = tempfile.mkdtemp(prefix="tp-gui-robot-session-")
-        self.doc = FreeCAD.newDocument("TpRobotSession")
-        self.panel = None
-        self.sims = set()
-
-    def tearDown(self):
-        from ThreePlanesWorkbench.motion import simulator
-        if Gui.Control.activeDialog() and self.panel is not None:
-            self.panel.reject()
-        events()
-        FreeCAD.closeDocument(self.doc.Name)
-        shutil.rmtree(self.folder, ignore_errors=True)
-        for name in self.sims:
-            simulator.forget(name)
-
-    def open_panel(self, doc=None):
-        from ThreePlanesWorkbench.gui.panel_robot import DriveRobotPanel
-        if self.panel is not None and not self.panel.closed:
-            self.panel.reject()
-            events()
-        self.panel = DriveRobotPanel(doc or self.doc)
-        Gui.Control.showDialog(self.panel)
-        events()
-        return self.panel
-
-    def settle(self, timeout=60):
-        self.assertTrue(wait_until(lambda: not self.panel.is_busy(), timeout=timeout))
-        events()
+class TestRobotPanelSessions(DriveRobotPanelCase, unittest.TestCase):
+    folder_prefix = "tp-gui-robot-session-"
+    document_name = "TpRobotSession"
 
     def connect(self, name, options="time_factor=0.02"):
         self.sims.add(name)

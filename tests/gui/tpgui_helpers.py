@@ -297,6 +297,67 @@ class NarrowPanelCase:
         super().tearDown()
 
 
+class DriveRobotPanelCase:
+    """Mixin of ``unittest.TestCase`` for the Drive the robot panel's tests
+    (``class T(DriveRobotPanelCase, unittest.TestCase)``).
+
+    Each test gets the workbench active, the task dock at :func:`default_task_width`, a
+    temporary ``self.folder`` (prefix :attr:`folder_prefix`) and a new document
+    ``self.doc`` (:attr:`document_name`); the panel ``self.panel`` is shown at setUp
+    when :attr:`open_at_setup`, else by the test (:meth:`open_panel`). After the test
+    the panel is rejected, the document closed, the folder removed and the controller
+    simulators named in :attr:`simulators` or added to ``self.sims`` forgotten (the
+    next test's URL makes a fresh one).
+    """
+
+    folder_prefix = "tp-gui-robot-"
+    document_name = "TpRobot"
+    open_at_setup = False
+    simulators = ()
+    settle_seconds = 60
+
+    def setUp(self):
+        super().setUp()
+        Gui.activateWorkbench("ThreePlanesWorkbench")
+        self.assertEqual(set_task_dock_width(), default_task_width())
+        self.folder = tempfile.mkdtemp(prefix=self.folder_prefix)
+        self.doc = FreeCAD.newDocument(self.document_name)
+        self.panel = None
+        self.sims = set(self.simulators)
+        if self.open_at_setup:
+            self.open_panel()
+
+    def tearDown(self):
+        from ThreePlanesWorkbench.motion import simulator
+        if Gui.Control.activeDialog() and self.panel is not None:
+            self.panel.reject()
+        events()
+        FreeCAD.closeDocument(self.doc.Name)
+        shutil.rmtree(self.folder, ignore_errors=True)
+        for name in self.sims:
+            simulator.forget(name)
+        super().tearDown()
+
+    def open_panel(self, doc=None):
+        """A new Drive the robot panel on ``doc`` (this test's document) shown in the task
+        dock, the one shown before rejected."""
+        from ThreePlanesWorkbench.gui.panel_robot import DriveRobotPanel
+        if self.panel is not None and not self.panel.closed:
+            self.panel.reject()
+            events()
+        self.panel = DriveRobotPanel(doc or self.doc)
+        Gui.Control.showDialog(self.panel)
+        events()
+        return self.panel
+
+    def settle(self, timeout=None):
+        """Wait until the panel's background task is done (at most ``timeout`` seconds,
+        :attr:`settle_seconds` by default)."""
+        self.assertTrue(wait_until(lambda: not self.panel.is_busy(),
+                                   timeout=timeout or self.settle_seconds))
+        events()
+
+
 def shown_form(name="RobotDefinition"):
     """The form named ``name`` in the task dock (a panel a command or a double-click opened)."""
     form = task_dock().findChild(QtGui.QWidget, name)
