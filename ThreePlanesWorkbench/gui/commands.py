@@ -12,10 +12,11 @@ import FreeCADGui
 
 import ThreePlanesWorkbench
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.gui import preferences, session_data
+from ThreePlanesWorkbench.document import calibration_sessions
+from ThreePlanesWorkbench.document.calibration_sessions import threeplanes_objects
+from ThreePlanesWorkbench.gui import preferences
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.overlay_toggle import overlay_views, toggle_overlays
-from ThreePlanesWorkbench.gui.session_data import threeplanes_objects
 
 
 def _free_to_start():
@@ -129,7 +130,7 @@ class CalibrateCommand(_Command):
     def IsActive(self):
         if not _free_to_start():
             return False
-        return session_data.can_calibrate(FreeCAD.ActiveDocument)
+        return calibration_sessions.can_calibrate(FreeCAD.ActiveDocument)
 
 
 def chosen_result(doc):

@@ -3,7 +3,7 @@ again at the next use, after a save and reopen too (what was shown is kept in a 
 property saved with the document).
 """
 
-from ThreePlanesWorkbench.gui.session_data import threeplanes_objects
+from ThreePlanesWorkbench.document.calibration_sessions import threeplanes_objects
 
 #: View property of an overlay recording, while the toggle hides the overlays, whether it
 #: was shown ("shown", "hidden"; "" when the toggle has not hidden it). Saved with the

@@ -26,10 +26,10 @@ from PySide import QtCore, QtGui
 
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.document import make_result
+from ThreePlanesWorkbench.document import calibration_sessions, make_result
 from ThreePlanesWorkbench.usecases.calibration_pose_errors import calibration_pose_errors
 from ThreePlanesWorkbench.engine.calibrate.model_calibration import calibrate_model
-from ThreePlanesWorkbench.gui import preferences, session_data
+from ThreePlanesWorkbench.gui import preferences
 from ThreePlanesWorkbench.gui.forms import finder, load_form
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE
@@ -127,7 +127,7 @@ class CalibratePanel:
 
     def __init__(self, doc, session=None):
         self.doc = doc
-        found = session_data.sessions(doc)
+        found = calibration_sessions.sessions(doc)
         self.session = session or (found[0] if found else None)
         self.worker = TaskWorker(self._on_report)
         self.job = None
@@ -198,7 +198,7 @@ class CalibratePanel:
             self._status("The document has no calibration session: import measurements first.",
                          ERROR_STYLE)
             return
-        count = len(session_data.measurements_of(self.session))
+        count = len(calibration_sessions.measurements_of(self.session))
         self.run_button.setEnabled(count > 0)
         self._status(f"{self.session.Label}: {count} measured poses. Choose the method and run.",
                      "")
@@ -227,7 +227,7 @@ class CalibratePanel:
         if self.is_running():
             return
         try:
-            nominal, measurements, motors = session_data.calibration_inputs(self.session)
+            nominal, measurements, motors = calibration_sessions.calibration_inputs(self.session)
             model_options = self.model_options()
         except InputError as error:
             self._status(f"Cannot calibrate: {error}", ERROR_STYLE)

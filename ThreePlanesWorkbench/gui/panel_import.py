@@ -33,11 +33,12 @@ from ThreePlanesWorkbench.core.diagnostics import NOTE, WARNING, Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.plane_map import parse_plane_map
 from ThreePlanesWorkbench.core.points import PLANE_NAMES
-from ThreePlanesWorkbench.document import changes, kinds, make_measurements, make_session
+from ThreePlanesWorkbench.document import (calibration_sessions, changes, kinds, make_measurements,
+                                           make_session)
 from ThreePlanesWorkbench.document.objects import PLANE_PROPERTY_PREFIX
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.tables import read_motors
-from ThreePlanesWorkbench.gui import preferences, session_data
+from ThreePlanesWorkbench.gui import preferences
 from ThreePlanesWorkbench.gui.form_lifetime import when_deleted
 from ThreePlanesWorkbench.gui.forms import finder, load_form
 from ThreePlanesWorkbench.gui.icons import icon
@@ -154,7 +155,7 @@ class ImportPointsPanel:
         self.units_combo.currentIndexChanged.connect(lambda _i: self.reload())
 
         self.session_combo = find(QtGui.QComboBox, "sessionCombo")
-        for session in session_data.sessions(self.doc):
+        for session in calibration_sessions.sessions(self.doc):
             self.session_combo.addItem(session.Label, session.Name)
         self.session_combo.addItem("New session", "")
         self.session_combo.currentIndexChanged.connect(self._session_changed)

@@ -23,7 +23,8 @@ import FreeCADGui
 import numpy as np
 from PySide import QtGui
 
-from ThreePlanesWorkbench.gui import preferences, robot_form, session_data
+from ThreePlanesWorkbench.document import calibration_sessions
+from ThreePlanesWorkbench.gui import preferences, robot_form
 from ThreePlanesWorkbench.gui.robot_controller import (SIMULATOR_LABEL, SIMULATOR_URL,
                                                        ControllerJobs)
 from ThreePlanesWorkbench.gui.robot_plan import PlanJobs
@@ -57,7 +58,7 @@ class DriveRobotPanel(ControllerJobs, PlanJobs, SessionJobs, RecordedPoses):
         self.stop_pressed = False    # STOP pressed since the last motion was started
         self.imported = []
         self.closed = False
-        found = session_data.sessions(doc)
+        found = calibration_sessions.sessions(doc)
         self.doc_session = found[0] if found else None
         self.worker = TaskWorker(self._on_report, on_error=self.on_worker_error)
         robot_form.build_form(self)

@@ -11,10 +11,10 @@ import FreeCADGui
 from PySide import QtGui
 
 from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.document.calibration_sessions import threeplanes_objects
 from ThreePlanesWorkbench.document.make_verification import make_verification
 from ThreePlanesWorkbench.gui.forms import finder, load_form
 from ThreePlanesWorkbench.gui.icons import icon
-from ThreePlanesWorkbench.gui.session_data import threeplanes_objects
 from ThreePlanesWorkbench.gui.stale_result import confirm_stale, plain_label
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE, show_path_end
 

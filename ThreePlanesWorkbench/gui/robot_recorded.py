@@ -7,9 +7,9 @@ calibration results the replaced measurements leave stale.
 
 import numpy as np
 
-from ThreePlanesWorkbench.document import changes, kinds, make_measurements, make_session
+from ThreePlanesWorkbench.document import (calibration_sessions, changes, kinds, make_measurements,
+                                           make_session)
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.gui import session_data
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE
 
 
@@ -25,9 +25,9 @@ class RecordedPoses:
         session = self.doc_session
         replace, stale = True, []
         if session is not None and session.Document is self.doc:
-            held = session_data.measurements_of(session)
+            held = calibration_sessions.measurements_of(session)
             if held:
-                stale = [r.Label for r in session_data.results_of(session)]
+                stale = [r.Label for r in calibration_sessions.results_of(session)]
                 results = (f" and {len(stale)} calibration result(s) computed from them "
                            f"({', '.join(stale)}), which stay (marked stale)"
                            if stale else "")

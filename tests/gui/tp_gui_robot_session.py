@@ -236,7 +236,7 @@ class TestRobotPanelSessions(DriveRobotPanelCase, unittest.TestCase):
 
     # -- the recorded poses added to the document -------------------------------------
     def test_adding_the_recorded_poses_asks_before_replacing_measurements(self):
-        from ThreePlanesWorkbench.gui import session_data
+        from ThreePlanesWorkbench.document import calibration_sessions
         panel = self.open_panel()
         panel.journal_edit.setText(os.path.join(self.folder, "first.jsonl"))
         panel.poses_edit.setText(self.poses_file("three.csv", 3))
@@ -248,7 +248,7 @@ class TestRobotPanelSessions(DriveRobotPanelCase, unittest.TestCase):
         panel.import_button.click()
         wait_until(lambda: False, timeout=0.4)  # the unused answer runs out
         session = panel.doc_session
-        poses = lambda: [m.Pose for m in session_data.measurements_of(session)]
+        poses = lambda: [m.Pose for m in calibration_sessions.measurements_of(session)]
         self.assertEqual(poses(), [0, 1, 2])
         self.assertEqual(asked, [])
         # a second session, poses 10..12, into the same document session

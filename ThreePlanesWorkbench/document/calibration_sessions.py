@@ -1,8 +1,8 @@
-"""What the GUI reads from the document: the calibration session and its measurements.
+"""A document's calibration sessions and what each holds: measurements, results, calibration inputs.
 
-The document layer (``ThreePlanesWorkbench.document``) owns the objects and
-their properties; this module only finds them and hands their content to the
-engine in the engine's types.
+The proxies (``document/objects.py``) own the objects and their properties; this
+module only finds them and hands their content to the engine in the engine's
+types, for the panels and commands that ask.
 """
 
 from ThreePlanesWorkbench.document import make_session, session_contents
