@@ -391,7 +391,9 @@ class GrblController(Controller):
         line = self._status_line(banner_ok=True)
         state, positions, fields = parse_status(line)
         self.state = state
-        self.hold_pending = state.startswith("Hold")  # held, it reads no line: flush it
+        self.hold_pending = False
+        if state == "Hold":
+            self._flush_found_hold(line.strip()[1:-1].split("|")[0])
         info = []
         try:
             self._command("$I", collect=info)
@@ -511,6 +513,53 @@ class GrblController(Controller):
             self.link.log.note("completing the stop of a feed hold sent alone")
             self.stop()
 
+    def _flush_found_hold(self, state):
+        """Flush a hold found at connection (``state`` ``Hold:0`` or ``Hold:1``), before
+        ``$I``: a feed hold this connection did not send (a STOP whose program ended
+        before completing it, the controller's own hold button). Held, the controller
+        reads no line, so ``$I`` cannot tell the firmware first; its answer to Ctrl-Y
+        does. grblHAL's stop (Ctrl-Y) flushes the hold without a reset, so a homed
+        machine stays homed, and the first status report after it says Idle (measured
+        on grblHAL's firmware: ``[MSG:Stop]``, Idle, ``H:1`` kept; Ctrl-X there loses
+        the homing, ``H:0``). grbl 1.1 has no Ctrl-Y (a control byte, thrown away from
+        its input): still holding, it gets the soft reset (Ctrl-X), which keeps the
+        position of axes at rest. Never ``~``: it would resume whatever move is held,
+        which nobody here knows. Refused (:class:`ControllerStateError`, saying what to
+        do) when the hold does not complete or survives both."""
+        name = self.link.name
+        self.link.log.note(f"found holding ({state}) at connection, a feed hold this "
+                           f"connection did not send: held, it reads no line, so the hold "
+                           f"is flushed before $I (^Y, else ^X; never ~)")
+        complete = state if state == "Hold:0" else self._hold_state()
+        if complete is not None and complete.split(":")[0] in ("Idle", "Alarm"):
+            return  # left the hold meanwhile (another program's ~ or reset)
+        if complete != "Hold:0":
+            raise ControllerStateError(
+                f"{name}: the controller is holding ({state}) and its hold did not complete "
+                f"(Hold:0) within {self.reply_timeout:g} s: wait until the axes stand, "
+                f"then connect again")
+        self.link.write(b"\x19", note="^Y (grblHAL's stop: flush the hold, no reset)")
+        for _ in range(2):  # grblHAL: Idle at once; twice, should a late report come first
+            after = parse_status(self._status_line())[0]
+            if after != "Hold":
+                self.link.log.note(f"the found hold is flushed by ^Y (grblHAL): {after}")
+                return
+        self.link.write(b"\x18", note="^X (soft reset: ^Y left it holding, so not grblHAL)")
+        self._skip_until_banner()
+        # A firmware that keeps control bytes in its line (FluidNC's channel keeps any
+        # byte that is not real-time) has the ^Y end here, answered, not before $I.
+        try:
+            self._command("")
+        except ControllerErrorReply:
+            pass
+        after = parse_status(self._status_line(banner_ok=True))[0]
+        if after == "Hold":
+            raise ControllerStateError(
+                f"{name}: the controller stays holding (Hold) after ^Y and ^X: held, it "
+                f"takes no command; reset it at the controller (or power it off and on), "
+                f"then connect again")
+        self.link.log.note(f"the found hold is flushed by ^X (soft reset): {after}")
+
     def stop(self):
         """Feed hold (``!``), wait until the hold is complete (``Hold:0``), then flush the
         rest of the move so that no ``~`` can ever resume it.
@@ -523,7 +572,7 @@ class GrblController(Controller):
         """
         self.hold_pending = False  # the hold this sends is flushed here
         self.link.write(b"!", note="! (feed hold)")
-        if not self._hold_complete():
+        if self._hold_state() != "Hold:0":
             return True
         if self.firmware.family == "grblHAL":
             self.link.write(b"\x19", note="^Y (stop: flush the held move, no reset)")
@@ -533,7 +582,10 @@ class GrblController(Controller):
             self._skip_until_banner()
         return True
 
-    def _hold_complete(self):
+    def _hold_state(self):
+        """Poll ``?`` until the hold is complete: ``"Hold:0"``; ``"Idle"`` or ``"Alarm"``
+        (nothing queued to flush; Alarm already flushed it); None when the deadline
+        passes or the link fails."""
         deadline = time.monotonic() + self.reply_timeout
         while time.monotonic() < deadline:
             self.link.write(b"?", note="?")
@@ -544,14 +596,12 @@ class GrblController(Controller):
             except (ControllerTimeout, GarbledReply):
                 continue
             except MotionFault:
-                return False
+                return None
             state = line[1:].split("|")[0]
-            if state == "Hold:0":
-                return True
-            if state in ("Idle", "Alarm"):
-                return False  # nothing queued to flush (Alarm already flushed it)
+            if state == "Hold:0" or state.split(":")[0] in ("Idle", "Alarm"):
+                return state
             time.sleep(self.poll_interval)
-        return False
+        return None
 
     def _wait_stopped(self):
         """After Ctrl-Y: until a status report says Idle (or the deadline passes)."""

@@ -210,6 +210,10 @@ class ControllerSimulator:
                 elif self.dialect == "gcs" and ch == b"\x18":
                     self.received.append("#24")
                     self._gcs_halt()
+                elif self.dialect == "grbl" and b < 0x20 and ch not in (b"\n", b"\r"):
+                    # grbl 1.1 throws control bytes away from its lines (Ctrl-Y, grblHAL's
+                    # stop, is one to it); kept in received for the tests to see
+                    self.received.append(ch.decode("latin-1"))
                 elif ch in (b"\n", b"\r"):
                     line = self._line.decode("latin-1").strip()
                     self._line.clear()

@@ -31,6 +31,7 @@ plus half the last reported decimal, in mm, converted from inches where reported
 """
 
 import concurrent.futures
+import io
 import json
 import os
 import signal
@@ -53,6 +54,7 @@ from ThreePlanesWorkbench.motion.grbl_replies import ALARM_TEXT, ERROR_TEXT, is_
 from ThreePlanesWorkbench.motion.cmm import TwinSource
 from ThreePlanesWorkbench.motion.journal import Journal
 from ThreePlanesWorkbench.motion.safety import MotionLimits
+from ThreePlanesWorkbench.motion.serial_link import TrafficLog
 from ThreePlanesWorkbench.motion.session_plan import plan_session
 from ThreePlanesWorkbench.usecases.connection import ControllerOptions, connect_controller
 from ThreePlanesWorkbench.usecases.drive import DriveSession, start_journal
@@ -540,3 +542,55 @@ def test_stop_while_measuring_leaves_the_firmware_ready_for_the_next_run(tmp_pat
     for k, record in recorded.items():
         assert np.allclose(record["h_read"], ik[k], atol=resolution(250))
     assert sorted(recorded) == [0, 1, 2]
+
+
+# -- 8: a controller found holding at connection ------------------------------------------
+def realtime_reply(firmware, data, until):
+    """Write the real-time bytes ``data`` on a port of its own (another program) and
+    return what the firmware answers, up to the line containing ``until``."""
+    import serial
+    port = serial.Serial(firmware.path, 115200, timeout=0.05)
+    try:
+        port.reset_input_buffer()
+        port.write(data)
+        reply, deadline = b"", time.monotonic() + 5.0
+        while until not in reply or not reply.endswith(b"\n"):
+            if time.monotonic() > deadline:
+                raise RuntimeError(f"grblHAL: no {until!r} after {data!r}: {reply!r}")
+            reply += port.read(200)
+    finally:
+        port.close()
+    return reply.decode("ascii")
+
+
+def test_a_firmware_found_holding_is_flushed_by_its_stop_and_stays_homed(tmp_path):
+    """grblHAL homed (manual homing), then held from Idle by another program's STOP that
+    never completed it: the product, connecting, finds Hold:0; held, the firmware reads
+    no line, so no $I can say it is grblHAL. Ctrl-Y (its stop) flushes the hold and the
+    next report says Idle, so no soft reset goes out: the machine stays homed (H:1 in
+    its full report; a Ctrl-X there, as measured, leaves H:0)."""
+    binary, why = build_simulator()
+    if binary is None:
+        pytest.skip(f"grblHAL simulator not built: {why}")
+    log = io.StringIO()
+    with GrblHalFirmware(binary, str(tmp_path / "firmware")) as firmware:
+        firmware.start()
+        firmware.configure([(22, 33)] + [(n, 0) for n in range(44, 50)] + LINEAR)
+        firmware.send(["$H"])
+        assert "|H:1|" in realtime_reply(firmware, b"\x87", b"FW:")
+        assert "<Hold:0|" in realtime_reply(firmware, b"!?", b"Hold")
+        controller = open_controller(firmware.path, log=TrafficLog(log), reply_timeout=10.0,
+                                     poll_interval=0.1)
+        try:
+            family, state = controller.firmware.family, controller.state
+        finally:
+            controller.close()
+        report = realtime_reply(firmware, b"\x87", b"FW:")
+    traffic = log.getvalue()
+    assert (family, state) == ("grblHAL", "Idle")
+    assert "found holding (Hold:0) at connection" in traffic
+    assert "the found hold is flushed by ^Y (grblHAL): Idle" in traffic
+    assert "> ^X" not in traffic and "feed hold sent alone" not in traffic
+    assert traffic.index("^Y") < traffic.index("> $I")
+    assert report.startswith("<Idle|") and "|H:1|" in report      # still homed
+

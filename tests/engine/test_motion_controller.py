@@ -4,6 +4,7 @@ Every fault the simulator can inject must surface as the right MotionFault with
 a clear message and leave the simulated robot stopped; the stop (feed hold /
 HLT) must have been sent whenever the link was still alive.
 """
+import io
 import itertools
 import re
 import time
@@ -199,6 +200,35 @@ def test_connect_refuses_a_controller_in_alarm():
         open_controller(f"tpsim://{name}", **FAST)
 
 
+def test_a_controller_found_holding_is_flushed_before_it_is_identified():
+    """Found in Hold at connection (a feed hold this connection did not send), grbl reads
+    no line, so ``$I`` cannot tell the firmware first: Ctrl-Y (grblHAL's stop, no reset)
+    is tried, and the simulator's grbl 1.1, which throws control bytes away, still
+    holds; then the soft reset flushes it, and only then ``$I`` goes out. On a pty."""
+    sim = ControllerSimulator("grbl", time_factor=TIME_FACTOR)
+    sim.receive(b"!")                           # another program's STOP, never completed
+    assert sim.state == "Hold"
+    log = io.StringIO()
+    with PtyServer(sim) as server:
+        controller = open_controller(server.path, log=TrafficLog(log), **FAST)
+        try:
+            assert controller.state == "Idle" and str(controller.firmware).startswith(
+                "grbl 1.1h")
+            assert np.allclose(controller.move_and_wait(TARGET, 6000.0, 5.0), TARGET,
+                               atol=6e-4)
+        finally:
+            controller.close()
+    traffic = log.getvalue()
+    assert "found holding (Hold:0) at connection, a feed hold this connection did not " \
+           "send" in traffic
+    assert "the found hold is flushed by ^X (soft reset): Idle" in traffic
+    assert "feed hold sent alone" not in traffic          # no hold was sent, one was found
+    received = sim.received
+    assert received.index("\x19") < received.index("\x18") < received.index("$I")
+    assert "~" not in received                            # a held move is never resumed
+    assert "!" not in received[1:]                        # it was held: no hold sent
+
+
 def test_reconnect_after_a_dropped_connection():
     name = fresh_name()
     url = f"tpsim://{name}?time_factor={TIME_FACTOR}&faults=drop@1"
@@ -305,3 +335,4 @@ def test_positions_read_back_during_a_move_reach_the_callback(dialect):
     assert np.any((along > 0.05) & (along < 0.95))
     assert np.all(np.diff(along) >= -1e-9) and np.all(along <= 1 + 1e-6)
     assert np.allclose(seen[-1], final)
+
