@@ -15,7 +15,8 @@ sometimes gives nearly collinear points and badly conditioned plane fits).
 --motors DIR/motors.csv --nominal DIR/nominal.json`` then has a truth to be
 compared with.
 
-Effects beyond the geometry (engine/simulate/twin_effects.py), drawn from the seed at
+Effects beyond the geometry (engine/simulate/twin_effects.py, the twin made by
+``usecases.simulated_campaign.simulation_twin``), drawn from the seed at
 its default magnitudes, their truth in truth.json (``twin_drives``,
 ``twin_load``, ``twin_drift``): ``--drive-errors`` (scale 0.15 %, lead error
 1.5-3 um at ``--screw-pitch`` (default 5 mm), backlash 4-8 um; the motors
@@ -34,9 +35,9 @@ import numpy as np
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.atomic import all_or_none
 from ThreePlanesWorkbench.cli.calibrate import parse_gravity
-from ThreePlanesWorkbench.engine.simulate import twin_effects as effects
 from ThreePlanesWorkbench.usecases.outputs import check_output_folder
-from ThreePlanesWorkbench.usecases.simulated_campaign import (CAMPAIGN_FILES,
+from ThreePlanesWorkbench.usecases.simulated_campaign import (CAMPAIGN_FILES, campaign_motors,
+                                                             simulation_twin,
                                                              write_simulated_campaign)
 
 
@@ -126,24 +127,11 @@ def run(args, diagnostics):
     if args.screw_pitch <= 0:
         raise InputError(f"--screw-pitch {args.screw_pitch:g}: must be positive")
     gravity = np.array(parse_gravity(args.gravity))
-    rng = np.random.default_rng([args.seed, 15])   # the effects' own stream: same geometry
-    twin = effects.make_effects_twin(
-        seed=args.seed, noise_um=args.noise_um, points_per_plane=args.points_per_plane,
-        layout=args.layout,
-        drives=effects.random_drives(rng, pitch_mm=args.screw_pitch) if args.drive_errors
-        else None,
-        load=effects.random_load(rng, weight_n=args.load_n, gravity=gravity) if args.load_n
-        else None,
-        drift=effects.random_drift(rng, args.drift_um) if args.drift_um else None)
-    try:
-        h = twin.calibration_motors(args.poses, args.translation, args.rotation)
-    except ValueError as exc:
-        raise InputError(str(exc)) from None
-    if args.repeat_home:
-        rows = [h[:1]]
-        for start in range(1, len(h), args.repeat_home):
-            rows += [h[start:start + args.repeat_home], np.zeros((1, 6))]
-        h = np.vstack(rows)
+    twin = simulation_twin(args.seed, args.noise_um, args.points_per_plane, args.layout,
+                           drive_errors=args.drive_errors, screw_pitch_mm=args.screw_pitch,
+                           load_n=args.load_n, gravity=gravity, drift_um=args.drift_um)
+    h = campaign_motors(twin, args.poses, args.translation, args.rotation,
+                        repeat_home=args.repeat_home)
     total = len(h) * 3 * args.points_per_plane
     if args.outliers > total:
         raise InputError(f"--outliers {args.outliers}: must be between 0 and {total} "

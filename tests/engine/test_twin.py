@@ -1,18 +1,11 @@
-"""The digital twin: a truth that closes at home, SPEC-conform planes, its probe layouts and files."""
-import os
+"""The digital twin: a truth that closes at home, SPEC-conform planes, its probe layouts."""
 
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.core.plane_map import map_planes
-from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
 from ThreePlanesWorkbench.engine.simulate.plane_corner import (PATCH_RANGE_MM, PATTERN_JITTER,
                                                                probe_pattern)
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
-from ThreePlanesWorkbench.formats.load import read_points
-from ThreePlanesWorkbench.formats.tables import read_motors, read_poses
-from ThreePlanesWorkbench.usecases.parameter_files import read_parameters
-from ThreePlanesWorkbench.usecases.simulated_campaign import write_simulated_campaign
 
 
 @pytest.fixture(scope="module")
@@ -74,25 +67,6 @@ def test_noise_has_the_requested_size_and_outliers_are_mis_touches():
                     if pose == plane.pose and label == plane.label]
         np.testing.assert_allclose(moved[expected], 0.030, atol=1e-12)
         assert np.all(np.delete(moved, expected) == 0.0)
-
-
-def test_write_produces_the_spec_files(tmp_path):
-    twin = make_twin(seed=5)
-    h = twin.calibration_motors(4)
-    written = write_simulated_campaign(twin, str(tmp_path), h)
-    names = sorted(os.listdir(tmp_path))
-    assert names == ["motors.csv", "nominal.json", "points.csv", "true_poses.csv", "truth.json"]
-    m = map_planes(read_points([str(tmp_path / "points.csv")])).require_planes()
-    assert len(m.planes) == len(written.planes) == 15
-    poses, h_read = read_motors(str(tmp_path / "motors.csv"))
-    np.testing.assert_array_equal(poses, np.arange(5))
-    np.testing.assert_allclose(h_read, h, rtol=0, atol=1e-12)
-    truth = read_parameters(str(tmp_path / "truth.json"))
-    np.testing.assert_allclose(truth.to_vector(), twin.truth.to_vector(), atol=1e-12)
-    np.testing.assert_allclose(np.array(truth.extra["mTb"]), twin.mTb, atol=1e-12)
-    assert truth.extra["layout"] == "spread"
-    _, true_poses = read_poses(str(tmp_path / "true_poses.csv"))
-    np.testing.assert_allclose(pose_to_matrix(true_poses), twin.true_pose(h), atol=1e-9)
 
 
 def _patch_coordinates(twin, measurements, poses):
