@@ -54,6 +54,8 @@ IDLE_SHORT_POLLS = 3
 COMMAND_DECIMALS = 4
 #: Seconds between status polls while the homing cycle runs.
 HOMING_POLL_S = 1.0
+#: Seconds between looks, while a command waits for its ``ok``, for a feed hold sent since.
+HOLD_CHECK_S = 0.05
 #: How the refusals name what the user does about them: the command line's options.
 #: A GUI gives its own words (its fields, its buttons) in ``GrblController.remedies``.
 CLI_REMEDIES = {
@@ -92,6 +94,7 @@ class GrblController(Controller):
         # A feed hold went out alone (feed_hold): grbl holds even from Idle and reads no
         # line until the hold is flushed, so the next command completes the stop first.
         self.hold_pending = False
+        self._holds_sent = 0       # feed holds written by feed_hold (a waiting command sees one)
         self._inch_axes = np.zeros(len(self.axis_names), bool)  # reported in inches
         self._work_offset = None   # WCO (mm) when positions come as WPos
         self.remedies = dict(CLI_REMEDIES)
@@ -302,21 +305,30 @@ class GrblController(Controller):
 
     def _command(self, text, timeout=None, collect=None):
         """Send one line and wait for its ``ok``; lines before it go to ``collect`` (a list)
-        when given. A hold left by :meth:`feed_hold` is flushed first (:meth:`stop`)."""
+        when given. A hold left by :meth:`feed_hold` is flushed first (:meth:`stop`).
+
+        A feed hold written by :meth:`feed_hold` once this command has begun (a STOP from
+        another thread) may reach the controller before it reads the line (real-time
+        bytes overtake the line in its input buffer), and held it answers nothing: the
+        wait then ends at once as the stop it is (:meth:`_held`), not as a missing
+        ``ok``. A wait that times out with no feed hold sent stays a timeout: no status
+        poll delays the stop of a controller gone silent."""
+        holds = self._holds_sent
         self._complete_hold()
         self.link.send_line(text)
         limit = timeout or self.reply_timeout
         deadline = time.monotonic() + limit
         while True:
+            if self._holds_sent != holds:
+                raise self._held(text, "a feed hold was sent meanwhile")
             remaining = deadline - time.monotonic()
             if remaining <= 0:
                 raise ControllerTimeout(f"{self.link.name}: no 'ok' to {text!r} within "
                                         f"{limit:g} s")
             try:
-                line = self.link.readline(remaining)
+                line = self.link.readline(min(remaining, HOLD_CHECK_S))
             except ControllerTimeout:
-                raise ControllerTimeout(f"{self.link.name}: no 'ok' to {text!r} within "
-                                        f"{limit:g} s") from None
+                continue
             if line == "ok":
                 return
             if line.startswith("error:"):
@@ -327,6 +339,12 @@ class GrblController(Controller):
                 collect.append(line)
                 continue
             self._other_line(line, f" (while waiting for 'ok' to {text!r})")
+
+    def _held(self, text, why):
+        """The fault of a command the controller held before answering (the caller's
+        stop, ``move_and_wait``'s, completes it): a state, as a hold during a move."""
+        return ControllerStateError(f"{self.link.name}: the controller went to Hold before "
+                                    f"answering {text!r} ({why}); held, it reads no line")
 
     def _status_line(self, banner_ok=False):
         """Send ``?`` and return its report; one re-poll when the first is not answered."""
@@ -505,8 +523,12 @@ class GrblController(Controller):
         the thread polling a move sees the hold and completes the stop. grbl and grblHAL
         hold from Idle too (``Hold:0``) and then read no line until the hold is flushed, so
         the next command, on whichever thread sends it, completes the stop first."""
-        self.hold_pending = True
+        # In this order, whatever a command on another thread does in between: it either
+        # finds the hold pending and completes it after this ``!``, or sees the count
+        # change while it waits (``_command``).
         self.link.write(b"!", note=f"! ({note})")
+        self.hold_pending = True
+        self._holds_sent += 1
 
     def _complete_hold(self):
         if self.hold_pending:

@@ -263,6 +263,50 @@ def test_a_stop_between_moves_is_completed_by_the_next_command(twin, simulators)
         controller.close()
 
 
+def test_a_stop_just_before_a_move_line_ends_the_run_stopped_not_on_a_timeout(
+        tmp_path, twin, plan, simulators):
+    """The panel's STOP landing after the run's move to pose 2 has begun and before its
+    line is written (forced: the link presses it, on another thread, waited for): grbl
+    holds from Idle before it reads the line and never answers it. The run ends STOPPED
+    at once, as a STOP during the move does (not a fault on a missing 'ok' after the
+    reply timeout), the stop completed, nothing moved; the same session's next run
+    records the rest."""
+    controller = connect(simulators, "drive-stop-before-line")
+    sim = sim_module.named("drive-stop-before-line")
+    journal = drive.start_journal(str(tmp_path / "j.jsonl"), header(twin, plan), controller)
+    session = DriveSession(journal, controller, TwinSource(twin))
+    send_line, moves, pressed = controller.link.send_line, [], []
+
+    def send(text, *args, **kwargs):
+        if " G1 " in text:
+            moves.append(text)
+            if len(moves) == 3:                   # pose 2's move: the STOP lands now
+                button = threading.Thread(
+                    target=lambda: pressed.append(session.stop("STOP button")))
+                button.start()
+                button.join()
+                pressed.append(time.monotonic())
+        return send_line(text, *args, **kwargs)
+    controller.link.send_line = send
+    try:
+        result = session.run()
+        elapsed = time.monotonic() - pressed.pop()
+        assert pressed == [True]
+        assert (result.state, result.pose, result.recorded) == (STOPPED, 2, 2)
+        assert "a feed hold was sent meanwhile" in str(result.fault)
+        assert elapsed < controller.reply_timeout
+        assert sim.state == "Idle" and not controller.hold_pending
+        np.testing.assert_allclose(result.h_known, journal.recorded()[1]["h_read"],
+                                   atol=1e-3)                       # nothing moved
+        result = session.run()
+        assert (result.state, result.recorded) == (DONE, POSES - 2)
+    finally:
+        session.close()
+        controller.close()
+    assert story(journal.path) == ["pose0", "pose1", "fault2"] + \
+        [f"pose{n}" for n in range(2, POSES)]
+
+
 def test_a_hold_from_idle_takes_no_line_until_resumed_or_reset():
     """The simulator as grbl 1.1 and grblHAL (measured on its firmware): ``!`` in Idle
     holds (Hold:0); a line sent then is not read (no ok) until ``~`` reads it, and a

@@ -49,7 +49,7 @@ from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.formats.tables import write_poses
 from ThreePlanesWorkbench.motion.dialects import open_controller
-from ThreePlanesWorkbench.motion.faults import ControllerTimeout
+from ThreePlanesWorkbench.motion.faults import ControllerStateError, ControllerTimeout
 from ThreePlanesWorkbench.motion.grbl_replies import ALARM_TEXT, ERROR_TEXT, is_banner
 from ThreePlanesWorkbench.motion.cmm import TwinSource
 from ThreePlanesWorkbench.motion.journal import Journal
@@ -544,7 +544,7 @@ def test_stop_while_measuring_leaves_the_firmware_ready_for_the_next_run(tmp_pat
     assert sorted(recorded) == [0, 1, 2]
 
 
-# -- 8: a controller found holding at connection ------------------------------------------
+# -- 8: a controller found holding; a STOP just before a move line ------------------------
 def realtime_reply(firmware, data, until):
     """Write the real-time bytes ``data`` on a port of its own (another program) and
     return what the firmware answers, up to the line containing ``until``."""
@@ -594,3 +594,47 @@ def test_a_firmware_found_holding_is_flushed_by_its_stop_and_stays_homed(tmp_pat
     assert traffic.index("^Y") < traffic.index("> $I")
     assert report.startswith("<Idle|") and "|H:1|" in report      # still homed
 
+
+def test_a_stop_just_before_a_move_line_ends_as_a_stop_on_the_firmware(tmp_path):
+    """The STOP's ``!`` overtakes the move line in grblHAL's input (it reads lines at
+    about 50 bytes/s, real-time bytes at once), which holds from Idle and never answers
+    the line: the command's wait ends as a hold well within the 10 s reply timeout, the
+    stop is completed with Ctrl-Y (the held line dropped, nothing moved), and the next
+    move reaches its target."""
+    binary, why = build_simulator()
+    if binary is None:
+        pytest.skip(f"grblHAL simulator not built: {why}")
+    target = np.array([0.5, -0.5, 1.0, -1.0, 0.25, 0.75])
+    log = io.StringIO()
+    pressed = []
+    with GrblHalFirmware(binary, str(tmp_path / "firmware")) as firmware:
+        firmware.start()
+        controller = open_controller(firmware.path, log=TrafficLog(log), reply_timeout=10.0,
+                                     poll_interval=0.1)
+        send_line = controller.link.send_line
+
+        def send(text, *args, **kwargs):
+            if " G1 " in text and not pressed:  # STOP from another thread, waited for
+                button = threading.Thread(
+                    target=lambda: pressed.append(controller.feed_hold("STOP")))
+                button.start()
+                button.join()
+            return send_line(text, *args, **kwargs)
+        controller.link.send_line = send
+        try:
+            start = time.monotonic()
+            with pytest.raises(ControllerStateError) as info:
+                controller.move_and_wait(target, 500.0, timeout=30.0)
+            elapsed = time.monotonic() - start
+            state, h_stopped = controller.status()
+            h = controller.move_and_wait(target, 500.0, timeout=30.0)
+        finally:
+            controller.close()
+    traffic = log.getvalue()
+    assert pressed == [None]
+    assert "a feed hold was sent meanwhile" in str(info.value) and info.value.stop_sent
+    assert elapsed < 10.0
+    stop = traffic.partition("> ! (STOP)")[2]
+    assert "<Hold:0|" in stop and "^Y" in stop.partition("<Hold:0|")[2]
+    assert state == "Idle" and np.allclose(h_stopped, 0.0)           # nothing moved
+    assert np.allclose(h, target, atol=resolution(250))

@@ -6,6 +6,7 @@ HLT) must have been sent whenever the link was still alive.
 """
 import io
 import itertools
+import threading
 import re
 import time
 
@@ -15,8 +16,8 @@ import pytest
 from ThreePlanesWorkbench.motion import simulator as sim_module
 from ThreePlanesWorkbench.motion.controller import DryRunController
 from ThreePlanesWorkbench.motion.faults import (ConnectionLost, ControllerAlarm,
-                                                ControllerErrorReply, ControllerTimeout,
-                                                GarbledReply)
+                                                ControllerErrorReply, ControllerStateError,
+                                                ControllerTimeout, GarbledReply)
 from ThreePlanesWorkbench.motion.serial_link import TrafficLog
 from ThreePlanesWorkbench.motion.dialects import open_controller
 from ThreePlanesWorkbench.motion.gcs import GcsController
@@ -336,3 +337,42 @@ def test_positions_read_back_during_a_move_reach_the_callback(dialect):
     assert np.all(np.diff(along) >= -1e-9) and np.all(along <= 1 + 1e-6)
     assert np.allclose(seen[-1], final)
 
+
+def press_stop_before_the_move_line(controller, log):
+    """Make the link press STOP (``feed_hold`` on another thread, waited for) after the
+    command has begun and before its move line is written: the interleaving of a STOP
+    that lands between completing a pending hold and sending the line, forced."""
+    send_line = controller.link.send_line
+
+    def send(text, *args, **kwargs):
+        if " G1 " in text and not log:
+            button = threading.Thread(target=lambda: log.append(controller.feed_hold("STOP")))
+            button.start()
+            button.join()
+        return send_line(text, *args, **kwargs)
+    controller.link.send_line = send
+
+
+@pytest.mark.parametrize("transport", ["url", "pty"])
+def test_a_stop_landing_just_before_the_move_line_ends_as_a_stop(rig_factory, transport):
+    """The ``!`` reaches grbl before the move line, so grbl holds from Idle and never
+    answers the line: the wait sees the feed hold sent meanwhile and ends at once as a
+    hold (not "no 'ok' within" the reply timeout), the stop completed (Ctrl-X after the
+    hold), nothing moved; the next move runs."""
+    rig = rig_factory(transport, "grbl", reply_timeout=5.0)
+    pressed = []
+    press_stop_before_the_move_line(rig.controller, pressed)
+    start = time.monotonic()
+    with pytest.raises(ControllerStateError) as info:
+        rig.controller.move_and_wait(TARGET, 600.0, timeout=5.0)
+    elapsed = time.monotonic() - start
+    assert pressed == [None]
+    assert "went to hold before answering 'g90 g53 g1" in str(info.value).lower()
+    assert "a feed hold was sent meanwhile" in str(info.value)
+    assert info.value.stop_sent and elapsed < rig.controller.reply_timeout
+    assert wait_for(lambda: rig.sim.state == "Idle") and np.allclose(rig.sim.position(), 0)
+    received = rig.sim.received
+    move = next(k for k, line in enumerate(received) if " G1 " in line)
+    assert received.index("!") < move < received.index("\x18")
+    assert not rig.controller.hold_pending
+    assert np.allclose(rig.controller.move_and_wait(TARGET, 6000.0, 5.0), TARGET, atol=6e-4)
