@@ -319,13 +319,16 @@ class CalibratePanel:
     def show_results_view(self):
         """Open the results view of the calibration just run (not kept yet)."""
         # Late on purpose: the view brings matplotlib (a second to load), needed only here.
-        from ThreePlanesWorkbench.gui.results_tabs import content_of_calibration, show_results
+        from ThreePlanesWorkbench.gui.results_tabs import show_results
+        from ThreePlanesWorkbench.usecases.results_content import calibration_content
         if not self.outcome:
             return None
         title = f"{self.session.Label if self.session else 'calibration'}, not kept yet " \
                 f"({self.outcome['result'].method})"
-        content = content_of_calibration(title, self.job.inputs[0], self.outcome["result"],
-                                         self.outcome["errors"], self.outcome["warnings"])
+        content = calibration_content(title, self.job.inputs[0], self.outcome["result"],
+                                      self.outcome["errors"], preferences.length_unit(),
+                                      preferences.angle_unit_in_words(),
+                                      self.outcome["warnings"])
         self.results_view = show_results(content, document=self.doc.Name)
         return self.results_view
 

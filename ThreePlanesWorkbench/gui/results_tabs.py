@@ -20,7 +20,6 @@ from ThreePlanesWorkbench.document.results_view_data import result_content
 from ThreePlanesWorkbench.gui import preferences
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.results_view import ResultsView
-from ThreePlanesWorkbench.usecases.results_content import results_content
 
 
 def mdi_area():
@@ -154,17 +153,3 @@ def show_result(result):
     return show_results(content, key=(result.Document.Name, result.Name),
                         stale=getattr(result, "StaleBecause", ""))
 
-
-def content_of_calibration(title, nominal, calibration, errors, warnings=()):
-    """The ``ResultsContent`` of a calibration not kept yet (the Calibrate panel's):
-    ``calibration`` a ``CalibrationResult``, ``errors`` its ``calibration_pose_errors``,
-    ``warnings`` the texts of its diagnostics."""
-    return results_content(title=title, nominal=nominal, identified=calibration.params,
-                           std=calibration.std, before=errors["before"],
-                           after=errors["after"], pose_numbers=errors["pose_numbers"],
-                           pose_label="calibration pose",
-                           identifiability=calibration.identifiability,
-                           statistics=calibration.statistics, h=calibration.h,
-                           length_unit=preferences.length_unit(),
-                           angle_unit=preferences.angle_unit_in_words(),
-                           warnings=warnings)

@@ -3,7 +3,8 @@ the identifiability report in plain words with the poses that would help.
 
 :func:`results_content` takes a calibration's numbers (as computed, or as read
 back from a saved Result: nothing here needs the calibration's objects) and
-returns a :class:`ResultsContent` of texts and tables the GUI only lays out.
+returns a :class:`ResultsContent` of texts and tables the GUI only lays out;
+:func:`calibration_content` those of a calibration just run, not kept yet.
 
 - Table I: per parameter its symbol (the paper's ``P4x``), what it is, its unit,
   nominal, identified, identified - nominal and the standard deviation. The joint
@@ -130,6 +131,22 @@ def results_content(title, nominal, identified, std, before, after, pose_numbers
             for name, b, a in verifications])
 
 
+def calibration_content(title, nominal, calibration, errors, length_unit, angle_unit,
+                        warnings=()):
+    """The :class:`ResultsContent` of a calibration not kept yet (the Calibrate panel's):
+    ``calibration`` a ``CalibrationResult``, ``errors`` its ``calibration_pose_errors``,
+    ``length_unit``, ``angle_unit`` (name, factor from mm / from degrees) those Table II
+    is shown in, ``warnings`` the texts of its diagnostics."""
+    return results_content(title=title, nominal=nominal, identified=calibration.params,
+                           std=calibration.std, before=errors["before"],
+                           after=errors["after"], pose_numbers=errors["pose_numbers"],
+                           pose_label="calibration pose",
+                           identifiability=calibration.identifiability,
+                           statistics=calibration.statistics, h=calibration.h,
+                           length_unit=length_unit, angle_unit=angle_unit,
+                           warnings=warnings)
+
+
 IN_SAMPLE_NOTE = ("Fit at the calibration poses (in-sample), not a verification: RMS of "
                   "measured minus predicted pose at the poses the parameters were fitted to "
                   "(pre: nominal, post: identified). It looks good even when the calibration "
@@ -230,5 +247,6 @@ def _fixed(value, decimals, sign=False):
     return text
 
 
-__all__ = ["ResultsContent", "Figure", "results_content", "table_one_view_cells",
+__all__ = ["ResultsContent", "Figure", "results_content", "calibration_content",
+           "table_one_view_cells",
            "table_two_view_cells", "model_term_cells", "TABLE_ONE_HEADER", "FIGURE_DPI"]

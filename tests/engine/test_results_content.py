@@ -158,3 +158,31 @@ def test_a_calibration_of_translations_only_is_told_to_turn_the_platform(twin):
     assert "At the nominal geometry these poses leave 18 combinations undetermined" in text
     assert "Turning the platform (about X, Y, Z) is what these poses lack" in text
     assert "translation along" not in text
+
+
+def test_a_calibration_not_kept_yet_is_shown_in_the_units_given(twin):
+    # The Calibrate panel's content: a calibration on the twin's measured probe points,
+    # its fit errors, and the units the GUI's preferences give (mm and degrees here).
+    from ThreePlanesWorkbench.core.diagnostics import Diagnostics
+    from ThreePlanesWorkbench.engine.calibrate.model_calibration import calibrate_model
+    from ThreePlanesWorkbench.usecases.calibration_pose_errors import calibration_pose_errors
+    h = np.vstack([np.zeros((1, 6)), twin.motors_for(random_poses(11, 10))])
+    result = calibrate_model(twin.nominal, twin.measure(h), (np.arange(len(h)), h),
+                             diagnostics=Diagnostics())
+    errors = calibration_pose_errors(twin.nominal, result)
+    content = rc.calibration_content("Session, not kept yet", twin.nominal, result, errors,
+                                     ("mm", 1.0), ("deg", 1.0), warnings=["a warning"])
+    assert content.title == "Session, not kept yet" and content.warnings == ["a warning"]
+    assert content.table_one[1:61] == rc.table_one_view_cells(twin.nominal, result.params,
+                                                              result.std)[1:]
+    before = np.asarray(errors["before"]).reshape(-1, 6)   # um and arc-minutes
+    after = np.asarray(errors["after"]).reshape(-1, 6)
+    x_rms = [np.sqrt(np.mean(e[:, 0] ** 2)) / 1000 for e in (before, after)]   # mm
+    phi_rms = [np.sqrt(np.mean(e[:, 3] ** 2)) / 60 for e in (before, after)]   # deg
+    assert content.table_two[1][:4] == ["x", "mm", f"{x_rms[0]:.4f}", f"{x_rms[1]:.4f}"]
+    assert content.table_two[4][:4] == ["phi", "deg", f"{phi_rms[0]:.4f}", f"{phi_rms[1]:.4f}"]
+    assert content.table_two_note == rc.IN_SAMPLE_NOTE
+    assert " mm, angle " in content.summary and content.summary.endswith(
+        " deg (nominal -> identified).")
+    assert content.advice is not None   # the poses' displacements came with the calibration
+    assert content.advice.unknowns == 57
