@@ -25,8 +25,7 @@ from PySide import QtGui
 
 from ThreePlanesWorkbench.document import calibration_sessions
 from ThreePlanesWorkbench.gui import preferences, robot_form
-from ThreePlanesWorkbench.gui.robot_controller import (SIMULATOR_LABEL, SIMULATOR_URL,
-                                                       ControllerJobs)
+from ThreePlanesWorkbench.gui.robot_controller import ControllerJobs
 from ThreePlanesWorkbench.gui.robot_plan import PlanJobs
 from ThreePlanesWorkbench.gui.robot_recorded import RecordedPoses
 from ThreePlanesWorkbench.gui.robot_session import SessionJobs
@@ -35,7 +34,7 @@ from ThreePlanesWorkbench.gui.worker import TaskWorker
 from ThreePlanesWorkbench.motion.safety import MotionLimits
 from ThreePlanesWorkbench.usecases import session_files
 
-__all__ = ["DriveRobotPanel", "SIMULATOR_LABEL", "SIMULATOR_URL"]
+__all__ = ["DriveRobotPanel"]
 
 #: The journal used with each open document in this FreeCAD run (by document Uid): the
 #: next panel on the same document starts from it, so that it can be resumed.

@@ -286,7 +286,7 @@ class TestRobotPanelSessions(DriveRobotPanelCase, unittest.TestCase):
 
     # -- the panel's width; measurements replaced -------------------------------------
     def test_the_panel_fits_the_default_combo_view_width(self):
-        from ThreePlanesWorkbench.gui.panel_robot import SIMULATOR_LABEL
+        from ThreePlanesWorkbench.gui.robot_controller import SIMULATOR_LABEL
         panel = self.open_panel()
         # the port list's own simulator entry (a typed URL is longer than any field)
         self.assertEqual(panel.port_combo.currentText(), SIMULATOR_LABEL)
