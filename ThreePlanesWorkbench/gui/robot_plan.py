@@ -4,8 +4,8 @@
 poses within the workspace limits of its fields (translation mm, rotation deg,
 maximum condition number, as ``plan --translation/--rotation/--max-condition``)
 and the nominal's strokes, by its criterion (I or D, ``plan --criterion``), as
-a job of the panel's worker (the planner takes seconds; ``usecases.poses_plan``
-plans and words the outcome), and writes them as
+a job of the panel's worker (the planner takes seconds; ``usecases.plan`` plans
+and writes, ``usecases.plan_prediction_words`` words the outcome), and writes them as
 the SPEC poses CSV next to the journal (``usecases.session_files`` says where,
 never over a session's record). The fields start from the workbench
 preferences and store what was planned with.
@@ -16,7 +16,8 @@ from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.formats.output_paths import check_writable
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE
 from ThreePlanesWorkbench.usecases import session_files
-from ThreePlanesWorkbench.usecases.poses_plan import plan_poses_file, predicted_error_words
+from ThreePlanesWorkbench.usecases.plan import plan_poses_to_files
+from ThreePlanesWorkbench.usecases.plan_prediction_words import predicted_error_words
 
 
 class PlanJobs:
@@ -67,7 +68,8 @@ class PlanJobs:
         def job(report):
             def progress(fraction, message):
                 report("progress", (fraction, f"Planning {count} poses: {message}"))
-            plan = plan_poses_file(nominal, count, limits, path, criterion, progress)
+            plan, _ = plan_poses_to_files(nominal, count, limits, path, criterion=criterion,
+                                          progress=progress)
             error, bounded = predicted_error_words(plan, count)
             report("planned", (path, f"{count} poses planned ({plan.criterion}-optimal) "
                                      f"{within} into {path}; {error}.{moved}", bounded,

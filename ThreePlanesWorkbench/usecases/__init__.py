@@ -9,7 +9,9 @@ their input, call one, and show what it returns.
                          checked before the work, all outputs or none
 - :mod:`.campaign`       read a campaign's probe points; calibrate a campaign
 - :mod:`.calibration_summary` a calibration's outcome in one line
-- :mod:`.plan`           plan measurement poses to files
+- :mod:`.plan`           plan measurement poses to files (the plan command's, the
+                         Drive the robot panel's); :mod:`.plan_prediction_words`
+                         what a plan predicts in the panel's words
 - :mod:`.verify`         the paper's verification from measured points
 - :mod:`.session`        plan a session from files; export a session journal
 - :mod:`.calibration_pose_errors` a calibration's fit residuals at its own poses

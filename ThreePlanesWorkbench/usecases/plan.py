@@ -1,4 +1,11 @@
-"""Plan the poses of a calibration campaign and write them as the SPEC's files."""
+"""Plan the poses of a calibration campaign and write them as the SPEC's files.
+
+:func:`plan_poses_to_files` plans for a nominal in memory within limits given and
+writes the poses (and their motor displacements) all or none: the Drive the robot
+panel's plan. :func:`plan_to_files` is the ``plan`` command's: the nominal from its
+file, the limits from its options, every option checked (its messages name them),
+and what no plan can overcome told as diagnostics.
+"""
 
 import functools
 
@@ -66,6 +73,46 @@ def plan_to_files(nominal, count, out, motors_out=None,
     if count - 1 > candidates:
         raise InputError(f"--count {count} needs at least {count - 1} candidates, "
                          f"not --candidates {candidates}")
+    plan, drive = plan_poses_to_files(params, count, limits, out, motors_out, seed=seed,
+                                      candidates=candidates, random_plans=random_plans,
+                                      criterion=criterion, noise_um=noise_um,
+                                      points_per_plane=points_per_plane, model=model,
+                                      screw_pitch_mm=screw_pitch_mm, harmonics=harmonics,
+                                      progress=progress)
+    if plan.identifiable < plan.unknowns:
+        diagnostics.warn(f"poses within these limits determine only {plan.identifiable} "
+                         f"independent combinations of the {plan.unknowns} unknowns: the "
+                         f"calibration will not correct poses outside the limits (widen "
+                         f"--translation/--rotation)")
+    if not np.isfinite(plan.predicted.position_rms_mm):
+        diagnostics.warn(f"{count} poses cannot determine every combination the limits allow; "
+                         f"plan more poses")
+    if drive is not None and drive.report.rank < drive.report.unknowns:
+        shown = "; ".join(u["phrase"] for u in drive.report.unresolved[:3])
+        diagnostics.warn(f"these poses leave {drive.report.unknowns - drive.report.rank} "
+                         f"combination(s) of the drive model undetermined: {shown}; plan more "
+                         f"poses or widen the limits")
+    return plan, drive
+
+
+def plan_poses_to_files(params, count, limits, out, motors_out=None, seed=0,
+                        candidates=workspace.DEFAULT_CANDIDATES, random_plans=0,
+                        criterion=planning.DEFAULT_CRITERION, noise_um=1.0, points_per_plane=4,
+                        model="geometric", screw_pitch_mm=None, harmonics=1, progress=None):
+    """Plan ``count`` poses (home first) for the RobotParameters ``params`` within the
+    ``WorkspaceLimits`` ``limits`` and write them to ``out`` (the SPEC's poses CSV),
+    their nominal motor displacements to ``motors_out`` (optional): both or neither.
+
+    ``seed`` seeds the random candidates (``candidates`` of them): the same inputs give
+    the same plan. ``random_plans`` random plans of as many poses are predicted for
+    comparison (none by default); ``criterion`` "I" or "D"; ``noise_um`` and
+    ``points_per_plane`` are the CMM's for the predicted error. With ``model`` "drive"
+    (``screw_pitch_mm``, ``harmonics``) the poses are ordered for the backlash
+    (``engine.plan.drive_planning``) and written in that order. ``progress(fraction,
+    message)`` as the planner calls it. Returns ``(plan, drive)``: the
+    :class:`~ThreePlanesWorkbench.engine.plan.planning.Plan` and the drive ordering (None
+    for the geometric model).
+    """
     jacobian = functools.partial(full_method_jacobian, noise_um=noise_um,
                                  points_per_plane=points_per_plane)
     rng = np.random.default_rng(seed)
@@ -83,17 +130,4 @@ def plan_to_files(nominal, count, out, motors_out=None,
         write_poses(out, pose_numbers, poses)
         if motors_out:
             write_motors(motors_out, pose_numbers, h)
-    if plan.identifiable < plan.unknowns:
-        diagnostics.warn(f"poses within these limits determine only {plan.identifiable} "
-                         f"independent combinations of the {plan.unknowns} unknowns: the "
-                         f"calibration will not correct poses outside the limits (widen "
-                         f"--translation/--rotation)")
-    if not np.isfinite(plan.predicted.position_rms_mm):
-        diagnostics.warn(f"{count} poses cannot determine every combination the limits allow; "
-                         f"plan more poses")
-    if drive is not None and drive.report.rank < drive.report.unknowns:
-        shown = "; ".join(u["phrase"] for u in drive.report.unresolved[:3])
-        diagnostics.warn(f"these poses leave {drive.report.unknowns - drive.report.rank} "
-                         f"combination(s) of the drive model undetermined: {shown}; plan more "
-                         f"poses or widen the limits")
     return plan, drive

@@ -1,10 +1,8 @@
-"""The Drive the robot panel's plan: K poses for a nominal held in memory, written as the
-SPEC's poses CSV (home first), and what they predict for the calibration, in words.
+"""What a plan predicts for the calibration, in the Drive the robot panel's words.
 
-The planner is ``engine.plan.planning.plan_poses`` with the default CMM (1 um, four
-points a plane) and a fixed seed, so that the same inputs give the same plan; the
-``plan`` command plans from a nominal file with every option (``usecases.plan``).
-Poses in mm and degrees, errors in um and arc minutes.
+The panel plans through ``usecases.plan.plan_poses_to_files`` (the ``plan`` command
+through ``usecases.plan.plan_to_files``, which words the same limits as warnings
+naming its options). Errors in um and arc minutes.
 """
 
 import numpy as np
@@ -12,22 +10,6 @@ import numpy as np
 from ThreePlanesWorkbench.core.units import ARCMIN_PER_RAD
 from ThreePlanesWorkbench.engine.identify.identifiability import (EQUATIONS_PER_POSE,
                                                                   more_poses_needed)
-from ThreePlanesWorkbench.engine.plan import planning
-from ThreePlanesWorkbench.formats.tables import write_poses
-
-#: Seed of the planner's random candidates: the same panel inputs give the same plan.
-PLAN_SEED = 0
-
-
-def plan_poses_file(nominal, count, limits, path, criterion, progress=None):
-    """Plan ``count`` poses (home first) for the RobotParameters ``nominal`` within the
-    ``WorkspaceLimits`` ``limits`` by ``criterion`` ("I" or "D"), write them to ``path``
-    and return the ``Plan``; ``progress(fraction, message)`` as the planner calls it."""
-    plan = planning.plan_poses(nominal, count, limits,
-                               rng=np.random.default_rng(PLAN_SEED),
-                               random_plans=0, progress=progress, criterion=criterion)
-    write_poses(path, np.arange(count), plan.poses)  # home first, as planned
-    return plan
 
 
 def predicted_error_words(plan, count):
