@@ -81,8 +81,9 @@ def test_a_folder_s_skipped_files_are_a_note_not_a_warning(tmp_path):
     mine = Diagnostics()
     gathering(mine).note("left out", file="f")
     assert mine == [Diagnostic("left out", file="f", kind=NOTE)]
-    with pytest.warns(ThreePlanesWarning, match="skipped 1 entry"):
+    with pytest.warns(ThreePlanesWarning) as issued:
         read_points(str(folder))
+    assert [str(w.message) for w in issued] == found.messages()  # the note and the warning
 
 
 def test_two_threads_each_get_only_their_own_diagnostics(tmp_path):

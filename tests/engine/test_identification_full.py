@@ -11,7 +11,7 @@ from ThreePlanesWorkbench.engine.identify.rejection import RESIDUAL_FLOOR_MM
 from ThreePlanesWorkbench.engine.identify.unknowns import UNKNOWNS, plane_angles
 from ThreePlanesWorkbench.engine.robot.kinematics import forward_kinematics
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
-from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
+from ThreePlanesWorkbench.core.diagnostics import Diagnostics, ThreePlanesWarning
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 
@@ -221,8 +221,9 @@ def test_data_that_do_not_belong_together_are_refused_or_warned():
         fit(twin, m, shuffled)
     # A 2% gain error of every motor is outside the geometric model (|u| = 1): the fit
     # still runs, and says that the points fit their planes much better than the model.
-    with pytest.warns(ThreePlanesWarning, match="errors the geometric model lacks"):
-        result = fit(twin, m, 1.02 * h, reject_sigma=np.inf)
+    found = Diagnostics()
+    result = fit(twin, m, 1.02 * h, reject_sigma=np.inf, diagnostics=found)
+    assert any("errors the geometric model lacks" in text for text in found.messages())
     assert result.sigma > 3 * result.flatness_sigma
 
 
@@ -248,7 +249,8 @@ def test_poses_that_move_one_motor_only_fit_with_a_rank_warning():
     twin = make_twin(seed=3)
     h = np.zeros((13, 6))
     h[1:, 0] = np.random.default_rng(0).uniform(-20.0, 20.0, 12)
-    with pytest.warns(ThreePlanesWarning, match="only 44 of 57 combinations"):
-        result = fit(twin, twin.measure(h), h)
+    found = Diagnostics()
+    result = fit(twin, twin.measure(h), h, diagnostics=found)
+    assert any("only 44 of 57 combinations" in text for text in found.messages())
     assert result.rank == 44
     assert result.rms < 1.5e-3  # the twin's 1 um noise
