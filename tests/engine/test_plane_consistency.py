@@ -14,7 +14,6 @@ from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.engine.calibrate.calibration import calibrate
 from ThreePlanesWorkbench.engine.measure.campaign_frames import measured_frames
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
-from ThreePlanesWorkbench.formats.tables import write_motors
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 

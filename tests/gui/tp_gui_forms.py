@@ -3,7 +3,7 @@ binding holds a wrapper of another type at its address (gui/forms.find_widget)."
 import os
 import unittest
 
-from PySide import QtCore, QtGui
+from PySide import QtGui
 
 from tpgui_helpers import events
 
