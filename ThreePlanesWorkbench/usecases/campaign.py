@@ -1,4 +1,4 @@
-"""A measurement campaign: its probe points read, and the robot calibrated from them."""
+"""A campaign calibrated: the robot identified from its files, and the result written."""
 
 from ThreePlanesWorkbench.core.diagnostics import gathering
 from ThreePlanesWorkbench.core.errors import InputError
