@@ -329,10 +329,6 @@ def _helps(candidate, advice):
         gain >= 0.5 * (best.smallest_after - advice.smallest_before)
 
 
-__all__ = ["identifiability_paragraphs", "combination_words", "unknown_words",
-           "precision_paragraphs", "advice_paragraphs"]
-
-
 def more_poses_text(data):
     """What the poses lack, in words ("" when they determine every unknown): how many more
     poses at least (``engine.identify.identifiability.more_poses_needed``)."""
@@ -352,3 +348,7 @@ def more_poses_text(data):
     poses = "1 more pose is" if needed == 1 else f"{needed} more poses are"
     return (f"At least {poses} needed (each pose adds {adds}), moving the links differently "
             f"from the poses measured (Drive the robot: Plan poses).")
+
+
+__all__ = ["identifiability_paragraphs", "combination_words", "unknown_words",
+           "precision_paragraphs", "advice_paragraphs", "more_poses_text"]
