@@ -9,7 +9,9 @@
   (a campaign's poses imported), :mod:`.make_result` (a calibration's Result, its
   Tables I and II in :mod:`.sheets`, stale Results), :mod:`.calibrate_session`,
   :mod:`.make_verification`; :mod:`.make_robot` below
-- :mod:`.session_contents`: what a Session holds, read for the engine; :mod:`.kinds`:
+- :mod:`.session_contents`: what a Session holds, read for the engine;
+  :mod:`.calibration_sessions`: a document's sessions found, with their measurements,
+  results and calibration inputs, for the panels and commands; :mod:`.kinds`:
   objects told and found by kind; :mod:`.result_report_data` and
   :mod:`.results_view_data`: a saved Result's report and results-view content
 - :mod:`.geometry`: containers, faces and outward normals between FreeCAD and the engine;
