@@ -1,4 +1,4 @@
-"""Units, defined once.
+"""Units and the robot's link count (``LINKS``, its six links), defined once.
 
 Every file and every pose vector ``(x, y, z, phi, theta, psi)`` is in millimetres
 and degrees; rotation vectors and angles inside the engine are in radians, where a
