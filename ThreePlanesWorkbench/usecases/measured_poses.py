@@ -9,6 +9,7 @@ are all zero; several are averaged as rotations. The ``frames`` command writes t
 
 import numpy as np
 
+from ThreePlanesWorkbench.core.diagnostics import collector
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.engine.measure.campaign_frames import frames_from_fits
 from ThreePlanesWorkbench.engine.measure.campaign_planes import measured_planes
@@ -27,8 +28,10 @@ def measured_poses(measurements, motors_file=None, absolute=False, uncertainty=F
     marks its all-zero poses as home too; ``absolute``
     gives mTp(k) instead of bTp(k); ``uncertainty`` asks for the standard uncertainties
     (mm, deg) for a probe noise ``sigma`` (mm; None: pooled from the planes' residuals),
-    warning when the noise is unknown. InputError when no pose is home.
+    warning when the noise is unknown. Diagnostics go to ``diagnostics``, or are issued as
+    ``ThreePlanesWarning`` when it is None. InputError when no pose is home.
     """
+    diagnostics = collector(diagnostics)
     fits = measured_planes(measurements, diagnostics=diagnostics)
     frames = frames_from_fits(fits, measurements, diagnostics)
     poses = list(frames)

@@ -3,7 +3,7 @@ CMM frame, with their uncertainties, and a campaign without home refused."""
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.core.diagnostics import Diagnostics
+from ThreePlanesWorkbench.core.diagnostics import Diagnostics, ThreePlanesWarning
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import Measurements
 from ThreePlanesWorkbench.engine.measure.rotations import matrix_to_pose
@@ -50,3 +50,13 @@ def test_uncertainties_come_for_each_pose_and_home_can_come_from_the_motors(camp
     poses, vectors, _ = measured_poses(no_home, motors, diagnostics=Diagnostics())
     assert poses == [1, 2, 3, 4]
     np.testing.assert_allclose(vectors[0], 0.0, atol=1e-12)
+
+
+def test_unknown_noise_is_a_warning_when_no_collector_is_given():
+    # Planes of exactly 3 points leave no residual to pool the probe noise from; with no
+    # sigma and no collector the warning must still reach the caller (as a Python warning).
+    twin = make_twin(seed=6, noise_um=0.5, points_per_plane=3)
+    measured = twin.measure(twin.calibration_motors(2))
+    with pytest.warns(ThreePlanesWarning, match="the probe noise is unknown"):
+        poses, _, u = measured_poses(measured, uncertainty=True)
+    assert poses == [0, 1, 2] and u.shape == (3, 6) and not np.any(np.isfinite(u[1:]))
