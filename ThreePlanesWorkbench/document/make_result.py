@@ -73,9 +73,9 @@ def make_result(session, calibration, nominal=None, pose_errors=None, label="Res
         obj.RmsBefore = [row[2] for row in table_two]
         obj.RmsAfter = [row[3] for row in table_two]
         obj.TableI = sheets.add_sheet(doc, "TableI", f"{obj.Label} Table I",
-                                      sheets.table_one_cells(table_one))
+                                      sheets.table_one_sheet_cells(table_one))
         obj.TableII = sheets.add_sheet(doc, "TableII", f"{obj.Label} Table II",
-                                       sheets.table_two_cells(table_two, errors["kind"]))
+                                       sheets.table_two_sheet_cells(table_two, errors["kind"]))
         obj.addObject(obj.TableI)
         obj.addObject(obj.TableII)
         session.addObject(obj)

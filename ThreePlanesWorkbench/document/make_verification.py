@@ -67,7 +67,7 @@ def make_verification(result, desired, before_points, after_points, plane_map=No
         obj.RmsBefore = [row[2] for row in rows]
         obj.RmsAfter = [row[3] for row in rows]
         obj.TableII = sheets.add_sheet(doc, "TableII", f"{obj.Label} Table II",
-                                       sheets.table_two_cells(rows, "verification poses"))
+                                       sheets.table_two_sheet_cells(rows, "verification poses"))
         obj.addObject(obj.TableII)
         if session is not None:
             session.addObject(obj)

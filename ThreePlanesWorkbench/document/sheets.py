@@ -6,8 +6,9 @@ preference, 2 by default), so a deviation of 0.0004 mm reads "0.00": such cells 
 display unit ("um": FreeCAD then shows 0.40 um) while the cell keeps its value in mm.
 Columns are 100 px wide unless set, which cut "post-calibration" and "identified -
 nominal": each column is set to the width of its widest shown text. The paper's Table I
-and Table II are laid out here as cells (:func:`table_one_cells`, :func:`table_two_cells`)
-for the sheets of a Result and a Verification (:func:`add_sheet`).
+and Table II are laid out here as cells (:func:`table_one_sheet_cells`,
+:func:`table_two_sheet_cells`) for the sheets of a Result and a Verification
+(:func:`add_sheet`).
 """
 
 import FreeCAD
@@ -102,7 +103,7 @@ def write_sheet(sheet, cells):
 
 
 # -- the paper's tables -----------------------------------------------------------------
-def table_one_cells(rows):
+def table_one_sheet_cells(rows):
     """Table I's cells from ``report.tables.table_one_rows``: per parameter nominal,
     identified (mm; u unit-free), identified - nominal and std shown in um."""
     cells = [["link", "parameter", "nominal", "identified", "identified - nominal", "std"]]
@@ -116,9 +117,9 @@ def table_one_cells(rows):
     return cells
 
 
-def table_two_cells(rows, kind):
+def table_two_sheet_cells(rows, kind):
     """Table II's cells from ``report.tables.table_two_rows`` (um, arc-minutes), with a
-    note saying the RMS is over the ``kind`` poses."""
+    note saying which poses the RMS is over: ``kind``, e.g. ``"verification poses"``."""
     cells = [["pose variable", "unit", "pre-calibration", "post-calibration"]]
     cells += [[name, "arcmin" if unit == "'" else unit, b, a] for name, unit, b, a in rows]
     cells.append([])
