@@ -10,7 +10,7 @@ import numpy as np
 
 from ThreePlanesWorkbench.core.plane_map import map_planes
 from ThreePlanesWorkbench.core.points import PLANE_NAMES
-from ThreePlanesWorkbench.engine.calibrate.pose_pairing import pair_poses
+from ThreePlanesWorkbench.engine.calibrate.pose_pairing import motors_table, pair_poses
 from ThreePlanesWorkbench.engine.measure.campaign_frames import frames_from_fits
 from ThreePlanesWorkbench.engine.measure.campaign_planes import measured_planes
 from ThreePlanesWorkbench.engine.measure.plane_labels import naming_check, naming_text
@@ -33,14 +33,6 @@ def check_import(raw, mapping, motors, motors_source, diagnostics):
     return mapped, fits
 
 
-def motor_map(motors):
-    """``{pose: h (6,)}`` of ``(poses, h (N, 6))`` motor displacements (None: none)."""
-    if motors is None:
-        return None
-    numbers, h = motors
-    return {int(p): row for p, row in zip(numbers, h)}
-
-
 def naming_problem(fits, cad_normals, motors, labels, faces_label):
     """Why the label mapping looks wrong against the CAD model's faces ("" when it fits).
 
@@ -55,7 +47,8 @@ def naming_problem(fits, cad_normals, motors, labels, faces_label):
     if not all(np.isfinite(v).all() and np.linalg.norm(v) > 0.5 for v in cad_normals.values()):
         return ""
     poses = list(fits)
-    homes = [p for p, home in zip(poses, home_poses(poses, motor_map(motors))) if home]
+    table = None if motors is None else motors_table(motors)
+    homes = [p for p, home in zip(poses, home_poses(poses, table)) if home]
     home = homes[0] if homes else poses[0]
     wrong = naming_check({n: fits[home][n].normal for n in PLANE_NAMES}, cad_normals)
     if wrong is None:

@@ -8,7 +8,7 @@ from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import Measurements, PLANE_NAMES
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
-from ThreePlanesWorkbench.usecases.import_preview import check_import, motor_map, naming_problem
+from ThreePlanesWorkbench.usecases.import_preview import check_import, naming_problem
 
 #: the CMM's own feature names of alpha, beta and gamma in this campaign
 CMM_LABELS = {"alpha": "PLN_A", "beta": "PLN_B", "gamma": "PLN_C"}
@@ -64,7 +64,11 @@ def test_a_naming_that_does_not_fit_the_faces_says_how_to_map_the_labels(campaig
                           "Planes") == ""
 
 
-def test_motor_displacements_by_pose():
-    assert motor_map(None) is None
-    mapped = motor_map((np.array([3, 7]), np.array([[1.0] * 6, [2.0] * 6])))
-    assert sorted(mapped) == [3, 7] and mapped[7].tolist() == [2.0] * 6
+def test_without_motors_the_naming_is_checked_at_pose_0(campaign):
+    raw, _ = campaign
+    mapping = {label: name for name, label in CMM_LABELS.items()}
+    _, fits = check_import(raw, mapping, None, None, Diagnostics())
+    faces = {n: fits[0][n].normal for n in PLANE_NAMES}
+    swapped = dict(faces, alpha=faces["beta"], beta=faces["alpha"])
+    text = naming_problem(fits, swapped, None, CMM_LABELS, "Planes")
+    assert "(at pose 0 the named planes are " in text

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from ThreePlanesWorkbench.engine.calibrate.pose_pairing import pair_poses
+from ThreePlanesWorkbench.engine.calibrate.pose_pairing import motors_table, pair_poses
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
 from ThreePlanesWorkbench.core.errors import InputError
@@ -23,3 +23,9 @@ def test_pairing_of_measurements_and_motors():
         pair_poses(m, {k: v for k, v in motors.items() if k != 3}, motors_source="m.csv")
     with pytest.raises(InputError, match="pose 0 is the home measurement"):
         pair_poses(m, {**motors, 0: np.ones(6)})
+
+
+def test_motor_displacements_by_pose():
+    table = motors_table((np.array([3, 7]), np.array([[1.0] * 6, [2.0] * 6])))
+    assert sorted(table) == [3, 7] and table[7].tolist() == [2.0] * 6
+    assert motors_table({"5": [0] * 6})[5].tolist() == [0.0] * 6
