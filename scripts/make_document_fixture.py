@@ -1,23 +1,33 @@
-"""Write tests/document/data/threeplanes_v1.FCStd: one object of every kind, saved by the GUI.
+"""Write tests/document/data/threeplanes_v2.FCStd: one object of every kind, saved by the GUI.
 
 The fixture pins what a saved document holds today: FreeCAD stores
 each proxy's and view provider's module and class name in the file, so a
 document saved by this version must keep opening after the code moves
-(tests/document/tp_doc_saved_fixture.py and tests/gui/tp_gui_saved_fixture.py
-open it). Run it again only when the document's layout changes on purpose:
+(tests/document/tp_doc_saved_fixture_v2.py and tests/gui/tp_gui_saved_fixture_v2.py
+open it). Run it again only when the document's layout changes on purpose, and
+then as a new version (v3) beside the older ones, which stay as they are:
 
     xvfb-run -a freecad scripts/make_document_fixture.py
 
 Objects: the demo robot's CAD model, the Planes on its end-effector, the
-Robot bound to the model by the naming convention, a Session of the digital twin (seed 7) with 12 measured poses and home, and
-its seed-method Result with the Table I and II spreadsheets. Beside the file,
-``threeplanes_v1.json`` lists, per object, its proxy's and view provider's
-module and class as saved and the values the test compares.
+Robot bound to the model by the naming convention (drawn by its RobotViewProvider),
+a Session of the digital twin (seed 7) with 9 measured poses and home, its
+seed-method Result with the Table I and II spreadsheets, and a Verification of
+that Result: the twin driven to 3 desired poses with the nominal and with the
+Result, measured, with its Table II. Few poses keep the file small. Beside the
+file, ``threeplanes_v2.json`` lists, per object, its proxy's and view
+provider's module and class as saved and the values the test compares.
+
+``threeplanes_v1.FCStd`` (12 poses, no Verification, its Robot saved with the
+base ViewProvider) was written by this script before the package moved into its
+core and usecases layers (git history: commit f08e469); it is kept to prove
+that the old module paths still open, and cannot be written again by today's code.
 """
 
 import json
 import os
 import sys
+import tempfile
 
 import FreeCAD
 
@@ -30,11 +40,17 @@ import numpy as np  # after the checkout is on sys.path, like the package
 from ThreePlanesWorkbench.document import (calibrate_session, demo_model, make_measurements,
                                            make_planes, make_robot, make_session,
                                            robot_features)
+from ThreePlanesWorkbench.document.make_verification import make_verification
+from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
+from ThreePlanesWorkbench.formats.tables import write_poses
+from ThreePlanesWorkbench.usecases.simulated_campaign import write_simulated_campaign
 
 DATA = os.path.join(ROOT, "tests", "document", "data")
-PATH = os.path.join(DATA, "threeplanes_v1.FCStd")
-POSES = 12
+NAME = "threeplanes_v2"
+PATH = os.path.join(DATA, NAME + ".FCStd")
+POSES = 9  # the seed method fits 9 parameters per link: more than 9 poses with home
+VERIFIED_POSES = 3
 
 
 def build(doc):
@@ -48,7 +64,33 @@ def build(doc):
     session = make_session.make_session(doc, twin.nominal, planes=planes, method="seed")
     make_measurements.import_measurements(session, twin.measure(h), (np.arange(len(h)), h))
     result = calibrate_session.calibrate_session(session)
-    return [planes, robot, session, result]
+    verification = verify(twin, result)
+    return [planes, robot, session, result, verification]
+
+
+def verify(twin, result):
+    """A Verification of ``result``: the twin driven to random desired poses with the
+    nominal and with the Result's parameters, each run measured with its home.
+
+    Its input files are written in a temporary folder and named relative to it, so the
+    Verification keeps short names (``desired.csv``, ``run-nominal/points.csv``) and
+    not a temporary path of the machine that wrote the fixture."""
+    identified = RobotParameters.from_dict(json.loads(result.ParametersJson), validate=False)
+    desired = twin.random_poses(VERIFIED_POSES, rng=np.random.default_rng(11))
+    here = os.getcwd()
+    with tempfile.TemporaryDirectory(prefix="tp-fixture-") as folder:
+        os.chdir(folder)
+        try:
+            write_poses("desired.csv", range(1, VERIFIED_POSES + 1), desired)
+            runs = {}
+            for run, params in (("nominal", None), ("result", identified)):
+                write_simulated_campaign(twin, f"run-{run}",
+                                         np.vstack([np.zeros((1, 6)),
+                                                    twin.motors_for(desired, params)]))
+                runs[run] = [f"run-{run}/points.csv"]
+            return make_verification(result, "desired.csv", runs["nominal"], runs["result"])
+        finally:
+            os.chdir(here)
 
 
 def describe(doc):
@@ -76,6 +118,8 @@ def describe(doc):
                 values[name] = [repr(float(v)) for v in value]
             elif isinstance(value, list) and value and isinstance(value[0], FreeCAD.Vector):
                 values[name] = [[repr(float(c)) for c in v] for v in value]
+            elif isinstance(value, list) and all(isinstance(v, str) for v in value):
+                values[name] = value  # the readable summaries, the files read
         entry["values"] = values
         out[obj.Name] = entry
     return out
@@ -88,7 +132,7 @@ def main():
     doc.saveAs(PATH)
     if os.path.exists(PATH + "1"):
         os.remove(PATH + "1")  # FreeCAD's backup of the previous fixture
-    with open(os.path.join(DATA, "threeplanes_v1.json"), "w") as f:
+    with open(os.path.join(DATA, NAME + ".json"), "w") as f:
         json.dump(describe(doc), f, indent=1, sort_keys=True)
         f.write("\n")
     FreeCAD.Console.PrintMessage(f"wrote {PATH}\n")
