@@ -20,7 +20,7 @@ provider's module and class as saved and the values the test compares.
 
 ``threeplanes_v1.FCStd`` (12 poses, no Verification, its Robot saved with the
 base ViewProvider) was written by this script before the package moved into its
-core and usecases layers (git history: commit f08e469); it is kept to prove
+core and usecases layers (commit d0bf956, which saved it); it is kept to prove
 that the old module paths still open, and cannot be written again by today's code.
 """
 
