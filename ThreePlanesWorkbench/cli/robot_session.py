@@ -26,7 +26,7 @@ from ThreePlanesWorkbench.usecases.drive import (DriveSession, dry_run_session, 
 from ThreePlanesWorkbench.usecases.outputs import check_outputs_spare_inputs
 from ThreePlanesWorkbench.usecases.session_export import (check_export, export_files,
                                                           export_session)
-from ThreePlanesWorkbench.usecases.session_plan import plan_session_files
+from ThreePlanesWorkbench.usecases.session_plan_files import plan_session_files
 
 
 def _confirm_clear(args):

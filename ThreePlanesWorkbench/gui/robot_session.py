@@ -24,7 +24,7 @@ from ThreePlanesWorkbench.motion.cmm import TwinSource
 from ThreePlanesWorkbench.motion.faults import MotionFault
 from ThreePlanesWorkbench.motion.journal import Journal
 from ThreePlanesWorkbench.usecases import drive, session_files
-from ThreePlanesWorkbench.usecases.session_plan import plan_session_poses
+from ThreePlanesWorkbench.usecases.session_plan_files import plan_session_poses
 
 
 class SessionJobs:

@@ -1,11 +1,11 @@
-"""Planning a session from files (usecases.session_plan): the poses file's line of a refused
+"""Planning a session from files (usecases.session_plan_files): the poses file's line of a refused
 pose, the header's options."""
 import numpy as np
 import pytest
 
 from ThreePlanesWorkbench.formats.tables import write_poses
 from ThreePlanesWorkbench.motion.safety import MotionLimits, MoveRefused
-from ThreePlanesWorkbench.usecases.session_plan import plan_session_poses
+from ThreePlanesWorkbench.usecases.session_plan_files import plan_session_poses
 
 
 def test_the_panels_plan_from_a_poses_file_names_the_line_of_a_refused_pose(tmp_path, twin):
