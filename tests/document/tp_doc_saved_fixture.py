@@ -7,86 +7,19 @@ then. Its companion threeplanes_v1.json holds the values saved; they must read
 back as saved and come out the same when the document is recomputed by today's code.
 """
 import json
-import os
-import shutil
-import tempfile
 import unittest
 
-import FreeCAD
 import numpy as np
 
 from ThreePlanesWorkbench.document import session_contents
 from ThreePlanesWorkbench.document.kinds import children, kind_of
 from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
-
-DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data")
-FIXTURE = os.path.join(DATA, "threeplanes_v1.FCStd")
+from tp_savedfixtures import SavedFixtureCase
 
 
-def _json_parts(text):
-    """A JSON text as (its structure with numbers blanked, its numbers as floats)."""
-    numbers = []
-
-    def walk(value):
-        if isinstance(value, bool) or value is None or isinstance(value, str):
-            return value
-        if isinstance(value, (int, float)):
-            numbers.append(float(value))
-            return 0
-        if isinstance(value, list):
-            return [walk(v) for v in value]
-        return {k: walk(v) for k, v in value.items()}
-    return walk(json.loads(text)), np.array(numbers)
-
-
-def _as_floats(value):
-    """A saved value (repr strings, nested) or a property value as a float array."""
-    if isinstance(value, FreeCAD.Placement):
-        return np.array(value.toMatrix().A, dtype=float)
-    if isinstance(value, FreeCAD.Vector):
-        return np.array(tuple(value), dtype=float)
-    if isinstance(value, list) and value and isinstance(value[0], FreeCAD.Vector):
-        return np.array([tuple(v) for v in value], dtype=float)
-    return np.array(value, dtype=float)
-
-
-class TestSavedFixture(unittest.TestCase):
-    @classmethod
-    def setUpClass(cls):
-        with open(os.path.join(DATA, "threeplanes_v1.json")) as f:
-            cls.saved = json.load(f)
-        cls.folder = tempfile.mkdtemp(prefix="tp-fixture-")
-        path = os.path.join(cls.folder, "fixture.FCStd")
-        shutil.copy(FIXTURE, path)  # the checked-in file is never written
-        cls.doc = FreeCAD.openDocument(path)
-
-    @classmethod
-    def tearDownClass(cls):
-        FreeCAD.closeDocument(cls.doc.Name)
-        shutil.rmtree(cls.folder)
-
-    def assert_values(self, name, stage):
-        obj = self.doc.getObject(name)
-        for prop, saved in self.saved[name]["values"].items():
-            value = getattr(obj, prop)
-            with self.subTest(object=name, property=prop, stage=stage):
-                if prop.endswith("Json") and saved:
-                    # The Robot recomputes its nominal from the CAD on opening: the
-                    # same numbers to rounding (placements compose at |x| ~ 600 mm).
-                    structure, numbers = _json_parts(value)
-                    saved_structure, saved_numbers = _json_parts(saved)
-                    self.assertEqual(structure, saved_structure)
-                    np.testing.assert_allclose(numbers, saved_numbers, rtol=1e-12,
-                                               atol=1e-9)
-                elif isinstance(saved, (str, bool)):
-                    self.assertEqual(value, saved)
-                elif stage == "read":  # as saved (placements are kept as quaternions)
-                    np.testing.assert_allclose(_as_floats(value), _as_floats(saved),
-                                               rtol=1e-12, atol=1e-12)
-                else:  # recomputed: the same fits and frames to rounding
-                    np.testing.assert_allclose(_as_floats(value), _as_floats(saved),
-                                               rtol=1e-9, atol=1e-9)
+class TestSavedFixture(SavedFixtureCase):
+    fixture = "threeplanes_v1"
 
     def test_every_kind_is_there_with_its_proxy(self):
         kinds = sorted({entry["kind"] for entry in self.saved.values()})

@@ -12,70 +12,24 @@ pins the module paths of before the moves; this one pins today's, the
 VerificationProxy's among them.
 """
 import json
-import os
-import re
-import shutil
-import tempfile
 import unittest
 
-import FreeCAD
 import numpy as np
 
 from ThreePlanesWorkbench.document.kinds import children, kind_of
 from ThreePlanesWorkbench.document.summaries import (outlier_lines, parameter_lines,
                                                      statistics_lines)
 from ThreePlanesWorkbench.engine.robot.params import RobotParameters
-from tp_doc_saved_fixture import _as_floats, _json_parts
+from tp_savedfixtures import SavedFixtureCase, as_floats
 
-DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data")
-FIXTURE = os.path.join(DATA, "threeplanes_v2.FCStd")
 KINDS = ["ThreePlanes::Measurement", "ThreePlanes::Planes", "ThreePlanes::Result",
          "ThreePlanes::Robot", "ThreePlanes::Session", "ThreePlanes::Verification"]
 MEASURED_POSES = 10  # 9 and home
 VERIFIED_POSES = [1, 2, 3]
 
 
-class TestSavedFixtureOfToday(unittest.TestCase):
-    @classmethod
-    def setUpClass(cls):
-        with open(os.path.join(DATA, "threeplanes_v2.json")) as f:
-            cls.saved = json.load(f)
-        cls.folder = tempfile.mkdtemp(prefix="tp-fixture-v2-")
-        path = os.path.join(cls.folder, "fixture.FCStd")
-        shutil.copy(FIXTURE, path)  # the checked-in file is never written
-        cls.doc = FreeCAD.openDocument(path)
-
-    @classmethod
-    def tearDownClass(cls):
-        FreeCAD.closeDocument(cls.doc.Name)
-        shutil.rmtree(cls.folder)
-
-    def assert_values(self, name, stage):
-        obj = self.doc.getObject(name)
-        for prop, saved in self.saved[name]["values"].items():
-            value = getattr(obj, prop)
-            with self.subTest(object=name, property=prop, stage=stage):
-                if prop.endswith("Json") and saved:
-                    # The Robot recomputes its nominal from the CAD on opening: the
-                    # same numbers to rounding (placements compose at |x| ~ 600 mm).
-                    structure, numbers = _json_parts(value)
-                    saved_structure, saved_numbers = _json_parts(saved)
-                    self.assertEqual(structure, saved_structure)
-                    np.testing.assert_allclose(numbers, saved_numbers, rtol=1e-12,
-                                               atol=1e-9)
-                elif isinstance(saved, (str, bool)):
-                    self.assertEqual(value, saved)
-                elif isinstance(value, list) and value and isinstance(value[0], str):
-                    # Lists of text (the summaries, the files read). The Robot's nominal,
-                    # recomputed from the CAD, may print a zero of the other sign.
-                    self.assertEqual([_unsigned_zeros(v) for v in value],
-                                     [_unsigned_zeros(v) for v in saved])
-                elif stage == "read":  # as saved (placements are kept as quaternions)
-                    np.testing.assert_allclose(_as_floats(value), _as_floats(saved),
-                                               rtol=1e-12, atol=1e-12)
-                else:  # recomputed: the same fits and frames to rounding
-                    np.testing.assert_allclose(_as_floats(value), _as_floats(saved),
-                                               rtol=1e-9, atol=1e-9)
+class TestSavedFixtureOfToday(SavedFixtureCase):
+    fixture = "threeplanes_v2"
 
     def test_every_kind_is_there_with_the_proxy_the_file_names(self):
         self.assertEqual(sorted({entry["kind"] for entry in self.saved.values()}), KINDS)
@@ -142,9 +96,9 @@ class TestSavedFixtureOfToday(unittest.TestCase):
         self.assertEqual(list(verification.BeforePoints), ["run-nominal/points.csv"])
         self.assertEqual(list(verification.AfterPoints), ["run-result/points.csv"])
         self.assertEqual(list(verification.Poses), VERIFIED_POSES)
-        np.testing.assert_allclose(verification.RmsBefore, _as_floats(saved["RmsBefore"]),
+        np.testing.assert_allclose(verification.RmsBefore, as_floats(saved["RmsBefore"]),
                                    rtol=1e-12)
-        np.testing.assert_allclose(verification.RmsAfter, _as_floats(saved["RmsAfter"]),
+        np.testing.assert_allclose(verification.RmsAfter, as_floats(saved["RmsAfter"]),
                                    rtol=1e-12)
         # Its RMS rows are the RMS over the poses of the per-pose errors it keeps.
         errors = json.loads(verification.ErrorsJson)
@@ -158,11 +112,6 @@ class TestSavedFixtureOfToday(unittest.TestCase):
         # Driven with the Result, the twin comes nearer the desired poses in every variable.
         self.assertTrue(all(a < b for a, b in zip(verification.RmsAfter,
                                                   verification.RmsBefore)))
-
-
-def _unsigned_zeros(text):
-    """``text`` with "-0.000" written "0.000" (a zero rounded from either side)."""
-    return re.sub(r"-(0\.0+)(?![0-9])", r"\1", text)
 
 
 if __name__ == "__main__":

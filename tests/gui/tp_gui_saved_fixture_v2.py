@@ -7,38 +7,18 @@ with that class and its icon, and the overlays must draw again: the Planes' tria
 the Robot's six links, the Session's frames of its 10 poses with their legend, and
 a shown pose's probe points and frame.
 """
-import json
 import os
-import shutil
-import tempfile
 import unittest
 
-import FreeCAD
 import FreeCADGui as Gui
 
-from tpgui_helpers import events, save_view
+from tpgui_helpers import SavedFixtureCase, events, save_view
 
-DATA = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
-                    "document", "data")
 MEASURED_POSES = 10  # 9 and home
 
 
-class TestSavedFixtureOfTodayInTheGui(unittest.TestCase):
-    @classmethod
-    def setUpClass(cls):
-        Gui.activateWorkbench("ThreePlanesWorkbench")
-        with open(os.path.join(DATA, "threeplanes_v2.json")) as f:
-            cls.saved = json.load(f)
-        cls.folder = tempfile.mkdtemp(prefix="tp-fixture-v2-gui-")
-        path = os.path.join(cls.folder, "fixture.FCStd")
-        shutil.copy(os.path.join(DATA, "threeplanes_v2.FCStd"), path)
-        cls.doc = FreeCAD.openDocument(path)
-        events()
-
-    @classmethod
-    def tearDownClass(cls):
-        FreeCAD.closeDocument(cls.doc.Name)
-        shutil.rmtree(cls.folder)
+class TestSavedFixtureOfTodayInTheGui(SavedFixtureCase, unittest.TestCase):
+    fixture = "threeplanes_v2"
 
     def test_view_providers_come_back_with_their_classes_and_icons(self):
         kinds = set()

@@ -372,3 +372,35 @@ def task_button(text):
             if button.text().replace("&", "") == text and button.isVisible():
                 return button
     raise LookupError(f"no {text} button in the task dock")
+
+
+class SavedFixtureCase:
+    """Mixin of ``unittest.TestCase`` for the GUI's tests of a saved document fixture
+    (``class T(SavedFixtureCase, unittest.TestCase)``, :attr:`fixture` naming it).
+
+    The class gets the workbench active, ``saved`` (``tests/document/data/<fixture>.json``)
+    and ``doc``, opened from a copy of ``<fixture>.FCStd`` (the checked-in file is never
+    written) and closed with the copy's folder after its tests.
+    """
+
+    fixture = None
+
+    @classmethod
+    def setUpClass(cls):
+        super().setUpClass()
+        Gui.activateWorkbench("ThreePlanesWorkbench")
+        data = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                            "document", "data")
+        with open(os.path.join(data, f"{cls.fixture}.json")) as f:
+            cls.saved = json.load(f)
+        cls.folder = tempfile.mkdtemp(prefix=f"tp-{cls.fixture}-gui-")
+        path = os.path.join(cls.folder, "fixture.FCStd")
+        shutil.copy(os.path.join(data, f"{cls.fixture}.FCStd"), path)
+        cls.doc = FreeCAD.openDocument(path)
+        events()
+
+    @classmethod
+    def tearDownClass(cls):
+        FreeCAD.closeDocument(cls.doc.Name)
+        shutil.rmtree(cls.folder)
+        super().tearDownClass()
