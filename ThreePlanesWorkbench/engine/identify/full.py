@@ -35,7 +35,7 @@ from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements
 from ThreePlanesWorkbench.core.units import LINKS
 from ThreePlanesWorkbench.engine.identify.adequacy import plane_noise
 from ThreePlanesWorkbench.engine.identify.calibration_result import CalibrationResult
-from ThreePlanesWorkbench.engine.identify.full_model import FullModel
+from ThreePlanesWorkbench.engine.identify.full_model import model_of_points
 from ThreePlanesWorkbench.engine.identify.identifiability import RANK_RTOL, analyse
 from ThreePlanesWorkbench.engine.identify.motor_scale import (MotorScaleTest, motor_scale_test,
                                                               motor_scale_warnings)
@@ -47,7 +47,7 @@ from ThreePlanesWorkbench.engine.identify.rejection import (MAX_REJECTED_FRACTIO
 from ThreePlanesWorkbench.engine.identify.unknowns import (FRAME_UNKNOWNS, ROBOT_UNKNOWNS,
                                                            UNKNOWNS, plane_angles, plane_normals,
                                                            to_parameter_vector_map,
-                                                           track_parametrisation, unknown_labels,
+                                                           track_parametrisation,
                                                            unknowns_from_robot)
 from ThreePlanesWorkbench.engine.measure.campaign_frames import frames_from_fits
 from ThreePlanesWorkbench.engine.measure.campaign_planes import measured_planes
@@ -303,14 +303,8 @@ def fit_full(nominal, measurements, poses, h, measured_poses=None, progress=None
     dominant, free, signs = track_parametrisation(nominal.u)
     mTb, angles = _start_values(measurements, poses, h, nominal, diagnostics)
     x = np.concatenate([unknowns_from_robot(nominal, free), np.zeros(FRAME_UNKNOWNS), angles])
-    labels = unknown_labels(free)
-    if extension is None:
-        model = FullModel(h, data, dominant, free, signs, nominal.stroke)
-    else:
-        # Further unknowns after the 57 (engine/identify/models.py).
-        model = extension.model(h, data, dominant, free, signs, nominal.stroke)
-        x = np.concatenate([x, extension.start()])
-        labels = labels + extension.labels()
+    model, x, labels = model_of_points(h, data, dominant, free, signs, nominal.stroke, x,
+                                       extension)
     try:
         T = model.poses(x, T0=measured_poses)
     except kinematics.ForwardKinematicsError as exc:

@@ -29,7 +29,7 @@ import numpy as np
 from ThreePlanesWorkbench.core.units import LINKS
 from ThreePlanesWorkbench.engine.identify.unknowns import (FRAME_UNKNOWNS, ROBOT_UNKNOWNS,
                                                            UNKNOWNS, plane_normals,
-                                                           robot_from_unknowns)
+                                                           robot_from_unknowns, unknown_labels)
 from ThreePlanesWorkbench.engine.robot import kinematics
 
 
@@ -160,4 +160,20 @@ class FullModel:
         return D.reshape(len(T), 6, ROBOT_UNKNOWNS)
 
 
-__all__ = ["FullModel", "through_poses"]
+def model_of_points(h, data, dominant, free, signs, stroke, x, extension=None):
+    """The model of ``data``'s points at displacements ``h`` (mm), with its unknowns.
+
+    ``dominant``, ``free``, ``signs`` are the tracks' parametrisation
+    (:func:`.unknowns.track_parametrisation`), ``x`` the 57 unknowns' start values.
+    An ``extension`` (:mod:`.models`) puts its further unknowns after the 57: its model
+    replaces :class:`FullModel`, and its start values and names follow. Returns
+    ``(model, x, labels)``: ``x`` and ``labels`` with the extension's entries, if any.
+    """
+    labels = unknown_labels(free)
+    if extension is None:
+        return FullModel(h, data, dominant, free, signs, stroke), x, labels
+    model = extension.model(h, data, dominant, free, signs, stroke)
+    return (model, np.concatenate([x, extension.start()]), labels + extension.labels())
+
+
+__all__ = ["FullModel", "model_of_points", "through_poses"]

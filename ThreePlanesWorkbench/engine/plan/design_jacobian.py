@@ -12,14 +12,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ThreePlanesWorkbench.engine.identify.full_model import FullModel
+from ThreePlanesWorkbench.engine.identify.full_model import model_of_points
 from ThreePlanesWorkbench.engine.identify.identifiability import analyse
 from ThreePlanesWorkbench.engine.identify.point_data import PointData
 from ThreePlanesWorkbench.engine.identify.unknowns import (FRAME_UNKNOWNS, ROBOT_UNKNOWNS,
                                                            UNKNOWNS, plane_angles,
                                                            robot_from_unknowns,
                                                            to_parameter_vector_map,
-                                                           track_parametrisation, unknown_labels,
+                                                           track_parametrisation,
                                                            unknowns_from_robot)
 from ThreePlanesWorkbench.engine.robot import kinematics
 from ThreePlanesWorkbench.engine.simulate import plane_corner
@@ -91,13 +91,8 @@ def model_jacobian(params, h, points_per_plane=4, plane_normals=None, extension=
                      offset=np.zeros(K * 3 * n), pose_number=np.repeat(np.arange(K), 3 * n),
                      index=np.tile(np.arange(n), 3 * K), source=[None] * (K * 3 * n),
                      line=[None] * (K * 3 * n))
-    labels = unknown_labels(free)
-    if extension is None:
-        model = FullModel(h, data, dominant, free, signs, params.stroke)
-    else:
-        model = extension.model(h, data, dominant, free, signs, params.stroke)
-        x = np.concatenate([x, extension.start()])
-        labels = labels + extension.labels()
+    model, x, labels = model_of_points(h, data, dominant, free, signs, params.stroke, x,
+                                       extension)
     _, J = model.evaluate(x, np.eye(4), T)
     return J.reshape(K, 3 * n, len(x)), labels, (dominant, free, closed)
 
