@@ -81,6 +81,23 @@ def _error_text(prediction):
             f"{prediction.orientation_rms_rad * ARCMIN_PER_RAD:.3f}'")
 
 
+def backlash_text(std):
+    """The motors' backlash std (mm, ``DriveDesign.std``: inf where undetermined) in words:
+    the range over the determined motors, in um, and the undetermined ones named."""
+    determined = np.isfinite(std)
+    if not determined.any():
+        return "every motor's backlash undetermined"
+    lo, hi = std[determined].min() * 1e3, std[determined].max() * 1e3
+    text = (f"predicted std {lo:.2f} um" if determined.sum() == 1
+            else f"predicted std {lo:.2f}-{hi:.2f} um per motor")
+    motors = [str(i + 1) for i in np.flatnonzero(~determined)]
+    if motors:
+        names = (f"motor {motors[0]}" if len(motors) == 1
+                 else f"motors {', '.join(motors[:-1])} and {motors[-1]}")
+        text += f", {names}'s backlash undetermined"
+    return text
+
+
 def run(args, diagnostics):
     plan, drive = plan_to_files(args.nominal, args.count, args.out, args.motors_out,
                                 translation=args.translation, rotation=args.rotation,
@@ -124,9 +141,7 @@ def run(args, diagnostics):
                   f"undetermined)")
     if drive is not None:
         print(f"drive model ({args.screw_pitch:g} mm pitch): poses ordered to be driven as "
-              f"written, for the backlash: predicted std "
-              f"{drive.std.min() * 1e3:.2f}-{drive.std.max() * 1e3:.2f} um per motor (the plan's "
-              f"own order: {drive.std_planned.min() * 1e3:.2f}-"
-              f"{drive.std_planned.max() * 1e3:.2f} um)")
+              f"written, for the backlash: {backlash_text(drive.std)} (the plan's own order: "
+              f"{backlash_text(drive.std_planned)})")
     print(f"wrote {args.out}" + (f" and {args.motors_out}" if args.motors_out else ""))
     return 0

@@ -4,6 +4,9 @@ import json
 import numpy as np
 import pytest
 
+from ThreePlanesWorkbench.cli.plan import backlash_text
+from ThreePlanesWorkbench.engine.plan.drive_planning import order_for_drives
+from ThreePlanesWorkbench.engine.simulate.twin_effects import make_effects_twin
 from ThreePlanesWorkbench.usecases.parameter_files import read_parameters
 from cli_runner import run_cli
 
@@ -109,9 +112,28 @@ def test_plan_for_the_drive_model_orders_the_poses_home_first(drives, tmp_path):
     assert run.returncode == 0, run.stderr
     assert "drive model (5 mm pitch): poses ordered" in run.stdout
     assert not table(tmp_path / "m.csv")[0, 1:].any()
+    # 12 poses determine 75 of the drive model's 81 unknowns: no backlash std, said in words.
+    assert "6 combination(s) of the drive model undetermined" in run.stderr
+    assert "for the backlash: every motor's backlash undetermined" in run.stdout
+    assert "nan" not in run.stdout and "Warning" not in run.stderr, run.stderr
     refused = run_cli("plan", "--nominal", drives / "nominal.json", "--count", 12,
                       "--out", tmp_path / "q.csv", "--model", "drive")
     assert refused.returncode == 2 and "--screw-pitch" in refused.stderr
+
+
+def test_plan_words_the_backlash_std_of_the_determined_motors_and_names_the_others():
+    # Motor 4 reached moving down at every pose: its backlash undetermined in this order.
+    twin = make_effects_twin(2)
+    h = twin.calibration_motors(14)
+    h[1:, 3] = -np.linspace(2.0, 20.0, len(h) - 1)
+    std = order_for_drives(twin.nominal, h, 5.0, orders=0).std
+    determined = np.delete(std, 3) * 1e3
+    assert backlash_text(std) == (f"predicted std {determined.min():.2f}-"
+                                  f"{determined.max():.2f} um per motor, motor 4's backlash "
+                                  f"undetermined")
+    std[[0, 5]] = np.inf
+    assert backlash_text(std).endswith(", motors 1, 4 and 6's backlash undetermined")
+    assert backlash_text(np.full(6, np.inf)) == "every motor's backlash undetermined"
 
 
 def test_terms_the_geometry_absorbs_are_named_so_and_the_separable_ones_match_the_twin(

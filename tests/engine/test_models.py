@@ -5,6 +5,7 @@ and parametrisation) and, for the Jacobians, with central finite differences
 of the model's own residuals.
 """
 import json
+import warnings
 
 import numpy as np
 import pytest
@@ -17,6 +18,8 @@ from ThreePlanesWorkbench.engine.identify.models import ModelTerms, motion_state
 from ThreePlanesWorkbench.engine.identify.point_data import gather_points
 from ThreePlanesWorkbench.engine.identify.unknowns import UNKNOWNS, track_axes, unknowns_from_robot
 from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
+from ThreePlanesWorkbench.engine.plan.design_jacobian import model_jacobian
+from ThreePlanesWorkbench.engine.plan.drive_planning import order_for_drives
 from ThreePlanesWorkbench.engine.robot.compliance import force_ratios
 from ThreePlanesWorkbench.engine.robot.drive_model import DriveModel, last_directions
 from ThreePlanesWorkbench.engine.robot.params import RobotParameters
@@ -260,14 +263,34 @@ def test_model_options_are_checked():
         calibrate_model(twin.nominal, m, (np.arange(len(h)), h), model="thermal")
 
 
+def backlash_of_ordered_design(params, ordered):
+    """Independently of order_for_drives: the full design Jacobian of the poses ``ordered``
+    (K, 6) as driven, column-scaled, by SVD: ``(std (6,) mm, undetermined (6,) bool, rank)``
+    of the motors' backlash. A backlash with a component in the null space is
+    undetermined; the others' variances are the same from any generalised inverse
+    (estimable combinations), here the SVD's over the non-zero singular values."""
+    terms = ModelTerms(last_directions(ordered), np.linspace(0, 1, len(ordered)), pitch_mm=5.0)
+    blocks, labels, _ = model_jacobian(params, ordered, extension=terms)
+    J = blocks.reshape(-1, blocks.shape[-1]) / 1e-3
+    scale = np.linalg.norm(J, axis=0)
+    scale[scale == 0] = 1.0
+    _, s, Vt = np.linalg.svd(J / scale)
+    rank = int(np.count_nonzero(s > 1e-9 * s[0]))
+    backlash = [labels.index(f"motor {i + 1} backlash") for i in range(6)]
+    undetermined = np.linalg.norm(Vt[rank:, backlash], axis=0) > 1e-6
+    variance = (Vt[:rank, backlash] ** 2 / s[:rank, None] ** 2).sum(axis=0) / scale[backlash] ** 2
+    return np.sqrt(variance), undetermined, rank
+
+
 def test_drive_plan_order_and_its_backlash_uncertainty_agree_with_the_full_design():
-    from ThreePlanesWorkbench.engine.plan.design_jacobian import model_jacobian
-    from ThreePlanesWorkbench.engine.plan.drive_planning import order_for_drives
     twin, h, _ = campaign(2, poses=15)
     design = order_for_drives(twin.nominal, h, 5.0, orders=40, rng=np.random.default_rng(1))
     assert design.order[0] == 0 and sorted(design.order) == list(range(len(h)))
+    assert np.all(np.isfinite(design.std)) and np.all(np.isfinite(design.std_planned))
     assert np.sum(design.std ** 2) <= np.sum(design.std_planned ** 2)
-    # Independently: the design Jacobian of the poses in that order, its covariance by SVD.
+    # Independently: the design Jacobian of the poses in that order, its covariance by a
+    # pinv of the whole information matrix (full rank here: the values of before the
+    # rank-deficient case was handled), and by SVD.
     ordered = h[design.order]
     terms = ModelTerms(last_directions(ordered), np.linspace(0, 1, len(h)), pitch_mm=5.0)
     blocks, labels, _ = model_jacobian(twin.nominal, ordered, extension=terms)
@@ -275,6 +298,56 @@ def test_drive_plan_order_and_its_backlash_uncertainty_agree_with_the_full_desig
     covariance = np.linalg.pinv(J.T @ J)
     backlash = [labels.index(f"motor {i + 1} backlash") for i in range(6)]
     np.testing.assert_allclose(design.std, np.sqrt(np.diag(covariance)[backlash]), rtol=1e-4)
+    for order, std in ((design.order, design.std), (np.arange(len(h)), design.std_planned)):
+        expected, undetermined, rank = backlash_of_ordered_design(twin.nominal, h[order])
+        assert rank == J.shape[1] and not undetermined.any()
+        np.testing.assert_allclose(std, expected, rtol=1e-6)
+
+
+def test_drive_plan_of_too_few_poses_leaves_every_backlash_undetermined_not_nan():
+    # 12 poses (home and 11) determine 75 of the 81 unknowns (6 per further pose): the
+    # geometry and the other drive terms explain every motor's backlash (the plan command's
+    # --count 12 case), whatever the order.
+    twin = make_effects_twin(2)
+    h = twin.calibration_motors(11)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # numpy's "invalid value in sqrt" included
+        design = order_for_drives(twin.nominal, h, 5.0, orders=40,
+                                  rng=np.random.default_rng(1))
+    assert not np.isnan(design.std).any() and not np.isnan(design.std_planned).any()
+    _, undetermined, rank = backlash_of_ordered_design(twin.nominal, h[design.order])
+    assert rank == design.report.rank == 75 and undetermined.all()
+    np.testing.assert_array_equal(design.std, np.inf)
+    np.testing.assert_array_equal(design.std_planned, np.inf)
+
+
+def test_drive_plan_names_the_one_backlash_its_order_leaves_undetermined():
+    # Motor 4 reached moving down at every pose (its displacement falls pose after pose):
+    # its backlash is never seen in the plan's own order; the other five are determined.
+    twin = make_effects_twin(2)
+    h = twin.calibration_motors(14)
+    h[1:, 3] = -np.linspace(2.0, 20.0, len(h) - 1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        as_planned = order_for_drives(twin.nominal, h, 5.0, orders=0)
+    expected, undetermined, rank = backlash_of_ordered_design(twin.nominal, h)
+    np.testing.assert_array_equal(undetermined, [False, False, False, True, False, False])
+    assert rank == as_planned.report.rank == as_planned.report.unknowns - 1
+    np.testing.assert_array_equal(as_planned.std, as_planned.std_planned)
+    assert as_planned.std[3] == np.inf
+    np.testing.assert_allclose(as_planned.std[~undetermined], expected[~undetermined],
+                               rtol=1e-6)
+    # ... the motor the identifiability warning names, and no other motor's backlash.
+    named = {label for item in as_planned.report.unresolved for label in item["components"]
+             if label.endswith("backlash")}
+    assert named == {"motor 4 backlash"}
+    # Searching orders, one that determines every backlash beats any that leaves one out.
+    searched = order_for_drives(twin.nominal, h, 5.0, orders=40, rng=np.random.default_rng(1))
+    assert np.isfinite(searched.std).all() and searched.std_planned[3] == np.inf
+    assert searched.report.rank == searched.report.unknowns
+    np.testing.assert_allclose(searched.std,
+                               backlash_of_ordered_design(twin.nominal, h[searched.order])[0],
+                               rtol=1e-6)
 
 
 def test_session_moves_use_the_drive_model_of_the_parameters():
