@@ -88,7 +88,9 @@ def plan_to_files(nominal, count, out, motors_out=None,
         diagnostics.warn(f"{count} poses cannot determine every combination the limits allow; "
                          f"plan more poses")
     if drive is not None and drive.report.rank < drive.report.unknowns:
-        shown = "; ".join(u["phrase"] for u in drive.report.unresolved[:3])
+        unresolved = drive.report.unresolved
+        shown = "; ".join(u["phrase"] for u in unresolved[:3]) + (
+            f" (and {len(unresolved) - 3} more)" if len(unresolved) > 3 else "")
         diagnostics.warn(f"these poses leave {drive.report.unknowns - drive.report.rank} "
                          f"combination(s) of the drive model undetermined: {shown}; plan more "
                          f"poses or widen the limits")

@@ -114,6 +114,7 @@ def test_plan_for_the_drive_model_orders_the_poses_home_first(drives, tmp_path):
     assert not table(tmp_path / "m.csv")[0, 1:].any()
     # 12 poses determine 75 of the drive model's 81 unknowns: no backlash std, said in words.
     assert "6 combination(s) of the drive model undetermined" in run.stderr
+    assert "(and 3 more); plan more poses" in run.stderr  # three named, the rest counted
     assert "for the backlash: every motor's backlash undetermined" in run.stdout
     assert "nan" not in run.stdout and "Warning" not in run.stderr, run.stderr
     refused = run_cli("plan", "--nominal", drives / "nominal.json", "--count", 12,
