@@ -30,8 +30,8 @@ input the one error line is all stderr gets, as the SPEC requires, and a
 warning about input that is then refused would only mislead. ``robot session``
 prints them at once: a session runs for hours, drives hardware and interleaves
 them with its progress. Python warnings are held and printed the same way; a
-ThreePlanesWarning among them (the document layer of ``demo`` still issues its
-diagnostics so) is printed as a ``warning:`` line too.
+ThreePlanesWarning among them (a diagnostic of a function called without a
+collector) is printed as a ``warning:`` line too.
 """
 
 import importlib

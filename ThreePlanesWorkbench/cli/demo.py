@@ -160,7 +160,8 @@ def _run(args, diagnostics):
     h = twin.calibration_motors(args.poses)
     pose_numbers = np.arange(len(h))
     measurements = twin.measure(h)
-    make_measurements.import_measurements(session, measurements, (pose_numbers, h))
+    make_measurements.import_measurements(session, measurements, (pose_numbers, h),
+                                          diagnostics=diagnostics)
     _say(f"digital twin measured at home and {args.poses} poses "
          f"({twin.points_per_plane} points per plane in the {twin.layout} layout, "
          f"noise {args.noise_um:g} um)")

@@ -100,16 +100,19 @@ def poses_text(poses):
     return f"{len(poses)} poses {shown}"
 
 
-def import_files(session, points, motors, replace=True):
+def import_files(session, points, motors, replace=True, diagnostics=None):
     """Read the CMM files and the motor displacements and import them (one transaction).
 
     ``points`` is a path or a list of paths (CSV, DMIS, QIF files or folders),
     read with the session's ``PlaneMap``; ``motors`` the motor displacements CSV.
+    What the reading and the fits find odd goes to ``diagnostics``, as in
+    :func:`import_measurements`.
     """
     require_kind(session, SessionProxy.Type)
-    measurements = read_points(points, parse_plane_map(session.PlaneMap))
+    measurements = read_points(points, parse_plane_map(session.PlaneMap),
+                               diagnostics=diagnostics)
     return import_measurements(session, measurements, read_motors(motors), replace=replace,
-                               motors_source=motors)
+                               motors_source=motors, diagnostics=diagnostics)
 
 
 def _fill_measurement(obj, pose, h, planes, settings):

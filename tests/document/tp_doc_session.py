@@ -1,11 +1,13 @@
 """Sessions and measurements: import of a campaign, fitted planes and frames, refusals."""
 import unittest
+import warnings
 
 import numpy as np
 
 from ThreePlanesWorkbench.document import make_measurements, make_session
 from ThreePlanesWorkbench.engine.measure.rotations import invert_transform
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
+from ThreePlanesWorkbench.core.diagnostics import NOTE, Diagnostics, ThreePlanesWarning
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 from ThreePlanesWorkbench.usecases.simulated_campaign import write_simulated_campaign
@@ -145,6 +147,28 @@ class TestImport(unittest.TestCase):
             make_measurements.import_files(session, points, os.path.join(folder, "motors.csv"))
         self.assertIn("PLN_X", str(ctx.exception))
         self.assertEqual(len(session.Group), 4)
+
+    def test_what_the_files_read_as_odd_goes_to_the_callers_diagnostics(self):
+        import os
+        import shutil
+        import tempfile
+        twin, h, measured = _campaign(noise_um=1.0, poses=3)
+        folder = tempfile.mkdtemp(prefix="tp-import-")
+        self.addCleanup(shutil.rmtree, folder)
+        write_simulated_campaign(twin, folder, h)
+        with open(os.path.join(folder, "notes.txt.bak"), "w") as f:
+            f.write("a file of no known type")
+        doc = new_document(self, "SessionDiagnostics")
+        session = make_session.make_session(doc, twin.nominal)
+        found = Diagnostics()
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", ThreePlanesWarning)  # none escapes the list
+            objects = make_measurements.import_files(session, folder,
+                                                     os.path.join(folder, "motors.csv"),
+                                                     diagnostics=found)
+        self.assertEqual(len(objects), 4)
+        self.assertTrue(any("notes.txt.bak" in text for text in found.messages(NOTE)),
+                        found.messages())
 
     def test_undo_removes_the_import(self):
         twin, h, measured = _campaign(noise_um=1.0, poses=3)
