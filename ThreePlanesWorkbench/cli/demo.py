@@ -84,7 +84,7 @@ def import_freecad():
         if os.path.exists(os.path.join(folder, "FreeCAD.so")) and folder not in sys.path:
             sys.path.append(folder)
     try:
-        import FreeCAD
+        import FreeCAD  # late: importable only once its folder is on sys.path (above)
     except ImportError as exc:
         raise MissingPiece(f"FreeCAD's console library was not found (looked in "
                            f"{', '.join(folders)}; set FREECAD_LIB): {exc}") from None
