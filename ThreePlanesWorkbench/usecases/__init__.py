@@ -12,7 +12,8 @@ their input, call one, and show what it returns.
 - :mod:`.campaign_points`: a campaign's probe points read with the options every
   command shares; :mod:`.import_preview`: what an import of probe points would
   make, checked before it is made;
-- :mod:`.measured_poses`: a campaign's measured poses (probe points -> planes ->
+- :mod:`.fitted_planes`: a campaign's fitted planes as table rows;
+  :mod:`.measured_poses`: a campaign's measured poses (probe points -> planes ->
   frames -> poses); :mod:`.kinematics_tables`: a motors table's poses, a poses
   table's motor displacements;
 - :mod:`.campaign`: calibrate a campaign and write the result;

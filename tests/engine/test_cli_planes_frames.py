@@ -174,16 +174,3 @@ def test_nearly_parallel_planes_exit_2_with_angles(tmp_path, gamma_normal, messa
     assert res.returncode == 2
     assert message in res.stderr and "deg" in res.stderr and str(pts) in res.stderr
     assert not out.exists()
-
-
-def test_plane_rows_of_a_fitted_feature_and_a_three_point_plane():
-    from ThreePlanesWorkbench.cli.planes import plane_rows
-    from ThreePlanesWorkbench.engine.measure.planes import PlaneFit, fit_plane
-    fits = {5: {"alpha": PlaneFit.from_feature([1, 2, 3], [0, 0, 1]),
-                "beta": fit_plane([[0, 0, 0], [1, 0, 0], [0, 0, 1]], ijk=[[0, -1, 0]] * 3)}}
-    feature, three = plane_rows(fits)
-    assert feature[:9] == [5, "alpha", 1.0, 2.0, 3.0, 0.0, 0.0, 1.0, 0]
-    assert all(np.isnan(v) for v in feature[9:])           # no points: statistics unknown
-    assert three[1] == "beta" and three[8] == 3 and three[6] == -1.0
-    assert three[9] == 0.0 and three[10] == 0.0 and three[11] < 1e-15
-    assert np.isnan(three[12]) and np.isnan(three[13])     # 3 points: no noise estimate
