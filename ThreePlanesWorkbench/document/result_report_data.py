@@ -10,7 +10,7 @@ import numpy as np
 
 from ThreePlanesWorkbench.document.kinds import require_kind
 from ThreePlanesWorkbench.document.objects import ResultProxy
-from ThreePlanesWorkbench.engine.robot.params import RobotParameters
+from ThreePlanesWorkbench.document.session_contents import result_nominal, result_parameters
 
 
 def result_report_data(result, title=None):
@@ -23,8 +23,8 @@ def result_report_data(result, title=None):
     from ThreePlanesWorkbench.report.html import ReportData
     require_kind(result, ResultProxy.Type)
     errors = json.loads(result.PoseErrorsJson)
-    identified = RobotParameters.from_dict(json.loads(result.ParametersJson), validate=False)
-    nominal = RobotParameters.from_dict(json.loads(result.NominalJson), validate=False)
+    identified = result_parameters(result)
+    nominal = result_nominal(result)
     kind = errors["kind"]
     return ReportData(nominal=nominal, identified=identified,
                       errors_before=np.array(errors["before"], dtype=float).reshape(-1, 6),

@@ -10,10 +10,10 @@ import json
 
 import numpy as np
 
-from ThreePlanesWorkbench.document.session_contents import session_motors
+from ThreePlanesWorkbench.document.session_contents import (result_nominal, result_parameters,
+                                                           session_motors)
 from ThreePlanesWorkbench.document.kinds import kind_of, require_kind
 from ThreePlanesWorkbench.document.objects import ResultProxy, SessionProxy, VerificationProxy
-from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 from ThreePlanesWorkbench.usecases.results_content import results_content
 
 
@@ -54,13 +54,11 @@ def result_verifications(result):
 def result_content(result, length_unit=("um", 1000.0), angle_unit=("arcmin", 60.0)):
     """``usecases.results_content.ResultsContent`` of a Result object."""
     require_kind(result, ResultProxy.Type)
-    kept = json.loads(result.ParametersJson)
     errors = json.loads(result.PoseErrorsJson)
     h, why_not = result_displacements(result)
     return results_content(
         title=result.Label,
-        nominal=RobotParameters.from_dict(json.loads(result.NominalJson), validate=False),
-        identified=RobotParameters.from_dict(kept, validate=False),
+        nominal=result_nominal(result), identified=result_parameters(result),
         std=np.array(result.StandardDeviations, dtype=float),
         before=errors["before"], after=errors["after"], pose_numbers=errors["pose_numbers"],
         pose_label=("verification pose" if errors["kind"] == "verification"

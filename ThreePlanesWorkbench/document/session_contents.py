@@ -1,5 +1,6 @@
 """What a ``ThreePlanes::Session`` holds, read as the engine's types: its nominal
-parameters, its probe points and its motor displacements (mm), for a calibration.
+parameters, its probe points and its motor displacements (mm), for a calibration; and
+the parameters a ``ThreePlanes::Result`` of it stores (identified and nominal).
 """
 
 import json
@@ -10,7 +11,7 @@ from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import Measurements
 from ThreePlanesWorkbench.document.kinds import children, require_kind
 from ThreePlanesWorkbench.document.measurement_points import measurement_points
-from ThreePlanesWorkbench.document.objects import MeasurementProxy, SessionProxy
+from ThreePlanesWorkbench.document.objects import MeasurementProxy, ResultProxy, SessionProxy
 from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 
 
@@ -21,6 +22,23 @@ def session_nominal(session):
         raise InputError(f"{session.Label} has no nominal parameters", element=session.Label)
     return RobotParameters.from_dict(json.loads(session.NominalJson),
                                      source=f"{session.Label}.NominalJson")
+
+
+def result_parameters(result):
+    """The parameters calibrated in a Result, as :class:`RobotParameters`: not validated,
+    since the paper's method's need not close at home."""
+    return _result_json_parameters(result, "ParametersJson")
+
+
+def result_nominal(result):
+    """The nominal parameters a Result was calibrated from, as :class:`RobotParameters`."""
+    return _result_json_parameters(result, "NominalJson")
+
+
+def _result_json_parameters(result, prop):
+    require_kind(result, ResultProxy.Type)
+    return RobotParameters.from_dict(json.loads(getattr(result, prop)), validate=False,
+                                     source=f"{result.Label}.{prop}")
 
 
 def session_measurements(session):

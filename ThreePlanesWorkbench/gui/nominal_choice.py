@@ -10,7 +10,6 @@ records it and takes its current nominal at each calibration
 then listed by its name (the whole path in the tooltip).
 """
 
-import json
 import os
 
 from PySide import QtCore, QtGui
@@ -20,7 +19,6 @@ from ThreePlanesWorkbench.document import kinds, session_contents
 from ThreePlanesWorkbench.document.objects import ResultProxy
 from ThreePlanesWorkbench.document.robot_object import ROBOT_TYPE, robot_nominal
 from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
-from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 from ThreePlanesWorkbench.usecases.parameter_files import read_parameters
 
 DEFAULT_SOURCE = "embedded default robot"
@@ -130,7 +128,7 @@ class NominalChoice:
             return {"nominal": None, "robot": self.doc.getObject(value), "nominal_source": ""}
         if kind == "result":
             result = self.doc.getObject(value)
-            return {"nominal": result_parameters(result), "robot": None,
+            return {"nominal": session_contents.result_parameters(result), "robot": None,
                     "nominal_source": f"{result.Label} of {self.doc.Name}"}
         if kind == "file":
             return {"nominal": read_parameters(value), "robot": None,
@@ -161,10 +159,4 @@ class NominalChoice:
             return (robot_nominal(robot) if robot is not None
                     else session_contents.session_nominal(self.session))
         return default_nominal()
-
-
-def result_parameters(result):
-    """The parameters calibrated in a Result (the paper's method's need not close at home)."""
-    return RobotParameters.from_dict(json.loads(result.ParametersJson), validate=False,
-                                     source=result.Label)
 

@@ -32,7 +32,6 @@ times; redrawing at each change made the import quadratic (200 poses: 30 s,
 panels hide them, the session draws their frames.
 """
 
-import json
 import weakref
 
 import FreeCAD
@@ -43,8 +42,8 @@ from PySide import QtCore
 
 from ThreePlanesWorkbench.document.conversions import matrix_from_placement
 from ThreePlanesWorkbench.document.robot_features import read_robot
+from ThreePlanesWorkbench.document import session_contents
 from ThreePlanesWorkbench.document.robot_object import robot_picks
-from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 from ThreePlanesWorkbench.gui import overlays, preferences, robot_drawing
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.panel_planes import PickPlanesPanel
@@ -457,9 +456,8 @@ class SessionViewProvider(ViewProvider):
         if getattr(obj.ViewObject, "CompareWith", COMPARE_WITH[0]) == COMPARE_WITH[1]:
             results = _find_kind(obj.Group, "ThreePlanes::Result")
             if results and results[-1].ParametersJson:
-                return RobotParameters.from_dict(json.loads(results[-1].ParametersJson),
-                                                 validate=False)
-        return RobotParameters.from_dict(json.loads(obj.NominalJson))
+                return session_contents.result_parameters(results[-1])
+        return session_contents.session_nominal(obj)
 
     def frames(self):
         """``[(pose, predicted dT, drawn dT)]`` for all the session's measured poses (4, 4 each)."""

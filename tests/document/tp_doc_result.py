@@ -51,6 +51,29 @@ class TestResult(unittest.TestCase):
         self.assertEqual(RobotParameters.from_dict(json.loads(self.result.NominalJson))
                          .to_vector().tolist(), nominal.tolist())
 
+    def test_result_parameters_and_nominal_read_its_json_and_name_it_in_errors(self):
+        for read, prop in ((session_contents.result_parameters, "ParametersJson"),
+                           (session_contents.result_nominal, "NominalJson")):
+            self.assertEqual(read(self.result).to_dict(),
+                             RobotParameters.from_dict(json.loads(getattr(self.result, prop)),
+                                                       validate=False).to_dict())
+        doc = FreeCAD.newDocument("ResultBadJson")
+        try:
+            result = calibrate_session.calibrate_session(_calibrated(doc, poses=12)[2])
+            for read, prop in ((session_contents.result_parameters, "ParametersJson"),
+                               (session_contents.result_nominal, "NominalJson")):
+                data = json.loads(getattr(result, prop))
+                data["links"] = data["links"][:5]
+                setattr(result, prop, json.dumps(data))
+                with self.assertRaises(InputError) as caught:
+                    read(result)
+                self.assertIn(f"{result.Label}.{prop}", str(caught.exception))
+                self.assertIn("expected 6 links, found 5", str(caught.exception))
+            with self.assertRaises(InputError):
+                session_contents.result_parameters(result.getParentGroup())
+        finally:
+            FreeCAD.closeDocument(doc.Name)
+
     def test_table_one_sheet_holds_nominal_and_identified(self):
         sheet = self.result.TableI
         self.assertEqual(sheet.TypeId, "Spreadsheet::Sheet")
