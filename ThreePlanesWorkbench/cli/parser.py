@@ -17,6 +17,8 @@ from ThreePlanesWorkbench.core.errors import quoted
 #: A number or a list of numbers separated by ``,``, ``:`` or ``;``, starting with ``-``.
 _UNSIGNED = r"(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?"
 _NEGATIVE_NUMBERS = re.compile(rf"-{_UNSIGNED}(?:\s*[,:;]\s*[+-]?{_UNSIGNED})*")
+#: The nargs of an option that takes exactly one value (the next token).
+ONE_VALUE = (None, "?")
 
 #: The largest value each whole-number option takes (every one takes 0 or more): a
 #: count beyond the memory or time it needs is refused before any work starts.
@@ -84,7 +86,7 @@ class CommandParser(argparse.ArgumentParser):
     """
 
     def __init__(self, *args, **kwargs):
-        self.long_options = {}      # "--name" -> takes one value
+        self.long_options = {}      # "--name" -> its nargs (None: one value, 0: a flag)
         self.subcommands = {}       # name -> CommandParser
         super().__init__(*args, **kwargs)
 
@@ -106,7 +108,7 @@ class CommandParser(argparse.ArgumentParser):
         action = super().add_argument(*args, **kwargs)
         for option in action.option_strings:
             if option.startswith("--"):
-                self.long_options[option] = action.nargs in (None, "?")
+                self.long_options[option] = action.nargs
         return action
 
     def add_subparsers(self, **kwargs):
@@ -119,11 +121,11 @@ class CommandParser(argparse.ArgumentParser):
         if not token.startswith("--") or "=" in token:
             return False
         if token in self.long_options:
-            return self.long_options[token]
+            return self.long_options[token] in ONE_VALUE
         if not self.allow_abbrev:
             return False
         matches = [o for o in self.long_options if o.startswith(token)]
-        return len(matches) == 1 and self.long_options[matches[0]]
+        return len(matches) == 1 and self.long_options[matches[0]] in ONE_VALUE
 
 
 def join_negative_values(parser, argv):

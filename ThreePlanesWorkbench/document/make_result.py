@@ -29,8 +29,9 @@ def make_result(session, calibration, nominal=None, pose_errors=None, label="Res
     "pose_numbers": [...], "before": (K, 6), "after": (K, 6)}`` in um and
     arc-minutes (``engine.verify.verification.pose_errors``), optionally with
     ``"desired"`` poses (K, 6); by default :func:`calibration_pose_errors`.
-    ``warnings`` are the texts of the ThreePlanesWarnings the calibration gave
-    (kept in the Result's ``Warnings``, shown again with it).
+    ``warnings`` are the texts of the diagnostics the calibration gave
+    (``core.diagnostics.Diagnostic``, ``calibration.diagnostics``; kept in the
+    Result's ``Warnings``, shown again with it).
     """
     require_kind(session, SessionProxy.Type)
     nominal = session_nominal(session) if nominal is None else nominal

@@ -21,7 +21,6 @@ demo (a second each, as processes): about half a minute;
 hunt: several thousand runs).
 """
 
-import argparse
 import importlib
 import os
 import random
@@ -104,14 +103,8 @@ def parser_of(name):
 
 def options_of(name):
     """``[(option, takes_value)]`` of the command ``name``, help left out."""
-    out = []
-    for action in parser_of(name)._actions:  # argparse keeps its options only here
-        if isinstance(action, (argparse._HelpAction, argparse._SubParsersAction)):
-            continue
-        longs = [o for o in action.option_strings if o.startswith("--")]
-        if longs:
-            out.append((longs[0], action.nargs != 0))
-    return out
+    return [(option, nargs != 0) for option, nargs in parser_of(name).long_options.items()
+            if option != "--help"]
 
 
 def with_option(argv, option, value):
