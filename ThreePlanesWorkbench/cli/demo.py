@@ -12,8 +12,8 @@
    ``document.cad_nominal``) and starts a session from the Robot's nominal;
 4. measures the digital twin (``engine.simulate.twin``: a truth the estimators never
    see) at home and at K poses, imports the points into the document;
-5. calibrates (``engine.calibrate.model_calibration.calibrate_model``: the geometric model and
-   its adequacy check, whose residual pattern the report shows);
+5. calibrates (``usecases.measured_calibration``, as the Calibrate panel does: the
+   geometric model and its adequacy check, whose residual pattern the report shows);
 6. verifies as the paper does (``usecases.twin_demo``): V fresh desired poses,
    driven with the nominal and with the identified parameters, measured by the CMM
    (eqns 5-6);
@@ -33,7 +33,6 @@ import time
 import numpy as np
 
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.engine.calibrate.model_calibration import calibrate_model
 from ThreePlanesWorkbench.engine.simulate import twin as twin_module
 from ThreePlanesWorkbench.formats.atomic import all_or_none
 from ThreePlanesWorkbench.formats.output_paths import make_folder
@@ -41,6 +40,7 @@ from ThreePlanesWorkbench.formats.csv_points import write_points_csv
 from ThreePlanesWorkbench.formats.tables import write_motors
 from ThreePlanesWorkbench.report import html as report_html
 from ThreePlanesWorkbench.report import plots as report_plots
+from ThreePlanesWorkbench.usecases.measured_calibration import calibrate_measured
 from ThreePlanesWorkbench.usecases.outputs import check_output_folder
 from ThreePlanesWorkbench.usecases.parameter_files import write_parameters, write_result
 from ThreePlanesWorkbench.usecases.twin_demo import (demo_summary, minimum_poses, true_error_text,
@@ -175,9 +175,10 @@ def _run(args, diagnostics):
             _say(f"  calibrating {fraction:4.0%} {message}")
 
     t0 = time.time()
-    calibration = calibrate_model(nominal, session_contents.session_measurements(session),
-                                  session_contents.session_motors(session), method=args.method,
-                                  progress=progress, diagnostics=diagnostics)
+    calibration = calibrate_measured(nominal, session_contents.session_measurements(session),
+                                     session_contents.session_motors(session),
+                                     method=args.method, progress=progress,
+                                     diagnostics=diagnostics)["result"]
     calibrate_seconds = time.time() - t0
     _say(f"calibrated ({calibration.method}) in {calibrate_seconds:.2f} s")
 

@@ -1,6 +1,6 @@
 """Task panel: calibrate, without freezing the GUI, then a summary and Show results.
 
-The engine's ``calibrate`` runs as a job of the panel's worker
+The calibration (``usecases.measured_calibration``) runs as a job of the panel's worker
 (:class:`~.worker.TaskWorker`, off the GUI thread); its progress callback
 feeds the progress bar and raises :class:`Cancelled` when the user presses
 Cancel. When it is done the panel says in a few lines how the fit went (the
@@ -27,8 +27,6 @@ from PySide import QtCore, QtGui
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.document import calibration_sessions, make_result
-from ThreePlanesWorkbench.usecases.calibration_pose_errors import calibration_pose_errors
-from ThreePlanesWorkbench.engine.calibrate.model_calibration import calibrate_model
 from ThreePlanesWorkbench.gui import preferences
 from ThreePlanesWorkbench.gui.forms import finder, load_form
 from ThreePlanesWorkbench.gui.icons import icon
@@ -37,6 +35,7 @@ from ThreePlanesWorkbench.gui.worker import TaskWorker
 from ThreePlanesWorkbench.report.tables import worst_rms_text
 from ThreePlanesWorkbench.usecases.model_options import calibration_model_options
 from ThreePlanesWorkbench.usecases.identifiability_words import more_poses_text
+from ThreePlanesWorkbench.usecases.measured_calibration import calibrate_measured
 
 #: (key, text shown, tooltip): short texts, the panel is narrow
 METHODS = (("full", "full (all points)", "Ours: all probe points at once (most accurate)"),
@@ -55,7 +54,8 @@ class Cancelled(Exception):
 
 
 class CalibrationJob:
-    """``calibrate`` and the calibration poses' errors, as a job of the panel's worker.
+    """The calibration and its poses' errors (``usecases.measured_calibration``), as a job
+    of the panel's worker.
 
     Reports ``progress`` ((fraction, message)), then ``succeeded`` (the outcome
     dict) or ``failed`` (the message shown); ``cancel_requested`` stops it at
@@ -81,15 +81,9 @@ class CalibrationJob:
         try:
             # The calibration's own diagnostics come back with its result (other
             # threads' warnings never reach this list).
-            diagnostics = Diagnostics()
-            # The chosen model, checked against the CMM's noise (engine/identify/adequacy.py).
-            result = calibrate_model(nominal, measurements, motors, method=method,
-                                     progress=self._progress, diagnostics=diagnostics,
-                                     **self.model_options)
-            errors = calibration_pose_errors(nominal, result)
-            self.outcome = {"result": result, "errors": errors,
-                            "before": errors["before"], "after": errors["after"],
-                            "warnings": diagnostics.messages()}
+            self.outcome = calibrate_measured(nominal, measurements, motors, method=method,
+                                              progress=self._progress,
+                                              diagnostics=Diagnostics(), **self.model_options)
         except Cancelled:
             self.outcome = "cancelled"
             report("failed", "Cancelled: nothing was changed.")
@@ -285,8 +279,8 @@ class CalibratePanel:
         self.outcome = outcome
         self.progress.setValue(1000)
         result = outcome["result"]
-        self.show_summary(outcome["before"], outcome["after"], result.identifiability,
-                          result.statistics)
+        self.show_summary(outcome["errors"]["before"], outcome["errors"]["after"],
+                          result.identifiability, result.statistics)
         text = (f"Done ({result.method}): {len(result.poses)} poses. "
                 "OK keeps the result in the document.")
         self._show_warnings(outcome["warnings"])

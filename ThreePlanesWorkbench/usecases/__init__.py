@@ -20,6 +20,8 @@ their input, call one, and show what it returns.
   :mod:`.model_options`: the model's options from what a user typed;
   :mod:`.calibration_summary`: a calibration's outcome in one line;
   :mod:`.calibration_pose_errors`: its fit residuals at its own poses;
+  :mod:`.measured_calibration`: calibrate measured poses (the panel's, a
+  session's and the demo's one way);
 - :mod:`.results_content`: what the results view shows (Table I with units,
   Table II, the figures, the identifiability report with the poses that would
   help, ``engine.plan.pose_advice``); :mod:`.identifiability_words`: that report

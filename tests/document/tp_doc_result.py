@@ -260,7 +260,7 @@ class TestResultTransactions(unittest.TestCase):
         empty = make_session.make_session(self.doc, self.twin.nominal, label="Empty")
         with self.assertRaises(InputError) as ctx:
             calibrate_session.calibrate_session(empty)
-        self.assertIn("no measurements", str(ctx.exception))
+        self.assertIn("Empty holds no measurements", str(ctx.exception))
 
 
 if __name__ == "__main__":
