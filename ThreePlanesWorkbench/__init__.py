@@ -3,7 +3,9 @@
 Layers, lowest first; each imports only the layers below it (README, "How the
 code is laid out"; ``tests/engine/test_import_layers.py`` checks it):
 
-- ``core``      probe points and planes with their file and line, errors (numpy only)
+- ``core``      what every layer shares: probe points and planes with their file and
+                line, tables of poses, the plane map, diagnostics, errors, units and
+                the link count (numpy only)
 - ``formats``   readers and writers of the SPEC's files and of CMM formats (numpy only)
 - ``engine``    the calibration in stages: measure (planes, frames, poses) <
                 robot (parameters, kinematics) < {simulate, identify, verify}
@@ -19,6 +21,14 @@ code is laid out"; ``tests/engine/test_import_layers.py`` checks it):
 Units: millimetres and degrees in every file and in every pose vector
 ``(x, y, z, phi, theta, psi)``; radians only in rotation vectors and angles
 inside the engine, where a function's docstring says so.
+
+Frames (SPEC.md section 1): the CMM's {m}, where probe points are measured; the
+platform's {p}, which the three planes alpha, beta, gamma define; the base {b},
+the platform frame at home (every motor at h = 0); and, in the FreeCAD layers,
+the document's global frame {d}, where CAD shapes are read. A pose is bTp, the
+platform in the base frame, ``bTp(k) = inverse(mTp(home)) . mTp(k)``; its pose
+vector holds its translation (x, y, z) and the angles of its rotation
+``R = Rz(phi) . Ry(theta) . Rx(psi)``.
 """
 
 import os
