@@ -10,6 +10,7 @@ import json
 
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.engine.robot.params import RobotParameters
+from ThreePlanesWorkbench.usecases.pose_rms_words import pose_rms_words
 
 
 def _json(text, default):
@@ -57,9 +58,8 @@ def statistics_lines(text):
     fit = stats.get("pose_fit")
     if isinstance(fit, dict) and isinstance(fit.get("rms"), dict):
         rms = fit["rms"]
-        lines.append("pose fit RMS: " + ", ".join(
-            f"{k} {rms[k]:.3g}" for k in ("x", "y", "z") if k in rms) + " um; " + ", ".join(
-            f"{k} {rms[k]:.3g}" for k in ("phi", "theta", "psi") if k in rms) + " arcmin")
+        # A saved document's spelling: "arcmin", not "'".
+        lines.append("pose fit RMS: " + pose_rms_words(rms, angle_unit="arcmin"))
     links = stats.get("links")
     for link in links if isinstance(links, list) else []:
         if isinstance(link, dict) and "link" in link:

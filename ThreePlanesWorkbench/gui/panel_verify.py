@@ -133,11 +133,3 @@ class VerifyPanel:
     def getStandardButtons(self):  # FreeCAD API
         return int(QtGui.QDialogButtonBox.Ok | QtGui.QDialogButtonBox.Cancel)
 
-
-def summary(verification):
-    """One line: the RMS before and after of each pose variable."""
-    names = ("x", "y", "z", "phi", "theta", "psi")
-    units = ("um", "um", "um", "'", "'", "'")
-    return ", ".join(f"{n} {b:.3g} -> {a:.3g} {u}" for n, u, b, a in
-                     zip(names, units, verification.RmsBefore, verification.RmsAfter))
-

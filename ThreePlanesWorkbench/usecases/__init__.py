@@ -31,6 +31,7 @@ their input, call one, and show what it returns.
   the robot panel's); :mod:`.plan_prediction_words`: what a plan predicts in the
   panel's words;
 - :mod:`.verify`: the paper's verification from measured points;
+  :mod:`.pose_rms_words`: the RMS of the six pose components in words;
 - :mod:`.session_plan_files`: plan a measurement session from files (a journal's
   header); :mod:`.session_files`: the names of a session's journal and plan
   files; :mod:`.session_export`: export a session journal as the SPEC's files;

@@ -11,6 +11,7 @@ import numpy as np
 from ThreePlanesWorkbench.engine.identify import seed
 from ThreePlanesWorkbench.engine.identify.unknowns import UNKNOWNS
 from ThreePlanesWorkbench.engine.verify import verification
+from ThreePlanesWorkbench.usecases.pose_rms_words import pose_rms_words
 
 
 def minimum_poses(method, points_per_plane):
@@ -56,10 +57,7 @@ def parameter_errors(params, truth):
 
 def true_error_text(statistics):
     """``x 1.2, y 1.1, z 0.9 um; phi 0.11, theta 0.13, psi 0.12 '`` (RMS) of a verification."""
-    rms = statistics["rms"]
-    position = ", ".join(f"{k} {v:.2f}" for k, v in zip(("x", "y", "z"), rms[:3]))
-    angles = ", ".join(f"{k} {v:.3f}" for k, v in zip(("phi", "theta", "psi"), rms[3:]))
-    return f"{position} um; {angles} '"
+    return pose_rms_words(statistics["rms"], position_format=".2f", angle_format=".3f")
 
 
 def demo_summary(twin, nominal, calibration, true_runs, poses, verify, noise_um, twin_seed,

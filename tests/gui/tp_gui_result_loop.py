@@ -81,7 +81,7 @@ class TestResultLoop(NarrowPanelCase, unittest.TestCase):
 
     def test_verify_keeps_table_two_before_and_after(self):
         from ThreePlanesWorkbench.gui import commands
-        from ThreePlanesWorkbench.gui.panel_verify import summary
+        from ThreePlanesWorkbench.usecases.pose_rms_words import pose_rms_change_words
         session, result = self.calibrated()
         desired_path, before, after = self.verification_runs(result, poses=8)
         self.assertTrue(commands.COMMANDS["ThreePlanes_Verify"].IsActive())
@@ -107,7 +107,8 @@ class TestResultLoop(NarrowPanelCase, unittest.TestCase):
         # The calibrated model lands closer to the desired poses, in position and angle.
         for j in range(6):
             self.assertLess(verification.RmsAfter[j], 0.5 * verification.RmsBefore[j],
-                            summary(verification))
+                            pose_rms_change_words(verification.RmsBefore,
+                                                  verification.RmsAfter))
         sheet = verification.TableII
         self.assertEqual(sheet.get("C1"), "pre-calibration")
         self.assertAlmostEqual(float(sheet.get("D2")), verification.RmsAfter[0], places=9)
