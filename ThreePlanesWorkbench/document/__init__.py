@@ -6,8 +6,9 @@
 - the make-functions scripts and GUI commands call, one transaction each
   (:mod:`.changes`: the transaction, objects made with their view providers):
   :mod:`.make_planes`, :mod:`.make_session` (its nominal too), :mod:`.make_measurements`
-  (a campaign's poses imported), :mod:`.make_result` (a calibration's Result, its
-  Tables I and II in :mod:`.sheets`, stale Results), :mod:`.calibrate_session`,
+  (a campaign's poses imported, into a new session when there is none),
+  :mod:`.make_result` (a calibration's Result, its Tables I and II in :mod:`.sheets`,
+  stale Results), :mod:`.calibrate_session`,
   :mod:`.make_verification`; :mod:`.make_robot` below
 - :mod:`.session_contents`: what a Session holds, read for the engine;
   :mod:`.calibration_sessions`: a document's sessions found, with their measurements,

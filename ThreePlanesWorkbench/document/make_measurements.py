@@ -1,6 +1,6 @@
 """Make-functions of the ``ThreePlanes::Measurement`` objects: a campaign's measured poses
-imported into a Session, one object per pose, every pose fitted and checked first (one
-transaction, :mod:`.changes`).
+imported into a Session (a new one made when there is none), one object per pose, every
+pose fitted and checked first (one transaction, :mod:`.changes`).
 
 Typical use (``freecadcmd``)::
 
@@ -15,16 +15,18 @@ from ThreePlanesWorkbench.core.plane_map import parse_plane_map
 from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements
 from ThreePlanesWorkbench.document.changes import new_object, recompute_checked, transaction
 from ThreePlanesWorkbench.document.conversions import placement_from_matrix, vector
-from ThreePlanesWorkbench.document.kinds import children, require_kind
+from ThreePlanesWorkbench.document.kinds import children, find, require_kind
 from ThreePlanesWorkbench.document.make_result import mark_stale
 from ThreePlanesWorkbench.document.objects import (PLANE_PROPERTY_PREFIX, MeasurementProxy,
                                                    SessionProxy)
+from ThreePlanesWorkbench.document.make_session import make_session
 from ThreePlanesWorkbench.document.session_contents import session_measurements, session_motors
 from ThreePlanesWorkbench.engine.calibrate.pose_pairing import motors_table, pair_poses
 from ThreePlanesWorkbench.engine.measure.campaign_frames import measured_frames
 from ThreePlanesWorkbench.engine.measure.poses import mean_transform
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.tables import read_motors
+from ThreePlanesWorkbench.usecases.pose_import_words import poses_text
 
 
 def import_measurements(session, measurements, motors, replace=True, motors_source=None,
@@ -89,15 +91,29 @@ def import_measurements(session, measurements, motors, replace=True, motors_sour
     return sorted(old_objects + created, key=lambda o: o.Pose)
 
 
-def poses_text(poses):
-    """``"pose 3"``, ``"2 poses 3, 7"`` or ``"21 poses 0-20"`` (a run of numbers as a range)."""
-    poses = sorted(poses)
-    if len(poses) == 1:
-        return f"pose {poses[0]}"
-    if poses == list(range(poses[0], poses[-1] + 1)):
-        return f"{len(poses)} poses {poses[0]}-{poses[-1]}"
-    shown = ", ".join(map(str, poses[:8])) + (", ..." if len(poses) > 8 else "")
-    return f"{len(poses)} poses {shown}"
+def add_to_session(doc, session, nominal_args, measurements, motors, replace=True,
+                   motors_source=None, diagnostics=None, plane_map="",
+                   title="Import measurements"):
+    """Add the measured poses to ``session``, or to a new session when it is None: ONE
+    transaction named ``title`` (what Undo takes back), aborted on error.
+
+    A new session takes ``nominal_args`` (``{"nominal", "robot", "nominal_source"}``, as
+    the panels' nominal choice gives them), the chosen Robot's Planes, else the
+    document's first Planes, and ``plane_map``; its poses replace nothing. The rest is
+    :func:`import_measurements`'s. Returns ``(session, Measurement objects)``.
+    """
+    with transaction(doc, title):
+        if session is None:
+            robot = nominal_args["robot"]
+            planes = find(doc, "ThreePlanes::Planes")
+            session = make_session(
+                doc, nominal_args["nominal"], robot=robot,
+                planes=robot.Planes if robot is not None else (planes[0] if planes else None),
+                nominal_source=nominal_args["nominal_source"], plane_map=plane_map)
+            replace = True
+        created = import_measurements(session, measurements, motors, replace=replace,
+                                      motors_source=motors_source, diagnostics=diagnostics)
+    return session, created
 
 
 def import_files(session, points, motors, replace=True, diagnostics=None):

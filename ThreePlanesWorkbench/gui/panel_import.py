@@ -33,8 +33,7 @@ from ThreePlanesWorkbench.core.diagnostics import NOTE, WARNING, Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.plane_map import parse_plane_map
 from ThreePlanesWorkbench.core.points import PLANE_NAMES
-from ThreePlanesWorkbench.document import (calibration_sessions, changes, kinds, make_measurements,
-                                           make_session)
+from ThreePlanesWorkbench.document import calibration_sessions, kinds, make_measurements
 from ThreePlanesWorkbench.document.objects import PLANE_PROPERTY_PREFIX
 from ThreePlanesWorkbench.formats.load import read_points
 from ThreePlanesWorkbench.formats.tables import read_motors
@@ -46,6 +45,7 @@ from ThreePlanesWorkbench.gui.nominal_choice import NominalChoice
 from ThreePlanesWorkbench.gui.styles import (ERROR_STYLE, OK_STYLE, WARN_STYLE, breakable,
                                              show_path_end)
 from ThreePlanesWorkbench.gui.worker import TaskWorker
+from ThreePlanesWorkbench.usecases import pose_import_words
 from ThreePlanesWorkbench.usecases.import_preview import check_import, naming_problem
 
 NOT_MAPPED = "(none)"
@@ -504,28 +504,16 @@ class ImportPointsPanel:
         """Create the session if asked and add the poses: ONE transaction, aborted on error."""
         name = self.session_combo.currentData()
         nominal = None if name else self.nominal_choice.session_arguments()
+        session = self.doc.getObject(name) if name else None
         mapping = ",".join(f"{plane}={label}" for label, plane in self.plane_map().items())
-        motors = self.motors if self.motors is not None else {}
-        planes = kinds.find(self.doc, "ThreePlanes::Planes")
-        title = (f"Import {len(self.measurements.poses())} poses into "
-                 f"{self.doc.getObject(name).Label}" if name else "Import probe points")
-        with changes.transaction(self.doc, title):
-            if name:
-                session = self.doc.getObject(name)
-                replace = self.replace_check.isChecked()
-            else:
-                robot = nominal["robot"]
-                session = make_session.make_session(
-                    self.doc, nominal["nominal"], robot=robot,
-                    planes=robot.Planes if robot is not None else (planes[0] if planes
-                                                                   else None),
-                    nominal_source=nominal["nominal_source"], plane_map=mapping)
-                replace = True
-            diagnostics = Diagnostics()
-            created = make_measurements.import_measurements(
-                session, self.measurements, motors, replace=replace,
-                motors_source=self.motors_edit.text().strip() or None,
-                diagnostics=diagnostics)
+        diagnostics = Diagnostics()
+        session, created = make_measurements.add_to_session(
+            self.doc, session, nominal, self.measurements,
+            self.motors if self.motors is not None else {},
+            replace=self.replace_check.isChecked() if name else True,
+            motors_source=self.motors_edit.text().strip() or None, diagnostics=diagnostics,
+            plane_map=mapping, title=pose_import_words.import_title(
+                session.Label if name else None, len(self.measurements.poses())))
         for warning in diagnostics.messages():  # the panel closes: the report view keeps them
             FreeCAD.Console.PrintWarning(f"ThreePlanes import: {warning}\n")
         # A session has tens of poses and draws all their frames itself: the poses' own

@@ -11,7 +11,8 @@ their input, call one, and show what it returns.
   JSON files;
 - :mod:`.campaign_points`: a campaign's probe points read with the options every
   command shares; :mod:`.import_preview`: what an import of probe points would
-  make, checked before it is made;
+  make, checked before it is made; :mod:`.pose_import_words`: what adding measured
+  poses to a session says (the replace-or-add question, the undo titles);
 - :mod:`.fitted_planes`: a campaign's fitted planes as table rows;
   :mod:`.measured_poses`: a campaign's measured poses (probe points -> planes ->
   frames -> poses); :mod:`.kinematics_tables`: a motors table's poses, a poses

@@ -4,14 +4,15 @@ import warnings
 
 import numpy as np
 
-from ThreePlanesWorkbench.document import make_measurements, make_session
+from ThreePlanesWorkbench.document import make_measurements, make_planes, make_robot, make_session
 from ThreePlanesWorkbench.engine.measure.rotations import invert_transform
 from ThreePlanesWorkbench.engine.simulate.twin import make_twin
 from ThreePlanesWorkbench.core.diagnostics import NOTE, Diagnostics, ThreePlanesWarning
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 from ThreePlanesWorkbench.usecases.simulated_campaign import write_simulated_campaign
-from tp_docfixtures import new_document, placement_matrix, snapshot
+from tp_docfixtures import new_document, placement_matrix, robot_with_planes, snapshot
+from tp_robotfixtures import ball_picks, build_primitive_robot, planes_on
 
 
 def _campaign(noise_um, poses=6, seed=5):
@@ -234,6 +235,100 @@ class TestImportRefused(unittest.TestCase):
         with self.assertRaises(InputError):
             make_session.make_session(self.doc, self.twin.nominal, plane_map="alpha=A,delta=B")
         self.assertEqual(snapshot(self.doc), self.before[0])
+
+
+class TestAddToSession(unittest.TestCase):
+    """The panels' one step: a session made when there is none, the poses added, one undo
+    step named by the caller; a refusal leaves no session behind."""
+
+    def _nominal(self, twin, robot=None):
+        return {"nominal": None if robot is not None else twin.nominal, "robot": robot,
+                "nominal_source": "" if robot is not None else "twin nominal"}
+
+    def test_a_new_session_and_its_poses_are_one_undo_step(self):
+        twin, h, measured = _campaign(noise_um=1.0, poses=3)
+        doc = new_document(self, "AddNewSession")
+        session, created = make_measurements.add_to_session(
+            doc, None, self._nominal(twin), measured, (np.arange(len(h)), h),
+            replace=False, plane_map="alpha=A,beta=B,gamma=C", title="Import probe points")
+        self.assertEqual(session.Proxy.Type, "ThreePlanes::Session")
+        self.assertEqual(session.NominalSource, "twin nominal")
+        self.assertEqual(session.PlaneMap, "alpha=A,beta=B,gamma=C")
+        self.assertIsNone(session.Planes)  # the document has no Planes
+        self.assertEqual([o.Pose for o in created], [0, 1, 2, 3])
+        self.assertEqual([o.Name for o in session.Group], [o.Name for o in created])
+        self.assertEqual(doc.UndoNames, ["Import probe points"])
+        doc.undo()
+        self.assertEqual(snapshot(doc), [])
+
+    def test_a_new_session_takes_the_documents_first_planes(self):
+        twin, h, measured = _campaign(noise_um=1.0, poses=3)
+        doc = new_document(self, "AddFirstPlanes")
+        built, first = robot_with_planes(doc)
+        faces = built["faces"]
+        make_planes.make_planes(doc, *[(built["end_effector"], faces[n])
+                                       for n in ("alpha", "beta", "gamma")], label="Second")
+        session, _ = make_measurements.add_to_session(
+            doc, None, self._nominal(twin), measured, (np.arange(len(h)), h))
+        self.assertIs(session.Planes, first)
+        self.assertEqual(session.PlaneMap, "")
+
+    def test_a_new_session_from_a_robot_takes_the_robots_planes(self):
+        twin, h, measured = _campaign(noise_um=1.0, poses=3)  # poses 0-3
+        doc = new_document(self, "AddRobotPlanes")
+        objects = build_primitive_robot(doc, twin.nominal)
+        first = planes_on(doc, objects["EndEffector"])
+        robots = planes_on(doc, objects["EndEffector"])
+        robot = make_robot.make_robot(doc, robots, ball_picks(objects))
+        session, _ = make_measurements.add_to_session(
+            doc, None, self._nominal(twin, robot), measured, (np.arange(len(h)), h),
+            title="New session with 4 recorded poses")
+        self.assertIsNot(first, robots)
+        self.assertIs(session.Planes, robots)
+        self.assertIs(session.Robot, robot)
+        self.assertEqual(doc.UndoNames[0], "New session with 4 recorded poses")
+
+    def test_an_existing_session_is_replaced_or_added_to(self):
+        twin, h, measured = _campaign(noise_um=1.0, poses=4)  # poses 0-4
+        doc, session = _session(self, "AddExisting", twin)
+        first = Measurements([p for p in measured.planes if p.pose <= 2])
+        rest = Measurements([p for p in measured.planes if p.pose >= 3])
+        same, created = make_measurements.add_to_session(
+            doc, session, None, first, (np.arange(3), h[:3]), title="Replace 3 recorded poses")
+        self.assertIs(same, session)
+        self.assertEqual([o.Pose for o in created], [0, 1, 2])
+        _, created = make_measurements.add_to_session(
+            doc, session, None, rest, {3: h[3], 4: h[4]}, replace=False,
+            title="Add 2 recorded poses to Session")
+        self.assertEqual([o.Pose for o in created], [0, 1, 2, 3, 4])
+        self.assertEqual(doc.UndoNames[:2], ["Add 2 recorded poses to Session",
+                                             "Replace 3 recorded poses"])
+        _, created = make_measurements.add_to_session(doc, session, None, first,
+                                                      (np.arange(3), h[:3]), replace=True)
+        self.assertEqual([o.Pose for o in created], [0, 1, 2])
+        self.assertEqual(len(session.Group), 3)
+
+    def test_a_refused_import_leaves_no_new_session(self):
+        twin, h, measured = _campaign(noise_um=1.0, poses=3)
+        doc = new_document(self, "AddRefused")
+        with self.assertRaises(InputError) as ctx:
+            make_measurements.add_to_session(doc, None, self._nominal(twin), measured,
+                                             (np.arange(2), h[:2]), title="Import probe points")
+        self.assertIn("no motor displacements", str(ctx.exception))
+        self.assertEqual(snapshot(doc), [])
+        self.assertEqual(doc.UndoCount, 0)
+        self.assertFalse(doc.HasPendingTransaction)
+
+    def test_a_clash_refuses_add_and_the_session_is_unchanged(self):
+        twin, h, measured = _campaign(noise_um=1.0, poses=3)
+        doc, session = _session(self, "AddClash", twin)
+        make_measurements.add_to_session(doc, session, None, measured, (np.arange(len(h)), h))
+        before = (snapshot(doc), doc.UndoCount)
+        with self.assertRaises(InputError) as ctx:
+            make_measurements.add_to_session(doc, session, None, measured,
+                                             (np.arange(len(h)), h), replace=False)
+        self.assertIn("already has the 4 poses 0-3 being added", str(ctx.exception))
+        self.assertEqual((snapshot(doc), doc.UndoCount), before)
 
 
 class TestCallerTransaction(unittest.TestCase):
