@@ -23,7 +23,7 @@ from ThreePlanesWorkbench.engine.measure import frames
 from ThreePlanesWorkbench.gui import overlays, preferences, selection
 from ThreePlanesWorkbench.gui.forms import finder, load_form
 from ThreePlanesWorkbench.gui.icons import icon
-from ThreePlanesWorkbench.gui.selection import PickingPanel
+from ThreePlanesWorkbench.gui.picking_panel import PickingPanel
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE
 
 #: colour of each picked face's normal arrow (the slot's colour in the panel too)

@@ -40,7 +40,7 @@ from ThreePlanesWorkbench.engine.robot.robot_definition import (CLOSURE_TOLERANC
 from ThreePlanesWorkbench.gui import overlays, robot_drawing
 from ThreePlanesWorkbench.gui.forms import finder, load_form
 from ThreePlanesWorkbench.gui.icons import icon
-from ThreePlanesWorkbench.gui.selection import PickingPanel
+from ThreePlanesWorkbench.gui.picking_panel import PickingPanel
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE
 from ThreePlanesWorkbench.usecases.robot_definition_summary import (definition_status,
                                                                   link_state,
