@@ -34,17 +34,11 @@ import numpy as np
 
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.engine.simulate import twin as twin_module
-from ThreePlanesWorkbench.formats.atomic import all_or_none
-from ThreePlanesWorkbench.formats.output_paths import make_folder
-from ThreePlanesWorkbench.formats.csv_points import write_points_csv
-from ThreePlanesWorkbench.formats.tables import write_motors
 from ThreePlanesWorkbench.report import html as report_html
 from ThreePlanesWorkbench.report import plots as report_plots
-from ThreePlanesWorkbench.usecases.measured_calibration import calibrate_measured
 from ThreePlanesWorkbench.usecases.outputs import check_output_folder
-from ThreePlanesWorkbench.usecases.parameter_files import write_parameters, write_result
-from ThreePlanesWorkbench.usecases.twin_demo import (demo_summary, minimum_poses, true_error_text,
-                                                     verify_on_twin)
+from ThreePlanesWorkbench.usecases.twin_demo import (demo_report_data, minimum_poses,
+                                                     true_error_text)
 
 FREECAD_LIBS = ("/usr/lib/freecad-python3/lib", "/usr/lib/freecad/lib",
                 "/usr/local/lib/freecad/lib")
@@ -91,13 +85,10 @@ def import_freecad():
     return FreeCAD
 
 
-def _document_layer():
-    """The document modules the demo uses. Loaded late on purpose: they import FreeCAD,
-    which :func:`import_freecad` has to find first."""
-    return tuple(importlib.import_module(f"ThreePlanesWorkbench.document.{name}")
-                 for name in ("demo_model", "make_planes", "make_robot", "robot_features",
-                              "make_session", "session_contents", "make_measurements",
-                              "make_result", "save"))
+def _demo_run():
+    """The demo's document steps (``document.demo_run``). Loaded late on purpose: they
+    import FreeCAD, which :func:`import_freecad` has to find first."""
+    return importlib.import_module("ThreePlanesWorkbench.document.demo_run")
 
 
 def _say(text):
@@ -137,31 +128,20 @@ def _run(args, diagnostics):
     check_output_folder(out, OUTPUT_FILES + tuple(f for f, *_ in report_plots.FIGURES)
                         + (report_plots.PATTERN_FIGURE[0],))
     FreeCAD = import_freecad()
-    (demo_model, make_planes, make_robot, robot_features, make_session, session_contents,
-     make_measurements, make_result, save) = _document_layer()
+    demo_run = _demo_run()
 
     _say(f"FreeCAD {'.'.join(FreeCAD.Version()[:3])}: building the default robot and its "
          f"end-effector")
-    doc = FreeCAD.newDocument("calibration")
-    built = demo_model.build_robot(doc, twin.nominal, dTb=twin.mTb)
-    ee, faces = built["end_effector"], built["faces"]
-    planes = make_planes.make_planes(doc, (ee, faces["alpha"]), (ee, faces["beta"]),
-                                     (ee, faces["gamma"]))
-    robot = make_robot.make_robot(
-        doc, planes, robot_features.picks_from_naming_convention(doc, container=built["robot"]))
-    session = make_session.make_session(doc, None, robot=robot, method=args.method)
-    nominal = session_contents.session_nominal(session)
+    built = demo_run.build(twin, args.method)
+    planes, robot, session, nominal = (built[k] for k in ("planes", "robot", "session",
+                                                         "nominal"))
     drift = np.max(np.abs(nominal.to_vector() - twin.nominal.to_vector()))
     _say(f"nominal parameters from the Robot bound to the CAD model (largest difference from "
          f"the embedded default: {drift:.1e} mm; conditioning at home {robot.Condition:.2f}); "
          f"planes at {planes.AngleAlphaBeta.Value:.1f}, {planes.AngleAlphaGamma.Value:.1f}, "
          f"{planes.AngleBetaGamma.Value:.1f} deg, condition {planes.Condition:.2f}")
 
-    h = twin.calibration_motors(args.poses)
-    pose_numbers = np.arange(len(h))
-    measurements = twin.measure(h)
-    make_measurements.import_measurements(session, measurements, (pose_numbers, h),
-                                          diagnostics=diagnostics)
+    measured = demo_run.measure(session, twin, args.poses, diagnostics)
     _say(f"digital twin measured at home and {args.poses} poses "
          f"({twin.points_per_plane} points per plane in the {twin.layout} layout, "
          f"noise {args.noise_um:g} um)")
@@ -174,42 +154,18 @@ def _run(args, diagnostics):
             shown["step"] = step
             _say(f"  calibrating {fraction:4.0%} {message}")
 
-    t0 = time.time()
-    calibration = calibrate_measured(nominal, session_contents.session_measurements(session),
-                                     session_contents.session_motors(session),
-                                     method=args.method, progress=progress,
-                                     diagnostics=diagnostics)["result"]
-    calibrate_seconds = time.time() - t0
+    calibration, calibrate_seconds = demo_run.calibrate(session, nominal, args.method,
+                                                        progress, diagnostics)
     _say(f"calibrated ({calibration.method}) in {calibrate_seconds:.2f} s")
 
-    errors, true_runs = verify_on_twin(twin, nominal, calibration.params, args.verify,
-                                       diagnostics)
-    result = make_result.make_result(session, calibration, nominal, pose_errors=errors)
-
-    data = report_html.ReportData(
-        nominal=nominal, identified=calibration.params, errors_before=errors["before"],
-        errors_after=errors["after"], std=calibration.std, truth=twin.truth,
-        pose_numbers=np.array(errors["pose_numbers"]), method=calibration.method,
-        title="ThreePlanes demo: the embedded default robot on a digital twin",
-        summary=demo_summary(twin, nominal, calibration, true_runs, poses=args.poses,
-                             verify=args.verify, noise_um=args.noise_um, twin_seed=args.seed,
-                             seconds=calibrate_seconds),
-        adequacy=calibration.statistics.get("adequacy"))
-    make_folder(out)
-    fcstd = os.path.join(out, "calibration.FCStd")
+    errors, true_runs, result = demo_run.verify(session, twin, nominal, calibration,
+                                                args.verify, diagnostics)
+    data = demo_report_data(twin, nominal, calibration, errors, true_runs, poses=args.poses,
+                            verify=args.verify, noise_um=args.noise_um, twin_seed=args.seed,
+                            seconds=calibrate_seconds)
     result_label = result.Label
-    # Every file of the folder new, or (a write failed) every one as it was. The
-    # document is saved under a fresh name, so that FreeCAD keeps no backup of the
-    # previous demo's (calibration.FCStd1), and renamed with the rest.
-    with all_or_none() as outputs:
-        page = report_html.write_report(out, data)
-        write_points_csv(os.path.join(out, "points.csv"), measurements)
-        write_motors(os.path.join(out, "motors.csv"), pose_numbers, h)
-        write_parameters(os.path.join(out, "nominal.json"), nominal)
-        write_result(os.path.join(out, "calibrated.json"), calibration)
-        write_parameters(os.path.join(out, "truth.json"), twin.truth)
-        outputs.stage(fcstd, lambda path: save.save_document(doc, path))
-    FreeCAD.closeDocument(doc.Name)
+    page, fcstd = demo_run.save_all(built["doc"], out, data, twin, measured, nominal,
+                                    calibration)
 
     _say("")
     _say(report_html.text_tables(data))

@@ -22,6 +22,7 @@
   model's joints and tracks (recomputed when the model changes); :mod:`.robot_features`,
   the features it is bound to read in {d}; :mod:`.make_robot`, its make-functions
 - :mod:`.view_hook`: where the GUI gives the objects their view providers
-- :mod:`.demo_model`: the embedded default robot and end-effector as a CAD model
+- :mod:`.demo_model`: the embedded default robot and end-effector as a CAD model;
+  :mod:`.demo_run`: the demo's document, measured on the twin, calibrated and saved
 - :mod:`.save`: saving headless documents so that FreeCAD's GUI shows them
 """

@@ -1,16 +1,24 @@
-"""The demo's campaign on the digital twin: the fewest poses a method accepts, the
-paper's verification before and after the calibration (measured by the twin's CMM, and
-against the pose truly reached), and the summary its report opens with.
+"""The demo's campaign on the digital twin: the fewest poses a method accepts, the poses
+measured, the paper's verification before and after the calibration (measured by the
+twin's CMM, and against the pose truly reached), and the report and files it writes.
 
 Lengths in mm, pose errors in um and arc minutes as ``engine.verify.verification``
-gives them; the twin is ``engine.simulate.twin``'s. ``cli/demo.py`` runs the demo.
+gives them; the twin is ``engine.simulate.twin``'s. ``cli/demo.py`` runs the demo, its
+document is ``document/demo_run.py``'s.
 """
+
+import os
 
 import numpy as np
 
 from ThreePlanesWorkbench.engine.identify import seed
 from ThreePlanesWorkbench.engine.identify.unknowns import UNKNOWNS
 from ThreePlanesWorkbench.engine.verify import verification
+from ThreePlanesWorkbench.formats.atomic import all_or_none
+from ThreePlanesWorkbench.formats.csv_points import write_points_csv
+from ThreePlanesWorkbench.formats.tables import write_motors
+from ThreePlanesWorkbench.report import html as report_html
+from ThreePlanesWorkbench.usecases.parameter_files import write_parameters, write_result
 from ThreePlanesWorkbench.usecases.pose_rms_words import pose_rms_words
 
 
@@ -21,6 +29,13 @@ def minimum_poses(method, points_per_plane):
         return seed.FREE_PER_LINK
     # more probe points than unknowns: (K + 1) poses x 3 planes x n points > UNKNOWNS
     return UNKNOWNS // (3 * points_per_plane)
+
+
+def measure_twin(twin, poses):
+    """The twin's calibration campaign, home and ``poses`` poses: ``(pose_numbers,
+    h (K+1, 6) mm, Measurements)``."""
+    h = twin.calibration_motors(poses)
+    return np.arange(len(h)), h, twin.measure(h)
 
 
 def verify_on_twin(twin, nominal, calibrated, count, diagnostics):
@@ -100,3 +115,34 @@ def demo_summary(twin, nominal, calibration, true_runs, poses, verify, noise_um,
     if fit:
         summary["calibration-pose fit RMS"] = ", ".join(f"{k} {v:.3f}" for k, v in fit.items())
     return summary
+
+
+def demo_report_data(twin, nominal, calibration, errors, true_runs, poses, verify, noise_um,
+                     twin_seed, seconds):
+    """The demo's report (``report.html.ReportData``): Tables I and II of the verification
+    ``errors`` of :func:`verify_on_twin`, the twin's truth and :func:`demo_summary`."""
+    return report_html.ReportData(
+        nominal=nominal, identified=calibration.params, errors_before=errors["before"],
+        errors_after=errors["after"], std=calibration.std, truth=twin.truth,
+        pose_numbers=np.array(errors["pose_numbers"]), method=calibration.method,
+        title="ThreePlanes demo: the embedded default robot on a digital twin",
+        summary=demo_summary(twin, nominal, calibration, true_runs, poses=poses,
+                             verify=verify, noise_um=noise_um, twin_seed=twin_seed,
+                             seconds=seconds),
+        adequacy=calibration.statistics.get("adequacy"))
+
+
+def write_demo_files(out, data, twin, measured, nominal, calibration):
+    """The report of ``data`` with its figures and the campaign's files in the folder
+    ``out``: points.csv and motors.csv of ``measured`` (:func:`measure_twin`'s),
+    nominal.json, calibrated.json and the twin's truth.json; all new or none (a
+    caller's ``all_or_none`` block takes them in). Returns the report's path."""
+    pose_numbers, h, measurements = measured
+    with all_or_none():
+        page = report_html.write_report(out, data)
+        write_points_csv(os.path.join(out, "points.csv"), measurements)
+        write_motors(os.path.join(out, "motors.csv"), pose_numbers, h)
+        write_parameters(os.path.join(out, "nominal.json"), nominal)
+        write_result(os.path.join(out, "calibrated.json"), calibration)
+        write_parameters(os.path.join(out, "truth.json"), twin.truth)
+    return page
