@@ -41,9 +41,9 @@ from ThreePlanesWorkbench.gui import preferences
 from ThreePlanesWorkbench.gui.form_lifetime import when_deleted
 from ThreePlanesWorkbench.gui.forms import finder, load_form
 from ThreePlanesWorkbench.gui.icons import icon
+from ThreePlanesWorkbench.gui.long_paths import breakable, show_path_end
 from ThreePlanesWorkbench.gui.nominal_choice import NominalChoice
-from ThreePlanesWorkbench.gui.styles import (ERROR_STYLE, OK_STYLE, WARN_STYLE, breakable,
-                                             show_path_end)
+from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE
 from ThreePlanesWorkbench.gui.worker import TaskWorker
 from ThreePlanesWorkbench.usecases import pose_import_words
 from ThreePlanesWorkbench.usecases.import_preview import check_import, naming_problem

@@ -15,8 +15,9 @@ from ThreePlanesWorkbench.document.calibration_sessions import threeplanes_objec
 from ThreePlanesWorkbench.document.make_verification import make_verification
 from ThreePlanesWorkbench.gui.forms import finder, load_form
 from ThreePlanesWorkbench.gui.icons import icon
+from ThreePlanesWorkbench.gui.long_paths import show_path_end
 from ThreePlanesWorkbench.gui.stale_result import confirm_stale, plain_label
-from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE, show_path_end
+from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE
 
 POINTS_FILTER = "CMM probe points (*.csv *.dmi *.dmis *.txt *.qif *.xml);;All files (*)"
 

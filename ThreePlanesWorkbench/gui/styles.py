@@ -1,23 +1,5 @@
-"""What the workbench's panels share: the status line's styles and the helpers that keep
-long paths readable in a narrow panel (FreeCAD's default Combo View is 264 px wide)."""
+"""The Qt style sheets of the panels' status lines: done, a warning, an error."""
 
 OK_STYLE = "color: #106010;"
 WARN_STYLE = "color: #a05000; font-weight: bold;"
 ERROR_STYLE = "color: #b00000; font-weight: bold;"
-#: zero-width space: a line-break opportunity that shows nothing
-_BREAK = "\u200b"
-
-
-def breakable(text):
-    """``text`` with invisible break opportunities after path separators, so that a word-
-    wrapped label can break a long path instead of being cut (a label breaks at spaces only)."""
-    return text.replace("/", "/" + _BREAK).replace("\\", "\\" + _BREAK)
-
-
-def show_path_end(edit):
-    """Scroll a line edit to the end of its text (the file name), the whole text as tooltip.
-
-    A path longer than the field shows its end, the part that tells files apart."""
-    edit.setCursorPosition(len(edit.text()))
-    if edit.text():
-        edit.setToolTip(edit.text())
