@@ -11,6 +11,7 @@ CMM box (``gui.robot_cmm``) and connects the widgets to the panel's methods.
 
 from PySide import QtCore, QtGui
 
+from ThreePlanesWorkbench.core.units import LINKS
 from ThreePlanesWorkbench.engine.plan import planning
 from ThreePlanesWorkbench.gui import preferences
 from ThreePlanesWorkbench.gui.robot_cmm import CmmBox
@@ -18,7 +19,6 @@ from ThreePlanesWorkbench.gui.forms import finder, load_form
 from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.nominal_choice import NominalChoice
 
-LINKS = 6
 #: Texts of the criterion choices, in the order of planning.CRITERIA ("I", "D").
 CRITERION_LABELS = ("I-optimal", "D-optimal")
 
