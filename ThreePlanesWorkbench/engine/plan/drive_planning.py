@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ThreePlanesWorkbench.engine.identify.identifiability import analyse
+from ThreePlanesWorkbench.engine.identify.identifiability import RANK_RTOL, analyse
 from ThreePlanesWorkbench.engine.identify.models import ModelTerms
 from ThreePlanesWorkbench.engine.identify.unknowns import UNKNOWNS
 from ThreePlanesWorkbench.engine.plan.design_jacobian import model_jacobian
@@ -31,8 +31,6 @@ from ThreePlanesWorkbench.engine.robot.drive_model import last_directions
 
 #: Orders tried besides the planned one.
 DEFAULT_ORDERS = 300
-#: Singular values below this fraction of the largest count as zero (identifiability's cut).
-RANK_RTOL = 1e-9
 #: A motor's backlash is undetermined when its unit vector has a component above this
 #: along the Schur complement's null space (eigenvectors, unit length): eigenvectors of a
 #: null space separated from the rest are accurate to rounding over the gap, far below it.
