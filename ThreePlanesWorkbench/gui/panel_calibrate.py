@@ -27,6 +27,7 @@ from PySide import QtCore, QtGui
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.document import calibration_sessions, make_result
+from ThreePlanesWorkbench.engine.calibrate.calibration import METHODS
 from ThreePlanesWorkbench.gui import preferences
 from ThreePlanesWorkbench.gui.forms import finder, load_form
 from ThreePlanesWorkbench.gui.icons import icon
@@ -37,9 +38,10 @@ from ThreePlanesWorkbench.usecases.model_options import calibration_model_option
 from ThreePlanesWorkbench.usecases.identifiability_words import more_poses_text
 from ThreePlanesWorkbench.usecases.measured_calibration import calibrate_measured
 
-#: (key, text shown, tooltip): short texts, the panel is narrow
-METHODS = (("full", "full (all points)", "Ours: all probe points at once (most accurate)"),
-           ("seed", "seed (paper, eqn 9)", "The paper's: per link, eqn 9 on the measured poses"))
+#: Each calibration method's (text shown, tooltip), for the keys of calibration.METHODS:
+#: short texts, the panel is narrow
+METHOD_TEXTS = {"full": ("full (all points)", "Ours: all probe points at once (most accurate)"),
+                "seed": ("seed (paper, eqn 9)", "The paper's: per link, eqn 9 on the measured poses")}
 #: The models beyond the 60 geometric parameters (engine/calibrate/model_calibration.py): key given
 #: to calibrate_model, combo text, tooltip.
 MODELS = (("geometric", "geometric (60)", "The paper's 60 geometric parameters"),
@@ -145,10 +147,11 @@ class CalibratePanel:
             self.session_combo.setCurrentIndex(max(0, self.session_combo.findData(self.session.Name)))
         self.session_combo.currentIndexChanged.connect(self._session_changed)
         self.method_combo = find(QtGui.QComboBox, "methodCombo")
-        for i, (key, text, tip) in enumerate(METHODS):
+        for i, key in enumerate(METHODS):
+            text, tip = METHOD_TEXTS[key]
             self.method_combo.addItem(text, key)
             self.method_combo.setItemData(i, tip, QtCore.Qt.ToolTipRole)
-        self.method_combo.setToolTip("\n".join(f"{t}: {tip}" for _k, t, tip in METHODS))
+        self.method_combo.setToolTip("\n".join("{}: {}".format(*METHOD_TEXTS[k]) for k in METHODS))
         if self.session is not None and getattr(self.session, "Method", "full") == "seed":
             self.method_combo.setCurrentIndex(1)
         self.model_combo = find(QtGui.QComboBox, "modelCombo")
