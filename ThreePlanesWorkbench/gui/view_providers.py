@@ -40,7 +40,9 @@ import numpy as np
 from pivy import coin
 from PySide import QtCore
 
+from ThreePlanesWorkbench.document import kinds
 from ThreePlanesWorkbench.document.conversions import matrix_from_placement
+from ThreePlanesWorkbench.document.objects import PLANE_PROPERTY_PREFIX
 from ThreePlanesWorkbench.document.robot_features import read_robot
 from ThreePlanesWorkbench.document import session_contents
 from ThreePlanesWorkbench.document.robot_object import robot_picks
@@ -57,34 +59,25 @@ ICONS = {"ThreePlanes::Planes": "ThreePlanes_Planes",
          "ThreePlanes::Robot": "ThreePlanes_DefineRobot",
          "ThreePlanes::Verification": "ThreePlanes_Verification"}
 PLANE_COLOURS = {"Alpha": (0.95, 0.75, 0.0), "Beta": (0.85, 0.2, 0.85), "Gamma": (0.0, 0.75, 0.8)}
-PLANE_PREFIXES = ("Alpha", "Beta", "Gamma")
 DISPLAY_MODE = "Overlay"
 COMPARE_WITH = ["Nominal", "Latest result"]
 #: Delay of a deferred redraw while the document recomputes (ms).
 RETRY_MS = 50
 
 
-def _kind(obj):
-    return getattr(getattr(obj, "Proxy", None), "Type", None)
-
-
-def _find_kind(objects, kind):
-    return [o for o in objects if _kind(o) == kind]
-
-
 def _planes_of(obj):
     """The Planes object that defines the base frame for ``obj`` (or None)."""
     doc = obj.Document
-    session = obj if _kind(obj) == "ThreePlanes::Session" else _session_of(obj)
+    session = obj if kinds.kind_of(obj) == "ThreePlanes::Session" else _session_of(obj)
     if session is not None and getattr(session, "Planes", None) is not None:
         return session.Planes
-    found = _find_kind(doc.Objects, "ThreePlanes::Planes")
+    found = kinds.find(doc, "ThreePlanes::Planes")
     return found[0] if found else None
 
 
 def _session_of(obj):
     for parent in obj.InList:
-        if _kind(parent) == "ThreePlanes::Session":
+        if kinds.kind_of(parent) == "ThreePlanes::Session":
             return parent
     return None
 
@@ -104,7 +97,7 @@ def attach(obj):
                  "ThreePlanes::Measurement": MeasurementViewProvider,
                  "ThreePlanes::Result": ResultViewProvider,
                  "ThreePlanes::Robot": RobotViewProvider}
-    cls = providers.get(_kind(obj), ViewProvider)
+    cls = providers.get(kinds.kind_of(obj), ViewProvider)
     if obj.ViewObject is not None:
         cls(obj.ViewObject)
 
@@ -124,7 +117,7 @@ class ViewProvider:
         self.add_view_properties(vobj)
 
     def getIcon(self):
-        return icon(ICONS.get(_kind(self.Object), "ThreePlanesWorkbench"))
+        return icon(ICONS.get(kinds.kind_of(self.Object), "ThreePlanesWorkbench"))
 
     def updateData(self, obj, prop):
         if prop in self.watched:
@@ -279,7 +272,7 @@ class PlanesViewProvider(OverlayViewProvider):
         self._triad = self._add(overlays.Triad(matrix_from_placement(obj.NominalFrame), size,
                                                "nominal platform frame",
                                                scene=obj.Document.Name))
-        for prefix in PLANE_PREFIXES:
+        for prefix in PLANE_PROPERTY_PREFIX.values():
             point, normal = getattr(obj, f"{prefix}Point"), getattr(obj, f"{prefix}Normal")
             if normal.Length > 0:
                 self._add(overlays.Arrow(tuple(point), tuple(normal), 0.6 * size,
@@ -352,7 +345,7 @@ class MeasurementViewProvider(OverlayViewProvider):
         dTb = base_in_document(obj)
         dTm = dTb @ np.linalg.inv(matrix_from_placement(obj.HomeFrame))
         self._markers = {}
-        for prefix in PLANE_PREFIXES:
+        for prefix in PLANE_PROPERTY_PREFIX.values():
             points = np.array([tuple(v) for v in getattr(obj, f"{prefix}Points")]).reshape(-1, 3)
             if len(points):
                 shown = points @ dTm[:3, :3].T + dTm[:3, 3]
@@ -454,7 +447,7 @@ class SessionViewProvider(ViewProvider):
         """The RobotParameters the frames are compared with (see ``CompareWith``)."""
         obj = self.Object
         if getattr(obj.ViewObject, "CompareWith", COMPARE_WITH[0]) == COMPARE_WITH[1]:
-            results = _find_kind(obj.Group, "ThreePlanes::Result")
+            results = kinds.children(obj, "ThreePlanes::Result")
             if results and results[-1].ParametersJson:
                 return session_contents.result_parameters(results[-1])
         return session_contents.session_nominal(obj)
@@ -462,7 +455,7 @@ class SessionViewProvider(ViewProvider):
     def frames(self):
         """``[(pose, predicted dT, drawn dT)]`` for all the session's measured poses (4, 4 each)."""
         obj = self.Object
-        measurements = sorted(_find_kind(obj.Group, "ThreePlanes::Measurement"),
+        measurements = sorted(kinds.children(obj, "ThreePlanes::Measurement"),
                               key=lambda m: m.Pose)
         if not measurements or not obj.NominalJson:
             return []
@@ -479,7 +472,7 @@ class SessionViewProvider(ViewProvider):
         obj = self.Object
         mine = {m.Name for m in obj.Group}
         return {o.Pose for o in FreeCADGui.Selection.getSelection(obj.Document.Name)
-                if o.Name in mine and _kind(o) == "ThreePlanes::Measurement"}
+                if o.Name in mine and kinds.kind_of(o) == "ThreePlanes::Measurement"}
 
     def shown_frames(self):
         """The computed frames that the ``Poses shown`` view properties keep."""
