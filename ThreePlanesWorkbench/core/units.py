@@ -15,3 +15,7 @@ MM_PER_INCH = 25.4
 UM_PER_MM = 1000.0
 ARCMIN_PER_DEG = 60.0
 ARCMIN_PER_RAD = ARCMIN_PER_DEG * 180.0 / math.pi
+#: A kilometre (mm): no robot's length, stroke or machine travel and no CMM's coordinate.
+#: Beyond it a number is a unit or format mix-up, refused before any arithmetic (squares
+#: of 1e154 mm overflow).
+MAX_PLAUSIBLE_MM = 1e6

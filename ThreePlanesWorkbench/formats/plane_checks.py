@@ -15,6 +15,7 @@ import numpy as np
 
 from ThreePlanesWorkbench.core.diagnostics import collector
 from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.units import MAX_PLAUSIBLE_MM
 
 #: A vector whose length differs from 1 by more than this is "not a unit vector".
 #: CMM files print 4 to 6 decimals; rounding then changes the length by < 1e-4.
@@ -32,8 +33,6 @@ COLLINEAR_RELATIVE = 1e-9
 #: mix-up, named as such rather than as points "on a line" (the line test's absolute
 #: floor is below the spread of such points).
 MIN_PLANE_EXTENT = 1e-3
-#: Coordinates beyond this (mm, a kilometre) are not a CMM's: a unit or format mix-up.
-COORDINATE_LIMIT = 1e6
 
 
 def normalise_vectors(ijk, what, source=None, lines=None, element=None, diagnostics=None):
@@ -77,10 +76,10 @@ def check_plane(plane, element=None, fitted_line=None, diagnostics=None):
     coordinates = [plane.xyz] + ([np.asarray(plane.fitted[0], dtype=float)] if plane.fitted
                                  is not None else [])
     for values in coordinates:
-        beyond = np.flatnonzero(~(np.abs(values.reshape(-1, 3)) <= COORDINATE_LIMIT).all(axis=1))
+        beyond = np.flatnonzero(~(np.abs(values.reshape(-1, 3)) <= MAX_PLAUSIBLE_MM).all(axis=1))
         if beyond.size:
             line = fitted_line if values is not plane.xyz else _line(plane.lines, beyond[0])
-            raise InputError(f"plane {name}: a coordinate beyond {COORDINATE_LIMIT:g} mm",
+            raise InputError(f"plane {name}: a coordinate beyond {MAX_PLAUSIBLE_MM:g} mm",
                              line=line, **where)
     if plane.fitted is not None:
         point, normal = plane.fitted
@@ -167,7 +166,7 @@ SILENT_BATCH = 8192
 def _check_alike(planes, members, n, with_ijk, clean):
     """:func:`silent_planes` of the planes ``members`` of ``n`` points each."""
     xyz = np.stack([planes[k].xyz for k in members])                  # (G, n, 3)
-    good = (np.abs(xyz) <= COORDINATE_LIMIT).all(axis=(1, 2))
+    good = (np.abs(xyz) <= MAX_PLAUSIBLE_MM).all(axis=(1, 2))
     centred = xyz - xyz.mean(axis=1, keepdims=True)
     _, s, vt = np.linalg.svd(centred, full_matrices=False)
     off_line = np.hypot(s[:, 1], s[:, 2]) / np.sqrt(n)

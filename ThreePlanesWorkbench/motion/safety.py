@@ -17,7 +17,7 @@ A refused move raises :class:`MoveRefused`, an :class:`InputError` (exit status
 
 import numpy as np
 
-from ThreePlanesWorkbench.core.units import LINKS
+from ThreePlanesWorkbench.core.units import LINKS, MAX_PLAUSIBLE_MM
 from ThreePlanesWorkbench.engine.identify.model_kinematics import (model_inverse_kinematics,
                                                                    models_of)
 from ThreePlanesWorkbench.engine.measure.rotations import pose_to_matrix
@@ -37,8 +37,6 @@ class MoveRefused(InputError):
     """A move that the safety checks refuse; nothing was sent."""
 
 
-#: The longest stroke (mm) ``--stroke`` takes: a kilometre.
-MAX_STROKE_MM = 1e6
 
 
 def parse_stroke(text, option="--stroke"):
@@ -55,8 +53,8 @@ def parse_stroke(text, option="--stroke"):
     if not (np.isfinite(lo) and np.isfinite(hi) and lo <= 0.0 <= hi and lo < hi):
         raise InputError(f"{option} {text!r}: LO <= 0 <= HI and LO < HI required (mm; home "
                          "is h = 0)")
-    if max(-lo, hi) > MAX_STROKE_MM:
-        raise InputError(f"{option} {text!r}: a stroke beyond {MAX_STROKE_MM:g} mm is no "
+    if max(-lo, hi) > MAX_PLAUSIBLE_MM:
+        raise InputError(f"{option} {text!r}: a stroke beyond {MAX_PLAUSIBLE_MM:g} mm is no "
                          f"track's")
     return np.tile([lo, hi], (LINKS, 1))
 

@@ -12,6 +12,7 @@ import numpy as np
 
 from ThreePlanesWorkbench.core.diagnostics import collector
 from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.units import MAX_PLAUSIBLE_MM
 from ThreePlanesWorkbench.motion import dialects
 from ThreePlanesWorkbench.motion.serial_link import SerialLink, open_serial
 
@@ -49,8 +50,6 @@ class ControllerOptions:
         return kwargs
 
 
-#: The largest machine position (mm) an origin takes: a kilometre, no machine's travel.
-MAX_MACHINE_MM = 1e6
 
 
 def parse_origin(text, name="the origin"):
@@ -69,9 +68,9 @@ def parse_origin(text, name="the origin"):
     if values.shape != (6,) or not np.all(np.isfinite(values)):
         raise InputError(f"{name} {text!r} is not six numbers X,Y,Z,A,B,C (mm, the machine "
                          f"position of h = 0 of each link) nor 'here'")
-    if np.any(np.abs(values) > MAX_MACHINE_MM):
+    if np.any(np.abs(values) > MAX_PLAUSIBLE_MM):
         # 1e308 reached the controller as a 300-digit target, and the path check as inf.
-        raise InputError(f"{name} {text!r}: a machine position beyond {MAX_MACHINE_MM:g} mm")
+        raise InputError(f"{name} {text!r}: a machine position beyond {MAX_PLAUSIBLE_MM:g} mm")
     return values
 
 

@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ThreePlanesWorkbench.core.units import MAX_PLAUSIBLE_MM
 from ThreePlanesWorkbench.engine.identify.identifiability import RANK_RTOL
 from ThreePlanesWorkbench.engine.plan import design_jacobian
 from ThreePlanesWorkbench.engine.plan.workspace import (DEFAULT_ROTATION, DEFAULT_TRANSLATION,
@@ -41,8 +42,6 @@ WEAK_DIRECTIONS = 3
 #: Regularisation of the weak subspace's log det, as a fraction of the largest singular
 #: value: a null direction the candidate does not touch counts as this small, not as zero.
 RIDGE_FRACTION = 1e-6
-#: Stroke used to check reachability when the parameters carry none (mm): no stroke limit.
-UNLIMITED_STROKE_MM = 1e6
 #: The axis of {b} each pose-vector entry moves along or turns about: x, y, z, then
 #: phi about Z, theta about Y, psi about X (R = Rz(phi) Ry(theta) Rx(psi)).
 AXIS_OF_COLUMN = ("X", "Y", "Z", "Z", "Y", "X")
@@ -122,8 +121,9 @@ def advise_poses(params, h, translation=DEFAULT_TRANSLATION, rotation=DEFAULT_RO
     """
     h = np.atleast_2d(np.asarray(h, dtype=float))
     poses, words, kinds, axes = single_motion_poses(translation, rotation)
+    # Parameters without a stroke limit get a stroke no robot has: reachability alone bounds.
     stroke = params.stroke if params.stroke is not None else np.tile(
-        [-UNLIMITED_STROKE_MM, UNLIMITED_STROKE_MM], (6, 1))
+        [-MAX_PLAUSIBLE_MM, MAX_PLAUSIBLE_MM], (6, 1))
     limits = WorkspaceLimits(translation=max(translation, 0.0), rotation=max(rotation, 0.0),
                              stroke=stroke)
     reached = _reachable(params, poses, limits)

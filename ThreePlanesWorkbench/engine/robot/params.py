@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ThreePlanesWorkbench.core.units import LINKS
+from ThreePlanesWorkbench.core.units import LINKS, MAX_PLAUSIBLE_MM
 from ThreePlanesWorkbench.core.diagnostics import collector
 from ThreePlanesWorkbench.core.errors import InputError, quoted
 
@@ -33,10 +33,6 @@ HOME_CLOSURE_WARN_MM = 1e-3
 HOME_CLOSURE_ERROR_FRACTION = 0.1
 #: |u_i| must be 1 within this (a file rounded to 1e-6 still passes).
 UNIT_TOLERANCE = 1e-5
-#: Joint coordinates and link lengths beyond this (mm, a kilometre, as the CMM points'
-#: limit) are no robot's: a unit or format mix-up, refused before any arithmetic
-#: (squares of 1e154 mm overflow).
-MAX_LENGTH_MM = 1e6
 
 
 @dataclass
@@ -94,11 +90,11 @@ class RobotParameters:
                 raise InputError(f"link {link}: {name} is not a finite number", file=source)
         for name in ("P", "B", "l"):
             values = getattr(self, name).reshape(LINKS, -1)
-            beyond = np.argwhere(np.abs(values) > MAX_LENGTH_MM)
+            beyond = np.argwhere(np.abs(values) > MAX_PLAUSIBLE_MM)
             if len(beyond):
                 link, k = beyond[0]
                 raise InputError(f"link {link + 1}: {name} = {values[link, k]:.6g} mm is beyond "
-                                 f"{MAX_LENGTH_MM:g} mm, no robot's size (check the units)",
+                                 f"{MAX_PLAUSIBLE_MM:g} mm, no robot's size (check the units)",
                                  file=source)
         norms = np.linalg.norm(self.u, axis=1)
         for i, n in enumerate(norms):
