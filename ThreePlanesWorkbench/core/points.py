@@ -13,6 +13,11 @@ import numpy as np
 from ThreePlanesWorkbench.core.errors import InputError
 
 PLANE_NAMES = ("alpha", "beta", "gamma")
+#: Points whose RMS distance from their best-fit line is below COLLINEAR_ABSOLUTE (mm) and
+#: COLLINEAR_RELATIVE x their extent lie on a line and define no plane (the readers' check,
+#: formats/plane_checks.py, adds the two; the fit, engine/measure/planes.py, takes either).
+COLLINEAR_ABSOLUTE = 1e-7
+COLLINEAR_RELATIVE = 1e-9
 
 
 @dataclass

@@ -15,6 +15,7 @@ import numpy as np
 
 from ThreePlanesWorkbench.core.diagnostics import collector
 from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.points import COLLINEAR_ABSOLUTE, COLLINEAR_RELATIVE
 from ThreePlanesWorkbench.core.units import MAX_PLAUSIBLE_MM
 
 #: A vector whose length differs from 1 by more than this is "not a unit vector".
@@ -24,10 +25,6 @@ UNIT_TOLERANCE = 1e-3
 #: Hand-guided probing tilts the approach by a degree or two; more means a wrong
 #: vector, a wrong feature or a sign convention mix-up.
 NORMAL_TOLERANCE_DEG = 5.0
-#: Points whose RMS distance from their best-fit line is below this (mm) plus this
-#: fraction of their extent lie on a line and define no plane.
-COLLINEAR_ABSOLUTE = 1e-7
-COLLINEAR_RELATIVE = 1e-9
 #: Points of one plane that all lie within this (mm, a micrometre) of each other are no
 #: plane a CMM measures (its probe's own ball is a millimetre or more): a scale or unit
 #: mix-up, named as such rather than as points "on a line" (the line test's absolute

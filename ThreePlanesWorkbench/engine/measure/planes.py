@@ -38,13 +38,10 @@ from scipy.spatial import cKDTree
 
 from ThreePlanesWorkbench.engine.measure.minimum_zone import minimum_zone
 from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.points import COLLINEAR_ABSOLUTE, COLLINEAR_RELATIVE
 
 #: Two points closer than this (mm) are the same point given twice.
 DUPLICATE_TOLERANCE = 1e-9
-#: Points whose RMS distance from their best-fit line is below this (mm), or
-#: below this fraction of their extent, are collinear: they define no plane.
-COLLINEAR_ABSOLUTE = 1e-7
-COLLINEAR_RELATIVE = 1e-9
 #: The normal comes from the centred scatter matrix in closed form, polished on
 #: the points, where lambda_max / (lambda_2 - lambda_1) <= this (then its first
 #: estimate is within ~1e-10 rad and the polished normal as accurate as the
