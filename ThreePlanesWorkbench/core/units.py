@@ -1,4 +1,4 @@
-"""Units and the robot's link count (``LINKS``, its six links), defined once.
+"""The numbers every layer shares: the robot's link count, the unit factors, a size limit.
 
 Every file and every pose vector ``(x, y, z, phi, theta, psi)`` is in millimetres
 and degrees; rotation vectors and angles inside the engine are in radians, where a
