@@ -35,7 +35,7 @@ from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 from ThreePlanesWorkbench.core.errors import InputError
 
 #: B_i farther than this (mm) from the line of its track is refused.
-ON_TRACK_TOLERANCE_MM = 1e-6
+CAD_ON_TRACK_TOLERANCE_MM = 1e-6
 #: End faces of a solid link: normal along the joint-to-joint line within this angle (rad).
 END_FACE_ANGLE_TOLERANCE = 1e-6
 
@@ -183,7 +183,7 @@ def read_nominal_from_cad(planes, container=None, validate=True):
         u[i] = (end - start) / np.linalg.norm(end - start)
         off = B[i] - start
         distance = np.linalg.norm(off - (off @ u[i]) * u[i])
-        if distance > ON_TRACK_TOLERANCE_MM:
+        if distance > CAD_ON_TRACK_TOLERANCE_MM:
             raise InputError(f"B{i + 1} is {distance:.6g} mm off its track T{i + 1}",
                              element=objects[f"B{i + 1}"].Label)
         stroke[i] = [(start - B[i]) @ u[i], (end - B[i]) @ u[i]]

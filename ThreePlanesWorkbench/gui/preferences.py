@@ -37,8 +37,8 @@ DEFAULTS = {
     "PlanMaxCondition": float(workspace.DEFAULT_MAX_CONDITION),  # singularity margin
     "PlanCriterion": planning.CRITERIA.index(planning.DEFAULT_CRITERION),  # index in CRITERIA
 }
-LENGTH_UNITS = (("um", 1000.0), ("mm", 1.0))        # name, factor from mm
-ANGLE_UNITS = (("'", 60.0), ("deg", 1.0))           # name, factor from degrees
+DISPLAY_LENGTH_UNITS = (("um", 1000.0), ("mm", 1.0))  # name, factor from mm
+DISPLAY_ANGLE_UNITS = (("'", 60.0), ("deg", 1.0))     # name, factor from degrees
 #: The import's units option (key given to formats.load.read_points, text, tooltip), in the
 #: order of the preference's index; "" is units=None: mm unless the file declares its units.
 IMPORT_UNITS = (("", "file, else mm",
@@ -82,12 +82,12 @@ def put(key, value):
 
 def length_unit():
     """(name, factor) of the length unit shown: value_shown = value_mm * factor."""
-    return LENGTH_UNITS[min(max(get("LengthUnit"), 0), len(LENGTH_UNITS) - 1)]
+    return DISPLAY_LENGTH_UNITS[min(max(get("LengthUnit"), 0), len(DISPLAY_LENGTH_UNITS) - 1)]
 
 
 def angle_unit():
     """(name, factor) of the angle unit shown: value_shown = value_deg * factor."""
-    return ANGLE_UNITS[min(max(get("AngleUnit"), 0), len(ANGLE_UNITS) - 1)]
+    return DISPLAY_ANGLE_UNITS[min(max(get("AngleUnit"), 0), len(DISPLAY_ANGLE_UNITS) - 1)]
 
 
 def angle_unit_in_words():

@@ -5,7 +5,8 @@ import pytest
 from ThreePlanesWorkbench.engine.measure.rotations import invert_transform, pose_to_matrix
 from ThreePlanesWorkbench.engine.robot import kinematics
 from ThreePlanesWorkbench.engine.robot.nominal import default_nominal
-from ThreePlanesWorkbench.engine.robot.robot_definition import (CONDITION_ERROR, LinkGeometry,
+from ThreePlanesWorkbench.engine.robot.robot_definition import (JACOBIAN_CONDITION_ERROR,
+                                                                LinkGeometry,
                                                                 define_robot, to_platform_frame)
 
 #: The robot drawn somewhere in the document: {p} at home seen from {d}.
@@ -129,7 +130,7 @@ def test_coincident_platform_joints_make_the_robot_singular_at_home():
              for i in range(6)]
     out = define_robot(links, dTp)
     assert out.params is None
-    assert out.condition > CONDITION_ERROR
+    assert out.condition > JACOBIAN_CONDITION_ERROR
     assert {p.check for p in out.problems} == {"conditioning"}
     assert sorted(p.link for p in out.problems) == [1, 2, 3, 4, 5, 6]
 

@@ -27,7 +27,7 @@ from ThreePlanesWorkbench.engine.calibrate.input_faults import (check_file_units
 from ThreePlanesWorkbench.engine.calibrate.pose_pairing import pair_poses, points_files
 from ThreePlanesWorkbench.engine.identify import full
 from ThreePlanesWorkbench.engine.identify.calibration_result import CalibrationResult
-from ThreePlanesWorkbench.engine.identify.seed import CONDITION_WARNING, identify_seed
+from ThreePlanesWorkbench.engine.identify.seed import SEED_CONDITION_WARNING, identify_seed
 from ThreePlanesWorkbench.engine.measure.campaign_frames import measured_frames_of
 from ThreePlanesWorkbench.engine.measure.poses import relative_poses
 from ThreePlanesWorkbench.engine.measure.rotations import invert_transform
@@ -72,14 +72,14 @@ def _calibrate_seed(nominal, poses, h, measured, progress, motors_source, motors
         text, source, line = off
         diagnostics.warn(f"paper's method: {text}: it fits the poses these points give, "
                          f"turned by them; remeasure or remove them", file=source, line=line)
-    poor = [f for f in seed.links if not f.condition <= CONDITION_WARNING]
+    poor = [f for f in seed.links if not f.condition <= SEED_CONDITION_WARNING]
     if poor:
         # The paper's method has no error prediction; the full method's warns likewise.
         worst = max(poor, key=lambda f: f.condition)
         diagnostics.warn(f"paper's method: the poses do not determine link"
                          f"{'s' if len(poor) > 1 else ''} "
                          f"{', '.join(str(f.link) for f in poor)} (condition number up to "
-                         f"{worst.condition:.3g} > {CONDITION_WARNING:g}; weakest: "
+                         f"{worst.condition:.3g} > {SEED_CONDITION_WARNING:g}; weakest: "
                          f"{worst.weakest}): the fit at the calibration poses says nothing of "
                          f"the error at new poses, which can be far larger; measure poses "
                          f"that rotate the platform more (the `plan` command chooses them)")

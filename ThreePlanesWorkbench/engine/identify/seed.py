@@ -43,7 +43,7 @@ MAX_LINK_RESIDUAL_RMS_MM = 1.0
 #: poses: R = 4: condition 2.2e3-2.3e3, held-out 2.4-3.0 um; R = 1: 5.3e3-6.4e3,
 #: 4.2-5.9 um; R = 0.3: 1.5e4-2.0e4, 16-21 um; translations only: 5.7e4-1.1e5,
 #: 665-949 um (while the fit says ~1.5 um).
-CONDITION_WARNING = 1e4
+SEED_CONDITION_WARNING = 1e4
 
 
 @dataclass

@@ -9,7 +9,8 @@ whole way from ``Measurements`` (``campaign_planes.measured_planes`` first).
 import numpy as np
 
 from ThreePlanesWorkbench.engine.measure.campaign_planes import measured_planes
-from ThreePlanesWorkbench.engine.measure.frames import (CONDITION_WARNING, DegenerateFrameError,
+from ThreePlanesWorkbench.engine.measure.frames import (NORMALS_CONDITION_WARNING,
+                                                        DegenerateFrameError,
                                                         angles_text, check_frame_geometry,
                                                         platform_frame)
 from ThreePlanesWorkbench.core.diagnostics import collector
@@ -38,12 +39,12 @@ def frames_from_fits(fits, measurements=None, diagnostics=None):
         return _frames_pose_by_pose(fits, measurements, diagnostics)
     mTp = platform_frame(points[0], normals[0], points[1], normals[1], points[2], normals[2],
                          check=False)
-    poor = geo["condition"] > CONDITION_WARNING
+    poor = geo["condition"] > NORMALS_CONDITION_WARNING
     if poor.any():
         k = int(np.argmax(np.where(poor, geo["condition"], -np.inf)))
         more = f" (and {int(poor.sum()) - 1} more poses)" if poor.sum() > 1 else ""
         diagnostics.warn(f"pose {poses[k]}{more}: the plane geometry amplifies probe noise (condition "
-                         f"number {float(geo['condition'][k]):.1f} > {CONDITION_WARNING:g}; "
+                         f"number {float(geo['condition'][k]):.1f} > {NORMALS_CONDITION_WARNING:g}; "
                          f"{angles_text(geo, k)})", file=_sources(measurements, poses[k]))
     return dict(zip(poses, mTp))
 
@@ -61,7 +62,7 @@ def _frames_pose_by_pose(fits, measurements, diagnostics):
                                        where=lambda k: f"pose {pose}")
         except DegenerateFrameError as exc:
             raise InputError(exc.message, file=_sources(measurements, pose)) from None
-        if geo["condition"] > CONDITION_WARNING:
+        if geo["condition"] > NORMALS_CONDITION_WARNING:
             poor.append((float(geo["condition"]), pose, geo))
         frames[pose] = platform_frame(a.point, a.normal, b.point, b.normal, g.point, g.normal,
                                       check=False)
@@ -69,7 +70,7 @@ def _frames_pose_by_pose(fits, measurements, diagnostics):
         condition, pose, geo = max(poor, key=lambda item: item[0])
         more = f" (and {len(poor) - 1} more poses)" if len(poor) > 1 else ""
         diagnostics.warn(f"pose {pose}{more}: the plane geometry amplifies probe noise (condition number "
-                         f"{condition:.1f} > {CONDITION_WARNING:g}; {angles_text(geo, 0)})",
+                         f"{condition:.1f} > {NORMALS_CONDITION_WARNING:g}; {angles_text(geo, 0)})",
                          file=_sources(measurements, pose))
     return frames
 

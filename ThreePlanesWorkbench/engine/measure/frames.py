@@ -23,7 +23,7 @@ MIN_OUT_OF_PLANE_DEG = 1.0
 #: Warn when the normals matrix's condition number exceeds this: the origin's
 #: error is then up to that many times the planes' position errors (1 for an
 #: orthogonal corner).
-CONDITION_WARNING = 10.0
+NORMALS_CONDITION_WARNING = 10.0
 
 
 class DegenerateFrameError(InputError):
@@ -107,13 +107,13 @@ def check_frame_geometry(n_a, n_b, n_g, warn_condition=True, where=None, diagnos
             f"common point ({angles_text(geo, k)}; at least {MIN_OUT_OF_PLANE_DEG:g} deg "
             "needed)", k)
     if warn_condition:
-        poor = np.atleast_1d(geo["condition"] > CONDITION_WARNING)
+        poor = np.atleast_1d(geo["condition"] > NORMALS_CONDITION_WARNING)
         if poor.any():
             k = int(np.argmax(poor))
             more = f" and {int(poor.sum()) - 1} more" if poor.sum() > 1 else ""
             diagnostics.warn(f"{name(k)}{more}: the plane geometry amplifies probe noise "
                              f"(condition number {float(np.atleast_1d(geo['condition'])[k]):.1f} > "
-                             f"{CONDITION_WARNING:g}; {angles_text(geo, k)})")
+                             f"{NORMALS_CONDITION_WARNING:g}; {angles_text(geo, k)})")
     return geo
 
 

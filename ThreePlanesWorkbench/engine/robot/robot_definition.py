@@ -28,7 +28,8 @@ Checks, each reported against the link that fails (:class:`LinkProblem`):
   robots have and are allowed);
 - ``conditioning``: the condition number of the scaled 6x6 inverse
   Jacobian at home (:func:`kinematics.jacobian_condition`) is at most
-  :data:`CONDITION_ERROR` (a warning above :data:`CONDITION_WARNING`); the
+  :data:`JACOBIAN_CONDITION_ERROR` (a warning above
+  :data:`JACOBIAN_CONDITION_WARNING`); the
   links named are those of the Jacobian's nearly dependent combinations.
 
 No FreeCAD here: the document layer reads the geometry, this module does the math.
@@ -49,8 +50,8 @@ ON_TRACK_TOLERANCE_MM = 1e-3
 CLOSURE_TOLERANCE_MM = 1e-3
 DISTINCT_TOLERANCE_MM = 1e-3
 #: Conditioning of the scaled inverse Jacobian at home: warn above, refuse above.
-CONDITION_WARNING = 100.0
-CONDITION_ERROR = 1e4
+JACOBIAN_CONDITION_WARNING = 100.0
+JACOBIAN_CONDITION_ERROR = 1e4
 #: A link takes part in the weak combinations when its share of them is at least this
 #: fraction of the largest link's share.
 WEAK_LINK_SHARE = 0.3
@@ -217,9 +218,9 @@ def define_robot(links, dTp, on_track_tolerance=ON_TRACK_TOLERANCE_MM,
         return out
     params = RobotParameters(P, B, u, l, stroke=stroke)
     out.condition, weak = home_conditioning(params)
-    if not out.condition <= CONDITION_WARNING:
-        severity = "warning" if out.condition <= CONDITION_ERROR else "error"
-        limit = CONDITION_WARNING if severity == "warning" else CONDITION_ERROR
+    if not out.condition <= JACOBIAN_CONDITION_WARNING:
+        severity = "warning" if out.condition <= JACOBIAN_CONDITION_ERROR else "error"
+        limit = JACOBIAN_CONDITION_WARNING if severity == "warning" else JACOBIAN_CONDITION_ERROR
         others = ", ".join(str(k + 1) for k in weak)
         for k in weak:
             out.problems.append(LinkProblem(
@@ -241,8 +242,8 @@ def home_conditioning(params):
         return float("inf"), list(range(LINKS))
     left, s, _ = np.linalg.svd(J)
     condition = float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
-    # Rows are links; every combination of rows as weak as CONDITION_WARNING counts (a
+    # Rows are links; every combination of rows as weak as JACOBIAN_CONDITION_WARNING counts (a
     # singularity of several dimensions has as many), at least the weakest one.
-    weak = left[:, (s <= s[0] / CONDITION_WARNING) | (np.arange(LINKS) == LINKS - 1)]
+    weak = left[:, (s <= s[0] / JACOBIAN_CONDITION_WARNING) | (np.arange(LINKS) == LINKS - 1)]
     share = np.linalg.norm(weak, axis=1)
     return condition, [int(k) for k in np.flatnonzero(share >= WEAK_LINK_SHARE * share.max())]
