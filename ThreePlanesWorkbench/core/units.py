@@ -19,3 +19,13 @@ ARCMIN_PER_RAD = ARCMIN_PER_DEG * 180.0 / math.pi
 #: Beyond it a number is a unit or format mix-up, refused before any arithmetic (squares
 #: of 1e154 mm overflow).
 MAX_PLAUSIBLE_MM = 1e6
+#: The units reports give small errors in, as (name, factor from mm) and (name, factor
+#: from degrees): the form of the display units a caller passes.
+REPORT_LENGTH_UNIT = ("um", UM_PER_MM)
+REPORT_ANGLE_UNIT = ("arcmin", ARCMIN_PER_DEG)
+
+
+def factors_from_report_units(length_unit, angle_unit):
+    """(length, angle) factors taking micrometres and arc-minutes to the display units
+    ``length_unit`` (name, factor from mm) and ``angle_unit`` (name, factor from degrees)."""
+    return length_unit[1] / UM_PER_MM, angle_unit[1] / ARCMIN_PER_DEG

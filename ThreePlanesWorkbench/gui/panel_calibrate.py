@@ -26,6 +26,7 @@ from PySide import QtCore, QtGui
 
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.units import factors_from_report_units
 from ThreePlanesWorkbench.document import calibration_sessions, make_result
 from ThreePlanesWorkbench.engine.calibrate.calibration import METHODS
 from ThreePlanesWorkbench.gui import preferences
@@ -108,11 +109,12 @@ def predicted_text(prediction):
         return ""
     if prediction.get("position_um") is None:
         return f"At new poses: {prediction.get('note', 'not predictable')}."
-    length_name, length_factor = preferences.length_unit()
-    angle_name, angle_factor = preferences.angle_unit()
+    length_unit, angle_unit = preferences.length_unit(), preferences.angle_unit()
+    length_name, angle_name = length_unit[0], angle_unit[0]
+    length_factor, angle_factor = factors_from_report_units(length_unit, angle_unit)
     return (f"Predicted at new poses in the calibrated range (from the parameters' covariance): "
-            f"{prediction['position_um'] * length_factor / 1000.0:.4g} {length_name} position, "
-            f"{prediction['angle_arcmin'] * angle_factor / 60.0:.4g}"
+            f"{prediction['position_um'] * length_factor:.4g} {length_name} position, "
+            f"{prediction['angle_arcmin'] * angle_factor:.4g}"
             f"{'' if angle_name == chr(39) else ' '}{angle_name} angle, RMS per axis "
             f"(as Table II's x, y, z and phi, theta, psi) over {prediction.get('poses', 0)} "
             f"poses.")

@@ -14,7 +14,8 @@ module only summarises; it computes no kinematics.
 
 import numpy as np
 
-from ThreePlanesWorkbench.core.units import LINKS
+from ThreePlanesWorkbench.core.units import (LINKS, REPORT_ANGLE_UNIT, REPORT_LENGTH_UNIT,
+                                            factors_from_report_units)
 from ThreePlanesWorkbench.engine.robot.params import LINK_PARAMETER_NAMES
 from ThreePlanesWorkbench.engine.verify.verification import COMPONENTS as POSE_VARIABLES
 from ThreePlanesWorkbench.engine.verify.verification import UNITS as REPORT_UNITS
@@ -98,12 +99,12 @@ def table_two_rows(errors_before, errors_after):
             for name, unit, b, a in zip(POSE_VARIABLES, REPORT_UNITS, before, after)]
 
 
-def worst_rms_text(errors_before, errors_after, kind, length_unit=("um", 1000.0),
-                   angle_unit=("arcmin", 60.0)):
+def worst_rms_text(errors_before, errors_after, kind, length_unit=REPORT_LENGTH_UNIT,
+                   angle_unit=REPORT_ANGLE_UNIT):
     """One line: the largest RMS position and angle errors before and after, over the
     poses ``kind`` names; ``length_unit``, ``angle_unit``: (name, factor from mm / deg)."""
     rows = table_two_rows(errors_before, errors_after)
-    lf, af = length_unit[1] / 1000.0, angle_unit[1] / 60.0
+    lf, af = factors_from_report_units(length_unit, angle_unit)
 
     def worst(group, column):
         return max(r[column] for r in group)

@@ -26,6 +26,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ThreePlanesWorkbench.core.units import (REPORT_ANGLE_UNIT, REPORT_LENGTH_UNIT,
+                                            factors_from_report_units)
 from ThreePlanesWorkbench.engine.plan.pose_advice import advise_poses
 from ThreePlanesWorkbench.report.plots import (FIGURES, PATTERN_FIGURE, make_figure,
                                                make_pattern_figure)
@@ -226,14 +228,15 @@ def model_term_cells(summary):
     return rows
 
 
-def table_two_view_cells(before, after, in_sample, length_unit=("um", 1000.0),
-                         angle_unit=("arcmin", 60.0)):
+def table_two_view_cells(before, after, in_sample, length_unit=REPORT_LENGTH_UNIT,
+                         angle_unit=REPORT_ANGLE_UNIT):
     """Table II as strings: variable, unit, pre, post (and post - pre)."""
     cells = [["pose variable", "unit", "pre-calibration",
               "post-calibration (fit)" if in_sample else "post-calibration", "post - pre"]]
+    length_scale, angle_scale = factors_from_report_units(length_unit, angle_unit)
     for name, unit, b, a in table_two_rows(before, after):
         # report units are um and arc-minutes; shown in the units asked for
-        scale = length_unit[1] / 1000.0 if unit == "um" else angle_unit[1] / 60.0
+        scale = length_scale if unit == "um" else angle_scale
         shown = length_unit[0] if unit == "um" else angle_unit[0]
         cells.append([name, shown, f"{b * scale:.4f}", f"{a * scale:.4f}",
                       _fixed((a - b) * scale, 4, True)])

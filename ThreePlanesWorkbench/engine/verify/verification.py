@@ -15,6 +15,7 @@ import numpy as np
 
 from ThreePlanesWorkbench.core.diagnostics import collector
 from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.core.units import ARCMIN_PER_DEG, UM_PER_MM
 from ThreePlanesWorkbench.engine.measure.poses import measured_relative_poses
 from ThreePlanesWorkbench.engine.measure.rotations import matrix_to_pose, pose_to_matrix
 from ThreePlanesWorkbench.engine.robot.kinematics import inverse_kinematics
@@ -22,7 +23,7 @@ from ThreePlanesWorkbench.engine.robot.kinematics import inverse_kinematics
 COMPONENTS = ("x", "y", "z", "phi", "theta", "psi")
 UNITS = ("um", "um", "um", "'", "'", "'")
 #: Factors from (mm, deg) pose-vector differences to (um, arc-minutes).
-REPORT_SCALE = np.array([1000.0, 1000.0, 1000.0, 60.0, 60.0, 60.0])
+REPORT_SCALE = np.array([UM_PER_MM] * 3 + [ARCMIN_PER_DEG] * 3)
 
 
 def _as_pose_vectors(poses):
