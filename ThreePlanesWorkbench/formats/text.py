@@ -26,12 +26,13 @@ UTF16_MARKS = (b"\xff\xfe", b"\xfe\xff")
 
 
 @contextlib.contextmanager
-def _opened(path, limit):
+def _opened(path, limit, name=None):
     """``(file, size)``: ``path`` open for reading bytes and its size (None for a pipe).
 
     :class:`InputError` naming it when it cannot be opened or read (inside the
-    block too), is a device (``/dev/zero`` would never end) or is a regular
-    file of more than ``limit`` bytes (checked before reading).
+    block too; "cannot read ``name``" when given, e.g. "the journal"), is a device
+    (``/dev/zero`` would never end) or is a regular file of more than ``limit``
+    bytes (checked before reading).
     """
     try:
         with open(path, "rb") as f:
@@ -45,14 +46,16 @@ def _opened(path, limit):
                                  f"a file may hold", file=path)
             yield f, total
     except OSError as exc:
-        raise InputError(f"cannot read: {exc.strerror or exc}", file=path) from None
+        what = f" {name}" if name else ""
+        raise InputError(f"cannot read{what}: {exc.strerror or exc}", file=path) from None
 
 
-def read_bytes(path, limit=MAX_FILE_BYTES):
+def read_bytes(path, limit=MAX_FILE_BYTES, name=None):
     """The bytes of ``path``; :class:`InputError` naming it when it cannot be read, is a
     device (``/dev/zero`` would never end) or holds more than ``limit`` bytes (a pipe
-    is read up to the limit, a regular file's size is checked before reading)."""
-    with _opened(path, limit) as (f, _):
+    is read up to the limit, a regular file's size is checked before reading).
+    ``name`` says what the file is in the message when it cannot be read."""
+    with _opened(path, limit, name) as (f, _):
         data = f.read(limit + 1)
     if len(data) > limit:
         raise _over_limit(limit, path)

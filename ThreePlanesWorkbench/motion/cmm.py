@@ -32,14 +32,15 @@ from ThreePlanesWorkbench.core.errors import InputError
 from ThreePlanesWorkbench.core.plane_map import map_planes
 from ThreePlanesWorkbench.core.points import Measurements, PlanePoints
 from ThreePlanesWorkbench.formats.load import read_from_folder, read_points
+from ThreePlanesWorkbench.formats.text import read_bytes
 
 
 def _digest(path):
-    """SHA-256 of the file's bytes, or None when it cannot be read."""
+    """SHA-256 of the file's bytes, or None when the readers would not take it (it cannot
+    be read, is a device or is over their size limit: reading it then refuses it)."""
     try:
-        with open(path, "rb") as f:
-            return hashlib.sha256(f.read()).hexdigest()
-    except OSError:
+        return hashlib.sha256(read_bytes(path)).hexdigest()
+    except InputError:
         return None
 
 

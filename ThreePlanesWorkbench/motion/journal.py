@@ -45,6 +45,7 @@ from ThreePlanesWorkbench.core.errors import InputError, quoted
 from ThreePlanesWorkbench.core.points import PLANE_NAMES, Measurements, PlanePoints
 from ThreePlanesWorkbench.formats.atomic import fsync_folder
 from ThreePlanesWorkbench.formats.json_limits import load_json
+from ThreePlanesWorkbench.formats.text import read_bytes
 from ThreePlanesWorkbench.motion.safety import MotionLimits
 from ThreePlanesWorkbench.engine.robot.params import RobotParameters
 
@@ -68,6 +69,32 @@ class PlannedPose:
 def _whole_number(value):
     """Whether a journal's ``pose`` is a pose number (0 and up; not a bool)."""
     return isinstance(value, int) and not isinstance(value, bool) and value >= 0
+
+
+def _record(raw, path, n):
+    """The record (a dict) of the journal line ``raw`` (bytes), line ``n`` of ``path``;
+    :class:`InputError` naming them when it is not one."""
+    try:
+        record = load_json(raw.decode("utf-8"))  # within the readers' depth limit
+        if not isinstance(record, dict) or not isinstance(record.get("record"), str):
+            raise InputError("not a journal record")
+        if record["record"] == "pose" and not _whole_number(record.get("pose")):
+            raise InputError(f"pose {quoted(record.get('pose'))} is not a whole number")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"the journal is corrupt: {exc}", file=path, line=n) from None
+    except InputError as exc:
+        raise InputError(f"the journal is corrupt: {exc.message}", file=path, line=n) from None
+    return record
+
+
+def read_header(path):
+    """The header record (line 1) of the journal ``path``, read without parsing the rest;
+    :class:`InputError` naming the file when it cannot be read (the readers' limits) or
+    its first line is no journal header."""
+    header = _record(read_bytes(path, name="the journal").partition(b"\n")[0], path, 1)
+    if header["record"] != "session":
+        raise InputError("not a session journal (no header line)", file=path, line=1)
+    return header
 
 
 class Journal:
@@ -119,30 +146,15 @@ class Journal:
     def open(cls, path, repair=True, diagnostics=None):
         """Read a journal. A torn last line is cut off (told to ``diagnostics``) when ``repair``."""
         diagnostics = collector(diagnostics)
-        try:
-            with open(path, "rb") as f:
-                data = f.read()
-        except OSError as exc:
-            raise InputError(f"cannot read the journal: {exc.strerror}", file=path) from None
+        # Within the readers' size limit; a device (/dev/zero would never end) is refused.
+        data = read_bytes(path, name="the journal")
         # Every record ends with its newline, written in one append: bytes after the
         # last newline are a record torn by a crash, anything else must parse.
         complete, _, torn = data.rpartition(b"\n")
         parsed = []
         for n, raw in enumerate(complete.split(b"\n") if complete else [], start=1):
-            if not raw.strip():
-                continue
-            try:
-                record = load_json(raw.decode("utf-8"))  # within the readers' depth limit
-                if not isinstance(record, dict) or not isinstance(record.get("record"), str):
-                    raise InputError("not a journal record")
-                if record["record"] == "pose" and not _whole_number(record.get("pose")):
-                    raise InputError(f"pose {quoted(record.get('pose'))} is not a whole number")
-            except UnicodeDecodeError as exc:
-                raise InputError(f"the journal is corrupt: {exc}", file=path, line=n) from None
-            except InputError as exc:
-                raise InputError(f"the journal is corrupt: {exc.message}", file=path,
-                                 line=n) from None
-            parsed.append((n, record))
+            if raw.strip():
+                parsed.append((n, _record(raw, path, n)))
         if not parsed or parsed[0][1].get("record") != "session":
             raise InputError("not a session journal (no header line)", file=path, line=1)
         header = parsed[0][1]

@@ -16,13 +16,13 @@ The rules (kept out of the GUI so the fast suite tests them):
 Paths are strings; nothing here imports FreeCAD or Qt.
 """
 
-import json
 import os
 import re
 import time
 from dataclasses import dataclass
 
 from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.motion.journal import read_header
 
 #: Folder (in FreeCAD's user data folder) of the journals of documents never saved.
 SESSIONS_FOLDER = os.path.join("ThreePlanes", "sessions")
@@ -58,11 +58,10 @@ def journals_planned_from(poses_path):
             continue
         path = os.path.join(folder, name)
         try:
-            with open(path, encoding="utf-8") as f:
-                header = json.loads(f.readline())
-        except (OSError, ValueError):
+            header = read_header(path)
+        except InputError:
             continue  # not a journal (or unreadable): it names no poses file
-        options = header.get("options") if isinstance(header, dict) else None
+        options = header.get("options")
         if isinstance(options, dict) and options.get("poses_file") == poses_path:
             found.append(path)
     return found

@@ -8,6 +8,7 @@ import pytest
 
 from ThreePlanesWorkbench.core.diagnostics import ThreePlanesWarning
 from ThreePlanesWorkbench.core.errors import InputError
+from ThreePlanesWorkbench.formats.text import MAX_FILE_BYTES
 from ThreePlanesWorkbench.motion.cmm import TwinSource
 from ThreePlanesWorkbench.motion.dialects import open_controller
 from ThreePlanesWorkbench.motion.journal import Journal
@@ -72,3 +73,18 @@ def test_a_file_that_is_not_a_journal_is_refused_and_left_whole(tmp_path):
             Journal.open(str(path))
     assert path.read_bytes() == before
     assert not [w for w in caught if issubclass(w.category, ThreePlanesWarning)]
+
+
+def test_a_device_an_oversized_or_a_missing_journal_is_refused_before_reading(tmp_path):
+    # /dev/zero would never end; a sparse file over the readers' limit is refused by its
+    # size, before a byte of it is read (it occupies no disk).
+    with pytest.raises(InputError, match="a device, not a file") as refused:
+        Journal.open("/dev/zero")
+    assert refused.value.file == "/dev/zero"
+    big = tmp_path / "big.jsonl"
+    with open(big, "wb") as f:
+        f.truncate(MAX_FILE_BYTES + 1)
+    with pytest.raises(InputError, match=f"{MAX_FILE_BYTES + 1} bytes: over the limit"):
+        Journal.open(str(big))
+    with pytest.raises(InputError, match="cannot read the journal: No such file"):
+        Journal.open(str(tmp_path / "missing.jsonl"))

@@ -20,8 +20,8 @@ def touch(path, text="x\n"):
 
 def journal_file(path, poses_file):
     """A journal whose header names the poses file it was planned from."""
-    return touch(path, json.dumps({"schema": "journal", "options": {"poses_file": poses_file}})
-                 + "\n")
+    return touch(path, json.dumps({"record": "session", "schema": "journal",
+                                   "options": {"poses_file": poses_file}}) + "\n")
 
 
 def test_plan_path_is_beside_the_journal_named_after_it(tmp_path):
@@ -46,6 +46,9 @@ def test_journals_planned_from_read_the_headers_of_the_folder(tmp_path):
     journal_file(tmp_path / "b.jsonl", str(tmp_path / "other.csv"))
     touch(tmp_path / "c.jsonl", "not json\n")      # not a journal: skipped
     touch(tmp_path / "d.jsonl", "[1, 2]\n")        # JSON, not a header: skipped
+    # nested past the readers' depth limit (json.loads would raise RecursionError): skipped
+    touch(tmp_path / "f.jsonl", "[" * 200000 + "\n")
+    touch(tmp_path / "g.jsonl", json.dumps({"record": "pose", "pose": 0}) + "\n")  # no header
     journal_file(tmp_path / "e.txt", poses)        # not a .jsonl
     assert sf.journals_planned_from(poses) == [first]
     assert sf.journals_planned_from(str(tmp_path / "missing" / "p.csv")) == []
