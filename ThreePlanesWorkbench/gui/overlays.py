@@ -26,6 +26,7 @@ MAX_LABELS = 30
 #: Size (px) of a character of Coin's default SoText2 font, rounded up (the legend's
 #: 27 characters span 188 px in FreeCAD 0.20 under Xvfb: 7 px each; 10 px high).
 CHARACTER_PX = (8.0, 12.0)
+#: Colour of the overlays' words: pose labels and the session legend's text.
 LABEL_COLOUR = (0.1, 0.1, 0.1)
 LEADER_COLOUR = (0.45, 0.45, 0.45)
 LABEL_BACKGROUND = (1.0, 1.0, 0.94)

@@ -528,17 +528,17 @@ class SessionViewProvider(ViewProvider):
         return self._nominal_triads
 
 
-#: Colour of the legend's text (the triads' own colours name the axes).
-LEGEND_TEXT = (0.1, 0.1, 0.1)
-
-
 def legend_lines(exaggeration, compare_with):
-    """The legend of a session's overlay: ``(text, colour)`` per line."""
+    """The legend of a session's overlay: ``(text, colour)`` per line.
+
+    Its words are in the overlays' text colour (the triads' own colours name the axes).
+    """
+    text = overlays.LABEL_COLOUR
     predicted = "nominal" if compare_with == "Nominal" else "latest result"
-    return [("ThreePlanes session overlay", LEGEND_TEXT),
-            (f"solid triads: measured frames, deviation x{exaggeration:g}", LEGEND_TEXT),
-            (f"dashed triads: predicted by the {predicted}", LEGEND_TEXT),
-            ("X red, Y green, Z blue; numbers: poses", LEGEND_TEXT),
+    return [("ThreePlanes session overlay", text),
+            (f"solid triads: measured frames, deviation x{exaggeration:g}", text),
+            (f"dashed triads: predicted by the {predicted}", text),
+            ("X red, Y green, Z blue; numbers: poses", text),
             ("points on alpha", PLANE_COLOURS["Alpha"]),
             ("points on beta", PLANE_COLOURS["Beta"]),
             ("points on gamma", PLANE_COLOURS["Gamma"])]
