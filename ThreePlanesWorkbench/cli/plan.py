@@ -20,9 +20,10 @@ deviations; drive terms the poses cannot separate are named.
 
 import numpy as np
 
-from ThreePlanesWorkbench.core.units import ARCMIN_PER_RAD
 from ThreePlanesWorkbench.engine.plan import planning, workspace
 from ThreePlanesWorkbench.usecases.plan import plan_to_files
+from ThreePlanesWorkbench.usecases.plan_prediction_words import (planned_error_words,
+                                                                pose_error_words)
 
 
 def add_arguments(parser):
@@ -74,13 +75,6 @@ def add_arguments(parser):
                         help="harmonics of the drive model's lead error (default 1)")
 
 
-def _error_text(prediction):
-    if not np.isfinite(prediction.position_rms_mm):
-        return "unbounded (the poses leave some parameters undetermined)"
-    return (f"{prediction.position_rms_mm * 1000:.2f} um, "
-            f"{prediction.orientation_rms_rad * ARCMIN_PER_RAD:.3f}'")
-
-
 def backlash_text(std):
     """The motors' backlash std (mm, ``DriveDesign.std``: inf where undetermined) in words:
     the range over the determined motors, in um, and the undetermined ones named."""
@@ -125,7 +119,7 @@ def run(args, diagnostics):
     print(f"predicted post-calibration pose error (RMS per axis over {plan.held_out} held-out "
           f"poses, CMM noise {args.noise_um:g} um, "
           f"{args.points_per_plane} points per plane):")
-    print(f"  planned: {_error_text(plan.predicted)}")
+    print(f"  planned: {planned_error_words(plan.predicted)}")
     if plan.random_predicted:
         finite = [p for p in plan.random_predicted if np.isfinite(p.position_rms_mm)]
         if finite:
@@ -133,7 +127,7 @@ def run(args, diagnostics):
             ang = np.median([p.orientation_rms_rad for p in finite])
             ratio_p = pos / plan.predicted.position_rms_mm
             ratio_a = ang / plan.predicted.orientation_rms_rad
-            print(f"  random:  {pos * 1000:.2f} um, {ang * ARCMIN_PER_RAD:.3f}' (median of "
+            print(f"  random:  {pose_error_words(pos, ang)} (median of "
                   f"{len(finite)} random plans of {args.count} poses, same limits; "
                   f"planned is {ratio_p:.2f}x / {ratio_a:.2f}x lower)")
         if len(finite) < len(plan.random_predicted):

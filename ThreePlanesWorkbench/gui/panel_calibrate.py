@@ -26,7 +26,6 @@ from PySide import QtCore, QtGui
 
 from ThreePlanesWorkbench.core.diagnostics import Diagnostics
 from ThreePlanesWorkbench.core.errors import InputError
-from ThreePlanesWorkbench.core.units import factors_from_report_units
 from ThreePlanesWorkbench.document import calibration_sessions, make_result
 from ThreePlanesWorkbench.engine.calibrate.calibration import METHODS
 from ThreePlanesWorkbench.gui import preferences
@@ -35,6 +34,7 @@ from ThreePlanesWorkbench.gui.icons import icon
 from ThreePlanesWorkbench.gui.styles import ERROR_STYLE, OK_STYLE, WARN_STYLE
 from ThreePlanesWorkbench.gui.worker import TaskWorker
 from ThreePlanesWorkbench.report.tables import worst_rms_text
+from ThreePlanesWorkbench.usecases.calibration_summary import predicted_at_new_poses_text
 from ThreePlanesWorkbench.usecases.model_options import calibration_model_options
 from ThreePlanesWorkbench.usecases.identifiability_words import more_poses_text
 from ThreePlanesWorkbench.usecases.measured_calibration import calibrate_measured
@@ -101,23 +101,6 @@ class CalibrationJob:
                              f"{error}); please report it.")
             return
         report("succeeded", self.outcome)
-
-
-def predicted_text(prediction):
-    """The full method's predicted error at new poses in words ('' without a prediction)."""
-    if not prediction:
-        return ""
-    if prediction.get("position_um") is None:
-        return f"At new poses: {prediction.get('note', 'not predictable')}."
-    length_unit, angle_unit = preferences.length_unit(), preferences.angle_unit()
-    length_name, angle_name = length_unit[0], angle_unit[0]
-    length_factor, angle_factor = factors_from_report_units(length_unit, angle_unit)
-    return (f"Predicted at new poses in the calibrated range (from the parameters' covariance): "
-            f"{prediction['position_um'] * length_factor:.4g} {length_name} position, "
-            f"{prediction['angle_arcmin'] * angle_factor:.4g}"
-            f"{'' if angle_name == chr(39) else ' '}{angle_name} angle, RMS per axis "
-            f"(as Table II's x, y, z and phi, theta, psi) over {prediction.get('poses', 0)} "
-            f"poses.")
 
 
 class CalibratePanel:
@@ -310,7 +293,9 @@ class CalibratePanel:
         self.identifiability_label.setText(
             (lacking or "The poses determine every parameter.") if identifiability else "")
         self.identifiability_label.setStyleSheet(WARN_STYLE if lacking else "")
-        self.predicted_label.setText(predicted_text((statistics or {}).get("predicted_pose_error")))
+        self.predicted_label.setText(predicted_at_new_poses_text(
+            (statistics or {}).get("predicted_pose_error"), preferences.length_unit(),
+            preferences.angle_unit()))
         for label in (self.summary_label, self.identifiability_label, self.predicted_label):
             label.setVisible(bool(label.text()))
         self.show_button.setEnabled(True)

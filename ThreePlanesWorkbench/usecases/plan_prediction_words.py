@@ -1,4 +1,5 @@
-"""What a plan predicts for the calibration, in the Drive the robot panel's words.
+"""What a plan predicts for the calibration in words: the Drive the robot panel's
+sentence and the ``plan`` command's pose errors.
 
 The panel plans through ``usecases.plan.plan_poses_to_files`` (the ``plan`` command
 through ``usecases.plan.plan_to_files``, which words the same limits as warnings
@@ -7,9 +8,24 @@ naming its options). Errors in um and arc minutes.
 
 import numpy as np
 
-from ThreePlanesWorkbench.core.units import ARCMIN_PER_RAD
+from ThreePlanesWorkbench.core.units import ARCMIN_PER_RAD, UM_PER_MM
 from ThreePlanesWorkbench.engine.identify.identifiability import (EQUATIONS_PER_POSE,
                                                                   more_poses_needed)
+
+
+def pose_error_words(position_rms_mm, orientation_rms_rad):
+    """``1.23 um, 0.456'``: a predicted pose error's RMS per axis (position mm, orientation
+    rad) in um and arc-minutes."""
+    return (f"{position_rms_mm * UM_PER_MM:.2f} um, "
+            f"{orientation_rms_rad * ARCMIN_PER_RAD:.3f}'")
+
+
+def planned_error_words(prediction):
+    """The plan command's words for ``prediction`` (``plan.predicted``): its
+    :func:`pose_error_words`, or why it is unbounded."""
+    if not np.isfinite(prediction.position_rms_mm):
+        return "unbounded (the poses leave some parameters undetermined)"
+    return pose_error_words(prediction.position_rms_mm, prediction.orientation_rms_rad)
 
 
 def predicted_error_words(plan, count):
@@ -20,9 +36,8 @@ def predicted_error_words(plan, count):
     bounded = bool(np.isfinite(predicted.position_rms_mm))
     if bounded:
         text = (f"predicted post-calibration pose error "
-                f"{predicted.position_rms_mm * 1000:.2f} um, "
-                f"{predicted.orientation_rms_rad * ARCMIN_PER_RAD:.3f}' (RMS per axis "
-                f"over {plan.held_out} poses, CMM noise 1 um)")
+                f"{pose_error_words(predicted.position_rms_mm, predicted.orientation_rms_rad)}"
+                f" (RMS per axis over {plan.held_out} poses, CMM noise 1 um)")
     elif plan.identifiable < plan.unknowns:
         text = (f"predicted post-calibration pose error unbounded: poses within these "
                 f"limits determine only {plan.identifiable} of the {plan.unknowns} "

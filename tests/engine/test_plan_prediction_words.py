@@ -1,10 +1,12 @@
-"""What a plan predicts, in the Drive the robot panel's words
+"""What a plan predicts, in the Drive the robot panel's and the plan command's words
 (usecases/plan_prediction_words.py)."""
 import types
 
 import numpy as np
 
-from ThreePlanesWorkbench.usecases.plan_prediction_words import predicted_error_words
+from ThreePlanesWorkbench.usecases.plan_prediction_words import (planned_error_words,
+                                                                pose_error_words,
+                                                                predicted_error_words)
 
 
 def plan_of(position_mm, identifiable=57, rank=57, unknowns=57):
@@ -27,3 +29,10 @@ def test_the_three_outcomes_in_words():
         "predicted post-calibration pose error unbounded: 8 poses determine 45 of the 57 "
         "unknowns; the calibration needs at least 10 poses (home included; each pose adds "
         "at most 6): plan 10 or more", False)
+
+
+def test_the_plan_commands_pose_error_in_um_and_arc_minutes():
+    assert pose_error_words(0.0012345, np.radians(0.25 / 60)) == "1.23 um, 0.250'"
+    assert planned_error_words(plan_of(0.0012).predicted) == "1.20 um, 0.500'"
+    assert planned_error_words(plan_of(np.inf).predicted) == (
+        "unbounded (the poses leave some parameters undetermined)")
