@@ -64,7 +64,7 @@ INTERRUPTED = 130
 BROKEN_PIPE = 141
 
 #: Option destinations that name an output file: ``-`` there is the standard output.
-OUTPUT_FILES = ("out", "uncertainty", "motors_out")
+OUTPUT_FILE_OPTIONS = ("out", "uncertainty", "motors_out")
 #: Output folders (command -> destinations): ``-`` there is refused.
 OUTPUT_FOLDERS = {"simulate": ("out",), "demo": ("out",), "robot": ("out", "export")}
 STDOUT = "/dev/stdout"
@@ -121,7 +121,7 @@ def _standard_output_options(name, args):
         if getattr(args, dest, None) == "-":
             raise InputError(f"--{dest.replace('_', '-')} -: the standard output cannot take "
                              "a folder (give a folder name)")
-    for dest in OUTPUT_FILES:
+    for dest in OUTPUT_FILE_OPTIONS:
         if dest not in OUTPUT_FOLDERS.get(name, ()) and getattr(args, dest, None) == "-":
             setattr(args, dest, STDOUT)
             mapped = True
