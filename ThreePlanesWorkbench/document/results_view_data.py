@@ -10,6 +10,7 @@ import json
 
 import numpy as np
 
+from ThreePlanesWorkbench.core.units import REPORT_ANGLE_UNIT, REPORT_LENGTH_UNIT
 from ThreePlanesWorkbench.document.session_contents import (result_nominal, result_parameters,
                                                            session_motors)
 from ThreePlanesWorkbench.document.kinds import kind_of, require_kind
@@ -51,7 +52,7 @@ def result_verifications(result):
     return out
 
 
-def result_content(result, length_unit=("um", 1000.0), angle_unit=("arcmin", 60.0)):
+def result_content(result, length_unit=REPORT_LENGTH_UNIT, angle_unit=REPORT_ANGLE_UNIT):
     """``usecases.results_content.ResultsContent`` of a Result object."""
     require_kind(result, ResultProxy.Type)
     errors = json.loads(result.PoseErrorsJson)

@@ -9,6 +9,7 @@ import FreeCAD
 import FreeCADGui
 
 from ThreePlanesWorkbench import resource_path
+from ThreePlanesWorkbench.core.units import ARCMIN_PER_DEG, UM_PER_MM
 from ThreePlanesWorkbench.engine.plan import planning, workspace
 from ThreePlanesWorkbench.motion.dialects import DIALECTS
 
@@ -37,8 +38,8 @@ DEFAULTS = {
     "PlanMaxCondition": float(workspace.DEFAULT_MAX_CONDITION),  # singularity margin
     "PlanCriterion": planning.CRITERIA.index(planning.DEFAULT_CRITERION),  # index in CRITERIA
 }
-DISPLAY_LENGTH_UNITS = (("um", 1000.0), ("mm", 1.0))  # name, factor from mm
-DISPLAY_ANGLE_UNITS = (("'", 60.0), ("deg", 1.0))     # name, factor from degrees
+DISPLAY_LENGTH_UNITS = (("um", UM_PER_MM), ("mm", 1.0))    # name, factor from mm
+DISPLAY_ANGLE_UNITS = (("'", ARCMIN_PER_DEG), ("deg", 1.0))  # name, factor from degrees
 #: The import's units option (key given to formats.load.read_points, text, tooltip), in the
 #: order of the preference's index; "" is units=None: mm unless the file declares its units.
 IMPORT_UNITS = (("", "file, else mm",

@@ -77,7 +77,7 @@ class ResultsContent:
 
 def results_content(title, nominal, identified, std, before, after, pose_numbers,
                     pose_label, identifiability=None, statistics=None, h=None,
-                    length_unit=("um", 1000.0), angle_unit=("arcmin", 60.0),
+                    length_unit=REPORT_LENGTH_UNIT, angle_unit=REPORT_ANGLE_UNIT,
                     missing_h_reason=None, warnings=(), verifications=()):
     """The :class:`ResultsContent` of one calibration.
 
