@@ -78,26 +78,24 @@ def test_the_late_import_finder_wants_a_comment():
     assert uncommented_late_imports(source) == [3, 9]
 
 
-def test_every_late_import_says_why():
-    found = []
+def package_sources():
+    """``(path relative to the package, source)`` of every module of the package."""
     for folder, _, files in os.walk(PACKAGE_DIR):
         for name in sorted(files):
             if name.endswith(".py"):
                 path = os.path.join(folder, name)
                 with open(path, encoding="utf-8") as f:
-                    found += [f"{os.path.relpath(path, PACKAGE_DIR)}:{line}"
-                              for line in uncommented_late_imports(f.read())]
+                    yield os.path.relpath(path, PACKAGE_DIR), f.read()
+
+
+def test_every_late_import_says_why():
+    found = [f"{path}:{line}" for path, source in package_sources()
+             for line in uncommented_late_imports(source)]
     assert not found, ("an import inside a function without a comment saying why it is "
                        "late (on its line or the line above):\n" + "\n".join(found))
 
 
 def test_no_module_imports_a_name_it_does_not_use():
-    found = []
-    for folder, _, files in os.walk(PACKAGE_DIR):
-        for name in sorted(files):
-            if name.endswith(".py"):
-                path = os.path.join(folder, name)
-                with open(path, encoding="utf-8") as f:
-                    found += [f"{os.path.relpath(path, PACKAGE_DIR)}:{line}: {imported}"
-                              for line, imported in unused_imports(f.read())]
+    found = [f"{path}:{line}: {imported}" for path, source in package_sources()
+             for line, imported in unused_imports(source)]
     assert not found, "imported and never used:\n" + "\n".join(found)
